@@ -1,0 +1,1 @@
+"""circlesub's command line: readers, config, writers and the click commands."""

@@ -1,0 +1,29 @@
+"""circlesub's numeric core: curve subdivision schemes on ragged batches of polylines.
+
+numpy arrays in, numpy arrays out; nothing here reads files or knows the command line.
+Importing the package registers every scheme (see :func:`scheme_names`).
+"""
+
+from schemes import circle4, linear  # noqa: F401  (register the schemes)
+from schemes.batch import Batch
+from schemes.ends import EndCondition, EndKind
+from schemes.errors import SchemeError
+from schemes.gate import validate
+from schemes.refine import check_size, refine, refine_polyline
+from schemes.registry import Option, Scheme, get_scheme, scheme_class, scheme_names
+
+__all__ = [
+    "Batch",
+    "EndCondition",
+    "EndKind",
+    "Option",
+    "Scheme",
+    "SchemeError",
+    "check_size",
+    "get_scheme",
+    "refine",
+    "refine_polyline",
+    "scheme_class",
+    "scheme_names",
+    "validate",
+]

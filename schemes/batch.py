@@ -1,0 +1,168 @@
+"""Ragged batches of polylines: concatenated points plus offsets.
+
+Every kernel works on a whole :class:`Batch` at once, so that the many polylines of
+one file go through a subdivision step together, as a fixed number of whole-array
+numpy expressions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+
+@dataclass(frozen=True)
+class Batch:
+    """Many polylines of one dimension, stored end to end.
+
+    Attributes
+    ----------
+    points : (N, d) float
+        All points, polyline after polyline; ``d`` is 2 or 3.
+    offsets : (m + 1,) int
+        Polyline ``k`` is ``points[offsets[k]:offsets[k + 1]]``.
+    closed : (m,) bool
+        Whether each polyline is closed (its last point joins its first).
+    normals : (N, 2) float or None
+        Unit normals at the points (circle-fit and conic-fit), else None.
+    """
+
+    points: FloatArray
+    offsets: IntArray
+    closed: NDArray[np.bool_]
+    normals: FloatArray | None = None
+    _topology: Topology | None = field(default=None, repr=False, compare=False)
+
+    @classmethod
+    def from_polylines(
+        cls,
+        polylines: Sequence[ArrayLike],
+        closed: bool | Sequence[bool] = False,
+        normals: Sequence[ArrayLike | None] | None = None,
+    ) -> Batch:
+        """Concatenate separate polylines (no validation: see :func:`schemes.gate.validate`)."""
+        arrays = [np.asarray(p, dtype=np.float64) for p in polylines]
+        counts = np.array([len(a) for a in arrays], dtype=np.intp)
+        offsets = np.zeros(len(arrays) + 1, dtype=np.intp)
+        np.cumsum(counts, out=offsets[1:])
+        dim = arrays[0].shape[1] if arrays and arrays[0].ndim == 2 else 2
+        points = np.concatenate(arrays) if arrays else np.empty((0, dim))
+        flags = np.broadcast_to(np.asarray(closed, dtype=bool), (len(arrays),)).copy()
+        stacked = None
+        if normals is not None and any(n is not None for n in normals):
+            stacked = np.concatenate(
+                [
+                    np.full((len(a), 2), np.nan) if n is None else np.asarray(n, np.float64)
+                    for a, n in zip(arrays, normals, strict=True)
+                ]
+            )
+        return cls(points, offsets, flags, stacked)
+
+    @property
+    def dim(self) -> int:
+        return int(self.points.shape[1])
+
+    @property
+    def count(self) -> int:
+        """Number of polylines."""
+        return len(self.closed)
+
+    @property
+    def sizes(self) -> IntArray:
+        """Number of points of each polyline."""
+        return np.diff(self.offsets)
+
+    def polyline(self, k: int) -> FloatArray:
+        return self.points[self.offsets[k] : self.offsets[k + 1]]
+
+    def split(self) -> list[FloatArray]:
+        """The polylines as separate (views of) arrays."""
+        return np.split(self.points, self.offsets[1:-1])
+
+    def select(self, keep: ArrayLike) -> Batch:
+        """The sub-batch of the polylines whose indices are in ``keep`` (in that order)."""
+        keep = np.asarray(keep, dtype=np.intp)
+        sizes = self.sizes[keep]
+        offsets = np.zeros(len(keep) + 1, dtype=np.intp)
+        np.cumsum(sizes, out=offsets[1:])
+        # Point indices of the kept polylines: a ragged arange, no loop.
+        starts = np.repeat(self.offsets[keep] - offsets[:-1], sizes)
+        index = np.arange(offsets[-1], dtype=np.intp) + starts
+        normals = None if self.normals is None else self.normals[index]
+        return Batch(self.points[index], offsets, self.closed[keep], normals)
+
+    def with_points(self, points: FloatArray, normals: FloatArray | None = None) -> Batch:
+        """A batch of the same polylines with new point (and normal) arrays."""
+        return Batch(points, self.offsets, self.closed, normals)
+
+    @property
+    def topology(self) -> Topology:
+        """Neighbour indices of every point (computed once, then cached)."""
+        if self._topology is None:
+            object.__setattr__(self, "_topology", Topology.of(self.offsets, self.closed))
+        assert self._topology is not None
+        return self._topology
+
+
+@dataclass(frozen=True)
+class Topology:
+    """Index arrays describing the neighbours of every point of a batch.
+
+    ``prev[i]``/``nxt[i]`` is the global index of the point before/after ``i`` in its
+    polyline (cyclic on closed ones), or -1 at the ends of open ones. A *span* is an
+    edge ``b -> c``; spans are listed in point order, one per point that has a next.
+    """
+
+    offsets: IntArray  # (m + 1,)
+    seg: IntArray  # (N,) polyline of each point
+    prev: IntArray  # (N,)
+    nxt: IntArray  # (N,)
+    span_b: IntArray  # (S,) start point of each span
+    span_c: IntArray  # (S,) end point of each span
+    open_cum: IntArray  # (m + 1,) number of open polylines before polyline k
+
+    @classmethod
+    def of(cls, offsets: IntArray, closed: NDArray[np.bool_]) -> Topology:
+        sizes = np.diff(offsets)
+        n = int(offsets[-1])
+        seg = np.repeat(np.arange(len(sizes), dtype=np.intp), sizes)
+        index = np.arange(n, dtype=np.intp)
+        nonempty = sizes > 0
+        first = offsets[:-1][nonempty]
+        last = offsets[1:][nonempty] - 1
+        prev = index - 1
+        nxt = index + 1
+        prev[first] = np.where(closed[nonempty], last, -1)
+        nxt[last] = np.where(closed[nonempty], first, -1)
+        span_b = np.flatnonzero(nxt >= 0)
+        open_cum = np.zeros(len(sizes) + 1, dtype=np.intp)
+        np.cumsum(~closed, out=open_cum[1:])
+        return cls(offsets, seg, prev, nxt, span_b, nxt[span_b], open_cum)
+
+    @property
+    def first(self) -> IntArray:
+        """Index of the first point of each polyline."""
+        return self.offsets[:-1]
+
+    @property
+    def last(self) -> IntArray:
+        """Index of the last point of each polyline."""
+        return self.offsets[1:] - 1
+
+    def interleave(self, old: FloatArray, new: FloatArray) -> tuple[FloatArray, IntArray]:
+        """Old points at even and span points at odd positions of each polyline.
+
+        Returns the refined points and their offsets: an open polyline of ``n`` points
+        becomes ``2n - 1`` points, a closed one ``2n``.
+        """
+        shift = self.open_cum[self.seg]
+        out = np.empty((len(old) + len(new), *old.shape[1:]), dtype=old.dtype)
+        out[2 * np.arange(len(old)) - shift] = old
+        out[2 * self.span_b - shift[self.span_b] + 1] = new
+        return out, 2 * self.offsets - self.open_cum

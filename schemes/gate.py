@@ -1,0 +1,103 @@
+"""The one input gate every batch passes before any maths.
+
+In the manner of ``scipy.interpolate``: float64, shape ``(n, 2)`` or ``(n, 3)``,
+finite values, then two documented normalisations:
+
+- consecutive duplicate points are removed (a zero-length span has no direction,
+  so no scheme could use it); on closed polylines the last point repeating the first
+  counts as such a duplicate and is dropped;
+- given normals are scaled to unit length (a zero normal is refused).
+
+Finally each polyline is checked against the scheme's minimum size.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from schemes.batch import Batch
+from schemes.errors import SchemeError
+from schemes.registry import Scheme
+
+
+def validate(batch: Batch, scheme: Scheme) -> Batch:
+    """Check and normalise ``batch`` for ``scheme``; raise :class:`SchemeError` if unfit."""
+    points = np.asarray(batch.points)
+    if points.ndim != 2 or points.shape[1] not in (2, 3):
+        raise SchemeError(f"points must have shape (n, 2) or (n, 3), not {points.shape}")
+    if not np.issubdtype(points.dtype, np.number) or np.iscomplexobj(points):
+        raise SchemeError("points must be real numbers")
+    points = points.astype(np.float64, copy=False)
+    dim = points.shape[1]
+    if dim not in scheme.dimensions:
+        dims = " or ".join(f"{d}D" for d in scheme.dimensions)
+        raise SchemeError(f"{scheme.name} takes {dims} polylines only, not {dim}D")
+    topo = Batch(points, batch.offsets, batch.closed).topology
+    bad = ~np.isfinite(points).all(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise SchemeError(_at(batch, i, "coordinates must be finite numbers"), int(topo.seg[i]))
+
+    normals = _normals(batch, scheme, topo.seg)
+
+    # Drop a point equal to its predecessor in the same polyline.
+    keep = np.ones(len(points), dtype=bool)
+    inner = np.ones(len(points), dtype=bool)
+    inner[batch.offsets[:-1][batch.sizes > 0]] = False
+    keep[1:] = ~(inner[1:] & (points[1:] == points[:-1]).all(axis=1))
+    if not keep.all():
+        batch = _compress(points, normals, batch, keep)
+        points, normals = batch.points, batch.normals
+    # Closed: drop a last point that repeats the first.
+    first, last = batch.offsets[:-1], batch.offsets[1:] - 1
+    sizes = batch.sizes
+    repeat = batch.closed & (sizes > 1)
+    repeat[repeat] = (points[last[repeat]] == points[first[repeat]]).all(axis=1)
+    if repeat.any():
+        keep = np.ones(len(points), dtype=bool)
+        keep[last[repeat]] = False
+        batch = _compress(points, normals, batch, keep)
+    else:
+        batch = Batch(points, batch.offsets, batch.closed, normals)
+
+    sizes = batch.sizes
+    need = np.where(batch.closed, scheme.min_points_closed, scheme.min_points_open)
+    short = sizes < need
+    if short.any():
+        k = int(np.argmax(short))
+        kind = "closed" if batch.closed[k] else "open"
+        distinct = "distinct point" if sizes[k] == 1 else "distinct points"
+        raise SchemeError(
+            f"polyline has {sizes[k]} {distinct}; {scheme.name} needs at least "
+            f"{need[k]} for an {kind} polyline",
+            k,
+        )
+    return batch
+
+
+def _at(batch: Batch, i: int, message: str) -> str:
+    k = int(np.searchsorted(batch.offsets, i, side="right") - 1)
+    return f"point {i - int(batch.offsets[k])}: {message}"
+
+
+def _normals(batch: Batch, scheme: Scheme, seg: np.ndarray) -> np.ndarray | None:
+    if batch.normals is None or not scheme.uses_normals:
+        return None
+    normals = np.asarray(batch.normals, dtype=np.float64)
+    if normals.shape != (len(batch.points), 2):
+        raise SchemeError(f"normals must have shape ({len(batch.points)}, 2), not {normals.shape}")
+    given = ~np.isnan(normals).all(axis=1)
+    bad = given & ~(np.isfinite(normals).all(axis=1) & normals.any(axis=1))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise SchemeError(_at(batch, i, "normals must be finite and non-zero"), int(seg[i]))
+    out = np.full_like(normals, np.nan)
+    out[given] = normals[given] / np.hypot(normals[given, 0], normals[given, 1])[:, None]
+    return out
+
+
+def _compress(points: np.ndarray, normals: np.ndarray | None, batch: Batch, keep: np.ndarray) -> Batch:
+    kept = np.zeros(len(points) + 1, dtype=np.intp)
+    np.cumsum(keep, out=kept[1:])
+    offsets = kept[batch.offsets]
+    return Batch(points[keep], offsets, batch.closed, None if normals is None else normals[keep])

@@ -1,0 +1,152 @@
+"""Refinement: the entry points that validate, normalise scale and run the steps."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from schemes.batch import Batch, FloatArray
+from schemes.ends import EndCondition, Ends
+from schemes.errors import SchemeError
+from schemes.gate import validate
+from schemes.registry import Scheme, get_scheme
+
+EndSpec = Any  # a name, a mapping, an EndCondition, or a sequence of them (one per polyline)
+
+
+def resolve_ends(scheme: Scheme, spec: EndSpec, count: int) -> EndCondition | list[EndCondition]:
+    """Canonical end condition(s) for ``scheme``; None means the scheme's default."""
+    if spec is None:
+        return EndCondition(scheme.default_end)
+    if isinstance(spec, Sequence) and not isinstance(spec, str):
+        conds = [resolve_ends(scheme, s, 1) for s in spec]
+        return conds  # type: ignore[return-value]
+    cond = EndCondition.parse(spec)
+    scheme.check_end(cond.kind)
+    return cond
+
+
+def refine(
+    batch: Batch,
+    scheme: str | Scheme,
+    depth: int,
+    start: EndSpec = None,
+    end: EndSpec = None,
+    *,
+    max_points: int | None = None,
+    **options: Any,
+) -> Batch:
+    """Refine every polyline of ``batch`` by ``depth`` steps of ``scheme``.
+
+    Parameters
+    ----------
+    batch : Batch
+        The input polylines (validated here by :func:`schemes.gate.validate`).
+    scheme : str or Scheme
+        A registered name (with ``options``) or a scheme instance.
+    depth : int
+        Number of steps, >= 0.
+    start, end : end condition, or a sequence of them (one per polyline)
+        For open polylines; None takes the scheme's default.
+    max_points : int, optional
+        Refuse, before allocating, a job whose output would exceed this many points.
+
+    Returns
+    -------
+    Batch
+        The refined polylines (normals too, for the schemes that carry them).
+    """
+    scheme = get_scheme(scheme, **options)
+    if isinstance(depth, bool) or not isinstance(depth, int | np.integer) or depth < 0:
+        raise SchemeError(f"depth must be a whole number >= 0, not {depth!r}")
+    batch = validate(batch, scheme)
+    ends = Ends.build(
+        resolve_ends(scheme, start, batch.count),
+        resolve_ends(scheme, end, batch.count),
+        batch.count,
+        batch.dim,
+    )
+    if max_points is not None:
+        check_size(scheme, batch, int(depth), max_points)
+    work, ends, exponent = _normalise(batch, ends)
+    for _ in range(int(depth)):
+        work = scheme.step(work, ends)
+    return _restore(work, exponent)
+
+
+def check_size(scheme: Scheme, batch: Batch, depth: int, max_points: int) -> None:
+    """Raise if ``depth`` steps would make more than ``max_points`` points in all."""
+    total = int(scheme.sizes_after(batch.sizes, batch.closed, depth).sum())
+    if total <= max_points:
+        return
+    fits = depth
+    while fits > 0 and int(scheme.sizes_after(batch.sizes, batch.closed, fits).sum()) > max_points:
+        fits -= 1
+    raise SchemeError(
+        f"depth {depth} would make {total:,} points, more than max_points={max_points:,}; "
+        f"depth {fits} fits"
+    )
+
+
+def _normalise(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
+    """Scale each polyline by a power of two into [-1, 1] (exact, and no overflow later).
+
+    Every scheme is at least similarity invariant, so refining the scaled copy and
+    scaling back gives the same points, and kept input points stay bit-identical.
+    """
+    topo = batch.topology
+    if len(batch.points) == 0:
+        return batch, ends, np.zeros(0, dtype=np.intp)
+    size = np.abs(batch.points).max(axis=1)
+    peak = np.maximum.reduceat(size, batch.offsets[:-1]) if batch.count else size[:0]
+    from schemes.ends import EndKind
+
+    dummy = ends.mask(EndKind.DUMMY_POINT)
+    if dummy.any():
+        peak = np.maximum(peak, np.where(dummy, np.abs(ends.vector).max(axis=2), 0).max(axis=0))
+    exponent = np.frexp(peak)[1]
+    points = np.ldexp(batch.points, -exponent[topo.seg][:, None])
+    vector = np.where(
+        dummy[..., None], np.ldexp(ends.vector, -exponent[None, :, None]), ends.vector
+    )
+    return batch.with_points(points, batch.normals), Ends(ends.kind, vector), exponent
+
+
+def _restore(batch: Batch, exponent: np.ndarray) -> Batch:
+    if len(batch.points) == 0:
+        return batch
+    seg = batch.topology.seg
+    return batch.with_points(np.ldexp(batch.points, exponent[seg][:, None]), batch.normals)
+
+
+def refine_polyline(
+    points: ArrayLike,
+    scheme: str | Scheme = "circle-four-point",
+    depth: int = 4,
+    *,
+    closed: bool = False,
+    start: EndSpec = None,
+    end: EndSpec = None,
+    normals: ArrayLike | None = None,
+    **options: Any,
+) -> FloatArray:
+    """Refine one polyline; a convenience wrapper around :func:`refine`.
+
+    Returns
+    -------
+    (m, d) float
+        The refined points.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2:
+        raise SchemeError(f"points must have shape (n, 2) or (n, 3), not {pts.shape}")
+    batch = Batch(
+        pts,
+        np.array([0, len(pts)], dtype=np.intp),
+        np.array([closed]),
+        None if normals is None else np.asarray(normals, dtype=np.float64),
+    )
+    return refine(batch, scheme, depth, start, end, **options).points

@@ -1,0 +1,153 @@
+"""The scheme registry: name -> scheme class, with everything the CLI lists.
+
+Each scheme is a subclass of :class:`Scheme` whose class variables carry its public
+description; the command line lists, validates and documents from them, so nothing
+about a scheme is written twice.
+"""
+
+from __future__ import annotations
+
+import difflib
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+
+from schemes.batch import Batch, IntArray
+from schemes.ends import EndKind, Ends
+from schemes.errors import SchemeError
+
+
+@dataclass(frozen=True)
+class Option:
+    """A named scheme option: a float, or one of a few names."""
+
+    name: str
+    default: float | str
+    description: str
+    choices: tuple[str, ...] = ()
+
+    def validate(self, value: Any, scheme: str) -> float | str:
+        if self.choices:
+            text = str(value).strip().lower().replace("_", "-") if value is not None else ""
+            if text not in self.choices:
+                valid = ", ".join(self.choices)
+                raise SchemeError(f"{scheme} option {self.name}: {value!r} is not one of {valid}")
+            return text
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise SchemeError(f"{scheme} option {self.name} must be a number, not {value!r}")
+        if not np.isfinite(value):
+            raise SchemeError(f"{scheme} option {self.name} must be finite")
+        return float(value)
+
+
+class Scheme(ABC):
+    """One subdivision scheme with its option values fixed.
+
+    Subclasses set the class variables and implement :meth:`step`, which maps a
+    validated, scale-normalised batch to the batch one level finer.
+    """
+
+    name: ClassVar[str]
+    description: ClassVar[str]
+    interpolating: ClassVar[bool]
+    circle_preserving: ClassVar[bool]
+    dimensions: ClassVar[tuple[int, ...]] = (2, 3)
+    end_conditions: ClassVar[tuple[EndKind, ...]]
+    default_end: ClassVar[EndKind]
+    options: ClassVar[tuple[Option, ...]] = ()
+    experimental: ClassVar[bool] = False
+    uses_normals: ClassVar[bool] = False
+    min_points_open: ClassVar[int] = 2
+    min_points_closed: ClassVar[int] = 3
+    #: Point count after one step of an open polyline of ``n`` points: ``a n + b``.
+    open_growth: ClassVar[tuple[int, int]] = (2, -1)
+
+    def __init__(self, **values: Any) -> None:
+        known = {o.name: o for o in self.options}
+        for key in values:
+            if key not in known:
+                valid = ", ".join(known) or "none"
+                raise SchemeError(f"{self.name} takes no option {key!r}; its options: {valid}")
+        self.values: dict[str, float | str] = {
+            o.name: o.validate(values[o.name], self.name) if o.name in values else o.default
+            for o in self.options
+        }
+
+    def __getattr__(self, item: str) -> Any:
+        values = self.__dict__.get("values", {})
+        if item in values:
+            return values[item]
+        raise AttributeError(item)
+
+    def __repr__(self) -> str:
+        return f"get_scheme({self.name!r}{''.join(f', {k}={v!r}' for k, v in self.values.items())})"
+
+    @property
+    def label(self) -> str:
+        """The name and option values, e.g. ``four-point (tension=0.0625)``."""
+        if not self.values:
+            return self.name
+        return f"{self.name} ({', '.join(f'{k}={v}' for k, v in self.values.items())})"
+
+    def check_end(self, kind: EndKind) -> None:
+        if kind not in self.end_conditions:
+            valid = ", ".join(k.value for k in self.end_conditions)
+            raise SchemeError(f"{self.name} does not take end condition {kind.value}; it takes: {valid}")
+
+    def sizes_after(self, sizes: IntArray, closed: np.ndarray, depth: int) -> IntArray:
+        """Point counts of each polyline after ``depth`` steps (closed: doubling)."""
+        sizes = np.asarray(sizes, dtype=np.int64)
+        a, b = self.open_growth
+        grown = sizes * 2**depth
+        if a == 2 and b != 0:  # n -> 2n + b  gives  (n + b) 2^k - b
+            opened = (sizes + b) * 2**depth - b
+        else:
+            opened = grown
+        return np.where(closed, grown, opened)
+
+    @abstractmethod
+    def step(self, batch: Batch, ends: Ends) -> Batch:
+        """One level of refinement of a validated batch."""
+
+
+_REGISTRY: dict[str, type[Scheme]] = {}
+
+S = TypeVar("S", bound=type[Scheme])
+
+
+def register(cls: S) -> S:
+    """Class decorator adding a scheme to the registry under ``cls.name``."""
+    if cls.name in _REGISTRY:
+        raise ValueError(f"scheme {cls.name!r} registered twice")
+    _REGISTRY[cls.name] = cls
+    return cls
+
+
+def scheme_names() -> list[str]:
+    """The registered names, in registration order."""
+    return list(_REGISTRY)
+
+
+def scheme_class(name: str) -> type[Scheme]:
+    """The class registered as ``name``; an unknown name lists the valid ones."""
+    key = str(name).strip().lower().replace("_", "-")
+    if key in _REGISTRY:
+        return _REGISTRY[key]
+    close = difflib.get_close_matches(key, _REGISTRY, n=1)
+    hint = f" (did you mean {close[0]}?)" if close else ""
+    raise SchemeError(f"unknown scheme {name!r}{hint}; valid: {', '.join(_REGISTRY)}")
+
+
+def get_scheme(name: str | Scheme, **options: Any) -> Scheme:
+    """A scheme instance from its name and options (or the instance itself)."""
+    if isinstance(name, Scheme):
+        if options:
+            return type(name)(**{**name.values, **options})
+        return name
+    return scheme_class(name)(**options)
+
+
+Kernel = Callable[[Batch, Ends], Batch]

@@ -1,0 +1,79 @@
+"""Shared whole-array geometry: safe norms and divisions, end stencils."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from schemes.batch import Batch, FloatArray, IntArray
+from schemes.ends import EndKind, Ends
+
+
+def norm(v: FloatArray) -> FloatArray:
+    """Euclidean norm along the last axis (inputs are scale-normalised to [-1, 1])."""
+    return np.sqrt(np.einsum("...i,...i->...", v, v))
+
+
+def safe_div(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a / b`` where ``b != 0``, else 0 (a zero-length edge has no direction)."""
+    b = np.broadcast_to(b, np.broadcast_shapes(np.shape(a), np.shape(b)))
+    out = np.zeros(np.broadcast_shapes(np.shape(a), np.shape(b)))
+    return np.divide(a, b, out=out, where=b != 0)
+
+
+def unit(v: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Unit vectors along the last axis (zero for zero vectors) and the lengths."""
+    length = norm(v)
+    return safe_div(v, length[..., None]), length
+
+
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Cross product; for 2D vectors the z component, shape ``(..., 1)``."""
+    if a.shape[-1] == 2:
+        return (a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0])[..., None]
+    return np.cross(a, b)
+
+
+def cross_axis(v: FloatArray, e: FloatArray) -> FloatArray:
+    """``v x e`` for a curvature axis ``v`` (z-only ``(..., 1)`` in 2D) and an edge ``e``."""
+    if e.shape[-1] == 2:
+        return v * np.stack((-e[..., 1], e[..., 0]), axis=-1)
+    return np.cross(v, e)
+
+
+@dataclass(frozen=True)
+class EndStencil:
+    """The points next to each end of every polyline, ready for the end rules.
+
+    ``index[s, k]`` holds the global indices of ``A, B, C, D`` at end ``s`` (0 start,
+    1 end) of polyline ``k``: ``A`` the end point, then inward. ``kind`` is the end
+    condition actually applied: a rule needing more points than the polyline has
+    falls back to the next lower one (not-a-knot -> constant-curvature with 3 points,
+    constant-curvature -> natural with 2).
+    """
+
+    index: IntArray  # (2, m, 4)
+    kind: np.ndarray  # (2, m) EndKind codes after fallback
+    vector: FloatArray  # (2, m, d)
+    open_: np.ndarray  # (m,) open polylines
+
+    def points(self, points: FloatArray) -> tuple[FloatArray, ...]:
+        """A, B, C, D, each of shape (2, m, d)."""
+        gathered = points[self.index]
+        return tuple(gathered[:, :, j] for j in range(4))
+
+    def is_(self, kind: EndKind) -> np.ndarray:
+        return self.kind == kind.code
+
+
+def end_stencil(batch: Batch, ends: Ends) -> EndStencil:
+    sizes = batch.sizes
+    first, last = batch.offsets[:-1], batch.offsets[1:] - 1
+    steps = np.minimum(np.arange(4)[None, :], (sizes - 1)[:, None].clip(0))
+    index = np.stack((first[:, None] + steps, last[:, None] - steps))
+    kind = ends.kind.copy()
+    nak, cc, nat = (k.code for k in (EndKind.NOT_A_KNOT, EndKind.CONSTANT_CURVATURE, EndKind.NATURAL))
+    kind[(kind == nak) & (sizes < 4)] = cc
+    kind[(kind == cc) & (sizes < 3)] = nat
+    return EndStencil(index, kind, ends.vector, ~batch.closed)
