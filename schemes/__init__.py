@@ -4,7 +4,9 @@ numpy arrays in, numpy arrays out; nothing here reads files or knows the command
 Importing the package registers every scheme (see :func:`scheme_names`).
 """
 
-from schemes import circle4, linear  # noqa: F401  (register the schemes)
+# Importing registers; registration order is listing order: the classics first.
+import schemes.linear  # noqa: I001
+import schemes.circle4
 from schemes.batch import Batch
 from schemes.ends import EndCondition, EndKind
 from schemes.errors import SchemeError

@@ -96,6 +96,8 @@ class EndCondition:
                     f"(takes {allowed})"
                 )
             raw = value.get(key) if key else None
+            if isinstance(raw, np.ndarray):
+                raw = raw.tolist()
             if raw is not None and not (
                 isinstance(raw, Sequence) and all(_is_number(x) for x in raw)
             ):

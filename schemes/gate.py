@@ -65,11 +65,11 @@ def validate(batch: Batch, scheme: Scheme) -> Batch:
     short = sizes < need
     if short.any():
         k = int(np.argmax(short))
-        kind = "closed" if batch.closed[k] else "open"
+        kind = "a closed" if batch.closed[k] else "an open"
         distinct = "distinct point" if sizes[k] == 1 else "distinct points"
         raise SchemeError(
             f"polyline has {sizes[k]} {distinct}; {scheme.name} needs at least "
-            f"{need[k]} for an {kind} polyline",
+            f"{need[k]} for {kind} polyline",
             k,
         )
     return batch
@@ -96,7 +96,9 @@ def _normals(batch: Batch, scheme: Scheme, seg: np.ndarray) -> np.ndarray | None
     return out
 
 
-def _compress(points: np.ndarray, normals: np.ndarray | None, batch: Batch, keep: np.ndarray) -> Batch:
+def _compress(
+    points: np.ndarray, normals: np.ndarray | None, batch: Batch, keep: np.ndarray
+) -> Batch:
     kept = np.zeros(len(points) + 1, dtype=np.intp)
     np.cumsum(keep, out=kept[1:])
     offsets = kept[batch.offsets]

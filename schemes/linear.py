@@ -88,7 +88,7 @@ class Chaikin(Scheme):
     circle_preserving = False
     end_conditions = (EndKind.NATURAL,)
     default_end = EndKind.NATURAL
-    open_growth = (2, 0)
+    open_extra = 0
 
     def step(self, batch: Batch, ends: Ends) -> Batch:
         topo = batch.topology

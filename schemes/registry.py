@@ -62,8 +62,8 @@ class Scheme(ABC):
     uses_normals: ClassVar[bool] = False
     min_points_open: ClassVar[int] = 2
     min_points_closed: ClassVar[int] = 3
-    #: Point count after one step of an open polyline of ``n`` points: ``a n + b``.
-    open_growth: ClassVar[tuple[int, int]] = (2, -1)
+    #: One step turns an open polyline of ``n`` points into ``2n + open_extra``.
+    open_extra: ClassVar[int] = -1
 
     def __init__(self, **values: Any) -> None:
         known = {o.name: o for o in self.options}
@@ -83,7 +83,9 @@ class Scheme(ABC):
         raise AttributeError(item)
 
     def __repr__(self) -> str:
-        return f"get_scheme({self.name!r}{''.join(f', {k}={v!r}' for k, v in self.values.items())})"
+        return (
+            f"get_scheme({self.name!r}{''.join(f', {k}={v!r}' for k, v in self.values.items())})"
+        )
 
     @property
     def label(self) -> str:
@@ -95,18 +97,19 @@ class Scheme(ABC):
     def check_end(self, kind: EndKind) -> None:
         if kind not in self.end_conditions:
             valid = ", ".join(k.value for k in self.end_conditions)
-            raise SchemeError(f"{self.name} does not take end condition {kind.value}; it takes: {valid}")
+            raise SchemeError(
+                f"{self.name} does not take end condition {kind.value}; it takes: {valid}"
+            )
 
     def sizes_after(self, sizes: IntArray, closed: np.ndarray, depth: int) -> IntArray:
-        """Point counts of each polyline after ``depth`` steps (closed: doubling)."""
+        """Point counts of each polyline after ``depth`` steps.
+
+        Closed polylines double; open ones follow ``n -> 2n + x``, which after ``k``
+        steps gives ``(n + x) 2^k - x``.
+        """
         sizes = np.asarray(sizes, dtype=np.int64)
-        a, b = self.open_growth
-        grown = sizes * 2**depth
-        if a == 2 and b != 0:  # n -> 2n + b  gives  (n + b) 2^k - b
-            opened = (sizes + b) * 2**depth - b
-        else:
-            opened = grown
-        return np.where(closed, grown, opened)
+        x = self.open_extra
+        return np.where(closed, sizes * 2**depth, (sizes + x) * 2**depth - x)
 
     @abstractmethod
     def step(self, batch: Batch, ends: Ends) -> Batch:

@@ -73,7 +73,9 @@ def end_stencil(batch: Batch, ends: Ends) -> EndStencil:
     steps = np.minimum(np.arange(4)[None, :], (sizes - 1)[:, None].clip(0))
     index = np.stack((first[:, None] + steps, last[:, None] - steps))
     kind = ends.kind.copy()
-    nak, cc, nat = (k.code for k in (EndKind.NOT_A_KNOT, EndKind.CONSTANT_CURVATURE, EndKind.NATURAL))
+    nak, cc, nat = (
+        k.code for k in (EndKind.NOT_A_KNOT, EndKind.CONSTANT_CURVATURE, EndKind.NATURAL)
+    )
     kind[(kind == nak) & (sizes < 4)] = cc
     kind[(kind == cc) & (sizes < 3)] = nat
     return EndStencil(index, kind, ends.vector, ~batch.closed)

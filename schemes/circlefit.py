@@ -1,0 +1,286 @@
+"""The circle-fit scheme of Chalmovianský & Jüttler [CJ], 2D, open and closed.
+
+P. Chalmovianský, B. Jüttler, *A circle-preserving subdivision scheme based on local
+algebraic fits* (2004/5). Formulas as resolved in SCHEMES.md section 3: the new point
+of a span ``a -> b`` with unit normals ``n_a, n_b`` is
+
+    q = (a + b)/2 + (1/2) tan(beta/2) (b - a)^perp,    beta = (theta - phi)/2,
+
+``theta - phi`` the angle from ``n_b`` to ``n_a``, ``(b - a)^perp`` the chord turned
++90 degrees, and its normal ``n_q = +-y`` (the unit chord turned +90 degrees) with the
+sign that makes ``n_q . (n_a + n_b) > 0``. The paper prints the offset with the
+opposite sign, which does not reproduce circles (see the tests).
+
+Design choices
+--------------
+- ``theta - phi`` is taken as the principal value of the angle from ``n_b`` to
+  ``n_a``, ``atan2(n_b x n_a, n_b . n_a)`` in ``(-pi, pi]``. That is the spec's
+  local-frame ``atan2`` difference whenever the latter lies in ``(-pi, pi)`` (in
+  particular on every circular arc shorter than a semicircle), needs no frame, and
+  keeps ``|tan(beta/2)| <= 1``: ``q`` is never more than half a chord from the
+  chord's midpoint, so it is finite for every finite input.
+- Only the difference of the normal angles moves ``q``, so flipping every normal of a
+  polyline (inward versus outward) changes nothing; mixing orientations within one
+  polyline does (give normals consistently oriented).
+- Where ``n_a . n_b <= -1 + OPPOSITE`` (opposite normals, to rounding: the fit is
+  undetermined and the side it would take is noise, as at a cusp) or the chord
+  has zero length, ``q = (a + b)/2`` and ``n_q`` is the normalised mean of ``n_a``,
+  ``n_b`` (or ``n_a``), as the spec asks.
+- [CJ] takes the arc nearest the chord: a span that covers more than a semicircle of
+  its circle (a sparse sample, e.g. three points with a gap over 180 degrees) gets
+  its new point on the *other* arc. All points still lie on the circle, but the
+  polyline folds over; sample so that no span covers half the circle.
+
+Normals
+-------
+Given normals (``batch.normals``, rows of NaN where none is given) are used as
+given and win over the end conditions. Missing ones are estimated (SCHEMES.md 3.1):
+at an interior point, the normal of the circle through it and its two neighbours
+(straight: of the chord), turned to the left of the direction of travel; on an open
+polyline the end points take theirs from the end condition:
+
+- ``natural``: the normal of the end chord;
+- ``constant-curvature`` (the default): the circle through the three end points;
+- ``fixed-direction``: perpendicular to the given tangent (direction of travel from
+  the first towards the last point, at both ends);
+- ``dummy-point``: the circle through ``Z, A, B`` (``Z`` before the first point at
+  the start, after the last one at the end).
+
+Too short a polyline falls back as :func:`schemes.stencil.end_stencil` says
+(``constant-curvature`` -> ``natural`` with 2 points). Where a polyline has some given
+normals, its estimated ones are turned to the side most of the given ones point to,
+so the orientation stays consistent. Degenerate estimates (a cusp, where the
+three-point circle is undefined) take the left normal of the incoming edge (at an
+open end, of the end chord). ``not-a-knot`` is not taken: the scheme needs only the
+end normals, and a cubic extrapolation has no meaning for them.
+
+Every output point carries a normal: old points keep theirs (given or estimated),
+new points get ``n_q``, so later steps refine with them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from schemes.batch import Batch, FloatArray
+from schemes.ends import EndKind, Ends
+from schemes.registry import Scheme, register
+from schemes.stencil import end_stencil
+
+#: Normals this close to opposite (``1 + n_a . n_b``, dimensionless; within about 1.4e-6
+#: rad of 180 degrees) leave the fit undetermined: the sign of their cross product is
+#: rounding noise (e.g. at a cusp), so the span takes its midpoint.
+OPPOSITE = 1e-12
+
+#: End conditions the circle fit honours (they choose the end normals).
+CIRCLE_FIT_ENDS = (
+    EndKind.NATURAL,
+    EndKind.CONSTANT_CURVATURE,
+    EndKind.FIXED_DIRECTION,
+    EndKind.DUMMY_POINT,
+)
+
+
+def _perp(v: FloatArray) -> FloatArray:
+    """``v`` turned +90 degrees (2D, last axis)."""
+    return np.stack((-v[..., 1], v[..., 0]), axis=-1)
+
+
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def unit2(v: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Unit 2D vectors (zero for zero vectors) and lengths, via ``hypot``.
+
+    Unlike a squared-norm square root, ``hypot`` neither underflows for tiny vectors
+    (an edge of 1e-200 still has a direction) nor overflows for huge ones.
+    """
+    length = np.hypot(v[..., 0], v[..., 1])
+    out = np.zeros_like(v)
+    np.divide(v, length[..., None], out=out, where=length[..., None] > 0)
+    return out, length
+
+
+def circle_tangent(prev: FloatArray, x: FloatArray, nxt: FloatArray) -> FloatArray:
+    """Unnormalised tangent at ``x`` of the circle through ``prev, x, nxt``.
+
+    It points along the circle's traversal ``prev -> x -> nxt``: by inversion about
+    ``x`` it is parallel to ``(nxt - x)/|nxt - x|^2 + (x - prev)/|x - prev|^2``, written
+    here as ``d_out/(d_in + d_out) u_in + d_in/(d_in + d_out) u_out`` with unit edges
+    ``u`` so that nothing overflows or underflows. Collinear points give the line's
+    direction; zero only at a cusp (``nxt = prev``) or where an edge is zero.
+    """
+    u_in, d_in = unit2(x - prev)
+    u_out, d_out = unit2(nxt - x)
+    total = d_in + d_out
+    w_in = np.zeros_like(total)
+    w_out = np.zeros_like(total)
+    np.divide(d_out, total, out=w_in, where=total > 0)
+    np.divide(d_in, total, out=w_out, where=total > 0)
+    return w_in[..., None] * u_in + w_out[..., None] * u_out
+
+
+def _left_normal(tangent: FloatArray, fallback: FloatArray) -> FloatArray:
+    """Unit normal to the left of ``tangent``; of ``fallback`` where ``tangent`` is 0."""
+    t, length = unit2(tangent)
+    f, _ = unit2(fallback)
+    t = np.where((length > 0)[..., None], t, f)
+    return _perp(t)
+
+
+def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
+    """Unit normals at every point, left of the direction of travel (SCHEMES.md 3.1).
+
+    Parameters
+    ----------
+    batch : Batch
+        Validated 2D polylines (given normals are ignored here).
+    ends : Ends
+        End conditions; they choose the normals at the ends of open polylines.
+
+    Returns
+    -------
+    (N, 2) float
+        Unit normals of the three-point circles [CJ]; open ends from the end rules.
+    """
+    topo = batch.topology
+    p = batch.points
+    index = np.arange(len(p))
+    pv = p[np.where(topo.prev >= 0, topo.prev, index)]
+    nx = p[np.where(topo.nxt >= 0, topo.nxt, index)]
+    # At open ends pv or nx is the point itself: the tangent is then the one edge's
+    # direction (overwritten below by the end condition anyway).
+    normals = _left_normal(circle_tangent(pv, p, nx), np.where(topo.prev[:, None] >= 0, p - pv, nx - p))
+
+    opened = ~batch.closed & (batch.sizes > 0)
+    if not opened.any():
+        return normals
+    st = end_stencil(batch, ends)
+    a, b, c, _ = st.points(p)
+    start = np.array([True, False])[:, None, None]  # row 0 start, row 1 end
+    # Direction of travel along the end chord: A -> B at the start, B -> A at the end.
+    chord = np.where(start, b - a, a - b)
+    natural = chord
+    # Circle through A, B, C, traversed in the order of travel (C, A, B at the start,
+    # B, A, C at the end: the same cyclic order as the polyline's).
+    three = np.where(start, circle_tangent(c, a, b), circle_tangent(b, a, c))
+    z = st.vector
+    dummy = np.where(start, circle_tangent(z, a, b), circle_tangent(b, a, z))
+    tangent = natural
+    for kind, value in (
+        (EndKind.CONSTANT_CURVATURE, three),
+        (EndKind.FIXED_DIRECTION, st.vector),
+        (EndKind.DUMMY_POINT, dummy),
+    ):
+        tangent = np.where(st.is_(kind)[..., None], value, tangent)
+    end_n = _left_normal(tangent, chord)
+    normals[topo.first[opened]] = end_n[0, opened]
+    normals[topo.last[opened]] = end_n[1, opened]
+    return normals
+
+
+def point_normals(batch: Batch, ends: Ends) -> FloatArray:
+    """Given normals where there are any, estimated ones elsewhere, consistently oriented.
+
+    Returns
+    -------
+    (N, 2) float
+        Unit normals, finite everywhere.
+    """
+    given = batch.normals
+    if given is not None and not np.isnan(given).any():
+        return given
+    est = estimate_normals(batch, ends)
+    if given is None:
+        return est
+    has = ~np.isnan(given[:, 0])
+    if not has.any():
+        return est
+    seg = batch.topology.seg
+    # Turn each polyline's estimates to the side most of its given normals point to.
+    vote = np.bincount(
+        seg[has], weights=np.sign(_dot(np.where(has[:, None], given, 0.0), est))[has],
+        minlength=batch.count,
+    )
+    flip = np.where(vote[seg] < 0, -1.0, 1.0)
+    return np.where(has[:, None], given, flip[:, None] * est)
+
+
+def fit_points(
+    a: FloatArray, b: FloatArray, na: FloatArray, nb: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """New points and normals of spans ``a -> b`` by the circle fit [CJ].
+
+    Parameters
+    ----------
+    a, b : (S, 2) float
+        Span ends.
+    na, nb : (S, 2) float
+        Unit normals at the ends.
+
+    Returns
+    -------
+    q : (S, 2) float
+        ``(a + b)/2 + (1/2) tan(beta/2) (b - a)^perp`` (SCHEMES.md 3); the midpoint
+        where ``1 + na . nb <= OPPOSITE`` (undetermined fit).
+    nq : (S, 2) float
+        Unit normal at ``q``: the chord's normal, on the side of ``na + nb``.
+    """
+    chord = b - a
+    mean = na + nb
+    # theta - phi: the angle from nb to na, principal value in (-pi, pi].
+    angle = np.arctan2(_cross(nb, na), _dot(na, nb))
+    # 1 + na.nb, without cancellation: |na + nb|^2 / 2.
+    opposite = 0.5 * _dot(mean, mean) <= OPPOSITE
+    offset = np.where(opposite, 0.0, 0.5 * np.tan(0.25 * angle))
+    q = 0.5 * (a + b) + offset[:, None] * _perp(chord)
+    y, length = unit2(_perp(chord))
+    side = _dot(y, na + nb)
+    nq = np.where((side < 0)[:, None], -y, y)
+    # No chord direction (zero-length chord): the mean normal, or na.
+    mean, mean_len = unit2(mean)
+    fallback = np.where((mean_len > 0)[:, None], mean, na)
+    nq = np.where((length > 0)[:, None], nq, fallback)
+    return q, nq
+
+
+def fit_step(batch: Batch, normals: FloatArray) -> Batch:
+    """One circle-fit step given the normals at every point; the result carries normals."""
+    topo = batch.topology
+    p = batch.points
+    b, c = topo.span_b, topo.span_c
+    q, nq = fit_points(p[b], p[c], normals[b], normals[c])
+    points, offsets = topo.interleave(p, q)
+    new_normals, _ = topo.interleave(normals, nq)
+    return Batch(points, offsets, batch.closed, new_normals)
+
+
+@register
+class CircleFit(Scheme):
+    """Circle fit from points and normals, Chalmovianský & Jüttler [CJ]; 2D.
+
+    Each span's new point lies where the algebraic circle fitted to its two end
+    points and normals meets the span's perpendicular bisector, nearest the chord;
+    its normal is the chord's normal there. Interpolating and circle-preserving (for
+    inward, outward or estimated normals); the limit curve is G1. Open polylines
+    need end normals only, chosen by the end condition where normals are estimated;
+    given normals win over end conditions. See the module docstring for the
+    estimation, orientation and fallbacks.
+    """
+
+    name = "circle-fit"
+    description = "Chalmovianský-Jüttler circle fit from points and normals (2D, G1)"
+    interpolating = True
+    circle_preserving = True
+    dimensions = (2,)
+    end_conditions = CIRCLE_FIT_ENDS
+    default_end = EndKind.CONSTANT_CURVATURE
+    uses_normals = True
+
+    def step(self, batch: Batch, ends: Ends) -> Batch:
+        return fit_step(batch, point_normals(batch, ends))

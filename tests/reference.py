@@ -1,0 +1,54 @@
+"""A deliberately plain, span-by-span reading of SCHEMES.md section 2 (closed curves).
+
+It uses the paper's own form (apex ``Q``, weights ``(1, h, 1)``) rather than the
+kernel's ``cQ`` form, so agreement checks the algebra as well; three flags switch
+on the printed misprints, each of which must break circle reproduction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def circle_four_point_closed(
+    p: np.ndarray,
+    *,
+    printed_apex: bool = False,
+    printed_weight: bool = False,
+    printed_r_order: bool = False,
+) -> np.ndarray:
+    p = np.asarray(p, dtype=np.float64)
+    if p.shape[1] == 2:
+        p = np.column_stack((p, np.zeros(len(p))))
+        flat = True
+    else:
+        flat = False
+    n = len(p)
+    v = np.zeros((n, 3))
+    e = np.zeros(n)
+    for j in range(n):
+        a, b, c = p[j - 1], p[j], p[(j + 1) % n]
+        e[j] = np.linalg.norm(c - a)
+        v[j] = np.cross(c - b, b - a) / (np.linalg.norm(c - b) * np.linalg.norm(b - a) * e[j])
+    out = []
+    for j in range(n):
+        b, c = p[j], p[(j + 1) % n]
+        dl, dr = np.sqrt(e[j]), np.sqrt(e[(j + 1) % n])
+        vnew = (dr * v[j] + dl * v[(j + 1) % n]) / (dl + dr)
+        chord = c - b
+        r = np.cross(chord, vnew) if printed_r_order else np.cross(vnew, chord)
+        if np.linalg.norm(r) > 1:
+            r = r / np.linalg.norm(r)
+        cos = np.sqrt(1 - r @ r)
+        length = np.linalg.norm(chord)
+        if printed_apex:
+            q = (b + c + length * r) / (2 * cos)
+        else:
+            q = (b + c) / 2 + length * r / (2 * cos)
+        h = cos * (1 - cos) / (r @ r) if printed_weight else cos
+        t = dl / (dl + dr)
+        w0, w1, w2 = (1 - t) ** 2, 2 * t * (1 - t) * h, t**2
+        out.append(b)
+        out.append((w0 * b + w1 * q + w2 * c) / (w0 + w1 + w2))
+    res = np.array(out)
+    return res[:, :2] if flat else res

@@ -1,0 +1,201 @@
+"""circle-four-point [SD]: circle reproduction, the printed pitfalls, invariances."""
+
+import numpy as np
+import pytest
+
+from reference import circle_four_point_closed
+from schemes import Batch, EndCondition, refine, refine_polyline
+from schemes.testing import assert_on_circle, circle_error, circle_points, random_angles
+
+SCHEME = "circle-four-point"
+
+
+def rotation(rng: np.random.Generator) -> np.ndarray:
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q
+
+
+@pytest.mark.parametrize("n", [3, 4, 7, 30, 1000])
+@pytest.mark.parametrize("placement", ["geometric", "bisector"])
+def test_closed_circle_any_spacing_2d(n, placement):
+    rng = np.random.default_rng(n)
+    pts = circle_points(random_angles(rng, n), 2.5, (3.0, -1.0))
+    depth = 8 if n < 100 else 3
+    out = refine_polyline(pts, SCHEME, depth, closed=True, placement=placement)
+    assert len(out) == n * 2**depth
+    assert_on_circle(out, (3.0, -1.0), 2.5)
+
+
+@pytest.mark.parametrize("n", [3, 5, 40])
+def test_closed_circle_tilted_3d(n):
+    rng = np.random.default_rng(10 + n)
+    rot = rotation(rng)
+    center = (1.0, 2.0, -3.0)
+    pts = circle_points(random_angles(rng, n), 0.7, center, rot)
+    out = refine_polyline(pts, SCHEME, 8, closed=True)
+    assert_on_circle(out, center, 0.7, normal=rot[:, 2])
+
+
+@pytest.mark.parametrize("end", ["not-a-knot", "constant-curvature"])
+@pytest.mark.parametrize("n", [3, 4, 9, 200])
+@pytest.mark.parametrize("dim", [2, 3])
+def test_open_arc(end, n, dim):
+    rng = np.random.default_rng(100 + n + dim)
+    rot = rotation(rng)
+    center = (0.5, 0.25) if dim == 2 else (0.5, 0.25, 4.0)
+    # not-a-knot extrapolates V over |AB|/|BC|: see test_not_a_knot_conditioning.
+    ratio = 10.0 if end == "not-a-knot" else None
+    pts = circle_points(random_angles(rng, n, span=5.0, ratio=ratio), 3.0, center, rot)
+    depth = 8 if n < 100 else 4
+    out = refine_polyline(pts, SCHEME, depth, start=end, end=end)
+    assert len(out) == (n - 1) * 2**depth + 1
+    assert_on_circle(out, center, 3.0, normal=None if dim == 2 else rot[:, 2])
+
+
+def test_not_a_knot_conditioning():
+    """Not-a-knot extrapolates V_A = V_B + k (V_B - V_C) with k = |AB|/|BC|, so the
+    input's own rounding (a chord h long has its direction only to eps/h) is amplified
+    by k at each level: with gap ratios in the thousands the arc is kept to ~1e-6,
+    not 1e-12. Constant curvature and closed curves have no such amplification."""
+    worst_nak = worst_cc = 0.0
+    for seed in range(40):
+        rng = np.random.default_rng(seed)
+        pts = circle_points(random_angles(rng, 9, span=5.0), 3.0)
+        nak = refine_polyline(pts, SCHEME, 8, start="not-a-knot", end="not-a-knot")
+        cc = refine_polyline(pts, SCHEME, 8, start="constant-curvature", end="constant-curvature")
+        worst_nak = max(worst_nak, circle_error(nak, (0, 0), 3.0))
+        worst_cc = max(worst_cc, circle_error(cc, (0, 0), 3.0))
+    assert worst_cc < 1e-12
+    assert worst_nak < 1e-5
+
+
+def test_open_arc_with_true_tangents_and_dummy_points():
+    angles = np.array([0.2, 0.9, 1.3, 2.6, 3.0])
+    pts = circle_points(angles, 1.0)
+    tangent = lambda a: (-np.sin(a), np.cos(a))  # noqa: E731  (direction of travel)
+    fixed = refine_polyline(
+        pts,
+        SCHEME,
+        7,
+        start={"type": "fixed-direction", "tangent": tangent(0.2)},
+        end={"type": "fixed-direction", "tangent": tangent(3.0)},
+    )
+    assert_on_circle(fixed, (0, 0), 1.0)
+    dummy = refine_polyline(
+        pts,
+        SCHEME,
+        7,
+        start={"type": "dummy-point", "point": circle_points([-0.5], 1.0)[0]},
+        end={"type": "dummy-point", "point": circle_points([4.0], 1.0)[0]},
+    )
+    assert_on_circle(dummy, (0, 0), 1.0)
+    natural = refine_polyline(pts, SCHEME, 7, start="natural", end="natural")
+    assert circle_error(natural, (0, 0), 1.0) > 1e-4  # natural ends straighten the arc
+
+
+def test_gap_wider_than_a_semicircle():
+    pts = circle_points([0.0, 0.5, 1.0], 1.0)  # the closing span is 300 degrees
+    assert_on_circle(refine_polyline(pts, SCHEME, 8, closed=True), (0, 0), 1.0)
+    open_arc = circle_points([0.0, 0.3, 3.6], 1.0)  # last span 190 degrees
+    assert_on_circle(refine_polyline(open_arc, SCHEME, 8), (0, 0), 1.0)
+
+
+def test_interpolates_input_exactly():
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(9, 2)) * 1e3
+    out = refine_polyline(pts, SCHEME, 3)
+    np.testing.assert_array_equal(out[::8], pts)
+    closed = refine_polyline(pts, SCHEME, 3, closed=True)
+    np.testing.assert_array_equal(closed[::8], pts)
+
+
+def test_agrees_with_plain_reference():
+    rng = np.random.default_rng(5)
+    pts = rng.normal(size=(12, 3))
+    np.testing.assert_allclose(
+        refine_polyline(pts, SCHEME, 1, closed=True), circle_four_point_closed(pts), atol=1e-13
+    )
+
+
+@pytest.mark.parametrize("misprint", ["printed_apex", "printed_weight", "printed_r_order"])
+def test_each_printed_misprint_breaks_circles(misprint):
+    rng = np.random.default_rng(8)
+    pts = circle_points(random_angles(rng, 9, max_gap=2.0), 1.0)
+    assert_on_circle(circle_four_point_closed(pts), (0, 0), 1.0)
+    printed = circle_four_point_closed(pts, **{misprint: True})
+    assert circle_error(printed, (0, 0), 1.0) > 1e-3
+
+
+def test_straight_line_stays_straight():
+    rng = np.random.default_rng(4)
+    t = np.sort(rng.uniform(0, 10, 12))
+    pts = np.column_stack((t, 2 * t + 1, -t))
+    for end in ["natural", "not-a-knot", "constant-curvature"]:
+        out = refine_polyline(pts, SCHEME, 5, start=end, end=end)
+        np.testing.assert_allclose(out[:, 1], 2 * out[:, 0] + 1, atol=1e-12)
+        np.testing.assert_allclose(out[:, 2], -out[:, 0], atol=1e-12)
+        assert np.all(np.diff(out[:, 0]) > 0)
+
+
+def test_similarity_invariance():
+    rng = np.random.default_rng(6)
+    pts = rng.normal(size=(10, 2))
+    angle, scale, shift = 0.7, 3.5, np.array([10.0, -4.0])
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    moved = pts @ rot.T * scale + shift
+    for closed in [False, True]:
+        a = refine_polyline(pts, SCHEME, 4, closed=closed) @ rot.T * scale + shift
+        b = refine_polyline(moved, SCHEME, 4, closed=closed)
+        np.testing.assert_allclose(a, b, atol=1e-11 * scale)
+
+
+def test_reversal_reverses_output():
+    rng = np.random.default_rng(7)
+    pts = rng.normal(size=(11, 3))
+    out = refine_polyline(pts, SCHEME, 4)
+    back = refine_polyline(pts[::-1], SCHEME, 4)
+    np.testing.assert_allclose(back[::-1], out, atol=1e-12)
+    closed = refine_polyline(pts, SCHEME, 3, closed=True)
+    closed_back = refine_polyline(pts[::-1], SCHEME, 3, closed=True)
+    np.testing.assert_allclose(np.roll(closed_back[::-1], -7, axis=0), closed, atol=1e-12)
+
+
+def test_closed_curve_has_no_seam():
+    rng = np.random.default_rng(9)
+    pts = rng.normal(size=(8, 2))
+    out = refine_polyline(pts, SCHEME, 4, closed=True)
+    shifted = refine_polyline(np.roll(pts, -3, axis=0), SCHEME, 4, closed=True)
+    np.testing.assert_allclose(shifted, np.roll(out, -3 * 16, axis=0), atol=1e-12)
+
+
+def test_batch_equals_one_by_one():
+    rng = np.random.default_rng(11)
+    polys = [rng.normal(size=(k, 2)) for k in (2, 3, 5, 8)]
+    closed = [False, True, False, True]
+    ends = [
+        EndCondition.parse(e) for e in ("natural", "constant-curvature", "not-a-knot", "natural")
+    ]
+    batch = refine(Batch.from_polylines(polys, closed), SCHEME, 3, start=ends, end=ends)
+    for k, (p, c) in enumerate(zip(polys, closed, strict=True)):
+        alone = refine_polyline(p, SCHEME, 3, closed=c, start=ends[k], end=ends[k])
+        np.testing.assert_allclose(batch.polyline(k), alone, atol=0, rtol=0)
+
+
+@pytest.mark.parametrize(
+    "pts",
+    [
+        [[0, 0], [1, 0], [0, 0.0000001], [1, 1]],  # near cusp
+        [[0, 0], [1, 0], [0, 0], [1, 1]],  # cusp P[j+1] == P[j-1]
+        [[0, 0], [1, 0], [2, 0], [3, 1e-15]],  # near collinear
+        [[0, 0], [1, 0], [-1, 0]],  # 180-degree turn
+        [[1e-300, 0], [0, 1e-300], [-1e-300, 0], [0, -2e-300]],
+        [[1e300, 0], [0, 1e300], [-1e300, 0], [0, -1.5e300]],
+        [[0, 0], [1, 0]],
+    ],
+)
+def test_degenerate_inputs_stay_finite(pts):
+    pts = np.array(pts, dtype=float)
+    for closed in [False, True] if len(pts) > 2 else [False]:
+        for end in ["natural", "not-a-knot", "constant-curvature"]:
+            out = refine_polyline(pts, SCHEME, 6, closed=closed, start=end, end=end)
+            assert np.isfinite(out).all()

@@ -1,0 +1,78 @@
+"""Properties every registered scheme must have, over arbitrary input (hypothesis)."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from schemes import Batch, EndCondition, EndKind, SchemeError, get_scheme, refine, scheme_names
+from schemes.gate import validate
+
+SCHEMES = scheme_names()
+
+coordinate = st.one_of(
+    st.floats(-1e6, 1e6, allow_nan=False),
+    st.sampled_from([0.0, 1.0, -1.0, 1e-300, -1e-300, 1e300, -1e300, 5e-324]),
+)
+
+
+@st.composite
+def polylines(draw, dims=(2, 3)):
+    dim = draw(st.sampled_from(dims))
+    n = draw(st.integers(1, 12))
+    # Few distinct values make repeats, cusps and collinear runs likely.
+    pool = draw(st.lists(coordinate, min_size=1, max_size=6))
+    pts = draw(arrays(np.float64, (n, dim), elements=st.sampled_from(pool)))
+    return pts
+
+
+def end_conditions(scheme, dim):
+    vector = st.lists(coordinate, min_size=dim, max_size=dim)
+    options = []
+    for kind in scheme.end_conditions:
+        if kind is EndKind.FIXED_DIRECTION:
+            options.append(
+                vector.filter(any).map(lambda v: EndCondition(EndKind.FIXED_DIRECTION, tuple(v)))
+            )
+        elif kind is EndKind.DUMMY_POINT:
+            options.append(vector.map(lambda v: EndCondition(EndKind.DUMMY_POINT, tuple(v))))
+        else:
+            options.append(st.just(EndCondition(kind)))
+    return st.one_of(options)
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+@given(data=st.data())
+def test_any_finite_input_gives_finite_output_or_a_scheme_error(name, data):
+    scheme = get_scheme(name)
+    pts = data.draw(polylines(scheme.dimensions))
+    closed = data.draw(st.booleans())
+    depth = data.draw(st.integers(0, 3))
+    start = data.draw(end_conditions(scheme, pts.shape[1]))
+    end = data.draw(end_conditions(scheme, pts.shape[1]))
+    batch = Batch.from_polylines([pts], closed)
+    try:
+        clean = validate(batch, scheme)
+    except SchemeError:
+        return
+    out = refine(batch, scheme, depth, start, end)
+    assert np.isfinite(out.points).all()
+    expected = scheme.sizes_after(clean.sizes, clean.closed, depth)
+    np.testing.assert_array_equal(out.sizes, expected)
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+@pytest.mark.parametrize("closed", [False, True])
+def test_straight_input_stays_straight(name, closed):
+    scheme = get_scheme(name)
+    t = np.sort(np.random.default_rng(0).uniform(0, 5, 9))
+    pts = np.column_stack((t, 1 - 0.5 * t))
+    if closed:  # a degenerate closed "polygon" back and forth along the line
+        pts = np.concatenate((pts, pts[-2:0:-1]))
+    out = refine_polyline_all(scheme, pts, closed)
+    np.testing.assert_allclose(out[:, 1], 1 - 0.5 * out[:, 0], atol=1e-12)
+
+
+def refine_polyline_all(scheme, pts, closed):
+    return refine(Batch.from_polylines([pts], closed), scheme, 3).points
