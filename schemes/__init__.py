@@ -6,7 +6,9 @@ Importing the package registers every scheme (see :func:`scheme_names`).
 
 # Importing registers; registration order is listing order: the classics first.
 import schemes.linear  # noqa: I001
-import schemes.circle4  # noqa: F401
+import schemes.circle4
+import schemes.circlefit
+import schemes.conicfit  # noqa: F401
 from schemes.batch import Batch
 from schemes.ends import EndCondition, EndKind
 from schemes.errors import SchemeError

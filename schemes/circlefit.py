@@ -155,7 +155,9 @@ def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
     nx = p[np.where(topo.nxt >= 0, topo.nxt, index)]
     # At open ends pv or nx is the point itself: the tangent is then the one edge's
     # direction (overwritten below by the end condition anyway).
-    normals = _left_normal(circle_tangent(pv, p, nx), np.where(topo.prev[:, None] >= 0, p - pv, nx - p))
+    normals = _left_normal(
+        circle_tangent(pv, p, nx), np.where(topo.prev[:, None] >= 0, p - pv, nx - p)
+    )
 
     opened = ~batch.closed & (batch.sizes > 0)
     if not opened.any():
@@ -204,7 +206,8 @@ def point_normals(batch: Batch, ends: Ends) -> FloatArray:
     seg = batch.topology.seg
     # Turn each polyline's estimates to the side most of its given normals point to.
     vote = np.bincount(
-        seg[has], weights=np.sign(_dot(np.where(has[:, None], given, 0.0), est))[has],
+        seg[has],
+        weights=np.sign(_dot(np.where(has[:, None], given, 0.0), est))[has],
         minlength=batch.count,
     )
     flip = np.where(vote[seg] < 0, -1.0, 1.0)

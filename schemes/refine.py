@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from schemes.batch import Batch, FloatArray
-from schemes.ends import EndCondition, Ends
+from schemes.ends import EndCondition, EndKind, Ends
 from schemes.errors import SchemeError
 from schemes.gate import validate
 from schemes.registry import Scheme, get_scheme
@@ -79,11 +79,11 @@ def refine(
 
 def check_size(scheme: Scheme, batch: Batch, depth: int, max_points: int) -> None:
     """Raise if ``depth`` steps would make more than ``max_points`` points in all."""
-    total = int(scheme.sizes_after(batch.sizes, batch.closed, depth).sum())
+    total = scheme.total_after(batch.sizes, batch.closed, depth)
     if total <= max_points:
         return
     fits = depth
-    while fits > 0 and int(scheme.sizes_after(batch.sizes, batch.closed, fits).sum()) > max_points:
+    while fits > 0 and scheme.total_after(batch.sizes, batch.closed, fits) > max_points:
         fits -= 1
     raise SchemeError(
         f"depth {depth} would make {total:,} points, more than max_points={max_points:,}; "
@@ -91,27 +91,39 @@ def check_size(scheme: Scheme, batch: Batch, depth: int, max_points: int) -> Non
     )
 
 
+#: A dummy point may lie at most this many times the polyline's size from the origin
+#: (beyond, the refined points could overflow once scaled back).
+DUMMY_REACH_BITS = 20
+
+
 def _normalise(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
     """Scale each polyline by a power of two into [-1, 1] (exact, and no overflow later).
 
     Every scheme is at least similarity invariant, so refining the scaled copy and
     scaling back gives the same points, and kept input points stay bit-identical.
+    Dummy points are scaled with their polyline; one farther than ``2**20`` times
+    the polyline's size is refused.
     """
-    topo = batch.topology
     if len(batch.points) == 0:
         return batch, ends, np.zeros(0, dtype=np.intp)
+    topo = batch.topology
     size = np.abs(batch.points).max(axis=1)
-    peak = np.maximum.reduceat(size, batch.offsets[:-1]) if batch.count else size[:0]
-    from schemes.ends import EndKind
-
-    dummy = ends.mask(EndKind.DUMMY_POINT)
-    if dummy.any():
-        peak = np.maximum(peak, np.where(dummy, np.abs(ends.vector).max(axis=2), 0).max(axis=0))
+    peak = np.maximum.reduceat(size, batch.offsets[:-1])
     exponent = np.frexp(peak)[1]
     points = np.ldexp(batch.points, -exponent[topo.seg][:, None])
-    vector = np.where(
-        dummy[..., None], np.ldexp(ends.vector, -exponent[None, :, None]), ends.vector
-    )
+    dummy = ends.mask(EndKind.DUMMY_POINT) & ~batch.closed[None, :]
+    vector = ends.vector
+    if dummy.any():
+        vector = vector.copy()
+        side, k = np.nonzero(dummy)
+        scaled = np.ldexp(vector[side, k], -exponent[k][:, None])
+        far = np.abs(scaled).max(axis=1) > 2.0**DUMMY_REACH_BITS
+        if far.any():
+            bad = int(k[np.argmax(far)])
+            raise SchemeError(
+                "dummy-point is too far away: more than 2^20 times the polyline's size", bad
+            )
+        vector[side, k] = scaled
     return batch.with_points(points, batch.normals), Ends(ends.kind, vector), exponent
 
 

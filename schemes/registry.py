@@ -111,6 +111,15 @@ class Scheme(ABC):
         x = self.open_extra
         return np.where(closed, sizes * 2**depth, (sizes + x) * 2**depth - x)
 
+    def total_after(self, sizes: IntArray, closed: np.ndarray, depth: int) -> int:
+        """Total point count after ``depth`` steps, exact for any depth (Python ints)."""
+        sizes = np.asarray(sizes, dtype=np.int64)
+        closed = np.asarray(closed, dtype=bool)
+        x = self.open_extra
+        n_closed = int(sizes[closed].sum())
+        n_open, m_open = int(sizes[~closed].sum()), int((~closed).sum())
+        return 2**depth * (n_closed + n_open + x * m_open) - x * m_open
+
     @abstractmethod
     def step(self, batch: Batch, ends: Ends) -> Batch:
         """One level of refinement of a validated batch."""

@@ -9,10 +9,26 @@ import numpy as np
 from schemes.batch import Batch, FloatArray, IntArray
 from schemes.ends import EndKind, Ends
 
+#: Below this the squares in a plain norm may have underflowed; such lengths are redone.
+_TINY = 1e-150
+
 
 def norm(v: FloatArray) -> FloatArray:
-    """Euclidean norm along the last axis (inputs are scale-normalised to [-1, 1])."""
-    return np.sqrt(np.einsum("...i,...i->...", v, v))
+    """Euclidean norm along the last axis, accurate for lengths down to the subnormals.
+
+    The fast ``sqrt(v.v)`` is exact in range for the scale-normalised inputs of the
+    kernels; the rare lengths where the squares may have underflowed are recomputed
+    with ``hypot``.
+    """
+    length = np.sqrt(np.einsum("...i,...i->...", v, v))
+    small = length < _TINY
+    if small.any():
+        w = v[small]
+        fixed = np.hypot(w[..., 0], w[..., 1])
+        if w.shape[-1] == 3:
+            fixed = np.hypot(fixed, w[..., 2])
+        length[small] = fixed
+    return length
 
 
 def safe_div(a: FloatArray, b: FloatArray) -> FloatArray:

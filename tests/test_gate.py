@@ -114,3 +114,11 @@ def test_max_points_guard_says_which_depth_fits():
         "depth 10 would make 102,400 points, more than max_points=20,000; depth 7 fits"
     )
     assert len(refine(batch, "four-point", 7, max_points=20_000).points) == 12_800
+
+
+def test_max_points_guard_is_exact_at_absurd_depths():
+    batch = Batch.from_polylines([np.eye(3)[:, :2]], closed=False)
+    with pytest.raises(SchemeError) as exc:
+        refine(batch, "four-point", 100, max_points=1000)
+    assert message(exc).startswith(f"depth 100 would make {2 * 2**100 + 1:,} points")
+    assert message(exc).endswith("depth 8 fits")

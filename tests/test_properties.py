@@ -53,10 +53,10 @@ def test_any_finite_input_gives_finite_output_or_a_scheme_error(name, data):
     end = data.draw(end_conditions(scheme, pts.shape[1]))
     batch = Batch.from_polylines([pts], closed)
     try:
-        clean = validate(batch, scheme)
-    except SchemeError:
+        out = refine(batch, scheme, depth, start, end)
+    except SchemeError:  # the documented refusal: size, spacing, far dummy points
         return
-    out = refine(batch, scheme, depth, start, end)
+    clean = validate(batch, scheme)
     assert np.isfinite(out.points).all()
     expected = scheme.sizes_after(clean.sizes, clean.closed, depth)
     np.testing.assert_array_equal(out.sizes, expected)

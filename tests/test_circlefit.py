@@ -1,0 +1,323 @@
+"""circle-fit [CJ]: circle reproduction, the printed sign, normals, invariances, fuzzing."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import schemes.circlefit  # noqa: F401  (registers circle-fit)
+from schemes.batch import Batch
+from schemes.errors import SchemeError
+from schemes.gate import validate
+from schemes.refine import refine, refine_polyline
+from schemes.registry import get_scheme
+from schemes.testing import assert_on_circle, circle_points, random_angles
+
+SCHEME = "circle-fit"
+CENTER = np.array([3.0, -1.0])
+
+
+def radial(pts: np.ndarray, center: np.ndarray = CENTER) -> np.ndarray:
+    d = pts - center
+    return d / np.linalg.norm(d, axis=1)[:, None]
+
+
+def printed_sign_closed(p: np.ndarray, normals: np.ndarray, depth: int) -> np.ndarray:
+    """A plain span-by-span reading of [CJ] with the paper's printed sign of the offset.
+
+    Local frame x, y; theta, phi the normal angles in it; the printed
+    ``q = (a + b)/2 - (1/2) tan(beta/2) (b - a)^perp``.
+    """
+    for _ in range(depth):
+        out, nout = [], []
+        n = len(p)
+        for j in range(n):
+            a, b = p[j], p[(j + 1) % n]
+            na, nb = normals[j], normals[(j + 1) % n]
+            x = (b - a) / np.linalg.norm(b - a)
+            y = np.array([-x[1], x[0]])
+            theta = np.arctan2(na @ y, na @ x)
+            phi = np.arctan2(nb @ y, nb @ x)
+            beta = (theta - phi) / 2
+            perp = np.array([-(b - a)[1], (b - a)[0]])
+            q = (a + b) / 2 - 0.5 * np.tan(beta / 2) * perp
+            out += [a, q]
+            nout += [na, y if y @ (na + nb) > 0 else -y]
+        p, normals = np.array(out), np.array(nout)
+    return p
+
+
+# ---------------------------------------------------------------- point counts
+
+
+@pytest.mark.parametrize("n", [2, 3, 5, 17])
+@pytest.mark.parametrize("depth", [0, 1, 4])
+def test_point_counts_and_old_points_kept(n, depth):
+    rng = np.random.default_rng(n + 10 * depth)
+    pts = rng.normal(size=(n, 2))
+    out = refine_polyline(pts, SCHEME, depth)
+    assert len(out) == (n - 1) * 2**depth + 1
+    np.testing.assert_array_equal(out[:: 2**depth], pts)
+    if n >= 3:
+        closed = refine_polyline(pts, SCHEME, depth, closed=True)
+        assert len(closed) == n * 2**depth
+        np.testing.assert_array_equal(closed[:: 2**depth], pts)
+
+
+def test_normals_carried_for_every_output_point():
+    pts = circle_points(np.array([0.0, 0.4, 1.1, 1.5]), 2.0, CENTER)
+    batch = Batch(pts, np.array([0, 4]), np.array([False]))
+    once = refine(batch, SCHEME, 1)
+    assert once.normals is not None and once.normals.shape == (7, 2)
+    np.testing.assert_allclose(np.hypot(*once.normals.T), 1.0, rtol=0, atol=1e-15)
+    # Estimated normals point left of travel (inward on this counter-clockwise arc).
+    np.testing.assert_allclose(once.normals, -radial(once.points), atol=1e-14)
+    # A second step from the carried normals equals two steps at once.
+    twice = refine(once, SCHEME, 1)
+    np.testing.assert_array_equal(twice.points, refine(batch, SCHEME, 2).points)
+
+
+def test_given_normals_are_kept_at_old_points():
+    pts = circle_points(np.array([0.0, 0.4, 1.1, 1.5, 2.0]), 2.0, CENTER)
+    normals = radial(pts)  # outward
+    batch = Batch(pts, np.array([0, 5]), np.array([False]), normals)
+    out = refine(batch, SCHEME, 3)
+    np.testing.assert_allclose(out.normals[::8], normals, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(out.normals, radial(out.points), atol=1e-14)
+
+
+# ---------------------------------------------------------------- circles
+
+
+@pytest.mark.parametrize("n", [3, 4, 7, 30, 1000])
+@pytest.mark.parametrize("normals", ["estimated", "inward", "outward"])
+def test_closed_circle_uneven_spacing(n, normals):
+    rng = np.random.default_rng(n)
+    # Spans below a semicircle: [CJ] takes the arc nearest the chord.
+    pts = circle_points(random_angles(rng, n, max_gap=3.0), 2.5, CENTER)
+    given = {"estimated": None, "inward": -radial(pts), "outward": radial(pts)}[normals]
+    depth = 8 if n < 100 else 6
+    out = refine_polyline(pts, SCHEME, depth, closed=True, normals=given)
+    assert len(out) == n * 2**depth
+    assert_on_circle(out, CENTER, 2.5)
+    # ... and in order round the circle (no folding).
+    turn = np.diff(np.unwrap(np.arctan2(*(out - CENTER).T[::-1])))
+    assert (turn > 0).all()
+
+
+@pytest.mark.parametrize("n", [3, 4, 9, 200, 1000])
+@pytest.mark.parametrize("normals", ["estimated", "inward", "outward"])
+def test_open_arc_constant_curvature(n, normals):
+    rng = np.random.default_rng(100 + n)
+    pts = circle_points(random_angles(rng, n, span=5.0), 3.0, (0.5, 0.25))
+    c = np.array([0.5, 0.25])
+    given = {"estimated": None, "inward": -radial(pts, c), "outward": radial(pts, c)}[normals]
+    depth = 8 if n < 100 else 5
+    out = refine_polyline(pts, SCHEME, depth, normals=given, start="constant-curvature")
+    assert len(out) == (n - 1) * 2**depth + 1
+    assert_on_circle(out, c, 3.0)
+
+
+def test_clockwise_circle():
+    rng = np.random.default_rng(7)
+    pts = circle_points(random_angles(rng, 12, max_gap=2.0)[::-1], 0.3, CENTER)
+    assert_on_circle(refine_polyline(pts, SCHEME, 8, closed=True), CENTER, 0.3)
+
+
+def test_open_arc_true_tangents_and_dummy_points():
+    angles = np.array([0.2, 0.9, 1.3, 2.6, 3.0])
+    pts = circle_points(angles, 1.0)
+    tangent = lambda a: [-np.sin(a), np.cos(a)]  # noqa: E731  (direction of travel)
+    fixed = refine_polyline(
+        pts,
+        SCHEME,
+        7,
+        start={"type": "fixed-direction", "tangent": tangent(0.2)},
+        end={"type": "fixed-direction", "tangent": tangent(3.0)},
+    )
+    assert_on_circle(fixed, (0, 0), 1.0)
+    dummy = refine_polyline(
+        pts,
+        SCHEME,
+        7,
+        start={"type": "dummy-point", "point": list(circle_points([-0.5], 1.0)[0])},
+        end={"type": "dummy-point", "point": list(circle_points([3.5], 1.0)[0])},
+    )
+    assert_on_circle(dummy, (0, 0), 1.0)
+
+
+def test_natural_end_is_not_circular_but_finite():
+    pts = circle_points(np.linspace(0, 2, 6), 1.0)
+    out = refine_polyline(pts, SCHEME, 5, start="natural", end="natural")
+    assert np.isfinite(out).all()
+    r = np.hypot(*out.T)
+    assert np.abs(r[:32] - 1).max() > 1e-4  # the end span is flattened
+    assert np.abs(r[64:-64] - 1).max() < 1e-14  # the inner spans are not
+
+
+def test_not_a_knot_is_refused_by_name():
+    with pytest.raises(SchemeError, match="natural, constant-curvature, fixed-direction"):
+        refine_polyline(np.eye(2), SCHEME, 1, start="not-a-knot")
+
+
+def test_three_d_is_refused():
+    with pytest.raises(SchemeError, match="2D"):
+        refine_polyline(np.eye(3), SCHEME, 1)
+
+
+def test_printed_sign_leaves_the_circle():
+    rng = np.random.default_rng(3)
+    pts = circle_points(random_angles(rng, 9, max_gap=2.0), 2.5, CENTER)
+    for normals in (radial(pts), -radial(pts)):
+        ours = refine_polyline(pts, SCHEME, 4, closed=True, normals=normals)
+        assert_on_circle(ours, CENTER, 2.5)
+        printed = printed_sign_closed(pts, normals, 4)
+        np.testing.assert_array_equal(printed[::16], ours[::16])  # same old points
+        err = np.abs(np.linalg.norm(printed - CENTER, axis=1) - 2.5).max() / 2.5
+        assert err > 1e-2
+
+
+# ---------------------------------------------------------------- lines, invariance
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_straight_line_stays_straight(closed):
+    rng = np.random.default_rng(11)
+    t = np.sort(rng.uniform(0, 5, 9))
+    pts = np.column_stack((t, 0.5 * t - 1))
+    if closed:  # a closed polyline along one line: there and back
+        pts = np.concatenate((pts, pts[-2:0:-1] * [1, 1]))
+    out = refine_polyline(pts, SCHEME, 6, closed=closed)
+    np.testing.assert_allclose(out[:, 1], 0.5 * out[:, 0] - 1, atol=1e-14)
+    assert np.isfinite(out).all()
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_similarity_invariance(closed):
+    rng = np.random.default_rng(12)
+    pts = rng.normal(size=(9, 2))
+    angle, scale, shift = 0.7, 3.5, np.array([10.0, -4.0])
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    moved = scale * pts @ rot.T + shift
+    out = refine_polyline(pts, SCHEME, 5, closed=closed)
+    np.testing.assert_allclose(
+        refine_polyline(moved, SCHEME, 5, closed=closed), scale * out @ rot.T + shift, atol=1e-12
+    )
+    mirror = pts * [1, -1]
+    np.testing.assert_allclose(
+        refine_polyline(mirror, SCHEME, 5, closed=closed), out * [1, -1], atol=1e-13
+    )
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_reversing_reverses(closed):
+    rng = np.random.default_rng(13)
+    pts = rng.normal(size=(8, 2))
+    out = refine_polyline(pts, SCHEME, 5, closed=closed)
+    back = refine_polyline(pts[::-1], SCHEME, 5, closed=closed)
+    if closed:  # the reversed closed polyline starts at the old last point
+        back = np.roll(back[::-1], 1 - 2**5, axis=0)
+    np.testing.assert_allclose(back[::-1] if not closed else back, out, atol=1e-13)
+
+
+def test_reversing_with_fixed_directions():
+    pts = circle_points(np.array([0.1, 0.5, 1.4, 1.9]), 1.0)
+    pts[1] += [0, 0.1]  # off the circle
+    t0, t1 = [0.3, 1.0], [-1.0, 0.2]
+    fwd = refine_polyline(
+        pts,
+        SCHEME,
+        4,
+        start={"type": "fixed-direction", "tangent": t0},
+        end={"type": "fixed-direction", "tangent": t1},
+    )
+    back = refine_polyline(
+        pts[::-1],
+        SCHEME,
+        4,
+        start={"type": "fixed-direction", "tangent": [-x for x in t1]},
+        end={"type": "fixed-direction", "tangent": [-x for x in t0]},
+    )
+    np.testing.assert_allclose(back[::-1], fwd, atol=1e-14)
+
+
+def test_closed_seam():
+    rng = np.random.default_rng(14)
+    pts = rng.normal(size=(7, 2))
+    out = refine_polyline(pts, SCHEME, 4, closed=True)
+    for k in (1, 3, 6):
+        rolled = refine_polyline(np.roll(pts, -k, axis=0), SCHEME, 4, closed=True)
+        np.testing.assert_allclose(rolled, np.roll(out, -k * 16, axis=0), atol=1e-14)
+
+
+def test_batch_equals_separate_polylines():
+    rng = np.random.default_rng(15)
+    polys = [rng.normal(size=(n, 2)) for n in (2, 5, 3, 9)]
+    closed = [False, True, True, False]
+    given = [None, None, radial(polys[2], np.zeros(2)), None]
+    batch = Batch.from_polylines(polys, closed, given)
+    out = refine(batch, SCHEME, 3)
+    for k, (p, c, g) in enumerate(zip(polys, closed, given, strict=True)):
+        alone = refine_polyline(p, SCHEME, 3, closed=c, normals=g)
+        np.testing.assert_array_equal(out.polyline(k), alone)
+
+
+# ---------------------------------------------------------------- degenerate input
+
+
+@pytest.mark.parametrize(
+    "pts",
+    [
+        [[0, 0], [1, 0], [0, 0], [1, 0]],  # cusps
+        [[0, 0], [2, 0], [1, 0], [3, 0]],  # 180-degree turns, collinear
+        [[0, 0], [1, 0], [2, 1e-17], [3, 0]],  # near collinear
+        [[0, 0], [1, 0]],
+        [[0, 0], [1, 0], [1, 1]],
+        [[0, 0], [1e-300, 0], [1e-300, 1e-300]],
+        [[1e300, 0], [0, 1e300], [-1e300, 0], [0, -1.7e308]],
+        [[0, 0], [1e-200, 0], [1e-200, 1e-200], [1, 1]],  # tiny edges, unit polyline
+    ],
+)
+@pytest.mark.parametrize("closed", [False, True])
+def test_degenerate_input_is_finite(pts, closed):
+    pts = np.array(pts, dtype=float)
+    if closed and len(pts) < 3:
+        pytest.skip("closed needs 3 points")
+    out = refine_polyline(pts, SCHEME, 6, closed=closed)
+    assert np.isfinite(out).all()
+    np.testing.assert_array_equal(out[::64], pts)
+
+
+def test_opposite_normals_fall_back_to_the_midpoint():
+    pts = np.array([[0.0, 0.0], [1.0, 0.0]])
+    out = refine_polyline(pts, SCHEME, 1, normals=[[0, 1], [0, -1]])
+    np.testing.assert_array_equal(out[1], [0.5, 0.0])
+
+
+finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    pts=st.lists(st.tuples(finite, finite), min_size=1, max_size=12),
+    closed=st.booleans(),
+    with_normals=st.booleans(),
+    end=st.sampled_from(["natural", "constant-curvature", "fixed-direction", "dummy-point"]),
+    vector=st.tuples(finite, finite),
+    depth=st.integers(0, 4),
+)
+def test_fuzz_finite_or_scheme_error(pts, closed, with_normals, end, vector, depth):
+    pts = np.array(pts, dtype=float)
+    normals = np.roll(pts, 1, axis=0) - pts if with_normals else None
+    key = {"fixed-direction": "tangent", "dummy-point": "point"}.get(end)
+    cond = {"type": end, key: list(vector)} if key else end
+    try:
+        out = refine_polyline(
+            pts, SCHEME, depth, closed=closed, normals=normals, start=cond, end=cond
+        )
+    except SchemeError:
+        return
+    assert np.isfinite(out).all()
+    batch = Batch(pts, np.array([0, len(pts)]), np.array([closed]))
+    m = int(validate(batch, get_scheme(SCHEME)).sizes[0])
+    assert len(out) == (m * 2**depth if closed else (m - 1) * 2**depth + 1)

@@ -1,0 +1,244 @@
+"""conic-fit (EXPERIMENTAL, [CJ] VI): circles, ellipses, guards, invariances, fuzzing."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import schemes.conicfit  # noqa: F401  (registers conic-fit, and circle-fit with it)
+from schemes.batch import Batch
+from schemes.errors import SchemeError
+from schemes.gate import validate
+from schemes.refine import refine, refine_polyline
+from schemes.registry import get_scheme, scheme_class
+from schemes.testing import assert_on_circle, circle_points, random_angles
+
+SCHEME = "conic-fit"
+CENTER = np.array([3.0, -1.0])
+
+
+def radial(pts: np.ndarray, center: np.ndarray = CENTER) -> np.ndarray:
+    d = pts - center
+    return d / np.linalg.norm(d, axis=1)[:, None]
+
+
+def ellipse(angles: np.ndarray, a: float = 4.0, b: float = 1.0):
+    p = np.column_stack((a * np.cos(angles), b * np.sin(angles)))
+    g = np.column_stack((p[:, 0] / a**2, p[:, 1] / b**2))
+    return p, g / np.linalg.norm(g, axis=1)[:, None]
+
+
+def ellipse_error(p: np.ndarray, a: float = 4.0, b: float = 1.0) -> float:
+    return float(np.abs((p[:, 0] / a) ** 2 + (p[:, 1] / b) ** 2 - 1).max())
+
+
+def curvature_roughness(p: np.ndarray) -> tuple[float, float]:
+    """Max and RMS of the second differences of discrete curvature (closed)."""
+    a = p - np.roll(p, 1, axis=0)
+    b = np.roll(p, -1, axis=0) - p
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    k = 2 * cross / (np.hypot(*a.T) * np.hypot(*b.T) * np.hypot(*(a + b).T))
+    d2 = np.roll(k, -1) - 2 * k + np.roll(k, 1)
+    return float(np.abs(d2).max()), float(np.sqrt(np.mean(d2**2)))
+
+
+def blob(rng: np.random.Generator, n: int = 14) -> np.ndarray:
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    r = 1 + sum(rng.normal(0, 0.15 / k) * np.cos(k * t + rng.uniform(0, 6.3)) for k in range(2, 5))
+    return np.column_stack((r * np.cos(t), r * np.sin(t)))
+
+
+def noisy(rng: np.random.Generator, n: int = 24) -> np.ndarray:
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack((2 * np.cos(t), np.sin(t))) + rng.normal(0, 0.03, (n, 2))
+
+
+def test_listed_as_experimental():
+    cls = scheme_class(SCHEME)
+    assert cls.experimental and cls.description.startswith("EXPERIMENTAL:")
+    with pytest.raises(SchemeError, match="2D"):
+        refine_polyline(np.eye(3), SCHEME, 1)
+    with pytest.raises(SchemeError, match="constant-curvature"):
+        refine_polyline(np.eye(2), SCHEME, 1, end="not-a-knot")
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 9])
+@pytest.mark.parametrize("depth", [0, 1, 4])
+def test_point_counts_and_old_points_kept(n, depth):
+    rng = np.random.default_rng(n + 10 * depth)
+    pts = rng.normal(size=(n, 2))
+    out = refine_polyline(pts, SCHEME, depth)
+    assert len(out) == (n - 1) * 2**depth + 1
+    np.testing.assert_array_equal(out[:: 2**depth], pts)
+    if n >= 3:
+        closed = refine_polyline(pts, SCHEME, depth, closed=True)
+        assert len(closed) == n * 2**depth
+        np.testing.assert_array_equal(closed[:: 2**depth], pts)
+
+
+@pytest.mark.parametrize("n", [3, 4, 7, 30, 1000])
+@pytest.mark.parametrize("normals", ["estimated", "inward", "outward"])
+def test_closed_circle_uneven_spacing(n, normals):
+    rng = np.random.default_rng(n)
+    pts = circle_points(random_angles(rng, n, max_gap=3.0), 2.5, CENTER)
+    given = {"estimated": None, "inward": -radial(pts), "outward": radial(pts)}[normals]
+    depth = 8 if n < 100 or normals == "estimated" else 5
+    out = refine_polyline(pts, SCHEME, depth, closed=True, normals=given)
+    assert len(out) == n * 2**depth
+    assert_on_circle(out, CENTER, 2.5)
+
+
+@pytest.mark.parametrize("n", [3, 4, 9, 200])
+@pytest.mark.parametrize("normals", ["estimated", "inward", "outward"])
+def test_open_arc_constant_curvature(n, normals):
+    rng = np.random.default_rng(100 + n)
+    c = np.array([0.5, 0.25])
+    pts = circle_points(random_angles(rng, n, span=5.0), 3.0, c)
+    given = {"estimated": None, "inward": -radial(pts, c), "outward": radial(pts, c)}[normals]
+    depth = 8 if n < 100 else 5
+    out = refine_polyline(pts, SCHEME, depth, normals=given)
+    assert len(out) == (n - 1) * 2**depth + 1
+    assert_on_circle(out, c, 3.0)
+
+
+@pytest.mark.parametrize("n", [6, 16, 64])
+def test_ellipse_reproduced_with_exact_normals(n):
+    rng = np.random.default_rng(n)
+    p, g = ellipse(random_angles(rng, n, max_gap=2.0))
+    out = refine_polyline(p, SCHEME, 6, closed=True, normals=g)
+    assert ellipse_error(out) < 1e-13
+    # circle-fit cannot do this
+    assert ellipse_error(refine_polyline(p, "circle-fit", 6, closed=True, normals=g)) > 1e-4
+
+
+def test_normals_of_new_points_are_the_conic_gradients():
+    p, g = ellipse(np.linspace(0, 2 * np.pi, 12, endpoint=False))
+    out = refine(Batch(p, np.array([0, 12]), np.array([True]), g), SCHEME, 3)
+    _, exact = ellipse(np.arctan2(out.points[:, 1], out.points[:, 0] / 4))
+    np.testing.assert_allclose(out.normals, exact, atol=1e-13)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_straight_line_stays_straight(closed):
+    rng = np.random.default_rng(11)
+    t = np.sort(rng.uniform(0, 5, 9))
+    pts = np.column_stack((t, 0.5 * t - 1))
+    if closed:
+        pts = np.concatenate((pts, pts[-2:0:-1]))
+    out = refine_polyline(pts, SCHEME, 6, closed=closed)
+    np.testing.assert_allclose(out[:, 1], 0.5 * out[:, 0] - 1, atol=1e-14)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_similarity_invariance(closed):
+    rng = np.random.default_rng(12)
+    pts = rng.normal(size=(9, 2))
+    angle, scale, shift = 0.7, 3.5, np.array([10.0, -4.0])
+    rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    out = refine_polyline(pts, SCHEME, 4, closed=closed)
+    moved = refine_polyline(scale * pts @ rot.T + shift, SCHEME, 4, closed=closed)
+    np.testing.assert_allclose(moved, scale * out @ rot.T + shift, atol=1e-11)
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_reversing_reverses(closed):
+    rng = np.random.default_rng(13)
+    pts = rng.normal(size=(8, 2))
+    out = refine_polyline(pts, SCHEME, 4, closed=closed)
+    back = refine_polyline(pts[::-1], SCHEME, 4, closed=closed)[::-1]
+    if closed:
+        back = np.roll(back, 1 - 2**4, axis=0)
+    np.testing.assert_allclose(back, out, atol=1e-12)
+
+
+def test_closed_seam():
+    rng = np.random.default_rng(14)
+    pts = rng.normal(size=(7, 2))
+    out = refine_polyline(pts, SCHEME, 4, closed=True)
+    for k in (1, 3, 6):
+        rolled = refine_polyline(np.roll(pts, -k, axis=0), SCHEME, 4, closed=True)
+        np.testing.assert_allclose(rolled, np.roll(out, -k * 16, axis=0), atol=1e-13)
+
+
+@pytest.mark.parametrize(
+    "pts",
+    [
+        [[0, 0], [1, 0], [0, 0], [1, 0], [0, 0.5]],  # cusps
+        [[0, 0], [2, 0], [1, 0], [3, 0]],  # 180-degree turns, collinear
+        [[0, 0], [1, 0], [2, 1e-17], [3, 0], [4, 1e-17]],  # near collinear
+        [[0, 0], [1, 0]],
+        [[0, 0], [1, 0], [1, 1]],
+        [[0, 0], [1e-300, 0], [1e-300, 1e-300], [0, 2e-300]],
+        [[1e300, 0], [0, 1e300], [-1e300, 0], [0, -1.7e308]],
+        [[0, 0], [1e-200, 0], [1e-200, 1e-200], [1, 1], [0, 1]],
+    ],
+)
+@pytest.mark.parametrize("closed", [False, True])
+def test_degenerate_input_is_finite(pts, closed):
+    pts = np.array(pts, dtype=float)
+    if closed and len(pts) < 3:
+        pytest.skip("closed needs 3 points")
+    out = refine_polyline(pts, SCHEME, 5, closed=closed)
+    assert np.isfinite(out).all()
+    np.testing.assert_array_equal(out[::32], pts)
+
+
+def test_documented_comparison():
+    """The numbers in the module docstring (median over seeds 0-9 of max / RMS)."""
+    got = {}
+    for name in ("circle-fit", SCHEME):
+        for shape in (blob, noisy):
+            rows = np.array(
+                [
+                    curvature_roughness(
+                        refine_polyline(shape(np.random.default_rng(s)), name, 5, closed=True)
+                    )
+                    for s in range(10)
+                ]
+            )
+            got[name, shape.__name__] = (*np.median(rows, axis=0), rows[:, 0].max())
+    documented = {
+        ("circle-fit", "blob"): (1.62, 0.269, 3.66),
+        ("circle-fit", "noisy"): (4.88, 0.690, 8.18),
+        (SCHEME, "blob"): (4.39, 0.746, 22.7),
+        (SCHEME, "noisy"): (12.7, 1.52, 22.6),
+    }
+    for key, want in documented.items():
+        np.testing.assert_allclose(got[key], want, rtol=0.01, err_msg=str(key))
+
+
+finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    pts=st.lists(st.tuples(finite, finite), min_size=1, max_size=12),
+    closed=st.booleans(),
+    with_normals=st.booleans(),
+    end=st.sampled_from(["natural", "constant-curvature", "fixed-direction", "dummy-point"]),
+    vector=st.tuples(finite, finite),
+    depth=st.integers(0, 4),
+    fraction=st.sampled_from([0.0, 0.25, 1e300]),
+)
+def test_fuzz_finite_or_scheme_error(pts, closed, with_normals, end, vector, depth, fraction):
+    pts = np.array(pts, dtype=float)
+    normals = np.roll(pts, 1, axis=0) - pts if with_normals else None
+    key = {"fixed-direction": "tangent", "dummy-point": "point"}.get(end)
+    cond = {"type": end, key: list(vector)} if key else end
+    try:
+        out = refine_polyline(
+            pts,
+            SCHEME,
+            depth,
+            closed=closed,
+            normals=normals,
+            start=cond,
+            end=cond,
+            sagitta_fraction=fraction,
+        )
+    except SchemeError:
+        return
+    assert np.isfinite(out).all()
+    batch = Batch(pts, np.array([0, len(pts)]), np.array([closed]))
+    m = int(validate(batch, get_scheme(SCHEME)).sizes[0])
+    assert len(out) == (m * 2**depth if closed else (m - 1) * 2**depth + 1)
