@@ -1,0 +1,494 @@
+"""Bulk fixed-point number formatting, byte-identical to Python's ``f"{x:.{p}f}"``.
+
+The writers print millions of coordinates; ``"{:.6f}".format`` in a loop manages about
+3 million a second, this module several times that.  A value becomes text with
+whole-array arithmetic:
+
+1. ``y = |x| * 10**p`` in float64.  ``10**p`` is exact (``p <= 12``) and the product is
+   correctly rounded, so ``y`` is within half an ulp of the exact ``E = |x| * 10**p``.
+2. ``r = rint(y)`` is the correctly rounded ``round(E)`` -- the decimal Python prints --
+   except where ``y`` is itself exactly a half-integer: there the exact product error
+   ``E - y`` (Dekker's two-product, for just those values) says on which side ``E`` lies,
+   and an exact tie goes to the even neighbour as in Python.  Below ``2**52`` there is no
+   other case (see :func:`_round_scaled`), so no tolerance or guesswork is involved.
+3. ``r < 2**52`` splits exactly into integer and fraction parts (``floor(r / 10**p)``),
+   whose digits come four at a time from ``"0000".."9999"`` lookup tables as ``uint32``
+   words.  Leading zeros of the integer part come from a table whose padding is NUL.
+
+Values with ``y >= 2**52`` (``|x| >= 4.5e15 / 10**p``, e.g. ``|x| >= 4503.6`` at
+``p = 12``) and infinities are formatted by Python itself, so the output is always
+identical to Python's, with two deliberate differences: negative zero and negative values
+that round to zero (``-1e-9`` at ``p = 6``) are written without the minus sign (Python's
+``z`` option), and NaN is written as the empty string (an undefined curvature).
+
+Rows of several columns (:func:`join_rows`) are laid out side by side in one matrix of
+``uint32`` words per chunk of rows, every unused byte NUL, and the matrix becomes text
+with one ``bytes.translate(None, b"\\0")`` -- no per-field masks or Python loops.  Hence
+NUL is refused in labels and literals.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from cli.errors import ConfigError
+
+MAX_PRECISION = 12
+
+# Above this, digits are left to Python: y - rint(y) must be exact with ulp(y) <= 1/2.
+_EXACT_LIMIT = 2.0**52
+
+# Rows per chunk: intermediate arrays of a chunk stay in the L2 cache.
+_CHUNK_ROWS = 16_384
+# Fewer rows per chunk when the labels (ids) are long: bound the padded matrix.
+_CHUNK_BYTES = 4 << 20
+
+
+def _words(raw: bytes, nwords: int | None = None) -> NDArray[np.uint32]:
+    """``raw`` left-padded with NUL to ``nwords`` (default: the fewest) native words."""
+    if nwords is None:
+        nwords = -(-len(raw) // 4)
+    return np.frombuffer(raw.rjust(4 * nwords, b"\0"), dtype=np.uint32)
+
+
+def _table(texts: Sequence[bytes]) -> NDArray[np.uint32]:
+    return np.frombuffer(b"".join(texts), dtype=np.uint32)
+
+
+_LUT4 = _table([b"%04d" % i for i in range(10_000)])  # "0042": inside a number
+# Index + 10000 where the group is the leading one: "\0\0" + "42"; a leading zero group is
+# all NUL in the middle of the integer part and "\0\0\0" + "0" as its last group.
+_LEAD = [(b"%4d" % i).replace(b" ", b"\0") for i in range(10_000)]
+_TABLE_LAST = np.concatenate([_LUT4, _table(_LEAD)])
+_TABLE_MID = np.concatenate([_LUT4, _table([b"\0\0\0\0", *_LEAD[1:]])])
+_MINUS_WORD = _words(b"-")[0]
+
+
+def check_precision(precision: int) -> int:
+    """Return ``precision`` if it is an int in ``0..12``, else raise.
+
+    Raises
+    ------
+    ConfigError
+        If it is not an integer (bools are refused too) or is out of range.
+    """
+    if (
+        isinstance(precision, bool)
+        or not isinstance(precision, int | np.integer)
+        or not 0 <= precision <= MAX_PRECISION
+    ):
+        raise ConfigError(
+            f"precision must be an integer from 0 to {MAX_PRECISION}, got {precision!r}"
+        )
+    return int(precision)
+
+
+# --------------------------------------------------------------------------- numbers
+
+
+def _round_scaled(
+    a: NDArray[np.float64], precision: int
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """Correctly rounded ``round_half_even(a * 10**precision)`` for ``a >= 0``.
+
+    Returns
+    -------
+    r : (n,) float
+        The rounded value (integer-valued), 0 where not ``ok``.
+    ok : (n,) bool
+        False where ``a * 10**p >= 2**52`` or ``a`` is not finite (left to Python).
+
+    Notes
+    -----
+    Let ``E = a * b`` exactly, ``b = 10**p``, ``y = fl(E)``, ``u = ulp(y)``, so
+    ``|E - y| <= u/2``.  With ``r0 = rint(y)`` and ``d = y - r0`` (exact, ``|d| <= 1/2``):
+    for ``y < 2**52``, ``u <= 1/2`` and ``d`` is a multiple of ``u`` (of the ulp of numbers
+    just below 1/2 when ``y < 1/2``), so ``|d| < 1/2`` means ``|d| <= 1/2 - u`` and ``E``
+    rounds to ``r0``.  Only ``|d| = 1/2`` needs the sign of ``e = E - y``: ``d = +1/2,
+    e > 0`` rounds up, ``d = -1/2, e < 0`` rounds down, and ``e = 0`` is a true tie, for
+    which ``r0`` (``rint`` rounds half to even) is already Python's answer.
+    """
+    scale = float(10**precision)
+    with np.errstate(over="ignore", invalid="ignore"):
+        y = a * scale
+        ok = y < _EXACT_LIMIT  # False for inf and nan as well
+    y = np.where(ok, y, 0.0)
+    r = np.rint(y)
+    d = y - r
+    half = np.flatnonzero(np.abs(d) == 0.5)
+    if half.size:
+        e = _two_product_error(a[half], scale, y[half])
+        r[half] += (d[half] > 0) & (e > 0)
+        r[half] -= (d[half] < 0) & (e < 0)
+    return r, ok
+
+
+def _two_product_error(
+    a: NDArray[np.float64], b: float, p: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Exact ``a * b - p`` where ``p = fl(a * b)`` (Dekker 1971, Veltkamp splitting)."""
+    factor = 134217729.0  # 2**27 + 1
+    c = a * factor
+    a_hi = c - (c - a)
+    a_lo = a - a_hi
+    cb = b * factor
+    b_hi = cb - (cb - b)
+    b_lo = b - b_hi
+    return ((a_hi * b_hi - p) + a_hi * b_lo + a_lo * b_hi) + a_lo * b_lo
+
+
+def _python_fixed(x: float, precision: int) -> bytes:
+    """The reference: Python's formatting with negative zero folded (``z``)."""
+    return f"{x:z.{precision}f}".encode("ascii")
+
+
+class _Number:
+    """One chunk of a numeric column as NUL-padded words: [sign] [integer] [. fraction].
+
+    Parameters
+    ----------
+    r : (n,) float
+        ``round(|x| * 10**precision)``, integer-valued, ``< 2**52``.
+    negative : (n,) bool
+        Where to write a minus sign.
+    precision : int
+    texts : dict of int to bytes
+        Rows written verbatim instead (Python's text for huge values; ``b""`` for NaN).
+    """
+
+    def __init__(
+        self,
+        r: NDArray[np.float64],
+        negative: NDArray[np.bool_],
+        precision: int,
+        texts: dict[int, bytes],
+    ) -> None:
+        self.precision = p = precision
+        if p:
+            scale = float(10**p)
+            # Exact: floor of a correctly rounded quotient of integers below 2**53.
+            self.integer = np.floor(r / scale)
+            self.fraction = r - self.integer * scale
+        else:
+            self.integer = r
+        top = float(self.integer.max()) if r.size else 0.0
+        self.int_digits = len(f"{top:.0f}")
+        self.int_groups = -(-self.int_digits // 4)
+        self.frac_groups = (p + 4) // 4 if p else 0  # room for "." and p digits
+        self.negative = negative if negative.any() else None
+        self.texts = texts
+        self.width = (self.negative is not None) + self.int_groups + self.frac_groups
+        if texts:
+            self.width = max(self.width, *(-(-len(t) // 4) for t in texts.values()))
+
+    def lengths(self) -> NDArray[np.intp]:
+        """Bytes of text per row."""
+        p = self.precision
+        n = np.full(self.integer.shape[0], 1 + (p + 1 if p else 0), dtype=np.intp)
+        for k in range(1, self.int_digits):
+            n += self.integer >= 10.0**k  # exact powers of ten
+        if self.negative is not None:
+            n += self.negative
+        for i, t in self.texts.items():
+            n[i] = len(t)
+        return n
+
+    def fill(self, out: NDArray[np.uint32]) -> None:
+        """Write the words into ``out`` (n, width)."""
+        at = self.width - (self.negative is not None) - self.int_groups - self.frac_groups
+        if at:
+            out[:, :at] = 0
+        if self.negative is not None:
+            out[:, at] = np.where(self.negative, _MINUS_WORD, np.uint32(0))
+            at += 1
+        # Integer part, least significant group first; a group is "leading" when nothing
+        # is left above it, and then its zeros are NUL.
+        v = self.integer
+        for g in range(self.int_groups - 1, -1, -1):
+            table = _TABLE_LAST if g == self.int_groups - 1 else _TABLE_MID
+            if g:
+                q = np.floor(v * 1e-4)  # may be 1 too high at multiples of 10**4 ...
+                rem = v - q * 1e4
+                q -= rem < 0  # ... fixed here
+                rem[rem < 0] += 1e4
+                index = rem.astype(np.intp)
+                index += (q == 0) * 10_000
+                v = q
+            else:
+                index = v.astype(np.intp) + 10_000
+            out[:, at + g] = table[index]
+        at += self.int_groups
+        if self.frac_groups:
+            v = self.fraction
+            for g in range(self.frac_groups - 1, -1, -1):
+                if g:
+                    q = np.floor(v * 1e-4)
+                    rem = v - q * 1e4
+                    q -= rem < 0
+                    rem[rem < 0] += 1e4
+                    v = q
+                else:
+                    rem = v
+                out[:, at + g] = _LUT4[rem.astype(np.intp)]
+            # The first word holds the padding and the point: NUL.. "." digits.
+            lead = 4 * self.frac_groups - self.precision - 1
+            keep = _words(b"\xff" * (3 - lead), 1)[0] if lead < 3 else np.uint32(0)
+            dot = _words(b"." + b"\0" * (3 - lead), 1)[0]
+            out[:, at] &= keep
+            out[:, at] |= dot
+        for i, t in self.texts.items():
+            out[i] = _words(t, self.width)
+
+
+def _fixed_number(x: NDArray[np.float64], precision: int) -> _Number:
+    r, ok = _round_scaled(np.abs(x), precision)
+    texts: dict[int, bytes] = {}
+    for i in np.flatnonzero(~ok).tolist():
+        v = float(x[i])
+        texts[i] = b"" if v != v else _python_fixed(v, precision)
+    return _Number(r, (x < 0) & (r > 0), precision, texts)
+
+
+def _int_number(v: NDArray[np.integer]) -> _Number:
+    if v.dtype.kind not in "iub":
+        raise TypeError(f"Ints needs integers, got {v.dtype}")
+    v = v.astype(np.int64)
+    small = np.abs(v) < 2**52  # exact as float64
+    texts = {i: b"%d" % int(v[i]) for i in np.flatnonzero(~small).tolist()}
+    r = np.abs(np.where(small, v, 0)).astype(np.float64)
+    return _Number(r, v < 0, 0, texts)
+
+
+# --------------------------------------------------------------------------- rows
+
+
+@dataclass(frozen=True)
+class Fixed:
+    """A column of floats at fixed precision (NaN -> empty)."""
+
+    values: NDArray[np.float64]
+    precision: int
+
+    def __post_init__(self) -> None:
+        check_precision(self.precision)
+        object.__setattr__(self, "values", np.asarray(self.values, dtype=np.float64))
+        if self.values.ndim != 1:
+            raise ValueError(f"Fixed needs a 1-d array, got shape {self.values.shape}")
+
+
+@dataclass(frozen=True)
+class Ints:
+    """A column of integers (bools as 0/1)."""
+
+    values: NDArray[np.integer]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "values", np.asarray(self.values))
+        if self.values.ndim != 1:
+            raise ValueError(f"Ints needs a 1-d array, got shape {self.values.shape}")
+
+
+@dataclass(frozen=True)
+class Labels:
+    """A column whose row ``i`` is ``strings[index[i]]`` (ids, flags, separators).
+
+    The strings are written verbatim (already quoted as the format needs); NUL is refused.
+    """
+
+    strings: Sequence[str]
+    index: NDArray[np.intp]
+
+    def __post_init__(self) -> None:
+        if any("\0" in s for s in self.strings):
+            raise ValueError("labels must not contain NUL")
+        object.__setattr__(self, "index", np.asarray(self.index, dtype=np.intp))
+        if self.index.ndim != 1:
+            raise ValueError(f"Labels needs a 1-d index, got shape {self.index.shape}")
+
+
+Part = Fixed | Ints | Labels | str
+"""One piece of every row: a column, or a literal string written on every row."""
+
+
+class _LabelTable:
+    """Encoded labels as NUL-padded words, one row per label."""
+
+    def __init__(self, strings: Sequence[str]) -> None:
+        encoded = [s.encode("utf-8") for s in strings]
+        self.lengths = np.array([len(e) for e in encoded], dtype=np.intp)
+        self.width = max((-(-len(e) // 4) for e in encoded), default=0)
+        self.words = np.zeros((len(encoded), self.width), dtype=np.uint32)
+        for k, e in enumerate(encoded):
+            self.words[k] = _words(e, self.width)
+
+    def fill(self, out: NDArray[np.uint32], index: NDArray[np.intp]) -> None:
+        if self.width <= 4:  # a few 1-d gathers beat a 2-d one with short rows
+            for j in range(self.width):
+                out[:, j] = self.words[:, j][index]
+        else:
+            out[:] = self.words[index]
+
+
+def _row_count(parts: Sequence[Part]) -> int:
+    counts = {
+        (part.index if isinstance(part, Labels) else part.values).shape[0]
+        for part in parts
+        if not isinstance(part, str)
+    }
+    if len(counts) != 1:
+        raise ValueError(f"join_rows needs columns of one length, got {sorted(counts)}")
+    return counts.pop()
+
+
+def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.int64] | None]:
+    n = _row_count(parts)
+    tables: dict[int, _LabelTable] = {}
+    literals: dict[int, tuple[NDArray[np.uint32], int]] = {}
+    label_bytes = 0
+    for k, part in enumerate(parts):
+        if isinstance(part, str):
+            if "\0" in part:
+                raise ValueError("literals must not contain NUL")
+            raw = part.encode("utf-8")
+            literals[k] = (_words(raw), len(raw))
+        elif isinstance(part, Labels):
+            tables[k] = _LabelTable(part.strings)
+            label_bytes += 4 * tables[k].width
+    chunk = max(64, min(_CHUNK_ROWS, _CHUNK_BYTES // max(label_bytes, 1)))
+
+    pieces: list[bytes] = []
+    row_lengths = np.zeros(n, dtype=np.int64) if with_offsets else None
+    for start in range(0, n, chunk):
+        stop = min(n, start + chunk)
+        blocks: list[_Number | int] = []  # a number, or the key of a table or literal
+        width = 0
+        for k, part in enumerate(parts):
+            if isinstance(part, Fixed):
+                block: _Number | int = _fixed_number(part.values[start:stop], part.precision)
+                width += block.width
+            elif isinstance(part, Ints):
+                block = _int_number(part.values[start:stop])
+                width += block.width
+            else:
+                block = k
+                width += tables[k].width if k in tables else literals[k][0].shape[0]
+            blocks.append(block)
+        matrix = np.empty((stop - start, width), dtype=np.uint32)
+        at = 0
+        for block in blocks:
+            if isinstance(block, _Number):
+                block.fill(matrix[:, at : at + block.width])
+                if row_lengths is not None:
+                    row_lengths[start:stop] += block.lengths()
+                at += block.width
+            elif block in tables:
+                table = tables[block]
+                index = parts[block].index[start:stop]  # type: ignore[union-attr]
+                table.fill(matrix[:, at : at + table.width], index)
+                if row_lengths is not None:
+                    row_lengths[start:stop] += table.lengths[index]
+                at += table.width
+            else:
+                words, size = literals[block]
+                for j, word in enumerate(words):
+                    matrix[:, at + j] = word
+                if row_lengths is not None:
+                    row_lengths[start:stop] += size
+                at += words.shape[0]
+        pieces.append(matrix.tobytes().translate(None, b"\0"))
+    data = b"".join(pieces)
+    if row_lengths is None:
+        return data, None
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(row_lengths, out=offsets[1:])
+    return data, offsets
+
+
+def join_rows(parts: Sequence[Part]) -> bytes:
+    """Concatenate, row by row, the texts of ``parts``.
+
+    Parameters
+    ----------
+    parts : sequence of Fixed, Ints, Labels or str
+        At least one column; literal strings (separators, line ends) go on every row.
+
+    Returns
+    -------
+    bytes
+        Row 0 of every part, then row 1, ...; nothing between parts but the literals.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> join_rows([Ints(np.arange(2)), ",", Fixed(np.array([0.25, -1.25]), 1), "\\n"])
+    b'0,0.2\\n1,-1.2\\n'
+    """
+    return _join(parts, with_offsets=False)[0]
+
+
+def join_rows_with_offsets(parts: Sequence[Part]) -> tuple[bytes, NDArray[np.int64]]:
+    """:func:`join_rows`, and the byte offset where each row starts.
+
+    Returns
+    -------
+    data : bytes
+    offsets : (n + 1,) int
+        Row ``i`` is ``data[offsets[i]:offsets[i + 1]]``.
+    """
+    data, offsets = _join(parts, with_offsets=True)
+    assert offsets is not None
+    return data, offsets
+
+
+# --------------------------------------------------------------------------- values
+
+
+def format_fixed(values: ArrayLike, precision: int) -> NDArray[np.bytes_]:
+    """Format floats exactly as ``f"{x:.{precision}f}"``, vectorised.
+
+    Parameters
+    ----------
+    values : array_like of float, any shape
+    precision : int
+        Digits after the decimal point, ``0..12``.
+
+    Returns
+    -------
+    ndarray of ``S<w>`` (bytes), same shape
+        ASCII text of each value; ``-0`` and negatives rounding to zero without a minus
+        sign, NaN as ``b""``.  ``.astype(str)`` or :func:`format_fixed_list` give str.
+        For rows of text, :func:`join_rows` is faster (no padded result).
+
+    Examples
+    --------
+    >>> format_fixed([1.5, -0.0, 2.675, float("nan")], 2).tolist()
+    [b'1.50', b'0.00', b'2.67', b'']
+    """
+    x = np.asarray(values, dtype=np.float64)
+    data, offsets = join_rows_with_offsets([Fixed(x.reshape(-1), precision)])
+    lengths = np.diff(offsets)
+    width = max(int(lengths.max()) if lengths.size else 0, 1)
+    out = np.zeros((lengths.shape[0], width), dtype=np.uint8)
+    out[np.arange(width)[None, :] < lengths[:, None]] = np.frombuffer(data, dtype=np.uint8)
+    return out.view(f"S{width}").reshape(x.shape)
+
+
+def format_fixed_list(values: ArrayLike, precision: int) -> list[str]:
+    """:func:`format_fixed` of the flattened values as a list of str."""
+    return format_fixed(np.ravel(values), precision).astype(str).tolist()
+
+
+def format_number(value: float, precision: int) -> str:
+    """One value, as :func:`format_fixed` writes it."""
+    return format_fixed_list([value], precision)[0]
+
+
+def csv_field(text: str) -> str:
+    """Quote a CSV field where needed (RFC 4180, as ``csv.QUOTE_MINIMAL``)."""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
