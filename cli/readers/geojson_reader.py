@@ -1,0 +1,204 @@
+"""GeoJSON input (RFC 7946), built into geometries with shapely.
+
+- ``LineString`` -> an open polyline; ``MultiLineString`` -> one per line string;
+  ``Polygon`` -> one closed polyline per ring (exterior first, then holes, the closing
+  position kept as given); ``MultiPolygon`` -> the rings of each polygon.
+- ``Feature`` (its id: ``properties.id``, else the feature's ``id``; its
+  ``stroke``/``fill``/... properties, as in simplestyle, become the style),
+  ``FeatureCollection`` and ``GeometryCollection`` are walked in order. The parts of one
+  feature are ``id``, ``id#2``, ...
+- ``Point`` and ``MultiPoint``, features with a null geometry and empty geometries are
+  skipped with a warning per kind; input with no line geometry at all is refused.
+- Positions are ``[x, y]`` or ``[x, y, z]`` (checked finite), a line string has at least
+  2, a ring at least 4; unknown members are allowed (GeoJSON's foreign members).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import shapely
+import shapely.errors
+from shapely.geometry import shape
+
+from cli.errors import DataError
+from cli.model import Polyline
+from cli.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
+from cli.readers.json_values import describe, positions
+
+LINES = ("LineString", "MultiLineString", "Polygon", "MultiPolygon")
+POINTS = ("Point", "MultiPoint")
+TYPES = (*LINES, *POINTS, "GeometryCollection", "Feature", "FeatureCollection")
+
+
+def read_geojson(source: str, obj: dict[str, Any], *, limits: Limits) -> ReadResult:
+    """Polylines of a parsed GeoJSON object (see the module docstring).
+
+    Parameters
+    ----------
+    source : str
+    obj : dict
+        The parsed JSON, an object with ``"type"``.
+    limits : Limits
+
+    Returns
+    -------
+    ReadResult
+    """
+    polylines: list[Polyline] = []
+    skipped: dict[str, int] = {}
+    alloc = IdAllocator()
+    total = 0
+    # (node, JSON path, feature id, feature style); a stack keeps document order without
+    # recursion (GeometryCollections may nest deeply).
+    stack: list[tuple[Any, str, str | None, dict[str, str]]] = [(obj, "", None, {})]
+    while stack:
+        node, path, fid, style = stack.pop()
+        where = f"{source}: {path}" if path else source
+        if not isinstance(node, dict):
+            raise DataError(f"expected a GeoJSON object, got {describe(node)}", where)
+        kind = node.get("type")
+        if kind == "FeatureCollection":
+            features = _list(source, node, "features", path)
+            stack.extend(
+                (f, f"{_key(path, 'features')}[{i}]", None, {})
+                for i, f in reversed(list(enumerate(features)))
+            )
+        elif kind == "Feature":
+            props = node.get("properties")
+            props = props if isinstance(props, dict) else {}
+            fid = _id(props.get("id", node.get("id")))
+            geom = node.get("geometry")
+            if geom is None:
+                what = "feature without geometry"
+                skipped[what] = skipped.get(what, 0) + 1
+            else:
+                stack.append((geom, _key(path, "geometry"), fid, _style(props)))
+        elif kind == "GeometryCollection":
+            geoms = _list(source, node, "geometries", path)
+            stack.extend(
+                (g, f"{_key(path, 'geometries')}[{i}]", fid, style)
+                for i, g in reversed(list(enumerate(geoms)))
+            )
+        elif kind in POINTS:
+            skipped[f"{kind} geometry"] = skipped.get(f"{kind} geometry", 0) + 1
+        elif kind in LINES:
+            parts = _parts(source, node, kind, path)
+            if not parts:
+                skipped["empty geometry"] = skipped.get("empty geometry", 0) + 1
+            for points, closed, part_path in parts:
+                polylines.append(
+                    Polyline(
+                        id=alloc.take(fid, len(polylines) + 1),
+                        points=points,
+                        closed=closed,
+                        where=f"{source}: {part_path}",
+                        style=dict(style),
+                    )
+                )
+                total += len(points)
+                limits.check_points(total, source)
+        else:
+            raise DataError(
+                f"unknown GeoJSON type {describe(kind)} (valid: {', '.join(TYPES)})", where
+            )
+
+    warnings = [
+        f"{source}: skipped {n} {_plural(what, n)} "
+        f"(only {', '.join(LINES[:-1])} and {LINES[-1]} are read)"
+        for what, n in skipped.items()
+    ]
+    empty = f"no line geometry ({', '.join(LINES[:3])})"
+    return ReadResult(finish(source, polylines, limits, empty=empty), warnings)
+
+
+def _parts(
+    source: str, node: dict[str, Any], kind: str, path: str
+) -> list[tuple[np.ndarray, bool, str]]:
+    """(points, closed, JSON path) of each line or ring of one line geometry."""
+    cpath = _key(path, "coordinates")
+    coords = _list(source, node, "coordinates", path)
+    if not coords:
+        return []
+    # Check every position first (for messages that point at it), then build with shapely.
+    if kind == "LineString":
+        positions(source, coords, cpath, min_count=2)
+        paths = [cpath]
+    elif kind == "MultiLineString":
+        paths = [f"{cpath}[{j}]" for j in range(len(coords))]
+        for c, p in zip(coords, paths, strict=True):
+            positions(source, c, p, min_count=2)
+    elif kind == "Polygon":
+        paths = [f"{cpath}[{j}]" for j in range(len(coords))]
+        for c, p in zip(coords, paths, strict=True):
+            positions(source, c, p, min_count=4)
+    else:
+        paths = []
+        for j, poly in enumerate(coords):
+            if not isinstance(poly, list):
+                raise DataError(
+                    f"expected a list of rings, got {describe(poly)}", f"{source}: {cpath}[{j}]"
+                )
+            for r, ring in enumerate(poly):
+                paths.append(f"{cpath}[{j}][{r}]")
+                positions(source, ring, paths[-1], min_count=4)
+    try:
+        geom = shape({"type": kind, "coordinates": coords})
+    except (ValueError, TypeError, shapely.errors.ShapelyError) as e:
+        raise DataError(f"invalid {kind} ({e})", f"{source}: {path or kind}") from None
+
+    if kind == "LineString":
+        lines = [(geom, False)]
+    elif kind == "MultiLineString":
+        lines = [(g, False) for g in geom.geoms]
+    else:
+        polygons = [geom] if kind == "Polygon" else list(geom.geoms)
+        lines = [(ring, True) for p in polygons for ring in (p.exterior, *p.interiors)]
+    if len(lines) != len(paths):  # shapely dropped or added a part: not expected
+        raise DataError(f"invalid {kind} (parts do not match)", f"{source}: {path or kind}")
+    return [
+        (shapely.get_coordinates(g, include_z=g.has_z), closed, p)
+        for (g, closed), p in zip(lines, paths, strict=True)
+    ]
+
+
+def _list(source: str, node: dict[str, Any], key: str, path: str) -> list[Any]:
+    """``node[key]``, which must be a list."""
+    if key not in node:
+        raise DataError(f'missing key "{key}"', f"{source}: {path}" if path else source)
+    value = node[key]
+    if not isinstance(value, list):
+        raise DataError(f"expected a list, got {describe(value)}", f"{source}: {_key(path, key)}")
+    return value
+
+
+def _key(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _id(value: Any) -> str | None:
+    """A feature id as text (GeoJSON allows strings and numbers)."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return str(value)
+    return None
+
+
+def _style(props: dict[str, Any]) -> dict[str, str]:
+    """The style properties of a feature (simplestyle's stroke, fill, ...), as text."""
+    return {
+        k: str(v)
+        for k in STYLE_KEYS
+        if isinstance(v := props.get(k), str | int | float) and not isinstance(v, bool)
+    }
+
+
+def _plural(what: str, n: int) -> str:
+    if n == 1:
+        return what
+    head, sep, tail = what.partition(" ")
+    if what.endswith("geometry"):
+        return what[: -len("geometry")] + "geometries"
+    return f"{head}s{sep}{tail}"

@@ -1,0 +1,97 @@
+"""JSON input: circlesub's own layout, or GeoJSON (told apart by the content).
+
+Own layout::
+
+    {"polylines": [{"id": "a", "points": [[x, y], ...], "closed": false,
+                    "normals": [[nx, ny], ...]}]}
+
+``id`` (a string), ``closed`` (true, false or null) and ``normals`` (one ``[nx, ny]`` per
+point) are optional; any other key is refused, naming its JSON path. Points are
+``[x, y]`` or ``[x, y, z]``, all of one polyline alike; a repeated ``id`` becomes
+``id#2``. ``closed`` is None (``closed: auto``) unless given.
+
+An object with ``"type"`` and no ``"polylines"`` is GeoJSON: see
+:mod:`cli.readers.geojson_reader`.
+
+The text must be UTF-8 (a BOM is accepted). ``NaN`` and ``Infinity``, which Python's
+:mod:`json` accepts, are refused like every non-finite number.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from cli.errors import DataError
+from cli.model import Polyline
+from cli.readers.base import IdAllocator, Limits, ReadResult, finish
+from cli.readers.geojson_reader import read_geojson
+from cli.readers.json_values import describe, load, no_unknown_keys, positions
+
+KEYS = ("id", "points", "closed", "normals")
+_POSITION = " or ".join(("[x, y]", "[x, y, z]"))
+
+
+def read_json(source: str, data: bytes, *, limits: Limits) -> ReadResult:
+    """Read JSON or GeoJSON ``data`` (see the module docstring).
+
+    Parameters
+    ----------
+    source : str
+        The path as given, or ``"<stdin>"``.
+    data : bytes
+    limits : Limits
+
+    Returns
+    -------
+    ReadResult
+    """
+    obj = load(source, data)
+    if isinstance(obj, dict) and "polylines" not in obj and "type" in obj:
+        return read_geojson(source, obj, limits=limits)
+    if not isinstance(obj, dict) or "polylines" not in obj:
+        raise DataError(
+            'expected an object with "polylines" (or a GeoJSON object with "type")', source
+        )
+    no_unknown_keys(source, obj, ("polylines",), "")
+    items = obj["polylines"]
+    if not isinstance(items, list):
+        raise DataError(
+            f"expected a list of polylines, got {describe(items)}", f"{source}: polylines"
+        )
+
+    alloc = IdAllocator()
+    polylines = []
+    total = 0
+    for k, item in enumerate(items):
+        path = f"polylines[{k}]"
+        polylines.append(_polyline(source, item, path, alloc, k + 1))
+        total += len(polylines[-1].points)
+        limits.check_points(total, source)
+    return ReadResult(finish(source, polylines, limits, empty="polylines: the list is empty"))
+
+
+def _polyline(source: str, item: Any, path: str, alloc: IdAllocator, k: int) -> Polyline:
+    where = f"{source}: {path}"
+    if not isinstance(item, dict):
+        raise DataError(f"expected an object, got {describe(item)}", where)
+    no_unknown_keys(source, item, KEYS, path)
+    if "points" not in item:
+        raise DataError('missing key "points"', where)
+    name = item.get("id")
+    if name is not None and not isinstance(name, str):
+        raise DataError(f"expected a string, got {describe(name)}", f"{where}.id")
+    closed = item.get("closed")
+    if closed is not None and not isinstance(closed, bool):
+        raise DataError(f"expected true, false or null, got {describe(closed)}", f"{where}.closed")
+    points = positions(source, item["points"], f"{path}.points")
+    normals = None
+    if item.get("normals") is not None:
+        normals = positions(source, item["normals"], f"{path}.normals", dims=(2,), names="n")
+        if len(normals) != len(points):
+            raise DataError(
+                f"{len(normals)} normals for {len(points)} point{'s' if len(points) > 1 else ''}",
+                f"{where}.normals",
+            )
+    return Polyline(
+        id=alloc.take(name, k), points=points, closed=closed, normals=normals, where=where
+    )

@@ -1,0 +1,316 @@
+"""SVG path data (``d``) and number lists -> subpaths of points.
+
+Every command is read: ``M m L l H h V v C c S s Q q T t A a Z z``, absolute and
+relative, with implicit repeats (extra pairs after ``M`` are line-tos) and numbers
+written tightly (``1e-3``, ``.5.5`` = 0.5 0.5, ``-1-2``, arc flags ``0 1110`` =
+0 1 1 10). Each subpath (from one moveto to the next, or to ``Z``) is one
+:class:`Subpath`; ``Z`` closes it; a subpath that is only a moveto draws nothing and is
+dropped.
+
+Curves:
+
+- by default a curve segment (``C S Q T A``) contributes its end point only: the
+  on-curve vertices, left for the subdivision to smooth;
+- with ``flatten=True`` it is sampled: a Bézier segment (cubic or quadratic) gives
+  ``BEZIER_CHORDS`` = 8 chords (7 points inside it and its end point), an arc one chord
+  per ``ARC_CHORD_DEGREES`` = 22.5° of its sweep (at least 2), per SVG's endpoint to
+  centre conversion (SVG 1.1 F.6.5, out-of-range radii scaled up, zero radius = line).
+
+Errors raise :class:`PathError` with the 1-based character position in ``d``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+BEZIER_CHORDS = 8
+ARC_CHORD_DEGREES = 22.5
+
+# Atomic groups (Python 3.11) keep the regexes linear: a number is the longest match,
+# never re-split on backtracking ("1111x" fails fast).
+NUMBER = r"(?>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
+_NUMBER = re.compile(NUMBER)
+_SEP = r"[\s,]*+"
+_NUMBERS_ONLY = re.compile(rf"{_SEP}(?:{NUMBER}{_SEP})*")
+_SCAN = re.compile(rf"({NUMBER})|([\s,]+)|(.)", re.DOTALL)
+_COMMAND = re.compile(r"([MmLlHhVvCcSsQqTtAaZz])")
+# One arc segment: the flags are single characters 0 or 1, even unseparated.
+_ARC = re.compile(
+    rf"{_SEP}({NUMBER}){_SEP}({NUMBER}){_SEP}({NUMBER}){_SEP}([01]){_SEP}([01])"
+    rf"{_SEP}({NUMBER}){_SEP}({NUMBER})"
+)
+_PATH_CHARS = re.compile(rf"{_SEP}(?:(?:[MmLlHhVvCcSsQqTtAaZz]|{NUMBER}){_SEP})*+")
+_END = {"L": 0, "T": 0, "C": 4, "S": 2, "Q": 2, "A": 5}  # where a segment's end point is
+_ARITY = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
+
+# Bernstein weights at t = k/8, k = 1..8: (8, 4) for cubics and (8, 3) for quadratics.
+_T = np.arange(1, BEZIER_CHORDS + 1) / BEZIER_CHORDS
+_CUBIC = np.column_stack([(1 - _T) ** 3, 3 * _T * (1 - _T) ** 2, 3 * _T**2 * (1 - _T), _T**3])
+_QUAD = np.column_stack([(1 - _T) ** 2, 2 * _T * (1 - _T), _T**2])
+
+
+class PathError(ValueError):
+    """Bad path data or number list; ``position`` is 1-based in the text."""
+
+    def __init__(self, message: str, position: int) -> None:
+        super().__init__(message)
+        self.message = message
+        self.position = position
+
+
+@dataclass
+class Subpath:
+    """One subpath: ``points`` (n, 2) float and whether ``Z`` closed it."""
+
+    points: NDArray[np.float64]
+    closed: bool
+
+
+def number_list(text: str, offset: int = 0) -> list[float]:
+    """The numbers of an SVG list (``points``, transform arguments): finite floats.
+
+    Raises
+    ------
+    PathError
+        On anything but numbers, spaces and commas, or a number that is not finite;
+        the position is ``offset`` + 1-based place in ``text``.
+    """
+    if not _NUMBERS_ONLY.fullmatch(text):
+        pos, char = _first_bad(text)
+        raise PathError(f"expected a number, got {char!r}", offset + pos)
+    values = [float(t) for t in _NUMBER.findall(text)]
+    if not all(map(math.isfinite, values)):
+        m = next(m for m in _NUMBER.finditer(text) if not math.isfinite(float(m.group())))
+        raise PathError(f"{m.group()} is not a finite number", offset + m.start() + 1)
+    return values
+
+
+def _first_bad(text: str) -> tuple[int, str]:
+    """1-based position and text of the first character that is no number or separator."""
+    for m in _SCAN.finditer(text):
+        if m.group(3) is not None:
+            return m.start() + 1, m.group(3)
+    return len(text) + 1, ""  # not reached: only a bad character fails _NUMBERS_ONLY
+
+
+def parse_path(d: str, *, flatten: bool = False) -> list[Subpath]:
+    """Subpaths of path data ``d`` (see the module docstring).
+
+    Parameters
+    ----------
+    d : str
+    flatten : bool
+        Sample curves instead of keeping their end points.
+
+    Returns
+    -------
+    list of Subpath
+        Possibly empty (empty ``d``, or only movetos).
+
+    Raises
+    ------
+    PathError
+    """
+    # Fast pass when the text is all commands, numbers and separators; else, or when a
+    # number overflowed, the checking pass that says where the data goes wrong.
+    if _PATH_CHARS.fullmatch(d):
+        out = _parse(d, flatten, strict=False)
+        if all(np.isfinite(s.points).all() for s in out):
+            return out
+    return _parse(d, flatten, strict=True)
+
+
+def _parse(d: str, flatten: bool, strict: bool) -> list[Subpath]:
+    """:func:`parse_path`; ``strict`` checks each command's numbers (slower)."""
+    pieces = _COMMAND.split(d)
+    head = pieces[0].lstrip()
+    if head:
+        pos = len(pieces[0]) - len(head) + 1
+        raise PathError(f"path data must start with M or m, got {head[0]!r}", pos)
+    if len(pieces) > 1 and pieces[1] not in "Mm":
+        raise PathError(f"path data must start with M or m, got {pieces[1]!r}", len(pieces[0]) + 1)
+
+    out: list[Subpath] = []
+    pts: list[tuple[float, float]] | None = None  # the open subpath
+    drawn = False  # the open subpath has more than its moveto
+    cx = cy = sx = sy = 0.0  # current point, subpath start
+    last_ctrl: tuple[float, float] | None = None  # for S/T reflection (flatten only)
+    last_kind = ""
+    offset = len(pieces[0])
+
+    for i in range(1, len(pieces), 2):
+        cmd, args = pieces[i], pieces[i + 1]
+        pos = offset + 1
+        offset += 1 + len(args)
+        up = cmd.upper()
+        rel = cmd != up
+        if up == "Z":
+            if args.strip(" \t\r\n\f,"):
+                raise PathError(f"{cmd} takes no numbers", pos)
+            if pts is not None:
+                out.append(Subpath(np.array(pts, dtype=np.float64), True))
+                pts, drawn = None, False
+            cx, cy = sx, sy
+            last_kind = ""
+            continue
+        if up == "A":
+            vals = _arc_numbers(cmd, args, pos, strict)
+        elif strict:
+            vals = number_list(args, pos)
+        else:
+            vals = [float(t) for t in _NUMBER.findall(args)]
+        n = _ARITY[up]
+        if not vals or len(vals) % n:
+            raise PathError(
+                f"{cmd} takes {n} {'number' if n == 1 else 'numbers'} per segment, "
+                f"got {len(vals)}",
+                pos,
+            )
+
+        if up == "M":
+            if pts is not None and drawn:
+                out.append(Subpath(np.array(pts, dtype=np.float64), False))
+            x, y = vals[0], vals[1]
+            if rel:
+                x, y = x + cx, y + cy
+            cx, cy = sx, sy = x, y
+            pts, drawn = [(x, y)], False
+            up, vals = "L", vals[2:]  # further pairs are line-tos
+            last_kind = ""
+            if not vals:
+                continue
+        if pts is None:  # drawing after Z: a new subpath from the start point
+            pts = [(sx, sy)]
+        drawn = True
+
+        if up == "L" or (up in "CSQT" and not flatten) or (up == "A" and not flatten):
+            for j in range(_END[up], len(vals), n):
+                x, y = vals[j], vals[j + 1]
+                if rel:
+                    x, y = x + cx, y + cy
+                pts.append((x, y))
+                cx, cy = x, y
+            last_kind = ""
+        elif up == "H":
+            for x in vals:
+                cx = x + cx if rel else x
+                pts.append((cx, cy))
+            last_kind = ""
+        elif up == "V":
+            for y in vals:
+                cy = y + cy if rel else y
+                pts.append((cx, cy))
+            last_kind = ""
+        elif up == "A":
+            for j in range(0, len(vals), n):
+                rx, ry, phi, fa, fs, x, y = vals[j : j + 7]
+                if rel:
+                    x, y = x + cx, y + cy
+                pts.extend(_arc(cx, cy, rx, ry, phi, fa != 0, fs != 0, x, y))
+                cx, cy = x, y
+            last_kind = ""
+        else:  # flattened Béziers
+            for j in range(0, len(vals), n):
+                v = vals[j : j + n]
+                if rel:
+                    v = [c + (cy if k % 2 else cx) for k, c in enumerate(v)]
+                p0 = (cx, cy)
+                if up in "ST":  # first control point: the previous one reflected
+                    same = "C" if up == "S" else "Q"
+                    if last_kind == same and last_ctrl is not None:
+                        c1 = (2 * cx - last_ctrl[0], 2 * cy - last_ctrl[1])
+                    else:
+                        c1 = p0
+                    v = [*c1, *v]
+                if up in "CS":
+                    ctrl = np.array([p0, v[0:2], v[2:4], v[4:6]])
+                    samples = _CUBIC @ ctrl
+                    last_ctrl, last_kind = (v[2], v[3]), "C"
+                else:
+                    ctrl = np.array([p0, v[0:2], v[2:4]])
+                    samples = _QUAD @ ctrl
+                    last_ctrl, last_kind = (v[0], v[1]), "Q"
+                cx, cy = v[-2], v[-1]
+                pts.extend(map(tuple, samples[:-1].tolist()))
+                pts.append((cx, cy))  # the end point exactly
+
+    if pts is not None and drawn:
+        out.append(Subpath(np.array(pts, dtype=np.float64), False))
+    return out
+
+
+def _arc_numbers(cmd: str, args: str, pos: int, strict: bool) -> list[float]:
+    """The numbers of an arc command, seven per segment, flags read as single digits."""
+    vals: list[float] = []
+    if strict:
+        number_list(args, pos)  # only numbers and separators, all finite
+    at = 0
+    while args[at:].strip(" \t\r\n\f,"):
+        m = _ARC.match(args, at)
+        if m is None:
+            start = at + len(args[at:]) - len(args[at:].lstrip(" \t\r\n\f,"))
+            raise PathError(
+                f"bad {cmd} segment: expected rx ry rotation large-arc sweep x y (flags 0 or 1)",
+                pos + 1 + start,
+            )
+        vals.extend(float(g) for g in m.groups())
+        at = m.end()
+    return vals
+
+
+def _arc(
+    x1: float,
+    y1: float,
+    rx: float,
+    ry: float,
+    phi_deg: float,
+    large: bool,
+    sweep: bool,
+    x2: float,
+    y2: float,
+) -> list[tuple[float, float]]:
+    """Points of an elliptical arc after its start, ending exactly on ``(x2, y2)``."""
+    rx, ry = abs(rx), abs(ry)
+    if (x1 == x2 and y1 == y2) or rx == 0 or ry == 0:
+        return [(x2, y2)]  # nothing drawn, or a straight line (SVG F.6.2)
+    phi = math.radians(phi_deg % 360)
+    cos, sin = math.cos(phi), math.sin(phi)
+    # F.6.5.1: the start point in the ellipse's frame, centred between the end points.
+    dx, dy = (x1 - x2) / 2, (y1 - y2) / 2
+    xp, yp = cos * dx + sin * dy, -sin * dx + cos * dy
+    # F.6.6: radii too small for the end points are scaled up just enough.
+    lam = (xp / rx) * (xp / rx) + (yp / ry) * (yp / ry)
+    if lam > 1:
+        rx, ry = rx * math.sqrt(lam), ry * math.sqrt(lam)
+    # F.6.5.2: the centre in the ellipse's frame.
+    # (Products, not **: float ** raises on overflow; infinities are refused later.)
+    num = (rx * ry) * (rx * ry) - (rx * yp) * (rx * yp) - (ry * xp) * (ry * xp)
+    den = (rx * yp) * (rx * yp) + (ry * xp) * (ry * xp)
+    coef = math.sqrt(max(0.0, num / den)) if den else 0.0
+    if large == sweep:
+        coef = -coef
+    cxp, cyp = coef * rx * yp / ry, -coef * ry * xp / rx
+    # F.6.5.3: the centre in user space.
+    ccx = cos * cxp - sin * cyp + (x1 + x2) / 2
+    ccy = sin * cxp + cos * cyp + (y1 + y2) / 2
+    # F.6.5.5-6: start angle and sweep.
+    t1 = math.atan2((yp - cyp) / ry, (xp - cxp) / rx)
+    t2 = math.atan2((-yp - cyp) / ry, (-xp - cxp) / rx)
+    dt = t2 - t1
+    if sweep and dt < 0:
+        dt += 2 * math.pi
+    elif not sweep and dt > 0:
+        dt -= 2 * math.pi
+    if not math.isfinite(dt):  # overflow on huge numbers: the end point only
+        return [(x2, y2)]
+    chords = max(2, math.ceil(abs(math.degrees(dt)) / ARC_CHORD_DEGREES - 1e-9))
+    t = t1 + dt * np.arange(1, chords) / chords
+    ex, ey = rx * np.cos(t), ry * np.sin(t)
+    xs = cos * ex - sin * ey + ccx
+    ys = sin * ex + cos * ey + ccy
+    return [*zip(xs.tolist(), ys.tolist(), strict=True), (x2, y2)]

@@ -1,0 +1,267 @@
+"""SVG input: every ``path``, ``polyline``, ``polygon``, ``rect`` and ``line`` -> polylines.
+
+- XML is parsed only by ``defusedxml`` with DTDs forbidden, so entity bombs and external
+  entities are refused before anything is expanded or read.
+- ``path``: one polyline per subpath (ids ``id``, ``id#2``, ...); see
+  :mod:`cli.readers.svg_path` for the commands and what becomes of curves.
+  ``polygon`` and ``rect`` are closed, ``polyline`` and ``line`` open, a subpath closed
+  when it ends in ``Z``. ``rect`` gives its 4 corners from ``(x, y)`` clockwise on screen;
+  ``rx``/``ry`` (rounded corners) are ignored. Lengths may carry the absolute units
+  ``px mm cm in pt pc`` (96 per inch); ``em``, ``%`` and the like are refused.
+- Transforms of the element and all its ancestor groups are applied to the points (see
+  :mod:`cli.readers.svg_transform`); the root's ``viewBox`` is not: it is kept, with
+  ``width`` and ``height``, verbatim in :class:`cli.model.Canvas`.
+- Style: the element's own ``stroke``, ``stroke-width``, ``stroke-opacity``,
+  ``stroke-dasharray``, ``stroke-linecap``, ``stroke-linejoin``, ``fill``, ``opacity``,
+  ``class`` and ``style`` attributes are kept verbatim; the inherited ones (``stroke*``
+  and ``fill``) that the element does not set, by attribute or in its ``style``, are
+  added from the nearest ancestor that does. A group's ``opacity`` and ``class`` are
+  not carried (they do not inherit), nor are ``<style>`` sheets applied. Stroke widths
+  are not scaled by transforms.
+- Ids: the element's ``id``; ``polyline-<k>`` without one. ``where`` is
+  ``file.svg: path#id``, or ``path[3]`` (the 3rd ``path`` read, in document order).
+- Skipped: other drawable elements (``circle ellipse text image use foreignObject`` and a
+  nested ``svg``) with one warning per kind; the content of ``defs symbol clipPath mask
+  pattern marker`` (not drawn by itself); elements of other namespaces (Inkscape's...);
+  an element with nothing to draw (empty ``d`` or ``points``, zero-sized ``rect``),
+  with a warning each.
+"""
+
+from __future__ import annotations
+
+import re
+from xml.etree.ElementTree import Element, ParseError
+
+import defusedxml.ElementTree as SafeET
+import numpy as np
+from defusedxml import DefusedXmlException
+from numpy.typing import NDArray
+
+from cli.errors import DataError
+from cli.model import Canvas, Polyline
+from cli.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
+from cli.readers.svg_path import NUMBER, PathError, number_list, parse_path
+from cli.readers.svg_transform import TransformError, apply, parse_transform
+
+SVG_NS = "http://www.w3.org/2000/svg"
+SHAPES = ("path", "polyline", "polygon", "rect", "line")
+GROUPS = frozenset({"g", "a", "switch"})
+SKIPPED = frozenset({"circle", "ellipse", "text", "image", "use", "foreignObject", "svg"})
+INHERITED = STYLE_KEYS[:7]  # stroke* and fill inherit; opacity and class do not
+# Absolute units in user units (CSS: 96 px to the inch).
+UNITS = {"": 1.0, "px": 1.0, "mm": 96 / 25.4, "cm": 96 / 2.54, "in": 96.0, "pt": 4 / 3, "pc": 16.0}
+_LENGTH = re.compile(rf"\s*({NUMBER})\s*(px|mm|cm|in|pt|pc)?\s*")
+_POSITION = re.compile(r":\s*line \d+, column \d+$")
+
+Shape = tuple[NDArray[np.float64], bool]
+
+
+def read_svg(
+    source: str, data: bytes, *, flatten_curves: bool = False, limits: Limits
+) -> ReadResult:
+    """Read SVG ``data`` (see the module docstring).
+
+    Parameters
+    ----------
+    source : str
+        The path as given, or ``"<stdin>"``.
+    data : bytes
+    flatten_curves : bool
+        Sample curve segments of paths instead of keeping their end points.
+    limits : Limits
+
+    Returns
+    -------
+    ReadResult
+        With a warning line per skipped kind of element and per empty element.
+    """
+    root = _parse_xml(source, data)
+    ns, kind = _name(root)
+    if kind != "svg" or ns not in ("", SVG_NS):
+        raise DataError(f"not an SVG document (the root element is <{kind}>)", source)
+    canvas = Canvas(root.get("width"), root.get("height"), root.get("viewBox"))
+
+    with np.errstate(all="ignore"):  # overflow shows as non-finite points, refused below
+        return _read(root, source, canvas, flatten_curves, limits)
+
+
+def _read(
+    root: Element, source: str, canvas: Canvas, flatten_curves: bool, limits: Limits
+) -> ReadResult:
+    """The walk over the elements of :func:`read_svg`."""
+    polylines: list[Polyline] = []
+    warnings: list[str] = []
+    skipped: dict[str, int] = {}
+    counts: dict[str, int] = {}
+    alloc = IdAllocator()
+    total = 0
+    # Depth first in document order, without recursion (nesting depth is unbounded).
+    stack: list[tuple[Element, NDArray[np.float64], dict[str, str]]] = [(root, np.eye(3), {})]
+    while stack:
+        el, ctm, inherited = stack.pop()
+        ns, kind = _name(el)
+        if ns not in ("", SVG_NS):
+            continue
+        if el is not root:
+            counts[kind] = counts.get(kind, 0) + 1
+            if kind in SKIPPED:
+                skipped[kind] = skipped.get(kind, 0) + 1
+                continue
+            if kind not in GROUPS and kind not in SHAPES:
+                continue  # defs, symbol, metadata, ...: not drawn by themselves
+        el_id = el.get("id") or None
+        where = f"{kind}#{el_id}" if el_id else f"{kind}[{counts.get(kind, 1)}]"
+        if el.get("transform"):
+            try:
+                ctm = ctm @ parse_transform(el.get("transform", ""))
+            except TransformError as e:
+                raise DataError(str(e), f"{source}: {where}") from None
+        style, inherited = _style(el, inherited)
+        if el is root or kind in GROUPS:
+            stack.extend((child, ctm, inherited) for child in reversed(el))
+            continue
+
+        shapes = _shape(el, kind, f"{source}: {where}", flatten_curves)
+        if not shapes:
+            warnings.append(f"{source}: {where}: nothing to draw, skipped")
+        for i, (points, closed) in enumerate(shapes, start=1):
+            mapped = apply(ctm, points)
+            here = f"{source}: {where}" + (f" (subpath {i})" if i > 1 else "")
+            if not np.isfinite(mapped).all():
+                raise DataError(
+                    "coordinates too large (not finite after curves and transforms)", here
+                )
+            base = None if el_id is None else (el_id if i == 1 else f"{el_id}#{i}")
+            polylines.append(
+                Polyline(
+                    id=alloc.take(base, len(polylines) + 1),
+                    points=mapped,
+                    closed=closed,
+                    where=here,
+                    style=dict(style),
+                )
+            )
+            total += len(mapped)
+        limits.check_points(total, source)
+
+    for kind, n in skipped.items():
+        label = "nested svg" if kind == "svg" else kind
+        warnings.append(
+            f"{source}: skipped {n} {label} element{'s' if n > 1 else ''} "
+            f"(only {', '.join(SHAPES[:-1])} and {SHAPES[-1]} are read)"
+        )
+    doc = finish(source, polylines, limits, empty=f"no polylines found ({', '.join(SHAPES)})")
+    doc.canvas = canvas
+    return ReadResult(doc, warnings)
+
+
+def _parse_xml(source: str, data: bytes) -> Element:
+    """The root element, parsed safely; any parser failure -> one-line :class:`DataError`."""
+    try:
+        return SafeET.fromstring(data, forbid_dtd=True)
+    except DefusedXmlException:
+        # Said without the exception's text: it may quote a system id (a file path).
+        raise DataError("DTDs and entities are not accepted (safety)", source) from None
+    except ParseError as e:
+        line, column = e.position
+        # "not well-formed (invalid token): line 1, column 3" -> "invalid token"
+        reason = _POSITION.sub("", str(e)).removeprefix("not well-formed ").strip("()")
+        raise DataError(
+            f"not well-formed XML ({reason} at column {column + 1})", f"{source}:{line}"
+        ) from None
+    except (LookupError, ValueError) as e:  # an unknown or unsupported declared encoding
+        raise DataError(f"cannot read the XML ({_one_line(str(e))})", source) from None
+
+
+def _one_line(text: str, size: int = 80) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= size else text[: size - 3] + "..."
+
+
+def _name(el: Element) -> tuple[str, str]:
+    """(namespace, local name) of an element."""
+    tag = el.tag if isinstance(el.tag, str) else ""
+    if tag.startswith("{"):
+        ns, _, local = tag[1:].partition("}")
+        return ns, local
+    return "", tag
+
+
+def _style(el: Element, inherited: dict[str, str]) -> tuple[dict[str, str], dict[str, str]]:
+    """The style to carry for ``el``, and the inherited values for its children."""
+    own = {k: v for k in STYLE_KEYS if (v := el.get(k)) is not None}
+    decls = _declarations(own.get("style", ""))
+    for p in INHERITED:
+        if own.get(p, "").strip() == "inherit" and p in inherited:
+            own[p] = inherited[p]
+    down = dict(inherited)
+    for p in INHERITED:
+        value = decls.get(p, own.get(p))
+        if value is not None and value.strip() != "inherit":
+            down[p] = value
+    merged = {p: v for p, v in inherited.items() if p not in own and p not in decls}
+    merged.update(own)
+    return {k: merged[k] for k in STYLE_KEYS if k in merged}, down
+
+
+def _declarations(style: str) -> dict[str, str]:
+    """``a: b; c: d`` -> ``{"a": "b", "c": "d"}`` (property names lowercased)."""
+    out = {}
+    for item in style.split(";"):
+        name, sep, value = item.partition(":")
+        if sep and name.strip():
+            out[name.strip().lower()] = value.strip()
+    return out
+
+
+def _shape(el: Element, kind: str, where: str, flatten: bool) -> list[Shape]:
+    """The untransformed point sets of one shape element, with whether each is closed."""
+    if kind == "path":
+        try:
+            subpaths = parse_path(el.get("d", ""), flatten=flatten)
+        except PathError as e:
+            raise DataError(
+                f"bad path data at character {e.position}: {e.message}", where
+            ) from None
+        return [(s.points, s.closed) for s in subpaths]
+    if kind in ("polyline", "polygon"):
+        try:
+            values = number_list(el.get("points", ""))
+        except PathError as e:
+            raise DataError(f"bad points at character {e.position}: {e.message}", where) from None
+        if len(values) % 2:
+            raise DataError(f"points has an odd number of coordinates ({len(values)})", where)
+        if not values:
+            return []
+        return [(np.array(values, dtype=np.float64).reshape(-1, 2), kind == "polygon")]
+    if kind == "rect":
+        x, y = _length(el, "x", where), _length(el, "y", where)
+        w, h = _length(el, "width", where), _length(el, "height", where)
+        for name, v in (("width", w), ("height", h)):
+            if v < 0:
+                raise DataError(f"rect {name} is negative", where)
+        if w == 0 or h == 0:
+            return []
+        corners = [(x, y), (x + w, y), (x + w, y + h), (x, y + h)]
+        return [(np.array(corners, dtype=np.float64), True)]
+    ends = [(_length(el, "x1", where), _length(el, "y1", where))]
+    ends.append((_length(el, "x2", where), _length(el, "y2", where)))
+    return [(np.array(ends, dtype=np.float64), False)]
+
+
+def _length(el: Element, name: str, where: str) -> float:
+    """A length attribute in user units (0 when absent)."""
+    text = el.get(name)
+    if text is None:
+        return 0.0
+    m = _LENGTH.fullmatch(text)
+    if m is None:
+        raise DataError(
+            f"{name} {_one_line(text, 40)!r} is not a length "
+            "(a number, optionally with px, mm, cm, in, pt or pc)",
+            where,
+        )
+    value = float(m.group(1)) * UNITS[m.group(2) or ""]
+    if not np.isfinite(value):
+        raise DataError(f"{name} is not a finite number", where)
+    return value

@@ -1,0 +1,91 @@
+"""SVG ``transform`` attribute -> a 3×3 affine matrix.
+
+A list of ``matrix(a b c d e f)``, ``translate(tx [ty])``, ``scale(sx [sy])``,
+``rotate(deg [cx cy])``, ``skewX(deg)``, ``skewY(deg)``, separated by spaces or commas,
+applied right to left as SVG says (the product left to right). An element's points are
+mapped by the product of its ancestors' transforms and its own.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+from numpy.typing import NDArray
+
+from cli.readers.svg_path import PathError, number_list
+
+KINDS = ("matrix", "translate", "scale", "rotate", "skewX", "skewY")
+_ARGS = {
+    "matrix": (6,),
+    "translate": (1, 2),
+    "scale": (1, 2),
+    "rotate": (1, 3),
+    "skewX": (1,),
+    "skewY": (1,),
+}
+_ITEM = re.compile(r"[\s,]*([A-Za-z]+)\s*\(([^()]*)\)[\s,]*")
+
+
+class TransformError(ValueError):
+    """An unknown or malformed transform; the message names it."""
+
+
+def parse_transform(text: str) -> NDArray[np.float64]:
+    """The 3×3 matrix of an SVG transform list (identity for an empty one).
+
+    Raises
+    ------
+    TransformError
+    """
+    m = np.eye(3)
+    pos = 0
+    while pos < len(text) and text[pos:].strip(" \t\r\n\f,"):
+        item = _ITEM.match(text, pos)
+        if item is None or item.group(1) not in _ARGS:
+            shown = text[pos:].strip(" \t\r\n\f,")
+            shown = shown[: shown.find(")") + 1] if ")" in shown[:40] else shown[:40]
+            raise TransformError(f"unknown transform {shown!r} (valid: {', '.join(KINDS)})")
+        kind = item.group(1)
+        try:
+            args = number_list(item.group(2))
+        except PathError as e:
+            raise TransformError(f"bad transform {kind}(...): {e.message}") from None
+        if len(args) not in _ARGS[kind]:
+            counts = " or ".join(map(str, _ARGS[kind]))
+            raise TransformError(f"{kind} takes {counts} numbers, got {len(args)}")
+        m = m @ _matrix(kind, args)
+        pos = item.end()
+    return m
+
+
+def _matrix(kind: str, v: list[float]) -> NDArray[np.float64]:
+    """The matrix of one transform item."""
+    if kind == "matrix":
+        a, b, c, d, e, f = v
+        return np.array([[a, c, e], [b, d, f], [0, 0, 1]], dtype=np.float64)
+    if kind == "translate":
+        tx, ty = v[0], (v[1] if len(v) > 1 else 0.0)
+        return np.array([[1, 0, tx], [0, 1, ty], [0, 0, 1]], dtype=np.float64)
+    if kind == "scale":
+        sx, sy = v[0], (v[1] if len(v) > 1 else v[0])
+        return np.array([[sx, 0, 0], [0, sy, 0], [0, 0, 1]], dtype=np.float64)
+    if kind == "rotate":
+        t = math.radians(v[0])
+        cos, sin = math.cos(t), math.sin(t)
+        r = np.array([[cos, -sin, 0], [sin, cos, 0], [0, 0, 1]], dtype=np.float64)
+        if len(v) == 3:  # about (cx, cy): translate(cx cy) rotate translate(-cx -cy)
+            cx, cy = v[1], v[2]
+            r[0, 2] = cx - cos * cx + sin * cy
+            r[1, 2] = cy - sin * cx - cos * cy
+        return r
+    t = math.tan(math.radians(v[0]))
+    if kind == "skewX":
+        return np.array([[1, t, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64)
+    return np.array([[1, 0, 0], [t, 1, 0], [0, 0, 1]], dtype=np.float64)
+
+
+def apply(m: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``points`` (n, 2) mapped by the affine matrix ``m``."""
+    return points @ m[:2, :2].T + m[:2, 2]
