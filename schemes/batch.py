@@ -7,6 +7,7 @@ numpy expressions.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -154,6 +155,58 @@ class Topology:
     def last(self) -> IntArray:
         """Index of the last point of each polyline."""
         return self.offsets[1:] - 1
+
+    @functools.cached_property
+    def _wrap(self) -> tuple[IntArray, IntArray, IntArray, IntArray]:
+        sizes = np.diff(self.offsets)
+        keep = sizes > 0
+        first, last = self.offsets[:-1][keep], self.offsets[1:][keep] - 1
+        closed = (self.open_cum[1:] == self.open_cum[:-1])[keep]
+        return first, last, np.where(closed, first, last), np.where(closed, last, first)
+
+    def shift(self, x: FloatArray, step: int, axis: int = -1) -> FloatArray:
+        """``x`` at each point's next (``step=1``) or previous (``-1``) point.
+
+        Works along ``axis``: the last for component-major arrays ``(d, N)`` or
+        ``(N,)``, 0 for row-major points ``(N, d)``.
+        Cyclic on closed polylines; at the open ends, where there is no such
+        neighbour, the point's own value. One contiguous copy plus a fix-up per
+        polyline: much faster than gathering with ``prev``/``nxt``.
+        """
+        first, last, wrap_next, wrap_prev = self._wrap
+        y = np.empty_like(x)
+        if axis == 0 and x.ndim > 1:
+            if step > 0:
+                y[:-1] = x[1:]
+                y[last] = x[wrap_next]
+            else:
+                y[1:] = x[:-1]
+                y[first] = x[wrap_prev]
+            return y
+        if step > 0:
+            y[..., :-1] = x[..., 1:]
+            y[..., last] = x[..., wrap_next]
+        else:
+            y[..., 1:] = x[..., :-1]
+            y[..., first] = x[..., wrap_prev]
+        return y
+
+    def interleave_all(self, old: FloatArray, new: FloatArray) -> tuple[FloatArray, IntArray]:
+        """Like :meth:`interleave`, with ``new`` given for EVERY point (span ``i -> next``).
+
+        The values at the last point of open polylines (no span) are dropped.
+        """
+        out = np.empty((2 * len(old), *old.shape[1:]), dtype=old.dtype)
+        out[0::2] = old
+        out[1::2] = new
+        if self.open_cum[-1]:
+            _, last, wrap_next, _ = self._wrap
+            dangling = 2 * last[wrap_next == last] + 1
+            if len(dangling) == 1 and dangling[0] == len(out) - 1:
+                out = out[:-1]
+            else:
+                out = np.delete(out, dangling, axis=0)
+        return out, 2 * self.offsets - self.open_cum
 
     def interleave(self, old: FloatArray, new: FloatArray) -> tuple[FloatArray, IntArray]:
         """Old points at even and span points at odd positions of each polyline.

@@ -12,7 +12,19 @@ import numpy as np
 from schemes.batch import Batch, FloatArray
 from schemes.ends import EndKind, Ends
 from schemes.registry import Option, Scheme, register
-from schemes.stencil import cross, cross_axis, end_stencil, norm, safe_div, unit
+from schemes.stencil import (
+    cross,
+    cross_axis,
+    cross_axis_c,
+    cross_c,
+    dot_c,
+    end_stencil,
+    nonzero,
+    norm,
+    norm_c,
+    safe_div,
+    unit,
+)
 
 #: A span's placement ratio is kept within [RATIO_FLOOR, 1/RATIO_FLOOR] so that a cusp
 #: (zero chord around a vertex) never puts the new point exactly on an old one.
@@ -28,7 +40,7 @@ def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
     return np.einsum("...i,...i->...", a, b)
 
 
-def vertex_axes(batch: Batch, ends: Ends) -> tuple[FloatArray, ...]:
+def vertex_axes(batch: Batch, ends: Ends, pts: FloatArray) -> tuple[FloatArray, ...]:
     """Curvature axis vectors ``V`` at every point, with the quantities around them.
 
     ``V_B = (C - B) x (B - A) / (|C - B| |B - A| |C - A|)`` at interior points,
@@ -41,33 +53,52 @@ def vertex_axes(batch: Batch, ends: Ends) -> tuple[FloatArray, ...]:
     ``+-sqrt(1 - |V x chord|^2)`` but are computed from dot products, so they stay
     accurate for arcs near a semicircle, where the square root loses half the digits.
 
+    Parameters
+    ----------
+    pts : (d, N) float
+        ``batch.points`` component-major.
+
     Returns
     -------
-    v : (N, 1) or (N, 3) float
+    v : (1, N) or (3, N) float
         The axes (z component only in 2D).
     c_out, c_in : (N,) float
         The signed cosines (1 where straight; open ends from the end condition).
-    d : (N,) float
-        Length of the edge leaving each point (zero at open last points).
-    e : (N,) float
-        The chord ``|C - A|`` around each point (zero at open ends).
+    edge : (d, N) float
+        The edge leaving each point (zero at open last points).
+    d, e : (N,) float
+        Its length, and the chord ``|C - A|`` around each point.
     """
     topo = batch.topology
-    p = batch.points
-    index = np.arange(len(p))
-    nx = np.where(topo.nxt >= 0, topo.nxt, index)
-    pv = np.where(topo.prev >= 0, topo.prev, index)
-    u, d = unit(p[nx] - p)
-    w, e = unit(p[nx] - p[pv])
-    v = safe_div(cross(u, u[pv]), e[:, None])
-    inner = (topo.prev >= 0) & (topo.nxt >= 0) & (e > 0)
-    c_out = np.where(inner, _dot(u[pv], w), 1.0)
-    c_in = np.where(inner, _dot(u, w), 1.0)
+    edge = topo.shift(pts, 1) - pts
+    d = norm_c(edge)
+    u = edge / nonzero(d)
+    u_in = topo.shift(u, -1)
+    chord = topo.shift(pts, 1) - topo.shift(pts, -1)
+    e = norm_c(chord)
+    straight = e == 0  # a cusp (C == A), or an open end
+    e_div = nonzero(e)
+    v = cross_c(u, u_in) / e_div
+    c_out = np.where(straight, 1.0, dot_c(u_in, chord) / e_div)
+    c_in = np.where(straight, 1.0, dot_c(u, chord) / e_div)
+    _apply_ends(batch, ends, v, c_out, c_in)
+    return v, c_out, c_in, edge, d, e
 
+
+def _apply_ends(
+    batch: Batch, ends: Ends, v: FloatArray, c_out: FloatArray, c_in: FloatArray
+) -> None:
+    """Overwrite ``V`` and the end span's cosine at the ends of open polylines."""
+    opened = ~batch.closed
+    if not opened.any():
+        return
+    topo = batch.topology
+    p = batch.points
     st = end_stencil(batch, ends)
     a, b, c, _ = st.points(p)
     ib, ic = st.index[:, :, 1], st.index[:, :, 2]
-    vb, vc = v[ib], v[ic]
+    vb = np.moveaxis(v[:, ib], 0, -1)
+    vc = np.moveaxis(v[:, ic], 0, -1)
     # The cosine B's circle gives for the end span (its other span, seen from B).
     cb = np.stack((c_in[ib[0]], c_out[ib[1]]))
     chord = b - a
@@ -105,11 +136,10 @@ def vertex_axes(batch: Batch, ends: Ends) -> tuple[FloatArray, ...]:
         chosen = st.is_(kind)
         end_v = np.where(chosen[..., None], value, end_v)
         end_c = np.where(chosen, cos, end_c)
-    opened = st.open_ & (batch.sizes > 0)
+    opened &= batch.sizes > 0
     first, last = topo.first[opened], topo.last[opened]
-    v[first], c_out[first] = end_v[0, opened], end_c[0, opened]
-    v[last], c_in[last] = end_v[1, opened], end_c[1, opened]
-    return v, c_out, c_in, d, e
+    v[:, first], c_out[first] = end_v[0, opened].T, end_c[0, opened]
+    v[:, last], c_in[last] = end_v[1, opened].T, end_c[1, opened]
 
 
 @register
@@ -157,46 +187,61 @@ class CircleFourPoint(Scheme):
 
     def step(self, batch: Batch, ends: Ends) -> Batch:
         topo = batch.topology
-        p = batch.points
-        v, c_out, c_in, d, e = vertex_axes(batch, ends)
-        b, c = topo.span_b, topo.span_c
-        has_prev = topo.prev[b] >= 0
-        has_next = topo.nxt[c] >= 0
-        pv = np.where(has_prev, topo.prev[b], b)
-        # Ratio lengths: chords around the span's ends; end spans compare edges.
-        dl = np.where(has_prev, np.where(has_next, e[b], d[pv]), d[b])
-        dr = np.where(has_next, np.where(has_prev, e[c], d[c]), d[b])
-        lone = ~has_prev & ~has_next
-        dl = np.sqrt(np.where(lone, 1.0, dl))
-        dr = np.sqrt(np.where(lone, 1.0, dr))
+        pts = np.ascontiguousarray(batch.points.T)  # (d, N): every component contiguous
+        v, c_out, c_in, edge, d, e = vertex_axes(batch, ends, pts)
+        # Span i runs from B = point i to C = its next point; quantities "at C" are
+        # shifted. The values at open last points (no span) are dropped at the end.
+        v_c = topo.shift(v, 1)
+        c_c = topo.shift(c_in, 1)
+        dl = np.sqrt(e)  # ratio lengths: the chords around the span's ends ...
+        dr = topo.shift(dl, 1)
+        self._end_span_ratios(batch, d, dl, dr)  # ... but edges on open end spans
         dl, dr = np.maximum(dl, RATIO_FLOOR * dr), np.maximum(dr, RATIO_FLOOR * dl)
-        dl, dr = np.where(dl + dr > 0, dl, 1.0), np.where(dl + dr > 0, dr, 1.0)
+        both_zero = (dl + dr) == 0
+        dl[both_zero] = dr[both_zero] = 1.0
 
-        if self.values["curvature_mean"] == "weighted":
-            wb = dr / (dl + dr)
-        else:
-            wb = np.full_like(dl, 0.5)
+        wb = dr / (dl + dr) if self.values["curvature_mean"] == "weighted" else 0.5
         wc = 1.0 - wb
-        chord = p[c] - p[b]
-        rb = cross_axis(v[b], chord)
-        rc = cross_axis(v[c], chord)
-        r = wb[:, None] * rb + wc[:, None] * rc
-        gap = rb - rc
-        cb, cc = c_out[b], c_in[c]
-        cos2 = wb * cb**2 + wc * cc**2 + wb * wc * _dot(gap, gap)
+        r = cross_axis_c(wb * v + wc * v_c, edge)
+        gap = cross_axis_c(v - v_c, edge)  # R_b - R_c
+        gap2 = dot_c(gap, gap)
+        cos2 = wb * c_out**2 + wc * c_c**2 + wb * wc * gap2
         too_tight = cos2 < 0
-        r = np.where(too_tight[:, None], safe_div(r, norm(r)[:, None]), r)
+        if too_tight.any():  # an end axis asks for more than a semicircle on this chord
+            r[:, too_tight] /= norm_c(r[:, too_tight])
         cos_half = np.sqrt(np.maximum(cos2, 0.0))
-        major = (cb < 0) & (cc < 0) & (_dot(gap, gap) <= SAME_CIRCLE**2)
-        major &= _dot(r, r) > MIN_MAJOR_R2
-        cos_half = np.where(major, -cos_half, cos_half)
+        major = (c_out < 0) & (c_c < 0)
+        if major.any():
+            major &= (gap2 <= SAME_CIRCLE**2) & (dot_c(r, r) > MIN_MAJOR_R2)
+            cos_half[major] *= -1.0
 
         if self.values["placement"] == "bisector":
             dl = dr = np.ones_like(dl)
-        cq = cos_half[:, None] * 0.5 * (p[b] + p[c]) + 0.5 * d[b][:, None] * r
+        p_c = pts + edge
         w0, w1, w2 = dr * dr, 2 * dl * dr, dl * dl
         den = w0 + w1 * cos_half + w2
-        num = w0[:, None] * p[b] + w1[:, None] * cq + w2[:, None] * p[c]
-        new = np.where((den > 0)[:, None], safe_div(num, den[:, None]), 0.5 * (p[b] + p[c]))
-        points, offsets = topo.interleave(p, new)
+        # cQ = c (B + C)/2 + |C - B| R / 2, then the rational Bezier at t = dl/(dl+dr).
+        new = (w0 + 0.5 * w1 * cos_half) * pts + (w2 + 0.5 * w1 * cos_half) * p_c
+        new += (0.5 * w1 * d) * r
+        flat = den <= 0  # c = -1 with dl = dr: no such arc; take the chord's midpoint
+        den[flat] = 1.0
+        new /= den
+        if flat.any():
+            new[:, flat] = 0.5 * (pts[:, flat] + p_c[:, flat])
+        points, offsets = topo.interleave_all(batch.points, new.T)
         return Batch(points, offsets, batch.closed)
+
+    @staticmethod
+    def _end_span_ratios(batch: Batch, d: FloatArray, dl: FloatArray, dr: FloatArray) -> None:
+        """Open end spans compare edge lengths (SCHEMES.md 2): span 1 ``d1 : d2``,
+        span n ``d(n-1) : dn``; a lone span (two points) takes its midpoint."""
+        opened = ~batch.closed
+        if not opened.any():
+            return
+        first = batch.offsets[:-1][opened]
+        last = batch.offsets[1:][opened] - 1
+        lone = last - first == 1
+        head, tail = first[~lone], last[~lone] - 1  # first and last spans
+        dl[head], dr[head] = np.sqrt(d[head]), np.sqrt(d[head + 1])
+        dl[tail], dr[tail] = np.sqrt(d[tail - 1]), np.sqrt(d[tail])
+        dl[first[lone]] = dr[first[lone]] = 1.0

@@ -38,16 +38,23 @@ def ghost_points(batch: Batch, ends: Ends) -> FloatArray:
 
 
 def span_neighbours(batch: Batch, ends: Ends) -> tuple[FloatArray, ...]:
-    """``A, B, C, D`` of every span ``B -> C``, ghost points standing in at open ends."""
+    """``A, B, C, D`` of the span leaving every point, ghost points at open ends.
+
+    Arrays of shape ``(N, d)``; the row of an open polyline's last point (which has
+    no span) is filler.
+    """
     topo = batch.topology
-    n, m = len(batch.points), batch.count
-    ext = np.concatenate((batch.points, *ghost_points(batch, ends)))
-    b, c = topo.span_b, topo.span_c
-    a = topo.prev[b]
-    a = np.where(a >= 0, a, n + topo.seg[b])
-    d = topo.nxt[c]
-    d = np.where(d >= 0, d, n + m + topo.seg[c])
-    return ext[a], ext[b], ext[c], ext[d]
+    b = batch.points
+    c = topo.shift(b, 1, axis=0)
+    a = topo.shift(b, -1, axis=0)
+    opened = ~batch.closed
+    if opened.any():
+        ghost = ghost_points(batch, ends)
+        first, last = topo.first[opened], topo.last[opened]
+        a[first] = ghost[0, opened]
+        c[last] = ghost[1, opened]  # so that D, the next of C, is the ghost at the end
+    d = topo.shift(c, 1, axis=0)
+    return a, b, c, d
 
 
 @register
@@ -69,8 +76,10 @@ class FourPoint(Scheme):
     def step(self, batch: Batch, ends: Ends) -> Batch:
         w = float(self.values["tension"])
         a, b, c, d = span_neighbours(batch, ends)
-        new = (0.5 + w) * (b + c) - w * (a + d)
-        points, offsets = batch.topology.interleave(batch.points, new)
+        new = b + c
+        new *= 0.5 + w
+        new -= w * (a + d)
+        points, offsets = batch.topology.interleave_all(batch.points, new)
         return Batch(points, offsets, batch.closed)
 
 

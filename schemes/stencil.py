@@ -95,3 +95,45 @@ def end_stencil(batch: Batch, ends: Ends) -> EndStencil:
     kind[(kind == nak) & (sizes < 4)] = cc
     kind[(kind == cc) & (sizes < 3)] = nat
     return EndStencil(index, kind, ends.vector, ~batch.closed)
+
+
+# Component-major ("structure of arrays") helpers: arrays of shape (d, N), each
+# component contiguous; the kernels' hot loops use these.
+
+
+def dot_c(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Dot product of ``(d, N)`` arrays, ``(N,)``."""
+    out = a[0] * b[0]
+    for i in range(1, len(a)):
+        out += a[i] * b[i]
+    return out
+
+
+def norm_c(a: FloatArray) -> FloatArray:
+    """Norm of ``(d, N)`` vectors, with :func:`norm`'s underflow repair."""
+    length = np.sqrt(dot_c(a, a))
+    small = length < _TINY
+    if small.any():
+        length[small] = norm(a[:, small].T)
+    return length
+
+
+def cross_c(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Cross product of ``(d, N)`` arrays: ``(1, N)`` (z only) in 2D, ``(3, N)`` in 3D."""
+    if len(a) == 2:
+        return (a[0] * b[1] - a[1] * b[0])[None]
+    return np.stack(
+        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    )
+
+
+def cross_axis_c(v: FloatArray, e: FloatArray) -> FloatArray:
+    """``v x e`` for axes ``v`` (``(1, N)`` z-only in 2D) and edges ``e`` ``(d, N)``."""
+    if len(e) == 2:
+        return np.stack((-v[0] * e[1], v[0] * e[0]))
+    return cross_c(v, e)
+
+
+def nonzero(x: FloatArray) -> FloatArray:
+    """``x`` with zeros replaced by ones: a divisor for quantities that are 0 there."""
+    return np.where(x != 0, x, 1.0)

@@ -20,6 +20,14 @@ settings.register_profile(
 settings.load_profile("fuzz" if os.environ.get("CIRCLESUB_FUZZ") else "ci")
 
 
+def pytest_addoption(parser):
+    parser.addoption(
+        "--regen-golden",
+        action="store_true",
+        help="rewrite golden files that differ (the tests still fail: review the diff)",
+    )
+
+
 def pytest_report_header(config):
     import click
     import yaml

@@ -1,0 +1,1 @@
+"""One module per command; each turns options into calls on pure functions."""

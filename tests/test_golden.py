@@ -1,0 +1,89 @@
+"""Golden cases: every folder of fixtures/ is one end-to-end run of `circlesub refine`.
+
+See fixtures/README.md for the layout. On a mismatch the obtained file is written
+beside the expected one (``*.obtained.*``, git-ignored) and the diff is shown;
+``--regen-golden`` (``make golden``) rewrites the expected file and still fails.
+"""
+
+from __future__ import annotations
+
+import difflib
+import shlex
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from cli.main import cli
+
+FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
+CASES = sorted(p for p in FIXTURES.iterdir() if p.is_dir() and p.name != "bad")
+
+
+def case_command(case: Path, tmp: Path) -> tuple[list[str], bytes | None, dict[str, Path]]:
+    """The command line, the stdin bytes and the {expected file: obtained file} map."""
+    (source,) = case.glob("input.*")
+    extra = shlex.split((case / "args").read_text()) if (case / "args").exists() else []
+    stdin = None
+    if extra[:1] == ["-"]:
+        args = extra
+        stdin = source.read_bytes()
+    else:
+        args = [str(source), *extra]
+    args += ["-c", str(case / "config.yaml")]
+    fmt = args[args.index("--format") + 1] if "--format" in args else "svg"
+    expected = f"expected.{fmt}"
+    outputs: dict[str, Path] = {}
+    if "-o" in args:  # the case writes to stdout
+        outputs[expected] = tmp / "stdout"
+    else:
+        obtained = tmp / f"out.{fmt}"
+        args += ["-o", str(obtained)]
+        outputs[expected] = obtained
+    if stdin is None or (case / "expected-curvature.csv").exists():
+        curv = tmp / "curvature.csv"
+        args += ["--curvature", str(curv)]
+        outputs["expected-curvature.csv"] = curv
+    return args, stdin, outputs
+
+
+def run_case(case: Path, tmp: Path) -> dict[str, bytes]:
+    args, stdin, outputs = case_command(case, tmp)
+    result = CliRunner().invoke(cli, ["refine", *args], input=stdin)
+    assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
+    if "stdout" in {p.name for p in outputs.values()}:
+        (tmp / "stdout").write_bytes(result.stdout_bytes)
+    return {name: path.read_bytes() for name, path in outputs.items()}
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
+def test_golden(case: Path, tmp_path: Path, request: pytest.FixtureRequest) -> None:
+    obtained = run_case(case, tmp_path)
+    regen = request.config.getoption("--regen-golden")
+    problems = []
+    for name, data in obtained.items():
+        expected_path = case / name
+        stem, dot, ext = name.partition(".")
+        obtained_path = case / f"{stem}.obtained{dot}{ext}"
+        if expected_path.exists() and expected_path.read_bytes() == data:
+            obtained_path.unlink(missing_ok=True)
+            continue
+        if regen:
+            expected_path.write_bytes(data)
+            obtained_path.unlink(missing_ok=True)
+            problems.append(f"{name}: regenerated, review `git diff {expected_path}`")
+            continue
+        obtained_path.write_bytes(data)
+        old = expected_path.read_text().splitlines() if expected_path.exists() else []
+        diff = difflib.unified_diff(
+            old, data.decode().splitlines(), str(expected_path), str(obtained_path), lineterm=""
+        )
+        problems.append("\n".join(list(diff)[:60]))
+    assert not problems, "\n".join(problems)
+
+
+@pytest.mark.parametrize("case", CASES[:3] + CASES[-3:], ids=lambda c: c.name)
+def test_output_is_byte_stable(case: Path, tmp_path: Path) -> None:
+    first = run_case(case, tmp_path / "a" if (tmp_path / "a").mkdir() is None else tmp_path)
+    (tmp_path / "b").mkdir()
+    assert run_case(case, tmp_path / "b") == first
