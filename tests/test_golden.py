@@ -17,7 +17,8 @@ from click.testing import CliRunner
 from cli.main import cli
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
-CASES = sorted(p for p in FIXTURES.iterdir() if p.is_dir() and p.name != "bad")
+# A refine case is a folder with a config.yaml (bad/ and figures/ have their own tests).
+CASES = sorted(p.parent for p in FIXTURES.glob("*/config.yaml"))
 
 
 def case_command(case: Path, tmp: Path) -> tuple[list[str], bytes | None, dict[str, Path]]:
