@@ -17,36 +17,33 @@ from schemes.batch import Batch, FloatArray, IntArray
 from schemes.errors import SchemeError
 from schemes.refine import refine
 from schemes.registry import Scheme, get_scheme
+from schemes.stencil import cross_c, nonzero, norm_c, pow2_exponents, scale_pow2
 
+#: Turns with ``|sin| <= ROUNDING_TURN (1/|a| + 1/|b|)`` (edges in polyline-scaled
+#: units) are rounding noise on a straight line, and count as 0.
+ROUNDING_TURN = 4 * float(np.finfo(np.float64).eps)
 #: The largest float: what a curvature or length beyond the float range saturates to.
 _BIG = float(np.finfo(np.float64).max)
 
 
-def _scaled_unit(v: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Unit vectors and lengths along the last axis, exact in range for any finite ``v``.
-
-    Dividing by the largest component first keeps the squares away from underflow
-    (a vector of length 1e-200 still has a direction); zero vectors give 0, 0.
-    ``v`` must not be near the top of the float range (callers scale it first).
-    """
-    top = np.abs(v).max(axis=-1)
-    scaled = np.divide(v, top[..., None], out=np.zeros_like(v), where=top[..., None] > 0)
-    size = np.sqrt(np.einsum("...i,...i->...", scaled, scaled))  # in [1, sqrt(d)] or 0
-    unit = np.divide(scaled, size[..., None], out=np.zeros_like(v), where=size[..., None] > 0)
-    return unit, top * size
-
-
-def _exponents(*points: FloatArray) -> IntArray:
-    """Per row, the power-of-two exponent that puts all the given points in [-1, 1]."""
-    peak = np.max([np.abs(p).max(axis=-1) for p in points], axis=0)
-    return np.frexp(peak)[1]
+def _scaled(batch: Batch) -> tuple[FloatArray, IntArray]:
+    """Points component-major ``(d, N)``, each polyline scaled by a power of two into
+    [-1, 1] (exact), and the exponent of each point's polyline."""
+    p = np.asarray(batch.points, dtype=np.float64)
+    per_polyline = pow2_exponents(p, batch.offsets)
+    if len(per_polyline) == 1:
+        return scale_pow2(p, -per_polyline[0]).T.copy(), per_polyline[0]
+    exponent = per_polyline[batch.topology.seg]
+    return scale_pow2(p, -exponent).T.copy(), exponent
 
 
 def _saturate_ldexp(x: FloatArray, exponent: IntArray) -> FloatArray:
     """``x * 2**exponent``, a result beyond the float range clipped to the largest float."""
     with np.errstate(over="ignore"):
         out = np.ldexp(x, exponent)
-    return np.clip(out, -_BIG, _BIG)
+    if np.isinf(out).any():
+        np.clip(out, -_BIG, _BIG, out=out)
+    return out
 
 
 def curvature(batch: Batch) -> FloatArray:
@@ -57,11 +54,10 @@ def curvature(batch: Batch) -> FloatArray:
 
         kappa = 2 |a x b| / (|a| |b| |a + b|)
 
-    with ``a``, ``b`` the incoming and outgoing edges. Computed as
+    with ``a``, ``b`` the incoming and outgoing edges, computed as
     ``2 |u x v| / |C - A|`` with unit edges ``u``, ``v`` and the chord ``C - A``, in
-    coordinates scaled per point by a power of two so that the point and its
-    neighbours lie in [-1, 1] (exact, scale invariant), so it is accurate from the
-    subnormals up to ``1.8e308``.
+    coordinates scaled per polyline by a power of two into [-1, 1] (exact, scale
+    invariant; lengths too short for their squares are redone with ``hypot``).
 
     Parameters
     ----------
@@ -82,33 +78,33 @@ def curvature(batch: Batch) -> FloatArray:
           give 0, the convention of the core's curvature axis
           (:func:`schemes.circle4.vertex_axes`: zero-length edges have no direction,
           cusps have ``V = 0``). So do closed polylines of one or two points.
+        - a turn below the rounding level of the coordinates (collinear points, as
+          rounded) gives exactly 0, so that straight runs have no meaningless radius;
         - a curvature beyond the float range (three distinct points closer than
           about 1e-308) saturates to the largest float, ``+-1.8e308``.
     """
-    p = np.asarray(batch.points, dtype=np.float64)
+    if len(batch.points) == 0:
+        return np.zeros(0)
     topo = batch.topology
-    index = np.arange(len(p))
-    inner = (topo.prev >= 0) & (topo.nxt >= 0)
-    prev = np.where(inner, topo.prev, index)  # placeholders at open ends (NaN later)
-    nxt = np.where(inner, topo.nxt, index)
-    # Scale each point's triple A, B, C by a power of two into [-1, 1]: exact, and the
-    # edges below can then neither overflow nor lose their direction to underflow.
-    exponent = _exponents(p[prev], p, p[nxt])
-    shift = -exponent[:, None]
-    a_pt, b_pt, c_pt = np.ldexp(p[prev], shift), np.ldexp(p, shift), np.ldexp(p[nxt], shift)
-    u, _ = _scaled_unit(b_pt - a_pt)
-    v, _ = _scaled_unit(c_pt - b_pt)
-    _, chord = _scaled_unit(c_pt - a_pt)  # |a + b|, computed without cancellation
-    if p.shape[1] == 2:
-        turn = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]  # sin of the turning angle, signed
-    else:
-        axis = np.cross(u, v)
-        turn = np.sqrt(np.einsum("ij,ij->i", axis, axis))  # sin of the turning angle
-    # chord == 0 only on a cusp, where u == -v exactly and turn == 0: give 0 there.
+    pts, exponent = _scaled(batch)
+    after, before = topo.shift(pts, 1), topo.shift(pts, -1)
+    u, v = pts - before, after - pts
+    la, lb = nonzero(norm_c(u)), nonzero(norm_c(v))
+    u /= la
+    v /= lb
+    chord = norm_c(after - before)
+    # The sine of the turning angle: signed (z of the cross product) in 2D.
+    turn = cross_c(u, v)[0] if len(pts) == 2 else norm_c(cross_c(u, v))
+    # Below the rounding level of the coordinates (an edge's direction is known only
+    # to about eps / its length) a turn is noise: call it straight.
+    turn[np.abs(turn) <= ROUNDING_TURN * (1.0 / la + 1.0 / lb)] = 0.0
+    # chord == 0 only on a cusp (u == -v, turn == 0) or a lone point: give 0 there.
     with np.errstate(over="ignore"):
-        scaled = np.divide(2.0 * turn, chord, out=np.zeros_like(turn), where=chord > 0)
-    kappa = _saturate_ldexp(scaled, -exponent)  # undo the scaling (kappa scales as 1/length)
-    kappa[~inner] = np.nan
+        scaled = 2.0 * turn / nonzero(chord)
+    kappa = _saturate_ldexp(scaled, -exponent)  # kappa scales as 1/length
+    opened = ~batch.closed & (batch.sizes > 0)
+    kappa[topo.first[opened]] = np.nan
+    kappa[topo.last[opened]] = np.nan
     return kappa
 
 
@@ -124,45 +120,44 @@ def arc_length(batch: Batch) -> FloatArray:
     -------
     (N,) float
         At each point, the sum of the edge lengths from its polyline's first point
-        (0 there) up to it. On closed polylines the closing edge (last point back to
-        the first) is not included. Each edge length is computed in coordinates
-        scaled by a power of two (no overflow or underflow in the squares); a total
-        beyond the float range saturates to the largest float.
+        (0 there) up to it, summed in order within each polyline exactly as
+        ``np.cumsum`` of that polyline alone would (no leakage between polylines).
+        On closed polylines the closing edge (last point back to the first) is not
+        included. Edge lengths are computed in scaled coordinates (no overflow or
+        underflow in the squares); a total beyond the float range saturates to the
+        largest float.
     """
-    p = np.asarray(batch.points, dtype=np.float64)
+    if len(batch.points) == 0:
+        return np.zeros(0)
     topo = batch.topology
-    n = len(p)
-    has_prev = np.zeros(n, dtype=bool)
-    has_prev[1:] = topo.seg[1:] == topo.seg[:-1]  # not the first point of its polyline
-    before = np.where(has_prev, np.arange(n) - 1, np.arange(n))
-    exponent = _exponents(p[before], p)
-    shift = -exponent[:, None]
-    _, edge = _scaled_unit(np.ldexp(p, shift) - np.ldexp(p[before], shift))
-    length = _saturate_ldexp(edge, exponent)  # edge i joins point i - 1 to i; 0 at firsts
-    return _segmented_cumsum(length, topo.offsets, topo.seg)
+    pts, exponent = _scaled(batch)
+    edge = norm_c(pts - topo.shift(pts, -1))  # edge i joins point i - 1 to i
+    edge[topo.first[batch.sizes > 0]] = 0.0
+    return _saturate_ldexp(_segmented_cumsum(edge, batch.offsets), exponent)
 
 
-def _segmented_cumsum(x: FloatArray, offsets: IntArray, seg: IntArray) -> FloatArray:
-    """Inclusive prefix sums of ``x >= 0`` restarted at each polyline, nondecreasing.
+def _segmented_cumsum(x: FloatArray, offsets: IntArray) -> FloatArray:
+    """Prefix sums of ``x`` restarted at each polyline, each as ``np.cumsum`` would.
 
-    A Hillis-Steele scan: ``ceil(log2(longest polyline))`` whole-array passes. Unlike
-    one global cumsum minus per-polyline offsets, no polyline's sum leaks into (or
-    cancels in) another's, and the rounding error grows with ``log n``, not ``n``. The
-    tree order of the additions can leave a sum a rounding error below the one before
-    it, so a running maximum (exact, scanned the same way) restores monotonicity.
+    Polylines are grouped by size class (powers of two), padded to a rectangle per
+    class and summed along the rows: a few whole-array passes, at most twice the
+    data, and no polyline's sum leaks into (or cancels against) another's.
     """
-    first = offsets[:-1][seg] if len(seg) else seg  # first point of each point's polyline
-    rank = np.arange(len(x)) - first  # position within the polyline
-    longest = int(np.diff(offsets).max()) if len(offsets) > 1 else 0
-    out = x.copy()
-    for op in (np.add, np.maximum):
-        step = 1
-        with np.errstate(over="ignore"):
-            while step < longest:
-                take = np.flatnonzero(rank >= step)
-                out[take] = op(out[take], out[take - step])  # reads all before writing
-                step *= 2
-    return np.minimum(out, _BIG)
+    sizes = np.diff(offsets)
+    out = np.empty_like(x)
+    if len(sizes) == 1:
+        return np.cumsum(x, out=out)
+    size_class = np.ceil(np.log2(np.maximum(sizes, 1))).astype(np.intp)
+    for k in np.unique(size_class[sizes > 0]):
+        rows = np.flatnonzero((size_class == k) & (sizes > 0))
+        width = int(sizes[rows].max())
+        lane = np.arange(width)
+        index = offsets[rows][:, None] + lane  # (rows, width), padded past each end
+        inside = lane < sizes[rows][:, None]
+        block = np.where(inside, x[np.minimum(index, len(x) - 1)], 0.0)
+        np.cumsum(block, axis=1, out=block)
+        out[index[inside]] = block[inside]
+    return out
 
 
 @dataclass(frozen=True)

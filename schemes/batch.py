@@ -100,7 +100,7 @@ class Batch:
 
     def with_points(self, points: FloatArray, normals: FloatArray | None = None) -> Batch:
         """A batch of the same polylines with new point (and normal) arrays."""
-        return Batch(points, self.offsets, self.closed, normals)
+        return Batch(points, self.offsets, self.closed, normals, self._topology)
 
     @property
     def topology(self) -> Topology:
@@ -109,6 +109,20 @@ class Batch:
             object.__setattr__(self, "_topology", Topology.of(self.offsets, self.closed))
         assert self._topology is not None
         return self._topology
+
+
+def drop_rows(array: FloatArray, rows: IntArray) -> FloatArray:
+    """``array`` without the given rows (a fast ``np.delete(array, rows, axis=0)``).
+
+    Each row is viewed as one opaque item, so the copy moves whole rows at once.
+    """
+    keep = np.ones(len(array), dtype=bool)
+    keep[rows] = False
+    if array.ndim == 2 and array.flags.c_contiguous:
+        width = array.shape[1] * array.itemsize
+        items = array.view(np.dtype((np.void, width))).ravel()
+        return np.compress(keep, items).view(array.dtype).reshape(-1, array.shape[1])
+    return np.compress(keep, array, axis=0)
 
 
 @dataclass(frozen=True)
@@ -205,7 +219,7 @@ class Topology:
             if len(dangling) == 1 and dangling[0] == len(out) - 1:
                 out = out[:-1]
             else:
-                out = np.delete(out, dangling, axis=0)
+                out = drop_rows(out, dangling)
         return out, 2 * self.offsets - self.open_cum
 
     def interleave(self, old: FloatArray, new: FloatArray) -> tuple[FloatArray, IntArray]:

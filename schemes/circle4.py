@@ -15,7 +15,6 @@ from schemes.registry import Option, Scheme, register
 from schemes.stencil import (
     cross,
     cross_axis,
-    cross_axis_c,
     cross_c,
     dot_c,
     end_stencil,
@@ -34,6 +33,24 @@ RATIO_FLOOR = 1e-6
 SAME_CIRCLE = 1e-8
 #: ... and where the arc is not all but a full circle (``|R|^2`` above this).
 MIN_MAJOR_R2 = 1e-12
+
+
+def axis_norm2(v: FloatArray, edge: FloatArray, d: FloatArray) -> FloatArray:
+    """``|v x edge|^2`` for axes ``v`` ((1, N) z-only in 2D) and edges of length ``d``."""
+    if len(edge) == 2:
+        vd = v[0] * d
+        return vd * vd
+    r = cross_c(v, edge)
+    return dot_c(r, r)
+
+
+def add_axis_term(out: FloatArray, v: FloatArray, edge: FloatArray) -> None:
+    """``out += v x edge`` in place (in 2D ``v`` is the z component)."""
+    if len(edge) == 2:
+        out[0] -= v[0] * edge[1]
+        out[1] += v[0] * edge[0]
+    else:
+        out += cross_c(v, edge)
 
 
 def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -189,45 +206,49 @@ class CircleFourPoint(Scheme):
         topo = batch.topology
         pts = np.ascontiguousarray(batch.points.T)  # (d, N): every component contiguous
         v, c_out, c_in, edge, d, e = vertex_axes(batch, ends, pts)
-        # Span i runs from B = point i to C = its next point; quantities "at C" are
-        # shifted. The values at open last points (no span) are dropped at the end.
+        # Span i runs from B = point i to C = B + edge; quantities "at C" are shifted.
+        # The values at open last points (no span) are computed and dropped at the end.
         v_c = topo.shift(v, 1)
         c_c = topo.shift(c_in, 1)
         dl = np.sqrt(e)  # ratio lengths: the chords around the span's ends ...
         dr = topo.shift(dl, 1)
         self._end_span_ratios(batch, d, dl, dr)  # ... but edges on open end spans
-        dl, dr = np.maximum(dl, RATIO_FLOOR * dr), np.maximum(dr, RATIO_FLOOR * dl)
-        both_zero = (dl + dr) == 0
-        dl[both_zero] = dr[both_zero] = 1.0
+        if not (dl > 0).all() or not (dr > 0).all():  # cusps: keep the ratio finite
+            dl, dr = np.maximum(dl, RATIO_FLOOR * dr), np.maximum(dr, RATIO_FLOOR * dl)
+            both_zero = (dl + dr) == 0
+            dl[both_zero] = dr[both_zero] = 1.0
 
+        # Mean axis Vnew = wb V_b + wc V_c; R = Vnew x edge; c^2 = 1 - |R|^2 computed
+        # as wb c_b^2 + wc c_c^2 + wb wc |R_b - R_c|^2 (equal, and accurate).
         wb = dr / (dl + dr) if self.values["curvature_mean"] == "weighted" else 0.5
-        wc = 1.0 - wb
-        r = cross_axis_c(wb * v + wc * v_c, edge)
-        gap = cross_axis_c(v - v_c, edge)  # R_b - R_c
-        gap2 = dot_c(gap, gap)
-        cos2 = wb * c_out**2 + wc * c_c**2 + wb * wc * gap2
+        dv = v - v_c
+        vnew = v_c + wb * dv
+        gap2 = axis_norm2(dv, edge, d)
+        cc2 = c_c * c_c
+        cos2 = cc2 + wb * (c_out * c_out - cc2) + wb * (1.0 - wb) * gap2
         too_tight = cos2 < 0
         if too_tight.any():  # an end axis asks for more than a semicircle on this chord
-            r[:, too_tight] /= norm_c(r[:, too_tight])
+            vnew[:, too_tight] /= np.sqrt(axis_norm2(vnew, edge, d)[too_tight])
         cos_half = np.sqrt(np.maximum(cos2, 0.0))
         major = (c_out < 0) & (c_c < 0)
         if major.any():
-            major &= (gap2 <= SAME_CIRCLE**2) & (dot_c(r, r) > MIN_MAJOR_R2)
+            major &= (gap2 <= SAME_CIRCLE**2) & (axis_norm2(vnew, edge, d) > MIN_MAJOR_R2)
             cos_half[major] *= -1.0
 
         if self.values["placement"] == "bisector":
             dl = dr = np.ones_like(dl)
-        p_c = pts + edge
-        w0, w1, w2 = dr * dr, 2 * dl * dr, dl * dl
-        den = w0 + w1 * cos_half + w2
-        # cQ = c (B + C)/2 + |C - B| R / 2, then the rational Bezier at t = dl/(dl+dr).
-        new = (w0 + 0.5 * w1 * cos_half) * pts + (w2 + 0.5 * w1 * cos_half) * p_c
-        new += (0.5 * w1 * d) * r
+        # The rational Bezier (B, Q, C; 1, c, 1) at t = dl/(dl + dr), with
+        # cQ = c (B + C)/2 + |C - B| R / 2 and C = B + edge, is B + alpha edge + beta R.
+        h = dl * dr
+        den = dl * dl + dr * dr + 2.0 * h * cos_half
         flat = den <= 0  # c = -1 with dl = dr: no such arc; take the chord's midpoint
         den[flat] = 1.0
-        new /= den
-        if flat.any():
-            new[:, flat] = 0.5 * (pts[:, flat] + p_c[:, flat])
+        alpha = (dl * dl + h * cos_half) / den
+        alpha[flat] = 0.5
+        beta = h * d / den
+        beta[flat] = 0.0
+        new = pts + alpha * edge
+        add_axis_term(new, beta * vnew, edge)
         points, offsets = topo.interleave_all(batch.points, new.T)
         return Batch(points, offsets, batch.closed)
 

@@ -13,6 +13,7 @@ from schemes.ends import EndCondition, EndKind, Ends
 from schemes.errors import SchemeError
 from schemes.gate import validate
 from schemes.registry import Scheme, get_scheme
+from schemes.stencil import pow2_exponents, scale_pow2
 
 EndSpec = Any  # a name, a mapping, an EndCondition, or a sequence of them (one per polyline)
 
@@ -106,11 +107,9 @@ def _normalise(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
     """
     if len(batch.points) == 0:
         return batch, ends, np.zeros(0, dtype=np.intp)
-    topo = batch.topology
-    size = np.abs(batch.points).max(axis=1)
-    peak = np.maximum.reduceat(size, batch.offsets[:-1])
-    exponent = np.frexp(peak)[1]
-    points = np.ldexp(batch.points, -exponent[topo.seg][:, None])
+    exponent = pow2_exponents(batch.points, batch.offsets)
+    per_point = exponent[0] if batch.count == 1 else exponent[batch.topology.seg]
+    points = scale_pow2(batch.points, -per_point)
     dummy = ends.mask(EndKind.DUMMY_POINT) & ~batch.closed[None, :]
     vector = ends.vector
     if dummy.any():
@@ -130,8 +129,8 @@ def _normalise(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
 def _restore(batch: Batch, exponent: np.ndarray) -> Batch:
     if len(batch.points) == 0:
         return batch
-    seg = batch.topology.seg
-    return batch.with_points(np.ldexp(batch.points, exponent[seg][:, None]), batch.normals)
+    per_point = exponent[0] if batch.count == 1 else exponent[batch.topology.seg]
+    return batch.with_points(scale_pow2(batch.points, per_point), batch.normals)
 
 
 def refine_polyline(

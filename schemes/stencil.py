@@ -137,3 +137,35 @@ def cross_axis_c(v: FloatArray, e: FloatArray) -> FloatArray:
 def nonzero(x: FloatArray) -> FloatArray:
     """``x`` with zeros replaced by ones: a divisor for quantities that are 0 there."""
     return np.where(x != 0, x, 1.0)
+
+
+def column_abs_max(points: FloatArray) -> FloatArray:
+    """``abs(points).max(axis=1)`` for ``(N, d)`` points, column by column (much faster)."""
+    peak = np.abs(points[:, 0])
+    for i in range(1, points.shape[1]):
+        np.maximum(peak, np.abs(points[:, i]), out=peak)
+    return peak
+
+
+def pow2_exponents(points: FloatArray, offsets: IntArray) -> IntArray:
+    """Per polyline, the exponent ``e`` with all its coordinates in ``[-2**e, 2**e]``."""
+    sizes = np.diff(offsets)
+    peak = np.zeros(len(sizes))
+    nonempty = sizes > 0
+    if nonempty.any():
+        peak[nonempty] = np.maximum.reduceat(column_abs_max(points), offsets[:-1][nonempty])
+    return np.frexp(peak)[1]
+
+
+def scale_pow2(points: FloatArray, exponent: IntArray) -> FloatArray:
+    """``points * 2**exponent`` row by row: exact (a power of two), and fast.
+
+    ``exponent`` is per row (``(N,)``) or one value. Multiplying by the power of two
+    is exact whenever the result is a normal number, like ``np.ldexp``; outside
+    the range where ``2**e`` itself is a normal float, ``np.ldexp`` is used.
+    """
+    exponent = np.asarray(exponent)
+    if exponent.size and (exponent.min() < -1000 or exponent.max() > 1000):
+        return np.ldexp(points, exponent[..., None] if exponent.ndim else exponent)
+    factor = np.ldexp(1.0, exponent)
+    return points * (factor[:, None] if np.ndim(factor) else factor)
