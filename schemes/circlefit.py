@@ -65,7 +65,7 @@ import numpy as np
 from schemes.batch import Batch, FloatArray
 from schemes.ends import EndKind, Ends
 from schemes.registry import Scheme, register
-from schemes.stencil import end_stencil
+from schemes.stencil import end_stencil, nonzero, norm
 
 #: Normals this close to opposite (``1 + n_a . n_b``, dimensionless; within about 1.4e-6
 #: rad of 180 degrees) leave the fit undetermined: the sign of their cross product is
@@ -95,15 +95,14 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def unit2(v: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Unit 2D vectors (zero for zero vectors) and lengths, via ``hypot``.
+    """Unit 2D vectors (zero for zero vectors) and lengths.
 
-    Unlike a squared-norm square root, ``hypot`` neither underflows for tiny vectors
-    (an edge of 1e-200 still has a direction) nor overflows for huge ones.
+    :func:`schemes.stencil.norm` redoes with ``hypot`` the lengths whose squares may
+    have underflowed, so an edge of 1e-200 still has a direction; the kernels' input
+    is scaled into [-1, 1], so nothing overflows.
     """
-    length = np.hypot(v[..., 0], v[..., 1])
-    out = np.zeros_like(v)
-    np.divide(v, length[..., None], out=out, where=length[..., None] > 0)
-    return out, length
+    length = norm(v)
+    return v / nonzero(length)[..., None], length
 
 
 def circle_tangent(prev: FloatArray, x: FloatArray, nxt: FloatArray) -> FloatArray:
@@ -117,19 +116,15 @@ def circle_tangent(prev: FloatArray, x: FloatArray, nxt: FloatArray) -> FloatArr
     """
     u_in, d_in = unit2(x - prev)
     u_out, d_out = unit2(nxt - x)
-    total = d_in + d_out
-    w_in = np.zeros_like(total)
-    w_out = np.zeros_like(total)
-    np.divide(d_out, total, out=w_in, where=total > 0)
-    np.divide(d_in, total, out=w_out, where=total > 0)
-    return w_in[..., None] * u_in + w_out[..., None] * u_out
+    total = nonzero(d_in + d_out)
+    return (d_out / total)[..., None] * u_in + (d_in / total)[..., None] * u_out
 
 
 def _left_normal(tangent: FloatArray, fallback: FloatArray) -> FloatArray:
     """Unit normal to the left of ``tangent``; of ``fallback`` where ``tangent`` is 0."""
     t, length = unit2(tangent)
-    f, _ = unit2(fallback)
-    t = np.where((length > 0)[..., None], t, f)
+    if not (length > 0).all():
+        t = np.where((length > 0)[..., None], t, unit2(fallback)[0])
     return _perp(t)
 
 
@@ -150,14 +145,14 @@ def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
     """
     topo = batch.topology
     p = batch.points
-    index = np.arange(len(p))
-    pv = p[np.where(topo.prev >= 0, topo.prev, index)]
-    nx = p[np.where(topo.nxt >= 0, topo.nxt, index)]
+    pv = topo.shift(p, -1, axis=0)  # the point itself at open ends
+    nx = topo.shift(p, 1, axis=0)
     # At open ends pv or nx is the point itself: the tangent is then the one edge's
     # direction (overwritten below by the end condition anyway).
-    normals = _left_normal(
-        circle_tangent(pv, p, nx), np.where(topo.prev[:, None] >= 0, p - pv, nx - p)
-    )
+    fallback = p - pv  # the incoming edge where the circle has no tangent (a cusp)
+    starts = topo.first[~batch.closed & (batch.sizes > 0)]
+    fallback[starts] = nx[starts] - p[starts]
+    normals = _left_normal(circle_tangent(pv, p, nx), fallback)
 
     opened = ~batch.closed & (batch.sizes > 0)
     if not opened.any():
@@ -236,19 +231,22 @@ def fit_points(
     """
     chord = b - a
     mean = na + nb
-    # theta - phi: the angle from nb to na, principal value in (-pi, pi].
-    angle = np.arctan2(_cross(nb, na), _dot(na, nb))
-    # 1 + na.nb, without cancellation: |na + nb|^2 / 2.
-    opposite = 0.5 * _dot(mean, mean) <= OPPOSITE
-    offset = np.where(opposite, 0.0, 0.5 * np.tan(0.25 * angle))
-    q = 0.5 * (a + b) + offset[:, None] * _perp(chord)
-    y, length = unit2(_perp(chord))
-    side = _dot(y, na + nb)
-    nq = np.where((side < 0)[:, None], -y, y)
-    # No chord direction (zero-length chord): the mean normal, or na.
-    mean, mean_len = unit2(mean)
-    fallback = np.where((mean_len > 0)[:, None], mean, na)
-    nq = np.where((length > 0)[:, None], nq, fallback)
+    # theta - phi is the angle from nb to na, in (-pi, pi]; tan of its quarter by the
+    # half-angle formula twice: tan(x/2) = sin x / (1 + cos x), with 1 + cos x =
+    # |na + nb|^2 / 2 computed without cancellation (no arctan2, no tan).
+    one_plus_cos = 0.5 * _dot(mean, mean)
+    opposite = one_plus_cos <= OPPOSITE
+    half = _cross(nb, na) / np.where(opposite, 1.0, one_plus_cos)
+    offset = 0.5 * half / (1.0 + np.sqrt(1.0 + half * half))
+    offset[opposite] = 0.0
+    perp = _perp(chord)
+    q = a + 0.5 * chord + offset[:, None] * perp
+    y, length = unit2(perp)
+    nq = np.where((_dot(y, mean) < 0)[:, None], -y, y)
+    if not (length > 0).all():  # no chord direction: the mean normal, or na
+        mean_unit, mean_len = unit2(mean)
+        fallback = np.where((mean_len > 0)[:, None], mean_unit, na)
+        nq = np.where((length > 0)[:, None], nq, fallback)
     return q, nq
 
 
@@ -256,10 +254,10 @@ def fit_step(batch: Batch, normals: FloatArray) -> Batch:
     """One circle-fit step given the normals at every point; the result carries normals."""
     topo = batch.topology
     p = batch.points
-    b, c = topo.span_b, topo.span_c
-    q, nq = fit_points(p[b], p[c], normals[b], normals[c])
-    points, offsets = topo.interleave(p, q)
-    new_normals, _ = topo.interleave(normals, nq)
+    # The span leaving every point (a filler span at open last points, dropped below).
+    q, nq = fit_points(p, topo.shift(p, 1, axis=0), normals, topo.shift(normals, 1, axis=0))
+    points, offsets = topo.interleave_all(p, q)
+    new_normals, _ = topo.interleave_all(normals, nq)
     return Batch(points, offsets, batch.closed, new_normals)
 
 

@@ -1,0 +1,227 @@
+"""circlesub benchmarks (``make bench``): one table, medians measured side by side.
+
+Not part of the test suite: times on shared machines drift, so only this script
+measures them, and it prints ratios of figures taken in the same run.
+
+Sections:
+1. kernels in process: one step of each scheme producing ~1M points from one closed
+   2D polyline (500,000 -> 1,000,000), and from 10,000 polylines of 16 points
+   (-> 310,000); through the public ``refine`` (validation and scaling included);
+2. the usual alternative for the same output size: ``scipy.interpolate.splprep`` +
+   ``splev`` (periodic for closed input, one call per polyline), and a
+   straightforward per-polyline use of circle-four-point (``refine_polyline`` in a
+   loop) and a plain span-by-span Python implementation (tests/reference.py), as
+   ratios against our batch;
+3. the whole command, CSV in, SVG and curvature CSV out: wall seconds, peak memory;
+4. start-up: ``circlesub --version``.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests"))
+
+from reference import circle_four_point_closed  # noqa: E402
+from schemes import Batch, refine, refine_polyline, scheme_class, scheme_names  # noqa: E402
+
+RUNS = int(os.environ.get("BENCH_RUNS", "5"))
+CIRCLESUB = str(Path(sys.executable).with_name("circlesub"))
+
+
+def median_time(call: Callable[[], object], runs: int = RUNS) -> float:
+    call()  # warm-up
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def blob(n: int, rng: np.random.Generator, dim: int = 2) -> np.ndarray:
+    """A smooth closed curve, unevenly sampled."""
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    r = 1 + 0.2 * np.sin(3 * t) + 0.1 * np.cos(5 * t)
+    pts = np.column_stack((r * np.cos(t), r * np.sin(t)))
+    if dim == 3:
+        pts = np.column_stack((pts, 0.3 * np.sin(2 * t)))
+    return pts
+
+
+def strokes(m: int, k: int, rng: np.random.Generator, dim: int = 2) -> list[np.ndarray]:
+    """``m`` open wavy strokes of ``k`` points."""
+    t = np.linspace(0, 1, k)
+    base = np.column_stack((t * 10, np.sin(3 * t)))
+    if dim == 3:
+        base = np.column_stack((base, np.cos(2 * t)))
+    return list(base[None] + rng.normal(0, 0.05, (m, k, dim)) + rng.normal(0, 5, (m, 1, dim)))
+
+
+def row(table: list[list[str]], *cells: object) -> None:
+    table.append([str(c) for c in cells])
+    print("  ".join(str(c) for c in cells), file=sys.stderr, flush=True)
+
+
+def kernels(table: list[list[str]], rng: np.random.Generator) -> dict[str, float]:
+    times = {}
+    for dim in (2, 3):
+        one = Batch.from_polylines([blob(500_000, rng, dim)], True)
+        many = Batch.from_polylines(strokes(10_000, 16, rng, dim), False)
+        for name in scheme_names():
+            cls = scheme_class(name)
+            if dim not in cls.dimensions or cls.experimental:
+                continue
+            for label, batch in (("1 x 500,000 closed", one), ("10,000 x 16 open", many)):
+                out = len(refine(batch, name, 1).points)
+                t = median_time(lambda b=batch, n=name: refine(b, n, 1))
+                times[f"{name}/{dim}D/{label}"] = t
+                row(table, "kernel", f"{name} {dim}D", label, f"{out:,}", f"{t:.4f}",
+                    f"{out / t / 1e6:.1f}")  # fmt: skip
+    return times
+
+
+def alternatives(table: list[list[str]], rng: np.random.Generator, ours: dict) -> None:
+    from scipy.interpolate import splev, splprep
+
+    closed = blob(500_000, rng)
+    u_out = np.linspace(0, 1, 1_000_000, endpoint=False)
+
+    def scipy_one() -> None:
+        pts = np.vstack((closed, closed[:1]))
+        tck, _ = splprep(pts.T, s=0, per=1)
+        splev(u_out, tck)
+
+    t = median_time(scipy_one, max(3, RUNS // 2))
+    base = ours["circle-four-point/2D/1 x 500,000 closed"]
+    row(
+        table,
+        "alternative",
+        "splprep+splev (periodic)",
+        "1 x 500,000 closed",
+        "1,000,000",
+        f"{t:.4f}",
+        f"{1e6 / t / 1e6:.1f}",
+        f"ratio {t / base:.1f} x circle-four-point",
+    )
+
+    lines = strokes(10_000, 16, rng)
+    u16 = np.linspace(0, 1, 31)
+
+    def scipy_many() -> None:
+        for p in lines:
+            tck, _ = splprep(p.T, s=0)
+            splev(u16, tck)
+
+    t = median_time(scipy_many, max(3, RUNS // 2))
+    base = ours["circle-four-point/2D/10,000 x 16 open"]
+    row(
+        table,
+        "alternative",
+        "splprep+splev per polyline",
+        "10,000 x 16 open",
+        "310,000",
+        f"{t:.4f}",
+        f"{0.31 / t:.1f}",
+        f"ratio {t / base:.1f} x circle-four-point",
+    )
+
+    def loop() -> None:
+        for p in lines:
+            refine_polyline(p, "circle-four-point", 1)
+
+    t = median_time(loop, max(3, RUNS // 2))
+    row(table, "alternative", "circle-four-point one polyline at a time", "10,000 x 16 open",
+        "310,000", f"{t:.4f}", f"{0.31 / t:.1f}", f"ratio {t / base:.1f} x the batch")  # fmt: skip
+
+    sample = closed[::10]  # 50,000 points: the plain loop is slow
+    t = median_time(lambda: circle_four_point_closed(sample), 1)
+    rate = 2 * len(sample) / t / 1e6
+    fast = 1.0 / ours["circle-four-point/2D/1 x 500,000 closed"]
+    row(
+        table,
+        "alternative",
+        "circle-four-point span by span in Python",
+        "1 x 50,000 closed",
+        "100,000",
+        f"{t:.4f}",
+        f"{rate:.2f}",
+        f"ratio {fast / rate:.0f} x slower per point",
+    )
+
+
+def run_command(args: list[str]) -> tuple[float, int]:
+    """Wall seconds and peak RSS (bytes) of one command."""
+    start = time.perf_counter()
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - start
+    if status:
+        raise SystemExit(f"command failed: {' '.join(args)}")
+    return wall, usage.ru_maxrss * 1024
+
+
+def whole_command(table: list[list[str]], rng: np.random.Generator, tmp: Path) -> None:
+    big = tmp / "big.csv"
+    pts = blob(62_500, rng)
+    np.savetxt(big, pts, delimiter=",", header="x,y", comments="", fmt="%.9f")
+    cfg = tmp / "closed.yaml"
+    cfg.write_text("closed: true\n")
+    many = tmp / "many.csv"
+    lines = strokes(10_000, 16, rng)
+    ids = np.repeat(np.arange(10_000), 16)
+    table_rows = np.column_stack((ids, np.concatenate(lines)))
+    np.savetxt(many, table_rows, delimiter=",", header="polyline,x,y", comments="",
+               fmt=["%d", "%.9f", "%.9f"])  # fmt: skip
+    jobs = [
+        ("1 x 62,500 closed, depth 4", big, ["-c", str(cfg)], 1_000_000),
+        ("10,000 x 16 open, depth 4", many, [], 10_000 * (15 * 16 + 1)),
+    ]
+    for label, source, extra, n_out in jobs:
+        args = [CIRCLESUB, "refine", str(source), "--depth", "4", *extra,
+                "-o", str(tmp / "out.svg"), "--curvature", str(tmp / "curv.csv")]  # fmt: skip
+        run_command(args)  # warm-up (file cache)
+        results = [run_command(args) for _ in range(RUNS)]
+        wall = statistics.median(r[0] for r in results)
+        peak = max(r[1] for r in results)
+        row(table, "command", "refine CSV -> SVG + curvature CSV", label, f"{n_out:,}",
+            f"{wall:.3f}", f"{n_out / wall / 1e6:.2f}",
+            f"peak {peak / 2**20:.0f} MiB = {peak / n_out:.0f} B/point")  # fmt: skip
+
+
+def startup(table: list[list[str]]) -> None:
+    times = [run_command([CIRCLESUB, "--version"])[0] for _ in range(max(RUNS, 10))]
+    row(table, "start-up", "circlesub --version", "", "", f"{statistics.median(times):.3f}")
+
+
+def main() -> None:
+    rng = np.random.default_rng(12)
+    table: list[list[str]] = []
+    print(f"# circlesub benchmark: {platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, numpy {np.__version__}; "
+          f"medians of {RUNS} runs after a warm-up", flush=True)  # fmt: skip
+    ours = kernels(table, rng)
+    alternatives(table, rng, ours)
+    with tempfile.TemporaryDirectory() as tmp:
+        whole_command(table, rng, Path(tmp))
+    startup(table)
+    head = ["what", "task", "input", "output points", "seconds", "M points/s", "note"]
+    widths = [max(len(r[i]) if i < len(r) else 0 for r in [head, *table]) for i in range(7)]
+    for r in [head, *table]:
+        print("| " + " | ".join((r[i] if i < len(r) else "").ljust(widths[i])
+                                for i in range(7)) + " |")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
