@@ -125,40 +125,65 @@ def drop_rows(array: FloatArray, rows: IntArray) -> FloatArray:
     return np.compress(keep, array, axis=0)
 
 
-@dataclass(frozen=True)
 class Topology:
     """Index arrays describing the neighbours of every point of a batch.
 
     ``prev[i]``/``nxt[i]`` is the global index of the point before/after ``i`` in its
     polyline (cyclic on closed ones), or -1 at the ends of open ones. A *span* is an
     edge ``b -> c``; spans are listed in point order, one per point that has a next.
+    Every array is computed on first use: the kernels mostly need only :meth:`shift`.
     """
 
-    offsets: IntArray  # (m + 1,)
-    seg: IntArray  # (N,) polyline of each point
-    prev: IntArray  # (N,)
-    nxt: IntArray  # (N,)
-    span_b: IntArray  # (S,) start point of each span
-    span_c: IntArray  # (S,) end point of each span
-    open_cum: IntArray  # (m + 1,) number of open polylines before polyline k
+    def __init__(self, offsets: IntArray, closed: NDArray[np.bool_]) -> None:
+        self.offsets = offsets
+        self.closed = closed
 
     @classmethod
     def of(cls, offsets: IntArray, closed: NDArray[np.bool_]) -> Topology:
-        sizes = np.diff(offsets)
-        n = int(offsets[-1])
-        seg = np.repeat(np.arange(len(sizes), dtype=np.intp), sizes)
-        index = np.arange(n, dtype=np.intp)
-        nonempty = sizes > 0
-        first = offsets[:-1][nonempty]
-        last = offsets[1:][nonempty] - 1
-        prev = index - 1
-        nxt = index + 1
-        prev[first] = np.where(closed[nonempty], last, -1)
-        nxt[last] = np.where(closed[nonempty], first, -1)
-        span_b = np.flatnonzero(nxt >= 0)
-        open_cum = np.zeros(len(sizes) + 1, dtype=np.intp)
-        np.cumsum(~closed, out=open_cum[1:])
-        return cls(offsets, seg, prev, nxt, span_b, nxt[span_b], open_cum)
+        return cls(offsets, closed)
+
+    @functools.cached_property
+    def seg(self) -> IntArray:
+        """(N,) the polyline of each point."""
+        sizes = np.diff(self.offsets)
+        return np.repeat(np.arange(len(sizes), dtype=np.intp), sizes)
+
+    @functools.cached_property
+    def _links(self) -> tuple[IntArray, IntArray]:
+        first, last, _, _ = self._wrap
+        closed = self.closed[np.diff(self.offsets) > 0]
+        index = np.arange(int(self.offsets[-1]), dtype=np.intp)
+        prev, nxt = index - 1, index + 1
+        prev[first] = np.where(closed, last, -1)
+        nxt[last] = np.where(closed, first, -1)
+        return prev, nxt
+
+    @property
+    def prev(self) -> IntArray:
+        """(N,) the previous point, -1 at the start of an open polyline."""
+        return self._links[0]
+
+    @property
+    def nxt(self) -> IntArray:
+        """(N,) the next point, -1 at the end of an open polyline."""
+        return self._links[1]
+
+    @functools.cached_property
+    def span_b(self) -> IntArray:
+        """(S,) start point of each span."""
+        return np.flatnonzero(self.nxt >= 0)
+
+    @property
+    def span_c(self) -> IntArray:
+        """(S,) end point of each span."""
+        return self.nxt[self.span_b]
+
+    @functools.cached_property
+    def open_cum(self) -> IntArray:
+        """(m + 1,) number of open polylines before polyline k."""
+        out = np.zeros(len(self.closed) + 1, dtype=np.intp)
+        np.cumsum(~self.closed, out=out[1:])
+        return out
 
     @property
     def first(self) -> IntArray:
@@ -175,7 +200,7 @@ class Topology:
         sizes = np.diff(self.offsets)
         keep = sizes > 0
         first, last = self.offsets[:-1][keep], self.offsets[1:][keep] - 1
-        closed = (self.open_cum[1:] == self.open_cum[:-1])[keep]
+        closed = self.closed[keep]
         return first, last, np.where(closed, first, last), np.where(closed, last, first)
 
     def shift(self, x: FloatArray, step: int, axis: int = -1) -> FloatArray:
@@ -214,8 +239,8 @@ class Topology:
         out[0::2] = old
         out[1::2] = new
         if self.open_cum[-1]:
-            _, last, wrap_next, _ = self._wrap
-            dangling = 2 * last[wrap_next == last] + 1
+            _, last, _, _ = self._wrap
+            dangling = 2 * last[~self.closed[np.diff(self.offsets) > 0]] + 1
             if len(dangling) == 1 and dangling[0] == len(out) - 1:
                 out = out[:-1]
             else:

@@ -32,20 +32,20 @@ def validate(batch: Batch, scheme: Scheme) -> Batch:
     if dim not in scheme.dimensions:
         dims = " or ".join(f"{d}D" for d in scheme.dimensions)
         raise SchemeError(f"{scheme.name} takes {dims} polylines only, not {dim}D")
-    topo = Batch(points, batch.offsets, batch.closed).topology
-    bad = ~np.isfinite(points).all(axis=1)
-    if bad.any():
-        i = int(np.argmax(bad))
-        raise SchemeError(_at(batch, i, "coordinates must be finite numbers"), int(topo.seg[i]))
+    if not np.isfinite(points).all():
+        i = int(np.argmax(~np.isfinite(points).all(axis=1)))
+        raise SchemeError(_at(batch, i, "coordinates must be finite numbers"), _owner(batch, i))
 
-    normals = _normals(batch, scheme, topo.seg)
+    normals = _normals(batch, scheme)
 
     # Drop a point equal to its predecessor in the same polyline.
-    keep = np.ones(len(points), dtype=bool)
-    inner = np.ones(len(points), dtype=bool)
-    inner[batch.offsets[:-1][batch.sizes > 0]] = False
-    keep[1:] = ~(inner[1:] & (points[1:] == points[:-1]).all(axis=1))
-    if not keep.all():
+    same = points[1:, 0] == points[:-1, 0]
+    for axis in range(1, dim):
+        same &= points[1:, axis] == points[:-1, axis]
+    same[batch.offsets[1:-1][batch.sizes[1:] > 0] - 1] = False  # across polylines
+    if same.any():
+        keep = np.ones(len(points), dtype=bool)
+        keep[1:] = ~same
         batch = _compress(points, normals, batch, keep)
         points, normals = batch.points, batch.normals
     # Closed: drop a last point that repeats the first.
@@ -75,12 +75,16 @@ def validate(batch: Batch, scheme: Scheme) -> Batch:
     return batch
 
 
+def _owner(batch: Batch, i: int) -> int:
+    """The polyline that point ``i`` belongs to."""
+    return int(np.searchsorted(batch.offsets, i, side="right") - 1)
+
+
 def _at(batch: Batch, i: int, message: str) -> str:
-    k = int(np.searchsorted(batch.offsets, i, side="right") - 1)
-    return f"point {i - int(batch.offsets[k])}: {message}"
+    return f"point {i - int(batch.offsets[_owner(batch, i)])}: {message}"
 
 
-def _normals(batch: Batch, scheme: Scheme, seg: np.ndarray) -> np.ndarray | None:
+def _normals(batch: Batch, scheme: Scheme) -> np.ndarray | None:
     if batch.normals is None or not scheme.uses_normals:
         return None
     normals = np.asarray(batch.normals, dtype=np.float64)
@@ -90,7 +94,7 @@ def _normals(batch: Batch, scheme: Scheme, seg: np.ndarray) -> np.ndarray | None
     bad = given & ~(np.isfinite(normals).all(axis=1) & normals.any(axis=1))
     if bad.any():
         i = int(np.argmax(bad))
-        raise SchemeError(_at(batch, i, "normals must be finite and non-zero"), int(seg[i]))
+        raise SchemeError(_at(batch, i, "normals must be finite and non-zero"), _owner(batch, i))
     out = np.full_like(normals, np.nan)
     out[given] = normals[given] / np.hypot(normals[given, 0], normals[given, 1])[:, None]
     return out
