@@ -126,7 +126,7 @@ class Ends:
     kind : (2, m) int
         ``EndKind.code`` at the start (row 0) and end (row 1) of each polyline.
     vector : (2, m, d) float
-        The tangent or dummy point (zeros where the kind takes none).
+        The tangent (as a unit vector) or dummy point (zeros where the kind takes none).
     """
 
     kind: NDArray[np.int8]
@@ -161,6 +161,9 @@ class Ends:
                             f"dimensions than the {dim}D polyline"
                         )
                     v[: min(dim, len(given))] = given[:dim]
+                    if cond.kind is EndKind.FIXED_DIRECTION:  # only its direction counts
+                        v /= np.abs(v).max()
+                        v /= np.sqrt(v @ v)
                     vector[row, rows] = v
         return cls(kind, vector)
 
