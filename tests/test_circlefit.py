@@ -50,20 +50,6 @@ def printed_sign_closed(p: np.ndarray, normals: np.ndarray, depth: int) -> np.nd
 # ---------------------------------------------------------------- point counts
 
 
-@pytest.mark.parametrize("n", [2, 3, 5, 17])
-@pytest.mark.parametrize("depth", [0, 1, 4])
-def test_point_counts_and_old_points_kept(n, depth):
-    rng = np.random.default_rng(n + 10 * depth)
-    pts = rng.normal(size=(n, 2))
-    out = refine_polyline(pts, SCHEME, depth)
-    assert len(out) == (n - 1) * 2**depth + 1
-    np.testing.assert_array_equal(out[:: 2**depth], pts)
-    if n >= 3:
-        closed = refine_polyline(pts, SCHEME, depth, closed=True)
-        assert len(closed) == n * 2**depth
-        np.testing.assert_array_equal(closed[:: 2**depth], pts)
-
-
 def test_normals_carried_for_every_output_point():
     pts = circle_points(np.array([0.0, 0.4, 1.1, 1.5]), 2.0, CENTER)
     batch = Batch(pts, np.array([0, 4]), np.array([False]))

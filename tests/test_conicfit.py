@@ -62,20 +62,6 @@ def test_listed_as_experimental():
         refine_polyline(np.eye(2), SCHEME, 1, end="not-a-knot")
 
 
-@pytest.mark.parametrize("n", [2, 3, 4, 9])
-@pytest.mark.parametrize("depth", [0, 1, 4])
-def test_point_counts_and_old_points_kept(n, depth):
-    rng = np.random.default_rng(n + 10 * depth)
-    pts = rng.normal(size=(n, 2))
-    out = refine_polyline(pts, SCHEME, depth)
-    assert len(out) == (n - 1) * 2**depth + 1
-    np.testing.assert_array_equal(out[:: 2**depth], pts)
-    if n >= 3:
-        closed = refine_polyline(pts, SCHEME, depth, closed=True)
-        assert len(closed) == n * 2**depth
-        np.testing.assert_array_equal(closed[:: 2**depth], pts)
-
-
 @pytest.mark.parametrize("n", [3, 4, 7, 30, 1000])
 @pytest.mark.parametrize("normals", ["estimated", "inward", "outward"])
 def test_closed_circle_uneven_spacing(n, normals):

@@ -6,7 +6,16 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from schemes import Batch, EndCondition, EndKind, SchemeError, get_scheme, refine, scheme_names
+from schemes import (
+    Batch,
+    EndCondition,
+    EndKind,
+    SchemeError,
+    get_scheme,
+    refine,
+    refine_polyline,
+    scheme_names,
+)
 from schemes.gate import validate
 
 SCHEMES = scheme_names()
@@ -76,3 +85,23 @@ def test_straight_input_stays_straight(name, closed):
 
 def refine_polyline_all(scheme, pts, closed):
     return refine(Batch.from_polylines([pts], closed), scheme, 3).points
+
+
+INTERPOLATING = [n for n in SCHEMES if get_scheme(n).interpolating]
+
+
+@pytest.mark.parametrize("name", INTERPOLATING)
+@pytest.mark.parametrize("n", [2, 3, 5, 17])
+@pytest.mark.parametrize("depth", [0, 1, 4])
+def test_point_counts_and_old_points_kept_exactly(name, n, depth):
+    """Interpolating schemes: n points become (n-1) 2^k + 1 (open) or n 2^k (closed),
+    and every input point is found bit for bit at every 2^k-th place."""
+    rng = np.random.default_rng(n + 10 * depth)
+    pts = rng.normal(size=(n, 2))
+    out = refine_polyline(pts, name, depth)
+    assert len(out) == (n - 1) * 2**depth + 1
+    np.testing.assert_array_equal(out[:: 2**depth], pts)
+    if n >= get_scheme(name).min_points_closed:
+        closed = refine_polyline(pts, name, depth, closed=True)
+        assert len(closed) == n * 2**depth
+        np.testing.assert_array_equal(closed[:: 2**depth], pts)
