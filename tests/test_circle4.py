@@ -179,23 +179,3 @@ def test_batch_equals_one_by_one():
     for k, (p, c) in enumerate(zip(polys, closed, strict=True)):
         alone = refine_polyline(p, SCHEME, 3, closed=c, start=ends[k], end=ends[k])
         np.testing.assert_allclose(batch.polyline(k), alone, atol=0, rtol=0)
-
-
-@pytest.mark.parametrize(
-    "pts",
-    [
-        [[0, 0], [1, 0], [0, 0.0000001], [1, 1]],  # near cusp
-        [[0, 0], [1, 0], [0, 0], [1, 1]],  # cusp P[j+1] == P[j-1]
-        [[0, 0], [1, 0], [2, 0], [3, 1e-15]],  # near collinear
-        [[0, 0], [1, 0], [-1, 0]],  # 180-degree turn
-        [[1e-300, 0], [0, 1e-300], [-1e-300, 0], [0, -2e-300]],
-        [[1e300, 0], [0, 1e300], [-1e300, 0], [0, -1.5e300]],
-        [[0, 0], [1, 0]],
-    ],
-)
-def test_degenerate_inputs_stay_finite(pts):
-    pts = np.array(pts, dtype=float)
-    for closed in [False, True] if len(pts) > 2 else [False]:
-        for end in ["natural", "not-a-knot", "constant-curvature"]:
-            out = refine_polyline(pts, SCHEME, 6, closed=closed, start=end, end=end)
-            assert np.isfinite(out).all()

@@ -251,29 +251,6 @@ def test_batch_equals_separate_polylines():
 # ---------------------------------------------------------------- degenerate input
 
 
-@pytest.mark.parametrize(
-    "pts",
-    [
-        [[0, 0], [1, 0], [0, 0], [1, 0]],  # cusps
-        [[0, 0], [2, 0], [1, 0], [3, 0]],  # 180-degree turns, collinear
-        [[0, 0], [1, 0], [2, 1e-17], [3, 0]],  # near collinear
-        [[0, 0], [1, 0]],
-        [[0, 0], [1, 0], [1, 1]],
-        [[0, 0], [1e-300, 0], [1e-300, 1e-300]],
-        [[1e300, 0], [0, 1e300], [-1e300, 0], [0, -1.7e308]],
-        [[0, 0], [1e-200, 0], [1e-200, 1e-200], [1, 1]],  # tiny edges, unit polyline
-    ],
-)
-@pytest.mark.parametrize("closed", [False, True])
-def test_degenerate_input_is_finite(pts, closed):
-    pts = np.array(pts, dtype=float)
-    if closed and len(pts) < 3:
-        pytest.skip("closed needs 3 points")
-    out = refine_polyline(pts, SCHEME, 6, closed=closed)
-    assert np.isfinite(out).all()
-    np.testing.assert_array_equal(out[::64], pts)
-
-
 def test_opposite_normals_fall_back_to_the_midpoint():
     pts = np.array([[0.0, 0.0], [1.0, 0.0]])
     out = refine_polyline(pts, SCHEME, 1, normals=[[0, 1], [0, -1]])

@@ -146,29 +146,6 @@ def test_closed_seam():
         np.testing.assert_allclose(rolled, np.roll(out, -k * 16, axis=0), atol=1e-13)
 
 
-@pytest.mark.parametrize(
-    "pts",
-    [
-        [[0, 0], [1, 0], [0, 0], [1, 0], [0, 0.5]],  # cusps
-        [[0, 0], [2, 0], [1, 0], [3, 0]],  # 180-degree turns, collinear
-        [[0, 0], [1, 0], [2, 1e-17], [3, 0], [4, 1e-17]],  # near collinear
-        [[0, 0], [1, 0]],
-        [[0, 0], [1, 0], [1, 1]],
-        [[0, 0], [1e-300, 0], [1e-300, 1e-300], [0, 2e-300]],
-        [[1e300, 0], [0, 1e300], [-1e300, 0], [0, -1.7e308]],
-        [[0, 0], [1e-200, 0], [1e-200, 1e-200], [1, 1], [0, 1]],
-    ],
-)
-@pytest.mark.parametrize("closed", [False, True])
-def test_degenerate_input_is_finite(pts, closed):
-    pts = np.array(pts, dtype=float)
-    if closed and len(pts) < 3:
-        pytest.skip("closed needs 3 points")
-    out = refine_polyline(pts, SCHEME, 5, closed=closed)
-    assert np.isfinite(out).all()
-    np.testing.assert_array_equal(out[::32], pts)
-
-
 def test_documented_comparison():
     """The numbers in the module docstring (median over seeds 0-9 of max / RMS)."""
     got = {}

@@ -105,3 +105,34 @@ def test_point_counts_and_old_points_kept_exactly(name, n, depth):
         closed = refine_polyline(pts, name, depth, closed=True)
         assert len(closed) == n * 2**depth
         np.testing.assert_array_equal(closed[:: 2**depth], pts)
+
+
+DEGENERATE = {
+    "cusps": [[0, 0], [1, 0], [0, 0], [1, 0], [0, 0.5]],
+    "near-cusp": [[0, 0], [1, 0], [0, 1e-7], [1, 1]],
+    "180-degree turns": [[0, 0], [2, 0], [1, 0], [3, 0]],
+    "turn back": [[0, 0], [1, 0], [-1, 0]],
+    "near collinear": [[0, 0], [1, 0], [2, 1e-17], [3, 0], [4, 1e-17]],
+    "two points": [[0, 0], [1, 0]],
+    "three points": [[0, 0], [1, 0], [1, 1]],
+    "near 1e-300": [[0, 0], [1e-300, 0], [1e-300, 1e-300], [0, 2e-300]],
+    "near 1e300": [[1e300, 0], [0, 1e300], [-1e300, 0], [0, -1.7e308]],
+    "tiny edges": [[0, 0], [1e-200, 0], [1e-200, 1e-200], [1, 1], [0, 1]],
+}
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+@pytest.mark.parametrize("case", DEGENERATE)
+@pytest.mark.parametrize("closed", [False, True])
+def test_degenerate_input_stays_finite(name, case, closed):
+    scheme = get_scheme(name)
+    pts = np.array(DEGENERATE[case], dtype=float)
+    if closed and len(pts) < scheme.min_points_closed:
+        pytest.skip("too few points for a closed polyline")
+    for end in scheme.end_conditions:
+        if end in (EndKind.FIXED_DIRECTION, EndKind.DUMMY_POINT):
+            continue
+        out = refine_polyline(pts, name, 5, closed=closed, start=end, end=end)
+        assert np.isfinite(out).all()
+        if scheme.interpolating:
+            np.testing.assert_array_equal(out[::32], pts)
