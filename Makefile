@@ -10,8 +10,9 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEMO_OUT := out/demo
+FIGURES := docs/figures
 
-.PHONY: help install demo test golden lint format bench fuzz clean
+.PHONY: help install demo figures test golden lint format bench fuzz readme clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
@@ -24,11 +25,29 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP) ## create .venv and install circlesub with its test tools
 
-demo: $(STAMP) ## refine the bundled sketch into out/demo/ (SVG + curvature CSV)
+SKETCH := fixtures/sketch-demo
+
+demo: $(STAMP) ## smooth the bundled sketch into out/demo/ (SVG + curvature CSV)
 	mkdir -p $(DEMO_OUT)
-	$(BIN)/circlesub refine fixtures/sketch-demo/input.svg -c fixtures/sketch-demo/config.yaml \
+	$(BIN)/circlesub refine $(SKETCH)/input.svg -c $(SKETCH)/config.yaml --verbose \
 		-o $(DEMO_OUT)/sketch.svg --curvature $(DEMO_OUT)/sketch-curvature.csv
 	@echo "wrote $(DEMO_OUT)/sketch.svg and $(DEMO_OUT)/sketch-curvature.csv"
+
+figures: $(STAMP) ## regenerate the README figures in docs/figures/ (PNGs too, with chromium)
+	mkdir -p $(FIGURES)
+	@# docs/sketch.md's picture: the sketch refined as it is, then with simplify, depth
+	@# auto and cubic paths (the demo config), each over the input drawn in grey.
+	$(BIN)/circlesub refine $(SKETCH)/input.svg --scheme circle-four-point --depth 4 \
+		--start constant-curvature --end constant-curvature --precision 3 --show-input \
+		-o $(FIGURES)/sketch-before.svg
+	$(BIN)/circlesub refine $(SKETCH)/input.svg -c $(SKETCH)/config.yaml --show-input \
+		-o $(FIGURES)/sketch-after.svg
+	$(BIN)/circlesub compare -o $(FIGURES)/compare.svg
+	$(BIN)/circlesub refine fixtures/figures/comb/input.csv --scheme circle-four-point --depth 4 \
+		--comb --show-input -o $(FIGURES)/comb.svg
+	$(BIN)/circlesub plot fixtures/figures/plot-spiral/input.csv --scheme circle-four-point \
+		--depth 5 --start not-a-knot --end not-a-knot -o $(FIGURES)/plot.svg
+	$(BIN)/python tests/browser.py $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg
 
 test: $(STAMP) ## run the whole test suite (lint included)
 	$(BIN)/ruff check cli schemes tests
@@ -36,7 +55,7 @@ test: $(STAMP) ## run the whole test suite (lint included)
 	$(BIN)/pytest -q
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
-	$(BIN)/pytest -q tests/test_golden.py --regen-golden || true
+	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py --regen-golden || true
 	git status --short fixtures
 
 lint: $(STAMP) ## ruff lint and format check
@@ -51,7 +70,10 @@ bench: $(STAMP) ## benchmarks (not part of the tests)
 	$(BIN)/python tests/bench/bench.py
 
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
-	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -m "not slow or slow" tests -k "fuzz or property"
+	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)
+
+readme: $(STAMP) ## regenerate the README's generated blocks (schemes, config keys, --help)
+	$(BIN)/python tests/tools/readme.py
 
 clean: ## remove the virtual environment and generated files
 	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache

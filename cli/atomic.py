@@ -128,12 +128,7 @@ class AtomicOutputs:
         if shown == STDOUT:
             self._outputs.append(_Output(STDOUT, STDOUT, content))
             return
-        real = os.path.realpath(shown)  # follows symlinks, also to files not yet there
-        directory = os.path.dirname(shown) or "."
-        if not os.path.isdir(os.path.dirname(real)):
-            raise ConfigError(f"output directory does not exist: {directory}")
-        if os.path.isdir(real):
-            raise ConfigError("output is a directory", where=shown)
+        real = check_target(shown)
         if real in self._targets:
             raise ConfigError("the same file is given for two outputs", where=shown)
         self._targets.add(real)
@@ -254,6 +249,39 @@ class AtomicOutputs:
             os.chmod(temps[k], mode)
         except OSError as error:
             raise _os_error(error, output) from error
+
+
+def check_target(path: str | os.PathLike[str]) -> str:
+    """The file an output at ``path`` would replace (symlinks followed), checked.
+
+    Callers may check their targets with this (and :func:`check_targets`) before doing
+    the work whose result goes there; :meth:`AtomicOutputs.add` checks again.
+
+    Raises
+    ------
+    ConfigError
+        If the output directory does not exist or the path is a directory.
+    """
+    shown = os.fspath(path)
+    real = os.path.realpath(shown)  # follows symlinks, also to files not yet there
+    directory = os.path.dirname(shown) or "."
+    if not os.path.isdir(os.path.dirname(real)):
+        raise ConfigError(f"output directory does not exist: {directory}")
+    if os.path.isdir(real):
+        raise ConfigError("output is a directory", where=shown)
+    return real
+
+
+def check_targets(paths: list[str]) -> None:
+    """:func:`check_target` for each path but ``"-"``; refuses a file given twice."""
+    seen: set[str] = set()
+    for shown in paths:
+        if shown == STDOUT:
+            continue
+        real = check_target(shown)
+        if real in seen:
+            raise ConfigError("the same file is given for two outputs", where=shown)
+        seen.add(real)
 
 
 def _os_error(error: OSError, output: _Output) -> CliError:

@@ -24,6 +24,7 @@ refused, and so are duplicate keys and more than one document.
 from __future__ import annotations
 
 import difflib
+import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +36,7 @@ from cli.errors import ConfigError
 from schemes import EndCondition, Scheme, SchemeError, get_scheme, scheme_class, scheme_names
 
 Closed = bool | Literal["auto"]
+Depth = int | Literal["auto"]
 
 # Layers, weakest first; a value's layer decides precedence and how errors blame.
 _TOP, _POLYLINE, _FLAGS = 0, 1, 2
@@ -81,6 +83,81 @@ class Integer:
         ):
             return value
         raise _Invalid(f"must be an {self.kind}, not {_show(value)}")
+
+
+#: Most refinement steps: 2**64 times the input is beyond any max_points, and a larger
+#: depth would make the point count itself (2**depth) a number too big to compute.
+MAX_DEPTH = 64
+
+
+class DepthValue:
+    """A whole number of steps >= 0 (at most :data:`MAX_DEPTH`), or ``auto`` (steps until
+    ``tolerance`` is met)."""
+
+    kind = "integer >= 0 or auto"
+
+    def __call__(self, value: Any) -> Depth:
+        if isinstance(value, int) and not isinstance(value, bool) and value >= 0:
+            if value > MAX_DEPTH:
+                raise _Invalid(
+                    f"must be at most {MAX_DEPTH} (each step about doubles the points), "
+                    f"not {_show(value)}"
+                )
+            return value
+        if isinstance(value, str) and value.strip().lower() == "auto":
+            return "auto"
+        raise _Invalid(f"must be an {self.kind}, not {_show(value)}")
+
+
+@dataclass(frozen=True)
+class Positive:
+    """A finite number > 0 (never a bool); null too when ``nullable``."""
+
+    nullable: bool = False
+
+    @property
+    def kind(self) -> str:
+        return "number > 0" + (" or null" if self.nullable else "")
+
+    def __call__(self, value: Any) -> float | None:
+        if value is None and self.nullable:
+            return None
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            try:
+                number = float(value)
+            except OverflowError:
+                raise _Invalid("must be a finite number") from None
+            if math.isfinite(number) and number > 0:
+                return number
+        raise _Invalid(f"must be a {self.kind}, not {_show(value)}")
+
+
+@dataclass(frozen=True)
+class Choice:
+    """One of a few names (case and ``_``/``-`` do not matter)."""
+
+    names: tuple[str, ...]
+
+    @property
+    def kind(self) -> str:
+        return f"one of {', '.join(self.names)}"
+
+    def __call__(self, value: Any) -> str:
+        text = value.strip().lower().replace("_", "-") if isinstance(value, str) else None
+        if text in self.names:
+            return text
+        raise _Invalid(f"must be {self.kind}, not {_show(value)}")
+
+
+class Boolean:
+    """true or false."""
+
+    kind = "true or false"
+
+    def __call__(self, value: Any) -> bool:
+        if isinstance(value, bool):
+            return value
+        raise _Invalid(f"must be true or false, not {_show(value)}")
 
 
 class AutoOrBool:
@@ -224,6 +301,9 @@ def _default_end(cls: type[Scheme]) -> EndCondition:
     return EndCondition(cls.default_end)
 
 
+#: ``output.path_style`` values.
+PATH_STYLES = ("polyline", "cubic")
+
 #: Every config key, in the order the README lists them. The defaults live here only.
 KEYS: tuple[Key, ...] = (
     Key(
@@ -236,11 +316,31 @@ KEYS: tuple[Key, ...] = (
     ),
     Key(
         "depth",
-        Integer(0),
+        DepthValue(),
         4,
-        "refinement steps; each about doubles the points",
+        "refinement steps; each about doubles the points; auto: per polyline, until one "
+        "more step would move no point farther than tolerance (within max_points)",
         per_polyline=True,
         flag="--depth",
+    ),
+    Key(
+        "tolerance",
+        Positive(nullable=True),
+        None,
+        "distance in input units, needed by depth auto (largest move of the next step) "
+        "and output.path_style cubic (largest distance of the curves from the refined "
+        "polyline); no default, since no one distance suits every drawing",
+        per_polyline=True,
+        flag="--tolerance",
+    ),
+    Key(
+        "simplify",
+        Positive(nullable=True),
+        None,
+        "before refining, drop points with shapely's topology-preserving simplification "
+        "at this tolerance (input units; 2-d polylines; the scheme's minimum is kept)",
+        per_polyline=True,
+        flag="--simplify",
     ),
     Key(
         "closed",
@@ -285,6 +385,21 @@ KEYS: tuple[Key, ...] = (
         6,
         "decimal places of written coordinates",
         flag="--precision",
+    ),
+    Key(
+        "output.path_style",
+        Choice(PATH_STYLES),
+        "polyline",
+        "SVG paths as line segments (polyline) or cubic Bezier segments fitted within "
+        "tolerance, G1 at the joins (cubic)",
+        flag="--path-style",
+    ),
+    Key(
+        "strict",
+        Boolean(),
+        False,
+        "make a refined curve that crosses itself an error (else a warning)",
+        flag="--strict",
     ),
     Key(
         "max_points",
@@ -377,17 +492,22 @@ class Settings:
     ----------
     scheme : Scheme
         Built with :func:`schemes.get_scheme` from the name and options.
-    depth : int
+    depth : int or "auto"
     closed : "auto" or bool
     start, end : EndCondition
         Each taken by ``scheme``.
+    tolerance : float or None
+        Set whenever ``depth`` is auto (checked here).
+    simplify : float or None
     """
 
     scheme: Scheme
-    depth: int
+    depth: Depth
     closed: Closed
     start: EndCondition
     end: EndCondition
+    tolerance: float | None = None
+    simplify: float | None = None
 
 
 @dataclass(frozen=True)
@@ -428,6 +548,10 @@ class Config:
         ``limits.max_bytes``: largest input file.
     max_input_points : int
         ``limits.max_points``: most input points.
+    path_style : {"polyline", "cubic"}
+        ``output.path_style``; cubic needs every polyline's tolerance (checked here).
+    strict : bool
+        Self-intersecting refined curves are errors.
     source : str or None
         The config's name in messages; None without a config file.
     override_ids : frozenset of str
@@ -439,6 +563,8 @@ class Config:
     max_points: int
     max_bytes: int
     max_input_points: int
+    path_style: str = "polyline"
+    strict: bool = False
     source: str | None = None
     override_ids: frozenset[str] = frozenset()
     _layers: _Layers = field(default_factory=_Layers, repr=False, compare=False)
@@ -773,6 +899,15 @@ def _build(source: str | None, layers: _Layers) -> Config:
         for k in KEYS
         if not k.per_polyline and k.shape == "value"
     }
+    if values["path_style"] == "cubic":
+        missing = [pid for pid, s in per_id.items() if s.tolerance is None]
+        if base.tolerance is None or missing:
+            who = "" if base.tolerance is None else f" (polyline {missing[0]!r} has none)"
+            raise ConfigError(
+                f"path_style cubic needs a tolerance{who} (tolerance: TOL in the config, "
+                "or --tolerance TOL)",
+                merged["output.path_style"].where,
+            )
     return Config(
         base=base,
         source=source,
@@ -849,6 +984,12 @@ def _settings(layers: tuple[_Layer, ...], memo: dict[tuple[Any, ...], Settings])
             except SchemeError as e:
                 raise refused(e, given) from None
         fields[key.attr] = given.value
+    if fields.get("depth") == "auto" and fields.get("tolerance") is None:
+        given = merged.get("depth")
+        raise ConfigError(
+            "depth auto needs a tolerance (tolerance: TOL in the config, or --tolerance TOL)",
+            given.where if given else None,
+        )
     effective_key = ("effective", cls.name, *sorted(scheme.values.items()), *fields.items())
     settings = memo.setdefault(effective_key, Settings(scheme=scheme, **fields))
     memo[given_key] = settings

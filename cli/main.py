@@ -6,12 +6,14 @@ that ``circlesub --version`` and ``--help`` start fast.
 
 from __future__ import annotations
 
+import signal
 import sys
 import traceback
 from typing import Any
 
 import click
 
+from cli.atomic import Terminated
 from cli.errors import CliError
 
 EXAMPLES = """
@@ -24,24 +26,63 @@ Examples:
 """
 
 
+class OneLineUsageError(click.ClickException):
+    """A click usage error (unknown option, bad value, missing argument) shown as one line."""
+
+    exit_code = 2
+
+    def __init__(self, error: click.UsageError, command: str = "circlesub") -> None:
+        super().__init__(_usage_line(error, command or "circlesub"))
+        self.exit_code = error.exit_code
+
+    def show(self, file: Any = None) -> None:
+        click.echo(self.message, err=True)
+
+
 class Group(click.Group):
     """Turns every expected failure into one line on stderr and a meaningful exit code.
 
-    Exit codes: 0 success, 1 bad input data, 2 bad usage or configuration,
-    130 interrupted. ``--debug`` shows the traceback instead.
+    Exit codes: 0 success, 1 bad input data, 2 bad usage or configuration, 70 internal
+    error (a bug), 130 interrupted (Ctrl-C), 128 + N terminated by signal N (143: SIGTERM).
+    ``--debug`` shows the traceback instead.
     """
+
+    def make_context(
+        self,
+        info_name: str | None,
+        args: list[str],
+        parent: click.Context | None = None,
+        **extra: Any,
+    ) -> click.Context:
+        try:
+            return super().make_context(info_name, args, parent=parent, **extra)
+        except click.UsageError as e:  # the group's own options: `circlesub --bogus`
+            if isinstance(e, _NO_ARGS_IS_HELP):
+                raise  # bare `circlesub`: the help text
+            raise OneLineUsageError(e) from None
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
+        except click.UsageError as e:  # a command's options or an unknown command
+            if isinstance(e, _NO_ARGS_IS_HELP):
+                raise
+            sub = ctx.invoked_subcommand
+            raise OneLineUsageError(e, f"{ctx.command_path} {sub}" if sub else "") from None
         except CliError as e:
             self._fail(ctx, e.line(), e.exit_code)
         except KeyboardInterrupt:
             self._fail(ctx, "circlesub: interrupted", 130)
+        except Terminated as e:  # SIGTERM or SIGHUP while outputs were pending
+            self._fail(ctx, f"circlesub: terminated by {_signal_name(e.signum)}", 128 + e.signum)
         except OSError as e:
             self._fail(ctx, f"circlesub: error: {_os_message(e)}", 1)
         except MemoryError:
             self._fail(ctx, "circlesub: error: out of memory (lower --depth or --max-points)", 1)
+        except (click.exceptions.Exit, click.exceptions.Abort, click.ClickException):
+            raise  # click's own ways out (RuntimeError and Exception subclasses)
+        except Exception as e:  # a bug: still one line, and a way to report it
+            self._fail(ctx, _internal_message(e), INTERNAL_ERROR)
 
     @staticmethod
     def _fail(ctx: click.Context, line: str, code: int) -> None:
@@ -49,6 +90,61 @@ class Group(click.Group):
             traceback.print_exc()
         click.echo(line, err=True)
         ctx.exit(code)
+
+
+_NO_ARGS_IS_HELP: tuple[type[Exception], ...] = tuple(
+    c for c in [getattr(click.exceptions, "NoArgsIsHelpError", None)] if c is not None
+)
+
+
+#: Exit code of an unexpected exception (a bug), as sysexits.h's EX_SOFTWARE.
+INTERNAL_ERROR = 70
+
+
+def _internal_message(e: Exception) -> str:
+    what = " ".join(str(e).split())
+    what = what if len(what) <= 120 else what[:117] + "..."
+    return (
+        f"circlesub: error: internal error ({type(e).__name__}: {what}); this is a bug, "
+        "please report it with the output of 'circlesub --debug ...'"
+    )
+
+
+def _signal_name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
+def _usage_line(e: click.UsageError, command: str) -> str:
+    """One line such as ``circlesub: error: --depth: 'x' is not a valid integer (see ...)``."""
+    where: str | None = None
+    if isinstance(e, click.NoSuchOption):
+        where = e.option_name
+        message = "no such option"
+        if e.possibilities:
+            message += f"; did you mean {' or '.join(sorted(e.possibilities))}?"
+    elif isinstance(e, click.BadOptionUsage):
+        where = e.option_name
+        message = e.message.replace(f"Option {e.option_name!r} ", "")
+    elif isinstance(e, click.BadParameter) and e.param is not None:
+        param = e.param
+        longs = [o for o in param.opts if o.startswith("--")]
+        where = longs[0] if longs else param.human_readable_name.rstrip(".")
+        if isinstance(e, click.MissingParameter):
+            message = f"missing {param.param_type_name}"
+        else:
+            message = e.message
+    else:
+        message = e.format_message()
+    message = " ".join(message.split()).rstrip(".")
+    message = message[:1].lower() + message[1:]
+    if e.ctx is not None:
+        command = e.ctx.command_path
+    # The program's own name, also when invoked under another (python -m, CliRunner).
+    command = " ".join(["circlesub", *command.split()[1:]])
+    return CliError(f"{message} (see '{command} --help')", where).line()
 
 
 def _os_message(e: OSError) -> str:
@@ -71,9 +167,12 @@ def cli(ctx: click.Context, debug: bool) -> None:
 
 
 def _register() -> None:
-    from cli.commands import refine, schemes
+    from cli.commands import artifacts, compare, plot, refine, schemes
 
     cli.add_command(refine.refine)
+    cli.add_command(plot.plot)
+    cli.add_command(compare.compare)
+    cli.add_command(artifacts.artifacts)
     cli.add_command(schemes.schemes)
 
 

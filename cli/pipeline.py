@@ -6,10 +6,13 @@ ragged batch; the results are put back in document order.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
-from dataclasses import dataclass, field
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TypeVar
 
 import click
 import numpy as np
@@ -21,6 +24,7 @@ from schemes import Batch, SchemeError, refine
 from schemes.analysis import arc_length, curvature
 from schemes.gate import validate
 
+T = TypeVar("T")
 FORMATS = ("svg", "csv", "json")
 STDIO = "-"
 
@@ -37,6 +41,10 @@ class Job:
     flatten_curves: bool = False
     quiet: bool = False
     verbose: bool = False
+    comb: bool = False  # SVG output: draw the curvature comb (cli.figures)
+    comb_scale: float | None = None
+    comb_side: str = "outside"
+    show_input: bool = False  # SVG output: draw the input control polygon and points
 
 
 @dataclass
@@ -47,6 +55,12 @@ class Result:
     s: np.ndarray
     kappa: np.ndarray
     depths: list[int] = field(default_factory=list)
+    #: Warnings for stderr (self-intersections, tolerance not met, ...).
+    warnings: list[str] = field(default_factory=list)
+    #: Per polyline: points removed by ``simplify`` (None where it was not asked for).
+    removed: list[int | None] = field(default_factory=list)
+    #: Per polyline: the tolerance (NaN where none), for ``path_style: cubic``.
+    tolerance: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
 def run(job: Job, config: Config) -> None:
@@ -54,16 +68,42 @@ def run(job: Job, config: Config) -> None:
     from cli.atomic import atomic_outputs
 
     targets = plan_outputs(job)
-    with atomic_outputs() as out:
-        for source, (path, curv_path) in zip(job.inputs, targets, strict=True):
+    with atomic_outputs() as out, progress(job, zip(job.inputs, targets, strict=True)) as jobs:
+        for source, (path, curv_path) in jobs:
             document = read(source, job, config)
             result = refine_document(document, config)
+            if not job.quiet:
+                for warning in result.warnings:
+                    click.echo(f"circlesub: warning: {warning}", err=True)
             fmt = output_format(path, job.output_format)
-            out.add(path, render(result.refined, fmt, config.precision))
+            if job.comb or job.show_input:
+                figure = render_figure(
+                    document, result, fmt, job, config.precision, config.path_style
+                )
+                out.add(path, figure)
+            else:
+                out.add(
+                    path,
+                    render(
+                        result.refined, fmt, config.precision, config.path_style, result.tolerance
+                    ),
+                )
             if curv_path is not None:
                 out.add(curv_path, render_curvature(result, config.precision))
             if job.verbose:
                 report(document, result)
+
+
+def progress(job: Job, items: Iterable[T]) -> contextlib.AbstractContextManager[Iterable[T]]:
+    """A progress bar over the inputs on stderr, for several inputs on a terminal.
+
+    Silent when stderr is not a terminal (pipelines, CI), under ``--quiet``, and for a
+    single input, where a bar would have nothing to count.
+    """
+    listed = list(items)
+    if job.quiet or len(listed) < 2 or not sys.stderr.isatty():
+        return contextlib.nullcontext(listed)
+    return click.progressbar(listed, label="refining", file=sys.stderr)
 
 
 def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
@@ -72,7 +112,7 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
     if job.inputs.count(STDIO) > 1:
         raise ConfigError("stdin ('-') can be read only once", "INPUT")
     if not many:
-        return [(job.output, job.curvature)]
+        return _checked([(job.output, job.curvature)])
     if job.output == STDIO or not Path(job.output).is_dir():
         raise ConfigError(
             "several inputs need an existing output directory (-o DIR/)"
@@ -93,6 +133,14 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
             None if job.curvature is None else str(Path(job.curvature) / f"{stem}-curvature.csv")
         )
         plans.append((str(Path(job.output) / f"{stem}.{ext}"), curv))
+    return _checked(plans)
+
+
+def _checked(plans: list[tuple[str, str | None]]) -> list[tuple[str, str | None]]:
+    """``plans``, once every target can be written (before any input is read)."""
+    from cli.atomic import check_targets
+
+    check_targets([path for pair in plans for path in pair if path is not None])
     return plans
 
 
@@ -105,23 +153,27 @@ def output_format(path: str, given: str | None) -> str:
 
 def read(source: str, job: Job, config: Config) -> Document:
     """Read one input (a path or stdin) with the size limit applied before parsing."""
-    from cli.readers import Limits, read_document
+    import stat
 
-    limit = config.max_bytes
+    from cli.readers import Limits, read_document
+    from cli.readers.base import MAX_BYTES_HOW
+
+    limits = Limits(max_bytes=config.max_bytes, max_points=config.max_input_points)
+    limit = limits.max_bytes
     name = "<stdin>" if source == STDIO else source
     if source == STDIO:
         data = sys.stdin.buffer.read(limit + 1)
     else:
         try:
             with open(source, "rb") as f:
+                info = os.fstat(f.fileno())
+                if stat.S_ISREG(info.st_mode):
+                    limits.check_bytes(info.st_size, source)  # refused before reading
                 data = f.read(limit + 1)
         except OSError as e:
             raise DataError(f"cannot read input: {e.strerror or e}", source) from None
-    if len(data) > limit:
-        raise DataError(
-            f"input is larger than limits.max_bytes = {limit:,} bytes (raise it in the config)",
-            name,
-        )
+    if len(data) > limit:  # stdin, a pipe or a device: its size was not known
+        raise DataError(f"input is over the limit of {limit:,} bytes ({MAX_BYTES_HOW})", name)
     fmt = job.input_format
     if fmt is None and source == STDIO:
         fmt = sniff(data)
@@ -130,7 +182,7 @@ def read(source: str, job: Job, config: Config) -> Document:
         data,
         fmt,
         flatten_curves=job.flatten_curves,
-        limits=Limits(max_bytes=limit, max_points=config.max_input_points),
+        limits=limits,
     )
     if not job.quiet:
         for warning in result.warnings:
@@ -159,27 +211,155 @@ def refine_document(document: Document, config: Config) -> Result:
     polylines = document.polylines
     settings = [config.settings_for(p.id) for p in polylines]
     closed = [resolve_closed(p, s.closed) for p, s in zip(polylines, settings, strict=True)]
-    groups: dict[tuple[int, int], list[int]] = {}
+    document, removed, warnings = _simplify(document, settings, closed)
+    polylines = document.polylines
+    groups: dict[tuple[int, int | str], list[int]] = {}
     for k, s in enumerate(settings):
         groups.setdefault((id(s.scheme), s.depth), []).append(k)
 
     pieces: dict[int, tuple[Batch, np.ndarray, int]] = {}
     planned = 0
-    runs = []
+    runs, auto_runs = [], []
     for members in groups.values():
         s = settings[members[0]]
         batch = _batch(document, [polylines[k] for k in members], [closed[k] for k in members])
         valid = _guard(document, members, lambda b=batch, s=s: validate(b, s.scheme))
+        if s.depth == "auto":  # planned as it goes, within what the fixed depths leave
+            auto_runs.append((members, s, valid))
+            continue
         planned += s.scheme.total_after(valid.sizes, valid.closed, s.depth)
         runs.append((members, s, valid))
     if planned > config.max_points:
         raise DataError(_too_many(planned, config, runs), document.source)
+    depths: list[int] = [s.depth if s.depth != "auto" else 0 for s in settings]
+    notes = [""] * len(polylines)
     for members, s, valid in runs:
         out = _guard(document, members, lambda v=valid, s=s, m=members: _refine(v, s, m, settings))
         is_input = _input_mask(valid, s, out)
         for j, k in enumerate(members):
             pieces[k] = (out, is_input, j)
-    return _assemble(document, pieces, [settings[k].depth for k in range(len(polylines))])
+    budget = config.max_points - planned
+    for members, s, valid in auto_runs:
+        auto = _guard(
+            document,
+            members,
+            lambda v=valid, s=s, m=members, b=budget: _auto(v, s, m, settings, b),
+        )
+        budget -= int(auto.batch.sizes.sum())
+        is_input = _auto_input_mask(s, auto.batch, auto.depths)
+        for j, k in enumerate(members):
+            pieces[k] = (auto.batch, is_input, j)
+            depths[k] = int(auto.depths[j])
+            notes[k], warning = _auto_note(polylines[k], settings[k], auto, j)
+            if warning:
+                warnings.append(warning)
+    result = _assemble(document, pieces, depths)
+    result.refined.notes = notes
+    result.removed = removed
+    result.tolerance = np.array(
+        [np.nan if s.tolerance is None else s.tolerance for s in settings], dtype=np.float64
+    )
+    result.warnings = warnings + _crossings(document, result, config.strict)
+    return result
+
+
+def _simplify(
+    document: Document, settings: list[Settings], closed: list[bool]
+) -> tuple[Document, list[int | None], list[str]]:
+    """The document with ``simplify`` applied to the polylines that ask for it."""
+    wanted = [s.simplify is not None for s in settings]
+    if not any(wanted):
+        return document, [None] * len(settings), []
+    from cli.sketch import simplify
+
+    polylines = document.polylines
+    kept = simplify(
+        [p.points for p in polylines],
+        closed,
+        [np.nan if s.simplify is None else s.simplify for s in settings],
+        [
+            s.scheme.min_points_closed if c else s.scheme.min_points_open
+            for s, c in zip(settings, closed, strict=True)
+        ],
+    )
+    out = []
+    for p, keep in zip(polylines, kept.keep, strict=True):
+        if len(keep) == len(p.points):
+            out.append(p)
+            continue
+        out.append(
+            replace(
+                p,
+                points=p.points[keep],
+                normals=None if p.normals is None else p.normals[keep],
+                lines=None if p.lines is None else p.lines[keep],
+            )
+        )
+    warnings = [
+        f"polyline {polylines[k].id!r}: simplify works on 2-d polylines; this 3-d one is "
+        "left as it is"
+        for k in kept.skipped
+    ]
+    removed = [int(r) if w else None for r, w in zip(kept.removed, wanted, strict=True)]
+    return replace(document, polylines=out), removed, warnings
+
+
+def _auto(valid: Batch, s: Settings, members: list[int], settings: list[Settings], budget: int):
+    """``depth: auto``: refine each polyline until the next step moves it <= tolerance."""
+    from schemes.adaptive import refine_to_tolerance
+
+    return refine_to_tolerance(
+        valid,
+        s.scheme,
+        np.array([settings[k].tolerance for k in members], dtype=np.float64),
+        [settings[k].start for k in members],
+        [settings[k].end for k in members],
+        max_points=max(budget, 0),
+    )
+
+
+def _auto_input_mask(s: Settings, out: Batch, depths: np.ndarray) -> np.ndarray:
+    """:func:`_input_mask` with a depth per polyline."""
+    topo = out.topology
+    local = np.arange(len(out.points)) - out.offsets[:-1][topo.seg]
+    depth = depths[topo.seg]
+    if s.scheme.interpolating:
+        return local % (2**depth) == 0
+    size = out.sizes[topo.seg]
+    ends = ~out.closed[topo.seg] & ((local == 0) | (local == size - 1))
+    return ends | (depth == 0)
+
+
+def _auto_note(poly: Polyline, s: Settings, auto, j: int) -> tuple[str, str | None]:
+    """The SVG comment on the depth reached, and a warning if the tolerance was not met."""
+    depth, moved = int(auto.depths[j]), float(auto.deviation[j])
+    if auto.met[j]:
+        return (
+            f"circlesub: depth auto reached {depth}: the next step would move no point more "
+            f"than {moved:.3g} (tolerance {s.tolerance:g})",
+            None,
+        )
+    note = (
+        f"circlesub: depth auto stopped at {depth} by max_points: tolerance {s.tolerance:g} "
+        f"not met (the last step moved points up to {moved:.3g})"
+    )
+    return note, f"polyline {poly.id!r}: {note.removeprefix('circlesub: ')}"
+
+
+def _crossings(document: Document, result: Result, strict: bool) -> list[str]:
+    """Warnings for refined curves that cross themselves; an error with ``strict``."""
+    from cli.sketch import self_intersecting
+
+    refined = result.refined
+    batch = Batch(np.asarray(refined.points), np.asarray(refined.offsets), refined.closed)
+    messages = []
+    for k in np.flatnonzero(self_intersecting(batch)).tolist():
+        poly = document.polylines[k]
+        message = f"polyline {poly.id!r} crosses itself after refining"
+        if strict:
+            raise DataError(f"{message} (--strict)", poly.where or document.source)
+        messages.append(f"{poly.where or document.source}: {message}")
+    return messages
 
 
 def _batch(document: Document, polys: list[Polyline], closed: list[bool]) -> Batch:
@@ -263,14 +443,46 @@ def _assemble(
     return Result(refined, arc_length(batch), curvature(batch), depths)
 
 
-def render(refined: Refined, fmt: str, precision: int) -> str:
+def render(
+    refined: Refined,
+    fmt: str,
+    precision: int,
+    path_style: str = "polyline",
+    tolerance: np.ndarray | None = None,
+) -> str:
     from cli import writers
 
     if fmt == "csv":
         return writers.points_csv(refined, precision)
     if fmt == "json":
         return writers.points_json(refined, precision)
-    return writers.svg_document(refined, precision)
+    return writers.svg_document(refined, precision, path_style=path_style, tolerance=tolerance)
+
+
+def render_figure(
+    document: Document,
+    result: Result,
+    fmt: str,
+    job: Job,
+    precision: int,
+    path_style: str = "polyline",
+) -> str:
+    """The SVG of :func:`render` with the comb and/or the input polygon (``--comb``)."""
+    from cli import figures
+
+    if fmt != "svg":
+        raise ConfigError(f"--comb and --show-input draw SVG, not {fmt}", "--format")
+    refined = result.refined
+    return figures.refine_svg_extras(
+        render(refined, fmt, precision, path_style, result.tolerance),
+        refined,
+        result.kappa,
+        precision,
+        control=figures.Lines.of_document(document, refined.closed) if job.show_input else None,
+        comb_scale=job.comb_scale,
+        comb_side=job.comb_side,
+        draw_comb=job.comb,
+    )
 
 
 def render_curvature(result: Result, precision: int) -> str:
@@ -286,3 +498,16 @@ def report(document: Document, result: Result) -> None:
         f"{n_in:,} points in, {len(result.refined.points):,} out",
         err=True,
     )
+    notes = result.refined.notes or [""] * len(document.polylines)
+    removed = result.removed or [None] * len(notes)
+    for poly, cut, note in zip(document.polylines, removed, notes, strict=True):
+        if cut is not None:
+            click.echo(
+                f"circlesub: polyline {poly.id!r}: simplify removed {cut:,} of "
+                f"{len(poly.points):,} points",
+                err=True,
+            )
+        if note:
+            click.echo(
+                f"circlesub: polyline {poly.id!r}: {note.removeprefix('circlesub: ')}", err=True
+            )

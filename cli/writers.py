@@ -380,7 +380,28 @@ def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[str]:
     )
 
 
-def svg_document(refined: Refined, precision: int) -> str:
+def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None) -> list[str]:
+    """``M x,y C ... [Z]`` per polyline (:mod:`cli.bezier`)."""
+    from cli import bezier
+
+    if tolerance is None:
+        raise ValueError("path_style cubic needs a tolerance")
+    tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
+    if not (np.isfinite(tol) & (tol > 0)).all():
+        raise ValueError("path_style cubic needs a finite tolerance > 0 for every polyline")
+    cubics = bezier.fit_cubics(
+        refined.points, refined.offsets, refined.closed, refined.is_input, tol
+    )
+    return bezier.path_data(cubics, precision)
+
+
+def svg_document(
+    refined: Refined,
+    precision: int,
+    *,
+    path_style: str = "polyline",
+    tolerance: ArrayLike | None = None,
+) -> str:
     """The refined polylines as an SVG 1.1 document, one ``<path>`` per polyline.
 
     Parameters
@@ -388,6 +409,13 @@ def svg_document(refined: Refined, precision: int) -> str:
     refined : Refined
     precision : int
         Digits after the decimal point of the path coordinates, ``0..12``.
+    path_style : {"polyline", "cubic"}
+        ``polyline``: ``M x,y L x,y ...``; ``cubic``: ``M x,y C x1,y1 x2,y2 x,y ...``,
+        cubic Bézier segments fitted by :func:`cli.bezier.fit_cubics`, starting from one
+        per input span (``refined.is_input``), within ``tolerance`` of the refined
+        polyline, G1 at every join.
+    tolerance : float or (m,) float, optional
+        Needed by ``cubic``: the largest distance of a segment from the refined polyline.
 
     Returns
     -------
@@ -424,9 +452,13 @@ def svg_document(refined: Refined, precision: int) -> str:
     m = len(refined.ids)
     notes = (list(refined.notes) + [""] * m)[:m]
     styles = (list(refined.styles) + [{}] * m)[:m]
-    for name, d, style, note in zip(
-        svg_ids(refined.ids), _path_data(refined, layout, p), styles, notes, strict=True
-    ):
+    if path_style == "cubic":
+        data = _cubic_path_data(refined, p, tolerance)
+    elif path_style == "polyline":
+        data = _path_data(refined, layout, p)
+    else:
+        raise ValueError(f"path_style must be polyline or cubic, not {path_style!r}")
+    for name, d, style, note in zip(svg_ids(refined.ids), data, styles, notes, strict=True):
         if note:
             drawing.add(_Comment(_comment_text(note)))
         path = drawing.path(d=d)

@@ -213,9 +213,7 @@ def refine_to_tolerance(
         raise SchemeError("tolerance must be a finite number > 0")
     if isinstance(max_depth, bool) or not isinstance(max_depth, int) or max_depth < 0:
         raise SchemeError(f"max_depth must be a whole number >= 0, not {max_depth!r}")
-    ends = Ends.build(
-        resolve_ends(scheme, start, m), resolve_ends(scheme, end, m), m, batch.dim
-    )
+    ends = Ends.build(resolve_ends(scheme, start, m), resolve_ends(scheme, end, m), m, batch.dim)
     depths = np.zeros(m, dtype=np.intp)
     deviation = np.full(m, np.inf)
     met = np.zeros(m, dtype=bool)

@@ -31,8 +31,11 @@ polylines:
     depth: 3
 """
 
-TOP_KEYS = "scheme, depth, closed, end_conditions, options, output, max_points, limits, polylines"
-POLYLINE_KEYS = "scheme, depth, closed, end_conditions, options"
+TOP_KEYS = (
+    "scheme, depth, tolerance, simplify, closed, end_conditions, options, output, strict, "
+    "max_points, limits, polylines"
+)
+POLYLINE_KEYS = "scheme, depth, tolerance, simplify, closed, end_conditions, options"
 
 
 def load(text: str, **flags: Any) -> Config:
@@ -191,8 +194,27 @@ def test_flags_on_defaults() -> None:
 
 
 def test_unknown_flag_is_a_programming_error() -> None:
-    with pytest.raises(TypeError, match="unknown flag 'tolerance'"):
-        load_config(None).with_flags(tolerance=0.1)
+    with pytest.raises(TypeError, match="unknown flag 'tolerence'"):
+        load_config(None).with_flags(tolerence=0.1)
+
+
+def test_sketch_keys() -> None:
+    config = load(
+        "depth: auto\ntolerance: 0.5\nsimplify: 2\noutput: {path_style: cubic}\nstrict: true\n"
+        "polylines:\n  a: {depth: 3, tolerance: 0.1, simplify: null}\n"
+    )
+    assert (config.base.depth, config.base.tolerance, config.base.simplify) == ("auto", 0.5, 2.0)
+    assert (config.path_style, config.strict) == ("cubic", True)
+    a = config.settings_for("a")
+    assert (a.depth, a.tolerance, a.simplify) == (3, 0.1, None)
+    flagged = load("depth: 3\n", depth="auto", tolerance=1, path_style="CUBIC", strict=True)
+    assert (flagged.base.depth, flagged.base.tolerance, flagged.path_style) == (
+        "auto",
+        1.0,
+        "cubic",
+    )
+    with pytest.raises(ConfigError, match="polyline 'b' has none"):
+        load("output: {path_style: cubic}\ntolerance: 1\npolylines:\n  b: {tolerance: null}\n")
 
 
 # ----------------------------------------------------------------------------- overrides
@@ -270,7 +292,7 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
     ),
     ("- depth: 1\n", {}, "cfg.yaml:1: the config must be a mapping of keys to values, not a list"),
     ("depth", {}, "cfg.yaml:1: the config must be a mapping of keys to values, not 'depth'"),
-    # unknown keys, with a suggestion; keys of later features are unknown too
+    # unknown keys, with a suggestion
     (
         "sheme: chaikin",
         {},
@@ -280,14 +302,28 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
         "depth: 1\noutput:\n  precison: 3\n",
         {},
         "cfg.yaml:3: output.precison: unknown key 'precison' (did you mean precision?); "
-        "valid: precision",
+        "valid: precision, path_style",
     ),
-    ("tolerance: 0.1", {}, f"cfg.yaml:1: tolerance: unknown key 'tolerance'; valid: {TOP_KEYS}"),
-    ("simplify: 0.1", {}, f"cfg.yaml:1: simplify: unknown key 'simplify'; valid: {TOP_KEYS}"),
+    ("tolerance: 0", {}, "cfg.yaml:1: tolerance: must be a number > 0 or null, not 0"),
+    ("simplify: -1", {}, "cfg.yaml:1: simplify: must be a number > 0 or null, not -1"),
+    ("simplify: .inf", {}, "cfg.yaml:1: simplify: must be a number > 0 or null, not inf"),
+    (
+        "depth: auto",
+        {},
+        "cfg.yaml:1: depth: depth auto needs a tolerance (tolerance: TOL in the "
+        "config, or --tolerance TOL)",
+    ),
+    ("strict: 1", {}, "cfg.yaml:1: strict: must be true or false, not 1"),
     (
         "output: {path_style: relative}",
         {},
-        "cfg.yaml:1: output.path_style: unknown key 'path_style'; valid: precision",
+        "cfg.yaml:1: output.path_style: must be one of polyline, cubic, not 'relative'",
+    ),
+    (
+        "output: {path_style: cubic}",
+        {},
+        "cfg.yaml:1: output.path_style: path_style cubic needs a tolerance (tolerance: TOL in "
+        "the config, or --tolerance TOL)",
     ),
     (
         "end_conditions: {begin: natural}",
@@ -295,12 +331,11 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
         "cfg.yaml:1: end_conditions.begin: unknown key 'begin'; valid: start, end",
     ),
     # types and ranges
-    ("depth: auto", {}, "cfg.yaml:1: depth: must be an integer >= 0, not 'auto'"),
-    ("depth: true", {}, "cfg.yaml:1: depth: must be an integer >= 0, not true"),
-    ("depth: 2.0", {}, "cfg.yaml:1: depth: must be an integer >= 0, not 2.0"),
-    ("depth: '5'", {}, "cfg.yaml:1: depth: must be an integer >= 0, not '5'"),
-    ("depth:", {}, "cfg.yaml:1: depth: must be an integer >= 0, not null"),
-    ("depth: -1", {}, "cfg.yaml:1: depth: must be an integer >= 0, not -1"),
+    ("depth: true", {}, "cfg.yaml:1: depth: must be an integer >= 0 or auto, not true"),
+    ("depth: 2.0", {}, "cfg.yaml:1: depth: must be an integer >= 0 or auto, not 2.0"),
+    ("depth: '5'", {}, "cfg.yaml:1: depth: must be an integer >= 0 or auto, not '5'"),
+    ("depth:", {}, "cfg.yaml:1: depth: must be an integer >= 0 or auto, not null"),
+    ("depth: -1", {}, "cfg.yaml:1: depth: must be an integer >= 0 or auto, not -1"),
     ("closed: maybe", {}, "cfg.yaml:1: closed: must be auto, true or false, not 'maybe'"),
     (
         "output: {precision: 13}",
@@ -319,7 +354,11 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
         {},
         "cfg.yaml:2: limits.max_points: must be an integer >= 1, not 1500000.0",
     ),
-    ("output: 6", {}, "cfg.yaml:1: output: must be a mapping with keys precision, not 6"),
+    (
+        "output: 6",
+        {},
+        "cfg.yaml:1: output: must be a mapping with keys precision, path_style, not 6",
+    ),
     # schemes and their options
     (
         "scheme: circle-4-point",
@@ -431,7 +470,7 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
     (
         "polylines:\n  a:\n    depth: -2\n",
         {},
-        "cfg.yaml:3: polylines.a.depth: must be an integer >= 0, not -2",
+        "cfg.yaml:3: polylines.a.depth: must be an integer >= 0 or auto, not -2",
     ),
     (
         "scheme: chaikin\npolylines:\n  a:\n    end_conditions: {start: not-a-knot}\n",
@@ -462,8 +501,8 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
         {"options": ["tension"]},
         "--option: must be a mapping of option name to a number or a name, not a list",
     ),
-    ("", {"depth": -1}, "--depth: must be an integer >= 0, not -1"),
-    ("", {"depth": True}, "--depth: must be an integer >= 0, not true"),
+    ("", {"depth": -1}, "--depth: must be an integer >= 0 or auto, not -1"),
+    ("", {"depth": True}, "--depth: must be an integer >= 0 or auto, not true"),
     ("", {"precision": 13}, "--precision: must be an integer from 0 to 12, not 13"),
     ("", {"max_points": 0}, "--max-points: must be an integer >= 1, not 0"),
     ("", {"scheme": "nope"}, "--scheme: unknown scheme 'nope'; valid: {ALL_SCHEMES}"),

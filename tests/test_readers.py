@@ -677,7 +677,8 @@ def test_geojson_variants(obj: dict, ids: list[str], shape: tuple[int, int]) -> 
     [
         (
             {"type": "MultiPoint", "coordinates": [[1, 2]]},
-            "a.geojson: no line geometry (LineString, MultiLineString, Polygon)",
+            "a.geojson: no line geometry, only 1 MultiPoint geometry (circlesub reads "
+            "LineString, MultiLineString, Polygon and MultiPolygon)",
         ),
         (
             {"type": "Circle"},

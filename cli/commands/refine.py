@@ -1,12 +1,23 @@
-"""``circlesub refine``: polylines in, refined SVG/CSV/JSON and curvature CSV out."""
+"""``circlesub refine``: polylines in, refined SVG/CSV/JSON and curvature CSV out.
+
+The options shared with ``plot`` and ``compare`` (scheme, depth, end conditions, input
+handling) are :func:`refine_options`, collected into one :class:`RefineFlags`.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+import functools
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from cli.errors import ConfigError
+
+if TYPE_CHECKING:
+    from cli.config import Config
+    from cli.pipeline import Job
 
 HELP_EPILOG = """
 \b
@@ -17,12 +28,20 @@ Examples:
   circlesub refine shapes.json -c config.yaml -o out.json
   cat points.csv | circlesub refine - --input-format csv --format csv
   circlesub refine a.svg b.svg -o outdir/
+  circlesub refine spiral.csv --comb --show-input -o spiral-comb.svg
 
 \b
 End conditions (--start/--end): natural, constant-curvature, not-a-knot,
 fixed-direction:TX,TY[,TZ] (tangent, direction of travel),
 dummy-point:X,Y[,Z] (an extra point beyond that end).
 Flags override the YAML config (-c), which overrides the defaults.
+
+\b
+--comb draws a curvature comb: at every refined point a hair along the normal,
+its length |curvature| x SCALE (--comb-scale; default: the longest hairs, at the
+95th percentile of |curvature|, are 10 % of the drawing's diagonal), pointing away
+from the centre of curvature (--comb-side outside, the default) or towards it
+(--comb-side centre); the hairs' tips are joined by the comb's outline.
 """
 
 
@@ -61,6 +80,190 @@ def parse_options(pairs: tuple[str, ...]) -> dict[str, Any] | None:
     return options
 
 
+class DepthType(click.ParamType):
+    """``--depth``: a whole number of steps, or ``auto``."""
+
+    name = "depth"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, int) or str(value).strip().lower() == "auto":
+            return value if isinstance(value, int) else "auto"
+        try:
+            return int(value)
+        except ValueError:
+            self.fail(f"{value!r} is not a whole number or auto", param, ctx)
+
+
+DEPTH = DepthType()
+
+
+@dataclass(frozen=True)
+class RefineFlags:
+    """The values of the options :func:`refine_options` adds (None: not given)."""
+
+    config_path: str | None
+    scheme: str | None
+    depth: int | str | None
+    tolerance: float | None
+    simplify: float | None
+    strict: bool
+    force_closed: bool
+    force_open: bool
+    start: str | None
+    end: str | None
+    options: tuple[str, ...]
+    input_format: str | None
+    precision: int | None
+    max_points: int | None
+    flatten_curves: bool
+    quiet: bool
+    verbose: bool
+
+    def config(
+        self, scheme: str | None = None, options: tuple[str, ...] = (), **more: Any
+    ) -> Config:
+        """The config file with these flags on top.
+
+        ``scheme`` replaces ``--scheme``, ``options`` adds to ``-O``; ``more`` are further
+        :meth:`cli.config.Config.with_flags` keywords (None: not given).
+        """
+        from cli.config import load_config
+
+        if self.force_closed and self.force_open:
+            raise ConfigError("--closed and --open exclude each other", "--closed")
+        return load_config(self.config_path).with_flags(
+            scheme=scheme if scheme is not None else self.scheme,
+            depth=self.depth,
+            tolerance=self.tolerance,
+            simplify=self.simplify,
+            strict=True if self.strict else None,
+            closed=True if self.force_closed else False if self.force_open else None,
+            start=parse_end(self.start, "--start"),
+            end=parse_end(self.end, "--end"),
+            options=parse_options(self.options + options),
+            precision=self.precision,
+            max_points=self.max_points,
+            **more,
+        )
+
+    def job(self, inputs: list[str], **fields: Any) -> Job:
+        """A :class:`cli.pipeline.Job` for ``inputs`` with these flags' input handling."""
+        from cli.pipeline import Job
+
+        return Job(
+            inputs=inputs,
+            input_format=self.input_format,
+            flatten_curves=self.flatten_curves,
+            quiet=self.quiet,
+            verbose=self.verbose,
+            **fields,
+        )
+
+
+def refine_options(
+    *, schemes_help: str | None = None, precision: bool = True
+) -> Callable[[Callable], Callable]:
+    """The options of ``refine`` shared by ``plot`` and ``compare``, as one decorator.
+
+    The decorated function receives them as ``flags: RefineFlags``. With
+    ``schemes_help``, ``--scheme`` is repeatable and given as ``schemes`` (a tuple)
+    instead of being part of the flags (``flags.scheme`` is then None). Without
+    ``precision`` (figures, whose page coordinates have their own), there is no
+    ``--precision`` (``flags.precision`` is None).
+    """
+    names = [f for f in RefineFlags.__dataclass_fields__ if f not in ("scheme", "precision")]
+    scheme_option = (
+        click.option("--scheme", "schemes", multiple=True, metavar="NAME", help=schemes_help)
+        if schemes_help
+        else click.option("--scheme", metavar="NAME", help="Scheme (see 'circlesub schemes').")
+    )
+    options = [
+        click.option(
+            "-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file."
+        ),
+        scheme_option,
+        click.option(
+            "--depth",
+            type=DEPTH,
+            metavar="N|auto",
+            help="Number of subdivision steps; auto: until a step moves no point more "
+            "than --tolerance.",
+        ),
+        click.option(
+            "--tolerance",
+            type=float,
+            metavar="TOL",
+            help="Distance in input units for --depth auto and --path-style cubic.",
+        ),
+        click.option(
+            "--simplify",
+            type=float,
+            metavar="TOL",
+            help="Before refining, drop points (topology-preserving, at this tolerance).",
+        ),
+        click.option(
+            "--strict", is_flag=True, help="A refined curve that crosses itself is an error."
+        ),
+        click.option(
+            "--closed", "force_closed", is_flag=True, help="Treat every polyline as closed."
+        ),
+        click.option("--open", "force_open", is_flag=True, help="Treat every polyline as open."),
+        click.option("--start", metavar="COND", help="End condition at the first point."),
+        click.option("--end", metavar="COND", help="End condition at the last point."),
+        click.option(
+            "-O",
+            "--option",
+            "options",
+            multiple=True,
+            metavar="KEY=VALUE",
+            help="Scheme option, e.g. -O tension=0.1 (repeatable).",
+        ),
+        click.option(
+            "--input-format",
+            type=click.Choice(["csv", "svg", "json"]),
+            help="Input format (default: from the extension; stdin: sniffed).",
+        ),
+        *(
+            [
+                click.option(
+                    "--precision", type=int, metavar="N", help="Decimals written (default 6)."
+                )
+            ]
+            if precision
+            else []
+        ),
+        click.option(
+            "--max-points",
+            type=int,
+            metavar="N",
+            help="Refuse jobs whose output would exceed N points (default 20,000,000).",
+        ),
+        click.option(
+            "--flatten-curves",
+            is_flag=True,
+            help="SVG input: sample curve segments instead of keeping their end points.",
+        ),
+        click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr."),
+        click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr."),
+    ]
+
+    def decorate(function: Callable) -> Callable:
+        @functools.wraps(function)
+        def wrapper(**kwargs: Any) -> Any:
+            scheme = None if schemes_help else kwargs.pop("scheme")
+            given = kwargs.pop("precision") if precision else None
+            flags = RefineFlags(
+                scheme=scheme, precision=given, **{n: kwargs.pop(n) for n in names}
+            )
+            return function(flags=flags, **kwargs)
+
+        for option in reversed(options):
+            wrapper = option(wrapper)
+        return wrapper
+
+    return decorate
+
+
 @click.command(epilog=HELP_EPILOG)
 @click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")
 @click.option(
@@ -76,92 +279,67 @@ def parse_options(pairs: tuple[str, ...]) -> dict[str, Any] | None:
     metavar="CSV",
     help="Also write the curvature table (a directory for several inputs).",
 )
-@click.option("-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file.")
-@click.option("--scheme", metavar="NAME", help="Scheme (see 'circlesub schemes').")
-@click.option("--depth", type=int, metavar="N", help="Number of subdivision steps.")
-@click.option("--closed", "force_closed", is_flag=True, help="Treat every polyline as closed.")
-@click.option("--open", "force_open", is_flag=True, help="Treat every polyline as open.")
-@click.option("--start", metavar="COND", help="End condition at the first point.")
-@click.option("--end", metavar="COND", help="End condition at the last point.")
-@click.option(
-    "-O",
-    "--option",
-    "options",
-    multiple=True,
-    metavar="KEY=VALUE",
-    help="Scheme option, e.g. -O tension=0.1 (repeatable).",
-)
-@click.option(
-    "--input-format",
-    type=click.Choice(["csv", "svg", "json"]),
-    help="Input format (default: from the extension; stdin: sniffed).",
-)
 @click.option(
     "--format",
     "output_format",
     type=click.Choice(["svg", "csv", "json"]),
     help="Output format (default: from the extension, else svg).",
 )
-@click.option("--precision", type=int, metavar="N", help="Decimals written (default 6).")
+@click.option("--comb", is_flag=True, help="SVG output: draw the curvature comb (see below).")
 @click.option(
-    "--max-points",
-    type=int,
-    metavar="N",
-    help="Refuse jobs whose output would exceed N points (default 20,000,000).",
+    "--comb-scale",
+    type=float,
+    metavar="SCALE",
+    help="Comb hair length per unit of curvature (data units squared; default: automatic).",
 )
 @click.option(
-    "--flatten-curves",
+    "--comb-side",
+    type=click.Choice(["outside", "centre"]),
+    default="outside",
+    show_default=True,
+    help="Hairs away from the centre of curvature, or towards it.",
+)
+@click.option(
+    "--show-input",
     is_flag=True,
-    help="SVG input: sample curve segments instead of keeping their end points.",
+    help="SVG output: draw the input control polygon and its points under the curve.",
 )
-@click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr.")
-@click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr.")
+@click.option(
+    "--path-style",
+    type=click.Choice(["polyline", "cubic"]),
+    help="SVG paths as line segments or cubic Bezier segments within --tolerance.",
+)
+@refine_options()
 def refine(
     inputs: tuple[str, ...],
     output: str,
     curvature_path: str | None,
-    config_path: str | None,
-    scheme: str | None,
-    depth: int | None,
-    force_closed: bool,
-    force_open: bool,
-    start: str | None,
-    end: str | None,
-    options: tuple[str, ...],
-    input_format: str | None,
     output_format: str | None,
-    precision: int | None,
-    max_points: int | None,
-    flatten_curves: bool,
-    quiet: bool,
-    verbose: bool,
+    comb: bool,
+    comb_scale: float | None,
+    comb_side: str,
+    show_input: bool,
+    path_style: str | None,
+    flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
     from cli import pipeline
-    from cli.config import load_config
 
-    if force_closed and force_open:
-        raise ConfigError("--closed and --open exclude each other", "--closed")
-    config = load_config(config_path).with_flags(
-        scheme=scheme,
-        depth=depth,
-        closed=True if force_closed else False if force_open else None,
-        start=parse_end(start, "--start"),
-        end=parse_end(end, "--end"),
-        options=parse_options(options),
-        precision=precision,
-        max_points=max_points,
-    )
+    config = flags.config(path_style=path_style)
+    if comb_scale is not None and comb_scale <= 0:
+        raise ConfigError("must be a number > 0", "--comb-scale")
+    if comb_scale is not None and not comb:
+        raise ConfigError("--comb-scale needs --comb", "--comb-scale")
     pipeline.run(
-        pipeline.Job(
-            inputs=list(inputs),
+        flags.job(
+            list(inputs),
             output=output,
             curvature=curvature_path,
-            input_format=input_format,
             output_format=output_format,
-            flatten_curves=flatten_curves,
-            quiet=quiet,
-            verbose=verbose,
+            comb=comb,
+            comb_scale=comb_scale,
+            comb_side=comb_side,
+            show_input=show_input,
         ),
         config,
     )

@@ -109,7 +109,13 @@ def read_geojson(source: str, obj: dict[str, Any], *, limits: Limits) -> ReadRes
         f"(only {', '.join(LINES[:-1])} and {LINES[-1]} are read)"
         for what, n in skipped.items()
     ]
-    empty = f"no line geometry ({', '.join(LINES[:3])})"
+    read = f"circlesub reads {', '.join(LINES[:-1])} and {LINES[-1]}"
+    found = [f"{n} {_plural(what, n)}" for what, n in skipped.items()]
+    empty = (
+        f"no line geometry, only {' and '.join(found)} ({read})"
+        if found
+        else f"no line geometry ({read})"
+    )
     return ReadResult(finish(source, polylines, limits, empty=empty), warnings)
 
 

@@ -166,9 +166,10 @@ def _parse_xml(source: str, data: bytes) -> Element:
         line, column = e.position
         # "not well-formed (invalid token): line 1, column 3" -> "invalid token"
         reason = _POSITION.sub("", str(e)).removeprefix("not well-formed ").strip("()")
-        raise DataError(
-            f"not well-formed XML ({reason} at column {column + 1})", f"{source}:{line}"
-        ) from None
+        what = f"{reason} at column {column + 1}"
+        if reason == "no element found" and data.strip():  # expat's words for a cut-off file
+            what = f"ends at column {column + 1} before its elements are closed: truncated?"
+        raise DataError(f"not well-formed XML ({what})", f"{source}:{line}") from None
     except (LookupError, ValueError) as e:  # an unknown or unsupported declared encoding
         raise DataError(f"cannot read the XML ({_one_line(str(e))})", source) from None
 

@@ -1,0 +1,423 @@
+"""Cubic Bézier paths fitted to refined polylines (``output.path_style: cubic``).
+
+A refined polyline is dense; its SVG is large. This module replaces it by a few cubic
+Bézier segments, whole-array over all segments of all polylines:
+
+1. **Knots.** One segment per input span to start with: the knots are the refined
+   points that are input points (``Refined.is_input``); a polyline that has too few of
+   them (the approximating schemes keep none on closed curves) gets evenly spaced ones.
+2. **Tangents.** At every refined point, the Bessel tangent (the tangent of the
+   parabola through the point and its two neighbours, chord-length parametrised);
+   at open ends the end chord's mirror of the neighbour's tangent (exact on a circle).
+   Both segments meeting at a knot use the same unit tangent, so joins are G1; a
+   closed curve's last segment ends on its first point with its first tangent, so
+   there is no seam.
+3. **Fit.** Control points at ``alpha`` and ``beta`` along the tangents from the ends,
+   fitted by least squares to the refined points of the piece (with chord-length
+   parameters improved by Newton steps), as in P. J. Schneider, *An algorithm for
+   automatically fitting digitized curves*, Graphics Gems (1990). Lengths that come
+   out non-positive fall back to a third of the chord (the direction must not flip).
+4. **Check and split.** Each segment, sampled, is compared with its refined piece by
+   ``shapely.hausdorff_distance``; a segment farther than the tolerance is split at
+   its refined middle point, and the round repeats. A piece of one refined span is
+   not split further (the refined polyline is all there is to follow).
+
+Only x and y are used (SVG draws the x-y projection).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from cli.numfmt import Fixed, Labels, join_rows_with_offsets
+from schemes.stencil import pow2_exponents, scale_pow2
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+#: Points sampled on each fitted segment for the Hausdorff check.
+SAMPLES = 32
+#: Most refined points per segment used by the least-squares fit.
+FIT_SAMPLES = 17
+#: Newton steps improving the samples' parameters between least-squares fits.
+NEWTON_STEPS = 3
+#: Fewest knots on a closed polyline (fewer make a degenerate first fit).
+MIN_CLOSED_KNOTS = 3
+
+
+@dataclass(frozen=True)
+class Cubics:
+    """Cubic Bézier segments of many polylines, end to end.
+
+    Attributes
+    ----------
+    start : (m, 2) float
+        The first point of each polyline (the path's ``M``).
+    controls : (S, 3, 2) float
+        Per segment: first control point, second control point, end point.
+    offsets : (m + 1,) int
+        Segments of polyline ``k`` are ``controls[offsets[k]:offsets[k + 1]]``.
+    closed : (m,) bool
+    deviation : (m,) float
+        Largest Hausdorff distance of a segment from its refined piece.
+    """
+
+    start: FloatArray
+    controls: FloatArray
+    offsets: IntArray
+    closed: NDArray[np.bool_]
+    deviation: FloatArray
+
+    @property
+    def counts(self) -> IntArray:
+        """Segments per polyline."""
+        return np.diff(self.offsets)
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
+
+
+def tangents(points: FloatArray, offsets: IntArray, closed: NDArray[np.bool_]) -> FloatArray:
+    """Unit tangent (direction of travel) at every point, whole-array.
+
+    Parameters
+    ----------
+    points : (N, 2) float
+    offsets : (m + 1,) int
+    closed : (m,) bool
+
+    Returns
+    -------
+    (N, 2) float
+        Bessel tangents inside (and all round closed polylines); at open ends, the
+        neighbour's tangent mirrored in the end chord. Where neighbours coincide, the
+        chord direction.
+    """
+    n = len(points)
+    sizes = np.diff(offsets)
+    index = np.arange(n, dtype=np.intp)
+    first, last = offsets[:-1], offsets[1:] - 1
+    prev, nxt = index - 1, index + 1
+    prev[first] = np.where(closed, last, first)
+    nxt[last] = np.where(closed, first, last)
+    u = points - points[prev]  # incoming chord (zero at an open start)
+    v = points[nxt] - points
+    lu = np.linalg.norm(u, axis=1, keepdims=True)
+    lv = np.linalg.norm(v, axis=1, keepdims=True)
+    # Bessel: (|v| u/|u| + |u| v/|v|) / (|u| + |v|), written without the divisions.
+    t = _unit(lv * lv * u + lu * lu * v)
+    chord = _unit(points[nxt] - points[prev])
+    t = np.where(np.linalg.norm(t, axis=1, keepdims=True) > 0, t, chord)
+    ends = np.flatnonzero(~closed & (sizes > 2))
+    two = np.flatnonzero(~closed & (sizes == 2))
+    t[first[two]] = t[last[two]] = _unit(points[last[two]] - points[first[two]])
+    fixed = []
+    for end, inner, travel in (
+        (first[ends], first[ends] + 1, 1.0),
+        (last[ends], last[ends] - 1, -1.0),
+    ):
+        c = _unit(points[inner] - points[end])
+        # The inner tangent mirrored in the end chord: a circle's end tangent, and still
+        # in the direction of travel (else, the chord's direction of travel).
+        mirrored = _unit(2 * np.sum(c * t[inner], axis=1, keepdims=True) * c - t[inner])
+        good = np.linalg.norm(mirrored, axis=1, keepdims=True) > 0
+        fixed.append((end, np.where(good, mirrored, travel * c)))
+    for end, value in fixed:  # after the loop: the far end reads the inner values
+        t[end] = value
+    return t
+
+
+def _bernstein(t: FloatArray) -> FloatArray:
+    s = 1.0 - t
+    return np.stack([s**3, 3 * s * s * t, 3 * s * t * t, t**3], axis=-1)
+
+
+def _ragged(counts: IntArray) -> tuple[IntArray, IntArray]:
+    """Owner and local index of every item of ragged runs of ``counts``."""
+    owner = np.repeat(np.arange(len(counts), dtype=np.intp), counts)
+    starts = np.zeros(len(counts), dtype=np.intp)
+    np.cumsum(counts[:-1], out=starts[1:])
+    return owner, np.arange(int(counts.sum()), dtype=np.intp) - starts[owner]
+
+
+@dataclass(frozen=True)
+class _Segments:
+    """Segments given by their knots: polyline, first and last local index (unwrapped)."""
+
+    poly: IntArray
+    a: IntArray
+    b: IntArray
+
+
+def _fit(
+    points: FloatArray,
+    offsets: IntArray,
+    tangent: FloatArray,
+    segs: _Segments,
+) -> tuple[FloatArray, FloatArray]:
+    """Control points ``(S, 4, 2)`` of each segment and its Hausdorff deviation ``(S,)``."""
+    sizes = np.diff(offsets)
+    base = offsets[:-1][segs.poly]
+    size = sizes[segs.poly]
+    ia = base + segs.a % size
+    ib = base + segs.b % size
+    p0, p3 = points[ia], points[ib]
+    t1, t2 = tangent[ia], tangent[ib]
+    chord = np.linalg.norm(p3 - p0, axis=1)
+
+    counts = segs.b - segs.a + 1
+    owner, local = _ragged(counts)
+    sample = points[base[owner] + (segs.a[owner] + local) % size[owner]]
+    # Chord-length parameters, ragged: cumulative edge length within each segment.
+    step = np.zeros(len(sample))
+    step[1:] = np.linalg.norm(np.diff(sample, axis=0), axis=1)
+    step[local == 0] = 0.0
+    cum = np.cumsum(step)
+    cum -= np.repeat(cum[np.cumsum(counts) - counts], counts)
+    total = np.repeat(cum[np.cumsum(counts) - 1], counts)
+    u = np.divide(cum, total, out=np.zeros_like(cum), where=total > 0)
+    piece = sample  # every refined point, for the check
+
+    # The least squares need only a few points per segment: FIT_SAMPLES evenly spaced
+    # ones (always both ends), which keeps long pieces cheap.
+    stride = np.maximum((counts - 1) // (FIT_SAMPLES - 1), 1)[owner]
+    pick = (local % stride == 0) | (local == counts[owner] - 1)
+    sample, u, owner, local = sample[pick], u[pick], owner[pick], local[pick]
+
+    fallback = np.repeat(chord[:, None] / 3, 2, axis=1)
+    lengths = fallback
+    for newton in range(NEWTON_STEPS + 1):
+        bern = _bernstein(u)
+        a1 = t1[owner] * bern[:, 1:2]
+        a2 = -t2[owner] * bern[:, 2:3]
+        rest = sample - p0[owner] * (bern[:, 0:1] + bern[:, 1:2])
+        rest -= p3[owner] * (bern[:, 2:3] + bern[:, 3:4])
+
+        def total_of(x: FloatArray) -> FloatArray:
+            return np.bincount(owner, weights=x, minlength=len(chord))
+
+        c11 = total_of(np.sum(a1 * a1, axis=1))
+        c12 = total_of(np.sum(a1 * a2, axis=1))
+        c22 = total_of(np.sum(a2 * a2, axis=1))
+        x1 = total_of(np.sum(a1 * rest, axis=1))
+        x2 = total_of(np.sum(a2 * rest, axis=1))
+        det = c11 * c22 - c12 * c12
+        ok = np.abs(det) > 1e-12 * np.maximum(c11 * c22, 1e-300)
+        safe = np.where(ok, det, 1.0)
+        alpha = np.where(ok, (x1 * c22 - x2 * c12) / safe, 0.0)
+        beta = np.where(ok, (c11 * x2 - c12 * x1) / safe, 0.0)
+        # Non-positive (or tiny) lengths would flip a tangent: a third of the chord.
+        good = ok & (alpha > 1e-6 * chord) & (beta > 1e-6 * chord)
+        good &= (alpha < 2 * chord + 1e-300) & (beta < 2 * chord + 1e-300)
+        lengths = np.where(good[:, None], np.column_stack([alpha, beta]), fallback)
+        if newton == NEWTON_STEPS:
+            break
+        u = _newton(sample, owner, p0, p3, t1, t2, lengths, u, local, counts)
+
+    c1 = p0 + lengths[:, :1] * t1
+    c2 = p3 - lengths[:, 1:] * t2
+    control = np.stack([p0, c1, c2, p3], axis=1)
+    return control, _deviation(control, piece, counts)
+
+
+def _newton(
+    sample: FloatArray,
+    owner: IntArray,
+    p0: FloatArray,
+    p3: FloatArray,
+    t1: FloatArray,
+    t2: FloatArray,
+    lengths: FloatArray,
+    u: FloatArray,
+    local: IntArray,
+    counts: IntArray,
+) -> FloatArray:
+    """One Newton step on each sample's parameter (nearest point on the current fit)."""
+    q = np.stack([p0, p0 + lengths[:, :1] * t1, p3 - lengths[:, 1:] * t2, p3], axis=1)[
+        owner
+    ]  # (n, 4, 2)
+    s = 1.0 - u
+    b = np.einsum("nk,nkd->nd", _bernstein(u), q)
+    d1 = 3 * (
+        (s * s)[:, None] * (q[:, 1] - q[:, 0])
+        + (2 * s * u)[:, None] * (q[:, 2] - q[:, 1])
+        + (u * u)[:, None] * (q[:, 3] - q[:, 2])
+    )
+    d2 = 6 * (
+        s[:, None] * (q[:, 2] - 2 * q[:, 1] + q[:, 0])
+        + u[:, None] * (q[:, 3] - 2 * q[:, 2] + q[:, 1])
+    )
+    diff = b - sample
+    num = np.sum(diff * d1, axis=1)
+    den = np.sum(d1 * d1, axis=1) + np.sum(diff * d2, axis=1)
+    delta = np.divide(num, den, out=np.zeros_like(num), where=np.abs(den) > 1e-300)
+    out = np.clip(u - delta, 0.0, 1.0)
+    # The ends stay at 0 and 1, and the parameters keep their order within a segment:
+    # a running maximum, segment by segment (offset by 2 per segment, so none leaks).
+    out[local == 0] = 0.0
+    out[local == counts[owner] - 1] = 1.0
+    lift = 2.0 * owner
+    return np.maximum.accumulate(out + lift) - lift
+
+
+def sample(control: FloatArray, count: int = SAMPLES) -> FloatArray:
+    """``count`` points of each segment, ``(S, count, 2)``, from t = 0 to 1."""
+    bern = _bernstein(np.linspace(0.0, 1.0, count))  # (count, 4)
+    return np.einsum("tk,skd->std", bern, control)
+
+
+def _deviation(control: FloatArray, sample_points: FloatArray, counts: IntArray) -> FloatArray:
+    """Hausdorff distance of each sampled segment from its refined piece, in bulk."""
+    curve = sample(control)
+    s = len(control)
+    fitted = shapely.linestrings(
+        curve.reshape(-1, 2), indices=np.repeat(np.arange(s), curve.shape[1])
+    )
+    piece = shapely.linestrings(sample_points, indices=np.repeat(np.arange(s), counts))
+    return shapely.hausdorff_distance(fitted, piece)
+
+
+def _initial_knots(
+    knots: NDArray[np.bool_], offsets: IntArray, closed: NDArray[np.bool_]
+) -> _Segments:
+    """Segments between the given knots; ends always knots; closed ones enough of them."""
+    sizes = np.diff(offsets)
+    m = len(sizes)
+    seg = np.repeat(np.arange(m, dtype=np.intp), sizes)
+    local = np.arange(len(knots), dtype=np.intp) - offsets[:-1][seg]
+    mask = np.asarray(knots, dtype=bool).copy()
+    mask[offsets[:-1][sizes > 0]] = True
+    mask[(offsets[1:] - 1)[(sizes > 0) & ~closed]] = True
+    per = np.bincount(seg[mask], minlength=m)
+    few = closed & (per < MIN_CLOSED_KNOTS)
+    if few.any():  # evenly spaced knots on closed polylines with too few
+        step = np.maximum(sizes // MIN_CLOSED_KNOTS, 1)
+        mask |= few[seg] & (local % step[seg] == 0) & (local // step[seg] < MIN_CLOSED_KNOTS)
+    at = np.flatnonzero(mask)
+    poly, a = seg[at], local[at]
+    # Each knot starts a segment ending at the next knot of its polyline; a closed
+    # polyline's last one wraps round to its first (local index = size).
+    is_last = np.ones(len(at), dtype=bool)
+    is_last[:-1] = poly[1:] != poly[:-1]
+    b = np.empty_like(a)
+    b[:-1] = a[1:]
+    b[is_last] = sizes[poly[is_last]]
+    starts = ~(is_last & ~closed[poly])  # an open polyline's last point starts nothing
+    starts &= sizes[poly] > 1
+    return _Segments(poly[starts], a[starts], b[starts])
+
+
+def fit_cubics(
+    points: ArrayLike,
+    offsets: ArrayLike,
+    closed: ArrayLike,
+    knots: ArrayLike,
+    tolerance: ArrayLike,
+) -> Cubics:
+    """Fit G1 chains of cubic Bézier segments to refined polylines.
+
+    Parameters
+    ----------
+    points : (N, d) float
+        Refined polylines end to end (x and y used).
+    offsets : (m + 1,) int
+    closed : (m,) bool
+    knots : (N,) bool
+        Points where a segment should start (the input points).
+    tolerance : float or (m,) float
+        Largest Hausdorff distance of a segment from the refined polyline, > 0.
+
+    Returns
+    -------
+    Cubics
+    """
+    xy = np.asarray(points, dtype=np.float64)[:, :2]
+    offsets = np.asarray(offsets, dtype=np.intp)
+    closed = np.asarray(closed, dtype=bool)
+    m = len(closed)
+    tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (m,))
+    sizes = np.diff(offsets)
+    # Fit each polyline scaled by a power of two into [-1, 1] (exact; no overflow on
+    # huge coordinates, no underflow on tiny ones), and scale the result back.
+    exponent = pow2_exponents(xy, offsets)
+    xy = scale_pow2(xy, -np.repeat(exponent, sizes))
+    tol = np.ldexp(tol, -exponent)
+    tangent = tangents(xy, offsets, closed)
+    segs = _initial_knots(np.asarray(knots, dtype=bool), offsets, closed)
+    while True:
+        control, deviation = _fit(xy, offsets, tangent, segs)
+        split = (deviation > tol[segs.poly]) & (segs.b - segs.a >= 2)
+        if not split.any():
+            break
+        # Split a failing segment at its refined middle point: insert it after it.
+        mid = (segs.a[split] + segs.b[split]) // 2
+        order = np.argsort(
+            np.concatenate([np.arange(len(segs.a)) * 2, np.flatnonzero(split) * 2 + 1]),
+            kind="stable",
+        )
+        new_a = np.concatenate([segs.a, mid])[order]
+        new_b = np.concatenate([np.where(split, (segs.a + segs.b) // 2, segs.b), segs.b[split]])
+        new_b = new_b[order]
+        poly = np.concatenate([segs.poly, segs.poly[split]])[order]
+        segs = _Segments(poly, new_a, new_b)
+    counts = np.bincount(segs.poly, minlength=m)
+    seg_offsets = np.zeros(m + 1, dtype=np.intp)
+    np.cumsum(counts, out=seg_offsets[1:])
+    worst = np.zeros(m)
+    np.maximum.at(worst, segs.poly, deviation)
+    start = np.zeros((m, 2))
+    start[sizes > 0] = xy[offsets[:-1][sizes > 0]]
+    controls = scale_pow2(control[:, 1:].reshape(-1, 2), np.repeat(exponent[segs.poly], 3))
+    return Cubics(
+        scale_pow2(start, exponent),
+        controls.reshape(-1, 3, 2),
+        seg_offsets,
+        closed,
+        np.ldexp(worst, exponent),
+    )
+
+
+def path_data(cubics: Cubics, precision: int) -> list[str]:
+    """``M x,y C x1,y1 x2,y2 x,y ... [Z]`` per polyline, in bulk.
+
+    A polyline without segments (a single point) is ``M x,y``.
+    """
+    m = len(cubics.closed)
+    counts = cubics.counts
+    single = counts == 0
+    # One row per segment, plus one row for each polyline without any.
+    rows = np.maximum(counts, 1)
+    owner, local = _ragged(rows)
+    first = local == 0
+    last = local == rows[owner] - 1
+    ctrl = np.full((len(owner), 3, 2), np.nan)
+    has = ~single[owner]
+    ctrl[has] = cubics.controls
+    sx = np.where(first, cubics.start[owner, 0], np.nan)
+    sy = np.where(first, cubics.start[owner, 1], np.nan)
+    curve = has.astype(np.intp)
+    closes = (last & cubics.closed[owner] & has).astype(np.intp)
+    parts = [
+        Labels(["", "M "], first.astype(np.intp)),
+        Fixed(sx, precision),
+        Labels(["", ","], first.astype(np.intp)),
+        Fixed(sy, precision),
+        Labels(["", " C "], curve),
+    ]
+    for j in range(3):
+        if j:
+            parts.append(Labels(["", " "], curve))
+        parts += [Fixed(ctrl[:, j, 0], precision), Labels(["", ","], curve)]
+        parts.append(Fixed(ctrl[:, j, 1], precision))
+    parts.append(Labels(["", " Z"], closes))
+    data, row_offsets = join_rows_with_offsets(parts)
+    text = data.decode("ascii")
+    bounds = row_offsets[np.concatenate([[0], np.cumsum(rows)])].tolist()
+    out = [text[bounds[k] : bounds[k + 1]] for k in range(m)]
+    return out

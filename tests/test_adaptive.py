@@ -1,0 +1,80 @@
+"""depth auto (schemes.adaptive): the promise, per scheme, open and closed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from schemes import Batch, SchemeError, refine, scheme_class, scheme_names
+from schemes.adaptive import refine_to_tolerance, step_deviation
+
+TOL = 0.01
+
+
+def _inputs() -> Batch:
+    rng = np.random.default_rng(5)
+    angle = np.sort(rng.uniform(0, 2 * np.pi, 11))
+    blob = np.c_[np.cos(angle), np.sin(angle)] * (30 + rng.uniform(-3, 3, 11))[:, None]
+    s = np.linspace(0, 3, 8)
+    wave = np.c_[s * 20, np.sin(s * 2) * 15] + 100
+    return Batch.from_polylines([blob, wave, wave[:3]], [True, False, False])
+
+
+def _geometry(points: np.ndarray, closed: bool) -> shapely.Geometry:
+    return shapely.linearrings(points) if closed else shapely.linestrings(points)
+
+
+@pytest.mark.parametrize("name", scheme_names())
+def test_depth_auto_keeps_its_promise(name: str) -> None:
+    batch = _inputs()
+    result = refine_to_tolerance(batch, name, TOL)
+    assert result.met.all()
+    assert (result.deviation <= TOL).all()
+    interpolating = scheme_class(name).interpolating
+    for k in range(batch.count):
+        one = batch.select([k])
+        depth = int(result.depths[k])
+        now = refine(one, name, depth)
+        after = refine(one, name, depth + 1)
+        # Exactly what a fixed depth gives.
+        np.testing.assert_array_equal(result.batch.polyline(k), now.points)
+        closed = bool(batch.closed[k])
+        current = _geometry(now.points, closed)
+        # The next step moves no point farther than TOL from the current polyline ...
+        moved = shapely.distance(shapely.points(after.points), current)
+        assert moved.max() <= TOL
+        # ... and, both ways, the polylines stay within TOL (independent check: GEOS).
+        assert shapely.hausdorff_distance(current, _geometry(after.points, closed)) <= TOL
+        if depth > 0:  # and it did not stop a level too late
+            before = refine(one, name, depth - 1)
+            assert step_deviation(before, now, interpolating)[0] > TOL
+    assert result.batch.sizes.sum() == sum(
+        refine(batch.select([k]), name, int(d)).sizes[0] for k, d in enumerate(result.depths)
+    )
+
+
+def test_depths_differ_per_polyline_and_order_is_kept() -> None:
+    batch = _inputs()
+    result = refine_to_tolerance(batch, "circle-four-point", [TOL, 1.0, TOL])
+    assert result.depths[1] < result.depths[0]
+    np.testing.assert_array_equal(result.batch.closed, batch.closed)
+
+
+def test_max_points_stops_and_says_so() -> None:
+    batch = _inputs()
+    result = refine_to_tolerance(batch, "four-point", 1e-9, max_points=2000)
+    assert result.batch.sizes.sum() <= 2000
+    assert not result.met.all()
+    assert np.isfinite(result.deviation[~result.met]).all()
+    nothing = refine_to_tolerance(batch, "four-point", 1e-9, max_points=10)
+    assert (nothing.depths == 0).all() and np.isinf(nothing.deviation).all()
+
+
+def test_3d_and_bad_tolerance() -> None:
+    t = np.linspace(0, np.pi, 6)
+    arc = np.c_[np.cos(t), np.sin(t), np.sin(t)] * 10
+    result = refine_to_tolerance(Batch.from_polylines([arc]), "circle-four-point", 0.01)
+    assert result.met[0] and result.depths[0] > 0
+    with pytest.raises(SchemeError, match="tolerance must be"):
+        refine_to_tolerance(Batch.from_polylines([arc]), "four-point", 0.0)

@@ -1,0 +1,93 @@
+"""Sketch helpers: simplify and the self-intersection check, alone and through the CLI."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import shapely
+from click.testing import CliRunner
+from sketches import circle_csv, figure_eight, noisy_circle
+
+from cli.main import cli
+from cli.sketch import self_intersecting, simplify
+from schemes import Batch
+
+FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
+
+
+def test_fixture_input_is_the_generated_circle() -> None:
+    text = circle_csv(noisy_circle())
+    assert (FIXTURES / "sketch-circle" / "input.csv").read_text() == text
+    assert (FIXTURES / "sketch-simplify" / "input.csv").read_text() == text
+
+
+def test_simplify_keeps_closed_rings_and_order() -> None:
+    circle = noisy_circle()
+    ring = np.vstack([circle, circle[:1]])  # closed, given with its first point repeated
+    out = simplify([circle, ring, circle], [True, True, False], [2.0, 2.0, np.nan], 3)
+    keep = out.keep[0]
+    assert 15 <= len(keep) <= 40
+    assert (np.diff(keep) > 0).all()  # input order, whatever the ring's start after GEOS
+    np.testing.assert_array_equal(out.keep[1], keep)  # the repeat is dropped, not kept
+    assert out.removed.tolist() == [400 - len(keep), 401 - len(keep), 0]
+    # Every dropped point is within the tolerance of the simplified ring.
+    simplified = shapely.linearrings(circle[keep])
+    assert shapely.distance(shapely.points(circle), simplified).max() <= 2.0
+
+
+def test_simplify_keeps_the_scheme_minimum_and_skips_3d() -> None:
+    square = np.array([[0, 0], [1, 0], [1, 1e-3], [0, 1e-3]], dtype=float)
+    out = simplify([square], [True], 10.0, 4)
+    assert out.removed.tolist() == [0]  # 3 points would be fewer than the 4 asked for
+    three = np.c_[noisy_circle(50), np.zeros(50)]
+    out = simplify([three], [True], 2.0, 3)
+    assert out.removed.tolist() == [0] and out.skipped == [0]
+
+
+def test_self_intersection_on_figure_eight_not_circle() -> None:
+    eight = figure_eight()
+    circle = noisy_circle(60, jitter=0.0)
+    found = self_intersecting(
+        Batch.from_polylines([eight, circle, eight[:10]], [True, True, False])
+    )
+    assert found.tolist() == [True, False, False]
+
+
+def _run(tmp_path: Path, points: np.ndarray, *args: str):
+    source = tmp_path / "in.csv"
+    source.write_text(circle_csv(points, "shape"))
+    return CliRunner().invoke(
+        cli, ["refine", str(source), "--closed", "-o", str(tmp_path / "out.svg"), *args]
+    )
+
+
+def test_cli_warns_on_figure_eight_and_strict_refuses(tmp_path: Path) -> None:
+    result = _run(tmp_path, figure_eight())
+    assert result.exit_code == 0
+    assert "polyline 'shape' crosses itself after refining" in result.stderr
+    assert "warning" in result.stderr
+    quiet = _run(tmp_path, noisy_circle())
+    assert quiet.exit_code == 0 and "crosses itself" not in quiet.stderr
+    strict = _run(tmp_path, figure_eight(), "--strict")
+    assert strict.exit_code == 1
+    assert "polyline 'shape' crosses itself after refining (--strict)" in strict.stderr
+
+
+def test_cli_reports_simplify_and_depth(tmp_path: Path) -> None:
+    result = _run(
+        tmp_path, noisy_circle(), "--simplify", "2", "--depth", "auto", "--tolerance", "0.05", "-v"
+    )
+    assert result.exit_code == 0, result.stderr
+    assert "polyline 'shape': simplify removed 379 of 400 points" in result.stderr
+    assert "polyline 'shape': depth auto reached 3" in result.stderr
+    svg = (tmp_path / "out.svg").read_text()
+    assert "<!-- circlesub: depth auto reached 3: the next step would move no point" in svg
+
+
+def test_cli_depth_auto_needs_a_tolerance(tmp_path: Path) -> None:
+    result = _run(tmp_path, noisy_circle(), "--depth", "auto")
+    assert result.exit_code == 2
+    assert "depth auto needs a tolerance" in result.stderr
+    cubic = _run(tmp_path, noisy_circle(), "--path-style", "cubic")
+    assert cubic.exit_code == 2 and "path_style cubic needs a tolerance" in cubic.stderr
