@@ -47,7 +47,8 @@ figures: $(STAMP) ## regenerate the README figures in docs/figures/ (PNGs too, w
 		--comb --show-input -o $(FIGURES)/comb.svg
 	$(BIN)/circlesub plot fixtures/figures/plot-spiral/input.csv --scheme circle-four-point \
 		--depth 5 --start not-a-knot --end not-a-knot -o $(FIGURES)/plot.svg
-	$(BIN)/python tests/browser.py $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg
+	$(BIN)/python tests/browser.py $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg \
+		$(FIGURES)/sketch-before.svg $(FIGURES)/sketch-after.svg
 
 test: $(STAMP) ## run the whole test suite (lint included)
 	$(BIN)/ruff check cli schemes tests

@@ -347,7 +347,8 @@ def fit_cubics(
     # huge coordinates, no underflow on tiny ones), and scale the result back.
     exponent = pow2_exponents(xy, offsets)
     xy = scale_pow2(xy, -np.repeat(exponent, sizes))
-    tol = np.ldexp(tol, -exponent)
+    with np.errstate(over="ignore"):  # a tolerance beyond the float range: always met
+        tol = np.ldexp(tol, -exponent)
     tangent = tangents(xy, offsets, closed)
     segs = _initial_knots(np.asarray(knots, dtype=bool), offsets, closed)
     while True:

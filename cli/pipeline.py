@@ -159,7 +159,7 @@ def read(source: str, job: Job, config: Config) -> Document:
     from cli.readers.base import MAX_BYTES_HOW
 
     limits = Limits(max_bytes=config.max_bytes, max_points=config.max_input_points)
-    limit = limits.max_bytes
+    limit = min(limits.max_bytes, 2**62)  # a read size must fit an index
     name = "<stdin>" if source == STDIO else source
     if source == STDIO:
         data = sys.stdin.buffer.read(limit + 1)

@@ -104,7 +104,9 @@ def simplify(
         seg = np.repeat(np.arange(len(todo)), np.diff(offsets))
         coords[:, :2] = scale_pow2(coords[:, :2], -exponent[seg])
         geoms = _geometries(coords, offsets, closed_arr[todo])
-        out = shapely.simplify(geoms, np.ldexp(tol[todo], -exponent), preserve_topology=True)
+        with np.errstate(over="ignore"):  # a huge tolerance: simplify as far as it goes
+            scaled_tol = np.minimum(np.ldexp(tol[todo], -exponent), 1e300)
+        out = shapely.simplify(geoms, scaled_tol, preserve_topology=True)
         xyz = shapely.get_coordinates(out, include_z=True)
         # z carries the global index; np.unique sorts (polyline-major) and drops the
         # ring's closing repeat.
@@ -173,4 +175,18 @@ def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
     xy = batch.points[:, :2]
     exponent = pow2_exponents(xy, batch.offsets)
     scaled = scale_pow2(xy, -exponent[batch.topology.seg])
-    return ~shapely.is_simple(_geometries(scaled, batch.offsets, batch.closed))
+    geoms = _geometries(scaled, batch.offsets, batch.closed)
+    # Subnormal coordinates make GEOS divide by zero inside; the answer stays right.
+    with np.errstate(all="ignore"):
+        try:
+            return ~shapely.is_simple(geoms)
+        except shapely.errors.GEOSException:  # degenerate beyond GEOS: check one by one
+            return np.array([_crosses(g) for g in geoms], dtype=bool)
+
+
+def _crosses(geom: object) -> bool:
+    """``not is_simple`` for one geometry; False where GEOS cannot decide."""
+    try:
+        return not bool(shapely.is_simple(geom))
+    except shapely.errors.GEOSException:
+        return False

@@ -34,6 +34,7 @@ import numpy as np
 import svgwrite
 from numpy.typing import ArrayLike, NDArray
 
+from cli.errors import DataError
 from cli.model import Refined
 from cli.numfmt import (
     Fixed,
@@ -433,6 +434,15 @@ def svg_document(
         low, high = _bounds(xy)
     else:  # nothing to draw: as a single point at the origin
         low = high = np.zeros(2)
+    with np.errstate(over="ignore"):
+        drawable = bool(
+            np.isfinite(np.hypot(*(high - low))) and (np.abs(high - low) < 1e307).all()
+        )
+    if not drawable:
+        raise DataError(
+            "coordinates span more than the float range allows in an SVG viewBox; "
+            "write CSV or JSON (--format), or scale the input down"
+        )
     canvas = refined.canvas
     if canvas is not None and any((canvas.width, canvas.height, canvas.view_box)):
         width, height, view_box = canvas.width, canvas.height, canvas.view_box

@@ -220,7 +220,8 @@ def refine_to_tolerance(
     if m == 0:
         return Adaptive(batch, depths, deviation, met)
     work, ends, exponent = _normalise(batch, ends)
-    scaled_tol = np.ldexp(tol, -exponent)
+    with np.errstate(over="ignore"):  # a tolerance beyond the float range: always met
+        scaled_tol = np.ldexp(tol, -exponent)
     active = np.arange(m, dtype=np.intp)  # input index of each polyline of `work`
     pieces: list[Batch] = []
     order: list[IntArray] = []
@@ -231,7 +232,8 @@ def refine_to_tolerance(
             break
         finer = scheme.step(work, ends)
         moved = step_deviation(work, finer, scheme.interpolating)
-        deviation[active] = np.ldexp(moved, exponent[active])
+        with np.errstate(over="ignore"):
+            deviation[active] = np.ldexp(moved, exponent[active])
         done = moved <= scaled_tol[active]
         if done.any():
             keep = np.flatnonzero(done)

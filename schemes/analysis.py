@@ -97,7 +97,8 @@ def curvature(batch: Batch) -> FloatArray:
     turn = cross_c(u, v)[0] if len(pts) == 2 else norm_c(cross_c(u, v))
     # Below the rounding level of the coordinates (an edge's direction is known only
     # to about eps / its length) a turn is noise: call it straight.
-    turn[np.abs(turn) <= ROUNDING_TURN * (1.0 / la + 1.0 / lb)] = 0.0
+    with np.errstate(over="ignore", divide="ignore"):  # a subnormal edge: all noise
+        turn[np.abs(turn) <= ROUNDING_TURN * (1.0 / la + 1.0 / lb)] = 0.0
     # chord == 0 only on a cusp (u == -v, turn == 0) or a lone point: give 0 there.
     with np.errstate(over="ignore"):
         scaled = 2.0 * turn / nonzero(chord)

@@ -105,11 +105,30 @@ def vertex_axes(batch: Batch, ends: Ends, pts: FloatArray) -> tuple[FloatArray, 
 def _apply_ends(
     batch: Batch, ends: Ends, v: FloatArray, c_out: FloatArray, c_in: FloatArray
 ) -> None:
-    """Overwrite ``V`` and the end span's cosine at the ends of open polylines."""
+    """Overwrite ``V`` and the end span's cosine at the ends of open polylines.
+
+    Where a rule's arithmetic leaves the float range (spacing ratios near 1e300 make
+    the not-a-knot extrapolation overflow), that end falls back to constant curvature.
+    """
     opened = ~batch.closed
     if not opened.any():
         return
+    with np.errstate(all="ignore"):
+        end_v, end_c, cb, vb = _end_values(batch, ends, v, c_out, c_in)
+    bad = ~(np.isfinite(end_v).all(axis=-1) & np.isfinite(end_c))
+    if bad.any():
+        end_v[bad], end_c[bad] = vb[bad], cb[bad]
     topo = batch.topology
+    opened &= batch.sizes > 0
+    first, last = topo.first[opened], topo.last[opened]
+    v[:, first], c_out[first] = end_v[0, opened].T, end_c[0, opened]
+    v[:, last], c_in[last] = end_v[1, opened].T, end_c[1, opened]
+
+
+def _end_values(
+    batch: Batch, ends: Ends, v: FloatArray, c_out: FloatArray, c_in: FloatArray
+) -> tuple[FloatArray, ...]:
+    """End axes and cosines by the rules of SCHEMES.md 4, for both ends of every polyline."""
     p = batch.points
     st = end_stencil(batch, ends)
     a, b, c, _ = st.points(p)
@@ -153,10 +172,7 @@ def _apply_ends(
         chosen = st.is_(kind)
         end_v = np.where(chosen[..., None], value, end_v)
         end_c = np.where(chosen, cos, end_c)
-    opened &= batch.sizes > 0
-    first, last = topo.first[opened], topo.last[opened]
-    v[:, first], c_out[first] = end_v[0, opened].T, end_c[0, opened]
-    v[:, last], c_in[last] = end_v[1, opened].T, end_c[1, opened]
+    return end_v, end_c, cb, vb
 
 
 @register
@@ -203,6 +219,12 @@ class CircleFourPoint(Scheme):
     )  # fmt: skip
 
     def step(self, batch: Batch, ends: Ends) -> Batch:
+        # Spacing ratios near the float range (edges 1e-309 beside edges of 1) can
+        # overflow V; such spans get the chord's midpoint (see the check below).
+        with np.errstate(all="ignore"):
+            return self._step(batch, ends)
+
+    def _step(self, batch: Batch, ends: Ends) -> Batch:
         topo = batch.topology
         pts = np.ascontiguousarray(batch.points.T)  # (d, N): every component contiguous
         v, c_out, c_in, edge, d, e = vertex_axes(batch, ends, pts)
@@ -249,6 +271,9 @@ class CircleFourPoint(Scheme):
         beta[flat] = 0.0
         new = pts + alpha * edge
         add_axis_term(new, beta * vnew, edge)
+        lost = ~np.isfinite(new).all(axis=0)
+        if lost.any():  # only on spacing ratios near the float range: the chord midpoint
+            new[:, lost] = pts[:, lost] + 0.5 * edge[:, lost]
         points, offsets = topo.interleave_all(batch.points, new.T)
         return Batch(points, offsets, batch.closed)
 

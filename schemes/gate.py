@@ -96,7 +96,14 @@ def _normals(batch: Batch, scheme: Scheme) -> np.ndarray | None:
         i = int(np.argmax(bad))
         raise SchemeError(_at(batch, i, "normals must be finite and non-zero"), _owner(batch, i))
     out = np.full_like(normals, np.nan)
-    out[given] = normals[given] / np.hypot(normals[given, 0], normals[given, 1])[:, None]
+    rows = normals[given]
+    with np.errstate(over="ignore"):
+        length = np.hypot(rows[:, 0], rows[:, 1])
+    huge = ~np.isfinite(length)  # both components near 1.8e308: scale them down first
+    if huge.any():
+        rows[huge] /= np.abs(rows[huge]).max(axis=1)[:, None]
+        length[huge] = np.hypot(rows[huge, 0], rows[huge, 1])
+    out[given] = rows / length[:, None]
     return out
 
 

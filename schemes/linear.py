@@ -71,7 +71,12 @@ class FourPoint(Scheme):
     circle_preserving = False
     end_conditions = _ALL_ENDS
     default_end = EndKind.NOT_A_KNOT
-    options = (Option("tension", 1 / 16, "tension w of the mask [-w, 0, 1/2+w, 1, 1/2+w, 0, -w]"),)
+    options = (
+        Option(
+            "tension", 1 / 16, "tension w of the mask [-w, 0, 1/2+w, 1, 1/2+w, 0, -w]",
+            bounds=(-1.0, 1.0),
+        ),
+    )  # fmt: skip
 
     def step(self, batch: Batch, ends: Ends) -> Batch:
         w = float(self.values["tension"])

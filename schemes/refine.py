@@ -115,7 +115,8 @@ def _normalise(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
     if dummy.any():
         vector = vector.copy()
         side, k = np.nonzero(dummy)
-        scaled = np.ldexp(vector[side, k], -exponent[k][:, None])
+        with np.errstate(over="ignore"):  # too far to scale: refused just below
+            scaled = np.ldexp(vector[side, k], -exponent[k][:, None])
         far = np.abs(scaled).max(axis=1) > 2.0**DUMMY_REACH_BITS
         if far.any():
             bad = int(k[np.argmax(far)])
@@ -130,7 +131,16 @@ def _restore(batch: Batch, exponent: np.ndarray) -> Batch:
     if len(batch.points) == 0:
         return batch
     per_point = exponent[0] if batch.count == 1 else exponent[batch.topology.seg]
-    return batch.with_points(scale_pow2(batch.points, per_point), batch.normals)
+    with np.errstate(over="ignore"):
+        points = scale_pow2(batch.points, per_point)
+    if not np.isfinite(points).all():
+        i = int(np.argmax(~np.isfinite(points).all(axis=1)))
+        raise SchemeError(
+            "the refined curve leaves the floating-point range (coordinates near "
+            "1.8e308); scale the input down",
+            int(np.searchsorted(batch.offsets, i, side="right") - 1),
+        )
+    return batch.with_points(points, batch.normals)
 
 
 def refine_polyline(

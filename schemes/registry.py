@@ -28,6 +28,7 @@ class Option:
     default: float | str
     description: str
     choices: tuple[str, ...] = ()
+    bounds: tuple[float, float] = (-np.inf, np.inf)
 
     def validate(self, value: Any, scheme: str) -> float | str:
         if self.choices:
@@ -38,8 +39,10 @@ class Option:
             return text
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise SchemeError(f"{scheme} option {self.name} must be a number, not {value!r}")
-        if not np.isfinite(value):
-            raise SchemeError(f"{scheme} option {self.name} must be finite")
+        low, high = self.bounds
+        if not (np.isfinite(value) and low <= value <= high):
+            limits = f"from {low:g} to {high:g}" if np.isfinite(low) else "finite"
+            raise SchemeError(f"{scheme} option {self.name} must be {limits}, not {value!r}")
         return float(value)
 
 

@@ -29,10 +29,9 @@ def pytest_addoption(parser):
 
 
 def pytest_report_header(config):
-    import click
-    import yaml
+    from importlib.metadata import version
 
     return (
         f"numpy {np.__version__}, shapely {shapely.__version__}, "
-        f"click {click.__version__}, pyyaml {yaml.__version__}"
+        f"click {version('click')}, pyyaml {version('pyyaml')}"
     )

@@ -387,7 +387,7 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
     (
         "scheme: four-point\noptions:\n  tension: .inf\n",
         {},
-        "cfg.yaml:3: options.tension: four-point option tension must be finite",
+        "cfg.yaml:3: options.tension: four-point option tension must be from -1 to 1, not inf",
     ),
     (
         "options: {placement: middle}",
