@@ -388,6 +388,8 @@ def _guard(document: Document, members: list[int], call):
             message = f"polyline {poly.id!r} {message.removeprefix('polyline ')}"
         else:
             message = f"polyline {poly.id!r}: {message}"
+        if message.endswith("for a closed polyline") and poly.closed is None:
+            message += " (closed because its last point repeats its first; --open keeps it open)"
         raise DataError(message, poly.where or document.source) from None
 
 
