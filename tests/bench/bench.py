@@ -34,7 +34,18 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
 
 from reference import circle_four_point_closed  # noqa: E402
-from schemes import Batch, refine, refine_polyline, scheme_class, scheme_names  # noqa: E402
+from schemes import (  # noqa: E402
+    Batch,
+    EndCondition,
+    get_scheme,
+    refine,
+    refine_polyline,
+    scheme_class,
+    scheme_names,
+    validate,
+)
+from schemes.ends import Ends  # noqa: E402
+from schemes.refine import _normalise  # noqa: E402
 
 RUNS = int(os.environ.get("BENCH_RUNS", "5"))
 CIRCLESUB = str(Path(sys.executable).with_name("circlesub"))
@@ -87,9 +98,25 @@ def kernels(table: list[list[str]], rng: np.random.Generator) -> dict[str, float
                 out = len(refine(batch, name, 1).points)
                 t = median_time(lambda b=batch, n=name: refine(b, n, 1))
                 times[f"{name}/{dim}D/{label}"] = t
+                step = median_time(step_only(batch, name))
                 row(table, "kernel", f"{name} {dim}D", label, f"{out:,}", f"{t:.4f}",
-                    f"{out / t / 1e6:.1f}")  # fmt: skip
+                    f"{out / t / 1e6:.1f}", f"step alone {out / step / 1e6:.1f} M/s")  # fmt: skip
     return times
+
+
+def step_only(batch: Batch, name: str) -> Callable[[], object]:
+    """One ``scheme.step`` on the validated, scaled batch (what ``refine`` repeats)."""
+    scheme = get_scheme(name)
+    valid = validate(batch, scheme)
+    cond = EndCondition(scheme.default_end)
+    ends = Ends.build(cond, cond, valid.count, valid.dim)
+    work, ends, _ = _normalise(valid, ends)
+
+    def call() -> object:
+        fresh = Batch(work.points, work.offsets, work.closed, work.normals)  # no cache
+        return scheme.step(fresh, ends)
+
+    return call
 
 
 def alternatives(table: list[list[str]], rng: np.random.Generator, ours: dict) -> None:
@@ -217,6 +244,7 @@ def main() -> None:
         whole_command(table, rng, Path(tmp))
     startup(table)
     head = ["what", "task", "input", "output points", "seconds", "M points/s", "note"]
+    # kernel rows: "seconds" and "M points/s" through refine(); the note, the step alone
     widths = [max(len(r[i]) if i < len(r) else 0 for r in [head, *table]) for i in range(7)]
     for r in [head, *table]:
         print("| " + " | ".join((r[i] if i < len(r) else "").ljust(widths[i])
