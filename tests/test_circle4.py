@@ -69,30 +69,6 @@ def test_not_a_knot_conditioning():
     assert worst_nak < 1e-5
 
 
-def test_open_arc_with_true_tangents_and_dummy_points():
-    angles = np.array([0.2, 0.9, 1.3, 2.6, 3.0])
-    pts = circle_points(angles, 1.0)
-    tangent = lambda a: (-np.sin(a), np.cos(a))  # noqa: E731  (direction of travel)
-    fixed = refine_polyline(
-        pts,
-        SCHEME,
-        7,
-        start={"type": "fixed-direction", "tangent": tangent(0.2)},
-        end={"type": "fixed-direction", "tangent": tangent(3.0)},
-    )
-    assert_on_circle(fixed, (0, 0), 1.0)
-    dummy = refine_polyline(
-        pts,
-        SCHEME,
-        7,
-        start={"type": "dummy-point", "point": circle_points([-0.5], 1.0)[0]},
-        end={"type": "dummy-point", "point": circle_points([4.0], 1.0)[0]},
-    )
-    assert_on_circle(dummy, (0, 0), 1.0)
-    natural = refine_polyline(pts, SCHEME, 7, start="natural", end="natural")
-    assert circle_error(natural, (0, 0), 1.0) > 1e-4  # natural ends straighten the arc
-
-
 def test_gap_wider_than_a_semicircle():
     pts = circle_points([0.0, 0.5, 1.0], 1.0)  # the closing span is 300 degrees
     assert_on_circle(refine_polyline(pts, SCHEME, 8, closed=True), (0, 0), 1.0)

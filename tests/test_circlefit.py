@@ -2,15 +2,11 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 import schemes.circlefit  # noqa: F401  (registers circle-fit)
 from schemes.batch import Batch
 from schemes.errors import SchemeError
-from schemes.gate import validate
 from schemes.refine import refine, refine_polyline
-from schemes.registry import get_scheme
 from schemes.testing import assert_on_circle, circle_points, random_angles
 
 SCHEME = "circle-fit"
@@ -108,28 +104,6 @@ def test_clockwise_circle():
     rng = np.random.default_rng(7)
     pts = circle_points(random_angles(rng, 12, max_gap=2.0)[::-1], 0.3, CENTER)
     assert_on_circle(refine_polyline(pts, SCHEME, 8, closed=True), CENTER, 0.3)
-
-
-def test_open_arc_true_tangents_and_dummy_points():
-    angles = np.array([0.2, 0.9, 1.3, 2.6, 3.0])
-    pts = circle_points(angles, 1.0)
-    tangent = lambda a: [-np.sin(a), np.cos(a)]  # noqa: E731  (direction of travel)
-    fixed = refine_polyline(
-        pts,
-        SCHEME,
-        7,
-        start={"type": "fixed-direction", "tangent": tangent(0.2)},
-        end={"type": "fixed-direction", "tangent": tangent(3.0)},
-    )
-    assert_on_circle(fixed, (0, 0), 1.0)
-    dummy = refine_polyline(
-        pts,
-        SCHEME,
-        7,
-        start={"type": "dummy-point", "point": list(circle_points([-0.5], 1.0)[0])},
-        end={"type": "dummy-point", "point": list(circle_points([3.5], 1.0)[0])},
-    )
-    assert_on_circle(dummy, (0, 0), 1.0)
 
 
 def test_natural_end_is_not_circular_but_finite():
@@ -255,32 +229,3 @@ def test_opposite_normals_fall_back_to_the_midpoint():
     pts = np.array([[0.0, 0.0], [1.0, 0.0]])
     out = refine_polyline(pts, SCHEME, 1, normals=[[0, 1], [0, -1]])
     np.testing.assert_array_equal(out[1], [0.5, 0.0])
-
-
-finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
-
-
-@settings(max_examples=60, deadline=None, derandomize=True)
-@given(
-    pts=st.lists(st.tuples(finite, finite), min_size=1, max_size=12),
-    closed=st.booleans(),
-    with_normals=st.booleans(),
-    end=st.sampled_from(["natural", "constant-curvature", "fixed-direction", "dummy-point"]),
-    vector=st.tuples(finite, finite),
-    depth=st.integers(0, 4),
-)
-def test_fuzz_finite_or_scheme_error(pts, closed, with_normals, end, vector, depth):
-    pts = np.array(pts, dtype=float)
-    normals = np.roll(pts, 1, axis=0) - pts if with_normals else None
-    key = {"fixed-direction": "tangent", "dummy-point": "point"}.get(end)
-    cond = {"type": end, key: list(vector)} if key else end
-    try:
-        out = refine_polyline(
-            pts, SCHEME, depth, closed=closed, normals=normals, start=cond, end=cond
-        )
-    except SchemeError:
-        return
-    assert np.isfinite(out).all()
-    batch = Batch(pts, np.array([0, len(pts)]), np.array([closed]))
-    m = int(validate(batch, get_scheme(SCHEME)).sizes[0])
-    assert len(out) == (m * 2**depth if closed else (m - 1) * 2**depth + 1)

@@ -2,15 +2,12 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 import schemes.conicfit  # noqa: F401  (registers conic-fit, and circle-fit with it)
 from schemes.batch import Batch
 from schemes.errors import SchemeError
-from schemes.gate import validate
 from schemes.refine import refine, refine_polyline
-from schemes.registry import get_scheme, scheme_class
+from schemes.registry import scheme_class
 from schemes.testing import assert_on_circle, circle_points, random_angles
 
 SCHEME = "conic-fit"
@@ -168,40 +165,3 @@ def test_documented_comparison():
     }
     for key, want in documented.items():
         np.testing.assert_allclose(got[key], want, rtol=0.01, err_msg=str(key))
-
-
-finite = st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False)
-
-
-@settings(max_examples=60, deadline=None, derandomize=True)
-@given(
-    pts=st.lists(st.tuples(finite, finite), min_size=1, max_size=12),
-    closed=st.booleans(),
-    with_normals=st.booleans(),
-    end=st.sampled_from(["natural", "constant-curvature", "fixed-direction", "dummy-point"]),
-    vector=st.tuples(finite, finite),
-    depth=st.integers(0, 4),
-    fraction=st.sampled_from([0.0, 0.25, 1e300]),
-)
-def test_fuzz_finite_or_scheme_error(pts, closed, with_normals, end, vector, depth, fraction):
-    pts = np.array(pts, dtype=float)
-    normals = np.roll(pts, 1, axis=0) - pts if with_normals else None
-    key = {"fixed-direction": "tangent", "dummy-point": "point"}.get(end)
-    cond = {"type": end, key: list(vector)} if key else end
-    try:
-        out = refine_polyline(
-            pts,
-            SCHEME,
-            depth,
-            closed=closed,
-            normals=normals,
-            start=cond,
-            end=cond,
-            sagitta_fraction=fraction,
-        )
-    except SchemeError:
-        return
-    assert np.isfinite(out).all()
-    batch = Batch(pts, np.array([0, len(pts)]), np.array([closed]))
-    m = int(validate(batch, get_scheme(SCHEME)).sizes[0])
-    assert len(out) == (m * 2**depth if closed else (m - 1) * 2**depth + 1)

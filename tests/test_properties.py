@@ -17,6 +17,7 @@ from schemes import (
     scheme_names,
 )
 from schemes.gate import validate
+from schemes.testing import assert_on_circle, circle_error, circle_points
 
 SCHEMES = scheme_names()
 
@@ -60,7 +61,10 @@ def test_any_finite_input_gives_finite_output_or_a_scheme_error(name, data):
     depth = data.draw(st.integers(0, 3))
     start = data.draw(end_conditions(scheme, pts.shape[1]))
     end = data.draw(end_conditions(scheme, pts.shape[1]))
-    batch = Batch.from_polylines([pts], closed)
+    normals = None
+    if scheme.uses_normals and data.draw(st.booleans()):  # given (not unit, maybe zero)
+        normals = data.draw(arrays(np.float64, (len(pts), 2), elements=coordinate))
+    batch = Batch.from_polylines([pts], closed, None if normals is None else [normals])
     try:
         out = refine(batch, scheme, depth, start, end)
     except SchemeError:  # the documented refusal: size, spacing, far dummy points
@@ -136,3 +140,35 @@ def test_degenerate_input_stays_finite(name, case, closed):
         assert np.isfinite(out).all()
         if scheme.interpolating:
             np.testing.assert_array_equal(out[::32], pts)
+
+
+CIRCLE_SCHEMES = [n for n in SCHEMES if get_scheme(n).circle_preserving]
+
+
+@pytest.mark.parametrize("name", CIRCLE_SCHEMES)
+def test_open_arc_kept_by_true_tangents_and_circle_points(name):
+    """fixed-direction with the arc's true tangents, and dummy points on its circle,
+    reproduce it; natural ends straighten it."""
+    angles = np.array([0.2, 0.9, 1.3, 2.6, 3.0])
+    pts = circle_points(angles, 1.0)
+
+    def tangent(a):  # the direction of travel
+        return [-np.sin(a), np.cos(a)]
+
+    def on_circle(a):
+        return circle_points([a], 1.0)[0].tolist()
+
+    ends = {
+        "fixed-direction": (
+            {"type": "fixed-direction", "tangent": tangent(0.2)},
+            {"type": "fixed-direction", "tangent": tangent(3.0)},
+        ),
+        "dummy-point": (
+            {"type": "dummy-point", "point": on_circle(-0.5)},
+            {"type": "dummy-point", "point": on_circle(3.5)},
+        ),
+    }
+    for start, end in ends.values():
+        assert_on_circle(refine_polyline(pts, name, 7, start=start, end=end), (0, 0), 1.0)
+    natural = refine_polyline(pts, name, 7, start="natural", end="natural")
+    assert circle_error(natural, (0, 0), 1.0) > 1e-4
