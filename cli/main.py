@@ -20,8 +20,12 @@ EXAMPLES = """
 \b
 Examples:
   circlesub refine sketch.svg -o smooth.svg --curvature curvature.csv
+  circlesub refine sketch.svg --simplify 5 --depth auto --tolerance 0.1 --path-style cubic
   circlesub refine points.csv --scheme four-point --depth 3 -o out.csv
   cat points.csv | circlesub refine - --input-format csv > out.svg
+  circlesub plot spiral.csv --scheme circle-four-point -o plot.svg
+  circlesub compare -o compare.svg
+  circlesub artifacts --format csv
   circlesub schemes
 """
 
