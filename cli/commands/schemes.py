@@ -6,8 +6,15 @@ import json
 
 import click
 
+EPILOG = """
+\b
+Examples:
+  circlesub schemes
+  circlesub schemes --format json > schemes.json
+"""
 
-@click.command()
+
+@click.command(epilog=EPILOG)
 @click.option(
     "--format", "fmt", type=click.Choice(["table", "json"]), default="table", show_default=True
 )
