@@ -425,20 +425,31 @@ def _assemble(
     document: Document, pieces: dict[int, tuple[Batch, np.ndarray, int]], depths: list[int]
 ) -> Result:
     polylines = document.polylines
-    pts, masks, closed = [], [], []
-    for k in range(len(polylines)):
-        out, is_input, j = pieces[k]
-        lo, hi = out.offsets[j], out.offsets[j + 1]
-        pts.append(out.points[lo:hi])
-        masks.append(is_input[lo:hi])
-        closed.append(bool(out.closed[j]))
-    batch = Batch.from_polylines(pts, closed)
+    batches = {id(out) for out, _, _ in pieces.values()}
+    first = pieces[0] if pieces else None
+    if (
+        first is not None
+        and len(batches) == 1
+        and first[0].count == len(polylines)
+        and all(pieces[k][2] == k for k in range(len(polylines)))
+    ):  # one group, already in document order: nothing to reassemble
+        batch, mask = first[0], first[1]
+    else:
+        pts, masks, closed = [], [], []
+        for k in range(len(polylines)):
+            out, is_input, j = pieces[k]
+            lo, hi = out.offsets[j], out.offsets[j + 1]
+            pts.append(out.points[lo:hi])
+            masks.append(is_input[lo:hi])
+            closed.append(bool(out.closed[j]))
+        batch = Batch.from_polylines(pts, closed)
+        mask = np.concatenate(masks) if masks else np.zeros(0, dtype=bool)
     refined = Refined(
         ids=[p.id for p in polylines],
         points=batch.points,
         offsets=batch.offsets,
         closed=batch.closed,
-        is_input=np.concatenate(masks) if masks else np.zeros(0, dtype=bool),
+        is_input=mask,
         styles=[p.style for p in polylines],
         canvas=document.canvas,
     )
