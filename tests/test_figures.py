@@ -12,7 +12,6 @@ PATH, or ``$CHROMIUM``); without it they are skipped.
 
 from __future__ import annotations
 
-import difflib
 import itertools
 import json
 import math
@@ -29,6 +28,7 @@ from click.testing import CliRunner
 
 from cli import figures
 from cli.main import cli
+from golden import golden_problem
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures" / "figures"
 CASES = sorted(p.parent for p in FIXTURES.glob("*/args"))
@@ -56,22 +56,9 @@ def run_case(case: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[str, bytes]:
 
 
 def check_golden(case: Path, name: str, data: bytes, regen: bool) -> None:
-    expected = case / name
-    stem, _, ext = name.partition(".")
-    obtained = case / f"{stem}.obtained.{ext}"
-    if expected.exists() and expected.read_bytes() == data:
-        obtained.unlink(missing_ok=True)
-        return
-    if regen:
-        expected.write_bytes(data)
-        obtained.unlink(missing_ok=True)
-        pytest.fail(f"{name}: regenerated, review `git diff {expected}`")
-    obtained.write_bytes(data)
-    old = expected.read_text().splitlines() if expected.exists() else []
-    diff = difflib.unified_diff(
-        old, data.decode().splitlines(), str(expected), str(obtained), lineterm=""
-    )
-    pytest.fail("\n".join(list(diff)[:80]) or f"{expected} is missing")
+    problem = golden_problem(case / name, data, regen)
+    if problem:
+        pytest.fail(problem)
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])

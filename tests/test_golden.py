@@ -7,7 +7,6 @@ beside the expected one (``*.obtained.*``, git-ignored) and the diff is shown;
 
 from __future__ import annotations
 
-import difflib
 import shlex
 from pathlib import Path
 
@@ -15,6 +14,7 @@ import pytest
 from click.testing import CliRunner
 
 from cli.main import cli
+from golden import golden_problem
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 # A refine case is a folder with a config.yaml (bad/ and figures/ have their own tests).
@@ -61,25 +61,8 @@ def run_case(case: Path, tmp: Path) -> dict[str, bytes]:
 def test_golden(case: Path, tmp_path: Path, request: pytest.FixtureRequest) -> None:
     obtained = run_case(case, tmp_path)
     regen = request.config.getoption("--regen-golden")
-    problems = []
-    for name, data in obtained.items():
-        expected_path = case / name
-        stem, dot, ext = name.partition(".")
-        obtained_path = case / f"{stem}.obtained{dot}{ext}"
-        if expected_path.exists() and expected_path.read_bytes() == data:
-            obtained_path.unlink(missing_ok=True)
-            continue
-        if regen:
-            expected_path.write_bytes(data)
-            obtained_path.unlink(missing_ok=True)
-            problems.append(f"{name}: regenerated, review `git diff {expected_path}`")
-            continue
-        obtained_path.write_bytes(data)
-        old = expected_path.read_text().splitlines() if expected_path.exists() else []
-        diff = difflib.unified_diff(
-            old, data.decode().splitlines(), str(expected_path), str(obtained_path), lineterm=""
-        )
-        problems.append("\n".join(list(diff)[:60]))
+    problems = [golden_problem(case / name, data, regen) for name, data in obtained.items()]
+    problems = [p for p in problems if p]
     assert not problems, "\n".join(problems)
 
 
