@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from reference import circle_four_point_closed
-from schemes import Batch, EndCondition, refine, refine_polyline
+from schemes import refine_polyline
 from schemes.testing import assert_on_circle, circle_error, circle_points, random_angles
 
 SCHEME = "circle-four-point"
@@ -134,24 +134,3 @@ def test_reversal_reverses_output():
     closed = refine_polyline(pts, SCHEME, 3, closed=True)
     closed_back = refine_polyline(pts[::-1], SCHEME, 3, closed=True)
     np.testing.assert_allclose(np.roll(closed_back[::-1], -7, axis=0), closed, atol=1e-12)
-
-
-def test_closed_curve_has_no_seam():
-    rng = np.random.default_rng(9)
-    pts = rng.normal(size=(8, 2))
-    out = refine_polyline(pts, SCHEME, 4, closed=True)
-    shifted = refine_polyline(np.roll(pts, -3, axis=0), SCHEME, 4, closed=True)
-    np.testing.assert_allclose(shifted, np.roll(out, -3 * 16, axis=0), atol=1e-12)
-
-
-def test_batch_equals_one_by_one():
-    rng = np.random.default_rng(11)
-    polys = [rng.normal(size=(k, 2)) for k in (2, 3, 5, 8)]
-    closed = [False, True, False, True]
-    ends = [
-        EndCondition.parse(e) for e in ("natural", "constant-curvature", "not-a-knot", "natural")
-    ]
-    batch = refine(Batch.from_polylines(polys, closed), SCHEME, 3, start=ends, end=ends)
-    for k, (p, c) in enumerate(zip(polys, closed, strict=True)):
-        alone = refine_polyline(p, SCHEME, 3, closed=c, start=ends[k], end=ends[k])
-        np.testing.assert_allclose(batch.polyline(k), alone, atol=0, rtol=0)

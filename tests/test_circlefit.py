@@ -201,15 +201,6 @@ def test_reversing_with_fixed_directions():
     np.testing.assert_allclose(back[::-1], fwd, atol=1e-14)
 
 
-def test_closed_seam():
-    rng = np.random.default_rng(14)
-    pts = rng.normal(size=(7, 2))
-    out = refine_polyline(pts, SCHEME, 4, closed=True)
-    for k in (1, 3, 6):
-        rolled = refine_polyline(np.roll(pts, -k, axis=0), SCHEME, 4, closed=True)
-        np.testing.assert_allclose(rolled, np.roll(out, -k * 16, axis=0), atol=1e-14)
-
-
 def test_batch_equals_separate_polylines():
     rng = np.random.default_rng(15)
     polys = [rng.normal(size=(n, 2)) for n in (2, 5, 3, 9)]

@@ -134,15 +134,6 @@ def test_reversing_reverses(closed):
     np.testing.assert_allclose(back, out, atol=1e-12)
 
 
-def test_closed_seam():
-    rng = np.random.default_rng(14)
-    pts = rng.normal(size=(7, 2))
-    out = refine_polyline(pts, SCHEME, 4, closed=True)
-    for k in (1, 3, 6):
-        rolled = refine_polyline(np.roll(pts, -k, axis=0), SCHEME, 4, closed=True)
-        np.testing.assert_allclose(rolled, np.roll(out, -k * 16, axis=0), atol=1e-13)
-
-
 def test_documented_comparison():
     """The numbers in the module docstring (median over seeds 0-9 of max / RMS)."""
     got = {}

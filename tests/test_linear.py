@@ -115,14 +115,11 @@ def test_affine_invariance(scheme, closed):
 
 
 @pytest.mark.parametrize("scheme", LINEAR)
-def test_reversal_and_seam(scheme):
+def test_reversal_reverses_output(scheme):
     rng = np.random.default_rng(2)
     pts = rng.normal(size=(8, 2))
     out = refine_polyline(pts, scheme, 3)
     np.testing.assert_allclose(refine_polyline(pts[::-1], scheme, 3)[::-1], out, atol=1e-13)
-    closed = refine_polyline(pts, scheme, 3, closed=True)
-    shifted = refine_polyline(np.roll(pts, -2, axis=0), scheme, 3, closed=True)
-    np.testing.assert_allclose(shifted, np.roll(closed, -16, axis=0), atol=1e-13)
 
 
 @pytest.mark.parametrize("scheme", ["four-point", "circle-four-point"])

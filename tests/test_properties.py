@@ -172,3 +172,29 @@ def test_open_arc_kept_by_true_tangents_and_circle_points(name):
         assert_on_circle(refine_polyline(pts, name, 7, start=start, end=end), (0, 0), 1.0)
     natural = refine_polyline(pts, name, 7, start="natural", end="natural")
     assert circle_error(natural, (0, 0), 1.0) > 1e-4
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+def test_closed_curves_have_no_seam(name):
+    """Moving the start point of a closed input only moves the start of the output."""
+    pts = np.random.default_rng(14).normal(size=(7, 2))
+    out = refine_polyline(pts, name, 4, closed=True)
+    for k in (1, 3, 6):
+        rolled = refine_polyline(np.roll(pts, -k, axis=0), name, 4, closed=True)
+        np.testing.assert_allclose(rolled, np.roll(out, -k * 16, axis=0), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", SCHEMES)
+def test_a_batch_equals_its_polylines_one_by_one(name):
+    """Batching changes nothing, bit for bit, whatever the sizes and end conditions."""
+    scheme = get_scheme(name)
+    rng = np.random.default_rng(11)
+    polys = [rng.normal(size=(k, 2)) for k in (2, 3, 5, 8)]
+    closed = [False, True, False, True]
+    names = [k for k in scheme.end_conditions if k.value in ("natural", "constant-curvature",
+                                                             "not-a-knot")]  # fmt: skip
+    ends = [EndCondition(names[k % len(names)]) for k in range(len(polys))]
+    out = refine(Batch.from_polylines(polys, closed), name, 3, start=ends, end=ends)
+    for k, (p, c) in enumerate(zip(polys, closed, strict=True)):
+        alone = refine_polyline(p, name, 3, closed=c, start=ends[k], end=ends[k])
+        np.testing.assert_array_equal(out.polyline(k), alone)
