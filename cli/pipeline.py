@@ -20,9 +20,10 @@ import numpy as np
 from cli.config import Config, Settings
 from cli.errors import ConfigError, DataError
 from cli.model import Document, Polyline, Refined
-from schemes import Batch, SchemeError, refine
+from schemes import Batch, SchemeError
 from schemes.analysis import arc_length, curvature
 from schemes.gate import validate
+from schemes.refine import subdivide
 
 T = TypeVar("T")
 FORMATS = ("svg", "csv", "json")
@@ -372,7 +373,7 @@ def _batch(document: Document, polys: list[Polyline], closed: list[bool]) -> Bat
 def _refine(valid: Batch, s: Settings, members: list[int], settings: list[Settings]) -> Batch:
     starts = [settings[k].start for k in members]
     ends = [settings[k].end for k in members]
-    return refine(valid, s.scheme, s.depth, starts, ends)
+    return subdivide(valid, s.scheme, s.depth, starts, ends)  # validated by the caller
 
 
 def _guard(document: Document, members: list[int], call):

@@ -63,16 +63,31 @@ def refine(
     scheme = get_scheme(scheme, **options)
     if isinstance(depth, bool) or not isinstance(depth, int | np.integer) or depth < 0:
         raise SchemeError(f"depth must be a whole number >= 0, not {depth!r}")
-    batch = validate(batch, scheme)
+    return subdivide(validate(batch, scheme), scheme, depth, start, end, max_points=max_points)
+
+
+def subdivide(
+    valid: Batch,
+    scheme: Scheme,
+    depth: int,
+    start: EndSpec = None,
+    end: EndSpec = None,
+    *,
+    max_points: int | None = None,
+) -> Batch:
+    """:func:`refine` for a batch that has already passed :func:`schemes.gate.validate`
+    for ``scheme`` (callers that validate first, to plan sizes, need not do it twice)."""
+    if isinstance(depth, bool) or not isinstance(depth, int | np.integer) or depth < 0:
+        raise SchemeError(f"depth must be a whole number >= 0, not {depth!r}")
     ends = Ends.build(
-        resolve_ends(scheme, start, batch.count),
-        resolve_ends(scheme, end, batch.count),
-        batch.count,
-        batch.dim,
+        resolve_ends(scheme, start, valid.count),
+        resolve_ends(scheme, end, valid.count),
+        valid.count,
+        valid.dim,
     )
     if max_points is not None:
-        check_size(scheme, batch, int(depth), max_points)
-    work, ends, exponent = _normalise(batch, ends)
+        check_size(scheme, valid, int(depth), max_points)
+    work, ends, exponent = _normalise(valid, ends)
     for _ in range(int(depth)):
         work = scheme.step(work, ends)
     return _restore(work, exponent)
