@@ -1,1 +1,5 @@
-"""circlesub's command line: readers, config, writers and the click commands."""
+"""circlesub: circle-preserving curve subdivision for polylines.
+
+The command line (readers, config, writers, the click commands) lives here; the
+numeric core is :mod:`circlesub.schemes`.
+"""

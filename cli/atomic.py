@@ -48,7 +48,7 @@ from dataclasses import dataclass
 from types import FrameType, TracebackType
 from typing import BinaryIO
 
-from cli.errors import CliError, ConfigError
+from circlesub.errors import CliError, ConfigError
 
 STDOUT = "-"
 TEMP_PREFIX = ".circlesub-"

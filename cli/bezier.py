@@ -33,8 +33,8 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from cli.numfmt import Fixed, Labels, join_rows_with_offsets
-from schemes.stencil import pow2_exponents, scale_pow2
+from circlesub.numfmt import Fixed, Labels, join_rows_with_offsets
+from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]

@@ -32,8 +32,15 @@ from typing import Any, Literal, NamedTuple, Protocol
 
 import yaml
 
-from cli.errors import ConfigError
-from schemes import EndCondition, Scheme, SchemeError, get_scheme, scheme_class, scheme_names
+from circlesub.errors import ConfigError
+from circlesub.schemes import (
+    EndCondition,
+    Scheme,
+    SchemeError,
+    get_scheme,
+    scheme_class,
+    scheme_names,
+)
 
 Closed = bool | Literal["auto"]
 Depth = int | Literal["auto"]
@@ -491,7 +498,7 @@ class Settings:
     Attributes
     ----------
     scheme : Scheme
-        Built with :func:`schemes.get_scheme` from the name and options.
+        Built with :func:`circlesub.schemes.get_scheme` from the name and options.
     depth : int or "auto"
     closed : "auto" or bool
     start, end : EndCondition

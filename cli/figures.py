@@ -1,7 +1,7 @@
 """Figures: curvature plots, scheme comparisons and curvature combs, as SVG text.
 
 Pure functions: arrays in, a whole SVG document (or its extra layers) out, byte-stable
-for the same input. Numbers are formatted in bulk by :mod:`cli.numfmt`; no point is
+for the same input. Numbers are formatted in bulk by :mod:`circlesub.numfmt`; no point is
 formatted one by one.
 
 Two coordinate systems are used:
@@ -36,8 +36,8 @@ import numpy as np
 import svgwrite
 from numpy.typing import NDArray
 
-from cli.model import Document, Refined
-from cli.numfmt import Fixed, Labels, format_fixed_list, format_number, join_rows
+from circlesub.model import Document, Refined
+from circlesub.numfmt import Fixed, Labels, format_fixed_list, format_number, join_rows
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -461,7 +461,7 @@ def comb(
     -------
     Comb
     """
-    from schemes.batch import Topology
+    from circlesub.schemes.batch import Topology
 
     if side not in ("outside", "centre"):
         raise ValueError(f"side must be outside or centre, not {side!r}")
@@ -546,7 +546,7 @@ def refine_svg_extras(
     Parameters
     ----------
     svg : str
-        The document :func:`cli.writers.svg_document` wrote.
+        The document :func:`circlesub.writers.svg_document` wrote.
     refined : Refined
     kappa : (N,) float
         The curvature at the refined points.
@@ -591,7 +591,7 @@ def refine_svg_extras(
 
 def _refit(svg: str, xy: FloatArray) -> str:
     """``svg`` with its fitted width, height and viewBox made to cover ``xy`` too."""
-    from cli.writers import _fitted_view_box  # the writer's own fit, for the same look
+    from circlesub.writers import _fitted_view_box  # the writer's own fit, for the same look
 
     xy = xy[np.isfinite(xy).all(axis=1)]
     if not xy.shape[0]:

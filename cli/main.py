@@ -13,8 +13,8 @@ from typing import Any
 
 import click
 
-from cli.atomic import Terminated
-from cli.errors import CliError
+from circlesub.atomic import Terminated
+from circlesub.errors import CliError
 
 EXAMPLES = """
 \b
@@ -171,7 +171,7 @@ def cli(ctx: click.Context, debug: bool) -> None:
 
 
 def _register() -> None:
-    from cli.commands import artifacts, compare, plot, refine, schemes
+    from circlesub.commands import artifacts, compare, plot, refine, schemes
 
     cli.add_command(refine.refine)
     cli.add_command(plot.plot)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from cli.errors import ConfigError
+from circlesub.errors import ConfigError
 
 MAX_PRECISION = 12
 

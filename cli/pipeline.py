@@ -17,13 +17,13 @@ from typing import TypeVar
 import click
 import numpy as np
 
-from cli.config import Config, Settings
-from cli.errors import ConfigError, DataError
-from cli.model import Document, Polyline, Refined
-from schemes import Batch, SchemeError
-from schemes.analysis import arc_length, curvature
-from schemes.gate import validate
-from schemes.refine import subdivide
+from circlesub.config import Config, Settings
+from circlesub.errors import ConfigError, DataError
+from circlesub.model import Document, Polyline, Refined
+from circlesub.schemes import Batch, SchemeError
+from circlesub.schemes.analysis import arc_length, curvature
+from circlesub.schemes.gate import validate
+from circlesub.schemes.refine import subdivide
 
 T = TypeVar("T")
 FORMATS = ("svg", "csv", "json")
@@ -66,7 +66,7 @@ class Result:
 
 def run(job: Job, config: Config) -> None:
     """Run a refine job end to end; outputs appear only if every step succeeded."""
-    from cli.atomic import atomic_outputs
+    from circlesub.atomic import atomic_outputs
 
     targets = plan_outputs(job)
     with atomic_outputs() as out, progress(job, zip(job.inputs, targets, strict=True)) as jobs:
@@ -139,7 +139,7 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
 
 def _checked(plans: list[tuple[str, str | None]]) -> list[tuple[str, str | None]]:
     """``plans``, once every target can be written (before any input is read)."""
-    from cli.atomic import check_targets
+    from circlesub.atomic import check_targets
 
     check_targets([path for pair in plans for path in pair if path is not None])
     return plans
@@ -156,8 +156,8 @@ def read(source: str, job: Job, config: Config) -> Document:
     """Read one input (a path or stdin) with the size limit applied before parsing."""
     import stat
 
-    from cli.readers import Limits, read_document
-    from cli.readers.base import MAX_BYTES_HOW
+    from circlesub.readers import Limits, read_document
+    from circlesub.readers.base import MAX_BYTES_HOW
 
     limits = Limits(max_bytes=config.max_bytes, max_points=config.max_input_points)
     limit = min(limits.max_bytes, 2**62)  # a read size must fit an index
@@ -271,7 +271,7 @@ def _simplify(
     wanted = [s.simplify is not None for s in settings]
     if not any(wanted):
         return document, [None] * len(settings), []
-    from cli.sketch import simplify
+    from circlesub.sketch import simplify
 
     polylines = document.polylines
     kept = simplify(
@@ -307,7 +307,7 @@ def _simplify(
 
 def _auto(valid: Batch, s: Settings, members: list[int], settings: list[Settings], budget: int):
     """``depth: auto``: refine each polyline until the next step moves it <= tolerance."""
-    from schemes.adaptive import refine_to_tolerance
+    from circlesub.schemes.adaptive import refine_to_tolerance
 
     return refine_to_tolerance(
         valid,
@@ -349,7 +349,7 @@ def _auto_note(poly: Polyline, s: Settings, auto, j: int) -> tuple[str, str | No
 
 def _crossings(document: Document, result: Result, strict: bool) -> list[str]:
     """Warnings for refined curves that cross themselves; an error with ``strict``."""
-    from cli.sketch import self_intersecting
+    from circlesub.sketch import self_intersecting
 
     refined = result.refined
     batch = Batch(np.asarray(refined.points), np.asarray(refined.offsets), refined.closed)
@@ -464,7 +464,7 @@ def render(
     path_style: str = "polyline",
     tolerance: np.ndarray | None = None,
 ) -> str:
-    from cli import writers
+    from circlesub import writers
 
     if fmt == "csv":
         return writers.points_csv(refined, precision)
@@ -482,7 +482,7 @@ def render_figure(
     path_style: str = "polyline",
 ) -> str:
     """The SVG of :func:`render` with the comb and/or the input polygon (``--comb``)."""
-    from cli import figures
+    from circlesub import figures
 
     if fmt != "svg":
         raise ConfigError(f"--comb and --show-input draw SVG, not {fmt}", "--format")
@@ -500,7 +500,7 @@ def render_figure(
 
 
 def render_curvature(result: Result, precision: int) -> str:
-    from cli import writers
+    from circlesub import writers
 
     return writers.curvature_csv(result.refined, result.s, result.kappa, precision)
 

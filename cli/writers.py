@@ -1,8 +1,8 @@
 """Writers: refined polylines to SVG, points CSV/JSON and curvature CSV text.
 
 Every writer returns the whole file as ``str`` (``\\n`` line ends, a newline at the end)
-and is deterministic: the same :class:`~cli.model.Refined` and precision give the same
-bytes.  Numbers come from :mod:`cli.numfmt` (exactly Python's ``f"{x:.{p}f}"``, without
+and is deterministic: the same :class:`~circlesub.model.Refined` and precision give the same
+bytes.  Numbers come from :mod:`circlesub.numfmt` (exactly Python's ``f"{x:.{p}f}"``, without
 ``-0``), formatted in bulk, never one by one.
 
 Conventions
@@ -34,9 +34,9 @@ import numpy as np
 import svgwrite
 from numpy.typing import ArrayLike, NDArray
 
-from cli.errors import DataError
-from cli.model import Refined
-from cli.numfmt import (
+from circlesub.errors import DataError
+from circlesub.model import Refined
+from circlesub.numfmt import (
     Fixed,
     Ints,
     Labels,
@@ -382,8 +382,8 @@ def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[str]:
 
 
 def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None) -> list[str]:
-    """``M x,y C ... [Z]`` per polyline (:mod:`cli.bezier`)."""
-    from cli import bezier
+    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.bezier`)."""
+    from circlesub import bezier
 
     if tolerance is None:
         raise ValueError("path_style cubic needs a tolerance")
@@ -412,7 +412,7 @@ def svg_document(
         Digits after the decimal point of the path coordinates, ``0..12``.
     path_style : {"polyline", "cubic"}
         ``polyline``: ``M x,y L x,y ...``; ``cubic``: ``M x,y C x1,y1 x2,y2 x,y ...``,
-        cubic Bézier segments fitted by :func:`cli.bezier.fit_cubics`, starting from one
+        cubic Bézier segments fitted by :func:`circlesub.bezier.fit_cubics`, starting from one
         per input span (``refined.is_input``), within ``tolerance`` of the refined
         polyline, G1 at every join.
     tolerance : float or (m,) float, optional

@@ -5,16 +5,16 @@ Importing the package registers every scheme (see :func:`scheme_names`).
 """
 
 # Importing registers; registration order is listing order: the classics first.
-import schemes.linear  # noqa: I001
-import schemes.circle4
-import schemes.circlefit
-import schemes.conicfit  # noqa: F401
-from schemes.batch import Batch
-from schemes.ends import EndCondition, EndKind
-from schemes.errors import SchemeError
-from schemes.gate import validate
-from schemes.refine import check_size, refine, refine_polyline
-from schemes.registry import Option, Scheme, get_scheme, scheme_class, scheme_names
+import circlesub.schemes.linear  # noqa: I001
+import circlesub.schemes.circle4
+import circlesub.schemes.circlefit
+import circlesub.schemes.conicfit  # noqa: F401
+from circlesub.schemes.batch import Batch
+from circlesub.schemes.ends import EndCondition, EndKind
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.gate import validate
+from circlesub.schemes.refine import check_size, refine, refine_polyline
+from circlesub.schemes.registry import Option, Scheme, get_scheme, scheme_class, scheme_names
 
 __all__ = [
     "Batch",

@@ -30,12 +30,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from schemes.batch import Batch, FloatArray, IntArray
-from schemes.ends import Ends
-from schemes.errors import SchemeError
-from schemes.gate import validate
-from schemes.refine import EndSpec, _normalise, _restore, resolve_ends
-from schemes.registry import Scheme, get_scheme
+from circlesub.schemes.batch import Batch, FloatArray, IntArray
+from circlesub.schemes.ends import Ends
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.gate import validate
+from circlesub.schemes.refine import EndSpec, _normalise, _restore, resolve_ends
+from circlesub.schemes.registry import Scheme, get_scheme
 
 #: Segments searched on either side of a point's parametric place (approximating schemes).
 WINDOW = 2
@@ -185,7 +185,7 @@ def refine_to_tolerance(
         Largest move of the next step, in input units, > 0; one per polyline or one
         for all.
     start, end : end condition, or a sequence of them (one per polyline)
-        As for :func:`schemes.refine`.
+        As for :func:`circlesub.schemes.refine`.
     max_points : int, optional
         The points of every step computed (the output, and the trial step that
         measures it) stay within this many; polylines still above tolerance when the
@@ -201,7 +201,7 @@ def refine_to_tolerance(
     Notes
     -----
     The move is measured on the scale-normalised copy the steps run on (each
-    polyline scaled by a power of two, see :func:`schemes.refine`), with the tolerance
+    polyline scaled by a power of two, see :func:`circlesub.schemes.refine`), with the tolerance
     scaled alike, so a polyline reaching depth ``k`` gets exactly the points that
     ``refine(batch, scheme, k)`` gives it.
     """

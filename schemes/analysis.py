@@ -1,6 +1,6 @@
 """Measurements on polylines: discrete curvature, arc length, the artifact analysis.
 
-Whole-array functions over a ragged :class:`~schemes.batch.Batch` (SCHEMES.md
+Whole-array functions over a ragged :class:`~circlesub.schemes.batch.Batch` (SCHEMES.md
 sections 5 and 6). Every function here is total on finite input: no warning, no
 exception from the arithmetic, at any scale from the subnormals to ``1.8e308``.
 """
@@ -13,11 +13,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from schemes.batch import Batch, FloatArray, IntArray
-from schemes.errors import SchemeError
-from schemes.refine import refine
-from schemes.registry import Scheme, get_scheme
-from schemes.stencil import cross_c, nonzero, norm_c, pow2_exponents, scale_pow2
+from circlesub.schemes.batch import Batch, FloatArray, IntArray
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.refine import refine
+from circlesub.schemes.registry import Scheme, get_scheme
+from circlesub.schemes.stencil import cross_c, nonzero, norm_c, pow2_exponents, scale_pow2
 
 #: Turns with ``|sin| <= ROUNDING_TURN (1/|a| + 1/|b|)`` (edges in polyline-scaled
 #: units) are rounding noise on a straight line, and count as 0.
@@ -76,7 +76,7 @@ def curvature(batch: Batch) -> FloatArray:
         - a zero-length edge (a point repeated) or a cusp (``C == A``, a 180-degree
           turn back along the same edge) has no unique three-point circle; these
           give 0, the convention of the core's curvature axis
-          (:func:`schemes.circle4.vertex_axes`: zero-length edges have no direction,
+          (:func:`circlesub.schemes.circle4.vertex_axes`: zero-length edges have no direction,
           cusps have ``V = 0``). So do closed polylines of one or two points.
         - a turn below the rounding level of the coordinates (collinear points, as
           rounded) gives exactly 0, so that straight runs have no meaningless radius;
@@ -193,7 +193,7 @@ def artifact(scheme: str | Scheme, frequency: int) -> ArtifactResult:
 
     ``n = frequency / 2`` points evenly on the unit circle (a closed polyline, the
     first at angle 0, counter-clockwise) are refined by ONE step of ``scheme``
-    (through :func:`schemes.refine.refine`, end conditions irrelevant). The ``f``
+    (through :func:`circlesub.schemes.refine.refine`, end conditions irrelevant). The ``f``
     output points, as ``z_k = x_k + i y_k`` in order from the image of the first input
     point, give the discrete Fourier coefficients
     ``c_m = (1/f) sum_k z_k exp(-2 pi i m k / f)``; the fundamental is ``|c_1|``, the

@@ -47,7 +47,10 @@ class Batch:
         closed: bool | Sequence[bool] = False,
         normals: Sequence[ArrayLike | None] | None = None,
     ) -> Batch:
-        """Concatenate separate polylines (no validation: see :func:`schemes.gate.validate`)."""
+        """Concatenate separate polylines.
+
+        No validation: see :func:`~circlesub.schemes.gate.validate`.
+        """
         arrays = [np.asarray(p, dtype=np.float64) for p in polylines]
         counts = np.array([len(a) for a in arrays], dtype=np.intp)
         offsets = np.zeros(len(arrays) + 1, dtype=np.intp)

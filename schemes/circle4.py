@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from schemes.batch import Batch, FloatArray
-from schemes.ends import EndKind, Ends
-from schemes.registry import Option, Scheme, register
-from schemes.stencil import (
+from circlesub.schemes.batch import Batch, FloatArray
+from circlesub.schemes.ends import EndKind, Ends
+from circlesub.schemes.registry import Option, Scheme, register
+from circlesub.schemes.stencil import (
     cross,
     cross_axis,
     cross_c,

@@ -46,7 +46,7 @@ polyline the end points take theirs from the end condition:
 - ``dummy-point``: the circle through ``Z, A, B`` (``Z`` before the first point at
   the start, after the last one at the end).
 
-Too short a polyline falls back as :func:`schemes.stencil.end_stencil` says
+Too short a polyline falls back as :func:`circlesub.schemes.stencil.end_stencil` says
 (``constant-curvature`` -> ``natural`` with 2 points). Where a polyline has some given
 normals, its estimated ones are turned to the side most of the given ones point to,
 so the orientation stays consistent. Degenerate estimates (a cusp, where the
@@ -62,10 +62,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from schemes.batch import Batch, FloatArray
-from schemes.ends import EndKind, Ends
-from schemes.registry import Scheme, register
-from schemes.stencil import end_stencil, nonzero, norm
+from circlesub.schemes.batch import Batch, FloatArray
+from circlesub.schemes.ends import EndKind, Ends
+from circlesub.schemes.registry import Scheme, register
+from circlesub.schemes.stencil import end_stencil, nonzero, norm
 
 #: Normals this close to opposite (``1 + n_a . n_b``, dimensionless; within about 1.4e-6
 #: rad of 180 degrees) leave the fit undetermined: the sign of their cross product is
@@ -97,7 +97,7 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
 def unit2(v: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Unit 2D vectors (zero for zero vectors) and lengths.
 
-    :func:`schemes.stencil.norm` redoes with ``hypot`` the lengths whose squares may
+    :func:`circlesub.schemes.stencil.norm` redoes with ``hypot`` the lengths whose squares may
     have underflowed, so an edge of 1e-200 still has a direction; the kernels' input
     is scaled into [-1, 1], so nothing overflows.
     """

@@ -19,7 +19,7 @@ Design choices
   midpoint (stable quadratic formula); its normal the normalised gradient there,
   turned to the side of the circle-fit normal.
 - Guards, each falling back to the ``circle-fit`` point and normal of the span
-  (:func:`schemes.circlefit.fit_points`): the window does not determine one conic
+  (:func:`circlesub.schemes.circlefit.fit_points`): the window does not determine one conic
   (second smallest singular value below ``UNDETERMINED`` times the largest: e.g. four
   collinear points); no real root, or the root farther than the chord length from the
   midpoint; the root departs from the circle-fit point by more than
@@ -72,10 +72,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from schemes.batch import Batch, FloatArray
-from schemes.circlefit import CIRCLE_FIT_ENDS, fit_points, point_normals, unit2
-from schemes.ends import EndKind, Ends
-from schemes.registry import Option, Scheme, register
+from circlesub.schemes.batch import Batch, FloatArray
+from circlesub.schemes.circlefit import CIRCLE_FIT_ENDS, fit_points, point_normals, unit2
+from circlesub.schemes.ends import EndKind, Ends
+from circlesub.schemes.registry import Option, Scheme, register
 
 #: A conic whose second smallest singular value is below this fraction of the largest
 #: is not determined by its window (a pencil of conics fits): use the circle fit.

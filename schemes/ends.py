@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from schemes.errors import SchemeError
+from circlesub.schemes.errors import SchemeError
 
 
 class EndKind(StrEnum):

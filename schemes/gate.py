@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from schemes.batch import Batch
-from schemes.errors import SchemeError
-from schemes.registry import Scheme
+from circlesub.schemes.batch import Batch
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.registry import Scheme
 
 
 def validate(batch: Batch, scheme: Scheme) -> Batch:

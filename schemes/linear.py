@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from schemes.batch import Batch, FloatArray
-from schemes.ends import EndKind, Ends
-from schemes.registry import Option, Scheme, register
-from schemes.stencil import end_stencil, norm, safe_div
+from circlesub.schemes.batch import Batch, FloatArray
+from circlesub.schemes.ends import EndKind, Ends
+from circlesub.schemes.registry import Option, Scheme, register
+from circlesub.schemes.stencil import end_stencil, norm, safe_div
 
 _ALL_ENDS = tuple(EndKind)
 
@@ -23,7 +23,7 @@ def ghost_points(batch: Batch, ends: Ends) -> FloatArray:
     ``2A - B``, ``constant-curvature`` ``3A - 3B + C``, ``not-a-knot``
     ``4A - 6B + 4C - D``, ``fixed-direction`` ``A -+ |AB| T/|T|``, ``dummy-point`` the
     given point. Too short a polyline falls back to a lower rule (see
-    :class:`schemes.stencil.EndStencil`). Rows of closed polylines are unused.
+    :class:`circlesub.schemes.stencil.EndStencil`). Rows of closed polylines are unused.
     """
     st = end_stencil(batch, ends)
     a, b, c, d = st.points(batch.points)

@@ -8,12 +8,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from schemes.batch import Batch, FloatArray
-from schemes.ends import EndCondition, EndKind, Ends
-from schemes.errors import SchemeError
-from schemes.gate import validate
-from schemes.registry import Scheme, get_scheme
-from schemes.stencil import pow2_exponents, scale_pow2
+from circlesub.schemes.batch import Batch, FloatArray
+from circlesub.schemes.ends import EndCondition, EndKind, Ends
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.gate import validate
+from circlesub.schemes.registry import Scheme, get_scheme
+from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
 EndSpec = Any  # a name, a mapping, an EndCondition, or a sequence of them (one per polyline)
 
@@ -45,7 +45,7 @@ def refine(
     Parameters
     ----------
     batch : Batch
-        The input polylines (validated here by :func:`schemes.gate.validate`).
+        The input polylines (validated here by :func:`circlesub.schemes.gate.validate`).
     scheme : str or Scheme
         A registered name (with ``options``) or a scheme instance.
     depth : int
@@ -75,7 +75,7 @@ def subdivide(
     *,
     max_points: int | None = None,
 ) -> Batch:
-    """:func:`refine` for a batch that has already passed :func:`schemes.gate.validate`
+    """:func:`refine` for a batch that has already passed :func:`circlesub.schemes.gate.validate`
     for ``scheme`` (callers that validate first, to plan sizes, need not do it twice)."""
     if isinstance(depth, bool) or not isinstance(depth, int | np.integer) or depth < 0:
         raise SchemeError(f"depth must be a whole number >= 0, not {depth!r}")

@@ -15,9 +15,9 @@ from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
-from schemes.batch import Batch, IntArray
-from schemes.ends import EndKind, Ends
-from schemes.errors import SchemeError
+from circlesub.schemes.batch import Batch, IntArray
+from circlesub.schemes.ends import EndKind, Ends
+from circlesub.schemes.errors import SchemeError
 
 
 @dataclass(frozen=True)

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from schemes.batch import Batch, FloatArray, IntArray
-from schemes.ends import EndKind, Ends
+from circlesub.schemes.batch import Batch, FloatArray, IntArray
+from circlesub.schemes.ends import EndKind, Ends
 
 #: Below this the squares in a plain norm may have underflowed; such lengths are redone.
 _TINY = 1e-150

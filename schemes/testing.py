@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from schemes.batch import FloatArray
+from circlesub.schemes.batch import FloatArray
 
 
 def circle_points(

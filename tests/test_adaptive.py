@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import shapely
 
-from schemes import Batch, SchemeError, refine, scheme_class, scheme_names
-from schemes.adaptive import refine_to_tolerance, step_deviation
+from circlesub.schemes import Batch, SchemeError, refine, scheme_class, scheme_names
+from circlesub.schemes.adaptive import refine_to_tolerance, step_deviation
 
 TOL = 0.01
 

@@ -62,9 +62,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from schemes import Batch, SchemeError, get_scheme, scheme_names
-from schemes import registry as registry_module
-from schemes.analysis import (
+from circlesub.schemes import Batch, SchemeError, get_scheme, scheme_names
+from circlesub.schemes import registry as registry_module
+from circlesub.schemes.analysis import (
     ArtifactResult,
     arc_length,
     artifact,
@@ -72,9 +72,9 @@ from schemes.analysis import (
     curvature,
     fit_power_law,
 )
-from schemes.batch import Batch as BatchType
-from schemes.ends import EndKind, Ends
-from schemes.registry import Scheme
+from circlesub.schemes.batch import Batch as BatchType
+from circlesub.schemes.ends import EndKind, Ends
+from circlesub.schemes.registry import Scheme
 
 FREQUENCIES = [8, 16, 32, 64, 128]
 

@@ -12,9 +12,9 @@ import json
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
-from schemes import scheme_class, scheme_names
-from schemes.analysis import artifact
+from circlesub.main import cli
+from circlesub.schemes import scheme_class, scheme_names
+from circlesub.schemes.analysis import artifact
 
 
 def invoke(*args: str) -> str:

@@ -13,9 +13,9 @@ from typing import BinaryIO
 
 import pytest
 
-from cli import atomic
-from cli.atomic import Terminated, atomic_outputs
-from cli.errors import ConfigError
+from circlesub import atomic
+from circlesub.atomic import Terminated, atomic_outputs
+from circlesub.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -199,7 +199,7 @@ def test_sigterm_in_process_raises_terminated(tmp_path: Path) -> None:
 CHILD = textwrap.dedent(
     """
     import sys, time
-    from cli.atomic import atomic_outputs
+    from circlesub.atomic import atomic_outputs
 
     target = sys.argv[1]
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from circlesub.main import cli
 
 BAD = Path(__file__).resolve().parent.parent / "fixtures" / "bad"
 CASES = sorted(p.stem for p in BAD.glob("*.expected"))

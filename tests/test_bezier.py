@@ -13,8 +13,8 @@ import yaml
 from click.testing import CliRunner
 from sketches import CENTRE, JITTER, RADIUS
 
-from cli.bezier import fit_cubics, path_data, sample
-from cli.main import cli
+from circlesub.bezier import fit_cubics, path_data, sample
+from circlesub.main import cli
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 CUBIC_CASES = sorted(

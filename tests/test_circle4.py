@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from circlesub.schemes import refine_polyline
+from circlesub.schemes.testing import assert_on_circle, circle_error, circle_points, random_angles
 from reference import circle_four_point_closed
-from schemes import refine_polyline
-from schemes.testing import assert_on_circle, circle_error, circle_points, random_angles
 
 SCHEME = "circle-four-point"
 

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-import schemes.circlefit  # noqa: F401  (registers circle-fit)
-from schemes.batch import Batch
-from schemes.errors import SchemeError
-from schemes.refine import refine, refine_polyline
-from schemes.testing import assert_on_circle, circle_points, random_angles
+import circlesub.schemes.circlefit  # noqa: F401  (registers circle-fit)
+from circlesub.schemes.batch import Batch
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.refine import refine, refine_polyline
+from circlesub.schemes.testing import assert_on_circle, circle_points, random_angles
 
 SCHEME = "circle-fit"
 CENTER = np.array([3.0, -1.0])

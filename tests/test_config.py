@@ -10,9 +10,9 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cli.config import KEYS, Config, describe_keys, load_config
-from cli.errors import ConfigError
-from schemes import EndCondition, EndKind, scheme_names
+from circlesub.config import KEYS, Config, describe_keys, load_config
+from circlesub.errors import ConfigError
+from circlesub.schemes import EndCondition, EndKind, scheme_names
 
 EXAMPLE = """\
 scheme: circle-four-point
@@ -636,7 +636,7 @@ def test_any_yaml_mapping_gives_a_config_or_a_config_error(text: str) -> None:
 
 
 def test_the_briefs_example_message() -> None:
-    pytest.importorskip("schemes.circlefit")  # registers circle-fit
+    pytest.importorskip("circlesub.schemes.circlefit")  # registers circle-fit
     text = "scheme: circle-fit\ndepth: 5\nend_conditions:\n  start: not-a-knot\n"
     assert error(text) == (
         "circlesub: error: cfg.yaml:4: end_conditions.start: circle-fit does not take end "

@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-import schemes.conicfit  # noqa: F401  (registers conic-fit, and circle-fit with it)
-from schemes.batch import Batch
-from schemes.errors import SchemeError
-from schemes.refine import refine, refine_polyline
-from schemes.registry import scheme_class
-from schemes.testing import assert_on_circle, circle_points, random_angles
+import circlesub.schemes.conicfit  # noqa: F401  (registers conic-fit, and circle-fit with it)
+from circlesub.schemes.batch import Batch
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.refine import refine, refine_polyline
+from circlesub.schemes.registry import scheme_class
+from circlesub.schemes.testing import assert_on_circle, circle_points, random_angles
 
 SCHEME = "conic-fit"
 CENTER = np.array([3.0, -1.0])

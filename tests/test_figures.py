@@ -26,8 +26,8 @@ import svgwrite.validator2
 from browser import dump_dom, find_chromium, ink, read_png, render, svg_size
 from click.testing import CliRunner
 
-from cli import figures
-from cli.main import cli
+from circlesub import figures
+from circlesub.main import cli
 from golden import golden_problem
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures" / "figures"

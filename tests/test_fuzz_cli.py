@@ -22,9 +22,9 @@ from click.testing import CliRunner, Result
 from hypothesis import event, given
 from hypothesis import strategies as st
 
-from cli.main import cli
-from cli.readers import Limits, read_document
-from schemes import scheme_class, scheme_names
+from circlesub.main import cli
+from circlesub.readers import Limits, read_document
+from circlesub.schemes import scheme_class, scheme_names
 
 SCHEMES = scheme_names()
 ARC = "x,y\n0,0\n1,0.5\n2,0.6\n3,0.5\n4,0\n"

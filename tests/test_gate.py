@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from schemes import Batch, EndCondition, SchemeError, get_scheme, refine, refine_polyline
-from schemes.gate import validate
+from circlesub.schemes import Batch, EndCondition, SchemeError, get_scheme, refine, refine_polyline
+from circlesub.schemes.gate import validate
 
 
 def message(excinfo) -> str:

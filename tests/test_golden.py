@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from cli.main import cli
+from circlesub.main import cli
 from golden import golden_problem
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"

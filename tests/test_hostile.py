@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner, Result
 
-from cli.main import cli
+from circlesub.main import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 SECRET = "CIRCLESUB-TOP-SECRET-31337"
@@ -302,7 +302,7 @@ def test_missing_output_directory_is_found_before_reading(tmp_path: Path) -> Non
 def test_write_failure_keeps_the_old_outputs(
     tmp_path: Path, arc: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from cli import atomic
+    from circlesub import atomic
 
     out, curvature = tmp_path / "out.svg", tmp_path / "curvature.csv"
     out.write_bytes(b"old svg")
@@ -335,7 +335,7 @@ def test_failure_writes_nothing_to_stdout(arc: Path) -> None:
 
 def command() -> list[str]:
     script = Path(sys.executable).with_name("circlesub")
-    return [str(script)] if script.exists() else [sys.executable, "-m", "cli.main"]
+    return [str(script)] if script.exists() else [sys.executable, "-m", "circlesub"]
 
 
 def catches(pid: int, signum: int) -> bool:
@@ -423,7 +423,7 @@ def test_signal_mid_run_keeps_the_old_outputs(
 def test_a_bug_is_still_one_line_with_exit_70(
     arc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from cli import pipeline
+    from circlesub import pipeline
 
     def broken(*args: object) -> None:
         raise ValueError("points must be\nfinite")

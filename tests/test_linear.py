@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from schemes import SchemeError, refine_polyline
+from circlesub.schemes import SchemeError, refine_polyline
 
 LINEAR = ["four-point", "chaikin", "cubic-bspline"]
 

@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cli import numfmt
-from cli.errors import ConfigError
-from cli.numfmt import (
+from circlesub import numfmt
+from circlesub.errors import ConfigError
+from circlesub.numfmt import (
     Fixed,
     Ints,
     Labels,

@@ -6,8 +6,8 @@ import sys
 import numpy as np
 from click.testing import CliRunner
 
-from cli import pipeline
-from cli.main import cli
+from circlesub import pipeline
+from circlesub.main import cli
 
 CSV = "x,y\n0,0\n1,0.5\n2,0.2\n3,1\n"
 

@@ -6,7 +6,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from schemes import (
+from circlesub.schemes import (
     Batch,
     EndCondition,
     EndKind,
@@ -16,8 +16,8 @@ from schemes import (
     refine_polyline,
     scheme_names,
 )
-from schemes.gate import validate
-from schemes.testing import assert_on_circle, circle_error, circle_points
+from circlesub.schemes.gate import validate
+from circlesub.schemes.testing import assert_on_circle, circle_error, circle_points
 
 SCHEMES = scheme_names()
 

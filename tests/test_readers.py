@@ -11,10 +11,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
-from cli.errors import ConfigError, DataError
-from cli.model import Document
-from cli.readers import Limits, ReadResult, format_of, read_document
-from schemes.testing import circle_error
+from circlesub.errors import ConfigError, DataError
+from circlesub.model import Document
+from circlesub.readers import Limits, ReadResult, format_of, read_document
+from circlesub.schemes.testing import circle_error
 
 LIMITS = Limits()
 SVG_HEAD = '<svg xmlns="http://www.w3.org/2000/svg">'

@@ -9,9 +9,9 @@ import shapely
 from click.testing import CliRunner
 from sketches import circle_csv, figure_eight, noisy_circle
 
-from cli.main import cli
-from cli.sketch import self_intersecting, simplify
-from schemes import Batch
+from circlesub.main import cli
+from circlesub.schemes import Batch
+from circlesub.sketch import self_intersecting, simplify
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 

@@ -10,9 +10,9 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from cli.errors import ConfigError
-from cli.model import Canvas, Refined
-from cli.writers import curvature_csv, points_csv, points_json, svg_document, svg_ids
+from circlesub.errors import ConfigError
+from circlesub.model import Canvas, Refined
+from circlesub.writers import curvature_csv, points_csv, points_json, svg_document, svg_ids
 
 SVG = "{http://www.w3.org/2000/svg}"
 HEAD = (

@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING
 
 import click
 
-from cli.errors import ConfigError
+from circlesub.errors import ConfigError
 
 if TYPE_CHECKING:
-    from schemes import Scheme
-    from schemes.analysis import ArtifactResult
+    from circlesub.schemes import Scheme
+    from circlesub.schemes.analysis import ArtifactResult
 
 DEFAULT_FREQUENCIES = (8, 16, 32, 64)
 #: Below this, an artifact or an approximation error is rounding noise: zero.
@@ -57,9 +57,9 @@ class Fit:
 
 
 def measure(schemes: Sequence[Scheme], frequencies: Sequence[int]) -> list[ArtifactResult]:
-    """:func:`schemes.analysis.artifact_table`, its errors as usage errors."""
-    from schemes import SchemeError
-    from schemes.analysis import artifact_table
+    """:func:`circlesub.schemes.analysis.artifact_table`, its errors as usage errors."""
+    from circlesub.schemes import SchemeError
+    from circlesub.schemes.analysis import artifact_table
 
     try:
         return artifact_table(schemes, frequencies)
@@ -69,7 +69,7 @@ def measure(schemes: Sequence[Scheme], frequencies: Sequence[int]) -> list[Artif
 
 def fit(results: Sequence[ArtifactResult]) -> list[Fit]:
     """Per scheme (in order), the laws fitted over its rows; None powers where zero."""
-    from schemes.analysis import fit_power_law
+    from circlesub.schemes.analysis import fit_power_law
 
     order: dict[str, list[ArtifactResult]] = {}
     for r in results:
@@ -121,7 +121,7 @@ def table(results: Sequence[ArtifactResult], fits: Sequence[Fit]) -> str:
 
 def csv_text(results: Sequence[ArtifactResult]) -> str:
     """``scheme,frequency,artifact,fundamental``; numbers in full (``repr``) precision."""
-    from cli.numfmt import csv_field
+    from circlesub.numfmt import csv_field
 
     rows = [
         f"{csv_field(r.scheme)},{r.frequency},{r.artifact!r},{r.fundamental!r}" for r in results
@@ -154,9 +154,9 @@ def json_text(results: Sequence[ArtifactResult], fits: Sequence[Fit]) -> str:
 
 def schemes_from(specs: Sequence[str]) -> list[Scheme]:
     """Scheme instances from ``NAME[:KEY=VALUE,...]`` (default: every registered one)."""
-    from cli.commands.compare import parse_scheme_spec
-    from cli.commands.refine import parse_options
-    from schemes import SchemeError, get_scheme, scheme_names
+    from circlesub.commands.compare import parse_scheme_spec
+    from circlesub.commands.refine import parse_options
+    from circlesub.schemes import SchemeError, get_scheme, scheme_names
 
     out = []
     for spec in specs or scheme_names():

@@ -6,12 +6,12 @@ from typing import TYPE_CHECKING
 
 import click
 
-from cli.commands.plot import y_axis_option, y_up
-from cli.commands.refine import RefineFlags, refine_options
-from cli.errors import ConfigError
+from circlesub.commands.plot import y_axis_option, y_up
+from circlesub.commands.refine import RefineFlags, refine_options
+from circlesub.errors import ConfigError
 
 if TYPE_CHECKING:
-    from cli.model import Document
+    from circlesub.model import Document
 
 #: The papers' comparison: the classic approximating and interpolating schemes beside
 #: the circle-preserving one.
@@ -50,7 +50,7 @@ def circle_document(points: int = DEFAULT_POINTS) -> Document:
     """``points`` points evenly on the unit circle, counter-clockwise from (1, 0), closed."""
     import numpy as np
 
-    from cli.model import Document, Polyline
+    from circlesub.model import Document, Polyline
 
     angle = 2 * np.pi * np.arange(points) / points
     xy = np.stack([np.cos(angle), np.sin(angle)], axis=1)
@@ -77,9 +77,9 @@ def compare(
     source: str | None, output: str, y_axis: str, schemes: tuple[str, ...], flags: RefineFlags
 ) -> None:
     """Compare schemes on INPUT (default: 8 points on a circle), one panel each."""
-    from cli import figures, pipeline
-    from cli.atomic import atomic_outputs
-    from cli.commands.plot import make_panel
+    from circlesub import figures, pipeline
+    from circlesub.atomic import atomic_outputs
+    from circlesub.commands.plot import make_panel
 
     specs = [parse_scheme_spec(s) for s in schemes or DEFAULT_SCHEMES]
     configs = [flags.config(scheme=name, options=pairs) for name, pairs in specs]

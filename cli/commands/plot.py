@@ -7,12 +7,12 @@ from typing import TYPE_CHECKING
 
 import click
 
-from cli.commands.refine import RefineFlags, refine_options
+from circlesub.commands.refine import RefineFlags, refine_options
 
 if TYPE_CHECKING:
-    from cli.config import Config
-    from cli.figures import Panel
-    from cli.model import Document
+    from circlesub.config import Config
+    from circlesub.figures import Panel
+    from circlesub.model import Document
 
 HELP_EPILOG = """
 \b
@@ -58,8 +58,8 @@ def make_panel(document: Document, config: Config, title: str, subtitle: list[st
 
     ``subtitle`` gets the depth and point counts appended.
     """
-    from cli import figures, pipeline
-    from cli.errors import DataError
+    from circlesub import figures, pipeline
+    from circlesub.errors import DataError
 
     if not document.polylines:
         raise DataError("no polylines to draw", document.source)
@@ -93,8 +93,8 @@ def make_panel(document: Document, config: Config, title: str, subtitle: list[st
 @refine_options(precision=False)
 def plot(source: str, output: str, y_axis: str, flags: RefineFlags) -> None:
     """Draw INPUT (a file, or - for stdin) refined, with its curvature plot beneath."""
-    from cli import figures, pipeline
-    from cli.atomic import atomic_outputs
+    from circlesub import figures, pipeline
+    from circlesub.atomic import atomic_outputs
 
     config = flags.config()
     document = pipeline.read(source, flags.job([source]), config)

@@ -13,11 +13,11 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from cli.errors import ConfigError
+from circlesub.errors import ConfigError
 
 if TYPE_CHECKING:
-    from cli.config import Config
-    from cli.pipeline import Job
+    from circlesub.config import Config
+    from circlesub.pipeline import Job
 
 HELP_EPILOG = """
 \b
@@ -127,7 +127,7 @@ class RefineFlags:
         ``scheme`` replaces ``--scheme``, ``options`` adds to ``-O``; ``more`` are further
         :meth:`cli.config.Config.with_flags` keywords (None: not given).
         """
-        from cli.config import load_config
+        from circlesub.config import load_config
 
         if self.force_closed and self.force_open:
             raise ConfigError("--closed and --open exclude each other", "--closed")
@@ -147,8 +147,8 @@ class RefineFlags:
         )
 
     def job(self, inputs: list[str], **fields: Any) -> Job:
-        """A :class:`cli.pipeline.Job` for ``inputs`` with these flags' input handling."""
-        from cli.pipeline import Job
+        """A :class:`circlesub.pipeline.Job` for ``inputs`` with these flags' input handling."""
+        from circlesub.pipeline import Job
 
         return Job(
             inputs=inputs,
@@ -323,7 +323,7 @@ def refine(
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
-    from cli import pipeline
+    from circlesub import pipeline
 
     config = flags.config(path_style=path_style)
     if comb_scale is not None and comb_scale <= 0:

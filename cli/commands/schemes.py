@@ -20,7 +20,7 @@ Examples:
 )
 def schemes(fmt: str) -> None:
     """List the schemes with their properties, end conditions and options."""
-    from schemes import scheme_class, scheme_names
+    from circlesub.schemes import scheme_class, scheme_names
 
     rows = []
     for name in scheme_names():

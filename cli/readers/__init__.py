@@ -1,4 +1,4 @@
-"""Readers: bytes of one input -> :class:`cli.model.Document` (and warnings).
+"""Readers: bytes of one input -> :class:`circlesub.model.Document` (and warnings).
 
 The format comes from ``fmt`` when given (``csv``, ``svg``, ``json``), else from the
 extension of ``source`` (``.csv``, ``.svg``, ``.json``, ``.geojson``; ``.json`` and
@@ -8,23 +8,23 @@ the content). Every reader:
 - refuses input over ``Limits.max_bytes`` and documents over ``Limits.max_points``;
 - returns float64 points of shape (n, 2) or (n, 3), all finite, as given (consecutive
   duplicates and a closing repeat are left to the core's gate); 2D and 3D are not mixed;
-- gives every polyline a unique id (see :mod:`cli.readers.base`) and a ``where``;
-- raises :class:`cli.errors.DataError` with a one-line message naming the file and place.
+- gives every polyline a unique id (see :mod:`circlesub.readers.base`) and a ``where``;
+- raises :class:`circlesub.errors.DataError` with a one-line message naming the file and place.
 
-Format details: :mod:`cli.readers.csv_reader`, :mod:`cli.readers.svg_reader` (with
-:mod:`cli.readers.svg_path` and :mod:`cli.readers.svg_transform`),
-:mod:`cli.readers.json_reader` (with :mod:`cli.readers.geojson_reader`).
+Format details: :mod:`circlesub.readers.csv_reader`, :mod:`circlesub.readers.svg_reader` (with
+:mod:`circlesub.readers.svg_path` and :mod:`circlesub.readers.svg_transform`),
+:mod:`circlesub.readers.json_reader` (with :mod:`circlesub.readers.geojson_reader`).
 """
 
 from __future__ import annotations
 
 import os
 
-from cli.errors import DataError
-from cli.readers.base import Limits, ReadResult
-from cli.readers.csv_reader import read_csv
-from cli.readers.json_reader import read_json
-from cli.readers.svg_reader import read_svg
+from circlesub.errors import DataError
+from circlesub.readers.base import Limits, ReadResult
+from circlesub.readers.csv_reader import read_csv
+from circlesub.readers.json_reader import read_json
+from circlesub.readers.svg_reader import read_svg
 
 __all__ = ["EXTENSIONS", "FORMATS", "Limits", "ReadResult", "format_of", "read_document"]
 
@@ -76,7 +76,7 @@ def read_document(
         The format; None: from the extension of ``source``.
     flatten_curves : bool
         SVG only: sample curve segments into several points instead of keeping their
-        end points (see :mod:`cli.readers.svg_path`).
+        end points (see :mod:`circlesub.readers.svg_path`).
     limits : Limits
 
     Returns

@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cli.errors import ConfigError, DataError
-from cli.model import Document, Polyline
+from circlesub.errors import ConfigError, DataError
+from circlesub.model import Document, Polyline
 
 MiB = 1024 * 1024
 

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from cli.errors import DataError
-from cli.model import Polyline
-from cli.readers.base import IdAllocator, Limits, ReadResult, finish, utf8_text
+from circlesub.errors import DataError
+from circlesub.model import Polyline
+from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish, utf8_text
 
 COLUMNS = ("polyline", "x", "y", "z", "nx", "ny")
 _BOM = b"\xef\xbb\xbf"

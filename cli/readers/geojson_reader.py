@@ -22,10 +22,10 @@ import shapely
 import shapely.errors
 from shapely.geometry import shape
 
-from cli.errors import DataError
-from cli.model import Polyline
-from cli.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from cli.readers.json_values import describe, positions
+from circlesub.errors import DataError
+from circlesub.model import Polyline
+from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
+from circlesub.readers.json_values import describe, positions
 
 LINES = ("LineString", "MultiLineString", "Polygon", "MultiPolygon")
 POINTS = ("Point", "MultiPoint")

@@ -11,7 +11,7 @@ point) are optional; any other key is refused, naming its JSON path. Points are
 ``id#2``. ``closed`` is None (``closed: auto``) unless given.
 
 An object with ``"type"`` and no ``"polylines"`` is GeoJSON: see
-:mod:`cli.readers.geojson_reader`.
+:mod:`circlesub.readers.geojson_reader`.
 
 The text must be UTF-8 (a BOM is accepted). ``NaN`` and ``Infinity``, which Python's
 :mod:`json` accepts, are refused like every non-finite number.
@@ -21,11 +21,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from cli.errors import DataError
-from cli.model import Polyline
-from cli.readers.base import IdAllocator, Limits, ReadResult, finish
-from cli.readers.geojson_reader import read_geojson
-from cli.readers.json_values import describe, load, no_unknown_keys, positions
+from circlesub.errors import DataError
+from circlesub.model import Polyline
+from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish
+from circlesub.readers.geojson_reader import read_geojson
+from circlesub.readers.json_values import describe, load, no_unknown_keys, positions
 
 KEYS = ("id", "points", "closed", "normals")
 _POSITION = " or ".join(("[x, y]", "[x, y, z]"))

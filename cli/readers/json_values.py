@@ -10,8 +10,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cli.errors import DataError
-from cli.readers.base import utf8_text
+from circlesub.errors import DataError
+from circlesub.readers.base import utf8_text
 
 
 def load(source: str, data: bytes) -> Any:

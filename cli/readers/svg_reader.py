@@ -3,14 +3,14 @@
 - XML is parsed only by ``defusedxml`` with DTDs forbidden, so entity bombs and external
   entities are refused before anything is expanded or read.
 - ``path``: one polyline per subpath (ids ``id``, ``id#2``, ...); see
-  :mod:`cli.readers.svg_path` for the commands and what becomes of curves.
+  :mod:`circlesub.readers.svg_path` for the commands and what becomes of curves.
   ``polygon`` and ``rect`` are closed, ``polyline`` and ``line`` open, a subpath closed
   when it ends in ``Z``. ``rect`` gives its 4 corners from ``(x, y)`` clockwise on screen;
   ``rx``/``ry`` (rounded corners) are ignored. Lengths may carry the absolute units
   ``px mm cm in pt pc`` (96 per inch); ``em``, ``%`` and the like are refused.
 - Transforms of the element and all its ancestor groups are applied to the points (see
-  :mod:`cli.readers.svg_transform`); the root's ``viewBox`` is not: it is kept, with
-  ``width`` and ``height``, verbatim in :class:`cli.model.Canvas`.
+  :mod:`circlesub.readers.svg_transform`); the root's ``viewBox`` is not: it is kept, with
+  ``width`` and ``height``, verbatim in :class:`circlesub.model.Canvas`.
 - Style: the element's own ``stroke``, ``stroke-width``, ``stroke-opacity``,
   ``stroke-dasharray``, ``stroke-linecap``, ``stroke-linejoin``, ``fill``, ``opacity``,
   ``class`` and ``style`` attributes are kept verbatim; the inherited ones (``stroke*``
@@ -37,11 +37,11 @@ import numpy as np
 from defusedxml import DefusedXmlException
 from numpy.typing import NDArray
 
-from cli.errors import DataError
-from cli.model import Canvas, Polyline
-from cli.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from cli.readers.svg_path import NUMBER, PathError, number_list, parse_path
-from cli.readers.svg_transform import TransformError, apply, parse_transform
+from circlesub.errors import DataError
+from circlesub.model import Canvas, Polyline
+from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
+from circlesub.readers.svg_path import NUMBER, PathError, number_list, parse_path
+from circlesub.readers.svg_transform import TransformError, apply, parse_transform
 
 SVG_NS = "http://www.w3.org/2000/svg"
 SHAPES = ("path", "polyline", "polygon", "rect", "line")

@@ -14,7 +14,7 @@ import re
 import numpy as np
 from numpy.typing import NDArray
 
-from cli.readers.svg_path import PathError, number_list
+from circlesub.readers.svg_path import PathError, number_list
 
 KINDS = ("matrix", "translate", "scale", "rotate", "skewX", "skewY")
 _ARGS = {

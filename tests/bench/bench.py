@@ -33,8 +33,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
 
-from reference import circle_four_point_closed  # noqa: E402
-from schemes import (  # noqa: E402
+from circlesub.schemes import (  # noqa: E402
     Batch,
     EndCondition,
     get_scheme,
@@ -44,8 +43,9 @@ from schemes import (  # noqa: E402
     scheme_names,
     validate,
 )
-from schemes.ends import Ends  # noqa: E402
-from schemes.refine import _normalise  # noqa: E402
+from circlesub.schemes.ends import Ends  # noqa: E402
+from circlesub.schemes.refine import _normalise  # noqa: E402
+from reference import circle_four_point_closed  # noqa: E402
 
 RUNS = int(os.environ.get("BENCH_RUNS", "5"))
 CIRCLESUB = str(Path(sys.executable).with_name("circlesub"))

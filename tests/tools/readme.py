@@ -14,8 +14,8 @@ from pathlib import Path
 
 from click.testing import CliRunner
 
-from cli.config import describe_keys
-from cli.main import cli
+from circlesub.config import describe_keys
+from circlesub.main import cli
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 

@@ -1,0 +1,5 @@
+"""``python -m circlesub``: the same command group as the ``circlesub`` script."""
+
+from circlesub.main import main
+
+main()
