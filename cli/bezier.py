@@ -34,7 +34,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.numfmt import Fixed, Labels, join_rows_with_offsets
-from circlesub.schemes.stencil import pow2_exponents, scale_pow2
+from circlesub.schemes import Topology, pow2_exponents, scale_pow2
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -99,20 +99,17 @@ def tangents(points: FloatArray, offsets: IntArray, closed: NDArray[np.bool_]) -
         neighbour's tangent mirrored in the end chord. Where neighbours coincide, the
         chord direction.
     """
-    n = len(points)
+    topo = Topology(offsets, closed)
     sizes = np.diff(offsets)
-    index = np.arange(n, dtype=np.intp)
-    first, last = offsets[:-1], offsets[1:] - 1
-    prev, nxt = index - 1, index + 1
-    prev[first] = np.where(closed, last, first)
-    nxt[last] = np.where(closed, first, last)
-    u = points - points[prev]  # incoming chord (zero at an open start)
-    v = points[nxt] - points
+    first, last = topo.first, topo.last
+    before, after = topo.shift(points, -1, axis=0), topo.shift(points, 1, axis=0)
+    u = points - before  # incoming chord (zero at an open start)
+    v = after - points
     lu = np.linalg.norm(u, axis=1, keepdims=True)
     lv = np.linalg.norm(v, axis=1, keepdims=True)
     # Bessel: (|v| u/|u| + |u| v/|v|) / (|u| + |v|), written without the divisions.
     t = _unit(lv * lv * u + lu * lu * v)
-    chord = _unit(points[nxt] - points[prev])
+    chord = _unit(after - before)
     t = np.where(np.linalg.norm(t, axis=1, keepdims=True) > 0, t, chord)
     ends = np.flatnonzero(~closed & (sizes > 2))
     two = np.flatnonzero(~closed & (sizes == 2))
@@ -287,10 +284,10 @@ def _initial_knots(
     knots: NDArray[np.bool_], offsets: IntArray, closed: NDArray[np.bool_]
 ) -> _Segments:
     """Segments between the given knots; ends always knots; closed ones enough of them."""
+    topo = Topology(offsets, closed)
     sizes = np.diff(offsets)
     m = len(sizes)
-    seg = np.repeat(np.arange(m, dtype=np.intp), sizes)
-    local = np.arange(len(knots), dtype=np.intp) - offsets[:-1][seg]
+    seg, local = topo.seg, topo.local
     mask = np.asarray(knots, dtype=bool).copy()
     mask[offsets[:-1][sizes > 0]] = True
     mask[(offsets[1:] - 1)[(sizes > 0) & ~closed]] = True

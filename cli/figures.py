@@ -461,7 +461,7 @@ def comb(
     -------
     Comb
     """
-    from circlesub.schemes.batch import Topology
+    from circlesub.schemes import Topology
 
     if side not in ("outside", "centre"):
         raise ValueError(f"side must be outside or centre, not {side!r}")

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from circlesub.schemes import Batch
 
 
 @dataclass
@@ -60,30 +64,39 @@ class Document:
     canvas: Canvas | None = None  # only for SVG input
 
 
-@dataclass
+@dataclass(frozen=True)
 class Refined:
     """Refined polylines of one document, end to end (the writers' input).
 
     Attributes
     ----------
-    ids : list of str
-    points : (N, d) float
-    offsets : (m + 1,) int
-    closed : (m,) bool
+    batch : Batch
+        The refined polylines (points, offsets, closed), as the core made them.
     is_input : (N,) bool
         True on points that are the input's own points.
+    ids : list of str
     styles : list of dict
         Per polyline, as :attr:`Polyline.style`.
     canvas : Canvas or None
     notes : list of str
-        Per polyline, an optional comment for the SVG (e.g. the depth reached).
+        Per polyline, a comment for the SVG (e.g. the depth reached), or "".
     """
 
-    ids: list[str]
-    points: NDArray[np.float64]
-    offsets: NDArray[np.intp]
-    closed: NDArray[np.bool_]
+    batch: Batch
     is_input: NDArray[np.bool_]
+    ids: list[str]
     styles: list[dict[str, str]]
     canvas: Canvas | None = None
     notes: list[str] = field(default_factory=list)
+
+    @property
+    def points(self) -> NDArray[np.float64]:
+        return self.batch.points
+
+    @property
+    def offsets(self) -> NDArray[np.intp]:
+        return self.batch.offsets
+
+    @property
+    def closed(self) -> NDArray[np.bool_]:
+        return self.batch.closed

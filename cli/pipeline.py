@@ -1,7 +1,20 @@
-"""The refine job: read documents, refine them through the core, write the outputs.
+"""The refine job, top to bottom: read, prepare, plan, execute, assemble, write.
 
-Polylines of one document that share a scheme and depth go through the core as one
-ragged batch; the results are put back in document order.
+::
+
+    run(job, config)
+      plan_outputs   where each input's outputs go (checked before anything is read)
+      read           each input into a Document (a size limit before parsing)
+      prepare        per polyline: its settings, open or closed, simplify
+      plan           the polylines of ALL inputs that share a scheme and a depth form one
+                     group: one validated ragged batch, one core call; the size guard
+      execute        the core calls
+      assemble       each document's polylines back in order, with curvature
+      write          every output, all or nothing (circlesub.atomic)
+
+Everything said on stderr (warnings, ``--verbose`` lines, the progress bar) goes
+through one :class:`Reporter`. Core errors carry the index of the polyline to blame;
+:func:`located` turns them into a message at that polyline's place in its file.
 """
 
 from __future__ import annotations
@@ -9,8 +22,8 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
-from collections.abc import Iterable
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import TypeVar
 
@@ -20,10 +33,17 @@ import numpy as np
 from circlesub.config import Config, Settings
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline, Refined
-from circlesub.schemes import Batch, SchemeError
-from circlesub.schemes.analysis import arc_length, curvature
-from circlesub.schemes.gate import validate
-from circlesub.schemes.refine import subdivide
+from circlesub.schemes import (
+    Adaptive,
+    Batch,
+    Scheme,
+    SchemeError,
+    arc_length,
+    curvature,
+    refine_to_tolerance,
+    subdivide,
+    validate,
+)
 
 T = TypeVar("T")
 FORMATS = ("svg", "csv", "json")
@@ -42,69 +62,123 @@ class Job:
     flatten_curves: bool = False
     quiet: bool = False
     verbose: bool = False
-    comb: bool = False  # SVG output: draw the curvature comb (cli.figures)
+    comb: bool = False  # SVG output: draw the curvature comb (circlesub.figures)
     comb_scale: float | None = None
     comb_side: str = "outside"
     show_input: bool = False  # SVG output: draw the input control polygon and points
 
 
-@dataclass
+@dataclass(frozen=True)
 class Result:
-    """One document refined: the polylines and their curvature table columns."""
+    """One document refined: the polylines and their curvature table columns.
+
+    Attributes
+    ----------
+    refined : Refined
+    s, kappa : (N,) float
+        Arc length and curvature at every refined point.
+    depths : list of int
+        Per polyline, the depth applied (the one reached, for ``depth: auto``).
+    removed : list of int or None
+        Per polyline, points removed by ``simplify`` (None where it was not asked for).
+    tolerance : (m,) float
+        Per polyline, the tolerance (NaN where none), for ``path_style: cubic``.
+    crosses : (m,) bool
+        Per polyline, whether the refined curve crosses itself.
+    """
 
     refined: Refined
     s: np.ndarray
     kappa: np.ndarray
-    depths: list[int] = field(default_factory=list)
-    #: Warnings for stderr (self-intersections, tolerance not met, ...).
-    warnings: list[str] = field(default_factory=list)
-    #: Per polyline: points removed by ``simplify`` (None where it was not asked for).
-    removed: list[int | None] = field(default_factory=list)
-    #: Per polyline: the tolerance (NaN where none), for ``path_style: cubic``.
-    tolerance: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    depths: list[int]
+    removed: list[int | None]
+    tolerance: np.ndarray
+    crosses: np.ndarray
+
+
+# ----------------------------------------------------------------------------- stderr
+
+
+class Reporter:
+    """The one voice on stderr: warnings, ``--verbose`` lines and the progress bar."""
+
+    def __init__(self, quiet: bool = False, verbose: bool = False) -> None:
+        self.quiet = quiet
+        self.verbose = verbose
+
+    @classmethod
+    def of(cls, job: Job) -> Reporter:
+        return cls(quiet=job.quiet, verbose=job.verbose)
+
+    def warn(self, message: str) -> None:
+        """``circlesub: warning: message``, unless ``--quiet``."""
+        if not self.quiet:
+            click.echo(f"circlesub: warning: {message}", err=True)
+
+    def info(self, message: str) -> None:
+        """``circlesub: message``, with ``--verbose`` only."""
+        if self.verbose:
+            click.echo(f"circlesub: {message}", err=True)
+
+    def progress(
+        self, items: Iterable[T], label: str
+    ) -> contextlib.AbstractContextManager[Iterable[T]]:
+        """A progress bar over ``items`` on stderr, for several items on a terminal.
+
+        Silent when stderr is not a terminal (pipelines, CI), under ``--quiet``, and
+        for a single item, where a bar would have nothing to count.
+        """
+        listed = list(items)
+        if self.quiet or len(listed) < 2 or not sys.stderr.isatty():
+            return contextlib.nullcontext(listed)
+        return click.progressbar(listed, label=label, file=sys.stderr)
+
+
+# ----------------------------------------------------------------------------- the job
 
 
 def run(job: Job, config: Config) -> None:
     """Run a refine job end to end; outputs appear only if every step succeeded."""
     from circlesub.atomic import atomic_outputs
 
+    reporter = Reporter.of(job)
     targets = plan_outputs(job)
-    with atomic_outputs() as out, progress(job, zip(job.inputs, targets, strict=True)) as jobs:
-        for source, (path, curv_path) in jobs:
-            document = read(source, job, config)
-            result = refine_document(document, config)
-            if not job.quiet:
-                for warning in result.warnings:
-                    click.echo(f"circlesub: warning: {warning}", err=True)
-            fmt = output_format(path, job.output_format)
-            if job.comb or job.show_input:
-                figure = render_figure(
-                    document, result, fmt, job, config.precision, config.path_style
-                )
-                out.add(path, figure)
-            else:
-                out.add(
-                    path,
-                    render(
-                        result.refined, fmt, config.precision, config.path_style, result.tolerance
-                    ),
-                )
-            if curv_path is not None:
-                out.add(curv_path, render_curvature(result, config.precision))
-            if job.verbose:
-                report(document, result)
+    with atomic_outputs() as out:
+        with reporter.progress(job.inputs, "reading") as sources:
+            documents = [read(source, job, config, reporter) for source in sources]
+        results = refine_documents(documents, config, reporter)
+        pairs = zip(documents, results, targets, strict=True)
+        with reporter.progress(pairs, "writing") as items:
+            for document, result, (path, curv_path) in items:
+                fmt = output_format(path, job)
+                out.add(path, render_output(document, result, fmt, job, config))
+                if curv_path is not None:
+                    out.add(curv_path, render_curvature(result, config.precision))
+                report(document, result, reporter)
 
 
-def progress(job: Job, items: Iterable[T]) -> contextlib.AbstractContextManager[Iterable[T]]:
-    """A progress bar over the inputs on stderr, for several inputs on a terminal.
+def refine_document(
+    document: Document, config: Config, reporter: Reporter | None = None
+) -> Result:
+    """Refine every polyline of one document with its effective settings."""
+    return refine_documents([document], config, reporter or Reporter())[0]
 
-    Silent when stderr is not a terminal (pipelines, CI), under ``--quiet``, and for a
-    single input, where a bar would have nothing to count.
-    """
-    listed = list(items)
-    if job.quiet or len(listed) < 2 or not sys.stderr.isatty():
-        return contextlib.nullcontext(listed)
-    return click.progressbar(listed, label="refining", file=sys.stderr)
+
+def refine_documents(
+    documents: list[Document], config: Config, reporter: Reporter
+) -> list[Result]:
+    """Refine the polylines of every document, batched across documents."""
+    prepared = [prepare(document, config, reporter) for document in documents]
+    plan = make_plan(prepared, config)
+    pieces = execute(plan, reporter)
+    results = [assemble(p, pieces[d]) for d, p in enumerate(prepared)]
+    for p, result in zip(prepared, results, strict=True):
+        for message in crossings(p.document, result.crosses, config.strict):
+            reporter.warn(message)
+    return results
+
+
+# ----------------------------------------------------------------------------- outputs
 
 
 def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
@@ -145,14 +219,18 @@ def _checked(plans: list[tuple[str, str | None]]) -> list[tuple[str, str | None]
     return plans
 
 
-def output_format(path: str, given: str | None) -> str:
-    if given is not None:
-        return given
+def output_format(path: str, job: Job) -> str:
+    """The format to write at ``path``: as asked, else from its suffix, else SVG."""
+    if job.output_format is not None:
+        return job.output_format
     suffix = Path(path).suffix.lower().lstrip(".")
     return suffix if path != STDIO and suffix in FORMATS else "svg"
 
 
-def read(source: str, job: Job, config: Config) -> Document:
+# ----------------------------------------------------------------------------- read
+
+
+def read(source: str, job: Job, config: Config, reporter: Reporter | None = None) -> Document:
     """Read one input (a path or stdin) with the size limit applied before parsing."""
     import stat
 
@@ -178,16 +256,9 @@ def read(source: str, job: Job, config: Config) -> Document:
     fmt = job.input_format
     if fmt is None and source == STDIO:
         fmt = sniff(data)
-    result = read_document(
-        name,
-        data,
-        fmt,
-        flatten_curves=job.flatten_curves,
-        limits=limits,
-    )
-    if not job.quiet:
-        for warning in result.warnings:
-            click.echo(f"circlesub: warning: {warning}", err=True)
+    result = read_document(name, data, fmt, flatten_curves=job.flatten_curves, limits=limits)
+    for warning in result.warnings:
+        (reporter or Reporter.of(job)).warn(warning)
     return result.document
 
 
@@ -195,6 +266,32 @@ def sniff(data: bytes) -> str:
     """Format of stdin input from its first significant byte: ``<`` SVG, ``{`` JSON."""
     head = data.lstrip(b"\xef\xbb\xbf \t\r\n")[:1]
     return {b"<": "svg", b"{": "json", b"[": "json"}.get(head, "csv")
+
+
+# ----------------------------------------------------------------------------- prepare
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """One document ready for the core: each polyline with its settings.
+
+    ``document`` is the input after ``simplify``; ``removed`` counts what it took.
+    """
+
+    document: Document
+    settings: list[Settings]
+    closed: list[bool]
+    removed: list[int | None]
+
+
+def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
+    """Settings and closedness of every polyline, and ``simplify`` where asked."""
+    settings = [config.settings_for(p.id) for p in document.polylines]
+    closed = [
+        resolve_closed(p, s.closed) for p, s in zip(document.polylines, settings, strict=True)
+    ]
+    document, removed = simplified(document, settings, closed, reporter)
+    return Prepared(document, settings, closed, removed)
 
 
 def resolve_closed(polyline: Polyline, setting: object) -> bool:
@@ -207,70 +304,13 @@ def resolve_closed(polyline: Polyline, setting: object) -> bool:
     return len(pts) > 2 and bool(np.array_equal(pts[0], pts[-1]))
 
 
-def refine_document(document: Document, config: Config) -> Result:
-    """Refine every polyline of ``document`` with its effective settings."""
-    polylines = document.polylines
-    settings = [config.settings_for(p.id) for p in polylines]
-    closed = [resolve_closed(p, s.closed) for p, s in zip(polylines, settings, strict=True)]
-    document, removed, warnings = _simplify(document, settings, closed)
-    polylines = document.polylines
-    groups: dict[tuple[int, int | str], list[int]] = {}
-    for k, s in enumerate(settings):
-        groups.setdefault((id(s.scheme), s.depth), []).append(k)
-
-    pieces: dict[int, tuple[Batch, np.ndarray, int]] = {}
-    planned = 0
-    runs, auto_runs = [], []
-    for members in groups.values():
-        s = settings[members[0]]
-        batch = _batch(document, [polylines[k] for k in members], [closed[k] for k in members])
-        valid = _guard(document, members, lambda b=batch, s=s: validate(b, s.scheme))
-        if s.depth == "auto":  # planned as it goes, within what the fixed depths leave
-            auto_runs.append((members, s, valid))
-            continue
-        planned += s.scheme.total_after(valid.sizes, valid.closed, s.depth)
-        runs.append((members, s, valid))
-    if planned > config.max_points:
-        raise DataError(_too_many(planned, config, runs), document.source)
-    depths: list[int] = [s.depth if s.depth != "auto" else 0 for s in settings]
-    notes = [""] * len(polylines)
-    for members, s, valid in runs:
-        out = _guard(document, members, lambda v=valid, s=s, m=members: _refine(v, s, m, settings))
-        is_input = _input_mask(valid, s, out)
-        for j, k in enumerate(members):
-            pieces[k] = (out, is_input, j)
-    budget = config.max_points - planned
-    for members, s, valid in auto_runs:
-        auto = _guard(
-            document,
-            members,
-            lambda v=valid, s=s, m=members, b=budget: _auto(v, s, m, settings, b),
-        )
-        budget -= int(auto.batch.sizes.sum())
-        is_input = _auto_input_mask(s, auto.batch, auto.depths)
-        for j, k in enumerate(members):
-            pieces[k] = (auto.batch, is_input, j)
-            depths[k] = int(auto.depths[j])
-            notes[k], warning = _auto_note(polylines[k], settings[k], auto, j)
-            if warning:
-                warnings.append(warning)
-    result = _assemble(document, pieces, depths)
-    result.refined.notes = notes
-    result.removed = removed
-    result.tolerance = np.array(
-        [np.nan if s.tolerance is None else s.tolerance for s in settings], dtype=np.float64
-    )
-    result.warnings = warnings + _crossings(document, result, config.strict)
-    return result
-
-
-def _simplify(
-    document: Document, settings: list[Settings], closed: list[bool]
-) -> tuple[Document, list[int | None], list[str]]:
+def simplified(
+    document: Document, settings: list[Settings], closed: list[bool], reporter: Reporter
+) -> tuple[Document, list[int | None]]:
     """The document with ``simplify`` applied to the polylines that ask for it."""
     wanted = [s.simplify is not None for s in settings]
     if not any(wanted):
-        return document, [None] * len(settings), []
+        return document, [None] * len(settings)
     from circlesub.sketch import simplify
 
     polylines = document.polylines
@@ -296,42 +336,207 @@ def _simplify(
                 lines=None if p.lines is None else p.lines[keep],
             )
         )
-    warnings = [
-        f"polyline {polylines[k].id!r}: simplify works on 2-d polylines; this 3-d one is "
-        "left as it is"
-        for k in kept.skipped
-    ]
+    for k in kept.skipped:
+        reporter.warn(
+            f"polyline {polylines[k].id!r}: simplify works on 2-d polylines; this 3-d one is "
+            "left as it is"
+        )
     removed = [int(r) if w else None for r, w in zip(kept.removed, wanted, strict=True)]
-    return replace(document, polylines=out), removed, warnings
+    return replace(document, polylines=out), removed
 
 
-def _auto(valid: Batch, s: Settings, members: list[int], settings: list[Settings], budget: int):
-    """``depth: auto``: refine each polyline until the next step moves it <= tolerance."""
-    from circlesub.schemes.adaptive import refine_to_tolerance
+# ----------------------------------------------------------------------------- plan
 
-    return refine_to_tolerance(
-        valid,
-        s.scheme,
-        np.array([settings[k].tolerance for k in members], dtype=np.float64),
-        [settings[k].start for k in members],
-        [settings[k].end for k in members],
-        max_points=max(budget, 0),
+
+@dataclass(frozen=True)
+class Group:
+    """Polylines that go through the core in one call.
+
+    Attributes
+    ----------
+    scheme : Scheme
+    depth : int or "auto"
+    members : list of (document, polyline) index pairs
+        In document order, then polyline order.
+    valid : Batch
+        Their points, through the core's gate (:func:`circlesub.schemes.validate`).
+    """
+
+    scheme: Scheme
+    depth: int | str
+    members: list[tuple[int, int]]
+    valid: Batch
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The groups of a job: fixed depths (across documents) and ``depth: auto`` ones
+    (one per document, each within what its fixed depths leave of ``max_points``)."""
+
+    prepared: list[Prepared]
+    fixed: list[Group]
+    auto: list[Group]
+    budget: list[int]  # per document, max_points less its fixed-depth output
+
+
+def make_plan(prepared: list[Prepared], config: Config) -> Plan:
+    """Group the polylines, validate each group once, refuse a job over ``max_points``."""
+    keys: dict[tuple[Scheme, int | str, int, int], list[tuple[int, int]]] = {}
+    for d, p in enumerate(prepared):
+        for k, (s, poly) in enumerate(zip(p.settings, p.document.polylines, strict=True)):
+            per_document = d if s.depth == "auto" else -1
+            dim = poly.points.shape[1] if poly.points.ndim == 2 else 0
+            keys.setdefault((s.scheme, s.depth, dim, per_document), []).append((d, k))
+    fixed, auto = [], []
+    for (scheme, depth, _, _), members in keys.items():
+        group = Group(scheme, depth, members, _validated(prepared, scheme, members))
+        (auto if depth == "auto" else fixed).append(group)
+    planned = [0] * len(prepared)
+    runs: list[list[tuple[Group, np.ndarray]]] = [[] for _ in prepared]
+    for group in fixed:
+        owner = np.array([d for d, _ in group.members], dtype=np.intp)
+        for d in np.unique(owner).tolist():
+            mask = owner == d
+            sizes, closed = group.valid.sizes[mask], group.valid.closed[mask]
+            planned[d] += group.scheme.total_after(sizes, closed, int(group.depth))
+            runs[d].append((group, mask))
+    for d, p in enumerate(prepared):
+        if planned[d] > config.max_points:
+            raise DataError(_too_many(planned[d], config, runs[d]), p.document.source)
+    return Plan(prepared, fixed, auto, [config.max_points - n for n in planned])
+
+
+def _validated(prepared: list[Prepared], scheme: Scheme, members: list[tuple[int, int]]) -> Batch:
+    polylines = [prepared[d].document.polylines[k] for d, k in members]
+    normals = [p.normals for p in polylines]
+    batch = Batch.from_polylines(
+        [p.points for p in polylines],
+        [prepared[d].closed[k] for d, k in members],
+        normals if any(n is not None for n in normals) else None,
+    )
+    return core(prepared, members, lambda: validate(batch, scheme))
+
+
+def _too_many(planned: int, config: Config, runs: list[tuple[Group, np.ndarray]]) -> str:
+    fits = []
+    for group, mask in runs:
+        sizes, closed = group.valid.sizes[mask], group.valid.closed[mask]
+        depth = int(group.depth)
+        while depth > 0 and group.scheme.total_after(sizes, closed, depth) > (
+            config.max_points / max(len(runs), 1)
+        ):
+            depth -= 1
+        fits.append(depth)
+    return (
+        f"the job would make {planned:,} points, more than max_points = "
+        f"{config.max_points:,}; depth {min(fits)} fits (or raise --max-points)"
     )
 
 
-def _auto_input_mask(s: Settings, out: Batch, depths: np.ndarray) -> np.ndarray:
-    """:func:`_input_mask` with a depth per polyline."""
-    topo = out.topology
-    local = np.arange(len(out.points)) - out.offsets[:-1][topo.seg]
-    depth = depths[topo.seg]
-    if s.scheme.interpolating:
-        return local % (2**depth) == 0
-    size = out.sizes[topo.seg]
-    ends = ~out.closed[topo.seg] & ((local == 0) | (local == size - 1))
-    return ends | (depth == 0)
+# ----------------------------------------------------------------------------- execute
 
 
-def _auto_note(poly: Polyline, s: Settings, auto, j: int) -> tuple[str, str | None]:
+@dataclass(frozen=True)
+class Output:
+    """What one core call made, and what is measured on it (once, for every document).
+
+    Attributes
+    ----------
+    batch : Batch
+        The refined polylines of a group, in the group's order.
+    is_input : (N,) bool
+    s, kappa : (N,) float
+        Arc length and curvature (:func:`circlesub.schemes.arc_length`, ``curvature``).
+    crosses : (m,) bool
+        Which refined polylines cross themselves.
+    depths : (m,) int
+    notes : list of str
+    """
+
+    batch: Batch
+    is_input: np.ndarray
+    s: np.ndarray
+    kappa: np.ndarray
+    crosses: np.ndarray
+    depths: np.ndarray
+    notes: list[str]
+
+    @classmethod
+    def measure(
+        cls, batch: Batch, is_input: np.ndarray, depths: np.ndarray, notes: list[str]
+    ) -> Output:
+        from circlesub.sketch import self_intersecting
+
+        batch = Batch(batch.points, batch.offsets, batch.closed)  # normals are not written
+        return cls(
+            batch,
+            is_input,
+            arc_length(batch),
+            curvature(batch),
+            self_intersecting(batch),
+            depths,
+            notes,
+        )
+
+
+def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]]]:
+    """Run the core on every group; per document, polyline -> (its group's output, row)."""
+    pieces: list[dict[int, tuple[Output, int]]] = [{} for _ in plan.prepared]
+    for group in plan.fixed:
+        depth = int(group.depth)
+        out = core(plan.prepared, group.members, lambda g=group: _subdivide(plan, g))
+        output = Output.measure(
+            out,
+            group.scheme.input_mask(out, depth),
+            np.full(out.count, depth),
+            [""] * out.count,
+        )
+        for row, (d, k) in enumerate(group.members):
+            pieces[d][k] = (output, row)
+    for group in plan.auto:
+        d = group.members[0][0]
+        auto = core(plan.prepared, group.members, lambda g=group: _auto(plan, g))
+        plan.budget[d] -= int(auto.batch.sizes.sum())
+        notes = []
+        for row, (_, k) in enumerate(group.members):
+            poly, s = plan.prepared[d].document.polylines[k], plan.prepared[d].settings[k]
+            note, warning = _auto_note(poly, s, auto, row)
+            if warning:
+                reporter.warn(warning)
+            notes.append(note)
+        output = Output.measure(
+            auto.batch, group.scheme.input_mask(auto.batch, auto.depths), auto.depths, notes
+        )
+        for row, (_, k) in enumerate(group.members):
+            pieces[d][k] = (output, row)
+    return pieces
+
+
+def _subdivide(plan: Plan, group: Group) -> Batch:
+    settings = [plan.prepared[d].settings[k] for d, k in group.members]
+    return subdivide(
+        group.valid,
+        group.scheme,
+        int(group.depth),
+        [s.start for s in settings],
+        [s.end for s in settings],
+    )
+
+
+def _auto(plan: Plan, group: Group) -> Adaptive:
+    """``depth: auto``: refine each polyline until the next step moves it <= tolerance."""
+    settings = [plan.prepared[d].settings[k] for d, k in group.members]
+    return refine_to_tolerance(
+        group.valid,
+        group.scheme,
+        np.array([s.tolerance for s in settings], dtype=np.float64),
+        [s.start for s in settings],
+        [s.end for s in settings],
+        max_points=max(plan.budget[group.members[0][0]], 0),
+    )
+
+
+def _auto_note(poly: Polyline, s: Settings, auto: Adaptive, j: int) -> tuple[str, str | None]:
     """The SVG comment on the depth reached, and a warning if the tolerance was not met."""
     depth, moved = int(auto.depths[j]), float(auto.deviation[j])
     if auto.met[j]:
@@ -347,114 +552,103 @@ def _auto_note(poly: Polyline, s: Settings, auto, j: int) -> tuple[str, str | No
     return note, f"polyline {poly.id!r}: {note.removeprefix('circlesub: ')}"
 
 
-def _crossings(document: Document, result: Result, strict: bool) -> list[str]:
-    """Warnings for refined curves that cross themselves; an error with ``strict``."""
-    from circlesub.sketch import self_intersecting
+def core(prepared: list[Prepared], members: list[tuple[int, int]], call: Callable[[], T]) -> T:
+    """Run a core call on a group, its :class:`SchemeError` located in the input files."""
+    try:
+        return call()
+    except SchemeError as e:
+        raise located(e, prepared, members) from None
 
-    refined = result.refined
-    batch = Batch(np.asarray(refined.points), np.asarray(refined.offsets), refined.closed)
-    messages = []
-    for k in np.flatnonzero(self_intersecting(batch)).tolist():
+
+def located(e: SchemeError, prepared: list[Prepared], members: list[tuple[int, int]]) -> DataError:
+    """The :class:`DataError` for core error ``e`` on a group: at the polyline to blame."""
+    if e.polyline is None:
+        return DataError(e.message, prepared[members[0][0]].document.source)
+    d, k = members[e.polyline]
+    document = prepared[d].document
+    poly = document.polylines[k]
+    message = e.about(f"polyline {poly.id!r}")
+    if e.rule == SchemeError.TOO_SHORT and prepared[d].closed[k] and poly.closed is None:
+        message += " (closed because its last point repeats its first; --open keeps it open)"
+    return DataError(message, poly.where or document.source)
+
+
+# ----------------------------------------------------------------------------- assemble
+
+
+def assemble(p: Prepared, pieces: dict[int, tuple[Output, int]]) -> Result:
+    """One document's refined polylines in document order, with their measurements.
+
+    Where the document's polylines are consecutive rows of one group's output (the
+    usual case: one scheme and depth), they are views of it; otherwise copies.
+    """
+    m = len(p.document.polylines)
+    outputs = {id(pieces[k][0]) for k in range(m)}
+    rows = np.array([pieces[k][1] for k in range(m)], dtype=np.intp)
+    if len(outputs) == 1 and (m == 1 or bool((np.diff(rows) == 1).all())):
+        out, lo, hi = pieces[0][0], int(rows[0]), int(rows[-1]) + 1
+        a, b = int(out.batch.offsets[lo]), int(out.batch.offsets[hi])
+        batch = out.batch.rows(lo, hi)
+        is_input, s, kappa = out.is_input[a:b], out.s[a:b], out.kappa[a:b]
+        crosses, depths, notes = out.crosses[lo:hi], out.depths[lo:hi], out.notes[lo:hi]
+    else:
+        spans = [pieces[k] for k in range(m)]
+        index = [
+            np.arange(o.batch.offsets[r], o.batch.offsets[r + 1], dtype=np.intp) for o, r in spans
+        ]
+        batch = Batch.from_polylines(
+            [o.batch.points[i] for (o, _), i in zip(spans, index, strict=True)],
+            [bool(o.batch.closed[r]) for o, r in spans],
+        )
+        is_input, s, kappa = (
+            np.concatenate([getattr(o, name)[i] for (o, _), i in zip(spans, index, strict=True)])
+            if m
+            else np.zeros(0, dtype=bool if name == "is_input" else np.float64)
+            for name in ("is_input", "s", "kappa")
+        )
+        crosses = np.array([o.crosses[r] for o, r in spans], dtype=bool)
+        depths = np.array([o.depths[r] for o, r in spans], dtype=np.intp)
+        notes = [o.notes[r] for o, r in spans]
+    refined = Refined(
+        batch=batch,
+        is_input=is_input,
+        ids=[poly.id for poly in p.document.polylines],
+        styles=[poly.style for poly in p.document.polylines],
+        canvas=p.document.canvas,
+        notes=list(notes),
+    )
+    tolerance = [np.nan if st.tolerance is None else st.tolerance for st in p.settings]
+    return Result(
+        refined,
+        s,
+        kappa,
+        depths=[int(x) for x in depths],
+        removed=p.removed,
+        tolerance=np.array(tolerance, dtype=np.float64),
+        crosses=np.asarray(crosses, dtype=bool),
+    )
+
+
+def crossings(document: Document, crosses: np.ndarray, strict: bool) -> Iterator[str]:
+    """Warnings for refined curves that cross themselves; an error with ``strict``."""
+    for k in np.flatnonzero(crosses).tolist():
         poly = document.polylines[k]
         message = f"polyline {poly.id!r} crosses itself after refining"
         if strict:
             raise DataError(f"{message} (--strict)", poly.where or document.source)
-        messages.append(f"{poly.where or document.source}: {message}")
-    return messages
+        yield f"{poly.where or document.source}: {message}"
 
 
-def _batch(document: Document, polys: list[Polyline], closed: list[bool]) -> Batch:
-    normals = [p.normals for p in polys]
-    return Batch.from_polylines(
-        [p.points for p in polys], closed, normals if any(n is not None for n in normals) else None
-    )
+# ----------------------------------------------------------------------------- write
 
 
-def _refine(valid: Batch, s: Settings, members: list[int], settings: list[Settings]) -> Batch:
-    starts = [settings[k].start for k in members]
-    ends = [settings[k].end for k in members]
-    return subdivide(valid, s.scheme, s.depth, starts, ends)  # validated by the caller
-
-
-def _guard(document: Document, members: list[int], call):
-    """Run a core call, turning its SchemeError into a DataError at the polyline's place."""
-    try:
-        return call()
-    except SchemeError as e:
-        if e.polyline is None:
-            raise DataError(e.message, document.source) from None
-        poly = document.polylines[members[e.polyline]]
-        message = e.message
-        if message.startswith("polyline "):
-            message = f"polyline {poly.id!r} {message.removeprefix('polyline ')}"
-        else:
-            message = f"polyline {poly.id!r}: {message}"
-        if message.endswith("for a closed polyline") and poly.closed is None:
-            message += " (closed because its last point repeats its first; --open keeps it open)"
-        raise DataError(message, poly.where or document.source) from None
-
-
-def _too_many(planned: int, config: Config, runs: list) -> str:
-    fits = []
-    for _members, s, valid in runs:
-        depth = s.depth
-        while depth > 0 and s.scheme.total_after(
-            valid.sizes, valid.closed, depth
-        ) > config.max_points / max(len(runs), 1):
-            depth -= 1
-        fits.append(depth)
-    return (
-        f"the job would make {planned:,} points, more than max_points = "
-        f"{config.max_points:,}; depth {min(fits)} fits (or raise --max-points)"
-    )
-
-
-def _input_mask(valid: Batch, s: Settings, out: Batch) -> np.ndarray:
-    """Which refined points are the input's own (after the gate's normalisation)."""
-    topo = out.topology
-    local = np.arange(len(out.points)) - out.offsets[:-1][topo.seg]
-    if s.depth == 0:
-        return np.ones(len(out.points), dtype=bool)
-    if s.scheme.interpolating:
-        return local % (2**s.depth) == 0
-    size = out.sizes[topo.seg]
-    opened = ~out.closed[topo.seg]
-    return opened & ((local == 0) | (local == size - 1))
-
-
-def _assemble(
-    document: Document, pieces: dict[int, tuple[Batch, np.ndarray, int]], depths: list[int]
-) -> Result:
-    polylines = document.polylines
-    batches = {id(out) for out, _, _ in pieces.values()}
-    first = pieces[0] if pieces else None
-    if (
-        first is not None
-        and len(batches) == 1
-        and first[0].count == len(polylines)
-        and all(pieces[k][2] == k for k in range(len(polylines)))
-    ):  # one group, already in document order: nothing to reassemble
-        batch, mask = first[0], first[1]
-    else:
-        pts, masks, closed = [], [], []
-        for k in range(len(polylines)):
-            out, is_input, j = pieces[k]
-            lo, hi = out.offsets[j], out.offsets[j + 1]
-            pts.append(out.points[lo:hi])
-            masks.append(is_input[lo:hi])
-            closed.append(bool(out.closed[j]))
-        batch = Batch.from_polylines(pts, closed)
-        mask = np.concatenate(masks) if masks else np.zeros(0, dtype=bool)
-    refined = Refined(
-        ids=[p.id for p in polylines],
-        points=batch.points,
-        offsets=batch.offsets,
-        closed=batch.closed,
-        is_input=mask,
-        styles=[p.style for p in polylines],
-        canvas=document.canvas,
-    )
-    return Result(refined, arc_length(batch), curvature(batch), depths)
+def render_output(
+    document: Document, result: Result, fmt: str, job: Job, config: Config
+) -> str | bytes:
+    """The refined document in ``fmt``; with ``--comb``/``--show-input``, a figure."""
+    if job.comb or job.show_input:
+        return render_figure(document, result, fmt, job, config.precision, config.path_style)
+    return render(result.refined, fmt, config.precision, config.path_style, result.tolerance)
 
 
 def render(
@@ -505,23 +699,21 @@ def render_curvature(result: Result, precision: int) -> str:
     return writers.curvature_csv(result.refined, result.s, result.kappa, precision)
 
 
-def report(document: Document, result: Result) -> None:
+def report(document: Document, result: Result, reporter: Reporter) -> None:
+    """The ``--verbose`` lines of one document."""
+    if not reporter.verbose:
+        return
     n_in = sum(len(p.points) for p in document.polylines)
-    click.echo(
-        f"circlesub: {document.source}: {len(document.polylines)} polylines, "
-        f"{n_in:,} points in, {len(result.refined.points):,} out",
-        err=True,
+    reporter.info(
+        f"{document.source}: {len(document.polylines)} polylines, "
+        f"{n_in:,} points in, {len(result.refined.points):,} out"
     )
-    notes = result.refined.notes or [""] * len(document.polylines)
-    removed = result.removed or [None] * len(notes)
-    for poly, cut, note in zip(document.polylines, removed, notes, strict=True):
+    for poly, cut, note in zip(
+        document.polylines, result.removed, result.refined.notes, strict=True
+    ):
         if cut is not None:
-            click.echo(
-                f"circlesub: polyline {poly.id!r}: simplify removed {cut:,} of "
-                f"{len(poly.points):,} points",
-                err=True,
+            reporter.info(
+                f"polyline {poly.id!r}: simplify removed {cut:,} of {len(poly.points):,} points"
             )
         if note:
-            click.echo(
-                f"circlesub: polyline {poly.id!r}: {note.removeprefix('circlesub: ')}", err=True
-            )
+            reporter.info(f"polyline {poly.id!r}: {note.removeprefix('circlesub: ')}")

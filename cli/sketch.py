@@ -14,8 +14,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from circlesub.schemes import Batch
-from circlesub.schemes.stencil import pow2_exponents, scale_pow2
+from circlesub.schemes import Batch, pow2_exponents, scale_pow2
 
 IntArray = NDArray[np.intp]
 

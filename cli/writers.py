@@ -105,11 +105,8 @@ def _layout(refined: Refined) -> _Layout:
         raise ValueError("closed must be (m,) and is_input (N,)")
     if not np.isfinite(points).all():
         raise ValueError("points must be finite")
-    polyline = np.repeat(np.arange(m, dtype=np.intp), counts)
-    index = np.arange(n, dtype=np.intp) - np.repeat(offsets[:-1].astype(np.intp), counts)
-    last = np.zeros(n, dtype=bool)
-    last[offsets[1:][counts > 0] - 1] = True
-    return _Layout(counts, polyline, index, index == 0, last)
+    topo = refined.batch.topology
+    return _Layout(counts, topo.seg, topo.local, topo.local == 0, topo.is_last)
 
 
 def _coordinates(refined: Refined, precision: int, separator: str) -> list[Part]:

@@ -34,7 +34,7 @@ from circlesub.schemes.batch import Batch, FloatArray, IntArray
 from circlesub.schemes.ends import Ends
 from circlesub.schemes.errors import SchemeError
 from circlesub.schemes.gate import validate
-from circlesub.schemes.refine import EndSpec, _normalise, _restore, resolve_ends
+from circlesub.schemes.refine import EndSpec, resolve_ends, scale_back, scale_to_unit
 from circlesub.schemes.registry import Scheme, get_scheme
 
 #: Segments searched on either side of a point's parametric place (approximating schemes).
@@ -219,7 +219,7 @@ def refine_to_tolerance(
     met = np.zeros(m, dtype=bool)
     if m == 0:
         return Adaptive(batch, depths, deviation, met)
-    work, ends, exponent = _normalise(batch, ends)
+    work, ends, exponent = scale_to_unit(batch, ends)
     with np.errstate(over="ignore"):  # a tolerance beyond the float range: always met
         scaled_tol = np.ldexp(tol, -exponent)
     active = np.arange(m, dtype=np.intp)  # input index of each polyline of `work`
@@ -253,4 +253,4 @@ def refine_to_tolerance(
     merged = _concat(pieces)
     inverse = np.empty(m, dtype=np.intp)
     inverse[np.concatenate(order)] = np.arange(m)
-    return Adaptive(_restore(merged.select(inverse), exponent), depths, deviation, met)
+    return Adaptive(scale_back(merged.select(inverse), exponent), depths, deviation, met)

@@ -82,6 +82,15 @@ def curvature(batch: Batch) -> FloatArray:
           rounded) gives exactly 0, so that straight runs have no meaningless radius;
         - a curvature beyond the float range (three distinct points closer than
           about 1e-308) saturates to the largest float, ``+-1.8e308``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from circlesub.schemes import Batch, curvature
+    >>> t = np.linspace(0, 1, 5)
+    >>> arc = Batch.from_polylines([2 * np.column_stack([np.cos(t), np.sin(t)])])
+    >>> curvature(arc).round(12).tolist()
+    [nan, 0.5, 0.5, 0.5, nan]
     """
     if len(batch.points) == 0:
         return np.zeros(0)
@@ -127,6 +136,12 @@ def arc_length(batch: Batch) -> FloatArray:
         included. Edge lengths are computed in scaled coordinates (no overflow or
         underflow in the squares); a total beyond the float range saturates to the
         largest float.
+
+    Examples
+    --------
+    >>> from circlesub.schemes import Batch, arc_length
+    >>> arc_length(Batch.from_polylines([[[0, 0], [3, 4], [3, 5]]])).tolist()
+    [0.0, 5.0, 6.0]
     """
     if len(batch.points) == 0:
         return np.zeros(0)

@@ -101,6 +101,12 @@ class Batch:
         normals = None if self.normals is None else self.normals[index]
         return Batch(self.points[index], offsets, self.closed[keep], normals)
 
+    def rows(self, lo: int, hi: int) -> Batch:
+        """Polylines ``lo`` to ``hi - 1`` as a batch of views (no copy)."""
+        a, b = int(self.offsets[lo]), int(self.offsets[hi])
+        normals = None if self.normals is None else self.normals[a:b]
+        return Batch(self.points[a:b], self.offsets[lo : hi + 1] - a, self.closed[lo:hi], normals)
+
     def with_points(self, points: FloatArray, normals: FloatArray | None = None) -> Batch:
         """A batch of the same polylines with new point (and normal) arrays."""
         return Batch(points, self.offsets, self.closed, normals, self._topology)
@@ -150,6 +156,18 @@ class Topology:
         """(N,) the polyline of each point."""
         sizes = np.diff(self.offsets)
         return np.repeat(np.arange(len(sizes), dtype=np.intp), sizes)
+
+    @functools.cached_property
+    def local(self) -> IntArray:
+        """(N,) each point's index within its own polyline."""
+        return np.arange(int(self.offsets[-1]), dtype=np.intp) - self.offsets[:-1][self.seg]
+
+    @functools.cached_property
+    def is_last(self) -> NDArray[np.bool_]:
+        """(N,) True on the last point of each polyline."""
+        out = np.zeros(int(self.offsets[-1]), dtype=bool)
+        out[self.offsets[1:][np.diff(self.offsets) > 0] - 1] = True
+        return out
 
     @functools.cached_property
     def _links(self) -> tuple[IntArray, IntArray]:

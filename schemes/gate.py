@@ -16,12 +16,20 @@ from __future__ import annotations
 import numpy as np
 
 from circlesub.schemes.batch import Batch
-from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.errors import BAD_NORMAL, NOT_FINITE, TOO_SHORT, SchemeError
 from circlesub.schemes.registry import Scheme
 
 
 def validate(batch: Batch, scheme: Scheme) -> Batch:
-    """Check and normalise ``batch`` for ``scheme``; raise :class:`SchemeError` if unfit."""
+    """Check and normalise ``batch`` for ``scheme``; raise :class:`SchemeError` if unfit.
+
+    Examples
+    --------
+    >>> from circlesub.schemes import Batch, get_scheme, validate
+    >>> square = Batch.from_polylines([[[0, 0], [1, 0], [1, 0], [1, 1], [0, 1], [0, 0]]], True)
+    >>> validate(square, get_scheme("four-point")).sizes.tolist()
+    [4]
+    """
     points = np.asarray(batch.points)
     if points.ndim != 2 or points.shape[1] not in (2, 3):
         raise SchemeError(f"points must have shape (n, 2) or (n, 3), not {points.shape}")
@@ -34,7 +42,9 @@ def validate(batch: Batch, scheme: Scheme) -> Batch:
         raise SchemeError(f"{scheme.name} takes {dims} polylines only, not {dim}D")
     if not np.isfinite(points).all():
         i = int(np.argmax(~np.isfinite(points).all(axis=1)))
-        raise SchemeError(_at(batch, i, "coordinates must be finite numbers"), _owner(batch, i))
+        raise SchemeError(
+            _at(batch, i, "coordinates must be finite numbers"), _owner(batch, i), rule=NOT_FINITE
+        )
 
     normals = _normals(batch, scheme)
 
@@ -68,9 +78,11 @@ def validate(batch: Batch, scheme: Scheme) -> Batch:
         kind = "a closed" if batch.closed[k] else "an open"
         distinct = "distinct point" if sizes[k] == 1 else "distinct points"
         raise SchemeError(
-            f"polyline has {sizes[k]} {distinct}; {scheme.name} needs at least "
-            f"{need[k]} for {kind} polyline",
+            f"has {sizes[k]} {distinct}; {scheme.name} needs at least {need[k]} for {kind} "
+            "polyline",
             k,
+            rule=TOO_SHORT,
+            predicate=True,
         )
     return batch
 
@@ -94,7 +106,9 @@ def _normals(batch: Batch, scheme: Scheme) -> np.ndarray | None:
     bad = given & ~(np.isfinite(normals).all(axis=1) & normals.any(axis=1))
     if bad.any():
         i = int(np.argmax(bad))
-        raise SchemeError(_at(batch, i, "normals must be finite and non-zero"), _owner(batch, i))
+        raise SchemeError(
+            _at(batch, i, "normals must be finite and non-zero"), _owner(batch, i), rule=BAD_NORMAL
+        )
     out = np.full_like(normals, np.nan)
     rows = normals[given]
     with np.errstate(over="ignore"):

@@ -10,7 +10,7 @@ from numpy.typing import ArrayLike
 
 from circlesub.schemes.batch import Batch, FloatArray
 from circlesub.schemes.ends import EndCondition, EndKind, Ends
-from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.errors import DUMMY_TOO_FAR, OUT_OF_RANGE, SchemeError
 from circlesub.schemes.gate import validate
 from circlesub.schemes.registry import Scheme, get_scheme
 from circlesub.schemes.stencil import pow2_exponents, scale_pow2
@@ -59,6 +59,13 @@ def refine(
     -------
     Batch
         The refined polylines (normals too, for the schemes that carry them).
+
+    Examples
+    --------
+    >>> from circlesub.schemes import Batch, refine
+    >>> square = Batch.from_polylines([[[0, 0], [1, 0], [1, 1], [0, 1]]], closed=True)
+    >>> refine(square, "chaikin", 1).points.tolist()[:3]
+    [[0.25, 0.0], [0.75, 0.0], [1.0, 0.25]]
     """
     scheme = get_scheme(scheme, **options)
     if isinstance(depth, bool) or not isinstance(depth, int | np.integer) or depth < 0:
@@ -87,10 +94,10 @@ def subdivide(
     )
     if max_points is not None:
         check_size(scheme, valid, int(depth), max_points)
-    work, ends, exponent = _normalise(valid, ends)
+    work, ends, exponent = scale_to_unit(valid, ends)
     for _ in range(int(depth)):
         work = scheme.step(work, ends)
-    return _restore(work, exponent)
+    return scale_back(work, exponent)
 
 
 def check_size(scheme: Scheme, batch: Batch, depth: int, max_points: int) -> None:
@@ -112,7 +119,7 @@ def check_size(scheme: Scheme, batch: Batch, depth: int, max_points: int) -> Non
 DUMMY_REACH_BITS = 20
 
 
-def _normalise(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
+def scale_to_unit(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
     """Scale each polyline by a power of two into [-1, 1] (exact, and no overflow later).
 
     Every scheme is at least similarity invariant, so refining the scaled copy and
@@ -136,13 +143,16 @@ def _normalise(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
         if far.any():
             bad = int(k[np.argmax(far)])
             raise SchemeError(
-                "dummy-point is too far away: more than 2^20 times the polyline's size", bad
+                "dummy-point is too far away: more than 2^20 times the polyline's size",
+                bad,
+                rule=DUMMY_TOO_FAR,
             )
         vector[side, k] = scaled
     return batch.with_points(points, batch.normals), Ends(ends.kind, vector), exponent
 
 
-def _restore(batch: Batch, exponent: np.ndarray) -> Batch:
+def scale_back(batch: Batch, exponent: np.ndarray) -> Batch:
+    """Undo :func:`scale_to_unit` on a batch refined from the scaled copy."""
     if len(batch.points) == 0:
         return batch
     per_point = exponent[0] if batch.count == 1 else exponent[batch.topology.seg]
@@ -154,6 +164,7 @@ def _restore(batch: Batch, exponent: np.ndarray) -> Batch:
             "the refined curve leaves the floating-point range (coordinates near "
             "1.8e308); scale the input down",
             int(np.searchsorted(batch.offsets, i, side="right") - 1),
+            rule=OUT_OF_RANGE,
         )
     return batch.with_points(points, batch.normals)
 

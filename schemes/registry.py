@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from circlesub.schemes.batch import Batch, IntArray
 from circlesub.schemes.ends import EndKind, Ends
@@ -123,6 +124,38 @@ class Scheme(ABC):
         n_open, m_open = int(sizes[~closed].sum()), int((~closed).sum())
         return 2**depth * (n_closed + n_open + x * m_open) - x * m_open
 
+    def input_mask(self, refined: Batch, depth: int | IntArray) -> NDArray[np.bool_]:
+        """Which points of ``refined`` are the input's own points.
+
+        ``refined`` is what ``depth`` steps (one depth, or one per polyline) made of a
+        validated batch. Interpolating schemes keep every old point, so input point
+        ``i`` lands at ``i 2^depth``; the approximating ones keep only the two end
+        points of open polylines; at depth 0 every point is an input point.
+
+        Examples
+        --------
+        >>> from circlesub.schemes import Batch, get_scheme, refine
+        >>> line = Batch.from_polylines([[[0, 0], [1, 0], [2, 0]]])
+        >>> scheme = get_scheme("four-point")
+        >>> scheme.input_mask(refine(line, scheme, 1), 1).tolist()
+        [True, False, True, False, True]
+        """
+        topo = refined.topology
+        depth = np.asarray(depth, dtype=np.intp)
+        per_point = depth if depth.ndim == 0 else depth[topo.seg]
+        if self.interpolating:
+            return (topo.local & ((1 << per_point) - 1)) == 0
+        ends = (topo.local == 0) | topo.is_last
+        return (ends & ~refined.closed[topo.seg]) | (per_point == 0)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Scheme):
+            return NotImplemented
+        return type(self) is type(other) and self.values == other.values
+
+    def __hash__(self) -> int:
+        return hash((self.name, tuple(self.values.items())))
+
     @abstractmethod
     def step(self, batch: Batch, ends: Ends) -> Batch:
         """One level of refinement of a validated batch."""
@@ -157,7 +190,14 @@ def scheme_class(name: str) -> type[Scheme]:
 
 
 def get_scheme(name: str | Scheme, **options: Any) -> Scheme:
-    """A scheme instance from its name and options (or the instance itself)."""
+    """A scheme instance from its name and options (or the instance itself).
+
+    Examples
+    --------
+    >>> from circlesub.schemes import get_scheme
+    >>> get_scheme("four-point", tension=0.05).label
+    'four-point (tension=0.05)'
+    """
     if isinstance(name, Scheme):
         if options:
             return type(name)(**{**name.values, **options})

@@ -8,7 +8,7 @@ from circlesub.schemes.gate import validate
 
 
 def message(excinfo) -> str:
-    return excinfo.value.message
+    return str(excinfo.value)
 
 
 def test_duplicates_removed_and_closed_repeat_dropped():
@@ -28,12 +28,14 @@ def test_duplicates_removed_and_closed_repeat_dropped():
 @pytest.mark.parametrize(
     ("points", "closed", "text", "polyline"),
     [
-        ([[0.0, 0.0]], False, "polyline has 1 distinct point; circle-four-point needs "
+        ([[0.0, 0.0]], False, "polyline 1 has 1 distinct point; circle-four-point needs "
          "at least 2 for an open polyline", 1),
-        ([[0, 0], [1, 1], [0, 0]], True, "polyline has 2 distinct points; circle-four-point "
+        ([[0, 0], [1, 1], [0, 0]], True, "polyline 1 has 2 distinct points; circle-four-point "
          "needs at least 3 for a closed polyline", 1),
-        ([[0, 0], [np.nan, 1]], False, "point 1: coordinates must be finite numbers", 1),
-        ([[0, 0], [np.inf, 1]], False, "point 1: coordinates must be finite numbers", 1),
+        ([[0, 0], [np.nan, 1]], False, "polyline 1: point 1: coordinates must be finite numbers",
+         1),
+        ([[0, 0], [np.inf, 1]], False, "polyline 1: point 1: coordinates must be finite numbers",
+         1),
     ],
 )  # fmt: skip
 def test_gate_messages(points, closed, text, polyline):

@@ -428,7 +428,7 @@ def test_a_bug_is_still_one_line_with_exit_70(
     def broken(*args: object) -> None:
         raise ValueError("points must be\nfinite")
 
-    monkeypatch.setattr(pipeline, "refine_document", broken)
+    monkeypatch.setattr(pipeline, "refine_documents", broken)
     out = tmp_path / "out.svg"
     result = refine(arc, "-o", out)
     assert result.exit_code == 70

@@ -46,3 +46,16 @@ def test_every_subpackage_is_listed_for_install() -> None:
             rel = init.parent.relative_to(ROOT / folder).parts
             found.add(".".join((package, *rel)))
     assert found == listed
+
+
+def test_the_command_line_uses_only_the_core_public_api() -> None:
+    """``cli/`` imports ``circlesub.schemes`` itself, never its modules."""
+    import re
+
+    private = re.compile(r"^\s*(from|import)\s+circlesub\.schemes\.\w+", re.MULTILINE)
+    offenders = [
+        f"{path.relative_to(ROOT)}: {m.group(0).strip()}"
+        for path in sorted((ROOT / "cli").rglob("*.py"))
+        for m in private.finditer(path.read_text())
+    ]
+    assert offenders == []

@@ -55,16 +55,16 @@ def test_stdin_format_is_sniffed():
 
 
 def test_progress_bar_only_for_several_inputs_on_a_terminal(monkeypatch):
-    job = pipeline.Job(inputs=["a", "b"])
+    reporter = pipeline.Reporter()
     monkeypatch.setattr(sys, "stderr", io.StringIO())
-    with pipeline.progress(job, [1, 2]) as items:
+    with reporter.progress([1, 2], "reading") as items:
         assert list(items) == [1, 2]  # not a terminal: plain list
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
-    bar = pipeline.progress(job, [1, 2])
+    bar = reporter.progress([1, 2], "reading")
     assert type(bar).__name__ == "ProgressBar"
-    assert isinstance(pipeline.progress(pipeline.Job(inputs=["a"]), [1]).__enter__(), list)
-    quiet = pipeline.Job(inputs=["a", "b"], quiet=True)
-    assert isinstance(pipeline.progress(quiet, [1, 2]).__enter__(), list)
+    assert isinstance(reporter.progress([1], "reading").__enter__(), list)
+    quiet = pipeline.Reporter(quiet=True)
+    assert isinstance(quiet.progress([1, 2], "reading").__enter__(), list)
 
 
 def test_input_points_are_marked(tmp_path):
@@ -74,3 +74,41 @@ def test_input_points_are_marked(tmp_path):
     assert result.exit_code == 0
     rows = np.genfromtxt(tmp_path / "c.csv", delimiter=",", names=True, dtype=None)
     assert rows["is_input"].tolist() == [1, 0, 0, 0] * 3 + [1]
+
+
+def test_one_call_for_many_inputs_writes_what_separate_calls_write(tmp_path):
+    """Inputs are batched into one core call per scheme and depth; each output is
+    byte-identical to refining its input alone (2-d and 3-d inputs mixed)."""
+    (tmp_path / "a.csv").write_text(CSV)
+    (tmp_path / "b.csv").write_text("x,y,z\n0,0,0\n1,0.5,1\n2,0.2,0\n3,1,2\n")
+    (tmp_path / "c.svg").write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg"><polygon id="tri" points="0,0 4,0 2,3"/>'
+        '<polyline id="l" points="0,0 1,1 2,0 3,1"/></svg>'
+    )
+    (tmp_path / "cfg.yaml").write_text("polylines:\n  tri:\n    depth: 2\n")
+    names = ["a.csv", "b.csv", "c.svg"]
+    together, alone = tmp_path / "together", tmp_path / "alone"
+    together.mkdir()
+    alone.mkdir()
+    common = ["-c", str(tmp_path / "cfg.yaml"), "--depth", "3"]
+    result = invoke([*(str(tmp_path / n) for n in names), "-o", f"{together}/",
+                     "--curvature", str(together), *common])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    for name in names:
+        stem = name.split(".")[0]
+        one = invoke([str(tmp_path / name), "-o", str(alone / f"{stem}.svg"),
+                      "--curvature", str(alone / f"{stem}-curvature.csv"), *common])  # fmt: skip
+        assert one.exit_code == 0, one.output
+    for path in sorted(alone.iterdir()):
+        assert (together / path.name).read_bytes() == path.read_bytes(), path.name
+
+
+def test_an_error_names_the_file_of_a_batched_polyline(tmp_path):
+    (tmp_path / "a.csv").write_text(CSV)
+    (tmp_path / "b.csv").write_text("polyline,x,y\nok,0,0\nok,1,1\nok,2,0\nlone,5,5\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    result = invoke([str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "-o", f"{out}/"])
+    assert result.exit_code == 1
+    assert result.stderr.startswith(f"circlesub: error: {tmp_path / 'b.csv'}:5: polyline 'lone'")
+    assert list(out.iterdir()) == []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import xml.etree.ElementTree as ET
@@ -12,7 +13,15 @@ import pytest
 
 from circlesub.errors import ConfigError
 from circlesub.model import Canvas, Refined
+from circlesub.schemes import Batch
 from circlesub.writers import curvature_csv, points_csv, points_json, svg_document, svg_ids
+
+
+def refined_of(*, points, offsets, closed, **fields) -> Refined:
+    """A :class:`Refined` from its arrays (the writers' input, as the pipeline builds it)."""
+    batch = Batch(np.asarray(points, float), np.asarray(offsets, np.intp), np.asarray(closed))
+    return Refined(batch=batch, **fields)
+
 
 SVG = "{http://www.w3.org/2000/svg}"
 HEAD = (
@@ -27,7 +36,7 @@ DEFAULT = 'fill="none" id="{id}" stroke="black" stroke-linejoin="round" stroke-w
 
 def two_d() -> Refined:
     """A closed square, a styled open line with an awkward id, a lone point."""
-    return Refined(
+    return refined_of(
         ids=["square", 'odd, "id"', "square"],
         points=np.array(
             [[0, 0], [2, 0], [2, 2], [0, 2], [-0.0001, 1.5], [3.25, -1e-9], [1, 1]], float
@@ -41,7 +50,7 @@ def two_d() -> Refined:
 
 
 def three_d() -> Refined:
-    return Refined(
+    return refined_of(
         ids=["a"],
         points=np.array([[0, 0, 1], [1, 2, 3.5]], float),
         offsets=np.array([0, 2]),
@@ -55,7 +64,7 @@ def three_d() -> Refined:
 def random_refined(n: int, m: int, d: int = 2, seed: int = 0) -> Refined:
     rng = np.random.default_rng(seed)
     offsets = np.linspace(0, n, m + 1).astype(np.intp)
-    return Refined(
+    return refined_of(
         ids=[f"p,{k}" for k in range(m)],
         points=rng.normal(size=(n, d)) * 10.0 ** rng.integers(-3, 6, size=(n, 1)),
         offsets=offsets,
@@ -188,19 +197,21 @@ def test_svg_ids_xml_safe_and_unique() -> None:
 
 
 def test_svg_hostile_text_is_escaped() -> None:
-    refined = three_d()
-    refined.ids = ['<a href="x">&']
-    refined.styles = [
-        {
-            "stroke": 'url("#g")&<',
-            "bad name": "x",
-            "d": "M 0,0",
-            "fill\x00": "x",
-            "inkscape:label": "x",
-            "xlink:title": "t",
-        }
-    ]
-    refined.notes = ["bell \x07 and -- dashes -"]
+    refined = dataclasses.replace(three_d(), ids=['<a href="x">&'])
+    refined = dataclasses.replace(
+        refined,
+        styles=[
+            {
+                "stroke": 'url("#g")&<',
+                "bad name": "x",
+                "d": "M 0,0",
+                "fill\x00": "x",
+                "inkscape:label": "x",
+                "xlink:title": "t",
+            }
+        ],
+    )
+    refined = dataclasses.replace(refined, notes=["bell \x07 and -- dashes -"])
     text = svg_document(refined, 1)
     root = ET.fromstring(text)  # well-formed
     (path,) = root.findall(f"{SVG}path")
@@ -223,7 +234,7 @@ def test_svg_fitted_viewbox_contains_data() -> None:
 
 
 def test_svg_empty_and_single_point() -> None:
-    empty = Refined(
+    empty = refined_of(
         ids=[],
         points=np.zeros((0, 2)),
         offsets=np.array([0]),
@@ -289,7 +300,10 @@ def test_bad_input_refused() -> None:
         points_csv(refined, 13)
     with pytest.raises(ValueError, match="s and kappa"):
         curvature_csv(refined, np.zeros(3), np.zeros(7), 3)
-    refined.offsets = np.array([0, 4, 6, 8])
+    batch = refined.batch
+    refined = dataclasses.replace(
+        refined, batch=Batch(batch.points, np.array([0, 4, 6, 8]), batch.closed)
+    )
     with pytest.raises(ValueError, match="offsets"):
         svg_document(refined, 3)
     refined = two_d()

@@ -12,8 +12,7 @@ import click
 from circlesub.errors import ConfigError
 
 if TYPE_CHECKING:
-    from circlesub.schemes import Scheme
-    from circlesub.schemes.analysis import ArtifactResult
+    from circlesub.schemes import ArtifactResult, Scheme
 
 DEFAULT_FREQUENCIES = (8, 16, 32, 64)
 #: Below this, an artifact or an approximation error is rounding noise: zero.
@@ -58,8 +57,7 @@ class Fit:
 
 def measure(schemes: Sequence[Scheme], frequencies: Sequence[int]) -> list[ArtifactResult]:
     """:func:`circlesub.schemes.analysis.artifact_table`, its errors as usage errors."""
-    from circlesub.schemes import SchemeError
-    from circlesub.schemes.analysis import artifact_table
+    from circlesub.schemes import SchemeError, artifact_table
 
     try:
         return artifact_table(schemes, frequencies)
@@ -69,7 +67,7 @@ def measure(schemes: Sequence[Scheme], frequencies: Sequence[int]) -> list[Artif
 
 def fit(results: Sequence[ArtifactResult]) -> list[Fit]:
     """Per scheme (in order), the laws fitted over its rows; None powers where zero."""
-    from circlesub.schemes.analysis import fit_power_law
+    from circlesub.schemes import fit_power_law
 
     order: dict[str, list[ArtifactResult]] = {}
     for r in results:

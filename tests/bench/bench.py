@@ -44,7 +44,7 @@ from circlesub.schemes import (  # noqa: E402
     validate,
 )
 from circlesub.schemes.ends import Ends  # noqa: E402
-from circlesub.schemes.refine import _normalise  # noqa: E402
+from circlesub.schemes.refine import scale_to_unit  # noqa: E402
 from reference import circle_four_point_closed  # noqa: E402
 
 RUNS = int(os.environ.get("BENCH_RUNS", "5"))
@@ -110,7 +110,7 @@ def step_only(batch: Batch, name: str) -> Callable[[], object]:
     valid = validate(batch, scheme)
     cond = EndCondition(scheme.default_end)
     ends = Ends.build(cond, cond, valid.count, valid.dim)
-    work, ends, _ = _normalise(valid, ends)
+    work, ends, _ = scale_to_unit(valid, ends)
 
     def call() -> object:
         fresh = Batch(work.points, work.offsets, work.closed, work.normals)  # no cache
