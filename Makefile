@@ -33,10 +33,11 @@ demo: $(STAMP) ## smooth the bundled sketch into out/demo/ (SVG + curvature CSV)
 		-o $(DEMO_OUT)/sketch.svg --curvature $(DEMO_OUT)/sketch-curvature.csv
 	@echo "wrote $(DEMO_OUT)/sketch.svg and $(DEMO_OUT)/sketch-curvature.csv"
 
-figures: $(STAMP) ## regenerate the README figures in docs/figures/ (PNGs too, with chromium)
+figures: $(STAMP) ## regenerate docs/figures/, the pictures of README.md and docs/ (PNGs too, with chromium)
 	mkdir -p $(FIGURES)
-	@# docs/sketch.md's picture: the sketch refined as it is, then with simplify, depth
-	@# auto and cubic paths (the demo config), each over the input drawn in grey.
+	@# docs/sketch.md's two pictures: the sketch refined as it is, then with simplify,
+	@# depth auto and cubic paths (the demo config), each over the input drawn in grey.
+	@# compare.svg: README.md and docs/commands.md; comb.svg, plot.svg: docs/commands.md.
 	$(BIN)/circlesub refine $(SKETCH)/input.svg --scheme circle-four-point --depth 4 \
 		--start constant-curvature --end constant-curvature --precision 3 --show-input \
 		-o $(FIGURES)/sketch-before.svg
@@ -73,7 +74,7 @@ bench: $(STAMP) ## benchmarks (not part of the tests)
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
 	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)
 
-readme: $(STAMP) ## regenerate the README's generated blocks (schemes, config keys, --help)
+readme: $(STAMP) ## regenerate the generated blocks of docs/*.md (--help, schemes, config keys)
 	$(BIN)/python tests/tools/readme.py
 
 clean: ## remove the virtual environment and generated files

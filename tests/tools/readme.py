@@ -1,15 +1,19 @@
-"""Regenerate the generated blocks of README.md (``make readme``); ``--check`` compares.
+"""Regenerate the generated blocks of the docs (``make readme``); ``--check`` compares.
 
-A block sits between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->``:
+A block sits between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->`` in the page
+:data:`PAGES` names for it:
+
+- ``circlesub-help``, ``refine-help``, ``plot-help``, ``compare-help``,
+  ``artifacts-help``, ``schemes-help``: each command's ``--help``;
 - ``schemes``: the output of ``circlesub schemes`` (from the registry);
-- ``config``: the table of config keys (from ``cli.config.describe_keys``);
-- ``refine-help``: ``circlesub refine --help``.
+- ``config``: the table of config keys (from ``describe_keys``).
 """
 
 from __future__ import annotations
 
 import re
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from click.testing import CliRunner
@@ -17,7 +21,22 @@ from click.testing import CliRunner
 from circlesub.config import describe_keys
 from circlesub.main import cli
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+ROOT = Path(__file__).resolve().parents[2]
+README = ROOT / "README.md"
+
+#: The generated blocks of each page, in the order they appear there.
+PAGES: dict[str, tuple[str, ...]] = {
+    "docs/commands.md": (
+        "circlesub-help",
+        "refine-help",
+        "plot-help",
+        "compare-help",
+        "artifacts-help",
+        "schemes",
+        "schemes-help",
+    ),
+    "docs/config.md": ("config",),
+}
 
 
 def run(*args: str) -> str:
@@ -27,35 +46,56 @@ def run(*args: str) -> str:
     return result.output
 
 
-def blocks() -> dict[str, str]:
+def text_block(*args: str) -> Callable[[], str]:
+    return lambda: "```text\n" + run(*args) + "```"
+
+
+def config_table() -> str:
     rows = ["| key | type | default | meaning |", "|---|---|---|---|"]
     for key in describe_keys():
         cells = (key.key, key.type, key.default, key.description)
         rows.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
-    return {
-        "schemes": "```text\n" + run("schemes") + "```",
-        "config": "\n".join(rows),
-        "refine-help": "```text\n" + run("refine", "--help") + "```",
-    }
+    return "\n".join(rows)
 
 
-def render(text: str) -> str:
-    for name, body in blocks().items():
+#: How each block is made.
+BLOCKS: dict[str, Callable[[], str]] = {
+    "circlesub-help": text_block("--help"),
+    "refine-help": text_block("refine", "--help"),
+    "plot-help": text_block("plot", "--help"),
+    "compare-help": text_block("compare", "--help"),
+    "artifacts-help": text_block("artifacts", "--help"),
+    "schemes": text_block("schemes"),
+    "schemes-help": text_block("schemes", "--help"),
+    "config": config_table,
+}
+
+
+def render(page: str, text: str) -> str:
+    """``text`` (the contents of ``page``) with its generated blocks made anew."""
+    for name in PAGES[page]:
         pattern = re.compile(
             rf"(<!-- {name}:begin -->\n)(?:.*?\n)?(<!-- {name}:end -->)", flags=re.DOTALL
         )
         if not pattern.search(text):
-            raise SystemExit(f"README.md has no {name} block")
+            raise SystemExit(f"{page} has no {name} block")
+        body = BLOCKS[name]()
         text = pattern.sub(lambda m, b=body: m.group(1) + b + "\n" + m.group(2), text)
     return text
 
 
 def main() -> None:
-    old = README.read_text()
-    new = render(old)
-    if "--check" in sys.argv:
-        sys.exit(0 if new == old else "README.md is out of date: run make readme")
-    README.write_text(new)
+    stale = []
+    for page in PAGES:
+        path = ROOT / page
+        old = path.read_text()
+        new = render(page, old)
+        if new != old:
+            stale.append(page)
+            if "--check" not in sys.argv:
+                path.write_text(new)
+    if stale and "--check" in sys.argv:
+        sys.exit(f"out of date: {', '.join(stale)}: run make readme")
 
 
 if __name__ == "__main__":
