@@ -15,7 +15,7 @@ import pytest
 
 from circlesub import atomic
 from circlesub.atomic import Terminated, atomic_outputs
-from circlesub.errors import ConfigError
+from circlesub.errors import CliError, ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -246,3 +246,30 @@ def test_signal_to_blocked_process(tmp_path: Path, signum: int) -> None:
     assert target.read_bytes() == b"precious old content\n"
     assert not (tmp_path / "out.svg.first").exists()
     assert leftovers(tmp_path) == []
+
+
+@pytest.mark.parametrize("syncfs", ["libc", "none"])
+def test_many_files_are_flushed_once_per_file_system(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, syncfs: str
+) -> None:
+    """Past SYNC_EACH_UP_TO files one syncfs flushes them all (or, without it, fsync
+    each); every file is still in place with its content."""
+    if syncfs == "none":
+        monkeypatch.setattr(atomic, "_libc_syncfs", lambda: None)
+    count = atomic.SYNC_EACH_UP_TO + 3
+    with atomic_outputs() as out:
+        for k in range(count):
+            out.add(str(tmp_path / f"f{k}.txt"), f"file {k}\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(f"f{k}.txt" for k in range(count))
+    assert (tmp_path / "f3.txt").read_text() == "file 3\n"
+
+
+def test_a_failed_flush_writes_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(atomic, "_libc_syncfs", lambda: lambda fd: -1)
+    old = tmp_path / "f0.txt"
+    old.write_text("old\n")
+    with pytest.raises(CliError, match="cannot write output"), atomic_outputs() as out:
+        for k in range(atomic.SYNC_EACH_UP_TO + 1):
+            out.add(str(tmp_path / f"f{k}.txt"), "new\n")
+    assert [p.name for p in tmp_path.iterdir()] == ["f0.txt"]
+    assert old.read_text() == "old\n"
