@@ -70,6 +70,7 @@ format: $(STAMP) ## apply ruff's fixes and formatting
 
 bench: $(STAMP) ## benchmarks (not part of the tests)
 	$(BIN)/python tests/bench/bench.py
+	$(BIN)/python tests/bench/commands.py
 
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
 	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)

@@ -1,0 +1,154 @@
+"""Whole-command benchmarks (``make bench``): start-up and many files in one call.
+
+Every figure is a median of interleaved runs, quoted as a ratio against a reference
+measured in the same run, because absolute times on shared machines drift:
+
+1. start-up: ``circlesub refine tiny.csv -o tiny.svg`` against ``python -c "import
+   numpy"``, and ``circlesub --version`` / ``--help`` against ``python -c "import
+   click"``; once with the bytecode cache, once without (a fresh, empty
+   ``PYTHONPYCACHEPREFIX`` and ``PYTHONDONTWRITEBYTECODE`` for every run, baseline
+   included);
+2. many files: 1,000 small SVGs refined in one call, per file, against one process
+   per file (on 50 of them); with ``BENCH_BASELINE=/path/to/old/circlesub``, also
+   against that build on the same 1,000 files (how issue figures are reproduced);
+3. two processes on half the files each against one call on all (is ``--jobs`` worth
+   having on this machine?).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+RUNS = int(os.environ.get("BENCH_RUNS", "7"))
+BIN = Path(sys.executable).parent
+CIRCLESUB = str(BIN / "circlesub")
+PYTHON = sys.executable
+
+
+def interleaved(
+    commands: dict[str, list[list[str]]],
+    env: dict[str, str] | None = None,
+    runs: int = RUNS,
+    fresh_cache: bool = False,
+) -> dict[str, float]:
+    """Median wall seconds of each entry (a list of commands run concurrently)."""
+    times: dict[str, list[float]] = {name: [] for name in commands}
+    for _ in range(runs + 1):  # the first round warms the page cache and is dropped
+        for name, group in commands.items():
+            run_env = dict(os.environ if env is None else env)
+            if fresh_cache:
+                run_env["PYTHONPYCACHEPREFIX"] = tempfile.mkdtemp(prefix="bench-pycache-")
+                run_env["PYTHONDONTWRITEBYTECODE"] = "1"
+            start = time.perf_counter()
+            procs = [subprocess.Popen(c, env=run_env, stdout=subprocess.DEVNULL) for c in group]
+            if any(p.wait() for p in procs):
+                raise SystemExit(f"benchmark command failed: {group}")
+            times[name].append(time.perf_counter() - start)
+    return {name: statistics.median(t[1:]) for name, t in times.items()}
+
+
+def startup(tmp: Path) -> list[str]:
+    tiny = tmp / "tiny.csv"
+    tiny.write_text("x,y\n0,0\n1,0.5\n2,0.2\n3,1\n")
+    commands = {
+        "import numpy": [[PYTHON, "-c", "import numpy"]],
+        "refine tiny.csv -o tiny.svg": [
+            [CIRCLESUB, "refine", str(tiny), "-o", str(tmp / "t.svg")]
+        ],
+        "import click": [[PYTHON, "-c", "import click"]],
+        "--version": [[CIRCLESUB, "--version"]],
+        "--help": [[CIRCLESUB, "--help"]],
+    }
+    lines = []
+    for label, fresh in (("bytecode cache present", False), ("no bytecode cache", True)):
+        m = interleaved(commands, fresh_cache=fresh)
+        lines.append(
+            f"start-up, {label}: refine tiny {m['refine tiny.csv -o tiny.svg']:.3f} s = "
+            f"{m['refine tiny.csv -o tiny.svg'] / m['import numpy']:.2f}x import numpy "
+            f"({m['import numpy']:.3f} s); --version {m['--version'] / m['import click']:.2f}x, "
+            f"--help {m['--help'] / m['import click']:.2f}x import click "
+            f"({m['import click']:.3f} s)"
+        )
+    return lines
+
+
+def small_svgs(folder: Path, count: int) -> list[str]:
+    folder.mkdir()
+    paths = []
+    for i in range(count):
+        n = 5 + i % 8
+        ring = " ".join(
+            f"{50 + 20 * math.cos(2 * math.pi * k / n):.3f},"
+            f"{50 + (20 + i % 3) * math.sin(2 * math.pi * k / n):.3f}"
+            for k in range(n)
+        )
+        path = folder / f"s{i:04d}.svg"
+        path.write_text(
+            '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">'
+            f'<polygon id="p" points="{ring}"/>'
+            '<polyline id="q" points="10,10 20,15 30,12 40,20"/></svg>'
+        )
+        paths.append(str(path))
+    return paths
+
+
+def many_files(tmp: Path) -> list[str]:
+    files = small_svgs(tmp / "in", 1000)
+    outs = {name: tmp / name for name in ("one", "each", "half-a", "half-b", "baseline")}
+    for folder in outs.values():
+        folder.mkdir()
+    one = [CIRCLESUB, "refine", *files, "-o", f"{outs['one']}/"]
+    commands = {"one call": [one]}
+    baseline = os.environ.get("BENCH_BASELINE")
+    if baseline:
+        commands["baseline"] = [[baseline, "refine", *files, "-o", f"{outs['baseline']}/"]]
+    m = interleaved(commands, runs=max(RUNS // 2, 3))
+    each = interleaved(
+        {
+            "one process per file": [
+                [CIRCLESUB, "refine", files[0], "-o", str(outs["each"] / "x.svg")]
+            ]
+        },
+        runs=3,
+    )  # one file's process, as a per-file cost
+    halves = interleaved(
+        {
+            "one call": [one],
+            "two processes": [
+                [CIRCLESUB, "refine", *files[:500], "-o", f"{outs['half-a']}/"],
+                [CIRCLESUB, "refine", *files[500:], "-o", f"{outs['half-b']}/"],
+            ],
+        },
+        runs=max(RUNS // 2, 3),
+    )
+    per_file = m["one call"] / len(files)
+    lines = [
+        f"1,000 small SVGs in one call: {m['one call']:.2f} s, {per_file * 1e3:.1f} ms a file; "
+        f"one process per file {each['one process per file'] * 1e3:.0f} ms "
+        f"({each['one process per file'] / per_file:.0f}x)",
+        f"two processes on 500 files each vs one call: "
+        f"{halves['one call'] / halves['two processes']:.2f}x",
+    ]
+    if baseline:
+        lines.append(
+            f"against BENCH_BASELINE on the same files: {m['baseline'] / m['one call']:.2f}x "
+            f"faster ({m['baseline']:.2f} s vs {m['one call']:.2f} s)"
+        )
+    return lines
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        for line in startup(Path(tmp)) + many_files(Path(tmp)):
+            print(line)
+
+
+if __name__ == "__main__":
+    main()
