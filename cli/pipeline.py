@@ -463,7 +463,7 @@ def render(
     precision: int,
     path_style: str = "polyline",
     tolerance: np.ndarray | None = None,
-) -> str:
+) -> bytes:
     from circlesub import writers
 
     if fmt == "csv":
@@ -480,18 +480,19 @@ def render_figure(
     job: Job,
     precision: int,
     path_style: str = "polyline",
-) -> str:
+) -> bytes:
     """The SVG of :func:`render` with the comb and/or the input polygon (``--comb``)."""
     from circlesub import figures
 
     if fmt != "svg":
         raise ConfigError(f"--comb and --show-input draw SVG, not {fmt}", "--format")
     refined = result.refined
-    return figures.refine_svg_extras(
-        render(refined, fmt, precision, path_style, result.tolerance),
+    return figures.refine_figure(
         refined,
         result.kappa,
         precision,
+        path_style=path_style,
+        tolerance=result.tolerance,
         control=figures.Lines.of_document(document, refined.closed) if job.show_input else None,
         comb_scale=job.comb_scale,
         comb_side=job.comb_side,
@@ -499,7 +500,7 @@ def render_figure(
     )
 
 
-def render_curvature(result: Result, precision: int) -> str:
+def render_curvature(result: Result, precision: int) -> bytes:
     from circlesub import writers
 
     return writers.curvature_csv(result.refined, result.s, result.kappa, precision)

@@ -1,9 +1,11 @@
 """Writers: refined polylines to SVG, points CSV/JSON and curvature CSV text.
 
-Every writer returns the whole file as ``str`` (``\\n`` line ends, a newline at the end)
-and is deterministic: the same :class:`~circlesub.model.Refined` and precision give the same
-bytes.  Numbers come from :mod:`circlesub.numfmt` (exactly Python's ``f"{x:.{p}f}"``, without
-``-0``), formatted in bulk, never one by one.
+Every writer returns the whole file as UTF-8 ``bytes`` (``\\n`` line ends, a newline at
+the end), built as bytes end to end: a million points are never decoded and encoded
+again.  Each is deterministic: the same :class:`~circlesub.model.Refined` and precision
+give the same bytes.  Numbers come from :mod:`circlesub.numfmt` (exactly Python's
+``f"{x:.{p}f}"``, without ``-0``), formatted in bulk, never one by one.  The SVG is one
+element tree of :mod:`circlesub.svg`, whose bulk path data stays bytes.
 
 Conventions
 -----------
@@ -21,17 +23,14 @@ Conventions
 
 from __future__ import annotations
 
-import io
 import itertools
 import json
 import math
-import re
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import svgwrite
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.errors import DataError
@@ -48,6 +47,9 @@ from circlesub.numfmt import (
     join_rows_with_offsets,
 )
 
+if TYPE_CHECKING:
+    from circlesub.svg import Element
+
 __all__ = ["curvature_csv", "points_csv", "points_json", "svg_document", "svg_ids"]
 
 # Length in px of the longer side of a fitted canvas (the viewBox stays in data units).
@@ -58,21 +60,6 @@ STROKE_FRACTION = 0.0025
 VIEWBOX_MARGIN = 0.05
 # Significant digits of the numbers the writer makes up (stroke width, fitted viewBox).
 DERIVED_DIGITS = 4
-
-# XML 1.0 (5th edition) names: start characters, and the characters that may follow.
-_NAME_START = (
-    "A-Z_a-z\u00c0-\u00d6\u00d8-\u00f6\u00f8-\u02ff\u0370-\u037d\u037f-\u1fff"
-    "\u200c-\u200d\u2070-\u218f\u2c00-\u2fef\u3001-\ud7ff\uf900-\ufdcf\ufdf0-\ufffd"
-    "\U00010000-\U000effff"
-)
-_NAME_CHAR = _NAME_START + r"\-.0-9\u00b7\u0300-\u036f\u203f-\u2040"
-_NOT_NAME_CHAR = re.compile(f"[^{_NAME_CHAR}]")
-_NAME_START_RE = re.compile(f"[{_NAME_START}]")
-# An attribute name carried over: a plain name, or one in a namespace the document declares.
-_ATTRIBUTE_NAME = re.compile(f"((xlink|xml|ev):)?[{_NAME_START}][{_NAME_CHAR}]*")
-# Characters XML 1.0 cannot carry at all, not even escaped.
-_NOT_XML_CHAR = re.compile("[^\t\n\r\u0020-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")
-
 
 # --------------------------------------------------------------------------- layout
 
@@ -135,7 +122,7 @@ def _axes(refined: Refined) -> str:
 # --------------------------------------------------------------------------- CSV / JSON
 
 
-def points_csv(refined: Refined, precision: int) -> str:
+def points_csv(refined: Refined, precision: int) -> bytes:
     """The refined points as CSV: ``polyline,index,x,y[,z]``, one row per point.
 
     Parameters
@@ -146,12 +133,12 @@ def points_csv(refined: Refined, precision: int) -> str:
 
     Returns
     -------
-    str
-        The header and one line per point; ids quoted where they need it.
+    bytes
+        UTF-8: the header and one line per point; ids quoted where they need it.
     """
     p = check_precision(precision)
     layout = _layout(refined)
-    header = f"polyline,index,{_axes(refined)}\n"
+    header = f"polyline,index,{_axes(refined)}\n".encode()
     if not layout.polyline.size:
         return header
     body = join_rows(
@@ -164,10 +151,10 @@ def points_csv(refined: Refined, precision: int) -> str:
             "\n",
         ]
     )
-    return header + body.decode("utf-8")
+    return header + body
 
 
-def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: int) -> str:
+def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: int) -> bytes:
     """Arc length and curvature per point as CSV.
 
     Columns ``polyline,index,s,x,y[,z],curvature,radius,is_input``.
@@ -184,9 +171,10 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
 
     Returns
     -------
-    str
-        ``radius`` is ``1/|curvature|``, empty where the curvature is 0 or NaN (or so small
-        that the radius overflows); ``is_input`` is 1 on the input's own points, else 0.
+    bytes
+        UTF-8 (ids as given).  ``radius`` is ``1/|curvature|``, empty where the
+        curvature is 0 or NaN (or so small that the radius overflows); ``is_input`` is 1
+        on the input's own points, else 0.
     """
     p = check_precision(precision)
     layout = _layout(refined)
@@ -195,7 +183,7 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
     kappa = np.asarray(kappa, dtype=np.float64)
     if s.shape != (n,) or kappa.shape != (n,):
         raise ValueError(f"s and kappa must be ({n},), got {s.shape} and {kappa.shape}")
-    header = f"polyline,index,s,{_axes(refined)},curvature,radius,is_input\n"
+    header = f"polyline,index,s,{_axes(refined)},curvature,radius,is_input\n".encode()
     if not n:
         return header
     with np.errstate(divide="ignore", over="ignore"):
@@ -219,21 +207,21 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
             "\n",
         ]
     )
-    return header + body.decode("utf-8")
+    return header + body
 
 
-def points_json(refined: Refined, precision: int) -> str:
+def points_json(refined: Refined, precision: int) -> bytes:
     """The refined points as JSON, numbers at fixed precision.
 
     Returns
     -------
-    str
-        ``{"polylines": [{"id": ..., "closed": ..., "points": [[x, y], ...]}, ...]}``,
+    bytes
+        UTF-8: ``{"polylines": [{"id": ..., "closed": ..., "points": [[x, y], ...]}, ...]}``,
         one polyline per line, keys in this order, a newline at the end.
     """
     p = check_precision(precision)
     layout = _layout(refined)
-    bodies = _per_polyline(
+    bodies = _per_polyline_bytes(
         layout,
         [
             Labels(["[", ", ["], (~layout.first).astype(np.intp)),
@@ -241,27 +229,29 @@ def points_json(refined: Refined, precision: int) -> str:
             "]",
         ],
     )
-    lines = [
-        f'    {{"id": {json.dumps(pid, ensure_ascii=False)}, '
-        f'"closed": {"true" if closed else "false"}, "points": [{body}]}}'
-        for pid, closed, body in zip(
-            refined.ids, np.asarray(refined.closed).tolist(), bodies, strict=True
-        )
-    ]
-    if not lines:
-        return '{\n  "polylines": []\n}\n'
-    return '{\n  "polylines": [\n' + ",\n".join(lines) + "\n  ]\n}\n"
+    if not bodies:
+        return b'{\n  "polylines": []\n}\n'
+    out: list[bytes | memoryview] = [b'{\n  "polylines": [\n']
+    for k, (pid, closed, body) in enumerate(
+        zip(refined.ids, np.asarray(refined.closed).tolist(), bodies, strict=True)
+    ):
+        name = json.dumps(pid, ensure_ascii=False).encode()
+        flag = b"true" if closed else b"false"
+        out += (b",\n" if k else b"", b'    {"id": ', name, b', "closed": ', flag)
+        out += (b', "points": [', body, b"]}")
+    out.append(b"\n  ]\n}\n")
+    return b"".join(out)
 
 
-def _per_polyline(layout: _Layout, parts: Sequence[Part]) -> list[str]:
-    """Join ``parts`` row by row and cut the text per polyline."""
+def _per_polyline_bytes(layout: _Layout, parts: Sequence[Part]) -> list[memoryview]:
+    """Join ``parts`` row by row and cut the bytes per polyline (views: no copies)."""
     if not layout.polyline.size:
-        return [""] * layout.counts.shape[0]
+        return [memoryview(b"")] * layout.counts.shape[0]
     data, offsets = join_rows_with_offsets(parts)
-    text = data.decode("ascii")  # numbers and literals only: byte offsets = str offsets
+    view = memoryview(data)
     ends = np.cumsum(layout.counts)
     bounds = offsets[np.concatenate([[0], ends])].tolist()
-    return [text[a:b] for a, b in itertools.pairwise(bounds)]
+    return [view[a:b] for a, b in itertools.pairwise(bounds)]
 
 
 # --------------------------------------------------------------------------- SVG
@@ -275,12 +265,9 @@ def svg_ids(ids: Sequence[str]) -> list[str]:
     polyline with a name keeps it; later ones get ``-2``, ``-3``, ... (a suffix no other
     polyline has).
     """
-    names: list[str] = []
-    for k, raw in enumerate(ids):
-        name = _NOT_NAME_CHAR.sub("_", raw) if raw else f"polyline-{k + 1}"
-        if not _NAME_START_RE.match(name):
-            name = "_" + name
-        names.append(name)
+    from circlesub.svg import xml_name
+
+    names = [xml_name(raw) if raw else f"polyline-{k + 1}" for k, raw in enumerate(ids)]
     taken = set(names)
     seen: set[str] = set()
     out: list[str] = []
@@ -294,18 +281,6 @@ def svg_ids(ids: Sequence[str]) -> list[str]:
         seen.add(name)
         out.append(name)
     return out
-
-
-def _xml_text(text: str) -> str:
-    """``text`` with the characters XML cannot carry replaced by U+FFFD."""
-    return _NOT_XML_CHAR.sub("\ufffd", text)
-
-
-def _comment_text(note: str) -> str:
-    text = _xml_text(note)
-    while "--" in text:  # not allowed inside a comment
-        text = text.replace("--", "- -")
-    return f" {text} "
 
 
 def _derived(value: float) -> str:
@@ -352,24 +327,14 @@ def _default_style(low: NDArray[np.float64], high: NDArray[np.float64]) -> dict[
     }
 
 
-class _Comment:
-    """An XML comment among svgwrite's elements (svgwrite has none)."""
-
-    def __init__(self, text: str) -> None:
-        self.text = text
-
-    def get_xml(self) -> ET.Element:
-        return ET.Comment(self.text)
-
-
-def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[str]:
+def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[memoryview]:
     """``M x,y L x,y x,y ... [Z]`` per polyline, in bulk."""
     points = np.asarray(refined.points, dtype=np.float64)
     lead = np.full(layout.index.shape[0], 2, dtype=np.intp)  # " " between points
     lead[layout.index == 1] = 1  # " L " before the second point
     lead[layout.first] = 0  # "M " before the first
     closes = layout.last & np.asarray(refined.closed, dtype=bool)[layout.polyline]
-    return _per_polyline(
+    return _per_polyline_bytes(
         layout,
         [
             Labels(["M ", " L ", " "], lead),
@@ -381,7 +346,7 @@ def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[str]:
     )
 
 
-def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None) -> list[str]:
+def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None) -> list[bytes]:
     """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.bezier`)."""
     from circlesub import bezier
 
@@ -393,7 +358,7 @@ def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | No
     cubics = bezier.fit_cubics(
         refined.points, refined.offsets, refined.closed, refined.is_input, tol
     )
-    return bezier.path_data(cubics, precision)
+    return [d.encode("ascii") for d in bezier.path_data(cubics, precision)]
 
 
 def svg_document(
@@ -402,7 +367,7 @@ def svg_document(
     *,
     path_style: str = "polyline",
     tolerance: ArrayLike | None = None,
-) -> str:
+) -> bytes:
     """The refined polylines as an SVG 1.1 document, one ``<path>`` per polyline.
 
     Parameters
@@ -420,13 +385,47 @@ def svg_document(
 
     Returns
     -------
-    str
-        An XML declaration, then the ``<svg>`` element indented one element per line,
-        attributes in alphabetical order (svgwrite's), a newline at the end.  The canvas's
+    bytes
+        UTF-8: an XML declaration, then the ``<svg>`` element indented one element per
+        line, attributes in alphabetical order, a newline at the end.  The canvas's
         ``width``/``height``/``viewBox`` are kept verbatim when it has any, else the
         viewBox is fitted to the data with a 5 % margin and width/height give it
         800 px on its longer side.
     """
+    from circlesub.svg import to_bytes
+
+    return to_bytes(svg_tree(refined, precision, path_style=path_style, tolerance=tolerance))
+
+
+def svg_tree(
+    refined: Refined,
+    precision: int,
+    *,
+    path_style: str = "polyline",
+    tolerance: ArrayLike | None = None,
+    layers: Sequence[Element] = (),
+    fit: NDArray[np.float64] | None = None,
+) -> Element:
+    """The ``<svg>`` element of :func:`svg_document`, with ``layers`` under the curves.
+
+    Parameters
+    ----------
+    refined, precision, path_style, tolerance :
+        As :func:`svg_document`.
+    layers : sequence of Element
+        Drawn first (beneath the polylines), in this order, right after ``<defs />``.
+    fit : (k, 2) float, optional
+        Where there is no canvas, fit the viewBox to these points (their finite rows)
+        instead of the polylines alone: everything the layers draw, and the polylines.
+
+    Returns
+    -------
+    Element
+        Serialised by :func:`circlesub.svg.to_bytes`.
+    """
+    from circlesub.svg import Comment, attribute_name_ok, comment_text, svg_root
+    from circlesub.svg import xml_text as safe
+
     p = check_precision(precision)
     layout = _layout(refined)
     xy = np.asarray(refined.points, dtype=np.float64)[:, :2]
@@ -447,21 +446,23 @@ def svg_document(
     if canvas is not None and any((canvas.width, canvas.height, canvas.view_box)):
         width, height, view_box = canvas.width, canvas.height, canvas.view_box
     else:
-        width, height, view_box = _fitted_view_box(low, high)
-    drawing = svgwrite.Drawing(
-        size=(
-            _xml_text(width) if width else None,
-            _xml_text(height) if height else None,
-        ),
-        debug=False,
+        drawn = None if fit is None else fit[np.isfinite(fit).all(axis=1)]
+        if drawn is not None and drawn.shape[0]:
+            width, height, view_box = _fitted_view_box(*_bounds(drawn))
+        else:
+            width, height, view_box = _fitted_view_box(low, high)
+    root = svg_root(
+        safe(width) if width else None,
+        safe(height) if height else None,
+        safe(view_box) if view_box else None,
     )
-    if view_box:
-        drawing.attribs["viewBox"] = _xml_text(view_box)
+    root.extend(layers)
 
     default = _default_style(low, high)
     m = len(refined.ids)
     notes = (list(refined.notes) + [""] * m)[:m]
     styles = (list(refined.styles) + [{}] * m)[:m]
+    data: Sequence[bytes | memoryview]
     if path_style == "cubic":
         data = _cubic_path_data(refined, p, tolerance)
     elif path_style == "polyline":
@@ -470,18 +471,10 @@ def svg_document(
         raise ValueError(f"path_style must be polyline or cubic, not {path_style!r}")
     for name, d, style, note in zip(svg_ids(refined.ids), data, styles, notes, strict=True):
         if note:
-            drawing.add(_Comment(_comment_text(note)))
-        path = drawing.path(d=d)
-        path.attribs["id"] = name
+            root.add(Comment(comment_text(note)))
+        path = root.sub("path", {"d": d})
         for key, value in (style or default).items():
-            if key not in ("id", "d") and _ATTRIBUTE_NAME.fullmatch(key):
-                path.attribs[key] = _xml_text(str(value))
-        drawing.add(path)
-
-    root = drawing.get_xml()
-    ET.indent(root, space="  ")
-    out = io.StringIO()
-    out.write('<?xml version="1.0" encoding="utf-8" ?>\n')
-    out.write(ET.tostring(root, encoding="unicode"))
-    out.write("\n")
-    return out.getvalue()
+            if key not in ("id", "d") and attribute_name_ok(key):
+                path.attrs[key] = safe(str(value))
+        path.attrs["id"] = name
+    return root

@@ -80,7 +80,7 @@ def test_svg_2d_golden() -> None:
         '  <path d="M 1.00,1.00" ' + DEFAULT.format(id="square-2", sw="0.00954") + " />\n"
         "</svg>\n"
     )
-    assert svg_document(two_d(), 2) == expected
+    assert svg_document(two_d(), 2) == expected.encode()
 
 
 def test_svg_3d_canvas_kept_golden() -> None:
@@ -90,11 +90,11 @@ def test_svg_3d_canvas_kept_golden() -> None:
         + DEFAULT.format(id="a", sw="0.00559")
         + " />\n</svg>\n"
     )
-    assert svg_document(three_d(), 1) == expected
+    assert svg_document(three_d(), 1) == expected.encode()
 
 
 def test_points_csv_golden() -> None:
-    assert points_csv(two_d(), 2) == (
+    assert points_csv(two_d(), 2).decode() == (
         "polyline,index,x,y\n"
         "square,0,0.00,0.00\n"
         "square,1,2.00,0.00\n"
@@ -104,11 +104,14 @@ def test_points_csv_golden() -> None:
         '"odd, ""id""",1,3.25,0.00\n'
         "square,0,1.00,1.00\n"
     )
-    assert points_csv(three_d(), 1) == "polyline,index,x,y,z\na,0,0.0,0.0,1.0\na,1,1.0,2.0,3.5\n"
+    assert (
+        points_csv(three_d(), 1).decode()
+        == "polyline,index,x,y,z\na,0,0.0,0.0,1.0\na,1,1.0,2.0,3.5\n"
+    )
 
 
 def test_points_json_golden() -> None:
-    assert points_json(two_d(), 2) == (
+    assert points_json(two_d(), 2).decode() == (
         "{\n"
         '  "polylines": [\n'
         '    {"id": "square", "closed": true, "points": '
@@ -118,7 +121,7 @@ def test_points_json_golden() -> None:
         "  ]\n"
         "}\n"
     )
-    assert points_json(three_d(), 1) == (
+    assert points_json(three_d(), 1).decode() == (
         '{\n  "polylines": [\n'
         '    {"id": "a", "closed": false, "points": [[0.0, 0.0, 1.0], [1.0, 2.0, 3.5]]}\n'
         "  ]\n}\n"
@@ -128,7 +131,7 @@ def test_points_json_golden() -> None:
 def test_curvature_csv_golden() -> None:
     s = np.array([0, 2, 4, 6, 0, 3.5, 0])
     kappa = np.array([0.5, 0.5, 0.5, 0.5, np.nan, 0, -0.25])
-    assert curvature_csv(two_d(), s, kappa, 3) == (
+    assert curvature_csv(two_d(), s, kappa, 3).decode() == (
         "polyline,index,s,x,y,curvature,radius,is_input\n"
         "square,0,0.000,0.000,0.000,0.500,2.000,1\n"
         "square,1,2.000,2.000,0.000,0.500,2.000,0\n"
@@ -138,7 +141,7 @@ def test_curvature_csv_golden() -> None:
         '"odd, ""id""",1,3.500,3.250,0.000,0.000,,1\n'
         "square,0,0.000,1.000,1.000,-0.250,4.000,1\n"
     )
-    assert curvature_csv(three_d(), np.array([0, 2.5]), np.full(2, np.nan), 1) == (
+    assert curvature_csv(three_d(), np.array([0, 2.5]), np.full(2, np.nan), 1).decode() == (
         "polyline,index,s,x,y,z,curvature,radius,is_input\n"
         "a,0,0.0,0.0,0.0,1.0,,,1\n"
         "a,1,2.5,1.0,2.0,3.5,,,1\n"
@@ -147,7 +150,7 @@ def test_curvature_csv_golden() -> None:
 
 def test_radius_of_tiny_curvature_is_empty() -> None:
     refined = three_d()
-    text = curvature_csv(refined, np.zeros(2), np.array([1e-320, -4.0]), 2)
+    text = curvature_csv(refined, np.zeros(2), np.array([1e-320, -4.0]), 2).decode()
     assert text.splitlines()[1:] == [
         "a,0,0.00,0.00,0.00,1.00,0.00,,1",
         "a,1,0.00,1.00,2.00,3.50,-4.00,0.25,1",
@@ -201,7 +204,7 @@ def test_svg_hostile_text_is_escaped() -> None:
         }
     ]
     refined.notes = ["bell \x07 and -- dashes -"]
-    text = svg_document(refined, 1)
+    text = svg_document(refined, 1).decode()
     root = ET.fromstring(text)  # well-formed
     (path,) = root.findall(f"{SVG}path")
     assert path.get("stroke") == 'url("#g")&<'
@@ -234,14 +237,14 @@ def test_svg_empty_and_single_point() -> None:
     root = ET.fromstring(svg_document(empty, 3))
     assert root.findall(f"{SVG}path") == []
     assert root.get("viewBox") == "-1 -1 2 2"
-    assert points_csv(empty, 3) == "polyline,index,x,y\n"
-    assert points_json(empty, 3) == '{\n  "polylines": []\n}\n'
+    assert points_csv(empty, 3).decode() == "polyline,index,x,y\n"
+    assert points_json(empty, 3).decode() == '{\n  "polylines": []\n}\n'
 
 
 # --------------------------------------------------------------------------- all writers
 
 
-def all_outputs(refined: Refined, precision: int) -> list[str]:
+def all_outputs(refined: Refined, precision: int) -> list[bytes]:
     n = refined.points.shape[0]
     s = np.linspace(0, 1, n)
     kappa = np.where(np.arange(n) % 5 == 0, np.nan, np.cos(np.arange(n)))
@@ -257,14 +260,15 @@ def test_deterministic_and_line_ends() -> None:
     first = all_outputs(random_refined(2000, 5, d=3), 4)
     again = all_outputs(random_refined(2000, 5, d=3), 4)
     assert first == again
-    for text in first:
-        assert "\r" not in text
-        assert text.endswith("\n") and not text.endswith("\n\n")
+    for data in first:
+        assert isinstance(data, bytes)
+        assert b"\r" not in data
+        assert data.endswith(b"\n") and not data.endswith(b"\n\n")
 
 
 def test_bulk_csv_matches_python_formatting() -> None:
     refined = random_refined(3000, 4, d=3, seed=9)
-    rows = list(csv.reader(io.StringIO(points_csv(refined, 5))))
+    rows = list(csv.reader(io.StringIO(points_csv(refined, 5).decode())))
     assert rows[0] == ["polyline", "index", "x", "y", "z"]
     expected = []
     for k, pid in enumerate(refined.ids):
@@ -275,7 +279,7 @@ def test_bulk_csv_matches_python_formatting() -> None:
 
 def test_json_parses() -> None:
     refined = random_refined(300, 3, seed=2)
-    data = json.loads(points_json(refined, 12))
+    data = json.loads(points_json(refined, 12).decode())
     assert [p["id"] for p in data["polylines"]] == refined.ids
     assert [p["closed"] for p in data["polylines"]] == refined.closed.tolist()
     got = np.array([pt for p in data["polylines"] for pt in p["points"]])

@@ -232,6 +232,76 @@ def startup(table: list[list[str]]) -> None:
     row(table, "start-up", "circlesub --version", "", "", f"{statistics.median(times):.3f}")
 
 
+# --------------------------------------------------------------------------- writers (issue 13)
+
+
+def million_refined(rng: np.random.Generator) -> tuple[object, np.ndarray, np.ndarray]:
+    """The 1M-point job's refined data in process: 62,500 closed points, depth 4."""
+    from circlesub.model import Refined
+    from circlesub.schemes.analysis import arc_length, curvature
+
+    source = Batch.from_polylines([blob(62_500, rng)], True)
+    out = refine(source, "circle-four-point", 4)
+    is_input = np.zeros(len(out.points), dtype=bool)
+    is_input[:: 2**4] = True
+    refined = Refined(["blob"], out.points, out.offsets, out.closed, is_input, [{}])
+    return refined, arc_length(out), curvature(out)
+
+
+def svg_writers(table: list[list[str]], rng: np.random.Generator) -> None:
+    """The writers on the 1M-point job: new (bytes, one builder) against the old ones.
+
+    The old ones (tests/bench/legacy_writers.py) build ``str`` through svgwrite and
+    ElementTree and encode it at the end, as the command did; both sides here end in
+    the bytes written to the file, and must be the same bytes.
+    """
+    import legacy_writers
+
+    from circlesub import writers
+
+    refined, s, kappa = million_refined(rng)
+    n = len(refined.points)
+    pairs = [
+        (
+            "SVG 6 decimals",
+            lambda: legacy_writers.svg_document(refined, 6).encode("utf-8"),
+            lambda: writers.svg_document(refined, 6),
+        ),
+        (
+            "curvature CSV",
+            lambda: legacy_writers.curvature_csv(refined, s, kappa, 6).encode("utf-8"),
+            lambda: writers.curvature_csv(refined, s, kappa, 6),
+        ),
+    ]
+    for label, old, new in pairs:
+        if bytes(old()) != bytes(new()):
+            raise SystemExit(f"writers: {label}: the new bytes differ from the old")
+        times: dict[str, list[float]] = {"old": [], "new": []}
+        for _ in range(RUNS):  # interleaved, so that load on the machine hits both
+            for name, call in (("old", old), ("new", new)):
+                start = time.perf_counter()
+                call()
+                times[name].append(time.perf_counter() - start)
+        t_old, t_new = (statistics.median(times[k]) for k in ("old", "new"))
+        row(table, "writer", label, "1 x 62,500 closed, depth 4", f"{n:,}", f"{t_new:.3f}",
+            f"{n / t_new / 1e6:.2f}", f"old {t_old:.3f} s: {t_old / t_new:.2f} x")  # fmt: skip
+
+
+def import_costs(table: list[list[str]]) -> None:
+    """What the SVG machinery costs at start-up: fresh interpreters, medians."""
+    python = sys.executable
+    cases = [
+        ("python -c pass", "pass"),
+        ("import numpy", "import numpy"),
+        ("import svgwrite", "import svgwrite"),
+        ("import circlesub.writers", "import circlesub.writers"),
+        ("import circlesub.svg", "import circlesub.svg"),
+    ]
+    for label, code in cases:
+        times = [run_command([python, "-c", code])[0] for _ in range(max(RUNS, 10))]
+        row(table, "import", label, "", "", f"{statistics.median(times):.3f}")
+
+
 def main() -> None:
     rng = np.random.default_rng(12)
     table: list[list[str]] = []

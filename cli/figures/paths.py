@@ -1,0 +1,202 @@
+"""Polylines as flat arrays, and their SVG path data as bytes, formatted in bulk.
+
+Path data goes into the SVG tree (:mod:`circlesub.svg`) as the ``bytes`` that
+:func:`circlesub.numfmt.join_rows` makes: no point is formatted one by one, and no
+text is decoded and encoded again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from circlesub.model import Document, Refined
+from circlesub.numfmt import Fixed, Labels, format_number, join_rows
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: Significant digits of derived sizes (stroke widths, radii) in data units.
+DERIVED_DIGITS = 4
+
+
+def normalised(values: FloatArray) -> tuple[FloatArray, int]:
+    """``values * 2**-e`` in [-1, 1] (exact) and ``e``, for overflow-free mapping."""
+    finite = values[np.isfinite(values)]
+    top = float(np.abs(finite).max()) if finite.size else 0.0
+    e = int(np.frexp(top)[1]) if top > 0 else 0
+    return np.ldexp(values, -e), e
+
+
+def unit(v: FloatArray) -> FloatArray:
+    """Rows of ``v`` scaled to length 1 (zero rows stay zero)."""
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))
+    return np.divide(v, length[:, None], out=np.zeros_like(v), where=length[:, None] > 0)
+
+
+def diagonal(points: FloatArray) -> float:
+    """The x-y bounding-box diagonal, without overflow in the squares."""
+    if not points.shape[0]:
+        return 0.0
+    xy = points[:, :2]
+    size = xy.max(axis=0) - xy.min(axis=0)
+    with np.errstate(over="ignore"):
+        return float(np.hypot(*size))
+
+
+# ----------------------------------------------------------------------- numbers
+
+
+def page_number(value: float, decimals: int) -> str:
+    """One page number (px), trailing zeros dropped."""
+    text = format_number(value, decimals)
+    return text.rstrip("0").rstrip(".") if "." in text else text
+
+
+def significant(value: float, digits: int = DERIVED_DIGITS) -> str:
+    """A made-up size (stroke width, radius) in data units, ``digits`` significant."""
+    if value == 0 or not math.isfinite(value):
+        return "0"
+    text = f"{value:.{digits}g}"
+    if "e" in text:  # SVG numbers take exponents, but keep the mantissa short
+        mantissa, _, exp = text.partition("e")
+        return f"{mantissa}e{int(exp)}"
+    return text
+
+
+# ----------------------------------------------------------------------- path data
+
+
+def path_data(
+    x: FloatArray, y: FloatArray, start: BoolArray, close: BoolArray, decimals: int
+) -> bytes:
+    """``M x,y L x,y ... Z`` for many subpaths at once.
+
+    Parameters
+    ----------
+    x, y : (n,) float
+        Coordinates, in order.
+    start : (n,) bool
+        Where a subpath begins (``M``); the first point must be one.
+    close : (n,) bool
+        Where a subpath ends with ``Z`` (after that point).
+    decimals : int
+        Digits after the decimal point.
+    """
+    if not x.shape[0]:
+        return b""
+    return join_rows(
+        [
+            Labels(["L", "M"], start.astype(np.intp)),
+            Fixed(x, decimals),
+            ",",
+            Fixed(y, decimals),
+            Labels(["", "Z"], close.astype(np.intp)),
+        ]
+    )
+
+
+def segments_data(a: FloatArray, b: FloatArray, decimals: int) -> bytes:
+    """``M a L b`` for each row: separate straight segments (hairs, ticks)."""
+    if not a.shape[0]:
+        return b""
+    return join_rows(
+        [
+            "M",
+            Fixed(a[:, 0], decimals),
+            ",",
+            Fixed(a[:, 1], decimals),
+            "L",
+            Fixed(b[:, 0], decimals),
+            ",",
+            Fixed(b[:, 1], decimals),
+        ]
+    )
+
+
+def dots_data(xy: FloatArray, radius: str, decimals: int, page_decimals: int) -> bytes:
+    """Filled circles of radius ``radius`` (already formatted) at each row, as arcs.
+
+    ``decimals`` for the centres, ``page_decimals`` for the diameter in the arcs.
+    """
+    if not xy.shape[0]:
+        return b""
+    r = float(radius)
+    across = page_number(2 * r, page_decimals)
+    arcs = f"a{radius},{radius} 0 1,0 {across},0a{radius},{radius} 0 1,0 -{across},0"
+    return join_rows(["M", Fixed(xy[:, 0] - r, decimals), ",", Fixed(xy[:, 1], decimals), arcs])
+
+
+def runs(finite: BoolArray, first: BoolArray) -> BoolArray:
+    """Where a subpath starts: a finite point after a gap or at its polyline's start."""
+    previous = np.concatenate([[False], finite[:-1]])
+    return finite & (first | ~previous)
+
+
+# ----------------------------------------------------------------------- polylines
+
+
+@dataclass(frozen=True)
+class Lines:
+    """Polylines as flat arrays (points, offsets, closed), as in a Batch.
+
+    Attributes
+    ----------
+    points : (N, d) float
+    offsets : (m + 1,) int
+    closed : (m,) bool
+    """
+
+    points: FloatArray
+    offsets: NDArray[np.intp]
+    closed: BoolArray
+
+    @property
+    def first(self) -> BoolArray:
+        """(N,) True at the first point of each polyline."""
+        out = np.zeros(len(self.points), dtype=bool)
+        sizes = np.diff(self.offsets)
+        out[self.offsets[:-1][sizes > 0]] = True
+        return out
+
+    @property
+    def last(self) -> BoolArray:
+        """(N,) True at the last point of each polyline."""
+        out = np.zeros(len(self.points), dtype=bool)
+        sizes = np.diff(self.offsets)
+        out[self.offsets[1:][sizes > 0] - 1] = True
+        return out
+
+    @property
+    def polyline(self) -> NDArray[np.intp]:
+        """(N,) the polyline of each point."""
+        return np.repeat(np.arange(len(self.closed)), np.diff(self.offsets))
+
+    @classmethod
+    def of_refined(cls, refined: Refined) -> Lines:
+        return cls(
+            np.asarray(refined.points, dtype=np.float64),
+            np.asarray(refined.offsets, dtype=np.intp),
+            np.asarray(refined.closed, dtype=bool),
+        )
+
+    @classmethod
+    def of_document(cls, document: Document, closed: BoolArray) -> Lines:
+        """The input polylines (the control polygons), closed as they were refined."""
+        polys = [np.asarray(p.points, dtype=np.float64) for p in document.polylines]
+        dim = polys[0].shape[1] if polys else 2
+        sizes = [len(p) for p in polys]
+        return cls(
+            np.concatenate(polys) if polys else np.zeros((0, dim)),
+            np.concatenate([[0], np.cumsum(sizes)]).astype(np.intp),
+            np.asarray(closed, dtype=bool),
+        )
+
+
+def lines_path(lines: Lines, xy: FloatArray, decimals: int) -> bytes:
+    """Path data of ``lines`` drawn at ``xy`` (their points mapped to the page)."""
+    close = lines.last & lines.closed[lines.polyline]
+    return path_data(xy[:, 0], xy[:, 1], lines.first, close, decimals)
