@@ -55,16 +55,27 @@ def _words(raw: bytes, nwords: int | None = None) -> NDArray[np.uint32]:
     return np.frombuffer(raw.rjust(4 * nwords, b"\0"), dtype=np.uint32)
 
 
-def _table(texts: Sequence[bytes]) -> NDArray[np.uint32]:
-    return np.frombuffer(b"".join(texts), dtype=np.uint32)
+def _digit_groups(lead: bool, blank_zero: bool = False) -> NDArray[np.uint32]:
+    """The 10,000 four-digit groups as words, built with whole-array arithmetic.
+
+    ``lead=False``: ``"0042"`` (a group inside a number).  ``lead=True``: leading zeros
+    as NUL, ``"\\0\\0" + "42"`` and ``"\\0\\0\\0" + "0"``; ``blank_zero``: group 0 all NUL.
+    """
+    value = np.arange(10_000)
+    place = 10 ** np.arange(3, -1, -1)  # thousands, hundreds, tens, units
+    text = (value[:, None] // place % 10 + ord("0")).astype(np.uint8)
+    if lead:
+        text[(value[:, None] < place) & (place > 1)] = 0  # leading zeros, not the units
+    if blank_zero:
+        text[0] = 0
+    return text.view(np.uint32).ravel()
 
 
-_LUT4 = _table([b"%04d" % i for i in range(10_000)])  # "0042": inside a number
+_LUT4 = _digit_groups(lead=False)  # "0042": inside a number
 # Index + 10000 where the group is the leading one: "\0\0" + "42"; a leading zero group is
 # all NUL in the middle of the integer part and "\0\0\0" + "0" as its last group.
-_LEAD = [(b"%4d" % i).replace(b" ", b"\0") for i in range(10_000)]
-_TABLE_LAST = np.concatenate([_LUT4, _table(_LEAD)])
-_TABLE_MID = np.concatenate([_LUT4, _table([b"\0\0\0\0", *_LEAD[1:]])])
+_TABLE_LAST = np.concatenate([_LUT4, _digit_groups(lead=True)])
+_TABLE_MID = np.concatenate([_LUT4, _digit_groups(lead=True, blank_zero=True)])
 _MINUS_WORD = _words(b"-")[0]
 
 
