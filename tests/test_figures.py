@@ -181,7 +181,7 @@ def panel_of(
     return figures.Panel("t", [], curve, s, kappa, curve, s[::4], np.zeros(len(s[::4]), int))
 
 
-def curve_paths(svg: str) -> list[str]:
+def curve_paths(svg: bytes) -> list[str]:
     """The curve's path, and the x coordinates of the curvature trace (its y axis has
     nice ticks in data units, which differ with the scale)."""
     root = ET.fromstring(svg)
