@@ -299,6 +299,11 @@ def _bounds(xy: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.fl
     return low, high
 
 
+def _finite_rows(arrays: Sequence[NDArray[np.float64]]) -> list[NDArray[np.float64]]:
+    """Each array's rows that are finite (the array itself when all are: no copy)."""
+    return [xy if np.isfinite(xy).all() else xy[np.isfinite(xy).all(axis=1)] for xy in arrays]
+
+
 def _fitted_view_box(low: NDArray[np.float64], high: NDArray[np.float64]) -> tuple[str, str, str]:
     """``(width, height, viewBox)`` around the box with a 5 % margin."""
     size = high - low
@@ -404,7 +409,7 @@ def svg_tree(
     path_style: str = "polyline",
     tolerance: ArrayLike | None = None,
     layers: Sequence[Element] = (),
-    fit: NDArray[np.float64] | None = None,
+    fit: Sequence[NDArray[np.float64]] = (),
 ) -> Element:
     """The ``<svg>`` element of :func:`svg_document`, with ``layers`` under the curves.
 
@@ -414,7 +419,7 @@ def svg_tree(
         As :func:`svg_document`.
     layers : sequence of Element
         Drawn first (beneath the polylines), in this order, right after ``<defs />``.
-    fit : (k, 2) float, optional
+    fit : sequence of (k, 2) float
         Where there is no canvas, fit the viewBox to these points (their finite rows)
         instead of the polylines alone: everything the layers draw, and the polylines.
 
@@ -446,9 +451,10 @@ def svg_tree(
     if canvas is not None and any((canvas.width, canvas.height, canvas.view_box)):
         width, height, view_box = canvas.width, canvas.height, canvas.view_box
     else:
-        drawn = None if fit is None else fit[np.isfinite(fit).all(axis=1)]
-        if drawn is not None and drawn.shape[0]:
-            width, height, view_box = _fitted_view_box(*_bounds(drawn))
+        corners = [_bounds(xy) for xy in _finite_rows(fit) if xy.shape[0]]
+        if corners:
+            lows, highs = zip(*corners, strict=True)
+            width, height, view_box = _fitted_view_box(np.min(lows, 0), np.max(highs, 0))
         else:
             width, height, view_box = _fitted_view_box(low, high)
     root = svg_root(

@@ -99,7 +99,7 @@ def refine_figure(
         path_style=path_style,
         tolerance=tolerance,
         layers=layers,
-        fit=np.concatenate(drawn),
+        fit=drawn,
     )
     return to_bytes(tree)
 

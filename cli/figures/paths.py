@@ -41,8 +41,8 @@ def diagonal(points: FloatArray) -> float:
     """The x-y bounding-box diagonal, without overflow in the squares."""
     if not points.shape[0]:
         return 0.0
-    xy = points[:, :2]
-    size = xy.max(axis=0) - xy.min(axis=0)
+    # per column: a reduction over axis 0 of an (N, d) array is several times slower
+    size = [float(points[:, k].max() - points[:, k].min()) for k in (0, 1)]
     with np.errstate(over="ignore"):
         return float(np.hypot(*size))
 

@@ -251,22 +251,37 @@ def million_refined(rng: np.random.Generator) -> tuple[object, np.ndarray, np.nd
 def svg_writers(table: list[list[str]], rng: np.random.Generator) -> None:
     """The writers on the 1M-point job: new (bytes, one builder) against the old ones.
 
-    The old ones (tests/bench/legacy_writers.py) build ``str`` through svgwrite and
-    ElementTree and encode it at the end, as the command did; both sides here end in
-    the bytes written to the file, and must be the same bytes.
+    The old ones (tests/bench/legacy_*.py) build ``str`` through svgwrite and ElementTree
+    (and splice the comb's layers into that text), encoded at the end as the command
+    did; both sides here end in the bytes written to the file, and must be the same.
     """
+    import legacy_figures
     import legacy_writers
 
-    from circlesub import writers
+    from circlesub import figures, writers
 
     refined, s, kappa = million_refined(rng)
     n = len(refined.points)
+    inputs = refined.points[refined.is_input]
+    control = figures.Lines(inputs, np.array([0, len(inputs)]), refined.closed)
+
+    def old_comb() -> bytes:
+        text = legacy_writers.svg_document(refined, 6)
+        old_control = legacy_figures.Lines(control.points, control.offsets, control.closed)
+        return legacy_figures.refine_svg_extras(
+            text, refined, kappa, 6, control=old_control, draw_comb=True
+        ).encode("utf-8")
+
+    def new_comb() -> bytes:
+        return figures.refine_figure(refined, kappa, 6, control=control, draw_comb=True)
+
     pairs = [
         (
             "SVG 6 decimals",
             lambda: legacy_writers.svg_document(refined, 6).encode("utf-8"),
             lambda: writers.svg_document(refined, 6),
         ),
+        ("SVG + comb + input", old_comb, new_comb),
         (
             "curvature CSV",
             lambda: legacy_writers.curvature_csv(refined, s, kappa, 6).encode("utf-8"),
@@ -312,7 +327,9 @@ def main() -> None:
     alternatives(table, rng, ours)
     with tempfile.TemporaryDirectory() as tmp:
         whole_command(table, rng, Path(tmp))
+    svg_writers(table, rng)
     startup(table)
+    import_costs(table)
     head = ["what", "task", "input", "output points", "seconds", "M points/s", "note"]
     # kernel rows: "seconds" and "M points/s" through refine(); the note, the step alone
     widths = [max(len(r[i]) if i < len(r) else 0 for r in [head, *table]) for i in range(7)]
