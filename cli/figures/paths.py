@@ -42,9 +42,10 @@ def diagonal(points: FloatArray) -> float:
     if not points.shape[0]:
         return 0.0
     # per column: a reduction over axis 0 of an (N, d) array is several times slower
-    size = [float(points[:, k].max() - points[:, k].min()) for k in (0, 1)]
+    width = points[:, 0].max() - points[:, 0].min()
+    height = points[:, 1].max() - points[:, 1].min()
     with np.errstate(over="ignore"):
-        return float(np.hypot(*size))
+        return float(np.hypot(width, height))
 
 
 # ----------------------------------------------------------------------- numbers
