@@ -355,7 +355,9 @@ def _row_count(parts: Sequence[Part]) -> int:
     return counts.pop()
 
 
-def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.int64] | None]:
+def _join(
+    parts: Sequence[Part], with_offsets: bool, head: bytes = b""
+) -> tuple[bytes, NDArray[np.int64] | None]:
     n = _row_count(parts)
     tables: dict[int, _LabelTable] = {}
     literals: dict[int, tuple[NDArray[np.uint32], int]] = {}
@@ -371,7 +373,7 @@ def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.
             label_bytes += 4 * tables[k].width
     chunk = max(64, min(_CHUNK_ROWS, _CHUNK_BYTES // max(label_bytes, 1)))
 
-    pieces: list[bytes] = []
+    pieces: list[bytes] = [head]
     row_lengths = np.zeros(n, dtype=np.int64) if with_offsets else None
     for start in range(0, n, chunk):
         stop = min(n, start + chunk)
@@ -419,18 +421,22 @@ def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.
     return data, offsets
 
 
-def join_rows(parts: Sequence[Part]) -> bytes:
+def join_rows(parts: Sequence[Part], head: bytes = b"") -> bytes:
     """Concatenate, row by row, the texts of ``parts``.
 
     Parameters
     ----------
     parts : sequence of Fixed, Ints, Labels or str
         At least one column; literal strings (separators, line ends) go on every row.
+    head : bytes
+        Put before the rows (a file's header) in the same join: ``head + join_rows(...)``
+        would hold the whole text twice.
 
     Returns
     -------
     bytes
-        Row 0 of every part, then row 1, ...; nothing between parts but the literals.
+        ``head``, row 0 of every part, then row 1, ...; nothing between parts but the
+        literals.
 
     Examples
     --------
@@ -438,7 +444,7 @@ def join_rows(parts: Sequence[Part]) -> bytes:
     >>> join_rows([Ints(np.arange(2)), ",", Fixed(np.array([0.25, -1.25]), 1), "\\n"])
     b'0,0.2\\n1,-1.2\\n'
     """
-    return _join(parts, with_offsets=False)[0]
+    return _join(parts, with_offsets=False, head=head)[0]
 
 
 def join_rows_with_offsets(parts: Sequence[Part]) -> tuple[bytes, NDArray[np.int64]]:

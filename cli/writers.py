@@ -141,7 +141,7 @@ def points_csv(refined: Refined, precision: int) -> bytes:
     header = f"polyline,index,{_axes(refined)}\n".encode()
     if not layout.polyline.size:
         return header
-    body = join_rows(
+    return join_rows(
         [
             Labels(_csv_ids(refined.ids), layout.polyline),
             ",",
@@ -149,9 +149,9 @@ def points_csv(refined: Refined, precision: int) -> bytes:
             ",",
             *_coordinates(refined, p, ","),
             "\n",
-        ]
+        ],
+        head=header,
     )
-    return header + body
 
 
 def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: int) -> bytes:
@@ -189,7 +189,7 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
     with np.errstate(divide="ignore", over="ignore"):
         radius = 1.0 / np.abs(kappa)
     radius[~np.isfinite(radius)] = np.nan  # kappa 0 (inf), NaN, or tiny (overflow)
-    body = join_rows(
+    return join_rows(
         [
             Labels(_csv_ids(refined.ids), layout.polyline),
             ",",
@@ -205,9 +205,9 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
             ",",
             Labels(["0", "1"], np.asarray(refined.is_input, dtype=bool).astype(np.intp)),
             "\n",
-        ]
+        ],
+        head=header,
     )
-    return header + body
 
 
 def points_json(refined: Refined, precision: int) -> bytes:
