@@ -13,9 +13,9 @@ encoded again.  That is why this is not svgwrite: its elements hold ``str`` only
 through ElementTree's ``str`` serialiser, and importing it costs more than the rest of
 a small SVG job (issue 13; figures in ``make bench``).
 
-XML names and characters (:func:`xml_name_fixer`, :func:`xml_text`) are checked with
-regular expressions over all of Unicode, compiled on first use and only for text that
-is not plain ASCII (ASCII has a small, fast pattern).
+XML names and characters (:func:`xml_name`, :func:`attribute_name_ok`, :func:`xml_text`)
+are checked with regular expressions over all of Unicode, compiled on first use and
+only for text that is not plain ASCII (ASCII has small patterns, compiled at import).
 """
 
 from __future__ import annotations
@@ -88,6 +88,7 @@ class Element:
         return child
 
     def extend(self, children: Iterable[Element | Comment]) -> None:
+        """Append ``children`` in order."""
         self.children.extend(children)
 
 
@@ -102,8 +103,9 @@ class Comment:
 
 def svg_root(width: str | None, height: str | None, view_box: str | None) -> Element:
     """The ``<svg>`` element (SVG 1.1, full profile) with its empty ``<defs />``."""
-    root = Element("svg", {**ROOT_ATTRIBUTES, "width": width, "height": height})
-    root.attrs["viewBox"] = view_box
+    root = Element(
+        "svg", {**ROOT_ATTRIBUTES, "width": width, "height": height, "viewBox": view_box}
+    )
     root.sub("defs")
     return root
 

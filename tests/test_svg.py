@@ -70,7 +70,7 @@ def test_same_bytes_as_element_tree(root: svg.Element | svg.Comment) -> None:
     assert svg.to_bytes(root) == with_element_tree(root)
 
 
-def test_bulk_values_go_in_uncopied_and_in_sorted_place() -> None:
+def test_bulk_values_go_in_verbatim_and_in_sorted_place() -> None:
     data = b"M0,0L1,1" * 3
     root = svg.svg_root("10", None, "0 0 1 1")
     root.sub("path", {"stroke": "a&b", "d": memoryview(data)[:8], "fill": ""})
