@@ -8,12 +8,12 @@ by :mod:`circlesub.numfmt`; no point is formatted one by one. One module per job
 - :mod:`~circlesub.figures.ticks`: nice axis ticks and their labels;
 - :mod:`~circlesub.figures.layout`: page style and every layout number (px);
 - :mod:`~circlesub.figures.panels`: the plot and compare figures (page px);
-- :mod:`~circlesub.figures.comb`: the curvature comb's geometry (data units);
+- :mod:`~circlesub.figures.curvature_comb`: the curvature comb's geometry (data units);
 - :mod:`~circlesub.figures.decorate`: refine's SVG with the comb and the input
   polygon (data units, strokes as fractions of the drawing's diagonal).
 """
 
-from circlesub.figures.comb import Comb, auto_comb_scale, comb
+from circlesub.figures.curvature_comb import Comb, auto_comb_scale, comb
 from circlesub.figures.decorate import refine_figure
 from circlesub.figures.layout import PALETTE, text_width
 from circlesub.figures.panels import Panel, compare_figure, input_marks, kappa_range, plot_figure

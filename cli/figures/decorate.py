@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from circlesub.figures.comb import Comb, comb
+from circlesub.figures.curvature_comb import Comb, comb
 from circlesub.figures.layout import CONTROL, INPUT, PAGE_DECIMALS
 from circlesub.figures.paths import (
     DERIVED_DIGITS,
@@ -67,7 +67,7 @@ def refine_figure(
     control : Lines, optional
         The input polylines: drawn when given.
     comb_scale, comb_side :
-        As :func:`circlesub.figures.comb.comb`.
+        As :func:`circlesub.figures.curvature_comb.comb`.
     draw_comb : bool
         Draw the comb.
 
