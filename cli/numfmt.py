@@ -55,16 +55,27 @@ def _words(raw: bytes, nwords: int | None = None) -> NDArray[np.uint32]:
     return np.frombuffer(raw.rjust(4 * nwords, b"\0"), dtype=np.uint32)
 
 
-def _table(texts: Sequence[bytes]) -> NDArray[np.uint32]:
-    return np.frombuffer(b"".join(texts), dtype=np.uint32)
+def _digit_groups(lead: bool, blank_zero: bool = False) -> NDArray[np.uint32]:
+    """The 10,000 four-digit groups as words, built with whole-array arithmetic.
+
+    ``lead=False``: ``"0042"`` (a group inside a number).  ``lead=True``: leading zeros
+    as NUL, ``"\\0\\0" + "42"`` and ``"\\0\\0\\0" + "0"``; ``blank_zero``: group 0 all NUL.
+    """
+    value = np.arange(10_000)
+    place = 10 ** np.arange(3, -1, -1)  # thousands, hundreds, tens, units
+    text = (value[:, None] // place % 10 + ord("0")).astype(np.uint8)
+    if lead:
+        text[(value[:, None] < place) & (place > 1)] = 0  # leading zeros, not the units
+    if blank_zero:
+        text[0] = 0
+    return text.view(np.uint32).ravel()
 
 
-_LUT4 = _table([b"%04d" % i for i in range(10_000)])  # "0042": inside a number
+_LUT4 = _digit_groups(lead=False)  # "0042": inside a number
 # Index + 10000 where the group is the leading one: "\0\0" + "42"; a leading zero group is
 # all NUL in the middle of the integer part and "\0\0\0" + "0" as its last group.
-_LEAD = [(b"%4d" % i).replace(b" ", b"\0") for i in range(10_000)]
-_TABLE_LAST = np.concatenate([_LUT4, _table(_LEAD)])
-_TABLE_MID = np.concatenate([_LUT4, _table([b"\0\0\0\0", *_LEAD[1:]])])
+_TABLE_LAST = np.concatenate([_LUT4, _digit_groups(lead=True)])
+_TABLE_MID = np.concatenate([_LUT4, _digit_groups(lead=True, blank_zero=True)])
 _MINUS_WORD = _words(b"-")[0]
 
 
@@ -344,7 +355,9 @@ def _row_count(parts: Sequence[Part]) -> int:
     return counts.pop()
 
 
-def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.int64] | None]:
+def _join(
+    parts: Sequence[Part], with_offsets: bool, head: bytes = b""
+) -> tuple[bytes, NDArray[np.int64] | None]:
     n = _row_count(parts)
     tables: dict[int, _LabelTable] = {}
     literals: dict[int, tuple[NDArray[np.uint32], int]] = {}
@@ -360,7 +373,7 @@ def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.
             label_bytes += 4 * tables[k].width
     chunk = max(64, min(_CHUNK_ROWS, _CHUNK_BYTES // max(label_bytes, 1)))
 
-    pieces: list[bytes] = []
+    pieces: list[bytes] = [head]
     row_lengths = np.zeros(n, dtype=np.int64) if with_offsets else None
     for start in range(0, n, chunk):
         stop = min(n, start + chunk)
@@ -408,18 +421,22 @@ def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.
     return data, offsets
 
 
-def join_rows(parts: Sequence[Part]) -> bytes:
+def join_rows(parts: Sequence[Part], head: bytes = b"") -> bytes:
     """Concatenate, row by row, the texts of ``parts``.
 
     Parameters
     ----------
     parts : sequence of Fixed, Ints, Labels or str
         At least one column; literal strings (separators, line ends) go on every row.
+    head : bytes
+        Put before the rows (a file's header) in the same join: ``head + join_rows(...)``
+        would hold the whole text twice.
 
     Returns
     -------
     bytes
-        Row 0 of every part, then row 1, ...; nothing between parts but the literals.
+        ``head``, row 0 of every part, then row 1, ...; nothing between parts but the
+        literals.
 
     Examples
     --------
@@ -427,7 +444,7 @@ def join_rows(parts: Sequence[Part]) -> bytes:
     >>> join_rows([Ints(np.arange(2)), ",", Fixed(np.array([0.25, -1.25]), 1), "\\n"])
     b'0,0.2\\n1,-1.2\\n'
     """
-    return _join(parts, with_offsets=False)[0]
+    return _join(parts, with_offsets=False, head=head)[0]
 
 
 def join_rows_with_offsets(parts: Sequence[Part]) -> tuple[bytes, NDArray[np.int64]]:

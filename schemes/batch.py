@@ -163,6 +163,13 @@ class Topology:
         return np.arange(int(self.offsets[-1]), dtype=np.intp) - self.offsets[:-1][self.seg]
 
     @functools.cached_property
+    def is_first(self) -> NDArray[np.bool_]:
+        """(N,) True on the first point of each polyline."""
+        out = np.zeros(int(self.offsets[-1]), dtype=bool)
+        out[self.offsets[:-1][np.diff(self.offsets) > 0]] = True
+        return out
+
+    @functools.cached_property
     def is_last(self) -> NDArray[np.bool_]:
         """(N,) True on the last point of each polyline."""
         out = np.zeros(int(self.offsets[-1]), dtype=bool)

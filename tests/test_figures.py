@@ -28,6 +28,7 @@ from click.testing import CliRunner
 
 from circlesub import figures
 from circlesub.main import cli
+from circlesub.schemes import Batch
 from golden import golden_problem
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures" / "figures"
@@ -177,11 +178,11 @@ def panel_of(
     """A panel of one polyline, its points and arc length scaled by ``2**exponent``."""
     s = np.concatenate([[0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
     points, s = np.ldexp(points, exponent), np.ldexp(s, exponent)
-    curve = figures.Lines(points, np.array([0, len(points)]), np.array([closed]))
+    curve = Batch(points, np.array([0, len(points)]), np.array([closed]))
     return figures.Panel("t", [], curve, s, kappa, curve, s[::4], np.zeros(len(s[::4]), int))
 
 
-def curve_paths(svg: str) -> list[str]:
+def curve_paths(svg: bytes) -> list[str]:
     """The curve's path, and the x coordinates of the curvature trace (its y axis has
     nice ticks in data units, which differ with the scale)."""
     root = ET.fromstring(svg)
@@ -212,10 +213,10 @@ def test_kappa_range_is_shared_and_flat_traces_stay_flat() -> None:
     assert lo < 0.5 and hi > 1.5
 
 
-def circle_lines(radius: float, n: int = 64) -> tuple[figures.Lines, np.ndarray]:
+def circle_lines(radius: float, n: int = 64) -> tuple[Batch, np.ndarray]:
     angle = 2 * np.pi * np.arange(n) / n
     points = radius * np.stack([np.cos(angle), np.sin(angle)], axis=1)  # counter-clockwise
-    return figures.Lines(points, np.array([0, n]), np.array([True])), np.full(n, 1 / radius)
+    return Batch(points, np.array([0, n]), np.array([True])), np.full(n, 1 / radius)
 
 
 @pytest.mark.parametrize("radius", [1e-9, 1.0, 1e9])
@@ -233,7 +234,7 @@ def test_comb_sides_and_automatic_scale(radius: float) -> None:
 
 def test_comb_skips_undefined_curvature_and_honours_the_scale() -> None:
     points = np.array([[0.0, 0], [1, 0], [2, 1], [3, 3]])
-    lines = figures.Lines(points, np.array([0, 4]), np.array([False]))
+    lines = Batch(points, np.array([0, 4]), np.array([False]))
     kappa = np.array([np.nan, 0.5, -0.25, np.nan])
     hairs = figures.comb(lines, kappa, scale=2.0)
     assert len(hairs.base) == 2 and not hairs.close.any()

@@ -65,8 +65,8 @@ def make_panel(document: Document, config: Config, title: str, subtitle: list[st
         raise DataError("no polylines to draw", document.source)
     result = pipeline.refine_document(document, config)
     settings = config.settings_for(document.polylines[0].id)
-    curve = figures.Lines.of_refined(result.refined)
-    control = figures.Lines.of_document(document, curve.closed)
+    curve = result.refined.batch
+    control = figures.control_polygons(document, curve.closed)
     marks, owners = figures.input_marks(
         curve, result.s, control, result.refined.is_input, settings.scheme.interpolating
     )
