@@ -395,7 +395,7 @@ def make_plan(prepared: list[Prepared], config: Config) -> Plan:
     runs: list[list[tuple[Group, np.ndarray]]] = [[] for _ in prepared]
     for group in fixed:
         owner = np.array([d for d, _ in group.members], dtype=np.intp)
-        for d in np.unique(owner).tolist():
+        for d in dict.fromkeys(owner.tolist()):
             mask = owner == d
             sizes, closed = group.valid.sizes[mask], group.valid.closed[mask]
             planned[d] += group.scheme.total_after(sizes, closed, int(group.depth))

@@ -2,7 +2,7 @@
 
 Both work in the x-y plane, as shapely does: :func:`simplify` leaves 3-d polylines as
 they are (a projected tolerance would be wrong for them) and :func:`self_intersecting`
-reports none for them.
+reports none for them. shapely is imported only when GEOS has work to do (start-up).
 """
 
 from __future__ import annotations
@@ -11,7 +11,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.schemes import Batch, pow2_exponents, scale_pow2
@@ -105,6 +104,8 @@ def simplify(
         geoms = _geometries(coords, offsets, closed_arr[todo])
         with np.errstate(over="ignore"):  # a huge tolerance: simplify as far as it goes
             scaled_tol = np.minimum(np.ldexp(tol[todo], -exponent), 1e300)
+        import shapely
+
         out = shapely.simplify(geoms, scaled_tol, preserve_topology=True)
         xyz = shapely.get_coordinates(out, include_z=True)
         # z carries the global index; np.unique sorts (polyline-major) and drops the
@@ -135,6 +136,8 @@ def _geometries(
     coords: NDArray[np.float64], offsets: IntArray, closed: NDArray[np.bool_]
 ) -> NDArray[np.object_]:
     """One LineString (open) or LinearRing (closed) per polyline, in bulk."""
+    import shapely
+
     geoms = np.empty(len(closed), dtype=object)
     seg = np.repeat(np.arange(len(closed), dtype=np.intp), np.diff(offsets))
     for flag, build in ((False, shapely.linestrings), (True, shapely.linearrings)):
@@ -174,17 +177,82 @@ def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
     xy = batch.points[:, :2]
     exponent = pow2_exponents(xy, batch.offsets)
     scaled = scale_pow2(xy, -exponent[batch.topology.seg])
-    geoms = _geometries(scaled, batch.offsets, batch.closed)
+    out = np.zeros(batch.count, dtype=bool)
+    ask = np.flatnonzero(~provably_simple(batch.with_points(scaled)))
+    if not len(ask):
+        return out
+    import shapely
+
+    sub = batch.with_points(scaled).select(ask)
+    geoms = _geometries(sub.points, sub.offsets, sub.closed)
     # Subnormal coordinates make GEOS divide by zero inside; the answer stays right.
     with np.errstate(all="ignore"):
         try:
-            return ~shapely.is_simple(geoms)
+            out[ask] = ~shapely.is_simple(geoms)
         except shapely.errors.GEOSException:  # degenerate beyond GEOS: check one by one
-            return np.array([_crosses(g) for g in geoms], dtype=bool)
+            out[ask] = [_crosses(g) for g in geoms]
+    return out
+
+
+#: Margin (radians) by which :func:`provably_simple` stays inside its bounds: far
+#: above the rounding of the turning sums, so nothing near a bound is waved through.
+TURN_MARGIN = 1e-6
+
+
+def provably_simple(batch: Batch) -> NDArray[np.bool_]:
+    """Polylines that cannot cross themselves, by their turning alone (no GEOS).
+
+    An open polyline whose edge directions all lie within an arc shorter than a
+    half turn moves forward along the arc's bisector at every step, so no two of its
+    points meet; a closed one that turns one way only, each turn under a half turn,
+    by one full turn in all, is a convex polygon. Anything else (a zero-length edge,
+    a near-reversal, fewer than 2 points) is left to GEOS: False here means *not
+    proven*, not *crossing*.
+
+    Parameters
+    ----------
+    batch : Batch
+        2-d polylines, scaled into [-1, 1] (unit-free turning; no overflow).
+
+    Returns
+    -------
+    (m,) bool
+    """
+    topo = batch.topology
+    closed = batch.closed[topo.seg]
+    edge = topo.shift(batch.points, 1, axis=0) - batch.points  # leaving each point
+    has_edge = ~(topo.is_last & ~closed)
+    has_turn = has_edge & ~(topo.is_first & ~closed)
+    before = topo.shift(edge, -1, axis=0)  # the edge arriving at each point
+    cross = before[:, 0] * edge[:, 1] - before[:, 1] * edge[:, 0]
+    dot = np.einsum("ij,ij->i", before, edge)
+    turn = np.where(has_turn, np.arctan2(cross, dot), 0.0)
+    zero = has_edge & ~(edge != 0).any(axis=1)
+    doubtful = zero | (has_turn & (np.abs(turn) > np.pi - TURN_MARGIN))
+    sizes = batch.sizes
+    starts = batch.offsets[:-1][sizes > 0]
+    ok = np.zeros(batch.count, dtype=bool)
+    if not len(starts):
+        return ok
+    # Turning so far along each polyline (restarted at its first point).
+    heading = np.cumsum(turn)
+    heading -= np.repeat(heading[starts] - turn[starts], sizes[sizes > 0])
+    span = np.maximum.reduceat(heading, starts) - np.minimum.reduceat(heading, starts)
+    total = np.add.reduceat(turn, starts)
+    left = np.minimum.reduceat(turn, starts) >= 0
+    right = np.maximum.reduceat(turn, starts) <= 0
+    nonempty = np.flatnonzero(sizes > 0)
+    is_closed = batch.closed[nonempty]
+    convex = (left | right) & (np.abs(np.abs(total) - 2 * np.pi) < TURN_MARGIN)
+    proven = np.where(is_closed, convex & (sizes[nonempty] >= 3), span < np.pi - TURN_MARGIN)
+    ok[nonempty] = proven & (sizes[nonempty] >= 2) & ~np.logical_or.reduceat(doubtful, starts)
+    return ok
 
 
 def _crosses(geom: object) -> bool:
     """``not is_simple`` for one geometry; False where GEOS cannot decide."""
+    import shapely
+
     try:
         return not bool(shapely.is_simple(geom))
     except shapely.errors.GEOSException:

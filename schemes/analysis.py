@@ -164,7 +164,9 @@ def _segmented_cumsum(x: FloatArray, offsets: IntArray) -> FloatArray:
     if len(sizes) == 1:
         return np.cumsum(x, out=out)
     size_class = np.ceil(np.log2(np.maximum(sizes, 1))).astype(np.intp)
-    for k in np.unique(size_class[sizes > 0]):
+    # np.flatnonzero(np.bincount(...)): the classes present, without np.unique (which
+    # imports numpy.ma, 20 ms of start-up).
+    for k in np.flatnonzero(np.bincount(size_class[sizes > 0])):
         rows = np.flatnonzero((size_class == k) & (sizes > 0))
         width = int(sizes[rows].max())
         lane = np.arange(width)

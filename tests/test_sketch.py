@@ -7,11 +7,13 @@ from pathlib import Path
 import numpy as np
 import shapely
 from click.testing import CliRunner
+from hypothesis import given
+from hypothesis import strategies as st
 from sketches import circle_csv, figure_eight, noisy_circle
 
 from circlesub.main import cli
 from circlesub.schemes import Batch
-from circlesub.sketch import self_intersecting, simplify
+from circlesub.sketch import provably_simple, self_intersecting, simplify
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 
@@ -91,3 +93,37 @@ def test_cli_depth_auto_needs_a_tolerance(tmp_path: Path) -> None:
     assert "depth auto needs a tolerance" in result.stderr
     cubic = _run(tmp_path, noisy_circle(), "--path-style", "cubic")
     assert cubic.exit_code == 2 and "path_style cubic needs a tolerance" in cubic.stderr
+
+
+@st.composite
+def polylines(draw: st.DrawFn) -> tuple[np.ndarray, bool]:
+    """Random walks, zigzags and convex-ish rings: crossing and not, near the bounds."""
+    kind = draw(st.sampled_from(["walk", "ring", "arc"]))
+    n = draw(st.integers(3 if kind == "ring" else 2, 14))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    if kind == "walk":
+        return np.cumsum(rng.normal(size=(n, 2)), axis=0), n > 2 and draw(st.booleans())
+    turns = draw(st.floats(0.2, 2.2)) * 2 * np.pi  # up to more than two full turns
+    t = np.sort(rng.uniform(0, turns, n))
+    points = np.column_stack([np.cos(t), np.sin(t)]) * rng.uniform(0.5, 2.0, (n, 1)) ** (
+        kind == "ring"
+    )
+    return points, kind == "ring"
+
+
+@given(st.lists(polylines(), min_size=1, max_size=6))
+def test_provably_simple_never_clears_a_crossing(cases: list[tuple[np.ndarray, bool]]) -> None:
+    """The turning pre-filter only ever clears polylines GEOS finds simple."""
+    batch = Batch.from_polylines([p for p, _ in cases], [c for _, c in cases])
+    proven = provably_simple(batch)
+    geoms = [shapely.linearrings(p) if c else shapely.linestrings(p) for p, c in cases]
+    simple = np.array([shapely.is_simple(g) for g in geoms])
+    assert not (proven & ~simple).any()
+
+
+def test_provably_simple_clears_arcs_and_convex_rings() -> None:
+    t = np.linspace(0, 3, 40)
+    arc = np.column_stack([np.cos(t), np.sin(t)])  # under a half turn of edge directions
+    ring = np.column_stack([np.cos(2 * t), np.sin(2 * t)])[:-1]  # about one turn, convex
+    batch = Batch.from_polylines([arc, ring, figure_eight()], [False, True, True])
+    assert provably_simple(batch).tolist() == [True, True, False]

@@ -22,9 +22,6 @@ import os
 
 from circlesub.errors import DataError
 from circlesub.readers.base import Limits, ReadResult
-from circlesub.readers.csv_reader import read_csv
-from circlesub.readers.json_reader import read_json
-from circlesub.readers.svg_reader import read_svg
 
 __all__ = ["EXTENSIONS", "FORMATS", "Limits", "ReadResult", "format_of", "read_document"]
 
@@ -91,8 +88,16 @@ def read_document(
     """
     name = format_of(source, fmt)
     limits.check_bytes(len(data), source)
+    # Each reader is imported when its format is read (start-up: XML and shapely are
+    # not loaded for a CSV job).
     if name == "csv":
+        from circlesub.readers.csv_reader import read_csv
+
         return read_csv(source, data, limits=limits)
     if name == "svg":
+        from circlesub.readers.svg_reader import read_svg
+
         return read_svg(source, data, flatten_curves=flatten_curves, limits=limits)
+    from circlesub.readers.json_reader import read_json
+
     return read_json(source, data, limits=limits)

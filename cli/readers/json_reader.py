@@ -24,7 +24,6 @@ from typing import Any
 from circlesub.errors import DataError
 from circlesub.model import Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.geojson_reader import read_geojson
 from circlesub.readers.json_values import describe, load, no_unknown_keys, positions
 
 KEYS = ("id", "points", "closed", "normals")
@@ -47,6 +46,8 @@ def read_json(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     """
     obj = load(source, data)
     if isinstance(obj, dict) and "polylines" not in obj and "type" in obj:
+        from circlesub.readers.geojson_reader import read_geojson  # shapely: only for GeoJSON
+
         return read_geojson(source, obj, limits=limits)
     if not isinstance(obj, dict) or "polylines" not in obj:
         raise DataError(
