@@ -3,3 +3,5 @@
 The command line (readers, config, writers, the click commands) lives here; the
 numeric core is :mod:`circlesub.schemes`.
 """
+
+__version__ = "0.1.0"

@@ -13,6 +13,7 @@ from typing import Any
 
 import click
 
+from circlesub import __version__
 from circlesub.atomic import Terminated
 from circlesub.errors import CliError
 
@@ -157,7 +158,7 @@ def _os_message(e: OSError) -> str:
 
 
 @click.group(cls=Group, epilog=EXAMPLES)
-@click.version_option(package_name="circlesub", prog_name="circlesub")
+@click.version_option(__version__, prog_name="circlesub")  # not importlib.metadata: start-up
 @click.option("--debug", is_flag=True, help="Show a traceback on errors.")
 @click.pass_context
 def cli(ctx: click.Context, debug: bool) -> None:
