@@ -8,6 +8,7 @@ Formulas as resolved in SCHEMES.md section 2 (the three printed misprints fixed)
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from circlesub.schemes.batch import Batch, FloatArray
 from circlesub.schemes.ends import EndKind, Ends
@@ -24,6 +25,8 @@ from circlesub.schemes.stencil import (
     safe_div,
     unit,
 )
+
+BoolArray = NDArray[np.bool_]
 
 #: A span's placement ratio is kept within [RATIO_FLOOR, 1/RATIO_FLOOR] so that a cusp
 #: (zero chord around a vertex) never puts the new point exactly on an old one.
@@ -149,6 +152,11 @@ def _end_values(
     c2_nak = cb**2 - k[..., 0] * (2 * _dot(r_b, dr) + k[..., 0] * _dot(dr, dr))
     if p.shape[1] == 3:
         nak = nak - safe_div(_dot(nak, chord)[..., None], ab**2) * chord
+    # Too tight (|V_A x AB| > 1, c^2 < 0): reduce the axis to the semicircle on AB,
+    # |V_A x AB| = 1 and c = 0 [SD]. |V_A x AB|^2 = 1 - c^2 (all of V_A is now across AB).
+    tight = c2_nak < 0
+    nak = np.where(tight[..., None], nak / np.sqrt(1.0 - np.minimum(c2_nak, 0.0))[..., None], nak)
+    c_nak = np.copysign(np.sqrt(np.maximum(c2_nak, 0.0)), cb)
     tangent = unit(st.vector)[0]
     ua = safe_div(chord, ab)
     fixed = safe_div(cross(chord, tangent), ab**2)
@@ -165,7 +173,7 @@ def _end_values(
     end_c = np.ones_like(cb)
     for kind, value, cos in (
         (EndKind.CONSTANT_CURVATURE, vb, cb),
-        (EndKind.NOT_A_KNOT, nak, np.copysign(np.sqrt(np.abs(c2_nak)), cb) * np.sign(c2_nak)),
+        (EndKind.NOT_A_KNOT, nak, c_nak),
         (EndKind.FIXED_DIRECTION, fixed, c_fixed),
         (EndKind.DUMMY_POINT, dummy, c_dummy),
     ):
@@ -188,13 +196,17 @@ class CircleFourPoint(Scheme):
     Numerics: ``c^2 = 1 - |R|^2`` is evaluated as the exactly equal
     ``w_b c_b^2 + w_c c_c^2 + w_b w_c |R_b - R_c|^2`` (``R = w_b R_b + w_c R_c``,
     ``R_x = V_x x chord``, ``c_x`` the cosines from :func:`vertex_axes`), which keeps
-    every digit for arcs near a semicircle. Where ``|R| > 1`` (an end axis asks for
-    a tighter arc than the chord allows) the semicircle is used, as in the paper.
+    every digit for arcs near a semicircle. The paper clamps ``|R| <= 1`` (at most a
+    semicircle); here the one axis that can ask for more, the not-a-knot end axis, is
+    reduced to the semicircle on its end chord before the mean (``|V_A x AB| = 1``,
+    ``c_A = 0``), so that ``|R| <= 1`` holds for every span with ``c`` consistent.
 
-    Beyond the paper: where the points around a span lie on one circle (the two
-    neighbouring circles agree to ``SAME_CIRCLE``) and both see the span as more than
-    a semicircle, the major arc is taken (``c < 0``), so circles sampled with a gap
-    over 180 degrees are reproduced too. Elsewhere the result is the paper's.
+    Beyond the paper: where four real points around a span lie on one circle (the
+    circles at its two ends agree to ``SAME_CIRCLE``) and both see the span as more
+    than a semicircle, the major arc is taken (``c < 0``), so circles sampled with a
+    gap over 180 degrees are reproduced too. An axis given by an end condition never
+    counts as such evidence (see :meth:`_major_arcs`). Elsewhere the result is the
+    paper's minor arc, which lies in the disk on the span's chord as diameter.
 
     Options: ``placement`` ``geometric`` (the ratio above) or ``bisector`` (the
     arc's midpoint; the curvature mean still uses the geometric weights);
@@ -248,13 +260,12 @@ class CircleFourPoint(Scheme):
         gap2 = axis_norm2(dv, edge, d)
         cc2 = c_c * c_c
         cos2 = cc2 + wb * (c_out * c_out - cc2) + wb * (1.0 - wb) * gap2
-        too_tight = cos2 < 0
-        if too_tight.any():  # an end axis asks for more than a semicircle on this chord
-            vnew[:, too_tight] /= np.sqrt(axis_norm2(vnew, edge, d)[too_tight])
+        # Every axis has |V x edge| <= 1 (the end rules see to it), so |R| <= 1 and
+        # cos2 >= 0 up to rounding: the paper's clamp of |R| is never needed.
         cos_half = np.sqrt(np.maximum(cos2, 0.0))
         major = (c_out < 0) & (c_c < 0)
         if major.any():
-            major &= (gap2 <= SAME_CIRCLE**2) & (axis_norm2(vnew, edge, d) > MIN_MAJOR_R2)
+            major = self._major_arcs(batch, major, gap2, axis_norm2(vnew, edge, d))
             cos_half[major] *= -1.0
 
         if self.values["placement"] == "bisector":
@@ -276,6 +287,37 @@ class CircleFourPoint(Scheme):
             new[:, lost] = pts[:, lost] + 0.5 * edge[:, lost]
         points, offsets = topo.interleave_all(batch.points, new.T)
         return Batch(points, offsets, batch.closed)
+
+    @staticmethod
+    def _major_arcs(
+        batch: Batch, candidate: BoolArray, gap2: FloatArray, r2: FloatArray
+    ) -> BoolArray:
+        """Spans to take as the major arc, among ``candidate`` (both cosines negative).
+
+        Span ``i`` (point ``i`` to the next) qualifies where the circles at its two ends
+        agree (``gap2 <= SAME_CIRCLE^2``), the arc is not a full circle, and both ends'
+        axes come from real points. An open end span, whose end axis comes from the end
+        condition (and agrees with the next one by construction for
+        ``constant-curvature``), qualifies only if the next span inward qualifies by
+        itself: four real points ``P0 .. P3`` on one circle. Otherwise a hairpin near an
+        end would draw the major arc of the circle through its three points.
+        """
+        agree = gap2 <= SAME_CIRCLE**2
+        same = candidate & agree & (r2 > MIN_MAJOR_R2)
+        opened = ~batch.closed & (batch.sizes > 0)
+        if not same.any() or not opened.any():
+            return same
+        head = batch.offsets[:-1][opened]  # span P0 -> P1
+        tail = batch.offsets[1:][opened] - 2  # span P(n-1) -> Pn (-1: a lone point)
+        inner = np.ones_like(same)  # the spans whose both axes come from real points
+        inner[head] = False
+        inner[tail[tail >= head]] = False
+        major = same & inner
+        head, tail = head[tail - head >= 2], tail[tail - head >= 2]  # 3 spans or more
+        agree &= inner
+        major[head] = same[head] & agree[head + 1]
+        major[tail] = same[tail] & agree[tail - 1]
+        return major
 
     @staticmethod
     def _end_span_ratios(batch: Batch, d: FloatArray, dl: FloatArray, dr: FloatArray) -> None:

@@ -45,7 +45,11 @@ def test_open_arc(end, n, dim):
     center = (0.5, 0.25) if dim == 2 else (0.5, 0.25, 4.0)
     # not-a-knot extrapolates V over |AB|/|BC|: see test_not_a_knot_conditioning.
     ratio = 10.0 if end == "not-a-knot" else None
-    pts = circle_points(random_angles(rng, n, span=5.0, ratio=ratio), 3.0, center, rot)
+    # Three points give the end spans no fourth point: no span over 180 degrees there
+    # (see test_three_point_hairpin_takes_the_minor_arc).
+    max_gap = 3.0 if n == 3 else None
+    angles = random_angles(rng, n, span=5.0, ratio=ratio, max_gap=max_gap)
+    pts = circle_points(angles, 3.0, center, rot)
     depth = 8 if n < 100 else 4
     out = refine_polyline(pts, SCHEME, depth, start=end, end=end)
     assert len(out) == (n - 1) * 2**depth + 1
@@ -69,11 +73,39 @@ def test_not_a_knot_conditioning():
     assert worst_nak < 1e-5
 
 
-def test_gap_wider_than_a_semicircle():
+@pytest.mark.parametrize("end", ["not-a-knot", "constant-curvature"])
+def test_gap_wider_than_a_semicircle(end):
     pts = circle_points([0.0, 0.5, 1.0], 1.0)  # the closing span is 300 degrees
     assert_on_circle(refine_polyline(pts, SCHEME, 8, closed=True), (0, 0), 1.0)
-    open_arc = circle_points([0.0, 0.3, 3.6], 1.0)  # last span 190 degrees
-    assert_on_circle(refine_polyline(open_arc, SCHEME, 8), (0, 0), 1.0)
+    # Open: an interior span of 195 degrees, and end spans of 195 and 200 degrees
+    # (four real points on one circle around each).
+    for angles in ([0.0, 0.3, 3.7, 4.0], [0.0, 3.4, 3.7, 4.0], [0.0, 0.3, 0.6, 4.1]):
+        open_arc = circle_points(angles, 1.0)
+        assert_on_circle(refine_polyline(open_arc, SCHEME, 8, start=end, end=end), (0, 0), 1.0)
+
+
+HAIRPIN = np.array([[0, 0], [10, 0], [5, 1], [3, 4], [4, 8]], dtype=float)  # issue 10
+
+
+@pytest.mark.parametrize("end", ["constant-curvature", "not-a-knot"])
+def test_hairpin_at_an_end_takes_the_minor_arc(end):
+    """The end axis agrees with the next circle by construction, which is no evidence
+    of a circle: the first new point is the paper's, on the minor arc, and the curve
+    stays near the input (it drew a loop down to y = -24.9 before)."""
+    out = refine_polyline(HAIRPIN, SCHEME, 5, start=end, end=end)
+    if end == "constant-curvature":
+        np.testing.assert_allclose(out[16], [5.866451, -0.971093], atol=1e-6)
+    assert out[:, 1].min() > -2.0 and out[:, 1].max() <= 8.0
+
+
+def test_three_point_hairpin_takes_the_minor_arc():
+    """Three points on a circle with a 236-degree end span: both axes of that span
+    come from end conditions, so it is not taken as the major arc (the same data as
+    a hairpin); the new point lies on a minor arc, in the disk on the chord."""
+    pts = circle_points([0.0, 0.4, 4.5], 1.0)
+    new = refine_polyline(pts, SCHEME, 1, start="constant-curvature", end="constant-curvature")[3]
+    chord_mid, half = (pts[1] + pts[2]) / 2, np.linalg.norm(pts[2] - pts[1]) / 2
+    assert np.linalg.norm(new - chord_mid) <= half * (1 + 1e-12)
 
 
 def test_interpolates_input_exactly():
