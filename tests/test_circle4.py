@@ -166,3 +166,25 @@ def test_reversal_reverses_output():
     closed = refine_polyline(pts, SCHEME, 3, closed=True)
     closed_back = refine_polyline(pts[::-1], SCHEME, 3, closed=True)
     np.testing.assert_allclose(np.roll(closed_back[::-1], -7, axis=0), closed, atol=1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_too_tight_not_a_knot_end_is_the_semicircle_rule(dim):
+    """Where the extrapolated end axis asks for more than a semicircle on the end chord
+    (here |V_A x AB| = 2.98), it is reduced to the semicircle [SD] with a cosine to
+    match, so the end span's new point is placed like any other: on an arc through
+    the span's ends, at the distance ratio sqrt(d1) : sqrt(d2), within the disk on
+    the chord (the old mismatched cosine missed the ratio by 16 %)."""
+    pts = np.array([[120, 80], [140, 120], [150, 100], [160, 80], [180, 120]], dtype=float)
+    if dim == 3:
+        pts = np.column_stack((pts, np.zeros(5))) @ rotation(np.random.default_rng(2)).T
+    out = refine_polyline(pts, SCHEME, 1, start="not-a-knot", end="not-a-knot")
+    d = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    for a, b, new, ratio in (
+        (pts[0], pts[1], out[1], d[0] / d[1]),
+        (pts[4], pts[3], out[7], d[3] / d[2]),
+    ):
+        np.testing.assert_allclose(
+            np.linalg.norm(new - a) / np.linalg.norm(new - b), np.sqrt(ratio)
+        )
+        assert np.linalg.norm(new - (a + b) / 2) <= np.linalg.norm(b - a) / 2
