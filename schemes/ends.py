@@ -1,9 +1,12 @@
 """End conditions of open polylines (SCHEMES.md section 4).
 
-An end condition can be spelled as a name (``"not-a-knot"``), an :class:`EndKind`,
-a mapping (``{"type": "fixed-direction", "tangent": [1, 0]}``) or an
-:class:`EndCondition`; :meth:`EndCondition.parse` turns every spelling into the one
-canonical form. :class:`Ends` holds the conditions of a whole batch as arrays.
+An end condition can be spelled as text, ``NAME`` or ``NAME:X,Y[,Z]``
+(``"not-a-knot"``, ``"fixed-direction:1,0"``: the command line's ``--start/--end``),
+an :class:`EndKind`, a mapping (``{"type": "fixed-direction", "tangent": [1, 0]}``: the
+YAML config) or an :class:`EndCondition`; :meth:`EndCondition.parse` is the one
+parser that turns every spelling into the one canonical form, for the Python API,
+the command line and the config alike. :class:`Ends` holds the conditions of a whole
+batch as arrays. What each condition does, scheme by scheme: docs/end-conditions.md.
 """
 
 from __future__ import annotations
@@ -78,11 +81,21 @@ class EndCondition:
 
     @classmethod
     def parse(cls, value: Any) -> EndCondition:
-        """Normalise any accepted spelling of an end condition."""
+        """Normalise any accepted spelling of an end condition (see the module docstring).
+
+        Raises
+        ------
+        SchemeError
+            Naming what is wrong: an unknown name (listing the valid ones), a vector
+            where the kind takes none or none where it needs one, a vector that is not
+            2 or 3 finite numbers, a zero tangent.
+        """
         if isinstance(value, EndCondition):
             return value
-        if isinstance(value, str | EndKind):
-            return cls(EndKind.get(value))
+        if isinstance(value, EndKind):
+            return cls(value)
+        if isinstance(value, str):
+            return cls._parse_text(value)
         if isinstance(value, Mapping):
             if "type" not in value:
                 raise SchemeError("an end condition mapping needs a 'type'")
@@ -104,6 +117,29 @@ class EndCondition:
                 raise SchemeError(f"{kind.value} {key} must be a list of 2 or 3 numbers")
             return cls(kind, None if raw is None else tuple(float(x) for x in raw))
         raise SchemeError(f"cannot read an end condition from {value!r}")
+
+    @classmethod
+    def _parse_text(cls, text: str) -> EndCondition:
+        """``NAME`` or ``NAME:X,Y[,Z]`` (the vector of ``fixed-direction``/``dummy-point``)."""
+        name, colon, numbers = text.partition(":")
+        kind = EndKind.get(name)
+        if not colon:
+            return cls(kind)
+        if kind not in _VECTOR_KEY:
+            raise SchemeError(
+                f"{kind.value} takes no vector (only fixed-direction and dummy-point do)"
+            )
+        try:
+            vector = tuple(float(x) for x in numbers.split(","))
+        except ValueError:
+            raise SchemeError(f"{numbers!r} is not a list of numbers like 1,0") from None
+        return cls(kind, vector)
+
+    def to_text(self) -> str:
+        """The command line's spelling of this condition (``NAME[:X,Y[,Z]]``)."""
+        if self.vector is None:
+            return self.kind.value
+        return f"{self.kind.value}:{','.join(repr(x) for x in self.vector)}"
 
     def to_config(self) -> str | dict[str, Any]:
         """The YAML/JSON spelling of this condition."""

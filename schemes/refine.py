@@ -15,7 +15,8 @@ from circlesub.schemes.gate import validate
 from circlesub.schemes.registry import Scheme, get_scheme
 from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
-EndSpec = Any  # a name, a mapping, an EndCondition, or a sequence of them (one per polyline)
+EndSpec = Any  # "NAME[:X,Y[,Z]]", a mapping, an EndCondition, or a sequence of them (one per
+# polyline); every spelling goes through EndCondition.parse (schemes/ends.py)
 
 
 def resolve_ends(scheme: Scheme, spec: EndSpec, count: int) -> EndCondition | list[EndCondition]:

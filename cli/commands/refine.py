@@ -46,22 +46,17 @@ from the centre of curvature (--comb-side outside, the default) or towards it
 
 
 def parse_end(text: str | None, flag: str) -> Any:
-    """``name`` or ``name:x,y[,z]`` as the config's spelling of an end condition."""
+    """``--start/--end``: ``NAME`` or ``NAME:X,Y[,Z]``, read by the one end-condition parser
+    (:meth:`circlesub.schemes.ends.EndCondition.parse`, which also reads the config's)."""
     if text is None:
         return None
-    name, _, vector = text.partition(":")
-    if not vector:
-        return name
-    key = {"fixed-direction": "tangent", "dummy-point": "point"}.get(name.strip().lower())
-    if key is None:
-        raise ConfigError(
-            f"{name} takes no vector (only fixed-direction and dummy-point do)", flag
-        )
+    from circlesub.schemes.ends import EndCondition
+    from circlesub.schemes.errors import SchemeError
+
     try:
-        numbers = [float(v) for v in vector.split(",")]
-    except ValueError:
-        raise ConfigError(f"{vector!r} is not a list of numbers like 1,0", flag) from None
-    return {"type": name, key: numbers}
+        return EndCondition.parse(text)
+    except SchemeError as e:
+        raise ConfigError(str(e), flag) from None
 
 
 def parse_options(pairs: tuple[str, ...]) -> dict[str, Any] | None:
