@@ -8,12 +8,12 @@ Formulas as resolved in SCHEMES.md section 2 (the three printed misprints fixed)
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
 from circlesub.schemes.batch import Batch, FloatArray
 from circlesub.schemes.ends import EndKind, Ends
 from circlesub.schemes.registry import Option, Scheme, register
 from circlesub.schemes.stencil import (
+    BoolArray,
     cross,
     cross_axis,
     cross_c,
@@ -23,10 +23,9 @@ from circlesub.schemes.stencil import (
     norm,
     norm_c,
     safe_div,
+    supported_by_data,
     unit,
 )
-
-BoolArray = NDArray[np.bool_]
 
 #: A span's placement ratio is kept within [RATIO_FLOOR, 1/RATIO_FLOOR] so that a cusp
 #: (zero chord around a vertex) never puts the new point exactly on an old one.
@@ -294,30 +293,23 @@ class CircleFourPoint(Scheme):
     ) -> BoolArray:
         """Spans to take as the major arc, among ``candidate`` (both cosines negative).
 
-        Span ``i`` (point ``i`` to the next) qualifies where the circles at its two ends
-        agree (``gap2 <= SAME_CIRCLE^2``), the arc is not a full circle, and both ends'
-        axes come from real points. An open end span, whose end axis comes from the end
-        condition (and agrees with the next one by construction for
-        ``constant-curvature``), qualifies only if the next span inward qualifies by
-        itself: four real points ``P0 .. P3`` on one circle. Otherwise a hairpin near an
-        end would draw the major arc of the circle through its three points.
+        A span qualifies where the circles at its two ends agree (``gap2 <=
+        SAME_CIRCLE^2``), the arc is not a full circle, and the agreement is the data's
+        (:func:`circlesub.schemes.stencil.supported_by_data`): an open end's axis comes
+        from the end condition (``constant-curvature`` copies the next one), so an end
+        span needs the next span inward to agree too, four input points on one circle.
+        Otherwise a hairpin near an end would draw the major arc of the circle through
+        its first three points.
         """
         agree = gap2 <= SAME_CIRCLE**2
         same = candidate & agree & (r2 > MIN_MAJOR_R2)
-        opened = ~batch.closed & (batch.sizes > 0)
-        if not same.any() or not opened.any():
+        if not same.any() or batch.closed.all():
             return same
-        head = batch.offsets[:-1][opened]  # span P0 -> P1
-        tail = batch.offsets[1:][opened] - 2  # span P(n-1) -> Pn (-1: a lone point)
-        inner = np.ones_like(same)  # the spans whose both axes come from real points
-        inner[head] = False
-        inner[tail[tail >= head]] = False
-        major = same & inner
-        head, tail = head[tail - head >= 2], tail[tail - head >= 2]  # 3 spans or more
-        agree &= inner
-        major[head] = same[head] & agree[head + 1]
-        major[tail] = same[tail] & agree[tail - 1]
-        return major
+        real = np.ones_like(same)  # spans whose two axes come from input points
+        opened = ~batch.closed & (batch.sizes > 1)
+        real[batch.offsets[:-1][opened]] = False
+        real[batch.offsets[1:][opened] - 2] = False
+        return supported_by_data(batch, same, agree, real)
 
     @staticmethod
     def _end_span_ratios(batch: Batch, d: FloatArray, dl: FloatArray, dr: FloatArray) -> None:

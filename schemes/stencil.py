@@ -5,9 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from circlesub.schemes.batch import Batch, FloatArray, IntArray
 from circlesub.schemes.ends import EndKind, Ends
+
+BoolArray = NDArray[np.bool_]
 
 #: Below this the squares in a plain norm may have underflowed; such lengths are redone.
 _TINY = 1e-150
@@ -95,6 +98,31 @@ def end_stencil(batch: Batch, ends: Ends) -> EndStencil:
     kind[(kind == nak) & (sizes < 4)] = cc
     kind[(kind == cc) & (sizes < 3)] = nat
     return EndStencil(index, kind, ends.vector, ~batch.closed)
+
+
+def supported_by_data(
+    batch: Batch, same: BoolArray, agree: BoolArray, real: BoolArray
+) -> BoolArray:
+    """The spans among ``same`` whose agreement the data show, not an end condition.
+
+    Span ``i`` runs from point ``i`` to the next. ``agree`` marks the spans whose two
+    ends see one circle, ``same`` those of them that would take its major arc, and
+    ``real`` the spans whose two ends' values (curvature axes, normals) come from input
+    points rather than an end condition. A span of ``same`` is kept if it is ``real``;
+    an open polyline's end span also if the next span inward is ``agree`` and ``real``
+    (four input points on one circle), so that an end value that agrees with its
+    neighbour by construction is never taken as evidence of a circle.
+    """
+    keep = same & real
+    opened = ~batch.closed & (batch.sizes >= 4)  # end spans with an inner neighbour
+    if not opened.any():
+        return keep
+    head = batch.offsets[:-1][opened]  # span P0 -> P1
+    tail = batch.offsets[1:][opened] - 2  # span P(n-1) -> Pn
+    inner = agree & real
+    keep[head] |= same[head] & inner[head + 1]
+    keep[tail] |= same[tail] & inner[tail - 1]
+    return keep
 
 
 # Component-major ("structure of arrays") helpers: arrays of shape (d, N), each
