@@ -26,10 +26,18 @@ Design choices
   undetermined and the side it would take is noise, as at a cusp) or the chord
   has zero length, ``q = (a + b)/2`` and ``n_q`` is the normalised mean of ``n_a``,
   ``n_b`` (or ``n_a``), as the spec asks.
-- [CJ] takes the arc nearest the chord: a span that covers more than a semicircle of
-  its circle (a sparse sample, e.g. three points with a gap over 180 degrees) gets
-  its new point on the *other* arc. All points still lie on the circle, but the
-  polyline folds over; sample so that no span covers half the circle.
+- [CJ] takes the arc nearest the chord, which is right while a span covers less
+  than half its circle. Beyond the paper, a span over 180 degrees (a sparse sample,
+  e.g. three points with a gap over 180 degrees) gets its new point on the major
+  arc where the data show that circle: the two end normals are mirror images across
+  the span's bisector (to ``SYMMETRIC``), and so are the normals of the three-point
+  circles at its ends, whose tangent (they lie left of the direction of travel) at
+  the span's start points away from its end: four points on one circle around the
+  span (:func:`major_arcs`). An open polyline's end normals come from the end
+  condition (``constant-curvature`` uses the same circle as the next point), so an
+  end span needs the next span inward to show the circle by itself (four input points
+  on one circle). Without this the new point went to the other arc and the polyline
+  folded over; with it, a hairpin never draws a loop.
 
 Normals
 -------
@@ -65,12 +73,18 @@ import numpy as np
 from circlesub.schemes.batch import Batch, FloatArray
 from circlesub.schemes.ends import EndKind, Ends
 from circlesub.schemes.registry import Scheme, register
-from circlesub.schemes.stencil import end_stencil, nonzero, norm
+from circlesub.schemes.stencil import BoolArray, end_stencil, nonzero, norm, supported_by_data
 
 #: Normals this close to opposite (``1 + n_a . n_b``, dimensionless; within about 1.4e-6
 #: rad of 180 degrees) leave the fit undetermined: the sign of their cross product is
 #: rounding noise (e.g. at a cusp), so the span takes its midpoint.
 OPPOSITE = 1e-12
+
+#: A span's end normals are mirror images (``|(n_a + n_b) . chord| / |chord|``,
+#: dimensionless) to this, where its two ends see one circle: the major-arc test.
+SYMMETRIC = 1e-8
+#: ... and they differ by more than this (``|tan(theta - phi)/2|``): no near-full circle.
+MIN_MAJOR_TURN = 1e-6
 
 #: End conditions the circle fit honours (they choose the end normals).
 CIRCLE_FIT_ENDS = (
@@ -250,12 +264,81 @@ def fit_points(
     return q, nq
 
 
-def fit_step(batch: Batch, normals: FloatArray) -> Batch:
-    """One circle-fit step given the normals at every point; the result carries normals."""
+def _major_points(
+    a: FloatArray, b: FloatArray, na: FloatArray, nb: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`fit_points` on the other branch of the normals' angle, the major arc.
+
+    ``theta - phi`` is the principal value ``delta`` minus a full turn, so
+    ``tan(beta/2) = tan(delta/4 -+ pi/2) = -1/tan(delta/4)``, and ``n_q`` faces away
+    from ``n_a + n_b`` (the arc's apex lies across the centre from the chord).
+    """
+    chord = b - a
+    mean = na + nb
+    half = _cross(nb, na) / (0.5 * _dot(mean, mean))  # tan(delta/2), never 0 here
+    offset = -0.5 * (1.0 + np.sqrt(1.0 + half * half)) / half  # -1/(2 tan(delta/4))
+    perp = _perp(chord)
+    y, _ = unit2(perp)
+    nq = np.where((_dot(y, mean) > 0)[:, None], -y, y)
+    return a + 0.5 * chord + offset[:, None] * perp, nq
+
+
+def major_arcs(batch: Batch, normals: FloatArray, ends: Ends) -> BoolArray:
+    """The spans over 180 degrees of a circle the points show (module docstring).
+
+    Decided on the points alone, as in circle-four-point: the normals estimated from
+    the three-point circles (left of the direction of travel, so the tangent is known)
+    are mirror images across the span's bisector, the tangent at the span's start
+    points away from its end, and the normals the fit uses are parallel to them (the
+    fit's circle is that circle). An open end span needs the next span inward to show
+    the circle too (:func:`circlesub.schemes.stencil.supported_by_data`). Carried
+    normals alone are no evidence: at finer levels they keep an end condition's circle.
+    """
+    topo = batch.topology
+    p = batch.points
+    chord, _ = unit2(topo.shift(p, 1, axis=0) - p)
+    na, nb = normals, topo.shift(normals, 1, axis=0)
+    mean = na + nb
+    one_plus_cos = 0.5 * _dot(mean, mean)  # opposite normals: undetermined (fit_points)
+    turn = np.abs(_cross(nb, na)) / nonzero(one_plus_cos)
+    same = (np.abs(_dot(mean, chord)) <= SYMMETRIC) & (turn > MIN_MAJOR_TURN)
+    same &= one_plus_cos > OPPOSITE
+    if not same.any():
+        return same
+    est = normals if batch.normals is None else estimate_normals(batch, ends)
+    ea, eb = est, topo.shift(est, 1, axis=0)
+    agree = np.abs(_dot(ea + eb, chord)) <= SYMMETRIC
+    parallel = (np.abs(_cross(na, ea)) <= SYMMETRIC) & (np.abs(_cross(nb, eb)) <= SYMMETRIC)
+    parallel &= (_dot(na, ea) > 0) == (_dot(nb, eb) > 0)  # one orientation at both ends
+    # The tangent at the start, t = -e_a^perp, points away from the end: e_a x chord > 0.
+    same &= agree & parallel & (_cross(ea, chord) > 0)
+    real = np.ones_like(same)  # spans whose two normals come from input points
+    opened = ~batch.closed & (batch.sizes > 0)
+    if opened.any():
+        first, last = topo.first[opened], topo.last[opened]
+        real[first] = real[np.maximum(last - 1, first)] = False
+        same[last] = agree[last] = False  # the filler spans at open last points
+    return supported_by_data(batch, same, agree, real)
+
+
+def fit_step(batch: Batch, normals: FloatArray, ends: Ends | None = None) -> Batch:
+    """One circle-fit step given the normals at every point; the result carries normals.
+
+    With ``ends``, spans over 180 degrees of a circle the points show
+    (:func:`major_arcs`) get their point on the major arc; without, every span takes
+    the arc nearest its chord, as in [CJ].
+    """
     topo = batch.topology
     p = batch.points
     # The span leaving every point (a filler span at open last points, dropped below).
     q, nq = fit_points(p, topo.shift(p, 1, axis=0), normals, topo.shift(normals, 1, axis=0))
+    if ends is not None:
+        major = major_arcs(batch, normals, ends)
+        if major.any():
+            q[major], nq[major] = _major_points(
+                p[major], topo.shift(p, 1, axis=0)[major], normals[major],
+                topo.shift(normals, 1, axis=0)[major],
+            )  # fmt: skip
     points, offsets = topo.interleave_all(p, q)
     new_normals, _ = topo.interleave_all(normals, nq)
     return Batch(points, offsets, batch.closed, new_normals)
@@ -284,4 +367,4 @@ class CircleFit(Scheme):
     uses_normals = True
 
     def step(self, batch: Batch, ends: Ends) -> Batch:
-        return fit_step(batch, point_normals(batch, ends))
+        return fit_step(batch, point_normals(batch, ends), ends)

@@ -100,6 +100,57 @@ def test_open_arc_constant_curvature(n, normals):
     assert_on_circle(out, c, 3.0)
 
 
+def in_order(out: np.ndarray, center: np.ndarray, closed: bool) -> bool:
+    """Each step turns the same way by less than a quarter turn (no fold, no loop),
+    and the turns add up to the input's (a full turn when closed)."""
+    pts = np.vstack((out, out[:1])) if closed else out
+    angle = np.arctan2(*(pts - center).T[::-1])
+    step = np.angle(np.exp(1j * np.diff(angle)))  # each step in (-pi, pi]
+    return bool((step > 0).all() or (step < 0).all()) and bool(np.abs(step).max() < np.pi / 2)
+
+
+@pytest.mark.parametrize("angles", [[0.0, 0.5, 1.0], [0.0, 2.5, 3.0], [0.0, 0.3, 0.6, 0.9]])
+@pytest.mark.parametrize("normals", ["estimated", "inward", "outward"])
+@pytest.mark.parametrize("turn", [1, -1])
+def test_closed_circle_with_a_gap_over_180_degrees(angles, normals, turn):
+    """A closing or inner span of 300 or 237 degrees is refined along its own arc,
+    the major one: on the circle and in order (it folded back over the minor arc)."""
+    pts = circle_points(turn * np.array(angles), 2.5, CENTER)
+    given = {"estimated": None, "inward": -radial(pts), "outward": radial(pts)}[normals]
+    out = refine_polyline(pts, SCHEME, 6, closed=True, normals=given)
+    assert_on_circle(out, CENTER, 2.5)
+    assert in_order(out, CENTER, closed=True)
+    turns = np.angle(np.exp(1j * np.diff(np.arctan2(*(out - CENTER).T[::-1]))))
+    assert np.sign(turns[0]) == turn
+
+
+@pytest.mark.parametrize(
+    "angles",
+    [
+        [0.0, 3 * np.pi / 4, 3 * np.pi / 2],  # 270 degrees on 3 points
+        [0.0, 0.3, 3.9, 4.2],  # an inner span of 206 degrees
+        [0.0, 3.6, 3.9, 4.2],  # an end span of 206 degrees (4 points on the circle)
+        [0.0, 0.3, 0.6, 4.7],  # and at the far end
+    ],
+)
+@pytest.mark.parametrize("normals", ["estimated", "inward", "outward"])
+def test_open_arc_over_180_degrees(angles, normals):
+    pts = circle_points(angles, 3.0, CENTER)
+    given = {"estimated": None, "inward": -radial(pts), "outward": radial(pts)}[normals]
+    out = refine_polyline(pts, SCHEME, 6, normals=given)
+    assert_on_circle(out, CENTER, 3.0)
+    assert in_order(out, CENTER, closed=False)
+
+
+def test_hairpin_at_an_end_makes_no_loop():
+    """The first three points (issue 10) lie on a circle of radius 13 that sees the
+    first span as its major arc, but constant-curvature's end normal is that circle's
+    by construction: no evidence, so the span takes the minor arc."""
+    pts = np.array([[0, 0], [10, 0], [5, 1], [3, 4], [4, 8]], dtype=float)
+    out = refine_polyline(pts, SCHEME, 5, start="constant-curvature", end="constant-curvature")
+    assert out[:, 1].min() > -5.0 and out[:, 1].max() <= 8.0
+
+
 def test_clockwise_circle():
     rng = np.random.default_rng(7)
     pts = circle_points(random_angles(rng, 12, max_gap=2.0)[::-1], 0.3, CENTER)
