@@ -31,9 +31,10 @@ of the parent span, so after ``k`` steps the distance is at most
   chord of its midpoint (or it falls back to circle-fit's): ``off_j <= l_(j-1)``,
   ``l_j <= sqrt(5)/2 l_(j-1)``.
 
-Measured (tests/tools/loops.py, 2000 walks): the largest distance is below 0.5 L for
-every pair after issue 10; before, constant-curvature with circle-four-point drew
-loops up to 57 L on one walk in nine.
+Measured (tests/tools/loops.py, 1000 walks per pair): the largest distance is 0.50 L
+for circle-four-point, 0.54 L for circle-fit, 0.67 L for conic-fit, 0.31 L or less for
+the linear schemes; before issue 10, circle-four-point with constant-curvature ends
+drew loops on 96 walks in 1000, up to 227 L.
 """
 
 import math
