@@ -296,15 +296,20 @@ def major_arcs(batch: Batch, normals: FloatArray, ends: Ends) -> BoolArray:
     """
     topo = batch.topology
     p = batch.points
-    chord, _ = unit2(topo.shift(p, 1, axis=0) - p)
+    chord = topo.shift(p, 1, axis=0) - p
     na, nb = normals, topo.shift(normals, 1, axis=0)
     mean = na + nb
-    one_plus_cos = 0.5 * _dot(mean, mean)  # opposite normals: undetermined (fit_points)
-    turn = np.abs(_cross(nb, na)) / nonzero(one_plus_cos)
-    same = (np.abs(_dot(mean, chord)) <= SYMMETRIC) & (turn > MIN_MAJOR_TURN)
+    # Without square roots or divisions (this runs on every span): mirror images,
+    # |mean . u| <= SYMMETRIC for the unit chord u, and a turn |tan(delta/2)| (delta
+    # the angle between the normals) above MIN_MAJOR_TURN; not opposite (fit_points).
+    along = _dot(mean, chord)
+    one_plus_cos = 0.5 * _dot(mean, mean)
+    same = along * along <= SYMMETRIC**2 * _dot(chord, chord)
+    same &= np.abs(_cross(nb, na)) > MIN_MAJOR_TURN * one_plus_cos
     same &= one_plus_cos > OPPOSITE
     if not same.any():
         return same
+    chord, _ = unit2(chord)
     est = normals if batch.normals is None else estimate_normals(batch, ends)
     ea, eb = est, topo.shift(est, 1, axis=0)
     agree = np.abs(_dot(ea + eb, chord)) <= SYMMETRIC
