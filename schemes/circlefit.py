@@ -30,10 +30,10 @@ Design choices
   than half its circle. Beyond the paper, a span over 180 degrees (a sparse sample,
   e.g. three points with a gap over 180 degrees) gets its new point on the major
   arc where the data show that circle: the two end normals are mirror images across
-  the span's bisector (to ``SYMMETRIC``), and so are the normals of the three-point
-  circles at its ends, whose tangent (they lie left of the direction of travel) at
-  the span's start points away from its end: four points on one circle around the
-  span (:func:`major_arcs`). An open polyline's end normals come from the end
+  the span's bisector (to ``SYMMETRIC``), parallel to the normals of the three-point
+  circles at its ends, which are mirror images too, and whose tangent (they lie left
+  of the direction of travel) at the span's start points away from its end: four
+  points on one circle around the span (:func:`major_arcs`). An open polyline's end normals come from the end
   condition (``constant-curvature`` uses the same circle as the next point), so an
   end span needs the next span inward to show the circle by itself (four input points
   on one circle). Without this the new point went to the other arc and the polyline
