@@ -33,11 +33,11 @@ Design choices
   the span's bisector (to ``SYMMETRIC``), parallel to the normals of the three-point
   circles at its ends, which are mirror images too, and whose tangent (they lie left
   of the direction of travel) at the span's start points away from its end: four
-  points on one circle around the span (:func:`major_arcs`). An open polyline's end normals come from the end
-  condition (``constant-curvature`` uses the same circle as the next point), so an
-  end span needs the next span inward to show the circle by itself (four input points
-  on one circle). Without this the new point went to the other arc and the polyline
-  folded over; with it, a hairpin never draws a loop.
+  points on one circle around the span (:func:`major_arcs`). An open polyline's end
+  normals come from the end condition (``constant-curvature`` uses the same circle as
+  the next point), so an end span needs the next span inward to show the circle by
+  itself (four input points on one circle). Without this the new point went to the
+  other arc and the polyline folded over; with it, a hairpin never draws a loop.
 
 Normals
 -------
@@ -283,7 +283,9 @@ def _major_points(
     return a + 0.5 * chord + offset[:, None] * perp, nq
 
 
-def major_arcs(batch: Batch, normals: FloatArray, ends: Ends) -> BoolArray:
+def major_arcs(
+    batch: Batch, normals: FloatArray, ends: Ends, nxt: FloatArray, n_nxt: FloatArray
+) -> BoolArray:
     """The spans over 180 degrees of a circle the points show (module docstring).
 
     Decided on the points alone, as in circle-four-point: the normals estimated from
@@ -293,18 +295,20 @@ def major_arcs(batch: Batch, normals: FloatArray, ends: Ends) -> BoolArray:
     fit's circle is that circle). An open end span needs the next span inward to show
     the circle too (:func:`circlesub.schemes.stencil.supported_by_data`). Carried
     normals alone are no evidence: at finer levels they keep an end condition's circle.
+    ``nxt``, ``n_nxt``: the next point and its normal, for every point.
     """
     topo = batch.topology
-    p = batch.points
-    chord = topo.shift(p, 1, axis=0) - p
-    na, nb = normals, topo.shift(normals, 1, axis=0)
+    chord = nxt - batch.points
+    na, nb = normals, n_nxt
     mean = na + nb
-    # Without square roots or divisions (this runs on every span): mirror images,
-    # |mean . u| <= SYMMETRIC for the unit chord u, and a turn |tan(delta/2)| (delta
-    # the angle between the normals) above MIN_MAJOR_TURN; not opposite (fit_points).
+    # First without square roots or divisions (this runs on every span): mirror
+    # images, |mean . u| <= SYMMETRIC for the unit chord u; then a turn |tan(delta/2)|
+    # (delta the angle between the normals) above MIN_MAJOR_TURN, not opposite.
     along = _dot(mean, chord)
-    one_plus_cos = 0.5 * _dot(mean, mean)
     same = along * along <= SYMMETRIC**2 * _dot(chord, chord)
+    if not same.any():
+        return same
+    one_plus_cos = 0.5 * _dot(mean, mean)
     same &= np.abs(_cross(nb, na)) > MIN_MAJOR_TURN * one_plus_cos
     same &= one_plus_cos > OPPOSITE
     if not same.any():
@@ -336,14 +340,12 @@ def fit_step(batch: Batch, normals: FloatArray, ends: Ends | None = None) -> Bat
     topo = batch.topology
     p = batch.points
     # The span leaving every point (a filler span at open last points, dropped below).
-    q, nq = fit_points(p, topo.shift(p, 1, axis=0), normals, topo.shift(normals, 1, axis=0))
+    nxt, n_nxt = topo.shift(p, 1, axis=0), topo.shift(normals, 1, axis=0)
+    q, nq = fit_points(p, nxt, normals, n_nxt)
     if ends is not None:
-        major = major_arcs(batch, normals, ends)
+        major = major_arcs(batch, normals, ends, nxt, n_nxt)
         if major.any():
-            q[major], nq[major] = _major_points(
-                p[major], topo.shift(p, 1, axis=0)[major], normals[major],
-                topo.shift(normals, 1, axis=0)[major],
-            )  # fmt: skip
+            q[major], nq[major] = _major_points(p[major], nxt[major], normals[major], n_nxt[major])
     points, offsets = topo.interleave_all(p, q)
     new_normals, _ = topo.interleave_all(normals, nq)
     return Batch(points, offsets, batch.closed, new_normals)
