@@ -1,5 +1,7 @@
 """No scheme and no end condition draws loops (issue 10): on random walks with zigzags and
-hairpins, every refined point stays within a proven bound of the input polyline.
+hairpins, every refined point stays within a proven bound of the input polyline, and
+within one longest input edge of it (asserted for every pair, proven where the bound
+below is under 1).
 
 The bounds, in units of ``L``, the longest edge of the input polyline (closing edge
 included; with ``dummy-point``, the edges to the dummy points too). Each output point
@@ -191,3 +193,6 @@ def test_refined_points_stay_near_the_input(name, end, data):
     worst = distance_to_polyline(out, np.vstack((pts, pts[:1])) if closed else pts).max()
     limit = bound(name, end, closed) * longest
     assert worst <= limit * (1 + 1e-9), f"{worst / longest:.3f} L, bound {limit / longest:.3f} L"
+    # What issue 10 asks, where the proof above gives more than one edge: within one
+    # longest input edge (measured: 0.67 L at most).
+    assert worst <= longest, f"{worst / longest:.3f} L: more than one longest edge"
