@@ -70,6 +70,8 @@ to 1M points (the batched SVD dominates), against 0.27 s for circle-fit.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
+
 import numpy as np
 
 from circlesub.schemes.batch import Batch, FloatArray
@@ -89,6 +91,21 @@ CONSISTENT = 1e-6
 ON_CIRCLE = 1e-9
 TINY_CHORD = 1e-150
 ROOT2 = np.sqrt(2.0)
+EPS = float(np.finfo(np.float64).eps)
+#: Inverse-iteration steps of :func:`fast_fits`, and the windows per chunk (the
+#: chunk's rows, 6 x 8 x CHUNK doubles, stay in a core's cache).
+ITERATIONS = 3
+CHUNK = 4096
+#: The start block of :func:`fast_fits`, fixed (deterministic) and with no simple
+#: relation to any conic's coefficients.
+#: Fast results stand where every guard decision is farther than MARGIN (relative, or in
+#: window units) from its threshold and the last two iterates give points within AGREE
+#: times the coordinates' size and normals within AGREE_NORMAL; elsewhere the SVD runs.
+MARGIN = 1e-9
+AGREE = 1e-14
+AGREE_NORMAL = 1e-12
+SQRT6 = np.sqrt(6.0)
+START = np.array([[0.4, 0.3, 0.5, 0.2, 0.6, 0.3], [0.5, -0.2, -0.4, 0.6, -0.1, 0.3]]).T
 
 
 def _perp(v: FloatArray) -> FloatArray:
@@ -100,14 +117,15 @@ def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
 
 
 def fit_conics(points: FloatArray, normals: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Homogeneous algebraic conic fits to windows of points with normals.
+    """Homogeneous algebraic conic fits to windows of points with normals, by SVD.
 
     Rows ``f(p_i) = 0`` and ``grad f(p_i) x n_i = 0`` (gradient parallel to the normal,
     either sign), ``f = a x^2 + b xy + c y^2 + d x + e y + g``; the coefficients are
     the right singular vector of the smallest singular value [CJ, section VI; SCHEMES.md
     3.2]. Exact for any conic through the points with those normals; on other data the
     least-squares choice is similarity invariant (the ``xy`` column is weighted by
-    ``sqrt 2``).
+    ``sqrt 2``). The scheme solves most windows with :func:`fast_fits` and falls back
+    to this general (and 20-40 times slower) SVD where that cannot vouch for its result.
 
     Parameters
     ----------
@@ -122,20 +140,202 @@ def fit_conics(points: FloatArray, normals: FloatArray) -> tuple[FloatArray, Flo
     sv : (S, 6) float
         The singular values, largest first.
     """
-    x, y = points[..., 0], points[..., 1]
-    nx, ny = normals[..., 0], normals[..., 1]
-    one, zero = np.ones_like(x), np.zeros_like(x)
-    f_rows = np.stack((x * x, x * y, y * y, x, y, one), axis=-1)
-    # grad f = (2ax + by + d, bx + 2cy + e); its cross product with n, per coefficient.
-    g_rows = np.stack((2 * x * ny, y * ny - x * nx, -2 * y * nx, ny, -nx, zero), axis=-1)
-    rows = np.concatenate((f_rows, g_rows), axis=1)
-    # Solve for (a, b / sqrt 2, c, d, e, g): its norm is rotation invariant (that of
-    # the quadratic form's matrix plus the linear part's), so the fit is too.
-    rows[..., 1] *= ROOT2
+    rows = np.moveaxis(design_matrix(points, normals), -1, 0).reshape(len(points), 6, -1)
+    rows = rows.transpose(0, 2, 1)
     _, sv, vh = np.linalg.svd(rows, full_matrices=False)
     coef = vh[:, -1, :].copy()
     coef[:, 1] *= ROOT2
     return coef, sv
+
+
+def design_matrix(points: FloatArray, normals: FloatArray) -> FloatArray:
+    """The fit's rows, column-major per window: ``(6, 2k, S)`` for ``(S, k, 2)`` windows.
+
+    Columns ``(a, b / sqrt 2, c, d, e, g)``: solving for ``b / sqrt 2`` makes the
+    coefficient norm rotation invariant (that of the quadratic form's matrix plus the
+    linear part's), so the fit is too. Rows: ``f(p_i)``, then ``grad f(p_i) x n_i``
+    (``grad f = (2ax + by + d, bx + 2cy + e)``), per coefficient.
+    """
+    x, y = points[..., 0].T, points[..., 1].T
+    nx, ny = normals[..., 0].T, normals[..., 1].T
+    k, count = x.shape
+    rows = np.empty((6, 2 * k, count))
+    f, g = rows[:, :k], rows[:, k:]
+    np.multiply(x, x, out=f[0])
+    np.multiply(x, y, out=f[1])
+    f[1] *= ROOT2
+    np.multiply(y, y, out=f[2])
+    f[3], f[4], f[5] = x, y, 1.0
+    np.multiply(x, ny, out=g[0])
+    g[0] *= 2.0
+    np.multiply(y, ny, out=g[1])
+    g[1] -= x * nx
+    g[1] *= ROOT2
+    np.multiply(y, nx, out=g[2])
+    g[2] *= -2.0
+    g[3], g[4], g[5] = ny, -nx, 0.0
+    return rows
+
+
+@dataclass(frozen=True)
+class FastFits:
+    """:func:`fast_fits` of ``S`` windows: its last two iterates and their spectrum.
+
+    ``coef`` and ``coef_prev`` (S, 6) are unit coefficient vectors ``(a, b, c, d, e,
+    g)`` after the last and the last-but-one iteration; ``s5`` and ``s6`` (S,) estimate
+    the two smallest singular values, ``top`` (S,) bounds the largest from above
+    (Frobenius norm, at most ``sqrt 6`` times it); ``finite`` says the iteration stayed
+    finite. Whether the result may stand for the SVD's is decided by the caller, on the
+    points it gives.
+    """
+
+    coef: FloatArray
+    coef_prev: FloatArray
+    s5: FloatArray
+    s6: FloatArray
+    top: FloatArray
+    finite: np.ndarray
+
+
+def fast_fits(points: FloatArray, normals: FloatArray) -> FastFits:
+    """:func:`fit_conics` without a general SVD: QR, then block inverse iteration.
+
+    Householder QR of the fit's ``8 x 6`` rows (whole-array over the windows, in
+    cache-sized chunks) gives a triangular ``R`` with the same singular vectors,
+    without squaring the condition number as ``A^T A`` would; ``ITERATIONS`` steps of
+    inverse iteration on a block of two vectors (``R^T R X = Z``, two triangular
+    solves) then converge on the two smallest right singular vectors at the rate
+    ``(s5 / s4)^2`` per step, and a 2x2 one-sided Jacobi rotation of ``R Z`` (Ritz
+    values) separates them [Golub & Van Loan, Matrix Computations, 8.2.4 and 8.6.3].
+    Fast on smooth data at fine levels, where the two smallest singular values lie far
+    below the others; where they do not (noisy or coarse windows), the iterates still
+    move, and the caller falls back to :func:`fit_conics`.
+
+    Parameters
+    ----------
+    points, normals : (S, 4, 2) float
+        As for :func:`fit_conics`.
+    """
+    count = len(points)
+    coef, coef_prev = np.empty((2, count, 6))
+    s5, s6, top = np.empty((3, count))
+    with np.errstate(all="ignore"):  # a window that overflows falls back (finite below)
+        _fast_chunks(points, normals, coef, coef_prev, s5, s6, top)
+    coef[:, 1] *= ROOT2
+    coef_prev[:, 1] *= ROOT2
+    finite = np.isfinite(coef).all(axis=1) & np.isfinite(coef_prev).all(axis=1)
+    finite &= np.isfinite(s5) & np.isfinite(s6)
+    # Harmless stand-ins where not finite, so that evaluating them warns of nothing.
+    coef[~finite] = coef_prev[~finite] = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    s5[~finite] = s6[~finite] = 0.0
+    return FastFits(coef, coef_prev, s5, s6, top, finite)
+
+
+def _fast_chunks(
+    points: FloatArray,
+    normals: FloatArray,
+    coef: FloatArray,
+    coef_prev: FloatArray,
+    s5: FloatArray,
+    s6: FloatArray,
+    top: FloatArray,
+) -> None:
+    count = len(points)
+    for lo in range(0, count, CHUNK):
+        hi = min(lo + CHUNK, count)
+        rows = design_matrix(points[lo:hi], normals[lo:hi])
+        r = _householder_r(rows)
+        top[lo:hi] = np.sqrt(np.einsum("ijs,ijs->s", r, r))
+        diag = np.diagonal(r).T.copy()
+        # A singular R (e.g. collinear points) gets its zero pivots nudged to eps times
+        # its size: inverse iteration only needs the direction, and such windows are
+        # undetermined anyway.
+        tiny = EPS * top[lo:hi]
+        np.copyto(diag, np.where(diag < 0, -tiny, tiny), where=np.abs(diag) < tiny)
+        block = np.repeat(START[:, :, None], hi - lo, axis=2)
+        for step in range(ITERATIONS):
+            block = _orthonormal_pair(_solve_r(r, diag, _solve_rt(r, diag, block)))
+            if step == ITERATIONS - 2:
+                coef_prev[lo:hi] = _ritz(r, block)[0].T
+        v, s6[lo:hi], s5[lo:hi] = _ritz(r, block)
+        coef[lo:hi] = v.T
+
+
+def _householder_r(rows: FloatArray) -> FloatArray:
+    """Upper triangular ``R`` (6, 6, S) of ``rows`` (6, m, S) = Q R; overwrites ``rows``."""
+    k, _, count = rows.shape
+    r = np.zeros((k, k, count))
+    for j in range(k):
+        x = rows[j, j:]
+        size = np.sqrt(np.einsum("is,is->s", x, x))
+        alpha = np.where(x[0] < 0, size, -size)
+        r[j, j] = alpha
+        if j == k - 1:
+            break
+        v = x.copy()
+        v[0] -= alpha
+        # v . v = 2 |x| (|x| + |x_0|); zero for a zero column (no reflection).
+        vv = 2 * size * (size + np.abs(x[0]))
+        w = np.einsum("is,cis->cs", v, rows[j + 1 :, j:])
+        np.divide(2 * w, vv, out=w, where=vv > 0)
+        rows[j + 1 :, j:] -= w[:, None] * v[None]
+        r[j, j + 1 :] = rows[j + 1 :, j]
+    return r
+
+
+def _solve_rt(r: FloatArray, diag: FloatArray, z: FloatArray) -> FloatArray:
+    """``Y`` with ``R^T Y = Z`` for blocks ``Z`` (6, c, S) (forward substitution)."""
+    y = np.empty_like(z)
+    y[0] = z[0] / diag[0]
+    for i in range(1, len(diag)):
+        y[i] = (z[i] - np.einsum("js,jcs->cs", r[:i, i], y[:i])) / diag[i]
+    return y
+
+
+def _solve_r(r: FloatArray, diag: FloatArray, y: FloatArray) -> FloatArray:
+    """``X`` with ``R X = Y`` (back substitution)."""
+    n = len(diag)
+    x = np.empty_like(y)
+    x[n - 1] = y[n - 1] / diag[n - 1]
+    for i in range(n - 2, -1, -1):
+        x[i] = (y[i] - np.einsum("js,jcs->cs", r[i, i + 1 :], x[i + 1 :])) / diag[i]
+    return x
+
+
+def _orthonormal_pair(block: FloatArray) -> FloatArray:
+    """Orthonormal columns spanning those of ``block`` (6, 2, S): Gram-Schmidt twice."""
+    first, second = block[:, 0], block[:, 1]
+    first = first / np.sqrt(np.einsum("is,is->s", first, first))
+    for _ in range(2):
+        second = second - np.einsum("is,is->s", first, second) * first
+    second = second / np.sqrt(np.einsum("is,is->s", second, second))
+    return np.stack((first, second), axis=1)
+
+
+def _ritz(r: FloatArray, block: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Smaller right singular vector of ``R Z`` in ``Z``'s span, and both singular values.
+
+    One one-sided Jacobi rotation orthogonalises the two columns of ``R Z`` exactly
+    (Hestenes); their norms are the singular values of ``R`` restricted to the span.
+    """
+    rz = np.einsum("ijs,jcs->ics", r, block)
+    b1, b2 = rz[:, 0], rz[:, 1]
+    n11 = np.einsum("is,is->s", b1, b1)
+    n22 = np.einsum("is,is->s", b2, b2)
+    n12 = np.einsum("is,is->s", b1, b2)
+    zeta = np.full_like(n12, np.inf)
+    np.divide(n22 - n11, 2 * n12, out=zeta, where=n12 != 0)
+    t = np.sign(zeta) / (np.abs(zeta) + np.hypot(1.0, zeta))
+    t[np.isinf(zeta)] = 0.0
+    c = 1 / np.sqrt(1 + t * t)
+    s = c * t
+    z1 = c * block[:, 0] - s * block[:, 1]
+    z2 = s * block[:, 0] + c * block[:, 1]
+    c1, c2 = c * b1 - s * b2, s * b1 + c * b2
+    m1 = np.sqrt(np.einsum("is,is->s", c1, c1))
+    m2 = np.sqrt(np.einsum("is,is->s", c2, c2))
+    small = m1 <= m2
+    return np.where(small, z1, z2), np.where(small, m1, m2), np.where(small, m2, m1)
 
 
 def conic_gradient(coef: FloatArray, u: FloatArray) -> FloatArray:
@@ -230,6 +430,73 @@ class ConicFit(Scheme):
         nq_circle: FloatArray,
     ) -> tuple[FloatArray, FloatArray]:
         """Conic points and normals of the spans with windows ``(S, 4)`` (A, B, C, D)."""
+        win = _Window.build(p, normals, window, q_circle, nq_circle)
+        band = float(self.values["sagitta_fraction"]) * np.abs(win.s_circle)
+        fast = fast_fits(win.u, win.nrm)
+        # The guards' spectral tests, from bounds: s5 / s1 lies between s5 / top and
+        # sqrt 6 times that. Near a threshold the SVD decides.
+        determined = fast.s5 > UNDETERMINED * fast.top
+        sure = determined | (fast.s5 * SQRT6 < UNDETERMINED * fast.top * (1 - MARGIN))
+        exact = fast.s6 <= CONSISTENT * fast.s5
+        sure &= np.abs(fast.s6 - CONSISTENT * fast.s5) > MARGIN * CONSISTENT * fast.s5
+        last = _place(fast.coef, win, determined, exact, band)
+        prev = _place(fast.coef_prev, win, determined, exact, band)
+        # Where the fit cannot matter (window on a circle, coinciding points, no conic
+        # determined), the decision stands; elsewhere both iterates must have a root,
+        # agree on every guard, and give the same point and gradient there.
+        reach = np.maximum(np.abs(win.centre).max(axis=1), win.scale)
+        agree = fast.finite & last.root & prev.root & last.sure & prev.sure
+        agree &= last.ok == prev.ok
+        agree &= win.scale * np.abs(last.s - prev.s) <= AGREE * reach
+        agree &= np.abs(last.g_root - prev.g_root).max(axis=1) <= AGREE_NORMAL
+        sure &= agree | win.on_circle | ~win.spread | ~determined
+        rest = np.flatnonzero(~sure)
+        if len(rest):
+            coef, sv = fit_conics(win.u[rest], win.nrm[rest])
+            # sv[-2] / sv[0]: how well the window determines one conic; sv[-1] / sv[-2]:
+            # how far the data is from every conic.
+            gap = np.zeros(len(sv))
+            np.divide(sv[:, -2], sv[:, 0], out=gap, where=sv[:, 0] > 0)
+            exact_svd = sv[:, -1] <= CONSISTENT * sv[:, -2]
+            last.put(rest, _place(coef, win.take(rest), gap > UNDETERMINED, exact_svd, band[rest]))
+        ok = last.ok
+        q = np.where(ok[:, None], win.centre + win.scale[:, None] * last.at, q_circle)
+        nq = np.where(ok[:, None], last.g, nq_circle)
+        return q, nq
+
+
+@dataclass(frozen=True)
+class _Window:
+    """The local frame of each span's window and the span's perpendicular bisector.
+
+    ``u`` (S, 4, 2): the window's points centred on ``centre`` and divided by
+    ``scale`` (its largest distance from the centre; zero where the points coincide,
+    then ``spread`` is False); ``nrm`` their normals; the bisector is ``mid + s y`` (``y``
+    unit, ``chord`` the span's length, local units); ``s_circle`` is where the circle-fit
+    point lies on it; ``on_circle`` flags windows on one circle (:func:`_on_circle`).
+    """
+
+    u: FloatArray
+    nrm: FloatArray
+    centre: FloatArray
+    scale: FloatArray
+    spread: np.ndarray
+    mid: FloatArray
+    y: FloatArray
+    chord: FloatArray
+    s_circle: FloatArray
+    nq_circle: FloatArray
+    on_circle: np.ndarray
+
+    @classmethod
+    def build(
+        cls,
+        p: FloatArray,
+        normals: FloatArray,
+        window: np.ndarray,
+        q_circle: FloatArray,
+        nq_circle: FloatArray,
+    ) -> _Window:
         pts = p[window]  # (S, 4, 2): A, B, C, D
         nrm = normals[window]
         centre = pts.mean(axis=1)
@@ -239,48 +506,76 @@ class ConicFit(Scheme):
         spread = scale > 0
         u = np.zeros_like(pts)
         np.divide(pts - centre[:, None], scale[:, None, None], out=u, where=spread[:, None, None])
-        coef, sv = fit_conics(u, nrm)
-        # sv[-2] / sv[0]: how well the window determines one conic; sv[-1] / sv[-2]: how
-        # far the data is from every conic.
-        gap = np.zeros(len(sv))
-        np.divide(sv[:, -2], sv[:, 0], out=gap, where=sv[:, 0] > 0)
-        ok = spread & (gap > UNDETERMINED)
-        exact = sv[:, -1] <= CONSISTENT * sv[:, -2]
-        # The span's perpendicular bisector m + s y in local coordinates.
         ub, uc = u[:, 1], u[:, 2]
         mid = 0.5 * (ub + uc)
         y, chord = unit2(_perp(uc - ub))
-        qa, qb, qc, qd, qe, qg = (coef[:, i] for i in range(6))
-        alpha = qa * y[:, 0] ** 2 + qb * y[:, 0] * y[:, 1] + qc * y[:, 1] ** 2
-        grad_mid = conic_gradient(coef, mid)
-        beta = _dot(grad_mid, y)
-        gamma = (
-            qa * mid[:, 0] ** 2
-            + qb * mid[:, 0] * mid[:, 1]
-            + qc * mid[:, 1] ** 2
-            + qd * mid[:, 0]
-            + qe * mid[:, 1]
-            + qg
-        )
-        s, root = _nearest_root(alpha, beta, gamma)
-        ok &= root & (np.abs(s) <= chord)
-        # The circle-fit point on the same bisector, and the band allowed around it.
         s_circle = np.zeros_like(scale)
         np.divide(
             _dot(q_circle - (centre + scale[:, None] * mid), y), scale, out=s_circle, where=spread
         )
-        band = float(self.values["sagitta_fraction"]) * np.abs(s_circle)
-        depart = np.abs(s - s_circle)
-        ok &= exact | (depart <= band)
-        # Windows on one circle: the circle-fit point is the conic's, minus the rounding
-        # the SVD adds when the window is nearly straight.
-        ok &= ~_on_circle(u, nrm)
-        s = np.where(ok, s, s_circle)
-        q = np.where(ok[:, None], centre + scale[:, None] * (mid + s[:, None] * y), q_circle)
-        g, glen = unit2(conic_gradient(coef, mid + s[:, None] * y))
-        g = np.where((_dot(g, nq_circle) < 0)[:, None], -g, g)
-        nq = np.where((ok & (glen > 0))[:, None], g, nq_circle)
-        return q, nq
+        on_circle = _on_circle(u, nrm)
+        return cls(u, nrm, centre, scale, spread, mid, y, chord, s_circle, nq_circle, on_circle)
+
+    def take(self, index: np.ndarray) -> _Window:
+        return _Window(*(getattr(self, f.name)[index] for f in fields(self)))
+
+
+@dataclass
+class _Placed:
+    """Where a conic meets the bisector: ``ok`` (the guards pass), ``root`` (it meets
+    it), the root ``s``, the point ``at = mid + s y`` (local; the circle-fit one where
+    not ``ok``), the new normal ``g`` (the unit gradient ``g_root`` at the root, turned
+    to the circle-fit normal's side; that normal where not ``ok`` or the gradient
+    vanishes), and ``sure``: every guard decision is clear of its threshold."""
+
+    ok: np.ndarray
+    root: np.ndarray
+    s: FloatArray
+    at: FloatArray
+    g: FloatArray
+    g_root: FloatArray
+    sure: np.ndarray
+
+    def put(self, index: np.ndarray, other: _Placed) -> None:
+        for f in fields(self):
+            getattr(self, f.name)[index] = getattr(other, f.name)
+
+
+def _place(
+    coef: FloatArray, win: _Window, determined: np.ndarray, exact: np.ndarray, band: FloatArray
+) -> _Placed:
+    """The conic point of each window on its bisector, and the guards [SCHEMES.md 3.2]."""
+    mid, y = win.mid, win.y
+    qa, qb, qc, qd, qe, qg = (coef[:, i] for i in range(6))
+    alpha = qa * y[:, 0] ** 2 + qb * y[:, 0] * y[:, 1] + qc * y[:, 1] ** 2
+    grad_mid = conic_gradient(coef, mid)
+    beta = _dot(grad_mid, y)
+    gamma = (
+        qa * mid[:, 0] ** 2
+        + qb * mid[:, 0] * mid[:, 1]
+        + qc * mid[:, 1] ** 2
+        + qd * mid[:, 0]
+        + qe * mid[:, 1]
+        + qg
+    )
+    s, root = _nearest_root(alpha, beta, gamma)
+    within = np.abs(s) <= win.chord
+    depart = np.abs(s - win.s_circle)
+    ok = win.spread & determined & root & within & (exact | (depart <= band))
+    # Windows on one circle: the circle-fit point is the conic's, minus the rounding
+    # the SVD adds when the window is nearly straight.
+    ok &= ~win.on_circle
+    g_root, glen = unit2(conic_gradient(coef, mid + np.where(root, s, 0.0)[:, None] * y))
+    g_root = np.where((_dot(g_root, win.nq_circle) < 0)[:, None], -g_root, g_root)
+    at = mid + np.where(ok, s, win.s_circle)[:, None] * y
+    ok_g = ok & (glen > 0)
+    g = np.where(ok_g[:, None], g_root, win.nq_circle)
+    disc = beta * beta - 4 * alpha * gamma
+    sure = np.abs(disc) > MARGIN * (beta * beta + np.abs(4 * alpha * gamma))
+    sure &= np.abs(np.abs(s) - win.chord) > MARGIN
+    sure &= exact | (np.abs(depart - band) > MARGIN)
+    sure &= ok_g == ok
+    return _Placed(ok, root, s, at, g, g_root, sure)
 
 
 def _on_circle(u: FloatArray, n: FloatArray) -> np.ndarray:

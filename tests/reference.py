@@ -52,3 +52,24 @@ def circle_four_point_closed(
         out.append((w0 * b + w1 * q + w2 * c) / (w0 + w1 + w2))
     res = np.array(out)
     return res[:, :2] if flat else res
+
+
+def conic_fit_svd(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """conic-fit's window fit as first shipped: one general SVD per window.
+
+    A verbatim copy of ``circlesub.schemes.conicfit.fit_conics`` before the fast path
+    (issue 13): rows ``f(p) = 0`` and ``grad f(p) x n = 0``, the ``xy`` column weighted
+    by ``sqrt 2``; returns the unit coefficients ``(a, b, c, d, e, g)`` of the smallest
+    right singular vector and all singular values, largest first.
+    """
+    x, y = points[..., 0], points[..., 1]
+    nx, ny = normals[..., 0], normals[..., 1]
+    one, zero = np.ones_like(x), np.zeros_like(x)
+    f_rows = np.stack((x * x, x * y, y * y, x, y, one), axis=-1)
+    g_rows = np.stack((2 * x * ny, y * ny - x * nx, -2 * y * nx, ny, -nx, zero), axis=-1)
+    rows = np.concatenate((f_rows, g_rows), axis=1)
+    rows[..., 1] *= np.sqrt(2.0)
+    _, sv, vh = np.linalg.svd(rows, full_matrices=False)
+    coef = vh[:, -1, :].copy()
+    coef[:, 1] *= np.sqrt(2.0)
+    return coef, sv
