@@ -54,14 +54,20 @@ def circle_four_point_closed(
     return res[:, :2] if flat else res
 
 
-def conic_fit_svd(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def conic_fit_svd(
+    points: np.ndarray, normals: np.ndarray, order: tuple[int, ...] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """conic-fit's window fit as first shipped: one general SVD per window.
 
     A verbatim copy of ``circlesub.schemes.conicfit.fit_conics`` before the fast path
     (issue 13): rows ``f(p) = 0`` and ``grad f(p) x n = 0``, the ``xy`` column weighted
     by ``sqrt 2``; returns the unit coefficients ``(a, b, c, d, e, g)`` of the smallest
-    right singular vector and all singular values, largest first.
+    right singular vector and all singular values, largest first. ``order`` takes
+    the window's points in that order instead: the same least-squares problem, so the
+    difference shows the SVD's own rounding noise.
     """
+    if order is not None:
+        points, normals = points[:, order], normals[:, order]
     x, y = points[..., 0], points[..., 1]
     nx, ny = normals[..., 0], normals[..., 1]
     one, zero = np.ones_like(x), np.zeros_like(x)
@@ -73,3 +79,66 @@ def conic_fit_svd(points: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, 
     coef = vh[:, -1, :].copy()
     coef[:, 1] *= np.sqrt(2.0)
     return coef, sv
+
+
+def conic_fit_points_svd(
+    p: np.ndarray,
+    normals: np.ndarray,
+    window: np.ndarray,
+    q_circle: np.ndarray,
+    nq_circle: np.ndarray,
+    sagitta_fraction: float,
+    order: tuple[int, ...] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """conic-fit's new points and normals as first shipped (``ConicFit._conic_points``).
+
+    The SVD fit of every window (:func:`conic_fit_svd`, ``order`` passed on) and the
+    guards, verbatim but for the module prefixes; tests swap it in to compare the fast
+    path with it.
+    """
+    from circlesub.schemes import conicfit as cf
+    from circlesub.schemes.circlefit import unit2
+
+    pts = p[window]  # (S, 4, 2): A, B, C, D
+    nrm = normals[window]
+    centre = pts.mean(axis=1)
+    scale = np.hypot(*(pts - centre[:, None]).transpose(2, 0, 1)).max(axis=1)
+    spread = scale > 0
+    u = np.zeros_like(pts)
+    np.divide(pts - centre[:, None], scale[:, None, None], out=u, where=spread[:, None, None])
+    coef, sv = conic_fit_svd(u, nrm, order)
+    gap = np.zeros(len(sv))
+    np.divide(sv[:, -2], sv[:, 0], out=gap, where=sv[:, 0] > 0)
+    ok = spread & (gap > cf.UNDETERMINED)
+    exact = sv[:, -1] <= cf.CONSISTENT * sv[:, -2]
+    ub, uc = u[:, 1], u[:, 2]
+    mid = 0.5 * (ub + uc)
+    y, chord = unit2(cf._perp(uc - ub))
+    qa, qb, qc, qd, qe, qg = (coef[:, i] for i in range(6))
+    alpha = qa * y[:, 0] ** 2 + qb * y[:, 0] * y[:, 1] + qc * y[:, 1] ** 2
+    grad_mid = cf.conic_gradient(coef, mid)
+    beta = cf._dot(grad_mid, y)
+    gamma = (
+        qa * mid[:, 0] ** 2
+        + qb * mid[:, 0] * mid[:, 1]
+        + qc * mid[:, 1] ** 2
+        + qd * mid[:, 0]
+        + qe * mid[:, 1]
+        + qg
+    )
+    s, root = cf._nearest_root(alpha, beta, gamma)
+    ok &= root & (np.abs(s) <= chord)
+    s_circle = np.zeros_like(scale)
+    np.divide(
+        cf._dot(q_circle - (centre + scale[:, None] * mid), y), scale, out=s_circle, where=spread
+    )
+    band = sagitta_fraction * np.abs(s_circle)
+    depart = np.abs(s - s_circle)
+    ok &= exact | (depart <= band)
+    ok &= ~cf._on_circle(u, nrm)
+    s = np.where(ok, s, s_circle)
+    q = np.where(ok[:, None], centre + scale[:, None] * (mid + s[:, None] * y), q_circle)
+    g, glen = unit2(cf.conic_gradient(coef, mid + s[:, None] * y))
+    g = np.where((cf._dot(g, nq_circle) < 0)[:, None], -g, g)
+    nq = np.where((ok & (glen > 0))[:, None], g, nq_circle)
+    return q, nq

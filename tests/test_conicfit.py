@@ -9,6 +9,7 @@ from circlesub.schemes.errors import SchemeError
 from circlesub.schemes.refine import refine, refine_polyline
 from circlesub.schemes.registry import scheme_class
 from circlesub.schemes.testing import assert_on_circle, circle_points, random_angles
+from reference import conic_fit_points_svd
 
 SCHEME = "conic-fit"
 CENTER = np.array([3.0, -1.0])
@@ -156,3 +157,80 @@ def test_documented_comparison():
     }
     for key, want in documented.items():
         np.testing.assert_allclose(got[key], want, rtol=0.01, err_msg=str(key))
+
+
+# The fast path (QR + block inverse iteration, issue 13) against the SVD algorithm as
+# first shipped (tests/reference.py), on the same step inputs.
+
+
+def reference_step(monkeypatch, batch: Batch, order: tuple[int, ...] | None = None) -> Batch:
+    """One conic-fit step by the SVD algorithm as first shipped (``order``: of the
+    window's rows, see ``conic_fit_svd``)."""
+
+    def svd_points(self, p, normals, window, q_circle, nq_circle):
+        fraction = float(self.values["sagitta_fraction"])
+        return conic_fit_points_svd(p, normals, window, q_circle, nq_circle, fraction, order)
+
+    with monkeypatch.context() as m:
+        m.setattr(scheme_class(SCHEME), "_conic_points", svd_points)
+        return refine(batch, SCHEME, 1)
+
+
+def straight_ish(rng: np.random.Generator, n: int, wiggle: float) -> np.ndarray:
+    t = np.sort(rng.uniform(0, 5, n))
+    return np.column_stack((t, 0.5 * t - 1)) + rng.normal(0, wiggle, (n, 2))
+
+
+def exact_ellipse(rng: np.random.Generator) -> Batch:
+    p, g = ellipse(random_angles(rng, 16, max_gap=2.0))
+    return Batch(p, np.array([0, 16]), np.array([True]), g)
+
+
+CASES = {
+    "random open": lambda rng: Batch.from_polylines([rng.normal(size=(40, 2))], False),
+    "random closed": lambda rng: Batch.from_polylines([rng.normal(size=(40, 2))], True),
+    "circle": lambda rng: Batch.from_polylines(
+        [circle_points(random_angles(rng, 30, max_gap=3.0), 2.5, CENTER)], True
+    ),
+    "ellipse, exact normals": exact_ellipse,
+    "fine smooth blob": lambda rng: Batch.from_polylines([blob(rng, 400)], True),
+    "nearly straight 1e-9": lambda rng: Batch.from_polylines([straight_ish(rng, 30, 1e-9)], False),
+    "nearly straight 1e-5": lambda rng: Batch.from_polylines([straight_ish(rng, 30, 1e-5)], True),
+    "exactly straight": lambda rng: Batch.from_polylines([straight_ish(rng, 30, 0.0)], False),
+    "tiny zigzag": lambda rng: Batch.from_polylines(
+        [np.column_stack((np.arange(30.0), 1e-7 * (-1.0) ** np.arange(30)))], False
+    ),
+    "clusters": lambda rng: Batch.from_polylines(
+        [np.repeat(rng.normal(size=(8, 2)), 4, axis=0) + rng.normal(0, 1e-9, (32, 2))], True
+    ),
+}
+#: Cases whose every window the SVD solves to rounding: there the points must agree to
+#: 1e-12 outright.
+REORDER = ((3, 2, 1, 0), (1, 0, 3, 2), (2, 3, 0, 1))
+WELL_POSED = ("random open", "random closed", "circle", "ellipse, exact normals")
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_fast_path_matches_svd(monkeypatch, case):
+    """Four steps, each from the SVD reference's previous output: points within 1e-12
+    of the coordinates' size, normals within 1e-12, or within 4 times the reference's
+    own rounding noise (its results with the windows' points reordered, the same
+    least-squares problem) where that is larger: on nearly straight or clustered
+    windows the SVD itself moves points by up to 3e-9 and normals by up to 8e-7."""
+    for seed in range(3):
+        batch = CASES[case](np.random.default_rng(seed))
+        size = np.abs(batch.points).max()
+        for _ in range(4):
+            new = refine(batch, SCHEME, 1)
+            old = reference_step(monkeypatch, batch)
+            noise = [reference_step(monkeypatch, batch, order) for order in REORDER]
+            assert np.isfinite(new.points).all() and np.isfinite(new.normals).all()
+            point_floor = 4 * max(np.abs(n.points - old.points).max() for n in noise)
+            normal_floor = 4 * max(np.abs(n.normals - old.normals).max() for n in noise)
+            if case in WELL_POSED:
+                point_floor = normal_floor = 0.0
+            point_tol = max(1e-12 * size, point_floor)
+            np.testing.assert_allclose(new.points, old.points, rtol=0, atol=point_tol)
+            normal_tol = max(1e-12, normal_floor)
+            np.testing.assert_allclose(new.normals, old.normals, rtol=0, atol=normal_tol)
+            batch = old
