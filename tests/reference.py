@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from circlesub.schemes.circlefit import unit2
+
 
 def circle_four_point_closed(
     p: np.ndarray,
@@ -96,9 +98,6 @@ def conic_fit_points_svd(
     guards, verbatim but for the module prefixes; tests swap it in to compare the fast
     path with it.
     """
-    from circlesub.schemes import conicfit as cf
-    from circlesub.schemes.circlefit import unit2
-
     pts = p[window]  # (S, 4, 2): A, B, C, D
     nrm = normals[window]
     centre = pts.mean(axis=1)
@@ -109,15 +108,15 @@ def conic_fit_points_svd(
     coef, sv = conic_fit_svd(u, nrm, order)
     gap = np.zeros(len(sv))
     np.divide(sv[:, -2], sv[:, 0], out=gap, where=sv[:, 0] > 0)
-    ok = spread & (gap > cf.UNDETERMINED)
-    exact = sv[:, -1] <= cf.CONSISTENT * sv[:, -2]
+    ok = spread & (gap > CONIC_UNDETERMINED)
+    exact = sv[:, -1] <= CONIC_CONSISTENT * sv[:, -2]
     ub, uc = u[:, 1], u[:, 2]
     mid = 0.5 * (ub + uc)
-    y, chord = unit2(cf._perp(uc - ub))
+    y, chord = unit2(_conic_perp(uc - ub))
     qa, qb, qc, qd, qe, qg = (coef[:, i] for i in range(6))
     alpha = qa * y[:, 0] ** 2 + qb * y[:, 0] * y[:, 1] + qc * y[:, 1] ** 2
-    grad_mid = cf.conic_gradient(coef, mid)
-    beta = cf._dot(grad_mid, y)
+    grad_mid = _conic_gradient(coef, mid)
+    beta = _conic_dot(grad_mid, y)
     gamma = (
         qa * mid[:, 0] ** 2
         + qb * mid[:, 0] * mid[:, 1]
@@ -126,19 +125,88 @@ def conic_fit_points_svd(
         + qe * mid[:, 1]
         + qg
     )
-    s, root = cf._nearest_root(alpha, beta, gamma)
+    s, root = _conic_nearest_root(alpha, beta, gamma)
     ok &= root & (np.abs(s) <= chord)
     s_circle = np.zeros_like(scale)
     np.divide(
-        cf._dot(q_circle - (centre + scale[:, None] * mid), y), scale, out=s_circle, where=spread
+        _conic_dot(q_circle - (centre + scale[:, None] * mid), y),
+        scale,
+        out=s_circle,
+        where=spread,
     )
     band = sagitta_fraction * np.abs(s_circle)
     depart = np.abs(s - s_circle)
     ok &= exact | (depart <= band)
-    ok &= ~cf._on_circle(u, nrm)
+    ok &= ~_conic_on_circle(u, nrm)
     s = np.where(ok, s, s_circle)
     q = np.where(ok[:, None], centre + scale[:, None] * (mid + s[:, None] * y), q_circle)
-    g, glen = unit2(cf.conic_gradient(coef, mid + s[:, None] * y))
-    g = np.where((cf._dot(g, nq_circle) < 0)[:, None], -g, g)
+    g, glen = unit2(_conic_gradient(coef, mid + s[:, None] * y))
+    g = np.where((_conic_dot(g, nq_circle) < 0)[:, None], -g, g)
     nq = np.where((ok & (glen > 0))[:, None], g, nq_circle)
     return q, nq
+
+
+# conic-fit's constants and helpers as first shipped (circlesub.schemes.conicfit).
+CONIC_UNDETERMINED = 1e-13
+CONIC_CONSISTENT = 1e-6
+CONIC_ON_CIRCLE = 1e-9
+CONIC_TINY_CHORD = 1e-150
+
+
+def _conic_perp(v: np.ndarray) -> np.ndarray:
+    return np.stack((-v[..., 1], v[..., 0]), axis=-1)
+
+
+def _conic_dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+
+
+def _conic_gradient(coef: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """``grad f`` at points ``u`` (S, 2) of conics ``coef`` (S, 6)."""
+    a, b, c, d, e = (coef[:, i] for i in range(5))
+    return np.stack(
+        (2 * a * u[:, 0] + b * u[:, 1] + d, b * u[:, 0] + 2 * c * u[:, 1] + e), axis=-1
+    )
+
+
+def _conic_nearest_root(
+    alpha: np.ndarray, beta: np.ndarray, gamma: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Root of ``alpha s^2 + beta s + gamma`` nearest 0, and where one exists.
+
+    The stable form ``s = -2 gamma / (beta + sign(beta) sqrt(disc))`` picks the root
+    of smaller magnitude without cancellation.
+    """
+    disc = beta * beta - 4 * alpha * gamma
+    real = disc >= 0
+    denom = beta + np.where(beta < 0, -1.0, 1.0) * np.sqrt(np.where(real, disc, 0.0))
+    ok = real & (denom != 0)
+    s = np.zeros_like(beta)
+    np.divide(-2 * gamma, denom, out=s, where=ok)
+    return s, ok & np.isfinite(s)
+
+
+def _conic_on_circle(u: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """Windows ``A, B, C, D`` (local coordinates, normals) that lie on one circle.
+
+    The circle (or line) through ``B`` and ``C`` with normal ``n_B`` at ``B`` is
+    ``g(X) = k |X - B|^2 - 2 n_B . (X - B) = 0`` with ``k = 2 n_B . (C - B) / |C - B|^2``
+    (its curvature, finite even when straight); ``|grad g| = 2`` on it. A window is on
+    it when ``g(A), g(D)`` and the cross products of ``grad g`` with ``n_A, n_C, n_D``
+    are all within ``CONIC_ON_CIRCLE``.
+    """
+    ub, nb = u[:, 1], n[:, 1]
+    along, length = unit2(u[:, 2] - ub)
+    # |C - B| is at most 2 in window units; a chord below CONIC_TINY_CHORD of the window
+    # (whose circle could overflow) is never taken for a circle.
+    usable = length > CONIC_TINY_CHORD
+    k = np.zeros_like(length)
+    np.divide(2 * _conic_dot(nb, along), length, out=k, where=usable)
+    rel = u - ub[:, None]
+    g = k[:, None] * _conic_dot(rel, rel) - 2 * _conic_dot(nb[:, None], rel)
+    grad = 2 * k[:, None, None] * rel - 2 * nb[:, None]
+    cross = grad[..., 0] * n[..., 1] - grad[..., 1] * n[..., 0]
+    near = (np.abs(g) <= CONIC_ON_CIRCLE).all(axis=1) & (np.abs(cross) <= 2 * CONIC_ON_CIRCLE).all(
+        axis=1
+    )
+    return usable & near
