@@ -94,7 +94,7 @@ ROOT2 = np.sqrt(2.0)
 EPS = float(np.finfo(np.float64).eps)
 #: Inverse-iteration steps of :func:`fast_fits`, and the windows per chunk (the
 #: chunk's rows, 6 x 8 x CHUNK doubles, stay in a core's cache).
-ITERATIONS = 3
+ITERATIONS = 6
 CHUNK = 4096
 #: The start block of :func:`fast_fits`, fixed (deterministic) and with no simple
 #: relation to any conic's coefficients.
@@ -104,6 +104,9 @@ CHUNK = 4096
 MARGIN = 1e-9
 AGREE = 1e-14
 AGREE_NORMAL = 1e-12
+POSED = 1e-4
+NOISE = 16.0
+SHAKE = 1e-13
 SQRT6 = np.sqrt(6.0)
 START = np.array([[0.4, 0.3, 0.5, 0.2, 0.6, 0.3], [0.5, -0.2, -0.4, 0.6, -0.1, 0.3]]).T
 
@@ -140,24 +143,22 @@ def fit_conics(points: FloatArray, normals: FloatArray) -> tuple[FloatArray, Flo
     sv : (S, 6) float
         The singular values, largest first.
     """
-    rows = np.moveaxis(design_matrix(points, normals), -1, 0).reshape(len(points), 6, -1)
-    rows = rows.transpose(0, 2, 1)
+    rows = design_matrix(points[..., 0].T, points[..., 1].T, normals[..., 0].T, normals[..., 1].T)
+    rows = rows.transpose(2, 1, 0)
     _, sv, vh = np.linalg.svd(rows, full_matrices=False)
     coef = vh[:, -1, :].copy()
     coef[:, 1] *= ROOT2
     return coef, sv
 
 
-def design_matrix(points: FloatArray, normals: FloatArray) -> FloatArray:
-    """The fit's rows, column-major per window: ``(6, 2k, S)`` for ``(S, k, 2)`` windows.
+def design_matrix(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> FloatArray:
+    """The fit's rows, column-major per window: ``(6, 2k, S)`` for ``(k, S)`` windows.
 
     Columns ``(a, b / sqrt 2, c, d, e, g)``: solving for ``b / sqrt 2`` makes the
     coefficient norm rotation invariant (that of the quadratic form's matrix plus the
     linear part's), so the fit is too. Rows: ``f(p_i)``, then ``grad f(p_i) x n_i``
     (``grad f = (2ax + by + d, bx + 2cy + e)``), per coefficient.
     """
-    x, y = points[..., 0].T, points[..., 1].T
-    nx, ny = normals[..., 0].T, normals[..., 1].T
     k, count = x.shape
     rows = np.empty((6, 2 * k, count))
     f, g = rows[:, :k], rows[:, k:]
@@ -191,13 +192,14 @@ class FastFits:
 
     coef: FloatArray
     coef_prev: FloatArray
+    coef_next: FloatArray
     s5: FloatArray
     s6: FloatArray
     top: FloatArray
     finite: np.ndarray
 
 
-def fast_fits(points: FloatArray, normals: FloatArray) -> FastFits:
+def fast_fits(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> FastFits:
     """:func:`fit_conics` without a general SVD: QR, then block inverse iteration.
 
     Householder QR of the fit's ``8 x 6`` rows (whole-array over the windows, in
@@ -213,37 +215,39 @@ def fast_fits(points: FloatArray, normals: FloatArray) -> FastFits:
 
     Parameters
     ----------
-    points, normals : (S, 4, 2) float
-        As for :func:`fit_conics`.
+    x, y, nx, ny : (4, S) float
+        The windows' points and normals, by component, as for :func:`fit_conics`.
     """
-    count = len(points)
-    coef, coef_prev = np.empty((2, count, 6))
+    count = x.shape[1]
+    coef, coef_prev, coef_next = np.empty((3, count, 6))
     s5, s6, top = np.empty((3, count))
     with np.errstate(all="ignore"):  # a window that overflows falls back (finite below)
-        _fast_chunks(points, normals, coef, coef_prev, s5, s6, top)
+        _fast_chunks((x, y, nx, ny), coef, coef_prev, coef_next, s5, s6, top)
     coef[:, 1] *= ROOT2
     coef_prev[:, 1] *= ROOT2
+    coef_next[:, 1] *= ROOT2
     finite = np.isfinite(coef).all(axis=1) & np.isfinite(coef_prev).all(axis=1)
+    finite &= np.isfinite(coef_next).all(axis=1)
     finite &= np.isfinite(s5) & np.isfinite(s6)
     # Harmless stand-ins where not finite, so that evaluating them warns of nothing.
-    coef[~finite] = coef_prev[~finite] = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+    coef[~finite] = coef_prev[~finite] = coef_next[~finite] = (0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
     s5[~finite] = s6[~finite] = 0.0
-    return FastFits(coef, coef_prev, s5, s6, top, finite)
+    return FastFits(coef, coef_prev, coef_next, s5, s6, top, finite)
 
 
 def _fast_chunks(
-    points: FloatArray,
-    normals: FloatArray,
+    window: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
     coef: FloatArray,
     coef_prev: FloatArray,
+    coef_next: FloatArray,
     s5: FloatArray,
     s6: FloatArray,
     top: FloatArray,
 ) -> None:
-    count = len(points)
+    count = window[0].shape[1]
     for lo in range(0, count, CHUNK):
         hi = min(lo + CHUNK, count)
-        rows = design_matrix(points[lo:hi], normals[lo:hi])
+        rows = design_matrix(*(w[:, lo:hi] for w in window))
         r = _householder_r(rows)
         top[lo:hi] = np.sqrt(np.einsum("ijs,ijs->s", r, r))
         diag = np.diagonal(r).T.copy()
@@ -257,8 +261,8 @@ def _fast_chunks(
             block = _orthonormal_pair(_solve_r(r, diag, _solve_rt(r, diag, block)))
             if step == ITERATIONS - 2:
                 coef_prev[lo:hi] = _ritz(r, block)[0].T
-        v, s6[lo:hi], s5[lo:hi] = _ritz(r, block)
-        coef[lo:hi] = v.T
+        v, w, s6[lo:hi], s5[lo:hi] = _ritz(r, block)
+        coef[lo:hi], coef_next[lo:hi] = v.T, w.T
 
 
 def _householder_r(rows: FloatArray) -> FloatArray:
@@ -312,8 +316,10 @@ def _orthonormal_pair(block: FloatArray) -> FloatArray:
     return np.stack((first, second), axis=1)
 
 
-def _ritz(r: FloatArray, block: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Smaller right singular vector of ``R Z`` in ``Z``'s span, and both singular values.
+def _ritz(
+    r: FloatArray, block: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Right singular vectors of ``R`` in ``Z``'s span (smaller first), their values.
 
     One one-sided Jacobi rotation orthogonalises the two columns of ``R Z`` exactly
     (Hestenes); their norms are the singular values of ``R`` restricted to the span.
@@ -335,7 +341,13 @@ def _ritz(r: FloatArray, block: FloatArray) -> tuple[FloatArray, FloatArray, Flo
     m1 = np.sqrt(np.einsum("is,is->s", c1, c1))
     m2 = np.sqrt(np.einsum("is,is->s", c2, c2))
     small = m1 <= m2
-    return np.where(small, z1, z2), np.where(small, m1, m2), np.where(small, m2, m1)
+    pick = small[None]
+    return (
+        np.where(pick, z1, z2),
+        np.where(pick, z2, z1),
+        np.where(small, m1, m2),
+        np.where(small, m2, m1),
+    )
 
 
 def conic_gradient(coef: FloatArray, u: FloatArray) -> FloatArray:
@@ -432,36 +444,61 @@ class ConicFit(Scheme):
         """Conic points and normals of the spans with windows ``(S, 4)`` (A, B, C, D)."""
         win = _Window.build(p, normals, window, q_circle, nq_circle)
         band = float(self.values["sagitta_fraction"]) * np.abs(win.s_circle)
-        fast = fast_fits(win.u, win.nrm)
+        fast = fast_fits(win.x, win.y, win.nx, win.ny)
         # The guards' spectral tests, from bounds: s5 / s1 lies between s5 / top and
         # sqrt 6 times that. Near a threshold the SVD decides.
         determined = fast.s5 > UNDETERMINED * fast.top
         sure = determined | (fast.s5 * SQRT6 < UNDETERMINED * fast.top * (1 - MARGIN))
         exact = fast.s6 <= CONSISTENT * fast.s5
         sure &= np.abs(fast.s6 - CONSISTENT * fast.s5) > MARGIN * CONSISTENT * fast.s5
-        last = _place(fast.coef, win, determined, exact, band)
-        prev = _place(fast.coef_prev, win, determined, exact, band)
+        last = _place(fast.coef.T, win, determined, exact, band)
+        prev = _place(fast.coef_prev.T, win, determined, exact, band)
         # Where the fit cannot matter (window on a circle, coinciding points, no conic
-        # determined), the decision stands; elsewhere both iterates must have a root,
-        # agree on every guard, and give the same point and gradient there.
-        reach = np.maximum(np.abs(win.centre).max(axis=1), win.scale)
-        agree = fast.finite & last.root & prev.root & last.sure & prev.sure
-        agree &= last.ok == prev.ok
-        agree &= win.scale * np.abs(last.s - prev.s) <= AGREE * reach
-        agree &= np.abs(last.g_root - prev.g_root).max(axis=1) <= AGREE_NORMAL
+        # determined), the decision stands; elsewhere both iterates must agree on every
+        # guard and give the same point and gradient, or (no root) the same conic.
+        reach = np.maximum(np.maximum(np.abs(win.cx), np.abs(win.cy)), win.scale)
+        agree = fast.finite & last.sure & prev.sure & (last.ok == prev.ok)
+        agree &= last.root == prev.root
+        same = win.scale * np.abs(last.s - prev.s) <= AGREE * reach
+        same &= np.abs(last.gx - prev.gx) <= AGREE_NORMAL
+        same &= np.abs(last.gy - prev.gy) <= AGREE_NORMAL
+        turn = np.where((fast.coef * fast.coef_prev).sum(axis=1) < 0, -1.0, 1.0)
+        steady = np.abs(fast.coef - turn[:, None] * fast.coef_prev).max(axis=1) <= AGREE_NORMAL
+        # (the conic itself is then fixed to about eps s1 / s5 only: so only when that is
+        # far below the margins)
+        steady &= fast.s5 > POSED * fast.top
+        agree &= np.where(last.root, same, steady)
+        # Rounding moves any fit's vector by about eps s1 / (s5 - s6) towards the next
+        # singular vector: the SVD's too. The fast point stands only where a push that
+        # size moves it by less than SHAKE times the coordinates' size.
+        push = np.full_like(fast.s5, np.inf)
+        np.divide(NOISE * EPS * fast.top, fast.s5 - fast.s6, out=push, where=fast.s5 > fast.s6)
+        push = np.minimum(push, 1.0)
+        shaken = _place(
+            (fast.coef + push[:, None] * fast.coef_next).T, win, determined, exact, band
+        )
+        agree &= (shaken.ok == last.ok) & (shaken.root == last.root)
+        agree &= ~last.root | (win.scale * np.abs(shaken.s - last.s) <= SHAKE * reach)
         sure &= agree | win.on_circle | ~win.spread | ~determined
         rest = np.flatnonzero(~sure)
         if len(rest):
-            coef, sv = fit_conics(win.u[rest], win.nrm[rest])
+            sub = win.take(rest)
+            coef, sv = fit_conics(
+                np.stack((sub.x.T, sub.y.T), axis=-1), np.stack((sub.nx.T, sub.ny.T), axis=-1)
+            )
             # sv[-2] / sv[0]: how well the window determines one conic; sv[-1] / sv[-2]:
             # how far the data is from every conic.
             gap = np.zeros(len(sv))
             np.divide(sv[:, -2], sv[:, 0], out=gap, where=sv[:, 0] > 0)
             exact_svd = sv[:, -1] <= CONSISTENT * sv[:, -2]
-            last.put(rest, _place(coef, win.take(rest), gap > UNDETERMINED, exact_svd, band[rest]))
+            last.put(rest, _place(coef.T, sub, gap > UNDETERMINED, exact_svd, band[rest]))
         ok = last.ok
-        q = np.where(ok[:, None], win.centre + win.scale[:, None] * last.at, q_circle)
-        nq = np.where(ok[:, None], last.g, nq_circle)
+        q = np.where(
+            ok[:, None],
+            np.stack((win.cx + win.scale * last.atx, win.cy + win.scale * last.aty), axis=-1),
+            q_circle,
+        )
+        nq = np.where(ok[:, None], np.stack((last.nqx, last.nqy), axis=-1), nq_circle)
         return q, nq
 
 
@@ -469,23 +506,31 @@ class ConicFit(Scheme):
 class _Window:
     """The local frame of each span's window and the span's perpendicular bisector.
 
-    ``u`` (S, 4, 2): the window's points centred on ``centre`` and divided by
-    ``scale`` (its largest distance from the centre; zero where the points coincide,
-    then ``spread`` is False); ``nrm`` their normals; the bisector is ``mid + s y`` (``y``
-    unit, ``chord`` the span's length, local units); ``s_circle`` is where the circle-fit
-    point lies on it; ``on_circle`` flags windows on one circle (:func:`_on_circle`).
+    Component arrays: ``x, y`` (4, S) the window's points A, B, C, D centred on
+    ``(cx, cy)`` and divided by ``scale`` (their largest distance from the centre;
+    zero where the points coincide, then ``spread`` is False); ``nx, ny`` (4, S)
+    their normals; the bisector is ``(mx, my) + s (ux, uy)`` (unit direction,
+    ``chord`` the span's length, local units); ``s_circle`` is where the circle-fit
+    point lies on it, ``(ncx, ncy)`` the circle-fit normal; ``on_circle`` flags
+    windows on one circle (:func:`_on_circle`).
     """
 
-    u: FloatArray
-    nrm: FloatArray
-    centre: FloatArray
+    x: FloatArray
+    y: FloatArray
+    nx: FloatArray
+    ny: FloatArray
+    cx: FloatArray
+    cy: FloatArray
     scale: FloatArray
     spread: np.ndarray
-    mid: FloatArray
-    y: FloatArray
+    mx: FloatArray
+    my: FloatArray
+    ux: FloatArray
+    uy: FloatArray
     chord: FloatArray
     s_circle: FloatArray
-    nq_circle: FloatArray
+    ncx: FloatArray
+    ncy: FloatArray
     on_circle: np.ndarray
 
     @classmethod
@@ -497,43 +542,63 @@ class _Window:
         q_circle: FloatArray,
         nq_circle: FloatArray,
     ) -> _Window:
-        pts = p[window]  # (S, 4, 2): A, B, C, D
-        nrm = normals[window]
-        centre = pts.mean(axis=1)
-        scale = np.hypot(*(pts - centre[:, None]).transpose(2, 0, 1)).max(axis=1)
+        index = window.T
+        x, y = p[:, 0][index], p[:, 1][index]  # (4, S): A, B, C, D
+        nx, ny = normals[:, 0][index], normals[:, 1][index]
+        # The mean as numpy's sums it along a short axis: in order, then divided.
+        cx = (((x[0] + x[1]) + x[2]) + x[3]) / 4
+        cy = (((y[0] + y[1]) + y[2]) + y[3]) / 4
+        x -= cx
+        y -= cy
+        scale = np.hypot(x, y).max(axis=0)
         # scale > 0 unless the window's points coincide (possible only after the
         # gate, e.g. when refine's pre-scaling flushes a tiny polyline to zero).
         spread = scale > 0
-        u = np.zeros_like(pts)
-        np.divide(pts - centre[:, None], scale[:, None, None], out=u, where=spread[:, None, None])
-        ub, uc = u[:, 1], u[:, 2]
-        mid = 0.5 * (ub + uc)
-        y, chord = unit2(_perp(uc - ub))
+        divisor = np.where(spread, scale, 1.0)
+        np.divide(x, divisor, out=x)
+        np.divide(y, divisor, out=y)
+        x[:, ~spread] = 0.0
+        y[:, ~spread] = 0.0
+        mx, my = 0.5 * (x[1] + x[2]), 0.5 * (y[1] + y[2])
+        perp, chord = unit2(np.stack((y[1] - y[2], x[2] - x[1]), axis=-1))
+        ux, uy = perp[:, 0], perp[:, 1]
         s_circle = np.zeros_like(scale)
         np.divide(
-            _dot(q_circle - (centre + scale[:, None] * mid), y), scale, out=s_circle, where=spread
+            (q_circle[:, 0] - (cx + scale * mx)) * ux + (q_circle[:, 1] - (cy + scale * my)) * uy,
+            scale,
+            out=s_circle,
+            where=spread,
         )
-        on_circle = _on_circle(u, nrm)
-        return cls(u, nrm, centre, scale, spread, mid, y, chord, s_circle, nq_circle, on_circle)
+        on_circle = _on_circle(x, y, nx, ny)
+        ncx, ncy = nq_circle[:, 0], nq_circle[:, 1]
+        return cls(
+            x, y, nx, ny, cx, cy, scale, spread, mx, my, ux, uy, chord, s_circle, ncx, ncy,
+            on_circle,
+        )  # fmt: skip
 
     def take(self, index: np.ndarray) -> _Window:
-        return _Window(*(getattr(self, f.name)[index] for f in fields(self)))
+        """The windows ``index`` (the last axis of every array)."""
+        return _Window(*(getattr(self, f.name)[..., index] for f in fields(self)))
 
 
 @dataclass
 class _Placed:
     """Where a conic meets the bisector: ``ok`` (the guards pass), ``root`` (it meets
-    it), the root ``s``, the point ``at = mid + s y`` (local; the circle-fit one where
-    not ``ok``), the new normal ``g`` (the unit gradient ``g_root`` at the root, turned
-    to the circle-fit normal's side; that normal where not ``ok`` or the gradient
-    vanishes), and ``sure``: every guard decision is clear of its threshold."""
+    it), the root ``s``, the point ``(atx, aty)`` on the bisector (local; the circle-fit
+    one where not ``ok``), the unit gradient ``(gx, gy)`` at the root (turned to the
+    circle-fit normal's side), the new normal ``(nqx, nqy)`` (that gradient; the
+    circle-fit normal where not ``ok`` or the gradient vanishes), and ``sure``: every
+    guard decision is clear of its threshold."""
 
     ok: np.ndarray
     root: np.ndarray
     s: FloatArray
-    at: FloatArray
-    g: FloatArray
-    g_root: FloatArray
+    atx: FloatArray
+    aty: FloatArray
+    gx: FloatArray
+    gy: FloatArray
+    nqx: FloatArray
+    nqy: FloatArray
     sure: np.ndarray
 
     def put(self, index: np.ndarray, other: _Placed) -> None:
@@ -544,20 +609,15 @@ class _Placed:
 def _place(
     coef: FloatArray, win: _Window, determined: np.ndarray, exact: np.ndarray, band: FloatArray
 ) -> _Placed:
-    """The conic point of each window on its bisector, and the guards [SCHEMES.md 3.2]."""
-    mid, y = win.mid, win.y
-    qa, qb, qc, qd, qe, qg = (coef[:, i] for i in range(6))
-    alpha = qa * y[:, 0] ** 2 + qb * y[:, 0] * y[:, 1] + qc * y[:, 1] ** 2
-    grad_mid = conic_gradient(coef, mid)
-    beta = _dot(grad_mid, y)
-    gamma = (
-        qa * mid[:, 0] ** 2
-        + qb * mid[:, 0] * mid[:, 1]
-        + qc * mid[:, 1] ** 2
-        + qd * mid[:, 0]
-        + qe * mid[:, 1]
-        + qg
-    )
+    """The conic point of each window on its bisector, and the guards [SCHEMES.md 3.2].
+
+    ``coef`` (6, S): the conics' ``(a, b, c, d, e, g)``.
+    """
+    mx, my, ux, uy = win.mx, win.my, win.ux, win.uy
+    qa, qb, qc, qd, qe, qg = coef
+    alpha = qa * ux**2 + qb * ux * uy + qc * uy**2
+    beta = (2 * qa * mx + qb * my + qd) * ux + (qb * mx + 2 * qc * my + qe) * uy
+    gamma = qa * mx**2 + qb * mx * my + qc * my**2 + qd * mx + qe * my + qg
     s, root = _nearest_root(alpha, beta, gamma)
     within = np.abs(s) <= win.chord
     depart = np.abs(s - win.s_circle)
@@ -565,21 +625,24 @@ def _place(
     # Windows on one circle: the circle-fit point is the conic's, minus the rounding
     # the SVD adds when the window is nearly straight.
     ok &= ~win.on_circle
-    g_root, glen = unit2(conic_gradient(coef, mid + np.where(root, s, 0.0)[:, None] * y))
-    g_root = np.where((_dot(g_root, win.nq_circle) < 0)[:, None], -g_root, g_root)
-    at = mid + np.where(ok, s, win.s_circle)[:, None] * y
+    s_root = np.where(root, s, 0.0)
+    rx, ry = mx + s_root * ux, my + s_root * uy
+    grad, glen = unit2(np.stack((2 * qa * rx + qb * ry + qd, qb * rx + 2 * qc * ry + qe), axis=-1))
+    flip = np.where(grad[:, 0] * win.ncx + grad[:, 1] * win.ncy < 0, -1.0, 1.0)
+    gx, gy = flip * grad[:, 0], flip * grad[:, 1]
+    s_used = np.where(ok, s, win.s_circle)
     ok_g = ok & (glen > 0)
-    g = np.where(ok_g[:, None], g_root, win.nq_circle)
+    nqx, nqy = np.where(ok_g, gx, win.ncx), np.where(ok_g, gy, win.ncy)
     disc = beta * beta - 4 * alpha * gamma
     sure = np.abs(disc) > MARGIN * (beta * beta + np.abs(4 * alpha * gamma))
     sure &= np.abs(np.abs(s) - win.chord) > MARGIN
     sure &= exact | (np.abs(depart - band) > MARGIN)
     sure &= ok_g == ok
-    return _Placed(ok, root, s, at, g, g_root, sure)
+    return _Placed(ok, root, s, mx + s_used * ux, my + s_used * uy, gx, gy, nqx, nqy, sure)
 
 
-def _on_circle(u: FloatArray, n: FloatArray) -> np.ndarray:
-    """Windows ``A, B, C, D`` (local coordinates, normals) that lie on one circle.
+def _on_circle(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> np.ndarray:
+    """Windows ``A, B, C, D`` (local coordinates, normals; (4, S)) on one circle.
 
     The circle (or line) through ``B`` and ``C`` with normal ``n_B`` at ``B`` is
     ``g(X) = k |X - B|^2 - 2 n_B . (X - B) = 0`` with ``k = 2 n_B . (C - B) / |C - B|^2``
@@ -587,16 +650,14 @@ def _on_circle(u: FloatArray, n: FloatArray) -> np.ndarray:
     it when ``g(A), g(D)`` and the cross products of ``grad g`` with ``n_A, n_C, n_D``
     are all within ``ON_CIRCLE``.
     """
-    ub, nb = u[:, 1], n[:, 1]
-    along, length = unit2(u[:, 2] - ub)
+    along, length = unit2(np.stack((x[2] - x[1], y[2] - y[1]), axis=-1))
     # |C - B| is at most 2 in window units; a chord below TINY_CHORD of the window
     # (whose circle could overflow) is never taken for a circle.
     usable = length > TINY_CHORD
     k = np.zeros_like(length)
-    np.divide(2 * _dot(nb, along), length, out=k, where=usable)
-    rel = u - ub[:, None]
-    g = k[:, None] * _dot(rel, rel) - 2 * _dot(nb[:, None], rel)
-    grad = 2 * k[:, None, None] * rel - 2 * nb[:, None]
-    cross = grad[..., 0] * n[..., 1] - grad[..., 1] * n[..., 0]
-    near = (np.abs(g) <= ON_CIRCLE).all(axis=1) & (np.abs(cross) <= 2 * ON_CIRCLE).all(axis=1)
+    np.divide(2 * (nx[1] * along[:, 0] + ny[1] * along[:, 1]), length, out=k, where=usable)
+    rx, ry = x - x[1], y - y[1]
+    g = k * (rx * rx + ry * ry) - 2 * (nx[1] * rx + ny[1] * ry)
+    cross = (2 * k * rx - 2 * nx[1]) * ny - (2 * k * ry - 2 * ny[1]) * nx
+    near = (np.abs(g) <= ON_CIRCLE).all(axis=0) & (np.abs(cross) <= 2 * ON_CIRCLE).all(axis=0)
     return usable & near

@@ -13,7 +13,10 @@ Sections:
    loop) and a plain span-by-span Python implementation (tests/reference.py), as
    ratios against our batch;
 3. the whole command, CSV in, SVG and curvature CSV out: wall seconds, peak memory;
-4. start-up: ``circlesub --version``.
+4. start-up: ``circlesub --version``;
+5. conic-fit (experimental, so not in 1): one step, today's against the all-SVD
+   algorithm first shipped (tests/reference.py), and against circle-four-point,
+   timed in turns (issue 13).
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ from circlesub.schemes import (  # noqa: E402
 )
 from circlesub.schemes.ends import Ends  # noqa: E402
 from circlesub.schemes.refine import _normalise  # noqa: E402
-from reference import circle_four_point_closed  # noqa: E402
+from reference import circle_four_point_closed, conic_fit_points_svd  # noqa: E402
 
 RUNS = int(os.environ.get("BENCH_RUNS", "5"))
 CIRCLESUB = str(Path(sys.executable).with_name("circlesub"))
@@ -232,6 +235,56 @@ def startup(table: list[list[str]]) -> None:
     row(table, "start-up", "circlesub --version", "", "", f"{statistics.median(times):.3f}")
 
 
+def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
+    """conic-fit's step, today's vs the all-SVD one vs circle-four-point, in turns."""
+    cls = scheme_class("conic-fit")
+
+    def svd_points(self, p, normals, window, q_circle, nq_circle):
+        fraction = float(self.values["sagitta_fraction"])
+        return conic_fit_points_svd(p, normals, window, q_circle, nq_circle, fraction)
+
+    def old_step(batch: Batch) -> Callable[[], object]:
+        call = step_only(batch, "conic-fit")
+
+        def run() -> object:
+            today = cls._conic_points
+            cls._conic_points = svd_points
+            try:
+                return call()
+            finally:
+                cls._conic_points = today
+
+        return run
+
+    cases = (
+        ("1 x 500,000 closed", Batch.from_polylines([blob(500_000, rng)], True)),
+        ("10,000 x 16 open", Batch.from_polylines(strokes(10_000, 16, rng), False)),
+    )
+    for label, batch in cases:
+        calls = {
+            "circle-four-point": step_only(batch, "circle-four-point"),
+            "conic-fit, SVD": old_step(batch),
+            "conic-fit": step_only(batch, "conic-fit"),
+        }
+        out = len(refine(batch, "circle-four-point", 1).points)
+        times: dict[str, list[float]] = {name: [] for name in calls}
+        for call in calls.values():
+            call()  # warm-up
+        for _ in range(RUNS):  # in turns, so that load on the machine hits all alike
+            for name, call in calls.items():
+                start = time.perf_counter()
+                call()
+                times[name].append(time.perf_counter() - start)
+        t = {name: statistics.median(v) for name, v in times.items()}
+        base = t["circle-four-point"]
+        for name in ("conic-fit, SVD", "conic-fit"):
+            note = f"{t[name] / base:.1f} x circle-four-point's time"
+            if name == "conic-fit":
+                note += f"; {t['conic-fit, SVD'] / t[name]:.1f} x faster than the SVD"
+            row(table, "conic-fit", f"{name} step", label, f"{out:,}", f"{t[name]:.4f}",
+                f"{out / t[name] / 1e6:.2f}", note)  # fmt: skip
+
+
 def main() -> None:
     rng = np.random.default_rng(12)
     table: list[list[str]] = []
@@ -243,6 +296,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         whole_command(table, rng, Path(tmp))
     startup(table)
+    conic_fit(table, rng)
     head = ["what", "task", "input", "output points", "seconds", "M points/s", "note"]
     # kernel rows: "seconds" and "M points/s" through refine(); the note, the step alone
     widths = [max(len(r[i]) if i < len(r) else 0 for r in [head, *table]) for i in range(7)]
