@@ -13,8 +13,23 @@ Design choices
   fit: rows ``f(p) = 0`` and ``grad f(p) x n = 0`` for the four points (gradient
   parallel to the normal, either sign, so normal orientation does not matter), in
   coordinates centred on the four points and scaled to unit size; the coefficients
-  are the right singular vector of the smallest singular value (one batched
-  ``np.linalg.svd`` over all spans).
+  are the right singular vector of the smallest singular value. Computed by
+  :func:`fast_fits` (Householder QR, then inverse iteration on a block of two
+  vectors, whole-array over the spans) and, for the few windows where that cannot
+  vouch for its result, by the general SVD (:func:`fit_conics`, the only method
+  until issue 13; ``tests/reference.py`` keeps it whole).
+- Vouching: a fast result stands where its last two iterates agree (point within
+  ``AGREE`` of the coordinates' size, normal within ``AGREE_NORMAL``; or, without a
+  root on the bisector, the same conic on a well-posed window), every guard decision
+  is clear of its threshold (``MARGIN``), and pushing the vector by the rounding any
+  method incurs (``NOISE`` eps s1 / (s5 - s6), towards the next singular vector)
+  moves the point by under ``SHAKE`` of the coordinates. The spectral guards use
+  bounds (``s1`` lies between the Frobenius norm of ``R`` over ``sqrt 6`` and that
+  norm). Measured against the SVD (``test_fast_path_matches_svd``): points within
+  1e-12 of the coordinates, normals within 1e-12, except on nearly straight or
+  clustered windows, where the SVD itself is only reproducible to about 3e-9
+  (points) and 8e-7 (normals) -- reordering a window's rows, the same problem,
+  moves it that much -- and the fast path stays within that noise.
 - New point: the root of ``f`` on the span's perpendicular bisector nearest the chord
   midpoint (stable quadratic formula); its normal the normalised gradient there,
   turned to the side of the circle-fit normal.
@@ -64,8 +79,13 @@ noisy 2:1 ellipse: 24 even points + N(0, 0.03) max 4.88 [8.18]     max 12.7 [22.
 So on generic data conic-fit's curvature is about 2.5-3 times rougher than
 circle-fit's (as SCHEMES.md 3.2 predicted). Where it wins is on conics with exact
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
-(implicit value), against 5.7e-2 for circle-fit. Speed: 5.0 s for one step from 500k
-to 1M points (the batched SVD dominates), against 0.27 s for circle-fit.
+(implicit value), against 5.7e-2 for circle-fit. Speed (``make bench``, the
+``conic-fit`` rows, in turns on a loaded 2-core machine): one step from 500k to 1M
+points, 2.3 times faster than with the SVD alone, still about 34 times
+circle-four-point's time; the SVD serves 4% of those windows (2-5% of noisy strokes).
+A closed form does not exist for this 6-unknown eigenproblem, and whole-array numpy
+spends about 3,000 element operations per window on QR and iteration, so the
+issue's 10x needs compiled code or a smaller fit.
 """
 
 from __future__ import annotations
@@ -96,11 +116,12 @@ EPS = float(np.finfo(np.float64).eps)
 #: chunk's rows, 6 x 8 x CHUNK doubles, stay in a core's cache).
 ITERATIONS = 6
 CHUNK = 4096
-#: The start block of :func:`fast_fits`, fixed (deterministic) and with no simple
-#: relation to any conic's coefficients.
 #: Fast results stand where every guard decision is farther than MARGIN (relative, or in
 #: window units) from its threshold and the last two iterates give points within AGREE
-#: times the coordinates' size and normals within AGREE_NORMAL; elsewhere the SVD runs.
+#: times the coordinates' size and normals within AGREE_NORMAL (without a root: the
+#: same conic to AGREE_NORMAL, on windows with s5 above POSED times s1); and where a
+#: push of NOISE eps s1 / (s5 - s6) moves the point by under SHAKE times the
+#: coordinates' size. Elsewhere the SVD runs.
 MARGIN = 1e-9
 AGREE = 1e-14
 AGREE_NORMAL = 1e-12
@@ -108,6 +129,8 @@ POSED = 1e-4
 NOISE = 16.0
 SHAKE = 1e-13
 SQRT6 = np.sqrt(6.0)
+#: The start block of :func:`fast_fits`, fixed (deterministic) and with no simple
+#: relation to any conic's coefficients.
 START = np.array([[0.4, 0.3, 0.5, 0.2, 0.6, 0.3], [0.5, -0.2, -0.4, 0.6, -0.1, 0.3]]).T
 
 

@@ -234,3 +234,34 @@ def test_fast_path_matches_svd(monkeypatch, case):
             normal_tol = max(1e-12, normal_floor)
             np.testing.assert_allclose(new.normals, old.normals, rtol=0, atol=normal_tol)
             batch = old
+
+
+@pytest.mark.parametrize(
+    "batch",
+    [
+        Batch.from_polylines([blob(np.random.default_rng(4), 2000)], True),
+        Batch.from_polylines([noisy(np.random.default_rng(s)) for s in range(10)], True),
+    ],
+    ids=["fine blob", "noisy ellipses"],
+)
+def test_fast_path_serves_most_windows(monkeypatch, batch):
+    """The general SVD runs only where the fast path cannot vouch: a few percent of the
+    windows of smooth or moderately noisy curves (on pure noise, most windows)."""
+    import circlesub.schemes.conicfit as cf
+
+    counts = {"fast": 0, "svd": 0}
+    fast, svd = cf.fast_fits, cf.fit_conics
+
+    def counting_fast(x, y, nx, ny):
+        counts["fast"] += x.shape[1]
+        return fast(x, y, nx, ny)
+
+    def counting_svd(points, normals):
+        counts["svd"] += len(points)
+        return svd(points, normals)
+
+    monkeypatch.setattr(cf, "fast_fits", counting_fast)
+    monkeypatch.setattr(cf, "fit_conics", counting_svd)
+    refine(batch, SCHEME, 4)
+    assert counts["fast"] > 1000
+    assert counts["svd"] < 0.1 * counts["fast"]
