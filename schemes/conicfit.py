@@ -90,7 +90,7 @@ issue's 10x needs compiled code or a smaller fit.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from typing import NamedTuple
 
 import numpy as np
 
@@ -201,8 +201,7 @@ def design_matrix(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) 
     return rows
 
 
-@dataclass(frozen=True)
-class FastFits:
+class FastFits(NamedTuple):
     """:func:`fast_fits` of ``S`` windows: its last two iterates and their spectrum.
 
     ``coef`` and ``coef_prev`` (S, 6) are unit coefficient vectors ``(a, b, c, d, e,
@@ -525,8 +524,7 @@ class ConicFit(Scheme):
         return q, nq
 
 
-@dataclass(frozen=True)
-class _Window:
+class _Window(NamedTuple):
     """The local frame of each span's window and the span's perpendicular bisector.
 
     Component arrays: ``x, y`` (4, S) the window's points A, B, C, D centred on
@@ -601,11 +599,10 @@ class _Window:
 
     def take(self, index: np.ndarray) -> _Window:
         """The windows ``index`` (the last axis of every array)."""
-        return _Window(*(getattr(self, f.name)[..., index] for f in fields(self)))
+        return _Window(*(field[..., index] for field in self))
 
 
-@dataclass
-class _Placed:
+class _Placed(NamedTuple):
     """Where a conic meets the bisector: ``ok`` (the guards pass), ``root`` (it meets
     it), the root ``s``, the point ``(atx, aty)`` on the bisector (local; the circle-fit
     one where not ``ok``), the unit gradient ``(gx, gy)`` at the root (turned to the
@@ -625,8 +622,8 @@ class _Placed:
     sure: np.ndarray
 
     def put(self, index: np.ndarray, other: _Placed) -> None:
-        for f in fields(self):
-            getattr(self, f.name)[index] = getattr(other, f.name)
+        for mine, theirs in zip(self, other, strict=True):
+            mine[index] = theirs
 
 
 def _place(
