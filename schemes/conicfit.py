@@ -302,10 +302,13 @@ def _householder_r(rows: FloatArray) -> FloatArray:
         v[0] -= alpha
         # v . v = 2 |x| (|x| + |x_0|); zero for a zero column (no reflection).
         vv = 2 * size * (size + np.abs(x[0]))
-        w = np.einsum("is,cis->cs", v, rows[j + 1 :, j:])
-        np.divide(2 * w, vv, out=w, where=vv > 0)
-        rows[j + 1 :, j:] -= w[:, None] * v[None]
-        r[j, j + 1 :] = rows[j + 1 :, j]
+        scaled = np.zeros(count)
+        np.divide(2.0, vv, out=scaled, where=vv > 0)
+        scaled = scaled * v
+        for c in range(j + 1, k):
+            column = rows[c, j:]
+            column -= np.einsum("is,is->s", v, column) * scaled
+            r[j, c] = column[0]
     return r
 
 
@@ -346,7 +349,9 @@ def _ritz(
     One one-sided Jacobi rotation orthogonalises the two columns of ``R Z`` exactly
     (Hestenes); their norms are the singular values of ``R`` restricted to the span.
     """
-    rz = np.einsum("ijs,jcs->ics", r, block)
+    rz = np.empty_like(block)
+    for i in range(len(r)):  # R is upper triangular
+        rz[i] = np.einsum("js,jcs->cs", r[i, i:], block[i:])
     b1, b2 = rz[:, 0], rz[:, 1]
     n11 = np.einsum("is,is->s", b1, b1)
     n22 = np.einsum("is,is->s", b2, b2)
