@@ -220,6 +220,19 @@ class FastFits(NamedTuple):
     top: FloatArray
     finite: np.ndarray
 
+    def spread_to(self, where: np.ndarray) -> FastFits:
+        """These fits at ``where`` (S,) bool, stand-ins (the conic ``1 = 0``) elsewhere."""
+        out = []
+        for field in self:
+            full = np.zeros((len(where), *field.shape[1:]), dtype=field.dtype)
+            full[where] = field
+            out.append(full)
+        coef, coef_prev, coef_next, s5, s6, top, finite = out
+        for c in (coef, coef_prev, coef_next):
+            c[~where, 5] = 1.0
+        top[~where] = s5[~where] = 1.0  # clear of both spectral thresholds
+        return FastFits(coef, coef_prev, coef_next, s5, s6, top, finite)
+
 
 def fast_fits(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> FastFits:
     """:func:`fit_conics` without a general SVD: QR, then block inverse iteration.
@@ -471,7 +484,11 @@ class ConicFit(Scheme):
         """Conic points and normals of the spans with windows ``(S, 4)`` (A, B, C, D)."""
         win = _Window.build(p, normals, window, q_circle, nq_circle)
         band = float(self.values["sagitta_fraction"]) * np.abs(win.s_circle)
-        fast = fast_fits(win.x, win.y, win.nx, win.ny)
+        # Windows on a circle or of coinciding points take the circle-fit point whatever
+        # the conic: they need no fit.
+        fast = fast_fits(*(w[:, ~win.on_circle & win.spread] for w in win[:4]))
+        if len(fast.top) < len(win.scale):
+            fast = fast.spread_to(~win.on_circle & win.spread)
         # The guards' spectral tests, from bounds: s5 / s1 lies between s5 / top and
         # sqrt 6 times that. Near a threshold the SVD decides.
         determined = fast.s5 > UNDETERMINED * fast.top

@@ -236,17 +236,8 @@ def test_fast_path_matches_svd(monkeypatch, case):
             batch = old
 
 
-@pytest.mark.parametrize(
-    "batch",
-    [
-        Batch.from_polylines([blob(np.random.default_rng(4), 2000)], True),
-        Batch.from_polylines([noisy(np.random.default_rng(s)) for s in range(10)], True),
-    ],
-    ids=["fine blob", "noisy ellipses"],
-)
-def test_fast_path_serves_most_windows(monkeypatch, batch):
-    """The general SVD runs only where the fast path cannot vouch: a few percent of the
-    windows of smooth or moderately noisy curves (on pure noise, most windows)."""
+def counting_fits(monkeypatch) -> dict[str, int]:
+    """Count the windows fitted by the fast path and by the SVD."""
     import circlesub.schemes.conicfit as cf
 
     counts = {"fast": 0, "svd": 0}
@@ -262,6 +253,29 @@ def test_fast_path_serves_most_windows(monkeypatch, batch):
 
     monkeypatch.setattr(cf, "fast_fits", counting_fast)
     monkeypatch.setattr(cf, "fit_conics", counting_svd)
+    return counts
+
+
+def test_windows_on_a_circle_need_no_fit(monkeypatch):
+    counts = counting_fits(monkeypatch)
+    pts = circle_points(random_angles(np.random.default_rng(4), 300, max_gap=3.0), 2.5, CENTER)
+    out = refine_polyline(pts, SCHEME, 3, closed=True, normals=radial(pts))
+    assert_on_circle(out, CENTER, 2.5)
+    assert counts["fast"] + counts["svd"] < 0.01 * len(out)
+
+
+@pytest.mark.parametrize(
+    "batch",
+    [
+        Batch.from_polylines([blob(np.random.default_rng(4), 2000)], True),
+        Batch.from_polylines([noisy(np.random.default_rng(s)) for s in range(10)], True),
+    ],
+    ids=["fine blob", "noisy ellipses"],
+)
+def test_fast_path_serves_most_windows(monkeypatch, batch):
+    """The general SVD runs only where the fast path cannot vouch: a few percent of the
+    windows of smooth or moderately noisy curves (on pure noise, most windows)."""
+    counts = counting_fits(monkeypatch)
     refine(batch, SCHEME, 4)
     assert counts["fast"] > 1000
     assert counts["svd"] < 0.1 * counts["fast"]
