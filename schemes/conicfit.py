@@ -485,10 +485,12 @@ class ConicFit(Scheme):
         win = _Window.build(p, normals, window, q_circle, nq_circle)
         band = float(self.values["sagitta_fraction"]) * np.abs(win.s_circle)
         # Windows on a circle or of coinciding points take the circle-fit point whatever
-        # the conic: they need no fit.
-        fast = fast_fits(*(w[:, ~win.on_circle & win.spread] for w in win[:4]))
-        if len(fast.top) < len(win.scale):
-            fast = fast.spread_to(~win.on_circle & win.spread)
+        # the conic: they need no fit (worth skipping when they are many).
+        need = ~win.on_circle & win.spread
+        if np.count_nonzero(need) > 0.75 * len(need):
+            fast = fast_fits(win.x, win.y, win.nx, win.ny)
+        else:
+            fast = fast_fits(*(w[:, need] for w in win[:4])).spread_to(need)
         # The guards' spectral tests, from bounds: s5 / s1 lies between s5 / top and
         # sqrt 6 times that. Near a threshold the SVD decides.
         determined = fast.s5 > UNDETERMINED * fast.top
