@@ -81,9 +81,9 @@ circle-fit's (as SCHEMES.md 3.2 predicted). Where it wins is on conics with exac
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
 (implicit value), against 5.7e-2 for circle-fit. Speed (``make bench``, the
 ``conic-fit`` rows, in turns on a loaded 2-core machine, several runs): one step from
-500k to 1M points 2.1-2.8 times faster than with the SVD alone (which took 59-77 times
-circle-four-point's time), still 27-34 times circle-four-point's; 10,000 noisy
-strokes of 16 points 1.9-2.6 times faster. The SVD still serves about 4% of those
+500k to 1M points 2.1-2.9 times faster than with the SVD alone (which took 59-115
+times circle-four-point's time), still 27-40 times circle-four-point's; 10,000 noisy
+strokes of 16 points 1.9-2.9 times faster. The SVD still serves about 4% of those
 windows. Tried and dropped: the eigenvector of the 6x6 ``A^T A`` (squares the
 condition number: points off by up to 1.7e-7 on fine windows, whose s5 / s1 is near
 1e-10); three iterations (the SVD then served 85-99% of noisy windows); a start block
