@@ -1,6 +1,6 @@
 """Measurements on polylines: discrete curvature, arc length, the artifact analysis.
 
-Whole-array functions over a ragged :class:`~circlesub.schemes.batch.Batch` (SCHEMES.md
+Whole-array functions over a ragged :class:`~circlesub.schemes.batch.Batch` (docs/mathematics.md
 sections 5 and 6). Every function here is total on finite input: no warning, no
 exception from the arithmetic, at any scale from the subnormals to ``1.8e308``.
 """
@@ -49,8 +49,8 @@ def _saturate_ldexp(x: FloatArray, exponent: IntArray) -> FloatArray:
 def curvature(batch: Batch) -> FloatArray:
     """Discrete three-point curvature at every point of every polyline.
 
-    The curvature of the circle through a point and its two neighbours (SCHEMES.md
-    section 5; twice the norm of the curvature axis ``V_B`` of [SD], SCHEMES.md 2):
+    The curvature of the circle through a point and its two neighbours (docs/mathematics.md
+    section 5; twice the norm of the curvature axis ``V_B`` of [SD], docs/mathematics.md 2):
 
         kappa = 2 |a x b| / (|a| |b| |a + b|)
 
@@ -119,7 +119,7 @@ def curvature(batch: Batch) -> FloatArray:
 
 
 def arc_length(batch: Batch) -> FloatArray:
-    """Cumulative chord length along each polyline (SCHEMES.md section 5).
+    """Cumulative chord length along each polyline (docs/mathematics.md section 5).
 
     Parameters
     ----------
@@ -180,7 +180,7 @@ def _segmented_cumsum(x: FloatArray, offsets: IntArray) -> FloatArray:
 
 @dataclass(frozen=True)
 class ArtifactResult:
-    """One row of the artifact table (SCHEMES.md section 6).
+    """One row of the artifact table (docs/mathematics.md section 6).
 
     Attributes
     ----------
@@ -206,7 +206,7 @@ class ArtifactResult:
 
 
 def artifact(scheme: str | Scheme, frequency: int) -> ArtifactResult:
-    """The one-step artifact measurement of SCHEMES.md section 6 [SD].
+    """The one-step artifact measurement of docs/mathematics.md section 6 [SD].
 
     ``n = frequency / 2`` points evenly on the unit circle (a closed polyline, the
     first at angle 0, counter-clockwise) are refined by ONE step of ``scheme``
@@ -256,7 +256,7 @@ def artifact(scheme: str | Scheme, frequency: int) -> ArtifactResult:
     out = refine(batch, scheme, 1).points
     if len(out) != f:
         raise SchemeError(f"{scheme.name} made {len(out)} points from a closed {n}, not {f}")
-    c = np.fft.fft(out[:, 0] + 1j * out[:, 1]) / f  # c[m] as in SCHEMES.md 6
+    c = np.fft.fft(out[:, 0] + 1j * out[:, 1]) / f  # c[m] as in docs/mathematics.md 6
     return ArtifactResult(scheme.label, f, float(abs(c[1])), float(abs(c[1 + n])))
 
 
@@ -269,7 +269,7 @@ def artifact_table(
 
 
 def fit_power_law(x: ArrayLike, y: ArrayLike, *, floor: float = 0.0) -> tuple[float, float]:
-    """Least-squares fit of ``|y| = c x**-p`` on log-log axes (the laws of SCHEMES.md 6).
+    """Least-squares fit of ``|y| = c x**-p`` on log-log axes (the laws of docs/mathematics.md 6).
 
     Parameters
     ----------

@@ -2,7 +2,7 @@
 
 M. A. Sabin, N. A. Dodgson, *A circle-preserving variant of the four-point
 subdivision scheme*, Mathematical Methods for Curves and Surfaces, Tromsø 2004.
-Formulas as resolved in SCHEMES.md section 2 (the three printed misprints fixed).
+Formulas as resolved in docs/mathematics.md section 2 (the three printed misprints fixed).
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def vertex_axes(batch: Batch, ends: Ends, pts: FloatArray) -> tuple[FloatArray, 
 
     ``V_B = (C - B) x (B - A) / (|C - B| |B - A| |C - A|)`` at interior points,
     written with unit edges so that it stays finite (0 on a cusp, where ``C = A``);
-    open ends take ``V`` from their end condition (SCHEMES.md section 4).
+    open ends take ``V`` from their end condition (docs/mathematics.md section 4).
 
     Alongside, the signed cosines of the half arc angles that ``V_B`` implies for
     the span leaving ``B`` (``c_out``: the inscribed angle at ``A`` over ``BC``) and
@@ -130,7 +130,7 @@ def _apply_ends(
 def _end_values(
     batch: Batch, ends: Ends, v: FloatArray, c_out: FloatArray, c_in: FloatArray
 ) -> tuple[FloatArray, ...]:
-    """End axes and cosines by the rules of SCHEMES.md 4, for both ends of every polyline."""
+    """End axes and cosines of every polyline's two ends (docs/mathematics.md section 4)."""
     p = batch.points
     st = end_stencil(batch, ends)
     a, b, c, _ = st.points(p)
@@ -190,7 +190,7 @@ class CircleFourPoint(Scheme):
     curvature axis is the (weighted) mean of the axes at the two ends, at the
     distance ratio ``dl : dr`` that evens out uneven spacing; it is the rational
     quadratic Bézier ``(B, Q, C)`` with weights ``(1, c, 1)`` at ``t = dl/(dl + dr)``,
-    evaluated in the ``cQ`` form that stays finite as ``c -> 0`` (SCHEMES.md 2).
+    evaluated in the ``cQ`` form that stays finite as ``c -> 0`` (docs/mathematics.md 2).
 
     Numerics: ``c^2 = 1 - |R|^2`` is evaluated as the exactly equal
     ``w_b c_b^2 + w_c c_c^2 + w_b w_c |R_b - R_c|^2`` (``R = w_b R_b + w_c R_c``,
@@ -313,7 +313,7 @@ class CircleFourPoint(Scheme):
 
     @staticmethod
     def _end_span_ratios(batch: Batch, d: FloatArray, dl: FloatArray, dr: FloatArray) -> None:
-        """Open end spans compare edge lengths (SCHEMES.md 2): span 1 ``d1 : d2``,
+        """Open end spans compare edge lengths (docs/mathematics.md 2): span 1 ``d1 : d2``,
         span n ``d(n-1) : dn``; a lone span (two points) takes its midpoint."""
         opened = ~batch.closed
         if not opened.any():

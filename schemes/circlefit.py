@@ -1,7 +1,7 @@
 """The circle-fit scheme of Chalmovianský & Jüttler [CJ], 2D, open and closed.
 
 P. Chalmovianský, B. Jüttler, *A circle-preserving subdivision scheme based on local
-algebraic fits* (2004/5). Formulas as resolved in SCHEMES.md section 3: the new point
+algebraic fits* (2004/5). Formulas as resolved in docs/mathematics.md section 3: the new point
 of a span ``a -> b`` with unit normals ``n_a, n_b`` is
 
     q = (a + b)/2 + (1/2) tan(beta/2) (b - a)^perp,    beta = (theta - phi)/2,
@@ -42,7 +42,7 @@ Design choices
 Normals
 -------
 Given normals (``batch.normals``, rows of NaN where none is given) are used as
-given and win over the end conditions. Missing ones are estimated (SCHEMES.md 3.1):
+given and win over the end conditions. Missing ones are estimated (docs/mathematics.md 3.1):
 at an interior point, the normal of the circle through it and its two neighbours
 (straight: of the chord), turned to the left of the direction of travel; on an open
 polyline the end points take theirs from the end condition:
@@ -143,7 +143,7 @@ def _left_normal(tangent: FloatArray, fallback: FloatArray) -> FloatArray:
 
 
 def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
-    """Unit normals at every point, left of the direction of travel (SCHEMES.md 3.1).
+    """Unit normals at every point, left of the direction of travel (docs/mathematics.md 3.1).
 
     Parameters
     ----------
@@ -238,7 +238,7 @@ def fit_points(
     Returns
     -------
     q : (S, 2) float
-        ``(a + b)/2 + (1/2) tan(beta/2) (b - a)^perp`` (SCHEMES.md 3); the midpoint
+        ``(a + b)/2 + (1/2) tan(beta/2) (b - a)^perp`` (docs/mathematics.md 3); the midpoint
         where ``1 + na . nb <= OPPOSITE`` (undetermined fit).
     nq : (S, 2) float
         Unit normal at ``q``: the chord's normal, on the side of ``na + nb``.

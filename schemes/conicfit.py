@@ -3,7 +3,7 @@
 P. Chalmovianský, B. Jüttler, *A circle-preserving subdivision scheme based on local
 algebraic fits* (2004/5), section VI, reports without detail a variant that fits a
 general conic to four consecutive points with normals, for smoother curvature. This
-module is one design of it, after SCHEMES.md section 3.2. It reproduces circles (any
+module is one design of it, after docs/mathematics.md section 3.2. It reproduces circles (any
 normals orientation, estimated normals) and, given exact normals, ellipses and other
 conics; on generic input it is measurably WORSE than ``circle-fit`` (below).
 
@@ -63,7 +63,7 @@ weighting the gradient rows by 0.1 or 10 (no better than 1).
 Measured comparison with circle-fit
 -----------------------------------
 Closed polylines, estimated normals, 5 steps; metric: second differences (by index)
-of the discrete signed curvature (SCHEMES.md 5) at every output point, their max and
+of the discrete signed curvature (docs/mathematics.md 5) at every output point, their max and
 RMS, median over seeds 0-9 (worst seed's max in brackets), see
 ``tests/test_conicfit.py::test_documented_comparison``:
 
@@ -77,7 +77,7 @@ noisy 2:1 ellipse: 24 even points + N(0, 0.03) max 4.88 [8.18]     max 12.7 [22.
 =============================================  ==================  ==================
 
 So on generic data conic-fit's curvature is about 2.5-3 times rougher than
-circle-fit's (as SCHEMES.md 3.2 predicted). Where it wins is on conics with exact
+circle-fit's (as docs/mathematics.md 3.2 predicted). Where it wins is on conics with exact
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
 (implicit value), against 5.7e-2 for circle-fit. Speed (``make bench``, the
 ``conic-fit`` rows, in turns on a loaded 2-core machine, several runs): one step from
@@ -152,7 +152,7 @@ def fit_conics(points: FloatArray, normals: FloatArray) -> tuple[FloatArray, Flo
 
     Rows ``f(p_i) = 0`` and ``grad f(p_i) x n_i = 0`` (gradient parallel to the normal,
     either sign), ``f = a x^2 + b xy + c y^2 + d x + e y + g``; the coefficients are
-    the right singular vector of the smallest singular value [CJ, section VI; SCHEMES.md
+    the right singular vector of the smallest singular value [CJ, section VI; docs/mathematics.md
     3.2]. Exact for any conic through the points with those normals; on other data the
     least-squares choice is similarity invariant (the ``xy`` column is weighted by
     ``sqrt 2``). The scheme solves most windows with :func:`fast_fits` and falls back
@@ -422,7 +422,7 @@ def _nearest_root(
 
 @register
 class ConicFit(Scheme):
-    """EXPERIMENTAL conic fit, the G2 experiment of [CJ] (SCHEMES.md 3.2); 2D.
+    """EXPERIMENTAL conic fit, the G2 experiment of [CJ] (docs/mathematics.md 3.2); 2D.
 
     The new point of each inner span is where the conic fitted to the span's four
     points and normals meets its perpendicular bisector, guarded by and falling back
@@ -658,7 +658,7 @@ class _Placed(NamedTuple):
 def _place(
     coef: FloatArray, win: _Window, determined: np.ndarray, exact: np.ndarray, band: FloatArray
 ) -> _Placed:
-    """The conic point of each window on its bisector, and the guards [SCHEMES.md 3.2].
+    """The conic point of each window on its bisector, and the guards [docs/mathematics.md 3.2].
 
     ``coef`` (6, S): the conics' ``(a, b, c, d, e, g)``.
     """

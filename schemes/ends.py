@@ -1,4 +1,4 @@
-"""End conditions of open polylines (SCHEMES.md section 4).
+"""End conditions of open polylines (docs/mathematics.md section 4).
 
 An end condition can be spelled as text, ``NAME`` or ``NAME:X,Y[,Z]``
 (``"not-a-knot"``, ``"fixed-direction:1,0"``: the command line's ``--start/--end``),

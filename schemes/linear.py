@@ -19,7 +19,7 @@ _ALL_ENDS = tuple(EndKind)
 def ghost_points(batch: Batch, ends: Ends) -> FloatArray:
     """The ghost point beyond each end of every polyline, shape ``(2, m, d)``.
 
-    The four-point end rules of SCHEMES.md section 1.1 [DLG87]: ``natural``
+    The four-point end rules of docs/mathematics.md section 1.1 [DLG87]: ``natural``
     ``2A - B``, ``constant-curvature`` ``3A - 3B + C``, ``not-a-knot``
     ``4A - 6B + 4C - D``, ``fixed-direction`` ``A -+ |AB| T/|T|``, ``dummy-point`` the
     given point. Too short a polyline falls back to a lower rule (see

@@ -1,4 +1,4 @@
-"""A deliberately plain, span-by-span reading of SCHEMES.md section 2 (closed curves).
+"""A deliberately plain, span-by-span reading of docs/mathematics.md section 2 (closed curves).
 
 It uses the paper's own form (apex ``Q``, weights ``(1, h, 1)``) rather than the
 kernel's ``cQ`` form, so agreement checks the algebra as well; three flags switch

@@ -2,7 +2,7 @@
 
 The artifact numbers are checked against closed forms derived here.
 
-Derivation (SCHEMES.md 6). Put ``n`` points ``z_j = q^j``, ``q = exp(i theta)``,
+Derivation (docs/mathematics.md 6). Put ``n`` points ``z_j = q^j``, ``q = exp(i theta)``,
 ``theta = 2 pi / n`` on the unit circle. A linear stationary scheme maps the geometric
 sequence ``q^j`` to a sequence whose even and odd points are again geometric,
 
@@ -47,7 +47,7 @@ output starts in the cycle only changes the phases). Write ``x = pi / f``, so th
   scheme registered later) gives ``cos^2(pi/f)``, ``sin^2(pi/f)``: the B-splines of
   degree d = 1, 2, 3 give ``cos^(d+1)``, ``sin^(d+1)``.
 
-So the exponents stated in SCHEMES.md 6 (approximation error f^-2, f^-2, f^-4;
+So the exponents stated in docs/mathematics.md 6 (approximation error f^-2, f^-2, f^-4;
 artifact f^-3, f^-4, f^-4 for Chaikin, cubic B-spline, four-point) agree with this
 derivation; the constants are the ones above. Fitted on f = 8..64 only, the exponents
 come out a little low (1.96, 2.96; 1.94, 3.95; 3.91) because of the higher-order terms.
@@ -446,7 +446,7 @@ LAWS = {
 
 @pytest.mark.parametrize("name", list(LAWS))
 def test_fitted_laws_sabin_dodgson_range(name):
-    # The table range of SCHEMES.md 6: exponents within 0.1 of the derived ones.
+    # The table range of docs/mathematics.md 6: exponents within 0.1 of the derived ones.
     freqs = [8, 16, 32, 64]
     table = artifact_table([name], freqs)
     (_, p_err), (_, p_art) = LAWS[name]

@@ -48,7 +48,7 @@ def test_schemes_with_options_and_frequencies() -> None:
 def test_json_fits_match_the_sabin_dodgson_laws() -> None:
     data = json.loads(invoke("artifacts", "--format", "json"))
     fits = {f["scheme"].split(" (")[0]: f for f in data["fits"]}
-    # SCHEMES.md 6: error ~ f^-2 for the B-splines, f^-4 for four-point;
+    # docs/mathematics.md 6: error ~ f^-2 for the B-splines, f^-4 for four-point;
     # artifact ~ f^-3 (quadratic), f^-4 (cubic B-spline, four-point)
     assert fits["chaikin"]["error"]["power"] == pytest.approx(2, abs=0.1)
     assert fits["cubic-bspline"]["error"]["power"] == pytest.approx(2, abs=0.1)
