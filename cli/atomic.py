@@ -8,15 +8,31 @@
         outputs.add("big.csv", lambda f: f.write(data))  # or a callable(binary file)
     # here: every file is in place, stdout written
 
-On leaving the block normally, each file output is written to a temporary file *in the
-target's directory* (``.circlesub-XXXX.tmp``, so the rename cannot cross file systems),
-flushed and fsynced; only when all were written are they renamed over their targets with
-:func:`os.replace`, and then the directories are fsynced.  Stdout is rendered first (in
-memory) and written last, after every file is in place.
+Targets come in two kinds:
+
+- *files* (a regular file, or nothing yet at the path): written to a temporary file in
+  the target's directory (``.circlesub-PID-XXXXXXXX.tmp``, so the rename cannot cross
+  file systems), flushed and fsynced, then renamed over the target with
+  :func:`os.replace`;
+- *streams*, written in place because they cannot be renamed over: stdout (``-``, and
+  ``/dev/stdout``, ``/dev/fd/1``, ``/proc/self/fd/1``, which mean the same), another
+  open descriptor (``/dev/stderr``, ``/dev/fd/N``: written to descriptor N as the shell
+  set it up, so ``2>> log`` appends), and an existing character device or FIFO
+  (``/dev/null``, a named pipe: opened for writing, never replaced). A block device, a
+  socket or a directory is refused. Two outputs on one stream are refused (they would be
+  mixed).
+
+The order on leaving the block normally: (1) every stream's content is rendered in
+memory; (2) every file's temporary is written and fsynced; (3) the streams are written,
+in the order they were added; (4) only when every stream took all its bytes are the
+temporaries renamed over their targets, and then the directories fsynced. So a stream
+that fails (stdout closed or full, a broken pipe) leaves every file untouched. What a
+stream received cannot be taken back: a stream written before the failing one has all of
+its output, the failing one part of it.
 
 If anything fails -- an exception in the block or in a content callable, a write error,
 ``KeyboardInterrupt`` (SIGINT), SIGTERM or SIGHUP -- every temporary file is removed and
-the existing targets are left byte-for-byte untouched.  While the context is active it
+the existing files are left byte-for-byte untouched.  While the context is active it
 installs handlers that turn SIGTERM and SIGHUP into :class:`Terminated` (a
 ``SystemExit`` with code ``128 + signal``, so ``finally`` blocks run) and restores the
 previous handlers on exit; signals that were ignored (``nohup``) stay ignored.  During
@@ -28,10 +44,20 @@ Limits: each rename is atomic, the set of renames is not -- should a rename itse
 renamed stay and the rest keep their old contents.  Deferral works from the main thread
 (Python runs signal handlers there); elsewhere no handlers are installed.
 
+What a kill that cannot be caught (SIGKILL, a power cut, or SIGALRM, SIGUSR1 and the
+like, whose default action ends the process at once) can leave: while temporaries are
+written, a ``.circlesub-PID-XXXXXXXX.tmp`` beside a target (the targets untouched);
+between two renames, some targets new and the others old (``out.svg`` new beside an old
+``curv.csv``); during a stream, part of that stream's output.  A later run writing into
+the same directory removes the temporaries of circlesub's own naming that are stale:
+unchanged for :data:`STALE_SECONDS`, or unchanged for :data:`DEAD_SECONDS` and left by a
+process id that no longer runs on this machine.
+
 Permissions: a new file gets ``0o666 & ~umask``, as ``open()`` would give it
 (``mkstemp`` creates ``0o600``, hence a ``chmod``); an existing target keeps its
-permission bits (not its owner or group).  A symlink target is followed: the file it
-points to is replaced and the link stays.
+``rwx`` bits, not its setuid, setgid or sticky bits (as a write by another user would
+clear them), nor its owner or group.  A symlink target is followed: the file it points
+to is replaced and the link stays.
 """
 
 from __future__ import annotations
@@ -39,20 +65,33 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import re
 import signal
+import stat
 import sys
 import tempfile
 import threading
-from collections.abc import Callable, Iterator
+import time
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from types import FrameType, TracebackType
 from typing import BinaryIO
 
-from circlesub.errors import CliError, ConfigError
+from circlesub.errors import CliError, ConfigError, shown
 
 STDOUT = "-"
+STDOUT_NAME = "<stdout>"
 TEMP_PREFIX = ".circlesub-"
 TEMP_SUFFIX = ".tmp"
+#: A temporary file of circlesub's naming unchanged this long is abandoned.
+STALE_SECONDS = 24 * 3600
+#: ... and this long, when the process that made it no longer runs.
+DEAD_SECONDS = 60
+# Ours: ".circlesub-PID-" + mkstemp's 8 characters (older versions: no PID).
+_TEMP_NAME = re.compile(r"\.circlesub-(?:(\d{1,10})-)?[a-z0-9_]{8}\.tmp")
+# Paths that name an open descriptor rather than a file.
+_FD_PATH = re.compile(r"/(?:dev/fd|proc/self/fd)/(\d{1,6})")
+_STD_PATHS = {"/dev/stdin": 0, "/dev/stdout": 1, "/dev/stderr": 2}
 
 Content = str | bytes | Callable[[BinaryIO], object]
 """What an output holds: text (written as UTF-8), bytes, or a callable writing into a
@@ -67,11 +106,26 @@ class Terminated(SystemExit):
         self.signum = signum
 
 
+@dataclass(frozen=True)
+class Target:
+    """Where an output goes: ``kind`` is ``file`` (replaced by a rename), ``stdout``,
+    ``fd`` (descriptor ``fd``) or ``device`` (a character device or FIFO at ``path``,
+    written in place)."""
+
+    kind: str
+    path: str  # the file replaced or written (symlinks followed); STDOUT for stdout
+    fd: int = -1
+
+
 @dataclass
 class _Output:
     shown: str  # the path as given, for messages
-    path: str  # the file actually replaced (symlinks followed)
+    target: Target
     content: Content
+
+    @property
+    def path(self) -> str:
+        return self.target.path
 
 
 def _current_umask() -> int:
@@ -97,6 +151,14 @@ def _write_content(file: BinaryIO, content: Content) -> None:
         content(file)
 
 
+def _rendered(content: Content) -> bytes:
+    if isinstance(content, bytes):
+        return content
+    buffer = io.BytesIO()
+    _write_content(buffer, content)
+    return buffer.getvalue()
+
+
 class AtomicOutputs:
     """Outputs registered with :meth:`add`, written all or nothing on a clean exit.
 
@@ -119,20 +181,16 @@ class AtomicOutputs:
         Raises
         ------
         ConfigError
-            If the output directory does not exist, the path is a directory, or the same
-            file is given twice (checked now, before any work is done).
+            If the output directory does not exist, the path is a directory, a block
+            device or a socket, or the same file is given twice (checked now, before any
+            work is done).
         """
         if self._done:
             raise RuntimeError("outputs were already written")
-        shown = os.fspath(path)
-        if shown == STDOUT:
-            self._outputs.append(_Output(STDOUT, STDOUT, content))
-            return
-        real = check_target(shown)
-        if real in self._targets:
-            raise ConfigError("the same file is given for two outputs", where=shown)
-        self._targets.add(real)
-        self._outputs.append(_Output(shown, real, content))
+        given = os.fspath(path)
+        target = classify(given)
+        _refuse_twice(target, given, self._targets)
+        self._outputs.append(_Output(given, target, content))
 
     # ------------------------------------------------------------------ context
 
@@ -202,16 +260,17 @@ class AtomicOutputs:
     # ------------------------------------------------------------------ writing
 
     def _commit(self) -> None:
-        files = [o for o in self._outputs if o.path != STDOUT]
+        files = [o for o in self._outputs if o.target.kind == "file"]
+        streams = [(o, _rendered(o.content)) for o in self._outputs if o.target.kind != "file"]
         temps: dict[int, str] = {}  # output number -> its temporary file, until renamed
         try:
+            for directory in sorted({os.path.dirname(o.path) for o in files}):
+                remove_stale_temporaries(directory)
             mode_new = 0o666 & ~_current_umask()
             for k, output in enumerate(files):
                 self._write_temporary(output, mode_new, temps, k)
-            stdout = io.BytesIO()
-            for output in self._outputs:
-                if output.path == STDOUT:
-                    _write_content(stdout, output.content)
+            for output, data in streams:  # before any rename: a failure here keeps the files
+                _write_stream(output, data)
             with self._deferred_signals():
                 for k, output in enumerate(files):
                     try:
@@ -226,8 +285,6 @@ class AtomicOutputs:
                 for temp in temps.values():
                     with contextlib.suppress(OSError):
                         os.unlink(temp)
-        if stdout.tell():
-            _write_stdout(stdout.getvalue())
 
     def _write_temporary(
         self, output: _Output, mode_new: int, temps: dict[int, str], k: int
@@ -236,14 +293,16 @@ class AtomicOutputs:
         try:
             with self._deferred_signals():  # no gap between creating and recording it
                 fd, temps[k] = tempfile.mkstemp(
-                    dir=os.path.dirname(output.path), prefix=TEMP_PREFIX, suffix=TEMP_SUFFIX
+                    dir=os.path.dirname(output.path),
+                    prefix=f"{TEMP_PREFIX}{os.getpid()}-",
+                    suffix=TEMP_SUFFIX,
                 )
             with os.fdopen(fd, "wb") as file:
                 _write_content(file, output.content)
                 file.flush()
                 os.fsync(file.fileno())
             try:
-                mode = os.stat(output.path).st_mode & 0o7777
+                mode = os.stat(output.path).st_mode & 0o777  # not setuid, setgid, sticky
             except FileNotFoundError:
                 mode = mode_new
             os.chmod(temps[k], mode)
@@ -251,48 +310,219 @@ class AtomicOutputs:
             raise _os_error(error, output) from error
 
 
-def check_target(path: str | os.PathLike[str]) -> str:
-    """The file an output at ``path`` would replace (symlinks followed), checked.
+def remove_stale_temporaries(directory: str, now: float | None = None) -> list[str]:
+    """Remove the stale temporary files of circlesub's naming in ``directory``.
 
-    Callers may check their targets with this (and :func:`check_targets`) before doing
-    the work whose result goes there; :meth:`AtomicOutputs.add` checks again.
+    Only names ``.circlesub-[PID-]XXXXXXXX.tmp`` that are regular files are looked at;
+    one is stale when unchanged for :data:`STALE_SECONDS`, or for :data:`DEAD_SECONDS`
+    when process PID no longer runs. Failures are ignored (another user's file, a
+    read-only directory).
+
+    Returns
+    -------
+    list of str
+        The names removed.
+    """
+    now = time.time() if now is None else now
+    removed = []
+    try:
+        entries = list(os.scandir(directory or "."))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not entry.name.startswith(TEMP_PREFIX):
+            continue
+        match = _TEMP_NAME.fullmatch(entry.name)
+        if match is None:
+            continue
+        try:
+            info = entry.stat(follow_symlinks=False)
+        except OSError:
+            continue
+        if not stat.S_ISREG(info.st_mode):
+            continue
+        age = now - info.st_mtime
+        pid = match.group(1)
+        dead = pid is not None and int(pid) != os.getpid() and not _running(int(pid))
+        if age >= STALE_SECONDS or (dead and age >= DEAD_SECONDS):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+                removed.append(entry.name)
+    return removed
+
+
+def _running(pid: int) -> bool:
+    """Whether a process ``pid`` runs on this machine (another user's counts)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except (ProcessLookupError, OverflowError):  # none, or beyond any process id
+        return False
+    except OSError:
+        return True  # exists (not ours), or cannot tell: keep its files
+    return True
+
+
+def _descriptor(given: str) -> int | None:
+    """The descriptor a path such as ``/dev/stdout`` or ``/dev/fd/3`` names, else None.
+
+    The path's own symlinks are followed until one lands on such a name, so a link to
+    ``/dev/stdout`` counts too.
+    """
+    path = os.path.abspath(given)
+    for _ in range(40):  # the kernel's own limit on a chain of links
+        if path in _STD_PATHS:
+            return _STD_PATHS[path]
+        match = _FD_PATH.fullmatch(path)
+        if match is not None:
+            return int(match.group(1))
+        try:
+            link = os.readlink(path)
+        except OSError:
+            return None
+        path = os.path.normpath(os.path.join(os.path.dirname(path), link))
+    return None
+
+
+def classify(path: str | os.PathLike[str]) -> Target:
+    """Where an output at ``path`` goes (see the module docstring), checked.
 
     Raises
     ------
     ConfigError
-        If the output directory does not exist or the path is a directory.
+        If the output directory does not exist, or the path is a directory, a block
+        device, a socket, or stdin.
     """
-    shown = os.fspath(path)
-    real = os.path.realpath(shown)  # follows symlinks, also to files not yet there
-    directory = os.path.dirname(shown) or "."
-    if not os.path.isdir(os.path.dirname(real)):
-        raise ConfigError(f"output directory does not exist: {directory}")
-    if os.path.isdir(real):
-        raise ConfigError("output is a directory", where=shown)
-    return real
+    given = os.fspath(path)
+    if given == STDOUT:
+        return Target("stdout", STDOUT)
+    fd = _descriptor(given)
+    if fd == 1:
+        return Target("stdout", STDOUT)
+    if fd == 0:
+        raise ConfigError("stdin is not an output", where=shown(given))
+    if fd is not None:
+        try:
+            os.fstat(fd)
+        except OSError:
+            raise ConfigError(f"descriptor {fd} is not open", where=shown(given)) from None
+        return Target("fd", f"/dev/fd/{fd}", fd)
+    real = os.path.realpath(given)  # follows symlinks, also to files not yet there
+    try:
+        mode = os.stat(real).st_mode
+    except OSError:
+        mode = None
+    if mode is None:
+        if not os.path.isdir(os.path.dirname(real)):
+            directory = os.path.dirname(given) or "."
+            if os.path.islink(given):  # a dangling link: say where it points
+                raise ConfigError(
+                    f"output is a symlink into a directory that does not exist: "
+                    f"{shown(os.path.dirname(real))}",
+                    where=shown(given),
+                )
+            raise ConfigError(f"output directory does not exist: {shown(directory)}")
+        return Target("file", real)
+    if stat.S_ISDIR(mode):
+        raise ConfigError("output is a directory", where=shown(given))
+    if stat.S_ISREG(mode):
+        return Target("file", real)
+    if stat.S_ISCHR(mode) or stat.S_ISFIFO(mode):
+        return Target("device", real)
+    what = "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode) else None
+    raise ConfigError(
+        f"output is {what or 'not a file'}; circlesub writes files, character devices "
+        "and FIFOs only",
+        where=shown(given),
+    )
+
+
+def check_target(path: str | os.PathLike[str]) -> str:
+    """The file an output at ``path`` would replace or write (symlinks followed), checked.
+
+    ``"-"`` for stdout. Callers may check their targets with this (and
+    :func:`check_targets`) before doing the work whose result goes there;
+    :meth:`AtomicOutputs.add` checks again.
+
+    Raises
+    ------
+    ConfigError
+        As :func:`classify`.
+    """
+    return classify(path).path
+
+
+def _refuse_twice(target: Target, given: str, seen: set[str]) -> None:
+    key = target.path
+    if key in seen:
+        if target.kind == "stdout":
+            raise ConfigError("stdout is given for two outputs (they would be mixed)", given)
+        raise ConfigError("the same file is given for two outputs", where=shown(given))
+    seen.add(key)
 
 
 def check_targets(paths: list[str]) -> None:
-    """:func:`check_target` for each path but ``"-"``; refuses a file given twice."""
+    """:func:`classify` for each path; refuses a file (or stdout) given twice."""
     seen: set[str] = set()
-    for shown in paths:
-        if shown == STDOUT:
+    for given in paths:
+        _refuse_twice(classify(given), given, seen)
+
+
+def _identity(path: str) -> tuple[str, tuple[int, int] | None]:
+    real = os.path.realpath(path)
+    try:
+        info = os.stat(real)
+    except OSError:
+        return real, None
+    return real, (info.st_dev, info.st_ino)
+
+
+def check_not_inputs(targets: Sequence[str | None], inputs: Sequence[str]) -> None:
+    """Refuse an output that is one of the inputs: the same path once resolved, or the
+    same file (device and inode: a hard link, or stdin redirected from it).
+
+    ``targets`` may hold None (no such output) and ``"-"``; ``inputs`` may hold ``"-"``
+    (stdin: counted when it is a regular file).
+
+    Raises
+    ------
+    ConfigError
+        ``out.csv: output would overwrite the input in.csv``.
+    """
+    known: list[tuple[str, str | None, tuple[int, int] | None]] = []
+    for source in inputs:
+        if source == STDOUT:
+            try:
+                info = os.fstat(sys.stdin.fileno()) if sys.stdin is not None else None
+            except (OSError, ValueError, io.UnsupportedOperation):
+                info = None
+            if info is not None and stat.S_ISREG(info.st_mode):
+                known.append(("- (stdin)", None, (info.st_dev, info.st_ino)))
             continue
-        real = check_target(shown)
-        if real in seen:
-            raise ConfigError("the same file is given for two outputs", where=shown)
-        seen.add(real)
+        real, inode = _identity(source)
+        known.append((source, real, inode))
+    for target in targets:
+        if target is None or target == STDOUT or _descriptor(target) is not None:
+            continue
+        real, inode = _identity(target)
+        for source, source_real, source_inode in known:
+            if real == source_real or (inode is not None and inode == source_inode):
+                raise ConfigError(
+                    f"output would overwrite the input {shown(source)}", where=shown(target)
+                )
 
 
 def _os_error(error: OSError, output: _Output) -> CliError:
     """An OSError while writing ``output`` as a one-line error naming it."""
-    if isinstance(error, FileNotFoundError):
+    name = STDOUT_NAME if output.target.kind == "stdout" else shown(output.shown)
+    if isinstance(error, FileNotFoundError) and output.target.kind == "file":
         directory = os.path.dirname(output.shown) or "."
-        return ConfigError(f"output directory does not exist: {directory}")
+        return ConfigError(f"output directory does not exist: {shown(directory)}")
     if isinstance(error, PermissionError):
-        return ConfigError("cannot write output: permission denied", where=output.shown)
+        return ConfigError("cannot write output: permission denied", where=name)
     reason = error.strerror or str(error)
-    return CliError(f"cannot write output: {reason}", where=output.shown)
+    return CliError(f"cannot write output: {reason}", where=name)
 
 
 def _fsync_directory(directory: str) -> None:
@@ -305,15 +535,57 @@ def _fsync_directory(directory: str) -> None:
             os.close(fd)
 
 
+def _write_stream(output: _Output, data: bytes) -> None:
+    """Write all of ``data`` to a stream output, or raise a :class:`CliError`."""
+    try:
+        if output.target.kind == "stdout":
+            _write_stdout(data)
+        elif output.target.kind == "fd":
+            _write_all(output.target.fd, data)
+        else:  # a character device or FIFO: opened in place, never created or truncated
+            fd = os.open(output.path, os.O_WRONLY | getattr(os, "O_NOCTTY", 0))
+            try:
+                _write_all(fd, data)
+            finally:
+                os.close(fd)
+    except OSError as error:
+        raise _os_error(error, output) from error
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view) :]
+
+
 def _write_stdout(data: bytes) -> None:
-    buffer = getattr(sys.stdout, "buffer", None)
-    if buffer is not None:
-        sys.stdout.flush()
-        buffer.write(data)
-        buffer.flush()
-    else:  # a text-only stream (some test harnesses)
-        sys.stdout.write(data.decode("utf-8"))
-        sys.stdout.flush()
+    stream = sys.stdout
+    if stream is None:  # started with stdout closed (`>&-`)
+        raise CliError("cannot write output: stdout is closed", where=STDOUT_NAME)
+    buffer = getattr(stream, "buffer", None)
+    try:
+        if buffer is not None:
+            stream.flush()
+            buffer.write(data)
+            buffer.flush()
+        else:  # a text-only stream (some test harnesses)
+            stream.write(data.decode("utf-8"))
+            stream.flush()
+    except (OSError, ValueError) as error:
+        _silence_stdout()
+        if isinstance(error, ValueError):  # "I/O operation on closed file"
+            raise CliError("cannot write output: stdout is closed", where=STDOUT_NAME) from None
+        raise
+
+
+def _silence_stdout() -> None:
+    """After a failed write, point stdout at /dev/null so that the interpreter's flush at
+    exit does not fail again (and print "Exception ignored ...")."""
+    with contextlib.suppress(OSError, ValueError, AttributeError, io.UnsupportedOperation):
+        fd = sys.stdout.fileno()
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
 
 
 def atomic_outputs() -> AtomicOutputs:

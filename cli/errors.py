@@ -1,6 +1,47 @@
-"""Errors shown to the user as one line: ``circlesub: error: WHERE: what is wrong``."""
+"""Errors shown to the user as one line: ``circlesub: error: WHERE: what is wrong``.
+
+Names and values from the input (file names, ids, keys, config values) reach messages;
+:func:`shown` escapes their control characters (a newline would forge a second
+``circlesub: error:`` line) and :func:`quoted` also cuts a long value to
+:data:`QUOTE_LIMIT` characters. :meth:`CliError.line` escapes the whole line once more,
+so that no message, however built, spans two lines.
+"""
 
 from __future__ import annotations
+
+import re
+
+#: Most characters of a value quoted in a message.
+QUOTE_LIMIT = 60
+
+# C0 and C1 controls, DEL, lone surrogates (not encodable) and the Unicode line breaks.
+_UNSAFE = re.compile("[\x00-\x1f\x7f-\x9f\ud800-\udfff\u2028\u2029]")
+
+
+def _escape(match: re.Match[str]) -> str:
+    char = match.group()
+    return {"\n": "\\n", "\r": "\\r", "\t": "\\t"}.get(char) or (
+        f"\\x{ord(char):02x}" if ord(char) < 0x100 else f"\\u{ord(char):04x}"
+    )
+
+
+def shown(text: str) -> str:
+    """``text`` with its control characters (and lone surrogates) escaped, as ``\\n``."""
+    return _UNSAFE.sub(_escape, text)
+
+
+def cut(text: str, limit: int = QUOTE_LIMIT) -> str:
+    """``text``, or its first ``limit - 3`` characters and ``...`` when longer."""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def quoted(value: object, limit: int = QUOTE_LIMIT) -> str:
+    """A value for a message: ``repr`` of its text, cut to ``limit`` characters.
+
+    ``repr`` escapes control characters; a value longer than ``limit`` shows its start
+    and ``...`` inside the quotes.
+    """
+    return repr(cut(value if isinstance(value, str) else str(value), limit))
 
 
 class CliError(Exception):
@@ -16,7 +57,7 @@ class CliError(Exception):
 
     def line(self) -> str:
         place = f"{self.where}: " if self.where else ""
-        return f"circlesub: error: {place}{self.message}"
+        return shown(f"circlesub: error: {place}{self.message}")
 
 
 class DataError(CliError):

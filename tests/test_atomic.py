@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import stat
 import subprocess
 import sys
 import textwrap
+import threading
 from pathlib import Path
 from typing import BinaryIO
 
@@ -105,17 +107,23 @@ def test_both_or_neither_when_a_rename_fails(
     assert not (tmp_path / "b").exists()
 
 
-def test_stdout_written_last_and_only_on_success(
+def test_stdout_before_the_renames_and_only_on_success(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    written: list[tuple[bytes, bool]] = []
-    monkeypatch.setattr(
-        atomic, "_write_stdout", lambda data: written.append((data, (tmp_path / "f").exists()))
-    )
+    """Stdout is written once every temporary file is ready, and before any rename."""
+    written: list[tuple[bytes, bool, list[str]]] = []
+
+    def record(data: bytes) -> None:
+        written.append((data, (tmp_path / "f").exists(), leftovers(tmp_path)))
+
+    monkeypatch.setattr(atomic, "_write_stdout", record)
     with atomic_outputs() as outputs:
         outputs.add("-", "to stdout\n")
         outputs.add(tmp_path / "f", "file")
-    assert written == [(b"to stdout\n", True)]
+    assert len(written) == 1
+    data, renamed, temporaries = written[0]
+    assert (data, renamed, len(temporaries)) == (b"to stdout\n", False, 1)
+    assert (tmp_path / "f").read_text() == "file"
 
     with pytest.raises(ZeroDivisionError), atomic_outputs() as outputs:
         outputs.add("-", "never\n")
@@ -123,11 +131,165 @@ def test_stdout_written_last_and_only_on_success(
     assert len(written) == 1
 
 
+def test_stdout_failure_keeps_every_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """`-o - --curvature curv.csv > /dev/full`: the failure comes before the rename."""
+    curv = tmp_path / "curv.csv"
+    curv.write_text("old")
+
+    def full(data: bytes) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(atomic, "_write_stdout", full)
+    with pytest.raises(atomic.CliError) as caught, atomic_outputs() as outputs:
+        outputs.add("-", "svg")
+        outputs.add(curv, "new")
+    assert caught.value.line() == (
+        "circlesub: error: <stdout>: cannot write output: No space left on device"
+    )
+    assert curv.read_text() == "old"
+    assert leftovers(tmp_path) == []
+
+
+def test_closed_stdout_is_an_error_not_a_crash(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(sys, "stdout", None)  # what Python sets when fd 1 is closed
+    curv = tmp_path / "curv.csv"
+    curv.write_text("old")
+    with pytest.raises(atomic.CliError) as caught, atomic_outputs() as outputs:
+        outputs.add("-", "svg")
+        outputs.add(curv, "new")
+    assert caught.value.line() == (
+        "circlesub: error: <stdout>: cannot write output: stdout is closed"
+    )
+    assert curv.read_text() == "old"
+
+
 def test_stdout_really_reaches_stdout(capfdbinary: pytest.CaptureFixture[bytes]) -> None:
     with atomic_outputs() as outputs:
         outputs.add("-", "one\n")
-        outputs.add("-", b"two\n")
-    assert capfdbinary.readouterr().out == b"one\ntwo\n"
+    assert capfdbinary.readouterr().out == b"one\n"
+
+
+@pytest.mark.parametrize("second", ["-", "/dev/stdout", "/dev/fd/1", "/proc/self/fd/1"])
+def test_stdout_twice_is_refused(second: str) -> None:
+    with atomic_outputs() as outputs:
+        outputs.add("-", "one\n")
+        with pytest.raises(ConfigError, match="stdout is given for two outputs"):
+            outputs.add(second, "two\n")
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc/self/fd")
+@pytest.mark.parametrize("path", ["/dev/stdout", "/dev/fd/1", "/proc/self/fd/1"])
+def test_dev_stdout_means_stdout(path: str, tmp_path: Path) -> None:
+    """`-o /dev/stdout >> log.txt` appends to the log instead of replacing it."""
+    log = tmp_path / "log.txt"
+    log.write_text("old line\n")
+    script = f"""
+        from circlesub.atomic import atomic_outputs
+        with atomic_outputs() as out:
+            out.add({path!r}, "new line\\n")
+    """
+    with log.open("ab") as append:
+        run = subprocess.run(
+            [sys.executable, "-c", textwrap.dedent(script)],
+            stdout=append,
+            stderr=subprocess.PIPE,
+            env={**os.environ, "PYTHONPATH": str(ROOT)},
+            check=False,
+        )
+    assert run.returncode == 0, run.stderr
+    assert log.read_text() == "old line\nnew line\n"
+    assert atomic.classify(path).kind == "stdout"
+
+
+def test_other_descriptors_are_written_in_place(tmp_path: Path) -> None:
+    """`-o /dev/stderr 2>> log.txt` appends to the log too."""
+    log = tmp_path / "log.txt"
+    log.write_text("old\n")
+    with log.open("ab") as append:
+        fd = append.fileno()
+        with atomic_outputs() as outputs:
+            outputs.add(f"/dev/fd/{fd}", "new\n")
+    assert log.read_text() == "old\nnew\n"
+    assert not list(tmp_path.glob(".circlesub-*"))
+
+
+def test_fifo_is_written_in_place(tmp_path: Path) -> None:
+    """A FIFO's reader gets the output; the FIFO stays a FIFO."""
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
+    reader.start()
+    with atomic_outputs() as outputs:
+        outputs.add(fifo, "through the pipe\n")
+    reader.join(timeout=10)
+    assert got == [b"through the pipe\n"]
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+
+
+def test_character_devices_are_written_in_place_never_replaced(tmp_path: Path) -> None:
+    """/dev/null takes the output; /dev/full fails and the files are kept (even as root,
+    where a rename would replace the device node)."""
+    assert atomic.classify("/dev/null").kind == "device"
+    assert atomic.classify("/dev/full").kind == "device"
+    with atomic_outputs() as outputs:
+        outputs.add("/dev/null", "gone\n")
+    assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
+    kept = tmp_path / "kept.csv"
+    kept.write_text("old")
+    with pytest.raises(atomic.CliError) as caught, atomic_outputs() as outputs:
+        outputs.add(kept, "new")
+        outputs.add("/dev/full", "too much\n")
+    assert caught.value.line() == (
+        "circlesub: error: /dev/full: cannot write output: No space left on device"
+    )
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
+    assert kept.read_text() == "old" and leftovers(tmp_path) == []
+
+
+def test_sockets_and_stdin_are_refused(tmp_path: Path) -> None:
+    with socket.socket(socket.AF_UNIX) as sock:
+        sock.bind(str(tmp_path / "sock"))
+        with pytest.raises(ConfigError, match="output is a socket"):
+            atomic.classify(tmp_path / "sock")
+    with pytest.raises(ConfigError, match="stdin is not an output"):
+        atomic.classify("/dev/stdin")
+
+
+def test_dangling_symlink_names_where_it_points(tmp_path: Path) -> None:
+    link = tmp_path / "out.svg"
+    link.symlink_to(tmp_path / "gone" / "out.svg")
+    with pytest.raises(ConfigError) as caught:
+        atomic.classify(link)
+    assert caught.value.line() == (
+        f"circlesub: error: {link}: output is a symlink into a directory that does not "
+        f"exist: {tmp_path / 'gone'}"
+    )
+
+
+def test_setuid_bits_are_not_carried(tmp_path: Path) -> None:
+    target = tmp_path / "tool"
+    target.write_text("old")
+    target.chmod(0o6755)
+    with atomic_outputs() as outputs:
+        outputs.add(target, "new")
+    assert stat.S_IMODE(target.stat().st_mode) == 0o755
+
+
+def test_outputs_equal_to_inputs_are_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    source = tmp_path / "in.csv"
+    source.write_text("x,y\n")
+    (tmp_path / "hard.csv").hardlink_to(source)
+    (tmp_path / "soft.csv").symlink_to(source)
+    monkeypatch.chdir(tmp_path)
+    for target in (source, tmp_path / "." / "in.csv", tmp_path / "hard.csv", "soft.csv"):
+        with pytest.raises(ConfigError, match="output would overwrite the input"):
+            atomic.check_not_inputs(["-", None, str(target)], [str(source)])
+    atomic.check_not_inputs([str(tmp_path / "other.csv"), "-"], [str(source), "-"])
 
 
 def test_missing_directory(tmp_path: Path) -> None:
@@ -246,3 +408,66 @@ def test_signal_to_blocked_process(tmp_path: Path, signum: int) -> None:
     assert target.read_bytes() == b"precious old content\n"
     assert not (tmp_path / "out.svg.first").exists()
     assert leftovers(tmp_path) == []
+
+
+def test_stale_temporaries_are_removed_on_the_next_run(tmp_path: Path) -> None:
+    """What a SIGKILL leaves is cleaned by the next run into the same directory: only
+    circlesub's own names, only when stale (old, or old enough and its process gone)."""
+    dead = 2**31 - 1  # beyond any pid_max: no such process
+    now = 1_000_000_000.0
+
+    def make(name: str, age: float) -> None:
+        (tmp_path / name).write_bytes(b"partial")
+        os.utime(tmp_path / name, (now - age, now - age))
+
+    make(f".circlesub-{dead}-abcdefgh.tmp", 2 * atomic.DEAD_SECONDS)  # gone: removed
+    make(f".circlesub-{dead}-fresh123.tmp", 1.0)  # may still be someone's: kept
+    make(f".circlesub-{os.getppid()}-running1.tmp", 2 * atomic.DEAD_SECONDS)  # alive: kept
+    make(f".circlesub-{os.getppid()}-ancient1.tmp", 2 * atomic.STALE_SECONDS)  # removed
+    make(".circlesub-legacy12.tmp", 2 * atomic.STALE_SECONDS)  # older naming: removed
+    make(".circlesub-legacy34.tmp", 2 * atomic.DEAD_SECONDS)  # not stale yet: kept
+    make(f".circlesub-{dead}-abcdefgh.tmp.keep", 2 * atomic.STALE_SECONDS)  # not ours
+    make("circlesub-abcdefgh.tmp", 2 * atomic.STALE_SECONDS)  # not ours
+    (tmp_path / f".circlesub-{dead}-adirecto.tmp").mkdir()  # not a file
+
+    removed = atomic.remove_stale_temporaries(str(tmp_path), now=now)
+    assert sorted(removed) == sorted(
+        [
+            f".circlesub-{dead}-abcdefgh.tmp",
+            f".circlesub-{os.getppid()}-ancient1.tmp",
+            ".circlesub-legacy12.tmp",
+        ]
+    )
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [
+            f".circlesub-{dead}-fresh123.tmp",
+            f".circlesub-{os.getppid()}-running1.tmp",
+            ".circlesub-legacy34.tmp",
+            f".circlesub-{dead}-abcdefgh.tmp.keep",
+            "circlesub-abcdefgh.tmp",
+            f".circlesub-{dead}-adirecto.tmp",
+        ]
+    )
+
+
+def test_a_run_cleans_its_target_directory(tmp_path: Path) -> None:
+    stale = tmp_path / ".circlesub-2147483647-abcdefgh.tmp"
+    stale.write_bytes(b"x" * 1000)
+    old = os.stat(stale).st_mtime - 2 * atomic.DEAD_SECONDS
+    os.utime(stale, (old, old))
+    with atomic_outputs() as outputs:
+        outputs.add(tmp_path / "out.svg", "new")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.svg"]
+
+
+def test_temporaries_carry_the_pid(tmp_path: Path) -> None:
+    seen: list[str] = []
+
+    def spy(file: BinaryIO) -> None:
+        seen.extend(leftovers(tmp_path))
+        file.write(b"x")
+
+    with atomic_outputs() as outputs:
+        outputs.add(tmp_path / "out.svg", spy)
+    assert len(seen) == 1 and seen[0].startswith(f".circlesub-{os.getpid()}-")
+    assert atomic._TEMP_NAME.fullmatch(seen[0])

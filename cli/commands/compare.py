@@ -80,9 +80,11 @@ def compare(
     from circlesub import figures, pipeline
     from circlesub.atomic import atomic_outputs
     from circlesub.commands.plot import make_panel
+    from circlesub.commands.refine import check_outputs
 
     specs = [parse_scheme_spec(s) for s in schemes or DEFAULT_SCHEMES]
     configs = [flags.config(scheme=name, options=pairs) for name, pairs in specs]
+    check_outputs([(output, None)], [source] if source else [], flags.config_path)
     if source is None:
         document = circle_document()
     else:

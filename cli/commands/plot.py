@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import click
 
-from circlesub.commands.refine import RefineFlags, refine_options
+from circlesub.commands.refine import RefineFlags, check_outputs, refine_options
 
 if TYPE_CHECKING:
     from circlesub.config import Config
@@ -97,6 +97,7 @@ def plot(source: str, output: str, y_axis: str, flags: RefineFlags) -> None:
     from circlesub.atomic import atomic_outputs
 
     config = flags.config()
+    check_outputs([(output, None)], [source], flags.config_path)
     document = pipeline.read(source, flags.job([source]), config)
     scheme = config.settings_for(document.polylines[0].id if document.polylines else "").scheme
     name = "stdin" if source == pipeline.STDIO else Path(source).name

@@ -7,6 +7,7 @@ handling) are :func:`refine_options`, collected into one :class:`RefineFlags`.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -326,20 +327,29 @@ def refine(
     from circlesub import pipeline
 
     config = flags.config(path_style=path_style)
-    if comb_scale is not None and comb_scale <= 0:
-        raise ConfigError("must be a number > 0", "--comb-scale")
+    if comb_scale is not None and not (0 < comb_scale < math.inf):  # also refuses NaN
+        raise ConfigError("must be a finite number > 0", "--comb-scale")
     if comb_scale is not None and not comb:
         raise ConfigError("--comb-scale needs --comb", "--comb-scale")
-    pipeline.run(
-        flags.job(
-            list(inputs),
-            output=output,
-            curvature=curvature_path,
-            output_format=output_format,
-            comb=comb,
-            comb_scale=comb_scale,
-            comb_side=comb_side,
-            show_input=show_input,
-        ),
-        config,
+    job = flags.job(
+        list(inputs),
+        output=output,
+        curvature=curvature_path,
+        output_format=output_format,
+        comb=comb,
+        comb_scale=comb_scale,
+        comb_side=comb_side,
+        show_input=show_input,
     )
+    check_outputs(pipeline.plan_outputs(job), job.inputs, flags.config_path)
+    pipeline.run(job, config)
+
+
+def check_outputs(
+    plans: list[tuple[str, str | None]], inputs: list[str], config_path: str | None
+) -> None:
+    """Refuse outputs that would overwrite an input or the config (before any reading)."""
+    from circlesub.atomic import check_not_inputs
+
+    sources = [*inputs, *([config_path] if config_path else [])]
+    check_not_inputs([path for pair in plans for path in pair], sources)
