@@ -27,7 +27,6 @@ import difflib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal, NamedTuple, Protocol
 
 import yaml
@@ -646,10 +645,9 @@ def load_config(path: str | None, text: str | None = None) -> Config:
         return _build(None, _Layers())
     name = path if path is not None else "<config>"
     if text is None:
-        try:
-            raw = Path(name).read_bytes()
-        except OSError as e:
-            raise ConfigError(f"cannot read config: {e.strerror or e}", name) from None
+        from circlesub.readers.source import read_config_bytes
+
+        raw = read_config_bytes(name)  # refuses over 1 MiB (-c /dev/zero), as it reads
         try:
             text = raw.decode("utf-8-sig")
         except UnicodeDecodeError as e:

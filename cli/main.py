@@ -6,15 +6,40 @@ that ``circlesub --version`` and ``--help`` start fast.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
-import traceback
-from typing import Any
 
-import click
 
-from circlesub.atomic import Terminated
-from circlesub.errors import CliError
+def _interrupted_early(signum: int, frame: object) -> None:
+    """Ctrl-C before the commands run (while modules load): the usual line, no traceback.
+
+    Nothing has been written yet, so there is nothing to clean up.
+    """
+    os.write(2, b"circlesub: interrupted\n")
+    os._exit(130)
+
+
+def _is_the_program() -> bool:
+    """Whether this process is circlesub itself (the console script, ``python -m``),
+    not a test or a library importing this module."""
+    main = sys.modules.get("__main__")
+    spec = getattr(main, "__spec__", None)
+    script = os.path.basename(getattr(main, "__file__", None) or "")
+    return script == "circlesub" or getattr(spec, "name", "") == "circlesub.__main__"
+
+
+# As early as possible: importing click and the commands takes a noticeable time.
+if _is_the_program() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    signal.signal(signal.SIGINT, _interrupted_early)
+
+import traceback  # noqa: E402
+from typing import Any  # noqa: E402
+
+import click  # noqa: E402
+
+from circlesub.atomic import Terminated  # noqa: E402
+from circlesub.errors import CliError  # noqa: E402
 
 EXAMPLES = """
 \b
@@ -67,6 +92,8 @@ class Group(click.Group):
 
     def invoke(self, ctx: click.Context) -> Any:
         try:
+            if signal.getsignal(signal.SIGINT) is _interrupted_early:  # from here on
+                signal.signal(signal.SIGINT, signal.default_int_handler)  # caught below
             return super().invoke(ctx)
         except click.UsageError as e:  # a command's options or an unknown command
             if isinstance(e, _NO_ARGS_IS_HELP):

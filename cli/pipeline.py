@@ -154,27 +154,12 @@ def output_format(path: str, given: str | None) -> str:
 
 def read(source: str, job: Job, config: Config) -> Document:
     """Read one input (a path or stdin) with the size limit applied before parsing."""
-    import stat
-
     from circlesub.readers import Limits, read_document
-    from circlesub.readers.base import MAX_BYTES_HOW
+    from circlesub.readers.source import read_source
 
     limits = Limits(max_bytes=config.max_bytes, max_points=config.max_input_points)
-    limit = min(limits.max_bytes, 2**62)  # a read size must fit an index
     name = "<stdin>" if source == STDIO else source
-    if source == STDIO:
-        data = sys.stdin.buffer.read(limit + 1)
-    else:
-        try:
-            with open(source, "rb") as f:
-                info = os.fstat(f.fileno())
-                if stat.S_ISREG(info.st_mode):
-                    limits.check_bytes(info.st_size, source)  # refused before reading
-                data = f.read(limit + 1)
-        except OSError as e:
-            raise DataError(f"cannot read input: {e.strerror or e}", source) from None
-    if len(data) > limit:  # stdin, a pipe or a device: its size was not known
-        raise DataError(f"input is over the limit of {limit:,} bytes ({MAX_BYTES_HOW})", name)
+    data = read_source(source, limits)
     fmt = job.input_format
     if fmt is None and source == STDIO:
         fmt = sniff(data)

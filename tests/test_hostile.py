@@ -6,8 +6,10 @@ the whole ``circlesub refine`` runs, in process (CliRunner) or as a subprocess (
 
 from __future__ import annotations
 
+import io
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -463,3 +465,206 @@ def test_help_and_version_are_untouched() -> None:
     assert bare.exit_code == 2 and "Usage: " in bare.output and "Commands:" in bare.output
     assert CliRunner().invoke(cli, ["refine", "--help"]).exit_code == 0
     assert CliRunner().invoke(cli, ["--version"]).exit_code == 0
+
+
+# ------------------------------------------------------------------ round two (issue 15)
+
+
+def run_program(
+    *args: str | Path, shell_redirect: str = "", **kwargs: object
+) -> subprocess.CompletedProcess[bytes]:
+    """``circlesub ARGS`` as a real process; ``shell_redirect`` (``>&-``) applied by sh."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    argv = [*command(), *map(str, args)]
+    if shell_redirect:
+        argv = ["sh", "-c", f'exec "$@" {shell_redirect}', "sh", *argv]
+    kwargs.setdefault("stdout", subprocess.PIPE)
+    return subprocess.run(argv, env=env, stderr=subprocess.PIPE, **kwargs)
+
+
+def test_output_equal_to_an_input_is_refused_and_the_input_kept(tmp_path: Path) -> None:
+    source = tmp_path / "in.csv"
+    source.write_text(ARC)
+    (tmp_path / "link.csv").hardlink_to(source)
+    for args in (
+        ["-o", source],
+        ["-o", tmp_path / "x.svg", "--curvature", source],
+        ["-o", tmp_path / "link.csv"],
+    ):
+        line = one_error_line(refine(source, *args))
+        assert "output would overwrite the input" in line
+    assert source.read_text() == ARC
+    plot = CliRunner().invoke(cli, ["plot", str(source), "-o", str(source)])
+    assert plot.exit_code == 2 and "output would overwrite the input" in plot.stderr
+    assert source.read_text() == ARC
+
+
+def test_stdin_redirected_from_the_output_is_refused(tmp_path: Path) -> None:
+    source = tmp_path / "in.csv"
+    source.write_text(ARC)
+    with source.open("rb") as stdin:
+        run = run_program("refine", "-", "--input-format", "csv", "-o", source, stdin=stdin)
+    assert run.returncode == 2
+    assert run.stderr.decode().splitlines() == [
+        f"circlesub: error: {source}: output would overwrite the input - (stdin)"
+    ]
+    assert source.read_text() == ARC
+
+
+def test_dangling_symlink_as_output(tmp_path: Path, arc: Path) -> None:
+    link = tmp_path / "out.svg"
+    link.symlink_to(tmp_path / "missing" / "out.svg")
+    assert one_error_line(refine(arc, "-o", link)) == (
+        f"circlesub: error: {link}: output is a symlink into a directory that does not "
+        f"exist: {tmp_path / 'missing'}"
+    )
+
+
+def test_block_devices_are_refused(
+    tmp_path: Path, arc: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from circlesub import atomic
+
+    disk = tmp_path / "disk"
+    disk.write_text("not really a disk")
+    real_stat = os.stat
+
+    def as_block_device(path: object, *args: object, **kwargs: object) -> os.stat_result:
+        info = real_stat(path, *args, **kwargs)
+        if str(path) == str(disk):
+            fields = list(info)
+            fields[0] = stat.S_IFBLK | 0o660
+            return os.stat_result(fields)
+        return info
+
+    monkeypatch.setattr(atomic.os, "stat", as_block_device)
+    assert one_error_line(refine(arc, "-o", disk)) == (
+        f"circlesub: error: {disk}: output is a block device; circlesub writes files, "
+        "character devices and FIFOs only"
+    )
+    assert disk.read_text() == "not really a disk"
+
+
+def test_dev_stdout_into_a_pipe(arc: Path) -> None:
+    """`-o /dev/stdout | cat` used to say "output directory does not exist: /dev"."""
+    run = run_program("refine", arc, "-o", "/dev/stdout")
+    assert (run.returncode, run.stderr) == (0, b"")
+    assert run.stdout.startswith(b"<?xml")
+
+
+def test_full_stdout_keeps_the_curvature_file(tmp_path: Path, arc: Path) -> None:
+    """`-o - --curvature curv.csv > /dev/full` fails before curv.csv is replaced."""
+    curv = tmp_path / "curv.csv"
+    curv.write_bytes(b"old curvature\n")
+    with open("/dev/full", "wb") as full:
+        run = run_program("refine", arc, "-o", "-", "--curvature", curv, stdout=full)
+    assert run.returncode == 1
+    assert run.stderr.decode().splitlines() == [
+        "circlesub: error: <stdout>: cannot write output: No space left on device"
+    ]
+    assert curv.read_bytes() == b"old curvature\n"
+    assert leftovers(tmp_path) == []
+
+
+def test_closed_stdout_and_stdin_are_errors(tmp_path: Path, arc: Path) -> None:
+    curv = tmp_path / "curv.csv"
+    curv.write_bytes(b"old\n")
+    run = run_program("refine", arc, "--curvature", curv, shell_redirect=">&-")
+    assert (run.returncode, run.stderr.decode().splitlines()) == (
+        1,
+        ["circlesub: error: <stdout>: cannot write output: stdout is closed"],
+    )
+    assert curv.read_bytes() == b"old\n"
+    run = run_program("refine", "-", "--input-format", "csv", shell_redirect="<&-")
+    assert (run.returncode, run.stderr.decode().splitlines()) == (
+        1,
+        ["circlesub: error: <stdin>: cannot read input: stdin is closed"],
+    )
+
+
+def test_broken_pipe_is_one_line(arc: Path) -> None:
+    """A reader that is gone: one line, no 'Exception ignored' at exit."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        run = run_program("refine", arc, stdout=write_end)
+    finally:
+        os.close(write_end)
+    assert (run.returncode, run.stderr.decode().splitlines()) == (
+        1,
+        ["circlesub: error: <stdout>: cannot write output: Broken pipe"],
+    )
+
+
+def test_ctrl_c_while_modules_load_prints_one_line(tmp_path: Path) -> None:
+    """SIGINT arriving while click is imported (the first ~0.06 s of a run)."""
+    script = tmp_path / "circlesub"  # the console script's name: the handler applies
+    script.write_text(
+        "import os, signal, sys\n"
+        "class Interrupt:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'click':\n"
+        "            os.kill(os.getpid(), signal.SIGINT)\n"
+        "            sys.meta_path.remove(self)\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, Interrupt())\n"
+        "sys.modules.pop('click', None)\n"
+        "from circlesub.main import main\n"
+        "main()\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    run = subprocess.run(
+        [sys.executable, str(script), "schemes"], env=env, capture_output=True, timeout=60
+    )
+    assert (run.returncode, run.stderr.decode().splitlines()) == (
+        130,
+        ["circlesub: interrupted"],
+    )
+    assert run.stdout == b""
+
+
+@pytest.mark.parametrize("command_name", ["plot", "compare"])
+@pytest.mark.parametrize(("scale", "what"), [(1e-321, "small"), (1e306, "large")])
+def test_figures_of_extreme_scales_are_refused(
+    tmp_path: Path, command_name: str, scale: float, what: str
+) -> None:
+    """A subnormal arc's curvature overflowed (OverflowError); 1e307 leaked a warning."""
+    t = np.linspace(0, np.pi / 2, 7)
+    source = tmp_path / "arc.csv"
+    rows = "".join(f"{scale * np.cos(a):.17g},{scale * np.sin(a):.17g}\n" for a in t)
+    source.write_text("x,y\n" + rows)
+    result = CliRunner().invoke(cli, [command_name, str(source), "-o", str(tmp_path / "f.svg")])
+    line = one_error_line(result)
+    assert line.startswith(f"circlesub: error: {source}: the curve is too {what} to draw")
+    assert not (tmp_path / "f.svg").exists()
+
+
+def test_config_over_a_megabyte_is_refused(tmp_path: Path, arc: Path) -> None:
+    config = tmp_path / "big.yaml"
+    config.write_text("scheme: " + "x" * (1 << 20) + "\n")
+    assert one_error_line(refine(arc, "-c", config)) == (
+        f"circlesub: error: {config}: config is over the limit of 1,048,576 bytes "
+        "(a config is a few lines of YAML)"
+    )
+
+
+def test_stdin_limit_is_counted_while_reading(tmp_path: Path) -> None:
+    """A pipe is refused once one byte more than the limit arrived, not read to its end."""
+    from circlesub.readers.source import read_limited
+
+    class Endless(io.RawIOBase):
+        def __init__(self) -> None:
+            self.given = 0
+
+        def readable(self) -> bool:
+            return True
+
+        def readinto(self, buffer: bytearray) -> int:  # type: ignore[override]
+            buffer[:] = b"1" * len(buffer)
+            self.given += len(buffer)
+            return len(buffer)
+
+    endless = Endless()
+    assert read_limited(io.BufferedReader(endless), 5_000_000) is None
+    assert endless.given < 5_000_000 + (1 << 24)
+    assert read_limited(io.BytesIO(b"x,y\n"), 10**12) == b"x,y\n"  # a cap, not a size

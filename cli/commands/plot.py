@@ -10,6 +10,9 @@ import click
 from circlesub.commands.refine import RefineFlags, check_outputs, refine_options
 
 if TYPE_CHECKING:
+    import numpy as np
+    from numpy.typing import NDArray
+
     from circlesub.config import Config
     from circlesub.figures import Panel
     from circlesub.model import Document
@@ -64,6 +67,7 @@ def make_panel(document: Document, config: Config, title: str, subtitle: list[st
     if not document.polylines:
         raise DataError("no polylines to draw", document.source)
     result = pipeline.refine_document(document, config)
+    _check_drawable(result.refined.points, document.source)
     settings = config.settings_for(document.polylines[0].id)
     curve = figures.Lines.of_refined(result.refined)
     control = figures.Lines.of_document(document, curve.closed)
@@ -82,6 +86,31 @@ def make_panel(document: Document, config: Config, title: str, subtitle: list[st
         marks=marks,
         mark_polyline=owners,
     )
+
+
+#: The extents a figure is drawn for: its squared distances and curvatures stay in range.
+DRAWABLE = (1e-100, 1e100)
+
+
+def _check_drawable(points: NDArray[np.float64], source: str) -> None:
+    """Refuse a curve too small or too large for the figure's arithmetic (a subnormal
+    arc's curvature overflows; squared distances of 1e307 do)."""
+    import numpy as np
+
+    from circlesub.errors import DataError
+
+    if not len(points):
+        return
+    with np.errstate(over="ignore"):
+        extent = float(np.max(np.ptp(points, axis=0)))
+    lo, hi = DRAWABLE
+    if 0 < extent < lo or extent > hi:
+        what = "small" if extent < lo else "large"
+        raise DataError(
+            f"the curve is too {what} to draw (it spans {extent:.3g}; a figure needs "
+            f"{lo:g} to {hi:g}): scale the input",
+            source,
+        )
 
 
 @click.command(epilog=HELP_EPILOG)

@@ -5,26 +5,91 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import re
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.errors import DataError
+from circlesub.errors import DataError, quoted, shown
 from circlesub.readers.base import utf8_text
+
+# An integer this long is beyond float range anyway; int() of a longer one may raise
+# (Python's limit on digits, 640 at the lowest).
+_LONGEST_INT = 600
+# A \uD800-\uDFFF escape: the text may hold a lone surrogate (not encodable).
+_SURROGATE_ESCAPE = re.compile(r"\\u[dD][89a-fA-F]")
+_LONE_SURROGATE = re.compile("[\ud800-\udfff]")
+
+
+class _DuplicateKey(Exception):
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _integer(text: str) -> int | float:
+    """A JSON integer: an int, or a float (inf) when too long to be one."""
+    return int(text) if len(text) <= _LONGEST_INT else float(text)
+
+
+def _object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object; a key given twice is refused (as the YAML config does)."""
+    obj = dict(pairs)
+    if len(obj) != len(pairs):
+        seen: set[str] = set()
+        for key, _ in pairs:
+            if key in seen:
+                raise _DuplicateKey(key)
+            seen.add(key)
+    return obj
 
 
 def load(source: str, data: bytes) -> Any:
-    """Parse JSON text; errors name ``source:LINE``."""
+    """Parse JSON text; errors name ``source:LINE``.
+
+    Beyond :func:`json.loads`: a key given twice in an object and a string with a lone
+    surrogate (``"\\ud800"``, not Unicode text) are refused; an integer of hundreds of
+    digits is read as a float (infinite, refused where a number must be finite).
+    """
     text = utf8_text(source, data)
     try:
-        return json.loads(text, parse_constant=float)
+        value = json.loads(
+            text, parse_constant=float, parse_int=_integer, object_pairs_hook=_object
+        )
     except json.JSONDecodeError as e:
         raise DataError(
             f"invalid JSON: {e.msg} (column {e.colno})", f"{source}:{e.lineno}"
         ) from None
     except RecursionError:
         raise DataError("invalid JSON: nested too deeply", source) from None
+    except _DuplicateKey as e:
+        raise DataError(
+            f"invalid JSON: key {quoted(e.key)} given twice in one object", source
+        ) from None
+    if _SURROGATE_ESCAPE.search(text):
+        _refuse_lone_surrogates(source, value)
+    return value
+
+
+def _refuse_lone_surrogates(source: str, value: Any) -> None:
+    """Refuse a string (key or value) holding a lone surrogate, naming its JSON path."""
+    stack: list[tuple[Any, str]] = [(value, "")]
+    while stack:
+        node, path = stack.pop()
+        if isinstance(node, str) and _LONE_SURROGATE.search(node):
+            raise DataError(
+                "not Unicode text (a lone surrogate such as \\ud800)",
+                f"{source}: {shown(path)}" if path else source,
+            )
+        if isinstance(node, dict):
+            for key, item in node.items():
+                if _LONE_SURROGATE.search(key):
+                    where = f"{source}: {shown(path)}" if path else source
+                    raise DataError("a key is not Unicode text (a lone surrogate)", where)
+                stack.append((item, f"{path}.{key}" if path else key))
+        elif isinstance(node, list):
+            stack.extend((item, f"{path}[{i}]") for i, item in enumerate(node))
 
 
 def describe(value: Any) -> str:
