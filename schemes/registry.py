@@ -153,7 +153,8 @@ def scheme_class(name: str) -> type[Scheme]:
         return _REGISTRY[key]
     close = difflib.get_close_matches(key, _REGISTRY, n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""
-    raise SchemeError(f"unknown scheme {name!r}{hint}; valid: {', '.join(_REGISTRY)}")
+    shown = str(name) if len(str(name)) <= 60 else str(name)[:57] + "..."  # one short line
+    raise SchemeError(f"unknown scheme {shown!r}{hint}; valid: {', '.join(_REGISTRY)}")
 
 
 def get_scheme(name: str | Scheme, **options: Any) -> Scheme:

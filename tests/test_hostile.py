@@ -668,3 +668,26 @@ def test_stdin_limit_is_counted_while_reading(tmp_path: Path) -> None:
     assert read_limited(io.BufferedReader(endless), 5_000_000) is None
     assert endless.given < 5_000_000 + (1 << 24)
     assert read_limited(io.BytesIO(b"x,y\n"), 10**12) == b"x,y\n"  # a cap, not a size
+
+
+def test_a_newline_in_a_file_name_forges_no_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad\ncirclesub: error: forged.csv"
+    bad.write_text("x,y\n0,0\n")
+    line = one_error_line(refine(bad))
+    assert "bad\\ncirclesub: error: forged.csv:" in line
+    warned = tmp_path / "warned\ncirclesub: error: forged.svg"
+    warned.write_text(f'<svg {SVG_NS}><circle r="1"/><path d="M0 0 L1 1 L2 0 L3 1"/></svg>')
+    result = refine(warned, "-o", tmp_path / "out.svg")
+    assert result.exit_code == 0
+    assert len(result.stderr.splitlines()) == 1
+    assert result.stderr.startswith("circlesub: warning: ")
+    assert "warned\\ncirclesub" in result.stderr
+
+
+def test_the_viewbox_message_names_the_file(tmp_path: Path) -> None:
+    source = tmp_path / "huge.csv"
+    source.write_text("x,y\n0,0\n1e307,5e306\n2e307,6e306\n3e307,5e306\n4e307,0\n")
+    assert one_error_line(refine(source, "-o", tmp_path / "out.svg")) == (
+        f"circlesub: error: {source}: coordinates span more than the float range allows in "
+        "an SVG viewBox; write CSV or JSON (--format), or scale the input down"
+    )

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 
-from circlesub.errors import DataError
+from circlesub.errors import DataError, shown
 from circlesub.readers.base import Limits, ReadResult
 from circlesub.readers.csv_reader import read_csv
 from circlesub.readers.json_reader import read_json
@@ -89,10 +89,21 @@ def read_document(
     DataError
         Unknown format, input over a limit, or bad data.
     """
+    source = shown(source)  # a newline in a file name must not forge a message line
     name = format_of(source, fmt)
     limits.check_bytes(len(data), source)
-    if name == "csv":
-        return read_csv(source, data, limits=limits)
-    if name == "svg":
-        return read_svg(source, data, flatten_curves=flatten_curves, limits=limits)
-    return read_json(source, data, limits=limits)
+    try:
+        if name == "csv":
+            result = read_csv(source, data, limits=limits)
+        elif name == "svg":
+            result = read_svg(source, data, flatten_curves=flatten_curves, limits=limits)
+        else:
+            result = read_json(source, data, limits=limits)
+    except MemoryError:  # the cause is this input, not the refinement
+        raise DataError(
+            f"not enough memory to read this {name.upper()} input of {len(data):,} bytes "
+            f"(lower limits.max_bytes or limits.max_points to refuse such inputs early)",
+            source,
+        ) from None
+    result.warnings = [shown(w) for w in result.warnings]
+    return result

@@ -36,6 +36,10 @@ MAX_BYTES_HOW = "raise limits.max_bytes in the config"
 MAX_POINTS_HOW = "raise limits.max_points in the config"
 
 
+#: Longest polyline id accepted.
+MAX_ID_LENGTH = 1024
+
+
 @dataclass(frozen=True)
 class Limits:
     """Input size limits, checked before the work they bound.
@@ -128,6 +132,13 @@ def finish(source: str, polylines: list[Polyline], limits: Limits, *, empty: str
                 p.where,
             )
     limits.check_points(sum(len(p.points) for p in polylines), source)
+    for p in polylines:
+        if len(p.id) > MAX_ID_LENGTH:
+            raise DataError(
+                f"the id is {len(p.id):,} characters long; at most {MAX_ID_LENGTH:,} are "
+                "accepted (an id is repeated on every row of a CSV output)",
+                p.where,
+            )
     return Document(source=source, polylines=polylines)
 
 

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.errors import DataError
+from circlesub.errors import DataError, quoted
 from circlesub.model import Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish, utf8_text
 
@@ -207,7 +207,7 @@ def _columns(source: str, line: int, header: list[str]) -> list[str]:
     for name in names:
         if name not in COLUMNS:
             hint = " (columns are separated by commas)" if ";" in name or "\t" in name else ""
-            raise DataError(f"unknown column {name!r} (valid: {valid}){hint}", where)
+            raise DataError(f"unknown column {quoted(name)} (valid: {valid}){hint}", where)
     for name in names:
         if names.count(name) > 1:
             raise DataError(f"column {name} given twice", where)
@@ -224,6 +224,15 @@ def _floats(
     source: str, name: str, cells: list[str], lines: NDArray[np.intp]
 ) -> NDArray[np.float64]:
     """One column converted in bulk; on failure the first bad cell is found and named."""
+    joined = "".join(cells)
+    if not joined.isascii() or "_" in joined:  # float() takes 1_000, ١٢ and full-width 12
+        for i, cell in enumerate(cells):
+            if not cell.isascii() or "_" in cell:
+                raise DataError(
+                    f"{name} is not a number: {quoted(cell.strip(), 40)} (ASCII digits only, "
+                    "no _ separators)",
+                    f"{source}:{lines[i]}",
+                )
     try:
         values = np.array(cells, dtype=np.float64)
     except ValueError:

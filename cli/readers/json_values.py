@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.errors import DataError, quoted, shown
+from circlesub.errors import DataError, cut, quoted, shown
 from circlesub.readers.base import utf8_text
 
 # An integer this long is beyond float range anyway; int() of a longer one may raise
@@ -112,8 +112,9 @@ def no_unknown_keys(source: str, obj: dict, valid: tuple[str, ...], path: str) -
     """Refuse keys of ``obj`` not in ``valid``, naming the first by its JSON path."""
     unknown = [k for k in obj if k not in valid]
     if unknown:
-        also = f"; also unknown: {', '.join(unknown[1:])}" if len(unknown) > 1 else ""
-        at = f"{path}.{unknown[0]}" if path else unknown[0]
+        others = [cut(k) for k in unknown[1:6]] + (["..."] if len(unknown) > 6 else [])
+        also = f"; also unknown: {', '.join(others)}" if others else ""
+        at = f"{path}.{cut(unknown[0])}" if path else cut(unknown[0])
         raise DataError(f"unknown key (valid: {', '.join(valid)}{also})", f"{source}: {at}")
 
 

@@ -33,7 +33,8 @@ ARC_CHORD_DEGREES = 22.5
 
 # Atomic groups (Python 3.11) keep the regexes linear: a number is the longest match,
 # never re-split on backtracking ("1111x" fails fast).
-NUMBER = r"(?>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)"
+# ASCII digits only: Python's \d and float() also take Arabic-Indic and full-width ones.
+NUMBER = r"(?>[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)"
 _NUMBER = re.compile(NUMBER)
 _SEP = r"[\s,]*+"
 _NUMBERS_ONLY = re.compile(rf"{_SEP}(?:{NUMBER}{_SEP})*")

@@ -37,7 +37,7 @@ import numpy as np
 from defusedxml import DefusedXmlException
 from numpy.typing import NDArray
 
-from circlesub.errors import DataError
+from circlesub.errors import DataError, cut, shown
 from circlesub.model import Canvas, Polyline
 from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
 from circlesub.readers.svg_path import NUMBER, PathError, number_list, parse_path
@@ -110,7 +110,7 @@ def _read(
             if kind not in GROUPS and kind not in SHAPES:
                 continue  # defs, symbol, metadata, ...: not drawn by themselves
         el_id = el.get("id") or None
-        where = f"{kind}#{el_id}" if el_id else f"{kind}[{counts.get(kind, 1)}]"
+        where = f"{kind}#{cut(shown(el_id))}" if el_id else f"{kind}[{counts.get(kind, 1)}]"
         if el.get("transform"):
             try:
                 ctm = ctm @ parse_transform(el.get("transform", ""))
