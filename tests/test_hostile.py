@@ -691,3 +691,22 @@ def test_the_viewbox_message_names_the_file(tmp_path: Path) -> None:
         f"circlesub: error: {source}: coordinates span more than the float range allows in "
         "an SVG viewBox; write CSV or JSON (--format), or scale the input down"
     )
+
+
+def test_long_transform_lists_and_arc_commands_parse_in_linear_time(tmp_path: Path) -> None:
+    """A 100,000-item transform list took 9-21 s (the rest of the text was copied at each
+    item), one arc command of 200,000 segments 113 s. Now linear (timed in make bench);
+    here: the sizes are read, and a list over the cap is refused."""
+    from circlesub.readers.svg_path import parse_path
+    from circlesub.readers.svg_transform import MAX_ITEMS, parse_transform
+
+    matrix = parse_transform("translate(1,2) " * MAX_ITEMS)
+    assert matrix[:2, 2].tolist() == [MAX_ITEMS, 2 * MAX_ITEMS]
+    (path,) = parse_path("M0 0 A" + " 1 1 0 0 1 2 2" * 50_000)
+    assert len(path.points) == 50_001
+    source = tmp_path / "long.svg"
+    items = "scale(1) " * (MAX_ITEMS + 1)
+    source.write_text(f'<svg {SVG_NS}><path transform="{items}" d="M0 0 L1 1 L2 0"/></svg>')
+    assert one_error_line(refine(source)) == (
+        f"circlesub: error: {source}: path[1]: more than {MAX_ITEMS:,} transforms in one list"
+    )

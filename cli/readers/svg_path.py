@@ -45,6 +45,7 @@ _ARC = re.compile(
     rf"{_SEP}({NUMBER}){_SEP}({NUMBER}){_SEP}({NUMBER}){_SEP}([01]){_SEP}([01])"
     rf"{_SEP}({NUMBER}){_SEP}({NUMBER})"
 )
+_SKIP = re.compile(r"[ \t\r\n\f,]*")
 _PATH_CHARS = re.compile(rf"{_SEP}(?:(?:[MmLlHhVvCcSsQqTtAaZz]|{NUMBER}){_SEP})*+")
 _END = {"L": 0, "T": 0, "C": 4, "S": 2, "Q": 2, "A": 5}  # where a segment's end point is
 _ARITY = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
@@ -250,17 +251,16 @@ def _arc_numbers(cmd: str, args: str, pos: int, strict: bool) -> list[float]:
     vals: list[float] = []
     if strict:
         number_list(args, pos)  # only numbers and separators, all finite
-    at = 0
-    while args[at:].strip(" \t\r\n\f,"):
+    at = _SKIP.match(args).end()
+    while at < len(args):  # linear: each step matches at ``at``, nothing is copied
         m = _ARC.match(args, at)
         if m is None:
-            start = at + len(args[at:]) - len(args[at:].lstrip(" \t\r\n\f,"))
             raise PathError(
                 f"bad {cmd} segment: expected rx ry rotation large-arc sweep x y (flags 0 or 1)",
-                pos + 1 + start,
+                pos + 1 + at,
             )
         vals.extend(float(g) for g in m.groups())
-        at = m.end()
+        at = _SKIP.match(args, m.end()).end()
     return vals
 
 

@@ -16,6 +16,8 @@ from numpy.typing import NDArray
 
 from circlesub.readers.svg_path import PathError, number_list
 
+#: Most items in one transform list (real drawings have a few).
+MAX_ITEMS = 10_000
 KINDS = ("matrix", "translate", "scale", "rotate", "skewX", "skewY")
 _ARGS = {
     "matrix": (6,),
@@ -26,6 +28,7 @@ _ARGS = {
     "skewY": (1,),
 }
 _ITEM = re.compile(r"[\s,]*([A-Za-z]+)\s*\(([^()]*)\)[\s,]*")
+_SEPARATORS = re.compile(r"[\s,]*")
 
 
 class TransformError(ValueError):
@@ -40,8 +43,12 @@ def parse_transform(text: str) -> NDArray[np.float64]:
     TransformError
     """
     m = np.eye(3)
-    pos = 0
-    while pos < len(text) and text[pos:].strip(" \t\r\n\f,"):
+    pos = _SEPARATORS.match(text).end()
+    items = 0
+    while pos < len(text):  # linear: each step matches at pos, nothing is copied
+        items += 1
+        if items > MAX_ITEMS:
+            raise TransformError(f"more than {MAX_ITEMS:,} transforms in one list")
         item = _ITEM.match(text, pos)
         if item is None or item.group(1) not in _ARGS:
             shown = text[pos:].strip(" \t\r\n\f,")
