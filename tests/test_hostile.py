@@ -710,3 +710,68 @@ def test_long_transform_lists_and_arc_commands_parse_in_linear_time(tmp_path: Pa
     assert one_error_line(refine(source)) == (
         f"circlesub: error: {source}: path[1]: more than {MAX_ITEMS:,} transforms in one list"
     )
+
+
+def test_csv_bulk_path_agrees_with_the_checking_path(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The one-pass numeric parse gives what the cell-by-cell path gives: the same
+    polylines, or the same message, on small random tables of good and bad cells."""
+    from circlesub.errors import DataError
+    from circlesub.readers import csv_reader
+    from circlesub.readers.base import Limits
+
+    def read(data: bytes, bulk: bool) -> object:
+        if not bulk:
+            monkeypatch.setattr(csv_reader, "_bulk", lambda *args: None)
+        try:
+            doc = csv_reader.read_csv("f.csv", data, limits=Limits()).document
+        except DataError as e:
+            return e.line()
+        finally:
+            monkeypatch.undo()
+        return [
+            (p.id, p.points.tolist(), None if p.normals is None else p.normals.tolist(), p.where)
+            for p in doc.polylines
+        ]
+
+    rng = np.random.default_rng(15)
+    heads = ["x,y", "polyline,x,y", "x,y,polyline", "x,polyline,y", " x , y ,z", '"x","y"']
+    cells = ["1", "2.5", "-3e2", "+.5e-3", "5.", " 4 ", "\t1", "", " ", "a", "1e999", "nan",
+             "-", "1.2.3", "1 2", "é", "1\r"]  # fmt: skip
+    for _ in range(1500):
+        head = str(rng.choice(heads))
+        newline = str(rng.choice(["\n", "\r\n"]))
+        width = head.count(",") + 1
+        rows = [
+            ",".join(str(rng.choice(cells)) for _ in range(width))
+            for _ in range(int(rng.integers(1, 5)))
+        ]
+        lead = str(rng.choice(["", "# note\n", "   # note\n" * 70, "\n \n"]))
+        data = (lead + head + newline + newline.join(rows) + newline).encode()
+        assert read(data, bulk=True) == read(data, bulk=False), data
+
+
+def test_csv_comment_lines_are_classified_in_bulk() -> None:
+    """100 MB of '#' lines took 72 s (a Python step per line); blanks before '#' too."""
+    from circlesub.readers.base import Limits
+    from circlesub.readers.csv_reader import read_csv
+
+    data = b"# head\n" * 100_000 + b"x,y\n" + b"   \t# indented\n" * 100_000 + b"0,0\n1,1\n"
+    (poly,) = read_csv("c.csv", data, limits=Limits()).document.polylines
+    assert poly.points.tolist() == [[0, 0], [1, 1]]
+    assert poly.lines.tolist() == [200_002, 200_003]
+
+
+def test_csv_point_limit_is_checked_before_cells_are_converted(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from circlesub.errors import DataError
+    from circlesub.readers import csv_reader
+    from circlesub.readers.base import Limits
+
+    def never(*args: object) -> None:
+        raise AssertionError("cells were converted")
+
+    monkeypatch.setattr(csv_reader, "_bulk", never)
+    monkeypatch.setattr(csv_reader, "_floats", never)
+    with pytest.raises(DataError, match="1,001 points, over the limit of 1,000"):
+        csv_reader.read_csv("c.csv", b"x,y\n" + b"1,2\n" * 1001, limits=Limits(max_points=1000))

@@ -12,11 +12,18 @@ Blank lines and lines starting with ``#`` are ignored anywhere, also before the 
 A UTF-8 BOM and CRLF line ends are accepted. Cells may be quoted the CSV way (``"a,b"``),
 but one row is one line. ``closed`` is left to ``closed: auto`` (None).
 
-Speed: the structure (line ends, comments, cell counts) is found on the raw bytes with
-numpy, then each numeric column is converted in one ``np.array(cells, dtype=float)``; a
-cell is looked at alone only to report an error (1M rows of ``x,y``: about 0.4 s).
-Files containing ``"`` take the :mod:`csv` module's path, several times slower (it
-builds a list per row).
+Numbers are ASCII digits as ``float()`` spells them (no ``1_000``, no full-width or
+Arabic-Indic digits, which ``float()`` would also take).
+
+Speed and memory: the structure (line ends, comments, cell counts) is found on the raw
+bytes with numpy, and the point limit is checked as soon as the rows are counted. Then
+every numeric column is parsed in one C pass over the bytes (the id column cut out with
+a byte mask): no Python object per number; ``make bench`` measures it. A file whose
+cells are not all plain finite numbers takes the checking path (a ``str`` per cell, each
+column converted in one ``np.array(cells, dtype=float)``; a cell is looked at alone only
+to report an error), which gives the same result or the same message. Data rows
+containing ``"`` take the :mod:`csv` module's path, several times slower (it builds a
+list per row); a quoted header alone does not.
 """
 
 from __future__ import annotations
@@ -44,8 +51,10 @@ class _Table:
     names: list[str]  # the checked column names
     header_line: int
     lines: NDArray[np.intp]  # (n,) the line of each data row
-    columns: list[list[str]]  # a list of n cells per header column
+    columns: list[list[str]]  # a list of n cells per header column (empty: see values)
     spaced: bool  # cells may have spaces around them
+    values: dict[str, NDArray[np.float64]] | None = None  # numeric columns, read in bulk
+    ids: list[str] | None = None  # the polyline column, with values
 
 
 def read_csv(source: str, data: bytes, *, limits: Limits) -> ReadResult:
@@ -62,15 +71,20 @@ def read_csv(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     -------
     ReadResult
     """
-    text = utf8_text(source, data)  # refuses bytes that are not UTF-8
+    if not data.isascii():
+        utf8_text(source, data)  # refuses bytes that are not UTF-8
     buf = data[len(_BOM) :] if data.startswith(_BOM) else data
-    table = _split_quoted(source, text) if b'"' in buf else _split_plain(source, buf)
+    table = _split_plain(source, buf, limits)
+    if table is None:  # quotes in the data rows: the csv module's path
+        table = _split_quoted(source, utf8_text(source, data))
     names, lines, columns = table.names, table.lines, table.columns
     if not len(lines):
         raise DataError("no points after the header", f"{source}:{table.header_line}")
     limits.check_points(len(lines), source)
 
     def column(name: str) -> NDArray[np.float64]:
+        if table.values is not None:
+            return table.values[name]
         return _floats(source, name, columns[names.index(name)], lines)
 
     dims = ("x", "y", "z") if "z" in names else ("x", "y")
@@ -78,7 +92,7 @@ def read_csv(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     normals = np.column_stack([column("nx"), column("ny")]) if "nx" in names else None
 
     if "polyline" in names:
-        ids = columns[names.index("polyline")]
+        ids = table.ids if table.ids is not None else columns[names.index("polyline")]
         if table.spaced:
             ids = [s.strip() for s in ids]
         if "" in ids:
@@ -107,8 +121,10 @@ def read_csv(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     return ReadResult(finish(source, polylines, limits, empty="no points"))
 
 
-def _split_plain(source: str, buf: bytes) -> _Table:
-    """The table of ``buf`` (no quotes in it), its structure found with numpy."""
+def _split_plain(source: str, buf: bytes, limits: Limits) -> _Table | None:
+    """The table of ``buf``, its structure found with numpy; None when the data rows hold
+    quotes (then :func:`_split_quoted` reads it). The point limit is checked as soon as
+    the rows are counted, before any cell is converted."""
     b = np.frombuffer(buf, dtype=np.uint8)
     starts = np.concatenate(([0], np.flatnonzero(b == _NL) + 1))
     if starts[-1] == len(b):  # nothing after the last "\n"
@@ -116,50 +132,172 @@ def _split_plain(source: str, buf: bytes) -> _Table:
     if not len(starts):
         raise DataError("empty file (no header row such as x,y)", f"{source}:1")
     nexts = np.append(starts[1:], len(b))  # line i is buf[starts[i]:nexts[i]], "\n" included
-
-    # Only a line whose first byte is blank or "#" can be blank or a comment: look at
-    # those one by one (few, in a usual file).
-    first = b[starts]
-    maybe = (first == 32) | (first == 9) | (first == _CR) | (first == _NL) | (first == _HASH)
-    kept = np.ones(len(starts), dtype=bool)
-    for i in np.flatnonzero(maybe).tolist():
-        text = buf[starts[i] : nexts[i]].strip(b" \t\r\n")
-        kept[i] = bool(text) and not text.startswith(b"#")
-    kept_idx = np.flatnonzero(kept)
+    kept_idx = np.flatnonzero(_content_lines(buf, b, starts, nexts))
     if not len(kept_idx):
         raise DataError("empty file (no header row such as x,y)", f"{source}:1")
 
     h = int(kept_idx[0])
-    header = buf[starts[h] : nexts[h]].decode("utf-8").rstrip("\r\n").split(",")
+    header_text = buf[starts[h] : nexts[h]].decode("utf-8").rstrip("\r\n")
+    if '"' in header_text:
+        try:
+            header = next(csv.reader([header_text], strict=True))
+        except csv.Error:
+            return None  # the csv module's path says where the quoting goes wrong
+    else:
+        header = header_text.split(",")
     names = _columns(source, h + 1, header)
     rows = kept_idx[1:]
     lines = rows + 1
     if not len(rows):
         return _Table(names, h + 1, lines, [], spaced=False)
+    limits.check_points(len(rows), source)  # before the cells become numbers
+    if b'"' in buf[starts[rows[0]] :]:
+        return None
 
     # Cells per row: the commas of each line (from where each line starts among the
     # comma positions), plus one.
-    before = np.searchsorted(np.flatnonzero(b == _COMMA), np.append(starts, len(b)))
+    commas = np.flatnonzero(b == _COMMA)
+    before = np.searchsorted(commas, np.append(starts, len(b)))
     cells = np.diff(before)[rows] + 1
     wrong = np.flatnonzero(cells != len(header))
     if len(wrong):
         i = int(wrong[0])
         raise DataError(_ragged(int(cells[i]), len(header)), f"{source}:{lines[i]}")
 
+    fast = _bulk(b, starts, nexts, rows, commas, before[rows], names)
+    if fast is not None:
+        values, ids, spaced = fast
+        return _Table(names, h + 1, lines, [], spaced, values=values, ids=ids)
+
     # The data lines as one text, line ends turned into commas, split once.
-    if rows[-1] - rows[0] + 1 == len(rows):  # contiguous (the usual case): one slice
-        body = buf[starts[rows[0]] : nexts[rows[-1]]]
-    else:
-        keep = np.zeros(len(starts), dtype=bool)
-        keep[rows] = True
-        body = b[np.repeat(keep, nexts - starts)].tobytes()
-    if b"\r" in body:
-        body = body.replace(b"\r\n", b"\n")
-    body = body.removesuffix(b"\n").removesuffix(b"\r")
+    body = _body(buf, b, starts, nexts, rows)
     flat = body.replace(b"\n", b",").decode("utf-8").split(",")
     ncols = len(header)
     spaced = b" " in body or b"\t" in body
     return _Table(names, h + 1, lines, [flat[c::ncols] for c in range(ncols)], spaced)
+
+
+def _content_lines(
+    buf: bytes, b: NDArray[np.uint8], starts: NDArray[np.intp], nexts: NDArray[np.intp]
+) -> NDArray[np.bool_]:
+    """Which lines are neither blank nor comments (``#`` after optional blanks)."""
+    first = b[starts]
+    kept = (first != _HASH) & (first != _NL)
+    # Lines starting with a blank: step over leading blanks for all of them at once.
+    idx = np.flatnonzero((first == 32) | (first == 9) | (first == _CR))
+    pos = starts[idx] + 1
+    while len(idx) > 64:
+        c = b[np.minimum(pos, len(b) - 1)]
+        c[pos >= len(b)] = _NL  # the last line ended without "\n"
+        blank = (c == 32) | (c == 9) | (c == _CR)
+        done = ~blank
+        kept[idx[done]] = (c[done] != _NL) & (c[done] != _HASH)
+        idx, pos = idx[blank], pos[blank] + 1
+    for i in idx.tolist():  # the few left: one at a time
+        text = buf[starts[i] : nexts[i]].strip(b" \t\r\n")
+        kept[i] = bool(text) and not text.startswith(b"#")
+    return kept
+
+
+def _body(
+    buf: bytes,
+    b: NDArray[np.uint8],
+    starts: NDArray[np.intp],
+    nexts: NDArray[np.intp],
+    rows: NDArray[np.intp],
+) -> bytes:
+    """The data rows as one text, ``\n`` line ends (the last one dropped)."""
+    if rows[-1] - rows[0] + 1 == len(rows):  # contiguous (the usual case): one slice
+        body = buf[starts[rows[0]] : nexts[rows[-1]]]
+    else:
+        body = b[_row_bytes(starts, nexts, rows, len(b))].tobytes()
+    if b"\r" in body:
+        body = body.replace(b"\r\n", b"\n")
+    return body.removesuffix(b"\n").removesuffix(b"\r")
+
+
+def _row_bytes(
+    starts: NDArray[np.intp], nexts: NDArray[np.intp], rows: NDArray[np.intp], size: int
+) -> NDArray[np.bool_]:
+    """A mask over the bytes: True on the lines ``rows``."""
+    keep = np.zeros(len(starts), dtype=bool)
+    keep[rows] = True
+    return np.repeat(keep, nexts - starts)[:size]
+
+
+# What a bulk-read numeric cell may hold; anything else takes the checking path.
+_NUMERIC = b"0123456789.eE+-, \t\n"
+
+
+def _blank_cell(body: bytes) -> bool:
+    """Whether a cell of ``body`` is empty or blank (fromstring would read it as -1)."""
+    tight = body.translate(None, b" \t") if b" " in body or b"\t" in body else body
+    return (
+        not tight
+        or tight.startswith((b",", b"\n"))
+        or tight.endswith(b",")
+        or any(pair in tight for pair in (b",,", b",\n", b"\n,", b"\n\n"))
+    )
+
+
+def _bulk(
+    b: NDArray[np.uint8],
+    starts: NDArray[np.intp],
+    nexts: NDArray[np.intp],
+    rows: NDArray[np.intp],
+    commas: NDArray[np.intp],
+    first_comma: NDArray[np.intp],
+    names: list[str],
+) -> tuple[dict[str, NDArray[np.float64]], list[str] | None, bool] | None:
+    """Every numeric column parsed in one C pass (and the ids split once), or None when
+    a cell is not a plain finite number (the checking path then says which).
+
+    The id column's bytes (with one comma) are cut out with a byte mask, so the rest is
+    numbers and commas only, parsed by :func:`numpy.fromstring`; no Python object is
+    made per number (1 to 2 M points/s, under 100 bytes per point).
+    """
+    ncols = len(names)
+    size = len(b)
+    data = _row_bytes(starts, nexts, rows, size)
+    ids = None
+    spaced = False
+    if "polyline" in names:
+        c = names.index("polyline")
+        line_starts, line_ends = starts[rows], nexts[rows]
+        if c == 0:
+            lo, hi = line_starts, commas[first_comma] + 1  # "id," of each row
+        elif c < ncols - 1:
+            lo, hi = commas[first_comma + c - 1] + 1, commas[first_comma + c] + 1
+        else:  # the last column: ",id" up to the "\n"
+            if _CR in b:  # where "\r" ends an id is the checking path's to say
+                return None
+            lo = commas[first_comma + c - 1]
+            hi = line_ends - (b[line_ends - 1] == _NL)
+        edges = np.zeros(size + 1, dtype=np.int8)
+        edges[lo] = 1
+        edges[hi] -= 1
+        in_id = np.cumsum(edges, dtype=np.int8, out=edges)[:-1].view(bool)
+        id_bytes = b[in_id].tobytes()
+        spaced = b" " in id_bytes or b"\t" in id_bytes
+        ids = id_bytes.decode("utf-8").split(",")
+        ids = ids[:-1] if c < ncols - 1 else ids[1:]
+        data[in_id] = False
+        names = [n for n in names if n != "polyline"]
+    body = b[data].tobytes()
+    if b"\r" in body:
+        body = body.replace(b"\r\n", b"\n")
+    body = body.removesuffix(b"\n").removesuffix(b"\r")
+    spaced = spaced or b" " in body or b"\t" in body  # as the checking path decides
+    if body.translate(None, _NUMERIC) or _blank_cell(body):
+        return None
+    try:
+        values = np.fromstring(body.replace(b"\n", b","), dtype=np.float64, sep=",")
+    except ValueError:  # a cell that is no number ("1.2.3", "1e")
+        return None
+    if values.size != len(rows) * len(names) or not np.isfinite(values).all():
+        return None
+    table = values.reshape(len(rows), len(names))
+    return {n: table[:, k] for k, n in enumerate(names)}, ids, spaced
 
 
 def _split_quoted(source: str, text: str) -> _Table:

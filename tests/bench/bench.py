@@ -13,7 +13,9 @@ Sections:
    loop) and a plain span-by-span Python implementation (tests/reference.py), as
    ratios against our batch;
 3. the whole command, CSV in, SVG and curvature CSV out: wall seconds, peak memory;
-4. start-up: ``circlesub --version``.
+4. each reader alone, ``BENCH_READER_POINTS`` points (default 1,000,000) into the
+   core's arrays: seconds and the memory added per input point, in a fresh process;
+5. start-up: ``circlesub --version``.
 """
 
 from __future__ import annotations
@@ -227,6 +229,88 @@ def whole_command(table: list[list[str]], rng: np.random.Generator, tmp: Path) -
             f"peak {peak / 2**20:.0f} MiB = {peak / n_out:.0f} B/point")  # fmt: skip
 
 
+#: Points per reader input (``BENCH_READER_POINTS``; up to limits.max_points, 10M).
+READER_POINTS = int(os.environ.get("BENCH_READER_POINTS", "1000000"))
+# One reader run in a fresh process: the bytes read and parsed into the core's arrays
+# (a Batch); prints its seconds, or (with "memory") the peak bytes allocated while it
+# ran (tracemalloc, numpy's buffers included; traced in a run of its own, as tracing
+# slows the Python objects down).
+_READ_ONE = """
+import sys, time, tracemalloc
+from circlesub.readers import Limits, read_document
+from circlesub.readers.source import read_source
+from circlesub.schemes import Batch
+path, fmt, what = sys.argv[1:4]
+limits = Limits(max_bytes=2**40, max_points=10**8)
+if what == "memory":
+    tracemalloc.start()
+start = time.perf_counter()
+doc = read_document(path, read_source(path, limits), fmt, limits=limits).document
+batch = Batch.from_polylines([p.points for p in doc.polylines], [False] * len(doc.polylines))
+wall = time.perf_counter() - start
+print(tracemalloc.get_traced_memory()[1] if what == "memory" else wall, len(batch.points))
+"""
+
+
+def reader_inputs(n: int, rng: np.random.Generator, tmp: Path) -> list[tuple[str, Path, str]]:
+    """One file per reader and layout, ``n`` points each (polylines of 1,000 points)."""
+    pts = np.round(blob(n, rng) * 1000, 3)
+    k = 1000
+    ids = np.arange(n) // k
+    text = [f"{x:.3f},{y:.3f}" for x, y in pts.tolist()]
+    out = []
+
+    def write(name: str, label: str, fmt: str, body: str) -> None:
+        (tmp / name).write_text(body)
+        out.append((label, tmp / name, fmt))
+
+    write("plain.csv", "CSV x,y", "csv", "x,y\n" + "\n".join(text) + "\n")
+    write(
+        "ids.csv",
+        "CSV polyline,x,y",
+        "csv",
+        "polyline,x,y\n" + "\n".join(f"p{i},{t}" for i, t in zip(ids, text, strict=True)),
+    )
+    write("quoted.csv", 'CSV "x","y" header', "csv", '"x","y"\n' + "\n".join(text) + "\n")
+    chunks = [pts[i : i + k] for i in range(0, n, k)]
+    lists = [",".join(f"[{x:.3f},{y:.3f}]" for x, y in c.tolist()) for c in chunks]
+    write("own.json", "JSON", "json", '{"polylines":[' + ",".join(
+        f'{{"id":"p{i}","points":[{c}]}}' for i, c in enumerate(lists)) + "]}")  # fmt: skip
+    write("geo.json", "GeoJSON", "json", '{"type":"FeatureCollection","features":[' + ",".join(
+        f'{{"type":"Feature","properties":{{}},"geometry":{{"type":"LineString",'
+        f'"coordinates":[{c}]}}}}' for c in lists) + "]}")  # fmt: skip
+    svg = '<svg xmlns="http://www.w3.org/2000/svg">'
+    flat = [" ".join(f"{x:.3f},{y:.3f}" for x, y in c.tolist()) for c in chunks]
+    write("polyline.svg", "SVG polyline", "svg",
+          svg + "".join(f'<polyline points="{f}"/>' for f in flat) + "</svg>")  # fmt: skip
+    write("path.svg", "SVG path", "svg",
+          svg + "".join(f'<path d="M{f[: f.index(" ")]} L{f[f.index(" "):]}"/>'
+                        for f in flat) + "</svg>")  # fmt: skip
+    return out
+
+
+def readers(table: list[list[str]], rng: np.random.Generator, tmp: Path) -> None:
+    """Each reader into the core's arrays: the targets are 1M points/s and 200 B/point."""
+    n = READER_POINTS
+    for label, path, fmt in reader_inputs(n, rng, tmp):
+
+        def measure(what: str, path: Path = path, fmt: str = fmt) -> float:
+            done = subprocess.run(
+                [sys.executable, "-c", _READ_ONE, str(path), fmt, what],
+                capture_output=True, text=True, check=True,
+            )  # fmt: skip
+            value, count = done.stdout.split()
+            assert int(count) == n, (path, count)
+            return float(value)
+
+        wall = statistics.median(measure("time") for _ in range(max(1, min(RUNS, 3))))
+        peak = measure("memory")
+        size = path.stat().st_size
+        row(table, "reader", f"{label} -> Batch", f"{size / 2**20:.0f} MiB", f"{n:,}",
+            f"{wall:.3f}", f"{n / wall / 1e6:.2f}",
+            f"peak {peak / n:.0f} B/point (targets: 1 M points/s, 200 B/point)")  # fmt: skip
+
+
 def startup(table: list[list[str]]) -> None:
     times = [run_command([CIRCLESUB, "--version"])[0] for _ in range(max(RUNS, 10))]
     row(table, "start-up", "circlesub --version", "", "", f"{statistics.median(times):.3f}")
@@ -242,6 +326,8 @@ def main() -> None:
     alternatives(table, rng, ours)
     with tempfile.TemporaryDirectory() as tmp:
         whole_command(table, rng, Path(tmp))
+    with tempfile.TemporaryDirectory() as tmp:
+        readers(table, rng, Path(tmp))
     startup(table)
     head = ["what", "task", "input", "output points", "seconds", "M points/s", "note"]
     # kernel rows: "seconds" and "M points/s" through refine(); the note, the step alone
