@@ -745,6 +745,17 @@ def test_csv_bulk_path_agrees_with_the_checking_path(monkeypatch: pytest.MonkeyP
             ",".join(str(rng.choice(cells)) for _ in range(width))
             for _ in range(int(rng.integers(1, 5)))
         ]
+        if "polyline" in head and rng.random() < 0.5:  # good rows, runs of ids
+            names = [n.strip() for n in head.split(",")]
+            rows = [
+                ",".join(
+                    str(rng.choice(["a", "b", "ab", "ba", "é", "aé"]))
+                    if n == "polyline"
+                    else str(rng.choice(["1", "2.5", "-3e2"]))
+                    for n in names
+                )
+                for _ in range(int(rng.integers(1, 12)))
+            ]
         lead = str(rng.choice(["", "# note\n", "   # note\n" * 70, "\n \n"]))
         data = (lead + head + newline + newline.join(rows) + newline).encode()
         assert read(data, bulk=True) == read(data, bulk=False), data

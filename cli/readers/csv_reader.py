@@ -54,7 +54,7 @@ class _Table:
     columns: list[list[str]]  # a list of n cells per header column (empty: see values)
     spaced: bool  # cells may have spaces around them
     values: dict[str, NDArray[np.float64]] | None = None  # numeric columns, read in bulk
-    ids: list[str] | None = None  # the polyline column, with values
+    ids: list[str] | _PackedIds | None = None  # the polyline column, with values
 
 
 def read_csv(source: str, data: bytes, *, limits: Limits) -> ReadResult:
@@ -91,7 +91,9 @@ def read_csv(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     points = np.column_stack([column(n) for n in dims])
     normals = np.column_stack([column("nx"), column("ny")]) if "nx" in names else None
 
-    if "polyline" in names:
+    if isinstance(table.ids, _PackedIds):  # runs already found on the bytes
+        ids, cuts = table.ids, table.ids.cuts
+    elif "polyline" in names:
         ids = table.ids if table.ids is not None else columns[names.index("polyline")]
         if table.spaced:
             ids = [s.strip() for s in ids]
@@ -225,19 +227,76 @@ def _row_bytes(
     return np.repeat(keep, nexts - starts)[:size]
 
 
-# What a bulk-read numeric cell may hold; anything else takes the checking path.
-_NUMERIC = b"0123456789.eE+-, \t\n"
+_CHUNK = 1 << 16  # id bytes compared at once
 
 
-def _blank_cell(body: bytes) -> bool:
-    """Whether a cell of ``body`` is empty or blank (fromstring would read it as -1)."""
-    tight = body.translate(None, b" \t") if b" " in body or b"\t" in body else body
-    return (
-        not tight
-        or tight.startswith((b",", b"\n"))
-        or tight.endswith(b",")
-        or any(pair in tight for pair in (b",,", b",\n", b"\n,", b"\n\n"))
-    )
+class _PackedIds:
+    """The id of every row, kept as one byte string (no ``str`` per row).
+
+    ``cuts``: the rows where the id differs from the row before (a polyline starts);
+    ``ids[r]`` decodes the id of row ``r``.
+    """
+
+    def __init__(self, data: bytes, starts: NDArray[np.intp], sizes: NDArray[np.intp]):
+        self.data, self.starts, self.sizes = data, starts, sizes
+        self.cuts = self._cuts()
+
+    @classmethod
+    def of(
+        cls, data: bytes, spans: NDArray[np.intp], *, comma_first: bool
+    ) -> _PackedIds | None:
+        """From the concatenated ``id,`` (or ``,id``) cells of ``spans`` bytes each;
+        None when an id is empty (the checking path reports it)."""
+        sizes = spans - 1
+        if not len(sizes) or (sizes <= 0).any():
+            return None
+        starts = np.concatenate(([0], np.cumsum(spans)[:-1])) + (1 if comma_first else 0)
+        return cls(data, starts, sizes)
+
+    def _cuts(self) -> NDArray[np.intp]:
+        sizes, starts = self.sizes, self.starts
+        differ = sizes[1:] != sizes[:-1]
+        same = np.flatnonzero(~differ) + 1  # rows as long as the row before: compare bytes
+        if not len(same):
+            return np.flatnonzero(differ) + 1
+        b = np.frombuffer(self.data, dtype=np.uint8)
+        # In pieces of about _CHUNK bytes, so that the byte indexes stay small.
+        ends = np.cumsum(sizes[same])
+        pieces = np.searchsorted(ends, np.arange(_CHUNK, int(ends[-1]) + _CHUNK, _CHUNK))
+        lo = 0
+        for hi in np.unique(np.append(pieces, len(same))).tolist():
+            rows = same[lo:hi]
+            if len(rows):
+                n = sizes[rows]
+                offsets = np.cumsum(n) - n
+                inner = np.arange(int(n.sum())) - np.repeat(offsets, n)
+                at = np.repeat(starts[rows], n) + inner
+                step = np.repeat(starts[rows] - starts[rows - 1], n)
+                differ[rows - 1] = np.logical_or.reduceat(b[at] != b[at - step], offsets)
+            lo = hi
+        return np.flatnonzero(differ) + 1
+
+    def __len__(self) -> int:
+        return len(self.sizes)
+
+    def __getitem__(self, row: int) -> str:
+        start = int(self.starts[row])
+        return self.data[start : start + int(self.sizes[row])].decode("utf-8")
+
+
+# What a bulk-read numeric cell may hold (a lookup table over bytes); anything else
+# takes the checking path.
+_NUMERIC = np.zeros(256, dtype=bool)
+_NUMERIC[np.frombuffer(b"0123456789.eE+-, \t\n", dtype=np.uint8)] = True
+
+
+def _blank_cell(tight: NDArray[np.uint8]) -> bool:
+    """Whether a cell is empty (fromstring would read it as -1); ``tight``: the data rows
+    without blanks."""
+    if not len(tight):
+        return True
+    sep = (tight == _COMMA) | (tight == _NL)
+    return bool(sep[0] or tight[-1] == _COMMA or (sep[1:] & sep[:-1]).any())
 
 
 def _bulk(
@@ -279,19 +338,38 @@ def _bulk(
         in_id = np.cumsum(edges, dtype=np.int8, out=edges)[:-1].view(bool)
         id_bytes = b[in_id].tobytes()
         spaced = b" " in id_bytes or b"\t" in id_bytes
-        ids = id_bytes.decode("utf-8").split(",")
-        ids = ids[:-1] if c < ncols - 1 else ids[1:]
+        if spaced:  # stripped as str, as the checking path does
+            ids = id_bytes.decode("utf-8").split(",")
+            ids = ids[:-1] if c < ncols - 1 else ids[1:]
+        else:
+            ids = _PackedIds.of(id_bytes, hi - lo, comma_first=c == ncols - 1)
+            if ids is None:
+                return None
         data[in_id] = False
+        del edges, in_id
         names = [n for n in names if n != "polyline"]
-    body = b[data].tobytes()
-    if b"\r" in body:
-        body = body.replace(b"\r\n", b"\n")
-    body = body.removesuffix(b"\n").removesuffix(b"\r")
-    spaced = spaced or b" " in body or b"\t" in body  # as the checking path decides
-    if body.translate(None, _NUMERIC) or _blank_cell(body):
+    if ids is None and rows[-1] - rows[0] + 1 == len(rows):  # contiguous rows: a slice
+        arr = b[starts[rows[0]] : nexts[rows[-1]]].copy()
+    else:
+        arr = b[data]
+    del data
+    crlf = np.flatnonzero((arr[:-1] == _CR) & (arr[1:] == _NL))
+    if len(crlf):
+        arr = np.delete(arr, crlf)
+    if len(arr) and arr[-1] == _NL:  # the last line end, as the checking path drops it
+        arr = arr[:-1]
+    if len(arr) and arr[-1] == _CR:
+        arr = arr[:-1]
+    blanks = (arr == 32) | (arr == 9)
+    spaced = spaced or bool(blanks.any())  # as the checking path decides
+    if spaced and isinstance(ids, _PackedIds):
         return None
+    if not _NUMERIC[arr].all() or _blank_cell(arr[~blanks] if spaced else arr):
+        return None
+    del blanks
+    arr[arr == _NL] = _COMMA
     try:
-        values = np.fromstring(body.replace(b"\n", b","), dtype=np.float64, sep=",")
+        values = np.fromstring(arr, dtype=np.float64, sep=",")
     except ValueError:  # a cell that is no number ("1.2.3", "1e")
         return None
     if values.size != len(rows) * len(names) or not np.isfinite(values).all():
