@@ -786,3 +786,34 @@ def test_csv_point_limit_is_checked_before_cells_are_converted(
     monkeypatch.setattr(csv_reader, "_floats", never)
     with pytest.raises(DataError, match="1,001 points, over the limit of 1,000"):
         csv_reader.read_csv("c.csv", b"x,y\n" + b"1,2\n" * 1001, limits=Limits(max_points=1000))
+
+
+@pytest.mark.parametrize("layout", ["own", "geojson"])
+def test_json_point_limit_is_checked_before_parsing(
+    layout: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """250 MB of JSON on stdin reached 3.7 GB before the limit was checked."""
+    from circlesub.errors import DataError
+    from circlesub.readers import json_reader
+    from circlesub.readers.base import Limits
+
+    def never(*args: object) -> None:
+        raise AssertionError("the JSON was parsed")
+
+    monkeypatch.setattr(json_reader, "load", never)
+    positions = ",".join(["[1.5, 2]"] * 1001)
+    head = '{"polylines": [{"points": [' if layout == "own" else '{"type": "LineString", '
+    head += "" if layout == "own" else '"coordinates": ['
+    data = (head + positions + ("]}]}" if layout == "own" else "]}")).encode()
+    with pytest.raises(DataError, match="1,001 points, over the limit of 1,000"):
+        json_reader.read_json("big.json", data, limits=Limits(max_points=1000))
+
+
+def test_json_early_count_never_refuses_what_fits() -> None:
+    """Brackets in strings and nested lists may raise the bound, never the refusal."""
+    from circlesub.readers.base import Limits
+    from circlesub.readers.json_reader import read_json
+
+    data = b'{"polylines": [{"id": "[[[[[[[[", "points": [[0, 0], [1, 1], [2, 0]]}]}'
+    doc = read_json("ok.json", data, limits=Limits(max_points=3)).document
+    assert [len(p.points) for p in doc.polylines] == [3]

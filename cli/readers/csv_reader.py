@@ -242,9 +242,7 @@ class _PackedIds:
         self.cuts = self._cuts()
 
     @classmethod
-    def of(
-        cls, data: bytes, spans: NDArray[np.intp], *, comma_first: bool
-    ) -> _PackedIds | None:
+    def of(cls, data: bytes, spans: NDArray[np.intp], *, comma_first: bool) -> _PackedIds | None:
         """From the concatenated ``id,`` (or ``,id``) cells of ``spans`` bytes each;
         None when an id is empty (the checking path reports it)."""
         sizes = spans - 1

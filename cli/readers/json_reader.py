@@ -19,6 +19,7 @@ The text must be UTF-8 (a BOM is accepted). ``NaN`` and ``Infinity``, which Pyth
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from circlesub.errors import DataError
@@ -45,6 +46,7 @@ def read_json(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     -------
     ReadResult
     """
+    _refuse_early(source, data, limits)
     obj = load(source, data)
     if isinstance(obj, dict) and "polylines" not in obj and "type" in obj:
         return read_geojson(source, obj, limits=limits)
@@ -68,6 +70,23 @@ def read_json(source: str, data: bytes, *, limits: Limits) -> ReadResult:
         total += len(polylines[-1].points)
         limits.check_points(total, source)
     return ReadResult(finish(source, polylines, limits, empty="polylines: the list is empty"))
+
+
+_POSITION_START = re.compile(rb"\[[ \t\r\n]*[-0-9.]")
+
+
+def _refuse_early(source: str, data: bytes, limits: Limits) -> None:
+    """Refuse a document with more positions than ``limits.max_points`` before parsing it
+    (Python's parse takes about 150 bytes per point: 250 MB reached 3.7 GB).
+
+    Every position is a list starting with a number: ``[`` minus ``[[`` bounds them from
+    above in one pass; only when that is over the limit are they counted exactly (a list
+    opening on a number). The limit is checked again on the parsed points.
+    """
+    bound = data.count(b"[") - data.count(b"[[")
+    if bound <= limits.max_points:
+        return
+    limits.check_points(_POSITION_START.subn(b"", data)[1], source)
 
 
 def _polyline(source: str, item: Any, path: str, alloc: IdAllocator, k: int) -> Polyline:
