@@ -31,27 +31,28 @@ stream received cannot be taken back: a stream written before the failing one ha
 its output, the failing one part of it.
 
 If anything fails -- an exception in the block or in a content callable, a write error,
-``KeyboardInterrupt`` (SIGINT), SIGTERM or SIGHUP -- every temporary file is removed and
-the existing files are left byte-for-byte untouched.  While the context is active it
-installs handlers that turn SIGTERM and SIGHUP into :class:`Terminated` (a
-``SystemExit`` with code ``128 + signal``, so ``finally`` blocks run) and restores the
-previous handlers on exit; signals that were ignored (``nohup``) stay ignored.  During
-the short critical sections (creating a temporary file and recording it, the renames,
-the clean-up) signals are deferred and raised right after.
+``KeyboardInterrupt`` (SIGINT), SIGTERM, SIGHUP, SIGALRM, SIGUSR1 or SIGUSR2 -- every
+temporary file is removed and the existing files are left byte-for-byte untouched.
+While the context is active it installs handlers that turn SIGTERM and SIGHUP (and
+SIGALRM, SIGUSR1 and SIGUSR2 unless the program has handlers of its own) into
+:class:`Terminated` (a ``SystemExit`` with code ``128 + signal``, so ``finally`` blocks
+run) and restores the previous handlers on exit; signals that were ignored (``nohup``)
+stay ignored.  During the short critical sections (creating a temporary file and
+recording it, the renames, the clean-up) signals are deferred and raised right after.
 
 Limits: each rename is atomic, the set of renames is not -- should a rename itself fail
 (very unlikely once the temporaries exist in the same directory), the outputs already
 renamed stay and the rest keep their old contents.  Deferral works from the main thread
 (Python runs signal handlers there); elsewhere no handlers are installed.
 
-What a kill that cannot be caught (SIGKILL, a power cut, or SIGALRM, SIGUSR1 and the
-like, whose default action ends the process at once) can leave: while temporaries are
-written, a ``.circlesub-PID-XXXXXXXX.tmp`` beside a target (the targets untouched);
-between two renames, some targets new and the others old (``out.svg`` new beside an old
-``curv.csv``); during a stream, part of that stream's output.  A later run writing into
-the same directory removes the temporaries of circlesub's own naming that are stale:
-unchanged for :data:`STALE_SECONDS`, or unchanged for :data:`DEAD_SECONDS` and left by a
-process id that no longer runs on this machine.
+What a kill that cannot be caught (SIGKILL, the OOM killer, a power cut, or a signal
+outside those above whose default action ends the process, such as SIGVTALRM) can
+leave: while temporaries are written, a ``.circlesub-PID-XXXXXXXX.tmp`` beside a target
+(the targets untouched); between two renames, some targets new and the others old
+(``out.svg`` new beside an old ``curv.csv``); during a stream, part of that stream's
+output.  A later run writing into the same directory removes the temporaries of
+circlesub's own naming that are stale: unchanged for :data:`STALE_SECONDS`, or unchanged
+for :data:`DEAD_SECONDS` and left by a process id that no longer runs on this machine.
 
 Permissions: a new file gets ``0o666 & ~umask``, as ``open()`` would give it
 (``mkstemp`` creates ``0o600``, hence a ``chmod``); an existing target keeps its
@@ -92,6 +93,15 @@ _TEMP_NAME = re.compile(r"\.circlesub-(?:(\d{1,10})-)?[a-z0-9_]{8}\.tmp")
 # Paths that name an open descriptor rather than a file.
 _FD_PATH = re.compile(r"/(?:dev/fd|proc/self/fd)/(\d{1,6})")
 _STD_PATHS = {"/dev/stdin": 0, "/dev/stdout": 1, "/dev/stderr": 2}
+
+# SIGINT, SIGTERM and SIGHUP always; the others whose default action ends the process at
+# once (``timeout -s ALRM``, ``kill -USR1``) while they have that default.
+_ALWAYS = {signal.SIGINT, signal.SIGTERM, *[getattr(signal, "SIGHUP", signal.SIGTERM)]}
+CAUGHT = [
+    getattr(signal, name)
+    for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGALRM", "SIGUSR1", "SIGUSR2")
+    if hasattr(signal, name)
+]
 
 Content = str | bytes | Callable[[BinaryIO], object]
 """What an output holds: text (written as UTF-8), bytes, or a callable writing into a
@@ -216,15 +226,14 @@ class AtomicOutputs:
     def _install_handlers(self) -> None:
         if threading.current_thread() is not threading.main_thread():
             return
-        wanted = [signal.SIGINT, signal.SIGTERM]
-        if hasattr(signal, "SIGHUP"):
-            wanted.append(signal.SIGHUP)
-        for signum in wanted:
+        for signum in CAUGHT:
             old = signal.getsignal(signum)
             if old is signal.SIG_IGN:
                 continue  # nohup and friends: keep ignoring
             if signum == signal.SIGINT and old not in (signal.default_int_handler, signal.SIG_DFL):
                 continue  # someone else's SIGINT handling: leave it alone
+            if signum not in _ALWAYS and old is not signal.SIG_DFL:
+                continue  # a handler of the program's own: leave it alone
             self._old_handlers[signum] = old
             signal.signal(signum, self._on_signal)
 

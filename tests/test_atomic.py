@@ -378,8 +378,11 @@ CHILD = textwrap.dedent(
 )
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
+@pytest.mark.parametrize(
+    "signum", [signal.SIGTERM, signal.SIGINT, signal.SIGALRM, signal.SIGUSR1, signal.SIGUSR2]
+)
 def test_signal_to_blocked_process(tmp_path: Path, signum: int) -> None:
+    """Also SIGALRM and SIGUSR1, which left 8-54 MB temporaries behind."""
     target = tmp_path / "out.svg"
     target.write_bytes(b"precious old content\n")
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
@@ -400,8 +403,8 @@ def test_signal_to_blocked_process(tmp_path: Path, signum: int) -> None:
             if child.poll() is None:
                 child.kill()
                 child.communicate()
-    if signum == signal.SIGTERM:
-        assert child.returncode == 128 + signal.SIGTERM
+    if signum != signal.SIGINT:
+        assert child.returncode == 128 + signum
     else:
         assert child.returncode != 0
         assert b"KeyboardInterrupt" in stderr
