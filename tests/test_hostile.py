@@ -817,3 +817,24 @@ def test_json_early_count_never_refuses_what_fits() -> None:
     data = b'{"polylines": [{"id": "[[[[[[[[", "points": [[0, 0], [1, 1], [2, 0]]}]}'
     doc = read_json("ok.json", data, limits=Limits(max_points=3)).document
     assert [len(p.points) for p in doc.polylines] == [3]
+
+
+def test_svg_number_array_agrees_with_number_list() -> None:
+    """The one-pass parse of polyline points gives number_list's values or its error."""
+    from circlesub.readers.svg_path import PathError, number_array, number_list
+
+    def outcome(parse, text: str) -> object:
+        try:
+            return [float(v) for v in parse(text)]
+        except PathError as e:
+            return (e.message, e.position)
+
+    rng = np.random.default_rng(15)
+    good = ["1", "2.5", "-3", "1e2", ".5", "+4", "0.5,1", "1.e5", "7,,8"]
+    odd = ["1-2", ".5.5", "1e999", "e", "-", " ", ",", "\t", "\f", "é", "x", "\r\n"]
+    for _ in range(2000):
+        words = [str(rng.choice(good)) for _ in range(int(rng.integers(10, 40)))]
+        if rng.random() < 0.5:
+            words.insert(int(rng.integers(0, len(words))), str(rng.choice(odd)))
+        text = " ".join(words)
+        assert outcome(number_array, text) == outcome(number_list, text), text

@@ -92,6 +92,28 @@ def number_list(text: str, offset: int = 0) -> list[float]:
     return values
 
 
+_PLAIN = b"0123456789.eE+-, \t\n\r"
+_SEPARATOR = np.zeros(256, dtype=bool)
+_SEPARATOR[np.frombuffer(b", \t\n\r", dtype=np.uint8)] = True
+
+
+def number_array(text: str) -> NDArray[np.float64]:
+    """:func:`number_list` as an array, parsed in one C pass when the text is plain
+    (ASCII numbers, spaces and commas, each number separated); else, or when a number is
+    not finite, through :func:`number_list` (same values, same errors)."""
+    data = text.encode("ascii", "replace")
+    if len(data) > 64 and not data.translate(None, _PLAIN):
+        sep = _SEPARATOR[np.frombuffer(data, dtype=np.uint8)]
+        tokens = int(sep[0] == 0) + int(np.count_nonzero(sep[:-1] & ~sep[1:]))
+        try:
+            values = np.fromstring(data.replace(b",", b" "), dtype=np.float64, sep=" ")
+        except ValueError:  # tight numbers ("1-2", ".5.5"): the regex path splits them
+            values = None
+        if values is not None and values.size == tokens and np.isfinite(values).all():
+            return values
+    return np.array(number_list(text), dtype=np.float64)
+
+
 def _first_bad(text: str) -> tuple[int, str]:
     """1-based position and text of the first character that is no number or separator."""
     for m in _SCAN.finditer(text):

@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 from circlesub.errors import DataError, cut, shown
 from circlesub.model import Canvas, Polyline
 from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.svg_path import NUMBER, PathError, number_list, parse_path
+from circlesub.readers.svg_path import NUMBER, PathError, number_array, parse_path
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
 
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -227,14 +227,14 @@ def _shape(el: Element, kind: str, where: str, flatten: bool) -> list[Shape]:
         return [(s.points, s.closed) for s in subpaths]
     if kind in ("polyline", "polygon"):
         try:
-            values = number_list(el.get("points", ""))
+            values = number_array(el.get("points", ""))
         except PathError as e:
             raise DataError(f"bad points at character {e.position}: {e.message}", where) from None
         if len(values) % 2:
             raise DataError(f"points has an odd number of coordinates ({len(values)})", where)
-        if not values:
+        if not len(values):
             return []
-        return [(np.array(values, dtype=np.float64).reshape(-1, 2), kind == "polygon")]
+        return [(values.reshape(-1, 2), kind == "polygon")]
     if kind == "rect":
         x, y = _length(el, "x", where), _length(el, "y", where)
         w, h = _length(el, "width", where), _length(el, "height", where)
