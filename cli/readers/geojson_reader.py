@@ -1,4 +1,4 @@
-"""GeoJSON input (RFC 7946), built into geometries with shapely.
+"""GeoJSON input (RFC 7946), built into geometries with shapely (its array constructors).
 
 - ``LineString`` -> an open polyline; ``MultiLineString`` -> one per line string;
   ``Polygon`` -> one closed polyline per ring (exterior first, then holes, the closing
@@ -20,7 +20,6 @@ from typing import Any
 import numpy as np
 import shapely
 import shapely.errors
-from shapely.geometry import shape
 
 from circlesub.errors import DataError
 from circlesub.model import Polyline
@@ -127,40 +126,40 @@ def _parts(
     coords = _list(source, node, "coordinates", path)
     if not coords:
         return []
-    # Check every position first (for messages that point at it), then build with shapely.
+    # Check every position first (for messages that point at it), then build with
+    # shapely's array constructors (its mapping constructor loops in Python per point).
     if kind == "LineString":
-        positions(source, coords, cpath, min_count=2)
+        groups = [[positions(source, coords, cpath, min_count=2)]]
         paths = [cpath]
     elif kind == "MultiLineString":
         paths = [f"{cpath}[{j}]" for j in range(len(coords))]
-        for c, p in zip(coords, paths, strict=True):
-            positions(source, c, p, min_count=2)
+        groups = [
+            [positions(source, c, p, min_count=2)] for c, p in zip(coords, paths, strict=True)
+        ]
     elif kind == "Polygon":
         paths = [f"{cpath}[{j}]" for j in range(len(coords))]
-        for c, p in zip(coords, paths, strict=True):
-            positions(source, c, p, min_count=4)
+        groups = [
+            [positions(source, c, p, min_count=4) for c, p in zip(coords, paths, strict=True)]
+        ]
     else:
-        paths = []
+        paths, groups = [], []
         for j, poly in enumerate(coords):
             if not isinstance(poly, list):
                 raise DataError(
                     f"expected a list of rings, got {describe(poly)}", f"{source}: {cpath}[{j}]"
                 )
+            groups.append([])
             for r, ring in enumerate(poly):
                 paths.append(f"{cpath}[{j}][{r}]")
-                positions(source, ring, paths[-1], min_count=4)
+                groups[-1].append(positions(source, ring, paths[-1], min_count=4))
     try:
-        geom = shape({"type": kind, "coordinates": coords})
+        if kind in ("LineString", "MultiLineString"):
+            lines = [(shapely.linestrings(g[0]), False) for g in groups]
+        else:
+            polygons = [shapely.polygons(g[0], holes=g[1:] or None) for g in groups if g]
+            lines = [(ring, True) for p in polygons for ring in (p.exterior, *p.interiors)]
     except (ValueError, TypeError, shapely.errors.ShapelyError) as e:
         raise DataError(f"invalid {kind} ({e})", f"{source}: {path or kind}") from None
-
-    if kind == "LineString":
-        lines = [(geom, False)]
-    elif kind == "MultiLineString":
-        lines = [(g, False) for g in geom.geoms]
-    else:
-        polygons = [geom] if kind == "Polygon" else list(geom.geoms)
-        lines = [(ring, True) for p in polygons for ring in (p.exterior, *p.interiors)]
     if len(lines) != len(paths):  # shapely dropped or added a part: not expected
         raise DataError(f"invalid {kind} (parts do not match)", f"{source}: {path or kind}")
     return [
