@@ -838,3 +838,21 @@ def test_svg_number_array_agrees_with_number_list() -> None:
             words.insert(int(rng.integers(0, len(words))), str(rng.choice(odd)))
         text = " ".join(words)
         assert outcome(number_array, text) == outcome(number_list, text), text
+
+
+def test_svg_line_runs_are_read_in_bulk_exactly() -> None:
+    """Relative line-tos summed in bulk give the bits a one-by-one loop gives."""
+    from circlesub.readers.svg_path import parse_path
+
+    rng = np.random.default_rng(15)
+    steps = np.round(rng.normal(size=(5_000, 2)) * 100, 3)
+    start = (0.1, -7.3)
+    (path,) = parse_path(f"M{start[0]},{start[1]} l" + " ".join(f"{x},{y}" for x, y in steps))
+    x, y = start
+    expected = [(x, y)]
+    for dx, dy in steps.tolist():
+        x, y = dx + x, dy + y
+        expected.append((x, y))
+    assert path.points.tolist() == [list(p) for p in expected]
+    (absolute,) = parse_path("M0 0 L" + " ".join(f"{x} {y}" for x, y in steps) + "Z")
+    assert absolute.closed and absolute.points[1:].tolist() == steps.tolist()

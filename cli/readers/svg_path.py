@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -93,14 +94,19 @@ def number_list(text: str, offset: int = 0) -> list[float]:
 
 
 _PLAIN = b"0123456789.eE+-, \t\n\r"
+_PATH_PLAIN = b"MmLlHhVvCcSsQqTtAaZz" + _PLAIN + b"\f"
 _SEPARATOR = np.zeros(256, dtype=bool)
-_SEPARATOR[np.frombuffer(b", \t\n\r", dtype=np.uint8)] = True
+_SEPARATOR[np.frombuffer(b", \t\n\r\f", dtype=np.uint8)] = True
 
 
-def number_array(text: str) -> NDArray[np.float64]:
+def number_array(text: str, *, checked: bool = True) -> NDArray[np.float64]:
     """:func:`number_list` as an array, parsed in one C pass when the text is plain
     (ASCII numbers, spaces and commas, each number separated); else, or when a number is
-    not finite, through :func:`number_list` (same values, same errors)."""
+    not finite, through :func:`number_list` (same values, same errors).
+
+    ``checked=False``: the text is known to hold only numbers and separators; nothing is
+    raised and an overflow is left infinite (the fast pass of :func:`parse_path`).
+    """
     data = text.encode("ascii", "replace")
     if len(data) > 64 and not data.translate(None, _PLAIN):
         sep = _SEPARATOR[np.frombuffer(data, dtype=np.uint8)]
@@ -109,9 +115,32 @@ def number_array(text: str) -> NDArray[np.float64]:
             values = np.fromstring(data.replace(b",", b" "), dtype=np.float64, sep=" ")
         except ValueError:  # tight numbers ("1-2", ".5.5"): the regex path splits them
             values = None
-        if values is not None and values.size == tokens and np.isfinite(values).all():
+        if (
+            values is not None
+            and values.size == tokens
+            and (not checked or np.isfinite(values).all())
+        ):
             return values
+    if not checked:
+        return np.array([float(t) for t in _NUMBER.findall(text)], dtype=np.float64)
     return np.array(number_list(text), dtype=np.float64)
+
+
+def _bulk_numbers(text: str) -> NDArray[np.float64]:
+    """The numbers of ``text`` when numpy reads every separated token whole, else
+    :class:`_NotBulk` (tight numbers such as ``1-2``, malformed ones, a lone sign)."""
+    data = text.encode("ascii")
+    sep = _SEPARATOR[np.frombuffer(data, dtype=np.uint8)]
+    if not len(sep):
+        return np.zeros(0)
+    tokens = int(sep[0] == 0) + int(np.count_nonzero(sep[:-1] & ~sep[1:]))
+    try:
+        values = np.fromstring(data.replace(b",", b" "), dtype=np.float64, sep=" ")
+    except ValueError:
+        raise _NotBulk from None
+    if values.size != tokens or (tokens == 0 and len(values)):
+        raise _NotBulk
+    return values
 
 
 def _first_bad(text: str) -> tuple[int, str]:
@@ -140,8 +169,16 @@ def parse_path(d: str, *, flatten: bool = False) -> list[Subpath]:
     ------
     PathError
     """
-    # Fast pass when the text is all commands, numbers and separators; else, or when a
-    # number overflowed, the checking pass that says where the data goes wrong.
+    # Bulk pass when every number list is plain (one C pass each, no regex over the
+    # text); else the fast pass when the text is all commands, numbers and separators;
+    # else, or when something is wrong, the checking pass that says where.
+    if d.isascii() and not d.encode("ascii").translate(None, _PATH_PLAIN):
+        try:
+            out = _parse(d, flatten, strict=False, bulk=True)
+        except (_NotBulk, PathError):
+            out = None
+        if out is not None and all(np.isfinite(s.points).all() for s in out):
+            return out
     if _PATH_CHARS.fullmatch(d):
         out = _parse(d, flatten, strict=False)
         if all(np.isfinite(s.points).all() for s in out):
@@ -149,8 +186,13 @@ def parse_path(d: str, *, flatten: bool = False) -> list[Subpath]:
     return _parse(d, flatten, strict=True)
 
 
-def _parse(d: str, flatten: bool, strict: bool) -> list[Subpath]:
-    """:func:`parse_path`; ``strict`` checks each command's numbers (slower)."""
+class _NotBulk(Exception):
+    """A number list the bulk pass cannot read alone."""
+
+
+def _parse(d: str, flatten: bool, strict: bool, bulk: bool = False) -> list[Subpath]:
+    """:func:`parse_path`; ``strict`` checks each command's numbers (slower); ``bulk``
+    reads each number list in one C pass or raises :class:`_NotBulk`."""
     pieces = _COMMAND.split(d)
     head = pieces[0].lstrip()
     if head:
@@ -160,7 +202,7 @@ def _parse(d: str, flatten: bool, strict: bool) -> list[Subpath]:
         raise PathError(f"path data must start with M or m, got {pieces[1]!r}", len(pieces[0]) + 1)
 
     out: list[Subpath] = []
-    pts: list[tuple[float, float]] | None = None  # the open subpath
+    pts: _Points | None = None  # the open subpath
     drawn = False  # the open subpath has more than its moveto
     cx = cy = sx = sy = 0.0  # current point, subpath start
     last_ctrl: tuple[float, float] | None = None  # for S/T reflection (flatten only)
@@ -177,48 +219,50 @@ def _parse(d: str, flatten: bool, strict: bool) -> list[Subpath]:
             if args.strip(" \t\r\n\f,"):
                 raise PathError(f"{cmd} takes no numbers", pos)
             if pts is not None:
-                out.append(Subpath(np.array(pts, dtype=np.float64), True))
+                out.append(Subpath(pts.array(), True))
                 pts, drawn = None, False
             cx, cy = sx, sy
             last_kind = ""
             continue
         if up == "A":
-            vals = _arc_numbers(cmd, args, pos, strict)
+            numbers = np.array(_arc_numbers(cmd, args, pos, strict), dtype=np.float64)
         elif strict:
-            vals = number_list(args, pos)
-        else:
-            vals = [float(t) for t in _NUMBER.findall(args)]
+            numbers = np.array(number_list(args, pos), dtype=np.float64)
+        elif bulk:
+            numbers = _bulk_numbers(args)
+        else:  # one C pass for plain lists (_PATH_CHARS has vetted the characters)
+            numbers = number_array(args, checked=False)
         n = _ARITY[up]
-        if not vals or len(vals) % n:
+        if not len(numbers) or len(numbers) % n:
             raise PathError(
                 f"{cmd} takes {n} {'number' if n == 1 else 'numbers'} per segment, "
-                f"got {len(vals)}",
+                f"got {len(numbers)}",
                 pos,
             )
 
         if up == "M":
             if pts is not None and drawn:
-                out.append(Subpath(np.array(pts, dtype=np.float64), False))
-            x, y = vals[0], vals[1]
+                out.append(Subpath(pts.array(), False))
+            x, y = float(numbers[0]), float(numbers[1])
             if rel:
                 x, y = x + cx, y + cy
             cx, cy = sx, sy = x, y
-            pts, drawn = [(x, y)], False
-            up, vals = "L", vals[2:]  # further pairs are line-tos
+            pts, drawn = _Points((x, y)), False
+            up, numbers = "L", numbers[2:]  # further pairs are line-tos
             last_kind = ""
-            if not vals:
+            if not len(numbers):
                 continue
         if pts is None:  # drawing after Z: a new subpath from the start point
-            pts = [(sx, sy)]
+            pts = _Points((sx, sy))
         drawn = True
+        vals = [] if up == "L" or (not flatten and up in "CSQTA") else numbers.tolist()
 
         if up == "L" or (up in "CSQT" and not flatten) or (up == "A" and not flatten):
-            for j in range(_END[up], len(vals), n):
-                x, y = vals[j], vals[j + 1]
-                if rel:
-                    x, y = x + cx, y + cy
-                pts.append((x, y))
-                cx, cy = x, y
+            ends = numbers.reshape(-1, n)[:, _END[up] : _END[up] + 2]
+            if rel:  # each from the one before: summed in the order a loop would
+                ends = np.cumsum(np.vstack(([cx, cy], ends)), axis=0)[1:]
+            pts.block(ends)
+            cx, cy = float(ends[-1, 0]), float(ends[-1, 1])
             last_kind = ""
         elif up == "H":
             for x in vals:
@@ -264,8 +308,36 @@ def _parse(d: str, flatten: bool, strict: bool) -> list[Subpath]:
                 pts.append((cx, cy))  # the end point exactly
 
     if pts is not None and drawn:
-        out.append(Subpath(np.array(pts, dtype=np.float64), False))
+        out.append(Subpath(pts.array(), False))
     return out
+
+
+class _Points:
+    """The points of the open subpath: loose ones (tuples) and blocks (arrays)."""
+
+    def __init__(self, first: tuple[float, float]) -> None:
+        self.blocks: list[NDArray[np.float64]] = []
+        self.loose: list[Sequence[float]] = [first]
+
+    def append(self, point: Sequence[float]) -> None:
+        self.loose.append(point)
+
+    def extend(self, points: Iterable[Sequence[float]]) -> None:
+        self.loose.extend(points)
+
+    def block(self, points: NDArray[np.float64]) -> None:
+        self._flush()
+        self.blocks.append(points)
+
+    def _flush(self) -> None:
+        if self.loose:
+            self.blocks.append(np.array(self.loose, dtype=np.float64).reshape(-1, 2))
+            self.loose = []
+
+    def array(self) -> NDArray[np.float64]:
+        """All the points, (n, 2) float."""
+        self._flush()
+        return self.blocks[0] if len(self.blocks) == 1 else np.concatenate(self.blocks)
 
 
 def _arc_numbers(cmd: str, args: str, pos: int, strict: bool) -> list[float]:
