@@ -232,6 +232,9 @@ def test_fifo_is_written_in_place(tmp_path: Path) -> None:
 def test_character_devices_are_written_in_place_never_replaced(tmp_path: Path) -> None:
     """/dev/null takes the output; /dev/full fails and the files are kept (even as root,
     where a rename would replace the device node)."""
+    for device in ("/dev/null", "/dev/full"):
+        if not stat.S_ISCHR(os.stat(device).st_mode):  # replaced by some other program
+            pytest.skip(f"{device} is not a character device on this machine")
     assert atomic.classify("/dev/null").kind == "device"
     assert atomic.classify("/dev/full").kind == "device"
     with atomic_outputs() as outputs:
