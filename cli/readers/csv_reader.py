@@ -315,7 +315,10 @@ def _bulk(
     """
     ncols = len(names)
     size = len(b)
-    data = _row_bytes(starts, nexts, rows, size)
+    contiguous = rows[-1] - rows[0] + 1 == len(rows)
+    data = (
+        None if contiguous and "polyline" not in names else _row_bytes(starts, nexts, rows, size)
+    )
     ids = None
     spaced = False
     if "polyline" in names:
@@ -343,13 +346,12 @@ def _bulk(
             ids = _PackedIds.of(id_bytes, hi - lo, comma_first=c == ncols - 1)
             if ids is None:
                 return None
+        assert data is not None
         data[in_id] = False
         del edges, in_id
         names = [n for n in names if n != "polyline"]
-    if ids is None and rows[-1] - rows[0] + 1 == len(rows):  # contiguous rows: a slice
-        arr = b[starts[rows[0]] : nexts[rows[-1]]].copy()
-    else:
-        arr = b[data]
+    # Contiguous rows without ids: a slice, else the masked bytes.
+    arr = b[starts[rows[0]] : nexts[rows[-1]]].copy() if data is None else b[data]
     del data
     crlf = np.flatnonzero((arr[:-1] == _CR) & (arr[1:] == _NL))
     if len(crlf):
