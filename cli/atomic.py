@@ -18,8 +18,9 @@ Targets come in two kinds:
   ``/dev/stdout``, ``/dev/fd/1``, ``/proc/self/fd/1``, which mean the same), another
   open descriptor (``/dev/stderr``, ``/dev/fd/N``: written to descriptor N as the shell
   set it up, so ``2>> log`` appends), and an existing character device or FIFO
-  (``/dev/null``, a named pipe: opened for writing, never replaced). A block device, a
-  socket or a directory is refused. Two outputs on one stream are refused (they would be
+  (``/dev/null``, a named pipe: opened for writing, never replaced; a FIFO's open waits
+  for a reader, as the shell's ``>`` does). A block device, a socket or a directory is
+  refused. Two outputs on one stream are refused (they would be
   mixed).
 
 The order on leaving the block normally: (1) every stream's content is rendered in

@@ -856,3 +856,20 @@ def test_svg_line_runs_are_read_in_bulk_exactly() -> None:
     assert path.points.tolist() == [list(p) for p in expected]
     (absolute,) = parse_path("M0 0 L" + " ".join(f"{x} {y}" for x, y in steps) + "Z")
     assert absolute.closed and absolute.points[1:].tolist() == steps.tolist()
+
+
+def test_memory_error_while_reading_names_the_input(
+    arc: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """'out of memory (lower --depth or --max-points)' named the wrong cause."""
+    from circlesub import readers
+
+    def exhausted(*args: object, **kwargs: object) -> None:
+        raise MemoryError
+
+    monkeypatch.setattr(readers, "read_csv", exhausted)
+    assert one_error_line(refine(arc)) == (
+        f"circlesub: error: {arc}: not enough memory to read this CSV input of "
+        f"{len(ARC):,} bytes (lower limits.max_bytes or limits.max_points to refuse such "
+        "inputs early)"
+    )
