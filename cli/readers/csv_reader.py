@@ -156,17 +156,17 @@ def _split_plain(source: str, buf: bytes, limits: Limits) -> _Table | None:
     if b'"' in buf[starts[rows[0]] :]:
         return None
 
-    # Cells per row: the commas of each line (from where each line starts among the
+    # Cells per row: the commas of each data row (where it starts and ends among the
     # comma positions), plus one.
     commas = np.flatnonzero(b == _COMMA)
-    before = np.searchsorted(commas, np.append(starts, len(b)))
-    cells = np.diff(before)[rows] + 1
+    first_comma = np.searchsorted(commas, starts[rows])
+    cells = np.searchsorted(commas, nexts[rows]) - first_comma + 1
     wrong = np.flatnonzero(cells != len(header))
     if len(wrong):
         i = int(wrong[0])
         raise DataError(_ragged(int(cells[i]), len(header)), f"{source}:{lines[i]}")
 
-    fast = _bulk(b, starts, nexts, rows, commas, before[rows], names)
+    fast = _bulk(b, starts, nexts, rows, commas, first_comma, names)
     if fast is not None:
         values, ids, spaced = fast
         return _Table(names, h + 1, lines, [], spaced, values=values, ids=ids)
