@@ -6,8 +6,10 @@ the whole ``circlesub refine`` runs, in process (CliRunner) or as a subprocess (
 
 from __future__ import annotations
 
+import io
 import os
 import signal
+import stat
 import subprocess
 import sys
 import time
@@ -463,3 +465,411 @@ def test_help_and_version_are_untouched() -> None:
     assert bare.exit_code == 2 and "Usage: " in bare.output and "Commands:" in bare.output
     assert CliRunner().invoke(cli, ["refine", "--help"]).exit_code == 0
     assert CliRunner().invoke(cli, ["--version"]).exit_code == 0
+
+
+# ------------------------------------------------------------------ round two (issue 15)
+
+
+def run_program(
+    *args: str | Path, shell_redirect: str = "", **kwargs: object
+) -> subprocess.CompletedProcess[bytes]:
+    """``circlesub ARGS`` as a real process; ``shell_redirect`` (``>&-``) applied by sh."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    argv = [*command(), *map(str, args)]
+    if shell_redirect:
+        argv = ["sh", "-c", f'exec "$@" {shell_redirect}', "sh", *argv]
+    kwargs.setdefault("stdout", subprocess.PIPE)
+    return subprocess.run(argv, env=env, stderr=subprocess.PIPE, **kwargs)
+
+
+def test_output_equal_to_an_input_is_refused_and_the_input_kept(tmp_path: Path) -> None:
+    source = tmp_path / "in.csv"
+    source.write_text(ARC)
+    (tmp_path / "link.csv").hardlink_to(source)
+    for args in (
+        ["-o", source],
+        ["-o", tmp_path / "x.svg", "--curvature", source],
+        ["-o", tmp_path / "link.csv"],
+    ):
+        line = one_error_line(refine(source, *args))
+        assert "output would overwrite the input" in line
+    assert source.read_text() == ARC
+    plot = CliRunner().invoke(cli, ["plot", str(source), "-o", str(source)])
+    assert plot.exit_code == 2 and "output would overwrite the input" in plot.stderr
+    assert source.read_text() == ARC
+
+
+def test_stdin_redirected_from_the_output_is_refused(tmp_path: Path) -> None:
+    source = tmp_path / "in.csv"
+    source.write_text(ARC)
+    with source.open("rb") as stdin:
+        run = run_program("refine", "-", "--input-format", "csv", "-o", source, stdin=stdin)
+    assert run.returncode == 2
+    assert run.stderr.decode().splitlines() == [
+        f"circlesub: error: {source}: output would overwrite the input - (stdin)"
+    ]
+    assert source.read_text() == ARC
+
+
+def test_dangling_symlink_as_output(tmp_path: Path, arc: Path) -> None:
+    link = tmp_path / "out.svg"
+    link.symlink_to(tmp_path / "missing" / "out.svg")
+    assert one_error_line(refine(arc, "-o", link)) == (
+        f"circlesub: error: {link}: output is a symlink into a directory that does not "
+        f"exist: {tmp_path / 'missing'}"
+    )
+
+
+def test_block_devices_are_refused(
+    tmp_path: Path, arc: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from circlesub import atomic
+
+    disk = tmp_path / "disk"
+    disk.write_text("not really a disk")
+    real_stat = os.stat
+
+    def as_block_device(path: object, *args: object, **kwargs: object) -> os.stat_result:
+        info = real_stat(path, *args, **kwargs)
+        if str(path) == str(disk):
+            fields = list(info)
+            fields[0] = stat.S_IFBLK | 0o660
+            return os.stat_result(fields)
+        return info
+
+    monkeypatch.setattr(atomic.os, "stat", as_block_device)
+    assert one_error_line(refine(arc, "-o", disk)) == (
+        f"circlesub: error: {disk}: output is a block device; circlesub writes files, "
+        "character devices and FIFOs only"
+    )
+    assert disk.read_text() == "not really a disk"
+
+
+def test_dev_stdout_into_a_pipe(arc: Path) -> None:
+    """`-o /dev/stdout | cat` used to say "output directory does not exist: /dev"."""
+    run = run_program("refine", arc, "-o", "/dev/stdout")
+    assert (run.returncode, run.stderr) == (0, b"")
+    assert run.stdout.startswith(b"<?xml")
+
+
+def test_full_stdout_keeps_the_curvature_file(tmp_path: Path, arc: Path) -> None:
+    """`-o - --curvature curv.csv > /dev/full` fails before curv.csv is replaced."""
+    curv = tmp_path / "curv.csv"
+    curv.write_bytes(b"old curvature\n")
+    with open("/dev/full", "wb") as full:
+        run = run_program("refine", arc, "-o", "-", "--curvature", curv, stdout=full)
+    assert run.returncode == 1
+    assert run.stderr.decode().splitlines() == [
+        "circlesub: error: <stdout>: cannot write output: No space left on device"
+    ]
+    assert curv.read_bytes() == b"old curvature\n"
+    assert leftovers(tmp_path) == []
+
+
+def test_closed_stdout_and_stdin_are_errors(tmp_path: Path, arc: Path) -> None:
+    curv = tmp_path / "curv.csv"
+    curv.write_bytes(b"old\n")
+    run = run_program("refine", arc, "--curvature", curv, shell_redirect=">&-")
+    assert (run.returncode, run.stderr.decode().splitlines()) == (
+        1,
+        ["circlesub: error: <stdout>: cannot write output: stdout is closed"],
+    )
+    assert curv.read_bytes() == b"old\n"
+    run = run_program("refine", "-", "--input-format", "csv", shell_redirect="<&-")
+    assert (run.returncode, run.stderr.decode().splitlines()) == (
+        1,
+        ["circlesub: error: <stdin>: cannot read input: stdin is closed"],
+    )
+
+
+def test_broken_pipe_is_one_line(arc: Path) -> None:
+    """A reader that is gone: one line, no 'Exception ignored' at exit."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        run = run_program("refine", arc, stdout=write_end)
+    finally:
+        os.close(write_end)
+    assert (run.returncode, run.stderr.decode().splitlines()) == (
+        1,
+        ["circlesub: error: <stdout>: cannot write output: Broken pipe"],
+    )
+
+
+def test_ctrl_c_while_modules_load_prints_one_line(tmp_path: Path) -> None:
+    """SIGINT arriving while click is imported (the first ~0.06 s of a run)."""
+    script = tmp_path / "circlesub"  # the console script's name: the handler applies
+    script.write_text(
+        "import os, signal, sys\n"
+        "class Interrupt:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name == 'click':\n"
+        "            os.kill(os.getpid(), signal.SIGINT)\n"
+        "            sys.meta_path.remove(self)\n"
+        "        return None\n"
+        "sys.meta_path.insert(0, Interrupt())\n"
+        "sys.modules.pop('click', None)\n"
+        "from circlesub.main import main\n"
+        "main()\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    run = subprocess.run(
+        [sys.executable, str(script), "schemes"], env=env, capture_output=True, timeout=60
+    )
+    assert (run.returncode, run.stderr.decode().splitlines()) == (
+        130,
+        ["circlesub: interrupted"],
+    )
+    assert run.stdout == b""
+
+
+@pytest.mark.parametrize("command_name", ["plot", "compare"])
+@pytest.mark.parametrize(("scale", "what"), [(1e-321, "small"), (1e306, "large")])
+def test_figures_of_extreme_scales_are_refused(
+    tmp_path: Path, command_name: str, scale: float, what: str
+) -> None:
+    """A subnormal arc's curvature overflowed (OverflowError); 1e307 leaked a warning."""
+    t = np.linspace(0, np.pi / 2, 7)
+    source = tmp_path / "arc.csv"
+    rows = "".join(f"{scale * np.cos(a):.17g},{scale * np.sin(a):.17g}\n" for a in t)
+    source.write_text("x,y\n" + rows)
+    result = CliRunner().invoke(cli, [command_name, str(source), "-o", str(tmp_path / "f.svg")])
+    line = one_error_line(result)
+    assert line.startswith(f"circlesub: error: {source}: the curve is too {what} to draw")
+    assert not (tmp_path / "f.svg").exists()
+
+
+def test_config_over_a_megabyte_is_refused(tmp_path: Path, arc: Path) -> None:
+    config = tmp_path / "big.yaml"
+    config.write_text("scheme: " + "x" * (1 << 20) + "\n")
+    assert one_error_line(refine(arc, "-c", config)) == (
+        f"circlesub: error: {config}: config is over the limit of 1,048,576 bytes "
+        "(a config is a few lines of YAML)"
+    )
+
+
+def test_stdin_limit_is_counted_while_reading(tmp_path: Path) -> None:
+    """A pipe is refused once one byte more than the limit arrived, not read to its end."""
+    from circlesub.readers.source import read_limited
+
+    class Endless(io.RawIOBase):
+        def __init__(self) -> None:
+            self.given = 0
+
+        def readable(self) -> bool:
+            return True
+
+        def readinto(self, buffer: bytearray) -> int:  # type: ignore[override]
+            buffer[:] = b"1" * len(buffer)
+            self.given += len(buffer)
+            return len(buffer)
+
+    endless = Endless()
+    assert read_limited(io.BufferedReader(endless), 5_000_000) is None
+    assert endless.given < 5_000_000 + (1 << 24)
+    assert read_limited(io.BytesIO(b"x,y\n"), 10**12) == b"x,y\n"  # a cap, not a size
+
+
+def test_a_newline_in_a_file_name_forges_no_line(tmp_path: Path) -> None:
+    bad = tmp_path / "bad\ncirclesub: error: forged.csv"
+    bad.write_text("x,y\n0,0\n")
+    line = one_error_line(refine(bad))
+    assert "bad\\ncirclesub: error: forged.csv:" in line
+    warned = tmp_path / "warned\ncirclesub: error: forged.svg"
+    warned.write_text(f'<svg {SVG_NS}><circle r="1"/><path d="M0 0 L1 1 L2 0 L3 1"/></svg>')
+    result = refine(warned, "-o", tmp_path / "out.svg")
+    assert result.exit_code == 0
+    assert len(result.stderr.splitlines()) == 1
+    assert result.stderr.startswith("circlesub: warning: ")
+    assert "warned\\ncirclesub" in result.stderr
+
+
+def test_the_viewbox_message_names_the_file(tmp_path: Path) -> None:
+    source = tmp_path / "huge.csv"
+    source.write_text("x,y\n0,0\n1e307,5e306\n2e307,6e306\n3e307,5e306\n4e307,0\n")
+    assert one_error_line(refine(source, "-o", tmp_path / "out.svg")) == (
+        f"circlesub: error: {source}: coordinates span more than the float range allows in "
+        "an SVG viewBox; write CSV or JSON (--format), or scale the input down"
+    )
+
+
+def test_long_transform_lists_and_arc_commands_parse_in_linear_time(tmp_path: Path) -> None:
+    """A 100,000-item transform list took 9-21 s (the rest of the text was copied at each
+    item), one arc command of 200,000 segments 113 s. Now linear (timed in make bench);
+    here: the sizes are read, and a list over the cap is refused."""
+    from circlesub.readers.svg_path import parse_path
+    from circlesub.readers.svg_transform import MAX_ITEMS, parse_transform
+
+    matrix = parse_transform("translate(1,2) " * MAX_ITEMS)
+    assert matrix[:2, 2].tolist() == [MAX_ITEMS, 2 * MAX_ITEMS]
+    (path,) = parse_path("M0 0 A" + " 1 1 0 0 1 2 2" * 50_000)
+    assert len(path.points) == 50_001
+    source = tmp_path / "long.svg"
+    items = "scale(1) " * (MAX_ITEMS + 1)
+    source.write_text(f'<svg {SVG_NS}><path transform="{items}" d="M0 0 L1 1 L2 0"/></svg>')
+    assert one_error_line(refine(source)) == (
+        f"circlesub: error: {source}: path[1]: more than {MAX_ITEMS:,} transforms in one list"
+    )
+
+
+def test_csv_bulk_path_agrees_with_the_checking_path(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The one-pass numeric parse gives what the cell-by-cell path gives: the same
+    polylines, or the same message, on small random tables of good and bad cells."""
+    from circlesub.errors import DataError
+    from circlesub.readers import csv_reader
+    from circlesub.readers.base import Limits
+
+    def read(data: bytes, bulk: bool) -> object:
+        if not bulk:
+            monkeypatch.setattr(csv_reader, "_bulk", lambda *args: None)
+        try:
+            doc = csv_reader.read_csv("f.csv", data, limits=Limits()).document
+        except DataError as e:
+            return e.line()
+        finally:
+            monkeypatch.undo()
+        return [
+            (p.id, p.points.tolist(), None if p.normals is None else p.normals.tolist(), p.where)
+            for p in doc.polylines
+        ]
+
+    rng = np.random.default_rng(15)
+    heads = ["x,y", "polyline,x,y", "x,y,polyline", "x,polyline,y", " x , y ,z", '"x","y"']
+    cells = ["1", "2.5", "-3e2", "+.5e-3", "5.", " 4 ", "\t1", "", " ", "a", "1e999", "nan",
+             "-", "1.2.3", "1 2", "é", "1\r"]  # fmt: skip
+    for _ in range(1500):
+        head = str(rng.choice(heads))
+        newline = str(rng.choice(["\n", "\r\n"]))
+        width = head.count(",") + 1
+        rows = [
+            ",".join(str(rng.choice(cells)) for _ in range(width))
+            for _ in range(int(rng.integers(1, 5)))
+        ]
+        if "polyline" in head and rng.random() < 0.5:  # good rows, runs of ids
+            names = [n.strip() for n in head.split(",")]
+            rows = [
+                ",".join(
+                    str(rng.choice(["a", "b", "ab", "ba", "é", "aé"]))
+                    if n == "polyline"
+                    else str(rng.choice(["1", "2.5", "-3e2"]))
+                    for n in names
+                )
+                for _ in range(int(rng.integers(1, 12)))
+            ]
+        lead = str(rng.choice(["", "# note\n", "   # note\n" * 70, "\n \n"]))
+        data = (lead + head + newline + newline.join(rows) + newline).encode()
+        assert read(data, bulk=True) == read(data, bulk=False), data
+
+
+def test_csv_comment_lines_are_classified_in_bulk() -> None:
+    """100 MB of '#' lines took 72 s (a Python step per line); blanks before '#' too."""
+    from circlesub.readers.base import Limits
+    from circlesub.readers.csv_reader import read_csv
+
+    data = b"# head\n" * 100_000 + b"x,y\n" + b"   \t# indented\n" * 100_000 + b"0,0\n1,1\n"
+    (poly,) = read_csv("c.csv", data, limits=Limits()).document.polylines
+    assert poly.points.tolist() == [[0, 0], [1, 1]]
+    assert poly.lines.tolist() == [200_002, 200_003]
+
+
+def test_csv_point_limit_is_checked_before_cells_are_converted(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from circlesub.errors import DataError
+    from circlesub.readers import csv_reader
+    from circlesub.readers.base import Limits
+
+    def never(*args: object) -> None:
+        raise AssertionError("cells were converted")
+
+    monkeypatch.setattr(csv_reader, "_bulk", never)
+    monkeypatch.setattr(csv_reader, "_floats", never)
+    with pytest.raises(DataError, match="1,001 points, over the limit of 1,000"):
+        csv_reader.read_csv("c.csv", b"x,y\n" + b"1,2\n" * 1001, limits=Limits(max_points=1000))
+
+
+@pytest.mark.parametrize("layout", ["own", "geojson"])
+def test_json_point_limit_is_checked_before_parsing(
+    layout: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """250 MB of JSON on stdin reached 3.7 GB before the limit was checked."""
+    from circlesub.errors import DataError
+    from circlesub.readers import json_reader
+    from circlesub.readers.base import Limits
+
+    def never(*args: object) -> None:
+        raise AssertionError("the JSON was parsed")
+
+    monkeypatch.setattr(json_reader, "load", never)
+    positions = ",".join(["[1.5, 2]"] * 1001)
+    head = '{"polylines": [{"points": [' if layout == "own" else '{"type": "LineString", '
+    head += "" if layout == "own" else '"coordinates": ['
+    data = (head + positions + ("]}]}" if layout == "own" else "]}")).encode()
+    with pytest.raises(DataError, match="1,001 points, over the limit of 1,000"):
+        json_reader.read_json("big.json", data, limits=Limits(max_points=1000))
+
+
+def test_json_early_count_never_refuses_what_fits() -> None:
+    """Brackets in strings and nested lists may raise the bound, never the refusal."""
+    from circlesub.readers.base import Limits
+    from circlesub.readers.json_reader import read_json
+
+    data = b'{"polylines": [{"id": "[[[[[[[[", "points": [[0, 0], [1, 1], [2, 0]]}]}'
+    doc = read_json("ok.json", data, limits=Limits(max_points=3)).document
+    assert [len(p.points) for p in doc.polylines] == [3]
+
+
+def test_svg_number_array_agrees_with_number_list() -> None:
+    """The one-pass parse of polyline points gives number_list's values or its error."""
+    from circlesub.readers.svg_path import PathError, number_array, number_list
+
+    def outcome(parse, text: str) -> object:
+        try:
+            return [float(v) for v in parse(text)]
+        except PathError as e:
+            return (e.message, e.position)
+
+    rng = np.random.default_rng(15)
+    good = ["1", "2.5", "-3", "1e2", ".5", "+4", "0.5,1", "1.e5", "7,,8"]
+    odd = ["1-2", ".5.5", "1e999", "e", "-", " ", ",", "\t", "\f", "é", "x", "\r\n"]
+    for _ in range(2000):
+        words = [str(rng.choice(good)) for _ in range(int(rng.integers(10, 40)))]
+        if rng.random() < 0.5:
+            words.insert(int(rng.integers(0, len(words))), str(rng.choice(odd)))
+        text = " ".join(words)
+        assert outcome(number_array, text) == outcome(number_list, text), text
+
+
+def test_svg_line_runs_are_read_in_bulk_exactly() -> None:
+    """Relative line-tos summed in bulk give the bits a one-by-one loop gives."""
+    from circlesub.readers.svg_path import parse_path
+
+    rng = np.random.default_rng(15)
+    steps = np.round(rng.normal(size=(5_000, 2)) * 100, 3)
+    start = (0.1, -7.3)
+    (path,) = parse_path(f"M{start[0]},{start[1]} l" + " ".join(f"{x},{y}" for x, y in steps))
+    x, y = start
+    expected = [(x, y)]
+    for dx, dy in steps.tolist():
+        x, y = dx + x, dy + y
+        expected.append((x, y))
+    assert path.points.tolist() == [list(p) for p in expected]
+    (absolute,) = parse_path("M0 0 L" + " ".join(f"{x} {y}" for x, y in steps) + "Z")
+    assert absolute.closed and absolute.points[1:].tolist() == steps.tolist()
+
+
+def test_memory_error_while_reading_names_the_input(
+    arc: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """'out of memory (lower --depth or --max-points)' named the wrong cause."""
+    from circlesub.readers import csv_reader
+
+    def exhausted(*args: object, **kwargs: object) -> None:
+        raise MemoryError
+
+    monkeypatch.setattr(csv_reader, "read_csv", exhausted)
+    assert one_error_line(refine(arc)) == (
+        f"circlesub: error: {arc}: not enough memory to read this CSV input of "
+        f"{len(ARC):,} bytes (lower limits.max_bytes or limits.max_points to refuse such "
+        "inputs early)"
+    )

@@ -7,13 +7,14 @@ handling) are :func:`refine_options`, collected into one :class:`RefineFlags`.
 from __future__ import annotations
 
 import functools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import click
 
-from circlesub.errors import ConfigError
+from circlesub.errors import ConfigError, DataError, shown
 
 if TYPE_CHECKING:
     from circlesub.config import Config
@@ -47,11 +48,10 @@ from the centre of curvature (--comb-side outside, the default) or towards it
 
 def parse_end(text: str | None, flag: str) -> Any:
     """``--start/--end``: ``NAME`` or ``NAME:X,Y[,Z]``, read by the one end-condition parser
-    (:meth:`circlesub.schemes.ends.EndCondition.parse`, which also reads the config's)."""
+    (:meth:`circlesub.schemes.EndCondition.parse`, which also reads the config's)."""
     if text is None:
         return None
-    from circlesub.schemes.ends import EndCondition
-    from circlesub.schemes.errors import SchemeError
+    from circlesub.schemes import EndCondition, SchemeError
 
     try:
         return EndCondition.parse(text)
@@ -321,20 +321,34 @@ def refine(
     from circlesub import pipeline
 
     config = flags.config(path_style=path_style)
-    if comb_scale is not None and comb_scale <= 0:
-        raise ConfigError("must be a number > 0", "--comb-scale")
+    if comb_scale is not None and not (0 < comb_scale < math.inf):  # also refuses NaN
+        raise ConfigError("must be a finite number > 0", "--comb-scale")
     if comb_scale is not None and not comb:
         raise ConfigError("--comb-scale needs --comb", "--comb-scale")
-    pipeline.run(
-        flags.job(
-            list(inputs),
-            output=output,
-            curvature=curvature_path,
-            output_format=output_format,
-            comb=comb,
-            comb_scale=comb_scale,
-            comb_side=comb_side,
-            show_input=show_input,
-        ),
-        config,
+    job = flags.job(
+        list(inputs),
+        output=output,
+        curvature=curvature_path,
+        output_format=output_format,
+        comb=comb,
+        comb_scale=comb_scale,
+        comb_side=comb_side,
+        show_input=show_input,
     )
+    check_outputs(pipeline.plan_outputs(job), job.inputs, flags.config_path)
+    try:
+        pipeline.run(job, config)
+    except DataError as e:  # e.g. the writers' "span more than the float range allows"
+        if e.where is None and len(job.inputs) == 1:
+            e.where = "<stdin>" if job.inputs[0] == "-" else shown(job.inputs[0])
+        raise
+
+
+def check_outputs(
+    plans: list[tuple[str, str | None]], inputs: list[str], config_path: str | None
+) -> None:
+    """Refuse outputs that would overwrite an input or the config (before any reading)."""
+    from circlesub.atomic import check_not_inputs
+
+    sources = [*inputs, *([config_path] if config_path else [])]
+    check_not_inputs([path for pair in plans for path in pair], sources)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 
-from circlesub.errors import DataError
+from circlesub.errors import DataError, shown
 from circlesub.readers.base import Limits, ReadResult
 
 __all__ = ["EXTENSIONS", "FORMATS", "Limits", "ReadResult", "format_of", "read_document"]
@@ -86,18 +86,29 @@ def read_document(
     DataError
         Unknown format, input over a limit, or bad data.
     """
+    source = shown(source)  # a newline in a file name must not forge a message line
     name = format_of(source, fmt)
     limits.check_bytes(len(data), source)
     # Each reader is imported when its format is read (start-up: XML and shapely are
     # not loaded for a CSV job).
-    if name == "csv":
-        from circlesub.readers.csv_reader import read_csv
+    try:
+        if name == "csv":
+            from circlesub.readers.csv_reader import read_csv
 
-        return read_csv(source, data, limits=limits)
-    if name == "svg":
-        from circlesub.readers.svg_reader import read_svg
+            result = read_csv(source, data, limits=limits)
+        elif name == "svg":
+            from circlesub.readers.svg_reader import read_svg
 
-        return read_svg(source, data, flatten_curves=flatten_curves, limits=limits)
-    from circlesub.readers.json_reader import read_json
+            result = read_svg(source, data, flatten_curves=flatten_curves, limits=limits)
+        else:
+            from circlesub.readers.json_reader import read_json
 
-    return read_json(source, data, limits=limits)
+            result = read_json(source, data, limits=limits)
+    except MemoryError:  # the cause is this input, not the refinement
+        raise DataError(
+            f"not enough memory to read this {name.upper()} input of {len(data):,} bytes "
+            f"(lower limits.max_bytes or limits.max_points to refuse such inputs early)",
+            source,
+        ) from None
+    result.warnings = [shown(w) for w in result.warnings]
+    return result

@@ -37,10 +37,10 @@ import numpy as np
 from defusedxml import DefusedXmlException
 from numpy.typing import NDArray
 
-from circlesub.errors import DataError
+from circlesub.errors import DataError, cut, shown
 from circlesub.model import Canvas, Polyline
 from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.svg_path import NUMBER, PathError, number_list, parse_path
+from circlesub.readers.svg_path import NUMBER, PathError, number_array, parse_path
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
 
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -110,7 +110,7 @@ def _read(
             if kind not in GROUPS and kind not in SHAPES:
                 continue  # defs, symbol, metadata, ...: not drawn by themselves
         el_id = el.get("id") or None
-        where = f"{kind}#{el_id}" if el_id else f"{kind}[{counts.get(kind, 1)}]"
+        where = f"{kind}#{cut(shown(el_id))}" if el_id else f"{kind}[{counts.get(kind, 1)}]"
         if el.get("transform"):
             try:
                 ctm = ctm @ parse_transform(el.get("transform", ""))
@@ -227,14 +227,14 @@ def _shape(el: Element, kind: str, where: str, flatten: bool) -> list[Shape]:
         return [(s.points, s.closed) for s in subpaths]
     if kind in ("polyline", "polygon"):
         try:
-            values = number_list(el.get("points", ""))
+            values = number_array(el.get("points", ""))
         except PathError as e:
             raise DataError(f"bad points at character {e.position}: {e.message}", where) from None
         if len(values) % 2:
             raise DataError(f"points has an odd number of coordinates ({len(values)})", where)
-        if not values:
+        if not len(values):
             return []
-        return [(np.array(values, dtype=np.float64).reshape(-1, 2), kind == "polygon")]
+        return [(values.reshape(-1, 2), kind == "polygon")]
     if kind == "rect":
         x, y = _length(el, "x", where), _length(el, "y", where)
         w, h = _length(el, "width", where), _length(el, "height", where)
