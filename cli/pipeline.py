@@ -30,6 +30,7 @@ from typing import TypeVar
 import click
 import numpy as np
 
+from circlesub import memory
 from circlesub.config import Config, Settings
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline, Refined
@@ -146,7 +147,12 @@ def run(job: Job, config: Config) -> None:
     with atomic_outputs() as out:
         with reporter.progress(job.inputs, "reading") as sources:
             documents = [read(source, job, config, reporter) for source in sources]
-        results = refine_documents(documents, config, reporter)
+        per_point = memory.bytes_per_point(
+            curvature=job.curvature is not None,
+            cubic=config.path_style == "cubic",
+            figure=job.comb or job.show_input,
+        )
+        results = refine_documents(documents, config, reporter, per_point)
         pairs = zip(documents, results, targets, strict=True)
         with reporter.progress(pairs, "writing") as items:
             for document, result, (path, curv_path) in items:
@@ -165,11 +171,18 @@ def refine_document(
 
 
 def refine_documents(
-    documents: list[Document], config: Config, reporter: Reporter
+    documents: list[Document],
+    config: Config,
+    reporter: Reporter,
+    per_point: int = memory.BASE,
 ) -> list[Result]:
-    """Refine the polylines of every document, batched across documents."""
+    """Refine the polylines of every document, batched across documents.
+
+    ``per_point`` is the estimate of peak bytes per output point
+    (:func:`circlesub.memory.bytes_per_point`) by which the job is sized up front.
+    """
     prepared = [prepare(document, config, reporter) for document in documents]
-    plan = make_plan(prepared, config)
+    plan = make_plan(prepared, config, per_point)
     pieces = execute(plan, reporter)
     results = [assemble(p, pieces[d]) for d, p in enumerate(prepared)]
     for p, result in zip(prepared, results, strict=True):
@@ -364,8 +377,9 @@ class Plan:
     budget: list[int]  # per document, max_points less its fixed-depth output
 
 
-def make_plan(prepared: list[Prepared], config: Config) -> Plan:
-    """Group the polylines, validate each group once, refuse a job over ``max_points``."""
+def make_plan(prepared: list[Prepared], config: Config, per_point: int = memory.BASE) -> Plan:
+    """Group the polylines, validate each group once, and refuse a job over
+    ``max_points`` or over the memory the process can have (before any work)."""
     keys: dict[tuple[Scheme, int | str, int, int], list[tuple[int, int]]] = {}
     for d, p in enumerate(prepared):
         for k, (s, poly) in enumerate(zip(p.settings, p.document.polylines, strict=True)):
@@ -388,7 +402,15 @@ def make_plan(prepared: list[Prepared], config: Config) -> Plan:
     for d, p in enumerate(prepared):
         if planned[d] > config.max_points:
             raise DataError(_too_many(planned[d], config, runs[d]), p.document.source)
-    return Plan(prepared, fixed, auto, [config.max_points - n for n in planned])
+    if prepared:  # every output is held until the all-or-nothing commit: the sum counts
+        biggest = prepared[int(np.argmax(planned))].document.source
+        memory.check(sum(planned), per_point, biggest)
+    budget = [config.max_points - n for n in planned]
+    free = memory.available()
+    if auto and free is not None:  # depth auto: as many points as memory allows, too
+        spare = free // per_point - sum(planned)
+        budget = [min(b, spare) for b in budget]
+    return Plan(prepared, fixed, auto, budget)
 
 
 def _validated(prepared: list[Prepared], scheme: Scheme, members: list[tuple[int, int]]) -> Batch:
@@ -530,10 +552,16 @@ def _auto_note(poly: Polyline, s: Settings, auto: Adaptive, j: int) -> tuple[str
             f"than {moved:.3g} (tolerance {s.tolerance:g})",
             None,
         )
-    note = (
-        f"circlesub: depth auto stopped at {depth} by max_points: tolerance {s.tolerance:g} "
-        f"not met (the last step moved points up to {moved:.3g})"
-    )
+    if auto.rounding[j]:
+        note = (
+            f"circlesub: depth auto stopped at {depth}: the next step would move points by "
+            f"rounding only ({moved:.3g}), so no depth meets tolerance {s.tolerance:g}"
+        )
+    else:
+        note = (
+            f"circlesub: depth auto stopped at {depth} by max_points: tolerance "
+            f"{s.tolerance:g} not met (the last step moved points up to {moved:.3g})"
+        )
     return note, f"polyline {poly.id!r}: {note.removeprefix('circlesub: ')}"
 
 

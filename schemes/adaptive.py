@@ -41,6 +41,10 @@ from circlesub.schemes.registry import Scheme, get_scheme
 WINDOW = 2
 #: Most steps taken when ``max_points`` does not stop the refinement first.
 MAX_DEPTH = 24
+#: A step that moves no point of a polyline (scaled into [-1, 1]) by more than this
+#: moves it by rounding only (64 units in the last place of 1): further steps add
+#: points but no shape, so the refinement stops there whatever the tolerance.
+ROUNDING_MOVE = 64 * float(np.finfo(np.float64).eps)
 
 
 @dataclass(frozen=True)
@@ -58,14 +62,18 @@ class Adaptive:
         (<= tolerance). For the others, how far the last step taken moved them
         (``inf`` if no step could be taken), in input units.
     met : (m,) bool
-        Whether the polyline met the tolerance; False where ``max_points`` or
-        ``max_depth`` stopped it first.
+        Whether the polyline met the tolerance; False where ``max_points``,
+        ``max_depth`` or rounding stopped it first.
+    rounding : (m,) bool
+        Where a step moved the polyline by rounding only (:data:`ROUNDING_MOVE`) while
+        still above the tolerance: it stopped there, since no depth could meet it.
     """
 
     batch: Batch
     depths: IntArray
     deviation: FloatArray
     met: NDArray[np.bool_]
+    rounding: NDArray[np.bool_]
 
 
 def _segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -217,8 +225,9 @@ def refine_to_tolerance(
     depths = np.zeros(m, dtype=np.intp)
     deviation = np.full(m, np.inf)
     met = np.zeros(m, dtype=bool)
+    rounding = np.zeros(m, dtype=bool)
     if m == 0:
-        return Adaptive(batch, depths, deviation, met)
+        return Adaptive(batch, depths, deviation, met, met.copy())
     work, ends, exponent = scale_to_unit(batch, ends)
     with np.errstate(over="ignore"):  # a tolerance beyond the float range: always met
         scaled_tol = np.ldexp(tol, -exponent)
@@ -234,13 +243,15 @@ def refine_to_tolerance(
         moved = step_deviation(work, finer, scheme.interpolating)
         with np.errstate(over="ignore"):
             deviation[active] = np.ldexp(moved, exponent[active])
-        done = moved <= scaled_tol[active]
+        meets = moved <= scaled_tol[active]
+        done = meets | (moved <= ROUNDING_MOVE)
         if done.any():
             keep = np.flatnonzero(done)
             pieces.append(work.select(keep))
             order.append(active[keep])
             frozen += int(pieces[-1].sizes.sum())
-            met[active[keep]] = True
+            met[active[keep]] = meets[keep]
+            rounding[active[keep]] = ~meets[keep]
         rest = np.flatnonzero(~done)
         if not len(rest):
             active = rest
@@ -253,4 +264,4 @@ def refine_to_tolerance(
     merged = _concat(pieces)
     inverse = np.empty(m, dtype=np.intp)
     inverse[np.concatenate(order)] = np.arange(m)
-    return Adaptive(scale_back(merged.select(inverse), exponent), depths, deviation, met)
+    return Adaptive(scale_back(merged.select(inverse), exponent), depths, deviation, met, rounding)

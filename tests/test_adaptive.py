@@ -7,7 +7,7 @@ import pytest
 import shapely
 
 from circlesub.schemes import Batch, SchemeError, refine, scheme_class, scheme_names
-from circlesub.schemes.adaptive import refine_to_tolerance, step_deviation
+from circlesub.schemes.adaptive import ROUNDING_MOVE, refine_to_tolerance, step_deviation
 
 TOL = 0.01
 
@@ -78,3 +78,18 @@ def test_3d_and_bad_tolerance() -> None:
     assert result.met[0] and result.depths[0] > 0
     with pytest.raises(SchemeError, match="tolerance must be"):
         refine_to_tolerance(Batch.from_polylines([arc]), "four-point", 0.0)
+
+
+def test_a_tolerance_below_rounding_stops_where_steps_move_nothing() -> None:
+    """``--tolerance 1e-300`` used to refine until max_points (depth 22, out of memory):
+    it stops at the depth where a step moves points by rounding only."""
+    t = np.linspace(0.0, 1.5, 6)
+    arc = Batch.from_polylines([np.column_stack([np.cos(t), np.sin(t)]) * 1e6])
+    auto = refine_to_tolerance(arc, "circle-four-point", 1e-300, "constant-curvature",
+                               "constant-curvature")  # fmt: skip
+    assert not auto.met[0] and auto.rounding[0]
+    depth = int(auto.depths[0])
+    assert 10 <= depth < 24
+    assert auto.deviation[0] <= ROUNDING_MOVE * 2.0**20  # the arc's scale: 2^20 > 1e6
+    fine = refine(arc, "circle-four-point", depth, "constant-curvature", "constant-curvature")
+    np.testing.assert_array_equal(auto.batch.points, fine.points)

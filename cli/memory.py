@@ -1,0 +1,83 @@
+"""What a job will need in memory, and what the process may still take, before any work.
+
+A job refused here is refused with both figures, before a byte of its output is
+allocated, instead of running out of memory half-way (issue 15). The need is the
+planned number of output points times the peak bytes per output point measured on
+the 1M-point job (``make bench``, docs/performance.md): the refinement, the curvature
+table and the writers' buffers all scale with it. What may still be taken is the
+smaller of the address-space limit (``ulimit -v``) less what the process already
+maps, and the system's available memory; where neither can be read, nothing is
+refused.
+"""
+
+from __future__ import annotations
+
+import resource
+
+#: Peak bytes per output point, as measured (rounded up) on the 1M-point job:
+#: refining and one output; the curvature CSV; cubic Bezier paths; a comb or input layer.
+BASE = 220
+CURVATURE = 100
+CUBIC = 380
+FIGURE = 220
+
+
+def bytes_per_point(*, curvature: bool, cubic: bool, figure: bool) -> int:
+    """The estimate of peak bytes per output point for a job writing these outputs."""
+    return BASE + CURVATURE * curvature + CUBIC * cubic + FIGURE * figure
+
+
+def available() -> int | None:
+    """Bytes this process may still allocate, or None where that cannot be told."""
+    limits = []
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    mapped = _status_kib("VmSize")
+    if soft != resource.RLIM_INFINITY and mapped is not None:
+        limits.append(soft - mapped * 1024)
+    free = _meminfo_kib("MemAvailable")
+    if free is not None:
+        limits.append(free * 1024)
+    return max(min(limits), 0) if limits else None
+
+
+def _status_kib(key: str) -> int | None:
+    return _kib("/proc/self/status", key)
+
+
+def _meminfo_kib(key: str) -> int | None:
+    return _kib("/proc/meminfo", key)
+
+
+def _kib(path: str, key: str) -> int | None:
+    """The ``key:  N kB`` line of a /proc file, in KiB (None off Linux)."""
+    try:
+        with open(path, encoding="ascii") as f:
+            for line in f:
+                name, _, value = line.partition(":")
+                if name == key:
+                    return int(value.split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+    return None
+
+
+def check(points: int, per_point: int, source: str) -> None:
+    """Refuse a job of ``points`` output points that will not fit in memory."""
+    need = points * per_point
+    free = available()
+    if free is None or need <= free:
+        return
+    from circlesub.errors import DataError
+
+    raise DataError(
+        f"the job would need about {_size(need)} of memory for {points:,} output points, "
+        f"and only {_size(free)} can be had; lower --depth or split the input",
+        source,
+    )
+
+
+def _size(n: int) -> str:
+    for unit, scale in (("GB", 1e9), ("MB", 1e6)):
+        if n >= scale:
+            return f"{n / scale:.1f} {unit}"
+    return f"{n / 1e3:.0f} kB"
