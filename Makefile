@@ -9,8 +9,10 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+BENCH_STAMP := $(VENV)/.installed-bench
 DEMO_OUT := out/demo
 FIGURES := docs/figures
+TYPECHECK := $(VENV)/typecheck
 
 .PHONY: help install demo figures test golden lint format bench fuzz readme clean
 
@@ -20,6 +22,11 @@ help: ## list the targets
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $@
+
+# scipy (the bench extra) only for make bench: the tests never import it.
+$(BENCH_STAMP): $(STAMP)
 	$(BIN)/pip install --quiet -e '.[dev,bench]'
 	touch $@
 
@@ -35,8 +42,9 @@ demo: $(STAMP) ## smooth the bundled sketch into out/demo/ (SVG + curvature CSV)
 
 figures: $(STAMP) ## regenerate the README figures in docs/figures/ (PNGs too, with chromium)
 	mkdir -p $(FIGURES)
-	@# docs/sketch.md's picture: the sketch refined as it is, then with simplify, depth
-	@# auto and cubic paths (the demo config), each over the input drawn in grey.
+	@# The sketch section's picture (README.md; docs/sketch.md once the reference moves to
+	@# docs/): the sketch refined as it is, then with simplify, depth auto and cubic paths
+	@# (the demo config), each over the input drawn in grey.
 	$(BIN)/circlesub refine $(SKETCH)/input.svg --scheme circle-four-point --depth 4 \
 		--start constant-curvature --end constant-curvature --precision 3 --show-input \
 		-o $(FIGURES)/sketch-before.svg
@@ -50,24 +58,29 @@ figures: $(STAMP) ## regenerate the README figures in docs/figures/ (PNGs too, w
 	$(BIN)/python tests/browser.py $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg \
 		$(FIGURES)/sketch-before.svg $(FIGURES)/sketch-after.svg
 
-test: $(STAMP) ## run the whole test suite (lint included)
-	$(BIN)/ruff check cli schemes tests
-	$(BIN)/ruff format --check cli schemes tests
+test: lint ## run the whole test suite (lint and type check included)
 	$(BIN)/pytest -q
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
 	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py --regen-golden || true
 	git status --short fixtures
 
-lint: $(STAMP) ## ruff lint and format check
+lint: $(STAMP) ## ruff lint and format check, mypy over cli/ and schemes/
 	$(BIN)/ruff check cli schemes tests
 	$(BIN)/ruff format --check cli schemes tests
+	@# mypy cannot follow pyproject's package-dir mapping: check the package as it installs,
+	@# circlesub = cli/ with circlesub.schemes = schemes/, through a tree of links.
+	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)/circlesub
+	ln -s $(CURDIR)/cli/* $(TYPECHECK)/circlesub/
+	ln -s $(CURDIR)/schemes $(TYPECHECK)/circlesub/schemes
+	MYPYPATH=$(TYPECHECK) $(BIN)/mypy | sed -e 's|^$(TYPECHECK)/circlesub/schemes/|schemes/|' \
+		-e 's|^$(TYPECHECK)/circlesub/|cli/|'
 
 format: $(STAMP) ## apply ruff's fixes and formatting
 	$(BIN)/ruff check --fix cli schemes tests
 	$(BIN)/ruff format cli schemes tests
 
-bench: $(STAMP) ## benchmarks (not part of the tests)
+bench: $(BENCH_STAMP) ## benchmarks (not part of the tests)
 	$(BIN)/python tests/bench/bench.py
 
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
@@ -77,4 +90,4 @@ readme: $(STAMP) ## regenerate the README's generated blocks (schemes, config ke
 	$(BIN)/python tests/tools/readme.py
 
 clean: ## remove the virtual environment and generated files
-	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache
+	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache .mypy_cache

@@ -200,7 +200,9 @@ def _fit(
         rest -= p3[owner] * (bern[:, 2:3] + bern[:, 3:4])
 
         def total_of(x: FloatArray) -> FloatArray:
-            return np.bincount(owner, weights=x, minlength=len(chord))
+            return np.bincount(owner, weights=x, minlength=len(chord)).astype(
+                np.float64, copy=False
+            )
 
         c11 = total_of(np.sum(a1 * a1, axis=1))
         c12 = total_of(np.sum(a1 * a2, axis=1))
@@ -280,7 +282,7 @@ def _deviation(control: FloatArray, sample_points: FloatArray, counts: IntArray)
         curve.reshape(-1, 2), indices=np.repeat(np.arange(s), curve.shape[1])
     )
     piece = shapely.linestrings(sample_points, indices=np.repeat(np.arange(s), counts))
-    return shapely.hausdorff_distance(fitted, piece)
+    return np.asarray(shapely.hausdorff_distance(fitted, piece), dtype=np.float64)
 
 
 def _initial_knots(
@@ -404,7 +406,7 @@ def path_data(cubics: Cubics, precision: int) -> list[str]:
     sy = np.where(first, cubics.start[owner, 1], np.nan)
     curve = has.astype(np.intp)
     closes = (last & cubics.closed[owner] & has).astype(np.intp)
-    parts = [
+    parts: list[Fixed | Labels] = [
         Labels(["", "M "], first.astype(np.intp)),
         Fixed(sx, precision),
         Labels(["", ","], first.astype(np.intp)),

@@ -7,7 +7,6 @@ that ``circlesub --version`` and ``--help`` start fast.
 from __future__ import annotations
 
 import signal
-import sys
 import traceback
 from typing import Any
 
@@ -37,7 +36,6 @@ class OneLineUsageError(click.ClickException):
 
     def __init__(self, error: click.UsageError, command: str = "circlesub") -> None:
         super().__init__(_usage_line(error, command or "circlesub"))
-        self.exit_code = error.exit_code
 
     def show(self, file: Any = None) -> None:
         click.echo(self.message, err=True)
@@ -189,4 +187,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    main()

@@ -347,6 +347,7 @@ def _row_count(parts: Sequence[Part]) -> int:
 def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.int64] | None]:
     n = _row_count(parts)
     tables: dict[int, _LabelTable] = {}
+    label_index: dict[int, NDArray[np.intp]] = {}
     literals: dict[int, tuple[NDArray[np.uint32], int]] = {}
     label_bytes = 0
     for k, part in enumerate(parts):
@@ -357,6 +358,7 @@ def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.
             literals[k] = (_words(raw), len(raw))
         elif isinstance(part, Labels):
             tables[k] = _LabelTable(part.strings)
+            label_index[k] = part.index
             label_bytes += 4 * tables[k].width
     chunk = max(64, min(_CHUNK_ROWS, _CHUNK_BYTES // max(label_bytes, 1)))
 
@@ -367,8 +369,9 @@ def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.
         blocks: list[_Number | int] = []  # a number, or the key of a table or literal
         width = 0
         for k, part in enumerate(parts):
+            block: _Number | int
             if isinstance(part, Fixed):
-                block: _Number | int = _fixed_number(part.values[start:stop], part.precision)
+                block = _fixed_number(part.values[start:stop], part.precision)
                 width += block.width
             elif isinstance(part, Ints):
                 block = _int_number(part.values[start:stop])
@@ -387,7 +390,7 @@ def _join(parts: Sequence[Part], with_offsets: bool) -> tuple[bytes, NDArray[np.
                 at += block.width
             elif block in tables:
                 table = tables[block]
-                index = parts[block].index[start:stop]  # type: ignore[union-attr]
+                index = label_index[block][start:stop]
                 table.fill(matrix[:, at : at + table.width], index)
                 if row_lengths is not None:
                     row_lengths[start:stop] += table.lengths[index]

@@ -373,6 +373,7 @@ def _batch(document: Document, polys: list[Polyline], closed: list[bool]) -> Bat
 def _refine(valid: Batch, s: Settings, members: list[int], settings: list[Settings]) -> Batch:
     starts = [settings[k].start for k in members]
     ends = [settings[k].end for k in members]
+    assert s.depth != "auto"  # depth auto goes through _auto
     return subdivide(valid, s.scheme, s.depth, starts, ends)  # validated by the caller
 
 
@@ -415,6 +416,7 @@ def _input_mask(valid: Batch, s: Settings, out: Batch) -> np.ndarray:
     local = np.arange(len(out.points)) - out.offsets[:-1][topo.seg]
     if s.depth == 0:
         return np.ones(len(out.points), dtype=bool)
+    assert s.depth != "auto"  # depth auto has _auto_input_mask
     if s.scheme.interpolating:
         return local % (2**s.depth) == 0
     size = out.sizes[topo.seg]

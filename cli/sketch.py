@@ -184,7 +184,7 @@ def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
             return np.array([_crosses(g) for g in geoms], dtype=bool)
 
 
-def _crosses(geom: object) -> bool:
+def _crosses(geom: shapely.Geometry) -> bool:
     """``not is_simple`` for one geometry; False where GEOS cannot decide."""
     try:
         return not bool(shapely.is_simple(geom))

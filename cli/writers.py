@@ -29,6 +29,7 @@ import re
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import svgwrite
@@ -358,7 +359,7 @@ class _Comment:
     def __init__(self, text: str) -> None:
         self.text = text
 
-    def get_xml(self) -> ET.Element:
+    def get_xml(self) -> ET.Element[Any]:
         return ET.Comment(self.text)
 
 

@@ -153,7 +153,7 @@ def _concat(pieces: list[Batch]) -> Batch:
     np.cumsum(sizes, out=offsets[1:])
     normals = None
     if all(p.normals is not None for p in pieces):
-        normals = np.concatenate([p.normals for p in pieces])  # type: ignore[misc]
+        normals = np.concatenate([p.normals for p in pieces])
     return Batch(
         np.concatenate([p.points for p in pieces]),
         offsets,

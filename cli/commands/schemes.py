@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import click
 
@@ -22,7 +23,7 @@ def schemes(fmt: str) -> None:
     """List the schemes with their properties, end conditions and options."""
     from circlesub.schemes import scheme_class, scheme_names
 
-    rows = []
+    rows: list[dict[str, Any]] = []
     for name in scheme_names():
         cls = scheme_class(name)
         rows.append(

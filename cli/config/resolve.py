@@ -267,22 +267,22 @@ def _settings(layers: tuple[Layer, ...], memo: dict[tuple[Any, ...], Settings]) 
     for key in KEYS:
         if not key.per_polyline or key.shape != "value" or key.path == "scheme":
             continue
-        given = merged.get(key.path)
-        if given is None:
+        value = merged.get(key.path)
+        if value is None:
             default = key.default
             fields[key.attr] = default.get(cls) if isinstance(default, FromScheme) else default
             continue
         if key.check is not None:
             try:
-                key.check(given.value, scheme)
+                key.check(value.value, scheme)
             except SchemeError as e:
-                raise refused(e, given) from None
-        fields[key.attr] = given.value
+                raise refused(e, value) from None
+        fields[key.attr] = value.value
     if fields.get("depth") == "auto" and fields.get("tolerance") is None:
-        given = merged.get("depth")
+        depth = merged.get("depth")
         raise ConfigError(
             "depth auto needs a tolerance (tolerance: TOL in the config, or --tolerance TOL)",
-            given.where if given else None,
+            depth.where if depth is not None else None,
         )
     effective_key = ("effective", cls.name, *sorted(scheme.values.items()), *fields.items())
     settings = memo.setdefault(effective_key, Settings(scheme=scheme, **fields))

@@ -15,12 +15,12 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import shapely
 import shapely.errors
-from shapely.geometry import shape
+from shapely.geometry import MultiLineString, MultiPolygon, Polygon, shape
 
 from circlesub.errors import DataError
 from circlesub.model import Polyline
@@ -157,9 +157,11 @@ def _parts(
     if kind == "LineString":
         lines = [(geom, False)]
     elif kind == "MultiLineString":
-        lines = [(g, False) for g in geom.geoms]
+        lines = [(g, False) for g in cast(MultiLineString, geom).geoms]
     else:
-        polygons = [geom] if kind == "Polygon" else list(geom.geoms)
+        polygons = (
+            [cast(Polygon, geom)] if kind == "Polygon" else list(cast(MultiPolygon, geom).geoms)
+        )
         lines = [(ring, True) for p in polygons for ring in (p.exterior, *p.interiors)]
     if len(lines) != len(paths):  # shapely dropped or added a part: not expected
         raise DataError(f"invalid {kind} (parts do not match)", f"{source}: {path or kind}")
