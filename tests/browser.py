@@ -7,8 +7,12 @@ tests skip. As a script, ``python tests/browser.py FIGURE.svg ...`` writes
 
 from __future__ import annotations
 
+import base64
+import hashlib
+import json
 import os
 import re
+import select
 import shutil
 import struct
 import subprocess
@@ -16,6 +20,7 @@ import sys
 import tempfile
 import zlib
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,7 +36,7 @@ FLAGS = (
     "--disable-sync",
     "--hide-scrollbars",
 )
-TIMEOUT = 60  # seconds per page
+TIMEOUT = 60  # seconds for any one answer of the browser
 
 
 def find_chromium() -> str | None:
@@ -57,41 +62,187 @@ def svg_size(svg: Path) -> tuple[int, int]:
     return -int(-float(width.group(1)) // 1), -int(-float(height.group(1)) // 1)
 
 
-def render(chromium: str, svg: Path, png: Path, size: tuple[int, int] | None = None) -> None:
-    """Screenshot ``svg`` at its own size (or ``size``) to ``png``."""
-    width, height = size or svg_size(svg)
-    with tempfile.TemporaryDirectory() as profile:
-        subprocess.run(
+class Browser:
+    """One headless Chromium, driven over ``--remote-debugging-pipe`` (the DevTools
+    protocol: NUL-terminated JSON on fds 3 and 4), so that many pages cost one start.
+
+    Use as a context manager; :meth:`screenshot` and :meth:`evaluate` load one page each.
+    """
+
+    def __init__(self, chromium: str) -> None:
+        self._profile = tempfile.TemporaryDirectory()
+        child_in, self._out = os.pipe()
+        self._in, child_out = os.pipe()
+
+        def fds_3_and_4() -> None:  # in the child: the pipe ends where Chromium expects them
+            read, write = os.dup(child_in), os.dup(child_out)
+            os.dup2(read, 3)
+            os.dup2(write, 4)
+
+        self._process = subprocess.Popen(
             [
                 chromium,
                 *FLAGS,
-                f"--user-data-dir={profile}",
-                f"--screenshot={png}",
-                f"--window-size={width},{height}",
-                svg.resolve().as_uri(),
+                f"--user-data-dir={self._profile.name}",
+                "--remote-debugging-pipe",
+                "about:blank",
             ],
-            check=True,
-            capture_output=True,
-            timeout=TIMEOUT,
+            pass_fds=(3, 4),
+            preexec_fn=fds_3_and_4,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
         )
+        os.close(child_in)
+        os.close(child_out)
+        self._buffer = b""
+        self._last_id = 0
+        target = self._call("Target.createTarget", url="about:blank")["targetId"]
+        self._session = self._call("Target.attachToTarget", targetId=target, flatten=True)[
+            "sessionId"
+        ]
+        self._call("Page.enable", session=self._session)
+
+    def __enter__(self) -> Browser:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        try:
+            self._call("Browser.close")
+            self._process.wait(TIMEOUT)
+        except (OSError, RuntimeError, subprocess.TimeoutExpired):
+            self._process.kill()
+            self._process.wait()
+        finally:
+            os.close(self._in)
+            os.close(self._out)
+            self._profile.cleanup()
+
+    def screenshot(self, page: Path, size: tuple[int, int], fast: bool = True) -> bytes:
+        """The PNG of ``page`` in a ``(width, height)`` px viewport.
+
+        ``fast``: the same pixels in a larger PNG whose rows are all filtered "Up", which
+        :func:`read_png` undoes in whole rows (other filters take it a loop per byte).
+        """
+        width, height = size
+        self._call(
+            "Emulation.setDeviceMetricsOverride",
+            session=self._session,
+            width=width,
+            height=height,
+            deviceScaleFactor=1,
+            mobile=False,
+        )
+        self._load(page)
+        shot = self._call(
+            "Page.captureScreenshot", session=self._session, format="png", optimizeForSpeed=fast
+        )
+        return base64.b64decode(shot["data"])
+
+    def evaluate(self, page: Path, expression: str) -> Any:
+        """The value of the JavaScript ``expression`` once ``page`` has loaded."""
+        self._load(page)
+        done = self._call(
+            "Runtime.evaluate", session=self._session, expression=expression, returnByValue=True
+        )
+        if "exceptionDetails" in done:
+            raise RuntimeError(f"{page}: {done['exceptionDetails'].get('text')}")
+        return done["result"].get("value")
+
+    def _load(self, page: Path) -> None:
+        self._call("Page.navigate", session=self._session, url=page.resolve().as_uri())
+        while True:  # the navigation's load event, skipping any other event
+            message = self._receive()
+            if message.get("method") == "Page.loadEventFired":
+                return
+
+    def _call(self, method: str, session: str | None = None, **params: Any) -> dict[str, Any]:
+        self._last_id += 1
+        message: dict[str, Any] = {"id": self._last_id, "method": method, "params": params}
+        if session is not None:
+            message["sessionId"] = session
+        os.write(self._out, json.dumps(message).encode() + b"\0")
+        while True:
+            reply = self._receive()
+            if reply.get("id") == self._last_id:
+                if "error" in reply:
+                    raise RuntimeError(f"{method}: {reply['error']}")
+                return reply["result"]
+
+    def _receive(self) -> dict[str, Any]:
+        while b"\0" not in self._buffer:
+            ready, _, _ = select.select([self._in], [], [], TIMEOUT)
+            chunk = os.read(self._in, 1 << 20) if ready else b""
+            if not chunk:
+                raise RuntimeError("chromium stopped answering" if ready else "chromium timed out")
+            self._buffer += chunk
+        message, self._buffer = self._buffer.split(b"\0", 1)
+        return json.loads(message)
 
 
-def dump_dom(chromium: str, page: Path) -> str:
-    """The DOM of ``page`` after its scripts ran (``--dump-dom``)."""
-    with tempfile.TemporaryDirectory() as profile:
-        done = subprocess.run(
-            [
-                chromium,
-                *FLAGS,
-                f"--user-data-dir={profile}",
-                "--dump-dom",
-                page.resolve().as_uri(),
-            ],
-            check=True,
-            capture_output=True,
-            timeout=TIMEOUT,
-        )
-    return done.stdout.decode("utf-8")
+def chromium_version(chromium: str) -> str:
+    """``chromium --version``: part of the key of cached renders."""
+    done = subprocess.run(
+        [chromium, "--version"], check=True, capture_output=True, timeout=TIMEOUT
+    )
+    return done.stdout.decode("utf-8", "replace").strip()
+
+
+class CachedBrowser:
+    """:class:`Browser`'s answers kept in ``folder``, keyed by a hash of the page's bytes,
+    the question and ``chromium --version``: an unchanged golden is not rendered again.
+
+    Chromium starts on the first question not in the folder, once. Pages must be whole in
+    themselves (the goldens are): what they might load is not part of the key.
+    """
+
+    def __init__(self, chromium: str, folder: Path) -> None:
+        self._chromium = chromium
+        self._folder = folder
+        self._version = chromium_version(chromium)
+        self._browser: Browser | None = None
+        self.started = 0  # browser starts, for the tests' own check
+
+    def __enter__(self) -> CachedBrowser:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._browser is not None:
+            self._browser.__exit__(*exc)
+            self._browser = None
+
+    def screenshot(self, page: Path, size: tuple[int, int]) -> bytes:
+        """:meth:`Browser.screenshot`, from the folder when asked before."""
+        cached = self._place(page, f"screenshot {size}", ".png")
+        if not cached.exists():
+            _write(cached, self._live().screenshot(page, size))
+        return cached.read_bytes()
+
+    def evaluate(self, page: Path, expression: str) -> Any:
+        """:meth:`Browser.evaluate`, from the folder when asked before (JSON values)."""
+        cached = self._place(page, f"evaluate {expression}", ".json")
+        if not cached.exists():
+            _write(cached, json.dumps(self._live().evaluate(page, expression)).encode())
+        return json.loads(cached.read_bytes())
+
+    def _place(self, page: Path, question: str, suffix: str) -> Path:
+        key = hashlib.sha256(f"{self._version}\0{FLAGS}\0{question}\0".encode())
+        key.update(page.read_bytes())
+        return self._folder / f"{key.hexdigest()}{suffix}"
+
+    def _live(self) -> Browser:
+        if self._browser is None:
+            self._browser = Browser(self._chromium)
+            self.started += 1
+        return self._browser
+
+
+def _write(path: Path, data: bytes) -> None:
+    """Write whole or not at all, so that an interrupted run leaves no half answer."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    partial = path.with_name(f"{path.name}.{os.getpid()}.partial")
+    partial.write_bytes(data)
+    partial.replace(path)
 
 
 def read_png(path: Path) -> NDArray[np.uint8]:
@@ -159,11 +310,12 @@ def main(paths: list[str]) -> int:
     if chromium is None:
         print("browser.py: chromium not found: PNGs not rendered", file=sys.stderr)
         return 0
-    for name in paths:
-        svg = Path(name)
-        png = svg.with_suffix(".png")
-        render(chromium, svg, png)
-        print(f"wrote {png} (ink {ink(read_png(png)):.1%})")
+    with Browser(chromium) as browser:
+        for name in paths:
+            svg = Path(name)
+            png = svg.with_suffix(".png")
+            png.write_bytes(browser.screenshot(svg, svg_size(svg), fast=False))
+            print(f"wrote {png} (ink {ink(read_png(png)):.1%})")
     return 0
 
 

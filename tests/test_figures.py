@@ -18,12 +18,13 @@ import math
 import re
 import shlex
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
 import svgwrite.validator2
-from browser import dump_dom, find_chromium, ink, read_png, render, svg_size
+from browser import CachedBrowser, find_chromium, ink, read_png, svg_size
 from click.testing import CliRunner
 
 from circlesub import figures
@@ -284,13 +285,22 @@ needs_chromium = pytest.mark.skipif(
 RENDERED = SVG_CASES + COMB_CASES
 
 
+@pytest.fixture(scope="module")
+def browser(request: pytest.FixtureRequest) -> Iterator[CachedBrowser]:
+    """One Chromium for every browser test, started only if a golden changed: answers are
+    kept in pytest's cache folder by a hash of the page and the browser's version."""
+    assert CHROMIUM is not None
+    with CachedBrowser(CHROMIUM, request.config.cache.mkdir("browser")) as cached:
+        yield cached
+
+
 @needs_chromium
 @pytest.mark.parametrize("case", RENDERED, ids=lambda c: c.name)
-def test_renders_in_a_browser(case: Path, tmp_path: Path) -> None:
+def test_renders_in_a_browser(case: Path, tmp_path: Path, browser: CachedBrowser) -> None:
     png = tmp_path / "figure.png"
-    render(CHROMIUM, case / "expected.svg", png)
-    pixels = read_png(png)
     width, height = svg_size(case / "expected.svg")
+    png.write_bytes(browser.screenshot(case / "expected.svg", (width, height)))
+    pixels = read_png(png)
     assert pixels.shape[:2] == (height, width)
     assert 0.01 < ink(pixels) < 0.5, "blank (or black) picture"
     # drawn all over, not in one corner: ink in every horizontal and vertical third
@@ -325,14 +335,16 @@ document.getElementById("result").textContent = JSON.stringify({{n: boxes.length
 
 @needs_chromium
 @pytest.mark.parametrize("case", SVG_CASES, ids=lambda c: c.name)
-def test_no_overlapping_labels_in_a_browser(case: Path, tmp_path: Path) -> None:
+def test_no_overlapping_labels_in_a_browser(
+    case: Path, tmp_path: Path, browser: CachedBrowser
+) -> None:
     """The browser's own text boxes (real fonts) do not overlap or leave the figure."""
     svg = (case / "expected.svg").read_text(encoding="utf-8").split("?>", 1)[1]
     page = tmp_path / "page.html"
     page.write_text(OVERLAP_PAGE.format(svg=svg), encoding="utf-8")
-    found = re.search(r'<pre id="result">(.*?)</pre>', dump_dom(CHROMIUM, page), re.S)
+    found = browser.evaluate(page, 'document.getElementById("result").textContent')
     assert found, "the page's script did not run"
-    result = json.loads(found.group(1).replace("&quot;", '"').replace("&amp;", "&"))
+    result = json.loads(found)
     assert result["n"] > 10 and result["bad"] == []
 
 
