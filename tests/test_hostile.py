@@ -13,7 +13,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 from click.testing import CliRunner, Result
 
@@ -346,22 +345,6 @@ def catches(pid: int, signum: int) -> bool:
     return False
 
 
-@pytest.fixture(scope="module")
-def big_csv(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A spiral of 50,000 points: at depth 5, 1.6 million points and 150 MB written."""
-    t = np.linspace(0, 200, 50_000)
-    path = tmp_path_factory.mktemp("big") / "spiral.csv"
-    np.savetxt(
-        path,
-        np.column_stack((t * np.cos(t), t * np.sin(t))),
-        "%.6f",
-        ",",
-        header="x,y",
-        comments="",
-    )
-    return path
-
-
 INTERRUPTED = (signal.SIGINT, 130, "circlesub: interrupted")
 TERMINATED = (signal.SIGTERM, 128 + signal.SIGTERM, "circlesub: terminated by SIGTERM")
 HUNG_UP = (signal.SIGHUP, 128 + signal.SIGHUP, "circlesub: terminated by SIGHUP")
@@ -369,36 +352,36 @@ HUNG_UP = (signal.SIGHUP, 128 + signal.SIGHUP, "circlesub: terminated by SIGHUP"
 
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs /proc (Linux)")
 @pytest.mark.parametrize(
-    ("signum", "code", "message", "when"),
+    ("signum", "code", "message"),
     [
-        pytest.param(*INTERRUPTED, "early", id="SIGINT-early"),
-        pytest.param(*TERMINATED, "early", id="SIGTERM-early"),
-        pytest.param(*HUNG_UP, "early", id="SIGHUP-early"),
-        pytest.param(*INTERRUPTED, "writing", id="SIGINT-writing"),
-        pytest.param(*TERMINATED, "writing", id="SIGTERM-writing"),
+        pytest.param(*INTERRUPTED, id="SIGINT"),
+        pytest.param(*TERMINATED, id="SIGTERM"),
+        pytest.param(*HUNG_UP, id="SIGHUP"),
     ],
 )
 def test_signal_mid_run_keeps_the_old_outputs(
-    tmp_path: Path, big_csv: Path, signum: int, code: int, message: str, when: str
+    tmp_path: Path, signum: int, code: int, message: str
 ) -> None:
+    """A signal mid-run: one line, the signal's exit code, the old outputs untouched.
+
+    The input is a named pipe that nobody writes, so the run waits in reading it, inside
+    atomic_outputs (whose handlers are then set): no race. A signal while the outputs
+    are being written is test_atomic.py's test_signal_to_blocked_process.
+    """
+    source = tmp_path / "input.csv"
+    os.mkfifo(source)
     out, curvature = tmp_path / "out.svg", tmp_path / "curvature.csv"
     out.write_bytes(b"precious old svg\n")
     curvature.write_bytes(b"precious old curvature\n")
     before = snapshot(tmp_path)
-    args = ["refine", str(big_csv), "--depth", "5", "-o", str(out), "--curvature", str(curvature)]
+    args = ["refine", str(source), "-o", str(out), "--curvature", str(curvature)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     with subprocess.Popen(
         [*command(), *args], stderr=subprocess.PIPE, stdout=subprocess.PIPE, env=env
     ) as child:
         try:
-            # "early": once the run is inside atomic_outputs (its SIGTERM handler is
-            # set): reading and refining then take a second, far more than the poll
-            # step. "writing": once the first temporary file exists (writing 150 MB
-            # takes a while too).
             deadline = time.monotonic() + 60
-            while not (
-                catches(child.pid, signal.SIGTERM) if when == "early" else leftovers(tmp_path)
-            ):
+            while not catches(child.pid, signal.SIGTERM):
                 assert child.poll() is None, "the run ended before it could be interrupted"
                 assert time.monotonic() < deadline
                 time.sleep(0.002)
@@ -408,8 +391,6 @@ def test_signal_mid_run_keeps_the_old_outputs(
             if child.poll() is None:
                 child.kill()
                 child.communicate()
-    if child.returncode == 0 and when == "writing":  # the signal came after the renames
-        pytest.skip("the run finished before the signal arrived (a slow machine?)")
     assert child.returncode == code, stderr
     assert stderr.decode().splitlines() == [message]
     assert stdout == b""
