@@ -1,23 +1,7 @@
-import os
-
 import numpy as np
 import shapely
-from hypothesis import HealthCheck, settings
 
-settings.register_profile(
-    "ci",
-    max_examples=60,
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow],
-)
-settings.register_profile(
-    "fuzz",
-    max_examples=3000,
-    deadline=None,
-    suppress_health_check=[HealthCheck.too_slow],
-)
-settings.load_profile("fuzz" if os.environ.get("CIRCLESUB_FUZZ") else "ci")
+import profiles  # noqa: F401  (registers and loads the hypothesis profile)
 
 
 def pytest_addoption(parser):

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from circlesub.config import KEYS, Config, describe_keys, load_config
 from circlesub.errors import ConfigError
 from circlesub.schemes import EndCondition, EndKind, scheme_names
+from profiles import examples
 
 EXAMPLE = """\
 scheme: circle-four-point
@@ -623,13 +624,13 @@ def _config_or_error(text: str) -> None:
         assert isinstance(result, Config)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(2.5))
 @given(st.text(max_size=80))
 def test_any_text_gives_a_config_or_a_config_error(text: str) -> None:
     _config_or_error(text)
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=examples(2.5))
 @given(DOCUMENTS)
 def test_any_yaml_mapping_gives_a_config_or_a_config_error(text: str) -> None:
     _config_or_error(text)

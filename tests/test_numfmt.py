@@ -22,6 +22,7 @@ from circlesub.numfmt import (
     join_rows,
     join_rows_with_offsets,
 )
+from profiles import examples
 
 PRECISIONS = range(13)
 
@@ -117,7 +118,7 @@ def test_all_magnitudes(precision: int) -> None:
     check([*values.tolist(), *bits[np.isfinite(bits)].tolist()], precision)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(5))
 @given(
     st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=1, max_size=40),
     st.integers(0, 12),
@@ -126,7 +127,7 @@ def test_hypothesis_any_float(values: list[float], precision: int) -> None:
     check(values, precision)
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=examples(5))
 @given(st.integers(-(10**15), 10**15), st.integers(0, 12), st.integers(-2, 2))
 def test_hypothesis_near_halves(k: int, precision: int, steps: int) -> None:
     x = (k + 0.5) / 10**precision
@@ -135,7 +136,7 @@ def test_hypothesis_near_halves(k: int, precision: int, steps: int) -> None:
     check([x, -x], precision)
 
 
-@settings(max_examples=200, deadline=None)
+@settings(max_examples=examples(3))
 @given(st.integers(-(2**53), 2**53), st.integers(0, 60), st.integers(0, 12))
 def test_hypothesis_dyadic(k: int, shift: int, precision: int) -> None:
     check([math.ldexp(k, -shift)], precision)

@@ -15,6 +15,7 @@ from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document
 from circlesub.readers import Limits, ReadResult, format_of, read_document
 from circlesub.schemes.testing import circle_error
+from profiles import examples
 
 LIMITS = Limits()
 SVG_HEAD = '<svg xmlns="http://www.w3.org/2000/svg">'
@@ -749,7 +750,7 @@ def outcome(source: str, data: bytes, **kw) -> None:
 
 
 @pytest.mark.parametrize("source", ["f.csv", "f.svg", "f.json"])
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=examples(0.5))
 @given(data=st.binary(max_size=300))
 def test_arbitrary_bytes(source: str, data: bytes) -> None:
     outcome(source, data)
@@ -758,7 +759,6 @@ def test_arbitrary_bytes(source: str, data: bytes) -> None:
 CSV_CHARS = 'xyzn,pol"ine#.-+e0123456789 \r\n\t'
 
 
-@settings(max_examples=60, deadline=None)
 @given(st.text(CSV_CHARS, max_size=80))
 def test_arbitrary_csv_text(text: str) -> None:
     outcome("f.csv", ("x,y\n" + text).encode())
@@ -768,7 +768,7 @@ def test_arbitrary_csv_text(text: str) -> None:
 PATH_CHARS = "MmLlHhVvCcSsQqTtAaZz0123456789.,-+eE \n"
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=examples(1.5))
 @given(st.text(PATH_CHARS, max_size=60), st.booleans())
 def test_arbitrary_path_data(d: str, flatten: bool) -> None:
     outcome(
@@ -790,7 +790,7 @@ GEO_TYPES = st.sampled_from(
 )  # fmt: skip
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=examples(1.5))
 @given(JSON_VALUES, GEO_TYPES)
 def test_arbitrary_json_values(value, kind: str) -> None:
     outcome("f.json", json.dumps({"polylines": value}).encode())
