@@ -134,6 +134,13 @@ def test_csv_3d_without_ids() -> None:
     assert_array_equal(p.points, [[0, 0, 1], [1.5, -2, 3]])
 
 
+def test_csv_index_column_is_ignored() -> None:
+    """circlesub's CSV output (``polyline,index,x,y``) reads back as an input."""
+    doc = read("out.csv", "polyline,index,x,y\na,0,0.5,1\na,1,2,3\nb,0,4,5\nb,1,6,7\n").document
+    assert [p.id for p in doc.polylines] == ["a", "b"]
+    assert_array_equal(doc.polylines[0].points, [[0.5, 1], [2, 3]])
+
+
 def test_csv_bom_and_crlf() -> None:
     data = b"\xef\xbb\xbf# c\r\nx,y\r\n0,0\r\n1,2\r\n\r\n#\r\n3,4"
     (p,) = read("p.csv", data).document.polylines

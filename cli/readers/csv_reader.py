@@ -6,7 +6,9 @@ Columns (names are case-insensitive, spaces around cells are ignored):
 - ``polyline`` (optional): an id; consecutive rows with the same id form one polyline.
   A later run of an id already seen is a separate polyline named ``id#2``, ``id#3``, ...
   Without the column the file is one polyline, ``polyline-1``;
-- ``nx``, ``ny`` (optional, both or neither): a given normal per point.
+- ``nx``, ``ny`` (optional, both or neither): a given normal per point;
+- ``index`` (optional, ignored): the point number that circlesub's own CSV output
+  carries, so that an output reads back as an input.
 
 Blank lines and lines starting with ``#`` are ignored anywhere, also before the header.
 A UTF-8 BOM and CRLF line ends are accepted. Cells may be quoted the CSV way (``"a,b"``),
@@ -33,6 +35,8 @@ from circlesub.model import Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish, utf8_text
 
 COLUMNS = ("polyline", "x", "y", "z", "nx", "ny")
+#: Accepted and not read: the point number of circlesub's own CSV output.
+IGNORED = ("index",)
 _BOM = b"\xef\xbb\xbf"
 _NL, _CR, _COMMA, _HASH = 10, 13, 44, 35
 
@@ -205,7 +209,7 @@ def _columns(source: str, line: int, header: list[str]) -> list[str]:
     names = [h.strip().lower() for h in header]
     valid = ", ".join(COLUMNS)
     for name in names:
-        if name not in COLUMNS:
+        if name not in COLUMNS and name not in IGNORED:
             hint = " (columns are separated by commas)" if ";" in name or "\t" in name else ""
             raise DataError(f"unknown column {name!r} (valid: {valid}){hint}", where)
     for name in names:
