@@ -62,7 +62,8 @@ test: lint ## run the whole test suite (lint and type check included)
 	$(BIN)/pytest -q
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
-	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py --regen-golden || true
+	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py tests/test_bad_inputs.py \
+		--regen-golden || true
 	git status --short fixtures
 
 lint: $(STAMP) ## ruff lint and format check, mypy over cli/ and schemes/

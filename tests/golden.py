@@ -8,8 +8,17 @@ that a person reviews the diff.
 
 from __future__ import annotations
 
+import csv
 import difflib
+import io
+import math
+from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
+
+from circlesub.model import Document
+from circlesub.readers import Limits, read_document
 
 
 def golden_problem(expected: Path, data: bytes, regen: bool) -> str | None:
@@ -29,3 +38,98 @@ def golden_problem(expected: Path, data: bytes, regen: bool) -> str | None:
         old, data.decode().splitlines(), str(expected), str(obtained), lineterm=""
     )
     return "\n".join(list(diff)[:80]) or f"{expected} is missing"
+
+
+# ------------------------------------------------------------------ invariants
+
+
+@dataclass(frozen=True)
+class Expect:
+    """What one polyline's settings promise about its input points in the output."""
+
+    interpolating: bool  # every kept input point is a refined point
+    depth: int | None  # None: auto, found from the point counts
+    simplified: bool  # simplify may drop input points before refining
+
+
+def read_back(name: str, data: bytes) -> Document:
+    """An output file read by circlesub's own reader for its format."""
+    return read_document(name, data, None, limits=Limits()).document
+
+
+def curvature_table(data: bytes) -> dict[str, list[dict[str, str]]]:
+    """The rows of a ``--curvature`` table by polyline, every number checked finite.
+
+    Only ``curvature`` and ``radius`` may be empty (where curvature is undefined).
+    """
+    rows: dict[str, list[dict[str, str]]] = {}
+    for row in csv.DictReader(io.StringIO(data.decode("utf-8"))):
+        for column, text in row.items():
+            if column == "polyline" or (column in ("curvature", "radius") and text == ""):
+                continue
+            assert math.isfinite(float(text)), f"{column} {text!r} is not finite"
+        rows.setdefault(row["polyline"], []).append(row)
+    return rows
+
+
+def gate(points: np.ndarray, closed: bool) -> np.ndarray:
+    """The input as the core refines it: consecutive duplicates and a closing repeat go."""
+    keep = np.ones(len(points), dtype=bool)
+    keep[1:] = (points[1:] != points[:-1]).any(axis=1)
+    points = points[keep]
+    if closed and len(points) > 1 and (points[-1] == points[0]).all():
+        points = points[:-1]
+    return points
+
+
+def rounded(points: np.ndarray, precision: int) -> np.ndarray:
+    """``points`` as written with ``precision`` decimals, read back."""
+    return np.array([[float(f"{v:.{precision}f}") for v in row] for row in points.tolist()])
+
+
+def check_input_points_kept(
+    polyline: str,
+    given: np.ndarray,
+    closed: bool,
+    refined: np.ndarray,
+    is_input: np.ndarray | None,
+    expect: Expect,
+    precision: int,
+) -> None:
+    """The input's own points come out unchanged where the scheme promises it.
+
+    Interpolating schemes keep every input point, every ``2**depth``-th refined point;
+    the others keep the ends of an open polyline. With simplify, the kept points are a
+    subsequence of the input's. ``is_input`` (the curvature table's column) must flag
+    exactly those places; without a table they are found from ``expect``. Points are
+    compared as written (``precision`` decimals): equal text means an unchanged point.
+    """
+    given = gate(given, closed)
+    n, m = len(given), len(refined)
+    if not expect.interpolating:
+        places = [] if closed else [0, m - 1]
+    else:
+        if expect.depth is not None:
+            step = 2**expect.depth
+        elif expect.simplified:  # both the depth and the kept count are unknown
+            assert is_input is not None, f"{polyline}: simplify with depth auto needs a table"
+            flagged = np.flatnonzero(is_input)
+            step = int(flagged[1] - flagged[0]) if len(flagged) > 1 else max(m, 1)
+        else:
+            step = (m - (0 if closed else 1)) // max(n - (0 if closed else 1), 1)
+        assert step > 0 and step & (step - 1) == 0, f"{polyline}: input every {step} points"
+        places = list(range(0, m, step))
+    if is_input is not None:
+        assert np.flatnonzero(is_input).tolist() == places, f"{polyline}: is_input"
+    kept = refined[places]
+    written = rounded(given, precision)[:, : refined.shape[1]]
+    if not expect.simplified:
+        whole = written if expect.interpolating else written[[0, -1]][: len(places)]
+        assert np.array_equal(kept, whole), f"{polyline}: input points changed"
+        return
+    at = 0  # simplify keeps a subsequence of the input points
+    for point in kept:
+        while at < n and not np.array_equal(written[at], point):
+            at += 1
+        assert at < n, f"{polyline}: {point.tolist()} is not an input point"
+        at += 1

@@ -3,6 +3,12 @@
 See fixtures/README.md for the layout. On a mismatch the obtained file is written
 beside the expected one (``*.obtained.*``, git-ignored) and the diff is shown;
 ``--regen-golden`` (``make golden``) rewrites the expected file and still fails.
+
+Beyond the bytes, every case checks what any correct output must satisfy, as black
+checks that its output is equivalent and stable: the output reads back through
+circlesub's own reader, with the input's polylines; every number written is finite;
+the input points come out unchanged where the scheme keeps them (every one for an
+interpolating scheme, the ends of an open polyline otherwise; simplify may drop some).
 """
 
 from __future__ import annotations
@@ -10,11 +16,15 @@ from __future__ import annotations
 import shlex
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from circlesub.config import KEYS, load_config
 from circlesub.main import cli
-from golden import golden_problem
+from circlesub.readers import Limits, read_document
+from circlesub.writers import svg_ids
+from golden import Expect, check_input_points_kept, curvature_table, golden_problem, read_back
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 # A refine case is a folder with a config.yaml (bad/ and figures/ have their own tests).
@@ -64,6 +74,50 @@ def test_golden(case: Path, tmp_path: Path, request: pytest.FixtureRequest) -> N
     problems = [golden_problem(case / name, data, regen) for name, data in obtained.items()]
     problems = [p for p in problems if p]
     assert not problems, "\n".join(problems)
+    check_invariants(case, obtained)
+
+
+SETTING_FLAGS = {k.flag for k in KEYS if k.flag}
+
+
+def check_invariants(case: Path, obtained: dict[str, bytes]) -> None:
+    """The invariants of the module's docstring, on one case's outputs."""
+    args = shlex.split((case / "args").read_text()) if (case / "args").exists() else []
+    assert not SETTING_FLAGS & set(args), f"{case.name}: settings belong in config.yaml"
+    config = load_config(str(case / "config.yaml"))
+    (source,) = case.glob("input.*")
+    fmt = args[args.index("--input-format") + 1] if "--input-format" in args else None
+    given = read_document(source.name, source.read_bytes(), fmt, limits=Limits()).document
+    (main,) = (name for name in obtained if name.startswith("expected."))
+    output = read_back(main, obtained[main])
+    ids = [p.id for p in given.polylines]
+    assert [p.id for p in output.polylines] == (svg_ids(ids) if main.endswith(".svg") else ids)
+    table = curvature_table(obtained["expected-curvature.csv"]) if len(obtained) > 1 else None
+    for before, after in zip(given.polylines, output.polylines, strict=True):
+        assert np.isfinite(after.points).all()
+        settings = config.settings_for(before.id)
+        closed = after.closed
+        if closed is None:  # CSV says nothing: as closed auto decides
+            closed = settings.closed if settings.closed != "auto" else before.closed
+        if closed is None:
+            closed = bool((before.points[-1] == before.points[0]).all())
+        expect = Expect(
+            settings.scheme.interpolating,
+            settings.depth if settings.depth != "auto" else None,
+            settings.simplify is not None,
+        )
+        if table is not None:
+            rows = table[before.id]
+            dims = [d for d in ("x", "y", "z") if d in rows[0]]
+            refined = np.array([[float(r[d]) for d in dims] for r in rows])
+            is_input = np.array([r["is_input"] == "1" for r in rows])
+            if config.path_style == "polyline":  # the output's points are the table's
+                assert np.array_equal(after.points, refined[:, : after.points.shape[1]])
+        else:
+            refined, is_input = after.points, None
+        check_input_points_kept(
+            before.id, before.points, closed, refined, is_input, expect, config.precision
+        )
 
 
 @pytest.mark.parametrize("case", CASES[:3] + CASES[-3:], ids=lambda c: c.name)
