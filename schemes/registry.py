@@ -50,7 +50,9 @@ class Scheme(ABC):
     """One subdivision scheme with its option values fixed.
 
     Subclasses set the class variables and implement :meth:`step`, which maps a
-    validated, scale-normalised batch to the batch one level finer.
+    validated, scale-normalised batch to the batch one level finer. Option values are
+    read by name from :attr:`values` (``self.values["tension"]``); they are not
+    attributes, so that any misspelt attribute is an error a type checker reports.
     """
 
     name: ClassVar[str]
@@ -78,12 +80,6 @@ class Scheme(ABC):
             o.name: o.validate(values[o.name], self.name) if o.name in values else o.default
             for o in self.options
         }
-
-    def __getattr__(self, item: str) -> Any:
-        values = self.__dict__.get("values", {})
-        if item in values:
-            return values[item]
-        raise AttributeError(item)
 
     def __repr__(self) -> str:
         return (

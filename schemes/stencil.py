@@ -127,13 +127,6 @@ def cross_c(a: FloatArray, b: FloatArray) -> FloatArray:
     )
 
 
-def cross_axis_c(v: FloatArray, e: FloatArray) -> FloatArray:
-    """``v x e`` for axes ``v`` (``(1, N)`` z-only in 2D) and edges ``e`` ``(d, N)``."""
-    if len(e) == 2:
-        return np.stack((-v[0] * e[1], v[0] * e[0]))
-    return cross_c(v, e)
-
-
 def nonzero(x: FloatArray) -> FloatArray:
     """``x`` with zeros replaced by ones: a divisor for quantities that are 0 there."""
     return np.where(x != 0, x, 1.0)

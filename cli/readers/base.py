@@ -9,8 +9,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline
 
@@ -141,8 +139,3 @@ def utf8_text(source: str, data: bytes) -> str:
             f"not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start})",
             f"{source}:{line}",
         ) from None
-
-
-def is_finite_array(a: np.ndarray) -> bool:
-    """True when every value of ``a`` is finite."""
-    return bool(np.isfinite(a).all())
