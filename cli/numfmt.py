@@ -35,8 +35,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from circlesub.errors import ConfigError
-
 MAX_PRECISION = 12
 
 # Above this, digits are left to Python: y - rint(y) must be exact with ulp(y) <= 1/2.
@@ -73,15 +71,16 @@ def check_precision(precision: int) -> int:
 
     Raises
     ------
-    ConfigError
-        If it is not an integer (bools are refused too) or is out of range.
+    ValueError
+        If it is not an integer (bools are refused too) or is out of range. Callers
+        pass a precision the config has validated, so this is a bug, not bad input.
     """
     if (
         isinstance(precision, bool)
         or not isinstance(precision, int | np.integer)
         or not 0 <= precision <= MAX_PRECISION
     ):
-        raise ConfigError(
+        raise ValueError(
             f"precision must be an integer from 0 to {MAX_PRECISION}, got {precision!r}"
         )
     return int(precision)

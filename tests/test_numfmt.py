@@ -10,7 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from circlesub import numfmt
-from circlesub.errors import ConfigError
 from circlesub.numfmt import (
     Fixed,
     Ints,
@@ -162,9 +161,9 @@ def test_format_number() -> None:
 
 @pytest.mark.parametrize("bad", [-1, 13, 1.5, True, "3", None])
 def test_precision_validated(bad: object) -> None:
-    with pytest.raises(ConfigError, match="precision must be an integer from 0 to 12"):
+    with pytest.raises(ValueError, match="precision must be an integer from 0 to 12"):
         format_fixed([1.0], bad)  # type: ignore[arg-type]
-    with pytest.raises(ConfigError):
+    with pytest.raises(ValueError):
         Fixed(np.zeros(1), bad)  # type: ignore[arg-type]
 
 

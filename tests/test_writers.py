@@ -10,7 +10,6 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from circlesub.errors import ConfigError
 from circlesub.model import Canvas, Refined
 from circlesub.writers import curvature_csv, points_csv, points_json, svg_document, svg_ids
 
@@ -285,7 +284,7 @@ def test_json_parses() -> None:
 
 def test_bad_input_refused() -> None:
     refined = two_d()
-    with pytest.raises(ConfigError):
+    with pytest.raises(ValueError, match="precision"):
         points_csv(refined, 13)
     with pytest.raises(ValueError, match="s and kappa"):
         curvature_csv(refined, np.zeros(3), np.zeros(7), 3)
