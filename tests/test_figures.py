@@ -286,11 +286,15 @@ RENDERED = SVG_CASES + COMB_CASES
 
 
 @pytest.fixture(scope="module")
-def browser(request: pytest.FixtureRequest) -> Iterator[CachedBrowser]:
+def browser(
+    request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory
+) -> Iterator[CachedBrowser]:
     """One Chromium for every browser test, started only if a golden changed: answers are
     kept in pytest's cache folder by a hash of the page and the browser's version."""
     assert CHROMIUM is not None
-    with CachedBrowser(CHROMIUM, request.config.cache.mkdir("browser")) as cached:
+    cache = getattr(request.config, "cache", None)  # None with -p no:cacheprovider
+    folder = cache.mkdir("browser") if cache is not None else tmp_path_factory.mktemp("browser")
+    with CachedBrowser(CHROMIUM, folder) as cached:
         yield cached
 
 
