@@ -12,6 +12,7 @@ import csv
 import difflib
 import io
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,7 +54,10 @@ class Expect:
 
 
 def read_back(name: str, data: bytes) -> Document:
-    """An output file read by circlesub's own reader for its format."""
+    """An output file read by circlesub's own reader for its format, every number in it
+    finite (the reader refuses non-finite points; this also covers other numbers, such
+    as a viewBox, which Python would spell nan or inf)."""
+    assert not re.search(rb"(?i)\b(nan|inf|infinity)\b", data), f"{name}: a non-finite number"
     return read_document(name, data, None, limits=Limits()).document
 
 
