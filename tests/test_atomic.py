@@ -225,6 +225,9 @@ def test_signal_to_blocked_process(tmp_path: Path, signum: int) -> None:
         [sys.executable, "-c", CHILD, str(target)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
+        # SIGINT as in a terminal, even under a shell's `&` (which starts pytest with
+        # SIGINT ignored, inherited by its children)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         env=env,
         cwd=tmp_path,
     ) as child:

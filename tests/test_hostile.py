@@ -345,6 +345,12 @@ def catches(pid: int, signum: int) -> bool:
     return False
 
 
+def default_sigint() -> None:
+    """In the child: SIGINT as in a terminal, even when pytest runs in the background
+    (a shell's ``&`` starts it with SIGINT ignored, and children inherit that)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 INTERRUPTED = (signal.SIGINT, 130, "circlesub: interrupted")
 TERMINATED = (signal.SIGTERM, 128 + signal.SIGTERM, "circlesub: terminated by SIGTERM")
 HUNG_UP = (signal.SIGHUP, 128 + signal.SIGHUP, "circlesub: terminated by SIGHUP")
@@ -377,7 +383,11 @@ def test_signal_mid_run_keeps_the_old_outputs(
     args = ["refine", str(source), "-o", str(out), "--curvature", str(curvature)]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     with subprocess.Popen(
-        [*command(), *args], stderr=subprocess.PIPE, stdout=subprocess.PIPE, env=env
+        [*command(), *args],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        env=env,
+        preexec_fn=default_sigint,
     ) as child:
         try:
             deadline = time.monotonic() + 60
