@@ -14,10 +14,10 @@ DEMO_OUT := out/demo
 FIGURES := docs/figures
 TYPECHECK := $(VENV)/typecheck
 
-.PHONY: help install demo figures test golden lint format bench fuzz readme clean
+.PHONY: help install demo figures test golden lint typecheck format bench fuzz readme clean
 
 help: ## list the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -58,8 +58,16 @@ figures: $(STAMP) ## regenerate the README figures in docs/figures/ (PNGs too, w
 	$(BIN)/python tests/browser.py $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg \
 		$(FIGURES)/sketch-before.svg $(FIGURES)/sketch-after.svg
 
-test: lint ## run the whole test suite (lint and type check included)
-	$(BIN)/pytest -q
+test: $(STAMP) ## run the whole test suite (lint and type check included)
+	$(BIN)/ruff check cli schemes tests
+	$(BIN)/ruff format --check cli schemes tests
+	@# A fresh clone's type check takes mypy some 6 s of CPU: run it beside the tests
+	@# (another core), and show its report after theirs.
+	$(MAKE) --no-print-directory typecheck >$(VENV)/typecheck.log 2>&1 & typecheck=$$!; \
+	$(BIN)/pytest -q && tests=0 || tests=$$?; \
+	wait $$typecheck && types=0 || types=$$?; \
+	cat $(VENV)/typecheck.log; \
+	exit $$(( tests ? tests : types ))
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
 	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py tests/test_bad_inputs.py \
@@ -69,6 +77,9 @@ golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
 lint: $(STAMP) ## ruff lint and format check, mypy over cli/ and schemes/
 	$(BIN)/ruff check cli schemes tests
 	$(BIN)/ruff format --check cli schemes tests
+	$(MAKE) --no-print-directory typecheck
+
+typecheck: $(STAMP) ## mypy over cli/ and schemes/ (part of lint and test)
 	@# mypy cannot follow pyproject's package-dir mapping: check the package as it installs,
 	@# circlesub = cli/ with circlesub.schemes = schemes/, through a tree of links.
 	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)/circlesub
