@@ -9,17 +9,24 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+BENCH_STAMP := $(VENV)/.installed-bench
 DEMO_OUT := out/demo
 FIGURES := docs/figures
+TYPECHECK := $(VENV)/typecheck
 
-.PHONY: help install demo figures test golden lint format bench fuzz readme clean
+.PHONY: help install demo figures test golden lint typecheck format bench fuzz readme clean
 
 help: ## list the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $@
+
+# scipy (the bench extra) only for make bench: the tests never import it.
+$(BENCH_STAMP): $(STAMP)
 	$(BIN)/pip install --quiet -e '.[dev,bench]'
 	touch $@
 
@@ -51,24 +58,41 @@ figures: $(STAMP) ## regenerate docs/figures/, the pictures of README.md and doc
 	$(BIN)/python tests/browser.py $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg \
 		$(FIGURES)/sketch-before.svg $(FIGURES)/sketch-after.svg
 
-test: $(STAMP) ## run the whole test suite (lint included)
+test: $(STAMP) ## run the whole test suite (lint and type check included)
 	$(BIN)/ruff check cli schemes tests
 	$(BIN)/ruff format --check cli schemes tests
-	$(BIN)/pytest -q
+	@# A fresh clone's type check takes mypy some 6 s of CPU: run it beside the tests
+	@# (another core), and show its report after theirs.
+	$(MAKE) --no-print-directory typecheck >$(VENV)/typecheck.log 2>&1 & typecheck=$$!; \
+	$(BIN)/pytest -q && tests=0 || tests=$$?; \
+	wait $$typecheck && types=0 || types=$$?; \
+	cat $(VENV)/typecheck.log; \
+	exit $$(( tests ? tests : types ))
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
-	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py --regen-golden || true
+	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py tests/test_bad_inputs.py \
+		--regen-golden || true
 	git status --short fixtures
 
-lint: $(STAMP) ## ruff lint and format check
+lint: $(STAMP) ## ruff lint and format check, mypy over cli/ and schemes/
 	$(BIN)/ruff check cli schemes tests
 	$(BIN)/ruff format --check cli schemes tests
+	$(MAKE) --no-print-directory typecheck
+
+typecheck: $(STAMP) ## mypy over cli/ and schemes/ (part of lint and test)
+	@# mypy cannot follow pyproject's package-dir mapping: check the package as it installs,
+	@# circlesub = cli/ with circlesub.schemes = schemes/, through a tree of links.
+	rm -rf $(TYPECHECK) && mkdir -p $(TYPECHECK)/circlesub
+	ln -s $(CURDIR)/cli/* $(TYPECHECK)/circlesub/
+	ln -s $(CURDIR)/schemes $(TYPECHECK)/circlesub/schemes
+	MYPYPATH=$(TYPECHECK) $(BIN)/mypy | sed -e 's|^$(TYPECHECK)/circlesub/schemes/|schemes/|' \
+		-e 's|^$(TYPECHECK)/circlesub/|cli/|'
 
 format: $(STAMP) ## apply ruff's fixes and formatting
 	$(BIN)/ruff check --fix cli schemes tests
 	$(BIN)/ruff format cli schemes tests
 
-bench: $(STAMP) ## benchmarks (not part of the tests)
+bench: $(BENCH_STAMP) ## benchmarks (not part of the tests)
 	$(BIN)/python tests/bench/bench.py
 	$(BIN)/python tests/bench/commands.py
 
@@ -79,4 +103,4 @@ readme: $(STAMP) ## regenerate the generated blocks of docs/*.md (--help, scheme
 	$(BIN)/python tests/tools/readme.py
 
 clean: ## remove the virtual environment and generated files
-	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache
+	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache .mypy_cache

@@ -364,7 +364,8 @@ def _libc_syncfs() -> Callable[[int], int] | None:
     import ctypes
 
     try:
-        return ctypes.CDLL(None, use_errno=True).syncfs  # type: ignore[no-any-return]
+        syncfs: Callable[[int], int] = ctypes.CDLL(None, use_errno=True).syncfs
+        return syncfs
     except (OSError, AttributeError):
         return None
 
@@ -383,7 +384,7 @@ def remove_stale_temporaries(directory: str, now: float | None = None) -> list[s
         The names removed.
     """
     now = time.time() if now is None else now
-    removed = []
+    removed: list[str] = []
     try:
         entries = list(os.scandir(directory or "."))
     except OSError:

@@ -63,7 +63,6 @@ class OneLineUsageError(click.ClickException):
 
     def __init__(self, error: click.UsageError, command: str = "circlesub") -> None:
         super().__init__(_usage_line(error, command or "circlesub"))
-        self.exit_code = error.exit_code
 
     def show(self, file: Any = None) -> None:
         click.echo(self.message, err=True)
@@ -217,4 +216,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    main()

@@ -35,8 +35,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from circlesub.errors import ConfigError
-
 MAX_PRECISION = 12
 
 # Above this, digits are left to Python: y - rint(y) must be exact with ulp(y) <= 1/2.
@@ -84,15 +82,16 @@ def check_precision(precision: int) -> int:
 
     Raises
     ------
-    ConfigError
-        If it is not an integer (bools are refused too) or is out of range.
+    ValueError
+        If it is not an integer (bools are refused too) or is out of range. Callers
+        pass a precision the config has validated, so this is a bug, not bad input.
     """
     if (
         isinstance(precision, bool)
         or not isinstance(precision, int | np.integer)
         or not 0 <= precision <= MAX_PRECISION
     ):
-        raise ConfigError(
+        raise ValueError(
             f"precision must be an integer from 0 to {MAX_PRECISION}, got {precision!r}"
         )
     return int(precision)
@@ -360,6 +359,7 @@ def _join(
 ) -> tuple[bytes, NDArray[np.int64] | None]:
     n = _row_count(parts)
     tables: dict[int, _LabelTable] = {}
+    label_index: dict[int, NDArray[np.intp]] = {}
     literals: dict[int, tuple[NDArray[np.uint32], int]] = {}
     label_bytes = 0
     for k, part in enumerate(parts):
@@ -370,6 +370,7 @@ def _join(
             literals[k] = (_words(raw), len(raw))
         elif isinstance(part, Labels):
             tables[k] = _LabelTable(part.strings)
+            label_index[k] = part.index
             label_bytes += 4 * tables[k].width
     chunk = max(64, min(_CHUNK_ROWS, _CHUNK_BYTES // max(label_bytes, 1)))
 
@@ -380,8 +381,9 @@ def _join(
         blocks: list[_Number | int] = []  # a number, or the key of a table or literal
         width = 0
         for k, part in enumerate(parts):
+            block: _Number | int
             if isinstance(part, Fixed):
-                block: _Number | int = _fixed_number(part.values[start:stop], part.precision)
+                block = _fixed_number(part.values[start:stop], part.precision)
                 width += block.width
             elif isinstance(part, Ints):
                 block = _int_number(part.values[start:stop])
@@ -400,7 +402,7 @@ def _join(
                 at += block.width
             elif block in tables:
                 table = tables[block]
-                index = parts[block].index[start:stop]  # type: ignore[union-attr]
+                index = label_index[block][start:stop]
                 table.fill(matrix[:, at : at + table.width], index)
                 if row_lengths is not None:
                     row_lengths[start:stop] += table.lengths[index]

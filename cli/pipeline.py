@@ -20,6 +20,7 @@ through one :class:`Reporter`. Core errors carry the index of the polyline to bl
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
@@ -386,7 +387,8 @@ def make_plan(prepared: list[Prepared], config: Config, per_point: int = memory.
             per_document = d if s.depth == "auto" else -1
             dim = poly.points.shape[1] if poly.points.ndim == 2 else 0
             keys.setdefault((s.scheme, s.depth, dim, per_document), []).append((d, k))
-    fixed, auto = [], []
+    fixed: list[Group] = []
+    auto: list[Group] = []
     for (scheme, depth, _, _), members in keys.items():
         group = Group(scheme, depth, members, _validated(prepared, scheme, members))
         (auto if depth == "auto" else fixed).append(group)
@@ -491,7 +493,7 @@ def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]
     pieces: list[dict[int, tuple[Output, int]]] = [{} for _ in plan.prepared]
     for group in plan.fixed:
         depth = int(group.depth)
-        out = core(plan.prepared, group.members, lambda g=group: _subdivide(plan, g))
+        out = core(plan.prepared, group.members, functools.partial(_subdivide, plan, group))
         output = Output.measure(
             out,
             group.scheme.input_mask(out, depth),
@@ -502,7 +504,7 @@ def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]
             pieces[d][k] = (output, row)
     for group in plan.auto:
         d = group.members[0][0]
-        auto = core(plan.prepared, group.members, lambda g=group: _auto(plan, g))
+        auto = core(plan.prepared, group.members, functools.partial(_auto, plan, group))
         plan.budget[d] -= int(auto.batch.sizes.sum())
         notes = []
         for row, (_, k) in enumerate(group.members):

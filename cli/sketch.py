@@ -9,11 +9,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.schemes import Batch, pow2_exponents, scale_pow2
+
+if TYPE_CHECKING:
+    import shapely
 
 IntArray = NDArray[np.intp]
 
@@ -249,7 +253,7 @@ def provably_simple(batch: Batch) -> NDArray[np.bool_]:
     return ok
 
 
-def _crosses(geom: object) -> bool:
+def _crosses(geom: shapely.Geometry) -> bool:
     """``not is_simple`` for one geometry; False where GEOS cannot decide."""
     import shapely
 

@@ -28,7 +28,7 @@ import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -465,7 +465,7 @@ def svg_tree(
     m = len(refined.ids)
     notes = (list(refined.notes) + [""] * m)[:m]
     styles = (list(refined.styles) + [{}] * m)[:m]
-    data: Sequence[bytes | memoryview]
+    data: list[bytes] | list[memoryview]
     if path_style == "cubic":
         data = _cubic_path_data(refined, p, tolerance)
     elif path_style == "polyline":
@@ -475,7 +475,7 @@ def svg_tree(
     for name, d, style, note in zip(svg_ids(refined.ids), data, styles, notes, strict=True):
         if note:
             root.add(Comment(comment_text(note)))
-        path = root.sub("path", {"d": d})
+        path = root.sub("path", {"d": cast("bytes | memoryview", d)})
         for key, value in (style or default).items():
             if key not in ("id", "d") and attribute_name_ok(key):
                 path.attrs[key] = safe(str(value))

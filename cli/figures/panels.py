@@ -366,8 +366,8 @@ def _curvature_plot(
     g.sub("path", _lines(segments_data(lines_a, lines_b, L.PAGE_DECIMALS), L.GRID, L.GRID_WIDTH))
     if k_range[0] < 0 < k_range[1]:
         zero = float(ky(np.zeros(1))[0])
-        d = f"M{_text(left)},{_text(zero)}H{_text(left + width)}"
-        g.sub("path", _lines(d, L.MUTED, L.GRID_WIDTH))
+        axis = f"M{_text(left)},{_text(zero)}H{_text(left + width)}"
+        g.sub("path", _lines(axis, L.MUTED, L.GRID_WIDTH))
     plot = g.sub(
         "g", {"fill": "none", "stroke-linejoin": "round", "stroke-width": _text(L.PLOT_WIDTH)}
     )
@@ -426,9 +426,9 @@ def _curvature_plot(
     y_label = "curvature κ" + times_ten(k_ticks.exponent)
     label_x = L.y_label_x(left, k_ticks.widest)
     label_y = top + height / 2
-    text = _label(y_label, label_x, label_y, None, anchor="middle")
-    text.attrs["transform"] = f"rotate(-90 {_text(label_x)} {_text(label_y)})"
-    g.add(text)
+    rotated = _label(y_label, label_x, label_y, None, anchor="middle")
+    rotated.attrs["transform"] = f"rotate(-90 {_text(label_x)} {_text(label_y)})"
+    g.add(rotated)
 
 
 def _label(

@@ -144,7 +144,7 @@ def control_polygons(document: Document, closed: BoolArray) -> Batch:
     """The input polylines (the control polygons), closed as they were refined."""
     polys = [np.asarray(p.points, dtype=np.float64) for p in document.polylines]
     return (
-        Batch.from_polylines(polys, np.asarray(closed, dtype=bool))
+        Batch.from_polylines(polys, [bool(c) for c in closed])
         if polys
         else Batch(np.zeros((0, 2)), np.zeros(1, dtype=np.intp), np.zeros(0, dtype=bool))
     )

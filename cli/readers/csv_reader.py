@@ -6,7 +6,9 @@ Columns (names are case-insensitive, spaces around cells are ignored):
 - ``polyline`` (optional): an id; consecutive rows with the same id form one polyline.
   A later run of an id already seen is a separate polyline named ``id#2``, ``id#3``, ...
   Without the column the file is one polyline, ``polyline-1``;
-- ``nx``, ``ny`` (optional, both or neither): a given normal per point.
+- ``nx``, ``ny`` (optional, both or neither): a given normal per point;
+- ``index`` (optional, ignored): the point number that circlesub's own CSV output
+  carries, so that an output reads back as an input.
 
 Blank lines and lines starting with ``#`` are ignored anywhere, also before the header.
 A UTF-8 BOM and CRLF line ends are accepted. Cells may be quoted the CSV way (``"a,b"``),
@@ -31,6 +33,7 @@ from __future__ import annotations
 import csv
 import itertools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,6 +43,8 @@ from circlesub.model import Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish, utf8_text
 
 COLUMNS = ("polyline", "x", "y", "z", "nx", "ny")
+#: Accepted and not read: the point number of circlesub's own CSV output.
+IGNORED = ("index",)
 _BOM = b"\xef\xbb\xbf"
 _NL, _CR, _COMMA, _HASH = 10, 13, 44, 35
 
@@ -91,6 +96,7 @@ def read_csv(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     points = np.column_stack([column(n) for n in dims])
     normals = np.column_stack([column("nx"), column("ny")]) if "nx" in names else None
 
+    ids: Any
     if isinstance(table.ids, _PackedIds):  # runs already found on the bytes
         ids, cuts = table.ids, table.ids.cuts
     elif "polyline" in names:
@@ -369,7 +375,7 @@ def _bulk(
     del blanks
     arr[arr == _NL] = _COMMA
     try:
-        values = np.fromstring(arr, dtype=np.float64, sep=",")
+        values = np.fromstring(arr, dtype=np.float64, sep=",")  # type: ignore[call-overload]
     except ValueError:  # a cell that is no number ("1.2.3", "1e")
         return None
     if values.size != len(rows) * len(names) or not np.isfinite(values).all():
@@ -421,7 +427,7 @@ def _columns(source: str, line: int, header: list[str]) -> list[str]:
     names = [h.strip().lower() for h in header]
     valid = ", ".join(COLUMNS)
     for name in names:
-        if name not in COLUMNS:
+        if name not in COLUMNS and name not in IGNORED:
             hint = " (columns are separated by commas)" if ";" in name or "\t" in name else ""
             raise DataError(f"unknown column {quoted(name)} (valid: {valid}){hint}", where)
     for name in names:

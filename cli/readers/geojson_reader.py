@@ -154,9 +154,11 @@ def _parts(
                 groups[-1].append(positions(source, ring, paths[-1], min_count=4))
     try:
         if kind in ("LineString", "MultiLineString"):
-            lines = [(shapely.linestrings(g[0]), False) for g in groups]
+            lines: list[tuple[Any, bool]] = [(shapely.linestrings(g[0]), False) for g in groups]
         else:
-            polygons = [shapely.polygons(g[0], holes=g[1:] or None) for g in groups if g]
+            polygons: list[Any] = [
+                shapely.polygons(g[0], holes=g[1:] or None) for g in groups if g
+            ]
             lines = [(ring, True) for p in polygons for ring in (p.exterior, *p.interiors)]
     except (ValueError, TypeError, shapely.errors.ShapelyError) as e:
         raise DataError(f"invalid {kind} ({e})", f"{source}: {path or kind}") from None

@@ -72,7 +72,7 @@ def read_source(source: str, limits: Limits) -> bytes:
             stream = sys.stdin
             if stream is None:  # started with stdin closed (`<&-`)
                 raise DataError("cannot read input: stdin is closed", STDIN_NAME)
-            buffer = getattr(stream, "buffer", None) or stream
+            buffer: BinaryIO = getattr(stream, "buffer", None) or stream  # type: ignore[assignment]
             size = _size(buffer)
             if size is not None:
                 limits.check_bytes(size, name)

@@ -340,12 +340,19 @@ class _Points:
         return self.blocks[0] if len(self.blocks) == 1 else np.concatenate(self.blocks)
 
 
+def _skip(text: str, at: int) -> int:
+    """The end of the separators at ``at`` (the pattern matches the empty string too)."""
+    m = _SKIP.match(text, at)
+    assert m is not None
+    return m.end()
+
+
 def _arc_numbers(cmd: str, args: str, pos: int, strict: bool) -> list[float]:
     """The numbers of an arc command, seven per segment, flags read as single digits."""
     vals: list[float] = []
     if strict:
         number_list(args, pos)  # only numbers and separators, all finite
-    at = _SKIP.match(args).end()
+    at = _skip(args, 0)
     while at < len(args):  # linear: each step matches at ``at``, nothing is copied
         m = _ARC.match(args, at)
         if m is None:
@@ -354,7 +361,7 @@ def _arc_numbers(cmd: str, args: str, pos: int, strict: bool) -> list[float]:
                 pos + 1 + at,
             )
         vals.extend(float(g) for g in m.groups())
-        at = _SKIP.match(args, m.end()).end()
+        at = _skip(args, m.end())
     return vals
 
 

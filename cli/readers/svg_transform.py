@@ -43,7 +43,9 @@ def parse_transform(text: str) -> NDArray[np.float64]:
     TransformError
     """
     m = np.eye(3)
-    pos = _SEPARATORS.match(text).end()
+    start = _SEPARATORS.match(text)
+    assert start is not None  # it matches the empty string too
+    pos = start.end()
     items = 0
     while pos < len(text):  # linear: each step matches at pos, nothing is copied
         items += 1
