@@ -78,7 +78,8 @@ class Cubics:
         return np.diff(self.offsets)
 
 
-def _unit(v: FloatArray) -> FloatArray:
+def unit(v: FloatArray) -> FloatArray:
+    """Vectors (the last axis) scaled to length 1; zero vectors stay zero."""
     norm = np.linalg.norm(v, axis=-1, keepdims=True)
     return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
 
@@ -108,21 +109,21 @@ def tangents(points: FloatArray, offsets: IntArray, closed: NDArray[np.bool_]) -
     lu = np.linalg.norm(u, axis=1, keepdims=True)
     lv = np.linalg.norm(v, axis=1, keepdims=True)
     # Bessel: (|v| u/|u| + |u| v/|v|) / (|u| + |v|), written without the divisions.
-    t = _unit(lv * lv * u + lu * lu * v)
-    chord = _unit(after - before)
+    t = unit(lv * lv * u + lu * lu * v)
+    chord = unit(after - before)
     t = np.where(np.linalg.norm(t, axis=1, keepdims=True) > 0, t, chord)
     ends = np.flatnonzero(~closed & (sizes > 2))
     two = np.flatnonzero(~closed & (sizes == 2))
-    t[first[two]] = t[last[two]] = _unit(points[last[two]] - points[first[two]])
+    t[first[two]] = t[last[two]] = unit(points[last[two]] - points[first[two]])
     fixed = []
     for end, inner, travel in (
         (first[ends], first[ends] + 1, 1.0),
         (last[ends], last[ends] - 1, -1.0),
     ):
-        c = _unit(points[inner] - points[end])
+        c = unit(points[inner] - points[end])
         # The inner tangent mirrored in the end chord: a circle's end tangent, and still
         # in the direction of travel (else, the chord's direction of travel).
-        mirrored = _unit(2 * np.sum(c * t[inner], axis=1, keepdims=True) * c - t[inner])
+        mirrored = unit(2 * np.sum(c * t[inner], axis=1, keepdims=True) * c - t[inner])
         good = np.linalg.norm(mirrored, axis=1, keepdims=True) > 0
         fixed.append((end, np.where(good, mirrored, travel * c)))
     for end, value in fixed:  # after the loop: the far end reads the inner values

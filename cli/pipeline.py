@@ -42,6 +42,7 @@ from circlesub.schemes import (
     SchemeError,
     arc_length,
     curvature,
+    depth_that_fits,
     refine_to_tolerance,
     subdivide,
     validate,
@@ -427,15 +428,11 @@ def _validated(prepared: list[Prepared], scheme: Scheme, members: list[tuple[int
 
 
 def _too_many(planned: int, config: Config, runs: list[tuple[Group, np.ndarray]]) -> str:
-    fits = []
-    for group, mask in runs:
-        sizes, closed = group.valid.sizes[mask], group.valid.closed[mask]
-        depth = int(group.depth)
-        while depth > 0 and group.scheme.total_after(sizes, closed, depth) > (
-            config.max_points / max(len(runs), 1)
-        ):
-            depth -= 1
-        fits.append(depth)
+    share = config.max_points / max(len(runs), 1)
+    fits = [
+        depth_that_fits(g.scheme, g.valid.sizes[mask], g.valid.closed[mask], int(g.depth), share)
+        for g, mask in runs
+    ]
     return (
         f"the job would make {planned:,} points, more than max_points = "
         f"{config.max_points:,}; depth {min(fits)} fits (or raise --max-points)"

@@ -45,7 +45,13 @@ from circlesub.schemes.batch import Batch, Topology
 from circlesub.schemes.ends import EndCondition, EndKind
 from circlesub.schemes.errors import SchemeError
 from circlesub.schemes.gate import validate
-from circlesub.schemes.refine import check_size, refine, refine_polyline, subdivide
+from circlesub.schemes.refine import (
+    check_size,
+    depth_that_fits,
+    refine,
+    refine_polyline,
+    subdivide,
+)
 from circlesub.schemes.registry import Option, Scheme, get_scheme, scheme_class, scheme_names
 from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
@@ -64,6 +70,7 @@ __all__ = [
     "artifact_table",
     "check_size",
     "curvature",
+    "depth_that_fits",
     "fit_power_law",
     "get_scheme",
     "pow2_exponents",

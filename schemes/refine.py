@@ -101,14 +101,22 @@ def subdivide(
     return scale_back(work, exponent)
 
 
+def depth_that_fits(
+    scheme: Scheme, sizes: ArrayLike, closed: ArrayLike, depth: int, max_points: float
+) -> int:
+    """The largest depth up to ``depth`` whose output stays within ``max_points`` (or 0)."""
+    sizes, closed = np.asarray(sizes), np.asarray(closed, dtype=bool)
+    while depth > 0 and scheme.total_after(sizes, closed, depth) > max_points:
+        depth -= 1
+    return depth
+
+
 def check_size(scheme: Scheme, batch: Batch, depth: int, max_points: int) -> None:
     """Raise if ``depth`` steps would make more than ``max_points`` points in all."""
     total = scheme.total_after(batch.sizes, batch.closed, depth)
     if total <= max_points:
         return
-    fits = depth
-    while fits > 0 and scheme.total_after(batch.sizes, batch.closed, fits) > max_points:
-        fits -= 1
+    fits = depth_that_fits(scheme, batch.sizes, batch.closed, depth, max_points)
     raise SchemeError(
         f"depth {depth} would make {total:,} points, more than max_points={max_points:,}; "
         f"depth {fits} fits"

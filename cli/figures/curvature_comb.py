@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from circlesub.figures.paths import BoolArray, FloatArray, diagonal, normalised, runs, unit
+from circlesub.bezier import unit
+from circlesub.figures.paths import BoolArray, FloatArray, diagonal, normalised, runs
 from circlesub.schemes import Batch
 
 #: The automatic comb: the 95th-percentile hair is this fraction of the diagonal.

@@ -16,7 +16,6 @@ from numpy.typing import ArrayLike
 from circlesub.figures.curvature_comb import Comb, comb
 from circlesub.figures.layout import CONTROL, INPUT, PAGE_DECIMALS
 from circlesub.figures.paths import (
-    DERIVED_DIGITS,
     FloatArray,
     diagonal,
     dots_data,
@@ -28,6 +27,7 @@ from circlesub.figures.paths import (
 from circlesub.model import Refined
 from circlesub.schemes import Batch
 from circlesub.svg import Element, to_bytes
+from circlesub.writers import DERIVED_DIGITS
 
 COMB_HAIR = "#7ea6d8"
 COMB_OUTLINE = "#1f5fb4"

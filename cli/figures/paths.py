@@ -15,12 +15,10 @@ from numpy.typing import NDArray
 from circlesub.model import Document
 from circlesub.numfmt import Fixed, Labels, format_number, join_rows
 from circlesub.schemes import Batch
+from circlesub.writers import DERIVED_DIGITS
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
-
-#: Significant digits of derived sizes (stroke widths, radii) in data units.
-DERIVED_DIGITS = 4
 
 
 def normalised(values: FloatArray) -> tuple[FloatArray, int]:
@@ -29,12 +27,6 @@ def normalised(values: FloatArray) -> tuple[FloatArray, int]:
     top = float(np.abs(finite).max()) if finite.size else 0.0
     e = int(np.frexp(top)[1]) if top > 0 else 0
     return np.ldexp(values, -e), e
-
-
-def unit(v: FloatArray) -> FloatArray:
-    """Rows of ``v`` scaled to length 1 (zero rows stay zero)."""
-    length = np.sqrt(np.einsum("ij,ij->i", v, v))
-    return np.divide(v, length[:, None], out=np.zeros_like(v), where=length[:, None] > 0)
 
 
 def diagonal(points: FloatArray) -> float:
