@@ -7,7 +7,7 @@ layers into the settings of each polyline.
 
 Every key is one :class:`Key` in :data:`KEYS` (its parser, default, description and
 command-line flag). The loader, the error messages, :meth:`Config.with_flags` and
-:func:`describe_keys` (the README's table) all work from that table, so adding a key is
+:func:`describe_keys` (docs/config.md's table) all work from that table, so adding a key is
 one entry there plus the dataclass field that carries its value: on :class:`Settings`
 when it can be set per polyline, else on :class:`Config`. A key not in the table is
 refused as unknown, with a "did you mean".

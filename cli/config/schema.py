@@ -3,7 +3,7 @@ that checks a loaded YAML document against the table into layers of given values
 
 Every key is one :class:`Key` in :data:`KEYS` (its parser, default, description and
 command-line flag). The reader, the error messages, ``Config.with_flags`` and
-:func:`describe_keys` (the README's table) all work from that table. A key not in the
+:func:`describe_keys` (docs/config.md's table) all work from that table. A key not in the
 table is refused as unknown, with a "did you mean".
 """
 
@@ -291,7 +291,7 @@ def _default_end(cls: type[Scheme]) -> EndCondition:
 #: ``output.path_style`` values.
 PATH_STYLES = ("polyline", "cubic")
 
-#: Every config key, in the order the README lists them. The defaults live here only.
+#: Every config key, in the order docs/config.md lists them. The defaults live here only.
 KEYS: tuple[Key, ...] = (
     Key(
         "scheme",
@@ -431,7 +431,7 @@ def _children(prefix: str, per_polyline: bool) -> list[str]:
 
 
 class KeyDoc(NamedTuple):
-    """One row of the README's table of config keys."""
+    """One row of docs/config.md's table of config keys."""
 
     key: str
     type: str
@@ -440,7 +440,7 @@ class KeyDoc(NamedTuple):
 
 
 def describe_keys() -> list[KeyDoc]:
-    """Every config key with its type, default and description, for the README.
+    """Every config key with its type, default and description, for docs/config.md.
 
     Returns
     -------
