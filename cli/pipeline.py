@@ -144,8 +144,11 @@ def run(job: Job, config: Config) -> None:
     reporter = Reporter.of(job)
     targets = plan_outputs(job)
     with atomic_outputs() as out:
-        with reporter.progress(job.inputs, "reading") as sources:
-            documents = [read(source, job, config, reporter) for source in sources]
+        with reporter.progress(list(zip(job.inputs, targets, strict=True)), "reading") as sources:
+            documents = [
+                read(source, job, config, reporter, preserving(job, config, path))
+                for source, (path, _) in sources
+            ]
         results = refine_documents(documents, config, reporter)
         pairs = zip(documents, results, targets, strict=True)
         with reporter.progress(pairs, "writing") as items:
@@ -153,7 +156,7 @@ def run(job: Job, config: Config) -> None:
                 fmt = output_format(path, job)
                 out.add(path, render_output(document, result, fmt, job, config))
                 if curv_path is not None:
-                    out.add(curv_path, render_curvature(result, config.precision))
+                    out.add(curv_path, render_curvature(result, config.precision, document))
                 report(document, result, reporter)
 
 
@@ -230,11 +233,26 @@ def output_format(path: str, job: Job) -> str:
 # ----------------------------------------------------------------------------- read
 
 
-def read(source: str, job: Job, config: Config, reporter: Reporter | None = None) -> Document:
-    """Read one input (a path or stdin) with the size limit applied before parsing."""
+def preserving(job: Job, config: Config, path: str) -> bool:
+    """Whether SVG input written to ``path`` keeps its document (:mod:`circlesub.svgdoc`)."""
+    plain = not (job.comb or job.show_input) and config.path_style != "cubic"
+    return plain and output_format(path, job) == "svg"
+
+
+def read(
+    source: str,
+    job: Job,
+    config: Config,
+    reporter: Reporter | None = None,
+    preserve: bool = False,
+) -> Document:
+    """Read one input (a path or stdin) with the size limit applied before parsing.
+
+    With ``preserve``, SVG is read by :func:`circlesub.svgdoc.read_preserving`.
+    """
     import stat
 
-    from circlesub.readers import Limits, read_document
+    from circlesub.readers import Limits, format_of, read_document
     from circlesub.readers.base import MAX_BYTES_HOW
 
     limits = Limits(max_bytes=config.max_bytes, max_points=config.max_input_points)
@@ -256,7 +274,12 @@ def read(source: str, job: Job, config: Config, reporter: Reporter | None = None
     fmt = job.input_format
     if fmt is None and source == STDIO:
         fmt = sniff(data)
-    result = read_document(name, data, fmt, flatten_curves=job.flatten_curves, limits=limits)
+    if preserve and format_of(name, fmt) == "svg":
+        from circlesub.svgdoc import read_preserving
+
+        result = read_preserving(name, data, flatten_curves=job.flatten_curves, limits=limits)
+    else:
+        result = read_document(name, data, fmt, flatten_curves=job.flatten_curves, limits=limits)
     for warning in result.warnings:
         (reporter or Reporter.of(job)).warn(warning)
     return result.document
@@ -648,6 +671,10 @@ def render_output(
     """The refined document in ``fmt``; with ``--comb``/``--show-input``, a figure."""
     if job.comb or job.show_input:
         return render_figure(document, result, fmt, job, config.precision, config.path_style)
+    if document.origin is not None and fmt == "svg":
+        from circlesub import svgdoc
+
+        return svgdoc.write(document.origin, result.refined, config.precision)
     return render(result.refined, fmt, config.precision, config.path_style, result.tolerance)
 
 
@@ -693,10 +720,15 @@ def render_figure(
     )
 
 
-def render_curvature(result: Result, precision: int) -> str:
+def render_curvature(result: Result, precision: int, document: Document | None = None) -> str:
     from circlesub import writers
 
-    return writers.curvature_csv(result.refined, result.s, result.kappa, precision)
+    refined, s, kappa = result.refined, result.s, result.kappa
+    if document is not None and document.origin is not None:  # in document coordinates
+        from circlesub import svgdoc
+
+        refined, s, kappa = svgdoc.in_document(document.origin, refined)
+    return writers.curvature_csv(refined, s, kappa, precision)
 
 
 def report(document: Document, result: Result, reporter: Reporter) -> None:

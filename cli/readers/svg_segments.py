@@ -1,0 +1,251 @@
+"""Path data as segments with their source text, for the document-preserving SVG mode.
+
+:func:`segments` reads ``d`` (already checked by :func:`circlesub.readers.svg_path.parse_path`,
+so it assumes valid data) into :class:`SubpathSegments`: per subpath its start, its segments
+in order and whether ``Z`` closed it. Each :class:`Segment` keeps its command letter and
+number text as written, so that a segment that is not refined is written back exactly,
+and its absolute geometry, for :func:`flatten` (curves sampled to a tolerance) and for the
+straight runs (``L H V`` and the closing line of ``Z``) that the preserve mode refines.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from circlesub.readers.svg_path import NUMBER
+
+_NUMBER = re.compile(NUMBER)
+_COMMAND = re.compile(r"([MmLlHhVvCcSsQqTtAaZz])")
+_SEP = r"[\s,]*+"
+_ARC = re.compile(
+    rf"{_SEP}({NUMBER}){_SEP}({NUMBER}){_SEP}({NUMBER}){_SEP}([01]){_SEP}([01])"
+    rf"{_SEP}({NUMBER}){_SEP}({NUMBER})"
+)
+_ARITY = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7}
+# Most chords one curve segment is flattened into.
+MAX_CHORDS = 256
+
+Point = tuple[float, float]
+
+
+@dataclass
+class Segment:
+    """One drawing segment.
+
+    Attributes
+    ----------
+    kind : {"L", "C", "Q", "A"}
+        ``L`` for ``L H V`` (straight); ``C`` for ``C S``, ``Q`` for ``Q T`` (with the
+        reflected control point made explicit), ``A`` for arcs.
+    letter : str
+        The command as written (``h``, ``S``, ...), to write the segment back.
+    text : str
+        Its numbers as written.
+    start, end : (float, float)
+        Absolute end points.
+    controls : tuple of float
+        Absolute control points (``C``: 4 numbers, ``Q``: 2) or the arc's
+        ``rx ry rotation large sweep`` (``A``).
+    """
+
+    kind: str
+    letter: str
+    text: str
+    start: Point
+    end: Point
+    controls: tuple[float, ...] = ()
+
+    @property
+    def straight(self) -> bool:
+        return self.kind == "L" or (
+            self.kind == "A" and (self.controls[0] == 0 or self.controls[1] == 0)
+        )
+
+    def source(self) -> str:
+        return f"{self.letter}{self.text}"
+
+
+@dataclass
+class SubpathSegments:
+    """One subpath: its moveto (as written), segments, and whether ``Z`` closed it."""
+
+    start: Point
+    move: str  # "M10,20" as written; "" for a subpath drawn after Z without a moveto
+    segments: list[Segment] = field(default_factory=list)
+    closed: bool = False
+    close: str = ""  # the Z letter as written
+
+
+def segments(d: str) -> list[SubpathSegments]:
+    """The subpaths of valid path data ``d``, every moveto kept (even a lone one)."""
+    pieces = _COMMAND.split(d)
+    out: list[SubpathSegments] = []
+    cur: SubpathSegments | None = None
+    cx = cy = sx = sy = 0.0
+    last_ctrl: Point | None = None
+    last_kind = ""
+    for i in range(1, len(pieces), 2):
+        cmd, args = pieces[i], pieces[i + 1]
+        up = cmd.upper()
+        rel = cmd != up
+        if up == "Z":
+            if cur is not None:
+                cur.closed, cur.close = True, cmd
+            cx, cy = sx, sy
+            cur = None
+            last_kind = ""
+            continue
+        if up == "A":
+            items = [
+                (m.group(0).strip(" \t\r\n\f,"), [float(g) for g in m.groups()])
+                for m in _ARC.finditer(args)
+            ]
+        else:
+            spans = [(m.start(), m.end(), float(m.group(0))) for m in _NUMBER.finditer(args)]
+            n = _ARITY[up]
+            items = [
+                (args[spans[j][0] : spans[j + n - 1][1]], [v for _, _, v in spans[j : j + n]])
+                for j in range(0, len(spans), n)
+            ]
+        letter = cmd
+        if up == "M":
+            text, v = items[0]
+            x, y = (v[0] + cx, v[1] + cy) if rel else (v[0], v[1])
+            cx, cy = sx, sy = x, y
+            cur = SubpathSegments((x, y), f"{cmd}{text}")
+            out.append(cur)
+            items = items[1:]
+            up, letter = "L", "l" if rel else "L"
+            last_kind = ""
+        if cur is None:  # drawing after Z: a new subpath from the start point
+            cur = SubpathSegments((sx, sy), "")
+            out.append(cur)
+        for text, v in items:
+            p0 = (cx, cy)
+            if up in "LT" or up == "H" or up == "V":
+                if up == "H":
+                    x, y = (v[0] + cx if rel else v[0]), cy
+                elif up == "V":
+                    x, y = cx, (v[0] + cy if rel else v[0])
+                else:
+                    x, y = (v[0] + cx, v[1] + cy) if rel else (v[0], v[1])
+                if up == "T":
+                    c1 = (
+                        (2 * cx - last_ctrl[0], 2 * cy - last_ctrl[1])
+                        if last_kind == "Q" and last_ctrl is not None
+                        else p0
+                    )
+                    cur.segments.append(Segment("Q", letter, text, p0, (x, y), c1))
+                    last_ctrl, last_kind = c1, "Q"
+                else:
+                    cur.segments.append(Segment("L", letter, text, p0, (x, y)))
+                    last_kind = ""
+            elif up == "A":
+                x, y = (v[5] + cx, v[6] + cy) if rel else (v[5], v[6])
+                cur.segments.append(Segment("A", letter, text, p0, (x, y), tuple(v[:5])))
+                last_kind = ""
+            else:
+                w = [c + (cy if k % 2 else cx) for k, c in enumerate(v)] if rel else list(v)
+                if up in "ST":
+                    same = "C" if up == "S" else "Q"
+                    c1 = (
+                        (2 * cx - last_ctrl[0], 2 * cy - last_ctrl[1])
+                        if last_kind == same and last_ctrl is not None
+                        else p0
+                    )
+                    w = [*c1, *w]
+                x, y = w[-2], w[-1]
+                if up in "CS":
+                    cur.segments.append(Segment("C", letter, text, p0, (x, y), tuple(w[:4])))
+                    last_ctrl, last_kind = (w[2], w[3]), "C"
+                else:
+                    cur.segments.append(Segment("Q", letter, text, p0, (x, y), tuple(w[:2])))
+                    last_ctrl, last_kind = (w[0], w[1]), "Q"
+            cx, cy = x, y
+    return out
+
+
+def flatten(seg: Segment, tolerance: float) -> NDArray[np.float64]:
+    """Points of ``seg`` after its start, its end point exactly last, within ``tolerance``.
+
+    Béziers: ``n`` equal steps in the parameter with ``n^2 >= max|B''| / (8 tol)`` (the
+    chord error bound of a C2 curve, e.g. Lane & Riesenfeld 1980); arcs: equal angles
+    with sagitta ``r (1 - cos(step / 2)) <= tol``.
+    """
+    end = np.array([seg.end], dtype=np.float64)
+    if seg.kind == "L" or seg.straight:
+        return end
+    p0 = np.array(seg.start)
+    if seg.kind in "CQ":
+        c = np.array(seg.controls, dtype=np.float64).reshape(-1, 2)
+        ctrl = np.vstack([p0, c, end])
+        second = np.diff(ctrl, 2, axis=0)  # control polygon second differences
+        degree = len(ctrl) - 1
+        bound = degree * (degree - 1) * float(np.hypot(*second.T).max())
+        n = _chords(math.sqrt(bound / (8 * tolerance)) if tolerance > 0 else MAX_CHORDS)
+        t = np.arange(1, n)[:, None] / n
+        if degree == 3:
+            w = np.hstack([(1 - t) ** 3, 3 * t * (1 - t) ** 2, 3 * t**2 * (1 - t), t**3])
+        else:
+            w = np.hstack([(1 - t) ** 2, 2 * t * (1 - t), t**2])
+        return np.vstack([w @ ctrl, end])
+    return _arc_points(seg, tolerance)
+
+
+def _chords(n: float) -> int:
+    return int(min(MAX_CHORDS, max(2, math.ceil(n - 1e-9)))) if math.isfinite(n) else MAX_CHORDS
+
+
+def _arc_points(seg: Segment, tolerance: float) -> NDArray[np.float64]:
+    """An elliptical arc per SVG 1.1 F.6.5 (endpoint to centre), radii scaled up (F.6.6)."""
+    (x1, y1), (x2, y2) = seg.start, seg.end
+    rx, ry, phi_deg, large, sweep = seg.controls
+    end = np.array([seg.end], dtype=np.float64)
+    rx, ry = abs(rx), abs(ry)
+    if (x1 == x2 and y1 == y2) or rx == 0 or ry == 0:
+        return end
+    phi = math.radians(phi_deg % 360)
+    cos, sin = math.cos(phi), math.sin(phi)
+    dx, dy = (x1 - x2) / 2, (y1 - y2) / 2
+    xp, yp = cos * dx + sin * dy, -sin * dx + cos * dy
+    lam = (xp / rx) ** 2 + (yp / ry) ** 2
+    if lam > 1:
+        rx, ry = rx * math.sqrt(lam), ry * math.sqrt(lam)
+    num = (rx * ry) ** 2 - (rx * yp) ** 2 - (ry * xp) ** 2
+    den = (rx * yp) ** 2 + (ry * xp) ** 2
+    coef = math.sqrt(max(0.0, num / den)) if den else 0.0
+    if (large != 0) == (sweep != 0):
+        coef = -coef
+    cxp, cyp = coef * rx * yp / ry, -coef * ry * xp / rx
+    ccx = cos * cxp - sin * cyp + (x1 + x2) / 2
+    ccy = sin * cxp + cos * cyp + (y1 + y2) / 2
+    t1 = math.atan2((yp - cyp) / ry, (xp - cxp) / rx)
+    t2 = math.atan2((-yp - cyp) / ry, (-xp - cxp) / rx)
+    dt = t2 - t1
+    if sweep and dt < 0:
+        dt += 2 * math.pi
+    elif not sweep and dt > 0:
+        dt -= 2 * math.pi
+    r = max(rx, ry)
+    step = 2 * math.acos(max(-1.0, 1 - tolerance / r)) if tolerance < r else math.pi / 2
+    n = _chords(abs(dt) / min(step, math.pi / 2))
+    t = t1 + dt * np.arange(1, n) / n
+    ex, ey = rx * np.cos(t), ry * np.sin(t)
+    inner = np.column_stack([cos * ex - sin * ey + ccx, sin * ex + cos * ey + ccy])
+    return np.vstack([inner, end])
+
+
+def ellipse_points(
+    cx: float, cy: float, rx: float, ry: float, tolerance: float
+) -> NDArray[np.float64]:
+    """A closed ellipse, clockwise on screen from ``(cx + rx, cy)``, within ``tolerance``."""
+    r = max(rx, ry)
+    step = 2 * math.acos(max(-1.0, 1 - tolerance / r)) if tolerance < r else math.pi / 2
+    n = max(8, _chords(2 * math.pi / min(step, math.pi / 2)))
+    t = 2 * math.pi * np.arange(n) / n
+    return np.column_stack([cx + rx * np.cos(t), cy + ry * np.sin(t)])

@@ -1,0 +1,564 @@
+"""Document-preserving SVG: the input drawing with its straight-segment geometry refined.
+
+When the input is SVG and the output SVG (and no figure is asked for: ``--comb``,
+``--show-input``, ``--path-style cubic`` write today's one-path-per-polyline SVG), the
+output is the input file itself, byte for byte, except the geometry attributes of the
+elements that were refined. Everything else is as it was: the XML declaration,
+DOCTYPE, comments, ``<defs>`` (gradients, markers, clip paths), ``<style>`` sheets and
+classes, ``display:none``, text, images, ``use``/``symbol``, transforms, fill,
+fill-rule and stroke, and SVG's default black fill.
+
+What is refined, each in the element's OWN user coordinates (so transforms, stroke
+widths, ``userSpaceOnUse`` gradients and clip paths stay valid with no rescaling):
+
+- ``polyline``/``polygon``: the whole point list (``points`` rewritten);
+- ``path``: each run of two or more consecutive straight segments (``L H V``, and the
+  closing line of ``Z``) of each subpath, replaced by the refined points; a subpath
+  made only of straight segments is refined whole (closed when it ends in ``Z``).
+  Curve segments (``C S Q T A``) are written back exactly as they were, subpaths and
+  their order kept: one ``<path>`` in, one ``<path>`` out, holes intact. Runs do not
+  wrap around a subpath's start point (it stays a vertex of the drawing), and a run
+  meets a kept curve with the scheme's end conditions, not the curve's tangent;
+- ``rect`` (no ``rx``/``ry``): its four corners, closed; written as a ``<path>`` with
+  the rect's other attributes (a CSS selector ``rect`` no longer matches it);
+- kept as they are: ``line`` (one straight segment), ``circle``, ``ellipse``, a
+  rounded ``rect``; with ``--flatten-curves`` curves, circles, ellipses and rounded
+  rects (their true outline) are sampled to ``FLATTEN_TOLERANCE`` of the element's
+  size and refined with the rest (written as ``<path>``);
+- not refined: anything under ``display:none`` (attribute or ``style``), inside
+  ``clipPath``, ``mask``, ``marker``, ``pattern`` (painting machinery, not drawing),
+  and elements of other namespaces. Geometry in ``<defs>``/``<symbol>`` is refined in
+  place, so every ``<use>`` of it shows the refined shape (uses stay references).
+
+The curvature CSV is in document coordinates: the refined points mapped by the
+element's transform and its ancestors' (not the root ``viewBox``), as a user reads
+positions in an editor. The polyline ids are the element ids (``id#2`` for a second
+run), else ``polyline-<k>``.
+
+The input must be in an ASCII-compatible encoding (UTF-8, Latin-1, ...), as every
+SVG editor writes; UTF-16 input is refused in this mode with a hint.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from dataclasses import dataclass, field
+from xml.etree.ElementTree import Element
+
+import numpy as np
+from numpy.typing import NDArray
+
+from circlesub.errors import DataError
+from circlesub.model import Canvas, Document, Polyline, Refined
+from circlesub.readers.base import IdAllocator, Limits, ReadResult
+from circlesub.readers.svg_path import PathError, number_list, parse_path
+from circlesub.readers.svg_reader import SVG_NS, _length, _name, _one_line
+from circlesub.readers.svg_segments import (
+    SubpathSegments,
+    ellipse_points,
+    flatten,
+    segments,
+)
+from circlesub.readers.svg_transform import TransformError, apply, parse_transform
+from circlesub.readers.svg_xml import parse_svg_xml
+
+# Curves sampled with --flatten-curves: chord error at most this fraction of the
+# element's size (the diagonal of its control points' bounding box).
+FLATTEN_TOLERANCE = 1e-3
+NOT_DRAWN = frozenset({"clipPath", "mask", "marker", "pattern", "text", "foreignObject"})
+SHAPES = frozenset({"path", "polyline", "polygon", "rect", "line", "circle", "ellipse"})
+_DISPLAY_NONE = re.compile(r"(?:^|;)\s*display\s*:\s*none\s*(?:;|$)", re.IGNORECASE)
+_ATTR = re.compile(rb"""(\s+)([^\s=/>]+)(\s*=\s*)("[^"]*"|'[^']*')""")
+_TAG = re.compile(rb"<([^\s/>]+)")
+_TAIL = re.compile(rb"\s*(/?)>")
+
+
+@dataclass
+class Run:
+    """One refined polyline: where it comes from and how to write it back.
+
+    ``subpath`` is the index into the element's subpaths (paths), ``first``/``last``
+    the segments it replaces (``last == len(segments)`` means through the ``Z`` line);
+    ``whole`` is True when it is the subpath (or element) entire.
+    """
+
+    element: int  # index into SvgSource.elements
+    points: NDArray[np.float64]
+    closed: bool
+    subpath: int = 0
+    first: int = 0
+    last: int = 0
+    whole: bool = True
+
+
+@dataclass
+class Shaped:
+    """A shape element with runs: its tag offsets, kind, transform and subpaths."""
+
+    kind: str
+    start: int
+    end: int
+    ctm: NDArray[np.float64]
+    subpaths: list[SubpathSegments] = field(default_factory=list)
+    to_path: bool = False  # rect, circle, ellipse written as a <path>
+    removed: tuple[str, ...] = ()  # attributes a <path> does not take
+
+
+@dataclass
+class SvgSource:
+    """What the preserve writer needs: the input bytes and where each polyline came from."""
+
+    data: bytes
+    elements: list[Shaped]
+    runs: list[Run]  # one per Document polyline, in order
+
+
+def read_preserving(
+    source: str, data: bytes, *, flatten_curves: bool = False, limits: Limits
+) -> ReadResult:
+    """The straight runs of an SVG document as polylines in their elements' user coordinates.
+
+    The document's ``origin`` is the :class:`SvgSource` that :func:`write` needs.
+    """
+    limits.check_bytes(len(data), source)
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff") or data[:4] in (b"\0\0\xfe\xff", b"\xff\xfe\0\0"):
+        raise DataError(
+            "UTF-16/32 SVG cannot be kept as it is; save it as UTF-8, or write CSV/JSON",
+            source,
+        )
+    parsed = parse_svg_xml(source, data)
+    root = parsed.root
+    ns, kind = _name(root)
+    if kind != "svg" or ns not in ("", SVG_NS):
+        raise DataError(f"not an SVG document (the root element is <{kind}>)", source)
+    canvas = Canvas(root.get("width"), root.get("height"), root.get("viewBox"))
+    walk = _Walk(source, flatten_curves, limits)
+    with np.errstate(all="ignore"):
+        walk.run(root, parsed.starts)
+    if not walk.polylines:
+        walk.warnings.append(
+            f"{source}: no straight segments to refine (curves, circles and ellipses are "
+            "kept as they are; --flatten-curves refines them too): written unchanged"
+        )
+    document = Document(source=source, polylines=walk.polylines, canvas=canvas)
+    document.origin = SvgSource(data, walk.elements, walk.runs)
+    return ReadResult(document, walk.warnings)
+
+
+class _Walk:
+    """The depth-first walk of :func:`read_preserving`."""
+
+    def __init__(self, source: str, flatten: bool, limits: Limits) -> None:
+        self.source = source
+        self.flatten = flatten
+        self.limits = limits
+        self.polylines: list[Polyline] = []
+        self.elements: list[Shaped] = []
+        self.runs: list[Run] = []
+        self.warnings: list[str] = []
+        self.alloc = IdAllocator()
+        self.counts: dict[str, int] = {}
+        self.total = 0
+
+    def run(self, root: Element, starts: dict[int, tuple[int, int]]) -> None:
+        stack: list[tuple[Element, NDArray[np.float64]]] = [(root, np.eye(3))]
+        while stack:
+            el, ctm = stack.pop()
+            ns, kind = _name(el)
+            if ns not in ("", SVG_NS):
+                continue
+            self.counts[kind] = self.counts.get(kind, 0) + 1
+            el_id = el.get("id") or None
+            where = f"{self.source}: " + (
+                f"{kind}#{el_id}" if el_id else f"{kind}[{self.counts[kind]}]"
+            )
+            if kind in NOT_DRAWN or _hidden(el):
+                continue
+            if el.get("transform"):
+                try:
+                    ctm = ctm @ parse_transform(el.get("transform", ""))
+                except TransformError as e:
+                    raise DataError(str(e), where) from None
+            if kind in SHAPES:
+                start, end = starts[id(el)]
+                self._shape(el, kind, el_id, where, Shaped(kind, start, end, ctm))
+                continue
+            if kind == "svg" and el is not root:  # a nested viewport: its x, y only
+                x, y = _length_or(el, "x", where), _length_or(el, "y", where)
+                ctm = ctm @ np.array([[1, 0, x], [0, 1, y], [0, 0, 1]], dtype=np.float64)
+            stack.extend((child, ctm) for child in reversed(el))
+
+    def _shape(
+        self, el: Element, kind: str, el_id: str | None, where: str, shaped: Shaped
+    ) -> None:
+        try:
+            found = self._runs(el, kind, where, shaped)
+        except _Kept as e:
+            if e.args:
+                self.warnings.append(str(e.args[0]))
+            return
+        if not found:
+            return
+        index = len(self.elements)
+        self.elements.append(shaped)
+        for n, (run, here) in enumerate(found, start=1):
+            run.element = index
+            mapped = apply(shaped.ctm, run.points)
+            if not np.isfinite(mapped).all():
+                raise DataError(
+                    "coordinates too large (not finite after curves and transforms)", here
+                )
+            base = None if el_id is None else (el_id if n == 1 else f"{el_id}#{n}")
+            self.polylines.append(
+                Polyline(
+                    id=self.alloc.take(base, len(self.polylines) + 1),
+                    points=run.points,
+                    closed=run.closed,
+                    where=here,
+                )
+            )
+            self.runs.append(run)
+            self.total += len(run.points)
+        self.limits.check_points(self.total, self.source)
+
+    def _runs(self, el: Element, kind: str, where: str, shaped: Shaped) -> list[tuple[Run, str]]:
+        if kind == "path":
+            d = el.get("d", "")
+            try:
+                parse_path(d)  # the checks and their messages
+            except PathError as e:
+                raise DataError(
+                    f"bad path data at character {e.position}: {e.message}", where
+                ) from None
+            shaped.subpaths = segments(d)
+            return self._path_runs(shaped, where)
+        if kind in ("polyline", "polygon"):
+            try:
+                values = number_list(el.get("points", ""))
+            except PathError as e:
+                raise DataError(
+                    f"bad points at character {e.position}: {e.message}", where
+                ) from None
+            if len(values) % 2:
+                raise DataError(f"points has an odd number of coordinates ({len(values)})", where)
+            points = np.array(values, dtype=np.float64).reshape(-1, 2)
+            closed = kind == "polygon"
+            if len(points) < (2 if closed else 3):
+                return []  # nothing, or one straight segment
+            return [(Run(0, points, closed), where)]
+        if kind == "line":
+            return []
+        shaped.to_path = True
+        if kind == "rect":
+            x, y = _length_or(el, "x", where), _length_or(el, "y", where)
+            w, h = _length_or(el, "width", where), _length_or(el, "height", where)
+            rx, ry = _radii(el, where, w, h)
+            shaped.removed = ("x", "y", "width", "height", "rx", "ry")
+            if w <= 0 or h <= 0:
+                raise _Kept
+            if rx == 0 or ry == 0:
+                corners = [(x, y), (x + w, y), (x + w, y + h), (x, y + h)]
+                return [(Run(0, np.array(corners, dtype=np.float64), True), where)]
+            if not self.flatten:
+                raise _Kept
+            d = (
+                f"M{x + rx!r},{y!r} H{x + w - rx!r} A{rx!r},{ry!r} 0 0 1 {x + w!r},{y + ry!r} "
+                f"V{y + h - ry!r} A{rx!r},{ry!r} 0 0 1 {x + w - rx!r},{y + h!r} H{x + rx!r} "
+                f"A{rx!r},{ry!r} 0 0 1 {x!r},{y + h - ry!r} V{y + ry!r} "
+                f"A{rx!r},{ry!r} 0 0 1 {x + rx!r},{y!r} Z"
+            )
+            tol = FLATTEN_TOLERANCE * float(np.hypot(w, h))
+            points = _sampled(segments(d)[0], tol)
+            return [(Run(0, points[:-1], True), where)]
+        if not self.flatten:
+            raise _Kept
+        cx, cy = _length_or(el, "cx", where), _length_or(el, "cy", where)
+        if kind == "circle":
+            rx = ry = _length_or(el, "r", where)
+            shaped.removed = ("cx", "cy", "r")
+        else:
+            rx, ry = _radii(el, where, np.inf, np.inf, auto=False)
+            shaped.removed = ("cx", "cy", "rx", "ry")
+        if rx <= 0 or ry <= 0:
+            raise _Kept
+        tol = FLATTEN_TOLERANCE * 2 * float(np.hypot(rx, ry))
+        return [(Run(0, ellipse_points(cx, cy, rx, ry, tol), True), where)]
+
+    def _path_runs(self, shaped: Shaped, where: str) -> list[tuple[Run, str]]:
+        found: list[tuple[Run, str]] = []
+        for i, sub in enumerate(shaped.subpaths):
+            here = where + (f" (subpath {i + 1})" if i else "")
+            segs = sub.segments
+            if self.flatten and not all(s.straight for s in segs):
+                ends = [p for s in segs for p in flatten(s, _tolerance(sub))]
+                points = np.array([sub.start, *ends], dtype=np.float64).reshape(-1, 2)
+                if sub.closed or len(points) >= 3:
+                    found.append((Run(0, points, sub.closed, i, 0, len(segs), True), here))
+                continue
+            if all(s.straight for s in segs):
+                points = np.array([sub.start, *(s.end for s in segs)], dtype=np.float64)
+                if sub.closed or len(points) >= 3:
+                    found.append((Run(0, points, sub.closed, i, 0, len(segs), True), here))
+                continue
+            # Runs of straight segments between curves; the Z line is the last segment.
+            straight = [s.straight for s in segs]
+            if sub.closed and segs[-1].end != sub.start:
+                straight.append(True)
+            k = 0
+            while k < len(straight):
+                if not straight[k]:
+                    k += 1
+                    continue
+                j = k
+                while j < len(straight) and straight[j]:
+                    j += 1
+                if j - k >= 2:
+                    ends = [segs[m].end if m < len(segs) else sub.start for m in range(k, j)]
+                    points = np.array([segs[k].start, *ends], dtype=np.float64)
+                    found.append((Run(0, points, False, i, k, j, False), here))
+                k = j
+        return found
+
+
+class _Kept(Exception):
+    """The element is kept as it is (a curve, or nothing to draw)."""
+
+
+def _hidden(el: Element) -> bool:
+    return el.get("display", "").strip() == "none" or bool(
+        _DISPLAY_NONE.search(el.get("style", ""))
+    )
+
+
+def _length_or(el: Element, name: str, where: str) -> float:
+    """A length in user units; a relative unit (``%``, ``em``) keeps the element as it is."""
+    try:
+        return _length(el, name, where)
+    except DataError:
+        raise _Kept(
+            f"{where}: {name} {_one_line(el.get(name, ''), 40)!r} is not an absolute "
+            "length; kept as it is"
+        ) from None
+
+
+def _radii(el: Element, where: str, w: float, h: float, auto: bool = True) -> tuple[float, float]:
+    """``rx``/``ry`` of a rect (one given: both; clamped to half the sides) or an ellipse."""
+    rx = _length_or(el, "rx", where) if el.get("rx") not in (None, "auto") else None
+    ry = _length_or(el, "ry", where) if el.get("ry") not in (None, "auto") else None
+    if auto:
+        rx = ry if rx is None else rx
+        ry = rx if ry is None else ry
+    rx, ry = rx or 0.0, ry or 0.0
+    return min(abs(rx), w / 2), min(abs(ry), h / 2)
+
+
+def _tolerance(sub: SubpathSegments) -> float:
+    pts = [sub.start]
+    for s in sub.segments:
+        pts.append(s.end)
+        if s.kind in "CQ":
+            pts.extend(zip(s.controls[::2], s.controls[1::2], strict=True))
+    xy = np.array(pts, dtype=np.float64)
+    size = float(np.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
+    return FLATTEN_TOLERANCE * size if size > 0 else 1.0
+
+
+def _sampled(sub: SubpathSegments, tol: float) -> NDArray[np.float64]:
+    ends = [p for s in sub.segments for p in flatten(s, tol)]
+    return np.array([sub.start, *ends], dtype=np.float64)
+
+
+# ----------------------------------------------------------------------------- write
+
+
+def write(origin: object, refined: Refined, precision: int) -> bytes:
+    """The input bytes with each refined element's geometry replaced.
+
+    ``refined`` holds, per run (document polyline), its refined points in the element's
+    user coordinates (a closed run without its repeated first point).
+    """
+    assert isinstance(origin, SvgSource)
+    offsets = refined.offsets.tolist()
+    refined_points = [refined.points[a:b, :2] for a, b in itertools.pairwise(offsets)]
+    by_element: dict[int, list[int]] = {}
+    for k, run in enumerate(origin.runs):
+        by_element.setdefault(run.element, []).append(k)
+    data = origin.data
+    edits: list[tuple[int, int, bytes]] = []
+    for index, ks in by_element.items():
+        shaped = origin.elements[index]
+        runs = [(origin.runs[k], refined_points[k]) for k in ks]
+        if shaped.kind in ("polyline", "polygon"):
+            ((run, pts),) = runs
+            new = {"points": _points_text(pts, precision)}
+        elif shaped.kind == "path":
+            new = {"d": _path_text(shaped, runs, precision)}
+        else:
+            ((run, pts),) = runs
+            new = {"d": _closed_path_text(pts, precision)}
+        edits.extend(_tag_edits(data, shaped, new))
+        notes = [refined.notes[k] for k in ks if k < len(refined.notes) and refined.notes[k]]
+        if notes:
+            edits.append((shaped.start, shaped.start, _comments(data, shaped.start, notes)))
+    out, at = [], 0
+    for lo, hi, text in sorted(edits):
+        out.append(data[at:lo])
+        out.append(text)
+        at = hi
+    out.append(data[at:])
+    return b"".join(out)
+
+
+def _tag_edits(data: bytes, shaped: Shaped, new: dict[str, str]) -> list[tuple[int, int, bytes]]:
+    """Edits of one element: its start tag rewritten, its end tag renamed if need be."""
+    tag = _TAG.match(data, shaped.start)
+    if tag is None:  # pragma: no cover - expat gave the offset of a start tag
+        raise DataError("cannot find the element in the input again")
+    qname = tag.group(1)
+    prefix = qname.rpartition(b":")[0]
+    name = (prefix + b":" if prefix else b"") + b"path" if shaped.to_path else qname
+    parts = [b"<" + name]
+    at = tag.end()
+    pending = {k.encode(): _quoted(v) for k, v in new.items()}
+    removed = {r.encode() for r in shaped.removed}
+    while (m := _ATTR.match(data, at)) is not None:
+        at = m.end()
+        key = m.group(2)
+        if key in pending:
+            parts.append(m.group(1) + key + m.group(3) + pending.pop(key))
+        elif key in removed:
+            if pending:  # the path data where the first geometry attribute was
+                parts.extend(m.group(1) + k + b"=" + v for k, v in pending.items())
+                pending.clear()
+        else:
+            parts.append(m.group(0))
+    parts.extend(b" " + k + b"=" + v for k, v in pending.items())
+    tail = _TAIL.match(data, at)
+    if tail is None:  # pragma: no cover - a start tag ends in > or />
+        raise DataError("cannot find the end of an element's start tag")
+    parts.append(tail.group(0))
+    edits = [(shaped.start, tail.end(), b"".join(parts))]
+    if shaped.to_path and not tail.group(1) and data.startswith(b"</" + qname, shaped.end):
+        edits.append((shaped.end, shaped.end + 2 + len(qname), b"</" + name))
+    return edits
+
+
+def _comments(data: bytes, at: int, notes: list[str]) -> bytes:
+    """XML comments before the element at ``at``, each on a line at its indentation."""
+    line = data.rfind(b"\n", 0, at) + 1
+    indent = data[line:at] if not data[line:at].strip() else b""
+    text = [b"<!-- " + _comment(n).encode() + b" -->" for n in notes]
+    return b"".join(t + (b"\n" + indent if indent or line else b" ") for t in text)
+
+
+def _comment(note: str) -> str:
+    while "--" in note:  # not allowed inside a comment
+        note = note.replace("--", "- -")
+    return note
+
+
+def _quoted(text: str) -> bytes:
+    return (
+        b'"'
+        + text.replace("&", "&amp;").replace("<", "&lt;").replace('"', "&quot;").encode()
+        + b'"'
+    )
+
+
+def _numbers(points: NDArray[np.float64], precision: int) -> list[str]:
+    from circlesub.numfmt import format_fixed_list
+
+    xs = format_fixed_list(points[:, 0], precision)
+    ys = format_fixed_list(points[:, 1], precision)
+    return [f"{x},{y}" for x, y in zip(xs, ys, strict=True)]
+
+
+def _exact(p: tuple[float, float]) -> str:
+    """A point that joins kept segments, in the shortest text that reads back exactly."""
+    return f"{_short(p[0])},{_short(p[1])}"
+
+
+def _short(x: float) -> str:
+    text = repr(float(x))
+    return text[:-2] if text.endswith(".0") else text
+
+
+def _points_text(points: NDArray[np.float64], precision: int) -> str:
+    return " ".join(_numbers(points, precision))
+
+
+def _closed_path_text(points: NDArray[np.float64], precision: int) -> str:
+    nums = _numbers(points, precision)
+    return f"M{nums[0]} L" + " ".join(nums[1:]) + " Z"
+
+
+def _path_text(shaped: Shaped, runs: list[tuple[Run, NDArray[np.float64]]], precision: int) -> str:
+    """The path data with each run replaced and every other segment as written."""
+    per_subpath: dict[int, list[tuple[Run, NDArray[np.float64]]]] = {}
+    for run, pts in runs:
+        per_subpath.setdefault(run.subpath, []).append((run, pts))
+    out: list[str] = []
+    drift = False  # the current point differs from the input's: write the next moveto absolute
+    for i, sub in enumerate(shaped.subpaths):
+        mine = per_subpath.get(i, [])
+        if mine and mine[0][0].whole:
+            run, pts = mine[0]
+            nums = _numbers(pts, precision)
+            if sub.closed:
+                kept = bool((pts[0] == np.array(sub.start)).all())  # interpolating schemes
+                out.append(f"M{_exact(sub.start) if kept else nums[0]}")
+                if len(nums) > 1:
+                    out.append("L" + " ".join(nums[1:]))
+                out.append(sub.close)
+                drift = not kept
+            else:
+                out.append(f"M{_exact(sub.start)}")
+                if len(nums) > 2:
+                    out.append("L" + " ".join(nums[1:-1]))
+                out.append(f"L{_exact(sub.segments[-1].end)}")
+                drift = False
+            continue
+        if drift or not sub.move:
+            out.append(f"M{_exact(sub.start)}")
+        else:
+            out.append(sub.move)
+        drift = False
+        spans = {run.first: (run, pts) for run, pts in mine}
+        k = 0
+        n = len(sub.segments)
+        while k < n:
+            if k in spans:
+                run, pts = spans[k]
+                inner = _numbers(pts[1:-1], precision)
+                if inner:
+                    out.append("L" + " ".join(inner))
+                if run.last > n:  # through the Z line: Z draws the last chord
+                    k = n
+                    break
+                out.append(f"L{_exact(sub.segments[run.last - 1].end)}")
+                k = run.last
+                continue
+            seg = sub.segments[k]
+            out.append(seg.source())
+            k += 1
+        if sub.closed:
+            out.append(sub.close)
+    return " ".join(out)
+
+
+def in_document(
+    origin: object, refined: Refined
+) -> tuple[Refined, NDArray[np.float64], NDArray[np.float64]]:
+    """``refined`` mapped to document coordinates, with its arc length and curvature there."""
+    from dataclasses import replace
+
+    from circlesub.schemes import Batch, arc_length, curvature
+
+    assert isinstance(origin, SvgSource)
+    points = np.array(refined.points, dtype=np.float64)
+    offsets = refined.offsets.tolist()
+    for run, a, b in zip(origin.runs, offsets[:-1], offsets[1:], strict=True):
+        points[a:b, :2] = apply(origin.elements[run.element].ctm, points[a:b, :2])
+    batch = Batch(points, refined.offsets, refined.closed)
+    return replace(refined, batch=batch), arc_length(batch), curvature(batch)
