@@ -1,4 +1,4 @@
-"""The document-preserving SVG mode (circlesub.svgdoc): the input drawing, its straight runs refined."""
+"""The document-preserving SVG mode (circlesub.svgdoc): the input, its straight runs refined."""
 
 from __future__ import annotations
 
@@ -91,7 +91,8 @@ def test_a_compound_path_stays_one_path_with_its_curves_exact(tmp_path: Path) ->
 
 
 def test_a_rect_becomes_a_path_with_its_other_attributes(tmp_path: Path) -> None:
-    text = f'{SVG}<rect id="r" class="q" x="10" y="10" width="20" height="10"><title>t</title></rect></svg>'
+    rect = '<rect id="r" class="q" x="10" y="10" width="20" height="10"><title>t</title></rect>'
+    text = f"{SVG}{rect}</svg>"
     out, _ = refine(tmp_path, text, "--depth", "1")
     assert '<path id="r" class="q" d="M' in out and "</path>" in out and "rect" not in out
 
