@@ -23,7 +23,7 @@ import contextlib
 import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TypeVar
 
@@ -138,19 +138,52 @@ class Reporter:
 
 
 def run(job: Job, config: Config) -> None:
-    """Run a refine job end to end; outputs appear only if every step succeeded."""
+    """Run a refine job end to end.
+
+    One input: its outputs appear only if every step succeeded. Several inputs: each
+    input that fails is named on stderr, every other one is written, and the run then
+    fails; with ``--strict`` (``strict: true``) one failure writes nothing.
+    """
     from circlesub.atomic import atomic_outputs
 
     reporter = Reporter.of(job)
     targets = plan_outputs(job)
+    tolerant = len(job.inputs) > 1 and not config.strict
+    failed: list[str] = []
+
+    def attempt(call: Callable[[], T]) -> T | None:
+        if not tolerant:
+            return call()
+        try:
+            return call()
+        except DataError as e:
+            click.echo(e.line(), err=True)
+            failed.append(e.where or "")
+            return None
+
     with atomic_outputs() as out:
         with reporter.progress(list(zip(job.inputs, targets, strict=True)), "reading") as sources:
-            documents = [
-                read(source, job, config, reporter, preserving(job, config, path))
+            read_in = [
+                attempt(
+                    lambda s=source, p=path: read(
+                        s, job, config, reporter, preserving(job, config, p)
+                    )
+                )
                 for source, (path, _) in sources
             ]
-        results = refine_documents(documents, config, reporter)
-        pairs = zip(documents, results, targets, strict=True)
+        kept = [(d, t) for d, t in zip(read_in, targets, strict=True) if d is not None]
+        documents = [d for d, _ in kept]
+        held = Held.of(job)
+        try:
+            results: list[Result | None] = list(refine_documents(documents, config, held))
+            held.replay(reporter)
+        except DataError:
+            if not tolerant:
+                raise
+            results = [
+                attempt(lambda d=d: refine_document(d, config, reporter)) for d in documents
+            ]
+        pairs = [(d, r, t) for (d, t), r in zip(kept, results, strict=True) if r is not None]
         with reporter.progress(pairs, "writing") as items:
             for document, result, (path, curv_path) in items:
                 fmt = output_format(path, job)
@@ -158,6 +191,27 @@ def run(job: Job, config: Config) -> None:
                 if curv_path is not None:
                     out.add(curv_path, render_curvature(result, config.precision, document))
                 report(document, result, reporter)
+    if failed:
+        raise DataError(
+            f"{len(failed)} of {len(job.inputs)} inputs failed (named above); the others "
+            "were written (--strict writes none when one fails)"
+        )
+
+
+class Held(Reporter):
+    """A reporter that keeps its warnings until :meth:`replay` (a batch may be redone)."""
+
+    def __init__(self, quiet: bool = False, verbose: bool = False) -> None:
+        super().__init__(quiet, verbose)
+        self.held: list[str] = []
+
+    def warn(self, message: str) -> None:
+        self.held.append(message)
+
+    def replay(self, reporter: Reporter) -> None:
+        for message in self.held:
+            reporter.warn(message)
+        self.held.clear()
 
 
 def refine_document(
@@ -305,16 +359,104 @@ class Prepared:
     settings: list[Settings]
     closed: list[bool]
     removed: list[int | None]
+    aside: list[bool] = field(default_factory=list)  # too short: written unrefined
 
 
 def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
-    """Settings and closedness of every polyline, and ``simplify`` where asked."""
+    """Settings and closedness of every polyline, ``simplify`` where asked, and the
+    polylines too short for their scheme set aside (:func:`too_short`)."""
     settings = [config.settings_for(p.id) for p in document.polylines]
     closed = [
         resolve_closed(p, s.closed) for p, s in zip(document.polylines, settings, strict=True)
     ]
     document, removed = simplified(document, settings, closed, reporter)
-    return Prepared(document, settings, closed, removed)
+    document = closing_repeat_dropped(document, closed)
+    aside = too_short(document, settings, closed, config.strict, reporter)
+    return Prepared(document, settings, closed, removed, aside)
+
+
+# A closing point within this distance of the start, relative to the polyline's size,
+# is the start point (float noise from editors: 5.7e-14 seen in real icon sets).
+SAME_POINT = 1e-9
+
+
+def closes_on_start(points: np.ndarray) -> bool:
+    """Whether the last point is the first, within :data:`SAME_POINT` of the extent."""
+    if len(points) < 2 or points.ndim != 2:
+        return False
+    extent = float(np.abs(points.max(axis=0) - points.min(axis=0)).max())
+    gap = float(np.abs(points[-1] - points[0]).max())
+    return gap <= SAME_POINT * extent
+
+
+def closing_repeat_dropped(document: Document, closed: list[bool]) -> Document:
+    """The document with a closed polyline's last point dropped where it is the first
+    within :data:`SAME_POINT` but not exactly (the core's gate drops exact repeats)."""
+    out, changed = [], False
+    for p, c in zip(document.polylines, closed, strict=True):
+        pts = p.points
+        if c and len(pts) > 2 and closes_on_start(pts) and not np.array_equal(pts[0], pts[-1]):
+            p = replace(
+                p,
+                points=pts[:-1],
+                normals=None if p.normals is None else p.normals[:-1],
+                lines=None if p.lines is None else p.lines[:-1],
+            )
+            changed = True
+        out.append(p)
+    return replace(document, polylines=out) if changed else document
+
+
+def distinct_points(points: np.ndarray, closed: bool) -> int:
+    """Points left once consecutive repeats (and a closing repeat) are dropped, as the
+    core's gate does, with a closing point within :data:`SAME_POINT` the same point."""
+    if points.ndim != 2 or len(points) == 0:
+        return 0
+    n = 1 + int((points[1:] != points[:-1]).any(axis=1).sum())
+    if closed and n > 1 and closes_on_start(points):
+        n -= 1
+    return n
+
+
+def too_short(
+    document: Document,
+    settings: list[Settings],
+    closed: list[bool],
+    strict: bool,
+    reporter: Reporter,
+) -> list[bool]:
+    """Per polyline, whether it is too short for its scheme (written through unrefined).
+
+    One warning per document names them; with ``strict`` the first is an error.
+    """
+    aside = []
+    for poly, s, c in zip(document.polylines, settings, closed, strict=True):
+        need = s.scheme.min_points_closed if c else s.scheme.min_points_open
+        aside.append(distinct_points(poly.points, c) < need)
+    short = [k for k, a in enumerate(aside) if a]
+    if not short:
+        return aside
+    k = short[0]
+    poly, c = document.polylines[k], closed[k]
+    n, scheme = distinct_points(poly.points, c), settings[k].scheme
+    need = scheme.min_points_closed if c else scheme.min_points_open
+    detail = (
+        f"polyline {poly.id!r} has {n} distinct point{'' if n == 1 else 's'}; {scheme.name} "
+        f"needs at least {need} for {'a closed' if c else 'an open'} polyline"
+    )
+    if strict:
+        hint = ""
+        if c and poly.closed is None:
+            hint = " (closed because its last point repeats its first; --open keeps it open)"
+        raise DataError(f"{detail}{hint} (--strict)", poly.where or document.source)
+    names = ", ".join(repr(document.polylines[j].id) for j in short[:3])
+    more = f" and {len(short) - 3} more" if len(short) > 3 else ""
+    count = f"{len(short)} polyline{'s' if len(short) > 1 else ''}"
+    reporter.warn(
+        f"{document.source}: {count} too short or degenerate to refine, written unchanged: "
+        f"{names}{more} (the first: {detail}; --strict makes this an error)"
+    )
+    return aside
 
 
 def resolve_closed(polyline: Polyline, setting: object) -> bool:
@@ -324,7 +466,7 @@ def resolve_closed(polyline: Polyline, setting: object) -> bool:
     if polyline.closed is not None:
         return polyline.closed
     pts = polyline.points
-    return len(pts) > 2 and bool(np.array_equal(pts[0], pts[-1]))
+    return len(pts) > 2 and closes_on_start(pts)
 
 
 def simplified(
@@ -407,6 +549,8 @@ def make_plan(prepared: list[Prepared], config: Config) -> Plan:
     keys: dict[tuple[Scheme, int | str, int, int], list[tuple[int, int]]] = {}
     for d, p in enumerate(prepared):
         for k, (s, poly) in enumerate(zip(p.settings, p.document.polylines, strict=True)):
+            if p.aside and p.aside[k]:
+                continue
             per_document = d if s.depth == "auto" else -1
             dim = poly.points.shape[1] if poly.points.ndim == 2 else 0
             keys.setdefault((s.scheme, s.depth, dim, per_document), []).append((d, k))
@@ -505,6 +649,8 @@ class Output:
 def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]]]:
     """Run the core on every group; per document, polyline -> (its group's output, row)."""
     pieces: list[dict[int, tuple[Output, int]]] = [{} for _ in plan.prepared]
+    for d, p in enumerate(plan.prepared):
+        pieces[d].update(unrefined(p))
     for group in plan.fixed:
         depth = int(group.depth)
         out = core(plan.prepared, group.members, lambda g=group: _subdivide(plan, g))
@@ -533,6 +679,26 @@ def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]
         for row, (_, k) in enumerate(group.members):
             pieces[d][k] = (output, row)
     return pieces
+
+
+def unrefined(p: Prepared) -> dict[int, tuple[Output, int]]:
+    """The polylines set aside as too short, as they were (their input points)."""
+    ks = [k for k, a in enumerate(p.aside) if a]
+    if not ks:
+        return {}
+    batch = Batch.from_polylines(
+        [p.document.polylines[k].points for k in ks], [p.closed[k] for k in ks]
+    )
+    output = Output(
+        batch,
+        np.ones(len(batch.points), dtype=bool),
+        arc_length(batch),
+        np.full(len(batch.points), np.nan),
+        np.zeros(len(ks), dtype=bool),
+        np.zeros(len(ks), dtype=np.intp),
+        [""] * len(ks),
+    )
+    return {k: (output, row) for row, k in enumerate(ks)}
 
 
 def _subdivide(plan: Plan, group: Group) -> Batch:

@@ -90,6 +90,7 @@ class Run:
     first: int = 0
     last: int = 0
     whole: bool = True
+    sampled: bool = False  # from curves (--flatten-curves): written even if unrefined
 
 
 @dataclass
@@ -270,7 +271,7 @@ class _Walk:
             )
             tol = FLATTEN_TOLERANCE * float(np.hypot(w, h))
             points = _sampled(segments(d)[0], tol)
-            return [(Run(0, points[:-1], True), where)]
+            return [(Run(0, points[:-1], True, sampled=True), where)]
         if not self.flatten:
             raise _Kept
         cx, cy = _length_or(el, "cx", where), _length_or(el, "cy", where)
@@ -283,7 +284,7 @@ class _Walk:
         if rx <= 0 or ry <= 0:
             raise _Kept
         tol = FLATTEN_TOLERANCE * 2 * float(np.hypot(rx, ry))
-        return [(Run(0, ellipse_points(cx, cy, rx, ry, tol), True), where)]
+        return [(Run(0, ellipse_points(cx, cy, rx, ry, tol), True, sampled=True), where)]
 
     def _path_runs(self, shaped: Shaped, where: str) -> list[tuple[Run, str]]:
         found: list[tuple[Run, str]] = []
@@ -294,7 +295,8 @@ class _Walk:
                 ends = [p for s in segs for p in flatten(s, _tolerance(sub))]
                 points = np.array([sub.start, *ends], dtype=np.float64).reshape(-1, 2)
                 if sub.closed or len(points) >= 3:
-                    found.append((Run(0, points, sub.closed, i, 0, len(segs), True), here))
+                    run = Run(0, points, sub.closed, i, 0, len(segs), True, sampled=True)
+                    found.append((run, here))
                 continue
             if all(s.straight for s in segs):
                 points = np.array([sub.start, *(s.end for s in segs)], dtype=np.float64)
@@ -383,7 +385,8 @@ def write(origin: object, refined: Refined, precision: int) -> bytes:
     refined_points = [refined.points[a:b, :2] for a, b in itertools.pairwise(offsets)]
     by_element: dict[int, list[int]] = {}
     for k, run in enumerate(origin.runs):
-        by_element.setdefault(run.element, []).append(k)
+        if run.sampled or not _unchanged(run.points, refined_points[k]):  # e.g. too short
+            by_element.setdefault(run.element, []).append(k)
     data = origin.data
     edits: list[tuple[int, int, bytes]] = []
     for index, ks in by_element.items():
@@ -408,6 +411,12 @@ def write(origin: object, refined: Refined, precision: int) -> bytes:
         at = hi
     out.append(data[at:])
     return b"".join(out)
+
+
+def _unchanged(given: NDArray[np.float64], out: NDArray[np.float64]) -> bool:
+    return bool(
+        len(out) <= len(given) and np.array_equal(given[: len(out)], out) and len(out) < 3
+    ) or bool(np.array_equal(given, out))
 
 
 def _tag_edits(data: bytes, shaped: Shaped, new: dict[str, str]) -> list[tuple[int, int, bytes]]:

@@ -108,7 +108,59 @@ def test_an_error_names_the_file_of_a_batched_polyline(tmp_path):
     (tmp_path / "b.csv").write_text("polyline,x,y\nok,0,0\nok,1,1\nok,2,0\nlone,5,5\n")
     out = tmp_path / "out"
     out.mkdir()
-    result = invoke([str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "-o", f"{out}/"])
+    inputs = [str(tmp_path / "a.csv"), str(tmp_path / "b.csv")]
+    result = invoke([*inputs, "-o", f"{out}/", "--strict"])
     assert result.exit_code == 1
     assert result.stderr.startswith(f"circlesub: error: {tmp_path / 'b.csv'}:5: polyline 'lone'")
     assert list(out.iterdir()) == []
+
+
+def test_a_too_short_polyline_is_written_unrefined_with_one_warning(tmp_path):
+    (tmp_path / "b.csv").write_text(
+        "polyline,x,y\nok,0,0\nok,1,1\nok,2,0\nlone,5,5\ndot,7,7\ndot,7,7\n"
+    )
+    out = tmp_path / "b-out.csv"
+    result = invoke([str(tmp_path / "b.csv"), "-o", str(out), "--depth", "1"])
+    assert result.exit_code == 0, result.stderr
+    assert result.stderr.count("warning") == 1
+    assert "2 polylines too short or degenerate to refine" in result.stderr
+    assert "--strict makes this an error" in result.stderr
+    rows = out.read_text().splitlines()
+    assert [r for r in rows if r.startswith(("lone", "dot"))] == [
+        "lone,0,5.000000,5.000000",
+        "dot,0,7.000000,7.000000",
+        "dot,1,7.000000,7.000000",
+    ]
+    assert sum(r.startswith("ok,") for r in rows) == 5  # refined: 3 points, one step
+
+
+def test_several_inputs_write_every_one_that_succeeded(tmp_path):
+    (tmp_path / "a.csv").write_text(CSV)
+    (tmp_path / "b.csv").write_text("x,y\n1,oops\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    inputs = [str(tmp_path / "a.csv"), str(tmp_path / "b.csv")]
+    result = invoke([*inputs, "-o", f"{out}/"])
+    assert result.exit_code == 1
+    lines = result.stderr.splitlines()
+    assert lines[0].startswith(f"circlesub: error: {tmp_path / 'b.csv'}:2: ")
+    assert lines[-1] == (
+        "circlesub: error: 1 of 2 inputs failed (named above); the others were written "
+        "(--strict writes none when one fails)"
+    )
+    assert sorted(p.name for p in out.iterdir()) == ["a.svg"]
+    strict = invoke([*inputs, "-o", f"{out}/", "--strict"])
+    assert strict.exit_code == 1 and strict.stderr.count("error") == 1
+
+
+def test_a_closing_point_within_float_noise_is_the_start(tmp_path):
+    square = "x,y\n0,0\n1,0\n1,1\n0,1\n{}\n"
+    (tmp_path / "exact.csv").write_text(square.format("0,0"))
+    (tmp_path / "noisy.csv").write_text(square.format("5.7e-14,0"))
+    outs = []
+    for name in ("exact", "noisy"):
+        out = tmp_path / f"{name}-out.csv"
+        result = invoke([str(tmp_path / f"{name}.csv"), "-o", str(out), "--depth", "2"])
+        assert result.exit_code == 0, result.stderr
+        outs.append(out.read_text().replace(name, ""))
+    assert outs[0] == outs[1]

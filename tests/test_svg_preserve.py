@@ -149,3 +149,17 @@ def test_moves_after_a_refined_closed_subpath_stay_where_they_were(tmp_path: Pat
     new = ET.fromstring(out).find(f"{{{NS}}}path").get("d")
     second = new.split("Z", 1)[1]
     assert second.lstrip().startswith(("M1,1", "M0,0"))
+
+
+def test_a_degenerate_subpath_is_written_through_with_one_warning(tmp_path: Path) -> None:
+    d = "m.56 12.087z M2 2 L5 5 L9 2 Z M1.5 14a.5.5 0 0 0 0 1z"
+    text = f'{SVG}<path stroke-linecap="round" d="{d}"/><polygon points="1,1 2,2"/></svg>'
+    out, err = refine(tmp_path, text, "--depth", "1")
+    new = ET.fromstring(out).find(f"{{{NS}}}path").get("d")
+    assert new.startswith("m.56 12.087") and new.endswith("M1.5 14 a.5.5 0 0 0 0 1 z")
+    assert '<polygon points="1,1 2,2"/>' in out
+    assert err.count("warning") == 1 and "2 polylines too short" in err
+    source = tmp_path / "in.svg"
+    strict = CliRunner().invoke(cli, ["refine", str(source), "-o", "-", "--strict"])
+    assert strict.exit_code == 1 and "(subpath" not in strict.stderr
+    assert strict.stderr.startswith(f"circlesub: error: {source}: path[1]: polyline ")
