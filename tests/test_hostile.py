@@ -272,7 +272,7 @@ def test_success_writes_both_outputs(tmp_path: Path, arc: Path) -> None:
     assert leftovers(tmp_path) == []
 
 
-def test_one_bad_input_of_several_writes_nothing(tmp_path: Path, arc: Path) -> None:
+def test_one_bad_input_of_several_writes_nothing_with_strict(tmp_path: Path, arc: Path) -> None:
     outdir, curvdir = tmp_path / "out", tmp_path / "curv"
     outdir.mkdir()
     curvdir.mkdir()
@@ -280,9 +280,14 @@ def test_one_bad_input_of_several_writes_nothing(tmp_path: Path, arc: Path) -> N
     bad = tmp_path / "zbad.json"
     bad.write_text('{"polylines": [{"points": [[0, 0], [1]]}]}')
     before = snapshot(tmp_path)
-    line = one_error_line(refine(arc, bad, "-o", f"{outdir}/", "--curvature", f"{curvdir}/"))
+    args = ("-o", f"{outdir}/", "--curvature", f"{curvdir}/")
+    line = one_error_line(refine(arc, bad, *args, "--strict"))
     assert line.startswith(f"circlesub: error: {bad}: polylines[0].points[1]")
     assert snapshot(tmp_path) == before  # arc.svg old, no arc-curvature.csv, no zbad.svg
+    # Without --strict the good input is written, the bad one named, and the run fails.
+    result = refine(arc, bad, *args)
+    assert result.exit_code == 1 and f"circlesub: error: {bad}: " in result.stderr
+    assert (outdir / "arc.svg").read_bytes() != b"old arc" and not (outdir / "zbad.svg").exists()
 
 
 def test_missing_output_directory_is_found_before_reading(tmp_path: Path) -> None:

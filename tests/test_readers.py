@@ -436,8 +436,8 @@ def test_svg_errors(body: str, line: str) -> None:
             "a.svg: cannot read the XML (unknown encoding: nope)",
         ),
         (
-            b"<!DOCTYPE svg><svg/>",
-            "a.svg: DTDs and entities are not accepted (safety)",
+            b"<!DOCTYPE svg><svg/>",  # accepted (issue 14): nothing is read from it
+            "a.svg: no polylines found (path, polyline, polygon, rect, line)",
         ),
     ],
 )

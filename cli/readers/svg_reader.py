@@ -1,7 +1,8 @@
 """SVG input: every ``path``, ``polyline``, ``polygon``, ``rect`` and ``line`` -> polylines.
 
-- XML is parsed only by ``defusedxml`` with DTDs forbidden, so entity bombs and external
-  entities are refused before anything is expanded or read.
+- XML is parsed by :func:`circlesub.readers.svg_xml.parse_svg_xml`: a DOCTYPE with a
+  public id and plain-text entities are accepted, entity bombs, external and parameter
+  entities refused before anything is expanded or read.
 - ``path``: one polyline per subpath (ids ``id``, ``id#2``, ...); see
   :mod:`circlesub.readers.svg_path` for the commands and what becomes of curves.
   ``polygon`` and ``rect`` are closed, ``polyline`` and ``line`` open, a subpath closed
@@ -30,11 +31,9 @@
 from __future__ import annotations
 
 import re
-from xml.etree.ElementTree import Element, ParseError
+from xml.etree.ElementTree import Element
 
-import defusedxml.ElementTree as SafeET
 import numpy as np
-from defusedxml import DefusedXmlException
 from numpy.typing import NDArray
 
 from circlesub.errors import DataError
@@ -42,6 +41,7 @@ from circlesub.model import Canvas, Polyline
 from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
 from circlesub.readers.svg_path import NUMBER, PathError, number_list, parse_path
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
+from circlesub.readers.svg_xml import parse_svg_xml
 
 SVG_NS = "http://www.w3.org/2000/svg"
 SHAPES = ("path", "polyline", "polygon", "rect", "line")
@@ -51,7 +51,6 @@ INHERITED = STYLE_KEYS[:7]  # stroke* and fill inherit; opacity and class do not
 # Absolute units in user units (CSS: 96 px to the inch).
 UNITS = {"": 1.0, "px": 1.0, "mm": 96 / 25.4, "cm": 96 / 2.54, "in": 96.0, "pt": 4 / 3, "pc": 16.0}
 _LENGTH = re.compile(rf"\s*({NUMBER})\s*(px|mm|cm|in|pt|pc)?\s*")
-_POSITION = re.compile(r":\s*line \d+, column \d+$")
 
 Shape = tuple[NDArray[np.float64], bool]
 
@@ -156,22 +155,8 @@ def _read(
 
 
 def _parse_xml(source: str, data: bytes) -> Element:
-    """The root element, parsed safely; any parser failure -> one-line :class:`DataError`."""
-    try:
-        return SafeET.fromstring(data, forbid_dtd=True)
-    except DefusedXmlException:
-        # Said without the exception's text: it may quote a system id (a file path).
-        raise DataError("DTDs and entities are not accepted (safety)", source) from None
-    except ParseError as e:
-        line, column = e.position
-        # "not well-formed (invalid token): line 1, column 3" -> "invalid token"
-        reason = _POSITION.sub("", str(e)).removeprefix("not well-formed ").strip("()")
-        what = f"{reason} at column {column + 1}"
-        if reason == "no element found" and data.strip():  # expat's words for a cut-off file
-            what = f"ends at column {column + 1} before its elements are closed: truncated?"
-        raise DataError(f"not well-formed XML ({what})", f"{source}:{line}") from None
-    except (LookupError, ValueError) as e:  # an unknown or unsupported declared encoding
-        raise DataError(f"cannot read the XML ({_one_line(str(e))})", source) from None
+    """The root element, parsed safely (:mod:`circlesub.readers.svg_xml`)."""
+    return parse_svg_xml(source, data).root
 
 
 def _one_line(text: str, size: int = 80) -> str:
