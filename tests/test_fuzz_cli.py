@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,7 @@ from click.testing import CliRunner, Result
 from hypothesis import event, given
 from hypothesis import strategies as st
 
+from circlesub.errors import DataError
 from circlesub.main import cli
 from circlesub.readers import Limits, read_document
 from circlesub.schemes import scheme_class, scheme_names
@@ -59,7 +61,12 @@ def check_run(result: Result, outputs: dict[str, Path], stdout_format: str | Non
 def check_finite(fmt: str, text: str) -> None:
     """Every coordinate written is a finite number."""
     if fmt == "svg":  # the SVG reader refuses non-finite coordinates
-        read_document("out.svg", text.encode(), "svg", limits=Limits(max_points=10**9))
+        try:
+            read_document("out.svg", text.encode(), "svg", limits=Limits(max_points=10**9))
+        except DataError as e:  # only lone points, written unrefined (too short)
+            assert e.message.startswith("no polylines found"), e.message
+            numbers = re.findall(r"[-+\d.eE]+", " ".join(re.findall(r' d="([^"]*)"', text)))
+            assert numbers and all(math.isfinite(float(v)) for v in numbers)
     elif fmt == "json":
         for polyline in json.loads(text)["polylines"]:
             assert all(math.isfinite(v) for point in polyline["points"] for v in point)
