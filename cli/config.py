@@ -409,6 +409,14 @@ KEYS: tuple[Key, ...] = (
         flag="--strict",
     ),
     Key(
+        "corner_angle",
+        Positive(nullable=True),
+        None,
+        "keep as a corner every vertex turning more than this many degrees (split there, "
+        "each piece refined with its end conditions); null: no corners",
+        flag="--corner-angle",
+    ),
+    Key(
         "max_points",
         Integer(1),
         20_000_000,
@@ -572,6 +580,7 @@ class Config:
     max_input_points: int
     path_style: str = "polyline"
     strict: bool = False
+    corner_angle: float | None = None  # degrees; None: no corners kept
     source: str | None = None
     override_ids: frozenset[str] = frozenset()
     _layers: _Layers = field(default_factory=_Layers, repr=False, compare=False)

@@ -25,7 +25,7 @@ import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import click
 import numpy as np
@@ -228,9 +228,9 @@ def refine_documents(
     prepared = [prepare(document, config, reporter) for document in documents]
     plan = make_plan(prepared, config)
     pieces = execute(plan, reporter)
-    results = [assemble(p, pieces[d]) for d, p in enumerate(prepared)]
+    results = [unsplit(assemble(p, pieces[d]), p) for d, p in enumerate(prepared)]
     for p, result in zip(prepared, results, strict=True):
-        for message in crossings(p.document, result.crosses, config.strict):
+        for message in crossings(p.whole or p.document, result.crosses, config.strict):
             reporter.warn(message)
     return results
 
@@ -360,6 +360,8 @@ class Prepared:
     closed: list[bool]
     removed: list[int | None]
     aside: list[bool] = field(default_factory=list)  # too short: written unrefined
+    joins: list[Any] | None = None  # --corner-angle: circlesub.corners.Join per polyline
+    whole: Document | None = None  # --corner-angle: the document before the split
 
 
 def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
@@ -371,8 +373,47 @@ def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
     ]
     document, removed = simplified(document, settings, closed, reporter)
     document = closing_repeat_dropped(document, closed)
+    joins, whole = None, None
+    if config.corner_angle is not None:
+        from circlesub import corners
+
+        whole, per = document, settings
+        document, closed, joins = corners.split(document, closed, config.corner_angle)
+        settings = [per[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
+        removed = [removed[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
     aside = too_short(document, settings, closed, config.strict, reporter)
-    return Prepared(document, settings, closed, removed, aside)
+    return Prepared(document, settings, closed, removed, aside, joins, whole)
+
+
+def unsplit(result: Result, p: Prepared) -> Result:
+    """With ``--corner-angle``, the refined pieces joined into the document's polylines."""
+    if p.joins is None or p.whole is None:
+        return result
+    from circlesub import corners
+
+    refined = result.refined
+    points, closed, is_input = corners.joined(
+        refined.points, refined.offsets, result.refined.is_input, p.joins
+    )
+    batch = Batch.from_polylines(points, closed)
+    firsts = [j.first for j in p.joins]
+    spans = [range(j.first, j.stop) for j in p.joins]
+    return Result(
+        replace(
+            refined,
+            batch=batch,
+            is_input=is_input,
+            ids=[poly.id for poly in p.whole.polylines],
+            styles=[poly.style for poly in p.whole.polylines],
+            notes=[next((refined.notes[k] for k in r if refined.notes[k]), "") for r in spans],
+        ),
+        arc_length(batch),
+        curvature(batch),
+        depths=[max(result.depths[k] for k in r) for r in spans],
+        removed=[result.removed[k] for k in firsts],
+        tolerance=result.tolerance[firsts],
+        crosses=np.array([bool(result.crosses[list(r)].any()) for r in spans], dtype=bool),
+    )
 
 
 # A closing point within this distance of the start, relative to the polyline's size,

@@ -33,7 +33,7 @@ polylines:
 
 TOP_KEYS = (
     "scheme, depth, tolerance, simplify, closed, end_conditions, options, output, strict, "
-    "max_points, limits, polylines"
+    "corner_angle, max_points, limits, polylines"
 )
 POLYLINE_KEYS = "scheme, depth, tolerance, simplify, closed, end_conditions, options"
 

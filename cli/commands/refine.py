@@ -305,6 +305,12 @@ def refine_options(
     help="SVG output: draw the input control polygon and its points under the curve.",
 )
 @click.option(
+    "--corner-angle",
+    type=float,
+    metavar="DEG",
+    help="Keep every vertex turning more than DEG degrees as a corner (default: none).",
+)
+@click.option(
     "--path-style",
     type=click.Choice(["polyline", "cubic"]),
     help="SVG paths as line segments or cubic Bezier segments within --tolerance.",
@@ -320,12 +326,13 @@ def refine(
     comb_side: str,
     show_input: bool,
     path_style: str | None,
+    corner_angle: float | None,
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
     from circlesub import pipeline
 
-    config = flags.config(path_style=path_style)
+    config = flags.config(path_style=path_style, corner_angle=corner_angle)
     if comb_scale is not None and comb_scale <= 0:
         raise ConfigError("must be a number > 0", "--comb-scale")
     if comb_scale is not None and not comb:

@@ -1,0 +1,77 @@
+"""Corners kept on request: --corner-angle / corner_angle (circlesub.corners)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from click.testing import CliRunner
+
+from circlesub.corners import corner_indices
+from circlesub.main import cli
+
+
+def refined_csv(tmp_path: Path, text: str, *args: str) -> np.ndarray:
+    source = tmp_path / "in.csv"
+    source.write_text(text)
+    result = CliRunner().invoke(cli, ["refine", str(source), "-o", "-", "--format", "csv", *args])
+    assert result.exit_code == 0, result.stderr
+    rows = [r.split(",") for r in result.stdout.splitlines()[1:]]
+    return np.array([[float(r[2]), float(r[3])] for r in rows])
+
+
+SQUARE = "x,y\n0,0\n10,0\n10,10\n0,10\n"
+
+
+def test_corner_indices_measure_the_turn() -> None:
+    square = np.array([[0, 0], [10, 0], [10, 10], [0, 10]], dtype=float)
+    assert corner_indices(square, True, 45).tolist() == [0, 1, 2, 3]
+    assert corner_indices(square, False, 45).tolist() == [1, 2]
+    assert corner_indices(square, True, 90).tolist() == []  # exactly 90 is not more
+    gentle = np.array([[0, 0], [1, 0.1], [2, 0]], dtype=float)
+    assert corner_indices(gentle, False, 30).tolist() == []
+
+
+def test_a_square_stays_a_square_with_refined_sides(tmp_path: Path) -> None:
+    pts = refined_csv(tmp_path, SQUARE, "--closed", "--depth", "3", "--corner-angle", "45")
+    assert len(pts) == 4 * 8
+    on_side = np.isclose(pts, 0) | np.isclose(pts, 10)
+    assert on_side.any(axis=1).all()  # every point on the square's outline
+    corners = {tuple(p) for p in pts.tolist()} & {(0, 0), (10, 0), (10, 10), (0, 10)}
+    assert len(corners) == 4
+    # Without corners the circle-preserving scheme rounds it (points leave the outline).
+    round_ = refined_csv(tmp_path, SQUARE, "--closed", "--depth", "3")
+    assert not (np.isclose(round_, 0) | np.isclose(round_, 10)).any(axis=1).all()
+
+
+def test_only_the_sharp_vertex_is_kept(tmp_path: Path) -> None:
+    # A gentle arc of an open polyline with one sharp turn in the middle.
+    t = np.linspace(0, np.pi / 2, 5)
+    arc = np.column_stack([np.cos(t), np.sin(t)]) * 10
+    spike = np.vstack([arc, arc[-1] + [5, -1], arc[-1] + [10, 0]])
+    text = "x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in spike.tolist())
+    pts = refined_csv(tmp_path, text, "--depth", "2", "--corner-angle", "60")
+    corner = arc[-1].tolist()
+    k = next(i for i, p in enumerate(pts.tolist()) if np.allclose(p, corner))
+    before, after = pts[k] - pts[k - 1], pts[k + 1] - pts[k]
+    turn = np.degrees(np.arccos(before @ after / np.linalg.norm(before) / np.linalg.norm(after)))
+    assert turn > 60  # still a corner after refining
+
+
+def test_corner_angle_in_the_config_file(tmp_path: Path) -> None:
+    (tmp_path / "c.yaml").write_text("corner_angle: 45\nclosed: true\ndepth: 2\n")
+    by_file = refined_csv(tmp_path, SQUARE, "-c", str(tmp_path / "c.yaml"))
+    by_flag = refined_csv(tmp_path, SQUARE, "--closed", "--depth", "2", "--corner-angle", "45")
+    assert np.array_equal(by_file, by_flag)
+
+
+def test_a_polygon_keeps_its_corners_in_an_svg(tmp_path: Path) -> None:
+    source = tmp_path / "in.svg"
+    source.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg"><polygon points="0,0 10,0 10,10 0,10"/></svg>'
+    )
+    result = CliRunner().invoke(
+        cli, ["refine", str(source), "-o", "-", "--depth", "1", "--corner-angle", "45"]
+    )
+    assert result.exit_code == 0, result.stderr
+    assert 'points="0.000000,0.000000 5.000000,0.000000 10.000000,0.000000' in result.stdout
