@@ -12,7 +12,7 @@ STAMP := $(VENV)/.installed
 DEMO_OUT := out/demo
 FIGURES := docs/figures
 
-.PHONY: help install demo figures test golden lint format bench fuzz readme clean
+.PHONY: help install demo figures test golden lint format bench fuzz readme corpus clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
@@ -77,6 +77,10 @@ fuzz: $(STAMP) ## property/fuzz tests with many more examples
 
 readme: $(STAMP) ## regenerate the generated blocks of docs/*.md (--help, schemes, config keys)
 	$(BIN)/python tests/tools/readme.py
+
+corpus: $(STAMP) ## fetch 10 icon sets and drawings (npm, Debian) into corpus/, refine a sample, corpus/summary.md
+	$(BIN)/python tests/tools/corpus.py fetch corpus
+	$(BIN)/python tests/tools/corpus.py run corpus
 
 clean: ## remove the virtual environment and generated files
 	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache

@@ -1,0 +1,280 @@
+"""The real-world corpus check of issue 14: ``make corpus``.
+
+::
+
+    python tests/tools/corpus.py fetch DIR     # npm pack + apt-get download, unpacked in DIR
+    python tests/tools/corpus.py run DIR       # refine every sampled file, DIR/summary.md
+
+``fetch`` uses only the ordinary package clients: ``npm pack`` for the icon sets on
+npm and ``apt-get download`` + ``dpkg-deb -x`` for Debian's (no install, no root
+needed for npm; ``apt-get update`` must have run once). ``run`` takes up to
+``PER_SOURCE`` files per source (evenly spaced in path order, so the sample is the
+same every time), refines each with the defaults (``circlesub refine FILE -o
+OUT.svg``, in this process), and writes ``DIR/summary.md``: per source the files,
+refused (exit 1, with the reason), internal errors, how many came out byte for byte
+unchanged (nothing straight to refine) and how many refined; every refused file with
+its message; and the rendering check: for a sample of the unchanged files and of the
+refined ones, input and output drawn side by side by headless Chromium
+(``tests/browser.py``), with the share of pixels that differ.
+
+The rendering threshold for "the rendered output equals the rendered input" is
+``RENDER_THRESHOLD``: at most 0.1 % of a cell's pixels may differ by more than 8/255 in
+a channel. Identical bytes render identically in one Chromium (0 differing pixels are
+expected); the margin only absorbs anti-aliasing noise between two ``<img>`` of the
+same file, and 0.1 % of a 96 x 96 cell is 9 pixels, less than one stroke end.
+"""
+
+from __future__ import annotations
+
+import html
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import traceback
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests"))
+
+NPM = {
+    "simple-icons": "simple-icons",
+    "bootstrap-icons": "bootstrap-icons",
+    "feather-icons": "feather-icons",
+    "tabler-icons": "@tabler/icons",
+    "mdi": "@mdi/svg",
+}
+DEBIAN = (
+    "openclipart-svg",
+    "tango-icon-theme",
+    "adwaita-icon-theme",
+    "inkscape",
+    "inkscape-tutorials",
+)
+PER_SOURCE = int(os.environ.get("CORPUS_PER_SOURCE", "700"))
+SECONDS_PER_FILE = 60
+CELL = 96
+RENDER_SAMPLE = 20  # per source, of the unchanged files and of the refined ones
+RENDER_THRESHOLD = 0.001  # share of a cell's pixels that may differ by more than 8/255
+
+
+def fetch(where: Path) -> None:
+    """Download and unpack every source into ``where`` (an ignored folder)."""
+    npm, deb = where / "npm", where / "deb"
+    npm.mkdir(parents=True, exist_ok=True)
+    deb.mkdir(parents=True, exist_ok=True)
+    for name, package in NPM.items():
+        target = npm / name
+        if target.exists():
+            continue
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run(["npm", "pack", "--silent", package], cwd=tmp, check=True)
+            (tarball,) = Path(tmp).glob("*.tgz")
+            target.mkdir()
+            subprocess.run(["tar", "-xzf", str(tarball), "-C", str(target)], check=True)
+    for package in DEBIAN:
+        target = deb / package
+        if target.exists():
+            continue
+        with tempfile.TemporaryDirectory() as tmp:
+            subprocess.run(["apt-get", "download", "-q", package], cwd=tmp, check=True)
+            (archive,) = Path(tmp).glob("*.deb")
+            target.mkdir()
+            subprocess.run(["dpkg-deb", "-x", str(archive), str(target)], check=True)
+
+
+def sources(where: Path) -> dict[str, list[Path]]:
+    """Per source, its sampled SVG files."""
+    found = {}
+    for folder in sorted([*(where / "npm").iterdir(), *(where / "deb").iterdir()]):
+        files = sorted(p for p in folder.rglob("*.svg") if p.is_file())
+        step = max(1, -(-len(files) // PER_SOURCE))
+        found[folder.name] = files[::step][:PER_SOURCE]
+    return found
+
+
+@dataclass
+class Outcome:
+    source: str
+    path: Path
+    status: str  # ok, refused, internal
+    message: str = ""
+    unchanged: bool = False
+    seconds: float = 0.0
+
+
+def refine_one(source: str, path: Path, out: Path) -> Outcome:
+    """``circlesub refine PATH -o OUT`` at the defaults, in this process."""
+    from circlesub.config import load_config
+    from circlesub.errors import CliError
+    from circlesub.pipeline import Job, Reporter, preserving, read, refine_documents, render_output
+
+    def timeout(*_: object) -> None:
+        raise TimeoutError(f"over {SECONDS_PER_FILE} s")
+
+    signal.signal(signal.SIGALRM, timeout)
+    signal.alarm(SECONDS_PER_FILE)
+    start = time.perf_counter()
+    try:
+        # run() without its atomic, synced writes (a corpus needs no durability).
+        job, config, quiet = (
+            Job(inputs=[str(path)], output=str(out)),
+            load_config(None),
+            Reporter(quiet=True),
+        )
+        document = read(str(path), job, config, quiet, preserving(job, config, str(out)))
+        result = refine_documents([document], config, quiet)[0]
+        data = render_output(document, result, "svg", job, config)
+        out.write_bytes(data if isinstance(data, bytes) else data.encode())
+        status, message = "ok", ""
+    except CliError as e:
+        status, message = "refused", e.message
+    except Exception as e:  # an internal error is what is counted here
+        frame = traceback.extract_tb(e.__traceback__)[-1]
+        status = "internal"
+        message = f"{type(e).__name__}: {e} ({Path(frame.filename).name}:{frame.lineno})"
+    finally:
+        signal.alarm(0)
+    seconds = time.perf_counter() - start
+    unchanged = status == "ok" and out.read_bytes() == path.read_bytes()
+    return Outcome(source, path, status, message, unchanged, seconds)
+
+
+def render_check(pairs: list[tuple[Path, Path]], work: Path) -> list[tuple[Path, float]] | None:
+    """Per pair (input, output), the share of pixels that differ in Chromium's rendering."""
+    from browser import find_chromium, read_png, render
+
+    chromium = find_chromium()
+    if chromium is None or not pairs:
+        return None
+    results = []
+    for lo in range(0, len(pairs), 40):
+        chunk = pairs[lo : lo + 40]
+        cells = "".join(
+            f'<div><img src="{a.resolve().as_uri()}"><img src="{b.resolve().as_uri()}"></div>'
+            for a, b in chunk
+        )
+        page = work / f"render-{lo}.html"
+        page.write_text(
+            "<!doctype html><style>body{margin:0;background:#fff}div{display:flex;height:"
+            f"{CELL}px}}img{{width:{CELL}px;height:{CELL}px;object-fit:contain}}</style>" + cells
+        )
+        png = work / f"render-{lo}.png"
+        render(chromium, page, png, size=(2 * CELL, CELL * len(chunk)))
+        pixels = read_png(png)[..., :3].astype(np.int16)
+        for k, (a, _) in enumerate(chunk):
+            row = pixels[k * CELL : (k + 1) * CELL]
+            left, right = row[:, :CELL], row[:, CELL : 2 * CELL]
+            differ = (np.abs(left - right) > 8).any(axis=2)
+            results.append((a, float(differ.mean())))
+    return results
+
+
+def reason_kind(message: str) -> str:
+    """A refusal's message without its numbers and quoted parts, to count kinds."""
+    return re.sub(r"\d+", "N", re.sub(r"'[^']*'", "'…'", message))[:90]
+
+
+def summary(
+    outcomes: list[Outcome], renders: dict[str, list[tuple[Path, float]] | None], where: Path
+) -> str:
+    lines = ["# Corpus check (issue 14)", ""]
+    total = Counter(o.status for o in outcomes)
+    n = len(outcomes)
+    lines += [
+        f"{n:,} files from {len({o.source for o in outcomes})} sources: "
+        f"{total['ok']:,} written, {total['refused']:,} refused "
+        f"({100 * total['refused'] / max(n, 1):.2f} %), {total['internal']:,} internal errors; "
+        f"{sum(o.unchanged for o in outcomes):,} byte for byte unchanged (nothing straight to "
+        f"refine); {sum(o.seconds for o in outcomes):.0f} s in all.",
+        "",
+        "| source | files | written | refused | internal | unchanged | refined |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    by_source: dict[str, list[Outcome]] = {}
+    for o in outcomes:
+        by_source.setdefault(o.source, []).append(o)
+    for name, items in by_source.items():
+        c = Counter(o.status for o in items)
+        same = sum(o.unchanged for o in items)
+        lines.append(
+            f"| {name} | {len(items)} | {c['ok']} | {c['refused']} | {c['internal']} | "
+            f"{same} | {c['ok'] - same} |"
+        )
+    for status in ("refused", "internal"):
+        bad = [o for o in outcomes if o.status == status]
+        lines += ["", f"## {status.capitalize()} ({len(bad)})", ""]
+        kinds = Counter(reason_kind(o.message) for o in bad)
+        lines += [f"- {count} x {html.escape(kind)}" for kind, count in kinds.most_common()]
+        lines += [""] + [f"- `{o.path.relative_to(where)}`: {html.escape(o.message)}" for o in bad]
+    lines += ["", "## Rendering (headless Chromium)", ""]
+    for label, got in renders.items():
+        if got is None:
+            lines.append(f"- {label}: Chromium not found, not checked")
+            continue
+        shares = np.array([s for _, s in got])
+        over = [p for p, s in got if s > RENDER_THRESHOLD]
+        lines.append(
+            f"- {label}: {len(got)} files, pixels differing: median {np.median(shares):.4%}, "
+            f"max {shares.max():.4%}; over the threshold ({RENDER_THRESHOLD:.1%}): {len(over)}"
+        )
+        lines += [f"  - `{p.relative_to(where)}`" for p in over[:20]]
+    return "\n".join(lines) + "\n"
+
+
+def run_all(where: Path) -> int:
+    found = sources(where)
+    outcomes: list[Outcome] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        outputs: dict[Path, Path] = {}
+        for name, files in found.items():
+            for k, path in enumerate(files):
+                out = work / name / f"{k}.svg"
+                out.parent.mkdir(exist_ok=True)
+                outcome = refine_one(name, path, out)
+                outcomes.append(outcome)
+                if outcome.status == "ok":
+                    outputs[path] = out
+            print(f"{name}: {len(files)} files", file=sys.stderr)
+        renders = {}
+        for label, pick in (
+            ("unchanged files (must render the same)", True),
+            ("refined files (for information)", False),
+        ):
+            pairs = []
+            for name in found:
+                chosen = [
+                    o
+                    for o in outcomes
+                    if o.source == name and o.status == "ok" and o.unchanged == pick
+                ]
+                pairs += [(o.path, outputs[o.path]) for o in chosen[:RENDER_SAMPLE]]
+            renders[label] = render_check(pairs, work)
+        text = summary(outcomes, renders, where)
+    (where / "summary.md").write_text(text)
+    print(text)
+    internal = sum(o.status == "internal" for o in outcomes)
+    return 1 if internal else 0
+
+
+def main(argv: list[str]) -> int:
+    if len(argv) != 2 or argv[0] not in ("fetch", "run"):
+        print(__doc__.split("::", 1)[1].split("``fetch``")[0].strip("\n"), file=sys.stderr)
+        return 2
+    where = Path(argv[1])
+    if argv[0] == "fetch":
+        fetch(where)
+        return 0
+    return run_all(where)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
