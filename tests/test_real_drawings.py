@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from browser import find_chromium, read_png, render
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
