@@ -241,7 +241,8 @@ def refine_options(
         click.option(
             "--flatten-curves",
             is_flag=True,
-            help="SVG input: sample curve segments instead of keeping their end points.",
+            help="SVG input: sample curves (and circles, ellipses, rounded rects) and refine "
+            "them too; without it SVG output keeps them exactly (see docs/drawings.md).",
         ),
         click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr."),
         click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr."),
