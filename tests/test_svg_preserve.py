@@ -163,3 +163,32 @@ def test_a_degenerate_subpath_is_written_through_with_one_warning(tmp_path: Path
     strict = CliRunner().invoke(cli, ["refine", str(source), "-o", "-", "--strict"])
     assert strict.exit_code == 1 and "(subpath" not in strict.stderr
     assert strict.stderr.startswith(f"circlesub: error: {source}: path[1]: polyline ")
+
+
+@pytest.mark.parametrize(
+    "d",
+    [
+        "m10 10 l5 0 5 5 5 -5 c1 1 2 2 3 0 s1-2 3 0 h4 v4 h-4 q1 1 2 0 t2 0 z",
+        "M0 0 10 10 20 0 30 10 A5 5 0 0 1 40 10 L50 0 60 10 Z m5 5 l1 0 1 1 0 1 z",
+        "M1 1 C2 2 3 2 4 1 L5 2 6 1 7 2 8 1 Z l2 2 2 0 2 2",
+        "M0,0H10V10H0ZM2,2h2v2h-2z",
+    ],
+)
+def test_kept_curves_are_where_they_were(tmp_path: Path, d: str) -> None:
+    from circlesub.readers.svg_segments import segments
+
+    text = f'{SVG}<path d="{d}"/></svg>'
+    out, _ = refine(tmp_path, text, "--depth", "2")
+    new = ET.fromstring(out).find(f"{{{NS}}}path").get("d")
+
+    def curves(data: str) -> list[tuple]:
+        return [
+            (s.kind, s.start, s.end, s.controls)
+            for sub in segments(data)
+            for s in sub.segments
+            if not s.straight
+        ]
+
+    assert curves(new) == curves(d)
+    assert len(segments(new)) == len(segments(d))  # the same subpaths
+    assert [s.closed for s in segments(new)] == [s.closed for s in segments(d)]
