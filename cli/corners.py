@@ -16,11 +16,15 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.model import Document, Polyline
+
+if TYPE_CHECKING:
+    from circlesub.pipeline import Prepared, Result
 
 
 @dataclass(frozen=True)
@@ -136,3 +140,35 @@ def _corner_marks(rows: list[NDArray[np.intp]], join: Join) -> NDArray[np.bool_]
         starts = np.cumsum([0] + [len(r) for r in rows[:-1]])
         mark[starts] = True
     return mark
+
+
+def unsplit(result: Result, p: Prepared) -> Result:
+    """With ``--corner-angle``, the refined pieces joined into the document's polylines."""
+    from circlesub.pipeline import Result
+    from circlesub.schemes import Batch, arc_length, curvature
+
+    if p.joins is None or p.whole is None:
+        return result
+    refined = result.refined
+    points, closed, is_input = joined(
+        refined.points, refined.offsets, result.refined.is_input, p.joins
+    )
+    batch = Batch.from_polylines(points, closed)
+    firsts = [j.first for j in p.joins]
+    spans = [range(j.first, j.stop) for j in p.joins]
+    return Result(
+        replace(
+            refined,
+            batch=batch,
+            is_input=is_input,
+            ids=[poly.id for poly in p.whole.polylines],
+            styles=[poly.style for poly in p.whole.polylines],
+            notes=[next((refined.notes[k] for k in r if refined.notes[k]), "") for r in spans],
+        ),
+        arc_length(batch),
+        curvature(batch),
+        depths=[max(result.depths[k] for k in r) for r in spans],
+        removed=[result.removed[k] for k in firsts],
+        tolerance=result.tolerance[firsts],
+        crosses=np.array([bool(result.crosses[list(r)].any()) for r in spans], dtype=bool),
+    )

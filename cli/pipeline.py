@@ -30,6 +30,7 @@ from typing import Any, TypeVar
 import click
 import numpy as np
 
+from circlesub import short
 from circlesub.config import Config, Settings
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline, Refined
@@ -228,6 +229,8 @@ def refine_documents(
     prepared = [prepare(document, config, reporter) for document in documents]
     plan = make_plan(prepared, config)
     pieces = execute(plan, reporter)
+    from circlesub.corners import unsplit
+
     results = [unsplit(assemble(p, pieces[d]), p) for d, p in enumerate(prepared)]
     for p, result in zip(prepared, results, strict=True):
         for message in crossings(p.whole or p.document, result.crosses, config.strict):
@@ -372,7 +375,7 @@ def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
         resolve_closed(p, s.closed) for p, s in zip(document.polylines, settings, strict=True)
     ]
     document, removed = simplified(document, settings, closed, reporter)
-    document = closing_repeat_dropped(document, closed)
+    document = short.closing_repeat_dropped(document, closed)
     joins, whole = None, None
     if config.corner_angle is not None:
         from circlesub import corners
@@ -381,123 +384,8 @@ def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
         document, closed, joins = corners.split(document, closed, config.corner_angle)
         settings = [per[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
         removed = [removed[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
-    aside = too_short(document, settings, closed, config.strict, reporter)
+    aside = short.too_short(document, settings, closed, config.strict, reporter.warn)
     return Prepared(document, settings, closed, removed, aside, joins, whole)
-
-
-def unsplit(result: Result, p: Prepared) -> Result:
-    """With ``--corner-angle``, the refined pieces joined into the document's polylines."""
-    if p.joins is None or p.whole is None:
-        return result
-    from circlesub import corners
-
-    refined = result.refined
-    points, closed, is_input = corners.joined(
-        refined.points, refined.offsets, result.refined.is_input, p.joins
-    )
-    batch = Batch.from_polylines(points, closed)
-    firsts = [j.first for j in p.joins]
-    spans = [range(j.first, j.stop) for j in p.joins]
-    return Result(
-        replace(
-            refined,
-            batch=batch,
-            is_input=is_input,
-            ids=[poly.id for poly in p.whole.polylines],
-            styles=[poly.style for poly in p.whole.polylines],
-            notes=[next((refined.notes[k] for k in r if refined.notes[k]), "") for r in spans],
-        ),
-        arc_length(batch),
-        curvature(batch),
-        depths=[max(result.depths[k] for k in r) for r in spans],
-        removed=[result.removed[k] for k in firsts],
-        tolerance=result.tolerance[firsts],
-        crosses=np.array([bool(result.crosses[list(r)].any()) for r in spans], dtype=bool),
-    )
-
-
-# A closing point within this distance of the start, relative to the polyline's size,
-# is the start point (float noise from editors: 5.7e-14 seen in real icon sets).
-SAME_POINT = 1e-9
-
-
-def closes_on_start(points: np.ndarray) -> bool:
-    """Whether the last point is the first, within :data:`SAME_POINT` of the extent."""
-    if len(points) < 2 or points.ndim != 2:
-        return False
-    extent = float(np.abs(points.max(axis=0) - points.min(axis=0)).max())
-    gap = float(np.abs(points[-1] - points[0]).max())
-    return gap <= SAME_POINT * extent
-
-
-def closing_repeat_dropped(document: Document, closed: list[bool]) -> Document:
-    """The document with a closed polyline's last point dropped where it is the first
-    within :data:`SAME_POINT` but not exactly (the core's gate drops exact repeats)."""
-    out, changed = [], False
-    for p, c in zip(document.polylines, closed, strict=True):
-        pts = p.points
-        if c and len(pts) > 2 and closes_on_start(pts) and not np.array_equal(pts[0], pts[-1]):
-            p = replace(
-                p,
-                points=pts[:-1],
-                normals=None if p.normals is None else p.normals[:-1],
-                lines=None if p.lines is None else p.lines[:-1],
-            )
-            changed = True
-        out.append(p)
-    return replace(document, polylines=out) if changed else document
-
-
-def distinct_points(points: np.ndarray, closed: bool) -> int:
-    """Points left once consecutive repeats (and a closing repeat) are dropped, as the
-    core's gate does, with a closing point within :data:`SAME_POINT` the same point."""
-    if points.ndim != 2 or len(points) == 0:
-        return 0
-    n = 1 + int((points[1:] != points[:-1]).any(axis=1).sum())
-    if closed and n > 1 and closes_on_start(points):
-        n -= 1
-    return n
-
-
-def too_short(
-    document: Document,
-    settings: list[Settings],
-    closed: list[bool],
-    strict: bool,
-    reporter: Reporter,
-) -> list[bool]:
-    """Per polyline, whether it is too short for its scheme (written through unrefined).
-
-    One warning per document names them; with ``strict`` the first is an error.
-    """
-    aside = []
-    for poly, s, c in zip(document.polylines, settings, closed, strict=True):
-        need = s.scheme.min_points_closed if c else s.scheme.min_points_open
-        aside.append(distinct_points(poly.points, c) < need)
-    short = [k for k, a in enumerate(aside) if a]
-    if not short:
-        return aside
-    k = short[0]
-    poly, c = document.polylines[k], closed[k]
-    n, scheme = distinct_points(poly.points, c), settings[k].scheme
-    need = scheme.min_points_closed if c else scheme.min_points_open
-    detail = (
-        f"polyline {poly.id!r} has {n} distinct point{'' if n == 1 else 's'}; {scheme.name} "
-        f"needs at least {need} for {'a closed' if c else 'an open'} polyline"
-    )
-    if strict:
-        hint = ""
-        if c and poly.closed is None:
-            hint = " (closed because its last point repeats its first; --open keeps it open)"
-        raise DataError(f"{detail}{hint} (--strict)", poly.where or document.source)
-    names = ", ".join(repr(document.polylines[j].id) for j in short[:3])
-    more = f" and {len(short) - 3} more" if len(short) > 3 else ""
-    count = f"{len(short)} polyline{'s' if len(short) > 1 else ''}"
-    reporter.warn(
-        f"{document.source}: {count} too short or degenerate to refine, written unchanged: "
-        f"{names}{more} (the first: {detail}; --strict makes this an error)"
-    )
-    return aside
 
 
 def resolve_closed(polyline: Polyline, setting: object) -> bool:
@@ -507,7 +395,7 @@ def resolve_closed(polyline: Polyline, setting: object) -> bool:
     if polyline.closed is not None:
         return polyline.closed
     pts = polyline.points
-    return len(pts) > 2 and closes_on_start(pts)
+    return len(pts) > 2 and short.closes_on_start(pts)
 
 
 def simplified(
