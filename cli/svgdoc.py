@@ -383,6 +383,8 @@ def write(origin: object, refined: Refined, precision: int) -> bytes:
     assert isinstance(origin, SvgSource)
     offsets = refined.offsets.tolist()
     refined_points = [refined.points[a:b, :2] for a, b in itertools.pairwise(offsets)]
+    formatted = _numbers(refined.points[:, :2], precision)  # in bulk, once
+    texts = [formatted[a:b] for a, b in itertools.pairwise(offsets)]
     by_element: dict[int, list[int]] = {}
     for k, run in enumerate(origin.runs):
         if run.sampled or not _unchanged(run.points, refined_points[k]):  # e.g. too short
@@ -391,15 +393,14 @@ def write(origin: object, refined: Refined, precision: int) -> bytes:
     edits: list[tuple[int, int, bytes]] = []
     for index, ks in by_element.items():
         shaped = origin.elements[index]
-        runs = [(origin.runs[k], refined_points[k]) for k in ks]
+        runs = [(origin.runs[k], refined_points[k], texts[k]) for k in ks]
         if shaped.kind in ("polyline", "polygon"):
-            ((run, pts),) = runs
-            new = {"points": _points_text(pts, precision)}
+            new = {"points": " ".join(runs[0][2])}
         elif shaped.kind == "path":
-            new = {"d": _path_text(shaped, runs, precision)}
+            new = {"d": _path_text(shaped, runs)}
         else:
-            ((run, pts),) = runs
-            new = {"d": _closed_path_text(pts, precision)}
+            nums = runs[0][2]
+            new = {"d": f"M{nums[0]} L" + " ".join(nums[1:]) + " Z"}
         edits.extend(_tag_edits(data, shaped, new))
         notes = [refined.notes[k] for k in ks if k < len(refined.notes) and refined.notes[k]]
         if notes:
@@ -493,27 +494,18 @@ def _short(x: float) -> str:
     return text[:-2] if text.endswith(".0") else text
 
 
-def _points_text(points: NDArray[np.float64], precision: int) -> str:
-    return " ".join(_numbers(points, precision))
-
-
-def _closed_path_text(points: NDArray[np.float64], precision: int) -> str:
-    nums = _numbers(points, precision)
-    return f"M{nums[0]} L" + " ".join(nums[1:]) + " Z"
-
-
-def _path_text(shaped: Shaped, runs: list[tuple[Run, NDArray[np.float64]]], precision: int) -> str:
-    """The path data with each run replaced and every other segment as written."""
-    per_subpath: dict[int, list[tuple[Run, NDArray[np.float64]]]] = {}
-    for run, pts in runs:
-        per_subpath.setdefault(run.subpath, []).append((run, pts))
+def _path_text(shaped: Shaped, runs: list[tuple[Run, NDArray[np.float64], list[str]]]) -> str:
+    """The path data with each run replaced (its points and their text) and every other
+    segment as written."""
+    per_subpath: dict[int, list[tuple[Run, NDArray[np.float64], list[str]]]] = {}
+    for item in runs:
+        per_subpath.setdefault(item[0].subpath, []).append(item)
     out: list[str] = []
     drift = False  # the current point differs from the input's: write the next moveto absolute
     for i, sub in enumerate(shaped.subpaths):
         mine = per_subpath.get(i, [])
         if mine and mine[0][0].whole:
-            run, pts = mine[0]
-            nums = _numbers(pts, precision)
+            run, pts, nums = mine[0]
             if sub.closed:
                 kept = bool((pts[0] == np.array(sub.start)).all())  # interpolating schemes
                 out.append(f"M{_exact(sub.start) if kept else nums[0]}")
@@ -533,13 +525,13 @@ def _path_text(shaped: Shaped, runs: list[tuple[Run, NDArray[np.float64]]], prec
         else:
             out.append(sub.move)
         drift = False
-        spans = {run.first: (run, pts) for run, pts in mine}
+        spans = {item[0].first: item for item in mine}
         k = 0
         n = len(sub.segments)
         while k < n:
             if k in spans:
-                run, pts = spans[k]
-                inner = _numbers(pts[1:-1], precision)
+                run, _, nums = spans[k]
+                inner = nums[1:-1]
                 if inner:
                     out.append("L" + " ".join(inner))
                 if run.last > n:  # through the Z line: Z draws the last chord
