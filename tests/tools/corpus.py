@@ -59,6 +59,10 @@ DEBIAN = (
     "inkscape-tutorials",
 )
 PER_SOURCE = int(os.environ.get("CORPUS_PER_SOURCE", "700"))
+# Variants: CORPUS_FLATTEN=1 adds --flatten-curves, CORPUS_CORNER_ANGLE=DEG --corner-angle;
+# the summary is then summary-<variant>.md.
+FLATTEN = os.environ.get("CORPUS_FLATTEN") == "1"
+CORNER_ANGLE = os.environ.get("CORPUS_CORNER_ANGLE")
 SECONDS_PER_FILE = 60
 CELL = 96
 RENDER_SAMPLE = 20  # per source, of the unchanged files and of the refined ones
@@ -124,11 +128,10 @@ def refine_one(source: str, path: Path, out: Path) -> Outcome:
     start = time.perf_counter()
     try:
         # run() without its atomic, synced writes (a corpus needs no durability).
-        job, config, quiet = (
-            Job(inputs=[str(path)], output=str(out)),
-            load_config(None),
-            Reporter(quiet=True),
-        )
+        job = Job(inputs=[str(path)], output=str(out), flatten_curves=FLATTEN)
+        config, quiet = load_config(None), Reporter(quiet=True)
+        if CORNER_ANGLE is not None:
+            config = config.with_flags(corner_angle=float(CORNER_ANGLE))
         document = read(str(path), job, config, quiet, preserving(job, config, str(out)))
         result = refine_documents([document], config, quiet)[0]
         data = render_output(document, result, "svg", job, config)
@@ -259,7 +262,10 @@ def run_all(where: Path) -> int:
                 pairs += [(o.path, outputs[o.path]) for o in chosen[:RENDER_SAMPLE]]
             renders[label] = render_check(pairs, work)
         text = summary(outcomes, renders, where)
-    (where / "summary.md").write_text(text)
+    variant = "-".join(
+        [*(["flatten"] if FLATTEN else []), *([f"corner{CORNER_ANGLE}"] if CORNER_ANGLE else [])]
+    )
+    (where / (f"summary-{variant}.md" if variant else "summary.md")).write_text(text)
     print(text)
     internal = sum(o.status == "internal" for o in outcomes)
     return 1 if internal else 0
