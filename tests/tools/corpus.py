@@ -215,8 +215,12 @@ def summary(
         bad = [o for o in outcomes if o.status == status]
         lines += ["", f"## {status.capitalize()} ({len(bad)})", ""]
         kinds = Counter(reason_kind(o.message) for o in bad)
-        lines += [f"- {count} x {html.escape(kind)}" for kind, count in kinds.most_common()]
-        lines += [""] + [f"- `{o.path.relative_to(where)}`: {html.escape(o.message)}" for o in bad]
+        lines += [
+            f"- {count} x {html.escape(kind, quote=False)}" for kind, count in kinds.most_common()
+        ]
+        lines += [""] + [
+            f"- `{o.path.relative_to(where)}`: {html.escape(o.message, quote=False)}" for o in bad
+        ]
     lines += ["", "## Rendering (headless Chromium)", ""]
     for label, got in renders.items():
         if got is None:
