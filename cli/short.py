@@ -11,7 +11,7 @@ within :data:`SAME_POINT` of the start the same point.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -33,33 +33,88 @@ def closes_on_start(points: np.ndarray) -> bool:
     return gap <= SAME_POINT * extent
 
 
+@dataclass(frozen=True)
+class Counts:
+    """Per polyline of a document, measured in bulk (whole arrays, no per-point loop).
+
+    Attributes
+    ----------
+    distinct : (m,) int
+        Points left once consecutive repeats are dropped, as the core's gate does.
+    closes : (m,) bool
+        The last point is the first within :data:`SAME_POINT` of the extent (exactly
+        equal included).
+    exact : (m,) bool
+        The last point equals the first exactly.
+    """
+
+    distinct: np.ndarray
+    closes: np.ndarray
+    exact: np.ndarray
+
+    @classmethod
+    def of(cls, document: Document) -> Counts:
+        polylines = document.polylines
+        m = len(polylines)
+        sizes = np.array([len(p.points) for p in polylines], dtype=np.intp)
+        dims = {p.points.shape[1] for p in polylines if p.points.ndim == 2 and len(p.points)}
+        if m == 0 or len(dims) != 1 or not sizes.all():
+            return cls(
+                *(
+                    np.array([_one(p.points, k) for p in polylines], dtype=dtype)
+                    for k, dtype in enumerate((np.intp, bool, bool))
+                )
+            )
+        pts = np.concatenate([p.points for p in polylines])
+        first = np.zeros(m, dtype=np.intp)
+        np.cumsum(sizes[:-1], out=first[1:])
+        last = first + sizes - 1
+        moved = np.ones(len(pts), dtype=bool)  # point differs from its predecessor
+        moved[1:] = (pts[1:] != pts[:-1]).any(axis=1)
+        moved[first] = True
+        distinct = np.add.reduceat(moved, first).astype(np.intp)
+        extent = (np.maximum.reduceat(pts, first) - np.minimum.reduceat(pts, first)).max(axis=1)
+        gap = np.abs(pts[last] - pts[first]).max(axis=1)
+        closes = (sizes > 1) & (gap <= SAME_POINT * extent)
+        return cls(distinct, closes, (sizes > 1) & (gap == 0))
+
+
+def _one(points: np.ndarray, what: int) -> int | bool:
+    """One polyline's :class:`Counts` field, for the mixed and empty cases."""
+    if points.ndim != 2 or len(points) == 0:
+        return 0 if what == 0 else False
+    if what == 0:
+        return 1 + int((points[1:] != points[:-1]).any(axis=1).sum())
+    if what == 1:
+        return closes_on_start(points)
+    return len(points) > 1 and bool(np.array_equal(points[0], points[-1]))
+
+
 def closing_repeat_dropped(document: Document, closed: list[bool]) -> Document:
     """The document with a closed polyline's last point dropped where it is the first
     within :data:`SAME_POINT` but not exactly (the core's gate drops exact repeats)."""
-    out, changed = [], False
-    for p, c in zip(document.polylines, closed, strict=True):
-        pts = p.points
-        if c and len(pts) > 2 and closes_on_start(pts) and not np.array_equal(pts[0], pts[-1]):
-            p = replace(
-                p,
-                points=pts[:-1],
-                normals=None if p.normals is None else p.normals[:-1],
-                lines=None if p.lines is None else p.lines[:-1],
-            )
-            changed = True
-        out.append(p)
-    return replace(document, polylines=out) if changed else document
+    counts = Counts.of(document)
+    sizes = np.array([len(p.points) for p in document.polylines], dtype=np.intp)
+    trim = np.asarray(closed, dtype=bool) & counts.closes & ~counts.exact & (sizes > 2)
+    if not trim.any():
+        return document
+    out = list(document.polylines)
+    for k in np.flatnonzero(trim).tolist():
+        p = out[k]
+        out[k] = replace(
+            p,
+            points=p.points[:-1],
+            normals=None if p.normals is None else p.normals[:-1],
+            lines=None if p.lines is None else p.lines[:-1],
+        )
+    return replace(document, polylines=out)
 
 
 def distinct_points(points: np.ndarray, closed: bool) -> int:
     """Points left once consecutive repeats (and a closing repeat) are dropped, as the
     core's gate does, with a closing point within :data:`SAME_POINT` the same point."""
-    if points.ndim != 2 or len(points) == 0:
-        return 0
-    n = 1 + int((points[1:] != points[:-1]).any(axis=1).sum())
-    if closed and n > 1 and closes_on_start(points):
-        n -= 1
-    return n
+    n = int(_one(points, 0))
+    return n - 1 if closed and n > 1 and closes_on_start(points) else n
 
 
 def too_short(
@@ -73,11 +128,18 @@ def too_short(
 
     One warning per document names them; with ``strict`` the first is an error.
     """
-    aside = []
-    for poly, s, c in zip(document.polylines, settings, closed, strict=True):
-        need = s.scheme.min_points_closed if c else s.scheme.min_points_open
-        aside.append(distinct_points(poly.points, c) < need)
-    short = [k for k, a in enumerate(aside) if a]
+    counts = Counts.of(document)
+    is_closed = np.asarray(closed, dtype=bool)
+    distinct = counts.distinct - (is_closed & counts.closes & (counts.distinct > 1))
+    need = np.array(
+        [
+            s.scheme.min_points_closed if c else s.scheme.min_points_open
+            for s, c in zip(settings, closed, strict=True)
+        ],
+        dtype=np.intp,
+    )
+    aside = (distinct < need).tolist()
+    short = np.flatnonzero(distinct < need).tolist()
     if not short:
         return aside
     k = short[0]
