@@ -14,7 +14,7 @@ DEMO_OUT := out/demo
 FIGURES := docs/figures
 TYPECHECK := $(VENV)/typecheck
 
-.PHONY: help install demo figures test golden lint typecheck format bench fuzz readme clean
+.PHONY: help install demo figures test golden lint typecheck format bench fuzz readme corpus clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -101,6 +101,10 @@ fuzz: $(STAMP) ## property/fuzz tests with many more examples
 
 readme: $(STAMP) ## regenerate the generated blocks of docs/*.md (--help, schemes, config keys)
 	$(BIN)/python tests/tools/readme.py
+
+corpus: $(STAMP) ## fetch 10 icon sets and drawings (npm, Debian) into corpus/, refine a sample, corpus/summary.md
+	$(BIN)/python tests/tools/corpus.py fetch corpus
+	$(BIN)/python tests/tools/corpus.py run corpus
 
 clean: ## remove the virtual environment and generated files
 	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache .mypy_cache

@@ -24,14 +24,14 @@ import functools
 import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import click
 import numpy as np
 
-from circlesub import memory
+from circlesub import memory, short
 from circlesub.config import Config, Settings
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline, Refined
@@ -141,28 +141,107 @@ class Reporter:
 
 
 def run(job: Job, config: Config) -> None:
-    """Run a refine job end to end; outputs appear only if every step succeeded."""
+    """Run a refine job end to end.
+
+    One input: its outputs appear only if every step succeeded. Several inputs: each
+    input that fails is named on stderr, every other one is written, and the run then
+    fails; with ``--strict`` (``strict: true``) one failure writes nothing.
+    """
     from circlesub.atomic import atomic_outputs
 
     reporter = Reporter.of(job)
     targets = plan_outputs(job)
+    failures = Failures(tolerant=len(job.inputs) > 1 and not config.strict)
     with atomic_outputs() as out:
-        with reporter.progress(job.inputs, "reading") as sources:
-            documents = [read(source, job, config, reporter) for source in sources]
-        per_point = memory.bytes_per_point(
-            curvature=job.curvature is not None,
-            cubic=config.path_style == "cubic",
-            figure=job.comb or job.show_input,
-        )
-        results = refine_documents(documents, config, reporter, per_point)
-        pairs = zip(documents, results, targets, strict=True)
-        with reporter.progress(pairs, "writing") as items:
-            for document, result, (path, curv_path) in items:
+        with reporter.progress(list(zip(job.inputs, targets, strict=True)), "reading") as items:
+            read_in = [
+                failures.attempt(
+                    functools.partial(
+                        read, source, job, config, reporter, preserving(job, config, path)
+                    )
+                )
+                for source, (path, _) in items
+            ]
+        kept = [(d, t) for d, t in zip(read_in, targets, strict=True) if d is not None]
+        results = refine_all([d for d, _ in kept], job, config, reporter, failures)
+        pairs = [(d, r, t) for (d, t), r in zip(kept, results, strict=True) if r is not None]
+        with reporter.progress(pairs, "writing") as written:
+            for document, result, (path, curv_path) in written:
                 fmt = output_format(path, job)
                 out.add(path, render_output(document, result, fmt, job, config))
                 if curv_path is not None:
-                    out.add(curv_path, render_curvature(result, config.precision))
+                    out.add(curv_path, render_curvature(result, config.precision, document))
                 report(document, result, reporter)
+    failures.raise_if_any(len(job.inputs))
+
+
+def refine_all(
+    documents: list[Document], job: Job, config: Config, reporter: Reporter, failures: Failures
+) -> list[Result | None]:
+    """Every document refined in one batch; if that fails and failures are tolerated,
+    document by document, so that only the inputs at fault are left out (None)."""
+    per_point = memory.bytes_per_point(
+        curvature=job.curvature is not None,
+        cubic=config.path_style == "cubic",
+        figure=job.comb or job.show_input,
+    )
+    held = Held(quiet=reporter.quiet, verbose=reporter.verbose)
+    try:
+        results: list[Result | None] = list(refine_documents(documents, config, held, per_point))
+    except DataError:
+        if not failures.tolerant:
+            raise
+        return [
+            failures.attempt(functools.partial(refine_document, d, config, reporter))
+            for d in documents
+        ]
+    held.replay(reporter)
+    return results
+
+
+class Failures:
+    """Errors of single inputs in a several-input run: named on stderr, the rest goes on.
+
+    Not ``tolerant`` (one input, or ``--strict``): the first error stops the run.
+    """
+
+    def __init__(self, tolerant: bool) -> None:
+        self.tolerant = tolerant
+        self.failed: list[str] = []
+
+    def attempt(self, call: Callable[[], T]) -> T | None:
+        """``call()``, or None after naming its :class:`DataError` on stderr."""
+        if not self.tolerant:
+            return call()
+        try:
+            return call()
+        except DataError as e:
+            click.echo(e.line(), err=True)
+            self.failed.append(e.where or "")
+            return None
+
+    def raise_if_any(self, inputs: int) -> None:
+        if self.failed:
+            raise DataError(
+                f"{len(self.failed)} of {inputs} inputs failed (named above); the others "
+                "were written (--strict writes none when one fails)"
+            )
+
+
+class Held(Reporter):
+    """A reporter that keeps its warnings until :meth:`replay` (a batch may be redone)."""
+
+    def __init__(self, quiet: bool = False, verbose: bool = False) -> None:
+        super().__init__(quiet, verbose)
+        self.held: list[str] = []
+
+    def warn(self, message: str) -> None:
+        self.held.append(message)
+
+    def replay(self, reporter: Reporter) -> None:
+        for message in self.held:
+            reporter.warn(message)
+        self.held.clear()
 
 
 def refine_document(
@@ -186,9 +265,11 @@ def refine_documents(
     prepared = [prepare(document, config, reporter) for document in documents]
     plan = make_plan(prepared, config, per_point)
     pieces = execute(plan, reporter)
-    results = [assemble(p, pieces[d]) for d, p in enumerate(prepared)]
+    from circlesub.corners import unsplit
+
+    results = [unsplit(assemble(p, pieces[d]), p) for d, p in enumerate(prepared)]
     for p, result in zip(prepared, results, strict=True):
-        for message in crossings(p.document, result.crosses, config.strict):
+        for message in crossings(p.whole or p.document, result.crosses, config.strict):
             reporter.warn(message)
     return results
 
@@ -245,9 +326,24 @@ def output_format(path: str, job: Job) -> str:
 # ----------------------------------------------------------------------------- read
 
 
-def read(source: str, job: Job, config: Config, reporter: Reporter | None = None) -> Document:
-    """Read one input (a path or stdin) with the size limit applied before parsing."""
-    from circlesub.readers import Limits, read_document
+def preserving(job: Job, config: Config, path: str) -> bool:
+    """Whether SVG input written to ``path`` keeps its document (:mod:`circlesub.svgdoc`)."""
+    plain = not (job.comb or job.show_input) and config.path_style != "cubic"
+    return plain and output_format(path, job) == "svg"
+
+
+def read(
+    source: str,
+    job: Job,
+    config: Config,
+    reporter: Reporter | None = None,
+    preserve: bool = False,
+) -> Document:
+    """Read one input (a path or stdin) with the size limit applied before parsing.
+
+    With ``preserve``, SVG is read by :func:`circlesub.svgdoc.read_preserving`.
+    """
+    from circlesub.readers import Limits, format_of, read_document
     from circlesub.readers.source import read_source
 
     limits = Limits(max_bytes=config.max_bytes, max_points=config.max_input_points)
@@ -256,7 +352,12 @@ def read(source: str, job: Job, config: Config, reporter: Reporter | None = None
     fmt = job.input_format
     if fmt is None and source == STDIO:
         fmt = sniff(data)
-    result = read_document(name, data, fmt, flatten_curves=job.flatten_curves, limits=limits)
+    if preserve and format_of(name, fmt) == "svg":
+        from circlesub.svgdoc import read_preserving
+
+        result = read_preserving(name, data, flatten_curves=job.flatten_curves, limits=limits)
+    else:
+        result = read_document(name, data, fmt, flatten_curves=job.flatten_curves, limits=limits)
     for warning in result.warnings:
         (reporter or Reporter.of(job)).warn(warning)
     return result.document
@@ -282,16 +383,30 @@ class Prepared:
     settings: list[Settings]
     closed: list[bool]
     removed: list[int | None]
+    aside: list[bool] = field(default_factory=list)  # too short: written unrefined
+    joins: list[Any] | None = None  # --corner-angle: circlesub.corners.Join per polyline
+    whole: Document | None = None  # --corner-angle: the document before the split
 
 
 def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
-    """Settings and closedness of every polyline, and ``simplify`` where asked."""
+    """Settings and closedness of every polyline, ``simplify`` where asked, and the
+    polylines too short for their scheme set aside (:func:`too_short`)."""
     settings = [config.settings_for(p.id) for p in document.polylines]
     closed = [
         resolve_closed(p, s.closed) for p, s in zip(document.polylines, settings, strict=True)
     ]
     document, removed = simplified(document, settings, closed, reporter)
-    return Prepared(document, settings, closed, removed)
+    document = short.closing_repeat_dropped(document, closed)
+    joins, whole = None, None
+    if config.corner_angle is not None:
+        from circlesub import corners
+
+        whole, per = document, settings
+        document, closed, joins = corners.split(document, closed, config.corner_angle)
+        settings = [per[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
+        removed = [removed[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
+    aside = short.too_short(document, settings, closed, config.strict, reporter.warn)
+    return Prepared(document, settings, closed, removed, aside, joins, whole)
 
 
 def resolve_closed(polyline: Polyline, setting: object) -> bool:
@@ -301,7 +416,7 @@ def resolve_closed(polyline: Polyline, setting: object) -> bool:
     if polyline.closed is not None:
         return polyline.closed
     pts = polyline.points
-    return len(pts) > 2 and bool(np.array_equal(pts[0], pts[-1]))
+    return len(pts) > 2 and short.closes_on_start(pts)
 
 
 def simplified(
@@ -385,6 +500,8 @@ def make_plan(prepared: list[Prepared], config: Config, per_point: int = memory.
     keys: dict[tuple[Scheme, int | str, int, int], list[tuple[int, int]]] = {}
     for d, p in enumerate(prepared):
         for k, (s, poly) in enumerate(zip(p.settings, p.document.polylines, strict=True)):
+            if p.aside and p.aside[k]:
+                continue
             per_document = d if s.depth == "auto" else -1
             dim = poly.points.shape[1] if poly.points.ndim == 2 else 0
             keys.setdefault((s.scheme, s.depth, dim, per_document), []).append((d, k))
@@ -488,6 +605,8 @@ class Output:
 def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]]]:
     """Run the core on every group; per document, polyline -> (its group's output, row)."""
     pieces: list[dict[int, tuple[Output, int]]] = [{} for _ in plan.prepared]
+    for d, p in enumerate(plan.prepared):
+        pieces[d].update(unrefined(p))
     for group in plan.fixed:
         depth = int(group.depth)
         out = core(plan.prepared, group.members, functools.partial(_subdivide, plan, group))
@@ -516,6 +635,26 @@ def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]
         for row, (_, k) in enumerate(group.members):
             pieces[d][k] = (output, row)
     return pieces
+
+
+def unrefined(p: Prepared) -> dict[int, tuple[Output, int]]:
+    """The polylines set aside as too short, as they were (their input points)."""
+    ks = [k for k, a in enumerate(p.aside) if a]
+    if not ks:
+        return {}
+    batch = Batch.from_polylines(
+        [p.document.polylines[k].points for k in ks], [p.closed[k] for k in ks]
+    )
+    output = Output(
+        batch,
+        np.ones(len(batch.points), dtype=bool),
+        arc_length(batch),
+        np.full(len(batch.points), np.nan),
+        np.zeros(len(ks), dtype=bool),
+        np.zeros(len(ks), dtype=np.intp),
+        [""] * len(ks),
+    )
+    return {k: (output, row) for row, k in enumerate(ks)}
 
 
 def _subdivide(plan: Plan, group: Group) -> Batch:
@@ -660,6 +799,10 @@ def render_output(
     """The refined document in ``fmt``; with ``--comb``/``--show-input``, a figure."""
     if job.comb or job.show_input:
         return render_figure(document, result, fmt, job, config.precision, config.path_style)
+    if document.origin is not None and fmt == "svg":
+        from circlesub import svgdoc
+
+        return svgdoc.write(document.origin, result.refined, config.precision)
     return render(result.refined, fmt, config.precision, config.path_style, result.tolerance)
 
 
@@ -706,10 +849,15 @@ def render_figure(
     )
 
 
-def render_curvature(result: Result, precision: int) -> bytes:
+def render_curvature(result: Result, precision: int, document: Document | None = None) -> bytes:
     from circlesub import writers
 
-    return writers.curvature_csv(result.refined, result.s, result.kappa, precision)
+    refined, s, kappa = result.refined, result.s, result.kappa
+    if document is not None and document.origin is not None:  # in document coordinates
+        from circlesub import svgdoc
+
+        refined, s, kappa = svgdoc.in_document(document.origin, refined)
+    return writers.curvature_csv(refined, s, kappa, precision)
 
 
 def report(document: Document, result: Result, reporter: Reporter) -> None:

@@ -9,6 +9,8 @@ checks that its output is equivalent and stable: the output reads back through
 circlesub's own reader, with the input's polylines; every number written is finite;
 the input points come out unchanged where the scheme keeps them (every one for an
 interpolating scheme, the ends of an open polyline otherwise; simplify may drop some).
+An SVG written as the input drawing (straight runs refined, the rest kept) has the
+input's elements and subpaths, with every input point still there, in order.
 """
 
 from __future__ import annotations
@@ -20,8 +22,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from circlesub.config import KEYS, load_config
+from circlesub.config import KEYS, Config, load_config
 from circlesub.main import cli
+from circlesub.model import Document
 from circlesub.readers import Limits, read_document
 from circlesub.writers import svg_ids
 from golden import Expect, check_input_points_kept, curvature_table, golden_problem, read_back
@@ -92,6 +95,15 @@ def check_invariants(case: Path, obtained: dict[str, bytes]) -> None:
     output = read_back(main, obtained[main])
     ids = [p.id for p in given.polylines]
     assert [p.id for p in output.polylines] == (svg_ids(ids) if main.endswith(".svg") else ids)
+    preserved = (
+        source.suffix == ".svg"
+        and main.endswith(".svg")
+        and not {"--comb", "--show-input"} & set(args)
+        and config.path_style != "cubic"
+    )
+    if preserved:  # the input drawing, its straight runs refined (docs/drawings.md)
+        check_preserved(given, output, config)
+        return
     table = curvature_table(obtained["expected-curvature.csv"]) if len(obtained) > 1 else None
     for before, after in zip(given.polylines, output.polylines, strict=True):
         assert np.isfinite(after.points).all()
@@ -118,6 +130,33 @@ def check_invariants(case: Path, obtained: dict[str, bytes]) -> None:
         check_input_points_kept(
             before.id, before.points, closed, refined, is_input, expect, config.precision
         )
+
+
+def check_preserved(given: Document, output: Document, config: Config) -> None:
+    """SVG kept as a drawing: the same elements and subpaths, every number finite, and,
+    for an interpolating scheme, every input point still there, in order (curves and
+    the input's vertices are kept; refining only adds points between them)."""
+    assert [p.id for p in output.polylines] == [p.id for p in given.polylines]
+    for before, after in zip(given.polylines, output.polylines, strict=True):
+        assert np.isfinite(after.points).all(), before.id
+        if not config.settings_for(before.id).scheme.interpolating:
+            continue
+        points = before.points
+        repeat = np.zeros(len(points), dtype=bool)
+        repeat[1:] = (points[1:] == points[:-1]).all(axis=1)
+        points = points[~repeat]  # repeated points: one in the output
+        if len(points) > 1 and (points[-1] == points[0]).all():
+            points = points[:-1]  # a closing repeat: written as Z
+        # Written with `precision` decimals (or as given): within half a unit of the last.
+        tol = 0.5 * 10.0**-config.precision * (1 + 1e-9)
+        at = 0
+        for point in points:
+            near = (
+                np.abs(after.points[at:] - point).max(axis=1) <= tol + 1e-12 * np.abs(point).max()
+            )
+            found = np.flatnonzero(near)
+            assert len(found), f"{before.id}: input point {point.tolist()} is missing"
+            at += int(found[0]) + 1
 
 
 @pytest.mark.parametrize("case", CASES[:3] + CASES[-3:], ids=lambda c: c.name)

@@ -274,7 +274,7 @@ def test_success_writes_both_outputs(tmp_path: Path, arc: Path) -> None:
     assert leftovers(tmp_path) == []
 
 
-def test_one_bad_input_of_several_writes_nothing(tmp_path: Path, arc: Path) -> None:
+def test_one_bad_input_of_several_writes_nothing_with_strict(tmp_path: Path, arc: Path) -> None:
     outdir, curvdir = tmp_path / "out", tmp_path / "curv"
     outdir.mkdir()
     curvdir.mkdir()
@@ -282,9 +282,14 @@ def test_one_bad_input_of_several_writes_nothing(tmp_path: Path, arc: Path) -> N
     bad = tmp_path / "zbad.json"
     bad.write_text('{"polylines": [{"points": [[0, 0], [1]]}]}')
     before = snapshot(tmp_path)
-    line = one_error_line(refine(arc, bad, "-o", f"{outdir}/", "--curvature", f"{curvdir}/"))
+    args = ("-o", f"{outdir}/", "--curvature", f"{curvdir}/")
+    line = one_error_line(refine(arc, bad, *args, "--strict"))
     assert line.startswith(f"circlesub: error: {bad}: polylines[0].points[1]")
     assert snapshot(tmp_path) == before  # arc.svg old, no arc-curvature.csv, no zbad.svg
+    # Without --strict the good input is written, the bad one named, and the run fails.
+    result = refine(arc, bad, *args)
+    assert result.exit_code == 1 and f"circlesub: error: {bad}: " in result.stderr
+    assert (outdir / "arc.svg").read_bytes() != b"old arc" and not (outdir / "zbad.svg").exists()
 
 
 def test_missing_output_directory_is_found_before_reading(tmp_path: Path) -> None:
@@ -664,12 +669,17 @@ def test_stdin_limit_is_counted_while_reading(tmp_path: Path) -> None:
 
 def test_a_newline_in_a_file_name_forges_no_line(tmp_path: Path) -> None:
     bad = tmp_path / "bad\ncirclesub: error: forged.csv"
-    bad.write_text("x,y\n0,0\n")
+    bad.write_text("x,y\n0,zero\n")
     line = one_error_line(refine(bad))
     assert "bad\\ncirclesub: error: forged.csv:" in line
+    bad.write_text("x,y\n0,0\n")  # too short: written through, with one warning line
+    result = refine(bad, "-o", tmp_path / "short.svg")
+    assert result.exit_code == 0, result.output
+    assert len(result.stderr.splitlines()) == 1
+    assert "bad\\ncirclesub: error: forged.csv" in result.stderr
     warned = tmp_path / "warned\ncirclesub: error: forged.svg"
     warned.write_text(f'<svg {SVG_NS}><circle r="1"/><path d="M0 0 L1 1 L2 0 L3 1"/></svg>')
-    result = refine(warned, "-o", tmp_path / "out.svg")
+    result = refine(warned, "-o", tmp_path / "out.csv")  # CSV: the circle is skipped, said once
     assert result.exit_code == 0
     assert len(result.stderr.splitlines()) == 1
     assert result.stderr.startswith("circlesub: warning: ")

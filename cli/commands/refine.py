@@ -236,7 +236,8 @@ def refine_options(
         click.option(
             "--flatten-curves",
             is_flag=True,
-            help="SVG input: sample curve segments instead of keeping their end points.",
+            help="SVG input: sample curves (and circles, ellipses, rounded rects) and refine "
+            "them too; without it SVG output keeps them exactly (see docs/drawings.md).",
         ),
         click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr."),
         click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr."),
@@ -300,6 +301,12 @@ def refine_options(
     help="SVG output: draw the input control polygon and its points under the curve.",
 )
 @click.option(
+    "--corner-angle",
+    type=float,
+    metavar="DEG",
+    help="Keep every vertex turning more than DEG degrees as a corner (default: none).",
+)
+@click.option(
     "--path-style",
     type=click.Choice(["polyline", "cubic"]),
     help="SVG paths as line segments or cubic Bezier segments within --tolerance.",
@@ -315,12 +322,13 @@ def refine(
     comb_side: str,
     show_input: bool,
     path_style: str | None,
+    corner_angle: float | None,
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
     from circlesub import pipeline
 
-    config = flags.config(path_style=path_style)
+    config = flags.config(path_style=path_style, corner_angle=corner_angle)
     if comb_scale is not None and not (0 < comb_scale < math.inf):  # also refuses NaN
         raise ConfigError("must be a finite number > 0", "--comb-scale")
     if comb_scale is not None and not comb:

@@ -100,6 +100,7 @@ class Config:
     max_input_points: int
     path_style: str = "polyline"
     strict: bool = False
+    corner_angle: float | None = None  # degrees; None: no corners kept
     source: str | None = None
     override_ids: frozenset[str] = frozenset()
     _layers: Layers = field(default_factory=Layers, repr=False, compare=False)

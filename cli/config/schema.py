@@ -389,6 +389,14 @@ KEYS: tuple[Key, ...] = (
         flag="--strict",
     ),
     Key(
+        "corner_angle",
+        Positive(nullable=True),
+        None,
+        "keep as a corner every vertex turning more than this many degrees (split there, "
+        "each piece refined with its end conditions); null: no corners",
+        flag="--corner-angle",
+    ),
+    Key(
         "max_points",
         Integer(1),
         20_000_000,
