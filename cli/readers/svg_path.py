@@ -25,6 +25,7 @@ import math
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -365,7 +366,26 @@ def _arc_numbers(cmd: str, args: str, pos: int, strict: bool) -> list[float]:
     return vals
 
 
-def _arc(
+class ArcCentre(NamedTuple):
+    """An SVG arc in centre form: centre, radii (scaled up as F.6.6 says), the ellipse's
+    rotation as ``cos``/``sin``, start angle ``t1`` and signed sweep ``dt``."""
+
+    cx: float
+    cy: float
+    rx: float
+    ry: float
+    cos: float
+    sin: float
+    t1: float
+    dt: float
+
+    def points(self, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """x and y at the ellipse angles ``t``."""
+        ex, ey = self.rx * np.cos(t), self.ry * np.sin(t)
+        return self.cos * ex - self.sin * ey + self.cx, self.sin * ex + self.cos * ey + self.cy
+
+
+def arc_centre(
     x1: float,
     y1: float,
     rx: float,
@@ -375,11 +395,12 @@ def _arc(
     sweep: bool,
     x2: float,
     y2: float,
-) -> list[tuple[float, float]]:
-    """Points of an elliptical arc after its start, ending exactly on ``(x2, y2)``."""
+) -> ArcCentre | None:
+    """SVG 1.1 F.6.5, endpoint to centre form; None where the arc draws a straight line
+    or nothing (F.6.2), or the arithmetic overflows on huge numbers."""
     rx, ry = abs(rx), abs(ry)
     if (x1 == x2 and y1 == y2) or rx == 0 or ry == 0:
-        return [(x2, y2)]  # nothing drawn, or a straight line (SVG F.6.2)
+        return None
     phi = math.radians(phi_deg % 360)
     cos, sin = math.cos(phi), math.sin(phi)
     # F.6.5.1: the start point in the ellipse's frame, centred between the end points.
@@ -394,7 +415,7 @@ def _arc(
     num = (rx * ry) * (rx * ry) - (rx * yp) * (rx * yp) - (ry * xp) * (ry * xp)
     den = (rx * yp) * (rx * yp) + (ry * xp) * (ry * xp)
     coef = math.sqrt(max(0.0, num / den)) if den else 0.0
-    if large == sweep:
+    if bool(large) == bool(sweep):
         coef = -coef
     cxp, cyp = coef * rx * yp / ry, -coef * ry * xp / rx
     # F.6.5.3: the centre in user space.
@@ -408,11 +429,27 @@ def _arc(
         dt += 2 * math.pi
     elif not sweep and dt > 0:
         dt -= 2 * math.pi
-    if not math.isfinite(dt):  # overflow on huge numbers: the end point only
+    if not math.isfinite(dt):
+        return None
+    return ArcCentre(ccx, ccy, rx, ry, cos, sin, t1, dt)
+
+
+def _arc(
+    x1: float,
+    y1: float,
+    rx: float,
+    ry: float,
+    phi_deg: float,
+    large: bool,
+    sweep: bool,
+    x2: float,
+    y2: float,
+) -> list[tuple[float, float]]:
+    """Points of an elliptical arc after its start, ending exactly on ``(x2, y2)``."""
+    arc = arc_centre(x1, y1, rx, ry, phi_deg, large, sweep, x2, y2)
+    if arc is None:
         return [(x2, y2)]
+    dt = arc.dt
     chords = max(2, math.ceil(abs(math.degrees(dt)) / ARC_CHORD_DEGREES - 1e-9))
-    t = t1 + dt * np.arange(1, chords) / chords
-    ex, ey = rx * np.cos(t), ry * np.sin(t)
-    xs = cos * ex - sin * ey + ccx
-    ys = sin * ex + cos * ey + ccy
+    xs, ys = arc.points(arc.t1 + dt * np.arange(1, chords) / chords)
     return [*zip(xs.tolist(), ys.tolist(), strict=True), (x2, y2)]

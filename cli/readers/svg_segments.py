@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.readers.svg_path import NUMBER
+from circlesub.readers.svg_path import NUMBER, arc_centre
 
 _NUMBER = re.compile(NUMBER)
 _COMMAND = re.compile(r"([MmLlHhVvCcSsQqTtAaZz])")
@@ -206,37 +206,13 @@ def _arc_points(seg: Segment, tolerance: float) -> NDArray[np.float64]:
     (x1, y1), (x2, y2) = seg.start, seg.end
     rx, ry, phi_deg, large, sweep = seg.controls
     end = np.array([seg.end], dtype=np.float64)
-    rx, ry = abs(rx), abs(ry)
-    if (x1 == x2 and y1 == y2) or rx == 0 or ry == 0:
+    arc = arc_centre(x1, y1, rx, ry, phi_deg, bool(large), bool(sweep), x2, y2)
+    if arc is None:
         return end
-    phi = math.radians(phi_deg % 360)
-    cos, sin = math.cos(phi), math.sin(phi)
-    dx, dy = (x1 - x2) / 2, (y1 - y2) / 2
-    xp, yp = cos * dx + sin * dy, -sin * dx + cos * dy
-    lam = (xp / rx) ** 2 + (yp / ry) ** 2
-    if lam > 1:
-        rx, ry = rx * math.sqrt(lam), ry * math.sqrt(lam)
-    num = (rx * ry) ** 2 - (rx * yp) ** 2 - (ry * xp) ** 2
-    den = (rx * yp) ** 2 + (ry * xp) ** 2
-    coef = math.sqrt(max(0.0, num / den)) if den else 0.0
-    if (large != 0) == (sweep != 0):
-        coef = -coef
-    cxp, cyp = coef * rx * yp / ry, -coef * ry * xp / rx
-    ccx = cos * cxp - sin * cyp + (x1 + x2) / 2
-    ccy = sin * cxp + cos * cyp + (y1 + y2) / 2
-    t1 = math.atan2((yp - cyp) / ry, (xp - cxp) / rx)
-    t2 = math.atan2((-yp - cyp) / ry, (-xp - cxp) / rx)
-    dt = t2 - t1
-    if sweep and dt < 0:
-        dt += 2 * math.pi
-    elif not sweep and dt > 0:
-        dt -= 2 * math.pi
-    r = max(rx, ry)
+    r = max(arc.rx, arc.ry)
     step = 2 * math.acos(max(-1.0, 1 - tolerance / r)) if tolerance < r else math.pi / 2
-    n = _chords(abs(dt) / min(step, math.pi / 2))
-    t = t1 + dt * np.arange(1, n) / n
-    ex, ey = rx * np.cos(t), ry * np.sin(t)
-    inner = np.column_stack([cos * ex - sin * ey + ccx, sin * ex + cos * ey + ccy])
+    n = _chords(abs(arc.dt) / min(step, math.pi / 2))
+    inner = np.column_stack(arc.points(arc.t1 + arc.dt * np.arange(1, n) / n))
     return np.vstack([inner, end])
 
 
