@@ -68,6 +68,11 @@ class OneLineUsageError(click.ClickException):
         click.echo(self.message, err=True)
 
 
+#: The commands (--help lists them sorted); each is the function of that name in the
+#: module of that name under circlesub.commands.
+COMMANDS = ("refine", "plot", "compare", "artifacts", "schemes")
+
+
 class Group(click.Group):
     """Turns every expected failure into one line on stderr and a meaningful exit code.
 
@@ -75,6 +80,19 @@ class Group(click.Group):
     error (a bug), 130 interrupted (Ctrl-C), 128 + N terminated by signal N (143: SIGTERM).
     ``--debug`` shows the traceback instead.
     """
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        """The command, its module imported only now (start-up: a job loads one)."""
+        if cmd_name not in COMMANDS:
+            return None
+        import importlib
+
+        command = getattr(importlib.import_module(f"circlesub.commands.{cmd_name}"), cmd_name)
+        assert isinstance(command, click.Command)
+        return command
 
     def make_context(
         self,
@@ -195,19 +213,6 @@ def cli(ctx: click.Context, debug: bool) -> None:
     """
     ctx.ensure_object(dict)
     ctx.obj["debug"] = debug
-
-
-def _register() -> None:
-    from circlesub.commands import artifacts, compare, plot, refine, schemes
-
-    cli.add_command(refine.refine)
-    cli.add_command(plot.plot)
-    cli.add_command(compare.compare)
-    cli.add_command(artifacts.artifacts)
-    cli.add_command(schemes.schemes)
-
-
-_register()
 
 
 def main() -> None:

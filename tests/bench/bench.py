@@ -332,7 +332,7 @@ def million_refined(rng: np.random.Generator) -> tuple[object, np.ndarray, np.nd
     out = refine(source, "circle-four-point", 4)
     is_input = np.zeros(len(out.points), dtype=bool)
     is_input[:: 2**4] = True
-    refined = Refined(["blob"], out.points, out.offsets, out.closed, is_input, [{}])
+    refined = Refined(out, is_input, ["blob"], [{}])
     return refined, arc_length(out), curvature(out)
 
 
