@@ -1,0 +1,923 @@
+"""Fit subdivision curves to noisy strokes: least squares on the control polygon.
+
+The interpolating schemes pass through their control points, so refining a noisy
+stroke traces its noise. Here the control polygon is *chosen*: a few control points,
+moved by Gauss-Newton steps so that the scheme's limit curve (refined to ``depth``)
+comes as close as it can, in the least-squares sense, to every input point, each
+point measured at its closest place on the curve (parameter correction, as in
+Hoschek's intrinsic parametrisation, J. Hoschek, *Intrinsic parametrization for
+approximation*, CAGD 5 (1988) 27-31). Control points are added where an input point
+stays farther than the tolerance, until none does.
+
+The Jacobian of the refined curve with respect to the control points is approximated
+by the refinement matrix of the *linear* four-point scheme [DLG87] (exact for it,
+and the circle-preserving four-point scheme [SD] is asymptotically the same); a
+step is accepted only if it lowers the sum of squared distances, else halved.
+
+Strokes are first cut at corners (where the direction turns by more than
+``corner_angle`` within a short window) and straight runs are found (windows of
+points whose spread about their best line is no more than the noise); runs become
+line segments and the curved pieces between them are fitted with their end points
+and end tangents fixed, so that lines and curves meet with G1 continuity.
+
+All kernels are whole-array; the Python loops run over pieces and iterations only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from circlesub.schemes.batch import Batch
+from circlesub.schemes.ends import EndCondition, EndKind
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.refine import refine
+from circlesub.schemes.registry import Scheme, get_scheme
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+#: Refinement depth of the fitted curve (2**DEPTH refined points per control span).
+DEPTH = 5
+DEBUG = False
+#: Default corner angle in degrees: a turn sharper than this within the corner window.
+CORNER_ANGLE = 60.0
+#: The corner window, in tolerances (and at least CORNER_SPACINGS point spacings).
+CORNER_WINDOW = 3.0
+CORNER_SPACINGS = 2.0
+#: The fit aims at this share of the tolerance, leaving room for the Bézier step.
+FIT_SHARE = 0.96
+#: Gauss-Newton iterations per round, and rounds of control point insertion.
+ITERATIONS = 12
+ROUNDS = 60
+#: Rounds of reweighting the far points before a control point is added.
+REWEIGHTS = 2
+#: A straight run: windows this long (in tolerances, and point spacings) ...
+LINE_WINDOW = 30.0
+LINE_SPACINGS = 12.0
+#: ... whose RMS spread about their line is at most this many noise sigmas ...
+LINE_SPREAD = 1.3
+#: ... and whose points all lie within this share of the tolerance of it.
+LINE_SHARE = FIT_SHARE
+
+
+@dataclass(frozen=True)
+class FittedStroke:
+    """One stroke fitted: a dense polyline of its curve, cut into spans.
+
+    Attributes
+    ----------
+    points : (N, 2) float
+        The refined curve (closed: without repeating the first point).
+    closed : bool
+    knots : (K,) int
+        Indices into ``points`` where spans begin and end, increasing from 0; open:
+        the last is ``N - 1``; closed: spans wrap, the last span ends at point 0.
+    straight : (K - 1,) or (K,) bool
+        Per span (closed: K spans), whether it is a straight line segment.
+    corner : (K,) bool
+        Per knot, whether the curve has a corner there (no G1 join).
+    tangent_in, tangent_out : (K, 2) float
+        Unit tangents arriving at and leaving each knot.
+    deviation : float
+        Largest distance of an input point from ``points`` (the refined curve).
+    controls : int
+        Control points used (all pieces).
+    """
+
+    points: FloatArray
+    closed: bool
+    knots: IntArray
+    straight: NDArray[np.bool_]
+    corner: NDArray[np.bool_]
+    tangent_in: FloatArray
+    tangent_out: FloatArray
+    deviation: float
+    controls: int
+
+
+@dataclass(frozen=True)
+class _Piece:
+    """A fitted piece: refined points and its span knots (local indices)."""
+
+    points: FloatArray  # (n, 2), open: first and last are the piece's ends
+    knots: IntArray
+    straight: NDArray[np.bool_]
+    tangent_in: FloatArray
+    tangent_out: FloatArray
+    controls: int
+    deviation: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+def _arc_length(points: FloatArray, closed: bool) -> tuple[FloatArray, float]:
+    """Cumulative chord length at each point, and the total (closed: with the closing chord)."""
+    d = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(d)])
+    total = s[-1] + (float(np.linalg.norm(points[0] - points[-1])) if closed else 0.0)
+    return s, float(total)
+
+
+def _at_length(points: FloatArray, s: FloatArray, total: float, closed: bool, q: FloatArray):
+    """Points of the polyline at arc lengths ``q`` (wrapped when closed, else clamped)."""
+    if closed:
+        xs = np.concatenate([s, [total]])
+        pts = np.vstack([points, points[:1]])
+        q = np.mod(q, total) if total > 0 else np.zeros_like(q)
+    else:
+        xs, pts = s, points
+        q = np.clip(q, 0.0, s[-1])
+    return np.column_stack([np.interp(q, xs, pts[:, 0]), np.interp(q, xs, pts[:, 1])])
+
+
+def _window_mean(
+    points: FloatArray, s: FloatArray, total: float, closed: bool, at: FloatArray, half: float
+) -> FloatArray:
+    """Mean of the polyline (as a curve, by arc length) over ``[at - half, at + half]``."""
+    k = 9  # samples per window: enough to average the jitter of the points inside
+    offs = np.linspace(-half, half, k)
+    q = at[:, None] + offs[None, :]
+    pts = _at_length(points, s, total, closed, q.ravel()).reshape(len(at), k, 2)
+    return pts.mean(axis=1)
+
+
+def noise_sigma(points: ArrayLike, closed: bool = False) -> float:
+    """Robust estimate of the jitter of a stroke's points across its direction.
+
+    The normal component of the second difference ``P_i - (P_{i-1} + P_{i+1}) / 2``
+    has variance ``1.5 sigma^2`` for independent normal jitter of ``sigma``; its median
+    absolute value / 0.6745 estimates its standard deviation.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if len(p) < 3:
+        return 0.0
+    prev = np.roll(p, 1, axis=0) if closed else p[:-2]
+    nxt = np.roll(p, -1, axis=0) if closed else p[2:]
+    mid = p if closed else p[1:-1]
+    t = _unit(nxt - prev)
+    d = mid - 0.5 * (prev + nxt)
+    normal = np.abs(d[:, 0] * t[:, 1] - d[:, 1] * t[:, 0])
+    return float(np.median(normal) / 0.6745 / np.sqrt(1.5))
+
+
+def find_corners(
+    points: ArrayLike, closed: bool, tolerance: float, corner_angle: float = CORNER_ANGLE
+) -> IntArray:
+    """Indices of the points where the stroke turns by more than ``corner_angle`` degrees.
+
+    At every point, the direction over a window before it and after it (the window
+    ``CORNER_WINDOW`` tolerances, at least ``CORNER_SPACINGS`` median point spacings
+    long, end points averaged over a third of it to quieten the jitter); a corner is
+    the point of largest turn in each run of points that turn by more.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = len(p)
+    if n < 3:
+        return np.zeros(0, dtype=np.intp)
+    s, total = _arc_length(p, closed)
+    spacing = float(np.median(np.diff(s))) if n > 1 else 0.0
+    w = max(CORNER_WINDOW * tolerance, CORNER_SPACINGS * spacing)
+    if total <= 0:
+        return np.zeros(0, dtype=np.intp)
+    here = _window_mean(p, s, total, closed, s, w / 6)
+    turn = np.full(n, np.inf)
+    for reach in (w, 2 * w):  # a corner turns as sharply in the short and the long window
+        before = _window_mean(p, s, total, closed, s - reach, w / 6)
+        after = _window_mean(p, s, total, closed, s + reach, w / 6)
+        a, b = _unit(here - before), _unit(after - here)
+        cos = np.clip(np.einsum("ij,ij->i", a, b), -1.0, 1.0)
+        turn = np.minimum(turn, np.degrees(np.arccos(cos)))
+    if not closed:  # the window must fit on both sides
+        turn[(s < w) | (s > s[-1] - w)] = 0.0
+    sharp = turn > corner_angle
+    if not sharp.any():
+        return np.zeros(0, dtype=np.intp)
+    # Runs of sharp points (cyclic when closed); the largest turn of each run.
+    idx = np.flatnonzero(sharp)
+    gap = np.diff(idx) > 1
+    run = np.concatenate([[0], np.cumsum(gap)])
+    if closed and sharp[0] and sharp[-1] and run[-1] > 0:
+        run[run == run[-1]] = 0
+    order = np.lexsort((-turn[idx], run))
+    first = np.concatenate([[True], run[order][1:] != run[order][:-1]])
+    return np.sort(idx[order][first])
+
+
+# --------------------------------------------------------------------------- the fit
+
+
+@lru_cache(maxsize=256)
+def _basis(m: int, closed: bool, depth: int) -> FloatArray:
+    """Refinement matrix of the linear four-point scheme: ``(N_refined, m)``.
+
+    Row ``i`` gives refined point ``i`` as a combination of the ``m`` control points
+    [DLG87], w = 1/16; open ends use the constant-curvature ghost point
+    ``Z = 3A - 3B + C`` (SCHEMES.md 1.1), which is linear too.
+    """
+    rows = np.eye(m)
+    for _ in range(depth):
+        n = len(rows)
+        if closed:
+            a, b = np.roll(rows, 1, axis=0), rows
+            c, d = np.roll(rows, -1, axis=0), np.roll(rows, -2, axis=0)
+        else:
+            if n < 3:
+                z0, z1 = 2 * rows[0] - rows[1], 2 * rows[-1] - rows[-2]
+            else:
+                z0 = 3 * rows[0] - 3 * rows[1] + rows[2]
+                z1 = 3 * rows[-1] - 3 * rows[-2] + rows[-3]
+            ext = np.vstack([z0, rows, z1])
+            a, b, c, d = ext[:-3], ext[1:-2], ext[2:-1], ext[3:]
+        new = (9.0 * (b + c) - (a + d)) / 16.0
+        out = np.empty((2 * n if closed else 2 * n - 1, m))
+        out[0::2] = rows
+        out[1::2] = new
+        rows = out
+    return rows
+
+
+def _refined(
+    controls: FloatArray, closed: bool, scheme: Scheme, depth: int, ends: tuple
+) -> FloatArray:
+    if len(controls) == 2 and not closed:
+        start, end = ends
+        if start.kind is not EndKind.FIXED_DIRECTION and end.kind is not EndKind.FIXED_DIRECTION:
+            t = np.linspace(0.0, 1.0, 2**depth + 1)[:, None]
+            return controls[0] * (1 - t) + controls[1] * t
+    batch = Batch.from_polylines([controls], closed)
+    return refine(batch, scheme, depth, ends[0], ends[1]).points
+
+
+def _project(
+    points: FloatArray, curve: FloatArray, closed: bool, guess: FloatArray, reach: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Closest place on the polyline ``curve`` to each point, searched near ``guess``.
+
+    Returns the parameter (a fractional index into ``curve``), the foot point and the
+    distance. Only the ``2 reach + 1`` segments around each guess are searched, so a
+    stroke that crosses itself keeps each point on its own branch.
+    """
+    n_seg = len(curve) if closed else len(curve) - 1
+    if n_seg < 1:
+        d = np.linalg.norm(points - curve[0], axis=1)
+        return np.zeros(len(points)), np.broadcast_to(curve[0], points.shape).copy(), d
+    base = np.floor(guess).astype(np.intp)
+    offs = np.arange(-reach, reach + 1)
+    seg = base[:, None] + offs[None, :]
+    seg = np.mod(seg, n_seg) if closed else np.clip(seg, 0, n_seg - 1)
+    a = curve[seg]
+    b = curve[(seg + 1) % len(curve)] if closed else curve[seg + 1]
+    ab = b - a
+    ap = points[:, None, :] - a
+    den = np.einsum("ijk,ijk->ij", ab, ab)
+    t = np.clip(np.divide(np.einsum("ijk,ijk->ij", ap, ab), den, out=np.zeros_like(den),
+                          where=den > 0), 0.0, 1.0)  # fmt: skip
+    foot = a + t[..., None] * ab
+    dist2 = np.einsum("ijk,ijk->ij", points[:, None, :] - foot, points[:, None, :] - foot)
+    best = np.argmin(dist2, axis=1)
+    rows = np.arange(len(points))
+    u = seg[rows, best] + t[rows, best]
+    return u, foot[rows, best], np.sqrt(dist2[rows, best])
+
+
+def _row_basis(basis: FloatArray, u: FloatArray, closed: bool) -> FloatArray:
+    """Rows of ``basis`` at fractional refined indices ``u`` (linear in between)."""
+    n = len(basis)
+    k = np.floor(u).astype(np.intp)
+    f = (u - k)[:, None]
+    k0 = np.mod(k, n) if closed else np.clip(k, 0, n - 1)
+    k1 = np.mod(k + 1, n) if closed else np.clip(k + 1, 0, n - 1)
+    return (1 - f) * basis[k0] + f * basis[k1]
+
+
+@dataclass
+class _Curve:
+    """The state of one curve piece's fit."""
+
+    controls: FloatArray
+    u: FloatArray  # per input point, a parameter in control-span units
+    closed: bool
+    fixed: NDArray[np.bool_]  # per control point, held in place
+
+
+def _initial(
+    points: FloatArray, closed: bool, m: int, ends: tuple[FloatArray, FloatArray] | None
+) -> _Curve:
+    s, total = _arc_length(points, closed)
+    spans = m if closed else m - 1
+    q = np.linspace(0.0, total, spans + 1)[: m if closed else None]
+    half = 0.5 * total / max(spans, 1) * 0.5
+    controls = _window_mean(points, s, total, closed, q, half)
+    fixed = np.zeros(m, dtype=bool)
+    if not closed:
+        controls[0], controls[-1] = points[0], points[-1]
+        if ends is not None:
+            controls[0], controls[-1] = ends
+        fixed[0] = fixed[-1] = True
+    u = s / total * spans if total > 0 else np.zeros(len(points))
+    return _Curve(controls, u, closed, fixed)
+
+
+def _cost(points, curve: _Curve, scheme, depth, ends):
+    refined = _refined(curve.controls, curve.closed, scheme, depth, ends)
+    scale = 2**depth
+    u, foot, dist = _project(points, refined, curve.closed, curve.u * scale, scale)
+    return refined, u / scale, foot, dist
+
+
+def _jacobian(
+    controls: FloatArray, free: NDArray[np.bool_], closed: bool, scheme: Scheme, depth: int,
+    ends: tuple,
+) -> FloatArray:
+    """``d refined / d controls`` by forward differences, all perturbations in one batch.
+
+    Returns ``(N_refined, 2, k, 2)``: refined point, its coordinate, free control
+    point, its coordinate.
+    """
+    idx = np.flatnonzero(free)
+    k = len(idx)
+    size = float(np.ptp(controls, axis=0).max()) or 1.0
+    h = 1e-6 * size
+    polys = np.broadcast_to(controls, (2 * k + 1, *controls.shape)).copy()
+    rows = np.arange(k)
+    polys[1 + 2 * rows, idx, 0] += h
+    polys[2 + 2 * rows, idx, 1] += h
+    batch = Batch(polys.reshape(-1, 2), np.arange(2 * k + 2) * len(controls),
+                  np.full(2 * k + 1, closed))  # fmt: skip
+    end0 = [ends[0]] * (2 * k + 1)
+    end1 = [ends[1]] * (2 * k + 1)
+    if len(controls) == 2 and not closed and all(
+        e.kind is not EndKind.FIXED_DIRECTION for e in ends
+    ):
+        t = np.linspace(0.0, 1.0, 2**depth + 1)[:, None]
+        out = polys[:, :1] * (1 - t) + polys[:, 1:] * t
+    else:
+        out = refine(batch, scheme, depth, end0, end1).points.reshape(2 * k + 1, -1, 2)
+    diff = (out[1:] - out[0]) / h  # (2k, N, 2)
+    return diff.reshape(k, 2, -1, 2).transpose(2, 3, 0, 1)
+
+
+def _gauss_newton(points, curve: _Curve, scheme, depth, ends, iterations: int, weight):
+    """Move the free control points to lower the weighted sum of squared distances."""
+    refined, u, foot, dist = _cost(points, curve, scheme, depth, ends)
+    curve.u = u
+    free = ~curve.fixed
+    if not free.any():
+        return refined, dist
+    cost = float(np.dot(weight * dist, dist))
+    scale = 2**depth
+    for _ in range(iterations):
+        jac = _jacobian(curve.controls, free, curve.closed, scheme, depth, ends)
+        n_ref = len(jac)
+        x = curve.u * scale
+        k = np.floor(x).astype(np.intp)
+        f = (x - k)[:, None, None, None]
+        k0 = np.mod(k, n_ref) if curve.closed else np.clip(k, 0, n_ref - 1)
+        k1 = np.mod(k + 1, n_ref) if curve.closed else np.clip(k + 1, 0, n_ref - 1)
+        a = ((1 - f) * jac[k0] + f * jac[k1]).reshape(2 * len(points), -1)
+        e = (points - foot).reshape(-1)
+        w2 = np.repeat(weight, 2)
+        aw = a * w2[:, None]
+        ata = aw.T @ a
+        damp = 1e-6 * (np.trace(ata) / max(len(ata), 1) + 1e-300)
+        step = np.linalg.solve(ata + damp * np.eye(len(ata)), aw.T @ e).reshape(-1, 2)
+        improved = False
+        for _half in range(5):
+            trial = _Curve(curve.controls.copy(), curve.u, curve.closed, curve.fixed)
+            trial.controls[free] += step
+            t_ref, t_u, t_foot, t_dist = _cost(points, trial, scheme, depth, ends)
+            t_cost = float(np.dot(weight * t_dist, t_dist))
+            if np.isfinite(t_cost) and t_cost < cost:
+                improved = True
+                break
+            step = step * 0.5
+        if not improved:
+            break
+        gain = (cost - t_cost) / max(cost, 1e-300)
+        curve.controls, curve.u = trial.controls, t_u
+        refined, foot, dist, cost = t_ref, t_foot, t_dist, t_cost
+        if gain < 1e-6:
+            break
+    return refined, dist
+
+
+def _insert(curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray) -> _Curve:
+    """A control point at the foot of the farthest point of each span that has one.
+
+    ``dist`` is zero except at the points that are too far. The new point splits its
+    span at the refined point nearest that foot (not too near the span's ends); the
+    parameters of the points follow the split.
+    """
+    m = len(curve.controls)
+    scale = 2**depth
+    n_spans = m if curve.closed else m - 1
+    k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
+    f = curve.u - k
+    order = np.lexsort((-dist, k))
+    first = np.concatenate([[True], k[order][1:] != k[order][:-1]])
+    worst = order[first & (dist[order] > 0)]
+    spans = k[worst]
+    at = np.clip(np.round(f[worst] * scale), scale // 4, scale - scale // 4) / scale
+    mids = refined[np.round((spans + at) * scale).astype(np.intp) % len(refined)]
+    controls = np.insert(curve.controls, spans + 1, mids, axis=0)
+    fixed = np.insert(curve.fixed, spans + 1, False)
+    # Spans before shift by the insertions before them; a split span maps its two
+    # parts onto two spans.
+    before = np.searchsorted(spans, k, side="left")
+    hit = np.searchsorted(spans, k)
+    split = (hit < len(spans)) & (spans[np.minimum(hit, len(spans) - 1)] == k)
+    cut = at[np.minimum(hit, len(spans) - 1)]
+    inner = np.where(f < cut, f / cut, 1.0 + (f - cut) / (1.0 - cut))
+    u = k + before + np.where(split, inner, f)
+    return _Curve(controls, u, curve.closed, fixed)
+
+
+def fit_curve(
+    points: ArrayLike,
+    tolerance: float,
+    *,
+    closed: bool = False,
+    scheme: str | Scheme = "circle-four-point",
+    depth: int = DEPTH,
+    ends: tuple[ArrayLike, ArrayLike] | None = None,
+    tangents: tuple[ArrayLike | None, ArrayLike | None] = (None, None),
+    free_ends: tuple[bool, bool] = (False, False),
+    start_controls: int | None = None,
+) -> tuple[FloatArray, FloatArray, float]:
+    """Fit one smooth piece: the control polygon whose refined curve is within ``tolerance``.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+    tolerance : float
+        Every point ends up within this distance of the refined curve.
+    closed : bool
+    scheme : str or Scheme
+        An interpolating scheme (its curve passes through the control points).
+    depth : int
+        Refinement depth of the curve the points are measured against.
+    ends : pair of (2,) float, optional
+        Open pieces: fixed end points (default: the first and last input point).
+    tangents : pair of (2,) float or None
+        Open pieces: fixed end tangents (direction of travel), as ``fixed-direction``.
+    free_ends : pair of bool
+        Open pieces: let that end point move with the fit (a stroke's own ends).
+
+    Returns
+    -------
+    controls : (m, 2) float
+    refined : (N, 2) float
+    deviation : float
+        Largest distance of an input point from ``refined``.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    sch = get_scheme(scheme)
+    end_conds = tuple(
+        EndCondition(EndKind.FIXED_DIRECTION, tuple(float(x) for x in t))
+        if t is not None
+        else EndCondition(EndKind.CONSTANT_CURVATURE if sch.name != "chaikin" else sch.default_end)
+        for t in tangents
+    )
+    fixed_ends = None if ends is None else (np.asarray(ends[0]), np.asarray(ends[1]))
+    min_m = max(sch.min_points_closed, 3) if closed else 2
+    loop = not closed and np.linalg.norm(p[-1] - p[0]) <= 1e-9 * (np.ptp(p, axis=0).max() + 1)
+    if fixed_ends is not None and not closed:
+        loop = bool(np.linalg.norm(fixed_ends[1] - fixed_ends[0]) <= 1e-9 * np.ptp(p, axis=0).max())
+    m = start_controls or (4 if closed or loop else 2)
+    m = max(min(m, len(p)), min_m)
+    curve = _initial(p, closed, m, fixed_ends)
+    if not closed:
+        curve.fixed[0], curve.fixed[-1] = not free_ends[0], not free_ends[1]
+    target = FIT_SHARE * tolerance
+    weight = np.ones(len(p))
+    reweighted = 0
+    low = p.min(axis=0) - 4 * tolerance
+    high = p.max(axis=0) + 4 * tolerance
+    for _round in range(ROUNDS):
+        refined, dist = _gauss_newton(p, curve, sch, depth, end_conds, ITERATIONS, weight)
+        worst = float(dist.max()) if len(dist) else 0.0
+        stray = bool(((refined < low) | (refined > high)).any())
+        if worst <= target and not stray:
+            return curve.controls, refined, worst
+        if stray and worst <= target:  # a bulge where there are no points: split every span
+            curve = _insert(curve, refined, depth, np.full(len(p), 1.0))
+            continue
+        far = dist > target
+        few = far.sum() <= max(2, 0.02 * len(p)) and worst < 1.5 * target
+        if few and reweighted < REWEIGHTS:
+            reweighted += 1
+            # Lawson-style reweighting: the points that are too far count more.
+            weight[far] *= (dist[far] / target) ** 2 * 4.0
+            continue
+        if len(curve.controls) >= 2 * len(p) + 8:
+            break
+        curve = _insert(curve, refined, depth, np.where(far, dist, 0.0))
+        reweighted = 0
+    return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
+
+
+def _interpolate(p, closed, sch, depth, end_conds, fixed_ends):
+    """The last resort: the scheme's curve through the input points themselves."""
+    controls = p.copy()
+    if fixed_ends is not None and not closed:
+        controls[0], controls[-1] = fixed_ends
+    refined = _refined(controls, closed, sch, depth, end_conds)
+    return controls, refined, 0.0
+
+
+# --------------------------------------------------------------------------- lines
+
+
+def _line_fit(points: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Total least squares line: centroid and unit direction."""
+    c = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
+    return c, vt[0]
+
+
+def _offsets_from_line(points: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
+    q = points - c
+    return np.abs(q[:, 0] * d[1] - q[:, 1] * d[0])
+
+
+def find_lines(
+    points: ArrayLike, closed: bool, tolerance: float, sigma: float | None = None
+) -> list[tuple[int, int]]:
+    """Straight runs of a corner-free piece, as ``(first, last)`` point indices.
+
+    A point is the centre of a straight window when the points within
+    ``LINE_WINDOW`` tolerances (and ``LINE_SPACINGS`` spacings) of it, by arc length,
+    spread about their total-least-squares line by no more than ``LINE_SPREAD`` times
+    the stroke's jitter (:func:`noise_sigma`): no curvature can be told from the
+    noise there. Runs of such centres, with their windows, are the straight runs,
+    grown while the next point stays within the jitter of the run's line, and kept
+    when every point of them lies within ``LINE_SHARE`` of the tolerance of it.
+    Closed pieces are not searched across their first point.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = len(p)
+    if n < 5:
+        return []
+    sig = max(noise_sigma(p, closed) if sigma is None else sigma, 0.02 * tolerance)
+    s, _ = _arc_length(p, False)
+    spacing = float(np.median(np.diff(s)))
+    length = max(LINE_WINDOW * tolerance, LINE_SPACINGS * spacing)
+    if s[-1] < length:
+        return []
+    lo = np.searchsorted(s, s - length / 2, side="left")
+    hi = np.searchsorted(s, s + length / 2, side="right")
+    inside = (s - length / 2 >= 0) & (s + length / 2 <= s[-1])
+    # Window moments from cumulative sums, about the stroke's centre (less cancellation).
+    q = p - p.mean(axis=0)
+    cols = np.column_stack([q[:, 0], q[:, 1], q[:, 0] ** 2, q[:, 0] * q[:, 1], q[:, 1] ** 2])
+    cum = np.vstack([np.zeros(5), np.cumsum(cols, axis=0)])
+    cnt = (hi - lo).astype(np.float64)
+    mom = (cum[hi] - cum[lo]) / np.maximum(cnt, 1)[:, None]
+    sxx = mom[:, 2] - mom[:, 0] ** 2
+    sxy = mom[:, 3] - mom[:, 0] * mom[:, 1]
+    syy = mom[:, 4] - mom[:, 1] ** 2
+    lam = 0.5 * (sxx + syy) - np.sqrt(0.25 * (sxx - syy) ** 2 + sxy**2)
+    straight = inside & (cnt >= 5) & (np.sqrt(np.maximum(lam, 0)) <= LINE_SPREAD * sig)
+    if not straight.any():
+        return []
+    idx = np.flatnonzero(straight)
+    cut = np.flatnonzero(np.diff(idx) > 1)
+    starts = idx[np.concatenate([[0], cut + 1])]
+    ends = idx[np.concatenate([cut, [len(idx) - 1]])]
+    runs: list[tuple[int, int]] = []
+    grow = min(2.5 * sig / np.sqrt(3.0), LINE_SHARE * tolerance)
+    for a_c, b_c in zip(starts.tolist(), ends.tolist(), strict=True):
+        # The centres' stretch and a quarter window beyond (half a window reaches
+        # into the bends on either side).
+        a = int(np.searchsorted(s, s[a_c] - length / 4, side="left"))
+        b = int(np.searchsorted(s, s[b_c] + length / 4, side="right")) - 1
+        if _curved(p[a : b + 1], sig):
+            continue
+        core = (a, b)
+        c, d = _line_fit(p[a : b + 1])
+        q = p - c
+        signed = q[:, 0] * d[1] - q[:, 1] * d[0]
+        mean3 = np.convolve(signed, np.ones(3) / 3, mode="same")
+        far = (np.abs(signed) > LINE_SHARE * tolerance) | (np.abs(mean3) > grow)
+        # Grow outwards while points stay near the line.
+        left = far[:a][::-1]
+        a -= int(np.argmax(left)) if left.any() else a
+        right = far[b + 1 :]
+        b += int(np.argmax(right)) if right.any() else n - 1 - b
+        if _curved(p[a : b + 1], sig):
+            a, b = core
+        if s[b] - s[a] < length:
+            continue
+        if runs and a <= runs[-1][1]:  # overlapping: meet half way
+            mid = (a + runs[-1][1]) // 2
+            runs[-1] = (runs[-1][0], mid)
+            a = mid + 1
+        # A point too far from the line (an outlier of the jitter) cuts the run: it
+        # is left to a short curved piece, within the tolerance.
+        c, d = _line_fit(p[a : b + 1])
+        cut_at = a + np.flatnonzero(_offsets_from_line(p[a : b + 1], c, d) > LINE_SHARE * tolerance)
+        bounds = np.concatenate([[a - 2], cut_at, [b + 2]])
+        for lo_b, hi_b in zip(bounds[:-1] + 2, bounds[1:] - 2, strict=True):
+            if hi_b - lo_b >= 2 and s[hi_b] - s[lo_b] >= length / 3:
+                runs.append((int(lo_b), int(hi_b)))
+    return runs
+
+
+def _curved(points: FloatArray, sigma: float) -> bool:
+    """Whether a cubic tells a bend from the jitter: a term over 3 standard errors."""
+    c, d = _line_fit(points)
+    q = points - c
+    x = q @ d
+    y = q[:, 0] * d[1] - q[:, 1] * d[0]
+    half = 0.5 * float(np.ptp(x))
+    if half <= 0 or len(points) < 6:
+        return False
+    xs = x / half
+    design = np.column_stack([np.ones_like(xs), xs, xs**2, xs**3])
+    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
+    se = np.sqrt(np.diag(np.linalg.pinv(design.T @ design))) * sigma
+    return bool((np.abs(coef[2:]) > 3.0 * se[2:]).any())
+
+
+# --------------------------------------------------------------------------- strokes
+
+
+def _tangent_ends(refined: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """One-sided second-order tangents at the two ends of an open refined polyline."""
+    if len(refined) < 3:
+        d = _unit(refined[-1] - refined[0])
+        return d, d
+    t0 = _unit(-3 * refined[0] + 4 * refined[1] - refined[2])
+    t1 = _unit(3 * refined[-1] - 4 * refined[-2] + refined[-3])
+    return t0, t1
+
+
+def _curve_piece(
+    refined: FloatArray,
+    controls: int,
+    closed: bool,
+    depth: int,
+    tangents: tuple[FloatArray | None, FloatArray | None],
+) -> _Piece:
+    scale = 2**depth
+    spans = controls if closed else controls - 1
+    knots = np.arange(spans + (0 if closed else 1)) * scale
+    n = len(refined)
+    prev = refined[(knots - 1) % n] if closed else refined[np.maximum(knots - 1, 0)]
+    nxt = refined[(knots + 1) % n] if closed else refined[np.minimum(knots + 1, n - 1)]
+    t = _unit(nxt - prev)
+    if not closed:
+        t0, t1 = _tangent_ends(refined)
+        t[0] = t0 if tangents[0] is None else _unit(np.asarray(tangents[0], dtype=np.float64))
+        t[-1] = t1 if tangents[1] is None else _unit(np.asarray(tangents[1], dtype=np.float64))
+    return _Piece(refined, knots, np.zeros(len(knots) - (0 if closed else 1), dtype=bool), t,
+                  t.copy(), controls)  # fmt: skip
+
+
+def _line_piece(a: FloatArray, b: FloatArray, depth: int) -> _Piece:
+    t = np.linspace(0.0, 1.0, 2**depth + 1)[:, None]
+    d = _unit(b - a)
+    return _Piece(a * (1 - t) + b * t, np.array([0, 2**depth]), np.array([True]),
+                  np.array([d, d]), np.array([d, d]), 2)  # fmt: skip
+
+
+def _intersect(c1, d1, c2, d2) -> FloatArray | None:
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) < 1e-9:
+        return None
+    w = c2 - c1
+    t = (w[0] * d2[1] - w[1] * d2[0]) / den
+    return c1 + t * d1
+
+
+def fit_stroke(
+    points: ArrayLike,
+    tolerance: float,
+    *,
+    closed: bool = False,
+    scheme: str | Scheme = "circle-four-point",
+    corner_angle: float = CORNER_ANGLE,
+    depth: int = DEPTH,
+) -> FittedStroke:
+    """Fit one hand-drawn stroke: corners, straight runs, and smooth pieces between.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+        The stroke's points in drawing order (consecutive repeats are dropped; a
+        closed stroke's repeated first point too).
+    tolerance : float
+        Every input point ends up within this distance of ``points`` of the result.
+    closed : bool
+    scheme : str or Scheme
+        An interpolating scheme for the smooth pieces (default circle-four-point [SD]).
+    corner_angle : float
+        Degrees; sharper turns (see :func:`find_corners`) are corners.
+    depth : int
+        Refined points per control span: ``2**depth``.
+
+    Returns
+    -------
+    FittedStroke
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise SchemeError(f"points must have shape (n, 2), not {p.shape}")
+    if not np.isfinite(p).all():
+        raise SchemeError("points must be finite")
+    if not (np.isfinite(tolerance) and tolerance > 0):
+        raise SchemeError(f"tolerance must be a number > 0, not {tolerance!r}")
+    sch = get_scheme(scheme)
+    if not sch.interpolating:
+        raise SchemeError(f"smooth needs an interpolating scheme; {sch.name} is not")
+    keep = np.concatenate([[True], np.any(np.diff(p, axis=0) != 0, axis=1)])
+    p = p[keep]
+    if closed and len(p) > 1 and np.array_equal(p[0], p[-1]):
+        p = p[:-1]
+    if len(p) == 1:  # all points equal: a dot
+        z = np.zeros((1, 2))
+        return FittedStroke(p.copy(), False, np.array([0]), np.zeros(0, dtype=bool),
+                            np.array([True]), z, z, 0.0, 1)  # fmt: skip
+    if len(p) < 3:
+        closed = False
+    sigma = noise_sigma(p, closed)
+    rotate_only = False
+    corners = find_corners(p, closed, tolerance, corner_angle)
+    if closed and not len(corners):
+        runs = find_lines(p, False, tolerance, sigma)
+        if runs:  # start at a straight run: then no run is cut by the first point
+            corners = np.array([(runs[0][0] + runs[0][1]) // 2])
+            rotate_only = True
+    if closed and len(corners):
+        p = np.roll(p, -int(corners[0]), axis=0)
+        corners = np.mod(corners - corners[0], len(p))
+        p = np.vstack([p, p[:1]])  # the pieces go round to the first corner again
+        breaks = np.concatenate([corners, [len(p) - 1]])
+        ring = False
+    else:
+        breaks = np.array([0, len(p) - 1]) if not closed else np.array([0])
+        ring = closed
+    n_pieces = 1 if ring else len(breaks) - 1
+    # Per corner-free piece: its straight runs (local indices).
+    segments: list[tuple[str, int, int]] = []  # (kind, first, last) in p's indices
+    for k in range(n_pieces):
+        a = int(breaks[k])
+        b = len(p) - 1 if ring else int(breaks[k + 1])
+        runs = find_lines(p[a : b + 1], False, tolerance, sigma)
+        at = a
+        for ra, rb in runs:
+            ra, rb = ra + a, rb + a
+            if ra - at <= 2:
+                ra = at
+            if b - rb <= 2:
+                rb = b
+            if ra > at:
+                segments.append(("curve", at, ra))
+            segments.append(("line", ra, rb))
+            at = rb
+        if at < b or (ring and not runs):
+            segments.append(("curve", at, b))
+    corner_at = set(breaks.tolist()) if not (ring or rotate_only) else set()
+    if not closed:
+        corner_at -= {0, len(p) - 1}
+    lines = {}
+    for i, (kind, a, b) in enumerate(segments):
+        if kind == "line":
+            lines[i] = _line_fit(p[a : b + 1])
+    last = len(segments) - 1
+    if rotate_only and last > 0 and segments[0][0] == segments[last][0] == "line":
+        # One straight run cut by the start of the ring: one line for both halves.
+        a0, b0 = segments[0][1], segments[0][2]
+        a1, b1 = segments[last][1], segments[last][2]
+        lines[0] = lines[last] = _line_fit(np.vstack([p[a0 : b0 + 1], p[a1 : b1 + 1]]))
+    # Join points: corners and the ends of lines.
+    n_seg = len(segments)
+    joins: dict[int, FloatArray] = {}
+    cyclic = closed and not ring
+    for i, (kind, a, b) in enumerate(segments):
+        for end, idx in ((0, a), (1, b)):
+            if idx in joins:
+                continue
+            nb = None
+            if end == 1 and (i + 1 < n_seg or cyclic):
+                nb = (i + 1) % n_seg
+            if end == 0 and (i > 0 or cyclic):
+                nb = (i - 1) % n_seg
+            here = lines.get(i)
+            there = lines.get(nb) if nb is not None else None
+            point = p[idx]
+            if here is not None and there is not None:
+                x = _intersect(*here, *there)
+                point = x if x is not None and np.linalg.norm(x - point) < 5 * tolerance else point
+                if x is None or np.linalg.norm(x - p[idx]) >= 5 * tolerance:
+                    c, d = here
+                    point = c + np.dot(p[idx] - c, d) * d
+            elif here is not None or there is not None:
+                c, d = here if here is not None else there
+                point = c + np.dot(p[idx] - c, d) * d
+            joins[idx] = point
+    if cyclic:
+        joins[len(p) - 1] = joins[0]
+    pieces: list[_Piece] = []
+    deviation = 0.0
+    for i, (kind, a, b) in enumerate(segments):
+        if kind == "line":
+            c, d = lines[i]
+            pa, pb = joins[a], joins[b]
+            if np.dot(pb - pa, d) < 0:
+                d = -d
+            piece = _line_piece(pa, pb, depth)
+            off = _offsets_from_line(p[a : b + 1], pa, _unit(pb - pa))
+            deviation = max(deviation, float(off.max()))
+            pieces.append(piece)
+            continue
+        if ring:
+            controls, refined, dev = fit_curve(p, tolerance, closed=True, scheme=sch, depth=depth)
+            pieces.append(_curve_piece(refined, len(controls), True, depth, (None, None)))
+            deviation = max(deviation, dev)
+            continue
+        prev_line = lines.get((i - 1) % n_seg) if (i > 0 or cyclic) else None
+        next_line = lines.get((i + 1) % n_seg) if (i + 1 < n_seg or cyclic) else None
+        t0 = None if prev_line is None else _directed(prev_line[1], p[b] - p[a])
+        t1 = None if next_line is None else _directed(next_line[1], p[b] - p[a])
+        free0 = free1 = False
+        controls, refined, dev = fit_curve(
+            p[a : b + 1],
+            tolerance,
+            scheme=sch,
+            depth=depth,
+            ends=(joins.get(a, p[a]), joins.get(b, p[b])),
+            tangents=(t0, t1),
+            free_ends=(free0, free1),
+        )
+        pieces.append(_curve_piece(refined, len(controls), False, depth, (t0, t1)))
+        deviation = max(deviation, dev)
+    if DEBUG:
+        print(segments)
+    return _assemble(pieces, closed, ring, corner_at_pieces(segments, corner_at), deviation)
+
+
+def _directed(d: FloatArray, along: FloatArray) -> FloatArray:
+    return d if np.dot(d, along) >= 0 else -d
+
+
+def corner_at_pieces(segments, corner_at) -> list[bool]:
+    """Per piece, whether it starts at a corner."""
+    return [a in corner_at for _, a, _ in segments]
+
+
+def _assemble(
+    pieces: list[_Piece], closed: bool, ring: bool, starts_corner: list[bool], deviation: float
+) -> FittedStroke:
+    if ring:
+        pc = pieces[0]
+        return FittedStroke(pc.points, True, pc.knots, pc.straight,
+                            np.zeros(len(pc.knots), dtype=bool), pc.tangent_in, pc.tangent_out,
+                            deviation, pc.controls)  # fmt: skip
+    pts, knots, straight, corner, t_in, t_out = [], [], [], [], [], []
+    base = 0
+    for j, pc in enumerate(pieces):
+        body = pc.points if j == 0 else pc.points[1:]
+        shift = base if j == 0 else base - 1
+        ks = pc.knots + shift
+        if j == 0:
+            knots.append(ks)
+            corner.append([True] + [False] * (len(ks) - 1))
+            t_in.append(pc.tangent_in)
+            t_out.append(pc.tangent_out)
+        else:
+            knots.append(ks[1:])
+            corner[-1][-1] = starts_corner[j]
+            corner.append([False] * (len(ks) - 1))
+            t_out[-1][-1] = pc.tangent_out[0]
+            t_in.append(pc.tangent_in[1:])
+            t_out.append(pc.tangent_out[1:].copy())
+            t_out[-1] = t_out[-1]
+        straight.append(pc.straight)
+        pts.append(body)
+        base = shift + len(pc.points)
+    points = np.concatenate(pts)
+    knots_a = np.concatenate(knots)
+    corner_a = np.array([c for cs in corner for c in cs], dtype=bool)
+    tin, tout = np.concatenate(t_in), np.concatenate(t_out)
+    if not closed:
+        corner_a[-1] = True
+    if closed:  # the last point repeats the first: drop it, the last span wraps
+        points = points[:-1]
+        knots_a = knots_a[:-1]
+        corner_a[0] = starts_corner[0]
+        tin[0] = tin[-1]
+        tin, tout, corner_a = tin[:-1], tout[:-1], corner_a[:-1]
+    return FittedStroke(points, closed, knots_a, np.concatenate(straight), corner_a, tin, tout,
+                        deviation, sum(pc.controls for pc in pieces))  # fmt: skip
