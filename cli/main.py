@@ -19,6 +19,7 @@ from circlesub.errors import CliError
 EXAMPLES = """
 \b
 Examples:
+  circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg
   circlesub refine sketch.svg -o smooth.svg --curvature curvature.csv
   circlesub refine sketch.svg --simplify 5 --depth auto --tolerance 0.1 --path-style cubic
   circlesub refine points.csv --scheme four-point --depth 3 -o out.csv
@@ -171,8 +172,9 @@ def cli(ctx: click.Context, debug: bool) -> None:
 
 
 def _register() -> None:
-    from circlesub.commands import artifacts, compare, plot, refine, schemes
+    from circlesub.commands import artifacts, compare, plot, refine, schemes, smooth
 
+    cli.add_command(smooth.smooth)
     cli.add_command(refine.refine)
     cli.add_command(plot.plot)
     cli.add_command(compare.compare)

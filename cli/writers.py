@@ -402,6 +402,7 @@ def svg_document(
     *,
     path_style: str = "polyline",
     tolerance: ArrayLike | None = None,
+    path_data: Sequence[str] | None = None,
 ) -> str:
     """The refined polylines as an SVG 1.1 document, one ``<path>`` per polyline.
 
@@ -417,6 +418,9 @@ def svg_document(
         polyline, G1 at every join.
     tolerance : float or (m,) float, optional
         Needed by ``cubic``: the largest distance of a segment from the refined polyline.
+    path_data : sequence of str, optional
+        The paths' ``d`` attributes as made elsewhere (``circlesub smooth``); the
+        points then only size the viewBox and the default stroke width.
 
     Returns
     -------
@@ -462,7 +466,9 @@ def svg_document(
     m = len(refined.ids)
     notes = (list(refined.notes) + [""] * m)[:m]
     styles = (list(refined.styles) + [{}] * m)[:m]
-    if path_style == "cubic":
+    if path_data is not None:
+        data = list(path_data)
+    elif path_style == "cubic":
         data = _cubic_path_data(refined, p, tolerance)
     elif path_style == "polyline":
         data = _path_data(refined, layout, p)

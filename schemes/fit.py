@@ -921,3 +921,197 @@ def _assemble(
         tin, tout, corner_a = tin[:-1], tout[:-1], corner_a[:-1]
     return FittedStroke(points, closed, knots_a, np.concatenate(straight), corner_a, tin, tout,
                         deviation, sum(pc.controls for pc in pieces))  # fmt: skip
+
+
+# --------------------------------------------------------------------------- Béziers
+
+#: Bézier arms are kept within these shares of their segment's chord: long arms make
+#: a segment loop back, very short ones hide a cusp (issue 11).
+ARM_MIN = 0.1
+ARM_MAX = 0.75
+#: Share of the tolerance a Bézier segment may differ from the refined curve.
+BEZIER_SHARE = 0.03
+
+
+@dataclass(frozen=True)
+class Segments:
+    """A stroke as an SVG path: cubic Bézier segments and straight lines.
+
+    Attributes
+    ----------
+    start : (2,) float
+    controls : (S, 3, 2) float
+        Per segment: first control point, second control point, end point (a line
+        has its end point in all three).
+    straight : (S,) bool
+        Lines (``L``) rather than cubics (``C``).
+    closed : bool
+    """
+
+    start: FloatArray
+    controls: FloatArray
+    straight: NDArray[np.bool_]
+    closed: bool
+
+    def sample(self, count: int = 64) -> FloatArray:
+        """Points along the path (``count`` per segment), the start included."""
+        if not len(self.controls):
+            return self.start[None, :].copy()
+        p0 = np.vstack([self.start, self.controls[:-1, 2]])
+        t = np.linspace(0.0, 1.0, count + 1)[1:]
+        pts = _bezier(p0, self.controls[:, 0], self.controls[:, 1], self.controls[:, 2], t)
+        return np.vstack([self.start, pts.reshape(-1, 2)])
+
+
+def _bezier(p0, p1, p2, p3, t):
+    """Cubic Bézier points ``(S, T, 2)`` at parameters ``t`` ``(T,)`` or ``(S, T)``."""
+    t = np.broadcast_to(t, (len(p0), np.shape(t)[-1]))[..., None]
+    s = 1.0 - t
+    return (s**3 * p0[:, None] + 3 * s * s * t * p1[:, None] + 3 * s * t * t * p2[:, None]
+            + t**3 * p3[:, None])  # fmt: skip
+
+
+def _bezier_d(p0, p1, p2, p3, t):
+    """First and second derivatives at ``t`` ``(S, T)``."""
+    t = t[..., None]
+    s = 1.0 - t
+    d1 = 3 * (s * s * (p1 - p0)[:, None] + 2 * s * t * (p2 - p1)[:, None]
+              + t * t * (p3 - p2)[:, None])  # fmt: skip
+    d2 = 6 * (s * (p2 - 2 * p1 + p0)[:, None] + t * (p3 - 2 * p2 + p1)[:, None])
+    return d1, d2
+
+
+def _fit_arms(q: FloatArray, t0: FloatArray, t1: FloatArray):
+    """Cubics through the ends of each row of ``q`` ``(S, k, 2)`` with end tangents
+    ``t0``, ``t1``; arms by least squares with Newton-corrected parameters
+    (Schneider, *An algorithm for automatically fitting digitized curves*, Graphics
+    Gems 1990), clamped to ``[ARM_MIN, ARM_MAX]`` chords. Returns controls and the
+    largest distance of each row's points from its cubic."""
+    p0, p3 = q[:, 0], q[:, -1]
+    chord = np.linalg.norm(p3 - p0, axis=1)
+    seg = np.linalg.norm(np.diff(q, axis=1), axis=2)
+    cum = np.concatenate([np.zeros((len(q), 1)), np.cumsum(seg, axis=1)], axis=1)
+    u = cum / np.maximum(cum[:, -1:], 1e-300)
+    lo, hi = ARM_MIN * chord, ARM_MAX * chord
+    alpha = beta = chord / 3
+    for _ in range(4):
+        s = 1.0 - u
+        b1, b2 = 3 * s * s * u, 3 * s * u * u
+        a1 = b1[..., None] * t0[:, None]
+        a2 = -b2[..., None] * t1[:, None]
+        base = (s**3 + b1)[..., None] * p0[:, None] + (b2 + u**3)[..., None] * p3[:, None]
+        r = q - base
+        c11 = np.einsum("ski,ski->s", a1, a1)
+        c12 = np.einsum("ski,ski->s", a1, a2)
+        c22 = np.einsum("ski,ski->s", a2, a2)
+        x1 = np.einsum("ski,ski->s", a1, r)
+        x2 = np.einsum("ski,ski->s", a2, r)
+        det = c11 * c22 - c12 * c12
+        ok = np.abs(det) > 1e-12 * np.maximum(c11 * c22, 1e-300)
+        alpha = np.where(ok, (x1 * c22 - x2 * c12) / np.where(ok, det, 1), chord / 3)
+        beta = np.where(ok, (c11 * x2 - c12 * x1) / np.where(ok, det, 1), chord / 3)
+        alpha, beta = np.clip(alpha, lo, hi), np.clip(beta, lo, hi)
+        p1, p2 = p0 + alpha[:, None] * t0, p3 - beta[:, None] * t1
+        # Newton step on each parameter: the foot of each point on the cubic.
+        pt = _bezier(p0, p1, p2, p3, u)
+        d1, d2 = _bezier_d(p0, p1, p2, p3, u)
+        diff = pt - q
+        num = np.einsum("ski,ski->sk", diff, d1)
+        den = np.einsum("ski,ski->sk", d1, d1) + np.einsum("ski,ski->sk", diff, d2)
+        u = np.clip(u - np.divide(num, den, out=np.zeros_like(num), where=np.abs(den) > 0),
+                    0.0, 1.0)  # fmt: skip
+        u[:, 0], u[:, -1] = 0.0, 1.0
+    p1, p2 = p0 + alpha[:, None] * t0, p3 - beta[:, None] * t1
+    err = np.linalg.norm(_bezier(p0, p1, p2, p3, u) - q, axis=2).max(axis=1)
+    return np.stack([p1, p2, p3], axis=1), err
+
+
+def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
+    """Cubic Bézier segments (and lines) within ``BEZIER_SHARE * tolerance`` of the
+    stroke's refined curve: one per span, halved where that is not close enough.
+
+    Both segments at a knot use its tangents, so joins are G1 except at corners;
+    arms are bounded (``ARM_MIN``, ``ARM_MAX``), so no segment loops or hides a cusp.
+    """
+    pts = stroke.points
+    n = len(pts)
+    if n == 1:
+        return Segments(pts[0].copy(), np.repeat(pts[None, :1], 3, axis=1), np.array([True]),
+                        False)  # fmt: skip
+    knots = stroke.knots
+    k = len(knots)
+    spans = k if stroke.closed else k - 1
+    ends = np.append(knots[1:], n if stroke.closed else n - 1)[:spans]
+    width = int(ends[0] - knots[0])
+    idx = knots[:spans, None] + np.arange(width + 1)[None, :]
+    q = pts[idx % n]
+    t0 = stroke.tangent_out[:spans]
+    t1 = stroke.tangent_in[(np.arange(spans) + 1) % k]
+    straight = stroke.straight[:spans].copy()
+    tol = BEZIER_SHARE * tolerance
+    order = np.arange(spans, dtype=np.float64)  # where each segment sits, for sorting
+    out_c, out_s, out_o = [], [], []
+    level = 0
+    while len(q):
+        controls, err = _fit_arms(q, t0, t1)
+        controls[straight] = q[straight, -1][:, None, :]
+        done = straight | (err <= tol) | (q.shape[1] <= 3)
+        out_c.append(controls[done])
+        out_s.append(straight[done])
+        out_o.append(order[done])
+        if done.all():
+            break
+        # Halve the others at their middle refined point, with its central tangent.
+        q, t0, t1, order = q[~done], t0[~done], t1[~done], order[~done]
+        half = (q.shape[1] - 1) // 2
+        tm = _unit(q[:, half + 1] - q[:, half - 1])
+        level += 1
+        step = 0.5**level
+        q = np.concatenate([q[:, : half + 1], q[:, half:]])
+        t0, t1 = np.concatenate([t0, tm]), np.concatenate([tm, t1])
+        order = np.concatenate([order, order + step])
+        straight = np.zeros(len(q), dtype=bool)
+    controls = np.concatenate(out_c)
+    flags = np.concatenate(out_s)
+    sort = np.argsort(np.concatenate(out_o), kind="stable")
+    return Segments(pts[0].copy(), controls[sort], flags[sort], stroke.closed)
+
+
+def path_distance(points: ArrayLike, segments: Segments, samples: int = 64) -> FloatArray:
+    """Distance of each point from the path (sampled densely; shapely's distance)."""
+    import shapely
+
+    line = segments.sample(samples)
+    if len(line) < 2:
+        return np.linalg.norm(np.asarray(points) - line[0], axis=1)
+    geom = shapely.LineString(np.vstack([line, line[:1]]) if segments.closed else line)
+    return shapely.distance(geom, shapely.points(np.asarray(points, dtype=np.float64)))
+
+
+def smooth_stroke(
+    points: ArrayLike,
+    tolerance: float,
+    *,
+    closed: bool = False,
+    scheme: str | Scheme = "circle-four-point",
+    corner_angle: float = CORNER_ANGLE,
+    depth: int = DEPTH,
+) -> tuple[FittedStroke, Segments, float]:
+    """:func:`fit_stroke` and :func:`to_segments`, checked against the input.
+
+    Returns the fitted stroke, its path and the largest distance of an input point
+    from the path. Should the path miss the tolerance (the refined curve and the
+    Béziers add small errors), the fit is redone with a tighter tolerance.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    aim = tolerance
+    for _ in range(4):
+        stroke = fit_stroke(p, aim, closed=closed, scheme=scheme, corner_angle=corner_angle,
+                            depth=depth)  # fmt: skip
+        segs = to_segments(stroke, tolerance)
+        dist = path_distance(p, segs)
+        worst = float(dist.max()) if len(dist) else 0.0
+        if worst <= tolerance:
+            return stroke, segs, worst
+        aim *= 0.8
+    return stroke, segs, worst

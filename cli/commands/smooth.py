@@ -1,0 +1,239 @@
+"""``circlesub smooth``: fit hand-drawn strokes within a tolerance, write compact paths.
+
+Each polyline is fitted by :func:`circlesub.schemes.fit.smooth_stroke` (least squares
+on the control polygon of an interpolating scheme; corners and straight runs kept)
+and written as SVG cubic Bézier ``C`` and line ``L`` segments; CSV/JSON output and
+``--curvature`` give the fitted curve's refined points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import click
+import numpy as np
+
+from circlesub.errors import ConfigError, DataError
+
+HELP_EPILOG = """
+\b
+Examples:
+  circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg
+  circlesub smooth sketch.svg --tolerance 0.5 --corner-angle 45 -v -o clean.svg
+  cat points.csv | circlesub smooth - --input-format csv --tolerance 2 > clean.svg
+  circlesub smooth strokes.json --tolerance 1 --format json -o fitted.json
+
+\b
+--tolerance T (input units) is a promise about the input: every input point lies
+within T of the output curve (-v reports the largest distance). Within it, the
+fewest control points the fit can do with: noise is averaged, not traced, and a
+stroke that is a circle or arc within T becomes a circle or arc. A corner is where
+the stroke turns by more than --corner-angle degrees (default 60) within a window
+of 3 T (and twice that); straight runs at least 30 T long whose points spread about
+a line no more than the jitter does become L segments.
+"""
+
+
+@dataclass(frozen=True)
+class _Fitted:
+    """One document's fits, in document order."""
+
+    paths: list[str]
+    points: list[np.ndarray]
+    closed: list[bool]
+    reports: list[str]
+
+
+@click.command(epilog=HELP_EPILOG)
+@click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")
+@click.option(
+    "-o",
+    "--output",
+    default="-",
+    show_default=True,
+    help="Output file, '-' for stdout, or a directory (ending in /) for several inputs.",
+)
+@click.option(
+    "--tolerance",
+    type=float,
+    metavar="T",
+    help="Largest distance of an input point from the output curve (input units).",
+)
+@click.option(
+    "--corner-angle",
+    type=float,
+    default=60.0,
+    show_default=True,
+    metavar="DEG",
+    help="A turn sharper than this (degrees) is a corner.",
+)
+@click.option("--scheme", metavar="NAME", help="Interpolating scheme (default circle-four-point).")
+@click.option(
+    "--curvature", "curvature_path", metavar="CSV", help="Also write the curvature table."
+)
+@click.option(
+    "--format",
+    "output_format",
+    type=click.Choice(["svg", "csv", "json"]),
+    help="Output format (default: from the extension, else svg).",
+)
+@click.option("-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file.")
+@click.option("--closed", "force_closed", is_flag=True, help="Treat every polyline as closed.")
+@click.option("--open", "force_open", is_flag=True, help="Treat every polyline as open.")
+@click.option(
+    "--input-format",
+    type=click.Choice(["csv", "svg", "json"]),
+    help="Input format (default: from the extension; stdin: sniffed).",
+)
+@click.option("--precision", type=int, metavar="N", help="Decimals written (default 6).")
+@click.option(
+    "--flatten-curves",
+    is_flag=True,
+    help="SVG input: sample curve segments instead of keeping their end points.",
+)
+@click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr.")
+@click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr.")
+def smooth(
+    inputs: tuple[str, ...],
+    output: str,
+    tolerance: float | None,
+    corner_angle: float,
+    scheme: str | None,
+    curvature_path: str | None,
+    output_format: str | None,
+    config_path: str | None,
+    force_closed: bool,
+    force_open: bool,
+    input_format: str | None,
+    precision: int | None,
+    flatten_curves: bool,
+    quiet: bool,
+    verbose: bool,
+) -> None:
+    """Fit the hand-drawn strokes of INPUT (a file, or - for stdin) within --tolerance."""
+    from circlesub import pipeline
+    from circlesub.atomic import atomic_outputs
+    from circlesub.config import load_config
+
+    if force_closed and force_open:
+        raise ConfigError("--closed and --open exclude each other", "--closed")
+    if not 0.0 < corner_angle < 180.0:
+        raise ConfigError("must be a number of degrees between 0 and 180", "--corner-angle")
+    config = load_config(config_path).with_flags(
+        scheme=scheme,
+        tolerance=tolerance,
+        closed=True if force_closed else False if force_open else None,
+        precision=precision,
+    )
+    job = pipeline.Job(
+        inputs=list(inputs),
+        output=output,
+        curvature=curvature_path,
+        input_format=input_format,
+        output_format=output_format,
+        flatten_curves=flatten_curves,
+        quiet=quiet,
+        verbose=verbose,
+    )
+    targets = pipeline.plan_outputs(job)
+    with atomic_outputs() as out:
+        for source, (path, curv_path) in zip(job.inputs, targets, strict=True):
+            document = pipeline.read(source, job, config)
+            fitted = fit_document(document, config, corner_angle)
+            refined = _refined(document, fitted)
+            fmt = pipeline.output_format(path, job.output_format)
+            if fmt == "svg":
+                from circlesub.writers import svg_document
+
+                text = svg_document(refined, config.precision, path_data=fitted.paths)
+            else:
+                text = pipeline.render(refined, fmt, config.precision)
+            out.add(path, text)
+            if curv_path is not None:
+                out.add(curv_path, _curvature(refined, config.precision))
+            if verbose:
+                for line in fitted.reports:
+                    click.echo(f"circlesub: {document.source}: {line}", err=True)
+
+
+def fit_document(document, config, corner_angle: float) -> _Fitted:
+    """Fit every polyline of ``document`` with its effective settings."""
+    from circlesub.pipeline import resolve_closed
+    from circlesub.schemes import SchemeError
+    from circlesub.schemes.fit import smooth_stroke
+
+    paths, points, closed, reports = [], [], [], []
+    for poly in document.polylines:
+        settings = config.settings_for(poly.id)
+        where = poly.where or document.source
+        if settings.tolerance is None:
+            raise ConfigError("smooth needs a tolerance in input units (--tolerance T)",
+                              "--tolerance")  # fmt: skip
+        pts = np.asarray(poly.points, dtype=np.float64)
+        if pts.shape[1] != 2:
+            raise DataError(f"polyline {poly.id!r}: smooth works on 2-d strokes", where)
+        if len(pts) == 0:
+            raise DataError(f"polyline {poly.id!r} has no points", where)
+        is_closed = resolve_closed(poly, settings.closed)
+        try:
+            stroke, segs, worst = smooth_stroke(
+                pts,
+                settings.tolerance,
+                closed=is_closed,
+                scheme=settings.scheme,
+                corner_angle=corner_angle,
+            )
+        except SchemeError as e:
+            raise DataError(f"polyline {poly.id!r}: {e.message}", where) from None
+        paths.append(path_data(segs, config.precision))
+        points.append(stroke.points)
+        closed.append(stroke.closed)
+        reports.append(
+            f"polyline {poly.id!r}: {len(pts):,} points -> {len(segs.straight)} segments "
+            f"({int(segs.straight.sum())} straight, {int(stroke.corner.sum())} corners or "
+            f"ends), largest distance of an input point {worst:.3g} "
+            f"(tolerance {settings.tolerance:g})"
+        )
+    return _Fitted(paths, points, closed, reports)
+
+
+def path_data(segs, precision: int) -> str:
+    """``M x,y C x1,y1 x2,y2 x,y L x,y ... [Z]`` for one fitted stroke."""
+    from circlesub.numfmt import format_fixed_list
+
+    c = segs.controls
+    numbers = format_fixed_list(np.concatenate([segs.start, c.reshape(-1)]), precision)
+    pairs = [f"{x},{y}" for x, y in zip(numbers[0::2], numbers[1::2], strict=True)]
+    parts = [f"M {pairs[0]}"]
+    for k, line in enumerate(segs.straight.tolist()):
+        a = 1 + 3 * k
+        parts.append(f"L {pairs[a + 2]}" if line else f"C {' '.join(pairs[a : a + 3])}")
+    if segs.closed:
+        parts.append("Z")
+    return " ".join(parts)
+
+
+def _refined(document, fitted: _Fitted):
+    from circlesub.model import Refined
+
+    counts = [len(p) for p in fitted.points]
+    offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.intp)
+    points = np.concatenate(fitted.points) if fitted.points else np.zeros((0, 2))
+    return Refined(
+        ids=[p.id for p in document.polylines],
+        points=points,
+        offsets=offsets,
+        closed=np.array(fitted.closed, dtype=bool),
+        is_input=np.zeros(len(points), dtype=bool),
+        styles=[p.style for p in document.polylines],
+        canvas=document.canvas,
+    )
+
+
+def _curvature(refined, precision: int) -> str:
+    from circlesub.schemes import Batch
+    from circlesub.schemes.analysis import arc_length, curvature
+    from circlesub.writers import curvature_csv
+
+    batch = Batch(np.asarray(refined.points), np.asarray(refined.offsets), refined.closed)
+    return curvature_csv(refined, arc_length(batch), curvature(batch), precision)
