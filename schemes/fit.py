@@ -42,7 +42,6 @@ IntArray = NDArray[np.intp]
 
 #: Refinement depth of the fitted curve (2**DEPTH refined points per control span).
 DEPTH = 5
-DEBUG = False
 #: Default corner angle in degrees: a turn sharper than this within the corner window.
 CORNER_ANGLE = 60.0
 #: The corner window, in tolerances (and at least CORNER_SPACINGS point spacings).
@@ -51,7 +50,7 @@ CORNER_SPACINGS = 2.0
 #: The fit aims at this share of the tolerance, leaving room for the Bézier step.
 FIT_SHARE = 0.96
 #: Gauss-Newton iterations per round, and rounds of control point insertion.
-ITERATIONS = 12
+ITERATIONS = 8
 ROUNDS = 60
 #: Rounds of reweighting the far points before a control point is added.
 REWEIGHTS = 2
@@ -336,36 +335,67 @@ def _cost(points, curve: _Curve, scheme, depth, ends):
     return refined, u / scale, foot, dist
 
 
+#: Control points this many apart are perturbed together for the Jacobian: a control
+#: point of a four-point scheme moves the refined curve only within 3 spans of it.
+GROUP = 8
+REACH = 3
+
+
 def _jacobian(
-    controls: FloatArray, free: NDArray[np.bool_], closed: bool, scheme: Scheme, depth: int,
+    controls: FloatArray,
+    free: NDArray[np.bool_],
+    closed: bool,
+    scheme: Scheme,
+    depth: int,
     ends: tuple,
 ) -> FloatArray:
     """``d refined / d controls`` by forward differences, all perturbations in one batch.
 
+    Control points ``GROUP`` apart are moved together and each is credited with the
+    change within ``REACH`` spans of it, so the batch has at most ``2 GROUP + 1``
+    polylines whatever the number of control points.
+
     Returns ``(N_refined, 2, k, 2)``: refined point, its coordinate, free control
     point, its coordinate.
     """
+    m = len(controls)
     idx = np.flatnonzero(free)
     k = len(idx)
     size = float(np.ptp(controls, axis=0).max()) or 1.0
     h = 1e-6 * size
-    polys = np.broadcast_to(controls, (2 * k + 1, *controls.shape)).copy()
-    rows = np.arange(k)
-    polys[1 + 2 * rows, idx, 0] += h
-    polys[2 + 2 * rows, idx, 1] += h
-    batch = Batch(polys.reshape(-1, 2), np.arange(2 * k + 2) * len(controls),
-                  np.full(2 * k + 1, closed))  # fmt: skip
-    end0 = [ends[0]] * (2 * k + 1)
-    end1 = [ends[1]] * (2 * k + 1)
-    if len(controls) == 2 and not closed and all(
-        e.kind is not EndKind.FIXED_DIRECTION for e in ends
-    ):
+    spans = m if closed else m - 1
+    grouped = spans >= 2 * GROUP if closed else True
+    group = idx % GROUP if grouped else np.arange(k)
+    n_groups = int(group.max()) + 1 if k else 0
+    polys = np.broadcast_to(controls, (2 * n_groups + 1, m, 2)).copy()
+    polys[1 + 2 * group, idx, 0] += h
+    polys[2 + 2 * group, idx, 1] += h
+    count = 2 * n_groups + 1
+    if m == 2 and not closed and all(e.kind is not EndKind.FIXED_DIRECTION for e in ends):
         t = np.linspace(0.0, 1.0, 2**depth + 1)[:, None]
         out = polys[:, :1] * (1 - t) + polys[:, 1:] * t
     else:
-        out = refine(batch, scheme, depth, end0, end1).points.reshape(2 * k + 1, -1, 2)
-    diff = (out[1:] - out[0]) / h  # (2k, N, 2)
-    return diff.reshape(k, 2, -1, 2).transpose(2, 3, 0, 1)
+        batch = Batch(polys.reshape(-1, 2), np.arange(count + 1) * m, np.full(count, closed))
+        done = refine(batch, scheme, depth, [ends[0]] * count, [ends[1]] * count)
+        if len(set(np.diff(done.offsets).tolist())) != 1:  # the gate merged repeated points
+            return np.zeros((len(done.points) // count, 2, k, 2))
+        out = done.points.reshape(count, -1, 2)
+    diff = (out[1:] - out[0]) / h  # (2 groups, N, 2)
+    n_ref = diff.shape[1]
+    jac = np.zeros((n_ref, 2, k, 2))
+    scale = 2**depth
+    rows = np.arange(n_ref)
+    for c in range(2):
+        d = diff[2 * group + c]  # (k, N, 2): each free point's group's change
+        if grouped:
+            # Only the refined points within REACH spans of the control point.
+            lag = rows[None, :] - (idx * scale)[:, None]
+            if closed:
+                lag = (lag + n_ref // 2) % n_ref - n_ref // 2
+            near = np.abs(lag) < REACH * scale + 1
+            d = d * near[..., None]
+        jac[:, :, :, c] = d.transpose(1, 2, 0)
+    return jac
 
 
 def _gauss_newton(points, curve: _Curve, scheme, depth, ends, iterations: int, weight):
@@ -493,7 +523,9 @@ def fit_curve(
     min_m = max(sch.min_points_closed, 3) if closed else 2
     loop = not closed and np.linalg.norm(p[-1] - p[0]) <= 1e-9 * (np.ptp(p, axis=0).max() + 1)
     if fixed_ends is not None and not closed:
-        loop = bool(np.linalg.norm(fixed_ends[1] - fixed_ends[0]) <= 1e-9 * np.ptp(p, axis=0).max())
+        loop = bool(
+            np.linalg.norm(fixed_ends[1] - fixed_ends[0]) <= 1e-9 * np.ptp(p, axis=0).max()
+        )
     m = start_controls or (4 if closed or loop else 2)
     m = max(min(m, len(p)), min_m)
     curve = _initial(p, closed, m, fixed_ends)
@@ -510,6 +542,8 @@ def fit_curve(
         stray = bool(((refined < low) | (refined > high)).any())
         if worst <= target and not stray:
             return curve.controls, refined, worst
+        if len(curve.controls) >= len(p):
+            break
         if stray and worst <= target:  # a bulge where there are no points: split every span
             curve = _insert(curve, refined, depth, np.full(len(p), 1.0))
             continue
@@ -520,7 +554,7 @@ def fit_curve(
             # Lawson-style reweighting: the points that are too far count more.
             weight[far] *= (dist[far] / target) ** 2 * 4.0
             continue
-        if len(curve.controls) >= 2 * len(p) + 8:
+        if len(curve.controls) >= len(p):
             break
         curve = _insert(curve, refined, depth, np.where(far, dist, 0.0))
         reweighted = 0
@@ -626,7 +660,9 @@ def find_lines(
         # A point too far from the line (an outlier of the jitter) cuts the run: it
         # is left to a short curved piece, within the tolerance.
         c, d = _line_fit(p[a : b + 1])
-        cut_at = a + np.flatnonzero(_offsets_from_line(p[a : b + 1], c, d) > LINE_SHARE * tolerance)
+        cut_at = a + np.flatnonzero(
+            _offsets_from_line(p[a : b + 1], c, d) > LINE_SHARE * tolerance
+        )
         bounds = np.concatenate([[a - 2], cut_at, [b + 2]])
         for lo_b, hi_b in zip(bounds[:-1] + 2, bounds[1:] - 2, strict=True):
             if hi_b - lo_b >= 2 and s[hi_b] - s[lo_b] >= length / 3:
@@ -681,8 +717,10 @@ def _curve_piece(
         t0, t1 = _tangent_ends(refined)
         t[0] = t0 if tangents[0] is None else _unit(np.asarray(tangents[0], dtype=np.float64))
         t[-1] = t1 if tangents[1] is None else _unit(np.asarray(tangents[1], dtype=np.float64))
-    return _Piece(refined, knots, np.zeros(len(knots) - (0 if closed else 1), dtype=bool), t,
-                  t.copy(), controls)  # fmt: skip
+    # Two control points and no end tangents: the scheme's curve is their chord.
+    line = not closed and controls == 2 and tangents[0] is None and tangents[1] is None
+    straight = np.full(len(knots) - (0 if closed else 1), line, dtype=bool)
+    return _Piece(refined, knots, straight, t, t.copy(), controls)
 
 
 def _line_piece(a: FloatArray, b: FloatArray, depth: int) -> _Piece:
@@ -805,7 +843,7 @@ def fit_stroke(
     n_seg = len(segments)
     joins: dict[int, FloatArray] = {}
     cyclic = closed and not ring
-    for i, (kind, a, b) in enumerate(segments):
+    for i, (_kind, a, b) in enumerate(segments):
         for end, idx in ((0, a), (1, b)):
             if idx in joins:
                 continue
@@ -863,8 +901,6 @@ def fit_stroke(
         )
         pieces.append(_curve_piece(refined, len(controls), False, depth, (t0, t1)))
         deviation = max(deviation, dev)
-    if DEBUG:
-        print(segments)
     return _assemble(pieces, closed, ring, corner_at_pieces(segments, corner_at), deviation)
 
 
@@ -946,12 +982,15 @@ class Segments:
     straight : (S,) bool
         Lines (``L``) rather than cubics (``C``).
     closed : bool
+    corner : (S,) bool
+        Whether a segment starts at a corner (or at the start of an open path).
     """
 
     start: FloatArray
     controls: FloatArray
     straight: NDArray[np.bool_]
     closed: bool
+    corner: NDArray[np.bool_]
 
     def sample(self, count: int = 64) -> FloatArray:
         """Points along the path (``count`` per segment), the start included."""
@@ -1037,7 +1076,7 @@ def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
     n = len(pts)
     if n == 1:
         return Segments(pts[0].copy(), np.repeat(pts[None, :1], 3, axis=1), np.array([True]),
-                        False)  # fmt: skip
+                        False, np.array([True]))  # fmt: skip
     knots = stroke.knots
     k = len(knots)
     spans = k if stroke.closed else k - 1
@@ -1048,9 +1087,10 @@ def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
     t0 = stroke.tangent_out[:spans]
     t1 = stroke.tangent_in[(np.arange(spans) + 1) % k]
     straight = stroke.straight[:spans].copy()
+    corner = stroke.corner[:spans].copy()
     tol = BEZIER_SHARE * tolerance
     order = np.arange(spans, dtype=np.float64)  # where each segment sits, for sorting
-    out_c, out_s, out_o = [], [], []
+    out_c, out_s, out_o, out_k = [], [], [], []
     level = 0
     while len(q):
         controls, err = _fit_arms(q, t0, t1)
@@ -1059,10 +1099,12 @@ def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
         out_c.append(controls[done])
         out_s.append(straight[done])
         out_o.append(order[done])
+        out_k.append(corner[done])
         if done.all():
             break
         # Halve the others at their middle refined point, with its central tangent.
         q, t0, t1, order = q[~done], t0[~done], t1[~done], order[~done]
+        corner = np.concatenate([corner[~done], np.zeros(int((~done).sum()), dtype=bool)])
         half = (q.shape[1] - 1) // 2
         tm = _unit(q[:, half + 1] - q[:, half - 1])
         level += 1
@@ -1074,7 +1116,8 @@ def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
     controls = np.concatenate(out_c)
     flags = np.concatenate(out_s)
     sort = np.argsort(np.concatenate(out_o), kind="stable")
-    return Segments(pts[0].copy(), controls[sort], flags[sort], stroke.closed)
+    corners = np.concatenate(out_k)[sort]
+    return Segments(pts[0].copy(), controls[sort], flags[sort], stroke.closed, corners)
 
 
 def path_distance(points: ArrayLike, segments: Segments, samples: int = 64) -> FloatArray:

@@ -100,10 +100,7 @@ def sample(
     d = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     s = np.r_[0.0, np.cumsum(d)]
     total = s[-1]
-    if uneven:
-        u = np.sort(rng.uniform(0, 1, n))
-    else:
-        u = np.arange(n) / (n if closed else n - 1)
+    u = np.sort(rng.uniform(0, 1, n)) if uneven else np.arange(n) / (n if closed else n - 1)
     q = u * total
     x = np.interp(q, s, pts[:, 0])
     y = np.interp(q, s, pts[:, 1])
