@@ -1,4 +1,5 @@
-"""Golden cases: every folder of fixtures/ is one end-to-end run of `circlesub refine`.
+"""Golden cases: every folder of fixtures/ is one end-to-end run of `circlesub refine`
+(or of the command named in the case's ``command`` file, e.g. ``smooth``).
 
 See fixtures/README.md for the layout. On a mismatch the obtained file is written
 beside the expected one (``*.obtained.*``, git-ignored) and the diff is shown;
@@ -50,7 +51,9 @@ def case_command(case: Path, tmp: Path) -> tuple[list[str], bytes | None, dict[s
 
 def run_case(case: Path, tmp: Path) -> dict[str, bytes]:
     args, stdin, outputs = case_command(case, tmp)
-    result = CliRunner().invoke(cli, ["refine", *args], input=stdin)
+    command = case / "command"
+    name = command.read_text().strip() if command.exists() else "refine"
+    result = CliRunner().invoke(cli, [name, *args], input=stdin)
     assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
     if "stdout" in {p.name for p in outputs.values()}:
         (tmp / "stdout").write_bytes(result.stdout_bytes)
