@@ -12,7 +12,7 @@ STAMP := $(VENV)/.installed
 DEMO_OUT := out/demo
 FIGURES := docs/figures
 
-.PHONY: help install demo figures test golden lint format bench fuzz readme clean
+.PHONY: help install demo figures figures-smooth test golden lint format bench bench-sketch fuzz readme clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
@@ -69,6 +69,20 @@ format: $(STAMP) ## apply ruff's fixes and formatting
 
 bench: $(STAMP) ## benchmarks (not part of the tests)
 	$(BIN)/python tests/bench/bench.py
+
+bench-sketch: $(STAMP) ## smooth vs scipy splprep and Paper.js simplify on noisy strokes (docs/smooth.md)
+	@if command -v node >/dev/null && [ ! -d tests/bench/node/node_modules/paper ]; then \
+		mkdir -p tests/bench/node && cd tests/bench/node && npm install --no-audit --no-fund --silent paper; fi
+	$(BIN)/python tests/bench/sketch.py
+
+SMOOTH_TOLERANCE := 3
+
+figures-smooth: $(STAMP) ## the bundled sketch before and after `circlesub smooth` (docs/smooth.md)
+	mkdir -p $(FIGURES)
+	$(BIN)/circlesub refine $(SKETCH)/input.svg --depth 0 --precision 3 -o $(FIGURES)/smooth-before.svg
+	$(BIN)/circlesub smooth $(SKETCH)/input.svg --tolerance $(SMOOTH_TOLERANCE) --precision 3 \
+		--verbose -o $(FIGURES)/smooth-after.svg
+	$(BIN)/python tests/browser.py $(FIGURES)/smooth-before.svg $(FIGURES)/smooth-after.svg
 
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
 	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)
