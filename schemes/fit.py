@@ -539,13 +539,16 @@ def fit_curve(
     for _round in range(ROUNDS):
         refined, dist = _gauss_newton(p, curve, sch, depth, end_conds, ITERATIONS, weight)
         worst = float(dist.max()) if len(dist) else 0.0
-        stray = bool(((refined < low) | (refined > high)).any())
+        out = ((refined < low) | (refined > high)).any(axis=1)
+        stray = bool(out.any())
         if worst <= target and not stray:
             return curve.controls, refined, worst
         if len(curve.controls) >= len(p):
             break
-        if stray and worst <= target:  # a bulge where there are no points: split every span
-            curve = _insert(curve, refined, depth, np.full(len(p), 1.0))
+        if stray and worst <= target:  # a bulge where there are no points: split those spans
+            spans_out = np.unique(np.flatnonzero(out) // 2**depth)
+            mark = np.isin(np.floor(curve.u).astype(np.intp), spans_out)
+            curve = _insert(curve, refined, depth, np.where(mark.any(), mark, True) * 1.0)
             continue
         far = dist > target
         few = far.sum() <= max(2, 0.02 * len(p)) and worst < 1.5 * target
