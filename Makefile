@@ -14,7 +14,7 @@ DEMO_OUT := out/demo
 FIGURES := docs/figures
 TYPECHECK := $(VENV)/typecheck
 
-.PHONY: help install demo figures test golden lint typecheck format bench fuzz readme corpus clean
+.PHONY: help install demo figures figures-smooth test golden lint typecheck format bench bench-sketch fuzz readme corpus clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -40,7 +40,7 @@ demo: $(STAMP) ## smooth the bundled sketch into out/demo/ (SVG + curvature CSV)
 		-o $(DEMO_OUT)/sketch.svg --curvature $(DEMO_OUT)/sketch-curvature.csv
 	@echo "wrote $(DEMO_OUT)/sketch.svg and $(DEMO_OUT)/sketch-curvature.csv"
 
-figures: $(STAMP) ## regenerate docs/figures/, the pictures of README.md and docs/ (PNGs too, with chromium)
+figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of README.md and docs/ (PNGs too, with chromium)
 	mkdir -p $(FIGURES)
 	@# docs/sketch.md's two pictures: the sketch refined as it is, then with simplify,
 	@# depth auto and cubic paths (the demo config), each over the input drawn in grey.
@@ -95,6 +95,20 @@ format: $(STAMP) ## apply ruff's fixes and formatting
 bench: $(BENCH_STAMP) ## benchmarks (not part of the tests)
 	$(BIN)/python tests/bench/bench.py
 	$(BIN)/python tests/bench/commands.py
+
+bench-sketch: $(STAMP) ## smooth vs scipy splprep and Paper.js simplify on noisy strokes (docs/smooth.md)
+	@if command -v node >/dev/null && [ ! -d tests/bench/node/node_modules/paper ]; then \
+		mkdir -p tests/bench/node && cd tests/bench/node && npm install --no-audit --no-fund --silent paper; fi
+	$(BIN)/python tests/bench/sketch.py
+
+SMOOTH_TOLERANCE := 3
+
+figures-smooth: $(STAMP) ## the bundled sketch before and after `circlesub smooth` (docs/smooth.md)
+	mkdir -p $(FIGURES)
+	$(BIN)/circlesub refine $(SKETCH)/input.svg --depth 0 --precision 3 -o $(FIGURES)/smooth-before.svg
+	$(BIN)/circlesub smooth $(SKETCH)/input.svg --tolerance $(SMOOTH_TOLERANCE) --precision 3 \
+		--verbose -o $(FIGURES)/smooth-after.svg
+	$(BIN)/python tests/browser.py $(FIGURES)/smooth-before.svg $(FIGURES)/smooth-after.svg
 
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
 	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)

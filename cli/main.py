@@ -45,6 +45,7 @@ from circlesub.errors import CliError  # noqa: E402
 EXAMPLES = """
 \b
 Examples:
+  circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg
   circlesub refine sketch.svg -o smooth.svg --curvature curvature.csv
   circlesub refine sketch.svg --simplify 5 --depth auto --tolerance 0.1 --path-style cubic
   circlesub refine points.csv --scheme four-point --depth 3 -o out.csv
@@ -70,7 +71,7 @@ class OneLineUsageError(click.ClickException):
 
 #: The commands (--help lists them sorted); each is the function of that name in the
 #: module of that name under circlesub.commands.
-COMMANDS = ("refine", "plot", "compare", "artifacts", "schemes")
+COMMANDS = ("refine", "smooth", "plot", "compare", "artifacts", "schemes")
 
 
 class Group(click.Group):

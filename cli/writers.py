@@ -369,6 +369,7 @@ def svg_document(
     *,
     path_style: str = "polyline",
     tolerance: ArrayLike | None = None,
+    path_data: Sequence[bytes] | None = None,
 ) -> bytes:
     """The refined polylines as an SVG 1.1 document, one ``<path>`` per polyline.
 
@@ -384,6 +385,9 @@ def svg_document(
         polyline, G1 at every join.
     tolerance : float or (m,) float, optional
         Needed by ``cubic``: the largest distance of a segment from the refined polyline.
+    path_data : sequence of bytes, optional
+        The paths' ``d`` attributes as made elsewhere (``circlesub smooth``); the
+        points then only size the viewBox and the default stroke width.
 
     Returns
     -------
@@ -396,7 +400,10 @@ def svg_document(
     """
     from circlesub.svg import to_bytes
 
-    return to_bytes(svg_tree(refined, precision, path_style=path_style, tolerance=tolerance))
+    tree = svg_tree(
+        refined, precision, path_style=path_style, tolerance=tolerance, path_data=path_data
+    )
+    return to_bytes(tree)
 
 
 def svg_tree(
@@ -407,12 +414,13 @@ def svg_tree(
     tolerance: ArrayLike | None = None,
     layers: Sequence[Element] = (),
     fit: Sequence[NDArray[np.float64]] = (),
+    path_data: Sequence[bytes] | None = None,
 ) -> Element:
     """The ``<svg>`` element of :func:`svg_document`, with ``layers`` under the curves.
 
     Parameters
     ----------
-    refined, precision, path_style, tolerance :
+    refined, precision, path_style, tolerance, path_data :
         As :func:`svg_document`.
     layers : sequence of Element
         Drawn first (beneath the polylines), in this order, right after ``<defs />``.
@@ -466,7 +474,9 @@ def svg_tree(
     notes = (list(refined.notes) + [""] * m)[:m]
     styles = (list(refined.styles) + [{}] * m)[:m]
     data: list[bytes] | list[memoryview]
-    if path_style == "cubic":
+    if path_data is not None:
+        data = list(path_data)
+    elif path_style == "cubic":
         data = _cubic_path_data(refined, p, tolerance)
     elif path_style == "polyline":
         data = _path_data(refined, layout, p)

@@ -44,6 +44,7 @@ from circlesub.schemes.analysis import (
 from circlesub.schemes.batch import Batch, Topology
 from circlesub.schemes.ends import EndCondition, EndKind
 from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.fit import smooth_stroke
 from circlesub.schemes.gate import validate
 from circlesub.schemes.refine import (
     check_size,
@@ -80,6 +81,7 @@ __all__ = [
     "scale_pow2",
     "scheme_class",
     "scheme_names",
+    "smooth_stroke",
     "subdivide",
     "validate",
 ]
