@@ -82,14 +82,17 @@ def test_3d_and_bad_tolerance() -> None:
 
 def test_a_tolerance_below_rounding_stops_where_steps_move_nothing() -> None:
     """``--tolerance 1e-300`` used to refine until max_points (depth 22, out of memory):
-    it stops at the depth where a step moves points by rounding only."""
-    t = np.linspace(0.0, 1.5, 6)
-    arc = Batch.from_polylines([np.column_stack([np.cos(t), np.sin(t)]) * 1e6])
-    auto = refine_to_tolerance(arc, "circle-four-point", 1e-300, "constant-curvature",
-                               "constant-curvature")  # fmt: skip
-    assert not auto.met[0] and auto.rounding[0]
-    depth = int(auto.depths[0])
-    assert 10 <= depth < 24
-    assert auto.deviation[0] <= ROUNDING_MOVE * 2.0**20  # the arc's scale: 2^20 > 1e6
-    fine = refine(arc, "circle-four-point", depth, "constant-curvature", "constant-curvature")
-    np.testing.assert_array_equal(auto.batch.points, fine.points)
+    a polyline whose steps move it by rounding only stops there, not met, flagged."""
+    bent = np.array([[0.0, 0.0], [1.0, 3e-15], [2.0, 0.0], [3.0, 1e-15]]) * 1e6
+    line = Batch.from_polylines([bent, bent[:, ::-1] * 3.0])
+    auto = refine_to_tolerance(
+        line, "circle-four-point", 1e-300, "natural", "natural", max_points=10_000
+    )
+    assert not auto.met.any() and auto.rounding.all()
+    assert (auto.depths <= 2).all()
+    assert (auto.deviation <= ROUNDING_MOVE * 2.0**22 * 3).all()  # scale: 3e6 < 2^22
+    for k, depth in enumerate(auto.depths.tolist()):
+        fine = refine(line.select([k]), "circle-four-point", depth, "natural", "natural")
+        np.testing.assert_array_equal(auto.batch.polyline(k), fine.points)
+    real = refine_to_tolerance(line, "circle-four-point", 1e-3, "natural", "natural")
+    assert real.met.all() and not real.rounding.any()
