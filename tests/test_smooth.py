@@ -275,3 +275,16 @@ def test_command_errors_are_one_line(tmp_path, args, message) -> None:
     (tmp_path / "in.csv").write_text(csv_of(sample(circle(), True, 50, 0.3, 2)))
     line = one_error_line(smooth(str(tmp_path / "in.csv"), *args))
     assert message in line
+
+
+def test_smooth_never_writes_over_its_input(tmp_path) -> None:
+    """As refine: an output that is an input is refused before anything is read."""
+    source = tmp_path / "stroke.csv"
+    source.write_text("x,y\n0,0\n1,1\n2,0\n3,1\n4,0\n")
+    before = source.read_bytes()
+    result = CliRunner().invoke(
+        cli, ["smooth", str(source), "--tolerance", "0.5", "-o", str(source)]
+    )
+    assert result.exit_code == 2
+    assert "output would overwrite the input" in result.stderr
+    assert source.read_bytes() == before

@@ -113,6 +113,7 @@ def smooth(
     """Fit the hand-drawn strokes of INPUT (a file, or - for stdin) within --tolerance."""
     from circlesub import pipeline
     from circlesub.atomic import atomic_outputs
+    from circlesub.commands.refine import check_outputs
     from circlesub.config import load_config
 
     if force_closed and force_open:
@@ -136,6 +137,7 @@ def smooth(
         verbose=verbose,
     )
     targets = pipeline.plan_outputs(job)
+    check_outputs(targets, job.inputs, config_path)  # never over an input or the config
     with atomic_outputs() as out:
         for source, (path, curv_path) in zip(job.inputs, targets, strict=True):
             document = pipeline.read(source, job, config)
