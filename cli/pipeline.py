@@ -26,7 +26,7 @@ import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 import numpy as np
@@ -47,6 +47,9 @@ from circlesub.schemes import (
     subdivide,
     validate,
 )
+
+if TYPE_CHECKING:
+    from circlesub.atomic import AtomicOutputs
 
 T = TypeVar("T")
 FORMATS = ("svg", "csv", "json")
@@ -166,13 +169,32 @@ def run(job: Job, config: Config) -> None:
         results = refine_all([d for d, _ in kept], job, config, reporter, failures)
         pairs = [(d, r, t) for (d, t), r in zip(kept, results, strict=True) if r is not None]
         with reporter.progress(pairs, "writing") as written:
-            for document, result, (path, curv_path) in written:
-                fmt = output_format(path, job)
-                out.add(path, render_output(document, result, fmt, job, config))
-                if curv_path is not None:
-                    out.add(curv_path, render_curvature(result, config.precision, document))
+            for document, result, target in written:
+                failures.attempt(
+                    functools.partial(write, out, document, result, target, job, config)
+                )
                 report(document, result, reporter)
     failures.raise_if_any(len(job.inputs))
+
+
+def write(
+    out: AtomicOutputs,
+    document: Document,
+    result: Result,
+    target: tuple[str, str | None],
+    job: Job,
+    config: Config,
+) -> None:
+    """Render one document's outputs into ``out``; a writer's error names the input."""
+    path, curv_path = target
+    try:
+        out.add(path, render_output(document, result, output_format(path, job), job, config))
+        if curv_path is not None:
+            out.add(curv_path, render_curvature(result, config.precision, document))
+    except DataError as e:  # e.g. "coordinates span more than the float range allows"
+        if e.where is None:
+            e.where = document.source
+        raise
 
 
 def refine_all(

@@ -164,3 +164,18 @@ def test_a_closing_point_within_float_noise_is_the_start(tmp_path):
         assert result.exit_code == 0, result.stderr
         outs.append(out.read_text().replace(name, ""))
     assert outs[0] == outs[1]
+
+
+def test_a_writer_error_names_its_input_and_the_others_are_written(tmp_path):
+    """The SVG writer's viewBox refusal names the file, also among several inputs, and
+    (without --strict) every other input is still written."""
+    (tmp_path / "a.csv").write_text(CSV)
+    (tmp_path / "huge.csv").write_text("x,y\n0,0\n1e307,5e306\n2e307,6e306\n3e307,5e306\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    result = invoke([str(tmp_path / "a.csv"), str(tmp_path / "huge.csv"), "-o", f"{out}/"])
+    assert result.exit_code == 1
+    lines = result.stderr.splitlines()
+    assert lines[0].startswith(f"circlesub: error: {tmp_path / 'huge.csv'}: coordinates span")
+    assert lines[-1].startswith("circlesub: error: 1 of 2 inputs failed")
+    assert sorted(p.name for p in out.iterdir()) == ["a.svg"]

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from circlesub.errors import ConfigError, DataError, shown
+from circlesub.errors import ConfigError
 
 if TYPE_CHECKING:
     from circlesub.config import Config
@@ -344,12 +344,7 @@ def refine(
         show_input=show_input,
     )
     check_outputs(pipeline.plan_outputs(job), job.inputs, flags.config_path)
-    try:
-        pipeline.run(job, config)
-    except DataError as e:  # e.g. the writers' "span more than the float range allows"
-        if e.where is None and len(job.inputs) == 1:
-            e.where = "<stdin>" if job.inputs[0] == "-" else shown(job.inputs[0])
-        raise
+    pipeline.run(job, config)
 
 
 def check_outputs(
