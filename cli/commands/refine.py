@@ -10,11 +10,13 @@ import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
 from circlesub.errors import ConfigError
+
+F = TypeVar("F", bound=Callable[..., Any])
 
 if TYPE_CHECKING:
     from circlesub.config import Config
@@ -260,27 +262,35 @@ def refine_options(
     return decorate
 
 
-@click.command(epilog=HELP_EPILOG)
-@click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")
-@click.option(
-    "-o",
-    "--output",
-    default="-",
-    show_default=True,
-    help="Output file, '-' for stdout, or a directory (ending in /) for several inputs.",
+def inputs_and_output(f: F) -> F:
+    """``INPUT...`` and ``-o/--output``, as refine and smooth take them."""
+    f = click.option(
+        "-o",
+        "--output",
+        default="-",
+        show_default=True,
+        help="Output file, '-' for stdout, or a directory (ending in /) for several inputs.",
+    )(f)
+    return click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")(f)
+
+
+output_format_option = click.option(
+    "--format",
+    "output_format",
+    type=click.Choice(["svg", "csv", "json"]),
+    help="Output format (default: from the extension, else svg).",
 )
+
+
+@click.command(epilog=HELP_EPILOG)
+@inputs_and_output
 @click.option(
     "--curvature",
     "curvature_path",
     metavar="CSV",
     help="Also write the curvature table (a directory for several inputs).",
 )
-@click.option(
-    "--format",
-    "output_format",
-    type=click.Choice(["svg", "csv", "json"]),
-    help="Output format (default: from the extension, else svg).",
-)
+@output_format_option
 @click.option("--comb", is_flag=True, help="SVG output: draw the curvature comb (see below).")
 @click.option(
     "--comb-scale",

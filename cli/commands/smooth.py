@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import click
 import numpy as np
 
+from circlesub.commands.refine import inputs_and_output, output_format_option
 from circlesub.errors import ConfigError, DataError
 
 HELP_EPILOG = """
@@ -45,14 +46,7 @@ class _Fitted:
 
 
 @click.command(epilog=HELP_EPILOG)
-@click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")
-@click.option(
-    "-o",
-    "--output",
-    default="-",
-    show_default=True,
-    help="Output file, '-' for stdout, or a directory (ending in /) for several inputs.",
-)
+@inputs_and_output
 @click.option(
     "--tolerance",
     type=float,
@@ -71,12 +65,7 @@ class _Fitted:
 @click.option(
     "--curvature", "curvature_path", metavar="CSV", help="Also write the curvature table."
 )
-@click.option(
-    "--format",
-    "output_format",
-    type=click.Choice(["svg", "csv", "json"]),
-    help="Output format (default: from the extension, else svg).",
-)
+@output_format_option
 @click.option("-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file.")
 @click.option("--closed", "force_closed", is_flag=True, help="Treat every polyline as closed.")
 @click.option("--open", "force_open", is_flag=True, help="Treat every polyline as open.")
