@@ -741,8 +741,10 @@ def located(e: SchemeError, prepared: list[Prepared], members: list[tuple[int, i
     document = prepared[d].document
     poly = document.polylines[k]
     message = e.about(f"polyline {poly.id!r}")
-    if e.rule == SchemeError.TOO_SHORT and prepared[d].closed[k] and poly.closed is None:
-        message += " (closed because its last point repeats its first; --open keeps it open)"
+    if e.rule == SchemeError.TOO_SHORT and short.closed_by_repeat(
+        poly, prepared[d].settings[k].closed
+    ):
+        message += short.CLOSED_BY_REPEAT
     return DataError(message, poly.where or document.source)
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from circlesub.config import Settings
 from circlesub.errors import DataError
-from circlesub.model import Document
+from circlesub.model import Document, Polyline
 
 # A closing point within this distance of the start, relative to the polyline's size,
 # is the start point (float noise from editors: 5.7e-14 seen in real icon sets).
@@ -117,6 +117,22 @@ def distinct_points(points: np.ndarray, closed: bool) -> int:
     return n - 1 if closed and n > 1 and closes_on_start(points) else n
 
 
+#: Said of a too-short polyline that ``closed: auto`` closed (docs/formats.md).
+CLOSED_BY_REPEAT = " (closed because its last point repeats its first; --open keeps it open)"
+
+
+def closed_by_repeat(poly: Polyline, setting: object) -> bool:
+    """Whether ``closed: auto`` closed ``poly`` only because its last point repeats its
+    first (not the format, not ``--closed``)."""
+    pts = poly.points
+    return (
+        setting == "auto"
+        and poly.closed is None
+        and len(pts) > 2
+        and bool(np.array_equal(pts[0], pts[-1]))
+    )
+
+
 def too_short(
     document: Document,
     settings: list[Settings],
@@ -151,9 +167,7 @@ def too_short(
         f"needs at least {least} for {'a closed' if c else 'an open'} polyline"
     )
     if strict:
-        hint = ""
-        if c and poly.closed is None:
-            hint = " (closed because its last point repeats its first; --open keeps it open)"
+        hint = CLOSED_BY_REPEAT if c and closed_by_repeat(poly, settings[k].closed) else ""
         raise DataError(f"{detail}{hint} (--strict)", poly.where or document.source)
     names = ", ".join(repr(document.polylines[j].id) for j in short[:3])
     more = f" and {len(short) - 3} more" if len(short) > 3 else ""
