@@ -43,6 +43,10 @@ def interleaved(
     for _ in range(runs + 1):  # the first round warms the page cache and is dropped
         for name, group in commands.items():
             run_env = dict(os.environ if env is None else env)
+            # With the cache: let the dropped first round write it (a PYTHONDONTWRITEBYTECODE
+            # set in the caller's environment would measure every run without one).
+            run_env.pop("PYTHONDONTWRITEBYTECODE", None)
+            run_env.pop("PYTHONPYCACHEPREFIX", None)
             if fresh_cache:
                 run_env["PYTHONPYCACHEPREFIX"] = tempfile.mkdtemp(prefix="bench-pycache-")
                 run_env["PYTHONDONTWRITEBYTECODE"] = "1"
