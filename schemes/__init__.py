@@ -1,9 +1,10 @@
 """circlesub's numeric core: curve subdivision schemes on ragged batches of polylines.
 
 numpy arrays in, numpy arrays out; nothing here reads files or knows the command
-line. Importing the package registers every scheme (see :func:`scheme_names`). The
-names below are the core's public API, and all that :mod:`circlesub`'s command line
-uses of it.
+line. :func:`scheme_names` lists every scheme; a scheme's module (its kernels) is
+imported the first time it is asked for, and so are the modules of depth auto, the
+analysis and the stroke fit, on first use of their names. The names below are the
+core's public API, and all that :mod:`circlesub`'s command line uses of it.
 
 Examples
 --------
@@ -27,24 +28,11 @@ Many polylines go through a step together as one ragged :class:`Batch`:
 [17, 9]
 """
 
-# Importing registers; registration order is listing order: the classics first.
-import circlesub.schemes.linear  # noqa: I001
-import circlesub.schemes.circle4
-import circlesub.schemes.circlefit
-import circlesub.schemes.conicfit  # noqa: F401
-from circlesub.schemes.adaptive import Adaptive, refine_to_tolerance
-from circlesub.schemes.analysis import (
-    ArtifactResult,
-    arc_length,
-    artifact,
-    artifact_table,
-    curvature,
-    fit_power_law,
-)
+from typing import TYPE_CHECKING, Any
+
 from circlesub.schemes.batch import Batch, Topology
 from circlesub.schemes.ends import EndCondition, EndKind
 from circlesub.schemes.errors import SchemeError
-from circlesub.schemes.fit import smooth_stroke
 from circlesub.schemes.gate import validate
 from circlesub.schemes.refine import (
     check_size,
@@ -55,6 +43,48 @@ from circlesub.schemes.refine import (
 )
 from circlesub.schemes.registry import Option, Scheme, get_scheme, scheme_class, scheme_names
 from circlesub.schemes.stencil import pow2_exponents, scale_pow2
+
+if TYPE_CHECKING:
+    from circlesub.schemes.adaptive import Adaptive, refine_to_tolerance
+    from circlesub.schemes.analysis import (
+        ArtifactResult,
+        arc_length,
+        artifact,
+        artifact_table,
+        curvature,
+        fit_power_law,
+    )
+    from circlesub.schemes.fit import smooth_stroke
+
+#: Names imported from their module on first use (start-up: a job loads what it uses).
+_LAZY = {
+    "Adaptive": "adaptive",
+    "refine_to_tolerance": "adaptive",
+    "ArtifactResult": "analysis",
+    "arc_length": "analysis",
+    "artifact": "analysis",
+    "artifact_table": "analysis",
+    "curvature": "analysis",
+    "fit_power_law": "analysis",
+    "smooth_stroke": "fit",
+}
+
+
+def __getattr__(name: str) -> Any:
+    """The public names of :data:`_LAZY`, their module imported now."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f"{__name__}.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})
+
 
 __all__ = [
     "Adaptive",

@@ -7,7 +7,7 @@ about a scheme is written twice.
 
 from __future__ import annotations
 
-import difflib
+import importlib
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -159,6 +159,18 @@ class Scheme(ABC):
 
 _REGISTRY: dict[str, type[Scheme]] = {}
 
+#: The built-in schemes in listing order (the classics first), each with the module that
+#: registers it. A scheme's module is imported the first time the scheme is asked for,
+#: so that a job loads only the kernels it runs (start-up, docs/performance.md).
+BUILT_IN: dict[str, str] = {
+    "four-point": "circlesub.schemes.linear",
+    "chaikin": "circlesub.schemes.linear",
+    "cubic-bspline": "circlesub.schemes.linear",
+    "circle-four-point": "circlesub.schemes.circle4",
+    "circle-fit": "circlesub.schemes.circlefit",
+    "conic-fit": "circlesub.schemes.conicfit",
+}
+
 S = TypeVar("S", bound=type[Scheme])
 
 
@@ -171,19 +183,24 @@ def register(cls: S) -> S:
 
 
 def scheme_names() -> list[str]:
-    """The registered names, in registration order."""
-    return list(_REGISTRY)
+    """Every scheme's name: the built-in ones, then any registered since, in that order."""
+    return [*BUILT_IN, *(name for name in _REGISTRY if name not in BUILT_IN)]
 
 
 def scheme_class(name: str) -> type[Scheme]:
     """The class registered as ``name``; an unknown name lists the valid ones."""
     key = str(name).strip().lower().replace("_", "-")
+    if key not in _REGISTRY and key in BUILT_IN:
+        importlib.import_module(BUILT_IN[key])
     if key in _REGISTRY:
         return _REGISTRY[key]
-    close = difflib.get_close_matches(key, _REGISTRY, n=1)
+    import difflib
+
+    names = scheme_names()
+    close = difflib.get_close_matches(key, names, n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""
     shown = str(name) if len(str(name)) <= 60 else str(name)[:57] + "..."  # one short line
-    raise SchemeError(f"unknown scheme {shown!r}{hint}; valid: {', '.join(_REGISTRY)}")
+    raise SchemeError(f"unknown scheme {shown!r}{hint}; valid: {', '.join(names)}")
 
 
 def get_scheme(name: str | Scheme, **options: Any) -> Scheme:
