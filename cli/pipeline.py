@@ -36,20 +36,19 @@ from circlesub.config import Config, Settings
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline, Refined
 from circlesub.schemes import (
-    Adaptive,
     Batch,
     Scheme,
     SchemeError,
     arc_length,
     curvature,
     depth_that_fits,
-    refine_to_tolerance,
     subdivide,
     validate,
 )
 
 if TYPE_CHECKING:
     from circlesub.atomic import AtomicOutputs
+    from circlesub.schemes import Adaptive
 
 T = TypeVar("T")
 FORMATS = ("svg", "csv", "json")
@@ -287,9 +286,11 @@ def refine_documents(
     prepared = [prepare(document, config, reporter) for document in documents]
     plan = make_plan(prepared, config, per_point)
     pieces = execute(plan, reporter)
-    from circlesub.corners import unsplit
+    results = [assemble(p, pieces[d]) for d, p in enumerate(prepared)]
+    if any(p.joins is not None for p in prepared):  # --corner-angle
+        from circlesub.corners import unsplit
 
-    results = [unsplit(assemble(p, pieces[d]), p) for d, p in enumerate(prepared)]
+        results = [unsplit(r, p) for r, p in zip(results, prepared, strict=True)]
     for p, result in zip(prepared, results, strict=True):
         for message in crossings(p.whole or p.document, result.crosses, config.strict):
             reporter.warn(message)
@@ -692,6 +693,8 @@ def _subdivide(plan: Plan, group: Group) -> Batch:
 
 def _auto(plan: Plan, group: Group) -> Adaptive:
     """``depth: auto``: refine each polyline until the next step moves it <= tolerance."""
+    from circlesub.schemes import refine_to_tolerance
+
     settings = [plan.prepared[d].settings[k] for d, k in group.members]
     return refine_to_tolerance(
         group.valid,

@@ -24,7 +24,6 @@ Conventions
 from __future__ import annotations
 
 import itertools
-import json
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -228,6 +227,8 @@ def points_json(refined: Refined, precision: int) -> bytes:
     )
     if not bodies:
         return b'{\n  "polylines": []\n}\n'
+    import json
+
     out: list[bytes | memoryview] = [b'{\n  "polylines": [\n']
     for k, (pid, closed, body) in enumerate(
         zip(refined.ids, np.asarray(refined.closed).tolist(), bodies, strict=True)

@@ -9,7 +9,6 @@ table is refused as unknown, with a "did you mean".
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -589,6 +588,8 @@ def parse_value(key: Key, value: Any, where: str) -> Any:
 
 
 def _unknown(name: str, allowed: list[str]) -> str:
+    import difflib
+
     close = difflib.get_close_matches(name, allowed, n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""
     return f"unknown key {show(name)}{hint}; valid: {', '.join(allowed)}"
