@@ -9,12 +9,15 @@ and written as SVG cubic Bézier ``C`` and line ``L`` segments; CSV/JSON output 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import click
-import numpy as np
 
 from circlesub.commands.refine import inputs_and_output, output_format_option
 from circlesub.errors import ConfigError, DataError
+
+if TYPE_CHECKING:
+    import numpy as np
 
 HELP_EPILOG = """
 \b
@@ -150,6 +153,8 @@ def smooth(
 
 def fit_document(document, config, corner_angle: float) -> _Fitted:
     """Fit every polyline of ``document`` with its effective settings."""
+    import numpy as np
+
     from circlesub.pipeline import resolve_closed
     from circlesub.schemes import SchemeError, smooth_stroke
 
@@ -190,6 +195,8 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
 
 def path_data(segs, precision: int) -> str:
     """``M x,y C x1,y1 x2,y2 x,y L x,y ... [Z]`` for one fitted stroke."""
+    import numpy as np
+
     from circlesub.numfmt import format_fixed_list
 
     c = segs.controls
@@ -205,6 +212,8 @@ def path_data(segs, precision: int) -> str:
 
 
 def _refined(document, fitted: _Fitted):
+    import numpy as np
+
     from circlesub.model import Refined
     from circlesub.schemes import Batch
 
