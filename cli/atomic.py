@@ -55,16 +55,17 @@ output.  A later run writing into the same directory removes the temporaries of
 circlesub's own naming that are stale: unchanged for :data:`STALE_SECONDS`, or unchanged
 for :data:`DEAD_SECONDS` and left by a process id that no longer runs on this machine.
 
-Permissions: a new file gets ``0o666 & ~umask``, as ``open()`` would give it
-(``mkstemp`` creates ``0o600``, hence a ``chmod``); an existing target keeps its
-``rwx`` bits, not its setuid, setgid or sticky bits (as a write by another user would
-clear them), nor its owner or group.  A symlink target is followed: the file it points
-to is replaced and the link stays.
+Permissions: a new file gets ``0o666 & ~umask``, as ``open()`` would give it (the
+temporary is created ``0o600``, as by ``mkstemp``, hence a ``chmod``); an existing
+target keeps its ``rwx`` bits, not its setuid, setgid or sticky bits (as a write by
+another user would clear them), nor its owner or group.  A symlink target is followed:
+the file it points to is replaced and the link stays.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import functools
 import io
 import os
@@ -72,7 +73,6 @@ import re
 import signal
 import stat
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -80,7 +80,7 @@ from dataclasses import dataclass
 from types import FrameType, TracebackType
 from typing import BinaryIO
 
-from circlesub.errors import CliError, ConfigError, shown
+from circlesub.errors import CliError, ConfigError, Terminated, shown
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -108,14 +108,6 @@ CAUGHT = [
 Content = str | bytes | Callable[[BinaryIO], object]
 """What an output holds: text (written as UTF-8), bytes, or a callable writing into a
 binary file object."""
-
-
-class Terminated(SystemExit):
-    """Raised by the context's handler for SIGTERM/SIGHUP; exit code ``128 + signum``."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(128 + signum)
-        self.signum = signum
 
 
 @dataclass(frozen=True)
@@ -312,11 +304,7 @@ class AtomicOutputs:
         """
         try:
             with self._deferred_signals():  # no gap between creating and recording it
-                fd, temps[k] = tempfile.mkstemp(
-                    dir=os.path.dirname(output.path),
-                    prefix=f"{TEMP_PREFIX}{os.getpid()}-",
-                    suffix=TEMP_SUFFIX,
-                )
+                fd, temps[k] = _make_temporary(os.path.dirname(output.path))
             with os.fdopen(fd, "wb") as file:
                 _write_content(file, output.content)
                 file.flush()
@@ -329,6 +317,37 @@ class AtomicOutputs:
             os.chmod(temps[k], mode)
         except OSError as error:
             raise _os_error(error, output) from error
+
+
+#: The characters of a temporary file's random part, as :func:`tempfile.mkstemp`'s.
+_NAME_CHARACTERS = "abcdefghijklmnopqrstuvwxyz0123456789_"
+# How mkstemp opens its file: created here, by this call only, never through a link.
+_CREATE = (
+    os.O_RDWR
+    | os.O_CREAT
+    | os.O_EXCL
+    | getattr(os, "O_NOFOLLOW", 0)
+    | getattr(os, "O_CLOEXEC", 0)
+    | getattr(os, "O_BINARY", 0)
+)
+
+
+def _make_temporary(directory: str) -> tuple[int, str]:
+    """A new ``.circlesub-PID-XXXXXXXX.tmp`` in ``directory`` (mode 0o600): its
+    descriptor and absolute path.
+
+    What :func:`tempfile.mkstemp` does, without importing :mod:`tempfile` (with
+    :mod:`shutil`, :mod:`random` and the compression modules: some 3 ms of start-up).
+    """
+    prefix = os.path.join(directory, f"{TEMP_PREFIX}{os.getpid()}-")
+    for _ in range(100):
+        random = "".join(_NAME_CHARACTERS[b % len(_NAME_CHARACTERS)] for b in os.urandom(8))
+        path = os.path.abspath(f"{prefix}{random}{TEMP_SUFFIX}")
+        try:
+            return os.open(path, _CREATE, 0o600), path
+        except FileExistsError:
+            continue
+    raise FileExistsError(errno.EEXIST, "no unused temporary file name found", directory)
 
 
 #: Up to this many files are fsynced one by one; more are flushed with one ``syncfs``

@@ -70,3 +70,13 @@ class ConfigError(CliError):
     """Bad usage or configuration: exit 2."""
 
     exit_code = 2
+
+
+class Terminated(SystemExit):
+    """Raised by :func:`circlesub.atomic.atomic_outputs`' handler for SIGTERM/SIGHUP (and
+    the other signals it catches); exit code ``128 + signum``. Defined here so that the
+    command group can catch it without importing the atomic writer (start-up)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(128 + signum)
+        self.signum = signum

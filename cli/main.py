@@ -33,14 +33,12 @@ def _is_the_program() -> bool:
 if _is_the_program() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
     signal.signal(signal.SIGINT, _interrupted_early)
 
-import traceback  # noqa: E402
 from typing import Any  # noqa: E402
 
 import click  # noqa: E402
 
 from circlesub import __version__  # noqa: E402
-from circlesub.atomic import Terminated  # noqa: E402
-from circlesub.errors import CliError  # noqa: E402
+from circlesub.errors import CliError, Terminated  # noqa: E402
 
 EXAMPLES = """
 \b
@@ -137,6 +135,8 @@ class Group(click.Group):
     @staticmethod
     def _fail(ctx: click.Context, line: str, code: int) -> None:
         if (ctx.obj or {}).get("debug"):
+            import traceback
+
             traceback.print_exc()
         click.echo(line, err=True)
         ctx.exit(code)

@@ -304,10 +304,10 @@ def test_missing_directory(tmp_path: Path) -> None:
 
 
 def test_permission_error_names_the_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    def refuse(**kwargs: object) -> tuple[int, str]:
+    def refuse(directory: str) -> tuple[int, str]:
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(atomic.tempfile, "mkstemp", refuse)
+    monkeypatch.setattr(atomic, "_make_temporary", refuse)
     target = tmp_path / "out.svg"
     with pytest.raises(ConfigError) as caught, atomic_outputs() as outputs:
         outputs.add(target, "x")
