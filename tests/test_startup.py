@@ -1,0 +1,122 @@
+"""Start-up hygiene: each command imports what its job needs, and nothing else.
+
+Every check runs circlesub in a fresh interpreter (``python -m circlesub``, as a user
+would) and reads the modules loaded when it exits. These are not timing tests: the
+times are in ``tests/bench/commands.py`` (docs/performance.md).
+"""
+
+from __future__ import annotations
+
+import importlib
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import circlesub.schemes
+from circlesub.schemes import registry
+
+# Dumps sys.modules at exit, whatever way the command leaves (click exits through SystemExit).
+RUN = """
+import atexit, runpy, sys
+out = sys.argv.pop(1)
+atexit.register(lambda: open(out, "w").write("\\n".join(sorted(sys.modules))))
+sys.argv[0] = "circlesub"
+runpy.run_module("circlesub", run_name="__main__", alter_sys=True)
+"""
+
+TINY = "x,y\n0,0\n1,0.5\n2,0.2\n3,1\n"
+
+#: The core's modules that a plain circle-four-point job has no use for.
+OTHER_SCHEMES = {
+    "circlesub.schemes.linear",
+    "circlesub.schemes.circlefit",
+    "circlesub.schemes.conicfit",
+}
+NOT_FOR_A_FIXED_DEPTH = {"circlesub.schemes.adaptive", "circlesub.schemes.fit"}
+
+
+def loaded(tmp_path: Path, *args: str, stdin: str | None = None) -> set[str]:
+    """The modules loaded by ``circlesub ARGS`` run in ``tmp_path``."""
+    (tmp_path / "tiny.csv").write_text(TINY)
+    out = tmp_path / "modules.txt"
+    done = subprocess.run(
+        [sys.executable, "-c", RUN, str(out), *args],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        input=stdin,
+    )
+    assert done.returncode == 0, done.stderr
+    return set(out.read_text().split())
+
+
+@pytest.mark.parametrize("args", [["--version"], ["--help"], ["refine", "--help"]])
+def test_version_and_help_load_no_numpy(tmp_path: Path, args: list[str]) -> None:
+    modules = loaded(tmp_path, *args)
+    assert "click" in modules
+    heavy = {"numpy", "circlesub.schemes", "circlesub.atomic", "circlesub.pipeline", "yaml"}
+    assert not heavy & modules, heavy & modules
+    assert "tempfile" not in modules and "traceback" not in modules
+
+
+def test_a_tiny_job_loads_its_scheme_only(tmp_path: Path) -> None:
+    modules = loaded(tmp_path, "refine", "tiny.csv", "-o", "tiny.svg")
+    assert (tmp_path / "tiny.svg").read_bytes().startswith(b"<?xml")
+    assert {"numpy", "circlesub.schemes.circle4", "circlesub.svg"} <= modules
+    assert not (OTHER_SCHEMES | NOT_FOR_A_FIXED_DEPTH) & modules
+    # no config file: no yaml; no --corner-angle, no GeoJSON, no simplify: no shapely
+    unused = {"yaml", "shapely", "circlesub.corners", "circlesub.svgdoc", "circlesub.figures"}
+    assert not unused & modules, unused & modules
+    # what the writers and the error path alone would need
+    assert not {"tempfile", "json", "traceback", "circlesub.bezier"} & modules
+
+
+def test_another_scheme_loads_that_scheme(tmp_path: Path) -> None:
+    modules = loaded(tmp_path, "refine", "tiny.csv", "--scheme", "chaikin", "-o", "t.csv")
+    assert "circlesub.schemes.linear" in modules and "circlesub.svg" not in modules
+    # (circle4 too: the defaults, circle-four-point, are resolved before the flags)
+    assert not {"circlesub.schemes.circlefit", "circlesub.schemes.conicfit"} & modules
+
+
+def test_depth_auto_loads_adaptive(tmp_path: Path) -> None:
+    modules = loaded(
+        tmp_path, "refine", "tiny.csv", "--depth", "auto", "--tolerance", "0.1", "-o", "t.svg"
+    )
+    assert "circlesub.schemes.adaptive" in modules and "circlesub.schemes.fit" not in modules
+
+
+def test_smooth_loads_the_stroke_fit(tmp_path: Path) -> None:
+    modules = loaded(tmp_path, "smooth", "tiny.csv", "--tolerance", "0.5", "-o", "t.svg")
+    assert "circlesub.schemes.fit" in modules
+    assert "circlesub.schemes.adaptive" not in modules
+
+
+def test_a_config_loads_yaml_and_corners_when_asked(tmp_path: Path) -> None:
+    (tmp_path / "c.yaml").write_text("corner_angle: 45\n")
+    modules = loaded(tmp_path, "refine", "tiny.csv", "-c", "c.yaml", "-o", "t.json")
+    assert {"yaml", "circlesub.corners", "json"} <= modules
+
+
+def test_every_built_in_scheme_is_where_the_registry_says() -> None:
+    """The registry's table of modules (imported on demand) matches the classes."""
+    for name, module in registry.BUILT_IN.items():
+        importlib.import_module(module)
+        cls = registry.scheme_class(name)
+        assert (cls.name, cls.__module__) == (name, module)
+    built_in = [n for n in registry._REGISTRY if n in registry.BUILT_IN]
+    assert sorted(built_in) == sorted(registry.BUILT_IN)
+    assert circlesub.schemes.scheme_names()[: len(registry.BUILT_IN)] == list(registry.BUILT_IN)
+
+
+def test_the_lazy_public_names_are_the_modules_own() -> None:
+    for name in circlesub.schemes.__all__:
+        assert name in dir(circlesub.schemes)
+        assert getattr(circlesub.schemes, name) is not None
+    for name, module in circlesub.schemes._LAZY.items():
+        assert name in circlesub.schemes.__all__
+        own = importlib.import_module(f"circlesub.schemes.{module}")
+        assert getattr(circlesub.schemes, name) is getattr(own, name)
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        circlesub.schemes.nothing  # noqa: B018
