@@ -69,8 +69,8 @@ def test_a_tiny_job_loads_its_scheme_only(tmp_path: Path) -> None:
     # no config file: no yaml; no --corner-angle, no GeoJSON, no simplify: no shapely
     unused = {"yaml", "shapely", "circlesub.corners", "circlesub.svgdoc", "circlesub.figures"}
     assert not unused & modules, unused & modules
-    # what the writers and the error path alone would need
-    assert not {"tempfile", "json", "traceback", "circlesub.bezier"} & modules
+    # what other writers, quoted CSV and the error path would need
+    assert not {"tempfile", "json", "csv", "traceback", "circlesub.bezier"} & modules
 
 
 def test_another_scheme_loads_that_scheme(tmp_path: Path) -> None:

@@ -30,7 +30,6 @@ list per row); a quoted header alone does not.
 
 from __future__ import annotations
 
-import csv
 import itertools
 from dataclasses import dataclass
 from typing import Any
@@ -147,6 +146,8 @@ def _split_plain(source: str, buf: bytes, limits: Limits) -> _Table | None:
     h = int(kept_idx[0])
     header_text = buf[starts[h] : nexts[h]].decode("utf-8").rstrip("\r\n")
     if '"' in header_text:
+        import csv
+
         try:
             header = next(csv.reader([header_text], strict=True))
         except csv.Error:
@@ -386,6 +387,8 @@ def _bulk(
 
 def _split_quoted(source: str, text: str) -> _Table:
     """As :func:`_split_plain`, through :mod:`csv` (quoted cells)."""
+    import csv
+
     kept = []  # (line number, text) of the lines that are not blank or comments
     for n, line in enumerate(text.split("\n"), start=1):
         stripped = line.strip(" \t\r")
