@@ -33,6 +33,15 @@ def _is_the_program() -> bool:
 if _is_the_program() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
     signal.signal(signal.SIGINT, _interrupted_early)
 
+#: Variables that set OpenBLAS's thread count; with none set, it starts one thread per
+#: core as numpy loads (some 30-90 ms of a 2-core machine's start-up, docs/performance.md).
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
+
+# circlesub multiplies no large matrices (the core is element-wise numpy and small batched
+# solves), so the program runs BLAS on one thread unless the user says otherwise.
+if _is_the_program() and not any(name in os.environ for name in BLAS_THREADS):
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
 from typing import Any  # noqa: E402
 
 import click  # noqa: E402

@@ -8,6 +8,7 @@ times are in ``tests/bench/commands.py`` (docs/performance.md).
 from __future__ import annotations
 
 import importlib
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +16,7 @@ from pathlib import Path
 import pytest
 
 import circlesub.schemes
+from circlesub import main
 from circlesub.schemes import registry
 
 # Dumps sys.modules at exit, whatever way the command leaves (click exits through SystemExit).
@@ -120,3 +122,33 @@ def test_the_lazy_public_names_are_the_modules_own() -> None:
         assert getattr(circlesub.schemes, name) is getattr(own, name)
     with pytest.raises(AttributeError, match="no attribute 'nothing'"):
         circlesub.schemes.nothing  # noqa: B018
+
+
+# The program's BLAS thread count as numpy would read it, after a run.
+BLAS = """
+import atexit, os, runpy, sys
+atexit.register(lambda: print(os.environ.get("OPENBLAS_NUM_THREADS"), file=sys.stderr))
+sys.argv = ["circlesub", "--version"]
+runpy.run_module("circlesub", run_name="__main__", alter_sys=True)
+"""
+
+
+@pytest.mark.parametrize(
+    ("given", "expected"),
+    [({}, "1"), ({"OPENBLAS_NUM_THREADS": "2"}, "2"), ({"OMP_NUM_THREADS": "2"}, "None")],
+)
+def test_the_program_runs_blas_on_one_thread_unless_told(
+    given: dict[str, str], expected: str
+) -> None:
+    """OpenBLAS would start a thread per core as numpy loads; circlesub needs none."""
+    env = {k: v for k, v in os.environ.items() if k not in main.BLAS_THREADS} | given
+    done = subprocess.run([sys.executable, "-c", BLAS], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.strip() == expected
+
+
+def test_a_library_import_leaves_blas_alone() -> None:
+    env = {k: v for k, v in os.environ.items() if k not in main.BLAS_THREADS}
+    code = "import os, circlesub.main; print(os.environ.get('OPENBLAS_NUM_THREADS'))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert done.stdout.strip() == "None", done.stderr
