@@ -4,8 +4,9 @@ Every figure is a median of interleaved runs, quoted as a ratio against a refere
 measured in the same run, because absolute times on shared machines drift:
 
 1. start-up: ``circlesub refine tiny.csv -o tiny.svg`` against ``python -c "import
-   numpy"``, and ``circlesub --version`` / ``--help`` against ``python -c "import
-   click"``; once with the bytecode cache, once without (a fresh, empty
+   numpy"`` (also with OpenBLAS's default of a thread per core, which circlesub
+   otherwise sets to one), and ``circlesub --version`` / ``--help`` against ``python
+   -c "import click"``; once with the bytecode cache, once without (a fresh, empty
    ``PYTHONPYCACHEPREFIX`` and ``PYTHONDONTWRITEBYTECODE`` for every run, baseline
    included);
 2. many files: 1,000 small SVGs refined in one call, per file, against one process
@@ -61,11 +62,14 @@ def interleaved(
 def startup(tmp: Path) -> list[str]:
     tiny = tmp / "tiny.csv"
     tiny.write_text("x,y\n0,0\n1,0.5\n2,0.2\n3,1\n")
+    job = [CIRCLESUB, "refine", str(tiny), "-o", str(tmp / "t.svg")]
+    # OpenBLAS's own default (a thread per core), which circlesub sets to one thread: what
+    # the job costs without that, from its imports alone.
+    blas_default = ["env", f"OPENBLAS_NUM_THREADS={os.cpu_count() or 1}"]
     commands = {
         "import numpy": [[PYTHON, "-c", "import numpy"]],
-        "refine tiny.csv -o tiny.svg": [
-            [CIRCLESUB, "refine", str(tiny), "-o", str(tmp / "t.svg")]
-        ],
+        "refine tiny.csv -o tiny.svg": [job],
+        "the same, BLAS threads per core": [blas_default + job],
         "import click": [[PYTHON, "-c", "import click"]],
         "--version": [[CIRCLESUB, "--version"]],
         "--help": [[CIRCLESUB, "--help"]],
@@ -76,7 +80,9 @@ def startup(tmp: Path) -> list[str]:
         lines.append(
             f"start-up, {label}: refine tiny {m['refine tiny.csv -o tiny.svg']:.3f} s = "
             f"{m['refine tiny.csv -o tiny.svg'] / m['import numpy']:.2f}x import numpy "
-            f"({m['import numpy']:.3f} s); --version {m['--version'] / m['import click']:.2f}x, "
+            f"({m['import numpy']:.3f} s; with a BLAS thread per core "
+            f"{m['the same, BLAS threads per core'] / m['import numpy']:.2f}x); "
+            f"--version {m['--version'] / m['import click']:.2f}x, "
             f"--help {m['--help'] / m['import click']:.2f}x import click "
             f"({m['import click']:.3f} s)"
         )
