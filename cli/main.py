@@ -80,6 +80,17 @@ class OneLineUsageError(click.ClickException):
 #: module of that name under circlesub.commands.
 COMMANDS = ("refine", "smooth", "plot", "compare", "artifacts", "schemes")
 
+#: The first paragraph of each command's help (a test checks them against the commands),
+#: from which ``circlesub --help`` lists them without importing their modules.
+SUMMARIES = {
+    "refine": "Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme.",
+    "smooth": "Fit the hand-drawn strokes of INPUT (a file, or - for stdin) within --tolerance.",
+    "plot": "Draw INPUT (a file, or - for stdin) refined, with its curvature plot beneath.",
+    "compare": "Compare schemes on INPUT (default: 8 points on a circle), one panel each.",
+    "artifacts": "Measure each scheme's one-step artifact on the unit circle at each frequency.",
+    "schemes": "List the schemes with their properties, end conditions and options.",
+}
+
 
 class Group(click.Group):
     """Turns every expected failure into one line on stderr and a meaningful exit code.
@@ -101,6 +112,11 @@ class Group(click.Group):
         command = getattr(importlib.import_module(f"circlesub.commands.{cmd_name}"), cmd_name)
         assert isinstance(command, click.Command)
         return command
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The list of commands as click writes it, from :data:`SUMMARIES`."""
+        listing = {name: click.Command(name, help=SUMMARIES[name]) for name in COMMANDS}
+        click.Group(commands=listing).format_commands(ctx, formatter)
 
     def make_context(
         self,

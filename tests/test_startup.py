@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import click
 import pytest
 
 import circlesub.schemes
@@ -61,6 +62,23 @@ def test_version_and_help_load_no_numpy(tmp_path: Path, args: list[str]) -> None
     heavy = {"numpy", "circlesub.schemes", "circlesub.atomic", "circlesub.pipeline", "yaml"}
     assert not heavy & modules, heavy & modules
     assert "tempfile" not in modules and "traceback" not in modules
+    commands = {m for m in modules if m.startswith("circlesub.commands.")}
+    assert commands == ({"circlesub.commands.refine"} if args[0] == "refine" else set())
+
+
+@pytest.mark.parametrize("width", [40, 80, 200])
+def test_help_lists_the_commands_as_click_would(width: int) -> None:
+    """``circlesub --help`` lists the commands from main.SUMMARIES, and that is what
+    click writes from the commands themselves."""
+    ctx = click.Context(main.cli, info_name="circlesub", terminal_width=width)
+    for name in main.COMMANDS:
+        command = main.cli.get_command(ctx, name)
+        assert command is not None and command.help is not None
+        assert main.SUMMARIES[name] == command.help.split("\n\n")[0].strip()
+    ours, clicks = click.HelpFormatter(width=width), click.HelpFormatter(width=width)
+    main.cli.format_commands(ctx, ours)
+    click.Group.format_commands(main.cli, ctx, clicks)
+    assert ours.getvalue() == clicks.getvalue() and "refine" in ours.getvalue()
 
 
 def test_a_tiny_job_loads_its_scheme_only(tmp_path: Path) -> None:
