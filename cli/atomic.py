@@ -40,6 +40,9 @@ SIGALRM, SIGUSR1 and SIGUSR2 unless the program has handlers of its own) into
 run) and restores the previous handlers on exit; signals that were ignored (``nohup``)
 stay ignored.  During the short critical sections (creating a temporary file and
 recording it, the renames, the clean-up) signals are deferred and raised right after.
+A signal that arrives while a module is being imported (a job imports its readers and
+writers when it needs them) is sent again, to the main thread, until that import is
+over: raised inside it, it could be lost or turned into another error.
 
 Limits: each rename is atomic, the set of renames is not -- should a rename itself fail
 (very unlikely once the temporaries exist in the same directory), the outputs already
@@ -176,6 +179,8 @@ class AtomicOutputs:
         self._critical = 0
         self._pending: int | None = None
         self._done = False
+        self._entered_depth = 0  # frames below the block's code (imports there are not ours)
+        self._resends = 0
 
     # ------------------------------------------------------------------ registering
 
@@ -199,6 +204,7 @@ class AtomicOutputs:
     # ------------------------------------------------------------------ context
 
     def __enter__(self) -> AtomicOutputs:
+        self._entered_depth = _depth(sys._getframe(1))
         self._install_handlers()
         return self
 
@@ -239,6 +245,13 @@ class AtomicOutputs:
     def _on_signal(self, signum: int, frame: FrameType | None) -> None:
         if self._critical:
             self._pending = signum  # raised when the critical section ends
+            return
+        if _importing(frame, self._entered_depth) and self._resends < RESENDS:
+            # Raised inside an import, the exception could be swallowed (a module lock's
+            # weakref callback: "Exception ignored") or become a RuntimeError (a dataclass
+            # field's __set_name__): the signal comes again once the import is over.
+            self._resends += 1
+            _send_later(signum)
             return
         self._raise_for(signum)
 
@@ -317,6 +330,40 @@ class AtomicOutputs:
             os.chmod(temps[k], mode)
         except OSError as error:
             raise _os_error(error, output) from error
+
+
+#: Times a signal arriving during an import is sent again (every :data:`RESEND_SECONDS`)
+#: before it is raised regardless.
+RESENDS = 500
+RESEND_SECONDS = 0.002
+
+
+def _depth(frame: FrameType | None) -> int:
+    depth = 0
+    while frame is not None:
+        depth, frame = depth + 1, frame.f_back
+    return depth
+
+
+def _importing(frame: FrameType | None, below: int) -> bool:
+    """Whether ``frame`` runs inside an import started within the block (the innermost
+    ``_depth(frame) - below`` frames); the modules a job imports lazily load there."""
+    for _ in range(_depth(frame) - below):
+        assert frame is not None
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def _send_later(signum: int) -> None:
+    """``signum`` to the main thread again in :data:`RESEND_SECONDS` (to that thread, so
+    that a call blocking there, such as opening a FIFO, is interrupted)."""
+    main = threading.main_thread().ident
+    assert main is not None
+    timer = threading.Timer(RESEND_SECONDS, signal.pthread_kill, (main, signum))
+    timer.daemon = True
+    timer.start()
 
 
 #: The characters of a temporary file's random part, as :func:`tempfile.mkstemp`'s.
