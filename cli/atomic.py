@@ -181,6 +181,8 @@ class AtomicOutputs:
         self._done = False
         self._entered_depth = 0  # frames below the block's code (imports there are not ours)
         self._resends = 0
+        self._resender: _Resender | None = None
+        self._raising = False
 
     # ------------------------------------------------------------------ registering
 
@@ -237,7 +239,12 @@ class AtomicOutputs:
             self._old_handlers[signum] = old
             signal.signal(signum, self._on_signal)
 
+    def _stop_resending(self) -> None:
+        if self._resender is not None:
+            self._resender.stop()
+
     def _restore_handlers(self) -> None:
+        self._stop_resending()
         for signum, old in self._old_handlers.items():
             signal.signal(signum, old)
         self._old_handlers.clear()
@@ -246,17 +253,22 @@ class AtomicOutputs:
         if self._critical:
             self._pending = signum  # raised when the critical section ends
             return
+        if self._raising:
+            return  # a resent copy of the signal already being raised
         if _importing(frame, self._entered_depth) and self._resends < RESENDS:
             # Raised inside an import, the exception could be swallowed (a module lock's
             # weakref callback: "Exception ignored") or become a RuntimeError (a dataclass
-            # field's __set_name__): the signal comes again once the import is over.
+            # field's __set_name__): the signal comes again until the import is over.
             self._resends += 1
-            _send_later(signum)
+            if self._resender is None:
+                self._resender = _Resender(signum)
+                self._resender.start()  # waits for its thread: a copy may come in meanwhile
             return
         self._raise_for(signum)
 
-    @staticmethod
-    def _raise_for(signum: int) -> None:
+    def _raise_for(self, signum: int) -> None:
+        self._raising = True
+        self._stop_resending()
         if signum == signal.SIGINT:
             raise KeyboardInterrupt
         raise Terminated(signum)
@@ -332,8 +344,8 @@ class AtomicOutputs:
             raise _os_error(error, output) from error
 
 
-#: Times a signal arriving during an import is sent again (every :data:`RESEND_SECONDS`)
-#: before it is raised regardless.
+#: Times a signal arriving during an import is deferred (it is sent again every
+#: :data:`RESEND_SECONDS`) before it is raised regardless.
 RESENDS = 500
 RESEND_SECONDS = 0.002
 
@@ -356,14 +368,35 @@ def _importing(frame: FrameType | None, below: int) -> bool:
     return False
 
 
-def _send_later(signum: int) -> None:
-    """``signum`` to the main thread again in :data:`RESEND_SECONDS` (to that thread, so
-    that a call blocking there, such as opening a FIFO, is interrupted)."""
-    main = threading.main_thread().ident
-    assert main is not None
-    timer = threading.Timer(RESEND_SECONDS, signal.pthread_kill, (main, signum))
-    timer.daemon = True
-    timer.start()
+class _Resender:
+    """Sends ``signum`` to the main thread every :data:`RESEND_SECONDS` until stopped.
+
+    To that thread, so that a call blocking there (opening a FIFO) is interrupted; and
+    again and again, because a copy that lands just before such a call starts is taken
+    by the signal's C handler, and the call then blocks without seeing it.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self._signum = signum
+        self._stopped = threading.Event()
+        self._sending = threading.Lock()
+
+    def start(self) -> None:
+        threading.Thread(target=self._run, daemon=True).start()
+
+    def _run(self) -> None:
+        main = threading.main_thread().ident
+        assert main is not None
+        while not self._stopped.wait(RESEND_SECONDS):
+            with self._sending:
+                if self._stopped.is_set():
+                    return
+                signal.pthread_kill(main, self._signum)
+
+    def stop(self) -> None:
+        """No copy is sent after this returns (one sent before has been delivered)."""
+        with self._sending:
+            self._stopped.set()
 
 
 #: The characters of a temporary file's random part, as :func:`tempfile.mkstemp`'s.
