@@ -171,6 +171,7 @@ def _split_plain(source: str, buf: bytes, limits: Limits) -> _Table | None:
     if len(wrong):
         i = int(wrong[0])
         raise DataError(_ragged(int(cells[i]), len(header)), f"{source}:{lines[i]}")
+    del cells, wrong
 
     fast = _bulk(b, starts, nexts, rows, commas, first_comma, names)
     if fast is not None:
@@ -329,32 +330,36 @@ def _bulk(
     spaced = False
     if "polyline" in names:
         c = names.index("polyline")
-        line_starts, line_ends = starts[rows], nexts[rows]
         if c == 0:
-            lo, hi = line_starts, commas[first_comma] + 1  # "id," of each row
+            lo, hi = starts[rows], commas[first_comma] + 1  # "id," of each row
         elif c < ncols - 1:
             lo, hi = commas[first_comma + c - 1] + 1, commas[first_comma + c] + 1
         else:  # the last column: ",id" up to the "\n"
             if _CR in b:  # where "\r" ends an id is the checking path's to say
                 return None
+            line_ends = nexts[rows]
             lo = commas[first_comma + c - 1]
             hi = line_ends - (b[line_ends - 1] == _NL)
+            del line_ends
         edges = np.zeros(size + 1, dtype=np.int8)
         edges[lo] = 1
         edges[hi] -= 1
+        spans = hi - lo
+        del lo, hi
         in_id = np.cumsum(edges, dtype=np.int8, out=edges)[:-1].view(bool)
         id_bytes = b[in_id].tobytes()
+        assert data is not None
+        data[in_id] = False
+        del edges, in_id  # freed before the ids are compared (issue 15: 200 B/point)
         spaced = b" " in id_bytes or b"\t" in id_bytes
         if spaced:  # stripped as str, as the checking path does
             ids = id_bytes.decode("utf-8").split(",")
             ids = ids[:-1] if c < ncols - 1 else ids[1:]
         else:
-            ids = _PackedIds.of(id_bytes, hi - lo, comma_first=c == ncols - 1)
+            ids = _PackedIds.of(id_bytes, spans, comma_first=c == ncols - 1)
             if ids is None:
                 return None
-        assert data is not None
-        data[in_id] = False
-        del edges, in_id
+        del spans
         names = [n for n in names if n != "polyline"]
     # Contiguous rows without ids: a slice, else the masked bytes.
     arr = b[starts[rows[0]] : nexts[rows[-1]]].copy() if data is None else b[data]
