@@ -821,6 +821,113 @@ def test_json_early_count_never_refuses_what_fits() -> None:
     assert [len(p.points) for p in doc.polylines] == [3]
 
 
+def _random_json(rng: np.random.Generator) -> bytes:
+    """A small JSON or GeoJSON document, mostly good, now and then with a bad value."""
+
+    def pick(options: list[str]) -> str:
+        return str(rng.choice(options))
+
+    good = ["1", "0", "-0.0", "2.5", "-3e2", "1E+2", "7e-1", "123456789012345678901", "5e-324"]
+    bad = ["-0", "01", "1.", ".5", "+1", "1e999", "-1e999", "1e-400", "NaN", "Infinity",
+           "true", "null", '"1"', "[1]", "{}", "1 2", "- 1", "1e", "0x1"]  # fmt: skip
+    blank = ["", " ", "\n", "\t", " \r\n "]
+
+    def number() -> str:
+        return pick(bad) if rng.random() < 0.02 else pick(good)
+
+    def positions(min_count: int) -> str:
+        dim = int(rng.choice([2, 3], p=[0.8, 0.2]))
+        count = int(rng.integers(min_count - (rng.random() < 0.05), min_count + 4))
+        items = []
+        for _ in range(max(count, 0)):
+            d = dim if rng.random() > 0.03 else int(rng.integers(1, 5))
+            sep = pick(blank) + "," + pick(blank)
+            items.append("[" + pick(blank) + sep.join(number() for _ in range(d)) + "]")
+        return "[" + pick(blank) + ("," + pick(blank)).join(items) + pick(blank) + "]"
+
+    def name() -> str:  # brackets in strings, escaped quotes and backslashes, surrogates
+        return '"' + pick(["a", "[[1,2]]", 'q\\"[[1,2]]', "\\\\", "\\u00e9", "\\ud800", "é"]) + '"'
+
+    if rng.random() < 0.5:
+        items = []
+        for _ in range(int(rng.integers(1, 4))):
+            keys = [f'"points": {positions(1)}']
+            if rng.random() < 0.5:
+                keys.append(f'"id": {name() if rng.random() < 0.9 else positions(1)}')
+            if rng.random() < 0.3:
+                keys.append(f'"normals": {positions(1)}')
+            if rng.random() < 0.3:
+                keys.append(f'"closed": {pick(["true", "false", "null", "[[1,2]]"])}')
+            if rng.random() < 0.05:
+                keys.append(pick(['"points": [[0,0]]', '"extra": 1']))
+            rng.shuffle(keys)
+            items.append("{" + ", ".join(keys) + "}")
+        return ('{"polylines": [' + ", ".join(items) + "]}").encode()
+
+    def geometry() -> str:
+        kind = pick(["LineString", "MultiLineString", "Polygon", "MultiPolygon", "Point",
+                     "MultiPoint"])  # fmt: skip
+        if kind in ("LineString", "MultiPoint"):
+            coords = positions(2)
+        elif kind == "Point":
+            coords = "[" + number() + ", " + number() + "]"
+        elif kind == "MultiPolygon":
+            coords = "[[" + ", ".join(positions(4) for _ in range(int(rng.integers(1, 3)))) + "]]"
+        else:
+            coords = "[" + ", ".join(positions(2 if kind[0] == "M" else 4)
+                                     for _ in range(int(rng.integers(1, 3)))) + "]"  # fmt: skip
+        if rng.random() < 0.05:  # the wrong depth
+            coords = pick([positions(2), "[" + coords + "]", coords[1:-1] or "[]"])
+        return f'{{"type": "{kind}", "coordinates": {coords}}}'
+
+    features = []
+    for _ in range(int(rng.integers(1, 4))):
+        props = pick(["{}", f'{{"id": {name()}}}', '{"stroke": [[1,2]]}', '{"id": [[1,2]]}'])
+        features.append(f'{{"type": "Feature", "properties": {props}, "geometry": {geometry()}}}')
+    return ('{"type": "FeatureCollection", "features": [' + ", ".join(features) + "]}").encode()
+
+
+def test_json_packed_path_agrees_with_the_plain_parse(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Positions parsed on the bytes give what json.loads gives: the same polylines (to
+    the bit, -0.0 included), warnings and messages, on random JSON and GeoJSON."""
+    from circlesub.errors import DataError
+    from circlesub.readers import json_reader
+    from circlesub.readers.base import Limits
+
+    plain_parses = []
+    plain_load = json_reader.load
+
+    def counted(*args: object) -> object:
+        plain_parses.append(1)
+        return plain_load(*args)
+
+    def read(data: bytes, packed: bool) -> object:
+        monkeypatch.setattr(json_reader, "load", counted)
+        if not packed:
+            monkeypatch.setattr(json_reader, "load_packed", lambda data: None)
+        try:
+            result = json_reader.read_json("f.json", data, limits=Limits())
+        except DataError as e:
+            return e.line()
+        finally:
+            monkeypatch.undo()
+        return result.warnings, [
+            (p.id, p.points.shape, p.points.tobytes(), p.closed, p.where, p.style,
+             None if p.normals is None else p.normals.tobytes())
+            for p in result.document.polylines
+        ]  # fmt: skip
+
+    rng = np.random.default_rng(15)
+    packed_reads = 0
+    for _ in range(1500):
+        data = _random_json(rng)
+        before = len(plain_parses)
+        outcome = read(data, packed=True)
+        packed_reads += len(plain_parses) == before and not isinstance(outcome, str)
+        assert outcome == read(data, packed=False), data
+    assert packed_reads > 300  # the packed path did the reading, not only its fallback
+
+
 def test_svg_number_array_agrees_with_number_list() -> None:
     """The one-pass parse of polyline points gives number_list's values or its error."""
     from circlesub.readers.svg_path import PathError, number_array, number_list

@@ -24,7 +24,7 @@ import shapely.errors
 from circlesub.errors import DataError
 from circlesub.model import Polyline
 from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.json_values import describe, positions
+from circlesub.readers.json_values import PackedPositions, describe, positions
 
 LINES = ("LineString", "MultiLineString", "Polygon", "MultiPolygon")
 POINTS = ("Point", "MultiPoint")
@@ -123,7 +123,9 @@ def _parts(
 ) -> list[tuple[np.ndarray, bool, str]]:
     """(points, closed, JSON path) of each line or ring of one line geometry."""
     cpath = _key(path, "coordinates")
-    coords = _list(source, node, "coordinates", path)
+    coords: Any = node.get("coordinates")
+    if not (kind == "LineString" and isinstance(coords, PackedPositions)):
+        coords = _list(source, node, "coordinates", path)
     if not coords:
         return []
     # Check every position first (for messages that point at it), then build with

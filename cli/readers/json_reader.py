@@ -25,7 +25,14 @@ from typing import Any
 from circlesub.errors import DataError
 from circlesub.model import Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.json_values import describe, load, no_unknown_keys, positions
+from circlesub.readers.json_values import (
+    Unpacked,
+    describe,
+    load,
+    load_packed,
+    no_unknown_keys,
+    positions,
+)
 
 KEYS = ("id", "points", "closed", "normals")
 _POSITION = " or ".join(("[x, y]", "[x, y, z]"))
@@ -46,7 +53,17 @@ def read_json(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     ReadResult
     """
     _refuse_early(source, data, limits)
-    obj = load(source, data)
+    packed = load_packed(data)
+    if packed is not None:
+        try:
+            return _read(source, packed, limits)
+        except (DataError, Unpacked):
+            del packed  # read again plainly: the same error, or what the packed lists hid
+    return _read(source, load(source, data), limits)
+
+
+def _read(source: str, obj: Any, limits: Limits) -> ReadResult:
+    """The polylines of the parsed document ``obj``."""
     if isinstance(obj, dict) and "polylines" not in obj and "type" in obj:
         from circlesub.readers.geojson_reader import read_geojson  # shapely: only for GeoJSON
 

@@ -1,7 +1,17 @@
-"""JSON values: parsing, and the checks both JSON layouts share."""
+"""JSON values: parsing, and the checks both JSON layouts share.
+
+Two parses of one text: :func:`load_packed` finds the lists of positions on the bytes
+(one regular expression, possessive so linear, checks their JSON syntax) and parses all
+their numbers in one :func:`numpy.fromstring`, leaving :func:`json.loads` the rest of the
+document; :func:`load` is :func:`json.loads` alone (about 150 bytes and 0.6 us a point).
+A reader tries the first and, on any error, reads the document again with the second,
+which gives the same result or finds the error and words it (``make bench`` measures
+the first, tests/test_hostile.py checks the two agree).
+"""
 
 from __future__ import annotations
 
+import functools
 import itertools
 import json
 import math
@@ -19,6 +29,7 @@ from circlesub.readers.base import utf8_text
 _LONGEST_INT = 600
 # A \uD800-\uDFFF escape: the text may hold a lone surrogate (not encodable).
 _SURROGATE_ESCAPE = re.compile(r"\\u[dD][89a-fA-F]")
+_SURROGATE_ESCAPE_BYTES = re.compile(rb"\\u[dD][89a-fA-F]")
 _LONE_SURROGATE = re.compile("[\ud800-\udfff]")
 
 
@@ -92,6 +103,123 @@ def _refuse_lone_surrogates(source: str, value: Any) -> None:
             stack.extend((item, f"{path}[{i}]") for i, item in enumerate(node))
 
 
+class PackedPositions:
+    """A list of positions parsed on the bytes by :func:`load_packed`: ``array``, (n, d).
+
+    Only :func:`positions` takes it; anywhere else a reader finds it where it expects
+    something else, refuses it, and the reader's plain parse then says what is there.
+    """
+
+    __slots__ = ("array",)
+
+    def __init__(self, array: NDArray[np.float64]) -> None:
+        self.array = array
+
+    def __len__(self) -> int:
+        return len(self.array)
+
+
+class Unpacked(Exception):
+    """A packed list is not what :func:`positions` accepts: read the document plainly."""
+
+
+# JSON's number and blanks (RFC 8259, section 6); possessive, so no backtracking.
+_NUMBER = rb"-?+(?:0|[1-9][0-9]*+)(?:\.[0-9]++)?+(?:[eE][-+]?+[0-9]++)?+"
+_BLANK = rb"[ \t\n\r]*+"
+_BRACKETS_TO_BLANKS = bytes.maketrans(b"[]", b"  ")
+# An integer -0 (json reads it as the int 0, numpy as the float -0.0).
+_INTEGER_MINUS_ZERO = re.compile(rb"-0(?![.eE0-9])")
+
+
+@functools.cache
+def _packed_lists() -> re.Pattern[bytes]:
+    """A list of one or more positions, all ``[x, y]`` (group d2) or all ``[x, y, z]``."""
+
+    def of(dim: int) -> bytes:
+        cell = _BLANK + _NUMBER + _BLANK
+        one = rb"\[" + cell + (rb"," + cell) * (dim - 1) + rb"\]"
+        more = rb"(?:" + _BLANK + rb"," + _BLANK + one + rb")*+"
+        return rb"\[" + _BLANK + one + more + _BLANK + rb"\]"
+
+    return re.compile(rb"(?P<d2>" + of(2) + rb")|(?P<d3>" + of(3) + rb")")
+
+
+def load_packed(data: bytes) -> Any:
+    """As :func:`load`, with every list of 2D or 3D positions a :class:`PackedPositions`.
+
+    Returns None when there is no such list, or when the document holds what this
+    parse does not tell apart (``NaN`` or ``Infinity``, its placeholder; ``\\uD800``;
+    an integer ``-0``), or does not parse: :func:`load` then reads it and words the
+    error. Never raises :class:`DataError`.
+    """
+    if b"NaN" in data or b"Infinity" in data or _SURROGATE_ESCAPE_BYTES.search(data):
+        return None
+    found = [(m.start(), m.end(), m.lastgroup == "d3") for m in _packed_lists().finditer(data)]
+    if not found:
+        return None
+    quotes = _quotes(data)
+    # A list found inside a string holds no quote: it starts after an odd number of them.
+    starts = np.array([s for s, _, _ in found], dtype=np.intp)
+    outside = np.searchsorted(quotes, starts) % 2 == 0
+    spans = [f for f, keep in zip(found, outside.tolist(), strict=True) if keep]
+    if not spans:
+        return None
+    packed: list[PackedPositions | None] = [None] * len(spans)
+    for three in (False, True):
+        which = [k for k, span in enumerate(spans) if span[2] == three]
+        if not which:
+            continue
+        dim = 3 if three else 2
+        text = b",".join(data[spans[k][0] : spans[k][1]] for k in which)
+        text = text.translate(_BRACKETS_TO_BLANKS)
+        values = np.fromstring(text, dtype=np.float64, sep=",")  # type: ignore[call-overload]
+        counts = [data.count(b"[", spans[k][0], spans[k][1]) - 1 for k in which]
+        if values.size != dim * sum(counts):  # not expected: the syntax was checked
+            return None
+        zero = values == 0
+        if zero.any() and np.signbit(values[zero]).any() and _INTEGER_MINUS_ZERO.search(text):
+            return None
+        del text, zero
+        arrays = np.split(values.reshape(-1, dim), np.cumsum(counts)[:-1])
+        for k, array in zip(which, arrays, strict=True):
+            packed[k] = PackedPositions(array)
+    pieces = []
+    end = 0
+    for start, stop, _ in spans:
+        pieces += [data[end:start], b"NaN"]
+        end = stop
+    pieces.append(data[end:])
+    placeholders = iter(packed)
+    try:
+        value = json.loads(
+            b"".join(pieces).decode("utf-8-sig"),
+            parse_constant=lambda _: next(placeholders),
+            parse_int=_integer,
+            object_pairs_hook=_object,
+        )
+    except (ValueError, RecursionError, _DuplicateKey, StopIteration):
+        return None
+    if next(placeholders, None) is not None:  # a placeholder inside a string: not expected
+        return None
+    return value
+
+
+def _quotes(data: bytes) -> NDArray[np.intp]:
+    """Where the ``"`` that open and close JSON strings are (not the escaped ones)."""
+    b = np.frombuffer(data, dtype=np.uint8)
+    quotes = np.flatnonzero(b == ord('"'))
+    if b"\\" not in data:
+        return quotes
+    slashes = np.flatnonzero(b == ord("\\"))
+    # A quote is escaped when an odd number of backslashes stands right before it.
+    first = np.diff(slashes, prepend=-2) != 1
+    run_start = np.maximum.accumulate(np.where(first, slashes, 0))
+    k = np.searchsorted(slashes, quotes) - 1
+    before = (k >= 0) & (slashes[np.maximum(k, 0)] == quotes - 1)
+    odd = (quotes - run_start[np.maximum(k, 0)]) % 2 == 1
+    return quotes[~(before & odd)]
+
+
 def describe(value: Any) -> str:
     """A short description of a JSON value for messages (never recursive)."""
     if isinstance(value, dict):
@@ -148,6 +276,11 @@ def positions(
     DataError
         ``file.json: polylines[3].points[7]: y is not a number: "1"``, ...
     """
+    if isinstance(value, PackedPositions):
+        array = value.array
+        if array.shape[1] not in dims or len(array) < min_count or not np.isfinite(array).all():
+            raise Unpacked(path)
+        return array
     fast = _fast_positions(value, dims, min_count)
     if fast is not None:
         return fast
