@@ -928,6 +928,70 @@ def test_json_packed_path_agrees_with_the_plain_parse(monkeypatch: pytest.Monkey
     assert packed_reads > 300  # the packed path did the reading, not only its fallback
 
 
+def _long_elements(n: int) -> dict[str, tuple[str, bool, int | None]]:
+    """SVG elements of about ``n`` points in one attribute: (element, flatten, the count
+    the limit message gives, after a 2-point line: the document's when the numbers are
+    counted on the text, else the running count, 1,001; None: any count over 1,000)."""
+    pairs = " ".join(f"{i},{i % 7}" for i in range(1, n))
+    tight = "".join(f"-{i}-1" for i in range(n))
+    lines = "".join(f" L{i} 1" for i in range(n))
+    cubics = " 1 1 2 1 3 0" * (n // 8)
+    arcs = " A1 1 0 0 1 2 0 A1 1 0 0 1 0 0" * (n // 32)
+    return {
+        "polyline": (f'<polyline points="0,0 {pairs}"/>', False, n + 2),
+        "tight polyline": (f'<polyline points="{tight}"/>', False, 1001),
+        "one line-to": (f'<path d="M0 0 L{pairs}"/>', False, n + 2),
+        "a line-to per point": (f'<path d="M0 0{lines}"/>', False, 1001),
+        "tight relative": (f'<path d="M0 0 l{"-1-2" * n}"/>', False, 1001),
+        "flattened cubics": (f'<path d="M0 0 C{cubics}"/>', True, n // 8 * 8 + 3),
+        "flattened arcs": (f'<path d="M0 0{arcs}"/>', True, None),
+    }
+
+
+@pytest.mark.parametrize("case", list(_long_elements(10)))
+def test_svg_point_limit_stops_inside_one_attribute(
+    case: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The limit was checked after a whole element was parsed: one 200,000-point ``d``
+    or ``points`` was turned into arrays (flattened: Python tuples) first. Now reading
+    stops when the count passes the limit: numbers are counted on the text before they
+    are converted (the count is then the element's), points as they are made."""
+    import tracemalloc
+
+    from circlesub.errors import DataError
+    from circlesub.readers.base import Limits
+    from circlesub.readers.svg_reader import read_svg
+
+    element, flatten, count = _long_elements(200_000)[case]
+    data = f"<svg {SVG_NS}><line x2='1'/>{element}</svg>".encode()
+    converted: list[int] = []
+    fromstring = np.fromstring
+
+    def spy(text: bytes, *args: object, **kwargs: object) -> np.ndarray:
+        values = fromstring(text, *args, **kwargs)  # type: ignore[call-overload]
+        converted.append(values.size)
+        return values
+
+    monkeypatch.setattr(np, "fromstring", spy)
+    tracemalloc.start()
+    try:
+        with pytest.raises(DataError) as error:
+            read_svg("a.svg", data, flatten_curves=flatten, limits=Limits(max_points=1000))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    line = error.value.line()
+    total = int(line.split(": ")[3].split()[0].replace(",", ""))
+    assert line == (
+        f"circlesub: error: a.svg: {total:,} points, over the limit of 1,000 "
+        "(raise limits.max_points in the config)"
+    )
+    assert total > 1000 and (count is None or total == count)
+    assert sum(converted) <= 2 * 1000 + 2  # numbers converted by numpy
+    # the text held a few times (bytes, the attribute's str, its pieces), no points
+    assert peak < 12 * len(data), peak / len(data)
+
+
 def test_svg_number_array_agrees_with_number_list() -> None:
     """The one-pass parse of polyline points gives number_list's values or its error."""
     from circlesub.readers.svg_path import PathError, number_array, number_list

@@ -16,14 +16,17 @@ Curves:
   per ``ARC_CHORD_DEGREES`` = 22.5° of its sweep (at least 2), per SVG's endpoint to
   centre conversion (SVG 1.1 F.6.5, out-of-range radii scaled up, zero radius = line).
 
-Errors raise :class:`PathError` with the 1-based character position in ``d``.
+Errors raise :class:`PathError` with the 1-based character position in ``d``. Given
+``most``, reading stops as soon as the count passes it (:class:`TooMany`): numbers are
+counted on the text before they are converted, points as they are made (issue 15).
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -39,7 +42,7 @@ ARC_CHORD_DEGREES = 22.5
 NUMBER = r"(?>[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]+)?)"
 _NUMBER = re.compile(NUMBER)
 _SEP = r"[\s,]*+"
-_NUMBERS_ONLY = re.compile(rf"{_SEP}(?:{NUMBER}{_SEP})*")
+_NUMBERS_ONLY = re.compile(rf"{_SEP}(?:{NUMBER}{_SEP})*+")  # possessive: no backtracking stack
 _SCAN = re.compile(rf"({NUMBER})|([\s,]+)|(.)", re.DOTALL)
 _COMMAND = re.compile(r"([MmLlHhVvCcSsQqTtAaZz])")
 # One arc segment: the flags are single characters 0 or 1, even unseparated.
@@ -67,6 +70,15 @@ class PathError(ValueError):
         self.position = position
 
 
+class TooMany(Exception):
+    """More numbers (or points) than the caller's ``most``; ``count``: those counted when
+    reading stopped (all of them when the numbers are separated)."""
+
+    def __init__(self, count: int) -> None:
+        super().__init__(count)
+        self.count = count
+
+
 @dataclass
 class Subpath:
     """One subpath: ``points`` (n, 2) float and whether ``Z`` closed it."""
@@ -75,7 +87,7 @@ class Subpath:
     closed: bool
 
 
-def number_list(text: str, offset: int = 0) -> list[float]:
+def number_list(text: str, offset: int = 0, most: int | None = None) -> list[float]:
     """The numbers of an SVG list (``points``, transform arguments): finite floats.
 
     Raises
@@ -83,11 +95,13 @@ def number_list(text: str, offset: int = 0) -> list[float]:
     PathError
         On anything but numbers, spaces and commas, or a number that is not finite;
         the position is ``offset`` + 1-based place in ``text``.
+    TooMany
+        When there are more than ``most`` numbers (``most + 1`` are converted).
     """
     if not _NUMBERS_ONLY.fullmatch(text):
         pos, char = _first_bad(text)
         raise PathError(f"expected a number, got {char!r}", offset + pos)
-    values = [float(t) for t in _NUMBER.findall(text)]
+    values = _floats(text, most)
     if not all(map(math.isfinite, values)):
         m = next(m for m in _NUMBER.finditer(text) if not math.isfinite(float(m.group())))
         raise PathError(f"{m.group()} is not a finite number", offset + m.start() + 1)
@@ -100,18 +114,36 @@ _SEPARATOR = np.zeros(256, dtype=bool)
 _SEPARATOR[np.frombuffer(b", \t\n\r\f", dtype=np.uint8)] = True
 
 
-def number_array(text: str, *, checked: bool = True) -> NDArray[np.float64]:
+def _floats(text: str, most: int | None) -> list[float]:
+    """The numbers of ``text`` (numbers and separators), at most ``most + 1`` converted."""
+    if most is None:
+        return [float(t) for t in _NUMBER.findall(text)]
+    found = itertools.islice(_NUMBER.finditer(text), most + 1)
+    values = [float(m.group()) for m in found]
+    if len(values) > most:
+        raise TooMany(len(values))
+    return values
+
+
+def number_array(
+    text: str, *, checked: bool = True, most: int | None = None
+) -> NDArray[np.float64]:
     """:func:`number_list` as an array, parsed in one C pass when the text is plain
     (ASCII numbers, spaces and commas, each number separated); else, or when a number is
     not finite, through :func:`number_list` (same values, same errors).
 
     ``checked=False``: the text is known to hold only numbers and separators; nothing is
     raised and an overflow is left infinite (the fast pass of :func:`parse_path`).
+    ``most``: :class:`TooMany` beyond that many numbers, counted before any is converted
+    when the text is plain.
     """
     data = text.encode("ascii", "replace")
     if len(data) > 64 and not data.translate(None, _PLAIN):
         sep = _SEPARATOR[np.frombuffer(data, dtype=np.uint8)]
         tokens = int(sep[0] == 0) + int(np.count_nonzero(sep[:-1] & ~sep[1:]))
+        del sep
+        if most is not None and tokens > most:  # each token one number or more
+            raise TooMany(tokens)
         try:
             values = np.fromstring(data.replace(b",", b" "), dtype=np.float64, sep=" ")
         except ValueError:  # tight numbers ("1-2", ".5.5"): the regex path splits them
@@ -123,18 +155,22 @@ def number_array(text: str, *, checked: bool = True) -> NDArray[np.float64]:
         ):
             return values
     if not checked:
-        return np.array([float(t) for t in _NUMBER.findall(text)], dtype=np.float64)
-    return np.array(number_list(text), dtype=np.float64)
+        return np.array(_floats(text, most), dtype=np.float64)
+    return np.array(number_list(text, most=most), dtype=np.float64)
 
 
-def _bulk_numbers(text: str) -> NDArray[np.float64]:
+def _bulk_numbers(text: str, most: int | None) -> NDArray[np.float64]:
     """The numbers of ``text`` when numpy reads every separated token whole, else
-    :class:`_NotBulk` (tight numbers such as ``1-2``, malformed ones, a lone sign)."""
+    :class:`_NotBulk` (tight numbers such as ``1-2``, malformed ones, a lone sign);
+    :class:`TooMany` beyond ``most`` tokens, before any is converted."""
     data = text.encode("ascii")
     sep = _SEPARATOR[np.frombuffer(data, dtype=np.uint8)]
     if not len(sep):
         return np.zeros(0)
     tokens = int(sep[0] == 0) + int(np.count_nonzero(sep[:-1] & ~sep[1:]))
+    del sep
+    if most is not None and tokens > most:
+        raise TooMany(tokens)
     try:
         values = np.fromstring(data.replace(b",", b" "), dtype=np.float64, sep=" ")
     except ValueError:
@@ -152,7 +188,7 @@ def _first_bad(text: str) -> tuple[int, str]:
     return len(text) + 1, ""  # not reached: only a bad character fails _NUMBERS_ONLY
 
 
-def parse_path(d: str, *, flatten: bool = False) -> list[Subpath]:
+def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> list[Subpath]:
     """Subpaths of path data ``d`` (see the module docstring).
 
     Parameters
@@ -160,6 +196,10 @@ def parse_path(d: str, *, flatten: bool = False) -> list[Subpath]:
     d : str
     flatten : bool
         Sample curves instead of keeping their end points.
+    most : int, optional
+        The most points to make: past them, :class:`TooMany` with the points counted
+        (a command's numbers are counted before they are converted, at one point per
+        segment; flattened curves point by point).
 
     Returns
     -------
@@ -169,38 +209,44 @@ def parse_path(d: str, *, flatten: bool = False) -> list[Subpath]:
     Raises
     ------
     PathError
+    TooMany
+        Over ``most``, from whichever pass reads the path (the limit is met before
+        what only the checking pass would find further on).
     """
     # Bulk pass when every number list is plain (one C pass each, no regex over the
     # text); else the fast pass when the text is all commands, numbers and separators;
     # else, or when something is wrong, the checking pass that says where.
     if d.isascii() and not d.encode("ascii").translate(None, _PATH_PLAIN):
         try:
-            out = _parse(d, flatten, strict=False, bulk=True)
+            out = _parse(d, flatten, strict=False, bulk=True, most=most)
         except (_NotBulk, PathError):
             out = None
         if out is not None and all(np.isfinite(s.points).all() for s in out):
             return out
     if _PATH_CHARS.fullmatch(d):
-        out = _parse(d, flatten, strict=False)
+        out = _parse(d, flatten, strict=False, most=most)
         if all(np.isfinite(s.points).all() for s in out):
             return out
-    return _parse(d, flatten, strict=True)
+    return _parse(d, flatten, strict=True, most=most)
 
 
 class _NotBulk(Exception):
     """A number list the bulk pass cannot read alone."""
 
 
-def _parse(d: str, flatten: bool, strict: bool, bulk: bool = False) -> list[Subpath]:
+def _parse(
+    d: str, flatten: bool, strict: bool, bulk: bool = False, most: int | None = None
+) -> list[Subpath]:
     """:func:`parse_path`; ``strict`` checks each command's numbers (slower); ``bulk``
-    reads each number list in one C pass or raises :class:`_NotBulk`."""
-    pieces = _COMMAND.split(d)
-    head = pieces[0].lstrip()
+    reads each number list in one C pass or raises :class:`_NotBulk`; ``most`` points."""
+    first = _COMMAND.search(d)
+    lead = d if first is None else d[: first.start()]
+    head = lead.lstrip()
     if head:
-        pos = len(pieces[0]) - len(head) + 1
+        pos = len(lead) - len(head) + 1
         raise PathError(f"path data must start with M or m, got {head[0]!r}", pos)
-    if len(pieces) > 1 and pieces[1] not in "Mm":
-        raise PathError(f"path data must start with M or m, got {pieces[1]!r}", len(pieces[0]) + 1)
+    if first is not None and first.group() not in "Mm":
+        raise PathError(f"path data must start with M or m, got {first.group()!r}", len(lead) + 1)
 
     out: list[Subpath] = []
     pts: _Points | None = None  # the open subpath
@@ -208,10 +254,13 @@ def _parse(d: str, flatten: bool, strict: bool, bulk: bool = False) -> list[Subp
     cx = cy = sx = sy = 0.0  # current point, subpath start
     last_ctrl: tuple[float, float] | None = None  # for S/T reflection (flatten only)
     last_kind = ""
-    offset = len(pieces[0])
+    offset = len(lead)
+    done = 0  # points in ``out``
 
-    for i in range(1, len(pieces), 2):
-        cmd, args = pieces[i], pieces[i + 1]
+    def made() -> int:
+        return done + (len(pts) if pts is not None and drawn else 0)
+
+    for cmd, args in _commands(d, first):
         pos = offset + 1
         offset += 1 + len(args)
         up = cmd.upper()
@@ -220,20 +269,31 @@ def _parse(d: str, flatten: bool, strict: bool, bulk: bool = False) -> list[Subp
             if args.strip(" \t\r\n\f,"):
                 raise PathError(f"{cmd} takes no numbers", pos)
             if pts is not None:
+                done += len(pts)
                 out.append(Subpath(pts.array(), True))
                 pts, drawn = None, False
             cx, cy = sx, sy
             last_kind = ""
             continue
-        if up == "A":
-            numbers = np.array(_arc_numbers(cmd, args, pos, strict), dtype=np.float64)
-        elif strict:
-            numbers = np.array(number_list(args, pos), dtype=np.float64)
-        elif bulk:
-            numbers = _bulk_numbers(args)
-        else:  # one C pass for plain lists (_PATH_CHARS has vetted the characters)
-            numbers = number_array(args, checked=False)
         n = _ARITY[up]
+        # The points so far, with the subpath's start that this command draws from, and
+        # each segment's points (flattened arcs: at least 1, the rest counted as made).
+        base = made() if up == "M" else done + (len(pts) if pts is not None else 1)
+        each = BEZIER_CHORDS if flatten and up in "CSQT" else 1
+        # Numbers past which this command alone passes ``most``.
+        room = None if most is None else ((most - base) // each + 1) * n - 1
+        try:
+            if up == "A":
+                arc = _arc_numbers(cmd, args, pos, strict, room)
+                numbers = np.array(arc, dtype=np.float64)
+            elif strict:
+                numbers = np.array(number_list(args, pos, room), dtype=np.float64)
+            elif bulk:
+                numbers = _bulk_numbers(args, room)
+            else:  # one C pass for plain lists (_PATH_CHARS has vetted the characters)
+                numbers = number_array(args, checked=False, most=room)
+        except TooMany as e:
+            raise TooMany(base + e.count // n * each) from None
         if not len(numbers) or len(numbers) % n:
             raise PathError(
                 f"{cmd} takes {n} {'number' if n == 1 else 'numbers'} per segment, "
@@ -243,6 +303,7 @@ def _parse(d: str, flatten: bool, strict: bool, bulk: bool = False) -> list[Subp
 
         if up == "M":
             if pts is not None and drawn:
+                done += len(pts)
                 out.append(Subpath(pts.array(), False))
             x, y = float(numbers[0]), float(numbers[1])
             if rel:
@@ -282,6 +343,8 @@ def _parse(d: str, flatten: bool, strict: bool, bulk: bool = False) -> list[Subp
                     x, y = x + cx, y + cy
                 pts.extend(_arc(cx, cy, rx, ry, phi, fa != 0, fs != 0, x, y))
                 cx, cy = x, y
+                if most is not None and made() > most:
+                    raise TooMany(made())
             last_kind = ""
         else:  # flattened Béziers
             for j in range(0, len(vals), n):
@@ -307,10 +370,26 @@ def _parse(d: str, flatten: bool, strict: bool, bulk: bool = False) -> list[Subp
                 cx, cy = v[-2], v[-1]
                 pts.extend(map(tuple, samples[:-1].tolist()))
                 pts.append((cx, cy))  # the end point exactly
+                if most is not None and made() > most:
+                    raise TooMany(made())
+        if most is not None and made() > most:
+            raise TooMany(made())
 
     if pts is not None and drawn:
         out.append(Subpath(pts.array(), False))
     return out
+
+
+def _commands(d: str, first: re.Match[str] | None) -> Iterator[tuple[str, str]]:
+    """(letter, the text of its numbers) of each command from ``first`` on, one at a
+    time (a list of them all took some 50 bytes per command)."""
+    if first is None:
+        return
+    cmd, start = first.group(), first.end()
+    for m in _COMMAND.finditer(d, start):
+        yield cmd, d[start : m.start()]
+        cmd, start = m.group(), m.end()
+    yield cmd, d[start:]
 
 
 class _Points:
@@ -319,6 +398,10 @@ class _Points:
     def __init__(self, first: tuple[float, float]) -> None:
         self.blocks: list[NDArray[np.float64]] = []
         self.loose: list[Sequence[float]] = [first]
+        self.in_blocks = 0
+
+    def __len__(self) -> int:
+        return self.in_blocks + len(self.loose)
 
     def append(self, point: Sequence[float]) -> None:
         self.loose.append(point)
@@ -329,10 +412,12 @@ class _Points:
     def block(self, points: NDArray[np.float64]) -> None:
         self._flush()
         self.blocks.append(points)
+        self.in_blocks += len(points)
 
     def _flush(self) -> None:
         if self.loose:
             self.blocks.append(np.array(self.loose, dtype=np.float64).reshape(-1, 2))
+            self.in_blocks += len(self.loose)
             self.loose = []
 
     def array(self) -> NDArray[np.float64]:
@@ -348,11 +433,14 @@ def _skip(text: str, at: int) -> int:
     return m.end()
 
 
-def _arc_numbers(cmd: str, args: str, pos: int, strict: bool) -> list[float]:
-    """The numbers of an arc command, seven per segment, flags read as single digits."""
+def _arc_numbers(
+    cmd: str, args: str, pos: int, strict: bool, most: int | None = None
+) -> list[float]:
+    """The numbers of an arc command, seven per segment, flags read as single digits;
+    :class:`TooMany` past ``most`` numbers."""
     vals: list[float] = []
     if strict:
-        number_list(args, pos)  # only numbers and separators, all finite
+        number_list(args, pos, most)  # only numbers and separators, all finite
     at = _skip(args, 0)
     while at < len(args):  # linear: each step matches at ``at``, nothing is copied
         m = _ARC.match(args, at)
@@ -362,6 +450,8 @@ def _arc_numbers(cmd: str, args: str, pos: int, strict: bool) -> list[float]:
                 pos + 1 + at,
             )
         vals.extend(float(g) for g in m.groups())
+        if most is not None and len(vals) > most:
+            raise TooMany(len(vals))
         at = _skip(args, m.end())
     return vals
 

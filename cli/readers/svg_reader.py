@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from circlesub.errors import DataError, cut, shown
 from circlesub.model import Canvas, Polyline
 from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.svg_path import NUMBER, PathError, number_array, parse_path
+from circlesub.readers.svg_path import NUMBER, PathError, TooMany, number_array, parse_path
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
 from circlesub.readers.svg_xml import parse_svg_xml
 
@@ -120,7 +120,13 @@ def _read(
             stack.extend((child, ctm, inherited) for child in reversed(el))
             continue
 
-        shapes = _shape(el, kind, f"{source}: {where}", flatten_curves)
+        try:  # stops as soon as the count passes the limit, before the rest is read
+            shapes = _shape(
+                el, kind, f"{source}: {where}", flatten_curves, limits.max_points - total
+            )
+        except TooMany as e:
+            limits.check_points(total + e.count, source)
+            raise AssertionError("TooMany within the limit") from None
         if not shapes:
             warnings.append(f"{source}: {where}: nothing to draw, skipped")
         for i, (points, closed) in enumerate(shapes, start=1):
@@ -200,11 +206,12 @@ def _declarations(style: str) -> dict[str, str]:
     return out
 
 
-def _shape(el: Element, kind: str, where: str, flatten: bool) -> list[Shape]:
-    """The untransformed point sets of one shape element, with whether each is closed."""
+def _shape(el: Element, kind: str, where: str, flatten: bool, most: int) -> list[Shape]:
+    """The untransformed point sets of one shape element, with whether each is closed;
+    :class:`TooMany` past ``most`` points."""
     if kind == "path":
         try:
-            subpaths = parse_path(el.get("d", ""), flatten=flatten)
+            subpaths = parse_path(el.get("d", ""), flatten=flatten, most=most)
         except PathError as e:
             raise DataError(
                 f"bad path data at character {e.position}: {e.message}", where
@@ -212,7 +219,9 @@ def _shape(el: Element, kind: str, where: str, flatten: bool) -> list[Shape]:
         return [(s.points, s.closed) for s in subpaths]
     if kind in ("polyline", "polygon"):
         try:
-            values = number_array(el.get("points", ""))
+            values = number_array(el.get("points", ""), most=2 * most + 1)
+        except TooMany as e:
+            raise TooMany(e.count // 2) from None
         except PathError as e:
             raise DataError(f"bad points at character {e.position}: {e.message}", where) from None
         if len(values) % 2:
