@@ -171,10 +171,14 @@ def load_packed(data: bytes) -> Any:
             continue
         dim = 3 if three else 2
         text = b",".join(data[spans[k][0] : spans[k][1]] for k in which)
+        # Positions per list: its "[" less one (the lists are joined by one comma each).
+        sizes = np.array([spans[k][1] - spans[k][0] + 1 for k in which], dtype=np.intp)
+        opens = np.flatnonzero(np.frombuffer(text, dtype=np.uint8) == ord("["))
+        counts = np.diff(np.searchsorted(opens, np.cumsum(sizes)), prepend=0) - 1
+        del opens
         text = text.translate(_BRACKETS_TO_BLANKS)
         values = np.fromstring(text, dtype=np.float64, sep=",")  # type: ignore[call-overload]
-        counts = [data.count(b"[", spans[k][0], spans[k][1]) - 1 for k in which]
-        if values.size != dim * sum(counts):  # not expected: the syntax was checked
+        if values.size != dim * int(counts.sum()):  # not expected: the syntax was checked
             return None
         zero = values == 0
         if zero.any() and np.signbit(values[zero]).any() and _INTEGER_MINUS_ZERO.search(text):

@@ -15,11 +15,15 @@ Sections:
 3. the whole command, CSV in, SVG and curvature CSV out: wall seconds, peak memory;
 4. each reader alone, ``BENCH_READER_POINTS`` points (default 1,000,000) into the
    core's arrays: seconds and the memory added per input point, in a fresh process;
+   with ``BENCH_READER_BASELINE`` (a directory holding another ``circlesub`` package,
+   put first on PYTHONPATH) the same runs of that code interleaved, and the ratio;
 5. start-up: ``circlesub --version``;
 6. conic-fit (experimental, so not in 1): one step, today's against the all-SVD
    algorithm first shipped (tests/reference.py), and against circle-four-point,
    timed in turns (issue 13);
 7. the SVG and curvature writers against the code they replaced (issue 12/13).
+
+``BENCH_ONLY=readers`` runs section 4 alone.
 """
 
 from __future__ import annotations
@@ -236,23 +240,30 @@ def whole_command(table: list[list[str]], rng: np.random.Generator, tmp: Path) -
 #: Points per reader input (``BENCH_READER_POINTS``; up to limits.max_points, 10M).
 READER_POINTS = int(os.environ.get("BENCH_READER_POINTS", "1000000"))
 # One reader run in a fresh process: the bytes read and parsed into the core's arrays
-# (a Batch); prints its seconds, or (with "memory") the peak bytes allocated while it
-# ran (tracemalloc, numpy's buffers included; traced in a run of its own, as tracing
+# (a Batch); prints its seconds (wall, then CPU: on a loaded machine the wall time
+# measures the load too), or (with "memory") the peak bytes allocated while it ran
+# (tracemalloc, numpy's buffers included; traced in a run of its own, as tracing
 # slows the Python objects down).
 _READ_ONE = """
 import sys, time, tracemalloc
 from circlesub.readers import Limits, read_document
 from circlesub.readers.source import read_source
 from circlesub.schemes import Batch
+# imported before the clock starts (start-up is timed in its own section)
+import circlesub.readers.csv_reader, circlesub.readers.json_reader, circlesub.readers.svg_reader
+import circlesub.readers.geojson_reader
 path, fmt, what = sys.argv[1:4]
 limits = Limits(max_bytes=2**40, max_points=10**8)
 if what == "memory":
     tracemalloc.start()
-start = time.perf_counter()
+start, cpu = time.perf_counter(), time.process_time()
 doc = read_document(path, read_source(path, limits), fmt, limits=limits).document
 batch = Batch.from_polylines([p.points for p in doc.polylines], [False] * len(doc.polylines))
-wall = time.perf_counter() - start
-print(tracemalloc.get_traced_memory()[1] if what == "memory" else wall, len(batch.points))
+wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+if what == "memory":
+    print(tracemalloc.get_traced_memory()[1], 0, len(batch.points))
+else:
+    print(wall, cpu, len(batch.points))
 """
 
 
@@ -293,26 +304,49 @@ def reader_inputs(n: int, rng: np.random.Generator, tmp: Path) -> list[tuple[str
     return out
 
 
+#: Another circlesub package's directory, read side by side (``BENCH_READER_BASELINE``).
+READER_BASELINE = os.environ.get("BENCH_READER_BASELINE")
+
+
 def readers(table: list[list[str]], rng: np.random.Generator, tmp: Path) -> None:
     """Each reader into the core's arrays: the targets are 1M points/s and 200 B/point."""
     n = READER_POINTS
     for label, path, fmt in reader_inputs(n, rng, tmp):
 
-        def measure(what: str, path: Path = path, fmt: str = fmt) -> float:
+        def measure(
+            what: str, code: str | None, path: Path = path, fmt: str = fmt
+        ) -> tuple[float, float]:
+            env = dict(os.environ)
+            if code is not None:
+                env["PYTHONPATH"] = os.pathsep.join(filter(None, [code, env.get("PYTHONPATH")]))
             done = subprocess.run(
                 [sys.executable, "-c", _READ_ONE, str(path), fmt, what],
-                capture_output=True, text=True, check=True,
+                capture_output=True, text=True, check=True, env=env,
             )  # fmt: skip
-            value, count = done.stdout.split()
+            value, cpu, count = done.stdout.split()
             assert int(count) == n, (path, count)
-            return float(value)
+            return float(value), float(cpu)
 
-        wall = statistics.median(measure("time") for _ in range(max(1, min(RUNS, 3))))
-        peak = measure("memory")
+        sides = (
+            {"ours": None} if READER_BASELINE is None else {"ours": None, "base": READER_BASELINE}
+        )
+        times: dict[str, list[tuple[float, float]]] = {side: [] for side in sides}
+        for _ in range(max(1, min(RUNS, 3))):  # in turns, so that load hits both alike
+            for side, code in sides.items():
+                times[side].append(measure("time", code))
+        wall = {side: statistics.median(t[0] for t in v) for side, v in times.items()}
+        cpu = {side: statistics.median(t[1] for t in v) for side, v in times.items()}
+        peak = {side: measure("memory", code)[0] for side, code in sides.items()}
         size = path.stat().st_size
+        note = (f"CPU {n / cpu['ours'] / 1e6:.2f} M/s, peak {peak['ours'] / n:.0f} B/point "
+                "(targets: 1 M points/s, 200 B/point)")  # fmt: skip
+        if "base" in wall:
+            note += (f"; baseline {n / wall['base'] / 1e6:.2f} M/s (CPU "
+                     f"{n / cpu['base'] / 1e6:.2f}), {peak['base'] / n:.0f} B/point: "
+                     f"{wall['base'] / wall['ours']:.2f} x faster (CPU "
+                     f"{cpu['base'] / cpu['ours']:.2f} x)")  # fmt: skip
         row(table, "reader", f"{label} -> Batch", f"{size / 2**20:.0f} MiB", f"{n:,}",
-            f"{wall:.3f}", f"{n / wall / 1e6:.2f}",
-            f"peak {peak / n:.0f} B/point (targets: 1 M points/s, 200 B/point)")  # fmt: skip
+            f"{wall['ours']:.3f}", f"{n / wall['ours'] / 1e6:.2f}", note)  # fmt: skip
 
 
 def startup(table: list[list[str]]) -> None:
@@ -461,16 +495,21 @@ def main() -> None:
     print(f"# circlesub benchmark: {platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, numpy {np.__version__}; "
           f"medians of {RUNS} runs after a warm-up", flush=True)  # fmt: skip
-    ours = kernels(table, rng)
-    alternatives(table, rng, ours)
-    with tempfile.TemporaryDirectory() as tmp:
-        whole_command(table, rng, Path(tmp))
-    svg_writers(table, rng)
+    only = os.environ.get("BENCH_ONLY")
+    if only not in (None, "readers"):
+        raise SystemExit(f"BENCH_ONLY={only}: only 'readers' is known")
+    if only is None:
+        ours = kernels(table, rng)
+        alternatives(table, rng, ours)
+        with tempfile.TemporaryDirectory() as tmp:
+            whole_command(table, rng, Path(tmp))
+        svg_writers(table, rng)
     with tempfile.TemporaryDirectory() as tmp:
         readers(table, rng, Path(tmp))
-    startup(table)
-    import_costs(table)
-    conic_fit(table, rng)
+    if only is None:
+        startup(table)
+        import_costs(table)
+        conic_fit(table, rng)
     head = ["what", "task", "input", "output points", "seconds", "M points/s", "note"]
     # kernel rows: "seconds" and "M points/s" through refine(); the note, the step alone
     widths = [max(len(r[i]) if i < len(r) else 0 for r in [head, *table]) for i in range(7)]
