@@ -811,6 +811,18 @@ def test_json_point_limit_is_checked_before_parsing(
         json_reader.read_json("big.json", data, limits=Limits(max_points=1000))
 
 
+def test_json_early_count_is_exact_on_random_text() -> None:
+    """The bulk count of lists opening on a number (250 MB on stdin ran out of memory in
+    the regex substitution that counted them) agrees with the regex's, blanks and all."""
+    from circlesub.readers.json_reader import _POSITION_START, _count_positions
+
+    rng = np.random.default_rng(15)
+    pieces = ["[", "[[", " ", "\n", "1", "-", ".", "a", '"', ",", " " * 70, "\t" * 65]
+    for _ in range(3000):
+        text = "".join(rng.choice(pieces, size=int(rng.integers(0, 40)))).encode()
+        assert _count_positions(text) == len(_POSITION_START.findall(text)), text
+
+
 def test_json_early_count_never_refuses_what_fits() -> None:
     """Brackets in strings and nested lists may raise the bound, never the refusal."""
     from circlesub.readers.base import Limits

@@ -22,6 +22,8 @@ from __future__ import annotations
 import re
 from typing import Any
 
+import numpy as np
+
 from circlesub.errors import DataError
 from circlesub.model import Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish
@@ -90,7 +92,11 @@ def _read(source: str, obj: Any, limits: Limits) -> ReadResult:
     return ReadResult(finish(source, polylines, limits, empty="polylines: the list is empty"))
 
 
-_POSITION_START = re.compile(rb"\[[ \t\r\n]*[-0-9.]")
+_POSITION_START = re.compile(rb"\[[ \t\r\n]*+[-0-9.]")
+_NUMBER_START = np.zeros(256, dtype=bool)
+_NUMBER_START[np.frombuffer(b"-0123456789.", dtype=np.uint8)] = True
+_BLANK = np.zeros(256, dtype=bool)
+_BLANK[np.frombuffer(b" \t\r\n", dtype=np.uint8)] = True
 
 
 def _refuse_early(source: str, data: bytes, limits: Limits) -> None:
@@ -104,7 +110,24 @@ def _refuse_early(source: str, data: bytes, limits: Limits) -> None:
     bound = data.count(b"[") - data.count(b"[[")
     if bound <= limits.max_points:
         return
-    limits.check_points(_POSITION_START.subn(b"", data)[1], source)
+    limits.check_points(_count_positions(data), source)
+
+
+def _count_positions(data: bytes) -> int:
+    """The lists opening on a number (blanks after the ``[`` stepped over in bulk)."""
+    b = np.frombuffer(data, dtype=np.uint8)
+    at = np.flatnonzero(b == ord("[")) + 1
+    count = 0
+    for _ in range(64):
+        at = at[at < len(b)]
+        c = b[at]
+        blank = _BLANK[c]
+        count += int(np.count_nonzero(_NUMBER_START[c[~blank]]))
+        at = at[blank] + 1
+        if not len(at):
+            return count
+    # The few with longer blanks: one match each (linear: the runs do not overlap).
+    return count + sum(_POSITION_START.match(data, int(i) - 65) is not None for i in at)
 
 
 def _polyline(source: str, item: Any, path: str, alloc: IdAllocator, k: int) -> Polyline:

@@ -14,7 +14,7 @@ import re
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.readers.svg_path import PathError, number_list
+from circlesub.readers.svg_path import PathError, number_array
 
 #: Most items in one transform list (real drawings have a few).
 MAX_ITEMS = 10_000
@@ -57,14 +57,14 @@ def parse_transform(text: str) -> NDArray[np.float64]:
             shown = shown[: shown.find(")") + 1] if ")" in shown[:40] else shown[:40]
             raise TransformError(f"unknown transform {shown!r} (valid: {', '.join(KINDS)})")
         kind = item.group(1)
-        try:
-            args = number_list(item.group(2))
+        try:  # one C pass: a 50 MB argument list was 25M Python floats (19 s)
+            values = number_array(item.group(2))
         except PathError as e:
             raise TransformError(f"bad transform {kind}(...): {e.message}") from None
-        if len(args) not in _ARGS[kind]:
+        if len(values) not in _ARGS[kind]:
             counts = " or ".join(map(str, _ARGS[kind]))
-            raise TransformError(f"{kind} takes {counts} numbers, got {len(args)}")
-        m = m @ _matrix(kind, args)
+            raise TransformError(f"{kind} takes {counts} numbers, got {len(values)}")
+        m = m @ _matrix(kind, values.tolist())
         pos = item.end()
     return m
 
