@@ -1025,6 +1025,40 @@ def test_svg_number_array_agrees_with_number_list() -> None:
         assert outcome(number_array, text) == outcome(number_list, text), text
 
 
+def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass() -> None:
+    """``L1 2 L3 4`` read as ``L1 2 3 4`` by the bulk pass gives the checking pass's
+    points to the bit, or its error, on random paths of repeated commands."""
+    from circlesub.readers.svg_path import PathError, _parse, parse_path
+
+    def outcome(parse, d: str, flatten: bool) -> object:
+        try:
+            return [(s.points.tobytes(), s.closed) for s in parse(d, flatten=flatten)]
+        except PathError as e:
+            return (e.message, e.position)
+
+    def strict(d: str, flatten: bool) -> object:
+        return _parse(d, flatten, strict=True)
+
+    rng = np.random.default_rng(15)
+    arity = {"L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7}
+    numbers = ["1", "-2.5", "0.3", "1e2", "7", "-0.125"]
+    for _ in range(1500):
+        d = "M0 0"
+        for _ in range(int(rng.integers(1, 8))):
+            letter = str(rng.choice(list(arity)))
+            letter = letter.lower() if rng.random() < 0.5 else letter
+            for _ in range(int(rng.integers(1, 4))):  # the same command again
+                n = arity[letter.upper()] * int(rng.integers(1, 3)) - (rng.random() < 0.05)
+                values = [str(rng.choice(numbers)) for _ in range(n)]
+                if letter in "Aa":
+                    values[3:5] = [str(rng.choice(["0", "1"])) for _ in values[3:5]]
+                d += f" {letter}{' '.join(values)}"
+            if rng.random() < 0.2:
+                d += str(rng.choice([" Z", " z", " M1 1", " m-1 2"]))
+        flatten = bool(rng.random() < 0.3)
+        assert outcome(parse_path, d, flatten) == outcome(strict, d, flatten), d
+
+
 def test_svg_line_runs_are_read_in_bulk_exactly() -> None:
     """Relative line-tos summed in bulk give the bits a one-by-one loop gives."""
     from circlesub.readers.svg_path import parse_path

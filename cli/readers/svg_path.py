@@ -218,7 +218,7 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
     # else, or when something is wrong, the checking pass that says where.
     if d.isascii() and not d.encode("ascii").translate(None, _PATH_PLAIN):
         try:
-            out = _parse(d, flatten, strict=False, bulk=True, most=most)
+            out = _parse(_merge_repeats(d), flatten, strict=False, bulk=True, most=most)
         except (_NotBulk, PathError):
             out = None
         if out is not None and all(np.isfinite(s.points).all() for s in out):
@@ -228,6 +228,36 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
         if all(np.isfinite(s.points).all() for s in out):
             return out
     return _parse(d, flatten, strict=True, most=most)
+
+
+_LETTERS = np.zeros(256, dtype=bool)
+_LETTERS[np.frombuffer(b"MmLlHhVvCcSsQqTtAaZz", dtype=np.uint8)] = True
+_MERGED = _LETTERS.copy()  # a moveto starts a subpath, Z ends one: never merged
+_MERGED[np.frombuffer(b"MmZz", dtype=np.uint8)] = False
+_ARITIES = np.ones(256, dtype=np.intp)
+for _letter, _n in _ARITY.items():
+    _ARITIES[[ord(_letter), ord(_letter.lower())]] = max(_n, 1)
+
+
+def _merge_repeats(d: str) -> str:
+    """``d`` with every command letter that repeats the one before blanked (``L1 2 L3 4``
+    -> ``L1 2  3 4``) when both commands hold whole segments of separated numbers: the
+    same path, read as one command (a command per point cost ~7 us and ~300 bytes)."""
+    b = np.frombuffer(d.encode("ascii"), dtype=np.uint8)
+    at = np.flatnonzero(_LETTERS[b])
+    letters = b[at]
+    repeat = (letters[1:] == letters[:-1]) & _MERGED[letters[1:]]
+    if not repeat.any():
+        return d
+    # The numbers of each command, as tokens between separators and letters.
+    cut = _SEPARATOR[b] | _LETTERS[b]
+    starts = np.flatnonzero(~cut & np.concatenate(([True], cut[:-1])))
+    del cut
+    tokens = np.diff(np.searchsorted(starts, np.append(at, len(b))))
+    whole = (tokens > 0) & (tokens % _ARITIES[letters] == 0)
+    blanked = b.copy()
+    blanked[at[1:][repeat & whole[:-1] & whole[1:]]] = ord(" ")
+    return blanked.tobytes().decode("ascii")
 
 
 class _NotBulk(Exception):

@@ -301,6 +301,8 @@ def reader_inputs(n: int, rng: np.random.Generator, tmp: Path) -> list[tuple[str
     write("path.svg", "SVG path", "svg",
           svg + "".join(f'<path d="M{f[: f.index(" ")]} L{f[f.index(" "):]}"/>'
                         for f in flat) + "</svg>")  # fmt: skip
+    each = "".join(f'<path d="M{f.replace(" ", " L")}"/>' for f in flat)
+    write("path-each.svg", "SVG path, L per point", "svg", svg + each + "</svg>")
     return out
 
 
