@@ -6,8 +6,8 @@ that ``circlesub --version`` and ``--help`` start fast.
 
 from __future__ import annotations
 
+import _signal  # the C module: signal.py imports enum first, a window for Ctrl-C
 import os
-import signal
 import sys
 
 
@@ -30,9 +30,10 @@ def _is_the_program() -> bool:
 
 
 # As early as possible: importing click and the commands takes a noticeable time.
-if _is_the_program() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-    signal.signal(signal.SIGINT, _interrupted_early)
+if _is_the_program() and _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
+    _signal.signal(_signal.SIGINT, _interrupted_early)
 
+import signal  # noqa: E402
 import traceback  # noqa: E402
 from typing import Any  # noqa: E402
 

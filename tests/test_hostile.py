@@ -593,19 +593,21 @@ def test_broken_pipe_is_one_line(arc: Path) -> None:
     )
 
 
-def test_ctrl_c_while_modules_load_prints_one_line(tmp_path: Path) -> None:
-    """SIGINT arriving while click is imported (the first ~0.06 s of a run)."""
+@pytest.mark.parametrize("module", ["signal", "click"])
+def test_ctrl_c_while_modules_load_prints_one_line(tmp_path: Path, module: str) -> None:
+    """SIGINT arriving while click is imported (the first ~0.06 s of a run), or signal
+    itself (the handler is set through _signal before it)."""
     script = tmp_path / "circlesub"  # the console script's name: the handler applies
     script.write_text(
         "import os, signal, sys\n"
         "class Interrupt:\n"
         "    def find_spec(self, name, path=None, target=None):\n"
-        "        if name == 'click':\n"
+        f"        if name == {module!r}:\n"
         "            os.kill(os.getpid(), signal.SIGINT)\n"
         "            sys.meta_path.remove(self)\n"
         "        return None\n"
         "sys.meta_path.insert(0, Interrupt())\n"
-        "sys.modules.pop('click', None)\n"
+        f"sys.modules.pop({module!r}, None)\n"
         "from circlesub.main import main\n"
         "main()\n"
     )
