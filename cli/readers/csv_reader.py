@@ -289,19 +289,15 @@ class _PackedIds:
         return self.data[start : start + int(self.sizes[row])].decode("utf-8")
 
 
-# What a bulk-read numeric cell may hold (a lookup table over bytes); anything else
-# takes the checking path.
-_NUMERIC = np.zeros(256, dtype=bool)
-_NUMERIC[np.frombuffer(b"0123456789.eE+-, \t\n", dtype=np.uint8)] = True
+# What a bulk-read numeric cell may hold; anything else takes the checking path.
+_NUMERIC_BYTES = b"0123456789.eE+-, \t\n"
+_LINE_ENDS_TO_COMMAS = bytes.maketrans(b"\n", b",")
 
 
-def _blank_cell(tight: NDArray[np.uint8]) -> bool:
+def _blank_cell(tight: bytes) -> bool:
     """Whether a cell is empty (fromstring would read it as -1); ``tight``: the data rows
-    without blanks."""
-    if not len(tight):
-        return True
-    sep = (tight == _COMMA) | (tight == _NL)
-    return bool(sep[0] or tight[-1] == _COMMA or (sep[1:] & sep[:-1]).any())
+    without blanks, line ends made commas."""
+    return not tight or tight.startswith(b",") or tight.endswith(b",") or b",," in tight
 
 
 def _bulk(
@@ -361,28 +357,29 @@ def _bulk(
                 return None
         del spans
         names = [n for n in names if n != "polyline"]
-    # Contiguous rows without ids: a slice, else the masked bytes.
-    arr = b[starts[rows[0]] : nexts[rows[-1]]].copy() if data is None else b[data]
-    del data
-    crlf = np.flatnonzero((arr[:-1] == _CR) & (arr[1:] == _NL))
-    if len(crlf):
-        arr = np.delete(arr, crlf)
-    if len(arr) and arr[-1] == _NL:  # the last line end, as the checking path drops it
-        arr = arr[:-1]
-    if len(arr) and arr[-1] == _CR:
-        arr = arr[:-1]
-    blanks = (arr == 32) | (arr == 9)
-    spaced = spaced or bool(blanks.any())  # as the checking path decides
+    # Contiguous rows without ids: a slice, else the masked bytes. From here on bytes
+    # methods, one C pass each (numpy's masks took a pass and a byte per byte each).
+    if data is None:
+        text = b[starts[rows[0]] : nexts[rows[-1]]].tobytes()
+    else:
+        text = b[data].tobytes()
+        del data
+    if b"\r" in text:
+        text = text.replace(b"\r\n", b"\n")
+    text = text.removesuffix(b"\n").removesuffix(b"\r")  # as the checking path drops them
+    spaced = spaced or b" " in text or b"\t" in text  # as the checking path decides
     if spaced and isinstance(ids, _PackedIds):
         return None
-    if not _NUMERIC[arr].all() or _blank_cell(arr[~blanks] if spaced else arr):
+    if text.translate(None, _NUMERIC_BYTES):  # a byte that no plain number holds
         return None
-    del blanks
-    arr[arr == _NL] = _COMMA
+    text = text.translate(_LINE_ENDS_TO_COMMAS)
+    if _blank_cell(text.translate(None, b" \t") if spaced else text):
+        return None
     try:
-        values = np.fromstring(arr, dtype=np.float64, sep=",")  # type: ignore[call-overload]
+        values = np.fromstring(text, dtype=np.float64, sep=",")  # type: ignore[call-overload]
     except ValueError:  # a cell that is no number ("1.2.3", "1e")
         return None
+    del text
     if values.size != len(rows) * len(names) or not np.isfinite(values).all():
         return None
     table = values.reshape(len(rows), len(names))
