@@ -1027,10 +1027,15 @@ def test_svg_number_array_agrees_with_number_list() -> None:
         assert outcome(number_array, text) == outcome(number_list, text), text
 
 
-def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass() -> None:
+def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     """``L1 2 L3 4`` read as ``L1 2 3 4`` by the bulk pass gives the checking pass's
     points to the bit, or its error, on random paths of repeated commands."""
+    from circlesub.readers import svg_path
     from circlesub.readers.svg_path import PathError, _parse, parse_path
+
+    monkeypatch.setattr(svg_path, "_FEW_COMMANDS", 0)  # merge short paths too
 
     def outcome(parse, d: str, flatten: bool) -> object:
         try:

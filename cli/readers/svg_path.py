@@ -216,9 +216,12 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
     # Bulk pass when every number list is plain (one C pass each, no regex over the
     # text); else the fast pass when the text is all commands, numbers and separators;
     # else, or when something is wrong, the checking pass that says where.
-    if d.isascii() and not d.encode("ascii").translate(None, _PATH_PLAIN):
+    data = d.encode("ascii") if d.isascii() else None
+    if data is not None and not data.translate(None, _PATH_PLAIN):
         try:
-            out = _parse(_merge_repeats(d), flatten, strict=False, bulk=True, most=most)
+            merged = _merge_repeats(d, data)
+            del data
+            out = _parse(merged, flatten, strict=False, bulk=True, most=most)
         except (_NotBulk, PathError):
             out = None
         if out is not None and all(np.isfinite(s.points).all() for s in out):
@@ -230,8 +233,10 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
     return _parse(d, flatten, strict=True, most=most)
 
 
+_LETTER_BYTES = b"MmLlHhVvCcSsQqTtAaZz"
+_FEW_COMMANDS = 256  # below this, merging saves less than it costs
 _LETTERS = np.zeros(256, dtype=bool)
-_LETTERS[np.frombuffer(b"MmLlHhVvCcSsQqTtAaZz", dtype=np.uint8)] = True
+_LETTERS[np.frombuffer(_LETTER_BYTES, dtype=np.uint8)] = True
 _MERGED = _LETTERS.copy()  # a moveto starts a subpath, Z ends one: never merged
 _MERGED[np.frombuffer(b"MmZz", dtype=np.uint8)] = False
 _ARITIES = np.ones(256, dtype=np.intp)
@@ -239,11 +244,14 @@ for _letter, _n in _ARITY.items():
     _ARITIES[[ord(_letter), ord(_letter.lower())]] = max(_n, 1)
 
 
-def _merge_repeats(d: str) -> str:
+def _merge_repeats(d: str, data: bytes) -> str:
     """``d`` with every command letter that repeats the one before blanked (``L1 2 L3 4``
     -> ``L1 2  3 4``) when both commands hold whole segments of separated numbers: the
-    same path, read as one command (a command per point cost ~7 us and ~300 bytes)."""
-    b = np.frombuffer(d.encode("ascii"), dtype=np.uint8)
+    same path, read as one command (a command per point cost ~7 us and ~300 bytes).
+    ``data``: ``d`` as bytes. A path of a few commands is left as it is."""
+    if len(data) - len(data.translate(None, _LETTER_BYTES)) <= _FEW_COMMANDS:
+        return d
+    b = np.frombuffer(data, dtype=np.uint8)
     at = np.flatnonzero(_LETTERS[b])
     letters = b[at]
     repeat = (letters[1:] == letters[:-1]) & _MERGED[letters[1:]]
