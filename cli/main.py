@@ -6,7 +6,7 @@ that ``circlesub --version`` and ``--help`` start fast.
 
 from __future__ import annotations
 
-import _signal  # the C module: signal.py imports enum first, a window for Ctrl-C
+import _signal  # type: ignore[import-not-found]  # the C module: signal.py imports enum first
 import os
 import sys
 
@@ -29,7 +29,8 @@ def _is_the_program() -> bool:
     return script == "circlesub" or getattr(spec, "name", "") == "circlesub.__main__"
 
 
-# As early as possible: importing click and the commands takes a noticeable time.
+# As early as possible: importing click and the commands takes a noticeable time (and
+# signal.py itself some: hence _signal, the C module, here).
 if _is_the_program() and _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
     _signal.signal(_signal.SIGINT, _interrupted_early)
 

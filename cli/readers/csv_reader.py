@@ -376,7 +376,7 @@ def _bulk(
     if _blank_cell(text.translate(None, b" \t") if spaced else text):
         return None
     try:
-        values = np.fromstring(text, dtype=np.float64, sep=",")  # type: ignore[call-overload]
+        values = np.fromstring(text, dtype=np.float64, sep=",")
     except ValueError:  # a cell that is no number ("1.2.3", "1e")
         return None
     del text

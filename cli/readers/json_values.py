@@ -177,7 +177,7 @@ def load_packed(data: bytes) -> Any:
         counts = np.diff(np.searchsorted(opens, np.cumsum(sizes)), prepend=0) - 1
         del opens
         text = text.translate(_BRACKETS_TO_BLANKS)
-        values = np.fromstring(text, dtype=np.float64, sep=",")  # type: ignore[call-overload]
+        values = np.fromstring(text, dtype=np.float64, sep=",")
         if values.size != dim * int(counts.sum()):  # not expected: the syntax was checked
             return None
         zero = values == 0
