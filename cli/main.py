@@ -6,8 +6,8 @@ that ``circlesub --version`` and ``--help`` start fast.
 
 from __future__ import annotations
 
+import _signal  # type: ignore[import-not-found]  # the C module: signal.py imports enum first
 import os
-import signal
 import sys
 
 
@@ -29,9 +29,10 @@ def _is_the_program() -> bool:
     return script == "circlesub" or getattr(spec, "name", "") == "circlesub.__main__"
 
 
-# As early as possible: importing click and the commands takes a noticeable time.
-if _is_the_program() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-    signal.signal(signal.SIGINT, _interrupted_early)
+# As early as possible: importing click and the commands takes a noticeable time (and
+# signal.py itself some: hence _signal, the C module, here).
+if _is_the_program() and _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
+    _signal.signal(_signal.SIGINT, _interrupted_early)
 
 #: Variables that set OpenBLAS's thread count; with none set, it starts one thread per
 #: core as numpy loads (some 30-90 ms of a 2-core machine's start-up, docs/performance.md).
@@ -42,6 +43,7 @@ BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
 if _is_the_program() and not any(name in os.environ for name in BLAS_THREADS):
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
+import signal  # noqa: E402
 from typing import Any  # noqa: E402
 
 import click  # noqa: E402

@@ -593,19 +593,21 @@ def test_broken_pipe_is_one_line(arc: Path) -> None:
     )
 
 
-def test_ctrl_c_while_modules_load_prints_one_line(tmp_path: Path) -> None:
-    """SIGINT arriving while click is imported (the first ~0.06 s of a run)."""
+@pytest.mark.parametrize("module", ["signal", "click"])
+def test_ctrl_c_while_modules_load_prints_one_line(tmp_path: Path, module: str) -> None:
+    """SIGINT arriving while click is imported (the first ~0.06 s of a run), or signal
+    itself (the handler is set through _signal before it)."""
     script = tmp_path / "circlesub"  # the console script's name: the handler applies
     script.write_text(
         "import os, signal, sys\n"
         "class Interrupt:\n"
         "    def find_spec(self, name, path=None, target=None):\n"
-        "        if name == 'click':\n"
+        f"        if name == {module!r}:\n"
         "            os.kill(os.getpid(), signal.SIGINT)\n"
         "            sys.meta_path.remove(self)\n"
         "        return None\n"
         "sys.meta_path.insert(0, Interrupt())\n"
-        "sys.modules.pop('click', None)\n"
+        f"sys.modules.pop({module!r}, None)\n"
         "from circlesub.main import main\n"
         "main()\n"
     )
@@ -811,6 +813,18 @@ def test_json_point_limit_is_checked_before_parsing(
         json_reader.read_json("big.json", data, limits=Limits(max_points=1000))
 
 
+def test_json_early_count_is_exact_on_random_text() -> None:
+    """The bulk count of lists opening on a number (250 MB on stdin ran out of memory in
+    the regex substitution that counted them) agrees with the regex's, blanks and all."""
+    from circlesub.readers.json_reader import _POSITION_START, _count_positions
+
+    rng = np.random.default_rng(15)
+    pieces = ["[", "[[", " ", "\n", "1", "-", ".", "a", '"', ",", " " * 70, "\t" * 65]
+    for _ in range(3000):
+        text = "".join(rng.choice(pieces, size=int(rng.integers(0, 40)))).encode()
+        assert _count_positions(text) == len(_POSITION_START.findall(text)), text
+
+
 def test_json_early_count_never_refuses_what_fits() -> None:
     """Brackets in strings and nested lists may raise the bound, never the refusal."""
     from circlesub.readers.base import Limits
@@ -819,6 +833,177 @@ def test_json_early_count_never_refuses_what_fits() -> None:
     data = b'{"polylines": [{"id": "[[[[[[[[", "points": [[0, 0], [1, 1], [2, 0]]}]}'
     doc = read_json("ok.json", data, limits=Limits(max_points=3)).document
     assert [len(p.points) for p in doc.polylines] == [3]
+
+
+def _random_json(rng: np.random.Generator) -> bytes:
+    """A small JSON or GeoJSON document, mostly good, now and then with a bad value."""
+
+    def pick(options: list[str]) -> str:
+        return str(rng.choice(options))
+
+    good = ["1", "0", "-0.0", "2.5", "-3e2", "1E+2", "7e-1", "123456789012345678901", "5e-324"]
+    bad = ["-0", "01", "1.", ".5", "+1", "1e999", "-1e999", "1e-400", "NaN", "Infinity",
+           "true", "null", '"1"', "[1]", "{}", "1 2", "- 1", "1e", "0x1"]  # fmt: skip
+    blank = ["", " ", "\n", "\t", " \r\n "]
+
+    def number() -> str:
+        return pick(bad) if rng.random() < 0.02 else pick(good)
+
+    def positions(min_count: int) -> str:
+        dim = int(rng.choice([2, 3], p=[0.8, 0.2]))
+        count = int(rng.integers(min_count - (rng.random() < 0.05), min_count + 4))
+        items = []
+        for _ in range(max(count, 0)):
+            d = dim if rng.random() > 0.03 else int(rng.integers(1, 5))
+            sep = pick(blank) + "," + pick(blank)
+            items.append("[" + pick(blank) + sep.join(number() for _ in range(d)) + "]")
+        return "[" + pick(blank) + ("," + pick(blank)).join(items) + pick(blank) + "]"
+
+    def name() -> str:  # brackets in strings, escaped quotes and backslashes, surrogates
+        return '"' + pick(["a", "[[1,2]]", 'q\\"[[1,2]]', "\\\\", "\\u00e9", "\\ud800", "é"]) + '"'
+
+    if rng.random() < 0.5:
+        items = []
+        for _ in range(int(rng.integers(1, 4))):
+            keys = [f'"points": {positions(1)}']
+            if rng.random() < 0.5:
+                keys.append(f'"id": {name() if rng.random() < 0.9 else positions(1)}')
+            if rng.random() < 0.3:
+                keys.append(f'"normals": {positions(1)}')
+            if rng.random() < 0.3:
+                keys.append(f'"closed": {pick(["true", "false", "null", "[[1,2]]"])}')
+            if rng.random() < 0.05:
+                keys.append(pick(['"points": [[0,0]]', '"extra": 1']))
+            rng.shuffle(keys)
+            items.append("{" + ", ".join(keys) + "}")
+        return ('{"polylines": [' + ", ".join(items) + "]}").encode()
+
+    def geometry() -> str:
+        kind = pick(["LineString", "MultiLineString", "Polygon", "MultiPolygon", "Point",
+                     "MultiPoint"])  # fmt: skip
+        if kind in ("LineString", "MultiPoint"):
+            coords = positions(2)
+        elif kind == "Point":
+            coords = "[" + number() + ", " + number() + "]"
+        elif kind == "MultiPolygon":
+            coords = "[[" + ", ".join(positions(4) for _ in range(int(rng.integers(1, 3)))) + "]]"
+        else:
+            coords = "[" + ", ".join(positions(2 if kind[0] == "M" else 4)
+                                     for _ in range(int(rng.integers(1, 3)))) + "]"  # fmt: skip
+        if rng.random() < 0.05:  # the wrong depth
+            coords = pick([positions(2), "[" + coords + "]", coords[1:-1] or "[]"])
+        return f'{{"type": "{kind}", "coordinates": {coords}}}'
+
+    features = []
+    for _ in range(int(rng.integers(1, 4))):
+        props = pick(["{}", f'{{"id": {name()}}}', '{"stroke": [[1,2]]}', '{"id": [[1,2]]}'])
+        features.append(f'{{"type": "Feature", "properties": {props}, "geometry": {geometry()}}}')
+    return ('{"type": "FeatureCollection", "features": [' + ", ".join(features) + "]}").encode()
+
+
+def test_json_packed_path_agrees_with_the_plain_parse(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Positions parsed on the bytes give what json.loads gives: the same polylines (to
+    the bit, -0.0 included), warnings and messages, on random JSON and GeoJSON."""
+    from circlesub.errors import DataError
+    from circlesub.readers import json_reader
+    from circlesub.readers.base import Limits
+
+    plain_parses = []
+    plain_load = json_reader.load
+
+    def counted(*args: object) -> object:
+        plain_parses.append(1)
+        return plain_load(*args)
+
+    def read(data: bytes, packed: bool) -> object:
+        monkeypatch.setattr(json_reader, "load", counted)
+        if not packed:
+            monkeypatch.setattr(json_reader, "load_packed", lambda data: None)
+        try:
+            result = json_reader.read_json("f.json", data, limits=Limits())
+        except DataError as e:
+            return e.line()
+        finally:
+            monkeypatch.undo()
+        return result.warnings, [
+            (p.id, p.points.shape, p.points.tobytes(), p.closed, p.where, p.style,
+             None if p.normals is None else p.normals.tobytes())
+            for p in result.document.polylines
+        ]  # fmt: skip
+
+    rng = np.random.default_rng(15)
+    packed_reads = 0
+    for _ in range(1500):
+        data = _random_json(rng)
+        before = len(plain_parses)
+        outcome = read(data, packed=True)
+        packed_reads += len(plain_parses) == before and not isinstance(outcome, str)
+        assert outcome == read(data, packed=False), data
+    assert packed_reads > 300  # the packed path did the reading, not only its fallback
+
+
+def _long_elements(n: int) -> dict[str, tuple[str, bool, int | None]]:
+    """SVG elements of about ``n`` points in one attribute: (element, flatten, the count
+    the limit message gives, after a 2-point line: the document's when the numbers are
+    counted on the text, else the running count, 1,001; None: any count over 1,000)."""
+    pairs = " ".join(f"{i},{i % 7}" for i in range(1, n))
+    tight = "".join(f"-{i}-1" for i in range(n))
+    lines = "".join(f" L{i} 1" for i in range(n))
+    cubics = " 1 1 2 1 3 0" * (n // 8)
+    arcs = " A1 1 0 0 1 2 0 A1 1 0 0 1 0 0" * (n // 32)
+    return {
+        "polyline": (f'<polyline points="0,0 {pairs}"/>', False, n + 2),
+        "tight polyline": (f'<polyline points="{tight}"/>', False, 1001),
+        "one line-to": (f'<path d="M0 0 L{pairs}"/>', False, n + 2),
+        "a line-to per point": (f'<path d="M0 0{lines}"/>', False, n + 3),  # one command
+        "tight relative": (f'<path d="M0 0 l{"-1-2" * n}"/>', False, 1001),
+        "flattened cubics": (f'<path d="M0 0 C{cubics}"/>', True, n // 8 * 8 + 3),
+        "flattened arcs": (f'<path d="M0 0{arcs}"/>', True, None),
+    }
+
+
+@pytest.mark.parametrize("case", list(_long_elements(10)))
+def test_svg_point_limit_stops_inside_one_attribute(
+    case: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The limit was checked after a whole element was parsed: one 200,000-point ``d``
+    or ``points`` was turned into arrays (flattened: Python tuples) first. Now reading
+    stops when the count passes the limit: numbers are counted on the text before they
+    are converted (the count is then the element's), points as they are made."""
+    import tracemalloc
+
+    from circlesub.errors import DataError
+    from circlesub.readers.base import Limits
+    from circlesub.readers.svg_reader import read_svg
+
+    element, flatten, count = _long_elements(200_000)[case]
+    data = f"<svg {SVG_NS}><line x2='1'/>{element}</svg>".encode()
+    converted: list[int] = []
+    fromstring = np.fromstring
+
+    def spy(text: bytes, *args: object, **kwargs: object) -> np.ndarray:
+        values = fromstring(text, *args, **kwargs)  # type: ignore[call-overload]
+        converted.append(values.size)
+        return values
+
+    monkeypatch.setattr(np, "fromstring", spy)
+    tracemalloc.start()
+    try:
+        with pytest.raises(DataError) as error:
+            read_svg("a.svg", data, flatten_curves=flatten, limits=Limits(max_points=1000))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    line = error.value.line()
+    total = int(line.split(": ")[3].split()[0].replace(",", ""))
+    assert line == (
+        f"circlesub: error: a.svg: {total:,} points, over the limit of 1,000 "
+        "(raise limits.max_points in the config)"
+    )
+    assert total > 1000 and (count is None or total == count)
+    assert sum(converted) <= 2 * 1000 + 2  # numbers converted by numpy
+    # the text held a few times (bytes, the attribute's str, its pieces), no points
+    assert peak < 16 * len(data), peak / len(data)
 
 
 def test_svg_number_array_agrees_with_number_list() -> None:
@@ -840,6 +1025,45 @@ def test_svg_number_array_agrees_with_number_list() -> None:
             words.insert(int(rng.integers(0, len(words))), str(rng.choice(odd)))
         text = " ".join(words)
         assert outcome(number_array, text) == outcome(number_list, text), text
+
+
+def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``L1 2 L3 4`` read as ``L1 2 3 4`` by the bulk pass gives the checking pass's
+    points to the bit, or its error, on random paths of repeated commands."""
+    from circlesub.readers import svg_path
+    from circlesub.readers.svg_path import PathError, _parse, parse_path
+
+    monkeypatch.setattr(svg_path, "_FEW_COMMANDS", 0)  # merge short paths too
+
+    def outcome(parse, d: str, flatten: bool) -> object:
+        try:
+            return [(s.points.tobytes(), s.closed) for s in parse(d, flatten=flatten)]
+        except PathError as e:
+            return (e.message, e.position)
+
+    def strict(d: str, flatten: bool) -> object:
+        return _parse(d, flatten, strict=True)
+
+    rng = np.random.default_rng(15)
+    arity = {"L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7}
+    numbers = ["1", "-2.5", "0.3", "1e2", "7", "-0.125"]
+    for _ in range(1500):
+        d = "M0 0"
+        for _ in range(int(rng.integers(1, 8))):
+            letter = str(rng.choice(list(arity)))
+            letter = letter.lower() if rng.random() < 0.5 else letter
+            for _ in range(int(rng.integers(1, 4))):  # the same command again
+                n = arity[letter.upper()] * int(rng.integers(1, 3)) - (rng.random() < 0.05)
+                values = [str(rng.choice(numbers)) for _ in range(n)]
+                if letter in "Aa":
+                    values[3:5] = [str(rng.choice(["0", "1"])) for _ in values[3:5]]
+                d += f" {letter}{' '.join(values)}"
+            if rng.random() < 0.2:
+                d += str(rng.choice([" Z", " z", " M1 1", " m-1 2"]))
+        flatten = bool(rng.random() < 0.3)
+        assert outcome(parse_path, d, flatten) == outcome(strict, d, flatten), d
 
 
 def test_svg_line_runs_are_read_in_bulk_exactly() -> None:

@@ -22,10 +22,19 @@ from __future__ import annotations
 import re
 from typing import Any
 
+import numpy as np
+
 from circlesub.errors import DataError
 from circlesub.model import Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.json_values import describe, load, no_unknown_keys, positions
+from circlesub.readers.json_values import (
+    Unpacked,
+    describe,
+    load,
+    load_packed,
+    no_unknown_keys,
+    positions,
+)
 
 KEYS = ("id", "points", "closed", "normals")
 _POSITION = " or ".join(("[x, y]", "[x, y, z]"))
@@ -46,7 +55,17 @@ def read_json(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     ReadResult
     """
     _refuse_early(source, data, limits)
-    obj = load(source, data)
+    packed = load_packed(data)
+    if packed is not None:
+        try:
+            return _read(source, packed, limits)
+        except (DataError, Unpacked):
+            del packed  # read again plainly: the same error, or what the packed lists hid
+    return _read(source, load(source, data), limits)
+
+
+def _read(source: str, obj: Any, limits: Limits) -> ReadResult:
+    """The polylines of the parsed document ``obj``."""
     if isinstance(obj, dict) and "polylines" not in obj and "type" in obj:
         from circlesub.readers.geojson_reader import read_geojson  # shapely: only for GeoJSON
 
@@ -73,7 +92,11 @@ def read_json(source: str, data: bytes, *, limits: Limits) -> ReadResult:
     return ReadResult(finish(source, polylines, limits, empty="polylines: the list is empty"))
 
 
-_POSITION_START = re.compile(rb"\[[ \t\r\n]*[-0-9.]")
+_POSITION_START = re.compile(rb"\[[ \t\r\n]*+[-0-9.]")
+_NUMBER_START = np.zeros(256, dtype=bool)
+_NUMBER_START[np.frombuffer(b"-0123456789.", dtype=np.uint8)] = True
+_BLANK = np.zeros(256, dtype=bool)
+_BLANK[np.frombuffer(b" \t\r\n", dtype=np.uint8)] = True
 
 
 def _refuse_early(source: str, data: bytes, limits: Limits) -> None:
@@ -87,7 +110,24 @@ def _refuse_early(source: str, data: bytes, limits: Limits) -> None:
     bound = data.count(b"[") - data.count(b"[[")
     if bound <= limits.max_points:
         return
-    limits.check_points(_POSITION_START.subn(b"", data)[1], source)
+    limits.check_points(_count_positions(data), source)
+
+
+def _count_positions(data: bytes) -> int:
+    """The lists opening on a number (blanks after the ``[`` stepped over in bulk)."""
+    b = np.frombuffer(data, dtype=np.uint8)
+    at = np.flatnonzero(b == ord("[")) + 1
+    count = 0
+    for _ in range(64):
+        at = at[at < len(b)]
+        c = b[at]
+        blank = _BLANK[c]
+        count += int(np.count_nonzero(_NUMBER_START[c[~blank]]))
+        at = at[blank] + 1
+        if not len(at):
+            return count
+    # The few with longer blanks: one match each (linear: the runs do not overlap).
+    return count + sum(_POSITION_START.match(data, int(i) - 65) is not None for i in at)
 
 
 def _polyline(source: str, item: Any, path: str, alloc: IdAllocator, k: int) -> Polyline:
