@@ -121,6 +121,8 @@ EPS = float(np.finfo(np.float64).eps)
 #: chunk's rows, 6 x 8 x CHUNK doubles, stay in a core's cache).
 ITERATIONS = 6
 CHUNK = 4096
+#: Windows per block of :meth:`ConicFit._conic_points`.
+BLOCK = 8192
 #: Fast results stand where every guard decision is farther than MARGIN (relative, or in
 #: window units) from its threshold and the last two iterates give points within AGREE
 #: times the coordinates' size and normals within AGREE_NORMAL (without a root: the
@@ -134,6 +136,9 @@ POSED = 1e-4
 NOISE = 16.0
 SHAKE = 1e-13
 SQRT6 = np.sqrt(6.0)
+#: :func:`reduced_fits`: its two inverse-iteration steps must give coefficients within
+#: STEADY of each other.
+STEADY = 1e-11
 #: The start block of :func:`fast_fits`, fixed (deterministic) and with no simple
 #: relation to any conic's coefficients.
 START = np.array([[0.4, 0.3, 0.5, 0.2, 0.6, 0.3], [0.5, -0.2, -0.4, 0.6, -0.1, 0.3]]).T
@@ -420,6 +425,394 @@ def _nearest_root(
     return s, ok & np.isfinite(s)
 
 
+class ReducedFits(NamedTuple):
+    """:func:`reduced_fits` of ``S`` windows.
+
+    ``coef`` (S, 6) the unit coefficients ``(a, b, c, d, e, g)`` of the smallest
+    singular vector, ``coef_next`` (S, 6) those of the next one (the direction rounding
+    pushes it); ``s5_low, s5_high`` (S,) bracket the second smallest singular value,
+    ``s6_low, s6_high`` the smallest; ``top`` (S,) the Frobenius norm of the rows (at
+    most ``sqrt 6`` times the largest singular value); ``push`` (S,) how far rounding
+    may have moved ``coef`` (towards ``coef_next``), this method's and any method's;
+    ``good`` (S,) bool: finite, and the eigenvalue correction converged; ``late`` (S,)
+    bool: solved at ``lambda = 0`` only although ``lambda`` may matter (``settle``
+    False), so bracketed and pushed by that much more; ``as_svd`` (S,) bool: this
+    method's own rounding is below the part of ``push`` any method incurs.
+    """
+
+    coef: FloatArray
+    coef_next: FloatArray
+    s5_low: FloatArray
+    s5_high: FloatArray
+    s6_low: FloatArray
+    s6_high: FloatArray
+    top: FloatArray
+    push: FloatArray
+    good: np.ndarray
+    late: np.ndarray
+    as_svd: np.ndarray
+
+
+def reduced_fits(
+    x: FloatArray,
+    y: FloatArray,
+    nx: FloatArray,
+    ny: FloatArray,
+    cs: FloatArray,
+    sn: FloatArray,
+    settle: bool = True,
+) -> ReducedFits:
+    """:func:`fit_conics` without a general SVD: the linear columns eliminated exactly.
+
+    In the frame of the span's chord (``(cs, sn)`` its direction), the columns of
+    ``1, x, x^2`` are well conditioned; orthogonal Gram-Schmidt on them (``L = U T``)
+    leaves, for the other three coefficients ``q = (b / sqrt 2, c, e)``, the
+    generalised 3x3 problem ``B^T B q = lambda W(lambda) q`` with ``B`` the rest of
+    their columns orthogonal to ``U``, ``K = T^-1 U^T Q``,
+    ``W(lambda) = I + K^T (I - lambda T^-1 T^-T)^-1 K`` and the linear coefficients
+    ``l = -(I - lambda T^-1 T^-T)^-1 K q`` (the stationarity conditions of the 6x6
+    problem, eliminated in closed form; lambda is the smallest squared singular value).
+    At ``lambda = 0`` it is solved in closed form (Cholesky of ``W``, the largest
+    eigenvalue of the 3x3 by the trigonometric formula deflated by its adjugate, a
+    Jacobi rotation of the remaining 2x2); where ``lambda`` matters, two steps of
+    inverse iteration with ``W(lambda)`` and the Rayleigh quotient finish it
+    [Golub & Van Loan, Matrix Computations, 8.2 and 8.7; docs/mathematics.md 3.2].
+    Whole-array over the windows, in chunks of ``CHUNK``. Its rounding error, like
+    the SVD's, is mostly along the next singular vector: ``push`` bounds it.
+
+    Parameters
+    ----------
+    x, y, nx, ny : (4, S) float
+        The windows' points and normals, by component, as for :func:`fit_conics`.
+    cs, sn : (S,) float
+        The unit direction of each window's chord ``B -> C``.
+    """
+    count = x.shape[1]
+    coef, coef_next = np.empty((2, 6, count))
+    s5_low, s5_high, s6_low, s6_high, top, push = np.empty((6, count))
+    good, late, as_svd = np.empty((3, count), dtype=bool)
+    with np.errstate(all="ignore"):  # windows that overflow fail ``good``
+        for lo in range(0, count, CHUNK):
+            part = slice(lo, min(lo + CHUNK, count))
+            got = _reduced_chunk(
+                x[:, part], y[:, part], nx[:, part], ny[:, part], cs[part], sn[part], settle
+            )
+            coef[:, part], coef_next[:, part] = got[0], got[1]
+            outs = (s5_low, s5_high, s6_low, s6_high, top, push, good, late, as_svd)
+            for out, value in zip(outs, got[2:], strict=True):
+                out[part] = value
+        good &= np.isfinite(coef).all(axis=0) & np.isfinite(coef_next).all(axis=0)
+        good &= np.isfinite(push) & np.isfinite(s5_low) & np.isfinite(s6_high)
+    coef[:, ~good] = coef_next[:, ~good] = np.array([0.0, 0, 0, 0, 0, 1])[:, None]
+    return ReducedFits(
+        coef.T, coef_next.T, s5_low, s5_high, s6_low, s6_high, top, np.where(good, push, 0.0),
+        good, late, as_svd & good,
+    )  # fmt: skip
+
+
+def _dot8(u: FloatArray, v: FloatArray) -> FloatArray:
+    return np.einsum("ij,ij->j", u, v)
+
+
+def _centre(v: FloatArray) -> FloatArray:
+    """Take the mean of the ``f`` rows (0-3) from them, in place; their sum over 2.
+
+    That is the Householder step for the column of ones, ``u_1 = (1, 1, 1, 1, 0, ...)/2``.
+    """
+    total = ((v[0] + v[1]) + v[2]) + v[3]
+    v[:4] -= total / 4
+    return total / 2
+
+
+def _sym3(m: tuple[FloatArray, ...]) -> FloatArray:
+    """A (3, 3, n) symmetric matrix from its entries ``00, 11, 22, 01, 02, 12``."""
+    s00, s11, s22, s01, s02, s12 = m
+    return np.array([[s00, s01, s02], [s01, s11, s12], [s02, s12, s22]])
+
+
+def _adjugate3(m: FloatArray) -> FloatArray:
+    """Adjugate of symmetric (3, 3, n) matrices (read from their upper triangle)."""
+    m00, m11, m22, m01, m02, m12 = m[0, 0], m[1, 1], m[2, 2], m[0, 1], m[0, 2], m[1, 2]
+    return _sym3(
+        (
+            m11 * m22 - m12 * m12,
+            m00 * m22 - m02 * m02,
+            m00 * m11 - m01 * m01,
+            m02 * m12 - m01 * m22,
+            m01 * m12 - m02 * m11,
+            m01 * m02 - m00 * m12,
+        )
+    )
+
+
+def _reduced_chunk(
+    x: FloatArray,
+    y: FloatArray,
+    nx: FloatArray,
+    ny: FloatArray,
+    cs: FloatArray,
+    sn: FloatArray,
+    settle: bool,
+) -> tuple[np.ndarray, ...]:
+    n = x.shape[1]
+    xr, yr = cs * x + sn * y, cs * y - sn * x
+    nxr, nyr = cs * nx + sn * ny, cs * ny - sn * nx
+    # Columns (8 rows: f, then grad f x n): linear d (x), a (x^2); the rest b, c, e.
+    d = np.concatenate((xr, nyr))
+    a = np.empty((8, n))
+    np.multiply(xr, xr, out=a[:4])
+    np.multiply(xr, nyr, out=a[4:])
+    a[4:] *= 2.0
+    rest = np.empty((3, 8, n))
+    b, c, e = rest
+    np.multiply(xr, yr, out=b[:4])
+    np.multiply(yr, nyr, out=b[4:])
+    b[4:] -= xr * nxr
+    b *= ROOT2
+    np.multiply(yr, yr, out=c[:4])
+    np.multiply(yr, nxr, out=c[4:])
+    c[4:] *= -2.0
+    e[:4] = yr
+    np.negative(nxr, out=e[4:])
+    # Gram-Schmidt on (1, d, a) (twice for a): T = [[2, t12, t13], [0, t22, t23], [0, 0, t33]].
+    t12 = _centre(d)
+    t22 = np.sqrt(_dot8(d, d))
+    d /= t22
+    t13 = _centre(a)
+    t23 = _dot8(d, a)
+    a -= t23 * d
+    again = _dot8(d, a)
+    a -= again * d
+    t23 += again
+    t33 = np.sqrt(_dot8(a, a))
+    a /= t33
+    k = np.empty((3, 3, n))  # K = T^-1 U^T Q
+    top2 = 4.0 + t12 * t12 + t13 * t13 + t22 * t22 + t23 * t23 + t33 * t33
+    for j in range(3):
+        col = rest[j]
+        c1 = _centre(col)
+        c2 = _dot8(d, col)
+        col -= c2 * d
+        c3 = _dot8(a, col)
+        col -= c3 * a
+        top2 += c1 * c1 + c2 * c2 + c3 * c3
+        k3 = c3 / t33
+        k2 = (c2 - t23 * k3) / t22
+        k[0, j], k[1, j], k[2, j] = (c1 - t12 * k2 - t13 * k3) / 2.0, k2, k3
+    g = (_dot8(b, b), _dot8(c, c), _dot8(e, e), _dot8(b, c), _dot8(b, e), _dot8(c, e))
+    g00, g11, g22, g01, g02, g12 = g
+    top2 += g00 + g11 + g22
+    ksq = np.einsum("ijn,ijn->n", k, k)
+    w = np.einsum("kin,kjn->ijn", k, k)
+    # Cholesky W = L L^T, M = L^-1, H = M G M^T.
+    l11 = np.sqrt(1.0 + w[0, 0])
+    l21, l31 = w[0, 1] / l11, w[0, 2] / l11
+    l22 = np.sqrt(1.0 + w[1, 1] - l21 * l21)
+    l32 = (w[1, 2] - l31 * l21) / l22
+    l33 = np.sqrt(1.0 + w[2, 2] - l31 * l31 - l32 * l32)
+    m11, m22, m33 = 1 / l11, 1 / l22, 1 / l33
+    m21 = -l21 * m11 * m22
+    m32 = -l32 * m22 * m33
+    m31 = -(l31 * m11 + l32 * m21) * m33
+    p10, p11, p12 = m21 * g00 + m22 * g01, m21 * g01 + m22 * g11, m21 * g02 + m22 * g12
+    p20 = m31 * g00 + m32 * g01 + m33 * g02
+    p21 = m31 * g01 + m32 * g11 + m33 * g12
+    p22 = m31 * g02 + m32 * g12 + m33 * g22
+    h00 = m11 * g00 * m11
+    h01 = m11 * g01 * m22 + m11 * g00 * m21
+    h02 = m11 * g00 * m31 + m11 * g01 * m32 + m11 * g02 * m33
+    h11 = p10 * m21 + p11 * m22
+    h12 = p10 * m31 + p11 * m32 + p12 * m33
+    h22 = p20 * m31 + p21 * m32 + p22 * m33
+    # The largest eigenvalue (trigonometric formula), its vector z (adjugate of H - mu4 I)
+    mean = (h00 + h11 + h22) / 3
+    f00, f11, f22 = h00 - mean, h11 - mean, h22 - mean
+    spread = np.sqrt(
+        (f00 * f00 + f11 * f11 + f22 * f22 + 2 * (h01 * h01 + h02 * h02 + h12 * h12)) / 6
+    )
+    det = (
+        f00 * (f11 * f22 - h12 * h12)
+        - h01 * (h01 * f22 - h12 * h02)
+        + h02 * (h01 * h12 - f11 * h02)
+    )
+    half = np.clip(det / (2 * np.where(spread > 0, spread, 1.0) ** 3), -1.0, 1.0)
+    mu4 = mean + 2 * spread * np.cos(np.arccos(half) / 3)
+    a00, a11, a22 = h00 - mu4, h11 - mu4, h22 - mu4
+    c00, c11, c22 = a11 * a22 - h12 * h12, a00 * a22 - h02 * h02, a00 * a11 - h01 * h01
+    c01, c02, c12 = h02 * h12 - h01 * a22, h01 * h12 - h02 * a11, h01 * h02 - a00 * h12
+    size0 = c00 * c00 + c01 * c01 + c02 * c02
+    size1 = c01 * c01 + c11 * c11 + c12 * c12
+    size2 = c02 * c02 + c12 * c12 + c22 * c22
+    first = (size0 >= size1) & (size0 >= size2)
+    second = ~first & (size1 >= size2)
+    z = np.where(first, (c00, c01, c02), np.where(second, (c01, c11, c12), (c02, c12, c22)))
+    z /= np.sqrt(np.einsum("in,in->n", z, z))
+    # (e1, e2) completing z: e1 = unit(axis x z) for the axis least along z, e2 = z x e1.
+    za = np.abs(z)
+    zero = np.zeros(n)
+    least0 = (za[0] <= za[1]) & (za[0] <= za[2])
+    least1 = ~least0 & (za[1] <= za[2])
+    e1 = np.where(
+        least0, (zero, -z[2], z[1]), np.where(least1, (z[2], zero, -z[0]), (-z[1], z[0], zero))
+    )
+    e1 /= np.sqrt(np.einsum("in,in->n", e1, e1))
+    e2 = np.array(
+        (z[1] * e1[2] - z[2] * e1[1], z[2] * e1[0] - z[0] * e1[2], z[0] * e1[1] - z[1] * e1[0])
+    )
+    hm = _sym3((h00, h11, h22, h01, h02, h12))
+    he1 = np.einsum("ijn,jn->in", hm, e1)
+    he2 = np.einsum("ijn,jn->in", hm, e2)
+    s11, s22 = np.einsum("in,in->n", e1, he1), np.einsum("in,in->n", e2, he2)
+    s12 = 0.5 * (np.einsum("in,in->n", e1, he2) + np.einsum("in,in->n", e2, he1))
+    # One Jacobi rotation diagonalises the 2x2 [[s11, s12], [s12, s22]].
+    zeta = np.full_like(s12, np.inf)
+    np.divide(s22 - s11, 2 * s12, out=zeta, where=s12 != 0)
+    t = np.sign(zeta) / (np.abs(zeta) + np.hypot(1.0, zeta))
+    t[np.isinf(zeta)] = 0.0
+    co = 1 / np.sqrt(1 + t * t)
+    si = co * t
+    lam_a, lam_b = s11 - t * s12, s22 + t * s12
+    va, vb = co * e1 - si * e2, si * e1 + co * e2
+    small = lam_a <= lam_b
+    y6, y5 = np.where(small, va, vb), np.where(small, vb, va)
+    mu6, mu5 = np.where(small, lam_a, lam_b), np.where(small, lam_b, lam_a)
+    q6 = np.array(
+        (m11 * y6[0] + m21 * y6[1] + m31 * y6[2], m22 * y6[1] + m32 * y6[2], m33 * y6[2])
+    )
+    q5 = np.array(
+        (m11 * y5[0] + m21 * y5[1] + m31 * y5[2], m22 * y5[1] + m32 * y5[2], m33 * y5[2])
+    )
+    l6 = -np.einsum("ijn,jn->in", k, q6)
+    l5 = -np.einsum("ijn,jn->in", k, q5)
+    # W(lambda) differs from W(0) by about lambda |T^-1|^2 |K|^2: where that may show,
+    # inverse iteration with W(lambda) (twice; the two must agree).
+    tinv = np.zeros((3, 3, n))
+    tinv[0, 0], tinv[1, 1], tinv[2, 2] = 0.5, 1 / t22, 1 / t33
+    tinv[0, 1] = -t12 * 0.5 * tinv[1, 1]
+    tinv[1, 2] = -t23 * tinv[1, 1] * tinv[2, 2]
+    tinv[0, 2] = -(t12 * tinv[1, 2] + t13 * tinv[2, 2]) * 0.5
+    nsq = np.einsum("ijn,ijn->n", tinv, tinv)
+    lam0 = np.maximum(mu6, 0.0)
+    hnorm = np.abs(h00) + np.abs(h11) + np.abs(h22)
+    good = np.ones(n, dtype=bool)
+    s6 = np.sqrt(lam0)
+    # The Gram matrices' rounding: eps times their size (trace G >= trace H, W >= I).
+    gnorm = g00 + g11 + g22
+    s6_err = np.sqrt(lam0 + NOISE * EPS * gnorm) - np.sqrt(
+        np.maximum(lam0 - NOISE * EPS * gnorm, 0.0)
+    )
+    # W(lambda) exceeds W(0) by at most beta0 (relative): where that may show, the
+    # result at lambda = 0 is only a bracket (s6 between its value over sqrt(1 + beta0)
+    # and its value) and a push, unless settled by inverse iteration with W(lambda).
+    grow0 = lam0 * nsq
+    beta0 = np.where(grow0 < 0.5, grow0 * ksq / np.maximum(1 - grow0, 0.5), np.inf)
+    late = beta0 > EPS * 1e-2
+    late_push = np.zeros(n)
+    if settle and late.any():
+        late_at = np.flatnonzero(late)
+        tm = np.zeros((3, 3, len(late_at)))
+        tm[0, 0] = 2.0
+        tm[0, 1], tm[0, 2], tm[1, 1], tm[1, 2], tm[2, 2] = (
+            v[late_at] for v in (t12, t13, t22, t23, t33)
+        )
+        steps = _lambda_steps(
+            k[..., late_at], tinv[..., late_at], tm, _sym3(g)[..., late_at], q6[:, late_at],
+            lam0[late_at],
+        )  # fmt: skip
+        (q_1, _, lam_1), (q_2, l_2, lam_2) = steps
+        q6[:, late_at], l6[:, late_at] = q_2, l_2
+        turn = np.where(np.einsum("in,in->n", q_1, q_2) < 0, -1.0, 1.0)
+        good[late_at] = np.abs(q_2 - turn * q_1).max(axis=0) <= STEADY
+        lam_2 = np.maximum(lam_2, 0.0)
+        s6[late_at] = np.sqrt(lam_2)
+        rounding = NOISE * EPS * gnorm[late_at]
+        s6_err[late_at] = np.abs(np.sqrt(lam_2) - np.sqrt(np.maximum(lam_1, 0.0)))
+        s6_err[late_at] += np.sqrt(lam_2 + rounding) - np.sqrt(np.maximum(lam_2 - rounding, 0.0))
+        late[:] = False
+    elif late.any():
+        s6_err += np.where(late, s6 - s6 / np.sqrt(1 + np.minimum(beta0, 1e300)), 0.0)
+        gap0 = np.where(mu5 > mu6, mu5 - mu6, np.inf)
+        late_push = np.where(
+            late, 16 * beta0 * (1 + np.where(np.isinf(gap0), np.inf, mu6 / gap0)), 0.0
+        )
+    top = np.sqrt(top2)
+    s6_err += NOISE * EPS * top
+    s6_low, s6_high = np.maximum(s6 - s6_err, 0.0), s6 + s6_err
+    # mu5 >= s5^2 >= mu5 / (1 + beta): W(s5^2) exceeds W(0) by at most beta.
+    mu5_err = NOISE * EPS * hnorm
+    grow = np.maximum(mu5, 0.0) * nsq
+    beta = np.where(grow < 0.5, grow * ksq / np.maximum(1 - grow, 0.5), np.inf)
+    s5_high = np.sqrt(np.maximum(mu5 + mu5_err, 0.0)) + NOISE * EPS * top
+    s5_low = np.sqrt(np.maximum(mu5 - mu5_err, 0.0) / (1 + beta)) - NOISE * EPS * top
+    good &= s5_low > s6_high
+    gap = np.where(good, s5_low - s6_high, 1.0)
+    gap2 = np.where(mu5 - mu6 > 0, mu5 - mu6, 0.0)
+    push = NOISE * EPS * top / gap
+    extra = np.full_like(push, np.inf)
+    np.divide(NOISE * EPS * hnorm, gap2, out=extra, where=gap2 > 0)
+    as_svd = ~late & (extra <= push)
+    push = np.minimum(push + extra + late_push, 1.0)
+    return (
+        _chord_to_window(q6, l6, cs, sn),
+        _chord_to_window(q5, l5, cs, sn),
+        s5_low,
+        s5_high,
+        s6_low,
+        s6_high,
+        top,
+        push,
+        good,
+        late,
+        as_svd,
+    )
+
+
+def _lambda_steps(
+    k: FloatArray, tinv: FloatArray, tm: FloatArray, g: FloatArray, q: FloatArray, lam: FloatArray
+) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
+    """Two steps of inverse iteration ``(G - lambda W(lambda)) q' = W(lambda) q``, each
+    followed by the Rayleigh quotient of the whole vector (see :func:`reduced_fits`)."""
+    eye = np.eye(3)[:, :, None]
+    nmat = np.einsum("ikn,jkn->ijn", tinv, tinv)
+    out = []
+    for _ in range(2):
+        shifted = eye - lam * nmat
+        inv = _adjugate3(shifted)
+        inv /= np.einsum("in,in->n", shifted[0], inv[:, 0])
+        ek = np.einsum("imn,mjn->ijn", inv, k)
+        w = eye + np.einsum("min,mjn->ijn", k, ek)
+        w = 0.5 * (w + w.transpose(1, 0, 2))
+        q = np.einsum("ijn,jn->in", _adjugate3(g - lam * w), np.einsum("ijn,jn->in", w, q))
+        q /= np.sqrt(np.einsum("in,in->n", q, q))
+        ln = -np.einsum("ijn,jn->in", ek, q)
+        r = np.einsum("ijn,jn->in", tm, np.einsum("ijn,jn->in", k, q) + ln)
+        num = np.einsum("in,ijn,jn->n", q, g, q) + np.einsum("in,in->n", r, r)
+        lam = num / (1.0 + np.einsum("in,in->n", ln, ln))
+        out.append((q, ln, lam))
+    return out
+
+
+def _chord_to_window(q: FloatArray, ln: FloatArray, cs: FloatArray, sn: FloatArray) -> FloatArray:
+    """Unit ``(a, b, c, d, e, g)`` (6, n) in window coordinates from the chord frame's
+    ``q = (b / sqrt 2, c, e)`` and ``l = (g, d, a)`` (``x' = cs x + sn y``,
+    ``y' = cs y - sn x``)."""
+    vec = np.stack((ln[2], q[0], q[1], ln[1], q[2], ln[0]))
+    vec /= np.sqrt(np.einsum("in,in->n", vec, vec))
+    ap, bp, cp, dp, ep, gp = vec
+    bp = bp * ROOT2
+    cc, ss, cross = cs * cs, sn * sn, cs * sn
+    return np.stack(
+        (
+            ap * cc - bp * cross + cp * ss,
+            2 * cross * (ap - cp) + (cc - ss) * bp,
+            ap * ss + bp * cross + cp * cc,
+            cs * dp - sn * ep,
+            sn * dp + cs * ep,
+            gp,
+        )
+    )
+
+
 @register
 class ConicFit(Scheme):
     """EXPERIMENTAL conic fit, the G2 experiment of [CJ] (docs/mathematics.md 3.2); 2D.
@@ -486,71 +879,172 @@ class ConicFit(Scheme):
         q_circle: FloatArray,
         nq_circle: FloatArray,
     ) -> tuple[FloatArray, FloatArray]:
-        """Conic points and normals of the spans with windows ``(S, 4)`` (A, B, C, D)."""
-        win = _Window.build(p, normals, window, q_circle, nq_circle)
-        band = float(self.values["sagitta_fraction"]) * np.abs(win.s_circle)
-        # Windows on a circle or of coinciding points take the circle-fit point whatever
-        # the conic: they need no fit (worth skipping when they are many).
-        need = ~win.on_circle & win.spread
-        if np.count_nonzero(need) > 0.75 * len(need):
-            fast = fast_fits(win.x, win.y, win.nx, win.ny)
-        else:
-            fast = fast_fits(*(w[:, need] for w in win[:4])).spread_to(need)
-        # The guards' spectral tests, from bounds: s5 / s1 lies between s5 / top and
-        # sqrt 6 times that. Near a threshold the SVD decides.
-        determined = fast.s5 > UNDETERMINED * fast.top
-        sure = determined | (fast.s5 * SQRT6 < UNDETERMINED * fast.top * (1 - MARGIN))
-        exact = fast.s6 <= CONSISTENT * fast.s5
-        sure &= np.abs(fast.s6 - CONSISTENT * fast.s5) > MARGIN * CONSISTENT * fast.s5
-        last = _place(fast.coef.T, win, determined, exact, band)
-        prev = _place(fast.coef_prev.T, win, determined, exact, band)
-        # Where the fit cannot matter (window on a circle, coinciding points, no conic
-        # determined), the decision stands; elsewhere both iterates must agree on every
-        # guard and give the same point and gradient, or (no root) the same conic.
-        reach = np.maximum(np.maximum(np.abs(win.cx), np.abs(win.cy)), win.scale)
-        agree = fast.finite & last.sure & prev.sure & (last.ok == prev.ok)
-        agree &= last.root == prev.root
-        same = win.scale * np.abs(last.s - prev.s) <= AGREE * reach
-        same &= np.abs(last.gx - prev.gx) <= AGREE_NORMAL
-        same &= np.abs(last.gy - prev.gy) <= AGREE_NORMAL
-        turn = np.where((fast.coef * fast.coef_prev).sum(axis=1) < 0, -1.0, 1.0)
-        steady = np.abs(fast.coef - turn[:, None] * fast.coef_prev).max(axis=1) <= AGREE_NORMAL
-        # (the conic itself is then fixed to about eps s1 / s5 only: so only when that is
-        # far below the margins)
-        steady &= fast.s5 > POSED * fast.top
-        agree &= np.where(last.root, same, steady)
-        # Rounding moves any fit's vector by about eps s1 / (s5 - s6) towards the next
-        # singular vector: the SVD's too. The fast point stands only where a push that
-        # size moves it by less than SHAKE times the coordinates' size.
-        push = np.full_like(fast.s5, np.inf)
-        np.divide(NOISE * EPS * fast.top, fast.s5 - fast.s6, out=push, where=fast.s5 > fast.s6)
-        push = np.minimum(push, 1.0)
-        shaken = _place(
-            (fast.coef + push[:, None] * fast.coef_next).T, win, determined, exact, band
-        )
-        agree &= (shaken.ok == last.ok) & (shaken.root == last.root)
-        agree &= ~last.root | (win.scale * np.abs(shaken.s - last.s) <= SHAKE * reach)
-        sure &= agree | win.on_circle | ~win.spread | ~determined
-        rest = np.flatnonzero(~sure)
-        if len(rest):
-            sub = win.take(rest)
-            coef, sv = fit_conics(
-                np.stack((sub.x.T, sub.y.T), axis=-1), np.stack((sub.nx.T, sub.ny.T), axis=-1)
-            )
-            # sv[-2] / sv[0]: how well the window determines one conic; sv[-1] / sv[-2]:
-            # how far the data is from every conic.
-            gap = np.zeros(len(sv))
-            np.divide(sv[:, -2], sv[:, 0], out=gap, where=sv[:, 0] > 0)
-            exact_svd = sv[:, -1] <= CONSISTENT * sv[:, -2]
-            last.put(rest, _place(coef.T, sub, gap > UNDETERMINED, exact_svd, band[rest]))
-        ok = last.ok
-        q = np.where(
-            ok[:, None],
-            np.stack((win.cx + win.scale * last.atx, win.cy + win.scale * last.aty), axis=-1),
-            q_circle,
-        )
-        nq = np.where(ok[:, None], np.stack((last.nqx, last.nqy), axis=-1), nq_circle)
+        """Conic points and normals of the spans with windows ``(S, 4)`` (A, B, C, D).
+
+        In blocks of ``BLOCK`` windows (so that the work stays in cache), each by
+        :func:`_reduced_points`; the windows it cannot vouch for go, all together, to
+        :func:`_qr_points` (whose results do not depend on the blocking).
+        """
+        fraction = float(self.values["sagitta_fraction"])
+        q, nq = q_circle.copy(), nq_circle.copy()
+        rest = []
+        for lo in range(0, len(window), BLOCK):
+            part = slice(lo, lo + BLOCK)
+            win = _Window.build(p, normals, window[part], q_circle[part], nq_circle[part])
+            # Windows on a circle or of coinciding points take the circle-fit point
+            # whatever the conic: they need no fit.
+            sel = np.flatnonzero(~win.on_circle & win.spread)
+            if not len(sel):
+                continue
+            sub = win if len(sel) == len(win.cx) else win.take(sel)
+            last, sure = _reduced_points(sub, fraction * np.abs(sub.s_circle))
+            _put_points(q, nq, lo + sel, sub, last, sure)
+            rest.append(lo + sel[~sure])
+        again = np.concatenate(rest) if rest else np.zeros(0, dtype=np.intp)
+        if len(again):
+            win = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
+            last = _qr_points(win, fraction * np.abs(win.s_circle))
+            _put_points(q, nq, again, win, last, np.ones(len(again), dtype=bool))
         return q, nq
+
+
+def _put_points(
+    q: FloatArray,
+    nq: FloatArray,
+    index: np.ndarray,
+    win: _Window,
+    last: _Placed,
+    use: np.ndarray,
+) -> None:
+    """Write the conic points and normals of ``last`` (windows ``win``, spans
+    ``index``) where they are taken and ``use`` says so."""
+    ok = np.flatnonzero(last.ok & use)
+    there = index[ok]
+    q[there, 0] = win.cx[ok] + win.scale[ok] * last.atx[ok]
+    q[there, 1] = win.cy[ok] + win.scale[ok] * last.aty[ok]
+    nq[there, 0], nq[there, 1] = last.nqx[ok], last.nqy[ok]
+
+
+def _reduced_points(win: _Window, band: FloatArray) -> tuple[_Placed, np.ndarray]:
+    """The placed conic points of windows that need a fit by :func:`reduced_fits`, and
+    where it can vouch for them (:func:`_vouch`; elsewhere the caller uses
+    :func:`_qr_points`).
+
+    Windows whose smallest singular value matters to the fit are first solved at
+    ``lambda = 0`` only: a conic point that then falls back to the circle-fit point
+    beyond doubt stands; the others are settled by inverse iteration and vouched for
+    again.
+    """
+    red = reduced_fits(win.x, win.y, win.nx, win.ny, win.uy, -win.ux, settle=False)
+    last, sure, spectral = _vouch(red, win, band)
+    late = np.flatnonzero(red.late)
+    if len(late):
+        sub = win.take(late)
+        lred = ReducedFits(*(field[late] for field in red))
+        sure[late] = spectral[late] & _rejected_beyond_doubt(
+            lred, sub, band[late], _Placed(*(field[late] for field in last)), spectral[late]
+        )
+    redo = np.flatnonzero(~sure & red.late)
+    if len(redo):
+        sub = win.take(redo)
+        settled = reduced_fits(sub.x, sub.y, sub.nx, sub.ny, sub.uy, -sub.ux)
+        again, sure_again, _ = _vouch(settled, sub, band[redo])
+        last.put(redo, again)
+        sure[redo] = sure_again
+    return last, sure
+
+
+def _vouch(
+    red: ReducedFits, win: _Window, band: FloatArray
+) -> tuple[_Placed, np.ndarray, np.ndarray]:
+    """The conic points of :func:`reduced_fits` ``red``, where they stand, and where
+    the spectral guards (and ``good``) alone are beyond doubt.
+
+    A result stands where it is finite and converged, every guard decision is clear of
+    its threshold (the spectral ones by the bounds :func:`reduced_fits` gives), and
+    pushing the coefficients by ``push`` towards the next singular vector (the
+    rounding this method and the SVD incur) changes no decision and, where the conic
+    point is taken, moves it by under ``SHAKE`` times the coordinates' size and its
+    normal by under ``AGREE_NORMAL``.
+    """
+    # s1 lies between top / sqrt 6 and top.
+    determined = red.s5_low > UNDETERMINED * red.top * (1 + MARGIN)
+    sure = determined | (red.s5_high * SQRT6 < UNDETERMINED * red.top * (1 - MARGIN))
+    exact = red.s6_high <= CONSISTENT * red.s5_low * (1 - MARGIN)
+    exact_known = exact | (red.s6_low > CONSISTENT * red.s5_high * (1 + MARGIN))
+    last = _place(red.coef.T, win, determined, exact, band, band_margin=0.0)
+    spectral = sure & exact_known & red.good
+    shaken = _place(
+        (red.coef + red.push[:, None] * red.coef_next).T, win, determined, exact, band, 0.0
+    )
+    # The band decision is beyond doubt where the departure is farther from the band
+    # than the push moves the root (four times, and the band's own rounding).
+    moved = np.abs(shaken.s - last.s)
+    clear = np.abs(np.abs(last.s - win.s_circle) - band) > 4 * moved + MARGIN * band + 4 * EPS
+    # Where the conic point lies well inside the band, exactness does not matter.
+    sure &= (exact_known & (exact | clear)) | (np.abs(last.s - win.s_circle) < band - 4 * moved)
+    reach = np.maximum(np.maximum(np.abs(win.cx), np.abs(win.cy)), win.scale)
+    sure &= red.good & last.sure & shaken.sure & (~last.root | clear | exact)
+    sure &= (shaken.ok == last.ok) & (shaken.root == last.root)
+    still = win.scale * moved <= SHAKE * reach
+    # The normal: within AGREE_NORMAL, or this method's rounding no worse than any
+    # method's (the SVD's own noise, which on nearly straight windows exceeds it).
+    still &= (np.abs(shaken.nqx - last.nqx) <= AGREE_NORMAL) | red.as_svd
+    still &= (np.abs(shaken.nqy - last.nqy) <= AGREE_NORMAL) | red.as_svd
+    sure &= ~last.ok | still
+    return last, sure, spectral
+
+
+def _qr_points(win: _Window, band: FloatArray) -> _Placed:
+    """The placed conic points by :func:`fast_fits` where it can vouch for its result,
+    by the general SVD (:func:`fit_conics`) elsewhere."""
+    fast = fast_fits(win.x, win.y, win.nx, win.ny)
+    # The guards' spectral tests, from bounds: s5 / s1 lies between s5 / top and
+    # sqrt 6 times that. Near a threshold the SVD decides.
+    determined = fast.s5 > UNDETERMINED * fast.top
+    sure = determined | (fast.s5 * SQRT6 < UNDETERMINED * fast.top * (1 - MARGIN))
+    exact = fast.s6 <= CONSISTENT * fast.s5
+    sure &= np.abs(fast.s6 - CONSISTENT * fast.s5) > MARGIN * CONSISTENT * fast.s5
+    last = _place(fast.coef.T, win, determined, exact, band)
+    prev = _place(fast.coef_prev.T, win, determined, exact, band)
+    # Where the fit cannot matter (window on a circle, coinciding points, no conic
+    # determined), the decision stands; elsewhere both iterates must agree on every
+    # guard and give the same point and gradient, or (no root) the same conic.
+    reach = np.maximum(np.maximum(np.abs(win.cx), np.abs(win.cy)), win.scale)
+    agree = fast.finite & last.sure & prev.sure & (last.ok == prev.ok)
+    agree &= last.root == prev.root
+    same = win.scale * np.abs(last.s - prev.s) <= AGREE * reach
+    same &= np.abs(last.gx - prev.gx) <= AGREE_NORMAL
+    same &= np.abs(last.gy - prev.gy) <= AGREE_NORMAL
+    turn = np.where((fast.coef * fast.coef_prev).sum(axis=1) < 0, -1.0, 1.0)
+    steady = np.abs(fast.coef - turn[:, None] * fast.coef_prev).max(axis=1) <= AGREE_NORMAL
+    # (the conic itself is then fixed to about eps s1 / s5 only: so only when that is
+    # far below the margins)
+    steady &= fast.s5 > POSED * fast.top
+    agree &= np.where(last.root, same, steady)
+    # Rounding moves any fit's vector by about eps s1 / (s5 - s6) towards the next
+    # singular vector: the SVD's too. The fast point stands only where a push that
+    # size moves it by less than SHAKE times the coordinates' size.
+    push = np.full_like(fast.s5, np.inf)
+    np.divide(NOISE * EPS * fast.top, fast.s5 - fast.s6, out=push, where=fast.s5 > fast.s6)
+    push = np.minimum(push, 1.0)
+    shaken = _place((fast.coef + push[:, None] * fast.coef_next).T, win, determined, exact, band)
+    agree &= (shaken.ok == last.ok) & (shaken.root == last.root)
+    agree &= ~last.root | (win.scale * np.abs(shaken.s - last.s) <= SHAKE * reach)
+    sure &= agree | win.on_circle | ~win.spread | ~determined
+    rest = np.flatnonzero(~sure)
+    if len(rest):
+        sub = win.take(rest)
+        coef, sv = fit_conics(
+            np.stack((sub.x.T, sub.y.T), axis=-1), np.stack((sub.nx.T, sub.ny.T), axis=-1)
+        )
+        # sv[-2] / sv[0]: how well the window determines one conic; sv[-1] / sv[-2]:
+        # how far the data is from every conic.
+        gap = np.zeros(len(sv))
+        np.divide(sv[:, -2], sv[:, 0], out=gap, where=sv[:, 0] > 0)
+        exact_svd = sv[:, -1] <= CONSISTENT * sv[:, -2]
+        last.put(rest, _place(coef.T, sub, gap > UNDETERMINED, exact_svd, band[rest]))
+    return last
 
 
 class _Window(NamedTuple):
@@ -656,17 +1150,21 @@ class _Placed(NamedTuple):
 
 
 def _place(
-    coef: FloatArray, win: _Window, determined: np.ndarray, exact: np.ndarray, band: FloatArray
+    coef: FloatArray,
+    win: _Window,
+    determined: np.ndarray,
+    exact: np.ndarray,
+    band: FloatArray,
+    band_margin: float = MARGIN,
 ) -> _Placed:
     """The conic point of each window on its bisector, and the guards [docs/mathematics.md 3.2].
 
-    ``coef`` (6, S): the conics' ``(a, b, c, d, e, g)``.
+    ``coef`` (6, S): the conics' ``(a, b, c, d, e, g)``; ``band_margin``: how far
+    (window units) the departure must be from the band for ``sure``.
     """
     mx, my, ux, uy = win.mx, win.my, win.ux, win.uy
-    qa, qb, qc, qd, qe, qg = coef
-    alpha = qa * ux**2 + qb * ux * uy + qc * uy**2
-    beta = (2 * qa * mx + qb * my + qd) * ux + (qb * mx + 2 * qc * my + qe) * uy
-    gamma = qa * mx**2 + qb * mx * my + qc * my**2 + qd * mx + qe * my + qg
+    qa, qb, qc, qd, qe, _ = coef
+    alpha, beta, gamma = _on_bisector(coef, win)
     s, root = _nearest_root(alpha, beta, gamma)
     within = np.abs(s) <= win.chord
     depart = np.abs(s - win.s_circle)
@@ -685,9 +1183,45 @@ def _place(
     disc = beta * beta - 4 * alpha * gamma
     sure = np.abs(disc) > MARGIN * (beta * beta + np.abs(4 * alpha * gamma))
     sure &= np.abs(np.abs(s) - win.chord) > MARGIN
-    sure &= exact | (np.abs(depart - band) > MARGIN)
+    sure &= exact | (np.abs(depart - band) > band_margin)
     sure &= ok_g == ok
     return _Placed(ok, root, s, mx + s_used * ux, my + s_used * uy, gx, gy, nqx, nqy, sure)
+
+
+def _on_bisector(coef: FloatArray, win: _Window) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``f(m + s u) = alpha s^2 + beta s + gamma`` on each window's bisector."""
+    mx, my, ux, uy = win.mx, win.my, win.ux, win.uy
+    qa, qb, qc, qd, qe, qg = coef
+    alpha = qa * ux**2 + qb * ux * uy + qc * uy**2
+    beta = (2 * qa * mx + qb * my + qd) * ux + (qb * mx + 2 * qc * my + qe) * uy
+    gamma = qa * mx**2 + qb * mx * my + qc * my**2 + qd * mx + qe * my + qg
+    return alpha, beta, gamma
+
+
+def _rejected_beyond_doubt(
+    red: ReducedFits, win: _Window, band: FloatArray, last: _Placed, exact_known: np.ndarray
+) -> np.ndarray:
+    """Windows whose conic point is rejected by a guard by more than any coefficient
+    error up to ``red.push`` (in norm, any direction) could change, to first order
+    with a factor 4 to spare: no real root, the root beyond the chord, or beyond the
+    sagitta band on a window not on a conic."""
+    alpha, beta, gamma = _on_bisector(red.coef.T, win)
+    err = red.push
+    disc = beta * beta - 4 * alpha * gamma
+    # |d alpha|, |d beta|, |d gamma| <= err times the norms of their monomial vectors
+    # (|u| = 1, |m| <= 1): sqrt 3, 2 sqrt 6, sqrt 6.
+    d_disc = err * (2 * np.abs(beta) * 2 * SQRT6 + 4 * np.abs(alpha) * SQRT6)
+    d_disc += err * 4 * np.abs(gamma) * np.sqrt(3.0)
+    no_root = ~last.root & (disc < -4 * d_disc)
+    # The root moves by |d f| / |f'| with |f'| = sqrt(disc) and |d f| <= err |monomials|
+    # (the point within 2 of the centre: |monomials| <= 5).
+    slope = np.sqrt(np.maximum(disc, 0.0))
+    ds = np.full_like(slope, np.inf)
+    np.divide(5 * err, slope, out=ds, where=slope > 0)
+    beyond = last.root & (np.abs(last.s) - win.chord > 4 * ds)
+    outside = last.root & exact_known & (red.s6_low > 0)
+    outside &= np.abs(last.s - win.s_circle) - band > 4 * ds
+    return ~last.ok & (err < 1e-3) & (no_root | beyond | outside)
 
 
 def _on_circle(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> np.ndarray:

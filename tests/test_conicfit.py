@@ -9,7 +9,7 @@ from circlesub.schemes.errors import SchemeError
 from circlesub.schemes.refine import refine, refine_polyline
 from circlesub.schemes.registry import scheme_class
 from circlesub.schemes.testing import assert_on_circle, circle_points, random_angles
-from reference import conic_fit_points_svd
+from reference import conic_fit_points_svd, conic_fit_svd
 
 SCHEME = "conic-fit"
 CENTER = np.array([3.0, -1.0])
@@ -159,21 +159,46 @@ def test_documented_comparison():
         np.testing.assert_allclose(got[key], want, rtol=0.01, err_msg=str(key))
 
 
-# The fast path (QR + block inverse iteration, issue 13) against the SVD algorithm as
-# first shipped (tests/reference.py), on the same step inputs.
+# The fast paths (issue 13: the reduced closed form, then QR + block inverse iteration)
+# against the SVD algorithm as first shipped (tests/reference.py), on the same inputs.
 
 
-def reference_step(monkeypatch, batch: Batch, order: tuple[int, ...] | None = None) -> Batch:
-    """One conic-fit step by the SVD algorithm as first shipped (``order``: of the
-    window's rows, see ``conic_fit_svd``)."""
+def steps_and_noise(monkeypatch, batch: Batch, noise: bool) -> tuple[Batch, Batch, float, float]:
+    """One conic-fit step by today's code and by the SVD algorithm as first shipped,
+    and the latter's own rounding noise (zero unless ``noise``): the largest change of
+    its new points and normals when a window's rows come in another order (the same
+    least-squares problem), over the windows where the two steps differ by over 1e-13
+    (the step's unit coordinates), the only ones where it can matter."""
+    cls = scheme_class(SCHEME)
+    today = cls._conic_points
+    seen = {"points": 0.0, "normals": 0.0}
+
+    def new_points(self, *args):
+        seen["new"] = today(self, *args)
+        return seen["new"]
 
     def svd_points(self, p, normals, window, q_circle, nq_circle):
         fraction = float(self.values["sagitta_fraction"])
-        return conic_fit_points_svd(p, normals, window, q_circle, nq_circle, fraction, order)
+        q, nq = conic_fit_points_svd(p, normals, window, q_circle, nq_circle, fraction)
+        q_new, nq_new = seen["new"]
+        differ = (np.abs(q_new - q).max(axis=1) > 1e-13) | (
+            np.abs(nq_new - nq).max(axis=1) > 1e-13
+        )
+        at = np.flatnonzero(differ) if noise else np.zeros(0, dtype=int)
+        for order in REORDER if len(at) else ():
+            qo, nqo = conic_fit_points_svd(
+                p, normals, window[at], q_circle[at], nq_circle[at], fraction, order
+            )
+            seen["points"] = max(seen["points"], float(np.abs(qo - q[at]).max()))
+            seen["normals"] = max(seen["normals"], float(np.abs(nqo - nq[at]).max()))
+        return q, nq
 
     with monkeypatch.context() as m:
-        m.setattr(scheme_class(SCHEME), "_conic_points", svd_points)
-        return refine(batch, SCHEME, 1)
+        m.setattr(cls, "_conic_points", new_points)
+        new = refine(batch, SCHEME, 1)
+        m.setattr(cls, "_conic_points", svd_points)
+        old = refine(batch, SCHEME, 1)
+    return new, old, seen["points"], seen["normals"]
 
 
 def straight_ish(rng: np.random.Generator, n: int, wiggle: float) -> np.ndarray:
@@ -203,11 +228,14 @@ CASES = {
     "clusters": lambda rng: Batch.from_polylines(
         [np.repeat(rng.normal(size=(8, 2)), 4, axis=0) + rng.normal(0, 1e-9, (32, 2))], True
     ),
+    "huge random": lambda rng: Batch.from_polylines([1e150 * rng.normal(size=(40, 2))], True),
+    "tiny fine blob": lambda rng: Batch.from_polylines([1e-150 * blob(rng, 200)], True),
+    "noisy ellipses": lambda rng: Batch.from_polylines([noisy(rng) for _ in range(3)], True),
 }
 #: Cases whose every window the SVD solves to rounding: there the points must agree to
 #: 1e-12 outright.
 REORDER = ((3, 2, 1, 0), (1, 0, 3, 2), (2, 3, 0, 1))
-WELL_POSED = ("random open", "random closed", "circle", "ellipse, exact normals")
+WELL_POSED = ("random open", "random closed", "circle", "ellipse, exact normals", "huge random")
 
 
 @pytest.mark.parametrize("case", sorted(CASES))
@@ -216,32 +244,95 @@ def test_fast_path_matches_svd(monkeypatch, case):
     of the coordinates' size, normals within 1e-12, or within 4 times the reference's
     own rounding noise (its results with the windows' points reordered, the same
     least-squares problem) where that is larger: on nearly straight or clustered
-    windows the SVD itself moves points by up to 3e-9 and normals by up to 8e-7."""
+    windows the SVD itself moves points by up to 3e-9 and normals by up to 3e-6."""
     for seed in range(3):
         batch = CASES[case](np.random.default_rng(seed))
         size = np.abs(batch.points).max()
         for _ in range(4):
-            new = refine(batch, SCHEME, 1)
-            old = reference_step(monkeypatch, batch)
-            noise = [reference_step(monkeypatch, batch, order) for order in REORDER]
+            new, old, point_noise, normal_noise = steps_and_noise(
+                monkeypatch, batch, case not in WELL_POSED
+            )
             assert np.isfinite(new.points).all() and np.isfinite(new.normals).all()
-            point_floor = 4 * max(np.abs(n.points - old.points).max() for n in noise)
-            normal_floor = 4 * max(np.abs(n.normals - old.normals).max() for n in noise)
-            if case in WELL_POSED:
-                point_floor = normal_floor = 0.0
-            point_tol = max(1e-12 * size, point_floor)
+            point_tol = max(1e-12 * size, 4 * point_noise)
             np.testing.assert_allclose(new.points, old.points, rtol=0, atol=point_tol)
-            normal_tol = max(1e-12, normal_floor)
+            normal_tol = max(1e-12, 4 * normal_noise)
             np.testing.assert_allclose(new.normals, old.normals, rtol=0, atol=normal_tol)
             batch = old
 
 
-def counting_fits(monkeypatch) -> dict[str, int]:
-    """Count the windows fitted by the fast path and by the SVD."""
+def fit_windows(kind: str, rng: np.random.Generator, n: int = 500):
+    """``n`` windows of four points and unit normals, centred and scaled as the
+    scheme's: random, fine arcs (curvature times size 1e-6 to 1) with noisy normals,
+    collinear, nearly collinear, with repeated points."""
+    t = np.sort(rng.uniform(-1, 1, (n, 4)), axis=1)
+    if kind == "random":
+        p, nr = rng.normal(size=(n, 4, 2)), rng.normal(size=(n, 4, 2))
+    elif kind == "fine arcs":
+        h = 10.0 ** rng.uniform(-6, 0, (n, 1))
+        p = np.stack((np.sin(t * h), 1 - np.cos(t * h)), axis=-1) / h[..., None]
+        nr = np.stack((-np.sin(t * h), np.cos(t * h)), axis=-1)
+        nr += rng.normal(0, 1e-3, nr.shape) * rng.uniform(0, 1, (n, 1, 1))
+    elif kind == "collinear":
+        p, nr = np.stack((t, 0.3 * t), axis=-1), np.tile([[-0.3, 1.0]], (n, 4, 1))
+    elif kind == "nearly collinear":
+        p = np.stack((t, 0.3 * t + rng.normal(0, 1e-8, t.shape)), axis=-1)
+        nr = np.tile([[-0.3, 1.0]], (n, 4, 1)) + rng.normal(0, 1e-8, (n, 4, 2))
+    else:  # repeated: A = B, C = D
+        p, nr = rng.normal(size=(n, 4, 2)), rng.normal(size=(n, 4, 2))
+        p[:, 0], p[:, 3] = p[:, 1], p[:, 2]
+    nr /= np.linalg.norm(nr, axis=-1, keepdims=True)
+    p -= p.mean(axis=1, keepdims=True)
+    p /= np.linalg.norm(p, axis=-1).max(axis=1)[:, None, None]
+    return p, nr
+
+
+@pytest.mark.parametrize(
+    "kind", ["random", "fine arcs", "collinear", "nearly collinear", "repeated"]
+)
+@pytest.mark.parametrize("settle", [False, True])
+def test_reduced_fits_bound_the_svd(kind, settle):
+    """Where :func:`reduced_fits` calls its result good, the SVD's two smallest
+    singular values lie in its brackets and the SVD's coefficients within ``push`` of
+    its own (any sign); four exactly collinear points are never good (a pencil of
+    conics fits them)."""
     import circlesub.schemes.conicfit as cf
 
-    counts = {"fast": 0, "svd": 0}
-    fast, svd = cf.fast_fits, cf.fit_conics
+    p, nr = fit_windows(kind, np.random.default_rng(5))
+    chord = p[:, 2] - p[:, 1]
+    length = np.linalg.norm(chord, axis=1)
+    cs, sn = chord.T / np.where(length > 0, length, 1.0)
+    components = (p[..., 0].T.copy(), p[..., 1].T.copy(), nr[..., 0].T.copy(), nr[..., 1].T.copy())
+    red = cf.reduced_fits(*components, cs, sn, settle=settle)
+    coef, sv = conic_fit_svd(p, nr)
+    good = red.good
+    if kind == "collinear":
+        assert not good.any()
+        return
+    assert good.mean() > (0.02 if kind == "random" else 0.4)
+    assert not (settle and red.late.any())
+    slack = 4 * np.sqrt(6) * np.finfo(float).eps * sv[:, 0]  # the SVD's own rounding
+    for low, value, high in (
+        (red.s5_low, sv[:, 4], red.s5_high),
+        (red.s6_low, sv[:, 5], red.s6_high),
+    ):
+        assert (low[good] <= value[good] + slack[good]).all()
+        assert (value[good] <= high[good] + slack[good]).all()
+    turn = np.where((red.coef * coef).sum(axis=1) < 0, -1.0, 1.0)
+    diff = np.abs(red.coef - turn[:, None] * coef).max(axis=1)
+    assert (diff[good] <= red.push[good]).all()
+
+
+def counting_fits(monkeypatch) -> dict[str, int]:
+    """Count the windows fitted by the reduced closed form (first pass), by QR and
+    inverse iteration, and by the SVD."""
+    import circlesub.schemes.conicfit as cf
+
+    counts = {"reduced": 0, "fast": 0, "svd": 0}
+    reduced, fast, svd = cf.reduced_fits, cf.fast_fits, cf.fit_conics
+
+    def counting_reduced(x, y, nx, ny, cs, sn, settle=True):
+        counts["reduced"] += 0 if settle else x.shape[1]
+        return reduced(x, y, nx, ny, cs, sn, settle=settle)
 
     def counting_fast(x, y, nx, ny):
         counts["fast"] += x.shape[1]
@@ -251,6 +342,7 @@ def counting_fits(monkeypatch) -> dict[str, int]:
         counts["svd"] += len(points)
         return svd(points, normals)
 
+    monkeypatch.setattr(cf, "reduced_fits", counting_reduced)
     monkeypatch.setattr(cf, "fast_fits", counting_fast)
     monkeypatch.setattr(cf, "fit_conics", counting_svd)
     return counts
@@ -261,7 +353,7 @@ def test_windows_on_a_circle_need_no_fit(monkeypatch):
     pts = circle_points(random_angles(np.random.default_rng(4), 300, max_gap=3.0), 2.5, CENTER)
     out = refine_polyline(pts, SCHEME, 3, closed=True, normals=radial(pts))
     assert_on_circle(out, CENTER, 2.5)
-    assert counts["fast"] + counts["svd"] < 0.01 * len(out)
+    assert sum(counts.values()) < 0.01 * len(out)
 
 
 @pytest.mark.parametrize(
@@ -273,9 +365,10 @@ def test_windows_on_a_circle_need_no_fit(monkeypatch):
     ids=["fine blob", "noisy ellipses"],
 )
 def test_fast_path_serves_most_windows(monkeypatch, batch):
-    """The general SVD runs only where the fast path cannot vouch: a few percent of the
-    windows of smooth or moderately noisy curves (on pure noise, most windows)."""
+    """The reduced closed form serves most windows of smooth or moderately noisy
+    curves (measured: QR 0.8% and 3.4% of them, the general SVD 0.2% and 1.3%)."""
     counts = counting_fits(monkeypatch)
     refine(batch, SCHEME, 4)
-    assert counts["fast"] > 1000
-    assert counts["svd"] < 0.1 * counts["fast"]
+    assert counts["reduced"] > 3000
+    assert counts["fast"] < 0.1 * counts["reduced"]
+    assert counts["svd"] < 0.03 * counts["reduced"]
