@@ -14,22 +14,32 @@ Design choices
   parallel to the normal, either sign, so normal orientation does not matter), in
   coordinates centred on the four points and scaled to unit size; the coefficients
   are the right singular vector of the smallest singular value. Computed by
-  :func:`fast_fits` (Householder QR, then inverse iteration on a block of two
-  vectors, whole-array over the spans) and, for the few windows where that cannot
-  vouch for its result, by the general SVD (:func:`fit_conics`, the only method
-  until issue 13; ``tests/reference.py`` keeps it whole).
-- Vouching: a fast result stands where its last two iterates agree (point within
-  ``AGREE`` of the coordinates' size, normal within ``AGREE_NORMAL``; or, without a
-  root on the bisector, the same conic on a well-posed window), every guard decision
-  is clear of its threshold (``MARGIN``), and pushing the vector by the rounding any
-  method incurs (``NOISE`` eps s1 / (s5 - s6), towards the next singular vector)
-  moves the point by under ``SHAKE`` of the coordinates. The spectral guards use
-  bounds (``s1`` lies between the Frobenius norm of ``R`` over ``sqrt 6`` and that
-  norm). Measured against the SVD (``test_fast_path_matches_svd``): points within
-  1e-12 of the coordinates, normals within 1e-12, except on nearly straight or
-  clustered windows, where the SVD itself is only reproducible to about 3e-9
-  (points) and 8e-7 (normals) -- reordering a window's rows, the same problem,
-  moves it that much -- and the fast path stays within that noise.
+  :func:`reduced_fits` (issue 13): in the frame of the chord the columns of ``1, x,
+  x^2`` are well conditioned and are eliminated exactly, leaving a 3x3 generalised
+  eigenproblem solved in closed form (and, where the smallest singular value matters,
+  two steps of inverse iteration), whole-array over the spans in cache-sized blocks.
+  Where that cannot vouch for its result, by QR and block inverse iteration
+  (:func:`fast_fits`), and where that cannot either, by the general SVD
+  (:func:`fit_conics`, the only method until issue 13; ``tests/reference.py`` keeps
+  it whole).
+- Vouching: a result stands where every guard decision is clear of its threshold
+  (the spectral guards by bounds: ``s1`` lies between the Frobenius norm of the rows
+  over ``sqrt 6`` and that norm; :func:`reduced_fits` brackets ``s5`` and ``s6``),
+  and pushing the vector by the rounding it may carry (``NOISE`` eps s1 / (s5 - s6),
+  what any method incurs, towards the next singular vector, plus the closed form's
+  own) changes no decision, moves the point by under ``SHAKE`` of the coordinates
+  and the normal by under ``AGREE_NORMAL`` (or the closed form's own rounding is
+  below the SVD's). The QR path's results stand where its last two iterates agree
+  (point within ``AGREE``, normal within ``AGREE_NORMAL``) and the same push moves
+  the point by under ``SHAKE``. Measured against the SVD
+  (``test_fast_path_matches_svd``): points within 1e-12 of the coordinates, normals
+  within 1e-12, except on nearly straight or clustered windows, where the SVD itself
+  is only reproducible to about 3e-9 (points) and 3e-6 (normals) -- reordering a
+  window's rows, the same problem, moves it that much -- and the fast paths stay
+  within 4 times that noise (over the 130,000 first windows of the bench's fine
+  curve: normals of 623 windows differ by over 1e-12, at most 1.4e-7, and 3 of them
+  by more than 4 times that window's own reordering noise, at most 6.3 times; the
+  QR path alone: 608, 6.6e-9, 6 and 9.0 times).
 - New point: the root of ``f`` on the span's perpendicular bisector nearest the chord
   midpoint (stable quadratic formula); its normal the normalised gradient there,
   turned to the side of the circle-fit normal.
@@ -80,17 +90,18 @@ So on generic data conic-fit's curvature is about 2.5-3 times rougher than
 circle-fit's (as docs/mathematics.md 3.2 predicted). Where it wins is on conics with exact
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
 (implicit value), against 5.7e-2 for circle-fit. Speed (``make bench``, the
-``conic-fit`` rows, in turns on a loaded 2-core machine, several runs): one step from
-500k to 1M points 2.1-2.9 times faster than with the SVD alone (which took 59-115
-times circle-four-point's time), still 27-40 times circle-four-point's; 10,000 noisy
-strokes of 16 points 1.9-2.9 times faster. The SVD still serves about 4% of those
-windows. Tried and dropped: the eigenvector of the 6x6 ``A^T A`` (squares the
-condition number: points off by up to 1.7e-7 on fine windows, whose s5 / s1 is near
-1e-10); three iterations (the SVD then served 85-99% of noisy windows); a start block
-from ``R``'s smallest pivots (saves half a step, costs as much). There is no closed
-form for this 6-unknown eigenproblem, and whole-array numpy spends some 3,000
-element operations per window on QR and iteration, so the 10x of issue 13 needs
-compiled code or a smaller fit.
+``conic-fit`` rows, in turns on a loaded 2-core machine): one step from 500k to 1M
+points 6.5 times faster than with the SVD alone, 10,000 noisy strokes of 16 points
+3-4 times (the QR path alone: 2.4 and 2.5 times). The closed form serves 99% of a
+fine curve's windows (QR 0.8%, the SVD 0.2%) and 97% of noisy ones (3.4%, 1.3%).
+It costs about 900 element operations per window, which whole-array numpy runs at
+about 1 microsecond, and the windows' set-up, the guards and the vouching as much
+again: the 10x of issue 13 would need compiled code (a fused loop per window). Tried
+and dropped: the eigenvector of the 6x6 ``A^T A`` (squares the condition number:
+points off by up to 1.7e-7 on fine windows, whose s5 / s1 is near 1e-10);
+``np.linalg.eigh`` of the stacked 3x3 (slower than the closed form); eliminating
+``d, e, g`` instead (``e`` is the line's own coefficient, ill conditioned on nearly
+straight windows).
 """
 
 from __future__ import annotations
@@ -160,8 +171,9 @@ def fit_conics(points: FloatArray, normals: FloatArray) -> tuple[FloatArray, Flo
     the right singular vector of the smallest singular value [CJ, section VI; docs/mathematics.md
     3.2]. Exact for any conic through the points with those normals; on other data the
     least-squares choice is similarity invariant (the ``xy`` column is weighted by
-    ``sqrt 2``). The scheme solves most windows with :func:`fast_fits` and falls back
-    to this general (and 20-40 times slower) SVD where that cannot vouch for its result.
+    ``sqrt 2``). The scheme solves most windows with :func:`reduced_fits` (or
+    :func:`fast_fits`) and falls back to this general (and 5-7 times slower) SVD where
+    those cannot vouch for their result.
 
     Parameters
     ----------
