@@ -132,7 +132,8 @@ EPS = float(np.finfo(np.float64).eps)
 #: chunk's rows, 6 x 8 x CHUNK doubles, stay in a core's cache).
 ITERATIONS = 6
 CHUNK = 4096
-#: Windows per block of :meth:`ConicFit._conic_points`.
+#: Windows per block of :meth:`ConicFit._conic_points` (and per chunk of
+#: :func:`reduced_fits`; measured a little faster than 4096 or 16384).
 BLOCK = 8192
 #: Fast results stand where every guard decision is farther than MARGIN (relative, or in
 #: window units) from its threshold and the last two iterates give points within AGREE
@@ -489,7 +490,7 @@ def reduced_fits(
     Jacobi rotation of the remaining 2x2); where ``lambda`` matters, two steps of
     inverse iteration with ``W(lambda)`` and the Rayleigh quotient finish it
     [Golub & Van Loan, Matrix Computations, 8.2 and 8.7; docs/mathematics.md 3.2].
-    Whole-array over the windows, in chunks of ``CHUNK``. Its rounding error, like
+    Whole-array over the windows, in chunks of ``BLOCK``. Its rounding error, like
     the SVD's, is mostly along the next singular vector: ``push`` bounds it.
 
     Parameters
@@ -504,8 +505,8 @@ def reduced_fits(
     s5_low, s5_high, s6_low, s6_high, top, push = np.empty((6, count))
     good, late, as_svd = np.empty((3, count), dtype=bool)
     with np.errstate(all="ignore"):  # windows that overflow fail ``good``
-        for lo in range(0, count, CHUNK):
-            part = slice(lo, min(lo + CHUNK, count))
+        for lo in range(0, count, BLOCK):
+            part = slice(lo, min(lo + BLOCK, count))
             got = _reduced_chunk(
                 x[:, part], y[:, part], nx[:, part], ny[:, part], cs[part], sn[part], settle
             )
