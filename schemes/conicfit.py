@@ -945,67 +945,86 @@ def _reduced_points(win: _Window, band: FloatArray) -> tuple[_Placed, np.ndarray
 
     Windows whose smallest singular value matters to the fit are first solved at
     ``lambda = 0`` only: a conic point that then falls back to the circle-fit point
-    beyond doubt stands; the others are settled by inverse iteration and vouched for
-    again.
+    beyond doubt (:func:`_rejected_beyond_doubt`) stands; the others are settled by
+    inverse iteration and vouched for.
     """
     red = reduced_fits(win.x, win.y, win.nx, win.ny, win.uy, -win.ux, settle=False)
-    last, sure, spectral = _vouch(red, win, band)
-    late = np.flatnonzero(red.late)
-    if len(late):
-        sub = win.take(late)
-        lred = ReducedFits(*(field[late] for field in red))
-        sure[late] = spectral[late] & _rejected_beyond_doubt(
-            lred, sub, band[late], _Placed(*(field[late] for field in last)), spectral[late]
-        )
+    determined, exact, spectral, exact_known = _spectral_guards(red)
+    spectral_late = spectral & exact_known
+    if red.late.all():  # no vouching by a push for these: only the rejections stand
+        last = _place(red.coef.T, win, determined, exact, band, band_margin=0.0)
+        sure = spectral_late & _rejected_beyond_doubt(red, win, band, last, exact)
+    else:
+        last, sure = _vouch(red, win, band, determined, exact, spectral, exact_known)
+        late = np.flatnonzero(red.late)
+        if len(late):
+            lred = ReducedFits(*(field[late] for field in red))
+            placed = _Placed(*(field[late] for field in last))
+            sure[late] = spectral_late[late] & _rejected_beyond_doubt(
+                lred, win.take(late), band[late], placed, exact[late]
+            )
     redo = np.flatnonzero(~sure & red.late)
     if len(redo):
         sub = win.take(redo)
         settled = reduced_fits(sub.x, sub.y, sub.nx, sub.ny, sub.uy, -sub.ux)
-        again, sure_again, _ = _vouch(settled, sub, band[redo])
+        again, sure_again = _vouch(settled, sub, band[redo], *_spectral_guards(settled))
         last.put(redo, again)
         sure[redo] = sure_again
     return last, sure
 
 
-def _vouch(
-    red: ReducedFits, win: _Window, band: FloatArray
-) -> tuple[_Placed, np.ndarray, np.ndarray]:
-    """The conic points of :func:`reduced_fits` ``red``, where they stand, and where
-    the spectral guards (and ``good``) alone are beyond doubt.
-
-    A result stands where it is finite and converged, every guard decision is clear of
-    its threshold (the spectral ones by the bounds :func:`reduced_fits` gives), and
-    pushing the coefficients by ``push`` towards the next singular vector (the
-    rounding this method and the SVD incur) changes no decision and, where the conic
-    point is taken, moves it by under ``SHAKE`` times the coordinates' size and its
-    normal by under ``AGREE_NORMAL``.
-    """
-    # s1 lies between top / sqrt 6 and top.
+def _spectral_guards(
+    red: ReducedFits,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``determined`` and ``exact`` from the brackets of :func:`reduced_fits`, where the
+    first is beyond doubt and the result good, and where the second is beyond doubt
+    (``s1`` lies between ``top / sqrt 6`` and ``top``)."""
     determined = red.s5_low > UNDETERMINED * red.top * (1 + MARGIN)
-    sure = determined | (red.s5_high * SQRT6 < UNDETERMINED * red.top * (1 - MARGIN))
+    known = determined | (red.s5_high * SQRT6 < UNDETERMINED * red.top * (1 - MARGIN))
     exact = red.s6_high <= CONSISTENT * red.s5_low * (1 - MARGIN)
     exact_known = exact | (red.s6_low > CONSISTENT * red.s5_high * (1 + MARGIN))
+    return determined, exact, known & red.good, exact_known
+
+
+def _vouch(
+    red: ReducedFits,
+    win: _Window,
+    band: FloatArray,
+    determined: np.ndarray,
+    exact: np.ndarray,
+    spectral: np.ndarray,
+    exact_known: np.ndarray,
+) -> tuple[_Placed, np.ndarray]:
+    """The conic points of :func:`reduced_fits` ``red``, and where they stand.
+
+    A result stands where ``determined`` is beyond doubt (``spectral``), and ``exact``
+    (``exact_known``) or the conic point is well inside the band, every other guard
+    decision is clear of its threshold, and pushing the coefficients by
+    ``push`` towards the next singular vector (the rounding this method and the SVD
+    incur) changes no decision and, where the conic point is taken, moves it by under
+    ``SHAKE`` times the coordinates' size and its normal by under ``AGREE_NORMAL``.
+    """
     last = _place(red.coef.T, win, determined, exact, band, band_margin=0.0)
-    spectral = sure & exact_known & red.good
     shaken = _place(
         (red.coef + red.push[:, None] * red.coef_next).T, win, determined, exact, band, 0.0
     )
     # The band decision is beyond doubt where the departure is farther from the band
     # than the push moves the root (four times, and the band's own rounding).
     moved = np.abs(shaken.s - last.s)
-    clear = np.abs(np.abs(last.s - win.s_circle) - band) > 4 * moved + MARGIN * band + 4 * EPS
+    depart = np.abs(last.s - win.s_circle)
+    clear = np.abs(depart - band) > 4 * moved + MARGIN * band + 4 * EPS
+    sure = spectral & last.sure & shaken.sure & (~last.root | clear | exact)
     # Where the conic point lies well inside the band, exactness does not matter.
-    sure &= (exact_known & (exact | clear)) | (np.abs(last.s - win.s_circle) < band - 4 * moved)
-    reach = np.maximum(np.maximum(np.abs(win.cx), np.abs(win.cy)), win.scale)
-    sure &= red.good & last.sure & shaken.sure & (~last.root | clear | exact)
+    sure &= (exact_known & (exact | clear)) | (depart < band - 4 * moved)
     sure &= (shaken.ok == last.ok) & (shaken.root == last.root)
+    reach = np.maximum(np.maximum(np.abs(win.cx), np.abs(win.cy)), win.scale)
     still = win.scale * moved <= SHAKE * reach
     # The normal: within AGREE_NORMAL, or this method's rounding no worse than any
     # method's (the SVD's own noise, which on nearly straight windows exceeds it).
     still &= (np.abs(shaken.nqx - last.nqx) <= AGREE_NORMAL) | red.as_svd
     still &= (np.abs(shaken.nqy - last.nqy) <= AGREE_NORMAL) | red.as_svd
     sure &= ~last.ok | still
-    return last, sure, spectral
+    return last, sure
 
 
 def _qr_points(win: _Window, band: FloatArray) -> _Placed:
@@ -1212,12 +1231,12 @@ def _on_bisector(coef: FloatArray, win: _Window) -> tuple[FloatArray, FloatArray
 
 
 def _rejected_beyond_doubt(
-    red: ReducedFits, win: _Window, band: FloatArray, last: _Placed, exact_known: np.ndarray
+    red: ReducedFits, win: _Window, band: FloatArray, last: _Placed, exact: np.ndarray
 ) -> np.ndarray:
     """Windows whose conic point is rejected by a guard by more than any coefficient
     error up to ``red.push`` (in norm, any direction) could change, to first order
     with a factor 4 to spare: no real root, the root beyond the chord, or beyond the
-    sagitta band on a window not on a conic."""
+    sagitta band on a window not on a conic (``exact`` False, known by the caller)."""
     alpha, beta, gamma = _on_bisector(red.coef.T, win)
     err = red.push
     disc = beta * beta - 4 * alpha * gamma
@@ -1232,7 +1251,7 @@ def _rejected_beyond_doubt(
     ds = np.full_like(slope, np.inf)
     np.divide(5 * err, slope, out=ds, where=slope > 0)
     beyond = last.root & (np.abs(last.s) - win.chord > 4 * ds)
-    outside = last.root & exact_known & (red.s6_low > 0)
+    outside = last.root & ~exact
     outside &= np.abs(last.s - win.s_circle) - band > 4 * ds
     return ~last.ok & (err < 1e-3) & (no_root | beyond | outside)
 
