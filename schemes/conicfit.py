@@ -784,25 +784,90 @@ def _lambda_steps(
     k: FloatArray, tinv: FloatArray, tm: FloatArray, g: FloatArray, q: FloatArray, lam: FloatArray
 ) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
     """Two steps of inverse iteration ``(G - lambda W(lambda)) q' = W(lambda) q``, each
-    followed by the Rayleigh quotient of the whole vector (see :func:`reduced_fits`)."""
-    eye = np.eye(3)[:, :, None]
-    nmat = np.einsum("ikn,jkn->ijn", tinv, tinv)
+    followed by the Rayleigh quotient of the whole vector (see :func:`reduced_fits`).
+
+    ``k``, ``tinv`` (``T^-1``), ``tm`` (``T``), ``g`` are (3, 3, n), ``q`` (3, n): written
+    out by component (3x3 symmetric inverses by their adjugates).
+    """
+    ti = tinv
+    n00 = ti[0, 0] * ti[0, 0] + ti[0, 1] * ti[0, 1] + ti[0, 2] * ti[0, 2]
+    n01 = ti[0, 1] * ti[1, 1] + ti[0, 2] * ti[1, 2]
+    n02 = ti[0, 2] * ti[2, 2]
+    n11 = ti[1, 1] * ti[1, 1] + ti[1, 2] * ti[1, 2]
+    n12 = ti[1, 2] * ti[2, 2]
+    n22 = ti[2, 2] * ti[2, 2]
+    vec = [q[0], q[1], q[2]]
     out = []
     for _ in range(2):
-        shifted = eye - lam * nmat
-        inv = _adjugate3(shifted)
-        inv /= np.einsum("in,in->n", shifted[0], inv[:, 0])
-        ek = np.einsum("imn,mjn->ijn", inv, k)
-        w = eye + np.einsum("min,mjn->ijn", k, ek)
-        w = 0.5 * (w + w.transpose(1, 0, 2))
-        q = np.einsum("ijn,jn->in", _adjugate3(g - lam * w), np.einsum("ijn,jn->in", w, q))
-        q /= np.sqrt(np.einsum("in,in->n", q, q))
-        ln = -np.einsum("ijn,jn->in", ek, q)
-        r = np.einsum("ijn,jn->in", tm, np.einsum("ijn,jn->in", k, q) + ln)
-        num = np.einsum("in,ijn,jn->n", q, g, q) + np.einsum("in,in->n", r, r)
-        lam = num / (1.0 + np.einsum("in,in->n", ln, ln))
-        out.append((q, ln, lam))
+        e00, e11, e22, e01, e02, e12 = _inverse_sym3(
+            1 - lam * n00, 1 - lam * n11, 1 - lam * n22, -lam * n01, -lam * n02, -lam * n12
+        )
+        e = ((e00, e01, e02), (e01, e11, e12), (e02, e12, e22))
+        ek = [
+            [e[i][0] * k[0, j] + e[i][1] * k[1, j] + e[i][2] * k[2, j] for j in range(3)]
+            for i in range(3)
+        ]
+        w = {}
+        for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)):
+            w[i, j] = k[0, i] * ek[0][j] + k[1, i] * ek[1][j] + k[2, i] * ek[2][j]
+            if i != j:
+                w[i, j] = 0.5 * (
+                    w[i, j] + (k[0, j] * ek[0][i] + k[1, j] * ek[1][i] + k[2, j] * ek[2][i])
+                )
+        w00, w11, w22 = 1.0 + w[0, 0], 1.0 + w[1, 1], 1.0 + w[2, 2]
+        w01, w02, w12 = w[0, 1], w[0, 2], w[1, 2]
+        wq = (
+            w00 * vec[0] + w01 * vec[1] + w02 * vec[2],
+            w01 * vec[0] + w11 * vec[1] + w12 * vec[2],
+            w02 * vec[0] + w12 * vec[1] + w22 * vec[2],
+        )
+        a00, a11, a22, a01, a02, a12 = _adjugate_sym3(
+            g[0, 0] - lam * w00, g[1, 1] - lam * w11, g[2, 2] - lam * w22,
+            g[0, 1] - lam * w01, g[0, 2] - lam * w02, g[1, 2] - lam * w12,
+        )  # fmt: skip
+        vec = [
+            a00 * wq[0] + a01 * wq[1] + a02 * wq[2],
+            a01 * wq[0] + a11 * wq[1] + a12 * wq[2],
+            a02 * wq[0] + a12 * wq[1] + a22 * wq[2],
+        ]
+        size = np.sqrt(vec[0] * vec[0] + vec[1] * vec[1] + vec[2] * vec[2])
+        vec = [v / size for v in vec]
+        ln = [-(ek[i][0] * vec[0] + ek[i][1] * vec[1] + ek[i][2] * vec[2]) for i in range(3)]
+        u = [k[i, 0] * vec[0] + k[i, 1] * vec[1] + k[i, 2] * vec[2] + ln[i] for i in range(3)]
+        r0 = tm[0, 0] * u[0] + tm[0, 1] * u[1] + tm[0, 2] * u[2]
+        r1 = tm[1, 1] * u[1] + tm[1, 2] * u[2]
+        r2 = tm[2, 2] * u[2]
+        gq = [g[i, 0] * vec[0] + g[i, 1] * vec[1] + g[i, 2] * vec[2] for i in range(3)]
+        num = (vec[0] * gq[0] + vec[1] * gq[1] + vec[2] * gq[2]) + (r0 * r0 + r1 * r1 + r2 * r2)
+        lam = num / (1.0 + (ln[0] * ln[0] + ln[1] * ln[1] + ln[2] * ln[2]))
+        out.append((np.array(vec), np.array(ln), lam))
     return out
+
+
+def _adjugate_sym3(
+    s00: FloatArray,
+    s11: FloatArray,
+    s22: FloatArray,
+    s01: FloatArray,
+    s02: FloatArray,
+    s12: FloatArray,
+) -> tuple[FloatArray, ...]:
+    """The adjugate of symmetric 3x3 matrices by entries ``00, 11, 22, 01, 02, 12``."""
+    return (
+        s11 * s22 - s12 * s12,
+        s00 * s22 - s02 * s02,
+        s00 * s11 - s01 * s01,
+        s02 * s12 - s01 * s22,
+        s01 * s12 - s02 * s11,
+        s01 * s02 - s00 * s12,
+    )
+
+
+def _inverse_sym3(*entries: FloatArray) -> tuple[FloatArray, ...]:
+    """The inverse of symmetric 3x3 matrices by entries ``00, 11, 22, 01, 02, 12``."""
+    adj = _adjugate_sym3(*entries)
+    det = entries[0] * adj[0] + entries[3] * adj[3] + entries[4] * adj[4]
+    return tuple(a / det for a in adj)
 
 
 def _chord_to_window(q: FloatArray, ln: FloatArray, cs: FloatArray, sn: FloatArray) -> FloatArray:
