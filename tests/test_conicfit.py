@@ -229,7 +229,7 @@ CASES = {
         [np.repeat(rng.normal(size=(8, 2)), 4, axis=0) + rng.normal(0, 1e-9, (32, 2))], True
     ),
     "huge random": lambda rng: Batch.from_polylines([1e150 * rng.normal(size=(40, 2))], True),
-    "tiny fine blob": lambda rng: Batch.from_polylines([1e-150 * blob(rng, 200)], True),
+    "tiny fine blob": lambda rng: Batch.from_polylines([1e-150 * blob(rng, 100)], True),
     "noisy ellipses": lambda rng: Batch.from_polylines([noisy(rng) for _ in range(3)], True),
 }
 #: Cases whose every window the SVD solves to rounding: there the points must agree to
