@@ -1296,6 +1296,13 @@ def _on_bisector(coef: FloatArray, win: _Window) -> tuple[FloatArray, FloatArray
     return alpha, beta, gamma
 
 
+def _monomials(x: FloatArray, y: FloatArray) -> FloatArray:
+    """``|(x^2, sqrt 2 xy, y^2, x, y, 1)|``: how much a unit change of the fit's
+    coefficients can change ``f(x, y)``."""
+    r2 = x * x + y * y
+    return np.sqrt(r2 * r2 + r2 + 1.0)
+
+
 def _rejected_beyond_doubt(
     red: ReducedFits, win: _Window, band: FloatArray, last: _Placed, exact: np.ndarray
 ) -> np.ndarray:
@@ -1306,16 +1313,21 @@ def _rejected_beyond_doubt(
     alpha, beta, gamma = _on_bisector(red.coef.T, win)
     err = red.push
     disc = beta * beta - 4 * alpha * gamma
-    # |d alpha|, |d beta|, |d gamma| <= err times the norms of their monomial vectors
-    # (|u| = 1, |m| <= 1): sqrt 3, 2 sqrt 6, sqrt 6.
-    d_disc = err * (2 * np.abs(beta) * 2 * SQRT6 + 4 * np.abs(alpha) * SQRT6)
-    d_disc += err * 4 * np.abs(gamma) * np.sqrt(3.0)
+    # |d alpha|, |d beta|, |d gamma| <= err times the norms of their monomial vectors in
+    # the fit's (a, b / sqrt 2, c, d, e, g): 1 (|u| = 1); that of (2 m_x u_x,
+    # sqrt 2 (m_y u_x + m_x u_y), 2 m_y u_y, u_x, u_y, 0); and |monomials(m)|.
+    mx, my, ux, uy = win.mx, win.my, win.ux, win.uy
+    mono_beta = np.sqrt(
+        4 * (mx * ux) ** 2 + 2 * (my * ux + mx * uy) ** 2 + 4 * (my * uy) ** 2 + 1.0
+    )
+    d_disc = err * (2 * np.abs(beta) * mono_beta + 4 * np.abs(alpha) * _monomials(mx, my))
+    d_disc += err * 4 * np.abs(gamma)
     no_root = ~last.root & (disc < -4 * d_disc)
-    # The root moves by |d f| / |f'| with |f'| = sqrt(disc) and |d f| <= err |monomials|
-    # (the point within 2 of the centre: |monomials| <= 5).
+    # The root moves by |d f| / |f'| with |f'| = sqrt(disc), |d f| <= err |monomials|.
     slope = np.sqrt(np.maximum(disc, 0.0))
     ds = np.full_like(slope, np.inf)
-    np.divide(5 * err, slope, out=ds, where=slope > 0)
+    px, py = mx + last.s * ux, my + last.s * uy
+    np.divide(err * _monomials(px, py), slope, out=ds, where=slope > 0)
     beyond = last.root & (np.abs(last.s) - win.chord > 4 * ds)
     outside = last.root & ~exact
     outside &= np.abs(last.s - win.s_circle) - band > 4 * ds
