@@ -90,9 +90,10 @@ So on generic data conic-fit's curvature is about 2.5-3 times rougher than
 circle-fit's (as docs/mathematics.md 3.2 predicted). Where it wins is on conics with exact
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
 (implicit value), against 5.7e-2 for circle-fit. Speed (``make bench``, the
-``conic-fit`` rows, in turns on a loaded 2-core machine, six runs): one step from
-500k to 1M points 5.1-6.7 times faster than with the SVD alone, 10,000 noisy
-strokes of 16 points 2.7-4.2 times (the QR path alone: 2.4 and 2.5 times). The
+``conic-fit`` rows, in turns on a loaded 2-core machine): one step from 500k to 1M
+points 6.4 times faster than with the SVD alone, 10,000 noisy strokes of 16 points
+4.5 times (earlier states of this code 5.1-6.7 and 2.7-4.2; the QR path alone: 2.4
+and 2.5 times). The
 closed form serves 99% of a fine curve's windows (QR 0.8%, the SVD 0.2%) and 97% of
 noisy ones (3.4%, 1.3%).
 It costs about 900 element operations per window, which whole-array numpy runs at
