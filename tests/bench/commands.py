@@ -12,7 +12,15 @@ measured in the same run, because absolute times on shared machines drift:
    per file (on 50 of them); with ``BENCH_BASELINE=/path/to/old/circlesub``, also
    against that build on the same 1,000 files (how issue figures are reproduced);
 3. two processes on half the files each against one call on all (is ``--jobs`` worth
-   having on this machine?).
+   having on this machine?);
+4. the 1M-point job of bench.py (a 62,500-point closed blob refined ``--depth 4`` to 1M
+   points, and 10,000 open polylines of 16, each ``-o out.svg --curvature curv.csv``):
+   wall and CPU (user + sys, ``os.wait4``) seconds and peak memory per output point;
+   with ``BENCH_BASELINE``, that build on the same files, interleaved, its outputs
+   compared byte for byte with ours.
+
+``python tests/bench/commands.py whole`` runs section 4 only (``startup``, ``many``
+the others).
 """
 
 from __future__ import annotations
@@ -144,10 +152,105 @@ def many_files(tmp: Path) -> list[str]:
     return lines
 
 
+def run_measured(args: list[str]) -> tuple[float, float, float, int]:
+    """Wall, user and sys seconds and peak RSS bytes of one command (``os.wait4``)."""
+    start = time.perf_counter()
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - start
+    if status:
+        raise SystemExit(f"benchmark command failed: {' '.join(args)}")
+    return wall, usage.ru_utime, usage.ru_stime, usage.ru_maxrss * 1024
+
+
+def whole_inputs(tmp: Path) -> list[tuple[str, list[str], int]]:
+    """bench.py's whole-command inputs (same generator, same seed): label, args, points."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    import numpy as np
+    from bench import blob, strokes
+
+    rng = np.random.default_rng(12)
+    big = tmp / "big.csv"
+    np.savetxt(big, blob(62_500, rng), delimiter=",", header="x,y", comments="", fmt="%.9f")
+    cfg = tmp / "closed.yaml"
+    cfg.write_text("closed: true\n")
+    many = tmp / "many.csv"
+    rows = np.column_stack(
+        (np.repeat(np.arange(10_000), 16), np.concatenate(strokes(10_000, 16, rng)))
+    )
+    np.savetxt(many, rows, delimiter=",", header="polyline,x,y", comments="",
+               fmt=["%d", "%.9f", "%.9f"])  # fmt: skip
+    return [
+        ("1 x 62,500 closed, depth 4", [str(big), "-c", str(cfg)], 1_000_000),
+        ("10,000 x 16 open, depth 4", [str(many)], 10_000 * (15 * 16 + 1)),
+    ]
+
+
+def compared(a: Path, b: Path) -> str:
+    """'identical', or how many lines differ and the first of them."""
+    x, y = a.read_bytes(), b.read_bytes()
+    if x == y:
+        return "identical"
+    xs, ys = x.split(b"\n"), y.split(b"\n")
+    differ = [k for k, (u, v) in enumerate(zip(xs, ys, strict=False)) if u != v]
+    return f"DIFFER in {len(differ) + abs(len(xs) - len(ys)):,} of {len(xs):,} lines" + (
+        f" (first: line {differ[0] + 1})" if differ else ""
+    )
+
+
+def whole_job(tmp: Path) -> list[str]:
+    """Section 4: medians of interleaved runs (who goes first alternates each round)."""
+    builds = {"ours": CIRCLESUB}
+    baseline = os.environ.get("BENCH_BASELINE")
+    if baseline:
+        builds["baseline"] = baseline
+    lines = []
+    for j, (label, source, points) in enumerate(whole_inputs(tmp)):
+        out = {name: (tmp / f"{name}-{j}.svg", tmp / f"{name}-{j}.csv") for name in builds}
+        samples: dict[str, list[tuple[float, float, float, int]]] = {n: [] for n in builds}
+        order = list(builds)
+        for k in range(RUNS + 1):  # the first round warms the page cache and is dropped
+            for name in order if k % 2 else order[::-1]:
+                svg, csv = out[name]
+                args = [builds[name], "refine", *source, "--depth", "4"]
+                samples[name].append(
+                    run_measured([*args, "-o", str(svg), "--curvature", str(csv)])
+                )
+        med = {
+            name: [statistics.median(s[i] for s in v[1:]) for i in range(3)]
+            + [max(s[3] for s in v[1:])]
+            for name, v in samples.items()
+        }
+        wall, user, system, peak = med["ours"]
+        lines.append(
+            f"whole job {label} ({points:,} points out): wall {wall:.2f} s, "
+            f"CPU {user + system:.2f} s (user {user:.2f}, sys {system:.2f}), "
+            f"peak {peak / points:.0f} B/point"
+        )
+        if baseline:
+            bw, bu, bs, bp = med["baseline"]
+            lines.append(
+                f"  BENCH_BASELINE: wall {bw:.2f} s, CPU {bu + bs:.2f} s (user {bu:.2f}, sys "
+                f"{bs:.2f}), peak {bp / points:.0f} B/point; ours is {bw / wall:.2f}x faster "
+                f"(wall), {(bu + bs) / (user + system):.2f}x (CPU), {bu / user:.2f}x (user)"
+            )
+            for k, kind in enumerate(("SVG", "curvature CSV")):
+                same = compared(out["baseline"][k], out["ours"][k])
+                lines.append(f"  {kind} against the baseline's: {same}")
+    return lines
+
+
+SECTIONS = {"startup": startup, "many": many_files, "whole": whole_job}
+
+
 def main() -> None:
-    with tempfile.TemporaryDirectory() as tmp:
-        for line in startup(Path(tmp)) + many_files(Path(tmp)):
-            print(line)
+    names = sys.argv[1:] or list(SECTIONS)
+    if unknown := set(names) - set(SECTIONS):
+        raise SystemExit(f"unknown sections {sorted(unknown)}; choose from {list(SECTIONS)}")
+    for name in names:
+        with tempfile.TemporaryDirectory() as tmp:
+            for line in SECTIONS[name](Path(tmp)):
+                print(line, flush=True)
 
 
 if __name__ == "__main__":
