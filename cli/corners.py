@@ -145,7 +145,7 @@ def _corner_marks(rows: list[NDArray[np.intp]], join: Join) -> NDArray[np.bool_]
 def unsplit(result: Result, p: Prepared) -> Result:
     """With ``--corner-angle``, the refined pieces joined into the document's polylines."""
     from circlesub.pipeline import Result
-    from circlesub.schemes import Batch, arc_length, curvature
+    from circlesub.schemes import Batch, arc_length_and_curvature
 
     if p.joins is None or p.whole is None:
         return result
@@ -154,6 +154,7 @@ def unsplit(result: Result, p: Prepared) -> Result:
         refined.points, refined.offsets, result.refined.is_input, p.joins
     )
     batch = Batch.from_polylines(points, closed)
+    s, kappa = arc_length_and_curvature(batch)
     firsts = [j.first for j in p.joins]
     spans = [range(j.first, j.stop) for j in p.joins]
     return Result(
@@ -165,8 +166,8 @@ def unsplit(result: Result, p: Prepared) -> Result:
             styles=[poly.style for poly in p.whole.polylines],
             notes=[next((refined.notes[k] for k in r if refined.notes[k]), "") for r in spans],
         ),
-        arc_length(batch),
-        curvature(batch),
+        s,
+        kappa,
         depths=[max(result.depths[k] for k in r) for r in spans],
         removed=[result.removed[k] for k in firsts],
         tolerance=result.tolerance[firsts],

@@ -41,7 +41,7 @@ from circlesub.schemes import (
     Scheme,
     SchemeError,
     arc_length,
-    curvature,
+    arc_length_and_curvature,
     depth_that_fits,
     refine_to_tolerance,
     subdivide,
@@ -591,7 +591,8 @@ class Output:
         The refined polylines of a group, in the group's order.
     is_input : (N,) bool
     s, kappa : (N,) float
-        Arc length and curvature (:func:`circlesub.schemes.arc_length`, ``curvature``).
+        Arc length and curvature, computed together
+        (:func:`circlesub.schemes.arc_length_and_curvature`).
     crosses : (m,) bool
         Which refined polylines cross themselves.
     depths : (m,) int
@@ -613,15 +614,8 @@ class Output:
         from circlesub.sketch import self_intersecting
 
         batch = Batch(batch.points, batch.offsets, batch.closed)  # normals are not written
-        return cls(
-            batch,
-            is_input,
-            arc_length(batch),
-            curvature(batch),
-            self_intersecting(batch),
-            depths,
-            notes,
-        )
+        s, kappa = arc_length_and_curvature(batch)
+        return cls(batch, is_input, s, kappa, self_intersecting(batch), depths, notes)
 
 
 def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]]]:

@@ -554,7 +554,7 @@ def in_document(
     """``refined`` mapped to document coordinates, with its arc length and curvature there."""
     from dataclasses import replace
 
-    from circlesub.schemes import Batch, arc_length, curvature
+    from circlesub.schemes import Batch, arc_length_and_curvature
 
     assert isinstance(origin, SvgSource)
     points = np.array(refined.points, dtype=np.float64)
@@ -562,4 +562,4 @@ def in_document(
     for run, a, b in zip(origin.runs, offsets[:-1], offsets[1:], strict=True):
         points[a:b, :2] = apply(origin.elements[run.element].ctm, points[a:b, :2])
     batch = Batch(points, refined.offsets, refined.closed)
-    return replace(refined, batch=batch), arc_length(batch), curvature(batch)
+    return replace(refined, batch=batch), *arc_length_and_curvature(batch)

@@ -36,6 +36,7 @@ from circlesub.schemes.adaptive import Adaptive, refine_to_tolerance
 from circlesub.schemes.analysis import (
     ArtifactResult,
     arc_length,
+    arc_length_and_curvature,
     artifact,
     artifact_table,
     curvature,
@@ -67,6 +68,7 @@ __all__ = [
     "SchemeError",
     "Topology",
     "arc_length",
+    "arc_length_and_curvature",
     "artifact",
     "artifact_table",
     "check_size",

@@ -94,28 +94,8 @@ def curvature(batch: Batch) -> FloatArray:
     """
     if len(batch.points) == 0:
         return np.zeros(0)
-    topo = batch.topology
-    pts, exponent = _scaled(batch)
-    after, before = topo.shift(pts, 1), topo.shift(pts, -1)
-    u, v = pts - before, after - pts
-    la, lb = nonzero(norm_c(u)), nonzero(norm_c(v))
-    u /= la
-    v /= lb
-    chord = norm_c(after - before)
-    # The sine of the turning angle: signed (z of the cross product) in 2D.
-    turn = cross_c(u, v)[0] if len(pts) == 2 else norm_c(cross_c(u, v))
-    # Below the rounding level of the coordinates (an edge's direction is known only
-    # to about eps / its length) a turn is noise: call it straight.
-    with np.errstate(over="ignore", divide="ignore"):  # a subnormal edge: all noise
-        turn[np.abs(turn) <= ROUNDING_TURN * (1.0 / la + 1.0 / lb)] = 0.0
-    # chord == 0 only on a cusp (u == -v, turn == 0) or a lone point: give 0 there.
-    with np.errstate(over="ignore"):
-        scaled = 2.0 * turn / nonzero(chord)
-    kappa = _saturate_ldexp(scaled, -exponent)  # kappa scales as 1/length
-    opened = ~batch.closed & (batch.sizes > 0)
-    kappa[topo.first[opened]] = np.nan
-    kappa[topo.last[opened]] = np.nan
-    return kappa
+    pts, exponent, u, la = _edges(batch)
+    return _curvature(batch, pts, exponent, u, la)
 
 
 def arc_length(batch: Batch) -> FloatArray:
@@ -145,11 +125,100 @@ def arc_length(batch: Batch) -> FloatArray:
     """
     if len(batch.points) == 0:
         return np.zeros(0)
-    topo = batch.topology
+    _, exponent, _, la = _edges(batch)
+    return _arc_length(batch, exponent, la)
+
+
+def arc_length_and_curvature(batch: Batch) -> tuple[FloatArray, FloatArray]:
+    """:func:`arc_length` and :func:`curvature` of ``batch``, the same values bit for bit,
+    from one set of scaled points, edges and edge lengths (both need them).
+
+    Examples
+    --------
+    >>> from circlesub.schemes import Batch, arc_length_and_curvature
+    >>> s, kappa = arc_length_and_curvature(Batch.from_polylines([[[0, 0], [1, 1], [2, 0]]]))
+    >>> s.round(6).tolist(), kappa.round(6).tolist()
+    ([0.0, 1.414214, 2.828427], [nan, -1.0, nan])
+    """
+    if len(batch.points) == 0:
+        return np.zeros(0), np.zeros(0)
+    pts, exponent, u, la = _edges(batch)
+    kappa = _curvature(batch, pts, exponent, u, la)  # before _arc_length zeroes la's firsts
+    return _arc_length(batch, exponent, la), kappa
+
+
+def _edges(batch: Batch) -> tuple[FloatArray, IntArray, FloatArray, FloatArray]:
+    """Scaled points ``(d, N)`` (:func:`_scaled`), their exponents, the edge ``u``
+    arriving at each point (``p_i - p_{i-1}``, cyclic on closed polylines, 0 at the
+    first point of an open one) and its length.
+
+    The differences of neighbours are taken from slices of the points (no shifted
+    copy); only each polyline's first point is fixed up afterwards.
+    """
     pts, exponent = _scaled(batch)
-    edge = norm_c(pts - topo.shift(pts, -1))  # edge i joins point i - 1 to i
-    edge[topo.first[batch.sizes > 0]] = 0.0
-    return _saturate_ldexp(_segmented_cumsum(edge, batch.offsets), exponent)
+    first, last, _, _ = batch.topology._wrap
+    u = np.empty_like(pts)
+    np.subtract(pts[:, 1:], pts[:, :-1], out=u[:, 1:])
+    closed = batch.closed[batch.sizes > 0]
+    u[:, first] = np.where(closed, pts[:, first] - pts[:, last], 0.0)
+    return pts, exponent, u, norm_c(u)
+
+
+def _curvature(
+    batch: Batch, pts: FloatArray, exponent: IntArray, u: FloatArray, la: FloatArray
+) -> FloatArray:
+    """:func:`curvature` from :func:`_edges` (``u`` is divided by its length in place).
+
+    With ``v_i = u_{i+1}`` the edge leaving point ``i`` (read from the next column,
+    the wrap of closed polylines fixed up), this is ``2 |u x v| / |C - A|`` of
+    :func:`curvature` exactly: every quantity is the same operation on the same
+    operands, so the same bits.  At the ends of open polylines (NaN in the result)
+    the values are not needed, only finite.
+    """
+    first, last, wrap_next, wrap_prev = batch.topology._wrap
+    la = nonzero(la)
+    u /= la
+    # The sine of the turning angle between u_i and v_i = u_{i+1}: signed in 2D.
+    turn = np.empty(pts.shape[1])
+    if len(pts) == 2:
+        np.subtract(u[0, :-1] * u[1, 1:], u[1, :-1] * u[0, 1:], out=turn[:-1])
+        a, b = u[:, last], u[:, wrap_next]
+        turn[last] = a[0] * b[1] - a[1] * b[0]
+    else:
+        cross = np.empty_like(pts)
+        cross[:, :-1] = cross_c(u[:, :-1], u[:, 1:])
+        cross[:, last] = cross_c(u[:, last], u[:, wrap_next])
+        turn = norm_c(cross)
+    # Below the rounding level of the coordinates (an edge's direction is known only
+    # to about eps / its length) a turn is noise: call it straight.
+    with np.errstate(over="ignore", divide="ignore"):  # a subnormal edge: all noise
+        inverse = 1.0 / la
+        bound = np.empty_like(inverse)
+        np.add(inverse[:-1], inverse[1:], out=bound[:-1])
+        bound[last] = inverse[last] + inverse[wrap_next]
+    bound *= ROUNDING_TURN
+    turn[np.abs(turn) <= bound] = 0.0
+    # The chord C - A from the point before to the point after.
+    chord = np.empty_like(pts)
+    np.subtract(pts[:, 2:], pts[:, :-2], out=chord[:, 1:-1])
+    single = last == first
+    chord[:, first] = pts[:, np.where(single, first, first + 1)] - pts[:, wrap_prev]
+    chord[:, last] = pts[:, wrap_next] - pts[:, np.where(single, last, last - 1)]
+    # chord == 0 only on a cusp (u == -v, turn == 0) or a lone point: give 0 there.
+    with np.errstate(over="ignore"):
+        turn *= 2.0
+        turn /= nonzero(norm_c(chord))
+    kappa = _saturate_ldexp(turn, -exponent)  # kappa scales as 1/length
+    opened = ~batch.closed & (batch.sizes > 0)
+    kappa[batch.topology.first[opened]] = np.nan
+    kappa[batch.topology.last[opened]] = np.nan
+    return kappa
+
+
+def _arc_length(batch: Batch, exponent: IntArray, la: FloatArray) -> FloatArray:
+    """:func:`arc_length` from :func:`_edges`' edge lengths (zeroed in place at the firsts)."""
+    la[batch.topology.first[batch.sizes > 0]] = 0.0
+    return _saturate_ldexp(_segmented_cumsum(la, batch.offsets), exponent)
 
 
 def _segmented_cumsum(x: FloatArray, offsets: IntArray) -> FloatArray:

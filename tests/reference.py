@@ -210,3 +210,45 @@ def _conic_on_circle(u: np.ndarray, n: np.ndarray) -> np.ndarray:
         axis=1
     )
     return usable & near
+
+
+def curvature_shifted(batch):
+    """schemes.analysis.curvature as first written (before issue 13): each neighbour a
+    shifted copy of the points, both edges and both lengths computed separately."""
+    from circlesub.schemes.analysis import ROUNDING_TURN, _saturate_ldexp, _scaled
+    from circlesub.schemes.stencil import cross_c, nonzero, norm_c
+
+    if len(batch.points) == 0:
+        return np.zeros(0)
+    topo = batch.topology
+    pts, exponent = _scaled(batch)
+    after, before = topo.shift(pts, 1), topo.shift(pts, -1)
+    u, v = pts - before, after - pts
+    la, lb = nonzero(norm_c(u)), nonzero(norm_c(v))
+    u /= la
+    v /= lb
+    chord = norm_c(after - before)
+    turn = cross_c(u, v)[0] if len(pts) == 2 else norm_c(cross_c(u, v))
+    with np.errstate(over="ignore", divide="ignore"):
+        turn[np.abs(turn) <= ROUNDING_TURN * (1.0 / la + 1.0 / lb)] = 0.0
+    with np.errstate(over="ignore"):
+        scaled = 2.0 * turn / nonzero(chord)
+    kappa = _saturate_ldexp(scaled, -exponent)
+    opened = ~batch.closed & (batch.sizes > 0)
+    kappa[topo.first[opened]] = np.nan
+    kappa[topo.last[opened]] = np.nan
+    return kappa
+
+
+def arc_length_shifted(batch):
+    """schemes.analysis.arc_length as first written (before issue 13)."""
+    from circlesub.schemes.analysis import _saturate_ldexp, _scaled, _segmented_cumsum
+    from circlesub.schemes.stencil import norm_c
+
+    if len(batch.points) == 0:
+        return np.zeros(0)
+    topo = batch.topology
+    pts, exponent = _scaled(batch)
+    edge = norm_c(pts - topo.shift(pts, -1))
+    edge[topo.first[batch.sizes > 0]] = 0.0
+    return _saturate_ldexp(_segmented_cumsum(edge, batch.offsets), exponent)

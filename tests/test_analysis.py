@@ -67,6 +67,7 @@ from circlesub.schemes import registry as registry_module
 from circlesub.schemes.analysis import (
     ArtifactResult,
     arc_length,
+    arc_length_and_curvature,
     artifact,
     artifact_table,
     curvature,
@@ -75,6 +76,7 @@ from circlesub.schemes.analysis import (
 from circlesub.schemes.batch import Batch as BatchType
 from circlesub.schemes.ends import EndKind, Ends
 from circlesub.schemes.registry import Scheme
+from reference import arc_length_shifted, curvature_shifted
 
 FREQUENCIES = [8, 16, 32, 64, 128]
 
@@ -256,6 +258,47 @@ def test_curvature_3d_total_on_finite_input(points, closed):
     open_end = (topo.prev < 0) | (topo.nxt < 0)
     assert np.isnan(kappa[open_end]).all()
     assert (kappa[~open_end] >= 0).all()
+
+
+def same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+# Any floats (subnormal to 1.8e308), many repeats (zero-length edges, cusps), any sizes
+# (empty polylines too), open and closed, 2D and 3D.
+any_float = st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False),
+    st.sampled_from([0.0, 1.0, -1.0, 5e-324, 1e-300, 1.7e308]),
+)
+
+
+def ragged(d: int) -> st.SearchStrategy:
+    """1-5 polylines of 0-7 ``d``-dimensional points (not all empty), open or closed."""
+    points = st.lists(st.tuples(*[any_float] * d), min_size=0, max_size=7)
+    polys = st.lists(st.tuples(points, st.booleans()), min_size=1, max_size=5)
+    return polys.filter(lambda ps: any(p for p, _ in ps)).map(
+        lambda ps: [(np.array(p, dtype=np.float64).reshape(-1, d), c) for p, c in ps]
+    )
+
+
+@given(st.integers(2, 3).flatmap(ragged))
+def test_arc_length_and_curvature_bit_for_bit_as_the_shifted_copies(polys):
+    """The slice-based edges (issue 13) give the very bits of the shifted-copy version."""
+    batch = Batch.from_polylines([p for p, _ in polys], closed=[c for _, c in polys])
+    s, kappa = arc_length_and_curvature(BatchType(batch.points, batch.offsets, batch.closed))
+    assert same_bits(kappa, curvature_shifted(batch))
+    assert same_bits(s, arc_length_shifted(batch))
+    assert same_bits(curvature(BatchType(batch.points, batch.offsets, batch.closed)), kappa)
+    assert same_bits(arc_length(BatchType(batch.points, batch.offsets, batch.closed)), s)
+
+
+def test_arc_length_and_curvature_bit_for_bit_on_a_refined_ragged_batch():
+    rng = np.random.default_rng(5)
+    polys = [rng.normal(size=(n, 2)).cumsum(axis=0) for n in rng.integers(1, 40, 300)]
+    batch = Batch.from_polylines(polys, closed=rng.random(300) < 0.5)
+    s, kappa = arc_length_and_curvature(batch)
+    assert same_bits(kappa, curvature_shifted(batch))
+    assert same_bits(s, arc_length_shifted(batch))
 
 
 # --- arc length ------------------------------------------------------------------------

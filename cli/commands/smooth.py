@@ -223,7 +223,7 @@ def _refined(document, fitted: _Fitted):
 
 
 def _curvature(refined, precision: int) -> bytes:
-    from circlesub.schemes import arc_length, curvature
+    from circlesub.schemes import arc_length_and_curvature
     from circlesub.writers import curvature_csv
 
-    return curvature_csv(refined, arc_length(refined.batch), curvature(refined.batch), precision)
+    return curvature_csv(refined, *arc_length_and_curvature(refined.batch), precision)
