@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -162,6 +162,9 @@ def geometries(batch: Batch) -> NDArray[np.object_]:
 def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
     """Which polylines cross or touch themselves (``shapely.is_simple``), in bulk.
 
+    What :func:`_star_or_monotone` proves simple in one pass over the points is not
+    asked again; the rest go to :func:`_turning` and then to GEOS.
+
     Parameters
     ----------
     batch : Batch
@@ -172,22 +175,26 @@ def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
     -------
     (m,) bool
     """
+    out = np.zeros(batch.count, dtype=bool)
     if batch.count == 0 or batch.dim != 2:
-        return np.zeros(batch.count, dtype=bool)
+        return out
+    ask = np.flatnonzero(~_star_or_monotone(batch))
+    if not len(ask):
+        return out
     # A ring's closing point meeting its first is not a self-intersection; an open
     # polyline whose ends meet is simple too (GEOS treats it as closed).
     # Crossing is scale-free: each polyline scaled by a power of two into [-1, 1], so
     # that GEOS never overflows.
-    xy = batch.points[:, :2]
-    exponent = pow2_exponents(xy, batch.offsets)
-    scaled = scale_pow2(xy, -exponent[batch.topology.seg])
-    out = np.zeros(batch.count, dtype=bool)
-    ask = np.flatnonzero(~provably_simple(batch.with_points(scaled)))
+    sub = batch.select(ask)
+    xy = sub.points[:, :2]
+    exponent = pow2_exponents(xy, sub.offsets)
+    sub = sub.with_points(scale_pow2(xy, -exponent[sub.topology.seg]))
+    unsure = ~_turning(sub)
+    ask, sub = ask[unsure], sub.select(np.flatnonzero(unsure))
     if not len(ask):
         return out
     import shapely
 
-    sub = batch.with_points(scaled).select(ask)
     geoms = _geometries(sub.points, sub.offsets, sub.closed)
     # Subnormal coordinates make GEOS divide by zero inside; the answer stays right.
     with np.errstate(all="ignore"):
@@ -198,12 +205,158 @@ def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
     return out
 
 
-#: Margin (radians) by which :func:`provably_simple` stays inside its bounds: far
-#: above the rounding of the turning sums, so nothing near a bound is waved through.
+def provably_simple(batch: Batch) -> NDArray[np.bool_]:
+    """Polylines that cannot cross themselves, proven without GEOS.
+
+    :func:`_star_or_monotone` (exact sign tests in one pass, which clear almost every
+    smooth refined curve), then :func:`_turning` for what that leaves. False means
+    *not proven*, not *crossing*.
+
+    Parameters
+    ----------
+    batch : Batch
+        2-d polylines, scaled into [-1, 1] (unit-free turning; no overflow).
+
+    Returns
+    -------
+    (m,) bool
+    """
+    ok = _star_or_monotone(batch)
+    rest = np.flatnonzero(~ok)
+    if len(rest):
+        ok[rest] = _turning(batch.select(rest))
+    return ok
+
+
+#: Relative margin of :func:`_star_or_monotone`'s sign tests: the rounding of a
+#: difference, two products and their sum or difference is under 4 ulps of the terms'
+#: magnitudes; 16 ulps (8 ``eps``) leave room, so no rounding can fake a sign.
+SIGN_MARGIN = 8 * float(np.finfo(np.float64).eps)
+#: Absolute margin of those tests: products can underflow, each by less than
+#: ``2**-1074``; anything this close to 0 is left undecided.
+SIGN_FLOOR = 1e-300
+
+
+def _star_or_monotone(batch: Batch) -> NDArray[np.bool_]:
+    """Closed polylines star-shaped around their vertex centroid, open ones monotone along
+    their chord: both are simple, and both are decided by exact signs, in the input's
+    own coordinates (no scaling: what overflows or underflows is left undecided).
+
+    - Closed, ``n >= 3``: with ``a_i = p_i - c`` (``c`` the mean of the vertices), every
+      edge turning the same way around ``c`` (all ``a_i x a_{i+1} > 0``, or all ``< 0``)
+      sweeps an angle in ``(0, pi)``; if the ray from ``c`` along ``+x`` is crossed once
+      (``a_y`` going from ``< 0`` to ``>= 0``, or the mirror image), the angles add up to
+      one turn, the edges lie in disjoint wedges around ``c``, and the polygon is simple.
+    - Open, ``n >= 2``: with ``w`` the chord from the first point to the last, every
+      edge ``e`` with ``e . w > 0`` moves forward along ``w``, so no two points meet and
+      no two edges cross.
+
+    Each sign counts only when the computed value clears :data:`SIGN_MARGIN` of its
+    terms' magnitudes plus :data:`SIGN_FLOOR`, more than its rounding can move it; the
+    sign of a rounded difference ``a_y`` is always exact.
+    """
+    ok = np.zeros(batch.count, dtype=bool)
+    rings = batch.closed & (batch.sizes >= 3)
+    strokes = ~batch.closed & (batch.sizes >= 2)
+    with np.errstate(all="ignore"):  # inf and NaN fail every test: undecided
+        if rings.any():
+            ok[rings] = _star(batch)[rings]
+        if strokes.any():
+            ok[strokes] = _monotone(batch, strokes)[strokes]
+    return ok
+
+
+def _per_point(values: NDArray[Any], counts: IntArray) -> NDArray[Any]:
+    """One value per polyline, repeated for its points (a scalar for one polyline)."""
+    return values[0] if len(values) == 1 else np.repeat(values, counts)
+
+
+def _star(batch: Batch) -> NDArray[np.bool_]:
+    """The closed test of :func:`_star_or_monotone`, every non-empty polyline taken as
+    closed; (m,) bool."""
+    ok = np.zeros(batch.count, dtype=bool)
+    first, last, _, _ = batch.topology._wrap
+    counts = batch.sizes[batch.sizes > 0]
+    x, y = batch.points[:, 0], batch.points[:, 1]
+    ax = x - _per_point(np.add.reduceat(x, first) / counts, counts)
+    ay = y - _per_point(np.add.reduceat(y, first) / counts, counts)
+    # a_i x a_{i+1} = t1 - t2; the next point read from a slice, the wrap fixed up.
+    t1, t2 = np.empty(len(x)), np.empty(len(x))
+    np.multiply(ax[:-1], ay[1:], out=t1[:-1])
+    np.multiply(ay[:-1], ax[1:], out=t2[:-1])
+    t1[last], t2[last] = ax[last] * ay[first], ay[last] * ax[first]
+    value = t1 - t2
+    # Turning the way the first edge turns: counter-clockwise (+1) or clockwise (-1).
+    way = np.where(value[first] < 0, -1.0, 1.0)
+    if not (way > 0).all():
+        value *= _per_point(way, counts)
+        ay *= _per_point(way, counts)  # clockwise: mirrored (y to -y), exactly
+    sure = _clears(value, t1, t2)
+    # Crossings of the ray from c along +x, upwards.
+    below = ay < 0  # exact signs of the rounded differences
+    up = np.empty(len(x), dtype=bool)
+    np.greater(below[:-1], below[1:], out=up[:-1])  # below now, not below next
+    up[last] = below[last] & ~below[first]
+    ok[batch.sizes > 0] = np.logical_and.reduceat(sure, first) & (np.add.reduceat(up, first) == 1)
+    return ok
+
+
+def _monotone(batch: Batch, wanted: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The open test of :func:`_star_or_monotone` on the ``wanted`` polylines (of 2 points
+    or more), taken as open; (m,) bool.
+
+    Strictly monotone in x or in y is the chord test's easy case: the signs of rounded
+    differences of coordinates are exact, so that is one comparison a point. What
+    neither clears gets the chord test proper.
+    """
+    first, last, _, _ = batch.topology._wrap
+    nonempty = batch.sizes > 0
+    ok = np.zeros(batch.count, dtype=bool)
+    for axis in (0, 1):
+        c = batch.points[:, axis]
+        for forward in (np.greater, np.less):
+            step = np.empty(len(c), dtype=bool)
+            forward(c[1:], c[:-1], out=step[:-1])
+            step[last] = True  # an open polyline's last point has no edge
+            ok[nonempty] |= np.logical_and.reduceat(step, first)
+        if ok[wanted].all():
+            return ok
+    rest = np.flatnonzero(wanted & ~ok)
+    sub = batch.select(rest)
+    first, last, _, _ = sub.topology._wrap
+    counts = sub.sizes
+    x, y = sub.points[:, 0], sub.points[:, 1]
+    wx = np.repeat(x[last] - x[first], counts)[:-1]
+    wy = np.repeat(y[last] - y[first], counts)[:-1]
+    # (p_{i+1} - p_i) . w = t1 + t2 at each point but the last of its polyline.
+    t1, t2 = np.zeros(len(x)), np.zeros(len(x))
+    np.multiply(x[1:] - x[:-1], wx, out=t1[:-1])
+    np.multiply(y[1:] - y[:-1], wy, out=t2[:-1])
+    sure = _clears(t1 + t2, t1, t2)
+    sure[last] = True
+    ok[rest] = np.logical_and.reduceat(sure, first)
+    return ok
+
+
+def _clears(
+    value: NDArray[np.float64], t1: NDArray[np.float64], t2: NDArray[np.float64]
+) -> NDArray[np.bool_]:
+    """Where ``value`` (``+-(t1 + t2)`` or ``+-(t1 - t2)`` as computed) is surely
+    positive: above :data:`SIGN_MARGIN` of ``|t1| + |t2|`` plus :data:`SIGN_FLOOR`.
+    ``t1`` and ``t2`` are overwritten."""
+    bound = np.abs(t1, out=t1)
+    bound += np.abs(t2, out=t2)
+    bound *= SIGN_MARGIN
+    bound += SIGN_FLOOR
+    return value > bound
+
+
+#: Margin (radians) by which :func:`_turning` stays inside its bounds: far above the
+#: rounding of the turning sums, so nothing near a bound is waved through.
 TURN_MARGIN = 1e-6
 
 
-def provably_simple(batch: Batch) -> NDArray[np.bool_]:
+def _turning(batch: Batch) -> NDArray[np.bool_]:
     """Polylines that cannot cross themselves, by their turning alone (no GEOS).
 
     An open polyline whose edge directions all lie within an arc shorter than a

@@ -13,7 +13,7 @@ from sketches import circle_csv, figure_eight, noisy_circle
 
 from circlesub.main import cli
 from circlesub.schemes import Batch
-from circlesub.sketch import provably_simple, self_intersecting, simplify
+from circlesub.sketch import _star_or_monotone, provably_simple, self_intersecting, simplify
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 
@@ -127,3 +127,48 @@ def test_provably_simple_clears_arcs_and_convex_rings() -> None:
     ring = np.column_stack([np.cos(2 * t), np.sin(2 * t)])[:-1]  # about one turn, convex
     batch = Batch.from_polylines([arc, ring, figure_eight()], [False, True, True])
     assert provably_simple(batch).tolist() == [True, True, False]
+
+
+def star_ring(n: int, rng: np.random.Generator, turns: int = 1) -> np.ndarray:
+    """A wavy, non-convex ring star-shaped around the origin, unevenly sampled."""
+    t = np.sort(rng.uniform(0, 2 * np.pi * turns, n))
+    r = 1 + 0.2 * np.sin(3 * t) + 0.1 * np.cos(5 * t) + 0.3 * (t > 2 * np.pi)
+    return np.column_stack([r * np.cos(t), r * np.sin(t)])
+
+
+def test_star_shaped_rings_and_chord_monotone_strokes_need_no_geos() -> None:
+    """The one-pass sign tests clear what refining usually makes (the bench's curves),
+    so GEOS is not asked; GEOS agrees that they are simple."""
+    rng = np.random.default_rng(3)
+    blob = star_ring(5000, rng)
+    t = np.linspace(0, 1, 200)
+    stroke = np.column_stack([10 * t, np.sin(3 * t)]) + rng.normal(0, 0.002, (200, 2))
+    cw = blob[::-1]
+    k = np.arange(30)[:, None]  # along (1, 1), zigzagging across it: monotone in neither
+    zigzag = k * [1.0, 1.0] + (-1.0) ** k * 0.6 * np.array([-1.0, 1.0])
+    batch = Batch.from_polylines([blob, stroke, cw, zigzag], [True, False, True, False])
+    assert _star_or_monotone(batch).tolist() == [True, True, True, True]
+    assert (np.diff(zigzag, axis=0) < 0).any(axis=0).all()
+    for geom in (
+        shapely.linearrings(blob),
+        shapely.linestrings(stroke),
+        shapely.linestrings(zigzag),
+    ):
+        assert shapely.is_simple(geom)
+    twice = star_ring(5000, rng, turns=2)  # every edge turns left around c, twice round
+    hook = np.vstack([np.column_stack([np.linspace(0, 10, 50), np.zeros(50)]),
+                      [[10.5, 0.5], [10.4, 0.9]]])  # fmt: skip
+    batch = Batch.from_polylines([twice, hook], [True, False])
+    assert _star_or_monotone(batch).tolist() == [False, False]
+    # The hook's edge directions lie within a half turn: the turning test clears it.
+    assert provably_simple(batch).tolist() == [False, True]
+    assert not shapely.is_simple(shapely.linearrings(twice))
+
+
+@given(st.lists(polylines(), min_size=1, max_size=6))
+def test_star_or_monotone_never_clears_a_crossing(cases: list[tuple[np.ndarray, bool]]) -> None:
+    batch = Batch.from_polylines([p for p, _ in cases], [c for _, c in cases])
+    proven = _star_or_monotone(batch)
+    geoms = [shapely.linearrings(p) if c else shapely.linestrings(p) for p, c in cases]
+    simple = np.array([shapely.is_simple(g) for g in geoms])
+    assert not (proven & ~simple).any()
