@@ -6,6 +6,7 @@
         outputs.add("out.svg", svg_text)  # str (UTF-8), bytes,
         outputs.add("-", csv_text)  # "-" is stdout
         outputs.add("big.csv", lambda f: f.write(data))  # or a callable(binary file)
+        outputs.add("huge.csv", Pieces(chunks))  # or pieces of bytes, written as they come
     # here: every file is in place, stdout written
 
 Targets come in two kinds:
@@ -75,7 +76,7 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from types import FrameType, TracebackType
 from typing import BinaryIO
@@ -105,9 +106,41 @@ CAUGHT = [
     if hasattr(signal, name)
 ]
 
-Content = str | bytes | Callable[[BinaryIO], object]
-"""What an output holds: text (written as UTF-8), bytes, or a callable writing into a
-binary file object."""
+
+class Pieces:
+    """Content given in pieces of bytes (an iterable, taken once per write): written
+    as they come, small ones gathered into writes of about :data:`WRITE_BYTES`, so a
+    large output is never joined into one buffer, and a lazy one (a writer's chunks
+    formatted on demand) never held whole in memory."""
+
+    def __init__(self, pieces: Iterable[bytes | memoryview]) -> None:
+        self.pieces = pieces
+
+    def write_to(self, file: BinaryIO) -> None:
+        gathered: list[bytes | memoryview] = []
+        size = 0
+        for piece in self.pieces:
+            if len(piece) >= WRITE_BYTES:  # large enough alone: not copied into a join
+                if gathered:
+                    file.write(b"".join(gathered))
+                    gathered, size = [], 0
+                file.write(piece)
+                continue
+            gathered.append(piece)
+            size += len(piece)
+            if size >= WRITE_BYTES:
+                file.write(b"".join(gathered))
+                gathered, size = [], 0
+        if gathered:
+            file.write(b"".join(gathered))
+
+
+#: Bytes gathered into one write by :class:`Pieces`.
+WRITE_BYTES = 1 << 20
+
+Content = str | bytes | Pieces | Callable[[BinaryIO], object]
+"""What an output holds: text (written as UTF-8), bytes, :class:`Pieces`, or a callable
+writing into a binary file object."""
 
 
 class Terminated(SystemExit):
@@ -159,6 +192,8 @@ def _write_content(file: BinaryIO, content: Content) -> None:
         file.write(content.encode("utf-8"))
     elif isinstance(content, bytes | bytearray | memoryview):
         file.write(content)
+    elif isinstance(content, Pieces):
+        content.write_to(file)
     else:
         content(file)
 

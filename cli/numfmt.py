@@ -29,7 +29,7 @@ NUL is refused in labels and literals.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -354,33 +354,39 @@ def _row_count(parts: Sequence[Part]) -> int:
     return counts.pop()
 
 
-def _join(
-    parts: Sequence[Part], with_offsets: bool, head: bytes = b""
-) -> tuple[bytes, NDArray[np.int64] | None]:
-    n = _row_count(parts)
-    tables: dict[int, _LabelTable] = {}
-    label_index: dict[int, NDArray[np.intp]] = {}
-    literals: dict[int, tuple[NDArray[np.uint32], int]] = {}
-    label_bytes = 0
-    for k, part in enumerate(parts):
-        if isinstance(part, str):
-            if "\0" in part:
-                raise ValueError("literals must not contain NUL")
-            raw = part.encode("utf-8")
-            literals[k] = (_words(raw), len(raw))
-        elif isinstance(part, Labels):
-            tables[k] = _LabelTable(part.strings)
-            label_index[k] = part.index
-            label_bytes += 4 * tables[k].width
-    chunk = max(64, min(_CHUNK_ROWS, _CHUNK_BYTES // max(label_bytes, 1)))
+class _Rows:
+    """The rows of ``parts``, checked now and formatted chunk by chunk when iterated."""
 
-    pieces: list[bytes] = [head]
-    row_lengths = np.zeros(n, dtype=np.int64) if with_offsets else None
-    for start in range(0, n, chunk):
-        stop = min(n, start + chunk)
+    def __init__(self, parts: Sequence[Part]) -> None:
+        self.parts = list(parts)
+        self.n = _row_count(self.parts)
+        self.tables: dict[int, _LabelTable] = {}
+        self.label_index: dict[int, NDArray[np.intp]] = {}
+        self.literals: dict[int, tuple[NDArray[np.uint32], int]] = {}
+        label_bytes = 0
+        for k, part in enumerate(self.parts):
+            if isinstance(part, str):
+                if "\0" in part:
+                    raise ValueError("literals must not contain NUL")
+                raw = part.encode("utf-8")
+                self.literals[k] = (_words(raw), len(raw))
+            elif isinstance(part, Labels):
+                self.tables[k] = _LabelTable(part.strings)
+                self.label_index[k] = part.index
+                label_bytes += 4 * self.tables[k].width
+        self.chunk = max(64, min(_CHUNK_ROWS, _CHUNK_BYTES // max(label_bytes, 1)))
+
+    def chunks(self, with_lengths: bool) -> Iterator[tuple[bytes, NDArray[np.int64] | None]]:
+        """Each chunk's text, and (``with_lengths``) the bytes of each of its rows."""
+        for start in range(0, self.n, self.chunk):
+            yield self._chunk(start, min(self.n, start + self.chunk), with_lengths)
+
+    def _chunk(
+        self, start: int, stop: int, with_lengths: bool
+    ) -> tuple[bytes, NDArray[np.int64] | None]:
         blocks: list[_Number | int] = []  # a number, or the key of a table or literal
         width = 0
-        for k, part in enumerate(parts):
+        for k, part in enumerate(self.parts):
             block: _Number | int
             if isinstance(part, Fixed):
                 block = _fixed_number(part.values[start:stop], part.precision)
@@ -390,37 +396,66 @@ def _join(
                 width += block.width
             else:
                 block = k
-                width += tables[k].width if k in tables else literals[k][0].shape[0]
+                width += self.tables[k].width if k in self.tables else self.literals[k][0].shape[0]
             blocks.append(block)
         matrix = np.empty((stop - start, width), dtype=np.uint32)
+        lengths = np.zeros(stop - start, dtype=np.int64) if with_lengths else None
         at = 0
         for block in blocks:
             if isinstance(block, _Number):
                 block.fill(matrix[:, at : at + block.width])
-                if row_lengths is not None:
-                    row_lengths[start:stop] += block.lengths()
+                if lengths is not None:
+                    lengths += block.lengths()
                 at += block.width
-            elif block in tables:
-                table = tables[block]
-                index = label_index[block][start:stop]
+            elif block in self.tables:
+                table = self.tables[block]
+                index = self.label_index[block][start:stop]
                 table.fill(matrix[:, at : at + table.width], index)
-                if row_lengths is not None:
-                    row_lengths[start:stop] += table.lengths[index]
+                if lengths is not None:
+                    lengths += table.lengths[index]
                 at += table.width
             else:
-                words, size = literals[block]
+                words, size = self.literals[block]
                 for j, word in enumerate(words):
                     matrix[:, at + j] = word
-                if row_lengths is not None:
-                    row_lengths[start:stop] += size
+                if lengths is not None:
+                    lengths += size
                 at += words.shape[0]
-        pieces.append(matrix.tobytes().translate(None, b"\0"))
-    data = b"".join(pieces)
-    if row_lengths is None:
-        return data, None
-    offsets = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(row_lengths, out=offsets[1:])
-    return data, offsets
+        return matrix.tobytes().translate(None, b"\0"), lengths
+
+
+class RowChunks:
+    """:func:`join_rows` as an iterable of chunks of bytes (``head`` first), formatted
+    only as they are taken: a writer streams them to a file without ever holding the
+    whole text. The parts are checked on construction; each iteration formats anew.
+    """
+
+    def __init__(self, parts: Sequence[Part], head: bytes = b"") -> None:
+        self._rows = _Rows(parts)
+        self.head = head
+
+    def __iter__(self) -> Iterator[bytes]:
+        if self.head:
+            yield self.head
+        for text, _ in self._rows.chunks(with_lengths=False):
+            yield text
+
+
+def _join(
+    parts: Sequence[Part], with_offsets: bool, head: bytes = b""
+) -> tuple[bytes, NDArray[np.int64] | None]:
+    if not with_offsets:
+        return b"".join(RowChunks(parts, head)), None
+    rows = _Rows(parts)
+    pieces, lengths = [head], []
+    for text, row_lengths in rows.chunks(with_lengths=True):
+        assert row_lengths is not None
+        pieces.append(text)
+        lengths.append(row_lengths)
+    offsets = np.zeros(rows.n + 1, dtype=np.int64)
+    if lengths:
+        np.cumsum(np.concatenate(lengths), out=offsets[1:])
+    return b"".join(pieces), offsets
 
 
 def join_rows(parts: Sequence[Part], head: bytes = b"") -> bytes:

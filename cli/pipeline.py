@@ -49,7 +49,7 @@ from circlesub.schemes import (
 )
 
 if TYPE_CHECKING:
-    from circlesub.atomic import AtomicOutputs
+    from circlesub.atomic import AtomicOutputs, Pieces
 
 T = TypeVar("T")
 FORMATS = ("svg", "csv", "json")
@@ -813,7 +813,7 @@ def crossings(document: Document, crosses: np.ndarray, strict: bool) -> Iterator
 
 def render_output(
     document: Document, result: Result, fmt: str, job: Job, config: Config
-) -> str | bytes:
+) -> str | bytes | Pieces:
     """The refined document in ``fmt``; with ``--comb``/``--show-input``, a figure."""
     if job.comb or job.show_input:
         return render_figure(document, result, fmt, job, config.precision, config.path_style)
@@ -830,14 +830,18 @@ def render(
     precision: int,
     path_style: str = "polyline",
     tolerance: np.ndarray | None = None,
-) -> bytes:
+) -> bytes | Pieces:
+    """The refined polylines in ``fmt``: SVG in pieces (its path data never copied again)."""
     from circlesub import writers
+    from circlesub.atomic import Pieces
 
     if fmt == "csv":
         return writers.points_csv(refined, precision)
     if fmt == "json":
         return writers.points_json(refined, precision)
-    return writers.svg_document(refined, precision, path_style=path_style, tolerance=tolerance)
+    return Pieces(
+        writers.svg_document_pieces(refined, precision, path_style=path_style, tolerance=tolerance)
+    )
 
 
 def render_figure(
@@ -867,15 +871,17 @@ def render_figure(
     )
 
 
-def render_curvature(result: Result, precision: int, document: Document | None = None) -> bytes:
+def render_curvature(result: Result, precision: int, document: Document | None = None) -> Pieces:
+    """The curvature CSV, checked now and formatted chunk by chunk as it is written."""
     from circlesub import writers
+    from circlesub.atomic import Pieces
 
     refined, s, kappa = result.refined, result.s, result.kappa
     if document is not None and document.origin is not None:  # in document coordinates
         from circlesub import svgdoc
 
         refined, s, kappa = svgdoc.in_document(document.origin, refined)
-    return writers.curvature_csv(refined, s, kappa, precision)
+    return Pieces(writers.curvature_csv_chunks(refined, s, kappa, precision))
 
 
 def report(document: Document, result: Result, reporter: Reporter) -> None:

@@ -31,6 +31,7 @@ __all__ = [
     "comment_text",
     "svg_root",
     "to_bytes",
+    "to_pieces",
     "xml_name",
     "xml_text",
 ]
@@ -115,10 +116,15 @@ def svg_root(width: str | None, height: str | None, view_box: str | None) -> Ele
 
 def to_bytes(root: Element) -> bytes:
     """The whole document: the XML declaration, ``root`` indented, a newline at the end."""
+    return b"".join(to_pieces(root))
+
+
+def to_pieces(root: Element) -> list[bytes | memoryview]:
+    """:func:`to_bytes` in the pieces that make it up (bulk values as given, uncopied)."""
     out: list[bytes | memoryview] = [DECLARATION]
     _write(root, 0, out)
     out.append(b"\n")
-    return b"".join(out)
+    return out
 
 
 def _write(element: Element, level: int, out: list[bytes | memoryview]) -> None:

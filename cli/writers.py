@@ -26,7 +26,7 @@ from __future__ import annotations
 import itertools
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, cast
 
@@ -40,6 +40,7 @@ from circlesub.numfmt import (
     Ints,
     Labels,
     Part,
+    RowChunks,
     check_precision,
     csv_field,
     format_number,
@@ -50,7 +51,15 @@ from circlesub.numfmt import (
 if TYPE_CHECKING:
     from circlesub.svg import Element
 
-__all__ = ["curvature_csv", "points_csv", "points_json", "svg_document", "svg_ids"]
+__all__ = [
+    "curvature_csv",
+    "curvature_csv_chunks",
+    "points_csv",
+    "points_json",
+    "svg_document",
+    "svg_document_pieces",
+    "svg_ids",
+]
 
 # Length in px of the longer side of a fitted canvas (the viewBox stays in data units).
 FITTED_PIXELS = 800.0
@@ -152,6 +161,13 @@ def points_csv(refined: Refined, precision: int) -> bytes:
 
 
 def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: int) -> bytes:
+    """:func:`curvature_csv_chunks`, joined: the whole file as bytes."""
+    return b"".join(curvature_csv_chunks(refined, s, kappa, precision))
+
+
+def curvature_csv_chunks(
+    refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: int
+) -> Iterable[bytes]:
     """Arc length and curvature per point as CSV.
 
     Columns ``polyline,index,s,x,y[,z],curvature,radius,is_input``.
@@ -168,10 +184,11 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
 
     Returns
     -------
-    bytes
-        UTF-8 (ids as given).  ``radius`` is ``1/|curvature|``, empty where the
-        curvature is 0 or NaN (or so small that the radius overflows); ``is_input`` is 1
-        on the input's own points, else 0.
+    iterable of bytes
+        The file in chunks, formatted as they are taken (checked now): UTF-8 (ids as
+        given).  ``radius`` is ``1/|curvature|``, empty where the curvature is 0 or NaN
+        (or so small that the radius overflows); ``is_input`` is 1 on the input's own
+        points, else 0.
     """
     p = check_precision(precision)
     layout = _layout(refined)
@@ -182,14 +199,14 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
         raise ValueError(f"s and kappa must be ({n},), got {s.shape} and {kappa.shape}")
     header = f"polyline,index,s,{_axes(refined)},curvature,radius,is_input\n".encode()
     if not n:
-        return header
+        return [header]
     with np.errstate(divide="ignore", over="ignore"):
         radius = 1.0 / np.abs(kappa)
     radius[~np.isfinite(radius)] = np.nan  # kappa 0 (inf), NaN, or tiny (overflow)
-    return join_rows(
+    # Separators next to a label go into its strings: fewer, fuller words to format.
+    return RowChunks(
         [
-            Labels(_csv_ids(refined.ids), layout.polyline),
-            ",",
+            Labels([f"{i}," for i in _csv_ids(refined.ids)], layout.polyline),
             Ints(layout.index),
             ",",
             Fixed(s, p),
@@ -199,9 +216,7 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
             Fixed(kappa, p),
             ",",
             Fixed(radius, p),
-            ",",
-            Labels(["0", "1"], np.asarray(refined.is_input, dtype=bool).astype(np.intp)),
-            "\n",
+            Labels([",0\n", ",1\n"], np.asarray(refined.is_input, dtype=bool).astype(np.intp)),
         ],
         head=header,
     )
@@ -371,6 +386,21 @@ def svg_document(
     tolerance: ArrayLike | None = None,
     path_data: Sequence[bytes] | None = None,
 ) -> bytes:
+    """:func:`svg_document_pieces`, joined: the whole document as bytes."""
+    pieces = svg_document_pieces(
+        refined, precision, path_style=path_style, tolerance=tolerance, path_data=path_data
+    )
+    return b"".join(pieces)
+
+
+def svg_document_pieces(
+    refined: Refined,
+    precision: int,
+    *,
+    path_style: str = "polyline",
+    tolerance: ArrayLike | None = None,
+    path_data: Sequence[bytes] | None = None,
+) -> list[bytes | memoryview]:
     """The refined polylines as an SVG 1.1 document, one ``<path>`` per polyline.
 
     Parameters
@@ -391,19 +421,21 @@ def svg_document(
 
     Returns
     -------
-    bytes
-        UTF-8: an XML declaration, then the ``<svg>`` element indented one element per
-        line, attributes in alphabetical order, a newline at the end.  The canvas's
+    list of bytes or memoryview
+        Pieces which, concatenated, are the UTF-8 document (the bulk path data as views
+        of one buffer, not copied again): an XML declaration, then the ``<svg>``
+        element indented one element per line, attributes in alphabetical order, a
+        newline at the end.  The canvas's
         ``width``/``height``/``viewBox`` are kept verbatim when it has any, else the
         viewBox is fitted to the data with a 5 % margin and width/height give it
         800 px on its longer side.
     """
-    from circlesub.svg import to_bytes
+    from circlesub.svg import to_pieces
 
     tree = svg_tree(
         refined, precision, path_style=path_style, tolerance=tolerance, path_data=path_data
     )
-    return to_bytes(tree)
+    return to_pieces(tree)
 
 
 def svg_tree(

@@ -47,6 +47,36 @@ def test_writes_every_kind_of_content(tmp_path: Path) -> None:
     assert leftovers(tmp_path) == []
 
 
+def test_pieces_are_written_whole_in_gathered_writes(
+    tmp_path: Path, capfdbinary: pytest.CaptureFixture[bytes], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Small pieces are gathered into writes of about WRITE_BYTES, a large one is
+    written alone (uncopied); to a file and to stdout, the bytes are the pieces'."""
+    big = bytes(range(256)) * (atomic.WRITE_BYTES // 128)
+    pieces = [b"<head>", memoryview(big)[3:], *[b"%d," % k for k in range(300_000)], b"\n"]
+    sizes: list[int] = []
+    real = atomic.Pieces.write_to
+
+    def spy(self: atomic.Pieces, file: BinaryIO) -> None:
+        class Counting:
+            def write(self, data: bytes) -> int:
+                sizes.append(len(data))
+                return file.write(data)
+
+        real(self, Counting())  # type: ignore[arg-type]
+
+    expected = b"".join(pieces)
+    with atomic_outputs() as outputs:
+        outputs.add("-", atomic.Pieces(iter(pieces)))
+    assert capfdbinary.readouterr().out == expected
+    monkeypatch.setattr(atomic.Pieces, "write_to", spy)
+    with atomic_outputs() as outputs:
+        outputs.add(tmp_path / "p.bin", atomic.Pieces(iter(pieces)))
+    assert (tmp_path / "p.bin").read_bytes() == expected
+    assert sizes[:2] == [len(b"<head>"), len(big) - 3]  # the large piece alone
+    assert all(n >= atomic.WRITE_BYTES for n in sizes[2:-1]) and len(sizes) < 10
+
+
 def test_permissions_new_and_existing(tmp_path: Path) -> None:
     old = tmp_path / "old.txt"
     old.write_text("old")

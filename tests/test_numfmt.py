@@ -14,6 +14,7 @@ from circlesub.numfmt import (
     Fixed,
     Ints,
     Labels,
+    RowChunks,
     csv_field,
     format_fixed,
     format_fixed_list,
@@ -243,3 +244,20 @@ def test_csv_field() -> None:
     assert csv_field("a,b") == '"a,b"'
     assert csv_field('say "hi"') == '"say ""hi"""'
     assert csv_field("two\nlines") == '"two\nlines"'
+
+
+def test_row_chunks_are_join_rows_in_chunks_checked_at_once(monkeypatch) -> None:
+    monkeypatch.setattr(numfmt, "_CHUNK_ROWS", 1000)
+    rng = np.random.default_rng(1)
+    x = rng.normal(0, 100, 4321)
+    parts = [Labels(["a,", "bb,"], np.arange(4321) % 2), Ints(np.arange(4321)), ",",
+             Fixed(x, 3), "\n"]  # fmt: skip
+    chunks = RowChunks(parts, head=b"h\n")
+    first = list(chunks)
+    assert len(first) == 1 + 5  # the head, then 5 chunks of at most 1000 rows
+    assert b"".join(first) == join_rows(parts, head=b"h\n")
+    assert list(chunks) == first  # iterating again formats the same bytes again
+    with pytest.raises(ValueError, match="NUL"):
+        RowChunks([Ints(np.arange(3)), "\0"])  # refused before anything is formatted
+    with pytest.raises(ValueError, match="one length"):
+        RowChunks([Ints(np.arange(3)), Ints(np.arange(4))])

@@ -13,7 +13,15 @@ import pytest
 
 from circlesub.model import Canvas, Refined
 from circlesub.schemes import Batch
-from circlesub.writers import curvature_csv, points_csv, points_json, svg_document, svg_ids
+from circlesub.writers import (
+    curvature_csv,
+    curvature_csv_chunks,
+    points_csv,
+    points_json,
+    svg_document,
+    svg_document_pieces,
+    svg_ids,
+)
 
 
 def refined_of(*, points, offsets, closed, **fields) -> Refined:
@@ -154,6 +162,25 @@ def test_curvature_csv_golden() -> None:
         "a,0,0.0,0.0,0.0,1.0,,,1\n"
         "a,1,2.5,1.0,2.0,3.5,,,1\n"
     )
+
+
+def test_curvature_chunks_are_checked_at_once_and_formatted_when_taken(monkeypatch) -> None:
+    s = np.array([0, 2, 4, 6, 0, 3.5, 0])
+    kappa = np.array([0.5, 0.5, 0.5, 0.5, np.nan, 0, -0.25])
+    with pytest.raises(ValueError, match="s and kappa"):
+        curvature_csv_chunks(two_d(), s[:3], kappa, 3)  # before any formatting
+    calls = []
+    monkeypatch.setattr("circlesub.numfmt._Rows._chunk", lambda *a: calls.append(a))
+    curvature_csv_chunks(two_d(), s, kappa, 3)
+    assert calls == []  # nothing formatted until the chunks are taken
+
+
+def test_svg_pieces_join_to_the_document_and_keep_the_path_data_uncopied() -> None:
+    refined = random_refined(500, 7)
+    pieces = svg_document_pieces(refined, 3)
+    assert b"".join(pieces) == svg_document(refined, 3)
+    views = [p for p in pieces if isinstance(p, memoryview)]
+    assert len(views) == len(refined.ids) and len({id(v.obj) for v in views}) == 1
 
 
 def test_radius_of_tiny_curvature_is_empty() -> None:

@@ -101,7 +101,7 @@ def smooth(
 ) -> None:
     """Fit the hand-drawn strokes of INPUT (a file, or - for stdin) within --tolerance."""
     from circlesub import pipeline
-    from circlesub.atomic import atomic_outputs
+    from circlesub.atomic import Pieces, atomic_outputs
     from circlesub.commands.refine import check_outputs
     from circlesub.config import load_config
 
@@ -137,7 +137,7 @@ def smooth(
                 from circlesub.writers import svg_document
 
                 paths = [d.encode("ascii") for d in fitted.paths]
-                text = svg_document(refined, config.precision, path_data=paths)
+                text: bytes | Pieces = svg_document(refined, config.precision, path_data=paths)
             else:
                 text = pipeline.render(refined, fmt, config.precision)
             out.add(path, text)
