@@ -29,6 +29,7 @@ NUL is refused in labels and literals.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
@@ -156,8 +157,53 @@ def _python_fixed(x: float, precision: int) -> bytes:
     return f"{x:z.{precision}f}".encode("ascii")
 
 
+@functools.cache
+def _signed_last_table() -> NDArray[np.uint32]:
+    """:data:`_TABLE_LAST`, then (index + 20000) the leading groups with a minus sign
+    just before their first digit: ``"\\0\\0-5"``, ``"-123"`` (under 1000 only)."""
+    value = np.arange(10_000)
+    text = _digit_groups(lead=True).view(np.uint8).reshape(-1, 4).copy()
+    digits = 1 + (value >= 10) + (value >= 100) + (value >= 1000)
+    room = np.flatnonzero(digits < 4)
+    text[room, 3 - digits[room]] = ord("-")
+    return np.concatenate([_TABLE_LAST, text.view(np.uint32).ravel()])
+
+
+@functools.cache
+def _fraction_words(precision: int, tail: bytes) -> tuple[tuple[int, NDArray[np.uint32]], ...]:
+    """The words of ``"." + digits + tail``, left-aligned, NUL after: per word, the
+    number of digits in it and its table (indexed by those digits' value; one entry
+    for a word of tail bytes only).
+
+    E.g. ``precision=6, tail=b","``: ``".ddd"`` and ``"ddd,"``, two tables of 1000.
+    """
+    size = 1 + precision + len(tail)
+    out = []
+    for j in range(-(-size // 4)):
+        where = range(4 * j, 4 * j + 4)
+        digits = [i for i in where if 1 <= i <= precision]
+        value = np.arange(10 ** len(digits))
+        text = np.zeros((len(value), 4), dtype=np.uint8)
+        for b, i in enumerate(where):
+            if i == 0:
+                text[:, b] = ord(".")
+            elif i <= precision:
+                text[:, b] = value // 10 ** (digits[-1] - i) % 10 + ord("0")
+            elif i < size:
+                text[:, b] = tail[i - precision - 1]
+        out.append((len(digits), text.view(np.uint32).ravel()))
+    return tuple(out)
+
+
 class _Number:
     """One chunk of a numeric column as NUL-padded words: [sign] [integer] [. fraction].
+
+    Written column-major (:meth:`fill` takes one row per word), each word from a table
+    of digit groups: the integer part right-aligned in groups of four digits, leading
+    zeros NUL; the minus sign in the leading group's first free byte when every
+    negative number of the chunk is under 1000 (else a word of its own); the point,
+    the fraction and the literal that follows the column (``tail``, e.g. ``","``)
+    left-aligned in as many words as they need.
 
     Parameters
     ----------
@@ -167,7 +213,11 @@ class _Number:
         Where to write a minus sign.
     precision : int
     texts : dict of int to bytes
-        Rows written verbatim instead (Python's text for huge values; ``b""`` for NaN).
+        Rows written verbatim instead (Python's text for huge values), the tail after.
+    tail : bytes
+        Written after every number (only with ``precision > 0``).
+    blank : (k,) int, optional
+        Rows written empty (NaN), but for the tail.
     """
 
     def __init__(
@@ -176,44 +226,58 @@ class _Number:
         negative: NDArray[np.bool_],
         precision: int,
         texts: dict[int, bytes],
+        tail: bytes = b"",
+        blank: NDArray[np.intp] | None = None,
     ) -> None:
         self.precision = p = precision
+        self.tail = tail
+        self.blank = blank if blank is not None and blank.size else None
+        whole = r.astype(np.int64)  # exact: integer-valued below 2**52
         if p:
-            scale = float(10**p)
-            # Exact: floor of a correctly rounded quotient of integers below 2**53.
-            self.integer = np.floor(r / scale)
-            self.fraction = r - self.integer * scale
+            scale = 10**p
+            self.integer = whole // scale
+            self.fraction = whole - self.integer * scale
         else:
-            self.integer = r
-        top = float(self.integer.max()) if r.size else 0.0
-        self.int_digits = len(f"{top:.0f}")
+            self.integer = whole
+        top = int(self.integer.max()) if r.size else 0
+        self.int_digits = len(str(top))
         self.int_groups = -(-self.int_digits // 4)
-        self.frac_groups = (p + 4) // 4 if p else 0  # room for "." and p digits
+        self.fractions = _fraction_words(p, tail) if p else ()
         self.negative = negative if negative.any() else None
+        # The sign in the leading group: there is room when it has three digits at most.
+        self.folded = self.negative is not None and (
+            top < 1000 or not (self.integer[negative] >= 1000).any()
+        )
+        self.sign_word = self.negative is not None and not self.folded
         self.texts = texts
-        self.width = (self.negative is not None) + self.int_groups + self.frac_groups
+        self.width = self.sign_word + self.int_groups + len(self.fractions)
         if texts:
-            self.width = max(self.width, *(-(-len(t) // 4) for t in texts.values()))
+            self.width = max(self.width, *(-(-len(t + tail) // 4) for t in texts.values()))
+        if self.blank is not None:
+            self.width = max(self.width, -(-len(tail) // 4))
 
     def lengths(self) -> NDArray[np.intp]:
         """Bytes of text per row."""
         p = self.precision
-        n = np.full(self.integer.shape[0], 1 + (p + 1 if p else 0), dtype=np.intp)
+        n = np.full(self.integer.shape[0], 1 + (p + 1 + len(self.tail) if p else 0), np.intp)
         for k in range(1, self.int_digits):
-            n += self.integer >= 10.0**k  # exact powers of ten
+            n += self.integer >= 10**k
         if self.negative is not None:
             n += self.negative
         for i, t in self.texts.items():
-            n[i] = len(t)
+            n[i] = len(t) + len(self.tail)
+        if self.blank is not None:
+            n[self.blank] = len(self.tail)
         return n
 
     def fill(self, out: NDArray[np.uint32]) -> None:
-        """Write the words into ``out`` (n, width)."""
-        at = self.width - (self.negative is not None) - self.int_groups - self.frac_groups
+        """Write the words into ``out`` (width, n): one row per word."""
+        at = self.width - self.sign_word - self.int_groups - len(self.fractions)
         if at:
-            out[:, :at] = 0
-        if self.negative is not None:
-            out[:, at] = np.where(self.negative, _MINUS_WORD, np.uint32(0))
+            out[:at] = 0
+        negative = self.negative
+        if self.sign_word and negative is not None:
+            out[at] = np.where(negative, _MINUS_WORD, np.uint32(0))
             at += 1
         # Integer part, least significant group first; a group is "leading" when nothing
         # is left above it, and then its zeros are NUL.
@@ -221,46 +285,48 @@ class _Number:
         for g in range(self.int_groups - 1, -1, -1):
             table = _TABLE_LAST if g == self.int_groups - 1 else _TABLE_MID
             if g:
-                q = np.floor(v * 1e-4)  # may be 1 too high at multiples of 10**4 ...
-                rem = v - q * 1e4
-                q -= rem < 0  # ... fixed here
-                rem[rem < 0] += 1e4
-                index = rem.astype(np.intp)
+                q = v // 10_000
+                index = v - q * 10_000
                 index += (q == 0) * 10_000
                 v = q
             else:
-                index = v.astype(np.intp) + 10_000
-            out[:, at + g] = table[index]
+                index = v + 10_000
+            if self.folded and negative is not None and g == self.int_groups - 1:
+                table = _signed_last_table()
+                index += negative * 10_000  # leading, since under 1000
+            np.take(table, index, out=out[at + g], mode="clip")
         at += self.int_groups
-        if self.frac_groups:
-            v = self.fraction
-            for g in range(self.frac_groups - 1, -1, -1):
-                if g:
-                    q = np.floor(v * 1e-4)
-                    rem = v - q * 1e4
-                    q -= rem < 0
-                    rem[rem < 0] += 1e4
-                    v = q
-                else:
-                    rem = v
-                out[:, at + g] = _LUT4[rem.astype(np.intp)]
-            # The first word holds the padding and the point: NUL.. "." digits.
-            lead = 4 * self.frac_groups - self.precision - 1
-            keep = _words(b"\xff" * (3 - lead), 1)[0] if lead < 3 else np.uint32(0)
-            dot = _words(b"." + b"\0" * (3 - lead), 1)[0]
-            out[:, at] &= keep
-            out[:, at] |= dot
+        v = self.fraction if self.fractions else v
+        for j in range(len(self.fractions) - 1, -1, -1):
+            digits, table = self.fractions[j]
+            if not digits:
+                out[at + j] = table[0]
+                continue
+            if j:
+                scale = 10**digits
+                q = v // scale
+                index = v - q * scale
+                v = q
+            else:
+                index = v
+            np.take(table, index, out=out[at + j], mode="clip")
         for i, t in self.texts.items():
-            out[i] = _words(t, self.width)
+            out[:, i] = _words(t + self.tail, self.width)
+        if self.blank is not None:
+            out[:, self.blank] = _words(self.tail, self.width)[:, None]
 
 
-def _fixed_number(x: NDArray[np.float64], precision: int) -> _Number:
+def _fixed_number(x: NDArray[np.float64], precision: int, tail: bytes = b"") -> _Number:
     r, ok = _round_scaled(np.abs(x), precision)
     texts: dict[int, bytes] = {}
-    for i in np.flatnonzero(~ok).tolist():
-        v = float(x[i])
-        texts[i] = b"" if v != v else _python_fixed(v, precision)
-    return _Number(r, (x < 0) & (r > 0), precision, texts)
+    blank = None
+    if not ok.all():
+        unsure = np.flatnonzero(~ok)
+        nan = np.isnan(x[unsure])
+        blank = unsure[nan]
+        for i in unsure[~nan].tolist():
+            texts[i] = _python_fixed(float(x[i]), precision)
+    return _Number(r, (x < 0) & (r > 0), precision, texts, tail, blank)
 
 
 def _int_number(v: NDArray[np.integer]) -> _Number:
@@ -270,7 +336,7 @@ def _int_number(v: NDArray[np.integer]) -> _Number:
     small = np.abs(v) < 2**52  # exact as float64
     texts = {i: b"%d" % int(v[i]) for i in np.flatnonzero(~small).tolist()}
     r = np.abs(np.where(small, v, 0)).astype(np.float64)
-    return _Number(r, v < 0, 0, texts)
+    return _Number(r, (v < 0) & small, 0, texts)
 
 
 # --------------------------------------------------------------------------- rows
@@ -325,22 +391,21 @@ Part = Fixed | Ints | Labels | str
 
 
 class _LabelTable:
-    """Encoded labels as NUL-padded words, one row per label."""
+    """Encoded labels as NUL-padded words: ``columns[j]`` holds word ``j`` of each label."""
 
     def __init__(self, strings: Sequence[str]) -> None:
         encoded = [s.encode("utf-8") for s in strings]
         self.lengths = np.array([len(e) for e in encoded], dtype=np.intp)
         self.width = max((-(-len(e) // 4) for e in encoded), default=0)
-        self.words = np.zeros((len(encoded), self.width), dtype=np.uint32)
+        words = np.zeros((len(encoded), self.width), dtype=np.uint32)
         for k, e in enumerate(encoded):
-            self.words[k] = _words(e, self.width)
+            words[k] = _words(e, self.width)
+        self.columns = np.ascontiguousarray(words.T)
 
     def fill(self, out: NDArray[np.uint32], index: NDArray[np.intp]) -> None:
-        if self.width <= 4:  # a few 1-d gathers beat a 2-d one with short rows
-            for j in range(self.width):
-                out[:, j] = self.words[:, j][index]
-        else:
-            out[:] = self.words[index]
+        """Write the labels ``index`` into ``out`` (width, n): one row per word."""
+        for j in range(self.width):
+            np.take(self.columns[j], index, out=out[j], mode="clip")
 
 
 def _row_count(parts: Sequence[Part]) -> int:
@@ -355,25 +420,42 @@ def _row_count(parts: Sequence[Part]) -> int:
 
 
 class _Rows:
-    """The rows of ``parts``, checked now and formatted chunk by chunk when iterated."""
+    """The rows of ``parts``, checked now and formatted chunk by chunk when iterated.
+
+    A literal right after a fixed-point column (a separator) is written by that column,
+    in the last word of its fraction (:class:`_Number`'s ``tail``): fewer words to fill
+    and to strip of their NUL padding.
+    """
 
     def __init__(self, parts: Sequence[Part]) -> None:
-        self.parts = list(parts)
-        self.n = _row_count(self.parts)
+        self.n = _row_count(parts)
+        self.parts: list[Part] = []
+        self.tails: dict[int, bytes] = {}  # part index -> the literal it writes after it
         self.tables: dict[int, _LabelTable] = {}
         self.label_index: dict[int, NDArray[np.intp]] = {}
         self.literals: dict[int, tuple[NDArray[np.uint32], int]] = {}
         label_bytes = 0
-        for k, part in enumerate(self.parts):
+        for part in parts:
+            k = len(self.parts)
             if isinstance(part, str):
                 if "\0" in part:
                     raise ValueError("literals must not contain NUL")
                 raw = part.encode("utf-8")
+                previous = self.parts[-1] if self.parts else None
+                if (
+                    raw
+                    and isinstance(previous, Fixed)
+                    and previous.precision
+                    and k - 1 not in self.tails
+                ):
+                    self.tails[k - 1] = raw
+                    continue
                 self.literals[k] = (_words(raw), len(raw))
             elif isinstance(part, Labels):
                 self.tables[k] = _LabelTable(part.strings)
                 self.label_index[k] = part.index
                 label_bytes += 4 * self.tables[k].width
+            self.parts.append(part)
         self.chunk = max(64, min(_CHUNK_ROWS, _CHUNK_BYTES // max(label_bytes, 1)))
 
     def chunks(self, with_lengths: bool) -> Iterator[tuple[bytes, NDArray[np.int64] | None]]:
@@ -389,7 +471,9 @@ class _Rows:
         for k, part in enumerate(self.parts):
             block: _Number | int
             if isinstance(part, Fixed):
-                block = _fixed_number(part.values[start:stop], part.precision)
+                block = _fixed_number(
+                    part.values[start:stop], part.precision, self.tails.get(k, b"")
+                )
                 width += block.width
             elif isinstance(part, Ints):
                 block = _int_number(part.values[start:stop])
@@ -398,30 +482,32 @@ class _Rows:
                 block = k
                 width += self.tables[k].width if k in self.tables else self.literals[k][0].shape[0]
             blocks.append(block)
-        matrix = np.empty((stop - start, width), dtype=np.uint32)
+        # Column-major: every word of every row written as one contiguous row here, the
+        # rows' text then read across them (tobytes of the transpose).
+        matrix = np.empty((width, stop - start), dtype=np.uint32)
         lengths = np.zeros(stop - start, dtype=np.int64) if with_lengths else None
         at = 0
         for block in blocks:
             if isinstance(block, _Number):
-                block.fill(matrix[:, at : at + block.width])
+                block.fill(matrix[at : at + block.width])
                 if lengths is not None:
                     lengths += block.lengths()
                 at += block.width
             elif block in self.tables:
                 table = self.tables[block]
                 index = self.label_index[block][start:stop]
-                table.fill(matrix[:, at : at + table.width], index)
+                table.fill(matrix[at : at + table.width], index)
                 if lengths is not None:
                     lengths += table.lengths[index]
                 at += table.width
             else:
                 words, size = self.literals[block]
                 for j, word in enumerate(words):
-                    matrix[:, at + j] = word
+                    matrix[at + j] = word
                 if lengths is not None:
                     lengths += size
                 at += words.shape[0]
-        return matrix.tobytes().translate(None, b"\0"), lengths
+        return matrix.T.tobytes().translate(None, b"\0"), lengths
 
 
 class RowChunks:

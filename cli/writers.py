@@ -116,6 +116,19 @@ def _coordinates(refined: Refined, precision: int, separator: str) -> list[Part]
     return parts
 
 
+#: Index columns of polylines up to this long are written from a table of their texts.
+INDEX_TABLE = 4096
+
+
+def _index_column(layout: _Layout, separator: str) -> list[Part]:
+    """The ``index`` column and the separator after it: each index formatted once, as a
+    label with the separator, where the polylines are short (the usual case)."""
+    longest = int(layout.counts.max()) if layout.counts.size else 0
+    if longest <= INDEX_TABLE:
+        return [Labels([f"{i}{separator}" for i in range(longest)], layout.index)]
+    return [Ints(layout.index), separator]
+
+
 def _csv_ids(ids: Sequence[str]) -> list[str]:
     # NUL cannot be written (and no reader wants it): U+FFFD instead.
     return [csv_field(i.replace("\0", "\ufffd")) for i in ids]
@@ -149,10 +162,8 @@ def points_csv(refined: Refined, precision: int) -> bytes:
         return header
     return join_rows(
         [
-            Labels(_csv_ids(refined.ids), layout.polyline),
-            ",",
-            Ints(layout.index),
-            ",",
+            Labels([f"{i}," for i in _csv_ids(refined.ids)], layout.polyline),
+            *_index_column(layout, ","),
             *_coordinates(refined, p, ","),
             "\n",
         ],
@@ -207,8 +218,7 @@ def curvature_csv_chunks(
     return RowChunks(
         [
             Labels([f"{i}," for i in _csv_ids(refined.ids)], layout.polyline),
-            Ints(layout.index),
-            ",",
+            *_index_column(layout, ","),
             Fixed(s, p),
             ",",
             *_coordinates(refined, p, ","),

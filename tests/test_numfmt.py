@@ -261,3 +261,48 @@ def test_row_chunks_are_join_rows_in_chunks_checked_at_once(monkeypatch) -> None
         RowChunks([Ints(np.arange(3)), "\0"])  # refused before anything is formatted
     with pytest.raises(ValueError, match="one length"):
         RowChunks([Ints(np.arange(3)), Ints(np.arange(4))])
+
+
+# Values of every kind for the row tests: small (the minus sign shares the integer's
+# leading word), 1000 and up (it cannot), huge (Python's own text), NaN, zeros.
+row_value = st.one_of(
+    st.floats(-999.5, 999.5),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, -0.0, -1000.0, -999.9999999, -9999.5, 1e15, -1e300, float("nan")]),
+)
+
+
+@settings(max_examples=examples(4))
+@given(
+    st.lists(st.tuples(row_value, row_value, st.integers(-(2**60), 2**60)), min_size=1),
+    st.integers(0, 12),
+    st.integers(0, 12),
+    st.sampled_from([",", ";;", "\n", " L ", "\u00e4\t"]),
+)
+def test_rows_with_separators_written_by_the_numbers(rows, p, q, separator) -> None:
+    """A literal after a fixed-point column is written in that column's last word
+    (its tail); every row is still the Python text, sign, NaN and huge values too."""
+    a, b, k = (np.array(c) for c in zip(*rows, strict=True))
+    parts = [Fixed(a, p), separator, Fixed(b, q), separator, Ints(k), separator, "|\n"]
+    data, offsets = join_rows_with_offsets(parts)
+    expected = [
+        f"{reference(x, p)}{separator}{reference(y, q)}{separator}{i}{separator}|\n"
+        for x, y, i in rows
+    ]
+    assert data.decode() == "".join(expected)
+    assert np.diff(offsets).tolist() == [len(r.encode()) for r in expected]
+
+
+def test_sign_in_the_leading_word_or_its_own(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Chunks whose negatives are all under 1000 carry the minus in the integer's
+    leading word; a chunk with -1000 or less gives it a word of its own; both as Python."""
+    monkeypatch.setattr(numfmt, "_CHUNK_ROWS", 64)
+    x = np.concatenate([np.linspace(-999.99, 999.99, 640), [-1000.0, 5.0, -12345.678]])
+    x = np.concatenate([x, -x[::-1], np.linspace(-0.004, 0.004, 100)])
+    for p in (0, 2, 6):
+        data = join_rows([Fixed(x, p), ","])
+        assert data.decode() == "".join(f"{reference(v, p)}," for v in x)
+    small = numfmt._fixed_number(np.array([-999.25, 5.0, 1e4]), 2)
+    large = numfmt._fixed_number(np.array([-1000.25, 5.0]), 2)
+    assert (small.folded, small.sign_word) == (True, False)
+    assert (large.folded, large.sign_word) == (False, True)

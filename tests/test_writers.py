@@ -340,3 +340,15 @@ def test_bad_input_refused() -> None:
     refined.points[0, 0] = np.nan
     with pytest.raises(ValueError, match="finite"):
         points_json(refined, 3)
+
+
+def test_index_column_from_a_table_or_formatted_alike(monkeypatch) -> None:
+    """Short polylines write their index from a table of texts, long ones format it:
+    the same bytes either way, in both CSV writers."""
+    refined = random_refined(3000, 4, seed=3)
+    s, kappa = np.arange(3000.0), np.linspace(-1, 1, 3000)
+    table = curvature_csv(refined, s, kappa, 4), points_csv(refined, 4)
+    monkeypatch.setattr("circlesub.writers.INDEX_TABLE", 10)
+    assert (curvature_csv(refined, s, kappa, 4), points_csv(refined, 4)) == table
+    rows = table[1].decode().splitlines()[1:]
+    assert [int(r.rsplit(",", 3)[1]) for r in rows[748:752]] == [748, 749, 0, 1]
