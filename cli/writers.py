@@ -23,7 +23,6 @@ Conventions
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 from collections.abc import Iterable, Sequence
@@ -45,7 +44,6 @@ from circlesub.numfmt import (
     csv_field,
     format_number,
     join_rows,
-    join_rows_with_offsets,
 )
 
 if TYPE_CHECKING:
@@ -245,11 +243,8 @@ def points_json(refined: Refined, precision: int) -> bytes:
     layout = _layout(refined)
     bodies = _per_polyline_bytes(
         layout,
-        [
-            Labels(["[", ", ["], (~layout.first).astype(np.intp)),
-            *_coordinates(refined, p, ", "),
-            "]",
-        ],
+        Labels(["[", ", ["], (~layout.first).astype(np.intp)),
+        [*_coordinates(refined, p, ", "), "]"],
     )
     if not bodies:
         return b'{\n  "polylines": []\n}\n'
@@ -265,15 +260,33 @@ def points_json(refined: Refined, precision: int) -> bytes:
     return b"".join(out)
 
 
-def _per_polyline_bytes(layout: _Layout, parts: Sequence[Part]) -> list[memoryview]:
-    """Join ``parts`` row by row and cut the bytes per polyline (views: no copies)."""
+#: Marks where each polyline's bytes start in :func:`_per_polyline_bytes`' text; no
+#: writer's numbers or labels hold it.
+_START = "\x01"
+
+
+def _per_polyline_bytes(layout: _Layout, lead: Labels, parts: Sequence[Part]) -> list[memoryview]:
+    """Join ``lead`` and ``parts`` row by row and cut the bytes per polyline (views: no
+    copies). ``lead`` labels each polyline's first row with its first string.
+
+    The cuts are found as a marker put before that string (one ``find`` a polyline),
+    so no row's length is ever computed.
+    """
     if not layout.polyline.size:
         return [memoryview(b"")] * layout.counts.shape[0]
-    data, offsets = join_rows_with_offsets(parts)
+    strings = [_START + lead.strings[0], *lead.strings[1:]]
+    data = join_rows([Labels(strings, lead.index), *parts])
     view = memoryview(data)
-    ends = np.cumsum(layout.counts)
-    bounds = offsets[np.concatenate([[0], ends])].tolist()
-    return [view[a:b] for a, b in itertools.pairwise(bounds)]
+    out = []
+    at = data.find(b"\x01")
+    for count in layout.counts.tolist():
+        if not count:
+            out.append(view[0:0])
+            continue
+        end = data.find(b"\x01", at + 1)
+        out.append(view[at + 1 : end if end >= 0 else len(data)])
+        at = end
+    return out
 
 
 # --------------------------------------------------------------------------- SVG
@@ -363,8 +376,8 @@ def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[memory
     closes = layout.last & np.asarray(refined.closed, dtype=bool)[layout.polyline]
     return _per_polyline_bytes(
         layout,
+        Labels(["M ", " L ", " "], lead),
         [
-            Labels(["M ", " L ", " "], lead),
             Fixed(points[:, 0], precision),
             ",",
             Fixed(points[:, 1], precision),

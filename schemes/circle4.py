@@ -89,11 +89,12 @@ def vertex_axes(batch: Batch, ends: Ends, pts: FloatArray) -> tuple[FloatArray, 
         Its length, and the chord ``|C - A|`` around each point.
     """
     topo = batch.topology
-    edge = topo.shift(pts, 1) - pts
+    after = topo.shift(pts, 1)
+    edge = after - pts
     d = norm_c(edge)
     u = edge / nonzero(d)
     u_in = topo.shift(u, -1)
-    chord = topo.shift(pts, 1) - topo.shift(pts, -1)
+    chord = np.subtract(after, topo.shift(pts, -1), out=after)
     e = norm_c(chord)
     straight = e == 0  # a cusp (C == A), or an open end
     e_div = nonzero(e)
