@@ -15,9 +15,10 @@ from __future__ import annotations
 import resource
 
 #: Peak bytes per output point, as measured (rounded up) on the 1M-point job:
-#: refining and one output; the curvature CSV; cubic Bezier paths; a comb or input layer.
+#: refining and one output; the curvature CSV (streamed to its file chunk by chunk, so
+#: only its buffers); cubic Bezier paths; a comb or input layer.
 BASE = 220
-CURVATURE = 100
+CURVATURE = 10
 CUBIC = 380
 FIGURE = 220
 

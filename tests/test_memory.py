@@ -50,7 +50,7 @@ def test_a_job_over_the_memory_it_can_have_is_refused_with_both_figures(
     )
     assert result.exit_code == 1
     assert result.stderr == (
-        f"circlesub: error: {source}: the job would need about 327.4 MB of memory for "
+        f"circlesub: error: {source}: the job would need about 235.3 MB of memory for "
         "1,022,977 output points, and only 50.0 MB can be had; lower --depth or split the "
         "input\n"
     )
