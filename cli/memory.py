@@ -77,6 +77,34 @@ def check(points: int, per_point: int, source: str) -> None:
     )
 
 
+#: Jobs of at least this many output points keep the memory they free for reuse.
+REUSE_FROM_POINTS = 200_000
+
+
+def reuse_freed_memory(points: int) -> bool:
+    """For a big job, have glibc's malloc keep freed blocks instead of returning them.
+
+    A refine job allocates and frees arrays of the output's size many times over. By
+    default glibc maps each block over its (adaptive) threshold afresh and unmaps it
+    when freed, and trims the heap as soon as a few MB are free at its top, so the
+    same memory is faulted in and zeroed by the kernel again and again. With the
+    thresholds raised, freed blocks are reused: on the 1M-point job half the page
+    faults (71,000 -> 37,000) for the same peak (182 MB), and 10-20 % less CPU time
+    on the project's VM (docs/performance.md). Output is unaffected; off glibc (no
+    ``mallopt``) nothing is done. Returns whether the setting was made.
+    """
+    if points < REUSE_FROM_POINTS:
+        return False  # a small job: not worth importing ctypes for
+    import ctypes
+
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3  # <malloc.h>
+    return bool(mallopt(m_mmap_threshold, 1 << 30)) and bool(mallopt(m_trim_threshold, 1 << 30))
+
+
 def _size(n: int) -> str:
     for unit, scale in (("GB", 1e9), ("MB", 1e6)):
         if n >= scale:

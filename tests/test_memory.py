@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import platform
 import resource
 import subprocess
 import sys
@@ -98,3 +99,9 @@ def test_the_address_space_limit_is_what_counts(tmp_path: Path) -> None:
     assert "for 19,658,753 output points, and only" in done.stderr
     assert done.stderr.count("\n") == 1
     assert not (tmp_path / "o.svg").exists()
+
+
+def test_big_jobs_keep_freed_memory_for_reuse() -> None:
+    assert memory.reuse_freed_memory(memory.REUSE_FROM_POINTS - 1) is False  # no ctypes
+    if platform.libc_ver()[0] == "glibc":
+        assert memory.reuse_freed_memory(10**6) is True
