@@ -266,6 +266,12 @@ def _star_or_monotone(batch: Batch) -> NDArray[np.bool_]:
     return ok
 
 
+def _ends(batch: Batch) -> tuple[IntArray, IntArray]:
+    """The first and the last point of each non-empty polyline."""
+    nonempty = batch.sizes > 0
+    return batch.topology.first[nonempty], batch.topology.last[nonempty]
+
+
 def _per_point(values: NDArray[Any], counts: IntArray) -> NDArray[Any]:
     """One value per polyline, repeated for its points (a scalar for one polyline)."""
     return values[0] if len(values) == 1 else np.repeat(values, counts)
@@ -275,7 +281,7 @@ def _star(batch: Batch) -> NDArray[np.bool_]:
     """The closed test of :func:`_star_or_monotone`, every non-empty polyline taken as
     closed; (m,) bool."""
     ok = np.zeros(batch.count, dtype=bool)
-    first, last, _, _ = batch.topology._wrap
+    first, last = _ends(batch)
     counts = batch.sizes[batch.sizes > 0]
     x, y = batch.points[:, 0], batch.points[:, 1]
     ax = x - _per_point(np.add.reduceat(x, first) / counts, counts)
@@ -309,7 +315,7 @@ def _monotone(batch: Batch, wanted: NDArray[np.bool_]) -> NDArray[np.bool_]:
     differences of coordinates are exact, so that is one comparison a point. What
     neither clears gets the chord test proper.
     """
-    first, last, _, _ = batch.topology._wrap
+    first, last = _ends(batch)
     nonempty = batch.sizes > 0
     ok = np.zeros(batch.count, dtype=bool)
     for axis in (0, 1):
@@ -323,7 +329,7 @@ def _monotone(batch: Batch, wanted: NDArray[np.bool_]) -> NDArray[np.bool_]:
             return ok
     rest = np.flatnonzero(wanted & ~ok)
     sub = batch.select(rest)
-    first, last, _, _ = sub.topology._wrap
+    first, last = _ends(sub)
     counts = sub.sizes
     x, y = sub.points[:, 0], sub.points[:, 1]
     wx = np.repeat(x[last] - x[first], counts)[:-1]
