@@ -40,14 +40,14 @@ from circlesub.schemes import (
     Scheme,
     SchemeError,
     arc_length,
-    curvature,
+    arc_length_and_curvature,
     depth_that_fits,
     subdivide,
     validate,
 )
 
 if TYPE_CHECKING:
-    from circlesub.atomic import AtomicOutputs
+    from circlesub.atomic import AtomicOutputs, Pieces
     from circlesub.schemes import Adaptive
 
 T = TypeVar("T")
@@ -548,6 +548,7 @@ def make_plan(prepared: list[Prepared], config: Config, per_point: int = memory.
     if prepared:  # every output is held until the all-or-nothing commit: the sum counts
         biggest = prepared[int(np.argmax(planned))].document.source
         memory.check(sum(planned), per_point, biggest)
+        memory.reuse_freed_memory(sum(planned))
     budget = [config.max_points - n for n in planned]
     free = memory.available()
     if auto and free is not None:  # depth auto: as many points as memory allows, too
@@ -592,7 +593,8 @@ class Output:
         The refined polylines of a group, in the group's order.
     is_input : (N,) bool
     s, kappa : (N,) float
-        Arc length and curvature (:func:`circlesub.schemes.arc_length`, ``curvature``).
+        Arc length and curvature, computed together
+        (:func:`circlesub.schemes.arc_length_and_curvature`).
     crosses : (m,) bool
         Which refined polylines cross themselves.
     depths : (m,) int
@@ -614,15 +616,8 @@ class Output:
         from circlesub.sketch import self_intersecting
 
         batch = Batch(batch.points, batch.offsets, batch.closed)  # normals are not written
-        return cls(
-            batch,
-            is_input,
-            arc_length(batch),
-            curvature(batch),
-            self_intersecting(batch),
-            depths,
-            notes,
-        )
+        s, kappa = arc_length_and_curvature(batch)
+        return cls(batch, is_input, s, kappa, self_intersecting(batch), depths, notes)
 
 
 def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]]]:
@@ -822,7 +817,7 @@ def crossings(document: Document, crosses: np.ndarray, strict: bool) -> Iterator
 
 def render_output(
     document: Document, result: Result, fmt: str, job: Job, config: Config
-) -> str | bytes:
+) -> str | bytes | Pieces:
     """The refined document in ``fmt``; with ``--comb``/``--show-input``, a figure."""
     if job.comb or job.show_input:
         return render_figure(document, result, fmt, job, config.precision, config.path_style)
@@ -839,14 +834,18 @@ def render(
     precision: int,
     path_style: str = "polyline",
     tolerance: np.ndarray | None = None,
-) -> bytes:
+) -> bytes | Pieces:
+    """The refined polylines in ``fmt``: SVG in pieces (its path data never copied again)."""
     from circlesub import writers
+    from circlesub.atomic import Pieces
 
     if fmt == "csv":
         return writers.points_csv(refined, precision)
     if fmt == "json":
         return writers.points_json(refined, precision)
-    return writers.svg_document(refined, precision, path_style=path_style, tolerance=tolerance)
+    return Pieces(
+        writers.svg_document_pieces(refined, precision, path_style=path_style, tolerance=tolerance)
+    )
 
 
 def render_figure(
@@ -876,15 +875,17 @@ def render_figure(
     )
 
 
-def render_curvature(result: Result, precision: int, document: Document | None = None) -> bytes:
+def render_curvature(result: Result, precision: int, document: Document | None = None) -> Pieces:
+    """The curvature CSV, checked now and formatted chunk by chunk as it is written."""
     from circlesub import writers
+    from circlesub.atomic import Pieces
 
     refined, s, kappa = result.refined, result.s, result.kappa
     if document is not None and document.origin is not None:  # in document coordinates
         from circlesub import svgdoc
 
         refined, s, kappa = svgdoc.in_document(document.origin, refined)
-    return writers.curvature_csv(refined, s, kappa, precision)
+    return Pieces(writers.curvature_csv_chunks(refined, s, kappa, precision))
 
 
 def report(document: Document, result: Result, reporter: Reporter) -> None:

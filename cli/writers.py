@@ -23,9 +23,8 @@ Conventions
 
 from __future__ import annotations
 
-import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, cast
 
@@ -39,17 +38,25 @@ from circlesub.numfmt import (
     Ints,
     Labels,
     Part,
+    RowChunks,
     check_precision,
     csv_field,
     format_number,
     join_rows,
-    join_rows_with_offsets,
 )
 
 if TYPE_CHECKING:
     from circlesub.svg import Element
 
-__all__ = ["curvature_csv", "points_csv", "points_json", "svg_document", "svg_ids"]
+__all__ = [
+    "curvature_csv",
+    "curvature_csv_chunks",
+    "points_csv",
+    "points_json",
+    "svg_document",
+    "svg_document_pieces",
+    "svg_ids",
+]
 
 # Length in px of the longer side of a fitted canvas (the viewBox stays in data units).
 FITTED_PIXELS = 800.0
@@ -106,6 +113,19 @@ def _coordinates(refined: Refined, precision: int, separator: str) -> list[Part]
     return parts
 
 
+#: Index columns of polylines up to this long are written from a table of their texts.
+INDEX_TABLE = 4096
+
+
+def _index_column(layout: _Layout, separator: str) -> list[Part]:
+    """The ``index`` column and the separator after it: each index formatted once, as a
+    label with the separator, where the polylines are short (the usual case)."""
+    longest = int(layout.counts.max()) if layout.counts.size else 0
+    if longest <= INDEX_TABLE:
+        return [Labels([f"{i}{separator}" for i in range(longest)], layout.index)]
+    return [Ints(layout.index), separator]
+
+
 def _csv_ids(ids: Sequence[str]) -> list[str]:
     # NUL cannot be written (and no reader wants it): U+FFFD instead.
     return [csv_field(i.replace("\0", "\ufffd")) for i in ids]
@@ -139,10 +159,8 @@ def points_csv(refined: Refined, precision: int) -> bytes:
         return header
     return join_rows(
         [
-            Labels(_csv_ids(refined.ids), layout.polyline),
-            ",",
-            Ints(layout.index),
-            ",",
+            Labels([f"{i}," for i in _csv_ids(refined.ids)], layout.polyline),
+            *_index_column(layout, ","),
             *_coordinates(refined, p, ","),
             "\n",
         ],
@@ -151,6 +169,13 @@ def points_csv(refined: Refined, precision: int) -> bytes:
 
 
 def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: int) -> bytes:
+    """:func:`curvature_csv_chunks`, joined: the whole file as bytes."""
+    return b"".join(curvature_csv_chunks(refined, s, kappa, precision))
+
+
+def curvature_csv_chunks(
+    refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: int
+) -> Iterable[bytes]:
     """Arc length and curvature per point as CSV.
 
     Columns ``polyline,index,s,x,y[,z],curvature,radius,is_input``.
@@ -167,10 +192,11 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
 
     Returns
     -------
-    bytes
-        UTF-8 (ids as given).  ``radius`` is ``1/|curvature|``, empty where the
-        curvature is 0 or NaN (or so small that the radius overflows); ``is_input`` is 1
-        on the input's own points, else 0.
+    iterable of bytes
+        The file in chunks, formatted as they are taken (checked now): UTF-8 (ids as
+        given).  ``radius`` is ``1/|curvature|``, empty where the curvature is 0 or NaN
+        (or so small that the radius overflows); ``is_input`` is 1 on the input's own
+        points, else 0.
     """
     p = check_precision(precision)
     layout = _layout(refined)
@@ -181,16 +207,15 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
         raise ValueError(f"s and kappa must be ({n},), got {s.shape} and {kappa.shape}")
     header = f"polyline,index,s,{_axes(refined)},curvature,radius,is_input\n".encode()
     if not n:
-        return header
+        return [header]
     with np.errstate(divide="ignore", over="ignore"):
         radius = 1.0 / np.abs(kappa)
     radius[~np.isfinite(radius)] = np.nan  # kappa 0 (inf), NaN, or tiny (overflow)
-    return join_rows(
+    # Separators next to a label go into its strings: fewer, fuller words to format.
+    return RowChunks(
         [
-            Labels(_csv_ids(refined.ids), layout.polyline),
-            ",",
-            Ints(layout.index),
-            ",",
+            Labels([f"{i}," for i in _csv_ids(refined.ids)], layout.polyline),
+            *_index_column(layout, ","),
             Fixed(s, p),
             ",",
             *_coordinates(refined, p, ","),
@@ -198,9 +223,7 @@ def curvature_csv(refined: Refined, s: ArrayLike, kappa: ArrayLike, precision: i
             Fixed(kappa, p),
             ",",
             Fixed(radius, p),
-            ",",
-            Labels(["0", "1"], np.asarray(refined.is_input, dtype=bool).astype(np.intp)),
-            "\n",
+            Labels([",0\n", ",1\n"], np.asarray(refined.is_input, dtype=bool).astype(np.intp)),
         ],
         head=header,
     )
@@ -219,11 +242,8 @@ def points_json(refined: Refined, precision: int) -> bytes:
     layout = _layout(refined)
     bodies = _per_polyline_bytes(
         layout,
-        [
-            Labels(["[", ", ["], (~layout.first).astype(np.intp)),
-            *_coordinates(refined, p, ", "),
-            "]",
-        ],
+        Labels(["[", ", ["], (~layout.first).astype(np.intp)),
+        [*_coordinates(refined, p, ", "), "]"],
     )
     if not bodies:
         return b'{\n  "polylines": []\n}\n'
@@ -241,15 +261,33 @@ def points_json(refined: Refined, precision: int) -> bytes:
     return b"".join(out)
 
 
-def _per_polyline_bytes(layout: _Layout, parts: Sequence[Part]) -> list[memoryview]:
-    """Join ``parts`` row by row and cut the bytes per polyline (views: no copies)."""
+#: Marks where each polyline's bytes start in :func:`_per_polyline_bytes`' text; no
+#: writer's numbers or labels hold it.
+_START = "\x01"
+
+
+def _per_polyline_bytes(layout: _Layout, lead: Labels, parts: Sequence[Part]) -> list[memoryview]:
+    """Join ``lead`` and ``parts`` row by row and cut the bytes per polyline (views: no
+    copies). ``lead`` labels each polyline's first row with its first string.
+
+    The cuts are found as a marker put before that string (one ``find`` a polyline),
+    so no row's length is ever computed.
+    """
     if not layout.polyline.size:
         return [memoryview(b"")] * layout.counts.shape[0]
-    data, offsets = join_rows_with_offsets(parts)
+    strings = [_START + lead.strings[0], *lead.strings[1:]]
+    data = join_rows([Labels(strings, lead.index), *parts])
     view = memoryview(data)
-    ends = np.cumsum(layout.counts)
-    bounds = offsets[np.concatenate([[0], ends])].tolist()
-    return [view[a:b] for a, b in itertools.pairwise(bounds)]
+    out = []
+    at = data.find(b"\x01")
+    for count in layout.counts.tolist():
+        if not count:
+            out.append(view[0:0])
+            continue
+        end = data.find(b"\x01", at + 1)
+        out.append(view[at + 1 : end if end >= 0 else len(data)])
+        at = end
+    return out
 
 
 # --------------------------------------------------------------------------- SVG
@@ -339,8 +377,8 @@ def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[memory
     closes = layout.last & np.asarray(refined.closed, dtype=bool)[layout.polyline]
     return _per_polyline_bytes(
         layout,
+        Labels(["M ", " L ", " "], lead),
         [
-            Labels(["M ", " L ", " "], lead),
             Fixed(points[:, 0], precision),
             ",",
             Fixed(points[:, 1], precision),
@@ -372,6 +410,21 @@ def svg_document(
     tolerance: ArrayLike | None = None,
     path_data: Sequence[bytes] | None = None,
 ) -> bytes:
+    """:func:`svg_document_pieces`, joined: the whole document as bytes."""
+    pieces = svg_document_pieces(
+        refined, precision, path_style=path_style, tolerance=tolerance, path_data=path_data
+    )
+    return b"".join(pieces)
+
+
+def svg_document_pieces(
+    refined: Refined,
+    precision: int,
+    *,
+    path_style: str = "polyline",
+    tolerance: ArrayLike | None = None,
+    path_data: Sequence[bytes] | None = None,
+) -> list[bytes | memoryview]:
     """The refined polylines as an SVG 1.1 document, one ``<path>`` per polyline.
 
     Parameters
@@ -392,19 +445,21 @@ def svg_document(
 
     Returns
     -------
-    bytes
-        UTF-8: an XML declaration, then the ``<svg>`` element indented one element per
-        line, attributes in alphabetical order, a newline at the end.  The canvas's
+    list of bytes or memoryview
+        Pieces which, concatenated, are the UTF-8 document (the bulk path data as views
+        of one buffer, not copied again): an XML declaration, then the ``<svg>``
+        element indented one element per line, attributes in alphabetical order, a
+        newline at the end.  The canvas's
         ``width``/``height``/``viewBox`` are kept verbatim when it has any, else the
         viewBox is fitted to the data with a 5 % margin and width/height give it
         800 px on its longer side.
     """
-    from circlesub.svg import to_bytes
+    from circlesub.svg import to_pieces
 
     tree = svg_tree(
         refined, precision, path_style=path_style, tolerance=tolerance, path_data=path_data
     )
-    return to_bytes(tree)
+    return to_pieces(tree)
 
 
 def svg_tree(

@@ -49,6 +49,7 @@ if TYPE_CHECKING:
     from circlesub.schemes.analysis import (
         ArtifactResult,
         arc_length,
+        arc_length_and_curvature,
         artifact,
         artifact_table,
         curvature,
@@ -62,6 +63,7 @@ _LAZY = {
     "refine_to_tolerance": "adaptive",
     "ArtifactResult": "analysis",
     "arc_length": "analysis",
+    "arc_length_and_curvature": "analysis",
     "artifact": "analysis",
     "artifact_table": "analysis",
     "curvature": "analysis",
@@ -97,6 +99,7 @@ __all__ = [
     "SchemeError",
     "Topology",
     "arc_length",
+    "arc_length_and_curvature",
     "artifact",
     "artifact_table",
     "check_size",
