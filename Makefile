@@ -61,10 +61,10 @@ figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of RE
 test: $(STAMP) ## run the whole test suite (lint and type check included)
 	$(BIN)/ruff check cli schemes tests
 	$(BIN)/ruff format --check cli schemes tests
-	@# A fresh clone's type check takes mypy some 6 s of CPU: run it beside the tests
-	@# (another core), and show its report after theirs.
+	@# The tests run on every core (pytest-xdist); a fresh clone's type check (mypy,
+	@# some 6 s of CPU) runs beside them, and its report is shown after theirs.
 	$(MAKE) --no-print-directory typecheck >$(VENV)/typecheck.log 2>&1 & typecheck=$$!; \
-	$(BIN)/pytest -q && tests=0 || tests=$$?; \
+	$(BIN)/pytest -q -n auto && tests=0 || tests=$$?; \
 	wait $$typecheck && types=0 || types=$$?; \
 	cat $(VENV)/typecheck.log; \
 	exit $$(( tests ? tests : types ))
@@ -111,7 +111,7 @@ figures-smooth: $(STAMP) ## the bundled sketch before and after `circlesub smoot
 	$(BIN)/python tests/browser.py $(FIGURES)/smooth-before.svg $(FIGURES)/smooth-after.svg
 
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
-	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)
+	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -n auto -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)
 
 readme: $(STAMP) ## regenerate the generated blocks of docs/*.md (--help, schemes, config keys)
 	$(BIN)/python tests/tools/readme.py
