@@ -54,8 +54,6 @@ FIT_SHARE = 0.96
 #: Gauss-Newton iterations per round, and rounds of control point insertion.
 ITERATIONS = 8
 ROUNDS = 60
-#: Rounds of reweighting the far points before a control point is added.
-REWEIGHTS = 2
 #: A straight run: windows this long (in tolerances, and point spacings) ...
 LINE_WINDOW = 30.0
 LINE_SPACINGS = 12.0
@@ -221,12 +219,15 @@ def find_corners(
 
 
 @lru_cache(maxsize=256)
-def _basis(m: int, closed: bool, depth: int) -> FloatArray:
+def _basis(
+    m: int, closed: bool, depth: int, fixed_dir: tuple[bool, bool] = (False, False)
+) -> FloatArray:
     """Refinement matrix of the linear four-point scheme: ``(N_refined, m)``.
 
     Row ``i`` gives refined point ``i`` as a combination of the ``m`` control points
     [DLG87], w = 1/16; open ends use the constant-curvature ghost point
-    ``Z = 3A - 3B + C`` (SCHEMES.md 1.1), which is linear too.
+    ``Z = 3A - 3B + C`` (SCHEMES.md 1.1), which is linear too; a ``fixed-direction``
+    end's ghost ``A -+ |AB| T`` moves with ``A`` (its length held: a linearisation).
     """
     rows = np.eye(m)
     for _ in range(depth):
@@ -240,6 +241,10 @@ def _basis(m: int, closed: bool, depth: int) -> FloatArray:
             else:
                 z0 = 3 * rows[0] - 3 * rows[1] + rows[2]
                 z1 = 3 * rows[-1] - 3 * rows[-2] + rows[-3]
+            if fixed_dir[0]:
+                z0 = rows[0]
+            if fixed_dir[1]:
+                z1 = rows[-1]
             ext = np.vstack([z0, rows, z1])
             a, b, c, d = ext[:-3], ext[1:-2], ext[2:-1], ext[3:]
         new = (9.0 * (b + c) - (a + d)) / 16.0
@@ -332,159 +337,377 @@ def _initial(
     return _Curve(controls, u, closed, fixed)
 
 
-def _cost(
-    points: FloatArray, curve: _Curve, scheme: Scheme, depth: int, ends: Any
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    refined = _refined(curve.controls, curve.closed, scheme, depth, ends)
-    scale = 2**depth
-    u, foot, dist = _project(points, refined, curve.closed, curve.u * scale, scale)
-    return refined, u / scale, foot, dist
-
-
+#: Gauss-Newton: the weight of the tangential term (keeps the feet from sliding), the
+#: Levenberg damping (share of the mean diagonal), the penalty weight of the points
+#: held at the tolerance, and the step lengths tried (in one batch) along each step.
+TANGENTIAL = 0.05
+DAMPING = 1e-4
+PENALTY = 1e4
+STEPS = (1.0, 0.5, 0.2)
+#: Misfit: moving means of the signed residuals over these many points, significant
+#: beyond this many of their standard errors (and this share of the tolerance).
+MISFIT_WINDOWS = (7, 21)
+MISFIT_Z = 3.5
+MISFIT_FLOOR = 0.02
+#: A span is split for misfit only when it holds this many points.
+MISFIT_POINTS = 8
+#: The jitter is taken as at least this share of the tolerance.
+SIGMA_FLOOR = 0.05
+#: A bump that keeps the promise may move the curve by at most BUMP times the
+#: excess of the free fit (plus BUMP_FLOOR tolerances); else it is made narrower.
+BUMP = 2.0
+BUMP_FLOOR = 0.05
+#: Re-solves with the grown set of held points before the bump is judged.
+HOLD_PASSES = 4
+#: Held points are pulled this share of the tolerance inside the aim.
+HOLD_MARGIN = 0.01
 #: Control points this many apart are perturbed together for the Jacobian: a control
 #: point of a four-point scheme moves the refined curve only within 3 spans of it.
 GROUP = 8
 REACH = 3
+EXACT = True
+#: The refined curve may lie this many tolerances (plus a quarter of the local point
+#: spacing) from the stroke's polyline; beyond, a penalty of this weight pulls it back.
+STRAY = 1.5
+STRAY_PENALTY = 1e2
+STRAY_EVERY = 4
+DEBUG = False
 
 
-def _jacobian(
-    controls: FloatArray,
-    free: NDArray[np.bool_],
-    closed: bool,
-    scheme: Scheme,
-    depth: int,
-    ends: tuple,
-) -> FloatArray:
-    """``d refined / d controls`` by forward differences, all perturbations in one batch.
+@dataclass
+class _State:
+    """One evaluation of a curve against the points."""
 
-    Control points ``GROUP`` apart are moved together and each is credited with the
-    change within ``REACH`` spans of it, so the batch has at most ``2 GROUP + 1``
-    polylines whatever the number of control points.
+    refined: FloatArray
+    u: FloatArray  # span units
+    foot: FloatArray
+    dist: FloatArray
+    signed: FloatArray  # along the curve's left normal at the foot
+    normal: FloatArray
+    stray: FloatArray  # per refined point, how much farther than allowed from the stroke
+    away: FloatArray  # per refined point, unit direction from the stroke to it
 
-    Returns ``(N_refined, 2, k, 2)``: refined point, its coordinate, free control
-    point, its coordinate.
+
+class _Fitter:
+    """Least squares on the control points of one piece (module docstring).
+
+    The Jacobian of the refined curve is the refinement matrix of the linear
+    four-point scheme [DLG87] at the same depth (:func:`_basis`): exact for that
+    scheme and, for the circle-preserving one [SD], its linearisation near a
+    polygon of short spans. Residuals are measured along the curve's normal at each
+    point's foot (tangent distance minimisation, W. Wang, H. Pottmann, Y. Liu,
+    *Fitting B-spline curves to point clouds by curvature-based squared distance
+    minimization*, ACM TOG 25 (2006)), with a small tangential term and Levenberg
+    damping; every step length of ``STEPS`` is tried in one refinement batch.
     """
-    m = len(controls)
-    idx = np.flatnonzero(free)
-    k = len(idx)
-    size = float(np.ptp(controls, axis=0).max()) or 1.0
-    h = 1e-6 * size
-    spans = m if closed else m - 1
-    grouped = spans >= 2 * GROUP if closed else True
-    group = idx % GROUP if grouped else np.arange(k)
-    n_groups = int(group.max()) + 1 if k else 0
-    polys = np.broadcast_to(controls, (2 * n_groups + 1, m, 2)).copy()
-    polys[1 + 2 * group, idx, 0] += h
-    polys[2 + 2 * group, idx, 1] += h
-    count = 2 * n_groups + 1
-    if m == 2 and not closed and all(e.kind is not EndKind.FIXED_DIRECTION for e in ends):
-        t = np.linspace(0.0, 1.0, 2**depth + 1)[:, None]
-        out = polys[:, :1] * (1 - t) + polys[:, 1:] * t
-    else:
-        batch = Batch(polys.reshape(-1, 2), np.arange(count + 1) * m, np.full(count, closed))
-        done = refine(batch, scheme, depth, [ends[0]] * count, [ends[1]] * count)
-        if len(set(np.diff(done.offsets).tolist())) != 1:  # the gate merged repeated points
-            return np.zeros((len(done.points) // count, 2, k, 2))
-        out = done.points.reshape(count, -1, 2)
-    diff = (out[1:] - out[0]) / h  # (2 groups, N, 2)
-    n_ref = diff.shape[1]
-    jac = np.zeros((n_ref, 2, k, 2))
-    scale = 2**depth
-    rows = np.arange(n_ref)
-    for c in range(2):
-        d = diff[2 * group + c]  # (k, N, 2): each free point's group's change
-        if grouped:
-            # Only the refined points within REACH spans of the control point.
-            lag = rows[None, :] - (idx * scale)[:, None]
-            if closed:
-                lag = (lag + n_ref // 2) % n_ref - n_ref // 2
-            near = np.abs(lag) < REACH * scale + 1
-            d = d * near[..., None]
-        jac[:, :, :, c] = d.transpose(1, 2, 0)
-    return jac
 
+    def __init__(
+        self,
+        points: FloatArray,
+        scheme: Scheme,
+        depth: int,
+        ends: tuple,
+        closed: bool,
+        tolerance: float,
+    ) -> None:
+        self.points = points
+        self.scheme = scheme
+        self.depth = depth
+        self.ends = ends
+        self.closed = closed
+        self.scale = 2**depth
+        self.fixed_dir = tuple(e.kind is EndKind.FIXED_DIRECTION for e in ends)
+        self.exact = EXACT
+        import shapely
 
-def _gauss_newton(
-    points: FloatArray,
-    curve: _Curve,
-    scheme: Scheme,
-    depth: int,
-    ends: Any,
-    iterations: int,
-    weight: FloatArray,
-) -> tuple[FloatArray, FloatArray]:
-    """Move the free control points to lower the weighted sum of squared distances."""
-    refined, u, foot, dist = _cost(points, curve, scheme, depth, ends)
-    curve.u = u
-    free = ~curve.fixed
-    if not free.any():
-        return refined, dist
-    cost = float(np.dot(weight * dist, dist))
-    scale = 2**depth
-    for _ in range(iterations):
-        jac = _jacobian(curve.controls, free, curve.closed, scheme, depth, ends)
-        n_ref = len(jac)
-        x = curve.u * scale
+        ring = np.vstack([points, points[:1]]) if closed else points
+        self.line = shapely.LineString(ring if len(ring) > 1 else np.vstack([ring, ring]))
+        gaps = np.linalg.norm(np.diff(ring, axis=0), axis=1)
+        self.allowed = STRAY * tolerance + 0.25 * (float(gaps.max()) if len(gaps) else 0.0)
+        self.tolerance = tolerance
+        self.slack = np.inf  # see strays()
+
+    def refine_many(self, polys: FloatArray) -> FloatArray:
+        """Refined curves of ``(c, m, 2)`` control polygons: ``(c, N, 2)``."""
+        count, m = polys.shape[:2]
+        if m == 2 and not self.closed and not any(self.fixed_dir):
+            t = np.linspace(0.0, 1.0, self.scale + 1)[None, :, None]
+            return polys[:, :1] * (1 - t) + polys[:, 1:] * t
+        batch = Batch(polys.reshape(-1, 2), np.arange(count + 1) * m, np.full(count, self.closed))
+        e0, e1 = self.ends
+        done = refine(batch, self.scheme, self.depth, [e0] * count, [e1] * count)
+        size = (m if self.closed else m - 1) * self.scale + (0 if self.closed else 1)
+        if len(done.points) != count * size:  # the gate merged repeated points
+            return np.full((count, size, 2), np.nan)
+        return done.points.reshape(count, size, 2)
+
+    def state(self, refined: FloatArray, guess: FloatArray) -> _State:
+        """Project every point on ``refined`` near its parameter ``guess`` (span units)."""
+        x, foot, dist = _project(
+            self.points, refined, self.closed, guess * self.scale, self.scale // 2
+        )
+        n_ref = len(refined)
         k = np.floor(x).astype(np.intp)
-        f = (x - k)[:, None, None, None]
-        k0 = np.mod(k, n_ref) if curve.closed else np.clip(k, 0, n_ref - 1)
-        k1 = np.mod(k + 1, n_ref) if curve.closed else np.clip(k + 1, 0, n_ref - 1)
-        a = ((1 - f) * jac[k0] + f * jac[k1]).reshape(2 * len(points), -1)
-        e = (points - foot).reshape(-1)
-        w2 = np.repeat(weight, 2)
-        aw = a * w2[:, None]
-        ata = aw.T @ a
-        damp = 1e-6 * (np.trace(ata) / max(len(ata), 1) + 1e-300)
-        step = np.linalg.solve(ata + damp * np.eye(len(ata)), aw.T @ e).reshape(-1, 2)
-        improved = False
-        for _half in range(5):
-            trial = _Curve(curve.controls.copy(), curve.u, curve.closed, curve.fixed)
-            trial.controls[free] += step
-            t_ref, t_u, t_foot, t_dist = _cost(points, trial, scheme, depth, ends)
-            t_cost = float(np.dot(weight * t_dist, t_dist))
-            if np.isfinite(t_cost) and t_cost < cost:
-                improved = True
+        if self.closed:
+            a, b = refined[k % n_ref], refined[(k + 1) % n_ref]
+        else:
+            k = np.clip(k, 0, n_ref - 2)
+            a, b = refined[k], refined[k + 1]
+        t = _unit(b - a)
+        normal = np.column_stack([-t[:, 1], t[:, 0]])
+        signed = np.einsum("ij,ij->i", self.points - foot, normal)
+        stray, away = self.strays(refined)
+        return _State(refined, x / self.scale, foot, dist, signed, normal, stray, away)
+
+    def strays(self, refined: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """How far each refined point lies beyond ``STRAY`` tolerances (plus a quarter of
+        the stroke's largest point spacing, plus how far the farthest point lay beyond
+        the tolerance when the run began) from the stroke's polyline, and the unit direction away from it: a
+        loop or bulge where no point sees it."""
+        import shapely
+
+        if not np.isfinite(refined).all():
+            return np.full(len(refined), np.inf), np.zeros_like(refined)
+        # Every STRAY_EVERY-th refined point: a loop spans many.
+        dist = np.zeros(len(refined))
+        dist[::STRAY_EVERY] = shapely.distance(self.line, shapely.points(refined[::STRAY_EVERY]))
+        over = np.maximum(dist - self.allowed - self.slack, 0.0)
+        away = np.zeros_like(refined)
+        hit = (over > 0) & np.isfinite(refined).all(axis=1)
+        if hit.any():
+            link = shapely.shortest_line(self.line, shapely.points(refined[hit]))
+            ends = shapely.get_coordinates(link).reshape(-1, 2, 2)
+            away[hit] = _unit(ends[:, 1] - ends[:, 0])
+        return over, away
+
+    def evaluate(self, curve: _Curve) -> _State:
+        return self.state(self.refine_many(curve.controls[None])[0], curve.u)
+
+    def jacobian(self, controls: FloatArray, free: IntArray) -> FloatArray:
+        """``d refined / d controls`` by forward differences, all in one batch.
+
+        Free control points ``GROUP`` apart are moved together and each is credited
+        with the change within ``REACH`` spans of it (a four-point scheme's control
+        point moves its curve only there), so the batch has at most ``2 GROUP + 1``
+        polygons. Returns ``(N_refined, 2, k, 2)``: refined point, its coordinate,
+        free control point, its coordinate.
+        """
+        m, k = len(controls), len(free)
+        spans = m if self.closed else m - 1
+        h = 1e-6 * (float(np.ptp(controls, axis=0).max()) or 1.0)
+        grouped = spans >= 2 * GROUP or not self.closed
+        group = free % GROUP if grouped else np.arange(k)
+        n_groups = int(group.max()) + 1
+        polys = np.broadcast_to(controls, (2 * n_groups + 1, m, 2)).copy()
+        polys[1 + 2 * group, free, 0] += h
+        polys[2 + 2 * group, free, 1] += h
+        out = self.refine_many(polys)
+        diff = (out[1:] - out[0]) / h  # (2 groups, N, 2)
+        n_ref = diff.shape[1]
+        d = diff.reshape(n_groups, 2, n_ref, 2)[group]  # (k, c, N, 2)
+        if grouped:
+            lag = np.arange(n_ref)[None, :] - (free * self.scale)[:, None]
+            if self.closed:
+                lag = (lag + n_ref // 2) % n_ref - n_ref // 2
+            d = d * (np.abs(lag) < REACH * self.scale + 1)[:, None, :, None]
+        return d.transpose(2, 3, 0, 1)
+
+    def cost(self, st: _State, hold: NDArray[np.bool_], side: FloatArray, aim: float) -> float:
+        held = side[hold] * st.signed[hold] - aim
+        return float(np.dot(st.dist, st.dist) + PENALTY * np.dot(held, held)
+                     + STRAY_PENALTY * np.dot(st.stray, st.stray))  # fmt: skip
+
+    def run(
+        self,
+        curve: _Curve,
+        st: _State,
+        iterations: int,
+        hold: NDArray[np.bool_] | None = None,
+        side: FloatArray | None = None,
+        aim: float = 0.0,
+    ) -> _State:
+        """Gauss-Newton steps on the free control points, in place; the last state.
+
+        Points in ``hold`` are pulled (with weight ``PENALTY``) to the distance
+        ``aim`` on their ``side`` of the curve: the promise as a soft equality.
+        """
+        free = np.flatnonzero(~curve.fixed)
+        if not len(free):
+            return st
+        slack = max(float(st.dist.max()) - self.tolerance, 0.0) if len(st.dist) else 0.0
+        if slack != self.slack:
+            self.slack = slack
+            st = self.state(st.refined, st.u)
+        hold = np.zeros(len(self.points), dtype=bool) if hold is None else hold
+        side = np.zeros(len(self.points)) if side is None else side
+        m = len(curve.controls)
+        basis = _basis(m, self.closed, self.depth, self.fixed_dir)  # type: ignore[arg-type]
+        cost = self.cost(st, hold, side, aim)
+        for _ in range(iterations):
+            nrm = st.normal
+            if self.exact:
+                jac = self.jacobian(curve.controls, free)
+                if not np.isfinite(jac).all():
+                    break
+                at = _row_basis(jac.reshape(len(jac), -1), st.u * self.scale, self.closed)
+                at = at.reshape(len(at), 2, len(free), 2)
+                jn = np.einsum("iakc,ia->ick", at, nrm).reshape(len(at), -1)
+                tan = np.column_stack([nrm[:, 1], -nrm[:, 0]])
+                jt = np.einsum("iakc,ia->ick", at, tan).reshape(len(at), -1)
+            else:
+                rows = _row_basis(basis, st.u * self.scale, self.closed)[:, free]
+                jn = np.hstack([nrm[:, :1] * rows, nrm[:, 1:] * rows])
+                jt = np.hstack([nrm[:, 1:] * rows, -nrm[:, :1] * rows])
+            hess = jn.T @ jn + TANGENTIAL * (jt.T @ jt)
+            grad = jn.T @ st.signed
+            if hold.any():
+                jh = jn[hold]
+                hess += PENALTY * (jh.T @ jh)
+                grad += PENALTY * (jh.T @ (st.signed[hold] - side[hold] * aim))
+            if self.exact and st.stray.any():
+                out = st.stray > 0
+                ju = np.einsum("jakc,ja->jck", jac[out], st.away[out]).reshape(int(out.sum()), -1)
+                hess += STRAY_PENALTY * (ju.T @ ju)
+                grad -= STRAY_PENALTY * (ju.T @ st.stray[out])
+            hess[np.diag_indices_from(hess)] += DAMPING * (np.trace(hess) / len(hess) + 1e-300)
+            try:
+                step = np.linalg.solve(hess, grad)
+            except np.linalg.LinAlgError:
                 break
-            step = step * 0.5
-        if not improved:
-            break
-        gain = (cost - t_cost) / max(cost, 1e-300)
-        curve.controls, curve.u = trial.controls, t_u
-        refined, foot, dist, cost = t_ref, t_foot, t_dist, t_cost
-        if gain < 1e-6:
-            break
-    return refined, dist
+            delta = np.column_stack([step[: len(free)], step[len(free) :]])
+            polys = np.broadcast_to(curve.controls, (len(STEPS), m, 2)).copy()
+            polys[:, free] += np.asarray(STEPS)[:, None, None] * delta[None]
+            curves = self.refine_many(polys)
+            best = None
+            for j in range(len(STEPS)):  # the step that lowers the cost most
+                if not np.isfinite(curves[j]).all():
+                    continue
+                trial = self.state(curves[j], st.u)
+                c = self.cost(trial, hold, side, aim)
+                if c < cost and (best is None or c < best[0]):
+                    best = (c, j, trial)
+            if best is None:
+                break
+            gain = (cost - best[0]) / max(cost, 1e-300)
+            cost, st = best[0], best[2]
+            curve.controls, curve.u = polys[best[1]], st.u
+            if gain < 1e-4:
+                break
+        return st
 
 
 def _insert(curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray) -> _Curve:
     """A control point at the foot of the farthest point of each span that has one.
 
-    ``dist`` is zero except at the points that are too far. The new point splits its
-    span at the refined point nearest that foot (not too near the span's ends); the
-    parameters of the points follow the split.
+    ``dist`` is zero except at the points that call for a split. The new point splits
+    its span at the refined point nearest that foot (not too near the span's ends);
+    the parameters of the points follow the split.
     """
-    m = len(curve.controls)
-    scale = 2**depth
-    n_spans = m if curve.closed else m - 1
+    n_spans = len(curve.controls) if curve.closed else len(curve.controls) - 1
     k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
     f = curve.u - k
     order = np.lexsort((-dist, k))
     first = np.concatenate([[True], k[order][1:] != k[order][:-1]])
     worst = order[first & (dist[order] > 0)]
-    spans = k[worst]
-    at = np.clip(np.round(f[worst] * scale), scale // 4, scale - scale // 4) / scale
+    return _split(curve, refined, depth, k[worst], f[worst])
+
+
+def _split(
+    curve: _Curve, refined: FloatArray, depth: int, spans: IntArray, where: FloatArray
+) -> _Curve:
+    """Split each of ``spans`` (increasing) near ``where`` (span fraction) by a control
+    point on the refined curve."""
+    scale = 2**depth
+    n_spans = len(curve.controls) if curve.closed else len(curve.controls) - 1
+    k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
+    f = curve.u - k
+    at = np.clip(np.round(where * scale), scale // 4, scale - scale // 4) / scale
     mids = refined[np.round((spans + at) * scale).astype(np.intp) % len(refined)]
     controls = np.insert(curve.controls, spans + 1, mids, axis=0)
     fixed = np.insert(curve.fixed, spans + 1, False)
     # Spans before shift by the insertions before them; a split span maps its two
     # parts onto two spans.
     before = np.searchsorted(spans, k, side="left")
-    hit = np.searchsorted(spans, k)
-    split = (hit < len(spans)) & (spans[np.minimum(hit, len(spans) - 1)] == k)
-    cut = at[np.minimum(hit, len(spans) - 1)]
+    hit = np.minimum(np.searchsorted(spans, k), len(spans) - 1)
+    split = spans[hit] == k
+    cut = at[hit]
     inner = np.where(f < cut, f / cut, 1.0 + (f - cut) / (1.0 - cut))
     u = k + before + np.where(split, inner, f)
     return _Curve(controls, u.astype(np.float64), curve.closed, fixed)
+
+
+def _remove(curve: _Curve, spans: IntArray) -> _Curve:
+    """Drop a free control point of each of ``spans`` (a loop where no point sees it
+    comes from too many control points there); parameters follow the merge."""
+    m = len(curve.controls)
+    drop = []
+    for k in spans.tolist():  # a handful of spans
+        for j in ((k + 1) % m, k):
+            if not curve.fixed[j] and j not in drop:
+                drop.append(j)
+                break
+    keep_min = 3 if curve.closed else 2
+    drop = sorted(drop)[: max(m - keep_min, 0)]
+    if not drop:
+        return curve
+    idx = np.asarray(drop, dtype=np.intp)
+    u = curve.u.copy()
+    n_spans = m if curve.closed else m - 1
+    for j in idx[::-1].tolist():  # merge spans j - 1 and j
+        k = np.floor(u).astype(np.intp)
+        left = (j - 1) % n_spans
+        if curve.closed and j == 0:
+            u = np.where(k == n_spans - 1, (u - (n_spans - 1)) / 2 + (n_spans - 2), u)
+            u = np.where(k == 0, (n_spans - 2) + 0.5 + u / 2, u - 1.0)
+        else:
+            merged = (k == left) | (k == j)
+            u = np.where(merged, left + (u - left) / 2, np.where(k > j, u - 1.0, u))
+        n_spans -= 1
+        u = np.mod(u, n_spans) if curve.closed else u
+    return _Curve(np.delete(curve.controls, idx, axis=0), u, curve.closed,
+                  np.delete(curve.fixed, idx))  # fmt: skip
+
+
+def _moving_mean(r: FloatArray, w: int, closed: bool) -> FloatArray:
+    """Mean of ``r`` over ``w`` consecutive points centred at each (clamped at open ends)."""
+    n = len(r)
+    half = w // 2
+    idx = np.arange(n)[:, None] + np.arange(-half, half + 1)[None, :]
+    idx = np.mod(idx, n) if closed else np.clip(idx, 0, n - 1)
+    return r[idx].mean(axis=1)
+
+
+def _misfit(st: _State, closed: bool, sigma: float, tolerance: float, spans: int) -> FloatArray:
+    """Per point, how far the fit misses systematically: the largest z-score of the
+    moving means of the signed residuals (``MISFIT_WINDOWS``) beyond ``MISFIT_Z``,
+    else 0; only in spans holding ``MISFIT_POINTS`` points."""
+    n = len(st.signed)
+    score = np.zeros(n)
+    for w in MISFIT_WINDOWS:
+        if n < 2 * w:
+            continue
+        mean = np.abs(_moving_mean(st.signed, w, closed))
+        z = mean / (sigma / np.sqrt(w))
+        hit = (z > MISFIT_Z) & (mean > MISFIT_FLOOR * tolerance)
+        score = np.maximum(score, np.where(hit, z, 0.0))
+    k = np.clip(np.floor(st.u).astype(np.intp), 0, spans - 1)
+    count = np.bincount(k, minlength=spans)
+    return np.where(count[k] >= MISFIT_POINTS, score, 0.0)
+
+
+def _near(u: FloatArray, hold: NDArray[np.bool_], closed: bool, m: int) -> NDArray[np.bool_]:
+    """The points within ``REACH`` spans of a held point (where its bump may reach)."""
+    if not hold.any():
+        return np.zeros(len(u), dtype=bool)
+    lag = u[:, None] - u[hold][None, :]
+    if closed:
+        lag = (lag + m / 2) % m - m / 2
+    return np.abs(lag).min(axis=1) <= REACH
+
+
+def _stray_spans(st: _State, depth: int) -> IntArray:
+    """Spans with refined points too far from the stroke (see :meth:`_Fitter.strays`)."""
+    return np.unique(np.flatnonzero(st.stray > 0) // 2**depth)
 
 
 def fit_curve(
@@ -498,8 +721,16 @@ def fit_curve(
     tangents: tuple[ArrayLike | None, ArrayLike | None] = (None, None),
     free_ends: tuple[bool, bool] = (False, False),
     start_controls: int | None = None,
+    sigma: float | None = None,
 ) -> tuple[FloatArray, FloatArray, float]:
     """Fit one smooth piece: the control polygon whose refined curve is within ``tolerance``.
+
+    First the least-squares fit (:class:`_Fitter`) gets control points where its
+    residuals show a systematic misfit (:func:`_misfit`); then the points still
+    farther than ``FIT_SHARE`` tolerances are held at that distance (an active set,
+    as a penalty: the smallest change of the fit that keeps the promise), and where
+    that bump moves the curve by more than ``BUMP`` times what the points ask for,
+    control points are added next to them to make it narrower.
 
     Parameters
     ----------
@@ -517,6 +748,8 @@ def fit_curve(
         Open pieces: fixed end tangents (direction of travel), as ``fixed-direction``.
     free_ends : pair of bool
         Open pieces: let that end point move with the fit (a stroke's own ends).
+    sigma : float, optional
+        The jitter of the points (default :func:`noise_sigma` of them).
 
     Returns
     -------
@@ -545,36 +778,64 @@ def fit_curve(
     curve = _initial(p, closed, m, fixed_ends)
     if not closed:
         curve.fixed[0], curve.fixed[-1] = not free_ends[0], not free_ends[1]
-    target = FIT_SHARE * tolerance
-    weight = np.ones(len(p))
-    reweighted = 0
-    low = p.min(axis=0) - 4 * tolerance
-    high = p.max(axis=0) + 4 * tolerance
+    sig = max(noise_sigma(p, closed) if sigma is None else sigma, SIGMA_FLOOR * tolerance)
+    aim = FIT_SHARE * tolerance
+    held_at = aim - HOLD_MARGIN * tolerance
+    fit = _Fitter(p, sch, depth, end_conds, closed, tolerance)
+    most = max(min_m, len(p) // 3)
+    st = fit.evaluate(curve)
+    # 1. Least squares, control points added where the fit misses systematically.
     for _round in range(ROUNDS):
-        refined, dist = _gauss_newton(p, curve, sch, depth, end_conds, ITERATIONS, weight)
-        worst = float(dist.max()) if len(dist) else 0.0
-        out = ((refined < low) | (refined > high)).any(axis=1)
-        stray = bool(out.any())
-        if worst <= target and not stray:
-            return curve.controls, refined, worst
+        st = fit.run(curve, st, ITERATIONS)
+        curve.u = st.u
+        spans = len(curve.controls) - (0 if closed else 1)
+        stray = _stray_spans(st, depth)
+        score = _misfit(st, closed, sig, tolerance, spans)
+        if len(curve.controls) >= most or not (score.any() or len(stray)):
+            break
+        if len(stray):
+            curve = _remove(curve, stray)
+        else:
+            curve = _insert(curve, st.refined, depth, score)
+        st = fit.evaluate(curve)
+        if not np.isfinite(st.dist).all():
+            return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
+    # 2. The promise: hold the points beyond the aim at it; narrow too wide a bump.
+    free_st = st
+    excess = max(float(st.dist.max()) - aim, 0.0) if len(p) else 0.0
+    allowed = BUMP * excess + BUMP_FLOOR * tolerance
+    hold = np.zeros(len(p), dtype=bool)
+    side = np.zeros(len(p))
+    for _round in range(ROUNDS):
+        for _pass in range(HOLD_PASSES):
+            far = st.dist > aim
+            if not far.any() and (_pass or not hold.any()):
+                break
+            side = np.where(far & ~hold, np.sign(st.signed), side)
+            hold |= far
+            st = fit.run(curve, st, ITERATIONS, hold, side, held_at)
+            curve.u = st.u
+            # Release the points the curve now leaves inside by itself.
+            hold &= side * st.signed >= held_at - 1e-3 * tolerance
+        stray = _stray_spans(st, depth)
+        moved = np.abs(st.signed - free_st.signed)  # the curve's move along its normal
+        moved = np.where(_near(st.u, hold, closed, len(curve.controls)), moved, 0.0)
+        worst = float(st.dist.max()) if len(p) else 0.0
+        if DEBUG:
+            print("round", len(curve.controls), hold.sum(), worst, moved.max(), allowed)
+        if worst <= aim and not len(stray) and (moved.max() <= allowed or not hold.any()):
+            return curve.controls, st.refined, worst
         if len(curve.controls) >= len(p):
             break
-        if stray and worst <= target:  # a bulge where there are no points: split those spans
-            spans_out = np.unique(np.flatnonzero(out) // 2**depth)
-            mark = np.isin(np.floor(curve.u).astype(np.intp), spans_out)
-            curve = _insert(curve, refined, depth, np.where(mark.any(), mark, True) * 1.0)
-            continue
-        far = dist > target
-        few = far.sum() <= max(2, 0.02 * len(p)) and worst < 1.5 * target
-        if few and reweighted < REWEIGHTS:
-            reweighted += 1
-            # Lawson-style reweighting: the points that are too far count more.
-            weight[far] *= (dist[far] / target) ** 2 * 4.0
-            continue
-        if len(curve.controls) >= len(p):
+        if len(stray):
+            curve = _remove(curve, stray)
+        else:
+            # Narrow the bumps: a control point next to each held (or still far) point.
+            need = np.where(hold | (st.dist > aim), moved + st.dist, 0.0)
+            curve = _insert(curve, st.refined, depth, need)
+        st = fit.evaluate(curve)
+        if not np.isfinite(st.dist).all():
             break
-        curve = _insert(curve, refined, depth, np.where(far, dist, 0.0))
-        reweighted = 0
     return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
 
 
@@ -907,7 +1168,9 @@ def fit_stroke(
             pieces.append(piece)
             continue
         if ring:
-            controls, refined, dev = fit_curve(p, tolerance, closed=True, scheme=sch, depth=depth)
+            controls, refined, dev = fit_curve(
+                p, tolerance, closed=True, scheme=sch, depth=depth, sigma=sigma
+            )
             pieces.append(_curve_piece(refined, len(controls), True, depth, (None, None)))
             deviation = max(deviation, dev)
             continue
@@ -924,6 +1187,7 @@ def fit_stroke(
             ends=(joins.get(a, p[a]), joins.get(b, p[b])),
             tangents=(t0, t1),
             free_ends=(free0, free1),
+            sigma=sigma,
         )
         pieces.append(_curve_piece(refined, len(controls), False, depth, (t0, t1)))
         deviation = max(deviation, dev)
