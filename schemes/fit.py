@@ -61,6 +61,8 @@ LINE_SPACINGS = 12.0
 LINE_SPREAD = 1.3
 #: ... and whose points all lie within this share of the tolerance of it.
 LINE_SHARE = FIT_SHARE
+#: ... and shortened by this many tolerances where they meet a curve.
+LINE_TRIM = 3.0
 
 
 @dataclass(frozen=True)
@@ -319,21 +321,63 @@ class _Curve:
     fixed: NDArray[np.bool_]  # per control point, held in place
 
 
+#: The turning of a stroke is measured on this many window means, summed in chunks
+#: of TURN_CHUNK (the jitter's turns cancel within a chunk, a spiral's add up).
+TURN_SAMPLES = 48
+TURN_CHUNK = 6
+#: At most this many control points to start with.
+MOST_START = 24
+
+
+def _turning(points: FloatArray, closed: bool) -> tuple[FloatArray, FloatArray, float]:
+    """Arc lengths, the cumulative turning (radians) at them, and the total turning."""
+    s, total = _arc_length(points, closed)
+    if total <= 0 or len(points) < 3:
+        return np.array([0.0, max(total, 1.0)]), np.zeros(2), 0.0
+    q = np.linspace(0.0, total, TURN_SAMPLES + 1)
+    mean = _window_mean(points, s, total, closed, q, total / TURN_SAMPLES)
+    d = np.diff(mean, axis=0)
+    ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    turn = np.diff(ang)
+    chunks = np.add.reduceat(turn, np.arange(0, len(turn), TURN_CHUNK))
+    share = np.repeat(np.abs(chunks) / np.maximum(
+        np.add.reduceat(np.abs(turn), np.arange(0, len(turn), TURN_CHUNK)), 1e-300),
+        TURN_CHUNK)[: len(turn)]  # fmt: skip
+    cum = np.concatenate([[0.0, 0.0], np.cumsum(np.abs(turn) * share)])
+    return q, cum, float(cum[-1])
+
+
 def _initial(
-    points: FloatArray, closed: bool, m: int, ends: tuple[FloatArray, FloatArray] | None
+    points: FloatArray,
+    closed: bool,
+    m: int,
+    ends: tuple[FloatArray, FloatArray] | None,
+    turning: tuple[FloatArray, FloatArray, float] | None = None,
 ) -> _Curve:
+    """``m`` control points along the stroke: window means at knots spaced evenly in
+    arc length and turning half and half (a spiral's inner turns get their share)."""
     s, total = _arc_length(points, closed)
     spans = m if closed else m - 1
-    q = np.linspace(0.0, total, spans + 1)[: m if closed else None]
-    half = 0.5 * total / max(spans, 1) * 0.5
-    controls = _window_mean(points, s, total, closed, q, half)
+    if total <= 0:
+        measure = np.zeros(len(points))
+        knots_s = np.zeros(spans + 1)
+    else:
+        grid = np.linspace(0.0, total, 257)
+        mu = grid / total
+        if turning is not None and turning[2] > 0:
+            mu = 0.5 * mu + 0.5 * np.interp(grid, turning[0], turning[1]) / turning[2]
+        measure = np.interp(s, grid, mu)
+        knots_s = np.interp(np.linspace(0.0, 1.0, spans + 1), mu, grid)
+    q = knots_s[: m if closed else None]
+    half = 0.25 * float(np.diff(knots_s).min()) if total > 0 else 0.0
+    controls = _window_mean(points, s, total, closed, q, half) if total > 0 else points[:m].copy()
     fixed = np.zeros(m, dtype=bool)
     if not closed:
         controls[0], controls[-1] = points[0], points[-1]
         if ends is not None:
             controls[0], controls[-1] = ends
         fixed[0] = fixed[-1] = True
-    u = s / total * spans if total > 0 else np.zeros(len(points))
+    u = np.interp(measure, np.linspace(0.0, 1.0, spans + 1), np.arange(spans + 1.0))
     return _Curve(controls, u, closed, fixed)
 
 
@@ -773,9 +817,11 @@ def fit_curve(
         loop = bool(
             np.linalg.norm(fixed_ends[1] - fixed_ends[0]) <= 1e-9 * np.ptp(p, axis=0).max()
         )
-    m = start_controls or (4 if closed or loop else 2)
-    m = max(min(m, len(p)), min_m)
-    curve = _initial(p, closed, m, fixed_ends)
+    turning = _turning(p, closed)
+    quarters = int(turning[2] / (0.5 * np.pi))  # a control span per quarter turn
+    m = start_controls or (max(4, quarters) if closed or loop else 2 + quarters)
+    m = max(min(m, len(p) // 3, MOST_START), min_m)
+    curve = _initial(p, closed, m, fixed_ends, turning)
     if not closed:
         curve.fixed[0], curve.fixed[-1] = not free_ends[0], not free_ends[1]
     sig = max(noise_sigma(p, closed) if sigma is None else sigma, SIGMA_FLOOR * tolerance)
@@ -788,6 +834,8 @@ def fit_curve(
     for _round in range(ROUNDS):
         st = fit.run(curve, st, ITERATIONS)
         curve.u = st.u
+        if DEBUG:
+            print("fit", len(curve.controls), float(st.dist.max()), int((st.stray > 0).sum()))
         spans = len(curve.controls) - (0 if closed else 1)
         stray = _stray_spans(st, depth)
         score = _misfit(st, closed, sig, tolerance, spans)
@@ -952,7 +1000,19 @@ def find_lines(
         for lo_b, hi_b in zip(bounds[:-1] + 2, bounds[1:] - 2, strict=True):
             if hi_b - lo_b >= 2 and s[hi_b] - s[lo_b] >= length / 3:
                 runs.append((int(lo_b), int(hi_b)))
-    return runs
+    return [_trimmed(s, lo, hi, LINE_TRIM * tolerance) for lo, hi in runs]
+
+
+def _trimmed(s: FloatArray, lo: int, hi: int, by: float) -> tuple[int, int]:
+    """A run shortened by arc length ``by`` at each end that meets a curve (not within
+    2 points of its piece's ends, which are corners): the line test stops only once
+    the bend shows above the jitter, past the tangent point."""
+    n = len(s)
+    a = lo if lo <= 2 else int(np.searchsorted(s, s[lo] + by))
+    b = hi if hi >= n - 3 else int(np.searchsorted(s, s[hi] - by, side="right")) - 1
+    if s[b] - s[a] < 0.5 * (s[hi] - s[lo]):
+        return lo, hi
+    return a, b
 
 
 def _curved(points: FloatArray, sigma: float) -> bool:
@@ -1256,7 +1316,9 @@ def _assemble(
 ARM_MIN = 0.1
 ARM_MAX = 0.75
 #: Share of the tolerance a Bézier segment may differ from the refined curve.
-BEZIER_SHARE = 0.03
+BEZIER_SHARE = 0.06
+#: Least-squares / Newton rounds of the arm fit.
+ARM_ITERATIONS = 8
 
 
 @dataclass(frozen=True)
@@ -1327,7 +1389,7 @@ def _fit_arms(q: FloatArray, t0: FloatArray, t1: FloatArray) -> tuple[FloatArray
     u = cum / np.maximum(cum[:, -1:], 1e-300)
     lo, hi = ARM_MIN * chord, ARM_MAX * chord
     alpha = beta = chord / 3
-    for _ in range(4):
+    for _ in range(ARM_ITERATIONS):
         s = 1.0 - u
         b1, b2 = 3 * s * s * u, 3 * s * u * u
         a1 = b1[..., None] * t0[:, None]
@@ -1359,6 +1421,65 @@ def _fit_arms(q: FloatArray, t0: FloatArray, t1: FloatArray) -> tuple[FloatArray
     return np.stack([p1, p2, p3], axis=1), err
 
 
+#: Refined points per segment (resampled) for the arm fit; passes of merging.
+MERGE_WIDTH = 64
+MERGE_PASSES = 6
+
+
+def _span_rows(
+    pts: FloatArray, closed: bool, a: IntArray, b: IntArray, width: int
+) -> FloatArray:
+    """The refined polyline from index ``a`` to ``b`` (``b > a``; closed: may pass the
+    end), resampled evenly in index to ``width + 1`` points per row."""
+    n = len(pts)
+    f = a[:, None] + (b - a)[:, None] * np.linspace(0.0, 1.0, width + 1)[None, :]
+    i0 = np.floor(f).astype(np.intp)
+    w = (f - i0)[..., None]
+    i1 = (i0 + 1) % n if closed else np.minimum(i0 + 1, n - 1)
+    return pts[i0 % n] * (1 - w) + pts[i1] * w
+
+
+def _merged_knots(stroke: FittedStroke, tol: float) -> NDArray[np.bool_]:
+    """Knots to keep: a knot goes when one cubic over its two neighbouring segments,
+    with their outer tangents, stays within ``tol`` of the refined curve (never a
+    corner or the end of a line; greedy, non-adjacent knots per pass)."""
+    knots, n = stroke.knots, len(stroke.points)
+    k = len(knots)
+    keep = np.ones(k, dtype=bool)
+    spans = k if stroke.closed else k - 1
+    straight = stroke.straight[:spans]
+    before = straight[(np.arange(k) - 1) % spans] if stroke.closed else np.r_[True, straight]
+    after = straight[np.arange(k) % spans] if stroke.closed else np.r_[straight, True]
+    removable = ~stroke.corner & ~before & ~after
+    least = 4 if stroke.closed else 2
+    for _ in range(MERGE_PASSES):
+        kept = np.flatnonzero(keep)
+        count = len(kept)
+        if count <= least:
+            break
+        pos = np.arange(count) if stroke.closed else np.arange(1, count - 1)
+        pos = pos[removable[kept[pos]]]
+        if not len(pos):
+            break
+        a = kept[(pos - 1) % count]
+        b = kept[(pos + 1) % count]
+        b = np.where(b <= a, b + n, b)
+        rows = _span_rows(stroke.points, stroke.closed, knots[a], np.where(
+            b >= k, knots[b % k] + n, knots[np.minimum(b, k - 1)]), MERGE_WIDTH)  # fmt: skip
+        _, err = _fit_arms(rows, stroke.tangent_out[a], stroke.tangent_in[b % k])
+        gone = np.zeros(count, dtype=bool)
+        for j in np.argsort(err, kind="stable").tolist():  # a few knots per pass
+            if err[j] > tol or count - int(gone.sum()) <= least:
+                break
+            p = int(pos[j])
+            if not (gone[(p - 1) % count] or gone[(p + 1) % count]):
+                gone[p] = True
+        if not gone.any():
+            break
+        keep[kept[gone]] = False
+    return keep
+
+
 def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
     """Cubic Bézier segments (and lines) within ``BEZIER_SHARE * tolerance`` of the
     stroke's refined curve: one per span, halved where that is not close enough.
@@ -1371,18 +1492,18 @@ def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
     if n == 1:
         return Segments(pts[0].copy(), np.repeat(pts[None, :1], 3, axis=1), np.array([True]),
                         False, np.array([True]))  # fmt: skip
-    knots = stroke.knots
+    tol = BEZIER_SHARE * tolerance
+    keep = _merged_knots(stroke, tol)
+    kept = np.flatnonzero(keep)
+    knots = stroke.knots[kept]
     k = len(knots)
     spans = k if stroke.closed else k - 1
-    ends = np.append(knots[1:], n if stroke.closed else n - 1)[:spans]
-    width = int(ends[0] - knots[0])
-    idx = knots[:spans, None] + np.arange(width + 1)[None, :]
-    q = pts[idx % n]
-    t0 = stroke.tangent_out[:spans]
-    t1 = stroke.tangent_in[(np.arange(spans) + 1) % k]
-    straight = stroke.straight[:spans].copy()
-    corner = stroke.corner[:spans].copy()
-    tol = BEZIER_SHARE * tolerance
+    ends = np.append(knots[1:], knots[0] + n if stroke.closed else n - 1)[:spans]
+    q = _span_rows(pts, stroke.closed, knots[:spans], ends, MERGE_WIDTH)
+    t0 = stroke.tangent_out[kept][:spans]
+    t1 = stroke.tangent_in[kept][(np.arange(spans) + 1) % k]
+    straight = stroke.straight[kept[:spans]].copy()
+    corner = stroke.corner[kept[:spans]].copy()
     order = np.arange(spans, dtype=np.float64)  # where each segment sits, for sorting
     out_c, out_s, out_o, out_k = [], [], [], []
     level = 0

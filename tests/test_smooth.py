@@ -194,14 +194,15 @@ def test_a_tolerance_larger_than_the_drawing_gives_few_segments() -> None:
     assert len(segs.straight) <= 4
 
 
-def test_a_spiral_with_many_turns_keeps_the_promise() -> None:
-    # Known gap (docs/smooth.md): on spirals the fit falls back to the scheme's curve
-    # through the points; the promise still holds.
+def test_a_spiral_with_many_turns_is_fitted() -> None:
+    # Fitted, not interpolated (the last resort, one segment per point): the first
+    # control points follow the stroke's turning (a span per quarter turn).
     t = np.linspace(0, 3 * 2 * np.pi, 150)
     pts = np.c_[(5 + 3 * t) * np.cos(t), (5 + 3 * t) * np.sin(t)]
     pts += np.random.default_rng(3).normal(0, 0.2, pts.shape)
     _, segs, _ = smooth_stroke(pts, 1.0)
     check_promise(pts, segs, 1.0)
+    assert len(segs.straight) < len(pts) / 4
 
 
 def test_a_stroke_that_crosses_itself() -> None:
