@@ -6,13 +6,16 @@ moved by Gauss-Newton steps so that the scheme's limit curve (refined to ``depth
 comes as close as it can, in the least-squares sense, to every input point, each
 point measured at its closest place on the curve (parameter correction, as in
 Hoschek's intrinsic parametrisation, J. Hoschek, *Intrinsic parametrization for
-approximation*, CAGD 5 (1988) 27-31). Control points are added where an input point
-stays farther than the tolerance, until none does.
+approximation*, CAGD 5 (1988) 27-31). Control points are added where the residuals
+show a systematic misfit; then the points still beyond the tolerance are held at it
+(an active set), which bends the fit only as much as they ask, and where that bump
+is too wide, control points next to them make it narrower.
 
-The Jacobian of the refined curve with respect to the control points is approximated
-by the refinement matrix of the *linear* four-point scheme [DLG87] (exact for it,
-and the circle-preserving four-point scheme [SD] is asymptotically the same); a
-step is accepted only if it lowers the sum of squared distances, else halved.
+The Jacobian of the refined curve with respect to the control points is taken by
+forward differences, all perturbations in one refinement batch (the circle-preserving
+scheme [SD] is not linear; the linear four-point matrix [DLG87] as a Jacobian made
+the held-point steps stall on spans of a quarter circle); a step is accepted only
+if it lowers the cost.
 
 Strokes are first cut at corners (where the direction turns by more than
 ``corner_angle`` within a short window) and straight runs are found (windows of
@@ -27,7 +30,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -50,7 +52,7 @@ CORNER_ANGLE = 60.0
 CORNER_WINDOW = 3.0
 CORNER_SPACINGS = 2.0
 #: The fit aims at this share of the tolerance, leaving room for the Bézier step.
-FIT_SHARE = 0.96
+FIT_SHARE = 0.98
 #: Gauss-Newton iterations per round, and rounds of control point insertion.
 ITERATIONS = 8
 ROUNDS = 60
@@ -220,43 +222,6 @@ def find_corners(
 # --------------------------------------------------------------------------- the fit
 
 
-@lru_cache(maxsize=256)
-def _basis(
-    m: int, closed: bool, depth: int, fixed_dir: tuple[bool, bool] = (False, False)
-) -> FloatArray:
-    """Refinement matrix of the linear four-point scheme: ``(N_refined, m)``.
-
-    Row ``i`` gives refined point ``i`` as a combination of the ``m`` control points
-    [DLG87], w = 1/16; open ends use the constant-curvature ghost point
-    ``Z = 3A - 3B + C`` (SCHEMES.md 1.1), which is linear too; a ``fixed-direction``
-    end's ghost ``A -+ |AB| T`` moves with ``A`` (its length held: a linearisation).
-    """
-    rows = np.eye(m)
-    for _ in range(depth):
-        n = len(rows)
-        if closed:
-            a, b = np.roll(rows, 1, axis=0), rows
-            c, d = np.roll(rows, -1, axis=0), np.roll(rows, -2, axis=0)
-        else:
-            if n < 3:
-                z0, z1 = 2 * rows[0] - rows[1], 2 * rows[-1] - rows[-2]
-            else:
-                z0 = 3 * rows[0] - 3 * rows[1] + rows[2]
-                z1 = 3 * rows[-1] - 3 * rows[-2] + rows[-3]
-            if fixed_dir[0]:
-                z0 = rows[0]
-            if fixed_dir[1]:
-                z1 = rows[-1]
-            ext = np.vstack([z0, rows, z1])
-            a, b, c, d = ext[:-3], ext[1:-2], ext[2:-1], ext[3:]
-        new = (9.0 * (b + c) - (a + d)) / 16.0
-        out = np.empty((2 * n if closed else 2 * n - 1, m))
-        out[0::2] = rows
-        out[1::2] = new
-        rows = out
-    return rows
-
-
 def _refined(
     controls: FloatArray, closed: bool, scheme: Scheme, depth: int, ends: tuple
 ) -> FloatArray:
@@ -391,7 +356,7 @@ STEPS = (1.0, 0.5, 0.2)
 #: Misfit: moving means of the signed residuals over these many points, significant
 #: beyond this many of their standard errors (and this share of the tolerance).
 MISFIT_WINDOWS = (7, 21)
-MISFIT_Z = 3.5
+MISFIT_Z = (3.5, 3.0)
 MISFIT_FLOOR = 0.02
 #: A span is split for misfit only when it holds this many points.
 MISFIT_POINTS = 8
@@ -404,18 +369,17 @@ BUMP_FLOOR = 0.05
 #: Re-solves with the grown set of held points before the bump is judged.
 HOLD_PASSES = 4
 #: Held points are pulled this share of the tolerance inside the aim.
-HOLD_MARGIN = 0.01
+HOLD_MARGIN = 0.005
 #: Control points this many apart are perturbed together for the Jacobian: a control
 #: point of a four-point scheme moves the refined curve only within 3 spans of it.
 GROUP = 8
 REACH = 3
-EXACT = True
-#: The refined curve may lie this many tolerances (plus a quarter of the local point
-#: spacing) from the stroke's polyline; beyond, a penalty of this weight pulls it back.
+#: The refined curve may lie this many tolerances (plus a quarter of the largest point
+#: spacing) from the stroke's polyline; beyond, a penalty of this weight pulls it back
+#: (a loop where no point sees it). Checked on every STRAY_EVERY-th refined point.
 STRAY = 1.5
 STRAY_PENALTY = 1e2
 STRAY_EVERY = 4
-DEBUG = False
 
 
 @dataclass
@@ -435,14 +399,12 @@ class _State:
 class _Fitter:
     """Least squares on the control points of one piece (module docstring).
 
-    The Jacobian of the refined curve is the refinement matrix of the linear
-    four-point scheme [DLG87] at the same depth (:func:`_basis`): exact for that
-    scheme and, for the circle-preserving one [SD], its linearisation near a
-    polygon of short spans. Residuals are measured along the curve's normal at each
+    The Jacobian of the refined curve is taken by forward differences
+    (:meth:`jacobian`). Residuals are measured along the curve's normal at each
     point's foot (tangent distance minimisation, W. Wang, H. Pottmann, Y. Liu,
     *Fitting B-spline curves to point clouds by curvature-based squared distance
     minimization*, ACM TOG 25 (2006)), with a small tangential term and Levenberg
-    damping; every step length of ``STEPS`` is tried in one refinement batch.
+    damping; every step length of ``STEPS`` is refined in one batch, the best kept.
     """
 
     def __init__(
@@ -461,7 +423,6 @@ class _Fitter:
         self.closed = closed
         self.scale = 2**depth
         self.fixed_dir = tuple(e.kind is EndKind.FIXED_DIRECTION for e in ends)
-        self.exact = EXACT
         import shapely
 
         ring = np.vstack([points, points[:1]]) if closed else points
@@ -506,8 +467,8 @@ class _Fitter:
     def strays(self, refined: FloatArray) -> tuple[FloatArray, FloatArray]:
         """How far each refined point lies beyond ``STRAY`` tolerances (plus a quarter of
         the stroke's largest point spacing, plus how far the farthest point lay beyond
-        the tolerance when the run began) from the stroke's polyline, and the unit direction away from it: a
-        loop or bulge where no point sees it."""
+        the tolerance when the run began) from the stroke's polyline, and the unit
+        direction away from it: a loop or bulge where no point sees it."""
         import shapely
 
         if not np.isfinite(refined).all():
@@ -585,30 +546,24 @@ class _Fitter:
         hold = np.zeros(len(self.points), dtype=bool) if hold is None else hold
         side = np.zeros(len(self.points)) if side is None else side
         m = len(curve.controls)
-        basis = _basis(m, self.closed, self.depth, self.fixed_dir)  # type: ignore[arg-type]
         cost = self.cost(st, hold, side, aim)
         for _ in range(iterations):
             nrm = st.normal
-            if self.exact:
-                jac = self.jacobian(curve.controls, free)
-                if not np.isfinite(jac).all():
-                    break
-                at = _row_basis(jac.reshape(len(jac), -1), st.u * self.scale, self.closed)
-                at = at.reshape(len(at), 2, len(free), 2)
-                jn = np.einsum("iakc,ia->ick", at, nrm).reshape(len(at), -1)
-                tan = np.column_stack([nrm[:, 1], -nrm[:, 0]])
-                jt = np.einsum("iakc,ia->ick", at, tan).reshape(len(at), -1)
-            else:
-                rows = _row_basis(basis, st.u * self.scale, self.closed)[:, free]
-                jn = np.hstack([nrm[:, :1] * rows, nrm[:, 1:] * rows])
-                jt = np.hstack([nrm[:, 1:] * rows, -nrm[:, :1] * rows])
+            jac = self.jacobian(curve.controls, free)
+            if not np.isfinite(jac).all():
+                break
+            at = _row_basis(jac.reshape(len(jac), -1), st.u * self.scale, self.closed)
+            at = at.reshape(len(at), 2, len(free), 2)
+            jn = np.einsum("iakc,ia->ick", at, nrm).reshape(len(at), -1)
+            tan = np.column_stack([nrm[:, 1], -nrm[:, 0]])
+            jt = np.einsum("iakc,ia->ick", at, tan).reshape(len(at), -1)
             hess = jn.T @ jn + TANGENTIAL * (jt.T @ jt)
             grad = jn.T @ st.signed
             if hold.any():
                 jh = jn[hold]
                 hess += PENALTY * (jh.T @ jh)
                 grad += PENALTY * (jh.T @ (st.signed[hold] - side[hold] * aim))
-            if self.exact and st.stray.any():
+            if st.stray.any():
                 out = st.stray > 0
                 ju = np.einsum("jakc,ja->jck", jac[out], st.away[out]).reshape(int(out.sum()), -1)
                 hess += STRAY_PENALTY * (ju.T @ ju)
@@ -727,12 +682,12 @@ def _misfit(st: _State, closed: bool, sigma: float, tolerance: float, spans: int
     else 0; only in spans holding ``MISFIT_POINTS`` points."""
     n = len(st.signed)
     score = np.zeros(n)
-    for w in MISFIT_WINDOWS:
+    for w, z_max in zip(MISFIT_WINDOWS, MISFIT_Z, strict=True):
         if n < 2 * w:
             continue
         mean = np.abs(_moving_mean(st.signed, w, closed))
         z = mean / (sigma / np.sqrt(w))
-        hit = (z > MISFIT_Z) & (mean > MISFIT_FLOOR * tolerance)
+        hit = (z > z_max) & (mean > MISFIT_FLOOR * tolerance)
         score = np.maximum(score, np.where(hit, z, 0.0))
     k = np.clip(np.floor(st.u).astype(np.intp), 0, spans - 1)
     count = np.bincount(k, minlength=spans)
@@ -834,17 +789,13 @@ def fit_curve(
     for _round in range(ROUNDS):
         st = fit.run(curve, st, ITERATIONS)
         curve.u = st.u
-        if DEBUG:
-            print("fit", len(curve.controls), float(st.dist.max()), int((st.stray > 0).sum()))
         spans = len(curve.controls) - (0 if closed else 1)
         stray = _stray_spans(st, depth)
         score = _misfit(st, closed, sig, tolerance, spans)
         if len(curve.controls) >= most or not (score.any() or len(stray)):
             break
-        if len(stray):
-            curve = _remove(curve, stray)
-        else:
-            curve = _insert(curve, st.refined, depth, score)
+        grown = _remove(curve, stray) if len(stray) else None
+        curve = grown if grown is not None else _insert(curve, st.refined, depth, score)
         st = fit.evaluate(curve)
         if not np.isfinite(st.dist).all():
             return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
@@ -869,8 +820,6 @@ def fit_curve(
         moved = np.abs(st.signed - free_st.signed)  # the curve's move along its normal
         moved = np.where(_near(st.u, hold, closed, len(curve.controls)), moved, 0.0)
         worst = float(st.dist.max()) if len(p) else 0.0
-        if DEBUG:
-            print("round", len(curve.controls), hold.sum(), worst, moved.max(), allowed)
         if worst <= aim and not len(stray) and (moved.max() <= allowed or not hold.any()):
             return curve.controls, st.refined, worst
         if len(curve.controls) >= len(p):
@@ -1317,6 +1266,8 @@ ARM_MIN = 0.1
 ARM_MAX = 0.75
 #: Share of the tolerance a Bézier segment may differ from the refined curve.
 BEZIER_SHARE = 0.06
+#: Should the written path miss the tolerance, the fit is redone aiming this much closer.
+RETRY = 0.95
 #: Least-squares / Newton rounds of the arm fit.
 ARM_ITERATIONS = 8
 
@@ -1426,9 +1377,7 @@ MERGE_WIDTH = 64
 MERGE_PASSES = 6
 
 
-def _span_rows(
-    pts: FloatArray, closed: bool, a: IntArray, b: IntArray, width: int
-) -> FloatArray:
+def _span_rows(pts: FloatArray, closed: bool, a: IntArray, b: IntArray, width: int) -> FloatArray:
     """The refined polyline from index ``a`` to ``b`` (``b > a``; closed: may pass the
     end), resampled evenly in index to ``width + 1`` points per row."""
     n = len(pts)
@@ -1572,5 +1521,5 @@ def smooth_stroke(
         worst = float(dist.max()) if len(dist) else 0.0
         if worst <= tolerance:
             return stroke, segs, worst
-        aim *= 0.8
+        aim *= RETRY
     return stroke, segs, worst
