@@ -822,7 +822,7 @@ def fit_curve(
         worst = float(st.dist.max()) if len(p) else 0.0
         if worst <= aim and not len(stray) and (moved.max() <= allowed or not hold.any()):
             return curve.controls, st.refined, worst
-        if len(curve.controls) >= len(p):
+        if len(curve.controls) >= len(p) // 2:  # about as many as points: interpolate
             break
         if len(stray):
             curve = _remove(curve, stray)
@@ -1099,8 +1099,12 @@ def fit_stroke(
         p = np.vstack([p, p[:1]])  # the pieces go round to the first corner again
         breaks = np.concatenate([corners, [len(p) - 1]])
         ring = False
+    elif not closed:  # an open stroke is cut at its corners too
+        inner = corners[(corners > 0) & (corners < len(p) - 1)]
+        breaks = np.concatenate([[0], inner, [len(p) - 1]]).astype(np.intp)
+        ring = False
     else:
-        breaks = np.array([0, len(p) - 1]) if not closed else np.array([0])
+        breaks = np.array([0])
         ring = closed
     n_pieces = 1 if ring else len(breaks) - 1
     # Per corner-free piece: its straight runs (local indices).
@@ -1266,7 +1270,10 @@ ARM_MIN = 0.1
 ARM_MAX = 0.75
 #: Share of the tolerance a Bézier segment may differ from the refined curve.
 BEZIER_SHARE = 0.06
-#: Should the written path miss the tolerance, the fit is redone aiming this much closer.
+#: Should the written path miss the tolerance, the Béziers are redone with these
+#: shares (the first is BEZIER_SHARE), the last two after fits aiming RETRY closer.
+RETRY_SHARES = (BEZIER_SHARE, BEZIER_SHARE / 2, BEZIER_SHARE / 6, BEZIER_SHARE / 6,
+                BEZIER_SHARE / 6)  # fmt: skip
 RETRY = 0.95
 #: Least-squares / Newton rounds of the arm fit.
 ARM_ITERATIONS = 8
@@ -1429,8 +1436,8 @@ def _merged_knots(stroke: FittedStroke, tol: float) -> NDArray[np.bool_]:
     return keep
 
 
-def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
-    """Cubic Bézier segments (and lines) within ``BEZIER_SHARE * tolerance`` of the
+def to_segments(stroke: FittedStroke, tolerance: float, share: float = BEZIER_SHARE) -> Segments:
+    """Cubic Bézier segments (and lines) within ``share * tolerance`` of the
     stroke's refined curve: one per span, halved where that is not close enough.
 
     Both segments at a knot use its tangents, so joins are G1 except at corners;
@@ -1441,7 +1448,7 @@ def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
     if n == 1:
         return Segments(pts[0].copy(), np.repeat(pts[None, :1], 3, axis=1), np.array([True]),
                         False, np.array([True]))  # fmt: skip
-    tol = BEZIER_SHARE * tolerance
+    tol = share * tolerance
     keep = _merged_knots(stroke, tol)
     kept = np.flatnonzero(keep)
     knots = stroke.knots[kept]
@@ -1508,18 +1515,22 @@ def smooth_stroke(
     """:func:`fit_stroke` and :func:`to_segments`, checked against the input.
 
     Returns the fitted stroke, its path and the largest distance of an input point
-    from the path. Should the path miss the tolerance (the refined curve and the
-    Béziers add small errors), the fit is redone with a tighter tolerance.
+    from the path. Should the path miss the tolerance (the Béziers add small errors
+    to the refined curve's), the Béziers are redone closer to the refined curve
+    (``RETRY_SHARES``), and then the fit with a tighter tolerance (``RETRY``).
     """
     p = np.asarray(points, dtype=np.float64)
     aim = tolerance
-    for _ in range(4):
-        stroke = fit_stroke(p, aim, closed=closed, scheme=scheme, corner_angle=corner_angle,
-                            depth=depth)  # fmt: skip
-        segs = to_segments(stroke, tolerance)
+    stroke = fit_stroke(p, aim, closed=closed, scheme=scheme, corner_angle=corner_angle,
+                        depth=depth)  # fmt: skip
+    for attempt, share in enumerate(RETRY_SHARES):
+        if attempt >= 3:
+            aim *= RETRY
+            stroke = fit_stroke(p, aim, closed=closed, scheme=scheme,
+                                corner_angle=corner_angle, depth=depth)  # fmt: skip
+        segs = to_segments(stroke, tolerance, share)
         dist = path_distance(p, segs)
         worst = float(dist.max()) if len(dist) else 0.0
         if worst <= tolerance:
-            return stroke, segs, worst
-        aim *= RETRY
+            break
     return stroke, segs, worst

@@ -143,6 +143,19 @@ def test_the_rounded_rectangle_keeps_straight_sides_and_round_corners() -> None:
     assert not segs.corner.any()  # the round corners are no corners
 
 
+def test_an_open_stroke_keeps_its_corner() -> None:
+    # Two straight legs at a right angle, drawn in one open stroke: cut at the corner.
+    t = np.linspace(0, 1, 120)[:, None]
+    pts = np.vstack([t * [100.0, 0.0], [100.0, 0.0] + t[1:] * [0.0, 100.0]])
+    pts += np.random.default_rng(7).normal(0, 0.3, pts.shape)
+    _, segs, _ = smooth_stroke(pts, 1.0)
+    check_promise(pts, segs, 1.0)
+    inner = np.flatnonzero(segs.corner[1:]) + 1  # segments starting at an inner corner
+    starts = np.vstack([segs.start, segs.controls[:-1, 2]])[inner]
+    assert len(inner) == 1
+    assert np.linalg.norm(starts[0] - [100.0, 0.0]) < 1.0
+
+
 @pytest.mark.parametrize("index", range(5))
 def test_joins_that_are_not_corners_are_g1(index: int) -> None:
     stroke = issue_strokes(uneven=True)[index]
