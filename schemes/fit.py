@@ -251,19 +251,23 @@ def _project(
     offs = np.arange(-reach, reach + 1)
     seg = base[:, None] + offs[None, :]
     seg = np.mod(seg, n_seg) if closed else np.clip(seg, 0, n_seg - 1)
-    a = curve[seg]
-    b = curve[(seg + 1) % len(curve)] if closed else curve[seg + 1]
-    ab = b - a
-    ap = points[:, None, :] - a
-    den = np.einsum("ijk,ijk->ij", ab, ab)
-    t = np.clip(np.divide(np.einsum("ijk,ijk->ij", ap, ab), den, out=np.zeros_like(den),
-                          where=den > 0), 0.0, 1.0)  # fmt: skip
-    foot = a + t[..., None] * ab
-    dist2 = np.einsum("ijk,ijk->ij", points[:, None, :] - foot, points[:, None, :] - foot)
+    # Per segment its start and direction, once; then components, not (n, k, 2) einsums.
+    d = (np.roll(curve, -1, axis=0) if closed else np.vstack([curve[1:], curve[-1:]])) - curve
+    dd = np.einsum("ij,ij->i", d, d)
+    ax, ay = curve[seg, 0], curve[seg, 1]
+    dx, dy, den = d[seg, 0], d[seg, 1], dd[seg]
+    px = points[:, :1] - ax
+    py = points[:, 1:] - ay
+    t = np.clip(np.divide(px * dx + py * dy, den, out=np.zeros_like(den), where=den > 0),
+                0.0, 1.0)  # fmt: skip
+    ex, ey = px - t * dx, py - t * dy
+    dist2 = ex * ex + ey * ey
     best = np.argmin(dist2, axis=1)
     rows = np.arange(len(points))
-    u = seg[rows, best] + t[rows, best]
-    return u, foot[rows, best], np.sqrt(dist2[rows, best])
+    tb = t[rows, best]
+    s = seg[rows, best]
+    foot = curve[s] + tb[:, None] * d[s]
+    return s + tb, foot, np.sqrt(dist2[rows, best])
 
 
 def _row_basis(basis: FloatArray, u: FloatArray, closed: bool) -> FloatArray:
