@@ -409,6 +409,7 @@ class _Fitter:
     *Fitting B-spline curves to point clouds by curvature-based squared distance
     minimization*, ACM TOG 25 (2006)), with a small tangential term and Levenberg
     damping; every step length of ``STEPS`` is refined in one batch, the best kept.
+    The Jacobian is kept from step to step while its steps lower the cost.
     """
 
     def __init__(
@@ -551,11 +552,13 @@ class _Fitter:
         side = np.zeros(len(self.points)) if side is None else side
         m = len(curve.controls)
         cost = self.cost(st, hold, side, aim)
+        jac, fresh = None, False
         for _ in range(iterations):
             nrm = st.normal
-            jac = self.jacobian(curve.controls, free)
-            if not np.isfinite(jac).all():
-                break
+            if jac is None:  # kept while its steps lower the cost (a chord method)
+                jac, fresh = self.jacobian(curve.controls, free), True
+                if not np.isfinite(jac).all():
+                    break
             at = _row_basis(jac.reshape(len(jac), -1), st.u * self.scale, self.closed)
             at = at.reshape(len(at), 2, len(free), 2)
             jn = np.einsum("iakc,ia->ick", at, nrm).reshape(len(at), -1)
@@ -590,12 +593,18 @@ class _Fitter:
                 if c < cost and (best is None or c < best[0]):
                     best = (c, j, trial)
             if best is None:
-                break
+                if fresh:
+                    break
+                jac = None  # a stale Jacobian: retake it and try again
+                continue
             gain = (cost - best[0]) / max(cost, 1e-300)
             cost, st = best[0], best[2]
             curve.controls, curve.u = polys[best[1]], st.u
             if gain < 1e-4:
-                break
+                if fresh:
+                    break
+                jac = None  # converged on a stale Jacobian: check with a fresh one
+            fresh = False
         return st
 
 
