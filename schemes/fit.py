@@ -52,7 +52,7 @@ CORNER_ANGLE = 60.0
 CORNER_WINDOW = 3.0
 CORNER_SPACINGS = 2.0
 #: The fit aims at this share of the tolerance, leaving room for the Bézier step.
-FIT_SHARE = 0.98
+FIT_SHARE = 0.985
 #: Gauss-Newton iterations per round, and rounds of control point insertion.
 ITERATIONS = 8
 ROUNDS = 60
@@ -373,7 +373,7 @@ BUMP_FLOOR = 0.05
 #: Re-solves with the grown set of held points before the bump is judged.
 HOLD_PASSES = 4
 #: Held points are pulled this share of the tolerance inside the aim.
-HOLD_MARGIN = 0.005
+HOLD_MARGIN = 0.003
 #: Control points this many apart are perturbed together for the Jacobian: a control
 #: point of a four-point scheme moves the refined curve only within 3 spans of it.
 GROUP = 8
@@ -1282,7 +1282,7 @@ def _assemble(
 ARM_MIN = 0.1
 ARM_MAX = 0.75
 #: Share of the tolerance a Bézier segment may differ from the refined curve.
-BEZIER_SHARE = 0.06
+BEZIER_SHARE = 0.1
 #: Should the written path miss the tolerance, the Béziers are redone with these
 #: shares (the first is BEZIER_SHARE), the last two after fits aiming RETRY closer.
 RETRY_SHARES = (BEZIER_SHARE, BEZIER_SHARE / 2, BEZIER_SHARE / 6, BEZIER_SHARE / 6,
