@@ -967,11 +967,14 @@ def find_lines(
 
 def _trimmed(s: FloatArray, lo: int, hi: int, by: float) -> tuple[int, int]:
     """A run shortened by arc length ``by`` at each end that meets a curve (not within
-    2 points of its piece's ends, which are corners): the line test stops only once
-    the bend shows above the jitter, past the tangent point."""
+    2 points or ``3 by`` of its piece's ends, which are corners): the line test stops
+    only once the bend shows above the jitter, past the tangent point."""
     n = len(s)
-    a = lo if lo <= 2 else int(np.searchsorted(s, s[lo] + by))
-    b = hi if hi >= n - 3 else int(np.searchsorted(s, s[hi] - by, side="right")) - 1
+    # Not next to a corner either: a short curve between a line and a corner would
+    # only grow.
+    a = lo if lo <= 2 or s[lo] < 3 * by else int(np.searchsorted(s, s[lo] + by))
+    b = (hi if hi >= n - 3 or s[-1] - s[hi] < 3 * by
+         else int(np.searchsorted(s, s[hi] - by, side="right")) - 1)  # fmt: skip
     if s[b] - s[a] < 0.5 * (s[hi] - s[lo]):
         return lo, hi
     return a, b
