@@ -814,6 +814,7 @@ def fit_curve(
             return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
     # 2. The promise: hold the points beyond the aim at it; narrow too wide a bump.
     free_st = st
+    free_curve = _Curve(curve.controls.copy(), curve.u.copy(), closed, curve.fixed.copy())
     excess = max(float(st.dist.max()) - aim, 0.0) if len(p) else 0.0
     allowed = BUMP * excess + BUMP_FLOOR * tolerance
     hold = np.zeros(len(p), dtype=bool)
@@ -840,9 +841,15 @@ def fit_curve(
         if len(stray):
             curve = _remove(curve, stray)
         else:
-            # Narrow the bumps: a control point next to each held (or still far) point.
+            # Narrow the bumps: a control point next to each held (or still far) point,
+            # in the free fit (a bent curve that missed would only bend further).
             need = np.where(hold | (st.dist > aim), moved + st.dist, 0.0)
-            curve = _insert(curve, st.refined, depth, need)
+            free_now = fit.evaluate(free_curve)
+            free_curve.u = free_now.u
+            free_curve = _insert(free_curve, free_now.refined, depth, need)
+            curve = _Curve(free_curve.controls.copy(), free_curve.u.copy(), closed,
+                           free_curve.fixed.copy())  # fmt: skip
+            hold[:] = False
         st = fit.evaluate(curve)
         if not np.isfinite(st.dist).all():
             break
