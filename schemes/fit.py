@@ -6,13 +6,16 @@ moved by Gauss-Newton steps so that the scheme's limit curve (refined to ``depth
 comes as close as it can, in the least-squares sense, to every input point, each
 point measured at its closest place on the curve (parameter correction, as in
 Hoschek's intrinsic parametrisation, J. Hoschek, *Intrinsic parametrization for
-approximation*, CAGD 5 (1988) 27-31). Control points are added where an input point
-stays farther than the tolerance, until none does.
+approximation*, CAGD 5 (1988) 27-31). Control points are added where the residuals
+show a systematic misfit; then the points still beyond the tolerance are held at it
+(an active set), which bends the fit only as much as they ask, and where that bump
+is too wide, control points next to them make it narrower.
 
-The Jacobian of the refined curve with respect to the control points is approximated
-by the refinement matrix of the *linear* four-point scheme [DLG87] (exact for it,
-and the circle-preserving four-point scheme [SD] is asymptotically the same); a
-step is accepted only if it lowers the sum of squared distances, else halved.
+The Jacobian of the refined curve with respect to the control points is taken by
+forward differences, all perturbations in one refinement batch (the circle-preserving
+scheme [SD] is not linear; the linear four-point matrix [DLG87] as a Jacobian made
+the held-point steps stall on spans of a quarter circle); a step is accepted only
+if it lowers the cost.
 
 Strokes are first cut at corners (where the direction turns by more than
 ``corner_angle`` within a short window) and straight runs are found (windows of
@@ -27,7 +30,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -50,12 +52,10 @@ CORNER_ANGLE = 60.0
 CORNER_WINDOW = 3.0
 CORNER_SPACINGS = 2.0
 #: The fit aims at this share of the tolerance, leaving room for the Bézier step.
-FIT_SHARE = 0.96
+FIT_SHARE = 0.985
 #: Gauss-Newton iterations per round, and rounds of control point insertion.
 ITERATIONS = 8
 ROUNDS = 60
-#: Rounds of reweighting the far points before a control point is added.
-REWEIGHTS = 2
 #: A straight run: windows this long (in tolerances, and point spacings) ...
 LINE_WINDOW = 30.0
 LINE_SPACINGS = 12.0
@@ -63,6 +63,8 @@ LINE_SPACINGS = 12.0
 LINE_SPREAD = 1.3
 #: ... and whose points all lie within this share of the tolerance of it.
 LINE_SHARE = FIT_SHARE
+#: ... and shortened by this many tolerances where they meet a curve.
+LINE_TRIM = 3.0
 
 
 @dataclass(frozen=True)
@@ -220,36 +222,6 @@ def find_corners(
 # --------------------------------------------------------------------------- the fit
 
 
-@lru_cache(maxsize=256)
-def _basis(m: int, closed: bool, depth: int) -> FloatArray:
-    """Refinement matrix of the linear four-point scheme: ``(N_refined, m)``.
-
-    Row ``i`` gives refined point ``i`` as a combination of the ``m`` control points
-    [DLG87], w = 1/16; open ends use the constant-curvature ghost point
-    ``Z = 3A - 3B + C`` (SCHEMES.md 1.1), which is linear too.
-    """
-    rows = np.eye(m)
-    for _ in range(depth):
-        n = len(rows)
-        if closed:
-            a, b = np.roll(rows, 1, axis=0), rows
-            c, d = np.roll(rows, -1, axis=0), np.roll(rows, -2, axis=0)
-        else:
-            if n < 3:
-                z0, z1 = 2 * rows[0] - rows[1], 2 * rows[-1] - rows[-2]
-            else:
-                z0 = 3 * rows[0] - 3 * rows[1] + rows[2]
-                z1 = 3 * rows[-1] - 3 * rows[-2] + rows[-3]
-            ext = np.vstack([z0, rows, z1])
-            a, b, c, d = ext[:-3], ext[1:-2], ext[2:-1], ext[3:]
-        new = (9.0 * (b + c) - (a + d)) / 16.0
-        out = np.empty((2 * n if closed else 2 * n - 1, m))
-        out[0::2] = rows
-        out[1::2] = new
-        rows = out
-    return rows
-
-
 def _refined(
     controls: FloatArray, closed: bool, scheme: Scheme, depth: int, ends: tuple
 ) -> FloatArray:
@@ -279,19 +251,23 @@ def _project(
     offs = np.arange(-reach, reach + 1)
     seg = base[:, None] + offs[None, :]
     seg = np.mod(seg, n_seg) if closed else np.clip(seg, 0, n_seg - 1)
-    a = curve[seg]
-    b = curve[(seg + 1) % len(curve)] if closed else curve[seg + 1]
-    ab = b - a
-    ap = points[:, None, :] - a
-    den = np.einsum("ijk,ijk->ij", ab, ab)
-    t = np.clip(np.divide(np.einsum("ijk,ijk->ij", ap, ab), den, out=np.zeros_like(den),
-                          where=den > 0), 0.0, 1.0)  # fmt: skip
-    foot = a + t[..., None] * ab
-    dist2 = np.einsum("ijk,ijk->ij", points[:, None, :] - foot, points[:, None, :] - foot)
+    # Per segment its start and direction, once; then components, not (n, k, 2) einsums.
+    d = (np.roll(curve, -1, axis=0) if closed else np.vstack([curve[1:], curve[-1:]])) - curve
+    dd = np.einsum("ij,ij->i", d, d)
+    ax, ay = curve[seg, 0], curve[seg, 1]
+    dx, dy, den = d[seg, 0], d[seg, 1], dd[seg]
+    px = points[:, :1] - ax
+    py = points[:, 1:] - ay
+    t = np.clip(np.divide(px * dx + py * dy, den, out=np.zeros_like(den), where=den > 0),
+                0.0, 1.0)  # fmt: skip
+    ex, ey = px - t * dx, py - t * dy
+    dist2 = ex * ex + ey * ey
     best = np.argmin(dist2, axis=1)
     rows = np.arange(len(points))
-    u = seg[rows, best] + t[rows, best]
-    return u, foot[rows, best], np.sqrt(dist2[rows, best])
+    tb = t[rows, best]
+    s = seg[rows, best]
+    foot = curve[s] + tb[:, None] * d[s]
+    return s + tb, foot, np.sqrt(dist2[rows, best])
 
 
 def _row_basis(basis: FloatArray, u: FloatArray, closed: bool) -> FloatArray:
@@ -314,177 +290,436 @@ class _Curve:
     fixed: NDArray[np.bool_]  # per control point, held in place
 
 
+#: The turning of a stroke is measured on this many window means, summed in chunks
+#: of TURN_CHUNK (the jitter's turns cancel within a chunk, a spiral's add up).
+TURN_SAMPLES = 48
+TURN_CHUNK = 6
+#: At most this many control points to start with.
+MOST_START = 24
+
+
+def _turning(points: FloatArray, closed: bool) -> tuple[FloatArray, FloatArray, float]:
+    """Arc lengths, the cumulative turning (radians) at them, and the total turning."""
+    s, total = _arc_length(points, closed)
+    if total <= 0 or len(points) < 3:
+        return np.array([0.0, max(total, 1.0)]), np.zeros(2), 0.0
+    q = np.linspace(0.0, total, TURN_SAMPLES + 1)
+    mean = _window_mean(points, s, total, closed, q, total / TURN_SAMPLES)
+    d = np.diff(mean, axis=0)
+    ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    turn = np.diff(ang)
+    chunks = np.add.reduceat(turn, np.arange(0, len(turn), TURN_CHUNK))
+    share = np.repeat(np.abs(chunks) / np.maximum(
+        np.add.reduceat(np.abs(turn), np.arange(0, len(turn), TURN_CHUNK)), 1e-300),
+        TURN_CHUNK)[: len(turn)]  # fmt: skip
+    cum = np.concatenate([[0.0, 0.0], np.cumsum(np.abs(turn) * share)])
+    return q, cum, float(cum[-1])
+
+
 def _initial(
-    points: FloatArray, closed: bool, m: int, ends: tuple[FloatArray, FloatArray] | None
+    points: FloatArray,
+    closed: bool,
+    m: int,
+    ends: tuple[FloatArray, FloatArray] | None,
+    turning: tuple[FloatArray, FloatArray, float] | None = None,
 ) -> _Curve:
+    """``m`` control points along the stroke: window means at knots spaced evenly in
+    arc length and turning half and half (a spiral's inner turns get their share)."""
     s, total = _arc_length(points, closed)
     spans = m if closed else m - 1
-    q = np.linspace(0.0, total, spans + 1)[: m if closed else None]
-    half = 0.5 * total / max(spans, 1) * 0.5
-    controls = _window_mean(points, s, total, closed, q, half)
+    if total <= 0:
+        measure = np.zeros(len(points))
+        knots_s = np.zeros(spans + 1)
+    else:
+        grid = np.linspace(0.0, total, 257)
+        mu = grid / total
+        if turning is not None and turning[2] > 0:
+            mu = 0.5 * mu + 0.5 * np.interp(grid, turning[0], turning[1]) / turning[2]
+        measure = np.interp(s, grid, mu)
+        knots_s = np.interp(np.linspace(0.0, 1.0, spans + 1), mu, grid)
+    q = knots_s[: m if closed else None]
+    half = 0.25 * float(np.diff(knots_s).min()) if total > 0 else 0.0
+    controls = _window_mean(points, s, total, closed, q, half) if total > 0 else points[:m].copy()
     fixed = np.zeros(m, dtype=bool)
     if not closed:
         controls[0], controls[-1] = points[0], points[-1]
         if ends is not None:
             controls[0], controls[-1] = ends
         fixed[0] = fixed[-1] = True
-    u = s / total * spans if total > 0 else np.zeros(len(points))
+    u = np.interp(measure, np.linspace(0.0, 1.0, spans + 1), np.arange(spans + 1.0))
     return _Curve(controls, u, closed, fixed)
 
 
-def _cost(
-    points: FloatArray, curve: _Curve, scheme: Scheme, depth: int, ends: Any
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    refined = _refined(curve.controls, curve.closed, scheme, depth, ends)
-    scale = 2**depth
-    u, foot, dist = _project(points, refined, curve.closed, curve.u * scale, scale)
-    return refined, u / scale, foot, dist
-
-
+#: Gauss-Newton: the weight of the tangential term (keeps the feet from sliding), the
+#: Levenberg damping (share of the mean diagonal), the penalty weight of the points
+#: held at the tolerance, and the step lengths tried (in one batch) along each step.
+TANGENTIAL = 0.05
+DAMPING = 1e-4
+PENALTY = 1e4
+STEPS = (1.0, 0.5, 0.2)
+#: Misfit: moving means of the signed residuals over these many points, significant
+#: beyond this many of their standard errors (and this share of the tolerance).
+MISFIT_WINDOWS = (7, 21)
+MISFIT_Z = (3.5, 3.0)
+MISFIT_FLOOR = 0.02
+#: A span is split for misfit only when it holds this many points.
+MISFIT_POINTS = 8
+#: The jitter is taken as at least this share of the tolerance.
+SIGMA_FLOOR = 0.05
+#: A bump that keeps the promise may move the curve by at most BUMP times the
+#: excess of the free fit (plus BUMP_FLOOR tolerances); else it is made narrower.
+BUMP = 2.0
+BUMP_FLOOR = 0.05
+#: Re-solves with the grown set of held points before the bump is judged.
+HOLD_PASSES = 4
+#: Held points are pulled this share of the tolerance inside the aim.
+HOLD_MARGIN = 0.003
 #: Control points this many apart are perturbed together for the Jacobian: a control
 #: point of a four-point scheme moves the refined curve only within 3 spans of it.
 GROUP = 8
 REACH = 3
+#: The refined curve may lie this many tolerances (plus a quarter of the largest point
+#: spacing) from the stroke's polyline; beyond, a penalty of this weight pulls it back
+#: (a loop where no point sees it). Checked on every STRAY_EVERY-th refined point.
+STRAY = 1.5
+STRAY_PENALTY = 1e2
+STRAY_EVERY = 4
 
 
-def _jacobian(
-    controls: FloatArray,
-    free: NDArray[np.bool_],
-    closed: bool,
-    scheme: Scheme,
-    depth: int,
-    ends: tuple,
-) -> FloatArray:
-    """``d refined / d controls`` by forward differences, all perturbations in one batch.
+@dataclass
+class _State:
+    """One evaluation of a curve against the points."""
 
-    Control points ``GROUP`` apart are moved together and each is credited with the
-    change within ``REACH`` spans of it, so the batch has at most ``2 GROUP + 1``
-    polylines whatever the number of control points.
+    refined: FloatArray
+    u: FloatArray  # span units
+    foot: FloatArray
+    dist: FloatArray
+    signed: FloatArray  # along the curve's left normal at the foot
+    normal: FloatArray
+    stray: FloatArray  # per refined point, how much farther than allowed from the stroke
+    away: FloatArray  # per refined point, unit direction from the stroke to it
 
-    Returns ``(N_refined, 2, k, 2)``: refined point, its coordinate, free control
-    point, its coordinate.
+
+class _Fitter:
+    """Least squares on the control points of one piece (module docstring).
+
+    The Jacobian of the refined curve is taken by forward differences
+    (:meth:`jacobian`). Residuals are measured along the curve's normal at each
+    point's foot (tangent distance minimisation, W. Wang, H. Pottmann, Y. Liu,
+    *Fitting B-spline curves to point clouds by curvature-based squared distance
+    minimization*, ACM TOG 25 (2006)), with a small tangential term and Levenberg
+    damping; every step length of ``STEPS`` is refined in one batch, the best kept.
+    The Jacobian is kept from step to step while its steps lower the cost.
     """
-    m = len(controls)
-    idx = np.flatnonzero(free)
-    k = len(idx)
-    size = float(np.ptp(controls, axis=0).max()) or 1.0
-    h = 1e-6 * size
-    spans = m if closed else m - 1
-    grouped = spans >= 2 * GROUP if closed else True
-    group = idx % GROUP if grouped else np.arange(k)
-    n_groups = int(group.max()) + 1 if k else 0
-    polys = np.broadcast_to(controls, (2 * n_groups + 1, m, 2)).copy()
-    polys[1 + 2 * group, idx, 0] += h
-    polys[2 + 2 * group, idx, 1] += h
-    count = 2 * n_groups + 1
-    if m == 2 and not closed and all(e.kind is not EndKind.FIXED_DIRECTION for e in ends):
-        t = np.linspace(0.0, 1.0, 2**depth + 1)[:, None]
-        out = polys[:, :1] * (1 - t) + polys[:, 1:] * t
-    else:
-        batch = Batch(polys.reshape(-1, 2), np.arange(count + 1) * m, np.full(count, closed))
-        done = refine(batch, scheme, depth, [ends[0]] * count, [ends[1]] * count)
-        if len(set(np.diff(done.offsets).tolist())) != 1:  # the gate merged repeated points
-            return np.zeros((len(done.points) // count, 2, k, 2))
-        out = done.points.reshape(count, -1, 2)
-    diff = (out[1:] - out[0]) / h  # (2 groups, N, 2)
-    n_ref = diff.shape[1]
-    jac = np.zeros((n_ref, 2, k, 2))
-    scale = 2**depth
-    rows = np.arange(n_ref)
-    for c in range(2):
-        d = diff[2 * group + c]  # (k, N, 2): each free point's group's change
-        if grouped:
-            # Only the refined points within REACH spans of the control point.
-            lag = rows[None, :] - (idx * scale)[:, None]
-            if closed:
-                lag = (lag + n_ref // 2) % n_ref - n_ref // 2
-            near = np.abs(lag) < REACH * scale + 1
-            d = d * near[..., None]
-        jac[:, :, :, c] = d.transpose(1, 2, 0)
-    return jac
 
+    def __init__(
+        self,
+        points: FloatArray,
+        scheme: Scheme,
+        depth: int,
+        ends: tuple,
+        closed: bool,
+        tolerance: float,
+    ) -> None:
+        self.points = points
+        self.scheme = scheme
+        self.depth = depth
+        self.ends = ends
+        self.closed = closed
+        self.scale = 2**depth
+        self.fixed_dir = tuple(e.kind is EndKind.FIXED_DIRECTION for e in ends)
+        import shapely
 
-def _gauss_newton(
-    points: FloatArray,
-    curve: _Curve,
-    scheme: Scheme,
-    depth: int,
-    ends: Any,
-    iterations: int,
-    weight: FloatArray,
-) -> tuple[FloatArray, FloatArray]:
-    """Move the free control points to lower the weighted sum of squared distances."""
-    refined, u, foot, dist = _cost(points, curve, scheme, depth, ends)
-    curve.u = u
-    free = ~curve.fixed
-    if not free.any():
-        return refined, dist
-    cost = float(np.dot(weight * dist, dist))
-    scale = 2**depth
-    for _ in range(iterations):
-        jac = _jacobian(curve.controls, free, curve.closed, scheme, depth, ends)
-        n_ref = len(jac)
-        x = curve.u * scale
+        ring = np.vstack([points, points[:1]]) if closed else points
+        self.line = shapely.LineString(ring if len(ring) > 1 else np.vstack([ring, ring]))
+        gaps = np.linalg.norm(np.diff(ring, axis=0), axis=1)
+        self.allowed = STRAY * tolerance + 0.25 * (float(gaps.max()) if len(gaps) else 0.0)
+        self.tolerance = tolerance
+        self.slack = np.inf  # see strays()
+
+    def refine_many(self, polys: FloatArray) -> FloatArray:
+        """Refined curves of ``(c, m, 2)`` control polygons: ``(c, N, 2)``."""
+        count, m = polys.shape[:2]
+        if m == 2 and not self.closed and not any(self.fixed_dir):
+            t = np.linspace(0.0, 1.0, self.scale + 1)[None, :, None]
+            return polys[:, :1] * (1 - t) + polys[:, 1:] * t
+        batch = Batch(polys.reshape(-1, 2), np.arange(count + 1) * m, np.full(count, self.closed))
+        e0, e1 = self.ends
+        done = refine(batch, self.scheme, self.depth, [e0] * count, [e1] * count)
+        size = (m if self.closed else m - 1) * self.scale + (0 if self.closed else 1)
+        if len(done.points) != count * size:  # the gate merged repeated points
+            return np.full((count, size, 2), np.nan)
+        return done.points.reshape(count, size, 2)
+
+    def state(self, refined: FloatArray, guess: FloatArray) -> _State:
+        """Project every point on ``refined`` near its parameter ``guess`` (span units)."""
+        x, foot, dist = _project(
+            self.points, refined, self.closed, guess * self.scale, self.scale // 2
+        )
+        n_ref = len(refined)
         k = np.floor(x).astype(np.intp)
-        f = (x - k)[:, None, None, None]
-        k0 = np.mod(k, n_ref) if curve.closed else np.clip(k, 0, n_ref - 1)
-        k1 = np.mod(k + 1, n_ref) if curve.closed else np.clip(k + 1, 0, n_ref - 1)
-        a = ((1 - f) * jac[k0] + f * jac[k1]).reshape(2 * len(points), -1)
-        e = (points - foot).reshape(-1)
-        w2 = np.repeat(weight, 2)
-        aw = a * w2[:, None]
-        ata = aw.T @ a
-        damp = 1e-6 * (np.trace(ata) / max(len(ata), 1) + 1e-300)
-        step = np.linalg.solve(ata + damp * np.eye(len(ata)), aw.T @ e).reshape(-1, 2)
-        improved = False
-        for _half in range(5):
-            trial = _Curve(curve.controls.copy(), curve.u, curve.closed, curve.fixed)
-            trial.controls[free] += step
-            t_ref, t_u, t_foot, t_dist = _cost(points, trial, scheme, depth, ends)
-            t_cost = float(np.dot(weight * t_dist, t_dist))
-            if np.isfinite(t_cost) and t_cost < cost:
-                improved = True
+        if self.closed:
+            a, b = refined[k % n_ref], refined[(k + 1) % n_ref]
+        else:
+            k = np.clip(k, 0, n_ref - 2)
+            a, b = refined[k], refined[k + 1]
+        t = _unit(b - a)
+        normal = np.column_stack([-t[:, 1], t[:, 0]])
+        signed = np.einsum("ij,ij->i", self.points - foot, normal)
+        stray, away = self.strays(refined)
+        return _State(refined, x / self.scale, foot, dist, signed, normal, stray, away)
+
+    def strays(self, refined: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """How far each refined point lies beyond ``STRAY`` tolerances (plus a quarter of
+        the stroke's largest point spacing, plus how far the farthest point lay beyond
+        the tolerance when the run began) from the stroke's polyline, and the unit
+        direction away from it: a loop or bulge where no point sees it."""
+        import shapely
+
+        if not np.isfinite(refined).all():
+            return np.full(len(refined), np.inf), np.zeros_like(refined)
+        # Every STRAY_EVERY-th refined point: a loop spans many.
+        dist = np.zeros(len(refined))
+        dist[::STRAY_EVERY] = shapely.distance(self.line, shapely.points(refined[::STRAY_EVERY]))
+        over = np.maximum(dist - self.allowed - self.slack, 0.0)
+        away = np.zeros_like(refined)
+        hit = (over > 0) & np.isfinite(refined).all(axis=1)
+        if hit.any():
+            link = shapely.shortest_line(self.line, shapely.points(refined[hit]))
+            ends = shapely.get_coordinates(link).reshape(-1, 2, 2)
+            away[hit] = _unit(ends[:, 1] - ends[:, 0])
+        return over, away
+
+    def evaluate(self, curve: _Curve) -> _State:
+        return self.state(self.refine_many(curve.controls[None])[0], curve.u)
+
+    def jacobian(self, controls: FloatArray, free: IntArray) -> FloatArray:
+        """``d refined / d controls`` by forward differences, all in one batch.
+
+        Free control points ``GROUP`` apart are moved together and each is credited
+        with the change within ``REACH`` spans of it (a four-point scheme's control
+        point moves its curve only there), so the batch has at most ``2 GROUP + 1``
+        polygons. Returns ``(N_refined, 2, k, 2)``: refined point, its coordinate,
+        free control point, its coordinate.
+        """
+        m, k = len(controls), len(free)
+        spans = m if self.closed else m - 1
+        h = 1e-6 * (float(np.ptp(controls, axis=0).max()) or 1.0)
+        grouped = spans >= 2 * GROUP or not self.closed
+        group = free % GROUP if grouped else np.arange(k)
+        n_groups = int(group.max()) + 1
+        polys = np.broadcast_to(controls, (2 * n_groups + 1, m, 2)).copy()
+        polys[1 + 2 * group, free, 0] += h
+        polys[2 + 2 * group, free, 1] += h
+        out = self.refine_many(polys)
+        diff = (out[1:] - out[0]) / h  # (2 groups, N, 2)
+        n_ref = diff.shape[1]
+        d = diff.reshape(n_groups, 2, n_ref, 2)[group]  # (k, c, N, 2)
+        if grouped:
+            lag = np.arange(n_ref)[None, :] - (free * self.scale)[:, None]
+            if self.closed:
+                lag = (lag + n_ref // 2) % n_ref - n_ref // 2
+            d = d * (np.abs(lag) < REACH * self.scale + 1)[:, None, :, None]
+        return d.transpose(2, 3, 0, 1)
+
+    def cost(self, st: _State, hold: NDArray[np.bool_], side: FloatArray, aim: float) -> float:
+        held = side[hold] * st.signed[hold] - aim
+        return float(np.dot(st.dist, st.dist) + PENALTY * np.dot(held, held)
+                     + STRAY_PENALTY * np.dot(st.stray, st.stray))  # fmt: skip
+
+    def run(
+        self,
+        curve: _Curve,
+        st: _State,
+        iterations: int,
+        hold: NDArray[np.bool_] | None = None,
+        side: FloatArray | None = None,
+        aim: float = 0.0,
+    ) -> _State:
+        """Gauss-Newton steps on the free control points, in place; the last state.
+
+        Points in ``hold`` are pulled (with weight ``PENALTY``) to the distance
+        ``aim`` on their ``side`` of the curve: the promise as a soft equality.
+        """
+        free = np.flatnonzero(~curve.fixed)
+        if not len(free):
+            return st
+        slack = max(float(st.dist.max()) - self.tolerance, 0.0) if len(st.dist) else 0.0
+        if slack != self.slack:
+            self.slack = slack
+            st = self.state(st.refined, st.u)
+        hold = np.zeros(len(self.points), dtype=bool) if hold is None else hold
+        side = np.zeros(len(self.points)) if side is None else side
+        m = len(curve.controls)
+        cost = self.cost(st, hold, side, aim)
+        jac, fresh = None, False
+        for _ in range(iterations):
+            nrm = st.normal
+            if jac is None:  # kept while its steps lower the cost (a chord method)
+                jac, fresh = self.jacobian(curve.controls, free), True
+                if not np.isfinite(jac).all():
+                    break
+            at = _row_basis(jac.reshape(len(jac), -1), st.u * self.scale, self.closed)
+            at = at.reshape(len(at), 2, len(free), 2)
+            jn = np.einsum("iakc,ia->ick", at, nrm).reshape(len(at), -1)
+            tan = np.column_stack([nrm[:, 1], -nrm[:, 0]])
+            jt = np.einsum("iakc,ia->ick", at, tan).reshape(len(at), -1)
+            hess = jn.T @ jn + TANGENTIAL * (jt.T @ jt)
+            grad = jn.T @ st.signed
+            if hold.any():
+                jh = jn[hold]
+                hess += PENALTY * (jh.T @ jh)
+                grad += PENALTY * (jh.T @ (st.signed[hold] - side[hold] * aim))
+            if st.stray.any():
+                out = st.stray > 0
+                ju = np.einsum("jakc,ja->jck", jac[out], st.away[out]).reshape(int(out.sum()), -1)
+                hess += STRAY_PENALTY * (ju.T @ ju)
+                grad -= STRAY_PENALTY * (ju.T @ st.stray[out])
+            hess[np.diag_indices_from(hess)] += DAMPING * (np.trace(hess) / len(hess) + 1e-300)
+            try:
+                step = np.linalg.solve(hess, grad)
+            except np.linalg.LinAlgError:
                 break
-            step = step * 0.5
-        if not improved:
-            break
-        gain = (cost - t_cost) / max(cost, 1e-300)
-        curve.controls, curve.u = trial.controls, t_u
-        refined, foot, dist, cost = t_ref, t_foot, t_dist, t_cost
-        if gain < 1e-6:
-            break
-    return refined, dist
+            delta = np.column_stack([step[: len(free)], step[len(free) :]])
+            polys = np.broadcast_to(curve.controls, (len(STEPS), m, 2)).copy()
+            polys[:, free] += np.asarray(STEPS)[:, None, None] * delta[None]
+            curves = self.refine_many(polys)
+            best = None
+            for j in range(len(STEPS)):  # the step that lowers the cost most
+                if not np.isfinite(curves[j]).all():
+                    continue
+                trial = self.state(curves[j], st.u)
+                c = self.cost(trial, hold, side, aim)
+                if c < cost and (best is None or c < best[0]):
+                    best = (c, j, trial)
+            if best is None:
+                if fresh:
+                    break
+                jac = None  # a stale Jacobian: retake it and try again
+                continue
+            gain = (cost - best[0]) / max(cost, 1e-300)
+            cost, st = best[0], best[2]
+            curve.controls, curve.u = polys[best[1]], st.u
+            if gain < 1e-4:
+                if fresh:
+                    break
+                jac = None  # converged on a stale Jacobian: check with a fresh one
+            fresh = False
+        return st
 
 
 def _insert(curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray) -> _Curve:
     """A control point at the foot of the farthest point of each span that has one.
 
-    ``dist`` is zero except at the points that are too far. The new point splits its
-    span at the refined point nearest that foot (not too near the span's ends); the
-    parameters of the points follow the split.
+    ``dist`` is zero except at the points that call for a split. The new point splits
+    its span at the refined point nearest that foot (not too near the span's ends);
+    the parameters of the points follow the split.
     """
-    m = len(curve.controls)
-    scale = 2**depth
-    n_spans = m if curve.closed else m - 1
+    n_spans = len(curve.controls) if curve.closed else len(curve.controls) - 1
     k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
     f = curve.u - k
     order = np.lexsort((-dist, k))
     first = np.concatenate([[True], k[order][1:] != k[order][:-1]])
     worst = order[first & (dist[order] > 0)]
-    spans = k[worst]
-    at = np.clip(np.round(f[worst] * scale), scale // 4, scale - scale // 4) / scale
+    return _split(curve, refined, depth, k[worst], f[worst])
+
+
+def _split(
+    curve: _Curve, refined: FloatArray, depth: int, spans: IntArray, where: FloatArray
+) -> _Curve:
+    """Split each of ``spans`` (increasing) near ``where`` (span fraction) by a control
+    point on the refined curve."""
+    scale = 2**depth
+    n_spans = len(curve.controls) if curve.closed else len(curve.controls) - 1
+    k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
+    f = curve.u - k
+    at = np.clip(np.round(where * scale), scale // 4, scale - scale // 4) / scale
     mids = refined[np.round((spans + at) * scale).astype(np.intp) % len(refined)]
     controls = np.insert(curve.controls, spans + 1, mids, axis=0)
     fixed = np.insert(curve.fixed, spans + 1, False)
     # Spans before shift by the insertions before them; a split span maps its two
     # parts onto two spans.
     before = np.searchsorted(spans, k, side="left")
-    hit = np.searchsorted(spans, k)
-    split = (hit < len(spans)) & (spans[np.minimum(hit, len(spans) - 1)] == k)
-    cut = at[np.minimum(hit, len(spans) - 1)]
+    hit = np.minimum(np.searchsorted(spans, k), len(spans) - 1)
+    split = spans[hit] == k
+    cut = at[hit]
     inner = np.where(f < cut, f / cut, 1.0 + (f - cut) / (1.0 - cut))
     u = k + before + np.where(split, inner, f)
     return _Curve(controls, u.astype(np.float64), curve.closed, fixed)
+
+
+def _remove(curve: _Curve, spans: IntArray) -> _Curve:
+    """Drop a free control point of each of ``spans`` (a loop where no point sees it
+    comes from too many control points there); parameters follow the merge."""
+    m = len(curve.controls)
+    drop = []
+    for k in spans.tolist():  # a handful of spans
+        for j in ((k + 1) % m, k):
+            if not curve.fixed[j] and j not in drop:
+                drop.append(j)
+                break
+    keep_min = 3 if curve.closed else 2
+    drop = sorted(drop)[: max(m - keep_min, 0)]
+    if not drop:
+        return curve
+    idx = np.asarray(drop, dtype=np.intp)
+    u = curve.u.copy()
+    n_spans = m if curve.closed else m - 1
+    for j in idx[::-1].tolist():  # merge spans j - 1 and j
+        k = np.floor(u).astype(np.intp)
+        left = (j - 1) % n_spans
+        if curve.closed and j == 0:
+            u = np.where(k == n_spans - 1, (u - (n_spans - 1)) / 2 + (n_spans - 2), u)
+            u = np.where(k == 0, (n_spans - 2) + 0.5 + u / 2, u - 1.0)
+        else:
+            merged = (k == left) | (k == j)
+            u = np.where(merged, left + (u - left) / 2, np.where(k > j, u - 1.0, u))
+        n_spans -= 1
+        u = np.mod(u, n_spans) if curve.closed else u
+    return _Curve(np.delete(curve.controls, idx, axis=0), u, curve.closed,
+                  np.delete(curve.fixed, idx))  # fmt: skip
+
+
+def _moving_mean(r: FloatArray, w: int, closed: bool) -> FloatArray:
+    """Mean of ``r`` over ``w`` consecutive points centred at each (clamped at open ends)."""
+    n = len(r)
+    half = w // 2
+    idx = np.arange(n)[:, None] + np.arange(-half, half + 1)[None, :]
+    idx = np.mod(idx, n) if closed else np.clip(idx, 0, n - 1)
+    return r[idx].mean(axis=1)
+
+
+def _misfit(st: _State, closed: bool, sigma: float, tolerance: float, spans: int) -> FloatArray:
+    """Per point, how far the fit misses systematically: the largest z-score of the
+    moving means of the signed residuals (``MISFIT_WINDOWS``) beyond ``MISFIT_Z``,
+    else 0; only in spans holding ``MISFIT_POINTS`` points."""
+    n = len(st.signed)
+    score = np.zeros(n)
+    for w, z_max in zip(MISFIT_WINDOWS, MISFIT_Z, strict=True):
+        if n < 2 * w:
+            continue
+        mean = np.abs(_moving_mean(st.signed, w, closed))
+        z = mean / (sigma / np.sqrt(w))
+        hit = (z > z_max) & (mean > MISFIT_FLOOR * tolerance)
+        score = np.maximum(score, np.where(hit, z, 0.0))
+    k = np.clip(np.floor(st.u).astype(np.intp), 0, spans - 1)
+    count = np.bincount(k, minlength=spans)
+    return np.where(count[k] >= MISFIT_POINTS, score, 0.0)
+
+
+def _near(u: FloatArray, hold: NDArray[np.bool_], closed: bool, m: int) -> NDArray[np.bool_]:
+    """The points within ``REACH`` spans of a held point (where its bump may reach)."""
+    if not hold.any():
+        return np.zeros(len(u), dtype=bool)
+    lag = u[:, None] - u[hold][None, :]
+    if closed:
+        lag = (lag + m / 2) % m - m / 2
+    return np.abs(lag).min(axis=1) <= REACH
+
+
+def _stray_spans(st: _State, depth: int) -> IntArray:
+    """Spans with refined points too far from the stroke (see :meth:`_Fitter.strays`)."""
+    return np.unique(np.flatnonzero(st.stray > 0) // 2**depth)
 
 
 def fit_curve(
@@ -498,8 +733,16 @@ def fit_curve(
     tangents: tuple[ArrayLike | None, ArrayLike | None] = (None, None),
     free_ends: tuple[bool, bool] = (False, False),
     start_controls: int | None = None,
+    sigma: float | None = None,
 ) -> tuple[FloatArray, FloatArray, float]:
     """Fit one smooth piece: the control polygon whose refined curve is within ``tolerance``.
+
+    First the least-squares fit (:class:`_Fitter`) gets control points where its
+    residuals show a systematic misfit (:func:`_misfit`); then the points still
+    farther than ``FIT_SHARE`` tolerances are held at that distance (an active set,
+    as a penalty: the smallest change of the fit that keeps the promise), and where
+    that bump moves the curve by more than ``BUMP`` times what the points ask for,
+    control points are added next to them to make it narrower.
 
     Parameters
     ----------
@@ -517,6 +760,8 @@ def fit_curve(
         Open pieces: fixed end tangents (direction of travel), as ``fixed-direction``.
     free_ends : pair of bool
         Open pieces: let that end point move with the fit (a stroke's own ends).
+    sigma : float, optional
+        The jitter of the points (default :func:`noise_sigma` of them).
 
     Returns
     -------
@@ -540,41 +785,74 @@ def fit_curve(
         loop = bool(
             np.linalg.norm(fixed_ends[1] - fixed_ends[0]) <= 1e-9 * np.ptp(p, axis=0).max()
         )
-    m = start_controls or (4 if closed or loop else 2)
-    m = max(min(m, len(p)), min_m)
-    curve = _initial(p, closed, m, fixed_ends)
+    turning = _turning(p, closed)
+    quarters = int(turning[2] / (0.5 * np.pi))  # a control span per quarter turn
+    m = start_controls or (max(4, quarters) if closed or loop else 2 + quarters)
+    m = max(min(m, len(p) // 3, MOST_START), min_m)
+    curve = _initial(p, closed, m, fixed_ends, turning)
     if not closed:
         curve.fixed[0], curve.fixed[-1] = not free_ends[0], not free_ends[1]
-    target = FIT_SHARE * tolerance
-    weight = np.ones(len(p))
-    reweighted = 0
-    low = p.min(axis=0) - 4 * tolerance
-    high = p.max(axis=0) + 4 * tolerance
+    sig = max(noise_sigma(p, closed) if sigma is None else sigma, SIGMA_FLOOR * tolerance)
+    aim = FIT_SHARE * tolerance
+    held_at = aim - HOLD_MARGIN * tolerance
+    fit = _Fitter(p, sch, depth, end_conds, closed, tolerance)
+    most = max(min_m, len(p) // 3)
+    st = fit.evaluate(curve)
+    # 1. Least squares, control points added where the fit misses systematically.
     for _round in range(ROUNDS):
-        refined, dist = _gauss_newton(p, curve, sch, depth, end_conds, ITERATIONS, weight)
-        worst = float(dist.max()) if len(dist) else 0.0
-        out = ((refined < low) | (refined > high)).any(axis=1)
-        stray = bool(out.any())
-        if worst <= target and not stray:
-            return curve.controls, refined, worst
-        if len(curve.controls) >= len(p):
+        st = fit.run(curve, st, ITERATIONS)
+        curve.u = st.u
+        spans = len(curve.controls) - (0 if closed else 1)
+        stray = _stray_spans(st, depth)
+        score = _misfit(st, closed, sig, tolerance, spans)
+        if len(curve.controls) >= most or not (score.any() or len(stray)):
             break
-        if stray and worst <= target:  # a bulge where there are no points: split those spans
-            spans_out = np.unique(np.flatnonzero(out) // 2**depth)
-            mark = np.isin(np.floor(curve.u).astype(np.intp), spans_out)
-            curve = _insert(curve, refined, depth, np.where(mark.any(), mark, True) * 1.0)
-            continue
-        far = dist > target
-        few = far.sum() <= max(2, 0.02 * len(p)) and worst < 1.5 * target
-        if few and reweighted < REWEIGHTS:
-            reweighted += 1
-            # Lawson-style reweighting: the points that are too far count more.
-            weight[far] *= (dist[far] / target) ** 2 * 4.0
-            continue
-        if len(curve.controls) >= len(p):
+        grown = _remove(curve, stray) if len(stray) else None
+        curve = grown if grown is not None else _insert(curve, st.refined, depth, score)
+        st = fit.evaluate(curve)
+        if not np.isfinite(st.dist).all():
+            return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
+    # 2. The promise: hold the points beyond the aim at it; narrow too wide a bump.
+    free_st = st
+    free_curve = _Curve(curve.controls.copy(), curve.u.copy(), closed, curve.fixed.copy())
+    excess = max(float(st.dist.max()) - aim, 0.0) if len(p) else 0.0
+    allowed = BUMP * excess + BUMP_FLOOR * tolerance
+    hold = np.zeros(len(p), dtype=bool)
+    side = np.zeros(len(p))
+    for _round in range(ROUNDS):
+        for _pass in range(HOLD_PASSES):
+            far = st.dist > aim
+            if not far.any() and (_pass or not hold.any()):
+                break
+            side = np.where(far & ~hold, np.sign(st.signed), side)
+            hold |= far
+            st = fit.run(curve, st, ITERATIONS, hold, side, held_at)
+            curve.u = st.u
+            # Release the points the curve now leaves inside by itself.
+            hold &= side * st.signed >= held_at - 1e-3 * tolerance
+        stray = _stray_spans(st, depth)
+        moved = np.abs(st.signed - free_st.signed)  # the curve's move along its normal
+        moved = np.where(_near(st.u, hold, closed, len(curve.controls)), moved, 0.0)
+        worst = float(st.dist.max()) if len(p) else 0.0
+        if worst <= aim and not len(stray) and (moved.max() <= allowed or not hold.any()):
+            return curve.controls, st.refined, worst
+        if len(curve.controls) >= len(p) // 2:  # about as many as points: interpolate
             break
-        curve = _insert(curve, refined, depth, np.where(far, dist, 0.0))
-        reweighted = 0
+        if len(stray):
+            curve = _remove(curve, stray)
+        else:
+            # Narrow the bumps: a control point next to each held (or still far) point,
+            # in the free fit (a bent curve that missed would only bend further).
+            need = np.where(hold | (st.dist > aim), moved + st.dist, 0.0)
+            free_now = fit.evaluate(free_curve)
+            free_curve.u = free_now.u
+            free_curve = _insert(free_curve, free_now.refined, depth, need)
+            curve = _Curve(free_curve.controls.copy(), free_curve.u.copy(), closed,
+                           free_curve.fixed.copy())  # fmt: skip
+            hold[:] = False
+        st = fit.evaluate(curve)
+        if not np.isfinite(st.dist).all():
+            break
     return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
 
 
@@ -691,7 +969,22 @@ def find_lines(
         for lo_b, hi_b in zip(bounds[:-1] + 2, bounds[1:] - 2, strict=True):
             if hi_b - lo_b >= 2 and s[hi_b] - s[lo_b] >= length / 3:
                 runs.append((int(lo_b), int(hi_b)))
-    return runs
+    return [_trimmed(s, lo, hi, LINE_TRIM * tolerance) for lo, hi in runs]
+
+
+def _trimmed(s: FloatArray, lo: int, hi: int, by: float) -> tuple[int, int]:
+    """A run shortened by arc length ``by`` at each end that meets a curve (not within
+    2 points or ``3 by`` of its piece's ends, which are corners): the line test stops
+    only once the bend shows above the jitter, past the tangent point."""
+    n = len(s)
+    # Not next to a corner either: a short curve between a line and a corner would
+    # only grow.
+    a = lo if lo <= 2 or s[lo] < 3 * by else int(np.searchsorted(s, s[lo] + by))
+    b = (hi if hi >= n - 3 or s[-1] - s[hi] < 3 * by
+         else int(np.searchsorted(s, s[hi] - by, side="right")) - 1)  # fmt: skip
+    if s[b] - s[a] < 0.5 * (s[hi] - s[lo]):
+        return lo, hi
+    return a, b
 
 
 def _curved(points: FloatArray, sigma: float) -> bool:
@@ -829,8 +1122,12 @@ def fit_stroke(
         p = np.vstack([p, p[:1]])  # the pieces go round to the first corner again
         breaks = np.concatenate([corners, [len(p) - 1]])
         ring = False
+    elif not closed:  # an open stroke is cut at its corners too
+        inner = corners[(corners > 0) & (corners < len(p) - 1)]
+        breaks = np.concatenate([[0], inner, [len(p) - 1]]).astype(np.intp)
+        ring = False
     else:
-        breaks = np.array([0, len(p) - 1]) if not closed else np.array([0])
+        breaks = np.array([0])
         ring = closed
     n_pieces = 1 if ring else len(breaks) - 1
     # Per corner-free piece: its straight runs (local indices).
@@ -907,7 +1204,9 @@ def fit_stroke(
             pieces.append(piece)
             continue
         if ring:
-            controls, refined, dev = fit_curve(p, tolerance, closed=True, scheme=sch, depth=depth)
+            controls, refined, dev = fit_curve(
+                p, tolerance, closed=True, scheme=sch, depth=depth, sigma=sigma
+            )
             pieces.append(_curve_piece(refined, len(controls), True, depth, (None, None)))
             deviation = max(deviation, dev)
             continue
@@ -924,6 +1223,7 @@ def fit_stroke(
             ends=(joins.get(a, p[a]), joins.get(b, p[b])),
             tangents=(t0, t1),
             free_ends=(free0, free1),
+            sigma=sigma,
         )
         pieces.append(_curve_piece(refined, len(controls), False, depth, (t0, t1)))
         deviation = max(deviation, dev)
@@ -992,7 +1292,14 @@ def _assemble(
 ARM_MIN = 0.1
 ARM_MAX = 0.75
 #: Share of the tolerance a Bézier segment may differ from the refined curve.
-BEZIER_SHARE = 0.03
+BEZIER_SHARE = 0.1
+#: Should the written path miss the tolerance, the Béziers are redone with these
+#: shares (the first is BEZIER_SHARE), the last two after fits aiming RETRY closer.
+RETRY_SHARES = (BEZIER_SHARE, BEZIER_SHARE / 2, BEZIER_SHARE / 6, BEZIER_SHARE / 6,
+                BEZIER_SHARE / 6)  # fmt: skip
+RETRY = 0.95
+#: Least-squares / Newton rounds of the arm fit.
+ARM_ITERATIONS = 8
 
 
 @dataclass(frozen=True)
@@ -1063,7 +1370,7 @@ def _fit_arms(q: FloatArray, t0: FloatArray, t1: FloatArray) -> tuple[FloatArray
     u = cum / np.maximum(cum[:, -1:], 1e-300)
     lo, hi = ARM_MIN * chord, ARM_MAX * chord
     alpha = beta = chord / 3
-    for _ in range(4):
+    for _ in range(ARM_ITERATIONS):
         s = 1.0 - u
         b1, b2 = 3 * s * s * u, 3 * s * u * u
         a1 = b1[..., None] * t0[:, None]
@@ -1095,8 +1402,65 @@ def _fit_arms(q: FloatArray, t0: FloatArray, t1: FloatArray) -> tuple[FloatArray
     return np.stack([p1, p2, p3], axis=1), err
 
 
-def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
-    """Cubic Bézier segments (and lines) within ``BEZIER_SHARE * tolerance`` of the
+#: Refined points per segment (resampled) for the arm fit; passes of merging.
+MERGE_WIDTH = 64
+MERGE_PASSES = 6
+
+
+def _span_rows(pts: FloatArray, closed: bool, a: IntArray, b: IntArray, width: int) -> FloatArray:
+    """The refined polyline from index ``a`` to ``b`` (``b > a``; closed: may pass the
+    end), resampled evenly in index to ``width + 1`` points per row."""
+    n = len(pts)
+    f = a[:, None] + (b - a)[:, None] * np.linspace(0.0, 1.0, width + 1)[None, :]
+    i0 = np.floor(f).astype(np.intp)
+    w = (f - i0)[..., None]
+    i1 = (i0 + 1) % n if closed else np.minimum(i0 + 1, n - 1)
+    return pts[i0 % n] * (1 - w) + pts[i1] * w
+
+
+def _merged_knots(stroke: FittedStroke, tol: float) -> NDArray[np.bool_]:
+    """Knots to keep: a knot goes when one cubic over its two neighbouring segments,
+    with their outer tangents, stays within ``tol`` of the refined curve (never a
+    corner or the end of a line; greedy, non-adjacent knots per pass)."""
+    knots, n = stroke.knots, len(stroke.points)
+    k = len(knots)
+    keep = np.ones(k, dtype=bool)
+    spans = k if stroke.closed else k - 1
+    straight = stroke.straight[:spans]
+    before = straight[(np.arange(k) - 1) % spans] if stroke.closed else np.r_[True, straight]
+    after = straight[np.arange(k) % spans] if stroke.closed else np.r_[straight, True]
+    removable = ~stroke.corner & ~before & ~after
+    least = 4 if stroke.closed else 2
+    for _ in range(MERGE_PASSES):
+        kept = np.flatnonzero(keep)
+        count = len(kept)
+        if count <= least:
+            break
+        pos = np.arange(count) if stroke.closed else np.arange(1, count - 1)
+        pos = pos[removable[kept[pos]]]
+        if not len(pos):
+            break
+        a = kept[(pos - 1) % count]
+        b = kept[(pos + 1) % count]
+        b = np.where(b <= a, b + n, b)
+        rows = _span_rows(stroke.points, stroke.closed, knots[a], np.where(
+            b >= k, knots[b % k] + n, knots[np.minimum(b, k - 1)]), MERGE_WIDTH)  # fmt: skip
+        _, err = _fit_arms(rows, stroke.tangent_out[a], stroke.tangent_in[b % k])
+        gone = np.zeros(count, dtype=bool)
+        for j in np.argsort(err, kind="stable").tolist():  # a few knots per pass
+            if err[j] > tol or count - int(gone.sum()) <= least:
+                break
+            p = int(pos[j])
+            if not (gone[(p - 1) % count] or gone[(p + 1) % count]):
+                gone[p] = True
+        if not gone.any():
+            break
+        keep[kept[gone]] = False
+    return keep
+
+
+def to_segments(stroke: FittedStroke, tolerance: float, share: float = BEZIER_SHARE) -> Segments:
+    """Cubic Bézier segments (and lines) within ``share * tolerance`` of the
     stroke's refined curve: one per span, halved where that is not close enough.
 
     Both segments at a knot use its tangents, so joins are G1 except at corners;
@@ -1107,18 +1471,18 @@ def to_segments(stroke: FittedStroke, tolerance: float) -> Segments:
     if n == 1:
         return Segments(pts[0].copy(), np.repeat(pts[None, :1], 3, axis=1), np.array([True]),
                         False, np.array([True]))  # fmt: skip
-    knots = stroke.knots
+    tol = share * tolerance
+    keep = _merged_knots(stroke, tol)
+    kept = np.flatnonzero(keep)
+    knots = stroke.knots[kept]
     k = len(knots)
     spans = k if stroke.closed else k - 1
-    ends = np.append(knots[1:], n if stroke.closed else n - 1)[:spans]
-    width = int(ends[0] - knots[0])
-    idx = knots[:spans, None] + np.arange(width + 1)[None, :]
-    q = pts[idx % n]
-    t0 = stroke.tangent_out[:spans]
-    t1 = stroke.tangent_in[(np.arange(spans) + 1) % k]
-    straight = stroke.straight[:spans].copy()
-    corner = stroke.corner[:spans].copy()
-    tol = BEZIER_SHARE * tolerance
+    ends = np.append(knots[1:], knots[0] + n if stroke.closed else n - 1)[:spans]
+    q = _span_rows(pts, stroke.closed, knots[:spans], ends, MERGE_WIDTH)
+    t0 = stroke.tangent_out[kept][:spans]
+    t1 = stroke.tangent_in[kept][(np.arange(spans) + 1) % k]
+    straight = stroke.straight[kept[:spans]].copy()
+    corner = stroke.corner[kept[:spans]].copy()
     order = np.arange(spans, dtype=np.float64)  # where each segment sits, for sorting
     out_c, out_s, out_o, out_k = [], [], [], []
     level = 0
@@ -1174,18 +1538,22 @@ def smooth_stroke(
     """:func:`fit_stroke` and :func:`to_segments`, checked against the input.
 
     Returns the fitted stroke, its path and the largest distance of an input point
-    from the path. Should the path miss the tolerance (the refined curve and the
-    Béziers add small errors), the fit is redone with a tighter tolerance.
+    from the path. Should the path miss the tolerance (the Béziers add small errors
+    to the refined curve's), the Béziers are redone closer to the refined curve
+    (``RETRY_SHARES``), and then the fit with a tighter tolerance (``RETRY``).
     """
     p = np.asarray(points, dtype=np.float64)
     aim = tolerance
-    for _ in range(4):
-        stroke = fit_stroke(p, aim, closed=closed, scheme=scheme, corner_angle=corner_angle,
-                            depth=depth)  # fmt: skip
-        segs = to_segments(stroke, tolerance)
+    stroke = fit_stroke(p, aim, closed=closed, scheme=scheme, corner_angle=corner_angle,
+                        depth=depth)  # fmt: skip
+    for attempt, share in enumerate(RETRY_SHARES):
+        if attempt >= 3:
+            aim *= RETRY
+            stroke = fit_stroke(p, aim, closed=closed, scheme=scheme,
+                                corner_angle=corner_angle, depth=depth)  # fmt: skip
+        segs = to_segments(stroke, tolerance, share)
         dist = path_distance(p, segs)
         worst = float(dist.max()) if len(dist) else 0.0
         if worst <= tolerance:
-            return stroke, segs, worst
-        aim *= 0.8
+            break
     return stroke, segs, worst

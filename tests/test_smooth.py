@@ -143,6 +143,19 @@ def test_the_rounded_rectangle_keeps_straight_sides_and_round_corners() -> None:
     assert not segs.corner.any()  # the round corners are no corners
 
 
+def test_an_open_stroke_keeps_its_corner() -> None:
+    # Two straight legs at a right angle, drawn in one open stroke: cut at the corner.
+    t = np.linspace(0, 1, 120)[:, None]
+    pts = np.vstack([t * [100.0, 0.0], [100.0, 0.0] + t[1:] * [0.0, 100.0]])
+    pts += np.random.default_rng(7).normal(0, 0.3, pts.shape)
+    _, segs, _ = smooth_stroke(pts, 1.0)
+    check_promise(pts, segs, 1.0)
+    inner = np.flatnonzero(segs.corner[1:]) + 1  # segments starting at an inner corner
+    starts = np.vstack([segs.start, segs.controls[:-1, 2]])[inner]
+    assert len(inner) == 1
+    assert np.linalg.norm(starts[0] - [100.0, 0.0]) < 1.0
+
+
 @pytest.mark.parametrize("index", range(5))
 def test_joins_that_are_not_corners_are_g1(index: int) -> None:
     stroke = issue_strokes(uneven=True)[index]
@@ -194,14 +207,15 @@ def test_a_tolerance_larger_than_the_drawing_gives_few_segments() -> None:
     assert len(segs.straight) <= 4
 
 
-def test_a_spiral_with_many_turns_keeps_the_promise() -> None:
-    # Known gap (docs/smooth.md): on spirals the fit falls back to the scheme's curve
-    # through the points; the promise still holds.
+def test_a_spiral_with_many_turns_is_fitted() -> None:
+    # Fitted, not interpolated (the last resort, one segment per point): the first
+    # control points follow the stroke's turning (a span per quarter turn).
     t = np.linspace(0, 3 * 2 * np.pi, 150)
     pts = np.c_[(5 + 3 * t) * np.cos(t), (5 + 3 * t) * np.sin(t)]
     pts += np.random.default_rng(3).normal(0, 0.2, pts.shape)
     _, segs, _ = smooth_stroke(pts, 1.0)
     check_promise(pts, segs, 1.0)
+    assert len(segs.straight) < len(pts) / 4
 
 
 def test_a_stroke_that_crosses_itself() -> None:
