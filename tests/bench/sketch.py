@@ -14,12 +14,15 @@ promise, T = 1: every input point within T of its curve.
   promise.
 
 Columns: segments, the largest distance from the TRUE curve (symmetric Hausdorff,
-shapely), the largest distance of an input point (the promise).
+shapely; of an open stroke, the true curve between the places of its first and last
+samples: what lies beyond them was never drawn, and no method can know it), the
+largest distance of an input point (the promise).
 """
 
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -28,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 import shapely
+from shapely.ops import substring
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests"))
@@ -51,10 +55,17 @@ def measures(stroke: Stroke, curve: np.ndarray, closed: bool) -> tuple[float, fl
     """(max distance from the true curve, max distance of an input point)."""
     out = geometry(curve, closed)
     true = geometry(stroke.true, stroke.closed)
+    truth = stroke.true[::5]
+    if not stroke.closed:  # the drawn part: between the first and the last sample
+        ends = shapely.line_locate_point(true, shapely.points(stroke.points[[0, -1]]))
+        drawn = substring(true, *sorted(ends))
+        coords = np.array(drawn.coords)
+        truth = np.vstack([coords[::5], coords[-1:]])
+        true = drawn
     # Symmetric Hausdorff distance: both curves are dense polylines, so the largest
     # vertex-to-curve distance each way.
     there = shapely.distance(true, shapely.points(curve)).max()
-    back = shapely.distance(out, shapely.points(stroke.true[::5])).max()
+    back = shapely.distance(out, shapely.points(truth)).max()
     hd = float(max(there, back))
     promise = float(shapely.distance(out, shapely.points(stroke.points)).max())
     return hd, promise
@@ -145,8 +156,16 @@ def _paper_curve(seg: np.ndarray, closed: bool) -> tuple[int, np.ndarray]:
     return len(cur), pts.reshape(-1, 2)
 
 
+#: The seeds of the strokes (``BENCH_SEEDS=0,10,20,30``): the table is seed 0's.
+SEEDS = [int(s) for s in os.environ.get("BENCH_SEEDS", "0").split(",")]
+
+
 def main() -> None:
-    strokes = issue_strokes() + issue_strokes(uneven=True)
+    strokes = [
+        stroke
+        for seed in SEEDS
+        for stroke in issue_strokes(seed=seed) + issue_strokes(uneven=True, seed=seed)
+    ]
     papers = paper_fits(strokes)
     head = (
         "| stroke (sigma 0.3, T = 1) | smooth: segments / from true / max input | "
@@ -154,7 +173,8 @@ def main() -> None:
     )
     print(head)
     print("|---|---|---|---|---|")
-    for stroke, paper in zip(strokes, papers, strict=True):
+    wins = 0
+    for k, (stroke, paper) in enumerate(zip(strokes, papers, strict=True)):
         n, curve, seconds = ours(stroke)
         hd, promise = measures(stroke, curve, stroke.closed)
         sn, scurve = scipy_fit(stroke)
@@ -166,7 +186,12 @@ def main() -> None:
             pn, pcurve = paper
             phd, ppromise = measures(stroke, pcurve, stroke.closed)
             cells.append(f"{pn} / {phd:.2f} / {ppromise:.2f}")
-        print(f"| {stroke.name} | " + " | ".join(cells) + f" | {seconds:.2f} s |", flush=True)
+        name = stroke.name if len(SEEDS) == 1 else f"{stroke.name} (seed {SEEDS[k // 10]})"
+        print(f"| {name} | " + " | ".join(cells) + f" | {seconds:.2f} s |", flush=True)
+        others = [(sn, shd)] + ([] if paper is None else [(pn, phd)])
+        wins += all(n <= m and hd < d for m, d in others)
+    print(f"\nfewer or as many segments and closer to the truth than every other: "
+          f"{wins} of {len(strokes)} strokes")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -152,31 +152,33 @@ def refine_one(source: str, path: Path, out: Path) -> Outcome:
 
 def render_check(pairs: list[tuple[Path, Path]], work: Path) -> list[tuple[Path, float]] | None:
     """Per pair (input, output), the share of pixels that differ in Chromium's rendering."""
-    from browser import find_chromium, read_png, render
+    from browser import Browser, find_chromium, read_png
 
     chromium = find_chromium()
     if chromium is None or not pairs:
         return None
     results = []
-    for lo in range(0, len(pairs), 40):
-        chunk = pairs[lo : lo + 40]
-        cells = "".join(
-            f'<div><img src="{a.resolve().as_uri()}"><img src="{b.resolve().as_uri()}"></div>'
-            for a, b in chunk
-        )
-        page = work / f"render-{lo}.html"
-        page.write_text(
-            "<!doctype html><style>body{margin:0;background:#fff}div{display:flex;height:"
-            f"{CELL}px}}img{{width:{CELL}px;height:{CELL}px;object-fit:contain}}</style>" + cells
-        )
-        png = work / f"render-{lo}.png"
-        render(chromium, page, png, size=(2 * CELL, CELL * len(chunk)))
-        pixels = read_png(png)[..., :3].astype(np.int16)
-        for k, (a, _) in enumerate(chunk):
-            row = pixels[k * CELL : (k + 1) * CELL]
-            left, right = row[:, :CELL], row[:, CELL : 2 * CELL]
-            differ = (np.abs(left - right) > 8).any(axis=2)
-            results.append((a, float(differ.mean())))
+    with Browser(chromium) as browser:
+        for lo in range(0, len(pairs), 40):
+            chunk = pairs[lo : lo + 40]
+            cells = "".join(
+                f'<div><img src="{a.resolve().as_uri()}"><img src="{b.resolve().as_uri()}"></div>'
+                for a, b in chunk
+            )
+            page = work / f"render-{lo}.html"
+            page.write_text(
+                "<!doctype html><style>body{margin:0;background:#fff}div{display:flex;height:"
+                f"{CELL}px}}img{{width:{CELL}px;height:{CELL}px;object-fit:contain}}</style>"
+                + cells
+            )
+            png = work / f"render-{lo}.png"
+            png.write_bytes(browser.screenshot(page, (2 * CELL, CELL * len(chunk))))
+            pixels = read_png(png)[..., :3].astype(np.int16)
+            for k, (a, _) in enumerate(chunk):
+                row = pixels[k * CELL : (k + 1) * CELL]
+                left, right = row[:, :CELL], row[:, CELL : 2 * CELL]
+                differ = (np.abs(left - right) > 8).any(axis=2)
+                results.append((a, float(differ.mean())))
     return results
 
 
