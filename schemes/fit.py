@@ -445,8 +445,13 @@ class _Fitter:
             return polys[:, :1] * (1 - t) + polys[:, 1:] * t
         batch = Batch(polys.reshape(-1, 2), np.arange(count + 1) * m, np.full(count, self.closed))
         e0, e1 = self.ends
-        done = refine(batch, self.scheme, self.depth, [e0] * count, [e1] * count)
         size = (m if self.closed else m - 1) * self.scale + (0 if self.closed else 1)
+        try:
+            done = refine(batch, self.scheme, self.depth, [e0] * count, [e1] * count)
+        except SchemeError as e:  # collapsed to fewer distinct points than the scheme needs
+            if e.rule != SchemeError.TOO_SHORT:
+                raise
+            return np.full((count, size, 2), np.nan)
         if len(done.points) != count * size:  # the gate merged repeated points
             return np.full((count, size, 2), np.nan)
         return done.points.reshape(count, size, 2)
@@ -658,7 +663,10 @@ def _remove(curve: _Curve, spans: IntArray) -> _Curve:
             if not curve.fixed[j] and j not in drop:
                 drop.append(j)
                 break
-    keep_min = 3 if curve.closed else 2
+    # An open piece from a closed stroke's one corner back to it starts where it ends:
+    # it needs a third control point to stay a curve.
+    loop = not curve.closed and bool((curve.controls[0] == curve.controls[-1]).all())
+    keep_min = 3 if curve.closed or loop else 2
     drop = sorted(drop)[: max(m - keep_min, 0)]
     if not drop:
         return curve
@@ -779,12 +787,14 @@ def fit_curve(
         for t in tangents
     )
     fixed_ends = None if ends is None else (np.asarray(ends[0]), np.asarray(ends[1]))
-    min_m = max(sch.min_points_closed, 3) if closed else 2
     loop = not closed and np.linalg.norm(p[-1] - p[0]) <= 1e-9 * (np.ptp(p, axis=0).max() + 1)
     if fixed_ends is not None and not closed:
         loop = bool(
             np.linalg.norm(fixed_ends[1] - fixed_ends[0]) <= 1e-9 * np.ptp(p, axis=0).max()
         )
+    # An open piece that ends where it starts (a closed stroke with one corner) needs a
+    # control point besides its two ends to be a curve at all.
+    min_m = max(sch.min_points_closed, 3) if closed else 3 if loop else 2
     turning = _turning(p, closed)
     quarters = int(turning[2] / (0.5 * np.pi))  # a control span per quarter turn
     m = start_controls or (max(4, quarters) if closed or loop else 2 + quarters)
@@ -798,6 +808,8 @@ def fit_curve(
     fit = _Fitter(p, sch, depth, end_conds, closed, tolerance)
     most = max(min_m, len(p) // 3)
     st = fit.evaluate(curve)
+    if not np.isfinite(st.dist).all():  # e.g. the start's window means all one point
+        return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
     # 1. Least squares, control points added where the fit misses systematically.
     for _round in range(ROUNDS):
         st = fit.run(curve, st, ITERATIONS)

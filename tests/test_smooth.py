@@ -194,6 +194,22 @@ def test_all_points_equal_make_a_dot() -> None:
     assert segs.controls.reshape(-1, 2).tolist() == [[7.0, 7.0]] * 3
 
 
+# Pieces of real drawings (the corpus: 43 of 100 sampled icons and clip art failed with
+# "has 1 distinct point" before): a closed arrow whose one sharp turn makes a piece that
+# ends where it starts, and 6 points of a pixel-art trace going back and forth along a
+# line, whose control points' window means all fall on one point.
+ARROW = np.array([[613.5, 535.4957], [611.5004, 535.4957], [611.5004, 533.5263],
+                  [606.5, 537.3763], [611.5004, 541.4951], [611.5004, 539.5022],
+                  [613.5, 539.5022]])  # fmt: skip
+BACK_AND_FORTH = np.c_[[0.0031, 0.3854, -0.7614, 0.7677, -0.3791, 0.0031], np.zeros(6)]
+
+
+@pytest.mark.parametrize(("points", "closed"), [(ARROW, True), (BACK_AND_FORTH, False)])
+def test_degenerate_pieces_of_real_drawings_keep_the_promise(points, closed) -> None:
+    _, segs, worst = smooth_stroke(points, 0.5, closed=closed)
+    assert check_promise(points, segs, 0.5) == pytest.approx(worst, abs=5e-3)
+
+
 @pytest.mark.parametrize("tolerance", [0.0, -1.0, float("nan"), float("inf")])
 def test_a_tolerance_must_be_positive(tolerance: float) -> None:
     with pytest.raises(SchemeError, match="tolerance must be a number > 0"):
