@@ -970,19 +970,19 @@ class ConicFit(Scheme):
         rest = []
         for lo in range(0, len(window), BLOCK):
             part = slice(lo, lo + BLOCK)
-            win = _Window.build(p, normals, window[part], q_circle[part], nq_circle[part])
             # Windows on a circle or of coinciding points take the circle-fit point
             # whatever the conic: they need no fit.
-            sel = np.flatnonzero(~win.on_circle & win.spread)
+            sub, sel = _Window.build(
+                p, normals, window[part], q_circle[part], nq_circle[part], fitted_only=True
+            )
             if not len(sel):
                 continue
-            sub = win if len(sel) == len(win.cx) else win.take(sel)
             last, sure = _reduced_points(sub, fraction * np.abs(sub.s_circle))
             _put_points(q, nq, lo + sel, sub, last, sure)
             rest.append(lo + sel[~sure])
         again = np.concatenate(rest) if rest else np.zeros(0, dtype=np.intp)
         if len(again):
-            win = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
+            win, _ = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
             last = _qr_points(win, fraction * np.abs(win.s_circle))
             _put_points(q, nq, again, win, last, np.ones(len(again), dtype=bool))
         return q, nq
@@ -1184,7 +1184,13 @@ class _Window(NamedTuple):
         window: np.ndarray,
         q_circle: FloatArray,
         nq_circle: FloatArray,
-    ) -> _Window:
+        fitted_only: bool = False,
+    ) -> tuple[_Window, np.ndarray]:
+        """The windows ``window`` (S, 4), and the indices (into it) of those built.
+
+        With ``fitted_only``, only the windows that need a fit (not on a circle, not
+        of coinciding points) are built: the others take the circle-fit point.
+        """
         index = window.T
         x, y = p[:, 0][index], p[:, 1][index]  # (4, S): A, B, C, D
         nx, ny = normals[:, 0][index], normals[:, 1][index]
@@ -1202,6 +1208,14 @@ class _Window(NamedTuple):
         np.divide(y, divisor, out=y)
         x[:, ~spread] = 0.0
         y[:, ~spread] = 0.0
+        on_circle = _on_circle(x, y, nx, ny)
+        built = np.arange(len(scale))
+        if fitted_only:
+            built = np.flatnonzero(~on_circle & spread)
+            if len(built) < len(scale):
+                x, y, nx, ny = x[:, built], y[:, built], nx[:, built], ny[:, built]
+                cx, cy, scale, spread = cx[built], cy[built], scale[built], spread[built]
+                on_circle, q_circle, nq_circle = on_circle[built], q_circle[built], nq_circle[built]
         mx, my = 0.5 * (x[1] + x[2]), 0.5 * (y[1] + y[2])
         perp, chord = unit2(np.stack((y[1] - y[2], x[2] - x[1]), axis=-1))
         ux, uy = perp[:, 0], perp[:, 1]
@@ -1212,12 +1226,11 @@ class _Window(NamedTuple):
             out=s_circle,
             where=spread,
         )
-        on_circle = _on_circle(x, y, nx, ny)
         ncx, ncy = nq_circle[:, 0], nq_circle[:, 1]
         return cls(
             x, y, nx, ny, cx, cy, scale, spread, mx, my, ux, uy, chord, s_circle, ncx, ncy,
             on_circle,
-        )  # fmt: skip
+        ), built  # fmt: skip
 
     def take(self, index: np.ndarray) -> _Window:
         """The windows ``index`` (the last axis of every array)."""
@@ -1350,8 +1363,11 @@ def _on_circle(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> 
     usable = length > TINY_CHORD
     k = np.zeros_like(length)
     np.divide(2 * (nx[1] * along[:, 0] + ny[1] * along[:, 1]), length, out=k, where=usable)
-    rx, ry = x - x[1], y - y[1]
-    g = k * (rx * rx + ry * ry) - 2 * (nx[1] * rx + ny[1] * ry)
-    cross = (2 * k * rx - 2 * nx[1]) * ny - (2 * k * ry - 2 * ny[1]) * nx
-    near = (np.abs(g) <= ON_CIRCLE).all(axis=0) & (np.abs(cross) <= 2 * ON_CIRCLE).all(axis=0)
-    return usable & near
+    # At B itself both g and the cross product are exactly zero: only A, C, D count.
+    near = usable
+    for i in (0, 2, 3):
+        rx, ry = x[i] - x[1], y[i] - y[1]
+        g = k * (rx * rx + ry * ry) - 2 * (nx[1] * rx + ny[1] * ry)
+        cross = (2 * k * rx - 2 * nx[1]) * ny[i] - (2 * k * ry - 2 * ny[1]) * nx[i]
+        near &= (np.abs(g) <= ON_CIRCLE) & (np.abs(cross) <= 2 * ON_CIRCLE)
+    return near
