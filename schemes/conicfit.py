@@ -570,11 +570,20 @@ def _reduced_chunk(
     settle: bool,
 ) -> tuple[np.ndarray, ...]:
     n = x.shape[1]
-    xr, yr = cs * x + sn * y, cs * y - sn * x
-    nxr, nyr = cs * nx + sn * ny, cs * ny - sn * nx
     # Columns (8 rows: f, then grad f x n): linear d (x), a (x^2); the rest b, c, e.
-    d = np.concatenate((xr, nyr))
-    a = np.empty((8, n))
+    a, tmp = np.empty((2, 8, n))
+    # d in the windows' order (as the input's, (S, 4) transposed): _dot8 sums in it.
+    d = np.empty((8, n), order="F")
+    xr, nyr = d[:4], d[4:]  # the chord frame's x and n_y are d's rows
+    t4 = tmp[:4]
+    np.multiply(cs, x, out=xr)
+    xr += np.multiply(sn, y, out=t4)
+    yr = np.multiply(cs, y)
+    yr -= np.multiply(sn, x, out=t4)
+    nxr = np.multiply(cs, nx)
+    nxr += np.multiply(sn, ny, out=t4)
+    np.multiply(cs, ny, out=nyr)
+    nyr -= np.multiply(sn, nx, out=t4)
     np.multiply(xr, xr, out=a[:4])
     np.multiply(xr, nyr, out=a[4:])
     a[4:] *= 2.0
@@ -582,7 +591,7 @@ def _reduced_chunk(
     b, c, e = rest
     np.multiply(xr, yr, out=b[:4])
     np.multiply(yr, nyr, out=b[4:])
-    b[4:] -= xr * nxr
+    b[4:] -= np.multiply(xr, nxr, out=t4)
     b *= ROOT2
     np.multiply(yr, yr, out=c[:4])
     np.multiply(yr, nxr, out=c[4:])
@@ -595,9 +604,9 @@ def _reduced_chunk(
     d /= t22
     t13 = _centre(a)
     t23 = _dot8(d, a)
-    a -= t23 * d
+    a -= np.multiply(t23, d, out=tmp)
     again = _dot8(d, a)
-    a -= again * d
+    a -= np.multiply(again, d, out=tmp)
     t23 += again
     t33 = np.sqrt(_dot8(a, a))
     a /= t33
@@ -607,9 +616,9 @@ def _reduced_chunk(
         col = rest[j]
         c1 = _centre(col)
         c2 = _dot8(d, col)
-        col -= c2 * d
+        col -= np.multiply(c2, d, out=tmp)
         c3 = _dot8(a, col)
-        col -= c3 * a
+        col -= np.multiply(c3, a, out=tmp)
         top2 += c1 * c1 + c2 * c2 + c3 * c3
         k3 = c3 / t33
         k2 = (c2 - t23 * k3) / t22
