@@ -1224,7 +1224,8 @@ class _Window(NamedTuple):
             if len(built) < len(scale):
                 x, y, nx, ny = x[:, built], y[:, built], nx[:, built], ny[:, built]
                 cx, cy, scale, spread = cx[built], cy[built], scale[built], spread[built]
-                on_circle, q_circle, nq_circle = on_circle[built], q_circle[built], nq_circle[built]
+                on_circle, q_circle = on_circle[built], q_circle[built]
+                nq_circle = nq_circle[built]
         mx, my = 0.5 * (x[1] + x[2]), 0.5 * (y[1] + y[2])
         perp, chord = unit2(np.stack((y[1] - y[2], x[2] - x[1]), axis=-1))
         ux, uy = perp[:, 0], perp[:, 1]
