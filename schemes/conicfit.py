@@ -477,6 +477,7 @@ def reduced_fits(
     cs: FloatArray,
     sn: FloatArray,
     settle: bool = True,
+    keep: list[_Closed] | None = None,
 ) -> ReducedFits:
     """:func:`fit_conics` without a general SVD: the linear columns eliminated exactly.
 
@@ -502,17 +503,43 @@ def reduced_fits(
         The windows' points and normals, by component, as for :func:`fit_conics`.
     cs, sn : (S,) float
         The unit direction of each window's chord ``B -> C``.
+    keep : list, optional
+        Where given, the closed forms' state is appended to it (for
+        :func:`_resettled`).
     """
     count = x.shape[1]
-    coef, coef_next = np.empty((2, 6, count))
-    s5_low, s5_high, s6_low, s6_high, top, push = np.empty((6, count))
-    good, late, as_svd = np.empty((3, count), dtype=bool)
+    chunks = []
     with np.errstate(all="ignore"):  # windows that overflow fail ``good``
         for lo in range(0, count, BLOCK):
             part = slice(lo, min(lo + BLOCK, count))
-            got = _reduced_chunk(
-                x[:, part], y[:, part], nx[:, part], ny[:, part], cs[part], sn[part], settle
+            closed = _closed_form(
+                x[:, part], y[:, part], nx[:, part], ny[:, part], cs[part], sn[part]
             )
+            if keep is not None:
+                keep.append(closed)
+            chunks.append((part, _finish(closed, settle)))
+    return _assemble(chunks, count)
+
+
+def _resettled(kept: list[_Closed], index: np.ndarray) -> ReducedFits:
+    """:func:`reduced_fits` with ``settle`` of the windows ``index`` of an earlier call
+    without, from its closed forms' state ``kept`` (the same result, without redoing
+    the closed form)."""
+    closed = kept[0]
+    if len(kept) > 1:
+        closed = _Closed(*(np.concatenate(fields, axis=-1) for fields in zip(*kept, strict=True)))
+    with np.errstate(all="ignore"):
+        got = _finish(_Closed(*(field[..., index] for field in closed)), True)
+        return _assemble([(slice(0, len(index)), got)], len(index))
+
+
+def _assemble(chunks: list[tuple[slice, tuple[np.ndarray, ...]]], count: int) -> ReducedFits:
+    """The :class:`ReducedFits` of ``count`` windows from :func:`_finish`'s chunks."""
+    coef, coef_next = np.empty((2, 6, count))
+    s5_low, s5_high, s6_low, s6_high, top, push = np.empty((6, count))
+    good, late, as_svd = np.empty((3, count), dtype=bool)
+    with np.errstate(all="ignore"):
+        for part, got in chunks:
             coef[:, part], coef_next[:, part] = got[0], got[1]
             outs = (s5_low, s5_high, s6_low, s6_high, top, push, good, late, as_svd)
             for out, value in zip(outs, got[2:], strict=True):
@@ -561,15 +588,36 @@ def _adjugate3(m: FloatArray) -> FloatArray:
     )
 
 
-def _reduced_chunk(
+class _Closed(NamedTuple):
+    """:func:`_closed_form`'s state of ``n`` windows, what :func:`_finish` needs: ``K``
+    (3, 3, n), the vectors ``q6, q5`` (3, n) at ``lambda = 0``, ``T``'s entries ``t12,
+    t13, t22, t23, t33`` (5, n), ``G``'s ``00, 11, 22, 01, 02, 12`` (6, n), ``H``'s
+    diagonal (3, n), the eigenvalues ``mu6, mu5``, ``|K|^2``, the rows' squared
+    Frobenius norm, the chord directions ``cs, sn``."""
+
+    k: FloatArray
+    q6: FloatArray
+    q5: FloatArray
+    t: FloatArray
+    g: FloatArray
+    h: FloatArray
+    mu6: FloatArray
+    mu5: FloatArray
+    ksq: FloatArray
+    top2: FloatArray
+    cs: FloatArray
+    sn: FloatArray
+
+
+def _closed_form(
     x: FloatArray,
     y: FloatArray,
     nx: FloatArray,
     ny: FloatArray,
     cs: FloatArray,
     sn: FloatArray,
-    settle: bool,
-) -> tuple[np.ndarray, ...]:
+) -> _Closed:
+    """:func:`reduced_fits`'s elimination and closed form at ``lambda = 0``."""
     n = x.shape[1]
     # Columns (8 rows: f, then grad f x n): linear d (x), a (x^2); the rest b, c, e.
     a, tmp = np.empty((2, 8, n))
@@ -707,6 +755,20 @@ def _reduced_chunk(
     q5 = np.array(
         (m11 * y5[0] + m21 * y5[1] + m31 * y5[2], m22 * y5[1] + m32 * y5[2], m33 * y5[2])
     )
+    return _Closed(
+        k, q6, q5, np.array((t12, t13, t22, t23, t33)), np.array(g), np.array((h00, h11, h22)),
+        mu6, mu5, ksq, top2, cs, sn,
+    )  # fmt: skip
+
+
+def _finish(closed: _Closed, settle: bool) -> tuple[np.ndarray, ...]:
+    """:func:`reduced_fits`'s results from the closed form: where ``lambda`` matters
+    and ``settle``, inverse iteration; the brackets and the push."""
+    k, q6, q5, _, g_rows, (h00, h11, h22), mu6, mu5, ksq, top2, cs, sn = closed
+    t12, t13, t22, t23, t33 = closed.t
+    g = tuple(g_rows)
+    g00, g11, g22 = g[:3]
+    n = k.shape[-1]
     l6 = -np.einsum("ijn,jn->in", k, q6)
     l5 = -np.einsum("ijn,jn->in", k, q5)
     # W(lambda) differs from W(0) by about lambda |T^-1|^2 |K|^2: where that may show,
@@ -1025,7 +1087,8 @@ def _reduced_points(win: _Window, band: FloatArray) -> tuple[_Placed, np.ndarray
     beyond doubt (:func:`_rejected_beyond_doubt`) stands; the others are settled by
     inverse iteration and vouched for.
     """
-    red = reduced_fits(win.x, win.y, win.nx, win.ny, win.uy, -win.ux, settle=False)
+    kept: list[_Closed] = []
+    red = reduced_fits(win.x, win.y, win.nx, win.ny, win.uy, -win.ux, settle=False, keep=kept)
     determined, exact, spectral, exact_known = _spectral_guards(red)
     spectral_late = spectral & exact_known
     if red.late.all():  # no vouching by a push for these: only the rejections stand
@@ -1043,7 +1106,7 @@ def _reduced_points(win: _Window, band: FloatArray) -> tuple[_Placed, np.ndarray
     redo = np.flatnonzero(~sure & red.late)
     if len(redo):
         sub = win.take(redo)
-        settled = reduced_fits(sub.x, sub.y, sub.nx, sub.ny, sub.uy, -sub.ux)
+        settled = _resettled(kept, redo)
         again, sure_again = _vouch(settled, sub, band[redo], *_spectral_guards(settled))
         last.put(redo, again)
         sure[redo] = sure_again

@@ -330,9 +330,9 @@ def counting_fits(monkeypatch) -> dict[str, int]:
     counts = {"reduced": 0, "fast": 0, "svd": 0}
     reduced, fast, svd = cf.reduced_fits, cf.fast_fits, cf.fit_conics
 
-    def counting_reduced(x, y, nx, ny, cs, sn, settle=True):
+    def counting_reduced(x, y, nx, ny, cs, sn, settle=True, **kw):
         counts["reduced"] += 0 if settle else x.shape[1]
-        return reduced(x, y, nx, ny, cs, sn, settle=settle)
+        return reduced(x, y, nx, ny, cs, sn, settle=settle, **kw)
 
     def counting_fast(x, y, nx, ny):
         counts["fast"] += x.shape[1]
