@@ -620,9 +620,7 @@ def _closed_form(
     """:func:`reduced_fits`'s elimination and closed form at ``lambda = 0``."""
     n = x.shape[1]
     # Columns (8 rows: f, then grad f x n): linear d (x), a (x^2); the rest b, c, e.
-    a, tmp = np.empty((2, 8, n))
-    # d in the windows' order (as the input's, (S, 4) transposed): _dot8 sums in it.
-    d = np.empty((8, n), order="F")
+    d, a, tmp = np.empty((3, 8, n))
     xr, nyr = d[:4], d[4:]  # the chord frame's x and n_y are d's rows
     t4 = tmp[:4]
     np.multiply(cs, x, out=xr)
@@ -649,7 +647,8 @@ def _closed_form(
     np.negative(nxr, out=e[4:])
     # Gram-Schmidt on (1, d, a) (twice for a): T = [[2, t12, t13], [0, t22, t23], [0, 0, t33]].
     t12 = _centre(d)
-    t22 = np.sqrt(_dot8(d, d))
+    # (summed in the windows' order, as numpy sums it for the window-ordered input)
+    t22 = np.sqrt(_dot8(*(np.asfortranarray(d),) * 2))
     d /= t22
     t13 = _centre(a)
     t23 = _dot8(d, a)
@@ -1264,7 +1263,7 @@ class _Window(NamedTuple):
         With ``fitted_only``, only the windows that need a fit (not on a circle, not
         of coinciding points) are built: the others take the circle-fit point.
         """
-        index = window.T
+        index = np.ascontiguousarray(window.T)  # (4, S), so that the windows are too
         x, y = p[:, 0][index], p[:, 1][index]  # (4, S): A, B, C, D
         nx, ny = normals[:, 0][index], normals[:, 1][index]
         # The mean as numpy's sums it along a short axis: in order, then divided.
