@@ -1291,7 +1291,7 @@ class _Window(NamedTuple):
                 nq_circle = nq_circle[built]
         mx, my = 0.5 * (x[1] + x[2]), 0.5 * (y[1] + y[2])
         perp, chord = unit2(np.stack((y[1] - y[2], x[2] - x[1]), axis=-1))
-        ux, uy = perp[:, 0], perp[:, 1]
+        ux, uy = np.ascontiguousarray(perp.T)  # contiguous: used in many passes
         s_circle = np.zeros_like(scale)
         np.divide(
             (q_circle[:, 0] - (cx + scale * mx)) * ux + (q_circle[:, 1] - (cy + scale * my)) * uy,
@@ -1299,7 +1299,7 @@ class _Window(NamedTuple):
             out=s_circle,
             where=spread,
         )
-        ncx, ncy = nq_circle[:, 0], nq_circle[:, 1]
+        ncx, ncy = np.ascontiguousarray(nq_circle.T)
         return cls(
             x, y, nx, ny, cx, cy, scale, spread, mx, my, ux, uy, chord, s_circle, ncx, ncy,
             on_circle,
