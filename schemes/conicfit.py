@@ -1144,9 +1144,7 @@ def _vouch(
     ``SHAKE`` times the coordinates' size and its normal by under ``AGREE_NORMAL``.
     """
     last = _place(red.coef.T, win, determined, exact, band, band_margin=0.0)
-    shaken = _place(
-        red.coef.T + red.push * red.coef_next.T, win, determined, exact, band, 0.0
-    )
+    shaken = _place(red.coef.T + red.push * red.coef_next.T, win, determined, exact, band, 0.0)
     # The band decision is beyond doubt where the departure is farther from the band
     # than the push moves the root (four times, and the band's own rounding).
     moved = np.abs(shaken.s - last.s)
