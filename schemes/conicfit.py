@@ -950,18 +950,21 @@ def _chord_to_window(q: FloatArray, ln: FloatArray, cs: FloatArray, sn: FloatArr
     vec = np.stack((ln[2], q[0], q[1], ln[1], q[2], ln[0]))
     vec /= np.sqrt(np.einsum("in,in->n", vec, vec))
     ap, bp, cp, dp, ep, gp = vec
-    bp = bp * ROOT2
+    bp *= ROOT2
     cc, ss, cross = cs * cs, sn * sn, cs * sn
-    return np.stack(
-        (
-            ap * cc - bp * cross + cp * ss,
-            2 * cross * (ap - cp) + (cc - ss) * bp,
-            ap * ss + bp * cross + cp * cc,
-            cs * dp - sn * ep,
-            sn * dp + cs * ep,
-            gp,
-        )
-    )
+    out = np.empty_like(vec)
+    a, b, c, d, e, g = out
+    tmp = np.empty_like(cs)
+    np.subtract(np.multiply(ap, cc, out=a), np.multiply(bp, cross, out=tmp), out=a)
+    a += np.multiply(cp, ss, out=tmp)
+    np.multiply(2 * cross, np.subtract(ap, cp, out=tmp), out=b)
+    b += np.multiply(np.subtract(cc, ss, out=tmp), bp, out=tmp)
+    np.add(np.multiply(ap, ss, out=c), np.multiply(bp, cross, out=tmp), out=c)
+    c += np.multiply(cp, cc, out=tmp)
+    np.subtract(np.multiply(cs, dp, out=d), np.multiply(sn, ep, out=tmp), out=d)
+    np.add(np.multiply(sn, dp, out=e), np.multiply(cs, ep, out=tmp), out=e)
+    g[:] = gp
+    return out
 
 
 @register
