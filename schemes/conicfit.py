@@ -1018,7 +1018,10 @@ class ConicFit(Scheme):
         # keep the circle-fit point).
         inner = (a >= 0) & (d >= 0) & (a != c) & (d != b)
         sel = np.flatnonzero(inner)
-        if len(sel):
+        if len(sel) == len(inner):  # e.g. closed polylines: no gathers
+            window = np.stack((a, b, c, d), axis=1)
+            q, nq = self._conic_points(p, normals, window, q, nq)
+        elif len(sel):
             window = np.stack((a[sel], b[sel], c[sel], d[sel]), axis=1)
             q[sel], nq[sel] = self._conic_points(p, normals, window, q[sel], nq[sel])
         points, offsets = topo.interleave(p, q)
