@@ -91,9 +91,10 @@ circle-fit's (as docs/mathematics.md 3.2 predicted). Where it wins is on conics 
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
 (implicit value), against 5.7e-2 for circle-fit. Speed (``make bench``, the
 ``conic-fit`` rows, in turns on a loaded 2-core machine): one step from 500k to 1M
-points 7.5-10.5 times faster than with the SVD alone, 10,000 noisy strokes of 16
-points 3.6-4.2 times (two runs; earlier states of this code 5.1-6.7 and 2.7-4.5; the
-QR path alone: 2.4 and 2.5 times). The
+points 5.7-7.4 times faster than with the SVD alone, 10,000 noisy strokes of 16
+points 4.0-4.2 times (three runs on a loaded machine, once 10.5 times on a quieter
+one; earlier states of this code 5.1-6.7 and 2.7-4.5; the QR path alone: 2.4 and
+2.5 times). The
 closed form serves 99% of a fine curve's windows (QR 0.8%, the SVD 0.2%) and 97% of
 noisy ones (3.4%, 1.3%).
 It costs about 900 element operations per window, which whole-array numpy runs at
