@@ -91,14 +91,16 @@ circle-fit's (as docs/mathematics.md 3.2 predicted). Where it wins is on conics 
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
 (implicit value), against 5.7e-2 for circle-fit. Speed (``make bench``, the
 ``conic-fit`` rows, in turns on a loaded 2-core machine): one step from 500k to 1M
-points 6.4 times faster than with the SVD alone, 10,000 noisy strokes of 16 points
-4.5 times (earlier states of this code 5.1-6.7 and 2.7-4.2; the QR path alone: 2.4
-and 2.5 times). The
+points 5.7-7.4 times faster than with the SVD alone, 10,000 noisy strokes of 16
+points 4.0-4.2 times (three runs on a loaded machine, once 10.5 times on a quieter
+one; earlier states of this code 5.1-6.7 and 2.7-4.5; the QR path alone: 2.4 and
+2.5 times). The
 closed form serves 99% of a fine curve's windows (QR 0.8%, the SVD 0.2%) and 97% of
 noisy ones (3.4%, 1.3%).
 It costs about 900 element operations per window, which whole-array numpy runs at
 about 1 microsecond, and the windows' set-up, the guards and the vouching as much
-again: the 10x of issue 13 would need compiled code (a fused loop per window). Tried
+again (docs/performance.md, "Where the time goes"): the 10x of issue 13 on both
+shapes would need compiled code (a fused loop per window). Tried
 and dropped: the eigenvector of the 6x6 ``A^T A`` (squares the condition number:
 points off by up to 1.7e-7 on fine windows, whose s5 / s1 is near 1e-10);
 ``np.linalg.eigh`` of the stacked 3x3 (slower than the closed form); eliminating
@@ -476,6 +478,7 @@ def reduced_fits(
     cs: FloatArray,
     sn: FloatArray,
     settle: bool = True,
+    keep: list[_Closed] | None = None,
 ) -> ReducedFits:
     """:func:`fit_conics` without a general SVD: the linear columns eliminated exactly.
 
@@ -501,17 +504,43 @@ def reduced_fits(
         The windows' points and normals, by component, as for :func:`fit_conics`.
     cs, sn : (S,) float
         The unit direction of each window's chord ``B -> C``.
+    keep : list, optional
+        Where given, the closed forms' state is appended to it (for
+        :func:`_resettled`).
     """
     count = x.shape[1]
-    coef, coef_next = np.empty((2, 6, count))
-    s5_low, s5_high, s6_low, s6_high, top, push = np.empty((6, count))
-    good, late, as_svd = np.empty((3, count), dtype=bool)
+    chunks = []
     with np.errstate(all="ignore"):  # windows that overflow fail ``good``
         for lo in range(0, count, BLOCK):
             part = slice(lo, min(lo + BLOCK, count))
-            got = _reduced_chunk(
-                x[:, part], y[:, part], nx[:, part], ny[:, part], cs[part], sn[part], settle
+            closed = _closed_form(
+                x[:, part], y[:, part], nx[:, part], ny[:, part], cs[part], sn[part]
             )
+            if keep is not None:
+                keep.append(closed)
+            chunks.append((part, _finish(closed, settle)))
+    return _assemble(chunks, count)
+
+
+def _resettled(kept: list[_Closed], index: np.ndarray) -> ReducedFits:
+    """:func:`reduced_fits` with ``settle`` of the windows ``index`` of an earlier call
+    without, from its closed forms' state ``kept`` (the same result, without redoing
+    the closed form)."""
+    closed = kept[0]
+    if len(kept) > 1:
+        closed = _Closed(*(np.concatenate(fields, axis=-1) for fields in zip(*kept, strict=True)))
+    with np.errstate(all="ignore"):
+        got = _finish(_Closed(*(field[..., index] for field in closed)), True)
+        return _assemble([(slice(0, len(index)), got)], len(index))
+
+
+def _assemble(chunks: list[tuple[slice, tuple[np.ndarray, ...]]], count: int) -> ReducedFits:
+    """The :class:`ReducedFits` of ``count`` windows from :func:`_finish`'s chunks."""
+    coef, coef_next = np.empty((2, 6, count))
+    s5_low, s5_high, s6_low, s6_high, top, push = np.empty((6, count))
+    good, late, as_svd = np.empty((3, count), dtype=bool)
+    with np.errstate(all="ignore"):
+        for part, got in chunks:
             coef[:, part], coef_next[:, part] = got[0], got[1]
             outs = (s5_low, s5_high, s6_low, s6_high, top, push, good, late, as_svd)
             for out, value in zip(outs, got[2:], strict=True):
@@ -560,21 +589,49 @@ def _adjugate3(m: FloatArray) -> FloatArray:
     )
 
 
-def _reduced_chunk(
+class _Closed(NamedTuple):
+    """:func:`_closed_form`'s state of ``n`` windows, what :func:`_finish` needs: ``K``
+    (3, 3, n), the vectors ``q6, q5`` (3, n) at ``lambda = 0``, ``T``'s entries ``t12,
+    t13, t22, t23, t33`` (5, n), ``G``'s ``00, 11, 22, 01, 02, 12`` (6, n), ``H``'s
+    diagonal (3, n), the eigenvalues ``mu6, mu5``, ``|K|^2``, the rows' squared
+    Frobenius norm, the chord directions ``cs, sn``."""
+
+    k: FloatArray
+    q6: FloatArray
+    q5: FloatArray
+    t: FloatArray
+    g: FloatArray
+    h: FloatArray
+    mu6: FloatArray
+    mu5: FloatArray
+    ksq: FloatArray
+    top2: FloatArray
+    cs: FloatArray
+    sn: FloatArray
+
+
+def _closed_form(
     x: FloatArray,
     y: FloatArray,
     nx: FloatArray,
     ny: FloatArray,
     cs: FloatArray,
     sn: FloatArray,
-    settle: bool,
-) -> tuple[np.ndarray, ...]:
+) -> _Closed:
+    """:func:`reduced_fits`'s elimination and closed form at ``lambda = 0``."""
     n = x.shape[1]
-    xr, yr = cs * x + sn * y, cs * y - sn * x
-    nxr, nyr = cs * nx + sn * ny, cs * ny - sn * nx
     # Columns (8 rows: f, then grad f x n): linear d (x), a (x^2); the rest b, c, e.
-    d = np.concatenate((xr, nyr))
-    a = np.empty((8, n))
+    d, a, tmp = np.empty((3, 8, n))
+    xr, nyr = d[:4], d[4:]  # the chord frame's x and n_y are d's rows
+    t4 = tmp[:4]
+    np.multiply(cs, x, out=xr)
+    xr += np.multiply(sn, y, out=t4)
+    yr = np.multiply(cs, y)
+    yr -= np.multiply(sn, x, out=t4)
+    nxr = np.multiply(cs, nx)
+    nxr += np.multiply(sn, ny, out=t4)
+    np.multiply(cs, ny, out=nyr)
+    nyr -= np.multiply(sn, nx, out=t4)
     np.multiply(xr, xr, out=a[:4])
     np.multiply(xr, nyr, out=a[4:])
     a[4:] *= 2.0
@@ -582,7 +639,7 @@ def _reduced_chunk(
     b, c, e = rest
     np.multiply(xr, yr, out=b[:4])
     np.multiply(yr, nyr, out=b[4:])
-    b[4:] -= xr * nxr
+    b[4:] -= np.multiply(xr, nxr, out=t4)
     b *= ROOT2
     np.multiply(yr, yr, out=c[:4])
     np.multiply(yr, nxr, out=c[4:])
@@ -591,13 +648,14 @@ def _reduced_chunk(
     np.negative(nxr, out=e[4:])
     # Gram-Schmidt on (1, d, a) (twice for a): T = [[2, t12, t13], [0, t22, t23], [0, 0, t33]].
     t12 = _centre(d)
-    t22 = np.sqrt(_dot8(d, d))
+    # (summed in the windows' order, as numpy sums it for the window-ordered input)
+    t22 = np.sqrt(_dot8(*(np.asfortranarray(d),) * 2))
     d /= t22
     t13 = _centre(a)
     t23 = _dot8(d, a)
-    a -= t23 * d
+    a -= np.multiply(t23, d, out=tmp)
     again = _dot8(d, a)
-    a -= again * d
+    a -= np.multiply(again, d, out=tmp)
     t23 += again
     t33 = np.sqrt(_dot8(a, a))
     a /= t33
@@ -607,9 +665,9 @@ def _reduced_chunk(
         col = rest[j]
         c1 = _centre(col)
         c2 = _dot8(d, col)
-        col -= c2 * d
+        col -= np.multiply(c2, d, out=tmp)
         c3 = _dot8(a, col)
-        col -= c3 * a
+        col -= np.multiply(c3, a, out=tmp)
         top2 += c1 * c1 + c2 * c2 + c3 * c3
         k3 = c3 / t33
         k2 = (c2 - t23 * k3) / t22
@@ -697,6 +755,20 @@ def _reduced_chunk(
     q5 = np.array(
         (m11 * y5[0] + m21 * y5[1] + m31 * y5[2], m22 * y5[1] + m32 * y5[2], m33 * y5[2])
     )
+    return _Closed(
+        k, q6, q5, np.array((t12, t13, t22, t23, t33)), np.array(g), np.array((h00, h11, h22)),
+        mu6, mu5, ksq, top2, cs, sn,
+    )  # fmt: skip
+
+
+def _finish(closed: _Closed, settle: bool) -> tuple[np.ndarray, ...]:
+    """:func:`reduced_fits`'s results from the closed form: where ``lambda`` matters
+    and ``settle``, inverse iteration; the brackets and the push."""
+    k, q6, q5, _, g_rows, (h00, h11, h22), mu6, mu5, ksq, top2, cs, sn = closed
+    t12, t13, t22, t23, t33 = closed.t
+    g = tuple(g_rows)
+    g00, g11, g22 = g[:3]
+    n = k.shape[-1]
     l6 = -np.einsum("ijn,jn->in", k, q6)
     l5 = -np.einsum("ijn,jn->in", k, q5)
     # W(lambda) differs from W(0) by about lambda |T^-1|^2 |K|^2: where that may show,
@@ -879,18 +951,21 @@ def _chord_to_window(q: FloatArray, ln: FloatArray, cs: FloatArray, sn: FloatArr
     vec = np.stack((ln[2], q[0], q[1], ln[1], q[2], ln[0]))
     vec /= np.sqrt(np.einsum("in,in->n", vec, vec))
     ap, bp, cp, dp, ep, gp = vec
-    bp = bp * ROOT2
+    bp *= ROOT2
     cc, ss, cross = cs * cs, sn * sn, cs * sn
-    return np.stack(
-        (
-            ap * cc - bp * cross + cp * ss,
-            2 * cross * (ap - cp) + (cc - ss) * bp,
-            ap * ss + bp * cross + cp * cc,
-            cs * dp - sn * ep,
-            sn * dp + cs * ep,
-            gp,
-        )
-    )
+    out = np.empty_like(vec)
+    a, b, c, d, e, g = out
+    tmp = np.empty_like(cs)
+    np.subtract(np.multiply(ap, cc, out=a), np.multiply(bp, cross, out=tmp), out=a)
+    a += np.multiply(cp, ss, out=tmp)
+    np.multiply(2 * cross, np.subtract(ap, cp, out=tmp), out=b)
+    b += np.multiply(np.subtract(cc, ss, out=tmp), bp, out=tmp)
+    np.add(np.multiply(ap, ss, out=c), np.multiply(bp, cross, out=tmp), out=c)
+    c += np.multiply(cp, cc, out=tmp)
+    np.subtract(np.multiply(cs, dp, out=d), np.multiply(sn, ep, out=tmp), out=d)
+    np.add(np.multiply(sn, dp, out=e), np.multiply(cs, ep, out=tmp), out=e)
+    g[:] = gp
+    return out
 
 
 @register
@@ -944,7 +1019,10 @@ class ConicFit(Scheme):
         # keep the circle-fit point).
         inner = (a >= 0) & (d >= 0) & (a != c) & (d != b)
         sel = np.flatnonzero(inner)
-        if len(sel):
+        if len(sel) == len(inner):  # e.g. closed polylines: no gathers
+            window = np.stack((a, b, c, d), axis=1)
+            q, nq = self._conic_points(p, normals, window, q, nq)
+        elif len(sel):
             window = np.stack((a[sel], b[sel], c[sel], d[sel]), axis=1)
             q[sel], nq[sel] = self._conic_points(p, normals, window, q[sel], nq[sel])
         points, offsets = topo.interleave(p, q)
@@ -970,19 +1048,19 @@ class ConicFit(Scheme):
         rest = []
         for lo in range(0, len(window), BLOCK):
             part = slice(lo, lo + BLOCK)
-            win = _Window.build(p, normals, window[part], q_circle[part], nq_circle[part])
             # Windows on a circle or of coinciding points take the circle-fit point
             # whatever the conic: they need no fit.
-            sel = np.flatnonzero(~win.on_circle & win.spread)
+            sub, sel = _Window.build(
+                p, normals, window[part], q_circle[part], nq_circle[part], fitted_only=True
+            )
             if not len(sel):
                 continue
-            sub = win if len(sel) == len(win.cx) else win.take(sel)
             last, sure = _reduced_points(sub, fraction * np.abs(sub.s_circle))
             _put_points(q, nq, lo + sel, sub, last, sure)
             rest.append(lo + sel[~sure])
         again = np.concatenate(rest) if rest else np.zeros(0, dtype=np.intp)
         if len(again):
-            win = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
+            win, _ = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
             last = _qr_points(win, fraction * np.abs(win.s_circle))
             _put_points(q, nq, again, win, last, np.ones(len(again), dtype=bool))
         return q, nq
@@ -1015,7 +1093,8 @@ def _reduced_points(win: _Window, band: FloatArray) -> tuple[_Placed, np.ndarray
     beyond doubt (:func:`_rejected_beyond_doubt`) stands; the others are settled by
     inverse iteration and vouched for.
     """
-    red = reduced_fits(win.x, win.y, win.nx, win.ny, win.uy, -win.ux, settle=False)
+    kept: list[_Closed] = []
+    red = reduced_fits(win.x, win.y, win.nx, win.ny, win.uy, -win.ux, settle=False, keep=kept)
     determined, exact, spectral, exact_known = _spectral_guards(red)
     spectral_late = spectral & exact_known
     if red.late.all():  # no vouching by a push for these: only the rejections stand
@@ -1033,7 +1112,7 @@ def _reduced_points(win: _Window, band: FloatArray) -> tuple[_Placed, np.ndarray
     redo = np.flatnonzero(~sure & red.late)
     if len(redo):
         sub = win.take(redo)
-        settled = reduced_fits(sub.x, sub.y, sub.nx, sub.ny, sub.uy, -sub.ux)
+        settled = _resettled(kept, redo)
         again, sure_again = _vouch(settled, sub, band[redo], *_spectral_guards(settled))
         last.put(redo, again)
         sure[redo] = sure_again
@@ -1072,9 +1151,7 @@ def _vouch(
     ``SHAKE`` times the coordinates' size and its normal by under ``AGREE_NORMAL``.
     """
     last = _place(red.coef.T, win, determined, exact, band, band_margin=0.0)
-    shaken = _place(
-        (red.coef + red.push[:, None] * red.coef_next).T, win, determined, exact, band, 0.0
-    )
+    shaken = _place(red.coef.T + red.push * red.coef_next.T, win, determined, exact, band, 0.0)
     # The band decision is beyond doubt where the departure is farther from the band
     # than the push moves the root (four times, and the band's own rounding).
     moved = np.abs(shaken.s - last.s)
@@ -1184,8 +1261,14 @@ class _Window(NamedTuple):
         window: np.ndarray,
         q_circle: FloatArray,
         nq_circle: FloatArray,
-    ) -> _Window:
-        index = window.T
+        fitted_only: bool = False,
+    ) -> tuple[_Window, np.ndarray]:
+        """The windows ``window`` (S, 4), and the indices (into it) of those built.
+
+        With ``fitted_only``, only the windows that need a fit (not on a circle, not
+        of coinciding points) are built: the others take the circle-fit point.
+        """
+        index = np.ascontiguousarray(window.T)  # (4, S), so that the windows are too
         x, y = p[:, 0][index], p[:, 1][index]  # (4, S): A, B, C, D
         nx, ny = normals[:, 0][index], normals[:, 1][index]
         # The mean as numpy's sums it along a short axis: in order, then divided.
@@ -1202,9 +1285,18 @@ class _Window(NamedTuple):
         np.divide(y, divisor, out=y)
         x[:, ~spread] = 0.0
         y[:, ~spread] = 0.0
+        on_circle = _on_circle(x, y, nx, ny)
+        built = np.arange(len(scale))
+        if fitted_only:
+            built = np.flatnonzero(~on_circle & spread)
+            if len(built) < len(scale):
+                x, y, nx, ny = x[:, built], y[:, built], nx[:, built], ny[:, built]
+                cx, cy, scale, spread = cx[built], cy[built], scale[built], spread[built]
+                on_circle, q_circle = on_circle[built], q_circle[built]
+                nq_circle = nq_circle[built]
         mx, my = 0.5 * (x[1] + x[2]), 0.5 * (y[1] + y[2])
         perp, chord = unit2(np.stack((y[1] - y[2], x[2] - x[1]), axis=-1))
-        ux, uy = perp[:, 0], perp[:, 1]
+        ux, uy = np.ascontiguousarray(perp.T)  # contiguous: used in many passes
         s_circle = np.zeros_like(scale)
         np.divide(
             (q_circle[:, 0] - (cx + scale * mx)) * ux + (q_circle[:, 1] - (cy + scale * my)) * uy,
@@ -1212,12 +1304,11 @@ class _Window(NamedTuple):
             out=s_circle,
             where=spread,
         )
-        on_circle = _on_circle(x, y, nx, ny)
-        ncx, ncy = nq_circle[:, 0], nq_circle[:, 1]
+        ncx, ncy = np.ascontiguousarray(nq_circle.T)
         return cls(
             x, y, nx, ny, cx, cy, scale, spread, mx, my, ux, uy, chord, s_circle, ncx, ncy,
             on_circle,
-        )  # fmt: skip
+        ), built  # fmt: skip
 
     def take(self, index: np.ndarray) -> _Window:
         """The windows ``index`` (the last axis of every array)."""
@@ -1350,8 +1441,11 @@ def _on_circle(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> 
     usable = length > TINY_CHORD
     k = np.zeros_like(length)
     np.divide(2 * (nx[1] * along[:, 0] + ny[1] * along[:, 1]), length, out=k, where=usable)
-    rx, ry = x - x[1], y - y[1]
-    g = k * (rx * rx + ry * ry) - 2 * (nx[1] * rx + ny[1] * ry)
-    cross = (2 * k * rx - 2 * nx[1]) * ny - (2 * k * ry - 2 * ny[1]) * nx
-    near = (np.abs(g) <= ON_CIRCLE).all(axis=0) & (np.abs(cross) <= 2 * ON_CIRCLE).all(axis=0)
-    return usable & near
+    # At B itself both g and the cross product are exactly zero: only A, C, D count.
+    near = usable
+    for i in (0, 2, 3):
+        rx, ry = x[i] - x[1], y[i] - y[1]
+        g = k * (rx * rx + ry * ry) - 2 * (nx[1] * rx + ny[1] * ry)
+        cross = (2 * k * rx - 2 * nx[1]) * ny[i] - (2 * k * ry - 2 * ny[1]) * nx[i]
+        near &= (np.abs(g) <= ON_CIRCLE) & (np.abs(cross) <= 2 * ON_CIRCLE)
+    return near
