@@ -216,7 +216,17 @@ def find_corners(
         run[run == run[-1]] = 0
     order = np.lexsort((-turn[idx], run))
     first = np.concatenate([[True], run[order][1:] != run[order][:-1]])
-    return np.sort(idx[order][first])
+    found = idx[order][first]
+    # Two corners within a window of each other are one corner whose turn the jitter
+    # split (the window cannot tell them apart): the sharper stays.
+    kept: list[int] = []
+    for i in found[np.argsort(-turn[found], kind="stable")].tolist():  # a few corners
+        gap = np.abs(s[kept] - s[i]) if kept else np.zeros(0)
+        if closed:
+            gap = np.minimum(gap, total - gap)
+        if not (gap < w).any():
+            kept.append(i)
+    return np.sort(np.asarray(kept, dtype=np.intp))
 
 
 # --------------------------------------------------------------------------- the fit
@@ -882,6 +892,37 @@ def _line_fit(points: FloatArray) -> tuple[FloatArray, FloatArray]:
     return c, vt[0]
 
 
+def _held_line_fit(points: FloatArray, limit: float) -> tuple[FloatArray, FloatArray]:
+    """The total-least-squares line moved (offset and slope) just enough that the
+    points beyond ``limit`` come to it: the line's own active set, as in
+    :func:`fit_curve`'s step 2 (held points pulled to ``limit`` on their side, with
+    weight ``PENALTY``), so that one point of the jitter a little beyond the
+    tolerance does not cut a straight run. Returns the TLS line when no point is
+    beyond ``limit``."""
+    c, d = _line_fit(points)
+    nrm = np.array([d[1], -d[0]])
+    q = points - c
+    x, y = q @ d, q @ nrm
+    held_at = limit - HOLD_MARGIN * limit
+    hold = np.zeros(len(points), dtype=bool)
+    side = np.zeros(len(points))
+    coef = np.zeros(2)
+    design = np.column_stack([np.ones_like(x), x])
+    for _ in range(HOLD_PASSES):
+        r = y - design @ coef
+        far = np.abs(r) > limit
+        if not (far & ~hold).any():
+            break
+        side = np.where(far & ~hold, np.sign(r), side)
+        hold |= far
+        w = np.where(hold, PENALTY, 1.0)
+        target = np.where(hold, y - side * held_at, y)
+        coef = np.linalg.lstsq(design * np.sqrt(w)[:, None], target * np.sqrt(w), rcond=None)[0]
+    if not hold.any():
+        return c, d
+    return c + coef[0] * nrm, _unit(d + coef[1] * nrm)
+
+
 def _offsets_from_line(points: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
     q = points - c
     return np.abs(q[:, 0] * d[1] - q[:, 1] * d[0])
@@ -931,7 +972,7 @@ def find_lines(
     cut = np.flatnonzero(np.diff(idx) > 1)
     starts = idx[np.concatenate([[0], cut + 1])]
     ends = idx[np.concatenate([cut, [len(idx) - 1]])]
-    runs: list[tuple[int, int]] = []
+    grown: list[tuple[int, int]] = []
     grow = min(2.5 * sig / np.sqrt(3.0), LINE_SHARE * tolerance)
     for a_c, b_c in zip(starts.tolist(), ends.tolist(), strict=True):
         # The centres' stretch and a quarter window beyond (half a window reaches
@@ -955,13 +996,27 @@ def find_lines(
             a, b = core
         if s[b] - s[a] < length:
             continue
-        if runs and a <= runs[-1][1]:  # overlapping: meet half way
-            mid = (a + runs[-1][1]) // 2
-            runs[-1] = (runs[-1][0], mid)
+        if grown and a <= grown[-1][1]:
+            # Overlapping windows of one line (its jitter made a window in between
+            # look less straight): one run, when together they are still straight
+            # and within the tolerance of their line; else they meet half way.
+            lo_u = grown[-1][0]
+            c, d = _held_line_fit(p[lo_u : b + 1], LINE_SHARE * tolerance)
+            if not _curved(p[lo_u : b + 1], sig) and (
+                _offsets_from_line(p[lo_u : b + 1], c, d).max() <= LINE_SHARE * tolerance
+            ):
+                grown[-1] = (lo_u, max(b, grown[-1][1]))
+                continue
+            mid = (a + grown[-1][1]) // 2
+            grown[-1] = (grown[-1][0], mid)
             a = mid + 1
+        grown.append((a, b))
+    runs: list[tuple[int, int]] = []
+    for a, b in grown:
         # A point too far from the line (an outlier of the jitter) cuts the run: it
-        # is left to a short curved piece, within the tolerance.
-        c, d = _line_fit(p[a : b + 1])
+        # is left to a short curved piece, within the tolerance; one the line can
+        # reach by moving a little (its active set) does not.
+        c, d = _held_line_fit(p[a : b + 1], LINE_SHARE * tolerance)
         cut_at = a + np.flatnonzero(
             _offsets_from_line(p[a : b + 1], c, d) > LINE_SHARE * tolerance
         )
@@ -1132,19 +1187,27 @@ def fit_stroke(
     n_pieces = 1 if ring else len(breaks) - 1
     # Per corner-free piece: its straight runs (local indices).
     segments: list[tuple[str, int, int]] = []  # (kind, first, last) in p's indices
+    found: dict[int, tuple[int, int]] = {}  # per line segment, the run find_lines found
     for k in range(n_pieces):
         a = int(breaks[k])
         b = len(p) - 1 if ring else int(breaks[k + 1])
         runs = find_lines(p[a : b + 1], False, tolerance, sigma)
         at = a
-        for ra, rb in runs:
-            ra, rb = ra + a, rb + a
-            if ra - at <= 2:
+        for ra0, rb0 in runs:
+            ra, rb = ra0 + a, rb0 + a
+            # Up to the piece's ends (corners) when the points left there lie within
+            # the tolerance of the run's line: a line tolerates them, a short curve
+            # between the corner and the line would only wiggle.
+            line = _held_line_fit(p[ra : rb + 1], LINE_SHARE * tolerance)
+            if ra - at <= 2 or (at == a and _offsets_from_line(p[at:ra], *line).max(initial=0.0)
+                                <= LINE_SHARE * tolerance):  # fmt: skip
                 ra = at
-            if b - rb <= 2:
+            if b - rb <= 2 or (rb0 == runs[-1][1] and _offsets_from_line(p[rb + 1 : b + 1], *line).max(initial=0.0)
+                               <= LINE_SHARE * tolerance):  # fmt: skip
                 rb = b
             if ra > at:
                 segments.append(("curve", at, ra))
+            found[len(segments)] = (ra0 + a, rb0 + a)
             segments.append(("line", ra, rb))
             at = rb
         if at < b or (ring and not runs):
@@ -1152,16 +1215,20 @@ def fit_stroke(
     corner_at = set(breaks.tolist()) if not (ring or rotate_only) else set()
     if not closed:
         corner_at -= {0, len(p) - 1}
-    lines = {}
-    for i, (kind, a, b) in enumerate(segments):
-        if kind == "line":
-            lines[i] = _line_fit(p[a : b + 1])
+    # A line is fitted to its run's own points: the two or so it takes up towards a
+    # corner may already turn (the corner's place is only known to a few points).
+    lines = {
+        i: _held_line_fit(p[fa : fb + 1], LINE_SHARE * tolerance)
+        for i, (fa, fb) in found.items()
+    }
     last = len(segments) - 1
     if rotate_only and last > 0 and segments[0][0] == segments[last][0] == "line":
         # One straight run cut by the start of the ring: one line for both halves.
-        a0, b0 = segments[0][1], segments[0][2]
-        a1, b1 = segments[last][1], segments[last][2]
-        lines[0] = lines[last] = _line_fit(np.vstack([p[a0 : b0 + 1], p[a1 : b1 + 1]]))
+        a0, b0 = found[0]
+        a1, b1 = found[last]
+        lines[0] = lines[last] = _held_line_fit(
+            np.vstack([p[a0 : b0 + 1], p[a1 : b1 + 1]]), LINE_SHARE * tolerance
+        )
     # Join points: corners and the ends of lines.
     n_seg = len(segments)
     joins: dict[int, FloatArray] = {}
@@ -1210,8 +1277,11 @@ def fit_stroke(
             pieces.append(_curve_piece(refined, len(controls), True, depth, (None, None)))
             deviation = max(deviation, dev)
             continue
-        prev_line = lines.get((i - 1) % n_seg) if (i > 0 or cyclic) else None
-        next_line = lines.get((i + 1) % n_seg) if (i + 1 < n_seg or cyclic) else None
+        # A line's direction carries over into the curve next to it, not across a
+        # corner.
+        prev_line = lines.get((i - 1) % n_seg) if (i > 0 or cyclic) and a not in corner_at else None
+        next_line = (lines.get((i + 1) % n_seg) if (i + 1 < n_seg or cyclic) and b not in corner_at
+                     else None)  # fmt: skip
         t0 = None if prev_line is None else _directed(prev_line[1], p[b] - p[a])
         t1 = None if next_line is None else _directed(next_line[1], p[b] - p[a])
         free0 = free1 = False

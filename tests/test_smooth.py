@@ -161,6 +161,11 @@ def test_joins_that_are_not_corners_are_g1(index: int) -> None:
     stroke = issue_strokes(uneven=True)[index]
     _, segs, _ = smooth_stroke(stroke.points, 1.0, closed=stroke.closed)
     inc, out = joins(segs)
+    if stroke.corners:  # the square: its 4 sides meet at corners, no join is smooth
+        assert segs.corner.sum() >= stroke.corners
+    if not len(inc):
+        assert segs.corner.all()
+        return
     inc = inc / np.linalg.norm(inc, axis=1, keepdims=True)
     out = out / np.linalg.norm(out, axis=1, keepdims=True)
     assert np.abs(inc[:, 0] * out[:, 1] - inc[:, 1] * out[:, 0]).max() < 1e-6
