@@ -380,6 +380,10 @@ SIGMA_FLOOR = 0.05
 #: excess of the free fit (plus BUMP_FLOOR tolerances); else it is made narrower.
 BUMP = 2.0
 BUMP_FLOOR = 0.05
+#: A control point that narrows a bump goes to the held point's foot, at least
+#: 1 / NARROW_EDGE span from a knot (a misfit split: 1 / 4): a bump peaks at its
+#: control point, and a quarter span away from the point it must rise higher.
+NARROW_EDGE = 8
 #: Re-solves with the grown set of held points before the bump is judged.
 HOLD_PASSES = 4
 #: Held points are pulled this share of the tolerance inside the aim.
@@ -618,12 +622,14 @@ class _Fitter:
         return st
 
 
-def _insert(curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray) -> _Curve:
+def _insert(
+    curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray, edge: int = 4
+) -> _Curve:
     """A control point at the foot of the farthest point of each span that has one.
 
     ``dist`` is zero except at the points that call for a split. The new point splits
-    its span at the refined point nearest that foot (not too near the span's ends);
-    the parameters of the points follow the split.
+    its span at the refined point nearest that foot (not within ``1 / edge`` of the
+    span's ends); the parameters of the points follow the split.
     """
     n_spans = len(curve.controls) if curve.closed else len(curve.controls) - 1
     k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
@@ -631,19 +637,24 @@ def _insert(curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray) ->
     order = np.lexsort((-dist, k))
     first = np.concatenate([[True], k[order][1:] != k[order][:-1]])
     worst = order[first & (dist[order] > 0)]
-    return _split(curve, refined, depth, k[worst], f[worst])
+    return _split(curve, refined, depth, k[worst], f[worst], edge)
 
 
 def _split(
-    curve: _Curve, refined: FloatArray, depth: int, spans: IntArray, where: FloatArray
+    curve: _Curve,
+    refined: FloatArray,
+    depth: int,
+    spans: IntArray,
+    where: FloatArray,
+    edge: int = 4,
 ) -> _Curve:
-    """Split each of ``spans`` (increasing) near ``where`` (span fraction) by a control
-    point on the refined curve."""
+    """Split each of ``spans`` (increasing) near ``where`` (span fraction, kept
+    ``1 / edge`` from its ends) by a control point on the refined curve."""
     scale = 2**depth
     n_spans = len(curve.controls) if curve.closed else len(curve.controls) - 1
     k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
     f = curve.u - k
-    at = np.clip(np.round(where * scale), scale // 4, scale - scale // 4) / scale
+    at = np.clip(np.round(where * scale), scale // edge, scale - scale // edge) / scale
     mids = refined[np.round((spans + at) * scale).astype(np.intp) % len(refined)]
     controls = np.insert(curve.controls, spans + 1, mids, axis=0)
     fixed = np.insert(curve.fixed, spans + 1, False)
@@ -853,10 +864,11 @@ def fit_curve(
         else:
             # Narrow the bumps: a control point next to each held (or still far) point,
             # in the free fit (a bent curve that missed would only bend further).
-            need = np.where(hold | (st.dist > aim), moved + st.dist, 0.0)
+            cause = free_st.dist > aim
+            need = np.where(cause if cause.any() else hold | (st.dist > aim), moved + st.dist, 0.0)
             free_now = fit.evaluate(free_curve)
             free_curve.u = free_now.u
-            free_curve = _insert(free_curve, free_now.refined, depth, need)
+            free_curve = _insert(free_curve, free_now.refined, depth, need, NARROW_EDGE)
             curve = _Curve(free_curve.controls.copy(), free_curve.u.copy(), closed,
                            free_curve.fixed.copy())  # fmt: skip
             hold[:] = False
@@ -1222,6 +1234,11 @@ def fit_stroke(
         for i, (fa, fb) in found.items()
     }
     last = len(segments) - 1
+    segments, found, lines, met = _meet_at_corners(
+        p, segments, found, lines, closed and not ring, tolerance, corner_angle
+    )
+    corner_at |= met
+    last = len(segments) - 1
     if rotate_only and last > 0 and segments[0][0] == segments[last][0] == "line":
         # One straight run cut by the start of the ring: one line for both halves.
         a0, b0 = found[0]
@@ -1298,6 +1315,71 @@ def fit_stroke(
         pieces.append(_curve_piece(refined, len(controls), False, depth, (t0, t1)))
         deviation = max(deviation, dev)
     return _assemble(pieces, closed, ring, corner_at_pieces(segments, corner_at), deviation)
+
+
+def _segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    ab = b - a
+    den = float(np.dot(ab, ab))
+    t = np.clip((points - a) @ ab / den, 0.0, 1.0) if den > 0 else np.zeros(len(points))
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+
+
+def _meet_at_corners(
+    p: FloatArray,
+    segments: list[tuple[str, int, int]],
+    found: dict[int, tuple[int, int]],
+    lines: dict[int, tuple[FloatArray, FloatArray]],
+    cyclic: bool,
+    tolerance: float,
+    corner_angle: float,
+) -> tuple[list, dict, dict, set[int]]:
+    """Two lines that turn by more than ``corner_angle`` with only a short curve
+    between them, all of whose points lie within the tolerance of the two lines
+    extended to their intersection, meet there at a corner: sparse points at a
+    corner (a chord across it) can hide it from :func:`find_corners`' windows, and
+    the lines tell it. Returns the segments, runs and lines renumbered, and the new
+    corners (point indices)."""
+    n_seg = len(segments)
+    gone: set[int] = set()
+    moved: dict[int, tuple[str, int, int]] = {}
+    met: set[int] = set()
+    limit = LINE_SHARE * tolerance
+    for i, (kind, a, b) in enumerate(segments):  # a few segments
+        before, after = (i - 1) % n_seg, (i + 1) % n_seg
+        if kind != "curve" or not (cyclic or 0 < i < n_seg - 1) or n_seg < 3:
+            continue
+        if before not in lines or after not in lines or before in gone or after in gone:
+            continue
+        (c1, d1), (c2, d2) = lines[before], lines[after]
+        d1 = _directed(d1, p[b] - p[segments[before][1]])
+        d2 = _directed(d2, p[segments[after][2]] - p[a])
+        if np.degrees(np.arccos(np.clip(np.dot(d1, d2), -1.0, 1.0))) <= corner_angle:
+            continue
+        x = _intersect(c1, d1, c2, d2)
+        if x is None:
+            continue
+        pa = c1 + np.dot(p[a] - c1, d1) * d1
+        pb = c2 + np.dot(p[b] - c2, d2) * d2
+        if np.dot(x - pa, d1) < -limit or np.dot(pb - x, d2) < -limit:
+            continue  # the lines meet behind the curve's ends: no corner between
+        q = p[a : b + 1]
+        near = np.minimum(_segment_distance(q, pa, x), _segment_distance(q, x, pb))
+        if near.max() > limit:
+            continue
+        k = a + int(np.argmin(np.linalg.norm(q - x, axis=1)))
+        k = min(max(k, a + 1), b - 1) if b - a >= 2 else a
+        kb, ka = moved.get(before, segments[before]), moved.get(after, segments[after])
+        moved[before] = (kb[0], kb[1], k)
+        moved[after] = (ka[0], k, ka[2])
+        gone.add(i)
+        met.add(k)
+    if not gone:
+        return segments, found, lines, met
+    keep = [i for i in range(n_seg) if i not in gone]
+    renumber = {old: new for new, old in enumerate(keep)}
+    segs = [moved.get(i, segments[i]) for i in keep]
+    return (segs, {renumber[i]: v for i, v in found.items() if i in renumber},
+            {renumber[i]: v for i, v in lines.items() if i in renumber}, met)  # fmt: skip
 
 
 def _directed(d: FloatArray, along: FloatArray) -> FloatArray:
