@@ -1307,7 +1307,12 @@ def fit_stroke(
             tolerance,
             scheme=sch,
             depth=depth,
-            ends=(joins.get(a, p[a]), joins.get(b, p[b])),
+            ends=(
+                _stroke_end(p[a : b + 1], tolerance) if a == 0 and not closed and t0 is None
+                else joins.get(a, p[a]),
+                _stroke_end(p[a : b + 1][::-1], tolerance) if b == len(p) - 1 and not closed
+                and t1 is None else joins.get(b, p[b]),
+            ),  # fmt: skip
             tangents=(t0, t1),
             free_ends=(free0, free1),
             sigma=sigma,
@@ -1380,6 +1385,32 @@ def _meet_at_corners(
     segs = [moved.get(i, segments[i]) for i in keep]
     return (segs, {renumber[i]: v for i, v in found.items() if i in renumber},
             {renumber[i]: v for i, v in lines.items() if i in renumber}, met)  # fmt: skip
+
+
+#: An open stroke's end is taken from a quadratic fitted to the points within this
+#: many tolerances of it (and END_POINTS points at least).
+END_WINDOW = 15.0
+END_POINTS = 12
+
+
+def _stroke_end(points: FloatArray, tolerance: float) -> FloatArray:
+    """Where an open stroke's curve ends: its first point moved across the stroke onto
+    a least-squares quadratic of the points near it (in the frame of their line), so
+    that the end averages the jitter as the rest of the fit does; the end point
+    itself carries a full sigma. The quadratic's end value has about 9 / k of the
+    points' variance for k points (local polynomial regression at a boundary)."""
+    s, _ = _arc_length(points, False)
+    k = max(int(np.searchsorted(s, END_WINDOW * tolerance, side="right")), END_POINTS)
+    q = points[: min(k, len(points))]
+    if len(q) < END_POINTS:
+        return points[0].copy()
+    c, d = _line_fit(q)
+    nrm = np.array([d[1], -d[0]])
+    x, y = (q - c) @ d, (q - c) @ nrm
+    half = max(0.5 * float(np.ptp(x)), 1e-300)
+    design = np.column_stack([np.ones_like(x), x / half, (x / half) ** 2])
+    coef = np.linalg.lstsq(design, y, rcond=None)[0]
+    return c + x[0] * d + float(design[0] @ coef) * nrm
 
 
 def _directed(d: FloatArray, along: FloatArray) -> FloatArray:
