@@ -221,10 +221,10 @@ def find_corners(
     # split (the window cannot tell them apart): the sharper stays.
     kept: list[int] = []
     for i in found[np.argsort(-turn[found], kind="stable")].tolist():  # a few corners
-        gap = np.abs(s[kept] - s[i]) if kept else np.zeros(0)
+        apart = np.abs(s[kept] - s[i]) if kept else np.zeros(0)
         if closed:
-            gap = np.minimum(gap, total - gap)
-        if not (gap < w).any():
+            apart = np.minimum(apart, total - apart)
+        if not (apart < w).any():
             kept.append(i)
     return np.sort(np.asarray(kept, dtype=np.intp))
 
@@ -1211,11 +1211,13 @@ def fit_stroke(
             # the tolerance of the run's line: a line tolerates them, a short curve
             # between the corner and the line would only wiggle.
             line = _held_line_fit(p[ra : rb + 1], LINE_SHARE * tolerance)
-            if ra - at <= 2 or (at == a and _offsets_from_line(p[at:ra], *line).max(initial=0.0)
-                                <= LINE_SHARE * tolerance):  # fmt: skip
+            near = LINE_SHARE * tolerance
+            if ra - at <= 2 or (at == a and _offsets_from_line(p[at:ra], *line).max() <= near):
                 ra = at
-            if b - rb <= 2 or (rb0 == runs[-1][1] and _offsets_from_line(p[rb + 1 : b + 1], *line).max(initial=0.0)
-                               <= LINE_SHARE * tolerance):  # fmt: skip
+            last_run = rb0 == runs[-1][1]
+            if b - rb <= 2 or (
+                last_run and _offsets_from_line(p[rb + 1 : b + 1], *line).max() <= near
+            ):
                 rb = b
             if ra > at:
                 segments.append(("curve", at, ra))
@@ -1230,8 +1232,7 @@ def fit_stroke(
     # A line is fitted to its run's own points: the two or so it takes up towards a
     # corner may already turn (the corner's place is only known to a few points).
     lines = {
-        i: _held_line_fit(p[fa : fb + 1], LINE_SHARE * tolerance)
-        for i, (fa, fb) in found.items()
+        i: _held_line_fit(p[fa : fb + 1], LINE_SHARE * tolerance) for i, (fa, fb) in found.items()
     }
     last = len(segments) - 1
     segments, found, lines, met = _meet_at_corners(
@@ -1296,23 +1297,25 @@ def fit_stroke(
             continue
         # A line's direction carries over into the curve next to it, not across a
         # corner.
-        prev_line = lines.get((i - 1) % n_seg) if (i > 0 or cyclic) and a not in corner_at else None
-        next_line = (lines.get((i + 1) % n_seg) if (i + 1 < n_seg or cyclic) and b not in corner_at
-                     else None)  # fmt: skip
+        has_prev = (i > 0 or cyclic) and a not in corner_at
+        has_next = (i + 1 < n_seg or cyclic) and b not in corner_at
+        prev_line = lines.get((i - 1) % n_seg) if has_prev else None
+        next_line = lines.get((i + 1) % n_seg) if has_next else None
         t0 = None if prev_line is None else _directed(prev_line[1], p[b] - p[a])
         t1 = None if next_line is None else _directed(next_line[1], p[b] - p[a])
         free0 = free1 = False
+        # A stroke's own ends (not corners, not lines): averaged, not the last point.
+        start_at, end_at = joins.get(a, p[a]), joins.get(b, p[b])
+        if a == 0 and not closed and t0 is None:
+            start_at = _stroke_end(p[a : b + 1], tolerance)
+        if b == len(p) - 1 and not closed and t1 is None:
+            end_at = _stroke_end(p[a : b + 1][::-1], tolerance)
         controls, refined, dev = fit_curve(
             p[a : b + 1],
             tolerance,
             scheme=sch,
             depth=depth,
-            ends=(
-                _stroke_end(p[a : b + 1], tolerance) if a == 0 and not closed and t0 is None
-                else joins.get(a, p[a]),
-                _stroke_end(p[a : b + 1][::-1], tolerance) if b == len(p) - 1 and not closed
-                and t1 is None else joins.get(b, p[b]),
-            ),  # fmt: skip
+            ends=(start_at, end_at),
             tangents=(t0, t1),
             free_ends=(free0, free1),
             sigma=sigma,
