@@ -143,6 +143,29 @@ def test_the_rounded_rectangle_keeps_straight_sides_and_round_corners() -> None:
     assert not segs.corner.any()  # the round corners are no corners
 
 
+def test_one_point_a_little_beyond_the_tolerance_does_not_cut_a_line() -> None:
+    # The line moves (offset and slope) just enough to hold it: one L, not lines and
+    # a short curve around the point.
+    x = np.linspace(0, 100, 120)
+    pts = np.c_[x, np.random.default_rng(11).normal(0, 0.2, len(x))]
+    pts[60, 1] = 1.1
+    _, segs, _ = smooth_stroke(pts, 1.0)
+    check_promise(pts, segs, 1.0)
+    assert segs.straight.all() and len(segs.straight) == 1
+
+
+def test_sparse_points_at_a_corner_do_not_hide_it() -> None:
+    # The uneven square of seed 40: a gap of 8 after the point nearest the corner
+    # (100, 100), where the corner windows see two turns of less than 60 degrees; the
+    # lines on either side tell the corner.
+    stroke = issue_strokes(uneven=True, seed=40)[4]
+    _, segs, _ = smooth_stroke(stroke.points, 1.0, closed=True)
+    assert segs.straight.all() and len(segs.straight) == 4 and segs.corner.all()
+    true = np.array([[0, 0], [100, 0], [100, 100], [0, 100]])
+    nearest = np.linalg.norm(segs.controls[:, 2][:, None] - true[None], axis=2).min(axis=0)
+    assert nearest.max() < 0.5
+
+
 def test_an_open_stroke_keeps_its_corner() -> None:
     # Two straight legs at a right angle, drawn in one open stroke: cut at the corner.
     t = np.linspace(0, 1, 120)[:, None]
