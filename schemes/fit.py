@@ -216,7 +216,17 @@ def find_corners(
         run[run == run[-1]] = 0
     order = np.lexsort((-turn[idx], run))
     first = np.concatenate([[True], run[order][1:] != run[order][:-1]])
-    return np.sort(idx[order][first])
+    found = idx[order][first]
+    # Two corners within a window of each other are one corner whose turn the jitter
+    # split (the window cannot tell them apart): the sharper stays.
+    kept: list[int] = []
+    for i in found[np.argsort(-turn[found], kind="stable")].tolist():  # a few corners
+        apart = np.abs(s[kept] - s[i]) if kept else np.zeros(0)
+        if closed:
+            apart = np.minimum(apart, total - apart)
+        if not (apart < w).any():
+            kept.append(i)
+    return np.sort(np.asarray(kept, dtype=np.intp))
 
 
 # --------------------------------------------------------------------------- the fit
@@ -370,6 +380,10 @@ SIGMA_FLOOR = 0.05
 #: excess of the free fit (plus BUMP_FLOOR tolerances); else it is made narrower.
 BUMP = 2.0
 BUMP_FLOOR = 0.05
+#: A control point that narrows a bump goes to the held point's foot, at least
+#: 1 / NARROW_EDGE span from a knot (a misfit split: 1 / 4): a bump peaks at its
+#: control point, and a quarter span away from the point it must rise higher.
+NARROW_EDGE = 8
 #: Re-solves with the grown set of held points before the bump is judged.
 HOLD_PASSES = 4
 #: Held points are pulled this share of the tolerance inside the aim.
@@ -613,12 +627,14 @@ class _Fitter:
         return st
 
 
-def _insert(curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray) -> _Curve:
+def _insert(
+    curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray, edge: int = 4
+) -> _Curve:
     """A control point at the foot of the farthest point of each span that has one.
 
     ``dist`` is zero except at the points that call for a split. The new point splits
-    its span at the refined point nearest that foot (not too near the span's ends);
-    the parameters of the points follow the split.
+    its span at the refined point nearest that foot (not within ``1 / edge`` of the
+    span's ends); the parameters of the points follow the split.
     """
     n_spans = len(curve.controls) if curve.closed else len(curve.controls) - 1
     k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
@@ -626,19 +642,24 @@ def _insert(curve: _Curve, refined: FloatArray, depth: int, dist: FloatArray) ->
     order = np.lexsort((-dist, k))
     first = np.concatenate([[True], k[order][1:] != k[order][:-1]])
     worst = order[first & (dist[order] > 0)]
-    return _split(curve, refined, depth, k[worst], f[worst])
+    return _split(curve, refined, depth, k[worst], f[worst], edge)
 
 
 def _split(
-    curve: _Curve, refined: FloatArray, depth: int, spans: IntArray, where: FloatArray
+    curve: _Curve,
+    refined: FloatArray,
+    depth: int,
+    spans: IntArray,
+    where: FloatArray,
+    edge: int = 4,
 ) -> _Curve:
-    """Split each of ``spans`` (increasing) near ``where`` (span fraction) by a control
-    point on the refined curve."""
+    """Split each of ``spans`` (increasing) near ``where`` (span fraction, kept
+    ``1 / edge`` from its ends) by a control point on the refined curve."""
     scale = 2**depth
     n_spans = len(curve.controls) if curve.closed else len(curve.controls) - 1
     k = np.clip(np.floor(curve.u).astype(np.intp), 0, n_spans - 1)
     f = curve.u - k
-    at = np.clip(np.round(where * scale), scale // 4, scale - scale // 4) / scale
+    at = np.clip(np.round(where * scale), scale // edge, scale - scale // edge) / scale
     mids = refined[np.round((spans + at) * scale).astype(np.intp) % len(refined)]
     controls = np.insert(curve.controls, spans + 1, mids, axis=0)
     fixed = np.insert(curve.fixed, spans + 1, False)
@@ -855,10 +876,11 @@ def fit_curve(
         else:
             # Narrow the bumps: a control point next to each held (or still far) point,
             # in the free fit (a bent curve that missed would only bend further).
-            need = np.where(hold | (st.dist > aim), moved + st.dist, 0.0)
+            cause = free_st.dist > aim
+            need = np.where(cause if cause.any() else hold | (st.dist > aim), moved + st.dist, 0.0)
             free_now = fit.evaluate(free_curve)
             free_curve.u = free_now.u
-            free_curve = _insert(free_curve, free_now.refined, depth, need)
+            free_curve = _insert(free_curve, free_now.refined, depth, need, NARROW_EDGE)
             curve = _Curve(free_curve.controls.copy(), free_curve.u.copy(), closed,
                            free_curve.fixed.copy())  # fmt: skip
             hold[:] = False
@@ -892,6 +914,37 @@ def _line_fit(points: FloatArray) -> tuple[FloatArray, FloatArray]:
     c = points.mean(axis=0)
     _, _, vt = np.linalg.svd(points - c, full_matrices=False)
     return c, vt[0]
+
+
+def _held_line_fit(points: FloatArray, limit: float) -> tuple[FloatArray, FloatArray]:
+    """The total-least-squares line moved (offset and slope) just enough that the
+    points beyond ``limit`` come to it: the line's own active set, as in
+    :func:`fit_curve`'s step 2 (held points pulled to ``limit`` on their side, with
+    weight ``PENALTY``), so that one point of the jitter a little beyond the
+    tolerance does not cut a straight run. Returns the TLS line when no point is
+    beyond ``limit``."""
+    c, d = _line_fit(points)
+    nrm = np.array([d[1], -d[0]])
+    q = points - c
+    x, y = q @ d, q @ nrm
+    held_at = limit - HOLD_MARGIN * limit
+    hold = np.zeros(len(points), dtype=bool)
+    side = np.zeros(len(points))
+    coef = np.zeros(2)
+    design = np.column_stack([np.ones_like(x), x])
+    for _ in range(HOLD_PASSES):
+        r = y - design @ coef
+        far = np.abs(r) > limit
+        if not (far & ~hold).any():
+            break
+        side = np.where(far & ~hold, np.sign(r), side)
+        hold |= far
+        w = np.where(hold, PENALTY, 1.0)
+        target = np.where(hold, y - side * held_at, y)
+        coef = np.linalg.lstsq(design * np.sqrt(w)[:, None], target * np.sqrt(w), rcond=None)[0]
+    if not hold.any():
+        return c, d
+    return c + coef[0] * nrm, _unit(d + coef[1] * nrm)
 
 
 def _offsets_from_line(points: FloatArray, c: FloatArray, d: FloatArray) -> FloatArray:
@@ -943,7 +996,7 @@ def find_lines(
     cut = np.flatnonzero(np.diff(idx) > 1)
     starts = idx[np.concatenate([[0], cut + 1])]
     ends = idx[np.concatenate([cut, [len(idx) - 1]])]
-    runs: list[tuple[int, int]] = []
+    grown: list[tuple[int, int]] = []
     grow = min(2.5 * sig / np.sqrt(3.0), LINE_SHARE * tolerance)
     for a_c, b_c in zip(starts.tolist(), ends.tolist(), strict=True):
         # The centres' stretch and a quarter window beyond (half a window reaches
@@ -967,13 +1020,27 @@ def find_lines(
             a, b = core
         if s[b] - s[a] < length:
             continue
-        if runs and a <= runs[-1][1]:  # overlapping: meet half way
-            mid = (a + runs[-1][1]) // 2
-            runs[-1] = (runs[-1][0], mid)
+        if grown and a <= grown[-1][1]:
+            # Overlapping windows of one line (its jitter made a window in between
+            # look less straight): one run, when together they are still straight
+            # and within the tolerance of their line; else they meet half way.
+            lo_u = grown[-1][0]
+            c, d = _held_line_fit(p[lo_u : b + 1], LINE_SHARE * tolerance)
+            if not _curved(p[lo_u : b + 1], sig) and (
+                _offsets_from_line(p[lo_u : b + 1], c, d).max() <= LINE_SHARE * tolerance
+            ):
+                grown[-1] = (lo_u, max(b, grown[-1][1]))
+                continue
+            mid = (a + grown[-1][1]) // 2
+            grown[-1] = (grown[-1][0], mid)
             a = mid + 1
+        grown.append((a, b))
+    runs: list[tuple[int, int]] = []
+    for a, b in grown:
         # A point too far from the line (an outlier of the jitter) cuts the run: it
-        # is left to a short curved piece, within the tolerance.
-        c, d = _line_fit(p[a : b + 1])
+        # is left to a short curved piece, within the tolerance; one the line can
+        # reach by moving a little (its active set) does not.
+        c, d = _held_line_fit(p[a : b + 1], LINE_SHARE * tolerance)
         cut_at = a + np.flatnonzero(
             _offsets_from_line(p[a : b + 1], c, d) > LINE_SHARE * tolerance
         )
@@ -1144,19 +1211,29 @@ def fit_stroke(
     n_pieces = 1 if ring else len(breaks) - 1
     # Per corner-free piece: its straight runs (local indices).
     segments: list[tuple[str, int, int]] = []  # (kind, first, last) in p's indices
+    found: dict[int, tuple[int, int]] = {}  # per line segment, the run find_lines found
     for k in range(n_pieces):
         a = int(breaks[k])
         b = len(p) - 1 if ring else int(breaks[k + 1])
         runs = find_lines(p[a : b + 1], False, tolerance, sigma)
         at = a
-        for ra, rb in runs:
-            ra, rb = ra + a, rb + a
-            if ra - at <= 2:
+        for ra0, rb0 in runs:
+            ra, rb = ra0 + a, rb0 + a
+            # Up to the piece's ends (corners) when the points left there lie within
+            # the tolerance of the run's line: a line tolerates them, a short curve
+            # between the corner and the line would only wiggle.
+            line = _held_line_fit(p[ra : rb + 1], LINE_SHARE * tolerance)
+            near = LINE_SHARE * tolerance
+            if ra - at <= 2 or (at == a and _offsets_from_line(p[at:ra], *line).max() <= near):
                 ra = at
-            if b - rb <= 2:
+            last_run = rb0 == runs[-1][1]
+            if b - rb <= 2 or (
+                last_run and _offsets_from_line(p[rb + 1 : b + 1], *line).max() <= near
+            ):
                 rb = b
             if ra > at:
                 segments.append(("curve", at, ra))
+            found[len(segments)] = (ra0 + a, rb0 + a)
             segments.append(("line", ra, rb))
             at = rb
         if at < b or (ring and not runs):
@@ -1164,16 +1241,24 @@ def fit_stroke(
     corner_at = set(breaks.tolist()) if not (ring or rotate_only) else set()
     if not closed:
         corner_at -= {0, len(p) - 1}
-    lines = {}
-    for i, (kind, a, b) in enumerate(segments):
-        if kind == "line":
-            lines[i] = _line_fit(p[a : b + 1])
+    # A line is fitted to its run's own points: the two or so it takes up towards a
+    # corner may already turn (the corner's place is only known to a few points).
+    lines = {
+        i: _held_line_fit(p[fa : fb + 1], LINE_SHARE * tolerance) for i, (fa, fb) in found.items()
+    }
+    last = len(segments) - 1
+    segments, found, lines, met = _meet_at_corners(
+        p, segments, found, lines, closed and not ring, tolerance, corner_angle
+    )
+    corner_at |= met
     last = len(segments) - 1
     if rotate_only and last > 0 and segments[0][0] == segments[last][0] == "line":
         # One straight run cut by the start of the ring: one line for both halves.
-        a0, b0 = segments[0][1], segments[0][2]
-        a1, b1 = segments[last][1], segments[last][2]
-        lines[0] = lines[last] = _line_fit(np.vstack([p[a0 : b0 + 1], p[a1 : b1 + 1]]))
+        a0, b0 = found[0]
+        a1, b1 = found[last]
+        lines[0] = lines[last] = _held_line_fit(
+            np.vstack([p[a0 : b0 + 1], p[a1 : b1 + 1]]), LINE_SHARE * tolerance
+        )
     # Join points: corners and the ends of lines.
     n_seg = len(segments)
     joins: dict[int, FloatArray] = {}
@@ -1222,17 +1307,27 @@ def fit_stroke(
             pieces.append(_curve_piece(refined, len(controls), True, depth, (None, None)))
             deviation = max(deviation, dev)
             continue
-        prev_line = lines.get((i - 1) % n_seg) if (i > 0 or cyclic) else None
-        next_line = lines.get((i + 1) % n_seg) if (i + 1 < n_seg or cyclic) else None
+        # A line's direction carries over into the curve next to it, not across a
+        # corner.
+        has_prev = (i > 0 or cyclic) and a not in corner_at
+        has_next = (i + 1 < n_seg or cyclic) and b not in corner_at
+        prev_line = lines.get((i - 1) % n_seg) if has_prev else None
+        next_line = lines.get((i + 1) % n_seg) if has_next else None
         t0 = None if prev_line is None else _directed(prev_line[1], p[b] - p[a])
         t1 = None if next_line is None else _directed(next_line[1], p[b] - p[a])
         free0 = free1 = False
+        # A stroke's own ends (not corners, not lines): averaged, not the last point.
+        start_at, end_at = joins.get(a, p[a]), joins.get(b, p[b])
+        if a == 0 and not closed and t0 is None:
+            start_at = _stroke_end(p[a : b + 1], tolerance)
+        if b == len(p) - 1 and not closed and t1 is None:
+            end_at = _stroke_end(p[a : b + 1][::-1], tolerance)
         controls, refined, dev = fit_curve(
             p[a : b + 1],
             tolerance,
             scheme=sch,
             depth=depth,
-            ends=(joins.get(a, p[a]), joins.get(b, p[b])),
+            ends=(start_at, end_at),
             tangents=(t0, t1),
             free_ends=(free0, free1),
             sigma=sigma,
@@ -1240,6 +1335,97 @@ def fit_stroke(
         pieces.append(_curve_piece(refined, len(controls), False, depth, (t0, t1)))
         deviation = max(deviation, dev)
     return _assemble(pieces, closed, ring, corner_at_pieces(segments, corner_at), deviation)
+
+
+def _segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    ab = b - a
+    den = float(np.dot(ab, ab))
+    t = np.clip((points - a) @ ab / den, 0.0, 1.0) if den > 0 else np.zeros(len(points))
+    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+
+
+def _meet_at_corners(
+    p: FloatArray,
+    segments: list[tuple[str, int, int]],
+    found: dict[int, tuple[int, int]],
+    lines: dict[int, tuple[FloatArray, FloatArray]],
+    cyclic: bool,
+    tolerance: float,
+    corner_angle: float,
+) -> tuple[list, dict, dict, set[int]]:
+    """Two lines that turn by more than ``corner_angle`` with only a short curve
+    between them, all of whose points lie within the tolerance of the two lines
+    extended to their intersection, meet there at a corner: sparse points at a
+    corner (a chord across it) can hide it from :func:`find_corners`' windows, and
+    the lines tell it. Returns the segments, runs and lines renumbered, and the new
+    corners (point indices)."""
+    n_seg = len(segments)
+    gone: set[int] = set()
+    moved: dict[int, tuple[str, int, int]] = {}
+    met: set[int] = set()
+    limit = LINE_SHARE * tolerance
+    for i, (kind, a, b) in enumerate(segments):  # a few segments
+        before, after = (i - 1) % n_seg, (i + 1) % n_seg
+        if kind != "curve" or not (cyclic or 0 < i < n_seg - 1) or n_seg < 3:
+            continue
+        if before not in lines or after not in lines or before in gone or after in gone:
+            continue
+        (c1, d1), (c2, d2) = lines[before], lines[after]
+        d1 = _directed(d1, p[b] - p[segments[before][1]])
+        d2 = _directed(d2, p[segments[after][2]] - p[a])
+        if np.degrees(np.arccos(np.clip(np.dot(d1, d2), -1.0, 1.0))) <= corner_angle:
+            continue
+        x = _intersect(c1, d1, c2, d2)
+        if x is None:
+            continue
+        pa = c1 + np.dot(p[a] - c1, d1) * d1
+        pb = c2 + np.dot(p[b] - c2, d2) * d2
+        if np.dot(x - pa, d1) < -limit or np.dot(pb - x, d2) < -limit:
+            continue  # the lines meet behind the curve's ends: no corner between
+        q = p[a : b + 1]
+        near = np.minimum(_segment_distance(q, pa, x), _segment_distance(q, x, pb))
+        if near.max() > limit:
+            continue
+        k = a + int(np.argmin(np.linalg.norm(q - x, axis=1)))
+        k = min(max(k, a + 1), b - 1) if b - a >= 2 else a
+        kb, ka = moved.get(before, segments[before]), moved.get(after, segments[after])
+        moved[before] = (kb[0], kb[1], k)
+        moved[after] = (ka[0], k, ka[2])
+        gone.add(i)
+        met.add(k)
+    if not gone:
+        return segments, found, lines, met
+    keep = [i for i in range(n_seg) if i not in gone]
+    renumber = {old: new for new, old in enumerate(keep)}
+    segs = [moved.get(i, segments[i]) for i in keep]
+    return (segs, {renumber[i]: v for i, v in found.items() if i in renumber},
+            {renumber[i]: v for i, v in lines.items() if i in renumber}, met)  # fmt: skip
+
+
+#: An open stroke's end is taken from a quadratic fitted to the points within this
+#: many tolerances of it (and END_POINTS points at least).
+END_WINDOW = 15.0
+END_POINTS = 12
+
+
+def _stroke_end(points: FloatArray, tolerance: float) -> FloatArray:
+    """Where an open stroke's curve ends: its first point moved across the stroke onto
+    a least-squares quadratic of the points near it (in the frame of their line), so
+    that the end averages the jitter as the rest of the fit does; the end point
+    itself carries a full sigma. The quadratic's end value has about 9 / k of the
+    points' variance for k points (local polynomial regression at a boundary)."""
+    s, _ = _arc_length(points, False)
+    k = max(int(np.searchsorted(s, END_WINDOW * tolerance, side="right")), END_POINTS)
+    q = points[: min(k, len(points))]
+    if len(q) < END_POINTS:
+        return points[0].copy()
+    c, d = _line_fit(q)
+    nrm = np.array([d[1], -d[0]])
+    x, y = (q - c) @ d, (q - c) @ nrm
+    half = max(0.5 * float(np.ptp(x)), 1e-300)
+    design = np.column_stack([np.ones_like(x), x / half, (x / half) ** 2])
+    coef = np.linalg.lstsq(design, y, rcond=None)[0]
+    return c + x[0] * d + float(design[0] @ coef) * nrm
 
 
 def _directed(d: FloatArray, along: FloatArray) -> FloatArray:
