@@ -6,33 +6,11 @@ that ``circlesub --version`` and ``--help`` start fast.
 
 from __future__ import annotations
 
-import _signal  # type: ignore[import-not-found]  # the C module: signal.py imports enum first
 import os
-import sys
 
+from circlesub import _catch_early_interrupts, _interrupted_early, _is_the_program
 
-def _interrupted_early(signum: int, frame: object) -> None:
-    """Ctrl-C before the commands run (while modules load): the usual line, no traceback.
-
-    Nothing has been written yet, so there is nothing to clean up.
-    """
-    os.write(2, b"circlesub: interrupted\n")
-    os._exit(130)
-
-
-def _is_the_program() -> bool:
-    """Whether this process is circlesub itself (the console script, ``python -m``),
-    not a test or a library importing this module."""
-    main = sys.modules.get("__main__")
-    spec = getattr(main, "__spec__", None)
-    script = os.path.basename(getattr(main, "__file__", None) or "")
-    return script == "circlesub" or getattr(spec, "name", "") == "circlesub.__main__"
-
-
-# As early as possible: importing click and the commands takes a noticeable time (and
-# signal.py itself some: hence _signal, the C module, here).
-if _is_the_program() and _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:
-    _signal.signal(_signal.SIGINT, _interrupted_early)
+_catch_early_interrupts()  # again: for python -m circlesub (see there)
 
 #: Variables that set OpenBLAS's thread count; with none set, it starts one thread per
 #: core as numpy loads (some 30-90 ms of a 2-core machine's start-up, docs/performance.md).
