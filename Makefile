@@ -102,15 +102,11 @@ bench-sketch: $(STAMP) ## smooth vs scipy splprep and Paper.js simplify on noisy
 	$(BIN)/python tests/bench/sketch.py
 
 SMOOTH_TOLERANCE := 3
-# The eyes are closed strokes only a few T across: at the default 60 degrees their turning
-# within a corner window reads as corners (docs/smooth.md).
-SMOOTH_CORNERS := 90
 
 figures-smooth: $(STAMP) ## the bundled sketch before and after `circlesub smooth` (docs/smooth.md)
 	mkdir -p $(FIGURES)
 	$(BIN)/circlesub refine $(SKETCH)/input.svg --depth 0 --precision 3 -o $(FIGURES)/smooth-before.svg
-	$(BIN)/circlesub smooth $(SKETCH)/input.svg --tolerance $(SMOOTH_TOLERANCE) \
-		--corner-angle $(SMOOTH_CORNERS) --precision 3 \
+	$(BIN)/circlesub smooth $(SKETCH)/input.svg --tolerance $(SMOOTH_TOLERANCE) --precision 3 \
 		--verbose -o $(FIGURES)/smooth-after.svg
 	$(BIN)/python tests/browser.py $(FIGURES)/smooth-before.svg $(FIGURES)/smooth-after.svg
 

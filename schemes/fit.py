@@ -183,8 +183,10 @@ def find_corners(
 
     At every point, the direction over a window before it and after it (the window
     ``CORNER_WINDOW`` tolerances, at least ``CORNER_SPACINGS`` median point spacings
-    long, end points averaged over a third of it to quieten the jitter); a corner is
-    the point of largest turn in each run of points that turn by more.
+    long, end points averaged over a third of it to quieten the jitter; on a closed
+    stroke at most the length over which a round loop turns by half the corner angle,
+    so that a loop a few windows long is not all corners); a corner is the point of
+    largest turn in each run of points that turn by more.
     """
     p = np.asarray(points, dtype=np.float64)
     n = len(p)
@@ -195,6 +197,8 @@ def find_corners(
     w = max(CORNER_WINDOW * tolerance, CORNER_SPACINGS * spacing)
     if total <= 0:
         return np.zeros(0, dtype=np.intp)
+    if closed:  # a round loop turns by 360 w / total degrees within one window
+        w = min(w, total * corner_angle / 720.0)
     here = _window_mean(p, s, total, closed, s, w / 6)
     turn = np.full(n, np.inf)
     for reach in (w, 2 * w):  # a corner turns as sharply in the short and the long window

@@ -15,7 +15,7 @@ from test_hostile import one_error_line
 
 from circlesub.main import cli
 from circlesub.schemes import SchemeError
-from circlesub.schemes.fit import ARM_MAX, ARM_MIN, Segments, smooth_stroke
+from circlesub.schemes.fit import ARM_MAX, ARM_MIN, Segments, find_corners, smooth_stroke
 
 
 def path_points(segs: Segments, count: int = 200) -> np.ndarray:
@@ -236,6 +236,15 @@ BACK_AND_FORTH = np.c_[[0.0031, 0.3854, -0.7614, 0.7677, -0.3791, 0.0031], np.ze
 def test_degenerate_pieces_of_real_drawings_keep_the_promise(points, closed) -> None:
     _, segs, worst = smooth_stroke(points, 0.5, closed=closed)
     assert check_promise(points, segs, 0.5) == pytest.approx(worst, abs=5e-3)
+
+
+def test_a_small_loop_is_not_all_corners_but_a_small_triangle_keeps_its_own() -> None:
+    # The sketch's eyes: closed strokes a few T across. With a 3 T corner window a round
+    # 12-gon of perimeter 34 (T = 3) turned by 94 degrees within one window: a corner.
+    t = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    assert find_corners(5.5 * np.c_[np.cos(t), np.sin(t)], True, 3.0).tolist() == []
+    triangle = np.array([[0, 0], [3, 0], [6, 0], [4.5, 2.6], [3, 5.2], [1.5, 2.6]])
+    assert find_corners(triangle, True, 3.0).tolist() == [0, 2, 4]
 
 
 @pytest.mark.parametrize("tolerance", [0.0, -1.0, float("nan"), float("inf")])
