@@ -209,14 +209,18 @@ def find_corners(
         turn = np.minimum(turn, np.degrees(np.arccos(cos)))
     if not closed:  # the window must fit on both sides
         turn[(s < w) | (s > s[-1] - w)] = 0.0
+    # A vertex between two edges longer than the tolerance's window (an editor's
+    # polygon, not a pen's samples) turns by its own angle: no jitter explains it.
+    turn = np.maximum(turn, _vertex_turns(p, closed, CORNER_WINDOW * tolerance))
     sharp = turn > corner_angle
     if not sharp.any():
         return np.zeros(0, dtype=np.intp)
     # Runs of sharp points (cyclic when closed); the largest turn of each run.
     idx = np.flatnonzero(sharp)
-    gap = np.diff(idx) > 1
+    gap = (np.diff(idx) > 1) | (np.diff(s[idx]) > w)  # neighbours a window apart: two
     run = np.concatenate([[0], np.cumsum(gap)])
-    if closed and sharp[0] and sharp[-1] and run[-1] > 0:
+    wraps = total - s[idx[-1]] + s[idx[0]] <= w
+    if closed and sharp[0] and sharp[-1] and run[-1] > 0 and wraps:
         run[run == run[-1]] = 0
     order = np.lexsort((-turn[idx], run))
     first = np.concatenate([[True], run[order][1:] != run[order][:-1]])
@@ -231,6 +235,19 @@ def find_corners(
         if not (apart < w).any():
             kept.append(i)
     return np.sort(np.asarray(kept, dtype=np.intp))
+
+
+def _vertex_turns(p: FloatArray, closed: bool, longer_than: float) -> FloatArray:
+    """Degrees each point turns between its two edges, where both are longer than
+    ``longer_than`` (0 elsewhere, and at an open stroke's ends)."""
+    edges = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)
+    length = np.linalg.norm(edges, axis=1)
+    before, after = (np.roll(edges, 1, axis=0), edges) if closed else (edges[:-1], edges[1:])
+    long_ = (np.roll(length, 1) if closed else length[:-1]) > longer_than
+    long_ &= (length if closed else length[1:]) > longer_than
+    cos = np.einsum("ij,ij->i", _unit(before), _unit(after))
+    turn = np.where(long_, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))), 0.0)
+    return turn if closed else np.concatenate([[0.0], turn, [0.0]])
 
 
 # --------------------------------------------------------------------------- the fit

@@ -238,6 +238,16 @@ def test_degenerate_pieces_of_real_drawings_keep_the_promise(points, closed) -> 
     assert check_promise(points, segs, 0.5) == pytest.approx(worst, abs=5e-3)
 
 
+@pytest.mark.parametrize(("side", "tolerance"), [(16.0, 0.5), (100.0, 1.0), (16.0, 3.0)])
+def test_an_editors_rectangle_stays_a_rectangle(side: float, tolerance: float) -> None:
+    # Four vertices, no samples between (a Tango icon's rect): each turns by 90 degrees
+    # between edges far longer than the corner window. It came out as a circle.
+    rect = np.array([[0, 0], [side, 0], [side, side], [0, side]], dtype=float)
+    _, segs, worst = smooth_stroke(rect, tolerance, closed=True)
+    assert segs.straight.tolist() == [True] * 4 and worst == 0.0
+    assert find_corners(rect, True, tolerance).tolist() == [0, 1, 2, 3]
+
+
 def test_a_small_loop_is_not_all_corners_but_a_small_triangle_keeps_its_own() -> None:
     # The sketch's eyes: closed strokes a few T across. With a 3 T corner window a round
     # 12-gon of perimeter 34 (T = 3) turned by 94 degrees within one window: a corner.
