@@ -116,9 +116,10 @@ fuzz: $(STAMP) ## property/fuzz tests with many more examples
 readme: $(STAMP) ## regenerate the generated blocks of docs/*.md (--help, schemes, config keys)
 	$(BIN)/python tests/tools/readme.py
 
-corpus: $(STAMP) ## fetch 10 icon sets and drawings (npm, Debian) into corpus/, refine a sample, corpus/summary.md
+corpus: $(STAMP) ## fetch 10 icon sets and drawings (npm, Debian) into corpus/, refine and smooth a sample, corpus/summary*.md
 	$(BIN)/python tests/tools/corpus.py fetch corpus
 	$(BIN)/python tests/tools/corpus.py run corpus
+	$(BIN)/python tests/tools/corpus.py smooth corpus
 
 clean: ## remove the virtual environment and generated files
 	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache .mypy_cache

@@ -4,6 +4,7 @@
 
     python tests/tools/corpus.py fetch DIR     # npm pack + apt-get download, unpacked in DIR
     python tests/tools/corpus.py run DIR       # refine every sampled file, DIR/summary.md
+    python tests/tools/corpus.py smooth DIR    # smooth a smaller sample, DIR/summary-smooth.md
 
 ``fetch`` uses only the ordinary package clients: ``npm pack`` for the icon sets on
 npm and ``apt-get download`` + ``dpkg-deb -x`` for Debian's (no install, no root
@@ -16,6 +17,16 @@ unchanged (nothing straight to refine) and how many refined; every refused file 
 its message; and the rendering check: for a sample of the unchanged files and of the
 refined ones, input and output drawn side by side by headless Chromium
 (``tests/browser.py``), with the share of pixels that differ.
+
+``smooth`` takes ``SMOOTH_PER_SOURCE`` files per source the same way and runs the
+real command on each (``circlesub smooth FILE --tolerance T -o OUT.svg``, a process per
+file, ``SMOOTH_SECONDS`` at most), with ``T`` = ``SMOOTH_SHARE`` of the drawing's
+diagonal (its root ``viewBox``, else ``width``/``height``, else 100). Its summary gives
+the exit codes, the times (median, largest, how many over 10 s), and for every written
+file Chromium's rendering of input and output side by side: the share of pixels that
+differ and the ink (non-white pixels) of each. A smoothed drawing should look like its
+input: files whose ink changed by more than half, or whose pixels differ by more than
+``SMOOTH_DIFFER``, are listed to be looked at.
 
 The rendering threshold for "the rendered output equals the rendered input" is
 ``RENDER_THRESHOLD``: at most 0.1 % of a cell's pixels may differ by more than 8/255 in
@@ -67,6 +78,10 @@ SECONDS_PER_FILE = 60
 CELL = 96
 RENDER_SAMPLE = 20  # per source, of the unchanged files and of the refined ones
 RENDER_THRESHOLD = 0.001  # share of a cell's pixels that may differ by more than 8/255
+SMOOTH_PER_SOURCE = int(os.environ.get("CORPUS_SMOOTH_PER_SOURCE", "10"))
+SMOOTH_SHARE = float(os.environ.get("CORPUS_SMOOTH_SHARE", "0.002"))
+SMOOTH_SECONDS = 120
+SMOOTH_DIFFER = 0.05
 
 
 def fetch(where: Path) -> None:
@@ -277,15 +292,124 @@ def run_all(where: Path) -> int:
     return 1 if internal else 0
 
 
+def drawing_diagonal(path: Path) -> float:
+    """The diagonal of a drawing's root viewBox (else width/height, else 100)."""
+    from circlesub.readers.svg_xml import parse_svg_xml
+
+    root = parse_svg_xml(str(path), path.read_bytes()).root
+    box = re.split(r"[\s,]+", (root.get("viewBox") or "").strip())
+    try:
+        if len(box) == 4:
+            return float(np.hypot(float(box[2]), float(box[3])))
+        w, h = (float(re.sub(r"[a-z%]+$", "", root.get(k) or "")) for k in ("width", "height"))
+        return float(np.hypot(w, h))
+    except ValueError:
+        return 100.0
+
+
+def ink_and_difference(pairs: list[tuple[Path, Path]], work: Path) -> dict[Path, tuple]:
+    """Per pair: (share of differing pixels, ink share of the input, of the output)."""
+    from browser import Browser, find_chromium, read_png
+
+    chromium = find_chromium()
+    if chromium is None or not pairs:
+        return {}
+    results = {}
+    with Browser(chromium) as browser:
+        for lo in range(0, len(pairs), 40):
+            chunk = pairs[lo : lo + 40]
+            cells = "".join(
+                f'<div><img src="{a.resolve().as_uri()}"><img src="{b.resolve().as_uri()}"></div>'
+                for a, b in chunk
+            )
+            page = work / f"smooth-{lo}.html"
+            page.write_text(
+                "<!doctype html><style>body{margin:0;background:#fff}div{display:flex;height:"
+                f"{CELL}px}}img{{width:{CELL}px;height:{CELL}px;object-fit:contain}}</style>"
+                + cells
+            )
+            png = work / f"smooth-{lo}.png"
+            png.write_bytes(browser.screenshot(page, (2 * CELL, CELL * len(chunk))))
+            pixels = read_png(png)[..., :3].astype(np.int16)
+            for k, (a, _) in enumerate(chunk):
+                row = pixels[k * CELL : (k + 1) * CELL]
+                left, right = row[:, :CELL], row[:, CELL : 2 * CELL]
+                differ = (np.abs(left - right) > 8).any(axis=2).mean()
+                ink = [float((side < 247).any(axis=2).mean()) for side in (left, right)]
+                results[a] = (float(differ), *ink)
+    return results
+
+
+def smooth_all(where: Path) -> int:
+    """``circlesub smooth`` on a sample of every source: exit codes, times, renderings."""
+    global PER_SOURCE
+    PER_SOURCE = SMOOTH_PER_SOURCE
+    found = sources(where)
+    circlesub = str(Path(sys.executable).with_name("circlesub"))
+    rows: list[tuple[str, Path, int, float, str, Path]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for name, files in found.items():
+            for k, path in enumerate(files):
+                out = work / f"{name}-{k}.svg"
+                tol = SMOOTH_SHARE * drawing_diagonal(path)
+                start = time.perf_counter()
+                try:
+                    done = subprocess.run(
+                        [circlesub, "smooth", str(path), "--tolerance", f"{tol:.6g}", "-o",
+                         str(out)],
+                        capture_output=True, text=True, timeout=SMOOTH_SECONDS,
+                    )  # fmt: skip
+                    code, message = done.returncode, (done.stderr.strip().splitlines() or [""])[-1]
+                except subprocess.TimeoutExpired:
+                    code, message = -1, f"over {SMOOTH_SECONDS} s"
+                rows.append((name, path, code, time.perf_counter() - start, message, out))
+            print(f"{name}: {len(files)} files", file=sys.stderr)
+        written = [(p, o) for _, p, code, _, _, o in rows if code == 0]
+        renders = ink_and_difference(written, work)
+    times = np.array([r[3] for r in rows])
+    codes = Counter(r[2] for r in rows)
+    lines = [
+        "# Corpus check: smooth", "",
+        f"{len(rows)} files, tolerance {SMOOTH_SHARE:g} of each drawing's diagonal: "
+        + ", ".join(f"exit {c}: {n}" for c, n in sorted(codes.items()))
+        + f"; seconds: median {np.median(times):.2f}, largest {times.max():.1f}, "
+        f"over 10 s: {int((times > 10).sum())}, in all {times.sum():.0f}.", "",
+    ]  # fmt: skip
+    if renders:
+        differ = np.array([v[0] for v in renders.values()])
+        lines += [
+            f"Rendered {len(renders)}: pixels differing median {np.median(differ):.2%}, "
+            f"max {differ.max():.2%}.", "",
+            "| file | seconds | differing | ink in | ink out |", "| --- | ---: | ---: | ---: | ---: |",
+        ]  # fmt: skip
+        for _, path, _, sec, _, _ in rows:
+            if path in renders:
+                d, ink_in, ink_out = renders[path]
+                odd = d > SMOOTH_DIFFER or not 0.5 <= (ink_out + 1e-9) / (ink_in + 1e-9) <= 2
+                mark = " **look**" if odd else ""
+                lines.append(
+                    f"| `{path.relative_to(where)}`{mark} | {sec:.1f} | {d:.2%} | "
+                    f"{ink_in:.1%} | {ink_out:.1%} |"
+                )
+    failed = [r for r in rows if r[2] != 0]
+    lines += ["", f"## Not written ({len(failed)})", ""]
+    lines += [f"- `{r[1].relative_to(where)}` (exit {r[2]}): {r[4]}" for r in failed]
+    text = "\n".join(lines) + "\n"
+    (where / "summary-smooth.md").write_text(text)
+    print(text)
+    return 1 if any(r[2] not in (0, 1) for r in rows) else 0
+
+
 def main(argv: list[str]) -> int:
-    if len(argv) != 2 or argv[0] not in ("fetch", "run"):
+    if len(argv) != 2 or argv[0] not in ("fetch", "run", "smooth"):
         print(__doc__.split("::", 1)[1].split("``fetch``")[0].strip("\n"), file=sys.stderr)
         return 2
     where = Path(argv[1])
     if argv[0] == "fetch":
         fetch(where)
         return 0
-    return run_all(where)
+    return smooth_all(where) if argv[0] == "smooth" else run_all(where)
 
 
 if __name__ == "__main__":
