@@ -366,7 +366,7 @@ def smooth_all(where: Path) -> int:
                 rows.append((name, path, code, time.perf_counter() - start, message, out))
             print(f"{name}: {len(files)} files", file=sys.stderr)
         written = [(p, o) for _, p, code, _, _, o in rows if code == 0]
-        renders = ink_and_difference(written, work)
+        renders = ink_and_difference(written, where)  # its PNGs kept there, to be looked at
     times = np.array([r[3] for r in rows])
     codes = Counter(r[2] for r in rows)
     lines = [
