@@ -48,6 +48,7 @@ from circlesub.schemes import (
 
 if TYPE_CHECKING:
     from circlesub.atomic import AtomicOutputs, Pieces
+    from circlesub.readers import Limits, ReadResult
     from circlesub.schemes import Adaptive
 
 T = TypeVar("T")
@@ -361,10 +362,12 @@ def read(
     config: Config,
     reporter: Reporter | None = None,
     preserve: bool = False,
+    svg_reader: Callable[[str, bytes, Limits], ReadResult] | None = None,
 ) -> Document:
     """Read one input (a path or stdin) with the size limit applied before parsing.
 
-    With ``preserve``, SVG is read by :func:`circlesub.svgdoc.read_preserving`.
+    With ``preserve``, SVG is read by :func:`circlesub.svgdoc.read_preserving`; with
+    ``svg_reader``, by ``svg_reader(name, data, limits)`` (``smooth``).
     """
     from circlesub.readers import Limits, format_of, read_document
     from circlesub.readers.source import read_source
@@ -375,7 +378,9 @@ def read(
     fmt = job.input_format
     if fmt is None and source == STDIO:
         fmt = sniff(data)
-    if preserve and format_of(name, fmt) == "svg":
+    if svg_reader is not None and format_of(name, fmt) == "svg":
+        result = svg_reader(name, data, limits)
+    elif preserve and format_of(name, fmt) == "svg":
         from circlesub.svgdoc import read_preserving
 
         result = read_preserving(name, data, flatten_curves=job.flatten_curves, limits=limits)

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import itertools
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from xml.etree.ElementTree import Element
 
@@ -61,7 +62,7 @@ from circlesub.readers.svg_segments import (
     segments,
 )
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
-from circlesub.readers.svg_xml import parse_svg_xml
+from circlesub.readers.svg_xml import Parsed, parse_svg_xml
 
 # Curves sampled with --flatten-curves: chord error at most this fraction of the
 # element's size (the diagonal of its control points' bounding box).
@@ -122,6 +123,24 @@ def read_preserving(
 
     The document's ``origin`` is the :class:`SvgSource` that :func:`write` needs.
     """
+    parsed, canvas = parse_document(source, data, limits)
+    walk = _Walk(source, flatten_curves, limits)
+    with np.errstate(all="ignore"):
+        for shape in drawn_shapes(source, parsed.root, parsed.starts):
+            walk.shape(*shape)
+    if not walk.polylines:
+        walk.warnings.append(
+            f"{source}: no straight segments to refine (curves, circles and ellipses are "
+            "kept as they are; --flatten-curves refines them too): written unchanged"
+        )
+    document = Document(source=source, polylines=walk.polylines, canvas=canvas)
+    document.origin = SvgSource(data, walk.elements, walk.runs)
+    return ReadResult(document, walk.warnings)
+
+
+def parse_document(source: str, data: bytes, limits: Limits) -> tuple[Parsed, Canvas]:
+    """The parsed input (with each element's byte offsets) and its canvas; refused when
+    it cannot be kept byte for byte (UTF-16/32) or is not SVG."""
     limits.check_bytes(len(data), source)
     if data[:2] in (b"\xff\xfe", b"\xfe\xff") or data[:4] in (b"\0\0\xfe\xff", b"\xff\xfe\0\0"):
         raise DataError(
@@ -133,22 +152,47 @@ def read_preserving(
     ns, kind = _name(root)
     if kind != "svg" or ns not in ("", SVG_NS):
         raise DataError(f"not an SVG document (the root element is <{kind}>)", source)
-    canvas = Canvas(root.get("width"), root.get("height"), root.get("viewBox"))
-    walk = _Walk(source, flatten_curves, limits)
-    with np.errstate(all="ignore"):
-        walk.run(root, parsed.starts)
-    if not walk.polylines:
-        walk.warnings.append(
-            f"{source}: no straight segments to refine (curves, circles and ellipses are "
-            "kept as they are; --flatten-curves refines them too): written unchanged"
-        )
-    document = Document(source=source, polylines=walk.polylines, canvas=canvas)
-    document.origin = SvgSource(data, walk.elements, walk.runs)
-    return ReadResult(document, walk.warnings)
+    return parsed, Canvas(root.get("width"), root.get("height"), root.get("viewBox"))
+
+
+def drawn_shapes(
+    source: str, root: Element, starts: dict[int, tuple[int, int]]
+) -> Iterator[tuple[Element, str, str | None, str, Shaped]]:
+    """Every drawn shape element in document order: ``(element, kind, id, where, shaped)``.
+
+    ``shaped`` holds its tag offsets and its CTM (its transform and its ancestors', a
+    nested ``svg``'s ``x``/``y``; not the root ``viewBox``). Skipped with their content:
+    :data:`NOT_DRAWN`, ``display:none``, other namespaces.
+    """
+    counts: dict[str, int] = {}
+    stack: list[tuple[Element, NDArray[np.float64]]] = [(root, np.eye(3))]
+    while stack:
+        el, ctm = stack.pop()
+        ns, kind = _name(el)
+        if ns not in ("", SVG_NS):
+            continue
+        counts[kind] = counts.get(kind, 0) + 1
+        el_id = el.get("id") or None
+        where = f"{source}: " + (f"{kind}#{el_id}" if el_id else f"{kind}[{counts[kind]}]")
+        if kind in NOT_DRAWN or _hidden(el):
+            continue
+        if el.get("transform"):
+            try:
+                ctm = ctm @ parse_transform(el.get("transform", ""))
+            except TransformError as e:
+                raise DataError(str(e), where) from None
+        if kind in SHAPES:
+            start, end = starts[id(el)]
+            yield el, kind, el_id, where, Shaped(kind, start, end, ctm)
+            continue
+        if kind == "svg" and el is not root:  # a nested viewport: its x, y only
+            x, y = _length_or(el, "x", where), _length_or(el, "y", where)
+            ctm = ctm @ np.array([[1, 0, x], [0, 1, y], [0, 0, 1]], dtype=np.float64)
+        stack.extend((child, ctm) for child in reversed(el))
 
 
 class _Walk:
-    """The depth-first walk of :func:`read_preserving`."""
+    """The runs of each shape of :func:`read_preserving`."""
 
     def __init__(self, source: str, flatten: bool, limits: Limits) -> None:
         self.source = source
@@ -159,40 +203,9 @@ class _Walk:
         self.runs: list[Run] = []
         self.warnings: list[str] = []
         self.alloc = IdAllocator()
-        self.counts: dict[str, int] = {}
         self.total = 0
 
-    def run(self, root: Element, starts: dict[int, tuple[int, int]]) -> None:
-        stack: list[tuple[Element, NDArray[np.float64]]] = [(root, np.eye(3))]
-        while stack:
-            el, ctm = stack.pop()
-            ns, kind = _name(el)
-            if ns not in ("", SVG_NS):
-                continue
-            self.counts[kind] = self.counts.get(kind, 0) + 1
-            el_id = el.get("id") or None
-            where = f"{self.source}: " + (
-                f"{kind}#{el_id}" if el_id else f"{kind}[{self.counts[kind]}]"
-            )
-            if kind in NOT_DRAWN or _hidden(el):
-                continue
-            if el.get("transform"):
-                try:
-                    ctm = ctm @ parse_transform(el.get("transform", ""))
-                except TransformError as e:
-                    raise DataError(str(e), where) from None
-            if kind in SHAPES:
-                start, end = starts[id(el)]
-                self._shape(el, kind, el_id, where, Shaped(kind, start, end, ctm))
-                continue
-            if kind == "svg" and el is not root:  # a nested viewport: its x, y only
-                x, y = _length_or(el, "x", where), _length_or(el, "y", where)
-                ctm = ctm @ np.array([[1, 0, x], [0, 1, y], [0, 0, 1]], dtype=np.float64)
-            stack.extend((child, ctm) for child in reversed(el))
-
-    def _shape(
-        self, el: Element, kind: str, el_id: str | None, where: str, shaped: Shaped
-    ) -> None:
+    def shape(self, el: Element, kind: str, el_id: str | None, where: str, shaped: Shaped) -> None:
         try:
             found = self._runs(el, kind, where, shaped)
         except _Kept as e:
@@ -225,25 +238,10 @@ class _Walk:
 
     def _runs(self, el: Element, kind: str, where: str, shaped: Shaped) -> list[tuple[Run, str]]:
         if kind == "path":
-            d = el.get("d", "")
-            try:
-                parse_path(d)  # the checks and their messages
-            except PathError as e:
-                raise DataError(
-                    f"bad path data at character {e.position}: {e.message}", where
-                ) from None
-            shaped.subpaths = segments(d)
+            shaped.subpaths = path_segments(el, where)
             return self._path_runs(shaped, where)
         if kind in ("polyline", "polygon"):
-            try:
-                values = number_list(el.get("points", ""))
-            except PathError as e:
-                raise DataError(
-                    f"bad points at character {e.position}: {e.message}", where
-                ) from None
-            if len(values) % 2:
-                raise DataError(f"points has an odd number of coordinates ({len(values)})", where)
-            points = np.array(values, dtype=np.float64).reshape(-1, 2)
+            points = point_list(el, where)
             closed = kind == "polygon"
             if len(points) < (2 if closed else 3):
                 return []  # nothing, or one straight segment
@@ -321,6 +319,27 @@ class _Walk:
                     found.append((Run(0, points, False, i, k, j, False), here))
                 k = j
         return found
+
+
+def path_segments(el: Element, where: str) -> list[SubpathSegments]:
+    """The subpaths of a ``path`` element's ``d``, checked (a bad one: :class:`DataError`)."""
+    d = el.get("d", "")
+    try:
+        parse_path(d)  # the checks and their messages
+    except PathError as e:
+        raise DataError(f"bad path data at character {e.position}: {e.message}", where) from None
+    return segments(d)
+
+
+def point_list(el: Element, where: str) -> NDArray[np.float64]:
+    """The ``points`` of a ``polyline``/``polygon`` element as an (n, 2) array, checked."""
+    try:
+        values = number_list(el.get("points", ""))
+    except PathError as e:
+        raise DataError(f"bad points at character {e.position}: {e.message}", where) from None
+    if len(values) % 2:
+        raise DataError(f"points has an odd number of coordinates ({len(values)})", where)
+    return np.array(values, dtype=np.float64).reshape(-1, 2)
 
 
 class _Kept(Exception):
@@ -401,10 +420,15 @@ def write(origin: object, refined: Refined, precision: int) -> bytes:
         else:
             nums = runs[0][2]
             new = {"d": f"M{nums[0]} L" + " ".join(nums[1:]) + " Z"}
-        edits.extend(_tag_edits(data, shaped, new))
+        edits.extend(tag_edits(data, shaped, new))
         notes = [refined.notes[k] for k in ks if k < len(refined.notes) and refined.notes[k]]
         if notes:
             edits.append((shaped.start, shaped.start, _comments(data, shaped.start, notes)))
+    return splice(data, edits)
+
+
+def splice(data: bytes, edits: list[tuple[int, int, bytes]]) -> bytes:
+    """``data`` with each ``(lo, hi, text)`` edit's byte range replaced (ranges disjoint)."""
     out, at = [], 0
     for lo, hi, text in sorted(edits):
         out.append(data[at:lo])
@@ -420,7 +444,7 @@ def _unchanged(given: NDArray[np.float64], out: NDArray[np.float64]) -> bool:
     ) or bool(np.array_equal(given, out))
 
 
-def _tag_edits(data: bytes, shaped: Shaped, new: dict[str, str]) -> list[tuple[int, int, bytes]]:
+def tag_edits(data: bytes, shaped: Shaped, new: dict[str, str]) -> list[tuple[int, int, bytes]]:
     """Edits of one element: its start tag rewritten, its end tag renamed if need be."""
     tag = _TAG.match(data, shaped.start)
     if tag is None:  # pragma: no cover - expat gave the offset of a start tag
@@ -484,7 +508,7 @@ def _numbers(points: NDArray[np.float64], precision: int) -> list[str]:
     return [f"{x},{y}" for x, y in zip(xs, ys, strict=True)]
 
 
-def _exact(p: tuple[float, float]) -> str:
+def exact(p: tuple[float, float]) -> str:
     """A point that joins kept segments, in the shortest text that reads back exactly."""
     return f"{_short(p[0])},{_short(p[1])}"
 
@@ -508,20 +532,20 @@ def _path_text(shaped: Shaped, runs: list[tuple[Run, NDArray[np.float64], list[s
             run, pts, nums = mine[0]
             if sub.closed:
                 kept = bool((pts[0] == np.array(sub.start)).all())  # interpolating schemes
-                out.append(f"M{_exact(sub.start) if kept else nums[0]}")
+                out.append(f"M{exact(sub.start) if kept else nums[0]}")
                 if len(nums) > 1:
                     out.append("L" + " ".join(nums[1:]))
                 out.append(sub.close)
                 drift = not kept
             else:
-                out.append(f"M{_exact(sub.start)}")
+                out.append(f"M{exact(sub.start)}")
                 if len(nums) > 2:
                     out.append("L" + " ".join(nums[1:-1]))
-                out.append(f"L{_exact(sub.segments[-1].end)}")
+                out.append(f"L{exact(sub.segments[-1].end)}")
                 drift = False
             continue
         if drift or not sub.move:
-            out.append(f"M{_exact(sub.start)}")
+            out.append(f"M{exact(sub.start)}")
         else:
             out.append(sub.move)
         drift = False
@@ -537,7 +561,7 @@ def _path_text(shaped: Shaped, runs: list[tuple[Run, NDArray[np.float64], list[s
                 if run.last > n:  # through the Z line: Z draws the last chord
                     k = n
                     break
-                out.append(f"L{_exact(sub.segments[run.last - 1].end)}")
+                out.append(f"L{exact(sub.segments[run.last - 1].end)}")
                 k = run.last
                 continue
             seg = sub.segments[k]

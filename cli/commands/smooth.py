@@ -4,12 +4,21 @@ Each polyline is fitted by :func:`circlesub.schemes.fit.smooth_stroke` (least sq
 on the control polygon of an interpolating scheme; corners and straight runs kept)
 and written as SVG cubic Bézier ``C`` and line ``L`` segments; CSV/JSON output and
 ``--curvature`` give the fitted curve's refined points.
+
+SVG input is read by :func:`circlesub.smoothdoc.read_strokes`: one stroke per subpath
+of every ``path``, ``polyline`` and ``polygon``, in document coordinates (the CTM
+applied, so ``--tolerance`` is in the units an editor shows), curves sampled to a
+twentieth of the tolerance. SVG output is then the input document with only the fitted
+elements' geometry replaced, in their own user coordinates
+(:func:`circlesub.smoothdoc.write`); CSV/JSON output and the curvature CSV are in
+document coordinates.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -18,6 +27,8 @@ from circlesub.errors import ConfigError, DataError
 
 if TYPE_CHECKING:
     import numpy as np
+
+    from circlesub.readers import Limits, ReadResult
 
 HELP_EPILOG = """
 \b
@@ -43,6 +54,7 @@ class _Fitted:
     """One document's fits, in document order."""
 
     paths: list[str]
+    segments: list[Any]  # of circlesub.schemes.smooth_stroke
     points: list[np.ndarray]
     closed: list[bool]
     reports: list[str]
@@ -81,7 +93,7 @@ class _Fitted:
 @click.option(
     "--flatten-curves",
     is_flag=True,
-    help="SVG input: sample curve segments instead of keeping their end points.",
+    help="SVG input: sample curve segments (the default for smooth; accepted, no effect).",
 )
 @click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr.")
 @click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr.")
@@ -103,7 +115,7 @@ def smooth(
     verbose: bool,
 ) -> None:
     """Fit the hand-drawn strokes of INPUT (a file, or - for stdin) within --tolerance."""
-    from circlesub import pipeline
+    from circlesub import pipeline, smoothdoc
     from circlesub.atomic import Pieces, atomic_outputs
     from circlesub.commands.refine import check_outputs
     from circlesub.config import load_config
@@ -128,19 +140,28 @@ def smooth(
         quiet=quiet,
         verbose=verbose,
     )
+
+    def svg_reader(name: str, data: bytes, limits: Limits) -> ReadResult:
+        tolerance_for = functools.partial(_tolerance, config)
+        return smoothdoc.read_strokes(name, data, tolerance_for=tolerance_for, limits=limits)
+
     targets = pipeline.plan_outputs(job)
     check_outputs(targets, job.inputs, config_path)  # never over an input or the config
     with atomic_outputs() as out:
         for source, (path, curv_path) in zip(job.inputs, targets, strict=True):
-            document = pipeline.read(source, job, config)
+            document = pipeline.read(source, job, config, svg_reader=svg_reader)
             fitted = fit_document(document, config, corner_angle)
             refined = _refined(document, fitted)
             fmt = pipeline.output_format(path, job)
-            if fmt == "svg":
+            if fmt == "svg" and document.origin is not None:
+                text: bytes | Pieces = smoothdoc.write(
+                    document.origin, fitted.segments, config.precision
+                )
+            elif fmt == "svg":
                 from circlesub.writers import svg_document
 
                 paths = [d.encode("ascii") for d in fitted.paths]
-                text: bytes | Pieces = svg_document(refined, config.precision, path_data=paths)
+                text = svg_document(refined, config.precision, path_data=paths)
             else:
                 text = pipeline.render(refined, fmt, config.precision)
             out.add(path, text)
@@ -151,64 +172,64 @@ def smooth(
                     click.echo(f"circlesub: {document.source}: {line}", err=True)
 
 
+def _tolerance(config, polyline_id: str) -> float:
+    """The tolerance of one polyline (its per-id setting, else ``--tolerance``)."""
+    tolerance = config.settings_for(polyline_id).tolerance
+    if tolerance is None:
+        raise ConfigError("smooth needs a tolerance in input units (--tolerance T)",
+                          "--tolerance")  # fmt: skip
+    return float(tolerance)
+
+
 def fit_document(document, config, corner_angle: float) -> _Fitted:
     """Fit every polyline of ``document`` with its effective settings."""
     import numpy as np
 
     from circlesub.pipeline import resolve_closed
     from circlesub.schemes import SchemeError, smooth_stroke
+    from circlesub.smoothdoc import drawn_distance, path_data
 
-    paths, points, closed, reports = [], [], [], []
-    for poly in document.polylines:
+    paths, fits, points, closed, reports = [], [], [], [], []
+    along = getattr(document.origin, "along_lines", None)  # SVG: circlesub.smoothdoc
+    for k, poly in enumerate(document.polylines):
         settings = config.settings_for(poly.id)
         where = poly.where or document.source
-        if settings.tolerance is None:
-            raise ConfigError("smooth needs a tolerance in input units (--tolerance T)",
-                              "--tolerance")  # fmt: skip
+        tolerance = _tolerance(config, poly.id)
         pts = np.asarray(poly.points, dtype=np.float64)
         if pts.shape[1] != 2:
             raise DataError(f"polyline {poly.id!r}: smooth works on 2-d strokes", where)
         if len(pts) == 0:
             raise DataError(f"polyline {poly.id!r} has no points", where)
         is_closed = resolve_closed(poly, settings.closed)
+        fit = functools.partial(
+            smooth_stroke,
+            tolerance=tolerance,
+            closed=is_closed,
+            scheme=settings.scheme,
+            corner_angle=corner_angle,
+        )
         try:
-            stroke, segs, worst = smooth_stroke(
-                pts,
-                settings.tolerance,
-                closed=is_closed,
-                scheme=settings.scheme,
-                corner_angle=corner_angle,
-            )
+            stroke, segs, worst = fit(pts)
+            note = ""
+            drawn = None if along is None else along[k]
+            if drawn is not None and drawn_distance(segs, drawn, bool(poly.closed)) > tolerance:
+                pts = drawn  # the drawn edges too, not only their end points
+                stroke, segs, worst = fit(pts)
+                note = ", points added along its straight edges"
         except SchemeError as e:
             raise DataError(f"polyline {poly.id!r}: {e.message}", where) from None
-        paths.append(path_data(segs, config.precision))
+        paths.append(path_data(segs.start, segs.controls, segs.straight, segs.closed,
+                               config.precision))  # fmt: skip
+        fits.append(segs)
         points.append(stroke.points)
         closed.append(stroke.closed)
         reports.append(
             f"polyline {poly.id!r}: {len(pts):,} points -> {len(segs.straight)} segments "
             f"({int(segs.straight.sum())} straight, {int(stroke.corner.sum())} corners or "
             f"ends), largest distance of an input point {worst:.3g} "
-            f"(tolerance {settings.tolerance:g})"
+            f"(tolerance {tolerance:g}{note})"
         )
-    return _Fitted(paths, points, closed, reports)
-
-
-def path_data(segs, precision: int) -> str:
-    """``M x,y C x1,y1 x2,y2 x,y L x,y ... [Z]`` for one fitted stroke."""
-    import numpy as np
-
-    from circlesub.numfmt import format_fixed_list
-
-    c = segs.controls
-    numbers = format_fixed_list(np.concatenate([segs.start, c.reshape(-1)]), precision)
-    pairs = [f"{x},{y}" for x, y in zip(numbers[0::2], numbers[1::2], strict=True)]
-    parts = [f"M {pairs[0]}"]
-    for k, line in enumerate(segs.straight.tolist()):
-        a = 1 + 3 * k
-        parts.append(f"L {pairs[a + 2]}" if line else f"C {' '.join(pairs[a : a + 3])}")
-    if segs.closed:
-        parts.append("Z")
-    return " ".join(parts)
+    return _Fitted(paths, fits, points, closed, reports)
 
 
 def _refined(document, fitted: _Fitted):

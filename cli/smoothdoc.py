@@ -1,0 +1,273 @@
+"""Document-preserving SVG for ``circlesub smooth``: the input drawing, its strokes fitted.
+
+SVG in, SVG out: the output is the input file byte for byte except the geometry of the
+elements that were fitted, as :mod:`circlesub.svgdoc` does for ``refine`` (same walk,
+same tag editing): the XML declaration, DOCTYPE, comments, ``<defs>`` (gradients,
+filters, clip paths), ``<style>`` sheets and classes, ids, transforms, ``use``/``symbol``,
+``display:none``, text and images are all kept.
+
+What is fitted, one stroke per subpath:
+
+- ``path``: every subpath (its ``d`` rewritten with all of them, in order, ``Z`` kept;
+  a lone moveto written back as it was, absolute);
+- ``polyline``/``polygon`` (open/closed): written as a ``<path>`` keeping its other
+  attributes (a CSS selector ``polygon`` no longer matches it);
+- kept as they are, being exact and smooth or straight already: ``circle``,
+  ``ellipse``, ``rect`` (plain or rounded), ``line``, and a path or point list whose
+  every subpath is at most one straight segment;
+- untouched, as in ``refine``: ``clipPath``, ``mask``, ``marker``, ``pattern``,
+  ``display:none``, other namespaces. Geometry in ``<defs>``/``<symbol>`` is fitted in
+  place (every ``<use>`` of it shows the fitted shape).
+
+**Coordinates.** The fit runs in document coordinates: the element's points mapped by
+its CTM (its transform and its ancestors', not the root ``viewBox``), so ``--tolerance``
+is in the units the user reads in an editor, whatever the transforms, as for CSV/JSON
+output and the curvature CSV. The fitted cubics are mapped back through the inverse CTM
+into the element's own user coordinates (an affine map sends a Bézier to the Bézier of
+the mapped control points, exactly), so transforms, stroke widths and
+``userSpaceOnUse`` paint servers stay valid. An element whose CTM is singular (it draws
+nothing of any area; no inverse) is kept as it is, with a warning.
+
+**Curves are sampled** (``C S Q T A``), not read as the polyline of their end points:
+smooth fits the drawn shape. Each segment is flattened with a chord error of at most
+:data:`SAMPLING` x the stroke's tolerance in document units (the error bound of
+:func:`circlesub.readers.svg_segments.flatten`, with the tolerance divided by the CTM's
+largest stretch), far below T and no denser: the fit's cost grows with the points.
+Straight segments give their end points.
+
+The polyline ids are the element ids (``id#2`` for a second subpath), else
+``polyline-<k>``; per-id settings of the config apply to them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from circlesub.errors import DataError
+from circlesub.model import Document, Polyline
+from circlesub.readers.base import IdAllocator, Limits, ReadResult
+from circlesub.readers.svg_segments import flatten
+from circlesub.readers.svg_transform import apply
+from circlesub.svgdoc import (
+    Shaped,
+    drawn_shapes,
+    exact,
+    parse_document,
+    path_segments,
+    point_list,
+    splice,
+    tag_edits,
+)
+
+# Chord error of the sampled curves, as a fraction of the stroke's tolerance.
+SAMPLING = 1 / 20
+# Largest spacing of the points put along a straight segment, in tolerances: the fit
+# tells a straight run by 12 point spacings within 30 T; an editor's long edge with
+# its two end points alone would be bent into a curve through them.
+LINE_SPACING = 2.0
+# A CTM whose smallest stretch is below this fraction of its largest counts as singular.
+SINGULAR = 1e-12
+
+
+@dataclass
+class Fittable:
+    """One element to fit: its tag, its CTM's inverse, and per subpath the index of its
+    stroke in the document's polylines (None: a lone moveto, written back at ``start``)."""
+
+    shaped: Shaped
+    inverse: NDArray[np.float64]
+    parts: list[tuple[int | None, tuple[float, float]]] = field(default_factory=list)
+
+
+@dataclass
+class SmoothSource:
+    """What :func:`write` needs: the input bytes and the elements that were fitted."""
+
+    data: bytes
+    elements: list[Fittable]
+    # Per document polyline, its points with points added along its long straight
+    # edges (document coordinates); None where it has none.
+    along_lines: list[NDArray[np.float64] | None]
+
+
+def read_strokes(
+    source: str,
+    data: bytes,
+    *,
+    tolerance_for: Callable[[str], float],
+    limits: Limits,
+    sample_curves: bool = True,
+) -> ReadResult:
+    """The strokes of an SVG document, in document coordinates, curves sampled.
+
+    ``tolerance_for(polyline_id)`` gives a stroke's tolerance (document units), to
+    sample its curves to :data:`SAMPLING` of it. The document's ``origin`` is the
+    :class:`SmoothSource` that :func:`write` needs.
+    """
+    parsed, canvas = parse_document(source, data, limits)
+    polylines: list[Polyline] = []
+    elements: list[Fittable] = []
+    strokes: list[NDArray[np.float64] | None] = []
+    warnings: list[str] = []
+    alloc = IdAllocator()
+    total = 0
+    with np.errstate(all="ignore"):
+        for el, kind, el_id, where, shaped in drawn_shapes(source, parsed.root, parsed.starts):
+            subpaths: list[tuple[tuple[float, float], Any, bool]]
+            if kind == "path":
+                subpaths = [
+                    (sub.start, sub.segments, sub.closed) for sub in path_segments(el, where)
+                ]
+            elif kind in ("polyline", "polygon"):
+                pts = point_list(el, where)
+                first = (float(pts[0, 0]), float(pts[0, 1])) if len(pts) else (0.0, 0.0)
+                subpaths = [(first, pts[1:], kind == "polygon")] if len(pts) else []
+                shaped.to_path, shaped.removed = True, ("points",)
+            else:
+                continue  # circle, ellipse, rect, line: exact already
+            if all(_drawn_points(s) < 3 for s in subpaths):
+                continue  # nothing, or one straight segment each
+            stretch = np.linalg.svd(shaped.ctm[:2, :2], compute_uv=False)
+            if not stretch[1] > SINGULAR * stretch[0]:
+                warnings.append(f"{where}: its transform is singular (draws no area); kept")
+                continue
+            item = Fittable(shaped, np.asarray(np.linalg.inv(shaped.ctm), dtype=np.float64))
+            for n, (start, segs, closed) in enumerate(subpaths, start=1):
+                if not len(segs):
+                    item.parts.append((None, start))
+                    continue
+                base = None if el_id is None else (el_id if n == 1 else f"{el_id}#{n}")
+                pid = alloc.take(base, len(polylines) + 1)
+                here = where + (f" (subpath {n})" if n > 1 else "")
+                tol = tolerance_for(pid) / stretch[0]  # in user units, at most
+                user, lines = _points(start, segs, tol, sample_curves)
+                if closed:  # the closing point is the start again; Z draws a line
+                    while len(user) > 2 and (user[-1] == user[0]).all():
+                        user, lines = user[:-1], lines[:-1]
+                    dense = _along_lines(np.vstack([user, user[:1]]), np.append(lines, True),
+                                         LINE_SPACING * tol)  # fmt: skip
+                    dense = None if dense is None else dense[:-1]
+                else:
+                    dense = _along_lines(user, lines, LINE_SPACING * tol)
+                points = apply(shaped.ctm, user)
+                if not np.isfinite(points).all():
+                    raise DataError(
+                        "coordinates too large (not finite after curves and transforms)", here
+                    )
+                strokes.append(None if dense is None else apply(shaped.ctm, dense))
+                item.parts.append((len(polylines), start))
+                polylines.append(Polyline(id=pid, points=points, closed=closed, where=here))
+                total += len(points)
+            limits.check_points(total, source)
+            elements.append(item)
+    if not polylines:
+        warnings.append(
+            f"{source}: no strokes to fit (circles, ellipses, rects and lines are kept as "
+            "they are): written unchanged"
+        )
+    document = Document(source=source, polylines=polylines, canvas=canvas)
+    document.origin = SmoothSource(data, elements, strokes)
+    return ReadResult(document, warnings)
+
+
+def _drawn_points(subpath: tuple[Any, Any, bool]) -> int:
+    """Points of a subpath as read (a curve counts as 3: it is sampled)."""
+    _, segs, _ = subpath
+    if isinstance(segs, np.ndarray):
+        return 1 + len(segs)
+    return 1 + len(segs) + sum(not s.straight for s in segs)
+
+
+def _points(
+    start: tuple[float, float], segs: Any, tolerance: float, sample: bool
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """A subpath's points in user coordinates (its start, then each segment's points
+    after its start: a curve flattened to ``SAMPLING * tolerance``, its end alone when
+    not ``sample``) and per edge whether it is a drawn straight segment."""
+    first = np.array([start], dtype=np.float64)
+    if isinstance(segs, np.ndarray):
+        return np.vstack([first, segs]), np.ones(len(segs), dtype=bool)
+    pieces, lines = [first], []
+    for s in segs:
+        if s.straight or not sample:
+            pieces.append(np.array([s.end], dtype=np.float64))
+            lines.append(np.array([s.straight]))
+        else:
+            pieces.append(flatten(s, SAMPLING * tolerance))
+            lines.append(np.zeros(len(pieces[-1]), dtype=bool))
+    return np.vstack(pieces), np.concatenate(lines)
+
+
+def _along_lines(
+    points: NDArray[np.float64], lines: NDArray[np.bool_], spacing: float
+) -> NDArray[np.float64] | None:
+    """``points`` with points added evenly along each straight edge (``lines``) so that
+    no piece is longer than ``spacing``; None when no edge is that long."""
+    edges = np.diff(points, axis=0)
+    count = np.where(lines, np.ceil(np.hypot(*edges.T) / spacing), 1).astype(np.intp)
+    count = np.maximum(count, 1)
+    if (count == 1).all():
+        return None
+    edge = np.repeat(np.arange(len(edges)), count)
+    step = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+    t = (step / np.repeat(count, count))[:, None]
+    return np.vstack([points[edge] + t * edges[edge], points[-1:]])
+
+
+def drawn_distance(fit: Any, drawn: NDArray[np.float64], closed: bool) -> float:
+    """The largest distance of the fitted path ``fit`` (sampled) from the polyline
+    ``drawn`` (closed: with its closing edge): the input points are within the tolerance
+    of the path by the fit's promise, but a long edge between two of them is not."""
+    import shapely
+
+    line = shapely.LineString(np.vstack([drawn, drawn[:1]]) if closed else drawn)
+    return float(shapely.distance(shapely.points(fit.sample(16)), line).max())
+
+
+def write(origin: object, fits: list[Any], precision: int) -> bytes:
+    """The input bytes with each fitted element's ``d`` holding its fitted subpaths, in
+    its own user coordinates.
+
+    ``fits`` holds per document polyline the segments of
+    :func:`circlesub.schemes.smooth_stroke`, in document coordinates.
+    """
+    assert isinstance(origin, SmoothSource)
+    edits: list[tuple[int, int, bytes]] = []
+    for item in origin.elements:
+        parts = []
+        for stroke, start in item.parts:
+            if stroke is None:
+                parts.append(f"M{exact(start)}")
+                continue
+            segs = fits[stroke]
+            ends = apply(item.inverse, np.vstack([segs.start, segs.controls.reshape(-1, 2)]))
+            parts.append(path_data(ends[0], ends[1:], segs.straight, segs.closed, precision))
+        edits.extend(tag_edits(origin.data, item.shaped, {"d": " ".join(parts)}))
+    return splice(origin.data, edits)
+
+
+def path_data(
+    start: NDArray[np.float64],
+    controls: NDArray[np.float64],
+    straight: NDArray[np.bool_],
+    closed: bool,
+    precision: int,
+) -> str:
+    """``M x,y C x1,y1 x2,y2 x,y L x,y ... [Z]`` for one fitted stroke: ``controls`` are
+    per segment its two control points and its end point, flattened ((3 S, 2) or (S, 3, 2))."""
+    from circlesub.numfmt import format_fixed_list
+
+    numbers = format_fixed_list(np.concatenate([start, controls.reshape(-1)]), precision)
+    pairs = [f"{x},{y}" for x, y in zip(numbers[0::2], numbers[1::2], strict=True)]
+    parts = [f"M {pairs[0]}"]
+    for k, line in enumerate(straight.tolist()):
+        a = 1 + 3 * k
+        parts.append(f"L {pairs[a + 2]}" if line else f"C {' '.join(pairs[a : a + 3])}")
+    if closed:
+        parts.append("Z")
+    return " ".join(parts)
