@@ -101,7 +101,6 @@ def read_strokes(
     *,
     tolerance_for: Callable[[str], float],
     limits: Limits,
-    sample_curves: bool = True,
 ) -> ReadResult:
     """The strokes of an SVG document, in document coordinates, curves sampled.
 
@@ -145,7 +144,7 @@ def read_strokes(
                 pid = alloc.take(base, len(polylines) + 1)
                 here = where + (f" (subpath {n})" if n > 1 else "")
                 tol = tolerance_for(pid) / stretch[0]  # in user units, at most
-                user, lines = _points(start, segs, tol, sample_curves)
+                user, lines = _points(start, segs, tol)
                 if closed:  # the closing point is the start again; Z draws a line
                     while len(user) > 2 and (user[-1] == user[0]).all():
                         user, lines = user[:-1], lines[:-1]
@@ -184,17 +183,17 @@ def _drawn_points(subpath: tuple[Any, Any, bool]) -> int:
 
 
 def _points(
-    start: tuple[float, float], segs: Any, tolerance: float, sample: bool
+    start: tuple[float, float], segs: Any, tolerance: float
 ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
     """A subpath's points in user coordinates (its start, then each segment's points
-    after its start: a curve flattened to ``SAMPLING * tolerance``, its end alone when
-    not ``sample``) and per edge whether it is a drawn straight segment."""
+    after its start: a curve flattened to ``SAMPLING * tolerance``) and per edge whether
+    it is a drawn straight segment."""
     first = np.array([start], dtype=np.float64)
     if isinstance(segs, np.ndarray):
         return np.vstack([first, segs]), np.ones(len(segs), dtype=bool)
     pieces, lines = [first], []
     for s in segs:
-        if s.straight or not sample:
+        if s.straight:
             pieces.append(np.array([s.end], dtype=np.float64))
             lines.append(np.array([s.straight]))
         else:
