@@ -70,6 +70,11 @@ SAMPLING = 1 / 20
 # tells a straight run by 12 point spacings within 30 T; an editor's long edge with
 # its two end points alone would be bent into a curve through them.
 LINE_SPACING = 2.0
+# A fit farther than this (in tolerances) from the drawn straight edges is redone with
+# points along them: a pen trace's fit may leave the polygon of its samples by about
+# T (1.3 T on the README's sketch); an editor's edge bent into a curve, by far more
+# (14 T on a Tango arrow).
+STRAY = 2.0
 # A CTM whose smallest stretch is below this fraction of its largest counts as singular.
 SINGULAR = 1e-12
 

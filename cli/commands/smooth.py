@@ -46,6 +46,11 @@ stroke that is a circle or arc within T becomes a circle or arc. A corner is whe
 the stroke turns by more than --corner-angle degrees (default 60) within a window
 of 3 T (and twice that); straight runs at least 30 T long whose points spread about
 a line no more than the jitter does become L segments.
+
+\b
+SVG in, SVG out: the input document byte for byte but the fitted elements' geometry
+(paths, polylines, polygons; circles, ellipses, rects and lines kept). T is in document
+units (transforms applied); curves are sampled, not read as their end points.
 """
 
 
@@ -187,7 +192,7 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
 
     from circlesub.pipeline import resolve_closed
     from circlesub.schemes import SchemeError, smooth_stroke
-    from circlesub.smoothdoc import drawn_distance, path_data
+    from circlesub.smoothdoc import STRAY, drawn_distance, path_data
 
     paths, fits, points, closed, reports = [], [], [], [], []
     along = getattr(document.origin, "along_lines", None)  # SVG: circlesub.smoothdoc
@@ -212,7 +217,10 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             stroke, segs, worst = fit(pts)
             note = ""
             drawn = None if along is None else along[k]
-            if drawn is not None and drawn_distance(segs, drawn, bool(poly.closed)) > tolerance:
+            if (
+                drawn is not None
+                and drawn_distance(segs, drawn, bool(poly.closed)) > STRAY * tolerance
+            ):
                 pts = drawn  # the drawn edges too, not only their end points
                 stroke, segs, worst = fit(pts)
                 note = ", points added along its straight edges"
