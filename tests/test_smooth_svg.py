@@ -213,3 +213,20 @@ def test_csv_and_curvature_are_in_document_coordinates(tmp_path: Path) -> None:
     rows = (tmp_path / "k.csv").read_text().splitlines()
     kappa = np.array([float(r.split(",")[5]) for r in rows[1:] if r.split(",")[5]])
     assert np.median(np.abs(kappa)) == pytest.approx(1 / 50, rel=0.05)
+
+
+def test_an_editors_polygon_keeps_its_straight_sides(tmp_path: Path) -> None:
+    # The Tango arrow: 7 vertices and nothing between. Fitted on its vertices alone, two
+    # sides came out as curves through them, 3.5 (14 T) off the drawn lines.
+    out, err = smooth(tmp_path, FORWARD, "--tolerance", "0.25", "-v")
+    assert "points added along its straight edges" in err
+    source = ET.fromstring(FORWARD.read_bytes())
+    for name in ("path8643", "path8658"):
+        d_in = next(el for el in source.iter() if el.get("id") == name).get("d")
+        vertices = np.array(re.findall(r"(-?[\d.]+),(-?[\d.]+)", d_in), dtype=float)
+        polygon = np.vstack([vertices, vertices[:1]])
+        (el,) = [e for e in ET.fromstring(out).iter() if e.get("id") == name]
+        (curve,) = drawn(el.get("d"))
+        assert "C" not in el.get("d")
+        assert distance_to(curve, polygon).max() <= 0.25
+        assert distance_to(vertices, curve).max() <= 0.25
