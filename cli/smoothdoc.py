@@ -121,7 +121,8 @@ def read_strokes(
     alloc = IdAllocator()
     total = 0
     with np.errstate(all="ignore"):
-        for el, kind, el_id, where, shaped in drawn_shapes(source, parsed.root, parsed.starts):
+        shapes = drawn_shapes(source, parsed.root, parsed.starts, warnings)
+        for el, kind, el_id, where, shaped in shapes:
             subpaths: list[tuple[tuple[float, float], Any, bool]]
             if kind == "path":
                 subpaths = [

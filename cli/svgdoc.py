@@ -126,7 +126,7 @@ def read_preserving(
     parsed, canvas = parse_document(source, data, limits)
     walk = _Walk(source, flatten_curves, limits)
     with np.errstate(all="ignore"):
-        for shape in drawn_shapes(source, parsed.root, parsed.starts):
+        for shape in drawn_shapes(source, parsed.root, parsed.starts, walk.warnings):
             walk.shape(*shape)
     if not walk.polylines:
         walk.warnings.append(
@@ -156,13 +156,14 @@ def parse_document(source: str, data: bytes, limits: Limits) -> tuple[Parsed, Ca
 
 
 def drawn_shapes(
-    source: str, root: Element, starts: dict[int, tuple[int, int]]
+    source: str, root: Element, starts: dict[int, tuple[int, int]], warnings: list[str]
 ) -> Iterator[tuple[Element, str, str | None, str, Shaped]]:
     """Every drawn shape element in document order: ``(element, kind, id, where, shaped)``.
 
     ``shaped`` holds its tag offsets and its CTM (its transform and its ancestors', a
     nested ``svg``'s ``x``/``y``; not the root ``viewBox``). Skipped with their content:
-    :data:`NOT_DRAWN`, ``display:none``, other namespaces.
+    :data:`NOT_DRAWN`, ``display:none``, other namespaces, and (with a warning appended
+    to ``warnings``) a nested ``svg`` placed by a relative length.
     """
     counts: dict[str, int] = {}
     stack: list[tuple[Element, NDArray[np.float64]]] = [(root, np.eye(3))]
@@ -186,7 +187,11 @@ def drawn_shapes(
             yield el, kind, el_id, where, Shaped(kind, start, end, ctm)
             continue
         if kind == "svg" and el is not root:  # a nested viewport: its x, y only
-            x, y = _length_or(el, "x", where), _length_or(el, "y", where)
+            try:
+                x, y = _length_or(el, "x", where), _length_or(el, "y", where)
+            except _Kept as e:  # x="10%": where its content is drawn is not known here
+                warnings.append(f"{e.args[0]}, with its content")
+                continue
             ctm = ctm @ np.array([[1, 0, x], [0, 1, y], [0, 0, 1]], dtype=np.float64)
         stack.extend((child, ctm) for child in reversed(el))
 

@@ -230,3 +230,17 @@ def test_an_editors_polygon_keeps_its_straight_sides(tmp_path: Path) -> None:
         assert "C" not in el.get("d")
         assert distance_to(curve, polygon).max() <= 0.25
         assert distance_to(vertices, curve).max() <= 0.25
+
+
+@pytest.mark.parametrize("command", [["refine"], ["smooth", "--tolerance", "1"]])
+def test_a_nested_svg_placed_by_a_percentage_is_kept_with_a_warning(
+    tmp_path: Path, command: list[str]
+) -> None:
+    # The shared walk (circlesub.svgdoc.drawn_shapes) raised an internal error here.
+    source = tmp_path / "in.svg"
+    source.write_text(f'{SVG}<svg x="10%"><path d="M0 0 L 10 10 L 20 0 L 30 10"/></svg></svg>')
+    out = tmp_path / "out.svg"
+    result = CliRunner().invoke(cli, [command[0], str(source), "-o", str(out), *command[1:]])
+    assert result.exit_code == 0, result.output
+    assert out.read_bytes() == source.read_bytes()
+    assert "x '10%' is not an absolute length; kept as it is, with its content" in result.stderr
