@@ -25,7 +25,8 @@ is in the units the user reads in an editor, whatever the transforms, as for CSV
 output and the curvature CSV. The fitted cubics are mapped back through the inverse CTM
 into the element's own user coordinates (an affine map sends a Bézier to the Bézier of
 the mapped control points, exactly), so transforms, stroke widths and
-``userSpaceOnUse`` paint servers stay valid. An element whose CTM is singular (it draws
+``userSpaceOnUse`` paint servers stay valid; the decimals written are of document units
+(more in user units that the CTM enlarges). An element whose CTM is singular (it draws
 nothing of any area; no inverse) is kept as it is, with a warning.
 
 **Curves are sampled** (``C S Q T A``), not read as the polyline of their end points:
@@ -41,6 +42,7 @@ The polyline ids are the element ids (``id#2`` for a second subpath), else
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -86,6 +88,7 @@ class Fittable:
 
     shaped: Shaped
     inverse: NDArray[np.float64]
+    digits: int  # more decimals where a user unit is longer than a document unit
     parts: list[tuple[int | None, tuple[float, float]]] = field(default_factory=list)
 
 
@@ -141,7 +144,8 @@ def read_strokes(
             if not stretch[1] > SINGULAR * stretch[0]:
                 warnings.append(f"{where}: its transform is singular (draws no area); kept")
                 continue
-            item = Fittable(shaped, np.asarray(np.linalg.inv(shaped.ctm), dtype=np.float64))
+            inverse = np.asarray(np.linalg.inv(shaped.ctm), dtype=np.float64)
+            item = Fittable(shaped, inverse, max(0, math.ceil(math.log10(stretch[0]))))
             for n, (start, segs, closed) in enumerate(subpaths, start=1):
                 if not len(segs):
                     item.parts.append((None, start))
@@ -239,7 +243,8 @@ def write(origin: object, fits: list[Any], precision: int) -> bytes:
     its own user coordinates.
 
     ``fits`` holds per document polyline the segments of
-    :func:`circlesub.schemes.smooth_stroke`, in document coordinates.
+    :func:`circlesub.schemes.smooth_stroke`, in document coordinates; ``precision``
+    decimals are of document units (more in user units that a transform enlarges).
     """
     assert isinstance(origin, SmoothSource)
     edits: list[tuple[int, int, bytes]] = []
@@ -251,7 +256,8 @@ def write(origin: object, fits: list[Any], precision: int) -> bytes:
                 continue
             segs = fits[stroke]
             ends = apply(item.inverse, np.vstack([segs.start, segs.controls.reshape(-1, 2)]))
-            parts.append(path_data(ends[0], ends[1:], segs.straight, segs.closed, precision))
+            digits = precision + item.digits
+            parts.append(path_data(ends[0], ends[1:], segs.straight, segs.closed, digits))
         edits.extend(tag_edits(origin.data, item.shaped, {"d": " ".join(parts)}))
     return splice(origin.data, edits)
 
