@@ -84,12 +84,13 @@ SINGULAR = 1e-12
 @dataclass
 class Fittable:
     """One element to fit: its tag, its CTM's inverse, and per subpath the index of its
-    stroke in the document's polylines (None: a lone moveto, written back at ``start``)."""
+    stroke in the document's polylines (None: a lone moveto, written back at ``start``,
+    with its ``Z`` if it had one: a round cap draws it as a dot)."""
 
     shaped: Shaped
     inverse: NDArray[np.float64]
     digits: int  # more decimals where a user unit is longer than a document unit
-    parts: list[tuple[int | None, tuple[float, float]]] = field(default_factory=list)
+    parts: list[tuple[int | None, tuple[float, float], bool]] = field(default_factory=list)
 
 
 @dataclass
@@ -148,7 +149,7 @@ def read_strokes(
             item = Fittable(shaped, inverse, max(0, math.ceil(math.log10(stretch[0]))))
             for n, (start, segs, closed) in enumerate(subpaths, start=1):
                 if not len(segs):
-                    item.parts.append((None, start))
+                    item.parts.append((None, start, closed))
                     continue
                 base = None if el_id is None else (el_id if n == 1 else f"{el_id}#{n}")
                 pid = alloc.take(base, len(polylines) + 1)
@@ -169,7 +170,7 @@ def read_strokes(
                         "coordinates too large (not finite after curves and transforms)", here
                     )
                 strokes.append(None if dense is None else apply(shaped.ctm, dense))
-                item.parts.append((len(polylines), start))
+                item.parts.append((len(polylines), start, closed))
                 polylines.append(Polyline(id=pid, points=points, closed=closed, where=here))
                 total += len(points)
             limits.check_points(total, source)
@@ -250,9 +251,9 @@ def write(origin: object, fits: list[Any], precision: int) -> bytes:
     edits: list[tuple[int, int, bytes]] = []
     for item in origin.elements:
         parts = []
-        for stroke, start in item.parts:
+        for stroke, start, closed in item.parts:
             if stroke is None:
-                parts.append(f"M{exact(start)}")
+                parts.append(f"M{exact(start)}" + (" Z" if closed else ""))
                 continue
             segs = fits[stroke]
             ends = apply(item.inverse, np.vstack([segs.start, segs.controls.reshape(-1, 2)]))

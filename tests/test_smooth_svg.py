@@ -170,13 +170,13 @@ def test_curves_are_sampled_a_circle_of_four_cubics_stays_a_circle(tmp_path: Pat
 def test_every_subpath_is_fitted_and_a_hole_stays_a_hole(tmp_path: Path) -> None:
     outer = "M 20,20 C 80,0 120,0 180,20 L 180,180 L 20,180 Z"
     hole = "m 60,60 l 80,0 0,80 -80,0 z"
-    text = f'{SVG}<path id="p" fill-rule="evenodd" d="{outer} {hole} M 5,5"/></svg>'
+    text = f'{SVG}<path id="p" fill-rule="evenodd" d="{outer} {hole} M 5,5 M 9,9 z"/></svg>'
     out, _ = smooth(tmp_path, text, "--tolerance", "0.5")
     (path,) = ET.fromstring(out).iter(f"{{{NS}}}path")
     d = path.get("d")
     assert path.get("fill-rule") == "evenodd"
-    assert d.count("Z") == 2 and d.endswith("M5,5")  # the lone moveto kept
-    first, second, _ = drawn(d)
+    assert d.count("Z") == 3 and d.endswith("M5,5 M9,9 Z")  # the lone movetos kept
+    first, second, _, _ = drawn(d)
     corners = np.array([[80, 80], [160, 80], [160, 160], [80, 160]])  # m after Z: from 20,20
     assert distance_to(corners, second).max() <= 0.5
     # The hole's sides are its drawn lines, not curves through its corners.
