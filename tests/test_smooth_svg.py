@@ -244,3 +244,55 @@ def test_a_nested_svg_placed_by_a_percentage_is_kept_with_a_warning(
     assert result.exit_code == 0, result.output
     assert out.read_bytes() == source.read_bytes()
     assert "x '10%' is not an absolute length; kept as it is, with its content" in result.stderr
+
+
+def test_what_is_not_drawn_is_untouched_and_uses_stay_references(tmp_path: Path) -> None:
+    wave = " ".join(f"{x},{10 * np.sin(x / 9):.3f}" for x in range(0, 120, 4))
+    hidden = f'<polyline points="{wave}"/>'
+    text = (
+        f'{SVG}<defs><clipPath id="c"><polygon points="{wave}"/></clipPath>'
+        f'<marker id="m"><path d="M0 0 C 1 2 3 2 4 0 S 7 -2 8 0"/></marker>'
+        f'<symbol id="s"><polyline id="w" points="{wave}"/></symbol></defs>'
+        f'<g style="display:none">{hidden}</g><g display="none">{hidden}</g>'
+        f'<x:path xmlns:x="urn:other" d="M0 0 C 1 2 3 2 4 0"/>'
+        '<use href="#s" x="10"/><use href="#s" y="40"/></svg>'
+    )
+    out, _ = smooth(tmp_path, text, "--tolerance", "0.5")
+    text_out = out.decode()
+    # Only the symbol's polyline is fitted (in place: both uses show it).
+    fitted = text.replace(f'<polyline id="w" points="{wave}"/>', '<path id="w"/>')
+    assert without(out, b"d") == without(fitted.encode(), b"d")
+    assert text_out.count(f'points="{wave}"') == 3 and text_out.count("<use ") == 2
+    assert 'd="M0 0 C 1 2 3 2 4 0 S 7 -2 8 0"' in text_out  # the marker's
+    assert '<x:path xmlns:x="urn:other" d="M0 0 C 1 2 3 2 4 0"/>' in text_out
+    assert re.search(r'<path id="w" d="M [^"]+"/>', text_out)
+
+
+def test_a_sparse_open_polyline_keeps_the_promise(tmp_path: Path) -> None:
+    # 30 exact points of a sine, 4 apart (8 T): fitted on them alone the curve's open
+    # end missed its first point by 5.2 (10 T); refitted with the points along the
+    # drawn edges, it keeps the promise.
+    x = np.arange(0, 120, 4.0)
+    pts = np.c_[x, np.round(10 * np.sin(x / 9), 3)]
+    text = f'{SVG}<polyline id="s" points="{" ".join(f"{a},{b}" for a, b in pts)}"/></svg>'
+    out, err = smooth(tmp_path, text, "--tolerance", "0.5")
+    assert "warning" not in err
+    (path,) = ET.fromstring(out).iter(f"{{{NS}}}path")
+    (curve,) = drawn(path.get("d"), 200)
+    assert distance_to(pts, curve).max() <= 0.5 * (1 + 1e-6)
+
+
+def test_a_fit_that_misses_the_tolerance_is_warned_of(tmp_path: Path, monkeypatch) -> None:
+    import circlesub.schemes
+
+    real = circlesub.schemes.smooth_stroke
+
+    def missing(*args, **kwargs):
+        stroke, segs, worst = real(*args, **kwargs)
+        return stroke, segs, worst + 2.0
+
+    monkeypatch.setattr(circlesub.schemes, "smooth_stroke", missing)
+    (tmp_path / "in.csv").write_text("x,y\n0,0\n1,1\n2,0\n3,1\n")
+    result = CliRunner().invoke(cli, ["smooth", str(tmp_path / "in.csv"), "--tolerance", "1"])
+    assert result.exit_code == 0, result.output
+    assert "warning:" in result.stderr and "beyond the tolerance 1" in result.stderr

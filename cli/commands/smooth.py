@@ -63,6 +63,7 @@ class _Fitted:
     points: list[np.ndarray]
     closed: list[bool]
     reports: list[str]
+    missed: list[str]  # warnings: strokes whose fit misses the tolerance
 
 
 @click.command(epilog=HELP_EPILOG)
@@ -175,6 +176,9 @@ def smooth(
             if verbose:
                 for line in fitted.reports:
                     click.echo(f"circlesub: {document.source}: {line}", err=True)
+            if not quiet:
+                for line in fitted.missed:
+                    click.echo(f"circlesub: warning: {line}", err=True)
 
 
 def _tolerance(config, polyline_id: str) -> float:
@@ -194,7 +198,7 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
     from circlesub.schemes import SchemeError, smooth_stroke
     from circlesub.smoothdoc import STRAY, drawn_distance, path_data
 
-    paths, fits, points, closed, reports = [], [], [], [], []
+    paths, fits, points, closed, reports, missed = [], [], [], [], [], []
     along = getattr(document.origin, "along_lines", None)  # SVG: circlesub.smoothdoc
     for k, poly in enumerate(document.polylines):
         settings = config.settings_for(poly.id)
@@ -217,9 +221,9 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             stroke, segs, worst = fit(pts)
             note = ""
             drawn = None if along is None else along[k]
-            if (
-                drawn is not None
-                and drawn_distance(segs, drawn, bool(poly.closed)) > STRAY * tolerance
+            if drawn is not None and (
+                worst > tolerance  # the fit missed (sparse points; e.g. an open end)
+                or drawn_distance(segs, drawn, bool(poly.closed)) > STRAY * tolerance
             ):
                 pts = drawn  # the drawn edges too, not only their end points
                 stroke, segs, worst = fit(pts)
@@ -228,6 +232,11 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             raise DataError(f"polyline {poly.id!r}: {e.message}", where) from None
         paths.append(path_data(segs.start, segs.controls, segs.straight, segs.closed,
                                config.precision))  # fmt: skip
+        if worst > tolerance:
+            missed.append(
+                f"{where}: polyline {poly.id!r}: an input point lies {worst:.3g} from the "
+                f"curve, beyond the tolerance {tolerance:g}"
+            )
         fits.append(segs)
         points.append(stroke.points)
         closed.append(stroke.closed)
@@ -237,7 +246,7 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             f"ends), largest distance of an input point {worst:.3g} "
             f"(tolerance {tolerance:g}{note})"
         )
-    return _Fitted(paths, fits, points, closed, reports)
+    return _Fitted(paths, fits, points, closed, reports, missed)
 
 
 def _refined(document, fitted: _Fitted):
