@@ -1434,7 +1434,9 @@ def _stroke_end(points: FloatArray, tolerance: float) -> FloatArray:
     a least-squares quadratic of the points near it (in the frame of their line), so
     that the end averages the jitter as the rest of the fit does; the end point
     itself carries a full sigma. The quadratic's end value has about 9 / k of the
-    points' variance for k points (local polynomial regression at a boundary)."""
+    points' variance for k points (local polynomial regression at a boundary). Where
+    that moves the end by more than ``tolerance`` (points too sparse for the window's
+    turn to be a quadratic), the first point is the end."""
     s, _ = _arc_length(points, False)
     k = max(int(np.searchsorted(s, END_WINDOW * tolerance, side="right")), END_POINTS)
     q = points[: min(k, len(points))]
@@ -1446,7 +1448,10 @@ def _stroke_end(points: FloatArray, tolerance: float) -> FloatArray:
     half = max(0.5 * float(np.ptp(x)), 1e-300)
     design = np.column_stack([np.ones_like(x), x / half, (x / half) ** 2])
     coef = np.linalg.lstsq(design, y, rcond=None)[0]
-    return c + x[0] * d + float(design[0] @ coef) * nrm
+    end = c + x[0] * d + float(design[0] @ coef) * nrm
+    # Sparse points along a curve that turns within the window lie on no quadratic:
+    # an end moved by more than the tolerance would break the promise at the end point.
+    return end if np.hypot(*(end - points[0])) <= tolerance else points[0].copy()
 
 
 def _directed(d: FloatArray, along: FloatArray) -> FloatArray:

@@ -238,6 +238,18 @@ def test_degenerate_pieces_of_real_drawings_keep_the_promise(points, closed) -> 
     assert check_promise(points, segs, 0.5) == pytest.approx(worst, abs=5e-3)
 
 
+@pytest.mark.parametrize(("amplitude", "period"), [(10, 60), (5, 40), (20, 80)])
+def test_sparse_exact_points_keep_the_promise_at_the_ends(amplitude, period) -> None:
+    # 30 exact points 4 apart along a sine: the 12 points an open end is estimated from
+    # span most of a period and lie on no quadratic (the ends were 3.9-6.9 T away).
+    x = 4.0 * np.arange(30)
+    points = np.c_[x, amplitude * np.sin(2 * np.pi * x / period)]
+    _, segs, worst = smooth_stroke(points, 0.5)
+    assert worst <= 0.5
+    assert check_promise(points, segs, 0.5) <= 0.5
+    assert len(segs.straight) < len(points) // 2
+
+
 @pytest.mark.parametrize(("side", "tolerance"), [(16.0, 0.5), (100.0, 1.0), (16.0, 3.0)])
 def test_an_editors_rectangle_stays_a_rectangle(side: float, tolerance: float) -> None:
     # Four vertices, no samples between (a Tango icon's rect): each turns by 90 degrees
