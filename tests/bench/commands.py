@@ -8,7 +8,11 @@ measured in the same run, because absolute times on shared machines drift:
    otherwise sets to one), and ``circlesub --version`` / ``--help`` against ``python
    -c "import click"``; once with the bytecode cache, once without (a fresh, empty
    ``PYTHONPYCACHEPREFIX`` and ``PYTHONDONTWRITEBYTECODE`` for every run, baseline
-   included);
+   included). Measured on circlesub as ``pip install`` gives it to a user: a regular
+   (not editable) install of the working tree in a venv of its own (``.venv/wheel``,
+   built here when the sources or the pinned versions change, :func:`installed`),
+   each command against that venv's ``python``; and, in the same turns, on this
+   editable development install against this venv's ``python``;
 2. many files: 1,000 small SVGs refined in one call, per file, against one process
    per file (on 50 of them); with ``BENCH_BASELINE=/path/to/old/circlesub``, also
    against that build on the same 1,000 files (how issue figures are reproduced);
@@ -26,8 +30,10 @@ the others).
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -46,9 +52,13 @@ def interleaved(
     env: dict[str, str] | None = None,
     runs: int = RUNS,
     fresh_cache: bool = False,
+    cpu: dict[str, float] | None = None,
 ) -> dict[str, float]:
-    """Median wall seconds of each entry (a list of commands run concurrently)."""
+    """Median wall seconds of each entry (a list of commands run concurrently); with
+    ``cpu``, also the median CPU seconds (user + sys, ``os.wait4``, summed over the
+    entry's commands) put there, which another job on the machine sways less."""
     times: dict[str, list[float]] = {name: [] for name in commands}
+    cpus: dict[str, list[float]] = {name: [] for name in commands}
     for _ in range(runs + 1):  # the first round warms the page cache and is dropped
         for name, group in commands.items():
             run_env = dict(os.environ if env is None else env)
@@ -56,44 +66,114 @@ def interleaved(
             # set in the caller's environment would measure every run without one).
             run_env.pop("PYTHONDONTWRITEBYTECODE", None)
             run_env.pop("PYTHONPYCACHEPREFIX", None)
-            if fresh_cache:
-                run_env["PYTHONPYCACHEPREFIX"] = tempfile.mkdtemp(prefix="bench-pycache-")
-                run_env["PYTHONDONTWRITEBYTECODE"] = "1"
-            start = time.perf_counter()
-            procs = [subprocess.Popen(c, env=run_env, stdout=subprocess.DEVNULL) for c in group]
-            if any(p.wait() for p in procs):
+            with tempfile.TemporaryDirectory(prefix="bench-pycache-") as cache:
+                if fresh_cache:
+                    run_env["PYTHONPYCACHEPREFIX"] = cache
+                    run_env["PYTHONDONTWRITEBYTECODE"] = "1"
+                start = time.perf_counter()
+                procs = [
+                    subprocess.Popen(c, env=run_env, stdout=subprocess.DEVNULL) for c in group
+                ]
+                waited = [os.wait4(p.pid, 0) for p in procs]
+                times[name].append(time.perf_counter() - start)
+            if any(status for _, status, _ in waited):
                 raise SystemExit(f"benchmark command failed: {group}")
-            times[name].append(time.perf_counter() - start)
+            cpus[name].append(sum(u.ru_utime + u.ru_stime for _, _, u in waited))
+    if cpu is not None:
+        cpu |= {name: statistics.median(t[1:]) for name, t in cpus.items()}
     return {name: statistics.median(t[1:]) for name, t in times.items()}
+
+
+ROOT = Path(__file__).resolve().parents[2]
+#: The regular install that the start-up figures are taken on (see :func:`installed`).
+WHEEL_VENV = ROOT / ".venv" / "wheel"
+#: What the regular install is built from: a change to any of these rebuilds it.
+SOURCES = ("pyproject.toml", "README.md", "cli", "schemes")
+RUNTIME = ("click", "numpy", "shapely", "pyyaml")
+
+
+def installed() -> Path:
+    """The ``bin`` folder of a venv with circlesub installed as users get it.
+
+    ``pip install .`` of a copy of the working tree (a wheel, not the editable install
+    of ``make install``, whose import hook, setuptools' ``__editable___*_finder``, loads
+    pathlib, urllib.parse and ipaddress at every start), with the run-time
+    dependencies pinned to this venv's versions. Rebuilt only when a file of
+    :data:`SOURCES`, a pinned version or the Python changes (a stamp in the venv).
+    """
+    from importlib.metadata import version
+
+    pins = [f"{name}=={version(name)}" for name in RUNTIME]
+    digest = hashlib.sha256(f"{sys.version}\n{pins}\n".encode())
+    for name in SOURCES:
+        root = ROOT / name
+        for path in sorted(root.rglob("*") if root.is_dir() else [root]):
+            if path.is_file() and "__pycache__" not in path.parts:
+                digest.update(f"{path.relative_to(ROOT)}\n".encode() + path.read_bytes())
+    stamp = WHEEL_VENV / ".stamp"
+    bin_dir = WHEEL_VENV / "bin"
+    if stamp.exists() and stamp.read_text() == digest.hexdigest():
+        return bin_dir
+    print(f"start-up: installing the working tree (not editable) into {WHEEL_VENV}", flush=True)
+    shutil.rmtree(WHEEL_VENV, ignore_errors=True)
+    base = getattr(sys, "_base_executable", sys.executable)
+    subprocess.run([base, "-m", "venv", str(WHEEL_VENV)], check=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        # A copy: building in the tree would leave build/ there, and a stale build/lib
+        # would put deleted modules into the wheel.
+        src = Path(tmp) / "src"
+        for name in SOURCES:
+            if (ROOT / name).is_dir():
+                shutil.copytree(
+                    ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__")
+                )
+            else:
+                src.mkdir(exist_ok=True)
+                shutil.copy2(ROOT / name, src / name)
+        pip = [str(bin_dir / "python"), "-m", "pip", "install", "--quiet"]
+        subprocess.run([*pip, "--disable-pip-version-check", str(src), *pins], check=True)
+    stamp.write_text(digest.hexdigest())
+    return bin_dir
 
 
 def startup(tmp: Path) -> list[str]:
     tiny = tmp / "tiny.csv"
     tiny.write_text("x,y\n0,0\n1,0.5\n2,0.2\n3,1\n")
-    job = [CIRCLESUB, "refine", str(tiny), "-o", str(tmp / "t.svg")]
     # OpenBLAS's own default (a thread per core), which circlesub sets to one thread: what
     # the job costs without that, from its imports alone.
     blas_default = ["env", f"OPENBLAS_NUM_THREADS={os.cpu_count() or 1}"]
-    commands = {
-        "import numpy": [[PYTHON, "-c", "import numpy"]],
-        "refine tiny.csv -o tiny.svg": [job],
-        "the same, BLAS threads per core": [blas_default + job],
-        "import click": [[PYTHON, "-c", "import click"]],
-        "--version": [[CIRCLESUB, "--version"]],
-        "--help": [[CIRCLESUB, "--help"]],
-    }
+    builds = {"pip install (wheel)": installed(), "editable (make install)": BIN}
+    commands: dict[str, list[list[str]]] = {}
+    for build, bin_dir in builds.items():
+        python, circlesub = str(bin_dir / "python"), str(bin_dir / "circlesub")
+        job = [circlesub, "refine", str(tiny), "-o", str(tmp / "t.svg")]
+        commands |= {
+            f"{build}: import numpy": [[python, "-c", "import numpy"]],
+            f"{build}: tiny": [job],
+            f"{build}: tiny, BLAS per core": [blas_default + job],
+            f"{build}: import click": [[python, "-c", "import click"]],
+            f"{build}: --version": [[circlesub, "--version"]],
+            f"{build}: --help": [[circlesub, "--help"]],
+        }
     lines = []
     for label, fresh in (("bytecode cache present", False), ("no bytecode cache", True)):
-        m = interleaved(commands, fresh_cache=fresh)
-        lines.append(
-            f"start-up, {label}: refine tiny {m['refine tiny.csv -o tiny.svg']:.3f} s = "
-            f"{m['refine tiny.csv -o tiny.svg'] / m['import numpy']:.2f}x import numpy "
-            f"({m['import numpy']:.3f} s; with a BLAS thread per core "
-            f"{m['the same, BLAS threads per core'] / m['import numpy']:.2f}x); "
-            f"--version {m['--version'] / m['import click']:.2f}x, "
-            f"--help {m['--help'] / m['import click']:.2f}x import click "
-            f"({m['import click']:.3f} s)"
-        )
+        cpu: dict[str, float] = {}
+        m = interleaved(commands, fresh_cache=fresh, cpu=cpu)
+        for build in builds:
+            t = {k.split(": ", 1)[1]: v for k, v in m.items() if k.startswith(f"{build}: ")}
+            c = {k.split(": ", 1)[1]: v for k, v in cpu.items() if k.startswith(f"{build}: ")}
+
+            def ratio(name: str, to: str, t: dict[str, float] = t, c: dict[str, float] = c) -> str:
+                return f"{t[name] / t[to]:.2f}x (CPU {c[name] / c[to]:.2f}x)"
+
+            lines.append(
+                f"start-up, {label}, {build}: refine tiny {t['tiny']:.3f} s = "
+                f"{ratio('tiny', 'import numpy')} import numpy ({t['import numpy']:.3f} s); "
+                f"with a BLAS thread per core {ratio('tiny, BLAS per core', 'import numpy')}; "
+                f"--version {ratio('--version', 'import click')}, "
+                f"--help {ratio('--help', 'import click')} import click "
+                f"({t['import click']:.3f} s)"
+            )
     return lines
 
 
