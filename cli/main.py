@@ -21,13 +21,12 @@ BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
 if _is_the_program() and not any(name in os.environ for name in BLAS_THREADS):
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
-import signal  # noqa: E402
+import sys  # noqa: E402
 from typing import Any  # noqa: E402
 
 import click  # noqa: E402
 
 from circlesub import __version__  # noqa: E402
-from circlesub.errors import CliError, Terminated  # noqa: E402
 
 EXAMPLES = """
 \b
@@ -72,6 +71,35 @@ SUMMARIES = {
 }
 
 
+def terminal_columns() -> int:
+    """``shutil.get_terminal_size().columns``, without importing :mod:`shutil` (which
+    loads bz2, lzma and zlib): ``COLUMNS`` if positive, else the terminal's width on
+    stdout, else 80."""
+    try:
+        columns = int(os.environ["COLUMNS"])
+    except (KeyError, ValueError):
+        columns = 0
+    if columns <= 0:
+        try:
+            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns  # type: ignore[union-attr]
+        except (AttributeError, ValueError, OSError):
+            columns = 0
+    return columns or 80
+
+
+class Context(click.Context):
+    """click's context, but for the help's width (click's own rule: the terminal's,
+    at most ``max_content_width`` or 80, less 2, at least 50), which click's
+    :class:`click.HelpFormatter` would take from :func:`shutil.get_terminal_size`."""
+
+    def make_formatter(self) -> click.HelpFormatter:
+        width = self.terminal_width
+        if width is None and click.formatting.FORCED_WIDTH is None:
+            most = 80 if self.max_content_width is None else self.max_content_width
+            width = max(min(terminal_columns(), most) - 2, 50)
+        return self.formatter_class(width=width, max_width=self.max_content_width)
+
+
 class Group(click.Group):
     """Turns every expected failure into one line on stderr and a meaningful exit code.
 
@@ -79,6 +107,8 @@ class Group(click.Group):
     error (a bug), 130 interrupted (Ctrl-C), 128 + N terminated by signal N (143: SIGTERM).
     ``--debug`` shows the traceback instead.
     """
+
+    context_class = Context
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(COMMANDS)
@@ -113,6 +143,11 @@ class Group(click.Group):
             raise OneLineUsageError(e) from None
 
     def invoke(self, ctx: click.Context) -> Any:
+        # Here, not at the top: --version and --help end before (start-up).
+        import signal
+
+        from circlesub.errors import CliError, Terminated
+
         try:
             if signal.getsignal(signal.SIGINT) is _interrupted_early:  # from here on
                 signal.signal(signal.SIGINT, signal.default_int_handler)  # caught below
@@ -166,6 +201,8 @@ def _internal_message(e: Exception) -> str:
 
 
 def _signal_name(signum: int) -> str:
+    import signal
+
     try:
         return signal.Signals(signum).name
     except ValueError:
@@ -199,6 +236,8 @@ def _usage_line(e: click.UsageError, command: str) -> str:
         command = e.ctx.command_path
     # The program's own name, also when invoked under another (python -m, CliRunner).
     command = " ".join(["circlesub", *command.split()[1:]])
+    from circlesub.errors import CliError
+
     return CliError(f"{message} (see '{command} --help')", where).line()
 
 
