@@ -55,16 +55,20 @@ def _words(raw: bytes, nwords: int | None = None) -> NDArray[np.uint32]:
 
 
 def _digit_groups(lead: bool, blank_zero: bool = False) -> NDArray[np.uint32]:
-    """The 10,000 four-digit groups as words, built with whole-array arithmetic.
+    """The 10,000 four-digit groups as words, built with whole-array stores.
 
     ``lead=False``: ``"0042"`` (a group inside a number).  ``lead=True``: leading zeros
     as NUL, ``"\\0\\0" + "42"`` and ``"\\0\\0\\0" + "0"``; ``blank_zero``: group 0 all NUL.
     """
-    value = np.arange(10_000)
-    place = 10 ** np.arange(3, -1, -1)  # thousands, hundreds, tens, units
-    text = (value[:, None] // place % 10 + ord("0")).astype(np.uint8)
+    digit = np.arange(ord("0"), ord("9") + 1, dtype=np.uint8)
+    grid = np.empty((10, 10, 10, 10, 4), dtype=np.uint8)  # group abcd at [a, b, c, d]
+    for place in range(4):  # thousands, hundreds, tens, units
+        grid[..., place] = digit.reshape((10,) + (1,) * (3 - place))
+    text = grid.reshape(10_000, 4)
     if lead:
-        text[(value[:, None] < place) & (place > 1)] = 0  # leading zeros, not the units
+        zeros = np.logical_and.accumulate(text == ord("0"), axis=1)
+        zeros[:, 3] = False  # the units digit stays
+        text[zeros] = 0
     if blank_zero:
         text[0] = 0
     return text.view(np.uint32).ravel()
