@@ -12,7 +12,7 @@ if TYPE_CHECKING:
     from circlesub.schemes import Batch
 
 
-@dataclass
+@dataclass(eq=False)
 class Polyline:
     """One polyline as read from a file.
 
@@ -55,7 +55,7 @@ class Canvas:
     view_box: str | None = None
 
 
-@dataclass
+@dataclass(eq=False)
 class Document:
     """Everything read from one input."""
 
@@ -65,7 +65,7 @@ class Document:
     origin: object | None = None  # SVG kept as it is: circlesub.svgdoc.SvgSource
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Refined:
     """Refined polylines of one document, end to end (the writers' input).
 

@@ -346,7 +346,7 @@ def _int_number(v: NDArray[np.integer]) -> _Number:
 # --------------------------------------------------------------------------- rows
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Fixed:
     """A column of floats at fixed precision (NaN -> empty)."""
 
@@ -360,7 +360,7 @@ class Fixed:
             raise ValueError(f"Fixed needs a 1-d array, got shape {self.values.shape}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Ints:
     """A column of integers (bools as 0/1)."""
 
@@ -372,7 +372,7 @@ class Ints:
             raise ValueError(f"Ints needs a 1-d array, got shape {self.values.shape}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Labels:
     """A column whose row ``i`` is ``strings[index[i]]`` (ids, flags, separators).
 

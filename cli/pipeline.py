@@ -72,7 +72,7 @@ class Job:
     show_input: bool = False  # SVG output: draw the input control polygon and points
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Result:
     """One document refined: the polylines and their curvature table columns.
 
@@ -406,7 +406,7 @@ def sniff(data: bytes) -> str:
 # ----------------------------------------------------------------------------- prepare
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Prepared:
     """One document ready for the core: each polyline with its settings.
 
@@ -497,7 +497,7 @@ def simplified(
 # ----------------------------------------------------------------------------- plan
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Group:
     """Polylines that go through the core in one call.
 
@@ -517,7 +517,7 @@ class Group:
     valid: Batch
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Plan:
     """The groups of a job: fixed depths (across documents) and ``depth: auto`` ones
     (one per document, each within what its fixed depths leave of ``max_points``)."""
@@ -594,7 +594,7 @@ def _too_many(planned: int, config: Config, runs: list[tuple[Group, np.ndarray]]
 # ----------------------------------------------------------------------------- execute
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Output:
     """What one core call made, and what is measured on it (once, for every document).
 

@@ -33,7 +33,7 @@ def closes_on_start(points: np.ndarray) -> bool:
     return gap <= SAME_POINT * extent
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Counts:
     """Per polyline of a document, measured in bulk (whole arrays, no per-point loop).
 

@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 IntArray = NDArray[np.intp]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Simplified:
     """What :func:`simplify` kept.
 

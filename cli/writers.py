@@ -70,7 +70,7 @@ DERIVED_DIGITS = 4
 # --------------------------------------------------------------------------- layout
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Layout:
     """Where each point sits: its polyline and its place in it."""
 

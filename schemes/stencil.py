@@ -61,7 +61,7 @@ def cross_axis(v: FloatArray, e: FloatArray) -> FloatArray:
     return np.cross(v, e)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EndStencil:
     """The points next to each end of every polyline, ready for the end rules.
 

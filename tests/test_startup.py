@@ -19,6 +19,7 @@ import sysconfig
 from pathlib import Path, PurePath
 
 import click
+import numpy as np
 import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
@@ -255,3 +256,20 @@ def test_a_library_import_leaves_blas_alone() -> None:
 def test_a_paths_suffix_is_pathlibs(path: str) -> None:
     """The tiny job reads an output's suffix without pathlib, as pathlib would."""
     assert pipeline.path_suffix(path) == PurePath(path).suffix
+
+
+def test_records_of_arrays_compare_by_identity() -> None:
+    """The dataclasses that hold arrays have no generated ``__eq__``/``__hash__``: those
+    would raise on the arrays (ambiguous truth value, unhashable), and a tiny job would
+    pay for compiling them at start-up (docs/performance.md)."""
+    from circlesub.model import Polyline
+    from circlesub.schemes import Batch
+
+    points = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.2]])
+    for make in (
+        lambda: Batch.from_polylines([points], closed=[False]),
+        lambda: Polyline("p", points.copy(), closed=False),
+    ):
+        one, other = make(), make()
+        assert one == one and one != other
+        assert len({one, other}) == 2

@@ -48,7 +48,7 @@ _BOM = b"\xef\xbb\xbf"
 _NL, _CR, _COMMA, _HASH = 10, 13, 44, 35
 
 
-@dataclass
+@dataclass(eq=False)
 class _Table:
     """The cells of a CSV file, by column, with the line of each row."""
 
