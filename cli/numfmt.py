@@ -55,16 +55,20 @@ def _words(raw: bytes, nwords: int | None = None) -> NDArray[np.uint32]:
 
 
 def _digit_groups(lead: bool, blank_zero: bool = False) -> NDArray[np.uint32]:
-    """The 10,000 four-digit groups as words, built with whole-array arithmetic.
+    """The 10,000 four-digit groups as words, built with whole-array stores.
 
     ``lead=False``: ``"0042"`` (a group inside a number).  ``lead=True``: leading zeros
     as NUL, ``"\\0\\0" + "42"`` and ``"\\0\\0\\0" + "0"``; ``blank_zero``: group 0 all NUL.
     """
-    value = np.arange(10_000)
-    place = 10 ** np.arange(3, -1, -1)  # thousands, hundreds, tens, units
-    text = (value[:, None] // place % 10 + ord("0")).astype(np.uint8)
+    digit = np.arange(ord("0"), ord("9") + 1, dtype=np.uint8)
+    grid = np.empty((10, 10, 10, 10, 4), dtype=np.uint8)  # group abcd at [a, b, c, d]
+    for place in range(4):  # thousands, hundreds, tens, units
+        grid[..., place] = digit.reshape((10,) + (1,) * (3 - place))
+    text = grid.reshape(10_000, 4)
     if lead:
-        text[(value[:, None] < place) & (place > 1)] = 0  # leading zeros, not the units
+        zeros = np.logical_and.accumulate(text == ord("0"), axis=1)
+        zeros[:, 3] = False  # the units digit stays
+        text[zeros] = 0
     if blank_zero:
         text[0] = 0
     return text.view(np.uint32).ravel()
@@ -342,7 +346,7 @@ def _int_number(v: NDArray[np.integer]) -> _Number:
 # --------------------------------------------------------------------------- rows
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Fixed:
     """A column of floats at fixed precision (NaN -> empty)."""
 
@@ -356,7 +360,7 @@ class Fixed:
             raise ValueError(f"Fixed needs a 1-d array, got shape {self.values.shape}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Ints:
     """A column of integers (bools as 0/1)."""
 
@@ -368,7 +372,7 @@ class Ints:
             raise ValueError(f"Ints needs a 1-d array, got shape {self.values.shape}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Labels:
     """A column whose row ``i`` is ``strings[index[i]]`` (ids, flags, separators).
 

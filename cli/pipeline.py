@@ -25,7 +25,6 @@ import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
@@ -74,7 +73,7 @@ class Job:
     show_input: bool = False  # SVG output: draw the input control polygon and points
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Result:
     """One document refined: the polylines and their curvature table columns.
 
@@ -308,6 +307,8 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
         raise ConfigError("stdin ('-') can be read only once", "INPUT")
     if not many:
         return _checked([(job.output, job.curvature)])
+    from pathlib import Path  # not for one input (start-up)
+
     if job.output == STDIO or not Path(job.output).is_dir():
         raise ConfigError(
             "several inputs need an existing output directory (-o DIR/)"
@@ -343,8 +344,18 @@ def output_format(path: str, job: Job) -> str:
     """The format to write at ``path``: as asked, else from its suffix, else SVG."""
     if job.output_format is not None:
         return job.output_format
-    suffix = Path(path).suffix.lower().lstrip(".")
+    suffix = path_suffix(path).lower().lstrip(".")
     return suffix if path != STDIO and suffix in FORMATS else "svg"
+
+
+def path_suffix(path: str) -> str:
+    """``pathlib.PurePath(path).suffix``, without importing :mod:`pathlib` (which loads
+    urllib.parse and ipaddress): the last dot and what follows in the last name, if
+    that dot is neither its first nor its last character."""
+    names = [name for name in path.split(os.sep) if name and name != "."]
+    name = names[-1] if names else ""
+    dot = name.rfind(".")
+    return name[dot:] if 0 < dot < len(name) - 1 else ""
 
 
 # ----------------------------------------------------------------------------- read
@@ -400,7 +411,7 @@ def sniff(data: bytes) -> str:
 # ----------------------------------------------------------------------------- prepare
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Prepared:
     """One document ready for the core: each polyline with its settings.
 
@@ -491,7 +502,7 @@ def simplified(
 # ----------------------------------------------------------------------------- plan
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Group:
     """Polylines that go through the core in one call.
 
@@ -511,7 +522,7 @@ class Group:
     valid: Batch
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Plan:
     """The groups of a job: fixed depths (across documents) and ``depth: auto`` ones
     (one per document, each within what its fixed depths leave of ``max_points``)."""
@@ -588,7 +599,7 @@ def _too_many(planned: int, config: Config, runs: list[tuple[Group, np.ndarray]]
 # ----------------------------------------------------------------------------- execute
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Output:
     """What one core call made, and what is measured on it (once, for every document).
 
