@@ -110,6 +110,9 @@ straight windows).
 
 from __future__ import annotations
 
+import importlib
+import os
+from types import ModuleType
 from typing import NamedTuple
 
 import numpy as np
@@ -158,6 +161,27 @@ STEADY = 1e-11
 #: The start block of :func:`fast_fits`, fixed (deterministic) and with no simple
 #: relation to any conic's coefficients.
 START = np.array([[0.4, 0.3, 0.5, 0.2, 0.6, 0.3], [0.5, -0.2, -0.4, 0.6, -0.1, 0.3]]).T
+#: Windows per call of the compiled kernel (its state table, ``NSTATE`` doubles a
+#: window, stays in cache).
+KERNEL_CHUNK = 2048
+#: Set (to anything but ``0``), the numpy path runs even where the kernel is built.
+NO_COMPILED = "CIRCLESUB_NO_COMPILED"
+
+
+def _load_compiled() -> ModuleType | None:
+    """The optional compiled kernel ``circlesub.schemes._conicfit`` (schemes/_conicfit.c),
+    or None where it is not built or :data:`NO_COMPILED` forbids it."""
+    if os.environ.get(NO_COMPILED, "") not in ("", "0"):
+        return None
+    try:
+        return importlib.import_module("circlesub.schemes._conicfit")
+    except ImportError:
+        return None
+
+
+#: The compiled kernel :meth:`ConicFit._conic_points` uses, None for the numpy path
+#: (the same results, bit for bit).
+COMPILED = _load_compiled()
 
 
 def _perp(v: FloatArray) -> FloatArray:
@@ -555,7 +579,22 @@ def _assemble(chunks: list[tuple[slice, tuple[np.ndarray, ...]]], count: int) ->
 
 
 def _dot8(u: FloatArray, v: FloatArray) -> FloatArray:
-    return np.einsum("ij,ij->j", u, v)
+    """Column sums of ``u * v`` (m, n), in row order: the order does not depend on ``n``
+    (``np.einsum`` sums a single window's in another) and the compiled kernel repeats it."""
+    total = u[0] * v[0]
+    for i in range(1, len(u)):
+        total += u[i] * v[i]
+    return total
+
+
+def _dot3(u: FloatArray, v: FloatArray) -> FloatArray:
+    """``u . v`` over the first axis of (3, n) arrays, in order (as :func:`_dot8`)."""
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
+def _matvec3(m: FloatArray, v: FloatArray) -> FloatArray:
+    """``m v`` for (3, 3, n) matrices and (3, n) vectors, each row summed in order."""
+    return np.array([m[i, 0] * v[0] + m[i, 1] * v[1] + m[i, 2] * v[2] for i in range(3)])
 
 
 def _centre(v: FloatArray) -> FloatArray:
@@ -648,8 +687,10 @@ def _closed_form(
     np.negative(nxr, out=e[4:])
     # Gram-Schmidt on (1, d, a) (twice for a): T = [[2, t12, t13], [0, t22, t23], [0, 0, t33]].
     t12 = _centre(d)
-    # (summed in the windows' order, as numpy sums it for the window-ordered input)
-    t22 = np.sqrt(_dot8(*(np.asfortranarray(d),) * 2))
+    # Summed as np.einsum sums a window-ordered copy (two lanes of alternate rows, each
+    # from the last row up), the order this method has always used.
+    sq = d * d
+    t22 = np.sqrt((((sq[6] + sq[4]) + sq[2]) + sq[0]) + (((sq[7] + sq[5]) + sq[3]) + sq[1]))
     d /= t22
     t13 = _centre(a)
     t23 = _dot8(d, a)
@@ -675,8 +716,8 @@ def _closed_form(
     g = (_dot8(b, b), _dot8(c, c), _dot8(e, e), _dot8(b, c), _dot8(b, e), _dot8(c, e))
     g00, g11, g22, g01, g02, g12 = g
     top2 += g00 + g11 + g22
-    ksq = np.einsum("ijn,ijn->n", k, k)
-    w = np.einsum("kin,kjn->ijn", k, k)
+    ksq = _dot8(k.reshape(9, n), k.reshape(9, n))
+    w = np.array([[_dot3(k[:, i], k[:, j]) for j in range(3)] for i in range(3)])
     # Cholesky W = L L^T, M = L^-1, H = M G M^T.
     l11 = np.sqrt(1.0 + w[0, 0])
     l21, l31 = w[0, 1] / l11, w[0, 2] / l11
@@ -719,7 +760,7 @@ def _closed_form(
     first = (size0 >= size1) & (size0 >= size2)
     second = ~first & (size1 >= size2)
     z = np.where(first, (c00, c01, c02), np.where(second, (c01, c11, c12), (c02, c12, c22)))
-    z /= np.sqrt(np.einsum("in,in->n", z, z))
+    z /= np.sqrt(_dot3(z, z))
     # (e1, e2) completing z: e1 = unit(axis x z) for the axis least along z, e2 = z x e1.
     za = np.abs(z)
     zero = np.zeros(n)
@@ -728,15 +769,14 @@ def _closed_form(
     e1 = np.where(
         least0, (zero, -z[2], z[1]), np.where(least1, (z[2], zero, -z[0]), (-z[1], z[0], zero))
     )
-    e1 /= np.sqrt(np.einsum("in,in->n", e1, e1))
+    e1 /= np.sqrt(_dot3(e1, e1))
     e2 = np.array(
         (z[1] * e1[2] - z[2] * e1[1], z[2] * e1[0] - z[0] * e1[2], z[0] * e1[1] - z[1] * e1[0])
     )
     hm = _sym3((h00, h11, h22, h01, h02, h12))
-    he1 = np.einsum("ijn,jn->in", hm, e1)
-    he2 = np.einsum("ijn,jn->in", hm, e2)
-    s11, s22 = np.einsum("in,in->n", e1, he1), np.einsum("in,in->n", e2, he2)
-    s12 = 0.5 * (np.einsum("in,in->n", e1, he2) + np.einsum("in,in->n", e2, he1))
+    he1, he2 = _matvec3(hm, e1), _matvec3(hm, e2)
+    s11, s22 = _dot3(e1, he1), _dot3(e2, he2)
+    s12 = 0.5 * (_dot3(e1, he2) + _dot3(e2, he1))
     # One Jacobi rotation diagonalises the 2x2 [[s11, s12], [s12, s22]].
     zeta = np.full_like(s12, np.inf)
     np.divide(s22 - s11, 2 * s12, out=zeta, where=s12 != 0)
@@ -769,8 +809,8 @@ def _finish(closed: _Closed, settle: bool) -> tuple[np.ndarray, ...]:
     g = tuple(g_rows)
     g00, g11, g22 = g[:3]
     n = k.shape[-1]
-    l6 = -np.einsum("ijn,jn->in", k, q6)
-    l5 = -np.einsum("ijn,jn->in", k, q5)
+    l6 = -_matvec3(k, q6)
+    l5 = -_matvec3(k, q5)
     # W(lambda) differs from W(0) by about lambda |T^-1|^2 |K|^2: where that may show,
     # inverse iteration with W(lambda) (twice; the two must agree).
     tinv = np.zeros((3, 3, n))
@@ -778,7 +818,7 @@ def _finish(closed: _Closed, settle: bool) -> tuple[np.ndarray, ...]:
     tinv[0, 1] = -t12 * 0.5 * tinv[1, 1]
     tinv[1, 2] = -t23 * tinv[1, 1] * tinv[2, 2]
     tinv[0, 2] = -(t12 * tinv[1, 2] + t13 * tinv[2, 2]) * 0.5
-    nsq = np.einsum("ijn,ijn->n", tinv, tinv)
+    nsq = _dot8(tinv.reshape(9, n), tinv.reshape(9, n))
     lam0 = np.maximum(mu6, 0.0)
     hnorm = np.abs(h00) + np.abs(h11) + np.abs(h22)
     good = np.ones(n, dtype=bool)
@@ -808,7 +848,7 @@ def _finish(closed: _Closed, settle: bool) -> tuple[np.ndarray, ...]:
         )  # fmt: skip
         (q_1, _, lam_1), (q_2, l_2, lam_2) = steps
         q6[:, late_at], l6[:, late_at] = q_2, l_2
-        turn = np.where(np.einsum("in,in->n", q_1, q_2) < 0, -1.0, 1.0)
+        turn = np.where(_dot3(q_1, q_2) < 0, -1.0, 1.0)
         good[late_at] = np.abs(q_2 - turn * q_1).max(axis=0) <= STEADY
         lam_2 = np.maximum(lam_2, 0.0)
         s6[late_at] = np.sqrt(lam_2)
@@ -949,7 +989,7 @@ def _chord_to_window(q: FloatArray, ln: FloatArray, cs: FloatArray, sn: FloatArr
     ``q = (b / sqrt 2, c, e)`` and ``l = (g, d, a)`` (``x' = cs x + sn y``,
     ``y' = cs y - sn x``)."""
     vec = np.stack((ln[2], q[0], q[1], ln[1], q[2], ln[0]))
-    vec /= np.sqrt(np.einsum("in,in->n", vec, vec))
+    vec /= np.sqrt(_dot8(vec, vec))
     ap, bp, cp, dp, ep, gp = vec
     bp *= ROOT2
     cc, ss, cross = cs * cs, sn * sn, cs * sn
@@ -1045,6 +1085,22 @@ class ConicFit(Scheme):
         """
         fraction = float(self.values["sagitta_fraction"])
         q, nq = q_circle.copy(), nq_circle.copy()
+        if COMPILED is not None:
+            status = _compiled_points(
+                COMPILED, p, normals, window, q_circle, nq_circle, fraction, q, nq
+            )
+            _qr_rest(
+                p,
+                normals,
+                window,
+                q_circle,
+                nq_circle,
+                fraction,
+                q,
+                nq,
+                np.flatnonzero(status == COMPILED.FALLBACK),
+            )
+            return q, nq
         rest = []
         for lo in range(0, len(window), BLOCK):
             part = slice(lo, lo + BLOCK)
@@ -1059,11 +1115,66 @@ class ConicFit(Scheme):
             _put_points(q, nq, lo + sel, sub, last, sure)
             rest.append(lo + sel[~sure])
         again = np.concatenate(rest) if rest else np.zeros(0, dtype=np.intp)
-        if len(again):
-            win, _ = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
-            last = _qr_points(win, fraction * np.abs(win.s_circle))
-            _put_points(q, nq, again, win, last, np.ones(len(again), dtype=bool))
+        _qr_rest(p, normals, window, q_circle, nq_circle, fraction, q, nq, again)
         return q, nq
+
+
+def _qr_rest(
+    p: FloatArray,
+    normals: FloatArray,
+    window: np.ndarray,
+    q_circle: FloatArray,
+    nq_circle: FloatArray,
+    fraction: float,
+    q: FloatArray,
+    nq: FloatArray,
+    again: np.ndarray,
+) -> None:
+    """The conic points of the windows ``again`` by :func:`_qr_points`, into ``q, nq``."""
+    if len(again):
+        win, _ = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
+        last = _qr_points(win, fraction * np.abs(win.s_circle))
+        _put_points(q, nq, again, win, last, np.ones(len(again), dtype=bool))
+
+
+def _compiled_points(
+    kernel: ModuleType,
+    p: FloatArray,
+    normals: FloatArray,
+    window: np.ndarray,
+    q_circle: FloatArray,
+    nq_circle: FloatArray,
+    fraction: float,
+    q: FloatArray,
+    nq: FloatArray,
+) -> np.ndarray:
+    """:meth:`ConicFit._conic_points`'s fitted windows by the compiled kernel, into ``q,
+    nq``; its status per window (``kernel.FALLBACK``: for :func:`_qr_points`).
+
+    The kernel repeats :func:`_Window.build`, :func:`_reduced_points` and
+    :func:`_put_points` per window, bit for bit; numpy computes the one step between its
+    two passes, the angle of :func:`_closed_form`'s trigonometric formula (numpy's
+    ``arccos`` need not be the C library's).
+    """
+    p, normals = np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(normals, dtype=float)
+    window = np.ascontiguousarray(window, dtype=np.int64)
+    q_circle = np.ascontiguousarray(q_circle, dtype=float)
+    nq_circle = np.ascontiguousarray(nq_circle, dtype=float)
+    count = len(window)
+    status = np.empty(count, dtype=np.int8)
+    size = min(count, KERNEL_CHUNK)
+    state = np.empty((size, kernel.NSTATE))
+    det, spread = np.empty((2, size))
+    for lo in range(0, count, KERNEL_CHUNK):
+        hi = min(lo + KERNEL_CHUNK, count)
+        d, sp = det[: hi - lo], spread[: hi - lo]
+        args = (p, normals, len(p), window, count, q_circle, nq_circle, fraction, lo, hi)
+        if kernel.prepare(*args, state, d, sp, status):
+            with np.errstate(all="ignore"):  # as in reduced_fits
+                half = np.clip(d / (2 * np.where(sp > 0, sp, 1.0) ** 3), -1.0, 1.0)
+                angle = np.cos(np.arccos(half) / 3)
+            kernel.finish(state, angle, q, nq, status, count, lo, hi)
+    return status
 
 
 def _put_points(

@@ -23,7 +23,9 @@ Sections:
    timed in turns (issue 13);
 7. the SVG and curvature writers against the code they replaced (issue 12/13).
 
-``BENCH_ONLY=readers`` runs section 4 alone.
+``BENCH_ONLY=readers`` runs section 4 alone, ``BENCH_ONLY=conic`` section 6 alone
+(whose ``conic-fit`` row is the compiled kernel where it is built, ``conic-fit, numpy``
+the numpy path beside it).
 """
 
 from __future__ import annotations
@@ -443,7 +445,10 @@ def import_costs(table: list[list[str]]) -> None:
 
 def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
     """conic-fit's step, today's vs the all-SVD one vs circle-four-point, in turns."""
+    from circlesub.schemes import conicfit
+
     cls = scheme_class("conic-fit")
+    kernel = conicfit.COMPILED
 
     def svd_points(self, p, normals, window, q_circle, nq_circle):
         fraction = float(self.values["sagitta_fraction"])
@@ -462,6 +467,18 @@ def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
 
         return run
 
+    def numpy_step(batch: Batch) -> Callable[[], object]:
+        call = step_only(batch, "conic-fit")
+
+        def run() -> object:
+            conicfit.COMPILED = None
+            try:
+                return call()
+            finally:
+                conicfit.COMPILED = kernel
+
+        return run
+
     cases = (
         ("1 x 500,000 closed", Batch.from_polylines([blob(500_000, rng)], True)),
         ("10,000 x 16 open", Batch.from_polylines(strokes(10_000, 16, rng), False)),
@@ -472,6 +489,8 @@ def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
             "conic-fit, SVD": old_step(batch),
             "conic-fit": step_only(batch, "conic-fit"),
         }
+        if kernel is not None:
+            calls["conic-fit, numpy"] = numpy_step(batch)
         out = len(refine(batch, "circle-four-point", 1).points)
         times: dict[str, list[float]] = {name: [] for name in calls}
         for call in calls.values():
@@ -483,10 +502,12 @@ def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
                 times[name].append(time.perf_counter() - start)
         t = {name: statistics.median(v) for name, v in times.items()}
         base = t["circle-four-point"]
-        for name in ("conic-fit, SVD", "conic-fit"):
+        for name in [n for n in calls if n.startswith("conic-fit")]:
             note = f"{t[name] / base:.1f} x circle-four-point's time"
-            if name == "conic-fit":
+            if name != "conic-fit, SVD":
                 note += f"; {t['conic-fit, SVD'] / t[name]:.1f} x faster than the SVD"
+            if name == "conic-fit":
+                note += " (compiled kernel)" if kernel is not None else " (numpy: not built)"
             row(table, "conic-fit", f"{name} step", label, f"{out:,}", f"{t[name]:.4f}",
                 f"{out / t[name] / 1e6:.2f}", note)  # fmt: skip
 
@@ -498,16 +519,19 @@ def main() -> None:
           f"Python {platform.python_version()}, numpy {np.__version__}; "
           f"medians of {RUNS} runs after a warm-up", flush=True)  # fmt: skip
     only = os.environ.get("BENCH_ONLY")
-    if only not in (None, "readers"):
-        raise SystemExit(f"BENCH_ONLY={only}: only 'readers' is known")
-    if only is None:
+    if only not in (None, "readers", "conic"):
+        raise SystemExit(f"BENCH_ONLY={only}: only 'readers' and 'conic' are known")
+    if only == "conic":
+        conic_fit(table, rng)
+    elif only is None:
         ours = kernels(table, rng)
         alternatives(table, rng, ours)
         with tempfile.TemporaryDirectory() as tmp:
             whole_command(table, rng, Path(tmp))
         svg_writers(table, rng)
-    with tempfile.TemporaryDirectory() as tmp:
-        readers(table, rng, Path(tmp))
+    if only in (None, "readers"):
+        with tempfile.TemporaryDirectory() as tmp:
+            readers(table, rng, Path(tmp))
     if only is None:
         startup(table)
         import_costs(table)
