@@ -304,7 +304,7 @@ static Reduced finish_one(const Closed *c, int settle)
     int late = beta0 > EPS * 1e-2;
     double late_push = 0.0;
     if (settle && late) {
-        double q_1[3], lam_1, q_2[3], l_2[3], lam_2;
+        double q_1[3], lam_1 = 0.0, q_2[3], l_2[3], lam_2 = 0.0;
         lambda_steps(c, ti, lam0, q_1, &lam_1, q_2, l_2, &lam_2);
         memcpy(q6, q_2, sizeof q6);
         memcpy(l6, l_2, sizeof l6);
@@ -458,12 +458,24 @@ static int prepare_one(const double *p, const double *nrm, const int64_t *win,
     }
     double cx = (((x[0] + x[1]) + x[2]) + x[3]) / 4;
     double cy = (((y[0] + y[1]) + y[2]) + y[3]) / 4;
-    double scale = 0.0;
+    /* scale: the largest hypot. hypot (correct to under an ulp) is called only where
+     * the squared length is within 1e-12 of the largest, which no other can exceed;
+     * on all four where the squares may have overflowed, underflowed or are NaN. */
+    double r2[4], most = 0.0;
     for (int i = 0; i < 4; i++) {
         x[i] = x[i] - cx;
         y[i] = y[i] - cy;
+        r2[i] = x[i] * x[i] + y[i] * y[i];
+        most = i ? np_max(most, r2[i]) : r2[i];
+    }
+    double least = (most < INFINITY && most > 1e-280) ? most * (1 - 1e-12) : -INFINITY;
+    double scale = NAN;
+    for (int i = 0, first = 1; i < 4; i++) {
+        if (!(r2[i] >= least) && least > -INFINITY)
+            continue;
         double h = hypot(x[i], y[i]);
-        scale = i ? np_max(scale, h) : h;
+        scale = first ? h : np_max(scale, h);
+        first = 0;
     }
     *det_out = 0.0;
     *spread_out = 1.0;
@@ -763,6 +775,7 @@ static int get_buffer(PyObject *obj, Py_buffer *view, Py_ssize_t itemsize, Py_ss
 
 static PyObject *py_prepare(PyObject *self, PyObject *args)
 {
+    (void)self;
     PyObject *op, *onrm, *owin, *oqc, *onqc, *ost, *odet, *ospread, *ostatus;
     Py_ssize_t npoints, nwin, lo, hi;
     double fraction;
@@ -834,6 +847,7 @@ done:
 
 static PyObject *py_finish(PyObject *self, PyObject *args)
 {
+    (void)self;
     PyObject *ost, *ocos, *oq, *onq, *ostatus;
     Py_ssize_t nwin, lo, hi;
     if (!PyArg_ParseTuple(args, "OOOOOnnn", &ost, &ocos, &oq, &onq, &ostatus, &nwin, &lo, &hi))
@@ -893,9 +907,12 @@ static PyMethodDef methods[] = {
 };
 
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_conicfit",
-    "conic-fit's compiled per-window kernel (optional; bit-identical to the numpy path).", -1,
-    methods,
+    PyModuleDef_HEAD_INIT,
+    .m_name = "_conicfit",
+    .m_doc = "conic-fit's compiled per-window kernel (optional; bit-identical to the numpy "
+             "path).",
+    .m_size = -1,
+    .m_methods = methods,
 };
 
 PyMODINIT_FUNC PyInit__conicfit(void)

@@ -324,9 +324,11 @@ def test_reduced_fits_bound_the_svd(kind, settle):
 
 def counting_fits(monkeypatch) -> dict[str, int]:
     """Count the windows fitted by the reduced closed form (first pass), by QR and
-    inverse iteration, and by the SVD."""
+    inverse iteration, and by the SVD: on the numpy path (the compiled kernel's own
+    count is in test_conicfit_compiled.py)."""
     import circlesub.schemes.conicfit as cf
 
+    monkeypatch.setattr(cf, "COMPILED", None)
     counts = {"reduced": 0, "fast": 0, "svd": 0}
     reduced, fast, svd = cf.reduced_fits, cf.fast_fits, cf.fit_conics
 

@@ -59,3 +59,53 @@ def test_the_command_line_uses_only_the_core_public_api() -> None:
         for m in private.finditer(path.read_text())
     ]
     assert offenders == []
+
+
+def _build(kind: str, tmp_path: Path) -> list[str]:
+    """The names in an sdist or wheel built from a copy of the sources (no ``.venv``,
+    no built extension), by the build backend in this interpreter."""
+    import shutil
+    import tarfile
+    import zipfile
+
+    src = tmp_path / "src"
+    src.mkdir()
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / name, src / name)
+    for folder in ("cli", "schemes"):
+        shutil.copytree(
+            ROOT / folder, src / folder, ignore=shutil.ignore_patterns("__pycache__", "*.so")
+        )
+    out = tmp_path / "dist"
+    code = f"from setuptools import build_meta; print(build_meta.build_{kind}({str(out)!r}))"
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=src, capture_output=True, text=True, check=True
+    )
+    built = out / done.stdout.strip().splitlines()[-1]
+    if kind == "sdist":
+        with tarfile.open(built) as tar:
+            return tar.getnames()
+    with zipfile.ZipFile(built) as wheel:
+        return wheel.namelist()
+
+
+def test_sdist_carries_the_kernel_source(tmp_path: Path) -> None:
+    names = _build("sdist", tmp_path)
+    assert any(n.endswith("/schemes/_conicfit.c") for n in names)
+    assert any(n.endswith("/schemes/conicfit.py") for n in names)
+
+
+def test_wheel_holds_one_package_and_the_built_kernel(tmp_path: Path) -> None:
+    """The wheel installs ``circlesub`` only, with conic-fit's compiled kernel unless
+    the machine has no C compiler (the extension is optional)."""
+    import os
+
+    names = _build("wheel", tmp_path)
+    tops = {n.split("/")[0] for n in names}
+    assert {t for t in tops if not t.endswith(".dist-info")} == {"circlesub"}
+    assert "circlesub/schemes/conicfit.py" in names
+    kernel = [n for n in names if n.startswith("circlesub/schemes/_conicfit.")]
+    if os.environ.get("CIRCLESUB_NO_COMPILER"):
+        assert kernel == []
+    else:
+        assert len(kernel) == 1 and kernel[0].endswith(".so"), kernel
