@@ -31,6 +31,7 @@
 #define NOISE 16.0
 #define SHAKE 1e-13
 #define STEADY 1e-11
+#define OPPOSITE 1e-12
 
 /* Status per window. */
 #define SKIP 0    /* on a circle or of coinciding points: the circle-fit point stays */
@@ -72,6 +73,34 @@ static inline double norm2(double x, double y)
 typedef struct {
     double cx, cy, scale, mx, my, ux, uy, chord, s_circle, ncx, ncy, band;
 } Win;
+
+/* circlefit.fit_points of the span a -> b: the circle-fit point q and normal nq. */
+static void circle_fit(double ax, double ay, double bx, double by, double nax, double nay,
+                       double nbx, double nby, double *q, double *nq)
+{
+    double ch0 = bx - ax, ch1 = by - ay;
+    double m0 = nax + nbx, m1 = nay + nby;
+    double one_plus_cos = 0.5 * (m0 * m0 + m1 * m1);
+    int opposite = one_plus_cos <= OPPOSITE;
+    double half = (nbx * nay - nby * nax) / (opposite ? 1.0 : one_plus_cos);
+    double offset = 0.5 * half / (1.0 + sqrt(1.0 + half * half));
+    if (opposite)
+        offset = 0.0;
+    double perp0 = -ch1, perp1 = ch0;
+    q[0] = (ax + 0.5 * ch0) + offset * perp0;
+    q[1] = (ay + 0.5 * ch1) + offset * perp1;
+    double length = norm2(perp0, perp1);
+    double y0 = perp0 / nonzero(length), y1 = perp1 / nonzero(length);
+    int turn = (y0 * m0 + y1 * m1) < 0;
+    nq[0] = turn ? -y0 : y0;
+    nq[1] = turn ? -y1 : y1;
+    if (!(length > 0)) { /* no chord direction: the mean normal, or na */
+        double mean_len = norm2(m0, m1);
+        int has = mean_len > 0;
+        nq[0] = has ? m0 / nonzero(mean_len) : nax;
+        nq[1] = has ? m1 / nonzero(mean_len) : nay;
+    }
+}
 
 typedef struct {
     int ok, root, sure;
@@ -442,11 +471,12 @@ static inline double dot8(const double *u, const double *v)
     return s;
 }
 
-/* Window set-up (_Window.build) and the closed form up to the trigonometric formula.
- * Returns SKIP or PENDING; fills st[] and *det, *spread. */
-static int prepare_one(const double *p, const double *nrm, const int64_t *win,
-                       const double *qc, const double *nqc, double fraction, double *st,
-                       double *det_out, double *spread_out)
+/* The span's circle-fit point (into qc, nqc), the window set-up (_Window.build) and the
+ * closed form up to the trigonometric formula. Returns SKIP or PENDING; fills st[] and
+ * *det, *spread. */
+static int prepare_one(const double *p, const double *nrm, const int64_t *win, double *qc,
+                       double *nqc, double fraction, double *st, double *det_out,
+                       double *spread_out)
 {
     double x[4], y[4], nx[4], ny[4];
     for (int i = 0; i < 4; i++) {
@@ -456,6 +486,7 @@ static int prepare_one(const double *p, const double *nrm, const int64_t *win,
         nx[i] = nrm[2 * j];
         ny[i] = nrm[2 * j + 1];
     }
+    circle_fit(x[1], y[1], x[2], y[2], nx[1], ny[1], nx[2], ny[2], qc, nqc);
     double cx = (((x[0] + x[1]) + x[2]) + x[3]) / 4;
     double cy = (((y[0] + y[1]) + y[2]) + y[3]) / 4;
     /* scale: the largest hypot. hypot (correct to under an ulp) is called only where
@@ -796,9 +827,9 @@ static PyObject *py_prepare(PyObject *self, PyObject *args)
     got++;
     if (get_buffer(owin, &bw, 8, 4 * nwin, 0, "window") < 0) goto done;
     got++;
-    if (get_buffer(oqc, &bq, 8, 2 * nwin, 0, "q_circle") < 0) goto done;
+    if (get_buffer(oqc, &bq, 8, 2 * nwin, 1, "q") < 0) goto done;
     got++;
-    if (get_buffer(onqc, &bnq, 8, 2 * nwin, 0, "nq_circle") < 0) goto done;
+    if (get_buffer(onqc, &bnq, 8, 2 * nwin, 1, "nq") < 0) goto done;
     got++;
     if (PyObject_GetBuffer(ost, &bst, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
     got++;
@@ -813,7 +844,8 @@ static PyObject *py_prepare(PyObject *self, PyObject *args)
     if (get_buffer(ostatus, &bstatus, 1, nwin, 1, "status") < 0) goto done;
     got++;
     {
-        const double *p = bp.buf, *nrm = bn.buf, *qc = bq.buf, *nqc = bnq.buf;
+        const double *p = bp.buf, *nrm = bn.buf;
+        double *qc = bq.buf, *nqc = bnq.buf;
         const int64_t *win = bw.buf;
         double *st = bst.buf, *det = bdet.buf, *spread = bspread.buf;
         int8_t *status = bstatus.buf;
@@ -899,8 +931,9 @@ done:
 
 static PyMethodDef methods[] = {
     {"prepare", py_prepare, METH_VARARGS,
-     "prepare(points, normals, n_points, window, n_windows, q_circle, nq_circle, fraction, "
-     "lo, hi, state, det, spread, status) -> windows to finish"},
+     "prepare(points, normals, n_points, window, n_windows, q, nq, fraction, lo, hi, "
+     "state, det, spread, status) -> windows to finish; the spans' circle-fit points "
+     "into q, nq"},
     {"finish", py_finish, METH_VARARGS,
      "finish(state, cos, q, nq, status, n_windows, lo, hi) -> windows for the fallback"},
     {NULL, NULL, 0, NULL},

@@ -89,23 +89,35 @@ noisy 2:1 ellipse: 24 even points + N(0, 0.03) max 4.88 [8.18]     max 12.7 [22.
 So on generic data conic-fit's curvature is about 2.5-3 times rougher than
 circle-fit's (as docs/mathematics.md 3.2 predicted). Where it wins is on conics with exact
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
-(implicit value), against 5.7e-2 for circle-fit. Speed (``make bench``, the
-``conic-fit`` rows, in turns on a loaded 2-core machine): one step from 500k to 1M
-points 5.7-7.4 times faster than with the SVD alone, 10,000 noisy strokes of 16
-points 4.0-4.2 times (three runs on a loaded machine, once 10.5 times on a quieter
-one; earlier states of this code 5.1-6.7 and 2.7-4.5; the QR path alone: 2.4 and
-2.5 times). The
+(implicit value), against 5.7e-2 for circle-fit. The
 closed form serves 99% of a fine curve's windows (QR 0.8%, the SVD 0.2%) and 97% of
 noisy ones (3.4%, 1.3%).
 It costs about 900 element operations per window, which whole-array numpy runs at
 about 1 microsecond, and the windows' set-up, the guards and the vouching as much
-again (docs/performance.md, "Where the time goes"): the 10x of issue 13 on both
-shapes would need compiled code (a fused loop per window). Tried
+again (docs/performance.md, "Where the time goes"). Tried
 and dropped: the eigenvector of the 6x6 ``A^T A`` (squares the condition number:
 points off by up to 1.7e-7 on fine windows, whose s5 / s1 is near 1e-10);
 ``np.linalg.eigh`` of the stacked 3x3 (slower than the closed form); eliminating
 ``d, e, g`` instead (``e`` is the line's own coefficient, ill conditioned on nearly
 straight windows).
+
+Compiled kernel
+---------------
+Where the install could build it, ``circlesub.schemes._conicfit`` (schemes/_conicfit.c,
+the CPython C API and buffer protocol only; optional in pyproject.toml) runs
+:func:`_Window.build`, :func:`_reduced_points` and :func:`_put_points` as one loop per
+window, each expression in numpy's order and rounding (no FMA contraction): every
+output is bit for bit the numpy path's (tests/test_conicfit_compiled.py). numpy
+computes, between its two passes, the one step whose numpy functions are not the C
+library's (``arccos``, ``cos`` and ``** 3`` of the trigonometric eigenvalue), and the
+QR and SVD fallbacks. So that it can, the numpy path's short reductions are explicit
+sums in a fixed order (``np.einsum`` sums a single window's in another).
+``CIRCLESUB_NO_COMPILED=1`` forces the numpy path (:data:`COMPILED` None). Speed
+(``BENCH_ONLY=conic tests/bench/bench.py``, docs/performance.md): one step from 500k
+to 1M points about 12 times faster than with the SVD alone, the numpy path 6-7 times;
+10,000 noisy strokes of 16 points about 8 times, the numpy path 4 times. The rest of
+the compiled step is the circle fit's (normals, circle-fit points, interleaving;
+half the strokes' step) and the fallbacks.
 """
 
 from __future__ import annotations
@@ -1053,21 +1065,62 @@ class ConicFit(Scheme):
         topo = batch.topology
         p = batch.points
         b, c = topo.span_b, topo.span_c
-        q, nq = fit_points(p[b], p[c], normals[b], normals[c])
         a, d = topo.prev[b], topo.nxt[c]
         # Spans with four distinct window points (open end spans and closed triangles
         # keep the circle-fit point).
         inner = (a >= 0) & (d >= 0) & (a != c) & (d != b)
         sel = np.flatnonzero(inner)
+        if COMPILED is not None:
+            q, nq = self._compiled_spans(p, normals, (a, b, c, d), inner, sel)
+        else:
+            q, nq = self._numpy_spans(p, normals, (a, b, c, d), inner, sel)
+        points, offsets = topo.interleave(p, q)
+        out_normals, _ = topo.interleave(normals, nq)
+        return Batch(points, offsets, batch.closed, out_normals)
+
+    def _numpy_spans(
+        self,
+        p: FloatArray,
+        normals: FloatArray,
+        abcd: tuple[np.ndarray, ...],
+        inner: np.ndarray,
+        sel: np.ndarray,
+    ) -> tuple[FloatArray, FloatArray]:
+        """The new points and normals of the spans ``b -> c`` with neighbours ``a, d``:
+        circle-fit's, then :meth:`_conic_points` where ``inner``."""
+        a, b, c, d = abcd
+        q, nq = fit_points(p[b], p[c], normals[b], normals[c])
         if len(sel) == len(inner):  # e.g. closed polylines: no gathers
             window = np.stack((a, b, c, d), axis=1)
             q, nq = self._conic_points(p, normals, window, q, nq)
         elif len(sel):
             window = np.stack((a[sel], b[sel], c[sel], d[sel]), axis=1)
             q[sel], nq[sel] = self._conic_points(p, normals, window, q[sel], nq[sel])
-        points, offsets = topo.interleave(p, q)
-        out_normals, _ = topo.interleave(normals, nq)
-        return Batch(points, offsets, batch.closed, out_normals)
+        return q, nq
+
+    def _compiled_spans(
+        self,
+        p: FloatArray,
+        normals: FloatArray,
+        abcd: tuple[np.ndarray, ...],
+        inner: np.ndarray,
+        sel: np.ndarray,
+    ) -> tuple[FloatArray, FloatArray]:
+        """:meth:`_numpy_spans` by the compiled kernel, bit for bit: it computes the
+        inner spans' circle-fit points itself (:func:`fit_points` is elementwise)."""
+        assert COMPILED is not None
+        a, b, c, d = abcd
+        fraction = float(self.values["sagitta_fraction"])
+        if len(sel) == len(inner):
+            window = np.stack((a, b, c, d), axis=1)
+            return _compiled_points(COMPILED, p, normals, window, fraction)
+        q, nq = np.empty((2, len(b), 2))
+        rest = np.flatnonzero(~inner)
+        q[rest], nq[rest] = fit_points(p[b[rest]], p[c[rest]], normals[b[rest]], normals[c[rest]])
+        if len(sel):
+            window = np.stack((a[sel], b[sel], c[sel], d[sel]), axis=1)
+            q[sel], nq[sel] = _compiled_points(COMPILED, p, normals, window, fraction)
+        return q, nq
 
     def _conic_points(
         self,
@@ -1077,7 +1130,8 @@ class ConicFit(Scheme):
         q_circle: FloatArray,
         nq_circle: FloatArray,
     ) -> tuple[FloatArray, FloatArray]:
-        """Conic points and normals of the spans with windows ``(S, 4)`` (A, B, C, D).
+        """Conic points and normals of the spans with windows ``(S, 4)`` (A, B, C, D), by
+        numpy (where the compiled kernel runs, :meth:`_compiled_spans` does this).
 
         In blocks of ``BLOCK`` windows (so that the work stays in cache), each by
         :func:`_reduced_points`; the windows it cannot vouch for go, all together, to
@@ -1085,22 +1139,6 @@ class ConicFit(Scheme):
         """
         fraction = float(self.values["sagitta_fraction"])
         q, nq = q_circle.copy(), nq_circle.copy()
-        if COMPILED is not None:
-            status = _compiled_points(
-                COMPILED, p, normals, window, q_circle, nq_circle, fraction, q, nq
-            )
-            _qr_rest(
-                p,
-                normals,
-                window,
-                q_circle,
-                nq_circle,
-                fraction,
-                q,
-                nq,
-                np.flatnonzero(status == COMPILED.FALLBACK),
-            )
-            return q, nq
         rest = []
         for lo in range(0, len(window), BLOCK):
             part = slice(lo, lo + BLOCK)
@@ -1138,29 +1176,21 @@ def _qr_rest(
 
 
 def _compiled_points(
-    kernel: ModuleType,
-    p: FloatArray,
-    normals: FloatArray,
-    window: np.ndarray,
-    q_circle: FloatArray,
-    nq_circle: FloatArray,
-    fraction: float,
-    q: FloatArray,
-    nq: FloatArray,
-) -> np.ndarray:
-    """:meth:`ConicFit._conic_points`'s fitted windows by the compiled kernel, into ``q,
-    nq``; its status per window (``kernel.FALLBACK``: for :func:`_qr_points`).
+    kernel: ModuleType, p: FloatArray, normals: FloatArray, window: np.ndarray, fraction: float
+) -> tuple[FloatArray, FloatArray]:
+    """The new points and normals of the spans with windows ``window`` (S, 4) by the
+    compiled kernel: :func:`fit_points`, :func:`_Window.build`, :func:`_reduced_points`
+    and :func:`_put_points` per window, bit for bit; the windows it cannot vouch for
+    by :func:`_qr_points`, as in :meth:`ConicFit._conic_points`.
 
-    The kernel repeats :func:`_Window.build`, :func:`_reduced_points` and
-    :func:`_put_points` per window, bit for bit; numpy computes the one step between its
-    two passes, the angle of :func:`_closed_form`'s trigonometric formula (numpy's
-    ``arccos`` need not be the C library's).
+    numpy computes the one step between its two passes, the angle of
+    :func:`_closed_form`'s trigonometric formula (numpy's ``arccos`` and ``**`` need
+    not be the C library's).
     """
     p, normals = np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(normals, dtype=float)
     window = np.ascontiguousarray(window, dtype=np.int64)
-    q_circle = np.ascontiguousarray(q_circle, dtype=float)
-    nq_circle = np.ascontiguousarray(nq_circle, dtype=float)
     count = len(window)
+    q, nq = np.empty((2, count, 2))
     status = np.empty(count, dtype=np.int8)
     size = min(count, KERNEL_CHUNK)
     state = np.empty((size, kernel.NSTATE))
@@ -1168,13 +1198,16 @@ def _compiled_points(
     for lo in range(0, count, KERNEL_CHUNK):
         hi = min(lo + KERNEL_CHUNK, count)
         d, sp = det[: hi - lo], spread[: hi - lo]
-        args = (p, normals, len(p), window, count, q_circle, nq_circle, fraction, lo, hi)
+        args = (p, normals, len(p), window, count, q, nq, fraction, lo, hi)
         if kernel.prepare(*args, state, d, sp, status):
             with np.errstate(all="ignore"):  # as in reduced_fits
                 half = np.clip(d / (2 * np.where(sp > 0, sp, 1.0) ** 3), -1.0, 1.0)
                 angle = np.cos(np.arccos(half) / 3)
             kernel.finish(state, angle, q, nq, status, count, lo, hi)
-    return status
+    # q, nq hold the circle-fit points where the kernel did not place a conic point.
+    again = np.flatnonzero(status == kernel.FALLBACK)
+    _qr_rest(p, normals, window, q, nq, fraction, q, nq, again)
+    return q, nq
 
 
 def _put_points(

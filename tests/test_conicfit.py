@@ -169,7 +169,12 @@ def steps_and_noise(monkeypatch, batch: Batch, noise: bool) -> tuple[Batch, Batc
     its new points and normals when a window's rows come in another order (the same
     least-squares problem), over the windows where the two steps differ by over 1e-13
     (the step's unit coordinates), the only ones where it can matter."""
+    import circlesub.schemes.conicfit as cf
+
     cls = scheme_class(SCHEME)
+    # The numpy path, whose fits _conic_points makes (the compiled kernel's results are
+    # the same bits: test_conicfit_compiled.py).
+    monkeypatch.setattr(cf, "COMPILED", None)
     today = cls._conic_points
     seen = {"points": 0.0, "normals": 0.0}
 

@@ -188,20 +188,23 @@ def test_kernel_matches_numpy_over_chunks():
 @needs_kernel
 def test_kernel_leaves_few_windows_to_numpy(monkeypatch):
     """The kernel vouches for most windows itself (the rest go to the QR / SVD path)."""
-    seen = []
-    compiled = cf._compiled_points
+    seen = {"windows": 0, "fallback": 0}
+    qr_rest, compiled = cf._qr_rest, cf._compiled_points
 
-    def counting(*args):
-        status = compiled(*args)
-        seen.append(np.bincount(status, minlength=4))
-        return status
+    def counting_qr(*args):
+        seen["fallback"] += len(args[-1])
+        return qr_rest(*args)
 
+    def counting(kernel, p, normals, window, fraction):
+        seen["windows"] += len(window)
+        return compiled(kernel, p, normals, window, fraction)
+
+    monkeypatch.setattr(cf, "_qr_rest", counting_qr)
     monkeypatch.setattr(cf, "_compiled_points", counting)
     rng = np.random.default_rng(1)
     _step(Batch.from_polylines(_strokes(rng, 500, 16, 0.05), False), KERNEL)
-    skip, done, fallback, pending = seen[-1]
-    assert pending == 0
-    assert done > 0.9 * (skip + done + fallback)
+    assert seen["windows"] == 500 * 13
+    assert 0 < seen["fallback"] < 0.1 * seen["windows"]
 
 
 @needs_kernel

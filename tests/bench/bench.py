@@ -460,10 +460,12 @@ def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
         def run() -> object:
             today = cls._conic_points
             cls._conic_points = svd_points
+            conicfit.COMPILED = None  # the numpy spans, which call _conic_points
             try:
                 return call()
             finally:
                 cls._conic_points = today
+                conicfit.COMPILED = kernel
 
         return run
 
