@@ -479,14 +479,21 @@ static int prepare_one(const double *p, const double *nrm, const int64_t *win, d
                        double *spread_out)
 {
     double x[4], y[4], nx[4], ny[4];
+    /* Only spans with four distinct window points get a conic (ConicFit.step's
+     * ``inner``): open end spans (A or D is -1) and closed triangles keep the circle's. */
+    int inner = win[0] >= 0 && win[3] >= 0 && win[0] != win[2] && win[3] != win[1];
     for (int i = 0; i < 4; i++) {
-        int64_t j = win[i];
+        int64_t j = (inner || i == 1 || i == 2) ? win[i] : win[1];
         x[i] = p[2 * j];
         y[i] = p[2 * j + 1];
         nx[i] = nrm[2 * j];
         ny[i] = nrm[2 * j + 1];
     }
     circle_fit(x[1], y[1], x[2], y[2], nx[1], ny[1], nx[2], ny[2], qc, nqc);
+    *det_out = 0.0;
+    *spread_out = 1.0;
+    if (!inner)
+        return SKIP;
     double cx = (((x[0] + x[1]) + x[2]) + x[3]) / 4;
     double cy = (((y[0] + y[1]) + y[2]) + y[3]) / 4;
     /* scale: the largest hypot. hypot (correct to under an ulp) is called only where
@@ -508,8 +515,6 @@ static int prepare_one(const double *p, const double *nrm, const int64_t *win, d
         scale = first ? h : np_max(scale, h);
         first = 0;
     }
-    *det_out = 0.0;
-    *spread_out = 1.0;
     if (!(scale > 0))
         return SKIP;
     for (int i = 0; i < 4; i++) {
@@ -854,7 +859,7 @@ static PyObject *py_prepare(PyObject *self, PyObject *args)
             Py_ssize_t s = lo + i;
             const int64_t *wi = win + 4 * s;
             for (int j = 0; j < 4; j++)
-                if (wi[j] < 0 || wi[j] >= npoints) {
+                if (wi[j] < -1 || wi[j] >= npoints || (wi[j] < 0 && (j == 1 || j == 2))) {
                     PyErr_SetString(PyExc_IndexError, "window index out of range");
                     goto done;
                 }
@@ -933,7 +938,7 @@ static PyMethodDef methods[] = {
     {"prepare", py_prepare, METH_VARARGS,
      "prepare(points, normals, n_points, window, n_windows, q, nq, fraction, lo, hi, "
      "state, det, spread, status) -> windows to finish; the spans' circle-fit points "
-     "into q, nq"},
+     "into q, nq (windows A, B, C, D of every span; A or D -1 at open ends)"},
     {"finish", py_finish, METH_VARARGS,
      "finish(state, cos, q, nq, status, n_windows, lo, hi) -> windows for the fallback"},
     {NULL, NULL, 0, NULL},

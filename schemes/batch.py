@@ -281,8 +281,27 @@ class Topology:
         Returns the refined points and their offsets: an open polyline of ``n`` points
         becomes ``2n - 1`` points, a closed one ``2n``.
         """
-        shift = self.open_cum[self.seg]
+        old_at, new_at = self._interleaved_at
         out = np.empty((len(old) + len(new), *old.shape[1:]), dtype=old.dtype)
-        out[2 * np.arange(len(old)) - shift] = old
-        out[2 * self.span_b - shift[self.span_b] + 1] = new
+        _put_rows(out, old_at, old)
+        _put_rows(out, new_at, new)
         return out, 2 * self.offsets - self.open_cum
+
+    @functools.cached_property
+    def _interleaved_at(self) -> tuple[IntArray, IntArray]:
+        """Where :meth:`interleave` puts the old points and the span points."""
+        shift = self.open_cum[self.seg]
+        old_at = 2 * np.arange(int(self.offsets[-1])) - shift
+        return old_at, 2 * self.span_b - shift[self.span_b] + 1
+
+
+def _put_rows(out: np.ndarray, at: IntArray, rows: np.ndarray) -> None:
+    """``out[at] = rows``; C-contiguous 2-D arrays as one record a row (the same bytes,
+    about 2.5x faster than numpy's row-by-row subspace copy)."""
+    same = rows.dtype == out.dtype and rows.shape[1:] == out.shape[1:]
+    contiguous = out.flags.c_contiguous and rows.flags.c_contiguous
+    if same and contiguous and out.ndim == 2 and out.shape[1]:
+        record = np.dtype((np.void, out.itemsize * out.shape[1]))
+        out.view(record).reshape(len(out))[at] = rows.view(record).reshape(len(rows))
+    else:
+        out[at] = rows

@@ -1066,60 +1066,34 @@ class ConicFit(Scheme):
         p = batch.points
         b, c = topo.span_b, topo.span_c
         a, d = topo.prev[b], topo.nxt[c]
-        # Spans with four distinct window points (open end spans and closed triangles
-        # keep the circle-fit point).
-        inner = (a >= 0) & (d >= 0) & (a != c) & (d != b)
-        sel = np.flatnonzero(inner)
-        if COMPILED is not None:
-            q, nq = self._compiled_spans(p, normals, (a, b, c, d), inner, sel)
+        if COMPILED is not None:  # the same bits, in one pass per span
+            fraction = float(self.values["sagitta_fraction"])
+            window = np.stack((a, b, c, d), axis=1)
+            q, nq = _compiled_points(COMPILED, p, normals, window, fraction)
         else:
-            q, nq = self._numpy_spans(p, normals, (a, b, c, d), inner, sel)
+            q, nq = self._numpy_spans(p, normals, (a, b, c, d))
         points, offsets = topo.interleave(p, q)
         out_normals, _ = topo.interleave(normals, nq)
         return Batch(points, offsets, batch.closed, out_normals)
 
     def _numpy_spans(
-        self,
-        p: FloatArray,
-        normals: FloatArray,
-        abcd: tuple[np.ndarray, ...],
-        inner: np.ndarray,
-        sel: np.ndarray,
+        self, p: FloatArray, normals: FloatArray, abcd: tuple[np.ndarray, ...]
     ) -> tuple[FloatArray, FloatArray]:
-        """The new points and normals of the spans ``b -> c`` with neighbours ``a, d``:
-        circle-fit's, then :meth:`_conic_points` where ``inner``."""
+        """The new points and normals of the spans ``b -> c`` with neighbours ``a, d``
+        (-1 at open ends): circle-fit's, then :meth:`_conic_points` where the four
+        window points are distinct (:func:`_compiled_points` does all this at once)."""
         a, b, c, d = abcd
         q, nq = fit_points(p[b], p[c], normals[b], normals[c])
+        # Spans with four distinct window points (open end spans and closed triangles
+        # keep the circle-fit point).
+        inner = (a >= 0) & (d >= 0) & (a != c) & (d != b)
+        sel = np.flatnonzero(inner)
         if len(sel) == len(inner):  # e.g. closed polylines: no gathers
             window = np.stack((a, b, c, d), axis=1)
             q, nq = self._conic_points(p, normals, window, q, nq)
         elif len(sel):
             window = np.stack((a[sel], b[sel], c[sel], d[sel]), axis=1)
             q[sel], nq[sel] = self._conic_points(p, normals, window, q[sel], nq[sel])
-        return q, nq
-
-    def _compiled_spans(
-        self,
-        p: FloatArray,
-        normals: FloatArray,
-        abcd: tuple[np.ndarray, ...],
-        inner: np.ndarray,
-        sel: np.ndarray,
-    ) -> tuple[FloatArray, FloatArray]:
-        """:meth:`_numpy_spans` by the compiled kernel, bit for bit: it computes the
-        inner spans' circle-fit points itself (:func:`fit_points` is elementwise)."""
-        assert COMPILED is not None
-        a, b, c, d = abcd
-        fraction = float(self.values["sagitta_fraction"])
-        if len(sel) == len(inner):
-            window = np.stack((a, b, c, d), axis=1)
-            return _compiled_points(COMPILED, p, normals, window, fraction)
-        q, nq = np.empty((2, len(b), 2))
-        rest = np.flatnonzero(~inner)
-        q[rest], nq[rest] = fit_points(p[b[rest]], p[c[rest]], normals[b[rest]], normals[c[rest]])
-        if len(sel):
-            window = np.stack((a[sel], b[sel], c[sel], d[sel]), axis=1)
-            q[sel], nq[sel] = _compiled_points(COMPILED, p, normals, window, fraction)
         return q, nq
 
     def _conic_points(
@@ -1131,7 +1105,7 @@ class ConicFit(Scheme):
         nq_circle: FloatArray,
     ) -> tuple[FloatArray, FloatArray]:
         """Conic points and normals of the spans with windows ``(S, 4)`` (A, B, C, D), by
-        numpy (where the compiled kernel runs, :meth:`_compiled_spans` does this).
+        numpy (where the compiled kernel runs, :func:`_compiled_points` does this).
 
         In blocks of ``BLOCK`` windows (so that the work stays in cache), each by
         :func:`_reduced_points`; the windows it cannot vouch for go, all together, to
@@ -1178,10 +1152,11 @@ def _qr_rest(
 def _compiled_points(
     kernel: ModuleType, p: FloatArray, normals: FloatArray, window: np.ndarray, fraction: float
 ) -> tuple[FloatArray, FloatArray]:
-    """The new points and normals of the spans with windows ``window`` (S, 4) by the
-    compiled kernel: :func:`fit_points`, :func:`_Window.build`, :func:`_reduced_points`
-    and :func:`_put_points` per window, bit for bit; the windows it cannot vouch for
-    by :func:`_qr_points`, as in :meth:`ConicFit._conic_points`.
+    """The new points and normals of every span, with windows ``window`` (S, 4) (A or
+    D -1 at open ends), by the compiled kernel: :meth:`ConicFit._numpy_spans` bit for
+    bit (:func:`fit_points`, :func:`_Window.build`, :func:`_reduced_points` and
+    :func:`_put_points` per window); the windows it cannot vouch for by
+    :func:`_qr_points`, as in :meth:`ConicFit._conic_points`.
 
     numpy computes the one step between its two passes, the angle of
     :func:`_closed_form`'s trigonometric formula (numpy's ``arccos`` and ``**`` need

@@ -203,8 +203,8 @@ def test_kernel_leaves_few_windows_to_numpy(monkeypatch):
     monkeypatch.setattr(cf, "_compiled_points", counting)
     rng = np.random.default_rng(1)
     _step(Batch.from_polylines(_strokes(rng, 500, 16, 0.05), False), KERNEL)
-    assert seen["windows"] == 500 * 13
-    assert 0 < seen["fallback"] < 0.1 * seen["windows"]
+    assert seen["windows"] == 500 * 15  # every span: 13 inner, 2 end spans
+    assert 0 < seen["fallback"] < 0.1 * 500 * 13
 
 
 @needs_kernel
