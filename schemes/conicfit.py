@@ -114,10 +114,11 @@ QR and SVD fallbacks. So that it can, the numpy path's short reductions are expl
 sums in a fixed order (``np.einsum`` sums a single window's in another).
 ``CIRCLESUB_NO_COMPILED=1`` forces the numpy path (:data:`COMPILED` None). Speed
 (``BENCH_ONLY=conic tests/bench/bench.py``, docs/performance.md): one step from 500k
-to 1M points about 12 times faster than with the SVD alone, the numpy path 6-7 times;
-10,000 noisy strokes of 16 points about 8 times, the numpy path 4 times. The rest of
-the compiled step is the circle fit's (normals, circle-fit points, interleaving;
-half the strokes' step) and the fallbacks.
+to 1M points 11-14 times faster than with the SVD alone, the numpy path 5 times;
+10,000 noisy strokes of 16 points 9.2-9.3 times, the numpy path 4-5 times. The rest
+of the compiled step is the circle fit's (normals, interleaving; half the strokes'
+step) and the fallbacks. The kernel also gives every span its circle-fit point
+(:func:`fit_points` is elementwise) and decides which spans get a conic.
 """
 
 from __future__ import annotations
