@@ -169,7 +169,12 @@ def steps_and_noise(monkeypatch, batch: Batch, noise: bool) -> tuple[Batch, Batc
     its new points and normals when a window's rows come in another order (the same
     least-squares problem), over the windows where the two steps differ by over 1e-13
     (the step's unit coordinates), the only ones where it can matter."""
+    import circlesub.schemes.conicfit as cf
+
     cls = scheme_class(SCHEME)
+    # The numpy path, whose fits _conic_points makes (the compiled kernel's results are
+    # the same bits: test_conicfit_compiled.py).
+    monkeypatch.setattr(cf, "COMPILED", None)
     today = cls._conic_points
     seen = {"points": 0.0, "normals": 0.0}
 
@@ -324,9 +329,11 @@ def test_reduced_fits_bound_the_svd(kind, settle):
 
 def counting_fits(monkeypatch) -> dict[str, int]:
     """Count the windows fitted by the reduced closed form (first pass), by QR and
-    inverse iteration, and by the SVD."""
+    inverse iteration, and by the SVD: on the numpy path (the compiled kernel's own
+    count is in test_conicfit_compiled.py)."""
     import circlesub.schemes.conicfit as cf
 
+    monkeypatch.setattr(cf, "COMPILED", None)
     counts = {"reduced": 0, "fast": 0, "svd": 0}
     reduced, fast, svd = cf.reduced_fits, cf.fast_fits, cf.fit_conics
 
