@@ -1409,11 +1409,15 @@ def _meet_at_corners(
             continue
         k = a + int(np.argmin(np.linalg.norm(q - x, axis=1)))
         k = min(max(k, a + 1), b - 1) if b - a >= 2 else a
+        # At a closed stroke's seam the corner is its first point (and its repeat
+        # p[-1]): the pieces do not wrap round through the end of the points.
+        seam = cyclic and i in (0, n_seg - 1)
+        k_end, k_start = (len(p) - 1, 0) if seam else (k, k)
         kb, ka = moved.get(before, segments[before]), moved.get(after, segments[after])
-        moved[before] = (kb[0], kb[1], k)
-        moved[after] = (ka[0], k, ka[2])
+        moved[before] = (kb[0], kb[1], k_end)
+        moved[after] = (ka[0], k_start, ka[2])
         gone.add(i)
-        met.add(k)
+        met.add(k_start)
     if not gone:
         return segments, found, lines, met
     keep = [i for i in range(n_seg) if i not in gone]

@@ -232,6 +232,17 @@ def test_an_editors_polygon_keeps_its_straight_sides(tmp_path: Path) -> None:
         assert distance_to(vertices, curve).max() <= 0.25
 
 
+def test_a_corner_at_a_closed_strokes_seam_keeps_the_promise(tmp_path: Path) -> None:
+    # The page outline starts inside a corner drawn as a hook of tiny curves; the two
+    # sides' lines meet across it at the seam (an internal error before).
+    out, err = smooth(tmp_path, DRAWINGS / "adwaita-help-contents-symbolic.svg",
+                      "--tolerance", "0.045", "-v")  # fmt: skip
+    reported = re.findall(r"largest distance of an input point ([\d.e-]+)", err)
+    assert len(reported) == err.count("polyline '") > 1
+    assert max(float(r) for r in reported) <= 0.045
+    assert "warning" not in err and out.startswith(b"<svg")
+
+
 @pytest.mark.parametrize("command", [["refine"], ["smooth", "--tolerance", "1"]])
 def test_a_nested_svg_placed_by_a_percentage_is_kept_with_a_warning(
     tmp_path: Path, command: list[str]
