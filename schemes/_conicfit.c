@@ -934,6 +934,87 @@ done:
     return result;
 }
 
+/* circlefit.estimate_normals before the end conditions, at every point:
+ * _left_normal(circle_tangent(prev, p, next), fallback), prev and next as
+ * Topology.shift gives them (cyclic on closed polylines, the point itself at open
+ * ends), fallback p - prev (next - p at an open polyline's first point). */
+static void tangent_normals_one(const double *p, Py_ssize_t first, Py_ssize_t last, int closed,
+                                double *out)
+{
+    for (Py_ssize_t i = first; i <= last; i++) {
+        Py_ssize_t pv = i > first ? i - 1 : (closed ? last : i);
+        Py_ssize_t nx = i < last ? i + 1 : (closed ? first : i);
+        double x0 = p[2 * i], x1 = p[2 * i + 1];
+        double vi0 = x0 - p[2 * pv], vi1 = x1 - p[2 * pv + 1];
+        double vo0 = p[2 * nx] - x0, vo1 = p[2 * nx + 1] - x1;
+        double d_in = norm2(vi0, vi1), d_out = norm2(vo0, vo1);
+        double ui0 = vi0 / nonzero(d_in), ui1 = vi1 / nonzero(d_in);
+        double uo0 = vo0 / nonzero(d_out), uo1 = vo1 / nonzero(d_out);
+        double total = nonzero(d_in + d_out);
+        double wi = d_out / total, wo = d_in / total;
+        double t0 = wi * ui0 + wo * uo0, t1 = wi * ui1 + wo * uo1;
+        double length = norm2(t0, t1);
+        t0 = t0 / nonzero(length);
+        t1 = t1 / nonzero(length);
+        if (!(length > 0)) { /* a cusp: the incoming edge (at an open start, the outgoing) */
+            double f0 = vi0, f1 = vi1;
+            if (i == first && !closed) {
+                f0 = vo0;
+                f1 = vo1;
+            }
+            double fl = norm2(f0, f1);
+            t0 = f0 / nonzero(fl);
+            t1 = f1 / nonzero(fl);
+        }
+        out[2 * i] = -t1;
+        out[2 * i + 1] = t0;
+    }
+}
+
+static PyObject *py_tangent_normals(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *op, *ooff, *oclosed, *oout;
+    Py_ssize_t npoints, nlines;
+    if (!PyArg_ParseTuple(args, "OnOOnO", &op, &npoints, &ooff, &oclosed, &nlines, &oout))
+        return NULL;
+    Py_buffer bp, boff, bcl, bout;
+    int got = 0;
+    PyObject *result = NULL;
+    if (get_buffer(op, &bp, 8, 2 * npoints, 0, "points") < 0) goto done;
+    got++;
+    if (get_buffer(ooff, &boff, 8, nlines + 1, 0, "offsets") < 0) goto done;
+    got++;
+    if (get_buffer(oclosed, &bcl, 1, nlines, 0, "closed") < 0) goto done;
+    got++;
+    if (get_buffer(oout, &bout, 8, 2 * npoints, 1, "out") < 0) goto done;
+    got++;
+    {
+        const int64_t *off = boff.buf;
+        const uint8_t *closed = bcl.buf;
+        if (off[0] != 0 || off[nlines] != npoints) {
+            PyErr_SetString(PyExc_ValueError, "offsets do not span the points");
+            goto done;
+        }
+        for (Py_ssize_t k = 0; k < nlines; k++)
+            if (off[k + 1] < off[k]) {
+                PyErr_SetString(PyExc_ValueError, "offsets decrease");
+                goto done;
+            }
+        for (Py_ssize_t k = 0; k < nlines; k++)
+            if (off[k + 1] > off[k])
+                tangent_normals_one(bp.buf, off[k], off[k + 1] - 1, closed[k] != 0, bout.buf);
+        result = Py_None;
+        Py_INCREF(result);
+    }
+done:
+    if (got > 3) PyBuffer_Release(&bout);
+    if (got > 2) PyBuffer_Release(&bcl);
+    if (got > 1) PyBuffer_Release(&boff);
+    if (got > 0) PyBuffer_Release(&bp);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"prepare", py_prepare, METH_VARARGS,
      "prepare(points, normals, n_points, window, n_windows, q, nq, fraction, lo, hi, "
@@ -941,6 +1022,9 @@ static PyMethodDef methods[] = {
      "into q, nq (windows A, B, C, D of every span; A or D -1 at open ends)"},
     {"finish", py_finish, METH_VARARGS,
      "finish(state, cos, q, nq, status, n_windows, lo, hi) -> windows for the fallback"},
+    {"tangent_normals", py_tangent_normals, METH_VARARGS,
+     "tangent_normals(points, n_points, offsets, closed, n_polylines, out): circle-fit's "
+     "estimated normals at every point before the end conditions, into out"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -68,6 +68,8 @@ new points get ``n_q``, so later steps refine with them.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from circlesub.schemes.batch import Batch, FloatArray
@@ -142,7 +144,32 @@ def _left_normal(tangent: FloatArray, fallback: FloatArray) -> FloatArray:
     return _perp(t)
 
 
-def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
+#: Computes :func:`tangent_normals` (the same bits), e.g. conic-fit's compiled kernel.
+TangentNormals = Callable[[Batch], FloatArray]
+
+
+def tangent_normals(batch: Batch) -> FloatArray:
+    """Unit normals of the three-point circles at every point, before the end conditions.
+
+    Left of the direction of travel (docs/mathematics.md 3.1); at open ends, where a
+    neighbour is missing, the one edge's normal; at a cusp the incoming edge's (at an
+    open polyline's first point, the outgoing one's).
+    """
+    topo = batch.topology
+    p = batch.points
+    pv = topo.shift(p, -1, axis=0)  # the point itself at open ends
+    nx = topo.shift(p, 1, axis=0)
+    # At open ends pv or nx is the point itself: the tangent is then the one edge's
+    # direction (overwritten by the end condition anyway).
+    fallback = p - pv  # the incoming edge where the circle has no tangent (a cusp)
+    starts = topo.first[~batch.closed & (batch.sizes > 0)]
+    fallback[starts] = nx[starts] - p[starts]
+    return _left_normal(circle_tangent(pv, p, nx), fallback)
+
+
+def estimate_normals(
+    batch: Batch, ends: Ends, interior: TangentNormals = tangent_normals
+) -> FloatArray:
     """Unit normals at every point, left of the direction of travel (docs/mathematics.md 3.1).
 
     Parameters
@@ -151,6 +178,8 @@ def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
         Validated 2D polylines (given normals are ignored here).
     ends : Ends
         End conditions; they choose the normals at the ends of open polylines.
+    interior : callable
+        :func:`tangent_normals` or what computes the same bits.
 
     Returns
     -------
@@ -159,14 +188,7 @@ def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
     """
     topo = batch.topology
     p = batch.points
-    pv = topo.shift(p, -1, axis=0)  # the point itself at open ends
-    nx = topo.shift(p, 1, axis=0)
-    # At open ends pv or nx is the point itself: the tangent is then the one edge's
-    # direction (overwritten below by the end condition anyway).
-    fallback = p - pv  # the incoming edge where the circle has no tangent (a cusp)
-    starts = topo.first[~batch.closed & (batch.sizes > 0)]
-    fallback[starts] = nx[starts] - p[starts]
-    normals = _left_normal(circle_tangent(pv, p, nx), fallback)
+    normals = interior(batch)
 
     opened = ~batch.closed & (batch.sizes > 0)
     if not opened.any():
@@ -195,8 +217,12 @@ def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
     return normals
 
 
-def point_normals(batch: Batch, ends: Ends) -> FloatArray:
+def point_normals(
+    batch: Batch, ends: Ends, interior: TangentNormals = tangent_normals
+) -> FloatArray:
     """Given normals where there are any, estimated ones elsewhere, consistently oriented.
+
+    ``interior``: as in :func:`estimate_normals`.
 
     Returns
     -------
@@ -206,7 +232,7 @@ def point_normals(batch: Batch, ends: Ends) -> FloatArray:
     given = batch.normals
     if given is not None and not np.isnan(given).any():
         return given
-    est = estimate_normals(batch, ends)
+    est = estimate_normals(batch, ends, interior)
     if given is None:
         return est
     has = ~np.isnan(given[:, 0])

@@ -1062,7 +1062,10 @@ class ConicFit(Scheme):
     )
 
     def step(self, batch: Batch, ends: Ends) -> Batch:
-        normals = point_normals(batch, ends)
+        if COMPILED is not None:  # the same bits, in one pass per point
+            normals = point_normals(batch, ends, _compiled_tangent_normals)
+        else:
+            normals = point_normals(batch, ends)
         topo = batch.topology
         p = batch.points
         b, c = topo.span_b, topo.span_c
@@ -1148,6 +1151,18 @@ def _qr_rest(
         win, _ = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
         last = _qr_points(win, fraction * np.abs(win.s_circle))
         _put_points(q, nq, again, win, last, np.ones(len(again), dtype=bool))
+
+
+def _compiled_tangent_normals(batch: Batch) -> FloatArray:
+    """:func:`circlesub.schemes.circlefit.tangent_normals` bit for bit, by the compiled
+    kernel (one pass over the points, no temporaries)."""
+    assert COMPILED is not None
+    p = np.ascontiguousarray(batch.points, dtype=float)
+    offsets = np.ascontiguousarray(batch.offsets, dtype=np.int64)
+    closed = np.ascontiguousarray(batch.closed, dtype=bool)
+    out = np.empty_like(p)
+    COMPILED.tangent_normals(p, len(p), offsets, closed, len(closed), out)
+    return out
 
 
 def _compiled_points(
