@@ -250,3 +250,84 @@ def test_cli_outputs_are_the_same_bytes(tmp_path):
     numpy_path = _cli(tmp_path, "numpy", {**plain, cf.NO_COMPILED: "1"})
     assert compiled == numpy_path
     assert len(compiled[0]) > 1000
+
+
+def _tangent_normals_cases(rng) -> dict[str, Batch]:
+    """Adversarial polylines for circle-fit's estimated normals: cusps, repeated and
+    coinciding points, one- and two-point polylines, edges whose squares underflow."""
+    cusp = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [1.0, 1.0], [1.0, 1.0], [2.0, 5.0]])
+    grid = [np.round(rng.normal(size=(k, 2))) for k in rng.integers(1, 9, 400)]
+    scales = [rng.normal(size=(k, 2)) * 10.0 ** rng.integers(-300, 150) for k in range(1, 9)]
+    return {
+        "cusps and repeats": Batch.from_polylines([cusp, cusp[::-1], cusp[:2], cusp[:1]], False),
+        "closed cusps": Batch.from_polylines([cusp, cusp[:3], cusp[:2], cusp[:1]], True),
+        "integer grid": Batch.from_polylines(grid, list(rng.integers(0, 2, len(grid)) == 1)),
+        "all scales": Batch.from_polylines(scales, [k % 2 == 0 for k in range(len(scales))]),
+        "underflowing edges": Batch.from_polylines(
+            [1e-200 * rng.normal(size=(9, 2)), 1e-160 * _blob(rng, 30)], [False, True]
+        ),
+        "single point": Batch.from_polylines([np.array([[3.0, 4.0]])], False),
+        "strokes": Batch.from_polylines(_strokes(rng, 100, 16, 0.05), False),
+    }
+
+
+@needs_kernel
+@pytest.mark.parametrize("case", sorted(_tangent_normals_cases(np.random.default_rng(0))))
+def test_kernel_tangent_normals_match_numpy_bit_for_bit(case):
+    from circlesub.schemes.circlefit import tangent_normals
+
+    for seed in range(3):
+        batch = _tangent_normals_cases(np.random.default_rng(seed))[case]
+        mine, theirs = cf._compiled_tangent_normals(batch), tangent_normals(batch)
+        assert mine.tobytes() == theirs.tobytes()
+        assert np.isfinite(theirs).all()
+
+
+@needs_kernel
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_kernel_tangent_normals_match_numpy_on_non_finite(bad):
+    """Not finite inputs (refused before any scheme runs) still give numpy's bits."""
+    from circlesub.schemes.circlefit import tangent_normals
+
+    p = np.random.default_rng(5).normal(size=(12, 2))
+    p[[3, 8], [0, 1]] = bad
+    batch = Batch.from_polylines([p[:7], p[7:]], [False, True])
+    with np.errstate(all="ignore"):
+        theirs = tangent_normals(batch)
+    assert cf._compiled_tangent_normals(batch).tobytes() == theirs.tobytes()
+
+
+@needs_kernel
+@settings(max_examples=80, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    sizes=st.lists(st.integers(1, 12), min_size=1, max_size=8),
+    closed=st.lists(st.booleans(), min_size=8, max_size=8),
+    exponent=st.integers(-300, 300),
+    grid=st.booleans(),
+)
+def test_kernel_tangent_normals_fuzzed(seed, sizes, closed, exponent, grid):
+    from circlesub.schemes.circlefit import tangent_normals
+
+    rng = np.random.default_rng(seed)
+    lines = [rng.normal(size=(k, 2)) for k in sizes]
+    if grid:  # coinciding points and cusps
+        lines = [np.round(line) for line in lines]
+    lines = [line * 10.0**exponent for line in lines]
+    batch = Batch.from_polylines(lines, closed[: len(lines)])
+    with np.errstate(all="ignore"):
+        theirs = tangent_normals(batch)
+    assert cf._compiled_tangent_normals(batch).tobytes() == theirs.tobytes()
+
+
+@needs_kernel
+def test_kernel_tangent_normals_refuses_bad_offsets():
+    p = np.zeros((5, 2))
+    out = np.empty_like(p)
+    closed = np.zeros(2, dtype=bool)
+    with pytest.raises(ValueError, match="offsets"):
+        KERNEL.tangent_normals(p, 5, np.array([0, 3, 4], dtype=np.int64), closed, 2, out)
+    with pytest.raises(ValueError, match="offsets"):
+        KERNEL.tangent_normals(p, 5, np.array([0, 4, 3], dtype=np.int64), closed, 2, out)
+    with pytest.raises(ValueError, match="out"):
+        KERNEL.tangent_normals(p, 5, np.array([0, 2, 5], dtype=np.int64), closed, 2, out[:4])
