@@ -1015,6 +1015,73 @@ done:
     return result;
 }
 
+/* Topology.interleave of 2-vectors: each polyline's old points at even and its spans'
+ * new points at odd positions (an open polyline has no span at its last point). */
+static PyObject *py_interleave(PyObject *self, PyObject *args)
+{
+    (void)self;
+    PyObject *oold, *onew, *ooff, *oclosed, *oout;
+    Py_ssize_t nold, nnew, nlines;
+    if (!PyArg_ParseTuple(args, "OnOnOOnO", &oold, &nold, &onew, &nnew, &ooff, &oclosed,
+                          &nlines, &oout))
+        return NULL;
+    Py_buffer bold, bnew, boff, bcl, bout;
+    int got = 0;
+    PyObject *result = NULL;
+    if (get_buffer(oold, &bold, 8, 2 * nold, 0, "old") < 0) goto done;
+    got++;
+    if (get_buffer(onew, &bnew, 8, 2 * nnew, 0, "new") < 0) goto done;
+    got++;
+    if (get_buffer(ooff, &boff, 8, nlines + 1, 0, "offsets") < 0) goto done;
+    got++;
+    if (get_buffer(oclosed, &bcl, 1, nlines, 0, "closed") < 0) goto done;
+    got++;
+    if (get_buffer(oout, &bout, 8, 2 * (nold + nnew), 1, "out") < 0) goto done;
+    got++;
+    {
+        const int64_t *off = boff.buf;
+        const uint8_t *closed = bcl.buf;
+        const double *old = bold.buf, *new = bnew.buf;
+        double *out = bout.buf;
+        Py_ssize_t spans = 0;
+        if (off[0] != 0 || off[nlines] != nold) {
+            PyErr_SetString(PyExc_ValueError, "offsets do not span the points");
+            goto done;
+        }
+        for (Py_ssize_t k = 0; k < nlines; k++) {
+            if (off[k + 1] < off[k]) {
+                PyErr_SetString(PyExc_ValueError, "offsets decrease");
+                goto done;
+            }
+            spans += off[k + 1] - off[k] - (off[k + 1] > off[k] && !closed[k]);
+        }
+        if (spans != nnew) {
+            PyErr_SetString(PyExc_ValueError, "new: not one row per span");
+            goto done;
+        }
+        for (Py_ssize_t k = 0; k < nlines; k++) {
+            for (Py_ssize_t i = off[k]; i < off[k + 1]; i++) {
+                memcpy(out, old + 2 * i, 2 * sizeof(double));
+                out += 2;
+                if (i + 1 < off[k + 1] || closed[k]) {
+                    memcpy(out, new, 2 * sizeof(double));
+                    out += 2;
+                    new += 2;
+                }
+            }
+        }
+        result = Py_None;
+        Py_INCREF(result);
+    }
+done:
+    if (got > 4) PyBuffer_Release(&bout);
+    if (got > 3) PyBuffer_Release(&bcl);
+    if (got > 2) PyBuffer_Release(&boff);
+    if (got > 1) PyBuffer_Release(&bnew);
+    if (got > 0) PyBuffer_Release(&bold);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"prepare", py_prepare, METH_VARARGS,
      "prepare(points, normals, n_points, window, n_windows, q, nq, fraction, lo, hi, "
@@ -1025,6 +1092,9 @@ static PyMethodDef methods[] = {
     {"tangent_normals", py_tangent_normals, METH_VARARGS,
      "tangent_normals(points, n_points, offsets, closed, n_polylines, out): circle-fit's "
      "estimated normals at every point before the end conditions, into out"},
+    {"interleave", py_interleave, METH_VARARGS,
+     "interleave(old, n_old, new, n_new, offsets, closed, n_polylines, out): the old "
+     "points and the spans' new points (2-vectors) in polyline order, into out"},
     {NULL, NULL, 0, NULL},
 };
 

@@ -1074,8 +1074,9 @@ class ConicFit(Scheme):
             fraction = float(self.values["sagitta_fraction"])
             window = np.stack((a, b, c, d), axis=1)
             q, nq = _compiled_points(COMPILED, p, normals, window, fraction)
-        else:
-            q, nq = self._numpy_spans(p, normals, (a, b, c, d))
+            points, out_normals = _compiled_interleave(batch, (p, q), (normals, nq))
+            return Batch(points, 2 * batch.offsets - topo.open_cum, batch.closed, out_normals)
+        q, nq = self._numpy_spans(p, normals, (a, b, c, d))
         points, offsets = topo.interleave(p, q)
         out_normals, _ = topo.interleave(normals, nq)
         return Batch(points, offsets, batch.closed, out_normals)
@@ -1163,6 +1164,22 @@ def _compiled_tangent_normals(batch: Batch) -> FloatArray:
     out = np.empty_like(p)
     COMPILED.tangent_normals(p, len(p), offsets, closed, len(closed), out)
     return out
+
+
+def _compiled_interleave(batch: Batch, *pairs: tuple[FloatArray, FloatArray]) -> list[FloatArray]:
+    """:meth:`circlesub.schemes.batch.Topology.interleave` of each ``(old, new)`` pair of
+    2-vectors (the same bytes), by the compiled kernel: one pass, no index arrays."""
+    assert COMPILED is not None
+    offsets = np.ascontiguousarray(batch.offsets, dtype=np.int64)
+    closed = np.ascontiguousarray(batch.closed, dtype=bool)
+    result = []
+    for old, new in pairs:
+        old = np.ascontiguousarray(old, dtype=float)
+        new = np.ascontiguousarray(new, dtype=float)
+        out = np.empty((len(old) + len(new), 2))
+        COMPILED.interleave(old, len(old), new, len(new), offsets, closed, len(closed), out)
+        result.append(out)
+    return result
 
 
 def _compiled_points(

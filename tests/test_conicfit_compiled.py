@@ -331,3 +331,33 @@ def test_kernel_tangent_normals_refuses_bad_offsets():
         KERNEL.tangent_normals(p, 5, np.array([0, 4, 3], dtype=np.int64), closed, 2, out)
     with pytest.raises(ValueError, match="out"):
         KERNEL.tangent_normals(p, 5, np.array([0, 2, 5], dtype=np.int64), closed, 2, out[:4])
+
+
+@needs_kernel
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    sizes=st.lists(st.integers(1, 12), min_size=1, max_size=10),
+    closed=st.lists(st.booleans(), min_size=10, max_size=10),
+)
+def test_kernel_interleave_matches_numpy(seed, sizes, closed):
+    """The kernel's interleave: Topology.interleave's bytes (NaN payloads and -0 kept)."""
+    rng = np.random.default_rng(seed)
+    batch = Batch.from_polylines([rng.normal(size=(k, 2)) for k in sizes], closed[: len(sizes)])
+    topo = batch.topology
+    new = rng.normal(size=(len(topo.span_b), 2))
+    new[::3] = -0.0
+    new[1::5] = np.frombuffer(np.uint64(0x7FF8DEADBEEF0001).tobytes(), dtype=float)[0]
+    normals = rng.normal(size=batch.points.shape)
+    mine = cf._compiled_interleave(batch, (batch.points, new), (normals, new[::-1]))
+    for got, (old, fresh) in zip(mine, ((batch.points, new), (normals, new[::-1])), strict=True):
+        theirs, offsets = topo.interleave(old, fresh)
+        assert got.tobytes() == theirs.tobytes()
+        assert np.array_equal(offsets, 2 * batch.offsets - topo.open_cum)
+
+
+@needs_kernel
+def test_kernel_interleave_refuses_a_wrong_span_count():
+    batch = Batch.from_polylines([np.zeros((4, 2)), np.zeros((3, 2))], [False, True])
+    with pytest.raises(ValueError, match="span"):
+        cf._compiled_interleave(batch, (batch.points, np.zeros((7, 2))))
