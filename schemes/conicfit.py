@@ -123,6 +123,7 @@ step) and the fallbacks. The kernel also gives every span its circle-fit point
 
 from __future__ import annotations
 
+import functools
 import importlib
 import os
 from types import ModuleType
@@ -1062,19 +1063,22 @@ class ConicFit(Scheme):
     )
 
     def step(self, batch: Batch, ends: Ends) -> Batch:
-        if COMPILED is not None:  # the same bits, in one pass per point
-            normals = point_normals(batch, ends, _compiled_tangent_normals)
+        kernel = COMPILED
+        if kernel is not None:  # the same bits, in one pass per point
+            normals = point_normals(
+                batch, ends, functools.partial(_compiled_tangent_normals, kernel)
+            )
         else:
             normals = point_normals(batch, ends)
         topo = batch.topology
         p = batch.points
         b, c = topo.span_b, topo.span_c
         a, d = topo.prev[b], topo.nxt[c]
-        if COMPILED is not None:  # the same bits, in one pass per span
+        if kernel is not None:  # the same bits, in one pass per span
             fraction = float(self.values["sagitta_fraction"])
             window = np.stack((a, b, c, d), axis=1)
-            q, nq = _compiled_points(COMPILED, p, normals, window, fraction)
-            points, out_normals = _compiled_interleave(batch, (p, q), (normals, nq))
+            q, nq = _compiled_points(kernel, p, normals, window, fraction)
+            points, out_normals = _compiled_interleave(kernel, batch, (p, q), (normals, nq))
             return Batch(points, 2 * batch.offsets - topo.open_cum, batch.closed, out_normals)
         q, nq = self._numpy_spans(p, normals, (a, b, c, d))
         points, offsets = topo.interleave(p, q)
@@ -1154,22 +1158,22 @@ def _qr_rest(
         _put_points(q, nq, again, win, last, np.ones(len(again), dtype=bool))
 
 
-def _compiled_tangent_normals(batch: Batch) -> FloatArray:
+def _compiled_tangent_normals(kernel: ModuleType, batch: Batch) -> FloatArray:
     """:func:`circlesub.schemes.circlefit.tangent_normals` bit for bit, by the compiled
     kernel (one pass over the points, no temporaries)."""
-    assert COMPILED is not None
     p = np.ascontiguousarray(batch.points, dtype=float)
     offsets = np.ascontiguousarray(batch.offsets, dtype=np.int64)
     closed = np.ascontiguousarray(batch.closed, dtype=bool)
     out = np.empty_like(p)
-    COMPILED.tangent_normals(p, len(p), offsets, closed, len(closed), out)
+    kernel.tangent_normals(p, len(p), offsets, closed, len(closed), out)
     return out
 
 
-def _compiled_interleave(batch: Batch, *pairs: tuple[FloatArray, FloatArray]) -> list[FloatArray]:
+def _compiled_interleave(
+    kernel: ModuleType, batch: Batch, *pairs: tuple[FloatArray, FloatArray]
+) -> list[FloatArray]:
     """:meth:`circlesub.schemes.batch.Topology.interleave` of each ``(old, new)`` pair of
     2-vectors (the same bytes), by the compiled kernel: one pass, no index arrays."""
-    assert COMPILED is not None
     offsets = np.ascontiguousarray(batch.offsets, dtype=np.int64)
     closed = np.ascontiguousarray(batch.closed, dtype=bool)
     result = []
@@ -1177,7 +1181,7 @@ def _compiled_interleave(batch: Batch, *pairs: tuple[FloatArray, FloatArray]) ->
         old = np.ascontiguousarray(old, dtype=float)
         new = np.ascontiguousarray(new, dtype=float)
         out = np.empty((len(old) + len(new), 2))
-        COMPILED.interleave(old, len(old), new, len(new), offsets, closed, len(closed), out)
+        kernel.interleave(old, len(old), new, len(new), offsets, closed, len(closed), out)
         result.append(out)
     return result
 

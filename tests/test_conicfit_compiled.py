@@ -278,7 +278,7 @@ def test_kernel_tangent_normals_match_numpy_bit_for_bit(case):
 
     for seed in range(3):
         batch = _tangent_normals_cases(np.random.default_rng(seed))[case]
-        mine, theirs = cf._compiled_tangent_normals(batch), tangent_normals(batch)
+        mine, theirs = cf._compiled_tangent_normals(KERNEL, batch), tangent_normals(batch)
         assert mine.tobytes() == theirs.tobytes()
         assert np.isfinite(theirs).all()
 
@@ -294,7 +294,7 @@ def test_kernel_tangent_normals_match_numpy_on_non_finite(bad):
     batch = Batch.from_polylines([p[:7], p[7:]], [False, True])
     with np.errstate(all="ignore"):
         theirs = tangent_normals(batch)
-    assert cf._compiled_tangent_normals(batch).tobytes() == theirs.tobytes()
+    assert cf._compiled_tangent_normals(KERNEL, batch).tobytes() == theirs.tobytes()
 
 
 @needs_kernel
@@ -317,7 +317,7 @@ def test_kernel_tangent_normals_fuzzed(seed, sizes, closed, exponent, grid):
     batch = Batch.from_polylines(lines, closed[: len(lines)])
     with np.errstate(all="ignore"):
         theirs = tangent_normals(batch)
-    assert cf._compiled_tangent_normals(batch).tobytes() == theirs.tobytes()
+    assert cf._compiled_tangent_normals(KERNEL, batch).tobytes() == theirs.tobytes()
 
 
 @needs_kernel
@@ -349,7 +349,7 @@ def test_kernel_interleave_matches_numpy(seed, sizes, closed):
     new[::3] = -0.0
     new[1::5] = np.frombuffer(np.uint64(0x7FF8DEADBEEF0001).tobytes(), dtype=float)[0]
     normals = rng.normal(size=batch.points.shape)
-    mine = cf._compiled_interleave(batch, (batch.points, new), (normals, new[::-1]))
+    mine = cf._compiled_interleave(KERNEL, batch, (batch.points, new), (normals, new[::-1]))
     for got, (old, fresh) in zip(mine, ((batch.points, new), (normals, new[::-1])), strict=True):
         theirs, offsets = topo.interleave(old, fresh)
         assert got.tobytes() == theirs.tobytes()
@@ -360,4 +360,4 @@ def test_kernel_interleave_matches_numpy(seed, sizes, closed):
 def test_kernel_interleave_refuses_a_wrong_span_count():
     batch = Batch.from_polylines([np.zeros((4, 2)), np.zeros((3, 2))], [False, True])
     with pytest.raises(ValueError, match="span"):
-        cf._compiled_interleave(batch, (batch.points, np.zeros((7, 2))))
+        cf._compiled_interleave(KERNEL, batch, (batch.points, np.zeros((7, 2))))
