@@ -10,7 +10,10 @@
  * cos, the trigonometric eigenvalue's angle, is left to the caller between the two
  * calls: prepare() fills a state table and (det, spread); finish() continues from
  * cos(arccos(half) / 3). Windows whose result the reduced fit cannot vouch for are
- * flagged for the numpy QR / SVD fallback. Plain CPython C API and buffer protocol.
+ * flagged for the numpy QR / SVD fallback. tangent_normals() is circlefit.tangent_normals
+ * (the estimated normals before the end conditions) and interleave() Topology.interleave
+ * of 2-vectors, one pass over the points each, the same bits. Plain CPython C API and
+ * buffer protocol.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>

@@ -106,7 +106,9 @@ Compiled kernel
 Where the install could build it, ``circlesub.schemes._conicfit`` (schemes/_conicfit.c,
 the CPython C API and buffer protocol only; optional in pyproject.toml) runs
 :func:`_Window.build`, :func:`_reduced_points` and :func:`_put_points` as one loop per
-window, each expression in numpy's order and rounding (no FMA contraction): every
+window, and the estimated normals (:func:`circlesub.schemes.circlefit.tangent_normals`)
+and the interleaving as one loop per point, each expression in numpy's order and
+rounding (no FMA contraction): every
 output is bit for bit the numpy path's (tests/test_conicfit_compiled.py). numpy
 computes, between its two passes, the one step whose numpy functions are not the C
 library's (``arccos``, ``cos`` and ``** 3`` of the trigonometric eigenvalue), and the
@@ -114,11 +116,11 @@ QR and SVD fallbacks. So that it can, the numpy path's short reductions are expl
 sums in a fixed order (``np.einsum`` sums a single window's in another).
 ``CIRCLESUB_NO_COMPILED=1`` forces the numpy path (:data:`COMPILED` None). Speed
 (``BENCH_ONLY=conic tests/bench/bench.py``, docs/performance.md): one step from 500k
-to 1M points 11-14 times faster than with the SVD alone, the numpy path 5 times;
-10,000 noisy strokes of 16 points 9.2-9.3 times, the numpy path 4-5 times. The rest
-of the compiled step is the circle fit's (normals, interleaving; half the strokes'
-step) and the fallbacks. The kernel also gives every span its circle-fit point
-(:func:`fit_points` is elementwise) and decides which spans get a conic.
+to 1M points 15.6-19.2 times faster than with the SVD alone, the numpy path 4-6
+times; 10,000 noisy strokes of 16 points 11.9-13.5 times, the numpy path 4 times.
+The rest of the compiled step is the end conditions' normals and the fallbacks. The
+kernel also gives every span its circle-fit point (:func:`fit_points` is elementwise)
+and decides which spans get a conic.
 """
 
 from __future__ import annotations
