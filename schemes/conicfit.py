@@ -106,7 +106,9 @@ Compiled kernel
 Where the install could build it, ``circlesub.schemes._conicfit`` (schemes/_conicfit.c,
 the CPython C API and buffer protocol only; optional in pyproject.toml) runs
 :func:`_Window.build`, :func:`_reduced_points` and :func:`_put_points` as one loop per
-window, each expression in numpy's order and rounding (no FMA contraction): every
+window, and the estimated normals (:func:`circlesub.schemes.circlefit.tangent_normals`)
+and the interleaving as one loop per point, each expression in numpy's order and
+rounding (no FMA contraction): every
 output is bit for bit the numpy path's (tests/test_conicfit_compiled.py). numpy
 computes, between its two passes, the one step whose numpy functions are not the C
 library's (``arccos``, ``cos`` and ``** 3`` of the trigonometric eigenvalue), and the
@@ -114,15 +116,16 @@ QR and SVD fallbacks. So that it can, the numpy path's short reductions are expl
 sums in a fixed order (``np.einsum`` sums a single window's in another).
 ``CIRCLESUB_NO_COMPILED=1`` forces the numpy path (:data:`COMPILED` None). Speed
 (``BENCH_ONLY=conic tests/bench/bench.py``, docs/performance.md): one step from 500k
-to 1M points 11-14 times faster than with the SVD alone, the numpy path 5 times;
-10,000 noisy strokes of 16 points 9.2-9.3 times, the numpy path 4-5 times. The rest
-of the compiled step is the circle fit's (normals, interleaving; half the strokes'
-step) and the fallbacks. The kernel also gives every span its circle-fit point
-(:func:`fit_points` is elementwise) and decides which spans get a conic.
+to 1M points 15.6-19.2 times faster than with the SVD alone, the numpy path 4-6
+times; 10,000 noisy strokes of 16 points 11.9-13.5 times, the numpy path 4 times.
+The rest of the compiled step is the end conditions' normals and the fallbacks. The
+kernel also gives every span its circle-fit point (:func:`fit_points` is elementwise)
+and decides which spans get a conic.
 """
 
 from __future__ import annotations
 
+import functools
 import importlib
 import os
 from types import ModuleType
@@ -1062,17 +1065,24 @@ class ConicFit(Scheme):
     )
 
     def step(self, batch: Batch, ends: Ends) -> Batch:
-        normals = point_normals(batch, ends)
+        kernel = COMPILED
+        if kernel is not None:  # the same bits, in one pass per point
+            normals = point_normals(
+                batch, ends, functools.partial(_compiled_tangent_normals, kernel)
+            )
+        else:
+            normals = point_normals(batch, ends)
         topo = batch.topology
         p = batch.points
         b, c = topo.span_b, topo.span_c
         a, d = topo.prev[b], topo.nxt[c]
-        if COMPILED is not None:  # the same bits, in one pass per span
+        if kernel is not None:  # the same bits, in one pass per span
             fraction = float(self.values["sagitta_fraction"])
             window = np.stack((a, b, c, d), axis=1)
-            q, nq = _compiled_points(COMPILED, p, normals, window, fraction)
-        else:
-            q, nq = self._numpy_spans(p, normals, (a, b, c, d))
+            q, nq = _compiled_points(kernel, p, normals, window, fraction)
+            points, out_normals = _compiled_interleave(kernel, batch, (p, q), (normals, nq))
+            return Batch(points, 2 * batch.offsets - topo.open_cum, batch.closed, out_normals)
+        q, nq = self._numpy_spans(p, normals, (a, b, c, d))
         points, offsets = topo.interleave(p, q)
         out_normals, _ = topo.interleave(normals, nq)
         return Batch(points, offsets, batch.closed, out_normals)
@@ -1148,6 +1158,34 @@ def _qr_rest(
         win, _ = _Window.build(p, normals, window[again], q_circle[again], nq_circle[again])
         last = _qr_points(win, fraction * np.abs(win.s_circle))
         _put_points(q, nq, again, win, last, np.ones(len(again), dtype=bool))
+
+
+def _compiled_tangent_normals(kernel: ModuleType, batch: Batch) -> FloatArray:
+    """:func:`circlesub.schemes.circlefit.tangent_normals` bit for bit, by the compiled
+    kernel (one pass over the points, no temporaries)."""
+    p = np.ascontiguousarray(batch.points, dtype=float)
+    offsets = np.ascontiguousarray(batch.offsets, dtype=np.int64)
+    closed = np.ascontiguousarray(batch.closed, dtype=bool)
+    out = np.empty_like(p)
+    kernel.tangent_normals(p, len(p), offsets, closed, len(closed), out)
+    return out
+
+
+def _compiled_interleave(
+    kernel: ModuleType, batch: Batch, *pairs: tuple[FloatArray, FloatArray]
+) -> list[FloatArray]:
+    """:meth:`circlesub.schemes.batch.Topology.interleave` of each ``(old, new)`` pair of
+    2-vectors (the same bytes), by the compiled kernel: one pass, no index arrays."""
+    offsets = np.ascontiguousarray(batch.offsets, dtype=np.int64)
+    closed = np.ascontiguousarray(batch.closed, dtype=bool)
+    result = []
+    for old, new in pairs:
+        old = np.ascontiguousarray(old, dtype=float)
+        new = np.ascontiguousarray(new, dtype=float)
+        out = np.empty((len(old) + len(new), 2))
+        kernel.interleave(old, len(old), new, len(new), offsets, closed, len(closed), out)
+        result.append(out)
+    return result
 
 
 def _compiled_points(
