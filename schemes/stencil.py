@@ -36,9 +36,10 @@ def norm(v: FloatArray) -> FloatArray:
 
 def safe_div(a: FloatArray, b: FloatArray) -> FloatArray:
     """``a / b`` where ``b != 0``, else 0 (a zero-length edge has no direction)."""
-    b = np.broadcast_to(b, np.broadcast_shapes(np.shape(a), np.shape(b)))
-    out = np.zeros(np.broadcast_shapes(np.shape(a), np.shape(b)))
-    return np.divide(a, b, out=out, where=b != 0)
+    # np.broadcast for the shape: np.broadcast_shapes builds arrays of both shapes
+    # (half the time of a large batch's subdivision step went there).
+    out = np.zeros(np.broadcast(a, b).shape)
+    return np.divide(a, b, out=out, where=np.not_equal(b, 0))
 
 
 def unit(v: FloatArray) -> tuple[FloatArray, FloatArray]:
