@@ -69,6 +69,7 @@ _LAZY = {
     "curvature": "analysis",
     "fit_power_law": "analysis",
     "smooth_stroke": "fit",
+    "smooth_strokes": "fit",
 }
 
 
@@ -115,6 +116,7 @@ __all__ = [
     "scheme_class",
     "scheme_names",
     "smooth_stroke",
+    "smooth_strokes",
     "subdivide",
     "validate",
 ]

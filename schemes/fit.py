@@ -28,17 +28,17 @@ All kernels are whole-array; the Python loops run over pieces and iterations onl
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Generator, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.schemes.batch import Batch
-from circlesub.schemes.ends import EndCondition, EndKind
+from circlesub.schemes.ends import EndCondition, EndKind, Ends
 from circlesub.schemes.errors import SchemeError
-from circlesub.schemes.refine import refine
+from circlesub.schemes.refine import refine, resolve_ends, scale_back, scale_to_unit
 from circlesub.schemes.registry import Scheme, get_scheme
 
 FloatArray = NDArray[np.float64]
@@ -250,19 +250,224 @@ def _vertex_turns(p: FloatArray, closed: bool, longer_than: float) -> FloatArray
     return turn if closed else np.concatenate([[0.0], turn, [0.0]])
 
 
+# --------------------------------------------------------------------------- lockstep
+
+#: The fits run as generators that yield their refinement requests (lists of
+#: :class:`_Request`) and are sent the refined curves back: :func:`_gather` runs
+#: many fits in lockstep, so that one call of the scheme's steps serves the requests
+#: of every piece of every stroke at once (a step costs about 1 ms whatever its size,
+#: a Gauss-Newton iteration of one piece refines a few dozen points).
+_T = TypeVar("_T")
+_Gen = Generator[list["_Request"], list[FloatArray], _T]
+
+#: At most this many control points go through the scheme's steps in one call.
+CHUNK = 8192
+#: At most this many strokes are fitted in lockstep (the rest wait their turn).
+LOCKSTEP = 64
+
+
+@dataclass(frozen=True)
+class _Request:
+    """Refine ``polys`` ``(count, m, 2)``, each closed or open with ``ends``.
+
+    ``strict``: as :func:`refine` of one polyline (its points, errors raised);
+    else as :meth:`_Fitter.refine_many` (all NaN when the gate would merge points
+    or refuse the polygon).
+    """
+
+    polys: FloatArray
+    closed: bool
+    scheme: Scheme
+    depth: int
+    ends: tuple
+    strict: bool = False
+
+    @property
+    def size(self) -> int:
+        """Refined points per polygon."""
+        m = self.polys.shape[1]
+        return (m if self.closed else m - 1) * 2**self.depth + (0 if self.closed else 1)
+
+    def linear(self) -> bool:
+        """Two control points and no end tangents: the scheme's curve is their chord."""
+        fixed = any(e.kind is EndKind.FIXED_DIRECTION for e in self.ends)
+        return self.polys.shape[1] == 2 and not self.closed and not fixed
+
+    def clean(self) -> bool:
+        """Whether the gate (:func:`circlesub.schemes.gate.validate`) would pass the
+        polygons unchanged: finite, no point equal to the one before, enough points."""
+        p = self.polys
+        need = self.scheme.min_points_closed if self.closed else self.scheme.min_points_open
+        if p.shape[1] < need or not np.isfinite(p).all():
+            return False
+        same = (p[:, 1:] == p[:, :-1]).all(axis=2)
+        if self.closed:
+            same = np.concatenate([same, (p[:, :1] == p[:, -1:]).all(axis=2)], axis=1)
+        return not same.any()
+
+    def alone(self) -> FloatArray:
+        """The answer through :func:`refine`, this request by itself."""
+        count, m = self.polys.shape[:2]
+        if self.strict:
+            batch = Batch.from_polylines([self.polys[0]], self.closed)
+            return refine(batch, self.scheme, self.depth, self.ends[0], self.ends[1]).points[None]
+        batch = Batch(
+            self.polys.reshape(-1, 2), np.arange(count + 1) * m, np.full(count, self.closed)
+        )
+        e0, e1 = self.ends
+        try:
+            done = refine(batch, self.scheme, self.depth, [e0] * count, [e1] * count)
+        except SchemeError as e:  # collapsed to fewer distinct points than the scheme needs
+            if e.rule != SchemeError.TOO_SHORT:
+                raise
+            return np.full((count, self.size, 2), np.nan)
+        if len(done.points) != count * self.size:  # the gate merged repeated points
+            return np.full((count, self.size, 2), np.nan)
+        return done.points.reshape(count, self.size, 2)
+
+
+def _ask(request: _Request) -> _Gen[FloatArray]:
+    """Yield one request; its answer."""
+    (answer,) = yield [request]
+    return answer
+
+
+def _gather(
+    gens: Sequence[_Gen[Any]], limit: int | None = None, capture: bool = False
+) -> _Gen[list[Any]]:
+    """Run generators in lockstep (at most ``limit`` at a time): each round yields the
+    requests of all, and sends each its answers. Their results, in order (with
+    ``capture``, a :class:`SchemeError` one raised instead)."""
+    results: list[Any] = [None] * len(gens)
+    waiting: dict[int, list[_Request]] = {}
+    started = 0
+
+    def advance(i: int, answers: list[FloatArray] | None) -> None:
+        try:
+            waiting[i] = next(gens[i]) if answers is None else gens[i].send(answers)
+        except StopIteration as stop:
+            results[i] = stop.value
+        except SchemeError as e:
+            if not capture:
+                raise
+            results[i] = e
+
+    while started < len(gens) or waiting:
+        while started < len(gens) and (limit is None or len(waiting) < limit):
+            started += 1
+            advance(started - 1, None)
+        if not waiting:
+            continue
+        order = list(waiting)
+        answers = yield [r for i in order for r in waiting[i]]
+        at = 0
+        for i in order:
+            k = len(waiting.pop(i))
+            advance(i, answers[at : at + k])
+            at += k
+    return results
+
+
+def _drive(gen: _Gen[_T]) -> _T:
+    """Run a fit to its end, answering its requests."""
+    try:
+        requests = next(gen)
+        while True:
+            requests = gen.send(_answer(requests))
+    except StopIteration as stop:
+        return stop.value
+
+
+def _answer(requests: list[_Request]) -> list[FloatArray]:
+    """The refined curves of ``requests``: the clean ones of one scheme and depth in
+    as few calls of its steps as :data:`CHUNK` allows, each polygon exactly as
+    :func:`refine` by itself would refine it (the steps work point by point, and
+    scale each polyline by its own power of two)."""
+    out: list[Any] = [None] * len(requests)
+    groups: dict[tuple, list[int]] = {}
+    for i, r in enumerate(requests):
+        if r.linear():
+            t = np.linspace(0.0, 1.0, 2**r.depth + 1)[None, :, None]
+            out[i] = r.polys[:, :1] * (1 - t) + r.polys[:, 1:] * t
+        elif r.clean():
+            groups.setdefault((_scheme_key(r.scheme), r.depth), []).append(i)
+        else:
+            out[i] = r.alone()
+    for members in groups.values():
+        chunk: list[int] = []
+        total = 0
+        for j, i in enumerate(members):
+            chunk.append(i)
+            total += requests[i].polys.shape[0] * requests[i].polys.shape[1]
+            if total >= CHUNK or j == len(members) - 1:
+                for k, answer in zip(chunk, _together([requests[k] for k in chunk]), strict=True):
+                    out[k] = answer
+                chunk, total = [], 0
+    return out
+
+
+def _scheme_key(scheme: Scheme) -> tuple:
+    """Schemes of one class and options step alike (each stroke gets its own instance)."""
+    return type(scheme), tuple(sorted((k, repr(v)) for k, v in scheme.values.items()))
+
+
+_ENDS: dict[tuple, Ends] = {}
+
+
+def _ends_of(request: _Request) -> Ends:
+    """The request's end conditions as :func:`refine` resolves them, for one polyline."""
+    key = (_scheme_key(request.scheme), request.ends)
+    if key not in _ENDS:
+        e0, e1 = (resolve_ends(request.scheme, [e], 1) for e in request.ends)
+        _ENDS[key] = Ends.build(e0, e1, 1, 2)
+    return _ENDS[key]
+
+
+def _together(requests: list[_Request]) -> list[FloatArray]:
+    """Clean requests of one scheme and depth in one batch: :func:`refine` without
+    the gate (they pass it unchanged) and without resolving the ends again."""
+    first = requests[0]
+    counts = [r.polys.shape[0] for r in requests]
+    sizes = np.repeat([r.polys.shape[1] for r in requests], counts)
+    offsets = np.zeros(len(sizes) + 1, dtype=np.intp)
+    np.cumsum(sizes, out=offsets[1:])
+    closed = np.repeat([r.closed for r in requests], counts)
+    ends = [_ends_of(r) for r in requests]
+    kind = np.concatenate(
+        [np.repeat(e.kind, c, axis=1) for e, c in zip(ends, counts, strict=True)], axis=1
+    )
+    vector = np.concatenate(
+        [np.repeat(e.vector, c, axis=1) for e, c in zip(ends, counts, strict=True)], axis=1
+    )
+    batch = Batch(np.concatenate([r.polys.reshape(-1, 2) for r in requests]), offsets, closed)
+    try:
+        work, scaled, exponent = scale_to_unit(batch, Ends(kind, vector))
+        for _ in range(first.depth):
+            work = first.scheme.step(work, scaled)
+        points = scale_back(work, exponent).points
+    except SchemeError:  # e.g. out of the float range: each by itself, as refine says
+        return [r.alone() for r in requests]
+    want = [r.polys.shape[0] * r.size for r in requests]
+    if sum(want) != len(points):
+        return [r.alone() for r in requests]
+    parts = np.split(points, np.cumsum(want)[:-1])
+    return [p.reshape(r.polys.shape[0], r.size, 2) for p, r in zip(parts, requests, strict=True)]
+
+
 # --------------------------------------------------------------------------- the fit
 
 
 def _refined(
     controls: FloatArray, closed: bool, scheme: Scheme, depth: int, ends: tuple
-) -> FloatArray:
+) -> _Gen[FloatArray]:
     if len(controls) == 2 and not closed:
         start, end = ends
         if start.kind is not EndKind.FIXED_DIRECTION and end.kind is not EndKind.FIXED_DIRECTION:
             t = np.linspace(0.0, 1.0, 2**depth + 1)[:, None]
             return controls[0] * (1 - t) + controls[1] * t
-    batch = Batch.from_polylines([controls], closed)
-    return refine(batch, scheme, depth, ends[0], ends[1]).points
+    request = _Request(np.asarray(controls, dtype=np.float64)[None], closed, scheme, depth, ends,
+                       strict=True)  # fmt: skip
+    return (yield from _ask(request))[0]
 
 
 def _project(
@@ -472,24 +677,10 @@ class _Fitter:
         self.tolerance = tolerance
         self.slack = np.inf  # see strays()
 
-    def refine_many(self, polys: FloatArray) -> FloatArray:
-        """Refined curves of ``(c, m, 2)`` control polygons: ``(c, N, 2)``."""
-        count, m = polys.shape[:2]
-        if m == 2 and not self.closed and not any(self.fixed_dir):
-            t = np.linspace(0.0, 1.0, self.scale + 1)[None, :, None]
-            return polys[:, :1] * (1 - t) + polys[:, 1:] * t
-        batch = Batch(polys.reshape(-1, 2), np.arange(count + 1) * m, np.full(count, self.closed))
-        e0, e1 = self.ends
-        size = (m if self.closed else m - 1) * self.scale + (0 if self.closed else 1)
-        try:
-            done = refine(batch, self.scheme, self.depth, [e0] * count, [e1] * count)
-        except SchemeError as e:  # collapsed to fewer distinct points than the scheme needs
-            if e.rule != SchemeError.TOO_SHORT:
-                raise
-            return np.full((count, size, 2), np.nan)
-        if len(done.points) != count * size:  # the gate merged repeated points
-            return np.full((count, size, 2), np.nan)
-        return done.points.reshape(count, size, 2)
+    def refine_many(self, polys: FloatArray) -> _Gen[FloatArray]:
+        """Refined curves of ``(c, m, 2)`` control polygons: ``(c, N, 2)`` (all NaN
+        where the gate would merge points or refuse the polygons)."""
+        return (yield from _ask(_Request(polys, self.closed, self.scheme, self.depth, self.ends)))
 
     def state(self, refined: FloatArray, guess: FloatArray) -> _State:
         """Project every point on ``refined`` near its parameter ``guess`` (span units)."""
@@ -530,10 +721,10 @@ class _Fitter:
             away[hit] = _unit(ends[:, 1] - ends[:, 0])
         return over, away
 
-    def evaluate(self, curve: _Curve) -> _State:
-        return self.state(self.refine_many(curve.controls[None])[0], curve.u)
+    def evaluate(self, curve: _Curve) -> _Gen[_State]:
+        return self.state((yield from self.refine_many(curve.controls[None]))[0], curve.u)
 
-    def jacobian(self, controls: FloatArray, free: IntArray) -> FloatArray:
+    def jacobian(self, controls: FloatArray, free: IntArray) -> _Gen[FloatArray]:
         """``d refined / d controls`` by forward differences, all in one batch.
 
         Free control points ``GROUP`` apart are moved together and each is credited
@@ -551,7 +742,7 @@ class _Fitter:
         polys = np.broadcast_to(controls, (2 * n_groups + 1, m, 2)).copy()
         polys[1 + 2 * group, free, 0] += h
         polys[2 + 2 * group, free, 1] += h
-        out = self.refine_many(polys)
+        out = yield from self.refine_many(polys)
         diff = (out[1:] - out[0]) / h  # (2 groups, N, 2)
         n_ref = diff.shape[1]
         d = diff.reshape(n_groups, 2, n_ref, 2)[group]  # (k, c, N, 2)
@@ -575,7 +766,7 @@ class _Fitter:
         hold: NDArray[np.bool_] | None = None,
         side: FloatArray | None = None,
         aim: float = 0.0,
-    ) -> _State:
+    ) -> _Gen[_State]:
         """Gauss-Newton steps on the free control points, in place; the last state.
 
         Points in ``hold`` are pulled (with weight ``PENALTY``) to the distance
@@ -596,7 +787,7 @@ class _Fitter:
         for _ in range(iterations):
             nrm = st.normal
             if jac is None:  # kept while its steps lower the cost (a chord method)
-                jac, fresh = self.jacobian(curve.controls, free), True
+                jac, fresh = (yield from self.jacobian(curve.controls, free)), True
                 if not np.isfinite(jac).all():
                     break
             at = _row_basis(jac.reshape(len(jac), -1), st.u * self.scale, self.closed)
@@ -623,7 +814,7 @@ class _Fitter:
             delta = np.column_stack([step[: len(free)], step[len(free) :]])
             polys = np.broadcast_to(curve.controls, (len(STEPS), m, 2)).copy()
             polys[:, free] += np.asarray(STEPS)[:, None, None] * delta[None]
-            curves = self.refine_many(polys)
+            curves = yield from self.refine_many(polys)
             best = None
             for j in range(len(STEPS)):  # the step that lowers the cost most
                 if not np.isfinite(curves[j]).all():
@@ -820,6 +1011,36 @@ def fit_curve(
     deviation : float
         Largest distance of an input point from ``refined``.
     """
+    return _drive(
+        _fit_curve(
+            points,
+            tolerance,
+            closed=closed,
+            scheme=scheme,
+            depth=depth,
+            ends=ends,
+            tangents=tangents,
+            free_ends=free_ends,
+            start_controls=start_controls,
+            sigma=sigma,
+        )
+    )
+
+
+def _fit_curve(
+    points: ArrayLike,
+    tolerance: float,
+    *,
+    closed: bool = False,
+    scheme: str | Scheme = "circle-four-point",
+    depth: int = DEPTH,
+    ends: tuple[ArrayLike, ArrayLike] | None = None,
+    tangents: tuple[ArrayLike | None, ArrayLike | None] = (None, None),
+    free_ends: tuple[bool, bool] = (False, False),
+    start_controls: int | None = None,
+    sigma: float | None = None,
+) -> _Gen[tuple[FloatArray, FloatArray, float]]:
+    """:func:`fit_curve` as a generator of refinement requests (:func:`_gather`)."""
     p = np.asarray(points, dtype=np.float64)
     sch = get_scheme(scheme)
     end_conds = tuple(
@@ -849,12 +1070,12 @@ def fit_curve(
     held_at = aim - HOLD_MARGIN * tolerance
     fit = _Fitter(p, sch, depth, end_conds, closed, tolerance)
     most = max(min_m, len(p) // 3)
-    st = fit.evaluate(curve)
+    st = yield from fit.evaluate(curve)
     if not np.isfinite(st.dist).all():  # e.g. the start's window means all one point
-        return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
+        return (yield from _interpolate(p, closed, sch, depth, end_conds, fixed_ends))
     # 1. Least squares, control points added where the fit misses systematically.
     for _round in range(ROUNDS):
-        st = fit.run(curve, st, ITERATIONS)
+        st = yield from fit.run(curve, st, ITERATIONS)
         curve.u = st.u
         spans = len(curve.controls) - (0 if closed else 1)
         stray = _stray_spans(st, depth)
@@ -863,9 +1084,9 @@ def fit_curve(
             break
         grown = _remove(curve, stray) if len(stray) else None
         curve = grown if grown is not None else _insert(curve, st.refined, depth, score)
-        st = fit.evaluate(curve)
+        st = yield from fit.evaluate(curve)
         if not np.isfinite(st.dist).all():
-            return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
+            return (yield from _interpolate(p, closed, sch, depth, end_conds, fixed_ends))
     # 2. The promise: hold the points beyond the aim at it; narrow too wide a bump.
     free_st = st
     free_curve = _Curve(curve.controls.copy(), curve.u.copy(), closed, curve.fixed.copy())
@@ -880,7 +1101,7 @@ def fit_curve(
                 break
             side = np.where(far & ~hold, np.sign(st.signed), side)
             hold |= far
-            st = fit.run(curve, st, ITERATIONS, hold, side, held_at)
+            st = yield from fit.run(curve, st, ITERATIONS, hold, side, held_at)
             curve.u = st.u
             # Release the points the curve now leaves inside by itself.
             hold &= side * st.signed >= held_at - 1e-3 * tolerance
@@ -899,16 +1120,16 @@ def fit_curve(
             # in the free fit (a bent curve that missed would only bend further).
             cause = free_st.dist > aim
             need = np.where(cause if cause.any() else hold | (st.dist > aim), moved + st.dist, 0.0)
-            free_now = fit.evaluate(free_curve)
+            free_now = yield from fit.evaluate(free_curve)
             free_curve.u = free_now.u
             free_curve = _insert(free_curve, free_now.refined, depth, need, NARROW_EDGE)
             curve = _Curve(free_curve.controls.copy(), free_curve.u.copy(), closed,
                            free_curve.fixed.copy())  # fmt: skip
             hold[:] = False
-        st = fit.evaluate(curve)
+        st = yield from fit.evaluate(curve)
         if not np.isfinite(st.dist).all():
             break
-    return _interpolate(p, closed, sch, depth, end_conds, fixed_ends)
+    return (yield from _interpolate(p, closed, sch, depth, end_conds, fixed_ends))
 
 
 def _interpolate(
@@ -918,12 +1139,12 @@ def _interpolate(
     depth: int,
     end_conds: Any,
     fixed_ends: Any,
-) -> tuple[FloatArray, FloatArray, float]:
+) -> _Gen[tuple[FloatArray, FloatArray, float]]:
     """The last resort: the scheme's curve through the input points themselves."""
     controls = p.copy()
     if fixed_ends is not None and not closed:
         controls[0], controls[-1] = fixed_ends
-    refined = _refined(controls, closed, sch, depth, end_conds)
+    refined = yield from _refined(controls, closed, sch, depth, end_conds)
     return controls, refined, 0.0
 
 
@@ -1188,6 +1409,20 @@ def fit_stroke(
     -------
     FittedStroke
     """
+    return _drive(_fit_stroke(points, tolerance, closed=closed, scheme=scheme,
+                              corner_angle=corner_angle, depth=depth))  # fmt: skip
+
+
+def _fit_stroke(
+    points: ArrayLike,
+    tolerance: float,
+    *,
+    closed: bool = False,
+    scheme: str | Scheme = "circle-four-point",
+    corner_angle: float = CORNER_ANGLE,
+    depth: int = DEPTH,
+) -> _Gen[FittedStroke]:
+    """:func:`fit_stroke` as a generator of refinement requests (:func:`_gather`)."""
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2:
         raise SchemeError(f"points must have shape (n, 2), not {p.shape}")
@@ -1308,8 +1543,11 @@ def fit_stroke(
             joins[idx] = point
     if cyclic:
         joins[len(p) - 1] = joins[0]
-    pieces: list[_Piece] = []
-    deviation = 0.0
+    # Lines now; the curve pieces' fits in lockstep (one refinement call per round).
+    pieces: list[_Piece | None] = []
+    devs: list[float] = []
+    fits: list[_Gen[tuple[FloatArray, FloatArray, float]]] = []
+    wanted: list[tuple[int, bool, tuple]] = []  # per fit: its piece, closed, end tangents
     for i, (kind, a, b) in enumerate(segments):
         if kind == "line":
             c, d = lines[i]
@@ -1318,15 +1556,15 @@ def fit_stroke(
                 d = -d
             piece = _line_piece(pa, pb, depth)
             off = _offsets_from_line(p[a : b + 1], pa, _unit(pb - pa))
-            deviation = max(deviation, float(off.max()))
+            devs.append(float(off.max()))
             pieces.append(piece)
             continue
+        devs.append(0.0)
+        pieces.append(None)
         if ring:
-            controls, refined, dev = fit_curve(
-                p, tolerance, closed=True, scheme=sch, depth=depth, sigma=sigma
-            )
-            pieces.append(_curve_piece(refined, len(controls), True, depth, (None, None)))
-            deviation = max(deviation, dev)
+            fits.append(_fit_curve(p, tolerance, closed=True, scheme=sch, depth=depth,
+                                   sigma=sigma))  # fmt: skip
+            wanted.append((i, True, (None, None)))
             continue
         # A line's direction carries over into the curve next to it, not across a
         # corner.
@@ -1343,19 +1581,28 @@ def fit_stroke(
             start_at = _stroke_end(p[a : b + 1], tolerance)
         if b == len(p) - 1 and not closed and t1 is None:
             end_at = _stroke_end(p[a : b + 1][::-1], tolerance)
-        controls, refined, dev = fit_curve(
-            p[a : b + 1],
-            tolerance,
-            scheme=sch,
-            depth=depth,
-            ends=(start_at, end_at),
-            tangents=(t0, t1),
-            free_ends=(free0, free1),
-            sigma=sigma,
+        fits.append(
+            _fit_curve(
+                p[a : b + 1],
+                tolerance,
+                scheme=sch,
+                depth=depth,
+                ends=(start_at, end_at),
+                tangents=(t0, t1),
+                free_ends=(free0, free1),
+                sigma=sigma,
+            )
         )
-        pieces.append(_curve_piece(refined, len(controls), False, depth, (t0, t1)))
+        wanted.append((i, False, (t0, t1)))
+    done = (yield from _gather(fits)) if len(fits) > 1 else [(yield from fits[0])] if fits else []
+    for (i, ring_piece, tangents), (controls, refined, dev) in zip(wanted, done, strict=True):
+        pieces[i] = _curve_piece(refined, len(controls), ring_piece, depth, tangents)
+        devs[i] = dev
+    deviation = 0.0
+    for dev in devs:
         deviation = max(deviation, dev)
-    return _assemble(pieces, closed, ring, corner_at_pieces(segments, corner_at), deviation)
+    fitted = [pc for pc in pieces if pc is not None]
+    return _assemble(fitted, closed, ring, corner_at_pieces(segments, corner_at), deviation)
 
 
 def _segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
@@ -1761,15 +2008,70 @@ def smooth_stroke(
     to the refined curve's), the Béziers are redone closer to the refined curve
     (``RETRY_SHARES``), and then the fit with a tighter tolerance (``RETRY``).
     """
+    return _drive(_smooth_stroke(points, tolerance, closed=closed, scheme=scheme,
+                                 corner_angle=corner_angle, depth=depth))  # fmt: skip
+
+
+def smooth_strokes(
+    strokes: Sequence[ArrayLike],
+    tolerance: float | Sequence[float],
+    *,
+    closed: bool | Sequence[bool] = False,
+    scheme: str | Scheme | Sequence[str | Scheme] = "circle-four-point",
+    corner_angle: float = CORNER_ANGLE,
+    depth: int = DEPTH,
+) -> list[tuple[FittedStroke, Segments, float]]:
+    """:func:`smooth_stroke` of many strokes, fitted in lockstep: the same results, but
+    one call of the scheme's steps per round serves every piece of every stroke.
+
+    ``tolerance``, ``closed`` and ``scheme`` are one for all or one per stroke.
+
+    Raises
+    ------
+    SchemeError
+        The first stroke's (in order) that :func:`smooth_stroke` would raise, with
+        ``polyline`` set to its index.
+    """
+    n = len(strokes)
+
+    def each(value: Any, scalar: bool) -> list[Any]:
+        return [value] * n if scalar else list(value)
+
+    tols = each(tolerance, np.ndim(tolerance) == 0)
+    flags = each(closed, isinstance(closed, bool | np.bool_))
+    schemes = each(scheme, isinstance(scheme, str | Scheme))
+    if not len(tols) == len(flags) == len(schemes) == n:
+        raise SchemeError(f"{n} strokes need as many tolerances, closed flags and schemes")
+    gens = [
+        _smooth_stroke(p, t, closed=bool(c), scheme=s, corner_angle=corner_angle, depth=depth)
+        for p, t, c, s in zip(strokes, tols, flags, schemes, strict=True)
+    ]
+    results = _drive(_gather(gens, LOCKSTEP, capture=True))
+    for k, r in enumerate(results):
+        if isinstance(r, SchemeError):
+            raise SchemeError(r.message, k, rule=r.rule, predicate=r.predicate) from r
+    return results
+
+
+def _smooth_stroke(
+    points: ArrayLike,
+    tolerance: float,
+    *,
+    closed: bool = False,
+    scheme: str | Scheme = "circle-four-point",
+    corner_angle: float = CORNER_ANGLE,
+    depth: int = DEPTH,
+) -> _Gen[tuple[FittedStroke, Segments, float]]:
+    """:func:`smooth_stroke` as a generator of refinement requests (:func:`_gather`)."""
     p = np.asarray(points, dtype=np.float64)
     aim = tolerance
-    stroke = fit_stroke(p, aim, closed=closed, scheme=scheme, corner_angle=corner_angle,
-                        depth=depth)  # fmt: skip
+    stroke = yield from _fit_stroke(p, aim, closed=closed, scheme=scheme,
+                                    corner_angle=corner_angle, depth=depth)  # fmt: skip
     for attempt, share in enumerate(RETRY_SHARES):
         if attempt >= 3:
             aim *= RETRY
-            stroke = fit_stroke(p, aim, closed=closed, scheme=scheme,
-                                corner_angle=corner_angle, depth=depth)  # fmt: skip
+            stroke = yield from _fit_stroke(p, aim, closed=closed, scheme=scheme,
+                                            corner_angle=corner_angle, depth=depth)  # fmt: skip
         segs = to_segments(stroke, tolerance, share)
         dist = path_distance(p, segs)
         worst = float(dist.max()) if len(dist) else 0.0

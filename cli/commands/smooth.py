@@ -152,35 +152,48 @@ def smooth(
 
 
 def fit_document(document, config, corner_angle: float) -> _Fitted:
-    """Fit every polyline of ``document`` with its effective settings."""
+    """Fit every polyline of ``document`` with its effective settings (all in one
+    :func:`~circlesub.schemes.smooth_strokes` call: the fits run in lockstep)."""
     import numpy as np
 
     from circlesub.pipeline import resolve_closed
-    from circlesub.schemes import SchemeError, smooth_stroke
+    from circlesub.schemes import SchemeError, smooth_strokes
 
-    paths, points, closed, reports = [], [], [], []
+    polys, inputs, tolerances, flags, schemes = [], [], [], [], []
+    refused: Exception | None = None  # raised after the fits of the polylines before it
     for poly in document.polylines:
         settings = config.settings_for(poly.id)
         where = poly.where or document.source
-        if settings.tolerance is None:
-            raise ConfigError("smooth needs a tolerance in input units (--tolerance T)",
-                              "--tolerance")  # fmt: skip
         pts = np.asarray(poly.points, dtype=np.float64)
-        if pts.shape[1] != 2:
-            raise DataError(f"polyline {poly.id!r}: smooth works on 2-d strokes", where)
-        if len(pts) == 0:
-            raise DataError(f"polyline {poly.id!r} has no points", where)
-        is_closed = resolve_closed(poly, settings.closed)
-        try:
-            stroke, segs, worst = smooth_stroke(
-                pts,
-                settings.tolerance,
-                closed=is_closed,
-                scheme=settings.scheme,
-                corner_angle=corner_angle,
-            )
-        except SchemeError as e:
-            raise DataError(f"polyline {poly.id!r}: {e.message}", where) from None
+        if settings.tolerance is None:
+            refused = ConfigError("smooth needs a tolerance in input units (--tolerance T)",
+                                  "--tolerance")  # fmt: skip
+        elif pts.shape[1] != 2:
+            refused = DataError(f"polyline {poly.id!r}: smooth works on 2-d strokes", where)
+        elif len(pts) == 0:
+            refused = DataError(f"polyline {poly.id!r} has no points", where)
+        if refused is not None:
+            break
+        polys.append(poly)
+        inputs.append(pts)
+        tolerances.append(settings.tolerance)
+        flags.append(resolve_closed(poly, settings.closed))
+        schemes.append(settings.scheme)
+    try:
+        results = smooth_strokes(
+            inputs, tolerances, closed=flags, scheme=schemes, corner_angle=corner_angle
+        )
+    except SchemeError as e:
+        poly = polys[e.polyline or 0]  # smooth_strokes names the stroke
+        raise DataError(
+            f"polyline {poly.id!r}: {e.message}", poly.where or document.source
+        ) from None
+    if refused is not None:
+        raise refused
+    paths, points, closed, reports = [], [], [], []
+    for poly, pts, tol, (stroke, segs, worst) in zip(
+        polys, inputs, tolerances, results, strict=True
+    ):
         paths.append(path_data(segs, config.precision))
         points.append(stroke.points)
         closed.append(stroke.closed)
@@ -188,7 +201,7 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             f"polyline {poly.id!r}: {len(pts):,} points -> {len(segs.straight)} segments "
             f"({int(segs.straight.sum())} straight, {int(stroke.corner.sum())} corners or "
             f"ends), largest distance of an input point {worst:.3g} "
-            f"(tolerance {settings.tolerance:g})"
+            f"(tolerance {tol:g})"
         )
     return _Fitted(paths, points, closed, reports)
 
