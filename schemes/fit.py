@@ -306,8 +306,12 @@ class _Request:
         return not same.any()
 
     def alone(self) -> FloatArray:
-        """The answer through :func:`refine`, this request by itself."""
+        """The answer through :func:`refine`, this request by itself (a chord without
+        it)."""
         count, m = self.polys.shape[:2]
+        if self.linear():
+            t = np.linspace(0.0, 1.0, 2**self.depth + 1)[None, :, None]
+            return self.polys[:, :1] * (1 - t) + self.polys[:, 1:] * t
         if self.strict:
             batch = Batch.from_polylines([self.polys[0]], self.closed)
             return refine(batch, self.scheme, self.depth, self.ends[0], self.ends[1]).points[None]
@@ -386,13 +390,10 @@ def _answer(requests: list[_Request]) -> list[FloatArray]:
     out: list[Any] = [None] * len(requests)
     groups: dict[tuple, list[int]] = {}
     for i, r in enumerate(requests):
-        if r.linear():
-            t = np.linspace(0.0, 1.0, 2**r.depth + 1)[None, :, None]
-            out[i] = r.polys[:, :1] * (1 - t) + r.polys[:, 1:] * t
-        elif r.clean():
-            groups.setdefault((_scheme_key(r.scheme), r.depth), []).append(i)
-        else:
+        if r.linear() or not r.clean():
             out[i] = r.alone()
+        else:
+            groups.setdefault((_scheme_key(r.scheme), r.depth), []).append(i)
     for members in groups.values():
         chunk: list[int] = []
         total = 0
