@@ -14,6 +14,7 @@ from circlesub.schemes.ends import EndKind, Ends
 from circlesub.schemes.registry import Option, Scheme, register
 from circlesub.schemes.stencil import (
     BoolArray,
+    EndStencil,
     cross,
     cross_axis,
     cross_c,
@@ -142,45 +143,65 @@ def _end_values(
     cb = np.stack((c_in[ib[0]], c_out[ib[1]]))
     chord = b - a
     ab = norm(chord)[..., None]
-    bc = norm(c - b)[..., None]
-    # not-a-knot: extrapolate linearly in arc length, then drop the part along AB
-    # (which does not change V x AB, so the cosine follows from B's exactly).
-    k = safe_div(ab, bc)
-    nak = vb + k * (vb - vc)
-    r_b = cross_axis(vb, chord)
-    dr = cross_axis(vb - vc, chord)
-    c2_nak = cb**2 - k[..., 0] * (2 * _dot(r_b, dr) + k[..., 0] * _dot(dr, dr))
-    if p.shape[1] == 3:
-        nak = nak - safe_div(_dot(nak, chord)[..., None], ab**2) * chord
-    # Too tight (|V_A x AB| > 1, c^2 < 0): reduce the axis to the semicircle on AB,
-    # |V_A x AB| = 1 and c = 0 [SD]. |V_A x AB|^2 = 1 - c^2 (all of V_A is now across AB).
-    tight = c2_nak < 0
-    nak = np.where(tight[..., None], nak / np.sqrt(1.0 - np.minimum(c2_nak, 0.0))[..., None], nak)
-    c_nak = np.copysign(np.sqrt(np.maximum(c2_nak, 0.0)), cb)
-    tangent = unit(st.vector)[0]
-    ua = safe_div(chord, ab)
-    fixed = safe_div(cross(chord, tangent), ab**2)
+    end_v = np.zeros_like(vb)
+    end_c = np.ones_like(cb)
+    # Only the rules some end asks for (each is a dozen small array expressions).
+    for kind in (EndKind.CONSTANT_CURVATURE, EndKind.NOT_A_KNOT, EndKind.FIXED_DIRECTION,
+                 EndKind.DUMMY_POINT):  # fmt: skip
+        chosen = st.is_(kind)
+        if not chosen.any():
+            continue
+        value, cos = _end_rule(kind, st, vb, vc, cb, a, b, c, chord, ab)
+        end_v = np.where(chosen[..., None], value, end_v)
+        end_c = np.where(chosen, cos, end_c)
+    return end_v, end_c, cb, vb
+
+
+def _end_rule(
+    kind: EndKind,
+    st: EndStencil,
+    vb: FloatArray,
+    vc: FloatArray,
+    cb: FloatArray,
+    a: FloatArray,
+    b: FloatArray,
+    c: FloatArray,
+    chord: FloatArray,
+    ab: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """One end rule's axes and cosines at every end (docs/mathematics.md section 4)."""
+    if kind is EndKind.CONSTANT_CURVATURE:
+        return vb, cb
+    if kind is EndKind.NOT_A_KNOT:
+        # Extrapolate linearly in arc length, then drop the part along AB (which does
+        # not change V x AB, so the cosine follows from B's exactly).
+        bc = norm(c - b)[..., None]
+        k = safe_div(ab, bc)
+        nak = vb + k * (vb - vc)
+        r_b = cross_axis(vb, chord)
+        dr = cross_axis(vb - vc, chord)
+        c2_nak = cb**2 - k[..., 0] * (2 * _dot(r_b, dr) + k[..., 0] * _dot(dr, dr))
+        if a.shape[-1] == 3:
+            nak = nak - safe_div(_dot(nak, chord)[..., None], ab**2) * chord
+        # Too tight (|V_A x AB| > 1, c^2 < 0): reduce the axis to the semicircle on AB,
+        # |V_A x AB| = 1 and c = 0 [SD]. |V_A x AB|^2 = 1 - c^2 (all of V_A is now across AB).
+        tight = c2_nak < 0
+        nak = np.where(
+            tight[..., None], nak / np.sqrt(1.0 - np.minimum(c2_nak, 0.0))[..., None], nak
+        )
+        return nak, np.copysign(np.sqrt(np.maximum(c2_nak, 0.0)), cb)
     travel = np.array([1.0, -1.0])[:, None]  # the chord runs against travel at the end
-    c_fixed = travel * _dot(tangent, ua)
+    ua = safe_div(chord, ab)
+    if kind is EndKind.FIXED_DIRECTION:
+        tangent = unit(st.vector)[0]
+        fixed = safe_div(cross(chord, tangent), ab**2)
+        return fixed, travel * _dot(tangent, ua)
     # dummy-point: the vertex formula with Z as the missing neighbour.
     z = st.vector
     uz, za = unit(a - z)
     uzb, zb = unit(b - z)
     dummy = travel[..., None] * safe_div(cross(ua, uz), zb[..., None])
-    c_dummy = np.where((za > 0) & (zb > 0), _dot(uz, uzb), 1.0)
-
-    end_v = np.zeros_like(vb)
-    end_c = np.ones_like(cb)
-    for kind, value, cos in (
-        (EndKind.CONSTANT_CURVATURE, vb, cb),
-        (EndKind.NOT_A_KNOT, nak, c_nak),
-        (EndKind.FIXED_DIRECTION, fixed, c_fixed),
-        (EndKind.DUMMY_POINT, dummy, c_dummy),
-    ):
-        chosen = st.is_(kind)
-        end_v = np.where(chosen[..., None], value, end_v)
-        end_c = np.where(chosen, cos, end_c)
-    return end_v, end_c, cb, vb
+    return dummy, np.where((za > 0) & (zb > 0), _dot(uz, uzb), 1.0)
 
 
 @register
