@@ -507,6 +507,43 @@ def _project(
     return s + tb, foot, np.sqrt(dist2[rows, best])
 
 
+def _project_many(
+    points: FloatArray, curves: FloatArray, closed: bool, guess: FloatArray, reach: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_project` on each of ``curves`` ``(c, N, 2)`` (at least two points), all
+    in one set of array expressions: the same arithmetic row by row, so the same
+    values. Returns ``(c n,)`` parameters, ``(c n, 2)`` feet and ``(c n,)`` distances,
+    curve after curve."""
+    c, size = curves.shape[:2]
+    n_seg = size if closed else size - 1
+    base = np.floor(guess).astype(np.intp)
+    offs = np.arange(-reach, reach + 1)
+    seg = base[:, None] + offs[None, :]
+    seg = np.mod(seg, n_seg) if closed else np.clip(seg, 0, n_seg - 1)
+    ahead = np.roll(curves, -1, axis=1) if closed else np.concatenate(
+        [curves[:, 1:], curves[:, -1:]], axis=1)  # fmt: skip
+    d = (ahead - curves).reshape(-1, 2)
+    flat = curves.reshape(-1, 2)
+    dd = np.einsum("ij,ij->i", d, d)
+    first = np.repeat(np.arange(c) * size, len(points))  # each row's curve, in ``flat``
+    seg = np.tile(seg, (c, 1)) + first[:, None]
+    ax, ay = flat[seg, 0], flat[seg, 1]
+    dx, dy, den = d[seg, 0], d[seg, 1], dd[seg]
+    pts = np.tile(points, (c, 1))
+    px = pts[:, :1] - ax
+    py = pts[:, 1:] - ay
+    t = np.clip(np.divide(px * dx + py * dy, den, out=np.zeros_like(den), where=den > 0),
+                0.0, 1.0)  # fmt: skip
+    ex, ey = px - t * dx, py - t * dy
+    dist2 = ex * ex + ey * ey
+    best = np.argmin(dist2, axis=1)
+    rows = np.arange(len(pts))
+    tb = t[rows, best]
+    at = seg[rows, best]
+    foot = flat[at] + tb[:, None] * d[at]
+    return (at - first) + tb, foot, np.sqrt(dist2[rows, best])
+
+
 def _row_basis(basis: FloatArray, u: FloatArray, closed: bool) -> FloatArray:
     """Rows of ``basis`` at fractional refined indices ``u`` (linear in between)."""
     n = len(basis)
@@ -701,18 +738,56 @@ class _Fitter:
         stray, away = self.strays(refined)
         return _State(refined, x / self.scale, foot, dist, signed, normal, stray, away)
 
-    def strays(self, refined: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def states(self, curves: FloatArray, guess: FloatArray) -> list[_State]:
+        """:meth:`state` of each of the finite ``curves`` ``(c, N, 2)``: the
+        projections and the distances from the stroke of all in one go."""
+        import shapely
+
+        c, size = curves.shape[:2]
+        if size < 2:
+            return [self.state(curve, guess) for curve in curves]
+        n = len(self.points)
+        x, foot, dist = _project_many(
+            self.points, curves, self.closed, guess * self.scale, self.scale // 2
+        )
+        flat = curves.reshape(-1, 2)
+        first = np.repeat(np.arange(c) * size, n)
+        k = np.floor(x).astype(np.intp)
+        if self.closed:
+            a, b = flat[k % size + first], flat[(k + 1) % size + first]
+        else:
+            k = np.clip(k, 0, size - 2)
+            a, b = flat[k + first], flat[k + 1 + first]
+        t = _unit(b - a)
+        normal = np.column_stack([-t[:, 1], t[:, 0]])
+        signed = np.einsum("ij,ij->i", np.tile(self.points, (c, 1)) - foot, normal)
+        every = curves[:, ::STRAY_EVERY].reshape(-1, 2)
+        seen = shapely.distance(self.line, shapely.points(every)).reshape(c, -1)
+        out = []
+        for j in range(c):  # three step lengths
+            rows = slice(j * n, (j + 1) * n)
+            stray, away = self.strays(curves[j], seen[j])
+            out.append(_State(curves[j], x[rows] / self.scale, foot[rows], dist[rows],
+                              signed[rows], normal[rows], stray, away))  # fmt: skip
+        return out
+
+    def strays(
+        self, refined: FloatArray, seen: FloatArray | None = None
+    ) -> tuple[FloatArray, FloatArray]:
         """How far each refined point lies beyond ``STRAY`` tolerances (plus a quarter of
         the stroke's largest point spacing, plus how far the farthest point lay beyond
         the tolerance when the run began) from the stroke's polyline, and the unit
-        direction away from it: a loop or bulge where no point sees it."""
+        direction away from it: a loop or bulge where no point sees it. ``seen``: the
+        distances of every STRAY_EVERY-th refined point, when known."""
         import shapely
 
         if not np.isfinite(refined).all():
             return np.full(len(refined), np.inf), np.zeros_like(refined)
         # Every STRAY_EVERY-th refined point: a loop spans many.
         dist = np.zeros(len(refined))
-        dist[::STRAY_EVERY] = shapely.distance(self.line, shapely.points(refined[::STRAY_EVERY]))
+        if seen is None:
+            seen = shapely.distance(self.line, shapely.points(refined[::STRAY_EVERY]))
+        dist[::STRAY_EVERY] = seen
         over = np.maximum(dist - self.allowed - self.slack, 0.0)
         away = np.zeros_like(refined)
         hit = (over > 0) & np.isfinite(refined).all(axis=1)
@@ -817,10 +892,9 @@ class _Fitter:
             polys[:, free] += np.asarray(STEPS)[:, None, None] * delta[None]
             curves = yield from self.refine_many(polys)
             best = None
-            for j in range(len(STEPS)):  # the step that lowers the cost most
-                if not np.isfinite(curves[j]).all():
-                    continue
-                trial = self.state(curves[j], st.u)
+            ok = [j for j in range(len(STEPS)) if np.isfinite(curves[j]).all()]
+            trials = self.states(curves[ok], st.u) if ok else []
+            for j, trial in zip(ok, trials, strict=True):  # the step that lowers the cost most
                 c = self.cost(trial, hold, side, aim)
                 if c < cost and (best is None or c < best[0]):
                     best = (c, j, trial)
