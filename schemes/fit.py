@@ -860,13 +860,15 @@ class _Fitter:
         m = len(curve.controls)
         cost = self.cost(st, hold, side, aim)
         jac, fresh = None, False
+        rows = np.zeros((0, 0))  # jac as (N_refined, 4 k), copied once per fresh jac
         for _ in range(iterations):
             nrm = st.normal
             if jac is None:  # kept while its steps lower the cost (a chord method)
                 jac, fresh = (yield from self.jacobian(curve.controls, free)), True
                 if not np.isfinite(jac).all():
                     break
-            at = _row_basis(jac.reshape(len(jac), -1), st.u * self.scale, self.closed)
+                rows = jac.reshape(len(jac), -1)  # a copy (jac is transposed): once per jac
+            at = _row_basis(rows, st.u * self.scale, self.closed)
             at = at.reshape(len(at), 2, len(free), 2)
             jn = np.einsum("iakc,ia->ick", at, nrm).reshape(len(at), -1)
             tan = np.column_stack([nrm[:, 1], -nrm[:, 0]])
