@@ -785,9 +785,11 @@ class _Fitter:
             return np.full(len(refined), np.inf), np.zeros_like(refined)
         # Every STRAY_EVERY-th refined point: a loop spans many.
         dist = np.zeros(len(refined))
-        if seen is None:
-            seen = shapely.distance(self.line, shapely.points(refined[::STRAY_EVERY]))
-        dist[::STRAY_EVERY] = seen
+        dist[::STRAY_EVERY] = (
+            shapely.distance(self.line, shapely.points(refined[::STRAY_EVERY]))
+            if seen is None
+            else seen
+        )
         over = np.maximum(dist - self.allowed - self.slack, 0.0)
         away = np.zeros_like(refined)
         hit = (over > 0) & np.isfinite(refined).all(axis=1)
