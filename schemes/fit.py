@@ -262,8 +262,11 @@ _Gen = Generator[list["_Request"], list[FloatArray], _T]
 
 #: At most this many control points go through the scheme's steps in one call.
 CHUNK = 8192
-#: At most this many strokes are fitted in lockstep (the rest wait their turn).
+#: At most this many strokes are fitted in lockstep (the rest wait their turn), and
+#: of at most this sum of squared point counts unless one alone: a fit's Jacobian
+#: grows with the square of its stroke (hundreds of MB for 600 points).
 LOCKSTEP = 64
+LOCKSTEP_POINTS2 = 400**2
 
 
 @dataclass(frozen=True)
@@ -337,14 +340,26 @@ def _ask(request: _Request) -> _Gen[FloatArray]:
 
 
 def _gather(
-    gens: Sequence[_Gen[Any]], limit: int | None = None, capture: bool = False
+    gens: Sequence[_Gen[Any]],
+    limit: int | None = None,
+    capture: bool = False,
+    weights: Sequence[int] | None = None,
+    budget: int | None = None,
 ) -> _Gen[list[Any]]:
-    """Run generators in lockstep (at most ``limit`` at a time): each round yields the
-    requests of all, and sends each its answers. Their results, in order (with
-    ``capture``, a :class:`SchemeError` one raised instead)."""
+    """Run generators in lockstep (at most ``limit`` at a time, and of ``weights`` at
+    most ``budget`` together unless one alone): each round yields the requests of
+    all, and sends each its answers. Their results, in order (with ``capture``, a
+    :class:`SchemeError` one raised instead)."""
     results: list[Any] = [None] * len(gens)
     waiting: dict[int, list[_Request]] = {}
     started = 0
+
+    def room() -> bool:
+        if started >= len(gens) or (limit is not None and len(waiting) >= limit):
+            return False
+        if weights is None or budget is None or not waiting:
+            return True
+        return sum(weights[i] for i in waiting) + weights[started] <= budget
 
     def advance(i: int, answers: list[FloatArray] | None) -> None:
         try:
@@ -357,7 +372,7 @@ def _gather(
             results[i] = e
 
     while started < len(gens) or waiting:
-        while started < len(gens) and (limit is None or len(waiting) < limit):
+        while room():
             started += 1
             advance(started - 1, None)
         if not waiting:
@@ -2125,7 +2140,8 @@ def smooth_strokes(
         _smooth_stroke(p, t, closed=bool(c), scheme=s, corner_angle=corner_angle, depth=depth)
         for p, t, c, s in zip(strokes, tols, flags, schemes, strict=True)
     ]
-    results = _drive(_gather(gens, LOCKSTEP, capture=True))
+    sizes = [len(np.asarray(p)) ** 2 for p in strokes]
+    results = _drive(_gather(gens, LOCKSTEP, True, sizes, LOCKSTEP_POINTS2))
     for k, r in enumerate(results):
         if isinstance(r, SchemeError):
             raise SchemeError(r.message, k, rule=r.rule, predicate=r.predicate) from r
