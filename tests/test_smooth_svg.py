@@ -296,13 +296,12 @@ def test_a_sparse_open_polyline_keeps_the_promise(tmp_path: Path) -> None:
 def test_a_fit_that_misses_the_tolerance_is_warned_of(tmp_path: Path, monkeypatch) -> None:
     import circlesub.schemes
 
-    real = circlesub.schemes.smooth_stroke
+    real = circlesub.schemes.smooth_strokes
 
     def missing(*args, **kwargs):
-        stroke, segs, worst = real(*args, **kwargs)
-        return stroke, segs, worst + 2.0
+        return [(stroke, segs, worst + 2.0) for stroke, segs, worst in real(*args, **kwargs)]
 
-    monkeypatch.setattr(circlesub.schemes, "smooth_stroke", missing)
+    monkeypatch.setattr(circlesub.schemes, "smooth_strokes", missing)
     (tmp_path / "in.csv").write_text("x,y\n0,0\n1,1\n2,0\n3,1\n")
     result = CliRunner().invoke(cli, ["smooth", str(tmp_path / "in.csv"), "--tolerance", "1"])
     assert result.exit_code == 0, result.output

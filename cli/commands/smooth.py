@@ -191,45 +191,75 @@ def _tolerance(config, polyline_id: str) -> float:
 
 
 def fit_document(document, config, corner_angle: float) -> _Fitted:
-    """Fit every polyline of ``document`` with its effective settings."""
+    """Fit every polyline of ``document`` with its effective settings (all in one
+    :func:`~circlesub.schemes.smooth_strokes` call: the fits run in lockstep; the SVG
+    strokes refitted with points along their drawn edges in a second one)."""
     import numpy as np
 
     from circlesub.pipeline import resolve_closed
-    from circlesub.schemes import SchemeError, smooth_stroke
+    from circlesub.schemes import SchemeError, smooth_strokes
     from circlesub.smoothdoc import STRAY, drawn_distance, path_data
 
-    paths, fits, points, closed, reports, missed = [], [], [], [], [], []
-    along = getattr(document.origin, "along_lines", None)  # SVG: circlesub.smoothdoc
-    for k, poly in enumerate(document.polylines):
+    polys, inputs, tolerances, flags, schemes = [], [], [], [], []
+    refused: Exception | None = None  # raised after the fits of the polylines before it
+    for poly in document.polylines:
         settings = config.settings_for(poly.id)
         where = poly.where or document.source
-        tolerance = _tolerance(config, poly.id)
         pts = np.asarray(poly.points, dtype=np.float64)
-        if pts.shape[1] != 2:
-            raise DataError(f"polyline {poly.id!r}: smooth works on 2-d strokes", where)
-        if len(pts) == 0:
-            raise DataError(f"polyline {poly.id!r} has no points", where)
-        is_closed = resolve_closed(poly, settings.closed)
-        fit = functools.partial(
-            smooth_stroke,
-            tolerance=tolerance,
-            closed=is_closed,
-            scheme=settings.scheme,
-            corner_angle=corner_angle,
-        )
+        if settings.tolerance is None:
+            refused = ConfigError("smooth needs a tolerance in input units (--tolerance T)",
+                                  "--tolerance")  # fmt: skip
+        elif pts.shape[1] != 2:
+            refused = DataError(f"polyline {poly.id!r}: smooth works on 2-d strokes", where)
+        elif len(pts) == 0:
+            refused = DataError(f"polyline {poly.id!r} has no points", where)
+        if refused is not None:
+            break
+        polys.append(poly)
+        inputs.append(pts)
+        tolerances.append(float(settings.tolerance))
+        flags.append(resolve_closed(poly, settings.closed))
+        schemes.append(settings.scheme)
+
+    def fit(indices: list[int], strokes: list[np.ndarray]) -> list:
         try:
-            stroke, segs, worst = fit(pts)
-            note = ""
-            drawn = None if along is None else along[k]
-            if drawn is not None and (
-                worst > tolerance  # the fit missed (sparse points; e.g. an open end)
-                or drawn_distance(segs, drawn, bool(poly.closed)) > STRAY * tolerance
-            ):
-                pts = drawn  # the drawn edges too, not only their end points
-                stroke, segs, worst = fit(pts)
-                note = ", points added along its straight edges"
+            return smooth_strokes(
+                strokes,
+                [tolerances[i] for i in indices],
+                closed=[flags[i] for i in indices],
+                scheme=[schemes[i] for i in indices],
+                corner_angle=corner_angle,
+            )
         except SchemeError as e:
-            raise DataError(f"polyline {poly.id!r}: {e.message}", where) from None
+            poly = polys[indices[e.polyline or 0]]  # smooth_strokes names the stroke
+            raise DataError(
+                f"polyline {poly.id!r}: {e.message}", poly.where or document.source
+            ) from None
+
+    results = fit(list(range(len(polys))), inputs)
+    notes = [""] * len(polys)
+    along = getattr(document.origin, "along_lines", None)  # SVG: circlesub.smoothdoc
+    if along is not None:
+        again = [
+            i
+            for i, (_, segs, worst) in enumerate(results)
+            if along[i] is not None
+            and (
+                worst > tolerances[i]  # the fit missed (sparse points; e.g. an open end)
+                or drawn_distance(segs, along[i], bool(polys[i].closed)) > STRAY * tolerances[i]
+            )
+        ]
+        if again:
+            for i, result in zip(again, fit(again, [along[i] for i in again]), strict=True):
+                results[i], inputs[i] = result, along[i]  # the drawn edges, not their ends
+                notes[i] = ", points added along its straight edges"
+    if refused is not None:
+        raise refused
+    paths, fits, points, closed, reports, missed = [], [], [], [], [], []
+    for poly, pts, tolerance, note, (stroke, segs, worst) in zip(
+        polys, inputs, tolerances, notes, results, strict=True
+    ):
+        where = poly.where or document.source
         paths.append(path_data(segs.start, segs.controls, segs.straight, segs.closed,
                                config.precision))  # fmt: skip
         if worst > tolerance:
