@@ -72,6 +72,11 @@ SAMPLING = 1 / 20
 # tells a straight run by 12 point spacings within 30 T; an editor's long edge with
 # its two end points alone would be bent into a curve through them.
 LINE_SPACING = 2.0
+# A drawn straight segment at least this long (in tolerances; the shortest straight
+# run the fit makes a line) is an editor's edge, not a step of a pen trace: it always
+# gets points along it (a fit through its two ends alone would bend it, by less than
+# STRAY but visibly: feather's link icon).
+LONG_LINE = 30.0
 # A fit farther than this (in tolerances) from the drawn straight edges is redone with
 # points along them: a pen trace's fit may leave the polygon of its samples by about
 # T (1.3 T on the README's sketch); an editor's edge bent into a curve, by far more
@@ -159,6 +164,8 @@ def read_strokes(
                 if closed:  # the closing point is the start again; Z draws a line
                     while len(user) > 2 and (user[-1] == user[0]).all():
                         user, lines = user[:-1], lines[:-1]
+                user, lines = _along_long_lines(user, lines, closed, tol)
+                if closed:
                     dense = _along_lines(np.vstack([user, user[:1]]), np.append(lines, True),
                                          LINE_SPACING * tol)  # fmt: skip
                     dense = None if dense is None else dense[:-1]
@@ -211,6 +218,26 @@ def _points(
             pieces.append(flatten(s, SAMPLING * tolerance))
             lines.append(np.zeros(len(pieces[-1]), dtype=bool))
     return np.vstack(pieces), np.concatenate(lines)
+
+
+def _along_long_lines(
+    points: NDArray[np.float64], lines: NDArray[np.bool_], closed: bool, tolerance: float
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    """``points`` with points every ``LINE_SPACING`` tolerances along each straight edge
+    at least ``LONG_LINE`` tolerances long (a closed subpath's closing line included),
+    and per new edge whether it is drawn straight."""
+    ring = np.vstack([points, points[:1]]) if closed else points
+    edges = np.diff(ring, axis=0)
+    flags = np.append(lines, True) if closed else lines
+    long = flags & (np.hypot(*edges.T) >= LONG_LINE * tolerance)
+    if not long.any():
+        return points, lines
+    count = np.where(long, np.ceil(np.hypot(*edges.T) / (LINE_SPACING * tolerance)), 1)
+    count = count.astype(np.intp)
+    dense = _along_lines(ring, long, LINE_SPACING * tolerance)
+    assert dense is not None
+    dense_lines = np.repeat(flags, count)
+    return (dense[:-1], dense_lines[:-1]) if closed else (dense, dense_lines)
 
 
 def _along_lines(

@@ -219,7 +219,7 @@ def test_an_editors_polygon_keeps_its_straight_sides(tmp_path: Path) -> None:
     # The Tango arrow: 7 vertices and nothing between. Fitted on its vertices alone, two
     # sides came out as curves through them, 3.5 (14 T) off the drawn lines.
     out, err = smooth(tmp_path, FORWARD, "--tolerance", "0.25", "-v")
-    assert "points added along its straight edges" in err
+    assert "7 segments (7 straight, 7 corners" in err
     source = ET.fromstring(FORWARD.read_bytes())
     for name in ("path8643", "path8658"):
         d_in = next(el for el in source.iter() if el.get("id") == name).get("d")
@@ -241,6 +241,17 @@ def test_a_corner_at_a_closed_strokes_seam_keeps_the_promise(tmp_path: Path) -> 
     assert len(reported) == err.count("polyline '") > 1
     assert max(float(r) for r in reported) <= 0.045
     assert "warning" not in err and out.startswith(b"<svg")
+
+
+def test_a_long_straight_segment_between_arcs_stays_straight(tmp_path: Path) -> None:
+    # feather's link icon: l3-3 between two arcs. Fitted through its two end points
+    # alone, it bent by less than the refit's 2 T but visibly.
+    d = "M10 13a5 5 0 0 0 7.54.54l3-3a5 5 0 0 0-7.07-7.07l-1.72 1.71"
+    out, _ = smooth(tmp_path, f'<svg xmlns="{NS}" viewBox="0 0 24 24"><path d="{d}"/></svg>',
+                    "--tolerance", "0.1")  # fmt: skip
+    (curve,) = drawn(ET.fromstring(out).find(f"{{{NS}}}path").get("d"), samples=200)
+    line = np.linspace([17.54, 13.54], [20.54, 10.54], 50)
+    assert distance_to(line, curve).max() <= 0.1
 
 
 @pytest.mark.parametrize("command", [["refine"], ["smooth", "--tolerance", "1"]])
