@@ -499,27 +499,7 @@ def _project(
     if n_seg < 1:
         d = np.linalg.norm(points - curve[0], axis=1)
         return np.zeros(len(points)), np.broadcast_to(curve[0], points.shape).copy(), d
-    base = np.floor(guess).astype(np.intp)
-    offs = np.arange(-reach, reach + 1)
-    seg = base[:, None] + offs[None, :]
-    seg = np.mod(seg, n_seg) if closed else np.clip(seg, 0, n_seg - 1)
-    # Per segment its start and direction, once; then components, not (n, k, 2) einsums.
-    d = (np.roll(curve, -1, axis=0) if closed else np.vstack([curve[1:], curve[-1:]])) - curve
-    dd = np.einsum("ij,ij->i", d, d)
-    ax, ay = curve[seg, 0], curve[seg, 1]
-    dx, dy, den = d[seg, 0], d[seg, 1], dd[seg]
-    px = points[:, :1] - ax
-    py = points[:, 1:] - ay
-    t = np.clip(np.divide(px * dx + py * dy, den, out=np.zeros_like(den), where=den > 0),
-                0.0, 1.0)  # fmt: skip
-    ex, ey = px - t * dx, py - t * dy
-    dist2 = ex * ex + ey * ey
-    best = np.argmin(dist2, axis=1)
-    rows = np.arange(len(points))
-    tb = t[rows, best]
-    s = seg[rows, best]
-    foot = curve[s] + tb[:, None] * d[s]
-    return s + tb, foot, np.sqrt(dist2[rows, best])
+    return _project_many(points, curve[None], closed, guess, reach)
 
 
 def _project_many(

@@ -165,8 +165,9 @@ def refine_one(source: str, path: Path, out: Path) -> Outcome:
     return Outcome(source, path, status, message, unchanged, seconds)
 
 
-def render_check(pairs: list[tuple[Path, Path]], work: Path) -> list[tuple[Path, float]] | None:
-    """Per pair (input, output), the share of pixels that differ in Chromium's rendering."""
+def rendered_pairs(pairs: list[tuple[Path, Path]], work: Path, name: str = "render"):
+    """Per pair (input, output), Chromium's rendering of each as ``(CELL, CELL, 3)``
+    pixels side by side (None without Chromium); the page PNGs are kept in ``work``."""
     from browser import Browser, find_chromium, read_png
 
     chromium = find_chromium()
@@ -180,21 +181,27 @@ def render_check(pairs: list[tuple[Path, Path]], work: Path) -> list[tuple[Path,
                 f'<div><img src="{a.resolve().as_uri()}"><img src="{b.resolve().as_uri()}"></div>'
                 for a, b in chunk
             )
-            page = work / f"render-{lo}.html"
+            page = work / f"{name}-{lo}.html"
             page.write_text(
                 "<!doctype html><style>body{margin:0;background:#fff}div{display:flex;height:"
                 f"{CELL}px}}img{{width:{CELL}px;height:{CELL}px;object-fit:contain}}</style>"
                 + cells
             )
-            png = work / f"render-{lo}.png"
+            png = work / f"{name}-{lo}.png"
             png.write_bytes(browser.screenshot(page, (2 * CELL, CELL * len(chunk))))
             pixels = read_png(png)[..., :3].astype(np.int16)
             for k, (a, _) in enumerate(chunk):
                 row = pixels[k * CELL : (k + 1) * CELL]
-                left, right = row[:, :CELL], row[:, CELL : 2 * CELL]
-                differ = (np.abs(left - right) > 8).any(axis=2)
-                results.append((a, float(differ.mean())))
+                results.append((a, row[:, :CELL], row[:, CELL : 2 * CELL]))
     return results
+
+
+def render_check(pairs: list[tuple[Path, Path]], work: Path) -> list[tuple[Path, float]] | None:
+    """Per pair (input, output), the share of pixels that differ in Chromium's rendering."""
+    got = rendered_pairs(pairs, work)
+    if got is None:
+        return None
+    return [(a, float((np.abs(left - right) > 8).any(axis=2).mean())) for a, left, right in got]
 
 
 def reason_kind(message: str) -> str:
@@ -309,34 +316,11 @@ def drawing_diagonal(path: Path) -> float:
 
 def ink_and_difference(pairs: list[tuple[Path, Path]], work: Path) -> dict[Path, tuple]:
     """Per pair: (share of differing pixels, ink share of the input, of the output)."""
-    from browser import Browser, find_chromium, read_png
-
-    chromium = find_chromium()
-    if chromium is None or not pairs:
-        return {}
     results = {}
-    with Browser(chromium) as browser:
-        for lo in range(0, len(pairs), 40):
-            chunk = pairs[lo : lo + 40]
-            cells = "".join(
-                f'<div><img src="{a.resolve().as_uri()}"><img src="{b.resolve().as_uri()}"></div>'
-                for a, b in chunk
-            )
-            page = work / f"smooth-{lo}.html"
-            page.write_text(
-                "<!doctype html><style>body{margin:0;background:#fff}div{display:flex;height:"
-                f"{CELL}px}}img{{width:{CELL}px;height:{CELL}px;object-fit:contain}}</style>"
-                + cells
-            )
-            png = work / f"smooth-{lo}.png"
-            png.write_bytes(browser.screenshot(page, (2 * CELL, CELL * len(chunk))))
-            pixels = read_png(png)[..., :3].astype(np.int16)
-            for k, (a, _) in enumerate(chunk):
-                row = pixels[k * CELL : (k + 1) * CELL]
-                left, right = row[:, :CELL], row[:, CELL : 2 * CELL]
-                differ = (np.abs(left - right) > 8).any(axis=2).mean()
-                ink = [float((side < 247).any(axis=2).mean()) for side in (left, right)]
-                results[a] = (float(differ), *ink)
+    for a, left, right in rendered_pairs(pairs, work, "smooth") or []:
+        differ = (np.abs(left - right) > 8).any(axis=2).mean()
+        ink = [float((side < 247).any(axis=2).mean()) for side in (left, right)]
+        results[a] = (float(differ), *ink)
     return results
 
 
