@@ -80,11 +80,11 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass
 from types import FrameType, TracebackType
 from typing import BinaryIO
 
 from circlesub.errors import CliError, ConfigError, Terminated, shown
+from circlesub.records import record
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -146,7 +146,7 @@ Content = str | bytes | Pieces | Callable[[BinaryIO], object]
 writing into a binary file object."""
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Target:
     """Where an output goes: ``kind`` is ``file`` (replaced by a rename), ``stdout``,
     ``fd`` (descriptor ``fd``) or ``device`` (a character device or FIFO at ``path``,
@@ -157,7 +157,7 @@ class Target:
     fd: int = -1
 
 
-@dataclass
+@record
 class _Output:
     shown: str  # the path as given, for messages
     target: Target

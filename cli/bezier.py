@@ -27,13 +27,12 @@ Only x and y are used (SVG draws the x-y projection).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.numfmt import Fixed, Labels, join_rows_with_offsets
+from circlesub.records import record
 from circlesub.schemes import Topology, pow2_exponents, scale_pow2
 
 FloatArray = NDArray[np.float64]
@@ -49,7 +48,7 @@ NEWTON_STEPS = 3
 MIN_CLOSED_KNOTS = 3
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Cubics:
     """Cubic Bézier segments of many polylines, end to end.
 
@@ -144,7 +143,7 @@ def _ragged(counts: IntArray) -> tuple[IntArray, IntArray]:
     return owner, np.arange(int(counts.sum()), dtype=np.intp) - starts[owner]
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class _Segments:
     """Segments given by their knots: polyline, first and last local index (unwrapped)."""
 

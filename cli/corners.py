@@ -15,19 +15,20 @@ has no direction), as the core's gate would drop them.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.model import Document, Polyline
+from circlesub.records import record
 
 if TYPE_CHECKING:
     from circlesub.pipeline import Prepared, Result
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Join:
     """Original polyline -> pieces ``[first, stop)`` of the split document."""
 

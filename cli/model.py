@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
+from circlesub.records import record
+
 if TYPE_CHECKING:
     from circlesub.schemes import Batch
 
 
-@dataclass(eq=False)
+@record(eq=False)
 class Polyline:
     """One polyline as read from a file.
 
@@ -46,7 +48,7 @@ class Polyline:
     style: dict[str, str] = field(default_factory=dict)
 
 
-@dataclass
+@record
 class Canvas:
     """The size attributes of an SVG input, kept verbatim on output."""
 
@@ -55,7 +57,7 @@ class Canvas:
     view_box: str | None = None
 
 
-@dataclass(eq=False)
+@record(eq=False)
 class Document:
     """Everything read from one input."""
 
@@ -65,7 +67,7 @@ class Document:
     origin: object | None = None  # SVG kept as it is: circlesub.svgdoc.SvgSource
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Refined:
     """Refined polylines of one document, end to end (the writers' input).
 

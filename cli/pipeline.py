@@ -24,7 +24,7 @@ import functools
 import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field, replace
+from dataclasses import field, replace
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
@@ -34,6 +34,7 @@ from circlesub import memory, short
 from circlesub.config import Config, Settings
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline, Refined
+from circlesub.records import record
 from circlesub.schemes import (
     Batch,
     Scheme,
@@ -55,7 +56,7 @@ FORMATS = ("svg", "csv", "json")
 STDIO = "-"
 
 
-@dataclass
+@record
 class Job:
     """What the command line asked for, beside the config."""
 
@@ -73,7 +74,7 @@ class Job:
     show_input: bool = False  # SVG output: draw the input control polygon and points
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Result:
     """One document refined: the polylines and their curvature table columns.
 
@@ -411,7 +412,7 @@ def sniff(data: bytes) -> str:
 # ----------------------------------------------------------------------------- prepare
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Prepared:
     """One document ready for the core: each polyline with its settings.
 
@@ -502,7 +503,7 @@ def simplified(
 # ----------------------------------------------------------------------------- plan
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Group:
     """Polylines that go through the core in one call.
 
@@ -522,7 +523,7 @@ class Group:
     valid: Batch
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Plan:
     """The groups of a job: fixed depths (across documents) and ``depth: auto`` ones
     (one per document, each within what its fixed depths leave of ``max_points``)."""
@@ -599,7 +600,7 @@ def _too_many(planned: int, config: Config, runs: list[tuple[Group, np.ndarray]]
 # ----------------------------------------------------------------------------- execute
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Output:
     """What one core call made, and what is measured on it (once, for every document).
 

@@ -8,12 +8,12 @@ reports none for them. shapely is imported only when GEOS has work to do (start-
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from circlesub.records import record
 from circlesub.schemes import Batch, pow2_exponents, scale_pow2
 
 if TYPE_CHECKING:
@@ -22,7 +22,7 @@ if TYPE_CHECKING:
 IntArray = NDArray[np.intp]
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class Simplified:
     """What :func:`simplify` kept.
 

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import numpy as np
@@ -55,6 +55,7 @@ from circlesub.model import Document, Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult
 from circlesub.readers.svg_segments import flatten
 from circlesub.readers.svg_transform import apply
+from circlesub.records import record
 from circlesub.svgdoc import (
     Shaped,
     drawn_shapes,
@@ -86,7 +87,7 @@ STRAY = 2.0
 SINGULAR = 1e-12
 
 
-@dataclass
+@record
 class Fittable:
     """One element to fit: its tag, its CTM's inverse, and per subpath the index of its
     stroke in the document's polylines (None: a lone moveto, written back at ``start``,
@@ -98,7 +99,7 @@ class Fittable:
     parts: list[tuple[int | None, tuple[float, float], bool]] = field(default_factory=list)
 
 
-@dataclass
+@record
 class SmoothSource:
     """What :func:`write` needs: the input bytes and the elements that were fitted."""
 

@@ -44,7 +44,7 @@ from __future__ import annotations
 import itertools
 import re
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import field
 from xml.etree.ElementTree import Element
 
 import numpy as np
@@ -63,6 +63,7 @@ from circlesub.readers.svg_segments import (
 )
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
 from circlesub.readers.svg_xml import Parsed, parse_svg_xml
+from circlesub.records import record
 
 # Curves sampled with --flatten-curves: chord error at most this fraction of the
 # element's size (the diagonal of its control points' bounding box).
@@ -75,7 +76,7 @@ _TAG = re.compile(rb"<([^\s/>]+)")
 _TAIL = re.compile(rb"\s*(/?)>")
 
 
-@dataclass
+@record
 class Run:
     """One refined polyline: where it comes from and how to write it back.
 
@@ -94,7 +95,7 @@ class Run:
     sampled: bool = False  # from curves (--flatten-curves): written even if unrefined
 
 
-@dataclass
+@record
 class Shaped:
     """A shape element with runs: its tag offsets, kind, transform and subpaths."""
 
@@ -107,7 +108,7 @@ class Shaped:
     removed: tuple[str, ...] = ()  # attributes a <path> does not take
 
 
-@dataclass
+@record
 class SvgSource:
     """What the preserve writer needs: the input bytes and where each polyline came from."""
 

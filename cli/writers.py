@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
@@ -44,6 +43,7 @@ from circlesub.numfmt import (
     format_number,
     join_rows,
 )
+from circlesub.records import record
 
 if TYPE_CHECKING:
     from circlesub.svg import Element
@@ -70,7 +70,7 @@ DERIVED_DIGITS = 4
 # --------------------------------------------------------------------------- layout
 
 
-@dataclass(frozen=True, eq=False)
+@record(frozen=True, eq=False)
 class _Layout:
     """Where each point sits: its polyline and its place in it."""
 

@@ -9,12 +9,12 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
 from circlesub.errors import ConfigError
+from circlesub.records import record
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -94,7 +94,7 @@ class DepthType(click.ParamType):
 DEPTH = DepthType()
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class RefineFlags:
     """The values of the options :func:`refine_options` adds (None: not given)."""
 

@@ -17,13 +17,13 @@ document coordinates.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import click
 
 from circlesub.commands.refine import inputs_and_output, output_format_option
 from circlesub.errors import ConfigError, DataError
+from circlesub.records import record
 
 if TYPE_CHECKING:
     import numpy as np
@@ -54,7 +54,7 @@ units (transforms applied); curves are sampled, not read as their end points.
 """
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class _Fitted:
     """One document's fits, in document order."""
 

@@ -14,7 +14,7 @@ many inputs; :attr:`Config.override_ids` lets the caller report unused ones.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 from circlesub.config.schema import (
@@ -33,12 +33,13 @@ from circlesub.config.schema import (
 )
 from circlesub.config.yamlfile import read_yaml, show
 from circlesub.errors import ConfigError
+from circlesub.records import record
 from circlesub.schemes import EndCondition, Scheme, SchemeError, get_scheme, scheme_class
 
 # ----------------------------------------------------------------------------- result
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Settings:
     """The effective settings of one polyline.
 
@@ -64,7 +65,7 @@ class Settings:
     simplify: float | None = None
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Config:
     """A whole config: base settings, output and size limits, per-polyline overrides.
 

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any, Literal, NamedTuple, Protocol
 
 from circlesub.config.yamlfile import YamlDocument, show
 from circlesub.errors import ConfigError
+from circlesub.records import record
 from circlesub.schemes import (
     EndCondition,
     Scheme,
@@ -47,7 +48,7 @@ class Parser(Protocol):
     def __call__(self, value: Any) -> Any: ...
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Integer:
     """An integer (never a bool) in ``low..high``."""
 
@@ -95,7 +96,7 @@ class DepthValue:
         raise _Invalid(f"must be an {self.kind}, not {show(value)}")
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Positive:
     """A finite number > 0 (never a bool); null too when ``nullable``."""
 
@@ -118,7 +119,7 @@ class Positive:
         raise _Invalid(f"must be a {self.kind}, not {show(value)}")
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Choice:
     """One of a few names (case and ``_``/``-`` do not matter)."""
 
@@ -222,7 +223,7 @@ class Overrides:
         return value
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class FromScheme:
     """A default that depends on the scheme in effect."""
 
@@ -233,7 +234,7 @@ class FromScheme:
 # ----------------------------------------------------------------------------- schema
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Key:
     """One config key.
 
@@ -476,7 +477,7 @@ def _default_text(default: Any) -> str:
 # ----------------------------------------------------------------------------- layers
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Given:
     """A value as given, where it was given, and in which layer."""
 
@@ -488,7 +489,7 @@ class Given:
 Layer = dict[str, Given]
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Layers:
     top: Layer = field(default_factory=dict)
     polylines: Mapping[str, Layer] = field(default_factory=dict)

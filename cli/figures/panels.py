@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,6 +30,7 @@ from circlesub.figures.paths import (
     segments_data,
 )
 from circlesub.figures.ticks import Ticks, fitting_ticks, ticks_every, times_ten
+from circlesub.records import record
 from circlesub.schemes import Batch
 from circlesub.svg import Element, svg_root, to_bytes, xml_text
 
@@ -40,7 +40,7 @@ FLAT_MARGIN = 0.05
 RANGE_PAD = 0.06
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Panel:
     """One refined document to draw: its curve, control polygon and curvature.
 

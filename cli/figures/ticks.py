@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -15,6 +14,7 @@ from circlesub.figures.layout import (
 )
 from circlesub.figures.paths import FloatArray
 from circlesub.numfmt import format_fixed_list
+from circlesub.records import record
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
@@ -46,7 +46,7 @@ def nice_step(span: float, count: int) -> float:
     return float(_shift10(nice, exponent))
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Ticks:
     """Tick positions on an axis and their labels.
 

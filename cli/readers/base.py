@@ -7,10 +7,11 @@ a polyline without an id gets ``polyline-<k>``, ``k`` its 1-based place in the d
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline
+from circlesub.records import record
 
 MiB = 1024 * 1024
 
@@ -38,7 +39,7 @@ MAX_POINTS_HOW = "raise limits.max_points in the config"
 MAX_ID_LENGTH = 1024
 
 
-@dataclass(frozen=True)
+@record(frozen=True)
 class Limits:
     """Input size limits, checked before the work they bound.
 
@@ -77,7 +78,7 @@ class Limits:
             )
 
 
-@dataclass
+@record
 class ReadResult:
     """What a reader returns.
 

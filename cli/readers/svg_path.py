@@ -27,11 +27,12 @@ import itertools
 import math
 import re
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+
+from circlesub.records import record
 
 BEZIER_CHORDS = 8
 ARC_CHORD_DEGREES = 22.5
@@ -79,7 +80,7 @@ class TooMany(Exception):
         self.count = count
 
 
-@dataclass
+@record
 class Subpath:
     """One subpath: ``points`` (n, 2) float and whether ``Z`` closed it."""
 

@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.readers.svg_path import NUMBER, arc_centre
+from circlesub.records import record
 
 _NUMBER = re.compile(NUMBER)
 _COMMAND = re.compile(r"([MmLlHhVvCcSsQqTtAaZz])")
@@ -33,7 +34,7 @@ MAX_CHORDS = 256
 Point = tuple[float, float]
 
 
-@dataclass
+@record
 class Segment:
     """One drawing segment.
 
@@ -70,7 +71,7 @@ class Segment:
         return f"{self.letter}{self.text}"
 
 
-@dataclass
+@record
 class SubpathSegments:
     """One subpath: its moveto (as written), segments, and whether ``Z`` closed it."""
 
