@@ -165,19 +165,17 @@ def read_strokes(
                 if closed:  # the closing point is the start again; Z draws a line
                     while len(user) > 2 and (user[-1] == user[0]).all():
                         user, lines = user[:-1], lines[:-1]
-                user, lines = _along_long_lines(user, lines, closed, tol)
-                if closed:
-                    dense = _along_lines(np.vstack([user, user[:1]]), np.append(lines, True),
-                                         LINE_SPACING * tol)  # fmt: skip
-                    dense = None if dense is None else dense[:-1]
-                else:
-                    dense = _along_lines(user, lines, LINE_SPACING * tol)
+                spacing = LINE_SPACING * tol
+                long = _along_lines(user, lines, closed, spacing, LONG_LINE * tol)
+                if long is not None:
+                    user, lines = long
+                dense = _along_lines(user, lines, closed, spacing)
                 points = apply(shaped.ctm, user)
                 if not np.isfinite(points).all():
                     raise DataError(
                         "coordinates too large (not finite after curves and transforms)", here
                     )
-                strokes.append(None if dense is None else apply(shaped.ctm, dense))
+                strokes.append(None if dense is None else apply(shaped.ctm, dense[0]))
                 item.parts.append((len(polylines), start, closed))
                 polylines.append(Polyline(id=pid, points=points, closed=closed, where=here))
                 total += len(points)
@@ -221,40 +219,31 @@ def _points(
     return np.vstack(pieces), np.concatenate(lines)
 
 
-def _along_long_lines(
-    points: NDArray[np.float64], lines: NDArray[np.bool_], closed: bool, tolerance: float
-) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
-    """``points`` with points every ``LINE_SPACING`` tolerances along each straight edge
-    at least ``LONG_LINE`` tolerances long (a closed subpath's closing line included),
-    and per new edge whether it is drawn straight."""
-    ring = np.vstack([points, points[:1]]) if closed else points
-    edges = np.diff(ring, axis=0)
-    flags = np.append(lines, True) if closed else lines
-    long = flags & (np.hypot(*edges.T) >= LONG_LINE * tolerance)
-    if not long.any():
-        return points, lines
-    count = np.where(long, np.ceil(np.hypot(*edges.T) / (LINE_SPACING * tolerance)), 1)
-    count = count.astype(np.intp)
-    dense = _along_lines(ring, long, LINE_SPACING * tolerance)
-    assert dense is not None
-    dense_lines = np.repeat(flags, count)
-    return (dense[:-1], dense_lines[:-1]) if closed else (dense, dense_lines)
-
-
 def _along_lines(
-    points: NDArray[np.float64], lines: NDArray[np.bool_], spacing: float
-) -> NDArray[np.float64] | None:
-    """``points`` with points added evenly along each straight edge (``lines``) so that
-    no piece is longer than ``spacing``; None when no edge is that long."""
-    edges = np.diff(points, axis=0)
-    count = np.where(lines, np.ceil(np.hypot(*edges.T) / spacing), 1).astype(np.intp)
-    count = np.maximum(count, 1)
+    points: NDArray[np.float64],
+    lines: NDArray[np.bool_],
+    closed: bool,
+    spacing: float,
+    longer_than: float = 0.0,
+) -> tuple[NDArray[np.float64], NDArray[np.bool_]] | None:
+    """``points`` with points added evenly along each straight edge (``lines``; a
+    closed subpath's closing line is one) at least ``longer_than`` long, so that no
+    piece of it is longer than ``spacing``; and per new edge whether it is drawn
+    straight. None when no edge gets a point."""
+    ring = np.vstack([points, points[:1]]) if closed else points
+    flags = np.append(lines, True) if closed else lines
+    edges = np.diff(ring, axis=0)
+    length = np.hypot(*edges.T)
+    count = np.where(flags & (length >= longer_than), np.ceil(length / spacing), 1)
+    count = np.maximum(count, 1).astype(np.intp)
     if (count == 1).all():
         return None
     edge = np.repeat(np.arange(len(edges)), count)
     step = np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
     t = (step / np.repeat(count, count))[:, None]
-    return np.vstack([points[edge] + t * edges[edge], points[-1:]])
+    dense = np.vstack([ring[edge] + t * edges[edge], ring[-1:]])
+    dense_lines = np.repeat(flags, count)
+    return (dense[:-1], dense_lines[:-1]) if closed else (dense, dense_lines)
 
 
 def drawn_distance(fit: Any, drawn: NDArray[np.float64], closed: bool) -> float:

@@ -206,18 +206,18 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
         settings = config.settings_for(poly.id)
         where = poly.where or document.source
         pts = np.asarray(poly.points, dtype=np.float64)
-        if settings.tolerance is None:
-            refused = ConfigError("smooth needs a tolerance in input units (--tolerance T)",
-                                  "--tolerance")  # fmt: skip
-        elif pts.shape[1] != 2:
-            refused = DataError(f"polyline {poly.id!r}: smooth works on 2-d strokes", where)
-        elif len(pts) == 0:
-            refused = DataError(f"polyline {poly.id!r} has no points", where)
-        if refused is not None:
+        try:
+            tolerance = _tolerance(config, poly.id)
+            if pts.shape[1] != 2:
+                raise DataError(f"polyline {poly.id!r}: smooth works on 2-d strokes", where)
+            if len(pts) == 0:
+                raise DataError(f"polyline {poly.id!r} has no points", where)
+        except (ConfigError, DataError) as e:
+            refused = e
             break
         polys.append(poly)
         inputs.append(pts)
-        tolerances.append(float(settings.tolerance))
+        tolerances.append(tolerance)
         flags.append(resolve_closed(poly, settings.closed))
         schemes.append(settings.scheme)
 

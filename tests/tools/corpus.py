@@ -109,13 +109,13 @@ def fetch(where: Path) -> None:
             subprocess.run(["dpkg-deb", "-x", str(archive), str(target)], check=True)
 
 
-def sources(where: Path) -> dict[str, list[Path]]:
-    """Per source, its sampled SVG files."""
+def sources(where: Path, per_source: int = PER_SOURCE) -> dict[str, list[Path]]:
+    """Per source, ``per_source`` of its SVG files, evenly spaced in path order."""
     found = {}
     for folder in sorted([*(where / "npm").iterdir(), *(where / "deb").iterdir()]):
         files = sorted(p for p in folder.rglob("*.svg") if p.is_file())
-        step = max(1, -(-len(files) // PER_SOURCE))
-        found[folder.name] = files[::step][:PER_SOURCE]
+        step = max(1, -(-len(files) // per_source))
+        found[folder.name] = files[::step][:per_source]
     return found
 
 
@@ -326,9 +326,7 @@ def ink_and_difference(pairs: list[tuple[Path, Path]], work: Path) -> dict[Path,
 
 def smooth_all(where: Path) -> int:
     """``circlesub smooth`` on a sample of every source: exit codes, times, renderings."""
-    global PER_SOURCE
-    PER_SOURCE = SMOOTH_PER_SOURCE
-    found = sources(where)
+    found = sources(where, SMOOTH_PER_SOURCE)
     circlesub = str(Path(sys.executable).with_name("circlesub"))
     rows: list[tuple[str, Path, int, float, str, Path]] = []
     with tempfile.TemporaryDirectory() as tmp:
