@@ -55,7 +55,7 @@ if TYPE_CHECKING:
         curvature,
         fit_power_law,
     )
-    from circlesub.schemes.fit import smooth_stroke
+    from circlesub.schemes.fit import smooth_stroke, smooth_strokes
 
 #: Names imported from their module on first use (start-up: a job loads what it uses).
 _LAZY = {
