@@ -1185,7 +1185,7 @@ def _fit_curve(
         worst = float(st.dist.max()) if len(p) else 0.0
         if worst <= aim and not len(stray) and (moved.max() <= allowed or not hold.any()):
             return curve.controls, st.refined, worst
-        if len(curve.controls) >= len(p) // 2:  # about as many as points: interpolate
+        if len(curve.controls) >= max(len(p) // 2, min(len(p) - 2, 6)):  # about one per point
             break
         if len(stray):
             curve = _remove(curve, stray)

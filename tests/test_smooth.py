@@ -238,6 +238,23 @@ def test_degenerate_pieces_of_real_drawings_keep_the_promise(points, closed) -> 
     assert check_promise(points, segs, 0.5) == pytest.approx(worst, abs=5e-3)
 
 
+# The bundled sketch's right eye: 12 points, two corners. Its 7-point piece missed T
+# with 3 control points, the most allowed then, and was interpolated: the curve went
+# through every jittery point (a hook at the bottom of the README's picture).
+RIGHT_EYE = np.array([[189.4073, 100.7551], [187.5646, 102.6281], [183.1623, 110.7934],
+                      [181.1651, 110.864], [181.3505, 111.8101], [174.2407, 106.9842],
+                      [173.214, 107.4663], [172.4072, 105.6954], [169.8985, 100.4189],
+                      [172.768, 95.2551], [186.4763, 91.8518], [186.9518, 93.1517]])  # fmt: skip
+
+
+def test_a_small_piece_is_fitted_not_interpolated() -> None:
+    stroke, segs, _ = smooth_stroke(RIGHT_EYE, 3.0, closed=True)
+    check_promise(RIGHT_EYE, segs, 3.0)
+    knots = np.vstack([segs.start, segs.controls[:, 2]])
+    on_input = [(np.abs(RIGHT_EYE - k).max(axis=1) < 1e-9).any() for k in knots[:-1]]
+    assert sum(on_input) == int(stroke.corner.sum())  # only the corners are input points
+
+
 @pytest.mark.parametrize(("amplitude", "period"), [(10, 60), (5, 40), (20, 80)])
 def test_sparse_exact_points_keep_the_promise_at_the_ends(amplitude, period) -> None:
     # 30 exact points 4 apart along a sine: the 12 points an open end is estimated from
