@@ -15,14 +15,13 @@ has no direction), as the core's gate would drop them.
 from __future__ import annotations
 
 import itertools
-from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.model import Document, Polyline
-from circlesub.records import record
+from circlesub.records import record, replace
 
 if TYPE_CHECKING:
     from circlesub.pipeline import Prepared, Result

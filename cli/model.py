@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import field
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.records import record
+from circlesub.records import field, record
 
 if TYPE_CHECKING:
     from circlesub.schemes import Batch

@@ -24,7 +24,6 @@ import functools
 import os
 import sys
 from collections.abc import Callable, Iterable, Iterator
-from dataclasses import field, replace
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
@@ -34,7 +33,7 @@ from circlesub import memory, short
 from circlesub.config import Config, Settings
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline, Refined
-from circlesub.records import record
+from circlesub.records import field, record, replace
 from circlesub.schemes import (
     Batch,
     Scheme,

@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import field
 from typing import Any
 
 import numpy as np
@@ -55,7 +54,7 @@ from circlesub.model import Document, Polyline
 from circlesub.readers.base import IdAllocator, Limits, ReadResult
 from circlesub.readers.svg_segments import flatten
 from circlesub.readers.svg_transform import apply
-from circlesub.records import record
+from circlesub.records import field, record
 from circlesub.svgdoc import (
     Shaped,
     drawn_shapes,

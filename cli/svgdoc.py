@@ -44,7 +44,6 @@ from __future__ import annotations
 import itertools
 import re
 from collections.abc import Iterator
-from dataclasses import field
 from xml.etree.ElementTree import Element
 
 import numpy as np
@@ -63,7 +62,7 @@ from circlesub.readers.svg_segments import (
 )
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
 from circlesub.readers.svg_xml import Parsed, parse_svg_xml
-from circlesub.records import record
+from circlesub.records import field, record, replace
 
 # Curves sampled with --flatten-curves: chord error at most this fraction of the
 # element's size (the diagonal of its control points' bounding box).
@@ -582,8 +581,6 @@ def in_document(
     origin: object, refined: Refined
 ) -> tuple[Refined, NDArray[np.float64], NDArray[np.float64]]:
     """``refined`` mapped to document coordinates, with its arc length and curvature there."""
-    from dataclasses import replace
-
     from circlesub.schemes import Batch, arc_length_and_curvature
 
     assert isinstance(origin, SvgSource)

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import click
 
 from circlesub.errors import ConfigError
-from circlesub.records import record
+from circlesub.records import fields, record
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -168,7 +168,7 @@ def refine_options(
     ``precision`` (figures, whose page coordinates have their own), there is no
     ``--precision`` (``flags.precision`` is None).
     """
-    names = [f for f in RefineFlags.__dataclass_fields__ if f not in ("scheme", "precision")]
+    names = [f for f in fields(RefineFlags) if f not in ("scheme", "precision")]
     scheme_option = (
         click.option("--scheme", "schemes", multiple=True, metavar="NAME", help=schemes_help)
         if schemes_help

@@ -14,7 +14,6 @@ many inputs; :attr:`Config.override_ids` lets the caller report unused ones.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import field
 from typing import Any
 
 from circlesub.config.schema import (
@@ -33,7 +32,7 @@ from circlesub.config.schema import (
 )
 from circlesub.config.yamlfile import read_yaml, show
 from circlesub.errors import ConfigError
-from circlesub.records import record
+from circlesub.records import field, record
 from circlesub.schemes import EndCondition, Scheme, SchemeError, get_scheme, scheme_class
 
 # ----------------------------------------------------------------------------- result

@@ -11,12 +11,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import field
 from typing import Any, Literal, NamedTuple, Protocol
 
 from circlesub.config.yamlfile import YamlDocument, show
 from circlesub.errors import ConfigError
-from circlesub.records import record
+from circlesub.records import field, record
 from circlesub.schemes import (
     EndCondition,
     Scheme,

@@ -7,11 +7,9 @@ a polyline without an id gets ``polyline-<k>``, ``k`` its 1-based place in the d
 
 from __future__ import annotations
 
-from dataclasses import field
-
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline
-from circlesub.records import record
+from circlesub.records import field, record
 
 MiB = 1024 * 1024
 

@@ -12,13 +12,12 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.readers.svg_path import NUMBER, arc_centre
-from circlesub.records import record
+from circlesub.records import field, record
 
 _NUMBER = re.compile(NUMBER)
 _COMMAND = re.compile(r"([MmLlHhVvCcSsQqTtAaZz])")
