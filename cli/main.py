@@ -6,6 +6,7 @@ that ``circlesub --version`` and ``--help`` start fast.
 
 from __future__ import annotations
 
+import gc
 import os
 
 from circlesub import _catch_early_interrupts, _interrupted_early, _is_the_program
@@ -262,7 +263,14 @@ def cli(ctx: click.Context, debug: bool) -> None:
 
 def main() -> None:
     """Console-script entry point."""
-    cli(prog_name="circlesub")
+    try:
+        cli(prog_name="circlesub")
+    finally:
+        # What is left lives until the process ends: the interpreter's collections at exit
+        # need not walk it (numpy's and click's objects, some 20 ms of a tiny job's 130,
+        # docs/performance.md). Outputs are committed and closed before this point.
+        if _is_the_program():
+            gc.freeze()
 
 
 if __name__ == "__main__":  # pragma: no cover

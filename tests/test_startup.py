@@ -11,6 +11,7 @@ the times are in ``tests/bench/commands.py`` (docs/performance.md).
 
 from __future__ import annotations
 
+import gc
 import importlib
 import os
 import subprocess
@@ -273,3 +274,38 @@ def test_records_of_arrays_compare_by_identity() -> None:
         one, other = make(), make()
         assert one == one and one != other
         assert len({one, other}) == 2
+
+
+# Reports at exit, after circlesub's main() has returned, whether its objects were moved
+# out of the collector's reach (gc.freeze), and how many are tracked outside it.
+FROZEN = """
+import atexit, gc, runpy, sys
+atexit.register(lambda: print(gc.get_freeze_count(), len(gc.get_objects()), file=sys.stderr))
+sys.argv = ["circlesub", *sys.argv[1:]]
+runpy.run_module("circlesub", run_name="__main__", alter_sys=True)
+"""
+
+
+@pytest.mark.parametrize("args", [["--version"], ["refine", "tiny.csv", "-o", "t.svg"]])
+def test_the_program_leaves_its_objects_to_the_exit(tmp_path: Path, args: list[str]) -> None:
+    """The exit's collections skip what the run leaves (docs/performance.md): every
+    object is frozen once main() returns, and the outputs are whole by then."""
+    (tmp_path / "tiny.csv").write_text(TINY)
+    done = subprocess.run(
+        [sys.executable, "-c", FROZEN, *args], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
+    frozen, tracked = map(int, done.stderr.split())
+    assert frozen > 10_000 and tracked < 100
+    if args[0] == "refine":
+        assert (tmp_path / "t.svg").read_text().rstrip().endswith("</svg>")
+
+
+def test_a_library_caller_keeps_its_collector(monkeypatch: pytest.MonkeyPatch) -> None:
+    """main() called from a program that is not circlesub (a test, a script) freezes
+    nothing: that caller lives on and collects its garbage."""
+    monkeypatch.setattr(sys, "argv", ["circlesub", "--version"])
+    before = gc.get_freeze_count()
+    with pytest.raises(SystemExit):
+        main.main()
+    assert gc.get_freeze_count() == before
