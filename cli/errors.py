@@ -15,7 +15,8 @@ import re
 QUOTE_LIMIT = 60
 
 # C0 and C1 controls, DEL, lone surrogates (not encodable) and the Unicode line breaks.
-_UNSAFE = re.compile("[\x00-\x1f\x7f-\x9f\ud800-\udfff\u2028\u2029]")
+# Compiled when first needed (re caches it): most runs show no message (start-up).
+_UNSAFE = "[\x00-\x1f\x7f-\x9f\ud800-\udfff\u2028\u2029]"
 
 
 def _escape(match: re.Match[str]) -> str:
@@ -27,7 +28,7 @@ def _escape(match: re.Match[str]) -> str:
 
 def shown(text: str) -> str:
     """``text`` with its control characters (and lone surrogates) escaped, as ``\\n``."""
-    return _UNSAFE.sub(_escape, text)
+    return re.sub(_UNSAFE, _escape, text)
 
 
 def cut(text: str, limit: int = QUOTE_LIMIT) -> str:

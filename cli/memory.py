@@ -52,10 +52,10 @@ def _meminfo_kib(key: str) -> int | None:
 def _kib(path: str, key: str) -> int | None:
     """The ``key:  N kB`` line of a /proc file, in KiB (None off Linux)."""
     try:
-        with open(path, encoding="ascii") as f:
+        with open(path, "rb") as f:  # bytes: no text codec to load (start-up)
             for line in f:
-                name, _, value = line.partition(":")
-                if name == key:
+                name, _, value = line.partition(b":")
+                if name == key.encode():
                     return int(value.split()[0])
     except (OSError, ValueError, IndexError):
         return None
