@@ -113,31 +113,31 @@ def _init(self: Any, *args: Any, **kwargs: Any) -> None:
 def _bind(cls: Any, args: tuple[Any, ...], kwargs: Mapping[str, Any]) -> list[Any]:
     """The fields' values in order, from arguments given by position and by name, and
     the defaults; a ``TypeError`` as a call of a function would raise it."""
-    names: tuple[str, ...] = cls.__record_fields__
+    defaults: dict[str, Any] = cls.__record_defaults__
     name = cls.__qualname__
-    if len(args) > len(names):
-        raise TypeError(f"{name}() takes {len(names)} arguments but {len(args)} were given")
-    given = dict(zip(names, args, strict=False))
-    for key, value in kwargs.items():
-        if key in given:
-            raise TypeError(f"{name}() got multiple values for argument {key!r}")
-        given[key] = value
-    unexpected = [key for key in kwargs if key not in cls.__record_defaults__]
-    if unexpected:
-        raise TypeError(f"{name}() got an unexpected keyword argument {unexpected[0]!r}")
+    if len(args) > len(defaults):
+        raise TypeError(f"{name}() takes {len(defaults)} arguments but {len(args)} were given")
+    given = dict(zip(defaults, args, strict=False))
+    if not kwargs.keys() <= defaults.keys():
+        unexpected = next(key for key in kwargs if key not in defaults)
+        raise TypeError(f"{name}() got an unexpected keyword argument {unexpected!r}")
+    if not given.keys().isdisjoint(kwargs):
+        twice = next(key for key in kwargs if key in given)
+        raise TypeError(f"{name}() got multiple values for argument {twice!r}")
+    given.update(kwargs)
+    if len(given) == len(defaults):
+        return [given[key] for key in defaults]
     values = []
-    missing = []
-    for key, default in cls.__record_defaults__.items():
+    for key, default in defaults.items():
         if key in given:
             values.append(given[key])
         elif isinstance(default, Field):
             values.append(default.default_factory())
         elif default is MISSING:
-            missing.append(key)
+            missing = [repr(k) for k, d in defaults.items() if d is MISSING and k not in given]
+            raise TypeError(f"{name}() missing required arguments: {', '.join(missing)}")
         else:
             values.append(default)
-    if missing:
-        raise TypeError(f"{name}() missing required arguments: {', '.join(map(repr, missing))}")
     return values
 
 
