@@ -193,7 +193,8 @@ def _write_content(file: BinaryIO, content: Content) -> None:
         content(file)
 
 
-def _rendered(content: Content) -> bytes:
+def rendered(content: Content) -> bytes:
+    """An output's content as the bytes it writes."""
     if isinstance(content, bytes):
         return content
     buffer = io.BytesIO()
@@ -324,7 +325,7 @@ class AtomicOutputs:
 
     def _commit(self) -> None:
         files = [o for o in self._outputs if o.target.kind == "file"]
-        streams = [(o, _rendered(o.content)) for o in self._outputs if o.target.kind != "file"]
+        streams = [(o, rendered(o.content)) for o in self._outputs if o.target.kind != "file"]
         temps: dict[int, str] = {}  # output number -> its temporary file, until renamed
         try:
             for directory in sorted({os.path.dirname(o.path) for o in files}):

@@ -12,7 +12,9 @@ refused.
 
 from __future__ import annotations
 
+import contextlib
 import resource
+from collections.abc import Iterator
 
 #: Peak bytes per output point, as measured (rounded up) on the 1M-point job:
 #: refining and one output; the curvature CSV (streamed to its file chunk by chunk, so
@@ -28,8 +30,26 @@ def bytes_per_point(*, curvature: bool, cubic: bool, figure: bool) -> int:
     return BASE + CURVATURE * curvature + CUBIC * cubic + FIGURE * figure
 
 
+#: How many processes share the memory (``refine --jobs``, :func:`shared_by`).
+_SHARERS = 1
+
+
+@contextlib.contextmanager
+def shared_by(processes: int) -> Iterator[None]:
+    """Within: each of ``processes`` processes may have an equal share of the system's
+    available memory (the program and its ``--jobs`` workers, forked inside, run at the
+    same time; each has its own address-space limit)."""
+    global _SHARERS
+    before, _SHARERS = _SHARERS, processes
+    try:
+        yield
+    finally:
+        _SHARERS = before
+
+
 def available() -> int | None:
-    """Bytes this process may still allocate, or None where that cannot be told."""
+    """Bytes this process may still allocate, or None where that cannot be told: of the
+    system's available memory, its share (:func:`shared_by`)."""
     limits = []
     soft, _ = resource.getrlimit(resource.RLIMIT_AS)
     mapped = _status_kib("VmSize")
@@ -37,7 +57,7 @@ def available() -> int | None:
         limits.append(soft - mapped * 1024)
     free = _meminfo_kib("MemAvailable")
     if free is not None:
-        limits.append(free * 1024)
+        limits.append(free * 1024 // _SHARERS)
     return max(min(limits), 0) if limits else None
 
 

@@ -46,7 +46,7 @@ from circlesub.schemes import (
 )
 
 if TYPE_CHECKING:
-    from circlesub.atomic import AtomicOutputs, Pieces
+    from circlesub.atomic import Content, Pieces
     from circlesub.readers import Limits, ReadResult
     from circlesub.schemes import Adaptive
 
@@ -71,6 +71,7 @@ class Job:
     comb_scale: float | None = None
     comb_side: str = "outside"
     show_input: bool = False  # SVG output: draw the input control polygon and points
+    jobs: int = 1  # processes to share the inputs among (circlesub.workers); 0: one per core
 
 
 @record(frozen=True, eq=False)
@@ -107,13 +108,14 @@ class Result:
 class Reporter:
     """The one voice on stderr: warnings, ``--verbose`` lines and the progress bar."""
 
-    def __init__(self, quiet: bool = False, verbose: bool = False) -> None:
+    def __init__(self, quiet: bool = False, verbose: bool = False, bars: bool = True) -> None:
         self.quiet = quiet
         self.verbose = verbose
+        self.bars = bars
 
     @classmethod
-    def of(cls, job: Job) -> Reporter:
-        return cls(quiet=job.quiet, verbose=job.verbose)
+    def of(cls, job: Job, bars: bool = True) -> Reporter:
+        return cls(quiet=job.quiet, verbose=job.verbose, bars=bars)
 
     def warn(self, message: str) -> None:
         """``circlesub: warning: message``, unless ``--quiet``."""
@@ -130,11 +132,12 @@ class Reporter:
     ) -> contextlib.AbstractContextManager[Iterable[T]]:
         """A progress bar over ``items`` on stderr, for several items on a terminal.
 
-        Silent when stderr is not a terminal (pipelines, CI), under ``--quiet``, and
-        for a single item, where a bar would have nothing to count.
+        Silent when stderr is not a terminal (pipelines, CI), under ``--quiet``, for a
+        single item, where a bar would have nothing to count, and without ``bars`` (a
+        share of ``--jobs``, whose bar would end before the others' work).
         """
         listed = list(items)
-        if self.quiet or len(listed) < 2 or not sys.stderr.isatty():
+        if self.quiet or not self.bars or len(listed) < 2 or not sys.stderr.isatty():
             return contextlib.nullcontext(listed)
         return click.progressbar(listed, label=label, file=sys.stderr)
 
@@ -147,49 +150,115 @@ def run(job: Job, config: Config) -> None:
 
     One input: its outputs appear only if every step succeeded. Several inputs: each
     input that fails is named on stderr, every other one is written, and the run then
-    fails; with ``--strict`` (``strict: true``) one failure writes nothing.
+    fails; with ``--strict`` (``strict: true``) one failure writes nothing. With
+    ``--jobs`` N, the inputs are shared among N processes (:mod:`circlesub.workers`);
+    the outputs are the same bytes, written by this one.
     """
     from circlesub.atomic import atomic_outputs
 
     reporter = Reporter.of(job)
     targets = plan_outputs(job)
-    failures = Failures(tolerant=len(job.inputs) > 1 and not config.strict)
+    tolerant = len(job.inputs) > 1 and not config.strict
+    parts = [range(len(job.inputs))]
+    if job.jobs != 1 and len(job.inputs) > 1 and STDIO not in job.inputs:
+        from circlesub import workers
+
+        parts = workers.shares([_size(path) for path in job.inputs], workers.workers(job.jobs))
     with atomic_outputs() as out:
-        with reporter.progress(list(zip(job.inputs, targets, strict=True)), "reading") as items:
-            read_in = [
-                failures.attempt(
-                    functools.partial(
-                        read, source, job, config, reporter, preserving(job, config, path)
-                    )
+        if len(parts) == 1:
+            failed = refine_share(parts[0], job, config, targets, tolerant, reporter, out.add)
+        else:
+            from circlesub import workers
+
+            failed = []
+            work = functools.partial(refine_share_apart, job, config, targets, tolerant)
+            with memory.shared_by(len(parts)):
+                answers = workers.run_shared(work, parts)
+            for outputs, share_failed in answers:
+                for path, content in outputs:
+                    out.add(path, content)
+                failed += share_failed
+    Failures(tolerant, failed).raise_if_any(len(job.inputs))
+
+
+def refine_share(
+    share: range,
+    job: Job,
+    config: Config,
+    targets: list[tuple[str, str | None]],
+    tolerant: bool,
+    reporter: Reporter,
+    add: Callable[[str, Content], None],
+) -> list[str]:
+    """Read, refine and render the inputs of ``share`` (indices into ``job.inputs``),
+    each output given to ``add``; the names of the inputs that failed (tolerant)."""
+    failures = Failures(tolerant)
+    inputs = [(job.inputs[k], targets[k]) for k in share]
+    with reporter.progress(inputs, "reading") as items:
+        read_in = [
+            failures.attempt(
+                functools.partial(
+                    read, source, job, config, reporter, preserving(job, config, path)
                 )
-                for source, (path, _) in items
-            ]
-        kept = [(d, t) for d, t in zip(read_in, targets, strict=True) if d is not None]
-        results = refine_all([d for d, _ in kept], job, config, reporter, failures)
-        pairs = [(d, r, t) for (d, t), r in zip(kept, results, strict=True) if r is not None]
-        with reporter.progress(pairs, "writing") as written:
-            for document, result, target in written:
-                failures.attempt(
-                    functools.partial(write, out, document, result, target, job, config)
-                )
-                report(document, result, reporter)
-    failures.raise_if_any(len(job.inputs))
+            )
+            for source, (path, _) in items
+        ]
+    kept = [(d, t) for d, (_, t) in zip(read_in, inputs, strict=True) if d is not None]
+    results = refine_all([d for d, _ in kept], job, config, reporter, failures)
+    pairs = [(d, r, t) for (d, t), r in zip(kept, results, strict=True) if r is not None]
+    with reporter.progress(pairs, "writing") as written:
+        for document, result, target in written:
+            failures.attempt(functools.partial(write, add, document, result, target, job, config))
+            report(document, result, reporter)
+    return failures.failed
+
+
+def refine_share_apart(
+    job: Job,
+    config: Config,
+    targets: list[tuple[str, str | None]],
+    tolerant: bool,
+    share: range,
+) -> tuple[list[tuple[str, Content]], list[str]]:
+    """:func:`refine_share` in a worker: the outputs rendered to bytes and returned."""
+    from circlesub.atomic import rendered
+
+    outputs: list[tuple[str, Content]] = []
+    failed = refine_share(
+        share,
+        job,
+        config,
+        targets,
+        tolerant,
+        Reporter.of(job, bars=False),
+        lambda path, content: outputs.append((path, rendered(content))),
+    )
+    return outputs, failed
+
+
+def _size(path: str) -> int:
+    """An input's size on disk, to share the inputs out evenly (0 if it cannot be told)."""
+    try:
+        return os.stat(path).st_size
+    except (OSError, ValueError):
+        return 0
 
 
 def write(
-    out: AtomicOutputs,
+    add: Callable[[str, Content], None],
     document: Document,
     result: Result,
     target: tuple[str, str | None],
     job: Job,
     config: Config,
 ) -> None:
-    """Render one document's outputs into ``out``; a writer's error names the input."""
+    """Render one document's outputs, each given to ``add`` (the atomic writer's
+    :meth:`~circlesub.atomic.AtomicOutputs.add`); a writer's error names the input."""
     path, curv_path = target
     try:
-        out.add(path, render_output(document, result, output_format(path, job), job, config))
+        add(path, render_output(document, result, output_format(path, job), job, config))
         if curv_path is not None:
-            out.add(curv_path, render_curvature(result, config.precision, document))
+            add(curv_path, render_curvature(result, config.precision, document))
     except DataError as e:  # e.g. "coordinates span more than the float range allows"
         if e.where is None:
             e.where = document.source
@@ -226,9 +295,9 @@ class Failures:
     Not ``tolerant`` (one input, or ``--strict``): the first error stops the run.
     """
 
-    def __init__(self, tolerant: bool) -> None:
+    def __init__(self, tolerant: bool, failed: list[str] | None = None) -> None:
         self.tolerant = tolerant
-        self.failed: list[str] = []
+        self.failed: list[str] = [] if failed is None else failed
 
     def attempt(self, call: Callable[[], T]) -> T | None:
         """``call()``, or None after naming its :class:`DataError` on stderr."""

@@ -321,6 +321,14 @@ output_format_option = click.option(
     type=click.Choice(["polyline", "cubic"]),
     help="SVG paths as line segments or cubic Bezier segments within --tolerance.",
 )
+@click.option(
+    "-j",
+    "--jobs",
+    type=click.IntRange(min=0),
+    default=1,
+    metavar="N",
+    help="Share the inputs among N processes (default 1; 0: one per core); same outputs.",
+)
 @refine_options()
 def refine(
     inputs: tuple[str, ...],
@@ -333,6 +341,7 @@ def refine(
     show_input: bool,
     path_style: str | None,
     corner_angle: float | None,
+    jobs: int,
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
@@ -352,6 +361,7 @@ def refine(
         comb_scale=comb_scale,
         comb_side=comb_side,
         show_input=show_input,
+        jobs=jobs,
     )
     check_outputs(pipeline.plan_outputs(job), job.inputs, flags.config_path)
     pipeline.run(job, config)

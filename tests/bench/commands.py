@@ -16,8 +16,8 @@ measured in the same run, because absolute times on shared machines drift:
 2. many files: 1,000 small SVGs refined in one call, per file, against one process
    per file (on 50 of them); with ``BENCH_BASELINE=/path/to/old/circlesub``, also
    against that build on the same 1,000 files (how issue figures are reproduced);
-3. two processes on half the files each against one call on all (is ``--jobs`` worth
-   having on this machine?);
+3. two processes on half the files each, and one call with ``--jobs 2``, against one
+   call on all (what two cores give; ``--jobs 2``'s outputs compared with the call's);
 4. the 1M-point job of bench.py (a 62,500-point closed blob refined ``--depth 4`` to 1M
    points, and 10,000 open polylines of 16, each ``-o out.svg --curvature curv.csv``):
    wall and CPU (user + sys, ``os.wait4``) seconds and peak memory per output point;
@@ -199,7 +199,7 @@ def small_svgs(folder: Path, count: int) -> list[str]:
 
 def many_files(tmp: Path) -> list[str]:
     files = small_svgs(tmp / "in", 1000)
-    outs = {name: tmp / name for name in ("one", "each", "half-a", "half-b", "baseline")}
+    outs = {name: tmp / name for name in ("one", "each", "half-a", "half-b", "jobs", "baseline")}
     for folder in outs.values():
         folder.mkdir()
     one = [CIRCLESUB, "refine", *files, "-o", f"{outs['one']}/"]
@@ -223,6 +223,7 @@ def many_files(tmp: Path) -> list[str]:
                 [CIRCLESUB, "refine", *files[:500], "-o", f"{outs['half-a']}/"],
                 [CIRCLESUB, "refine", *files[500:], "-o", f"{outs['half-b']}/"],
             ],
+            "--jobs 2": [[CIRCLESUB, "refine", *files, "-o", f"{outs['jobs']}/", "--jobs", "2"]],
         },
         runs=max(RUNS // 2, 3),
     )
@@ -232,7 +233,8 @@ def many_files(tmp: Path) -> list[str]:
         f"one process per file {each['one process per file'] * 1e3:.0f} ms "
         f"({each['one process per file'] / per_file:.0f}x)",
         f"two processes on 500 files each vs one call: "
-        f"{halves['one call'] / halves['two processes']:.2f}x",
+        f"{halves['one call'] / halves['two processes']:.2f}x; one call with --jobs 2: "
+        f"{halves['one call'] / halves['--jobs 2']:.2f}x, its outputs {same_files(outs)}",
     ]
     if baseline:
         lines.append(
@@ -240,6 +242,13 @@ def many_files(tmp: Path) -> list[str]:
             f"faster ({m['baseline']:.2f} s vs {m['one call']:.2f} s)"
         )
     return lines
+
+
+def same_files(outs: dict[str, Path]) -> str:
+    """Whether ``--jobs 2`` wrote the files of the one call, byte for byte."""
+    ones = {p.name: p.read_bytes() for p in outs["one"].iterdir()}
+    jobs = {p.name: p.read_bytes() for p in outs["jobs"].iterdir()}
+    return "identical" if ones == jobs else "DIFFER"
 
 
 def run_measured(args: list[str]) -> tuple[float, float, float, int]:

@@ -1,0 +1,121 @@
+"""``refine --jobs N``: the inputs shared among processes, the same outputs, the same
+failures, nothing written when a share fails under --strict or a worker dies."""
+
+from __future__ import annotations
+
+import os
+import signal
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from hypothesis import given
+from hypothesis import strategies as st
+
+from circlesub import memory, pipeline, workers
+from circlesub.main import cli
+
+CSV = "x,y\n0,0\n1,0.5\n2,0.2\n3,1\n"
+#: Reads with a warning: two polylines too short to refine, written unrefined.
+SHORT = "polyline,x,y\nok,0,0\nok,1,1\nok,2,0\nlone,5,5\n"
+BAD = "x,y\n1,oops\n"
+
+
+def inputs(folder: Path, texts: list[str]) -> list[str]:
+    folder.mkdir()
+    paths = []
+    for k, text in enumerate(texts):
+        path = folder / f"in{k}.csv"
+        path.write_text(text)
+        paths.append(str(path))
+    return paths
+
+
+def refine(paths: list[str], out: Path, *args: str):
+    out.mkdir()
+    return CliRunner().invoke(
+        cli, ["refine", *paths, "-o", f"{out}/", "--curvature", str(out), *args]
+    )
+
+
+def written(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@given(st.lists(st.integers(0, 10_000), min_size=1, max_size=40), st.integers(1, 8))
+def test_shares_are_contiguous_cover_every_input_and_balance(sizes: list[int], jobs: int):
+    parts = workers.shares(sizes, jobs)
+    assert [k for part in parts for k in part] == list(range(len(sizes)))
+    assert all(len(part) > 0 for part in parts)
+    assert len(parts) <= min(jobs, len(sizes))
+    weights = [max(s, 1) for s in sizes]
+    fair = sum(weights) / len(parts) + max(weights)
+    assert all(sum(weights[k] for k in part) <= fair for part in parts)
+
+
+def test_equal_inputs_are_shared_among_as_many_processes_as_asked() -> None:
+    assert [len(p) for p in workers.shares([100] * 10, 2)] == [5, 5]
+    assert [len(p) for p in workers.shares([100] * 10, 3)] == [4, 3, 3]
+    assert workers.shares([5], 4) == [range(1)]
+    assert workers.workers(0) == (os.cpu_count() or 1) and workers.workers(3) == 3
+
+
+@pytest.mark.parametrize("jobs", ["2", "3", "0"])
+def test_the_outputs_and_warnings_are_those_of_one_process(tmp_path: Path, jobs: str) -> None:
+    texts = [CSV, SHORT, CSV.replace("0.5", "0.7"), SHORT.replace("5,5", "6,6"), CSV] * 2
+    paths = inputs(tmp_path / "in", texts)
+    one = refine(paths, tmp_path / "one")
+    shared = refine(paths, tmp_path / "shared", "--jobs", jobs)
+    assert one.exit_code == shared.exit_code == 0, shared.output
+    assert written(tmp_path / "shared") == written(tmp_path / "one")
+    assert len(written(tmp_path / "one")) == 2 * len(texts)
+    warnings = [line for line in one.stderr.splitlines() if line.startswith("circlesub: warn")]
+    assert len(warnings) == 4
+    assert sorted(shared.stderr.splitlines()) == sorted(one.stderr.splitlines())
+
+
+def test_an_input_that_fails_is_named_and_the_others_written(tmp_path: Path) -> None:
+    paths = inputs(tmp_path / "in", [CSV, CSV, CSV, BAD])
+    one = refine(paths, tmp_path / "one")
+    shared = refine(paths, tmp_path / "shared", "-j", "2")
+    assert one.exit_code == shared.exit_code == 1
+    assert shared.stderr == one.stderr
+    assert shared.stderr.startswith(f"circlesub: error: {paths[3]}:2: ")
+    assert written(tmp_path / "shared") == written(tmp_path / "one")
+    assert len(written(tmp_path / "one")) == 6
+
+
+def test_strict_writes_nothing_when_a_workers_input_fails(tmp_path: Path) -> None:
+    paths = inputs(tmp_path / "in", [CSV, CSV, CSV, BAD])
+    shared = refine(paths, tmp_path / "shared", "-j", "2", "--strict")
+    assert shared.exit_code == 1
+    assert shared.stderr.startswith(f"circlesub: error: {paths[3]}:2: ")
+    assert shared.stderr.count("error") == 1
+    assert written(tmp_path / "shared") == {}
+
+
+def test_a_worker_that_dies_fails_the_run_and_nothing_is_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    refine_share = pipeline.refine_share
+
+    def dying(share: range, *args: object) -> list[str]:
+        if share.start > 0:  # a worker (the program does the first share)
+            os.kill(os.getpid(), signal.SIGKILL)
+        return refine_share(share, *args)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(pipeline, "refine_share", dying)
+    paths = inputs(tmp_path / "in", [CSV] * 4)
+    shared = refine(paths, tmp_path / "shared", "-j", "2")
+    assert shared.exit_code == 70
+    assert "a --jobs worker process was ended by signal 9 before it answered" in shared.stderr
+    assert written(tmp_path / "shared") == {}
+
+
+def test_each_process_may_have_its_share_of_the_memory(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(memory, "_meminfo_kib", lambda key: 1 << 20)  # 1 GiB available
+    monkeypatch.setattr(memory, "_status_kib", lambda key: None)
+    alone = memory.available()
+    with memory.shared_by(4):
+        assert memory.available() == alone // 4  # type: ignore[operator]
+    assert memory.available() == alone
