@@ -104,40 +104,38 @@ def replace(record: T, /, **changes: Any) -> T:
 def _init(self: Any, *args: Any, **kwargs: Any) -> None:
     cls = self.__class__
     names = cls.__record_fields__
-    values = args if len(args) == len(names) and not kwargs else _bind(cls, args, kwargs)
-    self.__dict__.update(zip(names, values, strict=True))
+    if len(args) == len(names) and not kwargs:
+        self.__dict__.update(zip(names, args, strict=True))
+    else:
+        self.__dict__.update(_bind(cls, args, kwargs))
     if cls.__record_post_init__:
         self.__post_init__()
 
 
-def _bind(cls: Any, args: tuple[Any, ...], kwargs: Mapping[str, Any]) -> list[Any]:
-    """The fields' values in order, from arguments given by position and by name, and
-    the defaults; a ``TypeError`` as a call of a function would raise it."""
-    defaults: dict[str, Any] = cls.__record_defaults__
+def _bind(cls: Any, args: tuple[Any, ...], kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """The fields' values, from arguments given by position and by name, and the
+    defaults; a ``TypeError`` as a call of a function would raise it."""
+    names: tuple[str, ...] = cls.__record_fields__
     name = cls.__qualname__
-    if len(args) > len(defaults):
-        raise TypeError(f"{name}() takes {len(defaults)} arguments but {len(args)} were given")
-    given = dict(zip(defaults, args, strict=False))
-    if not kwargs.keys() <= defaults.keys():
-        unexpected = next(key for key in kwargs if key not in defaults)
-        raise TypeError(f"{name}() got an unexpected keyword argument {unexpected!r}")
-    if not given.keys().isdisjoint(kwargs):
-        twice = next(key for key in kwargs if key in given)
-        raise TypeError(f"{name}() got multiple values for argument {twice!r}")
-    given.update(kwargs)
-    if len(given) == len(defaults):
-        return [given[key] for key in defaults]
-    values = []
-    for key, default in defaults.items():
-        if key in given:
-            values.append(given[key])
-        elif isinstance(default, Field):
-            values.append(default.default_factory())
-        elif default is MISSING:
-            missing = [repr(k) for k, d in defaults.items() if d is MISSING and k not in given]
+    if len(args) > len(names):
+        raise TypeError(f"{name}() takes {len(names)} arguments but {len(args)} were given")
+    values = dict(cls.__record_plain__)
+    values.update(zip(names, args, strict=False))
+    if kwargs:
+        if not kwargs.keys() <= cls.__record_defaults__.keys():
+            unexpected = next(key for key in kwargs if key not in cls.__record_defaults__)
+            raise TypeError(f"{name}() got an unexpected keyword argument {unexpected!r}")
+        if args and not kwargs.keys().isdisjoint(names[: len(args)]):
+            twice = next(key for key in names[: len(args)] if key in kwargs)
+            raise TypeError(f"{name}() got multiple values for argument {twice!r}")
+        values.update(kwargs)
+    if len(values) < len(names):
+        for key, factory in cls.__record_factories__:
+            if key not in values:
+                values[key] = factory()
+        missing = [repr(key) for key in names if key not in values]
+        if missing:
             raise TypeError(f"{name}() missing required arguments: {', '.join(missing)}")
-        else:
-            values.append(default)
     return values
 
 
@@ -199,6 +197,12 @@ def _make(cls: type[T], frozen: bool, eq: bool) -> type[T]:
     table = {
         "__record_fields__": tuple(defaults),
         "__record_defaults__": defaults,
+        "__record_plain__": {
+            k: d for k, d in defaults.items() if d is not MISSING and not isinstance(d, Field)
+        },
+        "__record_factories__": tuple(
+            (k, d.default_factory) for k, d in defaults.items() if isinstance(d, Field)
+        ),
         "__record_repr__": tuple(shown),
         "__record_compare__": tuple(compared),
         "__record_post_init__": "__post_init__" in own,
