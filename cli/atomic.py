@@ -685,27 +685,31 @@ def check_not_inputs(targets: Sequence[str | None], inputs: Sequence[str]) -> No
     ConfigError
         ``out.csv: output would overwrite the input in.csv``.
     """
-    known: list[tuple[str, str | None, tuple[int, int] | None]] = []
-    for source in inputs:
+    # The first input (in order) of each resolved path and of each file (device, inode).
+    by_path: dict[str, tuple[int, str]] = {}
+    by_inode: dict[tuple[int, int], tuple[int, str]] = {}
+    for k, source in enumerate(inputs):
         if source == STDOUT:
             try:
                 info = os.fstat(sys.stdin.fileno()) if sys.stdin is not None else None
             except (OSError, ValueError, io.UnsupportedOperation):
                 info = None
             if info is not None and stat.S_ISREG(info.st_mode):
-                known.append(("- (stdin)", None, (info.st_dev, info.st_ino)))
+                by_inode.setdefault((info.st_dev, info.st_ino), (k, "- (stdin)"))
             continue
         real, inode = _identity(source)
-        known.append((source, real, inode))
+        by_path.setdefault(real, (k, source))
+        if inode is not None:
+            by_inode.setdefault(inode, (k, source))
     for target in targets:
         if target is None or target == STDOUT or _descriptor(target) is not None:
             continue
         real, inode = _identity(target)
-        for source, source_real, source_inode in known:
-            if real == source_real or (inode is not None and inode == source_inode):
-                raise ConfigError(
-                    f"output would overwrite the input {shown(source)}", where=shown(target)
-                )
+        found = [m for m in (by_path.get(real), by_inode.get(inode) if inode else None) if m]
+        if found:
+            raise ConfigError(
+                f"output would overwrite the input {shown(min(found)[1])}", where=shown(target)
+            )
 
 
 def _os_error(error: OSError, output: _Output) -> CliError:
