@@ -158,7 +158,7 @@ def _two_product_error(
 
 
 def _python_fixed(x: float, precision: int) -> bytes:
-    """The reference: Python's formatting with negative zero folded (``z``)."""
+    """The reference: Python's formatting with negative zero folded (``z``); NaN aside."""
     return f"{x:z.{precision}f}".encode("ascii")
 
 
@@ -622,9 +622,19 @@ def format_fixed(values: ArrayLike, precision: int) -> NDArray[np.bytes_]:
     return out.view(f"S{width}").reshape(x.shape)
 
 
+#: Up to this many values, Python formats them faster than the arrays above (whose fixed
+#: cost is some 65 us a call, against 0.2 us a value for Python; even at about 2,000).
+SMALL_LIST = 1024
+
+
 def format_fixed_list(values: ArrayLike, precision: int) -> list[str]:
-    """:func:`format_fixed` of the flattened values as a list of str."""
-    return format_fixed(np.ravel(values), precision).astype(str).tolist()
+    """:func:`format_fixed` of the flattened values as a list of str (a few values: by
+    the reference the arrays match, :func:`_python_fixed`)."""
+    flat = np.ravel(np.asarray(values, dtype=np.float64))
+    if flat.size > SMALL_LIST:
+        return format_fixed(flat, precision).astype(str).tolist()
+    spec = f"z.{check_precision(precision)}f"
+    return [format(x, spec) if x == x else "" for x in flat.tolist()]
 
 
 def format_number(value: float, precision: int) -> str:

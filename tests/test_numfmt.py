@@ -38,8 +38,10 @@ def reference(x: float, precision: int) -> str:
 
 
 def check(values: list[float], precision: int) -> None:
-    got = format_fixed_list(values, precision)
-    assert got == [reference(x, precision) for x in values]
+    """The arrays' text and format_fixed_list's (for few values, Python's) are Python's."""
+    want = [reference(x, precision) for x in values]
+    assert [text.decode() for text in format_fixed(values, precision).tolist()] == want
+    assert format_fixed_list(values, precision) == want
 
 
 SPECIAL = [
@@ -155,6 +157,19 @@ def test_shape_and_dtype_kept() -> None:
     assert format_fixed(np.zeros((0, 3)), 2).shape == (0, 3)
 
 
+@pytest.mark.parametrize("count", [numfmt.SMALL_LIST, numfmt.SMALL_LIST + 1])
+def test_a_list_of_any_length_is_the_arrays_text(count: int) -> None:
+    """format_fixed_list leaves few values to Python and more to the arrays: the same
+    text on either side of the threshold, for awkward values (ties, huge, tiny, NaN)."""
+    near = [math.nextafter(x, s) for x in SPECIAL for s in (-math.inf, math.inf)]
+    pool = np.array([*SPECIAL, *near, math.nan, math.inf, -math.inf])
+    with np.errstate(over="ignore"):  # the largest values times 10: infinities
+        values = np.resize(pool, count) * np.resize([1.0, -1.0, 10.0, 0.1], count)
+    for precision in (0, 3, 6, 12):
+        arrays = [text.decode() for text in format_fixed(values, precision).tolist()]
+        assert format_fixed_list(values, precision) == arrays
+
+
 def test_format_number() -> None:
     assert format_number(2.675, 2) == "2.67"
     assert format_number(-0.0004, 3) == "0.000"
@@ -164,6 +179,8 @@ def test_format_number() -> None:
 def test_precision_validated(bad: object) -> None:
     with pytest.raises(ValueError, match="precision must be an integer from 0 to 12"):
         format_fixed([1.0], bad)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="precision must be an integer from 0 to 12"):
+        format_fixed_list([1.0], bad)  # type: ignore[arg-type]
     with pytest.raises(ValueError):
         Fixed(np.zeros(1), bad)  # type: ignore[arg-type]
 
