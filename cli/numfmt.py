@@ -75,11 +75,19 @@ def _digit_groups(lead: bool, blank_zero: bool = False) -> NDArray[np.uint32]:
     return text.view(np.uint32).ravel()
 
 
-_LUT4 = _digit_groups(lead=False)  # "0042": inside a number
 # Index + 10000 where the group is the leading one: "\0\0" + "42"; a leading zero group is
-# all NUL in the middle of the integer part and "\0\0\0" + "0" as its last group.
-_TABLE_LAST = np.concatenate([_LUT4, _digit_groups(lead=True)])
-_TABLE_MID = np.concatenate([_LUT4, _digit_groups(lead=True, blank_zero=True)])
+# all NUL in the middle of the integer part and "\0\0\0" + "0" as its last group. Built
+# when first used (start-up: few numbers are left to Python, format_fixed_list).
+@functools.cache
+def _table_last() -> NDArray[np.uint32]:
+    return np.concatenate([_digit_groups(lead=False), _digit_groups(lead=True)])
+
+
+@functools.cache
+def _table_mid() -> NDArray[np.uint32]:
+    return np.concatenate([_digit_groups(lead=False), _digit_groups(lead=True, blank_zero=True)])
+
+
 _MINUS_WORD = _words(b"-")[0]
 
 
@@ -164,14 +172,14 @@ def _python_fixed(x: float, precision: int) -> bytes:
 
 @functools.cache
 def _signed_last_table() -> NDArray[np.uint32]:
-    """:data:`_TABLE_LAST`, then (index + 20000) the leading groups with a minus sign
+    """:func:`_table_last`, then (index + 20000) the leading groups with a minus sign
     just before their first digit: ``"\\0\\0-5"``, ``"-123"`` (under 1000 only)."""
     value = np.arange(10_000)
     text = _digit_groups(lead=True).view(np.uint8).reshape(-1, 4).copy()
     digits = 1 + (value >= 10) + (value >= 100) + (value >= 1000)
     room = np.flatnonzero(digits < 4)
     text[room, 3 - digits[room]] = ord("-")
-    return np.concatenate([_TABLE_LAST, text.view(np.uint32).ravel()])
+    return np.concatenate([_table_last(), text.view(np.uint32).ravel()])
 
 
 @functools.cache
@@ -288,7 +296,7 @@ class _Number:
         # is left above it, and then its zeros are NUL.
         v = self.integer
         for g in range(self.int_groups - 1, -1, -1):
-            table = _TABLE_LAST if g == self.int_groups - 1 else _TABLE_MID
+            table = _table_last() if g == self.int_groups - 1 else _table_mid()
             if g:
                 q = v // 10_000
                 index = v - q * 10_000
