@@ -211,6 +211,7 @@ class AtomicOutputs:
     def __init__(self) -> None:
         self._outputs: list[_Output] = []
         self._targets: set[str] = set()
+        self._folders: dict[str, str] = {}  # realpath's, for this run's outputs
         self._old_handlers: dict[int, signal._HANDLER] = {}
         self._critical = 0
         self._pending: int | None = None
@@ -235,7 +236,7 @@ class AtomicOutputs:
         if self._done:
             raise RuntimeError("outputs were already written")
         given = os.fspath(path)
-        target = classify(given)
+        target = classify(given, self._folders)
         _refuse_twice(target, given, self._targets)
         self._outputs.append(_Output(given, target, content))
 
@@ -580,7 +581,24 @@ def _descriptor(given: str) -> int | None:
     return None
 
 
-def classify(path: str | os.PathLike[str]) -> Target:
+def realpath(path: str, folders: dict[str, str] | None = None) -> str:
+    """:func:`os.path.realpath`; with ``folders``, each folder's own resolved once and
+    kept there (many outputs of one run in one folder: a link test each, instead of a
+    test of every part of every path). The same result: only the last name is joined
+    to the resolved folder, and it is resolved again if it is a link."""
+    if folders is None:
+        return os.path.realpath(path)
+    head, name = os.path.split(path)
+    if name in ("", ".", ".."):
+        return os.path.realpath(path)
+    real_head = folders.get(head)
+    if real_head is None:
+        real_head = folders[head] = os.path.realpath(head)
+    joined = os.path.join(real_head, name)
+    return os.path.realpath(joined) if os.path.islink(joined) else joined
+
+
+def classify(path: str | os.PathLike[str], folders: dict[str, str] | None = None) -> Target:
     """Where an output at ``path`` goes (see the module docstring), checked.
 
     Raises
@@ -588,6 +606,8 @@ def classify(path: str | os.PathLike[str]) -> Target:
     ConfigError
         If the output directory does not exist, or the path is a directory, a block
         device, a socket, or stdin.
+
+    ``folders`` is :func:`realpath`'s cache.
     """
     given = os.fspath(path)
     if given == STDOUT:
@@ -603,7 +623,7 @@ def classify(path: str | os.PathLike[str]) -> Target:
         except OSError:
             raise ConfigError(f"descriptor {fd} is not open", where=shown(given)) from None
         return Target("fd", f"/dev/fd/{fd}", fd)
-    real = os.path.realpath(given)  # follows symlinks, also to files not yet there
+    real = realpath(given, folders)  # follows symlinks, also to files not yet there
     try:
         mode = os.stat(real).st_mode
     except OSError:
@@ -660,12 +680,13 @@ def _refuse_twice(target: Target, given: str, seen: set[str]) -> None:
 def check_targets(paths: list[str]) -> None:
     """:func:`classify` for each path; refuses a file (or stdout) given twice."""
     seen: set[str] = set()
+    folders: dict[str, str] = {}
     for given in paths:
-        _refuse_twice(classify(given), given, seen)
+        _refuse_twice(classify(given, folders), given, seen)
 
 
-def _identity(path: str) -> tuple[str, tuple[int, int] | None]:
-    real = os.path.realpath(path)
+def _identity(path: str, folders: dict[str, str]) -> tuple[str, tuple[int, int] | None]:
+    real = realpath(path, folders)
     try:
         info = os.stat(real)
     except OSError:
@@ -688,6 +709,7 @@ def check_not_inputs(targets: Sequence[str | None], inputs: Sequence[str]) -> No
     # The first input (in order) of each resolved path and of each file (device, inode).
     by_path: dict[str, tuple[int, str]] = {}
     by_inode: dict[tuple[int, int], tuple[int, str]] = {}
+    folders: dict[str, str] = {}
     for k, source in enumerate(inputs):
         if source == STDOUT:
             try:
@@ -697,14 +719,14 @@ def check_not_inputs(targets: Sequence[str | None], inputs: Sequence[str]) -> No
             if info is not None and stat.S_ISREG(info.st_mode):
                 by_inode.setdefault((info.st_dev, info.st_ino), (k, "- (stdin)"))
             continue
-        real, inode = _identity(source)
+        real, inode = _identity(source, folders)
         by_path.setdefault(real, (k, source))
         if inode is not None:
             by_inode.setdefault(inode, (k, source))
     for target in targets:
         if target is None or target == STDOUT or _descriptor(target) is not None:
             continue
-        real, inode = _identity(target)
+        real, inode = _identity(target, folders)
         found = [m for m in (by_path.get(real), by_inode.get(inode) if inode else None) if m]
         if found:
             raise ConfigError(

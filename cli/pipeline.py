@@ -145,19 +145,21 @@ class Reporter:
 # ----------------------------------------------------------------------------- the job
 
 
-def run(job: Job, config: Config) -> None:
+def run(job: Job, config: Config, targets: list[tuple[str, str | None]] | None = None) -> None:
     """Run a refine job end to end.
 
     One input: its outputs appear only if every step succeeded. Several inputs: each
     input that fails is named on stderr, every other one is written, and the run then
     fails; with ``--strict`` (``strict: true``) one failure writes nothing. With
     ``--jobs`` N, the inputs are shared among N processes (:mod:`circlesub.workers`);
-    the outputs are the same bytes, written by this one.
+    the outputs are the same bytes, written by this one. ``targets``:
+    :func:`plan_outputs` of the job, where the caller has it already.
     """
     from circlesub.atomic import atomic_outputs
 
     reporter = Reporter.of(job)
-    targets = plan_outputs(job)
+    if targets is None:
+        targets = plan_outputs(job)
     tolerant = len(job.inputs) > 1 and not config.strict
     parts = [range(len(job.inputs))]
     if job.jobs != 1 and len(job.inputs) > 1 and STDIO not in job.inputs:

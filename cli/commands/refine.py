@@ -363,8 +363,9 @@ def refine(
         show_input=show_input,
         jobs=jobs,
     )
-    check_outputs(pipeline.plan_outputs(job), job.inputs, flags.config_path)
-    pipeline.run(job, config)
+    targets = pipeline.plan_outputs(job)
+    check_outputs(targets, job.inputs, flags.config_path)
+    pipeline.run(job, config, targets)
 
 
 def check_outputs(
