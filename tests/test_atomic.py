@@ -565,3 +565,26 @@ def test_temporaries_carry_the_pid(tmp_path: Path) -> None:
         outputs.add(tmp_path / "out.svg", spy)
     assert len(seen) == 1 and seen[0].startswith(f".circlesub-{os.getpid()}-")
     assert atomic._TEMP_NAME.fullmatch(seen[0])
+
+
+def test_realpath_with_its_folder_cache_is_os_realpath(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Resolving each folder once per run gives os.path.realpath's answer for every kind
+    of path: links to folders and to files, dangling links, '..' after a link, relative
+    paths, trailing slashes, files not yet there."""
+    (tmp_path / "real" / "deep").mkdir(parents=True)
+    (tmp_path / "real" / "a.svg").write_text("x")
+    (tmp_path / "dirlink").symlink_to(tmp_path / "real" / "deep")
+    (tmp_path / "real" / "filelink.svg").symlink_to(tmp_path / "real" / "a.svg")
+    (tmp_path / "real" / "dangling.svg").symlink_to(tmp_path / "nowhere" / "b.svg")
+    (tmp_path / "real" / "relative.svg").symlink_to("deep/../a.svg")
+    monkeypatch.chdir(tmp_path)
+    paths = [
+        "real/a.svg", "real/new.svg", "dirlink/x.svg", "dirlink/../a.svg", "dirlink/..",
+        "real/filelink.svg", "real/dangling.svg", "real/relative.svg", "real/", ".", "",
+        "a.svg", str(tmp_path / "dirlink" / "y.svg"), "real//a.svg", "./real/./a.svg",
+    ]  # fmt: skip
+    folders: dict[str, str] = {}
+    for _ in range(2):  # the second time from the cache
+        assert [atomic.realpath(p, folders) for p in paths] == [os.path.realpath(p) for p in paths]
