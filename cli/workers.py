@@ -12,7 +12,8 @@ output itself (the one atomic writer, all or nothing as without ``--jobs``).
 A worker ignores Ctrl-C (the program, in the same process group, gets it too and ends
 its workers) and leaves with :func:`os._exit`: nothing of the program's state (its
 atomic writer, its handlers, its buffers) is run or flushed twice. Where there is no
-``fork`` (Windows), there is one share.
+``fork`` (Windows), or forking a process that has loaded system libraries is not safe
+(macOS, where Python's own multiprocessing does not fork by default), there is one share.
 """
 
 from __future__ import annotations
@@ -31,6 +32,9 @@ import click
 
 T = TypeVar("T")
 
+#: Whether workers can be forked here (see the module docstring).
+CAN_FORK = hasattr(os, "fork") and sys.platform != "darwin"
+
 
 def workers(jobs: int) -> int:
     """How many processes ``--jobs jobs`` asks for: 0 means one per core."""
@@ -42,9 +46,9 @@ def workers(jobs: int) -> int:
 def shares(sizes: Sequence[int], jobs: int) -> list[range]:
     """At most ``jobs`` contiguous, non-empty ranges of indices covering ``sizes``, each
     about the same total: a new share starts where the running total passes the next
-    ``k / jobs`` of it. One share without ``fork``."""
+    ``k / jobs`` of it. One share where workers cannot be forked (:data:`CAN_FORK`)."""
     count = len(sizes)
-    jobs = max(1, min(jobs, count)) if hasattr(os, "fork") else 1
+    jobs = max(1, min(jobs, count)) if CAN_FORK else 1
     total = sum(max(size, 1) for size in sizes)
     starts, running = [0], 0
     for k, size in enumerate(sizes[:-1]):

@@ -53,6 +53,10 @@ def test_shares_are_contiguous_cover_every_input_and_balance(sizes: list[int], j
     assert all(sum(weights[k] for k in part) <= fair for part in parts)
 
 
+FORKS = pytest.mark.skipif(not workers.CAN_FORK, reason="no safe fork here: one process")
+
+
+@FORKS
 def test_equal_inputs_are_shared_among_as_many_processes_as_asked() -> None:
     assert [len(p) for p in workers.shares([100] * 10, 2)] == [5, 5]
     assert [len(p) for p in workers.shares([100] * 10, 3)] == [4, 3, 3]
@@ -94,6 +98,7 @@ def test_strict_writes_nothing_when_a_workers_input_fails(tmp_path: Path) -> Non
     assert written(tmp_path / "shared") == {}
 
 
+@FORKS
 def test_a_worker_that_dies_fails_the_run_and_nothing_is_written(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
