@@ -37,10 +37,13 @@ CAN_FORK = hasattr(os, "fork") and sys.platform != "darwin"
 
 
 def workers(jobs: int) -> int:
-    """How many processes ``--jobs jobs`` asks for: 0 means one per core."""
-    if jobs == 0:
-        return os.cpu_count() or 1
-    return jobs
+    """How many processes ``--jobs jobs`` asks for: 0 means one per core this process
+    may run on (its CPU affinity, where the system tells it)."""
+    if jobs != 0:
+        return jobs
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0)) or 1
+    return os.cpu_count() or 1
 
 
 def shares(sizes: Sequence[int], jobs: int) -> list[range]:
@@ -53,7 +56,7 @@ def shares(sizes: Sequence[int], jobs: int) -> list[range]:
     starts, running = [0], 0
     for k, size in enumerate(sizes[:-1]):
         running += max(size, 1)
-        if len(starts) < jobs and running * jobs >= total * len(starts) and k + 1 < count:
+        if len(starts) < jobs and running * jobs >= total * len(starts):
             starts.append(k + 1)
     return [range(a, b) for a, b in zip(starts, [*starts[1:], count], strict=True)]
 

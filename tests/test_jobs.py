@@ -61,7 +61,7 @@ def test_equal_inputs_are_shared_among_as_many_processes_as_asked() -> None:
     assert [len(p) for p in workers.shares([100] * 10, 2)] == [5, 5]
     assert [len(p) for p in workers.shares([100] * 10, 3)] == [4, 3, 3]
     assert workers.shares([5], 4) == [range(1)]
-    assert workers.workers(0) == (os.cpu_count() or 1) and workers.workers(3) == 3
+    assert workers.workers(0) == len(os.sched_getaffinity(0)) and workers.workers(3) == 3
 
 
 @pytest.mark.parametrize("jobs", ["2", "3", "0"])
