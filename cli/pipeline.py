@@ -169,9 +169,7 @@ def run(job: Job, config: Config, targets: list[tuple[str, str | None]] | None =
     with atomic_outputs() as out:
         if len(parts) == 1:
             failed = refine_share(parts[0], job, config, targets, tolerant, reporter, out.add)
-        else:
-            from circlesub import workers
-
+        else:  # workers was imported above, to share the inputs out
             failed = []
             work = functools.partial(refine_share_apart, job, config, targets, tolerant)
             with memory.shared_by(len(parts)):
