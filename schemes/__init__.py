@@ -4,7 +4,9 @@ numpy arrays in, numpy arrays out; nothing here reads files or knows the command
 line. :func:`scheme_names` lists every scheme; a scheme's module (its kernels) is
 imported the first time it is asked for, and so are the modules of depth auto, the
 analysis and the stroke fit, on first use of their names. The names below are the
-core's public API, and all that :mod:`circlesub`'s command line uses of it.
+core's public API, and all that :mod:`circlesub`'s command line uses of it;
+:mod:`~circlesub.schemes.numerics` holds the elementary functions that give the same
+bits on every CPU.
 
 Examples
 --------
@@ -30,6 +32,7 @@ Many polylines go through a step together as one ragged :class:`Batch`:
 
 from typing import TYPE_CHECKING, Any
 
+from circlesub.schemes import numerics
 from circlesub.schemes.batch import Batch, Topology
 from circlesub.schemes.ends import EndCondition, EndKind
 from circlesub.schemes.errors import SchemeError
@@ -108,6 +111,7 @@ __all__ = [
     "depth_that_fits",
     "fit_power_law",
     "get_scheme",
+    "numerics",
     "pow2_exponents",
     "refine",
     "refine_polyline",
