@@ -42,7 +42,6 @@ The polyline ids are the element ids (``id#2`` for a second subpath), else
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from typing import Any
 
@@ -55,6 +54,7 @@ from circlesub.readers.base import IdAllocator, Limits, ReadResult
 from circlesub.readers.svg_segments import flatten
 from circlesub.readers.svg_transform import apply
 from circlesub.records import field, record
+from circlesub.schemes import numerics
 from circlesub.svgdoc import (
     Shaped,
     drawn_shapes,
@@ -96,6 +96,15 @@ class Fittable:
     inverse: NDArray[np.float64]
     digits: int  # more decimals where a user unit is longer than a document unit
     parts: list[tuple[int | None, tuple[float, float], bool]] = field(default_factory=list)
+
+
+def _digits(stretch: float) -> int:
+    """The decimals a user unit ``stretch`` document units long needs beyond the
+    document's: the least ``k >= 0`` with ``10**k >= stretch`` (exact powers, no log)."""
+    k = 0
+    while 10**k < stretch and k < 400:  # int against float: compared exactly
+        k += 1
+    return k
 
 
 @record
@@ -146,12 +155,11 @@ def read_strokes(
                 continue  # circle, ellipse, rect, line: exact already
             if all(_drawn_points(s) < 3 for s in subpaths):
                 continue  # nothing, or one straight segment each
-            stretch = np.linalg.svd(shaped.ctm[:2, :2], compute_uv=False)
+            stretch = numerics.singular_values_2x2(shaped.ctm[:2, :2])
             if not stretch[1] > SINGULAR * stretch[0]:
                 warnings.append(f"{where}: its transform is singular (draws no area); kept")
                 continue
-            inverse = np.asarray(np.linalg.inv(shaped.ctm), dtype=np.float64)
-            item = Fittable(shaped, inverse, max(0, math.ceil(math.log10(stretch[0]))))
+            item = Fittable(shaped, numerics.invert_affine(shaped.ctm), _digits(stretch[0]))
             for n, (start, segs, closed) in enumerate(subpaths, start=1):
                 if not len(segs):
                     item.parts.append((None, start, closed))

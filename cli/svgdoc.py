@@ -63,6 +63,7 @@ from circlesub.readers.svg_segments import (
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
 from circlesub.readers.svg_xml import Parsed, parse_svg_xml
 from circlesub.records import field, record, replace
+from circlesub.schemes import numerics
 
 # Curves sampled with --flatten-curves: chord error at most this fraction of the
 # element's size (the diagonal of its control points' bounding box).
@@ -179,7 +180,7 @@ def drawn_shapes(
             continue
         if el.get("transform"):
             try:
-                ctm = ctm @ parse_transform(el.get("transform", ""))
+                ctm = numerics.affine(ctm, parse_transform(el.get("transform", "")))
             except TransformError as e:
                 raise DataError(str(e), where) from None
         if kind in SHAPES:
@@ -192,7 +193,9 @@ def drawn_shapes(
             except _Kept as e:  # x="10%": where its content is drawn is not known here
                 warnings.append(f"{e.args[0]}, with its content")
                 continue
-            ctm = ctm @ np.array([[1, 0, x], [0, 1, y], [0, 0, 1]], dtype=np.float64)
+            ctm = numerics.affine(
+                ctm, np.array([[1, 0, x], [0, 1, y], [0, 0, 1]], dtype=np.float64)
+            )
         stack.extend((child, ctm) for child in reversed(el))
 
 

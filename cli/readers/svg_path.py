@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.records import record
+from circlesub.schemes import numerics
 
 BEZIER_CHORDS = 8
 ARC_CHORD_DEGREES = 22.5
@@ -58,8 +59,9 @@ _ARITY = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7
 
 # Bernstein weights at t = k/8, k = 1..8: (8, 4) for cubics and (8, 3) for quadratics.
 _T = np.arange(1, BEZIER_CHORDS + 1) / BEZIER_CHORDS
-_CUBIC = np.column_stack([(1 - _T) ** 3, 3 * _T * (1 - _T) ** 2, 3 * _T**2 * (1 - _T), _T**3])
-_QUAD = np.column_stack([(1 - _T) ** 2, 2 * _T * (1 - _T), _T**2])
+_S = 1 - _T
+_CUBIC = np.column_stack([_S * _S * _S, 3 * _T * _S * _S, 3 * _T * _T * _S, _T * _T * _T])
+_QUAD = np.column_stack([_S * _S, 2 * _T * _S, _T * _T])
 
 
 class PathError(ValueError):
@@ -400,11 +402,11 @@ def _parse(
                     v = [*c1, *v]
                 if up in "CS":
                     ctrl = np.array([p0, v[0:2], v[2:4], v[4:6]])
-                    samples = _CUBIC @ ctrl
+                    samples = numerics.matmul(_CUBIC, ctrl)
                     last_ctrl, last_kind = (v[2], v[3]), "C"
                 else:
                     ctrl = np.array([p0, v[0:2], v[2:4]])
-                    samples = _QUAD @ ctrl
+                    samples = numerics.matmul(_QUAD, ctrl)
                     last_ctrl, last_kind = (v[0], v[1]), "Q"
                 cx, cy = v[-2], v[-1]
                 pts.extend(map(tuple, samples[:-1].tolist()))
@@ -497,7 +499,7 @@ def _arc_numbers(
 
 class ArcCentre(NamedTuple):
     """An SVG arc in centre form: centre, radii (scaled up as F.6.6 says), the ellipse's
-    rotation as ``cos``/``sin``, start angle ``t1`` and signed sweep ``dt``."""
+    rotation as ``cos``/``sin``, start angle ``t1`` and signed sweep ``dt`` in turns."""
 
     cx: float
     cy: float
@@ -509,8 +511,9 @@ class ArcCentre(NamedTuple):
     dt: float
 
     def points(self, t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """x and y at the ellipse angles ``t``."""
-        ex, ey = self.rx * np.cos(t), self.ry * np.sin(t)
+        """x and y at the ellipse angles ``t`` (turns)."""
+        cos, sin = numerics.cos_sin_turns(t)
+        ex, ey = self.rx * cos, self.ry * sin
         return self.cos * ex - self.sin * ey + self.cx, self.sin * ex + self.cos * ey + self.cy
 
 
@@ -530,8 +533,7 @@ def arc_centre(
     rx, ry = abs(rx), abs(ry)
     if (x1 == x2 and y1 == y2) or rx == 0 or ry == 0:
         return None
-    phi = math.radians(phi_deg % 360)
-    cos, sin = math.cos(phi), math.sin(phi)
+    cos, sin = (float(v) for v in numerics.cos_sin_degrees(phi_deg))
     # F.6.5.1: the start point in the ellipse's frame, centred between the end points.
     dx, dy = (x1 - x2) / 2, (y1 - y2) / 2
     xp, yp = cos * dx + sin * dy, -sin * dx + cos * dy
@@ -550,14 +552,14 @@ def arc_centre(
     # F.6.5.3: the centre in user space.
     ccx = cos * cxp - sin * cyp + (x1 + x2) / 2
     ccy = sin * cxp + cos * cyp + (y1 + y2) / 2
-    # F.6.5.5-6: start angle and sweep.
-    t1 = math.atan2((yp - cyp) / ry, (xp - cxp) / rx)
-    t2 = math.atan2((-yp - cyp) / ry, (-xp - cxp) / rx)
+    # F.6.5.5-6: start angle and sweep, in turns.
+    t1 = float(numerics.atan2_turns((yp - cyp) / ry, (xp - cxp) / rx))
+    t2 = float(numerics.atan2_turns((-yp - cyp) / ry, (-xp - cxp) / rx))
     dt = t2 - t1
     if sweep and dt < 0:
-        dt += 2 * math.pi
+        dt += 1.0
     elif not sweep and dt > 0:
-        dt -= 2 * math.pi
+        dt -= 1.0
     if not math.isfinite(dt):
         return None
     return ArcCentre(ccx, ccy, rx, ry, cos, sin, t1, dt)
@@ -579,6 +581,6 @@ def _arc(
     if arc is None:
         return [(x2, y2)]
     dt = arc.dt
-    chords = max(2, math.ceil(abs(math.degrees(dt)) / ARC_CHORD_DEGREES - 1e-9))
+    chords = max(2, math.ceil(abs(dt) * 360 / ARC_CHORD_DEGREES - 1e-9))
     xs, ys = arc.points(arc.t1 + dt * np.arange(1, chords) / chords)
     return [*zip(xs.tolist(), ys.tolist(), strict=True), (x2, y2)]

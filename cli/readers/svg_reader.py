@@ -42,6 +42,7 @@ from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, 
 from circlesub.readers.svg_path import NUMBER, PathError, TooMany, number_array, parse_path
 from circlesub.readers.svg_transform import TransformError, apply, parse_transform
 from circlesub.readers.svg_xml import parse_svg_xml
+from circlesub.schemes import numerics
 
 SVG_NS = "http://www.w3.org/2000/svg"
 SHAPES = ("path", "polyline", "polygon", "rect", "line")
@@ -112,7 +113,7 @@ def _read(
         where = f"{kind}#{cut(shown(el_id))}" if el_id else f"{kind}[{counts.get(kind, 1)}]"
         if el.get("transform"):
             try:
-                ctm = ctm @ parse_transform(el.get("transform", ""))
+                ctm = numerics.affine(ctm, parse_transform(el.get("transform", "")))
             except TransformError as e:
                 raise DataError(str(e), f"{source}: {where}") from None
         style, inherited = _style(el, inherited)

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from circlesub.readers.svg_path import NUMBER, arc_centre
 from circlesub.records import field, record
+from circlesub.schemes import numerics
 
 _NUMBER = re.compile(NUMBER)
 _COMMAND = re.compile(r"([MmLlHhVvCcSsQqTtAaZz])")
@@ -175,7 +176,7 @@ def flatten(seg: Segment, tolerance: float) -> NDArray[np.float64]:
 
     Béziers: ``n`` equal steps in the parameter with ``n^2 >= max|B''| / (8 tol)`` (the
     chord error bound of a C2 curve, e.g. Lane & Riesenfeld 1980); arcs: equal angles
-    with sagitta ``r (1 - cos(step / 2)) <= tol``.
+    with sagitta ``r (1 - cos(step / 2)) <= tol`` (angles in turns).
     """
     end = np.array([seg.end], dtype=np.float64)
     if seg.kind == "L" or seg.straight:
@@ -189,11 +190,12 @@ def flatten(seg: Segment, tolerance: float) -> NDArray[np.float64]:
         bound = degree * (degree - 1) * float(np.hypot(*second.T).max())
         n = _chords(math.sqrt(bound / (8 * tolerance)) if tolerance > 0 else MAX_CHORDS)
         t = np.arange(1, n)[:, None] / n
+        u = 1 - t
         if degree == 3:
-            w = np.hstack([(1 - t) ** 3, 3 * t * (1 - t) ** 2, 3 * t**2 * (1 - t), t**3])
+            w = np.hstack([u * u * u, 3 * t * u * u, 3 * t * t * u, t * t * t])
         else:
-            w = np.hstack([(1 - t) ** 2, 2 * t * (1 - t), t**2])
-        return np.vstack([w @ ctrl, end])
+            w = np.hstack([u * u, 2 * t * u, t * t])
+        return np.vstack([numerics.matmul(w, ctrl), end])
     return _arc_points(seg, tolerance)
 
 
@@ -209,19 +211,22 @@ def _arc_points(seg: Segment, tolerance: float) -> NDArray[np.float64]:
     arc = arc_centre(x1, y1, rx, ry, phi_deg, bool(large), bool(sweep), x2, y2)
     if arc is None:
         return end
-    r = max(arc.rx, arc.ry)
-    step = 2 * math.acos(max(-1.0, 1 - tolerance / r)) if tolerance < r else math.pi / 2
-    n = _chords(abs(arc.dt) / min(step, math.pi / 2))
+    n = _chords(abs(arc.dt) / _arc_step(max(arc.rx, arc.ry), tolerance))
     inner = np.column_stack(arc.points(arc.t1 + arc.dt * np.arange(1, n) / n))
     return np.vstack([inner, end])
+
+
+def _arc_step(r: float, tolerance: float) -> float:
+    """The largest angle (turns, at most a quarter) whose chord of a circle of radius
+    ``r`` strays at most ``tolerance`` from it: ``r (1 - cos(step / 2)) = tolerance``."""
+    step = 2 * float(numerics.acos_turns(1 - tolerance / r)) if tolerance < r else 0.25
+    return min(step, 0.25)
 
 
 def ellipse_points(
     cx: float, cy: float, rx: float, ry: float, tolerance: float
 ) -> NDArray[np.float64]:
     """A closed ellipse, clockwise on screen from ``(cx + rx, cy)``, within ``tolerance``."""
-    r = max(rx, ry)
-    step = 2 * math.acos(max(-1.0, 1 - tolerance / r)) if tolerance < r else math.pi / 2
-    n = max(8, _chords(2 * math.pi / min(step, math.pi / 2)))
-    t = 2 * math.pi * np.arange(n) / n
-    return np.column_stack([cx + rx * np.cos(t), cy + ry * np.sin(t)])
+    n = max(8, _chords(1 / _arc_step(max(rx, ry), tolerance)))
+    cos, sin = numerics.cos_sin_turns(np.arange(n) / n)
+    return np.column_stack([cx + rx * cos, cy + ry * sin])

@@ -8,13 +8,13 @@ mapped by the product of its ancestors' transforms and its own.
 
 from __future__ import annotations
 
-import math
 import re
 
 import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.readers.svg_path import PathError, number_array
+from circlesub.schemes import numerics
 
 #: Most items in one transform list (real drawings have a few).
 MAX_ITEMS = 10_000
@@ -64,7 +64,7 @@ def parse_transform(text: str) -> NDArray[np.float64]:
         if len(values) not in _ARGS[kind]:
             counts = " or ".join(map(str, _ARGS[kind]))
             raise TransformError(f"{kind} takes {counts} numbers, got {len(values)}")
-        m = m @ _matrix(kind, values.tolist())
+        m = numerics.affine(m, _matrix(kind, values.tolist()))
         pos = item.end()
     return m
 
@@ -81,15 +81,16 @@ def _matrix(kind: str, v: list[float]) -> NDArray[np.float64]:
         sx, sy = v[0], (v[1] if len(v) > 1 else v[0])
         return np.array([[sx, 0, 0], [0, sy, 0], [0, 0, 1]], dtype=np.float64)
     if kind == "rotate":
-        t = math.radians(v[0])
-        cos, sin = math.cos(t), math.sin(t)
+        cos, sin = (float(c) for c in numerics.cos_sin_degrees(v[0]))
         r = np.array([[cos, -sin, 0], [sin, cos, 0], [0, 0, 1]], dtype=np.float64)
         if len(v) == 3:  # about (cx, cy): translate(cx cy) rotate translate(-cx -cy)
             cx, cy = v[1], v[2]
             r[0, 2] = cx - cos * cx + sin * cy
             r[1, 2] = cy - sin * cx - cos * cy
         return r
-    t = math.tan(math.radians(v[0]))
+    t = float(numerics.tan_degrees(v[0]))
+    if not np.isfinite(t):
+        raise TransformError(f"{kind}({v[0]:g}) has no matrix (a skew of 90 degrees)")
     if kind == "skewX":
         return np.array([[1, t, 0], [0, 1, 0], [0, 0, 1]], dtype=np.float64)
     return np.array([[1, 0, 0], [t, 1, 0], [0, 0, 1]], dtype=np.float64)
@@ -97,4 +98,4 @@ def _matrix(kind: str, v: list[float]) -> NDArray[np.float64]:
 
 def apply(m: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.float64]:
     """``points`` (n, 2) mapped by the affine matrix ``m``."""
-    return points @ m[:2, :2].T + m[:2, 2]
+    return numerics.apply_affine(m, points)
