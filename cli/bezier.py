@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from circlesub.numfmt import Fixed, Labels, join_rows_with_offsets
 from circlesub.records import record
-from circlesub.schemes import Topology, pow2_exponents, scale_pow2
+from circlesub.schemes import Topology, numerics, pow2_exponents, scale_pow2
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -77,12 +77,6 @@ class Cubics:
         return np.diff(self.offsets)
 
 
-def unit(v: FloatArray) -> FloatArray:
-    """Vectors (the last axis) scaled to length 1; zero vectors stay zero."""
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
-
-
 def tangents(points: FloatArray, offsets: IntArray, closed: NDArray[np.bool_]) -> FloatArray:
     """Unit tangent (direction of travel) at every point, whole-array.
 
@@ -105,25 +99,25 @@ def tangents(points: FloatArray, offsets: IntArray, closed: NDArray[np.bool_]) -
     before, after = topo.shift(points, -1, axis=0), topo.shift(points, 1, axis=0)
     u = points - before  # incoming chord (zero at an open start)
     v = after - points
-    lu = np.linalg.norm(u, axis=1, keepdims=True)
-    lv = np.linalg.norm(v, axis=1, keepdims=True)
+    lu = numerics.norm(u)[:, None]
+    lv = numerics.norm(v)[:, None]
     # Bessel: (|v| u/|u| + |u| v/|v|) / (|u| + |v|), written without the divisions.
-    t = unit(lv * lv * u + lu * lu * v)
-    chord = unit(after - before)
-    t = np.where(np.linalg.norm(t, axis=1, keepdims=True) > 0, t, chord)
+    t = numerics.unit(lv * lv * u + lu * lu * v)
+    chord = numerics.unit(after - before)
+    t = np.where(numerics.norm(t)[:, None] > 0, t, chord)
     ends = np.flatnonzero(~closed & (sizes > 2))
     two = np.flatnonzero(~closed & (sizes == 2))
-    t[first[two]] = t[last[two]] = unit(points[last[two]] - points[first[two]])
+    t[first[two]] = t[last[two]] = numerics.unit(points[last[two]] - points[first[two]])
     fixed = []
     for end, inner, travel in (
         (first[ends], first[ends] + 1, 1.0),
         (last[ends], last[ends] - 1, -1.0),
     ):
-        c = unit(points[inner] - points[end])
+        c = numerics.unit(points[inner] - points[end])
         # The inner tangent mirrored in the end chord: a circle's end tangent, and still
         # in the direction of travel (else, the chord's direction of travel).
-        mirrored = unit(2 * np.sum(c * t[inner], axis=1, keepdims=True) * c - t[inner])
-        good = np.linalg.norm(mirrored, axis=1, keepdims=True) > 0
+        mirrored = numerics.unit(2 * np.sum(c * t[inner], axis=1, keepdims=True) * c - t[inner])
+        good = numerics.norm(mirrored)[:, None] > 0
         fixed.append((end, np.where(good, mirrored, travel * c)))
     for end, value in fixed:  # after the loop: the far end reads the inner values
         t[end] = value
@@ -132,7 +126,7 @@ def tangents(points: FloatArray, offsets: IntArray, closed: NDArray[np.bool_]) -
 
 def _bernstein(t: FloatArray) -> FloatArray:
     s = 1.0 - t
-    return np.stack([s**3, 3 * s * s * t, 3 * s * t * t, t**3], axis=-1)
+    return np.stack([s * s * s, 3 * s * s * t, 3 * s * t * t, t * t * t], axis=-1)
 
 
 def _ragged(counts: IntArray) -> tuple[IntArray, IntArray]:
@@ -166,14 +160,14 @@ def _fit(
     ib = base + segs.b % size
     p0, p3 = points[ia], points[ib]
     t1, t2 = tangent[ia], tangent[ib]
-    chord = np.linalg.norm(p3 - p0, axis=1)
+    chord = numerics.norm(p3 - p0)
 
     counts = segs.b - segs.a + 1
     owner, local = _ragged(counts)
     sample = points[base[owner] + (segs.a[owner] + local) % size[owner]]
     # Chord-length parameters, ragged: cumulative edge length within each segment.
     step = np.zeros(len(sample))
-    step[1:] = np.linalg.norm(np.diff(sample, axis=0), axis=1)
+    step[1:] = numerics.norm(np.diff(sample, axis=0))
     step[local == 0] = 0.0
     cum = np.cumsum(step)
     cum -= np.repeat(cum[np.cumsum(counts) - counts], counts)
@@ -242,7 +236,8 @@ def _newton(
         owner
     ]  # (n, 4, 2)
     s = 1.0 - u
-    b = np.einsum("nk,nkd->nd", _bernstein(u), q)
+    bern = _bernstein(u)
+    b = sum(bern[:, k, None] * q[:, k] for k in range(4))
     d1 = 3 * (
         (s * s)[:, None] * (q[:, 1] - q[:, 0])
         + (2 * s * u)[:, None] * (q[:, 2] - q[:, 1])
@@ -268,7 +263,10 @@ def _newton(
 def sample(control: FloatArray, count: int = SAMPLES) -> FloatArray:
     """``count`` points of each segment, ``(S, count, 2)``, from t = 0 to 1."""
     bern = _bernstein(np.linspace(0.0, 1.0, count))  # (count, 4)
-    return np.einsum("tk,skd->std", bern, control)
+    out = bern[None, :, 0, None] * control[:, None, 0, :]
+    for k in range(1, 4):
+        out = out + bern[None, :, k, None] * control[:, None, k, :]
+    return out
 
 
 def _deviation(control: FloatArray, sample_points: FloatArray, counts: IntArray) -> FloatArray:

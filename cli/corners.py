@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from circlesub.model import Document, Polyline
 from circlesub.records import record, replace
+from circlesub.schemes import numerics
 
 if TYPE_CHECKING:
     from circlesub.pipeline import Prepared, Result
@@ -53,8 +54,8 @@ def corner_indices(points: NDArray[np.float64], closed: bool, degrees: float) ->
     if points.shape[1] == 2:
         cross = np.abs(incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0])
     else:
-        cross = np.linalg.norm(np.cross(incoming, outgoing), axis=1)
-    turn = np.degrees(np.arctan2(cross, dot))
+        cross = numerics.norm(np.cross(incoming, outgoing))
+    turn = 360.0 * numerics.atan2_turns(cross, dot)
     found = np.flatnonzero(turn > degrees)
     return found if closed else found + 1
 

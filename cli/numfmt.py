@@ -40,7 +40,7 @@ from circlesub.records import record
 MAX_PRECISION = 12
 
 # Above this, digits are left to Python: y - rint(y) must be exact with ulp(y) <= 1/2.
-_EXACT_LIMIT = 2.0**52
+_EXACT_LIMIT = float(2**52)
 
 # Rows per chunk: intermediate arrays of a chunk stay in the L2 cache.
 _CHUNK_ROWS = 16_384

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.records import record
-from circlesub.schemes import Batch, pow2_exponents, scale_pow2
+from circlesub.schemes import Batch, numerics, pow2_exponents, scale_pow2
 
 if TYPE_CHECKING:
     import shapely
@@ -357,7 +357,7 @@ def _clears(
     return value > bound
 
 
-#: Margin (radians) by which :func:`_turning` stays inside its bounds: far above the
+#: Margin (turns) by which :func:`_turning` stays inside its bounds: far above the
 #: rounding of the turning sums, so nothing near a bound is waved through.
 TURN_MARGIN = 1e-6
 
@@ -388,10 +388,10 @@ def _turning(batch: Batch) -> NDArray[np.bool_]:
     has_turn = has_edge & ~(topo.is_first & ~closed)
     before = topo.shift(edge, -1, axis=0)  # the edge arriving at each point
     cross = before[:, 0] * edge[:, 1] - before[:, 1] * edge[:, 0]
-    dot = np.einsum("ij,ij->i", before, edge)
-    turn = np.where(has_turn, np.arctan2(cross, dot), 0.0)
+    dot = before[:, 0] * edge[:, 0] + before[:, 1] * edge[:, 1]
+    turn = np.where(has_turn, numerics.atan2_turns(cross, dot), 0.0)
     zero = has_edge & ~(edge != 0).any(axis=1)
-    doubtful = zero | (has_turn & (np.abs(turn) > np.pi - TURN_MARGIN))
+    doubtful = zero | (has_turn & (np.abs(turn) > 0.5 - TURN_MARGIN))
     sizes = batch.sizes
     starts = batch.offsets[:-1][sizes > 0]
     ok = np.zeros(batch.count, dtype=bool)
@@ -406,8 +406,8 @@ def _turning(batch: Batch) -> NDArray[np.bool_]:
     right = np.maximum.reduceat(turn, starts) <= 0
     nonempty = np.flatnonzero(sizes > 0)
     is_closed = batch.closed[nonempty]
-    convex = (left | right) & (np.abs(np.abs(total) - 2 * np.pi) < TURN_MARGIN)
-    proven = np.where(is_closed, convex & (sizes[nonempty] >= 3), span < np.pi - TURN_MARGIN)
+    convex = (left | right) & (np.abs(np.abs(total) - 1.0) < TURN_MARGIN)
+    proven = np.where(is_closed, convex & (sizes[nonempty] >= 3), span < 0.5 - TURN_MARGIN)
     ok[nonempty] = proven & (sizes[nonempty] >= 2) & ~np.logical_or.reduceat(doubtful, starts)
     return ok
 

@@ -44,6 +44,7 @@ from circlesub.numfmt import (
     join_rows,
 )
 from circlesub.records import record
+from circlesub.schemes import numerics
 
 if TYPE_CHECKING:
     from circlesub.svg import Element
@@ -323,7 +324,7 @@ def _derived(value: float) -> str:
     """A made-up number (stroke width, viewBox) with about 4 significant digits."""
     if value == 0 or not math.isfinite(value):
         return "0"
-    decimals = DERIVED_DIGITS - 1 - math.floor(math.log10(abs(value)))
+    decimals = DERIVED_DIGITS - 1 - numerics.exponent10(value)
     text = format_number(value, min(max(decimals, 0), 12))
     return text.rstrip("0").rstrip(".") if "." in text else text
 
@@ -347,7 +348,7 @@ def _fitted_view_box(low: NDArray[np.float64], high: NDArray[np.float64]) -> tup
     low = low - margin
     size = size + 2 * margin
     # Decimals from the size, so that small data keeps its viewBox at any precision.
-    decimals = DERIVED_DIGITS - math.floor(math.log10(float(size.min())))
+    decimals = DERIVED_DIGITS - numerics.exponent10(float(size.min()))
     decimals = min(max(decimals, 0), 12)
     numbers = [format_number(float(v), decimals) for v in (*low, *size)]
     numbers = [t.rstrip("0").rstrip(".") if "." in t else t for t in numbers]

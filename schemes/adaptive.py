@@ -83,7 +83,8 @@ def _segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray
     along = np.einsum("...i,...i->...", p - a, ab)
     # Degenerate segments (a == b): the distance to a.
     t = np.clip(np.divide(along, length2, out=np.zeros_like(along), where=length2 > 0), 0, 1)
-    return np.linalg.norm(p - (a + t[..., None] * ab), axis=-1)
+    d = p - (a + t[..., None] * ab)
+    return np.sqrt(np.einsum("...i,...i->...", d, d))
 
 
 def _per_polyline_max(values: FloatArray, offsets: IntArray) -> FloatArray:

@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike
 
 from circlesub.schemes.batch import Batch, FloatArray, IntArray
 from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.numerics import cos_sin_turns, exp, log
 from circlesub.schemes.refine import refine
 from circlesub.schemes.registry import Scheme, get_scheme
 from circlesub.schemes.stencil import cross_c, nonzero, norm_c, pow2_exponents, scale_pow2
@@ -232,7 +233,8 @@ def _segmented_cumsum(x: FloatArray, offsets: IntArray) -> FloatArray:
     out = np.empty_like(x)
     if len(sizes) == 1:
         return np.cumsum(x, out=out)
-    size_class = np.ceil(np.log2(np.maximum(sizes, 1))).astype(np.intp)
+    mantissa, exponent = np.frexp(np.maximum(sizes, 1))  # exact: ceil(log2(size))
+    size_class = (exponent - (mantissa == 0.5)).astype(np.intp)
     # np.flatnonzero(np.bincount(...)): the classes present, without np.unique (which
     # imports numpy.ma, 20 ms of start-up).
     for k in np.flatnonzero(np.bincount(size_class[sizes > 0])):
@@ -317,16 +319,25 @@ def artifact(scheme: str | Scheme, frequency: int) -> ArtifactResult:
             f"(it is twice the number of input points), not {f}"
         )
     n = f // 2
-    angle = 2 * np.pi * np.arange(n) / n
-    circle = np.stack((np.cos(angle), np.sin(angle)), axis=1)
+    cos, sin = cos_sin_turns(np.arange(n) / n)
+    circle = np.stack((cos, sin), axis=1)
     if 2 not in scheme.dimensions:
         circle = np.concatenate((circle, np.zeros((n, 1))), axis=1)
     batch = Batch(circle, np.array([0, n], dtype=np.intp), np.array([True]))
     out = refine(batch, scheme, 1).points
     if len(out) != f:
         raise SchemeError(f"{scheme.name} made {len(out)} points from a closed {n}, not {f}")
-    c = np.fft.fft(out[:, 0] + 1j * out[:, 1]) / f  # c[m] as in docs/mathematics.md 6
-    return ArtifactResult(scheme.label, f, float(abs(c[1])), float(abs(c[1 + n])))
+    return ArtifactResult(scheme.label, f, _coefficient(out, 1), _coefficient(out, 1 + n))
+
+
+def _coefficient(z: FloatArray, m: int) -> float:
+    """``|c_m|``, ``c_m = (1/f) sum_k z_k exp(-2 pi i m k / f)`` for the ``f`` points ``z``
+    (x + i y), the phase reduced exactly (``m k mod f`` in integers)."""
+    f = len(z)
+    cos, sin = cos_sin_turns((m * np.arange(f)) % f / f)
+    re = (z[:, 0] * cos + z[:, 1] * sin).sum() / f  # (x + i y)(cos - i sin)
+    im = (z[:, 1] * cos - z[:, 0] * sin).sum() / f
+    return float(np.sqrt(re * re + im * im))
 
 
 def artifact_table(
@@ -375,7 +386,7 @@ def fit_power_law(x: ArrayLike, y: ArrayLike, *, floor: float = 0.0) -> tuple[fl
         raise SchemeError("a power law needs at least two distinct x")
     if (ys <= floor).any():
         return 0.0, float("nan")
-    lx, ly = np.log(xs), np.log(ys)
+    lx, ly = log(xs), log(ys)
     dx = lx - lx.mean()
-    slope = float(dx @ (ly - ly.mean()) / (dx @ dx))
-    return float(np.exp(ly.mean() - slope * lx.mean())), -slope
+    slope = float((dx * (ly - ly.mean())).sum() / (dx * dx).sum())
+    return float(exp(ly.mean() - slope * lx.mean())), -slope

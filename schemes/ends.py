@@ -199,7 +199,7 @@ class Ends:
                     v[: min(dim, len(given))] = given[:dim]
                     if cond.kind is EndKind.FIXED_DIRECTION:  # only its direction counts
                         v /= np.abs(v).max()
-                        v /= np.sqrt(v @ v)
+                        v /= np.sqrt((v * v).sum())
                     vector[row, rows] = v
         return cls(kind, vector)
 

@@ -38,6 +38,17 @@ from numpy.typing import ArrayLike, NDArray
 from circlesub.schemes.batch import Batch
 from circlesub.schemes.ends import EndCondition, EndKind, Ends
 from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.numerics import (
+    TAU,
+    acos_turns,
+    atan2_turns,
+    dot,
+    lstsq,
+    matmul,
+    norm,
+    solve,
+    unit,
+)
 from circlesub.schemes.refine import refine, resolve_ends, scale_back, scale_to_unit
 from circlesub.schemes.registry import Scheme, get_scheme
 
@@ -117,8 +128,17 @@ class _Piece:
 
 
 def _unit(v: FloatArray) -> FloatArray:
-    norm = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.divide(v, norm, out=np.zeros_like(v), where=norm > 0)
+    return unit(v)
+
+
+def _gram(j: FloatArray) -> FloatArray:
+    """``j.T @ j`` summed in row order (einsum: no BLAS)."""
+    return np.einsum("ik,il->kl", j, j)
+
+
+def _tdot(j: FloatArray, v: FloatArray) -> FloatArray:
+    """``j.T @ v`` summed in row order."""
+    return np.einsum("ik,i->k", j, v)
 
 
 # --------------------------------------------------------------------------- geometry
@@ -126,9 +146,9 @@ def _unit(v: FloatArray) -> FloatArray:
 
 def _arc_length(points: FloatArray, closed: bool) -> tuple[FloatArray, float]:
     """Cumulative chord length at each point, and the total (closed: with the closing chord)."""
-    d = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    d = norm(np.diff(points, axis=0))
     s = np.concatenate([[0.0], np.cumsum(d)])
-    total = s[-1] + (float(np.linalg.norm(points[0] - points[-1])) if closed else 0.0)
+    total = s[-1] + (float(norm(points[0] - points[-1])) if closed else 0.0)
     return s, float(total)
 
 
@@ -206,7 +226,7 @@ def find_corners(
         after = _window_mean(p, s, total, closed, s + reach, w / 6)
         a, b = _unit(here - before), _unit(after - here)
         cos = np.clip(np.einsum("ij,ij->i", a, b), -1.0, 1.0)
-        turn = np.minimum(turn, np.degrees(np.arccos(cos)))
+        turn = np.minimum(turn, 360.0 * acos_turns(cos))
     if not closed:  # the window must fit on both sides
         turn[(s < w) | (s > s[-1] - w)] = 0.0
     # A vertex between two edges longer than the tolerance's window (an editor's
@@ -241,12 +261,12 @@ def _vertex_turns(p: FloatArray, closed: bool, longer_than: float) -> FloatArray
     """Degrees each point turns between its two edges, where both are longer than
     ``longer_than`` (0 elsewhere, and at an open stroke's ends)."""
     edges = np.diff(np.vstack([p, p[:1]]) if closed else p, axis=0)
-    length = np.linalg.norm(edges, axis=1)
+    length = norm(edges)
     before, after = (np.roll(edges, 1, axis=0), edges) if closed else (edges[:-1], edges[1:])
     long_ = (np.roll(length, 1) if closed else length[:-1]) > longer_than
     long_ &= (length if closed else length[1:]) > longer_than
     cos = np.einsum("ij,ij->i", _unit(before), _unit(after))
-    turn = np.where(long_, np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))), 0.0)
+    turn = np.where(long_, 360.0 * acos_turns(cos), 0.0)
     return turn if closed else np.concatenate([[0.0], turn, [0.0]])
 
 
@@ -497,7 +517,7 @@ def _project(
     """
     n_seg = len(curve) if closed else len(curve) - 1
     if n_seg < 1:
-        d = np.linalg.norm(points - curve[0], axis=1)
+        d = norm(points - curve[0])
         return np.zeros(len(points)), np.broadcast_to(curve[0], points.shape).copy(), d
     return _project_many(points, curve[None], closed, guess, reach)
 
@@ -575,7 +595,7 @@ def _turning(points: FloatArray, closed: bool) -> tuple[FloatArray, FloatArray, 
     q = np.linspace(0.0, total, TURN_SAMPLES + 1)
     mean = _window_mean(points, s, total, closed, q, total / TURN_SAMPLES)
     d = np.diff(mean, axis=0)
-    ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    ang = np.unwrap(TAU * atan2_turns(d[:, 1], d[:, 0]))
     turn = np.diff(ang)
     chunks = np.add.reduceat(turn, np.arange(0, len(turn), TURN_CHUNK))
     share = np.repeat(np.abs(chunks) / np.maximum(
@@ -705,7 +725,7 @@ class _Fitter:
 
         ring = np.vstack([points, points[:1]]) if closed else points
         self.line = shapely.LineString(ring if len(ring) > 1 else np.vstack([ring, ring]))
-        gaps = np.linalg.norm(np.diff(ring, axis=0), axis=1)
+        gaps = norm(np.diff(ring, axis=0))
         self.allowed = STRAY * tolerance + 0.25 * (float(gaps.max()) if len(gaps) else 0.0)
         self.tolerance = tolerance
         self.slack = np.inf  # see strays()
@@ -828,8 +848,8 @@ class _Fitter:
 
     def cost(self, st: _State, hold: NDArray[np.bool_], side: FloatArray, aim: float) -> float:
         held = side[hold] * st.signed[hold] - aim
-        return float(np.dot(st.dist, st.dist) + PENALTY * np.dot(held, held)
-                     + STRAY_PENALTY * np.dot(st.stray, st.stray))  # fmt: skip
+        return float((st.dist * st.dist).sum() + PENALTY * (held * held).sum()
+                     + STRAY_PENALTY * (st.stray * st.stray).sum())  # fmt: skip
 
     def run(
         self,
@@ -870,21 +890,21 @@ class _Fitter:
             jn = np.einsum("iakc,ia->ick", at, nrm).reshape(len(at), -1)
             tan = np.column_stack([nrm[:, 1], -nrm[:, 0]])
             jt = np.einsum("iakc,ia->ick", at, tan).reshape(len(at), -1)
-            hess = jn.T @ jn + TANGENTIAL * (jt.T @ jt)
-            grad = jn.T @ st.signed
+            hess = _gram(jn) + TANGENTIAL * _gram(jt)
+            grad = _tdot(jn, st.signed)
             if hold.any():
                 jh = jn[hold]
-                hess += PENALTY * (jh.T @ jh)
-                grad += PENALTY * (jh.T @ (st.signed[hold] - side[hold] * aim))
+                hess += PENALTY * _gram(jh)
+                grad += PENALTY * _tdot(jh, st.signed[hold] - side[hold] * aim)
             if st.stray.any():
                 out = st.stray > 0
                 ju = np.einsum("jakc,ja->jck", jac[out], st.away[out]).reshape(int(out.sum()), -1)
-                hess += STRAY_PENALTY * (ju.T @ ju)
-                grad -= STRAY_PENALTY * (ju.T @ st.stray[out])
+                hess += STRAY_PENALTY * _gram(ju)
+                grad -= STRAY_PENALTY * _tdot(ju, st.stray[out])
             hess[np.diag_indices_from(hess)] += DAMPING * (np.trace(hess) / len(hess) + 1e-300)
             try:
-                step = np.linalg.solve(hess, grad)
-            except np.linalg.LinAlgError:
+                step = solve(hess, grad)
+            except ZeroDivisionError:  # singular
                 break
             delta = np.column_stack([step[: len(free)], step[len(free) :]])
             polys = np.broadcast_to(curve.controls, (len(STEPS), m, 2)).copy()
@@ -1124,11 +1144,9 @@ def _fit_curve(
         for t in tangents
     )
     fixed_ends = None if ends is None else (np.asarray(ends[0]), np.asarray(ends[1]))
-    loop = not closed and np.linalg.norm(p[-1] - p[0]) <= 1e-9 * (np.ptp(p, axis=0).max() + 1)
+    loop = not closed and norm(p[-1] - p[0]) <= 1e-9 * (np.ptp(p, axis=0).max() + 1)
     if fixed_ends is not None and not closed:
-        loop = bool(
-            np.linalg.norm(fixed_ends[1] - fixed_ends[0]) <= 1e-9 * np.ptp(p, axis=0).max()
-        )
+        loop = bool(norm(fixed_ends[1] - fixed_ends[0]) <= 1e-9 * np.ptp(p, axis=0).max())
     # An open piece that ends where it starts (a closed stroke with one corner) needs a
     # control point besides its two ends to be a curve at all.
     min_m = max(sch.min_points_closed, 3) if closed else 3 if loop else 2
@@ -1226,10 +1244,15 @@ def _interpolate(
 
 
 def _line_fit(points: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Total least squares line: centroid and unit direction."""
+    """Total least squares line: centroid and unit direction (the principal axis of
+    the points' scatter, in closed form; pointing from the first point to the last)."""
     c = points.mean(axis=0)
-    _, _, vt = np.linalg.svd(points - c, full_matrices=False)
-    return c, vt[0]
+    q = points - c
+    sxx, sxy, syy = (q[:, 0] * q[:, 0]).sum(), (q[:, 0] * q[:, 1]).sum(), (q[:, 1] * q[:, 1]).sum()
+    big = 0.5 * (sxx + syy) + np.sqrt(0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy)
+    d = np.array([big - syy, sxy] if sxx >= syy else [sxy, big - sxx])  # no cancellation
+    d = unit(d) if (d != 0).any() else np.array([1.0, 0.0])
+    return c, _directed(d, points[-1] - points[0])
 
 
 def _held_line_fit(points: FloatArray, limit: float) -> tuple[FloatArray, FloatArray]:
@@ -1242,14 +1265,14 @@ def _held_line_fit(points: FloatArray, limit: float) -> tuple[FloatArray, FloatA
     c, d = _line_fit(points)
     nrm = np.array([d[1], -d[0]])
     q = points - c
-    x, y = q @ d, q @ nrm
+    x, y = dot(q, d), dot(q, nrm)
     held_at = limit - HOLD_MARGIN * limit
     hold = np.zeros(len(points), dtype=bool)
     side = np.zeros(len(points))
     coef = np.zeros(2)
     design = np.column_stack([np.ones_like(x), x])
     for _ in range(HOLD_PASSES):
-        r = y - design @ coef
+        r = y - dot(design, coef)
         far = np.abs(r) > limit
         if not (far & ~hold).any():
             break
@@ -1257,7 +1280,7 @@ def _held_line_fit(points: FloatArray, limit: float) -> tuple[FloatArray, FloatA
         hold |= far
         w = np.where(hold, PENALTY, 1.0)
         target = np.where(hold, y - side * held_at, y)
-        coef = np.linalg.lstsq(design * np.sqrt(w)[:, None], target * np.sqrt(w), rcond=None)[0]
+        coef = lstsq(design * np.sqrt(w)[:, None], target * np.sqrt(w))
     if not hold.any():
         return c, d
     return c + coef[0] * nrm, _unit(d + coef[1] * nrm)
@@ -1386,15 +1409,16 @@ def _curved(points: FloatArray, sigma: float) -> bool:
     """Whether a cubic tells a bend from the jitter: a term over 3 standard errors."""
     c, d = _line_fit(points)
     q = points - c
-    x = q @ d
+    x = dot(q, d)
     y = q[:, 0] * d[1] - q[:, 1] * d[0]
     half = 0.5 * float(np.ptp(x))
     if half <= 0 or len(points) < 6:
         return False
     xs = x / half
-    design = np.column_stack([np.ones_like(xs), xs, xs**2, xs**3])
-    coef, *_ = np.linalg.lstsq(design, y, rcond=None)
-    se = np.sqrt(np.diag(np.linalg.pinv(design.T @ design))) * sigma
+    design = np.column_stack([np.ones_like(xs), xs, xs * xs, xs * xs * xs])
+    gram = matmul(design.T, design)
+    coef = solve(gram, matmul(design.T, y[:, None])[:, 0])
+    se = np.sqrt(np.diag(solve(gram, np.eye(4)))) * sigma
     return bool((np.abs(coef[2:]) > 3.0 * se[2:]).any())
 
 
@@ -1607,13 +1631,13 @@ def _fit_stroke(
             point = p[idx]
             if here is not None and there is not None:
                 x = _intersect(*here, *there)
-                point = x if x is not None and np.linalg.norm(x - point) < 5 * tolerance else point
-                if x is None or np.linalg.norm(x - p[idx]) >= 5 * tolerance:
+                point = x if x is not None and norm(x - point) < 5 * tolerance else point
+                if x is None or norm(x - p[idx]) >= 5 * tolerance:
                     c, d = here
-                    point = c + np.dot(p[idx] - c, d) * d
+                    point = c + dot(p[idx] - c, d) * d
             elif here is not None or there is not None:
                 c, d = here if here is not None else there  # type: ignore[misc]
-                point = c + np.dot(p[idx] - c, d) * d
+                point = c + dot(p[idx] - c, d) * d
             joins[idx] = point
     if cyclic:
         joins[len(p) - 1] = joins[0]
@@ -1626,7 +1650,7 @@ def _fit_stroke(
         if kind == "line":
             c, d = lines[i]
             pa, pb = joins[a], joins[b]
-            if np.dot(pb - pa, d) < 0:
+            if dot(pb - pa, d) < 0:
                 d = -d
             piece = _line_piece(pa, pb, depth)
             off = _offsets_from_line(p[a : b + 1], pa, _unit(pb - pa))
@@ -1681,9 +1705,9 @@ def _fit_stroke(
 
 def _segment_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     ab = b - a
-    den = float(np.dot(ab, ab))
-    t = np.clip((points - a) @ ab / den, 0.0, 1.0) if den > 0 else np.zeros(len(points))
-    return np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+    den = float(dot(ab, ab))
+    t = np.clip(dot(points - a, ab) / den, 0.0, 1.0) if den > 0 else np.zeros(len(points))
+    return norm(points - (a + t[:, None] * ab))
 
 
 def _meet_at_corners(
@@ -1715,20 +1739,20 @@ def _meet_at_corners(
         (c1, d1), (c2, d2) = lines[before], lines[after]
         d1 = _directed(d1, p[b] - p[segments[before][1]])
         d2 = _directed(d2, p[segments[after][2]] - p[a])
-        if np.degrees(np.arccos(np.clip(np.dot(d1, d2), -1.0, 1.0))) <= corner_angle:
+        if 360.0 * acos_turns(dot(d1, d2)) <= corner_angle:
             continue
         x = _intersect(c1, d1, c2, d2)
         if x is None:
             continue
-        pa = c1 + np.dot(p[a] - c1, d1) * d1
-        pb = c2 + np.dot(p[b] - c2, d2) * d2
-        if np.dot(x - pa, d1) < -limit or np.dot(pb - x, d2) < -limit:
+        pa = c1 + dot(p[a] - c1, d1) * d1
+        pb = c2 + dot(p[b] - c2, d2) * d2
+        if dot(x - pa, d1) < -limit or dot(pb - x, d2) < -limit:
             continue  # the lines meet behind the curve's ends: no corner between
         q = p[a : b + 1]
         near = np.minimum(_segment_distance(q, pa, x), _segment_distance(q, x, pb))
         if near.max() > limit:
             continue
-        k = a + int(np.argmin(np.linalg.norm(q - x, axis=1)))
+        k = a + int(np.argmin(norm(q - x)))
         k = min(max(k, a + 1), b - 1) if b - a >= 2 else a
         # At a closed stroke's seam the corner is its first point (and its repeat
         # p[-1]): the pieces do not wrap round through the end of the points.
@@ -1769,18 +1793,18 @@ def _stroke_end(points: FloatArray, tolerance: float) -> FloatArray:
         return points[0].copy()
     c, d = _line_fit(q)
     nrm = np.array([d[1], -d[0]])
-    x, y = (q - c) @ d, (q - c) @ nrm
+    x, y = dot(q - c, d), dot(q - c, nrm)
     half = max(0.5 * float(np.ptp(x)), 1e-300)
-    design = np.column_stack([np.ones_like(x), x / half, (x / half) ** 2])
-    coef = np.linalg.lstsq(design, y, rcond=None)[0]
-    end = c + x[0] * d + float(design[0] @ coef) * nrm
+    design = np.column_stack([np.ones_like(x), x / half, (x / half) * (x / half)])
+    coef = lstsq(design, y)
+    end = c + x[0] * d + float(dot(design[0], coef)) * nrm
     # Sparse points along a curve that turns within the window lie on no quadratic:
     # an end moved by more than the tolerance would break the promise at the end point.
     return end if np.hypot(*(end - points[0])) <= tolerance else points[0].copy()
 
 
 def _directed(d: FloatArray, along: FloatArray) -> FloatArray:
-    return d if np.dot(d, along) >= 0 else -d
+    return d if dot(d, along) >= 0 else -d
 
 
 def corner_at_pieces(segments: Sequence[tuple[Any, int, Any]], corner_at: Any) -> list[bool]:
@@ -1890,8 +1914,8 @@ def _bezier(
     """Cubic Bézier points ``(S, T, 2)`` at parameters ``t`` ``(T,)`` or ``(S, T)``."""
     t = np.broadcast_to(t, (len(p0), np.shape(t)[-1]))[..., None]
     s = 1.0 - t
-    return (s**3 * p0[:, None] + 3 * s * s * t * p1[:, None] + 3 * s * t * t * p2[:, None]
-            + t**3 * p3[:, None])  # fmt: skip
+    return (s * s * s * p0[:, None] + 3 * s * s * t * p1[:, None]
+            + 3 * s * t * t * p2[:, None] + t * t * t * p3[:, None])  # fmt: skip
 
 
 def _bezier_d(
@@ -1913,8 +1937,8 @@ def _fit_arms(q: FloatArray, t0: FloatArray, t1: FloatArray) -> tuple[FloatArray
     Gems 1990), clamped to ``[ARM_MIN, ARM_MAX]`` chords. Returns controls and the
     largest distance of each row's points from its cubic."""
     p0, p3 = q[:, 0], q[:, -1]
-    chord = np.linalg.norm(p3 - p0, axis=1)
-    seg = np.linalg.norm(np.diff(q, axis=1), axis=2)
+    chord = norm(p3 - p0)
+    seg = norm(np.diff(q, axis=1))
     cum = np.concatenate([np.zeros((len(q), 1)), np.cumsum(seg, axis=1)], axis=1)
     u = cum / np.maximum(cum[:, -1:], 1e-300)
     lo, hi = ARM_MIN * chord, ARM_MAX * chord
@@ -1924,7 +1948,9 @@ def _fit_arms(q: FloatArray, t0: FloatArray, t1: FloatArray) -> tuple[FloatArray
         b1, b2 = 3 * s * s * u, 3 * s * u * u
         a1 = b1[..., None] * t0[:, None]
         a2 = -b2[..., None] * t1[:, None]
-        base = (s**3 + b1)[..., None] * p0[:, None] + (b2 + u**3)[..., None] * p3[:, None]
+        base = (s * s * s + b1)[..., None] * p0[:, None] + (b2 + u * u * u)[..., None] * p3[
+            :, None
+        ]
         r = q - base
         c11 = np.einsum("ski,ski->s", a1, a1)
         c12 = np.einsum("ski,ski->s", a1, a2)
@@ -1947,7 +1973,7 @@ def _fit_arms(q: FloatArray, t0: FloatArray, t1: FloatArray) -> tuple[FloatArray
                     0.0, 1.0)  # fmt: skip
         u[:, 0], u[:, -1] = 0.0, 1.0
     p1, p2 = p0 + alpha[:, None] * t0, p3 - beta[:, None] * t1
-    err = np.linalg.norm(_bezier(p0, p1, p2, p3, u) - q, axis=2).max(axis=1)
+    err = norm(_bezier(p0, p1, p2, p3, u) - q).max(axis=1)
     return np.stack([p1, p2, p3], axis=1), err
 
 
@@ -2051,7 +2077,7 @@ def to_segments(stroke: FittedStroke, tolerance: float, share: float = BEZIER_SH
         half = (q.shape[1] - 1) // 2
         tm = _unit(q[:, half + 1] - q[:, half - 1])
         level += 1
-        step = 0.5**level
+        step = 1.0 / 2**level
         q = np.concatenate([q[:, : half + 1], q[:, half:]])
         t0, t1 = np.concatenate([t0, tm]), np.concatenate([tm, t1])
         order = np.concatenate([order, order + step])
@@ -2069,7 +2095,7 @@ def path_distance(points: ArrayLike, segments: Segments, samples: int = 64) -> F
 
     line = segments.sample(samples)
     if len(line) < 2:
-        return np.linalg.norm(np.asarray(points) - line[0], axis=1)
+        return norm(np.asarray(points) - line[0])
     geom = shapely.LineString(np.vstack([line, line[:1]]) if segments.closed else line)
     out = shapely.distance(geom, shapely.points(np.asarray(points, dtype=np.float64)))
     return np.asarray(out, dtype=np.float64)

@@ -148,7 +148,7 @@ def scale_to_unit(batch: Batch, ends: Ends) -> tuple[Batch, Ends, np.ndarray]:
         side, k = np.nonzero(dummy)
         with np.errstate(over="ignore"):  # too far to scale: refused just below
             scaled = np.ldexp(vector[side, k], -exponent[k][:, None])
-        far = np.abs(scaled).max(axis=1) > 2.0**DUMMY_REACH_BITS
+        far = np.abs(scaled).max(axis=1) > float(2**DUMMY_REACH_BITS)
         if far.any():
             bad = int(k[np.argmax(far)])
             raise SchemeError(

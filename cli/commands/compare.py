@@ -51,10 +51,10 @@ def circle_document(points: int = DEFAULT_POINTS) -> Document:
     import numpy as np
 
     from circlesub.model import Document, Polyline
+    from circlesub.schemes import numerics
 
-    angle = 2 * np.pi * np.arange(points) / points
-    xy = np.stack([np.cos(angle), np.sin(angle)], axis=1)
-    xy[np.abs(xy) < 1e-15] = 0.0  # cos(pi/2) is 6e-17: draw it as the 0 it means
+    cos, sin = numerics.cos_sin_turns(np.arange(points) / points)  # exact at quarter turns
+    xy = np.stack([cos, sin], axis=1)
     return Document(
         source=f"<{points} points on the unit circle>",
         polylines=[Polyline("circle", xy, closed=True, where="circle")],

@@ -15,10 +15,9 @@ import math
 
 import numpy as np
 
-from circlesub.bezier import unit
 from circlesub.figures.paths import BoolArray, FloatArray, diagonal, normalised, runs
 from circlesub.records import record
-from circlesub.schemes import Batch
+from circlesub.schemes import Batch, numerics
 
 #: The automatic comb: the 95th-percentile hair is this fraction of the diagonal.
 COMB_FRACTION = 0.1
@@ -78,11 +77,13 @@ def comb(
     nxt = np.where(topo.nxt >= 0, topo.nxt, index)
     q, _ = normalised(p)  # unit directions are scale-free: compute them in [-1, 1]
     if p.shape[1] == 2:
-        tangent = unit(q[nxt] - q[prev])  # central difference; one-sided at open ends
+        tangent = numerics.unit(q[nxt] - q[prev])  # central difference; one-sided at open ends
         towards = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)  # left normal
         signed = kappa  # kappa > 0: the centre is on the left
     else:
-        towards = unit(unit(q[nxt] - q) - unit(q - q[prev]))[:, :2]  # to the centre
+        towards = numerics.unit(numerics.unit(q[nxt] - q) - numerics.unit(q - q[prev]))[
+            :, :2
+        ]  # to the centre
         signed = np.abs(kappa)
     keep = np.isfinite(kappa)
     sign = -1.0 if side == "outside" else 1.0

@@ -8,8 +8,6 @@ which also fits its viewBox to them: one document, built once.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -25,7 +23,7 @@ from circlesub.figures.paths import (
     significant,
 )
 from circlesub.model import Refined
-from circlesub.schemes import Batch
+from circlesub.schemes import Batch, numerics
 from circlesub.svg import Element, to_bytes
 from circlesub.writers import DERIVED_DIGITS
 
@@ -134,7 +132,7 @@ def _control_layer(control: Batch, size: float, precision: int) -> Element:
 def _decimals_for(text: str) -> int:
     """Decimals that keep a derived size's digits when its centre coordinates are cut."""
     value = float(text)
-    return min(max(DERIVED_DIGITS - 1 - math.floor(math.log10(value)), 0), 12) if value else 0
+    return min(max(DERIVED_DIGITS - 1 - numerics.exponent10(value), 0), 12) if value else 0
 
 
 def _comb_layer(hairs: Comb, size: float, precision: int) -> Element:

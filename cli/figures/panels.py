@@ -31,7 +31,7 @@ from circlesub.figures.paths import (
 )
 from circlesub.figures.ticks import Ticks, fitting_ticks, ticks_every, times_ten
 from circlesub.records import record
-from circlesub.schemes import Batch
+from circlesub.schemes import Batch, numerics
 from circlesub.svg import Element, svg_root, to_bytes, xml_text
 
 #: A flat curvature trace gets this fraction of its value above and below it.
@@ -119,7 +119,7 @@ def _trace(panel: Panel) -> tuple[FloatArray, FloatArray, BoolArray, NDArray[np.
     if closing.size:
         begin = curve.offsets[:-1][owner[closing]]
         q, e = normalised(curve.points)  # no overflow in the squares
-        edge = np.ldexp(np.linalg.norm(q[begin] - q[closing], axis=1), e)
+        edge = np.ldexp(numerics.norm(q[begin] - q[closing]), e)
         at = closing + 1
         s = np.insert(s, at, s[closing] + edge)
         kappa = np.insert(kappa, at, kappa[begin])

@@ -15,6 +15,7 @@ from circlesub.figures.layout import (
 from circlesub.figures.paths import FloatArray
 from circlesub.numfmt import format_fixed_list
 from circlesub.records import record
+from circlesub.schemes import numerics
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
@@ -33,7 +34,7 @@ def nice_step(span: float, count: int) -> float:
         Wanted number of intervals, at least 1.
     """
     raw = span / max(count, 1)
-    exponent = math.floor(math.log10(raw))
+    exponent = numerics.exponent10(raw)
     fraction = float(_shift10(raw, -exponent))
     if fraction < 1.5:
         nice = 1.0
@@ -103,18 +104,23 @@ def _labels(values: FloatArray, step: float) -> tuple[list[str], int]:
     top = float(np.abs(values).max()) if values.size else 0.0
     exponent = 0
     if top >= 1e5 or (top > 0 and step < 1e-3):
-        exponent = math.floor(math.log10(top))
-    mantissa_step = _shift10(step, -exponent)
-    decimals = min(max(0, -math.floor(math.log10(mantissa_step) + 1e-9)), 12)
+        exponent = numerics.exponent10(top)
+    mantissa_step = float(_shift10(step, -exponent))
+    decimals = min(max(0, -numerics.exponent10(mantissa_step * _NEARLY_TEN_TIMES)), 12)
     return format_fixed_list(_shift10(values, -exponent), decimals), exponent
 
 
+#: 10**1e-9: a mantissa this close below a power of ten counts as that power.
+_NEARLY_TEN_TIMES = 1.0000000023025851
+
+
 def _shift10(x: FloatArray | float, exponent: int) -> FloatArray | float:
-    """``x * 10**exponent`` without overflowing the power itself (``|exponent| > 308``)."""
-    if abs(exponent) <= 300:
-        return x * 10.0**exponent
-    half = exponent // 2
-    return x * 10.0**half * 10.0 ** (exponent - half)
+    """``x * 10**exponent``, one correctly rounded product or quotient by an integer
+    power of ten (no ``pow``), without overflowing the power itself."""
+    if abs(exponent) > 300:
+        half = exponent // 2
+        return _shift10(_shift10(x, half), exponent - half)
+    return x * float(10**exponent) if exponent >= 0 else x / float(10**-exponent)
 
 
 def times_ten(exponent: int) -> str:
