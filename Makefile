@@ -71,6 +71,7 @@ test: $(STAMP) ## run the whole test suite (lint and type check included)
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
 	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py tests/test_bad_inputs.py \
+		"tests/test_cross_cpu.py::test_every_golden_output_is_the_same_bytes[plain]" \
 		--regen-golden || true
 	git status --short fixtures
 

@@ -8,18 +8,35 @@ that a person reviews the diff.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import difflib
 import io
 import math
 import re
+import shlex
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from click.testing import CliRunner
 
+from circlesub.main import cli
 from circlesub.model import Document
 from circlesub.readers import Limits, read_document
+
+FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
+# A refine case is a folder with a config.yaml (bad/ and figures/ have their own tests).
+CASES = sorted(p.parent for p in FIXTURES.glob("*/config.yaml"))
+# A figure case is a folder of fixtures/figures/ with an ``args`` file.
+FIGURE_CASES = sorted(p.parent for p in (FIXTURES / "figures").glob("*/args"))
+#: The real drawings that ``smooth`` is run on, and their tolerances (document units);
+#: their outputs are golden files in ``fixtures/smooth-drawings/expected/``.
+SMOOTH_DRAWINGS = {
+    "adwaita-help-contents-symbolic.svg": 0.5,
+    "openclipart-cavallo_architetto_franc_06.svg": 2.0,
+    "tango-dialog-align-and-distribute.svg": 0.5,
+}
 
 
 def golden_problem(expected: Path, data: bytes, regen: bool) -> str | None:
@@ -39,6 +56,88 @@ def golden_problem(expected: Path, data: bytes, regen: bool) -> str | None:
         old, data.decode().splitlines(), str(expected), str(obtained), lineterm=""
     )
     return "\n".join(list(diff)[:80]) or f"{expected} is missing"
+
+
+def case_command(case: Path, tmp: Path) -> tuple[list[str], bytes | None, dict[str, Path]]:
+    """The command line, the stdin bytes and the {expected file: obtained file} map."""
+    (source,) = case.glob("input.*")
+    extra = shlex.split((case / "args").read_text()) if (case / "args").exists() else []
+    stdin = None
+    if extra[:1] == ["-"]:
+        args = extra
+        stdin = source.read_bytes()
+    else:
+        args = [str(source), *extra]
+    args += ["-c", str(case / "config.yaml")]
+    fmt = args[args.index("--format") + 1] if "--format" in args else "svg"
+    expected = f"expected.{fmt}"
+    outputs: dict[str, Path] = {}
+    if "-o" in args:  # the case writes to stdout
+        outputs[expected] = tmp / "stdout"
+    else:
+        obtained = tmp / f"out.{fmt}"
+        args += ["-o", str(obtained)]
+        outputs[expected] = obtained
+    if stdin is None or (case / "expected-curvature.csv").exists():
+        curv = tmp / "curvature.csv"
+        args += ["--curvature", str(curv)]
+        outputs["expected-curvature.csv"] = curv
+    return args, stdin, outputs
+
+
+def run_case(case: Path, tmp: Path) -> dict[str, bytes]:
+    args, stdin, outputs = case_command(case, tmp)
+    command = case / "command"
+    name = command.read_text().strip() if command.exists() else "refine"
+    result = CliRunner().invoke(cli, [name, *args], input=stdin)
+    assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
+    if "stdout" in {p.name for p in outputs.values()}:
+        (tmp / "stdout").write_bytes(result.stdout_bytes)
+    return {name: path.read_bytes() for name, path in outputs.items()}
+
+
+def figure_name(args: list[str]) -> str:
+    """``expected.svg`` for figures, else by ``--format`` (``table`` is ``txt``)."""
+    if args[0] in ("plot", "compare"):
+        return "expected.svg"
+    fmt = args[args.index("--format") + 1] if "--format" in args else None
+    if args[0] == "refine":
+        return f"expected.{fmt or 'svg'}"
+    return f"expected.{'txt' if fmt in (None, 'table') else fmt}"
+
+
+def run_figure_case(case: Path) -> tuple[str, bytes]:
+    """A figure case's command line run inside its folder: (expected name, stdout)."""
+    args = shlex.split((case / "args").read_text())
+    with contextlib.chdir(case):  # paths in args are relative to the case
+        result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
+    return figure_name(args), result.stdout_bytes
+
+
+def run_smooth_drawing(name: str, tmp: Path) -> bytes:
+    """``circlesub smooth`` on one of :data:`SMOOTH_DRAWINGS` at its tolerance."""
+    out = tmp / name
+    args = ["smooth", str(FIXTURES / "smooth-drawings" / name), "-q", "-o", str(out)]
+    result = CliRunner().invoke(cli, [*args, "--tolerance", str(SMOOTH_DRAWINGS[name])])
+    assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
+    return out.read_bytes()
+
+
+def every_output(tmp: Path) -> dict[Path, bytes]:
+    """Every golden output (refine and smooth cases, figures, the smooth drawings), by
+    the path of its golden file."""
+    out: dict[Path, bytes] = {}
+    for case in CASES:
+        work = tmp / case.name
+        work.mkdir()
+        out.update({case / k: v for k, v in run_case(case, work).items()})
+    for case in FIGURE_CASES:
+        name, data = run_figure_case(case)
+        out[case / name] = data
+    for name in SMOOTH_DRAWINGS:
+        out[FIXTURES / "smooth-drawings" / "expected" / name] = run_smooth_drawing(name, tmp)
+    return out
 
 
 # ------------------------------------------------------------------ invariants

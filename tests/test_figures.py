@@ -30,31 +30,13 @@ from click.testing import CliRunner
 from circlesub import figures
 from circlesub.main import cli
 from circlesub.schemes import Batch
-from golden import golden_problem
+from golden import FIGURE_CASES, golden_problem, run_figure_case
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures" / "figures"
-CASES = sorted(p.parent for p in FIXTURES.glob("*/args"))
+CASES = FIGURE_CASES
 SVG_CASES = [c for c in CASES if shlex.split((c / "args").read_text())[0] in ("plot", "compare")]
 COMB_CASES = [c for c in CASES if "--comb" in (c / "args").read_text()]
 NS = "{http://www.w3.org/2000/svg}"
-
-
-def expected_name(args: list[str]) -> str:
-    """``expected.svg`` for figures, else by ``--format`` (``table`` is ``txt``)."""
-    if args[0] in ("plot", "compare"):
-        return "expected.svg"
-    fmt = args[args.index("--format") + 1] if "--format" in args else None
-    if args[0] == "refine":
-        return f"expected.{fmt or 'svg'}"
-    return f"expected.{'txt' if fmt in (None, 'table') else fmt}"
-
-
-def run_case(case: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[str, bytes]:
-    args = shlex.split((case / "args").read_text())
-    monkeypatch.chdir(case)  # paths in args are relative to the case
-    result = CliRunner().invoke(cli, args)
-    assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
-    return expected_name(args), result.stdout_bytes
 
 
 def check_golden(case: Path, name: str, data: bytes, regen: bool) -> None:
@@ -64,16 +46,14 @@ def check_golden(case: Path, name: str, data: bytes, regen: bool) -> None:
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
-def test_golden(
-    case: Path, monkeypatch: pytest.MonkeyPatch, request: pytest.FixtureRequest
-) -> None:
-    name, data = run_case(case, monkeypatch)
+def test_golden(case: Path, request: pytest.FixtureRequest) -> None:
+    name, data = run_figure_case(case)
     check_golden(case, name, data, request.config.getoption("--regen-golden"))
 
 
 @pytest.mark.parametrize("case", SVG_CASES + COMB_CASES, ids=lambda c: c.name)
-def test_output_is_byte_stable(case: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    assert run_case(case, monkeypatch) == run_case(case, monkeypatch)
+def test_output_is_byte_stable(case: Path) -> None:
+    assert run_figure_case(case) == run_figure_case(case)
 
 
 # --------------------------------------------------------------------------- SVG 1.1

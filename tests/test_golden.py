@@ -21,56 +21,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
 from circlesub.config import KEYS, Config, load_config
-from circlesub.main import cli
 from circlesub.model import Document
 from circlesub.readers import Limits, read_document
 from circlesub.writers import svg_ids
-from golden import Expect, check_input_points_kept, curvature_table, golden_problem, read_back
-
-FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
-# A refine case is a folder with a config.yaml (bad/ and figures/ have their own tests).
-CASES = sorted(p.parent for p in FIXTURES.glob("*/config.yaml"))
-
-
-def case_command(case: Path, tmp: Path) -> tuple[list[str], bytes | None, dict[str, Path]]:
-    """The command line, the stdin bytes and the {expected file: obtained file} map."""
-    (source,) = case.glob("input.*")
-    extra = shlex.split((case / "args").read_text()) if (case / "args").exists() else []
-    stdin = None
-    if extra[:1] == ["-"]:
-        args = extra
-        stdin = source.read_bytes()
-    else:
-        args = [str(source), *extra]
-    args += ["-c", str(case / "config.yaml")]
-    fmt = args[args.index("--format") + 1] if "--format" in args else "svg"
-    expected = f"expected.{fmt}"
-    outputs: dict[str, Path] = {}
-    if "-o" in args:  # the case writes to stdout
-        outputs[expected] = tmp / "stdout"
-    else:
-        obtained = tmp / f"out.{fmt}"
-        args += ["-o", str(obtained)]
-        outputs[expected] = obtained
-    if stdin is None or (case / "expected-curvature.csv").exists():
-        curv = tmp / "curvature.csv"
-        args += ["--curvature", str(curv)]
-        outputs["expected-curvature.csv"] = curv
-    return args, stdin, outputs
-
-
-def run_case(case: Path, tmp: Path) -> dict[str, bytes]:
-    args, stdin, outputs = case_command(case, tmp)
-    command = case / "command"
-    name = command.read_text().strip() if command.exists() else "refine"
-    result = CliRunner().invoke(cli, [name, *args], input=stdin)
-    assert result.exit_code == 0, result.output + (result.stderr if result.stderr_bytes else "")
-    if "stdout" in {p.name for p in outputs.values()}:
-        (tmp / "stdout").write_bytes(result.stdout_bytes)
-    return {name: path.read_bytes() for name, path in outputs.items()}
+from golden import (
+    CASES,
+    Expect,
+    check_input_points_kept,
+    curvature_table,
+    golden_problem,
+    read_back,
+    run_case,
+)
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
