@@ -1,0 +1,149 @@
+"""Circles fitted to runs of points, many at once: where a stroke is a circle within
+the tolerance, it is written as that circle.
+
+The fit starts from the algebraic circle of I. Kåsa (*A circle fitting procedure and
+its error analysis*, IEEE Trans. Instrum. Meas. 25, 1976): ``x^2 + y^2 + D x + E y + F``
+by linear least squares, in coordinates centred on each run's centroid; then
+Gauss-Newton steps on the geometric distances ``|p - c| - r`` (centre and radius, a
+3x3 system solved in closed form) make it the least-squares circle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from circlesub.schemes.fit.driver import misfit
+from circlesub.schemes.fit.parameters import Parameters
+from circlesub.schemes.fit.ragged import FloatArray, Runs, dot2, runs
+from circlesub.schemes.numerics import atan2_turns, cos_sin_turns, solve_batched
+
+#: Gauss-Newton steps on the geometric distances.
+STEPS = 6
+#: How far the cubics of a quarter circle stray from it, in radii (at most 2.73e-4).
+QUARTER_ERROR = 2.8e-4
+
+
+def fit(
+    points: FloatArray, r: Runs, limit: FloatArray | None = None
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The least-squares circle of each run: centres (R, 2), radii (R,), and each
+    point's signed distance from its circle (outside positive). With ``limit`` (per
+    run), points farther than it are then held just inside it (weighted up, their
+    targets moved to the limit), so that the circle moves as little as the promise asks."""
+    q = points[r.index]
+    centroid = r.sum(q) / np.maximum(r.count, 1)[:, None]
+    p = q - centroid[r.owner]
+    x, y = p[:, 0], p[:, 1]
+    z = x * x + y * y
+    sxx, sxy, syy = r.sum(x * x), r.sum(x * y), r.sum(y * y)
+    sx, sy, n = r.sum(x), r.sum(y), r.count.astype(np.float64)
+    b = -np.stack([r.sum(x * z), r.sum(y * z), r.sum(z)], axis=1)
+    a = np.stack(
+        [np.stack([sxx, sxy, sx], 1), np.stack([sxy, syy, sy], 1), np.stack([sx, sy, n], 1)],
+        axis=1,
+    )
+    d, e, f = solve_batched(a, b).T
+    c = np.stack([-d / 2, -e / 2], axis=1)
+    radius = np.sqrt(np.maximum(c[:, 0] * c[:, 0] + c[:, 1] * c[:, 1] - f, 0.0))
+    w = np.ones(len(p))
+    shift = np.zeros(len(p))  # held points: their residual's target
+    rounds = STEPS + (3 * STEPS if limit is not None else 0)
+    for step_no in range(rounds):
+        v = p - c[r.owner]
+        dist = np.sqrt(dot2(v, v))
+        u = np.divide(v, dist[:, None], out=np.zeros_like(v), where=dist[:, None] > 0)
+        res = dist - radius[r.owner]
+        if limit is not None and step_no >= STEPS and step_no % STEPS == 0:
+            lim = 0.997 * limit[r.owner]
+            over = np.abs(res) > lim
+            w = np.where(over | (w > 1), 1e4, 1.0)
+            shift = np.where(w > 1, np.sign(res) * lim, 0.0)
+        res = res - shift
+        # Jacobian rows (d res / d (cx, cy, r)) = (-ux, -uy, -1).
+        j = [-u[:, 0], -u[:, 1], -np.ones(len(u))]
+        a = np.stack(
+            [np.stack([r.sum(w * j[i] * j[k]) for k in range(3)], 1) for i in range(3)], 1
+        )
+        g = np.stack([r.sum(w * j[i] * res) for i in range(3)], 1)
+        step = solve_batched(a, -g).T
+        ok = np.isfinite(step[0]) & np.isfinite(step[1]) & np.isfinite(step[2])
+        c = c + np.where(ok[:, None], np.stack(step[:2], 1), 0.0)
+        radius = radius + np.where(ok, step[2], 0.0)
+    v = p - c[r.owner]
+    signed = np.sqrt(dot2(v, v)) - radius[r.owner]
+    return c + centroid, radius, signed
+
+
+def arc_cubics(centre: FloatArray, radius: float, start: float, sweep: float) -> FloatArray:
+    """A circle's arc from angle ``start`` (turns) through ``sweep`` turns as cubic
+    Béziers of at most a quarter turn each: (K, 4, 2) control points (the classic
+    ``4/3 tan(theta/4)`` arms, within 2.7e-4 of the radius for a quarter)."""
+    k = max(1, int(np.ceil(abs(sweep) * 4 - 1e-9)))
+    step = sweep / k
+    a = start + step * np.arange(k + 1)
+    cos, sin = cos_sin_turns(a)
+    pts = centre + radius * np.stack([cos, sin], axis=1)
+    tangent = np.stack([-sin, cos], axis=1) * np.sign(step)
+    # 4/3 tan(theta/4) with theta = |step| turns: tan from sin and cos of a quarter of it.
+    qc, qs = cos_sin_turns(abs(step) / 4)
+    arm = 4.0 / 3.0 * radius * float(qs / qc)
+    p0, p3 = pts[:-1], pts[1:]
+    return np.stack([p0, p0 + arm * tangent[:-1], p3 - arm * tangent[1:], p3], axis=1)
+
+
+def whole(
+    pieces: list[FloatArray],
+    ring: np.ndarray,
+    tol: FloatArray,
+    sigma: FloatArray,
+    params: Parameters,
+) -> list[tuple[FloatArray, float, float] | None]:
+    """Pieces that are a circle, or an arc of one, within the tolerance with no misfit,
+    written as that circle: per piece its cubics' control points (K, 4, 2), the largest
+    distance of a point from them and of them from the piece's polyline (None: not a
+    circle). ``ring``: the piece is a closed stroke.
+
+    Adequacy is judged on the least-squares circle (no misfit, :func:`.driver.misfit`);
+    the promise on the circle held within the aim less the cubics' own error
+    (``QUARTER_ERROR`` radii); the points must go round it one way, once (a closed
+    stroke) or less, and the arc between two points must stay near their edge.
+    """
+    out: list[tuple[FloatArray, float, float] | None] = [None] * len(pieces)
+    if not pieces:
+        return out
+    sizes = np.array([len(p) for p in pieces], dtype=np.intp)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    r = runs(starts, starts + sizes - 1)
+    pts = np.vstack(pieces)
+    _, r0, free = fit(pts, r)
+    ok = ~misfit(free, r, sigma, tol, params)
+    room = params.aim * tol - QUARTER_ERROR * np.nan_to_num(r0, nan=0.0)
+    centre, radius, signed = fit(pts, r, np.maximum(room, 0.0))
+    worst = r.max(np.abs(signed))
+    ok &= (worst <= room) & (room > 0) & np.isfinite(radius) & (radius > 0)
+    # Each point's turn round the centre to the next (a ring's last: to its first).
+    v = pts - centre[r.owner]
+    nxt = np.roll(v, -1, axis=0)
+    last = r.last
+    nxt[last] = v[r.start]
+    step = atan2_turns(v[:, 0] * nxt[:, 1] - v[:, 1] * nxt[:, 0], dot2(v, nxt))
+    open_end = last & ~ring[r.owner]
+    step[open_end] = 0.0
+    total = r.sum(step)
+    way = np.where(total < 0, -1.0, 1.0)
+    one_way = r.sum((step * way[r.owner] < -1e-9).astype(np.float64)) == 0
+    ok &= one_way & np.where(ring, np.abs(np.abs(total) - 1.0) < 1e-6, np.abs(total) < 1.0)
+    # The arc between two points strays from their edge by its sagitta and their residuals.
+    sag = radius[r.owner] * (1.0 - cos_sin_turns(np.abs(step) / 2)[0])
+    after = np.roll(signed, -1)
+    after[last] = signed[r.start]
+    gap = sag + np.maximum(np.abs(signed), np.abs(after))
+    gap[open_end] = 0.0
+    stray = r.max(gap)
+    ok &= stray <= params.aim * tol
+    for j in np.flatnonzero(ok):
+        a0 = float(atan2_turns(v[starts[j], 1], v[starts[j], 0]))
+        sweep = float(way[j]) if ring[j] else float(total[j])
+        controls = arc_cubics(centre[j], float(radius[j]), a0, sweep)
+        out[j] = (controls, float(worst[j] + QUARTER_ERROR * radius[j]), float(stray[j]))
+    return out

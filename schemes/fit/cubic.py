@@ -1,0 +1,301 @@
+"""Cubic Bézier segments fitted to runs of points, many segments at once.
+
+One segment runs from ``p0`` to ``p3`` with unit end tangents ``t0`` (leaving ``p0``)
+and ``t1`` (arriving at ``p3``); its inner control points are ``p0 + a t0`` and
+``p3 - b t1``. Given parameters ``u`` of its points, the arm lengths ``a, b`` that
+minimise the squared distances are the solution of a 2x2 linear system (P. J. Schneider,
+*An algorithm for automatically fitting digitized curves*, Graphics Gems, 1990; M. Plass,
+M. Stone, *Curve-fitting with piecewise parametric cubics*, SIGGRAPH 1983); each point's
+parameter is then moved by a Newton step towards the foot of the point on the curve,
+and the two alternate. The arms are kept within ``[arm_min, arm_max]`` chords, so that a
+segment neither loops back nor hides a cusp.
+
+Every array expression runs over all the points of all the segments (:mod:`.ragged`).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, runs
+
+#: Least-squares and Newton rounds of a fit.
+ITERATIONS = 4
+#: Where the curve between two consecutive points' places is checked against their edge.
+STRAY_SAMPLES = (0.5,)
+
+
+class Segments(NamedTuple):
+    """Candidate segments: each over the points ``first..last`` (inclusive).
+
+    Attributes
+    ----------
+    first, last : (S,) int
+    p0, p3 : (S, 2) float
+        End points.
+    t0, t1 : (S, 2) float
+        Unit tangents, both in the direction of travel.
+    """
+
+    first: IntArray
+    last: IntArray
+    p0: FloatArray
+    p3: FloatArray
+    t0: FloatArray
+    t1: FloatArray
+
+    def take(self, keep: IntArray | np.ndarray) -> Segments:
+        return Segments(*(np.asarray(a)[keep] for a in self))
+
+
+class Fit(NamedTuple):
+    """What :func:`fit` made of some segments.
+
+    Attributes
+    ----------
+    p1, p2 : (S, 2) float
+        Inner control points.
+    runs : Runs
+        The segments' points (``runs.index`` into the point array).
+    u : (K,) float
+        Each point's parameter on its segment.
+    dist : (K,) float
+        Each point's distance from its place ``B(u)`` on the curve (so at least its
+        distance from the curve: the promise is checked on it).
+    worst : (S,) float
+        Per segment, the largest ``dist``.
+    stray : (S,) float
+        Per segment, the largest distance of the curve from the polyline of its points
+        (measured between each two consecutive points' places).
+    backward : (S,) bool
+        Whether the curve runs against the stroke's direction somewhere.
+    """
+
+    p1: FloatArray
+    p2: FloatArray
+    runs: Runs
+    u: FloatArray
+    dist: FloatArray
+    worst: FloatArray
+    stray: FloatArray
+    backward: np.ndarray
+    signed: FloatArray
+
+
+def bernstein(u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    s = 1.0 - u
+    return s * s * s, 3.0 * s * s * u, 3.0 * s * u * u, u * u * u
+
+
+def evaluate(
+    p0: FloatArray, p1: FloatArray, p2: FloatArray, p3: FloatArray, u: FloatArray
+) -> FloatArray:
+    """``B(u)`` for rows of control points and one parameter per row."""
+    b0, b1, b2, b3 = (b[:, None] for b in bernstein(u))
+    return b0 * p0 + b1 * p1 + b2 * p2 + b3 * p3
+
+
+def derivatives(
+    p0: FloatArray, p1: FloatArray, p2: FloatArray, p3: FloatArray, u: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """``B'(u)`` and ``B''(u)`` for rows of control points and one parameter per row."""
+    u = u[:, None]
+    s = 1.0 - u
+    d1 = 3.0 * (s * s * (p1 - p0) + 2.0 * s * u * (p2 - p1) + u * u * (p3 - p2))
+    d2 = 6.0 * (s * (p2 - 2.0 * p1 + p0) + u * (p3 - 2.0 * p2 + p1))
+    return d1, d2
+
+
+def chord_parameters(
+    s: FloatArray, seg: Segments, r: Runs, start: FloatArray | None = None
+) -> FloatArray:
+    """Each point's share of its segment's arc length ``s`` from ``start`` (default: its
+    first point's) to its last point (evenly spread where the arc has no length)."""
+    lo, hi = (s[seg.first] if start is None else start), s[seg.last]
+    span = (hi - lo)[r.owner]
+    local = (r.index - seg.first[r.owner]).astype(np.float64)
+    even = local / np.maximum(r.count[r.owner] - 1, 1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        u = np.where(span > 0, (s[r.index] - lo[r.owner]) / span, even)
+    return np.clip(u, 0.0, 1.0)
+
+
+def fit(
+    points: FloatArray,
+    s: FloatArray,
+    tangent: FloatArray,
+    seg: Segments,
+    arm_min: float,
+    arm_max: float,
+    start: FloatArray | None = None,
+) -> Fit:
+    """The least-squares cubic of each segment (module docstring), and its errors.
+
+    Parameters
+    ----------
+    points : (N, 2) float
+    s : (N,) float
+        Arc length of each point along its stroke (the initial parameters).
+    tangent : (N, 2) float
+        The stroke's unit direction at each point, for the backward check.
+    seg : Segments
+    arm_min, arm_max : float
+        Bounds of the arms, in chords.
+    start : (S,) float, optional
+        Arc length where each segment starts (default: at its first point).
+    """
+    r = runs(seg.first, seg.last)
+    q = points[r.index]
+    u = chord_parameters(s, seg, r, start)
+    p0, p3, t0, t1 = seg.p0, seg.p3, seg.t0, seg.t1
+    chord = np.sqrt(dot2((p3 - p0), (p3 - p0)))
+    lo, hi = arm_min * chord, arm_max * chord
+    for _ in range(ITERATIONS):
+        a, b = _arms(q, u, r, seg, lo, hi)
+        u = newton(q, u, r, (p0, p0 + a[:, None] * t0, p3 - b[:, None] * t1, p3))
+    a, b = _arms(q, u, r, seg, lo, hi)
+    p1, p2 = p0 + a[:, None] * t0, p3 - b[:, None] * t1
+    return measure(points, tangent, r, u, (p0, p1, p2, p3))
+
+
+def newton(
+    q: FloatArray,
+    u: FloatArray,
+    r: Runs,
+    controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> FloatArray:
+    """One Newton step of every point's parameter towards its foot on its segment
+    (controls per segment), kept in ``[0, 1]`` and in order along each segment."""
+    c0, c1, c2, c3 = (c[r.owner] for c in controls)
+    d1, d2 = derivatives(c0, c1, c2, c3, u)
+    diff = evaluate(c0, c1, c2, c3, u) - q
+    num = dot2(diff, d1)
+    den = dot2(d1, d1) + dot2(diff, d2)
+    step = np.divide(num, den, out=np.zeros_like(num), where=den > 0)
+    return np.clip(u - step, 0.0, 1.0)
+
+
+def measure(
+    points: FloatArray,
+    tangent: FloatArray,
+    r: Runs,
+    u: FloatArray,
+    controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> Fit:
+    """The errors of segments with these controls and parameters (see :class:`Fit`)."""
+    _, p1, p2, _ = controls
+    c = tuple(x[r.owner] for x in controls)
+    place = evaluate(*c, u) - points[r.index]
+    dist = np.sqrt(dot2(place, place))
+    stray, backward = _stray(points, tangent, r, u, c)
+    d1, _ = derivatives(*c, u)
+    normal = np.stack([-d1[:, 1], d1[:, 0]], axis=1)
+    length = np.sqrt(dot2(normal, normal))
+    signed = np.divide(-dot2(place, normal), length, out=np.zeros_like(length), where=length > 0)
+    return Fit(p1, p2, r, u, dist, r.max(dist), stray, backward, signed)
+
+
+def split(
+    controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray], at: FloatArray
+) -> tuple[FloatArray, ...]:
+    """Each cubic cut at parameter ``at`` (de Casteljau): the cut point, its unit tangent,
+    and the arms of the two halves (``a0, b0`` of the first, ``a1, b1`` of the second)."""
+    p0, p1, p2, p3 = controls
+    t = at[:, None]
+    l1 = p0 + t * (p1 - p0)
+    m = p1 + t * (p2 - p1)
+    r2 = p2 + t * (p3 - p2)
+    l2 = l1 + t * (m - l1)
+    r1 = m + t * (r2 - m)
+    cut = l2 + t * (r1 - l2)
+
+    def length(v: FloatArray) -> FloatArray:
+        return np.sqrt(dot2(v, v))
+
+    direction = r1 - l2
+    size = length(direction)[:, None]
+    tangent = np.divide(direction, size, out=np.zeros_like(direction), where=size > 0)
+    return cut, tangent, length(l1 - p0), length(cut - l2), length(r1 - cut), length(p3 - r2)
+
+
+def _arms(
+    q: FloatArray, u: FloatArray, r: Runs, seg: Segments, lo: FloatArray, hi: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The least-squares arm lengths for parameters ``u``, kept within ``[lo, hi]``."""
+    b0, b1, b2, b3 = bernstein(u)
+    t0, t1 = seg.t0[r.owner], seg.t1[r.owner]
+    a1 = b1[:, None] * t0
+    a2 = -b2[:, None] * t1
+    rest = q - (b0 + b1)[:, None] * seg.p0[r.owner] - (b2 + b3)[:, None] * seg.p3[r.owner]
+    c11 = r.sum(dot2(a1, a1))
+    c12 = r.sum(dot2(a1, a2))
+    c22 = r.sum(dot2(a2, a2))
+    x1 = r.sum(dot2(a1, rest))
+    x2 = r.sum(dot2(a2, rest))
+    det = c11 * c22 - c12 * c12
+    ok = det > 1e-12 * c11 * c22
+    third = (lo + hi) * 0.0 + np.sqrt(dot2((seg.p3 - seg.p0), (seg.p3 - seg.p0))) / 3
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a = np.where(ok, (x1 * c22 - x2 * c12) / det, third)
+        b = np.where(ok, (c11 * x2 - c12 * x1) / det, third)
+        a = np.clip(a, lo, hi)
+        b = np.clip(b, lo, hi)
+        # One arm at its bound: the other is the best for it (a 1-d least squares).
+        b = np.where(ok & (c22 > 0), np.clip((x2 - c12 * a) / c22, lo, hi), b)
+        a = np.where(ok & (c11 > 0), np.clip((x1 - c12 * b) / c11, lo, hi), a)
+    return np.nan_to_num(a, nan=0.0), np.nan_to_num(b, nan=0.0)
+
+
+def _stray(
+    points: FloatArray,
+    tangent: FloatArray,
+    r: Runs,
+    u: FloatArray,
+    controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> tuple[FloatArray, np.ndarray]:
+    """Per segment, the curve's largest distance from the polyline of its points and
+    whether it runs backward: at the quarter places between each two consecutive points,
+    the distance from the nearest of the edge between them and the edges beside it (in
+    the segment), and the sign of the curve's direction along the stroke's."""
+    inner = np.flatnonzero(~r.last)  # entries j with a next point j + 1 in the segment
+    owner = r.owner[inner]
+    controls = tuple(x[inner] for x in controls)
+    stray = np.zeros(len(r.count))
+    backward = np.zeros(len(r.count), dtype=bool)
+    if not len(inner):
+        return stray, backward
+    c = controls
+    ia, ib = r.index[inner], r.index[inner] + 1
+    before = np.where(r.first[inner], ia, ia - 1)  # the edge before, if in the segment
+    after = np.where(r.last[inner + 1], ib, ib + 1)
+    direction = tangent[ia] + tangent[ib]
+    worst = np.zeros(len(inner))
+    back = np.zeros(len(inner), dtype=bool)
+    for f in STRAY_SAMPLES:
+        at = u[inner] + f * (u[inner + 1] - u[inner])
+        b = evaluate(*c, at)
+        d = np.minimum(
+            _edge_distance(b, points[ia], points[ib]),
+            np.minimum(
+                _edge_distance(b, points[before], points[ia]),
+                _edge_distance(b, points[ib], points[after]),
+            ),
+        )
+        worst = np.maximum(worst, d)
+        d1, _ = derivatives(*c, at)
+        back |= dot2(d1, direction) < 0
+    np.maximum.at(stray, owner, worst)
+    backward[owner[back]] = True
+    return stray, backward
+
+
+def _edge_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distance of each point ``p`` from the segment ``a b`` (a point where ``a = b``)."""
+    ab = b - a
+    den = dot2(ab, ab)
+    t = np.divide(dot2((p - a), ab), den, out=np.zeros_like(den), where=den > 0)
+    foot = a + np.clip(t, 0.0, 1.0)[:, None] * ab
+    d = p - foot
+    return np.sqrt(dot2(d, d))

@@ -1,0 +1,222 @@
+"""A stroke's layout: its corners, its straight runs and the curve pieces between them.
+
+Corners and lines are decided for all the strokes of a drawing at once
+(:mod:`.segmentation`); each stroke becomes a list of :class:`Item`: lines, curves
+(runs of points that the cubic fit will take) and corners, in order along the stroke.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import pairwise
+
+import numpy as np
+
+from circlesub.schemes.fit import segmentation
+from circlesub.schemes.fit.local import Strokes
+from circlesub.schemes.fit.parameters import Parameters
+from circlesub.schemes.fit.ragged import FloatArray, dot2
+from circlesub.schemes.numerics import cos_sin_degrees
+
+LINE, CURVE, CORNER = "line", "curve", "corner"
+
+
+@dataclass
+class Item:
+    """One item of a stroke's layout.
+
+    Attributes
+    ----------
+    kind : {"line", "curve", "corner"}
+    points : (n, 2) float
+        A line's or a curve's points (a corner: its place, as one point).
+    start, end : (2,) float
+        A line's ends (a corner: its place, twice).
+    corner_before : bool
+        A line that starts where two lines were extended to meet.
+    """
+
+    kind: str
+    points: FloatArray
+    start: FloatArray
+    end: FloatArray
+    corner_before: bool = False
+
+    @staticmethod
+    def corner(at: FloatArray) -> Item:
+        return Item(CORNER, at[None].copy(), at.copy(), at.copy())
+
+
+def layout(
+    strokes: list[FloatArray],
+    closed: list[bool],
+    tol: FloatArray,
+    sigma: FloatArray,
+    params: Parameters,
+) -> list[list[Item]]:
+    """Per stroke, its items in order: corners cut it into pieces, lines are found in
+    the pieces, the rest are curves. A closed stroke starts at its first corner, or
+    with none at its first line (so that no curve runs across its seam), or with
+    neither at its sharpest turn."""
+    n = len(strokes)
+    st = Strokes(strokes, closed, tol)
+    found, _ = segmentation.corners(
+        st, tol, params.corner_angle, params.corner_window, params.corner_spacings
+    )
+    cut = [found[st.owner[found] == k] - st.first[k] for k in range(n)]
+    pieces, owner, ring = [], [], []
+    for k in range(n):
+        p, c = strokes[k], cut[k]
+        if closed[k]:
+            start = int(c[0]) if len(c) else _sharpest(p, tol[k], params.corner_window)
+            p = np.roll(p, -start, axis=0)
+            p = np.vstack([p, p[:1]])
+            c = np.unique(np.concatenate([[0], (c - start) % (len(p) - 1), [len(p) - 1]]))
+        else:
+            c = np.unique(np.concatenate([[0], c, [len(p) - 1]]))
+        for a, b in pairwise(c):
+            pieces.append(p[a : b + 1])
+            owner.append(k)
+            ring.append(bool(closed[k]) and not len(cut[k]))
+    owner_a = np.array(owner, dtype=np.intp)
+    lines = segmentation.lines(
+        Strokes(pieces, [False] * len(pieces), tol[owner_a]),
+        tol[owner_a],
+        sigma[owner_a],
+        params.line_window,
+        params.line_spacings,
+        params.line_spread,
+        params.line_share,
+        params.line_trim,
+        np.array(ring, dtype=bool),
+    )
+    lines = _turn_rings_to_lines(pieces, ring, lines)
+    sequences = _sequences(pieces, owner_a, ring, lines, n, closed)
+    for k in range(n):
+        _meet_at_corners(sequences[k], bool(closed[k]), tol[k], params)
+    return sequences
+
+
+def _turn_rings_to_lines(
+    pieces: list[FloatArray], ring: list[bool], lines: segmentation.Lines
+) -> segmentation.Lines:
+    """A closed stroke with lines but no corner turned to start at its first line; the
+    lines keep their points at the new indices (found from the old seam, which lay in a
+    curve, none runs across it)."""
+    first, last = lines.first.copy(), lines.last.copy()
+    base = np.concatenate([[0], np.cumsum([len(p) for p in pieces])])
+    for i in np.unique(lines.stroke):
+        if not ring[i]:
+            continue
+        mine = lines.stroke == i
+        offset = int(lines.first[mine].min() - base[i])
+        size = len(pieces[i]) - 1  # without the closing repeat
+        body = np.roll(pieces[i][:-1], -offset, axis=0)
+        pieces[i] = np.vstack([body, body[:1]])
+        first[mine] = base[i] + (lines.first[mine] - base[i] - offset) % size
+        last[mine] = base[i] + (lines.last[mine] - base[i] - offset) % size
+    return lines._replace(first=first, last=last)
+
+
+def _sharpest(p: FloatArray, tol: float, window: float) -> int:
+    """The point of a closed stroke where it turns most over ``window`` tolerances."""
+    tan = Strokes([p], [True], np.array([tol])).tangents(np.array([window * tol]))[: len(p)]
+    nxt = np.roll(tan, -1, axis=0)
+    return int(np.argmax(np.abs(tan[:, 0] * nxt[:, 1] - tan[:, 1] * nxt[:, 0])))
+
+
+def _sequences(
+    pieces: list[FloatArray],
+    owner: np.ndarray,
+    ring: list[bool],
+    lines: segmentation.Lines,
+    n: int,
+    closed: list[bool],
+) -> list[list[Item]]:
+    """Per stroke, its items: each piece's curves and lines, corners between pieces
+    (and, for a closed stroke with corners, a corner at its start)."""
+    base = np.concatenate([[0], np.cumsum([len(p) for p in pieces])])
+    out: list[list[Item]] = [[] for _ in range(n)]
+    for i, p in enumerate(pieces):
+        seq = out[owner[i]]
+        if seq or (closed[owner[i]] and not ring[i]):
+            seq.append(Item.corner(p[0]))
+        mine = np.flatnonzero(lines.stroke == i)
+        mine = mine[np.argsort(lines.first[mine])]
+        at = 0
+        for j in mine:
+            a, b = int(lines.first[j] - base[i]), int(lines.last[j] - base[i])
+            if a > at:
+                seq.append(Item(CURVE, p[at:a], p[at], p[a - 1]))
+            seq.append(Item(LINE, p[a : b + 1], lines.start[j].copy(), lines.end[j].copy()))
+            at = b + 1
+        if ring[i] and not len(mine):
+            seq.append(Item(CURVE, p[:-1], p[0], p[-2]))  # without the closing repeat
+        elif at < len(p):
+            seq.append(Item(CURVE, p[at:], p[at], p[-1]))
+    return out
+
+
+def _meet_at_corners(seq: list[Item], closed: bool, tol: float, params: Parameters) -> None:
+    """Two lines with only corners and short curves between them, all of whose points
+    lie within the tolerance of the two lines extended to their intersection, meet
+    there at a corner, when they turn by more than the corner angle there or a corner
+    was found between them: sparse points at a corner (a chord across it) can hide it
+    from the windows, or place it a point away from where the lines meet."""
+    limit = params.line_share * tol
+    cos_limit = float(cos_sin_degrees(params.corner_angle)[0])
+    at = [i for i, it in enumerate(seq) if it.kind == LINE]
+    pairs = list(pairwise(at))
+    if closed and at:
+        pairs.append((at[-1], at[0] + len(seq)))
+    drop: set[int] = set()
+    for i1, i2 in pairs:
+        l1, l2 = seq[i1], seq[i2 % len(seq)]
+        between = [seq[j % len(seq)] for j in range(i1 + 1, i2)]
+        if l1 is l2 or any(it.kind == LINE for it in between):
+            continue
+        d1, d2 = _unit(l1.end - l1.start), _unit(l2.end - l2.start)
+        if _dot(d1, d2) > cos_limit and not any(it.kind == CORNER for it in between):
+            continue
+        x = _intersection(l1.start, d1, l2.start, d2)
+        if x is None or _dot(x - l1.end, d1) < -limit or _dot(l2.start - x, d2) < -limit:
+            continue  # parallel, or the lines meet behind their ends
+        if between:
+            q = np.vstack([it.points for it in between])
+            near = np.minimum(_to_segment(q, l1.end, x), _to_segment(q, x, l2.start))
+            if near.max() > limit:
+                continue
+        l1.end, l2.start = x.copy(), x.copy()
+        l2.corner_before = True
+        drop.update(j % len(seq) for j in range(i1 + 1, i2))
+    if drop:
+        seq[:] = [it for j, it in enumerate(seq) if j not in drop]
+
+
+def _dot(a: FloatArray, b: FloatArray) -> float:
+    return float(a[0] * b[0] + a[1] * b[1])
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    length = np.sqrt(_dot(v, v))
+    return v / length if length > 0 else v
+
+
+def _intersection(
+    a: FloatArray, d1: FloatArray, b: FloatArray, d2: FloatArray
+) -> FloatArray | None:
+    """Where the line through ``a`` along ``d1`` meets the one through ``b`` along ``d2``
+    (None: parallel)."""
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) < 1e-12:
+        return None
+    return a + ((b - a)[0] * d2[1] - (b - a)[1] * d2[0]) / den * d1
+
+
+def _to_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distances of points ``p`` from the segment ``a b``."""
+    ab = b - a
+    den = _dot(ab, ab)
+    t = np.clip(dot2(p - a, ab) / den, 0.0, 1.0) if den > 0 else np.zeros(len(p))
+    d = p - (a + t[:, None] * ab)
+    return np.sqrt(dot2(d, d))

@@ -1,0 +1,470 @@
+"""Strokes in, paths out: the fewest lines and cubics that keep to a stroke.
+
+Each stroke is laid out in lines, corners and curve pieces (:mod:`.layout`); a curve
+piece that is a circle within the tolerance becomes that circle (:func:`.circle.whole`);
+every other curve piece of every stroke is fitted in one batch (:class:`.driver.Fitter`),
+its ends held where it meets a line (direction; its end slides along the line) or a
+corner (place). Long pieces are fitted in chunks of about ``Parameters.chunk`` points,
+cut at data points held to the local regression's direction there, so that the fit's
+time grows with the points, not with their square.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.fit import circle, driver
+from circlesub.schemes.fit.layout import CORNER, CURVE, LINE, Item, layout
+from circlesub.schemes.fit.local import Strokes
+from circlesub.schemes.fit.parameters import Parameters
+from circlesub.schemes.fit.ragged import FloatArray, dot2
+
+
+@dataclass(frozen=True)
+class Path:
+    """A fitted stroke: lines (``L``) and cubic Béziers (``C``) from ``start``.
+
+    Attributes
+    ----------
+    start : (2,) float
+    controls : (K, 3, 2) float
+        Per segment: its two inner control points and its end (a line: its end, thrice).
+    straight : (K,) bool
+    closed : bool
+        The path closes back to its start (SVG's ``Z``).
+    corner : (K,) bool
+        Whether a segment starts at a corner (no tangent continuity there).
+    """
+
+    start: FloatArray
+    controls: FloatArray
+    straight: NDArray[np.bool_]
+    closed: bool
+    corner: NDArray[np.bool_]
+
+    def sample(self, count: int = 32) -> FloatArray:
+        """Points along the path, ``count`` per segment after the start."""
+        if not len(self.controls):
+            return self.start[None].copy()
+        p0 = np.vstack([self.start, self.controls[:-1, 2]])
+        t = np.linspace(0.0, 1.0, count + 1)[1:][None, :, None]
+        s = 1.0 - t
+        c1, c2, p3 = (self.controls[:, i, None] for i in range(3))
+        pts = s * s * s * p0[:, None] + 3 * s * s * t * c1 + 3 * s * t * t * c2 + t * t * t * p3
+        return np.vstack([self.start, pts.reshape(-1, 2)])
+
+    def scaled(self, factor: float, shift: FloatArray) -> Path:
+        """The path scaled by ``factor`` about the origin, then moved by ``shift``."""
+        return Path(
+            self.start * factor + shift,
+            self.controls * factor + shift,
+            self.straight,
+            self.closed,
+            self.corner,
+        )
+
+
+@dataclass(frozen=True)
+class Smoothed:
+    """One stroke's fit.
+
+    Attributes
+    ----------
+    path : Path
+    deviation : float
+        The largest distance of an input point from the path.
+    stray : float
+        The largest distance of the path from the stroke's polyline.
+    """
+
+    path: Path
+    deviation: float
+    stray: float
+
+
+#: The tuning that :func:`smooth_strokes` uses unless told otherwise.
+DEFAULT = Parameters()
+#: A tolerance below this share of a stroke's extent is below its coordinates' rounding.
+TOLERANCE_FLOOR = 1e-10
+
+
+def smooth_strokes(
+    strokes: list[ArrayLike],
+    tolerance: ArrayLike,
+    closed: list[bool] | bool = False,
+    params: Parameters = DEFAULT,
+) -> list[Smoothed]:
+    """Fit each stroke with few lines and cubic Béziers that keep every input point
+    within ``tolerance`` of the path and the path within it of the stroke's polyline.
+
+    The promise is kept exactly, not on average: a segment that would break it is cut
+    (as a last resort at data points, which lie on the curve). Within the promise the
+    segments are the least-squares curve of the points, joined with G1 continuity
+    except at corners; straight runs become lines and circles (or arcs of one) become
+    that circle. The result does not depend on the other strokes of the call.
+
+    Parameters
+    ----------
+    strokes : list of (n, 2) float
+    tolerance : float or (m,) float
+        In the strokes' units, for all strokes or per stroke.
+    closed : bool or list of bool
+        A closed stroke's last point joins its first (a repeat of it is dropped).
+    params : Parameters
+        The tuning constants.
+
+    Returns
+    -------
+    list of Smoothed
+        Per stroke, in order.
+
+    Raises
+    ------
+    SchemeError
+        Naming the stroke: not an (n, 2) array, no points, a coordinate not finite, a
+        tolerance not a positive finite number or below the rounding of its coordinates.
+    """
+    m = len(strokes)
+    shut = [bool(closed)] * m if np.ndim(closed) == 0 else [bool(c) for c in closed]  # type: ignore[union-attr]
+    tol = np.asarray(tolerance, dtype=np.float64)
+    if len(shut) != m or tol.ndim > 1 or tol.size not in (1, m):
+        raise SchemeError(f"{m} strokes need one tolerance and closed flag, or one each")
+    tol = np.broadcast_to(tol, (m,))
+    # Each stroke moved and scaled (by a power of two: exactly) to within [-1, 1].
+    out: list[Smoothed | None] = [None] * m
+    work, scaled, shift, power = [], [], [], []
+    for k in range(m):
+        p = _gated(strokes[k], float(tol[k]), shut[k], k)
+        if len(p) <= 2:
+            end = p[-1]
+            out[k] = Smoothed(
+                Path(
+                    p[0].copy(),
+                    np.array([[end, end, end]]),
+                    np.array([True]),
+                    shut[k] and len(p) == 2,
+                    np.array([False]),
+                ),
+                0.0,
+                0.0,
+            )
+            continue
+        centre = p.min(axis=0) / 2 + p.max(axis=0) / 2  # no overflow at the float range's end
+        exponent = int(np.frexp(float(np.abs(p - centre).max()))[1])
+        work.append(k)
+        scaled.append(np.ldexp(p - centre, -exponent))
+        shift.append(centre)
+        power.append(exponent)
+    if work:
+        t = np.ldexp(tol[work], -np.array(power))
+        fitted = _smooth(scaled, [shut[k] for k in work], t, params)
+        for k, res, centre, e in zip(work, fitted, shift, power, strict=True):
+            back = float(np.ldexp(1.0, e))
+            out[k] = Smoothed(
+                res.path.scaled(back, centre), res.deviation * back, res.stray * back
+            )
+    return out  # type: ignore[return-value]
+
+
+def smooth_stroke(
+    points: ArrayLike, tolerance: float, closed: bool = False, params: Parameters = DEFAULT
+) -> Smoothed:
+    """:func:`smooth_strokes` of one stroke."""
+    return smooth_strokes([points], tolerance, [closed], params)[0]
+
+
+def _gated(raw: ArrayLike, tol: float, closed: bool, k: int) -> FloatArray:
+    """Stroke ``k`` as float points, repeats dropped (and a closed one's closing point),
+    or a SchemeError naming it."""
+    p = np.asarray(raw, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise SchemeError("a stroke is an (n, 2) array of points", k)
+    if not len(p):
+        raise SchemeError("has no points", k, predicate=True)
+    if not np.isfinite(p).all():
+        raise SchemeError(
+            "has a coordinate that is not finite", k, rule=SchemeError.NOT_FINITE, predicate=True
+        )
+    if not (np.isfinite(tol) and tol > 0):
+        raise SchemeError(f"tolerance must be a number > 0, not {tol:g}", k)
+    keep = np.ones(len(p), dtype=bool)
+    keep[1:] = (p[1:] != p[:-1]).any(axis=1)
+    p = p[keep]
+    if closed and len(p) > 1 and (p[-1] == p[0]).all():
+        p = p[:-1]
+    extent = float(np.abs(p - (p.min(axis=0) / 2 + p.max(axis=0) / 2)).max())
+    if tol < TOLERANCE_FLOOR * extent:
+        raise SchemeError(
+            f"tolerance {tol:g} is below the rounding of its coordinates "
+            f"(at least {TOLERANCE_FLOOR * extent:.3g} for this stroke)",
+            k,
+        )
+    return p
+
+
+# ---------------------------------------------------------------- the fit, scaled
+
+
+@dataclass(frozen=True)
+class _Curve:
+    """A curve piece to fit, with how its ends are held (kind, place, direction: see
+    :mod:`.driver`) and where its result goes (stroke, item)."""
+
+    points: FloatArray
+    ring: bool
+    tol: float
+    sigma: float
+    start: tuple[int, FloatArray, FloatArray]
+    end: tuple[int, FloatArray, FloatArray]
+    stroke: int
+    item: int
+
+
+#: A fitted curve piece: its cubics' control points (4 arrays (K, 2)), deviation, stray.
+_Result = tuple[list[FloatArray], float, float]
+
+
+def _smooth(
+    strokes: list[FloatArray], closed: list[bool], tol: FloatArray, params: Parameters
+) -> list[Smoothed]:
+    sigma = Strokes(strokes, closed).jitter()
+    sequences = layout(strokes, closed, tol, sigma, params)
+    curves = [
+        c
+        for k, seq in enumerate(sequences)
+        for c in _curves(seq, k, closed[k], tol[k], sigma[k], params)
+    ]
+    whole = [
+        c
+        for c in curves
+        if len(c.points) >= 8
+        and (c.ring or (c.start[0] == driver.FREE and c.end[0] == driver.FREE))
+    ]
+    fitted: dict[tuple[int, int], _Result] = {}
+    for c, arc in zip(
+        whole,
+        circle.whole(
+            [c.points for c in whole],
+            np.array([c.ring for c in whole], dtype=bool),
+            np.array([c.tol for c in whole]),
+            np.array([c.sigma for c in whole]),
+            params,
+        ),
+        strict=True,
+    ):
+        if arc is not None:
+            controls, deviation, stray = arc
+            fitted[c.stroke, c.item] = ([controls[:, i] for i in range(4)], deviation, stray)
+    rest = [c for c in curves if (c.stroke, c.item) not in fitted]
+    fitted.update(_fit(rest, params))
+    for c in curves:  # lines end where their curves' ends slid to
+        ctl, seq = fitted[c.stroke, c.item][0], sequences[c.stroke]
+        if c.start[0] == driver.LINE:
+            seq[(c.item - 1) % len(seq)].end = ctl[0][0].copy()
+        if c.end[0] == driver.LINE:
+            seq[(c.item + 1) % len(seq)].start = ctl[3][-1].copy()
+    return [_assemble(seq, k, closed[k], fitted) for k, seq in enumerate(sequences)]
+
+
+def _curves(
+    seq: list[Item], k: int, closed: bool, tol: float, sigma: float, params: Parameters
+) -> list[_Curve]:
+    """The curve items of stroke ``k`` with their ends' holds. On a line a curve's end
+    slides along it: the line's points within ``line_trim`` T of its end go with the
+    curve too (both claim them), and the end starts from the first of them."""
+    out = []
+    m = len(seq)
+    reach = params.line_trim * tol
+    for i, it in enumerate(seq):
+        if it.kind != CURVE:
+            continue
+        before = seq[i - 1] if m > 1 and (i > 0 or closed) else None
+        after = seq[(i + 1) % m] if m > 1 and (i < m - 1 or closed) else None
+        ring = closed and m == 1
+        parts = [it.points]
+        start, end = (
+            (driver.FREE, it.points[0], np.zeros(2)),
+            (driver.FREE, it.points[-1], np.zeros(2)),
+        )
+        if before is not None and before.kind == LINE:
+            d = _unit(before.end - before.start)
+            tail = before.points[dot2(before.points - before.end, d) > -reach]
+            at = before.end + float(dot2(tail[:1] - before.end, d).sum()) * d
+            parts.insert(0, tail)
+            start = (driver.LINE, at, d)
+        elif before is not None and before.kind == CORNER:
+            parts.insert(0, before.points)
+            start = (driver.CORNER, before.start, np.zeros(2))
+        if after is not None and after.kind == LINE:
+            d = _unit(after.end - after.start)
+            head = after.points[dot2(after.points - after.start, d) < reach]
+            at = after.start + float(dot2(head[-1:] - after.start, d).sum()) * d
+            parts.append(head)
+            end = (driver.LINE, at, d)
+        elif after is not None and after.kind == CORNER:
+            if not ring:
+                parts.append(after.points)
+            end = (driver.CORNER, after.start, np.zeros(2))
+        out.append(_Curve(np.vstack(parts), ring, tol, sigma, start, end, k, i))
+    return out
+
+
+def _fit(curves: list[_Curve], params: Parameters) -> dict[tuple[int, int], _Result]:
+    """Every curve fitted in one batch of the driver, long ones in chunks."""
+    if not curves:
+        return {}
+    chunks = _chunks(curves, params)
+    flat = [c for cs in chunks for c in cs]
+    owner = np.repeat(np.arange(len(chunks)), [len(cs) for cs in chunks])
+
+    def ends(which: str) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        kind, at, direction = zip(*(getattr(c, which) for c in flat), strict=True)
+        return np.array(kind, dtype=np.intp), np.array(at), np.array(direction)
+
+    fitter = driver.Fitter(
+        [c.points for c in flat],
+        [c.ring for c in flat],
+        np.array([c.tol for c in flat]),
+        np.array([c.sigma for c in flat]),
+        ends("start"),
+        ends("end"),
+        params,
+    )
+    state, u = fitter.run()
+    f, _ = fitter.measure(state, u)
+    controls = state.controls()
+    mine = owner[state.chain]  # the state is sorted by chain: chunks in order
+    out = {}
+    for j, c in enumerate(curves):
+        rows = mine == j
+        out[c.stroke, c.item] = (
+            [x[rows] for x in controls],
+            float(f.worst[rows].max()),
+            float(f.stray[rows].max()),
+        )
+    return out
+
+
+def _chunks(curves: list[_Curve], params: Parameters) -> list[list[_Curve]]:
+    """Each curve as the chunks it is fitted in: pieces of at least ``chunk`` points and
+    ``chunk_length`` T, cut at equal arc lengths, each cut at the data point nearest the
+    local quadratic regression there (within 4 corner windows) and held there in
+    place and in the regression's direction (the point is on the curve: the promise
+    can always be kept there). A chunk's cut costs a join the whole fit might not
+    need; fitting a long chain whole costs time that grows faster than its points."""
+    size = params.chunk
+    out = [[c] for c in curves]
+    long = [j for j, c in enumerate(curves) if len(c.points) >= 2 * size]
+    if not long:
+        return out
+    # A ring thrice round, open, so that the regression's window runs across its seam.
+    tol = np.array([curves[j].tol for j in long])
+    laps = np.array([3 if curves[j].ring else 1 for j in long])
+    st = Strokes(
+        [np.vstack([c.points] * 3 + [c.points[:1]]) if c.ring else c.points
+         for c in (curves[j] for j in long)],
+        [False] * len(long),
+        tol,
+    )  # fmt: skip
+    sizes = np.array([len(curves[j].points) for j in long])
+    middle = st.first + np.where(laps == 3, sizes, 0)  # the middle lap's start
+    base = st.s[middle]
+    length = np.where(laps == 3, st.s[np.minimum(middle + sizes, st.last)] - base, st.length)
+    count = np.minimum(sizes // size, np.floor(length / (params.chunk_length * tol)))
+    count = np.maximum(count.astype(np.intp), 1)
+    ring = laps == 3
+    cuts = np.where(count > 1, np.where(ring, count, count - 1), 0)  # a ring's: at its seam too
+    o = np.repeat(np.arange(len(long)), cuts)
+    k = np.arange(len(o)) - np.repeat(np.cumsum(cuts) - cuts, cuts) + ~ring[o]
+    at = base[o] + k * length[o] / count[o]
+    at_point = np.minimum(st.index_at(o, at), st.last[o] - 1)
+    tan = st.tangents(params.corner_window * tol)
+    place, direction = st.quadratic(
+        o, at, 4 * params.corner_window * tol[o], st.position(o, at), tan[at_point]
+    )
+    for i, j in enumerate(long):
+        rows = np.flatnonzero(o == i)
+        if not len(rows):
+            continue
+        c = curves[j]
+        n = len(c.points)
+        cut = []
+        for r in rows:  # the data point nearest the regression's place, near the cut
+            lo, hi = at_point[r] - size // 8, at_point[r] + size // 8
+            if not c.ring:
+                lo, hi = max(lo, st.first[i] + 1), min(hi, st.last[i] - 1)
+            d = st.points[lo : hi + 1] - place[r]
+            cut.append((lo + int(np.argmin(dot2(d, d))) - st.first[i]) % n)
+        order = np.argsort(cut, kind="stable")  # a ring's first cut may have wrapped
+        cut, rows = [cut[k] for k in order], rows[order]
+        held = [(driver.FIXED, c.points[k], direction[r]) for k, r in zip(cut, rows, strict=True)]
+        if c.ring:  # round from the first cut back to it
+            pts = np.vstack([c.points, c.points])
+            bounds = [*cut, cut[0] + n]
+            ends = list(zip(held, held[1:] + held[:1], strict=True))
+        else:
+            pts = c.points
+            bounds = [0, *cut, n - 1]
+            ends = list(zip([c.start, *held], [*held, c.end], strict=True))
+        out[j] = [
+            _Curve(pts[a : b + 1], False, c.tol, c.sigma, s, e, c.stroke, c.item)
+            for a, b, (s, e) in zip(bounds[:-1], bounds[1:], ends, strict=True)
+        ]
+    return out
+
+
+def _assemble(
+    seq: list[Item], k: int, closed: bool, fitted: dict[tuple[int, int], _Result]
+) -> Smoothed:
+    """Stroke ``k``'s path from its items, and how close it keeps to the stroke."""
+    ends: list[FloatArray] = []  # per segment: c1, c2, end
+    straight: list[bool] = []
+    corner: list[bool] = []
+    start: FloatArray | None = None
+    deviation = stray = 0.0
+    at_corner = False
+    for i, it in enumerate(seq):
+        if it.kind == CORNER:
+            at_corner = True
+            start = it.start if start is None else start
+            continue
+        if it.kind == LINE:
+            if start is None:
+                start = it.start
+            elif not np.array_equal(ends[-1][2], it.start):
+                ends.append(np.stack([it.start] * 3))  # to where the line starts
+                straight.append(True)
+                corner.append(False)
+            ends.append(np.stack([it.end] * 3))
+            straight.append(True)
+            corner.append(at_corner or it.corner_before)
+            d = _unit(it.end - it.start)
+            across = dot2(it.points - it.start, np.array([-d[1], d[0]]))
+            deviation = max(deviation, float(np.abs(across).max()))  # beyond its ends: curves
+        else:
+            ctl, worst, off = fitted[k, i]
+            start = ctl[0][0] if start is None else start
+            ends.extend(np.stack([ctl[1], ctl[2], ctl[3]], axis=1))
+            straight.extend([False] * len(ctl[0]))
+            corner.extend([at_corner] + [False] * (len(ctl[0]) - 1))
+            deviation, stray = max(deviation, worst), max(stray, off)
+        at_corner = False
+    assert start is not None  # a stroke has an item
+    controls = np.array(ends, dtype=np.float64).reshape(-1, 3, 2)
+    path = Path(
+        np.asarray(start, dtype=np.float64),
+        controls,
+        np.array(straight, dtype=bool),
+        closed,
+        np.array(corner, dtype=bool),
+    )
+    return Smoothed(path, deviation, stray)
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    length = float(np.sqrt(v[0] * v[0] + v[1] * v[1]))
+    return v / length if length > 0 else v
