@@ -19,12 +19,33 @@ from typing import NamedTuple
 
 import numpy as np
 
-from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, runs
+from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, restarted_max, runs
 
 #: Least-squares and Newton rounds of a fit.
 ITERATIONS = 4
-#: Where the curve between two consecutive points' places is checked against their edge.
-STRAY_SAMPLES = (0.5,)
+#: The stray check (:func:`_stray`): parts per cut of a loose interval, and rounds.
+SPLIT = 16
+ROUNDS = 4
+
+
+class Polyline(NamedTuple):
+    """The strokes that segments are fitted to.
+
+    Attributes
+    ----------
+    points : (N, 2) float
+    s : (N,) float
+        Arc length of each point along its stroke (the initial parameters).
+    tangent : (N, 2) float
+        The stroke's unit direction at each point, for the backward check.
+    linked : (N,) bool
+        Whether point ``i`` and ``i + 1`` are consecutive points of one stroke.
+    """
+
+    points: FloatArray
+    s: FloatArray
+    tangent: FloatArray
+    linked: np.ndarray
 
 
 class Segments(NamedTuple):
@@ -123,32 +144,32 @@ def chord_parameters(
 
 
 def fit(
-    points: FloatArray,
-    s: FloatArray,
-    tangent: FloatArray,
+    line: Polyline,
     seg: Segments,
     arm_min: float,
     arm_max: float,
+    limit: FloatArray,
     start: FloatArray | None = None,
+    slides: tuple[FloatArray, FloatArray] | None = None,
 ) -> Fit:
     """The least-squares cubic of each segment (module docstring), and its errors.
 
     Parameters
     ----------
-    points : (N, 2) float
-    s : (N,) float
-        Arc length of each point along its stroke (the initial parameters).
-    tangent : (N, 2) float
-        The stroke's unit direction at each point, for the backward check.
+    line : Polyline
     seg : Segments
     arm_min, arm_max : float
         Bounds of the arms, in chords.
+    limit : (S,) float
+        The stray the promise allows (:func:`measure`).
     start : (S,) float, optional
         Arc length where each segment starts (default: at its first point).
+    slides : two (S, 2) float, optional
+        The lines the segments' start and end joins slide along (:func:`measure`).
     """
     r = runs(seg.first, seg.last)
-    q = points[r.index]
-    u = chord_parameters(s, seg, r, start)
+    q = line.points[r.index]
+    u = chord_parameters(line.s, seg, r, start)
     p0, p3, t0, t1 = seg.p0, seg.p3, seg.t0, seg.t1
     chord = np.sqrt(dot2((p3 - p0), (p3 - p0)))
     lo, hi = arm_min * chord, arm_max * chord
@@ -157,7 +178,7 @@ def fit(
         u = newton(q, u, r, (p0, p0 + a[:, None] * t0, p3 - b[:, None] * t1, p3))
     a, b = _arms(q, u, r, seg, lo, hi)
     p1, p2 = p0 + a[:, None] * t0, p3 - b[:, None] * t1
-    return measure(points, tangent, r, u, (p0, p1, p2, p3))
+    return measure(line, r, u, (p0, p1, p2, p3), limit, slides)
 
 
 def newton(
@@ -178,18 +199,22 @@ def newton(
 
 
 def measure(
-    points: FloatArray,
-    tangent: FloatArray,
+    line: Polyline,
     r: Runs,
     u: FloatArray,
     controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    limit: FloatArray,
+    slides: tuple[FloatArray, FloatArray] | None = None,
 ) -> Fit:
-    """The errors of segments with these controls and parameters (see :class:`Fit`)."""
+    """The errors of segments with these controls and parameters (see :class:`Fit`);
+    ``limit`` (per segment) is the stray the promise allows (:func:`_stray`).
+    ``slides``: per segment, the direction of the line its start (end) join slides
+    along (NaN: none), the stroke beyond the segment's points there."""
     _, p1, p2, _ = controls
     c = tuple(x[r.owner] for x in controls)
-    place = evaluate(*c, u) - points[r.index]
+    place = evaluate(*c, u) - line.points[r.index]
     dist = np.sqrt(dot2(place, place))
-    stray, backward = _stray(points, tangent, r, u, c)
+    stray, backward = _stray(line, r, u, controls, limit, slides)
     d1, _ = derivatives(*c, u)
     normal = np.stack([-d1[:, 1], d1[:, 0]], axis=1)
     length = np.sqrt(dot2(normal, normal))
@@ -249,49 +274,114 @@ def _arms(
 
 
 def _stray(
-    points: FloatArray,
-    tangent: FloatArray,
+    line: Polyline,
     r: Runs,
     u: FloatArray,
     controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    limit: FloatArray,
+    slides: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[FloatArray, np.ndarray]:
-    """Per segment, the curve's largest distance from the polyline of its points and
-    whether it runs backward: at the quarter places between each two consecutive points,
-    the distance from the nearest of the edge between them and the edges beside it (in
-    the segment), and the sign of the curve's direction along the stroke's."""
-    inner = np.flatnonzero(~r.last)  # entries j with a next point j + 1 in the segment
-    owner = r.owner[inner]
-    controls = tuple(x[inner] for x in controls)
-    stray = np.zeros(len(r.count))
-    backward = np.zeros(len(r.count), dtype=bool)
-    if not len(inner):
+    """Per segment, a bound on the curve's largest distance from the polyline of its
+    points, and whether it runs backward.
+
+    The points' parameters, kept in order (a running maximum), cut the segment's
+    parameter range into intervals from 0 to 1, one per edge of the stroke (the first
+    and last: the edges into and out of the segment's points). On an interval the
+    curve is measured against its edge and the edges beside it at the middle; the
+    curve moves at most ``L w / 2`` from there (``L`` bounds its speed: three times
+    its longest control polygon leg; ``w`` the interval's width), and a distance
+    moves no faster. Intervals that this bound cannot keep within ``limit`` (per
+    segment) are sampled densely enough that it does, or shows that it does not.
+    Before a join that slides along a line (``slides``), the stroke is that line.
+    """
+    m = len(r.count)
+    stray = np.zeros(m)
+    backward = np.zeros(m, dtype=bool)
+    full = np.flatnonzero(r.count > 0)
+    if not len(full):
         return stray, backward
-    c = controls
-    ia, ib = r.index[inner], r.index[inner] + 1
-    before = np.where(r.first[inner], ia, ia - 1)  # the edge before, if in the segment
-    after = np.where(r.last[inner + 1], ib, ib + 1)
-    direction = tangent[ia] + tangent[ib]
-    worst = np.zeros(len(inner))
-    back = np.zeros(len(inner), dtype=bool)
-    for f in STRAY_SAMPLES:
-        at = u[inner] + f * (u[inner + 1] - u[inner])
-        b = evaluate(*c, at)
+    points, linked = line.points, line.linked
+    top = len(points) - 1
+    mono = restarted_max(u, r.start[full])
+    first, last = r.start[full], r.start[full] + r.count[full] - 1
+    before = np.maximum(r.index[first] - 1, 0)
+    has_before = linked[before] & (r.index[first] > 0)
+    has_after = linked[np.minimum(r.index[last], top)]
+    inner = np.flatnonzero(~r.last)
+    lo = np.concatenate([np.zeros(len(full)), mono[inner], mono[last]])
+    hi = np.concatenate([mono[first], mono[inner + 1], np.ones(len(full))])
+    a = np.concatenate(
+        [np.where(has_before, before, r.index[first]), r.index[inner], r.index[last]]
+    )
+    b = np.concatenate(
+        [r.index[first], r.index[inner] + 1, np.where(has_after, r.index[last] + 1, r.index[last])]
+    )
+    owner = np.concatenate([full, r.owner[inner], full])
+    p0, p1, p2, p3 = controls
+    legs = np.maximum(np.maximum(_length(p1 - p0), _length(p2 - p1)), _length(p3 - p2))
+    speed = 3.0 * legs[owner]
+
+    # The line beside each end interval: through its join, along its slide.
+    nan = np.full((len(owner), 2), np.nan)
+    along, through = nan, nan.copy()
+    if slides is not None:
+        n0 = len(full)
+        along = np.concatenate([slides[0][full], nan[n0:-n0], slides[1][full]])
+        through = np.concatenate([p0[full], nan[n0:-n0], p3[full]])
+
+    def sample(k: IntArray, at: FloatArray) -> tuple[FloatArray, np.ndarray]:
+        """Distances of the curve at ``at`` of intervals ``k`` from their edges, and
+        whether it runs backward there."""
+        c = tuple(x[owner[k]] for x in controls)
+        p = evaluate(*c, at)
+        ka, kb = a[k], b[k]
+        ka0 = np.where(linked[np.maximum(ka - 1, 0)] & (ka > 0), ka - 1, ka)
+        kb1 = np.where(linked[np.minimum(kb, top)], np.minimum(kb + 1, top), kb)
         d = np.minimum(
-            _edge_distance(b, points[ia], points[ib]),
+            edge_distance(p, points[ka], points[kb]),
             np.minimum(
-                _edge_distance(b, points[before], points[ia]),
-                _edge_distance(b, points[ib], points[after]),
+                edge_distance(p, points[ka0], points[ka]),
+                edge_distance(p, points[kb], points[kb1]),
             ),
         )
-        worst = np.maximum(worst, d)
+        off = p - through[k]
+        across = np.abs(off[:, 0] * along[k, 1] - off[:, 1] * along[k, 0])
+        d = np.where(np.isfinite(across), np.minimum(d, across), d)
         d1, _ = derivatives(*c, at)
-        back |= dot2(d1, direction) < 0
-    np.maximum.at(stray, owner, worst)
+        return d, dot2(d1, line.tangent[ka] + line.tangent[kb]) < 0
+
+    # Rounds of refinement: an interval whose bound is looser than its limit, while
+    # its middle is within it, is cut into ``n`` parts, each measured the same way.
+    k = np.arange(len(owner))
+    at, width = lo, hi - lo
+    lim = limit[owner]
+    bound = np.zeros(len(owner))
+    back = np.zeros(len(owner), dtype=bool)
+    for last in range(ROUNDS, 0, -1):
+        d, bk = sample(k, at + 0.5 * width)
+        reach = d + 0.5 * speed[k] * width
+        back[k[bk]] = True
+        loose = (reach > lim[k]) & (d <= lim[k]) & (last > 1)
+        np.maximum.at(bound, k[~loose], reach[~loose])
+        if not loose.any():
+            break
+        k, at, width, d = k[loose], at[loose], width[loose], d[loose]
+        slack = np.maximum(lim[k] - d, 0.05 * lim[k])
+        n = np.clip(np.ceil(0.5 * speed[k] * width / slack), 2, SPLIT).astype(np.intp)
+        j = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+        width = np.repeat(width / n, n)
+        at = np.repeat(at, n) + j * width
+        k = np.repeat(k, n)
+    np.maximum.at(stray, owner, bound)
     backward[owner[back]] = True
     return stray, backward
 
 
-def _edge_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+def _length(v: FloatArray) -> FloatArray:
+    return np.sqrt(dot2(v, v))
+
+
+def edge_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distance of each point ``p`` from the segment ``a b`` (a point where ``a = b``)."""
     ab = b - a
     den = dot2(ab, ab)
