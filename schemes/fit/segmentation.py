@@ -123,8 +123,8 @@ def lines(
     lo_s, hi_s = s - length / 2, s + length / 2
     inside = (lo_s >= 0) & (hi_s <= st.length[owner]) & ~st.closed[owner]
     mom = _Moments(st)
-    i0 = st.index_at(owner, lo_s, side="left")
-    i1 = st.index_at(owner, hi_s, side="right")
+    i0 = np.minimum(st.index_at(owner, lo_s, side="left"), st.last[owner])
+    i1 = np.maximum(st.index_at(owner, hi_s, side="right"), i0 + 1)
     count, spread_rms, _, _ = mom.line(i0, i1)
     # No bend: the means of the window's quarters, the inner two off the line of the
     # outer two by no more than the jitter explains (an arc bends both one way, an S
@@ -283,19 +283,17 @@ def _held_lines(
 
 
 def _merge_collinear(p, s, owner, a, b, limit, length):
-    """Consecutive runs of one piece, less than a third of a window apart, that one held
+    """Consecutive runs of one piece, less than a window apart, that one held
     line keeps within ``limit``: one run (the jitter, or a point beyond the limit that a
     shorter line could not reach, cut a side in two)."""
     for _ in range(4):
         if len(a) < 2:
             break
-        pair = (owner[a[1:]] == owner[a[:-1]]) & (s[a[1:]] - s[b[:-1]] <= length[a[1:]] / 3)
+        pair = (owner[a[1:]] == owner[a[:-1]]) & (s[a[1:]] - s[b[:-1]] <= length[a[1:]])
         k = np.flatnonzero(pair)
         if not len(k):
             break
-        far = _far_from_held_lines(p, a[k], b[k + 1], limit, np.zeros(len(s), dtype=bool))
-        ok = np.array([not far[a[j] : b[j + 1] + 1].any() for j in k], dtype=bool)  # few pairs
-        k = k[ok]
+        k = k[_held(p, a[k], b[k + 1], limit)]
         if not len(k):
             break
         k = k[np.concatenate([[True], np.diff(k) > 1])]  # not two merges into one run
@@ -304,6 +302,16 @@ def _merge_collinear(p, s, owner, a, b, limit, length):
         keep[k + 1] = False
         a, b = a[keep], b[keep]
     return a, b
+
+
+def _held(p: FloatArray, first: IntArray, last: IntArray, limit: FloatArray) -> np.ndarray:
+    """Per run (runs may overlap), whether its held line brings all its points within
+    ``limit``."""
+    c, d = _held_lines(p, first, last, limit)
+    r = runs(first, last)
+    q = p[r.index] - c[r.owner]
+    across = q[:, 0] * d[r.owner, 1] - q[:, 1] * d[r.owner, 0]
+    return r.max(np.abs(across) - limit[r.index]) <= 0
 
 
 def _far_from_held_lines(p, first, last, limit, out):
@@ -349,18 +357,23 @@ class _Moments:
             p[:, 0] * p[:, 1],
             p[:, 1] * p[:, 1],
         ]
-        self.cum = np.zeros((len(p) + 1, 6))
+        self.cum = np.zeros((len(p) + 1, 6))  # cum[i + 1]: the stroke's sums to point i
         for j, col in enumerate(cols):
-            self.cum[1:, j] = np.cumsum(col)  # within a stroke's windows: differences only
+            self.cum[1:, j] = restarted_cumsum(col, st.first)
         self.st = st
 
     def sums(self, i0: IntArray, i1: IntArray) -> FloatArray:
-        """Sums over the points ``i0 .. i1 - 1`` (of one stroke)."""
-        return self.cum[i1] - self.cum[i0]
+        """Sums over the points ``i0 .. i1 - 1`` of one stroke (at least one point: the
+        window of a place past a stroke's end is never read)."""
+        n = len(self.cum) - 1
+        i0 = np.minimum(i0, n - 1)
+        i1 = np.minimum(np.maximum(i1, i0 + 1), n)
+        start = self.st.first[self.st.owner[i0]]
+        return self.cum[i1] - np.where((i0 > start)[:, None], self.cum[i0], 0.0)
 
     def mean(self, i0: IntArray, i1: IntArray) -> FloatArray:
-        m = self.sums(i0, np.maximum(i1, i0 + 1))
-        return m[:, 1:3] / m[:, :1] + self.origin[i0]
+        m = self.sums(i0, i1)
+        return m[:, 1:3] / m[:, :1] + self.origin[np.minimum(i0, len(self.origin) - 1)]
 
     def line(
         self, i0: IntArray, i1: IntArray
