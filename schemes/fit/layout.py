@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 
 import numpy as np
+from numpy.typing import NDArray
 
 from circlesub.schemes.fit import segmentation
 from circlesub.schemes.fit.local import Strokes
@@ -34,6 +35,8 @@ class Item:
         A line's ends (a corner: its place, twice).
     corner_before : bool
         A line that starts where two lines were extended to meet.
+    claimed : (n,) bool or None
+        A line's points that a curve beside it fits too (and measures).
     """
 
     kind: str
@@ -41,6 +44,7 @@ class Item:
     start: FloatArray
     end: FloatArray
     corner_before: bool = False
+    claimed: NDArray[np.bool_] | None = None
 
     @staticmethod
     def corner(at: FloatArray) -> Item:
@@ -181,13 +185,17 @@ def _meet_at_corners(seq: list[Item], closed: bool, tol: float, params: Paramete
         x = _intersection(l1.start, d1, l2.start, d2)
         if x is None or _dot(x - l1.end, d1) < -limit or _dot(l2.start - x, d2) < -limit:
             continue  # parallel, or the lines meet behind their ends
-        if between:
-            q = np.vstack([it.points for it in between])
-            near = np.minimum(_to_segment(q, l1.end, x), _to_segment(q, x, l2.start))
-            if near.max() > limit:
-                continue
+        # The points between within the tolerance of the lines to x, and x within it of
+        # the stroke (a sparse chord across the corner may pass far inside it).
+        q = np.vstack([l1.points[-1:], *(it.points for it in between), l2.points[:1]])
+        near = np.minimum(_to_segment(q, l1.end, x), _to_segment(q, x, l2.start))
+        edges = [_to_segment(x[None], a, b) for a, b in pairwise(q)]
+        if near.max() > limit or (edges and min(float(e[0]) for e in edges) > limit):
+            continue
         l1.end, l2.start = x.copy(), x.copy()
         l2.corner_before = True
+        # The points between are l2's now: measured against it and l1 (across x).
+        l2.points = np.vstack([*(it.points for it in between if it.kind == CURVE), l2.points])
         drop.update(j % len(seq) for j in range(i1 + 1, i2))
     if drop:
         seq[:] = [it for j, it in enumerate(seq) if j not in drop]
