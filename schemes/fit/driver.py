@@ -34,6 +34,7 @@ from circlesub.schemes.fit.parameters import Parameters
 from circlesub.schemes.fit.ragged import (
     FloatArray,
     IntArray,
+    Runs,
     dot2,
     restarted_cumsum,
     runs,
@@ -97,8 +98,11 @@ class State(NamedTuple):
         p1 = self.p0 + self.a[:, None] * self.t0
         return self.p0, p1, self.p3 - self.b[:, None] * self.t1, self.p3
 
-    def runs(self):
+    def runs(self) -> Runs:
         return runs(self.first, self.last)
+
+    def slides(self) -> tuple[FloatArray, FloatArray]:
+        return self.slide0, self.slide1
 
     def to_chains(self, ring: BoolArray) -> tuple[joint.Chains, IntArray]:
         """The chains of these segments (only the chains that have some, in order) and
@@ -186,6 +190,8 @@ class Fitter:
         self.tol = np.asarray(tolerance, dtype=np.float64)
         self.sigma = np.asarray(sigma, dtype=np.float64)
         self.tan = st.tangents(params.corner_window * self.tol)
+        linked = np.append(st.owner[1:] == st.owner[:-1], False)
+        self.line = cubic.Polyline(st.points, st.s, self.tan, linked)
         closed = st.closed
         self.start = tuple(np.asarray(x) for x in start)
         self.end = tuple(np.asarray(x) for x in end)
@@ -199,7 +205,9 @@ class Fitter:
     def measure(self, state: State, u: FloatArray) -> tuple[cubic.Fit, BoolArray]:
         """The errors of every segment, and which keep the promise (every point within
         the aim, the curve within it of the polyline, not running backward)."""
-        f = cubic.measure(self.st.points, self.tan, state.runs(), u, state.controls())
+        f = cubic.measure(
+            self.line, state.runs(), u, state.controls(), self._aim(state), state.slides()
+        )
         aim = self.params.aim * self.tol[state.chain]
         return f, (f.worst <= aim) & (f.stray <= aim) & ~f.backward
 
@@ -290,7 +298,10 @@ class Fitter:
         done = []
         while len(state.first):
             seg = cubic.Segments(state.first, state.last, state.p0, state.p3, state.t0, state.t1)
-            f = cubic.fit(pts, s, tan, seg, params.arm_min, params.arm_max, state.s0)
+            f = cubic.fit(
+                self.line, seg, params.arm_min, params.arm_max, self._aim(state), state.s0,
+                state.slides(),
+            )  # fmt: skip
             limit = rough * params.aim * self.tol[state.chain]
             ok = (f.worst <= limit) & (f.stray <= limit) & (~f.backward | (rough > 1.0))
             ok |= state.last - state.first + 1 < 2 * least
@@ -310,7 +321,16 @@ class Fitter:
             state = State.cat([left, right])
         state = State.cat(done).sorted()
         seg = cubic.Segments(state.first, state.last, state.p0, state.p3, state.t0, state.t1)
-        return state, cubic.fit(pts, s, tan, seg, params.arm_min, params.arm_max, state.s0).u
+        fit = cubic.fit(
+            self.line,
+            seg,
+            params.arm_min,
+            params.arm_max,
+            self._aim(state),
+            state.s0,
+            state.slides(),
+        )
+        return state, fit.u
 
     # ------------------------------------------------------------ least squares
 
@@ -433,7 +453,9 @@ class Fitter:
             state.t0[cand],
             state.t1[cand + 1],
         )
-        f = cubic.fit(self.st.points, self.st.s, self.tan, seg, params.arm_min, params.arm_max)
+        aim = params.aim * self.tol[state.chain[cand]]
+        slides = (state.slide0[cand], state.slide1[cand + 1])
+        f = cubic.fit(self.line, seg, params.arm_min, params.arm_max, aim, None, slides)
         merged = state.take(cand)._replace(
             last=seg.last,
             p3=seg.p3,
@@ -534,6 +556,9 @@ class Fitter:
         """Per segment: a misfit of its free fit, and its held fit missing the promise."""
         return self.misfit(self.measure(state, u)[0], state), ~self.measure(*held)[1]
 
+    def _aim(self, state: State) -> FloatArray:
+        return self.params.aim * self.tol[state.chain]
+
     def _chains_of(self, chain: IntArray) -> BoolArray:
         out = np.zeros(self.n, dtype=bool)
         out[chain] = True
@@ -574,7 +599,23 @@ class Fitter:
         bad = self._chains_of(state.chain[~valid])
         start = self.initial()
         again, au = self.schneider(start.take(bad[start.chain]))
-        return self._replace_chains(state, u, again, au, bad)
+        state, u = self._replace_chains(state, u, again, au, bad)
+        # A segment that still strays (jitter wider than the tolerance, tangents across
+        # the edge it spans) has one point, at its end, both ends on the stroke: it
+        # becomes that edge, straight (and its joins corners).
+        _, valid = self.measure(state, u)
+        chord = state.p3 - state.p0
+        length = _length(chord)
+        direction = np.divide(
+            chord, length[:, None], out=state.t0.copy(), where=length[:, None] > 0
+        )
+        straight = ~valid
+        return state._replace(
+            t0=np.where(straight[:, None], direction, state.t0),
+            t1=np.where(straight[:, None], direction, state.t1),
+            a=np.where(straight, length / 3, state.a),
+            b=np.where(straight, length / 3, state.b),
+        ), u
 
 
 #: Gauss-Newton steps of each holding round.

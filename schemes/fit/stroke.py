@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.schemes.errors import SchemeError
-from circlesub.schemes.fit import circle, driver
+from circlesub.schemes.fit import circle, cubic, driver
 from circlesub.schemes.fit.layout import CORNER, CURVE, LINE, Item, layout
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
@@ -224,8 +224,9 @@ class _Curve:
     item: int
 
 
-#: A fitted curve piece: its cubics' control points (4 arrays (K, 2)), deviation, stray.
-_Result = tuple[list[FloatArray], float, float]
+#: A fitted curve piece: its cubics' control points (4 arrays (K, 2)), deviation, stray,
+#: and which of its cubics start with a turn (a join the promise made sharp).
+_Result = tuple[list[FloatArray], float, float, NDArray[np.bool_]]
 
 
 def _smooth(
@@ -258,7 +259,13 @@ def _smooth(
     ):
         if arc is not None:
             controls, deviation, stray = arc
-            fitted[c.stroke, c.item] = ([controls[:, i] for i in range(4)], deviation, stray)
+            sharp = np.zeros(len(controls), dtype=bool)
+            fitted[c.stroke, c.item] = (
+                [controls[:, i] for i in range(4)],
+                deviation,
+                stray,
+                sharp,
+            )
     rest = [c for c in curves if (c.stroke, c.item) not in fitted]
     fitted.update(_fit(rest, params))
     for c in curves:  # lines end where their curves' ends slid to
@@ -292,7 +299,9 @@ def _curves(
         )
         if before is not None and before.kind == LINE:
             d = _unit(before.end - before.start)
-            tail = before.points[dot2(before.points - before.end, d) > -reach]
+            claim = dot2(before.points - before.end, d) > -reach
+            before.claimed = claim | (False if before.claimed is None else before.claimed)
+            tail = before.points[claim]
             at = before.end + float(dot2(tail[:1] - before.end, d).sum()) * d
             parts.insert(0, tail)
             start = (driver.LINE, at, d)
@@ -301,7 +310,9 @@ def _curves(
             start = (driver.CORNER, before.start, np.zeros(2))
         if after is not None and after.kind == LINE:
             d = _unit(after.end - after.start)
-            head = after.points[dot2(after.points - after.start, d) < reach]
+            claim = dot2(after.points - after.start, d) < reach
+            after.claimed = claim | (False if after.claimed is None else after.claimed)
+            head = after.points[claim]
             at = after.start + float(dot2(head[-1:] - after.start, d).sum()) * d
             parts.append(head)
             end = (driver.LINE, at, d)
@@ -339,12 +350,16 @@ def _fit(curves: list[_Curve], params: Parameters) -> dict[tuple[int, int], _Res
     controls = state.controls()
     mine = owner[state.chain]  # the state is sorted by chain: chunks in order
     out = {}
+    turn = np.concatenate([[False], (state.t0[1:] != state.t1[:-1]).any(axis=1)])
     for j, c in enumerate(curves):
         rows = mine == j
+        sharp = turn[rows]
+        sharp[0] = False  # the piece's start: as its layout says
         out[c.stroke, c.item] = (
             [x[rows] for x in controls],
             float(f.worst[rows].max()),
             float(f.stray[rows].max()),
+            sharp,
         )
     return out
 
@@ -442,15 +457,13 @@ def _assemble(
             ends.append(np.stack([it.end] * 3))
             straight.append(True)
             corner.append(at_corner or it.corner_before)
-            d = _unit(it.end - it.start)
-            across = dot2(it.points - it.start, np.array([-d[1], d[0]]))
-            deviation = max(deviation, float(np.abs(across).max()))  # beyond its ends: curves
+            deviation = max(deviation, _line_deviation(seq, i, closed))
         else:
-            ctl, worst, off = fitted[k, i]
+            ctl, worst, off, sharp = fitted[k, i]
             start = ctl[0][0] if start is None else start
             ends.extend(np.stack([ctl[1], ctl[2], ctl[3]], axis=1))
             straight.extend([False] * len(ctl[0]))
-            corner.extend([at_corner] + [False] * (len(ctl[0]) - 1))
+            corner.extend([at_corner, *sharp[1:]])
             deviation, stray = max(deviation, worst), max(stray, off)
         at_corner = False
     assert start is not None  # a stroke has an item
@@ -463,6 +476,34 @@ def _assemble(
         np.array(corner, dtype=bool),
     )
     return Smoothed(path, deviation, stray)
+
+
+def _line_deviation(seq: list[Item], i: int, closed: bool) -> float:
+    """The largest distance of line ``i``'s points (but those a curve beside it fits and
+    measures) from it or from a line it meets at a corner."""
+    it = seq[i]
+    mine = it.points if it.claimed is None else it.points[~it.claimed]
+    if not len(mine):
+        return 0.0
+    lines = [it]
+    for step in (-1, 1):  # the next item on either side that is no corner
+        j = i + step
+        while 0 <= j < len(seq) or closed:
+            other = seq[j % len(seq)]
+            if other.kind != CORNER:
+                if other.kind == LINE and other is not it:
+                    lines.append(other)
+                break
+            j += step
+            if abs(j - i) > len(seq):
+                break
+    dist = [
+        cubic.edge_distance(
+            mine, np.broadcast_to(ln.start, mine.shape), np.broadcast_to(ln.end, mine.shape)
+        )
+        for ln in lines
+    ]
+    return float(np.minimum.reduce(dist).max())
 
 
 def _unit(v: FloatArray) -> FloatArray:
