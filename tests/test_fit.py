@@ -1,0 +1,344 @@
+"""The stroke fitter (circlesub.schemes.fit): the two-sided promise, circles, corners,
+straight runs, G1 joins, bounded arms, strokes from the edge of what can be drawn.
+
+Distances are measured here independently of the fitter: the path evaluated by de
+Casteljau's construction at many parameters, distances to polylines by brute force.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from strokes import circle, issue_strokes, sample, square
+
+from circlesub.schemes import SchemeError
+from circlesub.schemes.fit import Parameters, Path, Smoothed, smooth_stroke, smooth_strokes
+from circlesub.schemes.fit.circle import QUARTER_ERROR
+
+#: De Casteljau samples per segment of the independent measure.
+SAMPLES = 200
+
+
+def path_points(path: Path, count: int = SAMPLES) -> np.ndarray:
+    """The path evaluated densely by de Casteljau's construction (a line: its chord)."""
+    t = np.linspace(0.0, 1.0, count)[:, None]
+    out = [path.start[None, :]]
+    p0 = path.start
+    for (c1, c2, p3), line in zip(path.controls, path.straight, strict=True):
+        if line:
+            out.append(p0 + t * (p3 - p0))
+        else:
+            a, b, c = p0 + t * (c1 - p0), c1 + t * (c2 - c1), c2 + t * (p3 - c2)
+            ab, bc = a + t * (b - a), b + t * (c - b)
+            out.append(ab + t * (bc - ab))
+        p0 = p3
+    if path.closed:
+        out.append(p0 + t * (path.start - p0))
+    return np.vstack(out)
+
+
+def distance_to(points: np.ndarray, polyline: np.ndarray) -> np.ndarray:
+    """Distance of each point from the polyline (brute force, in blocks)."""
+    a, b = polyline[:-1], polyline[1:]
+    ab = b - a
+    den = np.maximum((ab * ab).sum(axis=1), 1e-300)
+    out = np.empty(len(points))
+    for k in range(0, len(points), 64):
+        p = points[k : k + 64, None, :]
+        t = np.clip(((p - a) * ab).sum(axis=2) / den, 0, 1)
+        out[k : k + 64] = np.sqrt(((p - (a + t[..., None] * ab)) ** 2).sum(axis=2)).min(axis=1)
+    return out
+
+
+def sampling_slack(path: Path) -> float:
+    """How far the true path can be from its dense samples: a chord of a cubic whose
+    second derivative is at most ``M`` strays at most ``M h^2 / 8`` from it, with the
+    parameter step ``h`` and ``M`` at most 6 times the largest second difference of the
+    control points (Bernstein bound)."""
+    p0 = np.vstack([path.start, path.controls[:-1, 2]])
+    c = np.stack([p0, path.controls[:, 0], path.controls[:, 1], path.controls[:, 2]], 1)
+    second = np.linalg.norm(c[:, 2:] - 2 * c[:, 1:-1] + c[:, :-2], axis=2).max()
+    return float(6 * second / (8 * (SAMPLES - 1) ** 2))
+
+
+def check_promise(points: np.ndarray, closed: bool, result, tolerance: float) -> None:
+    """Every input point within ``tolerance`` of the path (of the polyline of its dense
+    samples, up to how far that can be from the path) and every sample of the path
+    within it of the stroke, as measured here; the fit's own report no smaller."""
+    path = result.path
+    curve = path_points(path)
+    stroke = np.vstack([points, points[:1]]) if closed else points
+    slack = sampling_slack(path)
+    deviation = float(distance_to(points, curve).max())
+    stray = float(distance_to(curve, stroke).max())
+    assert deviation <= tolerance + slack, (deviation, tolerance)
+    assert stray <= tolerance * (1 + 1e-9), (stray, tolerance)  # samples lie on the path
+    assert result.deviation >= deviation - slack - 1e-12 * tolerance
+    assert result.deviation <= tolerance
+
+
+def joins(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """Incoming and outgoing directions at every join that is not a corner."""
+    c = path.controls
+    ends = np.vstack([path.start, c[:-1, 2]])
+    out = np.where(path.straight[:, None], c[:, 2] - ends, c[:, 0] - ends)
+    inc = np.where(path.straight[:, None], c[:, 2] - ends, c[:, 2] - c[:, 1])
+    nxt = np.arange(1, len(c) + (1 if path.closed else 0)) % len(c)
+    prev = nxt - 1
+    smooth = ~path.corner[nxt]
+    return inc[prev[smooth]], out[nxt[smooth]]
+
+
+@st.composite
+def noisy_strokes(draw):
+    kind = draw(st.sampled_from(["arc", "wave", "polygon", "line", "spiral"]))
+    n = draw(st.integers(20, 300))
+    sigma = draw(st.floats(0.0, 1.0))
+    rng = np.random.default_rng(draw(st.integers(0, 2**16)))
+    t = np.sort(rng.uniform(0, 1, n))
+    if kind == "arc":
+        r, sweep = draw(st.floats(5, 80)), draw(st.floats(0.3, 2 * np.pi))
+        pts = r * np.c_[np.cos(sweep * t), np.sin(sweep * t)]
+    elif kind == "wave":
+        pts = np.c_[100 * t, 10 * np.sin(draw(st.floats(1, 12)) * t)]
+    elif kind == "polygon":
+        k = draw(st.integers(3, 6))
+        ang = 2 * np.pi * np.arange(k + 1) / k
+        corners = 40 * np.c_[np.cos(ang), np.sin(ang)]
+        f = t * k
+        i = np.minimum(f.astype(int), k - 1)
+        pts = corners[i] + (f - i)[:, None] * (corners[i + 1] - corners[i])
+    elif kind == "spiral":
+        a = 6 * np.pi * t
+        pts = (5 + 3 * a)[:, None] * np.c_[np.cos(a), np.sin(a)]
+    else:
+        pts = np.c_[100 * t, 0.3 * t]
+    pts = pts + rng.normal(0, sigma, pts.shape)
+    closed = kind == "polygon" and draw(st.booleans())
+    return pts, closed, draw(st.floats(0.2, 5.0))
+
+
+@settings(max_examples=25, deadline=None)
+@given(noisy_strokes())
+def test_the_promise_holds_both_ways(case) -> None:
+    pts, closed, tol = case
+    check_promise(pts, closed, smooth_stroke(pts, tol, closed), tol)
+
+
+@pytest.mark.parametrize("uneven", [False, True])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_issue_strokes_keep_the_promise(uneven: bool, seed: int) -> None:
+    for stroke in issue_strokes(uneven=uneven, seed=seed):
+        result = smooth_stroke(stroke.points, 1.0, stroke.closed)
+        check_promise(stroke.points, stroke.closed, result, 1.0)
+
+
+@pytest.mark.parametrize(("count", "tolerance"), [(9, 4.0), (40, 0.5), (3000, 0.5)])
+def test_exact_circle_points_give_the_circle(count: int, tolerance: float) -> None:
+    # At any spacing whose chords' sagitta r (1 - cos(pi / n)) the tolerance allows
+    # (the path must stay within it of the polygon too): the path is the least-squares
+    # circle, which is the circle, written as quarter arcs whose cubics stray from it
+    # by at most QUARTER_ERROR radii.
+    t = 2 * np.pi * np.arange(count) / count + 0.3
+    pts = 50.0 * np.c_[np.cos(t), np.sin(t)] + [7.0, -3.0]
+    result = smooth_stroke(pts, tolerance, closed=True)
+    radius = np.linalg.norm(path_points(result.path) - [7.0, -3.0], axis=1)
+    assert np.abs(radius - 50.0).max() <= QUARTER_ERROR * 50.0
+    assert len(result.path.straight) == 4 and not result.path.straight.any()
+
+
+@pytest.mark.parametrize("seed", [1, 2, 4, 5])
+def test_a_noisy_circle_becomes_a_circle(seed: int) -> None:
+    # The issue's circle: r = 50, sigma 0.3, 350 points. The least-squares circle's
+    # radius is off by about sigma / sqrt(n) = 0.016; 0.12 is over 7 of those, with the
+    # cubics' 0.014.
+    pts = sample(circle(), True, 350, 0.3, seed)
+    result = smooth_stroke(pts, 1.0, closed=True)
+    radius = np.linalg.norm(path_points(result.path), axis=1)
+    assert np.abs(radius - 50).max() < 0.12
+    assert len(result.path.straight) == 4
+
+
+def test_the_square_keeps_its_corners_and_straight_sides() -> None:
+    pts = sample(square(), True, 360, 0.3, 4)
+    path = smooth_stroke(pts, 1.0, closed=True).path
+    assert path.straight.all() and len(path.straight) == 4 and path.corner.all()
+    true = np.array([[0, 0], [100, 0], [100, 100], [0, 100]])
+    nearest = np.linalg.norm(path.controls[:, 2][:, None] - true[None], axis=2).min(axis=0)
+    assert nearest.max() < 0.5
+
+
+def test_the_rounded_rectangle_keeps_straight_sides_and_round_corners() -> None:
+    stroke = issue_strokes()[3]
+    path = smooth_stroke(stroke.points, 1.0, closed=True).path
+    ends = np.vstack([path.start, path.controls[:-1, 2]])
+    sides = np.linalg.norm(path.controls[path.straight, 2] - ends[path.straight], axis=1)
+    assert (sides > 40).sum() == 4
+    assert not path.corner.any()
+
+
+def test_one_point_a_little_beyond_the_tolerance_does_not_cut_a_line() -> None:
+    x = np.linspace(0, 100, 120)
+    pts = np.c_[x, np.random.default_rng(11).normal(0, 0.2, len(x))]
+    pts[60, 1] = 1.1
+    result = smooth_stroke(pts, 1.0)
+    check_promise(pts, False, result, 1.0)
+    assert len(result.path.straight) <= 3
+
+
+def test_an_open_stroke_keeps_its_corner() -> None:
+    t = np.linspace(0, 1, 120)[:, None]
+    pts = np.vstack([t * [100.0, 0.0], [100.0, 0.0] + t[1:] * [0.0, 100.0]])
+    pts += np.random.default_rng(7).normal(0, 0.3, pts.shape)
+    result = smooth_stroke(pts, 1.0)
+    check_promise(pts, False, result, 1.0)
+    path = result.path
+    inner = np.flatnonzero(path.corner[1:]) + 1
+    assert len(inner) == 1
+    starts = np.vstack([path.start, path.controls[:-1, 2]])[inner]
+    assert np.linalg.norm(starts[0] - [100.0, 0.0]) < 1.0
+
+
+@pytest.mark.parametrize("uneven", [False, True])
+@pytest.mark.parametrize("index", range(5))
+def test_joins_that_are_not_corners_are_g1(index: int, uneven: bool) -> None:
+    stroke = issue_strokes(uneven=uneven)[index]
+    path = smooth_stroke(stroke.points, 1.0, stroke.closed).path
+    inc, out = joins(path)
+    if not len(inc):
+        assert path.corner.all()
+        return
+    inc = inc / np.linalg.norm(inc, axis=1, keepdims=True)
+    out = out / np.linalg.norm(out, axis=1, keepdims=True)
+    # Unit vectors from coordinates of size 100: the cross product of two equal
+    # directions is their rounding, a few 1e-14.
+    assert np.abs(inc[:, 0] * out[:, 1] - inc[:, 1] * out[:, 0]).max() < 1e-9
+    assert ((inc * out).sum(axis=1) > 0).all()
+
+
+@pytest.mark.parametrize("index", range(5))
+def test_arms_are_bounded(index: int) -> None:
+    stroke = issue_strokes()[index]
+    path = smooth_stroke(stroke.points, 1.0, stroke.closed).path
+    curved = ~path.straight
+    c = path.controls[curved]
+    p0 = np.vstack([path.start, path.controls[:-1, 2]])[curved]
+    chord = np.linalg.norm(c[:, 2] - p0, axis=1)
+    params = Parameters()
+    for arm in (np.linalg.norm(c[:, 0] - p0, axis=1), np.linalg.norm(c[:, 2] - c[:, 1], axis=1)):
+        assert (arm >= params.arm_min * chord * (1 - 1e-9)).all()
+        assert (arm <= params.arm_max * chord * (1 + 1e-9)).all()
+
+
+def test_the_result_does_not_depend_on_the_other_strokes() -> None:
+    strokes = issue_strokes(seed=3) + issue_strokes(uneven=True, seed=4)
+    x = np.linspace(0, 100, 1000)
+    dense = np.c_[x, 10 * np.sin(x / 8)] + np.random.default_rng(1).normal(0, 0.3, (1000, 2))
+    points = [s.points for s in strokes] + [dense]
+    closed = [s.closed for s in strokes] + [False]
+    together = smooth_strokes(points, 1.0, closed)
+    for p, c, res in zip(points, closed, together, strict=True):
+        alone = smooth_stroke(p, 1.0, c)
+        assert np.array_equal(alone.path.controls, res.path.controls)
+        assert np.array_equal(alone.path.start, res.path.start)
+        assert alone.deviation == res.deviation
+
+
+def test_the_fit_moves_with_the_stroke() -> None:
+    # Scaled by a power of two, with its tolerance, every coordinate is exact: the path
+    # is the same path, exactly, scaled (a shift would round the points: another stroke).
+    stroke = issue_strokes(seed=2)[2]
+    base = smooth_stroke(stroke.points, 1.0, stroke.closed).path
+    for factor in (4.0, 2.0**-20, 2.0**40):
+        moved = smooth_stroke(stroke.points * factor, factor, stroke.closed).path
+        assert np.array_equal(moved.controls, base.controls * factor)
+        assert np.array_equal(moved.straight, base.straight)
+
+
+# --------------------------------------------------------------------------- the edge
+
+
+def test_two_points_make_one_line() -> None:
+    result = smooth_stroke(np.array([[0.0, 0.0], [3.0, 4.0]]), 1.0)
+    assert result.path.straight.tolist() == [True] and result.deviation == 0.0
+    assert result.path.controls[0, 2].tolist() == [3.0, 4.0]
+
+
+def test_all_points_equal_make_a_dot() -> None:
+    result = smooth_stroke(np.full((5, 2), 7.0), 1.0, closed=True)
+    assert result.path.start.tolist() == [7.0, 7.0] and result.deviation == 0.0
+    assert result.path.controls.reshape(-1, 2).tolist() == [[7.0, 7.0]] * 3
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e-150, 1e150, 1e300])
+def test_coordinates_near_the_ends_of_the_float_range(scale: float) -> None:
+    # The fit runs on the stroke scaled by a power of two to within [-1, 1].
+    stroke = issue_strokes(seed=1)[2]
+    pts = stroke.points / 100.0 * scale
+    result = smooth_stroke(pts, 0.01 * scale)
+    assert np.isfinite(result.path.controls).all()
+    # Measured back at the stroke's own size (the measure here squares distances).
+    back = Smoothed(
+        result.path.scaled(1 / scale, np.zeros(2)),
+        result.deviation / scale,
+        result.stray / scale,
+    )
+    check_promise(pts / scale, False, back, 0.01)
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -1.0, float("nan"), float("inf")])
+def test_a_tolerance_must_be_positive(tolerance: float) -> None:
+    with pytest.raises(SchemeError, match="tolerance must be a number > 0"):
+        smooth_stroke(np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]]), tolerance)
+
+
+def test_a_tolerance_below_the_rounding_is_refused() -> None:
+    with pytest.raises(SchemeError, match="below the rounding"):
+        smooth_stroke(np.array([[1e6, 0.0], [1e6 + 1, 1.0], [1e6 + 2, 0.0]]), 1e-12)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_a_coordinate_must_be_finite(bad: float) -> None:
+    pts = np.array([[0.0, 0.0], [1.0, bad], [2.0, 0.0]])
+    with pytest.raises(SchemeError, match="not finite") as info:
+        smooth_strokes([np.zeros((3, 2)), pts], 1.0)
+    assert info.value.polyline == 1
+
+
+def test_a_tolerance_larger_than_the_drawing_gives_few_segments() -> None:
+    pts = sample(circle(), True, 200, 0.3, 1)
+    result = smooth_stroke(pts, 500.0, closed=True)
+    check_promise(pts, True, result, 500.0)
+    assert len(result.path.straight) <= 4
+
+
+def test_a_spiral_with_many_turns_is_fitted_not_interpolated() -> None:
+    t = np.linspace(0, 3 * 2 * np.pi, 150)
+    pts = np.c_[(5 + 3 * t) * np.cos(t), (5 + 3 * t) * np.sin(t)]
+    pts += np.random.default_rng(3).normal(0, 0.2, pts.shape)
+    result = smooth_stroke(pts, 1.0)
+    check_promise(pts, False, result, 1.0)
+    assert len(result.path.straight) <= 16  # about a segment per quarter turn
+
+
+def test_a_stroke_that_crosses_itself() -> None:
+    t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    pts = np.c_[60 * np.sin(t), 30 * np.sin(2 * t)]
+    pts += np.random.default_rng(5).normal(0, 0.2, pts.shape)
+    result = smooth_stroke(pts, 1.0, closed=True)
+    check_promise(pts, True, result, 1.0)
+    assert len(result.path.straight) <= 12
+
+
+@pytest.mark.parametrize("seed", [1, 2, 5])
+def test_dense_jitter_is_averaged_not_traced(seed: int) -> None:
+    # 3,000 points round a circle of perimeter 314 with jitter 0.3 in x and y: points
+    # three times closer than their jitter (the window means average it).
+    rng = np.random.default_rng(seed)
+    t = np.linspace(0, 2 * np.pi, 3000, endpoint=False)
+    pts = 50 * np.c_[np.cos(t), np.sin(t)] + rng.normal(0, 0.3, (3000, 2))
+    result = smooth_stroke(pts, 1.0, closed=True)
+    check_promise(pts, True, result, 1.0)
+    assert len(result.path.straight) <= 40
