@@ -59,6 +59,10 @@ output.  A later run writing into the same directory removes the temporaries of
 circlesub's own naming that are stale: unchanged for :data:`STALE_SECONDS`, or unchanged
 for :data:`DEAD_SECONDS` and left by a process id that no longer runs on this machine.
 
+Checking (``atomic_outputs(Check(...))``, for ``--check`` and ``--diff``): nothing is
+written and no temporary made; on leaving the block normally every output is compared
+with the file at its path (:mod:`circlesub.check`), and only files can be outputs.
+
 Permissions: a new file gets ``0o666 & ~umask``, as ``open()`` would give it (the
 temporary is created ``0o600``, as by ``mkstemp``, hence a ``chmod``); an existing
 target keeps its ``rwx`` bits, not its setuid, setgid or sticky bits (as a write by
@@ -81,10 +85,13 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from types import FrameType, TracebackType
-from typing import BinaryIO
+from typing import TYPE_CHECKING, BinaryIO
 
 from circlesub.errors import CliError, ConfigError, Terminated, shown
 from circlesub.records import record
+
+if TYPE_CHECKING:
+    from circlesub.check import Check
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -182,7 +189,8 @@ def _current_umask() -> int:
     return mask
 
 
-def _write_content(file: BinaryIO, content: Content) -> None:
+def write_content(file: BinaryIO, content: Content) -> None:
+    """Write ``content`` into the binary file ``file``."""
     if isinstance(content, str):
         file.write(content.encode("utf-8"))
     elif isinstance(content, bytes | bytearray | memoryview):
@@ -198,17 +206,20 @@ def rendered(content: Content) -> bytes:
     if isinstance(content, bytes):
         return content
     buffer = io.BytesIO()
-    _write_content(buffer, content)
+    write_content(buffer, content)
     return buffer.getvalue()
 
 
 class AtomicOutputs:
     """Outputs registered with :meth:`add`, written all or nothing on a clean exit.
 
-    Use through :func:`atomic_outputs`; see the module docstring.
+    Use through :func:`atomic_outputs`; see the module docstring. With ``check``
+    (``--check``, ``--diff``), nothing is written: the outputs are compared with the
+    files at their paths (:mod:`circlesub.check`).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, check: Check | None = None) -> None:
+        self._check = check
         self._outputs: list[_Output] = []
         self._targets: set[str] = set()
         self._folders: dict[str, str] = {}  # realpath's, for this run's outputs
@@ -237,6 +248,10 @@ class AtomicOutputs:
             raise RuntimeError("outputs were already written")
         given = os.fspath(path)
         target = classify(given, self._folders)
+        if self._check is not None:
+            from circlesub.check import refuse_stream
+
+            refuse_stream(given, target)
         _refuse_twice(target, given, self._targets)
         self._outputs.append(_Output(given, target, content))
 
@@ -324,7 +339,19 @@ class AtomicOutputs:
 
     # ------------------------------------------------------------------ writing
 
+    def finish_check(self) -> None:
+        """With a check: its verdict (a summary line, or
+        :class:`~circlesub.errors.OutputsDiffer`); without one, nothing.
+
+        Call it after the block, once the caller's own errors have been raised.
+        """
+        if self._check is not None and self._done:
+            self._check.finish()
+
     def _commit(self) -> None:
+        if self._check is not None:  # compare, write nothing
+            self._check.compare([(o.path, o.shown, o.content) for o in self._outputs])
+            return
         files = [o for o in self._outputs if o.target.kind == "file"]
         streams = [(o, rendered(o.content)) for o in self._outputs if o.target.kind != "file"]
         temps: dict[int, str] = {}  # output number -> its temporary file, until renamed
@@ -368,7 +395,7 @@ class AtomicOutputs:
             with self._deferred_signals():  # no gap between creating and recording it
                 fd, temps[k] = _make_temporary(os.path.dirname(output.path))
             with os.fdopen(fd, "wb") as file:
-                _write_content(file, output.content)
+                write_content(file, output.content)
                 file.flush()
                 if sync:
                     os.fsync(file.fileno())
@@ -809,8 +836,9 @@ def _silence_stdout() -> None:
         os.close(devnull)
 
 
-def atomic_outputs() -> AtomicOutputs:
-    """A context collecting outputs, written all or nothing when it exits cleanly.
+def atomic_outputs(check: Check | None = None) -> AtomicOutputs:
+    """A context collecting outputs, written all or nothing when it exits cleanly;
+    with ``check``, compared with the files there instead (:mod:`circlesub.check`).
 
     Examples
     --------
@@ -818,4 +846,4 @@ def atomic_outputs() -> AtomicOutputs:
     ...     outputs.add("out.svg", svg_document(refined, 6))
     ...     outputs.add("-", points_csv(refined, 6))
     """
-    return AtomicOutputs()
+    return AtomicOutputs(check)

@@ -73,6 +73,24 @@ class ConfigError(CliError):
     exit_code = 2
 
 
+#: Exit code of a check that found differences: ``refine``/``smooth --check`` (an output
+#: would change or is missing), ``circlesub diff`` (beyond ``--atol``), ``circlesub goldens``.
+DIFFER = 3
+
+
+class OutputsDiffer(CliError):
+    """Outputs differ from the files they were checked against: exit :data:`DIFFER`.
+
+    Not an error in the data or the usage, so its line is ``circlesub: message``.
+    """
+
+    exit_code = DIFFER
+
+    def line(self) -> str:
+        place = f"{self.where}: " if self.where else ""
+        return shown(f"circlesub: {place}{self.message}")
+
+
 class Terminated(SystemExit):
     """Raised by :func:`circlesub.atomic.atomic_outputs`' handler for SIGTERM/SIGHUP (and
     the other signals it catches); exit code ``128 + signum``. Defined here so that the

@@ -47,6 +47,7 @@ from circlesub.schemes import (
 
 if TYPE_CHECKING:
     from circlesub.atomic import Content, Pieces
+    from circlesub.check import Check
     from circlesub.readers import Limits, ReadResult
     from circlesub.schemes import Adaptive
 
@@ -72,6 +73,8 @@ class Job:
     comb_side: str = "outside"
     show_input: bool = False  # SVG output: draw the input control polygon and points
     jobs: int = 1  # processes to share the inputs among (circlesub.workers); 0: one per core
+    check: bool = False  # --check: compare the outputs with the files there, write nothing
+    diff: bool = False  # --diff: --check, and a unified diff of each change on stdout
 
 
 @record(frozen=True, eq=False)
@@ -166,7 +169,7 @@ def run(job: Job, config: Config, targets: list[tuple[str, str | None]] | None =
         from circlesub import workers
 
         parts = workers.shares([_size(path) for path in job.inputs], workers.workers(job.jobs))
-    with atomic_outputs() as out:
+    with atomic_outputs(checker(job)) as out:
         if len(parts) == 1:
             failed = refine_share(parts[0], job, config, targets, tolerant, reporter, out.add)
         else:  # workers was imported above, to share the inputs out
@@ -178,7 +181,19 @@ def run(job: Job, config: Config, targets: list[tuple[str, str | None]] | None =
                 for path, content in outputs:
                     out.add(path, content)
                 failed += share_failed
-    Failures(tolerant, failed).raise_if_any(len(job.inputs))
+    checked = job.check or job.diff
+    Failures(tolerant, failed).raise_if_any(len(job.inputs), "checked" if checked else "written")
+    out.finish_check()
+
+
+def checker(job: Job) -> Check | None:
+    """The comparison ``--check``/``--diff`` asks for (:mod:`circlesub.check`), to give
+    :func:`circlesub.atomic.atomic_outputs`; None when the outputs are to be written."""
+    if not (job.check or job.diff):
+        return None
+    from circlesub.check import Check
+
+    return Check(diff=job.diff, quiet=job.quiet)
 
 
 def refine_share(
@@ -310,11 +325,13 @@ class Failures:
             self.failed.append(e.where or "")
             return None
 
-    def raise_if_any(self, inputs: int) -> None:
+    def raise_if_any(self, inputs: int, done: str = "written") -> None:
+        """The error naming how many inputs failed; ``done``: what became of the others."""
         if self.failed:
+            strict = "writes none" if done == "written" else "checks none"
             raise DataError(
                 f"{len(self.failed)} of {inputs} inputs failed (named above); the others "
-                "were written (--strict writes none when one fails)"
+                f"were {done} (--strict {strict} when one fails)"
             )
 
 
@@ -375,7 +392,7 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
     if job.inputs.count(STDIO) > 1:
         raise ConfigError("stdin ('-') can be read only once", "INPUT")
     if not many:
-        return _checked([(job.output, job.curvature)])
+        return _checked([(job.output, job.curvature)], job)
     from pathlib import Path  # not for one input (start-up)
 
     if job.output == STDIO or not Path(job.output).is_dir():
@@ -398,14 +415,19 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
             None if job.curvature is None else str(Path(job.curvature) / f"{stem}-curvature.csv")
         )
         plans.append((str(Path(job.output) / f"{stem}.{ext}"), curv))
-    return _checked(plans)
+    return _checked(plans, job)
 
 
-def _checked(plans: list[tuple[str, str | None]]) -> list[tuple[str, str | None]]:
-    """``plans``, once every target can be written (before any input is read)."""
+def _checked(plans: list[tuple[str, str | None]], job: Job) -> list[tuple[str, str | None]]:
+    """``plans``, once every target can be written, or with ``--check`` compared (only
+    files can be), before any input is read."""
     from circlesub.atomic import check_targets
 
     check_targets([path for pair in plans for path in pair if path is not None])
+    if job.check or job.diff:
+        from circlesub.check import refuse_streams
+
+        refuse_streams(plans)
     return plans
 
 

@@ -31,6 +31,7 @@ Examples:
   circlesub refine shapes.json -c config.yaml -o out.json
   cat points.csv | circlesub refine - --input-format csv --format csv
   circlesub refine a.svg b.svg -o outdir/
+  circlesub refine a.svg b.svg -o goldens/ --check      # exit 3 if one would change
   circlesub refine spiral.csv --comb --show-input -o spiral-comb.svg
 
 \b
@@ -274,6 +275,21 @@ def inputs_and_output(f: F) -> F:
     return click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")(f)
 
 
+def check_options(f: F) -> F:
+    """``--check`` and ``--diff``, as refine and smooth take them (:mod:`circlesub.check`)."""
+    f = click.option(
+        "--diff",
+        is_flag=True,
+        help="As --check, and print a unified diff of each output that would change to stdout.",
+    )(f)
+    return click.option(
+        "--check",
+        is_flag=True,
+        help="Write nothing: exit 0 if every output file already holds exactly these "
+        "bytes, else name each one that would change (or is missing) and exit 3.",
+    )(f)
+
+
 output_format_option = click.option(
     "--format",
     "output_format",
@@ -284,6 +300,7 @@ output_format_option = click.option(
 
 @click.command(epilog=HELP_EPILOG)
 @inputs_and_output
+@check_options
 @click.option(
     "--curvature",
     "curvature_path",
@@ -333,6 +350,8 @@ output_format_option = click.option(
 def refine(
     inputs: tuple[str, ...],
     output: str,
+    check: bool,
+    diff: bool,
     curvature_path: str | None,
     output_format: str | None,
     comb: bool,
@@ -362,6 +381,8 @@ def refine(
         comb_side=comb_side,
         show_input=show_input,
         jobs=jobs,
+        check=check,
+        diff=diff,
     )
     targets = pipeline.plan_outputs(job)
     check_outputs(targets, job.inputs, flags.config_path)

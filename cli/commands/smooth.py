@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from circlesub.commands.refine import inputs_and_output, output_format_option
+from circlesub.commands.refine import check_options, inputs_and_output, output_format_option
 from circlesub.errors import ConfigError, DataError
 from circlesub.records import record
 
@@ -37,6 +37,7 @@ Examples:
   circlesub smooth sketch.svg --tolerance 0.5 --corner-angle 45 -v -o clean.svg
   cat points.csv | circlesub smooth - --input-format csv --tolerance 2 > clean.svg
   circlesub smooth strokes.json --tolerance 1 --format json -o fitted.json
+  circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg --check
 
 \b
 --tolerance T (input units) is a promise about the input: every input point lies
@@ -68,6 +69,7 @@ class _Fitted:
 
 @click.command(epilog=HELP_EPILOG)
 @inputs_and_output
+@check_options
 @click.option(
     "--tolerance",
     type=float,
@@ -106,6 +108,8 @@ class _Fitted:
 def smooth(
     inputs: tuple[str, ...],
     output: str,
+    check: bool,
+    diff: bool,
     tolerance: float | None,
     corner_angle: float,
     scheme: str | None,
@@ -145,6 +149,8 @@ def smooth(
         flatten_curves=flatten_curves,
         quiet=quiet,
         verbose=verbose,
+        check=check,
+        diff=diff,
     )
 
     def svg_reader(name: str, data: bytes, limits: Limits) -> ReadResult:
@@ -153,7 +159,7 @@ def smooth(
 
     targets = pipeline.plan_outputs(job)
     check_outputs(targets, job.inputs, config_path)  # never over an input or the config
-    with atomic_outputs() as out:
+    with atomic_outputs(pipeline.checker(job)) as out:
         for source, (path, curv_path) in zip(job.inputs, targets, strict=True):
             document = pipeline.read(source, job, config, svg_reader=svg_reader)
             fitted = fit_document(document, config, corner_angle)
@@ -179,6 +185,7 @@ def smooth(
             if not quiet:
                 for line in fitted.missed:
                     click.echo(f"circlesub: warning: {line}", err=True)
+    out.finish_check()
 
 
 def _tolerance(config, polyline_id: str) -> float:
