@@ -56,8 +56,9 @@ class Parsed:
     starts: dict[int, tuple[int, int]]
 
 
-def parse_svg_xml(source: str, data: bytes) -> Parsed:
-    """Parse ``data`` safely (see the module docstring).
+def parse_svg_xml(source: str, data: bytes, text: bool = False) -> Parsed:
+    """Parse ``data`` safely (see the module docstring); with ``text``, the elements'
+    ``text`` and ``tail`` too (the readers need none).
 
     Raises
     ------
@@ -110,8 +111,18 @@ def parse_svg_xml(source: str, data: bytes) -> Parsed:
         if system_id is not None and public_id is None:
             raise _Refused  # a private DTD (a file, a URL) rather than a published one
 
+    def characters(chars: str) -> None:
+        if stack:
+            el = stack[-1]
+            if len(el):
+                el[-1].tail = (el[-1].tail or "") + chars
+            else:
+                el.text = (el.text or "") + chars
+
     parser.StartElementHandler = start
     parser.EndElementHandler = end
+    if text:
+        parser.CharacterDataHandler = characters
     parser.StartDoctypeDeclHandler = doctype
     parser.EntityDeclHandler = entity
     parser.UnparsedEntityDeclHandler = refuse
