@@ -36,6 +36,8 @@ Examples:
   circlesub refine sketch.svg -o smooth.svg --curvature curvature.csv
   circlesub refine sketch.svg --simplify 5 --depth auto --tolerance 0.1 --path-style cubic
   circlesub refine points.csv --scheme four-point --depth 3 -o out.csv
+  circlesub refine sketch.svg -o goldens/smooth.svg --check    # exit 3 if it would change
+  circlesub diff goldens/smooth.svg smooth.svg --atol 1e-6
   cat points.csv | circlesub refine - --input-format csv > out.svg
   circlesub plot spiral.csv --scheme circle-four-point -o plot.svg
   circlesub compare -o compare.svg
@@ -58,7 +60,7 @@ class OneLineUsageError(click.ClickException):
 
 #: The commands (--help lists them sorted); each is the function of that name in the
 #: module of that name under circlesub.commands.
-COMMANDS = ("refine", "smooth", "plot", "compare", "artifacts", "schemes")
+COMMANDS = ("refine", "smooth", "plot", "compare", "artifacts", "schemes", "diff", "goldens")
 
 #: The first paragraph of each command's help (a test checks them against the commands),
 #: from which ``circlesub --help`` lists them without importing their modules.
@@ -69,6 +71,8 @@ SUMMARIES = {
     "compare": "Compare schemes on INPUT (default: 8 points on a circle), one panel each.",
     "artifacts": "Measure each scheme's one-step artifact on the unit circle at each frequency.",
     "schemes": "List the schemes with their properties, end conditions and options.",
+    "diff": "Compare two outputs of circlesub (SVG, CSV or JSON) as geometry, within --atol.",
+    "goldens": "Check the golden files that MANIFEST (default circlesub-goldens.yaml) lists.",
 }
 
 
@@ -104,8 +108,9 @@ class Context(click.Context):
 class Group(click.Group):
     """Turns every expected failure into one line on stderr and a meaningful exit code.
 
-    Exit codes: 0 success, 1 bad input data, 2 bad usage or configuration, 70 internal
-    error (a bug), 130 interrupted (Ctrl-C), 128 + N terminated by signal N (143: SIGTERM).
+    Exit codes: 0 success, 1 bad input data, 2 bad usage or configuration, 3 outputs differ
+    (``--check``, ``diff``, ``goldens``: circlesub.errors.DIFFER), 70 internal error (a
+    bug), 130 interrupted (Ctrl-C), 128 + N terminated by signal N (143: SIGTERM).
     ``--debug`` shows the traceback instead.
     """
 
