@@ -73,7 +73,7 @@ def refuse_stream(given: str, target: Target, flag: str | None = None) -> None:
     Raises
     ------
     ConfigError
-        ``--output: --check compares files, and stdout is not one (give a file)``.
+        ``--output: --check and --diff compare files, and stdout is not one (give a file)``.
     """
     if target.kind == "file":
         return

@@ -14,6 +14,7 @@ EPILOG = f"""
 \b
 A manifest lists the refine and smooth command lines whose outputs are goldens,
 paths relative to the manifest's folder:
+
 \b
   # circlesub-goldens.yaml
   goldens:

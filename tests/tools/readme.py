@@ -4,7 +4,8 @@ A block sits between ``<!-- NAME:begin -->`` and ``<!-- NAME:end -->`` in the pa
 :data:`PAGES` names for it:
 
 - ``circlesub-help``, ``refine-help``, ``plot-help``, ``compare-help``,
-  ``artifacts-help``, ``schemes-help``: each command's ``--help``;
+  ``artifacts-help``, ``schemes-help``, ``diff-help``, ``goldens-help``: each
+  command's ``--help``;
 - ``schemes``: the output of ``circlesub schemes`` (from the registry);
 - ``config``: the table of config keys (from ``describe_keys``).
 """
@@ -34,6 +35,8 @@ PAGES: dict[str, tuple[str, ...]] = {
         "artifacts-help",
         "schemes",
         "schemes-help",
+        "diff-help",
+        "goldens-help",
     ),
     "docs/config.md": ("config",),
 }
@@ -67,6 +70,8 @@ BLOCKS: dict[str, Callable[[], str]] = {
     "artifacts-help": text_block("artifacts", "--help"),
     "schemes": text_block("schemes"),
     "schemes-help": text_block("schemes", "--help"),
+    "diff-help": text_block("diff", "--help"),
+    "goldens-help": text_block("goldens", "--help"),
     "config": config_table,
 }
 
