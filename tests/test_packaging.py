@@ -63,7 +63,7 @@ def test_the_command_line_uses_only_the_core_public_api() -> None:
 
 def _build(kind: str, tmp_path: Path) -> list[str]:
     """The names in an sdist or wheel built from a copy of the sources (no ``.venv``,
-    no built extension), by the build backend in this interpreter."""
+    no caches), by the build backend in this interpreter."""
     import shutil
     import tarfile
     import zipfile
@@ -73,9 +73,7 @@ def _build(kind: str, tmp_path: Path) -> list[str]:
     for name in ("pyproject.toml", "README.md"):
         shutil.copy(ROOT / name, src / name)
     for folder in ("cli", "schemes"):
-        shutil.copytree(
-            ROOT / folder, src / folder, ignore=shutil.ignore_patterns("__pycache__", "*.so")
-        )
+        shutil.copytree(ROOT / folder, src / folder, ignore=shutil.ignore_patterns("__pycache__"))
     out = tmp_path / "dist"
     code = f"from setuptools import build_meta; print(build_meta.build_{kind}({str(out)!r}))"
     done = subprocess.run(
@@ -89,23 +87,17 @@ def _build(kind: str, tmp_path: Path) -> list[str]:
         return wheel.namelist()
 
 
-def test_sdist_carries_the_kernel_source(tmp_path: Path) -> None:
+def test_sdist_carries_the_sources(tmp_path: Path) -> None:
     names = _build("sdist", tmp_path)
-    assert any(n.endswith("/schemes/_conicfit.c") for n in names)
     assert any(n.endswith("/schemes/conicfit.py") for n in names)
+    assert not [n for n in names if n.endswith((".c", ".so"))]
 
 
-def test_wheel_holds_one_package_and_the_built_kernel(tmp_path: Path) -> None:
-    """The wheel installs ``circlesub`` only, with conic-fit's compiled kernel unless
-    the machine has no C compiler (the extension is optional)."""
-    import os
-
+def test_wheel_holds_one_pure_python_package(tmp_path: Path) -> None:
+    """The wheel installs ``circlesub`` only, and nothing compiled: one wheel for
+    every platform."""
     names = _build("wheel", tmp_path)
     tops = {n.split("/")[0] for n in names}
     assert {t for t in tops if not t.endswith(".dist-info")} == {"circlesub"}
     assert "circlesub/schemes/conicfit.py" in names
-    kernel = [n for n in names if n.startswith("circlesub/schemes/_conicfit.")]
-    if os.environ.get("CIRCLESUB_NO_COMPILER"):
-        assert kernel == []
-    else:
-        assert len(kernel) == 1 and kernel[0].endswith(".so"), kernel
+    assert not [n for n in names if n.endswith((".c", ".so", ".pyd"))]
