@@ -18,14 +18,14 @@ Sections:
    with ``BENCH_READER_BASELINE`` (a directory holding another ``circlesub`` package,
    put first on PYTHONPATH) the same runs of that code interleaved, and the ratio;
 5. start-up: ``circlesub --version``;
-6. conic-fit (experimental, so not in 1): one step, today's against the all-SVD
-   algorithm first shipped (tests/reference.py), and against circle-four-point,
-   timed in turns (issue 13);
+6. conic-fit (experimental, so not in 1): one step, against circle-four-point's,
+   timed in turns; with ``BENCH_CONIC_BASELINE`` (a directory holding another
+   ``circlesub`` package, put first on PYTHONPATH) the same step of that code beside
+   ours, each in fresh processes in turns, also with ``CIRCLESUB_NO_COMPILED=1`` (the
+   switch of the builds that had a compiled conic-fit kernel: their numpy path);
 7. the SVG and curvature writers against the code they replaced (issue 12/13).
 
-``BENCH_ONLY=readers`` runs section 4 alone, ``BENCH_ONLY=conic`` section 6 alone
-(whose ``conic-fit`` row is the compiled kernel where it is built, ``conic-fit, numpy``
-the numpy path beside it).
+``BENCH_ONLY=readers`` runs section 4 alone, ``BENCH_ONLY=conic`` section 6 alone.
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ from circlesub.schemes import (  # noqa: E402
 )
 from circlesub.schemes.ends import Ends  # noqa: E402
 from circlesub.schemes.refine import scale_to_unit  # noqa: E402
-from reference import circle_four_point_closed, conic_fit_points_svd  # noqa: E402
+from reference import circle_four_point_closed  # noqa: E402
 
 RUNS = int(os.environ.get("BENCH_RUNS", "5"))
 CIRCLESUB = str(Path(sys.executable).with_name("circlesub"))
@@ -443,56 +443,47 @@ def import_costs(table: list[list[str]]) -> None:
         row(table, "import", label, "", "", f"{statistics.median(times):.3f}")
 
 
-def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
-    """conic-fit's step, today's vs the all-SVD one vs circle-four-point, in turns."""
-    from circlesub.schemes import conicfit
+#: Another circlesub package's directory, whose conic-fit step is timed beside ours
+#: (``BENCH_CONIC_BASELINE``).
+CONIC_BASELINE = os.environ.get("BENCH_CONIC_BASELINE")
 
-    cls = scheme_class("conic-fit")
-    kernel = conicfit.COMPILED
+#: One conic-fit step of a case of :func:`conic_cases`, timed in a fresh process
+#: (medians of wall and CPU seconds), for the code first on PYTHONPATH.
+_CONIC_STEP = """
+import statistics, sys, time
+sys.path.insert(0, sys.argv[1])
+import bench
+call = bench.step_only(bench.conic_cases()[sys.argv[2]], "conic-fit")
+call()  # warm-up
+wall, cpu = [], []
+for _ in range(int(sys.argv[3])):
+    start, clock = time.perf_counter(), time.process_time()
+    call()
+    wall.append(time.perf_counter() - start)
+    cpu.append(time.process_time() - clock)
+print(statistics.median(wall), statistics.median(cpu))
+"""
 
-    def svd_points(self, p, normals, window, q_circle, nq_circle):
-        fraction = float(self.values["sagitta_fraction"])
-        return conic_fit_points_svd(p, normals, window, q_circle, nq_circle, fraction)
 
-    def old_step(batch: Batch) -> Callable[[], object]:
-        call = step_only(batch, "conic-fit")
+def conic_cases() -> dict[str, Batch]:
+    """The conic-fit bench's inputs, the same in every process."""
+    rng = np.random.default_rng(13)
+    return {
+        "1 x 500,000 closed": Batch.from_polylines([blob(500_000, rng)], True),
+        "10,000 x 16 open": Batch.from_polylines(strokes(10_000, 16, rng), False),
+    }
 
-        def run() -> object:
-            today = cls._conic_points
-            cls._conic_points = svd_points
-            conicfit.COMPILED = None  # the numpy spans, which call _conic_points
-            try:
-                return call()
-            finally:
-                cls._conic_points = today
-                conicfit.COMPILED = kernel
 
-        return run
-
-    def numpy_step(batch: Batch) -> Callable[[], object]:
-        call = step_only(batch, "conic-fit")
-
-        def run() -> object:
-            conicfit.COMPILED = None
-            try:
-                return call()
-            finally:
-                conicfit.COMPILED = kernel
-
-        return run
-
-    cases = (
-        ("1 x 500,000 closed", Batch.from_polylines([blob(500_000, rng)], True)),
-        ("10,000 x 16 open", Batch.from_polylines(strokes(10_000, 16, rng), False)),
-    )
-    for label, batch in cases:
+def conic_fit(table: list[list[str]]) -> None:
+    """conic-fit's step against circle-four-point's, in turns; and against
+    ``BENCH_CONIC_BASELINE``'s (its compiled kernel where it has one, and its numpy
+    path), each side in fresh processes, in turns."""
+    cases = conic_cases()
+    for label, batch in cases.items():
         calls = {
             "circle-four-point": step_only(batch, "circle-four-point"),
-            "conic-fit, SVD": old_step(batch),
             "conic-fit": step_only(batch, "conic-fit"),
         }
-        if kernel is not None:
-            calls["conic-fit, numpy"] = numpy_step(batch)
         out = len(refine(batch, "circle-four-point", 1).points)
         times: dict[str, list[float]] = {name: [] for name in calls}
         for call in calls.values():
@@ -503,15 +494,37 @@ def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
                 call()
                 times[name].append(time.perf_counter() - start)
         t = {name: statistics.median(v) for name, v in times.items()}
-        base = t["circle-four-point"]
-        for name in [n for n in calls if n.startswith("conic-fit")]:
-            note = f"{t[name] / base:.1f} x circle-four-point's time"
-            if name != "conic-fit, SVD":
-                note += f"; {t['conic-fit, SVD'] / t[name]:.1f} x faster than the SVD"
-            if name == "conic-fit":
-                note += " (compiled kernel)" if kernel is not None else " (numpy: not built)"
-            row(table, "conic-fit", f"{name} step", label, f"{out:,}", f"{t[name]:.4f}",
-                f"{out / t[name] / 1e6:.2f}", note)  # fmt: skip
+        note = f"{t['conic-fit'] / t['circle-four-point']:.1f} x circle-four-point's time"
+        if CONIC_BASELINE is not None:
+            note += "; " + _conic_baseline(label)
+        row(table, "conic-fit", "conic-fit step", label, f"{out:,}", f"{t['conic-fit']:.4f}",
+            f"{out / t['conic-fit'] / 1e6:.2f}", note)  # fmt: skip
+
+
+def _conic_baseline(case: str) -> str:
+    """Ours against ``CONIC_BASELINE``'s step on ``case``, each in fresh processes in
+    turns: CPU seconds (medians) and the ratios."""
+    assert CONIC_BASELINE is not None
+    base_env = {
+        "PYTHONPATH": os.pathsep.join(filter(None, [CONIC_BASELINE, os.environ.get("PYTHONPATH")]))
+    }
+    sides = {
+        "ours": {},
+        "baseline": base_env,
+        "baseline numpy": {**base_env, "CIRCLESUB_NO_COMPILED": "1"},
+    }
+    cpu: dict[str, list[float]] = {side: [] for side in sides}
+    for _ in range(max(1, min(RUNS, 3))):  # in turns, so that load hits all alike
+        for side, extra in sides.items():
+            done = subprocess.run(
+                [sys.executable, "-c", _CONIC_STEP, str(Path(__file__).parent), case, str(RUNS)],
+                capture_output=True, text=True, check=True, env={**os.environ, **extra},
+            )  # fmt: skip
+            cpu[side].append(float(done.stdout.split()[1]))
+    t = {side: statistics.median(v) for side, v in cpu.items()}
+    ours, base, numpy_path = t["ours"], t["baseline"], t["baseline numpy"]
+    return (f"CPU {ours:.3f} s; baseline {base:.3f} s (ours {ours / base:.2f} x its time), "
+            f"its numpy path {numpy_path:.3f} s ({ours / numpy_path:.2f} x)")  # fmt: skip
 
 
 def main() -> None:
@@ -524,7 +537,7 @@ def main() -> None:
     if only not in (None, "readers", "conic"):
         raise SystemExit(f"BENCH_ONLY={only}: only 'readers' and 'conic' are known")
     if only == "conic":
-        conic_fit(table, rng)
+        conic_fit(table)
     elif only is None:
         ours = kernels(table, rng)
         alternatives(table, rng, ours)
@@ -537,7 +550,7 @@ def main() -> None:
     if only is None:
         startup(table)
         import_costs(table)
-        conic_fit(table, rng)
+        conic_fit(table)
     head = ["what", "task", "input", "output points", "seconds", "M points/s", "note"]
     # kernel rows: "seconds" and "M points/s" through refine(); the note, the step alone
     widths = [max(len(r[i]) if i < len(r) else 0 for r in [head, *table]) for i in range(7)]
