@@ -28,10 +28,9 @@ Design choices
   (and ``x``, after centring nearly orthogonal to the even ``1`` and ``x^2``, last of
   them), so ``R`` comes out graded and nearly orthogonal, and the sweeps are few: 3 on
   average on the benches' curves, 2 to 6 on every window the tests build (random
-  windows included), at most ``MAX_SWEEPS``. Where the smallest
-  column has vanished (the window lies on a conic exactly, e.g. a square with its
-  diagonal normals) its direction is gone, and the vector is the unit vector
-  orthogonal to the other five.
+  windows included), at most ``MAX_SWEEPS``. Where the smallest column has vanished
+  (the window lies on a conic exactly, e.g. a square with its diagonal normals) its
+  direction is gone, and the vector is the unit vector orthogonal to the other five.
 - Accuracy: the QR and the rotations are backward stable [Higham, Accuracy and
   Stability of Numerical Algorithms, 19.3; Demmel and Veselić, SIAM J. Matrix Anal.
   Appl. 13 (1992), 1204-1245], and the sweeps stop at orthogonality to a few ``eps``:
@@ -97,13 +96,16 @@ circle-fit's (as docs/mathematics.md 3.2 predicted). Where it wins is on conics 
 normals: a 4:1 ellipse from 16 random points, 6 steps, stays on the ellipse to 1e-15
 (implicit value), against 5.7e-2 for circle-fit.
 
-Speed: the fit is about 7,000 element operations a window (the sweeps nearly all of
-it), which whole-array numpy runs at a few microseconds; docs/performance.md has the
-figures. Tried and dropped: the eigenvector of the 6x6 ``A^T A`` (squares the
-condition number: points off by up to 1.7e-7 on fine windows, whose ``s5 / s1`` is
-near 1e-10); one-sided Jacobi on ``R`` itself, accumulating the rotations (a sweep or
-two more, and half as much work again a sweep); column pivoting in the QR (no fewer
-sweeps than the chord's frame gives).
+Speed: the fit is about 5,000 element operations a window (3 sweeps of 15 rotations
+of some 75 each, and the QR), which whole-array numpy runs at 0.2-0.3 ns each: one
+step takes 1.5-1.8 times as long as the numpy path of the closed form it replaced
+(docs/performance.md). Tried and dropped: the eigenvector of the 6x6 ``A^T A``
+(squares the condition number: points off by up to 1.7e-7 on fine windows, whose
+``s5 / s1`` is near 1e-10); one-sided Jacobi on ``R`` itself, accumulating the
+rotations (a sweep more, and half as much work again a sweep); column pivoting in
+the QR, or sorting the columns before each sweep (5% fewer sweeps, for a gather a
+sweep); the columns in the order ``1, x, x^2, ...`` (3.6-3.9 sweeps on the benches'
+curves instead of 3.0).
 """
 
 from __future__ import annotations
