@@ -162,8 +162,8 @@ def _sum6(m: FloatArray) -> FloatArray:
 def _sum_rows(m: FloatArray) -> FloatArray:
     """The sum over the first axis, in order (numpy's own reductions sum a short
     contiguous axis in another order than a strided one)."""
-    total = m[0] + m[1]
-    for row in m[2:]:
+    total = m[0].copy()
+    for row in m[1:]:
         total += row
     return total
 
@@ -218,8 +218,8 @@ def fit_conics(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> 
     Parameters
     ----------
     x, y, nx, ny : (k, S) float
-        The windows' points (centred and scaled to unit size) and unit normals, by
-        component.
+        The windows' ``k >= 3`` points (centred and scaled to unit size) and unit
+        normals, by component.
     """
     count = x.shape[1]
     if count == 0:
