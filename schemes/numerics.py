@@ -283,3 +283,33 @@ def singular_values_2x2(m: ArrayLike) -> tuple[float, float]:
     q = sqrt(((a + d) / 2) * ((a + d) / 2) + ((c - b) / 2) * ((c - b) / 2))
     r = sqrt(((a - d) / 2) * ((a - d) / 2) + ((c + b) / 2) * ((c + b) / 2))
     return q + r, abs(q - r)
+
+
+def solve_batched(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """The solutions of many small square systems ``a[i] x[i] = b[i]`` (``a`` (B, n, n),
+    ``b`` (B, n) or (B, n, m)), by Gaussian elimination with partial pivoting, each step
+    whole-array across the batch. A singular system (a zero pivot) gives NaN rows."""
+    m = np.array(a, dtype=np.float64)
+    x = np.array(b, dtype=np.float64)
+    vector = x.ndim == 2
+    if vector:
+        x = x[..., None]
+    count, n = m.shape[0], m.shape[1]
+    rows = np.arange(count)
+    for k in range(n):
+        p = k + np.argmax(np.abs(m[:, k:, k]), axis=1)
+        swap = p != k
+        if swap.any():
+            i = rows[swap]
+            m[i, k], m[i, p[swap]] = m[i, p[swap]].copy(), m[i, k].copy()
+            x[i, k], x[i, p[swap]] = x[i, p[swap]].copy(), x[i, k].copy()
+        pivot = m[:, k, k]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            factor = m[:, k + 1 :, k] / pivot[:, None]
+        m[:, k + 1 :, k:] -= factor[:, :, None] * m[:, None, k, k:]
+        x[:, k + 1 :] -= factor[:, :, None] * x[:, None, k]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for k in range(n - 1, -1, -1):
+            rest = (m[:, k, k + 1 :, None] * x[:, k + 1 :]).sum(axis=1)
+            x[:, k] = (x[:, k] - rest) / m[:, k, k, None]
+    return x[..., 0] if vector else x
