@@ -7,6 +7,14 @@ from numpy.typing import ArrayLike
 
 from circlesub.schemes.batch import FloatArray
 
+#: The spacing of float64 numbers at 1, ``2**-52``: every correctly rounded ``+ - * /
+#: sqrt`` is off by at most ``EPS / 2`` relative. Test tolerances are written in it.
+EPS = float(np.finfo(np.float64).eps)
+
+#: The rounding model of circle-preserving refinement (circle-four-point, circle-fit,
+#: conic-fit; any end condition but not-a-knot), see :func:`circle_rtol`.
+CIRCLE_ROUNDING = 32.0
+
 
 def circle_points(
     angles: ArrayLike,
@@ -49,6 +57,40 @@ def circle_error(
     return float(np.hypot(inplane - radius, height).max() / radius)
 
 
+def spacing_ratio(angles: ArrayLike, closed: bool = False) -> float:
+    """The largest ratio of two neighbouring gaps between sorted ``angles`` (radians);
+    with ``closed`` the gap from the last angle round to the first counts too."""
+    a = np.asarray(angles, dtype=np.float64)
+    if closed:
+        a = np.concatenate((a, [a[0] + 2 * np.pi]))
+    gaps = np.abs(np.diff(a))
+    if len(gaps) < 2:
+        return 1.0
+    pairs = np.stack((gaps, np.roll(gaps, -1)))[:, : len(gaps) if closed else -1]
+    return float((pairs.max(axis=0) / pairs.min(axis=0)).max())
+
+
+def circle_rtol(angles: ArrayLike, closed: bool = False) -> float:
+    """What :func:`assert_on_circle` allows after circle-preserving refinement of
+    points at ``angles``: ``CIRCLE_ROUNDING * (1 + spacing_ratio) * EPS``.
+
+    A rounding model, its constant measured. Each input point is off its circle by a
+    few ``EPS`` x radius, so a chord ``h`` long points the right way only to about
+    ``EPS / h``; a step reads the curvature across that chord and carries it over the
+    next span, ``H`` long, so the new point there leaves the circle by about
+    ``(H / h) EPS``, the spacing ratio. Later steps, on evener spacing, add little.
+    Measured on 1,400 random spacings (3 to 100 points, ratios 1 to 14,000, depth 3
+    to 6, 2D and 3D, open with constant-curvature ends and closed, each input point
+    moved by up to 2 units in the last place, standing in for another CPU's sine,
+    cosine and BLAS): at most ``(5 + 16 (ratio - 1)) EPS``, and 10 ``EPS`` where the
+    ratio is below 3. The constant allows twice that (and three times at ratio 1).
+
+    Not-a-knot ends extrapolate the curvature by the end gap ratio at every level:
+    their error is not of this form (see tests/test_circle4.py).
+    """
+    return CIRCLE_ROUNDING * (1.0 + spacing_ratio(angles, closed)) * EPS
+
+
 def assert_on_circle(
     points: ArrayLike,
     center: ArrayLike,
@@ -56,11 +98,34 @@ def assert_on_circle(
     normal: ArrayLike | None = None,
     rtol: float = 1e-12,
 ) -> None:
-    """Assert every point lies on the circle (and in its plane) to ``rtol`` x radius."""
+    """Assert every point lies on the circle (and in its plane) to ``rtol`` x radius.
+
+    The default is :func:`circle_rtol` for spacing ratios up to 130 (``1e-12 / (32
+    EPS) = 141``); pass ``circle_rtol(angles)`` where the angles are known.
+    """
     err = circle_error(points, center, radius, normal)
     assert np.isfinite(err) and err <= rtol, (
         f"points leave the circle by {err:.3e} x radius (allowed {rtol:.1e})"
     )
+
+
+def assert_within(actual: ArrayLike, desired: ArrayLike, bound: ArrayLike, what: str = "") -> None:
+    """Assert ``|actual - desired| <= bound`` everywhere (``bound`` broadcasts: one
+    error bound per element), NaN where ``desired`` is NaN."""
+    a, d = np.broadcast_arrays(np.asarray(actual, np.float64), np.asarray(desired, np.float64))
+    b = np.broadcast_to(np.asarray(bound, np.float64), a.shape)
+    nan = np.isnan(d)
+    assert (np.isnan(a) == nan).all(), f"{what}: NaN where none is expected, or none where one is"
+    with np.errstate(invalid="ignore"):
+        off = np.where(nan, 0.0, np.abs(a - d))
+    bad = ~(off <= np.where(nan, 0.0, b))
+    if bad.any():
+        excess = np.where(bad, off / np.where(b > 0, b, 1e-300), 0.0)
+        i = tuple(int(k) for k in np.unravel_index(np.argmax(excess), a.shape))
+        raise AssertionError(
+            f"{what}: {int(bad.sum())} of {a.size} beyond their bound; worst at {i}: "
+            f"{float(a[i])!r} vs {float(d[i])!r}, off by {off[i]:.3e}, allowed {b[i]:.3e}"
+        )
 
 
 def random_angles(
