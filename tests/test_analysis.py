@@ -76,9 +76,12 @@ from circlesub.schemes.analysis import (
 from circlesub.schemes.batch import Batch as BatchType
 from circlesub.schemes.ends import EndKind, Ends
 from circlesub.schemes.registry import Scheme
+from circlesub.schemes.testing import EPS, assert_within, circle_rtol
 from reference import arc_length_shifted, curvature_shifted
 
 FREQUENCIES = [8, 16, 32, 64, 128]
+#: Half the smallest subnormal: what one rounding can be off by below the normal range.
+TINY = 2.0**-1075
 
 
 def circle(n: int, radius: float, centre=(0.0, 0.0), angles=None, clockwise=False):
@@ -98,6 +101,43 @@ def tilt(points2d: np.ndarray, rng: np.random.Generator, shift=(1.0, -2.0, 0.5))
     return pts @ q.T + np.asarray(shift)
 
 
+def moved_2d(pts: np.ndarray, radius: float) -> float:
+    """How far :func:`circle` may put a point off its circle: ``radius * cos(t)`` (the
+    cosine within 2 ulp on any CPU's libm or SIMD, the product half an ulp) plus the
+    centre (half an ulp of the sum), per coordinate ``3 EPS M`` with ``M`` the largest
+    of the radius and the coordinates; ``3 sqrt 2 < 5`` in distance."""
+    return 5 * EPS * max(radius, float(np.abs(pts).max()))
+
+
+def moved_3d(pts: np.ndarray, radius: float) -> float:
+    """:func:`moved_2d` after :func:`tilt`: LAPACK's Q is orthogonal to a few EPS (the
+    circle becomes an ellipse that far off), the 3-term products round by ``1.5 EPS``
+    per coordinate, the shift by half an ulp: ``16 EPS M`` covers them."""
+    return 16 * EPS * max(radius, float(np.abs(pts).max()))
+
+
+def circle_curvature_bound(pts: np.ndarray, radius: float, moved: float) -> np.ndarray:
+    """Bound on ``|kappa - 1/radius|`` at each point of a closed polyline whose points
+    are within ``moved`` of a circle (an error bound, not a measurement).
+
+    On the circle the three-point circle is the circle itself, with ``sin(turn) =
+    |C - A| / (2 radius)`` and ``kappa = 2 sin(turn) / |C - A|``. Moving each point by
+    ``moved`` turns the edges ``a``, ``b`` by at most ``2 moved / |a|``, ``2 moved / |b|``
+    and changes ``|C - A|`` by at most ``2 moved``: relative to kappa,
+    ``(2 moved / |C - A|) (2 radius (1/|a| + 1/|b|) + 1)``. The arithmetic (unit edges
+    within ``2.5 EPS`` per component, so their cross product, the sine, within
+    ``8 EPS`` absolute, ``12 EPS`` in 3D; the chord's norm and the quotient ``3 EPS``)
+    adds ``(24 radius / |C - A| + 4) EPS`` relative, rounded up.
+    """
+    unit = pts / radius  # lengths in radii: no squares under- or overflow
+    a = unit - np.roll(unit, 1, axis=0)
+    b = np.roll(unit, -1, axis=0) - unit
+    la, lb, ca = (np.linalg.norm(v, axis=1) for v in (a, b, a + b))
+    relative = 2 * (moved / radius) / ca * (2 * (1 / la + 1 / lb) + 1)
+    relative += (24 / ca + 4) * EPS
+    return relative / radius
+
+
 # --- curvature -------------------------------------------------------------------------
 
 
@@ -108,14 +148,15 @@ def test_curvature_closed_circle_2d_signed(radius, clockwise):
     pts = circle(40, radius, (3.0, -1.0), sorted_angles(rng, 40), clockwise)
     kappa = curvature(Batch.from_polylines([pts], closed=True))
     expected = -1 / radius if clockwise else 1 / radius
-    np.testing.assert_allclose(kappa, expected, rtol=1e-9)
+    assert_within(kappa, expected, circle_curvature_bound(pts, radius, moved_2d(pts, radius)))
 
 
 def test_curvature_open_arc_nan_only_at_ends():
     pts = circle(12, 2.0, angles=np.linspace(0.2, 2.5, 12))
     kappa = curvature(Batch.from_polylines([pts]))
     assert np.isnan(kappa[[0, -1]]).all()
-    np.testing.assert_allclose(kappa[1:-1], 0.5, rtol=1e-12)
+    bound = circle_curvature_bound(pts, 2.0, moved_2d(pts, 2.0))  # the ends' values unused
+    assert_within(kappa[1:-1], 0.5, bound[1:-1])
 
 
 def test_curvature_tilted_3d_unsigned():
@@ -123,7 +164,8 @@ def test_curvature_tilted_3d_unsigned():
     radius = 1.7
     forward = tilt(circle(30, radius, angles=sorted_angles(rng, 30)), rng)
     batch = Batch.from_polylines([forward, forward[::-1]], closed=True)
-    np.testing.assert_allclose(curvature(batch), 1 / radius, rtol=1e-9)
+    bound = circle_curvature_bound(forward, radius, moved_3d(forward, radius))
+    assert_within(curvature(batch), 1 / radius, np.concatenate((bound, bound[::-1])))
 
 
 def test_curvature_straight_line_is_zero():
@@ -132,8 +174,11 @@ def test_curvature_straight_line_is_zero():
     line3 = np.column_stack((t, 2 * t, -t))
     kappa2 = curvature(Batch.from_polylines([line2]))
     kappa3 = curvature(Batch.from_polylines([line3]))
-    np.testing.assert_allclose(kappa2[1:-1], 0.0, atol=1e-15)
-    np.testing.assert_allclose(kappa3[1:-1], 0.0, atol=1e-15)
+    # Exact: points within half an ulp of a line turn their unit edges by about
+    # EPS / |edge|, inside ROUNDING_TURN's bound, which zeroes the turn. Only + - * /
+    # sqrt on both sides, so these are the same bits on every CPU.
+    np.testing.assert_array_equal(kappa2[1:-1], 0.0)
+    np.testing.assert_array_equal(kappa3[1:-1], 0.0)
 
 
 def test_curvature_ragged_batch_matches_each_polyline():
@@ -158,12 +203,13 @@ def test_curvature_matches_naive_formula():
     a = pts - np.roll(pts, 1, axis=0)
     b = np.roll(pts, -1, axis=0) - pts
     cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    naive = (
-        2
-        * cross
-        / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1) * np.linalg.norm(a + b, axis=1))
-    )
-    np.testing.assert_allclose(kappa, naive, rtol=1e-10)
+    la, lb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+    naive = 2 * cross / (la * lb * np.linalg.norm(a + b, axis=1))
+    # Two orders of the same formula: each cross product (of unit edges, or of the
+    # edges) is off by a few EPS of |a| |b|, i.e. by that over |sin(turn)| relative,
+    # and the norms, products and quotients by a few EPS more: 16 EPS covers both.
+    sine = np.abs(cross) / (la * lb)
+    assert_within(kappa, naive, 16 * EPS * (1 + 1 / sine) * np.abs(naive))
 
 
 @pytest.mark.parametrize("radius", [1e-300, 1e-307, 1e300, 1e307, 5e-320])
@@ -174,11 +220,14 @@ def test_curvature_extreme_scales(radius):
     kappa = curvature(Batch.from_polylines([pts], closed=True))
     kappa3 = curvature(Batch.from_polylines([pts3], closed=True))
     assert np.isfinite(kappa).all() and np.isfinite(kappa3).all()
-    # Subnormal radii keep only a few digits of the points themselves.
-    rtol = 1e-9 if radius > 1e-308 else 1e-2
-    np.testing.assert_allclose(kappa, 1 / radius if radius > 1e-308 else kappa[0], rtol=rtol)
-    if radius > 1e-308:
-        np.testing.assert_allclose(kappa3, 1 / radius, rtol=1e-9)
+    if radius < 1e-308:  # 1 / radius = 2e319 is beyond the float range: all saturate
+        assert (kappa == np.finfo(np.float64).max).all()
+        return
+    # A point rounded into the subnormals is off by up to TINY more.
+    bound = circle_curvature_bound(pts, radius, moved_2d(pts, radius) + 2 * TINY)
+    assert_within(kappa, 1 / radius, bound)
+    bound3 = circle_curvature_bound(pts3, radius, moved_3d(pts3, radius) + 4 * TINY)
+    assert_within(kappa3, 1 / radius, bound3)
 
 
 def test_curvature_huge_coordinates_far_from_origin():
@@ -186,7 +235,8 @@ def test_curvature_huge_coordinates_far_from_origin():
     big = 1.7e308
     pts = np.array([[big, 0.0], [0.0, big], [-big, 0.0], [0.0, -big]])  # counter-clockwise
     kappa = curvature(Batch.from_polylines([pts], closed=True))
-    np.testing.assert_allclose(kappa, 1 / big, rtol=1e-12)
+    # Exact points, so the arithmetic alone (scaled by 2**-1024, exactly).
+    assert_within(kappa, 1 / big, circle_curvature_bound(pts / big, 1.0, 0.0) / big)
 
 
 def test_curvature_degenerate_points_are_zero():
@@ -218,8 +268,13 @@ def test_curvature_empty_batch_and_empty_polyline():
     assert arc_length(empty).shape == (0,)
     pts = circle(5, 1.0)
     batch = BatchType(pts, np.array([0, 0, 5, 5]), np.array([False, True, False]))
-    np.testing.assert_allclose(curvature(batch), 1.0, rtol=1e-12)
-    np.testing.assert_allclose(arc_length(batch)[-1], 4 * 2 * np.sin(np.pi / 5), rtol=1e-14)
+    moved = moved_2d(pts, 1.0)
+    assert_within(curvature(batch), 1.0, circle_curvature_bound(pts, 1.0, moved))
+    # Four edges, each off by 2 moved (its ends) and 2 EPS (difference, norm) of its
+    # length 1.18, summed with 3 roundings of the total 4.7; the sine within 2 ulp.
+    side = 2 * np.sin(np.pi / 5)
+    bound = 4 * (2 * moved + 2 * EPS * side) + 1.5 * EPS * 4 * side + 2 * EPS * 4 * side
+    assert_within(arc_length(batch)[-1], 4 * side, bound)
 
 
 coordinate = st.floats(allow_nan=False, allow_infinity=False)
@@ -315,7 +370,9 @@ def test_arc_length_is_cumulative_edge_length():
             for p in polys
         ]
     )
-    np.testing.assert_allclose(s, expected, rtol=1e-13)
+    # Exact: the same differences, squares, sums and cumulative sums in the same order,
+    # only scaled by a power of two (exact) around them.
+    np.testing.assert_array_equal(s, expected)
 
 
 def test_arc_length_of_a_polygon_is_its_perimeter_minus_the_closing_edge():
@@ -333,16 +390,19 @@ def test_arc_length_long_polyline_not_disturbed_by_neighbours():
     big = np.column_stack((np.arange(1000) * 1e12, np.zeros(1000)))
     small = np.array([[0.0, 0.0], [3e-9, 4e-9], [6e-9, 8e-9]])
     s = arc_length(Batch.from_polylines([big, small]))
-    np.testing.assert_allclose(s[-3:], [0.0, 5e-9, 1e-8], rtol=1e-15)
-    np.testing.assert_allclose(s[999], 999e12, rtol=1e-15)
+    # Each edge's length: the difference and the norm, 1.5 EPS; the sum half an EPS;
+    # the decimal literals half an EPS each: 4 EPS.
+    np.testing.assert_allclose(s[-3:], [0.0, 5e-9, 1e-8], rtol=4 * EPS, atol=0)
+    assert s[999] == 999e12  # exact: whole numbers below 2**53, sqrt(x * x) == |x|
 
 
 @pytest.mark.parametrize("scale", [1e-310, 1e-300, 1e300, 1e307])
 def test_arc_length_extreme_scales(scale):
     pts = np.array([[0.0, 0.0], [3.0, 4.0], [3.0, 0.0]]) * scale
     s = arc_length(Batch.from_polylines([pts]))
-    rtol = 1e-14 if scale > 1e-308 else 1e-3
-    np.testing.assert_allclose(s, [0.0, 5 * scale, 9 * scale], rtol=rtol)
+    # 4 EPS as above; below the normal range each of the points, the scaling back and
+    # the expected values rounds by up to TINY (8 of them).
+    np.testing.assert_allclose(s, [0.0, 5 * scale, 9 * scale], rtol=4 * EPS, atol=8 * TINY)
 
 
 def test_arc_length_beyond_float_range_saturates():
@@ -375,14 +435,52 @@ CLOSED_FORMS = {
 }
 
 
+def artifact_atol(f: int) -> float:
+    """Bound on how far a linear scheme's measured fundamental or artifact is from its
+    closed form (absolute; both are at most 1).
+
+    The circle's points (``np.cos``, ``np.sin``: within 2 ulp) go through one step of at
+    most 4 terms whose weights add up to at most ``1 + 4 tension <= 1.4`` in magnitude:
+    every output point within ``8 EPS`` of its exact place, so every ``c_m`` within
+    ``8 EPS``. The FFT is off by at most ``2 log2(f) EPS ||c||_2`` with ``||c||_2 <= 1``
+    (measured against an extended-precision DFT: 0.53 EPS at most). The closed forms,
+    ``math.cos`` within 1 ulp and 5 operations: ``4 EPS``. Rounded up.
+    """
+    return (16 + 2 * math.log2(f)) * EPS
+
+
+def circle_artifact_atol(f: int) -> float:
+    """:func:`artifact_atol` for a circle-preserving scheme: every output point within
+    :func:`~circlesub.schemes.testing.circle_rtol` of the exact one (evenly spaced input,
+    ratio 1; measured: 3.5 EPS at most, on the circle and along it), plus the FFT's."""
+    n = f // 2
+    return circle_rtol(2 * np.pi * np.arange(n) / n, closed=True) + 2 * math.log2(f) * EPS
+
+
+def fit_bounds(freqs: list[int], exact: list[float], atol: list[float]) -> tuple[float, float]:
+    """How far :func:`fit_power_law` may move ``p`` and ``log c`` when each value is
+    off its exact one by at most ``atol`` (an error bound).
+
+    A value off by ``atol`` moves its logarithm by at most ``r = atol / y`` (to first
+    order; ``r`` is far below 1 here). The slope of the least-squares line moves by
+    ``|sum dx_i dr_i| / sum dx_i^2 <= max r sum |dx_i| / sum dx_i^2`` (``dx`` the logs
+    of the frequencies about their mean), and ``log c = mean(log y) + p mean(log f)``
+    by at most ``max r + mean(log f) |dp|``.
+    """
+    dx = np.log(freqs) - np.log(freqs).mean()
+    r = max(a / y for a, y in zip(atol, exact, strict=True))
+    dp = r * np.abs(dx).sum() / (dx * dx).sum()
+    return dp, r + np.log(freqs).mean() * dp
+
+
 @pytest.mark.parametrize("name", list(CLOSED_FORMS))
 @pytest.mark.parametrize("f", FREQUENCIES)
 def test_artifact_matches_closed_form(name, f):
     fundamental, art = CLOSED_FORMS[name](f)
     result = artifact(name, f)
     assert result.frequency == f
-    assert result.fundamental == pytest.approx(fundamental, abs=1e-12, rel=1e-12)
-    assert result.artifact == pytest.approx(art, abs=1e-12, rel=1e-9)
+    assert result.fundamental == pytest.approx(fundamental, rel=0, abs=artifact_atol(f))
+    assert result.artifact == pytest.approx(art, rel=0, abs=artifact_atol(f))
 
 
 @pytest.mark.parametrize("tension", [0.0, 1 / 32, 1 / 16, 0.1])
@@ -391,21 +489,22 @@ def test_artifact_four_point_any_tension(tension, f):
     fundamental, art = four_point_closed_form(f, tension)
     result = artifact(get_scheme("four-point", tension=tension), f)
     assert result.scheme == f"four-point (tension={tension})"
-    assert result.fundamental == pytest.approx(fundamental, abs=1e-12)
-    assert result.artifact == pytest.approx(art, abs=1e-12)
+    assert result.fundamental == pytest.approx(fundamental, rel=0, abs=artifact_atol(f))
+    assert result.artifact == pytest.approx(art, rel=0, abs=artifact_atol(f))
 
 
 def test_artifact_four_point_error_equals_artifact():
     for f in FREQUENCIES:
         r = artifact("four-point", f)
-        assert r.error == pytest.approx(r.artifact, abs=1e-15)
+        # Equal in exact arithmetic; each measured within artifact_atol of it.
+        assert r.error == pytest.approx(r.artifact, rel=0, abs=2 * artifact_atol(f))
 
 
 @pytest.mark.parametrize("f", FREQUENCIES)
 def test_artifact_circle_four_point_is_exact(f):
     r = artifact("circle-four-point", f)
-    assert r.fundamental == pytest.approx(1.0, abs=1e-15)
-    assert r.artifact < 1e-15
+    assert r.fundamental == pytest.approx(1.0, rel=0, abs=circle_artifact_atol(f))
+    assert r.artifact <= circle_artifact_atol(f)
 
 
 @pytest.mark.parametrize("name", scheme_names())
@@ -415,11 +514,12 @@ def test_artifact_every_registered_scheme(name):
         r = artifact(name, f)
         assert isinstance(r, ArtifactResult)
         assert r.scheme == scheme.label
-        assert 0.5 < r.fundamental < 1.0 + 1e-12
+        # No scheme enlarges the circle: 1 at most, up to the larger rounding bound.
+        assert 0.5 < r.fundamental <= 1.0 + circle_artifact_atol(f)
         assert 0.0 <= r.artifact < 0.1
         if scheme.circle_preserving:
-            assert r.fundamental == pytest.approx(1.0, abs=1e-12)
-            assert r.artifact < 1e-12
+            assert r.fundamental == pytest.approx(1.0, rel=0, abs=circle_artifact_atol(f))
+            assert r.artifact <= circle_artifact_atol(f)
 
 
 class _Midpoint3D(Scheme):
@@ -444,8 +544,9 @@ def test_artifact_scheme_registered_later_and_3d_only(monkeypatch):
     monkeypatch.setitem(registry_module._REGISTRY, _Midpoint3D.name, _Midpoint3D)
     for f in (8, 16, 64):
         r = artifact(_Midpoint3D.name, f)
-        assert r.fundamental == pytest.approx(math.cos(math.pi / f) ** 2, abs=1e-14)
-        assert r.artifact == pytest.approx(math.sin(math.pi / f) ** 2, abs=1e-14)
+        atol = artifact_atol(f)
+        assert r.fundamental == pytest.approx(math.cos(math.pi / f) ** 2, rel=0, abs=atol)
+        assert r.artifact == pytest.approx(math.sin(math.pi / f) ** 2, rel=0, abs=atol)
     assert artifact(_Midpoint3D(), 8) == artifact(_Midpoint3D.name, 8)
 
 
@@ -490,6 +591,8 @@ LAWS = {
 @pytest.mark.parametrize("name", list(LAWS))
 def test_fitted_laws_sabin_dodgson_range(name):
     # The table range of docs/mathematics.md 6: exponents within 0.1 of the derived ones.
+    # Not rounding but truncation: the closed forms' own fits are at most 0.0934 off
+    # (four-point's 3.91), and rounding moves the fits by less than 1e-9 (fit_bounds).
     freqs = [8, 16, 32, 64]
     table = artifact_table([name], freqs)
     (_, p_err), (_, p_art) = LAWS[name]
@@ -501,18 +604,29 @@ def test_fitted_laws_sabin_dodgson_range(name):
 def test_fitted_laws_asymptotic(name):
     freqs = [256, 512, 1024, 2048]
     table = artifact_table([name], freqs)
-    for values, (c, p) in zip(
-        ([r.error for r in table], [r.artifact for r in table]), LAWS[name], strict=True
+    forms = [CLOSED_FORMS[name](f) for f in freqs]
+    exact = ([1 - fund for fund, _ in forms], [art for _, art in forms])
+    # artifact_atol covers the closed forms' own rounding too (1 - fundamental is exact).
+    atol = [artifact_atol(f) for f in freqs]
+    for values, (c, p), y in zip(
+        ([r.error for r in table], [r.artifact for r in table]), LAWS[name], exact, strict=True
     ):
         c_fit, p_fit = fit_power_law(freqs, values)
-        assert p_fit == pytest.approx(p, abs=2e-3)
-        assert c_fit == pytest.approx(c, rel=2e-2)
+        # Truncation (the closed forms' own fit is off the law by their next terms)
+        # plus rounding (values down to 5e-12, each within 8e-15: up to 2e-3 in p).
+        c_exact, p_exact = fit_power_law(freqs, y)
+        dp, dlog_c = fit_bounds(freqs, y, atol)
+        assert abs(p_fit - p) <= abs(p_exact - p) + dp
+        assert abs(math.log(c_fit / c)) <= abs(math.log(c_exact / c)) + dlog_c
 
 
 def test_fit_power_law_exact_and_zeros():
     x = np.array([8.0, 16, 32, 64])
+    # Each log(y) off by at most 4 EPS (pow, the product and log, |log y| < 4), the
+    # fit's 4-term sums by a few EPS of p: p within 64 EPS; log c = mean(log y) +
+    # p mean(log x) (3.1) within 256 EPS.
     c, p = fit_power_law(x, 3.5 * x**-2.5)
-    assert c == pytest.approx(3.5, rel=1e-12) and p == pytest.approx(2.5, rel=1e-12)
+    assert c == pytest.approx(3.5, rel=256 * EPS) and p == pytest.approx(2.5, abs=64 * EPS)
     c, p = fit_power_law(x, [0.0, 0.0, 0.0, 0.0])
     assert c == 0.0 and math.isnan(p)
     c, p = fit_power_law(x, [1e-16, 2e-17, 0.0, 3e-18])
@@ -520,7 +634,7 @@ def test_fit_power_law_exact_and_zeros():
     c, p = fit_power_law(x, [1e-16, 2e-17, 5e-17, 3e-18], floor=1e-14)
     assert c == 0.0 and math.isnan(p)
     c, p = fit_power_law(x, -(2.0 * x**-2))  # magnitudes are fitted
-    assert c == pytest.approx(2.0) and p == pytest.approx(2.0)
+    assert c == pytest.approx(2.0, rel=256 * EPS) and p == pytest.approx(2.0, abs=64 * EPS)
 
 
 @pytest.mark.parametrize(
