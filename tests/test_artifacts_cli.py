@@ -49,13 +49,17 @@ def test_json_fits_match_the_sabin_dodgson_laws() -> None:
     data = json.loads(invoke("artifacts", "--format", "json"))
     fits = {f["scheme"].split(" (")[0]: f for f in data["fits"]}
     # docs/mathematics.md 6: error ~ f^-2 for the B-splines, f^-4 for four-point;
-    # artifact ~ f^-3 (quadratic), f^-4 (cubic B-spline, four-point)
+    # artifact ~ f^-3 (quadratic), f^-4 (cubic B-spline, four-point). Within 0.1, the
+    # docs' band: a truncation bound (the closed forms' own fits on 8..64 are at most
+    # 0.0934 off, four-point's 3.91); rounding moves them by < 1e-9 (test_analysis.py).
     assert fits["chaikin"]["error"]["power"] == pytest.approx(2, abs=0.1)
     assert fits["cubic-bspline"]["error"]["power"] == pytest.approx(2, abs=0.1)
-    assert fits["four-point"]["error"]["power"] == pytest.approx(4, abs=0.15)
+    assert fits["four-point"]["error"]["power"] == pytest.approx(4, abs=0.1)
     assert fits["chaikin"]["artifact"]["power"] == pytest.approx(3, abs=0.1)
     assert fits["cubic-bspline"]["artifact"]["power"] == pytest.approx(4, abs=0.1)
-    assert fits["four-point"]["artifact"]["power"] == pytest.approx(4, abs=0.15)
+    assert fits["four-point"]["artifact"]["power"] == pytest.approx(4, abs=0.1)
+    # Circle-preserving: every artifact and error within 1.7e-14 of 0 (test_analysis's
+    # circle_artifact_atol), below the command's NOISE (1e-13): no law.
     for name in scheme_names():
         if scheme_class(name).circle_preserving:
             assert fits[name]["artifact"] == {"c": 0.0, "power": None}
