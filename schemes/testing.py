@@ -11,9 +11,8 @@ from circlesub.schemes.batch import FloatArray
 #: sqrt`` is off by at most ``EPS / 2`` relative. Test tolerances are written in it.
 EPS = float(np.finfo(np.float64).eps)
 
-#: The rounding model of circle-preserving refinement (circle-four-point, circle-fit,
-#: conic-fit; any end condition but not-a-knot), see :func:`circle_rtol`.
-CIRCLE_ROUNDING = 32.0
+#: The constant of the rounding model of refinement, see :func:`refinement_rtol`.
+REFINEMENT_ROUNDING = 32.0
 
 
 def circle_points(
@@ -58,37 +57,61 @@ def circle_error(
 
 
 def spacing_ratio(angles: ArrayLike, closed: bool = False) -> float:
-    """The largest ratio of two neighbouring gaps between sorted ``angles`` (radians);
-    with ``closed`` the gap from the last angle round to the first counts too."""
-    a = np.asarray(angles, dtype=np.float64)
-    if closed:
-        a = np.concatenate((a, [a[0] + 2 * np.pi]))
-    gaps = np.abs(np.diff(a))
+    """The largest ratio of two neighbouring gaps between ``angles`` (radians, sorted
+    either way round); with ``closed`` the gap from the last round to the first too."""
+    gaps = np.abs(np.diff(np.asarray(angles, dtype=np.float64)))
+    if closed:  # sorted either way round within one turn
+        gaps = np.append(gaps, 2 * np.pi - gaps.sum())
     if len(gaps) < 2:
         return 1.0
     pairs = np.stack((gaps, np.roll(gaps, -1)))[:, : len(gaps) if closed else -1]
     return float((pairs.max(axis=0) / pairs.min(axis=0)).max())
 
 
-def circle_rtol(angles: ArrayLike, closed: bool = False) -> float:
-    """What :func:`assert_on_circle` allows after circle-preserving refinement of
-    points at ``angles``: ``CIRCLE_ROUNDING * (1 + spacing_ratio) * EPS``.
+def edge_ratio(points: ArrayLike, closed: bool = False) -> float:
+    """The largest ratio of the lengths of two neighbouring edges of a polyline."""
+    p = np.asarray(points, dtype=np.float64)
+    if closed:
+        p = np.concatenate((p, p[:1]))
+    edges = p[1:] - p[:-1]
+    lengths = np.sqrt((edges * edges).sum(axis=1))
+    if len(lengths) < 2:
+        return 1.0
+    pairs = np.stack((lengths, np.roll(lengths, -1)))[:, : len(lengths) if closed else -1]
+    return float((pairs.max(axis=0) / pairs.min(axis=0)).max())
 
-    A rounding model, its constant measured. Each input point is off its circle by a
-    few ``EPS`` x radius, so a chord ``h`` long points the right way only to about
-    ``EPS / h``; a step reads the curvature across that chord and carries it over the
-    next span, ``H`` long, so the new point there leaves the circle by about
-    ``(H / h) EPS``, the spacing ratio. Later steps, on evener spacing, add little.
-    Measured on 1,400 random spacings (3 to 100 points, ratios 1 to 14,000, depth 3
-    to 6, 2D and 3D, open with constant-curvature ends and closed, each input point
-    moved by up to 2 units in the last place, standing in for another CPU's sine,
-    cosine and BLAS): at most ``(5 + 16 (ratio - 1)) EPS``, and 10 ``EPS`` where the
-    ratio is below 3. The constant allows twice that (and three times at ratio 1).
 
+def refinement_rtol(ratio: float) -> float:
+    """How far rounding may move a refined polyline, relative to its size (a circle's
+    radius, else its largest coordinate), when neighbouring gaps or edges of the input
+    differ by at most ``ratio``: ``REFINEMENT_ROUNDING * (1 + ratio) * EPS``.
+
+    A rounding model, its constant measured. Each input point is off by a few ``EPS``
+    of the size, so a chord ``h`` long points the right way only to about ``EPS / h``;
+    a step reads the curvature across that chord and carries it over the next span,
+    ``H`` long, so the new point there moves by about ``(H / h) EPS``, the ratio. Later
+    steps, on evener spacing, add little. With every input point moved by up to 2
+    units in the last place (standing in for another CPU's sine, cosine and BLAS):
+
+    - circles, 1,400 random spacings (3 to 100 points, ratios 1 to 14,000, depth 3 to
+      6, 2D and 3D, closed and open with constant-curvature ends; circle-four-point,
+      circle-fit, conic-fit): off the circle by at most ``(5 + 16 (ratio - 1)) EPS``,
+      and by 10 ``EPS`` where the ratio is below 3;
+    - lines, 1,400 random spacings, every scheme, natural and constant-curvature ends:
+      off the line by at most ``1.6 (1 + ratio) EPS``;
+    - a similarity, reversal or mirror of 300 random polygons per scheme, refined,
+      against the refinement transformed: at most ``1.2 (1 + ratio) EPS``.
+
+    The constant allows twice the worst of these (and three times at ratio 1).
     Not-a-knot ends extrapolate the curvature by the end gap ratio at every level:
-    their error is not of this form (see tests/test_circle4.py).
+    their error has no such form (tests/test_circle4.py).
     """
-    return CIRCLE_ROUNDING * (1.0 + spacing_ratio(angles, closed)) * EPS
+    return REFINEMENT_ROUNDING * (1.0 + ratio) * EPS
+
+
+def circle_rtol(angles: ArrayLike, closed: bool = False) -> float:
+    """:func:`refinement_rtol` for points at ``angles`` on a circle (radians, sorted)."""
+    return refinement_rtol(spacing_ratio(angles, closed))
 
 
 def assert_on_circle(
