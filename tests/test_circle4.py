@@ -4,10 +4,30 @@ import numpy as np
 import pytest
 
 from circlesub.schemes import refine_polyline
-from circlesub.schemes.testing import assert_on_circle, circle_error, circle_points, random_angles
+from circlesub.schemes.testing import (
+    EPS,
+    assert_on_circle,
+    circle_error,
+    circle_points,
+    circle_rtol,
+    edge_ratio,
+    random_angles,
+    refinement_rtol,
+    spacing_ratio,
+)
 from reference import circle_four_point_closed
 
 SCHEME = "circle-four-point"
+#: Not-a-knot ends extrapolate the end axis by the end gap ratio at every level (see
+#: test_not_a_knot_conditioning), so their rounding has no circle_rtol form. Measured
+#: on 2,000 random open arcs with neighbouring gaps within a factor 12 (3 to 200 points,
+#: 2D and 3D, depth 4 to 8, every point moved by up to 2 ulp): off the circle by at most
+#: 1.3e4 EPS (2.9e-12, four points in 3D); this allows ten times that.
+NOT_A_KNOT_RTOL = 3e-11
+
+
+def open_arc_rtol(end: str, angles: np.ndarray) -> float:
+    return NOT_A_KNOT_RTOL if end == "not-a-knot" else circle_rtol(angles)
 
 
 def rotation(rng: np.random.Generator) -> np.ndarray:
@@ -19,11 +39,12 @@ def rotation(rng: np.random.Generator) -> np.ndarray:
 @pytest.mark.parametrize("placement", ["geometric", "bisector"])
 def test_closed_circle_any_spacing_2d(n, placement):
     rng = np.random.default_rng(n)
-    pts = circle_points(random_angles(rng, n), 2.5, (3.0, -1.0))
+    angles = random_angles(rng, n)
+    pts = circle_points(angles, 2.5, (3.0, -1.0))
     depth = 8 if n < 100 else 3
     out = refine_polyline(pts, SCHEME, depth, closed=True, placement=placement)
     assert len(out) == n * 2**depth
-    assert_on_circle(out, (3.0, -1.0), 2.5)
+    assert_on_circle(out, (3.0, -1.0), 2.5, rtol=circle_rtol(angles, closed=True))
 
 
 @pytest.mark.parametrize("n", [3, 5, 40])
@@ -31,9 +52,10 @@ def test_closed_circle_tilted_3d(n):
     rng = np.random.default_rng(10 + n)
     rot = rotation(rng)
     center = (1.0, 2.0, -3.0)
-    pts = circle_points(random_angles(rng, n), 0.7, center, rot)
+    angles = random_angles(rng, n)
+    pts = circle_points(angles, 0.7, center, rot)
     out = refine_polyline(pts, SCHEME, 8, closed=True)
-    assert_on_circle(out, center, 0.7, normal=rot[:, 2])
+    assert_on_circle(out, center, 0.7, normal=rot[:, 2], rtol=circle_rtol(angles, closed=True))
 
 
 @pytest.mark.parametrize("end", ["not-a-knot", "constant-curvature"])
@@ -53,35 +75,40 @@ def test_open_arc(end, n, dim):
     depth = 8 if n < 100 else 4
     out = refine_polyline(pts, SCHEME, depth, start=end, end=end)
     assert len(out) == (n - 1) * 2**depth + 1
-    assert_on_circle(out, center, 3.0, normal=None if dim == 2 else rot[:, 2])
+    normal = None if dim == 2 else rot[:, 2]
+    assert_on_circle(out, center, 3.0, normal=normal, rtol=open_arc_rtol(end, angles))
 
 
 def test_not_a_knot_conditioning():
     """Not-a-knot extrapolates V_A = V_B + k (V_B - V_C) with k = |AB|/|BC|, so the
     input's own rounding (a chord h long has its direction only to eps/h) is amplified
-    by k at each level: with gap ratios in the thousands the arc is kept to ~1e-6,
-    not 1e-12. Constant curvature and closed curves have no such amplification."""
-    worst_nak = worst_cc = 0.0
+    by k at each level: with gap ratios in the thousands the arc is kept to ~1e-9
+    (2.2e-10 here; 7.6e-10 at worst with the points moved by up to 2 ulp, in 1,600
+    runs), not to circle_rtol. Constant curvature has no such amplification."""
+    worst_nak = 0.0
     for seed in range(40):
         rng = np.random.default_rng(seed)
-        pts = circle_points(random_angles(rng, 9, span=5.0), 3.0)
+        angles = random_angles(rng, 9, span=5.0)
+        pts = circle_points(angles, 3.0)
         nak = refine_polyline(pts, SCHEME, 8, start="not-a-knot", end="not-a-knot")
         cc = refine_polyline(pts, SCHEME, 8, start="constant-curvature", end="constant-curvature")
         worst_nak = max(worst_nak, circle_error(nak, (0, 0), 3.0))
-        worst_cc = max(worst_cc, circle_error(cc, (0, 0), 3.0))
-    assert worst_cc < 1e-12
-    assert worst_nak < 1e-5
+        assert circle_error(cc, (0, 0), 3.0) <= circle_rtol(angles)
+    assert worst_nak < 1e-8  # the measured worst, times 13
 
 
 @pytest.mark.parametrize("end", ["not-a-knot", "constant-curvature"])
 def test_gap_wider_than_a_semicircle(end):
-    pts = circle_points([0.0, 0.5, 1.0], 1.0)  # the closing span is 300 degrees
-    assert_on_circle(refine_polyline(pts, SCHEME, 8, closed=True), (0, 0), 1.0)
+    angles = [0.0, 0.5, 1.0]
+    pts = circle_points(angles, 1.0)  # the closing span is 300 degrees
+    out = refine_polyline(pts, SCHEME, 8, closed=True)
+    assert_on_circle(out, (0, 0), 1.0, rtol=circle_rtol(angles, closed=True))
     # Open: an interior span of 195 degrees, and end spans of 195 and 200 degrees
-    # (four real points on one circle around each).
+    # (four real points on one circle around each). Not-a-knot's end gap ratios of 11
+    # put these 7,200 EPS (1.6e-12) off at worst with the points moved by 2 ulp.
     for angles in ([0.0, 0.3, 3.7, 4.0], [0.0, 3.4, 3.7, 4.0], [0.0, 0.3, 0.6, 4.1]):
-        open_arc = circle_points(angles, 1.0)
-        assert_on_circle(refine_polyline(open_arc, SCHEME, 8, start=end, end=end), (0, 0), 1.0)
+        out = refine_polyline(circle_points(angles, 1.0), SCHEME, 8, start=end, end=end)
+        assert_on_circle(out, (0, 0), 1.0, rtol=open_arc_rtol(end, np.array(angles)))
 
 
 HAIRPIN = np.array([[0, 0], [10, 0], [5, 1], [3, 4], [4, 8]], dtype=float)  # issue 10
@@ -94,7 +121,9 @@ def test_hairpin_at_an_end_takes_the_minor_arc(end):
     stays near the input (it drew a loop down to y = -24.9 before)."""
     out = refine_polyline(HAIRPIN, SCHEME, 5, start=end, end=end)
     if end == "constant-curvature":
-        np.testing.assert_allclose(out[16], [5.866451, -0.971093], atol=1e-6)
+        # To the 6 decimals given: half a unit of the last one (the refinement's own
+        # rounding, 1e-14 here, is far inside the 1.5e-7 the value leaves).
+        np.testing.assert_allclose(out[16], [5.866451, -0.971093], rtol=0, atol=5e-7)
     assert out[:, 1].min() > -2.0 and out[:, 1].max() <= 8.0
 
 
@@ -105,7 +134,8 @@ def test_three_point_hairpin_takes_the_minor_arc():
     pts = circle_points([0.0, 0.4, 4.5], 1.0)
     new = refine_polyline(pts, SCHEME, 1, start="constant-curvature", end="constant-curvature")[3]
     chord_mid, half = (pts[1] + pts[2]) / 2, np.linalg.norm(pts[2] - pts[1]) / 2
-    assert np.linalg.norm(new - chord_mid) <= half * (1 + 1e-12)
+    # Inside by 0.28 of 0.89, far beyond any rounding: no allowance needed.
+    assert np.linalg.norm(new - chord_mid) <= half
 
 
 def test_interpolates_input_exactly():
@@ -120,17 +150,25 @@ def test_interpolates_input_exactly():
 def test_agrees_with_plain_reference():
     rng = np.random.default_rng(5)
     pts = rng.normal(size=(12, 3))
+    # Two forms of one step, the reference with BLAS norms: measured on 1,500 random
+    # inputs like this one, at most 10.7 EPS of the largest coordinate apart (1.2 here).
     np.testing.assert_allclose(
-        refine_polyline(pts, SCHEME, 1, closed=True), circle_four_point_closed(pts), atol=1e-13
+        refine_polyline(pts, SCHEME, 1, closed=True),
+        circle_four_point_closed(pts),
+        rtol=0,
+        atol=64 * EPS * np.abs(pts).max(),
     )
 
 
 @pytest.mark.parametrize("misprint", ["printed_apex", "printed_weight", "printed_r_order"])
 def test_each_printed_misprint_breaks_circles(misprint):
     rng = np.random.default_rng(8)
-    pts = circle_points(random_angles(rng, 9, max_gap=2.0), 1.0)
-    assert_on_circle(circle_four_point_closed(pts), (0, 0), 1.0)
+    angles = random_angles(rng, 9, max_gap=2.0)
+    pts = circle_points(angles, 1.0)
+    assert_on_circle(circle_four_point_closed(pts), (0, 0), 1.0, rtol=circle_rtol(angles, True))
     printed = circle_four_point_closed(pts, **{misprint: True})
+    # Each misprint leaves the circle by 0.09 to 0.65: 1e-3 is far from both that and
+    # any rounding (circle_rtol, 1e-13).
     assert circle_error(printed, (0, 0), 1.0) > 1e-3
 
 
@@ -138,10 +176,15 @@ def test_straight_line_stays_straight():
     rng = np.random.default_rng(4)
     t = np.sort(rng.uniform(0, 10, 12))
     pts = np.column_stack((t, 2 * t + 1, -t))
+    size = np.abs(pts).max()
     for end in ["natural", "not-a-knot", "constant-curvature"]:
         out = refine_polyline(pts, SCHEME, 5, start=end, end=end)
-        np.testing.assert_allclose(out[:, 1], 2 * out[:, 0] + 1, atol=1e-12)
-        np.testing.assert_allclose(out[:, 2], -out[:, 0], atol=1e-12)
+        # A line is a circle of infinite radius: the same rounding models, relative
+        # to the largest coordinate (and the test's own 2 x + 1, half an ulp).
+        rtol = NOT_A_KNOT_RTOL if end == "not-a-knot" else refinement_rtol(spacing_ratio(t))
+        atol = (rtol + EPS) * size
+        np.testing.assert_allclose(out[:, 1], 2 * out[:, 0] + 1, rtol=0, atol=atol)
+        np.testing.assert_allclose(out[:, 2], -out[:, 0], rtol=0, atol=atol)
         assert np.all(np.diff(out[:, 0]) > 0)
 
 
@@ -154,7 +197,8 @@ def test_similarity_invariance():
     for closed in [False, True]:
         a = refine_polyline(pts, SCHEME, 4, closed=closed) @ rot.T * scale + shift
         b = refine_polyline(moved, SCHEME, 4, closed=closed)
-        np.testing.assert_allclose(a, b, atol=1e-11 * scale)
+        atol = refinement_rtol(edge_ratio(pts, closed)) * np.abs(b).max()
+        np.testing.assert_allclose(a, b, rtol=0, atol=atol)
 
 
 def test_reversal_reverses_output():
@@ -162,10 +206,12 @@ def test_reversal_reverses_output():
     pts = rng.normal(size=(11, 3))
     out = refine_polyline(pts, SCHEME, 4)
     back = refine_polyline(pts[::-1], SCHEME, 4)
-    np.testing.assert_allclose(back[::-1], out, atol=1e-12)
+    atol = refinement_rtol(edge_ratio(pts)) * np.abs(pts).max()
+    np.testing.assert_allclose(back[::-1], out, rtol=0, atol=atol)
     closed = refine_polyline(pts, SCHEME, 3, closed=True)
     closed_back = refine_polyline(pts[::-1], SCHEME, 3, closed=True)
-    np.testing.assert_allclose(np.roll(closed_back[::-1], -7, axis=0), closed, atol=1e-12)
+    atol = refinement_rtol(edge_ratio(pts, closed=True)) * np.abs(pts).max()
+    np.testing.assert_allclose(np.roll(closed_back[::-1], -7, axis=0), closed, rtol=0, atol=atol)
 
 
 @pytest.mark.parametrize("dim", [2, 3])
@@ -184,7 +230,12 @@ def test_too_tight_not_a_knot_end_is_the_semicircle_rule(dim):
         (pts[0], pts[1], out[1], d[0] / d[1]),
         (pts[4], pts[3], out[7], d[3] / d[2]),
     ):
+        # The ratio of the distances is the step's placement ratio. One step, so no
+        # not-a-knot amplification: refinement_rtol's rounding on each distance (22 or
+        # more), and 4 EPS for the norms and quotients of both sides.
         np.testing.assert_allclose(
-            np.linalg.norm(new - a) / np.linalg.norm(new - b), np.sqrt(ratio)
+            np.linalg.norm(new - a) / np.linalg.norm(new - b),
+            np.sqrt(ratio),
+            rtol=2 * refinement_rtol(edge_ratio(pts)) * np.abs(pts).max() / d.min() + 4 * EPS,
         )
         assert np.linalg.norm(new - (a + b) / 2) <= np.linalg.norm(b - a) / 2
