@@ -7,10 +7,37 @@ import circlesub.schemes.circlefit  # noqa: F401  (registers circle-fit)
 from circlesub.schemes.batch import Batch
 from circlesub.schemes.errors import SchemeError
 from circlesub.schemes.refine import refine, refine_polyline
-from circlesub.schemes.testing import assert_on_circle, circle_points, random_angles
+from circlesub.schemes.testing import (
+    EPS,
+    assert_on_circle,
+    circle_points,
+    circle_rtol,
+    edge_ratio,
+    random_angles,
+    refinement_rtol,
+    spacing_ratio,
+)
 
 SCHEME = "circle-fit"
 CENTER = np.array([3.0, -1.0])
+
+
+def normal_atol(angles: np.ndarray, radius: float, depth: int) -> float:
+    """Bound on how far a normal after ``depth`` steps is from the radial direction at
+    its point (absolute, per component), for points at ``angles`` on a circle round
+    CENTER.
+
+    Every point is within ``delta`` of its exact place: the input's rounding (the
+    cosine within 2 ulp, the product and the centre half an ulp each: ``3 sqrt 2 EPS``
+    of the largest coordinate, 5 rounded up) plus circle_rtol. An estimated normal
+    (the three-point circle's) turns with the three chords around its point, each by
+    at most ``2 delta / h``: ``6 delta / h``; a new point's (the chord's normal) with
+    its chord, ``h / 2**(depth - 1)`` long at the last step. The test's radial
+    direction turns by ``delta / radius``; unit vectors round by a few EPS (8).
+    """
+    delta = 5 * EPS * (radius + np.abs(CENTER).max()) + circle_rtol(angles) * radius
+    h = 2 * radius * np.sin(np.diff(angles).min() / 2)
+    return max(6, 2 * 2.0 ** (depth - 1)) * delta / h + delta / radius + 8 * EPS
 
 
 def radial(pts: np.ndarray, center: np.ndarray = CENTER) -> np.ndarray:
@@ -47,25 +74,37 @@ def printed_sign_closed(p: np.ndarray, normals: np.ndarray, depth: int) -> np.nd
 
 
 def test_normals_carried_for_every_output_point():
-    pts = circle_points(np.array([0.0, 0.4, 1.1, 1.5]), 2.0, CENTER)
+    angles = np.array([0.0, 0.4, 1.1, 1.5])
+    pts = circle_points(angles, 2.0, CENTER)
     batch = Batch(pts, np.array([0, 4]), np.array([False]))
     once = refine(batch, SCHEME, 1)
     assert once.normals is not None and once.normals.shape == (7, 2)
-    np.testing.assert_allclose(np.hypot(*once.normals.T), 1.0, rtol=0, atol=1e-15)
+    # Unit vectors v / sqrt(v . v): 2 EPS per component, and hypot's 1 ulp.
+    np.testing.assert_allclose(np.hypot(*once.normals.T), 1.0, rtol=0, atol=4 * EPS)
     # Estimated normals point left of travel (inward on this counter-clockwise arc).
-    np.testing.assert_allclose(once.normals, -radial(once.points), atol=1e-14)
-    # A second step from the carried normals equals two steps at once.
+    atol = normal_atol(angles, 2.0, 1)
+    np.testing.assert_allclose(once.normals, -radial(once.points), rtol=0, atol=atol)
+    # A second step from the carried normals equals two steps at once, up to the
+    # gate's rescaling of given normals to unit length (they are unit to 2 EPS, so
+    # it moves them by up to 4 EPS, and the points with them, inside refinement_rtol).
+    # Bit equality held for these very bits, but not for 7 % of the inputs moved by
+    # 1 or 2 ulp (another libm's cosine): 1 ulp apart.
     twice = refine(once, SCHEME, 1)
-    np.testing.assert_array_equal(twice.points, refine(batch, SCHEME, 2).points)
+    atol = circle_rtol(angles) * np.abs(pts).max()
+    np.testing.assert_allclose(twice.points, refine(batch, SCHEME, 2).points, rtol=0, atol=atol)
 
 
 def test_given_normals_are_kept_at_old_points():
-    pts = circle_points(np.array([0.0, 0.4, 1.1, 1.5, 2.0]), 2.0, CENTER)
+    angles = np.array([0.0, 0.4, 1.1, 1.5, 2.0])
+    pts = circle_points(angles, 2.0, CENTER)
     normals = radial(pts)  # outward
     batch = Batch(pts, np.array([0, 5]), np.array([False]), normals)
     out = refine(batch, SCHEME, 3)
-    np.testing.assert_allclose(out.normals[::8], normals, rtol=0, atol=1e-16)
-    np.testing.assert_allclose(out.normals, radial(out.points), atol=1e-14)
+    # Kept, but rescaled to unit length: |normals| is 1 to 2 EPS, hypot's ulp and the
+    # quotient's half: 4 EPS. (1e-16, less than one ulp of 1, held on these points only.)
+    np.testing.assert_allclose(out.normals[::8], normals, rtol=0, atol=4 * EPS)
+    atol = normal_atol(angles, 2.0, 3)
+    np.testing.assert_allclose(out.normals, radial(out.points), rtol=0, atol=atol)
 
 
 # ---------------------------------------------------------------- circles
@@ -76,12 +115,13 @@ def test_given_normals_are_kept_at_old_points():
 def test_closed_circle_uneven_spacing(n, normals):
     rng = np.random.default_rng(n)
     # Spans below a semicircle: [CJ] takes the arc nearest the chord.
-    pts = circle_points(random_angles(rng, n, max_gap=3.0), 2.5, CENTER)
+    angles = random_angles(rng, n, max_gap=3.0)
+    pts = circle_points(angles, 2.5, CENTER)
     given = {"estimated": None, "inward": -radial(pts), "outward": radial(pts)}[normals]
     depth = 8 if n < 100 else 6
     out = refine_polyline(pts, SCHEME, depth, closed=True, normals=given)
     assert len(out) == n * 2**depth
-    assert_on_circle(out, CENTER, 2.5)
+    assert_on_circle(out, CENTER, 2.5, rtol=circle_rtol(angles, closed=True))
     # ... and in order round the circle (no folding).
     turn = np.diff(np.unwrap(np.arctan2(*(out - CENTER).T[::-1])))
     assert (turn > 0).all()
@@ -91,13 +131,14 @@ def test_closed_circle_uneven_spacing(n, normals):
 @pytest.mark.parametrize("normals", ["estimated", "inward", "outward"])
 def test_open_arc_constant_curvature(n, normals):
     rng = np.random.default_rng(100 + n)
-    pts = circle_points(random_angles(rng, n, span=5.0), 3.0, (0.5, 0.25))
+    angles = random_angles(rng, n, span=5.0)
+    pts = circle_points(angles, 3.0, (0.5, 0.25))
     c = np.array([0.5, 0.25])
     given = {"estimated": None, "inward": -radial(pts, c), "outward": radial(pts, c)}[normals]
     depth = 8 if n < 100 else 5
     out = refine_polyline(pts, SCHEME, depth, normals=given, start="constant-curvature")
     assert len(out) == (n - 1) * 2**depth + 1
-    assert_on_circle(out, c, 3.0)
+    assert_on_circle(out, c, 3.0, rtol=circle_rtol(angles))
 
 
 def in_order(out: np.ndarray, center: np.ndarray, closed: bool) -> bool:
@@ -118,7 +159,7 @@ def test_closed_circle_with_a_gap_over_180_degrees(angles, normals, turn):
     pts = circle_points(turn * np.array(angles), 2.5, CENTER)
     given = {"estimated": None, "inward": -radial(pts), "outward": radial(pts)}[normals]
     out = refine_polyline(pts, SCHEME, 6, closed=True, normals=given)
-    assert_on_circle(out, CENTER, 2.5)
+    assert_on_circle(out, CENTER, 2.5, rtol=circle_rtol(angles, closed=True))
     assert in_order(out, CENTER, closed=True)
     turns = np.angle(np.exp(1j * np.diff(np.arctan2(*(out - CENTER).T[::-1]))))
     assert np.sign(turns[0]) == turn
@@ -138,7 +179,7 @@ def test_open_arc_over_180_degrees(angles, normals):
     pts = circle_points(angles, 3.0, CENTER)
     given = {"estimated": None, "inward": -radial(pts), "outward": radial(pts)}[normals]
     out = refine_polyline(pts, SCHEME, 6, normals=given)
-    assert_on_circle(out, CENTER, 3.0)
+    assert_on_circle(out, CENTER, 3.0, rtol=circle_rtol(angles))
     assert in_order(out, CENTER, closed=False)
 
 
@@ -153,17 +194,21 @@ def test_hairpin_at_an_end_makes_no_loop():
 
 def test_clockwise_circle():
     rng = np.random.default_rng(7)
-    pts = circle_points(random_angles(rng, 12, max_gap=2.0)[::-1], 0.3, CENTER)
-    assert_on_circle(refine_polyline(pts, SCHEME, 8, closed=True), CENTER, 0.3)
+    angles = random_angles(rng, 12, max_gap=2.0)[::-1]
+    pts = circle_points(angles, 0.3, CENTER)
+    out = refine_polyline(pts, SCHEME, 8, closed=True)
+    assert_on_circle(out, CENTER, 0.3, rtol=circle_rtol(angles, closed=True))
 
 
 def test_natural_end_is_not_circular_but_finite():
-    pts = circle_points(np.linspace(0, 2, 6), 1.0)
+    angles = np.linspace(0, 2, 6)
+    pts = circle_points(angles, 1.0)
     out = refine_polyline(pts, SCHEME, 5, start="natural", end="natural")
     assert np.isfinite(out).all()
     r = np.hypot(*out.T)
-    assert np.abs(r[:32] - 1).max() > 1e-4  # the end span is flattened
-    assert np.abs(r[64:-64] - 1).max() < 1e-14  # the inner spans are not
+    assert np.abs(r[:32] - 1).max() > 1e-4  # the end span is flattened (by 0.011)
+    # The inner spans are not: their normals are the points' own.
+    assert np.abs(r[64:-64] - 1).max() <= circle_rtol(angles) + EPS  # + hypot's ulp
 
 
 def test_not_a_knot_is_refused_by_name():
@@ -178,14 +223,15 @@ def test_three_d_is_refused():
 
 def test_printed_sign_leaves_the_circle():
     rng = np.random.default_rng(3)
-    pts = circle_points(random_angles(rng, 9, max_gap=2.0), 2.5, CENTER)
+    angles = random_angles(rng, 9, max_gap=2.0)
+    pts = circle_points(angles, 2.5, CENTER)
     for normals in (radial(pts), -radial(pts)):
         ours = refine_polyline(pts, SCHEME, 4, closed=True, normals=normals)
-        assert_on_circle(ours, CENTER, 2.5)
+        assert_on_circle(ours, CENTER, 2.5, rtol=circle_rtol(angles, closed=True))
         printed = printed_sign_closed(pts, normals, 4)
         np.testing.assert_array_equal(printed[::16], ours[::16])  # same old points
         err = np.abs(np.linalg.norm(printed - CENTER, axis=1) - 2.5).max() / 2.5
-        assert err > 1e-2
+        assert err > 1e-2  # a property, far from any rounding (circle_rtol: 1e-13)
 
 
 # ---------------------------------------------------------------- lines, invariance
@@ -199,7 +245,10 @@ def test_straight_line_stays_straight(closed):
     if closed:  # a closed polyline along one line: there and back
         pts = np.concatenate((pts, pts[-2:0:-1] * [1, 1]))
     out = refine_polyline(pts, SCHEME, 6, closed=closed)
-    np.testing.assert_allclose(out[:, 1], 0.5 * out[:, 0] - 1, atol=1e-14)
+    # A line is a circle of infinite radius: refinement_rtol relative to the largest
+    # coordinate (and the test's own 0.5 x - 1, half an ulp).
+    atol = (refinement_rtol(spacing_ratio(t)) + EPS) * np.abs(pts).max()
+    np.testing.assert_allclose(out[:, 1], 0.5 * out[:, 0] - 1, rtol=0, atol=atol)
     assert np.isfinite(out).all()
 
 
@@ -211,13 +260,14 @@ def test_similarity_invariance(closed):
     rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     moved = scale * pts @ rot.T + shift
     out = refine_polyline(pts, SCHEME, 5, closed=closed)
+    expected = scale * out @ rot.T + shift
+    atol = refinement_rtol(edge_ratio(pts, closed)) * np.abs(expected).max()
     np.testing.assert_allclose(
-        refine_polyline(moved, SCHEME, 5, closed=closed), scale * out @ rot.T + shift, atol=1e-12
+        refine_polyline(moved, SCHEME, 5, closed=closed), expected, rtol=0, atol=atol
     )
+    # Exact: negating y commutes with every operation (rounding is symmetric).
     mirror = pts * [1, -1]
-    np.testing.assert_allclose(
-        refine_polyline(mirror, SCHEME, 5, closed=closed), out * [1, -1], atol=1e-13
-    )
+    np.testing.assert_array_equal(refine_polyline(mirror, SCHEME, 5, closed=closed), out * [1, -1])
 
 
 @pytest.mark.parametrize("closed", [False, True])
@@ -228,7 +278,8 @@ def test_reversing_reverses(closed):
     back = refine_polyline(pts[::-1], SCHEME, 5, closed=closed)
     if closed:  # the reversed closed polyline starts at the old last point
         back = np.roll(back[::-1], 1 - 2**5, axis=0)
-    np.testing.assert_allclose(back[::-1] if not closed else back, out, atol=1e-13)
+    atol = refinement_rtol(edge_ratio(pts, closed)) * np.abs(pts).max()
+    np.testing.assert_allclose(back[::-1] if not closed else back, out, rtol=0, atol=atol)
 
 
 def test_reversing_with_fixed_directions():
@@ -249,7 +300,8 @@ def test_reversing_with_fixed_directions():
         start={"type": "fixed-direction", "tangent": [-x for x in t1]},
         end={"type": "fixed-direction", "tangent": [-x for x in t0]},
     )
-    np.testing.assert_allclose(back[::-1], fwd, atol=1e-14)
+    atol = refinement_rtol(edge_ratio(pts)) * np.abs(pts).max()
+    np.testing.assert_allclose(back[::-1], fwd, rtol=0, atol=atol)
 
 
 def test_batch_equals_separate_polylines():
