@@ -16,8 +16,17 @@ from circlesub.schemes import (
     refine_polyline,
     scheme_names,
 )
+from circlesub.schemes.circle4 import RATIO_FLOOR
 from circlesub.schemes.gate import validate
-from circlesub.schemes.testing import assert_on_circle, circle_error, circle_points
+from circlesub.schemes.testing import (
+    EPS,
+    assert_on_circle,
+    circle_error,
+    circle_points,
+    circle_rtol,
+    refinement_rtol,
+    spacing_ratio,
+)
 
 SCHEMES = scheme_names()
 
@@ -84,7 +93,17 @@ def test_straight_input_stays_straight(name, closed):
     if closed:  # a degenerate closed "polygon" back and forth along the line
         pts = np.concatenate((pts, pts[-2:0:-1]))
     out = refine_polyline_all(scheme, pts, closed)
-    np.testing.assert_allclose(out[:, 1], 1 - 0.5 * out[:, 0], atol=1e-12)
+    # A line is a circle of infinite radius: refinement_rtol relative to the largest
+    # coordinate (and the test's own 1 - 0.5 x, half an ulp). circle-four-point puts
+    # the new point of a span into a cusp (the closed polygon's two ends) RATIO_FLOOR
+    # of the way along, a spacing ratio of 1 / RATIO_FLOOR: that rounding put it 3e-11
+    # (1.4e5 EPS) off the line, which the old atol of 1e-12 hid only through
+    # assert_allclose's default rtol of 1e-7.
+    ratio = spacing_ratio(t)
+    if closed and name == "circle-four-point":
+        ratio = 1 / RATIO_FLOOR
+    atol = (refinement_rtol(ratio) + EPS) * np.abs(pts).max()
+    np.testing.assert_allclose(out[:, 1], 1 - 0.5 * out[:, 0], rtol=0, atol=atol)
 
 
 def refine_polyline_all(scheme, pts, closed):
@@ -169,9 +188,10 @@ def test_open_arc_kept_by_true_tangents_and_circle_points(name):
         ),
     }
     for start, end in ends.values():
-        assert_on_circle(refine_polyline(pts, name, 7, start=start, end=end), (0, 0), 1.0)
+        out = refine_polyline(pts, name, 7, start=start, end=end)
+        assert_on_circle(out, (0, 0), 1.0, rtol=circle_rtol(angles))
     natural = refine_polyline(pts, name, 7, start="natural", end="natural")
-    assert circle_error(natural, (0, 0), 1.0) > 1e-4
+    assert circle_error(natural, (0, 0), 1.0) > 1e-4  # by 0.03: a property, not rounding
 
 
 @pytest.mark.parametrize("name", SCHEMES)
@@ -181,7 +201,9 @@ def test_closed_curves_have_no_seam(name):
     out = refine_polyline(pts, name, 4, closed=True)
     for k in (1, 3, 6):
         rolled = refine_polyline(np.roll(pts, -k, axis=0), name, 4, closed=True)
-        np.testing.assert_allclose(rolled, np.roll(out, -k * 16, axis=0), atol=1e-12)
+        # Exact: every new point is the same expression of the same neighbours, in the
+        # same order, wherever the polyline starts (and scaled by the same power of 2).
+        np.testing.assert_array_equal(rolled, np.roll(out, -k * 16, axis=0))
 
 
 @pytest.mark.parametrize("name", SCHEMES)
