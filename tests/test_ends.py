@@ -7,6 +7,7 @@ from click.testing import CliRunner
 
 from circlesub.main import cli
 from circlesub.schemes import EndCondition, EndKind, SchemeError, refine_polyline
+from circlesub.schemes.testing import EPS
 
 SAME = [
     ("natural", EndCondition(EndKind.NATURAL)),
@@ -84,4 +85,7 @@ def test_api_cli_and_config_spellings_give_the_same_curve(tmp_path):
     assert outputs[0] == outputs[1] == outputs[2]
     rows = [line.split(",") for line in outputs[0].splitlines()[1:]]
     xy = np.array([[float(r[-2]), float(r[-1])] for r in rows])
-    np.testing.assert_allclose(xy, api, atol=1e-11)
+    # Written to 12 decimals: half a unit of the last, and the read back rounds by
+    # half an ulp (the refinement is the same call, the same bits).
+    atol = 0.5e-12 + EPS * np.abs(api).max()
+    np.testing.assert_allclose(xy, api, rtol=0, atol=atol)
