@@ -14,8 +14,19 @@ from numpy.testing import assert_allclose, assert_array_equal
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document
 from circlesub.readers import Limits, ReadResult, format_of, read_document
-from circlesub.schemes.testing import circle_error
+from circlesub.schemes.testing import EPS, circle_error
 from profiles import examples
+
+
+def transform_atol(expected: list) -> float:
+    """Bound on the error of a point read through SVG transforms: each matrix entry is
+    a parameter, or a cosine, sine or tangent of an angle (up to 360 degrees) off by
+    the angle's rounding (2 pi EPS) and the function's 2 ulp, under 9 EPS of its
+    size; composing the matrices and applying them (sums of 2 or 3 products, BLAS)
+    adds 4 EPS of the result's size (the expected coordinates, translations included,
+    plus 1): 16 EPS of that size covers both."""
+    return 16 * EPS * (1 + float(np.abs(expected).max()))
+
 
 LIMITS = Limits()
 SVG_HEAD = '<svg xmlns="http://www.w3.org/2000/svg">'
@@ -223,7 +234,7 @@ def test_svg_nested_group_transforms_style_and_canvas() -> None:
     doc = read("a.svg", svg(body, head)).document
     p, q = doc.polylines
     assert p.id == "p" and p.where == "a.svg: path#p" and p.closed is False
-    assert_allclose(p.points, [[10, 0], [10, 2]], atol=1e-12)
+    assert_allclose(p.points, [[10, 0], [10, 2]], rtol=0, atol=transform_atol([[10, 2]]))
     assert p.style == {"stroke": "red", "class": "k", "style": "fill:none"}
     assert q.id == "polyline-2" and q.where == "a.svg: polyline[1]"
     assert q.style == {"stroke": "blue", "stroke-width": "3"}
@@ -255,7 +266,7 @@ def test_svg_style_attribute_overrides_inherited() -> None:
 )
 def test_svg_transforms(transform: str, expected: list) -> None:
     (p,) = read("a.svg", svg(f'<line x2="1" transform="{transform}"/>')).document.polylines
-    assert_allclose(p.points, expected, atol=1e-12)
+    assert_allclose(p.points, expected, rtol=0, atol=transform_atol(expected))
 
 
 def test_svg_all_path_commands_end_points() -> None:
@@ -284,7 +295,9 @@ def test_svg_all_path_commands_end_points() -> None:
 )
 def test_svg_number_syntax(d: str, expected: list) -> None:
     (p,) = read("a.svg", svg(f'<path d="{d}"/>')).document.polylines
-    assert_allclose(p.points, expected)
+    # Exact: each point is a number read as Python reads the literal, or a sum of
+    # two such with a short exact result.
+    assert_array_equal(p.points, expected)
 
 
 def test_svg_subpaths() -> None:
@@ -307,20 +320,26 @@ def test_svg_flattened_arcs_lie_on_the_circle() -> None:
     d = "M0 0 A10 10 0 0 1 20 0 a10 10 0 0 1 -20 0 Z"
     (p,) = read("a.svg", svg(f'<path d="{d}"/>'), flatten_curves=True).document.polylines
     assert len(p.points) == 1 + 8 + 8  # 22.5° chords over each half turn
-    assert circle_error(p.points, [10, 0], 10) < 1e-12
-    assert p.points[4, 1] == pytest.approx(-10)  # sweep 1 runs through y < 0 first
+    # The centre and radius come out exact here (a half turn: no square root left);
+    # each point is off its circle by the cosine's and sine's 2 ulp of the radius and
+    # the centre's half ulp of 20 (a rounded angle only moves it along the circle),
+    # and circle_error adds 2.5 EPS: 8 EPS relative, 16 allowed.
+    assert circle_error(p.points, [10, 0], 10) <= 16 * EPS
+    assert p.points[4, 1] == pytest.approx(-10, rel=4 * EPS)  # sweep 1 runs through y < 0
     # A radius too small is scaled up to reach the end point (a half circle again).
     small = read("a.svg", svg('<path d="M0 0 A1 1 0 0 0 20 0"/>'), flatten_curves=True)
-    assert circle_error(small.document.polylines[0].points, [10, 0], 10) < 1e-12
+    assert circle_error(small.document.polylines[0].points, [10, 0], 10) <= 16 * EPS
 
 
 def test_svg_flattened_beziers() -> None:
     d = "M0 0 C0 1 1 1 1 0 S2 -1 2 0 Q3 1 4 0 T6 0"
     (p,) = read("a.svg", svg(f'<path d="{d}"/>'), flatten_curves=True).document.polylines
     assert len(p.points) == 1 + 4 * 8
-    assert_allclose(p.points[4], [0.5, 0.75])  # cubic at t = 1/2
-    assert_allclose(p.points[8 + 4], [1.5, -0.75])  # S reflects the last control point
-    assert_allclose(p.points[24 + 4], [5, -0.5])  # T reflects Q's control point
+    # Exact: t = 4/8, the Bernstein weights and the whole-number control points are
+    # short dyadic numbers, so every product and sum is exact, in any order.
+    assert_array_equal(p.points[4], [0.5, 0.75])  # cubic at t = 1/2
+    assert_array_equal(p.points[8 + 4], [1.5, -0.75])  # S reflects the last control point
+    assert_array_equal(p.points[24 + 4], [5, -0.5])  # T reflects Q's control point
     assert_array_equal(p.points[[8, 16, 24, 32]], [[1, 0], [2, 0], [4, 0], [6, 0]])
 
 
@@ -333,7 +352,7 @@ def test_svg_rect_polygon_line_units() -> None:
     r, g, ln = read("a.svg", svg(body)).document.polylines
     assert r.closed is True and g.closed is True and ln.closed is False
     assert_array_equal(r.points, [[1, 2], [4, 2], [4, 6], [1, 6]])
-    assert_allclose(ln.points, [[96, 0], [96, 96]])
+    assert_allclose(ln.points, [[96, 0], [96, 96]], rtol=EPS, atol=0)  # unit x factor
 
 
 def test_svg_warnings_and_skipped_content() -> None:
