@@ -13,6 +13,7 @@ import pytest
 from circlesub import records
 from circlesub.model import Canvas, Refined
 from circlesub.schemes import Batch
+from circlesub.schemes.testing import assert_within
 from circlesub.writers import (
     curvature_csv,
     curvature_csv_chunks,
@@ -259,7 +260,9 @@ def test_svg_fitted_viewbox_contains_data() -> None:
     assert y0 < xy[:, 1].min() and y0 + h > xy[:, 1].max()
     width, height = float(root.get("width", "")), float(root.get("height", ""))
     assert max(width, height) == 800  # display size in px, the viewBox in data units
-    assert width / height == pytest.approx(w / h, rel=1e-3)
+    # The shorter display side has 4 significant digits (5e-4 relative at most), the
+    # viewBox sides 5 or more (5e-5 each): their ratios agree to 6e-4.
+    assert width / height == pytest.approx(w / h, rel=6.1e-4)
 
 
 def test_svg_empty_and_single_point() -> None:
@@ -320,7 +323,9 @@ def test_json_parses() -> None:
     assert [p["id"] for p in data["polylines"]] == refined.ids
     assert [p["closed"] for p in data["polylines"]] == refined.closed.tolist()
     got = np.array([pt for p in data["polylines"] for pt in p["points"]])
-    np.testing.assert_allclose(got, refined.points, rtol=0, atol=1e-12)
+    # 12 decimals: within half a unit of the last, and the read back rounds by half
+    # an ulp (from 4096 to 8192 that is 9.5e-13 in all; above, the digits round-trip).
+    assert_within(got, refined.points, 0.5e-12 + 0.5 * np.spacing(np.abs(refined.points)))
     assert list(data["polylines"][0]) == ["id", "closed", "points"]
 
 
