@@ -15,6 +15,7 @@ from sketches import CENTRE, JITTER, RADIUS
 
 from circlesub.bezier import fit_cubics, path_data, sample
 from circlesub.main import cli
+from circlesub.schemes.testing import EPS
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 CUBIC_CASES = sorted(
@@ -65,10 +66,14 @@ def assert_g1(start: np.ndarray, controls: np.ndarray, closed: bool, precision: 
     dot = np.sum(incoming * outgoing, axis=1)
     lengths = np.linalg.norm(incoming, axis=1) * np.linalg.norm(outgoing, axis=1)
     assert (dot > 0).all()
-    # Rounding the control points to `precision` decimals tilts a tangent by at most
-    # about 10^-precision / its length.
+    # Rounding the control points to `precision` decimals moves each by 0.71 units of
+    # the last decimal, so tilts each tangent by 1.42 of them over its length: the sine
+    # between the two sides by 2.83 / arm at most. The fitter's controls are collinear
+    # to a few EPS of the coordinates over the arm, and this test's sine rounds by 4 EPS.
     arm = np.minimum(np.linalg.norm(incoming, axis=1), np.linalg.norm(outgoing, axis=1))
-    assert (np.abs(cross) / lengths <= 3 * 10.0**-precision / arm + 1e-9).all()
+    size = np.abs(seg).max()
+    bound = 3 * 10.0**-precision / arm + 8 * EPS * (1 + size / arm)
+    assert (np.abs(cross) / lengths <= bound).all()
 
 
 def test_noisy_circle_becomes_a_few_dozen_smooth_segments() -> None:
@@ -106,6 +111,8 @@ def test_cubic_output_is_within_tolerance_of_polyline_output(case: Path) -> None
         curve = shapely.linestrings(sample(segments(start, controls), 64).reshape(-1, 2))
         points = parse_polyline(d_line)
         line = shapely.linearrings(points) if closed else shapely.linestrings(points)
+        # Both paths written to `precision` decimals: each point 0.71 units of the last
+        # decimal off, the two curves 1.42 (GEOS's own rounding, 1e-13, aside).
         rounding = 2 * 10.0**-precision
         tol = tolerances.get(pid, tolerances[None])
         assert shapely.hausdorff_distance(curve, line, densify=0.1) <= tol + rounding
@@ -136,6 +143,7 @@ def test_cubic_svg_is_much_smaller_at_equal_accuracy() -> None:
     polyline_error, polyline_size = error(5)
     assert polyline_error <= cubic_error
     assert len(cubic_svg) * 4 < polyline_size
+    # Not rounding (sizes are whole numbers): the docstring's figures, to 5 %.
     assert len(cubic_svg) / polyline_size == pytest.approx(1335 / 5790, rel=0.05)
 
 
@@ -149,7 +157,9 @@ def test_fit_on_an_exact_circle_is_one_segment_per_span() -> None:
     assert cubics.deviation[0] <= 0.01
     seg = segments(cubics.start[0], cubics.controls)
     radius = np.linalg.norm(sample(seg, 50), axis=-1)
-    assert np.abs(radius - 10).max() < 2e-3  # a cubic per 45 degrees: 2.7e-4 relative
+    # An approximation threshold, not rounding: measured 1.09e-3 (a cubic per 45
+    # degrees, fitted to the 256-gon), rounding moves it by ~1e-15.
+    assert np.abs(radius - 10).max() < 2e-3
 
 
 def test_splits_where_one_segment_is_not_enough_and_formats_in_bulk() -> None:
