@@ -27,6 +27,7 @@ from circlesub.config import KEYS, Config, load_config
 from circlesub.main import cli
 from circlesub.model import Document
 from circlesub.readers import Limits, read_document
+from circlesub.schemes.testing import EPS
 from circlesub.writers import svg_ids
 from golden import Expect, check_input_points_kept, curvature_table, golden_problem, read_back
 
@@ -154,13 +155,14 @@ def check_preserved(given: Document, output: Document, config: Config) -> None:
         points = points[~repeat]  # repeated points: one in the output
         if len(points) > 1 and (points[-1] == points[0]).all():
             points = points[:-1]  # a closing repeat: written as Z
-        # Written with `precision` decimals (or as given): within half a unit of the last.
-        tol = 0.5 * 10.0**-config.precision * (1 + 1e-9)
+        # Written with `precision` decimals (or as given): within half a unit of the last;
+        # reading both back through the same transforms rounds by 16 EPS of the size
+        # at most (tests/test_readers.py's transform_atol), the subtraction by half an ulp.
+        tol = 0.5 * 10.0**-config.precision
         at = 0
         for point in points:
-            near = (
-                np.abs(after.points[at:] - point).max(axis=1) <= tol + 1e-12 * np.abs(point).max()
-            )
+            slack = 16 * EPS * (1 + np.abs(point).max())
+            near = np.abs(after.points[at:] - point).max(axis=1) <= tol + slack
             found = np.flatnonzero(near)
             assert len(found), f"{before.id}: input point {point.tolist()} is missing"
             at += int(found[0]) + 1
