@@ -30,6 +30,7 @@ from click.testing import CliRunner
 from circlesub import figures
 from circlesub.main import cli
 from circlesub.schemes import Batch
+from circlesub.schemes.testing import EPS
 from golden import golden_problem
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures" / "figures"
@@ -158,7 +159,9 @@ def test_nice_steps() -> None:
     assert figures.nice_step(10, 5) == 2
     assert figures.nice_step(1, 4) == 0.2
     assert figures.nice_step(7, 1) == 10
-    assert figures.nice_step(3e-300, 3) == pytest.approx(1e-300)
+    # 1 (or 10) times 10.0**-300 (or two powers that far down): each power within an
+    # ulp, the products half an ulp each.
+    assert figures.nice_step(3e-300, 3) == pytest.approx(1e-300, rel=4 * EPS, abs=0)
     t = figures.ticks(0.0, 6.3, 6)
     assert t.values.tolist() == [0, 1, 2, 3, 4, 5, 6] and t.labels[-1] == "6"
     t = figures.ticks(0.95, 1.05, 5)
@@ -225,8 +228,12 @@ def test_comb_sides_and_automatic_scale(radius: float) -> None:
     lines, kappa = circle_lines(radius)
     outside = figures.comb(lines, kappa)
     length = np.linalg.norm(outside.tip - outside.base, axis=1)
-    # every hair is the 95th-percentile one: 10 % of the diagonal (2 sqrt 2 r)
-    assert length == pytest.approx(np.full(64, 0.1 * 2 * math.sqrt(2) * radius), rel=1e-3)
+    # every hair is the 95th-percentile one: 10 % of the diagonal (2 sqrt 2 r; the box
+    # is exact, cos(pi) = -1 and sin(pi/2) = 1 in floating point). Rounding: the
+    # diagonal, scale and hair 3 EPS, the unit normal 2 EPS, and base + hair - base
+    # loses the hair's 0.28 r against r, 2.5 EPS per coordinate: under 16 EPS.
+    expected = np.full(64, 0.1 * 2 * math.sqrt(2) * radius)
+    assert length == pytest.approx(expected, rel=16 * EPS, abs=0)
     assert (np.linalg.norm(outside.tip, axis=1) > radius).all()  # away from the centre
     centre = figures.comb(lines, kappa, side="centre")
     assert (np.linalg.norm(centre.tip, axis=1) < radius).all()
@@ -239,7 +246,10 @@ def test_comb_skips_undefined_curvature_and_honours_the_scale() -> None:
     kappa = np.array([np.nan, 0.5, -0.25, np.nan])
     hairs = figures.comb(lines, kappa, scale=2.0)
     assert len(hairs.base) == 2 and not hairs.close.any()
-    assert np.linalg.norm(hairs.tip - hairs.base, axis=1) == pytest.approx([1.0, 0.5])
+    # Scale times curvature is exact; the unit normal 2 EPS, and base + hair - base
+    # loses a hair of 0.5 against coordinates up to 3: 6 EPS per coordinate.
+    lengths = np.linalg.norm(hairs.tip - hairs.base, axis=1)
+    assert lengths == pytest.approx([1.0, 0.5], rel=16 * EPS, abs=0)
 
 
 def test_comb_needs_svg_output(tmp_path: Path) -> None:
