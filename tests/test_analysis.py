@@ -626,7 +626,7 @@ def test_fit_power_law_exact_and_zeros():
     # fit's 4-term sums by a few EPS of p: p within 64 EPS; log c = mean(log y) +
     # p mean(log x) (3.1) within 256 EPS.
     c, p = fit_power_law(x, 3.5 * x**-2.5)
-    assert c == pytest.approx(3.5, rel=256 * EPS) and p == pytest.approx(2.5, abs=64 * EPS)
+    assert c == pytest.approx(3.5, rel=256 * EPS, abs=0) and p == pytest.approx(2.5, abs=64 * EPS)
     c, p = fit_power_law(x, [0.0, 0.0, 0.0, 0.0])
     assert c == 0.0 and math.isnan(p)
     c, p = fit_power_law(x, [1e-16, 2e-17, 0.0, 3e-18])
@@ -634,7 +634,7 @@ def test_fit_power_law_exact_and_zeros():
     c, p = fit_power_law(x, [1e-16, 2e-17, 5e-17, 3e-18], floor=1e-14)
     assert c == 0.0 and math.isnan(p)
     c, p = fit_power_law(x, -(2.0 * x**-2))  # magnitudes are fitted
-    assert c == pytest.approx(2.0, rel=256 * EPS) and p == pytest.approx(2.0, abs=64 * EPS)
+    assert c == pytest.approx(2.0, rel=256 * EPS, abs=0) and p == pytest.approx(2.0, abs=64 * EPS)
 
 
 @pytest.mark.parametrize(

@@ -325,7 +325,7 @@ def test_svg_flattened_arcs_lie_on_the_circle() -> None:
     # the centre's half ulp of 20 (a rounded angle only moves it along the circle),
     # and circle_error adds 2.5 EPS: 8 EPS relative, 16 allowed.
     assert circle_error(p.points, [10, 0], 10) <= 16 * EPS
-    assert p.points[4, 1] == pytest.approx(-10, rel=4 * EPS)  # sweep 1 runs through y < 0
+    assert p.points[4, 1] == pytest.approx(-10, rel=4 * EPS, abs=0)  # sweep 1 runs through y < 0
     # A radius too small is scaled up to reach the end point (a half circle again).
     small = read("a.svg", svg('<path d="M0 0 A1 1 0 0 0 20 0"/>'), flatten_curves=True)
     assert circle_error(small.document.polylines[0].points, [10, 0], 10) <= 16 * EPS

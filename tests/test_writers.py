@@ -262,7 +262,7 @@ def test_svg_fitted_viewbox_contains_data() -> None:
     assert max(width, height) == 800  # display size in px, the viewBox in data units
     # The shorter display side has 4 significant digits (5e-4 relative at most), the
     # viewBox sides 5 or more (5e-5 each): their ratios agree to 6e-4.
-    assert width / height == pytest.approx(w / h, rel=6.1e-4)
+    assert width / height == pytest.approx(w / h, rel=6.1e-4, abs=0)
 
 
 def test_svg_empty_and_single_point() -> None:
