@@ -47,6 +47,7 @@ from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from circlesub.schemes import EndKind, get_scheme, refine_polyline, scheme_names
+from circlesub.schemes.testing import EPS
 
 DEPTH = 4
 GHOST = {  # |ZA| <= GHOST * l for the four-point end rules (None: the dummy point)
@@ -98,14 +99,18 @@ def bound(name: str, end: EndKind, closed: bool, depth: int = DEPTH) -> float:
 
 
 def test_the_bounds():
-    assert disk_bound(1) == pytest.approx(0.5)
-    assert disk_bound(4) == pytest.approx(1.470443, abs=1e-6)
-    assert bound("chaikin", EndKind.NATURAL, False) == pytest.approx(5 / 16)
-    assert bound("cubic-bspline", EndKind.NATURAL, False) == pytest.approx(175 / 256)
-    # a coarse grid search of G_2's maximisation agrees with the closed form
+    # sqrt(8) / 4, its square, 1 minus it, a root and a product: 2.5 EPS.
+    assert disk_bound(1) == pytest.approx(0.5, rel=4 * EPS, abs=0)
+    assert disk_bound(4) == pytest.approx(1.470443, abs=5e-7)  # to the 6 decimals given
+    # Exact: quarters, halves and three quarters of dyadic numbers.
+    assert bound("chaikin", EndKind.NATURAL, False) == 5 / 16
+    assert bound("cubic-bspline", EndKind.NATURAL, False) == 175 / 256
+    # A coarse grid search of G_2's maximisation agrees with the closed form, to the
+    # grid's own error: a maximum on a grid of step h misses by at most |f''| (h/2)^2 / 2,
+    # with |f''| < 6.7 here (g1's own search: < 4.1), h = 1e-5: 8.4e-11 + 0.8 x 5.1e-11.
     s = np.linspace(0, 1, 100001)
     g1 = (s * np.sqrt(1 - s * s)).max()
-    assert (s * (np.sqrt(1 - s * s) + g1)).max() == pytest.approx(disk_bound(2), abs=1e-8)
+    assert (s * (np.sqrt(1 - s * s) + g1)).max() == pytest.approx(disk_bound(2), abs=1.3e-10)
 
 
 def distance_to_polyline(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
@@ -119,7 +124,11 @@ def distance_to_polyline(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
 
 
 def on_one_circle(pts: np.ndarray, closed: bool) -> bool:
-    """Whether four consecutive points lie on one (proper) circle, to 1e-6."""
+    """Whether four consecutive points lie on one (proper) circle, to 1e-6.
+
+    A classification margin, not a rounding bound: the scheme takes a major arc only
+    where the circles agree to SAME_CIRCLE = 1e-8, so walks excluded to 1e-6 stay 100
+    times clear of that, whatever their rounding."""
     pts = np.column_stack((pts, np.zeros(len(pts))))[:, :3]  # 2D as z = 0
     ext = np.vstack((pts, pts[:3])) if closed else pts
     a, b, c = ext[:-2], ext[1:-1], ext[2:]
@@ -192,7 +201,12 @@ def test_refined_points_stay_near_the_input(name, end, data):
     longest = np.linalg.norm(np.diff(reference, axis=0), axis=1).max()
     worst = distance_to_polyline(out, np.vstack((pts, pts[:1])) if closed else pts).max()
     limit = bound(name, end, closed) * longest
-    assert worst <= limit * (1 + 1e-9), f"{worst / longest:.3f} L, bound {limit / longest:.3f} L"
+    # The proof is exact arithmetic; the refined points round by a few EPS of the size
+    # a step (the linear schemes, which come near their bounds, are weighted sums), the
+    # distance by 8 EPS. (The circle schemes' rounding grows with spacing ratios, but
+    # they stay 0.9 L inside their bound.)
+    slack = 64 * EPS * np.abs(reference).max()
+    assert worst <= limit + slack, f"{worst / longest:.3f} L, bound {limit / longest:.3f} L"
     # What issue 10 asks, where the proof above gives more than one edge: within one
     # longest input edge (measured: 0.67 L at most).
     assert worst <= longest, f"{worst / longest:.3f} L: more than one longest edge"
