@@ -8,6 +8,7 @@ import shapely
 
 from circlesub.schemes import Batch, SchemeError, refine, scheme_class, scheme_names
 from circlesub.schemes.adaptive import ROUNDING_MOVE, refine_to_tolerance, step_deviation
+from circlesub.schemes.testing import EPS
 
 TOL = 0.01
 
@@ -41,11 +42,16 @@ def test_depth_auto_keeps_its_promise(name: str) -> None:
         np.testing.assert_array_equal(result.batch.polyline(k), now.points)
         closed = bool(batch.closed[k])
         current = _geometry(now.points, closed)
+        # GEOS measures the distances its own way: a point-to-segment distance is a few
+        # operations on the coordinates, off by at most 8 EPS of their size, and so is
+        # the scheme's own measure, which met TOL: 16 EPS of the size between them.
+        slack = 16 * EPS * np.abs(after.points).max()
         # The next step moves no point farther than TOL from the current polyline ...
         moved = shapely.distance(shapely.points(after.points), current)
-        assert moved.max() <= TOL
+        assert moved.max() <= TOL + slack
         # ... and, both ways, the polylines stay within TOL (independent check: GEOS).
-        assert shapely.hausdorff_distance(current, _geometry(after.points, closed)) <= TOL
+        hausdorff = shapely.hausdorff_distance(current, _geometry(after.points, closed))
+        assert hausdorff <= TOL + slack
         if depth > 0:  # and it did not stop a level too late
             before = refine(one, name, depth - 1)
             assert step_deviation(before, now, interpolating)[0] > TOL
@@ -90,7 +96,11 @@ def test_a_tolerance_below_rounding_stops_where_steps_move_nothing() -> None:
     )
     assert not auto.met.any() and auto.rounding.all()
     assert (auto.depths <= 2).all()
-    assert (auto.deviation <= ROUNDING_MOVE * 2.0**22 * 3).all()  # scale: 3e6 < 2^22
+    # Exact logic: a move of at most ROUNDING_MOVE in [-1, 1] units, scaled back by each
+    # polyline's power of two: 2^22 for 3e6, 2^24 for 9e6 (the old 3 x 2^22 was below
+    # the second's bound, and held only because its move was 2^16 ROUNDING_MOVE).
+    peaks = [np.abs(p).max() for p in (bent, bent[:, ::-1] * 3.0)]
+    assert (auto.deviation <= ROUNDING_MOVE * np.ldexp(1.0, np.frexp(peaks)[1])).all()
     for k, depth in enumerate(auto.depths.tolist()):
         fine = refine(line.select([k]), "circle-four-point", depth, "natural", "natural")
         np.testing.assert_array_equal(auto.batch.polyline(k), fine.points)
