@@ -9,6 +9,7 @@ from click.testing import CliRunner
 
 from circlesub.corners import corner_indices
 from circlesub.main import cli
+from circlesub.schemes.testing import EPS
 
 
 def refined_csv(tmp_path: Path, text: str, *args: str) -> np.ndarray:
@@ -35,13 +36,17 @@ def test_corner_indices_measure_the_turn() -> None:
 def test_a_square_stays_a_square_with_refined_sides(tmp_path: Path) -> None:
     pts = refined_csv(tmp_path, SQUARE, "--closed", "--depth", "3", "--corner-angle", "45")
     assert len(pts) == 4 * 8
-    on_side = np.isclose(pts, 0) | np.isclose(pts, 10)
+    # Exact: a straight side has no curvature (its cross products are 0), so its new
+    # points keep the side's coordinate, 0 or 10, bit for bit, and 6 decimals keep it.
+    on_side = (pts == 0) | (pts == 10)
     assert on_side.any(axis=1).all()  # every point on the square's outline
     corners = {tuple(p) for p in pts.tolist()} & {(0, 0), (10, 0), (10, 10), (0, 10)}
     assert len(corners) == 4
-    # Without corners the circle-preserving scheme rounds it (points leave the outline).
+    # Without corners the circle-preserving scheme rounds it: points leave the outline
+    # (by 2.07, where the written decimals are good to 5e-7).
     round_ = refined_csv(tmp_path, SQUARE, "--closed", "--depth", "3")
-    assert not (np.isclose(round_, 0) | np.isclose(round_, 10)).any(axis=1).all()
+    off = np.min(np.abs(np.stack([round_, round_ - 10])), axis=(0, 2))
+    assert off.max() > 1.0
 
 
 def test_only_the_sharp_vertex_is_kept(tmp_path: Path) -> None:
@@ -52,7 +57,9 @@ def test_only_the_sharp_vertex_is_kept(tmp_path: Path) -> None:
     text = "x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in spike.tolist())
     pts = refined_csv(tmp_path, text, "--depth", "2", "--corner-angle", "60")
     corner = arc[-1].tolist()
-    k = next(i for i, p in enumerate(pts.tolist()) if np.allclose(p, corner))
+    # Written to 6 decimals: within half a unit of the last (and half an ulp of 10).
+    near = np.abs(pts - corner).max(axis=1) <= 0.5e-6 + 10 * EPS
+    k = int(np.flatnonzero(near)[0])
     before, after = pts[k] - pts[k - 1], pts[k + 1] - pts[k]
     turn = np.degrees(np.arccos(before @ after / np.linalg.norm(before) / np.linalg.norm(after)))
     assert turn > 60  # still a corner after refining
