@@ -12,6 +12,7 @@ from click.testing import CliRunner
 
 from circlesub.main import cli
 from circlesub.readers.svg_path import number_list
+from circlesub.schemes.testing import EPS
 
 NS = "http://www.w3.org/2000/svg"
 SVG = f'<svg xmlns="{NS}" xmlns:xlink="http://www.w3.org/1999/xlink" viewBox="0 0 100 100">'
@@ -105,15 +106,18 @@ def test_flatten_curves_samples_circles_and_rounded_rects_to_their_outline(tmp_p
     out, _ = refine(tmp_path, text, "--flatten-curves", "--depth", "0")
     root = ET.fromstring(out)
     circle = pairs(root.find(f"{{{NS}}}path[@id='c']").get("d"))
+    # Written to 6 decimals: each point within sqrt(2) / 2 units of the last decimal of
+    # its place; the sampling (cosine, sine, centre) rounds by a few EPS of 70.
+    written = np.sqrt(2) * 0.5e-6 + 16 * EPS * 70
     radius = np.hypot(*(circle - 50).T)
-    assert len(circle) >= 16 and np.abs(radius - 20).max() < 1e-6
+    assert len(circle) >= 16 and np.abs(radius - 20).max() <= written
     rect = pairs(root.find(f"{{{NS}}}path[@id='r']").get("d"))
     # Every point lies on the rounded outline: inside the box, and in the corners at 5
     # from the corner circle's centre.
     x, y = rect.T
     cx, cy = np.clip(x, 5, 35), np.clip(y, 5, 15)
     off = np.hypot(x - cx, y - cy)
-    assert np.abs(off - 5).max() < 1e-6
+    assert np.abs(off - 5).max() <= written
 
 
 def test_the_curvature_table_is_in_document_coordinates(tmp_path: Path) -> None:
