@@ -13,6 +13,7 @@ from click.testing import CliRunner
 from test_smooth import distance_to
 
 from circlesub.main import cli
+from circlesub.schemes.testing import EPS
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 DRAWINGS = FIXTURES / "smooth-drawings"
@@ -60,6 +61,34 @@ def drawn(d: str, samples: int = 50) -> list[np.ndarray]:
                 pts.append(p0 + t * (nums[0][0] - p0))
         out.append(np.vstack(pts))
     return out
+
+
+def sampling_slack(d: str, samples: int, m: np.ndarray | None = None) -> float:
+    """How much farther a point may be from :func:`drawn`'s polyline than from the curve
+    (a bound, in the coordinates the distance is taken in: mapped by ``m``).
+
+    A chord over ``dt`` of a curve is within ``max |B''| dt^2 / 8`` of it, and a cubic's
+    ``|B''| <= 6 max(|P0 - 2 P1 + P2|, |P1 - 2 P2 + P3|)``; lines are their own chords.
+    Plus the sampling's and the distance's rounding, 16 EPS of the coordinates' size.
+    """
+    worst, size = 0.0, 0.0
+    for sub in re.findall(r"M[^M]*", d):
+        tokens = re.findall(r"([MCLZ])([^MCLZ]*)", sub)
+        nums = [
+            np.array(v.replace(",", " ").split(), dtype=float).reshape(-1, 2) for _, v in tokens
+        ]
+        p0 = nums[0][0]
+        for (letter, _), xy in zip(tokens[1:], nums[1:], strict=True):
+            if letter in "LC":
+                ctrl = np.vstack([p0, xy])
+                if m is not None:
+                    ctrl = ctrl @ m[:2, :2].T + m[:2, 2]
+                size = max(size, float(np.abs(ctrl).max()))
+                if letter == "C":
+                    second = np.linalg.norm(ctrl[:-2] - 2 * ctrl[1:-1] + ctrl[2:], axis=1)
+                    worst = max(worst, 6 * float(second.max()) / 8 / (samples - 1) ** 2)
+                p0 = xy[-1]
+    return worst + 16 * EPS * size
 
 
 def without(data: bytes, attribute: bytes) -> bytes:
@@ -145,9 +174,9 @@ def test_a_transformed_element_is_fitted_in_document_units_and_written_in_its_ow
     m = ctm_of(text, "pen")
     (curve,) = drawn(pen.get("d"), 400)
     # Every input point, in document coordinates, within T of the written curve mapped
-    # by the same CTM.
+    # by the same CTM (smooth checks the written path; here sampled at 400 a segment).
     far = distance_to(mapped(m, user), mapped(m, curve))
-    assert far.max() <= tolerance * (1 + 1e-6)
+    assert far.max() <= tolerance + sampling_slack(pen.get("d"), 400, m)
     assert len(re.findall("[CL]", pen.get("d"))) < len(user) / 4  # fitted, not traced
 
 
@@ -301,7 +330,7 @@ def test_a_sparse_open_polyline_keeps_the_promise(tmp_path: Path) -> None:
     assert "warning" not in err
     (path,) = ET.fromstring(out).iter(f"{{{NS}}}path")
     (curve,) = drawn(path.get("d"), 200)
-    assert distance_to(pts, curve).max() <= 0.5 * (1 + 1e-6)
+    assert distance_to(pts, curve).max() <= 0.5 + sampling_slack(path.get("d"), 200)
 
 
 def test_a_fit_that_misses_the_tolerance_is_warned_of(tmp_path: Path, monkeypatch) -> None:
