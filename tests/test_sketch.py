@@ -13,12 +13,15 @@ from sketches import circle_csv, figure_eight, noisy_circle
 
 from circlesub.main import cli
 from circlesub.schemes import Batch
+from circlesub.schemes.testing import EPS
 from circlesub.sketch import _star_or_monotone, provably_simple, self_intersecting, simplify
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 
 
 def test_fixture_input_is_the_generated_circle() -> None:
+    # Exact text: no coordinate is within 9e5 ulp of a tie at 4 decimals, so a cosine
+    # or sine off by 2 ulp (another libm or SIMD path) writes the same digits.
     text = circle_csv(noisy_circle())
     assert (FIXTURES / "sketch-circle" / "input.csv").read_text() == text
     assert (FIXTURES / "sketch-simplify" / "input.csv").read_text() == text
@@ -33,9 +36,11 @@ def test_simplify_keeps_closed_rings_and_order() -> None:
     assert (np.diff(keep) > 0).all()  # input order, whatever the ring's start after GEOS
     np.testing.assert_array_equal(out.keep[1], keep)  # the repeat is dropped, not kept
     assert out.removed.tolist() == [400 - len(keep), 401 - len(keep), 0]
-    # Every dropped point is within the tolerance of the simplified ring.
+    # Every dropped point is within the tolerance of the simplified ring (1.97 at most:
+    # GEOS measured it so when simplifying; measured again, a point-to-segment distance
+    # rounds by at most 8 EPS of the coordinates, 250).
     simplified = shapely.linearrings(circle[keep])
-    assert shapely.distance(shapely.points(circle), simplified).max() <= 2.0
+    assert shapely.distance(shapely.points(circle), simplified).max() <= 2.0 + 16 * EPS * 250
 
 
 def test_simplify_keeps_the_scheme_minimum_and_skips_3d() -> None:
