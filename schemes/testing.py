@@ -123,8 +123,8 @@ def assert_on_circle(
 ) -> None:
     """Assert every point lies on the circle (and in its plane) to ``rtol`` x radius.
 
-    The default is :func:`circle_rtol` for spacing ratios up to 130 (``1e-12 / (32
-    EPS) = 141``); pass ``circle_rtol(angles)`` where the angles are known.
+    The default is :func:`refinement_rtol` for spacing ratios up to 139 (``1e-12 /
+    (32 EPS) = 140.7``); pass ``circle_rtol(angles)`` where the angles are known.
     """
     err = circle_error(points, center, radius, normal)
     assert np.isfinite(err) and err <= rtol, (
