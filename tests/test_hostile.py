@@ -399,7 +399,7 @@ def test_signal_mid_run_keeps_the_old_outputs(
     ) as child:
         try:
             deadline = time.monotonic() + 60
-            while not catches(child.pid, signal.SIGTERM):
+            while not catches(child.pid, signum):
                 assert child.poll() is None, "the run ended before it could be interrupted"
                 assert time.monotonic() < deadline
                 time.sleep(0.002)
@@ -613,7 +613,11 @@ def test_ctrl_c_while_modules_load_prints_one_line(tmp_path: Path, module: str) 
     )
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     run = subprocess.run(
-        [sys.executable, str(script), "schemes"], env=env, capture_output=True, timeout=60
+        [sys.executable, str(script), "schemes"],
+        env=env,
+        capture_output=True,
+        timeout=60,
+        preexec_fn=default_sigint,  # a parent that ignores SIGINT would pass that on
     )
     assert (run.returncode, run.stderr.decode().splitlines()) == (
         130,
