@@ -399,7 +399,7 @@ def test_signal_mid_run_keeps_the_old_outputs(
     ) as child:
         try:
             deadline = time.monotonic() + 60
-            while not catches(child.pid, signum):
+            while not (catches(child.pid, signal.SIGTERM) and catches(child.pid, signum)):
                 assert child.poll() is None, "the run ended before it could be interrupted"
                 assert time.monotonic() < deadline
                 time.sleep(0.002)
