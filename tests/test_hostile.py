@@ -354,9 +354,11 @@ def catches(pid: int, signum: int) -> bool:
 
 
 def default_sigint() -> None:
-    """In the child: SIGINT as in a terminal, even when pytest runs in the background
-    (a shell's ``&`` starts it with SIGINT ignored, and children inherit that)."""
+    """In the child: SIGINT and SIGHUP as in a terminal, even when pytest runs in the
+    background (a shell's ``&`` starts it with SIGINT ignored, ``nohup`` with SIGHUP
+    ignored, and children inherit that)."""
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
 
 
 INTERRUPTED = (signal.SIGINT, 130, "circlesub: interrupted")
