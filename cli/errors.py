@@ -92,7 +92,7 @@ class OutputsDiffer(CliError):
 
 
 class Terminated(SystemExit):
-    """Raised by :func:`circlesub.atomic.atomic_outputs`' handler for SIGTERM/SIGHUP (and
+    """Raised by :func:`circlesub.io.atomic.atomic_outputs`' handler for SIGTERM/SIGHUP (and
     the other signals it catches); exit code ``128 + signum``. Defined here so that the
     command group can catch it without importing the atomic writer (start-up)."""
 

@@ -63,7 +63,7 @@ class Document:
     source: str  # the path as given, or "<stdin>"
     polylines: list[Polyline]
     canvas: Canvas | None = None  # only for SVG input
-    origin: object | None = None  # SVG kept as it is: circlesub.svgdoc.SvgSource
+    origin: object | None = None  # SVG kept as it is: circlesub.io.svgdoc.SvgSource
 
 
 @record(frozen=True, eq=False)

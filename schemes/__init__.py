@@ -3,7 +3,8 @@
 numpy arrays in, numpy arrays out; nothing here reads files or knows the command
 line. :func:`scheme_names` lists every scheme; a scheme's module (its kernels) is
 imported the first time it is asked for, and so are the modules of depth auto, the
-analysis and the stroke fit, on first use of their names. The names below are the
+analysis, the stroke fit and the plain geometry (cubic Bézier paths, corners, simplify,
+self-crossings), on first use of their names. The names below are the
 core's public API, and all that :mod:`circlesub`'s command line uses of it;
 :mod:`~circlesub.schemes.numerics` holds the elementary functions that give the same
 bits on every CPU.
@@ -58,7 +59,11 @@ if TYPE_CHECKING:
         curvature,
         fit_power_law,
     )
+    from circlesub.schemes.bezier import Cubics, fit_cubics
+    from circlesub.schemes.corners import Join, corner_indices, join_pieces, split_at_corners
+    from circlesub.schemes.crossings import self_intersecting
     from circlesub.schemes.fit import smooth_stroke, smooth_strokes
+    from circlesub.schemes.simplification import Simplified, simplify
 
 #: Names imported from their module on first use (start-up: a job loads what it uses).
 _LAZY = {
@@ -71,6 +76,15 @@ _LAZY = {
     "artifact_table": "analysis",
     "curvature": "analysis",
     "fit_power_law": "analysis",
+    "Cubics": "bezier",
+    "fit_cubics": "bezier",
+    "Join": "corners",
+    "corner_indices": "corners",
+    "join_pieces": "corners",
+    "split_at_corners": "corners",
+    "self_intersecting": "crossings",
+    "Simplified": "simplification",
+    "simplify": "simplification",
     "smooth_stroke": "fit",
     "smooth_strokes": "fit",
 }
@@ -96,21 +110,27 @@ __all__ = [
     "Adaptive",
     "ArtifactResult",
     "Batch",
+    "Cubics",
     "EndCondition",
     "EndKind",
+    "Join",
     "Option",
     "Scheme",
     "SchemeError",
+    "Simplified",
     "Topology",
     "arc_length",
     "arc_length_and_curvature",
     "artifact",
     "artifact_table",
     "check_size",
+    "corner_indices",
     "curvature",
     "depth_that_fits",
+    "fit_cubics",
     "fit_power_law",
     "get_scheme",
+    "join_pieces",
     "numerics",
     "pow2_exponents",
     "refine",
@@ -119,8 +139,11 @@ __all__ = [
     "scale_pow2",
     "scheme_class",
     "scheme_names",
+    "self_intersecting",
+    "simplify",
     "smooth_stroke",
     "smooth_strokes",
+    "split_at_corners",
     "subdivide",
     "validate",
 ]

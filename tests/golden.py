@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 from click.testing import CliRunner
 
+from circlesub.io.readers import Limits, read_document
 from circlesub.main import cli
 from circlesub.model import Document
-from circlesub.readers import Limits, read_document
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 # A refine case is a folder with a config.yaml (bad/ and figures/ have their own tests).

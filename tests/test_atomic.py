@@ -1,4 +1,4 @@
-"""cli.atomic: outputs appear all together or not at all, whatever interrupts the run."""
+"""circlesub.io.atomic: outputs appear all together or not at all, whatever interrupts the run."""
 
 from __future__ import annotations
 
@@ -16,9 +16,9 @@ from typing import BinaryIO
 
 import pytest
 
-from circlesub import atomic
-from circlesub.atomic import Terminated, atomic_outputs
 from circlesub.errors import CliError, ConfigError
+from circlesub.io import atomic
+from circlesub.io.atomic import Terminated, atomic_outputs
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -217,7 +217,7 @@ def test_dev_stdout_means_stdout(path: str, tmp_path: Path) -> None:
     log = tmp_path / "log.txt"
     log.write_text("old line\n")
     script = f"""
-        from circlesub.atomic import atomic_outputs
+        from circlesub.io.atomic import atomic_outputs
         with atomic_outputs() as out:
             out.add({path!r}, "new line\\n")
     """
@@ -422,7 +422,7 @@ def test_a_signal_during_an_import_is_raised_after_it(
 CHILD = textwrap.dedent(
     """
     import sys, time
-    from circlesub.atomic import atomic_outputs
+    from circlesub.io.atomic import atomic_outputs
 
     target = sys.argv[1]
 

@@ -1,4 +1,4 @@
-"""Cubic Bézier output (cli.bezier, ``--path-style cubic``)."""
+"""Cubic Bézier output (circlesub.schemes.bezier, ``--path-style cubic``)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,9 @@ import yaml
 from click.testing import CliRunner
 from sketches import CENTRE, JITTER, RADIUS
 
-from circlesub.bezier import fit_cubics, path_data, sample
+from circlesub.io.writers import cubic_path_data as path_data
 from circlesub.main import cli
+from circlesub.schemes.bezier import fit_cubics, sample
 from circlesub.schemes.testing import EPS
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"

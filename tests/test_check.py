@@ -1,4 +1,4 @@
-"""``refine --check`` / ``--diff`` and ``smooth --check`` / ``--diff`` (circlesub.check):
+"""``refine --check`` / ``--diff`` and ``smooth --check`` / ``--diff`` (circlesub.io.check):
 nothing is written, exit 0 when every output holds these bytes, 3 naming each that would
 change or is missing, the unified diff a real patch from the old file to the new."""
 
@@ -13,9 +13,9 @@ from typing import BinaryIO
 import pytest
 from click.testing import CliRunner
 
-from circlesub import check
-from circlesub.atomic import Pieces, atomic_outputs
 from circlesub.errors import DIFFER, ConfigError, OutputsDiffer
+from circlesub.io import check
+from circlesub.io.atomic import Pieces, atomic_outputs
 from circlesub.main import cli
 
 CIRCLE = "x,y\n1,0\n0,1\n-1,0\n0,-1\n"

@@ -1,4 +1,4 @@
-"""Corners kept on request: --corner-angle / corner_angle (circlesub.corners)."""
+"""Corners kept on request: --corner-angle / corner_angle (circlesub.schemes.corners)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 from click.testing import CliRunner
 
-from circlesub.corners import corner_indices
 from circlesub.main import cli
+from circlesub.schemes.corners import corner_indices
 from circlesub.schemes.testing import EPS
 
 

@@ -24,8 +24,8 @@ from hypothesis import event, given
 from hypothesis import strategies as st
 
 from circlesub.errors import DataError
+from circlesub.io.readers import Limits, read_document
 from circlesub.main import cli
-from circlesub.readers import Limits, read_document
 from circlesub.schemes import scheme_class, scheme_names
 
 SCHEMES = scheme_names()

@@ -1,4 +1,4 @@
-"""circlesub.geomdiff and ``circlesub diff A B``: outputs compared as geometry, element by
+"""circlesub.io.geomdiff and ``circlesub diff A B``: outputs compared as geometry, element by
 element, numbers within --atol, everything else exactly."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from circlesub import geomdiff
 from circlesub.errors import ConfigError, DataError
-from circlesub.geomdiff import change, compare, compare_csv, compare_json, compare_svg
+from circlesub.io import geomdiff
+from circlesub.io.geomdiff import change, compare, compare_csv, compare_json, compare_svg
 from circlesub.main import cli
 
 CIRCLE = "x,y\n1,0\n0,1\n-1,0\n0,-1\n"

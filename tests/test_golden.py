@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 
 from circlesub.config import KEYS, Config, load_config
+from circlesub.io.readers import Limits, read_document
+from circlesub.io.writers import svg_ids
 from circlesub.model import Document
-from circlesub.readers import Limits, read_document
 from circlesub.schemes.testing import EPS
-from circlesub.writers import svg_ids
 from golden import (
     CASES,
     Expect,

@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from circlesub import goldens
 from circlesub.errors import ConfigError
+from circlesub.jobs import goldens
 from circlesub.main import cli
 
 CIRCLE = "x,y\n1,0\n0,1\n-1,0\n0,-1\n"

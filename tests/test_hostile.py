@@ -309,7 +309,7 @@ def test_missing_output_directory_is_found_before_reading(tmp_path: Path) -> Non
 def test_write_failure_keeps_the_old_outputs(
     tmp_path: Path, arc: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from circlesub import atomic
+    from circlesub.io import atomic
 
     out, curvature = tmp_path / "out.svg", tmp_path / "curvature.csv"
     out.write_bytes(b"old svg")
@@ -424,12 +424,12 @@ def test_signal_mid_run_keeps_the_old_outputs(
 def test_a_bug_is_still_one_line_with_exit_70(
     arc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from circlesub import pipeline
+    from circlesub.jobs import runner
 
     def broken(*args: object) -> None:
         raise ValueError("points must be\nfinite")
 
-    monkeypatch.setattr(pipeline, "refine_documents", broken)
+    monkeypatch.setattr(runner, "refine_documents", broken)
     out = tmp_path / "out.svg"
     result = refine(arc, "-o", out)
     assert result.exit_code == 70
@@ -522,7 +522,7 @@ def test_dangling_symlink_as_output(tmp_path: Path, arc: Path) -> None:
 def test_block_devices_are_refused(
     tmp_path: Path, arc: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from circlesub import atomic
+    from circlesub.io import atomic
 
     disk = tmp_path / "disk"
     disk.write_text("not really a disk")
@@ -655,7 +655,7 @@ def test_config_over_a_megabyte_is_refused(tmp_path: Path, arc: Path) -> None:
 
 def test_stdin_limit_is_counted_while_reading(tmp_path: Path) -> None:
     """A pipe is refused once one byte more than the limit arrived, not read to its end."""
-    from circlesub.readers.source import read_limited
+    from circlesub.io.readers.source import read_limited
 
     class Endless(io.RawIOBase):
         def __init__(self) -> None:
@@ -707,8 +707,8 @@ def test_long_transform_lists_and_arc_commands_parse_in_linear_time(tmp_path: Pa
     """A 100,000-item transform list took 9-21 s (the rest of the text was copied at each
     item), one arc command of 200,000 segments 113 s. Now linear (timed in make bench);
     here: the sizes are read, and a list over the cap is refused."""
-    from circlesub.readers.svg_path import parse_path
-    from circlesub.readers.svg_transform import MAX_ITEMS, parse_transform
+    from circlesub.io.readers.svg_path import parse_path
+    from circlesub.io.readers.svg_transform import MAX_ITEMS, parse_transform
 
     matrix = parse_transform("translate(1,2) " * MAX_ITEMS)
     assert matrix[:2, 2].tolist() == [MAX_ITEMS, 2 * MAX_ITEMS]
@@ -726,8 +726,8 @@ def test_csv_bulk_path_agrees_with_the_checking_path(monkeypatch: pytest.MonkeyP
     """The one-pass numeric parse gives what the cell-by-cell path gives: the same
     polylines, or the same message, on small random tables of good and bad cells."""
     from circlesub.errors import DataError
-    from circlesub.readers import csv_reader
-    from circlesub.readers.base import Limits
+    from circlesub.io.readers import csv_reader
+    from circlesub.io.readers.base import Limits
 
     def read(data: bytes, bulk: bool) -> object:
         if not bulk:
@@ -773,8 +773,8 @@ def test_csv_bulk_path_agrees_with_the_checking_path(monkeypatch: pytest.MonkeyP
 
 def test_csv_comment_lines_are_classified_in_bulk() -> None:
     """100 MB of '#' lines took 72 s (a Python step per line); blanks before '#' too."""
-    from circlesub.readers.base import Limits
-    from circlesub.readers.csv_reader import read_csv
+    from circlesub.io.readers.base import Limits
+    from circlesub.io.readers.csv_reader import read_csv
 
     data = b"# head\n" * 100_000 + b"x,y\n" + b"   \t# indented\n" * 100_000 + b"0,0\n1,1\n"
     (poly,) = read_csv("c.csv", data, limits=Limits()).document.polylines
@@ -786,8 +786,8 @@ def test_csv_point_limit_is_checked_before_cells_are_converted(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     from circlesub.errors import DataError
-    from circlesub.readers import csv_reader
-    from circlesub.readers.base import Limits
+    from circlesub.io.readers import csv_reader
+    from circlesub.io.readers.base import Limits
 
     def never(*args: object) -> None:
         raise AssertionError("cells were converted")
@@ -804,8 +804,8 @@ def test_json_point_limit_is_checked_before_parsing(
 ) -> None:
     """250 MB of JSON on stdin reached 3.7 GB before the limit was checked."""
     from circlesub.errors import DataError
-    from circlesub.readers import json_reader
-    from circlesub.readers.base import Limits
+    from circlesub.io.readers import json_reader
+    from circlesub.io.readers.base import Limits
 
     def never(*args: object) -> None:
         raise AssertionError("the JSON was parsed")
@@ -822,7 +822,7 @@ def test_json_point_limit_is_checked_before_parsing(
 def test_json_early_count_is_exact_on_random_text() -> None:
     """The bulk count of lists opening on a number (250 MB on stdin ran out of memory in
     the regex substitution that counted them) agrees with the regex's, blanks and all."""
-    from circlesub.readers.json_reader import _POSITION_START, _count_positions
+    from circlesub.io.readers.json_reader import _POSITION_START, _count_positions
 
     rng = np.random.default_rng(15)
     pieces = ["[", "[[", " ", "\n", "1", "-", ".", "a", '"', ",", " " * 70, "\t" * 65]
@@ -833,8 +833,8 @@ def test_json_early_count_is_exact_on_random_text() -> None:
 
 def test_json_early_count_never_refuses_what_fits() -> None:
     """Brackets in strings and nested lists may raise the bound, never the refusal."""
-    from circlesub.readers.base import Limits
-    from circlesub.readers.json_reader import read_json
+    from circlesub.io.readers.base import Limits
+    from circlesub.io.readers.json_reader import read_json
 
     data = b'{"polylines": [{"id": "[[[[[[[[", "points": [[0, 0], [1, 1], [2, 0]]}]}'
     doc = read_json("ok.json", data, limits=Limits(max_points=3)).document
@@ -911,8 +911,8 @@ def test_json_packed_path_agrees_with_the_plain_parse(monkeypatch: pytest.Monkey
     """Positions parsed on the bytes give what json.loads gives: the same polylines (to
     the bit, -0.0 included), warnings and messages, on random JSON and GeoJSON."""
     from circlesub.errors import DataError
-    from circlesub.readers import json_reader
-    from circlesub.readers.base import Limits
+    from circlesub.io.readers import json_reader
+    from circlesub.io.readers.base import Limits
 
     plain_parses = []
     plain_load = json_reader.load
@@ -979,8 +979,8 @@ def test_svg_point_limit_stops_inside_one_attribute(
     import tracemalloc
 
     from circlesub.errors import DataError
-    from circlesub.readers.base import Limits
-    from circlesub.readers.svg_reader import read_svg
+    from circlesub.io.readers.base import Limits
+    from circlesub.io.readers.svg_reader import read_svg
 
     element, flatten, count = _long_elements(200_000)[case]
     data = f"<svg {SVG_NS}><line x2='1'/>{element}</svg>".encode()
@@ -1014,7 +1014,7 @@ def test_svg_point_limit_stops_inside_one_attribute(
 
 def test_svg_number_array_agrees_with_number_list() -> None:
     """The one-pass parse of polyline points gives number_list's values or its error."""
-    from circlesub.readers.svg_path import PathError, number_array, number_list
+    from circlesub.io.readers.svg_path import PathError, number_array, number_list
 
     def outcome(parse, text: str) -> object:
         try:
@@ -1038,8 +1038,8 @@ def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass(
 ) -> None:
     """``L1 2 L3 4`` read as ``L1 2 3 4`` by the bulk pass gives the checking pass's
     points to the bit, or its error, on random paths of repeated commands."""
-    from circlesub.readers import svg_path
-    from circlesub.readers.svg_path import PathError, _parse, parse_path
+    from circlesub.io.readers import svg_path
+    from circlesub.io.readers.svg_path import PathError, _parse, parse_path
 
     monkeypatch.setattr(svg_path, "_FEW_COMMANDS", 0)  # merge short paths too
 
@@ -1074,7 +1074,7 @@ def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass(
 
 def test_svg_line_runs_are_read_in_bulk_exactly() -> None:
     """Relative line-tos summed in bulk give the bits a one-by-one loop gives."""
-    from circlesub.readers.svg_path import parse_path
+    from circlesub.io.readers.svg_path import parse_path
 
     rng = np.random.default_rng(15)
     steps = np.round(rng.normal(size=(5_000, 2)) * 100, 3)
@@ -1094,7 +1094,7 @@ def test_memory_error_while_reading_names_the_input(
     arc: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """'out of memory (lower --depth or --max-points)' named the wrong cause."""
-    from circlesub.readers import csv_reader
+    from circlesub.io.readers import csv_reader
 
     def exhausted(*args: object, **kwargs: object) -> None:
         raise MemoryError

@@ -12,7 +12,7 @@ from click.testing import CliRunner
 from hypothesis import given
 from hypothesis import strategies as st
 
-from circlesub import memory, pipeline, workers
+from circlesub.jobs import memory, runner, workers
 from circlesub.main import cli
 
 CSV = "x,y\n0,0\n1,0.5\n2,0.2\n3,1\n"
@@ -102,14 +102,14 @@ def test_strict_writes_nothing_when_a_workers_input_fails(tmp_path: Path) -> Non
 def test_a_worker_that_dies_fails_the_run_and_nothing_is_written(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    refine_share = pipeline.refine_share
+    refine_share = runner.refine_share
 
     def dying(share: range, *args: object) -> list[str]:
         if share.start > 0:  # a worker (the program does the first share)
             os.kill(os.getpid(), signal.SIGKILL)
         return refine_share(share, *args)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(pipeline, "refine_share", dying)
+    monkeypatch.setattr(runner, "refine_share", dying)
     paths = inputs(tmp_path / "in", [CSV] * 4)
     shared = refine(paths, tmp_path / "shared", "-j", "2")
     assert shared.exit_code == 70

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from circlesub import memory
+from circlesub.jobs import memory
 from circlesub.main import cli
 
 

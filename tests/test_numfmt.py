@@ -1,4 +1,4 @@
-"""cli.numfmt: bulk formatting is byte-identical to Python's fixed-point formatting."""
+"""circlesub.io.numfmt: bulk formatting is byte-identical to Python's fixed-point formatting."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from circlesub import numfmt
-from circlesub.numfmt import (
+from circlesub.io import numfmt
+from circlesub.io.numfmt import (
     Fixed,
     Ints,
     Labels,

@@ -6,7 +6,7 @@ import sys
 import numpy as np
 from click.testing import CliRunner
 
-from circlesub import pipeline
+from circlesub.jobs.reporter import Reporter
 from circlesub.main import cli
 
 CSV = "x,y\n0,0\n1,0.5\n2,0.2\n3,1\n"
@@ -55,7 +55,7 @@ def test_stdin_format_is_sniffed():
 
 
 def test_progress_bar_only_for_several_inputs_on_a_terminal(monkeypatch):
-    reporter = pipeline.Reporter()
+    reporter = Reporter()
     monkeypatch.setattr(sys, "stderr", io.StringIO())
     with reporter.progress([1, 2], "reading") as items:
         assert list(items) == [1, 2]  # not a terminal: plain list
@@ -63,7 +63,7 @@ def test_progress_bar_only_for_several_inputs_on_a_terminal(monkeypatch):
     bar = reporter.progress([1, 2], "reading")
     assert type(bar).__name__ == "ProgressBar"
     assert isinstance(reporter.progress([1], "reading").__enter__(), list)
-    quiet = pipeline.Reporter(quiet=True)
+    quiet = Reporter(quiet=True)
     assert isinstance(quiet.progress([1, 2], "reading").__enter__(), list)
 
 

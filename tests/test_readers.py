@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from circlesub.errors import ConfigError, DataError
+from circlesub.io.readers import Limits, ReadResult, format_of, read_document
 from circlesub.model import Document
-from circlesub.readers import Limits, ReadResult, format_of, read_document
 from circlesub.schemes.testing import EPS, circle_error
 from profiles import examples
 

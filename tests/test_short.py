@@ -1,11 +1,11 @@
-"""The too-short rule (circlesub.short): bulk counts agree with counting one by one."""
+"""The too-short rule (circlesub.jobs.short): bulk counts agree with counting one by one."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from circlesub.jobs.short import SAME_POINT, Counts, closes_on_start, distinct_points
 from circlesub.model import Document, Polyline
-from circlesub.short import SAME_POINT, Counts, closes_on_start, distinct_points
 
 
 def test_bulk_counts_match_one_polyline_at_a_time() -> None:

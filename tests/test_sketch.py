@@ -13,8 +13,9 @@ from sketches import circle_csv, figure_eight, noisy_circle
 
 from circlesub.main import cli
 from circlesub.schemes import Batch
+from circlesub.schemes.crossings import _star_or_monotone, provably_simple, self_intersecting
+from circlesub.schemes.simplification import simplify
 from circlesub.schemes.testing import EPS
-from circlesub.sketch import _star_or_monotone, provably_simple, self_intersecting, simplify
 
 FIXTURES = Path(__file__).resolve().parent.parent / "fixtures"
 

@@ -1,4 +1,4 @@
-"""``circlesub smooth`` SVG in, SVG out (circlesub.smoothdoc): the input document kept,
+"""``circlesub smooth`` SVG in, SVG out (circlesub.io.smoothdoc): the input document kept,
 each fitted element's geometry in its own user coordinates, curves sampled."""
 
 from __future__ import annotations
@@ -287,7 +287,7 @@ def test_a_long_straight_segment_between_arcs_stays_straight(tmp_path: Path) -> 
 def test_a_nested_svg_placed_by_a_percentage_is_kept_with_a_warning(
     tmp_path: Path, command: list[str]
 ) -> None:
-    # The shared walk (circlesub.svgdoc.drawn_shapes) raised an internal error here.
+    # The shared walk (circlesub.io.svgdoc.drawn_shapes) raised an internal error here.
     source = tmp_path / "in.svg"
     source.write_text(f'{SVG}<svg x="10%"><path d="M0 0 L 10 10 L 20 0 L 30 10"/></svg></svg>')
     out = tmp_path / "out.svg"

@@ -26,7 +26,8 @@ from hypothesis import example, given
 from hypothesis import strategies as st
 
 import circlesub.schemes
-from circlesub import main, pipeline
+from circlesub import main
+from circlesub.jobs import outputs
 from circlesub.schemes import registry
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -87,10 +88,11 @@ def loaded(installed: str, tmp_path: Path, *args: str, stdin: str | None = None)
 def test_version_and_help_load_no_numpy(installed: str, tmp_path: Path, args: list[str]) -> None:
     modules = loaded(installed, tmp_path, *args)
     assert "click" in modules
-    heavy = {"numpy", "circlesub.schemes", "circlesub.atomic", "circlesub.pipeline", "yaml"}
+    heavy = {"numpy", "circlesub.schemes", "circlesub.io.atomic", "circlesub.jobs.runner", "yaml"}
     assert not heavy & modules, heavy & modules
     assert not {"tempfile", "traceback", "pathlib"} & modules
     commands = {m for m in modules if m.startswith("circlesub.commands.")}
+    commands.discard("circlesub.commands.options")  # the options the commands share
     assert commands == ({"circlesub.commands.refine"} if args[0] == "refine" else set())
     if args[0] != "refine":
         # what only a command's run needs (the error lines, signal handling), and shutil
@@ -146,13 +148,19 @@ def test_help_lists_the_commands_as_click_would(width: int) -> None:
 def test_a_tiny_job_loads_its_scheme_only(installed: str, tmp_path: Path) -> None:
     modules = loaded(installed, tmp_path, "refine", "tiny.csv", "-o", "tiny.svg")
     assert (tmp_path / "tiny.svg").read_bytes().startswith(b"<?xml")
-    assert {"numpy", "circlesub.schemes.circle4", "circlesub.svg"} <= modules
+    assert {"numpy", "circlesub.schemes.circle4", "circlesub.io.svg"} <= modules
     assert not (OTHER_SCHEMES | NOT_FOR_A_FIXED_DEPTH) & modules
     # no config file: no yaml; no --corner-angle, no GeoJSON, no simplify: no shapely
-    unused = {"yaml", "shapely", "circlesub.corners", "circlesub.svgdoc", "circlesub.figures"}
+    unused = {
+        "yaml",
+        "shapely",
+        "circlesub.schemes.corners",
+        "circlesub.io.svgdoc",
+        "circlesub.figures",
+    }
     assert not unused & modules, unused & modules
     # what other writers, quoted CSV and the error path would need
-    assert not {"tempfile", "json", "csv", "traceback", "circlesub.bezier"} & modules
+    assert not {"tempfile", "json", "csv", "traceback", "circlesub.schemes.bezier"} & modules
     # paths as strings (pathlib loads urllib.parse and ipaddress); no help, so no shutil
     assert not {"pathlib", "urllib.parse", "ipaddress", "shutil"} & modules
 
@@ -161,7 +169,7 @@ def test_another_scheme_loads_that_scheme(installed: str, tmp_path: Path) -> Non
     modules = loaded(
         installed, tmp_path, "refine", "tiny.csv", "--scheme", "chaikin", "-o", "t.csv"
     )
-    assert "circlesub.schemes.linear" in modules and "circlesub.svg" not in modules
+    assert "circlesub.schemes.linear" in modules and "circlesub.io.svg" not in modules
     # (circle4 too: the defaults, circle-four-point, are resolved before the flags)
     assert not {"circlesub.schemes.circlefit", "circlesub.schemes.conicfit"} & modules
 
@@ -193,7 +201,7 @@ def test_smooth_loads_the_stroke_fit(installed: str, tmp_path: Path) -> None:
 def test_a_config_loads_yaml_and_corners_when_asked(installed: str, tmp_path: Path) -> None:
     (tmp_path / "c.yaml").write_text("corner_angle: 45\n")
     modules = loaded(installed, tmp_path, "refine", "tiny.csv", "-c", "c.yaml", "-o", "t.json")
-    assert {"yaml", "circlesub.corners", "json"} <= modules
+    assert {"yaml", "circlesub.schemes.corners", "json"} <= modules
 
 
 def test_every_built_in_scheme_is_where_the_registry_says() -> None:
@@ -256,7 +264,7 @@ def test_a_library_import_leaves_blas_alone() -> None:
 @example("a.")
 def test_a_paths_suffix_is_pathlibs(path: str) -> None:
     """The tiny job reads an output's suffix without pathlib, as pathlib would."""
-    assert pipeline.path_suffix(path) == PurePath(path).suffix
+    assert outputs.path_suffix(path) == PurePath(path).suffix
 
 
 def test_records_of_arrays_compare_by_identity() -> None:

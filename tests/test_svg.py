@@ -1,4 +1,4 @@
-"""circlesub.svg: the one SVG builder writes what svgwrite + ElementTree wrote, as bytes.
+"""circlesub.io.svg: the one SVG builder writes what svgwrite + ElementTree wrote, as bytes.
 
 The oracle is ElementTree itself, driven as svgwrite drove it (attributes sorted, empty
 ones left out, ``ET.indent`` with two spaces): any tree, any text, the same bytes.
@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from circlesub import svg
+from circlesub.io import svg
 
 # Text with everything escaping cares about, and some non-ASCII.
 TEXT = st.text(alphabet=st.sampled_from(list("ab &<>\"'\n\r\t-é€😀;#")), max_size=12)
@@ -119,6 +119,6 @@ def imported_modules(tmp_path: Path, *args: str) -> str:
 
 def test_svg_machinery_only_for_svg_jobs(tmp_path: Path) -> None:
     csv_job = imported_modules(tmp_path, "-o", "out.csv")
-    assert "circlesub.svg\n" not in csv_job and "svgwrite" not in csv_job
+    assert "circlesub.io.svg\n" not in csv_job and "svgwrite" not in csv_job
     svg_job = imported_modules(tmp_path, "-o", "out.svg")
-    assert "circlesub.svg\n" in svg_job and "svgwrite" not in svg_job
+    assert "circlesub.io.svg\n" in svg_job and "svgwrite" not in svg_job

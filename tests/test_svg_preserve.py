@@ -1,4 +1,4 @@
-"""The document-preserving SVG mode (circlesub.svgdoc): the input, its straight runs refined."""
+"""The document-preserving SVG mode (circlesub.io.svgdoc): the input, its straight runs refined."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from circlesub.io.readers.svg_path import number_list
 from circlesub.main import cli
-from circlesub.readers.svg_path import number_list
 from circlesub.schemes.testing import EPS
 
 NS = "http://www.w3.org/2000/svg"
@@ -179,7 +179,7 @@ def test_a_degenerate_subpath_is_written_through_with_one_warning(tmp_path: Path
     ],
 )
 def test_kept_curves_are_where_they_were(tmp_path: Path, d: str) -> None:
-    from circlesub.readers.svg_segments import segments
+    from circlesub.io.readers.svg_segments import segments
 
     text = f'{SVG}<path d="{d}"/></svg>'
     out, _ = refine(tmp_path, text, "--depth", "2")

@@ -1,4 +1,4 @@
-"""cli.writers: exact output for small cases, valid XML, determinism, bulk agreement."""
+"""circlesub.io.writers: exact output for small cases, valid XML, determinism, bulk agreement."""
 
 from __future__ import annotations
 
@@ -11,10 +11,7 @@ import numpy as np
 import pytest
 
 from circlesub import records
-from circlesub.model import Canvas, Refined
-from circlesub.schemes import Batch
-from circlesub.schemes.testing import assert_within
-from circlesub.writers import (
+from circlesub.io.writers import (
     curvature_csv,
     curvature_csv_chunks,
     points_csv,
@@ -23,6 +20,9 @@ from circlesub.writers import (
     svg_document_pieces,
     svg_ids,
 )
+from circlesub.model import Canvas, Refined
+from circlesub.schemes import Batch
+from circlesub.schemes.testing import assert_within
 
 
 def refined_of(*, points, offsets, closed, **fields) -> Refined:
@@ -171,7 +171,7 @@ def test_curvature_chunks_are_checked_at_once_and_formatted_when_taken(monkeypat
     with pytest.raises(ValueError, match="s and kappa"):
         curvature_csv_chunks(two_d(), s[:3], kappa, 3)  # before any formatting
     calls = []
-    monkeypatch.setattr("circlesub.numfmt._Rows._chunk", lambda *a: calls.append(a))
+    monkeypatch.setattr("circlesub.io.numfmt._Rows._chunk", lambda *a: calls.append(a))
     curvature_csv_chunks(two_d(), s, kappa, 3)
     assert calls == []  # nothing formatted until the chunks are taken
 
@@ -353,7 +353,7 @@ def test_index_column_from_a_table_or_formatted_alike(monkeypatch) -> None:
     refined = random_refined(3000, 4, seed=3)
     s, kappa = np.arange(3000.0), np.linspace(-1, 1, 3000)
     table = curvature_csv(refined, s, kappa, 4), points_csv(refined, 4)
-    monkeypatch.setattr("circlesub.writers.INDEX_TABLE", 10)
+    monkeypatch.setattr("circlesub.io.writers.INDEX_TABLE", 10)
     assert (curvature_csv(refined, s, kappa, 4), points_csv(refined, 4)) == table
     rows = table[1].decode().splitlines()[1:]
     assert [int(r.rsplit(",", 3)[1]) for r in rows[748:752]] == [748, 749, 0, 1]

@@ -119,7 +119,7 @@ def table(results: Sequence[ArtifactResult], fits: Sequence[Fit]) -> str:
 
 def csv_text(results: Sequence[ArtifactResult]) -> str:
     """``scheme,frequency,artifact,fundamental``; numbers in full (``repr``) precision."""
-    from circlesub.numfmt import csv_field
+    from circlesub.io.numfmt import csv_field
 
     rows = [
         f"{csv_field(r.scheme)},{r.frequency},{r.artifact!r},{r.fundamental!r}" for r in results
@@ -152,8 +152,7 @@ def json_text(results: Sequence[ArtifactResult], fits: Sequence[Fit]) -> str:
 
 def schemes_from(specs: Sequence[str]) -> list[Scheme]:
     """Scheme instances from ``NAME[:KEY=VALUE,...]`` (default: every registered one)."""
-    from circlesub.commands.compare import parse_scheme_spec
-    from circlesub.commands.refine import parse_options
+    from circlesub.commands.options import parse_options, parse_scheme_spec
     from circlesub.schemes import SchemeError, get_scheme, scheme_names
 
     out = []

@@ -6,9 +6,12 @@ from typing import TYPE_CHECKING
 
 import click
 
-from circlesub.commands.plot import y_axis_option, y_up
-from circlesub.commands.refine import RefineFlags, refine_options
-from circlesub.errors import ConfigError
+from circlesub.commands.options import (
+    RefineFlags,
+    parse_scheme_spec,
+    refine_options,
+    y_axis_option,
+)
 
 if TYPE_CHECKING:
     from circlesub.model import Document
@@ -35,15 +38,6 @@ circle (constant curvature 1). Each --scheme is NAME or NAME:KEY=VALUE[,KEY=VALU
 scheme and its options, the refined curve over the control polygon, and its
 curvature against arc length; all curvature plots share one vertical scale.
 """
-
-
-def parse_scheme_spec(spec: str) -> tuple[str, tuple[str, ...]]:
-    """``NAME`` or ``NAME:KEY=VALUE[,KEY=VALUE]`` as the name and ``-O``-style pairs."""
-    name, _, rest = spec.partition(":")
-    if not name.strip():
-        raise ConfigError(f"expected NAME[:KEY=VALUE,...], not {spec!r}", "--scheme")
-    pairs = tuple(p for p in rest.split(",") if p.strip()) if rest else ()
-    return name.strip(), pairs
 
 
 def circle_document(points: int = DEFAULT_POINTS) -> Document:
@@ -77,10 +71,11 @@ def compare(
     source: str | None, output: str, y_axis: str, schemes: tuple[str, ...], flags: RefineFlags
 ) -> None:
     """Compare schemes on INPUT (default: 8 points on a circle), one panel each."""
-    from circlesub import figures, pipeline
-    from circlesub.atomic import atomic_outputs
-    from circlesub.commands.plot import make_panel
-    from circlesub.commands.refine import check_outputs
+    from circlesub import figures
+    from circlesub.io.atomic import atomic_outputs
+    from circlesub.jobs.inputs import read
+    from circlesub.jobs.outputs import check_outputs
+    from circlesub.jobs.panels import make_panel, y_up
 
     specs = [parse_scheme_spec(s) for s in schemes or DEFAULT_SCHEMES]
     configs = [flags.config(scheme=name, options=pairs) for name, pairs in specs]
@@ -88,7 +83,7 @@ def compare(
     if source is None:
         document = circle_document()
     else:
-        document = pipeline.read(source, flags.job([source]), configs[0])
+        document = read(source, flags.job([source]), configs[0])
     panels = []
     for config in configs:
         scheme = config.settings_for(document.polylines[0].id if document.polylines else "").scheme

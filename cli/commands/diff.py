@@ -1,6 +1,6 @@
 """``circlesub diff A B``: two outputs of circlesub compared as geometry, within ``--atol``.
 
-The comparison is :func:`circlesub.geomdiff.compare`; this command reads the two files,
+The comparison is :func:`circlesub.io.geomdiff.compare`; this command reads the two files,
 prints one line per element, polyline or object that differs beyond ``--atol`` on
 stdout, and a summary line on stderr.
 """
@@ -49,9 +49,9 @@ they do not, 1 when one cannot be read, 2 for bad usage.
 @click.option("-q", "--quiet", is_flag=True, help="Only the summary line, on stderr.")
 def diff(a: str, b: str, atol: float, fmt: str | None, quiet: bool) -> None:
     """Compare two outputs of circlesub (SVG, CSV or JSON) as geometry, within --atol."""
-    from circlesub import geomdiff
-    from circlesub.readers import Limits
-    from circlesub.readers.source import STDIN_NAME, read_source
+    from circlesub.io import geomdiff
+    from circlesub.io.readers import Limits
+    from circlesub.io.readers.source import STDIN_NAME, read_source
 
     if a == "-" and b == "-":
         raise ConfigError("stdin ('-') can be read only once", "B")

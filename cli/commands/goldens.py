@@ -1,6 +1,6 @@
 """``circlesub goldens [MANIFEST]...``: check the golden files a manifest lists.
 
-The manifest and the runs are :mod:`circlesub.goldens`; this is the command line (and
+The manifest and the runs are :mod:`circlesub.jobs.goldens`; this is the command line (and
 the entry of the pre-commit hook in ``.pre-commit-hooks.yaml``).
 """
 
@@ -48,11 +48,13 @@ def goldens(
     ctx: click.Context, manifests: tuple[str, ...], diff: bool, update: bool, quiet: bool
 ) -> None:
     """Check the golden files that MANIFEST (default circlesub-goldens.yaml) lists."""
-    from circlesub import goldens as golden_files
+    from circlesub.jobs import goldens as golden_files
 
     debug = bool(((ctx.find_root().obj) or {}).get("debug"))
     names = list(manifests) or [golden_files.DEFAULT]
-    total, changed, _ = golden_files.run(names, diff=diff, update=update, debug=debug)
+    total, changed, _ = golden_files.run(
+        ctx.find_root().command, names, diff=diff, update=update, debug=debug
+    )
     if quiet:
         return
     what = f"{total:,} entr{'ies' if total != 1 else 'y'}"

@@ -1,26 +1,19 @@
-"""``circlesub refine``: polylines in, refined SVG/CSV/JSON and curvature CSV out.
-
-The options shared with ``plot`` and ``compare`` (scheme, depth, end conditions, input
-handling) are :func:`refine_options`, collected into one :class:`RefineFlags`.
-"""
+"""``circlesub refine``: polylines in, refined SVG/CSV/JSON and curvature CSV out."""
 
 from __future__ import annotations
 
-import functools
 import math
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
+from circlesub.commands.options import (
+    RefineFlags,
+    check_options,
+    inputs_and_output,
+    output_format_option,
+    refine_options,
+)
 from circlesub.errors import ConfigError
-from circlesub.records import fields, record
-
-F = TypeVar("F", bound=Callable[..., Any])
-
-if TYPE_CHECKING:
-    from circlesub.config import Config
-    from circlesub.pipeline import Job
 
 HELP_EPILOG = """
 \b
@@ -47,255 +40,6 @@ its length |curvature| x SCALE (--comb-scale; default: the longest hairs, at the
 from the centre of curvature (--comb-side outside, the default) or towards it
 (--comb-side centre); the hairs' tips are joined by the comb's outline.
 """
-
-
-def parse_end(text: str | None, flag: str) -> Any:
-    """``--start/--end``: ``NAME`` or ``NAME:X,Y[,Z]``, read by the one end-condition parser
-    (:meth:`circlesub.schemes.EndCondition.parse`, which also reads the config's)."""
-    if text is None:
-        return None
-    from circlesub.schemes import EndCondition, SchemeError
-
-    try:
-        return EndCondition.parse(text)
-    except SchemeError as e:
-        raise ConfigError(str(e), flag) from None
-
-
-def parse_options(pairs: tuple[str, ...]) -> dict[str, Any] | None:
-    """``-O key=value`` pairs; numbers become floats."""
-    if not pairs:
-        return None
-    options: dict[str, Any] = {}
-    for pair in pairs:
-        key, sep, value = pair.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"expected KEY=VALUE, not {pair!r}", "--option")
-        try:
-            options[key.strip()] = float(value)
-        except ValueError:
-            options[key.strip()] = value.strip()
-    return options
-
-
-class DepthType(click.ParamType):
-    """``--depth``: a whole number of steps, or ``auto``."""
-
-    name = "depth"
-
-    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
-        if isinstance(value, int) or str(value).strip().lower() == "auto":
-            return value if isinstance(value, int) else "auto"
-        try:
-            return int(value)
-        except ValueError:
-            self.fail(f"{value!r} is not a whole number or auto", param, ctx)
-
-
-DEPTH = DepthType()
-
-
-@record(frozen=True)
-class RefineFlags:
-    """The values of the options :func:`refine_options` adds (None: not given)."""
-
-    config_path: str | None
-    scheme: str | None
-    depth: int | str | None
-    tolerance: float | None
-    simplify: float | None
-    strict: bool
-    force_closed: bool
-    force_open: bool
-    start: str | None
-    end: str | None
-    options: tuple[str, ...]
-    input_format: str | None
-    precision: int | None
-    max_points: int | None
-    flatten_curves: bool
-    quiet: bool
-    verbose: bool
-
-    def config(
-        self, scheme: str | None = None, options: tuple[str, ...] = (), **more: Any
-    ) -> Config:
-        """The config file with these flags on top.
-
-        ``scheme`` replaces ``--scheme``, ``options`` adds to ``-O``; ``more`` are further
-        :meth:`cli.config.Config.with_flags` keywords (None: not given).
-        """
-        from circlesub.config import load_config
-
-        if self.force_closed and self.force_open:
-            raise ConfigError("--closed and --open exclude each other", "--closed")
-        return load_config(self.config_path).with_flags(
-            scheme=scheme if scheme is not None else self.scheme,
-            depth=self.depth,
-            tolerance=self.tolerance,
-            simplify=self.simplify,
-            strict=True if self.strict else None,
-            closed=True if self.force_closed else False if self.force_open else None,
-            start=parse_end(self.start, "--start"),
-            end=parse_end(self.end, "--end"),
-            options=parse_options(self.options + options),
-            precision=self.precision,
-            max_points=self.max_points,
-            **more,
-        )
-
-    def job(self, inputs: list[str], **fields: Any) -> Job:
-        """A :class:`circlesub.pipeline.Job` for ``inputs`` with these flags' input handling."""
-        from circlesub.pipeline import Job
-
-        return Job(
-            inputs=inputs,
-            input_format=self.input_format,
-            flatten_curves=self.flatten_curves,
-            quiet=self.quiet,
-            verbose=self.verbose,
-            **fields,
-        )
-
-
-def refine_options(
-    *, schemes_help: str | None = None, precision: bool = True
-) -> Callable[[Callable], Callable]:
-    """The options of ``refine`` shared by ``plot`` and ``compare``, as one decorator.
-
-    The decorated function receives them as ``flags: RefineFlags``. With
-    ``schemes_help``, ``--scheme`` is repeatable and given as ``schemes`` (a tuple)
-    instead of being part of the flags (``flags.scheme`` is then None). Without
-    ``precision`` (figures, whose page coordinates have their own), there is no
-    ``--precision`` (``flags.precision`` is None).
-    """
-    names = [f for f in fields(RefineFlags) if f not in ("scheme", "precision")]
-    scheme_option = (
-        click.option("--scheme", "schemes", multiple=True, metavar="NAME", help=schemes_help)
-        if schemes_help
-        else click.option("--scheme", metavar="NAME", help="Scheme (see 'circlesub schemes').")
-    )
-    options = [
-        click.option(
-            "-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file."
-        ),
-        scheme_option,
-        click.option(
-            "--depth",
-            type=DEPTH,
-            metavar="N|auto",
-            help="Number of subdivision steps; auto: until a step moves no point more "
-            "than --tolerance.",
-        ),
-        click.option(
-            "--tolerance",
-            type=float,
-            metavar="TOL",
-            help="Distance in input units for --depth auto and --path-style cubic.",
-        ),
-        click.option(
-            "--simplify",
-            type=float,
-            metavar="TOL",
-            help="Before refining, drop points (topology-preserving, at this tolerance).",
-        ),
-        click.option(
-            "--strict", is_flag=True, help="A refined curve that crosses itself is an error."
-        ),
-        click.option(
-            "--closed", "force_closed", is_flag=True, help="Treat every polyline as closed."
-        ),
-        click.option("--open", "force_open", is_flag=True, help="Treat every polyline as open."),
-        click.option("--start", metavar="COND", help="End condition at the first point."),
-        click.option("--end", metavar="COND", help="End condition at the last point."),
-        click.option(
-            "-O",
-            "--option",
-            "options",
-            multiple=True,
-            metavar="KEY=VALUE",
-            help="Scheme option, e.g. -O tension=0.1 (repeatable).",
-        ),
-        click.option(
-            "--input-format",
-            type=click.Choice(["csv", "svg", "json"]),
-            help="Input format (default: from the extension; stdin: sniffed).",
-        ),
-        *(
-            [
-                click.option(
-                    "--precision", type=int, metavar="N", help="Decimals written (default 6)."
-                )
-            ]
-            if precision
-            else []
-        ),
-        click.option(
-            "--max-points",
-            type=int,
-            metavar="N",
-            help="Refuse jobs whose output would exceed N points (default 20,000,000).",
-        ),
-        click.option(
-            "--flatten-curves",
-            is_flag=True,
-            help="SVG input: sample curves (and circles, ellipses, rounded rects) and refine "
-            "them too; without it SVG output keeps them exactly (see docs/drawings.md).",
-        ),
-        click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr."),
-        click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr."),
-    ]
-
-    def decorate(function: Callable) -> Callable:
-        @functools.wraps(function)
-        def wrapper(**kwargs: Any) -> Any:
-            scheme = None if schemes_help else kwargs.pop("scheme")
-            given = kwargs.pop("precision") if precision else None
-            flags = RefineFlags(
-                scheme=scheme, precision=given, **{n: kwargs.pop(n) for n in names}
-            )
-            return function(flags=flags, **kwargs)
-
-        for option in reversed(options):
-            wrapper = option(wrapper)
-        return wrapper
-
-    return decorate
-
-
-def inputs_and_output(f: F) -> F:
-    """``INPUT...`` and ``-o/--output``, as refine and smooth take them."""
-    f = click.option(
-        "-o",
-        "--output",
-        default="-",
-        show_default=True,
-        help="Output file, '-' for stdout, or a directory (ending in /) for several inputs.",
-    )(f)
-    return click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")(f)
-
-
-def check_options(f: F) -> F:
-    """``--check`` and ``--diff``, as refine and smooth take them (:mod:`circlesub.check`)."""
-    f = click.option(
-        "--diff",
-        is_flag=True,
-        help="As --check, and print a unified diff of each output that would change to stdout.",
-    )(f)
-    return click.option(
-        "--check",
-        is_flag=True,
-        help="Write nothing: exit 0 if every output file already holds exactly these "
-        "bytes, else name each one that would change (or is missing) and exit 3.",
-    )(f)
-
-
-output_format_option = click.option(
-    "--format",
-    "output_format",
-    type=click.Choice(["svg", "csv", "json"]),
-    help="Output format (default: from the extension, else svg).",
-)
 
 
 @click.command(epilog=HELP_EPILOG)
@@ -364,7 +108,7 @@ def refine(
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
-    from circlesub import pipeline
+    from circlesub.jobs import outputs, runner
 
     config = flags.config(path_style=path_style, corner_angle=corner_angle)
     if comb_scale is not None and not (0 < comb_scale < math.inf):  # also refuses NaN
@@ -384,16 +128,6 @@ def refine(
         check=check,
         diff=diff,
     )
-    targets = pipeline.plan_outputs(job)
-    check_outputs(targets, job.inputs, flags.config_path)
-    pipeline.run(job, config, targets)
-
-
-def check_outputs(
-    plans: list[tuple[str, str | None]], inputs: list[str], config_path: str | None
-) -> None:
-    """Refuse outputs that would overwrite an input or the config (before any reading)."""
-    from circlesub.atomic import check_not_inputs
-
-    sources = [*inputs, *([config_path] if config_path else [])]
-    check_not_inputs([path for pair in plans for path in pair], sources)
+    targets = outputs.plan_outputs(job)
+    outputs.check_outputs(targets, job.inputs, flags.config_path)
+    runner.run(job, config, targets)

@@ -52,7 +52,7 @@ def read_yaml(path: str | None, text: str | None = None) -> YamlDocument:
     """
     name = path if path is not None else "<config>"
     if text is None:
-        from circlesub.readers.source import read_config_bytes
+        from circlesub.io.readers.source import read_config_bytes
 
         raw = read_config_bytes(name)  # refuses over 1 MiB (-c /dev/zero), as it reads
         try:

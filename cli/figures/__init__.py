@@ -1,8 +1,8 @@
 """Figures: curvature plots, scheme comparisons and curvature combs, as SVG.
 
 Pure functions: arrays in, a whole SVG document out (bytes, through the one builder
-:mod:`circlesub.svg`), byte-stable for the same input. Numbers are formatted in bulk
-by :mod:`circlesub.numfmt`; no point is formatted one by one. One module per job:
+:mod:`circlesub.io.svg`), byte-stable for the same input. Numbers are formatted in bulk
+by :mod:`circlesub.io.numfmt`; no point is formatted one by one. One module per job:
 
 - :mod:`~circlesub.figures.paths`: polylines as flat arrays and their path data;
 - :mod:`~circlesub.figures.ticks`: nice axis ticks and their labels;

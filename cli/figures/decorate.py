@@ -2,7 +2,7 @@
 
 The layers are drawn in the SVG's data units, under the refined curves, with stroke
 widths and dot sizes as fractions of the drawing's diagonal (like the writer's own
-stroke width). They go into the writer's tree (:func:`circlesub.writers.svg_tree`),
+stroke width). They go into the writer's tree (:func:`circlesub.io.writers.svg_tree`),
 which also fits its viewBox to them: one document, built once.
 """
 
@@ -22,10 +22,10 @@ from circlesub.figures.paths import (
     segments_data,
     significant,
 )
+from circlesub.io.svg import Element, to_bytes
+from circlesub.io.writers import DERIVED_DIGITS
 from circlesub.model import Refined
 from circlesub.schemes import Batch, numerics
-from circlesub.svg import Element, to_bytes
-from circlesub.writers import DERIVED_DIGITS
 
 COMB_HAIR = "#7ea6d8"
 COMB_OUTLINE = "#1f5fb4"
@@ -50,7 +50,7 @@ def refine_figure(
     comb_side: str = "outside",
     draw_comb: bool = False,
 ) -> bytes:
-    """:func:`circlesub.writers.svg_document` with a comb and/or the control polygon.
+    """:func:`circlesub.io.writers.svg_document` with a comb and/or the control polygon.
 
     The layers go first in the document, under the refined curve: the control polygon
     (grey, dashed) with its points (red dots), then the comb's hairs and outline.
@@ -61,7 +61,7 @@ def refine_figure(
     kappa : (N,) float
         The curvature at the refined points.
     precision, path_style, tolerance :
-        As :func:`circlesub.writers.svg_document`.
+        As :func:`circlesub.io.writers.svg_document`.
     control : Batch, optional
         The input polylines: drawn when given.
     comb_scale, comb_side :
@@ -74,7 +74,7 @@ def refine_figure(
     bytes
         The document; where the input has no canvas, its viewBox covers the layers too.
     """
-    from circlesub.writers import svg_tree
+    from circlesub.io.writers import svg_tree
 
     lines = refined.batch
     everything = (

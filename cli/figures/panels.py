@@ -30,9 +30,9 @@ from circlesub.figures.paths import (
     segments_data,
 )
 from circlesub.figures.ticks import Ticks, fitting_ticks, ticks_every, times_ten
+from circlesub.io.svg import Element, svg_root, to_bytes, xml_text
 from circlesub.records import record
 from circlesub.schemes import Batch, numerics
-from circlesub.svg import Element, svg_root, to_bytes, xml_text
 
 #: A flat curvature trace gets this fraction of its value above and below it.
 FLAT_MARGIN = 0.05

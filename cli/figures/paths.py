@@ -1,7 +1,7 @@
 """Polylines as flat arrays, and their SVG path data as bytes, formatted in bulk.
 
-Path data goes into the SVG tree (:mod:`circlesub.svg`) as the ``bytes`` that
-:func:`circlesub.numfmt.join_rows` makes: no point is formatted one by one, and no
+Path data goes into the SVG tree (:mod:`circlesub.io.svg`) as the ``bytes`` that
+:func:`circlesub.io.numfmt.join_rows` makes: no point is formatted one by one, and no
 text is decoded and encoded again.
 """
 
@@ -12,10 +12,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from circlesub.io.numfmt import Fixed, Labels, format_number, join_rows
+from circlesub.io.writers import DERIVED_DIGITS
 from circlesub.model import Document
-from circlesub.numfmt import Fixed, Labels, format_number, join_rows
 from circlesub.schemes import Batch
-from circlesub.writers import DERIVED_DIGITS
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]

@@ -13,7 +13,7 @@ from circlesub.figures.layout import (
     text_width,
 )
 from circlesub.figures.paths import FloatArray
-from circlesub.numfmt import format_fixed_list
+from circlesub.io.numfmt import format_fixed_list
 from circlesub.records import record
 from circlesub.schemes import numerics
 

@@ -248,12 +248,13 @@ READER_POINTS = int(os.environ.get("BENCH_READER_POINTS", "1000000"))
 # slows the Python objects down).
 _READ_ONE = """
 import sys, time, tracemalloc
-from circlesub.readers import Limits, read_document
-from circlesub.readers.source import read_source
+from circlesub.io.readers import Limits, read_document
+from circlesub.io.readers.source import read_source
 from circlesub.schemes import Batch
 # imported before the clock starts (start-up is timed in its own section)
-import circlesub.readers.csv_reader, circlesub.readers.json_reader, circlesub.readers.svg_reader
-import circlesub.readers.geojson_reader
+import circlesub.io.readers.csv_reader, circlesub.io.readers.json_reader
+import circlesub.io.readers.svg_reader
+import circlesub.io.readers.geojson_reader
 path, fmt, what = sys.argv[1:4]
 limits = Limits(max_bytes=2**40, max_points=10**8)
 if what == "memory":
@@ -384,7 +385,8 @@ def svg_writers(table: list[list[str]], rng: np.random.Generator) -> None:
     import legacy_figures
     import legacy_writers
 
-    from circlesub import figures, writers
+    from circlesub import figures
+    from circlesub.io import writers
 
     refined, s, kappa = million_refined(rng)
     n = len(refined.points)
@@ -435,8 +437,8 @@ def import_costs(table: list[list[str]]) -> None:
         ("python -c pass", "pass"),
         ("import numpy", "import numpy"),
         ("import svgwrite", "import svgwrite"),
-        ("import circlesub.writers", "import circlesub.writers"),
-        ("import circlesub.svg", "import circlesub.svg"),
+        ("import circlesub.io.writers", "import circlesub.io.writers"),
+        ("import circlesub.io.svg", "import circlesub.io.svg"),
     ]
     for label, code in cases:
         times = [run_command([python, "-c", code])[0] for _ in range(max(RUNS, 10))]

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from circlesub.io.numfmt import Fixed, Labels, format_number, join_rows
 from circlesub.model import Document, Refined
-from circlesub.numfmt import Fixed, Labels, format_number, join_rows
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -309,7 +309,7 @@ def refine_svg_extras(
     Parameters
     ----------
     svg : str
-        The document :func:`circlesub.writers.svg_document` wrote.
+        The document :func:`circlesub.io.writers.svg_document` wrote.
     refined : Refined
     kappa : (N,) float
         The curvature at the refined points.

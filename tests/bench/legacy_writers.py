@@ -20,8 +20,7 @@ import svgwrite
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.errors import DataError
-from circlesub.model import Refined
-from circlesub.numfmt import (
+from circlesub.io.numfmt import (
     Fixed,
     Ints,
     Labels,
@@ -32,6 +31,7 @@ from circlesub.numfmt import (
     join_rows,
     join_rows_with_offsets,
 )
+from circlesub.model import Refined
 
 __all__ = ["curvature_csv", "points_csv", "points_json", "svg_document", "svg_ids"]
 
@@ -367,8 +367,8 @@ def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[str]:
 
 
 def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None) -> list[str]:
-    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.bezier`)."""
-    from circlesub import bezier
+    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.schemes.bezier`)."""
+    from circlesub.schemes import bezier
 
     if tolerance is None:
         raise ValueError("path_style cubic needs a tolerance")
@@ -397,9 +397,9 @@ def svg_document(
         Digits after the decimal point of the path coordinates, ``0..12``.
     path_style : {"polyline", "cubic"}
         ``polyline``: ``M x,y L x,y ...``; ``cubic``: ``M x,y C x1,y1 x2,y2 x,y ...``,
-        cubic Bézier segments fitted by :func:`circlesub.bezier.fit_cubics`, starting from one
-        per input span (``refined.is_input``), within ``tolerance`` of the refined
-        polyline, G1 at every join.
+        cubic Bézier segments fitted by :func:`circlesub.schemes.bezier.fit_cubics`,
+        starting from one per input span (``refined.is_input``), within ``tolerance`` of
+        the refined polyline, G1 at every join.
     tolerance : float or (m,) float, optional
         Needed by ``cubic``: the largest distance of a segment from the refined polyline.
 

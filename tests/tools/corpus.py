@@ -133,7 +133,11 @@ def refine_one(source: str, path: Path, out: Path) -> Outcome:
     """``circlesub refine PATH -o OUT`` at the defaults, in this process."""
     from circlesub.config import load_config
     from circlesub.errors import CliError
-    from circlesub.pipeline import Job, Reporter, preserving, read, refine_documents, render_output
+    from circlesub.jobs.inputs import preserving, read
+    from circlesub.jobs.job import Job
+    from circlesub.jobs.refining import refine_documents
+    from circlesub.jobs.rendering import render_output
+    from circlesub.jobs.reporter import Reporter
 
     def timeout(*_: object) -> None:
         raise TimeoutError(f"over {SECONDS_PER_FILE} s")
@@ -301,7 +305,7 @@ def run_all(where: Path) -> int:
 
 def drawing_diagonal(path: Path) -> float:
     """The diagonal of a drawing's root viewBox (else width/height, else 100)."""
-    from circlesub.readers.svg_xml import parse_svg_xml
+    from circlesub.io.readers.svg_xml import parse_svg_xml
 
     root = parse_svg_xml(str(path), path.read_bytes()).root
     box = re.split(r"[\s,]+", (root.get("viewBox") or "").strip())

@@ -1,7 +1,7 @@
 """Document-preserving SVG for ``circlesub smooth``: the input drawing, its strokes fitted.
 
 SVG in, SVG out: the output is the input file byte for byte except the geometry of the
-elements that were fitted, as :mod:`circlesub.svgdoc` does for ``refine`` (same walk,
+elements that were fitted, as :mod:`circlesub.io.svgdoc` does for ``refine`` (same walk,
 same tag editing): the XML declaration, DOCTYPE, comments, ``<defs>`` (gradients,
 filters, clip paths), ``<style>`` sheets and classes, ids, transforms, ``use``/``symbol``,
 ``display:none``, text and images are all kept.
@@ -32,7 +32,7 @@ nothing of any area; no inverse) is kept as it is, with a warning.
 **Curves are sampled** (``C S Q T A``), not read as the polyline of their end points:
 smooth fits the drawn shape. Each segment is flattened with a chord error of at most
 :data:`SAMPLING` x the stroke's tolerance in document units (the error bound of
-:func:`circlesub.readers.svg_segments.flatten`, with the tolerance divided by the CTM's
+:func:`circlesub.io.readers.svg_segments.flatten`, with the tolerance divided by the CTM's
 largest stretch), far below T and no denser: the fit's cost grows with the points.
 Straight segments give their end points.
 
@@ -49,13 +49,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.errors import DataError
-from circlesub.model import Document, Polyline
-from circlesub.readers.base import IdAllocator, Limits, ReadResult
-from circlesub.readers.svg_segments import flatten
-from circlesub.readers.svg_transform import apply
-from circlesub.records import field, record
-from circlesub.schemes import numerics
-from circlesub.svgdoc import (
+from circlesub.io.readers.base import IdAllocator, Limits, ReadResult
+from circlesub.io.readers.svg_segments import flatten
+from circlesub.io.readers.svg_transform import apply
+from circlesub.io.svgdoc import (
     Shaped,
     drawn_shapes,
     exact,
@@ -65,6 +62,9 @@ from circlesub.svgdoc import (
     splice,
     tag_edits,
 )
+from circlesub.model import Document, Polyline
+from circlesub.records import field, record
+from circlesub.schemes import numerics
 
 # Chord error of the sampled curves, as a fraction of the stroke's tolerance.
 SAMPLING = 1 / 20
@@ -296,7 +296,7 @@ def path_data(
 ) -> str:
     """``M x,y C x1,y1 x2,y2 x,y L x,y ... [Z]`` for one fitted stroke: ``controls`` are
     per segment its two control points and its end point, flattened ((3 S, 2) or (S, 3, 2))."""
-    from circlesub.numfmt import format_fixed_list
+    from circlesub.io.numfmt import format_fixed_list
 
     numbers = format_fixed_list(np.concatenate([start, controls.reshape(-1)]), precision)
     pairs = [f"{x},{y}" for x, y in zip(numbers[0::2], numbers[1::2], strict=True)]

@@ -22,9 +22,9 @@ import shapely
 import shapely.errors
 
 from circlesub.errors import DataError
+from circlesub.io.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
+from circlesub.io.readers.json_values import PackedPositions, describe, positions
 from circlesub.model import Polyline
-from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.json_values import PackedPositions, describe, positions
 
 LINES = ("LineString", "MultiLineString", "Polygon", "MultiPolygon")
 POINTS = ("Point", "MultiPoint")

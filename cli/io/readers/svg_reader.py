@@ -1,16 +1,16 @@
 """SVG input: every ``path``, ``polyline``, ``polygon``, ``rect`` and ``line`` -> polylines.
 
-- XML is parsed by :func:`circlesub.readers.svg_xml.parse_svg_xml`: a DOCTYPE with a
+- XML is parsed by :func:`circlesub.io.readers.svg_xml.parse_svg_xml`: a DOCTYPE with a
   public id and plain-text entities are accepted, entity bombs, external and parameter
   entities refused before anything is expanded or read.
 - ``path``: one polyline per subpath (ids ``id``, ``id#2``, ...); see
-  :mod:`circlesub.readers.svg_path` for the commands and what becomes of curves.
+  :mod:`circlesub.io.readers.svg_path` for the commands and what becomes of curves.
   ``polygon`` and ``rect`` are closed, ``polyline`` and ``line`` open, a subpath closed
   when it ends in ``Z``. ``rect`` gives its 4 corners from ``(x, y)`` clockwise on screen;
   ``rx``/``ry`` (rounded corners) are ignored. Lengths may carry the absolute units
   ``px mm cm in pt pc`` (96 per inch); ``em``, ``%`` and the like are refused.
 - Transforms of the element and all its ancestor groups are applied to the points (see
-  :mod:`circlesub.readers.svg_transform`); the root's ``viewBox`` is not: it is kept, with
+  :mod:`circlesub.io.readers.svg_transform`); the root's ``viewBox`` is not: it is kept, with
   ``width`` and ``height``, verbatim in :class:`circlesub.model.Canvas`.
 - Style: the element's own ``stroke``, ``stroke-width``, ``stroke-opacity``,
   ``stroke-dasharray``, ``stroke-linecap``, ``stroke-linejoin``, ``fill``, ``opacity``,
@@ -37,11 +37,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.errors import DataError, cut, shown
+from circlesub.io.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
+from circlesub.io.readers.svg_path import NUMBER, PathError, TooMany, number_array, parse_path
+from circlesub.io.readers.svg_transform import TransformError, apply, parse_transform
+from circlesub.io.readers.svg_xml import parse_svg_xml
 from circlesub.model import Canvas, Polyline
-from circlesub.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.svg_path import NUMBER, PathError, TooMany, number_array, parse_path
-from circlesub.readers.svg_transform import TransformError, apply, parse_transform
-from circlesub.readers.svg_xml import parse_svg_xml
 from circlesub.schemes import numerics
 
 SVG_NS = "http://www.w3.org/2000/svg"
@@ -162,7 +162,7 @@ def _read(
 
 
 def _parse_xml(source: str, data: bytes) -> Element:
-    """The root element, parsed safely (:mod:`circlesub.readers.svg_xml`)."""
+    """The root element, parsed safely (:mod:`circlesub.io.readers.svg_xml`)."""
     return parse_svg_xml(source, data).root
 
 

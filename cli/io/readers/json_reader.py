@@ -11,7 +11,7 @@ point) are optional; any other key is refused, naming its JSON path. Points are
 ``id#2``. ``closed`` is None (``closed: auto``) unless given.
 
 An object with ``"type"`` and no ``"polylines"`` is GeoJSON: see
-:mod:`circlesub.readers.geojson_reader`.
+:mod:`circlesub.io.readers.geojson_reader`.
 
 The text must be UTF-8 (a BOM is accepted). ``NaN`` and ``Infinity``, which Python's
 :mod:`json` accepts, are refused like every non-finite number.
@@ -25,9 +25,8 @@ from typing import Any
 import numpy as np
 
 from circlesub.errors import DataError
-from circlesub.model import Polyline
-from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish
-from circlesub.readers.json_values import (
+from circlesub.io.readers.base import IdAllocator, Limits, ReadResult, finish
+from circlesub.io.readers.json_values import (
     Unpacked,
     describe,
     load,
@@ -35,6 +34,7 @@ from circlesub.readers.json_values import (
     no_unknown_keys,
     positions,
 )
+from circlesub.model import Polyline
 
 KEYS = ("id", "points", "closed", "normals")
 _POSITION = " or ".join(("[x, y]", "[x, y, z]"))
@@ -67,7 +67,7 @@ def read_json(source: str, data: bytes, *, limits: Limits) -> ReadResult:
 def _read(source: str, obj: Any, limits: Limits) -> ReadResult:
     """The polylines of the parsed document ``obj``."""
     if isinstance(obj, dict) and "polylines" not in obj and "type" in obj:
-        from circlesub.readers.geojson_reader import read_geojson  # shapely: only for GeoJSON
+        from circlesub.io.readers.geojson_reader import read_geojson  # shapely: only for GeoJSON
 
         return read_geojson(source, obj, limits=limits)
     if not isinstance(obj, dict) or "polylines" not in obj:

@@ -27,12 +27,12 @@ Only x and y are used (SVG draws the x-y projection).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from circlesub.numfmt import Fixed, Labels, join_rows_with_offsets
-from circlesub.records import record
 from circlesub.schemes import Topology, numerics, pow2_exponents, scale_pow2
 
 FloatArray = NDArray[np.float64]
@@ -48,7 +48,7 @@ NEWTON_STEPS = 3
 MIN_CLOSED_KNOTS = 3
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Cubics:
     """Cubic Bézier segments of many polylines, end to end.
 
@@ -137,7 +137,7 @@ def _ragged(counts: IntArray) -> tuple[IntArray, IntArray]:
     return owner, np.arange(int(counts.sum()), dtype=np.intp) - starts[owner]
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class _Segments:
     """Segments given by their knots: polyline, first and last local index (unwrapped)."""
 
@@ -379,43 +379,3 @@ def fit_cubics(
         closed,
         np.ldexp(worst, exponent),
     )
-
-
-def path_data(cubics: Cubics, precision: int) -> list[str]:
-    """``M x,y C x1,y1 x2,y2 x,y ... [Z]`` per polyline, in bulk.
-
-    A polyline without segments (a single point) is ``M x,y``.
-    """
-    m = len(cubics.closed)
-    counts = cubics.counts
-    single = counts == 0
-    # One row per segment, plus one row for each polyline without any.
-    rows = np.maximum(counts, 1)
-    owner, local = _ragged(rows)
-    first = local == 0
-    last = local == rows[owner] - 1
-    ctrl = np.full((len(owner), 3, 2), np.nan)
-    has = ~single[owner]
-    ctrl[has] = cubics.controls
-    sx = np.where(first, cubics.start[owner, 0], np.nan)
-    sy = np.where(first, cubics.start[owner, 1], np.nan)
-    curve = has.astype(np.intp)
-    closes = (last & cubics.closed[owner] & has).astype(np.intp)
-    parts: list[Fixed | Labels] = [
-        Labels(["", "M "], first.astype(np.intp)),
-        Fixed(sx, precision),
-        Labels(["", ","], first.astype(np.intp)),
-        Fixed(sy, precision),
-        Labels(["", " C "], curve),
-    ]
-    for j in range(3):
-        if j:
-            parts.append(Labels(["", " "], curve))
-        parts += [Fixed(ctrl[:, j, 0], precision), Labels(["", ","], curve)]
-        parts.append(Fixed(ctrl[:, j, 1], precision))
-    parts.append(Labels(["", " Z"], closes))
-    data, row_offsets = join_rows_with_offsets(parts)
-    text = data.decode("ascii")
-    bounds = row_offsets[np.concatenate([[0], np.cumsum(rows)])].tolist()
-    out = [text[bounds[k] : bounds[k + 1]] for k in range(m)]
-    return out

@@ -15,20 +15,15 @@ has no direction), as the core's gate would drop them.
 from __future__ import annotations
 
 import itertools
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.model import Document, Polyline
-from circlesub.records import record, replace
 from circlesub.schemes import numerics
 
-if TYPE_CHECKING:
-    from circlesub.pipeline import Prepared, Result
 
-
-@record(frozen=True)
+@dataclass(frozen=True)
 class Join:
     """Original polyline -> pieces ``[first, stop)`` of the split document."""
 
@@ -60,55 +55,42 @@ def corner_indices(points: NDArray[np.float64], closed: bool, degrees: float) ->
     return found if closed else found + 1
 
 
-def split(
-    document: Document, closed: list[bool], degrees: float
-) -> tuple[Document, list[bool], list[Join]]:
-    """The document with every polyline cut at its corners, and how to join it again."""
-    pieces: list[Polyline] = []
-    piece_closed: list[bool] = []
-    joins: list[Join] = []
-    for poly, c in zip(document.polylines, closed, strict=True):
-        pts = poly.points
-        keep = np.ones(len(pts), dtype=bool)
-        if len(pts) > 1:
-            keep[1:] = (pts[1:] != pts[:-1]).any(axis=1)
-        if c and keep.sum() > 1 and np.array_equal(pts[keep][0], pts[keep][-1]):
-            keep[np.flatnonzero(keep)[-1]] = False  # the closing repeat
-        corners = corner_indices(pts[keep], c, degrees) if pts.ndim == 2 else np.zeros(0, np.intp)
-        first = len(pieces)
-        if len(corners) == 0:
-            pieces.append(poly)
-            piece_closed.append(c)
-            joins.append(Join(first, first + 1, c, False))
-            continue
-        index = np.flatnonzero(keep)
-        cuts = corners.tolist()
-        if c:  # corner to corner, the last piece wrapping round to the first corner
-            m = len(index)
-            spans = [
-                np.arange(a, (b if b > a else b + m) + 1) % m
-                for a, b in zip(cuts, cuts[1:] + cuts[:1], strict=True)
-            ]
-        else:
-            bounds = [0, *cuts, len(index) - 1]
-            spans = [np.arange(a, b + 1) for a, b in itertools.pairwise(bounds)]
-        for span in spans:
-            rows = index[span]
-            pieces.append(
-                replace(
-                    poly,
-                    points=pts[rows],
-                    closed=False,
-                    normals=None if poly.normals is None else poly.normals[rows],
-                    lines=None if poly.lines is None else poly.lines[rows],
-                )
-            )
-            piece_closed.append(False)
-        joins.append(Join(first, len(pieces), c, True))
-    return replace(document, polylines=pieces), piece_closed, joins
+def split_at_corners(
+    points: NDArray[np.float64], closed: bool, degrees: float
+) -> list[NDArray[np.intp]] | None:
+    """The rows of ``points`` of each piece it is cut into at its corners (sharing the
+    corners); None where it has no corner.
+
+    A closed polyline is cut corner to corner, its last piece wrapping round to the
+    first corner; consecutive repeats (and a closed polyline's closing repeat) are left
+    out of the pieces.
+    """
+    keep = np.ones(len(points), dtype=bool)
+    if len(points) > 1:
+        keep[1:] = (points[1:] != points[:-1]).any(axis=1)
+    if closed and keep.sum() > 1 and np.array_equal(points[keep][0], points[keep][-1]):
+        keep[np.flatnonzero(keep)[-1]] = False  # the closing repeat
+    if points.ndim == 2:
+        corners = corner_indices(points[keep], closed, degrees)
+    else:
+        corners = np.zeros(0, np.intp)
+    if len(corners) == 0:
+        return None
+    index = np.flatnonzero(keep)
+    cuts = corners.tolist()
+    if closed:  # corner to corner, the last piece wrapping round to the first corner
+        m = len(index)
+        spans = [
+            np.arange(a, (b if b > a else b + m) + 1) % m
+            for a, b in zip(cuts, cuts[1:] + cuts[:1], strict=True)
+        ]
+    else:
+        bounds = [0, *cuts, len(index) - 1]
+        spans = [np.arange(a, b + 1) for a, b in itertools.pairwise(bounds)]
+    return [index[span] for span in spans]
 
 
-def joined(
+def join_pieces(
     points: NDArray[np.float64],
     offsets: NDArray[np.intp],
     is_input: NDArray[np.bool_],
@@ -141,36 +123,3 @@ def _corner_marks(rows: list[NDArray[np.intp]], join: Join) -> NDArray[np.bool_]
         starts = np.cumsum([0] + [len(r) for r in rows[:-1]])
         mark[starts] = True
     return mark
-
-
-def unsplit(result: Result, p: Prepared) -> Result:
-    """With ``--corner-angle``, the refined pieces joined into the document's polylines."""
-    from circlesub.pipeline import Result
-    from circlesub.schemes import Batch, arc_length_and_curvature
-
-    if p.joins is None or p.whole is None:
-        return result
-    refined = result.refined
-    points, closed, is_input = joined(
-        refined.points, refined.offsets, result.refined.is_input, p.joins
-    )
-    batch = Batch.from_polylines(points, closed)
-    s, kappa = arc_length_and_curvature(batch)
-    firsts = [j.first for j in p.joins]
-    spans = [range(j.first, j.stop) for j in p.joins]
-    return Result(
-        replace(
-            refined,
-            batch=batch,
-            is_input=is_input,
-            ids=[poly.id for poly in p.whole.polylines],
-            styles=[poly.style for poly in p.whole.polylines],
-            notes=[next((refined.notes[k] for k in r if refined.notes[k]), "") for r in spans],
-        ),
-        s,
-        kappa,
-        depths=[max(result.depths[k] for k in r) for r in spans],
-        removed=[result.removed[k] for k in firsts],
-        tolerance=result.tolerance[firsts],
-        crosses=np.array([bool(result.crosses[list(r)].any()) for r in spans], dtype=bool),
-    )

@@ -31,6 +31,8 @@ import sys
 from collections.abc import Iterator
 from typing import Any
 
+import click
+
 from circlesub.errors import DIFFER, CliError, ConfigError, OutputsDiffer, quoted, shown
 from circlesub.records import record
 
@@ -65,7 +67,7 @@ def read_manifest(path: str) -> list[Entry]:
         command line (naming the manifest and line).
     """
     from circlesub.config.yamlparse import parse_yaml
-    from circlesub.readers.source import MAX_CONFIG_BYTES, read_limited
+    from circlesub.io.readers.source import MAX_CONFIG_BYTES, read_limited
 
     try:
         with open(path, "rb") as file:
@@ -166,12 +168,9 @@ def _in(folder: str) -> Iterator[None]:
         os.chdir(before)
 
 
-def run_entry(words: list[str], debug: bool = False) -> Outcome:
-    """Run ``circlesub WORDS`` in this process, its stdout and stderr held."""
-    import click
-
-    from circlesub.main import cli
-
+def run_entry(cli: click.Command, words: list[str], debug: bool = False) -> Outcome:
+    """Run ``circlesub WORDS`` (``cli``: the program's command group) in this process,
+    its stdout and stderr held."""
     out, err = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
         try:
@@ -189,7 +188,12 @@ def run_entry(words: list[str], debug: bool = False) -> Outcome:
 
 
 def run(
-    manifests: list[str], *, diff: bool = False, update: bool = False, debug: bool = False
+    cli: click.Command,
+    manifests: list[str],
+    *,
+    diff: bool = False,
+    update: bool = False,
+    debug: bool = False,
 ) -> tuple[int, int, int]:
     """Check (``update``: and rewrite) the goldens of each manifest; each entry that
     would change or fails is named on stderr with what it said.
@@ -213,9 +217,9 @@ def run(
     first_failure: int | None = None
     for manifest, entry in entries:
         with _in(os.path.dirname(manifest)):
-            outcome = run_entry([*entry.words, "--diff" if diff else "--check"], debug)
+            outcome = run_entry(cli, [*entry.words, "--diff" if diff else "--check"], debug)
             if outcome.code == DIFFER and update:
-                written = run_entry(entry.words, debug)
+                written = run_entry(cli, entry.words, debug)
                 if written.code != 0:
                     outcome = written
         if outcome.code == 0:

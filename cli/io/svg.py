@@ -7,7 +7,7 @@ goldens): attributes in sorted order, empty or ``None`` ones left out, ElementTr
 escaping, children indented two spaces a level, ``<tag />`` when empty.
 
 Bulk path data stays bytes: an attribute value given as ``bytes`` is written as it is
-(it comes from :mod:`circlesub.numfmt`: ASCII digits, signs, letters, spaces, commas,
+(it comes from :mod:`circlesub.io.numfmt`: ASCII digits, signs, letters, spaces, commas,
 nothing to escape), so a million points are never decoded, copied into ``str`` and
 encoded again.  That is why this is not svgwrite: its elements hold ``str`` only, go
 through ElementTree's ``str`` serialiser, and importing it costs more than the rest of

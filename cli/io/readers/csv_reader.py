@@ -37,8 +37,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.errors import DataError, quoted
+from circlesub.io.readers.base import IdAllocator, Limits, ReadResult, finish, utf8_text
 from circlesub.model import Polyline
-from circlesub.readers.base import IdAllocator, Limits, ReadResult, finish, utf8_text
 from circlesub.records import record
 
 COLUMNS = ("polyline", "x", "y", "z", "nx", "ny")

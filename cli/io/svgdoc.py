@@ -50,18 +50,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.errors import DataError
-from circlesub.model import Canvas, Document, Polyline, Refined
-from circlesub.readers.base import IdAllocator, Limits, ReadResult
-from circlesub.readers.svg_path import PathError, number_list, parse_path
-from circlesub.readers.svg_reader import SVG_NS, _length, _name, _one_line
-from circlesub.readers.svg_segments import (
+from circlesub.io.readers.base import IdAllocator, Limits, ReadResult
+from circlesub.io.readers.svg_path import PathError, number_list, parse_path
+from circlesub.io.readers.svg_reader import SVG_NS, _length, _name, _one_line
+from circlesub.io.readers.svg_segments import (
     SubpathSegments,
     ellipse_points,
     flatten,
     segments,
 )
-from circlesub.readers.svg_transform import TransformError, apply, parse_transform
-from circlesub.readers.svg_xml import Parsed, parse_svg_xml
+from circlesub.io.readers.svg_transform import TransformError, apply, parse_transform
+from circlesub.io.readers.svg_xml import Parsed, parse_svg_xml
+from circlesub.model import Canvas, Document, Polyline, Refined
 from circlesub.records import field, record, replace
 from circlesub.schemes import numerics
 
@@ -509,7 +509,7 @@ def _quoted(text: str) -> bytes:
 
 
 def _numbers(points: NDArray[np.float64], precision: int) -> list[str]:
-    from circlesub.numfmt import format_fixed_list
+    from circlesub.io.numfmt import format_fixed_list
 
     xs = format_fixed_list(points[:, 0], precision)
     ys = format_fixed_list(points[:, 1], precision)

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.errors import DataError, cut, quoted, shown
-from circlesub.readers.base import utf8_text
+from circlesub.io.readers.base import utf8_text
 
 # An integer this long is beyond float range anyway; int() of a longer one may raise
 # (Python's limit on digits, 640 at the lowest).

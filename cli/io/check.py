@@ -1,11 +1,11 @@
 """``--check`` and ``--diff``: compare what a run would write with the files already there.
 
 The outputs of ``refine`` and ``smooth`` go through one all-or-nothing writer
-(:func:`circlesub.atomic.atomic_outputs`). Given a :class:`Check`, that writer writes
+(:func:`circlesub.io.atomic.atomic_outputs`). Given a :class:`Check`, that writer writes
 nothing: on leaving its block it hands every output to :meth:`Check.compare`, which
 
 - compares each output's bytes with the file at its path, as they are made (an output
-  in :class:`~circlesub.atomic.Pieces` is never held whole; the comparison stops at the
+  in :class:`~circlesub.io.atomic.Pieces` is never held whole; the comparison stops at the
   first byte that differs);
 - names each output that would change on stderr, one line each, in the order the outputs
   were added: ``would change: out.svg (from line 3)``, ``missing: out.svg``;
@@ -14,7 +14,7 @@ nothing: on leaving its block it hands every output to :meth:`Check.compare`, wh
   ``diff -u`` and ``git diff`` make it: an SVG path's data is one line, and a change
   anywhere in it shows as that whole line (``circlesub diff`` compares the geometry).
 
-:meth:`Check.finish` (through :meth:`~circlesub.atomic.AtomicOutputs.finish_check`) then
+:meth:`Check.finish` (through :meth:`~circlesub.io.atomic.AtomicOutputs.finish_check`) then
 gives the verdict: a summary line, and :class:`~circlesub.errors.OutputsDiffer`
 (exit :data:`~circlesub.errors.DIFFER`) when anything would change. Callers raise their
 own errors first (an input that failed: exit 1), so those take precedence.
@@ -33,7 +33,7 @@ from circlesub.errors import CliError, ConfigError, OutputsDiffer, shown
 from circlesub.records import record
 
 if TYPE_CHECKING:
-    from circlesub.atomic import Content, Target
+    from circlesub.io.atomic import Content, Target
 
 UNCHANGED, CHANGED, MISSING = "unchanged", "changed", "missing"
 #: Bytes of the existing file read at a time, to compare with what the run would write.
@@ -68,7 +68,7 @@ class Verdict:
 
 def refuse_stream(given: str, target: Target, flag: str | None = None) -> None:
     """Refuse an output that is not a file (``target``: its
-    :func:`circlesub.atomic.classify`): only files can be compared.
+    :func:`circlesub.io.atomic.classify`): only files can be compared.
 
     Raises
     ------
@@ -86,8 +86,8 @@ def refuse_stream(given: str, target: Target, flag: str | None = None) -> None:
 
 def refuse_streams(plans: Sequence[tuple[str, str | None]]) -> None:
     """:func:`refuse_stream` for each ``(output, curvature)`` of
-    :func:`circlesub.pipeline.plan_outputs`, before any input is read."""
-    from circlesub.atomic import classify
+    :func:`circlesub.jobs.outputs.plan_outputs`, before any input is read."""
+    from circlesub.io.atomic import classify
 
     folders: dict[str, str] = {}
     for output, curvature in plans:
@@ -152,7 +152,7 @@ def compare(path: str, shown_path: str, content: Content) -> Verdict:
     CliError
         The existing file cannot be read (a permission: exit 2, as for writing).
     """
-    from circlesub.atomic import write_content
+    from circlesub.io.atomic import write_content
 
     try:
         existing = open(path, "rb")  # noqa: SIM115 - closed below, also on _Differs
@@ -234,7 +234,7 @@ class Check:
 
     def compare(self, outputs: Sequence[tuple[str, str, Content]]) -> None:
         """Compare each ``(path, path as given, content)``, and name what would change."""
-        from circlesub.atomic import rendered
+        from circlesub.io.atomic import rendered
 
         for path, given, content in outputs:
             if self.diff:

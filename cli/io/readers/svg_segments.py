@@ -1,6 +1,6 @@
 """Path data as segments with their source text, for the document-preserving SVG mode.
 
-:func:`segments` reads ``d`` (already checked by :func:`circlesub.readers.svg_path.parse_path`,
+:func:`segments` reads ``d`` (already checked by :func:`circlesub.io.readers.svg_path.parse_path`,
 so it assumes valid data) into :class:`SubpathSegments`: per subpath its start, its segments
 in order and whether ``Z`` closed it. Each :class:`Segment` keeps its command letter and
 number text as written, so that a segment that is not refined is written back exactly,
@@ -16,7 +16,7 @@ import re
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.readers.svg_path import NUMBER, arc_centre
+from circlesub.io.readers.svg_path import NUMBER, arc_centre
 from circlesub.records import field, record
 from circlesub.schemes import numerics
 

@@ -4,7 +4,7 @@ Goldens made by one version and checked against another differ in the last digit
 their numbers; this says which elements differ, and by how much, rather than which bytes.
 
 - **SVG**: the two element trees, parsed as the SVG readers parse them
-  (:func:`circlesub.readers.svg_xml.parse_svg_xml`), are walked together. The children of
+  (:func:`circlesub.io.readers.svg_xml.parse_svg_xml`), are walked together. The children of
   two matched elements are matched in order by tag and ``id`` (a longest common
   subsequence, as :mod:`difflib` finds it), so an element added or removed is named once
   rather than shifting every one after it. Tags, attribute names and text are compared
@@ -227,7 +227,7 @@ def compare_svg(
     DataError
         Either is not well-formed XML (or refused for safety), naming it and the line.
     """
-    from circlesub.readers.svg_xml import parse_svg_xml
+    from circlesub.io.readers.svg_xml import parse_svg_xml
 
     parsed = [parse_svg_xml(n, d, text=True) for n, d in zip(names, (a, b), strict=True)]
     lines = [_line_finder(data, p.starts) for data, p in zip((a, b), parsed, strict=True)]

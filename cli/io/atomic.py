@@ -61,7 +61,7 @@ for :data:`DEAD_SECONDS` and left by a process id that no longer runs on this ma
 
 Checking (``atomic_outputs(Check(...))``, for ``--check`` and ``--diff``): nothing is
 written and no temporary made; on leaving the block normally every output is compared
-with the file at its path (:mod:`circlesub.check`), and only files can be outputs.
+with the file at its path (:mod:`circlesub.io.check`), and only files can be outputs.
 
 Permissions: a new file gets ``0o666 & ~umask``, as ``open()`` would give it (the
 temporary is created ``0o600``, as by ``mkstemp``, hence a ``chmod``); an existing
@@ -91,7 +91,7 @@ from circlesub.errors import CliError, ConfigError, Terminated, shown
 from circlesub.records import record
 
 if TYPE_CHECKING:
-    from circlesub.check import Check
+    from circlesub.io.check import Check
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -215,7 +215,7 @@ class AtomicOutputs:
 
     Use through :func:`atomic_outputs`; see the module docstring. With ``check``
     (``--check``, ``--diff``), nothing is written: the outputs are compared with the
-    files at their paths (:mod:`circlesub.check`).
+    files at their paths (:mod:`circlesub.io.check`).
     """
 
     def __init__(self, check: Check | None = None) -> None:
@@ -249,7 +249,7 @@ class AtomicOutputs:
         given = os.fspath(path)
         target = classify(given, self._folders)
         if self._check is not None:
-            from circlesub.check import refuse_stream
+            from circlesub.io.check import refuse_stream
 
             refuse_stream(given, target)
         _refuse_twice(target, given, self._targets)
@@ -838,7 +838,7 @@ def _silence_stdout() -> None:
 
 def atomic_outputs(check: Check | None = None) -> AtomicOutputs:
     """A context collecting outputs, written all or nothing when it exits cleanly;
-    with ``check``, compared with the files there instead (:mod:`circlesub.check`).
+    with ``check``, compared with the files there instead (:mod:`circlesub.io.check`).
 
     Examples
     --------

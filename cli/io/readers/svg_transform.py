@@ -13,7 +13,7 @@ import re
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.readers.svg_path import PathError, number_array
+from circlesub.io.readers.svg_path import PathError, number_array
 from circlesub.schemes import numerics
 
 #: Most items in one transform list (real drawings have a few).

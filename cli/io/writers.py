@@ -3,9 +3,9 @@
 Every writer returns the whole file as UTF-8 ``bytes`` (``\\n`` line ends, a newline at
 the end), built as bytes end to end: a million points are never decoded and encoded
 again.  Each is deterministic: the same :class:`~circlesub.model.Refined` and precision
-give the same bytes.  Numbers come from :mod:`circlesub.numfmt` (exactly Python's
+give the same bytes.  Numbers come from :mod:`circlesub.io.numfmt` (exactly Python's
 ``f"{x:.{p}f}"``, without ``-0``), formatted in bulk, never one by one.  The SVG is one
-element tree of :mod:`circlesub.svg`, whose bulk path data stays bytes.
+element tree of :mod:`circlesub.io.svg`, whose bulk path data stays bytes.
 
 Conventions
 -----------
@@ -31,8 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.errors import DataError
-from circlesub.model import Refined
-from circlesub.numfmt import (
+from circlesub.io.numfmt import (
     Fixed,
     Ints,
     Labels,
@@ -42,12 +41,15 @@ from circlesub.numfmt import (
     csv_field,
     format_number,
     join_rows,
+    join_rows_with_offsets,
 )
+from circlesub.model import Refined
 from circlesub.records import record
-from circlesub.schemes import numerics
+from circlesub.schemes import Topology, numerics
 
 if TYPE_CHECKING:
-    from circlesub.svg import Element
+    from circlesub.io.svg import Element
+    from circlesub.schemes import Cubics
 
 __all__ = [
     "curvature_csv",
@@ -302,7 +304,7 @@ def svg_ids(ids: Sequence[str]) -> list[str]:
     polyline with a name keeps it; later ones get ``-2``, ``-3``, ... (a suffix no other
     polyline has).
     """
-    from circlesub.svg import xml_name
+    from circlesub.io.svg import xml_name
 
     names = [xml_name(raw) if raw else f"polyline-{k + 1}" for k, raw in enumerate(ids)]
     taken = set(names)
@@ -389,18 +391,59 @@ def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[memory
 
 
 def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None) -> list[bytes]:
-    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.bezier`)."""
-    from circlesub import bezier
+    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.schemes.bezier`)."""
+    from circlesub.schemes import fit_cubics
 
     if tolerance is None:
         raise ValueError("path_style cubic needs a tolerance")
     tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
     if not (np.isfinite(tol) & (tol > 0)).all():
         raise ValueError("path_style cubic needs a finite tolerance > 0 for every polyline")
-    cubics = bezier.fit_cubics(
-        refined.points, refined.offsets, refined.closed, refined.is_input, tol
-    )
-    return [d.encode("ascii") for d in bezier.path_data(cubics, precision)]
+    cubics = fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
+    return [d.encode("ascii") for d in cubic_path_data(cubics, precision)]
+
+
+def cubic_path_data(cubics: Cubics, precision: int) -> list[str]:
+    """``M x,y C x1,y1 x2,y2 x,y ... [Z]`` per polyline, in bulk.
+
+    A polyline without segments (a single point) is ``M x,y``.
+    """
+    m = len(cubics.closed)
+    counts = cubics.counts
+    single = counts == 0
+    # One row per segment, plus one row for each polyline without any.
+    rows = np.maximum(counts, 1)
+    row_offsets = np.zeros(m + 1, dtype=np.intp)
+    np.cumsum(rows, out=row_offsets[1:])
+    topology = Topology.of(row_offsets, np.zeros(m, dtype=bool))
+    owner, local = topology.seg, topology.local
+    first = local == 0
+    last = local == rows[owner] - 1
+    ctrl = np.full((len(owner), 3, 2), np.nan)
+    has = ~single[owner]
+    ctrl[has] = cubics.controls
+    sx = np.where(first, cubics.start[owner, 0], np.nan)
+    sy = np.where(first, cubics.start[owner, 1], np.nan)
+    curve = has.astype(np.intp)
+    closes = (last & cubics.closed[owner] & has).astype(np.intp)
+    parts: list[Fixed | Labels] = [
+        Labels(["", "M "], first.astype(np.intp)),
+        Fixed(sx, precision),
+        Labels(["", ","], first.astype(np.intp)),
+        Fixed(sy, precision),
+        Labels(["", " C "], curve),
+    ]
+    for j in range(3):
+        if j:
+            parts.append(Labels(["", " "], curve))
+        parts += [Fixed(ctrl[:, j, 0], precision), Labels(["", ","], curve)]
+        parts.append(Fixed(ctrl[:, j, 1], precision))
+    parts.append(Labels(["", " Z"], closes))
+    data, row_offsets = join_rows_with_offsets(parts)
+    text = data.decode("ascii")
+    bounds = row_offsets[np.concatenate([[0], np.cumsum(rows)])].tolist()
+    out = [text[bounds[k] : bounds[k + 1]] for k in range(m)]
+    return out
 
 
 def svg_document(
@@ -435,9 +478,9 @@ def svg_document_pieces(
         Digits after the decimal point of the path coordinates, ``0..12``.
     path_style : {"polyline", "cubic"}
         ``polyline``: ``M x,y L x,y ...``; ``cubic``: ``M x,y C x1,y1 x2,y2 x,y ...``,
-        cubic Bézier segments fitted by :func:`circlesub.bezier.fit_cubics`, starting from one
-        per input span (``refined.is_input``), within ``tolerance`` of the refined
-        polyline, G1 at every join.
+        cubic Bézier segments fitted by :func:`circlesub.schemes.bezier.fit_cubics`,
+        starting from one per input span (``refined.is_input``), within ``tolerance`` of
+        the refined polyline, G1 at every join.
     tolerance : float or (m,) float, optional
         Needed by ``cubic``: the largest distance of a segment from the refined polyline.
     path_data : sequence of bytes, optional
@@ -455,7 +498,7 @@ def svg_document_pieces(
         viewBox is fitted to the data with a 5 % margin and width/height give it
         800 px on its longer side.
     """
-    from circlesub.svg import to_pieces
+    from circlesub.io.svg import to_pieces
 
     tree = svg_tree(
         refined, precision, path_style=path_style, tolerance=tolerance, path_data=path_data
@@ -488,10 +531,10 @@ def svg_tree(
     Returns
     -------
     Element
-        Serialised by :func:`circlesub.svg.to_bytes`.
+        Serialised by :func:`circlesub.io.svg.to_bytes`.
     """
-    from circlesub.svg import Comment, attribute_name_ok, comment_text, svg_root
-    from circlesub.svg import xml_text as safe
+    from circlesub.io.svg import Comment, attribute_name_ok, comment_text, svg_root
+    from circlesub.io.svg import xml_text as safe
 
     p = check_precision(precision)
     layout = _layout(refined)

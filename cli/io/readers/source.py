@@ -16,7 +16,7 @@ import sys
 from typing import BinaryIO
 
 from circlesub.errors import ConfigError, DataError
-from circlesub.readers.base import MAX_BYTES_HOW, Limits
+from circlesub.io.readers.base import MAX_BYTES_HOW, Limits
 
 STDIN = "-"
 STDIN_NAME = "<stdin>"

@@ -8,12 +8,13 @@ the content). Every reader:
 - refuses input over ``Limits.max_bytes`` and documents over ``Limits.max_points``;
 - returns float64 points of shape (n, 2) or (n, 3), all finite, as given (consecutive
   duplicates and a closing repeat are left to the core's gate); 2D and 3D are not mixed;
-- gives every polyline a unique id (see :mod:`circlesub.readers.base`) and a ``where``;
+- gives every polyline a unique id (see :mod:`circlesub.io.readers.base`) and a ``where``;
 - raises :class:`circlesub.errors.DataError` with a one-line message naming the file and place.
 
-Format details: :mod:`circlesub.readers.csv_reader`, :mod:`circlesub.readers.svg_reader` (with
-:mod:`circlesub.readers.svg_path` and :mod:`circlesub.readers.svg_transform`),
-:mod:`circlesub.readers.json_reader` (with :mod:`circlesub.readers.geojson_reader`).
+Format details: :mod:`~circlesub.io.readers.csv_reader`,
+:mod:`~circlesub.io.readers.svg_reader` (with :mod:`~circlesub.io.readers.svg_path` and
+:mod:`~circlesub.io.readers.svg_transform`), :mod:`~circlesub.io.readers.json_reader`
+(with :mod:`~circlesub.io.readers.geojson_reader`).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from __future__ import annotations
 import os
 
 from circlesub.errors import DataError, shown
-from circlesub.readers.base import Limits, ReadResult
+from circlesub.io.readers.base import Limits, ReadResult
 
 __all__ = ["EXTENSIONS", "FORMATS", "Limits", "ReadResult", "format_of", "read_document"]
 
@@ -73,7 +74,7 @@ def read_document(
         The format; None: from the extension of ``source``.
     flatten_curves : bool
         SVG only: sample curve segments into several points instead of keeping their
-        end points (see :mod:`circlesub.readers.svg_path`).
+        end points (see :mod:`circlesub.io.readers.svg_path`).
     limits : Limits
 
     Returns
@@ -93,15 +94,15 @@ def read_document(
     # not loaded for a CSV job).
     try:
         if name == "csv":
-            from circlesub.readers.csv_reader import read_csv
+            from circlesub.io.readers.csv_reader import read_csv
 
             result = read_csv(source, data, limits=limits)
         elif name == "svg":
-            from circlesub.readers.svg_reader import read_svg
+            from circlesub.io.readers.svg_reader import read_svg
 
             result = read_svg(source, data, flatten_curves=flatten_curves, limits=limits)
         else:
-            from circlesub.readers.json_reader import read_json
+            from circlesub.io.readers.json_reader import read_json
 
             result = read_json(source, data, limits=limits)
     except MemoryError:  # the cause is this input, not the refinement

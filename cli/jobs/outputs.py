@@ -1,0 +1,81 @@
+"""The output plan: where each input's outputs go, checked before any input is read."""
+
+from __future__ import annotations
+
+import os
+
+from circlesub.errors import ConfigError
+from circlesub.jobs.job import FORMATS, STDIO, Job
+
+
+def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
+    """The output (and curvature) path of each input."""
+    many = len(job.inputs) > 1
+    if job.inputs.count(STDIO) > 1:
+        raise ConfigError("stdin ('-') can be read only once", "INPUT")
+    if not many:
+        return _checked([(job.output, job.curvature)], job)
+    from pathlib import Path  # not for one input (start-up)
+
+    if job.output == STDIO or not Path(job.output).is_dir():
+        raise ConfigError(
+            "several inputs need an existing output directory (-o DIR/)"
+            if job.output == STDIO or job.output.endswith(("/", os.sep))
+            else f"output directory does not exist: {job.output}",
+            "--output",
+        )
+    if job.curvature is not None and not Path(job.curvature).is_dir():
+        raise ConfigError("with several inputs, --curvature must be a directory", "--curvature")
+    ext = job.output_format or "svg"
+    plans, seen = [], set()
+    for source in job.inputs:
+        stem = "stdin" if source == STDIO else Path(source).stem
+        if stem in seen:
+            raise ConfigError(f"two inputs would write {stem}.{ext}", source)
+        seen.add(stem)
+        curv = (
+            None if job.curvature is None else str(Path(job.curvature) / f"{stem}-curvature.csv")
+        )
+        plans.append((str(Path(job.output) / f"{stem}.{ext}"), curv))
+    return _checked(plans, job)
+
+
+def _checked(plans: list[tuple[str, str | None]], job: Job) -> list[tuple[str, str | None]]:
+    """``plans``, once every target can be written, or with ``--check`` compared (only
+    files can be), before any input is read."""
+    from circlesub.io.atomic import check_targets
+
+    check_targets([path for pair in plans for path in pair if path is not None])
+    if job.check or job.diff:
+        from circlesub.io.check import refuse_streams
+
+        refuse_streams(plans)
+    return plans
+
+
+def output_format(path: str, job: Job) -> str:
+    """The format to write at ``path``: as asked, else from its suffix, else SVG."""
+    if job.output_format is not None:
+        return job.output_format
+    suffix = path_suffix(path).lower().lstrip(".")
+    return suffix if path != STDIO and suffix in FORMATS else "svg"
+
+
+def path_suffix(path: str) -> str:
+    """``pathlib.PurePath(path).suffix``, without importing :mod:`pathlib` (which loads
+    urllib.parse and ipaddress): the last dot and what follows in the last name, if
+    that dot is neither its first nor its last character."""
+    names = [name for name in path.split(os.sep) if name and name != "."]
+    name = names[-1] if names else ""
+    dot = name.rfind(".")
+    return name[dot:] if 0 < dot < len(name) - 1 else ""
+
+
+def check_outputs(
+    plans: list[tuple[str, str | None]], inputs: list[str], config_path: str | None
+) -> None:
+    """Refuse outputs that would overwrite an input or the config (before any reading)."""
+    from circlesub.io.atomic import check_not_inputs
+
+    sources = [*inputs, *([config_path] if config_path else [])]
+    check_not_inputs([path for pair in plans for path in pair], sources)

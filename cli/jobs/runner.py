@@ -1,0 +1,197 @@
+"""The refine job, top to bottom: read, prepare, plan, execute, assemble, write.
+
+::
+
+    run(job, config)
+      plan_outputs   where each input's outputs go (checked before anything is read)
+      read           each input into a Document (a size limit before parsing)
+      prepare        per polyline: its settings, open or closed, simplify
+      plan           the polylines of ALL inputs that share a scheme and a depth form one
+                     group: one validated ragged batch, one core call; the size guard
+      execute        the core calls
+      assemble       each document's polylines back in order, with curvature
+      write          every output, all or nothing (circlesub.io.atomic)
+
+Everything said on stderr (warnings, ``--verbose`` lines, the progress bar) goes
+through one :class:`Reporter`. Core errors carry the index of the polyline to blame;
+:func:`located` turns them into a message at that polyline's place in its file.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from circlesub.config import Config
+from circlesub.errors import DataError
+from circlesub.jobs import memory
+from circlesub.model import Document
+
+if TYPE_CHECKING:
+    from circlesub.io.atomic import Content
+    from circlesub.io.check import Check
+
+from circlesub.jobs.inputs import preserving, read
+from circlesub.jobs.job import STDIO, Job, Result
+from circlesub.jobs.outputs import output_format, plan_outputs
+from circlesub.jobs.refining import refine_document, refine_documents
+from circlesub.jobs.rendering import render_curvature, render_output, report
+from circlesub.jobs.reporter import Failures, Held, Reporter
+
+
+def run(job: Job, config: Config, targets: list[tuple[str, str | None]] | None = None) -> None:
+    """Run a refine job end to end.
+
+    One input: its outputs appear only if every step succeeded. Several inputs: each
+    input that fails is named on stderr, every other one is written, and the run then
+    fails; with ``--strict`` (``strict: true``) one failure writes nothing. With
+    ``--jobs`` N, the inputs are shared among N processes (:mod:`circlesub.jobs.workers`);
+    the outputs are the same bytes, written by this one. ``targets``:
+    :func:`plan_outputs` of the job, where the caller has it already.
+    """
+    from circlesub.io.atomic import atomic_outputs
+
+    reporter = Reporter.of(job)
+    if targets is None:
+        targets = plan_outputs(job)
+    tolerant = len(job.inputs) > 1 and not config.strict
+    parts = [range(len(job.inputs))]
+    if job.jobs != 1 and len(job.inputs) > 1 and STDIO not in job.inputs:
+        from circlesub.jobs import workers
+
+        parts = workers.shares([_size(path) for path in job.inputs], workers.workers(job.jobs))
+    with atomic_outputs(checker(job)) as out:
+        if len(parts) == 1:
+            failed = refine_share(parts[0], job, config, targets, tolerant, reporter, out.add)
+        else:  # workers was imported above, to share the inputs out
+            failed = []
+            work = functools.partial(refine_share_apart, job, config, targets, tolerant)
+            with memory.shared_by(len(parts)):
+                answers = workers.run_shared(work, parts)
+            for outputs, share_failed in answers:
+                for path, content in outputs:
+                    out.add(path, content)
+                failed += share_failed
+    checked = job.check or job.diff
+    Failures(tolerant, failed).raise_if_any(len(job.inputs), "checked" if checked else "written")
+    out.finish_check()
+
+
+def checker(job: Job) -> Check | None:
+    """The comparison ``--check``/``--diff`` asks for (:mod:`circlesub.io.check`), to give
+    :func:`circlesub.io.atomic.atomic_outputs`; None when the outputs are to be written."""
+    if not (job.check or job.diff):
+        return None
+    from circlesub.io.check import Check
+
+    return Check(diff=job.diff, quiet=job.quiet)
+
+
+def refine_share(
+    share: range,
+    job: Job,
+    config: Config,
+    targets: list[tuple[str, str | None]],
+    tolerant: bool,
+    reporter: Reporter,
+    add: Callable[[str, Content], None],
+) -> list[str]:
+    """Read, refine and render the inputs of ``share`` (indices into ``job.inputs``),
+    each output given to ``add``; the names of the inputs that failed (tolerant)."""
+    failures = Failures(tolerant)
+    inputs = [(job.inputs[k], targets[k]) for k in share]
+    with reporter.progress(inputs, "reading") as items:
+        read_in = [
+            failures.attempt(
+                functools.partial(
+                    read, source, job, config, reporter, preserving(job, config, path)
+                )
+            )
+            for source, (path, _) in items
+        ]
+    kept = [(d, t) for d, (_, t) in zip(read_in, inputs, strict=True) if d is not None]
+    results = refine_all([d for d, _ in kept], job, config, reporter, failures)
+    pairs = [(d, r, t) for (d, t), r in zip(kept, results, strict=True) if r is not None]
+    with reporter.progress(pairs, "writing") as written:
+        for document, result, target in written:
+            failures.attempt(functools.partial(write, add, document, result, target, job, config))
+            report(document, result, reporter)
+    return failures.failed
+
+
+def refine_share_apart(
+    job: Job,
+    config: Config,
+    targets: list[tuple[str, str | None]],
+    tolerant: bool,
+    share: range,
+) -> tuple[list[tuple[str, Content]], list[str]]:
+    """:func:`refine_share` in a worker: the outputs rendered to bytes and returned."""
+    from circlesub.io.atomic import rendered
+
+    outputs: list[tuple[str, Content]] = []
+    failed = refine_share(
+        share,
+        job,
+        config,
+        targets,
+        tolerant,
+        Reporter.of(job, bars=False),
+        lambda path, content: outputs.append((path, rendered(content))),
+    )
+    return outputs, failed
+
+
+def _size(path: str) -> int:
+    """An input's size on disk, to share the inputs out evenly (0 if it cannot be told)."""
+    try:
+        return os.stat(path).st_size
+    except (OSError, ValueError):
+        return 0
+
+
+def write(
+    add: Callable[[str, Content], None],
+    document: Document,
+    result: Result,
+    target: tuple[str, str | None],
+    job: Job,
+    config: Config,
+) -> None:
+    """Render one document's outputs, each given to ``add`` (the atomic writer's
+    :meth:`~circlesub.io.atomic.AtomicOutputs.add`); a writer's error names the input."""
+    path, curv_path = target
+    try:
+        add(path, render_output(document, result, output_format(path, job), job, config))
+        if curv_path is not None:
+            add(curv_path, render_curvature(result, config.precision, document))
+    except DataError as e:  # e.g. "coordinates span more than the float range allows"
+        if e.where is None:
+            e.where = document.source
+        raise
+
+
+def refine_all(
+    documents: list[Document], job: Job, config: Config, reporter: Reporter, failures: Failures
+) -> list[Result | None]:
+    """Every document refined in one batch; if that fails and failures are tolerated,
+    document by document, so that only the inputs at fault are left out (None)."""
+    per_point = memory.bytes_per_point(
+        curvature=job.curvature is not None,
+        cubic=config.path_style == "cubic",
+        figure=job.comb or job.show_input,
+    )
+    held = Held(quiet=reporter.quiet, verbose=reporter.verbose)
+    try:
+        results: list[Result | None] = list(refine_documents(documents, config, held, per_point))
+    except DataError:
+        if not failures.tolerant:
+            raise
+        return [
+            failures.attempt(functools.partial(refine_document, d, config, reporter))
+            for d in documents
+        ]
+    held.replay(reporter)
+    return results
