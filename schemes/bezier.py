@@ -33,7 +33,9 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
-from circlesub.schemes import Topology, numerics, pow2_exponents, scale_pow2
+from circlesub.schemes import numerics
+from circlesub.schemes.batch import Topology
+from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]

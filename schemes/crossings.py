@@ -13,7 +13,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.schemes import Batch, numerics, pow2_exponents, scale_pow2
+from circlesub.schemes import numerics
+from circlesub.schemes.batch import Batch
+from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
 if TYPE_CHECKING:
     import shapely
@@ -21,7 +23,7 @@ if TYPE_CHECKING:
 IntArray = NDArray[np.intp]
 
 
-def _geometries(
+def line_geometries(
     coords: NDArray[np.float64], offsets: IntArray, closed: NDArray[np.bool_]
 ) -> NDArray[np.object_]:
     """One LineString (open) or LinearRing (closed) per polyline, in bulk."""
@@ -41,7 +43,7 @@ def _geometries(
 
 def geometries(batch: Batch) -> NDArray[np.object_]:
     """One LineString (open) or LinearRing (closed) per polyline, x-y only, in bulk."""
-    return _geometries(batch.points[:, :2], batch.offsets, batch.closed)
+    return line_geometries(batch.points[:, :2], batch.offsets, batch.closed)
 
 
 def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
@@ -80,7 +82,7 @@ def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
         return out
     import shapely
 
-    geoms = _geometries(sub.points, sub.offsets, sub.closed)
+    geoms = line_geometries(sub.points, sub.offsets, sub.closed)
     # Subnormal coordinates make GEOS divide by zero inside; the answer stays right.
     with np.errstate(all="ignore"):
         try:

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from circlesub.schemes import pow2_exponents, scale_pow2
-from circlesub.schemes.crossings import _geometries
+from circlesub.schemes.crossings import line_geometries
+from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
 IntArray = NDArray[np.intp]
 
@@ -102,7 +102,7 @@ def simplify(
         exponent = pow2_exponents(coords[:, :2], offsets)
         seg = np.repeat(np.arange(len(todo)), np.diff(offsets))
         coords[:, :2] = scale_pow2(coords[:, :2], -exponent[seg])
-        geoms = _geometries(coords, offsets, closed_arr[todo])
+        geoms = line_geometries(coords, offsets, closed_arr[todo])
         with np.errstate(over="ignore"):  # a huge tolerance: simplify as far as it goes
             scaled_tol = np.minimum(np.ldexp(tol[todo], -exponent), 1e300)
         import shapely

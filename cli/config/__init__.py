@@ -1,7 +1,8 @@
 """The YAML config file: one schema table, validation, and the settings of each polyline.
 
-Three modules, one job each: :mod:`~circlesub.config.yamlfile` reads plain YAML and the
-line of every key; :mod:`~circlesub.config.schema` holds the table of keys and their
+Three modules, one job each: :mod:`~circlesub.config.yamlparse` reads plain YAML and the
+line of every key (into a :mod:`~circlesub.config.yamlfile` document, which needs no
+PyYAML); :mod:`~circlesub.config.schema` holds the table of keys and their
 parsers and checks a document against it; :mod:`~circlesub.config.resolve` merges the
 layers into the settings of each polyline.
 

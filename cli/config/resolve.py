@@ -30,7 +30,7 @@ from circlesub.config.schema import (
     parse_value,
     read_layers,
 )
-from circlesub.config.yamlfile import read_yaml, show
+from circlesub.config.yamlfile import show
 from circlesub.errors import ConfigError
 from circlesub.records import field, record
 from circlesub.schemes import EndCondition, Scheme, SchemeError, get_scheme, scheme_class
@@ -173,6 +173,8 @@ def load_config(path: str | None, text: str | None = None) -> Config:
     """
     if path is None and text is None:
         return _build(None, Layers())
+    from circlesub.config.yamlparse import read_yaml  # PyYAML only for a config file
+
     document = read_yaml(path, text)
     return _build(document.name, read_layers(document))
 

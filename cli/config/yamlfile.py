@@ -1,18 +1,13 @@
-"""The config's YAML front end: plain YAML in, data plus the line of every key out.
-
-Only plain YAML is read (``yaml.SafeLoader``, in :mod:`circlesub.config.yamlparse`,
-imported only when there is a config to read); tags such as ``!!python/object`` are
-refused, and so are duplicate keys and more than one document. The line of each key is
-recorded before construction (which flattens ``<<`` merges), so that the schema's
-messages can name ``cfg.yaml:4: depth``.
+"""What the config's YAML front end (:mod:`circlesub.config.yamlparse`) hands the schema:
+the one document's data with the line of every key, and how values are spelled in
+messages. No PyYAML here: it is imported only when there is a config to read (some
+10 ms).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, NamedTuple
-
-from circlesub.errors import ConfigError
 
 if TYPE_CHECKING:
     import yaml
@@ -40,30 +35,6 @@ class YamlDocument(NamedTuple):
     root: yaml.Node | None
     lines: KeyLines
     data: Any
-
-
-def read_yaml(path: str | None, text: str | None = None) -> YamlDocument:
-    """Read the config file ``path`` (or ``text``, named ``path`` or ``<config>``).
-
-    Raises
-    ------
-    ConfigError
-        Unreadable file, not UTF-8, or invalid YAML, naming the file and line.
-    """
-    name = path if path is not None else "<config>"
-    if text is None:
-        from circlesub.io.readers.source import read_config_bytes
-
-        raw = read_config_bytes(name)  # refuses over 1 MiB (-c /dev/zero), as it reads
-        try:
-            text = raw.decode("utf-8-sig")
-        except UnicodeDecodeError as e:
-            line = raw.count(b"\n", 0, e.start) + 1
-            raise ConfigError("config is not UTF-8 text", f"{name}:{line}") from None
-    from circlesub.config.yamlparse import parse_yaml  # PyYAML only for a config file
-
-    root, lines, data = parse_yaml(text, name)
-    return YamlDocument(name, root, lines, data)
 
 
 def show(value: Any) -> str:

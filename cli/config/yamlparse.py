@@ -1,5 +1,10 @@
-"""PyYAML behind :func:`circlesub.config.yamlfile.read_yaml`: the safe loader, its
-errors as one-line messages, and the line of every key (duplicates refused)."""
+"""The config's YAML front end: plain YAML in, data plus the line of every key out.
+
+Only plain YAML is read (``yaml.SafeLoader``); tags such as ``!!python/object`` are
+refused, and so are duplicate keys and more than one document. The line of each key is
+recorded before construction (which flattens ``<<`` merges), so that the schema's
+messages can name ``cfg.yaml:4: depth``. PyYAML's errors become one-line messages.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from circlesub.config.yamlfile import KeyLines, show
+from circlesub.config.yamlfile import KeyLines, YamlDocument, show
 from circlesub.errors import ConfigError
 
 #: How deep key lines are recorded (``polylines.ID.end_conditions.end.type``).
@@ -30,6 +35,28 @@ class _Loader(yaml.SafeLoader):
         except Exception as e:  # any failure of the parser on untrusted text is bad YAML
             problem = str(e).splitlines()[0] if str(e) else type(e).__name__
             raise yaml.constructor.ConstructorError(None, None, problem, node.start_mark) from e
+
+
+def read_yaml(path: str | None, text: str | None = None) -> YamlDocument:
+    """Read the config file ``path`` (or ``text``, named ``path`` or ``<config>``).
+
+    Raises
+    ------
+    ConfigError
+        Unreadable file, not UTF-8, or invalid YAML, naming the file and line.
+    """
+    name = path if path is not None else "<config>"
+    if text is None:
+        from circlesub.io.readers.source import read_config_bytes
+
+        raw = read_config_bytes(name)  # refuses over 1 MiB (-c /dev/zero), as it reads
+        try:
+            text = raw.decode("utf-8-sig")
+        except UnicodeDecodeError as e:
+            line = raw.count(b"\n", 0, e.start) + 1
+            raise ConfigError("config is not UTF-8 text", f"{name}:{line}") from None
+    root, lines, data = parse_yaml(text, name)
+    return YamlDocument(name, root, lines, data)
 
 
 def parse_yaml(text: str, name: str) -> tuple[yaml.Node | None, KeyLines, Any]:

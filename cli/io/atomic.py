@@ -85,13 +85,10 @@ import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from types import FrameType, TracebackType
-from typing import TYPE_CHECKING, BinaryIO
+from typing import BinaryIO, Protocol
 
 from circlesub.errors import CliError, ConfigError, Terminated, shown
 from circlesub.records import record
-
-if TYPE_CHECKING:
-    from circlesub.io.check import Check
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -210,6 +207,17 @@ def rendered(content: Content) -> bytes:
     return buffer.getvalue()
 
 
+class Comparison(Protocol):
+    """What :func:`atomic_outputs` hands the outputs to instead of writing them
+    (``--check``: :class:`circlesub.io.check.Check`)."""
+
+    def compare(self, outputs: Sequence[tuple[str, str, Content]]) -> None:
+        """Compare each ``(path, path as given, content)`` with the file there."""
+
+    def finish(self) -> None:
+        """The verdict, once every output was compared."""
+
+
 class AtomicOutputs:
     """Outputs registered with :meth:`add`, written all or nothing on a clean exit.
 
@@ -218,7 +226,7 @@ class AtomicOutputs:
     files at their paths (:mod:`circlesub.io.check`).
     """
 
-    def __init__(self, check: Check | None = None) -> None:
+    def __init__(self, check: Comparison | None = None) -> None:
         self._check = check
         self._outputs: list[_Output] = []
         self._targets: set[str] = set()
@@ -249,8 +257,6 @@ class AtomicOutputs:
         given = os.fspath(path)
         target = classify(given, self._folders)
         if self._check is not None:
-            from circlesub.io.check import refuse_stream
-
             refuse_stream(given, target)
         _refuse_twice(target, given, self._targets)
         self._outputs.append(_Output(given, target, content))
@@ -704,6 +710,34 @@ def _refuse_twice(target: Target, given: str, seen: set[str]) -> None:
     seen.add(key)
 
 
+def refuse_stream(given: str, target: Target, flag: str | None = None) -> None:
+    """Refuse an output that is not a file (``target``: its
+    :func:`circlesub.io.atomic.classify`): only files can be compared.
+
+    Raises
+    ------
+    ConfigError
+        ``--output: --check and --diff compare files, and stdout is not one (give a file)``.
+    """
+    if target.kind == "file":
+        return
+    what = "stdout" if target.kind == "stdout" else shown(given)
+    raise ConfigError(
+        f"--check and --diff compare files, and {what} is not one (give a file)",
+        flag or shown(given),
+    )
+
+
+def refuse_streams(plans: Sequence[tuple[str, str | None]]) -> None:
+    """:func:`refuse_stream` for each ``(output, curvature)`` of
+    :func:`circlesub.jobs.outputs.plan_outputs`, before any input is read."""
+    folders: dict[str, str] = {}
+    for output, curvature in plans:
+        refuse_stream(output, classify(output, folders), "--output")
+        if curvature is not None:
+            refuse_stream(curvature, classify(curvature, folders), "--curvature")
+
+
 def check_targets(paths: list[str]) -> None:
     """:func:`classify` for each path; refuses a file (or stdout) given twice."""
     seen: set[str] = set()
@@ -836,7 +870,7 @@ def _silence_stdout() -> None:
         os.close(devnull)
 
 
-def atomic_outputs(check: Check | None = None) -> AtomicOutputs:
+def atomic_outputs(check: Comparison | None = None) -> AtomicOutputs:
     """A context collecting outputs, written all or nothing when it exits cleanly;
     with ``check``, compared with the files there instead (:mod:`circlesub.io.check`).
 

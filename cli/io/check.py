@@ -20,7 +20,7 @@ gives the verdict: a summary line, and :class:`~circlesub.errors.OutputsDiffer`
 own errors first (an input that failed: exit 1), so those take precedence.
 
 Only files can be checked: an output to stdout, another descriptor, a device or a FIFO
-is refused before any input is read (:func:`refuse_streams`).
+is refused before any input is read (:func:`circlesub.io.atomic.refuse_streams`).
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from circlesub.errors import CliError, ConfigError, OutputsDiffer, shown
 from circlesub.records import record
 
 if TYPE_CHECKING:
-    from circlesub.io.atomic import Content, Target
+    from circlesub.io.atomic import Content
 
 UNCHANGED, CHANGED, MISSING = "unchanged", "changed", "missing"
 #: Bytes of the existing file read at a time, to compare with what the run would write.
@@ -64,36 +64,6 @@ class Verdict:
             return f"missing: {shown(self.shown)}"
         where = f" (from line {self.line})" if self.line is not None else ""
         return f"would change: {shown(self.shown)}{where}"
-
-
-def refuse_stream(given: str, target: Target, flag: str | None = None) -> None:
-    """Refuse an output that is not a file (``target``: its
-    :func:`circlesub.io.atomic.classify`): only files can be compared.
-
-    Raises
-    ------
-    ConfigError
-        ``--output: --check and --diff compare files, and stdout is not one (give a file)``.
-    """
-    if target.kind == "file":
-        return
-    what = "stdout" if target.kind == "stdout" else shown(given)
-    raise ConfigError(
-        f"--check and --diff compare files, and {what} is not one (give a file)",
-        flag or shown(given),
-    )
-
-
-def refuse_streams(plans: Sequence[tuple[str, str | None]]) -> None:
-    """:func:`refuse_stream` for each ``(output, curvature)`` of
-    :func:`circlesub.jobs.outputs.plan_outputs`, before any input is read."""
-    from circlesub.io.atomic import classify
-
-    folders: dict[str, str] = {}
-    for output, curvature in plans:
-        refuse_stream(output, classify(output, folders), "--output")
-        if curvature is not None:
-            refuse_stream(curvature, classify(curvature, folders), "--curvature")
 
 
 def first_difference(a: bytes, b: bytes) -> int:

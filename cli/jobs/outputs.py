@@ -47,7 +47,7 @@ def _checked(plans: list[tuple[str, str | None]], job: Job) -> list[tuple[str, s
 
     check_targets([path for pair in plans for path in pair if path is not None])
     if job.check or job.diff:
-        from circlesub.io.check import refuse_streams
+        from circlesub.io.atomic import refuse_streams
 
         refuse_streams(plans)
     return plans
