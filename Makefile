@@ -55,7 +55,7 @@ figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of RE
 		--comb --show-input -o $(FIGURES)/comb.svg
 	$(BIN)/circlesub plot fixtures/figures/plot-spiral/input.csv --scheme circle-four-point \
 		--depth 5 --start not-a-knot --end not-a-knot -o $(FIGURES)/plot.svg
-	$(BIN)/python tests/browser.py $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg \
+	$(BIN)/python -m tests.helpers.browser $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg \
 		$(FIGURES)/sketch-before.svg $(FIGURES)/sketch-after.svg
 
 test: $(STAMP) ## run the whole test suite (lint and type check included)
@@ -70,8 +70,8 @@ test: $(STAMP) ## run the whole test suite (lint and type check included)
 	exit $$(( tests ? tests : types ))
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
-	$(BIN)/pytest -q tests/test_golden.py tests/test_figures.py tests/test_bad_inputs.py \
-		"tests/test_cross_cpu.py::test_every_golden_output_is_the_same_bytes[plain]" \
+	$(BIN)/pytest -q tests/golden/test_golden.py tests/golden/test_figures.py tests/cli/test_bad_inputs.py \
+		"tests/golden/test_cross_cpu.py::test_every_golden_output_is_the_same_bytes[plain]" \
 		--regen-golden || true
 	git status --short fixtures
 
@@ -109,7 +109,7 @@ figures-smooth: $(STAMP) ## the bundled sketch before and after `circlesub smoot
 	$(BIN)/circlesub refine $(SKETCH)/input.svg --depth 0 --precision 3 -o $(FIGURES)/smooth-before.svg
 	$(BIN)/circlesub smooth $(SKETCH)/input.svg --tolerance $(SMOOTH_TOLERANCE) --precision 3 \
 		--verbose -o $(FIGURES)/smooth-after.svg
-	$(BIN)/python tests/browser.py $(FIGURES)/smooth-before.svg $(FIGURES)/smooth-after.svg
+	$(BIN)/python -m tests.helpers.browser $(FIGURES)/smooth-before.svg $(FIGURES)/smooth-after.svg
 
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
 	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -n auto -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)

@@ -80,7 +80,7 @@ Measured comparison with circle-fit
 Closed polylines, estimated normals, 5 steps; metric: second differences (by index)
 of the discrete signed curvature (docs/mathematics.md 5) at every output point, their max and
 RMS, median over seeds 0-9 (worst seed's max in brackets), see
-``tests/test_conicfit.py::test_documented_comparison``:
+``tests/schemes/test_conicfit.py::test_documented_comparison``:
 
 =============================================  ==================  ==================
 input                                          circle-fit          conic-fit

@@ -104,7 +104,7 @@ def refinement_rtol(ratio: float) -> float:
 
     The constant allows twice the worst of these (and three times at ratio 1).
     Not-a-knot ends extrapolate the curvature by the end gap ratio at every level:
-    their error has no such form (tests/test_circle4.py).
+    their error has no such form (tests/schemes/test_circle4.py).
     """
     return REFINEMENT_ROUNDING * (1.0 + ratio) * EPS
 

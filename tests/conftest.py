@@ -1,7 +1,7 @@
 import numpy as np
 import shapely
 
-import profiles  # noqa: F401  (registers and loads the hypothesis profile)
+import tests.helpers.profiles  # noqa: F401  (registers and loads the hypothesis profile)
 
 
 def pytest_addoption(parser):

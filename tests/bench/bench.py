@@ -10,7 +10,7 @@ Sections:
 2. the usual alternative for the same output size: ``scipy.interpolate.splprep`` +
    ``splev`` (periodic for closed input, one call per polyline), and a
    straightforward per-polyline use of circle-four-point (``refine_polyline`` in a
-   loop) and a plain span-by-span Python implementation (tests/reference.py), as
+   loop) and a plain span-by-span Python implementation (tests/helpers/reference.py), as
    ratios against our batch;
 3. the whole command, CSV in, SVG and curvature CSV out: wall seconds, peak memory;
 4. each reader alone, ``BENCH_READER_POINTS`` points (default 1,000,000) into the
@@ -43,7 +43,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT))  # tests.helpers
 
 from circlesub.schemes import (  # noqa: E402
     Batch,
@@ -57,7 +57,7 @@ from circlesub.schemes import (  # noqa: E402
 )
 from circlesub.schemes.ends import Ends  # noqa: E402
 from circlesub.schemes.refine import scale_to_unit  # noqa: E402
-from reference import circle_four_point_closed  # noqa: E402
+from tests.helpers.reference import circle_four_point_closed  # noqa: E402
 
 RUNS = int(os.environ.get("BENCH_RUNS", "5"))
 CIRCLESUB = str(Path(sys.executable).with_name("circlesub"))

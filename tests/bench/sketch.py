@@ -1,6 +1,6 @@
 """``make bench-sketch``: ``circlesub smooth`` against scipy splprep and Paper.js simplify.
 
-The strokes of issue 11 (tests/strokes.py: circle r=50, ellipse 80x30, an S of two
+The strokes of issue 11 (tests/helpers/strokes.py: circle r=50, ellipse 80x30, an S of two
 240-degree arcs, a rounded rectangle 160x100 r=15, a square of side 100; sigma 0.3,
 300-400 points, seeded), evenly and unevenly sampled. Every method gets the same
 promise, T = 1: every input point within T of its curve.
@@ -34,11 +34,10 @@ import shapely
 from shapely.ops import substring
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tests"))
-
-from strokes import Stroke, issue_strokes  # noqa: E402
+sys.path.insert(0, str(ROOT))  # tests.helpers
 
 from circlesub.schemes.fit import smooth_stroke  # noqa: E402
+from tests.helpers.strokes import Stroke, issue_strokes  # noqa: E402
 
 T = 1.0
 NODE_DIR = Path(__file__).resolve().parent / "node"

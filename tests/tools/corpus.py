@@ -16,7 +16,7 @@ refused (exit 1, with the reason), internal errors, how many came out byte for b
 unchanged (nothing straight to refine) and how many refined; every refused file with
 its message; and the rendering check: for a sample of the unchanged files and of the
 refined ones, input and output drawn side by side by headless Chromium
-(``tests/browser.py``), with the share of pixels that differ.
+(``tests/helpers/browser.py``), with the share of pixels that differ.
 
 ``smooth`` takes ``SMOOTH_PER_SOURCE`` files per source the same way and runs the
 real command on each (``circlesub smooth FILE --tolerance T -o OUT.svg``, a process per
@@ -53,7 +53,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT))  # tests.helpers
 
 NPM = {
     "simple-icons": "simple-icons",
@@ -172,7 +172,7 @@ def refine_one(source: str, path: Path, out: Path) -> Outcome:
 def rendered_pairs(pairs: list[tuple[Path, Path]], work: Path, name: str = "render"):
     """Per pair (input, output), Chromium's rendering of each as ``(CELL, CELL, 3)``
     pixels side by side (None without Chromium); the page PNGs are kept in ``work``."""
-    from browser import Browser, find_chromium, read_png
+    from tests.helpers.browser import Browser, find_chromium, read_png
 
     chromium = find_chromium()
     if chromium is None or not pairs:

@@ -3,7 +3,7 @@
 ``python tests/tools/golden_bytes.py OUT`` runs every golden case (refine and smooth,
 the figures, the smooth drawings) in this one process and writes each output to
 ``OUT/<path of its golden file, relative to the repository>``. The cross-CPU test
-(tests/test_cross_cpu.py) runs it under several CPU settings and compares the files
+(tests/golden/test_cross_cpu.py) runs it under several CPU settings and compares the files
 with the committed goldens.
 """
 
@@ -13,10 +13,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-TESTS = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(TESTS))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the checkout: tests.helpers
 
-from golden import FIXTURES, every_output  # noqa: E402
+from tests.helpers.golden import FIXTURES, every_output
 
 
 def main(out: Path) -> None:

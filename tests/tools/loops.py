@@ -7,7 +7,7 @@ input edge ``L`` from the input polyline, and the largest distance in units of `
 Walks: 4 to 12 points, steps of 0.1 to 1, turns uniform in (-pi, pi) (hairpins
 included), open or closed (closed walks only with each scheme's first end condition,
 for which they do not matter); fixed-direction tangents and dummy-point steps random.
-The property test is tests/test_loops.py; this is the measurement behind its numbers.
+The property test is tests/schemes/test_loops.py; this is the measurement behind its numbers.
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ their numbers in one :func:`numpy.fromstring`, leaving :func:`json.loads` the re
 document; :func:`load` is :func:`json.loads` alone (about 150 bytes and 0.6 us a point).
 A reader tries the first and, on any error, reads the document again with the second,
 which gives the same result or finds the error and words it (``make bench`` measures
-the first, tests/test_hostile.py checks the two agree).
+the first, tests/cli/test_hostile.py checks the two agree).
 """
 
 from __future__ import annotations

@@ -1,0 +1,93 @@
+"""The README is a short front door, the docs' generated blocks are current, and every
+relative link in README.md and docs/*.md leads to a file (and heading) in the repository."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+from tests.tools import readme
+
+ROOT = readme.ROOT
+PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+
+#: ``[text](target)`` and ``![alt](target)``, an optional title after the target.
+INLINE_LINK = re.compile(r"!?\[[^\]]*\]\(\s*<?([^)\s>]+)>?(?:\s+(?:\"[^\"]*\"|'[^']*'))?\s*\)")
+#: ``[label]: target`` reference definitions.
+REFERENCE_LINK = re.compile(r"^\s{0,3}\[[^\]]+\]:\s*<?(\S+?)>?(?:\s|$)", flags=re.MULTILINE)
+FENCE = re.compile(r"^(```|~~~).*?^\1", flags=re.MULTILINE | re.DOTALL)
+CODE_SPAN = re.compile(r"`[^`\n]*`")
+
+
+@pytest.mark.parametrize("page", sorted(readme.PAGES))
+def test_generated_blocks_are_current(page):
+    text = (ROOT / page).read_text()
+    assert readme.render(page, text) == text, f"{page} is out of date: run `make readme`"
+
+
+def test_readme_shows_the_two_commands_first():
+    text = readme.README.read_text()
+    first_code = text.index("```")
+    assert "make demo" in text[first_code : first_code + 200]
+    assert "make test" in text[first_code : first_code + 200]
+
+
+def test_readme_is_a_front_door():
+    # The reference lives in docs/; the README stays short enough to read at once.
+    size = len(readme.README.read_bytes())
+    assert size <= 10 * 1024, f"README.md is {size:,} bytes; move reference text to docs/"
+
+
+def prose(text: str) -> str:
+    """``text`` without fenced code blocks and code spans, where links are not links."""
+    return CODE_SPAN.sub("", FENCE.sub("", text))
+
+
+def links(text: str) -> list[str]:
+    body = prose(text)
+    return INLINE_LINK.findall(body) + REFERENCE_LINK.findall(body)
+
+
+def anchor(heading: str) -> str:
+    """GitHub's anchor for a heading: lower case, punctuation dropped, spaces to ``-``."""
+    text = re.sub(r"[`*_]|<[^>]+>", "", heading).strip().lower()
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+def anchors(path: Path) -> set[str]:
+    found: set[str] = set()
+    for line in prose(path.read_text()).splitlines():
+        match = re.match(r"#{1,6}\s+(.*?)\s*#*\s*$", line)
+        if match:
+            slug = anchor(match.group(1))
+            n, unique = 0, slug
+            while unique in found:  # GitHub numbers repeated headings: -1, -2, ...
+                n += 1
+                unique = f"{slug}-{n}"
+            found.add(unique)
+    return found
+
+
+def is_relative(target: str) -> bool:
+    return not re.match(r"[a-z][a-z0-9+.-]*:", target, flags=re.IGNORECASE)
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_relative_links_resolve(page):
+    broken = []
+    for target in filter(is_relative, links(page.read_text())):
+        path_part, _, fragment = target.partition("#")
+        path = (page.parent / path_part).resolve() if path_part else page
+        if not path.is_relative_to(ROOT) or not path.exists():
+            broken.append(f"{target}: no such file in the repository")
+        elif fragment and path.suffix == ".md" and fragment not in anchors(path):
+            broken.append(f"{target}: no heading #{fragment} in {path.name}")
+    assert not broken, f"{page.relative_to(ROOT)}: " + "; ".join(broken)
+
+
+def test_link_checker_finds_every_link():
+    # The checker itself: links in code are ignored, real ones are all found.
+    text = "[a](x.md) ![b](figures/y.png 'title') `[c](no.md)`\n```\n[d](no.md)\n```\n[e]: z.md\n"
+    assert links(text) == ["x.md", "figures/y.png", "z.md"]
+    assert anchor("2. Circle-preserving four-point [SD]") == "2-circle-preserving-four-point-sd"
+    assert anchor("The curvature comb: `refine --comb`") == "the-curvature-comb-refine---comb"

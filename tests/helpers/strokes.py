@@ -1,0 +1,147 @@
+"""Synthetic hand-drawn strokes with known true curves (issue 11), for tests and bench.
+
+Each stroke is a dense true polyline sampled at (even or uneven) arc-length positions,
+the samples moved along the true curve's normal by seeded Gaussian jitter.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+DENSE = 20000
+
+
+@dataclass(frozen=True)
+class Stroke:
+    name: str
+    points: np.ndarray  # (n, 2) the noisy input
+    true: np.ndarray  # (DENSE, 2) the true curve, densely
+    closed: bool
+    corners: int  # true corners
+
+
+def circle(r: float = 50.0) -> np.ndarray:
+    t = np.linspace(0, 2 * np.pi, DENSE, endpoint=False)
+    return np.c_[r * np.cos(t), r * np.sin(t)]
+
+
+def ellipse(a: float = 40.0, b: float = 15.0) -> np.ndarray:
+    """Width 2a = 80, height 2b = 30."""
+    t = np.linspace(0, 2 * np.pi, DENSE, endpoint=False)
+    return np.c_[a * np.cos(t), b * np.sin(t)]
+
+
+def s_curve(r: float = 30.0, sweep: float = 240.0) -> np.ndarray:
+    """Two arcs of ``sweep`` degrees, turning opposite ways, meeting tangentially."""
+    phi0 = np.radians(150.0)
+    sw = np.radians(sweep)
+    t = np.linspace(0, 1, DENSE // 2)
+    a1 = phi0 + sw * t
+    first = np.c_[r * np.cos(a1), r * np.sin(a1)]
+    phi1 = phi0 + sw
+    c2 = 2 * r * np.array([np.cos(phi1), np.sin(phi1)])
+    a2 = phi1 + np.pi - sw * t
+    second = c2 + np.c_[r * np.cos(a2), r * np.sin(a2)]
+    return np.vstack([first, second[1:]])
+
+
+def rounded_rectangle(w: float = 160.0, h: float = 100.0, r: float = 15.0) -> np.ndarray:
+    per = 2 * (w + h - 4 * r) + 2 * np.pi * r
+    s = np.linspace(0, per, DENSE, endpoint=False)
+    a, b = w / 2 - r, h / 2 - r
+    # Corner centres and the start angle of each quarter, going anticlockwise from the
+    # bottom side's right end.
+    pieces = [
+        ("line", np.array([-a, -h / 2]), np.array([a, -h / 2])),
+        ("arc", np.array([a, -b]), -np.pi / 2),
+        ("line", np.array([w / 2, -b]), np.array([w / 2, b])),
+        ("arc", np.array([a, b]), 0.0),
+        ("line", np.array([a, h / 2]), np.array([-a, h / 2])),
+        ("arc", np.array([-a, b]), np.pi / 2),
+        ("line", np.array([-w / 2, b]), np.array([-w / 2, -b])),
+        ("arc", np.array([-a, -b]), np.pi),
+    ]
+    out = np.empty((len(s), 2))
+    at = 0.0
+    for kind, u, v in pieces:
+        size = float(np.linalg.norm(v - u)) if kind == "line" else np.pi * r / 2
+        m = (s >= at) & (s < at + size)
+        f = (s[m] - at) / size
+        if kind == "line":
+            out[m] = u + f[:, None] * (v - u)
+        else:
+            ang = v + f * np.pi / 2
+            out[m] = u + r * np.c_[np.cos(ang), np.sin(ang)]
+        at += size
+    return out
+
+
+def square(side: float = 100.0) -> np.ndarray:
+    q = DENSE // 4
+    t = np.linspace(0, 1, q, endpoint=False)[:, None]
+    c = np.array([[0, 0], [side, 0], [side, side], [0, side], [0, 0]], dtype=float)
+    return np.vstack([c[k] + t * (c[k + 1] - c[k]) for k in range(4)])
+
+
+def sample(
+    true: np.ndarray,
+    closed: bool,
+    n: int,
+    sigma: float = 0.3,
+    seed: int = 0,
+    uneven: bool = False,
+) -> np.ndarray:
+    """``n`` points along ``true`` (arc-length spaced, or at sorted random places when
+    ``uneven``), each moved by N(0, sigma) along the true normal."""
+    rng = np.random.default_rng(seed)
+    pts = np.vstack([true, true[:1]]) if closed else true
+    d = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    s = np.r_[0.0, np.cumsum(d)]
+    total = s[-1]
+    u = np.sort(rng.uniform(0, 1, n)) if uneven else np.arange(n) / (n if closed else n - 1)
+    q = u * total
+    x = np.interp(q, s, pts[:, 0])
+    y = np.interp(q, s, pts[:, 1])
+    # Normal from the dense curve around each sample.
+    k = np.clip(np.searchsorted(s, q), 1, len(pts) - 2)
+    tan = pts[k + 1] - pts[k - 1]
+    tan /= np.linalg.norm(tan, axis=1, keepdims=True)
+    normal = np.c_[-tan[:, 1], tan[:, 0]]
+    return np.c_[x, y] + normal * rng.normal(0, sigma, n)[:, None]
+
+
+def issue_strokes(sigma: float = 0.3, uneven: bool = False, seed: int = 0) -> list[Stroke]:
+    """The five strokes of issue 11."""
+    specs = [
+        ("circle", circle(), True, 0, 350),
+        ("ellipse", ellipse(), True, 0, 300),
+        ("s-curve", s_curve(), False, 0, 400),
+        ("rounded-rectangle", rounded_rectangle(), True, 0, 380),
+        ("square", square(), True, 4, 360),
+    ]
+    return [
+        Stroke(
+            name + ("-uneven" if uneven else ""),
+            sample(true, closed, n, sigma, seed + k, uneven),
+            true,
+            closed,
+            corners,
+        )
+        for k, (name, true, closed, corners, n) in enumerate(specs)
+    ]
+
+
+def distance_to(points: np.ndarray, curve: np.ndarray) -> np.ndarray:
+    """Distance of each point to the polyline ``curve`` (brute force, chunked)."""
+    a, b = curve[:-1], curve[1:]
+    ab = b - a
+    den = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    out = np.empty(len(points))
+    for k in range(0, len(points), 64):
+        p = points[k : k + 64, None, :]
+        t = np.clip(np.einsum("pij,ij->pi", p - a, ab) / den, 0, 1)
+        d = np.linalg.norm(p - (a + t[..., None] * ab), axis=2)
+        out[k : k + 64] = d.min(axis=1)
+    return out
