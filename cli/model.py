@@ -2,18 +2,17 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.records import field, record
-
 if TYPE_CHECKING:
     from circlesub.schemes import Batch
 
 
-@record(eq=False)
+@dataclass(eq=False)
 class Polyline:
     """One polyline as read from a file.
 
@@ -47,7 +46,7 @@ class Polyline:
     style: dict[str, str] = field(default_factory=dict)
 
 
-@record
+@dataclass
 class Canvas:
     """The size attributes of an SVG input, kept verbatim on output."""
 
@@ -56,7 +55,7 @@ class Canvas:
     view_box: str | None = None
 
 
-@record(eq=False)
+@dataclass(eq=False)
 class Document:
     """Everything read from one input."""
 
@@ -66,7 +65,7 @@ class Document:
     origin: object | None = None  # SVG kept as it is: circlesub.io.svgdoc.SvgSource
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Refined:
     """Refined polylines of one document, end to end (the writers' input).
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import click
 
 from circlesub.errors import ConfigError
-from circlesub.records import record
 
 if TYPE_CHECKING:
     from circlesub.schemes import ArtifactResult, Scheme
@@ -38,7 +38,7 @@ CSV columns: scheme,frequency,artifact,fundamental.
 """
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Law:
     """A fitted ``c * f**-power``; ``power`` is None when the quantity vanishes."""
 
@@ -46,7 +46,7 @@ class Law:
     power: float | None
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Fit:
     """The two laws of one scheme over the measured frequencies."""
 

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable
+from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
 from circlesub.errors import ConfigError
-from circlesub.records import fields, record
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -70,7 +70,7 @@ class DepthType(click.ParamType):
 DEPTH = DepthType()
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class RefineFlags:
     """The values of the options :func:`refine_options` adds (None: not given)."""
 
@@ -144,7 +144,7 @@ def refine_options(
     ``precision`` (figures, whose page coordinates have their own), there is no
     ``--precision`` (``flags.precision`` is None).
     """
-    names = [f for f in fields(RefineFlags) if f not in ("scheme", "precision")]
+    names = [f.name for f in fields(RefineFlags) if f.name not in ("scheme", "precision")]
     scheme_option = (
         click.option("--scheme", "schemes", multiple=True, metavar="NAME", help=schemes_help)
         if schemes_help

@@ -14,6 +14,7 @@ many inputs; :attr:`Config.override_ids` lets the caller report unused ones.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 from circlesub.config.schema import (
@@ -32,13 +33,12 @@ from circlesub.config.schema import (
 )
 from circlesub.config.yamlfile import show
 from circlesub.errors import ConfigError
-from circlesub.records import field, record
 from circlesub.schemes import EndCondition, Scheme, SchemeError, get_scheme, scheme_class
 
 # ----------------------------------------------------------------------------- result
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Settings:
     """The effective settings of one polyline.
 
@@ -64,7 +64,7 @@ class Settings:
     simplify: float | None = None
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Config:
     """A whole config: base settings, output and size limits, per-polyline overrides.
 

@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any, Literal, NamedTuple, Protocol
 
 from circlesub.config.yamlfile import YamlDocument, show
 from circlesub.errors import ConfigError
-from circlesub.records import field, record
 from circlesub.schemes import (
     EndCondition,
     Scheme,
@@ -47,7 +47,7 @@ class Parser(Protocol):
     def __call__(self, value: Any) -> Any: ...
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Integer:
     """An integer (never a bool) in ``low..high``."""
 
@@ -95,7 +95,7 @@ class DepthValue:
         raise _Invalid(f"must be an {self.kind}, not {show(value)}")
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Positive:
     """A finite number > 0 (never a bool); null too when ``nullable``."""
 
@@ -118,7 +118,7 @@ class Positive:
         raise _Invalid(f"must be a {self.kind}, not {show(value)}")
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Choice:
     """One of a few names (case and ``_``/``-`` do not matter)."""
 
@@ -222,7 +222,7 @@ class Overrides:
         return value
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class FromScheme:
     """A default that depends on the scheme in effect."""
 
@@ -233,7 +233,7 @@ class FromScheme:
 # ----------------------------------------------------------------------------- schema
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Key:
     """One config key.
 
@@ -476,7 +476,7 @@ def _default_text(default: Any) -> str:
 # ----------------------------------------------------------------------------- layers
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Given:
     """A value as given, where it was given, and in which layer."""
 
@@ -488,7 +488,7 @@ class Given:
 Layer = dict[str, Given]
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Layers:
     top: Layer = field(default_factory=dict)
     polylines: Mapping[str, Layer] = field(default_factory=dict)

@@ -12,11 +12,11 @@ one sharp corner does not flatten the rest of the comb).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from circlesub.figures.paths import BoolArray, FloatArray, diagonal, normalised, runs
-from circlesub.records import record
 from circlesub.schemes import Batch, numerics
 
 #: The automatic comb: the 95th-percentile hair is this fraction of the diagonal.
@@ -24,7 +24,7 @@ COMB_FRACTION = 0.1
 COMB_PERCENTILE = 95.0
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Comb:
     """The hairs of a curvature comb (in data units).
 

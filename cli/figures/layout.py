@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
 
 import numpy as np
 
 from circlesub.figures.paths import FloatArray, normalised
-from circlesub.records import record
 
 # ----------------------------------------------------------------------- text
 
@@ -105,7 +105,7 @@ def wrap(text: str, size: float, width: float) -> list[str]:
     return lines
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Column:
     """The layout of one column (panel) of a figure, in px; every panel shares it."""
 
@@ -156,7 +156,7 @@ def y_label_x(frame_left: float, widest_tick_label: float) -> float:
 # ----------------------------------------------------------------------- mapping
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Axis:
     """An affine map from data ``[lo, hi]`` to page ``[start, stop]`` (px)."""
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,7 +32,6 @@ from circlesub.figures.paths import (
 )
 from circlesub.figures.ticks import Ticks, fitting_ticks, ticks_every, times_ten
 from circlesub.io.svg import Element, svg_root, to_bytes, xml_text
-from circlesub.records import record
 from circlesub.schemes import Batch, numerics
 
 #: A flat curvature trace gets this fraction of its value above and below it.
@@ -40,7 +40,7 @@ FLAT_MARGIN = 0.05
 RANGE_PAD = 0.06
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Panel:
     """One refined document to draw: its curve, control polygon and curvature.
 

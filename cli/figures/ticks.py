@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -14,7 +15,6 @@ from circlesub.figures.layout import (
 )
 from circlesub.figures.paths import FloatArray
 from circlesub.io.numfmt import format_fixed_list
-from circlesub.records import record
 from circlesub.schemes import numerics
 
 _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
@@ -47,7 +47,7 @@ def nice_step(span: float, count: int) -> float:
     return float(_shift10(nice, exponent))
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Ticks:
     """Tick positions on an axis and their labels.
 

@@ -84,11 +84,11 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from types import FrameType, TracebackType
 from typing import BinaryIO, Protocol
 
 from circlesub.errors import CliError, ConfigError, Terminated, shown
-from circlesub.records import record
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -150,7 +150,7 @@ Content = str | bytes | Pieces | Callable[[BinaryIO], object]
 writing into a binary file object."""
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Target:
     """Where an output goes: ``kind`` is ``file`` (replaced by a rename), ``stdout``,
     ``fd`` (descriptor ``fd``) or ``device`` (a character device or FIFO at ``path``,
@@ -161,7 +161,7 @@ class Target:
     fd: int = -1
 
 
-@record
+@dataclass
 class _Output:
     shown: str  # the path as given, for messages
     target: Target

@@ -27,10 +27,10 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, BinaryIO, cast
 
 from circlesub.errors import CliError, ConfigError, OutputsDiffer, shown
-from circlesub.records import record
 
 if TYPE_CHECKING:
     from circlesub.io.atomic import Content
@@ -40,7 +40,7 @@ UNCHANGED, CHANGED, MISSING = "unchanged", "changed", "missing"
 READ_BYTES = 1 << 16
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Verdict:
     """What ``--check`` found for one output.
 

@@ -32,10 +32,10 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from circlesub.errors import ConfigError, DataError, quoted
-from circlesub.records import field, record
 
 if TYPE_CHECKING:
     from xml.etree.ElementTree import Element
@@ -76,7 +76,7 @@ _SEPARATORS = re.compile(r"[\s,]+")
 SHOWN_ISSUES = 3
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Difference:
     """One element, polyline or object that differs beyond ``atol``.
 
@@ -103,7 +103,7 @@ class Difference:
         return f"{self.where}: {'; '.join(shown)}" + (f"; and {more} more" if more else "")
 
 
-@record
+@dataclass
 class Comparison:
     """The outcome of comparing two files.
 
@@ -153,7 +153,7 @@ def split_numbers(text: str) -> tuple[list[str], list[float]]:
     return between, numbers
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class _Numbers:
     """How two lists of numbers compare: the largest change, and where (an index)."""
 
@@ -379,7 +379,7 @@ def _numbers_issue(
 # ----------------------------------------------------------------------------- CSV
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class _Rows:
     """A run of consecutive CSV rows: its id (None without a ``polyline`` column)."""
 
@@ -516,7 +516,7 @@ def _compare_rows(
 # ----------------------------------------------------------------------------- JSON
 
 
-@record
+@dataclass
 class _Group:
     """What differs in one reported object: its issues, and its numbers' largest change."""
 

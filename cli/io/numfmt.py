@@ -31,11 +31,10 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-
-from circlesub.records import record
 
 MAX_PRECISION = 12
 
@@ -355,7 +354,7 @@ def _int_number(v: NDArray[np.integer]) -> _Number:
 # --------------------------------------------------------------------------- rows
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Fixed:
     """A column of floats at fixed precision (NaN -> empty)."""
 
@@ -369,7 +368,7 @@ class Fixed:
             raise ValueError(f"Fixed needs a 1-d array, got shape {self.values.shape}")
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Ints:
     """A column of integers (bools as 0/1)."""
 
@@ -381,7 +380,7 @@ class Ints:
             raise ValueError(f"Ints needs a 1-d array, got shape {self.values.shape}")
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Labels:
     """A column whose row ``i`` is ``strings[index[i]]`` (ids, flags, separators).
 

@@ -43,6 +43,7 @@ The polyline ids are the element ids (``id#2`` for a second subpath), else
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -63,7 +64,6 @@ from circlesub.io.svgdoc import (
     tag_edits,
 )
 from circlesub.model import Document, Polyline
-from circlesub.records import field, record
 from circlesub.schemes import numerics
 
 # Chord error of the sampled curves, as a fraction of the stroke's tolerance.
@@ -86,7 +86,7 @@ STRAY = 2.0
 SINGULAR = 1e-12
 
 
-@record
+@dataclass
 class Fittable:
     """One element to fit: its tag, its CTM's inverse, and per subpath the index of its
     stroke in the document's polylines (None: a lone moveto, written back at ``start``,
@@ -107,7 +107,7 @@ def _digits(stretch: float) -> int:
     return k
 
 
-@record
+@dataclass
 class SmoothSource:
     """What :func:`write` needs: the input bytes and the elements that were fitted."""
 

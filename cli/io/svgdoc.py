@@ -44,6 +44,7 @@ from __future__ import annotations
 import itertools
 import re
 from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
 from xml.etree.ElementTree import Element
 
 import numpy as np
@@ -62,7 +63,6 @@ from circlesub.io.readers.svg_segments import (
 from circlesub.io.readers.svg_transform import TransformError, apply, parse_transform
 from circlesub.io.readers.svg_xml import Parsed, parse_svg_xml
 from circlesub.model import Canvas, Document, Polyline, Refined
-from circlesub.records import field, record, replace
 from circlesub.schemes import numerics
 
 # Curves sampled with --flatten-curves: chord error at most this fraction of the
@@ -76,7 +76,7 @@ _TAG = re.compile(rb"<([^\s/>]+)")
 _TAIL = re.compile(rb"\s*(/?)>")
 
 
-@record
+@dataclass
 class Run:
     """One refined polyline: where it comes from and how to write it back.
 
@@ -95,7 +95,7 @@ class Run:
     sampled: bool = False  # from curves (--flatten-curves): written even if unrefined
 
 
-@record
+@dataclass
 class Shaped:
     """A shape element with runs: its tag offsets, kind, transform and subpaths."""
 
@@ -108,7 +108,7 @@ class Shaped:
     removed: tuple[str, ...] = ()  # attributes a <path> does not take
 
 
-@record
+@dataclass
 class SvgSource:
     """What the preserve writer needs: the input bytes and where each polyline came from."""
 

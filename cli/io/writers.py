@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
@@ -44,7 +45,6 @@ from circlesub.io.numfmt import (
     join_rows_with_offsets,
 )
 from circlesub.model import Refined
-from circlesub.records import record
 from circlesub.schemes import Topology, numerics
 
 if TYPE_CHECKING:
@@ -73,7 +73,7 @@ DERIVED_DIGITS = 4
 # --------------------------------------------------------------------------- layout
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class _Layout:
     """Where each point sits: its polyline and its place in it."""
 

@@ -3,11 +3,12 @@ and the refined pieces joined again after it (:mod:`circlesub.schemes.corners`).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from circlesub.jobs.job import Result
 from circlesub.model import Document, Polyline
-from circlesub.records import replace
 from circlesub.schemes import Batch, Join, arc_length_and_curvature, join_pieces, split_at_corners
 
 

@@ -29,12 +29,12 @@ import io
 import os
 import sys
 from collections.abc import Iterator
+from dataclasses import dataclass
 from typing import Any
 
 import click
 
 from circlesub.errors import DIFFER, CliError, ConfigError, OutputsDiffer, quoted, shown
-from circlesub.records import record
 
 #: The manifest read when none is named.
 DEFAULT = "circlesub-goldens.yaml"
@@ -44,7 +44,7 @@ CHECKABLE = ("refine", "smooth")
 ADDED = ("--check", "--diff")
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Entry:
     """One command line of a manifest: its words (the command first) and where it is."""
 
@@ -145,7 +145,7 @@ def _entry(item: object, where: str) -> Entry:
     return Entry(words, where)
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Outcome:
     """What one entry's run gave: its exit code and what it wrote on stdout and stderr."""
 

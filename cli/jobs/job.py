@@ -3,16 +3,17 @@ request, beside the config) and :class:`Result` (one document refined)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from circlesub.model import Refined
-from circlesub.records import record
 
 FORMATS = ("svg", "csv", "json")
 STDIO = "-"
 
 
-@record
+@dataclass
 class Job:
     """What the command line asked for, beside the config."""
 
@@ -33,7 +34,7 @@ class Job:
     diff: bool = False  # --diff: --check, and a unified diff of each change on stdout
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Result:
     """One document refined: the polylines and their curvature table columns.
 

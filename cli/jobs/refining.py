@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
@@ -19,7 +20,6 @@ from circlesub.config import Config, Settings
 from circlesub.errors import DataError
 from circlesub.jobs import memory, short
 from circlesub.model import Document, Polyline, Refined
-from circlesub.records import field, record, replace
 from circlesub.schemes import (
     Batch,
     Scheme,
@@ -75,7 +75,7 @@ def refine_documents(
     return results
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Prepared:
     """One document ready for the core: each polyline with its settings.
 
@@ -163,7 +163,7 @@ def simplified(
     return replace(document, polylines=out), removed
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Group:
     """Polylines that go through the core in one call.
 
@@ -183,7 +183,7 @@ class Group:
     valid: Batch
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Plan:
     """The groups of a job: fixed depths (across documents) and ``depth: auto`` ones
     (one per document, each within what its fixed depths leave of ``max_points``)."""
@@ -257,7 +257,7 @@ def _too_many(planned: int, config: Config, runs: list[tuple[Group, np.ndarray]]
     )
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Output:
     """What one core call made, and what is measured on it (once, for every document).
 

@@ -11,13 +11,13 @@ within :data:`SAME_POINT` of the start the same point.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from circlesub.config import Settings
 from circlesub.errors import DataError
 from circlesub.model import Document, Polyline
-from circlesub.records import record, replace
 
 # A closing point within this distance of the start, relative to the polyline's size,
 # is the start point (float noise from editors: 5.7e-14 seen in real icon sets).
@@ -33,7 +33,7 @@ def closes_on_start(points: np.ndarray) -> bool:
     return gap <= SAME_POINT * extent
 
 
-@record(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False)
 class Counts:
     """Per polyline of a document, measured in bulk (whole arrays, no per-point loop).
 

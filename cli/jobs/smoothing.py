@@ -17,6 +17,7 @@ document coordinates.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import click
@@ -27,7 +28,6 @@ from circlesub.jobs.job import Job
 from circlesub.jobs.outputs import check_outputs, output_format, plan_outputs
 from circlesub.jobs.rendering import render
 from circlesub.jobs.runner import checker
-from circlesub.records import record
 
 if TYPE_CHECKING:
     import numpy as np
@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from circlesub.io.readers import Limits, ReadResult
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class _Fitted:
     """One document's fits, in document order."""
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import xml.etree.ElementTree as ET
@@ -10,7 +11,6 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from circlesub import records
 from circlesub.io.writers import (
     curvature_csv,
     curvature_csv_chunks,
@@ -227,8 +227,8 @@ def test_svg_ids_xml_safe_and_unique() -> None:
 
 
 def test_svg_hostile_text_is_escaped() -> None:
-    refined = records.replace(three_d(), ids=['<a href="x">&'])
-    refined = records.replace(
+    refined = dataclasses.replace(three_d(), ids=['<a href="x">&'])
+    refined = dataclasses.replace(
         refined,
         styles=[
             {
@@ -241,7 +241,7 @@ def test_svg_hostile_text_is_escaped() -> None:
             }
         ],
     )
-    refined = records.replace(refined, notes=["bell \x07 and -- dashes -"])
+    refined = dataclasses.replace(refined, notes=["bell \x07 and -- dashes -"])
     text = svg_document(refined, 1).decode()
     root = ET.fromstring(text)  # well-formed
     (path,) = root.findall(f"{SVG}path")
@@ -336,7 +336,7 @@ def test_bad_input_refused() -> None:
     with pytest.raises(ValueError, match="s and kappa"):
         curvature_csv(refined, np.zeros(3), np.zeros(7), 3)
     batch = refined.batch
-    refined = records.replace(
+    refined = dataclasses.replace(
         refined, batch=Batch(batch.points, np.array([0, 4, 6, 8]), batch.closed)
     )
     with pytest.raises(ValueError, match="offsets"):

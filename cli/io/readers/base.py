@@ -7,9 +7,10 @@ a polyline without an id gets ``polyline-<k>``, ``k`` its 1-based place in the d
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from circlesub.errors import ConfigError, DataError
 from circlesub.model import Document, Polyline
-from circlesub.records import field, record
 
 MiB = 1024 * 1024
 
@@ -37,7 +38,7 @@ MAX_POINTS_HOW = "raise limits.max_points in the config"
 MAX_ID_LENGTH = 1024
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Limits:
     """Input size limits, checked before the work they bound.
 
@@ -76,7 +77,7 @@ class Limits:
             )
 
 
-@record
+@dataclass
 class ReadResult:
     """What a reader returns.
 

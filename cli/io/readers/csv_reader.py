@@ -31,6 +31,7 @@ list per row); a quoted header alone does not.
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -39,7 +40,6 @@ from numpy.typing import NDArray
 from circlesub.errors import DataError, quoted
 from circlesub.io.readers.base import IdAllocator, Limits, ReadResult, finish, utf8_text
 from circlesub.model import Polyline
-from circlesub.records import record
 
 COLUMNS = ("polyline", "x", "y", "z", "nx", "ny")
 #: Accepted and not read: the point number of circlesub's own CSV output.
@@ -48,7 +48,7 @@ _BOM = b"\xef\xbb\xbf"
 _NL, _CR, _COMMA, _HASH = 10, 13, 44, 35
 
 
-@record(eq=False)
+@dataclass(eq=False)
 class _Table:
     """The cells of a CSV file, by column, with the line of each row."""
 

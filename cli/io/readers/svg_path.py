@@ -27,12 +27,12 @@ import itertools
 import math
 import re
 from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.records import record
 from circlesub.schemes import numerics
 
 BEZIER_CHORDS = 8
@@ -82,7 +82,7 @@ class TooMany(Exception):
         self.count = count
 
 
-@record
+@dataclass
 class Subpath:
     """One subpath: ``points`` (n, 2) float and whether ``Z`` closed it."""
 

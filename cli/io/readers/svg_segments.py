@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from circlesub.io.readers.svg_path import NUMBER, arc_centre
-from circlesub.records import field, record
 from circlesub.schemes import numerics
 
 _NUMBER = re.compile(NUMBER)
@@ -34,7 +34,7 @@ MAX_CHORDS = 256
 Point = tuple[float, float]
 
 
-@record
+@dataclass
 class Segment:
     """One drawing segment.
 
@@ -71,7 +71,7 @@ class Segment:
         return f"{self.letter}{self.text}"
 
 
-@record
+@dataclass
 class SubpathSegments:
     """One subpath: its moveto (as written), segments, and whether ``Z`` closed it."""
 

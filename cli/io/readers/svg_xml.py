@@ -25,10 +25,10 @@ from __future__ import annotations
 
 import pyexpat
 import re
+from dataclasses import dataclass
 from xml.etree.ElementTree import Element
 
 from circlesub.errors import DataError
-from circlesub.records import record
 
 # Characters all entity references of a document may expand to, together.
 MAX_EXPANSION = 1 << 20
@@ -40,7 +40,7 @@ class _Refused(Exception):
     """A DTD construct that attacks use; raised inside expat's callbacks."""
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Parsed:
     """A parsed SVG file.
 
