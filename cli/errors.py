@@ -92,9 +92,9 @@ class OutputsDiffer(CliError):
 
 
 class Terminated(SystemExit):
-    """Raised by :func:`circlesub.io.atomic.atomic_outputs`' handler for SIGTERM/SIGHUP (and
-    the other signals it catches); exit code ``128 + signum``. Defined here so that the
-    command group can catch it without importing the atomic writer (start-up)."""
+    """Raised by the handlers for SIGTERM and SIGHUP while a command runs
+    (:mod:`circlesub.main`) and while :func:`circlesub.io.atomic.atomic_outputs` is active
+    (also for the other signals it catches); exit code ``128 + signum``."""
 
     def __init__(self, signum: int) -> None:
         super().__init__(128 + signum)

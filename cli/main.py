@@ -1,17 +1,45 @@
-"""The ``circlesub`` command group and its one-line error handling.
+"""The ``circlesub`` command group: its commands loaded on demand, every failure one
+line on stderr with an exit code, and what the program sets up for its own process
+(signals, BLAS threads, the allocator, the collector at exit) -- only when it runs as
+circlesub, never for a library or test importing this module.
 
-Heavy modules (numpy, the schemes, the readers) are imported inside the commands, so
-that ``circlesub --version`` and ``--help`` start fast.
+Heavy modules (numpy, the schemes, the readers) are imported by the commands, so that
+``circlesub --version`` and ``--help`` start fast.
 """
 
 from __future__ import annotations
 
-import gc
 import os
+import sys
 
-from circlesub import _catch_early_interrupts, _interrupted_early, _is_the_program
 
-_catch_early_interrupts()  # again: for python -m circlesub (see there)
+def _interrupted_early(signum: int, frame: object) -> None:
+    """Ctrl-C before a command runs (while modules load): the usual line, no traceback.
+
+    Nothing has been written yet, so there is nothing to clean up.
+    """
+    os.write(2, b"circlesub: interrupted\n")
+    os._exit(130)
+
+
+def _is_the_program() -> bool:
+    """Whether this process is circlesub itself (the console script, ``python -m``),
+    not a test or a library importing this module."""
+    main = sys.modules.get("__main__")
+    spec = getattr(main, "__spec__", None)
+    script = os.path.basename(getattr(main, "__file__", None) or "")
+    return script == "circlesub" or getattr(spec, "name", "") == "circlesub.__main__"
+
+
+# First of all, before the seconds that loading modules can take: Ctrl-C is one line.
+if _is_the_program():
+    try:
+        import signal
+
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not ignored
+            signal.signal(signal.SIGINT, _interrupted_early)
+    except KeyboardInterrupt:  # while signal itself loaded
+        _interrupted_early(2, None)
 
 #: Variables that set OpenBLAS's thread count; with none set, it starts one thread per
 #: core as numpy loads (some 30-90 ms of a 2-core machine's start-up, docs/performance.md).
@@ -22,7 +50,10 @@ BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "GOTO_NUM_THREADS", "OMP_NUM_THREADS")
 if _is_the_program() and not any(name in os.environ for name in BLAS_THREADS):
     os.environ["OPENBLAS_NUM_THREADS"] = "1"
 
-import sys  # noqa: E402
+import contextlib  # noqa: E402
+import gc  # noqa: E402
+import signal  # noqa: E402
+from collections.abc import Iterator  # noqa: E402
 from typing import Any  # noqa: E402
 
 import click  # noqa: E402
@@ -149,15 +180,15 @@ class Group(click.Group):
             raise OneLineUsageError(e) from None
 
     def invoke(self, ctx: click.Context) -> Any:
-        # Here, not at the top: --version and --help end before (start-up).
-        import signal
-
         from circlesub.errors import CliError, Terminated
 
+        if _is_the_program():
+            from circlesub.jobs.memory import reuse_freed_memory
+
+            reuse_freed_memory()
         try:
-            if signal.getsignal(signal.SIGINT) is _interrupted_early:  # from here on
-                signal.signal(signal.SIGINT, signal.default_int_handler)  # caught below
-            return super().invoke(ctx)
+            with _signals_raised():
+                return super().invoke(ctx)
         except click.UsageError as e:  # a command's options or an unknown command
             if isinstance(e, _NO_ARGS_IS_HELP):
                 raise
@@ -167,7 +198,7 @@ class Group(click.Group):
             self._fail(ctx, e.line(), e.exit_code)
         except KeyboardInterrupt:
             self._fail(ctx, "circlesub: interrupted", 130)
-        except Terminated as e:  # SIGTERM or SIGHUP while outputs were pending
+        except Terminated as e:  # SIGTERM or SIGHUP
             self._fail(ctx, f"circlesub: terminated by {_signal_name(e.signum)}", 128 + e.signum)
         except OSError as e:
             self._fail(ctx, f"circlesub: error: {_os_message(e)}", 1)
@@ -186,6 +217,38 @@ class Group(click.Group):
             traceback.print_exc()
         click.echo(line, err=True)
         ctx.exit(code)
+
+
+@contextlib.contextmanager
+def _signals_raised() -> Iterator[None]:
+    """While a command runs: SIGINT raises KeyboardInterrupt, SIGTERM and SIGHUP raise
+    :class:`~circlesub.errors.Terminated` (each one line and its exit code, ``finally``
+    blocks run); a signal that is ignored (``nohup``, ``&``) stays ignored. The previous
+    handlers come back after. From the main thread only (Python runs handlers there)."""
+    import threading
+
+    from circlesub.errors import Terminated
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminate(signum: int, frame: object) -> None:
+        raise Terminated(signum)
+
+    wanted = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: terminate}
+    if hasattr(signal, "SIGHUP"):
+        wanted[signal.SIGHUP] = terminate
+    before = {signum: signal.getsignal(signum) for signum in wanted}
+    for signum, handler in wanted.items():
+        if before[signum] is not signal.SIG_IGN:
+            signal.signal(signum, handler)
+    try:
+        yield
+    finally:
+        for signum, handler in before.items():
+            if handler is not None:  # None: set from C, cannot be restored from Python
+                signal.signal(signum, handler)
 
 
 _NO_ARGS_IS_HELP: tuple[type[Exception], ...] = tuple(
@@ -207,8 +270,6 @@ def _internal_message(e: Exception) -> str:
 
 
 def _signal_name(signum: int) -> str:
-    import signal
-
     try:
         return signal.Signals(signum).name
     except ValueError:
@@ -272,8 +333,8 @@ def main() -> None:
         cli(prog_name="circlesub")
     finally:
         # What is left lives until the process ends: the interpreter's collections at exit
-        # need not walk it (numpy's and click's objects, some 20 ms of a tiny job's 130,
-        # docs/performance.md). Outputs are committed and closed before this point.
+        # need not walk it (numpy's and click's objects; measured: some 20 ms of a tiny
+        # job's 130, docs/performance.md). Outputs are committed and closed by now.
         if _is_the_program():
             gc.freeze()
 

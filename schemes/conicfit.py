@@ -206,6 +206,10 @@ class ConicFits(NamedTuple):
     sv: FloatArray
 
 
+#: The smallest normal float: 2 / v for any v at least this is finite.
+SMALLEST_NORMAL = float(np.finfo(np.float64).tiny)
+
+
 def fit_conics(x: FloatArray, y: FloatArray, nx: FloatArray, ny: FloatArray) -> ConicFits:
     """Homogeneous algebraic conic fits to windows of points with normals [CJ VI].
 
@@ -251,11 +255,13 @@ def _householder_r(rows: FloatArray) -> FloatArray:
         r[j, j] = alpha
         if j == k - 1:
             break
-        # v = x - alpha e_1, with v . v = 2 |x| (|x| + |x_0|); a zero column reflects nothing.
+        # v = x - alpha e_1, with v . v = 2 |x| (|x| + |x_0|); a zero column reflects
+        # nothing, and so does one whose v . v is subnormal (|x| < 1e-154 in a window of
+        # unit size), for which 2 / (v . v) would overflow.
         vv = 2 * size * (size + np.abs(x[0]))
         x[0] -= alpha
         scaled = np.zeros(count)
-        np.divide(2.0, vv, out=scaled, where=vv > 0)
+        np.divide(2.0, vv, out=scaled, where=vv >= SMALLEST_NORMAL)
         for c in range(j + 1, k):
             column = rows[c, j:]
             column -= (_sum_rows(x * column) * scaled) * x

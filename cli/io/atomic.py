@@ -40,10 +40,11 @@ SIGALRM, SIGUSR1 and SIGUSR2 unless the program has handlers of its own) into
 :class:`Terminated` (a ``SystemExit`` with code ``128 + signal``, so ``finally`` blocks
 run) and restores the previous handlers on exit; signals that were ignored (``nohup``)
 stay ignored.  During the short critical sections (creating a temporary file and
-recording it, the renames, the clean-up) signals are deferred and raised right after.
-A signal that arrives while a module is being imported (a job imports its readers and
-writers when it needs them) is sent again, to the main thread, until that import is
-over: raised inside it, it could be lost or turned into another error.
+recording it, the renames, the clean-up, the imports the commit needs) signals are
+deferred and raised right after. Callers import what their outputs' contents need
+before the block (the jobs render every output first): an exception raised by a
+signal inside an import can be lost ("Exception ignored ...") or turned into another
+error.
 
 Limits: each rename is atomic, the set of renames is not -- should a rename itself fail
 (very unlikely once the temporaries exist in the same directory), the outputs already
@@ -73,6 +74,7 @@ the file it points to is replaced and the link stays.
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import errno
 import functools
 import io
@@ -175,9 +177,9 @@ class _Output:
 def _current_umask() -> int:
     """The process umask, read without changing it where the system allows."""
     try:
-        with open("/proc/self/status", encoding="ascii") as status:
+        with open("/proc/self/status", "rb") as status:  # bytes: no codec to look up
             for line in status:
-                if line.startswith("Umask:"):
+                if line.startswith(b"Umask:"):
                     return int(line.split()[1], 8)
     except (OSError, ValueError, IndexError):
         pass
@@ -235,9 +237,6 @@ class AtomicOutputs:
         self._critical = 0
         self._pending: int | None = None
         self._done = False
-        self._entered_depth = 0  # frames below the block's code (imports there are not ours)
-        self._resends = 0
-        self._resender: _Resender | None = None
         self._raising = False
 
     # ------------------------------------------------------------------ registering
@@ -264,7 +263,6 @@ class AtomicOutputs:
     # ------------------------------------------------------------------ context
 
     def __enter__(self) -> AtomicOutputs:
-        self._entered_depth = _depth(sys._getframe(1))
         self._install_handlers()
         return self
 
@@ -297,12 +295,7 @@ class AtomicOutputs:
             self._old_handlers[signum] = old
             signal.signal(signum, self._on_signal)
 
-    def _stop_resending(self) -> None:
-        if self._resender is not None:
-            self._resender.stop()
-
     def _restore_handlers(self) -> None:
-        self._stop_resending()
         for signum, old in self._old_handlers.items():
             signal.signal(signum, old)
         self._old_handlers.clear()
@@ -312,21 +305,11 @@ class AtomicOutputs:
             self._pending = signum  # raised when the critical section ends
             return
         if self._raising:
-            return  # a resent copy of the signal already being raised
-        if _importing(frame, self._entered_depth) and self._resends < RESENDS:
-            # Raised inside an import, the exception could be swallowed (a module lock's
-            # weakref callback: "Exception ignored") or become a RuntimeError (a dataclass
-            # field's __set_name__): the signal comes again until the import is over.
-            self._resends += 1
-            if self._resender is None:
-                self._resender = _Resender(signum)
-                self._resender.start()  # waits for its thread: a copy may come in meanwhile
-            return
+            return  # a second signal while the first one's exception unwinds the block
         self._raise_for(signum)
 
     def _raise_for(self, signum: int) -> None:
         self._raising = True
-        self._stop_resending()
         if signum == signal.SIGINT:
             raise KeyboardInterrupt
         raise Terminated(signum)
@@ -414,61 +397,6 @@ class AtomicOutputs:
             raise _os_error(error, output) from error
 
 
-#: Times a signal arriving during an import is deferred (it is sent again every
-#: :data:`RESEND_SECONDS`) before it is raised regardless.
-RESENDS = 500
-RESEND_SECONDS = 0.002
-
-
-def _depth(frame: FrameType | None) -> int:
-    depth = 0
-    while frame is not None:
-        depth, frame = depth + 1, frame.f_back
-    return depth
-
-
-def _importing(frame: FrameType | None, below: int) -> bool:
-    """Whether ``frame`` runs inside an import started within the block (the innermost
-    ``_depth(frame) - below`` frames); the modules a job imports lazily load there."""
-    for _ in range(_depth(frame) - below):
-        assert frame is not None
-        if frame.f_code.co_filename.startswith("<frozen importlib"):
-            return True
-        frame = frame.f_back
-    return False
-
-
-class _Resender:
-    """Sends ``signum`` to the main thread every :data:`RESEND_SECONDS` until stopped.
-
-    To that thread, so that a call blocking there (opening a FIFO) is interrupted; and
-    again and again, because a copy that lands just before such a call starts is taken
-    by the signal's C handler, and the call then blocks without seeing it.
-    """
-
-    def __init__(self, signum: int) -> None:
-        self._signum = signum
-        self._stopped = threading.Event()
-        self._sending = threading.Lock()
-
-    def start(self) -> None:
-        threading.Thread(target=self._run, daemon=True).start()
-
-    def _run(self) -> None:
-        main = threading.main_thread().ident
-        assert main is not None
-        while not self._stopped.wait(RESEND_SECONDS):
-            with self._sending:
-                if self._stopped.is_set():
-                    return
-                signal.pthread_kill(main, self._signum)
-
-    def stop(self) -> None:
-        """No copy is sent after this returns (one sent before has been delivered)."""
-        with self._sending:
-            self._stopped.set()
-
-
 #: The characters of a temporary file's random part, as :func:`tempfile.mkstemp`'s.
 _NAME_CHARACTERS = "abcdefghijklmnopqrstuvwxyz0123456789_"
 # How mkstemp opens its file: created here, by this call only, never through a link.
@@ -517,8 +445,6 @@ def _sync_file_systems(paths: list[str]) -> None:
                 os.fsync(fd)
             elif device not in done:
                 if syncfs(fd) != 0:
-                    import ctypes
-
                     error = ctypes.get_errno()
                     raise OSError(error, os.strerror(error), path)
                 done.add(device)
@@ -530,8 +456,6 @@ def _sync_file_systems(paths: list[str]) -> None:
 def _libc_syncfs() -> Callable[[int], int] | None:
     if not sys.platform.startswith("linux"):
         return None
-    import ctypes
-
     try:
         syncfs: Callable[[int], int] = ctypes.CDLL(None, use_errno=True).syncfs
         return syncfs

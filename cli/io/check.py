@@ -25,10 +25,13 @@ is refused before any input is read (:func:`circlesub.io.atomic.refuse_streams`)
 
 from __future__ import annotations
 
+import difflib
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, BinaryIO, cast
+
+import click
 
 from circlesub.errors import CliError, ConfigError, OutputsDiffer, shown
 
@@ -170,8 +173,6 @@ def unified_diff(shown_path: str, old: bytes | None, new: bytes) -> str:
     Lines are compared as they are; a last line without a newline is marked as
     ``diff -u`` marks it. Bytes that are not UTF-8 give ``Binary files ... differ``.
     """
-    import difflib
-
     name = shown(shown_path)
     before = "/dev/null" if old is None else f"a/{name}"
     try:
@@ -239,6 +240,4 @@ def _outputs(n: int) -> str:
 
 
 def _echo(text: str, stream: object, newline: bool = True) -> None:
-    import click
-
     click.echo(text, file=stream, nl=newline)  # type: ignore[arg-type]

@@ -97,12 +97,9 @@ def check(points: int, per_point: int, source: str) -> None:
     )
 
 
-#: Jobs of at least this many output points keep the memory they free for reuse.
-REUSE_FROM_POINTS = 200_000
-
-
-def reuse_freed_memory(points: int) -> bool:
-    """For a big job, have glibc's malloc keep freed blocks instead of returning them.
+def reuse_freed_memory() -> bool:
+    """Have glibc's malloc keep freed blocks instead of returning them (called by the
+    program, :mod:`circlesub.main`, never by a library call: it is process-wide).
 
     A refine job allocates and frees arrays of the output's size many times over. By
     default glibc maps each block over its (adaptive) threshold afresh and unmaps it
@@ -113,9 +110,7 @@ def reuse_freed_memory(points: int) -> bool:
     on the project's VM (docs/performance.md). Output is unaffected; off glibc (no
     ``mallopt``) nothing is done. Returns whether the setting was made.
     """
-    if points < REUSE_FROM_POINTS:
-        return False  # a small job: not worth importing ctypes for
-    import ctypes
+    import ctypes  # numpy imports it too: nothing more to load for a job
 
     try:
         mallopt = ctypes.CDLL(None).mallopt

@@ -225,7 +225,6 @@ def make_plan(prepared: list[Prepared], config: Config, per_point: int = memory.
     if prepared:  # every output is held until the all-or-nothing commit: the sum counts
         biggest = prepared[int(np.argmax(planned))].document.source
         memory.check(sum(planned), per_point, biggest)
-        memory.reuse_freed_memory(sum(planned))
     budget = [config.max_points - n for n in planned]
     free = memory.available()
     if auto and free is not None:  # depth auto: as many points as memory allows, too

@@ -62,18 +62,24 @@ def run(job: Job, config: Config, targets: list[tuple[str, str | None]] | None =
         from circlesub.jobs import workers
 
         parts = workers.shares([_size(path) for path in job.inputs], workers.workers(job.jobs))
+    outputs: list[tuple[str, Content]] = []
+    if len(parts) == 1:
+        failed = refine_share(
+            parts[0], job, config, targets, tolerant, reporter, lambda *out: outputs.append(out)
+        )
+    else:  # workers was imported above, to share the inputs out
+        failed = []
+        work = functools.partial(refine_share_apart, job, config, targets, tolerant)
+        with memory.shared_by(len(parts)):
+            answers = workers.run_shared(work, parts)
+        for share_outputs, share_failed in answers:
+            outputs += share_outputs
+            failed += share_failed
+    # Every output is made (to be written lazily), every module it needs imported: the
+    # block only registers and commits them.
     with atomic_outputs(checker(job)) as out:
-        if len(parts) == 1:
-            failed = refine_share(parts[0], job, config, targets, tolerant, reporter, out.add)
-        else:  # workers was imported above, to share the inputs out
-            failed = []
-            work = functools.partial(refine_share_apart, job, config, targets, tolerant)
-            with memory.shared_by(len(parts)):
-                answers = workers.run_shared(work, parts)
-            for outputs, share_failed in answers:
-                for path, content in outputs:
-                    out.add(path, content)
-                failed += share_failed
+        for path, content in outputs:
+            out.add(path, content)
     checked = job.check or job.diff
     Failures(tolerant, failed).raise_if_any(len(job.inputs), "checked" if checked else "written")
     out.finish_check()

@@ -59,32 +59,35 @@ def run(job: Job, config: Config, corner_angle: float) -> None:
 
     targets = plan_outputs(job)
     check_outputs(targets, job.inputs, config.source)  # never over an input or the config
-    with atomic_outputs(checker(job)) as out:
-        for source, (path, curv_path) in zip(job.inputs, targets, strict=True):
-            document = read(source, job, config, svg_reader=svg_reader)
-            fitted = fit_document(document, config, corner_angle)
-            refined = _refined(document, fitted)
-            fmt = output_format(path, job)
-            if fmt == "svg" and document.origin is not None:
-                text: bytes | Pieces = smoothdoc.write(
-                    document.origin, fitted.segments, config.precision
-                )
-            elif fmt == "svg":
-                from circlesub.io.writers import svg_document
+    outputs: list[tuple[str, bytes | Pieces]] = []
+    for source, (path, curv_path) in zip(job.inputs, targets, strict=True):
+        document = read(source, job, config, svg_reader=svg_reader)
+        fitted = fit_document(document, config, corner_angle)
+        refined = _refined(document, fitted)
+        fmt = output_format(path, job)
+        if fmt == "svg" and document.origin is not None:
+            text: bytes | Pieces = smoothdoc.write(
+                document.origin, fitted.segments, config.precision
+            )
+        elif fmt == "svg":
+            from circlesub.io.writers import svg_document
 
-                paths = [d.encode("ascii") for d in fitted.paths]
-                text = svg_document(refined, config.precision, path_data=paths)
-            else:
-                text = render(refined, fmt, config.precision)
-            out.add(path, text)
-            if curv_path is not None:
-                out.add(curv_path, _curvature(refined, config.precision))
-            if job.verbose:
-                for line in fitted.reports:
-                    click.echo(f"circlesub: {document.source}: {line}", err=True)
-            if not job.quiet:
-                for line in fitted.missed:
-                    click.echo(f"circlesub: warning: {line}", err=True)
+            paths = [d.encode("ascii") for d in fitted.paths]
+            text = svg_document(refined, config.precision, path_data=paths)
+        else:
+            text = render(refined, fmt, config.precision)
+        outputs.append((path, text))
+        if curv_path is not None:
+            outputs.append((curv_path, _curvature(refined, config.precision)))
+        if job.verbose:
+            for line in fitted.reports:
+                click.echo(f"circlesub: {document.source}: {line}", err=True)
+        if not job.quiet:
+            for line in fitted.missed:
+                click.echo(f"circlesub: warning: {line}", err=True)
+    with atomic_outputs(checker(job)) as out:
+        for path, content in outputs:
+            out.add(path, content)
     out.finish_check()
 
 

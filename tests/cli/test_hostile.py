@@ -588,8 +588,8 @@ def test_broken_pipe_is_one_line(arc: Path) -> None:
 
 @pytest.mark.parametrize("module", ["signal", "click"])
 def test_ctrl_c_while_modules_load_prints_one_line(tmp_path: Path, module: str) -> None:
-    """SIGINT arriving while click is imported (the first ~0.06 s of a run), or signal
-    itself (the handler is set through _signal before it)."""
+    """SIGINT arriving while click is imported (the first ~0.06 s of a run), or while
+    signal itself is, before its handler can be set."""
     script = tmp_path / "circlesub"  # the console script's name: the handler applies
     script.write_text(
         "import os, signal, sys\n"

@@ -97,7 +97,7 @@ def test_version_and_help_load_no_numpy(installed: str, tmp_path: Path, args: li
     if args[0] != "refine":
         # what only a command's run needs (the error lines, signal handling), and shutil
         # (with bz2, lzma, zlib), which click's help formatter imports for the width
-        unused = {"circlesub.errors", "signal", "shutil", "bz2", "lzma"}
+        unused = {"circlesub.errors", "shutil", "bz2", "lzma"}
         assert not unused & modules, unused & modules
 
 

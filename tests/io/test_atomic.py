@@ -10,7 +10,6 @@ import subprocess
 import sys
 import textwrap
 import threading
-import time
 from pathlib import Path
 from typing import BinaryIO
 
@@ -390,33 +389,6 @@ def test_sigterm_in_process_raises_terminated(tmp_path: Path) -> None:
     assert caught.value.code == 128 + signal.SIGTERM
     assert target.read_text() == "old"
     assert leftovers(tmp_path) == []
-
-
-def test_a_signal_during_an_import_is_raised_after_it(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """Raised inside an import, Terminated could be swallowed or turned into a RuntimeError
-    (a dataclass field's __set_name__): it is sent again when the import is done."""
-    (tmp_path / "signalled_module.py").write_text(
-        "import os, signal\n"
-        "from dataclasses import dataclass, field\n"
-        "os.kill(os.getpid(), signal.SIGTERM)\n"
-        "@dataclass\n"
-        "class Late:\n"
-        "    items: list = field(default_factory=list)\n"
-        "DONE = True\n"
-    )
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.delitem(sys.modules, "signalled_module", raising=False)
-    target = tmp_path / "out"
-    with pytest.raises(Terminated) as caught, atomic_outputs() as outputs:
-        outputs.add(target, "x")
-        import signalled_module  # noqa: F401
-
-        time.sleep(10)  # the signal again, interrupting this
-    assert caught.value.code == 128 + signal.SIGTERM
-    assert sys.modules["signalled_module"].DONE  # the import ran to its end
-    assert not target.exists() and leftovers(tmp_path) == []
 
 
 CHILD = textwrap.dedent(

@@ -101,7 +101,26 @@ def test_the_address_space_limit_is_what_counts(tmp_path: Path) -> None:
     assert not (tmp_path / "o.svg").exists()
 
 
-def test_big_jobs_keep_freed_memory_for_reuse() -> None:
-    assert memory.reuse_freed_memory(memory.REUSE_FROM_POINTS - 1) is False  # no ctypes
+# The console script's name, so that circlesub.main takes this for the program.
+PROGRAM = """
+import sys
+from circlesub.jobs import memory
+memory.reuse_freed_memory = lambda: print("reuse", file=sys.stderr) or True
+from circlesub.main import main
+main()
+"""
+
+
+def test_the_program_keeps_freed_memory_for_reuse_a_library_call_does_not(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     if platform.libc_ver()[0] == "glibc":
-        assert memory.reuse_freed_memory(10**6) is True
+        assert memory.reuse_freed_memory() is True
+    calls: list[int] = []
+    monkeypatch.setattr(memory, "reuse_freed_memory", lambda: calls.append(1) or True)
+    assert CliRunner().invoke(cli, ["schemes"]).exit_code == 0
+    assert calls == []  # process-wide: not for a caller of cli
+    script = tmp_path / "circlesub"
+    script.write_text(PROGRAM)
+    done = subprocess.run([sys.executable, str(script), "schemes"], capture_output=True, text=True)
+    assert (done.returncode, done.stderr) == (0, "reuse\n")

@@ -1,9 +1,12 @@
 """The refine job around the core: several inputs, the size guard, progress, stdin."""
 
 import io
+import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from circlesub.jobs.reporter import Reporter
@@ -179,3 +182,63 @@ def test_a_writer_error_names_its_input_and_the_others_are_written(tmp_path):
     assert lines[0].startswith(f"circlesub: error: {tmp_path / 'huge.csv'}: coordinates span")
     assert lines[-1].startswith("circlesub: error: 1 of 2 inputs failed")
     assert sorted(p.name for p in out.iterdir()) == ["a.svg"]
+
+
+# Runs circlesub (argv[2:]) with the atomic block watched: the modules first imported
+# inside it are written to argv[1]. A signal's exception raised inside an import can be
+# lost or turned into another error, so a job imports what it needs before the block.
+WATCHED = """
+import sys
+from circlesub.io import atomic
+
+out = sys.argv.pop(1)
+enter, leave = atomic.AtomicOutputs.__enter__, atomic.AtomicOutputs.__exit__
+
+def watched_enter(self):
+    self.modules_before = set(sys.modules)
+    return enter(self)
+
+def watched_exit(self, *exc):
+    try:
+        return leave(self, *exc)
+    finally:
+        with open(out, "a") as f:
+            f.write(" ".join(sorted(set(sys.modules) - self.modules_before)) + "\\n")
+
+atomic.AtomicOutputs.__enter__, atomic.AtomicOutputs.__exit__ = watched_enter, watched_exit
+from circlesub.main import cli
+cli.main(sys.argv[1:], prog_name="circlesub")
+"""
+
+FIXTURES = Path(__file__).resolve().parents[2] / "fixtures"
+SKETCH = str(FIXTURES / "sketch-demo" / "input.svg")
+SPIRAL = str(FIXTURES / "spiral" / "input.csv")
+SKETCHY = ["--simplify", "5", "--depth", "auto", "--tolerance", "0.1", "--path-style", "cubic"]
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["refine", SPIRAL, "-o", "out.svg", "--curvature", "curv.csv"],
+        ["refine", SKETCH, "-o", "out.svg", "--corner-angle", "30", "--curvature", "c.csv"],
+        ["refine", SKETCH, *SKETCHY, "-o", "out.svg"],
+        ["refine", SPIRAL, "--comb", "--show-input", "-o", "out.svg"],
+        ["refine", SPIRAL, "sketch.svg", "-o", "./", "--format", "json", "--jobs", "2"],
+        ["refine", SPIRAL, "-o", "expected.svg", "--diff"],
+        ["smooth", SKETCH, "--tolerance", "3", "-o", "out.svg", "--curvature", "c.csv"],
+        ["smooth", SPIRAL, "--tolerance", "0.1", "-o", "out.json"],
+        ["plot", SPIRAL, "-o", "plot.svg"],
+    ],
+    ids=lambda args: " ".join(Path(a).name for a in args),
+)
+def test_a_job_imports_nothing_inside_the_atomic_block(tmp_path, args):
+    (tmp_path / "sketch.svg").write_bytes(Path(SKETCH).read_bytes())
+    modules = tmp_path / "modules.txt"
+    done = subprocess.run(
+        [sys.executable, "-c", WATCHED, str(modules), *args],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode in (0, 3), done.stderr  # 3: --diff found a change
+    assert modules.read_text().split("\n") == ["", ""]  # one block, nothing imported

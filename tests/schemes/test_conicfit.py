@@ -526,3 +526,16 @@ def test_documented_comparison():
         for value, printed in zip(got[key], want, strict=True):
             half_unit = 0.5 * 10.0 ** (np.floor(np.log10(printed)) - 2)
             assert abs(value - printed) <= half_unit, (key, value, printed)
+
+
+def test_a_column_too_small_to_reflect_is_left_alone():
+    """y of 1e-300 beside x of 9, given normals, closed (found by tests/cli/test_fuzz_cli.py):
+    in a window scaled to unit size a Householder column's v . v is subnormal, and
+    2 / (v . v) overflowed, with a RuntimeWarning on stderr and NaN rows after it (the
+    suite turns warnings into errors)."""
+    points = np.array([[0, 0], [9, 3e-300], [9, 3e-300], [9, 3e-300], [3, 1e-300],
+                       [9, 3e-300], [0, 0]])  # fmt: skip
+    normals = np.array([[0, 3], [3, 0], [3, 3], [3, 3], [3, 3], [3, 3], [3, 3]], dtype=float)
+    batch = Batch.from_polylines([points], [True], [normals])  # closed, as it ends
+    out = refine(batch, SCHEME, 2)
+    assert np.isfinite(out.points).all()
