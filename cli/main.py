@@ -53,7 +53,8 @@ if _is_the_program() and not any(name in os.environ for name in BLAS_THREADS):
 import contextlib  # noqa: E402
 import gc  # noqa: E402
 import signal  # noqa: E402
-from collections.abc import Iterator  # noqa: E402
+from collections.abc import Callable, Iterator  # noqa: E402
+from types import FrameType  # noqa: E402
 from typing import Any  # noqa: E402
 
 import click  # noqa: E402
@@ -233,10 +234,13 @@ def _signals_raised() -> Iterator[None]:
         yield
         return
 
-    def terminate(signum: int, frame: object) -> None:
+    def terminate(signum: int, frame: FrameType | None) -> None:
         raise Terminated(signum)
 
-    wanted = {signal.SIGINT: signal.default_int_handler, signal.SIGTERM: terminate}
+    wanted: dict[int, Callable[[int, FrameType | None], Any]] = {
+        signal.SIGINT: signal.default_int_handler,
+        signal.SIGTERM: terminate,
+    }
     if hasattr(signal, "SIGHUP"):
         wanted[signal.SIGHUP] = terminate
     before = {signum: signal.getsignal(signum) for signum in wanted}
@@ -246,9 +250,9 @@ def _signals_raised() -> Iterator[None]:
     try:
         yield
     finally:
-        for signum, handler in before.items():
-            if handler is not None:  # None: set from C, cannot be restored from Python
-                signal.signal(signum, handler)
+        for signum, old in before.items():
+            if old is not None:  # None: set from C, cannot be restored from Python
+                signal.signal(signum, old)
 
 
 _NO_ARGS_IS_HELP: tuple[type[Exception], ...] = tuple(
