@@ -108,35 +108,6 @@ SUMMARIES = {
 }
 
 
-def terminal_columns() -> int:
-    """``shutil.get_terminal_size().columns``, without importing :mod:`shutil` (which
-    loads bz2, lzma and zlib): ``COLUMNS`` if positive, else the terminal's width on
-    stdout, else 80."""
-    try:
-        columns = int(os.environ["COLUMNS"])
-    except (KeyError, ValueError):
-        columns = 0
-    if columns <= 0:
-        try:
-            columns = os.get_terminal_size(sys.__stdout__.fileno()).columns  # type: ignore[union-attr]
-        except (AttributeError, ValueError, OSError):
-            columns = 0
-    return columns or 80
-
-
-class Context(click.Context):
-    """click's context, but for the help's width (click's own rule: the terminal's,
-    at most ``max_content_width`` or 80, less 2, at least 50), which click's
-    :class:`click.HelpFormatter` would take from :func:`shutil.get_terminal_size`."""
-
-    def make_formatter(self) -> click.HelpFormatter:
-        width = self.terminal_width
-        if width is None and click.formatting.FORCED_WIDTH is None:
-            most = 80 if self.max_content_width is None else self.max_content_width
-            width = max(min(terminal_columns(), most) - 2, 50)
-        return self.formatter_class(width=width, max_width=self.max_content_width)
-
-
 class Group(click.Group):
     """Turns every expected failure into one line on stderr and a meaningful exit code.
 
@@ -145,8 +116,6 @@ class Group(click.Group):
     bug), 130 interrupted (Ctrl-C), 128 + N terminated by signal N (143: SIGTERM).
     ``--debug`` shows the traceback instead.
     """
-
-    context_class = Context
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(COMMANDS)

@@ -75,7 +75,6 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-import errno
 import functools
 import io
 import os
@@ -83,6 +82,7 @@ import re
 import signal
 import stat
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -397,35 +397,12 @@ class AtomicOutputs:
             raise _os_error(error, output) from error
 
 
-#: The characters of a temporary file's random part, as :func:`tempfile.mkstemp`'s.
-_NAME_CHARACTERS = "abcdefghijklmnopqrstuvwxyz0123456789_"
-# How mkstemp opens its file: created here, by this call only, never through a link.
-_CREATE = (
-    os.O_RDWR
-    | os.O_CREAT
-    | os.O_EXCL
-    | getattr(os, "O_NOFOLLOW", 0)
-    | getattr(os, "O_CLOEXEC", 0)
-    | getattr(os, "O_BINARY", 0)
-)
-
-
 def _make_temporary(directory: str) -> tuple[int, str]:
-    """A new ``.circlesub-PID-XXXXXXXX.tmp`` in ``directory`` (mode 0o600): its
-    descriptor and absolute path.
-
-    What :func:`tempfile.mkstemp` does, without importing :mod:`tempfile` (with
-    :mod:`shutil`, :mod:`random` and the compression modules: some 3 ms of start-up).
-    """
-    prefix = os.path.join(directory, f"{TEMP_PREFIX}{os.getpid()}-")
-    for _ in range(100):
-        random = "".join(_NAME_CHARACTERS[b % len(_NAME_CHARACTERS)] for b in os.urandom(8))
-        path = os.path.abspath(f"{prefix}{random}{TEMP_SUFFIX}")
-        try:
-            return os.open(path, _CREATE, 0o600), path
-        except FileExistsError:
-            continue
-    raise FileExistsError(errno.EEXIST, "no unused temporary file name found", directory)
+    """A new ``.circlesub-PID-XXXXXXXX.tmp`` in ``directory`` (mode 0o600, created by this
+    call only, never through a link: :func:`tempfile.mkstemp`): its descriptor and
+    absolute path."""
+    fd, path = tempfile.mkstemp(TEMP_SUFFIX, f"{TEMP_PREFIX}{os.getpid()}-", directory)
+    return fd, os.path.abspath(path)
 
 
 #: Up to this many files are fsynced one by one; more are flushed with one ``syncfs``

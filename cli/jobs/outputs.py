@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path, PurePath
 
 from circlesub.errors import ConfigError
 from circlesub.jobs.job import FORMATS, STDIO, Job
@@ -15,8 +16,6 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
         raise ConfigError("stdin ('-') can be read only once", "INPUT")
     if not many:
         return _checked([(job.output, job.curvature)], job)
-    from pathlib import Path  # not for one input (start-up)
-
     if job.output == STDIO or not Path(job.output).is_dir():
         raise ConfigError(
             "several inputs need an existing output directory (-o DIR/)"
@@ -57,18 +56,8 @@ def output_format(path: str, job: Job) -> str:
     """The format to write at ``path``: as asked, else from its suffix, else SVG."""
     if job.output_format is not None:
         return job.output_format
-    suffix = path_suffix(path).lower().lstrip(".")
+    suffix = PurePath(path).suffix.lower().lstrip(".")
     return suffix if path != STDIO and suffix in FORMATS else "svg"
-
-
-def path_suffix(path: str) -> str:
-    """``pathlib.PurePath(path).suffix``, without importing :mod:`pathlib` (which loads
-    urllib.parse and ipaddress): the last dot and what follows in the last name, if
-    that dot is neither its first nor its last character."""
-    names = [name for name in path.split(os.sep) if name and name != "."]
-    name = names[-1] if names else ""
-    dot = name.rfind(".")
-    return name[dot:] if 0 < dot < len(name) - 1 else ""
 
 
 def check_outputs(

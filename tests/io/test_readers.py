@@ -823,3 +823,19 @@ def test_arbitrary_json_values(value, kind: str) -> None:
     outcome("f.json", json.dumps({"polylines": [{"points": value}]}).encode())
     for key in ("coordinates", "features", "geometry", "geometries"):
         outcome("f.json", json.dumps({"type": kind, key: value}).encode())
+
+
+def test_records_of_arrays_compare_by_identity() -> None:
+    """The dataclasses that hold arrays have no generated ``__eq__``/``__hash__``: those
+    would raise on the arrays (ambiguous truth value, unhashable)."""
+    from circlesub.model import Polyline
+    from circlesub.schemes import Batch
+
+    points = np.array([[0.0, 0.0], [1.0, 0.5], [2.0, 0.2]])
+    for make in (
+        lambda: Batch.from_polylines([points], closed=[False]),
+        lambda: Polyline("p", points.copy(), closed=False),
+    ):
+        one, other = make(), make()
+        assert one == one and one != other
+        assert len({one, other}) == 2
