@@ -23,7 +23,9 @@ Sections:
    ``circlesub`` package, put first on PYTHONPATH) the same step of that code beside
    ours, each in fresh processes in turns, also with ``CIRCLESUB_NO_COMPILED=1`` (the
    switch of the builds that had a compiled conic-fit kernel: their numpy path);
-7. the SVG and curvature writers against the code they replaced (issue 12/13).
+7. the SVG and curvature writers; with ``BENCH_WRITER_BASELINE`` (a directory holding
+   another build's ``circlesub`` package) against that build's, in fresh processes in
+   turns, the bytes checked equal.
 
 ``BENCH_ONLY=readers`` runs section 4 alone, ``BENCH_ONLY=conic`` section 6 alone.
 """
@@ -359,75 +361,84 @@ def startup(table: list[list[str]]) -> None:
     row(table, "start-up", "circlesub --version", "", "", f"{statistics.median(times):.3f}")
 
 
-# --------------------------------------------------------------------------- writers (issue 13)
+# --------------------------------------------------------------------------- writers
 
 
-def million_refined(rng: np.random.Generator) -> tuple[object, np.ndarray, np.ndarray]:
-    """The 1M-point job's refined data in process: 62,500 closed points, depth 4."""
-    from circlesub.model import Refined
-    from circlesub.schemes.analysis import arc_length, curvature
+#: Another circlesub package's directory, whose writers are timed beside ours
+#: (``BENCH_WRITER_BASELINE``: a regular install's site-packages, or a checkout's
+#: ``cli/`` and ``schemes/`` linked as ``circlesub/`` and ``circlesub/schemes/``).
+WRITER_BASELINE = os.environ.get("BENCH_WRITER_BASELINE")
 
-    source = Batch.from_polylines([blob(62_500, rng)], True)
-    out = refine(source, "circle-four-point", 4)
-    is_input = np.zeros(len(out.points), dtype=bool)
-    is_input[:: 2**4] = True
-    refined = Refined(out, is_input, ["blob"], [{}])
-    return refined, arc_length(out), curvature(out)
-
-
-def svg_writers(table: list[list[str]], rng: np.random.Generator) -> None:
-    """The writers on the 1M-point job: new (bytes, one builder) against the old ones.
-
-    The old ones (tests/bench/legacy_*.py) build ``str`` through svgwrite and ElementTree
-    (and splice the comb's layers into that text), encoded at the end as the command
-    did; both sides here end in the bytes written to the file, and must be the same.
-    """
-    import legacy_figures
-    import legacy_writers
-
-    from circlesub import figures
+#: The writers on the 1M-point job's refined data (62,500 closed points, depth 4), in a
+#: fresh process for the code first on PYTHONPATH: per writer, the median seconds and a
+#: digest of the bytes. Older builds had the writers at ``circlesub.writers``.
+_WRITERS = """
+import hashlib, statistics, sys, time
+import numpy as np
+from circlesub import figures
+from circlesub.model import Refined
+from circlesub.schemes import Batch, arc_length_and_curvature, refine
+try:
     from circlesub.io import writers
+except ImportError:
+    from circlesub import writers
+runs = int(sys.argv[1])
+rng = np.random.default_rng(12)
+t = np.sort(rng.uniform(0, 2 * np.pi, 62_500))
+r = 1 + 0.2 * np.sin(3 * t) + 0.1 * np.cos(5 * t)
+out = refine(Batch.from_polylines([np.column_stack((r * np.cos(t), r * np.sin(t)))], True),
+             "circle-four-point", 4)
+is_input = np.zeros(len(out.points), dtype=bool)
+is_input[:: 2**4] = True
+refined = Refined(out, is_input, ["blob"], [{}])
+s, kappa = arc_length_and_curvature(out)
+inputs = out.points[is_input]
+control = Batch(inputs, np.array([0, len(inputs)]), out.closed)
+calls = {
+    "SVG 6 decimals": lambda: writers.svg_document(refined, 6),
+    "SVG + comb + input": lambda: figures.refine_figure(refined, kappa, 6, control=control,
+                                                        draw_comb=True),
+    "curvature CSV": lambda: writers.curvature_csv(refined, s, kappa, 6),
+}
+for label, call in calls.items():
+    data = bytes(call())  # warm-up
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    print(label, statistics.median(times), hashlib.sha256(data).hexdigest(), sep="\t")
+"""
 
-    refined, s, kappa = million_refined(rng)
-    n = len(refined.points)
-    inputs = refined.points[refined.is_input]
-    control = Batch(inputs, np.array([0, len(inputs)]), refined.closed)
 
-    def old_comb() -> bytes:
-        text = legacy_writers.svg_document(refined, 6)
-        old_control = legacy_figures.Lines(control.points, control.offsets, control.closed)
-        return legacy_figures.refine_svg_extras(
-            text, refined, kappa, 6, control=old_control, draw_comb=True
-        ).encode("utf-8")
-
-    def new_comb() -> bytes:
-        return figures.refine_figure(refined, kappa, 6, control=control, draw_comb=True)
-
-    pairs = [
-        (
-            "SVG 6 decimals",
-            lambda: legacy_writers.svg_document(refined, 6).encode("utf-8"),
-            lambda: writers.svg_document(refined, 6),
-        ),
-        ("SVG + comb + input", old_comb, new_comb),
-        (
-            "curvature CSV",
-            lambda: legacy_writers.curvature_csv(refined, s, kappa, 6).encode("utf-8"),
-            lambda: writers.curvature_csv(refined, s, kappa, 6),
-        ),
-    ]
-    for label, old, new in pairs:
-        if bytes(old()) != bytes(new()):
-            raise SystemExit(f"writers: {label}: the new bytes differ from the old")
-        times: dict[str, list[float]] = {"old": [], "new": []}
-        for _ in range(RUNS):  # interleaved, so that load on the machine hits both
-            for name, call in (("old", old), ("new", new)):
-                start = time.perf_counter()
-                call()
-                times[name].append(time.perf_counter() - start)
-        t_old, t_new = (statistics.median(times[k]) for k in ("old", "new"))
-        row(table, "writer", label, "1 x 62,500 closed, depth 4", f"{n:,}", f"{t_new:.3f}",
-            f"{n / t_new / 1e6:.2f}", f"old {t_old:.3f} s: {t_old / t_new:.2f} x")  # fmt: skip
+def svg_writers(table: list[list[str]]) -> None:
+    """The writers on the 1M-point job, each side in fresh processes in turns; with
+    ``BENCH_WRITER_BASELINE``, against that build's writers (the bytes must be equal)."""
+    sides = {"ours": None} if WRITER_BASELINE is None else {"ours": None, "base": WRITER_BASELINE}
+    found: dict[str, dict[str, list[float]]] = {side: {} for side in sides}
+    digests: dict[str, dict[str, str]] = {side: {} for side in sides}
+    for _ in range(max(1, min(RUNS, 3))):  # in turns, so that load hits both alike
+        for side, code in sides.items():
+            env = dict(os.environ)
+            if code is not None:
+                env["PYTHONPATH"] = os.pathsep.join(filter(None, [code, env.get("PYTHONPATH")]))
+            done = subprocess.run([sys.executable, "-c", _WRITERS, str(RUNS)],
+                                  capture_output=True, text=True, check=True, env=env)  # fmt: skip
+            for line in done.stdout.splitlines():
+                label, seconds, digest = line.split("\t")
+                found[side].setdefault(label, []).append(float(seconds))
+                digests[side][label] = digest
+    n = 1_000_000
+    for label, times in found["ours"].items():
+        ours = statistics.median(times)
+        note = ""
+        if "base" in found:
+            if digests["base"][label] != digests["ours"][label]:
+                raise SystemExit(f"writers: {label}: our bytes differ from the baseline's")
+            base = statistics.median(found["base"][label])
+            note = f"baseline {base:.3f} s: {base / ours:.2f} x, same bytes"
+        row(table, "writer", label, "1 x 62,500 closed, depth 4", f"{n:,}", f"{ours:.3f}",
+            f"{n / ours / 1e6:.2f}", note)  # fmt: skip
 
 
 def import_costs(table: list[list[str]]) -> None:
@@ -545,7 +556,7 @@ def main() -> None:
         alternatives(table, rng, ours)
         with tempfile.TemporaryDirectory() as tmp:
             whole_command(table, rng, Path(tmp))
-        svg_writers(table, rng)
+        svg_writers(table)
     if only in (None, "readers"):
         with tempfile.TemporaryDirectory() as tmp:
             readers(table, rng, Path(tmp))
