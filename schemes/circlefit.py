@@ -72,7 +72,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from circlesub.schemes.batch import Batch, FloatArray
+from circlesub.schemes.batch import Batch, FloatArray, IntArray
 from circlesub.schemes.ends import EndKind, Ends
 from circlesub.schemes.registry import Scheme, register
 from circlesub.schemes.stencil import BoolArray, end_stencil, nonzero, norm, supported_by_data
@@ -87,6 +87,10 @@ OPPOSITE = 1e-12
 SYMMETRIC = 1e-8
 #: ... and they differ by more than this (``|tan(theta - phi)/2|``): no near-full circle.
 MIN_MAJOR_TURN = 1e-6
+#: Where a point's two unit edges have a dot product above this (a turn below about
+#: 90 degrees), its three-point circle's tangent points towards the next point, by a
+#: margin far above rounding: no major arc starts there (:func:`major_arcs`).
+TURN_COS = 1e-6
 
 #: End conditions the circle fit honours (they choose the end normals).
 CIRCLE_FIT_ENDS = (
@@ -118,7 +122,12 @@ def unit2(v: FloatArray) -> tuple[FloatArray, FloatArray]:
     is scaled into [-1, 1], so nothing overflows.
     """
     length = norm(v)
-    return v / nonzero(length)[..., None], length
+    return v / _divisor(length)[..., None], length
+
+
+def _divisor(x: FloatArray) -> FloatArray:
+    """:func:`circlesub.schemes.stencil.nonzero`, with no copy where no ``x`` is 0."""
+    return x if (x != 0).all() else nonzero(x)
 
 
 def circle_tangent(prev: FloatArray, x: FloatArray, nxt: FloatArray) -> FloatArray:
@@ -132,7 +141,7 @@ def circle_tangent(prev: FloatArray, x: FloatArray, nxt: FloatArray) -> FloatArr
     """
     u_in, d_in = unit2(x - prev)
     u_out, d_out = unit2(nxt - x)
-    total = nonzero(d_in + d_out)
+    total = _divisor(d_in + d_out)
     return (d_out / total)[..., None] * u_in + (d_in / total)[..., None] * u_out
 
 
@@ -187,12 +196,19 @@ def estimate_normals(
         Unit normals of the three-point circles [CJ]; open ends from the end rules.
     """
     topo = batch.topology
-    p = batch.points
     normals = interior(batch)
-
     opened = ~batch.closed & (batch.sizes > 0)
     if not opened.any():
         return normals
+    end_n = _end_normals(batch, ends)
+    normals[topo.first[opened]] = end_n[0, opened]
+    normals[topo.last[opened]] = end_n[1, opened]
+    return normals
+
+
+def _end_normals(batch: Batch, ends: Ends) -> FloatArray:
+    """(2, m, 2) the end conditions' normals at the first (row 0) and last points."""
+    p = batch.points
     st = end_stencil(batch, ends)
     a, b, c, _ = st.points(p)
     start = np.array([True, False])[:, None, None]  # row 0 start, row 1 end
@@ -211,9 +227,34 @@ def estimate_normals(
         (EndKind.DUMMY_POINT, dummy),
     ):
         tangent = np.where(st.is_(kind)[..., None], value, tangent)
-    end_n = _left_normal(tangent, chord)
-    normals[topo.first[opened]] = end_n[0, opened]
-    normals[topo.last[opened]] = end_n[1, opened]
+    return _left_normal(tangent, chord)
+
+
+def _estimate_at(batch: Batch, ends: Ends, at: IntArray) -> FloatArray:
+    """``estimate_normals(batch, ends)[at]``, the same bits, computed at ``at`` alone.
+
+    The same elementwise expressions as :func:`tangent_normals` on the gathered
+    neighbours; the end conditions' normals (all polylines at once) only where ``at``
+    holds an open polyline's end point.
+    """
+    p = batch.points
+    k = np.searchsorted(batch.offsets, at, side="right") - 1  # the polyline of each
+    first, last = batch.offsets[k], batch.offsets[k + 1] - 1
+    closed = batch.closed[k]
+    # The neighbours as Topology.shift gives them: cyclic, or the point itself at open ends.
+    prev = np.where(at == first, np.where(closed, last, at), at - 1)
+    nxt = np.where(at == last, np.where(closed, first, at), at + 1)
+    x, pv, nx = p[at], p[prev], p[nxt]
+    fallback = x - pv
+    start = (at == first) & ~closed
+    fallback[start] = nx[start] - x[start]
+    normals = _left_normal(circle_tangent(pv, x, nx), fallback)
+    at_end = ~closed & (start | (at == last))
+    if at_end.any():
+        end_n = _end_normals(batch, ends)
+        # As in estimate_normals, the last point's wins on a polyline of one point.
+        row = np.where(at == last, 1, 0)[at_end]
+        normals[at_end] = end_n[row, k[at_end]]
     return normals
 
 
@@ -269,6 +310,14 @@ def fit_points(
     nq : (S, 2) float
         Unit normal at ``q``: the chord's normal, on the side of ``na + nb``.
     """
+    q, nq, _ = _fit(a, b, na, nb)
+    return q, nq
+
+
+def _fit(
+    a: FloatArray, b: FloatArray, na: FloatArray, nb: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`fit_points`, and the unit chords turned +90 degrees (zero for zero chords)."""
     chord = b - a
     mean = na + nb
     # theta - phi is the angle from nb to na, in (-pi, pi]; tan of its quarter by the
@@ -276,18 +325,23 @@ def fit_points(
     # |na + nb|^2 / 2 computed without cancellation (no arctan2, no tan).
     one_plus_cos = 0.5 * _dot(mean, mean)
     opposite = one_plus_cos <= OPPOSITE
-    half = _cross(nb, na) / np.where(opposite, 1.0, one_plus_cos)
+    some_opposite = bool(opposite.any())
+    if some_opposite:
+        one_plus_cos = np.where(opposite, 1.0, one_plus_cos)
+    half = _cross(nb, na) / one_plus_cos
     offset = 0.5 * half / (1.0 + np.sqrt(1.0 + half * half))
-    offset[opposite] = 0.0
+    if some_opposite:
+        offset[opposite] = 0.0
     perp = _perp(chord)
     q = a + 0.5 * chord + offset[:, None] * perp
     y, length = unit2(perp)
-    nq = np.where((_dot(y, mean) < 0)[:, None], -y, y)
+    # y or -y (times -1: the same bits as negation, and faster than np.where on rows).
+    nq = y * np.where(_dot(y, mean) < 0, -1.0, 1.0)[:, None]
     if not (length > 0).all():  # no chord direction: the mean normal, or na
         mean_unit, mean_len = unit2(mean)
         fallback = np.where((mean_len > 0)[:, None], mean_unit, na)
         nq = np.where((length > 0)[:, None], nq, fallback)
-    return q, nq
+    return q, nq, y
 
 
 def _major_points(
@@ -310,7 +364,12 @@ def _major_points(
 
 
 def major_arcs(
-    batch: Batch, normals: FloatArray, ends: Ends, nxt: FloatArray, n_nxt: FloatArray
+    batch: Batch,
+    normals: FloatArray,
+    ends: Ends,
+    nxt: FloatArray,
+    n_nxt: FloatArray,
+    left: FloatArray,
 ) -> BoolArray:
     """The spans over 180 degrees of a circle the points show (module docstring).
 
@@ -321,55 +380,115 @@ def major_arcs(
     fit's circle is that circle). An open end span needs the next span inward to show
     the circle too (:func:`circlesub.schemes.stencil.supported_by_data`). Carried
     normals alone are no evidence: at finer levels they keep an end condition's circle.
-    ``nxt``, ``n_nxt``: the next point and its normal, for every point.
+
+    ``normals`` are :func:`point_normals` (so, on a batch without normals, the
+    estimated ones); ``nxt``, ``n_nxt``: the next point and its normal, for every
+    point; ``left``: the unit chords turned +90 degrees (from :func:`_fit`).
+
+    Every test is elementwise, so each is computed only on the spans still in the
+    running, with the same expressions: the same bits as on every span. First, on all
+    spans at once, one that needs no normals: where the polyline turns by less than
+    about 90 degrees at a span's start (``u_in . u > TURN_COS`` for its unit edges, the
+    dot product of ``left`` with the previous span's), the three-point circle's tangent
+    there, ``t = w_in u_in + w_out u`` with weights of sum 1, has ``t . u > TURN_COS``,
+    far above rounding, so ``e_a x u = -t . u / |t| < 0``: the tangent points towards
+    the span's end. Open polylines' end points have the end conditions' normals
+    instead; their end spans are decided in full once the next span inward agrees.
     """
+    empty = np.zeros(len(batch.points), dtype=bool)
     topo = batch.topology
-    chord = nxt - batch.points
-    na, nb = normals, n_nxt
-    mean = na + nb
-    # First without square roots or divisions (this runs on every span): mirror
-    # images, |mean . u| <= SYMMETRIC for the unit chord u; then a turn |tan(delta/2)|
-    # (delta the angle between the normals) above MIN_MAJOR_TURN, not opposite.
+    cand = _dot(topo.shift(left, -1, axis=0), left) <= TURN_COS
+    real = np.ones_like(cand)  # spans whose two normals come from input points
+    opened = ~batch.closed & (batch.sizes > 0)
+    head = tail = np.zeros(0, dtype=np.intp)
+    if opened.any():
+        first, last = topo.first[opened], topo.last[opened]
+        end_span = np.maximum(last - 1, first)
+        real[first] = real[end_span] = False
+        long = last - first >= 3  # open polylines of four points or more
+        head, tail = first[long], last[long] - 1
+        tail = tail[cand[tail]]  # the turn test holds at an end span's inner start
+        cand[first] = cand[end_span] = cand[last] = False  # only real spans left
+    spans = np.flatnonzero(cand)
+
+    def estimate(at: IntArray) -> FloatArray:
+        """The estimated normals at ``at`` (on a batch without normals, ``normals``)."""
+        return normals[at] if batch.normals is None else _estimate_at(batch, ends, at)
+
+    # An end span counts only where the next span inward agrees (supported_by_data):
+    # that test first, on the spans inward of the end spans (real, not wrapping).
+    agree = empty.copy()
+    if len(head) or len(tail):
+        inner = np.concatenate((head + 1, tail - 1))
+        chord, _ = unit2(nxt[inner] - batch.points[inner])
+        agree[inner] = np.abs(_dot(estimate(inner) + estimate(inner + 1), chord)) <= SYMMETRIC
+        spans = np.concatenate((spans, head[agree[head + 1]], tail[agree[tail - 1]]))
+    spans = spans[_symmetric(batch.points, nxt, normals, n_nxt, spans)]
+    if not len(spans):
+        return empty
+    same = empty.copy()
+    same[spans] = _major_tests(estimate, batch, normals, nxt, n_nxt, spans)
+    return supported_by_data(batch, same, agree, real)
+
+
+def _symmetric(
+    p: FloatArray, nxt: FloatArray, na: FloatArray, nb: FloatArray, spans: IntArray
+) -> BoolArray:
+    """The tests of :func:`major_arcs` on the fit's normals alone, at ``spans``: mirror
+    images (``|mean . u| <= SYMMETRIC`` for the unit chord ``u``, without square roots or
+    divisions), a turn ``|tan(delta/2)|`` above MIN_MAJOR_TURN (``delta`` the angle between
+    the normals), not opposite."""
+    chord = nxt[spans] - p[spans]
+    mean = na[spans] + nb[spans]
     along = _dot(mean, chord)
     same = along * along <= SYMMETRIC**2 * _dot(chord, chord)
-    if not same.any():
-        return same
     one_plus_cos = 0.5 * _dot(mean, mean)
-    same &= np.abs(_cross(nb, na)) > MIN_MAJOR_TURN * one_plus_cos
+    same &= np.abs(_cross(nb[spans], na[spans])) > MIN_MAJOR_TURN * one_plus_cos
     same &= one_plus_cos > OPPOSITE
-    if not same.any():
-        return same
-    chord, _ = unit2(chord)
-    est = normals if batch.normals is None else estimate_normals(batch, ends)
-    ea, eb = est, topo.shift(est, 1, axis=0)
+    return same
+
+
+def _next_point(batch: Batch, spans: IntArray) -> IntArray:
+    """The end point of each span (cyclic on closed polylines), as Topology.shift."""
+    k = np.searchsorted(batch.offsets, spans, side="right") - 1
+    wrap = (spans == batch.offsets[k + 1] - 1) & batch.closed[k]
+    return np.where(wrap, batch.offsets[k], spans + 1)
+
+
+def _major_tests(
+    estimate: Callable[[IntArray], FloatArray],
+    batch: Batch,
+    normals: FloatArray,
+    nxt: FloatArray,
+    n_nxt: FloatArray,
+    spans: IntArray,
+) -> BoolArray:
+    """The tests of :func:`major_arcs` on the estimated normals, at ``spans``."""
+    chord, _ = unit2(nxt[spans] - batch.points[spans])
+    both = estimate(np.concatenate((spans, _next_point(batch, spans))))
+    ea, eb = both[: len(spans)], both[len(spans) :]
+    na, nb = normals[spans], n_nxt[spans]
     agree = np.abs(_dot(ea + eb, chord)) <= SYMMETRIC
     parallel = (np.abs(_cross(na, ea)) <= SYMMETRIC) & (np.abs(_cross(nb, eb)) <= SYMMETRIC)
     parallel &= (_dot(na, ea) > 0) == (_dot(nb, eb) > 0)  # one orientation at both ends
     # The tangent at the start, t = -e_a^perp, points away from the end: e_a x chord > 0.
-    same &= agree & parallel & (_cross(ea, chord) > 0)
-    real = np.ones_like(same)  # spans whose two normals come from input points
-    opened = ~batch.closed & (batch.sizes > 0)
-    if opened.any():
-        first, last = topo.first[opened], topo.last[opened]
-        real[first] = real[np.maximum(last - 1, first)] = False
-        same[last] = agree[last] = False  # the filler spans at open last points
-    return supported_by_data(batch, same, agree, real)
+    return agree & parallel & (_cross(ea, chord) > 0)
 
 
 def fit_step(batch: Batch, normals: FloatArray, ends: Ends | None = None) -> Batch:
     """One circle-fit step given the normals at every point; the result carries normals.
 
-    With ``ends``, spans over 180 degrees of a circle the points show
-    (:func:`major_arcs`) get their point on the major arc; without, every span takes
-    the arc nearest its chord, as in [CJ].
+    With ``ends`` (then ``normals`` are :func:`point_normals`), spans over 180 degrees
+    of a circle the points show (:func:`major_arcs`) get their point on the major arc;
+    without, every span takes the arc nearest its chord, as in [CJ].
     """
     topo = batch.topology
     p = batch.points
     # The span leaving every point (a filler span at open last points, dropped below).
     nxt, n_nxt = topo.shift(p, 1, axis=0), topo.shift(normals, 1, axis=0)
-    q, nq = fit_points(p, nxt, normals, n_nxt)
+    q, nq, left = _fit(p, nxt, normals, n_nxt)
     if ends is not None:
-        major = major_arcs(batch, normals, ends, nxt, n_nxt)
+        major = major_arcs(batch, normals, ends, nxt, n_nxt, left)
         if major.any():
             q[major], nq[major] = _major_points(p[major], nxt[major], normals[major], n_nxt[major])
     points, offsets = topo.interleave_all(p, q)

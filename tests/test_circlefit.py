@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-import circlesub.schemes.circlefit  # noqa: F401  (registers circle-fit)
+import circlesub.schemes.circlefit as cf  # (importing registers circle-fit)
 from circlesub.schemes.batch import Batch
+from circlesub.schemes.ends import EndCondition, EndKind, Ends
 from circlesub.schemes.errors import SchemeError
 from circlesub.schemes.refine import refine, refine_polyline
 from circlesub.schemes.testing import (
@@ -323,3 +324,200 @@ def test_opposite_normals_fall_back_to_the_midpoint():
     pts = np.array([[0.0, 0.0], [1.0, 0.0]])
     out = refine_polyline(pts, SCHEME, 1, normals=[[0, 1], [0, -1]])
     np.testing.assert_array_equal(out[1], [0.5, 0.0])
+
+
+# ------------------------------------------- the major-arc test against its definition
+
+# The major-arc test as first written (schemes/circlefit.py at 57dfb62): every test on
+# every span, whole arrays. major_arcs computes each test only where it can still hold,
+# with the same expressions; its decisions and the step's bits must be these.
+
+
+def reference_unit2(v):
+    length = cf.norm(v)
+    return v / cf.nonzero(length)[..., None], length
+
+
+def reference_fit_points(a, b, na, nb):
+    chord = b - a
+    mean = na + nb
+    one_plus_cos = 0.5 * cf._dot(mean, mean)
+    opposite = one_plus_cos <= cf.OPPOSITE
+    half = cf._cross(nb, na) / np.where(opposite, 1.0, one_plus_cos)
+    offset = 0.5 * half / (1.0 + np.sqrt(1.0 + half * half))
+    offset[opposite] = 0.0
+    perp = cf._perp(chord)
+    q = a + 0.5 * chord + offset[:, None] * perp
+    y, length = reference_unit2(perp)
+    nq = np.where((cf._dot(y, mean) < 0)[:, None], -y, y)
+    if not (length > 0).all():
+        mean_unit, mean_len = reference_unit2(mean)
+        fallback = np.where((mean_len > 0)[:, None], mean_unit, na)
+        nq = np.where((length > 0)[:, None], nq, fallback)
+    return q, nq
+
+
+def reference_major_arcs(batch, normals, ends, nxt, n_nxt):
+    topo = batch.topology
+    chord = nxt - batch.points
+    na, nb = normals, n_nxt
+    mean = na + nb
+    along = cf._dot(mean, chord)
+    same = along * along <= cf.SYMMETRIC**2 * cf._dot(chord, chord)
+    one_plus_cos = 0.5 * cf._dot(mean, mean)
+    same &= np.abs(cf._cross(nb, na)) > cf.MIN_MAJOR_TURN * one_plus_cos
+    same &= one_plus_cos > cf.OPPOSITE
+    chord, _ = reference_unit2(chord)
+    est = normals if batch.normals is None else cf.estimate_normals(batch, ends)
+    ea, eb = est, topo.shift(est, 1, axis=0)
+    agree = np.abs(cf._dot(ea + eb, chord)) <= cf.SYMMETRIC
+    parallel = (np.abs(cf._cross(na, ea)) <= cf.SYMMETRIC) & (
+        np.abs(cf._cross(nb, eb)) <= cf.SYMMETRIC
+    )
+    parallel &= (cf._dot(na, ea) > 0) == (cf._dot(nb, eb) > 0)
+    same &= agree & parallel & (cf._cross(ea, chord) > 0)
+    real = np.ones_like(same)
+    opened = ~batch.closed & (batch.sizes > 0)
+    if opened.any():
+        first, last = topo.first[opened], topo.last[opened]
+        real[first] = real[np.maximum(last - 1, first)] = False
+        same[last] = agree[last] = False
+    return cf.supported_by_data(batch, same, agree, real)
+
+
+def reference_fit_step(batch, normals, ends):
+    topo = batch.topology
+    p = batch.points
+    nxt, n_nxt = topo.shift(p, 1, axis=0), topo.shift(normals, 1, axis=0)
+    q, nq = reference_fit_points(p, nxt, normals, n_nxt)
+    major = reference_major_arcs(batch, normals, ends, nxt, n_nxt)
+    if major.any():
+        q[major], nq[major] = cf._major_points(p[major], nxt[major], normals[major], n_nxt[major])
+    points, offsets = topo.interleave_all(p, q)
+    new_normals, _ = topo.interleave_all(normals, nq)
+    return Batch(points, offsets, batch.closed, new_normals), major
+
+
+def turning(rng, n, cos):
+    """``n`` points whose every turn has the cosine ``cos`` (left or right at random),
+    with edge lengths over twelve orders of magnitude."""
+    turn = np.arccos(cos) * rng.choice([-1.0, 1.0], n)
+    heading = rng.uniform(0, 2 * np.pi) + np.cumsum(turn)
+    edges = 10.0 ** rng.uniform(-6, 6, n)[:, None] * np.column_stack(
+        (np.cos(heading), np.sin(heading))
+    )
+    return np.cumsum(edges, axis=0)
+
+
+def fuzz_polyline(rng):
+    """One polyline meant to sit on the tests' edges, and its circle's centre (else the
+    origin): circles with a gap over 180 degrees (major arcs, also at open ends: four
+    points on the circle), sparse or even, jittered to the mirror-image threshold;
+    turns at TURN_COS's 90 degrees and around it, cusps, duplicates, collinear runs,
+    edges from 1e-160 to 1, spacings of 1e-10 beside 1, hairpins."""
+    n = int(rng.integers(1, 10))
+    kind = int(rng.integers(-2, 8))
+    radius = 10.0 ** rng.uniform(-3, 3)
+    center = rng.normal(size=2) * radius
+    if kind <= 1:  # a circle: a gap over 180 degrees, sparse, or evenly sampled
+        if kind < 0:  # one gap of 190 to 340 degrees, the others small (often an end span)
+            gaps = rng.uniform(0.05, 0.5, n)
+            gaps[int(rng.integers(0, n))] = rng.uniform(1.05, 1.9) * np.pi
+        elif kind == 0:
+            gaps = rng.uniform(0.05, 1.6 * np.pi, n)
+        else:
+            gaps = np.full(n, 2 * np.pi / n)
+        gaps *= min(1.0, 1.95 * np.pi / gaps.sum())
+        angles = rng.uniform(0, 2 * np.pi) + rng.choice([-1, 1]) * np.cumsum(gaps)
+        pts = center + radius * np.column_stack((np.cos(angles), np.sin(angles)))
+        jitter = rng.choice([0.0, 0.0, 1e-13, 1e-10, 1e-8, 1e-6])
+        return pts + jitter * radius * rng.normal(size=pts.shape), center
+    if kind == 2:  # random zigzags: turns of every size
+        return rng.normal(size=(n, 2)), np.zeros(2)
+    if kind == 3:  # turns at, just below and just above about 90 degrees
+        cos = rng.choice([cf.TURN_COS, cf.TURN_COS * (1 - 1e-9), cf.TURN_COS * (1 + 1e-9),
+                          0.0, 1e-17, -1e-17, -cf.TURN_COS])  # fmt: skip
+        return turning(rng, n, cos), np.zeros(2)
+    if kind == 4:  # a small grid: duplicates, cusps, collinear runs
+        return rng.integers(-2, 3, size=(n, 2)).astype(float), np.zeros(2)
+    if kind == 5:  # edges from 1e-160 to 1
+        steps = rng.normal(size=(n, 2)) * 10.0 ** rng.choice([-160.0, -80.0, -8.0, 0.0], (n, 1))
+        return np.cumsum(steps, axis=0), np.zeros(2)
+    if kind == 6:  # a circle sampled with spacings 1e-10 beside 1
+        gaps = np.where(rng.random(n) < 0.5, 1e-10, 1.0)
+        angles = np.cumsum(gaps)
+        return center + radius * np.column_stack((np.cos(angles), np.sin(angles))), center
+    # hairpins: a reversal at random points of a smooth arc
+    angles = np.linspace(0, rng.uniform(0.5, 6.0), n)
+    pts = center + radius * np.column_stack((np.cos(angles), np.sin(angles)))
+    flip = rng.random(n) < 0.3
+    pts[flip] = center + (pts[flip] - center)[:, ::-1]
+    return pts, center
+
+
+def fuzz_ends(rng, count):
+    conds = []
+    for _ in range(2 * count):
+        kind = cf.CIRCLE_FIT_ENDS[int(rng.integers(0, len(cf.CIRCLE_FIT_ENDS)))]
+        vector = None
+        if kind in (EndKind.FIXED_DIRECTION, EndKind.DUMMY_POINT):
+            vector = tuple(float(x) for x in rng.normal(size=2))
+        conds.append(EndCondition(kind, vector))
+    return Ends.build(conds[:count], conds[count:], count, 2)
+
+
+def fuzz_batch(rng):
+    made = [fuzz_polyline(rng) for _ in range(int(rng.integers(1, 6)))]
+    polys, centers = [p for p, _ in made], [c for _, c in made]
+    closed = list(rng.random(len(polys)) < 0.4)
+    normals = None
+    style = int(rng.integers(0, 4))
+    if style:  # given: random unit, radial (inward or outward on circles), partly missing
+        normals = []
+        for p, center in zip(polys, centers, strict=True):
+            given = rng.normal(size=p.shape) if style == 1 else p - center
+            given *= rng.choice([-1.0, 1.0])
+            given /= np.maximum(np.linalg.norm(given, axis=1), 1e-300)[:, None]
+            given[~np.isfinite(given).all(axis=1) | (np.abs(given).sum(axis=1) == 0)] = [1, 0]
+            if style == 3:
+                given[rng.random(len(p)) < 0.5] = np.nan
+            normals.append(given)
+    batch = Batch.from_polylines(polys, closed, normals)
+    return batch, fuzz_ends(rng, batch.count)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_major_arcs_decides_as_the_whole_array_test(seed):
+    """On fuzzed and adversarial polylines, three steps each (the later ones on
+    carried normals): the same major-arc decisions and the same bits as the test as
+    first written. Also straight on the raw, unvalidated input (duplicates kept)."""
+    rng = np.random.default_rng(seed)
+    found = spans = 0
+    for _ in range(150):
+        batch, ends = fuzz_batch(rng)
+        for _level in range(3):
+            normals = cf.point_normals(batch, ends)
+            want, major = reference_fit_step(batch, normals, ends)
+            topo = batch.topology
+            nxt, n_nxt = topo.shift(batch.points, 1, axis=0), topo.shift(normals, 1, axis=0)
+            left = cf._fit(batch.points, nxt, normals, n_nxt)[2]
+            np.testing.assert_array_equal(
+                cf.major_arcs(batch, normals, ends, nxt, n_nxt, left), major
+            )
+            got = cf.fit_step(batch, normals, ends)
+            assert got.points.tobytes() == want.points.tobytes()
+            assert got.normals.tobytes() == want.normals.tobytes()
+            found, spans = found + int(major.sum()), spans + len(major)
+            batch = got
+    # The fuzz reaches both answers (a set without major arcs would test little).
+    assert 0 < found < spans
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_normals_estimated_at_some_points_are_the_whole_batch_ones(seed):
+    rng = np.random.default_rng(100 + seed)
+    for _ in range(100):
+        batch, ends = fuzz_batch(rng)
+        est = cf.estimate_normals(batch, ends)
+        at = rng.permutation(len(batch.points))[: int(rng.integers(0, len(batch.points) + 1))]
+        assert cf._estimate_at(batch, ends, at).tobytes() == est[at].tobytes()
