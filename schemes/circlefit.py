@@ -103,7 +103,10 @@ CIRCLE_FIT_ENDS = (
 
 def _perp(v: FloatArray) -> FloatArray:
     """``v`` turned +90 degrees (2D, last axis)."""
-    return np.stack((-v[..., 1], v[..., 0]), axis=-1)
+    out = np.empty_like(v)
+    np.negative(v[..., 1], out=out[..., 0])
+    out[..., 1] = v[..., 0]
+    return out
 
 
 def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
@@ -208,26 +211,25 @@ def estimate_normals(
 
 def _end_normals(batch: Batch, ends: Ends) -> FloatArray:
     """(2, m, 2) the end conditions' normals at the first (row 0) and last points."""
-    p = batch.points
     st = end_stencil(batch, ends)
-    a, b, c, _ = st.points(p)
-    start = np.array([True, False])[:, None, None]  # row 0 start, row 1 end
+    a, b, c, _ = st.points(batch.points)
     # Direction of travel along the end chord: A -> B at the start, B -> A at the end.
-    chord = np.where(start, b - a, a - b)
-    natural = chord
-    # Circle through A, B, C, traversed in the order of travel (C, A, B at the start,
-    # B, A, C at the end: the same cyclic order as the polyline's).
-    three = np.where(start, circle_tangent(c, a, b), circle_tangent(b, a, c))
-    z = st.vector
-    dummy = np.where(start, circle_tangent(z, a, b), circle_tangent(b, a, z))
-    tangent = natural
-    for kind, value in (
-        (EndKind.CONSTANT_CURVATURE, three),
-        (EndKind.FIXED_DIRECTION, st.vector),
-        (EndKind.DUMMY_POINT, dummy),
-    ):
-        tangent = np.where(st.is_(kind)[..., None], value, tangent)
+    chord = np.stack((b[0] - a[0], a[1] - b[1]))
+    tangent = chord  # natural; each other rule computed only where some end asks for it
+    if (three := st.is_(EndKind.CONSTANT_CURVATURE)).any():
+        tangent = np.where(three[..., None], _travel_tangent(a, b, c), tangent)
+    if (fixed := st.is_(EndKind.FIXED_DIRECTION)).any():
+        tangent = np.where(fixed[..., None], st.vector, tangent)
+    if (dummy := st.is_(EndKind.DUMMY_POINT)).any():
+        tangent = np.where(dummy[..., None], _travel_tangent(a, b, st.vector), tangent)
     return _left_normal(tangent, chord)
+
+
+def _travel_tangent(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
+    """The tangent at ``A`` of the circle through ``A, B, C`` (each ``(2, m, 2)``, rows
+    start and end), traversed in the order of travel: ``C, A, B`` at the start, ``B, A,
+    C`` at the end (the same cyclic order as the polyline's)."""
+    return np.stack((circle_tangent(c[0], a[0], b[0]), circle_tangent(b[1], a[1], c[1])))
 
 
 def _estimate_at(batch: Batch, ends: Ends, at: IntArray) -> FloatArray:
@@ -415,15 +417,20 @@ def major_arcs(
         """The estimated normals at ``at`` (on a batch without normals, ``normals``)."""
         return normals[at] if batch.normals is None else _estimate_at(batch, ends, at)
 
+    spans, head, tail = (
+        s[_symmetric(batch.points, nxt, normals, n_nxt, s)] for s in (spans, head, tail)
+    )
+    if len(head):
+        head = head[_head_may_turn_away(estimate, batch.points, normals, nxt, n_nxt, head)]
     # An end span counts only where the next span inward agrees (supported_by_data):
     # that test first, on the spans inward of the end spans (real, not wrapping).
     agree = empty.copy()
     if len(head) or len(tail):
         inner = np.concatenate((head + 1, tail - 1))
         chord, _ = unit2(nxt[inner] - batch.points[inner])
-        agree[inner] = np.abs(_dot(estimate(inner) + estimate(inner + 1), chord)) <= SYMMETRIC
+        both = estimate(np.concatenate((inner, inner + 1)))
+        agree[inner] = np.abs(_dot(both[: len(inner)] + both[len(inner) :], chord)) <= SYMMETRIC
         spans = np.concatenate((spans, head[agree[head + 1]], tail[agree[tail - 1]]))
-    spans = spans[_symmetric(batch.points, nxt, normals, n_nxt, spans)]
     if not len(spans):
         return empty
     same = empty.copy()
@@ -446,6 +453,30 @@ def _symmetric(
     same &= np.abs(_cross(nb[spans], na[spans])) > MIN_MAJOR_TURN * one_plus_cos
     same &= one_plus_cos > OPPOSITE
     return same
+
+
+def _head_may_turn_away(
+    estimate: Callable[[IntArray], FloatArray],
+    p: FloatArray,
+    normals: FloatArray,
+    nxt: FloatArray,
+    n_nxt: FloatArray,
+    head: IntArray,
+) -> BoolArray:
+    """Tests of :func:`major_arcs` at open polylines' first spans without the end
+    condition's normal ``e_a`` (the whole end rule runs only for the spans they leave).
+
+    ``n_b`` parallel to ``e_b`` (one of the tests), and the tangent test with ``n_a`` for
+    ``e_a``: the tests ask ``|n_a x e_a| <= SYMMETRIC`` with ``n_a . e_a`` of the sign
+    ``s`` of ``n_b . e_b``, so for unit ``e_a`` and any ``n_a``, ``|n_a - s |n_a| e_a|
+    <= sqrt 2 SYMMETRIC``, and ``e_a x u > 0`` needs ``s n_a x u > -sqrt 2 SYMMETRIC``
+    (checked with 100 times that, far above rounding).
+    """
+    chord, _ = unit2(nxt[head] - p[head])
+    na, nb, eb = normals[head], n_nxt[head], estimate(head + 1)
+    sign = np.where(_dot(nb, eb) > 0, 1.0, -1.0)
+    parallel = np.abs(_cross(nb, eb)) <= SYMMETRIC
+    return parallel & (sign * _cross(na, chord) > -100 * SYMMETRIC)
 
 
 def _next_point(batch: Batch, spans: IntArray) -> IntArray:

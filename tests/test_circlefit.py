@@ -8,6 +8,7 @@ from circlesub.schemes.batch import Batch
 from circlesub.schemes.ends import EndCondition, EndKind, Ends
 from circlesub.schemes.errors import SchemeError
 from circlesub.schemes.refine import refine, refine_polyline
+from circlesub.schemes.stencil import end_stencil
 from circlesub.schemes.testing import (
     EPS,
     assert_on_circle,
@@ -328,14 +329,64 @@ def test_opposite_normals_fall_back_to_the_midpoint():
 
 # ------------------------------------------- the major-arc test against its definition
 
-# The major-arc test as first written (schemes/circlefit.py at 57dfb62): every test on
-# every span, whole arrays. major_arcs computes each test only where it can still hold,
-# with the same expressions; its decisions and the step's bits must be these.
+# The fit, the estimated normals and the major-arc test as first written
+# (schemes/circlefit.py at 57dfb62): every test on every span, whole arrays. major_arcs
+# computes each test only where it can still hold, with the same expressions, and the
+# normals only at those points: its decisions and the step's bits must be these.
 
 
 def reference_unit2(v):
     length = cf.norm(v)
     return v / cf.nonzero(length)[..., None], length
+
+
+def reference_perp(v):
+    return np.stack((-v[..., 1], v[..., 0]), axis=-1)
+
+
+def reference_circle_tangent(prev, x, nxt):
+    u_in, d_in = reference_unit2(x - prev)
+    u_out, d_out = reference_unit2(nxt - x)
+    total = cf.nonzero(d_in + d_out)
+    return (d_out / total)[..., None] * u_in + (d_in / total)[..., None] * u_out
+
+
+def reference_left_normal(tangent, fallback):
+    t, length = reference_unit2(tangent)
+    if not (length > 0).all():
+        t = np.where((length > 0)[..., None], t, reference_unit2(fallback)[0])
+    return reference_perp(t)
+
+
+def reference_estimate_normals(batch, ends):
+    topo = batch.topology
+    p = batch.points
+    pv, nx = topo.shift(p, -1, axis=0), topo.shift(p, 1, axis=0)
+    fallback = p - pv
+    starts = topo.first[~batch.closed & (batch.sizes > 0)]
+    fallback[starts] = nx[starts] - p[starts]
+    normals = reference_left_normal(reference_circle_tangent(pv, p, nx), fallback)
+    opened = ~batch.closed & (batch.sizes > 0)
+    if not opened.any():
+        return normals
+    st = end_stencil(batch, ends)
+    a, b, c, _ = st.points(p)
+    start = np.array([True, False])[:, None, None]
+    chord = np.where(start, b - a, a - b)
+    three = np.where(start, reference_circle_tangent(c, a, b), reference_circle_tangent(b, a, c))
+    z = st.vector
+    dummy = np.where(start, reference_circle_tangent(z, a, b), reference_circle_tangent(b, a, z))
+    tangent = chord
+    for kind, value in (
+        (EndKind.CONSTANT_CURVATURE, three),
+        (EndKind.FIXED_DIRECTION, st.vector),
+        (EndKind.DUMMY_POINT, dummy),
+    ):
+        tangent = np.where(st.is_(kind)[..., None], value, tangent)
+    end_n = reference_left_normal(tangent, chord)
+    normals[topo.first[opened]] = end_n[0, opened]
+    normals[topo.last[opened]] = end_n[1, opened]
+    return normals
 
 
 def reference_fit_points(a, b, na, nb):
@@ -346,7 +397,7 @@ def reference_fit_points(a, b, na, nb):
     half = cf._cross(nb, na) / np.where(opposite, 1.0, one_plus_cos)
     offset = 0.5 * half / (1.0 + np.sqrt(1.0 + half * half))
     offset[opposite] = 0.0
-    perp = cf._perp(chord)
+    perp = reference_perp(chord)
     q = a + 0.5 * chord + offset[:, None] * perp
     y, length = reference_unit2(perp)
     nq = np.where((cf._dot(y, mean) < 0)[:, None], -y, y)
@@ -368,7 +419,7 @@ def reference_major_arcs(batch, normals, ends, nxt, n_nxt):
     same &= np.abs(cf._cross(nb, na)) > cf.MIN_MAJOR_TURN * one_plus_cos
     same &= one_plus_cos > cf.OPPOSITE
     chord, _ = reference_unit2(chord)
-    est = normals if batch.normals is None else cf.estimate_normals(batch, ends)
+    est = normals if batch.normals is None else reference_estimate_normals(batch, ends)
     ea, eb = est, topo.shift(est, 1, axis=0)
     agree = np.abs(cf._dot(ea + eb, chord)) <= cf.SYMMETRIC
     parallel = (np.abs(cf._cross(na, ea)) <= cf.SYMMETRIC) & (
@@ -514,10 +565,13 @@ def test_major_arcs_decides_as_the_whole_array_test(seed):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_normals_estimated_at_some_points_are_the_whole_batch_ones(seed):
+def test_estimated_normals_are_the_whole_array_ones(seed):
+    """Every end rule computed only where some end asks for it, each end with its own
+    order, and the estimate at some points alone: the same bits as first written."""
     rng = np.random.default_rng(100 + seed)
     for _ in range(100):
         batch, ends = fuzz_batch(rng)
-        est = cf.estimate_normals(batch, ends)
+        want = reference_estimate_normals(batch, ends)
+        assert cf.estimate_normals(batch, ends).tobytes() == want.tobytes()
         at = rng.permutation(len(batch.points))[: int(rng.integers(0, len(batch.points) + 1))]
-        assert cf._estimate_at(batch, ends, at).tobytes() == est[at].tobytes()
+        assert cf._estimate_at(batch, ends, at).tobytes() == want[at].tobytes()
