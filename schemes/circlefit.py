@@ -148,11 +148,11 @@ def circle_tangent(prev: FloatArray, x: FloatArray, nxt: FloatArray) -> FloatArr
     return (d_out / total)[..., None] * u_in + (d_in / total)[..., None] * u_out
 
 
-def _left_normal(tangent: FloatArray, fallback: FloatArray) -> FloatArray:
-    """Unit normal to the left of ``tangent``; of ``fallback`` where ``tangent`` is 0."""
+def _left_normal(tangent: FloatArray, fallback: Callable[[], FloatArray]) -> FloatArray:
+    """Unit normal to the left of ``tangent``; of ``fallback()`` where ``tangent`` is 0."""
     t, length = unit2(tangent)
     if not (length > 0).all():
-        t = np.where((length > 0)[..., None], t, unit2(fallback)[0])
+        t = np.where((length > 0)[..., None], t, unit2(fallback())[0])
     return _perp(t)
 
 
@@ -173,9 +173,13 @@ def tangent_normals(batch: Batch) -> FloatArray:
     nx = topo.shift(p, 1, axis=0)
     # At open ends pv or nx is the point itself: the tangent is then the one edge's
     # direction (overwritten by the end condition anyway).
-    fallback = p - pv  # the incoming edge where the circle has no tangent (a cusp)
-    starts = topo.first[~batch.closed & (batch.sizes > 0)]
-    fallback[starts] = nx[starts] - p[starts]
+
+    def fallback() -> FloatArray:  # the incoming edge where the circle has no tangent (a cusp)
+        edge = p - pv
+        starts = topo.first[~batch.closed & (batch.sizes > 0)]
+        edge[starts] = nx[starts] - p[starts]
+        return edge
+
     return _left_normal(circle_tangent(pv, p, nx), fallback)
 
 
@@ -222,7 +226,7 @@ def _end_normals(batch: Batch, ends: Ends) -> FloatArray:
         tangent = np.where(fixed[..., None], st.vector, tangent)
     if (dummy := st.is_(EndKind.DUMMY_POINT)).any():
         tangent = np.where(dummy[..., None], _travel_tangent(a, b, st.vector), tangent)
-    return _left_normal(tangent, chord)
+    return _left_normal(tangent, lambda: chord)
 
 
 def _travel_tangent(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
@@ -247,9 +251,13 @@ def _estimate_at(batch: Batch, ends: Ends, at: IntArray) -> FloatArray:
     prev = np.where(at == first, np.where(closed, last, at), at - 1)
     nxt = np.where(at == last, np.where(closed, first, at), at + 1)
     x, pv, nx = p[at], p[prev], p[nxt]
-    fallback = x - pv
     start = (at == first) & ~closed
-    fallback[start] = nx[start] - x[start]
+
+    def fallback() -> FloatArray:  # as in tangent_normals
+        edge = x - pv
+        edge[start] = nx[start] - x[start]
+        return edge
+
     normals = _left_normal(circle_tangent(pv, x, nx), fallback)
     at_end = ~closed & (start | (at == last))
     if at_end.any():
@@ -331,11 +339,19 @@ def _fit(
     if some_opposite:
         one_plus_cos = np.where(opposite, 1.0, one_plus_cos)
     half = _cross(nb, na) / one_plus_cos
-    offset = 0.5 * half / (1.0 + np.sqrt(1.0 + half * half))
+    # 0.5 half / (1 + sqrt(1 + half^2)) and a + chord/2 + offset perp, in place.
+    root = half * half
+    root += 1.0
+    np.sqrt(root, out=root)
+    root += 1.0
+    offset = 0.5 * half
+    offset /= root
     if some_opposite:
         offset[opposite] = 0.0
     perp = _perp(chord)
-    q = a + 0.5 * chord + offset[:, None] * perp
+    q = 0.5 * chord
+    q += a
+    q += offset[:, None] * perp
     y, length = unit2(perp)
     # y or -y (times -1: the same bits as negation, and faster than np.where on rows).
     nq = y * np.where(_dot(y, mean) < 0, -1.0, 1.0)[:, None]
@@ -397,20 +413,23 @@ def major_arcs(
     the span's end. Open polylines' end points have the end conditions' normals
     instead; their end spans are decided in full once the next span inward agrees.
     """
-    empty = np.zeros(len(batch.points), dtype=bool)
     topo = batch.topology
-    cand = _dot(topo.shift(left, -1, axis=0), left) <= TURN_COS
-    real = np.ones_like(cand)  # spans whose two normals come from input points
+    n = len(batch.points)
+    # u_in . u for every span, as left's with the previous span's (cyclic on closed
+    # polylines; at open first points it is not used).
+    turn = np.empty(n)
+    turn[1:] = _dot(left[:-1], left[1:])
+    ring = batch.closed & (batch.sizes > 0)
+    if ring.any():
+        turn[topo.first[ring]] = _dot(left[topo.last[ring]], left[topo.first[ring]])
+    cand = turn <= TURN_COS
     opened = ~batch.closed & (batch.sizes > 0)
-    head = tail = np.zeros(0, dtype=np.intp)
-    if opened.any():
-        first, last = topo.first[opened], topo.last[opened]
-        end_span = np.maximum(last - 1, first)
-        real[first] = real[end_span] = False
-        long = last - first >= 3  # open polylines of four points or more
-        head, tail = first[long], last[long] - 1
-        tail = tail[cand[tail]]  # the turn test holds at an end span's inner start
-        cand[first] = cand[end_span] = cand[last] = False  # only real spans left
+    first, last = topo.first[opened], topo.last[opened]
+    end_span = np.maximum(last - 1, first)
+    long = last - first >= 3  # open polylines of four points or more
+    head, tail = first[long], last[long] - 1
+    tail = tail[cand[tail]]  # the turn test holds at an end span's inner start
+    cand[first] = cand[end_span] = cand[last] = False  # only real spans left
     spans = np.flatnonzero(cand)
 
     def estimate(at: IntArray) -> FloatArray:
@@ -424,17 +443,22 @@ def major_arcs(
         head = head[_head_may_turn_away(estimate, batch.points, normals, nxt, n_nxt, head)]
     # An end span counts only where the next span inward agrees (supported_by_data):
     # that test first, on the spans inward of the end spans (real, not wrapping).
-    agree = empty.copy()
-    if len(head) or len(tail):
-        inner = np.concatenate((head + 1, tail - 1))
+    inner = np.concatenate((head + 1, tail - 1))
+    inner_agree = np.zeros(len(inner), dtype=bool)
+    if len(inner):
         chord, _ = unit2(nxt[inner] - batch.points[inner])
         both = estimate(np.concatenate((inner, inner + 1)))
-        agree[inner] = np.abs(_dot(both[: len(inner)] + both[len(inner) :], chord)) <= SYMMETRIC
-        spans = np.concatenate((spans, head[agree[head + 1]], tail[agree[tail - 1]]))
+        inner_agree = np.abs(_dot(both[: len(inner)] + both[len(inner) :], chord)) <= SYMMETRIC
+        ok = np.split(inner_agree, [len(head)])
+        spans = np.concatenate((spans, head[ok[0]], tail[ok[1]]))
+    same = np.zeros(n, dtype=bool)
     if not len(spans):
-        return empty
-    same = empty.copy()
+        return same
     same[spans] = _major_tests(estimate, batch, normals, nxt, n_nxt, spans)
+    agree = np.zeros(n, dtype=bool)
+    agree[inner] = inner_agree
+    real = np.ones(n, dtype=bool)  # spans whose two normals come from input points
+    real[first] = real[end_span] = False
     return supported_by_data(batch, same, agree, real)
 
 
@@ -446,11 +470,12 @@ def _symmetric(
     divisions), a turn ``|tan(delta/2)|`` above MIN_MAJOR_TURN (``delta`` the angle between
     the normals), not opposite."""
     chord = nxt[spans] - p[spans]
-    mean = na[spans] + nb[spans]
+    na, nb = na[spans], nb[spans]
+    mean = na + nb
     along = _dot(mean, chord)
     same = along * along <= SYMMETRIC**2 * _dot(chord, chord)
     one_plus_cos = 0.5 * _dot(mean, mean)
-    same &= np.abs(_cross(nb[spans], na[spans])) > MIN_MAJOR_TURN * one_plus_cos
+    same &= np.abs(_cross(nb, na)) > MIN_MAJOR_TURN * one_plus_cos
     same &= one_plus_cos > OPPOSITE
     return same
 
