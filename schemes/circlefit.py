@@ -353,8 +353,13 @@ def _fit(
     q += a
     q += offset[:, None] * perp
     y, length = unit2(perp)
-    # y or -y (times -1: the same bits as negation, and faster than np.where on rows).
-    nq = y * np.where(_dot(y, mean) < 0, -1.0, 1.0)[:, None]
+    flip = _dot(y, mean) < 0  # -y there: mostly nowhere or everywhere
+    if not flip.any():
+        nq = y.copy()
+    elif flip.all():
+        nq = -y
+    else:  # times -1: the same bits as negation, and faster than np.where on rows
+        nq = y * np.where(flip, -1.0, 1.0)[:, None]
     if not (length > 0).all():  # no chord direction: the mean normal, or na
         mean_unit, mean_len = unit2(mean)
         fallback = np.where((mean_len > 0)[:, None], mean_unit, na)
