@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import click
 
 from circlesub.errors import ConfigError
-from circlesub.records import record
 
 if TYPE_CHECKING:
     from circlesub.schemes import ArtifactResult, Scheme
@@ -38,7 +38,7 @@ CSV columns: scheme,frequency,artifact,fundamental.
 """
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Law:
     """A fitted ``c * f**-power``; ``power`` is None when the quantity vanishes."""
 
@@ -46,7 +46,7 @@ class Law:
     power: float | None
 
 
-@record(frozen=True)
+@dataclass(frozen=True)
 class Fit:
     """The two laws of one scheme over the measured frequencies."""
 
@@ -119,7 +119,7 @@ def table(results: Sequence[ArtifactResult], fits: Sequence[Fit]) -> str:
 
 def csv_text(results: Sequence[ArtifactResult]) -> str:
     """``scheme,frequency,artifact,fundamental``; numbers in full (``repr``) precision."""
-    from circlesub.numfmt import csv_field
+    from circlesub.io.numfmt import csv_field
 
     rows = [
         f"{csv_field(r.scheme)},{r.frequency},{r.artifact!r},{r.fundamental!r}" for r in results
@@ -152,8 +152,7 @@ def json_text(results: Sequence[ArtifactResult], fits: Sequence[Fit]) -> str:
 
 def schemes_from(specs: Sequence[str]) -> list[Scheme]:
     """Scheme instances from ``NAME[:KEY=VALUE,...]`` (default: every registered one)."""
-    from circlesub.commands.compare import parse_scheme_spec
-    from circlesub.commands.refine import parse_options
+    from circlesub.commands.options import parse_options, parse_scheme_spec
     from circlesub.schemes import SchemeError, get_scheme, scheme_names
 
     out = []

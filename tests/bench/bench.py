@@ -10,7 +10,7 @@ Sections:
 2. the usual alternative for the same output size: ``scipy.interpolate.splprep`` +
    ``splev`` (periodic for closed input, one call per polyline), and a
    straightforward per-polyline use of circle-four-point (``refine_polyline`` in a
-   loop) and a plain span-by-span Python implementation (tests/reference.py), as
+   loop) and a plain span-by-span Python implementation (tests/helpers/reference.py), as
    ratios against our batch;
 3. the whole command, CSV in, SVG and curvature CSV out: wall seconds, peak memory;
 4. each reader alone, ``BENCH_READER_POINTS`` points (default 1,000,000) into the
@@ -18,14 +18,16 @@ Sections:
    with ``BENCH_READER_BASELINE`` (a directory holding another ``circlesub`` package,
    put first on PYTHONPATH) the same runs of that code interleaved, and the ratio;
 5. start-up: ``circlesub --version``;
-6. conic-fit (experimental, so not in 1): one step, today's against the all-SVD
-   algorithm first shipped (tests/reference.py), and against circle-four-point,
-   timed in turns (issue 13);
-7. the SVG and curvature writers against the code they replaced (issue 12/13).
+6. conic-fit (experimental, so not in 1): one step, against circle-four-point's,
+   timed in turns; with ``BENCH_CONIC_BASELINE`` (a directory holding another
+   ``circlesub`` package, put first on PYTHONPATH) the same step of that code beside
+   ours, each in fresh processes in turns, also with ``CIRCLESUB_NO_COMPILED=1`` (the
+   switch of the builds that had a compiled conic-fit kernel: their numpy path);
+7. the SVG and curvature writers; with ``BENCH_WRITER_BASELINE`` (a directory holding
+   another build's ``circlesub`` package) against that build's, in fresh processes in
+   turns, the bytes checked equal.
 
-``BENCH_ONLY=readers`` runs section 4 alone, ``BENCH_ONLY=conic`` section 6 alone
-(whose ``conic-fit`` row is the compiled kernel where it is built, ``conic-fit, numpy``
-the numpy path beside it).
+``BENCH_ONLY=readers`` runs section 4 alone, ``BENCH_ONLY=conic`` section 6 alone.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT))  # tests.helpers
 
 from circlesub.schemes import (  # noqa: E402
     Batch,
@@ -57,7 +59,7 @@ from circlesub.schemes import (  # noqa: E402
 )
 from circlesub.schemes.ends import Ends  # noqa: E402
 from circlesub.schemes.refine import scale_to_unit  # noqa: E402
-from reference import circle_four_point_closed, conic_fit_points_svd  # noqa: E402
+from tests.helpers.reference import circle_four_point_closed  # noqa: E402
 
 RUNS = int(os.environ.get("BENCH_RUNS", "5"))
 CIRCLESUB = str(Path(sys.executable).with_name("circlesub"))
@@ -248,12 +250,13 @@ READER_POINTS = int(os.environ.get("BENCH_READER_POINTS", "1000000"))
 # slows the Python objects down).
 _READ_ONE = """
 import sys, time, tracemalloc
-from circlesub.readers import Limits, read_document
-from circlesub.readers.source import read_source
+from circlesub.io.readers import Limits, read_document
+from circlesub.io.readers.source import read_source
 from circlesub.schemes import Batch
 # imported before the clock starts (start-up is timed in its own section)
-import circlesub.readers.csv_reader, circlesub.readers.json_reader, circlesub.readers.svg_reader
-import circlesub.readers.geojson_reader
+import circlesub.io.readers.csv_reader, circlesub.io.readers.json_reader
+import circlesub.io.readers.svg_reader
+import circlesub.io.readers.geojson_reader
 path, fmt, what = sys.argv[1:4]
 limits = Limits(max_bytes=2**40, max_points=10**8)
 if what == "memory":
@@ -358,74 +361,84 @@ def startup(table: list[list[str]]) -> None:
     row(table, "start-up", "circlesub --version", "", "", f"{statistics.median(times):.3f}")
 
 
-# --------------------------------------------------------------------------- writers (issue 13)
+# --------------------------------------------------------------------------- writers
 
 
-def million_refined(rng: np.random.Generator) -> tuple[object, np.ndarray, np.ndarray]:
-    """The 1M-point job's refined data in process: 62,500 closed points, depth 4."""
-    from circlesub.model import Refined
-    from circlesub.schemes.analysis import arc_length, curvature
+#: Another circlesub package's directory, whose writers are timed beside ours
+#: (``BENCH_WRITER_BASELINE``: a regular install's site-packages, or a checkout's
+#: ``cli/`` and ``schemes/`` linked as ``circlesub/`` and ``circlesub/schemes/``).
+WRITER_BASELINE = os.environ.get("BENCH_WRITER_BASELINE")
 
-    source = Batch.from_polylines([blob(62_500, rng)], True)
-    out = refine(source, "circle-four-point", 4)
-    is_input = np.zeros(len(out.points), dtype=bool)
-    is_input[:: 2**4] = True
-    refined = Refined(out, is_input, ["blob"], [{}])
-    return refined, arc_length(out), curvature(out)
+#: The writers on the 1M-point job's refined data (62,500 closed points, depth 4), in a
+#: fresh process for the code first on PYTHONPATH: per writer, the median seconds and a
+#: digest of the bytes. Older builds had the writers at ``circlesub.writers``.
+_WRITERS = """
+import hashlib, statistics, sys, time
+import numpy as np
+from circlesub import figures
+from circlesub.model import Refined
+from circlesub.schemes import Batch, arc_length_and_curvature, refine
+try:
+    from circlesub.io import writers
+except ImportError:
+    from circlesub import writers
+runs = int(sys.argv[1])
+rng = np.random.default_rng(12)
+t = np.sort(rng.uniform(0, 2 * np.pi, 62_500))
+r = 1 + 0.2 * np.sin(3 * t) + 0.1 * np.cos(5 * t)
+out = refine(Batch.from_polylines([np.column_stack((r * np.cos(t), r * np.sin(t)))], True),
+             "circle-four-point", 4)
+is_input = np.zeros(len(out.points), dtype=bool)
+is_input[:: 2**4] = True
+refined = Refined(out, is_input, ["blob"], [{}])
+s, kappa = arc_length_and_curvature(out)
+inputs = out.points[is_input]
+control = Batch(inputs, np.array([0, len(inputs)]), out.closed)
+calls = {
+    "SVG 6 decimals": lambda: writers.svg_document(refined, 6),
+    "SVG + comb + input": lambda: figures.refine_figure(refined, kappa, 6, control=control,
+                                                        draw_comb=True),
+    "curvature CSV": lambda: writers.curvature_csv(refined, s, kappa, 6),
+}
+for label, call in calls.items():
+    data = bytes(call())  # warm-up
+    times = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - start)
+    print(label, statistics.median(times), hashlib.sha256(data).hexdigest(), sep="\t")
+"""
 
 
-def svg_writers(table: list[list[str]], rng: np.random.Generator) -> None:
-    """The writers on the 1M-point job: new (bytes, one builder) against the old ones.
-
-    The old ones (tests/bench/legacy_*.py) build ``str`` through svgwrite and ElementTree
-    (and splice the comb's layers into that text), encoded at the end as the command
-    did; both sides here end in the bytes written to the file, and must be the same.
-    """
-    import legacy_figures
-    import legacy_writers
-
-    from circlesub import figures, writers
-
-    refined, s, kappa = million_refined(rng)
-    n = len(refined.points)
-    inputs = refined.points[refined.is_input]
-    control = Batch(inputs, np.array([0, len(inputs)]), refined.closed)
-
-    def old_comb() -> bytes:
-        text = legacy_writers.svg_document(refined, 6)
-        old_control = legacy_figures.Lines(control.points, control.offsets, control.closed)
-        return legacy_figures.refine_svg_extras(
-            text, refined, kappa, 6, control=old_control, draw_comb=True
-        ).encode("utf-8")
-
-    def new_comb() -> bytes:
-        return figures.refine_figure(refined, kappa, 6, control=control, draw_comb=True)
-
-    pairs = [
-        (
-            "SVG 6 decimals",
-            lambda: legacy_writers.svg_document(refined, 6).encode("utf-8"),
-            lambda: writers.svg_document(refined, 6),
-        ),
-        ("SVG + comb + input", old_comb, new_comb),
-        (
-            "curvature CSV",
-            lambda: legacy_writers.curvature_csv(refined, s, kappa, 6).encode("utf-8"),
-            lambda: writers.curvature_csv(refined, s, kappa, 6),
-        ),
-    ]
-    for label, old, new in pairs:
-        if bytes(old()) != bytes(new()):
-            raise SystemExit(f"writers: {label}: the new bytes differ from the old")
-        times: dict[str, list[float]] = {"old": [], "new": []}
-        for _ in range(RUNS):  # interleaved, so that load on the machine hits both
-            for name, call in (("old", old), ("new", new)):
-                start = time.perf_counter()
-                call()
-                times[name].append(time.perf_counter() - start)
-        t_old, t_new = (statistics.median(times[k]) for k in ("old", "new"))
-        row(table, "writer", label, "1 x 62,500 closed, depth 4", f"{n:,}", f"{t_new:.3f}",
-            f"{n / t_new / 1e6:.2f}", f"old {t_old:.3f} s: {t_old / t_new:.2f} x")  # fmt: skip
+def svg_writers(table: list[list[str]]) -> None:
+    """The writers on the 1M-point job, each side in fresh processes in turns; with
+    ``BENCH_WRITER_BASELINE``, against that build's writers (the bytes must be equal)."""
+    sides = {"ours": None} if WRITER_BASELINE is None else {"ours": None, "base": WRITER_BASELINE}
+    found: dict[str, dict[str, list[float]]] = {side: {} for side in sides}
+    digests: dict[str, dict[str, str]] = {side: {} for side in sides}
+    for _ in range(max(1, min(RUNS, 3))):  # in turns, so that load hits both alike
+        for side, code in sides.items():
+            env = dict(os.environ)
+            if code is not None:
+                env["PYTHONPATH"] = os.pathsep.join(filter(None, [code, env.get("PYTHONPATH")]))
+            done = subprocess.run([sys.executable, "-c", _WRITERS, str(RUNS)],
+                                  capture_output=True, text=True, check=True, env=env)  # fmt: skip
+            for line in done.stdout.splitlines():
+                label, seconds, digest = line.split("\t")
+                found[side].setdefault(label, []).append(float(seconds))
+                digests[side][label] = digest
+    n = 1_000_000
+    for label, times in found["ours"].items():
+        ours = statistics.median(times)
+        note = ""
+        if "base" in found:
+            if digests["base"][label] != digests["ours"][label]:
+                raise SystemExit(f"writers: {label}: our bytes differ from the baseline's")
+            base = statistics.median(found["base"][label])
+            note = f"baseline {base:.3f} s: {base / ours:.2f} x, same bytes"
+        row(table, "writer", label, "1 x 62,500 closed, depth 4", f"{n:,}", f"{ours:.3f}",
+            f"{n / ours / 1e6:.2f}", note)  # fmt: skip
 
 
 def import_costs(table: list[list[str]]) -> None:
@@ -435,64 +448,55 @@ def import_costs(table: list[list[str]]) -> None:
         ("python -c pass", "pass"),
         ("import numpy", "import numpy"),
         ("import svgwrite", "import svgwrite"),
-        ("import circlesub.writers", "import circlesub.writers"),
-        ("import circlesub.svg", "import circlesub.svg"),
+        ("import circlesub.io.writers", "import circlesub.io.writers"),
+        ("import circlesub.io.svg", "import circlesub.io.svg"),
     ]
     for label, code in cases:
         times = [run_command([python, "-c", code])[0] for _ in range(max(RUNS, 10))]
         row(table, "import", label, "", "", f"{statistics.median(times):.3f}")
 
 
-def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
-    """conic-fit's step, today's vs the all-SVD one vs circle-four-point, in turns."""
-    from circlesub.schemes import conicfit
+#: Another circlesub package's directory, whose conic-fit step is timed beside ours
+#: (``BENCH_CONIC_BASELINE``).
+CONIC_BASELINE = os.environ.get("BENCH_CONIC_BASELINE")
 
-    cls = scheme_class("conic-fit")
-    kernel = conicfit.COMPILED
+#: One conic-fit step of a case of :func:`conic_cases`, timed in a fresh process
+#: (medians of wall and CPU seconds), for the code first on PYTHONPATH.
+_CONIC_STEP = """
+import statistics, sys, time
+sys.path.insert(0, sys.argv[1])
+import bench
+call = bench.step_only(bench.conic_cases()[sys.argv[2]], "conic-fit")
+call()  # warm-up
+wall, cpu = [], []
+for _ in range(int(sys.argv[3])):
+    start, clock = time.perf_counter(), time.process_time()
+    call()
+    wall.append(time.perf_counter() - start)
+    cpu.append(time.process_time() - clock)
+print(statistics.median(wall), statistics.median(cpu))
+"""
 
-    def svd_points(self, p, normals, window, q_circle, nq_circle):
-        fraction = float(self.values["sagitta_fraction"])
-        return conic_fit_points_svd(p, normals, window, q_circle, nq_circle, fraction)
 
-    def old_step(batch: Batch) -> Callable[[], object]:
-        call = step_only(batch, "conic-fit")
+def conic_cases() -> dict[str, Batch]:
+    """The conic-fit bench's inputs, the same in every process."""
+    rng = np.random.default_rng(13)
+    return {
+        "1 x 500,000 closed": Batch.from_polylines([blob(500_000, rng)], True),
+        "10,000 x 16 open": Batch.from_polylines(strokes(10_000, 16, rng), False),
+    }
 
-        def run() -> object:
-            today = cls._conic_points
-            cls._conic_points = svd_points
-            conicfit.COMPILED = None  # the numpy spans, which call _conic_points
-            try:
-                return call()
-            finally:
-                cls._conic_points = today
-                conicfit.COMPILED = kernel
 
-        return run
-
-    def numpy_step(batch: Batch) -> Callable[[], object]:
-        call = step_only(batch, "conic-fit")
-
-        def run() -> object:
-            conicfit.COMPILED = None
-            try:
-                return call()
-            finally:
-                conicfit.COMPILED = kernel
-
-        return run
-
-    cases = (
-        ("1 x 500,000 closed", Batch.from_polylines([blob(500_000, rng)], True)),
-        ("10,000 x 16 open", Batch.from_polylines(strokes(10_000, 16, rng), False)),
-    )
-    for label, batch in cases:
+def conic_fit(table: list[list[str]]) -> None:
+    """conic-fit's step against circle-four-point's, in turns; and against
+    ``BENCH_CONIC_BASELINE``'s (its compiled kernel where it has one, and its numpy
+    path), each side in fresh processes, in turns."""
+    cases = conic_cases()
+    for label, batch in cases.items():
         calls = {
             "circle-four-point": step_only(batch, "circle-four-point"),
-            "conic-fit, SVD": old_step(batch),
             "conic-fit": step_only(batch, "conic-fit"),
         }
-        if kernel is not None:
-            calls["conic-fit, numpy"] = numpy_step(batch)
         out = len(refine(batch, "circle-four-point", 1).points)
         times: dict[str, list[float]] = {name: [] for name in calls}
         for call in calls.values():
@@ -503,15 +507,37 @@ def conic_fit(table: list[list[str]], rng: np.random.Generator) -> None:
                 call()
                 times[name].append(time.perf_counter() - start)
         t = {name: statistics.median(v) for name, v in times.items()}
-        base = t["circle-four-point"]
-        for name in [n for n in calls if n.startswith("conic-fit")]:
-            note = f"{t[name] / base:.1f} x circle-four-point's time"
-            if name != "conic-fit, SVD":
-                note += f"; {t['conic-fit, SVD'] / t[name]:.1f} x faster than the SVD"
-            if name == "conic-fit":
-                note += " (compiled kernel)" if kernel is not None else " (numpy: not built)"
-            row(table, "conic-fit", f"{name} step", label, f"{out:,}", f"{t[name]:.4f}",
-                f"{out / t[name] / 1e6:.2f}", note)  # fmt: skip
+        note = f"{t['conic-fit'] / t['circle-four-point']:.1f} x circle-four-point's time"
+        if CONIC_BASELINE is not None:
+            note += "; " + _conic_baseline(label)
+        row(table, "conic-fit", "conic-fit step", label, f"{out:,}", f"{t['conic-fit']:.4f}",
+            f"{out / t['conic-fit'] / 1e6:.2f}", note)  # fmt: skip
+
+
+def _conic_baseline(case: str) -> str:
+    """Ours against ``CONIC_BASELINE``'s step on ``case``, each in fresh processes in
+    turns: CPU seconds (medians) and the ratios."""
+    assert CONIC_BASELINE is not None
+    base_env = {
+        "PYTHONPATH": os.pathsep.join(filter(None, [CONIC_BASELINE, os.environ.get("PYTHONPATH")]))
+    }
+    sides = {
+        "ours": {},
+        "baseline": base_env,
+        "baseline numpy": {**base_env, "CIRCLESUB_NO_COMPILED": "1"},
+    }
+    cpu: dict[str, list[float]] = {side: [] for side in sides}
+    for _ in range(max(1, min(RUNS, 3))):  # in turns, so that load hits all alike
+        for side, extra in sides.items():
+            done = subprocess.run(
+                [sys.executable, "-c", _CONIC_STEP, str(Path(__file__).parent), case, str(RUNS)],
+                capture_output=True, text=True, check=True, env={**os.environ, **extra},
+            )  # fmt: skip
+            cpu[side].append(float(done.stdout.split()[1]))
+    t = {side: statistics.median(v) for side, v in cpu.items()}
+    ours, base, numpy_path = t["ours"], t["baseline"], t["baseline numpy"]
+    return (f"CPU {ours:.3f} s; baseline {base:.3f} s (ours {ours / base:.2f} x its time), "
+            f"its numpy path {numpy_path:.3f} s ({ours / numpy_path:.2f} x)")  # fmt: skip
 
 
 def main() -> None:
@@ -524,20 +550,20 @@ def main() -> None:
     if only not in (None, "readers", "conic"):
         raise SystemExit(f"BENCH_ONLY={only}: only 'readers' and 'conic' are known")
     if only == "conic":
-        conic_fit(table, rng)
+        conic_fit(table)
     elif only is None:
         ours = kernels(table, rng)
         alternatives(table, rng, ours)
         with tempfile.TemporaryDirectory() as tmp:
             whole_command(table, rng, Path(tmp))
-        svg_writers(table, rng)
+        svg_writers(table)
     if only in (None, "readers"):
         with tempfile.TemporaryDirectory() as tmp:
             readers(table, rng, Path(tmp))
     if only is None:
         startup(table)
         import_costs(table)
-        conic_fit(table, rng)
+        conic_fit(table)
     head = ["what", "task", "input", "output points", "seconds", "M points/s", "note"]
     # kernel rows: "seconds" and "M points/s" through refine(); the note, the step alone
     widths = [max(len(r[i]) if i < len(r) else 0 for r in [head, *table]) for i in range(7)]

@@ -16,7 +16,7 @@ refused (exit 1, with the reason), internal errors, how many came out byte for b
 unchanged (nothing straight to refine) and how many refined; every refused file with
 its message; and the rendering check: for a sample of the unchanged files and of the
 refined ones, input and output drawn side by side by headless Chromium
-(``tests/browser.py``), with the share of pixels that differ.
+(``tests/helpers/browser.py``), with the share of pixels that differ.
 
 ``smooth`` takes ``SMOOTH_PER_SOURCE`` files per source the same way and runs the
 real command on each (``circlesub smooth FILE --tolerance T -o OUT.svg``, a process per
@@ -53,7 +53,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT))  # tests.helpers
 
 NPM = {
     "simple-icons": "simple-icons",
@@ -133,7 +133,11 @@ def refine_one(source: str, path: Path, out: Path) -> Outcome:
     """``circlesub refine PATH -o OUT`` at the defaults, in this process."""
     from circlesub.config import load_config
     from circlesub.errors import CliError
-    from circlesub.pipeline import Job, Reporter, preserving, read, refine_documents, render_output
+    from circlesub.jobs.inputs import preserving, read
+    from circlesub.jobs.job import Job
+    from circlesub.jobs.refining import refine_documents
+    from circlesub.jobs.rendering import render_output
+    from circlesub.jobs.reporter import Reporter
 
     def timeout(*_: object) -> None:
         raise TimeoutError(f"over {SECONDS_PER_FILE} s")
@@ -168,7 +172,7 @@ def refine_one(source: str, path: Path, out: Path) -> Outcome:
 def rendered_pairs(pairs: list[tuple[Path, Path]], work: Path, name: str = "render"):
     """Per pair (input, output), Chromium's rendering of each as ``(CELL, CELL, 3)``
     pixels side by side (None without Chromium); the page PNGs are kept in ``work``."""
-    from browser import Browser, find_chromium, read_png
+    from tests.helpers.browser import Browser, find_chromium, read_png
 
     chromium = find_chromium()
     if chromium is None or not pairs:
@@ -301,7 +305,7 @@ def run_all(where: Path) -> int:
 
 def drawing_diagonal(path: Path) -> float:
     """The diagonal of a drawing's root viewBox (else width/height, else 100)."""
-    from circlesub.readers.svg_xml import parse_svg_xml
+    from circlesub.io.readers.svg_xml import parse_svg_xml
 
     root = parse_svg_xml(str(path), path.read_bytes()).root
     box = re.split(r"[\s,]+", (root.get("viewBox") or "").strip())
