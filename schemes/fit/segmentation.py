@@ -62,7 +62,8 @@ def corners(
         return np.zeros(0, dtype=np.intp), np.zeros(0)
     # Runs of sharp points; the sharpest of each (a run wraps round a closed stroke's seam).
     idx = np.flatnonzero(sharp)
-    new = np.concatenate([[True], (np.diff(idx) > 1) | (owner[idx[1:]] != owner[idx[:-1]])])
+    apart = (s[idx[1:]] - s[idx[:-1]] > w[idx[1:]]) | (owner[idx[1:]] != owner[idx[:-1]])
+    new = np.concatenate([[True], (np.diff(idx) > 1) | apart])  # a polygon's vertices: each
     run = np.cumsum(new) - 1
     ring = st.closed[owner[idx]]
     at_first = idx == st.first[owner[idx]]
@@ -70,7 +71,7 @@ def corners(
     head = np.flatnonzero(ring & at_first)
     for h in head:  # a few closed strokes: a run at the seam joins the run before it
         tail = np.flatnonzero((owner[idx] == owner[idx[h]]) & at_last)
-        if len(tail):
+        if len(tail) and st.length[owner[idx[h]]] - s[idx[tail[0]]] <= w[idx[h]]:
             run[run == run[tail[0]]] = run[h]
     order = np.lexsort((-turn[idx], run))
     first_of_run = np.concatenate([[True], run[order][1:] != run[order][:-1]])
