@@ -11,6 +11,7 @@ time grows with the points, not with their square.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -90,10 +91,13 @@ class Smoothed:
 DEFAULT = Parameters()
 #: A tolerance below this share of a stroke's extent is below its coordinates' rounding.
 TOLERANCE_FLOOR = 1e-10
+#: A cubic whose inner control points lie this close to its chord (in tolerances) is
+#: written as a line; the reported deviation grows by as much.
+FLAT = 1e-9
 
 
 def smooth_strokes(
-    strokes: list[ArrayLike],
+    strokes: Sequence[ArrayLike],
     tolerance: ArrayLike,
     closed: list[bool] | bool = False,
     params: Parameters = DEFAULT,
@@ -274,7 +278,7 @@ def _smooth(
             seq[(c.item - 1) % len(seq)].end = ctl[0][0].copy()
         if c.end[0] == driver.LINE:
             seq[(c.item + 1) % len(seq)].start = ctl[3][-1].copy()
-    return [_assemble(seq, k, closed[k], fitted) for k, seq in enumerate(sequences)]
+    return [_assemble(seq, k, closed[k], tol[k], fitted) for k, seq in enumerate(sequences)]
 
 
 def _curves(
@@ -433,7 +437,7 @@ def _chunks(curves: list[_Curve], params: Parameters) -> list[list[_Curve]]:
 
 
 def _assemble(
-    seq: list[Item], k: int, closed: bool, fitted: dict[tuple[int, int], _Result]
+    seq: list[Item], k: int, closed: bool, tol: float, fitted: dict[tuple[int, int], _Result]
 ) -> Smoothed:
     """Stroke ``k``'s path from its items, and how close it keeps to the stroke."""
     ends: list[FloatArray] = []  # per segment: c1, c2, end
@@ -450,7 +454,7 @@ def _assemble(
         if it.kind == LINE:
             if start is None:
                 start = it.start
-            elif not np.array_equal(ends[-1][2], it.start):
+            elif not np.array_equal(ends[-1][2] if ends else start, it.start):
                 ends.append(np.stack([it.start] * 3))  # to where the line starts
                 straight.append(True)
                 corner.append(False)
@@ -467,15 +471,49 @@ def _assemble(
             deviation, stray = max(deviation, worst), max(stray, off)
         at_corner = False
     assert start is not None  # a stroke has an item
-    controls = np.array(ends, dtype=np.float64).reshape(-1, 3, 2)
-    path = Path(
-        np.asarray(start, dtype=np.float64),
-        controls,
+    begin = np.asarray(start, dtype=np.float64)
+    controls, line, sharp, moved = _tidy(
+        begin,
+        np.array(ends, dtype=np.float64).reshape(-1, 3, 2),
         np.array(straight, dtype=bool),
-        closed,
         np.array(corner, dtype=bool),
+        FLAT * float(tol),
     )
-    return Smoothed(path, deviation, stray)
+    return Smoothed(Path(begin, controls, line, closed, sharp), deviation + moved, stray)
+
+
+def _tidy(
+    start: FloatArray,
+    controls: FloatArray,
+    straight: NDArray[np.bool_],
+    corner: NDArray[np.bool_],
+    flat: float,
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_], float]:
+    """Segments of no length dropped (a corner at one moves to the next), and cubics
+    whose inner control points lie within ``flat`` of their chord written as lines
+    (the line is within as much of the cubic: returned too)."""
+    p0 = np.vstack([start, controls[:-1, 2]])
+    gap = controls - p0[:, None]
+    reach = np.sqrt((gap * gap).sum(axis=2)).max(axis=1)
+    empty = reach <= flat
+    if empty.all():
+        empty[-1] = False
+    if empty.any():
+        corner = corner.copy()
+        for k in np.flatnonzero(empty & corner):  # few
+            later = np.flatnonzero(~empty[k:])
+            if len(later):
+                corner[k + later[0]] = True
+        keep = ~empty
+        controls, straight, corner = controls[keep], straight[keep], corner[keep]
+        p0 = np.vstack([start, controls[:-1, 2]])
+    c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
+    off = np.maximum(cubic.edge_distance(c1, p0, p3), cubic.edge_distance(c2, p0, p3))
+    flattened = ~straight & (off <= flat)
+    controls = np.where((straight | flattened)[:, None, None], p3[:, None], controls)
+    moved = max(float(off[flattened].max()) if flattened.any() else 0.0,
+                float(reach[empty].max()) if empty.any() else 0.0)  # fmt: skip
+    return controls, straight | flattened, corner, moved
 
 
 def _line_deviation(seq: list[Item], i: int, closed: bool) -> float:
