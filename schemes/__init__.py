@@ -62,7 +62,7 @@ if TYPE_CHECKING:
     from circlesub.schemes.bezier import Cubics, fit_cubics
     from circlesub.schemes.corners import Join, corner_indices, join_pieces, split_at_corners
     from circlesub.schemes.crossings import self_intersecting
-    from circlesub.schemes.fit import smooth_stroke, smooth_strokes
+    from circlesub.schemes.fit import Parameters, Path, Smoothed, smooth_stroke, smooth_strokes
     from circlesub.schemes.simplification import Simplified, simplify
 
 #: Names imported from their module on first use (start-up: a job loads what it uses).
@@ -85,6 +85,9 @@ _LAZY = {
     "self_intersecting": "crossings",
     "Simplified": "simplification",
     "simplify": "simplification",
+    "Parameters": "fit",
+    "Path": "fit",
+    "Smoothed": "fit",
     "smooth_stroke": "fit",
     "smooth_strokes": "fit",
 }
@@ -115,9 +118,12 @@ __all__ = [
     "EndKind",
     "Join",
     "Option",
+    "Parameters",
+    "Path",
     "Scheme",
     "SchemeError",
     "Simplified",
+    "Smoothed",
     "Topology",
     "arc_length",
     "arc_length_and_curvature",

@@ -18,10 +18,11 @@ Examples:
   circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg --check
 
 \b
---tolerance T (input units) is a promise about the input: every input point lies
-within T of the output curve (-v reports the largest distance). Within it, the
-fewest control points the fit can do with: noise is averaged, not traced, and a
-stroke that is a circle or arc within T becomes a circle or arc. A corner is where
+--tolerance T (input units) is a promise both ways: every input point lies within
+T of the output curve, and every point of the curve within T of the stroke (-v
+reports both distances). Within it, few segments, each the least-squares cubic of
+its points: noise is averaged, not traced, and a stroke that is a circle or arc
+within T becomes a circle or arc. A corner is where
 the stroke turns by more than --corner-angle degrees (default 60) within a window
 of 3 T (and twice that); straight runs at least 30 T long whose points spread about
 a line no more than the jitter does become L segments.
@@ -50,7 +51,6 @@ units (transforms applied); curves are sampled, not read as their end points.
     metavar="DEG",
     help="A turn sharper than this (degrees) is a corner.",
 )
-@click.option("--scheme", metavar="NAME", help="Interpolating scheme (default circle-four-point).")
 @click.option(
     "--curvature", "curvature_path", metavar="CSV", help="Also write the curvature table."
 )
@@ -78,7 +78,6 @@ def smooth(
     diff: bool,
     tolerance: float | None,
     corner_angle: float,
-    scheme: str | None,
     curvature_path: str | None,
     output_format: str | None,
     config_path: str | None,
@@ -100,7 +99,6 @@ def smooth(
     if not 0.0 < corner_angle < 180.0:
         raise ConfigError("must be a number of degrees between 0 and 180", "--corner-angle")
     config = load_config(config_path).with_flags(
-        scheme=scheme,
         tolerance=tolerance,
         closed=True if force_closed else False if force_open else None,
         precision=precision,

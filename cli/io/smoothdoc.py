@@ -74,14 +74,9 @@ SAMPLING = 1 / 20
 LINE_SPACING = 2.0
 # A drawn straight segment at least this long (in tolerances; the shortest straight
 # run the fit makes a line) is an editor's edge, not a step of a pen trace: it always
-# gets points along it (a fit through its two ends alone would bend it, by less than
-# STRAY but visibly: feather's link icon).
+# gets points along it (a fit through its two ends alone could bend it, within the
+# tolerance but visibly: feather's link icon).
 LONG_LINE = 30.0
-# A fit farther than this (in tolerances) from the drawn straight edges is redone with
-# points along them: a pen trace's fit may leave the polygon of its samples by about
-# T (1.3 T on the README's sketch); an editor's edge bent into a curve, by far more
-# (14 T on a Tango arrow).
-STRAY = 2.0
 # A CTM whose smallest stretch is below this fraction of its largest counts as singular.
 SINGULAR = 1e-12
 
@@ -113,9 +108,6 @@ class SmoothSource:
 
     data: bytes
     elements: list[Fittable]
-    # Per document polyline, its points with points added along its long straight
-    # edges (document coordinates); None where it has none.
-    along_lines: list[NDArray[np.float64] | None]
 
 
 def read_strokes(
@@ -134,7 +126,6 @@ def read_strokes(
     parsed, canvas = parse_document(source, data, limits)
     polylines: list[Polyline] = []
     elements: list[Fittable] = []
-    strokes: list[NDArray[np.float64] | None] = []
     warnings: list[str] = []
     alloc = IdAllocator()
     total = 0
@@ -176,13 +167,11 @@ def read_strokes(
                 long = _along_lines(user, lines, closed, spacing, LONG_LINE * tol)
                 if long is not None:
                     user, lines = long
-                dense = _along_lines(user, lines, closed, spacing)
                 points = apply(shaped.ctm, user)
                 if not np.isfinite(points).all():
                     raise DataError(
                         "coordinates too large (not finite after curves and transforms)", here
                     )
-                strokes.append(None if dense is None else apply(shaped.ctm, dense[0]))
                 item.parts.append((len(polylines), start, closed))
                 polylines.append(Polyline(id=pid, points=points, closed=closed, where=here))
                 total += len(points)
@@ -194,7 +183,7 @@ def read_strokes(
             "they are): written unchanged"
         )
     document = Document(source=source, polylines=polylines, canvas=canvas)
-    document.origin = SmoothSource(data, elements, strokes)
+    document.origin = SmoothSource(data, elements)
     return ReadResult(document, warnings)
 
 
@@ -251,16 +240,6 @@ def _along_lines(
     dense = np.vstack([ring[edge] + t * edges[edge], ring[-1:]])
     dense_lines = np.repeat(flags, count)
     return (dense[:-1], dense_lines[:-1]) if closed else (dense, dense_lines)
-
-
-def drawn_distance(fit: Any, drawn: NDArray[np.float64], closed: bool) -> float:
-    """The largest distance of the fitted path ``fit`` (sampled) from the polyline
-    ``drawn`` (closed: with its closing edge): the input points are within the tolerance
-    of the path by the fit's promise, but a long edge between two of them is not."""
-    import shapely
-
-    line = shapely.LineString(np.vstack([drawn, drawn[:1]]) if closed else drawn)
-    return float(shapely.distance(shapely.points(fit.sample(16)), line).max())
 
 
 def write(origin: object, fits: list[Any], precision: int) -> bytes:

@@ -1,9 +1,10 @@
 """The smooth job: fit hand-drawn strokes within a tolerance, write compact paths.
 
-Each polyline is fitted by :func:`circlesub.schemes.fit.smooth_stroke` (least squares
-on the control polygon of an interpolating scheme; corners and straight runs kept)
-and written as SVG cubic Bézier ``C`` and line ``L`` segments; CSV/JSON output and
-``--curvature`` give the fitted curve's refined points.
+Each polyline is fitted by :func:`circlesub.schemes.fit.smooth_strokes` (lines and
+least-squares cubic Béziers within the tolerance both ways: every input point near the
+curve and the curve near the stroke; corners, straight runs and circles kept) and
+written as SVG cubic Bézier ``C`` and line ``L`` segments; CSV/JSON output and
+``--curvature`` give points along the fitted curve.
 
 SVG input is read by :func:`circlesub.io.smoothdoc.read_strokes`: one stroke per subpath
 of every ``path``, ``polyline`` and ``polygon``, in document coordinates (the CTM
@@ -41,11 +42,14 @@ class _Fitted:
     """One document's fits, in document order."""
 
     paths: list[str]
-    segments: list[Any]  # of circlesub.schemes.smooth_stroke
+    segments: list[Any]  # circlesub.schemes.fit.Path
     points: list[np.ndarray]
     closed: list[bool]
     reports: list[str]
-    missed: list[str]  # warnings: strokes whose fit misses the tolerance
+
+
+#: Points per cubic segment of the curve's points (CSV/JSON output, curvature table).
+SAMPLES = 16
 
 
 def run(job: Job, config: Config, corner_angle: float) -> None:
@@ -82,9 +86,6 @@ def run(job: Job, config: Config, corner_angle: float) -> None:
         if job.verbose:
             for line in fitted.reports:
                 click.echo(f"circlesub: {document.source}: {line}", err=True)
-        if not job.quiet:
-            for line in fitted.missed:
-                click.echo(f"circlesub: warning: {line}", err=True)
     with atomic_outputs(checker(job)) as out:
         for path, content in outputs:
             out.add(path, content)
@@ -101,16 +102,15 @@ def _tolerance(config, polyline_id: str) -> float:
 
 
 def fit_document(document, config, corner_angle: float) -> _Fitted:
-    """Fit every polyline of ``document`` with its effective settings (all in one
-    :func:`~circlesub.schemes.smooth_strokes` call: the fits run in lockstep; the SVG
-    strokes refitted with points along their drawn edges in a second one)."""
+    """Fit every polyline of ``document`` with its effective settings, all in one
+    :func:`~circlesub.schemes.smooth_strokes` call (each result as if alone)."""
     import numpy as np
 
-    from circlesub.io.smoothdoc import STRAY, drawn_distance, path_data
+    from circlesub.io.smoothdoc import path_data
     from circlesub.jobs.refining import resolve_closed
-    from circlesub.schemes import SchemeError, smooth_strokes
+    from circlesub.schemes import Parameters, SchemeError, smooth_strokes
 
-    polys, inputs, tolerances, flags, schemes = [], [], [], [], []
+    polys, inputs, tolerances, flags = [], [], [], []
     refused: Exception | None = None  # raised after the fits of the polylines before it
     for poly in document.polylines:
         settings = config.settings_for(poly.id)
@@ -129,64 +129,58 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
         inputs.append(pts)
         tolerances.append(tolerance)
         flags.append(resolve_closed(poly, settings.closed))
-        schemes.append(settings.scheme)
-
-    def fit(indices: list[int], strokes: list[np.ndarray]) -> list:
-        try:
-            return smooth_strokes(
-                strokes,
-                [tolerances[i] for i in indices],
-                closed=[flags[i] for i in indices],
-                scheme=[schemes[i] for i in indices],
-                corner_angle=corner_angle,
-            )
-        except SchemeError as e:
-            poly = polys[indices[e.polyline or 0]]  # smooth_strokes names the stroke
-            raise DataError(
-                f"polyline {poly.id!r}: {e.message}", poly.where or document.source
-            ) from None
-
-    results = fit(list(range(len(polys))), inputs)
-    notes = [""] * len(polys)
-    along = getattr(document.origin, "along_lines", None)  # SVG: circlesub.io.smoothdoc
-    if along is not None:
-        again = [
-            i
-            for i, (_, segs, worst) in enumerate(results)
-            if along[i] is not None
-            and (
-                worst > tolerances[i]  # the fit missed (sparse points; e.g. an open end)
-                or drawn_distance(segs, along[i], bool(polys[i].closed)) > STRAY * tolerances[i]
-            )
-        ]
-        if again:
-            for i, result in zip(again, fit(again, [along[i] for i in again]), strict=True):
-                results[i], inputs[i] = result, along[i]  # the drawn edges, not their ends
-                notes[i] = ", points added along its straight edges"
+    try:
+        results = smooth_strokes(
+            inputs,
+            tolerances,
+            closed=flags,
+            params=Parameters(corner_angle=corner_angle),
+        )
+    except SchemeError as e:
+        poly = polys[e.polyline or 0]  # smooth_strokes names the stroke
+        raise DataError(
+            f"polyline {poly.id!r}: {e.message}", poly.where or document.source
+        ) from None
     if refused is not None:
         raise refused
-    paths, fits, points, closed, reports, missed = [], [], [], [], [], []
-    for poly, pts, tolerance, note, (stroke, segs, worst) in zip(
-        polys, inputs, tolerances, notes, results, strict=True
-    ):
-        where = poly.where or document.source
-        paths.append(path_data(segs.start, segs.controls, segs.straight, segs.closed,
-                               config.precision))  # fmt: skip
-        if worst > tolerance:
-            missed.append(
-                f"{where}: polyline {poly.id!r}: an input point lies {worst:.3g} from the "
-                f"curve, beyond the tolerance {tolerance:g}"
+    paths, fits, points, closed, reports = [], [], [], [], []
+    for poly, pts, tolerance, result in zip(polys, inputs, tolerances, results, strict=True):
+        path = result.path
+        if max(result.deviation, result.stray) > tolerance:  # the fitter's own guarantee
+            raise DataError(
+                f"polyline {poly.id!r}: the fit breaks the tolerance {tolerance:g} (input "
+                f"point {result.deviation:.3g} from the curve, curve {result.stray:.3g} from "
+                "the stroke); nothing written",
+                poly.where or document.source,
             )
-        fits.append(segs)
-        points.append(stroke.points)
-        closed.append(stroke.closed)
+        paths.append(path_data(path.start, path.controls, path.straight, path.closed,
+                               config.precision))  # fmt: skip
+        fits.append(path)
+        points.append(_curve_points(path))
+        closed.append(path.closed)
         reports.append(
-            f"polyline {poly.id!r}: {len(pts):,} points -> {len(segs.straight)} segments "
-            f"({int(segs.straight.sum())} straight, {int(stroke.corner.sum())} corners or "
-            f"ends), largest distance of an input point {worst:.3g} "
-            f"(tolerance {tolerance:g}{note})"
+            f"polyline {poly.id!r}: {len(pts):,} points -> {len(path.straight)} segments "
+            f"({int(path.straight.sum())} straight, {int(path.corner.sum())} at corners), "
+            f"largest distance of an input point from the curve {result.deviation:.3g}, "
+            f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
         )
-    return _Fitted(paths, fits, points, closed, reports, missed)
+    return _Fitted(paths, fits, points, closed, reports)
+
+
+def _curve_points(path) -> np.ndarray:
+    """The fitted curve as points for CSV/JSON output and the curvature table: each cubic
+    at :data:`SAMPLES` equal parameter steps, each line by its ends (a closed path
+    without the repeat of its start)."""
+    import numpy as np
+
+    pts = path.sample(SAMPLES)
+    keep = np.ones(len(pts), dtype=bool)
+    line = np.repeat(path.straight, SAMPLES)
+    keep[1:] = ~line | (np.arange(len(line)) % SAMPLES == SAMPLES - 1)
+    pts = pts[keep]
+    if path.closed and len(pts) > 1 and np.array_equal(pts[0], pts[-1]):
+        pts = pts[:-1]
+    return pts
 
 
 def _refined(document, fitted: _Fitted):

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from strokes import circle, issue_strokes, sample, square
 
 from circlesub.schemes import SchemeError
 from circlesub.schemes.fit import Parameters, Path, Smoothed, smooth_stroke, smooth_strokes
 from circlesub.schemes.fit.circle import QUARTER_ERROR
+from tests.helpers.strokes import circle, issue_strokes, sample, square
 
 #: De Casteljau samples per segment of the independent measure.
 SAMPLES = 200
