@@ -10,6 +10,9 @@ Gauss-Newton steps on the geometric distances ``|p - c| - r`` (centre and radius
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import cast
+
 import numpy as np
 
 from circlesub.schemes.fit.driver import misfit
@@ -67,7 +70,7 @@ def fit(
         g = np.stack([r.sum(w * j[i] * res) for i in range(3)], 1)
         step = solve_batched(a, -g).T
         ok = np.isfinite(step[0]) & np.isfinite(step[1]) & np.isfinite(step[2])
-        c = c + np.where(ok[:, None], np.stack(step[:2], 1), 0.0)
+        c = c + np.where(ok[:, None], np.stack(cast(Sequence[FloatArray], step[:2]), 1), 0.0)
         radius = radius + np.where(ok, step[2], 0.0)
     v = p - c[r.owner]
     signed = np.sqrt(dot2(v, v)) - radius[r.owner]

@@ -68,7 +68,7 @@ class Segments(NamedTuple):
     t1: FloatArray
 
     def take(self, keep: IntArray | np.ndarray) -> Segments:
-        return Segments(*(np.asarray(a)[keep] for a in self))
+        return Segments._make(np.asarray(a)[keep] for a in self)
 
 
 class Fit(NamedTuple):
@@ -211,11 +211,11 @@ def measure(
     ``slides``: per segment, the direction of the line its start (end) join slides
     along (NaN: none), the stroke beyond the segment's points there."""
     _, p1, p2, _ = controls
-    c = tuple(x[r.owner] for x in controls)
-    place = evaluate(*c, u) - line.points[r.index]
+    c0, c1, c2, c3 = (x[r.owner] for x in controls)
+    place = evaluate(c0, c1, c2, c3, u) - line.points[r.index]
     dist = np.sqrt(dot2(place, place))
     stray, backward = _stray(line, r, u, controls, limit, slides)
-    d1, _ = derivatives(*c, u)
+    d1, _ = derivatives(c0, c1, c2, c3, u)
     normal = np.stack([-d1[:, 1], d1[:, 0]], axis=1)
     length = np.sqrt(dot2(normal, normal))
     signed = np.divide(-dot2(place, normal), length, out=np.zeros_like(length), where=length > 0)
@@ -223,8 +223,8 @@ def measure(
 
 
 def split(
-    controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray], at: FloatArray
-) -> tuple[FloatArray, ...]:
+    controls: tuple[FloatArray, ...], at: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
     """Each cubic cut at parameter ``at`` (de Casteljau): the cut point, its unit tangent,
     and the arms of the two halves (``a0, b0`` of the first, ``a1, b1`` of the second)."""
     p0, p1, p2, p3 = controls
@@ -332,8 +332,8 @@ def _stray(
     def sample(k: IntArray, at: FloatArray) -> tuple[FloatArray, np.ndarray]:
         """Distances of the curve at ``at`` of intervals ``k`` from their edges, and
         whether it runs backward there."""
-        c = tuple(x[owner[k]] for x in controls)
-        p = evaluate(*c, at)
+        c0, c1, c2, c3 = (x[owner[k]] for x in controls)
+        p = evaluate(c0, c1, c2, c3, at)
         ka, kb = a[k], b[k]
         ka0 = np.where(linked[np.maximum(ka - 1, 0)] & (ka > 0), ka - 1, ka)
         kb1 = np.where(linked[np.minimum(kb, top)], np.minimum(kb + 1, top), kb)
@@ -347,7 +347,7 @@ def _stray(
         off = p - through[k]
         across = np.abs(off[:, 0] * along[k, 1] - off[:, 1] * along[k, 0])
         d = np.where(np.isfinite(across), np.minimum(d, across), d)
-        d1, _ = derivatives(*c, at)
+        d1, _ = derivatives(c0, c1, c2, c3, at)
         return d, dot2(d1, line.tangent[ka] + line.tangent[kb]) < 0
 
     # Rounds of refinement: an interval whose bound is looser than its limit, while
@@ -357,11 +357,11 @@ def _stray(
     lim = limit[owner]
     bound = np.zeros(len(owner))
     back = np.zeros(len(owner), dtype=bool)
-    for last in range(ROUNDS, 0, -1):
+    for left in range(ROUNDS, 0, -1):
         d, bk = sample(k, at + 0.5 * width)
         reach = d + 0.5 * speed[k] * width
         back[k[bk]] = True
-        loose = (reach > lim[k]) & (d <= lim[k]) & (last > 1)
+        loose = (reach > lim[k]) & (d <= lim[k]) & (left > 1)
         np.maximum.at(bound, k[~loose], reach[~loose])
         if not loose.any():
             break

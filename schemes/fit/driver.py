@@ -146,7 +146,7 @@ class State(NamedTuple):
 
 
 def misfit(
-    signed: FloatArray, r, sigma: FloatArray, tol: FloatArray, params: Parameters
+    signed: FloatArray, r: Runs, sigma: FloatArray, tol: FloatArray, params: Parameters
 ) -> BoolArray:
     """Per run, whether its signed residuals show a systematic misfit: a moving mean over
     ``params.windows`` consecutive points beyond ``misfit_z`` standard errors of the
@@ -183,7 +183,16 @@ class Fitter:
         How each open piece's ends are held (FREE, CORNER, LINE, FIXED).
     """
 
-    def __init__(self, pieces, ring, tolerance, sigma, start, end, params: Parameters):
+    def __init__(
+        self,
+        pieces: list[FloatArray],
+        ring: list[bool],
+        tolerance: FloatArray,
+        sigma: FloatArray,
+        start: tuple[np.ndarray, FloatArray, FloatArray],
+        end: tuple[np.ndarray, FloatArray, FloatArray],
+        params: Parameters,
+    ) -> None:
         self.params = params
         self.st = st = Strokes(pieces, ring, np.asarray(tolerance, dtype=np.float64))
         self.n = len(pieces)
@@ -334,7 +343,14 @@ class Fitter:
 
     # ------------------------------------------------------------ least squares
 
-    def _refine(self, state: State, u, steps: int, weight=None, targets=None):
+    def _refine(
+        self,
+        state: State,
+        u: FloatArray,
+        steps: int,
+        weight: FloatArray | None = None,
+        targets: FloatArray | None = None,
+    ) -> tuple[State, FloatArray]:
         chains, present = state.to_chains(self.st.closed)
         ch, u = joint.refine(
             self.st.points,
@@ -374,7 +390,8 @@ class Fitter:
         held = np.zeros(len(su), dtype=bool)
         going = chains.copy()
         for _ in range(params.holds):
-            away = q - cubic.evaluate(*(x[r.owner] for x in sub.controls()), su)
+            c0, c1, c2, c3 = (x[r.owner] for x in sub.controls())
+            away = q - cubic.evaluate(c0, c1, c2, c3, su)
             dist = np.sqrt(dot2(away, away))
             over = dist > limit[point_chain]
             going &= self._chains_of(point_chain[over]) | ~self._chains_of(point_chain[held])
@@ -494,12 +511,14 @@ class Fitter:
         out[state.runs().index] = u
         return out
 
-    def _subset(self, state: State, u, chains: BoolArray) -> tuple[State, FloatArray]:
+    def _subset(self, state: State, u: FloatArray, chains: BoolArray) -> tuple[State, FloatArray]:
         """The segments (and their points' parameters) of the chains in ``chains``."""
         rows = chains[state.chain]
         return state.take(rows), u[rows[state.runs().owner]]
 
-    def _replace_chains(self, state: State, u, sub: State, su, chains: BoolArray):
+    def _replace_chains(
+        self, state: State, u: FloatArray, sub: State, su: FloatArray, chains: BoolArray
+    ) -> tuple[State, FloatArray]:
         """``state`` with the chains of ``chains`` taken from ``sub``."""
         upoint = self._by_point(state, u)
         upoint[sub.runs().index] = su
@@ -517,7 +536,9 @@ class Fitter:
         frozen = np.zeros(self.n, dtype=bool)  # done merging
         merged = np.zeros(self.n, dtype=bool)  # took merges in the round before
         finished: list[tuple[State, FloatArray]] = []
-        before = held = state, u  # ``before``: the merged chains before their merges
+        held = state, u
+        # ``before``: the merged chains before their merges (their state, their held fit)
+        before = held, held
         for _ in range(params.rounds):
             if not len(state.first):
                 break
@@ -552,7 +573,9 @@ class Fitter:
             finished.append(held)
         return self._last_resort(*self._gather(finished))
 
-    def _faults(self, state: State, u: FloatArray, held: tuple[State, FloatArray]):
+    def _faults(
+        self, state: State, u: FloatArray, held: tuple[State, FloatArray]
+    ) -> tuple[BoolArray, BoolArray]:
         """Per segment: a misfit of its free fit, and its held fit missing the promise."""
         return self.misfit(self.measure(state, u)[0], state), ~self.measure(*held)[1]
 

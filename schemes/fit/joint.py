@@ -15,12 +15,12 @@ fit with its segment count and its fixed joins (corners, the ends of lines).
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 
 from circlesub.schemes.fit import cubic
-from circlesub.schemes.fit.ragged import FloatArray, IntArray, dot2, runs
+from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, runs
 from circlesub.schemes.numerics import matmul, solve_batched
 
 #: Gauss-Newton steps; each is followed by a Newton step on every point's parameter.
@@ -149,8 +149,8 @@ def refine(
         for i in range(8):
             wc = cols[i] * w[:, None]
             rhs[:, i] = r.sum(dot2(wc, err))
-            for k in range(i, 8):
-                normal[:, i, k] = normal[:, k, i] = r.sum(dot2(wc, cols[k]))
+            for i2 in range(i, 8):
+                normal[:, i, i2] = normal[:, i2, i] = r.sum(dot2(wc, cols[i2]))
         normal[:, np.arange(8), np.arange(8)] += mask  # fixed: a zero step
         for anchor, seg, col, join in (
             (anchor0, chains.segments[:-1], 0, j0),
@@ -244,8 +244,10 @@ def _step_cap(
 
 
 def _moved(
-    joins, tangents, arms, delta, scale, segments, j0, j1, arm_min, arm_max, frame_a, frame_b
-):
+    joins: FloatArray, tangents: FloatArray, arms: FloatArray, delta: FloatArray, scale: float,
+    segments: IntArray, j0: IntArray, j1: IntArray, arm_min: float, arm_max: float,
+    frame_a: FloatArray, frame_b: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
     """The chains moved by ``scale`` times the step ``delta`` (arms kept in bounds)."""
     joins = joins + scale * (delta[:, :1] * frame_a + delta[:, 1:2] * frame_b)
     tangents = _rotate(tangents, scale * delta[:, 2])
@@ -255,7 +257,10 @@ def _moved(
     return joins, tangents, np.clip(arms, arm_min * chord, arm_max * chord)
 
 
-def _chain_cost(q, u, r, w, joins, tangents, arms, j0, j1, chain_of):
+def _chain_cost(
+    q: FloatArray, u: FloatArray, r: Runs, w: FloatArray, joins: FloatArray, tangents: FloatArray,
+    arms: FloatArray, j0: IntArray, j1: IntArray, chain_of: IntArray,
+) -> FloatArray:  # fmt: skip
     """Per chain, the weighted sum of the squared distances of its points from their
     places (parameters ``u``)."""
     e0, e1 = joins[j0][r.owner], joins[j1][r.owner]
@@ -263,8 +268,11 @@ def _chain_cost(q, u, r, w, joins, tangents, arms, j0, j1, chain_of):
     a, b = arms[r.owner, 0], arms[r.owner, 1]
     d = cubic.evaluate(e0, e0 + a[:, None] * t0, e1 - b[:, None] * t1, e1, u) - q
     per_segment = r.sum(w * dot2(d, d))
-    return np.bincount(
-        chain_of, per_segment, minlength=int(chain_of.max()) + 1 if len(chain_of) else 0
+    return cast(  # weighted: float
+        FloatArray,
+        np.bincount(
+            chain_of, per_segment, minlength=int(chain_of.max()) + 1 if len(chain_of) else 0
+        ),
     )
 
 

@@ -6,6 +6,8 @@ many places (of many strokes) at once.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from circlesub.schemes.fit.ragged import (
@@ -91,13 +93,16 @@ class Strokes:
             k = np.flatnonzero(ring)
             total = self.length[stroke[k]]
             a, b = at[k] - half[k], at[k] + half[k]
-            means, weights = 0.0, 0.0
+            means: FloatArray | float = 0.0
+            weights: FloatArray | float = 0.0
             for shift in (-1.0, 0.0, 1.0):  # the parts of the window in each lap
                 lo = np.clip(a - shift * total, 0.0, total)
                 hi = np.clip(b - shift * total, 0.0, total)
                 part = hi - lo
                 means = means + self.window_mean(stroke[k], lo, hi) * part[:, None]
                 weights = weights + part
+            # The three laps ran: both are arrays.
+            means, weights = cast(FloatArray, means), cast(FloatArray, weights)
             fine = weights > 0
             out[k[fine]] = means[fine] / weights[fine][:, None]
         return out
@@ -265,7 +270,7 @@ def _steadied_edges(
         return out
 
     def length(e: FloatArray) -> FloatArray:
-        return np.bincount(owner, e, minlength=m)
+        return cast(FloatArray, np.bincount(owner, e, minlength=m))  # weighted: float
 
     k = np.ones(m, dtype=np.intp)
     best, total = edge, length(edge)

@@ -11,7 +11,7 @@ from typing import NamedTuple
 import numpy as np
 
 from circlesub.schemes.fit.local import Strokes
-from circlesub.schemes.fit.ragged import FloatArray, IntArray, dot2, restarted_cumsum, runs
+from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, restarted_cumsum, runs
 from circlesub.schemes.numerics import acos_turns
 
 
@@ -220,14 +220,14 @@ def lines(
     # could not be centred there), if those points lie near its line.
     f0, l0 = st.first[owner[a]], st.last[owner[a]]
     _, _, c, d = mom.line(a, b + 1)
-    for end, near in (
+    for tip, near in (
         (f0, (a - f0 <= 3) & ~cut_open[owner[a]]),
         (l0, (l0 - b <= 3) & ~cut_open[owner[a]]),
     ):
-        q = p[end] - c
+        q = p[tip] - c
         off = np.abs(q[:, 0] * d[:, 1] - q[:, 1] * d[:, 0])
         reach = near & (off <= share * tolerance[owner[a]])
-        if end is f0:
+        if tip is f0:
             a = np.where(reach, f0, a)
         else:
             b = np.where(reach, l0, b)
@@ -283,7 +283,10 @@ def _held_lines(
     return c, np.where((along < 0)[:, None], -d, d)
 
 
-def _merge_collinear(p, s, owner, a, b, limit, length):
+def _merge_collinear(
+    p: FloatArray, s: FloatArray, owner: IntArray, a: IntArray, b: IntArray, limit: FloatArray,
+    length: FloatArray,
+) -> tuple[IntArray, IntArray]:  # fmt: skip
     """Consecutive runs of one piece, less than a window apart, that one held
     line keeps within ``limit``: one run (the jitter, or a point beyond the limit that a
     shorter line could not reach, cut a side in two)."""
@@ -315,7 +318,9 @@ def _held(p: FloatArray, first: IntArray, last: IntArray, limit: FloatArray) -> 
     return r.max(np.abs(across) - limit[r.index]) <= 0
 
 
-def _far_from_held_lines(p, first, last, limit, out):
+def _far_from_held_lines(
+    p: FloatArray, first: IntArray, last: IntArray, limit: FloatArray, out: np.ndarray
+) -> np.ndarray:
     """Mark the points of the runs that their held lines do not bring within ``limit``."""
     if not len(first):
         return out
@@ -327,7 +332,7 @@ def _far_from_held_lines(p, first, last, limit, out):
     return out
 
 
-def _weighted_line(q: FloatArray, w: FloatArray, r) -> tuple[FloatArray, FloatArray]:
+def _weighted_line(q: FloatArray, w: FloatArray, r: Runs) -> tuple[FloatArray, FloatArray]:
     """Per run, the weighted total-least-squares line: centroid and unit direction."""
     sw = r.sum(w)
     c = r.sum(q * w[:, None]) / sw[:, None]
