@@ -8,7 +8,7 @@ run over rounds, never over strokes or segments.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,9 +32,9 @@ class Runs(NamedTuple):
     """
 
     owner: IntArray
-    index: IntArray
+    index: IntArray  # type: ignore[assignment]  # shadows tuple.index, never called
     start: IntArray
-    count: IntArray
+    count: IntArray  # type: ignore[assignment]  # shadows tuple.count, never called
 
     @property
     def first(self) -> NDArray[np.bool_]:
@@ -53,7 +53,7 @@ class Runs(NamedTuple):
         """Per run, the sum of ``values`` (one per entry; 1-d or 2-d), in entry order."""
         m = len(self.count)
         if values.ndim == 1:
-            return np.bincount(self.owner, values, minlength=m)
+            return cast(FloatArray, np.bincount(self.owner, values, minlength=m))
         return np.stack(
             [np.bincount(self.owner, values[:, j], minlength=m) for j in range(values.shape[1])],
             axis=1,
