@@ -1,12 +1,15 @@
-"""Synthetic hand-drawn strokes with known true curves (issue 11), for tests and bench.
+"""Hand-drawn strokes for tests and bench: synthetic ones with known true curves
+(issue 11), and real ones recorded from a pen tablet (``real_strokes``).
 
-Each stroke is a dense true polyline sampled at (even or uneven) arc-length positions,
-the samples moved along the true curve's normal by seeded Gaussian jitter.
+Each synthetic stroke is a dense true polyline sampled at (even or uneven) arc-length
+positions, the samples moved along the true curve's normal by seeded Gaussian jitter.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -130,4 +133,28 @@ def issue_strokes(sigma: float = 0.3, uneven: bool = False, seed: int = 0) -> li
             corners,
         )
         for k, (name, true, closed, corners, n) in enumerate(specs)
+    ]
+
+
+REAL = Path(__file__).resolve().parent.parent / "fixtures" / "strokes-real" / "painting30sec.json"
+
+
+@dataclass(frozen=True)
+class RealStroke:
+    name: str
+    points: np.ndarray  # (n, 2) pen samples as recorded: screen pixels, y down
+
+
+def real_strokes(min_points: int = 1) -> list[RealStroke]:
+    """The pen-down strokes of a recorded 30-second painting, in recording order.
+
+    ``fixtures/strokes-real/`` (libmypaint's test input, see its README and LICENSE):
+    30 open strokes of 4 to 454 raw samples, nothing resampled or smoothed. Strokes of
+    fewer than ``min_points`` points are left out.
+    """
+    polylines = json.loads(REAL.read_text())["polylines"]
+    return [
+        RealStroke(p["id"], np.array(p["points"], dtype=float))
+        for p in polylines
+        if len(p["points"]) >= min_points
     ]

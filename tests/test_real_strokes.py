@@ -1,0 +1,63 @@
+"""Real pen strokes (fixtures/strokes-real/, libmypaint's recorded painting): the loader,
+the converter that made them, circlesub's reader, and smooth's promise on them."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from strokes import REAL, real_strokes
+from test_smooth import check_promise
+
+from circlesub.readers import Limits, read_document
+from circlesub.schemes.fit import smooth_strokes
+
+sys.path.insert(0, str(Path(__file__).parent / "tools"))
+import mypaint_strokes
+
+
+def test_real_strokes_load_as_recorded() -> None:
+    strokes = real_strokes()
+    # The recording's 2,253 pen-down samples in 30 runs (see the fixture's README).
+    assert [s.name for s in strokes] == [f"s{k:02d}" for k in range(1, 31)]
+    assert sum(len(s.points) for s in strokes) == 2253
+    for s in strokes:
+        assert s.points.ndim == 2 and s.points.shape[1] == 2 and len(s.points) >= 4, s.name
+        assert np.isfinite(s.points).all(), s.name
+    # Raw, not cleaned: the pen rested during two strokes, and its repeats are kept.
+    repeats = {s.name: int((np.diff(s.points, axis=0) == 0).all(axis=1).sum()) for s in strokes}
+    assert {k: v for k, v in repeats.items() if v} == {"s05": 7, "s09": 3}
+    long = real_strokes(min_points=100)
+    assert [len(s.points) for s in long] == [350, 122, 207, 454, 104, 180, 173, 106]
+    licence = (REAL.parent / "LICENSE").read_text()
+    assert "Source file:" in licence and mypaint_strokes.SHA256 in licence
+
+
+def test_fixture_is_what_the_converter_writes() -> None:
+    """The file is the converter's output for these points (no hand edits), and the
+    converter cuts strokes where the pen lifts (pressure 0)."""
+    points = [[(float(x), float(y)) for x, y in s.points] for s in real_strokes()]
+    assert mypaint_strokes.render(points) == REAL.read_text()
+    events = b"0 1 2 0\n0.008 1.5 2.5 0.3\n0.016 2 3 0.4\n0.024 9 9 0\n0.032 4 5 0.1\n"
+    assert mypaint_strokes.strokes(events) == [[(1.5, 2.5), (2.0, 3.0)], [(4.0, 5.0)]]
+
+
+def test_circlesub_reads_the_same_points() -> None:
+    doc = read_document(str(REAL), REAL.read_bytes(), None, limits=Limits()).document
+    strokes = real_strokes()
+    assert [p.id for p in doc.polylines] == [s.name for s in strokes]
+    for line, s in zip(doc.polylines, strokes, strict=True):
+        assert np.array_equal(line.points, s.points), s.name
+
+
+@pytest.mark.slow
+def test_smooth_keeps_its_promise_on_real_strokes() -> None:
+    """Every recorded sample within T of the written path (checked independently of
+    the module by test_smooth.check_promise), at T = 1 px, about 8 grid steps of the
+    tablet: the scale a person would ask of a screen drawing."""
+    strokes = real_strokes()
+    fitted = smooth_strokes([s.points for s in strokes], 1.0)
+    for s, (_, segs, _) in zip(strokes, fitted, strict=True):
+        check_promise(s.points, segs, 1.0)
