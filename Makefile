@@ -97,7 +97,7 @@ bench: $(BENCH_STAMP) ## benchmarks (not part of the tests)
 	$(BIN)/python tests/bench/bench.py
 	$(BIN)/python tests/bench/commands.py
 
-bench-sketch: $(STAMP) ## smooth vs scipy splprep and Paper.js simplify on noisy strokes (docs/smooth.md)
+bench-sketch: $(BENCH_STAMP) ## smooth vs scipy splprep and Paper.js simplify on noisy strokes (docs/smooth.md)
 	@if command -v node >/dev/null && [ ! -d tests/bench/node/node_modules/paper ]; then \
 		mkdir -p tests/bench/node && cd tests/bench/node && npm install --no-audit --no-fund --silent paper; fi
 	$(BIN)/python tests/bench/sketch.py

@@ -77,8 +77,8 @@ def promise_of(stroke: Stroke, curve: np.ndarray, closed: bool) -> float:
 
 def ours(stroke: Stroke) -> tuple[int, np.ndarray, float]:
     start = time.perf_counter()
-    _, segs, _ = smooth_stroke(stroke.points, T, closed=stroke.closed)
-    return len(segs.straight), segs.sample(64), time.perf_counter() - start
+    path = smooth_stroke(stroke.points, T, closed=stroke.closed).path
+    return len(path.straight), path.sample(64), time.perf_counter() - start
 
 
 def scipy_fit(stroke: Stroke) -> tuple[int, np.ndarray]:
@@ -155,6 +155,155 @@ def _paper_curve(seg: np.ndarray, closed: bool) -> tuple[int, np.ndarray]:
     return len(cur), pts.reshape(-1, 2)
 
 
+PAPER_TIMED = """
+const paper = require('paper');
+paper.setup(new paper.Size(1000, 1000));
+const job = JSON.parse(require('fs').readFileSync(0, 'utf8'));
+const out = job.strokes.map(s => {
+  const times = [];
+  for (let r = 0; r < job.repeats; r++) {
+    const p = new paper.Path({segments: s.points, closed: s.closed});
+    const t0 = process.cpuUsage();
+    p.simplify(s.tol);
+    const t = process.cpuUsage(t0);
+    times.push((t.user + t.system) / 1e6);
+  }
+  times.sort((a, b) => a - b);
+  return times[Math.floor(times.length / 2)];
+});
+process.stdout.write(JSON.stringify(out));
+"""
+
+
+def speed_strokes() -> list[tuple[str, np.ndarray, bool, float]]:
+    """Issue 22's strokes: (name, points, closed, T); seeded."""
+    rng = np.random.default_rng(22)
+    out = []
+    for n in (100, 1000, 10000):
+        x = np.linspace(0, 50 * n / 100, n)
+        pts = np.c_[x, 10 * np.sin(2 * np.pi * x / 50)] + rng.normal(0, 0.3, (n, 2))
+        out.append((f"noisy sine, {n:,} points", pts, False, 1.0))
+    for n in (100, 1000, 10000):
+        t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+        pts = 50 * np.c_[np.cos(t), np.sin(t)] + rng.normal(0, 0.3, (n, 2))
+        out.append((f"circle r 50, {n:,} points", pts, True, 1.0))
+    return out
+
+
+def real_strokes_of_test() -> list[tuple[str, np.ndarray, bool, float]]:
+    """The vendored real pen strokes (fixtures/strokes-real), T = 1% of each diagonal."""
+    try:
+        from tests.helpers.strokes import real_strokes
+    except ImportError:
+        return []
+    out = []
+    for s in real_strokes(min_points=100):
+        pts = s.points
+        diagonal = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+        out.append((f"real stroke {s.name} ({len(pts)} points)", pts, False, 0.01 * diagonal))
+    return out
+
+
+def _far(points: np.ndarray, curve: np.ndarray, closed: bool, step: float) -> float:
+    """The largest distance of ``points`` from the polyline ``curve``, from its samples
+    ``step`` apart (a k-d tree; at most ``step / 2`` more than the true distance)."""
+    from scipy.spatial import cKDTree
+
+    ring = np.vstack([curve, curve[:1]]) if closed else curve
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ring, axis=0).T))])
+    at = np.linspace(0.0, s[-1], max(2, int(np.ceil(s[-1] / step)) + 1))
+    dense = np.c_[np.interp(at, s, ring[:, 0]), np.interp(at, s, ring[:, 1])]
+    return float(cKDTree(dense).query(points)[0].max())
+
+
+def _cpu(fn, repeats: int = 5) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
+    return float(np.median(times))
+
+
+def speed() -> None:
+    """CPU time of the fit, ours in process and Paper.js's in node, side by side; Paper.js
+    at the largest grid tolerance whose largest input distance is at most ours."""
+    have_paper = shutil.which("node") is not None
+    have_paper = have_paper and (NODE_DIR / "node_modules" / "paper").exists()
+    rows = speed_strokes() + real_strokes_of_test()
+    print("\n| stroke | smooth: segments / max input / CPU "
+          "| Paper.js: segments / max input / CPU | time ratio |")  # fmt: skip
+    print("|---|---|---|---|")
+    matched = []
+    for name, pts, closed, tol in rows:
+        result = smooth_stroke(pts, tol, closed=closed)
+
+        def fit(pts=pts, closed=closed, tol=tol):
+            return smooth_stroke(pts, tol, closed=closed)
+
+        seconds = _cpu(fit, 3 if len(pts) > 5000 else 5)
+        dev = _far(pts, result.path.sample(64), closed, tol / 200)
+        matched.append((name, pts, closed, tol, len(result.path.straight), dev, seconds))
+    papers: list = [None] * len(matched)
+    if have_paper:
+        grids = paper_fits_at([Stroke(m[0], m[1], m[1], m[2], 0) for m in matched],
+                              [m[3] for m in matched])  # fmt: skip
+        chosen = []
+        for m, fits in zip(matched, grids, strict=True):
+            ok = [(tol, n, d) for tol, n, d in fits if d <= m[5]]
+            chosen.append(max(ok) if ok else None)
+        todo = [(m, c) for m, c in zip(matched, chosen, strict=True) if c is not None]
+        job = {"repeats": 5, "strokes": [{"points": m[1].tolist(), "closed": m[2],
+                                          "tol": c[0]} for m, c in todo]}  # fmt: skip
+        run = subprocess.run(["node", "-e", PAPER_TIMED], input=json.dumps(job),
+                             capture_output=True, text=True, cwd=NODE_DIR, check=True)  # fmt: skip
+        times = iter(json.loads(run.stdout))
+        papers = [None if c is None else (c[1], c[2], next(times)) for c in chosen]
+    for (name, _, _, _, n, dev, sec), paper in zip(matched, papers, strict=True):
+        if paper is None:
+            print(f"| {name} | {n} / {dev:.3f} / {sec * 1000:.1f} ms | - | - |")
+        else:
+            pn, pdev, psec = paper
+            ratio = sec / psec if psec > 0 else float("inf")
+            cells = (
+                f"{n} / {dev:.3f} / {sec * 1000:.1f} ms | {pn} / {pdev:.3f} / {psec * 1000:.1f} ms"
+            )
+            print(f"| {name} | {cells} | {ratio:.1f}x |", flush=True)
+
+
+def paper_fits_at(
+    strokes: list[Stroke], tols: list[float]
+) -> list[list[tuple[float, int, float]]]:
+    """Per stroke, Paper.js simplify at a grid of tolerances about its own T (squared
+    distances: Paper.js compares them to its tolerance): (tolerance, segments, largest
+    input distance)."""
+    script = """
+const paper = require('paper');
+paper.setup(new paper.Size(1000, 1000));
+const job = JSON.parse(require('fs').readFileSync(0, 'utf8'));
+const out = job.strokes.map(s => s.grid.map(tol => {
+  const p = new paper.Path({segments: s.points, closed: s.closed});
+  p.simplify(tol);
+  return p.segments.map(g => [g.point.x, g.point.y, g.handleIn.x, g.handleIn.y,
+                              g.handleOut.x, g.handleOut.y]);
+}));
+process.stdout.write(JSON.stringify(out));
+"""
+    grids = [(np.geomspace(0.02, 4.0, 30) * t * t).tolist() for t in tols]
+    job = {"strokes": [{"points": s.points.tolist(), "closed": s.closed, "grid": g}
+                       for s, g in zip(strokes, grids, strict=True)]}  # fmt: skip
+    run = subprocess.run(["node", "-e", script], input=json.dumps(job), capture_output=True,
+                         text=True, cwd=NODE_DIR, check=True)  # fmt: skip
+    out = []
+    for stroke, t, grid, fits in zip(strokes, tols, grids, json.loads(run.stdout), strict=True):
+        row, step = [], t / 200
+        for tol, segments in zip(grid, fits, strict=True):
+            n_seg, curve = _paper_curve(np.array(segments), stroke.closed)
+            row.append((tol, n_seg, _far(stroke.points, curve, stroke.closed, step)))
+        out.append(row)
+    return out
+
+
 #: The seeds of the strokes (``BENCH_SEEDS=0,10,20,30``): the table is seed 0's.
 SEEDS = [int(s) for s in os.environ.get("BENCH_SEEDS", "0").split(",")]
 
@@ -195,3 +344,4 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+    speed()
