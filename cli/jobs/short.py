@@ -28,8 +28,9 @@ def closes_on_start(points: np.ndarray) -> bool:
     """Whether the last point is the first, within :data:`SAME_POINT` of the extent."""
     if len(points) < 2 or points.ndim != 2:
         return False
-    extent = float(np.abs(points.max(axis=0) - points.min(axis=0)).max())
-    gap = float(np.abs(points[-1] - points[0]).max())
+    # Halves: no overflow at the float range's end (the ratio is what counts).
+    extent = float(np.abs(points.max(axis=0) / 2 - points.min(axis=0) / 2).max())
+    gap = float(np.abs(points[-1] / 2 - points[0] / 2).max())
     return gap <= SAME_POINT * extent
 
 

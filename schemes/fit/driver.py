@@ -425,7 +425,11 @@ class Fitter:
         middle = r.argmax(np.where(inside, -np.abs(u - 0.5), -np.inf))[which]
         worst = r.argmax(np.where(inside, f.dist, -1.0))[which]
         k = np.where(at_worst, worst, middle)
-        at = np.clip(0.5 * (u[k] + u[k + 1]), 0.05, 0.95)
+        # Too few points for both halves to keep ``least``: the middle point's edge.
+        few = r.count[which] < 2 * least
+        k = np.where(few, r.start[which] + np.maximum(r.count[which] // 2 - 1, 0), k)
+        after = np.minimum(k + 1, r.start[which] + np.maximum(r.count[which] - 1, 0))
+        at = np.clip(0.5 * (u[k] + u[after]), 0.05, 0.95)
         cut, tcut, a0, b0, a1, b1 = cubic.split(tuple(c[which] for c in state.controls()), at)
         sb = state.take(which)
         kp = r.index[k]

@@ -280,7 +280,8 @@ def _rotate(t: FloatArray, angle: FloatArray) -> FloatArray:
     """``t`` turned by the small angles ``angle`` and normalised (a first-order step)."""
     n = np.stack([-t[:, 1], t[:, 0]], axis=1)
     v = t + angle[:, None] * n
-    return v / np.sqrt(dot2(v, v))[:, None]
+    size = np.sqrt(dot2(v, v))[:, None]
+    return np.divide(v, size, out=t.copy(), where=size > 0)
 
 
 def _segment_rows(delta: FloatArray, segments: IntArray) -> FloatArray:

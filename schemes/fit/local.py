@@ -147,8 +147,20 @@ class Strokes:
         round closed strokes)."""
         stroke, s = self.owner, self.s
         half = 0.5 * window[stroke]
-        t = self.mean_around(stroke, s + half, half) - self.mean_around(stroke, s - half, half)
-        return _unit(t)
+        t = _unit(
+            self.mean_around(stroke, s + half, half) - self.mean_around(stroke, s - half, half)
+        )
+        # Where the means ahead and behind coincide (a stroke retraced over itself): the
+        # chord through the point's neighbours, else any direction, never none.
+        flat = dot2(t, t) == 0
+        if flat.any():
+            k = np.flatnonzero(flat)
+            ahead = np.minimum(k + 1, self.last[stroke[k]])
+            behind = np.maximum(k - 1, self.first[stroke[k]])
+            chord = _unit(self.points[ahead] - self.points[behind])
+            chord[dot2(chord, chord) == 0] = (1.0, 0.0)
+            t[k] = chord
+        return t
 
     def jitter(self) -> FloatArray:
         """Per stroke, a robust estimate of the jitter of its points across its

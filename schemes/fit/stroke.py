@@ -167,10 +167,25 @@ def smooth_strokes(
         t = np.ldexp(tol[work], -np.array(power))
         fitted = _smooth(scaled, [shut[k] for k in work], t, params)
         for k, res, centre, e in zip(work, fitted, shift, power, strict=True):
-            back = float(np.ldexp(1.0, e))
-            out[k] = Smoothed(
-                res.path.scaled(back, centre), res.deviation * back, res.stray * back
-            )
+            path = res.path
+            with np.errstate(over="ignore"):  # checked below
+                moved = Path(
+                    np.ldexp(path.start, e) + centre,
+                    np.ldexp(path.controls, e) + centre,
+                    path.straight,
+                    path.closed,
+                    path.corner,
+                )
+                result = Smoothed(
+                    moved, float(np.ldexp(res.deviation, e)), float(np.ldexp(res.stray, e))
+                )
+            if not (np.isfinite(moved.controls).all() and np.isfinite(moved.start).all()):
+                raise SchemeError(
+                    "coordinates too large: the fitted curve's control points pass the "
+                    "largest float",
+                    polyline=k,
+                )
+            out[k] = result
     return out  # type: ignore[return-value]
 
 

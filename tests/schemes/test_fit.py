@@ -342,3 +342,35 @@ def test_dense_jitter_is_averaged_not_traced(seed: int) -> None:
     result = smooth_stroke(pts, 1.0, closed=True)
     check_promise(pts, True, result, 1.0)
     assert len(result.path.straight) <= 40
+
+
+def _retraced() -> np.ndarray:
+    r = np.r_[np.linspace(0, 10, 50), np.linspace(10, 0, 50), np.linspace(0, 10, 50)]
+    return np.c_[r, 0.5 * r]
+
+
+@pytest.mark.parametrize(
+    ("points", "tolerance"),
+    [
+        (_retraced(), 1.0),  # back and forth along a line: no tangent at the turns
+        (np.c_[0.1 * np.arange(10000), np.tile([0.0, 1.0], 5000)], 1.0),  # zigzag
+        (np.c_[0.1 * np.arange(10000), np.tile([0.0, 1.0], 5000)], 1e-3),
+        (50 * np.c_[np.cos(np.arange(200) / 30), np.sin(np.arange(200) / 30)] * 1e-312, 1e-312),
+    ],
+)
+def test_hostile_strokes_give_a_path_that_keeps_the_promise(points, tolerance) -> None:
+    # Warnings are errors in the tests: no numpy warning either.
+    result = smooth_stroke(points, tolerance)
+    assert np.isfinite(result.path.controls).all()
+    assert max(result.deviation, result.stray) <= tolerance
+
+
+def test_a_curve_past_the_largest_float_is_refused() -> None:
+    t = np.linspace(0, 2 * np.pi, 200)
+    pts = np.c_[np.cos(t), np.sin(t)] * 1.7e308
+    try:
+        result = smooth_stroke(pts, 1e305)
+    except SchemeError as e:
+        assert "too large" in str(e)
+    else:
+        assert np.isfinite(result.path.controls).all()
