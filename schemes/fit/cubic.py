@@ -287,12 +287,14 @@ def _stray(
     The points' parameters, kept in order (a running maximum), cut the segment's
     parameter range into intervals from 0 to 1, one per edge of the stroke (the first
     and last: the edges into and out of the segment's points). On an interval the
-    curve is measured against its edge and the edges beside it at the middle; the
-    curve moves at most ``L w / 2`` from there (``L`` bounds its speed: three times
-    its longest control polygon leg; ``w`` the interval's width), and a distance
-    moves no faster. Intervals that this bound cannot keep within ``limit`` (per
-    segment) are sampled densely enough that it does, or shows that it does not.
-    Before a join that slides along a line (``slides``), the stroke is that line.
+    curve is measured against its edge and the edges beside it at the middle ``m``;
+    within ``h`` of it the curve moves at most ``|B'(m)| h + |B''(m)| h^2 / 2 +
+    |B'''| h^3 / 6`` (the Taylor expansion of the quadratic ``B'`` is exact), and at
+    most ``L h`` (``L``, three times the longest control polygon leg, bounds the
+    speed); a distance moves no faster. Intervals that this bound cannot keep within
+    ``limit`` (per segment) are cut into parts measured the same way, for a few
+    rounds, until it does or shows that it does not. Before a join that slides along
+    a line (``slides``), the stroke is that line.
     """
     m = len(r.count)
     stray = np.zeros(m)
@@ -320,6 +322,7 @@ def _stray(
     p0, p1, p2, p3 = controls
     legs = np.maximum(np.maximum(_length(p1 - p0), _length(p2 - p1)), _length(p3 - p2))
     speed = 3.0 * legs[owner]
+    jerk = 6.0 * _length(p3 - 3.0 * p2 + 3.0 * p1 - p0)[owner]
 
     # The line beside each end interval: through its join, along its slide.
     nan = np.full((len(owner), 2), np.nan)
@@ -329,45 +332,69 @@ def _stray(
         along = np.concatenate([slides[0][full], nan[n0:-n0], slides[1][full]])
         through = np.concatenate([p0[full], nan[n0:-n0], p3[full]])
 
-    def sample(k: IntArray, at: FloatArray) -> tuple[FloatArray, np.ndarray]:
-        """Distances of the curve at ``at`` of intervals ``k`` from their edges, and
-        whether it runs backward there."""
+    lim = limit[owner]
+
+    def sample(
+        k: IntArray, at: FloatArray, h: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, np.ndarray]:
+        """For intervals ``k`` of half-width ``h`` about ``at``: the curve's distance
+        from their edges at ``at``, a bound on it over the interval (the smaller of the
+        movement bound and the convex-hull bound: the distance from one edge is convex,
+        so the sub-curve's control points bound it), how far it can move, and whether
+        it runs backward at ``at``."""
         c0, c1, c2, c3 = (x[owner[k]] for x in controls)
-        p = evaluate(c0, c1, c2, c3, at)
         ka, kb = a[k], b[k]
         ka0 = np.where(linked[np.maximum(ka - 1, 0)] & (ka > 0), ka - 1, ka)
         kb1 = np.where(linked[np.minimum(kb, top)], np.minimum(kb + 1, top), kb)
-        d = np.minimum(
-            edge_distance(p, points[ka], points[kb]),
-            np.minimum(
-                edge_distance(p, points[ka0], points[ka]),
-                edge_distance(p, points[kb], points[kb1]),
-            ),
-        )
-        off = p - through[k]
-        across = np.abs(off[:, 0] * along[k, 1] - off[:, 1] * along[k, 0])
-        d = np.where(np.isfinite(across), np.minimum(d, across), d)
-        d1, _ = derivatives(c0, c1, c2, c3, at)
-        return d, dot2(d1, line.tangent[ka] + line.tangent[kb]) < 0
+        sets = ((points[ka], points[kb]), (points[ka0], points[ka]), (points[kb], points[kb1]))
+        slide = np.isfinite(along[k, 0])
+
+        def each(p: FloatArray, i: IntArray) -> list[FloatArray]:
+            """Distances of ``p`` (of intervals ``k[i]``) from their edges and from their
+            slide line (or inf)."""
+            off = p - through[k[i]]
+            across = np.abs(off[:, 0] * along[k[i], 1] - off[:, 1] * along[k[i], 0])
+            return [*(edge_distance(p, e0[i], e1[i]) for e0, e1 in sets),
+                    np.where(slide[i], across, np.inf)]  # fmt: skip
+
+        every = np.arange(len(k))
+        mid = each(evaluate(c0, c1, c2, c3, at), every)
+        d = np.minimum(np.minimum(mid[0], mid[1]), np.minimum(mid[2], mid[3]))
+        d1, d2 = derivatives(c0, c1, c2, c3, at)
+        taylor = h * (_length(d1) + h * (0.5 * _length(d2) + h * jerk[k] / 6.0))
+        move = np.minimum(taylor, speed[k] * h)
+        bound = d + move
+        i = np.flatnonzero(bound > lim[k])  # the hull only where the movement is not enough
+        if len(i):
+            e0, e1, e2, e3 = c0[i], c1[i], c2[i], c3[i]
+            lo_, hi_ = at[i] - h[i], at[i] + h[i]
+            pa, pb = evaluate(e0, e1, e2, e3, lo_), evaluate(e0, e1, e2, e3, hi_)
+            da, _ = derivatives(e0, e1, e2, e3, lo_)
+            db, _ = derivatives(e0, e1, e2, e3, hi_)
+            third = (2.0 * h[i] / 3.0)[:, None]
+            hull = [each(q, i) for q in (pa, pa + third * da, pb - third * db, pb)]
+            worst = [np.maximum(np.maximum(hull[0][j], hull[1][j]),
+                                np.maximum(hull[2][j], hull[3][j])) for j in range(4)]  # fmt: skip
+            held = np.minimum(np.minimum(worst[0], worst[1]), np.minimum(worst[2], worst[3]))
+            bound[i] = np.minimum(bound[i], held)
+        return d, bound, move, dot2(d1, line.tangent[ka] + line.tangent[kb]) < 0
 
     # Rounds of refinement: an interval whose bound is looser than its limit, while
     # its middle is within it, is cut into ``n`` parts, each measured the same way.
     k = np.arange(len(owner))
     at, width = lo, hi - lo
-    lim = limit[owner]
     bound = np.zeros(len(owner))
     back = np.zeros(len(owner), dtype=bool)
     for left in range(ROUNDS, 0, -1):
-        d, bk = sample(k, at + 0.5 * width)
-        reach = d + 0.5 * speed[k] * width
+        d, reach, move, bk = sample(k, at + 0.5 * width, 0.5 * width)
         back[k[bk]] = True
         loose = (reach > lim[k]) & (d <= lim[k]) & (left > 1)
         np.maximum.at(bound, k[~loose], reach[~loose])
         if not loose.any():
             break
-        k, at, width, d = k[loose], at[loose], width[loose], d[loose]
+        k, at, width, d, move = k[loose], at[loose], width[loose], d[loose], move[loose]
         slack = np.maximum(lim[k] - d, 0.05 * lim[k])
-        n = np.clip(np.ceil(0.5 * speed[k] * width / slack), 2, SPLIT).astype(np.intp)
+        n = np.clip(np.ceil(move / slack), 2, SPLIT).astype(np.intp)
         j = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
         width = np.repeat(width / n, n)
         at = np.repeat(at, n) + j * width
