@@ -156,10 +156,6 @@ def _left_normal(tangent: FloatArray, fallback: Callable[[], FloatArray]) -> Flo
     return _perp(t)
 
 
-#: Computes :func:`tangent_normals` (the same bits), e.g. conic-fit's compiled kernel.
-TangentNormals = Callable[[Batch], FloatArray]
-
-
 def tangent_normals(batch: Batch) -> FloatArray:
     """Unit normals of the three-point circles at every point, before the end conditions.
 
@@ -183,9 +179,7 @@ def tangent_normals(batch: Batch) -> FloatArray:
     return _left_normal(circle_tangent(pv, p, nx), fallback)
 
 
-def estimate_normals(
-    batch: Batch, ends: Ends, interior: TangentNormals = tangent_normals
-) -> FloatArray:
+def estimate_normals(batch: Batch, ends: Ends) -> FloatArray:
     """Unit normals at every point, left of the direction of travel (docs/mathematics.md 3.1).
 
     Parameters
@@ -194,8 +188,6 @@ def estimate_normals(
         Validated 2D polylines (given normals are ignored here).
     ends : Ends
         End conditions; they choose the normals at the ends of open polylines.
-    interior : callable
-        :func:`tangent_normals` or what computes the same bits.
 
     Returns
     -------
@@ -203,7 +195,7 @@ def estimate_normals(
         Unit normals of the three-point circles [CJ]; open ends from the end rules.
     """
     topo = batch.topology
-    normals = interior(batch)
+    normals = tangent_normals(batch)
     opened = ~batch.closed & (batch.sizes > 0)
     if not opened.any():
         return normals
@@ -268,12 +260,8 @@ def _estimate_at(batch: Batch, ends: Ends, at: IntArray) -> FloatArray:
     return normals
 
 
-def point_normals(
-    batch: Batch, ends: Ends, interior: TangentNormals = tangent_normals
-) -> FloatArray:
+def point_normals(batch: Batch, ends: Ends) -> FloatArray:
     """Given normals where there are any, estimated ones elsewhere, consistently oriented.
-
-    ``interior``: as in :func:`estimate_normals`.
 
     Returns
     -------
@@ -283,7 +271,7 @@ def point_normals(
     given = batch.normals
     if given is not None and not np.isnan(given).any():
         return given
-    est = estimate_normals(batch, ends, interior)
+    est = estimate_normals(batch, ends)
     if given is None:
         return est
     has = ~np.isnan(given[:, 0])
