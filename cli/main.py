@@ -286,7 +286,7 @@ def _os_message(e: OSError) -> str:
     return f"{where}{e.strerror or e}"
 
 
-@click.group(cls=Group, epilog=EXAMPLES)
+@click.group(cls=Group, epilog=EXAMPLES, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="circlesub")  # not importlib.metadata: start-up
 @click.option("--debug", is_flag=True, help="Show a traceback on errors.")
 @click.pass_context

@@ -30,6 +30,7 @@ PAGES: dict[str, tuple[str, ...]] = {
     "docs/commands.md": (
         "circlesub-help",
         "refine-help",
+        "smooth-help",
         "plot-help",
         "compare-help",
         "artifacts-help",
@@ -65,6 +66,7 @@ def config_table() -> str:
 BLOCKS: dict[str, Callable[[], str]] = {
     "circlesub-help": text_block("--help"),
     "refine-help": text_block("refine", "--help"),
+    "smooth-help": text_block("smooth", "--help"),
     "plot-help": text_block("plot", "--help"),
     "compare-help": text_block("compare", "--help"),
     "artifacts-help": text_block("artifacts", "--help"),
