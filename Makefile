@@ -34,11 +34,13 @@ install: $(STAMP) ## create .venv and install circlesub with its test tools
 
 SKETCH := fixtures/sketch-demo
 
-demo: $(STAMP) ## smooth the bundled sketch into out/demo/ (SVG + curvature CSV)
+demo: $(STAMP) ## refine the bundled sketch (SVG + curvature CSV), and smooth it, into out/demo/
 	mkdir -p $(DEMO_OUT)
 	$(BIN)/circlesub refine $(SKETCH)/input.svg -c $(SKETCH)/config.yaml --verbose \
 		-o $(DEMO_OUT)/sketch.svg --curvature $(DEMO_OUT)/sketch-curvature.csv
-	@echo "wrote $(DEMO_OUT)/sketch.svg and $(DEMO_OUT)/sketch-curvature.csv"
+	$(BIN)/circlesub smooth $(SKETCH)/input.svg --tolerance $(SMOOTH_TOLERANCE) --verbose \
+		-o $(DEMO_OUT)/sketch-smooth.svg
+	@echo "wrote $(DEMO_OUT)/sketch.svg, $(DEMO_OUT)/sketch-curvature.csv and $(DEMO_OUT)/sketch-smooth.svg"
 
 figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of README.md and docs/ (PNGs too, with chromium)
 	mkdir -p $(FIGURES)
