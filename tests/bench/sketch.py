@@ -107,15 +107,11 @@ def scipy_fit(stroke: Stroke) -> tuple[int, np.ndarray]:
     return best
 
 
-def paper_fits(strokes: list[Stroke]) -> list[tuple[int, np.ndarray] | None]:
-    """Paper.js simplify on every stroke at every grid tolerance, in one node run."""
-    if shutil.which("node") is None or not (NODE_DIR / "node_modules" / "paper").exists():
-        return [None] * len(strokes)
-    script = """
+PAPER_GRIDS = """
 const paper = require('paper');
 paper.setup(new paper.Size(1000, 1000));
 const job = JSON.parse(require('fs').readFileSync(0, 'utf8'));
-const out = job.strokes.map(s => job.grid.map(tol => {
+const out = job.strokes.map(s => s.grid.map(tol => {
   const p = new paper.Path({segments: s.points, closed: s.closed});
   p.simplify(tol);
   return p.segments.map(g => [g.point.x, g.point.y, g.handleIn.x, g.handleIn.y,
@@ -123,19 +119,28 @@ const out = job.strokes.map(s => job.grid.map(tol => {
 }));
 process.stdout.write(JSON.stringify(out));
 """
-    job = {
-        "grid": PAPER_GRID.tolist(),
-        "strokes": [{"points": s.points.tolist(), "closed": s.closed} for s in strokes],
-    }
-    run = subprocess.run(
-        ["node", "-e", script], input=json.dumps(job), capture_output=True, text=True,
-        cwd=NODE_DIR, check=True,
-    )  # fmt: skip
+
+
+def paper_simplify(strokes: list[Stroke], grids: list[list[float]]) -> list[list[np.ndarray]]:
+    """Paper.js simplify on every stroke at each tolerance of its grid, in one node run:
+    per stroke and tolerance, its segments (point, handle in, handle out)."""
+    job = {"strokes": [{"points": s.points.tolist(), "closed": s.closed, "grid": g}
+                       for s, g in zip(strokes, grids, strict=True)]}  # fmt: skip
+    run = subprocess.run(["node", "-e", PAPER_GRIDS], input=json.dumps(job), capture_output=True,
+                         text=True, cwd=NODE_DIR, check=True)  # fmt: skip
+    return [[np.array(g) for g in fits] for fits in json.loads(run.stdout)]
+
+
+def paper_fits(strokes: list[Stroke]) -> list[tuple[int, np.ndarray] | None]:
+    """Paper.js simplify on every stroke: the largest grid tolerance that keeps T."""
+    if shutil.which("node") is None or not (NODE_DIR / "node_modules" / "paper").exists():
+        return [None] * len(strokes)
     results = []
-    for stroke, fits in zip(strokes, json.loads(run.stdout), strict=True):
+    fitted = paper_simplify(strokes, [PAPER_GRID.tolist()] * len(strokes))
+    for stroke, fits in zip(strokes, fitted, strict=True):
         best = None
         for segments in fits:
-            n_seg, curve = _paper_curve(np.array(segments), stroke.closed)
+            n_seg, curve = _paper_curve(segments, stroke.closed)
             if promise_of(stroke, curve, stroke.closed) <= T:
                 best = (n_seg, curve)
         results.append(best)
@@ -277,28 +282,13 @@ def paper_fits_at(
     """Per stroke, Paper.js simplify at a grid of tolerances about its own T (squared
     distances: Paper.js compares them to its tolerance): (tolerance, segments, largest
     input distance)."""
-    script = """
-const paper = require('paper');
-paper.setup(new paper.Size(1000, 1000));
-const job = JSON.parse(require('fs').readFileSync(0, 'utf8'));
-const out = job.strokes.map(s => s.grid.map(tol => {
-  const p = new paper.Path({segments: s.points, closed: s.closed});
-  p.simplify(tol);
-  return p.segments.map(g => [g.point.x, g.point.y, g.handleIn.x, g.handleIn.y,
-                              g.handleOut.x, g.handleOut.y]);
-}));
-process.stdout.write(JSON.stringify(out));
-"""
     grids = [(np.geomspace(0.02, 4.0, 30) * t * t).tolist() for t in tols]
-    job = {"strokes": [{"points": s.points.tolist(), "closed": s.closed, "grid": g}
-                       for s, g in zip(strokes, grids, strict=True)]}  # fmt: skip
-    run = subprocess.run(["node", "-e", script], input=json.dumps(job), capture_output=True,
-                         text=True, cwd=NODE_DIR, check=True)  # fmt: skip
+    fitted = paper_simplify(strokes, grids)
     out = []
-    for stroke, t, grid, fits in zip(strokes, tols, grids, json.loads(run.stdout), strict=True):
+    for stroke, t, grid, fits in zip(strokes, tols, grids, fitted, strict=True):
         row, step = [], t / 200
         for tol, segments in zip(grid, fits, strict=True):
-            n_seg, curve = _paper_curve(np.array(segments), stroke.closed)
+            n_seg, curve = _paper_curve(segments, stroke.closed)
             row.append((tol, n_seg, _far(stroke.points, curve, stroke.closed, step)))
         out.append(row)
     return out
