@@ -173,42 +173,18 @@ def refine(
         # A step that does not lower a chain's cost is halved, twice, then not taken.
         cost = _chain_cost(q, u, r, w, joins, tangents, arms, j0, j1, chain_of)
         take = np.zeros(len(chains.segments) - 1)
-        trial = (joins, tangents, arms)
+
+        fixed = (chains.segments, j0, j1, arm_min, arm_max, frame_a, frame_b)
         for scale in (1.0, 0.5, 0.25):
-            moved = _moved(
-                joins,
-                tangents,
-                arms,
-                delta,
-                scale,
-                chains.segments,
-                j0,
-                j1,
-                arm_min,
-                arm_max,
-                frame_a,
-                frame_b,
-            )
+            moved = _moved(joins, tangents, arms, delta, scale, *fixed)
             better = _chain_cost(q, u, r, w, *moved, j0, j1, chain_of) < cost
             fresh = better & (take == 0)
             take[fresh] = scale
             if (take > 0).all():
                 break
         joins, tangents, arms = _moved(
-            joins,
-            tangents,
-            arms,
-            delta * take[join_chain][:, None],
-            1.0,
-            chains.segments,
-            j0,
-            j1,
-            arm_min,
-            arm_max,
-            frame_a,
-            frame_b,
+            joins, tangents, arms, delta * take[join_chain][:, None], 1.0, *fixed
         )
-        del trial
         # A Newton step on the parameters on the moved chain.
         e0, e1 = joins[j0], joins[j1]
         controls = (e0, e0 + arms[:, :1] * tangents[j0], e1 - arms[:, 1:] * tangents[j1], e1)
