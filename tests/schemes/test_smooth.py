@@ -82,17 +82,21 @@ def test_a_small_loop_is_not_all_corners_but_a_small_triangle_keeps_its_own() ->
     assert path.corner.sum() == 3 and path.straight.all()
 
 
-@pytest.mark.xfail(strict=True, reason="known: the new fitter rounds this corner (issue 22)")
-def test_sparse_points_at_a_corner_do_not_hide_it() -> None:
-    # The uneven square of seed 40: a gap of 8 after the point nearest the corner
-    # (100, 100), where the corner windows see two turns of less than 60 degrees; the
-    # lines on either side tell the corner.
+def test_sparse_points_at_a_corner_keep_both_promises() -> None:
+    # The uneven square of seed 40: gaps of about 8 at the corners (100, 100) and
+    # (0, 0), whose chords pass 1.42 and 1.19 from the corners. A sharp corner there
+    # would lie farther than T from the drawn stroke: the path rounds those two (within
+    # T of the chord) and keeps the two whose points reach them as sharp corners.
     stroke = issue_strokes(uneven=True, seed=40)[4]
-    path = smooth_stroke(stroke.points, 1.0, closed=True).path
-    assert path.straight.all() and len(path.straight) == 4 and path.corner.all()
-    true = np.array([[0, 0], [100, 0], [100, 100], [0, 100]])
-    nearest = np.linalg.norm(path.controls[:, 2][:, None] - true[None], axis=2).min(axis=0)
-    assert nearest.max() < 0.5
+    result = smooth_stroke(stroke.points, 1.0, closed=True)
+    check_promise(stroke.points, True, result, 1.0)
+    path = result.path
+    ends = path.controls[:, 2]
+    for kept in ([100.0, 0.0], [0.0, 100.0]):
+        at = np.linalg.norm(ends - kept, axis=1).argmin()
+        assert np.linalg.norm(ends[at] - kept) < 0.5
+        assert path.corner[(at + 1) % len(path.corner)]  # the next segment starts there
+    assert int(path.straight.sum()) == 4
 
 
 def smooth(*args: str, stdin: str | None = None):
