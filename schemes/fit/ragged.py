@@ -129,6 +129,11 @@ def search(
     would need a key that mixes the runs' values, and their rounding)."""
     lo = np.asarray(first, dtype=np.intp).copy()
     hi = np.asarray(last, dtype=np.intp) + 1
+    one = len(lo) and (lo == lo[0]).all() and (hi == hi[0]).all()
+    if one and not np.isnan(v).any():  # one run (the usual case): numpy's own search
+        a, b = int(lo[0]), int(hi[0])
+        found = np.searchsorted(values[a:b], v, side=side)  # type: ignore[call-overload]
+        return np.asarray(found, dtype=np.intp) + a
     top = max(len(values) - 1, 0)
     while True:
         active = lo < hi
