@@ -12,7 +12,7 @@ import signal
 import stat
 import subprocess
 import sys
-import time
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +20,7 @@ import pytest
 from click.testing import CliRunner, Result
 
 from circlesub.main import cli
-from tests.helpers.runs import one_error_line
+from tests.helpers.runs import count_elements, one_error_line
 
 ROOT = Path(__file__).resolve().parents[2]
 SECRET = "CIRCLESUB-TOP-SECRET-31337"
@@ -69,18 +69,32 @@ def quadratic_blowup() -> str:
 
 
 @pytest.mark.parametrize("bomb", [billion_laughs, quadratic_blowup])
-def test_entity_bombs_are_refused_fast(tmp_path: Path, bomb) -> None:
+def test_entity_bombs_are_refused_before_they_expand(
+    tmp_path: Path, bomb, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Refused as the DTD declares the entity: no element of the body, where the
+    references would expand (10**9 or 2 * 10**9 characters), is ever parsed."""
     source = tmp_path / "bomb.svg"
     source.write_text(bomb())
     out = tmp_path / "out.svg"
-    start = time.perf_counter()
+    built = count_elements(monkeypatch)
     result = refine(source, "-o", out)
-    elapsed = time.perf_counter() - start
     assert one_error_line(result) == (
         f"circlesub: error: {source}: DTDs and entities are not accepted (safety)"
     )
-    assert elapsed < 2.0  # generous: expanding the bomb would take minutes and gigabytes
+    assert built == []
     assert not out.exists()
+
+
+def test_the_element_count_sees_a_document_parsed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The count above can fail: a harmless document builds its elements."""
+    source = tmp_path / "fine.svg"
+    source.write_text(f'<svg {SVG_NS}><g><path d="M0 0 L1 1 L2 0"/></g></svg>')
+    built = count_elements(monkeypatch)
+    assert refine(source, "-o", tmp_path / "out.svg").exit_code == 0
+    assert [tag.rpartition("}")[2] for tag in built] == ["svg", "g", "path"]
 
 
 def external_entities(uri: str) -> dict[str, str]:
@@ -177,16 +191,29 @@ def test_yaml_tags_never_run_code(tmp_path: Path, arc: Path, tag: str) -> None:
     assert not out.exists()
 
 
-def test_yaml_alias_bomb_is_harmless(tmp_path: Path, arc: Path) -> None:
+def test_yaml_alias_bomb_is_harmless(
+    tmp_path: Path, arc: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """A "billion laughs" of YAML aliases: PyYAML shares the nodes, the config refuses them."""
     lines = ['a0: &a0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
     lines += [f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]" for i in range(1, 10)]
     config = tmp_path / "config.yaml"
     config.write_text("\n".join(lines) + "\n")
-    start = time.perf_counter()
+    from circlesub.config import yamlparse
+
+    calls: list[object] = []
+    real = yamlparse._Loader.construct_object
+
+    def counted(self: yamlparse._Loader, node: object, deep: bool = False) -> object:
+        calls.append(node)
+        return real(self, node, deep=deep)
+
+    monkeypatch.setattr(yamlparse._Loader, "construct_object", counted)
     line = one_error_line(refine(arc, "-c", config, "-o", tmp_path / "out.svg"))
-    assert time.perf_counter() - start < 2.0
     assert "unknown key 'a0'" in line
+    # A work bound: one construction per node of the text (the mapping, its 10 keys and
+    # 10 lists, their 9 + 9 * 9 items), not the 9**10 items the aliases stand for.
+    assert 0 < len(calls) <= 1 + 10 + 10 + 9 + 9 * 9, len(calls)
 
 
 # ------------------------------------------------------------------ size limits
@@ -352,6 +379,29 @@ def default_sigint() -> None:
     signal.signal(signal.SIGHUP, signal.SIG_DFL)
 
 
+#: Seconds after which a child that neither reads its input nor ends is taken as hung:
+#: a guard against a test that never ends, not a claim about speed.
+HANG = 120.0
+
+
+def open_once_read(fifo: Path, child: subprocess.Popen[bytes]) -> int:
+    """The write end of the named pipe ``fifo``, opened once ``child`` has opened it to
+    read (each end's open waits for the other's); the test fails if ``child`` never
+    does (:data:`HANG`)."""
+    opened: list[int] = []
+    done = threading.Event()
+
+    def open_writer() -> None:
+        opened.append(os.open(fifo, os.O_WRONLY))
+        done.set()
+
+    threading.Thread(target=open_writer, daemon=True).start()
+    if not done.wait(HANG):
+        os.close(os.open(fifo, os.O_RDONLY | os.O_NONBLOCK))  # lets the thread's open end
+        pytest.fail(f"the run never opened its input (exit code {child.poll()})")
+    return opened[0]
+
+
 INTERRUPTED = (signal.SIGINT, 130, "circlesub: interrupted")
 TERMINATED = (signal.SIGTERM, 128 + signal.SIGTERM, "circlesub: terminated by SIGTERM")
 HUNG_UP = (signal.SIGHUP, 128 + signal.SIGHUP, "circlesub: terminated by SIGHUP")
@@ -371,9 +421,11 @@ def test_signal_mid_run_keeps_the_old_outputs(
 ) -> None:
     """A signal mid-run: one line, the signal's exit code, the old outputs untouched.
 
-    The input is a named pipe that nobody writes, so the run waits in reading it, inside
-    atomic_outputs (whose handlers are then set): no race. A signal while the outputs
-    are being written is test_atomic.py's test_signal_to_blocked_process.
+    The input is a named pipe that the test opens but never writes, so the run waits in
+    reading it. Opening a pipe's write end returns once its read end is open too: by
+    then the run has set its handlers (before the command starts), so no race and no
+    waiting on the clock. A signal while the outputs are being written is
+    test_atomic.py's test_signal_to_blocked_process.
     """
     source = tmp_path / "input.csv"
     os.mkfifo(source)
@@ -390,15 +442,15 @@ def test_signal_mid_run_keeps_the_old_outputs(
         env=env,
         preexec_fn=default_sigint,
     ) as child:
+        writer = None
         try:
-            deadline = time.monotonic() + 60
-            while not (catches(child.pid, signal.SIGTERM) and catches(child.pid, signum)):
-                assert child.poll() is None, "the run ended before it could be interrupted"
-                assert time.monotonic() < deadline
-                time.sleep(0.002)
+            writer = open_once_read(source, child)
+            assert catches(child.pid, signal.SIGTERM) and catches(child.pid, signum)
             child.send_signal(signum)
-            stdout, stderr = child.communicate(timeout=60)
+            stdout, stderr = child.communicate(timeout=HANG)
         finally:
+            if writer is not None:
+                os.close(writer)
             if child.poll() is None:
                 child.kill()
                 child.communicate()

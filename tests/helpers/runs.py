@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from xml.etree.ElementTree import Element
+
+import pytest
 from click.testing import Result
 
 
@@ -13,3 +16,24 @@ def one_error_line(result: Result) -> str:
     assert len(lines) == 1, result.stderr
     assert lines[0].startswith("circlesub: error: ")
     return lines[0]
+
+
+def count_elements(monkeypatch: pytest.MonkeyPatch) -> list[str]:
+    """The tags of the elements the SVG parser builds from now on (one per start tag:
+    :func:`circlesub.io.readers.svg_xml.parse_svg_xml` makes each in its start handler).
+
+    A work bound that does not depend on the machine's speed: a DTD refused as it is
+    declared leaves the list empty, since the document's body, where entities would
+    expand, is never parsed.
+    """
+    from circlesub.io.readers import svg_xml
+
+    built: list[str] = []
+    real = svg_xml.Element
+
+    def counted(tag: str, attrib: dict[str, str]) -> Element:
+        built.append(tag)
+        return real(tag, attrib)
+
+    monkeypatch.setattr(svg_xml, "Element", counted)
+    return built

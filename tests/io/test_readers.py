@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -16,6 +15,7 @@ from circlesub.io.readers import Limits, ReadResult, format_of, read_document
 from circlesub.model import Document
 from circlesub.schemes.testing import EPS, circle_error
 from tests.helpers.profiles import examples
+from tests.helpers.runs import count_elements
 
 
 def transform_atol(expected: list) -> float:
@@ -472,13 +472,15 @@ def test_svg_xml_errors(data: bytes, line: str) -> None:
     assert error("a.svg", data) == f"circlesub: error: {line}"
 
 
-def test_svg_billion_laughs_refused_fast() -> None:
+def test_svg_billion_laughs_refused_before_it_expands(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Refused at the declaration of ``lol1``: not one element of the body, where
+    ``&lol9;`` would expand to 3 * 10**9 characters, is parsed."""
     lol = "".join(f'<!ENTITY lol{i} "{f"&lol{i - 1};" * 10}">' for i in range(1, 10))
     bomb = f'<?xml version="1.0"?><!DOCTYPE svg [<!ENTITY lol0 "lol">{lol}]><svg>&lol9;</svg>'
-    start = time.perf_counter()
+    built = count_elements(monkeypatch)
     line = error("bomb.svg", bomb)
-    assert time.perf_counter() - start < 1.0
     assert line == "circlesub: error: bomb.svg: DTDs and entities are not accepted (safety)"
+    assert built == []
 
 
 @pytest.mark.parametrize("kind", ["general", "parameter"])
