@@ -192,7 +192,20 @@ def smooth_strokes(
 def smooth_stroke(
     points: ArrayLike, tolerance: float, closed: bool = False, params: Parameters = DEFAULT
 ) -> Smoothed:
-    """:func:`smooth_strokes` of one stroke."""
+    """:func:`smooth_strokes` of one stroke.
+
+    Examples
+    --------
+    Two straight runs that meet at a right angle: two lines, the second at a corner.
+
+    >>> import numpy as np
+    >>> from circlesub.schemes import smooth_stroke
+    >>> run = np.arange(41.0)
+    >>> ell = np.vstack([np.column_stack([run, 0 * run]), np.column_stack([0 * run + 40, run])])
+    >>> fit = smooth_stroke(ell, 0.5)
+    >>> fit.path.straight.tolist(), fit.path.corner.tolist(), fit.deviation, fit.stray
+    ([True, True], [False, True], 0.0, 0.0)
+    """
     return smooth_strokes([points], tolerance, [closed], params)[0]
 
 
