@@ -14,8 +14,15 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
     many = len(job.inputs) > 1
     if job.inputs.count(STDIO) > 1:
         raise ConfigError("stdin ('-') can be read only once", "INPUT")
-    if not many:
-        return _checked([(job.output, job.curvature)], job)
+    ext = job.output_format or "svg"
+    if not many:  # a path ending in / is a directory, as for several inputs
+        stem = _stem(job.inputs[0])
+        output, curvature = job.output, job.curvature
+        if _folder(output):
+            output = _inside(output, f"{stem}.{ext}", "--output")
+        if curvature is not None and _folder(curvature):
+            curvature = _inside(curvature, f"{stem}-curvature.csv", "--curvature")
+        return _checked([(output, curvature)], job)
     if job.output == STDIO or not Path(job.output).is_dir():
         raise ConfigError(
             "several inputs need an existing output directory (-o DIR/)"
@@ -25,10 +32,9 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
         )
     if job.curvature is not None and not Path(job.curvature).is_dir():
         raise ConfigError("with several inputs, --curvature must be a directory", "--curvature")
-    ext = job.output_format or "svg"
     plans, seen = [], set()
     for source in job.inputs:
-        stem = "stdin" if source == STDIO else Path(source).stem
+        stem = _stem(source)
         if stem in seen:
             raise ConfigError(f"two inputs would write {stem}.{ext}", source)
         seen.add(stem)
@@ -37,6 +43,24 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
         )
         plans.append((str(Path(job.output) / f"{stem}.{ext}"), curv))
     return _checked(plans, job)
+
+
+def _stem(source: str) -> str:
+    """The name of an input's outputs in a directory: its file's, without the suffix."""
+    return "stdin" if source == STDIO else Path(source).stem
+
+
+def _folder(path: str) -> bool:
+    """Whether ``path`` names a directory by its trailing slash (``-o DIR/``)."""
+    return path != STDIO and path.endswith(("/", os.sep))
+
+
+def _inside(folder: str, name: str, flag: str) -> str:
+    """``folder/name``, once ``folder`` is an existing directory (never made here: a
+    typo in ``-o`` is refused before any input is read, not made a new folder)."""
+    if not Path(folder).is_dir():
+        raise ConfigError(f"output directory does not exist: {folder}", flag)
+    return str(Path(folder) / name)
 
 
 def _checked(plans: list[tuple[str, str | None]], job: Job) -> list[tuple[str, str | None]]:
