@@ -1,9 +1,12 @@
 """The options and parsers the commands share, each declared once.
 
-:func:`refine_options` (scheme, depth, end conditions, input handling: ``refine``,
-``plot`` and ``compare``) collected into one :class:`RefineFlags`; the inputs and
-output of ``refine`` and ``smooth`` (:func:`inputs_and_output`, :func:`check_options`,
-:data:`output_format_option`); ``--y-axis`` of the figures.
+The options of every job (:data:`config_option`, :data:`closed_options`,
+:data:`input_format_option`, :data:`precision_option`, :func:`flatten_curves_option`,
+:data:`voice_options`, :func:`strict_option`, :data:`jobs_option`); the inputs and
+outputs of ``refine`` and ``smooth`` (:func:`inputs_and_output`, :func:`check_options`,
+:data:`curvature_option`, :data:`output_format_option`); :func:`refine_options` (these
+and scheme, depth, end conditions: ``refine``, ``plot`` and ``compare``) collected into
+one :class:`RefineFlags`; ``--y-axis`` of the figures.
 """
 
 from __future__ import annotations
@@ -102,15 +105,14 @@ class RefineFlags:
         """
         from circlesub.config import load_config
 
-        if self.force_closed and self.force_open:
-            raise ConfigError("--closed and --open exclude each other", "--closed")
+        closed = closed_flag(self.force_closed, self.force_open)
         return load_config(self.config_path).with_flags(
             scheme=scheme if scheme is not None else self.scheme,
             depth=self.depth,
             tolerance=self.tolerance,
             simplify=self.simplify,
             strict=True if self.strict else None,
-            closed=True if self.force_closed else False if self.force_open else None,
+            closed=closed,
             start=parse_end(self.start, "--start"),
             end=parse_end(self.end, "--end"),
             options=parse_options(self.options + options),
@@ -133,6 +135,65 @@ class RefineFlags:
         )
 
 
+config_option = click.option(
+    "-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file."
+)
+closed_options = [
+    click.option("--closed", "force_closed", is_flag=True, help="Treat every polyline as closed."),
+    click.option("--open", "force_open", is_flag=True, help="Treat every polyline as open."),
+]
+input_format_option = click.option(
+    "--input-format",
+    type=click.Choice(["csv", "svg", "json"]),
+    help="Input format (default: from the extension; stdin: sniffed).",
+)
+precision_option = click.option(
+    "--precision", type=int, metavar="N", help="Decimals written (default 6)."
+)
+#: ``-q`` and ``-v``: what the :class:`circlesub.jobs.reporter.Reporter` says.
+voice_options = [
+    click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr."),
+    click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr."),
+]
+jobs_option = click.option(
+    "-j",
+    "--jobs",
+    type=click.IntRange(min=0),
+    default=1,
+    metavar="N",
+    help="Share the inputs among N processes (default 1; 0: one per core); same outputs.",
+)
+
+
+def strict_option(help: str) -> Callable[[F], F]:
+    """``--strict``, with what it means to the command (config ``strict``; for several
+    inputs, one that fails writes none: :class:`circlesub.jobs.reporter.Failures`)."""
+    return click.option("--strict", is_flag=True, help=help)
+
+
+def flatten_curves_option(help: str) -> Callable[[F], F]:
+    """``--flatten-curves``, with what it does for the command."""
+    return click.option("--flatten-curves", is_flag=True, help=help)
+
+
+def closed_flag(force_closed: bool, force_open: bool) -> bool | None:
+    """The config's ``closed`` from ``--closed``/``--open`` (None: neither given)."""
+    if force_closed and force_open:
+        raise ConfigError("--closed and --open exclude each other", "--closed")
+    return True if force_closed else False if force_open else None
+
+
+def options_of(*options: Callable[[F], F]) -> Callable[[F], F]:
+    """The decorators ``options`` as one, in the order given (that of ``--help``)."""
+
+    def decorate(function: F) -> F:
+        for option in reversed(options):
+            function = option(function)
+        return function
+
+    return decorate
+
+
 def refine_options(
     *, schemes_help: str | None = None, precision: bool = True
 ) -> Callable[[Callable], Callable]:
@@ -151,9 +212,7 @@ def refine_options(
         else click.option("--scheme", metavar="NAME", help="Scheme (see 'circlesub schemes').")
     )
     options = [
-        click.option(
-            "-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file."
-        ),
+        config_option,
         scheme_option,
         click.option(
             "--depth",
@@ -174,13 +233,8 @@ def refine_options(
             metavar="TOL",
             help="Before refining, drop points (topology-preserving, at this tolerance).",
         ),
-        click.option(
-            "--strict", is_flag=True, help="A refined curve that crosses itself is an error."
-        ),
-        click.option(
-            "--closed", "force_closed", is_flag=True, help="Treat every polyline as closed."
-        ),
-        click.option("--open", "force_open", is_flag=True, help="Treat every polyline as open."),
+        strict_option("A refined curve that crosses itself is an error."),
+        *closed_options,
         click.option("--start", metavar="COND", help="End condition at the first point."),
         click.option("--end", metavar="COND", help="End condition at the last point."),
         click.option(
@@ -191,34 +245,19 @@ def refine_options(
             metavar="KEY=VALUE",
             help="Scheme option, e.g. -O tension=0.1 (repeatable).",
         ),
-        click.option(
-            "--input-format",
-            type=click.Choice(["csv", "svg", "json"]),
-            help="Input format (default: from the extension; stdin: sniffed).",
-        ),
-        *(
-            [
-                click.option(
-                    "--precision", type=int, metavar="N", help="Decimals written (default 6)."
-                )
-            ]
-            if precision
-            else []
-        ),
+        input_format_option,
+        *([precision_option] if precision else []),
         click.option(
             "--max-points",
             type=int,
             metavar="N",
             help="Refuse jobs whose output would exceed N points (default 20,000,000).",
         ),
-        click.option(
-            "--flatten-curves",
-            is_flag=True,
-            help="SVG input: sample curves (and circles, ellipses, rounded rects) and refine "
-            "them too; without it SVG output keeps them exactly (see docs/drawings.md).",
+        flatten_curves_option(
+            "SVG input: sample curves (and circles, ellipses, rounded rects) and refine "
+            "them too; without it SVG output keeps them exactly (see docs/drawings.md)."
         ),
-        click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr."),
-        click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr."),
+        *voice_options,
     ]
 
     def decorate(function: Callable) -> Callable:
@@ -264,6 +303,13 @@ def check_options(f: F) -> F:
         "bytes, else name each one that would change (or is missing) and exit 3.",
     )(f)
 
+
+curvature_option = click.option(
+    "--curvature",
+    "curvature_path",
+    metavar="CSV",
+    help="Also write the curvature table (a directory for several inputs).",
+)
 
 output_format_option = click.option(
     "--format",

@@ -9,7 +9,9 @@ import click
 from circlesub.commands.options import (
     RefineFlags,
     check_options,
+    curvature_option,
     inputs_and_output,
+    jobs_option,
     output_format_option,
     refine_options,
 )
@@ -45,12 +47,7 @@ from the centre of curvature (--comb-side outside, the default) or towards it
 @click.command(epilog=HELP_EPILOG)
 @inputs_and_output
 @check_options
-@click.option(
-    "--curvature",
-    "curvature_path",
-    metavar="CSV",
-    help="Also write the curvature table (a directory for several inputs).",
-)
+@curvature_option
 @output_format_option
 @click.option("--comb", is_flag=True, help="SVG output: draw the curvature comb (see below).")
 @click.option(
@@ -82,14 +79,7 @@ from the centre of curvature (--comb-side outside, the default) or towards it
     type=click.Choice(["polyline", "cubic"]),
     help="SVG paths as line segments or cubic Bezier segments within --tolerance.",
 )
-@click.option(
-    "-j",
-    "--jobs",
-    type=click.IntRange(min=0),
-    default=1,
-    metavar="N",
-    help="Share the inputs among N processes (default 1; 0: one per core); same outputs.",
-)
+@jobs_option
 @refine_options()
 def refine(
     inputs: tuple[str, ...],
