@@ -98,7 +98,7 @@ def refine(
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
-    from circlesub.jobs import outputs, runner
+    from circlesub.jobs import runner
 
     config = flags.config(path_style=path_style, corner_angle=corner_angle)
     if comb_scale is not None and not (0 < comb_scale < math.inf):  # also refuses NaN
@@ -118,6 +118,4 @@ def refine(
         check=check,
         diff=diff,
     )
-    targets = outputs.plan_outputs(job)
-    outputs.check_outputs(targets, job.inputs, flags.config_path)
-    runner.run(job, config, targets)
+    runner.run(job, config)

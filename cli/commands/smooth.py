@@ -5,7 +5,22 @@ from __future__ import annotations
 
 import click
 
-from circlesub.commands.options import check_options, inputs_and_output, output_format_option
+from circlesub.commands.options import (
+    check_options,
+    closed_flag,
+    closed_options,
+    config_option,
+    curvature_option,
+    flatten_curves_option,
+    input_format_option,
+    inputs_and_output,
+    jobs_option,
+    options_of,
+    output_format_option,
+    precision_option,
+    strict_option,
+    voice_options,
+)
 from circlesub.errors import ConfigError
 
 HELP_EPILOG = """
@@ -51,26 +66,18 @@ units (transforms applied); curves are sampled, not read as their end points.
     metavar="DEG",
     help="A turn sharper than this (degrees) is a corner.",
 )
-@click.option(
-    "--curvature", "curvature_path", metavar="CSV", help="Also write the curvature table."
-)
+@curvature_option
 @output_format_option
-@click.option("-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file.")
-@click.option("--closed", "force_closed", is_flag=True, help="Treat every polyline as closed.")
-@click.option("--open", "force_open", is_flag=True, help="Treat every polyline as open.")
-@click.option(
-    "--input-format",
-    type=click.Choice(["csv", "svg", "json"]),
-    help="Input format (default: from the extension; stdin: sniffed).",
+@jobs_option
+@strict_option("Several inputs: if one fails, write none (default: the others are written).")
+@config_option
+@options_of(*closed_options)
+@input_format_option
+@precision_option
+@flatten_curves_option(
+    "SVG input: sample curve segments (the default for smooth; accepted, no effect)."
 )
-@click.option("--precision", type=int, metavar="N", help="Decimals written (default 6).")
-@click.option(
-    "--flatten-curves",
-    is_flag=True,
-    help="SVG input: sample curve segments (the default for smooth; accepted, no effect).",
-)
-@click.option("-q", "--quiet", is_flag=True, help="No warnings on stderr.")
-@click.option("-v", "--verbose", is_flag=True, help="Report what was done on stderr.")
+@options_of(*voice_options)
 def smooth(
     inputs: tuple[str, ...],
     output: str,
@@ -80,6 +87,8 @@ def smooth(
     corner_angle: float,
     curvature_path: str | None,
     output_format: str | None,
+    jobs: int,
+    strict: bool,
     config_path: str | None,
     force_closed: bool,
     force_open: bool,
@@ -90,18 +99,20 @@ def smooth(
     verbose: bool,
 ) -> None:
     """Fit the hand-drawn strokes of INPUT (a file, or - for stdin) within --tolerance."""
+    import functools
+
     from circlesub.config import load_config
-    from circlesub.jobs import smoothing
+    from circlesub.jobs import runner, smoothing
     from circlesub.jobs.job import Job
 
-    if force_closed and force_open:
-        raise ConfigError("--closed and --open exclude each other", "--closed")
+    closed = closed_flag(force_closed, force_open)
     if not 0.0 < corner_angle < 180.0:
         raise ConfigError("must be a number of degrees between 0 and 180", "--corner-angle")
     config = load_config(config_path).with_flags(
         tolerance=tolerance,
-        closed=True if force_closed else False if force_open else None,
+        closed=closed,
         precision=precision,
+        strict=True if strict else None,
     )
     job = Job(
         inputs=list(inputs),
@@ -112,8 +123,8 @@ def smooth(
         flatten_curves=flatten_curves,
         quiet=quiet,
         verbose=verbose,
+        jobs=jobs,
         check=check,
         diff=diff,
     )
-
-    smoothing.run(job, config, corner_angle)
+    runner.run(job, config, functools.partial(smoothing.share, corner_angle))

@@ -23,6 +23,11 @@ BASE = 220
 CURVATURE = 10
 CUBIC = 380
 FIGURE = 220
+#: ``smooth``, per INPUT point (its outputs are far smaller than its input): reading, the
+#: fit and the outputs of one input, as measured (peak RSS less a 50-point run's) with SVG
+#: and curvature out: 3,820 B on 1,000 strokes of 200 points (3,720 on 2,000 of 200,
+#: 3,070 on 10,000 of 40, 1,300 on one stroke of 400,000).
+SMOOTH = 4000
 
 
 def bytes_per_point(*, curvature: bool, cubic: bool, figure: bool) -> int:
@@ -30,7 +35,7 @@ def bytes_per_point(*, curvature: bool, cubic: bool, figure: bool) -> int:
     return BASE + CURVATURE * curvature + CUBIC * cubic + FIGURE * figure
 
 
-#: How many processes share the memory (``refine --jobs``, :func:`shared_by`).
+#: How many processes share the memory (``--jobs``, :func:`shared_by`).
 _SHARERS = 1
 
 
@@ -82,8 +87,14 @@ def _kib(path: str, key: str) -> int | None:
     return None
 
 
-def check(points: int, per_point: int, source: str) -> None:
-    """Refuse a job of ``points`` output points that will not fit in memory."""
+def check(
+    points: int,
+    per_point: int,
+    source: str,
+    what: str = "output points",
+    advice: str = "lower --depth or split the input",
+) -> None:
+    """Refuse a job of ``points`` output points (or ``what``) that will not fit in memory."""
     need = points * per_point
     free = available()
     if free is None or need <= free:
@@ -91,8 +102,8 @@ def check(points: int, per_point: int, source: str) -> None:
     from circlesub.errors import DataError
 
     raise DataError(
-        f"the job would need about {_size(need)} of memory for {points:,} output points, "
-        f"and only {_size(free)} can be had; lower --depth or split the input",
+        f"the job would need about {_size(need)} of memory for {points:,} {what}, "
+        f"and only {_size(free)} can be had; {advice}",
         source,
     )
 

@@ -1,15 +1,21 @@
-"""The refine job, top to bottom: read, prepare, plan, execute, assemble, write.
+"""The one path of a job (refine, smooth), top to bottom.
 
 ::
 
-    run(job, config)
+    run(job, config, share)
       plan_outputs   where each input's outputs go (checked before anything is read)
-      read           each input into a Document (a size limit before parsing)
-      prepare        per polyline: its settings, open or closed, simplify
-      plan           the polylines of ALL inputs that share a scheme and a depth form one
+      share          the inputs' work, in this process or shared among ``--jobs`` ones;
+                     an input that fails is named and left out (unless one input or
+                     ``--strict``); refine's (:func:`refine_share`):
+        read         each input into a Document (a size limit before parsing)
+        prepare      per polyline: its settings, open or closed, simplify
+        plan         the polylines of ALL inputs that share a scheme and a depth form one
                      group: one validated ragged batch, one core call; the size guard
-      execute        the core calls
-      assemble       each document's polylines back in order, with curvature
+        execute      the core calls
+        assemble     each document's polylines back in order, with curvature
+        render       each document's outputs
+                     smooth's (:func:`circlesub.jobs.smoothing.share`): per input, read,
+                     the size guard, fit, render
       write          every output, all or nothing (circlesub.io.atomic)
 
 Everything said on stderr (warnings, ``--verbose`` lines, the progress bar) goes
@@ -35,27 +41,38 @@ if TYPE_CHECKING:
 
 from circlesub.jobs.inputs import preserving, read
 from circlesub.jobs.job import STDIO, Job, Result
-from circlesub.jobs.outputs import output_format, plan_outputs
+from circlesub.jobs.outputs import check_outputs, output_format, plan_outputs
 from circlesub.jobs.refining import refine_document, refine_documents
 from circlesub.jobs.rendering import render_curvature, render_output, report
 from circlesub.jobs.reporter import Failures, Held, Reporter
 
+#: Where each input's outputs go (:func:`plan_outputs`), input by input.
+Targets = list[tuple[str, str | None]]
 
-def run(job: Job, config: Config, targets: list[tuple[str, str | None]] | None = None) -> None:
-    """Run a refine job end to end.
+#: A job's work on a share of its inputs (indices into ``job.inputs``), with
+#: ``(share, job, config, targets, tolerant, reporter, add)``: each output given to
+#: ``add``; returns the names of the inputs that failed (only when ``tolerant``).
+Share = Callable[
+    [range, Job, Config, Targets, bool, Reporter, Callable[[str, "Content"], None]], list[str]
+]
+
+
+def run(job: Job, config: Config, share: Share | None = None) -> None:
+    """Run a job end to end: ``share`` its work (default :func:`refine_share`).
 
     One input: its outputs appear only if every step succeeded. Several inputs: each
     input that fails is named on stderr, every other one is written, and the run then
     fails; with ``--strict`` (``strict: true``) one failure writes nothing. With
     ``--jobs`` N, the inputs are shared among N processes (:mod:`circlesub.jobs.workers`);
-    the outputs are the same bytes, written by this one. ``targets``:
-    :func:`plan_outputs` of the job, where the caller has it already.
+    the outputs are the same bytes, written by this one.
     """
     from circlesub.io.atomic import atomic_outputs
 
+    if share is None:
+        share = refine_share  # looked up now: a test may replace it
+    targets = plan_outputs(job)
+    check_outputs(targets, job.inputs, config.source)  # never over an input or the config
     reporter = Reporter.of(job)
-    if targets is None:
-        targets = plan_outputs(job)
     tolerant = len(job.inputs) > 1 and not config.strict
     parts = [range(len(job.inputs))]
     if job.jobs != 1 and len(job.inputs) > 1 and STDIO not in job.inputs:
@@ -64,12 +81,12 @@ def run(job: Job, config: Config, targets: list[tuple[str, str | None]] | None =
         parts = workers.shares([_size(path) for path in job.inputs], workers.workers(job.jobs))
     outputs: list[tuple[str, Content]] = []
     if len(parts) == 1:
-        failed = refine_share(
+        failed = share(
             parts[0], job, config, targets, tolerant, reporter, lambda *out: outputs.append(out)
         )
     else:  # workers was imported above, to share the inputs out
         failed = []
-        work = functools.partial(refine_share_apart, job, config, targets, tolerant)
+        work = functools.partial(share_apart, share, job, config, targets, tolerant)
         with memory.shared_by(len(parts)):
             answers = workers.run_shared(work, parts)
         for share_outputs, share_failed in answers:
@@ -99,13 +116,13 @@ def refine_share(
     share: range,
     job: Job,
     config: Config,
-    targets: list[tuple[str, str | None]],
+    targets: Targets,
     tolerant: bool,
     reporter: Reporter,
     add: Callable[[str, Content], None],
 ) -> list[str]:
-    """Read, refine and render the inputs of ``share`` (indices into ``job.inputs``),
-    each output given to ``add``; the names of the inputs that failed (tolerant)."""
+    """Refine's :data:`Share`: read, refine (the polylines of all the share's inputs
+    batched) and render the inputs of ``share``."""
     failures = Failures(tolerant)
     inputs = [(job.inputs[k], targets[k]) for k in share]
     with reporter.progress(inputs, "reading") as items:
@@ -127,18 +144,14 @@ def refine_share(
     return failures.failed
 
 
-def refine_share_apart(
-    job: Job,
-    config: Config,
-    targets: list[tuple[str, str | None]],
-    tolerant: bool,
-    share: range,
+def share_apart(
+    work: Share, job: Job, config: Config, targets: Targets, tolerant: bool, share: range
 ) -> tuple[list[tuple[str, Content]], list[str]]:
-    """:func:`refine_share` in a worker: the outputs rendered to bytes and returned."""
+    """``work`` on ``share`` in a worker: the outputs rendered to bytes and returned."""
     from circlesub.io.atomic import rendered
 
     outputs: list[tuple[str, Content]] = []
-    failed = refine_share(
+    failed = work(
         share,
         job,
         config,

@@ -18,23 +18,25 @@ document coordinates.
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import click
-
 from circlesub.errors import ConfigError, DataError
+from circlesub.jobs import memory
 from circlesub.jobs.inputs import read
 from circlesub.jobs.job import Job
-from circlesub.jobs.outputs import check_outputs, output_format, plan_outputs
+from circlesub.jobs.outputs import output_format
 from circlesub.jobs.rendering import render
-from circlesub.jobs.runner import checker
+from circlesub.jobs.reporter import Failures, Reporter
 
 if TYPE_CHECKING:
     import numpy as np
 
     from circlesub.config import Config
+    from circlesub.io.atomic import Content, Pieces
     from circlesub.io.readers import Limits, ReadResult
+    from circlesub.jobs.runner import Targets
 
 
 @dataclass(frozen=True)
@@ -52,44 +54,72 @@ class _Fitted:
 SAMPLES = 16
 
 
-def run(job: Job, config: Config, corner_angle: float) -> None:
-    """Fit and write every input of ``job``."""
+def share(
+    corner_angle: float,
+    part: range,
+    job: Job,
+    config: Config,
+    targets: Targets,
+    tolerant: bool,
+    reporter: Reporter,
+    add: Callable[[str, Content], None],
+) -> list[str]:
+    """Smooth's :data:`~circlesub.jobs.runner.Share` (with ``corner_angle`` given, by
+    :func:`functools.partial`): each input of ``part`` read, fitted and rendered by
+    itself (:func:`smooth_input`)."""
+    failures = Failures(tolerant)
+    inputs = [(job.inputs[k], targets[k]) for k in part]
+    with reporter.progress(inputs, "smoothing") as items:
+        for source, target in items:
+            failures.attempt(
+                functools.partial(
+                    smooth_input, source, target, job, config, corner_angle, reporter, add
+                )
+            )
+    return failures.failed
+
+
+def smooth_input(
+    source: str,
+    target: tuple[str, str | None],
+    job: Job,
+    config: Config,
+    corner_angle: float,
+    reporter: Reporter,
+    add: Callable[[str, Content], None],
+) -> None:
+    """Read, fit and render one input; its outputs given to ``add`` only once all of
+    them are made (a failed input adds none)."""
     from circlesub.io import smoothdoc
-    from circlesub.io.atomic import Pieces, atomic_outputs
 
     def svg_reader(name: str, data: bytes, limits: Limits) -> ReadResult:
         tolerance_for = functools.partial(_tolerance, config)
         return smoothdoc.read_strokes(name, data, tolerance_for=tolerance_for, limits=limits)
 
-    targets = plan_outputs(job)
-    check_outputs(targets, job.inputs, config.source)  # never over an input or the config
-    outputs: list[tuple[str, bytes | Pieces]] = []
-    for source, (path, curv_path) in zip(job.inputs, targets, strict=True):
-        document = read(source, job, config, svg_reader=svg_reader)
-        fitted = fit_document(document, config, corner_angle)
-        refined = _refined(document, fitted)
-        fmt = output_format(path, job)
-        if fmt == "svg" and document.origin is not None:
-            text: bytes | Pieces = smoothdoc.write(
-                document.origin, fitted.segments, config.precision
-            )
-        elif fmt == "svg":
-            from circlesub.io.writers import svg_document
+    path, curv_path = target
+    document = read(source, job, config, reporter, svg_reader=svg_reader)
+    points = sum(len(p.points) for p in document.polylines)
+    memory.check(points, memory.SMOOTH, document.source, "input points", "split the input")
+    fitted = fit_document(document, config, corner_angle)
+    refined = _refined(document, fitted)
+    fmt = output_format(path, job)
+    text: bytes | Pieces
+    if fmt == "svg" and document.origin is not None:
+        text = smoothdoc.write(document.origin, fitted.segments, config.precision)
+    elif fmt == "svg":
+        from circlesub.io.writers import svg_document
 
-            paths = [d.encode("ascii") for d in fitted.paths]
-            text = svg_document(refined, config.precision, path_data=paths)
-        else:
-            text = render(refined, fmt, config.precision)
-        outputs.append((path, text))
-        if curv_path is not None:
-            outputs.append((curv_path, _curvature(refined, config.precision)))
-        if job.verbose:
-            for line in fitted.reports:
-                click.echo(f"circlesub: {document.source}: {line}", err=True)
-    with atomic_outputs(checker(job)) as out:
-        for path, content in outputs:
-            out.add(path, content)
-    out.finish_check()
+        paths = [d.encode("ascii") for d in fitted.paths]
+        text = svg_document(refined, config.precision, path_data=paths)
+    else:
+        text = render(refined, fmt, config.precision)
+    outputs: list[tuple[str, Content]] = [(path, text)]
+    if curv_path is not None:
+        outputs.append((curv_path, _curvature(refined, config.precision)))
+    for output in outputs:
+        add(*output)
+    for line in fitted.reports:
+        reporter.info(f"{document.source}: {line}")
 
 
 def _tolerance(config, polyline_id: str) -> float:

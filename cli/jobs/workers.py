@@ -1,4 +1,5 @@
-"""``refine --jobs N``: the inputs shared among N processes, the outputs written by one.
+"""``--jobs N`` (refine, smooth): the inputs shared among N processes, the outputs
+written by one.
 
 The inputs are cut into at most N contiguous shares of about equal size on disk
 (:func:`shares`). :func:`run_shared` forks a worker for every share but the first, which
