@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from xml.etree.ElementTree import Element
 
 import pytest
@@ -37,3 +38,15 @@ def count_elements(monkeypatch: pytest.MonkeyPatch) -> list[str]:
 
     monkeypatch.setattr(svg_xml, "Element", counted)
     return built
+
+
+def inputs(folder: Path, texts: list[str]) -> list[str]:
+    """``texts`` written as ``folder/in0.csv``, ``in1.csv``, ... (the folder made): their
+    paths."""
+    folder.mkdir()
+    paths = []
+    for k, text in enumerate(texts):
+        path = folder / f"in{k}.csv"
+        path.write_text(text)
+        paths.append(str(path))
+    return paths

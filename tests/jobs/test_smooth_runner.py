@@ -11,7 +11,7 @@ from click.testing import CliRunner, Result
 
 from circlesub.jobs import workers
 from circlesub.main import cli
-from tests.helpers.runs import one_error_line
+from tests.helpers.runs import inputs, one_error_line
 from tests.helpers.strokes import circle, sample
 
 #: A y value that is not a number: a read error on line 3.
@@ -22,16 +22,6 @@ def stroke_csv(seed: int) -> str:
     """A jittery circle of radius 50, the first point varying with ``seed``."""
     points = sample(circle(), True, 120 + seed, 0.3, seed)
     return "polyline,x,y\n" + "".join(f"s,{x:.4f},{y:.4f}\n" for x, y in points)
-
-
-def inputs(folder: Path, texts: list[str]) -> list[str]:
-    folder.mkdir()
-    paths = []
-    for k, text in enumerate(texts):
-        path = folder / f"in{k}.csv"
-        path.write_text(text)
-        paths.append(str(path))
-    return paths
 
 
 def smooth(paths: list[str], out: Path, *args: str, make: bool = True) -> Result:

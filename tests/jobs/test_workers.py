@@ -14,21 +14,12 @@ from hypothesis import strategies as st
 
 from circlesub.jobs import memory, runner, workers
 from circlesub.main import cli
+from tests.helpers.runs import inputs
 
 CSV = "x,y\n0,0\n1,0.5\n2,0.2\n3,1\n"
 #: Reads with a warning: two polylines too short to refine, written unrefined.
 SHORT = "polyline,x,y\nok,0,0\nok,1,1\nok,2,0\nlone,5,5\n"
 BAD = "x,y\n1,oops\n"
-
-
-def inputs(folder: Path, texts: list[str]) -> list[str]:
-    folder.mkdir()
-    paths = []
-    for k, text in enumerate(texts):
-        path = folder / f"in{k}.csv"
-        path.write_text(text)
-        paths.append(str(path))
-    return paths
 
 
 def refine(paths: list[str], out: Path, *args: str):
