@@ -233,7 +233,10 @@ def refine_options(
             metavar="TOL",
             help="Before refining, drop points (topology-preserving, at this tolerance).",
         ),
-        strict_option("A refined curve that crosses itself is an error."),
+        strict_option(
+            "A refined curve that crosses itself is an error; several inputs: if one "
+            "fails, write none."
+        ),
         *closed_options,
         click.option("--start", metavar="COND", help="End condition at the first point."),
         click.option("--end", metavar="COND", help="End condition at the last point."),

@@ -56,7 +56,8 @@ units (transforms applied); curves are sampled, not read as their end points.
     "--tolerance",
     type=float,
     metavar="T",
-    help="Largest distance of an input point from the output curve (input units).",
+    help="Required (here or as the config's tolerance): the largest distance of an input "
+    "point from the curve, and of the curve from the stroke (input units).",
 )
 @click.option(
     "--corner-angle",

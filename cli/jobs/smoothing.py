@@ -189,12 +189,18 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
         points.append(_curve_points(path))
         closed.append(path.closed)
         reports.append(
-            f"polyline {poly.id!r}: {len(pts):,} points -> {len(path.straight)} segments "
+            f"polyline {poly.id!r}: {_count(len(pts), 'point')} -> "
+            f"{_count(len(path.straight), 'segment')} "
             f"({int(path.straight.sum())} straight, {int(path.corner.sum())} at corners), "
             f"largest distance of an input point from the curve {result.deviation:.3g}, "
             f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
         )
     return _Fitted(paths, fits, points, closed, reports)
+
+
+def _count(n: int, what: str) -> str:
+    """``1 point``, ``2 points``, ``1,000 points``."""
+    return f"{n:,} {what}" + ("" if n == 1 else "s")
 
 
 def _curve_points(path) -> np.ndarray:
