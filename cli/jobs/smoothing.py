@@ -204,16 +204,13 @@ def _count(n: int, what: str) -> str:
 
 
 def _curve_points(path) -> np.ndarray:
-    """The fitted curve as points for CSV/JSON output and the curvature table: each cubic
-    at :data:`SAMPLES` equal parameter steps, each line by its ends (a closed path
-    without the repeat of its start)."""
+    """The fitted curve as points for CSV/JSON output and the curvature table:
+    :data:`SAMPLES` per segment (a closed path without the repeat of its start), so that
+    a line reads as curvature 0 along it and a corner as a sharp turn, not as the
+    circle through a polygon's corners."""
     import numpy as np
 
     pts = path.sample(SAMPLES)
-    keep = np.ones(len(pts), dtype=bool)
-    line = np.repeat(path.straight, SAMPLES)
-    keep[1:] = ~line | (np.arange(len(line)) % SAMPLES == SAMPLES - 1)
-    pts = pts[keep]
     if path.closed and len(pts) > 1 and np.array_equal(pts[0], pts[-1]):
         pts = pts[:-1]
     return pts

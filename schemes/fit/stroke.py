@@ -48,7 +48,8 @@ class Path:
     corner: NDArray[np.bool_]
 
     def sample(self, count: int = 32) -> FloatArray:
-        """Points along the path, ``count`` per segment after the start."""
+        """Points along the path, ``count`` per segment after the start (a cubic at equal
+        parameter steps, a line at equal steps along it)."""
         if not len(self.controls):
             return self.start[None].copy()
         p0 = np.vstack([self.start, self.controls[:-1, 2]])
@@ -56,6 +57,8 @@ class Path:
         s = 1.0 - t
         c1, c2, p3 = (self.controls[:, i, None] for i in range(3))
         pts = s * s * s * p0[:, None] + 3 * s * s * t * c1 + 3 * s * t * t * c2 + t * t * t * p3
+        line = s * p0[:, None] + t * p3  # exactly p3 at t = 1
+        pts = np.where(self.straight[:, None, None], line, pts)
         return np.vstack([self.start, pts.reshape(-1, 2)])
 
     def scaled(self, factor: float, shift: FloatArray) -> Path:
