@@ -212,7 +212,7 @@ def measure(
     along (NaN: none), the stroke beyond the segment's points there."""
     _, p1, p2, _ = controls
     c0, c1, c2, c3 = (x[r.owner] for x in controls)
-    place = evaluate(c0, c1, c2, c3, u) - line.points[r.index]
+    place = _offsets(line, r, u, controls)
     dist = np.sqrt(dot2(place, place))
     stray, backward = _stray(line, r, u, controls, limit, slides)
     d1, _ = derivatives(c0, c1, c2, c3, u)
@@ -220,6 +220,28 @@ def measure(
     length = np.sqrt(dot2(normal, normal))
     signed = np.divide(-dot2(place, normal), length, out=np.zeros_like(length), where=length > 0)
     return Fit(p1, p2, r, u, dist, r.max(dist), stray, backward, signed)
+
+
+def distances(
+    line: Polyline,
+    r: Runs,
+    u: FloatArray,
+    controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> FloatArray:
+    """Each point's distance from its segment's curve at its parameter (the cheap part
+    of :func:`measure`)."""
+    place = _offsets(line, r, u, controls)
+    return np.sqrt(dot2(place, place))
+
+
+def _offsets(
+    line: Polyline,
+    r: Runs,
+    u: FloatArray,
+    controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> FloatArray:
+    c0, c1, c2, c3 = (x[r.owner] for x in controls)
+    return evaluate(c0, c1, c2, c3, u) - line.points[r.index]
 
 
 def split(

@@ -417,13 +417,13 @@ class Fitter:
         segments): a misfit at the middle of its parameter (a cut at the worst point
         would crowd joins round an outlier), a missed promise (``at_worst``) at its
         worst point, which the new join can then reach."""
-        f, _ = self.measure(state, u)
-        r = f.runs
+        r = state.runs()
+        dist = cubic.distances(self.line, r, u, state.controls())
         least = self.params.min_points
         local = np.arange(len(r.owner)) - r.start[r.owner]
         inside = (local >= least - 1) & (local <= r.count[r.owner] - least - 1)
         middle = r.argmax(np.where(inside, -np.abs(u - 0.5), -np.inf))[which]
-        worst = r.argmax(np.where(inside, f.dist, -1.0))[which]
+        worst = r.argmax(np.where(inside, dist, -1.0))[which]
         k = np.where(at_worst, worst, middle)
         # Too few points for both halves to keep ``least``: the middle point's edge.
         few = r.count[which] < 2 * least
