@@ -365,12 +365,16 @@ def test_hostile_strokes_give_a_path_that_keeps_the_promise(points, tolerance) -
     assert max(result.deviation, result.stray) <= tolerance
 
 
-def test_a_curve_past_the_largest_float_is_refused() -> None:
-    t = np.linspace(0, 2 * np.pi, 200)
-    pts = np.c_[np.cos(t), np.sin(t)] * 1.7e308
-    try:
-        result = smooth_stroke(pts, 1e305)
-    except SchemeError as e:
-        assert "too large" in str(e)
+@pytest.mark.parametrize("shape", ["circle", "parabola"])
+def test_strokes_at_the_largest_float_give_finite_paths(shape: str) -> None:
+    # Scaled back by 2**1024 (no overflow: ldexp on the coordinates); a parabola's
+    # cubic has inner control points above its peak, which lies at 1.7e308.
+    if shape == "circle":
+        t = np.linspace(0, 2 * np.pi, 200)
+        pts = np.c_[np.cos(t), np.sin(t)] * 1.7e308
     else:
-        assert np.isfinite(result.path.controls).all()
+        x = np.linspace(-1, 1, 60)
+        pts = np.c_[x * 1e308, 1.7e308 * (1 - x * x)]
+    result = smooth_stroke(pts, 1e306)
+    assert np.isfinite(result.path.controls).all()
+    assert max(result.deviation, result.stray) <= 1e306
