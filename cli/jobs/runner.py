@@ -88,7 +88,7 @@ def run(job: Job, config: Config, share: Share | None = None) -> None:
         failed = []
         work = functools.partial(share_apart, share, job, config, targets, tolerant)
         with memory.shared_by(len(parts)):
-            answers = workers.run_shared(work, parts)
+            answers = workers.run_shared(work, parts, job.inputs)
         for share_outputs, share_failed in answers:
             outputs += share_outputs
             failed += share_failed

@@ -3,8 +3,12 @@ failures, nothing written when a share fails under --strict or a worker dies."""
 
 from __future__ import annotations
 
+import errno
 import os
 import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -14,7 +18,7 @@ from hypothesis import strategies as st
 
 from circlesub.jobs import memory, runner, workers
 from circlesub.main import cli
-from tests.helpers.runs import inputs
+from tests.helpers.runs import inputs, one_error_line
 
 CSV = "x,y\n0,0\n1,0.5\n2,0.2\n3,1\n"
 #: Reads with a warning: two polylines too short to refine, written unrefined.
@@ -89,23 +93,146 @@ def test_strict_writes_nothing_when_a_workers_input_fails(tmp_path: Path) -> Non
     assert written(tmp_path / "shared") == {}
 
 
-@FORKS
-def test_a_worker_that_dies_fails_the_run_and_nothing_is_written(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def in_workers(monkeypatch: pytest.MonkeyPatch, act) -> None:
+    """Make every worker (not the program, which does the first share) ``act()`` first."""
     refine_share = runner.refine_share
 
-    def dying(share: range, *args: object) -> list[str]:
-        if share.start > 0:  # a worker (the program does the first share)
-            os.kill(os.getpid(), signal.SIGKILL)
+    def acting(share: range, *args: object) -> list[str]:
+        if share.start > 0:
+            act()
         return refine_share(share, *args)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(runner, "refine_share", dying)
+    monkeypatch.setattr(runner, "refine_share", acting)
+
+
+@FORKS
+@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM])
+def test_a_worker_that_dies_is_one_line_naming_its_inputs_and_nothing_is_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, signum: int
+) -> None:
+    in_workers(monkeypatch, lambda: os.kill(os.getpid(), signum))
     paths = inputs(tmp_path / "in", [CSV] * 4)
     shared = refine(paths, tmp_path / "shared", "-j", "2")
-    assert shared.exit_code == 70
-    assert "a --jobs worker process was ended by signal 9 before it answered" in shared.stderr
+    assert shared.exit_code == 1
+    assert one_error_line(shared) == (
+        "circlesub: error: a --jobs worker process ended before it answered (killed, or out "
+        f"of memory?); nothing written; its share: {paths[2]}, {paths[3]}"
+    )
     assert written(tmp_path / "shared") == {}
+
+
+@FORKS
+def test_a_stopped_worker_fails_the_run_instead_of_a_wait_forever(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(workers, "STOPPED_SECONDS", 0.2)
+    monkeypatch.setattr(workers, "_LOOK_SECONDS", 0.05)
+    in_workers(monkeypatch, lambda: os.kill(os.getpid(), signal.SIGSTOP))
+    paths = inputs(tmp_path / "in", [CSV] * 4)
+    shared = refine(paths, tmp_path / "shared", "-j", "2")
+    assert shared.exit_code == 1
+    line = one_error_line(shared)
+    assert "has been stopped for 0.2 s; nothing written; its share was one of: " in line
+    assert line.endswith(f"{paths[2]}, {paths[3]}")
+    assert written(tmp_path / "shared") == {}
+
+
+@FORKS
+def test_workers_keep_an_ignored_hangup_ignored(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    paths = inputs(tmp_path / "in", [CSV, SHORT, CSV, CSV])
+    one = refine(paths, tmp_path / "one")
+    in_workers(monkeypatch, lambda: os.kill(os.getpid(), signal.SIGHUP))
+    before = signal.signal(signal.SIGHUP, signal.SIG_IGN)  # as under nohup
+    try:
+        shared = refine(paths, tmp_path / "shared", "-j", "2")
+    finally:
+        signal.signal(signal.SIGHUP, before)
+    assert shared.exit_code == 0, shared.output
+    assert written(tmp_path / "shared") == written(tmp_path / "one")
+    assert shared.stderr == one.stderr
+
+
+@FORKS
+def test_a_failed_fork_is_a_clear_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    def no_fork() -> int:
+        raise BlockingIOError(errno.EAGAIN, os.strerror(errno.EAGAIN))
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    paths = inputs(tmp_path / "in", [CSV] * 4)
+    shared = refine(paths, tmp_path / "shared", "-j", "2")
+    assert shared.exit_code == 1
+    assert one_error_line(shared) == (
+        "circlesub: error: cannot start the --jobs workers: Resource temporarily "
+        "unavailable; try fewer --jobs"
+    )
+    assert written(tmp_path / "shared") == {}
+
+
+#: A program whose workers write their pid into the file named by argv[1], then sleep.
+SLEEPING_WORKERS = """
+import os, sys, time
+from circlesub.jobs import runner
+from circlesub.main import main
+
+pids, refine_share = sys.argv.pop(1), runner.refine_share
+
+def sleeping(share, *args):
+    if share.start > 0:
+        with open(pids, "a") as f:
+            f.write(f"{os.getpid()}\\n")
+        time.sleep(600)
+    return refine_share(share, *args)
+
+runner.refine_share = sleeping
+main()
+"""
+
+
+@FORKS
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_workers_die_with_a_program_killed_by_sigkill(tmp_path: Path) -> None:
+    paths = inputs(tmp_path / "in", [CSV] * 6)
+    pids = tmp_path / "pids"
+    (tmp_path / "out").mkdir()
+    args = ["refine", *paths, "-o", f"{tmp_path}/out/", "-j", "3"]
+    program = subprocess.Popen([sys.executable, "-c", SLEEPING_WORKERS, str(pids), *args])
+    deadline = time.monotonic() + 60  # a bound on start-up, not a measurement
+    while len(pids.read_text().split() if pids.exists() else []) < 2:
+        assert time.monotonic() < deadline and program.poll() is None
+        time.sleep(0.02)
+    program.kill()
+    program.wait()
+    for pid in map(int, pids.read_text().split()):
+        while _alive(pid):
+            assert time.monotonic() < deadline, f"worker {pid} outlived its program"
+            time.sleep(0.02)
+    assert written(tmp_path / "out") == {}
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie, whose parent has died, is being reaped: not)."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as file:
+            return file.read().rsplit(b")", 1)[1].split()[0] != b"Z"
+    except FileNotFoundError:
+        return False
+
+
+@FORKS
+def test_a_closed_stdout_does_not_stop_the_workers(tmp_path: Path) -> None:
+    paths = inputs(tmp_path / "in", [CSV] * 4)
+    (tmp_path / "out").mkdir()
+    run = subprocess.run(
+        [sys.executable, "-m", "circlesub", "refine", *paths, "-o", f"{tmp_path}/out/", "-j", "2"],
+        preexec_fn=lambda: os.close(1),
+        capture_output=False,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    assert (run.returncode, run.stderr) == (0, "")
+    assert len(written(tmp_path / "out")) == 4
 
 
 def test_each_process_may_have_its_share_of_the_memory(monkeypatch: pytest.MonkeyPatch) -> None:
