@@ -91,6 +91,23 @@ class OutputsDiffer(CliError):
         return shown(f"circlesub: {place}{self.message}")
 
 
+#: Exit code of a run whose output pipe's reader left before reading all of it (``| head``):
+#: ``128 + SIGPIPE``, what a shell shows for a program that SIGPIPE ended.
+BROKEN_PIPE = 141
+
+
+class BrokenPipe(CliError):
+    """The reader of an output pipe (stdout, a FIFO) closed it before it read all of the
+    output: no file was written; exit :data:`BROKEN_PIPE`."""
+
+    exit_code = BROKEN_PIPE
+
+    def __init__(self, where: str) -> None:
+        super().__init__(
+            "the reader closed the pipe before the end of the output; no file written", where
+        )
+
+
 class Terminated(SystemExit):
     """Raised by the handlers for SIGTERM and SIGHUP while a command runs
     (:mod:`circlesub.main`) and while :func:`circlesub.io.atomic.atomic_outputs` is active

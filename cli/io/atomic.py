@@ -73,16 +73,21 @@ the file it points to is replaced and the link stays.
 
 from __future__ import annotations
 
+import array
 import contextlib
 import ctypes
+import errno
+import fcntl
 import functools
 import io
 import os
 import re
+import select
 import signal
 import stat
 import sys
 import tempfile
+import termios
 import threading
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -90,7 +95,7 @@ from dataclasses import dataclass
 from types import FrameType, TracebackType
 from typing import BinaryIO, Protocol
 
-from circlesub.errors import CliError, ConfigError, Terminated, shown
+from circlesub.errors import BrokenPipe, CliError, ConfigError, Terminated, shown
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -731,24 +736,64 @@ def _write_stream(output: _Output, data: bytes) -> None:
                 _write_all(fd, data)
             finally:
                 os.close(fd)
+    except BrokenPipeError:
+        raise BrokenPipe(
+            STDOUT_NAME if output.target.kind == "stdout" else shown(output.shown)
+        ) from None
     except OSError as error:
         raise _os_error(error, output) from error
 
 
 def _write_all(fd: int, data: bytes) -> None:
+    """Write all of ``data`` to ``fd``; to a pipe, wait until its reader has read it all
+    (:func:`_wait_read`)."""
     view = memoryview(data)
     while view:
         view = view[os.write(fd, view) :]
+    _wait_read(fd)
+
+
+def _wait_read(fd: int) -> None:
+    """If ``fd`` is a pipe, wait until its reader has read everything in it, or raise
+    BrokenPipeError when the reader closes it first (``| head -c 10`` on output that fits
+    in the pipe's buffer, which ``write`` alone reports as written)."""
+    if not stat.S_ISFIFO(os.fstat(fd).st_mode):
+        return
+    poller = select.poll()
+    poller.register(fd, 0)  # POLLERR, reported whatever the mask: the reader has gone
+    wait_ms = 1
+    while _unread(fd):
+        if poller.poll(wait_ms):
+            raise BrokenPipeError(errno.EPIPE, os.strerror(errno.EPIPE))
+        wait_ms = min(2 * wait_ms, 50)
+
+
+def _unread(fd: int) -> int:
+    """How many bytes written to pipe ``fd`` are still unread (0 where the system does
+    not say: then the write is taken as delivered)."""
+    count = array.array("i", [0])
+    try:
+        fcntl.ioctl(fd, termios.FIONREAD, count)
+    except OSError:
+        return 0
+    return count[0]
 
 
 def _write_stdout(data: bytes) -> None:
+    """Write ``data`` to stdout, straight to its descriptor (a buffered write can report
+    a broken pipe as success), after whatever the text layer holds."""
     stream = sys.stdout
     if stream is None:  # started with stdout closed (`>&-`)
         raise CliError("cannot write output: stdout is closed", where=STDOUT_NAME)
-    buffer = getattr(stream, "buffer", None)
     try:
-        if buffer is not None:
-            stream.flush()
+        stream.flush()
+        fd: int | None = stream.fileno()
+    except (OSError, ValueError):  # io.UnsupportedOperation is both
+        fd = None
+    try:
+        if fd is not None:
+            _write_all(fd, data)
+        elif (buffer := getattr(stream, "buffer", None)) is not None:  # no descriptor
             buffer.write(data)
             buffer.flush()
         else:  # a text-only stream (some test harnesses)

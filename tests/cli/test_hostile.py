@@ -633,8 +633,11 @@ def test_broken_pipe_is_one_line(arc: Path) -> None:
     finally:
         os.close(write_end)
     assert (run.returncode, run.stderr.decode().splitlines()) == (
-        1,
-        ["circlesub: error: <stdout>: cannot write output: Broken pipe"],
+        141,
+        [
+            "circlesub: error: <stdout>: the reader closed the pipe before the end of the "
+            "output; no file written"
+        ],
     )
 
 
