@@ -104,18 +104,23 @@ def smooth_input(
     refined = _refined(document, fitted)
     fmt = output_format(path, job)
     text: bytes | Pieces
-    if fmt == "svg" and document.origin is not None:
-        text = smoothdoc.write(document.origin, fitted.segments, config.precision)
-    elif fmt == "svg":
-        from circlesub.io.writers import svg_document
+    try:
+        if fmt == "svg" and document.origin is not None:
+            text = smoothdoc.write(document.origin, fitted.segments, config.precision)
+        elif fmt == "svg":
+            from circlesub.io.writers import svg_document
 
-        paths = [d.encode("ascii") for d in fitted.paths]
-        text = svg_document(refined, config.precision, path_data=paths)
-    else:
-        text = render(refined, fmt, config.precision)
-    outputs: list[tuple[str, Content]] = [(path, text)]
-    if curv_path is not None:
-        outputs.append((curv_path, _curvature(refined, config.precision)))
+            paths = [d.encode("ascii") for d in fitted.paths]
+            text = svg_document(refined, config.precision, path_data=paths)
+        else:
+            text = render(refined, fmt, config.precision)
+        outputs: list[tuple[str, Content]] = [(path, text)]
+        if curv_path is not None:
+            outputs.append((curv_path, _curvature(refined, config.precision)))
+    except DataError as e:  # e.g. "coordinates span more than the float range allows"
+        if e.where is None:
+            e.where = document.source
+        raise
     for output in outputs:
         add(*output)
     for line in fitted.reports:

@@ -167,7 +167,10 @@ def smooth_strokes(
         shift.append(centre)
         power.append(exponent)
     if work:
-        t = np.ldexp(tol[work], -np.array(power))
+        # Scaled, a stroke lies in [-1, 1]^2: a tolerance beyond 4 promises nothing more
+        # (a line between its ends keeps it), and a larger one may not be finite.
+        with np.errstate(over="ignore"):
+            t = np.minimum(np.ldexp(tol[work], -np.array(power)), 4.0)
         fitted = _smooth(scaled, [shut[k] for k in work], t, params)
         for k, res, centre, e in zip(work, fitted, shift, power, strict=True):
             path = res.path

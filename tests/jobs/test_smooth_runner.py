@@ -148,3 +148,31 @@ def test_an_input_too_big_for_the_memory_is_refused_before_its_fit(
         "1,000 input points, and only 2.1 MB can be had; split the input"
     )
     assert sorted(written(tmp_path / "out")) == ["in0-curvature.csv", "in0.svg"]
+
+
+#: Strokes at the ends of the float range (issue: exit 70 after numpy warnings).
+EXTREME = {
+    "huge": [[0, 0], [1e300, 2e300], [2e300, 1e300], [3e300, 3e300]],
+    "near-max": [[0, 0], [1e308, 5e307], [1.7e308, 1e308], [3e307, 1.7e308]],
+    "mixed": [[1e-300, 0], [1e300, 1e-300], [2e300, 5e299], [1e-300, 1e300]],
+    "subnormal": [[0, 0], [1.5e-323, 3e-323], [3e-323, 1.5e-323], [4.4e-323, 4.4e-323]],
+}
+
+
+@pytest.mark.parametrize("name", sorted(EXTREME))
+@pytest.mark.parametrize("tolerance", ["1e-320", "0.1", "1e300"])
+def test_strokes_at_the_float_range_ends_are_smoothed_or_refused_in_one_line(
+    tmp_path: Path, name: str, tolerance: str
+) -> None:
+    # Warnings are errors in the tests: a numpy warning would be exit 70 here.
+    text = "x,y\n" + "".join(f"{x!r},{y!r}\n" for x, y in EXTREME[name])
+    paths = inputs(tmp_path / "in", [text])
+    out = tmp_path / "out"
+    result = smooth(paths, out, "--tolerance", tolerance)
+    assert result.exit_code in (0, 1), result.output
+    if result.exit_code == 1:
+        assert one_error_line(result).startswith(f"circlesub: error: {paths[0]}")
+        assert written(out) == {}
+    else:
+        assert result.stderr == ""
+        assert len(written(out)) == 2

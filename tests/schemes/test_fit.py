@@ -356,6 +356,10 @@ def _retraced() -> np.ndarray:
         (np.c_[0.1 * np.arange(10000), np.tile([0.0, 1.0], 5000)], 1.0),  # zigzag
         (np.c_[0.1 * np.arange(10000), np.tile([0.0, 1.0], 5000)], 1e-3),
         (50 * np.c_[np.cos(np.arange(200) / 30), np.sin(np.arange(200) / 30)] * 1e-312, 1e-312),
+        # subnormal points at a tolerance of 0.1 or 1e300: scaled, the tolerance overflowed
+        (np.array([[0, 0], [1, 2], [2, 1], [3, 3], [4, 0]]) * 1.5e-323, 0.1),
+        (np.array([[0, 0], [1, 2], [2, 1], [3, 3], [4, 0]]) * 1.5e-323, 1e300),
+        (np.array([[0, 0], [1, 2], [2, 1], [3, 3], [4, 0]]) * 1e300, 1e300),
     ],
 )
 def test_hostile_strokes_give_a_path_that_keeps_the_promise(points, tolerance) -> None:
