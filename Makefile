@@ -14,7 +14,7 @@ DEMO_OUT := out/demo
 FIGURES := docs/figures
 TYPECHECK := $(VENV)/typecheck
 
-.PHONY: help install demo figures figures-smooth test golden lint typecheck format bench bench-sketch fuzz readme corpus clean
+.PHONY: help install demo figures figures-smooth test golden lint typecheck format bench bench-sketch fuzz readme corpus hostile clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -123,6 +123,9 @@ corpus: $(STAMP) ## fetch 10 icon sets and drawings (npm, Debian) into corpus/, 
 	$(BIN)/python tests/tools/corpus.py fetch corpus
 	$(BIN)/python tests/tools/corpus.py run corpus
 	$(BIN)/python tests/tools/corpus.py smooth corpus
+
+hostile: $(STAMP) ## rerun the hostile corpus of issue 25 (links, pipes, --jobs faults, limits) in out/hostile/, out/hostile/summary.md
+	$(BIN)/python tests/tools/hostile.py out/hostile
 
 clean: ## remove the virtual environment and generated files
 	rm -rf $(VENV) out .pytest_cache .hypothesis .ruff_cache .mypy_cache
