@@ -60,7 +60,13 @@ if TYPE_CHECKING:
         fit_power_law,
     )
     from circlesub.schemes.bezier import Cubics, fit_cubics
-    from circlesub.schemes.corners import Join, corner_indices, join_pieces, split_at_corners
+    from circlesub.schemes.corners import (
+        Join,
+        corner_indices,
+        join_pieces,
+        split_at_corners,
+        typical_edge,
+    )
     from circlesub.schemes.crossings import self_intersecting
     from circlesub.schemes.fit import Parameters, Path, Smoothed, smooth_stroke, smooth_strokes
     from circlesub.schemes.simplification import Simplified, simplify
@@ -82,6 +88,7 @@ _LAZY = {
     "corner_indices": "corners",
     "join_pieces": "corners",
     "split_at_corners": "corners",
+    "typical_edge": "corners",
     "self_intersecting": "crossings",
     "Simplified": "simplification",
     "simplify": "simplification",
@@ -151,5 +158,6 @@ __all__ = [
     "smooth_strokes",
     "split_at_corners",
     "subdivide",
+    "typical_edge",
     "validate",
 ]

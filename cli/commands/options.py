@@ -73,6 +73,24 @@ class DepthType(click.ParamType):
 DEPTH = DepthType()
 
 
+class CornerAngleType(click.ParamType):
+    """``--corner-angle``: degrees, ``off`` or ``auto``."""
+
+    name = "corner-angle"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        text = str(value).strip().lower()
+        if text in ("off", "auto"):
+            return text
+        try:
+            return float(text)
+        except ValueError:
+            self.fail(f"{value!r} is not a number of degrees, off or auto", param, ctx)
+
+
+CORNER_ANGLE = CornerAngleType()
+
+
 @dataclass(frozen=True)
 class RefineFlags:
     """The values of the options :func:`refine_options` adds (None: not given)."""

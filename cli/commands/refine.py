@@ -7,6 +7,7 @@ import math
 import click
 
 from circlesub.commands.options import (
+    CORNER_ANGLE,
     RefineFlags,
     check_options,
     curvature_option,
@@ -70,9 +71,10 @@ from the centre of curvature (--comb-side outside, the default) or towards it
 )
 @click.option(
     "--corner-angle",
-    type=float,
-    metavar="DEG",
-    help="Keep every vertex turning more than DEG degrees as a corner (default: none).",
+    type=CORNER_ANGLE,
+    metavar="DEG|off|auto",
+    help="Keep every vertex turning more than DEG degrees as a corner. Default auto: 30 "
+    "for SVG drawings, whose long straight edges stay straight too; none for CSV and JSON.",
 )
 @click.option(
     "--path-style",
@@ -93,7 +95,7 @@ def refine(
     comb_side: str,
     show_input: bool,
     path_style: str | None,
-    corner_angle: float | None,
+    corner_angle: float | str | None,
     jobs: int,
     flags: RefineFlags,
 ) -> None:

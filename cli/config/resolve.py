@@ -100,7 +100,7 @@ class Config:
     max_input_points: int
     path_style: str = "polyline"
     strict: bool = False
-    corner_angle: float | None = None  # degrees; None: no corners kept
+    corner_angle: float | str | None = "auto"  # degrees, "auto" or None (no corners)
     source: str | None = None
     override_ids: frozenset[str] = frozenset()
     _layers: Layers = field(default_factory=Layers, repr=False, compare=False)

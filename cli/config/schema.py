@@ -119,6 +119,31 @@ class Positive:
 
 
 @dataclass(frozen=True)
+class CornerAngle:
+    """Degrees (a number > 0), ``off`` (or null: no corners) or ``auto``."""
+
+    kind = "number of degrees > 0, off or auto"
+
+    def __call__(self, value: Any) -> float | str | None:
+        if value is None or value is False:  # YAML reads an unquoted off as false
+            return None
+        if isinstance(value, str):
+            text = value.strip().lower()
+            if text in ("auto", "off"):
+                return None if text == "off" else "auto"
+            try:
+                value = float(text)
+            except ValueError:
+                raise _Invalid(f"must be a {self.kind}, not {show(value)}") from None
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            try:
+                return Positive()(value)
+            except _Invalid:
+                pass
+        raise _Invalid(f"must be a {self.kind}, not {show(value)}")
+
+
+@dataclass(frozen=True)
 class Choice:
     """One of a few names (case and ``_``/``-`` do not matter)."""
 
@@ -389,10 +414,11 @@ KEYS: tuple[Key, ...] = (
     ),
     Key(
         "corner_angle",
-        Positive(nullable=True),
-        None,
+        CornerAngle(),
+        "auto",
         "keep as a corner every vertex turning more than this many degrees (split there, "
-        "each piece refined with its end conditions); null: no corners",
+        "each piece refined with its end conditions); auto: 30 for SVG drawings, whose "
+        "long straight edges stay straight too, none for CSV and JSON; off: no corners",
         flag="--corner-angle",
     ),
     Key(

@@ -9,19 +9,28 @@ import numpy as np
 
 from circlesub.jobs.job import Result
 from circlesub.model import Document, Polyline
-from circlesub.schemes import Batch, Join, arc_length_and_curvature, join_pieces, split_at_corners
+from circlesub.schemes import (
+    Batch,
+    Join,
+    arc_length_and_curvature,
+    join_pieces,
+    split_at_corners,
+    typical_edge,
+)
 
 
 def split(
-    document: Document, closed: list[bool], degrees: float
+    document: Document, closed: list[bool], degrees: float, drawn: bool = False
 ) -> tuple[Document, list[bool], list[Join]]:
-    """The document with every polyline cut at its corners, and how to join it again."""
+    """The document with every polyline cut at its corners, and how to join it again;
+    ``drawn`` (an SVG drawing): at the ends of its long straight edges too."""
     out: list[Polyline] = []
     piece_closed: list[bool] = []
     joins: list[Join] = []
+    sampling = typical_edge([p.points for p in document.polylines]) if drawn else None
     for poly, c in zip(document.polylines, closed, strict=True):
         first = len(out)
-        cut = split_at_corners(poly.points, c, degrees)
+        cut = split_at_corners(poly.points, c, degrees, sampling)
         if cut is None:
             out.append(poly)
             piece_closed.append(c)

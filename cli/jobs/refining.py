@@ -101,15 +101,36 @@ def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
     document, removed = simplified(document, settings, closed, reporter)
     document = short.closing_repeat_dropped(document, closed)
     joins, whole = None, None
-    if config.corner_angle is not None:
+    angle = corner_angle(config.corner_angle, document)
+    if angle is not None:
         from circlesub.jobs import corners
 
         whole, per = document, settings
-        document, closed, joins = corners.split(document, closed, config.corner_angle)
+        document, closed, joins = corners.split(
+            document, closed, angle, drawn=is_drawing(document)
+        )
         settings = [per[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
         removed = [removed[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
     aside = short.too_short(document, settings, closed, config.strict, reporter.warn)
     return Prepared(document, settings, closed, removed, aside, joins, whole)
+
+
+#: ``corner_angle: auto`` in an SVG drawing (measured on real icon sets and clip art:
+#: docs/drawings.md).
+DRAWING_CORNER_ANGLE = 30.0
+
+
+def is_drawing(document: Document) -> bool:
+    """Whether ``document`` was drawn (SVG), not listed as control points (CSV, JSON)."""
+    return document.canvas is not None
+
+
+def corner_angle(setting: float | str | None, document: Document) -> float | None:
+    """The corner angle of ``document``: ``auto`` is :data:`DRAWING_CORNER_ANGLE` for a
+    drawing and none for control points; None: no corners."""
+    if setting == "auto":
+        return DRAWING_CORNER_ANGLE if is_drawing(document) else None
+    return None if setting is None else float(setting)
 
 
 def resolve_closed(polyline: Polyline, setting: object) -> bool:

@@ -137,7 +137,9 @@ def test_the_curvature_table_is_in_document_coordinates(tmp_path: Path) -> None:
 
 def test_notes_of_depth_auto_are_comments_before_the_element(tmp_path: Path) -> None:
     text = f'{SVG}\n  <polyline id="a" points="0,0 10,5 20,0 30,8"/>\n</svg>'
-    out, _ = refine(tmp_path, text, "--depth", "auto", "--tolerance", "0.1")
+    out, _ = refine(
+        tmp_path, text, "--depth", "auto", "--tolerance", "0.1", "--corner-angle", "off"
+    )
     assert re.search(r"\n  <!-- circlesub: depth auto reached \d+: .* -->\n  <polyline", out)
 
 
@@ -149,7 +151,7 @@ def test_moves_after_a_refined_closed_subpath_stay_where_they_were(tmp_path: Pat
     # chaikin moves a closed subpath's start point: the next subpath is written from
     # an absolute moveto, so it does not move with it.
     text = f'{SVG}<path d="{d}"/></svg>'
-    out, _ = refine(tmp_path, text, "--scheme", "chaikin", "--depth", "1")
+    out, _ = refine(tmp_path, text, "--scheme", "chaikin", "--depth", "1", "--corner-angle", "off")
     new = ET.fromstring(out).find(f"{{{NS}}}path").get("d")
     second = new.split("Z", 1)[1]
     assert second.lstrip().startswith(("M1,1", "M0,0"))

@@ -82,3 +82,19 @@ def test_a_polygon_keeps_its_corners_in_an_svg(tmp_path: Path) -> None:
     )
     assert result.exit_code == 0, result.stderr
     assert 'points="0.000000,0.000000 5.000000,0.000000 10.000000,0.000000' in result.stdout
+
+
+def test_a_closed_polyline_whose_last_piece_is_a_bare_line_joins_again() -> None:
+    # A triangle cut at its corners, each side left as its two corners (depth 0, or
+    # depth auto on a line): the last piece keeps no row of its own once joined.
+    from circlesub.schemes.corners import Join, join_pieces
+
+    tri = np.array([[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]])
+    pieces = [tri[[0, 1]], tri[[1, 2]], tri[[2, 0]]]
+    points = np.concatenate(pieces)
+    offsets = np.array([0, 2, 4, 6])
+    joined, closed, marks = join_pieces(
+        points, offsets, np.ones(6, dtype=bool), [Join(0, 3, True, True)]
+    )
+    assert joined[0].tolist() == tri.tolist() and closed == [True]
+    assert marks.tolist() == [True, True, True]

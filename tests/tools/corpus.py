@@ -4,6 +4,7 @@
 
     python tests/tools/corpus.py fetch DIR     # npm pack + apt-get download, unpacked in DIR
     python tests/tools/corpus.py run DIR       # refine every sampled file, DIR/summary.md
+    python tests/tools/corpus.py render DIR    # refine rendered per mode, DIR/summary-render.md
     python tests/tools/corpus.py smooth DIR    # smooth a smaller sample, DIR/summary-smooth.md
 
 ``fetch`` uses only the ordinary package clients: ``npm pack`` for the icon sets on
@@ -61,6 +62,12 @@ NPM = {
     "feather-icons": "feather-icons",
     "tabler-icons": "@tabler/icons",
     "mdi": "@mdi/svg",
+    # issue 26's sources beyond the first ten: flags, and icon sets of straight edges
+    "flag-icons": "flag-icons",
+    "heroicons": "heroicons",
+    "ionicons": "ionicons",
+    "lucide": "lucide-static",
+    "octicons": "@primer/octicons",
 }
 DEBIAN = (
     "openclipart-svg",
@@ -68,6 +75,7 @@ DEBIAN = (
     "adwaita-icon-theme",
     "inkscape",
     "inkscape-tutorials",
+    "mate-icon-theme",
 )
 PER_SOURCE = int(os.environ.get("CORPUS_PER_SOURCE", "700"))
 # Variants: CORPUS_FLATTEN=1 adds --flatten-curves, CORPUS_CORNER_ANGLE=DEG --corner-angle;
@@ -78,6 +86,9 @@ SECONDS_PER_FILE = 60
 CELL = 96
 RENDER_SAMPLE = 20  # per source, of the unchanged files and of the refined ones
 RENDER_THRESHOLD = 0.001  # share of a cell's pixels that may differ by more than 8/255
+RENDER_PER_SOURCE = int(os.environ.get("CORPUS_RENDER_PER_SOURCE", "40"))
+#: The modes rendered beside the defaults: ``--corner-angle`` values.
+RENDER_MODES = os.environ.get("CORPUS_RENDER_MODES", "off").split()
 SMOOTH_PER_SOURCE = int(os.environ.get("CORPUS_SMOOTH_PER_SOURCE", "10"))
 SMOOTH_SHARE = float(os.environ.get("CORPUS_SMOOTH_SHARE", "0.002"))
 SMOOTH_SECONDS = 120
@@ -129,8 +140,11 @@ class Outcome:
     seconds: float = 0.0
 
 
-def refine_one(source: str, path: Path, out: Path) -> Outcome:
-    """``circlesub refine PATH -o OUT`` at the defaults, in this process."""
+def refine_one(
+    source: str, path: Path, out: Path, corner_angle: str | None = CORNER_ANGLE
+) -> Outcome:
+    """``circlesub refine PATH -o OUT`` at the defaults (``--corner-angle`` given: with
+    it), in this process."""
     from circlesub.config import load_config
     from circlesub.errors import CliError
     from circlesub.jobs.inputs import preserving, read
@@ -149,8 +163,9 @@ def refine_one(source: str, path: Path, out: Path) -> Outcome:
         # run() without its atomic, synced writes (a corpus needs no durability).
         job = Job(inputs=[str(path)], output=str(out), flatten_curves=FLATTEN)
         config, quiet = load_config(None), Reporter(quiet=True)
-        if CORNER_ANGLE is not None:
-            config = config.with_flags(corner_angle=float(CORNER_ANGLE))
+        if corner_angle is not None:
+            angle = corner_angle if corner_angle in ("off", "auto") else float(corner_angle)
+            config = config.with_flags(corner_angle=angle)
         document = read(str(path), job, config, quiet, preserving(job, config, str(out)))
         result = refine_documents([document], config, quiet)[0]
         data = render_output(document, result, "svg", job, config)
@@ -303,6 +318,62 @@ def run_all(where: Path) -> int:
     return 1 if internal else 0
 
 
+def percentiles_row(label: str, shares: np.ndarray) -> str:
+    """A row of the rendering table: files, median, p90, p99, share of files over 5 %."""
+    if len(shares) == 0:
+        return f"| {label} | 0 | | | | |"
+    median, p90, p99 = np.percentile(shares, [50, 90, 99])
+    over = float((shares > 0.05).mean())
+    return f"| {label} | {len(shares)} | {median:.2%} | {p90:.2%} | {p99:.2%} | {over:.1%} |"
+
+
+TABLE_HEAD = [
+    "| mode | files rendered | median | p90 | p99 | files over 5% |",
+    "| --- | ---: | ---: | ---: | ---: | ---: |",
+]
+
+
+def render_all(where: Path) -> int:
+    """``refine`` at the defaults and at each of :data:`RENDER_MODES`, on
+    :data:`RENDER_PER_SOURCE` files a source: input and output rendered by Chromium,
+    the share of pixels that differ per mode (the table of issue 26), and the worst
+    files of the defaults, to be looked at (their pictures kept in ``where/render``)."""
+    found = sources(where, RENDER_PER_SOURCE)
+    pictures = where / "render"
+    pictures.mkdir(exist_ok=True)
+    rows, worst, internal = [], [], 0
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        for mode in ("auto", *RENDER_MODES):
+            pairs = []
+            for name, files in found.items():
+                for k, path in enumerate(files):
+                    out = work / mode / name / f"{k}.svg"
+                    out.parent.mkdir(parents=True, exist_ok=True)
+                    outcome = refine_one(name, path, out, mode)
+                    internal += outcome.status == "internal"
+                    if outcome.status == "ok":
+                        pairs.append((path, out))
+            got = render_check(pairs, pictures if mode == "auto" else work) or []
+            shares = np.array([share for _, share in got])
+            label = "`refine` (defaults)" if mode == "auto" else f"`refine --corner-angle {mode}`"
+            rows.append(percentiles_row(label, shares))
+            if mode == "auto":
+                worst = sorted(got, key=lambda pair: -pair[1])[:20]
+            print(rows[-1], file=sys.stderr)
+    lines = [
+        "# Corpus check: refine, rendered", "",
+        f"{RENDER_PER_SOURCE} files a source, {len(found)} sources; share of pixels that "
+        f"differ, input against output, {CELL} px renders by headless Chromium.", "",
+        *TABLE_HEAD, *rows, "", "## The defaults' worst files", "",
+        *[f"- `{p.relative_to(where)}`: {share:.2%}" for p, share in worst],
+    ]  # fmt: skip
+    text = "\n".join(lines) + "\n"
+    (where / "summary-render.md").write_text(text)
+    print(text)
+    return 1 if internal else 0
+
+
 def drawing_diagonal(path: Path) -> float:
     """The diagonal of a drawing's root viewBox (else width/height, else 100)."""
     from circlesub.io.readers.svg_xml import parse_svg_xml
@@ -366,7 +437,9 @@ def smooth_all(where: Path) -> int:
         differ = np.array([v[0] for v in renders.values()])
         lines += [
             f"Rendered {len(renders)}: pixels differing median {np.median(differ):.2%}, "
-            f"max {differ.max():.2%}.", "",
+            f"max {differ.max():.2%}.", "", *TABLE_HEAD,
+            percentiles_row(f"`smooth --tolerance` {SMOOTH_SHARE:.1%} of the diagonal", differ),
+            "",
             "| file | seconds | differing | ink in | ink out |", "| --- | ---: | ---: | ---: | ---: |",
         ]  # fmt: skip
         for _, path, _, sec, _, _ in rows:
@@ -388,14 +461,14 @@ def smooth_all(where: Path) -> int:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 2 or argv[0] not in ("fetch", "run", "smooth"):
+    if len(argv) != 2 or argv[0] not in ("fetch", "run", "render", "smooth"):
         print(__doc__.split("::", 1)[1].split("``fetch``")[0].strip("\n"), file=sys.stderr)
         return 2
     where = Path(argv[1])
     if argv[0] == "fetch":
         fetch(where)
         return 0
-    return smooth_all(where) if argv[0] == "smooth" else run_all(where)
+    return {"smooth": smooth_all, "render": render_all, "run": run_all}[argv[0]](where)
 
 
 if __name__ == "__main__":
