@@ -127,10 +127,11 @@ def read_strokes(
     polylines: list[Polyline] = []
     elements: list[Fittable] = []
     warnings: list[str] = []
+    notes: list[str] = []
     alloc = IdAllocator()
     total = 0
     with np.errstate(all="ignore"):
-        shapes = drawn_shapes(source, parsed.root, parsed.starts, warnings)
+        shapes = drawn_shapes(source, parsed.root, parsed.starts, warnings, notes)
         for el, kind, el_id, where, shaped in shapes:
             subpaths: list[tuple[tuple[float, float], Any, bool]]
             if kind == "path":
@@ -184,7 +185,7 @@ def read_strokes(
         )
     document = Document(source=source, polylines=polylines, canvas=canvas)
     document.origin = SmoothSource(data, elements)
-    return ReadResult(document, warnings)
+    return ReadResult(document, warnings, notes)
 
 
 def _drawn_points(subpath: tuple[Any, Any, bool]) -> int:

@@ -70,6 +70,7 @@ from circlesub.schemes import numerics
 FLATTEN_TOLERANCE = 1e-3
 NOT_DRAWN = frozenset({"clipPath", "mask", "marker", "pattern", "text", "foreignObject"})
 SHAPES = frozenset({"path", "polyline", "polygon", "rect", "line", "circle", "ellipse"})
+_MARKER = re.compile(r"(?:^|;)\s*(marker-mid|marker)\s*:\s*([^;]*)", re.IGNORECASE)
 _DISPLAY_NONE = re.compile(r"(?:^|;)\s*display\s*:\s*none\s*(?:;|$)", re.IGNORECASE)
 _ATTR = re.compile(rb"""(\s+)([^\s=/>]+)(\s*=\s*)("[^"]*"|'[^']*')""")
 _TAG = re.compile(rb"<([^\s/>]+)")
@@ -126,8 +127,9 @@ def read_preserving(
     """
     parsed, canvas = parse_document(source, data, limits)
     walk = _Walk(source, flatten_curves, limits)
+    notes: list[str] = []
     with np.errstate(all="ignore"):
-        for shape in drawn_shapes(source, parsed.root, parsed.starts, walk.warnings):
+        for shape in drawn_shapes(source, parsed.root, parsed.starts, walk.warnings, notes):
             walk.shape(*shape)
     if not walk.polylines:
         walk.warnings.append(
@@ -136,7 +138,7 @@ def read_preserving(
         )
     document = Document(source=source, polylines=walk.polylines, canvas=canvas)
     document.origin = SvgSource(data, walk.elements, walk.runs)
-    return ReadResult(document, walk.warnings)
+    return ReadResult(document, walk.warnings, notes)
 
 
 def parse_document(source: str, data: bytes, limits: Limits) -> tuple[Parsed, Canvas]:
@@ -157,19 +159,26 @@ def parse_document(source: str, data: bytes, limits: Limits) -> tuple[Parsed, Ca
 
 
 def drawn_shapes(
-    source: str, root: Element, starts: dict[int, tuple[int, int]], warnings: list[str]
+    source: str,
+    root: Element,
+    starts: dict[int, tuple[int, int]],
+    warnings: list[str],
+    notes: list[str] | None = None,
 ) -> Iterator[tuple[Element, str, str | None, str, Shaped]]:
     """Every drawn shape element in document order: ``(element, kind, id, where, shaped)``.
 
     ``shaped`` holds its tag offsets and its CTM (its transform and its ancestors', a
     nested ``svg``'s ``x``/``y``; not the root ``viewBox``). Skipped with their content:
     :data:`NOT_DRAWN`, ``display:none``, other namespaces, and (with a warning appended
-    to ``warnings``) a nested ``svg`` placed by a relative length.
+    to ``warnings``) a nested ``svg`` placed by a relative length. Skipped, with a note
+    appended to ``notes``: a shape with vertex markers (``marker-mid``, or ``marker``,
+    its own or inherited), which draws one at every vertex; refined or smoothed, its
+    markers would move or multiply.
     """
     counts: dict[str, int] = {}
-    stack: list[tuple[Element, NDArray[np.float64]]] = [(root, np.eye(3))]
+    stack: list[tuple[Element, NDArray[np.float64], bool]] = [(root, np.eye(3), False)]
     while stack:
-        el, ctm = stack.pop()
+        el, ctm, marked = stack.pop()
         ns, kind = _name(el)
         if ns not in ("", SVG_NS):
             continue
@@ -177,6 +186,11 @@ def drawn_shapes(
         el_id = el.get("id") or None
         where = f"{source}: " + (f"{kind}#{el_id}" if el_id else f"{kind}[{counts[kind]}]")
         if kind in NOT_DRAWN or _hidden(el):
+            continue
+        marked = _vertex_markers(el, marked)
+        if kind in SHAPES and marked:
+            if notes is not None:
+                notes.append(f"{where}: has vertex markers (marker-mid), kept as it is")
             continue
         if el.get("transform"):
             try:
@@ -196,7 +210,7 @@ def drawn_shapes(
             ctm = numerics.affine(
                 ctm, np.array([[1, 0, x], [0, 1, y], [0, 0, 1]], dtype=np.float64)
             )
-        stack.extend((child, ctm) for child in reversed(el))
+        stack.extend((child, ctm, marked) for child in reversed(el))
 
 
 class _Walk:
@@ -352,6 +366,18 @@ def point_list(el: Element, where: str) -> NDArray[np.float64]:
 
 class _Kept(Exception):
     """The element is kept as it is (a curve, or nothing to draw)."""
+
+
+def _vertex_markers(el: Element, inherited: bool) -> bool:
+    """Whether ``el`` draws markers at its vertices: its ``marker-mid`` (or ``marker``)
+    by attribute or in its ``style``, else its parent's (markers are inherited)."""
+    value = el.get("marker-mid")
+    for name, declared in _MARKER.findall(el.get("style", "")):
+        if name.lower() == "marker-mid" or value is None:
+            value = declared
+    if value is None:
+        return inherited
+    return value.strip().lower() not in ("", "none")
 
 
 def _hidden(el: Element) -> bool:

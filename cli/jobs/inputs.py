@@ -53,8 +53,11 @@ def read(
         result = read_preserving(name, data, flatten_curves=job.flatten_curves, limits=limits)
     else:
         result = read_document(name, data, fmt, flatten_curves=job.flatten_curves, limits=limits)
+    reporter = reporter or Reporter.of(job)
     for warning in result.warnings:
-        (reporter or Reporter.of(job)).warn(warning)
+        reporter.warn(warning)
+    for note in result.notes:
+        reporter.info(note)
     return result.document
 
 

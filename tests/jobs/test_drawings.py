@@ -131,3 +131,39 @@ def test_corner_angle_in_the_config(tmp_path: Path, value: str, ok: bool) -> Non
     assert result.exit_code == (0 if ok else 2), result.output
     if not ok:
         assert "corner_angle: must be a number of degrees > 0, off or auto" in result.stderr
+
+
+MARKED = (
+    '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 60">'
+    '<defs><marker id="dot"><circle r="1"/></marker></defs>'
+    '<polyline id="a" marker-mid="url(#dot)" points="10,10 20,12 30,10 40,12 50,10"/>'
+    '<path id="b" style="fill:none;marker-mid:url(#dot)" d="M10 30 L20 32 L30 30 L40 32"/>'
+    '<g style="marker:url(#dot)"><path id="c" d="M10 50 L20 52 L30 50 L40 52"/>'
+    '<path id="d" marker-mid="none" d="M60 50 L70 52 L80 50 L90 52"/></g>'
+    "</svg>"
+)
+
+
+@pytest.mark.parametrize("command", [["refine"], ["smooth", "--tolerance", "0.5"]])
+def test_shapes_with_vertex_markers_keep_their_vertices(
+    tmp_path: Path, command: list[str]
+) -> None:
+    # A marker at every vertex (the US flag's 50 stars, Inkscape's dotted lines): refined,
+    # the markers multiplied by the hundred; smoothed, they vanished.
+    source, out = tmp_path / "m.svg", tmp_path / "out.svg"
+    source.write_text(MARKED)
+    result = CliRunner().invoke(cli, [*command, str(source), "-o", str(out), "-v"])
+    assert result.exit_code == 0, result.output
+    text = out.read_text()
+    for kept in (
+        '<polyline id="a" marker-mid="url(#dot)" points="10,10 20,12 30,10 40,12 50,10"/>',
+        '<path id="b" style="fill:none;marker-mid:url(#dot)" d="M10 30 L20 32 L30 30 L40 32"/>',
+        '<path id="c" d="M10 50 L20 52 L30 50 L40 52"/>',
+    ):
+        assert kept in text
+    assert '<path id="d" marker-mid="none" d="M60 50 L70 52 L80 50 L90 52"/>' not in text
+    notes = [line for line in result.stderr.splitlines() if "vertex markers" in line]
+    assert notes == [
+        f"circlesub: {source}: {kind}#{name}: has vertex markers (marker-mid), kept as it is"
+        for kind, name in (("polyline", "a"), ("path", "b"), ("path", "c"))
+    ]

@@ -87,10 +87,13 @@ class ReadResult:
     warnings : list of str
         One line each, already naming the file (``file.svg: skipped 2 circle elements
         ...``); the command prints them on stderr as ``circlesub: warning: <line>``.
+    notes : list of str
+        One line each, naming the file: what ``-v`` shows (an element kept as it is).
     """
 
     document: Document
     warnings: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
 
 class IdAllocator:
