@@ -490,6 +490,8 @@ def tag_edits(data: bytes, shaped: Shaped, new: dict[str, str]) -> list[tuple[in
     at = tag.end()
     pending = {k.encode(): _quoted(v) for k, v in new.items()}
     removed = {r.encode() for r in shaped.removed}
+    if shaped.to_path:  # a stray d on a polygon (Sodipodi's stars) is not drawn: replaced
+        removed.add(b"d")
     while (m := _ATTR.match(data, at)) is not None:
         at = m.end()
         key = m.group(2)

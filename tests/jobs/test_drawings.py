@@ -167,3 +167,25 @@ def test_shapes_with_vertex_markers_keep_their_vertices(
         f"circlesub: {source}: {kind}#{name}: has vertex markers (marker-mid), kept as it is"
         for kind, name in (("polyline", "a"), ("path", "b"), ("path", "c"))
     ]
+
+
+@pytest.mark.parametrize(
+    "command", [["refine", "--corner-angle", "off"], ["smooth", "--tolerance", "0.5"]]
+)
+def test_a_polygon_with_a_stray_d_gives_valid_xml(tmp_path: Path, command: list[str]) -> None:
+    # Sodipodi/Inkscape stars are polygons that also carry a d (mate's flags): written as
+    # a path, the element had two d attributes, which no XML parser accepts.
+    import xml.etree.ElementTree as ET
+
+    polygon = (
+        '<polygon id="p" points="10,10 40,12 30,40 12,35 5,20" d="M 1,1 L 2,2 Z" fill="red"/>'
+    )
+    source, out = tmp_path / "p.svg", tmp_path / "out.svg"
+    source.write_text(SVG.format(polygon))
+    result = CliRunner().invoke(cli, [*command, str(source), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    root = ET.fromstring(out.read_text())  # one d per element, or it does not parse
+    (element,) = (e for e in root.iter() if e.get("id") == "p")
+    assert element.get("fill") == "red"
+    if command[0] == "smooth":  # written as a path, with the fitted curve as its d
+        assert element.get("d").replace(" ", "").startswith("M10.")
