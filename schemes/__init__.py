@@ -65,7 +65,6 @@ if TYPE_CHECKING:
         corner_indices,
         join_pieces,
         split_at_corners,
-        typical_edge,
     )
     from circlesub.schemes.crossings import self_intersecting
     from circlesub.schemes.fit import Parameters, Path, Smoothed, smooth_stroke, smooth_strokes
@@ -88,7 +87,6 @@ _LAZY = {
     "corner_indices": "corners",
     "join_pieces": "corners",
     "split_at_corners": "corners",
-    "typical_edge": "corners",
     "self_intersecting": "crossings",
     "Simplified": "simplification",
     "simplify": "simplification",
@@ -158,6 +156,5 @@ __all__ = [
     "smooth_strokes",
     "split_at_corners",
     "subdivide",
-    "typical_edge",
     "validate",
 ]

@@ -11,14 +11,14 @@ closed polyline that starts at its first corner.
 Consecutive repeated points are dropped before the angles are taken (a zero-length edge
 has no direction), as the core's gate would drop them.
 
-Drawn shapes (``sampling`` given: the typical edge length of the drawing, the median of
-its edges) keep their straight edges too: an edge :data:`LONG` times longer than the
-shorter of its neighbours and than the drawing's typical edge is a line of the drawing,
-not a sample of a curve, so both its ends are corners, whatever the turn there (a
-flag's diagonal band meets its border at 27 degrees; refined with its neighbours, it
-bowed into an arc). And an edge shorter than :data:`TINY` of its polyline's median
-edge (an editor's 0.001-long closing segment) is no edge: its end point is dropped like a
-repeat, so that its arbitrary direction does not hide a corner.
+Drawn shapes (``drawing`` given: the page's diagonal) keep their straight edges too: an
+edge :data:`LONG` times longer than the shorter of its neighbours, or longer than
+:data:`LONG_SHARE` of the page, is a line of the drawing, not a sample of a curve, so
+both its ends are corners, whatever the turn there (a flag's diagonal band meets its
+border at 27 degrees, a box's flap turns by 25: refined with their neighbours, they
+bowed into arcs). And an edge shorter than :data:`TINY` of the page (an editor's
+0.001-long closing segment in a 24-unit icon) is no edge: its end point is dropped like
+a repeat, so that its arbitrary direction does not hide a corner.
 """
 
 from __future__ import annotations
@@ -31,11 +31,14 @@ from numpy.typing import NDArray
 
 from circlesub.schemes import numerics
 
-#: An edge this many times longer than its shorter neighbour and the drawing's typical
-#: edge is a straight line of the drawing (its ends are corners).
+#: An edge this many times longer than its shorter neighbour is a straight line of the
+#: drawing (its ends are corners).
 LONG = 4.0
-#: An edge shorter than this share of its polyline's median edge is not an edge.
-TINY = 0.01
+#: So is an edge longer than this share of the drawing's size (its page's diagonal).
+LONG_SHARE = 0.05
+#: An edge shorter than this share of the drawing's size is not an edge: a hundredth of
+#: a pixel at 96 pixels.
+TINY = 1e-4
 
 
 @dataclass(frozen=True)
@@ -71,22 +74,21 @@ def corner_indices(points: NDArray[np.float64], closed: bool, degrees: float) ->
 
 
 def split_at_corners(
-    points: NDArray[np.float64], closed: bool, degrees: float, sampling: float | None = None
+    points: NDArray[np.float64], closed: bool, degrees: float, drawing: float | None = None
 ) -> list[NDArray[np.intp]] | None:
     """The rows of ``points`` of each piece it is cut into at its corners (sharing the
     corners); None where it has no corner.
 
     A closed polyline is cut corner to corner, its last piece wrapping round to the
     first corner; consecutive repeats (and a closed polyline's closing repeat) are left
-    out of the pieces. With ``sampling`` (a drawing's typical edge length), the ends of
-    its long edges are corners too and its tiny edges are dropped (module docstring).
+    out of the pieces. In a drawing (``drawing``: its size, the page's diagonal, in the
+    units of ``points``), the ends of its long edges are corners too and its tiny edges
+    are dropped (module docstring).
     """
     keep = np.ones(len(points), dtype=bool)
-    tiny = 0.0
+    tiny = 0.0 if drawing is None else TINY * drawing
+    step = numerics.norm(np.diff(points, axis=0)) if len(points) > 1 else np.zeros(0)
     if len(points) > 1:
-        step = numerics.norm(np.diff(points, axis=0))
-        if sampling is not None and (step > 0).any():
-            tiny = TINY * float(np.median(step[step > 0]))
         keep[1:] = step > tiny
     if closed and keep.sum() > 1:
         kept = points[keep]
@@ -100,11 +102,11 @@ def split_at_corners(
     corners = np.zeros(0, np.intp)
     if points.ndim == 2:
         corners = corner_indices(points[keep], closed, degrees)
-        if sampling is not None:
-            corners = np.union1d(corners, long_edge_ends(points[keep], closed, sampling))
+        if drawing is not None:
+            corners = np.union1d(corners, long_edge_ends(points[keep], closed, drawing))
     if len(corners) == 0:
         # One open piece without its tiny edges (more than repeats: those the core drops).
-        distinct = 1 + int((step > 0).sum()) if len(points) > 1 else len(points)
+        distinct = 1 + int((step > 0).sum())
         dropped = tiny > 0 and int(keep.sum()) < distinct
         return [np.flatnonzero(keep)] if dropped and not closed else None
     index = np.flatnonzero(keep)
@@ -121,9 +123,10 @@ def split_at_corners(
     return [index[span] for span in spans]
 
 
-def long_edge_ends(points: NDArray[np.float64], closed: bool, sampling: float) -> NDArray[np.intp]:
+def long_edge_ends(points: NDArray[np.float64], closed: bool, size: float) -> NDArray[np.intp]:
     """Indices of the interior vertices (open) or of all vertices (closed) that end an
-    edge :data:`LONG` times longer than its shorter neighbour and than ``sampling``."""
+    edge :data:`LONG` times longer than its shorter neighbour, or longer than
+    :data:`LONG_SHARE` of ``size``."""
     n = len(points)
     if n < 3:
         return np.zeros(0, dtype=np.intp)
@@ -135,19 +138,10 @@ def long_edge_ends(points: NDArray[np.float64], closed: bool, sampling: float) -
         before = np.r_[np.inf, length[:-1]]
         after = np.r_[length[1:], np.inf]
         shorter = np.minimum(before, after)
-    long = (length > LONG * shorter) & (length > LONG * sampling)
+    long = (length > LONG * shorter) | (length > LONG_SHARE * size)
     ends = np.flatnonzero(long)
     found = np.union1d(ends, (ends + 1) % n if closed else ends + 1)
     return found if closed else found[(found > 0) & (found < n - 1)]
-
-
-def typical_edge(polylines: list[NDArray[np.float64]]) -> float | None:
-    """The median length of the non-zero edges of ``polylines`` (a drawing's sampling);
-    None where there is none."""
-    lengths = [numerics.norm(np.diff(p, axis=0)) for p in polylines if len(p) > 1 and p.ndim == 2]
-    every = np.concatenate(lengths) if lengths else np.zeros(0)
-    every = every[np.isfinite(every) & (every > 0)]
-    return float(np.median(every)) if len(every) else None
 
 
 def join_pieces(

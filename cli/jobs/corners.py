@@ -7,6 +7,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from circlesub.io.readers.svg_transform import apply
+from circlesub.io.svgdoc import SvgSource
 from circlesub.jobs.job import Result
 from circlesub.model import Document, Polyline
 from circlesub.schemes import (
@@ -14,8 +16,8 @@ from circlesub.schemes import (
     Join,
     arc_length_and_curvature,
     join_pieces,
+    numerics,
     split_at_corners,
-    typical_edge,
 )
 
 
@@ -27,10 +29,10 @@ def split(
     out: list[Polyline] = []
     piece_closed: list[bool] = []
     joins: list[Join] = []
-    sampling = typical_edge([p.points for p in document.polylines]) if drawn else None
-    for poly, c in zip(document.polylines, closed, strict=True):
+    sizes = page_sizes(document) if drawn else [None] * len(document.polylines)
+    for poly, c, size in zip(document.polylines, closed, sizes, strict=True):
         first = len(out)
-        cut = split_at_corners(poly.points, c, degrees, sampling)
+        cut = split_at_corners(poly.points, c, degrees, size)
         if cut is None:
             out.append(poly)
             piece_closed.append(c)
@@ -49,6 +51,39 @@ def split(
             piece_closed.append(False)
         joins.append(Join(first, len(out), c, True))
     return replace(document, polylines=out), piece_closed, joins
+
+
+def page_sizes(document: Document) -> list[float | None]:
+    """Per polyline of an SVG document, its page's diagonal in the polyline's own units
+    (its element's transform undone): what its edges are long or tiny against. The page
+    is the root ``viewBox``, else the drawing's bounding box."""
+    scales = [1.0] * len(document.polylines)  # read with transforms applied
+    mapped = [p.points for p in document.polylines]
+    origin = document.origin
+    if isinstance(origin, SvgSource):  # points in their elements' units
+        ctms = [origin.elements[run.element].ctm for run in origin.runs]
+        scales = [float(np.sqrt(abs(m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]))) for m in ctms]
+        mapped = [apply(m, p) for m, p in zip(ctms, mapped, strict=True)]
+    page = _view_box_diagonal(document)
+    if page is None:
+        drawn = [p for p in mapped if len(p) and p.ndim == 2 and np.isfinite(p).all()]
+        if not drawn:
+            return [None] * len(scales)
+        low = np.min([p.min(axis=0) for p in drawn], axis=0)
+        high = np.max([p.max(axis=0) for p in drawn], axis=0)
+        page = 2 * float(numerics.norm(high / 2 - low / 2))
+    return [page / scale if scale > 0 and page > 0 else None for scale in scales]
+
+
+def _view_box_diagonal(document: Document) -> float | None:
+    """The diagonal of an SVG document's ``viewBox``; None without a usable one."""
+    box = (document.canvas.view_box or "") if document.canvas is not None else ""
+    try:
+        width, height = (float(v) for v in box.replace(",", " ").split()[2:4])
+    except ValueError:
+        return None
+    size = float(np.sqrt(width * width + height * height))
+    return size if np.isfinite(size) and size > 0 else None
 
 
 def unsplit(result: Result, joins: list[Join], whole: Document) -> Result:
