@@ -111,9 +111,7 @@ def run_shared(
             futures = [pool.submit(_answer_for, part) for part in parts[1:]]
         except OSError as error:  # the fork failed (too many processes, no memory)
             reason = error.strerror or str(error)
-            raise CliError(
-                f"cannot start the --jobs workers: {reason}; try fewer --jobs"
-            ) from None
+            raise CliError(f"cannot start the workers: {reason}; try fewer", "--jobs") from None
         processes = multiprocessing.active_children()  # kept: their exit codes, later
         first = work(parts[0])
         _wait_alive(futures, processes, parts[1:], names)
@@ -152,9 +150,10 @@ def _wait_alive(
             if now - since >= STOPPED_SECONDS:
                 held = [p for f, p in zip(futures, parts, strict=True) if not f.done()]
                 raise CliError(
-                    f"a --jobs worker process (pid {process.pid}) has been stopped for "
+                    f"a worker process (pid {process.pid}) has been stopped for "
                     f"{STOPPED_SECONDS:g} s; nothing written; its share was one of: "
-                    + _listed(held, names)
+                    + _listed(held, names),
+                    "--jobs",
                 )
 
 
@@ -182,8 +181,9 @@ def _answer(future: Future[bytes], part: range, names: Sequence[str]) -> Any:
         data = future.result()
     except BrokenProcessPool:
         raise CliError(
-            "a --jobs worker process ended before it answered (killed, or out of memory?); "
-            f"nothing written; its share: {_listed([part], names)}"
+            "a worker process ended before it answered (killed, or out of memory?); "
+            f"nothing written; its share: {_listed([part], names)}",
+            "--jobs",
         ) from None
     raised, value, said = pickle.loads(data)
     if said:

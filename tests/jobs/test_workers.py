@@ -115,7 +115,7 @@ def test_a_worker_that_dies_is_one_line_naming_its_inputs_and_nothing_is_written
     shared = refine(paths, tmp_path / "shared", "-j", "2")
     assert shared.exit_code == 1
     assert one_error_line(shared) == (
-        "circlesub: error: a --jobs worker process ended before it answered (killed, or out "
+        "circlesub: error: --jobs: a worker process ended before it answered (killed, or out "
         f"of memory?); nothing written; its share: {paths[2]}, {paths[3]}"
     )
     assert written(tmp_path / "shared") == {}
@@ -164,8 +164,8 @@ def test_a_failed_fork_is_a_clear_error(tmp_path: Path, monkeypatch: pytest.Monk
     shared = refine(paths, tmp_path / "shared", "-j", "2")
     assert shared.exit_code == 1
     assert one_error_line(shared) == (
-        "circlesub: error: cannot start the --jobs workers: Resource temporarily "
-        "unavailable; try fewer --jobs"
+        "circlesub: error: --jobs: cannot start the workers: Resource temporarily "
+        "unavailable; try fewer"
     )
     assert written(tmp_path / "shared") == {}
 
