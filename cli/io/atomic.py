@@ -67,8 +67,19 @@ with the file at its path (:mod:`circlesub.io.check`), and only files can be out
 Permissions: a new file gets ``0o666 & ~umask``, as ``open()`` would give it (the
 temporary is created ``0o600``, as by ``mkstemp``, hence a ``chmod``); an existing
 target keeps its ``rwx`` bits, not its setuid, setgid or sticky bits (as a write by
-another user would clear them), nor its owner or group.  A symlink target is followed:
-the file it points to is replaced and the link stays.
+another user would clear them), nor its owner or group.
+
+Symbolic links: nothing is written through a link that was not given as the output
+path itself.  A path given that is a link is followed (the file it points to is
+replaced, the link stays), except in a world-writable sticky directory (``/tmp``) when
+the link belongs to neither this user nor the directory's owner: refused, the rule of
+Linux's ``fs.protected_symlinks``, which ``open()`` would apply but a rename onto the
+resolved path does not.  A name circlesub makes inside an output directory
+(``-o DIR/`` and the input's name, ``add(..., in_folder=True)``) that is a link is
+refused, naming it, as ``install`` and ``rsync --safe-links`` refuse.  Temporaries are
+made by ``mkstemp`` (``O_EXCL``) and renamed onto a name, which replaces a link put
+there since rather than following it; a character device or FIFO is opened with
+``O_NOFOLLOW`` unless its path was given as a link.
 """
 
 from __future__ import annotations
@@ -90,12 +101,12 @@ import tempfile
 import termios
 import threading
 import time
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from types import FrameType, TracebackType
 from typing import BinaryIO, Protocol
 
-from circlesub.errors import BrokenPipe, CliError, ConfigError, Terminated, shown
+from circlesub.errors import BrokenPipe, CliError, ConfigError, Terminated, cut, shown
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -166,6 +177,7 @@ class Target:
     kind: str
     path: str  # the file replaced or written (symlinks followed); STDOUT for stdout
     fd: int = -1
+    link: bool = False  # the path was given as a symbolic link (then followed)
 
 
 @dataclass
@@ -246,20 +258,25 @@ class AtomicOutputs:
 
     # ------------------------------------------------------------------ registering
 
-    def add(self, path: str | os.PathLike[str], content: Content) -> None:
+    def add(
+        self, path: str | os.PathLike[str], content: Content, *, in_folder: bool = False
+    ) -> None:
         """Register one output: a file path or ``"-"`` (stdout), and its content.
+
+        ``in_folder``: the path's name was made by circlesub inside an output directory
+        (``-o DIR/``), not given; a symbolic link there is refused (:func:`classify`).
 
         Raises
         ------
         ConfigError
             If the output directory does not exist, the path is a directory, a block
-            device or a socket, or the same file is given twice (checked now, before any
-            work is done).
+            device, a socket or a link refused (:func:`classify`), or the same file is
+            given twice (checked now, before any work is done).
         """
         if self._done:
             raise RuntimeError("outputs were already written")
         given = os.fspath(path)
-        target = classify(given, self._folders)
+        target = classify(given, self._folders, in_folder=in_folder)
         if self._check is not None:
             refuse_stream(given, target)
         _refuse_twice(target, given, self._targets)
@@ -362,7 +379,11 @@ class AtomicOutputs:
                 except OSError as error:
                     raise _os_error(error, files[0]) from error
             for output, data in streams:  # before any rename: a failure here keeps the files
-                _write_stream(output, data)
+                if output.target.kind == "device":
+                    _write_device(output, data)
+                else:
+                    _write_stream(output, data)
+            directories = sorted({os.path.dirname(o.path) for o in files})
             with self._deferred_signals():
                 for k, output in enumerate(files):
                     try:
@@ -370,7 +391,7 @@ class AtomicOutputs:
                     except OSError as error:
                         raise _os_error(error, output) from error
                     del temps[k]
-                for directory in sorted({os.path.dirname(o.path) for o in files}):
+                for directory in directories:
                     _fsync_directory(directory)
         finally:
             with self._deferred_signals():
@@ -393,8 +414,9 @@ class AtomicOutputs:
                 file.flush()
                 if sync:
                     os.fsync(file.fileno())
-            try:
-                mode = os.stat(output.path).st_mode & 0o777  # not setuid, setgid, sticky
+            try:  # not through a link put there since (nor setuid, setgid, sticky)
+                info = os.stat(output.path, follow_symlinks=False)
+                mode = mode_new if stat.S_ISLNK(info.st_mode) else info.st_mode & 0o777
             except FileNotFoundError:
                 mode = mode_new
             os.chmod(temps[k], mode)
@@ -537,20 +559,36 @@ def realpath(path: str, folders: dict[str, str] | None = None) -> str:
     return os.path.realpath(joined) if os.path.islink(joined) else joined
 
 
-def classify(path: str | os.PathLike[str], folders: dict[str, str] | None = None) -> Target:
+def classify(
+    path: str | os.PathLike[str],
+    folders: dict[str, str] | None = None,
+    *,
+    in_folder: bool = False,
+) -> Target:
     """Where an output at ``path`` goes (see the module docstring), checked.
+
+    ``in_folder``: the name was made inside an output directory (``-o DIR/`` and the
+    input's name), not given; a symbolic link there is refused. A link given as the
+    path itself is followed, unless it lies in a world-writable sticky directory and
+    belongs to neither this user nor the directory's owner (the rule of Linux's
+    ``fs.protected_symlinks``, which a rename onto the resolved path would bypass).
 
     Raises
     ------
     ConfigError
-        If the output directory does not exist, or the path is a directory, a block
-        device, a socket, or stdin.
+        If the path is empty, the output directory does not exist, the path is a
+        directory, a block device, a socket, stdin, or a link refused as above.
 
     ``folders`` is :func:`realpath`'s cache.
     """
     given = os.fspath(path)
     if given == STDOUT:
         return Target("stdout", STDOUT)
+    if given == "":
+        raise ConfigError("the output path is empty (give a file, DIR/ or - for stdout)", "''")
+    link = os.path.islink(given)
+    if link:
+        _refuse_link(given, in_folder)
     fd = _descriptor(given)
     if fd == 1:
         return Target("stdout", STDOUT)
@@ -577,19 +615,47 @@ def classify(path: str | os.PathLike[str], folders: dict[str, str] | None = None
                     where=shown(given),
                 )
             raise ConfigError(f"output directory does not exist: {shown(directory)}")
-        return Target("file", real)
+        return Target("file", real, link=link)
     if stat.S_ISDIR(mode):
         raise ConfigError("output is a directory", where=shown(given))
     if stat.S_ISREG(mode):
-        return Target("file", real)
+        return Target("file", real, link=link)
     if stat.S_ISCHR(mode) or stat.S_ISFIFO(mode):
-        return Target("device", real)
+        return Target("device", real, link=link)
     what = "a block device" if stat.S_ISBLK(mode) else "a socket" if stat.S_ISSOCK(mode) else None
     raise ConfigError(
         f"output is {what or 'not a file'}; circlesub writes files, character devices "
         "and FIFOs only",
         where=shown(given),
     )
+
+
+def _refuse_link(given: str, in_folder: bool) -> None:
+    """Refuse the symbolic link ``given`` as an output, where it must not be followed
+    (:func:`classify`)."""
+    try:
+        to = f" (to {shown(cut(os.readlink(given)))})"
+    except OSError:
+        to = ""
+    if in_folder:
+        raise ConfigError(
+            f"output is a symbolic link{to}; circlesub does not write through a link "
+            "inside an output directory (remove it, or give the link itself as the output)",
+            where=shown(given),
+        )
+    directory = os.path.dirname(given) or "."
+    try:
+        folder, owner = os.stat(directory), os.lstat(given).st_uid
+    except OSError:
+        return
+    sticky = folder.st_mode & stat.S_ISVTX and folder.st_mode & stat.S_IWOTH
+    if sticky and owner not in (os.geteuid(), folder.st_uid):
+        raise ConfigError(
+            f"output is a symbolic link{to} in a world-writable sticky directory, owned by "
+            f"user {owner}, neither you nor the directory's owner; not followed (as the "
+            "kernel's fs.protected_symlinks would not)",
+            where=shown(given),
+        )
 
 
 def check_target(path: str | os.PathLike[str]) -> str:
@@ -644,12 +710,13 @@ def refuse_streams(plans: Sequence[tuple[str, str | None]]) -> None:
             refuse_stream(curvature, classify(curvature, folders), "--curvature")
 
 
-def check_targets(paths: list[str]) -> None:
-    """:func:`classify` for each path; refuses a file (or stdout) given twice."""
+def check_targets(paths: list[str], in_folder: Collection[str] = ()) -> None:
+    """:func:`classify` for each path (those in ``in_folder`` named inside an output
+    directory); refuses a file (or stdout) given twice."""
     seen: set[str] = set()
     folders: dict[str, str] = {}
     for given in paths:
-        _refuse_twice(classify(given, folders), given, seen)
+        _refuse_twice(classify(given, folders, in_folder=given in in_folder), given, seen)
 
 
 def _identity(path: str, folders: dict[str, str]) -> tuple[str, tuple[int, int] | None]:
@@ -721,6 +788,25 @@ def _fsync_directory(directory: str) -> None:
             os.fsync(fd)
         finally:
             os.close(fd)
+
+
+def _write_device(output: _Output, data: bytes) -> None:
+    """Write all of ``data`` to a character device or FIFO, opened in place (never
+    created or truncated), and not through a link unless one was given as the path."""
+    nofollow = 0 if output.target.link else getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(output.path, os.O_WRONLY | getattr(os, "O_NOCTTY", 0) | nofollow)
+    except OSError as error:
+        if error.errno == errno.ELOOP and nofollow:
+            raise CliError(
+                "cannot write output: it became a symbolic link; not followed",
+                where=shown(output.shown),
+            ) from None
+        raise _os_error(error, output) from error
+    try:
+        _write_stream(_Output(output.shown, Target("fd", output.path, fd), output.content), data)
+    finally:
+        os.close(fd)
 
 
 def _write_stream(output: _Output, data: bytes) -> None:

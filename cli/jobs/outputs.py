@@ -63,12 +63,35 @@ def _inside(folder: str, name: str, flag: str) -> str:
     return str(Path(folder) / name)
 
 
+def in_folders(job: Job, plans: list[tuple[str, str | None]]) -> set[str]:
+    """The outputs of ``plans`` whose names circlesub made inside an output directory
+    (``-o DIR/``, several inputs), not given: no symbolic link is followed there."""
+    many = len(job.inputs) > 1
+    made: set[str] = set()
+    for output, curvature in plans:
+        if many or _folder(job.output):
+            made.add(output)
+        if curvature is not None and (many or _folder(job.curvature or "")):
+            made.add(curvature)
+    return made
+
+
+def _refuse_empty(plans: list[tuple[str, str | None]]) -> None:
+    """An empty ``-o ''`` or ``--curvature ''`` is no path (it would mean this folder)."""
+    for output, curvature in plans:
+        for path, flag in ((output, "--output"), (curvature, "--curvature")):
+            if path == "":
+                raise ConfigError("the path is empty (give a file, DIR/ or - for stdout)", flag)
+
+
 def _checked(plans: list[tuple[str, str | None]], job: Job) -> list[tuple[str, str | None]]:
     """``plans``, once every target can be written, or with ``--check`` compared (only
     files can be), before any input is read."""
     from circlesub.io.atomic import check_targets
 
-    check_targets([path for pair in plans for path in pair if path is not None])
+    _refuse_empty(plans)
+    paths = [path for pair in plans for path in pair if path is not None]
+    check_targets(paths, in_folders(job, plans))
     if job.check or job.diff:
         from circlesub.io.atomic import refuse_streams
 
@@ -90,5 +113,6 @@ def check_outputs(
     """Refuse outputs that would overwrite an input or the config (before any reading)."""
     from circlesub.io.atomic import check_not_inputs
 
+    _refuse_empty(plans)
     sources = [*inputs, *([config_path] if config_path else [])]
     check_not_inputs([path for pair in plans for path in pair], sources)

@@ -562,6 +562,68 @@ def test_dangling_symlink_as_output(tmp_path: Path, arc: Path) -> None:
     )
 
 
+@pytest.mark.parametrize("several", [False, True])
+def test_a_link_inside_the_output_folder_is_refused(
+    tmp_path: Path, arc: Path, several: bool
+) -> None:
+    """``-o d/`` where ``d/arc.svg`` (the name made from the input's) is a link out of
+    the folder: refused by name before anything is read, the file outside untouched;
+    so is a link at the curvature table's made name."""
+    (tmp_path / "victim").mkdir()
+    victim = tmp_path / "victim" / "v.svg"
+    victim.write_text(SECRET)
+    folder = tmp_path / "d"
+    folder.mkdir()
+    (folder / "arc.svg").symlink_to("../victim/v.svg")
+    inputs = [arc]
+    if several:
+        other = tmp_path / "other.csv"
+        other.write_text(ARC)
+        inputs.append(other)
+    line = one_error_line(refine(*inputs, "-o", f"{folder}/"))
+    assert line.startswith(
+        f"circlesub: error: {folder / 'arc.svg'}: output is a symbolic link (to ../victim/v.svg)"
+    )
+    assert victim.read_text() == SECRET
+    assert sorted(p.name for p in folder.iterdir()) == ["arc.svg"]
+    (folder / "arc.svg").unlink()
+    (folder / "arc-curvature.csv").symlink_to("../victim/v.svg")
+    line = one_error_line(refine(*inputs, "-o", f"{folder}/", "--curvature", f"{folder}/"))
+    assert line.startswith(f"circlesub: error: {folder / 'arc-curvature.csv'}: output is a")
+    assert victim.read_text() == SECRET
+    result = refine(arc, "-o", folder / "arc-curvature.csv", "--format", "csv")
+    assert result.exit_code == 0, result.stderr  # given as the path itself: followed
+    assert victim.read_text().startswith("polyline,index,x,y")
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to plant another user's link")
+def test_root_does_not_follow_a_link_planted_in_a_sticky_folder(tmp_path: Path, arc: Path) -> None:
+    """Root writing ``-o st/out.svg`` in a world-writable sticky folder where another
+    user put a link to a root-owned file: refused (fs.protected_symlinks' rule)."""
+    victim = tmp_path / "shadow"
+    victim.write_text(SECRET)
+    sticky = tmp_path / "st"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    link = sticky / "out.svg"
+    link.symlink_to(victim)
+    os.lchown(link, 65534, 65534)
+    line = one_error_line(refine(arc, "-o", link))
+    assert line.startswith(f"circlesub: error: {link}: output is a symbolic link (to ")
+    assert "world-writable sticky directory, owned by user 65534" in line
+    assert victim.read_text() == SECRET
+
+
+@pytest.mark.parametrize("flag", ["-o", "--curvature"])
+def test_an_empty_output_path_names_its_option(tmp_path: Path, arc: Path, flag: str) -> None:
+    args = ["-o", tmp_path / "out.svg"] if flag == "--curvature" else []
+    assert one_error_line(refine(arc, *args, flag, "")) == (
+        f"circlesub: error: {'--output' if flag == '-o' else flag}: the path is empty "
+        "(give a file, DIR/ or - for stdout)"
+    )
+    assert list(tmp_path.iterdir()) == [arc]
+
+
 def test_block_devices_are_refused(
     tmp_path: Path, arc: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

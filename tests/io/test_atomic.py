@@ -560,3 +560,95 @@ def test_realpath_with_its_folder_cache_is_os_realpath(
     folders: dict[str, str] = {}
     for _ in range(2):  # the second time from the cache
         assert [atomic.realpath(p, folders) for p in paths] == [os.path.realpath(p) for p in paths]
+
+
+# ------------------------------------------------------------------ symbolic links
+
+
+def test_a_link_inside_an_output_folder_is_refused(tmp_path: Path) -> None:
+    """A name made inside ``-o DIR/`` that is a link (here out of the folder) is named
+    and refused, as ``install`` and ``rsync --safe-links`` refuse; the file it points
+    to is untouched. Given as the path itself, the same link is followed."""
+    (tmp_path / "victim").mkdir()
+    victim = tmp_path / "victim" / "v.svg"
+    victim.write_text("victim")
+    (tmp_path / "d").mkdir()
+    link = tmp_path / "d" / "a.svg"
+    link.symlink_to("../victim/v.svg")
+    with pytest.raises(ConfigError) as caught:
+        atomic.check_targets([str(link)], {str(link)})
+    line = caught.value.line()
+    assert line.startswith(f"circlesub: error: {link}: output is a symbolic link (to ../victim")
+    with pytest.raises(ConfigError, match="symbolic link"), atomic_outputs() as outputs:
+        outputs.add(link, "new", in_folder=True)
+    assert victim.read_text() == "victim"
+    assert leftovers(tmp_path / "d") == []
+    with atomic_outputs() as outputs:  # given: followed, the link kept
+        outputs.add(link, "new")
+    assert link.is_symlink() and victim.read_text() == "new"
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to plant another user's link")
+def test_another_users_link_in_a_sticky_folder_is_not_followed(tmp_path: Path) -> None:
+    """Linux's fs.protected_symlinks: in a world-writable sticky directory a link is
+    followed only when owned by the follower or by the directory's owner. circlesub
+    resolves the link and renames onto its target, which the kernel does not check,
+    so it applies the rule itself."""
+    victim = tmp_path / "root-owned.svg"
+    victim.write_text("root's")
+    sticky = tmp_path / "st"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    link = sticky / "out.svg"
+    link.symlink_to("../root-owned.svg")
+    os.lchown(link, 65534, 65534)  # planted by "nobody"
+    with pytest.raises(ConfigError) as caught, atomic_outputs() as outputs:
+        outputs.add(link, "new")
+    assert caught.value.line().startswith(
+        f"circlesub: error: {link}: output is a symbolic link (to ../root-owned.svg) in a "
+        "world-writable sticky directory, owned by user 65534"
+    )
+    assert victim.read_text() == "root's"
+    os.chown(sticky, 65534, 65534)  # the directory's owner's own link: followed
+    with atomic_outputs() as outputs:
+        outputs.add(link, "dir owner's")
+    assert victim.read_text() == "dir owner's"
+    os.chown(sticky, 0, 0)
+    os.lchown(link, os.geteuid(), os.getegid())  # the caller's own link: followed
+    with atomic_outputs() as outputs:
+        outputs.add(link, "mine")
+    assert victim.read_text() == "mine" and link.is_symlink()
+
+
+def test_a_fifo_replaced_by_a_link_is_not_written_through(tmp_path: Path) -> None:
+    """A FIFO (or device) is opened in place with O_NOFOLLOW when the path was not
+    given as a link: one swapped for a link after the check does not get the bytes
+    written into the file it points to."""
+    victim = tmp_path / "victim.txt"
+    victim.write_text("victim")
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(CliError) as caught, atomic_outputs() as outputs:
+        outputs.add(fifo, "new")
+        fifo.unlink()
+        fifo.symlink_to(victim)
+    assert caught.value.line() == (
+        f"circlesub: error: {fifo}: cannot write output: it became a symbolic link; not followed"
+    )
+    assert victim.read_text() == "victim"
+
+
+def test_a_link_given_to_a_device_is_followed(tmp_path: Path) -> None:
+    link = tmp_path / "null"
+    link.symlink_to(os.devnull)
+    with atomic_outputs() as outputs:
+        outputs.add(link, "gone")
+    assert link.is_symlink()
+
+
+def test_an_empty_path_is_refused_by_name() -> None:
+    with pytest.raises(ConfigError) as caught:
+        atomic.classify("")
+    assert caught.value.line() == (
+        "circlesub: error: '': the output path is empty (give a file, DIR/ or - for stdout)"
+    )
