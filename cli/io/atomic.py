@@ -46,6 +46,16 @@ before the block (the jobs render every output first): an exception raised by a
 signal inside an import can be lost ("Exception ignored ...") or turned into another
 error.
 
+Concurrent runs: the renames of one commit happen under an exclusive advisory lock
+(:func:`fcntl.flock`) on each output directory, taken in sorted order (two runs cannot
+deadlock) and held until the last rename and directory fsync.  Runs writing the same
+files are serialised, not refused: each commits whole, the last one's set of outputs is
+what stays, never ``out.svg`` of one run beside ``curv.csv`` of another.  Only the
+commit waits (rendering and the temporaries are written in parallel); streams take no
+lock; a directory that cannot be opened or locked (no read permission, a file system
+without ``flock``) is written unlocked, as before; the lock is advisory, so other
+programs writing there are not held back.
+
 Limits: each rename is atomic, the set of renames is not -- should a rename itself fail
 (very unlikely once the temporaries exist in the same directory), the outputs already
 renamed stay and the rest keep their old contents.  Deferral works from the main thread
@@ -107,6 +117,11 @@ from types import FrameType, TracebackType
 from typing import BinaryIO, Protocol
 
 from circlesub.errors import BrokenPipe, CliError, ConfigError, Terminated, cut, shown
+
+try:
+    import fcntl
+except ImportError:  # not a POSIX system: no locks
+    fcntl = None  # type: ignore[assignment]
 
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
@@ -384,7 +399,7 @@ class AtomicOutputs:
                 else:
                     _write_stream(output, data)
             directories = sorted({os.path.dirname(o.path) for o in files})
-            with self._deferred_signals():
+            with _locked(directories), self._deferred_signals():
                 for k, output in enumerate(files):
                     try:
                         os.replace(temps[k], output.path)
@@ -807,6 +822,29 @@ def _write_device(output: _Output, data: bytes) -> None:
         _write_stream(_Output(output.shown, Target("fd", output.path, fd), output.content), data)
     finally:
         os.close(fd)
+
+
+@contextlib.contextmanager
+def _locked(directories: Sequence[str]) -> Iterator[None]:
+    """Hold an exclusive advisory lock (:func:`fcntl.flock`) on each of ``directories``,
+    taken in sorted order (two runs cannot deadlock), so that runs writing into the same
+    directories rename their outputs one run after the other. A directory that cannot
+    be opened or locked (no read permission, a file system without flock) is not locked."""
+    fds: list[int] = []
+    try:
+        for directory in sorted(directories):
+            try:
+                fd = os.open(directory or ".", os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+            except OSError:
+                continue
+            fds.append(fd)
+            if fcntl is not None:
+                with contextlib.suppress(OSError):
+                    fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        for fd in fds:
+            os.close(fd)  # closing the last descriptor releases its lock
 
 
 def _write_stream(output: _Output, data: bytes) -> None:

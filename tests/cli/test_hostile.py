@@ -461,6 +461,85 @@ def test_signal_mid_run_keeps_the_old_outputs(
     assert leftovers(tmp_path) == []
 
 
+# ------------------------------------------------------------------ concurrent runs
+
+#: Runs circlesub with os.replace and os.fsync wrapped to force the interleaving that
+#: mixes two runs' pairs: FIRST renames its first output, then waits for SECOND (ready:
+#: its temporaries fsynced) to rename both of its outputs, then renames its second one.
+#: Without a lock that leaves SECOND's out.svg beside FIRST's curv.csv; with the lock,
+#: the one that took it second waits on it, the other gives up waiting (RACE_WAIT) and
+#: both commit whole.
+RACE = """
+import os, runpy, sys, time
+role, marks, wait = sys.argv.pop(1), sys.argv.pop(1), float(sys.argv.pop(1))
+real_replace, real_fsync, renamed, synced = os.replace, os.fsync, [0], [0]
+def mark(name):
+    open(os.path.join(marks, name), "w").close()
+def wait_for(name, limit):
+    end = time.monotonic() + limit
+    while not os.path.exists(os.path.join(marks, name)) and time.monotonic() < end:
+        time.sleep(0.002)
+def fsync(fd):
+    real_fsync(fd)
+    synced[0] += 1
+    if role == "second" and synced[0] == 2 and not renamed[0]:
+        mark("second-ready")
+def replace(src, dst):
+    if role == "second" and not renamed[0]:
+        wait_for("first-renamed", wait)  # unless SECOND holds the lock, FIRST waiting
+    real_replace(src, dst)
+    renamed[0] += 1
+    if role == "first" and renamed[0] == 1:
+        mark("first-renamed")
+        wait_for("second-ready", 60)
+        wait_for("second-done", wait)
+    if role == "second" and renamed[0] == 2:
+        mark("second-done")
+os.replace, os.fsync = replace, fsync
+sys.argv[0] = "circlesub"
+runpy.run_module("circlesub", run_name="__main__", alter_sys=True)
+"""
+
+#: Seconds one run waits for the other's renames: long enough for them (milliseconds)
+#: when no lock holds it back; with the lock, each run of the test waits this long.
+RACE_WAIT = 0.3
+
+
+def test_concurrent_runs_commit_one_after_the_other(tmp_path: Path) -> None:
+    """Two runs with different inputs writing the same out.svg and curv.csv at once:
+    the pair on disk comes from one run (the renames are serialised by a lock on the
+    output directory), never out.svg of one beside curv.csv of the other."""
+    sources = []
+    for k, text in enumerate([ARC, ARC.replace("0.6", "0.9")]):
+        sources.append(tmp_path / f"in{k}.csv")
+        sources[-1].write_text(text)
+    out, curv = tmp_path / "out" / "out.svg", tmp_path / "out" / "curv.csv"
+    out.parent.mkdir()
+    pairs = []  # each input's own pair, written alone
+    for source in sources:
+        assert refine(source, "-o", out, "--curvature", curv).exit_code == 0
+        pairs.append((out.read_bytes(), curv.read_bytes()))
+    assert pairs[0][0] != pairs[1][0] and pairs[0][1] != pairs[1][1]
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    race = [sys.executable, "-c", RACE]
+    args = ["-o", str(out), "--curvature", str(curv)]
+    children = [
+        subprocess.Popen(
+            [*race, role, str(marks), str(RACE_WAIT), "refine", str(source), *args],
+            stderr=subprocess.PIPE,
+            preexec_fn=default_sigint,
+        )
+        for role, source in zip(("first", "second"), sources, strict=True)
+    ]
+    for child in children:
+        _, stderr = child.communicate(timeout=HANG)
+        assert child.returncode == 0, stderr
+    assert (marks / "second-done").exists()  # both raced through their renames
+    assert (out.read_bytes(), curv.read_bytes()) in pairs
+    assert leftovers(tmp_path) == []
+
+
 # ------------------------------------------------------------------ the last resort
 
 
