@@ -45,6 +45,27 @@ def quoted(value: object, limit: int = QUOTE_LIMIT) -> str:
     return repr(cut(value if isinstance(value, str) else str(value), limit))
 
 
+# A value as a library quotes it (``repr``: single quotes, or double when it holds one).
+_QUOTED = r"'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\""
+
+
+def _cut_quoted(match: re.Match[str]) -> str:
+    text = match.group()
+    if len(text) <= QUOTE_LIMIT + 2:
+        return text
+    return f"{text[0]}{text[1 : QUOTE_LIMIT - 2]}...{text[-1]}"
+
+
+def cut_echoes(message: str, limit: int = 8 * QUOTE_LIMIT) -> str:
+    """A library's message (click's, PyYAML's) that echoes the user's text whole, cut as
+    :func:`quoted` cuts a value: each quoted value and each long word to
+    :data:`QUOTE_LIMIT` characters, the words joined by single spaces, then the whole
+    to ``limit`` (a value of many short words)."""
+    message = re.sub(_QUOTED, _cut_quoted, message)
+    words = [cut(word, QUOTE_LIMIT + 2) for word in message.split()]  # a quoted one stays
+    return cut(" ".join(words), limit)
+
+
 class CliError(Exception):
     """An error for the user; ``where`` is a file and place (``a.csv:12``,
     ``b.svg: path#stroke1``, ``c.json: polylines[2].points``, ``cfg.yaml: depth``)."""

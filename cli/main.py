@@ -270,15 +270,15 @@ def _usage_line(e: click.UsageError, command: str) -> str:
             message = e.message
     else:
         message = e.format_message()
-    message = " ".join(message.split()).rstrip(".")
+    from circlesub.errors import CliError, cut, cut_echoes
+
+    message = cut_echoes(message).rstrip(".")  # click quotes the value whole
     message = message[:1].lower() + message[1:]
     if e.ctx is not None:
         command = e.ctx.command_path
     # The program's own name, also when invoked under another (python -m, CliRunner).
     command = " ".join(["circlesub", *command.split()[1:]])
-    from circlesub.errors import CliError
-
-    return CliError(f"{message} (see '{command} --help')", where).line()
+    return CliError(f"{message} (see '{command} --help')", cut(where) if where else None).line()
 
 
 def _os_message(e: OSError) -> str:

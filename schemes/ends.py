@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.errors import SchemeError, brief
 
 
 class EndKind(StrEnum):
@@ -42,7 +42,7 @@ class EndKind(StrEnum):
             return cls(str(name).strip().lower().replace("_", "-"))
         except ValueError:
             valid = ", ".join(k.value for k in cls)
-            raise SchemeError(f"unknown end condition {name!r}; valid: {valid}") from None
+            raise SchemeError(f"unknown end condition {brief(name)}; valid: {valid}") from None
 
 
 #: What each kind needs beside its name.
@@ -105,7 +105,7 @@ class EndCondition:
             if extra:
                 allowed = f"'type' and '{key}'" if key else "only 'type'"
                 raise SchemeError(
-                    f"end condition {kind.value}: unknown key {sorted(extra)[0]!r} "
+                    f"end condition {kind.value}: unknown key {brief(sorted(map(str, extra))[0])} "
                     f"(takes {allowed})"
                 )
             raw = value.get(key) if key else None
@@ -116,7 +116,7 @@ class EndCondition:
             ):
                 raise SchemeError(f"{kind.value} {key} must be a list of 2 or 3 numbers")
             return cls(kind, None if raw is None else tuple(float(x) for x in raw))
-        raise SchemeError(f"cannot read an end condition from {value!r}")
+        raise SchemeError(f"cannot read an end condition from {brief(value)}")
 
     @classmethod
     def _parse_text(cls, text: str) -> EndCondition:
@@ -132,7 +132,7 @@ class EndCondition:
         try:
             vector = tuple(float(x) for x in numbers.split(","))
         except ValueError:
-            raise SchemeError(f"{numbers!r} is not a list of numbers like 1,0") from None
+            raise SchemeError(f"{brief(numbers)} is not a list of numbers like 1,0") from None
         return cls(kind, vector)
 
     def to_text(self) -> str:

@@ -11,6 +11,29 @@ DUMMY_TOO_FAR = "dummy-too-far"
 OUT_OF_RANGE = "out-of-range"
 
 
+#: Most characters of a value that a message quotes (as the command line's own
+#: ``QUOTE_LIMIT``): a megabyte of config value or option stays one short line.
+BRIEF_LIMIT = 60
+
+
+def brief(value: object) -> str:
+    """``value`` for a message: ``repr`` of a string cut to :data:`BRIEF_LIMIT`
+    characters (``...`` inside the quotes), any other value's ``repr`` cut likewise.
+
+    Examples
+    --------
+    >>> brief("x" * 100)
+    "'xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx...'"
+    >>> brief([1, 2])
+    '[1, 2]'
+    """
+    if isinstance(value, str):
+        cut = len(value) > BRIEF_LIMIT
+        return repr(value[: BRIEF_LIMIT - 3] + "..." if cut else value)
+    text = repr(value)
+    return text if len(text) <= BRIEF_LIMIT else text[: BRIEF_LIMIT - 3] + "..."
+
+
 class SchemeError(ValueError):
     """Bad input or options for a scheme, with a message fit to show a user.
 

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from circlesub.schemes.batch import Batch, IntArray
 from circlesub.schemes.ends import EndKind, Ends
-from circlesub.schemes.errors import SchemeError
+from circlesub.schemes.errors import SchemeError, brief
 
 
 @dataclass(frozen=True)
@@ -36,14 +36,16 @@ class Option:
             text = str(value).strip().lower().replace("_", "-") if value is not None else ""
             if text not in self.choices:
                 valid = ", ".join(self.choices)
-                raise SchemeError(f"{scheme} option {self.name}: {value!r} is not one of {valid}")
+                raise SchemeError(
+                    f"{scheme} option {self.name}: {brief(value)} is not one of {valid}"
+                )
             return text
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise SchemeError(f"{scheme} option {self.name} must be a number, not {value!r}")
+            raise SchemeError(f"{scheme} option {self.name} must be a number, not {brief(value)}")
         low, high = self.bounds
         if not (np.isfinite(value) and low <= value <= high):
             limits = f"from {low:g} to {high:g}" if np.isfinite(low) else "finite"
-            raise SchemeError(f"{scheme} option {self.name} must be {limits}, not {value!r}")
+            raise SchemeError(f"{scheme} option {self.name} must be {limits}, not {brief(value)}")
         return float(value)
 
 
@@ -76,7 +78,9 @@ class Scheme(ABC):
         for key in values:
             if key not in known:
                 valid = ", ".join(known) or "none"
-                raise SchemeError(f"{self.name} takes no option {key!r}; its options: {valid}")
+                raise SchemeError(
+                    f"{self.name} takes no option {brief(key)}; its options: {valid}"
+                )
         self.values: dict[str, float | str] = {
             o.name: o.validate(values[o.name], self.name) if o.name in values else o.default
             for o in self.options
@@ -199,8 +203,7 @@ def scheme_class(name: str) -> type[Scheme]:
     names = scheme_names()
     close = difflib.get_close_matches(key, names, n=1)
     hint = f" (did you mean {close[0]}?)" if close else ""
-    shown = str(name) if len(str(name)) <= 60 else str(name)[:57] + "..."  # one short line
-    raise SchemeError(f"unknown scheme {shown!r}{hint}; valid: {', '.join(names)}")
+    raise SchemeError(f"unknown scheme {brief(str(name))}{hint}; valid: {', '.join(names)}")
 
 
 def get_scheme(name: str | Scheme, **options: Any) -> Scheme:

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from circlesub.errors import ConfigError
+from circlesub.errors import ConfigError, quoted
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -48,7 +48,7 @@ def parse_options(pairs: tuple[str, ...]) -> dict[str, Any] | None:
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
-            raise ConfigError(f"expected KEY=VALUE, not {pair!r}", "--option")
+            raise ConfigError(f"expected KEY=VALUE, not {quoted(pair)}", "--option")
         try:
             options[key.strip()] = float(value)
         except ValueError:
@@ -343,6 +343,6 @@ def parse_scheme_spec(spec: str) -> tuple[str, tuple[str, ...]]:
     """``NAME`` or ``NAME:KEY=VALUE[,KEY=VALUE]`` as the name and ``-O``-style pairs."""
     name, _, rest = spec.partition(":")
     if not name.strip():
-        raise ConfigError(f"expected NAME[:KEY=VALUE,...], not {spec!r}", "--scheme")
+        raise ConfigError(f"expected NAME[:KEY=VALUE,...], not {quoted(spec)}", "--scheme")
     pairs = tuple(p for p in rest.split(",") if p.strip()) if rest else ()
     return name.strip(), pairs

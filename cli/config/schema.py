@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal, NamedTuple, Protocol
 
-from circlesub.config.yamlfile import YamlDocument, show
+from circlesub.config.yamlfile import YamlDocument, show, show_key, show_place
 from circlesub.errors import ConfigError
 from circlesub.schemes import (
     EndCondition,
@@ -505,7 +505,7 @@ class _Reader:
     def where(self, parts: tuple[str, ...]) -> str:
         line = self.lines.get(parts)
         place = f"{self.name}:{line}" if line else self.name
-        return f"{place}: {'.'.join(parts)}" if parts else place
+        return f"{place}: {show_place(parts)}" if parts else place
 
     def read(self, document: YamlDocument) -> Layers:
         data, root = document.data, document.root
@@ -540,7 +540,7 @@ class _Reader:
             if name not in allowed:
                 if layer == POLYLINE and name in _children(prefix, False):
                     raise ConfigError(
-                        f"{name} cannot be set per polyline; "
+                        f"{show_key(name)} cannot be set per polyline; "
                         f"per-polyline keys: {', '.join(allowed)}",
                         self.where(here),
                     )

@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import TYPE_CHECKING, Any, NamedTuple
 
+from circlesub.errors import cut
+
 if TYPE_CHECKING:
     import yaml
 
@@ -37,6 +39,21 @@ class YamlDocument(NamedTuple):
     data: Any
 
 
+#: Most characters of a string value, or of each key of a place, that a message shows.
+SHOW_LIMIT = 40
+
+
+def show_key(key: str) -> str:
+    """A key as a message's place spells it (``limits.max_bytes``), cut to
+    :data:`SHOW_LIMIT` characters as :func:`show` cuts a string value."""
+    return cut(key, SHOW_LIMIT)
+
+
+def show_place(parts: tuple[str, ...]) -> str:
+    """The dotted path of keys ``parts`` for a message, each key cut (:func:`show_key`)."""
+    return ".".join(map(show_key, parts))
+
+
 def show(value: Any) -> str:
     """A short, one-line spelling of a value for messages (YAML words for null/bools)."""
     if value is None:
@@ -48,7 +65,7 @@ def show(value: Any) -> str:
     if isinstance(value, float):
         return repr(value)
     if isinstance(value, str):
-        return repr(value if len(value) <= 40 else value[:37] + "...")
+        return repr(cut(value, SHOW_LIMIT))
     if isinstance(value, Mapping):
         return "a mapping"
     if isinstance(value, list | tuple):

@@ -12,8 +12,8 @@ from typing import Any
 
 import yaml
 
-from circlesub.config.yamlfile import KeyLines, YamlDocument, show
-from circlesub.errors import ConfigError
+from circlesub.config.yamlfile import KeyLines, YamlDocument, show, show_place
+from circlesub.errors import ConfigError, cut_echoes
 
 #: How deep key lines are recorded (``polylines.ID.end_conditions.end.type``).
 _LINE_DEPTH = 5
@@ -102,7 +102,7 @@ def _yaml_error(e: yaml.YAMLError, name: str, text: str) -> ConfigError:
         problem = f"{context}, {problem}"
     mark = e.problem_mark or e.context_mark
     where = f"{name}:{mark.line + 1}" if mark else name
-    return ConfigError(f"invalid YAML: {' '.join(problem.split())}", where)
+    return ConfigError(f"invalid YAML: {cut_echoes(problem)}", where)  # a tag, an alias
 
 
 def _key_lines(root: yaml.Node | None, name: str) -> KeyLines:
@@ -144,7 +144,7 @@ def _key_lines(root: yaml.Node | None, name: str) -> KeyLines:
             if key in first:
                 raise ConfigError(
                     f"duplicate key {show(key)} (first on line {first[key]})",
-                    f"{name}:{line}: {'.'.join((*parts, key))}",
+                    f"{name}:{line}: {show_place((*parts, key))}",
                 )
             first[key] = line
             lines.setdefault((*parts, key), line)

@@ -461,6 +461,81 @@ def test_signal_mid_run_keeps_the_old_outputs(
     assert leftovers(tmp_path) == []
 
 
+# ------------------------------------------------------------------ echoed text
+
+#: What an error line may reach whatever the user typed: the message, the lists of
+#: valid keys or names it gives, and every echoed key or value cut to about 60.
+LINE_BOUND = 400
+HUGE = "k" * 1_000_000
+HALF = HUGE[:400_000]  # twice in a config of at most 1 MiB
+
+
+@pytest.mark.parametrize(
+    ("yaml", "place"),
+    [
+        (f"? {HUGE}\n: 1\n", "cfg.yaml:1: kkkkk"),
+        (f"limits:\n  ? {HUGE}\n  : 1\n", "cfg.yaml:2: limits.kkkkk"),
+        (f"options:\n  ? {HUGE}\n  : 1\n", "cfg.yaml:2: options.kkkkk"),
+        (f"polylines:\n  ? {HUGE}\n  : {{depth: x}}\n", "cfg.yaml:3: polylines.kkkkk"),
+        (f"polylines:\n  a:\n    ? {HUGE}\n    : 1\n", "cfg.yaml:3: polylines.a.kkkkk"),
+        (f"? {HALF}\n: 1\n? {HALF}\n: 2\n", "cfg.yaml:3: kkkkk"),  # a duplicate key
+        (f"depth: !{HUGE} 1\n", "cfg.yaml:1: invalid YAML: tag !kkkkk"),
+        (f"depth: *{HUGE}\n", "cfg.yaml:1: invalid YAML: found undefined alias 'kkkkk"),
+        (f"end_conditions:\n  start: {{type: {HUGE}}}\n", "cfg.yaml:2: end_conditions"),
+        (f"scheme: four-point\noptions:\n  tension: {HUGE}\n", "cfg.yaml:3: options"),
+        (f"scheme: circle-four-point\noptions:\n  placement: {HUGE}\n", "cfg.yaml:3: options"),
+    ],
+)
+def test_a_huge_config_key_or_value_is_cut_in_the_message(
+    tmp_path: Path, arc: Path, yaml: str, place: str
+) -> None:
+    """A megabyte key is cut in the message's place as values are (it used to be echoed
+    whole: a 1,000,267-byte line), and so is a megabyte value in the core's messages."""
+    config = tmp_path / "cfg.yaml"
+    config.write_text(yaml)
+    line = one_error_line(refine(arc, "-c", config, "-o", tmp_path / "out.svg"))
+    assert len(line) < LINE_BOUND, line[:500]
+    assert line.removeprefix(f"circlesub: error: {tmp_path}/").startswith(place)
+    assert "..." in line
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--start", "s" * 100_000],
+        ["--end", "fixed-direction:" + "x" * 100_000],
+        ["--depth", "s" * 100_000],
+        ["--depth", "ab " * 40_000],  # many short words
+        ["--format", "s" * 100_000],
+        ["--jobs", "s" * 100_000],
+        ["--" + "s" * 100_000],
+        ["-O", "s" * 100_000],
+        ["--scheme", "four-point", "-O", "tension=" + "s" * 100_000],
+        ["-O", "s" * 100_000 + "=1"],
+    ],
+    ids=[
+        "start",
+        "end",
+        "depth",
+        "depth-words",
+        "format",
+        "jobs",
+        "option",
+        "O",
+        "O-value",
+        "O-key",
+    ],
+)
+def test_a_huge_option_value_is_cut_in_the_message(
+    tmp_path: Path, arc: Path, args: list[str]
+) -> None:
+    """Option values, and click's own usage errors (an unknown option, a bad integer),
+    are cut as config values are."""
+    line = one_error_line(refine(arc, *args, "-o", tmp_path / "out.svg"))
+    assert len(line) < LINE_BOUND, line[:500]
+    assert "..." in line
+
+
 # ------------------------------------------------------------------ concurrent runs
 
 #: Runs circlesub with os.replace and os.fsync wrapped to force the interleaving that
