@@ -13,15 +13,6 @@ import os
 import sys
 
 
-def _interrupted_early(signum: int, frame: object) -> None:
-    """Ctrl-C before a command runs (while modules load): the usual line, no traceback.
-
-    Nothing has been written yet, so there is nothing to clean up.
-    """
-    os.write(2, b"circlesub: interrupted\n")
-    os._exit(130)
-
-
 def _is_the_program() -> bool:
     """Whether this process is circlesub itself (the console script, ``python -m``),
     not a test or a library importing this module."""
@@ -31,14 +22,14 @@ def _is_the_program() -> bool:
     return script == "circlesub" or getattr(spec, "name", "") == "circlesub.__main__"
 
 
-# First of all, before the seconds that loading modules can take: Ctrl-C is one line.
+# First of all, before the seconds that loading modules can take: Ctrl-C is one line
+# (done already by the package itself for the console script and `python -m circlesub`).
 if _is_the_program():
-    try:
-        import signal
+    from circlesub import _interrupted_early, _take_ctrl_c
 
-        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not ignored
-            signal.signal(signal.SIGINT, _interrupted_early)
-    except KeyboardInterrupt:  # while signal itself loaded
+    try:
+        _take_ctrl_c(program=True)
+    except KeyboardInterrupt:
         _interrupted_early(2, None)
 
 #: Variables that set OpenBLAS's thread count; with none set, it starts one thread per

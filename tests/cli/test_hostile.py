@@ -536,6 +536,58 @@ def test_a_huge_option_value_is_cut_in_the_message(
     assert "..." in line
 
 
+# ------------------------------------------------------------------ Ctrl-C at start-up
+
+#: A sitecustomize sending its process SIGINT at the Nth import (CIRCLESUB_TEST_KICK)
+#: once circlesub's package has begun: a Ctrl-C landing at each point of start-up in
+#: turn, found by counting rather than by the clock. Before the package's first line
+#: (Python's own start-up, its site and .pth files) a Ctrl-C gets Python's traceback
+#: whatever the program does (docs/formats.md); from there on it must be one line.
+KICK = """
+import os, sys
+class Kick:
+    count = 0
+    def find_spec(self, name, path=None, target=None):
+        if "circlesub" in sys.modules:
+            Kick.count += 1
+            if Kick.count == int(os.environ["CIRCLESUB_TEST_KICK"]):
+                os.kill(os.getpid(), 2)
+        return None
+sys.meta_path.insert(0, Kick())
+"""
+
+#: The imports at which to send it: each of the first ones (the package, circlesub.main,
+#: click), then some among the command's own (a tiny refine makes some 200).
+KICKS = [*range(1, 13), 16, 24, 40, 70, 100]
+
+
+@pytest.mark.parametrize("entry", ["script", "module"])
+def test_ctrl_c_anywhere_in_start_up_is_one_line(tmp_path: Path, arc: Path, entry: str) -> None:
+    """SIGINT at any import from circlesub's first line on: ``circlesub: interrupted``,
+    exit 130, no traceback (one landed while circlesub.main loaded: 1 in 16 Ctrl-C's in
+    the first 0.3 s printed one)."""
+    (tmp_path / "sitecustomize.py").write_text(KICK)
+    script = Path(sys.executable).with_name("circlesub")
+    if entry == "script" and not script.exists():
+        pytest.skip("no console script beside this interpreter")
+    program = [str(script)] if entry == "script" else [sys.executable, "-m", "circlesub"]
+    args = [*program, "refine", str(arc), "-o", str(tmp_path / "out.svg")]
+
+    def interrupted(kick: int) -> tuple[int, int, str]:
+        env = {**os.environ, "PYTHONPATH": str(tmp_path), "CIRCLESUB_TEST_KICK": str(kick)}
+        done = subprocess.run(
+            args, env=env, capture_output=True, preexec_fn=default_sigint, timeout=HANG
+        )
+        return kick, done.returncode, done.stderr.decode()
+
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as pool:  # two at a time: the machine's two cores
+        runs = list(pool.map(interrupted, KICKS))
+    assert [run for run in runs if run[1:] != (130, "circlesub: interrupted\n")] == []
+    assert not (tmp_path / "out.svg").exists()
+
+
 # ------------------------------------------------------------------ concurrent runs
 
 #: Runs circlesub with os.replace and os.fsync wrapped to force the interleaving that
