@@ -36,7 +36,7 @@ def _take_ctrl_c(program: bool = False) -> None:
         script = (getattr(main, "__file__", None) or "").rsplit("/", 1)[-1]
         if script != "circlesub" and getattr(sys, "orig_argv", [])[1:3] != ["-m", "circlesub"]:
             return  # a library or a test importing circlesub: its signals are its own
-    import _signal
+    import _signal  # type: ignore[import-not-found]  # signal without its enum import
 
     if _signal.getsignal(_signal.SIGINT) is _signal.default_int_handler:  # not ignored
         _signal.signal(_signal.SIGINT, _interrupted_early)
