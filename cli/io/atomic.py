@@ -84,12 +84,14 @@ path itself.  A path given that is a link is followed (the file it points to is
 replaced, the link stays), except in a world-writable sticky directory (``/tmp``) when
 the link belongs to neither this user nor the directory's owner: refused, the rule of
 Linux's ``fs.protected_symlinks``, which ``open()`` would apply but a rename onto the
-resolved path does not.  A name circlesub makes inside an output directory
-(``-o DIR/`` and the input's name, ``add(..., in_folder=True)``) that is a link is
-refused, naming it, as ``install`` and ``rsync --safe-links`` refuse.  Temporaries are
-made by ``mkstemp`` (``O_EXCL``) and renamed onto a name, which replaces a link put
-there since rather than following it; a character device or FIFO is opened with
-``O_NOFOLLOW`` unless its path was given as a link.
+resolved path does not; the rule is applied to every link the path follows (a folder on
+the way, ``/tmp/x/out.svg`` with ``/tmp/x`` such a link, is refused alike).  A name
+circlesub makes inside an output directory (``-o DIR/`` and the input's name,
+``add(..., in_folder=True)``) that is a link is refused, naming it, as ``install`` and
+``rsync --safe-links`` refuse.  Temporaries are made by ``mkstemp`` (``O_EXCL``) and
+renamed onto a name, which replaces a link put there since rather than following it; a
+character device or FIFO is opened with ``O_NOFOLLOW`` unless its path was given as a
+link.
 """
 
 from __future__ import annotations
@@ -604,6 +606,7 @@ def classify(
     link = os.path.islink(given)
     if link:
         _refuse_link(given, in_folder)
+    _refuse_protected_links(given, link, folders)
     fd = _descriptor(given)
     if fd == 1:
         return Target("stdout", STDOUT)
@@ -646,31 +649,105 @@ def classify(
 
 
 def _refuse_link(given: str, in_folder: bool) -> None:
-    """Refuse the symbolic link ``given`` as an output, where it must not be followed
-    (:func:`classify`)."""
-    try:
-        to = f" (to {shown(cut(os.readlink(given)))})"
-    except OSError:
-        to = ""
+    """Refuse the symbolic link ``given`` as an output made inside an output directory
+    (``in_folder``): it is not followed there (:func:`classify`)."""
     if in_folder:
         raise ConfigError(
-            f"output is a symbolic link{to}; circlesub does not write through a link "
-            "inside an output directory (remove it, or give the link itself as the output)",
+            f"output is a symbolic link{_link_to(given)}; circlesub does not write through "
+            "a link inside an output directory (remove it, or give the link itself as the "
+            "output)",
             where=shown(given),
         )
-    directory = os.path.dirname(given) or "."
+
+
+def _link_to(path: str) -> str:
     try:
-        folder, owner = os.stat(directory), os.lstat(given).st_uid
+        return f" (to {shown(cut(os.readlink(path)))})"
     except OSError:
+        return ""
+
+
+# Key prefix, in classify's ``folders``, of a folder whose path was walked for links that
+# must not be followed (a NUL is in no path, so no folder of realpath's is mistaken).
+_WALKED = "\0"
+
+
+def _refuse_protected_links(given: str, link: bool, folders: dict[str, str] | None) -> None:
+    """Refuse an output whose path follows a symbolic link that Linux's
+    ``fs.protected_symlinks`` forbids following (:func:`_protected_link`): the folder's
+    path once per folder (``folders``), the whole path when it is itself a link."""
+    head = os.path.dirname(given)
+    found = None
+    if folders is None or _WALKED + head not in folders:
+        found = _protected_link(head or ".")
+        if found is None and folders is not None:
+            folders[_WALKED + head] = ""
+    if found is None and link:
+        found = _protected_link(given)
+    if found is None:
         return
-    sticky = folder.st_mode & stat.S_ISVTX and folder.st_mode & stat.S_IWOTH
-    if sticky and owner not in (os.geteuid(), folder.st_uid):
-        raise ConfigError(
-            f"output is a symbolic link{to} in a world-writable sticky directory, owned by "
-            f"user {owner}, neither you nor the directory's owner; not followed (as the "
-            "kernel's fs.protected_symlinks would not)",
-            where=shown(given),
-        )
+    path, owner = found
+    why = (
+        f"in a world-writable sticky directory, owned by user {owner}, neither you nor the "
+        "directory's owner; not followed (as the kernel's fs.protected_symlinks would not)"
+    )
+    if link and path == _walk_start(given):
+        raise ConfigError(f"output is a symbolic link{_link_to(given)} {why}", shown(given))
+    raise ConfigError(
+        f"the output's path goes through a symbolic link, {shown(path)}, {why}",
+        shown(given),
+    )
+
+
+def _walk_start(path: str) -> str:
+    """``path`` made absolute without resolving ``..`` (the kernel's walk does that
+    after the links before it)."""
+    return path if os.path.isabs(path) else os.path.join(os.getcwd(), path)
+
+
+def _protected_link(path: str) -> tuple[str, int] | None:
+    """The first symbolic link that resolving ``path`` follows (part by part, as the
+    kernel does) lying in a world-writable sticky directory and owned by neither this
+    user nor that directory's owner: the links ``fs.protected_symlinks`` does not let
+    ``open()`` follow, and that a rename onto the resolved path would. With its owner;
+    None when there is none (or the rest of the path does not exist yet)."""
+    me = os.geteuid()
+    pending = list(reversed(_walk_start(path).split("/")))
+    current, hops = "/", 0
+    while pending:
+        name = pending.pop()
+        if name in ("", "."):
+            continue
+        if name == "..":
+            current = os.path.dirname(current)
+            continue
+        candidate = os.path.join(current, name)
+        try:
+            info = os.lstat(candidate)
+        except OSError:
+            return None  # not there (yet): nothing further is followed
+        if not stat.S_ISLNK(info.st_mode):
+            current = candidate
+            continue
+        hops += 1
+        if hops > 40:  # the kernel's limit: the open would fail (ELOOP) anyway
+            return None
+        if info.st_uid != me:
+            try:
+                folder = os.stat(current)
+            except OSError:
+                return None
+            sticky = folder.st_mode & stat.S_ISVTX and folder.st_mode & stat.S_IWOTH
+            if sticky and info.st_uid != folder.st_uid:
+                return candidate, info.st_uid
+        try:
+            target = os.readlink(candidate)
+        except OSError:
+            return None
+        if target.startswith("/"):
+            current = "/"
+        pending.extend(reversed(target.split("/")))
+    return None
 
 
 def check_target(path: str | os.PathLike[str]) -> str:

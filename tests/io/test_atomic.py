@@ -620,6 +620,43 @@ def test_another_users_link_in_a_sticky_folder_is_not_followed(tmp_path: Path) -
     assert victim.read_text() == "mine" and link.is_symlink()
 
 
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to plant another user's link")
+def test_another_users_link_on_the_way_in_a_sticky_folder_is_not_followed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The kernel's rule holds for every link the path follows, not only its last name:
+    ``st/evil/out.svg`` where ``st/evil`` is another user's link to a root-owned folder,
+    and a given link whose target goes through such a link."""
+    (tmp_path / "etc").mkdir()
+    victim = tmp_path / "etc" / "out.svg"
+    victim.write_text("root's")
+    sticky = tmp_path / "st"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    evil = sticky / "evil"
+    evil.symlink_to(tmp_path / "etc")
+    os.lchown(evil, 65534, 65534)
+    monkeypatch.chdir(tmp_path)
+    for given in ["st/evil/out.svg", tmp_path / "st" / "evil" / "new.svg"]:
+        with pytest.raises(ConfigError) as caught, atomic_outputs() as outputs:
+            outputs.add(given, "new")
+        assert caught.value.line() == (
+            f"circlesub: error: {given}: the output's path goes through a symbolic link, "
+            f"{evil}, in a world-writable sticky directory, owned by user 65534, neither "
+            "you nor the directory's owner; not followed (as the kernel's "
+            "fs.protected_symlinks would not)"
+        )
+    mine = tmp_path / "mine.svg"
+    mine.symlink_to("st/evil/out.svg")  # the caller's link, through the other's
+    with pytest.raises(ConfigError, match="goes through a symbolic link"):
+        atomic.check_targets([str(mine)])
+    assert victim.read_text() == "root's" and sorted(os.listdir(tmp_path / "etc")) == ["out.svg"]
+    os.lchown(evil, 0, 0)  # the caller's own link on the way: followed
+    with atomic_outputs() as outputs:
+        outputs.add("st/evil/out.svg", "mine")
+    assert victim.read_text() == "mine"
+
+
 def test_a_fifo_replaced_by_a_link_is_not_written_through(tmp_path: Path) -> None:
     """A FIFO (or device) is opened in place with O_NOFOLLOW when the path was not
     given as a link: one swapped for a link after the check does not get the bytes
