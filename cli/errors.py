@@ -45,6 +45,21 @@ def quoted(value: object, limit: int = QUOTE_LIMIT) -> str:
     return repr(cut(value if isinstance(value, str) else str(value), limit))
 
 
+#: Most characters of a message's place (a path: no path of a file that can be opened is
+#: longer, PATH_MAX) and of the message itself; past them the middle is left out, so that
+#: an echo that escaped every other cut (a 100,000-character path) still ends one line.
+PLACE_LIMIT = 4096
+MESSAGE_LIMIT = 4096
+
+
+def elided(text: str, limit: int) -> str:
+    """``text``, or its start and end around `` ... `` when longer than ``limit``."""
+    if len(text) <= limit:
+        return text
+    keep = (limit - 5) // 2
+    return f"{text[:keep]} ... {text[-keep:]}"
+
+
 # A value as a library quotes it (``repr``: single quotes, or double when it holds one).
 _QUOTED = r"'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\""
 
@@ -78,8 +93,8 @@ class CliError(Exception):
         self.where = where
 
     def line(self) -> str:
-        place = f"{self.where}: " if self.where else ""
-        return shown(f"circlesub: error: {place}{self.message}")
+        place = f"{elided(self.where, PLACE_LIMIT)}: " if self.where else ""
+        return shown(f"circlesub: error: {place}{elided(self.message, MESSAGE_LIMIT)}")
 
 
 class DataError(CliError):

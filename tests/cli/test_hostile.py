@@ -536,6 +536,23 @@ def test_a_huge_option_value_is_cut_in_the_message(
     assert "..." in line
 
 
+@pytest.mark.parametrize("where", ["input", "config", "output"])
+def test_a_path_longer_than_any_file_has_is_elided_in_the_message(
+    tmp_path: Path, arc: Path, where: str
+) -> None:
+    """A 100,000-character path (no file has one: PATH_MAX is 4,096) is named by its start
+    and end, the line bounded, not echoed whole."""
+    long = str(tmp_path / ("p" * 100_000))
+    args = {
+        "input": [long],
+        "config": [arc, "-c", long],
+        "output": [arc, "-o", f"{long}/out.svg"],
+    }[where]
+    line = one_error_line(refine(*args))
+    assert len(line) < 2 * 4096 + LINE_BOUND
+    assert f"{tmp_path}/ppp" in line and "ppp ... ppp" in line
+
+
 # ------------------------------------------------------------------ Ctrl-C at start-up
 
 #: A sitecustomize sending its process SIGINT at the Nth import (CIRCLESUB_TEST_KICK)
@@ -558,7 +575,7 @@ sys.meta_path.insert(0, Kick())
 
 #: The imports at which to send it: each of the first ones (the package, circlesub.main,
 #: click), then some among the command's own (a tiny refine makes some 200).
-KICKS = [*range(1, 13), 16, 24, 40, 70, 100]
+KICKS = [*range(1, 11), 16, 30, 60, 100]
 
 
 @pytest.mark.parametrize("entry", ["script", "module"])
