@@ -47,8 +47,9 @@ signal inside an import can be lost ("Exception ignored ...") or turned into ano
 error.
 
 Concurrent runs: the renames of one commit happen under an exclusive advisory lock
-(:func:`fcntl.flock`) on each output directory, taken in sorted order (two runs cannot
-deadlock) and held until the last rename and directory fsync.  Runs writing the same
+(:func:`fcntl.flock`) on each output directory, taken in the order of the directories'
+(device, inode), each once (two runs cannot deadlock, nor one on a directory it names
+twice), and held until the last rename and directory fsync.  Runs writing the same
 files are serialised, not refused: each commits whole, the last one's set of outputs is
 what stays, never ``out.svg`` of one run beside ``curv.csv`` of another.  Only the
 commit waits (rendering and the temporaries are written in parallel); streams take no
@@ -904,23 +905,30 @@ def _write_device(output: _Output, data: bytes) -> None:
 @contextlib.contextmanager
 def _locked(directories: Sequence[str]) -> Iterator[None]:
     """Hold an exclusive advisory lock (:func:`fcntl.flock`) on each of ``directories``,
-    taken in sorted order (two runs cannot deadlock), so that runs writing into the same
-    directories rename their outputs one run after the other. A directory that cannot
-    be opened or locked (no read permission, a file system without flock) is not locked."""
-    fds: list[int] = []
+    so that runs writing into the same directories rename their outputs one run after
+    the other. Taken in the order of the directories' (device, inode), each directory
+    once, so that two runs cannot deadlock, nor one run on itself (two names of one
+    directory: a bind mount). A directory that cannot be opened or locked (no read
+    permission, a file system without flock) is not locked."""
+    opened: dict[tuple[int, int], int] = {}
     try:
-        for directory in sorted(directories):
+        for directory in directories:
             try:
                 fd = os.open(directory or ".", os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
             except OSError:
                 continue
-            fds.append(fd)
-            if fcntl is not None:
+            info = os.fstat(fd)
+            if (info.st_dev, info.st_ino) in opened:
+                os.close(fd)
+                continue
+            opened[info.st_dev, info.st_ino] = fd
+        if fcntl is not None:
+            for key in sorted(opened):
                 with contextlib.suppress(OSError):
-                    fcntl.flock(fd, fcntl.LOCK_EX)
+                    fcntl.flock(opened[key], fcntl.LOCK_EX)
         yield
     finally:
-        for fd in fds:
+        for fd in opened.values():
             os.close(fd)  # closing the last descriptor releases its lock
 
 

@@ -689,3 +689,58 @@ def test_an_empty_path_is_refused_by_name() -> None:
     assert caught.value.line() == (
         "circlesub: error: '': the output path is empty (give a file, DIR/ or - for stdout)"
     )
+
+
+# ------------------------------------------------------------------ concurrent runs
+
+
+def locked_by_another(directory: Path) -> bool:
+    """Whether some other open description holds an flock on ``directory``."""
+    import fcntl
+
+    fd = os.open(directory, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)
+    return False
+
+
+def test_the_renames_happen_under_a_lock_on_each_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Each rename is made while the output directories are flock'ed (a second run
+    would wait there), and the locks are gone after."""
+    folders = [tmp_path / "b", tmp_path / "a"]
+    for folder in folders:
+        folder.mkdir()
+    seen: list[tuple[str, bool, bool]] = []
+    real = os.replace
+
+    def replace(src: str, dst: str) -> None:
+        seen.append((os.path.basename(dst), *map(locked_by_another, folders)))
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with atomic_outputs() as outputs:
+        outputs.add(folders[0] / "x.svg", "x")
+        outputs.add(folders[1] / "y.csv", "y")
+        outputs.add("-", "")  # a stream takes no lock
+    assert seen == [("x.svg", True, True), ("y.csv", True, True)]
+    assert not any(map(locked_by_another, folders))
+
+
+def test_one_directory_under_two_names_is_locked_once(tmp_path: Path) -> None:
+    """Two names of one directory (as a bind mount gives) are one lock: a second flock
+    from the same run on another descriptor would wait on the first for ever."""
+    done = threading.Event()
+
+    def lock() -> None:
+        with atomic._locked([str(tmp_path), f"{tmp_path}/."]):
+            assert locked_by_another(tmp_path)
+        done.set()
+
+    threading.Thread(target=lock, daemon=True).start()
+    assert done.wait(30), "the run waits on its own lock"
