@@ -121,11 +121,6 @@ from typing import BinaryIO, Protocol
 
 from circlesub.errors import BrokenPipe, CliError, ConfigError, Terminated, cut, shown
 
-try:
-    import fcntl
-except ImportError:  # not a POSIX system: no locks
-    fcntl = None  # type: ignore[assignment]
-
 STDOUT = "-"
 STDOUT_NAME = "<stdout>"
 TEMP_PREFIX = ".circlesub-"
@@ -922,10 +917,9 @@ def _locked(directories: Sequence[str]) -> Iterator[None]:
                 os.close(fd)
                 continue
             opened[info.st_dev, info.st_ino] = fd
-        if fcntl is not None:
-            for key in sorted(opened):
-                with contextlib.suppress(OSError):
-                    fcntl.flock(opened[key], fcntl.LOCK_EX)
+        for key in sorted(opened):
+            with contextlib.suppress(OSError):
+                fcntl.flock(opened[key], fcntl.LOCK_EX)
         yield
     finally:
         for fd in opened.values():
