@@ -135,10 +135,11 @@ def read_strokes(
             subpaths: list[tuple[tuple[float, float], Any, bool]]
             if kind == "path":
                 subpaths = [
-                    (sub.start, sub.segments, sub.closed) for sub in path_segments(el, where)
+                    (sub.start, sub.segments, sub.closed)
+                    for sub in path_segments(el, where, limits, total)
                 ]
             elif kind in ("polyline", "polygon"):
-                pts = point_list(el, where)
+                pts = point_list(el, where, limits, total)
                 first = (float(pts[0, 0]), float(pts[0, 1])) if len(pts) else (0.0, 0.0)
                 subpaths = [(first, pts[1:], kind == "polygon")] if len(pts) else []
                 shaped.to_path, shaped.removed = True, ("points",)

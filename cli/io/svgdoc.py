@@ -52,7 +52,7 @@ from numpy.typing import NDArray
 
 from circlesub.errors import DataError
 from circlesub.io.readers.base import IdAllocator, Limits, ReadResult
-from circlesub.io.readers.svg_path import PathError, number_list, parse_path
+from circlesub.io.readers.svg_path import PathError, TooMany, number_array, parse_path
 from circlesub.io.readers.svg_reader import SVG_NS, _length, _name, _one_line
 from circlesub.io.readers.svg_segments import (
     SubpathSegments,
@@ -246,10 +246,10 @@ class _Walk:
 
     def _runs(self, el: Element, kind: str, where: str, shaped: Shaped) -> list[tuple[Run, str]]:
         if kind == "path":
-            shaped.subpaths = path_segments(el, where)
+            shaped.subpaths = path_segments(el, where, self.limits, self.total)
             return self._path_runs(shaped, where)
         if kind in ("polyline", "polygon"):
-            points = point_list(el, where)
+            points = point_list(el, where, self.limits, self.total)
             closed = kind == "polygon"
             if len(points) < (2 if closed else 3):
                 return []  # nothing, or one straight segment
@@ -329,25 +329,37 @@ class _Walk:
         return found
 
 
-def path_segments(el: Element, where: str) -> list[SubpathSegments]:
-    """The subpaths of a ``path`` element's ``d``, checked (a bad one: :class:`DataError`)."""
+def path_segments(el: Element, where: str, limits: Limits, total: int) -> list[SubpathSegments]:
+    """The subpaths of a ``path`` element's ``d``, checked (a bad one: :class:`DataError`).
+
+    Refused (:meth:`Limits.check_points`) as soon as its points and the document's
+    ``total`` so far pass ``limits.max_points``, before the rest of ``d`` is read and
+    before any segment is made (a segment takes some 500 bytes, issue 25).
+    """
     d = el.get("d", "")
     try:
-        parse_path(d)  # the checks and their messages
+        parse_path(d, most=limits.max_points - total)  # the checks and their messages
     except PathError as e:
         raise DataError(f"bad path data at character {e.position}: {e.message}", where) from None
+    except TooMany as e:
+        limits.check_points(total + e.count, where)
+        raise AssertionError("TooMany within the limit") from None
     return segments(d)
 
 
-def point_list(el: Element, where: str) -> NDArray[np.float64]:
-    """The ``points`` of a ``polyline``/``polygon`` element as an (n, 2) array, checked."""
+def point_list(el: Element, where: str, limits: Limits, total: int) -> NDArray[np.float64]:
+    """The ``points`` of a ``polyline``/``polygon`` element as an (n, 2) array, checked;
+    refused as soon as they and ``total`` pass ``limits.max_points``, as paths are."""
     try:
-        values = number_list(el.get("points", ""))
+        values = number_array(el.get("points", ""), most=2 * (limits.max_points - total) + 1)
+    except TooMany as e:
+        limits.check_points(total + e.count // 2, where)
+        raise AssertionError("TooMany within the limit") from None
     except PathError as e:
         raise DataError(f"bad points at character {e.position}: {e.message}", where) from None
     if len(values) % 2:
         raise DataError(f"points has an odd number of coordinates ({len(values)})", where)
-    return np.array(values, dtype=np.float64).reshape(-1, 2)
+    return values.reshape(-1, 2)
 
 
 class _Kept(Exception):

@@ -213,9 +213,15 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
     ------
     PathError
     TooMany
-        Over ``most``, from whichever pass reads the path (the limit is met before
-        what only the checking pass would find further on).
+        Over ``most``: at once when there are more drawing commands than that (each
+        draws a point or more; nothing is parsed), else from whichever pass reads the
+        path (the limit is met before what only the checking pass would find further on).
     """
+    if most is not None:  # each drawing command draws a point or more, after the moveto's
+        drawn = sum(map(d.count, _DRAWING))
+        drawn += drawn > 0
+        if drawn > most:
+            raise TooMany(drawn)
     # Bulk pass when every number list is plain (one C pass each, no regex over the
     # text); else the fast pass when the text is all commands, numbers and separators;
     # else, or when something is wrong, the checking pass that says where.
@@ -237,6 +243,7 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
 
 
 _LETTER_BYTES = b"MmLlHhVvCcSsQqTtAaZz"
+_DRAWING = "LlHhVvCcSsQqTtAa"
 _FEW_COMMANDS = 256  # below this, merging saves less than it costs
 _LETTERS = np.zeros(256, dtype=bool)
 _LETTERS[np.frombuffer(_LETTER_BYTES, dtype=np.uint8)] = True
