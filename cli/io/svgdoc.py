@@ -41,6 +41,7 @@ SVG editor writes; UTF-16 input is refused in this mode with a hint.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import re
 from collections.abc import Iterator
@@ -422,8 +423,7 @@ def write(origin: object, refined: Refined, precision: int) -> bytes:
     assert isinstance(origin, SvgSource)
     offsets = refined.offsets.tolist()
     refined_points = [refined.points[a:b, :2] for a, b in itertools.pairwise(offsets)]
-    formatted = _numbers(refined.points[:, :2], precision)  # in bulk, once
-    texts = [formatted[a:b] for a, b in itertools.pairwise(offsets)]
+    texts = _Texts(refined.points, offsets, precision)
     by_element: dict[int, list[int]] = {}
     for k, run in enumerate(origin.runs):
         if run.sampled or not _unchanged(run.points, refined_points[k]):  # e.g. too short
@@ -518,6 +518,35 @@ def _quoted(text: str) -> bytes:
         + text.replace("&", "&amp;").replace("<", "&lt;").replace('"', "&quot;").encode()
         + b'"'
     )
+
+
+class _Texts:
+    """The formatted points of each run, ``texts[k]``, formatted in bulk a window of
+    runs at a time (of :data:`TEXT_WINDOW` points or more), in increasing ``k``: the
+    points' texts of the whole output at once took some 150 bytes per point (issue 25).
+    """
+
+    def __init__(self, points: NDArray[np.float64], offsets: list[int], precision: int) -> None:
+        self.points, self.offsets, self.precision = points, offsets, precision
+        self.first = 0  # the window's first run
+        self.window: list[list[str]] = []
+
+    def __getitem__(self, k: int) -> list[str]:
+        if not self.first <= k < self.first + len(self.window):
+            offsets = self.offsets
+            end = bisect.bisect_left(offsets, offsets[k] + TEXT_WINDOW, lo=k + 1)
+            end = min(max(end, k + 1), len(offsets) - 1)
+            formatted = _numbers(self.points[offsets[k] : offsets[end], :2], self.precision)
+            base = offsets[k]
+            self.window = [
+                formatted[a - base : b - base] for a, b in itertools.pairwise(offsets[k : end + 1])
+            ]
+            self.first = k
+        return self.window[k - self.first]
+
+
+#: Points formatted together by :class:`_Texts`.
+TEXT_WINDOW = 1 << 16
 
 
 def _numbers(points: NDArray[np.float64], precision: int) -> list[str]:
