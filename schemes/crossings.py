@@ -80,6 +80,14 @@ def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
     ask, sub = ask[unsure], sub.select(np.flatnonzero(unsure))
     if not len(ask):
         return out
+    # A polyline through one of its vertices twice touches itself: said without GEOS,
+    # whose noding meets every pair of overlapping segments (a triangle traced 100,000
+    # times over took it 27 s; issue 25).
+    again = revisits(sub)
+    out[ask[again]] = True
+    ask, sub = ask[~again], sub.select(np.flatnonzero(~again))
+    if not len(ask):
+        return out
     import shapely
 
     geoms = line_geometries(sub.points, sub.offsets, sub.closed)
@@ -89,6 +97,48 @@ def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
             out[ask] = ~shapely.is_simple(geoms)
         except shapely.errors.GEOSException:  # degenerate beyond GEOS: check one by one
             out[ask] = [_crosses(g) for g in geoms]
+    return out
+
+
+def revisits(batch: Batch) -> NDArray[np.bool_]:
+    """Polylines that pass through one of their vertices twice, so touch or cross
+    themselves (OGC simple features: a simple curve passes through no point twice, but
+    for its two end points).
+
+    Exact comparisons only. A run of equal consecutive points counts as one vertex;
+    of an open polyline the end points are left out (its ends may meet, or touch it
+    elsewhere: GEOS decides those), of a closed one the last vertex when it is the first.
+
+    Parameters
+    ----------
+    batch : Batch
+        2-d polylines.
+
+    Returns
+    -------
+    (m,) bool
+    """
+    out = np.zeros(batch.count, dtype=bool)
+    xy = batch.points[:, :2]
+    if not len(xy):
+        return out
+    seg = batch.topology.seg
+    first = batch.topology.is_first
+    moved = np.ones(len(xy), dtype=bool)
+    moved[1:] = (xy[1:, 0] != xy[:-1, 0]) | (xy[1:, 1] != xy[:-1, 1])
+    keep = np.flatnonzero(first | moved)  # one point per run of equal ones
+    owner = seg[keep]
+    start = np.r_[True, owner[1:] != owner[:-1]]
+    end = np.r_[owner[1:] != owner[:-1], True]
+    closed = batch.closed[owner]
+    head = keep[np.maximum.accumulate(np.where(start, np.arange(len(keep)), 0))]
+    same_as_head = (xy[keep, 0] == xy[head, 0]) & (xy[keep, 1] == xy[head, 1])
+    inner = np.where(closed, ~(end & ~start & same_as_head), ~start & ~end)
+    keep, owner = keep[inner], owner[inner]
+    order = np.lexsort((xy[keep, 1], xy[keep, 0], owner))
+    k, o = keep[order], owner[order]
+    twice = (o[1:] == o[:-1]) & (xy[k[1:], 0] == xy[k[:-1], 0]) & (xy[k[1:], 1] == xy[k[:-1], 1])
+    out[o[1:][twice]] = True
     return out
 
 

@@ -12,7 +12,12 @@ from hypothesis import strategies as st
 
 from circlesub.main import cli
 from circlesub.schemes import Batch
-from circlesub.schemes.crossings import _star_or_monotone, provably_simple, self_intersecting
+from circlesub.schemes.crossings import (
+    _star_or_monotone,
+    provably_simple,
+    revisits,
+    self_intersecting,
+)
 from circlesub.schemes.simplification import simplify
 from circlesub.schemes.testing import EPS
 from tests.helpers.sketches import circle_csv, figure_eight, noisy_circle
@@ -178,3 +183,42 @@ def test_star_or_monotone_never_clears_a_crossing(cases: list[tuple[np.ndarray, 
     geoms = [shapely.linearrings(p) if c else shapely.linestrings(p) for p, c in cases]
     simple = np.array([shapely.is_simple(g) for g in geoms])
     assert not (proven & ~simple).any()
+
+
+@st.composite
+def grid_polylines(draw: st.DrawFn) -> tuple[np.ndarray, bool]:
+    """Polylines on a 3 x 3 grid: vertices revisited, repeated, ends meeting."""
+    closed = draw(st.booleans())
+    n = draw(st.integers(3 if closed else 2, 9))
+    cells = draw(st.lists(st.integers(0, 8), min_size=n, max_size=n))
+    return np.array([(c % 3, c // 3) for c in cells], dtype=np.float64), closed
+
+
+@given(st.lists(grid_polylines(), min_size=1, max_size=6))
+def test_a_revisited_vertex_is_a_crossing_for_geos_too(
+    cases: list[tuple[np.ndarray, bool]],
+) -> None:
+    """What :func:`revisits` reports without GEOS, GEOS finds not simple."""
+    batch = Batch.from_polylines([p for p, _ in cases], [c for _, c in cases])
+    again = revisits(batch)
+    geoms = [shapely.linearrings(p) if c else shapely.linestrings(p) for p, c in cases]
+    simple = np.array([shapely.is_simple(g) for g in geoms])
+    assert not (again & simple).any()
+
+
+def test_a_shape_traced_over_and_over_is_not_handed_to_geos(monkeypatch) -> None:
+    """A triangle traced 20,000 times (under every input limit): GEOS's noding met each
+    pair of its overlapping segments (300,000 points: 27 s). It revisits its vertices,
+    which says it crosses itself before GEOS is asked."""
+    asked: list[int] = []
+    real = shapely.is_simple
+
+    def counted(geoms: object, **kwargs: object) -> object:
+        asked.append(int(np.size(geoms)))
+        return real(geoms, **kwargs)
+
+    monkeypatch.setattr(shapely, "is_simple", counted)
+    triangle = np.tile([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]], (20_000, 1))
+    batch = Batch.from_polylines([triangle, figure_eight()[:, :2]], [False, True])
+    assert self_intersecting(batch).tolist() == [True, True]
+    assert asked == [1]  # the figure eight alone

@@ -223,9 +223,9 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
         if drawn > most:
             raise TooMany(drawn)
     # Bulk pass when every number list is plain (one C pass each, no regex over the
-    # text); else the fast pass when the text is all commands, numbers and separators;
+    # text) and the path is not short (numpy's set-up per command cost more); else the fast pass when the text is all commands, numbers and separators;
     # else, or when something is wrong, the checking pass that says where.
-    data = d.encode("ascii") if d.isascii() else None
+    data = d.encode("ascii") if d.isascii() and len(d) > _SHORT_PATH else None
     if data is not None and not data.translate(None, _PATH_PLAIN):
         try:
             merged = _merge_repeats(d, data)
@@ -245,6 +245,7 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
 _LETTER_BYTES = b"MmLlHhVvCcSsQqTtAaZz"
 _DRAWING = "LlHhVvCcSsQqTtAa"
 _FEW_COMMANDS = 256  # below this, merging saves less than it costs
+_SHORT_PATH = 1024  # characters: below this, the fast pass is quicker than the bulk one
 _LETTERS = np.zeros(256, dtype=bool)
 _LETTERS[np.frombuffer(_LETTER_BYTES, dtype=np.uint8)] = True
 _MERGED = _LETTERS.copy()  # a moveto starts a subpath, Z ends one: never merged
