@@ -7,7 +7,8 @@ line of stderr. With ``BENCH_BASELINE=/path/to/old/circlesub`` the same case run
 that build in the same turn (old, then new), and the ratios are printed.
 
 ``readers`` runs each reader alone (no refinement) in a subprocess on 1M and 9M points
-of repeated points (JSON, GeoJSON, SVG polyline and SVG path), and prints peak bytes per
+of repeated points, a triangle traced over and over (JSON, GeoJSON, SVG polyline and
+SVG path), with freed memory reused as the program has it, and prints peak bytes per
 input point (peak RSS less that of the same process reading a 10-point file) and input
 points per CPU second, so that a reader growing faster than its input shows.
 
@@ -118,6 +119,11 @@ def csv_points(path: Path, n: int = 1_000_000) -> None:
         )
 
 
+def traced(path: Path) -> None:
+    """A triangle traced 100,000 times (300,000 points of JSON)."""
+    repeated(path, 300_000, "json")
+
+
 def repeated(path: Path, n: int, kind: str) -> None:
     """``n`` points, the same few repeated, as one polyline of ``kind``."""
     one = ["1.5,2.5", "3.25,4", "5,6.75"]
@@ -169,6 +175,18 @@ CASES: list[Case] = [
         "points.csv",
         ["refine", "points.csv", "--closed", "-o", "out.csv"],
     ),
+    (
+        "csv1M-depth4-svg",
+        csv_points,
+        "points.csv",
+        ["refine", "points.csv", "--closed", "-o", "out.svg"],
+    ),
+    (
+        "traced-depth0",
+        traced,
+        "traced.json",
+        ["refine", "traced.json", "--depth", "0", "-o", "out.csv"],
+    ),
 ]
 
 
@@ -209,6 +227,8 @@ def cases(names: list[str]) -> None:
 _READ = """
 import sys, resource, time
 from circlesub.io.readers import Limits, read_document
+from circlesub.jobs import memory
+memory.reuse_freed_memory()  # as the program does (circlesub.main)
 data = open(sys.argv[1], 'rb').read()
 t = time.process_time()
 limits = Limits(max_bytes=1 << 31, max_points=1 << 30)
