@@ -223,8 +223,9 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
         if drawn > most:
             raise TooMany(drawn)
     # Bulk pass when every number list is plain (one C pass each, no regex over the
-    # text) and the path is not short (numpy's set-up per command cost more); else the fast pass when the text is all commands, numbers and separators;
-    # else, or when something is wrong, the checking pass that says where.
+    # text) and the path is not short (numpy's set-up per command cost more); else the
+    # fast pass when the text is all commands, numbers and separators; else, or when
+    # something is wrong, the checking pass that says where.
     data = d.encode("ascii") if d.isascii() and len(d) > _SHORT_PATH else None
     if data is not None and not data.translate(None, _PATH_PLAIN):
         try:
