@@ -255,8 +255,9 @@ def _usage_line(e: click.UsageError, command: str) -> str:
     if isinstance(e, click.NoSuchOption):
         where = e.option_name
         message = "no such option"
-        if e.possibilities:
-            message += f"; did you mean {' or '.join(sorted(e.possibilities))}?"
+        close = _close_options(e.option_name, e.ctx)
+        if close:
+            message += f"; did you mean {' or '.join(close)}?"
     elif isinstance(e, click.BadOptionUsage):
         where = e.option_name
         message = e.message.replace(f"Option {e.option_name!r} ", "")
@@ -279,6 +280,24 @@ def _usage_line(e: click.UsageError, command: str) -> str:
     from circlesub.errors import CliError
 
     return CliError(f"{message} (see '{command} --help')", where).line()
+
+
+#: How alike (difflib's ratio, the dashes left out) a name must be to be suggested: a
+#: letter dropped, doubled or swapped in a word of four or more (``--job``, ``--tolerence``)
+#: is 0.8 or more; click's own 0.6 offered ``--jobs`` for ``--bogus``.
+CLOSE_CUTOFF = 0.75
+
+
+def _close_options(name: str, ctx: click.Context | None) -> list[str]:
+    """The command's long options spelled like ``name``, closest first (at most two)."""
+    import difflib
+
+    if ctx is None:
+        return []
+    longs = [o for p in ctx.command.get_params(ctx) for o in p.opts if o.startswith("--")]
+    bare = {o[2:]: o for o in longs}
+    close = difflib.get_close_matches(name.lstrip("-"), bare, n=2, cutoff=CLOSE_CUTOFF)
+    return [bare[c] for c in close]
 
 
 def _os_message(e: OSError) -> str:

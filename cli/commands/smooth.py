@@ -49,6 +49,26 @@ units (transforms applied); curves are sampled, not read as their end points.
 """
 
 
+#: Config keys only ``refine`` reads (``smooth`` fits, it does not subdivide; its corner
+#: angle is its own flag): a config shared with refine is accepted, with a warning.
+REFINE_ONLY = (
+    "scheme",
+    "depth",
+    "simplify",
+    "end_conditions",
+    "options",
+    "output.path_style",
+    "corner_angle",
+    "max_points",
+)
+
+
+def refine_only(keys: list[str]) -> list[str]:
+    """The keys of ``keys`` (dotted paths) that smooth does not read, each once, in the
+    order of :data:`REFINE_ONLY`."""
+    return [k for k in REFINE_ONLY if any(g == k or g.startswith(k + ".") for g in keys)]
+
+
 @click.command(epilog=HELP_EPILOG)
 @inputs_and_output
 @check_options
@@ -128,4 +148,11 @@ def smooth(
         check=check,
         diff=diff,
     )
+    ignored = refine_only(config.file_keys())
+    if ignored:
+        from circlesub.jobs.reporter import Reporter
+
+        Reporter.of(job).warn(
+            f"{config_path}: smooth does not read {', '.join(ignored)} (refine's keys): ignored"
+        )
     runner.run(job, config, functools.partial(smoothing.share, corner_angle))

@@ -132,13 +132,23 @@ class Config:
                 continue
             where = str(key.flag)
             if key.shape != "names":
-                layer[key.path] = Given(parse_value(key, value, where), where, FLAGS)
+                layer[key.path] = Given(parse_value(key, value, where, flag=True), where, FLAGS)
                 continue
             if not isinstance(value, Mapping):
                 raise ConfigError(f"must be a {key.parse.kind}, not {show(value)}", where)
             for sub, v in value.items():
-                layer[f"{key.path}.{sub}"] = Given(parse_value(key, v, where), where, FLAGS)
+                layer[f"{key.path}.{sub}"] = Given(
+                    parse_value(key, v, where, flag=True), where, FLAGS
+                )
         return _build(self.source, Layers(self._layers.top, self._layers.polylines, layer))
+
+    def file_keys(self) -> list[str]:
+        """The keys the config file sets, at its top or in a ``polylines`` entry (dotted:
+        ``output.path_style``, ``options.tension``), sorted, each once."""
+        given = set(self._layers.top)
+        for layer in self._layers.polylines.values():
+            given.update(layer)
+        return sorted(given)
 
     def settings_for(self, polyline_id: str) -> Settings:
         """The effective settings of the polyline ``polyline_id``.

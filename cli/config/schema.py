@@ -35,7 +35,15 @@ TOP, POLYLINE, FLAGS = 0, 1, 2
 
 
 class _Invalid(Exception):
-    """A value the schema refuses; the message says what is allowed."""
+    """A value the schema refuses; the message says what is allowed.
+
+    ``flag`` is the message for a command-line value, where it differs: a flag has no
+    YAML (no null, no mapping), so its message names none.
+    """
+
+    def __init__(self, message: str, flag: str | None = None) -> None:
+        super().__init__(message)
+        self.flag = message if flag is None else flag
 
 
 class Parser(Protocol):
@@ -115,7 +123,9 @@ class Positive:
                 raise _Invalid("must be a finite number") from None
             if math.isfinite(number) and number > 0:
                 return number
-        raise _Invalid(f"must be a {self.kind}, not {show(value)}")
+        raise _Invalid(
+            f"must be a {self.kind}, not {show(value)}", f"must be a number > 0, not {show(value)}"
+        )
 
 
 @dataclass(frozen=True)
@@ -580,10 +590,14 @@ class _Reader:
         return value
 
 
-def parse_value(key: Key, value: Any, where: str) -> Any:
+def parse_value(key: Key, value: Any, where: str, *, flag: bool = False) -> Any:
+    """``value`` of ``key`` parsed, or a ConfigError naming ``where``; ``flag``: the value
+    came from the command line (the message then names no YAML: no null, no mapping)."""
     try:
         return key.parse(value)
-    except (_Invalid, SchemeError) as e:
+    except _Invalid as e:
+        raise ConfigError(e.flag if flag else str(e), where) from None
+    except SchemeError as e:
         raise ConfigError(str(e), where) from None
 
 

@@ -10,7 +10,12 @@ from circlesub.jobs.job import FORMATS, STDIO, Job
 
 
 def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
-    """The output (and curvature) path of each input."""
+    """The output (and curvature) path of each input.
+
+    A path ending in ``/`` is a folder; one that does not exist yet is made, with its
+    missing parents (as ``mkdir -p``), by :func:`make_folders` once the outputs are
+    ready to be written, so that a refused or failed run makes nothing.
+    """
     many = len(job.inputs) > 1
     if job.inputs.count(STDIO) > 1:
         raise ConfigError("stdin ('-') can be read only once", "INPUT")
@@ -20,18 +25,27 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
         output, curvature = job.output, job.curvature
         if _folder(output):
             output = _inside(output, f"{stem}.{ext}", "--output")
+        else:
+            _check_suffix(output, job)
         if curvature is not None and _folder(curvature):
             curvature = _inside(curvature, f"{stem}-curvature.csv", "--curvature")
         return _checked([(output, curvature)], job)
-    if job.output == STDIO or not Path(job.output).is_dir():
+    if job.output == STDIO:
+        raise ConfigError("several inputs need an output directory (-o DIR/)", "--output")
+    if not (_folder(job.output) or Path(job.output).is_dir()):
         raise ConfigError(
-            "several inputs need an existing output directory (-o DIR/)"
-            if job.output == STDIO or job.output.endswith(("/", os.sep))
-            else f"output directory does not exist: {job.output}",
+            f"several inputs need an output directory: {job.output} is not one "
+            f"(end it with / to make it)",
             "--output",
         )
-    if job.curvature is not None and not Path(job.curvature).is_dir():
-        raise ConfigError("with several inputs, --curvature must be a directory", "--curvature")
+    _inside(job.output, "", "--output")
+    if job.curvature is not None:
+        if not (_folder(job.curvature) or Path(job.curvature).is_dir()):
+            raise ConfigError(
+                "with several inputs, --curvature must be a directory (end it with / to make it)",
+                "--curvature",
+            )
+        _inside(job.curvature, "", "--curvature")
     plans, seen = [], set()
     for source in job.inputs:
         stem = _stem(source)
@@ -55,12 +69,44 @@ def _folder(path: str) -> bool:
     return path != STDIO and path.endswith(("/", os.sep))
 
 
+def _check_suffix(path: str, job: Job) -> None:
+    """Refuse an output file whose suffix names no format unless ``--format`` says it
+    (``-o out.txt`` would be SVG in a file that says text); no suffix is SVG."""
+    suffix = PurePath(path).suffix
+    if path == STDIO or job.output_format is not None or not suffix:
+        return
+    if suffix.lower().lstrip(".") not in FORMATS:
+        raise ConfigError(
+            f"{path}: unknown extension {suffix}: use .svg, .csv or .json, "
+            "or say the format with --format",
+            "--output",
+        )
+
+
 def _inside(folder: str, name: str, flag: str) -> str:
-    """``folder/name``, once ``folder`` is an existing directory (never made here: a
-    typo in ``-o`` is refused before any input is read, not made a new folder)."""
-    if not Path(folder).is_dir():
-        raise ConfigError(f"output directory does not exist: {folder}", flag)
+    """``folder/name``; a folder that is not there yet must be one that can be made:
+    its nearest existing ancestor a directory (made later, :func:`make_folders`)."""
+    here = Path(folder)
+    while not here.exists() and here != here.parent:
+        if here.is_symlink():  # a dangling link
+            raise ConfigError(f"output directory is a dangling symlink: {here}", flag)
+        here = here.parent
+    if not here.is_dir():
+        raise ConfigError(f"not a directory: {here}", flag)
     return str(Path(folder) / name)
+
+
+def new_folders(job: Job) -> list[str]:
+    """The folders ``-o DIR/`` and ``--curvature DIR/`` name that do not exist yet."""
+    named = [job.output, *([job.curvature] if job.curvature is not None else [])]
+    return [path for path in named if _folder(path) and not Path(path).is_dir()]
+
+
+def make_folders(job: Job) -> None:
+    """Make the output folders that :func:`new_folders` lists, with their parents; run
+    once the outputs are made and about to be written (never for ``--check``)."""
+    for path in new_folders(job):
+        Path(path).mkdir(parents=True, exist_ok=True)
 
 
 def _checked(plans: list[tuple[str, str | None]], job: Job) -> list[tuple[str, str | None]]:
@@ -68,7 +114,17 @@ def _checked(plans: list[tuple[str, str | None]], job: Job) -> list[tuple[str, s
     files can be), before any input is read."""
     from circlesub.io.atomic import check_targets
 
-    check_targets([path for pair in plans for path in pair if path is not None])
+    # A target in a folder still to be made is a new file: there is nothing to check
+    # (check_targets refuses a missing folder) and nothing that --check could compare.
+    pending = tuple(str(Path(folder)) for folder in new_folders(job))
+    check_targets(
+        [
+            path
+            for pair in plans
+            for path in pair
+            if path is not None and not (pending and str(Path(path).parent) in pending)
+        ]
+    )
     if job.check or job.diff:
         from circlesub.io.atomic import refuse_streams
 

@@ -41,7 +41,7 @@ if TYPE_CHECKING:
 
 from circlesub.jobs.inputs import preserving, read
 from circlesub.jobs.job import STDIO, Job, Result
-from circlesub.jobs.outputs import check_outputs, output_format, plan_outputs
+from circlesub.jobs.outputs import check_outputs, make_folders, output_format, plan_outputs
 from circlesub.jobs.refining import refine_document, refine_documents
 from circlesub.jobs.rendering import render_curvature, render_output, report
 from circlesub.jobs.reporter import Failures, Held, Reporter
@@ -94,6 +94,8 @@ def run(job: Job, config: Config, share: Share | None = None) -> None:
             failed += share_failed
     # Every output is made (to be written lazily), every module it needs imported: the
     # block only registers and commits them.
+    if outputs and not (job.check or job.diff):
+        make_folders(job)  # -o DIR/ not there yet: made only now that there is output
     with atomic_outputs(checker(job)) as out:
         for path, content in outputs:
             out.add(path, content)

@@ -23,14 +23,48 @@ def written(folder: Path) -> dict[str, bytes]:
 
 
 @pytest.mark.parametrize("command", [["smooth", "--tolerance", "1"], ["refine"]])
-def test_one_input_into_a_missing_directory_is_refused(tmp_path: Path, command) -> None:
+def test_one_input_into_a_missing_directory_makes_it(tmp_path: Path, command) -> None:
     source = tmp_path / "in.csv"
     source.write_text(stroke_csv(1))
-    missing = tmp_path / "newdir"
-    result = CliRunner().invoke(cli, [command[0], str(source), *command[1:], "-o", f"{missing}/"])
-    line = one_error_line(result)
-    assert line == f"circlesub: error: --output: output directory does not exist: {missing}/"
-    assert not missing.exists()  # was: a FILE named newdir
+    missing = tmp_path / "new" / "dir"  # its parent too, as mkdir -p
+    result = CliRunner().invoke(
+        cli, [command[0], str(source), *command[1:], "-o", f"{missing}/",
+              "--curvature", f"{tmp_path}/curv/"],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert sorted(written(missing)) == ["in.svg"]  # was: refused, and before that a FILE
+    assert sorted(written(tmp_path / "curv")) == ["in-curvature.csv"]
+
+
+@pytest.mark.parametrize("command", [["smooth", "--tolerance", "1"], ["refine"]])
+def test_several_inputs_into_a_missing_directory_make_it(tmp_path: Path, command) -> None:
+    for k in (1, 2):
+        (tmp_path / f"s{k}.csv").write_text(stroke_csv(k))
+    out = tmp_path / "outdir"
+    args = [command[0], str(tmp_path / "s1.csv"), str(tmp_path / "s2.csv"), *command[1:]]
+    result = CliRunner().invoke(cli, [*args, "-o", f"{out}/"])
+    assert result.exit_code == 0, result.output
+    assert sorted(written(out)) == ["s1.svg", "s2.svg"]
+    bare = CliRunner().invoke(cli, [*args, "-o", str(tmp_path / "bare")])  # no slash: not one
+    assert one_error_line(bare).endswith("bare is not one (end it with / to make it)")
+    assert not (tmp_path / "bare").exists()
+
+
+def test_a_refused_or_failed_run_makes_no_directory(tmp_path: Path) -> None:
+    source = tmp_path / "in.csv"
+    source.write_text(stroke_csv(1))
+    refine = CliRunner().invoke
+    over = refine(cli, ["refine", str(source), "-o", f"{tmp_path}/a/", "--curvature", str(source)])
+    assert over.exit_code == 2 and "would overwrite the input" in over.stderr
+    (tmp_path / "bad.csv").write_text("x,y\n0,zero\n")
+    bad = refine(cli, ["refine", str(tmp_path / "bad.csv"), "-o", f"{tmp_path}/b/"])
+    assert bad.exit_code == 1
+    (tmp_path / "file").write_text("")
+    under = refine(cli, ["refine", str(source), "-o", f"{tmp_path}/file/c/"])
+    assert one_error_line(under) == f"circlesub: error: --output: not a directory: {tmp_path}/file"
+    check = refine(cli, ["refine", str(source), "-o", f"{tmp_path}/d/", "--check"])
+    assert check.exit_code != 0  # --check writes nothing, so compares with nothing there
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv", "file", "in.csv"]
 
 
 @pytest.mark.parametrize("command", [["smooth", "--tolerance", "1"], ["refine"]])

@@ -37,7 +37,7 @@ def test_several_inputs_need_a_directory(tmp_path):
     (tmp_path / "a.csv").write_text(CSV)
     result = invoke([str(tmp_path / "a.csv"), str(tmp_path / "a.csv")])
     assert result.exit_code == 2
-    assert "several inputs need an existing output directory" in result.stderr
+    assert "several inputs need an output directory (-o DIR/)" in result.stderr
 
 
 def test_max_points_guard_refuses_before_work(tmp_path):
