@@ -53,7 +53,8 @@ def test_an_unknown_output_extension_is_refused(tmp_path: Path, command: list[st
         ".json, or say the format with --format"
     )
     assert result.exit_code == 2 and not (tmp_path / "out.txt").exists()
-    said = run_in(tmp_path, [command[0], "c.csv", *command[1:], "-o", "out.txt", "--format", "csv"])
+    said = run_in(tmp_path, [command[0], "c.csv", *command[1:], "-o", "out.txt", "--format",
+                             "csv"])  # fmt: skip
     assert said.exit_code == 0, said.output
     assert (tmp_path / "out.txt").read_text().startswith("polyline,")
 
