@@ -66,9 +66,10 @@ EXAMPLES = """
 Examples:
   circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg
   circlesub refine sketch.svg -o smooth.svg --curvature curvature.csv
-  circlesub refine sketch.svg --simplify 5 --depth auto --tolerance 0.1 --path-style cubic
+  circlesub refine sketch.svg --simplify 5 --depth auto --tolerance 0.1 \\
+      --path-style cubic
   circlesub refine points.csv --scheme four-point --depth 3 -o out.csv
-  circlesub refine sketch.svg -o goldens/smooth.svg --check    # exit 3 if it would change
+  circlesub refine sketch.svg -o goldens/smooth.svg --check  # 3: would change
   circlesub diff goldens/smooth.svg smooth.svg --atol 1e-6
   cat points.csv | circlesub refine - --input-format csv > out.svg
   circlesub plot spiral.csv --scheme circle-four-point -o plot.svg

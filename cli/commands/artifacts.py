@@ -24,10 +24,10 @@ HELP_EPILOG = """
 \b
 Examples:
   circlesub artifacts
-  circlesub artifacts --scheme four-point --scheme four-point:tension=0.05 --format csv
+  circlesub artifacts --scheme four-point --scheme four-point:tension=0.05 \\
+      --format csv
   circlesub artifacts --frequency 8 --frequency 128 --format json
 
-\b
 The measurement (Sabin and Dodgson): n = f/2 points evenly on the unit circle are
 refined by ONE step; of the discrete Fourier coefficients of the f output points,
 fundamental = |c_1| (the radius of the best circle) and artifact = |c_(1+n)| (the

@@ -27,10 +27,9 @@ HELP_EPILOG = """
 Examples:
   circlesub compare -o compare.svg
   circlesub compare spiral.csv --scheme four-point --scheme circle-four-point
-  circlesub compare blob.csv --scheme four-point:tension=0.1 --scheme four-point \\
-      --scheme circle-fit --depth 5 -o tension.svg
+  circlesub compare blob.csv --scheme four-point:tension=0.1 \\
+      --scheme four-point --scheme circle-fit --depth 5 -o tension.svg
 
-\b
 Without INPUT, the input is eight points evenly on the unit circle (a closed
 polygon): the figure of the papers, where only a circle-preserving scheme gives a
 circle (constant curvature 1). Each --scheme is NAME or NAME:KEY=VALUE[,KEY=VALUE]

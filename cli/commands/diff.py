@@ -17,10 +17,9 @@ EPILOG = f"""
 \b
 Examples:
   circlesub diff goldens/sketch.svg new/sketch.svg --atol 1e-6
-  circlesub refine sketch.svg | circlesub diff - goldens/sketch.svg --atol 1e-6
+  circlesub refine sketch.svg | circlesub diff - old.svg --atol 1e-6
   circlesub diff old-curvature.csv new-curvature.csv
 
-\b
 SVG: elements matched by tag and id, their tags, attributes and text compared
 exactly, but the numbers of d, points, transform, viewBox, x, y, cx, r, width, ...
 within --atol. CSV: cell by cell, by polyline, numbers within --atol. JSON: as

@@ -11,7 +11,6 @@ import click
 from circlesub.errors import DIFFER
 
 EPILOG = f"""
-\b
 A manifest lists the refine and smooth command lines whose outputs are goldens,
 paths relative to the manifest's folder:
 
@@ -22,7 +21,6 @@ paths relative to the manifest's folder:
     - refine a.csv b.csv --closed -o goldens/ --curvature goldens/
     - [smooth, sketch.svg, --tolerance, "2", -o, goldens/sketch.svg]
 
-\b
 Each entry runs with --check (or --diff): exit 0 when every golden is current,
 {DIFFER} when one would change (each such entry is named with its outputs), 1 or 2
 when an entry fails (bad data, bad usage; these win over {DIFFER}). --update runs the

@@ -15,7 +15,6 @@ Examples:
   circlesub plot sketch.svg --scheme four-point --depth 5 -o sketch-plot.svg
   circlesub plot arc.csv -c config.yaml --start constant-curvature -o arc.svg
 
-\b
 The figure (SVG 1.1, sized in px): the refined curve (coloured) over the input's
 control polygon (grey, dashed) and points (red); below it, the discrete curvature
 against arc length, with the input points marked on the s axis (red ticks). Curvature

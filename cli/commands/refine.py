@@ -26,7 +26,7 @@ Examples:
   circlesub refine shapes.json -c config.yaml -o out.json
   cat points.csv | circlesub refine - --input-format csv --format csv
   circlesub refine a.svg b.svg -o outdir/
-  circlesub refine a.svg b.svg -o goldens/ --check      # exit 3 if one would change
+  circlesub refine a.svg b.svg -o goldens/ --check  # exit 3: one would change
   circlesub refine spiral.csv --comb --show-input -o spiral-comb.svg
 
 \b
@@ -35,7 +35,6 @@ fixed-direction:TX,TY[,TZ] (tangent, direction of travel),
 dummy-point:X,Y[,Z] (an extra point beyond that end).
 Flags override the YAML config (-c), which overrides the defaults.
 
-\b
 --comb draws a curvature comb: at every refined point a hair along the normal,
 its length |curvature| x SCALE (--comb-scale; default: the longest hairs, at the
 95th percentile of |curvature|, are 10 % of the drawing's diagonal), pointing away

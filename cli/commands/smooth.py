@@ -27,12 +27,11 @@ HELP_EPILOG = """
 \b
 Examples:
   circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg
-  circlesub smooth sketch.svg --tolerance 0.5 --corner-angle 45 -v -o clean.svg
-  cat points.csv | circlesub smooth - --input-format csv --tolerance 2 > clean.svg
+  circlesub smooth sketch.svg --tolerance 0.5 --corner-angle 45 -v -o c.svg
+  cat points.csv | circlesub smooth - --tolerance 2 > clean.svg
   circlesub smooth strokes.json --tolerance 1 --format json -o fitted.json
   circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg --check
 
-\b
 --tolerance T (input units) is a promise both ways: every input point lies within
 T of the output curve, and every point of the curve within T of the stroke (-v
 reports both distances). Within it, few segments, each the least-squares cubic of
@@ -42,7 +41,6 @@ the stroke turns by more than --corner-angle degrees (default 60) within a windo
 of 3 T (and twice that); straight runs at least 30 T long whose points spread about
 a line no more than the jitter does become L segments.
 
-\b
 SVG in, SVG out: the input document byte for byte but the fitted elements' geometry
 (paths, polylines, polygons; circles, ellipses, rects and lines kept). T is in document
 units (transforms applied); curves are sampled, not read as their end points.

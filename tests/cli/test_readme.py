@@ -91,3 +91,25 @@ def test_link_checker_finds_every_link():
     assert links(text) == ["x.md", "figures/y.png", "z.md"]
     assert anchor("2. Circle-preserving four-point [SD]") == "2-circle-preserving-four-point-sd"
     assert anchor("The curvature comb: `refine --comb`") == "the-curvature-comb-refine---comb"
+
+
+HELPS = [[], *([name] for name in ("refine", "smooth", "plot", "compare", "artifacts",
+                                    "schemes", "diff", "goldens"))]  # fmt: skip
+
+
+@pytest.mark.parametrize("columns", ["200", "80"])
+def test_help_is_generated_at_the_width_a_user_sees(monkeypatch, columns: str) -> None:
+    # A terminal of any width from 80 up gets click's max_width of 80, less 2: the docs'
+    # blocks are made at that width (they were at 88, wider than any user's). CliRunner
+    # forces its own width, so click's formatter is asked directly, as a terminal would.
+    import click
+
+    monkeypatch.setenv("COLUMNS", columns)
+    assert click.HelpFormatter().width == readme.HELP_WIDTH
+
+
+@pytest.mark.parametrize("command", HELPS, ids=lambda c: " ".join(c) or "circlesub")
+def test_help_lines_fit_in_80_columns(command: list[str]) -> None:
+    lines = readme.run(*command, "--help").splitlines()
+    long = [line for line in lines if len(line) > 80]
+    assert not long, f"help lines over 80 columns: {long}"

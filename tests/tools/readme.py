@@ -43,8 +43,13 @@ PAGES: dict[str, tuple[str, ...]] = {
 }
 
 
+#: The width click wraps a user's ``--help`` at: its default max_width of 80, less 2
+#: (a terminal wider than that still gets 78; terminal_width given here wins over both).
+HELP_WIDTH = 78
+
+
 def run(*args: str) -> str:
-    result = CliRunner().invoke(cli, list(args), prog_name="circlesub", terminal_width=88)
+    result = CliRunner().invoke(cli, list(args), prog_name="circlesub", terminal_width=HELP_WIDTH)
     if result.exit_code:
         raise SystemExit(result.output)
     return result.output
