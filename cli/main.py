@@ -259,6 +259,9 @@ def _usage_line(e: click.UsageError, command: str) -> str:
         close = _close_options(e.option_name, e.ctx)
         if close:
             message += f"; did you mean {' or '.join(close)}?"
+        elif _takes_scheme_options(e.ctx) and e.option_name.lstrip("-") in _scheme_options():
+            name = e.option_name.lstrip("-")
+            message += f"; a scheme's options go in --option {name}=VALUE"
     elif isinstance(e, click.BadOptionUsage):
         where = e.option_name
         message = e.message.replace(f"Option {e.option_name!r} ", "")
@@ -299,6 +302,17 @@ def _close_options(name: str, ctx: click.Context | None) -> list[str]:
     bare = {o[2:]: o for o in longs}
     close = difflib.get_close_matches(name.lstrip("-"), bare, n=2, cutoff=CLOSE_CUTOFF)
     return [bare[c] for c in close]
+
+
+def _takes_scheme_options(ctx: click.Context | None) -> bool:
+    return ctx is not None and any("--option" in p.opts for p in ctx.command.get_params(ctx))
+
+
+def _scheme_options() -> set[str]:
+    """Every option name of every scheme (``tension``, ``placement``), from the registry."""
+    from circlesub.schemes.registry import scheme_class, scheme_names
+
+    return {o.name for name in scheme_names() for o in scheme_class(name).options}
 
 
 def _os_message(e: OSError) -> str:

@@ -25,8 +25,6 @@ def plan_outputs(job: Job) -> list[tuple[str, str | None]]:
         output, curvature = job.output, job.curvature
         if _folder(output):
             output = _inside(output, f"{stem}.{ext}", "--output")
-        else:
-            _check_suffix(output, job)
         if curvature is not None and _folder(curvature):
             curvature = _inside(curvature, f"{stem}-curvature.csv", "--curvature")
         return _checked([(output, curvature)], job)
@@ -69,12 +67,16 @@ def _folder(path: str) -> bool:
     return path != STDIO and path.endswith(("/", os.sep))
 
 
-def _check_suffix(path: str, job: Job) -> None:
-    """Refuse an output file whose suffix names no format unless ``--format`` says it
-    (``-o out.txt`` would be SVG in a file that says text); no suffix is SVG."""
+def check_format(job: Job) -> None:
+    """Refuse ``-o FILE`` whose suffix names no format unless ``--format`` says it
+    (``-o out.txt`` would be SVG in a file that says text); no suffix is SVG. After
+    :func:`check_outputs`: an output over an input is the graver fault to name."""
+    path = job.output
     suffix = PurePath(path).suffix
-    if path == STDIO or job.output_format is not None or not suffix:
+    if path == STDIO or _folder(path) or job.output_format is not None or not suffix:
         return
+    if len(job.inputs) > 1:
+        return  # a directory with a dot in its name: plan_outputs has checked it is one
     if suffix.lower().lstrip(".") not in FORMATS:
         raise ConfigError(
             f"{path}: unknown extension {suffix}: use .svg, .csv or .json, "

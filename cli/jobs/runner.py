@@ -41,7 +41,13 @@ if TYPE_CHECKING:
 
 from circlesub.jobs.inputs import preserving, read
 from circlesub.jobs.job import STDIO, Job, Result
-from circlesub.jobs.outputs import check_outputs, make_folders, output_format, plan_outputs
+from circlesub.jobs.outputs import (
+    check_format,
+    check_outputs,
+    make_folders,
+    output_format,
+    plan_outputs,
+)
 from circlesub.jobs.refining import refine_document, refine_documents
 from circlesub.jobs.rendering import render_curvature, render_output, report
 from circlesub.jobs.reporter import Failures, Held, Reporter
@@ -72,6 +78,7 @@ def run(job: Job, config: Config, share: Share | None = None) -> None:
         share = refine_share  # looked up now: a test may replace it
     targets = plan_outputs(job)
     check_outputs(targets, job.inputs, config.source)  # never over an input or the config
+    check_format(job)
     reporter = Reporter.of(job)
     tolerant = len(job.inputs) > 1 and not config.strict
     parts = [range(len(job.inputs))]

@@ -118,3 +118,12 @@ def test_smooth_warns_once_of_refine_only_config_keys(tmp_path: Path) -> None:
     (tmp_path / "own.yaml").write_text("tolerance: 0.1\noutput: {precision: 3}\n")
     clean = run_in(tmp_path, ["smooth", "c.csv", "-c", "own.yaml", "-o", "p.svg"])
     assert clean.exit_code == 0 and clean.stderr == ""
+
+
+def test_a_scheme_option_as_a_flag_points_at_option() -> None:
+    # Not a close name of refine's own options (click offered --option or --precision).
+    line = one_error_line(CliRunner().invoke(cli, ["refine", "x.csv", "--tension", "0.1"]))
+    assert line == (
+        "circlesub: error: --tension: no such option; a scheme's options go in "
+        "--option tension=VALUE (see 'circlesub refine --help')"
+    )
