@@ -287,7 +287,8 @@ def inputs_and_output(f: F) -> F:
         "--output",
         default="-",
         show_default=True,
-        help="Output file, '-' for stdout, or a directory (ending in /) for several inputs.",
+        help="Output file, '-' for stdout, or a directory, ending in / (made, with its "
+        "parents, if missing); several inputs need a directory.",
     )(f)
     return click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")(f)
 
@@ -311,14 +312,15 @@ curvature_option = click.option(
     "--curvature",
     "curvature_path",
     metavar="CSV",
-    help="Also write the curvature table (a directory for several inputs).",
+    help="Also write the curvature table (a directory for several inputs, as -o).",
 )
 
 output_format_option = click.option(
     "--format",
     "output_format",
     type=click.Choice(["svg", "csv", "json"]),
-    help="Output format (default: from the extension, else svg).",
+    help="Output format (default: from -o's extension, .svg, .csv or .json, any other "
+    "refused; none: svg).",
 )
 
 
