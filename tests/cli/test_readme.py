@@ -5,7 +5,9 @@ import re
 from pathlib import Path
 
 import pytest
+from click.testing import CliRunner
 
+from circlesub.main import cli
 from tests.tools import readme
 
 ROOT = readme.ROOT
@@ -113,3 +115,39 @@ def test_help_lines_fit_in_80_columns(command: list[str]) -> None:
     lines = readme.run(*command, "--help").splitlines()
     long = [line for line in lines if len(line) > 80]
     assert not long, f"help lines over 80 columns: {long}"
+
+
+def lowest_y(scheme: str, start: str) -> float:
+    """The lowest refined y of docs/end-conditions.md's hairpin at depth 5."""
+    hairpin = "x,y\n0,0\n10,0\n5,1\n3,4\n4,8\n"
+    args = ["refine", "-", "--scheme", scheme, "--depth", "5", "--start", start, "--format", "csv"]
+    result = CliRunner().invoke(cli, args, input=hairpin)
+    assert result.exit_code == 0, result.output
+    return min(float(row.split(",")[3]) for row in result.stdout.splitlines()[1:])
+
+
+def test_the_hairpin_numbers_are_the_tools() -> None:
+    # Each number of "At a hairpin" (two decimals, as the page prints them), computed.
+    text = " ".join((ROOT / "docs/end-conditions.md").read_text().split())
+    ends = ("natural", "constant-curvature", "not-a-knot", "fixed-direction:1,0",
+            "dummy-point:-1,0")  # fmt: skip
+    four = [f"{y:.2f}" for y in sorted(lowest_y("four-point", e) for e in ends)]
+    c4 = {e.partition(":")[0]: f"{lowest_y('circle-four-point', e):.2f}" for e in ends}
+    assert c4["natural"] == c4["fixed-direction"] == c4["dummy-point"]
+    fits = {
+        s: {e.partition(":")[0]: f"{lowest_y(s, e):.2f}" for e in ends if e != "not-a-knot"}
+        for s in ("circle-fit", "conic-fit")
+    }
+    for fit in fits.values():
+        assert fit["natural"] == fit["fixed-direction"] == fit["dummy-point"]
+    assert fits["circle-fit"]["constant-curvature"] == fits["conic-fit"]["constant-curvature"]
+    expected = [
+        f"four-point {four[-1]} to {four[0]}",
+        f"circle-four-point {c4['natural']} (`natural`, `fixed-direction`, `dummy-point`)",
+        f"{c4['constant-curvature']} (`constant-curvature`, whose",
+        f"{c4['not-a-knot']} (`not-a-knot`",
+        f"circle-fit and conic-fit {fits['circle-fit']['constant-curvature']} "
+        f"(`constant-curvature`) or circle-fit {fits['circle-fit']['natural']} and "
+        f"conic-fit {fits['conic-fit']['natural']} (`natural`",
+    ]
+    assert [e for e in expected if e not in text] == []
