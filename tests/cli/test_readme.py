@@ -151,3 +151,13 @@ def test_the_hairpin_numbers_are_the_tools() -> None:
         f"conic-fit {fits['conic-fit']['natural']} (`natural`",
     ]
     assert [e for e in expected if e not in text] == []
+
+
+def test_fixtures_readme_counts_the_real_drawings() -> None:
+    text = " ".join((ROOT / "fixtures/README.md").read_text().split())
+    cases = sorted(ROOT.glob("fixtures/real-*/input.svg"))
+    drawings = sorted((ROOT / "fixtures/smooth-drawings").glob("*.svg"))
+    assert f"**{len(cases) + len(drawings)} real drawings**" in text
+    assert f"the {len(cases)} `real-*` cases and the {len(drawings)} of `smooth-drawings/`" in text
+    commands = {p.read_text().strip() for p in ROOT.glob("fixtures/*/command")}
+    assert "`command` (optional)" in text and all(f"`{c}`" in text for c in commands)
