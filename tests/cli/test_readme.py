@@ -2,6 +2,8 @@
 relative link in README.md and docs/*.md leads to a file (and heading) in the repository."""
 
 import re
+import shlex
+from contextlib import chdir
 from pathlib import Path
 
 import pytest
@@ -161,3 +163,30 @@ def test_fixtures_readme_counts_the_real_drawings() -> None:
     assert f"the {len(cases)} `real-*` cases and the {len(drawings)} of `smooth-drawings/`" in text
     commands = {p.read_text().strip() for p in ROOT.glob("fixtures/*/command")}
     assert "`command` (optional)" in text and all(f"`{c}`" in text for c in commands)
+
+
+def test_sketch_page_shows_the_demo_job(tmp_path: Path) -> None:
+    # docs/sketch.md's command and YAML are the demo's config: the same bytes as its golden.
+    from circlesub.config import load_config
+
+    text = (ROOT / "docs/sketch.md").read_text()
+    (command,) = [b for b in fenced(text, "sh") if "--simplify" in b]
+    args = shlex.split(command.replace("\\\n", " "))
+    assert args[:2] == ["circlesub", "refine"]
+    out = args.index("-o") + 1
+    args[out] = str(tmp_path / "smooth.svg")
+    with chdir(ROOT):
+        result = CliRunner().invoke(cli, args[1:])
+    assert result.exit_code == 0, result.output
+    demo = ROOT / "fixtures/sketch-demo"
+    assert (tmp_path / "smooth.svg").read_bytes() == (demo / "expected.svg").read_bytes()
+    (yaml,) = fenced(text, "yaml")
+    (tmp_path / "page.yaml").write_text(yaml)
+    page, golden = load_config(str(tmp_path / "page.yaml")), load_config(str(demo / "config.yaml"))
+    assert page.settings_for("face") == golden.settings_for("face")
+    assert (page.precision, page.path_style) == (golden.precision, golden.path_style)
+
+
+def fenced(text: str, lang: str) -> list[str]:
+    """The bodies of ``text``'s fenced blocks of language ``lang``."""
+    return re.findall(rf"^```{lang}\n(.*?)^```", text, flags=re.MULTILINE | re.DOTALL)
