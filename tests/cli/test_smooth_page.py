@@ -1,0 +1,111 @@
+"""The numbers of docs/smooth.md that the tool gives, computed (issue 26, point 6): the
+figure's segment counts, the drawings' strokes, points and segments, the shape table's
+smooth column and the real strokes' sizes. The benchmark's times and the other tools'
+columns are measurements (``make bench-sketch``), not checked here."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from circlesub.main import cli
+from tests.tools import readme
+
+ROOT = readme.ROOT
+PAGE = ROOT / "docs/smooth.md"
+HORSE = ROOT / "fixtures/smooth-drawings/openclipart-cavallo_architetto_franc_06.svg"
+#: One -v line per stroke: ``polyline 'face': 60 points -> 9 segments (0 straight, ...``.
+REPORT = re.compile(r"polyline '([^']+)': (\d+) points? -> (\d+) segments? \((\d+) straight")
+
+
+def text() -> str:
+    """The page, its lines joined (a phrase may break anywhere)."""
+    return " ".join(PAGE.read_text().split())
+
+
+def smooth(source: Path, tolerance: float, *more: str) -> tuple[bytes, list[tuple[str, ...]]]:
+    """The SVG ``smooth -v`` writes to stdout, and its per-stroke report."""
+    args = ["smooth", str(source), "--tolerance", str(tolerance), "-v", *more]
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 0, result.output
+    return result.stdout_bytes, REPORT.findall(result.stderr)
+
+
+def totals(report: list[tuple[str, ...]]) -> tuple[int, int, int]:
+    """(strokes, points, segments) of a report."""
+    return len(report), sum(int(r[1]) for r in report), sum(int(r[2]) for r in report)
+
+
+def test_the_sketch_figure_counts_are_the_tools() -> None:
+    svg, report = smooth(ROOT / "fixtures/sketch-demo/input.svg", 3, "--precision", "3")
+    assert svg == (ROOT / "docs/figures/smooth-after.svg").read_bytes()  # make figures-smooth
+    cubics = {name: int(n) - int(straight) for name, _, n, straight in report}
+    assert (
+        text().count(
+            f"the face in {cubics['face']} cubics, the smile in {cubics['smile']}, the left eye "
+            f"in {cubics['left-eye']} and the right eye in {cubics['right-eye']},"
+        )
+        == 1
+    )
+
+
+def test_the_drawings_rows_are_the_tools() -> None:
+    page = text()
+    _, tango = smooth(ROOT / "fixtures/real-tango-forward/input.svg", 0.25)
+    strokes, points, segments = totals(tango)
+    assert f"| {strokes} strokes, {points:,} points, {segments} segments" in page
+    counts = {t: totals(smooth(HORSE, t)[1]) for t in (0.5, 1, 2)}
+    strokes, points, segments = counts[0.5]
+    assert f"| {strokes} strokes, {points:,} points, {segments:,} segments" in page
+    p = {t: f"{c[1]:,}" for t, c in counts.items()}
+    s = {t: f"{c[2]:,}" for t, c in counts.items()}
+    assert f"{p[0.5]} points at T = 0.5, {p[1]} at T = 1, {p[2]} at T = 2)" in page
+    assert f"The new fitter writes {s[0.5]}, {s[1]} and {s[2]} segments at T = 0.5" in page
+
+
+def test_the_drawn_horse_is_as_the_page_says() -> None:
+    from circlesub.io.readers import Limits, read_document
+
+    data = HORSE.read_bytes()
+    ends = read_document(HORSE.name, data, None, flatten_curves=False, limits=Limits())
+    points = sum(len(p.points) for p in ends.document.polylines)
+    # Curve segments as drawn: one per C S Q T A command, and one per repeated set of
+    # its numbers (a C with 12 numbers is two curves).
+    arity = {"c": 6, "s": 4, "q": 4, "t": 2, "a": 7}
+    curves = 0
+    for d in re.findall(rb'\sd="([^"]*)"', data):
+        for command, numbers in re.findall(rb"([A-Za-z])([^A-Za-z]*)", d):
+            key = command.decode().lower()
+            if key in arity:
+                count = len(re.findall(rb"-?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?", numbers))
+                curves += count // arity[key]
+    assert f"The horse is {curves} curve segments as drawn ({points} end points;" in text()
+
+
+def shape_rows() -> dict[str, str]:
+    """The shape table's smooth cells by stroke name: ``segments / truth / input``."""
+    rows = re.findall(r"^\| ([a-z-]+) \| (\d+ / [\d.]+ / [\d.]+) \|", PAGE.read_text(), re.M)
+    return dict(rows)
+
+
+def test_the_shape_table_smooth_column_is_the_tools() -> None:
+    sketch = pytest.importorskip("tests.bench.sketch")  # shapely, as the benchmark
+    from tests.helpers.strokes import issue_strokes
+
+    strokes = issue_strokes(seed=0) + issue_strokes(uneven=True, seed=0)
+    rows = shape_rows()
+    assert sorted(rows) == sorted(s.name for s in strokes)
+    for stroke in strokes:
+        n, curve, _ = sketch.ours(stroke)
+        hd, promise = sketch.measures(stroke, curve, stroke.closed)
+        assert rows[stroke.name] == f"{n} / {hd:.2f} / {promise:.2f}", stroke.name
+
+
+def test_the_real_strokes_are_as_the_page_says() -> None:
+    from tests.helpers.strokes import real_strokes
+
+    sizes = [len(s.points) for s in real_strokes()]
+    assert f"{len(sizes)} pen strokes of {min(sizes)} to {max(sizes)} samples" in text()
