@@ -111,7 +111,11 @@ figures-smooth: $(STAMP) ## the bundled sketch before and after `circlesub smoot
 	$(BIN)/circlesub refine $(SKETCH)/input.svg --depth 0 --precision 3 -o $(FIGURES)/smooth-before.svg
 	$(BIN)/circlesub smooth $(SKETCH)/input.svg --tolerance $(SMOOTH_TOLERANCE) --precision 3 \
 		--verbose -o $(FIGURES)/smooth-after.svg
-	$(BIN)/python -m tests.helpers.browser $(FIGURES)/smooth-before.svg $(FIGURES)/smooth-after.svg
+	@# docs/smooth.md's choice of tolerance: T = 1, below the pen's jitter, beside T = 3.
+	$(BIN)/circlesub smooth $(SKETCH)/input.svg --tolerance 1 --precision 3 \
+		--verbose -o $(FIGURES)/smooth-tolerance-1.svg
+	$(BIN)/python -m tests.helpers.browser $(FIGURES)/smooth-before.svg $(FIGURES)/smooth-after.svg \
+		$(FIGURES)/smooth-tolerance-1.svg
 
 fuzz: $(STAMP) ## property/fuzz tests with many more examples
 	CIRCLESUB_FUZZ=1 $(BIN)/pytest -q -n auto -m hypothesis tests  # every @given test (a marker of hypothesis' plugin)

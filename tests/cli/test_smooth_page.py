@@ -17,8 +17,14 @@ from tests.tools import readme
 ROOT = readme.ROOT
 PAGE = ROOT / "docs/smooth.md"
 HORSE = ROOT / "fixtures/smooth-drawings/openclipart-cavallo_architetto_franc_06.svg"
-#: One -v line per stroke: ``polyline 'face': 60 points -> 9 segments (0 straight, ...``.
-REPORT = re.compile(r"polyline '([^']+)': (\d+) points? -> (\d+) segments? \((\d+) straight")
+#: One -v line per stroke: ``polyline 'face': 60 points -> 9 segments (0 straight, 0 at
+#: corners), largest distance of an input point from the curve 2.92, of the curve from
+#: the stroke 2.97``: name, points, segments, straight, corners, the two distances.
+REPORT = re.compile(
+    r"polyline '([^']+)': (\d+) points? -> (\d+) segments? \((\d+) straight, (\d+) at "
+    r"corners\), largest distance of an input point from the curve ([\d.e+-]+), of the "
+    r"curve from the stroke ([\d.e+-]+)"
+)
 
 
 def text() -> str:
@@ -42,7 +48,7 @@ def totals(report: list[tuple[str, ...]]) -> tuple[int, int, int]:
 def test_the_sketch_figure_counts_are_the_tools() -> None:
     svg, report = smooth(ROOT / "fixtures/sketch-demo/input.svg", 3, "--precision", "3")
     assert svg == (ROOT / "docs/figures/smooth-after.svg").read_bytes()  # make figures-smooth
-    cubics = {name: int(n) - int(straight) for name, _, n, straight in report}
+    cubics = {r[0]: int(r[2]) - int(r[3]) for r in report}
     assert (
         text().count(
             f"the face in {cubics['face']} cubics, the smile in {cubics['smile']}, the left eye "
@@ -109,3 +115,22 @@ def test_the_real_strokes_are_as_the_page_says() -> None:
 
     sizes = [len(s.points) for s in real_strokes()]
     assert f"{len(sizes)} pen strokes of {min(sizes)} to {max(sizes)} samples" in text()
+
+
+def test_the_tolerance_paragraph_is_the_tools() -> None:
+    sketch = ROOT / "fixtures/sketch-demo/input.svg"
+    svg, _ = smooth(sketch, 1, "--precision", "3")
+    assert svg == (ROOT / "docs/figures/smooth-tolerance-1.svg").read_bytes()  # current
+    at = {t: {r[0]: r for r in smooth(sketch, t)[1]} for t in (1, 3, 5)}
+    _, _, n, _, corners, far, _ = at[1]["face"]
+    _, _, smile, _, smile_corners, _, _ = at[1]["smile"]
+    page = text()
+    assert (
+        f"at T = 1 the face takes {n} segments ({corners} at corners), its largest distance "
+        f"{far}, and the smile {smile} ({smile_corners} at corners)"
+    ) in page
+    _, _, n, _, _, far, _ = at[3]["face"]
+    assert f"At T = 3 the face is {n} segments, its largest distance {far}," in page
+    _, _, n, _, _, far, stray = at[5]["face"]
+    assert f"and at T = 5 it is {n}, at {far}:" in page
+    assert f"lets the curve stray {stray} from the stroke" in page
