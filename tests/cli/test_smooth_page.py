@@ -134,3 +134,21 @@ def test_the_tolerance_paragraph_is_the_tools() -> None:
     _, _, n, _, _, far, stray = at[5]["face"]
     assert f"and at T = 5 it is {n}, at {far}:" in page
     assert f"lets the curve stray {stray} from the stroke" in page
+
+
+def test_the_speed_table_segments_are_the_tools() -> None:
+    # The segment counts of the speed table's smooth column, for its rows under 5,000
+    # points (the 10,000-point fits take seconds; their counts are make bench-sketch's).
+    sketch = pytest.importorskip("tests.bench.sketch")
+    from circlesub.schemes.fit import smooth_stroke
+
+    cells = dict(re.findall(r"^\| ((?:noisy sine|circle r 50|real stroke)[^|]*?)(?:, T [^|]*)? "
+                            r"\| (\d+) / ", PAGE.read_text(), re.M))  # fmt: skip
+    rows = [r for r in sketch.speed_strokes() + sketch.real_strokes_of_test() if len(r[1]) < 5000]
+    checked = 0
+    for name, points, closed, tolerance in rows:
+        if name in cells:
+            path = smooth_stroke(points, tolerance, closed=closed).path
+            assert cells[name] == str(len(path.straight)), name
+            checked += 1
+    assert checked == 8
