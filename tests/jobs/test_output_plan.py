@@ -63,7 +63,8 @@ def test_a_refused_or_failed_run_makes_no_directory(tmp_path: Path) -> None:
     under = refine(cli, ["refine", str(source), "-o", f"{tmp_path}/file/c/"])
     assert one_error_line(under) == f"circlesub: error: --output: not a directory: {tmp_path}/file"
     check = refine(cli, ["refine", str(source), "-o", f"{tmp_path}/d/", "--check"])
-    assert check.exit_code != 0  # --check writes nothing, so compares with nothing there
+    assert check.exit_code == 2  # --check writes nothing: no folder to compare in
+    assert "output directory does not exist" in check.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.csv", "file", "in.csv"]
 
 
