@@ -310,7 +310,7 @@ def _takes_scheme_options(ctx: click.Context | None) -> bool:
 
 def _scheme_options() -> set[str]:
     """Every option name of every scheme (``tension``, ``placement``), from the registry."""
-    from circlesub.schemes.registry import scheme_class, scheme_names
+    from circlesub.schemes import scheme_class, scheme_names
 
     return {o.name for name in scheme_names() for o in scheme_class(name).options}
 
