@@ -45,6 +45,42 @@ def quoted(value: object, limit: int = QUOTE_LIMIT) -> str:
     return repr(cut(value if isinstance(value, str) else str(value), limit))
 
 
+#: Most characters of a message's place (a path: no path of a file that can be opened is
+#: longer, PATH_MAX) and of the message itself; past them the middle is left out, so that
+#: an echo that escaped every other cut (a 100,000-character path) still ends one line.
+PLACE_LIMIT = 4096
+MESSAGE_LIMIT = 4096
+
+
+def elided(text: str, limit: int) -> str:
+    """``text``, or its start and end around `` ... `` when longer than ``limit``."""
+    if len(text) <= limit:
+        return text
+    keep = (limit - 5) // 2
+    return f"{text[:keep]} ... {text[-keep:]}"
+
+
+# A value as a library quotes it (``repr``: single quotes, or double when it holds one).
+_QUOTED = r"'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\""
+
+
+def _cut_quoted(match: re.Match[str]) -> str:
+    text = match.group()
+    if len(text) <= QUOTE_LIMIT + 2:
+        return text
+    return f"{text[0]}{text[1 : QUOTE_LIMIT - 2]}...{text[-1]}"
+
+
+def cut_echoes(message: str, limit: int = 8 * QUOTE_LIMIT) -> str:
+    """A library's message (click's, PyYAML's) that echoes the user's text whole, cut as
+    :func:`quoted` cuts a value: each quoted value and each long word to
+    :data:`QUOTE_LIMIT` characters, the words joined by single spaces, then the whole
+    to ``limit`` (a value of many short words)."""
+    message = re.sub(_QUOTED, _cut_quoted, message)
+    words = [cut(word, QUOTE_LIMIT + 2) for word in message.split()]  # a quoted one stays
+    return cut(" ".join(words), limit)
+
+
 class CliError(Exception):
     """An error for the user; ``where`` is a file and place (``a.csv:12``,
     ``b.svg: path#stroke1``, ``c.json: polylines[2].points``, ``cfg.yaml: depth``)."""
@@ -57,8 +93,8 @@ class CliError(Exception):
         self.where = where
 
     def line(self) -> str:
-        place = f"{self.where}: " if self.where else ""
-        return shown(f"circlesub: error: {place}{self.message}")
+        place = f"{elided(self.where, PLACE_LIMIT)}: " if self.where else ""
+        return shown(f"circlesub: error: {place}{elided(self.message, MESSAGE_LIMIT)}")
 
 
 class DataError(CliError):

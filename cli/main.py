@@ -13,15 +13,6 @@ import os
 import sys
 
 
-def _interrupted_early(signum: int, frame: object) -> None:
-    """Ctrl-C before a command runs (while modules load): the usual line, no traceback.
-
-    Nothing has been written yet, so there is nothing to clean up.
-    """
-    os.write(2, b"circlesub: interrupted\n")
-    os._exit(130)
-
-
 def _is_the_program() -> bool:
     """Whether this process is circlesub itself (the console script, ``python -m``),
     not a test or a library importing this module."""
@@ -31,14 +22,14 @@ def _is_the_program() -> bool:
     return script == "circlesub" or getattr(spec, "name", "") == "circlesub.__main__"
 
 
-# First of all, before the seconds that loading modules can take: Ctrl-C is one line.
+# First of all, before the seconds that loading modules can take: Ctrl-C is one line
+# (done already by the package itself for the console script and `python -m circlesub`).
 if _is_the_program():
-    try:
-        import signal
+    from circlesub import _interrupted_early, _take_ctrl_c
 
-        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not ignored
-            signal.signal(signal.SIGINT, _interrupted_early)
-    except KeyboardInterrupt:  # while signal itself loaded
+    try:
+        _take_ctrl_c(program=True)
+    except KeyboardInterrupt:
         _interrupted_early(2, None)
 
 #: Variables that set OpenBLAS's thread count; with none set, it starts one thread per
@@ -66,9 +57,10 @@ EXAMPLES = """
 Examples:
   circlesub smooth sketch.svg --tolerance 1.0 -o clean.svg
   circlesub refine sketch.svg -o smooth.svg --curvature curvature.csv
-  circlesub refine sketch.svg --simplify 5 --depth auto --tolerance 0.1 --path-style cubic
+  circlesub refine sketch.svg --simplify 5 --depth auto --tolerance 0.1 \\
+      --path-style cubic
   circlesub refine points.csv --scheme four-point --depth 3 -o out.csv
-  circlesub refine sketch.svg -o goldens/smooth.svg --check    # exit 3 if it would change
+  circlesub refine sketch.svg -o goldens/smooth.svg --check  # 3: would change
   circlesub diff goldens/smooth.svg smooth.svg --atol 1e-6
   cat points.csv | circlesub refine - --input-format csv > out.svg
   circlesub plot spiral.csv --scheme circle-four-point -o plot.svg
@@ -255,8 +247,12 @@ def _usage_line(e: click.UsageError, command: str) -> str:
     if isinstance(e, click.NoSuchOption):
         where = e.option_name
         message = "no such option"
-        if e.possibilities:
-            message += f"; did you mean {' or '.join(sorted(e.possibilities))}?"
+        close = _close_options(e.option_name, e.ctx)
+        if close:
+            message += f"; did you mean {' or '.join(close)}?"
+        elif _takes_scheme_options(e.ctx) and e.option_name.lstrip("-") in _scheme_options():
+            name = e.option_name.lstrip("-")
+            message += f"; a scheme's options go in --option {name}=VALUE"
     elif isinstance(e, click.BadOptionUsage):
         where = e.option_name
         message = e.message.replace(f"Option {e.option_name!r} ", "")
@@ -270,15 +266,44 @@ def _usage_line(e: click.UsageError, command: str) -> str:
             message = e.message
     else:
         message = e.format_message()
-    message = " ".join(message.split()).rstrip(".")
+    from circlesub.errors import CliError, cut, cut_echoes
+
+    message = cut_echoes(message).rstrip(".")  # click quotes the value whole
     message = message[:1].lower() + message[1:]
     if e.ctx is not None:
         command = e.ctx.command_path
     # The program's own name, also when invoked under another (python -m, CliRunner).
     command = " ".join(["circlesub", *command.split()[1:]])
-    from circlesub.errors import CliError
+    return CliError(f"{message} (see '{command} --help')", cut(where) if where else None).line()
 
-    return CliError(f"{message} (see '{command} --help')", where).line()
+
+#: How alike (difflib's ratio, the dashes left out) a name must be to be suggested: a
+#: letter dropped, doubled or swapped in a word of four or more (``--job``, ``--tolerence``)
+#: is 0.8 or more; click's own 0.6 offered ``--jobs`` for ``--bogus``.
+CLOSE_CUTOFF = 0.75
+
+
+def _close_options(name: str, ctx: click.Context | None) -> list[str]:
+    """The command's long options spelled like ``name``, closest first (at most two)."""
+    import difflib
+
+    if ctx is None:
+        return []
+    longs = [o for p in ctx.command.get_params(ctx) for o in p.opts if o.startswith("--")]
+    bare = {o[2:]: o for o in longs}
+    close = difflib.get_close_matches(name.lstrip("-"), bare, n=2, cutoff=CLOSE_CUTOFF)
+    return [bare[c] for c in close]
+
+
+def _takes_scheme_options(ctx: click.Context | None) -> bool:
+    return ctx is not None and any("--option" in p.opts for p in ctx.command.get_params(ctx))
+
+
+def _scheme_options() -> set[str]:
+    """Every option name of every scheme (``tension``, ``placement``), from the registry."""
+    from circlesub.schemes import scheme_class, scheme_names
+
+    return {o.name for name in scheme_names() for o in scheme_class(name).options}
 
 
 def _os_message(e: OSError) -> str:

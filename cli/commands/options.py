@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from circlesub.errors import ConfigError
+from circlesub.errors import ConfigError, quoted
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -48,7 +48,7 @@ def parse_options(pairs: tuple[str, ...]) -> dict[str, Any] | None:
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key:
-            raise ConfigError(f"expected KEY=VALUE, not {pair!r}", "--option")
+            raise ConfigError(f"expected KEY=VALUE, not {quoted(pair)}", "--option")
         try:
             options[key.strip()] = float(value)
         except ValueError:
@@ -305,7 +305,8 @@ def inputs_and_output(f: F) -> F:
         "--output",
         default="-",
         show_default=True,
-        help="Output file, '-' for stdout, or a directory (ending in /) for several inputs.",
+        help="Output file, '-' for stdout, or a directory, ending in / (made, with its "
+        "parents, if missing); several inputs need a directory.",
     )(f)
     return click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")(f)
 
@@ -329,14 +330,15 @@ curvature_option = click.option(
     "--curvature",
     "curvature_path",
     metavar="CSV",
-    help="Also write the curvature table (a directory for several inputs).",
+    help="Also write the curvature table (a directory for several inputs, as -o).",
 )
 
 output_format_option = click.option(
     "--format",
     "output_format",
     type=click.Choice(["svg", "csv", "json"]),
-    help="Output format (default: from the extension, else svg).",
+    help="Output format (default: from -o's extension, .svg, .csv or .json, any other "
+    "refused; none: svg).",
 )
 
 
@@ -361,6 +363,6 @@ def parse_scheme_spec(spec: str) -> tuple[str, tuple[str, ...]]:
     """``NAME`` or ``NAME:KEY=VALUE[,KEY=VALUE]`` as the name and ``-O``-style pairs."""
     name, _, rest = spec.partition(":")
     if not name.strip():
-        raise ConfigError(f"expected NAME[:KEY=VALUE,...], not {spec!r}", "--scheme")
+        raise ConfigError(f"expected NAME[:KEY=VALUE,...], not {quoted(spec)}", "--scheme")
     pairs = tuple(p for p in rest.split(",") if p.strip()) if rest else ()
     return name.strip(), pairs

@@ -41,6 +41,7 @@ SVG editor writes; UTF-16 input is refused in this mode with a hint.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import re
 from collections.abc import Iterator
@@ -52,7 +53,7 @@ from numpy.typing import NDArray
 
 from circlesub.errors import DataError
 from circlesub.io.readers.base import IdAllocator, Limits, ReadResult
-from circlesub.io.readers.svg_path import PathError, number_list, parse_path
+from circlesub.io.readers.svg_path import PathError, TooMany, number_array, parse_path
 from circlesub.io.readers.svg_reader import SVG_NS, _length, _name, _one_line
 from circlesub.io.readers.svg_segments import (
     SubpathSegments,
@@ -260,10 +261,10 @@ class _Walk:
 
     def _runs(self, el: Element, kind: str, where: str, shaped: Shaped) -> list[tuple[Run, str]]:
         if kind == "path":
-            shaped.subpaths = path_segments(el, where)
+            shaped.subpaths = path_segments(el, where, self.limits, self.total)
             return self._path_runs(shaped, where)
         if kind in ("polyline", "polygon"):
-            points = point_list(el, where)
+            points = point_list(el, where, self.limits, self.total)
             closed = kind == "polygon"
             if len(points) < (2 if closed else 3):
                 return []  # nothing, or one straight segment
@@ -343,25 +344,37 @@ class _Walk:
         return found
 
 
-def path_segments(el: Element, where: str) -> list[SubpathSegments]:
-    """The subpaths of a ``path`` element's ``d``, checked (a bad one: :class:`DataError`)."""
+def path_segments(el: Element, where: str, limits: Limits, total: int) -> list[SubpathSegments]:
+    """The subpaths of a ``path`` element's ``d``, checked (a bad one: :class:`DataError`).
+
+    Refused (:meth:`Limits.check_points`) as soon as its points and the document's
+    ``total`` so far pass ``limits.max_points``, before the rest of ``d`` is read and
+    before any segment is made (a segment takes some 500 bytes, issue 25).
+    """
     d = el.get("d", "")
     try:
-        parse_path(d)  # the checks and their messages
+        parse_path(d, most=limits.max_points - total)  # the checks and their messages
     except PathError as e:
         raise DataError(f"bad path data at character {e.position}: {e.message}", where) from None
+    except TooMany as e:
+        limits.check_points(total + e.count, where)
+        raise AssertionError("TooMany within the limit") from None
     return segments(d)
 
 
-def point_list(el: Element, where: str) -> NDArray[np.float64]:
-    """The ``points`` of a ``polyline``/``polygon`` element as an (n, 2) array, checked."""
+def point_list(el: Element, where: str, limits: Limits, total: int) -> NDArray[np.float64]:
+    """The ``points`` of a ``polyline``/``polygon`` element as an (n, 2) array, checked;
+    refused as soon as they and ``total`` pass ``limits.max_points``, as paths are."""
     try:
-        values = number_list(el.get("points", ""))
+        values = number_array(el.get("points", ""), most=2 * (limits.max_points - total) + 1)
+    except TooMany as e:
+        limits.check_points(total + e.count // 2, where)
+        raise AssertionError("TooMany within the limit") from None
     except PathError as e:
         raise DataError(f"bad points at character {e.position}: {e.message}", where) from None
     if len(values) % 2:
         raise DataError(f"points has an odd number of coordinates ({len(values)})", where)
-    return np.array(values, dtype=np.float64).reshape(-1, 2)
+    return values.reshape(-1, 2)
 
 
 class _Kept(Exception):
@@ -436,8 +449,7 @@ def write(origin: object, refined: Refined, precision: int) -> bytes:
     assert isinstance(origin, SvgSource)
     offsets = refined.offsets.tolist()
     refined_points = [refined.points[a:b, :2] for a, b in itertools.pairwise(offsets)]
-    formatted = _numbers(refined.points[:, :2], precision)  # in bulk, once
-    texts = [formatted[a:b] for a, b in itertools.pairwise(offsets)]
+    texts = _Texts(refined.points, offsets, precision)
     by_element: dict[int, list[int]] = {}
     for k, run in enumerate(origin.runs):
         if run.sampled or not _unchanged(run.points, refined_points[k]):  # e.g. too short
@@ -534,6 +546,35 @@ def _quoted(text: str) -> bytes:
         + text.replace("&", "&amp;").replace("<", "&lt;").replace('"', "&quot;").encode()
         + b'"'
     )
+
+
+class _Texts:
+    """The formatted points of each run, ``texts[k]``, formatted in bulk a window of
+    runs at a time (of :data:`TEXT_WINDOW` points or more), in increasing ``k``: the
+    points' texts of the whole output at once took some 150 bytes per point (issue 25).
+    """
+
+    def __init__(self, points: NDArray[np.float64], offsets: list[int], precision: int) -> None:
+        self.points, self.offsets, self.precision = points, offsets, precision
+        self.first = 0  # the window's first run
+        self.window: list[list[str]] = []
+
+    def __getitem__(self, k: int) -> list[str]:
+        if not self.first <= k < self.first + len(self.window):
+            offsets = self.offsets
+            end = bisect.bisect_left(offsets, offsets[k] + TEXT_WINDOW, lo=k + 1)
+            end = min(max(end, k + 1), len(offsets) - 1)
+            formatted = _numbers(self.points[offsets[k] : offsets[end], :2], self.precision)
+            base = offsets[k]
+            self.window = [
+                formatted[a - base : b - base] for a, b in itertools.pairwise(offsets[k : end + 1])
+            ]
+            self.first = k
+        return self.window[k - self.first]
+
+
+#: Points formatted together by :class:`_Texts`.
+TEXT_WINDOW = 1 << 16
 
 
 def _numbers(points: NDArray[np.float64], precision: int) -> list[str]:

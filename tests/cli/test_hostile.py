@@ -461,6 +461,229 @@ def test_signal_mid_run_keeps_the_old_outputs(
     assert leftovers(tmp_path) == []
 
 
+# ------------------------------------------------------------------ echoed text
+
+#: What an error line may reach whatever the user typed: the message, the lists of
+#: valid keys or names it gives, and every echoed key or value cut to about 60.
+LINE_BOUND = 400
+HUGE = "k" * 1_000_000
+HALF = HUGE[:400_000]  # twice in a config of at most 1 MiB
+
+
+@pytest.mark.parametrize(
+    ("yaml", "place"),
+    [
+        (f"? {HUGE}\n: 1\n", "cfg.yaml:1: kkkkk"),
+        (f"limits:\n  ? {HUGE}\n  : 1\n", "cfg.yaml:2: limits.kkkkk"),
+        (f"options:\n  ? {HUGE}\n  : 1\n", "cfg.yaml:2: options.kkkkk"),
+        (f"polylines:\n  ? {HUGE}\n  : {{depth: x}}\n", "cfg.yaml:3: polylines.kkkkk"),
+        (f"polylines:\n  a:\n    ? {HUGE}\n    : 1\n", "cfg.yaml:3: polylines.a.kkkkk"),
+        (f"? {HALF}\n: 1\n? {HALF}\n: 2\n", "cfg.yaml:3: kkkkk"),  # a duplicate key
+        (f"depth: !{HUGE} 1\n", "cfg.yaml:1: invalid YAML: tag !kkkkk"),
+        (f"depth: *{HUGE}\n", "cfg.yaml:1: invalid YAML: found undefined alias 'kkkkk"),
+        (f"end_conditions:\n  start: {{type: {HUGE}}}\n", "cfg.yaml:2: end_conditions"),
+        (f"scheme: four-point\noptions:\n  tension: {HUGE}\n", "cfg.yaml:3: options"),
+        (f"scheme: circle-four-point\noptions:\n  placement: {HUGE}\n", "cfg.yaml:3: options"),
+    ],
+)
+def test_a_huge_config_key_or_value_is_cut_in_the_message(
+    tmp_path: Path, arc: Path, yaml: str, place: str
+) -> None:
+    """A megabyte key is cut in the message's place as values are (it used to be echoed
+    whole: a 1,000,267-byte line), and so is a megabyte value in the core's messages."""
+    config = tmp_path / "cfg.yaml"
+    config.write_text(yaml)
+    line = one_error_line(refine(arc, "-c", config, "-o", tmp_path / "out.svg"))
+    assert len(line) < LINE_BOUND, line[:500]
+    assert line.removeprefix(f"circlesub: error: {tmp_path}/").startswith(place)
+    assert "..." in line
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--start", "s" * 100_000],
+        ["--end", "fixed-direction:" + "x" * 100_000],
+        ["--depth", "s" * 100_000],
+        ["--depth", "ab " * 40_000],  # many short words
+        ["--format", "s" * 100_000],
+        ["--jobs", "s" * 100_000],
+        ["--" + "s" * 100_000],
+        ["-O", "s" * 100_000],
+        ["--scheme", "four-point", "-O", "tension=" + "s" * 100_000],
+        ["-O", "s" * 100_000 + "=1"],
+    ],
+    ids=[
+        "start",
+        "end",
+        "depth",
+        "depth-words",
+        "format",
+        "jobs",
+        "option",
+        "O",
+        "O-value",
+        "O-key",
+    ],
+)
+def test_a_huge_option_value_is_cut_in_the_message(
+    tmp_path: Path, arc: Path, args: list[str]
+) -> None:
+    """Option values, and click's own usage errors (an unknown option, a bad integer),
+    are cut as config values are."""
+    line = one_error_line(refine(arc, *args, "-o", tmp_path / "out.svg"))
+    assert len(line) < LINE_BOUND, line[:500]
+    assert "..." in line
+
+
+@pytest.mark.parametrize("where", ["input", "config", "output"])
+def test_a_path_longer_than_any_file_has_is_elided_in_the_message(
+    tmp_path: Path, arc: Path, where: str
+) -> None:
+    """A 100,000-character path (no file has one: PATH_MAX is 4,096) is named by its start
+    and end, the line bounded, not echoed whole."""
+    long = str(tmp_path / ("p" * 100_000))
+    args = {
+        "input": [long],
+        "config": [arc, "-c", long],
+        "output": [arc, "-o", f"{long}/out.svg"],
+    }[where]
+    line = one_error_line(refine(*args))
+    assert len(line) < 2 * 4096 + LINE_BOUND
+    assert f"{tmp_path}/ppp" in line and "ppp ... ppp" in line
+
+
+# ------------------------------------------------------------------ Ctrl-C at start-up
+
+#: A sitecustomize sending its process SIGINT at the Nth import (CIRCLESUB_TEST_KICK)
+#: once circlesub's package has begun: a Ctrl-C landing at each point of start-up in
+#: turn, found by counting rather than by the clock. Before the package's first line
+#: (Python's own start-up, its site and .pth files) a Ctrl-C gets Python's traceback
+#: whatever the program does (docs/formats.md); from there on it must be one line.
+KICK = """
+import os, sys
+class Kick:
+    count = 0
+    def find_spec(self, name, path=None, target=None):
+        if "circlesub" in sys.modules:
+            Kick.count += 1
+            if Kick.count == int(os.environ["CIRCLESUB_TEST_KICK"]):
+                os.kill(os.getpid(), 2)
+        return None
+sys.meta_path.insert(0, Kick())
+"""
+
+#: The imports at which to send it: each of the first ones (the package, circlesub.main,
+#: click), then some among the command's own (a tiny refine makes some 200).
+KICKS = [*range(1, 11), 16, 30, 60, 100]
+
+
+@pytest.mark.parametrize("entry", ["script", "module"])
+def test_ctrl_c_anywhere_in_start_up_is_one_line(tmp_path: Path, arc: Path, entry: str) -> None:
+    """SIGINT at any import from circlesub's first line on: ``circlesub: interrupted``,
+    exit 130, no traceback (one landed while circlesub.main loaded: 1 in 16 Ctrl-C's in
+    the first 0.3 s printed one)."""
+    (tmp_path / "sitecustomize.py").write_text(KICK)
+    script = Path(sys.executable).with_name("circlesub")
+    if entry == "script" and not script.exists():
+        pytest.skip("no console script beside this interpreter")
+    program = [str(script)] if entry == "script" else [sys.executable, "-m", "circlesub"]
+    args = [*program, "refine", str(arc), "-o", str(tmp_path / "out.svg")]
+
+    def interrupted(kick: int) -> tuple[int, int, str]:
+        env = {**os.environ, "PYTHONPATH": str(tmp_path), "CIRCLESUB_TEST_KICK": str(kick)}
+        done = subprocess.run(
+            args, env=env, capture_output=True, preexec_fn=default_sigint, timeout=HANG
+        )
+        return kick, done.returncode, done.stderr.decode()
+
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as pool:  # two at a time: the machine's two cores
+        runs = list(pool.map(interrupted, KICKS))
+    assert [run for run in runs if run[1:] != (130, "circlesub: interrupted\n")] == []
+    assert not (tmp_path / "out.svg").exists()
+
+
+# ------------------------------------------------------------------ concurrent runs
+
+#: Runs circlesub with os.replace and os.fsync wrapped to force the interleaving that
+#: mixes two runs' pairs: FIRST renames its first output, then waits for SECOND (ready:
+#: its temporaries fsynced) to rename both of its outputs, then renames its second one.
+#: Without a lock that leaves SECOND's out.svg beside FIRST's curv.csv; with the lock,
+#: the one that took it second waits on it, the other gives up waiting (RACE_WAIT) and
+#: both commit whole.
+RACE = """
+import os, runpy, sys, time
+role, marks, wait = sys.argv.pop(1), sys.argv.pop(1), float(sys.argv.pop(1))
+real_replace, real_fsync, renamed, synced = os.replace, os.fsync, [0], [0]
+def mark(name):
+    open(os.path.join(marks, name), "w").close()
+def wait_for(name, limit):
+    end = time.monotonic() + limit
+    while not os.path.exists(os.path.join(marks, name)) and time.monotonic() < end:
+        time.sleep(0.002)
+def fsync(fd):
+    real_fsync(fd)
+    synced[0] += 1
+    if role == "second" and synced[0] == 2 and not renamed[0]:
+        mark("second-ready")
+def replace(src, dst):
+    if role == "second" and not renamed[0]:
+        wait_for("first-renamed", wait)  # unless SECOND holds the lock, FIRST waiting
+    real_replace(src, dst)
+    renamed[0] += 1
+    if role == "first" and renamed[0] == 1:
+        mark("first-renamed")
+        wait_for("second-ready", 60)
+        wait_for("second-done", wait)
+    if role == "second" and renamed[0] == 2:
+        mark("second-done")
+os.replace, os.fsync = replace, fsync
+sys.argv[0] = "circlesub"
+runpy.run_module("circlesub", run_name="__main__", alter_sys=True)
+"""
+
+#: Seconds one run waits for the other's renames: long enough for them (milliseconds)
+#: when no lock holds it back; with the lock, each run of the test waits this long.
+RACE_WAIT = 0.3
+
+
+def test_concurrent_runs_commit_one_after_the_other(tmp_path: Path) -> None:
+    """Two runs with different inputs writing the same out.svg and curv.csv at once:
+    the pair on disk comes from one run (the renames are serialised by a lock on the
+    output directory), never out.svg of one beside curv.csv of the other."""
+    sources = []
+    for k, text in enumerate([ARC, ARC.replace("0.6", "0.9")]):
+        sources.append(tmp_path / f"in{k}.csv")
+        sources[-1].write_text(text)
+    out, curv = tmp_path / "out" / "out.svg", tmp_path / "out" / "curv.csv"
+    out.parent.mkdir()
+    pairs = []  # each input's own pair, written alone
+    for source in sources:
+        assert refine(source, "-o", out, "--curvature", curv).exit_code == 0
+        pairs.append((out.read_bytes(), curv.read_bytes()))
+    assert pairs[0][0] != pairs[1][0] and pairs[0][1] != pairs[1][1]
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    race = [sys.executable, "-c", RACE]
+    args = ["-o", str(out), "--curvature", str(curv)]
+    children = [
+        subprocess.Popen(
+            [*race, role, str(marks), str(RACE_WAIT), "refine", str(source), *args],
+            stderr=subprocess.PIPE,
+            preexec_fn=default_sigint,
+        )
+        for role, source in zip(("first", "second"), sources, strict=True)
+    ]
+    for child in children:
+        _, stderr = child.communicate(timeout=HANG)
+        assert child.returncode == 0, stderr
+    assert (marks / "second-done").exists()  # both raced through their renames
+    assert (out.read_bytes(), curv.read_bytes()) in pairs
+    assert leftovers(tmp_path) == []
+
+
 # ------------------------------------------------------------------ the last resort
 
 
@@ -560,6 +783,68 @@ def test_dangling_symlink_as_output(tmp_path: Path, arc: Path) -> None:
         f"circlesub: error: {link}: output is a symlink into a directory that does not "
         f"exist: {tmp_path / 'missing'}"
     )
+
+
+@pytest.mark.parametrize("several", [False, True])
+def test_a_link_inside_the_output_folder_is_refused(
+    tmp_path: Path, arc: Path, several: bool
+) -> None:
+    """``-o d/`` where ``d/arc.svg`` (the name made from the input's) is a link out of
+    the folder: refused by name before anything is read, the file outside untouched;
+    so is a link at the curvature table's made name."""
+    (tmp_path / "victim").mkdir()
+    victim = tmp_path / "victim" / "v.svg"
+    victim.write_text(SECRET)
+    folder = tmp_path / "d"
+    folder.mkdir()
+    (folder / "arc.svg").symlink_to("../victim/v.svg")
+    inputs = [arc]
+    if several:
+        other = tmp_path / "other.csv"
+        other.write_text(ARC)
+        inputs.append(other)
+    line = one_error_line(refine(*inputs, "-o", f"{folder}/"))
+    assert line.startswith(
+        f"circlesub: error: {folder / 'arc.svg'}: output is a symbolic link (to ../victim/v.svg)"
+    )
+    assert victim.read_text() == SECRET
+    assert sorted(p.name for p in folder.iterdir()) == ["arc.svg"]
+    (folder / "arc.svg").unlink()
+    (folder / "arc-curvature.csv").symlink_to("../victim/v.svg")
+    line = one_error_line(refine(*inputs, "-o", f"{folder}/", "--curvature", f"{folder}/"))
+    assert line.startswith(f"circlesub: error: {folder / 'arc-curvature.csv'}: output is a")
+    assert victim.read_text() == SECRET
+    result = refine(arc, "-o", folder / "arc-curvature.csv", "--format", "csv")
+    assert result.exit_code == 0, result.stderr  # given as the path itself: followed
+    assert victim.read_text().startswith("polyline,index,x,y")
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to plant another user's link")
+def test_root_does_not_follow_a_link_planted_in_a_sticky_folder(tmp_path: Path, arc: Path) -> None:
+    """Root writing ``-o st/out.svg`` in a world-writable sticky folder where another
+    user put a link to a root-owned file: refused (fs.protected_symlinks' rule)."""
+    victim = tmp_path / "shadow"
+    victim.write_text(SECRET)
+    sticky = tmp_path / "st"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    link = sticky / "out.svg"
+    link.symlink_to(victim)
+    os.lchown(link, 65534, 65534)
+    line = one_error_line(refine(arc, "-o", link))
+    assert line.startswith(f"circlesub: error: {link}: output is a symbolic link (to ")
+    assert "world-writable sticky directory, owned by user 65534" in line
+    assert victim.read_text() == SECRET
+
+
+@pytest.mark.parametrize("flag", ["-o", "--curvature"])
+def test_an_empty_output_path_names_its_option(tmp_path: Path, arc: Path, flag: str) -> None:
+    args = ["-o", tmp_path / "out.svg"] if flag == "--curvature" else []
+    assert one_error_line(refine(arc, *args, flag, "")) == (
+        f"circlesub: error: {'--output' if flag == '-o' else flag}: the path is empty "
+        "(give a file, DIR/ or - for stdout)"
+    )
+    assert list(tmp_path.iterdir()) == [arc]
 
 
 def test_block_devices_are_refused(

@@ -560,3 +560,187 @@ def test_realpath_with_its_folder_cache_is_os_realpath(
     folders: dict[str, str] = {}
     for _ in range(2):  # the second time from the cache
         assert [atomic.realpath(p, folders) for p in paths] == [os.path.realpath(p) for p in paths]
+
+
+# ------------------------------------------------------------------ symbolic links
+
+
+def test_a_link_inside_an_output_folder_is_refused(tmp_path: Path) -> None:
+    """A name made inside ``-o DIR/`` that is a link (here out of the folder) is named
+    and refused, as ``install`` and ``rsync --safe-links`` refuse; the file it points
+    to is untouched. Given as the path itself, the same link is followed."""
+    (tmp_path / "victim").mkdir()
+    victim = tmp_path / "victim" / "v.svg"
+    victim.write_text("victim")
+    (tmp_path / "d").mkdir()
+    link = tmp_path / "d" / "a.svg"
+    link.symlink_to("../victim/v.svg")
+    with pytest.raises(ConfigError) as caught:
+        atomic.check_targets([str(link)], {str(link)})
+    line = caught.value.line()
+    assert line.startswith(f"circlesub: error: {link}: output is a symbolic link (to ../victim")
+    with pytest.raises(ConfigError, match="symbolic link"), atomic_outputs() as outputs:
+        outputs.add(link, "new", in_folder=True)
+    assert victim.read_text() == "victim"
+    assert leftovers(tmp_path / "d") == []
+    with atomic_outputs() as outputs:  # given: followed, the link kept
+        outputs.add(link, "new")
+    assert link.is_symlink() and victim.read_text() == "new"
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to plant another user's link")
+def test_another_users_link_in_a_sticky_folder_is_not_followed(tmp_path: Path) -> None:
+    """Linux's fs.protected_symlinks: in a world-writable sticky directory a link is
+    followed only when owned by the follower or by the directory's owner. circlesub
+    resolves the link and renames onto its target, which the kernel does not check,
+    so it applies the rule itself."""
+    victim = tmp_path / "root-owned.svg"
+    victim.write_text("root's")
+    sticky = tmp_path / "st"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    link = sticky / "out.svg"
+    link.symlink_to("../root-owned.svg")
+    os.lchown(link, 65534, 65534)  # planted by "nobody"
+    with pytest.raises(ConfigError) as caught, atomic_outputs() as outputs:
+        outputs.add(link, "new")
+    assert caught.value.line().startswith(
+        f"circlesub: error: {link}: output is a symbolic link (to ../root-owned.svg) in a "
+        "world-writable sticky directory, owned by user 65534"
+    )
+    assert victim.read_text() == "root's"
+    os.chown(sticky, 65534, 65534)  # the directory's owner's own link: followed
+    with atomic_outputs() as outputs:
+        outputs.add(link, "dir owner's")
+    assert victim.read_text() == "dir owner's"
+    os.chown(sticky, 0, 0)
+    os.lchown(link, os.geteuid(), os.getegid())  # the caller's own link: followed
+    with atomic_outputs() as outputs:
+        outputs.add(link, "mine")
+    assert victim.read_text() == "mine" and link.is_symlink()
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to plant another user's link")
+def test_another_users_link_on_the_way_in_a_sticky_folder_is_not_followed(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The kernel's rule holds for every link the path follows, not only its last name:
+    ``st/evil/out.svg`` where ``st/evil`` is another user's link to a root-owned folder,
+    and a given link whose target goes through such a link."""
+    (tmp_path / "etc").mkdir()
+    victim = tmp_path / "etc" / "out.svg"
+    victim.write_text("root's")
+    sticky = tmp_path / "st"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    evil = sticky / "evil"
+    evil.symlink_to(tmp_path / "etc")
+    os.lchown(evil, 65534, 65534)
+    monkeypatch.chdir(tmp_path)
+    for given in ["st/evil/out.svg", tmp_path / "st" / "evil" / "new.svg"]:
+        with pytest.raises(ConfigError) as caught, atomic_outputs() as outputs:
+            outputs.add(given, "new")
+        assert caught.value.line() == (
+            f"circlesub: error: {given}: the output's path goes through a symbolic link, "
+            f"{evil}, in a world-writable sticky directory, owned by user 65534, neither "
+            "you nor the directory's owner; not followed (as the kernel's "
+            "fs.protected_symlinks would not)"
+        )
+    mine = tmp_path / "mine.svg"
+    mine.symlink_to("st/evil/out.svg")  # the caller's link, through the other's
+    with pytest.raises(ConfigError, match="goes through a symbolic link"):
+        atomic.check_targets([str(mine)])
+    assert victim.read_text() == "root's" and sorted(os.listdir(tmp_path / "etc")) == ["out.svg"]
+    os.lchown(evil, 0, 0)  # the caller's own link on the way: followed
+    with atomic_outputs() as outputs:
+        outputs.add("st/evil/out.svg", "mine")
+    assert victim.read_text() == "mine"
+
+
+def test_a_fifo_replaced_by_a_link_is_not_written_through(tmp_path: Path) -> None:
+    """A FIFO (or device) is opened in place with O_NOFOLLOW when the path was not
+    given as a link: one swapped for a link after the check does not get the bytes
+    written into the file it points to."""
+    victim = tmp_path / "victim.txt"
+    victim.write_text("victim")
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    with pytest.raises(CliError) as caught, atomic_outputs() as outputs:
+        outputs.add(fifo, "new")
+        fifo.unlink()
+        fifo.symlink_to(victim)
+    assert caught.value.line() == (
+        f"circlesub: error: {fifo}: cannot write output: it became a symbolic link; not followed"
+    )
+    assert victim.read_text() == "victim"
+
+
+def test_a_link_given_to_a_device_is_followed(tmp_path: Path) -> None:
+    link = tmp_path / "null"
+    link.symlink_to(os.devnull)
+    with atomic_outputs() as outputs:
+        outputs.add(link, "gone")
+    assert link.is_symlink()
+
+
+def test_an_empty_path_is_refused_by_name() -> None:
+    with pytest.raises(ConfigError) as caught:
+        atomic.classify("")
+    assert caught.value.line() == (
+        "circlesub: error: '': the output path is empty (give a file, DIR/ or - for stdout)"
+    )
+
+
+# ------------------------------------------------------------------ concurrent runs
+
+
+def locked_by_another(directory: Path) -> bool:
+    """Whether some other open description holds an flock on ``directory``."""
+    import fcntl
+
+    fd = os.open(directory, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    finally:
+        os.close(fd)
+    return False
+
+
+def test_the_renames_happen_under_a_lock_on_each_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Each rename is made while the output directories are flock'ed (a second run
+    would wait there), and the locks are gone after."""
+    folders = [tmp_path / "b", tmp_path / "a"]
+    for folder in folders:
+        folder.mkdir()
+    seen: list[tuple[str, bool, bool]] = []
+    real = os.replace
+
+    def replace(src: str, dst: str) -> None:
+        seen.append((os.path.basename(dst), *map(locked_by_another, folders)))
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with atomic_outputs() as outputs:
+        outputs.add(folders[0] / "x.svg", "x")
+        outputs.add(folders[1] / "y.csv", "y")
+        outputs.add("-", "")  # a stream takes no lock
+    assert seen == [("x.svg", True, True), ("y.csv", True, True)]
+    assert not any(map(locked_by_another, folders))
+
+
+def test_one_directory_under_two_names_is_locked_once(tmp_path: Path) -> None:
+    """Two names of one directory (as a bind mount gives) are one lock: a second flock
+    from the same run on another descriptor would wait on the first for ever."""
+    done = threading.Event()
+
+    def lock() -> None:
+        with atomic._locked([str(tmp_path), f"{tmp_path}/."]):
+            assert locked_by_another(tmp_path)
+        done.set()
+
+    threading.Thread(target=lock, daemon=True).start()
+    assert done.wait(30), "the run waits on its own lock"
