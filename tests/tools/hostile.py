@@ -339,9 +339,14 @@ def cases() -> list[Case]:
             files(p_dot_svg=_long_path(10_000_000)),
         ),
         Case(
+            # 16M points out: within max_points, and within 4 GiB (about 2.7 GB at its
+            # peak; the memory estimate refuses it under a 3 GiB cap): work, not a hang
             "1M points at depth 4",
             f"{c} refine big.csv -o out.csv",
             files(big_dot_csv=circle_csv(1_000_000)),
+            "either",
+            writes=("out.csv",),
+            seconds=180,
         ),
     ]
     timed = f"/usr/bin/time -f %M -o ../peak.txt {c}"
