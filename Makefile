@@ -123,9 +123,10 @@ fuzz: $(STAMP) ## property/fuzz tests with many more examples
 readme: $(STAMP) ## regenerate the generated blocks of docs/*.md (--help, schemes, config keys)
 	$(BIN)/python tests/tools/readme.py
 
-corpus: $(STAMP) ## fetch 10 icon sets and drawings (npm, Debian) into corpus/, refine and smooth a sample, corpus/summary*.md
+corpus: $(STAMP) ## fetch 16 icon sets and drawings (npm, Debian) into corpus/; refine, render and smooth samples; corpus/summary*.md
 	$(BIN)/python tests/tools/corpus.py fetch corpus
 	$(BIN)/python tests/tools/corpus.py run corpus
+	$(BIN)/python tests/tools/corpus.py render corpus
 	$(BIN)/python tests/tools/corpus.py smooth corpus
 
 hostile: $(STAMP) ## rerun the hostile corpus of issue 25 (links, pipes, --jobs faults, limits) in out/hostile/, out/hostile/summary.md

@@ -19,6 +19,11 @@ its message; and the rendering check: for a sample of the unchanged files and of
 refined ones, input and output drawn side by side by headless Chromium
 (``tests/helpers/browser.py``), with the share of pixels that differ.
 
+``render`` takes ``RENDER_PER_SOURCE`` files per source and refines each at the defaults
+and at every ``--corner-angle`` of ``CORPUS_RENDER_MODES`` (default ``off``); input and
+output drawn by Chromium, it writes ``DIR/summary-render.md``: per mode the share of
+pixels that differ (median, p90, p99, files over 5 %), and the defaults' worst files.
+
 ``smooth`` takes ``SMOOTH_PER_SOURCE`` files per source the same way and runs the
 real command on each (``circlesub smooth FILE --tolerance T -o OUT.svg``, a process per
 file, ``SMOOTH_SECONDS`` at most), with ``T`` = ``SMOOTH_SHARE`` of the drawing's
