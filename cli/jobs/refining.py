@@ -105,12 +105,14 @@ def prepare(document: Document, config: Config, reporter: Reporter) -> Prepared:
     if angle is not None:
         from circlesub.jobs import corners
 
-        whole, per = document, settings
-        document, closed, joins = corners.split(
+        cut, cut_closed, cut_joins = corners.split(
             document, closed, angle, drawn=is_drawing(document)
         )
-        settings = [per[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
-        removed = [removed[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
+        if any(j.split for j in cut_joins):  # else nothing to join again (nor to copy)
+            whole, per, joins = document, settings, cut_joins
+            document, closed = cut, cut_closed
+            settings = [per[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
+            removed = [removed[k] for k, j in enumerate(joins) for _ in range(j.first, j.stop)]
     aside = short.too_short(document, settings, closed, config.strict, reporter.warn)
     return Prepared(document, settings, closed, removed, aside, joins, whole)
 
