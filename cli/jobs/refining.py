@@ -70,7 +70,7 @@ def refine_documents(
             for r, p in zip(results, prepared, strict=True)
         ]
     for p, result in zip(prepared, results, strict=True):
-        for message in crossings(p.whole or p.document, result.crosses, config.strict):
+        for message in crossings(p.whole or p.document, result, config.strict):
             reporter.warn(message)
     return results
 
@@ -495,11 +495,32 @@ def assemble(p: Prepared, pieces: dict[int, tuple[Output, int]]) -> Result:
     )
 
 
-def crossings(document: Document, crosses: np.ndarray, strict: bool) -> Iterator[str]:
-    """Warnings for refined curves that cross themselves; an error with ``strict``."""
-    for k in np.flatnonzero(crosses).tolist():
-        poly = document.polylines[k]
-        message = f"polyline {poly.id!r} crosses itself after refining"
-        if strict:
-            raise DataError(f"{message} (--strict)", poly.where or document.source)
-        yield f"{poly.where or document.source}: {message}"
+def crossings(document: Document, result: Result, strict: bool) -> Iterator[str]:
+    """One warning for the refined curves of ``document`` that cross themselves where
+    their input polylines do not (a crossing already drawn is the drawing's); with
+    ``strict``, the first is an error."""
+    from circlesub.schemes import Batch, self_intersecting
+
+    ks = np.flatnonzero(result.crosses).tolist()
+    if not ks:
+        return
+    closed = result.refined.batch.closed
+    drawn = self_intersecting(
+        Batch.from_polylines(
+            [document.polylines[k].points for k in ks], [bool(closed[k]) for k in ks]
+        )
+    )
+    new = [k for k, already in zip(ks, drawn, strict=True) if not already]
+    if not new:
+        return
+    poly = document.polylines[new[0]]
+    if strict:
+        message = f"polyline {poly.id!r} crosses itself after refining, its input does not"
+        raise DataError(f"{message} (--strict)", poly.where or document.source)
+    names = ", ".join(repr(document.polylines[k].id) for k in new[:3])
+    more = f" and {len(new) - 3} more" if len(new) > 3 else ""
+    if len(new) == 1:
+        what = "1 polyline crosses itself after refining, its input not"
+    else:
+        what = f"{len(new)} polylines cross themselves after refining, their inputs not"
+    yield f"{document.source}: {what}: {names}{more}"

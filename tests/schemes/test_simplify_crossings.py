@@ -75,16 +75,50 @@ def _run(tmp_path: Path, points: np.ndarray, *args: str):
     )
 
 
-def test_cli_warns_on_figure_eight_and_strict_refuses(tmp_path: Path) -> None:
-    result = _run(tmp_path, figure_eight())
+#: A simple pentagon whose four-point refinement crosses itself at its short edge.
+LOOPS_WHEN_REFINED = 10 * np.array(
+    [[0.72, 0.03], [-0.12, 0.77], [-0.85, 0.15], [0.27, -0.33], [0.27, -0.26]]
+)
+
+
+def test_cli_warns_on_a_crossing_made_by_refining_and_strict_refuses(tmp_path: Path) -> None:
+    result = _run(tmp_path, LOOPS_WHEN_REFINED, "--scheme", "four-point")
     assert result.exit_code == 0
-    assert "polyline 'shape' crosses itself after refining" in result.stderr
-    assert "warning" in result.stderr
+    assert result.stderr.count("\n") == 1 and result.stderr.startswith("circlesub: warning: ")
+    assert "1 polyline crosses itself after refining, its input not: 'shape'" in result.stderr
     quiet = _run(tmp_path, noisy_circle())
     assert quiet.exit_code == 0 and "crosses itself" not in quiet.stderr
-    strict = _run(tmp_path, figure_eight(), "--strict")
+    strict = _run(tmp_path, LOOPS_WHEN_REFINED, "--scheme", "four-point", "--strict")
     assert strict.exit_code == 1
-    assert "polyline 'shape' crosses itself after refining (--strict)" in strict.stderr
+    assert (
+        "polyline 'shape' crosses itself after refining, its input does not (--strict)"
+        in strict.stderr
+    )
+
+
+def test_a_crossing_already_drawn_is_not_warned_about(tmp_path: Path) -> None:
+    # A figure eight crosses itself as drawn: refined, it still does, and that is the
+    # drawing's (real files warned 1,700 times, mostly about such crossings).
+    result = _run(tmp_path, figure_eight())
+    assert result.exit_code == 0 and "crosses itself" not in result.stderr
+    assert _run(tmp_path, figure_eight(), "--strict").exit_code == 0
+
+
+def test_crossings_are_one_warning_per_file(tmp_path: Path) -> None:
+    text = "polyline,x,y\n" + "".join(
+        f"p{k},{x + 30 * k},{y}\n" for k in range(5) for x, y in LOOPS_WHEN_REFINED
+    )
+    (tmp_path / "in.csv").write_text(text)
+    result = CliRunner().invoke(
+        cli,
+        ["refine", str(tmp_path / "in.csv"), "--closed", "--scheme", "four-point",
+         "-o", str(tmp_path / "out.svg")],
+    )  # fmt: skip
+    assert result.exit_code == 0
+    assert result.stderr.splitlines() == [
+        f"circlesub: warning: {tmp_path / 'in.csv'}: 5 polylines cross themselves after "
+        "refining, their inputs not: 'p0', 'p1', 'p2' and 2 more"
+    ]
 
 
 def test_cli_reports_simplify_and_depth(tmp_path: Path) -> None:
