@@ -137,7 +137,7 @@ def read_strokes(
             if kind == "path":
                 subpaths = [
                     (sub.start, sub.segments, sub.closed)
-                    for sub in path_segments(el, where, limits, total)
+                    for sub in path_segments(el, where, limits, total, warnings)
                 ]
             elif kind in ("polyline", "polygon"):
                 pts = point_list(el, where, limits, total)

@@ -53,7 +53,14 @@ from numpy.typing import NDArray
 
 from circlesub.errors import DataError
 from circlesub.io.readers.base import IdAllocator, Limits, ReadResult
-from circlesub.io.readers.svg_path import PathError, TooMany, number_array, parse_path
+from circlesub.io.readers.svg_path import (
+    PathError,
+    TooMany,
+    bad_path_data,
+    drawn_part,
+    number_array,
+    parse_path,
+)
 from circlesub.io.readers.svg_reader import SVG_NS, _length, _name, _one_line
 from circlesub.io.readers.svg_segments import (
     SubpathSegments,
@@ -61,7 +68,13 @@ from circlesub.io.readers.svg_segments import (
     flatten,
     segments,
 )
-from circlesub.io.readers.svg_transform import TransformError, apply, parse_transform
+from circlesub.io.readers.svg_transform import (
+    TransformError,
+    TransformLimit,
+    apply,
+    ignored_transform,
+    parse_transform,
+)
 from circlesub.io.readers.svg_xml import Parsed, parse_svg_xml
 from circlesub.model import Canvas, Document, Polyline, Refined
 from circlesub.schemes import numerics
@@ -196,8 +209,10 @@ def drawn_shapes(
         if el.get("transform"):
             try:
                 ctm = numerics.affine(ctm, parse_transform(el.get("transform", "")))
-            except TransformError as e:
+            except TransformLimit as e:
                 raise DataError(str(e), where) from None
+            except TransformError as e:
+                warnings.append(ignored_transform(where, e))
         if kind in SHAPES:
             start, end = starts[id(el)]
             yield el, kind, el_id, where, Shaped(kind, start, end, ctm)
@@ -261,7 +276,7 @@ class _Walk:
 
     def _runs(self, el: Element, kind: str, where: str, shaped: Shaped) -> list[tuple[Run, str]]:
         if kind == "path":
-            shaped.subpaths = path_segments(el, where, self.limits, self.total)
+            shaped.subpaths = path_segments(el, where, self.limits, self.total, self.warnings)
             return self._path_runs(shaped, where)
         if kind in ("polyline", "polygon"):
             points = point_list(el, where, self.limits, self.total)
@@ -344,8 +359,11 @@ class _Walk:
         return found
 
 
-def path_segments(el: Element, where: str, limits: Limits, total: int) -> list[SubpathSegments]:
-    """The subpaths of a ``path`` element's ``d``, checked (a bad one: :class:`DataError`).
+def path_segments(
+    el: Element, where: str, limits: Limits, total: int, warnings: list[str]
+) -> list[SubpathSegments]:
+    """The subpaths of a ``path`` element's ``d``, checked; data with an error is drawn
+    up to the command at fault, as browsers draw it, with a warning in ``warnings``.
 
     Refused (:meth:`Limits.check_points`) as soon as its points and the document's
     ``total`` so far pass ``limits.max_points``, before the rest of ``d`` is read and
@@ -353,9 +371,12 @@ def path_segments(el: Element, where: str, limits: Limits, total: int) -> list[S
     """
     d = el.get("d", "")
     try:
-        parse_path(d, most=limits.max_points - total)  # the checks and their messages
-    except PathError as e:
-        raise DataError(f"bad path data at character {e.position}: {e.message}", where) from None
+        try:
+            parse_path(d, most=limits.max_points - total)  # the checks and their messages
+        except PathError as e:
+            warnings.append(bad_path_data(where, e))
+            d = drawn_part(d, e)
+            parse_path(d, most=limits.max_points - total)
     except TooMany as e:
         limits.check_points(total + e.count, where)
         raise AssertionError("TooMany within the limit") from None

@@ -10,7 +10,7 @@ from typing import TypeVar
 
 import click
 
-from circlesub.errors import DataError
+from circlesub.errors import DataError, shown
 from circlesub.jobs.job import Job
 
 T = TypeVar("T")
@@ -29,14 +29,15 @@ class Reporter:
         return cls(quiet=job.quiet, verbose=job.verbose, bars=bars)
 
     def warn(self, message: str) -> None:
-        """``circlesub: warning: message``, unless ``--quiet``."""
+        """``circlesub: warning: message``, unless ``--quiet``; one line, whatever the
+        message holds (an id with a newline cannot forge a line)."""
         if not self.quiet:
-            click.echo(f"circlesub: warning: {message}", err=True)
+            click.echo(shown(f"circlesub: warning: {message}"), err=True)
 
     def info(self, message: str) -> None:
-        """``circlesub: message``, with ``--verbose`` only."""
+        """``circlesub: message``, with ``--verbose`` only; one line, as warnings."""
         if self.verbose:
-            click.echo(f"circlesub: {message}", err=True)
+            click.echo(shown(f"circlesub: {message}"), err=True)
 
     def progress(
         self, items: Iterable[T], label: str

@@ -382,46 +382,6 @@ def test_svg_without_namespace() -> None:
     ("body", "line"),
     [
         (
-            '<path id="p" d="M 0 0 L 10 x 20"/>',
-            "a.svg: path#p: bad path data at character 12: expected a number, got 'x'",
-        ),
-        (
-            '<path d="M0 0"/><path d="L 1 1"/>',
-            "a.svg: path[2]: bad path data at character 1: path data must start with M or m, "
-            "got 'L'",
-        ),
-        (
-            '<path d="10 10"/>',
-            "a.svg: path[1]: bad path data at character 1: path data must start with M or m, "
-            "got '1'",
-        ),
-        (
-            '<path d="M0 0 L1 2 3"/>',
-            "a.svg: path[1]: bad path data at character 6: L takes 2 numbers per segment, got 3",
-        ),
-        (
-            '<path d="M0 0 L1 1 Z 3"/>',
-            "a.svg: path[1]: bad path data at character 11: Z takes no numbers",
-        ),
-        (
-            '<path d="M0 0 A 1 1 0 2 0 5 5"/>',
-            "a.svg: path[1]: bad path data at character 8: bad A segment: expected rx ry "
-            "rotation large-arc sweep x y (flags 0 or 1)",
-        ),
-        (
-            '<path d="M0 0 L 1e999 0"/>',
-            "a.svg: path[1]: bad path data at character 8: 1e999 is not a finite number",
-        ),
-        (
-            '<g id="layer"><line transform="perspective(2)"/></g>',
-            "a.svg: line[1]: unknown transform 'perspective(2)' (valid: matrix, translate, "
-            "scale, rotate, skewX, skewY)",
-        ),
-        (
-            '<g transform="rotate(1 2)"><line/></g>',
-            "a.svg: g[1]: rotate takes 1 or 3 numbers, got 2",
-        ),
-        (
             '<g id="g1" transform="scale(1e308)"><line x2="1e308"/></g>',
             "a.svg: line[1]: coordinates too large (not finite after curves and transforms)",
         ),
@@ -445,6 +405,67 @@ def test_svg_without_namespace() -> None:
 )
 def test_svg_errors(body: str, line: str) -> None:
     assert error("a.svg", svg(body)) == f"circlesub: error: {line}"
+
+
+@pytest.mark.parametrize(
+    ("body", "warning", "points"),
+    [
+        (
+            '<path id="p" d="M 0 0 L 10 x 20"/>',
+            "a.svg: path#p: bad path data at character 12: expected a number, got 'x'",
+            None,  # the L at fault: the moveto alone draws nothing
+        ),
+        (
+            '<path d="M0 0 L1 2 3"/>',
+            "a.svg: path[1]: bad path data at character 6: L takes 2 numbers per segment, got 3",
+            None,
+        ),
+        (
+            '<path d="M0 0 L1 1 L2 0 Z 3"/>',
+            "a.svg: path[1]: bad path data at character 16: Z takes no numbers",
+            [[0, 0], [1, 1], [2, 0]],
+        ),
+        (
+            '<path d="M0 0 L1 1 2 0 A 1 1 0 2 0 5 5"/>',
+            "a.svg: path[1]: bad path data at character 17: bad A segment: expected rx ry "
+            "rotation large-arc sweep x y (flags 0 or 1)",
+            [[0, 0], [1, 1], [2, 0]],
+        ),
+        (
+            '<path d="M0 0 L1 1 2 0 L 1e999 0"/>',
+            "a.svg: path[1]: bad path data at character 17: 1e999 is not a finite number",
+            [[0, 0], [1, 1], [2, 0]],
+        ),
+        (
+            '<g id="layer"><polyline transform="perspective(2)" points="0,0 1,1 2,0"/></g>',
+            "a.svg: polyline[1]: unknown transform 'perspective(2)' (valid: matrix, translate, "
+            "scale, rotate, skewX, skewY)",
+            [[0, 0], [1, 1], [2, 0]],  # drawn untransformed
+        ),
+        (
+            '<g transform="rotate(1 2)"><polyline points="0,0 1,1 2,0"/></g>',
+            "a.svg: g[1]: rotate takes 1 or 3 numbers, got 2",
+            [[0, 0], [1, 1], [2, 0]],
+        ),
+    ],
+)
+def test_svg_errors_a_browser_draws_past_are_warnings(body: str, warning: str, points) -> None:
+    # As browsers do (SVG 2: path data drawn up to the command at fault; a transform in
+    # error is no transform): breeze's network-mobile-60-hsdpa-locked.svg, openclipart's
+    # baby_tux_01.svg were refused.
+    suffix = (
+        "; drawn up to the command at fault, as browsers draw it"
+        if "path data" in warning
+        else "; ignored, as browsers ignore it (drawn untransformed)"
+    )
+    if points is None:
+        assert error("a.svg", svg(body)).endswith(
+            "no polylines found (path, polyline, polygon, rect, line)"
+        )
+        return
+    result = read("a.svg", svg(body))
+    assert result.warnings == [warning + suffix]
+    assert_array_equal(result.document.polylines[0].points, points)
 
 
 @pytest.mark.parametrize(

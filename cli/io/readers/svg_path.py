@@ -191,6 +191,23 @@ def _first_bad(text: str) -> tuple[int, str]:
     return len(text) + 1, ""  # not reached: only a bad character fails _NUMBERS_ONLY
 
 
+def drawn_part(d: str, error: PathError) -> str:
+    """The path data before the command in which ``error`` lies: what a browser draws
+    of a path whose data has an error (SVG 2, 9.5.4: "render up to and including the
+    last correct path data command"); empty when the first command is at fault."""
+    head = d[: max(error.position, 0)]  # through the character at fault (1-based)
+    cut = max(head.rfind(c) for c in "MmLlHhVvCcSsQqTtAaZz")
+    return d[:cut] if cut > 0 else ""
+
+
+def bad_path_data(where: str, error: PathError) -> str:
+    """The warning for path data with an error, drawn up to it."""
+    return (
+        f"{where}: bad path data at character {error.position}: {error.message}; drawn up "
+        "to the command at fault, as browsers draw it"
+    )
+
+
 def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> list[Subpath]:
     """Subpaths of path data ``d`` (see the module docstring).
 

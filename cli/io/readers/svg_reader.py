@@ -38,8 +38,22 @@ from numpy.typing import NDArray
 
 from circlesub.errors import DataError, cut, shown
 from circlesub.io.readers.base import STYLE_KEYS, IdAllocator, Limits, ReadResult, finish
-from circlesub.io.readers.svg_path import NUMBER, PathError, TooMany, number_array, parse_path
-from circlesub.io.readers.svg_transform import TransformError, apply, parse_transform
+from circlesub.io.readers.svg_path import (
+    NUMBER,
+    PathError,
+    TooMany,
+    bad_path_data,
+    drawn_part,
+    number_array,
+    parse_path,
+)
+from circlesub.io.readers.svg_transform import (
+    TransformError,
+    TransformLimit,
+    apply,
+    ignored_transform,
+    parse_transform,
+)
 from circlesub.io.readers.svg_xml import parse_svg_xml
 from circlesub.model import Canvas, Polyline
 from circlesub.schemes import numerics
@@ -114,8 +128,10 @@ def _read(
         if el.get("transform"):
             try:
                 ctm = numerics.affine(ctm, parse_transform(el.get("transform", "")))
-            except TransformError as e:
+            except TransformLimit as e:
                 raise DataError(str(e), f"{source}: {where}") from None
+            except TransformError as e:
+                warnings.append(ignored_transform(f"{source}: {where}", e))
         style, inherited = _style(el, inherited)
         if el is root or kind in GROUPS:
             stack.extend((child, ctm, inherited) for child in reversed(el))
@@ -123,7 +139,7 @@ def _read(
 
         try:  # stops as soon as the count passes the limit, before the rest is read
             shapes = _shape(
-                el, kind, f"{source}: {where}", flatten_curves, limits.max_points - total
+                el, kind, f"{source}: {where}", flatten_curves, limits.max_points - total, warnings
             )
         except TooMany as e:
             limits.check_points(total + e.count, source)
@@ -207,16 +223,18 @@ def _declarations(style: str) -> dict[str, str]:
     return out
 
 
-def _shape(el: Element, kind: str, where: str, flatten: bool, most: int) -> list[Shape]:
+def _shape(
+    el: Element, kind: str, where: str, flatten: bool, most: int, warnings: list[str]
+) -> list[Shape]:
     """The untransformed point sets of one shape element, with whether each is closed;
     :class:`TooMany` past ``most`` points."""
     if kind == "path":
+        d = el.get("d", "")
         try:
-            subpaths = parse_path(el.get("d", ""), flatten=flatten, most=most)
-        except PathError as e:
-            raise DataError(
-                f"bad path data at character {e.position}: {e.message}", where
-            ) from None
+            subpaths = parse_path(d, flatten=flatten, most=most)
+        except PathError as e:  # drawn up to the command at fault, as browsers draw it
+            warnings.append(bad_path_data(where, e))
+            subpaths = parse_path(drawn_part(d, e), flatten=flatten, most=most)
         return [(s.points, s.closed) for s in subpaths]
     if kind in ("polyline", "polygon"):
         try:

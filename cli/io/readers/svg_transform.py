@@ -35,6 +35,11 @@ class TransformError(ValueError):
     """An unknown or malformed transform; the message names it."""
 
 
+class TransformLimit(TransformError):
+    """A transform list over :data:`MAX_ITEMS`: refused (a safety limit, not an error a
+    browser would skip)."""
+
+
 def parse_transform(text: str) -> NDArray[np.float64]:
     """The 3×3 matrix of an SVG transform list (identity for an empty one).
 
@@ -50,7 +55,7 @@ def parse_transform(text: str) -> NDArray[np.float64]:
     while pos < len(text):  # linear: each step matches at pos, nothing is copied
         items += 1
         if items > MAX_ITEMS:
-            raise TransformError(f"more than {MAX_ITEMS:,} transforms in one list")
+            raise TransformLimit(f"more than {MAX_ITEMS:,} transforms in one list")
         item = _ITEM.match(text, pos)
         if item is None or item.group(1) not in _ARGS:
             shown = text[pos:].strip(" \t\r\n\f,")
@@ -99,3 +104,8 @@ def _matrix(kind: str, v: list[float]) -> NDArray[np.float64]:
 def apply(m: NDArray[np.float64], points: NDArray[np.float64]) -> NDArray[np.float64]:
     """``points`` (n, 2) mapped by the affine matrix ``m``."""
     return numerics.apply_affine(m, points)
+
+
+def ignored_transform(where: str, error: TransformError) -> str:
+    """The warning for a transform that does not parse, left out as browsers leave it."""
+    return f"{where}: {error}; ignored, as browsers ignore it (drawn untransformed)"
