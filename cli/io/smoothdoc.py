@@ -42,9 +42,11 @@ The polyline ids are the element ids (``id#2`` for a second subpath), else
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
+from xml.etree.ElementTree import Element
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,7 +54,7 @@ from numpy.typing import NDArray
 from circlesub.errors import DataError
 from circlesub.io.readers.base import IdAllocator, Limits, ReadResult
 from circlesub.io.readers.svg_segments import flatten
-from circlesub.io.readers.svg_transform import apply
+from circlesub.io.readers.svg_transform import TransformError, apply, parse_transform
 from circlesub.io.svgdoc import (
     Shaped,
     drawn_shapes,
@@ -130,9 +132,11 @@ def read_strokes(
     notes: list[str] = []
     alloc = IdAllocator()
     total = 0
+    as_used = _as_used(parsed.root)
     with np.errstate(all="ignore"):
         shapes = drawn_shapes(source, parsed.root, parsed.starts, warnings, notes)
         for el, kind, el_id, where, shaped in shapes:
+            shaped.ctm = as_used(el, shaped.ctm)
             subpaths: list[tuple[tuple[float, float], Any, bool]]
             if kind == "path":
                 subpaths = [
@@ -288,3 +292,72 @@ def path_data(
     if closed:
         parts.append("Z")
     return " ".join(parts)
+
+
+_HREF = ("href", "{http://www.w3.org/1999/xlink}href")
+
+
+def _as_used(root: Element) -> Callable[[Element, NDArray[np.float64]], NDArray[np.float64]]:
+    """``(element, ctm) -> ctm`` as the element is drawn: a shape inside an element that
+    a ``<use>`` draws (in ``<defs>``, a ``<symbol>``; uses within uses too) is drawn
+    through the use's transform and ``x``/``y``, not where it is written, and so it is
+    fitted: in the units the drawing shows it in, at the largest scale it is used at
+    (flag-icons' Grenada draws a 1-unit star point at 52.8 times). Others keep ``ctm``."""
+    parent: dict[int, Element] = {}
+    placed: dict[int, NDArray[np.float64]] = {}  # element id -> the CTM of its parent
+    uses: dict[str, list[tuple[Element, NDArray[np.float64]]]] = {}  # id -> its uses
+    stack: list[tuple[Element, NDArray[np.float64]]] = [(root, np.eye(3))]
+    while stack:
+        el, ctm = stack.pop()
+        own = ctm
+        if el.get("transform"):
+            with contextlib.suppress(TransformError):  # warned about where it is read
+                own = numerics.affine(ctm, parse_transform(el.get("transform", "")))
+        if el.tag.rpartition("}")[2] == "use":
+            ref = next((el.get(h) for h in _HREF if el.get(h)), "")
+            if ref.startswith("#"):
+                try:
+                    x, y = float(el.get("x") or 0), float(el.get("y") or 0)
+                except ValueError:
+                    x = y = 0.0
+                at = numerics.affine(own, np.array([[1, 0, x], [0, 1, y], [0, 0, 1.0]]))
+                uses.setdefault(ref[1:], []).append((el, at))
+        for child in el:
+            parent[id(child)] = el
+            placed[id(child)] = own
+            stack.append((child, own))
+    if not uses:
+        return lambda el, ctm: ctm
+    largest: dict[str, NDArray[np.float64] | None] = {}
+
+    def used_at(ref: str) -> NDArray[np.float64] | None:
+        """The CTM of the largest drawing of element ``ref`` (None: a use loop)."""
+        if ref not in largest:
+            largest[ref] = None  # while it is worked out: a use within itself is a loop
+            drawn_at = [drawn(u, at, ref) for u, at in uses[ref]]
+            best = [m for m in drawn_at if m is not None]
+            if best:
+                largest[ref] = max(best, key=lambda m: numerics.singular_values_2x2(m[:2, :2])[0])
+        return largest[ref]
+
+    def drawn(
+        el: Element, ctm: NDArray[np.float64], inside: str | None = None
+    ) -> NDArray[np.float64] | None:
+        at: Element | None = el
+        while at is not None:
+            ref = at.get("id") or ""
+            if ref in uses and ref != inside:  # ctm = placed[at] @ chain: drawn as use @ chain
+                use = used_at(ref)
+                if use is None:
+                    return None
+                return numerics.affine(
+                    use, numerics.affine(numerics.invert_affine(placed[id(at)]), ctm)
+                )
+            at = parent.get(id(at))
+        return ctm
+
+    def as_drawn(el: Element, ctm: NDArray[np.float64]) -> NDArray[np.float64]:
+        got = drawn(el, ctm)
+        return ctm if got is None else got
+
+    return as_drawn

@@ -189,3 +189,29 @@ def test_a_polygon_with_a_stray_d_gives_valid_xml(tmp_path: Path, command: list[
     assert element.get("fill") == "red"
     if command[0] == "smooth":  # written as a path, with the fitted curve as its d
         assert element.get("d").replace(" ", "").startswith("M10.")
+
+
+#: flag-icons' Grenada, its star: a 1-unit star point in <defs>, drawn through uses
+#: within uses at 52.8 times (the outer use's scale).
+GRENADA = (
+    '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" '
+    'viewBox="0 0 640 480"><defs>'
+    '<g id="c"><g id="b"><path id="a" fill="#fcd116" d="M0-1v1h.5" transform="rotate(18 0 -1)"/>'
+    '<use xlink:href="#a" transform="scale(-1 1)"/></g>'
+    '<use xlink:href="#b" transform="rotate(72)"/><use xlink:href="#b" transform="rotate(144)"/>'
+    "</g></defs>"
+    '<use xlink:href="#c" transform="translate(320 240)scale(52.8)"/>'
+    '<use xlink:href="#c" transform="translate(320 33.6)scale(31.2)"/></svg>'
+)
+
+
+def test_smooth_fits_a_shape_at_the_scale_it_is_drawn(tmp_path: Path) -> None:
+    # At T = 1.6 (0.2% of the flag's diagonal), fitted in its own units the star point's
+    # corner became a curve 0.1 units off, 5 units off as drawn; fitted as drawn, the
+    # corner stays.
+    source, out = tmp_path / "gd.svg", tmp_path / "out.svg"
+    source.write_text(GRENADA)
+    result = CliRunner().invoke(cli, ["smooth", str(source), "--tolerance", "1.6", "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    d = out.read_text().split('id="a" fill="#fcd116" d="')[1].split('"')[0]
+    assert "C" not in d and d.replace(" ", "").startswith("M0.00000000,-1.00000000L")
