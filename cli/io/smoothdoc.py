@@ -314,7 +314,7 @@ def _as_used(root: Element) -> Callable[[Element, NDArray[np.float64]], NDArray[
             with contextlib.suppress(TransformError):  # warned about where it is read
                 own = numerics.affine(ctm, parse_transform(el.get("transform", "")))
         if el.tag.rpartition("}")[2] == "use":
-            ref = next((el.get(h) for h in _HREF if el.get(h)), "")
+            ref = next((v for v in (el.get(h) for h in _HREF) if v), "")
             if ref.startswith("#"):
                 try:
                     x, y = float(el.get("x") or 0), float(el.get("y") or 0)
