@@ -453,25 +453,25 @@ def _vertex_turns(st: Strokes, longer_than: FloatArray) -> FloatArray:
     i = np.arange(1, n - 1)
     inner = (st.owner[i - 1] == st.owner[i]) & (st.owner[i + 1] == st.owner[i])
     i = i[inner]
-    before, after = p[i] - p[i - 1], p[i + 1] - p[i]
-    lb = np.sqrt(dot2(before, before))
-    la = np.sqrt(dot2(after, after))
-    long_ = (lb > longer_than[i]) & (la > longer_than[i])
-    cos = np.divide(dot2(before, after), lb * la, out=np.ones(len(i)), where=long_)
-    out[i] = np.where(long_, 360.0 * acos_turns(cos), 0.0)
+    out[i] = _turn(p[i] - p[i - 1], p[i + 1] - p[i], longer_than[i])
     # A closed stroke's first point: between its closing edge and its first edge.
     ring = np.flatnonzero(st.closed)
     if len(ring):
         f, last = st.first[ring], st.last[ring]
         ok = last - f >= 3
         f, last = f[ok], last[ok]
-        before, after = p[last] - p[last - 1], p[f + 1] - p[f]
-        lb = np.sqrt(dot2(before, before))
-        la = np.sqrt(dot2(after, after))
-        long_ = (lb > longer_than[f]) & (la > longer_than[f])
-        cos = np.divide(dot2(before, after), lb * la, out=np.ones(len(f)), where=long_)
-        out[f] = np.where(long_, 360.0 * acos_turns(cos), 0.0)
+        out[f] = _turn(p[last] - p[last - 1], p[f + 1] - p[f], longer_than[f])
     return out
+
+
+def _turn(before: FloatArray, after: FloatArray, longer_than: FloatArray) -> FloatArray:
+    """Degrees from edge ``before`` to edge ``after``, where both are longer than
+    ``longer_than`` (0 elsewhere)."""
+    lb = np.sqrt(dot2(before, before))
+    la = np.sqrt(dot2(after, after))
+    long_ = (lb > longer_than) & (la > longer_than)
+    cos = np.divide(dot2(before, after), lb * la, out=np.ones(len(lb)), where=long_)
+    return np.where(long_, 360.0 * acos_turns(cos), 0.0)
 
 
 def _unit(v: FloatArray) -> FloatArray:
