@@ -58,14 +58,16 @@ def page_sizes(document: Document) -> list[float | None]:
     (its element's transform undone): what its edges are long or tiny against. The page
     is the root ``viewBox``, else the drawing's bounding box."""
     scales = [1.0] * len(document.polylines)  # read with transforms applied
-    mapped = [p.points for p in document.polylines]
+    ctms = None
     origin = document.origin
     if isinstance(origin, SvgSource):  # points in their elements' units
         ctms = [origin.elements[run.element].ctm for run in origin.runs]
         scales = [float(np.sqrt(abs(m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]))) for m in ctms]
-        mapped = [apply(m, p) for m, p in zip(ctms, mapped, strict=True)]
     page = _view_box_diagonal(document)
-    if page is None:
+    if page is None:  # the drawing's box, in page units
+        mapped = [p.points for p in document.polylines]
+        if ctms is not None:
+            mapped = [apply(m, p) for m, p in zip(ctms, mapped, strict=True)]
         drawn = [p for p in mapped if len(p) and p.ndim == 2 and np.isfinite(p).all()]
         if not drawn:
             return [None] * len(scales)
