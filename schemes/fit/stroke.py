@@ -495,7 +495,9 @@ def _assemble(
             ends.append(np.stack([it.end] * 3))
             straight.append(True)
             corner.append(at_corner or it.corner_before)
-            deviation = max(deviation, _line_deviation(seq, i, closed))
+            near = [j % len(seq) for j in (i - 1, i + 1) if 0 <= j < len(seq) or closed]
+            beside = [fitted[k, j][0] for j in near if seq[j].kind == CURVE]
+            deviation = max(deviation, _line_deviation(seq, i, closed, beside))
         else:
             ctl, worst, off, sharp = fitted[k, i]
             start = ctl[0][0] if start is None else start
@@ -550,9 +552,13 @@ def _tidy(
     return controls, straight | flattened, corner, moved
 
 
-def _line_deviation(seq: list[Item], i: int, closed: bool) -> float:
+def _line_deviation(
+    seq: list[Item], i: int, closed: bool, beside: Sequence[list[FloatArray]] = ()
+) -> float:
     """The largest distance of line ``i``'s points (but those a curve beside it fits and
-    measures) from it or from a line it meets at a corner."""
+    measures) from it, from a line it meets at a corner, or, for a point beyond the
+    line's ends (a curve's end slid back along the line), from the curves beside it
+    (``beside``: their controls ``p0, p1, p2, p3``, each (K, 2))."""
     it = seq[i]
     mine = it.points if it.claimed is None else it.points[~it.claimed]
     if not len(mine):
@@ -569,13 +575,50 @@ def _line_deviation(seq: list[Item], i: int, closed: bool) -> float:
             j += step
             if abs(j - i) > len(seq):
                 break
-    dist = [
-        cubic.edge_distance(
-            mine, np.broadcast_to(ln.start, mine.shape), np.broadcast_to(ln.end, mine.shape)
-        )
-        for ln in lines
-    ]
-    return float(np.minimum.reduce(dist).max())
+    dist = np.minimum.reduce(
+        [
+            cubic.edge_distance(
+                mine, np.broadcast_to(ln.start, mine.shape), np.broadcast_to(ln.end, mine.shape)
+            )
+            for ln in lines
+        ]
+    )
+    along = it.end - it.start
+    t = dot2(mine - it.start, np.broadcast_to(along, mine.shape))
+    out = (t < 0) | (t > dot2(along, along))
+    if out.any() and beside:
+        dist[out] = np.minimum(dist[out], _curve_distance(mine[out], beside))
+    return float(dist.max())
+
+
+#: Samples per cubic for :func:`_curve_distance`.
+SAMPLES = 32
+
+
+def _curve_distance(q: FloatArray, curves: Sequence[list[FloatArray]]) -> FloatArray:
+    """An upper bound on each point's distance from the cubics of ``curves``: its distance
+    from their polygons of ``SAMPLES`` equal parameter steps, plus the polygons' largest
+    distance from their cubics (a chord over a parameter step h lies within
+    h^2/8 max|B''| = 6/8 h^2 max|second differences| of its arc)."""
+    best = np.full(len(q), np.inf)
+    t = np.linspace(0.0, 1.0, SAMPLES + 1)[None, :, None]
+    s = 1.0 - t
+    for p0, p1, p2, p3 in curves:
+        pts = (s * s * s * p0[:, None] + 3 * s * s * t * p1[:, None]
+               + 3 * s * t * t * p2[:, None] + t * t * t * p3[:, None])  # fmt: skip
+        d2 = np.maximum(_norm(p0 - 2 * p1 + p2), _norm(p1 - 2 * p2 + p3))
+        slack = np.repeat(0.75 * d2 / (SAMPLES * SAMPLES), SAMPLES)
+        a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
+        m, e = len(q), len(a)
+        d = cubic.edge_distance(
+            np.repeat(q, e, axis=0), np.tile(a, (m, 1)), np.tile(b, (m, 1))
+        ).reshape(m, e)
+        best = np.minimum(best, (d + slack).min(axis=1))
+    return best
+
+
+def _norm(v: FloatArray) -> FloatArray:
+    return np.sqrt(dot2(v, v))
 
 
 def _unit(v: FloatArray) -> FloatArray:

@@ -6,11 +6,14 @@ The fitter's own properties are in test_fit.py; the measures are its helpers.
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
+from circlesub.io.readers import Limits
+from circlesub.io.smoothdoc import read_strokes
 from circlesub.main import cli
 from circlesub.schemes import smooth_stroke
 from tests.helpers.runs import one_error_line
@@ -170,3 +173,24 @@ def test_smooth_never_writes_over_its_input(tmp_path) -> None:
     assert result.exit_code == 2
     assert "output would overwrite the input" in result.stderr
     assert source.read_bytes() == before
+
+
+SKETCH = Path(__file__).parents[2] / "fixtures" / "sketch-demo" / "input.svg"
+
+
+@pytest.mark.parametrize("tolerance", [0.5, 1.0, 2.0])
+def test_the_bundled_sketch_keeps_the_promise_and_reports_it_truly(tolerance: float) -> None:
+    # At T = 0.5 the face's fit was refused ("input point 1.37 from the curve"), though
+    # no point was farther than 0.485: a curve's end had slid back along the line
+    # beside it, and the line's points past its new end were measured against the line
+    # alone, not against the curve that runs on past them. smooth samples an SVG's
+    # curves at a share of T (306 points on the face at 0.5).
+    data = SKETCH.read_bytes()
+    doc = read_strokes(
+        str(SKETCH), data, tolerance_for=lambda _: tolerance, limits=Limits()
+    ).document
+    for poly in doc.polylines:
+        closed = bool(poly.closed)
+        check_promise(
+            poly.points, closed, smooth_stroke(poly.points, tolerance, closed), tolerance
+        )
