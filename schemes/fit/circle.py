@@ -17,8 +17,15 @@ import numpy as np
 
 from circlesub.schemes.fit.driver import misfit
 from circlesub.schemes.fit.parameters import Parameters
-from circlesub.schemes.fit.ragged import FloatArray, Runs, dot2, runs
-from circlesub.schemes.numerics import atan2_turns, cos_sin_turns, solve_batched
+from circlesub.schemes.fit.ragged import (
+    FloatArray,
+    Runs,
+    dot2,
+    restarted_cumsum,
+    restarted_max,
+    runs,
+)
+from circlesub.schemes.numerics import TAU, atan2_turns, cos_sin_turns, solve_batched
 
 #: Gauss-Newton steps on the geometric distances.
 STEPS = 6
@@ -134,7 +141,11 @@ def whole(
     step[open_end] = 0.0
     total = r.sum(step)
     way = np.where(total < 0, -1.0, 1.0)
-    one_way = r.sum((step * way[r.owner] < -1e-9).astype(np.float64)) == 0
+    # Jitter along a dense circle steps back now and then; the points may back up along
+    # it by no more than the aim (a retreat farther is a stroke that runs backward).
+    ahead = restarted_cumsum(step * way[r.owner], r.start)
+    retreat = restarted_max(ahead, r.start) - ahead
+    one_way = r.max(retreat * TAU * radius[r.owner]) <= params.aim * tol
     ok &= one_way & np.where(ring, np.abs(np.abs(total) - 1.0) < 1e-6, np.abs(total) < 1.0)
     # The arc between two points strays from their edge by its sagitta and their residuals.
     sag = radius[r.owner] * (1.0 - cos_sin_turns(np.abs(step) / 2)[0])
