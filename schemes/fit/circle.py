@@ -142,11 +142,15 @@ def whole(
     total = r.sum(step)
     way = np.where(total < 0, -1.0, 1.0)
     # Jitter along a dense circle steps back now and then; the points may back up along
-    # it by no more than the aim (a retreat farther is a stroke that runs backward).
-    ahead = restarted_cumsum(step * way[r.owner], r.start)
-    retreat = restarted_max(ahead, r.start) - ahead
-    one_way = r.max(retreat * TAU * radius[r.owner]) <= params.aim * tol
-    ok &= one_way & np.where(ring, np.abs(np.abs(total) - 1.0) < 1e-6, np.abs(total) < 1.0)
+    # it by less than the band's width, twice the aim (farther, the stroke runs back).
+    # ``at``: each point's place round the circle from the first, in turns, the way
+    # the stroke goes; an open stroke's arc spans all of them (before its first point
+    # too, where the stroke backs up there).
+    at = restarted_cumsum(step * way[r.owner], r.start) - step * way[r.owner]
+    retreat = restarted_max(at, r.start) - at
+    one_way = r.max(retreat * TAU * radius[r.owner]) <= 2.0 * params.aim * tol
+    low, high = -r.max(-at), r.max(at)
+    ok &= one_way & np.where(ring, np.abs(np.abs(total) - 1.0) < 1e-6, high - low < 1.0)
     # The arc between two points strays from their edge by its sagitta and their residuals.
     sag = radius[r.owner] * (1.0 - cos_sin_turns(np.abs(step) / 2)[0])
     after = np.roll(signed, -1)
@@ -157,7 +161,11 @@ def whole(
     ok &= stray <= params.aim * tol
     for j in np.flatnonzero(ok):
         a0 = float(atan2_turns(v[starts[j], 1], v[starts[j], 0]))
-        sweep = float(way[j]) if ring[j] else float(total[j])
+        if ring[j]:
+            sweep = float(way[j])
+        else:
+            a0 += float(way[j] * low[j])
+            sweep = float(way[j] * (high[j] - low[j]))
         controls = arc_cubics(centre[j], float(radius[j]), a0, sweep)
         out[j] = (controls, float(worst[j] + QUARTER_ERROR * radius[j]), float(stray[j]))
     return out

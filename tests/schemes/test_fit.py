@@ -161,6 +161,35 @@ def test_a_noisy_circle_becomes_a_circle(seed: int) -> None:
     assert len(result.path.straight) == 4
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_dense_noisy_circle_becomes_a_circle(seed: int) -> None:
+    # 1,000 points 0.31 apart, jittered by sigma 0.3 in every direction (as a pen's):
+    # about one step in four goes back along the circle, which counted as running
+    # backward, and the circle was refused (6 segments). T = 1.2 = 4 sigma leaves room
+    # for the largest of 1,000 residuals.
+    t = np.linspace(0, 2 * np.pi, 1000, endpoint=False)
+    noise = np.random.default_rng(seed).normal(0, 0.3, (1000, 2))
+    pts = 50 * np.c_[np.cos(t), np.sin(t)] + noise
+    result = smooth_stroke(pts, 1.2, closed=True)
+    radius = np.linalg.norm(path_points(result.path), axis=1)
+    assert np.abs(radius - 50).max() < 0.12  # as above: sigma / sqrt(n) is smaller still
+    assert len(result.path.straight) == 4
+
+
+def test_a_circle_drawn_back_over_itself_is_not_the_circle() -> None:
+    # Round a circle 3/4 of a turn, back a quarter turn, then on round and a quarter past
+    # the start: every point is on the circle, but the stroke runs back 78 units, far
+    # more than 2 T: it is no circle, and its path must not be one either.
+    t = np.concatenate(
+        [np.linspace(0, 1.5 * np.pi, 60), np.linspace(1.5 * np.pi, np.pi, 20)[1:],
+         np.linspace(np.pi, 2.5 * np.pi, 60)[1:]]
+    )  # fmt: skip
+    pts = 50.0 * np.c_[np.cos(t), np.sin(t)]
+    result = smooth_stroke(pts, 1.0)
+    check_promise(pts, False, result, 1.0)
+    assert len(result.path.straight) > 4
+
+
 def test_the_square_keeps_its_corners_and_straight_sides() -> None:
     pts = sample(square(), True, 360, 0.3, 4)
     path = smooth_stroke(pts, 1.0, closed=True).path
