@@ -190,6 +190,17 @@ def test_a_circle_drawn_back_over_itself_is_not_the_circle() -> None:
     assert len(result.path.straight) > 4
 
 
+def test_an_arc_that_backs_up_at_its_start_is_covered_by_its_arc() -> None:
+    # The pen steps back 1.5 units along the arc before it sets off (less than the
+    # band's 2 T): the arc must reach back over those points too (it began at the
+    # first point, and they lay 1.5 from it).
+    t = np.concatenate([[0.33, 0.315, 0.303], np.linspace(0.31, 1.5, 40)])
+    pts = 50.0 * np.c_[np.cos(t), np.sin(t)]
+    result = smooth_stroke(pts, 1.2)
+    check_promise(pts, False, result, 1.2)
+    assert len(result.path.straight) == 1  # one arc, of less than a quarter turn
+
+
 def test_the_square_keeps_its_corners_and_straight_sides() -> None:
     pts = sample(square(), True, 360, 0.3, 4)
     path = smooth_stroke(pts, 1.0, closed=True).path
