@@ -84,21 +84,27 @@ def fit(
     return c + centroid, radius, signed
 
 
-def arc_cubics(centre: FloatArray, radius: float, start: float, sweep: float) -> FloatArray:
-    """A circle's arc from angle ``start`` (turns) through ``sweep`` turns as cubic
-    Béziers of at most a quarter turn each: (K, 4, 2) control points (the classic
-    ``4/3 tan(theta/4)`` arms, within 2.7e-4 of the radius for a quarter)."""
-    k = max(1, int(np.ceil(abs(sweep) * 4 - 1e-9)))
+def arc_cubics(
+    centre: FloatArray, radius: FloatArray, start: FloatArray, sweep: FloatArray
+) -> list[FloatArray]:
+    """Arcs of circles, from angle ``start`` (turns) through ``sweep`` turns, as cubic
+    Béziers of at most a quarter turn each: per arc (K, 4, 2) control points (the
+    classic ``4/3 tan(theta/4)`` arms, within 2.7e-4 of the radius for a quarter).
+    ``centre`` (J, 2), the others (J,): all the arcs at once."""
+    k = np.maximum(1, np.ceil(np.abs(sweep) * 4 - 1e-9)).astype(np.intp)
     step = sweep / k
-    a = start + step * np.arange(k + 1)
-    cos, sin = cos_sin_turns(a)
-    pts = centre + radius * np.stack([cos, sin], axis=1)
-    tangent = np.stack([-sin, cos], axis=1) * np.sign(step)
+    owner = np.repeat(np.arange(len(k)), k + 1)
+    index = np.arange(len(owner)) - np.repeat(np.cumsum(k + 1) - (k + 1), k + 1)
+    cos, sin = cos_sin_turns(start[owner] + step[owner] * index)
+    pts = centre[owner] + radius[owner, None] * np.stack([cos, sin], axis=1)
+    tangent = np.stack([-sin, cos], axis=1) * np.sign(step)[owner, None]
     # 4/3 tan(theta/4) with theta = |step| turns: tan from sin and cos of a quarter of it.
-    qc, qs = cos_sin_turns(abs(step) / 4)
-    arm = 4.0 / 3.0 * radius * float(qs / qc)
-    p0, p3 = pts[:-1], pts[1:]
-    return np.stack([p0, p0 + arm * tangent[:-1], p3 - arm * tangent[1:], p3], axis=1)
+    qc, qs = cos_sin_turns(np.abs(step) / 4)
+    arm = (4.0 / 3.0 * radius * (qs / qc))[owner, None]
+    head, tail = index < k[owner], index > 0  # a piece's start, its end
+    p0, p3 = pts[head], pts[tail]
+    controls = np.stack([p0, p0 + (arm * tangent)[head], p3 - (arm * tangent)[tail], p3], axis=1)
+    return np.split(controls, np.cumsum(k)[:-1]) if len(k) else []
 
 
 def whole(
@@ -159,13 +165,12 @@ def whole(
     gap[open_end] = 0.0
     stray = r.max(gap)
     ok &= stray <= params.aim * tol
-    for j in np.flatnonzero(ok):
-        a0 = float(atan2_turns(v[starts[j], 1], v[starts[j], 0]))
-        if ring[j]:
-            sweep = float(way[j])
-        else:
-            a0 += float(way[j] * low[j])
-            sweep = float(way[j] * (high[j] - low[j]))
-        controls = arc_cubics(centre[j], float(radius[j]), a0, sweep)
-        out[j] = (controls, float(worst[j] + QUARTER_ERROR * radius[j]), float(stray[j]))
+    j = np.flatnonzero(ok)
+    first = v[starts[j]]
+    a0 = atan2_turns(first[:, 1], first[:, 0])
+    a0 = np.where(ring[j], a0, a0 + way[j] * low[j])
+    sweep = np.where(ring[j], way[j], way[j] * (high[j] - low[j]))
+    arcs = arc_cubics(centre[j], radius[j], a0, sweep)
+    for i, controls in zip(j, arcs, strict=True):
+        out[i] = (controls, float(worst[i] + QUARTER_ERROR * radius[i]), float(stray[i]))
     return out
