@@ -96,8 +96,9 @@ def layout(
     )
     lines = _turn_rings_to_lines(pieces, ring, lines)
     sequences = _sequences(pieces, owner_a, ring, lines, n, closed)
+    cos_limit = float(cos_sin_degrees(params.corner_angle)[0])
     for k in range(n):
-        _meet_at_corners(sequences[k], bool(closed[k]), tol[k], params)
+        _meet_at_corners(sequences[k], bool(closed[k]), tol[k], params, cos_limit)
     return sequences
 
 
@@ -161,14 +162,16 @@ def _sequences(
     return out
 
 
-def _meet_at_corners(seq: list[Item], closed: bool, tol: float, params: Parameters) -> None:
+def _meet_at_corners(
+    seq: list[Item], closed: bool, tol: float, params: Parameters, cos_limit: float
+) -> None:
     """Two lines with only corners and short curves between them, all of whose points
     lie within the tolerance of the two lines extended to their intersection, meet
     there at a corner, when they turn by more than the corner angle there or a corner
     was found between them: sparse points at a corner (a chord across it) can hide it
-    from the windows, or place it a point away from where the lines meet."""
+    from the windows, or place it a point away from where the lines meet. ``cos_limit``:
+    the cosine of the corner angle."""
     limit = params.line_share * tol
-    cos_limit = float(cos_sin_degrees(params.corner_angle)[0])
     at = [i for i, it in enumerate(seq) if it.kind == LINE]
     pairs = list(pairwise(at))
     if closed and at:
