@@ -342,6 +342,44 @@ output_format_option = click.option(
 )
 
 
+class PageType(click.ParamType):
+    """``--page``: a page name or ``WxH[unit]``, read by the config's parser (one set of
+    messages); the names completed in the shell."""
+
+    name = "page"
+
+    def shell_complete(
+        self, ctx: click.Context, param: click.Parameter, incomplete: str
+    ) -> list[click.shell_completion.CompletionItem]:
+        from click.shell_completion import CompletionItem
+
+        from circlesub.io.units import LANDSCAPE, PAGES
+
+        names = [*PAGES, *(name + LANDSCAPE for name in PAGES)]
+        return [CompletionItem(n) for n in names if n.startswith(incomplete.lower())]
+
+
+#: ``--units`` and ``--page``: CSV and JSON input drawn as SVG in real units
+#: (:mod:`circlesub.io.units`).
+units_options = [
+    click.option(
+        "--units",
+        type=click.Choice(["mm", "cm", "in", "px"], case_sensitive=False),
+        help="CSV/JSON input to SVG: the coordinates are lengths in this unit; the SVG "
+        "gets width/height in it and a px viewBox (96 px to the inch). SVG input keeps "
+        "its own size (warning). Config: output.units.",
+    ),
+    click.option(
+        "--page",
+        type=PageType(),
+        metavar="A4|A3|letter|WxH[UNIT]",
+        help="CSV/JSON input to SVG: the page (a6..a0, letter, legal, tabloid, or WxH such "
+        "as 210x297mm, a bare WxH in --units; -landscape turns it, A4-landscape); the "
+        "drawing stays at its own coordinates, neither moved nor scaled. Config: output.page.",
+    ),
+]
+
+
 Y_AXIS_HELP = (
     "Draw y upwards (mathematical) or downwards (as SVG does); auto: down for SVG input, "
     "up otherwise."

@@ -13,8 +13,10 @@ from circlesub.commands.options import (
     curvature_option,
     inputs_and_output,
     jobs_option,
+    options_of,
     output_format_option,
     refine_options,
+    units_options,
 )
 from circlesub.errors import ConfigError
 
@@ -80,6 +82,7 @@ from the centre of curvature (--comb-side outside, the default) or towards it
     type=click.Choice(["polyline", "cubic"]),
     help="SVG paths as line segments or cubic Bezier segments within --tolerance.",
 )
+@options_of(*units_options)
 @jobs_option
 @refine_options()
 def refine(
@@ -96,14 +99,21 @@ def refine(
     path_style: str | None,
     corner_angle: float | str | None,
     jobs: int,
+    units: str | None,
+    page: str | None,
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
     from circlesub.jobs import runner
 
-    config = flags.config(path_style=path_style, corner_angle=corner_angle)
+    config = flags.config(path_style=path_style, corner_angle=corner_angle, units=units, page=page)
     if comb_scale is not None and not (0 < comb_scale < math.inf):  # also refuses NaN
         raise ConfigError("must be a finite number > 0", "--comb-scale")
+    if (comb or show_input) and (config.units is not None or config.page is not None):
+        raise ConfigError(
+            "lays out plain SVG output; --comb and --show-input draw a figure, in data units",
+            "--units" if config.units is not None else "--page",
+        )
     if comb_scale is not None and not comb:
         raise ConfigError("--comb-scale needs --comb", "--comb-scale")
     job = flags.job(

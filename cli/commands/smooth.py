@@ -19,6 +19,7 @@ from circlesub.commands.options import (
     output_format_option,
     precision_option,
     strict_option,
+    units_options,
     voice_options,
 )
 from circlesub.errors import ConfigError
@@ -87,6 +88,7 @@ def refine_only(keys: list[str]) -> list[str]:
 )
 @curvature_option
 @output_format_option
+@options_of(*units_options)
 @jobs_option
 @strict_option("Several inputs: if one fails, write none (default: the others are written).")
 @config_option
@@ -106,6 +108,8 @@ def smooth(
     corner_angle: float,
     curvature_path: str | None,
     output_format: str | None,
+    units: str | None,
+    page: str | None,
     jobs: int,
     strict: bool,
     config_path: str | None,
@@ -132,6 +136,8 @@ def smooth(
         closed=closed,
         precision=precision,
         strict=True if strict else None,
+        units=units,
+        page=page,
     )
     job = Job(
         inputs=list(inputs),

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from circlesub.config.schema import (
     BY_KEYWORD,
@@ -34,6 +34,9 @@ from circlesub.config.schema import (
 from circlesub.config.yamlfile import show
 from circlesub.errors import ConfigError
 from circlesub.schemes import EndCondition, Scheme, SchemeError, get_scheme, scheme_class
+
+if TYPE_CHECKING:
+    from circlesub.io.units import Page
 
 # ----------------------------------------------------------------------------- result
 
@@ -99,6 +102,8 @@ class Config:
     max_bytes: int
     max_input_points: int
     path_style: str = "polyline"
+    units: str | None = None  # output.units (circlesub.io.units)
+    page: Page | None = None  # output.page
     strict: bool = False
     corner_angle: float | str | None = "auto"  # degrees, "auto" or None (no corners)
     source: str | None = None

@@ -237,6 +237,49 @@ class EndSpec:
             raise _Invalid("end condition vector has a number too large") from None
 
 
+class UnitsName:
+    """The data's unit for SVG output (:mod:`circlesub.io.units`), or null (none: the
+    drawing fitted to 800 px, as without units)."""
+
+    @property
+    def kind(self) -> str:
+        from circlesub.io.units import UNITS
+
+        return f"one of {', '.join(UNITS)}, or null"
+
+    def __call__(self, value: Any) -> str | None:
+        from circlesub.io.units import UNITS
+
+        if value is None:
+            return None
+        text = value.strip().lower() if isinstance(value, str) else None
+        if text in UNITS:
+            return text
+        raise _Invalid(
+            f"must be {self.kind}, not {show(value)}",
+            f"must be one of {', '.join(UNITS)}, not {show(value)}",
+        )
+
+
+class PageSize:
+    """A page for SVG output: a name (A4, letter, ...), ``WxH`` with optional units,
+    ``-landscape`` to turn it; or null."""
+
+    kind = "page name (a4, a3, letter, ...) or WxH[unit] (210x297mm), or null"
+
+    def __call__(self, value: Any) -> Any:
+        from circlesub.io.units import Page, PageError
+
+        if value is None or isinstance(value, Page):
+            return value
+        if not isinstance(value, str):
+            raise _Invalid(f"must be a {self.kind}, not {show(value)}")
+        try:
+            return Page.parse(value)
+        except PageError as e:
+            raise _Invalid(str(e)) from None
+
+
 class OptionValue:
     """One scheme option value; the scheme checks it (a number or one of its names)."""
 
@@ -414,6 +457,23 @@ KEYS: tuple[Key, ...] = (
         "SVG paths as line segments (polyline) or cubic Bezier segments fitted within "
         "tolerance, G1 at the joins (cubic)",
         flag="--path-style",
+    ),
+    Key(
+        "output.units",
+        UnitsName(),
+        None,
+        "CSV and JSON input drawn as SVG: the unit of the coordinates; the SVG gets "
+        "width/height in it and a viewBox in px (96 to the inch); SVG input keeps its own",
+        flag="--units",
+    ),
+    Key(
+        "output.page",
+        PageSize(),
+        None,
+        "CSV and JSON input drawn as SVG: the page (a6 to a0, letter, legal, tabloid, or "
+        "WxH with optional units, 210x297mm; -landscape turns it); the drawing stays at "
+        "its coordinates in output.units (px if none)",
+        flag="--page",
     ),
     Key(
         "strict",

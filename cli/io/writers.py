@@ -49,6 +49,7 @@ from circlesub.schemes import Topology, numerics
 
 if TYPE_CHECKING:
     from circlesub.io.svg import Element
+    from circlesub.io.units import Page
     from circlesub.schemes import Cubics
 
 __all__ = [
@@ -371,9 +372,13 @@ def _default_style(low: NDArray[np.float64], high: NDArray[np.float64]) -> dict[
     }
 
 
-def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[memoryview]:
-    """``M x,y L x,y x,y ... [Z]`` per polyline, in bulk."""
+def _path_data(
+    refined: Refined, layout: _Layout, precision: int, scale: float = 1.0
+) -> list[memoryview]:
+    """``M x,y L x,y x,y ... [Z]`` per polyline, in bulk; ``scale``: px per data unit."""
     points = np.asarray(refined.points, dtype=np.float64)
+    if scale != 1.0:
+        points = points * scale
     lead = np.full(layout.index.shape[0], 2, dtype=np.intp)  # " " between points
     lead[layout.index == 1] = 1  # " L " before the second point
     lead[layout.first] = 0  # "M " before the first
@@ -390,8 +395,11 @@ def _path_data(refined: Refined, layout: _Layout, precision: int) -> list[memory
     )
 
 
-def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None) -> list[bytes]:
-    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.schemes.bezier`)."""
+def _cubic_path_data(
+    refined: Refined, precision: int, tolerance: ArrayLike | None, scale: float = 1.0
+) -> list[bytes]:
+    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.schemes.bezier`), fitted in data
+    units and written ``scale`` times (px per data unit)."""
     from circlesub.schemes import fit_cubics
 
     if tolerance is None:
@@ -400,6 +408,10 @@ def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | No
     if not (np.isfinite(tol) & (tol > 0)).all():
         raise ValueError("path_style cubic needs a finite tolerance > 0 for every polyline")
     cubics = fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
+    if scale != 1.0:
+        from dataclasses import replace
+
+        cubics = replace(cubics, start=cubics.start * scale, controls=cubics.controls * scale)
     return [d.encode("ascii") for d in cubic_path_data(cubics, precision)]
 
 
@@ -453,10 +465,18 @@ def svg_document(
     path_style: str = "polyline",
     tolerance: ArrayLike | None = None,
     path_data: Sequence[bytes] | None = None,
+    units: str | None = None,
+    page: Page | None = None,
 ) -> bytes:
     """:func:`svg_document_pieces`, joined: the whole document as bytes."""
     pieces = svg_document_pieces(
-        refined, precision, path_style=path_style, tolerance=tolerance, path_data=path_data
+        refined,
+        precision,
+        path_style=path_style,
+        tolerance=tolerance,
+        path_data=path_data,
+        units=units,
+        page=page,
     )
     return b"".join(pieces)
 
@@ -468,6 +488,8 @@ def svg_document_pieces(
     path_style: str = "polyline",
     tolerance: ArrayLike | None = None,
     path_data: Sequence[bytes] | None = None,
+    units: str | None = None,
+    page: Page | None = None,
 ) -> list[bytes | memoryview]:
     """The refined polylines as an SVG 1.1 document, one ``<path>`` per polyline.
 
@@ -485,7 +507,11 @@ def svg_document_pieces(
         Needed by ``cubic``: the largest distance of a segment from the refined polyline.
     path_data : sequence of bytes, optional
         The paths' ``d`` attributes as made elsewhere (``circlesub smooth``); the
-        points then only size the viewBox and the default stroke width.
+        points then only size the viewBox and the default stroke width. With ``units``
+        or ``page``, already in px.
+    units, page : optional
+        Without a canvas: the points are lengths in ``units`` and the drawing is laid
+        out on ``page`` (:func:`circlesub.io.units.layout`; coordinates written in px).
 
     Returns
     -------
@@ -496,12 +522,18 @@ def svg_document_pieces(
         newline at the end.  The canvas's
         ``width``/``height``/``viewBox`` are kept verbatim when it has any, else the
         viewBox is fitted to the data with a 5 % margin and width/height give it
-        800 px on its longer side.
+        800 px on its longer side (or, with ``units`` or ``page``, its real size).
     """
     from circlesub.io.svg import to_pieces
 
     tree = svg_tree(
-        refined, precision, path_style=path_style, tolerance=tolerance, path_data=path_data
+        refined,
+        precision,
+        path_style=path_style,
+        tolerance=tolerance,
+        path_data=path_data,
+        units=units,
+        page=page,
     )
     return to_pieces(tree)
 
@@ -515,12 +547,14 @@ def svg_tree(
     layers: Sequence[Element] = (),
     fit: Sequence[NDArray[np.float64]] = (),
     path_data: Sequence[bytes] | None = None,
+    units: str | None = None,
+    page: Page | None = None,
 ) -> Element:
     """The ``<svg>`` element of :func:`svg_document`, with ``layers`` under the curves.
 
     Parameters
     ----------
-    refined, precision, path_style, tolerance, path_data :
+    refined, precision, path_style, tolerance, path_data, units, page :
         As :func:`svg_document`.
     layers : sequence of Element
         Drawn first (beneath the polylines), in this order, right after ``<defs />``.
@@ -553,8 +587,14 @@ def svg_tree(
             "write CSV or JSON (--format), or scale the input down"
         )
     canvas = refined.canvas
+    scale = 1.0
     if canvas is not None and any((canvas.width, canvas.height, canvas.view_box)):
         width, height, view_box = canvas.width, canvas.height, canvas.view_box
+    elif units is not None or page is not None:
+        from circlesub.io.units import layout as page_layout
+
+        sized = page_layout(units, page, low, high, VIEWBOX_MARGIN, DERIVED_DIGITS)
+        width, height, view_box, scale = sized.width, sized.height, sized.view_box, sized.scale
     else:
         corners = [_bounds(xy) for xy in _finite_rows(fit) if xy.shape[0]]
         if corners:
@@ -569,7 +609,7 @@ def svg_tree(
     )
     root.extend(layers)
 
-    default = _default_style(low, high)
+    default = _default_style(low * scale, high * scale)
     m = len(refined.ids)
     notes = (list(refined.notes) + [""] * m)[:m]
     styles = (list(refined.styles) + [{}] * m)[:m]
@@ -577,9 +617,9 @@ def svg_tree(
     if path_data is not None:
         data = list(path_data)
     elif path_style == "cubic":
-        data = _cubic_path_data(refined, p, tolerance)
+        data = _cubic_path_data(refined, p, tolerance, scale)
     elif path_style == "polyline":
-        data = _path_data(refined, layout, p)
+        data = _path_data(refined, layout, p, scale)
     else:
         raise ValueError(f"path_style must be polyline or cubic, not {path_style!r}")
     for name, d, style, note in zip(svg_ids(refined.ids), data, styles, notes, strict=True):

@@ -13,6 +13,7 @@ from circlesub.model import Document, Refined
 
 if TYPE_CHECKING:
     from circlesub.io.atomic import Pieces
+    from circlesub.io.units import Page
 
 from circlesub.jobs.job import Job, Result
 from circlesub.jobs.reporter import Reporter
@@ -27,8 +28,47 @@ def render_output(
     if document.origin is not None and fmt == "svg":
         from circlesub.io import svgdoc
 
+        units_ignored(document, config, Reporter.of(job))
         return svgdoc.write(document.origin, result.refined, config.precision)
-    return render(result.refined, fmt, config.precision, config.path_style, result.tolerance)
+    if fmt == "svg":
+        off_page_warning(document, result.refined, config, Reporter.of(job))
+    return render(
+        result.refined,
+        fmt,
+        config.precision,
+        config.path_style,
+        result.tolerance,
+        units=config.units,
+        page=config.page,
+    )
+
+
+def units_ignored(document: Document, config: Config, reporter: Reporter) -> None:
+    """The warning that an SVG input keeps its own size (``--units``/``--page`` given)."""
+    if config.units is not None or config.page is not None:
+        reporter.warn(
+            f"{document.source}: SVG input keeps its own width, height and viewBox: "
+            "--units and --page ignored"
+        )
+
+
+def off_page_warning(
+    document: Document, refined: Refined, config: Config, reporter: Reporter
+) -> None:
+    """The warning that the drawing reaches beyond ``--page`` (it is not moved)."""
+    from circlesub.io.units import off_page
+
+    xy = np.asarray(refined.points, dtype=np.float64)[:, :2]
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    if config.page is None or not xy.shape[0]:
+        return
+    low = np.array([xy[:, 0].min(), xy[:, 1].min()])
+    high = np.array([xy[:, 0].max(), xy[:, 1].max()])
+    if off_page(config.page, config.units, low, high):
+        reporter.warn(
+            f"{document.source}: the drawing reaches beyond the page ({config.page.name}); "
+            "it is drawn at its own coordinates, neither moved nor scaled"
+        )
 
 
 def render(
@@ -37,8 +77,12 @@ def render(
     precision: int,
     path_style: str = "polyline",
     tolerance: np.ndarray | None = None,
+    *,
+    units: str | None = None,
+    page: Page | None = None,
 ) -> bytes | Pieces:
-    """The refined polylines in ``fmt``: SVG in pieces (its path data never copied again)."""
+    """The refined polylines in ``fmt``: SVG in pieces (its path data never copied again);
+    ``units``/``page``: the SVG's real size (:mod:`circlesub.io.units`)."""
     from circlesub.io import writers
     from circlesub.io.atomic import Pieces
 
@@ -47,7 +91,9 @@ def render(
     if fmt == "json":
         return writers.points_json(refined, precision)
     return Pieces(
-        writers.svg_document_pieces(refined, precision, path_style=path_style, tolerance=tolerance)
+        writers.svg_document_pieces(
+            refined, precision, path_style=path_style, tolerance=tolerance, units=units, page=page
+        )
     )
 
 

@@ -27,7 +27,7 @@ from circlesub.jobs import memory
 from circlesub.jobs.inputs import read
 from circlesub.jobs.job import Job
 from circlesub.jobs.outputs import output_format
-from circlesub.jobs.rendering import render
+from circlesub.jobs.rendering import off_page_warning, render, units_ignored
 from circlesub.jobs.reporter import Failures, Reporter
 
 if TYPE_CHECKING:
@@ -106,12 +106,16 @@ def smooth_input(
     text: bytes | Pieces
     try:
         if fmt == "svg" and document.origin is not None:
+            units_ignored(document, config, reporter)
             text = smoothdoc.write(document.origin, fitted.segments, config.precision)
         elif fmt == "svg":
             from circlesub.io.writers import svg_document
 
-            paths = [d.encode("ascii") for d in fitted.paths]
-            text = svg_document(refined, config.precision, path_data=paths)
+            paths = [d.encode("ascii") for d in _in_px(fitted, config)]
+            off_page_warning(document, refined, config, reporter)
+            text = svg_document(
+                refined, config.precision, path_data=paths, units=config.units, page=config.page
+            )
         else:
             text = render(refined, fmt, config.precision)
         outputs: list[tuple[str, Content]] = [(path, text)]
@@ -201,6 +205,23 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
         )
     return _Fitted(paths, fits, points, closed, reports)
+
+
+def _in_px(fitted: _Fitted, config: Config) -> list[str]:
+    """The paths' data, in px when ``--units``/``--page`` ask for real units (the same
+    multiplication of every point as :func:`circlesub.io.units.layout` gives the page)."""
+    if config.units is None and config.page is None:
+        return fitted.paths
+    from circlesub.io.smoothdoc import path_data
+    from circlesub.io.units import PX_PER_UNIT
+
+    scale = PX_PER_UNIT[config.units or "px"]
+    if scale == 1.0:
+        return fitted.paths
+    return [
+        path_data(p.start * scale, p.controls * scale, p.straight, p.closed, config.precision)
+        for p in fitted.segments
+    ]
 
 
 def _count(n: int, what: str) -> str:
