@@ -303,7 +303,7 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
         "depth: 1\noutput:\n  precison: 3\n",
         {},
         "cfg.yaml:3: output.precison: unknown key 'precison' (did you mean precision?); "
-        "valid: precision, path_style",
+        "valid: precision, path_style, units, page",
     ),
     ("tolerance: 0", {}, "cfg.yaml:1: tolerance: must be a number > 0 or null, not 0"),
     ("simplify: -1", {}, "cfg.yaml:1: simplify: must be a number > 0 or null, not -1"),
@@ -358,7 +358,7 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
     (
         "output: 6",
         {},
-        "cfg.yaml:1: output: must be a mapping with keys precision, path_style, not 6",
+        "cfg.yaml:1: output: must be a mapping with keys precision, path_style, units, page, not 6",
     ),
     # schemes and their options
     (
