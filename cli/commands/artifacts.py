@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import click
 
+from circlesub.commands.options import complete_scheme
 from circlesub.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -172,6 +173,7 @@ def schemes_from(specs: Sequence[str]) -> list[Scheme]:
     multiple=True,
     metavar="NAME[:KEY=VALUE,...]",
     help="Scheme to measure (repeatable; default: every registered scheme).",
+    shell_complete=complete_scheme,
 )
 @click.option(
     "--frequency",

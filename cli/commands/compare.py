@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING
 import click
 
 from circlesub.commands.options import (
+    FILE,
     RefineFlags,
     parse_scheme_spec,
     refine_options,
@@ -55,9 +56,14 @@ def circle_document(points: int = DEFAULT_POINTS) -> Document:
 
 
 @click.command(epilog=HELP_EPILOG)
-@click.argument("source", metavar="[INPUT]", required=False)
+@click.argument("source", type=FILE, metavar="[INPUT]", required=False)
 @click.option(
-    "-o", "--output", default="-", show_default=True, help="Figure file (SVG), '-' for stdout."
+    "-o",
+    "--output",
+    type=FILE,
+    default="-",
+    show_default=True,
+    help="Figure file (SVG), '-' for stdout.",
 )
 @y_axis_option
 @refine_options(

@@ -11,6 +11,7 @@ import math
 
 import click
 
+from circlesub.commands.options import FILE
 from circlesub.errors import DIFFER, ConfigError, OutputsDiffer, shown
 
 EPILOG = f"""
@@ -29,8 +30,8 @@ they do not, 1 when one cannot be read, 2 for bad usage.
 
 
 @click.command(epilog=EPILOG)
-@click.argument("a", metavar="A")
-@click.argument("b", metavar="B")
+@click.argument("a", type=FILE, metavar="A")
+@click.argument("b", type=FILE, metavar="B")
 @click.option(
     "--atol",
     type=float,

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import click
 
+from circlesub.commands.options import FILE
 from circlesub.errors import DIFFER
 
 EPILOG = f"""
@@ -35,7 +36,7 @@ Examples:
 
 
 @click.command(epilog=EPILOG)
-@click.argument("manifests", nargs=-1, metavar="[MANIFEST]...")
+@click.argument("manifests", nargs=-1, type=FILE, metavar="[MANIFEST]...")
 @click.option(
     "--diff", is_flag=True, help="Also print a unified diff of each golden that would change."
 )

@@ -11,6 +11,7 @@ one :class:`RefineFlags`; ``--y-axis`` of the figures.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass, fields
@@ -54,6 +55,55 @@ def parse_options(pairs: tuple[str, ...]) -> dict[str, Any] | None:
         except ValueError:
             options[key.strip()] = value.strip()
     return options
+
+
+class FilePath(click.Path):
+    """A file name (``-`` for stdin/stdout), completed as one by the shell.
+
+    Only the completion of :class:`click.Path`: the value is passed on as given, so that
+    circlesub's own checks say what is wrong with it (one line naming the file), not
+    click's.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(allow_dash=True, readable=False)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        return value
+
+
+FILE = FilePath()
+
+
+def complete_scheme(
+    ctx: click.Context, param: click.Parameter, incomplete: str
+) -> list[click.shell_completion.CompletionItem]:
+    """The scheme names starting with what is typed (``--scheme circ<TAB>``)."""
+    from click.shell_completion import CompletionItem
+
+    from circlesub.schemes import scheme_names
+
+    return [CompletionItem(n) for n in scheme_names() if n.startswith(incomplete.lower())]
+
+
+def complete_end(
+    ctx: click.Context, param: click.Parameter, incomplete: str
+) -> list[click.shell_completion.CompletionItem]:
+    """The end conditions starting with what is typed: those of the ``--scheme`` already
+    on the line, else every one; ``fixed-direction:`` and ``dummy-point:`` ask for a
+    vector after them."""
+    from click.shell_completion import CompletionItem
+
+    from circlesub.schemes import EndKind, SchemeError, scheme_class
+
+    kinds: tuple[EndKind, ...] = tuple(EndKind)
+    scheme = ctx.params.get("scheme")
+    if isinstance(scheme, str):
+        with contextlib.suppress(SchemeError):  # a misspelt --scheme: every condition
+            kinds = scheme_class(scheme).end_conditions
+    vector = (EndKind.FIXED_DIRECTION, EndKind.DUMMY_POINT)
+    names = [k.value + (":" if k in vector else "") for k in kinds]
+    return [CompletionItem(n) for n in names if n.startswith(incomplete.lower())]
 
 
 class DepthType(click.ParamType):
@@ -154,7 +204,7 @@ class RefineFlags:
 
 
 config_option = click.option(
-    "-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file."
+    "-c", "--config", "config_path", type=FILE, metavar="CONFIG.yaml", help="YAML config file."
 )
 closed_options = [
     click.option("--closed", "force_closed", is_flag=True, help="Treat every polyline as closed."),
@@ -225,9 +275,21 @@ def refine_options(
     """
     names = [f.name for f in fields(RefineFlags) if f.name not in ("scheme", "precision")]
     scheme_option = (
-        click.option("--scheme", "schemes", multiple=True, metavar="NAME", help=schemes_help)
+        click.option(
+            "--scheme",
+            "schemes",
+            multiple=True,
+            metavar="NAME",
+            help=schemes_help,
+            shell_complete=complete_scheme,
+        )
         if schemes_help
-        else click.option("--scheme", metavar="NAME", help="Scheme (see 'circlesub schemes').")
+        else click.option(
+            "--scheme",
+            metavar="NAME",
+            help="Scheme (see 'circlesub schemes').",
+            shell_complete=complete_scheme,
+        )
     )
     options = [
         config_option,
@@ -256,8 +318,18 @@ def refine_options(
             "fails, write none."
         ),
         *closed_options,
-        click.option("--start", metavar="COND", help="End condition at the first point."),
-        click.option("--end", metavar="COND", help="End condition at the last point."),
+        click.option(
+            "--start",
+            metavar="COND",
+            help="End condition at the first point.",
+            shell_complete=complete_end,
+        ),
+        click.option(
+            "--end",
+            metavar="COND",
+            help="End condition at the last point.",
+            shell_complete=complete_end,
+        ),
         click.option(
             "-O",
             "--option",
@@ -303,12 +375,13 @@ def inputs_and_output(f: F) -> F:
     f = click.option(
         "-o",
         "--output",
+        type=FILE,
         default="-",
         show_default=True,
         help="Output file, '-' for stdout, or a directory, ending in / (made, with its "
         "parents, if missing); several inputs need a directory.",
     )(f)
-    return click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")(f)
+    return click.argument("inputs", nargs=-1, required=True, type=FILE, metavar="INPUT...")(f)
 
 
 def check_options(f: F) -> F:
@@ -329,6 +402,7 @@ def check_options(f: F) -> F:
 curvature_option = click.option(
     "--curvature",
     "curvature_path",
+    type=FILE,
     metavar="CSV",
     help="Also write the curvature table (a directory for several inputs, as -o).",
 )

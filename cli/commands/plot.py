@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from circlesub.commands.options import RefineFlags, refine_options, y_axis_option
+from circlesub.commands.options import FILE, RefineFlags, refine_options, y_axis_option
 
 HELP_EPILOG = """
 \b
@@ -24,9 +24,14 @@ Every option of 'circlesub refine' that chooses the scheme and reads the input a
 
 
 @click.command(epilog=HELP_EPILOG)
-@click.argument("source", metavar="INPUT")
+@click.argument("source", type=FILE, metavar="INPUT")
 @click.option(
-    "-o", "--output", default="-", show_default=True, help="Figure file (SVG), '-' for stdout."
+    "-o",
+    "--output",
+    type=FILE,
+    default="-",
+    show_default=True,
+    help="Figure file (SVG), '-' for stdout.",
 )
 @y_axis_option
 @refine_options(precision=False)
