@@ -433,6 +433,16 @@ class PageType(click.ParamType):
         return [CompletionItem(n) for n in names if n.startswith(incomplete.lower())]
 
 
+#: ``--report jsonl``: one JSON object per input on stderr (:mod:`circlesub.jobs.reporter`).
+report_option = click.option(
+    "--report",
+    type=click.Choice(["jsonl"]),
+    help="Also say on stderr, once everything is done, one JSON object per input: input, "
+    "status (ok, failed, skipped, unchanged, changed), error, polylines, points_in, "
+    "points_out, segments, deviation, outputs (see docs/formats.md).",
+)
+
+
 #: ``--units`` and ``--page``: CSV and JSON input drawn as SVG in real units
 #: (:mod:`circlesub.io.units`).
 units_options = [

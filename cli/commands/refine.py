@@ -16,6 +16,7 @@ from circlesub.commands.options import (
     options_of,
     output_format_option,
     refine_options,
+    report_option,
     units_options,
 )
 from circlesub.errors import ConfigError
@@ -83,6 +84,7 @@ from the centre of curvature (--comb-side outside, the default) or towards it
     help="SVG paths as line segments or cubic Bezier segments within --tolerance.",
 )
 @options_of(*units_options)
+@report_option
 @jobs_option
 @refine_options()
 def refine(
@@ -101,6 +103,7 @@ def refine(
     jobs: int,
     units: str | None,
     page: str | None,
+    report: str | None,
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
@@ -126,6 +129,7 @@ def refine(
         comb_side=comb_side,
         show_input=show_input,
         jobs=jobs,
+        report=report,
         check=check,
         diff=diff,
     )

@@ -18,6 +18,7 @@ from circlesub.commands.options import (
     options_of,
     output_format_option,
     precision_option,
+    report_option,
     strict_option,
     units_options,
     voice_options,
@@ -89,6 +90,7 @@ def refine_only(keys: list[str]) -> list[str]:
 @curvature_option
 @output_format_option
 @options_of(*units_options)
+@report_option
 @jobs_option
 @strict_option("Several inputs: if one fails, write none (default: the others are written).")
 @config_option
@@ -110,6 +112,7 @@ def smooth(
     output_format: str | None,
     units: str | None,
     page: str | None,
+    report: str | None,
     jobs: int,
     strict: bool,
     config_path: str | None,
@@ -149,6 +152,7 @@ def smooth(
         quiet=quiet,
         verbose=verbose,
         jobs=jobs,
+        report=report,
         check=check,
         diff=diff,
     )

@@ -32,6 +32,7 @@ class Job:
     jobs: int = 1  # processes to share the inputs among (circlesub.jobs.workers); 0: one per core
     check: bool = False  # --check: compare the outputs with the files there, write nothing
     diff: bool = False  # --diff: --check, and a unified diff of each change on stdout
+    report: str | None = None  # --report jsonl: one JSON line per input on stderr (reporter)
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,6 +52,9 @@ class Result:
         Per polyline, the tolerance (NaN where none), for ``path_style: cubic``.
     crosses : (m,) bool
         Per polyline, whether the refined curve crosses itself.
+    moved : (m,) float or None
+        Per polyline, for ``depth: auto``, the largest move of the step not taken (NaN
+        for a fixed depth); None: not measured.
     """
 
     refined: Refined
@@ -60,3 +64,4 @@ class Result:
     removed: list[int | None]
     tolerance: np.ndarray
     crosses: np.ndarray
+    moved: np.ndarray | None = None

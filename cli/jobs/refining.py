@@ -295,6 +295,8 @@ class Output:
         Which refined polylines cross themselves.
     depths : (m,) int
     notes : list of str
+    moved : (m,) float or None
+        ``depth: auto``: the largest move of the step not taken (None: a fixed depth).
     """
 
     batch: Batch
@@ -304,16 +306,22 @@ class Output:
     crosses: np.ndarray
     depths: np.ndarray
     notes: list[str]
+    moved: np.ndarray | None = None
 
     @classmethod
     def measure(
-        cls, batch: Batch, is_input: np.ndarray, depths: np.ndarray, notes: list[str]
+        cls,
+        batch: Batch,
+        is_input: np.ndarray,
+        depths: np.ndarray,
+        notes: list[str],
+        moved: np.ndarray | None = None,
     ) -> Output:
         from circlesub.schemes import self_intersecting
 
         batch = Batch(batch.points, batch.offsets, batch.closed)  # normals are not written
         s, kappa = arc_length_and_curvature(batch)
-        return cls(batch, is_input, s, kappa, self_intersecting(batch), depths, notes)
+        return cls(batch, is_input, s, kappa, self_intersecting(batch), depths, notes, moved)
 
 
 def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]]]:
@@ -344,7 +352,11 @@ def execute(plan: Plan, reporter: Reporter) -> list[dict[int, tuple[Output, int]
                 reporter.warn(warning)
             notes.append(note)
         output = Output.measure(
-            auto.batch, group.scheme.input_mask(auto.batch, auto.depths), auto.depths, notes
+            auto.batch,
+            group.scheme.input_mask(auto.batch, auto.depths),
+            auto.depths,
+            notes,
+            np.asarray(auto.deviation, dtype=np.float64),
         )
         for row, (_, k) in enumerate(group.members):
             pieces[d][k] = (output, row)
@@ -484,6 +496,7 @@ def assemble(p: Prepared, pieces: dict[int, tuple[Output, int]]) -> Result:
         notes=list(notes),
     )
     tolerance = [np.nan if st.tolerance is None else st.tolerance for st in p.settings]
+    moved = [np.nan if o.moved is None else o.moved[r] for o, r in (pieces[k] for k in range(m))]
     return Result(
         refined,
         s,
@@ -492,6 +505,7 @@ def assemble(p: Prepared, pieces: dict[int, tuple[Output, int]]) -> Result:
         removed=p.removed,
         tolerance=np.array(tolerance, dtype=np.float64),
         crosses=np.asarray(crosses, dtype=bool),
+        moved=np.array(moved, dtype=np.float64),
     )
 
 

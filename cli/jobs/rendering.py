@@ -138,10 +138,21 @@ def render_curvature(result: Result, precision: int, document: Document | None =
 
 
 def report(document: Document, result: Result, reporter: Reporter) -> None:
-    """The ``--verbose`` lines of one document."""
-    if not reporter.verbose:
+    """The ``--verbose`` lines of one document, and what ``--report`` says of it."""
+    if not reporter.verbose and reporter.records is None:
         return
     n_in = sum(len(p.points) for p in document.polylines)
+    moved = result.moved
+    measured = moved[np.isfinite(moved)] if moved is not None else np.zeros(0)
+    reporter.record(
+        document.source,
+        polylines=len(document.polylines),
+        points_in=n_in,
+        points_out=len(result.refined.points),
+        deviation=float(measured.max()) if measured.size else None,
+    )
+    if not reporter.verbose:
+        return
     reporter.info(
         f"{document.source}: {len(document.polylines)} polylines, "
         f"{n_in:,} points in, {len(result.refined.points):,} out"

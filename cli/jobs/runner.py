@@ -18,8 +18,9 @@
                      the size guard, fit, render
       write          every output, all or nothing (circlesub.io.atomic)
 
-Everything said on stderr (warnings, ``--verbose`` lines, the progress bar) goes
-through one :class:`Reporter`. Core errors carry the index of the polyline to blame;
+Everything said on stderr (warnings, ``--verbose`` lines, the progress bar, the
+``--report jsonl`` lines, made by :func:`circlesub.jobs.reporter.report_lines` at the
+end) goes through one :class:`Reporter`. Core errors carry the index of the polyline to blame;
 :func:`located` turns them into a message at that polyline's place in its file.
 """
 
@@ -31,7 +32,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from circlesub.config import Config
-from circlesub.errors import DataError
+from circlesub.errors import CliError, DataError
 from circlesub.jobs import memory
 from circlesub.model import Document
 
@@ -50,8 +51,9 @@ from circlesub.jobs.outputs import (
     plan_outputs,
 )
 from circlesub.jobs.refining import refine_document, refine_documents
-from circlesub.jobs.rendering import render_curvature, render_output, report
-from circlesub.jobs.reporter import Failures, Held, Reporter
+from circlesub.jobs.rendering import render_curvature, render_output
+from circlesub.jobs.rendering import report as report_document
+from circlesub.jobs.reporter import Failures, Held, Reporter, source_of
 
 #: Where each input's outputs go (:func:`plan_outputs`), input by input.
 Targets = list[tuple[str, str | None]]
@@ -88,29 +90,60 @@ def run(job: Job, config: Config, share: Share | None = None) -> None:
 
         parts = workers.shares([_size(path) for path in job.inputs], workers.workers(job.jobs))
     outputs: list[tuple[str, Content]] = []
-    if len(parts) == 1:
-        failed = share(
-            parts[0], job, config, targets, tolerant, reporter, lambda *out: outputs.append(out)
-        )
-    else:  # workers was imported above, to share the inputs out
-        failed = []
-        work = functools.partial(share_apart, share, job, config, targets, tolerant)
-        with memory.shared_by(len(parts)):
-            answers = workers.run_shared(work, parts, job.inputs)
-        for share_outputs, share_failed in answers:
-            outputs += share_outputs
-            failed += share_failed
-    # Every output is made (to be written lazily), every module it needs imported: the
-    # block only registers and commits them.
-    made = in_folders(job, targets)  # names made inside -o DIR/: no link followed there
-    if outputs and not (job.check or job.diff):
-        make_folders(job)  # -o DIR/ not there yet: made only now that there is output
-    with atomic_outputs(checker(job)) as out:
-        for path, content in outputs:
-            out.add(path, content, in_folder=path in made)
+    check = checker(job)
+    try:
+        if len(parts) == 1:
+            failed = share(
+                parts[0], job, config, targets, tolerant, reporter, lambda *o: outputs.append(o)
+            )
+        else:  # workers was imported above, to share the inputs out
+            failed = []
+            work = functools.partial(share_apart, share, job, config, targets, tolerant)
+            with memory.shared_by(len(parts)):
+                answers = workers.run_shared(work, parts, job.inputs)
+            for share_outputs, share_failed, records in answers:
+                outputs += share_outputs
+                failed += share_failed
+                for source, fields in records.items():
+                    reporter.record(source, **fields)
+        # Every output is made (to be written lazily), every module it needs imported: the
+        # block only registers and commits them.
+        made = in_folders(job, targets)  # names made inside -o DIR/: no link followed there
+        if outputs and not (job.check or job.diff):
+            make_folders(job)  # -o DIR/ not there yet: made only now that there is output
+        with atomic_outputs(check) as out:
+            for path, content in outputs:
+                out.add(path, content, in_folder=path in made)
+    except CliError as e:
+        report(job, targets, reporter, outputs, check, e)
+        raise
+    report(job, targets, reporter, outputs, check, None)
     checked = job.check or job.diff
     Failures(tolerant, failed).raise_if_any(len(job.inputs), "checked" if checked else "written")
     out.finish_check()
+
+
+def report(
+    job: Job,
+    targets: Targets,
+    reporter: Reporter,
+    outputs: list[tuple[str, Content]],
+    check: Check | None,
+    stopped: CliError | None,
+) -> None:
+    """``--report jsonl``: one line per input on stderr (:func:`report_lines`)."""
+    if reporter.records is None:
+        return
+    import click
+
+    from circlesub.jobs.reporter import report_lines
+
+    states = None
+    if check is not None and stopped is None:  # verdicts in the order the outputs came
+        states = {path: v.state for (path, _), v in zip(outputs, check.verdicts, strict=False)}
+    paths = [[p for p in target if p is not None] for target in targets]
+    for line in report_lines(job, reporter.records, paths, states, stopped):
+        click.echo(line, err=True)
 
 
 def checker(job: Job) -> Check | None:
@@ -134,14 +167,15 @@ def refine_share(
 ) -> list[str]:
     """Refine's :data:`Share`: read, refine (the polylines of all the share's inputs
     batched) and render the inputs of ``share``."""
-    failures = Failures(tolerant)
+    failures = Failures(tolerant, reporter=reporter)
     inputs = [(job.inputs[k], targets[k]) for k in share]
     with reporter.progress(inputs, "reading") as items:
         read_in = [
             failures.attempt(
                 functools.partial(
                     read, source, job, config, reporter, preserving(job, config, path)
-                )
+                ),
+                source_of(source),
             )
             for source, (path, _) in items
         ]
@@ -150,28 +184,33 @@ def refine_share(
     pairs = [(d, r, t) for (d, t), r in zip(kept, results, strict=True) if r is not None]
     with reporter.progress(pairs, "writing") as written:
         for document, result, target in written:
-            failures.attempt(functools.partial(write, add, document, result, target, job, config))
-            report(document, result, reporter)
+            failures.attempt(
+                functools.partial(write, add, document, result, target, job, config),
+                document.source,
+            )
+            report_document(document, result, reporter)
     return failures.failed
 
 
 def share_apart(
     work: Share, job: Job, config: Config, targets: Targets, tolerant: bool, share: range
-) -> tuple[list[tuple[str, Content]], list[str]]:
-    """``work`` on ``share`` in a worker: the outputs rendered to bytes and returned."""
+) -> tuple[list[tuple[str, Content]], list[str], dict[str, dict]]:
+    """``work`` on ``share`` in a worker: the outputs rendered to bytes and returned, with
+    the failed inputs and what the reporter recorded for ``--report``."""
     from circlesub.io.atomic import rendered
 
     outputs: list[tuple[str, Content]] = []
+    reporter = Reporter.of(job, bars=False)
     failed = work(
         share,
         job,
         config,
         targets,
         tolerant,
-        Reporter.of(job, bars=False),
+        reporter,
         lambda path, content: outputs.append((path, rendered(content))),
     )
-    return outputs, failed
+    return outputs, failed, reporter.records or {}
 
 
 def _size(path: str) -> int:
@@ -220,7 +259,7 @@ def refine_all(
         if not failures.tolerant:
             raise
         return [
-            failures.attempt(functools.partial(refine_document, d, config, reporter))
+            failures.attempt(functools.partial(refine_document, d, config, reporter), d.source)
             for d in documents
         ]
     held.replay(reporter)

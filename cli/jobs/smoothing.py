@@ -28,7 +28,7 @@ from circlesub.jobs.inputs import read
 from circlesub.jobs.job import Job
 from circlesub.jobs.outputs import output_format
 from circlesub.jobs.rendering import off_page_warning, render, units_ignored
-from circlesub.jobs.reporter import Failures, Reporter
+from circlesub.jobs.reporter import Failures, Reporter, source_of
 
 if TYPE_CHECKING:
     import numpy as np
@@ -48,6 +48,7 @@ class _Fitted:
     points: list[np.ndarray]
     closed: list[bool]
     reports: list[str]
+    distances: list[float]  # per stroke, the larger of its two distances (input <-> curve)
 
 
 #: Points per cubic segment of the curve's points (CSV/JSON output, curvature table).
@@ -67,14 +68,15 @@ def share(
     """Smooth's :data:`~circlesub.jobs.runner.Share` (with ``corner_angle`` given, by
     :func:`functools.partial`): each input of ``part`` read, fitted and rendered by
     itself (:func:`smooth_input`)."""
-    failures = Failures(tolerant)
+    failures = Failures(tolerant, reporter=reporter)
     inputs = [(job.inputs[k], targets[k]) for k in part]
     with reporter.progress(inputs, "smoothing") as items:
         for source, target in items:
             failures.attempt(
                 functools.partial(
                     smooth_input, source, target, job, config, corner_angle, reporter, add
-                )
+                ),
+                source_of(source),
             )
     return failures.failed
 
@@ -127,6 +129,15 @@ def smooth_input(
         raise
     for output in outputs:
         add(*output)
+    segments = [len(p.straight) for p in fitted.segments]
+    reporter.record(
+        document.source,
+        polylines=len(document.polylines),
+        points_in=points,
+        points_out=sum(n + (not c) for n, c in zip(segments, fitted.closed, strict=True)),
+        segments=sum(segments),
+        deviation=max(fitted.distances) if fitted.distances else None,
+    )
     for line in fitted.reports:
         reporter.info(f"{document.source}: {line}")
 
@@ -182,7 +193,7 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
         ) from None
     if refused is not None:
         raise refused
-    paths, fits, points, closed, reports = [], [], [], [], []
+    paths, fits, points, closed, reports, distances = [], [], [], [], [], []
     for poly, pts, tolerance, result in zip(polys, inputs, tolerances, results, strict=True):
         path = result.path
         if max(result.deviation, result.stray) > tolerance:  # the fitter's own guarantee
@@ -197,6 +208,7 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
         fits.append(path)
         points.append(_curve_points(path))
         closed.append(path.closed)
+        distances.append(float(max(result.deviation, result.stray)))
         reports.append(
             f"polyline {poly.id!r}: {_count(len(pts), 'point')} -> "
             f"{_count(len(path.straight), 'segment')} "
@@ -204,7 +216,7 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             f"largest distance of an input point from the curve {result.deviation:.3g}, "
             f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
         )
-    return _Fitted(paths, fits, points, closed, reports)
+    return _Fitted(paths, fits, points, closed, reports, distances)
 
 
 def _in_px(fitted: _Fitted, config: Config) -> list[str]:
