@@ -358,7 +358,8 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
     (
         "output: 6",
         {},
-        "cfg.yaml:1: output: must be a mapping with keys precision, path_style, units, page, not 6",
+        "cfg.yaml:1: output: must be a mapping with keys precision, path_style, units, page, "
+        "not 6",
     ),
     # schemes and their options
     (
