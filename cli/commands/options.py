@@ -11,6 +11,7 @@ one :class:`RefineFlags`; ``--y-axis`` of the figures.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 from collections.abc import Callable
 from dataclasses import dataclass, fields
@@ -54,6 +55,55 @@ def parse_options(pairs: tuple[str, ...]) -> dict[str, Any] | None:
         except ValueError:
             options[key.strip()] = value.strip()
     return options
+
+
+class FilePath(click.Path):
+    """A file name (``-`` for stdin/stdout), completed as one by the shell.
+
+    Only the completion of :class:`click.Path`: the value is passed on as given, so that
+    circlesub's own checks say what is wrong with it (one line naming the file), not
+    click's.
+    """
+
+    def __init__(self) -> None:
+        super().__init__(allow_dash=True, readable=False)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        return value
+
+
+FILE = FilePath()
+
+
+def complete_scheme(
+    ctx: click.Context, param: click.Parameter, incomplete: str
+) -> list[click.shell_completion.CompletionItem]:
+    """The scheme names starting with what is typed (``--scheme circ<TAB>``)."""
+    from click.shell_completion import CompletionItem
+
+    from circlesub.schemes import scheme_names
+
+    return [CompletionItem(n) for n in scheme_names() if n.startswith(incomplete.lower())]
+
+
+def complete_end(
+    ctx: click.Context, param: click.Parameter, incomplete: str
+) -> list[click.shell_completion.CompletionItem]:
+    """The end conditions starting with what is typed: those of the ``--scheme`` already
+    on the line, else every one; ``fixed-direction:`` and ``dummy-point:`` ask for a
+    vector after them."""
+    from click.shell_completion import CompletionItem
+
+    from circlesub.schemes import EndKind, SchemeError, scheme_class
+
+    kinds: tuple[EndKind, ...] = tuple(EndKind)
+    scheme = ctx.params.get("scheme")
+    if isinstance(scheme, str):
+        with contextlib.suppress(SchemeError):  # a misspelt --scheme: every condition
+            kinds = scheme_class(scheme).end_conditions
+    vector = (EndKind.FIXED_DIRECTION, EndKind.DUMMY_POINT)
+    names = [k.value + (":" if k in vector else "") for k in kinds]
+    return [CompletionItem(n) for n in names if n.startswith(incomplete.lower())]
 
 
 class DepthType(click.ParamType):
@@ -154,7 +204,7 @@ class RefineFlags:
 
 
 config_option = click.option(
-    "-c", "--config", "config_path", metavar="CONFIG.yaml", help="YAML config file."
+    "-c", "--config", "config_path", type=FILE, metavar="CONFIG.yaml", help="YAML config file."
 )
 closed_options = [
     click.option("--closed", "force_closed", is_flag=True, help="Treat every polyline as closed."),
@@ -225,9 +275,21 @@ def refine_options(
     """
     names = [f.name for f in fields(RefineFlags) if f.name not in ("scheme", "precision")]
     scheme_option = (
-        click.option("--scheme", "schemes", multiple=True, metavar="NAME", help=schemes_help)
+        click.option(
+            "--scheme",
+            "schemes",
+            multiple=True,
+            metavar="NAME",
+            help=schemes_help,
+            shell_complete=complete_scheme,
+        )
         if schemes_help
-        else click.option("--scheme", metavar="NAME", help="Scheme (see 'circlesub schemes').")
+        else click.option(
+            "--scheme",
+            metavar="NAME",
+            help="Scheme (see 'circlesub schemes').",
+            shell_complete=complete_scheme,
+        )
     )
     options = [
         config_option,
@@ -256,8 +318,18 @@ def refine_options(
             "fails, write none."
         ),
         *closed_options,
-        click.option("--start", metavar="COND", help="End condition at the first point."),
-        click.option("--end", metavar="COND", help="End condition at the last point."),
+        click.option(
+            "--start",
+            metavar="COND",
+            help="End condition at the first point.",
+            shell_complete=complete_end,
+        ),
+        click.option(
+            "--end",
+            metavar="COND",
+            help="End condition at the last point.",
+            shell_complete=complete_end,
+        ),
         click.option(
             "-O",
             "--option",
@@ -303,12 +375,13 @@ def inputs_and_output(f: F) -> F:
     f = click.option(
         "-o",
         "--output",
+        type=FILE,
         default="-",
         show_default=True,
         help="Output file, '-' for stdout, or a directory, ending in / (made, with its "
         "parents, if missing); several inputs need a directory.",
     )(f)
-    return click.argument("inputs", nargs=-1, required=True, metavar="INPUT...")(f)
+    return click.argument("inputs", nargs=-1, required=True, type=FILE, metavar="INPUT...")(f)
 
 
 def check_options(f: F) -> F:
@@ -329,6 +402,7 @@ def check_options(f: F) -> F:
 curvature_option = click.option(
     "--curvature",
     "curvature_path",
+    type=FILE,
     metavar="CSV",
     help="Also write the curvature table (a directory for several inputs, as -o).",
 )
@@ -340,6 +414,54 @@ output_format_option = click.option(
     help="Output format (default: from -o's extension, .svg, .csv or .json, any other "
     "refused; none: svg).",
 )
+
+
+class PageType(click.ParamType):
+    """``--page``: a page name or ``WxH[unit]``, read by the config's parser (one set of
+    messages); the names completed in the shell."""
+
+    name = "page"
+
+    def shell_complete(
+        self, ctx: click.Context, param: click.Parameter, incomplete: str
+    ) -> list[click.shell_completion.CompletionItem]:
+        from click.shell_completion import CompletionItem
+
+        from circlesub.io.units import LANDSCAPE, PAGES
+
+        names = [*PAGES, *(name + LANDSCAPE for name in PAGES)]
+        return [CompletionItem(n) for n in names if n.startswith(incomplete.lower())]
+
+
+#: ``--report jsonl``: one JSON object per input on stderr (:mod:`circlesub.jobs.reporter`).
+report_option = click.option(
+    "--report",
+    type=click.Choice(["jsonl"]),
+    help="Also say on stderr, once everything is done, one JSON object per input: input, "
+    "status (ok, failed, skipped, unchanged, changed), error, polylines, points_in, "
+    "points_out, segments, deviation, outputs (see docs/formats.md).",
+)
+
+
+#: ``--units`` and ``--page``: CSV and JSON input drawn as SVG in real units
+#: (:mod:`circlesub.io.units`).
+units_options = [
+    click.option(
+        "--units",
+        type=click.Choice(["mm", "cm", "in", "px"], case_sensitive=False),
+        help="CSV/JSON input to SVG: the coordinates are lengths in this unit; the SVG "
+        "gets width/height in it and a px viewBox (96 px to the inch). SVG input keeps "
+        "its own size (warning). Config: output.units.",
+    ),
+    click.option(
+        "--page",
+        type=PageType(),
+        metavar="A4|A3|letter|WxH[UNIT]",
+        help="CSV/JSON input to SVG: the page (a6..a0, letter, legal, tabloid, or WxH such "
+        "as 210x297mm, a bare WxH in --units; -landscape turns it, A4-landscape); the "
+        "drawing stays at its own coordinates, neither moved nor scaled. Config: output.page.",
+    ),
+]
 
 
 Y_AXIS_HELP = (
