@@ -22,12 +22,12 @@ help: ## list the targets
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(BIN)/pip install --quiet -e '.[dev,dxf]'
 	touch $@
 
 # scipy (the bench extra) only for make bench: the tests never import it.
 $(BENCH_STAMP): $(STAMP)
-	$(BIN)/pip install --quiet -e '.[dev,bench]'
+	$(BIN)/pip install --quiet -e '.[dev,dxf,bench]'
 	touch $@
 
 install: $(STAMP) ## create .venv and install circlesub with its test tools

@@ -35,6 +35,11 @@ class Polyline:
         Source line of each point, where the format has lines (CSV).
     style : dict of str to str
         SVG presentation attributes to carry over (stroke, stroke-width, fill, ...).
+    group : str or None
+        The group it belongs to, as given (a DXF output's layer): the nearest enclosing
+        SVG ``<g>`` with an ``inkscape:label`` or ``id``, the GeoJSON feature's id, the
+        CSV ``polyline`` value or the JSON ``id`` before any ``#2``; None where there is
+        none.
     """
 
     id: str
@@ -44,6 +49,7 @@ class Polyline:
     where: str = ""
     lines: NDArray[np.intp] | None = None
     style: dict[str, str] = field(default_factory=dict)
+    group: str | None = None
 
 
 @dataclass
@@ -63,6 +69,7 @@ class Document:
     polylines: list[Polyline]
     canvas: Canvas | None = None  # only for SVG input
     origin: object | None = None  # SVG kept as it is: circlesub.io.svgdoc.SvgSource
+    features: object | None = None  # GeoJSON input's features: circlesub.io.geojson.Feature
 
 
 @dataclass(frozen=True, eq=False)

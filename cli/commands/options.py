@@ -336,9 +336,9 @@ curvature_option = click.option(
 output_format_option = click.option(
     "--format",
     "output_format",
-    type=click.Choice(["svg", "csv", "json"]),
-    help="Output format (default: from -o's extension, .svg, .csv or .json, any other "
-    "refused; none: svg).",
+    type=click.Choice(["svg", "csv", "json", "dxf", "geojson"]),
+    help="Output format (default: from -o's extension, .svg, .csv, .json, .dxf or "
+    ".geojson, any other refused; none: svg).",
 )
 
 

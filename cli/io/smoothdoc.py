@@ -179,7 +179,9 @@ def read_strokes(
                         "coordinates too large (not finite after curves and transforms)", here
                     )
                 item.parts.append((len(polylines), start, closed))
-                polylines.append(Polyline(id=pid, points=points, closed=closed, where=here))
+                polylines.append(
+                    Polyline(id=pid, points=points, closed=closed, where=here, group=shaped.group)
+                )
                 total += len(points)
             limits.check_points(total, source)
             elements.append(item)

@@ -61,7 +61,7 @@ from circlesub.io.readers.svg_path import (
     number_array,
     parse_path,
 )
-from circlesub.io.readers.svg_reader import SVG_NS, _length, _name, _one_line
+from circlesub.io.readers.svg_reader import SVG_NS, _length, _name, _one_line, group_name
 from circlesub.io.readers.svg_segments import (
     SubpathSegments,
     ellipse_points,
@@ -121,6 +121,7 @@ class Shaped:
     subpaths: list[SubpathSegments] = field(default_factory=list)
     to_path: bool = False  # rect, circle, ellipse written as a <path>
     removed: tuple[str, ...] = ()  # attributes a <path> does not take
+    group: str | None = None  # the nearest named <g> around it (Polyline.group)
 
 
 @dataclass
@@ -190,9 +191,11 @@ def drawn_shapes(
     markers would move or multiply.
     """
     counts: dict[str, int] = {}
-    stack: list[tuple[Element, NDArray[np.float64], bool]] = [(root, np.eye(3), False)]
+    stack: list[tuple[Element, NDArray[np.float64], bool, str | None]] = [
+        (root, np.eye(3), False, None)
+    ]
     while stack:
-        el, ctm, marked = stack.pop()
+        el, ctm, marked, group = stack.pop()
         ns, kind = _name(el)
         if ns not in ("", SVG_NS):
             continue
@@ -215,7 +218,7 @@ def drawn_shapes(
                 warnings.append(ignored_transform(where, e))
         if kind in SHAPES:
             start, end = starts[id(el)]
-            yield el, kind, el_id, where, Shaped(kind, start, end, ctm)
+            yield el, kind, el_id, where, Shaped(kind, start, end, ctm, group=group)
             continue
         if kind == "svg" and el is not root:  # a nested viewport: its x, y only
             try:
@@ -226,7 +229,8 @@ def drawn_shapes(
             ctm = numerics.affine(
                 ctm, np.array([[1, 0, x], [0, 1, y], [0, 0, 1]], dtype=np.float64)
             )
-        stack.extend((child, ctm, marked) for child in reversed(el))
+        group = group_name(el, kind) or group
+        stack.extend((child, ctm, marked, group) for child in reversed(el))
 
 
 class _Walk:
@@ -268,6 +272,7 @@ class _Walk:
                     points=run.points,
                     closed=run.closed,
                     where=here,
+                    group=shaped.group,
                 )
             )
             self.runs.append(run)

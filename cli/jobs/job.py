@@ -9,7 +9,7 @@ import numpy as np
 
 from circlesub.model import Refined
 
-FORMATS = ("svg", "csv", "json")
+FORMATS = ("svg", "csv", "json", "dxf", "geojson")
 STDIO = "-"
 
 

@@ -79,7 +79,7 @@ def check_format(job: Job) -> None:
         return  # a directory with a dot in its name: plan_outputs has checked it is one
     if suffix.lower().lstrip(".") not in FORMATS:
         raise ConfigError(
-            f"{path}: unknown extension {suffix}: use .svg, .csv or .json, "
+            f"{path}: unknown extension {suffix}: use .svg, .csv, .json, .dxf or .geojson, "
             "or say the format with --format",
             "--output",
         )

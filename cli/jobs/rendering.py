@@ -24,6 +24,18 @@ def render_output(
     """The refined document in ``fmt``; with ``--comb``/``--show-input``, a figure."""
     if job.comb or job.show_input:
         return render_figure(document, result, fmt, job, config.precision, config.path_style)
+    if fmt == "dxf":
+        from circlesub.io import dxf
+
+        where = dxf.placement(document)
+        tolerance = result.tolerance
+        return dxf.refined_dxf(
+            result.refined, where, config.precision, config.path_style, tolerance
+        )
+    if fmt == "geojson":
+        from circlesub.io.geojson import geojson_document
+
+        return geojson_document(document, result.refined, config.precision)
     if document.origin is not None and fmt == "svg":
         from circlesub.io import svgdoc
 

@@ -112,6 +112,16 @@ def smooth_input(
 
             paths = [d.encode("ascii") for d in fitted.paths]
             text = svg_document(refined, config.precision, path_data=paths)
+        elif fmt == "dxf":
+            from circlesub.io import dxf
+
+            tolerances = [_tolerance(config, p.id) for p in document.polylines]
+            where = dxf.placement(document)
+            text = dxf.smoothed_dxf(fitted.segments, tolerances, where, config.precision)
+        elif fmt == "geojson":
+            from circlesub.io.geojson import geojson_document
+
+            text = geojson_document(document, refined, config.precision)
         else:
             text = render(refined, fmt, config.precision)
         outputs: list[tuple[str, Content]] = [(path, text)]

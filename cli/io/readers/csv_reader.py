@@ -123,6 +123,7 @@ def read_csv(source: str, data: bytes, *, limits: Limits) -> ReadResult:
                 normals=None if normals is None else normals[s:e],
                 where=f"{source}:{lines[s]}",
                 lines=lines[s:e],
+                group=(ids[s] or None) if ids else None,
             )
         )
     return ReadResult(finish(source, polylines, limits, empty="no points"))

@@ -45,45 +45,60 @@ def read_geojson(source: str, obj: dict[str, Any], *, limits: Limits) -> ReadRes
     -------
     ReadResult
     """
+    from circlesub.io.geojson import Feature, Geometry
+
     polylines: list[Polyline] = []
     skipped: dict[str, int] = {}
     alloc = IdAllocator()
     total = 0
-    # (node, JSON path, feature id, feature style); a stack keeps document order without
-    # recursion (GeometryCollections may nest deeply).
-    stack: list[tuple[Any, str, str | None, dict[str, str]]] = [(obj, "", None, {})]
+    # The features as read, for GeoJSON output (circlesub.io.geojson): each node's
+    # Geometry goes into its sink, its parent's list, in document order.
+    features: list[Feature] = []
+    top: list[Geometry | None] = []
+    # (node, JSON path, feature id, feature style, sink); a stack keeps document order
+    # without recursion (GeometryCollections may nest deeply).
+    stack: list[tuple[Any, str, str | None, dict[str, str], list[Geometry | None]]] = [
+        (obj, "", None, {}, top)
+    ]
     while stack:
-        node, path, fid, style = stack.pop()
+        node, path, fid, style, sink = stack.pop()
         where = f"{source}: {path}" if path else source
         if not isinstance(node, dict):
             raise DataError(f"expected a GeoJSON object, got {describe(node)}", where)
         kind = node.get("type")
         if kind == "FeatureCollection":
-            features = _list(source, node, "features", path)
+            items = _list(source, node, "features", path)
             stack.extend(
-                (f, f"{_key(path, 'features')}[{i}]", None, {})
-                for i, f in reversed(list(enumerate(features)))
+                (f, f"{_key(path, 'features')}[{i}]", None, {}, sink)
+                for i, f in reversed(list(enumerate(items)))
             )
         elif kind == "Feature":
             props = node.get("properties")
             props = props if isinstance(props, dict) else {}
             fid = _id(props.get("id", node.get("id")))
             geom = node.get("geometry")
+            feature = Feature(node.get("id"), "id" in node, node.get("properties"), [])
+            features.append(feature)
             if geom is None:
                 what = "feature without geometry"
                 skipped[what] = skipped.get(what, 0) + 1
+                feature.geometry.append(None)
             else:
-                stack.append((geom, _key(path, "geometry"), fid, _style(props)))
+                stack.append((geom, _key(path, "geometry"), fid, _style(props), feature.geometry))
         elif kind == "GeometryCollection":
             geoms = _list(source, node, "geometries", path)
+            collection = Geometry(kind, children=[])
+            sink.append(collection)
             stack.extend(
-                (g, f"{_key(path, 'geometries')}[{i}]", fid, style)
+                (g, f"{_key(path, 'geometries')}[{i}]", fid, style, collection.children)
                 for i, g in reversed(list(enumerate(geoms)))
             )
         elif kind in POINTS:
             skipped[f"{kind} geometry"] = skipped.get(f"{kind} geometry", 0) + 1
+            sink.append(Geometry(kind, raw=node))
         elif kind in LINES:
             parts = _parts(source, node, kind, path)
+            sink.append(Geometry(kind, parts=_shape(kind, node, len(polylines), len(parts))))
             if not parts:
                 skipped["empty geometry"] = skipped.get("empty geometry", 0) + 1
             for points, closed, part_path in parts:
@@ -94,6 +109,7 @@ def read_geojson(source: str, obj: dict[str, Any], *, limits: Limits) -> ReadRes
                         closed=closed,
                         where=f"{source}: {part_path}",
                         style=dict(style),
+                        group=fid,
                     )
                 )
                 total += len(points)
@@ -115,7 +131,27 @@ def read_geojson(source: str, obj: dict[str, Any], *, limits: Limits) -> ReadRes
         if found
         else f"no line geometry ({read})"
     )
-    return ReadResult(finish(source, polylines, limits, empty=empty), warnings)
+    document = finish(source, polylines, limits, empty=empty)
+    if top and top[0] is not None and not features:  # a bare geometry: one feature
+        features.append(Feature(None, False, None, top))
+    document.features = features
+    return ReadResult(document, warnings)
+
+
+def _shape(kind: str, node: dict[str, Any], first: int, count: int) -> list[list[int]]:
+    """The polyline indices of a line geometry's parts, from ``first`` on: one list per
+    line string (of one index), or per polygon (its rings, exterior first)."""
+    if not count:
+        return []
+    if kind == "Polygon":
+        return [list(range(first, first + count))]
+    if kind == "MultiPolygon":
+        out, k = [], first
+        for poly in node["coordinates"]:
+            out.append(list(range(k, k + len(poly))))
+            k += len(poly)
+        return [rings for rings in out if rings]
+    return [[first + j] for j in range(count)]
 
 
 def _parts(

@@ -153,5 +153,10 @@ def _polyline(source: str, item: Any, path: str, alloc: IdAllocator, k: int) -> 
                 f"{where}.normals",
             )
     return Polyline(
-        id=alloc.take(name, k), points=points, closed=closed, normals=normals, where=where
+        id=alloc.take(name, k),
+        points=points,
+        closed=closed,
+        normals=normals,
+        where=where,
+        group=name or None,
     )

@@ -110,9 +110,11 @@ def _read(
     alloc = IdAllocator()
     total = 0
     # Depth first in document order, without recursion (nesting depth is unbounded).
-    stack: list[tuple[Element, NDArray[np.float64], dict[str, str]]] = [(root, np.eye(3), {})]
+    stack: list[tuple[Element, NDArray[np.float64], dict[str, str], str | None]] = [
+        (root, np.eye(3), {}, None)
+    ]
     while stack:
-        el, ctm, inherited = stack.pop()
+        el, ctm, inherited, group = stack.pop()
         ns, kind = _name(el)
         if ns not in ("", SVG_NS):
             continue
@@ -134,7 +136,8 @@ def _read(
                 warnings.append(ignored_transform(f"{source}: {where}", e))
         style, inherited = _style(el, inherited)
         if el is root or kind in GROUPS:
-            stack.extend((child, ctm, inherited) for child in reversed(el))
+            group = group_name(el, kind) or group
+            stack.extend((child, ctm, inherited, group) for child in reversed(el))
             continue
 
         try:  # stops as soon as the count passes the limit, before the rest is read
@@ -161,6 +164,7 @@ def _read(
                     closed=closed,
                     where=here,
                     style=dict(style),
+                    group=group,
                 )
             )
             total += len(mapped)
@@ -175,6 +179,16 @@ def _read(
     doc = finish(source, polylines, limits, empty=f"no polylines found ({', '.join(SHAPES)})")
     doc.canvas = canvas
     return ReadResult(doc, warnings)
+
+
+INKSCAPE_LABEL = "{http://www.inkscape.org/namespaces/inkscape}label"
+
+
+def group_name(el: Element, kind: str) -> str | None:
+    """A ``<g>``'s name as a group (a DXF layer): its ``inkscape:label``, else its ``id``."""
+    if kind != "g":
+        return None
+    return el.get(INKSCAPE_LABEL) or el.get("id") or None
 
 
 def _parse_xml(source: str, data: bytes) -> Element:

@@ -1,0 +1,378 @@
+"""DXF output: each curve one ``LWPOLYLINE`` (lines, and circular arcs as bulges).
+
+A cutter, laser or CAD program reads lines and arcs, not splines; so:
+
+- an arc piece is a bulge: ``tan(theta / 4)`` of its signed included angle ``theta``
+  (positive counter-clockwise), 0 a straight line (:class:`DxfCurve`, the shape of
+  :class:`circlesub.schemes.arcs.Arcs`);
+- ``path_style: polyline`` writes the refined points, every bulge 0;
+- ``path_style: cubic`` and ``smooth``'s cubic Béziers are flattened into points, each
+  cubic cut into as few equal parameter steps as keep the chords within
+  ``FLATTEN_FRACTION`` of the tolerance of it (:func:`flatten`); no SPLINE entity.
+
+Coordinates: y points up in DXF, down in SVG: SVG input is written with y negated (the
+drawing as seen, not mirrored; a bulge's sign flips with it). Other inputs are written
+as they are. Units (``$INSUNITS``): from an SVG's ``width``/``height`` when both are in
+one of ``mm``, ``cm``, ``in`` (the coordinates then scaled from user units to that unit:
+by the viewBox, or CSS's 96 px to the inch without one; :func:`svg_units`); else none
+(``$INSUNITS`` 0, unitless), the coordinates as they are.
+
+Layers: one per group (:attr:`circlesub.model.Polyline.group`: an SVG ``<g>``'s label or
+id, a GeoJSON feature's id, a CSV ``polyline`` value, a JSON ``id``), else one named
+after the input file. Names are made valid DXF layer names (:func:`layer_name`).
+
+Bytes: the same input gives the same file. DXF R2000 (AC1015, the first with
+LWPOLYLINE) written by ezdxf with its fixed metadata (no ``$TDCREATE``/``$TDUPDATE``
+times, the constant ``$FINGERPRINTGUID``/``$VERSIONGUID``), handles in creation order;
+numbers rounded to ``precision`` decimals by :mod:`circlesub.io.numfmt`, then printed by
+ezdxf as Python's shortest ``repr`` of that float (exact, CPU-independent).
+"""
+
+from __future__ import annotations
+
+import io
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from circlesub.errors import ConfigError, DataError
+from circlesub.io.numfmt import check_precision, format_fixed_list
+
+if TYPE_CHECKING:
+    from circlesub.model import Canvas, Document, Refined
+    from circlesub.schemes.fit import Path
+
+__all__ = [
+    "DxfCurve",
+    "Placement",
+    "dxf_document",
+    "flatten",
+    "layer_name",
+    "placement",
+    "svg_units",
+]
+
+#: $INSUNITS codes of the DXF reference (0 is unitless).
+INSUNITS = {"in": 1, "mm": 4, "cm": 5}
+#: The document units of an SVG length, in CSS px (96 to the inch).
+PX_PER = {"in": 96.0, "mm": 96.0 / 25.4, "cm": 96.0 / 2.54}
+#: Decimals of a bulge (dimensionless: its rounding moves an arc's middle by at most
+#: 2.5e-13 of its chord, whatever --precision is).
+BULGE_PRECISION = 12
+#: Flattened cubics: every chord within this fraction of the tolerance of its cubic.
+FLATTEN_FRACTION = 0.1
+#: Characters a DXF layer name may not hold (AutoCAD's symbol-table rules).
+_BAD_LAYER = re.compile(r'[<>/\\":;?*|=`\x00-\x1f]')
+_LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-z%]*)\s*")
+
+
+@dataclass(frozen=True, eq=False)
+class DxfCurve:
+    """One LWPOLYLINE: the data of :class:`circlesub.schemes.arcs.Arcs`, and its layer.
+
+    Attributes
+    ----------
+    vertices : (m, 2) float
+    bulges : (m - 1,) float or None
+        Bulge of the piece ``vertices[k] -> vertices[k + 1]``; None: all straight.
+    closed : bool
+        Closed back to ``vertices[0]``: when ``vertices[-1] == vertices[0]`` the last
+        piece is that closing piece, else a straight closing line is added.
+    layer : str
+    """
+
+    vertices: NDArray[np.float64]
+    bulges: NDArray[np.float64] | None
+    closed: bool
+    layer: str
+
+
+def layer_name(raw: str | None, fallback: str) -> str:
+    """``raw`` as a valid DXF layer name: characters DXF refuses become ``_``, at most
+    255 characters; empty or None gives ``fallback`` (made valid the same way)."""
+    name = _BAD_LAYER.sub("_", (raw or "").strip())[:255]
+    if name:
+        return name
+    return _BAD_LAYER.sub("_", fallback.strip())[:255] or "0"
+
+
+def svg_units(canvas: Canvas | None) -> tuple[str | None, float]:
+    """The DXF unit of an SVG drawing and the scale from its user units to it.
+
+    Both ``width`` and ``height`` in one of ``mm``, ``cm``, ``in``: that unit; the scale
+    is the viewBox's (the smaller of width / viewBox width and height / viewBox height,
+    SVG's default ``meet``), or CSS's px to that unit without a viewBox. Anything else
+    (px, pt, percentages, no size): ``(None, 1.0)``, unitless.
+    """
+    if canvas is None or not canvas.width or not canvas.height:
+        return None, 1.0
+    sizes = [_LENGTH.fullmatch(canvas.width), _LENGTH.fullmatch(canvas.height)]
+    if sizes[0] is None or sizes[1] is None:
+        return None, 1.0
+    unit = sizes[0].group(2)
+    if unit not in INSUNITS or sizes[1].group(2) != unit:
+        return None, 1.0
+    width, height = float(sizes[0].group(1)), float(sizes[1].group(1))
+    if not canvas.view_box:
+        return unit, 1.0 / PX_PER[unit]
+    box = canvas.view_box.replace(",", " ").split()
+    try:
+        vw, vh = float(box[2]), float(box[3])
+    except (IndexError, ValueError):
+        return None, 1.0
+    if not (vw > 0 and vh > 0 and width > 0 and height > 0):
+        return None, 1.0
+    return unit, min(width / vw, height / vh)
+
+
+def flatten(
+    start: NDArray[np.float64],
+    controls: NDArray[np.float64],
+    straight: NDArray[np.bool_],
+    tolerance: float,
+) -> NDArray[np.float64]:
+    """Points along a path of lines and cubic Béziers, each chord within ``tolerance``.
+
+    Parameters
+    ----------
+    start : (2,) float
+    controls : (K, 3, 2) float
+        Per segment its two inner control points and its end.
+    straight : (K,) bool
+        Segments that are lines (only their ends are used).
+    tolerance : float
+        Largest distance of a chord from its cubic.
+
+    Returns
+    -------
+    (n, 2) float
+        ``start``, then per segment its interior points and its end.
+
+    Notes
+    -----
+    A cubic cut into ``n`` equal parameter steps has every chord within
+    ``M / (8 n^2)`` of it, ``M`` the largest ``|B''(t)|``, which is at most
+    ``6 max(|P0 - 2 P1 + P2|, |P1 - 2 P2 + P3|)`` (the second derivative of a
+    Bézier is linear in the second differences of its control points; Wang's
+    formula, as in Goldman, *Pyramid Algorithms*, 2003, ch. 5).
+    """
+    if not len(controls):
+        return np.asarray(start, dtype=np.float64)[None].copy()
+    p0 = np.vstack([start[None], controls[:-1, 2]])
+    c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
+    d1, d2 = p0 - 2 * c1 + c2, c1 - 2 * c2 + p3
+    second = np.maximum(
+        np.sqrt(d1[:, 0] * d1[:, 0] + d1[:, 1] * d1[:, 1]),
+        np.sqrt(d2[:, 0] * d2[:, 0] + d2[:, 1] * d2[:, 1]),
+    )
+    steps = np.ceil(np.sqrt(6.0 * second / (8.0 * tolerance)))
+    steps = np.where(straight | ~(steps >= 1), 1, steps).astype(np.intp)
+    out = [np.asarray(start, dtype=np.float64)[None]]
+    for k in range(len(controls)):
+        n = int(steps[k])
+        if n == 1:
+            out.append(p3[k][None])
+            continue
+        t = (np.arange(1, n + 1, dtype=np.float64) / n)[:, None]
+        t[-1] = 1.0
+        s = 1.0 - t
+        pts = s * s * s * p0[k] + 3 * s * s * t * c1[k] + 3 * s * t * t * c2[k] + t * t * t * p3[k]
+        pts[-1] = p3[k]  # the end exactly, as the next segment starts
+        out.append(pts)
+    return np.vstack(out)
+
+
+def _rounded(values: NDArray[np.float64], precision: int) -> list[float]:
+    """``values`` rounded to ``precision`` decimals exactly as the text writers print them."""
+    return [float(t) for t in format_fixed_list(values, precision)]
+
+
+def _ezdxf() -> Any:
+    try:
+        import ezdxf
+    except ImportError:
+        raise ConfigError(
+            "DXF output needs ezdxf: pip install 'circlesub[dxf]'", "--format"
+        ) from None
+    return ezdxf
+
+
+def dxf_document(
+    curves: Sequence[DxfCurve],
+    precision: int,
+    units: str | None = None,
+) -> bytes:
+    """The curves as an ASCII DXF R2000 file, one LWPOLYLINE each (see the module docstring).
+
+    Parameters
+    ----------
+    curves : sequence of DxfCurve
+        In the order written; a layer is added for each name the first time it is met.
+    precision : int
+        Decimals of the coordinates and bulges, ``0..12``.
+    units : {"mm", "cm", "in"} or None
+        ``$INSUNITS``; None: unitless.
+
+    Returns
+    -------
+    bytes
+        UTF-8, ``\\n`` line ends.
+    """
+    p = check_precision(precision)
+    ezdxf = _ezdxf()
+    fixed = ezdxf.options.write_fixed_meta_data_for_testing
+    ezdxf.options.write_fixed_meta_data_for_testing = True  # no clock, no random GUIDs
+    try:
+        doc = ezdxf.new("R2000", setup=False)
+        doc.units = INSUNITS.get(units or "", 0)
+        if units is not None:
+            doc.header["$MEASUREMENT"] = 0 if units == "in" else 1
+        msp = doc.modelspace()
+        for curve in curves:
+            if curve.layer not in doc.layers:
+                doc.layers.add(curve.layer)
+            msp.add_lwpolyline(
+                _lw_points(curve, p),
+                format="xyb",
+                close=curve.closed,
+                dxfattribs={"layer": curve.layer},
+            )
+        stream = io.StringIO()
+        doc.write(stream)
+    finally:
+        ezdxf.options.write_fixed_meta_data_for_testing = fixed
+    return stream.getvalue().encode("utf-8")
+
+
+def _lw_points(curve: DxfCurve, precision: int) -> list[tuple[float, float, float]]:
+    """``(x, y, bulge)`` per LWPOLYLINE vertex; the bulge is of the piece after it."""
+    xy = np.asarray(curve.vertices, dtype=np.float64)
+    if xy.ndim != 2 or xy.shape[1] != 2 or not np.isfinite(xy).all():
+        raise ValueError("vertices must be finite (m, 2)")
+    m = len(xy)
+    bulges = np.zeros(m, dtype=np.float64)
+    if curve.bulges is not None:
+        given = np.asarray(curve.bulges, dtype=np.float64)
+        if given.shape != (max(m - 1, 0),) or not np.isfinite(given).all():
+            raise ValueError(f"bulges must be finite ({max(m - 1, 0)},), got {given.shape}")
+        bulges[: m - 1] = given
+    if curve.closed and m > 1 and (xy[-1] == xy[0]).all():
+        xy, bulges = xy[:-1], bulges[:-1]  # the closing piece is the last vertex's
+    if not len(xy):
+        raise DataError("a curve without points cannot be written as DXF")
+    xs = _rounded(xy[:, 0], precision)
+    ys = _rounded(xy[:, 1], precision)
+    bs = _rounded(bulges, BULGE_PRECISION)
+    return list(zip(xs, ys, bs, strict=True))
+
+
+# --------------------------------------------------------------------------- from the jobs
+
+
+@dataclass(frozen=True)
+class Placement:
+    """How one document's coordinates and groups go into the DXF file.
+
+    Attributes
+    ----------
+    layers : list of str
+        Per polyline, its layer.
+    units : str or None
+    scale : float
+        User units to ``units``.
+    flip : bool
+        Negate y (SVG input).
+    """
+
+    layers: list[str]
+    units: str | None
+    scale: float
+    flip: bool
+
+    def place(
+        self, xy: NDArray[np.float64], bulges: NDArray[np.float64] | None
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """``xy`` and ``bulges`` in the DXF file's coordinates (scaled; y up)."""
+        out = np.array(xy, dtype=np.float64)
+        if self.scale != 1.0:
+            out *= self.scale
+        if self.flip:
+            out[:, 1] = -out[:, 1]
+            if bulges is not None:
+                bulges = -np.asarray(bulges, dtype=np.float64)
+        return out, bulges
+
+    def curve(
+        self, k: int, xy: NDArray[np.float64], bulges: NDArray[np.float64] | None, closed: bool
+    ) -> DxfCurve:
+        """Polyline ``k`` as a :class:`DxfCurve` on its layer."""
+        out, b = self.place(xy, bulges)
+        return DxfCurve(out, b, closed, self.layers[k])
+
+
+def placement(document: Document) -> Placement:
+    """Layers, units and orientation of ``document``'s DXF output (the module docstring)."""
+    from pathlib import PurePath
+
+    source = document.source
+    fallback = "stdin" if source == "<stdin>" else PurePath(source).stem
+    layers = [layer_name(p.group, fallback) for p in document.polylines]
+    svg = document.canvas is not None  # only SVG input has a canvas
+    units, scale = svg_units(document.canvas) if svg else (None, 1.0)
+    return Placement(layers, units, scale, flip=svg)
+
+
+def _two_d(points: NDArray[np.float64]) -> None:
+    if np.shape(points)[1] != 2:
+        raise DataError("DXF output is 2-d (LWPOLYLINE): write the 3-d points as CSV or JSON")
+
+
+def refined_dxf(
+    refined: Refined,
+    where: Placement,
+    precision: int,
+    path_style: str = "polyline",
+    tolerance: NDArray[np.float64] | None = None,
+) -> bytes:
+    """``circlesub refine``'s polylines as DXF: the refined points (``polyline``) or the
+    fitted cubics flattened (``cubic``; :func:`flatten`)."""
+    _two_d(refined.points)
+    points = np.asarray(refined.points, dtype=np.float64)
+    offsets = np.asarray(refined.offsets).tolist()
+    closed = np.asarray(refined.closed, dtype=bool).tolist()
+    curves: list[DxfCurve] = []
+    if path_style == "cubic":
+        from circlesub.schemes import fit_cubics
+
+        if tolerance is None:
+            raise ValueError("path_style cubic needs a tolerance")
+        tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
+        cubics = fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
+        segs = cubics.offsets.tolist()
+        for k in range(len(refined.ids)):
+            controls = cubics.controls[segs[k] : segs[k + 1]]
+            straight = np.zeros(len(controls), dtype=bool)
+            xy = flatten(cubics.start[k], controls, straight, FLATTEN_FRACTION * float(tol[k]))
+            curves.append(where.curve(k, xy, None, closed[k]))
+    elif path_style == "polyline":
+        for k in range(len(refined.ids)):
+            curves.append(where.curve(k, points[offsets[k] : offsets[k + 1]], None, closed[k]))
+    else:
+        raise ConfigError(f"DXF output takes path_style polyline or cubic, not {path_style}")
+    return dxf_document(curves, precision, where.units)
+
+
+def smoothed_dxf(
+    paths: Sequence[Path], tolerances: Sequence[float], where: Placement, precision: int
+) -> bytes:
+    """``circlesub smooth``'s fitted paths as DXF, each flattened within
+    ``FLATTEN_FRACTION`` of its tolerance (:func:`flatten`)."""
+    curves = []
+    for k, (path, tol) in enumerate(zip(paths, tolerances, strict=True)):
+        xy = flatten(path.start, path.controls, path.straight, FLATTEN_FRACTION * tol)
+        curves.append(where.curve(k, xy, None, path.closed))
+    return dxf_document(curves, precision, where.units)
