@@ -96,7 +96,12 @@ def check_invariants(case: Path, obtained: dict[str, bytes]) -> None:
             refined = np.array([[float(r[d]) for d in dims] for r in rows])
             is_input = np.array([r["is_input"] == "1" for r in rows])
             if config.path_style == "polyline":  # the output's points are the table's
-                assert np.array_equal(after.points, refined[:, : after.points.shape[1]])
+                points = after.points
+                if main.endswith(".geojson") and after.closed:  # RFC 7946 rings: closed,
+                    points = points[:-1]  # and turned where the right-hand rule says
+                    if not np.array_equal(points, refined[:, : points.shape[1]]):
+                        points = points[::-1]
+                assert np.array_equal(points, refined[:, : points.shape[1]])
         else:
             refined, is_input = after.points, None
         check_input_points_kept(
