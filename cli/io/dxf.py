@@ -34,7 +34,7 @@ import io
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -47,12 +47,16 @@ if TYPE_CHECKING:
     from circlesub.schemes.fit import Path
 
 __all__ = [
+    "ArcsLike",
     "DxfCurve",
     "Placement",
+    "arcs_dxf",
     "dxf_document",
     "flatten",
     "layer_name",
     "placement",
+    "refined_dxf",
+    "smoothed_dxf",
     "svg_units",
 ]
 
@@ -331,6 +335,24 @@ def _two_d(points: NDArray[np.float64]) -> None:
         raise DataError("DXF output is 2-d (LWPOLYLINE): write the 3-d points as CSV or JSON")
 
 
+class ArcsLike(Protocol):
+    """The data of :class:`circlesub.schemes.arcs.Arcs` (one curve as lines and arcs)."""
+
+    @property
+    def vertices(self) -> NDArray[np.float64]: ...
+    @property
+    def bulges(self) -> NDArray[np.float64]: ...
+    @property
+    def closed(self) -> bool: ...
+
+
+def arcs_dxf(arcs: Sequence[ArcsLike], where: Placement, precision: int) -> bytes:
+    """Curves fitted as lines and arcs (``path_style: arcs``), one per polyline in
+    document order, as DXF: each an LWPOLYLINE with its bulges."""
+    curves = [where.curve(k, a.vertices, a.bulges, a.closed) for k, a in enumerate(arcs)]
+    return dxf_document(curves, precision, where.units)
+
+
 def refined_dxf(
     refined: Refined,
     where: Placement,
@@ -339,7 +361,8 @@ def refined_dxf(
     tolerance: NDArray[np.float64] | None = None,
 ) -> bytes:
     """``circlesub refine``'s polylines as DXF: the refined points (``polyline``) or the
-    fitted cubics flattened (``cubic``; :func:`flatten`)."""
+    fitted cubics flattened (``cubic``; :func:`flatten`); ``arcs`` goes through
+    :func:`arcs_dxf`, with the arcs fitted to the refined points."""
     _two_d(refined.points)
     points = np.asarray(refined.points, dtype=np.float64)
     offsets = np.asarray(refined.offsets).tolist()

@@ -4,6 +4,7 @@ CPU settings; flattened cubics within their tolerance; the errors of bad combina
 
 from __future__ import annotations
 
+import io
 import os
 import subprocess
 import sys
@@ -172,6 +173,26 @@ def test_arcs_read_back_as_arcs(tmp_path: Path) -> None:
     for k in (1, 3, 5, 7):
         _, _, _, radius = bulge_to_arc(points[k][:2], points[(k + 1) % 8][:2], points[k][2])
         assert radius == pytest.approx(1.0, abs=1e-11)
+
+
+def test_arcs_dxf_takes_the_arcs_shape() -> None:
+    """:func:`arcs_dxf` (what ``--path-style arcs`` is wired to) takes objects shaped as
+    circlesub.schemes.arcs.Arcs, flips them for SVG input and puts each on its layer."""
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class Arcs:
+        vertices: np.ndarray
+        bulges: np.ndarray
+        closed: bool
+
+    half = Arcs(np.array([[1.0, 0.0], [-1.0, 0.0], [1.0, 0.0]]), np.array([1.0, 1.0]), True)
+    where = Placement(["g"], "mm", 2.0, flip=True)
+    data = dxf.arcs_dxf([half], where, 6)
+    doc = ezdxf.read(io.StringIO(data.decode()))
+    (entity,) = doc.modelspace()
+    assert entity.dxf.layer == "g" and entity.closed
+    assert xyb(entity).tolist() == [[2.0, 0.0, -1.0], [-2.0, 0.0, -1.0]]
 
 
 def test_svg_flip_turns_the_bulges() -> None:
