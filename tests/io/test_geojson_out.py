@@ -106,6 +106,17 @@ def test_rings_are_closed_and_wound_by_the_right_hand_rule(tmp_path: Path) -> No
     assert seen == 5  # ZA and its hole, the islands (one with a lake)
 
 
+def test_a_bare_geometry_becomes_one_feature(tmp_path: Path) -> None:
+    source = tmp_path / "in.geojson"
+    square = [[0, 0], [4, 0], [4, 4], [0, 4], [0, 0]]
+    hole = [[1, 1], [1, 3], [3, 3], [3, 1], [1, 1]]
+    source.write_text(json.dumps({"type": "Polygon", "coordinates": [square, hole]}))
+    out = refined(tmp_path, source, "--depth", "0", "--precision", "0")
+    (feature,) = out["features"]
+    assert "id" not in feature and feature["properties"] is None
+    assert feature["geometry"] == {"type": "Polygon", "coordinates": [square, hole]}
+
+
 def test_other_inputs_give_one_feature_per_polyline(tmp_path: Path) -> None:
     source = tmp_path / "in.csv"
     source.write_text(
