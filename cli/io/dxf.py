@@ -44,7 +44,7 @@ from circlesub.io.numfmt import check_precision, format_fixed_list
 
 if TYPE_CHECKING:
     from circlesub.model import Canvas, Document, Refined
-    from circlesub.schemes.fit import Path
+    from circlesub.schemes import Path
 
 __all__ = [
     "ArcsLike",
@@ -374,6 +374,8 @@ def refined_dxf(
         if tolerance is None:
             raise ValueError("path_style cubic needs a tolerance")
         tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
+        if not (np.isfinite(tol) & (tol > 0)).all():
+            raise ValueError("path_style cubic needs a finite tolerance > 0 for every polyline")
         cubics = fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
         segs = cubics.offsets.tolist()
         for k in range(len(refined.ids)):

@@ -49,8 +49,8 @@ JOBS = [["refine", "--depth", "2"], ["smooth", "--tolerance", "0.1"]]
 def test_an_unknown_output_extension_is_refused(tmp_path: Path, command: list[str]) -> None:
     result = run_in(tmp_path, [command[0], "c.csv", *command[1:], "-o", "out.txt"])
     assert one_error_line(result) == (
-        "circlesub: error: --output: out.txt: unknown extension .txt: use .svg, .csv or "
-        ".json, or say the format with --format"
+        "circlesub: error: --output: out.txt: unknown extension .txt: use .svg, .csv, "
+        ".json, .dxf or .geojson, or say the format with --format"
     )
     assert result.exit_code == 2 and not (tmp_path / "out.txt").exists()
     said = run_in(tmp_path, [command[0], "c.csv", *command[1:], "-o", "out.txt", "--format",
