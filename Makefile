@@ -73,6 +73,7 @@ test: $(STAMP) ## run the whole test suite (lint and type check included)
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
 	$(BIN)/pytest -q tests/golden/test_golden.py tests/golden/test_figures.py tests/cli/test_bad_inputs.py \
+		tests/io/test_dxf.py::test_golden_files tests/io/test_dxf.py::test_smooth_dxf_keeps_its_tolerance \
 		"tests/golden/test_cross_cpu.py::test_every_golden_output_is_the_same_bytes[plain]" \
 		--regen-golden || true
 	git status --short fixtures
