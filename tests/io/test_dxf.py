@@ -60,6 +60,8 @@ def test_svg_layers_units_flip_and_geometry(tmp_path: Path) -> None:
     result = refine_layers(out)
     assert result.exit_code == 0, result.output
     doc, entities = polylines(out)
+    auditor = doc.audit()  # ezdxf's own structure checks (handles, owners, tables)
+    assert not auditor.has_errors and not auditor.has_fixes, auditor.errors + auditor.fixes
     assert [e.dxftype() for e in entities] == [ENTITY] * 4
     assert [e.dxf.layer for e in entities] == ["Cut outer", "engrave", "engrave", "input"]
     assert {"Cut outer", "engrave", "input"} <= {layer.dxf.name for layer in doc.layers}
