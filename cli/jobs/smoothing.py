@@ -118,6 +118,16 @@ def smooth_input(
             text = svg_document(
                 refined, config.precision, path_data=paths, units=config.units, page=config.page
             )
+        elif fmt == "dxf":
+            from circlesub.io import dxf
+
+            tolerances = [_tolerance(config, p.id) for p in document.polylines]
+            where = dxf.placement(document)
+            text = dxf.smoothed_dxf(fitted.segments, tolerances, where, config.precision)
+        elif fmt == "geojson":
+            from circlesub.io.geojson import geojson_document
+
+            text = geojson_document(document, refined, config.precision)
         else:
             text = render(refined, fmt, config.precision)
         outputs: list[tuple[str, Content]] = [(path, text)]
