@@ -19,6 +19,7 @@ from circlesub.schemes.fit.driver import misfit
 from circlesub.schemes.fit.parameters import Parameters
 from circlesub.schemes.fit.ragged import (
     FloatArray,
+    IntArray,
     Runs,
     dot2,
     restarted_cumsum,
@@ -91,7 +92,7 @@ def arc_cubics(
     Béziers of at most a quarter turn each: per arc (K, 4, 2) control points (the
     classic ``4/3 tan(theta/4)`` arms, within 2.7e-4 of the radius for a quarter).
     ``centre`` (J, 2), the others (J,): all the arcs at once."""
-    k = np.maximum(1, np.ceil(np.abs(sweep) * 4 - 1e-9)).astype(np.intp)
+    k = _pieces(sweep)
     step = sweep / k
     owner = np.repeat(np.arange(len(k)), k + 1)
     index = np.arange(len(owner)) - np.repeat(np.cumsum(k + 1) - (k + 1), k + 1)
@@ -121,7 +122,7 @@ def whole(
 
     Adequacy is judged on the least-squares circle (no misfit, :func:`.driver.misfit`);
     the promise on the circle held within the aim less the cubics' own error
-    (``QUARTER_ERROR`` radii); the points must go round it one way, once (a closed
+    (:func:`_cubic_error`); the points must go round it one way, once (a closed
     stroke) or less, and the arc between two points must stay near their edge.
     """
     out: list[tuple[FloatArray, float, float] | None] = [None] * len(pieces)
@@ -131,20 +132,19 @@ def whole(
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     r = runs(starts, starts + sizes - 1)
     pts = np.vstack(pieces)
-    _, r0, free = fit(pts, r)
+    c0, r0, free = fit(pts, r)
     ok = ~misfit(free, r, sigma, tol, params)
-    room = params.aim * tol - QUARTER_ERROR * np.nan_to_num(r0, nan=0.0)
+    aim = params.aim * tol
+    room = aim - _cubic_error(
+        np.nan_to_num(r0, nan=0.0), r.sum(_steps(pts - c0[r.owner], r, ring))
+    )
     centre, radius, signed = fit(pts, r, np.maximum(room, 0.0))
     worst = r.max(np.abs(signed))
-    ok &= (worst <= room) & (room > 0) & np.isfinite(radius) & (radius > 0)
-    # Each point's turn round the centre to the next (a ring's last: to its first).
+    ok &= (room > 0) & np.isfinite(radius) & (radius > 0)
     v = pts - centre[r.owner]
-    nxt = np.roll(v, -1, axis=0)
     last = r.last
-    nxt[last] = v[r.start]
-    step = atan2_turns(v[:, 0] * nxt[:, 1] - v[:, 1] * nxt[:, 0], dot2(v, nxt))
     open_end = last & ~ring[r.owner]
-    step[open_end] = 0.0
+    step = _steps(v, r, ring)
     total = r.sum(step)
     way = np.where(total < 0, -1.0, 1.0)
     # Jitter along a dense circle steps back now and then; the points may back up along
@@ -163,14 +163,41 @@ def whole(
     after[last] = signed[r.start]
     gap = sag + np.maximum(np.abs(signed), np.abs(after))
     gap[open_end] = 0.0
-    stray = r.max(gap)
-    ok &= stray <= params.aim * tol
+    sweep = np.where(ring, way, way * (high - low))
+    error = _cubic_error(radius, sweep)
+    worst, stray = worst + error, r.max(gap) + error
+    # The stray, two bounds added (the arc's gap from the edges, the cubics' from the
+    # arc), is held to the promise itself rather than to the aim inside it.
+    ok &= (worst <= aim) & (stray <= tol)
     j = np.flatnonzero(ok)
     first = v[starts[j]]
     a0 = atan2_turns(first[:, 1], first[:, 0])
     a0 = np.where(ring[j], a0, a0 + way[j] * low[j])
-    sweep = np.where(ring[j], way[j], way[j] * (high[j] - low[j]))
-    arcs = arc_cubics(centre[j], radius[j], a0, sweep)
+    arcs = arc_cubics(centre[j], radius[j], a0, sweep[j])
     for i, controls in zip(j, arcs, strict=True):
-        out[i] = (controls, float(worst[i] + QUARTER_ERROR * radius[i]), float(stray[i]))
+        out[i] = (controls, float(worst[i]), float(stray[i]))
     return out
+
+
+def _steps(v: FloatArray, r: Runs, ring: np.ndarray) -> FloatArray:
+    """Each point's turn round its run's centre to the next point (``v``: the points
+    less their centres; a ring's last point: to its first, an open run's: 0)."""
+    nxt = np.roll(v, -1, axis=0)
+    nxt[r.last] = v[r.start]
+    step = atan2_turns(v[:, 0] * nxt[:, 1] - v[:, 1] * nxt[:, 0], dot2(v, nxt))
+    step[r.last & ~ring[r.owner]] = 0.0
+    return step
+
+
+def _pieces(sweep: FloatArray) -> IntArray:
+    """How many cubics :func:`arc_cubics` writes an arc of ``sweep`` turns in."""
+    return np.maximum(1, np.ceil(np.abs(sweep) * 4 - 1e-9)).astype(np.intp)
+
+
+def _cubic_error(radius: FloatArray, sweep: FloatArray) -> FloatArray:
+    """How far :func:`arc_cubics`' cubics stray from their arc: ``QUARTER_ERROR``
+    radii for a quarter turn, and for a cubic of q quarter turns at most q^6 of that (the
+    error grows as the sixth power of the angle, and a little slower towards a quarter)."""
+    q = 4.0 * np.abs(sweep) / _pieces(sweep)
+    q2 = q * q
+    return QUARTER_ERROR * (q2 * q2 * q2) * radius

@@ -4,6 +4,7 @@ the converter that made them, circlesub's reader, and smooth's promise on them."
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from circlesub.io.readers import Limits, read_document
 from circlesub.schemes import smooth_strokes
@@ -58,3 +59,14 @@ def test_smooth_keeps_its_promise_on_real_strokes() -> None:
         cross = inc[:, 0] * out[:, 1] - inc[:, 1] * out[:, 0]
         size = np.linalg.norm(inc, axis=1) * np.linalg.norm(out, axis=1)
         assert (np.abs(cross) <= 1e-6 * size).all() and ((inc * out).sum(axis=1) >= 0).all()
+
+
+@pytest.mark.parametrize("tolerance", [0.5, 1.2, 1.5, 3.0, 8.0])
+def test_smooth_keeps_its_promise_on_real_strokes_at_any_tolerance(tolerance: float) -> None:
+    # At 1.2-3 px stroke s27 (9 points, nearly straight) was refused: its arc, of radius
+    # about 10,000, was charged a quarter circle's cubic error, 2.8e-4 radii = 2.8 px,
+    # where its cubic strays 1e-14 px (the error grows as the angle to the sixth).
+    strokes = real_strokes()
+    fitted = smooth_strokes([s.points for s in strokes], tolerance)
+    for s, result in zip(strokes, fitted, strict=True):
+        check_promise(s.points, False, result, tolerance)
