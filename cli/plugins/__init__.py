@@ -1,0 +1,1 @@
+"""Plug-ins that put circlesub inside other tools (:mod:`circlesub.plugins.vpype`)."""
