@@ -74,6 +74,7 @@ test: $(STAMP) ## run the whole test suite (lint and type check included)
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
 	$(BIN)/pytest -q tests/golden/test_golden.py tests/golden/test_figures.py tests/cli/test_bad_inputs.py \
 		"tests/golden/test_cross_cpu.py::test_every_golden_output_is_the_same_bytes[plain]" \
+		tests/plugins/test_vpype.py::test_golden \
 		--regen-golden || true
 	git status --short fixtures
 

@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 #: Each layer may import the layers listed after it, never one before it.
 LAYERS = [
-    ("circlesub.main", "circlesub.__main__"),
+    ("circlesub.main", "circlesub.__main__", "circlesub.plugins"),
     ("circlesub.commands",),
     ("circlesub.jobs",),
     ("circlesub.config",),
