@@ -25,7 +25,8 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet -e '.[dev,vpype]'
 	touch $@
 
-# scipy (the bench extra) only for make bench: the tests never import it.
+# scipy (the bench extra) for make bench: circlesub and its tests never import it (vpype,
+# which the vpype extra installs for tests/plugins, does).
 $(BENCH_STAMP): $(STAMP)
 	$(BIN)/pip install --quiet -e '.[dev,bench]'
 	touch $@
