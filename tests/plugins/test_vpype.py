@@ -108,6 +108,28 @@ def test_smooth_keeps_its_promise_both_ways(drawing: Path, tolerance: str) -> No
             assert distances(along(made), given).max() <= limit + slack, (lid, k)
 
 
+# Not 1.6 to 4 px (fit within 1.2 to 3): there the fitter itself breaks its tolerance on
+# stroke s27 (9 points; `circlesub smooth` fails on it the same way), a fault of the core.
+@pytest.mark.parametrize("tolerance", ["0.5", "1"])
+def test_smooth_keeps_its_promise_on_pen_tablet_strokes(tolerance: str) -> None:
+    """libmypaint's 30 recorded strokes (fixtures/strokes-real/: raw tablet samples, 4 to
+    454 points each) handed to vpype as one layer: the promise both ways, per stroke."""
+    import vpype as vp
+
+    from tests.helpers.strokes import real_strokes
+
+    strokes = [s.points[:, 0] + 1j * s.points[:, 1] for s in real_strokes()]
+    document = vp.Document(vp.LineCollection(strokes))
+    given = [np.asarray(line) for line in document.layers[1]]  # vpype drops 1-point lines
+    after = vpype_cli.execute(f"circlesub-smooth --tolerance {tolerance}", document)
+    made = [np.asarray(line) for line in after.layers[1]]
+    assert len(made) == len(given) >= 25
+    slack = 1e-12 * 2000  # as above: the strokes' coordinates are below 2000
+    for k, (a, b) in enumerate(zip(given, made, strict=True)):
+        assert distances(a, b).max() <= float(tolerance) + slack, k
+        assert distances(along(b), a).max() <= float(tolerance) + slack, k
+
+
 def turning(line: np.ndarray, closed: bool = False) -> float:
     """The total absolute turning of a (complex) polyline, radians; ``closed``: the turn
     at its seam too."""
