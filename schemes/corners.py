@@ -43,12 +43,15 @@ TINY = 1e-4
 
 @dataclass(frozen=True)
 class Join:
-    """Original polyline -> pieces ``[first, stop)`` of the split document."""
+    """Original polyline -> pieces ``[first, stop)`` of the split document; ``lines``:
+    per piece, whether it is one straight edge of a drawing, joined again as its two
+    ends (its refined points are that edge's, only more of them)."""
 
     first: int
     stop: int
     closed: bool
     split: bool
+    lines: tuple[bool, ...] = ()
 
 
 def corner_indices(points: NDArray[np.float64], closed: bool, degrees: float) -> NDArray[np.intp]:
@@ -152,12 +155,15 @@ def join_pieces(
 ) -> tuple[list[NDArray[np.float64]], list[bool], NDArray[np.bool_]]:
     """The refined pieces joined again: per original polyline its points and closedness,
     and ``is_input`` of the whole. A piece's first point (its previous piece's last, the
-    corner) is dropped, and on a closed polyline the last (the first corner again)."""
+    corner) is dropped, and on a closed polyline the last (the first corner again); a
+    piece that is a line (:attr:`Join.lines`) keeps only its ends."""
     out: list[NDArray[np.float64]] = []
     closed: list[bool] = []
     marks: list[NDArray[np.bool_]] = []
     for join in joins:
         rows = [np.arange(offsets[k], offsets[k + 1]) for k in range(join.first, join.stop)]
+        if join.lines:
+            rows = [r[[0, -1]] if line else r for r, line in zip(rows, join.lines, strict=True)]
         if join.split:
             rows = [rows[0]] + [r[1:] for r in rows[1:]]
             if join.closed:

@@ -25,7 +25,9 @@ def split(
     document: Document, closed: list[bool], degrees: float, drawn: bool = False
 ) -> tuple[Document, list[bool], list[Join]]:
     """The document with every polyline cut at its corners, and how to join it again;
-    ``drawn`` (an SVG drawing): at the ends of its long straight edges too."""
+    ``drawn`` (an SVG drawing): at the ends of its long straight edges too, and a piece
+    that is one edge is joined again as that edge, its two ends (the refined points
+    between them would be more points on the same line)."""
     out: list[Polyline] = []
     piece_closed: list[bool] = []
     joins: list[Join] = []
@@ -49,7 +51,8 @@ def split(
                 )
             )
             piece_closed.append(False)
-        joins.append(Join(first, len(out), c, True))
+        lines = tuple(len(rows) == 2 for rows in cut) if drawn else ()
+        joins.append(Join(first, len(out), c, True, lines))
     return replace(document, polylines=out), piece_closed, joins
 
 

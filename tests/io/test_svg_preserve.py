@@ -18,6 +18,11 @@ NS = "http://www.w3.org/2000/svg"
 SVG = f'<svg xmlns="{NS}" xmlns:xlink="http://www.w3.org/1999/xlink" viewBox="0 0 100 100">'
 
 
+#: These tests refine polygons to see what is kept around them: with the drawing
+#: default (``auto``) a polygon's long edges would stay as drawn.
+POLYGONS = ("--corner-angle", "off")
+
+
 def refine(tmp_path: Path, text: str, *args: str) -> tuple[str, str]:
     source = tmp_path / "in.svg"
     source.write_text(text)
@@ -58,7 +63,7 @@ def test_everything_but_the_refined_geometry_is_as_it_was(tmp_path: Path) -> Non
         '<use xlink:href="#tri" x="5"/></g>'
         '<g style="display:none"><polyline points="0,0 5,5 10,0"/></g></svg>'
     )
-    out, _ = refine(tmp_path, text, "--scheme", "four-point", "--depth", "2")
+    out, _ = refine(tmp_path, text, "--scheme", "four-point", "--depth", "2", *POLYGONS)
     before, after = elements(text), elements(out)
     assert [t for t, _ in before] == [t for t, _ in after]
     for (_, a), (_, b) in zip(before, after, strict=True):
@@ -79,7 +84,7 @@ def test_everything_but_the_refined_geometry_is_as_it_was(tmp_path: Path) -> Non
 def test_a_compound_path_stays_one_path_with_its_curves_exact(tmp_path: Path) -> None:
     d = "M0 0 H10 V10 H0 Z M2 2 c1 0 2 1 2 2 l2 0 2 2 2 -2 s -1 -3 -2 -3 z"
     text = f'{SVG}<path id="p" fill-rule="evenodd" d="{d}"/></svg>'
-    out, _ = refine(tmp_path, text, "--depth", "1")
+    out, _ = refine(tmp_path, text, "--depth", "1", *POLYGONS)
     paths = ET.fromstring(out).findall(f"{{{NS}}}path")
     assert len(paths) == 1 and paths[0].get("fill-rule") == "evenodd"
     new = paths[0].get("d")
@@ -94,7 +99,7 @@ def test_a_compound_path_stays_one_path_with_its_curves_exact(tmp_path: Path) ->
 def test_a_rect_becomes_a_path_with_its_other_attributes(tmp_path: Path) -> None:
     rect = '<rect id="r" class="q" x="10" y="10" width="20" height="10"><title>t</title></rect>'
     text = f"{SVG}{rect}</svg>"
-    out, _ = refine(tmp_path, text, "--depth", "1")
+    out, _ = refine(tmp_path, text, "--depth", "1", *POLYGONS)
     assert '<path id="r" class="q" d="M' in out and "</path>" in out and "rect" not in out
 
 
@@ -160,7 +165,7 @@ def test_moves_after_a_refined_closed_subpath_stay_where_they_were(tmp_path: Pat
 def test_a_degenerate_subpath_is_written_through_with_one_warning(tmp_path: Path) -> None:
     d = "m.56 12.087z M2 2 L5 5 L9 2 Z M1.5 14a.5.5 0 0 0 0 1z"
     text = f'{SVG}<path stroke-linecap="round" d="{d}"/><polygon points="1,1 2,2"/></svg>'
-    out, err = refine(tmp_path, text, "--depth", "1")
+    out, err = refine(tmp_path, text, "--depth", "1", *POLYGONS)
     new = ET.fromstring(out).find(f"{{{NS}}}path").get("d")
     assert new.startswith("m.56 12.087") and new.endswith("M1.5 14 a.5.5 0 0 0 0 1 z")
     assert '<polygon points="1,1 2,2"/>' in out

@@ -66,7 +66,7 @@ def test_a_band_meeting_its_border_at_27_degrees_keeps_its_straight_edges(
         [[1024, 0], [969.1, 0], [0, 485.4], [0, 512], [54.9, 512], [1024, 27.6]], dtype=float
     )
     assert distance_to_polygon(points, corners).max() <= 1024 * ON_EDGE
-    assert len(points) > len(corners)  # refined all the same (points along the edges)
+    assert len(points) == len(corners)  # each edge as drawn: its ends, no points between
 
 
 #: heroicons 2 (MIT), 24/outline/star.svg: arcs at the tips, straight edges between,
@@ -88,11 +88,10 @@ def test_a_near_zero_closing_segment_does_not_bow_an_edge(tmp_path: Path) -> Non
     result = CliRunner().invoke(cli, ["refine", str(source), "-o", str(out)])
     assert result.exit_code == 0, result.output
     d = out.read_text().split(' d="')[1].split('"')[0]
-    last = d.rsplit("L", 1)[1].rstrip(" Z").split()
-    points = np.array([[float(v) for v in xy.split(",")] for xy in last])
-    a, b = points[0], np.array([11.48, 3.499])  # the refined edge's first point, its end
-    normal = np.array([a[1] - b[1], b[0] - a[0]]) / np.sqrt(((a - b) ** 2).sum())
-    assert np.abs((points - b) @ normal).max() <= ON_EDGE
+    # The tiny segment dropped, the last edge is the closing line from the last arc's
+    # end, straight as drawn (it was refined with the tiny one into a bow).
+    assert d.endswith("a.563.563 0 0 0 .475-.345 Z")
+    assert "L11.48" not in d and "3.500" not in d
 
 
 def test_csv_points_stay_control_points(tmp_path: Path) -> None:
@@ -139,7 +138,7 @@ MARKED = (
     '<polyline id="a" marker-mid="url(#dot)" points="10,10 20,12 30,10 40,12 50,10"/>'
     '<path id="b" style="fill:none;marker-mid:url(#dot)" d="M10 30 L20 32 L30 30 L40 32"/>'
     '<g style="marker:url(#dot)"><path id="c" d="M10 50 L20 52 L30 50 L40 52"/>'
-    '<path id="d" marker-mid="none" d="M60 50 L70 52 L80 50 L90 52"/></g>'
+    '<path id="d" marker-mid="none" d="M60 50 L62 50.4 L64 50.6 L66 50.6 L68 50.4"/></g>'
     "</svg>"
 )
 
@@ -161,7 +160,10 @@ def test_shapes_with_vertex_markers_keep_their_vertices(
         '<path id="c" d="M10 50 L20 52 L30 50 L40 52"/>',
     ):
         assert kept in text
-    assert '<path id="d" marker-mid="none" d="M60 50 L70 52 L80 50 L90 52"/>' not in text
+    assert (
+        '<path id="d" marker-mid="none" d="M60 50 L62 50.4 L64 50.6 L66 50.6 L68 50.4"/>'
+        not in text
+    )
     notes = [line for line in result.stderr.splitlines() if "vertex markers" in line]
     assert notes == [
         f"circlesub: {source}: {kind}#{name}: has vertex markers (marker-mid), kept as it is"

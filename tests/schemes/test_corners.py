@@ -81,7 +81,8 @@ def test_a_polygon_keeps_its_corners_in_an_svg(tmp_path: Path) -> None:
         cli, ["refine", str(source), "-o", "-", "--depth", "1", "--corner-angle", "45"]
     )
     assert result.exit_code == 0, result.stderr
-    assert 'points="0.000000,0.000000 5.000000,0.000000 10.000000,0.000000' in result.stdout
+    # Its sides are long edges of the drawing too: each is written as drawn, its ends.
+    assert '<polygon points="0,0 10,0 10,10 0,10"/>' in result.stdout
 
 
 def test_a_closed_polyline_whose_last_piece_is_a_bare_line_joins_again() -> None:
