@@ -77,8 +77,9 @@ from the centre of curvature (--comb-side outside, the default) or towards it
 )
 @click.option(
     "--path-style",
-    type=click.Choice(["polyline", "cubic"]),
-    help="SVG paths as line segments or cubic Bezier segments within --tolerance.",
+    type=click.Choice(["polyline", "cubic", "arcs"]),
+    help="SVG paths as line segments, cubic Bezier segments or circular arcs and lines "
+    "within --tolerance.",
 )
 @jobs_option
 @refine_options()

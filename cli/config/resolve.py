@@ -83,8 +83,8 @@ class Config:
         ``limits.max_bytes``: largest input file.
     max_input_points : int
         ``limits.max_points``: most input points.
-    path_style : {"polyline", "cubic"}
-        ``output.path_style``; cubic needs every polyline's tolerance (checked here).
+    path_style : {"polyline", "cubic", "arcs"}
+        ``output.path_style``; cubic and arcs need every polyline's tolerance (checked here).
     strict : bool
         Self-intersecting refined curves are errors.
     source : str or None
@@ -206,13 +206,13 @@ def _build(source: str | None, layers: Layers) -> Config:
         for k in KEYS
         if not k.per_polyline and k.shape == "value"
     }
-    if values["path_style"] == "cubic":
+    if values["path_style"] in ("cubic", "arcs"):
         missing = [pid for pid, s in per_id.items() if s.tolerance is None]
         if base.tolerance is None or missing:
             who = "" if base.tolerance is None else f" (polyline {missing[0]!r} has none)"
             raise ConfigError(
-                f"path_style cubic needs a tolerance{who} (tolerance: TOL in the config, "
-                "or --tolerance TOL)",
+                f"path_style {values['path_style']} needs a tolerance{who} (tolerance: TOL "
+                "in the config, or --tolerance TOL)",
                 merged["output.path_style"].where,
             )
     return Config(

@@ -323,7 +323,7 @@ def _default_end(cls: type[Scheme]) -> EndCondition:
 
 
 #: ``output.path_style`` values.
-PATH_STYLES = ("polyline", "cubic")
+PATH_STYLES = ("polyline", "cubic", "arcs")
 
 #: Every config key, in the order docs/config.md lists them. The defaults live here only.
 KEYS: tuple[Key, ...] = (
@@ -349,7 +349,7 @@ KEYS: tuple[Key, ...] = (
         Positive(nullable=True),
         None,
         "distance in input units, needed by depth auto (largest move of the next step) "
-        "and output.path_style cubic (largest distance of the curves from the refined "
+        "and output.path_style cubic or arcs (largest distance of the curves from the refined "
         "polyline); no default, since no one distance suits every drawing",
         per_polyline=True,
         flag="--tolerance",
@@ -411,8 +411,9 @@ KEYS: tuple[Key, ...] = (
         "output.path_style",
         Choice(PATH_STYLES),
         "polyline",
-        "SVG paths as line segments (polyline) or cubic Bezier segments fitted within "
-        "tolerance, G1 at the joins (cubic)",
+        "SVG paths as line segments (polyline), cubic Bezier segments fitted within "
+        "tolerance, G1 at the joins (cubic), or circular arcs and lines within tolerance, "
+        "G1 but at corners (arcs; 2-d input)",
         flag="--path-style",
     ),
     Key(

@@ -50,6 +50,7 @@ from circlesub.schemes import Topology, numerics
 if TYPE_CHECKING:
     from circlesub.io.svg import Element
     from circlesub.schemes import Cubics
+    from circlesub.schemes.arcs import Arcs
 
 __all__ = [
     "curvature_csv",
@@ -403,6 +404,73 @@ def _cubic_path_data(refined: Refined, precision: int, tolerance: ArrayLike | No
     return [d.encode("ascii") for d in cubic_path_data(cubics, precision)]
 
 
+def _arc_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None) -> list[bytes]:
+    """``M x,y A r,r 0 large sweep x,y L x,y ... [Z]`` per polyline
+    (:func:`circlesub.schemes.arcs.fit_arcs`, corners where the refined polyline turns
+    more than :data:`ARC_CORNER` degrees)."""
+    from circlesub.schemes.arcs import fit_arcs
+
+    if tolerance is None:
+        raise ValueError("path_style arcs needs a tolerance")
+    tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
+    if not (np.isfinite(tol) & (tol > 0)).all():
+        raise ValueError("path_style arcs needs a finite tolerance > 0 for every polyline")
+    points = np.asarray(refined.points, dtype=np.float64)
+    if points.shape[1] != 2:
+        raise DataError(
+            "path_style arcs draws 2-d curves: the input has 3-d points (write "
+            "--path-style cubic or polyline, or drop z)"
+        )
+    offsets = np.asarray(refined.offsets).tolist()
+    closed = np.asarray(refined.closed, dtype=bool).tolist()
+    chains = [
+        fit_arcs(points[a:b], float(t), c, corner_angle=ARC_CORNER)
+        for a, b, c, t in zip(offsets[:-1], offsets[1:], closed, tol.tolist(), strict=True)
+    ]
+    return [d.encode("ascii") for d in arc_path_data(chains, precision)]
+
+
+#: A refined vertex turning more than this (degrees) is a corner of the arcs written
+#: (refining leaves a drawing's corners sharp and turns every other vertex little).
+ARC_CORNER = 30.0
+
+
+def arc_path_data(chains: Sequence[Arcs], precision: int) -> list[str]:
+    """``M x,y A r,r 0 large sweep x,y L x,y ... [Z]`` per curve.
+
+    A piece whose sagitta is below half the last written decimal (at ``precision``) is
+    written as a line (``L``): at that precision it is one, and its radius could be any
+    huge number. The radius is ``chord (1 + b^2) / (4 |b|)``; ``large`` is ``|b| > 1``,
+    ``sweep`` is 1 where ``b > 0`` (counter-clockwise in the coordinates as written,
+    SVG's positive angle direction).
+    """
+    from circlesub.io.numfmt import format_fixed_list
+
+    half_unit = 0.5 * 10.0 ** (-precision)
+    out = []
+    for arcs in chains:
+        v, b = arcs.vertices, arcs.bulges
+        gap = v[1:] - v[:-1]
+        chord = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
+        arc = np.abs(b) * chord / 2 >= half_unit
+        safe = np.where(arc, np.abs(b), 1.0)
+        radius = np.where(arc, chord * (1 + safe * safe) / (4 * safe), 0.0)
+        numbers = format_fixed_list(np.concatenate([v.reshape(-1), radius]), precision)
+        pairs = [f"{x},{y}" for x, y in zip(numbers[0 : 2 * len(v) : 2], numbers[1 : 2 * len(v) : 2], strict=True)]
+        radii = numbers[2 * len(v) :]
+        parts = [f"M {pairs[0]}"] if len(pairs) else []
+        for k, (is_arc, bulge) in enumerate(zip(arc.tolist(), b.tolist(), strict=True)):
+            if is_arc:
+                flags = f"{int(abs(bulge) > 1)} {int(bulge > 0)}"
+                parts.append(f"A {radii[k]},{radii[k]} 0 {flags} {pairs[k + 1]}")
+            else:
+                parts.append(f"L {pairs[k + 1]}")
+        if arcs.closed and len(b):
+            parts.append("Z")
+        out.append(" ".join(parts))
+    return out
+
+
 def cubic_path_data(cubics: Cubics, precision: int) -> list[str]:
     """``M x,y C x1,y1 x2,y2 x,y ... [Z]`` per polyline, in bulk.
 
@@ -476,11 +544,13 @@ def svg_document_pieces(
     refined : Refined
     precision : int
         Digits after the decimal point of the path coordinates, ``0..12``.
-    path_style : {"polyline", "cubic"}
+    path_style : {"polyline", "cubic", "arcs"}
         ``polyline``: ``M x,y L x,y ...``; ``cubic``: ``M x,y C x1,y1 x2,y2 x,y ...``,
         cubic Bézier segments fitted by :func:`circlesub.schemes.bezier.fit_cubics`,
         starting from one per input span (``refined.is_input``), within ``tolerance`` of
-        the refined polyline, G1 at every join.
+        the refined polyline, G1 at every join; ``arcs``: ``M x,y A r,r 0 f f x,y L x,y
+        ...``, circular arcs and lines of :func:`circlesub.schemes.arcs.fit_arcs` within
+        ``tolerance`` of the refined polyline, G1 but at its corners.
     tolerance : float or (m,) float, optional
         Needed by ``cubic``: the largest distance of a segment from the refined polyline.
     path_data : sequence of bytes, optional
@@ -578,10 +648,12 @@ def svg_tree(
         data = list(path_data)
     elif path_style == "cubic":
         data = _cubic_path_data(refined, p, tolerance)
+    elif path_style == "arcs":
+        data = _arc_path_data(refined, p, tolerance)
     elif path_style == "polyline":
         data = _path_data(refined, layout, p)
     else:
-        raise ValueError(f"path_style must be polyline or cubic, not {path_style!r}")
+        raise ValueError(f"path_style must be polyline, cubic or arcs, not {path_style!r}")
     for name, d, style, note in zip(svg_ids(refined.ids), data, styles, notes, strict=True):
         if note:
             root.add(Comment(comment_text(note)))

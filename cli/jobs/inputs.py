@@ -19,7 +19,7 @@ from circlesub.jobs.reporter import Reporter
 
 def preserving(job: Job, config: Config, path: str) -> bool:
     """Whether SVG input written to ``path`` keeps its document (:mod:`circlesub.io.svgdoc`)."""
-    plain = not (job.comb or job.show_input) and config.path_style != "cubic"
+    plain = not (job.comb or job.show_input) and config.path_style not in ("cubic", "arcs")
     return plain and output_format(path, job) == "svg"
 
 

@@ -210,7 +210,7 @@ def refine_all(
     document by document, so that only the inputs at fault are left out (None)."""
     per_point = memory.bytes_per_point(
         curvature=job.curvature is not None,
-        cubic=config.path_style == "cubic",
+        cubic=config.path_style in ("cubic", "arcs"),
         figure=job.comb or job.show_input,
     )
     held = Held(quiet=reporter.quiet, verbose=reporter.verbose)

@@ -1,0 +1,701 @@
+"""Circular arcs and lines fitted to polylines within a tolerance (``path_style: arcs``).
+
+A cutter, a laser or a CAD program wants a curve as a few arcs and lines (G-code
+``G2``/``G3``, a DXF ``LWPOLYLINE`` with bulges, SVG ``A`` and ``L``), joined
+tangent-continuously (G1). This module fits such a chain to a polyline, one chain of
+:class:`Arcs` per curve, so that every point of the polyline lies within the tolerance
+of the chain and the chain within it of the polyline.
+
+The method is the biarc fit (K. M. Bolton, *Biarc curves*, Computer-Aided Design 7,
+1975; D. S. Meek and D. J. Walton, *Approximating smooth planar curves by arc splines*,
+J. Comput. Appl. Math. 59, 1995): between two points with given unit tangents there
+is a one-parameter family of pairs of arcs, tangent to each other where they meet; the
+pair with equal tangent lengths ``d`` at both ends is taken. Its junction tangent is
+along the line between the two tangent points, and when the two tangents belong to one
+circle through both points the pair is that circle (one arc).
+
+1. **Tangents** at the points (:func:`estimate_tangents`): at each point the mean of the
+   two one-sided tangents, each the tangent there of the circle through the point and
+   its next two neighbours on one side. Each is exact on a circle and on a line, and so
+   is their mean; where a line meets an arc tangentially (a rounded rectangle) both are
+   exact at the meeting point too, where the circle through its two neighbours is not.
+2. **Greedy spans.** From the current start (a point, with the tangent the chain has
+   there), the farthest end point is searched (doubling, then bisection over the end
+   index) for each kind of piece: a line along the tangent; one arc; a biarc ending with
+   the end point's tangent. A span is kept when every point of it lies within the
+   tolerance of the piece and a few points along the piece lie within it of the span's
+   polyline. The piece that covers the most points per arc is taken; its end tangent is
+   the next piece's start tangent, so every join is G1 by construction. A line ends at
+   the foot of its last point on it (its direction stays the tangent); one arc is taken
+   only to a point where its end tangent agrees with the point's to ``tol / chord``
+   (else the tangents drift along a chain of single arcs); a biarc whose two arcs lie
+   on one circle is written as one arc.
+3. **Corners.** With ``corner_angle``, a point where the polyline turns by more than
+   that is a corner: the chain is cut there into pieces fitted on their own (no G1 at
+   a corner).
+
+Distances are algebraic (no trigonometry: the same bits on every CPU): a point's
+distance from an arc is its distance from the arc's circle where its direction from
+the centre lies within the arc (signs of cross products), else from the nearer end
+point, all written in terms of the chord and the bulge so that flat arcs (huge radii)
+lose no precision and a line is an arc of bulge 0.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from circlesub.schemes.errors import SchemeError
+
+FloatArray = NDArray[np.float64]
+
+#: The largest bulge of one arc: tan(270 deg / 4) = 1 + sqrt(2). An arc of nearly a full
+#: circle has its end points close together and its centre ill-defined by them.
+MAX_BULGE = 1.0 + np.sqrt(2.0)
+#: Points sampled inside each piece to check that it keeps near the polyline.
+STRAY_SAMPLES = 8
+#: Two arcs whose tangents agree to this (sine of the angle) lie on one circle.
+COCIRCULAR = 1e-9
+#: The largest angle (sine) between a single arc's end tangent and its end point's
+#: tangent, whatever ``tol / chord`` allows.
+SINGLE_SLACK = 0.02
+
+
+@dataclass(frozen=True, eq=False)
+class Arcs:
+    """One curve as lines and circular arcs (a DXF LWPOLYLINE with bulges).
+
+    Attributes
+    ----------
+    vertices : (m, 2) float
+        For a closed curve ``vertices[-1] == vertices[0]``.
+    bulges : (m - 1,) float
+        Bulge of the piece ``vertices[k] -> vertices[k + 1]``: ``tan(theta / 4)`` of its
+        signed turning angle, ``2 * sagitta / chord``; 0 is a line, positive turns
+        counter-clockwise in the (x, y) coordinates as written.
+    closed : bool
+    """
+
+    vertices: FloatArray
+    bulges: FloatArray
+    closed: bool
+
+    @property
+    def arc_count(self) -> int:
+        """Pieces that are arcs (bulge not 0)."""
+        return int(np.count_nonzero(self.bulges))
+
+    @property
+    def line_count(self) -> int:
+        """Pieces that are lines (bulge 0)."""
+        return int(len(self.bulges) - self.arc_count)
+
+    def sample(self, count: int = 16) -> FloatArray:
+        """Points along the curve: its first vertex, then ``count`` per piece (the
+        last of each its end vertex)."""
+        a, b = self.vertices[:-1], self.vertices[1:]
+        t = np.arange(1, count + 1, dtype=np.float64) / count
+        pts = _arc_points(a, b, self.bulges, t)  # (K, count, 2)
+        return np.vstack([self.vertices[:1], pts.reshape(-1, 2)])
+
+    def tangents(self) -> tuple[FloatArray, FloatArray]:
+        """Each piece's unit tangent at its start and at its end, ``(K, 2)`` each."""
+        a, b = self.vertices[:-1], self.vertices[1:]
+        return _start_tangent(a, b, self.bulges), _end_tangent(a, b, self.bulges)
+
+    def radii(self) -> FloatArray:
+        """Each piece's radius, ``chord (1 + b^2) / (4 |b|)`` (inf for a line)."""
+        chord = _length(self.vertices[1:] - self.vertices[:-1])
+        b = np.abs(self.bulges)
+        with np.errstate(divide="ignore"):
+            return np.where(b > 0, chord * (1 + b * b) / (4 * np.where(b > 0, b, 1.0)), np.inf)
+
+
+# ------------------------------------------------------------------ arc geometry
+
+
+def _length(v: FloatArray) -> FloatArray:
+    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1])
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    n = _length(v)[..., None]
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
+
+
+def _perp(v: FloatArray) -> FloatArray:
+    """``v`` turned a quarter counter-clockwise."""
+    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+
+
+def bulge_of(a: FloatArray, tangent: FloatArray, b: FloatArray) -> FloatArray:
+    """The bulge of the arc from ``a`` with unit ``tangent`` there through ``b``.
+
+    Half the arc's turn is the angle ``phi`` from the tangent to the chord, and
+    ``tan(phi / 2) = sin(phi) / (1 + cos(phi))``: ``cross(t, c) / (1 + t . c)``. Infinite
+    (or NaN) where the chord points straight back along the tangent.
+    """
+    c = _unit(b - a)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return _cross(tangent, c) / (1.0 + _dot(tangent, c))
+
+
+def _half_turn(bulge: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``cos`` and ``sin`` of half the turn of arcs of ``bulge`` (``phi = 2 atan b``)."""
+    bb = bulge * bulge
+    return (1.0 - bb) / (1.0 + bb), 2.0 * bulge / (1.0 + bb)
+
+
+def _start_tangent(a: FloatArray, b: FloatArray, bulge: FloatArray) -> FloatArray:
+    """The unit tangent at the start: the chord turned back by half the turn."""
+    c = _unit(b - a)
+    cos, sin = _half_turn(bulge)
+    return cos[..., None] * c - sin[..., None] * _perp(c)
+
+
+def _end_tangent(a: FloatArray, b: FloatArray, bulge: FloatArray) -> FloatArray:
+    """The unit tangent at the end: the chord turned on by half the turn."""
+    c = _unit(b - a)
+    cos, sin = _half_turn(bulge)
+    return cos[..., None] * c + sin[..., None] * _perp(c)
+
+
+def _arc_points(a: FloatArray, b: FloatArray, bulge: FloatArray, t: FloatArray) -> FloatArray:
+    """Points of arcs ``(K,)`` at the parameters ``t`` ``(S,)``: ``(K, S, 2)``.
+
+    The point at ``t`` ends the part of the arc whose bulge is ``t * bulge`` (``t = 1``:
+    ``b``; evenly spaced in ``tan`` of a quarter of the turn, which for turns up to 270
+    degrees spaces them within a factor 1.6 of evenly): its chord from ``a`` is
+    ``L t (1 + b^2) / (1 + t^2 b^2)`` long, the start tangent turned by half its turn.
+    """
+    tangent = _start_tangent(a, b, bulge)[:, None]
+    normal = _perp(tangent)
+    chord = _length(b - a)[:, None]
+    bb = (bulge * bulge)[:, None]
+    tb = t[None, :] * bulge[:, None]
+    q = 1.0 + tb * tb
+    length = chord * t[None, :] * (1.0 + bb) / q
+    cos, sin = (1.0 - tb * tb) / q, 2.0 * tb / q
+    out = a[:, None] + length[..., None] * (cos[..., None] * tangent + sin[..., None] * normal)
+    ends = t == 1.0
+    out[:, ends] = b[:, None]  # the end point exactly
+    return out
+
+
+def arc_distance(p: FloatArray, a: FloatArray, b: FloatArray, bulge: FloatArray) -> FloatArray:
+    """The distance of each point ``p`` from its arc ``a -> b`` of ``bulge`` (broadcast).
+
+    With ``w = p - m`` (``m`` the chord's midpoint, ``L`` its length, ``u`` its direction,
+    ``n`` its left normal), ``k = 1 / r = 4 |b| / (L (1 + b^2))`` and ``g n = k (c - m)``
+    (``c`` the centre; ``g = sign(b) (1 - b^2) / (1 + b^2)``), the distance from the
+    circle is ``|k (w.w - L^2 / 4) - 2 g n.w| / (|k w - g n| + 1)``, which for ``b -> 0``
+    is the distance from the chord's line. The point's direction from the centre lies
+    within the arc where ``sign(b) (-k L/2 u x w + g (L/2 +- u.w)) >= 0`` (both for an
+    arc of at most a half turn, either for more): the cross products of the end points'
+    and the point's directions from the centre, divided by ``r^2``.
+    """
+    m = 0.5 * (a + b)
+    chord = b - a
+    L = _length(chord)
+    u = _unit(chord)
+    n = _perp(u)
+    w = p - m
+    bb = bulge * bulge
+    sign = np.where(bulge < 0, -1.0, 1.0)
+    k = 4.0 * np.abs(bulge) / np.where(L > 0, L * (1.0 + bb), 1.0)
+    g = sign * (1.0 - bb) / (1.0 + bb)
+    nw, uw, cw = _dot(n, w), _dot(u, w), _cross(u, w)
+    e = k[..., None] * w - g[..., None] * n
+    circle = np.abs(k * (_dot(w, w) - 0.25 * L * L) - 2.0 * g * nw) / (_length(e) + 1.0)
+    half = 0.5 * L
+    first = sign * (-k * half * cw + g * (half + uw)) >= 0
+    second = sign * (-k * half * cw + g * (half - uw)) >= 0
+    inside = np.where(np.abs(bulge) > 1.0, first | second, first & second)
+    ends = np.minimum(_length(p - a), _length(p - b))
+    return np.where(inside, np.minimum(circle, ends), ends)
+
+
+def _segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distance of points ``p`` from segments ``a b`` (broadcast; a point where a = b)."""
+    ab = b - a
+    den = _dot(ab, ab)
+    t = np.divide(_dot(p - a, ab), den, out=np.zeros(np.broadcast(p[..., 0], den).shape),
+                  where=den > 0)  # fmt: skip
+    foot = a + np.clip(t, 0.0, 1.0)[..., None] * ab
+    return _length(p - foot)
+
+
+# ------------------------------------------------------------------ tangents
+
+
+def estimate_tangents(points: ArrayLike, closed: bool = False) -> FloatArray:
+    """Unit tangents at the points of one polyline (direction of travel).
+
+    At each point, the mean of its two one-sided tangents: the tangent there of the
+    circle through it and its next two points, and of the circle through it and its two
+    points before. Each circle tangent is the Bessel tangent of the middle point
+    (:func:`circlesub.schemes.bezier.tangents`, exact on a circle) mirrored in the chord.
+    At open ends, the one side there is.
+    """
+    from circlesub.schemes.bezier import tangents
+
+    p = np.asarray(points, dtype=np.float64)[:, :2]
+    n = len(p)
+    if n < 2:
+        return np.zeros((n, 2))
+    if n == 2 or (closed and n < 3):
+        c = _unit(p[1] - p[0])
+        return np.vstack([c, c])
+    bessel = tangents(p, np.array([0, n]), np.array([closed]))
+    if closed:
+        ahead, behind = np.roll(p, -1, axis=0), np.roll(p, 1, axis=0)
+        b_ahead, b_behind = np.roll(bessel, -1, axis=0), np.roll(bessel, 1, axis=0)
+    else:
+        ahead, behind = np.vstack([p[1:], p[-1:]]), np.vstack([p[:1], p[:-1]])
+        b_ahead = np.vstack([bessel[1:], bessel[-1:]])
+        b_behind = np.vstack([bessel[:1], bessel[:-1]])
+    forward = _mirror(b_ahead, _unit(ahead - p))
+    backward = _mirror(b_behind, _unit(p - behind))
+    if not closed:
+        # Next to an end, the neighbour's tangent there is already one-sided: the point's
+        # own Bessel tangent stands for the side that has no circle of three.
+        forward[-2:] = bessel[-2:]
+        backward[:2] = bessel[:2]
+    mean = _unit(forward + backward)
+    good = _length(mean) > 0.5  # the two sides do not nearly cancel
+    out = np.where(good[:, None], mean, bessel)
+    if not closed:
+        out[0], out[-1] = bessel[0], bessel[-1]
+    return out
+
+
+def _mirror(t: FloatArray, c: FloatArray) -> FloatArray:
+    """``t`` mirrored in the line of unit ``c``: ``2 (t . c) c - t``."""
+    return 2.0 * _dot(t, c)[:, None] * c - t
+
+
+def corners_of(points: ArrayLike, closed: bool, angle: float) -> NDArray[np.bool_]:
+    """Which points of a polyline turn by more than ``angle`` degrees (its edges'
+    directions; an open polyline's ends are none)."""
+    from circlesub.schemes.numerics import cos_sin_degrees
+
+    p = np.asarray(points, dtype=np.float64)[:, :2]
+    n = len(p)
+    out = np.zeros(n, dtype=bool)
+    if n < 3:
+        return out
+    before = p - np.roll(p, 1, axis=0)
+    after = np.roll(p, -1, axis=0) - p
+    cos, _ = cos_sin_degrees(angle)
+    turn = _dot(before, after) < float(cos) * _length(before) * _length(after)
+    out[:] = turn
+    if not closed:
+        out[0] = out[-1] = False
+    return out
+
+
+# ------------------------------------------------------------------ the greedy fit
+
+
+@dataclass
+class _Piece:
+    start: FloatArray  # (2,)
+    end: FloatArray  # (2,)
+    bulge: float
+
+
+def _biarc(a: FloatArray, t0: FloatArray, b: FloatArray, t1: FloatArray) -> list[_Piece] | None:
+    """The equal-tangent-length biarc from ``a`` (tangent ``t0``) to ``b`` (``t1``):
+    one arc where the two lie on one circle; None where there is none (or an arc would
+    turn more than 270 degrees).
+
+    ``d`` solves ``|v - d (t0 + t1)| = 2 d`` (``v = b - a``), the positive root written
+    ``v.v / (v.t + sqrt((v.t)^2 + 2 (1 - t0.t1) v.v))`` without cancellation.
+    """
+    v = b - a
+    t = t0 + t1
+    vv = float(_dot(v, v))
+    vt = float(_dot(v, t))
+    if vv <= 0:
+        return None
+    cos = float(_dot(t0, t1))
+    den = vt + np.sqrt(max(vt * vt + 2.0 * (1.0 - cos) * vv, 0.0))
+    if not den > 0:
+        return None
+    single = float(bulge_of(a, t0, b))
+    if abs(single) <= MAX_BULGE:
+        end = _end_tangent(a, b, np.array(single))
+        if abs(float(_cross(end, t1))) <= COCIRCULAR and float(_dot(end, t1)) > 0:
+            return [_Piece(a, b, single)]
+    d = vv / den
+    p1, p2 = a + d * t0, b - d * t1
+    joint = 0.5 * (p1 + p2)
+    tm = _unit(p2 - p1)
+    if not float(_length(tm)) > 0:
+        tm = t0
+    b1, b2 = float(bulge_of(a, t0, joint)), float(bulge_of(joint, tm, b))
+    if not (abs(b1) <= MAX_BULGE and abs(b2) <= MAX_BULGE):
+        return None
+    return [_Piece(a, joint, b1), _Piece(joint, b, b2)]
+
+
+def _merge_seam(pieces: list[_Piece]) -> list[_Piece]:
+    """A ring's last and first pieces as one where they are one line or one arc across
+    the seam (the seam is where the input happened to start): the ring then starts
+    at the last piece's start."""
+    if len(pieces) < 3:
+        return pieces
+    first, last = pieces[0], pieces[-1]
+    b1, b2 = last.bulge, first.bulge
+    if b1 == 0 and b2 == 0:
+        t1 = _unit(last.end - last.start)
+        t2 = _unit(first.end - first.start)
+        if not _agree(t1, t2, COCIRCULAR):
+            return pieces
+        merged = 0.0
+    else:
+        if b1 * b2 <= 0 or b1 * b2 >= 1:
+            return pieces
+        k1 = 4 * b1 / (float(_length(last.end - last.start)) * (1 + b1 * b1))
+        k2 = 4 * b2 / (float(_length(first.end - first.start)) * (1 + b2 * b2))
+        if abs(k1 - k2) > COCIRCULAR * max(abs(k1), abs(k2)):
+            return pieces
+        merged = (b1 + b2) / (1 - b1 * b2)  # tan(theta1 / 4 + theta2 / 4)
+        if abs(merged) > MAX_BULGE:
+            return pieces
+    return [_Piece(last.start, first.end, merged), *pieces[1:-1]]
+
+
+def _fits(pieces: list[_Piece], points: FloatArray, tol: float) -> bool:
+    """Whether every point lies within ``tol`` of the pieces, and the pieces' sampled
+    inner points within ``tol`` of the polyline of the points."""
+    a = np.array([q.start for q in pieces])
+    b = np.array([q.end for q in pieces])
+    bulge = np.array([q.bulge for q in pieces])
+    inner = points[1:]
+    dist = arc_distance(inner[:, None], a[None], b[None], bulge[None]).min(axis=1)
+    if not (dist <= tol).all():
+        return False
+    t = np.arange(1, STRAY_SAMPLES + 1, dtype=np.float64) / (STRAY_SAMPLES + 1)
+    samples = _arc_points(a, b, bulge, t)  # (K, S, 2)
+    off = _segment_distance(samples.reshape(-1, 2)[:, None], points[None, :-1], points[None, 1:])
+    edge = _length(np.diff(points, axis=0)).max()
+    limit = tol + _sagitta(np.abs(bulge), _length(b - a), float(edge))
+    return bool((off.min(axis=1).reshape(len(a), -1) <= limit[:, None]).all())
+
+
+def _sagitta(bulge: FloatArray, chord: FloatArray, edge: float) -> FloatArray:
+    """How far an arc (``bulge``, ``chord``) bulges from a chord ``edge`` long of its own
+    circle: ``k (L^2 / 4) / (1 + sqrt(1 - k^2 L^2 / 4))``, ``k`` its curvature (an edge
+    longer than the diameter: the radius)."""
+    k = 4.0 * bulge / np.where(chord > 0, chord * (1.0 + bulge * bulge), 1.0)
+    q = 0.25 * edge * edge
+    return k * q / (1.0 + np.sqrt(np.maximum(1.0 - k * k * q, 0.0)))
+
+
+def _reach(ok: Callable[[int], bool], s: int, last: int) -> int:
+    """The farthest ``e`` in ``s + 1 .. last`` with ``ok(e)``, by doubling the step and
+    then bisecting (``s``: none)."""
+    good, step, bad = s, 1, last + 1
+    while True:
+        e = good + step
+        if e > last:
+            if good < last:
+                if ok(last):
+                    return last
+                bad = last
+            break
+        if not ok(e):
+            bad = e
+            break
+        good, step = e, step * 2
+    while bad - good > 1:
+        mid = (good + bad) // 2
+        if ok(mid):
+            good = mid
+        else:
+            bad = mid
+    return good
+
+
+#: Tries back from the farthest fitting end for one whose tangent agrees.
+AGREE_TRIES = 4
+
+
+def _agreeing(e: int, s: int, agrees: NDArray[np.bool_], ok: Callable[[int], bool]) -> int:
+    """The last index in ``s + 1 .. e`` where ``agrees`` (indexed from ``s + 1``) and the
+    piece fits (the last :data:`AGREE_TRIES` such), else ``s``."""
+    for k in (s + 1 + np.flatnonzero(agrees[: e - s])[::-1][:AGREE_TRIES]).tolist():
+        if ok(k):
+            return k
+    return s
+
+
+def _agree(a: FloatArray, b: FloatArray, tol: float) -> NDArray[np.bool_]:
+    """Where unit tangents ``a`` and ``b`` agree (sine of the angle) to ``tol``."""
+    return (np.abs(_cross(a, b)) <= tol) & (_dot(a, b) > 0)
+
+
+def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> list[_Piece]:
+    """Greedy G1 pieces along points ``p`` with unit tangents ``tangent``. ``ring``:
+    ``p[-1] == p[0]`` closes a ring, where the chain must end with its first tangent
+    exactly (lines and single arcs end there only when they do)."""
+    last = len(p) - 1
+    pieces: list[_Piece] = []
+    at, direction, s = p[0].copy(), tangent[0].copy(), 0
+    while s < last:
+        here, towards = at, direction  # bound now: the closures below read these
+
+        def line(e: int) -> list[_Piece] | None:
+            along = float(_dot(p[e] - here, towards))
+            if not along > 0:
+                return None
+            if e == last:  # the end point itself: only where the line is the tangent
+                c = _unit(p[e] - here)
+                slack = COCIRCULAR if ring else min(tol / along, SINGLE_SLACK)
+                if not _agree(c, towards, slack):
+                    return None
+                if ring and not _agree(c, tangent[last], COCIRCULAR):
+                    return None
+                return [_Piece(here, p[e].copy(), 0.0)]
+            return [_Piece(here, here + along * towards, 0.0)]
+
+        def single(e: int) -> list[_Piece] | None:
+            bulge = float(bulge_of(here, towards, p[e]))
+            if not abs(bulge) <= MAX_BULGE:
+                return None
+            return [_Piece(here, p[e].copy(), bulge)]
+
+        def biarc(e: int) -> list[_Piece] | None:
+            return _biarc(here, towards, p[e].copy(), tangent[e])
+
+        def fits(make: Callable[[int], list[_Piece] | None]) -> Callable[[int], bool]:
+            def ok(e: int) -> bool:
+                got = make(e)
+                return got is not None and _fits(got, np.vstack([here[None], p[s + 1 : e + 1]]), tol)
+
+            return ok
+
+        ahead = p[s + 1 :]
+        chord = np.maximum(_length(ahead - here), tol)
+        slack = np.minimum(tol / chord, SINGLE_SLACK)
+        # (points covered per arc, preference, pieces, end index)
+        options: list[tuple[float, int, list[_Piece], int]] = []
+        on_line = (np.abs(_cross(towards, tangent[s + 1 :])) <= slack) & (
+            _dot(towards, tangent[s + 1 :]) > 0
+        )
+        e = _agreeing(_reach(fits(line), s, last), s, on_line, fits(line))
+        if e > s:
+            got = line(e)
+            if got is not None:
+                options.append((float(e - s), 0, got, e))
+        bulge = bulge_of(np.broadcast_to(here, ahead.shape), np.broadcast_to(towards, ahead.shape), ahead)
+        ends = _end_tangent(np.broadcast_to(here, ahead.shape), ahead, np.nan_to_num(bulge))
+        agrees = (np.abs(_cross(ends, tangent[s + 1 :])) <= slack) & (_dot(ends, tangent[s + 1 :]) > 0)
+        if ring:
+            agrees[-1] = False  # the seam: a biarc, exactly G1
+        e = _agreeing(_reach(fits(single), s, last), s, agrees, fits(single))
+        if e > s:
+            got = single(e)
+            if got is not None:
+                options.append((float(e - s), 1, got, e))
+        e = _reach(fits(biarc), s, last)
+        if e > s:
+            got = biarc(e)
+            if got is not None:
+                options.append(((e - s) / len(got), 2, got, e))
+        if not options:  # one span that nothing keeps within tol: the best there is
+            got = biarc(s + 1) or [_Piece(here, p[s + 1].copy(), 0.0)]
+            options.append((1.0, 3, got, s + 1))
+        # Most points per arc; ties: a line, then one arc, then a biarc.
+        _, kind, chosen, s = max(options, key=lambda o: (o[0], -o[1]))
+        pieces.extend(chosen)
+        end = chosen[-1]
+        at = end.end.copy()
+        if kind != 0:
+            direction = _end_tangent(end.start, end.end, np.array(end.bulge))
+    return pieces
+
+
+# ------------------------------------------------------------------ entry points
+
+
+def fit_arcs(
+    points: ArrayLike,
+    tolerance: float,
+    closed: bool = False,
+    *,
+    corner_angle: float | None = None,
+    tangents: ArrayLike | None = None,
+) -> Arcs:
+    """Fit a polyline with few lines and circular arcs, G1 except at corners.
+
+    Parameters
+    ----------
+    points : (n, 2) float
+        (A third column is refused.)
+    tolerance : float
+        Every point lies within it of the result, and the result (sampled) within it of
+        the polyline; > 0, in the points' units.
+    closed : bool
+        The last point joins the first (a repeat of the first at the end is dropped).
+    corner_angle : float, optional
+        Degrees: points where the polyline turns more are corners (no G1 there).
+    tangents : (n, 2) float, optional
+        Unit tangents at the points (else :func:`estimate_tangents`); with corners, a
+        corner's tangent is not used.
+
+    Returns
+    -------
+    Arcs
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise SchemeError("arcs are fitted to 2-d points, an (n, 2) array")
+    if not np.isfinite(p).all():
+        raise SchemeError("has a coordinate that is not finite", rule=SchemeError.NOT_FINITE)
+    tol = float(tolerance)
+    if not (np.isfinite(tol) and tol > 0):
+        raise SchemeError(f"tolerance must be a number > 0, not {tol:g}")
+    given = None if tangents is None else _unit(np.asarray(tangents, dtype=np.float64))
+    keep = np.ones(len(p), dtype=bool)
+    keep[1:] = (p[1:] != p[:-1]).any(axis=1)
+    if closed and len(p) > 1 and (p[-1] == p[0]).all():
+        keep[-1] = False
+    p = p[keep]
+    if given is not None:
+        given = given[keep]
+    if len(p) < 2:
+        v = p if len(p) else np.zeros((0, 2))
+        return Arcs(v.copy(), np.zeros(max(len(v) - 1, 0)), closed and len(v) > 0)
+    if closed and len(p) == 2:
+        closed = False
+    # Work in coordinates moved to the middle and scaled by a power of two: exact.
+    centre = p.min(axis=0) / 2 + p.max(axis=0) / 2
+    exponent = int(np.frexp(float(np.abs(p - centre).max()) or 1.0)[1])
+    q = np.ldexp(p - centre, -exponent)
+    t_scaled = min(float(np.ldexp(tol, -exponent)), 4.0)
+    corner = (
+        corners_of(q, closed, corner_angle)
+        if corner_angle is not None
+        else np.zeros(len(q), dtype=bool)
+    )
+    chains = _chains(q, closed, corner, given)
+    vertices: list[FloatArray] = []
+    bulges: list[float] = []
+    for pts, tan, ring in chains:
+        pieces = _fit_chain(pts, tan, t_scaled, ring)
+        if ring:
+            pieces = _merge_seam(pieces)
+        if not vertices:
+            vertices.append(pieces[0].start)
+        for piece in pieces:
+            vertices.append(piece.end)
+            bulges.append(piece.bulge)
+    v = np.ldexp(np.array(vertices), exponent) + centre
+    if closed:
+        v[-1] = v[0]
+    return Arcs(v, np.array(bulges, dtype=np.float64), closed)
+
+
+def _chains(
+    q: FloatArray, closed: bool, corner: NDArray[np.bool_], given: FloatArray | None
+) -> list[tuple[FloatArray, FloatArray, bool]]:
+    """The corner-free runs of the polyline, each with its points' tangents; a closed
+    polyline without corners is one ring (its first point repeated at its end)."""
+    n = len(q)
+    if closed and not corner.any():
+        tan = estimate_tangents(q, True) if given is None else given
+        return [(np.vstack([q, q[:1]]), np.vstack([tan, tan[:1]]), True)]
+    if closed:  # start at the first corner, end there again
+        first = int(np.flatnonzero(corner)[0])
+        order = np.r_[np.arange(first, n), np.arange(first + 1)]
+        q, corner = q[order], corner[order]
+        given = None if given is None else given[order]
+    cuts = np.flatnonzero(corner)
+    bounds = [0, *[int(c) for c in cuts if 0 < c < len(q) - 1], len(q) - 1]
+    out = []
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        pts = q[a : b + 1]
+        tan = estimate_tangents(pts) if given is None else given[a : b + 1].copy()
+        if given is not None:  # a corner's given tangent is neither side's
+            if corner[a]:
+                tan[0] = estimate_tangents(pts[:3])[0]
+            if corner[b]:
+                tan[-1] = estimate_tangents(pts[-3:])[-1]
+        out.append((pts, tan, False))
+    return out
+
+
+def fit_chains(
+    chains: Sequence[tuple[ArrayLike, ArrayLike]], tolerance: float, closed: bool
+) -> Arcs:
+    """Fit consecutive corner-free runs given with their unit tangents (each run's last
+    point the next one's first; corners between them), as :func:`fit_arcs` does each.
+
+    A closed curve of one run is a ring: its points do not repeat the first at the end,
+    and the chain is G1 at its start too.
+    """
+    runs = [(np.asarray(p, dtype=np.float64), _unit(np.asarray(t, dtype=np.float64)))
+            for p, t in chains]  # fmt: skip
+    every = np.vstack([p for p, _ in runs])
+    centre = every.min(axis=0) / 2 + every.max(axis=0) / 2
+    exponent = int(np.frexp(float(np.abs(every - centre).max()) or 1.0)[1])
+    t_scaled = min(float(np.ldexp(float(tolerance), -exponent)), 4.0)
+    vertices: list[FloatArray] = []
+    bulges: list[float] = []
+    ring = closed and len(runs) == 1
+    for pts, tan in runs:
+        q = np.ldexp(pts - centre, -exponent)
+        keep = np.ones(len(q), dtype=bool)
+        keep[1:] = (q[1:] != q[:-1]).any(axis=1)
+        q, tan = q[keep], tan[keep]
+        if ring:
+            if len(q) > 1 and (q[-1] == q[0]).all():
+                q, tan = q[:-1], tan[:-1]
+            q, tan = np.vstack([q, q[:1]]), np.vstack([tan, tan[:1]])
+        if len(q) < 2:
+            continue
+        pieces = _fit_chain(q, tan, t_scaled, ring)
+        if ring:
+            pieces = _merge_seam(pieces)
+        if not vertices:
+            vertices.append(pieces[0].start)
+        for piece in pieces:
+            vertices.append(piece.end)
+            bulges.append(piece.bulge)
+    if not vertices:
+        v = np.ldexp(np.ldexp(every[:1] - centre, -exponent), exponent) + centre
+        return Arcs(v, np.zeros(0), False)
+    v = np.ldexp(np.array(vertices), exponent) + centre
+    if closed:
+        v[-1] = v[0]
+    return Arcs(v, np.array(bulges, dtype=np.float64), closed)
+
+
+def deviation(arcs: Arcs, points: ArrayLike) -> float:
+    """The largest distance of a point from the curve (exact, every piece measured)."""
+    p = np.asarray(points, dtype=np.float64)[:, :2]
+    if not len(p) or not len(arcs.bulges):
+        if not len(p):
+            return 0.0
+        return float(_length(p - arcs.vertices[0]).max())
+    a, b = arcs.vertices[:-1], arcs.vertices[1:]
+    worst = 0.0
+    for lo in range(0, len(p), 4096):  # bounded memory: 4096 points times the pieces
+        chunk = p[lo : lo + 4096]
+        d = arc_distance(chunk[:, None], a[None], b[None], arcs.bulges[None]).min(axis=1)
+        worst = max(worst, float(d.max()))
+    return worst
