@@ -640,13 +640,17 @@ def _chains(
 
 
 def fit_chains(
-    chains: Sequence[tuple[ArrayLike, ArrayLike]], tolerance: float, closed: bool
+    chains: Sequence[tuple[ArrayLike, ArrayLike]],
+    tolerance: float,
+    closed: bool,
+    ring: bool | None = None,
 ) -> Arcs:
     """Fit consecutive corner-free runs given with their unit tangents (each run's last
     point the next one's first; corners between them), as :func:`fit_arcs` does each.
 
-    A closed curve of one run is a ring: its points do not repeat the first at the end,
-    and the chain is G1 at its start too.
+    A closed curve of one run is a ring (unless ``ring`` is False: a corner at its
+    start): its points need not repeat the first at the end, and the chain is G1 at its
+    start too.
     """
     runs = [(np.asarray(p, dtype=np.float64), _unit(np.asarray(t, dtype=np.float64)))
             for p, t in chains]  # fmt: skip
@@ -656,7 +660,7 @@ def fit_chains(
     t_scaled = min(float(np.ldexp(float(tolerance), -exponent)), 4.0)
     vertices: list[FloatArray] = []
     bulges: list[float] = []
-    ring = closed and len(runs) == 1
+    ring = closed and len(runs) == 1 if ring is None else ring
     for pts, tan in runs:
         q = np.ldexp(pts - centre, -exponent)
         keep = np.ones(len(q), dtype=bool)
@@ -699,3 +703,68 @@ def deviation(arcs: Arcs, points: ArrayLike) -> float:
         d = arc_distance(chunk[:, None], a[None], b[None], arcs.bulges[None]).min(axis=1)
         worst = max(worst, float(d.max()))
     return worst
+
+
+def from_path(path: object, tolerance: float) -> Arcs:
+    """Arcs and lines within ``tolerance`` of a fitted stroke's path (lines and cubics,
+    :class:`circlesub.schemes.fit.Path`), G1 where the path is, cut at its corners.
+
+    Each cubic is sampled finely enough that its polyline is within a twentieth of the
+    tolerance of it (``|B''| <= 6 max |second difference of its control points|``,
+    chord error ``<= |B''| h^2 / 8`` at parameter step ``h``), with its exact unit
+    tangents there; a line gives its two ends with its direction. The runs between
+    corners are fitted by :func:`fit_chains`.
+    """
+    from circlesub.schemes.fit import Path
+
+    assert isinstance(path, Path)
+    start = np.asarray(path.start, dtype=np.float64)
+    controls = np.asarray(path.controls, dtype=np.float64)
+    if not len(controls):
+        return Arcs(start[None].copy(), np.zeros(0), False)
+    p0 = np.vstack([start, controls[:-1, 2]])
+    c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
+    second = np.maximum(_length(p0 - 2 * c1 + c2), _length(c1 - 2 * c2 + p3))
+    chord_error = float(tolerance) / 20
+    steps = np.ceil(np.sqrt(6 * second / (8 * chord_error)))
+    steps = np.where(path.straight, 1, np.clip(steps, 4, MAX_CUBIC_SAMPLES)).astype(np.intp)
+    runs: list[tuple[FloatArray, FloatArray]] = []
+    pts: list[FloatArray] = [start[None]]
+    tan: list[FloatArray] = []
+    for k in range(len(controls)):
+        t = np.arange(steps[k] + 1, dtype=np.float64) / steps[k]
+        if path.straight[k]:
+            d = _unit(p3[k] - p0[k])
+            piece, dirs = np.vstack([p0[k], p3[k]]), np.vstack([d, d])
+        else:
+            s = 1.0 - t[:, None]
+            tt = t[:, None]
+            piece = s * s * s * p0[k] + 3 * s * s * tt * c1[k] + 3 * s * tt * tt * c2[k]
+            piece = piece + tt * tt * tt * p3[k]
+            piece[-1] = p3[k]
+            d1 = s * s * (c1[k] - p0[k]) + 2 * s * tt * (c2[k] - c1[k]) + tt * tt * (p3[k] - c2[k])
+            dirs = _unit(d1)
+            fallback = _unit(np.vstack([c2[k] - p0[k], p3[k] - c1[k]]))  # an arm of 0
+            dirs[0] = dirs[0] if _length(dirs[0]) > 0 else fallback[0]
+            dirs[-1] = dirs[-1] if _length(dirs[-1]) > 0 else fallback[1]
+        if k and path.corner[k]:  # a corner: the run so far ends here
+            runs.append((np.vstack(pts), np.vstack(tan)))
+            pts, tan = [piece[:1]], []
+        if not tan:
+            tan.append(dirs[:1])
+        pts.append(piece[1:])
+        tan.append(dirs[1:])
+    runs.append((np.vstack(pts), np.vstack(tan)))
+    closed = bool(path.closed)
+    if closed and len(runs) > 1 and not bool(path.corner[0]):
+        # The path's start is no corner: its first and last runs are one across it.
+        first, last = runs[0], runs[-1]
+        runs = [(np.vstack([last[0], first[0][1:]]), np.vstack([last[1], first[1][1:]])),
+                *runs[1:-1]]  # fmt: skip
+    if closed and len(runs) == 1 and bool(path.corner[0]):
+        return fit_chains(runs, tolerance, closed=True, ring=False)
+    return fit_chains(runs, tolerance, closed)
+
+
+#: The most points a cubic is sampled at for :func:`from_path`.
+MAX_CUBIC_SAMPLES = 4096

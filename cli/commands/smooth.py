@@ -41,6 +41,10 @@ the stroke turns by more than --corner-angle degrees (default 60) within a windo
 of 3 T (and twice that); straight runs at least 30 T long whose points spread about
 a line no more than the jitter does become L segments.
 
+--path-style arcs writes circular arcs and lines (SVG A and L, G1 but at corners):
+the strokes are fitted within T/2, then their curves written as the fewest arcs
+within what the fit left of T; the promise both ways is measured on the arcs.
+
 SVG in, SVG out: the input document byte for byte but the fitted elements' geometry
 (paths, polylines, polygons; circles, ellipses, rects and lines kept). T is in document
 units (transforms applied); curves are sampled, not read as their end points.
@@ -85,6 +89,12 @@ def refine_only(keys: list[str]) -> list[str]:
     metavar="DEG",
     help="A turn sharper than this (degrees) is a corner.",
 )
+@click.option(
+    "--path-style",
+    type=click.Choice(["cubic", "arcs"]),
+    help="SVG curves as cubic Bezier segments and lines (default), or as circular arcs "
+    "and lines (A and L; for cutters and CAM), within --tolerance both ways.",
+)
 @curvature_option
 @output_format_option
 @jobs_option
@@ -104,6 +114,7 @@ def smooth(
     diff: bool,
     tolerance: float | None,
     corner_angle: float,
+    path_style: str | None,
     curvature_path: str | None,
     output_format: str | None,
     jobs: int,
@@ -146,11 +157,21 @@ def smooth(
         check=check,
         diff=diff,
     )
-    ignored = refine_only(config.file_keys())
+    keys = config.file_keys()
+    ignored = refine_only(keys)
+    styled = any(k == "output.path_style" or k.startswith("output.path_style.") for k in keys)
+    if styled and config.path_style in SMOOTH_STYLES:  # smooth reads cubic and arcs
+        ignored = [k for k in ignored if k != "output.path_style"]
+        path_style = path_style or config.path_style
     if ignored:
         from circlesub.jobs.reporter import Reporter
 
         Reporter.of(job).warn(
             f"{config_path}: smooth does not read {', '.join(ignored)} (refine's keys): ignored"
         )
-    runner.run(job, config, functools.partial(smoothing.share, corner_angle))
+    share = functools.partial(smoothing.share, corner_angle, path_style=path_style or "cubic")
+    runner.run(job, config, share)
+
+
+#: The ``output.path_style`` values smooth writes (polyline is refine's alone).
+SMOOTH_STYLES = ("cubic", "arcs")

@@ -256,6 +256,8 @@ def write(origin: object, fits: list[Any], precision: int) -> bytes:
     :func:`circlesub.schemes.smooth_stroke`, in document coordinates; ``precision``
     decimals are of document units (more in user units that a transform enlarges).
     """
+    from circlesub.schemes.arcs import Arcs
+
     assert isinstance(origin, SmoothSource)
     edits: list[tuple[int, int, bytes]] = []
     for item in origin.elements:
@@ -265,8 +267,11 @@ def write(origin: object, fits: list[Any], precision: int) -> bytes:
                 parts.append(f"M{exact(start)}" + (" Z" if closed else ""))
                 continue
             segs = fits[stroke]
-            ends = apply(item.inverse, np.vstack([segs.start, segs.controls.reshape(-1, 2)]))
             digits = precision + item.digits
+            if isinstance(segs, Arcs):
+                parts.append(arc_path(segs, digits, item.inverse))
+                continue
+            ends = apply(item.inverse, np.vstack([segs.start, segs.controls.reshape(-1, 2)]))
             parts.append(path_data(ends[0], ends[1:], segs.straight, segs.closed, digits))
         edits.extend(tag_edits(origin.data, item.shaped, {"d": " ".join(parts)}))
     return splice(origin.data, edits)
@@ -292,6 +297,45 @@ def path_data(
     if closed:
         parts.append("Z")
     return " ".join(parts)
+
+
+def arc_path(arcs: Any, precision: int, inverse: NDArray[np.float64] | None = None) -> str:
+    """``M x,y A rx,ry rot large sweep x,y L x,y ... [Z]`` for one stroke's arcs
+    (:class:`circlesub.schemes.arcs.Arcs`, document coordinates), mapped by ``inverse``
+    (the element's inverse CTM) into its user coordinates when given.
+
+    An affine map sends a circle to an ellipse: with the map's linear part ``A`` (SVD
+    ``A = U S V^T``), a circle of radius ``r`` becomes the ellipse of semi-axes
+    ``r s1, r s2`` along ``U``'s columns, written as ``A``'s rotation in degrees; a
+    reflection (``det A < 0``) flips the sweep. A similarity (the usual case) keeps
+    circles circles, rotation 0.
+    """
+    from circlesub.io.writers import arc_path_data
+    from circlesub.schemes.arcs import Arcs
+
+    if inverse is None or np.array_equal(inverse, np.eye(3)):
+        return arc_path_data([arcs], precision)[0]
+    linear = inverse[:2, :2]
+    vertices = apply(inverse, arcs.vertices)
+    big, small = numerics.singular_values_2x2(linear)
+    det = float(linear[0, 0] * linear[1, 1] - linear[0, 1] * linear[1, 0])
+    bulges = -arcs.bulges if det < 0 else arcs.bulges
+    mapped = Arcs(vertices, bulges, arcs.closed)
+    if big - small <= 1e-12 * big:  # a similarity: circles stay circles
+        return arc_path_data([mapped], precision)[0]
+    # The ellipse's major axis: U's first column, the eigenvector of A A^T for s1^2.
+    aat = numerics.matmul(linear, linear.T)
+    a, b, d = float(aat[0, 0]), float(aat[0, 1]), float(aat[1, 1])
+    big2 = big * big
+    axis = np.array([b, big2 - a]) if abs(b) > 0 or big2 - a != 0 else np.array([1.0, 0.0])
+    if not np.any(axis):
+        axis = np.array([big2 - d, b]) if np.any([big2 - d, b]) else np.array([1.0, 0.0])
+    rotation = float(numerics.atan2_turns(axis[1], axis[0])) * 360.0
+    radii = arcs.radii()
+    return arc_path_data(
+        [mapped], precision, radii=np.column_stack([radii * big, radii * small]),
+        rotation=rotation,
+    )[0]  # fmt: skip
 
 
 _HREF = ("href", "{http://www.w3.org/1999/xlink}href")

@@ -435,18 +435,26 @@ def _arc_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None
 ARC_CORNER = 30.0
 
 
-def arc_path_data(chains: Sequence[Arcs], precision: int) -> list[str]:
+def arc_path_data(
+    chains: Sequence[Arcs],
+    precision: int,
+    *,
+    radii: NDArray[np.float64] | None = None,
+    rotation: float = 0.0,
+) -> list[str]:
     """``M x,y A r,r 0 large sweep x,y L x,y ... [Z]`` per curve.
 
     A piece whose sagitta is below half the last written decimal (at ``precision``) is
     written as a line (``L``): at that precision it is one, and its radius could be any
     huge number. The radius is ``chord (1 + b^2) / (4 |b|)``; ``large`` is ``|b| > 1``,
     ``sweep`` is 1 where ``b > 0`` (counter-clockwise in the coordinates as written,
-    SVG's positive angle direction).
+    SVG's positive angle direction). ``radii`` ``(K, 2)`` and ``rotation`` (degrees)
+    write the pieces as elliptical arcs instead (one curve: an affinely mapped one).
     """
     from circlesub.io.numfmt import format_fixed_list
 
     half_unit = 0.5 * 10.0 ** (-precision)
+    turn = format_number(rotation, min(precision, 6)) if radii is not None else "0"
     out = []
     for arcs in chains:
         v, b = arcs.vertices, arcs.bulges
@@ -455,14 +463,16 @@ def arc_path_data(chains: Sequence[Arcs], precision: int) -> list[str]:
         arc = np.abs(b) * chord / 2 >= half_unit
         safe = np.where(arc, np.abs(b), 1.0)
         radius = np.where(arc, chord * (1 + safe * safe) / (4 * safe), 0.0)
-        numbers = format_fixed_list(np.concatenate([v.reshape(-1), radius]), precision)
-        pairs = [f"{x},{y}" for x, y in zip(numbers[0 : 2 * len(v) : 2], numbers[1 : 2 * len(v) : 2], strict=True)]
-        radii = numbers[2 * len(v) :]
+        axes = np.column_stack([radius, radius]) if radii is None else radii
+        numbers = format_fixed_list(np.concatenate([v.reshape(-1), axes.reshape(-1)]), precision)
+        cut = 2 * len(v)
+        pairs = [f"{x},{y}" for x, y in zip(numbers[0:cut:2], numbers[1:cut:2], strict=True)]
+        sizes = [f"{x},{y}" for x, y in zip(numbers[cut::2], numbers[cut + 1 :: 2], strict=True)]
         parts = [f"M {pairs[0]}"] if len(pairs) else []
         for k, (is_arc, bulge) in enumerate(zip(arc.tolist(), b.tolist(), strict=True)):
             if is_arc:
                 flags = f"{int(abs(bulge) > 1)} {int(bulge > 0)}"
-                parts.append(f"A {radii[k]},{radii[k]} 0 {flags} {pairs[k + 1]}")
+                parts.append(f"A {sizes[k]} {turn} {flags} {pairs[k + 1]}")
             else:
                 parts.append(f"L {pairs[k + 1]}")
         if arcs.closed and len(b):

@@ -63,6 +63,8 @@ def share(
     tolerant: bool,
     reporter: Reporter,
     add: Callable[[str, Content], None],
+    *,
+    path_style: str = "cubic",
 ) -> list[str]:
     """Smooth's :data:`~circlesub.jobs.runner.Share` (with ``corner_angle`` given, by
     :func:`functools.partial`): each input of ``part`` read, fitted and rendered by
@@ -73,8 +75,9 @@ def share(
         for source, target in items:
             failures.attempt(
                 functools.partial(
-                    smooth_input, source, target, job, config, corner_angle, reporter, add
-                )
+                    smooth_input, source, target, job, config, corner_angle, reporter, add,
+                    path_style=path_style,
+                )  # fmt: skip
             )
     return failures.failed
 
@@ -87,6 +90,8 @@ def smooth_input(
     corner_angle: float,
     reporter: Reporter,
     add: Callable[[str, Content], None],
+    *,
+    path_style: str = "cubic",
 ) -> None:
     """Read, fit and render one input; its outputs given to ``add`` only once all of
     them are made (a failed input adds none)."""
@@ -100,7 +105,7 @@ def smooth_input(
     document = read(source, job, config, reporter, svg_reader=svg_reader)
     points = sum(len(p.points) for p in document.polylines)
     memory.check(points, memory.SMOOTH, document.source, "input points", "split the input")
-    fitted = fit_document(document, config, corner_angle)
+    fitted = fit_document(document, config, corner_angle, path_style)
     refined = _refined(document, fitted)
     fmt = output_format(path, job)
     text: bytes | Pieces
@@ -136,12 +141,16 @@ def _tolerance(config, polyline_id: str) -> float:
     return float(tolerance)
 
 
-def fit_document(document, config, corner_angle: float) -> _Fitted:
+def fit_document(document, config, corner_angle: float, path_style: str = "cubic") -> _Fitted:
     """Fit every polyline of ``document`` with its effective settings, all in one
-    :func:`~circlesub.schemes.smooth_strokes` call (each result as if alone)."""
+    :func:`~circlesub.schemes.smooth_strokes` call (each result as if alone).
+
+    With ``path_style`` arcs, the strokes are fitted at :data:`ARC_SHARE` of their
+    tolerance and the fitted paths then written as arcs and lines within what is left
+    of it (:func:`_arcs_of`); the promise is measured on the arcs themselves."""
     import numpy as np
 
-    from circlesub.io.smoothdoc import path_data
+    from circlesub.io.smoothdoc import arc_path, path_data
     from circlesub.jobs.refining import resolve_closed
     from circlesub.schemes import Parameters, SchemeError, smooth_strokes
 
@@ -171,6 +180,16 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             closed=flags,
             params=Parameters(corner_angle=corner_angle),
         )
+        halves = (
+            smooth_strokes(
+                inputs,
+                [ARC_SHARE * t for t in tolerances],
+                closed=flags,
+                params=Parameters(corner_angle=corner_angle),
+            )
+            if path_style == "arcs"
+            else results
+        )
     except SchemeError as e:
         poly = polys[e.polyline or 0]  # smooth_strokes names the stroke
         raise DataError(
@@ -179,7 +198,9 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
     if refused is not None:
         raise refused
     paths, fits, points, closed, reports = [], [], [], [], []
-    for poly, pts, tolerance, result in zip(polys, inputs, tolerances, results, strict=True):
+    for poly, pts, tolerance, result, half, shut in zip(
+        polys, inputs, tolerances, results, halves, flags, strict=True
+    ):
         path = result.path
         if max(result.deviation, result.stray) > tolerance:  # the fitter's own guarantee
             raise DataError(
@@ -188,6 +209,21 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
                 "the stroke); nothing written",
                 poly.where or document.source,
             )
+        if path_style == "arcs":
+            arcs, deviation, stray = _arcs_of(
+                poly, pts, shut, tolerance, (half, result), document.source
+            )
+            paths.append(arc_path(arcs, config.precision))
+            fits.append(arcs)
+            points.append(_arc_points(arcs))
+            closed.append(arcs.closed)
+            reports.append(
+                f"polyline {poly.id!r}: {_count(len(pts), 'point')} -> "
+                f"{_count(arcs.arc_count, 'arc')} and {_count(arcs.line_count, 'line')}, "
+                f"largest distance of an input point from the curve {deviation:.3g}, "
+                f"of the curve from the stroke {stray:.3g} (tolerance {tolerance:g})"
+            )
+            continue
         paths.append(path_data(path.start, path.controls, path.straight, path.closed,
                                config.precision))  # fmt: skip
         fits.append(path)
@@ -201,6 +237,86 @@ def fit_document(document, config, corner_angle: float) -> _Fitted:
             f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
         )
     return _Fitted(paths, fits, points, closed, reports)
+
+
+#: The share of smooth's tolerance that the cubic fit gets under ``--path-style arcs``;
+#: the arcs get the rest (at least as much).
+ARC_SHARE = 0.5
+#: Points per arc of the arcs' curve for CSV/JSON output and the curvature table.
+ARC_SAMPLES = 16
+#: Arc tolerances tried, as shares of what the cubic fit leaves, before giving up.
+ARC_TRIES = (1.0, 0.5, 0.25)
+#: Points sampled along the arcs per tolerance of their length, to measure the stray.
+STRAY_DENSITY = 20
+
+
+def _arcs_of(poly, pts, closed: bool, tolerance: float, fits, source: str):
+    """The fitted path as arcs and lines within ``tolerance`` of the stroke both ways,
+    and the two distances measured on them: every input point's distance from the arcs
+    (exact), and the arcs' distance from the stroke (sampled every twentieth of the
+    tolerance, plus the most a point between samples can be farther).
+
+    ``fits`` are the stroke's fits at :data:`ARC_SHARE` of the tolerance and at all of
+    it: the arcs of each within what it leaves of the tolerance, the fewer kept (a
+    stroke that the whole tolerance makes a circle is that circle's two arcs; a pen
+    trace is fewer arcs from the closer fit)."""
+    from circlesub.schemes.arcs import from_path
+
+    best = None
+    deviation = stray = float("inf")
+    for result in fits:
+        left = tolerance - max(result.deviation, result.stray)
+        if not left > 0:
+            continue
+        for share in ARC_TRIES:
+            arcs = from_path(result.path, share * left)
+            deviation, stray = _promise(arcs, pts, closed, tolerance)
+            if max(deviation, stray) <= tolerance:
+                if best is None or len(arcs.bulges) < len(best[0].bulges):
+                    best = (arcs, deviation, stray)
+                break
+    if best is not None:
+        return best
+    raise DataError(
+        f"polyline {poly.id!r}: the arcs break the tolerance {tolerance:g} (input point "
+        f"{deviation:.3g} from the arcs, arcs {stray:.3g} from the stroke); nothing written",
+        poly.where or source,
+    )
+
+
+def _promise(arcs, pts, closed: bool, tolerance: float) -> tuple[float, float]:
+    """Input points' largest distance from ``arcs``, and a bound on the arcs' largest
+    distance from the stroke's polyline (closed: round to its start)."""
+    import numpy as np
+    import shapely
+
+    from circlesub.schemes.arcs import deviation as point_deviation
+
+    deviation = point_deviation(arcs, pts)
+    ring = np.vstack([pts, pts[:1]]) if closed and len(pts) > 2 else pts
+    if len(ring) < 2 or not len(arcs.bulges):
+        return deviation, deviation
+    v = arcs.vertices
+    gap = v[1:] - v[:-1]
+    chord = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
+    # An arc of at most 270 degrees is at most 3.34 times its chord long (3 pi / 4 over
+    # sin(135 deg)); its samples at equal steps of its bulge are at most 1.6 times
+    # farther apart than even ones.
+    longest = float(3.34 * chord.max())
+    count = int(min(max(np.ceil(STRAY_DENSITY * longest / tolerance), 2), 4096))
+    samples = arcs.sample(count)
+    step = 1.6 * longest / count
+    line = shapely.linestrings(ring)
+    shapely.prepare(line)
+    far = float(shapely.distance(shapely.points(samples), line).max())
+    return deviation, far + step / 2
+
+
+def _arc_points(arcs):
+    """The arcs' curve as points: :data:`ARC_SAMPLES` per piece (a closed curve without
+    the repeat of its start)."""
+    pts = arcs.sample(ARC_SAMPLES)
+    return pts[:-1] if arcs.closed and len(pts) > 1 else pts
 
 
 def _count(n: int, what: str) -> str:
