@@ -502,7 +502,7 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
             if got is not None:
                 options.append((float(e - s), 0, got, e))
         bulge = bulge_of(np.broadcast_to(here, ahead.shape), np.broadcast_to(towards, ahead.shape), ahead)
-        ends = _end_tangent(np.broadcast_to(here, ahead.shape), ahead, np.nan_to_num(bulge))
+        ends = _end_tangent(np.broadcast_to(here, ahead.shape), ahead, np.clip(np.nan_to_num(bulge), -1e3, 1e3))
         agrees = (np.abs(_cross(ends, tangent[s + 1 :])) <= slack) & (_dot(ends, tangent[s + 1 :]) > 0)
         if ring:
             agrees[-1] = False  # the seam: a biarc, exactly G1

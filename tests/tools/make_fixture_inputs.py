@@ -219,3 +219,26 @@ write("stdin-stdout", "input.csv", csv_rows(shapes))
 write("output-csv", "input.csv", csv_rows(shapes))
 write("output-json", "input.csv", csv_rows(shapes))
 write("overrides", "input.csv", csv_rows({"first": arc, "second": arc[::-1] + [0, 3]}))  # noqa: RUF005
+
+# Arcs (--path-style arcs): five unevenly spaced points of a circle (radius 40, centre
+# (50, 50)), refined and written as that circle's two arcs; a rounded rectangle (60 x 40,
+# corner radius 8) drawn as points along its edges and corners, written as 4 lines and
+# 4 arcs; and the sketch-demo drawing smoothed into arcs and lines.
+arcs_t = np.array([0.1, 1.2, 2.0, 3.9, 5.1])
+write("arcs-circle", "input.csv",
+      csv_rows({"circle": np.column_stack((np.cos(arcs_t), np.sin(arcs_t))) * 40 + 50},
+               exact=True))  # fmt: skip
+corner_t = np.linspace(0, 0.5 * np.pi, 7)
+quarter = np.column_stack((np.cos(corner_t), np.sin(corner_t))) * 8
+corners = []
+for k, (cx, cy) in enumerate([(52, 32), (8, 32), (8, 8), (52, 8)]):  # counter-clockwise
+    c, s = [(1, 0), (0, 1), (-1, 0), (0, -1)][k]  # the quarter turned by k right angles
+    corners.append(np.column_stack((c * quarter[:, 0] - s * quarter[:, 1],
+                                    s * quarter[:, 0] + c * quarter[:, 1])) + [cx, cy])  # fmt: skip
+rounded_pts = []
+for k in range(4):  # each corner, then its straight edge to the next, a point every 4
+    end, start_next = corners[k][-1], corners[(k + 1) % 4][0]
+    edge = np.linspace(0, 1, round(float(np.hypot(*(start_next - end))) / 4) + 1)[1:-1]
+    rounded_pts += [corners[k], end + edge[:, None] * (start_next - end)]
+write("arcs-rounded-rect", "input.csv", csv_rows({"rounded": np.vstack(rounded_pts)}, exact=True))
+write("arcs-smooth", "input.svg", sketch)
