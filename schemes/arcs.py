@@ -14,11 +14,12 @@ pair with equal tangent lengths ``d`` at both ends is taken. Its junction tangen
 along the line between the two tangent points, and when the two tangents belong to one
 circle through both points the pair is that circle (one arc).
 
-1. **Tangents** at the points (:func:`estimate_tangents`): at each point the mean of the
-   two one-sided tangents, each the tangent there of the circle through the point and
-   its next two neighbours on one side. Each is exact on a circle and on a line, and so
-   is their mean; where a line meets an arc tangentially (a rounded rectangle) both are
-   exact at the meeting point too, where the circle through its two neighbours is not.
+1. **Tangents** at the points (:func:`estimate_tangents`): at each point, of three
+   estimates (the tangent there of the circle through it and its two neighbours, and of
+   the circles through it and its next two on either side) the mean of the two that
+   agree best. Each is exact on a circle and on a line; where a line meets an arc
+   tangentially (a rounded rectangle) two of them are exact at the meeting point and at
+   its neighbours, where one circle of three points takes in both line and arc.
 2. **Greedy spans.** From the current start (a point, with the tangent the chain has
    there), the farthest end point is searched (doubling, then bisection over the end
    index) for each kind of piece: a line along the tangent; one arc; a biarc ending with
@@ -243,11 +244,11 @@ def _segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray
 def estimate_tangents(points: ArrayLike, closed: bool = False) -> FloatArray:
     """Unit tangents at the points of one polyline (direction of travel).
 
-    At each point, the mean of its two one-sided tangents: the tangent there of the
-    circle through it and its next two points, and of the circle through it and its two
-    points before. Each circle tangent is the Bessel tangent of the middle point
-    (:func:`circlesub.schemes.bezier.tangents`, exact on a circle) mirrored in the chord.
-    At open ends, the one side there is.
+    At each point, of the tangents there of three circles (through it and its two
+    neighbours: the Bessel tangent of :func:`circlesub.schemes.bezier.tangents`; through
+    it and its next two; through it and its two before: a neighbour's Bessel tangent
+    mirrored in the chord between them), the mean of the two that agree best. At open
+    ends, the one circle there is.
     """
     from circlesub.schemes.bezier import tangents
 
@@ -273,8 +274,19 @@ def estimate_tangents(points: ArrayLike, closed: bool = False) -> FloatArray:
         # own Bessel tangent stands for the side that has no circle of three.
         forward[-2:] = bessel[-2:]
         backward[:2] = bessel[:2]
-    mean = _unit(forward + backward)
-    good = _length(mean) > 0.5  # the two sides do not nearly cancel
+    # Of the three estimates (forward, centred, backward) the two that agree best: where a
+    # line meets an arc, the point itself has both one-sided ones exact, and its
+    # neighbours the centred one and the one on their own side.
+    d_fb = _length(forward - backward)
+    d_fc = _length(forward - bessel)
+    d_cb = _length(bessel - backward)
+    pair = np.where(
+        ((d_fb <= d_fc) & (d_fb <= d_cb))[:, None],
+        forward + backward,
+        np.where((d_fc <= d_cb)[:, None], forward + bessel, bessel + backward),
+    )
+    mean = _unit(pair)
+    good = _length(mean) > 0.5  # the two do not nearly cancel
     out = np.where(good[:, None], mean, bessel)
     if not closed:
         out[0], out[-1] = bessel[0], bessel[-1]
@@ -582,10 +594,11 @@ def fit_arcs(
         return Arcs(v.copy(), np.zeros(max(len(v) - 1, 0)), closed and len(v) > 0)
     if closed and len(p) == 2:
         closed = False
-    # Work in coordinates moved to the middle and scaled by a power of two: exact.
-    centre = p.min(axis=0) / 2 + p.max(axis=0) / 2
-    exponent = int(np.frexp(float(np.abs(p - centre).max()) or 1.0)[1])
-    q = np.ldexp(p - centre, -exponent)
+    # Work in coordinates scaled by a power of two into [-1, 1]: exact both ways, so
+    # the vertices that are input points come out as they went in.
+    centre = np.zeros(2)
+    exponent = int(np.frexp(float(np.abs(p).max()) or 1.0)[1])
+    q = np.ldexp(p, -exponent)
     t_scaled = min(float(np.ldexp(tol, -exponent)), 4.0)
     corner = (
         corners_of(q, closed, corner_angle)
@@ -655,8 +668,8 @@ def fit_chains(
     runs = [(np.asarray(p, dtype=np.float64), _unit(np.asarray(t, dtype=np.float64)))
             for p, t in chains]  # fmt: skip
     every = np.vstack([p for p, _ in runs])
-    centre = every.min(axis=0) / 2 + every.max(axis=0) / 2
-    exponent = int(np.frexp(float(np.abs(every - centre).max()) or 1.0)[1])
+    centre = np.zeros(2)  # scaled by a power of two alone: exact (as in fit_arcs)
+    exponent = int(np.frexp(float(np.abs(every).max()) or 1.0)[1])
     t_scaled = min(float(np.ldexp(float(tolerance), -exponent)), 4.0)
     vertices: list[FloatArray] = []
     bulges: list[float] = []

@@ -1,0 +1,93 @@
+"""``--path-style arcs`` on the command line: refine and smooth write SVG arcs and lines."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+from click.testing import CliRunner
+
+from circlesub.main import cli
+
+FIXTURES = Path(__file__).resolve().parents[2] / "fixtures"
+CIRCLE = "x,y\n1,0\n0,1\n-1,0\n0,-1\n"
+
+
+def run(*args: str, stdin: str | None = None):
+    return CliRunner().invoke(cli, list(args), input=stdin)
+
+
+def path_data(svg: str) -> list[str]:
+    return re.findall(r' d="([^"]*)"', svg)
+
+
+def test_refine_writes_a_circle_as_its_two_arcs() -> None:
+    got = run("refine", "-", "--closed", "--depth", "3", "--path-style", "arcs",
+              "--tolerance", "0.001", "--precision", "4", stdin=CIRCLE)  # fmt: skip
+    assert got.exit_code == 0, got.output
+    (d,) = path_data(got.stdout)
+    assert d == (
+        "M 1.0000,0.0000 A 1.0000,1.0000 0 1 1 0.0000,-1.0000 "
+        "A 1.0000,1.0000 0 0 1 1.0000,0.0000 Z"
+    )
+
+
+def test_arcs_need_a_tolerance_as_cubic_does() -> None:
+    for style in ("cubic", "arcs"):
+        got = run("refine", "-", "--path-style", style, stdin=CIRCLE)
+        assert got.exit_code == 2
+        assert f"path_style {style} needs a tolerance" in got.stderr
+
+
+def test_3d_input_with_arcs_is_one_error_line_naming_the_file(tmp_path: Path) -> None:
+    src = tmp_path / "tilted.csv"
+    src.write_text("x,y,z\n1,0,0\n0,1,0.5\n-1,0,1\n")
+    out = tmp_path / "out.svg"
+    got = run("refine", str(src), "--path-style", "arcs", "--tolerance", "0.1", "-o", str(out))
+    assert got.exit_code != 0 and not out.exists()
+    lines = got.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(src) in lines[0] and "2-d" in lines[0]
+    assert "Traceback" not in got.output
+
+
+def test_smooth_arcs_keep_the_promise_both_ways(tmp_path: Path) -> None:
+    import shapely
+
+    from circlesub.io.readers import Limits, read_document
+
+    src = FIXTURES / "smooth-circle" / "input.svg"
+    out = tmp_path / "arcs.svg"
+    got = run("smooth", str(src), "--tolerance", "1", "--path-style", "arcs", "-v",
+              "-o", str(out))  # fmt: skip
+    assert got.exit_code == 0, got.output
+    assert "2 arcs and 0 lines" in got.stderr
+    (d,) = [x for x in path_data(out.read_text()) if x.startswith("M")]
+    assert d.count("A ") == 2 and "C " not in d
+    given = read_document(src.name, src.read_bytes(), None, limits=Limits()).document
+    from circlesub.io.smoothdoc import read_strokes
+
+    drawn = read_strokes("a.svg", out.read_bytes(), tolerance_for=lambda _: 1.0,
+                         limits=Limits()).document  # fmt: skip
+    (before,), (after,) = given.polylines, drawn.polylines
+    # smooth's reader samples the written arcs to 1/20 of the tolerance; the promise
+    # (tolerance 1) is measured against that polyline, the sampling's error (0.05) and
+    # the written precision (6 decimals) the margin.
+    curve = shapely.linestrings(np.vstack([after.points, after.points[:1]]))
+    stroke = shapely.linestrings(np.vstack([before.points, before.points[:1]]))
+    assert float(shapely.distance(shapely.points(before.points), curve).max()) <= 1 + 0.05
+    assert float(shapely.distance(shapely.points(after.points), stroke).max()) <= 1 + 0.05
+
+
+def test_smooth_default_is_cubic_and_the_config_key_is_read(tmp_path: Path) -> None:
+    src = FIXTURES / "smooth-circle" / "input.svg"
+    plain = run("smooth", str(src), "--tolerance", "1", "-o", "-")
+    cubic = run("smooth", str(src), "--tolerance", "1", "--path-style", "cubic", "-o", "-")
+    assert plain.exit_code == cubic.exit_code == 0 and plain.stdout == cubic.stdout
+    config = tmp_path / "c.yaml"
+    config.write_text("tolerance: 1\noutput: {path_style: arcs}\n")
+    arcs = run("smooth", str(src), "-c", str(config), "-o", "-")
+    assert arcs.exit_code == 0 and " A " in arcs.stdout and "warning" not in arcs.stderr
+    config.write_text("tolerance: 1\noutput: {path_style: polyline}\n")
+    kept = run("smooth", str(src), "-c", str(config), "-o", "-")
+    assert kept.stdout == plain.stdout and "output.path_style" in kept.stderr
