@@ -44,6 +44,7 @@ lose no precision and a line is an arc of bulge 0.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -460,6 +461,12 @@ def _agree(a: FloatArray, b: FloatArray, tol: float) -> NDArray[np.bool_]:
     return (np.abs(_cross(a, b)) <= tol) & (_dot(a, b) > 0)
 
 
+#: The pieces from the current start to an end index (None: there are none).
+Maker = Callable[[int], "list[_Piece] | None"]
+#: Whether they fit.
+Test = Callable[[int], bool]
+
+
 def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> list[_Piece]:
     """Greedy G1 pieces along points ``p`` with unit tangents ``tangent``. ``ring``:
     ``p[-1] == p[0]`` closes a ring, where the chain must end with its first tangent
@@ -467,39 +474,49 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
     last = len(p) - 1
     pieces: list[_Piece] = []
     at, direction, s = p[0].copy(), tangent[0].copy(), 0
+
+    def makers(
+        here: FloatArray, towards: FloatArray, s: int
+    ) -> tuple[Maker, Maker, Maker, Test, Test, Test]:
+        """The three kinds of piece from ``here`` along ``towards`` (point ``s``)."""
+
+    def line(e: int) -> list[_Piece] | None:
+        along = float(_dot(p[e] - here, towards))
+        if not along > 0:
+            return None
+        if e == last:  # the end point itself: only where the line is the tangent
+            c = _unit(p[e] - here)
+            slack = COCIRCULAR if ring else min(tol / along, SINGLE_SLACK)
+            if not _agree(c, towards, slack):
+                return None
+            if ring and not _agree(c, tangent[last], COCIRCULAR):
+                return None
+            return [_Piece(here, p[e].copy(), 0.0)]
+        return [_Piece(here, here + along * towards, 0.0)]
+
+    def single(e: int) -> list[_Piece] | None:
+        bulge = float(bulge_of(here, towards, p[e]))
+        if not abs(bulge) <= MAX_BULGE:
+            return None
+        return [_Piece(here, p[e].copy(), bulge)]
+
+    def biarc(e: int) -> list[_Piece] | None:
+        return _biarc(here, towards, p[e].copy(), tangent[e])
+
+    def fits(make: Callable[[int], list[_Piece] | None]) -> Callable[[int], bool]:
+        def ok(e: int) -> bool:
+            got = make(e)
+            return got is not None and _fits(got, np.vstack([here[None], p[s + 1 : e + 1]]), tol)
+
+        return ok
+
+        return line, single, biarc, fits(line), fits(single), fits(biarc)
+
     while s < last:
-        here, towards = at, direction  # bound now: the closures below read these
-
-        def line(e: int) -> list[_Piece] | None:
-            along = float(_dot(p[e] - here, towards))
-            if not along > 0:
-                return None
-            if e == last:  # the end point itself: only where the line is the tangent
-                c = _unit(p[e] - here)
-                slack = COCIRCULAR if ring else min(tol / along, SINGLE_SLACK)
-                if not _agree(c, towards, slack):
-                    return None
-                if ring and not _agree(c, tangent[last], COCIRCULAR):
-                    return None
-                return [_Piece(here, p[e].copy(), 0.0)]
-            return [_Piece(here, here + along * towards, 0.0)]
-
-        def single(e: int) -> list[_Piece] | None:
-            bulge = float(bulge_of(here, towards, p[e]))
-            if not abs(bulge) <= MAX_BULGE:
-                return None
-            return [_Piece(here, p[e].copy(), bulge)]
-
-        def biarc(e: int) -> list[_Piece] | None:
-            return _biarc(here, towards, p[e].copy(), tangent[e])
-
-        def fits(make: Callable[[int], list[_Piece] | None]) -> Callable[[int], bool]:
-            def ok(e: int) -> bool:
-                got = make(e)
-                return got is not None and _fits(got, np.vstack([here[None], p[s + 1 : e + 1]]), tol)
-
-            return ok
-
+        here, towards = at, direction
+        make_line, make_single, make_biarc, fit_line, fit_single, fit_biarc = makers(
+            here, towards, s
+        )
         ahead = p[s + 1 :]
         chord = np.maximum(_length(ahead - here), tol)
         slack = np.minimum(tol / chord, SINGLE_SLACK)
@@ -508,28 +525,34 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
         on_line = (np.abs(_cross(towards, tangent[s + 1 :])) <= slack) & (
             _dot(towards, tangent[s + 1 :]) > 0
         )
-        e = _agreeing(_reach(fits(line), s, last), s, on_line, fits(line))
+        e = _agreeing(_reach(fit_line, s, last), s, on_line, fit_line)
         if e > s:
-            got = line(e)
+            got = make_line(e)
             if got is not None:
                 options.append((float(e - s), 0, got, e))
-        bulge = bulge_of(np.broadcast_to(here, ahead.shape), np.broadcast_to(towards, ahead.shape), ahead)
-        ends = _end_tangent(np.broadcast_to(here, ahead.shape), ahead, np.clip(np.nan_to_num(bulge), -1e3, 1e3))
-        agrees = (np.abs(_cross(ends, tangent[s + 1 :])) <= slack) & (_dot(ends, tangent[s + 1 :]) > 0)
+        bulge = bulge_of(
+            np.broadcast_to(here, ahead.shape), np.broadcast_to(towards, ahead.shape), ahead
+        )
+        ends = _end_tangent(
+            np.broadcast_to(here, ahead.shape), ahead, np.clip(np.nan_to_num(bulge), -1e3, 1e3)
+        )
+        agrees = (np.abs(_cross(ends, tangent[s + 1 :])) <= slack) & (
+            _dot(ends, tangent[s + 1 :]) > 0
+        )
         if ring:
             agrees[-1] = False  # the seam: a biarc, exactly G1
-        e = _agreeing(_reach(fits(single), s, last), s, agrees, fits(single))
+        e = _agreeing(_reach(fit_single, s, last), s, agrees, fit_single)
         if e > s:
-            got = single(e)
+            got = make_single(e)
             if got is not None:
                 options.append((float(e - s), 1, got, e))
-        e = _reach(fits(biarc), s, last)
+        e = _reach(fit_biarc, s, last)
         if e > s:
-            got = biarc(e)
+            got = make_biarc(e)
             if got is not None:
                 options.append(((e - s) / len(got), 2, got, e))
         if not options:  # one span that nothing keeps within tol: the best there is
-            got = biarc(s + 1) or [_Piece(here, p[s + 1].copy(), 0.0)]
+            got = make_biarc(s + 1) or [_Piece(here, p[s + 1].copy(), 0.0)]
             options.append((1.0, 3, got, s + 1))
         # Most points per arc; ties: a line, then one arc, then a biarc.
         _, kind, chosen, s = max(options, key=lambda o: (o[0], -o[1]))
@@ -640,7 +663,7 @@ def _chains(
     cuts = np.flatnonzero(corner)
     bounds = [0, *[int(c) for c in cuts if 0 < c < len(q) - 1], len(q) - 1]
     out = []
-    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+    for a, b in itertools.pairwise(bounds):
         pts = q[a : b + 1]
         tan = estimate_tangents(pts) if given is None else given[a : b + 1].copy()
         if given is not None:  # a corner's given tangent is neither side's

@@ -75,9 +75,16 @@ def share(
         for source, target in items:
             failures.attempt(
                 functools.partial(
-                    smooth_input, source, target, job, config, corner_angle, reporter, add,
+                    smooth_input,
+                    source,
+                    target,
+                    job,
+                    config,
+                    corner_angle,
+                    reporter,
+                    add,
                     path_style=path_style,
-                )  # fmt: skip
+                )
             )
     return failures.failed
 

@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 from circlesub.schemes import Batch, refine
 from circlesub.schemes.arcs import (
     MAX_BULGE,
-    SINGLE_SLACK,
     Arcs,
     arc_distance,
     deviation,
@@ -96,7 +95,9 @@ def rounded_rectangle(w: float, h: float, r: float, step: float, roll: int) -> n
         nxt = centres[(k + 1) % 4]
         t1 = (k + 1) * np.pi / 2
         start_next = np.array([nxt[0] + r * np.cos(t1), nxt[1] + r * np.sin(t1)])
-        edge = np.linspace(0, 1, max(int(np.ceil(np.hypot(*(start_next - corner[-1])) / step)), 1) + 1)
+        edge = np.linspace(
+            0, 1, max(int(np.ceil(np.hypot(*(start_next - corner[-1])) / step)), 1) + 1
+        )
         out += [corner, corner[-1] + edge[1:-1, None] * (start_next - corner[-1])]
     return np.roll(np.vstack(out), roll, axis=0)
 

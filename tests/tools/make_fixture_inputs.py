@@ -233,8 +233,10 @@ quarter = np.column_stack((np.cos(corner_t), np.sin(corner_t))) * 8
 corners = []
 for k, (cx, cy) in enumerate([(52, 32), (8, 32), (8, 8), (52, 8)]):  # counter-clockwise
     c, s = [(1, 0), (0, 1), (-1, 0), (0, -1)][k]  # the quarter turned by k right angles
-    corners.append(np.column_stack((c * quarter[:, 0] - s * quarter[:, 1],
-                                    s * quarter[:, 0] + c * quarter[:, 1])) + [cx, cy])  # fmt: skip
+    turned = np.column_stack(
+        (c * quarter[:, 0] - s * quarter[:, 1], s * quarter[:, 0] + c * quarter[:, 1])
+    )
+    corners.append(turned + np.array([cx, cy]))
 rounded_pts = []
 for k in range(4):  # each corner, then its straight edge to the next, a point every 4
     end, start_next = corners[k][-1], corners[(k + 1) % 4][0]
