@@ -480,35 +480,37 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
     ) -> tuple[Maker, Maker, Maker, Test, Test, Test]:
         """The three kinds of piece from ``here`` along ``towards`` (point ``s``)."""
 
-    def line(e: int) -> list[_Piece] | None:
-        along = float(_dot(p[e] - here, towards))
-        if not along > 0:
-            return None
-        if e == last:  # the end point itself: only where the line is the tangent
-            c = _unit(p[e] - here)
-            slack = COCIRCULAR if ring else min(tol / along, SINGLE_SLACK)
-            if not _agree(c, towards, slack):
+        def line(e: int) -> list[_Piece] | None:
+            along = float(_dot(p[e] - here, towards))
+            if not along > 0:
                 return None
-            if ring and not _agree(c, tangent[last], COCIRCULAR):
+            if e == last:  # the end point itself: only where the line is the tangent
+                c = _unit(p[e] - here)
+                slack = COCIRCULAR if ring else min(tol / along, SINGLE_SLACK)
+                if not _agree(c, towards, slack):
+                    return None
+                if ring and not _agree(c, tangent[last], COCIRCULAR):
+                    return None
+                return [_Piece(here, p[e].copy(), 0.0)]
+            return [_Piece(here, here + along * towards, 0.0)]
+
+        def single(e: int) -> list[_Piece] | None:
+            bulge = float(bulge_of(here, towards, p[e]))
+            if not abs(bulge) <= MAX_BULGE:
                 return None
-            return [_Piece(here, p[e].copy(), 0.0)]
-        return [_Piece(here, here + along * towards, 0.0)]
+            return [_Piece(here, p[e].copy(), bulge)]
 
-    def single(e: int) -> list[_Piece] | None:
-        bulge = float(bulge_of(here, towards, p[e]))
-        if not abs(bulge) <= MAX_BULGE:
-            return None
-        return [_Piece(here, p[e].copy(), bulge)]
+        def biarc(e: int) -> list[_Piece] | None:
+            return _biarc(here, towards, p[e].copy(), tangent[e])
 
-    def biarc(e: int) -> list[_Piece] | None:
-        return _biarc(here, towards, p[e].copy(), tangent[e])
+        def fits(make: Callable[[int], list[_Piece] | None]) -> Callable[[int], bool]:
+            def ok(e: int) -> bool:
+                got = make(e)
+                return got is not None and _fits(
+                    got, np.vstack([here[None], p[s + 1 : e + 1]]), tol
+                )
 
-    def fits(make: Callable[[int], list[_Piece] | None]) -> Callable[[int], bool]:
-        def ok(e: int) -> bool:
-            got = make(e)
-            return got is not None and _fits(got, np.vstack([here[None], p[s + 1 : e + 1]]), tol)
-
-        return ok
+            return ok
 
         return line, single, biarc, fits(line), fits(single), fits(biarc)
 
