@@ -59,6 +59,7 @@ if TYPE_CHECKING:
         curvature,
         fit_power_law,
     )
+    from circlesub.schemes.arcs import Arcs, arcs_deviation, arcs_from_path, fit_arcs
     from circlesub.schemes.bezier import Cubics, fit_cubics
     from circlesub.schemes.corners import (
         Join,
@@ -81,6 +82,10 @@ _LAZY = {
     "artifact_table": "analysis",
     "curvature": "analysis",
     "fit_power_law": "analysis",
+    "Arcs": "arcs",
+    "arcs_deviation": "arcs",
+    "arcs_from_path": "arcs",
+    "fit_arcs": "arcs",
     "Cubics": "bezier",
     "fit_cubics": "bezier",
     "Join": "corners",
@@ -116,6 +121,7 @@ def __dir__() -> list[str]:
 
 __all__ = [
     "Adaptive",
+    "Arcs",
     "ArtifactResult",
     "Batch",
     "Cubics",
@@ -132,12 +138,15 @@ __all__ = [
     "Topology",
     "arc_length",
     "arc_length_and_curvature",
+    "arcs_deviation",
+    "arcs_from_path",
     "artifact",
     "artifact_table",
     "check_size",
     "corner_indices",
     "curvature",
     "depth_that_fits",
+    "fit_arcs",
     "fit_cubics",
     "fit_power_law",
     "get_scheme",

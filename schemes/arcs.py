@@ -727,7 +727,7 @@ def fit_chains(
     return Arcs(v, np.array(bulges, dtype=np.float64), closed)
 
 
-def deviation(arcs: Arcs, points: ArrayLike) -> float:
+def arcs_deviation(arcs: Arcs, points: ArrayLike) -> float:
     """The largest distance of a point from the curve (exact, every piece measured)."""
     p = np.asarray(points, dtype=np.float64)[:, :2]
     if not len(p) or not len(arcs.bulges):
@@ -743,7 +743,7 @@ def deviation(arcs: Arcs, points: ArrayLike) -> float:
     return worst
 
 
-def from_path(path: object, tolerance: float) -> Arcs:
+def arcs_from_path(path: object, tolerance: float) -> Arcs:
     """Arcs and lines within ``tolerance`` of a fitted stroke's path (lines and cubics,
     :class:`circlesub.schemes.fit.Path`), G1 where the path is, cut at its corners.
 
@@ -804,5 +804,5 @@ def from_path(path: object, tolerance: float) -> Arcs:
     return fit_chains(runs, tolerance, closed)
 
 
-#: The most points a cubic is sampled at for :func:`from_path`.
+#: The most points a cubic is sampled at for :func:`arcs_from_path`.
 MAX_CUBIC_SAMPLES = 4096

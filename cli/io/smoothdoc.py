@@ -256,7 +256,7 @@ def write(origin: object, fits: list[Any], precision: int) -> bytes:
     :func:`circlesub.schemes.smooth_stroke`, in document coordinates; ``precision``
     decimals are of document units (more in user units that a transform enlarges).
     """
-    from circlesub.schemes.arcs import Arcs
+    from circlesub.schemes import Arcs
 
     assert isinstance(origin, SmoothSource)
     edits: list[tuple[int, int, bytes]] = []
@@ -311,7 +311,7 @@ def arc_path(arcs: Any, precision: int, inverse: NDArray[np.float64] | None = No
     circles circles, rotation 0.
     """
     from circlesub.io.writers import arc_path_data
-    from circlesub.schemes.arcs import Arcs
+    from circlesub.schemes import Arcs
 
     if inverse is None or np.array_equal(inverse, np.eye(3)):
         return arc_path_data([arcs], precision)[0]

@@ -49,8 +49,7 @@ from circlesub.schemes import Topology, numerics
 
 if TYPE_CHECKING:
     from circlesub.io.svg import Element
-    from circlesub.schemes import Cubics
-    from circlesub.schemes.arcs import Arcs
+    from circlesub.schemes import Arcs, Cubics
 
 __all__ = [
     "curvature_csv",
@@ -408,7 +407,7 @@ def _arc_path_data(refined: Refined, precision: int, tolerance: ArrayLike | None
     """``M x,y A r,r 0 large sweep x,y L x,y ... [Z]`` per polyline
     (:func:`circlesub.schemes.arcs.fit_arcs`, corners where the refined polyline turns
     more than :data:`ARC_CORNER` degrees)."""
-    from circlesub.schemes.arcs import fit_arcs
+    from circlesub.schemes import fit_arcs
 
     if tolerance is None:
         raise ValueError("path_style arcs needs a tolerance")
@@ -453,7 +452,7 @@ def arc_path_data(
     """
     from circlesub.io.numfmt import format_fixed_list
 
-    half_unit = 0.5 * 10.0 ** (-precision)
+    half_unit = float(f"0.5e-{precision}")  # exactly as written, no pow
     turn = format_number(rotation, min(precision, 6)) if radii is not None else "0"
     out = []
     for arcs in chains:

@@ -267,7 +267,7 @@ def _arcs_of(poly, pts, closed: bool, tolerance: float, fits, source: str):
     it: the arcs of each within what it leaves of the tolerance, the fewer kept (a
     stroke that the whole tolerance makes a circle is that circle's two arcs; a pen
     trace is fewer arcs from the closer fit)."""
-    from circlesub.schemes.arcs import from_path
+    from circlesub.schemes import arcs_from_path
 
     best = None
     deviation = stray = float("inf")
@@ -276,7 +276,7 @@ def _arcs_of(poly, pts, closed: bool, tolerance: float, fits, source: str):
         if not left > 0:
             continue
         for share in ARC_TRIES:
-            arcs = from_path(result.path, share * left)
+            arcs = arcs_from_path(result.path, share * left)
             deviation, stray = _promise(arcs, pts, closed, tolerance)
             if max(deviation, stray) <= tolerance:
                 if best is None or len(arcs.bulges) < len(best[0].bulges):
@@ -297,7 +297,7 @@ def _promise(arcs, pts, closed: bool, tolerance: float) -> tuple[float, float]:
     import numpy as np
     import shapely
 
-    from circlesub.schemes.arcs import deviation as point_deviation
+    from circlesub.schemes import arcs_deviation as point_deviation
 
     deviation = point_deviation(arcs, pts)
     ring = np.vstack([pts, pts[:1]]) if closed and len(pts) > 2 else pts

@@ -318,7 +318,7 @@ ERRORS: list[tuple[str, dict[str, Any], str]] = [
     (
         "output: {path_style: relative}",
         {},
-        "cfg.yaml:1: output.path_style: must be one of polyline, cubic, not 'relative'",
+        "cfg.yaml:1: output.path_style: must be one of polyline, cubic, arcs, not 'relative'",
     ),
     (
         "output: {path_style: cubic}",

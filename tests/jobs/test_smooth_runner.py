@@ -91,7 +91,7 @@ def test_jobs_share_the_inputs_out(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     seen: list[range] = []  # only this process's share: a worker's list is its own
     share = smoothing.share
 
-    def noted(corner_angle: float, part: range, *args: object) -> list[str]:
+    def noted(corner_angle: float, part: range, *args: object, **_: object) -> list[str]:
         seen.append(part)
         return share(corner_angle, part, *args)  # type: ignore[arg-type]
 

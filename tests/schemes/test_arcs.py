@@ -12,7 +12,7 @@ from circlesub.schemes.arcs import (
     MAX_BULGE,
     Arcs,
     arc_distance,
-    deviation,
+    arcs_deviation,
     fit_arcs,
 )
 
@@ -113,7 +113,7 @@ def test_a_rounded_rectangle_is_four_lines_and_four_arcs(step, roll, clockwise) 
     assert (arcs.line_count, arcs.arc_count) == (4, 4)
     assert np.allclose(arcs.radii()[arcs.bulges != 0], 8, rtol=0, atol=1e3 * ROUNDING * 60)
     assert np.abs(joins(arcs)).max() <= 1e3 * ROUNDING
-    assert deviation(arcs, pts) <= 1e-3
+    assert arcs_deviation(arcs, pts) <= 1e-3
 
 
 def wavy(n: int, seed: int) -> np.ndarray:
@@ -135,7 +135,7 @@ def test_every_point_within_the_tolerance_and_g1_joins(n, seed, tol, closed) -> 
     arcs = fit_arcs(pts, tol, closed)
     # Each point's distance from its piece is checked against tol in the fit; measured
     # again here, exactly, in the input's own coordinates (scaled back: rounding).
-    assert deviation(arcs, pts) <= tol * (1 + 1e-9) + ROUNDING * 10
+    assert arcs_deviation(arcs, pts) <= tol * (1 + 1e-9) + ROUNDING * 10
     assert np.abs(arcs.bulges).max() <= MAX_BULGE * (1 + 1e-12)
     turn = np.abs(joins(arcs))
     if not closed and len(turn):
