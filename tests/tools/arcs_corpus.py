@@ -69,7 +69,8 @@ def measure(path: Path, out: Path, stem: str) -> dict[str, float] | str:
     ]
     arc_seconds = time.perf_counter() - start
     worst = max(
-        arcs_deviation(arc, pts[a:b]) / tol for arc, a, b in zip(arcs, offsets[:-1], offsets[1:], strict=True)
+        arcs_deviation(arc, pts[a:b]) / tol
+        for arc, a, b in zip(arcs, offsets[:-1], offsets[1:], strict=True)
     )
     for style in ("cubic", "arcs"):
         data = render(refined, "svg", 3, style, np.full(len(refined.ids), tol))
