@@ -218,7 +218,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
             )
         if path_style == "arcs":
             arcs, deviation, stray = _arcs_of(
-                poly, pts, shut, tolerance, (half, result), document.source
+                poly, pts, shut, tolerance, (result, half), document.source
             )
             paths.append(arc_path(arcs, config.precision))
             fits.append(arcs)
@@ -251,8 +251,9 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
 ARC_SHARE = 0.5
 #: Points per arc of the arcs' curve for CSV/JSON output and the curvature table.
 ARC_SAMPLES = 16
-#: Arc tolerances tried, as shares of what the cubic fit leaves, before giving up.
-ARC_TRIES = (1.0, 0.5, 0.25)
+#: Arc tolerances tried (shares of smooth's tolerance), loosest first, before what the
+#: cubic fit left of it.
+ARC_TRIES = (0.5, 0.25, 0.125)
 #: Points sampled along the arcs per tolerance of their length, to measure the stray.
 STRAY_DENSITY = 20
 
@@ -263,25 +264,24 @@ def _arcs_of(poly, pts, closed: bool, tolerance: float, fits, source: str):
     (exact), and the arcs' distance from the stroke (sampled every twentieth of the
     tolerance, plus the most a point between samples can be farther).
 
-    ``fits`` are the stroke's fits at :data:`ARC_SHARE` of the tolerance and at all of
-    it: the arcs of each within what it leaves of the tolerance, the fewer kept (a
-    stroke that the whole tolerance makes a circle is that circle's two arcs; a pen
-    trace is fewer arcs from the closer fit)."""
+    ``fits`` are the stroke's fits at all of the tolerance and at :data:`ARC_SHARE` of
+    it. For each, arcs within :data:`ARC_TRIES` shares of the tolerance of its curve, and
+    within what the fit left of it (which keeps the promise but for rounding), are
+    tried; of those whose promise, measured, holds, the one with the fewest pieces (ties:
+    the fit at all of the tolerance, the smoother, and the looser arcs)."""
     from circlesub.schemes import arcs_from_path
 
     best = None
     deviation = stray = float("inf")
     for result in fits:
         left = tolerance - max(result.deviation, result.stray)
-        if not left > 0:
-            continue
-        for share in ARC_TRIES:
-            arcs = arcs_from_path(result.path, share * left)
+        tries = sorted({*(share * tolerance for share in ARC_TRIES), left}, reverse=True)
+        for tol in (t for t in tries if t > 0):
+            arcs = arcs_from_path(result.path, tol)
             deviation, stray = _promise(arcs, pts, closed, tolerance)
             if max(deviation, stray) <= tolerance:
                 if best is None or len(arcs.bulges) < len(best[0].bulges):
                     best = (arcs, deviation, stray)
-                break
     if best is not None:
         return best
     raise DataError(

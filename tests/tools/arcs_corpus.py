@@ -6,7 +6,8 @@
 
 Takes ``ARCS_PER_SOURCE`` SVG files of each icon set and clip-art package of the corpus
 (:func:`tests.tools.corpus.sources`: evenly spaced in path order), refines each at the
-defaults with ``--tolerance`` ``ARCS_SHARE`` of the drawing's diagonal, and writes per
+defaults and ``--flatten-curves`` (curves sampled, so that circles are circles) with
+``--tolerance`` ``ARCS_SHARE`` of the drawing's diagonal, and writes per
 file the curves, their cubic segments (``--path-style cubic``), arcs and lines
 (``--path-style arcs``), the largest distance of a refined point from the arcs (in
 tolerances) and the times, into ``OUT/summary-arcs.md``, with the cubic and arcs SVGs
@@ -49,7 +50,7 @@ def measure(path: Path, out: Path, stem: str) -> dict[str, float] | str:
     quiet = Reporter(quiet=True)
     config = load_config(None).with_flags(tolerance=tol, path_style="cubic")
     try:
-        job = Job(inputs=[str(path)], output=str(out / f"{stem}-cubic.svg"))
+        job = Job(inputs=[str(path)], output=str(out / f"{stem}-cubic.svg"), flatten_curves=True)
         document = read(str(path), job, config, quiet)
         refined = refine_documents([document], config, quiet)[0].refined
     except CliError as e:
