@@ -527,7 +527,11 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
         on_line = (np.abs(_cross(towards, tangent[s + 1 :])) <= slack) & (
             _dot(towards, tangent[s + 1 :]) > 0
         )
-        e = _agreeing(_reach(fit_line, s, last), s, on_line, fit_line)
+        # Each search runs only as far as the last end it could take (one that agrees).
+        e = s
+        if on_line.any():
+            cap = s + 1 + int(np.flatnonzero(on_line)[-1])
+            e = _agreeing(_reach(fit_line, s, cap), s, on_line, fit_line)
         if e > s:
             got = make_line(e)
             if got is not None:
@@ -543,7 +547,10 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
         )
         if ring:
             agrees[-1] = False  # the seam: a biarc, exactly G1
-        e = _agreeing(_reach(fit_single, s, last), s, agrees, fit_single)
+        e = s
+        if agrees.any():
+            cap = s + 1 + int(np.flatnonzero(agrees)[-1])
+            e = _agreeing(_reach(fit_single, s, cap), s, agrees, fit_single)
         if e > s:
             got = make_single(e)
             if got is not None:

@@ -42,8 +42,9 @@ of 3 T (and twice that); straight runs at least 30 T long whose points spread ab
 a line no more than the jitter does become L segments.
 
 --path-style arcs writes circular arcs and lines (SVG A and L, G1 but at corners):
-the strokes are fitted within T/2, then their curves written as the fewest arcs
-within what the fit left of T; the promise both ways is measured on the arcs.
+each stroke is fitted at T and at T/2, its curves written as arcs within a share of
+T (at most what the fit left of it), and the fewest arcs whose promise both ways,
+measured on the arcs, holds are kept.
 
 SVG in, SVG out: the input document byte for byte but the fitted elements' geometry
 (paths, polylines, polygons; circles, ellipses, rects and lines kept). T is in document

@@ -152,9 +152,9 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
     """Fit every polyline of ``document`` with its effective settings, all in one
     :func:`~circlesub.schemes.smooth_strokes` call (each result as if alone).
 
-    With ``path_style`` arcs, the strokes are fitted at :data:`ARC_SHARE` of their
-    tolerance and the fitted paths then written as arcs and lines within what is left
-    of it (:func:`_arcs_of`); the promise is measured on the arcs themselves."""
+    With ``path_style`` arcs, the strokes are fitted at their tolerance and at
+    :data:`ARC_SHARE` of it, and the fitted paths then written as arcs and lines
+    (:func:`_arcs_of`); the promise is measured on the arcs themselves."""
     import numpy as np
 
     from circlesub.io.smoothdoc import arc_path, path_data
