@@ -91,3 +91,38 @@ def test_smooth_default_is_cubic_and_the_config_key_is_read(tmp_path: Path) -> N
     config.write_text("tolerance: 1\noutput: {path_style: polyline}\n")
     kept = run("smooth", str(src), "-c", str(config), "-o", "-")
     assert kept.stdout == plain.stdout and "output.path_style" in kept.stderr
+
+
+def test_smooth_arcs_under_transforms_are_drawn_where_the_strokes_are(tmp_path: Path) -> None:
+    """A sheared and a rotated, mirrored, scaled circle: written in the elements' own
+    coordinates (ellipses under the shear, a flipped sweep under the mirror), they draw
+    the fitted arcs, within the tolerance both ways in document units."""
+    import shapely
+
+    from circlesub.io.readers import Limits
+    from circlesub.io.smoothdoc import read_strokes
+
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    pts = " ".join(f"{25 + 20 * np.cos(a):.4f},{25 + 20 * np.sin(a):.4f}" for a in t)
+    src = tmp_path / "t.svg"
+    src.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 100">\n'
+        f'<g transform="matrix(2 0.5 0 1 10 5)"><polygon id="c" points="{pts}"/></g>\n'
+        f'<g transform="rotate(30) scale(-1.5, 1.5)"><polygon id="d" points="{pts}"/></g>\n'
+        "</svg>\n"
+    )
+    out = tmp_path / "out.svg"
+    got = run("smooth", str(src), "--tolerance", "0.2", "--path-style", "arcs", "-o", str(out))
+    assert got.exit_code == 0, got.output
+    assert out.read_text().count(" A ") > 2
+
+    def strokes(path: Path):
+        return read_strokes(path.name, path.read_bytes(), tolerance_for=lambda _: 0.2,
+                            limits=Limits()).document.polylines  # fmt: skip
+
+    for before, after in zip(strokes(src), strokes(out), strict=True):
+        # After: the arcs sampled to 0.2 / 20 (smoothdoc.SAMPLING), the margin below.
+        ring = shapely.linestrings(np.vstack([after.points, after.points[:1]]))
+        stroke = shapely.linestrings(np.vstack([before.points, before.points[:1]]))
+        assert float(shapely.distance(shapely.points(before.points), ring).max()) <= 0.21
+        assert float(shapely.distance(shapely.points(after.points), stroke).max()) <= 0.21
