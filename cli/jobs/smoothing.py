@@ -279,9 +279,9 @@ def _arcs_of(poly, pts, closed: bool, tolerance: float, fits, source: str):
         for tol in (t for t in tries if t > 0):
             arcs = arcs_from_path(result.path, tol)
             deviation, stray = _promise(arcs, pts, closed, tolerance)
-            if max(deviation, stray) <= tolerance:
-                if best is None or len(arcs.bulges) < len(best[0].bulges):
-                    best = (arcs, deviation, stray)
+            kept = max(deviation, stray) <= tolerance
+            if kept and (best is None or len(arcs.bulges) < len(best[0].bulges)):
+                best = (arcs, deviation, stray)
     if best is not None:
         return best
     raise DataError(
