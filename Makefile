@@ -22,12 +22,13 @@ help: ## list the targets
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(BIN)/pip install --quiet -e '.[dev,dxf,vpype]'
 	touch $@
 
-# scipy (the bench extra) only for make bench: the tests never import it.
+# scipy (the bench extra) for make bench: circlesub and its tests never import it (vpype,
+# which the vpype extra installs for tests/plugins, does).
 $(BENCH_STAMP): $(STAMP)
-	$(BIN)/pip install --quiet -e '.[dev,bench]'
+	$(BIN)/pip install --quiet -e '.[dev,dxf,vpype,bench]'
 	touch $@
 
 install: $(STAMP) ## create .venv and install circlesub with its test tools
@@ -73,7 +74,9 @@ test: $(STAMP) ## run the whole test suite (lint and type check included)
 
 golden: $(STAMP) ## regenerate golden outputs that differ (review the diff!)
 	$(BIN)/pytest -q tests/golden/test_golden.py tests/golden/test_figures.py tests/cli/test_bad_inputs.py \
+		tests/io/test_dxf.py::test_golden_files tests/io/test_dxf.py::test_smooth_dxf_keeps_its_tolerance \
 		"tests/golden/test_cross_cpu.py::test_every_golden_output_is_the_same_bytes[plain]" \
+		tests/plugins/test_vpype.py::test_golden \
 		--regen-golden || true
 	git status --short fixtures
 

@@ -13,8 +13,11 @@ from circlesub.commands.options import (
     curvature_option,
     inputs_and_output,
     jobs_option,
+    options_of,
     output_format_option,
     refine_options,
+    report_option,
+    units_options,
 )
 from circlesub.errors import ConfigError
 
@@ -81,6 +84,8 @@ from the centre of curvature (--comb-side outside, the default) or towards it
     help="SVG paths as line segments, cubic Bezier segments or circular arcs and lines "
     "within --tolerance.",
 )
+@options_of(*units_options)
+@report_option
 @jobs_option
 @refine_options()
 def refine(
@@ -97,14 +102,22 @@ def refine(
     path_style: str | None,
     corner_angle: float | str | None,
     jobs: int,
+    units: str | None,
+    page: str | None,
+    report: str | None,
     flags: RefineFlags,
 ) -> None:
     """Refine the polylines of INPUT (a file, or - for stdin) with a subdivision scheme."""
     from circlesub.jobs import runner
 
-    config = flags.config(path_style=path_style, corner_angle=corner_angle)
+    config = flags.config(path_style=path_style, corner_angle=corner_angle, units=units, page=page)
     if comb_scale is not None and not (0 < comb_scale < math.inf):  # also refuses NaN
         raise ConfigError("must be a finite number > 0", "--comb-scale")
+    if (comb or show_input) and (config.units is not None or config.page is not None):
+        raise ConfigError(
+            "lays out plain SVG output; --comb and --show-input draw a figure, in data units",
+            "--units" if config.units is not None else "--page",
+        )
     if comb_scale is not None and not comb:
         raise ConfigError("--comb-scale needs --comb", "--comb-scale")
     job = flags.job(
@@ -117,6 +130,7 @@ def refine(
         comb_side=comb_side,
         show_input=show_input,
         jobs=jobs,
+        report=report,
         check=check,
         diff=diff,
     )

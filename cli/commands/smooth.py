@@ -18,7 +18,9 @@ from circlesub.commands.options import (
     options_of,
     output_format_option,
     precision_option,
+    report_option,
     strict_option,
+    units_options,
     voice_options,
 )
 from circlesub.errors import ConfigError
@@ -98,6 +100,8 @@ def refine_only(keys: list[str]) -> list[str]:
 )
 @curvature_option
 @output_format_option
+@options_of(*units_options)
+@report_option
 @jobs_option
 @strict_option("Several inputs: if one fails, write none (default: the others are written).")
 @config_option
@@ -118,6 +122,9 @@ def smooth(
     path_style: str | None,
     curvature_path: str | None,
     output_format: str | None,
+    units: str | None,
+    page: str | None,
+    report: str | None,
     jobs: int,
     strict: bool,
     config_path: str | None,
@@ -144,6 +151,8 @@ def smooth(
         closed=closed,
         precision=precision,
         strict=True if strict else None,
+        units=units,
+        page=page,
     )
     job = Job(
         inputs=list(inputs),
@@ -155,6 +164,7 @@ def smooth(
         quiet=quiet,
         verbose=verbose,
         jobs=jobs,
+        report=report,
         check=check,
         diff=diff,
     )

@@ -13,6 +13,7 @@ from circlesub.model import Document, Refined
 
 if TYPE_CHECKING:
     from circlesub.io.atomic import Pieces
+    from circlesub.io.units import Page
 
 from circlesub.jobs.job import Job, Result
 from circlesub.jobs.reporter import Reporter
@@ -24,11 +25,62 @@ def render_output(
     """The refined document in ``fmt``; with ``--comb``/``--show-input``, a figure."""
     if job.comb or job.show_input:
         return render_figure(document, result, fmt, job, config.precision, config.path_style)
+    if fmt == "dxf":
+        from circlesub.io import dxf
+
+        where = dxf.placement(document)
+        tolerance = result.tolerance
+        return dxf.refined_dxf(
+            result.refined, where, config.precision, config.path_style, tolerance
+        )
+    if fmt == "geojson":
+        from circlesub.io.geojson import geojson_document
+
+        return geojson_document(document, result.refined, config.precision)
     if document.origin is not None and fmt == "svg":
         from circlesub.io import svgdoc
 
+        units_ignored(document, config, Reporter.of(job))
         return svgdoc.write(document.origin, result.refined, config.precision)
-    return render(result.refined, fmt, config.precision, config.path_style, result.tolerance)
+    if fmt == "svg":
+        off_page_warning(document, result.refined, config, Reporter.of(job))
+    return render(
+        result.refined,
+        fmt,
+        config.precision,
+        config.path_style,
+        result.tolerance,
+        units=config.units,
+        page=config.page,
+    )
+
+
+def units_ignored(document: Document, config: Config, reporter: Reporter) -> None:
+    """The warning that an SVG input keeps its own size (``--units``/``--page`` given)."""
+    if config.units is not None or config.page is not None:
+        reporter.warn(
+            f"{document.source}: SVG input keeps its own width, height and viewBox: "
+            "--units and --page ignored"
+        )
+
+
+def off_page_warning(
+    document: Document, refined: Refined, config: Config, reporter: Reporter
+) -> None:
+    """The warning that the drawing reaches beyond ``--page`` (it is not moved)."""
+    from circlesub.io.units import off_page
+
+    xy = np.asarray(refined.points, dtype=np.float64)[:, :2]
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    if config.page is None or not xy.shape[0]:
+        return
+    low = np.array([xy[:, 0].min(), xy[:, 1].min()])
+    high = np.array([xy[:, 0].max(), xy[:, 1].max()])
+    if off_page(config.page, config.units, low, high):
+        reporter.warn(
+            f"{document.source}: the drawing reaches beyond the page ({config.page.name}); "
+            "it is drawn at its own coordinates, neither moved nor scaled"
+        )
 
 
 def render(
@@ -37,8 +89,12 @@ def render(
     precision: int,
     path_style: str = "polyline",
     tolerance: np.ndarray | None = None,
+    *,
+    units: str | None = None,
+    page: Page | None = None,
 ) -> bytes | Pieces:
-    """The refined polylines in ``fmt``: SVG in pieces (its path data never copied again)."""
+    """The refined polylines in ``fmt``: SVG in pieces (its path data never copied again);
+    ``units``/``page``: the SVG's real size (:mod:`circlesub.io.units`)."""
     from circlesub.io import writers
     from circlesub.io.atomic import Pieces
 
@@ -47,7 +103,9 @@ def render(
     if fmt == "json":
         return writers.points_json(refined, precision)
     return Pieces(
-        writers.svg_document_pieces(refined, precision, path_style=path_style, tolerance=tolerance)
+        writers.svg_document_pieces(
+            refined, precision, path_style=path_style, tolerance=tolerance, units=units, page=page
+        )
     )
 
 
@@ -92,10 +150,21 @@ def render_curvature(result: Result, precision: int, document: Document | None =
 
 
 def report(document: Document, result: Result, reporter: Reporter) -> None:
-    """The ``--verbose`` lines of one document."""
-    if not reporter.verbose:
+    """The ``--verbose`` lines of one document, and what ``--report`` says of it."""
+    if not reporter.verbose and reporter.records is None:
         return
     n_in = sum(len(p.points) for p in document.polylines)
+    moved = result.moved
+    measured = moved[np.isfinite(moved)] if moved is not None else np.zeros(0)
+    reporter.record(
+        document.source,
+        polylines=len(document.polylines),
+        points_in=n_in,
+        points_out=len(result.refined.points),
+        deviation=float(measured.max()) if measured.size else None,
+    )
+    if not reporter.verbose:
+        return
     reporter.info(
         f"{document.source}: {len(document.polylines)} polylines, "
         f"{n_in:,} points in, {len(result.refined.points):,} out"

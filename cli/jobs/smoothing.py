@@ -27,8 +27,8 @@ from circlesub.jobs import memory
 from circlesub.jobs.inputs import read
 from circlesub.jobs.job import Job
 from circlesub.jobs.outputs import output_format
-from circlesub.jobs.rendering import render
-from circlesub.jobs.reporter import Failures, Reporter
+from circlesub.jobs.rendering import off_page_warning, render, units_ignored
+from circlesub.jobs.reporter import Failures, Reporter, source_of
 
 if TYPE_CHECKING:
     import numpy as np
@@ -48,6 +48,7 @@ class _Fitted:
     points: list[np.ndarray]
     closed: list[bool]
     reports: list[str]
+    distances: list[float]  # per stroke, the larger of its two distances (input <-> curve)
 
 
 #: Points per cubic segment of the curve's points (CSV/JSON output, curvature table).
@@ -69,7 +70,7 @@ def share(
     """Smooth's :data:`~circlesub.jobs.runner.Share` (with ``corner_angle`` given, by
     :func:`functools.partial`): each input of ``part`` read, fitted and rendered by
     itself (:func:`smooth_input`)."""
-    failures = Failures(tolerant)
+    failures = Failures(tolerant, reporter=reporter)
     inputs = [(job.inputs[k], targets[k]) for k in part]
     with reporter.progress(inputs, "smoothing") as items:
         for source, target in items:
@@ -84,7 +85,8 @@ def share(
                     reporter,
                     add,
                     path_style=path_style,
-                )
+                ),
+                source_of(source),
             )
     return failures.failed
 
@@ -118,12 +120,29 @@ def smooth_input(
     text: bytes | Pieces
     try:
         if fmt == "svg" and document.origin is not None:
+            units_ignored(document, config, reporter)
             text = smoothdoc.write(document.origin, fitted.segments, config.precision)
         elif fmt == "svg":
             from circlesub.io.writers import svg_document
 
-            paths = [d.encode("ascii") for d in fitted.paths]
-            text = svg_document(refined, config.precision, path_data=paths)
+            paths = [d.encode("ascii") for d in _in_px(fitted, config)]
+            off_page_warning(document, refined, config, reporter)
+            text = svg_document(
+                refined, config.precision, path_data=paths, units=config.units, page=config.page
+            )
+        elif fmt == "dxf":
+            from circlesub.io import dxf
+
+            tolerances = [_tolerance(config, p.id) for p in document.polylines]
+            where = dxf.placement(document)
+            if path_style == "arcs":  # the fits are Arcs: LWPOLYLINEs with their bulges
+                text = dxf.arcs_dxf(fitted.segments, where, config.precision)
+            else:
+                text = dxf.smoothed_dxf(fitted.segments, tolerances, where, config.precision)
+        elif fmt == "geojson":
+            from circlesub.io.geojson import geojson_document
+
+            text = geojson_document(document, refined, config.precision)
         else:
             text = render(refined, fmt, config.precision)
         outputs: list[tuple[str, Content]] = [(path, text)]
@@ -135,6 +154,17 @@ def smooth_input(
         raise
     for output in outputs:
         add(*output)
+    from circlesub.schemes import Arcs
+
+    segments = [len(p.bulges) if isinstance(p, Arcs) else len(p.straight) for p in fitted.segments]
+    reporter.record(
+        document.source,
+        polylines=len(document.polylines),
+        points_in=points,
+        points_out=sum(n + (not c) for n, c in zip(segments, fitted.closed, strict=True)),
+        segments=sum(segments),
+        deviation=max(fitted.distances) if fitted.distances else None,
+    )
     for line in fitted.reports:
         reporter.info(f"{document.source}: {line}")
 
@@ -204,7 +234,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
         ) from None
     if refused is not None:
         raise refused
-    paths, fits, points, closed, reports = [], [], [], [], []
+    paths, fits, points, closed, reports, distances = [], [], [], [], [], []
     for poly, pts, tolerance, result, half, shut in zip(
         polys, inputs, tolerances, results, halves, flags, strict=True
     ):
@@ -224,6 +254,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
             fits.append(arcs)
             points.append(_arc_points(arcs))
             closed.append(arcs.closed)
+            distances.append(float(max(deviation, stray)))
             reports.append(
                 f"polyline {poly.id!r}: {_count(len(pts), 'point')} -> "
                 f"{_count(arcs.arc_count, 'arc')} and {_count(arcs.line_count, 'line')}, "
@@ -236,6 +267,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
         fits.append(path)
         points.append(_curve_points(path))
         closed.append(path.closed)
+        distances.append(float(max(result.deviation, result.stray)))
         reports.append(
             f"polyline {poly.id!r}: {_count(len(pts), 'point')} -> "
             f"{_count(len(path.straight), 'segment')} "
@@ -243,7 +275,29 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
             f"largest distance of an input point from the curve {result.deviation:.3g}, "
             f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
         )
-    return _Fitted(paths, fits, points, closed, reports)
+    return _Fitted(paths, fits, points, closed, reports, distances)
+
+
+def _in_px(fitted: _Fitted, config: Config) -> list[str]:
+    """The paths' data, in px when ``--units``/``--page`` ask for real units (the same
+    multiplication of every point as :func:`circlesub.io.units.layout` gives the page)."""
+    if config.units is None and config.page is None:
+        return fitted.paths
+    from circlesub.io.smoothdoc import path_data
+    from circlesub.io.units import PX_PER_UNIT
+
+    scale = PX_PER_UNIT[config.units or "px"]
+    if scale == 1.0:
+        return fitted.paths
+    from circlesub.io.smoothdoc import arc_path
+    from circlesub.schemes import Arcs
+
+    return [
+        arc_path(Arcs(p.vertices * scale, p.bulges, p.closed), config.precision)
+        if isinstance(p, Arcs)
+        else path_data(p.start * scale, p.controls * scale, p.straight, p.closed, config.precision)
+        for p in fitted.segments
+    ]
 
 
 #: The share of smooth's tolerance that the cubic fit gets under ``--path-style arcs``;

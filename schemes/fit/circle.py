@@ -17,8 +17,16 @@ import numpy as np
 
 from circlesub.schemes.fit.driver import misfit
 from circlesub.schemes.fit.parameters import Parameters
-from circlesub.schemes.fit.ragged import FloatArray, Runs, dot2, runs
-from circlesub.schemes.numerics import atan2_turns, cos_sin_turns, solve_batched
+from circlesub.schemes.fit.ragged import (
+    FloatArray,
+    IntArray,
+    Runs,
+    dot2,
+    restarted_cumsum,
+    restarted_max,
+    runs,
+)
+from circlesub.schemes.numerics import TAU, atan2_turns, cos_sin_turns, solve_batched
 
 #: Gauss-Newton steps on the geometric distances.
 STEPS = 6
@@ -77,21 +85,27 @@ def fit(
     return c + centroid, radius, signed
 
 
-def arc_cubics(centre: FloatArray, radius: float, start: float, sweep: float) -> FloatArray:
-    """A circle's arc from angle ``start`` (turns) through ``sweep`` turns as cubic
-    Béziers of at most a quarter turn each: (K, 4, 2) control points (the classic
-    ``4/3 tan(theta/4)`` arms, within 2.7e-4 of the radius for a quarter)."""
-    k = max(1, int(np.ceil(abs(sweep) * 4 - 1e-9)))
+def arc_cubics(
+    centre: FloatArray, radius: FloatArray, start: FloatArray, sweep: FloatArray
+) -> list[FloatArray]:
+    """Arcs of circles, from angle ``start`` (turns) through ``sweep`` turns, as cubic
+    Béziers of at most a quarter turn each: per arc (K, 4, 2) control points (the
+    classic ``4/3 tan(theta/4)`` arms, within 2.7e-4 of the radius for a quarter).
+    ``centre`` (J, 2), the others (J,): all the arcs at once."""
+    k = _pieces(sweep)
     step = sweep / k
-    a = start + step * np.arange(k + 1)
-    cos, sin = cos_sin_turns(a)
-    pts = centre + radius * np.stack([cos, sin], axis=1)
-    tangent = np.stack([-sin, cos], axis=1) * np.sign(step)
+    owner = np.repeat(np.arange(len(k)), k + 1)
+    index = np.arange(len(owner)) - np.repeat(np.cumsum(k + 1) - (k + 1), k + 1)
+    cos, sin = cos_sin_turns(start[owner] + step[owner] * index)
+    pts = centre[owner] + radius[owner, None] * np.stack([cos, sin], axis=1)
+    tangent = np.stack([-sin, cos], axis=1) * np.sign(step)[owner, None]
     # 4/3 tan(theta/4) with theta = |step| turns: tan from sin and cos of a quarter of it.
-    qc, qs = cos_sin_turns(abs(step) / 4)
-    arm = 4.0 / 3.0 * radius * float(qs / qc)
-    p0, p3 = pts[:-1], pts[1:]
-    return np.stack([p0, p0 + arm * tangent[:-1], p3 - arm * tangent[1:], p3], axis=1)
+    qc, qs = cos_sin_turns(np.abs(step) / 4)
+    arm = (4.0 / 3.0 * radius * (qs / qc))[owner, None]
+    head, tail = index < k[owner], index > 0  # a piece's start, its end
+    p0, p3 = pts[head], pts[tail]
+    controls = np.stack([p0, p0 + (arm * tangent)[head], p3 - (arm * tangent)[tail], p3], axis=1)
+    return np.split(controls, np.cumsum(k)[:-1]) if len(k) else []
 
 
 def whole(
@@ -108,7 +122,7 @@ def whole(
 
     Adequacy is judged on the least-squares circle (no misfit, :func:`.driver.misfit`);
     the promise on the circle held within the aim less the cubics' own error
-    (``QUARTER_ERROR`` radii); the points must go round it one way, once (a closed
+    (:func:`_cubic_error`); the points must go round it one way, once (a closed
     stroke) or less, and the arc between two points must stay near their edge.
     """
     out: list[tuple[FloatArray, float, float] | None] = [None] * len(pieces)
@@ -118,35 +132,72 @@ def whole(
     starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
     r = runs(starts, starts + sizes - 1)
     pts = np.vstack(pieces)
-    _, r0, free = fit(pts, r)
+    c0, r0, free = fit(pts, r)
     ok = ~misfit(free, r, sigma, tol, params)
-    room = params.aim * tol - QUARTER_ERROR * np.nan_to_num(r0, nan=0.0)
+    aim = params.aim * tol
+    room = aim - _cubic_error(
+        np.nan_to_num(r0, nan=0.0), r.sum(_steps(pts - c0[r.owner], r, ring))
+    )
     centre, radius, signed = fit(pts, r, np.maximum(room, 0.0))
     worst = r.max(np.abs(signed))
-    ok &= (worst <= room) & (room > 0) & np.isfinite(radius) & (radius > 0)
-    # Each point's turn round the centre to the next (a ring's last: to its first).
+    ok &= (room > 0) & np.isfinite(radius) & (radius > 0)
     v = pts - centre[r.owner]
-    nxt = np.roll(v, -1, axis=0)
     last = r.last
-    nxt[last] = v[r.start]
-    step = atan2_turns(v[:, 0] * nxt[:, 1] - v[:, 1] * nxt[:, 0], dot2(v, nxt))
     open_end = last & ~ring[r.owner]
-    step[open_end] = 0.0
+    step = _steps(v, r, ring)
     total = r.sum(step)
     way = np.where(total < 0, -1.0, 1.0)
-    one_way = r.sum((step * way[r.owner] < -1e-9).astype(np.float64)) == 0
-    ok &= one_way & np.where(ring, np.abs(np.abs(total) - 1.0) < 1e-6, np.abs(total) < 1.0)
+    # Jitter along a dense circle steps back now and then; the points may back up along
+    # it by less than the band's width, twice the aim (farther, the stroke runs back).
+    # ``at``: each point's place round the circle from the first, in turns, the way
+    # the stroke goes; an open stroke's arc spans all of them (before its first point
+    # too, where the stroke backs up there).
+    at = restarted_cumsum(step * way[r.owner], r.start) - step * way[r.owner]
+    retreat = restarted_max(at, r.start) - at
+    one_way = r.max(retreat * TAU * radius[r.owner]) <= 2.0 * params.aim * tol
+    low, high = -r.max(-at), r.max(at)
+    ok &= one_way & np.where(ring, np.abs(np.abs(total) - 1.0) < 1e-6, high - low < 1.0)
     # The arc between two points strays from their edge by its sagitta and their residuals.
     sag = radius[r.owner] * (1.0 - cos_sin_turns(np.abs(step) / 2)[0])
     after = np.roll(signed, -1)
     after[last] = signed[r.start]
     gap = sag + np.maximum(np.abs(signed), np.abs(after))
     gap[open_end] = 0.0
-    stray = r.max(gap)
-    ok &= stray <= params.aim * tol
-    for j in np.flatnonzero(ok):
-        a0 = float(atan2_turns(v[starts[j], 1], v[starts[j], 0]))
-        sweep = float(way[j]) if ring[j] else float(total[j])
-        controls = arc_cubics(centre[j], float(radius[j]), a0, sweep)
-        out[j] = (controls, float(worst[j] + QUARTER_ERROR * radius[j]), float(stray[j]))
+    sweep = np.where(ring, way, way * (high - low))
+    error = _cubic_error(radius, sweep)
+    worst, stray = worst + error, r.max(gap) + error
+    # The stray, two bounds added (the arc's gap from the edges, the cubics' from the
+    # arc), is held to the promise itself rather than to the aim inside it.
+    ok &= (worst <= aim) & (stray <= tol)
+    j = np.flatnonzero(ok)
+    first = v[starts[j]]
+    a0 = atan2_turns(first[:, 1], first[:, 0])
+    a0 = np.where(ring[j], a0, a0 + way[j] * low[j])
+    arcs = arc_cubics(centre[j], radius[j], a0, sweep[j])
+    for i, controls in zip(j, arcs, strict=True):
+        out[i] = (controls, float(worst[i]), float(stray[i]))
     return out
+
+
+def _steps(v: FloatArray, r: Runs, ring: np.ndarray) -> FloatArray:
+    """Each point's turn round its run's centre to the next point (``v``: the points
+    less their centres; a ring's last point: to its first, an open run's: 0)."""
+    nxt = np.roll(v, -1, axis=0)
+    nxt[r.last] = v[r.start]
+    step = atan2_turns(v[:, 0] * nxt[:, 1] - v[:, 1] * nxt[:, 0], dot2(v, nxt))
+    step[r.last & ~ring[r.owner]] = 0.0
+    return step
+
+
+def _pieces(sweep: FloatArray) -> IntArray:
+    """How many cubics :func:`arc_cubics` writes an arc of ``sweep`` turns in."""
+    return np.maximum(1, np.ceil(np.abs(sweep) * 4 - 1e-9)).astype(np.intp)
+
+
+def _cubic_error(radius: FloatArray, sweep: FloatArray) -> FloatArray:
+    """How far :func:`arc_cubics`' cubics stray from their arc: ``QUARTER_ERROR``
+    radii for a quarter turn, and for a cubic of q quarter turns at most q^6 of that (the
+    error grows as the sixth power of the angle, and a little slower towards a quarter)."""
+    q = 4.0 * np.abs(sweep) / _pieces(sweep)
+    q2 = q * q
+    return QUARTER_ERROR * (q2 * q2 * q2) * radius

@@ -13,7 +13,7 @@ from itertools import pairwise
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.schemes.fit import segmentation
+from circlesub.schemes.fit import cubic, segmentation
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
 from circlesub.schemes.fit.ragged import FloatArray, dot2
@@ -96,8 +96,9 @@ def layout(
     )
     lines = _turn_rings_to_lines(pieces, ring, lines)
     sequences = _sequences(pieces, owner_a, ring, lines, n, closed)
+    cos_limit = float(cos_sin_degrees(params.corner_angle)[0])
     for k in range(n):
-        _meet_at_corners(sequences[k], bool(closed[k]), tol[k], params)
+        _meet_at_corners(sequences[k], bool(closed[k]), tol[k], params, cos_limit)
     return sequences
 
 
@@ -161,14 +162,16 @@ def _sequences(
     return out
 
 
-def _meet_at_corners(seq: list[Item], closed: bool, tol: float, params: Parameters) -> None:
+def _meet_at_corners(
+    seq: list[Item], closed: bool, tol: float, params: Parameters, cos_limit: float
+) -> None:
     """Two lines with only corners and short curves between them, all of whose points
     lie within the tolerance of the two lines extended to their intersection, meet
     there at a corner, when they turn by more than the corner angle there or a corner
     was found between them: sparse points at a corner (a chord across it) can hide it
-    from the windows, or place it a point away from where the lines meet."""
+    from the windows, or place it a point away from where the lines meet. ``cos_limit``:
+    the cosine of the corner angle."""
     limit = params.line_share * tol
-    cos_limit = float(cos_sin_degrees(params.corner_angle)[0])
     at = [i for i, it in enumerate(seq) if it.kind == LINE]
     pairs = list(pairwise(at))
     if closed and at:
@@ -189,8 +192,8 @@ def _meet_at_corners(seq: list[Item], closed: bool, tol: float, params: Paramete
         # the stroke (a sparse chord across the corner may pass far inside it).
         q = np.vstack([l1.points[-1:], *(it.points for it in between), l2.points[:1]])
         near = np.minimum(_to_segment(q, l1.end, x), _to_segment(q, x, l2.start))
-        edges = [_to_segment(x[None], a, b) for a, b in pairwise(q)]
-        if near.max() > limit or (edges and min(float(e[0]) for e in edges) > limit):
+        edges = cubic.edge_distance(np.broadcast_to(x, (len(q) - 1, 2)), q[:-1], q[1:])
+        if near.max() > limit or (len(edges) and float(edges.min()) > limit):
             continue
         l1.end, l2.start = x.copy(), x.copy()
         l2.corner_before = True
