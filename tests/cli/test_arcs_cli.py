@@ -6,6 +6,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 
 from circlesub.main import cli
@@ -126,3 +127,27 @@ def test_smooth_arcs_under_transforms_are_drawn_where_the_strokes_are(tmp_path: 
         stroke = shapely.linestrings(np.vstack([before.points, before.points[:1]]))
         assert float(shapely.distance(shapely.points(before.points), ring).max()) <= 0.21
         assert float(shapely.distance(shapely.points(after.points), stroke).max()) <= 0.21
+
+
+def test_arcs_as_dxf_are_lwpolylines_with_their_bulges(tmp_path: Path) -> None:
+    """Refine and smooth with arcs to DXF: read back with ezdxf, one closed LWPOLYLINE
+    of the circle's two arcs, its bulges those of the SVG (tan of a quarter of 270 and
+    90 degrees for the refined unit circle), written with 12 decimals."""
+    ezdxf = pytest.importorskip("ezdxf")
+    src = tmp_path / "c.csv"
+    src.write_text(CIRCLE)
+    out = tmp_path / "c.dxf"
+    got = run("refine", str(src), "--closed", "--depth", "3", "--path-style", "arcs",
+              "--tolerance", "0.001", "-o", str(out))  # fmt: skip
+    assert got.exit_code == 0, got.output
+    (line,) = list(ezdxf.readfile(out).modelspace())
+    assert line.dxftype() == "LWPOLYLINE" and line.closed
+    xyb = np.array(list(line.get_points("xyb")))
+    assert np.allclose(xyb[:, :2], [[1, 0], [0, -1]], rtol=0, atol=1e-12)
+    assert np.allclose(xyb[:, 2], [1 + np.sqrt(2), np.sqrt(2) - 1], rtol=0, atol=1e-12)
+    dxf = tmp_path / "s.dxf"
+    src = FIXTURES / "smooth-circle" / "input.svg"
+    got = run("smooth", str(src), "--tolerance", "1", "--path-style", "arcs", "-o", str(dxf))
+    assert got.exit_code == 0, got.output
+    (line,) = list(ezdxf.readfile(dxf).modelspace())
+    assert line.closed and len(list(line.get_points("xyb"))) == 2
