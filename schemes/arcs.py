@@ -25,12 +25,14 @@ circle through both points the pair is that circle (one arc).
    index) for each kind of piece: a line along the tangent; one arc; a biarc ending with
    the end point's tangent. A span is kept when every point of it lies within the
    tolerance of the piece and a few points along the piece lie within it of the span's
-   polyline. The piece that covers the most points per arc is taken; its end tangent is
-   the next piece's start tangent, so every join is G1 by construction. A line ends at
-   the foot of its last point on it (its direction stays the tangent); one arc is taken
-   only to a point where its end tangent agrees with the point's to ``tol / chord``
-   (else the tangents drift along a chain of single arcs); a biarc whose two arcs lie
-   on one circle is written as one arc.
+   polyline (of an edge, plus the sagitta of the piece's circle over that edge: the
+   polyline of a circle's points is that much inside the circle). The piece that
+   covers the most points per arc is taken; its end tangent is the next piece's start
+   tangent, so every join is G1 by construction. A line ends at the foot of its last
+   point on it (its direction stays the tangent); one arc is taken only to a point
+   where its end tangent agrees with the point's to ``tol / chord`` (else the tangents
+   drift along a chain of single arcs); a biarc whose two arcs lie on one circle is
+   written as one arc.
 3. **Corners.** With ``corner_angle``, a point where the polyline turns by more than
    that is a corner: the chain is cut there into pieces fitted on their own (no G1 at
    a corner).
@@ -403,15 +405,17 @@ def _fits(pieces: list[_Piece], points: FloatArray, tol: float) -> bool:
         return False
     t = np.arange(1, STRAY_SAMPLES + 1, dtype=np.float64) / (STRAY_SAMPLES + 1)
     samples = _arc_points(a, b, bulge, t)  # (K, S, 2)
-    off = _segment_distance(samples.reshape(-1, 2)[:, None], points[None, :-1], points[None, 1:])
-    edge = _length(np.diff(points, axis=0)).max()
-    limit = tol + _sagitta(np.abs(bulge), _length(b - a), float(edge))
-    return bool((off.min(axis=1).reshape(len(a), -1) <= limit[:, None]).all())
+    off = _segment_distance(samples[..., None, :], points[None, None, :-1], points[None, None, 1:])
+    # Each edge is allowed the sagitta of the piece's circle over it: an arc through two
+    # points bulges from their chord by that much (a circle's points keep to the circle).
+    edge = _length(np.diff(points, axis=0))
+    sag = _sagitta(np.abs(bulge)[:, None], _length(b - a)[:, None], edge[None, :])
+    return bool(((off - sag[:, None, :]).min(axis=2) <= tol).all())
 
 
-def _sagitta(bulge: FloatArray, chord: FloatArray, edge: float) -> FloatArray:
-    """How far an arc (``bulge``, ``chord``) bulges from a chord ``edge`` long of its own
-    circle: ``k (L^2 / 4) / (1 + sqrt(1 - k^2 L^2 / 4))``, ``k`` its curvature (an edge
+def _sagitta(bulge: FloatArray, chord: FloatArray, edge: FloatArray) -> FloatArray:
+    """How far arcs (``bulge``, ``chord``) bulge from chords ``edge`` long of their own
+    circles: ``k (L^2 / 4) / (1 + sqrt(1 - k^2 L^2 / 4))``, ``k`` the curvature (an edge
     longer than the diameter: the radius)."""
     k = 4.0 * bulge / np.where(chord > 0, chord * (1.0 + bulge * bulge), 1.0)
     q = 0.25 * edge * edge
