@@ -386,8 +386,12 @@ def refined_dxf(
     elif path_style == "polyline":
         for k in range(len(refined.ids)):
             curves.append(where.curve(k, points[offsets[k] : offsets[k + 1]], None, closed[k]))
+    elif path_style == "arcs":
+        from circlesub.io.writers import refined_arcs
+
+        return arcs_dxf(refined_arcs(refined, tolerance), where, precision)
     else:
-        raise ConfigError(f"DXF output takes path_style polyline or cubic, not {path_style}")
+        raise ConfigError(f"DXF output takes path_style polyline, cubic or arcs, not {path_style}")
     return dxf_document(curves, precision, where.units)
 
 
