@@ -471,6 +471,26 @@ Maker = Callable[[int], "list[_Piece] | None"]
 Test = Callable[[int], bool]
 
 
+def _consider(
+    options: list[tuple[float, int, list[_Piece], int]],
+    s: int,
+    agrees: NDArray[np.bool_],
+    fit: Callable[[int], bool],
+    make: Callable[[int], list[_Piece] | None],
+    kind: int,
+) -> None:
+    """The farthest end (beyond ``s``) whose tangent agrees and whose piece keeps the
+    tolerance, searched only as far as the last end that agrees, added to ``options``."""
+    if not agrees.any():
+        return
+    cap = s + 1 + int(np.flatnonzero(agrees)[-1])
+    e = _agreeing(_reach(fit, s, cap), s, agrees, fit)
+    if e > s:
+        got = make(e)
+        if got is not None:
+            options.append((float(e - s), kind, got, e))
+
+
 def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> list[_Piece]:
     """Greedy G1 pieces along points ``p`` with unit tangents ``tangent``. ``ring``:
     ``p[-1] == p[0]`` closes a ring, where the chain must end with its first tangent
@@ -531,15 +551,7 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
         on_line = (np.abs(_cross(towards, tangent[s + 1 :])) <= slack) & (
             _dot(towards, tangent[s + 1 :]) > 0
         )
-        # Each search runs only as far as the last end it could take (one that agrees).
-        e = s
-        if on_line.any():
-            cap = s + 1 + int(np.flatnonzero(on_line)[-1])
-            e = _agreeing(_reach(fit_line, s, cap), s, on_line, fit_line)
-        if e > s:
-            got = make_line(e)
-            if got is not None:
-                options.append((float(e - s), 0, got, e))
+        _consider(options, s, on_line, fit_line, make_line, 0)
         bulge = bulge_of(
             np.broadcast_to(here, ahead.shape), np.broadcast_to(towards, ahead.shape), ahead
         )
@@ -551,14 +563,7 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
         )
         if ring:
             agrees[-1] = False  # the seam: a biarc, exactly G1
-        e = s
-        if agrees.any():
-            cap = s + 1 + int(np.flatnonzero(agrees)[-1])
-            e = _agreeing(_reach(fit_single, s, cap), s, agrees, fit_single)
-        if e > s:
-            got = make_single(e)
-            if got is not None:
-                options.append((float(e - s), 1, got, e))
+        _consider(options, s, agrees, fit_single, make_single, 1)
         e = _reach(fit_biarc, s, last)
         if e > s:
             got = make_biarc(e)

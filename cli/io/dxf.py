@@ -369,14 +369,10 @@ def refined_dxf(
     closed = np.asarray(refined.closed, dtype=bool).tolist()
     curves: list[DxfCurve] = []
     if path_style == "cubic":
-        from circlesub.schemes import fit_cubics
+        from circlesub.io.writers import refined_cubics
 
-        if tolerance is None:
-            raise ValueError("path_style cubic needs a tolerance")
+        cubics = refined_cubics(refined, tolerance)
         tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
-        if not (np.isfinite(tol) & (tol > 0)).all():
-            raise ValueError("path_style cubic needs a finite tolerance > 0 for every polyline")
-        cubics = fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
         segs = cubics.offsets.tolist()
         for k in range(len(refined.ids)):
             controls = cubics.controls[segs[k] : segs[k + 1]]

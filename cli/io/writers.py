@@ -395,11 +395,9 @@ def _path_data(
     )
 
 
-def _cubic_path_data(
-    refined: Refined, precision: int, tolerance: ArrayLike | None, scale: float = 1.0
-) -> list[bytes]:
-    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.schemes.bezier`), fitted in data
-    units and written ``scale`` times (px per data unit)."""
+def refined_cubics(refined: Refined, tolerance: ArrayLike | None) -> Cubics:
+    """The refined polylines fitted with cubic Béziers within ``tolerance`` (one, or one
+    per polyline), for ``path_style: cubic``."""
     from circlesub.schemes import fit_cubics
 
     if tolerance is None:
@@ -407,7 +405,15 @@ def _cubic_path_data(
     tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
     if not (np.isfinite(tol) & (tol > 0)).all():
         raise ValueError("path_style cubic needs a finite tolerance > 0 for every polyline")
-    cubics = fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
+    return fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
+
+
+def _cubic_path_data(
+    refined: Refined, precision: int, tolerance: ArrayLike | None, scale: float = 1.0
+) -> list[bytes]:
+    """``M x,y C ... [Z]`` per polyline (:mod:`circlesub.schemes.bezier`), fitted in data
+    units and written ``scale`` times (px per data unit)."""
+    cubics = refined_cubics(refined, tolerance)
     if scale != 1.0:
         from dataclasses import replace
 
