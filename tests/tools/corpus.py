@@ -34,6 +34,10 @@ differ and the ink (non-white pixels) of each. A smoothed drawing should look li
 input: files whose ink changed by more than half, or whose pixels differ by more than
 ``SMOOTH_DIFFER``, are listed to be looked at.
 
+Every SVG written (``run``, ``render``, ``smooth``) is parsed by expat: one that is not
+well-formed XML (what a browser shows as a broken image) counts as an internal error
+(``smooth``: exit 70 in its table).
+
 The rendering threshold for "the rendered output equals the rendered input" is
 ``RENDER_THRESHOLD``: at most 0.1 % of a cell's pixels may differ by more than 8/255 in
 a channel. Identical bytes render identically in one Chromium (0 differing pixels are
@@ -145,6 +149,19 @@ class Outcome:
     seconds: float = 0.0
 
 
+def xml_problem(path: Path) -> str | None:
+    """Why the file at ``path`` is not well-formed XML (expat, as a browser's parser
+    would refuse it), or None."""
+    from xml.parsers import expat
+
+    parser = expat.ParserCreate()
+    try:
+        parser.Parse(path.read_bytes(), True)
+    except expat.ExpatError as e:
+        return str(e)
+    return None
+
+
 def refine_one(
     source: str, path: Path, out: Path, corner_angle: str | None = CORNER_ANGLE
 ) -> Outcome:
@@ -176,6 +193,8 @@ def refine_one(
         data = render_output(document, result, "svg", job, config)
         out.write_bytes(data if isinstance(data, bytes) else data.encode())
         status, message = "ok", ""
+        if (broken := xml_problem(out)) is not None:
+            status, message = "internal", f"output is not well-formed XML: {broken}"
     except CliError as e:
         status, message = "refused", e.message
     except Exception as e:  # an internal error is what is counted here
@@ -423,6 +442,8 @@ def smooth_all(where: Path) -> int:
                         capture_output=True, text=True, timeout=SMOOTH_SECONDS,
                     )  # fmt: skip
                     code, message = done.returncode, (done.stderr.strip().splitlines() or [""])[-1]
+                    if code == 0 and (broken := xml_problem(out)) is not None:
+                        code, message = 70, f"output is not well-formed XML: {broken}"
                 except subprocess.TimeoutExpired:
                     code, message = -1, f"over {SMOOTH_SECONDS} s"
                 rows.append((name, path, code, time.perf_counter() - start, message, out))
