@@ -118,8 +118,8 @@ def measure(case: str, side: str | None) -> dict[str, list[float]]:
         env["CIRCLEFIT_SIDE"] = side
     done = subprocess.run(
         [sys.executable, "-c", _CHILD, str(Path(__file__).parent), case, str(RUNS), SCHEME],
-        capture_output=True, text=True, check=True, env=env,
-    )  # fmt: skip
+        capture_output=True, text=True, check=True, env=env, cwd=side,
+    )  # fmt: skip  # cwd: run from a checkout, ``-c`` would find its schemes/ first
     return json.loads(done.stdout)
 
 
