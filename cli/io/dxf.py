@@ -15,7 +15,9 @@ drawing as seen, not mirrored; a bulge's sign flips with it). Other inputs are w
 as they are. Units (``$INSUNITS``): from an SVG's ``width``/``height`` when both are in
 one of ``mm``, ``cm``, ``in`` (the coordinates then scaled from user units to that unit:
 by the viewBox, or CSS's 96 px to the inch without one; :func:`svg_units`); else none
-(``$INSUNITS`` 0, unitless), the coordinates as they are.
+(``$INSUNITS`` 0, unitless), the coordinates as they are. CSV and JSON coordinates are
+in ``--units`` when it is ``mm``, ``cm`` or ``in`` (written as they are, with that
+``$INSUNITS``), else unitless.
 
 Layers: one per group (:attr:`circlesub.model.Polyline.group`: an SVG ``<g>``'s label or
 id, a GeoJSON feature's id, a CSV ``polyline`` value, a JSON ``id``), else one named
@@ -318,16 +320,20 @@ class Placement:
         return DxfCurve(out, b, closed, self.layers[k])
 
 
-def placement(document: Document) -> Placement:
-    """Layers, units and orientation of ``document``'s DXF output (the module docstring)."""
+def placement(document: Document, units: str | None = None) -> Placement:
+    """Layers, units and orientation of ``document``'s DXF output (the module docstring);
+    ``units``: ``--units``, the unit of CSV and JSON coordinates (px: none)."""
     from pathlib import PurePath
 
     source = document.source
     fallback = "stdin" if source == "<stdin>" else PurePath(source).stem
     layers = [layer_name(p.group, fallback) for p in document.polylines]
     svg = document.canvas is not None  # only SVG input has a canvas
-    units, scale = svg_units(document.canvas) if svg else (None, 1.0)
-    return Placement(layers, units, scale, flip=svg)
+    if svg:
+        unit, scale = svg_units(document.canvas)
+    else:
+        unit, scale = (units if units in INSUNITS else None), 1.0
+    return Placement(layers, unit, scale, flip=svg)
 
 
 def _two_d(points: NDArray[np.float64]) -> None:

@@ -28,7 +28,7 @@ def render_output(
     if fmt == "dxf":
         from circlesub.io import dxf
 
-        where = dxf.placement(document)
+        where = dxf.placement(document, config.units)
         tolerance = result.tolerance
         return dxf.refined_dxf(
             result.refined, where, config.precision, config.path_style, tolerance

@@ -134,7 +134,7 @@ def smooth_input(
             from circlesub.io import dxf
 
             tolerances = [_tolerance(config, p.id) for p in document.polylines]
-            where = dxf.placement(document)
+            where = dxf.placement(document, config.units)
             if path_style == "arcs":  # the fits are Arcs: LWPOLYLINEs with their bulges
                 text = dxf.arcs_dxf(fitted.segments, where, config.precision)
             else:

@@ -365,3 +365,22 @@ def test_check_and_diff(tmp_path: Path) -> None:
     assert changed.exit_code == 3
     assert "-Cut inner" in changed.stdout and "+Cut outer" in changed.stdout
     assert out.read_bytes() != first  # --diff writes nothing
+
+
+@pytest.mark.parametrize(("command", "units", "code"), [
+    (["refine", "--depth", "0"], "mm", 4), (["refine", "--depth", "0"], "in", 1),
+    (["smooth", "--tolerance", "0.5"], "cm", 5), (["refine", "--depth", "0"], "px", 0),
+])  # fmt: skip
+def test_csv_units_become_the_dxf_units(
+    tmp_path: Path, command: list[str], units: str, code: int
+) -> None:
+    # CSV points in --units mm were written unitless: a cutter would guess the unit.
+    source = tmp_path / "p.csv"
+    source.write_text("x,y\n0,0\n10,0\n10,5\n0,5\n")
+    out = tmp_path / "p.dxf"
+    result = run(command[0], str(source), *command[1:], "--units", units, "-o", str(out))
+    assert result.exit_code == 0, result.output
+    doc, entities = polylines(out)
+    assert doc.header.get("$INSUNITS", 0) == code
+    # Not scaled: the data's numbers are lengths in that unit already (smooth: within T).
+    assert xyb(entities[0])[:, :2].max(axis=0) == pytest.approx([10, 5], abs=0.5)
