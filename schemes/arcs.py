@@ -585,6 +585,26 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
 # ------------------------------------------------------------------ entry points
 
 
+def _append_chain(
+    vertices: list[FloatArray],
+    bulges: list[float],
+    p: FloatArray,
+    tangent: FloatArray,
+    tol: float,
+    ring: bool,
+) -> None:
+    """The pieces of one chain (:func:`_fit_chain`), a ring's seam merged, appended to the
+    curve's ``vertices`` and ``bulges`` (its start only when the curve has none yet)."""
+    pieces = _fit_chain(p, tangent, tol, ring)
+    if ring:
+        pieces = _merge_seam(pieces)
+    if not vertices:
+        vertices.append(pieces[0].start)
+    for piece in pieces:
+        vertices.append(piece.end)
+        bulges.append(piece.bulge)
+
+
 def fit_arcs(
     points: ArrayLike,
     tolerance: float,
@@ -650,14 +670,7 @@ def fit_arcs(
     vertices: list[FloatArray] = []
     bulges: list[float] = []
     for pts, tan, ring in chains:
-        pieces = _fit_chain(pts, tan, t_scaled, ring)
-        if ring:
-            pieces = _merge_seam(pieces)
-        if not vertices:
-            vertices.append(pieces[0].start)
-        for piece in pieces:
-            vertices.append(piece.end)
-            bulges.append(piece.bulge)
+        _append_chain(vertices, bulges, pts, tan, t_scaled, ring)
     v = np.ldexp(np.array(vertices), exponent) + centre
     if closed:
         v[-1] = v[0]
@@ -726,14 +739,7 @@ def fit_chains(
             q, tan = np.vstack([q, q[:1]]), np.vstack([tan, tan[:1]])
         if len(q) < 2:
             continue
-        pieces = _fit_chain(q, tan, t_scaled, ring)
-        if ring:
-            pieces = _merge_seam(pieces)
-        if not vertices:
-            vertices.append(pieces[0].start)
-        for piece in pieces:
-            vertices.append(piece.end)
-            bulges.append(piece.bulge)
+        _append_chain(vertices, bulges, q, tan, t_scaled, ring)
     if not vertices:
         v = np.ldexp(np.ldexp(every[:1] - centre, -exponent), exponent) + centre
         return Arcs(v, np.zeros(0), False)

@@ -9,6 +9,7 @@ import click
 from circlesub.commands.options import (
     FILE,
     RefineFlags,
+    figure_output_option,
     parse_scheme_spec,
     refine_options,
     y_axis_option,
@@ -57,14 +58,7 @@ def circle_document(points: int = DEFAULT_POINTS) -> Document:
 
 @click.command(epilog=HELP_EPILOG)
 @click.argument("source", type=FILE, metavar="[INPUT]", required=False)
-@click.option(
-    "-o",
-    "--output",
-    type=FILE,
-    default="-",
-    show_default=True,
-    help="Figure file (SVG), '-' for stdout.",
-)
+@figure_output_option
 @y_axis_option
 @refine_options(
     schemes_help="A scheme to compare, NAME[:KEY=VALUE,...] (repeatable; default: "

@@ -481,6 +481,18 @@ def y_axis_option(function: click.decorators.FC) -> click.decorators.FC:
     )(function)
 
 
+def figure_output_option(function: click.decorators.FC) -> click.decorators.FC:
+    """``-o/--output`` of the figure commands (``plot``, ``compare``)."""
+    return click.option(
+        "-o",
+        "--output",
+        type=FILE,
+        default="-",
+        show_default=True,
+        help="Figure file (SVG), '-' for stdout.",
+    )(function)
+
+
 def parse_scheme_spec(spec: str) -> tuple[str, tuple[str, ...]]:
     """``NAME`` or ``NAME:KEY=VALUE[,KEY=VALUE]`` as the name and ``-O``-style pairs."""
     name, _, rest = spec.partition(":")

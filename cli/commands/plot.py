@@ -6,7 +6,13 @@ from pathlib import Path
 
 import click
 
-from circlesub.commands.options import FILE, RefineFlags, refine_options, y_axis_option
+from circlesub.commands.options import (
+    FILE,
+    RefineFlags,
+    figure_output_option,
+    refine_options,
+    y_axis_option,
+)
 
 HELP_EPILOG = """
 \b
@@ -25,14 +31,7 @@ Every option of 'circlesub refine' that chooses the scheme and reads the input a
 
 @click.command(epilog=HELP_EPILOG)
 @click.argument("source", type=FILE, metavar="INPUT")
-@click.option(
-    "-o",
-    "--output",
-    type=FILE,
-    default="-",
-    show_default=True,
-    help="Figure file (SVG), '-' for stdout.",
-)
+@figure_output_option
 @y_axis_option
 @refine_options(precision=False)
 def plot(source: str, output: str, y_axis: str, flags: RefineFlags) -> None:
