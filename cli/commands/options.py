@@ -348,7 +348,8 @@ def refine_options(
         ),
         flatten_curves_option(
             "SVG input: sample curves (and circles, ellipses, rounded rects) and refine "
-            "them too; without it SVG output keeps them exactly (see docs/drawings.md)."
+            "them too; without it SVG output keeps them exactly (see docs/drawings.md). "
+            "DXF and GeoJSON output always sample them."
         ),
         *voice_options,
     ]

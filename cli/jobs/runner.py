@@ -40,7 +40,7 @@ if TYPE_CHECKING:
     from circlesub.io.atomic import Content
     from circlesub.io.check import Check
 
-from circlesub.jobs.inputs import preserving, read
+from circlesub.jobs.inputs import preserving, read, samples_curves
 from circlesub.jobs.job import STDIO, Job, Result
 from circlesub.jobs.outputs import (
     check_format,
@@ -173,7 +173,13 @@ def refine_share(
         read_in = [
             failures.attempt(
                 functools.partial(
-                    read, source, job, config, reporter, preserving(job, config, path)
+                    read,
+                    source,
+                    job,
+                    config,
+                    reporter,
+                    preserving(job, config, path),
+                    flatten_curves=samples_curves(job, path),
                 ),
                 source_of(source),
             )

@@ -171,3 +171,35 @@ def test_smooth_writes_geojson(tmp_path: Path) -> None:
     features = json.loads(out.read_text())["features"]
     assert all(shape(f["geometry"]).is_valid for f in features)
     assert len(features) == 4
+
+
+@pytest.mark.parametrize("fmt", ["geojson", "dxf"])
+def test_svg_curves_and_ellipses_are_drawn_not_dropped(tmp_path: Path, fmt: str) -> None:
+    # Read as their end points, a curve became its chord and an ellipse was skipped:
+    # a cutter got a line where the drawing has an arc, and no hole at all. Formats with
+    # no curves of their own sample them (as --flatten-curves does).
+    source = tmp_path / "e.svg"
+    source.write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 60">'
+        '<ellipse id="e" cx="50" cy="30" rx="40" ry="20"/>'
+        '<path id="p" d="M10 50 C 30 10 70 10 90 50"/></svg>'
+    )
+    out = tmp_path / f"e.{fmt}"
+    result = run("refine", str(source), "-o", str(out))
+    assert result.exit_code == 0, result.output
+    assert "skipped" not in result.stderr
+    if fmt == "dxf":
+        import ezdxf
+
+        shapes = [np.array([tuple(p)[:2] for p in e.get_points("xy")]) for e in
+                  ezdxf.readfile(out).modelspace()]  # fmt: skip
+    else:
+        features = json.loads(out.read_text())["features"]
+        shapes = [np.array(f["geometry"]["coordinates"][0] if f["geometry"]["type"] == "Polygon"
+                           else f["geometry"]["coordinates"]) for f in features]  # fmt: skip
+    ellipse, curve = shapes
+    x, y = ellipse[:, 0] - 50, -ellipse[:, 1] - 30  # written y up
+    # On the ellipse to the rounding of 6 decimals (relative to radii 40 and 20).
+    assert np.abs((x / 40) ** 2 + (y / 20) ** 2 - 1).max() < 1e-6
+    assert len(ellipse) >= 16
+    assert len(curve) > 2 and (-curve[:, 1]).min() < 50 - 1  # bends up towards its controls

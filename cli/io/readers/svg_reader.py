@@ -21,11 +21,13 @@
   are not scaled by transforms.
 - Ids: the element's ``id``; ``polyline-<k>`` without one. ``where`` is
   ``file.svg: path#id``, or ``path[3]`` (the 3rd ``path`` read, in document order).
-- Skipped: other drawable elements (``circle ellipse text image use foreignObject`` and a
-  nested ``svg``) with one warning per kind; the content of ``defs symbol clipPath mask
-  pattern marker`` (not drawn by itself); elements of other namespaces (Inkscape's...);
-  an element with nothing to draw (empty ``d`` or ``points``, zero-sized ``rect``),
-  with a warning each.
+- Circles, ellipses and rounded rects: with ``flatten_curves``, their outlines sampled as
+  the paths they are (a rect's corner radii are otherwise not read: its corners).
+- Skipped: other drawable elements (``circle ellipse`` without ``flatten_curves``,
+  ``text image use foreignObject`` and a nested ``svg``) with one warning per kind; the
+  content of ``defs symbol clipPath mask pattern marker`` (not drawn by itself);
+  elements of other namespaces (Inkscape's...); an element with nothing to draw (empty
+  ``d`` or ``points``, zero-sized ``rect``), with a warning each.
 """
 
 from __future__ import annotations
@@ -62,6 +64,8 @@ SVG_NS = "http://www.w3.org/2000/svg"
 SHAPES = ("path", "polyline", "polygon", "rect", "line")
 GROUPS = frozenset({"g", "a", "switch"})
 SKIPPED = frozenset({"circle", "ellipse", "text", "image", "use", "foreignObject", "svg"})
+#: Read as the paths of their outlines with ``flatten_curves``.
+OUTLINED = frozenset({"circle", "ellipse"})
 INHERITED = STYLE_KEYS[:7]  # stroke* and fill inherit; opacity and class do not
 # Absolute units in user units (CSS: 96 px to the inch).
 UNITS = {"": 1.0, "px": 1.0, "mm": 96 / 25.4, "cm": 96 / 2.54, "in": 96.0, "pt": 4 / 3, "pc": 16.0}
@@ -120,10 +124,11 @@ def _read(
             continue
         if el is not root:
             counts[kind] = counts.get(kind, 0) + 1
-            if kind in SKIPPED:
+            outlined = flatten_curves and kind in OUTLINED
+            if kind in SKIPPED and not outlined:
                 skipped[kind] = skipped.get(kind, 0) + 1
                 continue
-            if kind not in GROUPS and kind not in SHAPES:
+            if kind not in GROUPS and kind not in SHAPES and not outlined:
                 continue  # defs, symbol, metadata, ...: not drawn by themselves
         el_id = el.get("id") or None
         where = f"{kind}#{cut(shown(el_id))}" if el_id else f"{kind}[{counts.get(kind, 1)}]"
@@ -242,6 +247,13 @@ def _shape(
 ) -> list[Shape]:
     """The untransformed point sets of one shape element, with whether each is closed;
     :class:`TooMany` past ``most`` points."""
+    outline = (
+        _outline(el, kind, where) if flatten and kind in ("circle", "ellipse", "rect") else None
+    )
+    if outline is not None:
+        return [(s.points, s.closed) for s in parse_path(outline, flatten=True, most=most)]
+    if kind in OUTLINED:
+        return []
     if kind == "path":
         d = el.get("d", "")
         try:
@@ -275,6 +287,40 @@ def _shape(
     ends = [(_length(el, "x1", where), _length(el, "y1", where))]
     ends.append((_length(el, "x2", where), _length(el, "y2", where)))
     return [(np.array(ends, dtype=np.float64), False)]
+
+
+def _outline(el: Element, kind: str, where: str) -> str | None:
+    """The path data of a circle's, an ellipse's or a rounded rect's outline (SVG's own
+    construction: a rect's radii, one given, are both, each at most half its side);
+    None for a rect with square corners, or nothing to draw."""
+    if kind == "rect":
+        x, y = _length(el, "x", where), _length(el, "y", where)
+        w, h = _length(el, "width", where), _length(el, "height", where)
+        given = [el.get(k) not in (None, "auto") for k in ("rx", "ry")]
+        rx = _length(el, "rx", where) if given[0] else None
+        ry = _length(el, "ry", where) if given[1] else None
+        rx, ry = (ry if rx is None else rx) or 0.0, (rx if ry is None else ry) or 0.0
+        rx, ry = min(abs(rx), w / 2), min(abs(ry), h / 2)
+        if w <= 0 or h <= 0 or rx == 0 or ry == 0:
+            return None
+        return (
+            f"M{x + rx!r},{y!r} H{x + w - rx!r} A{rx!r},{ry!r} 0 0 1 {x + w!r},{y + ry!r} "
+            f"V{y + h - ry!r} A{rx!r},{ry!r} 0 0 1 {x + w - rx!r},{y + h!r} H{x + rx!r} "
+            f"A{rx!r},{ry!r} 0 0 1 {x!r},{y + h - ry!r} V{y + ry!r} "
+            f"A{rx!r},{ry!r} 0 0 1 {x + rx!r},{y!r} Z"
+        )
+    cx, cy = _length(el, "cx", where), _length(el, "cy", where)
+    if kind == "circle":
+        rx = ry = _length(el, "r", where)
+    else:
+        rx, ry = _length(el, "rx", where), _length(el, "ry", where)
+        rx, ry = rx or ry, ry or rx  # one given: both (SVG 2's auto)
+    if rx <= 0 or ry <= 0:
+        return None
+    return (
+        f"M{cx + rx!r},{cy!r} A{rx!r},{ry!r} 0 1 1 {cx - rx!r},{cy!r} "
+        f"A{rx!r},{ry!r} 0 1 1 {cx + rx!r},{cy!r} Z"
+    )
 
 
 def _length(el: Element, name: str, where: str) -> float:
