@@ -63,6 +63,7 @@ from circlesub.io.readers.svg_path import (
 )
 from circlesub.io.readers.svg_reader import SVG_NS, _length, _name, _one_line, group_name
 from circlesub.io.readers.svg_segments import (
+    FLATTEN_TOLERANCE,
     SubpathSegments,
     ellipse_points,
     flatten,
@@ -81,7 +82,6 @@ from circlesub.schemes import numerics
 
 # Curves sampled with --flatten-curves: chord error at most this fraction of the
 # element's size (the diagonal of its control points' bounding box).
-FLATTEN_TOLERANCE = 1e-3
 NOT_DRAWN = frozenset({"clipPath", "mask", "marker", "pattern", "text", "foreignObject"})
 SHAPES = frozenset({"path", "polyline", "polygon", "rect", "line", "circle", "ellipse"})
 _MARKER = re.compile(r"(?:^|;)\s*(marker-mid|marker)\s*:\s*([^;]*)", re.IGNORECASE)

@@ -22,6 +22,7 @@ from click.testing import CliRunner
 from shapely.geometry import shape
 
 from circlesub.io.geojson import signed_area
+from circlesub.io.readers.svg_segments import FLATTEN_TOLERANCE
 from circlesub.main import cli
 
 FIXTURES = Path(__file__).resolve().parents[2] / "fixtures"
@@ -199,7 +200,10 @@ def test_svg_curves_and_ellipses_are_drawn_not_dropped(tmp_path: Path, fmt: str)
                            else f["geometry"]["coordinates"]) for f in features]  # fmt: skip
     ellipse, curve = shapes
     x, y = ellipse[:, 0] - 50, -ellipse[:, 1] - 30  # written y up
-    # On the ellipse to the rounding of 6 decimals (relative to radii 40 and 20).
-    assert np.abs((x / 40) ** 2 + (y / 20) ** 2 - 1).max() < 1e-6
+    # Its samples lie within FLATTEN_TOLERANCE of its size of it, and refining them moves
+    # no point farther (the distance to first order: |F| / |grad F|).
+    f = (x / 40) ** 2 + (y / 20) ** 2 - 1
+    distance = np.abs(f) / np.hypot(2 * x / 40**2, 2 * y / 20**2)
+    assert distance.max() <= FLATTEN_TOLERANCE * 2 * np.hypot(40, 20)
     assert len(ellipse) >= 16
     assert len(curve) > 2 and (-curve[:, 1]).min() < 50 - 1  # bends up towards its controls

@@ -32,6 +32,7 @@
 
 from __future__ import annotations
 
+import math
 import re
 from xml.etree.ElementTree import Element
 
@@ -49,6 +50,8 @@ from circlesub.io.readers.svg_path import (
     number_array,
     parse_path,
 )
+from circlesub.io.readers.svg_segments import FLATTEN_TOLERANCE, segments
+from circlesub.io.readers.svg_segments import flatten as flatten_segment
 from circlesub.io.readers.svg_transform import (
     TransformError,
     TransformLimit,
@@ -251,7 +254,11 @@ def _shape(
         _outline(el, kind, where) if flatten and kind in ("circle", "ellipse", "rect") else None
     )
     if outline is not None:
-        return [(s.points, s.closed) for s in parse_path(outline, flatten=True, most=most)]
+        d, size = outline
+        (sub,) = segments(d)
+        tol = FLATTEN_TOLERANCE * size
+        points = np.vstack([sub.start, *(flatten_segment(seg, tol) for seg in sub.segments)])
+        return [(points[:-1], True)]  # without the closing repeat
     if kind in OUTLINED:
         return []
     if kind == "path":
@@ -289,10 +296,11 @@ def _shape(
     return [(np.array(ends, dtype=np.float64), False)]
 
 
-def _outline(el: Element, kind: str, where: str) -> str | None:
+def _outline(el: Element, kind: str, where: str) -> tuple[str, float] | None:
     """The path data of a circle's, an ellipse's or a rounded rect's outline (SVG's own
-    construction: a rect's radii, one given, are both, each at most half its side);
-    None for a rect with square corners, or nothing to draw."""
+    construction: a rect's radii, one given, are both, each at most half its side) and
+    its size (its box's diagonal); None for a rect with square corners, or nothing to
+    draw."""
     if kind == "rect":
         x, y = _length(el, "x", where), _length(el, "y", where)
         w, h = _length(el, "width", where), _length(el, "height", where)
@@ -308,7 +316,7 @@ def _outline(el: Element, kind: str, where: str) -> str | None:
             f"V{y + h - ry!r} A{rx!r},{ry!r} 0 0 1 {x + w - rx!r},{y + h!r} H{x + rx!r} "
             f"A{rx!r},{ry!r} 0 0 1 {x!r},{y + h - ry!r} V{y + ry!r} "
             f"A{rx!r},{ry!r} 0 0 1 {x + rx!r},{y!r} Z"
-        )
+        ), math.sqrt(w * w + h * h)
     cx, cy = _length(el, "cx", where), _length(el, "cy", where)
     if kind == "circle":
         rx = ry = _length(el, "r", where)
@@ -320,7 +328,7 @@ def _outline(el: Element, kind: str, where: str) -> str | None:
     return (
         f"M{cx + rx!r},{cy!r} A{rx!r},{ry!r} 0 1 1 {cx - rx!r},{cy!r} "
         f"A{rx!r},{ry!r} 0 1 1 {cx + rx!r},{cy!r} Z"
-    )
+    ), 2 * math.sqrt(rx * rx + ry * ry)
 
 
 def _length(el: Element, name: str, where: str) -> float:

@@ -82,6 +82,11 @@ class SubpathSegments:
     close: str = ""  # the Z letter as written
 
 
+#: Sampled outlines (circles, ellipses, rounded rects) and flattened curves: every chord
+#: within this share of the shape's size (its box's diagonal) of the outline.
+FLATTEN_TOLERANCE = 1e-3
+
+
 def segments(d: str) -> list[SubpathSegments]:
     """The subpaths of valid path data ``d``, every moveto kept (even a lone one)."""
     pieces = _COMMAND.split(d)
