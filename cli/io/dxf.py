@@ -375,10 +375,10 @@ def refined_dxf(
     closed = np.asarray(refined.closed, dtype=bool).tolist()
     curves: list[DxfCurve] = []
     if path_style == "cubic":
-        from circlesub.io.writers import refined_cubics
+        from circlesub.io.writers import path_tolerances, refined_cubics
 
         cubics = refined_cubics(refined, tolerance)
-        tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
+        tol = path_tolerances(refined, tolerance, "cubic")
         segs = cubics.offsets.tolist()
         for k in range(len(refined.ids)):
             controls = cubics.controls[segs[k] : segs[k + 1]]

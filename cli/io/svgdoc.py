@@ -67,6 +67,7 @@ from circlesub.io.readers.svg_segments import (
     SubpathSegments,
     ellipse_points,
     flatten,
+    rounded_rect_path,
     segments,
 )
 from circlesub.io.readers.svg_transform import (
@@ -304,12 +305,7 @@ class _Walk:
                 return [(Run(0, np.array(corners, dtype=np.float64), True), where)]
             if not self.flatten:
                 raise _Kept
-            d = (
-                f"M{x + rx!r},{y!r} H{x + w - rx!r} A{rx!r},{ry!r} 0 0 1 {x + w!r},{y + ry!r} "
-                f"V{y + h - ry!r} A{rx!r},{ry!r} 0 0 1 {x + w - rx!r},{y + h!r} H{x + rx!r} "
-                f"A{rx!r},{ry!r} 0 0 1 {x!r},{y + h - ry!r} V{y + ry!r} "
-                f"A{rx!r},{ry!r} 0 0 1 {x + rx!r},{y!r} Z"
-            )
+            d = rounded_rect_path(x, y, w, h, rx, ry)
             tol = FLATTEN_TOLERANCE * float(np.hypot(w, h))
             points = _sampled(segments(d)[0], tol)
             return [(Run(0, points[:-1], True, sampled=True), where)]

@@ -400,12 +400,23 @@ def refined_cubics(refined: Refined, tolerance: ArrayLike | None) -> Cubics:
     per polyline), for ``path_style: cubic``."""
     from circlesub.schemes import fit_cubics
 
+    tol = path_tolerances(refined, tolerance, "cubic")
+    return fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
+
+
+def path_tolerances(
+    refined: Refined, tolerance: ArrayLike | None, path_style: str
+) -> NDArray[np.float64]:
+    """``tolerance`` (one, or one per polyline) for each refined polyline, checked: the
+    fitted path styles (cubic, arcs) need a finite one > 0 for every polyline."""
     if tolerance is None:
-        raise ValueError("path_style cubic needs a tolerance")
+        raise ValueError(f"path_style {path_style} needs a tolerance")
     tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
     if not (np.isfinite(tol) & (tol > 0)).all():
-        raise ValueError("path_style cubic needs a finite tolerance > 0 for every polyline")
-    return fit_cubics(refined.points, refined.offsets, refined.closed, refined.is_input, tol)
+        raise ValueError(
+            f"path_style {path_style} needs a finite tolerance > 0 for every polyline"
+        )
+    return tol
 
 
 def _cubic_path_data(
@@ -442,11 +453,7 @@ def refined_arcs(refined: Refined, tolerance: ArrayLike | None) -> list[Arcs]:
     :data:`ARC_CORNER` degrees); SVG and DXF output write these."""
     from circlesub.schemes import fit_arcs
 
-    if tolerance is None:
-        raise ValueError("path_style arcs needs a tolerance")
-    tol = np.broadcast_to(np.asarray(tolerance, dtype=np.float64), (len(refined.ids),))
-    if not (np.isfinite(tol) & (tol > 0)).all():
-        raise ValueError("path_style arcs needs a finite tolerance > 0 for every polyline")
+    tol = path_tolerances(refined, tolerance, "arcs")
     points = np.asarray(refined.points, dtype=np.float64)
     if points.shape[1] != 2:
         raise DataError(

@@ -50,7 +50,12 @@ from circlesub.io.readers.svg_path import (
     number_array,
     parse_path,
 )
-from circlesub.io.readers.svg_segments import FLATTEN_TOLERANCE, segments
+from circlesub.io.readers.svg_segments import (
+    FLATTEN_TOLERANCE,
+    ellipse_points,
+    rounded_rect_path,
+    segments,
+)
 from circlesub.io.readers.svg_segments import flatten as flatten_segment
 from circlesub.io.readers.svg_transform import (
     TransformError,
@@ -250,15 +255,10 @@ def _shape(
 ) -> list[Shape]:
     """The untransformed point sets of one shape element, with whether each is closed;
     :class:`TooMany` past ``most`` points."""
-    outline = (
-        _outline(el, kind, where) if flatten and kind in ("circle", "ellipse", "rect") else None
-    )
-    if outline is not None:
-        d, size = outline
-        (sub,) = segments(d)
-        tol = FLATTEN_TOLERANCE * size
-        points = np.vstack([sub.start, *(flatten_segment(seg, tol) for seg in sub.segments)])
-        return [(points[:-1], True)]  # without the closing repeat
+    if flatten and kind in ("circle", "ellipse", "rect"):
+        outline = _outline(el, kind, where)
+        if outline is not None:
+            return [(outline, True)]
     if kind in OUTLINED:
         return []
     if kind == "path":
@@ -296,11 +296,11 @@ def _shape(
     return [(np.array(ends, dtype=np.float64), False)]
 
 
-def _outline(el: Element, kind: str, where: str) -> tuple[str, float] | None:
-    """The path data of a circle's, an ellipse's or a rounded rect's outline (SVG's own
-    construction: a rect's radii, one given, are both, each at most half its side) and
-    its size (its box's diagonal); None for a rect with square corners, or nothing to
-    draw."""
+def _outline(el: Element, kind: str, where: str) -> NDArray[np.float64] | None:
+    """A circle's, an ellipse's or a rounded rect's outline, sampled within
+    ``FLATTEN_TOLERANCE`` of its size as the document-preserving reader samples it (a
+    rect's radii, one given, are both, each at most half its side); None for a rect with
+    square corners, or nothing to draw."""
     if kind == "rect":
         x, y = _length(el, "x", where), _length(el, "y", where)
         w, h = _length(el, "width", where), _length(el, "height", where)
@@ -311,12 +311,10 @@ def _outline(el: Element, kind: str, where: str) -> tuple[str, float] | None:
         rx, ry = min(abs(rx), w / 2), min(abs(ry), h / 2)
         if w <= 0 or h <= 0 or rx == 0 or ry == 0:
             return None
-        return (
-            f"M{x + rx!r},{y!r} H{x + w - rx!r} A{rx!r},{ry!r} 0 0 1 {x + w!r},{y + ry!r} "
-            f"V{y + h - ry!r} A{rx!r},{ry!r} 0 0 1 {x + w - rx!r},{y + h!r} H{x + rx!r} "
-            f"A{rx!r},{ry!r} 0 0 1 {x!r},{y + h - ry!r} V{y + ry!r} "
-            f"A{rx!r},{ry!r} 0 0 1 {x + rx!r},{y!r} Z"
-        ), math.sqrt(w * w + h * h)
+        (sub,) = segments(rounded_rect_path(x, y, w, h, rx, ry))
+        tol = FLATTEN_TOLERANCE * math.sqrt(w * w + h * h)
+        points = np.vstack([sub.start, *(flatten_segment(seg, tol) for seg in sub.segments)])
+        return points[:-1]  # without the closing repeat
     cx, cy = _length(el, "cx", where), _length(el, "cy", where)
     if kind == "circle":
         rx = ry = _length(el, "r", where)
@@ -325,10 +323,7 @@ def _outline(el: Element, kind: str, where: str) -> tuple[str, float] | None:
         rx, ry = rx or ry, ry or rx  # one given: both (SVG 2's auto)
     if rx <= 0 or ry <= 0:
         return None
-    return (
-        f"M{cx + rx!r},{cy!r} A{rx!r},{ry!r} 0 1 1 {cx - rx!r},{cy!r} "
-        f"A{rx!r},{ry!r} 0 1 1 {cx + rx!r},{cy!r} Z"
-    ), 2 * math.sqrt(rx * rx + ry * ry)
+    return ellipse_points(cx, cy, rx, ry, FLATTEN_TOLERANCE * 2 * math.sqrt(rx * rx + ry * ry))
 
 
 def _length(el: Element, name: str, where: str) -> float:

@@ -87,6 +87,17 @@ class SubpathSegments:
 FLATTEN_TOLERANCE = 1e-3
 
 
+def rounded_rect_path(x: float, y: float, w: float, h: float, rx: float, ry: float) -> str:
+    """The path data of a rect with corner radii ``rx``, ``ry`` (SVG's own construction
+    of its outline: clockwise on screen from the top edge's start)."""
+    return (
+        f"M{x + rx!r},{y!r} H{x + w - rx!r} A{rx!r},{ry!r} 0 0 1 {x + w!r},{y + ry!r} "
+        f"V{y + h - ry!r} A{rx!r},{ry!r} 0 0 1 {x + w - rx!r},{y + h!r} H{x + rx!r} "
+        f"A{rx!r},{ry!r} 0 0 1 {x!r},{y + h - ry!r} V{y + ry!r} "
+        f"A{rx!r},{ry!r} 0 0 1 {x + rx!r},{y!r} Z"
+    )
+
+
 def segments(d: str) -> list[SubpathSegments]:
     """The subpaths of valid path data ``d``, every moveto kept (even a lone one)."""
     pieces = _COMMAND.split(d)
