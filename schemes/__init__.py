@@ -60,7 +60,7 @@ if TYPE_CHECKING:
         fit_power_law,
     )
     from circlesub.schemes.arcs import Arcs, arcs_deviation, arcs_from_path, fit_arcs
-    from circlesub.schemes.bezier import Cubics, fit_cubics
+    from circlesub.schemes.bezier import Cubics, fit_cubics, flatten_path
     from circlesub.schemes.corners import (
         Join,
         corner_indices,
@@ -88,6 +88,7 @@ _LAZY = {
     "fit_arcs": "arcs",
     "Cubics": "bezier",
     "fit_cubics": "bezier",
+    "flatten_path": "bezier",
     "Join": "corners",
     "corner_indices": "corners",
     "join_pieces": "corners",
@@ -149,6 +150,7 @@ __all__ = [
     "fit_arcs",
     "fit_cubics",
     "fit_power_law",
+    "flatten_path",
     "get_scheme",
     "join_pieces",
     "numerics",

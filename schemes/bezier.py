@@ -271,6 +271,56 @@ def sample(control: FloatArray, count: int = SAMPLES) -> FloatArray:
     return out
 
 
+def flatten_path(
+    start: FloatArray, controls: FloatArray, straight: NDArray[np.bool_], tolerance: float
+) -> FloatArray:
+    """Points along a path of lines and cubic Béziers, every chord within ``tolerance`` of
+    its cubic, all segments at once.
+
+    Parameters
+    ----------
+    start : (2,) float
+    controls : (K, 3, 2) float
+        Per segment its two inner control points and its end.
+    straight : (K,) bool
+        Segments that are lines (only their ends are used).
+    tolerance : float
+        Largest distance of a chord from its cubic.
+
+    Returns
+    -------
+    (n, 2) float
+        ``start``, then per segment its interior points and its end (exactly).
+
+    Notes
+    -----
+    A cubic cut into ``n`` equal parameter steps has every chord within ``M / (8 n^2)``
+    of it, ``M`` the largest ``|B''(t)|``, which is at most
+    ``6 max(|P0 - 2 P1 + P2|, |P1 - 2 P2 + P3|)`` (the second derivative of a Bézier is
+    linear in the second differences of its control points; Wang's formula, as in
+    Goldman, *Pyramid Algorithms*, 2003, ch. 5).
+    """
+    first = np.asarray(start, dtype=np.float64)[None]
+    if not len(controls):
+        return first.copy()
+    p0 = np.vstack([first, controls[:-1, 2]])
+    c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
+    d1, d2 = p0 - 2 * c1 + c2, c1 - 2 * c2 + p3
+    second = np.maximum(
+        np.sqrt(d1[:, 0] * d1[:, 0] + d1[:, 1] * d1[:, 1]),
+        np.sqrt(d2[:, 0] * d2[:, 0] + d2[:, 1] * d2[:, 1]),
+    )
+    steps = np.ceil(np.sqrt(6.0 * second / (8.0 * tolerance)))
+    steps = np.where(straight | ~(steps >= 1), 1, steps).astype(np.intp)
+    k, j = _ragged(steps)
+    t = ((j + 1) / steps[k])[:, None]  # (j + 1) / n: exactly 1 at a segment's end
+    s = 1.0 - t
+    pts = s * s * s * p0[k] + 3 * s * s * t * c1[k] + 3 * s * t * t * c2[k] + t * t * t * p3[k]
+    ends = np.cumsum(steps) - 1
+    pts[ends] = p3  # the ends exactly, as the next segments start
+    return np.vstack([first, pts])
+
+
 def _deviation(control: FloatArray, sample_points: FloatArray, counts: IntArray) -> FloatArray:
     """Hausdorff distance of each sampled segment from its refined piece, in bulk."""
     curve = sample(control)

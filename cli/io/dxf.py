@@ -8,7 +8,8 @@ A cutter, laser or CAD program reads lines and arcs, not splines; so:
 - ``path_style: polyline`` writes the refined points, every bulge 0;
 - ``path_style: cubic`` and ``smooth``'s cubic Béziers are flattened into points, each
   cubic cut into as few equal parameter steps as keep the chords within
-  ``FLATTEN_FRACTION`` of the tolerance of it (:func:`flatten`); no SPLINE entity.
+  ``FLATTEN_FRACTION`` of the tolerance of it (:func:`circlesub.schemes.flatten_path`);
+  no SPLINE entity.
 
 Coordinates: y points up in DXF, down in SVG: SVG input is written with y negated (the
 drawing as seen, not mirrored; a bulge's sign flips with it). Other inputs are written
@@ -43,6 +44,7 @@ from numpy.typing import NDArray
 
 from circlesub.errors import ConfigError, DataError
 from circlesub.io.numfmt import check_precision, format_fixed_list
+from circlesub.schemes import flatten_path
 
 if TYPE_CHECKING:
     from circlesub.model import Canvas, Document, Refined
@@ -54,7 +56,6 @@ __all__ = [
     "Placement",
     "arcs_dxf",
     "dxf_document",
-    "flatten",
     "layer_name",
     "placement",
     "refined_dxf",
@@ -133,63 +134,6 @@ def svg_units(canvas: Canvas | None) -> tuple[str | None, float]:
     if not (vw > 0 and vh > 0 and width > 0 and height > 0):
         return None, 1.0
     return unit, min(width / vw, height / vh)
-
-
-def flatten(
-    start: NDArray[np.float64],
-    controls: NDArray[np.float64],
-    straight: NDArray[np.bool_],
-    tolerance: float,
-) -> NDArray[np.float64]:
-    """Points along a path of lines and cubic Béziers, each chord within ``tolerance``.
-
-    Parameters
-    ----------
-    start : (2,) float
-    controls : (K, 3, 2) float
-        Per segment its two inner control points and its end.
-    straight : (K,) bool
-        Segments that are lines (only their ends are used).
-    tolerance : float
-        Largest distance of a chord from its cubic.
-
-    Returns
-    -------
-    (n, 2) float
-        ``start``, then per segment its interior points and its end.
-
-    Notes
-    -----
-    A cubic cut into ``n`` equal parameter steps has every chord within
-    ``M / (8 n^2)`` of it, ``M`` the largest ``|B''(t)|``, which is at most
-    ``6 max(|P0 - 2 P1 + P2|, |P1 - 2 P2 + P3|)`` (the second derivative of a
-    Bézier is linear in the second differences of its control points; Wang's
-    formula, as in Goldman, *Pyramid Algorithms*, 2003, ch. 5).
-    """
-    if not len(controls):
-        return np.asarray(start, dtype=np.float64)[None].copy()
-    p0 = np.vstack([start[None], controls[:-1, 2]])
-    c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
-    d1, d2 = p0 - 2 * c1 + c2, c1 - 2 * c2 + p3
-    second = np.maximum(
-        np.sqrt(d1[:, 0] * d1[:, 0] + d1[:, 1] * d1[:, 1]),
-        np.sqrt(d2[:, 0] * d2[:, 0] + d2[:, 1] * d2[:, 1]),
-    )
-    steps = np.ceil(np.sqrt(6.0 * second / (8.0 * tolerance)))
-    steps = np.where(straight | ~(steps >= 1), 1, steps).astype(np.intp)
-    out = [np.asarray(start, dtype=np.float64)[None]]
-    for k in range(len(controls)):
-        n = int(steps[k])
-        if n == 1:
-            out.append(p3[k][None])
-            continue
-        t = (np.arange(1, n + 1, dtype=np.float64) / n)[:, None]
-        t[-1] = 1.0
-        s = 1.0 - t
-        pts = s * s * s * p0[k] + 3 * s * s * t * c1[k] + 3 * s * t * t * c2[k] + t * t * t * p3[k]
-        pts[-1] = p3[k]  # the end exactly, as the next segment starts
-        out.append(pts)
-    return np.vstack(out)
 
 
 def _rounded(values: NDArray[np.float64], precision: int) -> list[float]:
@@ -367,8 +311,8 @@ def refined_dxf(
     tolerance: NDArray[np.float64] | None = None,
 ) -> bytes:
     """``circlesub refine``'s polylines as DXF: the refined points (``polyline``) or the
-    fitted cubics flattened (``cubic``; :func:`flatten`); ``arcs`` goes through
-    :func:`arcs_dxf`, with the arcs fitted to the refined points."""
+    fitted cubics flattened (``cubic``; :func:`circlesub.schemes.flatten_path`); ``arcs``
+    goes through :func:`arcs_dxf`, with the arcs fitted to the refined points."""
     _two_d(refined.points)
     points = np.asarray(refined.points, dtype=np.float64)
     offsets = np.asarray(refined.offsets).tolist()
@@ -383,7 +327,9 @@ def refined_dxf(
         for k in range(len(refined.ids)):
             controls = cubics.controls[segs[k] : segs[k + 1]]
             straight = np.zeros(len(controls), dtype=bool)
-            xy = flatten(cubics.start[k], controls, straight, FLATTEN_FRACTION * float(tol[k]))
+            xy = flatten_path(
+                cubics.start[k], controls, straight, FLATTEN_FRACTION * float(tol[k])
+            )
             curves.append(where.curve(k, xy, None, closed[k]))
     elif path_style == "polyline":
         for k in range(len(refined.ids)):
@@ -401,9 +347,9 @@ def smoothed_dxf(
     paths: Sequence[Path], tolerances: Sequence[float], where: Placement, precision: int
 ) -> bytes:
     """``circlesub smooth``'s fitted paths as DXF, each flattened within
-    ``FLATTEN_FRACTION`` of its tolerance (:func:`flatten`)."""
+    ``FLATTEN_FRACTION`` of its tolerance (:func:`circlesub.schemes.flatten_path`)."""
     curves = []
     for k, (path, tol) in enumerate(zip(paths, tolerances, strict=True)):
-        xy = flatten(path.start, path.controls, path.straight, FLATTEN_FRACTION * tol)
+        xy = flatten_path(path.start, path.controls, path.straight, FLATTEN_FRACTION * tol)
         curves.append(where.curve(k, xy, None, path.closed))
     return dxf_document(curves, precision, where.units)

@@ -299,24 +299,11 @@ def smooth(
 
 def _sampled(path: Any, tolerance: float) -> np.ndarray:
     """A fitted path (:class:`circlesub.schemes.fit.Path`) as points: each cubic
-    flattened within ``tolerance`` (:func:`circlesub.io.readers.svg_segments.flatten`),
-    each line its end point; a closed path ends on its start."""
-    from circlesub.io.readers.svg_segments import Segment, flatten
+    flattened within ``tolerance`` (:func:`circlesub.schemes.flatten_path`), each line
+    its end point; a closed path ends on its start."""
+    from circlesub.schemes import flatten_path
 
-    pieces = [path.start[None]]
-    at = path.start
-    for controls, straight in zip(path.controls, path.straight.tolist(), strict=True):
-        end = controls[2]
-        if straight:
-            pieces.append(end[None])
-        else:
-            segment = Segment(
-                "C", "C", "", (float(at[0]), float(at[1])), (float(end[0]), float(end[1])),
-                tuple(float(v) for v in controls[:2].ravel()),
-            )  # fmt: skip
-            pieces.append(flatten(segment, tolerance))
-        at = end
-    points = np.vstack(pieces)
+    points = flatten_path(path.start, path.controls, path.straight, tolerance)
     if path.closed and not np.array_equal(points[-1], points[0]):
         points = np.vstack([points, points[:1]])
     return points

@@ -18,10 +18,11 @@ from click.testing import CliRunner
 from ezdxf.math import bulge_to_arc
 
 from circlesub.io import dxf
-from circlesub.io.dxf import DxfCurve, Placement, dxf_document, flatten, layer_name, svg_units
+from circlesub.io.dxf import DxfCurve, Placement, dxf_document, layer_name, svg_units
 from circlesub.io.readers import Limits, read_document
 from circlesub.main import cli
 from circlesub.model import Canvas
+from circlesub.schemes import flatten_path
 from tests.golden.test_cross_cpu import SETTINGS
 from tests.helpers.golden import golden_problem
 
@@ -272,7 +273,7 @@ def test_flatten_keeps_every_chord_within_the_tolerance() -> None:
     )
     straight = np.array([False, False, True])
     for tol in (1.0, 0.1, 0.003):
-        points = flatten(start, controls, straight, tol)
+        points = flatten_path(start, controls, straight, tol)
         assert points[0].tolist() == [0.0, 0.0] and points[-1].tolist() == [12.0, -2.0]
         ends = {tuple(p) for p in points}
         assert {(5.0, 0.0), (10.0, -2.0)} <= ends
@@ -285,7 +286,9 @@ def test_flatten_keeps_every_chord_within_the_tolerance() -> None:
             dense = s * s * s * p0[k] + 3 * s * s * t * c1 + 3 * s * t * t * c2 + t * t * t * p3
             far = max(curve.distance(shapely.Point(p)) for p in dense)
             assert far <= tol * (1 + 1e-9)
-        assert len(points) < 4 * len(flatten(start, controls, straight, 4 * tol))  # not wasteful
+        assert len(points) < 4 * len(
+            flatten_path(start, controls, straight, 4 * tol)
+        )  # not wasteful
 
 
 def test_refine_cubic_path_style_writes_flattened_lwpolylines(tmp_path: Path) -> None:
