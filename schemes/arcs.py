@@ -53,6 +53,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from circlesub.schemes import numerics
 from circlesub.schemes.errors import SchemeError
 
 FloatArray = NDArray[np.float64]
@@ -113,7 +114,7 @@ class Arcs:
 
     def radii(self) -> FloatArray:
         """Each piece's radius, ``chord (1 + b^2) / (4 |b|)`` (inf for a line)."""
-        chord = _length(self.vertices[1:] - self.vertices[:-1])
+        chord = numerics.norm(self.vertices[1:] - self.vertices[:-1])
         b = np.abs(self.bulges)
         with np.errstate(divide="ignore"):
             return np.where(b > 0, chord * (1 + b * b) / (4 * np.where(b > 0, b, 1.0)), np.inf)
@@ -122,21 +123,8 @@ class Arcs:
 # ------------------------------------------------------------------ arc geometry
 
 
-def _length(v: FloatArray) -> FloatArray:
-    return np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1])
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    n = _length(v)[..., None]
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
-
-
 def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-
-
-def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
-    return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
 
 
 def _perp(v: FloatArray) -> FloatArray:
@@ -151,9 +139,9 @@ def bulge_of(a: FloatArray, tangent: FloatArray, b: FloatArray) -> FloatArray:
     ``tan(phi / 2) = sin(phi) / (1 + cos(phi))``: ``cross(t, c) / (1 + t . c)``. Infinite
     (or NaN) where the chord points straight back along the tangent.
     """
-    c = _unit(b - a)
+    c = numerics.unit(b - a)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return _cross(tangent, c) / (1.0 + _dot(tangent, c))
+        return _cross(tangent, c) / (1.0 + numerics.dot(tangent, c))
 
 
 def _half_turn(bulge: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -164,14 +152,14 @@ def _half_turn(bulge: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def _start_tangent(a: FloatArray, b: FloatArray, bulge: FloatArray) -> FloatArray:
     """The unit tangent at the start: the chord turned back by half the turn."""
-    c = _unit(b - a)
+    c = numerics.unit(b - a)
     cos, sin = _half_turn(bulge)
     return cos[..., None] * c - sin[..., None] * _perp(c)
 
 
 def _end_tangent(a: FloatArray, b: FloatArray, bulge: FloatArray) -> FloatArray:
     """The unit tangent at the end: the chord turned on by half the turn."""
-    c = _unit(b - a)
+    c = numerics.unit(b - a)
     cos, sin = _half_turn(bulge)
     return cos[..., None] * c + sin[..., None] * _perp(c)
 
@@ -186,7 +174,7 @@ def _arc_points(a: FloatArray, b: FloatArray, bulge: FloatArray, t: FloatArray) 
     """
     tangent = _start_tangent(a, b, bulge)[:, None]
     normal = _perp(tangent)
-    chord = _length(b - a)[:, None]
+    chord = numerics.norm(b - a)[:, None]
     bb = (bulge * bulge)[:, None]
     tb = t[None, :] * bulge[:, None]
     q = 1.0 + tb * tb
@@ -212,33 +200,35 @@ def arc_distance(p: FloatArray, a: FloatArray, b: FloatArray, bulge: FloatArray)
     """
     m = 0.5 * (a + b)
     chord = b - a
-    L = _length(chord)
-    u = _unit(chord)
+    L = numerics.norm(chord)
+    u = numerics.unit(chord)
     n = _perp(u)
     w = p - m
     bb = bulge * bulge
     sign = np.where(bulge < 0, -1.0, 1.0)
     k = 4.0 * np.abs(bulge) / np.where(L > 0, L * (1.0 + bb), 1.0)
     g = sign * (1.0 - bb) / (1.0 + bb)
-    nw, uw, cw = _dot(n, w), _dot(u, w), _cross(u, w)
+    nw, uw, cw = numerics.dot(n, w), numerics.dot(u, w), _cross(u, w)
     e = k[..., None] * w - g[..., None] * n
-    circle = np.abs(k * (_dot(w, w) - 0.25 * L * L) - 2.0 * g * nw) / (_length(e) + 1.0)
+    circle = np.abs(k * (numerics.dot(w, w) - 0.25 * L * L) - 2.0 * g * nw) / (
+        numerics.norm(e) + 1.0
+    )
     half = 0.5 * L
     first = sign * (-k * half * cw + g * (half + uw)) >= 0
     second = sign * (-k * half * cw + g * (half - uw)) >= 0
     inside = np.where(np.abs(bulge) > 1.0, first | second, first & second)
-    ends = np.minimum(_length(p - a), _length(p - b))
+    ends = np.minimum(numerics.norm(p - a), numerics.norm(p - b))
     return np.where(inside, np.minimum(circle, ends), ends)
 
 
 def _segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distance of points ``p`` from segments ``a b`` (broadcast; a point where a = b)."""
     ab = b - a
-    den = _dot(ab, ab)
-    t = np.divide(_dot(p - a, ab), den, out=np.zeros(np.broadcast(p[..., 0], den).shape),
+    den = numerics.dot(ab, ab)
+    t = np.divide(numerics.dot(p - a, ab), den, out=np.zeros(np.broadcast(p[..., 0], den).shape),
                   where=den > 0)  # fmt: skip
     foot = a + np.clip(t, 0.0, 1.0)[..., None] * ab
-    return _length(p - foot)
+    return numerics.norm(p - foot)
 
 
 # ------------------------------------------------------------------ tangents
@@ -260,7 +250,7 @@ def estimate_tangents(points: ArrayLike, closed: bool = False) -> FloatArray:
     if n < 2:
         return np.zeros((n, 2))
     if n == 2 or (closed and n < 3):
-        c = _unit(p[1] - p[0])
+        c = numerics.unit(p[1] - p[0])
         return np.vstack([c, c])
     bessel = tangents(p, np.array([0, n]), np.array([closed]))
     if closed:
@@ -270,8 +260,8 @@ def estimate_tangents(points: ArrayLike, closed: bool = False) -> FloatArray:
         ahead, behind = np.vstack([p[1:], p[-1:]]), np.vstack([p[:1], p[:-1]])
         b_ahead = np.vstack([bessel[1:], bessel[-1:]])
         b_behind = np.vstack([bessel[:1], bessel[:-1]])
-    forward = _mirror(b_ahead, _unit(ahead - p))
-    backward = _mirror(b_behind, _unit(p - behind))
+    forward = _mirror(b_ahead, numerics.unit(ahead - p))
+    backward = _mirror(b_behind, numerics.unit(p - behind))
     if not closed:
         # Next to an end, the neighbour's tangent there is already one-sided: the point's
         # own Bessel tangent stands for the side that has no circle of three.
@@ -280,16 +270,16 @@ def estimate_tangents(points: ArrayLike, closed: bool = False) -> FloatArray:
     # Of the three estimates (forward, centred, backward) the two that agree best: where a
     # line meets an arc, the point itself has both one-sided ones exact, and its
     # neighbours the centred one and the one on their own side.
-    d_fb = _length(forward - backward)
-    d_fc = _length(forward - bessel)
-    d_cb = _length(bessel - backward)
+    d_fb = numerics.norm(forward - backward)
+    d_fc = numerics.norm(forward - bessel)
+    d_cb = numerics.norm(bessel - backward)
     pair = np.where(
         ((d_fb <= d_fc) & (d_fb <= d_cb))[:, None],
         forward + backward,
         np.where((d_fc <= d_cb)[:, None], forward + bessel, bessel + backward),
     )
-    mean = _unit(pair)
-    good = _length(mean) > 0.5  # the two do not nearly cancel
+    mean = numerics.unit(pair)
+    good = numerics.norm(mean) > 0.5  # the two do not nearly cancel
     out = np.where(good[:, None], mean, bessel)
     if not closed:
         out[0], out[-1] = bessel[0], bessel[-1]
@@ -298,7 +288,7 @@ def estimate_tangents(points: ArrayLike, closed: bool = False) -> FloatArray:
 
 def _mirror(t: FloatArray, c: FloatArray) -> FloatArray:
     """``t`` mirrored in the line of unit ``c``: ``2 (t . c) c - t``."""
-    return 2.0 * _dot(t, c)[:, None] * c - t
+    return 2.0 * numerics.dot(t, c)[:, None] * c - t
 
 
 def corners_of(points: ArrayLike, closed: bool, angle: float) -> NDArray[np.bool_]:
@@ -314,7 +304,7 @@ def corners_of(points: ArrayLike, closed: bool, angle: float) -> NDArray[np.bool
     before = p - np.roll(p, 1, axis=0)
     after = np.roll(p, -1, axis=0) - p
     cos, _ = cos_sin_degrees(angle)
-    turn = _dot(before, after) < float(cos) * _length(before) * _length(after)
+    turn = numerics.dot(before, after) < float(cos) * numerics.norm(before) * numerics.norm(after)
     out[:] = turn
     if not closed:
         out[0] = out[-1] = False
@@ -341,24 +331,24 @@ def _biarc(a: FloatArray, t0: FloatArray, b: FloatArray, t1: FloatArray) -> list
     """
     v = b - a
     t = t0 + t1
-    vv = float(_dot(v, v))
-    vt = float(_dot(v, t))
+    vv = float(numerics.dot(v, v))
+    vt = float(numerics.dot(v, t))
     if vv <= 0:
         return None
-    cos = float(_dot(t0, t1))
+    cos = float(numerics.dot(t0, t1))
     den = vt + np.sqrt(max(vt * vt + 2.0 * (1.0 - cos) * vv, 0.0))
     if not den > 0:
         return None
     single = float(bulge_of(a, t0, b))
     if abs(single) <= MAX_BULGE:
         end = _end_tangent(a, b, np.array(single))
-        if abs(float(_cross(end, t1))) <= COCIRCULAR and float(_dot(end, t1)) > 0:
+        if abs(float(_cross(end, t1))) <= COCIRCULAR and float(numerics.dot(end, t1)) > 0:
             return [_Piece(a, b, single)]
     d = vv / den
     p1, p2 = a + d * t0, b - d * t1
     joint = 0.5 * (p1 + p2)
-    tm = _unit(p2 - p1)
-    if not float(_length(tm)) > 0:
+    tm = numerics.unit(p2 - p1)
+    if not float(numerics.norm(tm)) > 0:
         tm = t0
     b1, b2 = float(bulge_of(a, t0, joint)), float(bulge_of(joint, tm, b))
     if not (abs(b1) <= MAX_BULGE and abs(b2) <= MAX_BULGE):
@@ -375,16 +365,16 @@ def _merge_seam(pieces: list[_Piece]) -> list[_Piece]:
     first, last = pieces[0], pieces[-1]
     b1, b2 = last.bulge, first.bulge
     if b1 == 0 and b2 == 0:
-        t1 = _unit(last.end - last.start)
-        t2 = _unit(first.end - first.start)
+        t1 = numerics.unit(last.end - last.start)
+        t2 = numerics.unit(first.end - first.start)
         if not _agree(t1, t2, COCIRCULAR):
             return pieces
         merged = 0.0
     else:
         if b1 * b2 <= 0 or b1 * b2 >= 1:
             return pieces
-        k1 = 4 * b1 / (float(_length(last.end - last.start)) * (1 + b1 * b1))
-        k2 = 4 * b2 / (float(_length(first.end - first.start)) * (1 + b2 * b2))
+        k1 = 4 * b1 / (float(numerics.norm(last.end - last.start)) * (1 + b1 * b1))
+        k2 = 4 * b2 / (float(numerics.norm(first.end - first.start)) * (1 + b2 * b2))
         if abs(k1 - k2) > COCIRCULAR * max(abs(k1), abs(k2)):
             return pieces
         merged = (b1 + b2) / (1 - b1 * b2)  # tan(theta1 / 4 + theta2 / 4)
@@ -408,8 +398,8 @@ def _fits(pieces: list[_Piece], points: FloatArray, tol: float) -> bool:
     off = _segment_distance(samples[..., None, :], points[None, None, :-1], points[None, None, 1:])
     # Each edge is allowed the sagitta of the piece's circle over it: an arc through two
     # points bulges from their chord by that much (a circle's points keep to the circle).
-    edge = _length(np.diff(points, axis=0))
-    sag = _sagitta(np.abs(bulge)[:, None], _length(b - a)[:, None], edge[None, :])
+    edge = numerics.norm(np.diff(points, axis=0))
+    sag = _sagitta(np.abs(bulge)[:, None], numerics.norm(b - a)[:, None], edge[None, :])
     return bool(((off - sag[:, None, :]).min(axis=2) <= tol).all())
 
 
@@ -462,7 +452,7 @@ def _agreeing(e: int, s: int, agrees: NDArray[np.bool_], ok: Callable[[int], boo
 
 def _agree(a: FloatArray, b: FloatArray, tol: float) -> NDArray[np.bool_]:
     """Where unit tangents ``a`` and ``b`` agree (sine of the angle) to ``tol``."""
-    return (np.abs(_cross(a, b)) <= tol) & (_dot(a, b) > 0)
+    return (np.abs(_cross(a, b)) <= tol) & (numerics.dot(a, b) > 0)
 
 
 #: The pieces from the current start to an end index (None: there are none).
@@ -505,11 +495,11 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
         """The three kinds of piece from ``here`` along ``towards`` (point ``s``)."""
 
         def line(e: int) -> list[_Piece] | None:
-            along = float(_dot(p[e] - here, towards))
+            along = float(numerics.dot(p[e] - here, towards))
             if not along > 0:
                 return None
             if e == last:  # the end point itself: only where the line is the tangent
-                c = _unit(p[e] - here)
+                c = numerics.unit(p[e] - here)
                 slack = COCIRCULAR if ring else min(tol / along, SINGLE_SLACK)
                 if not _agree(c, towards, slack):
                     return None
@@ -544,12 +534,12 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
             here, towards, s
         )
         ahead = p[s + 1 :]
-        chord = np.maximum(_length(ahead - here), tol)
+        chord = np.maximum(numerics.norm(ahead - here), tol)
         slack = np.minimum(tol / chord, SINGLE_SLACK)
         # (points covered per arc, preference, pieces, end index)
         options: list[tuple[float, int, list[_Piece], int]] = []
         on_line = (np.abs(_cross(towards, tangent[s + 1 :])) <= slack) & (
-            _dot(towards, tangent[s + 1 :]) > 0
+            numerics.dot(towards, tangent[s + 1 :]) > 0
         )
         _consider(options, s, on_line, fit_line, make_line, 0)
         bulge = bulge_of(
@@ -559,7 +549,7 @@ def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> li
             np.broadcast_to(here, ahead.shape), ahead, np.clip(np.nan_to_num(bulge), -1e3, 1e3)
         )
         agrees = (np.abs(_cross(ends, tangent[s + 1 :])) <= slack) & (
-            _dot(ends, tangent[s + 1 :]) > 0
+            numerics.dot(ends, tangent[s + 1 :]) > 0
         )
         if ring:
             agrees[-1] = False  # the seam: a biarc, exactly G1
@@ -642,7 +632,7 @@ def fit_arcs(
     tol = float(tolerance)
     if not (np.isfinite(tol) and tol > 0):
         raise SchemeError(f"tolerance must be a number > 0, not {tol:g}")
-    given = None if tangents is None else _unit(np.asarray(tangents, dtype=np.float64))
+    given = None if tangents is None else numerics.unit(np.asarray(tangents, dtype=np.float64))
     keep = np.ones(len(p), dtype=bool)
     keep[1:] = (p[1:] != p[:-1]).any(axis=1)
     if closed and len(p) > 1 and (p[-1] == p[0]).all():
@@ -719,7 +709,7 @@ def fit_chains(
     start): its points need not repeat the first at the end, and the chain is G1 at its
     start too.
     """
-    runs = [(np.asarray(p, dtype=np.float64), _unit(np.asarray(t, dtype=np.float64)))
+    runs = [(np.asarray(p, dtype=np.float64), numerics.unit(np.asarray(t, dtype=np.float64)))
             for p, t in chains]  # fmt: skip
     every = np.vstack([p for p, _ in runs])
     centre = np.zeros(2)  # scaled by a power of two alone: exact (as in fit_arcs)
@@ -755,7 +745,7 @@ def arcs_deviation(arcs: Arcs, points: ArrayLike) -> float:
     if not len(p) or not len(arcs.bulges):
         if not len(p):
             return 0.0
-        return float(_length(p - arcs.vertices[0]).max())
+        return float(numerics.norm(p - arcs.vertices[0]).max())
     a, b = arcs.vertices[:-1], arcs.vertices[1:]
     worst = 0.0
     for lo in range(0, len(p), 4096):  # bounded memory: 4096 points times the pieces
@@ -784,7 +774,7 @@ def arcs_from_path(path: object, tolerance: float) -> Arcs:
         return Arcs(start[None].copy(), np.zeros(0), False)
     p0 = np.vstack([start, controls[:-1, 2]])
     c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
-    second = np.maximum(_length(p0 - 2 * c1 + c2), _length(c1 - 2 * c2 + p3))
+    second = np.maximum(numerics.norm(p0 - 2 * c1 + c2), numerics.norm(c1 - 2 * c2 + p3))
     chord_error = float(tolerance) / 20
     steps = np.ceil(np.sqrt(6 * second / (8 * chord_error)))
     steps = np.where(path.straight, 1, np.clip(steps, 4, MAX_CUBIC_SAMPLES)).astype(np.intp)
@@ -794,7 +784,7 @@ def arcs_from_path(path: object, tolerance: float) -> Arcs:
     for k in range(len(controls)):
         t = np.arange(steps[k] + 1, dtype=np.float64) / steps[k]
         if path.straight[k]:
-            d = _unit(p3[k] - p0[k])
+            d = numerics.unit(p3[k] - p0[k])
             piece, dirs = np.vstack([p0[k], p3[k]]), np.vstack([d, d])
         else:
             s = 1.0 - t[:, None]
@@ -803,10 +793,10 @@ def arcs_from_path(path: object, tolerance: float) -> Arcs:
             piece = piece + tt * tt * tt * p3[k]
             piece[-1] = p3[k]
             d1 = s * s * (c1[k] - p0[k]) + 2 * s * tt * (c2[k] - c1[k]) + tt * tt * (p3[k] - c2[k])
-            dirs = _unit(d1)
-            fallback = _unit(np.vstack([c2[k] - p0[k], p3[k] - c1[k]]))  # an arm of 0
-            dirs[0] = dirs[0] if _length(dirs[0]) > 0 else fallback[0]
-            dirs[-1] = dirs[-1] if _length(dirs[-1]) > 0 else fallback[1]
+            dirs = numerics.unit(d1)
+            fallback = numerics.unit(np.vstack([c2[k] - p0[k], p3[k] - c1[k]]))  # an arm of 0
+            dirs[0] = dirs[0] if numerics.norm(dirs[0]) > 0 else fallback[0]
+            dirs[-1] = dirs[-1] if numerics.norm(dirs[-1]) > 0 else fallback[1]
         if k and path.corner[k]:  # a corner: the run so far ends here
             runs.append((np.vstack(pts), np.vstack(tan)))
             pts, tan = [piece[:1]], []
