@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from circlesub.schemes import numerics
 from circlesub.schemes.batch import Batch, FloatArray, IntArray
 from circlesub.schemes.ends import Ends
 from circlesub.schemes.errors import SchemeError
@@ -79,12 +80,12 @@ class Adaptive:
 def _segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distance of each point ``p`` (..., d) from the segment ``a``-``b`` (..., d)."""
     ab = b - a
-    length2 = np.einsum("...i,...i->...", ab, ab)
-    along = np.einsum("...i,...i->...", p - a, ab)
+    length2 = numerics.dot(ab, ab)
+    along = numerics.dot(p - a, ab)
     # Degenerate segments (a == b): the distance to a.
     t = np.clip(np.divide(along, length2, out=np.zeros_like(along), where=length2 > 0), 0, 1)
     d = p - (a + t[..., None] * ab)
-    return np.sqrt(np.einsum("...i,...i->...", d, d))
+    return numerics.norm(d)
 
 
 def _per_polyline_max(values: FloatArray, offsets: IntArray) -> FloatArray:

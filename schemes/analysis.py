@@ -58,7 +58,7 @@ def curvature(batch: Batch) -> FloatArray:
     with ``a``, ``b`` the incoming and outgoing edges, computed as
     ``2 |u x v| / |C - A|`` with unit edges ``u``, ``v`` and the chord ``C - A``, in
     coordinates scaled per polyline by a power of two into [-1, 1] (exact, scale
-    invariant; lengths too short for their squares are redone with ``hypot``).
+    invariant; lengths too short for their squares are redone at a larger scale).
 
     Parameters
     ----------

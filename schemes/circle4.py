@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from circlesub.schemes import numerics
 from circlesub.schemes.batch import Batch, FloatArray
 from circlesub.schemes.ends import EndKind, Ends
 from circlesub.schemes.registry import Option, Scheme, register
@@ -54,10 +55,6 @@ def add_axis_term(out: FloatArray, v: FloatArray, edge: FloatArray) -> None:
         out[1] += v[0] * edge[0]
     else:
         out += cross_c(v, edge)
-
-
-def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
-    return np.einsum("...i,...i->...", a, b)
 
 
 def vertex_axes(batch: Batch, ends: Ends, pts: FloatArray) -> tuple[FloatArray, ...]:
@@ -180,9 +177,9 @@ def _end_rule(
         nak = vb + k * (vb - vc)
         r_b = cross_axis(vb, chord)
         dr = cross_axis(vb - vc, chord)
-        c2_nak = cb**2 - k[..., 0] * (2 * _dot(r_b, dr) + k[..., 0] * _dot(dr, dr))
+        c2_nak = cb**2 - k[..., 0] * (2 * numerics.dot(r_b, dr) + k[..., 0] * numerics.dot(dr, dr))
         if a.shape[-1] == 3:
-            nak = nak - safe_div(_dot(nak, chord)[..., None], ab**2) * chord
+            nak = nak - safe_div(numerics.dot(nak, chord)[..., None], ab**2) * chord
         # Too tight (|V_A x AB| > 1, c^2 < 0): reduce the axis to the semicircle on AB,
         # |V_A x AB| = 1 and c = 0 [SD]. |V_A x AB|^2 = 1 - c^2 (all of V_A is now across AB).
         tight = c2_nak < 0
@@ -195,13 +192,13 @@ def _end_rule(
     if kind is EndKind.FIXED_DIRECTION:
         tangent = unit(st.vector)[0]
         fixed = safe_div(cross(chord, tangent), ab**2)
-        return fixed, travel * _dot(tangent, ua)
+        return fixed, travel * numerics.dot(tangent, ua)
     # dummy-point: the vertex formula with Z as the missing neighbour.
     z = st.vector
     uz, za = unit(a - z)
     uzb, zb = unit(b - z)
     dummy = travel[..., None] * safe_div(cross(ua, uz), zb[..., None])
-    return dummy, np.where((za > 0) & (zb > 0), _dot(uz, uzb), 1.0)
+    return dummy, np.where((za > 0) & (zb > 0), numerics.dot(uz, uzb), 1.0)
 
 
 @register

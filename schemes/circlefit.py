@@ -120,7 +120,7 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
 def unit2(v: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Unit 2D vectors (zero for zero vectors) and lengths.
 
-    :func:`circlesub.schemes.stencil.norm` redoes with ``hypot`` the lengths whose squares may
+    :func:`circlesub.schemes.stencil.norm` redoes at a larger scale the lengths whose squares may
     have underflowed, so an edge of 1e-200 still has a direction; the kernels' input
     is scaled into [-1, 1], so nothing overflows.
     """

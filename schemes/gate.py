@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from circlesub.schemes import numerics
 from circlesub.schemes.batch import Batch
 from circlesub.schemes.errors import BAD_NORMAL, NOT_FINITE, TOO_SHORT, SchemeError
 from circlesub.schemes.registry import Scheme
@@ -111,12 +112,7 @@ def _normals(batch: Batch, scheme: Scheme) -> np.ndarray | None:
         )
     out = np.full_like(normals, np.nan)
     rows = normals[given]
-    with np.errstate(over="ignore"):
-        length = np.hypot(rows[:, 0], rows[:, 1])
-    huge = ~np.isfinite(length)  # both components near 1.8e308: scale them down first
-    if huge.any():
-        rows[huge] /= np.abs(rows[huge]).max(axis=1)[:, None]
-        length[huge] = np.hypot(rows[huge, 0], rows[huge, 1])
+    length = numerics.hypot(rows[:, 0], rows[:, 1])
     out[given] = rows / length[:, None]
     return out
 

@@ -178,6 +178,16 @@ def norm(v: ArrayLike) -> FloatArray:
     return np.sqrt(dot(v, v))
 
 
+def hypot(x: ArrayLike, y: ArrayLike) -> FloatArray:
+    """``sqrt(x**2 + y**2)`` without overflow or underflow in the squares: both scaled by
+    the power of two of the larger (exact), as C's ``hypot`` but in basic operations."""
+    x, y = np.broadcast_arrays(_floats(x), _floats(y))
+    _, e = np.frexp(np.maximum(np.abs(x), np.abs(y)))
+    with np.errstate(over="ignore", under="ignore"):
+        sx, sy = np.ldexp(x, -e), np.ldexp(y, -e)
+        return np.ldexp(np.sqrt(sx * sx + sy * sy), e)
+
+
 def unit(v: ArrayLike) -> FloatArray:
     """``v`` scaled to unit length along the last axis (zero vectors stay zero)."""
     v = _floats(v)

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from circlesub.schemes import numerics
 from circlesub.schemes.batch import Batch, FloatArray, IntArray
 from circlesub.schemes.ends import EndKind, Ends
 
@@ -14,23 +15,21 @@ BoolArray = NDArray[np.bool_]
 
 #: Below this the squares in a plain norm may have underflowed; such lengths are redone.
 _TINY = 1e-150
+#: The power of two they are scaled up by, exactly (it brings 5e-324 to 2e-143).
+_UP = 600
 
 
 def norm(v: FloatArray) -> FloatArray:
     """Euclidean norm along the last axis, accurate for lengths down to the subnormals.
 
     The fast ``sqrt(v.v)`` is exact in range for the scale-normalised inputs of the
-    kernels; the rare lengths where the squares may have underflowed are recomputed
-    with ``hypot``.
+    kernels; the rare lengths where the squares may have underflowed are redone with
+    the vector scaled up by an exact power of two.
     """
-    length = np.sqrt(np.einsum("...i,...i->...", v, v))
+    length = numerics.norm(v)
     small = length < _TINY
     if small.any():
-        w = v[small]
-        fixed = np.hypot(w[..., 0], w[..., 1])
-        if w.shape[-1] == 3:
-            fixed = np.hypot(fixed, w[..., 2])
-        length[small] = fixed
+        length[small] = np.ldexp(numerics.norm(np.ldexp(v[small], _UP)), -_UP)
     return length
 
 

@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 from circlesub.io.numfmt import Fixed, Labels, format_number, join_rows
 from circlesub.io.writers import DERIVED_DIGITS
 from circlesub.model import Document
-from circlesub.schemes import Batch
+from circlesub.schemes import Batch, numerics
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -37,7 +37,7 @@ def diagonal(points: FloatArray) -> float:
     width = points[:, 0].max() - points[:, 0].min()
     height = points[:, 1].max() - points[:, 1].min()
     with np.errstate(over="ignore"):
-        return float(np.hypot(width, height))
+        return float(numerics.hypot(width, height))
 
 
 # ----------------------------------------------------------------------- numbers

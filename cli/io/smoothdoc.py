@@ -237,7 +237,7 @@ def _along_lines(
     ring = np.vstack([points, points[:1]]) if closed else points
     flags = np.append(lines, True) if closed else lines
     edges = np.diff(ring, axis=0)
-    length = np.hypot(*edges.T)
+    length = numerics.hypot(*edges.T)
     count = np.where(flags & (length >= longer_than), np.ceil(length / spacing), 1)
     count = np.maximum(count, 1).astype(np.intp)
     if (count == 1).all():

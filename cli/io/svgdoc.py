@@ -306,7 +306,7 @@ class _Walk:
             if not self.flatten:
                 raise _Kept
             d = rounded_rect_path(x, y, w, h, rx, ry)
-            tol = FLATTEN_TOLERANCE * float(np.hypot(w, h))
+            tol = FLATTEN_TOLERANCE * float(numerics.hypot(w, h))
             points = _sampled(segments(d)[0], tol)
             return [(Run(0, points[:-1], True, sampled=True), where)]
         if not self.flatten:
@@ -320,7 +320,7 @@ class _Walk:
             shaped.removed = ("cx", "cy", "rx", "ry")
         if rx <= 0 or ry <= 0:
             raise _Kept
-        tol = FLATTEN_TOLERANCE * 2 * float(np.hypot(rx, ry))
+        tol = FLATTEN_TOLERANCE * 2 * float(numerics.hypot(rx, ry))
         return [(Run(0, ellipse_points(cx, cy, rx, ry, tol), True, sampled=True), where)]
 
     def _path_runs(self, shaped: Shaped, where: str) -> list[tuple[Run, str]]:
@@ -450,7 +450,7 @@ def _tolerance(sub: SubpathSegments) -> float:
         if s.kind in "CQ":
             pts.extend(zip(s.controls[::2], s.controls[1::2], strict=True))
     xy = np.array(pts, dtype=np.float64)
-    size = float(np.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
+    size = float(numerics.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
     return FLATTEN_TOLERANCE * size if size > 0 else 1.0
 
 

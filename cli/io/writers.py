@@ -362,7 +362,7 @@ def _fitted_view_box(low: NDArray[np.float64], high: NDArray[np.float64]) -> tup
 
 
 def _default_style(low: NDArray[np.float64], high: NDArray[np.float64]) -> dict[str, str]:
-    diagonal = float(np.hypot(*(high - low)))
+    diagonal = float(numerics.hypot(*(high - low)))
     width = _derived(STROKE_FRACTION * diagonal) if diagonal > 0 else "1"
     return {
         "fill": "none",
@@ -685,7 +685,7 @@ def svg_tree(
         low = high = np.zeros(2)
     with np.errstate(over="ignore"):
         drawable = bool(
-            np.isfinite(np.hypot(*(high - low))) and (np.abs(high - low) < 1e307).all()
+            np.isfinite(numerics.hypot(*(high - low))) and (np.abs(high - low) < 1e307).all()
         )
     if not drawable:
         raise DataError(

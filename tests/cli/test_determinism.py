@@ -5,8 +5,11 @@ Refused, with what to use instead (circlesub.schemes.numerics):
 
 - BLAS and LAPACK, which pick kernels by CPU and thread count: ``@``, ``.dot()``,
   ``np.dot``, ``np.matmul``, ``np.inner``, ``np.vdot``, ``np.tensordot``, ``np.linalg``,
-  ``np.polyfit``, ``np.cov``, ``np.corrcoef``, ``np.roots``, and ``np.einsum`` with
-  ``optimize`` (plain ``einsum`` is numpy's own fixed-order loop);
+  ``np.polyfit``, ``np.cov``, ``np.corrcoef``, ``np.roots``; and ``np.einsum``, whose
+  sum-of-products loops are SIMD kernels (fused multiply-adds where the CPU has them);
+  use ``numerics.dot``, ``norm`` or ``matmul``;
+- ``np.hypot`` and ``math.hypot``: the C library's, with CPU variants; use
+  ``numerics.hypot``;
 - transcendental functions, which are SVML on AVX-512 (numpy) or glibc's FMA variants
   (numpy's sin and cos, Python's math): ``np.sin`` ... ``np.power``, ``math.sin`` ...
   ``math.pow``, ``np.fft``; and ``**`` with an exponent other than 2 or 0.5 (numpy
@@ -28,12 +31,13 @@ BLAS = {"dot", "matmul", "inner", "vdot", "tensordot", "polyfit", "cov", "corrco
 TRANSCENDENTAL = {
     "sin", "cos", "tan", "arcsin", "arccos", "arctan", "arctan2", "sinh", "cosh", "tanh",
     "arcsinh", "arccosh", "arctanh", "exp", "exp2", "expm1", "log", "log2", "log10", "log1p",
-    "power", "float_power", "cbrt", "logaddexp", "logaddexp2", "sinc", "i0",
+    "power", "float_power", "cbrt", "logaddexp", "logaddexp2", "sinc", "i0", "hypot",
+    "einsum",
 }  # fmt: skip
 MATH = {
     "sin", "cos", "tan", "asin", "acos", "atan", "atan2", "sinh", "cosh", "tanh", "asinh",
     "acosh", "atanh", "exp", "exp2", "expm1", "log", "log2", "log10", "log1p", "pow", "cbrt",
-    "erf", "erfc", "gamma", "lgamma", "dist",
+    "erf", "erfc", "gamma", "lgamma", "dist", "hypot",
 }  # fmt: skip
 
 
@@ -45,14 +49,6 @@ def _dotted(node: ast.AST) -> str:
     if isinstance(node, ast.Name):
         parts.append(node.id)
     return ".".join(reversed(parts))
-
-
-def _is_einsum_optimized(node: ast.AST) -> bool:
-    return (
-        isinstance(node, ast.Call)
-        and _dotted(node.func) in ("np.einsum", "numpy.einsum")
-        and any(k.arg == "optimize" for k in node.keywords)
-    )
 
 
 def problems(path: Path, root: Path = ROOT) -> list[str]:
@@ -79,8 +75,6 @@ def problems(path: Path, root: Path = ROOT) -> list[str]:
                 what = name
             elif last == "dot" and head not in ("np", "numpy", "numerics", ""):
                 what = f"{name} (BLAS)"
-        elif _is_einsum_optimized(node):
-            what = "np.einsum(optimize=...) (BLAS)"
         if what:
             found.append(f"{path.relative_to(root)}:{node.lineno}: {what}")
     return found
@@ -98,7 +92,7 @@ def test_the_check_finds_what_it_refuses(tmp_path: Path) -> None:
         "import math\nimport numpy as np\n"
         "a = b @ c\nd = np.linalg.solve(a, b)\ne = np.arctan2(1, 2)\nf = x ** 3\n"
         "g = math.exp(1)\nh = v.dot(w)\ni = 10.0 ** k\nj = x ** 2 + 2**k + y**0.5\n"
-        "k = np.einsum('ij,jk', a, b, optimize=True)\nl = np.einsum('ij,ij->i', a, b)\n"
+        "k = np.einsum('ij,ij->i', a, b)\nm = np.hypot(x, y) + math.hypot(x, y)\n"
     )
     found = sorted(problems(sample, tmp_path), key=lambda p: int(p.split(":")[1]))
     assert [p.split(": ", 1)[1] for p in found] == [
@@ -109,5 +103,7 @@ def test_the_check_finds_what_it_refuses(tmp_path: Path) -> None:
         "math.exp",
         "v.dot (BLAS)",
         "** (pow)",
-        "np.einsum(optimize=...) (BLAS)",
+        "np.einsum",
+        "np.hypot",
+        "math.hypot",
     ]

@@ -97,6 +97,24 @@ def test_exp_and_log_within_bound():
     assert edge[0] == -np.inf and np.isnan(edge[1]) and edge[2] == np.inf
 
 
+def test_hypot_within_bound_from_the_subnormals_to_the_largest_floats():
+    # The scaling is exact; the two squares and their sum are within 2 u (u = 2**-53)
+    # relative, the square root halves that and rounds once more: 2 u = one epsilon,
+    # at most 2 ulp of the result.
+    scale = 10.0 ** rng.integers(-300, 300, (2, 300))
+    x, y = rng.normal(0, 1, (2, 300)) * scale
+    x = np.concatenate([x, [3.0, 1e308, 5e-324, 0.0, -1e-320]])
+    y = np.concatenate([y, [4.0, 1e308, 0.0, 0.0, 1e-320]])
+    got = numerics.hypot(x, y)
+    exact = [
+        mpmath.sqrt(mpmath.mpf(float(a)) ** 2 + mpmath.mpf(float(b)) ** 2)
+        for a, b in zip(x, y, strict=True)
+    ]
+    assert ulps(got, exact).max() <= 2.0
+    assert got[300] == 5.0 and got[301] == 1e308 * math.sqrt(2) and got[302] == 5e-324
+    assert got[303] == 0.0
+
+
 def test_solve_and_lstsq_match_the_exact_solution():
     # A well-conditioned system (cond < 100): the computed x is within
     # n * cond * eps of the exact one (Higham, Accuracy and Stability, 9.4).

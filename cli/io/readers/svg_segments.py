@@ -203,7 +203,7 @@ def flatten(seg: Segment, tolerance: float) -> NDArray[np.float64]:
         ctrl = np.vstack([p0, c, end])
         second = np.diff(ctrl, 2, axis=0)  # control polygon second differences
         degree = len(ctrl) - 1
-        bound = degree * (degree - 1) * float(np.hypot(*second.T).max())
+        bound = degree * (degree - 1) * float(numerics.hypot(*second.T).max())
         n = _chords(math.sqrt(bound / (8 * tolerance)) if tolerance > 0 else MAX_CHORDS)
         t = np.arange(1, n)[:, None] / n
         u = 1 - t
