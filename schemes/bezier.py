@@ -12,11 +12,11 @@ Bézier segments, whole-array over all segments of all polylines:
    Both segments meeting at a knot use the same unit tangent, so joins are G1; a
    closed curve's last segment ends on its first point with its first tangent, so
    there is no seam.
-3. **Fit.** Control points at ``alpha`` and ``beta`` along the tangents from the ends,
-   fitted by least squares to the refined points of the piece (with chord-length
-   parameters improved by Newton steps), as in P. J. Schneider, *An algorithm for
-   automatically fitting digitized curves*, Graphics Gems (1990). Lengths that come
-   out non-positive fall back to a third of the chord (the direction must not flip).
+3. **Fit.** Control points at arm lengths along the tangents from the ends, fitted by
+   least squares to the refined points of the piece, alternating with Newton steps on
+   their parameters (P. J. Schneider, *An algorithm for automatically fitting digitized
+   curves*, Graphics Gems, 1990): the fit of :mod:`circlesub.schemes.fit.cubic`, the
+   one smooth uses, arms kept within its bounds (so the direction never flips).
 4. **Check and split.** Each segment, sampled, is compared with its refined piece by
    ``shapely.hausdorff_distance``; a segment farther than the tolerance is split at
    its refined middle point, and the round repeats. A piece of one refined span is
@@ -35,6 +35,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from circlesub.schemes import numerics
 from circlesub.schemes.batch import Topology
+from circlesub.schemes.fit import cubic
+from circlesub.schemes.fit.parameters import Parameters
+from circlesub.schemes.fit.ragged import runs
 from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
 FloatArray = NDArray[np.float64]
@@ -44,8 +47,8 @@ IntArray = NDArray[np.intp]
 SAMPLES = 32
 #: Most refined points per segment used by the least-squares fit.
 FIT_SAMPLES = 17
-#: Newton steps improving the samples' parameters between least-squares fits.
-NEWTON_STEPS = 3
+#: The arms' bounds in chords, as smooth's fit has them.
+ARMS = Parameters().arm_min, Parameters().arm_max
 #: Fewest knots on a closed polyline (fewer make a degenerate first fit).
 MIN_CLOSED_KNOTS = 3
 
@@ -126,11 +129,6 @@ def tangents(points: FloatArray, offsets: IntArray, closed: NDArray[np.bool_]) -
     return t
 
 
-def _bernstein(t: FloatArray) -> FloatArray:
-    s = 1.0 - t
-    return np.stack([s * s * s, 3 * s * s * t, 3 * s * t * t, t * t * t], axis=-1)
-
-
 def _ragged(counts: IntArray) -> tuple[IntArray, IntArray]:
     """Owner and local index of every item of ragged runs of ``counts``."""
     owner = np.repeat(np.arange(len(counts), dtype=np.intp), counts)
@@ -154,120 +152,52 @@ def _fit(
     tangent: FloatArray,
     segs: _Segments,
 ) -> tuple[FloatArray, FloatArray]:
-    """Control points ``(S, 4, 2)`` of each segment and its Hausdorff deviation ``(S,)``."""
+    """Control points ``(S, 4, 2)`` of each segment and its Hausdorff deviation ``(S,)``.
+
+    The least squares and Newton steps of :func:`circlesub.schemes.fit.cubic.fit`, on
+    at most FIT_SAMPLES of the segment's refined points, with the arms within the
+    smooth fitter's bounds; every refined point is used for the check.
+    """
     sizes = np.diff(offsets)
     base = offsets[:-1][segs.poly]
     size = sizes[segs.poly]
-    ia = base + segs.a % size
-    ib = base + segs.b % size
-    p0, p3 = points[ia], points[ib]
-    t1, t2 = tangent[ia], tangent[ib]
-    chord = numerics.norm(p3 - p0)
-
     counts = segs.b - segs.a + 1
     owner, local = _ragged(counts)
-    sample = points[base[owner] + (segs.a[owner] + local) % size[owner]]
-    # Chord-length parameters, ragged: cumulative edge length within each segment.
-    step = np.zeros(len(sample))
-    step[1:] = numerics.norm(np.diff(sample, axis=0))
-    step[local == 0] = 0.0
-    cum = np.cumsum(step)
-    cum -= np.repeat(cum[np.cumsum(counts) - counts], counts)
-    total = np.repeat(cum[np.cumsum(counts) - 1], counts)
-    u = np.divide(cum, total, out=np.zeros_like(cum), where=total > 0)
-    piece = sample  # every refined point, for the check
-
+    piece = points[base[owner] + (segs.a[owner] + local) % size[owner]]
     # The least squares need only a few points per segment: FIT_SAMPLES evenly spaced
     # ones (always both ends), which keeps long pieces cheap.
     stride = np.maximum((counts - 1) // (FIT_SAMPLES - 1), 1)[owner]
-    pick = (local % stride == 0) | (local == counts[owner] - 1)
-    sample, u, owner, local = sample[pick], u[pick], owner[pick], local[pick]
-
-    fallback = np.repeat(chord[:, None] / 3, 2, axis=1)
-    lengths = fallback
-    for newton in range(NEWTON_STEPS + 1):
-        bern = _bernstein(u)
-        a1 = t1[owner] * bern[:, 1:2]
-        a2 = -t2[owner] * bern[:, 2:3]
-        rest = sample - p0[owner] * (bern[:, 0:1] + bern[:, 1:2])
-        rest -= p3[owner] * (bern[:, 2:3] + bern[:, 3:4])
-
-        def total_of(x: FloatArray) -> FloatArray:
-            return np.bincount(owner, weights=x, minlength=len(chord)).astype(
-                np.float64, copy=False
-            )
-
-        c11 = total_of(np.sum(a1 * a1, axis=1))
-        c12 = total_of(np.sum(a1 * a2, axis=1))
-        c22 = total_of(np.sum(a2 * a2, axis=1))
-        x1 = total_of(np.sum(a1 * rest, axis=1))
-        x2 = total_of(np.sum(a2 * rest, axis=1))
-        det = c11 * c22 - c12 * c12
-        ok = np.abs(det) > 1e-12 * np.maximum(c11 * c22, 1e-300)
-        safe = np.where(ok, det, 1.0)
-        alpha = np.where(ok, (x1 * c22 - x2 * c12) / safe, 0.0)
-        beta = np.where(ok, (c11 * x2 - c12 * x1) / safe, 0.0)
-        # Non-positive (or tiny) lengths would flip a tangent: a third of the chord.
-        good = ok & (alpha > 1e-6 * chord) & (beta > 1e-6 * chord)
-        good &= (alpha < 2 * chord + 1e-300) & (beta < 2 * chord + 1e-300)
-        lengths = np.where(good[:, None], np.column_stack([alpha, beta]), fallback)
-        if newton == NEWTON_STEPS:
-            break
-        u = _newton(sample, owner, p0, p3, t1, t2, lengths, u, local, counts)
-
-    c1 = p0 + lengths[:, :1] * t1
-    c2 = p3 - lengths[:, 1:] * t2
-    control = np.stack([p0, c1, c2, p3], axis=1)
+    pick = np.flatnonzero((local % stride == 0) | (local == counts[owner] - 1))
+    # Arc length along the pieces end to end: within a segment, its chord lengths.
+    s = np.zeros(len(piece))
+    s[1:] = np.cumsum(numerics.norm(np.diff(piece, axis=0)))
+    last = np.cumsum(np.bincount(owner[pick], minlength=len(counts))) - 1
+    first = last - np.bincount(owner[pick], minlength=len(counts)) + 1
+    q, s = piece[pick], s[pick]
+    ia, ib = base + segs.a % size, base + segs.b % size
+    seg = cubic.Segments(first, last, points[ia], points[ib], tangent[ia], tangent[ib])
+    r = runs(first, last)
+    u = cubic.chord_parameters(s, seg, r)
+    chord = numerics.norm(seg.p3 - seg.p0)
+    lo, hi = ARMS[0] * chord, ARMS[1] * chord
+    for _ in range(cubic.ITERATIONS):
+        a, b = cubic.arms(q, u, r, seg, lo, hi)
+        u = cubic.newton(
+            q, u, r, (seg.p0, seg.p0 + a[:, None] * seg.t0, seg.p3 - b[:, None] * seg.t1, seg.p3)
+        )
+    a, b = cubic.arms(q, u, r, seg, lo, hi)
+    control = np.stack(
+        [seg.p0, seg.p0 + a[:, None] * seg.t0, seg.p3 - b[:, None] * seg.t1, seg.p3], axis=1
+    )
     return control, _deviation(control, piece, counts)
-
-
-def _newton(
-    sample: FloatArray,
-    owner: IntArray,
-    p0: FloatArray,
-    p3: FloatArray,
-    t1: FloatArray,
-    t2: FloatArray,
-    lengths: FloatArray,
-    u: FloatArray,
-    local: IntArray,
-    counts: IntArray,
-) -> FloatArray:
-    """One Newton step on each sample's parameter (nearest point on the current fit)."""
-    q = np.stack([p0, p0 + lengths[:, :1] * t1, p3 - lengths[:, 1:] * t2, p3], axis=1)[
-        owner
-    ]  # (n, 4, 2)
-    s = 1.0 - u
-    bern = _bernstein(u)
-    b = sum(bern[:, k, None] * q[:, k] for k in range(4))
-    d1 = 3 * (
-        (s * s)[:, None] * (q[:, 1] - q[:, 0])
-        + (2 * s * u)[:, None] * (q[:, 2] - q[:, 1])
-        + (u * u)[:, None] * (q[:, 3] - q[:, 2])
-    )
-    d2 = 6 * (
-        s[:, None] * (q[:, 2] - 2 * q[:, 1] + q[:, 0])
-        + u[:, None] * (q[:, 3] - 2 * q[:, 2] + q[:, 1])
-    )
-    diff = b - sample
-    num = np.sum(diff * d1, axis=1)
-    den = np.sum(d1 * d1, axis=1) + np.sum(diff * d2, axis=1)
-    delta = np.divide(num, den, out=np.zeros_like(num), where=np.abs(den) > 1e-300)
-    out = np.clip(u - delta, 0.0, 1.0)
-    # The ends stay at 0 and 1, and the parameters keep their order within a segment:
-    # a running maximum, segment by segment (offset by 2 per segment, so none leaks).
-    out[local == 0] = 0.0
-    out[local == counts[owner] - 1] = 1.0
-    lift = 2.0 * owner
-    return np.maximum.accumulate(out + lift) - lift
 
 
 def sample(control: FloatArray, count: int = SAMPLES) -> FloatArray:
     """``count`` points of each segment, ``(S, count, 2)``, from t = 0 to 1."""
-    bern = _bernstein(np.linspace(0.0, 1.0, count))  # (count, 4)
-    out = bern[None, :, 0, None] * control[:, None, 0, :]
+    bern = cubic.bernstein(np.linspace(0.0, 1.0, count))
+    out = bern[0][None, :, None] * control[:, None, 0, :]
     for k in range(1, 4):
-        out = out + bern[None, :, k, None] * control[:, None, k, :]
+        out = out + bern[k][None, :, None] * control[:, None, k, :]
     return out
 
 

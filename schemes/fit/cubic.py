@@ -174,9 +174,9 @@ def fit(
     chord = np.sqrt(dot2((p3 - p0), (p3 - p0)))
     lo, hi = arm_min * chord, arm_max * chord
     for _ in range(ITERATIONS):
-        a, b = _arms(q, u, r, seg, lo, hi)
+        a, b = arms(q, u, r, seg, lo, hi)
         u = newton(q, u, r, (p0, p0 + a[:, None] * t0, p3 - b[:, None] * t1, p3))
-    a, b = _arms(q, u, r, seg, lo, hi)
+    a, b = arms(q, u, r, seg, lo, hi)
     p1, p2 = p0 + a[:, None] * t0, p3 - b[:, None] * t1
     return measure(line, r, u, (p0, p1, p2, p3), limit, slides)
 
@@ -267,7 +267,7 @@ def split(
     return cut, tangent, length(l1 - p0), length(cut - l2), length(r1 - cut), length(p3 - r2)
 
 
-def _arms(
+def arms(
     q: FloatArray, u: FloatArray, r: Runs, seg: Segments, lo: FloatArray, hi: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """The least-squares arm lengths for parameters ``u``, kept within ``[lo, hi]``."""
