@@ -102,10 +102,29 @@ class Arcs:
     def sample(self, count: int = 16) -> FloatArray:
         """Points along the curve: its first vertex, then ``count`` per piece (the
         last of each its end vertex)."""
-        a, b = self.vertices[:-1], self.vertices[1:]
+        a, b = self.vertices[:-1, None], self.vertices[1:, None]
         t = np.arange(1, count + 1, dtype=np.float64) / count
-        pts = _arc_points(a, b, self.bulges, t)  # (K, count, 2)
+        pts = _arc_points(a, b, self.bulges[:, None], t[None, :])  # (K, count, 2)
         return np.vstack([self.vertices[:1], pts.reshape(-1, 2)])
+
+    def sample_within(self, spacing: float) -> tuple[FloatArray, float]:
+        """Points along the curve, each piece cut into equal steps of its bulge, as many
+        as keep every step at most ``spacing`` long along the curve (at most 4,096 a
+        piece), and the longest step (a bound).
+
+        At parameter ``t`` a piece of radius ``R`` moves ``4 R b / (1 + t^2 b^2)`` per
+        unit of ``t`` (:func:`_arc_points`), at most ``4 R b = chord (1 + b^2)``; so a
+        step of ``1 / n`` is at most ``chord (1 + b^2) / n`` long (a line's: its chord).
+        """
+        chord = numerics.norm(self.vertices[1:] - self.vertices[:-1])
+        speed = chord * (1.0 + self.bulges * self.bulges)
+        count = np.clip(np.ceil(speed / spacing), 1, 4096).astype(np.intp)
+        k = np.repeat(np.arange(len(count)), count)
+        t = (np.arange(len(k)) - np.repeat(np.cumsum(count) - count, count) + 1) / count[k]
+        a, b = self.vertices[:-1][k], self.vertices[1:][k]
+        pts = _arc_points(a, b, self.bulges[k], t)
+        step = float((speed / count).max()) if len(count) else 0.0
+        return np.vstack([self.vertices[:1], pts]), step
 
     def tangents(self) -> tuple[FloatArray, FloatArray]:
         """Each piece's unit tangent at its start and at its end, ``(K, 2)`` each."""
@@ -165,25 +184,23 @@ def _end_tangent(a: FloatArray, b: FloatArray, bulge: FloatArray) -> FloatArray:
 
 
 def _arc_points(a: FloatArray, b: FloatArray, bulge: FloatArray, t: FloatArray) -> FloatArray:
-    """Points of arcs ``(K,)`` at the parameters ``t`` ``(S,)``: ``(K, S, 2)``.
+    """Points of arcs ``a -> b`` of ``bulge`` at the parameters ``t`` (all broadcast;
+    ``a``, ``b`` with a last axis of 2).
 
     The point at ``t`` ends the part of the arc whose bulge is ``t * bulge`` (``t = 1``:
-    ``b``; evenly spaced in ``tan`` of a quarter of the turn, which for turns up to 270
-    degrees spaces them within a factor 1.6 of evenly): its chord from ``a`` is
+    ``b``; evenly spaced in ``tan`` of a quarter of the turn, so the steps near the start
+    are ``b / atan(b)`` times the mean, 2.05 times for 270 degrees): its chord from ``a`` is
     ``L t (1 + b^2) / (1 + t^2 b^2)`` long, the start tangent turned by half its turn.
     """
-    tangent = _start_tangent(a, b, bulge)[:, None]
+    tangent = _start_tangent(a, b, bulge)
     normal = _perp(tangent)
-    chord = numerics.norm(b - a)[:, None]
-    bb = (bulge * bulge)[:, None]
-    tb = t[None, :] * bulge[:, None]
+    chord = numerics.norm(b - a)
+    tb = t * bulge
     q = 1.0 + tb * tb
-    length = chord * t[None, :] * (1.0 + bb) / q
+    length = chord * t * (1.0 + bulge * bulge) / q
     cos, sin = (1.0 - tb * tb) / q, 2.0 * tb / q
-    out = a[:, None] + length[..., None] * (cos[..., None] * tangent + sin[..., None] * normal)
-    ends = t == 1.0
-    out[:, ends] = b[:, None]  # the end point exactly
-    return out
+    out = a + length[..., None] * (cos[..., None] * tangent + sin[..., None] * normal)
+    return np.where((t == 1.0)[..., None], b, out)  # the end point exactly
 
 
 def arc_distance(p: FloatArray, a: FloatArray, b: FloatArray, bulge: FloatArray) -> FloatArray:
@@ -394,7 +411,7 @@ def _fits(pieces: list[_Piece], points: FloatArray, tol: float) -> bool:
     if not (dist <= tol).all():
         return False
     t = np.arange(1, STRAY_SAMPLES + 1, dtype=np.float64) / (STRAY_SAMPLES + 1)
-    samples = _arc_points(a, b, bulge, t)  # (K, S, 2)
+    samples = _arc_points(a[:, None], b[:, None], bulge[:, None], t[None, :])  # (K, S, 2)
     off = _segment_distance(samples[..., None, :], points[None, None, :-1], points[None, None, 1:])
     # Each edge is allowed the sagitta of the piece's circle over it: an arc through two
     # points bulges from their chord by that much (a circle's points keep to the circle).

@@ -357,20 +357,12 @@ def _promise(arcs, pts, closed: bool, tolerance: float) -> tuple[float, float]:
     ring = np.vstack([pts, pts[:1]]) if closed and len(pts) > 2 else pts
     if len(ring) < 2 or not len(arcs.bulges):
         return deviation, deviation
-    v = arcs.vertices
-    gap = v[1:] - v[:-1]
-    chord = np.sqrt(gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1])
-    # An arc of at most 270 degrees is at most 3.34 times its chord long (3 pi / 4 over
-    # sin(135 deg)); its samples at equal steps of its bulge are at most 1.6 times
-    # farther apart than even ones.
-    longest = float(3.34 * chord.max())
-    count = int(min(max(np.ceil(STRAY_DENSITY * longest / tolerance), 2), 4096))
-    samples = arcs.sample(count)
-    step = 1.6 * longest / count
-    line = shapely.linestrings(ring)
-    shapely.prepare(line)
-    far = float(shapely.distance(shapely.points(samples), line).max())
-    return deviation, far + step / 2
+    samples, step = arcs.sample_within(tolerance / STRAY_DENSITY)
+    # Each sample's distance from its nearest edge of the stroke, found through a tree
+    # of the edges (a distance from the whole polyline is a pass over all its edges).
+    edges = shapely.linestrings(np.stack([ring[:-1], ring[1:]], axis=1))
+    _, far = shapely.STRtree(edges).query_nearest(shapely.points(samples), return_distance=True)
+    return deviation, float(far.max()) + step / 2
 
 
 def _arc_points(arcs):

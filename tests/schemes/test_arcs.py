@@ -163,3 +163,24 @@ def test_refused_input() -> None:
         fit_arcs(np.zeros((4, 3)), 0.1)
     with pytest.raises(SchemeError):
         fit_arcs(np.zeros((4, 2)), 0.0)
+
+
+@pytest.mark.parametrize("spacing", [0.01, 0.3, 5.0])
+def test_samples_within_a_spacing_lie_on_the_arcs_with_their_step_bound(spacing) -> None:
+    """A line, a shallow arc, a semicircle and a 270-degree arc (clockwise): every sample
+    on its piece, each piece's end exactly, and no two neighbours farther apart along
+    the curve than the step returned (their chord is a lower bound of that)."""
+    v = np.array([[0.0, 0.0], [3.0, 0.0], [5.0, 1.0], [7.0, 1.0], [9.0, 1.0]])
+    arcs = Arcs(v, np.array([0.0, 0.05, 1.0, -MAX_BULGE]), closed=False)
+    pts, step = arcs.sample_within(spacing)
+    assert pts[0].tolist() == v[0].tolist()
+    for end in v[1:]:
+        assert any(p == end.tolist() for p in pts.tolist())
+    piece = np.minimum.reduce(
+        [arc_distance(pts, v[k], v[k + 1], arcs.bulges[k]) for k in range(4)]
+    )
+    rounding = 1e3 * EPS * 10  # a few hundred operations on coordinates of size ~10
+    assert piece.max() <= rounding  # on a piece
+    gap = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    assert gap.max() <= step + rounding
+    assert step <= spacing or len(pts) == 5  # at most the spacing, but one step a piece
