@@ -14,7 +14,7 @@ DEMO_OUT := out/demo
 FIGURES := docs/figures
 TYPECHECK := $(VENV)/typecheck
 
-.PHONY: help install demo figures figures-smooth test golden lint typecheck format bench bench-sketch fuzz readme corpus hostile clean
+.PHONY: help install demo figures figures-smooth test check golden lint typecheck format bench bench-sketch fuzz readme corpus hostile clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -61,13 +61,19 @@ figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of RE
 	$(BIN)/python -m tests.helpers.browser $(FIGURES)/compare.svg $(FIGURES)/comb.svg $(FIGURES)/plot.svg \
 		$(FIGURES)/sketch-before.svg $(FIGURES)/sketch-after.svg
 
-test: $(STAMP) ## run the whole test suite (lint and type check included)
+# make test leaves out the tests marked slow (the golden runs under other CPU settings,
+# pre-commit's installs): about 40 % of the suite's CPU time. make check runs them all.
+test: PYTEST_MARK := -m "not slow"
+check: PYTEST_MARK :=
+test: $(STAMP) ## lint, type check and the tests but the slow ones (about a minute)
+check: $(STAMP) ## lint, type check and every test, the slow ones too: what CI runs
+test check:
 	$(BIN)/ruff check cli schemes tests
 	$(BIN)/ruff format --check cli schemes tests
 	@# The tests run on every core (pytest-xdist); a fresh clone's type check (mypy,
 	@# some 6 s of CPU) runs beside them, and its report is shown after theirs.
 	$(MAKE) --no-print-directory typecheck >$(VENV)/typecheck.log 2>&1 & typecheck=$$!; \
-	$(BIN)/pytest -q -n auto && tests=0 || tests=$$?; \
+	$(BIN)/pytest -q -n auto $(PYTEST_MARK) && tests=0 || tests=$$?; \
 	wait $$typecheck && types=0 || types=$$?; \
 	cat $(VENV)/typecheck.log; \
 	exit $$(( tests ? tests : types ))

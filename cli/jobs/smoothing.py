@@ -360,7 +360,7 @@ def _promise(arcs, pts, closed: bool, tolerance: float) -> tuple[float, float]:
     samples, step = arcs.sample_within(tolerance / STRAY_DENSITY)
     # Each sample's distance from its nearest edge of the stroke, found through a tree
     # of the edges (a distance from the whole polyline is a pass over all its edges).
-    edges = shapely.linestrings(np.stack([ring[:-1], ring[1:]], axis=1))
+    edges = np.asarray(shapely.linestrings(np.stack([ring[:-1], ring[1:]], axis=1)))
     _, far = shapely.STRtree(edges).query_nearest(shapely.points(samples), return_distance=True)
     return deviation, float(far.max()) + step / 2
 

@@ -13,7 +13,7 @@ ones git does not ignore), so that the hook tested is the code under test also b
 is committed; pre-commit pip-installs it into an environment of its own (from PyPI). That
 install is most of the time (about 20 s each on 2 cores): try-repo always makes its own
 in a store of its own; steps 2 and 3 share one in a PRE_COMMIT_HOME of this module, so
-two installs in all. Marked ``slow`` (``make test`` runs it all the same).
+two installs in all. Marked ``slow``: ``make check`` runs it, as CI does.
 """
 
 from __future__ import annotations

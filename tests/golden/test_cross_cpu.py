@@ -57,7 +57,15 @@ SETTINGS = {
 ROOT = FIXTURES.parent
 
 
-@pytest.mark.parametrize("setting", SETTINGS, ids=list(SETTINGS))
+#: This machine's own setting runs in ``make test``; the others, a whole golden run each,
+#: are ``slow`` (``make check``, as CI runs it).
+PARAMS = [
+    pytest.param(name, marks=() if name == "plain" else pytest.mark.slow, id=name)
+    for name in SETTINGS
+]
+
+
+@pytest.mark.parametrize("setting", PARAMS)
 def test_every_golden_output_is_the_same_bytes(
     setting: str, tmp_path: Path, request: pytest.FixtureRequest
 ) -> None:

@@ -287,6 +287,7 @@ SETTINGS = {
 }
 
 
+@pytest.mark.slow  # a vpype run of every case per setting: make check, as CI runs it
 @pytest.mark.parametrize("setting", SETTINGS)
 def test_goldens_are_the_same_bytes_on_every_cpu(setting: str) -> None:
     env = {k: v for k, v in os.environ.items() if not k.startswith(("OPENBLAS_", "NPY_"))}
