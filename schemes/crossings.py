@@ -41,11 +41,6 @@ def line_geometries(
     return geoms
 
 
-def geometries(batch: Batch) -> NDArray[np.object_]:
-    """One LineString (open) or LinearRing (closed) per polyline, x-y only, in bulk."""
-    return line_geometries(batch.points[:, :2], batch.offsets, batch.closed)
-
-
 def self_intersecting(batch: Batch) -> NDArray[np.bool_]:
     """Which polylines cross or touch themselves (``shapely.is_simple``), in bulk.
 

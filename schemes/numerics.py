@@ -210,44 +210,6 @@ def matmul(a: ArrayLike, b: ArrayLike) -> FloatArray:
     return out
 
 
-def solve(a: ArrayLike, b: ArrayLike) -> FloatArray:
-    """The solution ``x`` of ``a x = b`` for one square system, by Gaussian elimination
-    with partial pivoting (rows swapped to the largest pivot, ties to the first).
-
-    Raises
-    ------
-    ZeroDivisionError
-        Where a pivot is exactly zero (``a`` singular), as LAPACK's ``gesv`` reports.
-    """
-    m = np.array(a, dtype=np.float64)  # a copy, reduced in place
-    x = np.array(b, dtype=np.float64)
-    vector = x.ndim == 1
-    if vector:
-        x = x[:, None]
-    n = len(m)
-    for k in range(n):
-        p = k + int(np.argmax(np.abs(m[k:, k])))
-        if m[p, k] == 0.0:
-            raise ZeroDivisionError("singular matrix")
-        if p != k:
-            m[[k, p]] = m[[p, k]]
-            x[[k, p]] = x[[p, k]]
-        factor = m[k + 1 :, k] / m[k, k]
-        m[k + 1 :, k:] -= factor[:, None] * m[k, k:]
-        x[k + 1 :] -= factor[:, None] * x[k]
-    for k in range(n - 1, -1, -1):
-        rest = (m[k, k + 1 :, None] * x[k + 1 :]).sum(axis=0)  # rows added in order
-        x[k] = (x[k] - rest) / m[k, k]
-    return x[:, 0] if vector else x
-
-
-def lstsq(design: ArrayLike, target: ArrayLike) -> FloatArray:
-    """Least-squares coefficients of a small design matrix (n, k), ``k`` a few columns,
-    through the normal equations (``design.T design`` formed in index order)."""
-    d, y = _floats(design), _floats(target)
-    return solve(matmul(d.T, d), matmul(d.T, y[:, None])[:, 0])
-
-
 def affine(a: ArrayLike, b: ArrayLike) -> FloatArray:
     """The product ``a b`` of two 3x3 affine matrices (last rows ``0 0 1``), exactly as
     the composition of the maps is written: every entry one or two products summed."""

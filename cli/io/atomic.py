@@ -746,21 +746,6 @@ def _protected_link(path: str) -> tuple[str, int] | None:
     return None
 
 
-def check_target(path: str | os.PathLike[str]) -> str:
-    """The file an output at ``path`` would replace or write (symlinks followed), checked.
-
-    ``"-"`` for stdout. Callers may check their targets with this (and
-    :func:`check_targets`) before doing the work whose result goes there;
-    :meth:`AtomicOutputs.add` checks again.
-
-    Raises
-    ------
-    ConfigError
-        As :func:`classify`.
-    """
-    return classify(path).path
-
-
 def _refuse_twice(target: Target, given: str, seen: set[str]) -> None:
     key = target.path
     if key in seen:

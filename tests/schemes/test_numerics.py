@@ -13,7 +13,6 @@ import math
 
 import mpmath
 import numpy as np
-import pytest
 
 from circlesub.schemes import numerics
 
@@ -113,22 +112,6 @@ def test_hypot_within_bound_from_the_subnormals_to_the_largest_floats():
     assert ulps(got, exact).max() <= 2.0
     assert got[300] == 5.0 and got[301] == 1e308 * math.sqrt(2) and got[302] == 5e-324
     assert got[303] == 0.0
-
-
-def test_solve_and_lstsq_match_the_exact_solution():
-    # A well-conditioned system (cond < 100): the computed x is within
-    # n * cond * eps of the exact one (Higham, Accuracy and Stability, 9.4).
-    a = rng.normal(0, 1, (12, 12)) + 12 * np.eye(12)
-    x = rng.normal(0, 1, 12)
-    b = numerics.matmul(a, x[:, None])[:, 0]
-    cond = np.linalg.cond(a)
-    assert cond < 100
-    assert np.abs(numerics.solve(a, b) - x).max() <= 12 * cond * np.finfo(float).eps * 8
-    with pytest.raises(ZeroDivisionError):
-        numerics.solve(np.zeros((2, 2)), np.ones(2))
-    design = np.column_stack([np.ones(20), np.arange(20.0)])
-    coef = numerics.lstsq(design, 3 + 0.5 * np.arange(20.0))
-    assert np.abs(coef - [3.0, 0.5]).max() <= 1e-12  # cond(D^T D) ~ 1e3: 1e3 * 1e-15
 
 
 def test_affine_helpers():
