@@ -66,8 +66,8 @@ from circlesub.io.readers.svg_segments import (
     FLATTEN_TOLERANCE,
     SubpathSegments,
     ellipse_points,
-    flatten,
     rounded_rect_path,
+    sampled,
     segments,
 )
 from circlesub.io.readers.svg_transform import (
@@ -81,8 +81,6 @@ from circlesub.io.readers.svg_xml import Parsed, parse_svg_xml
 from circlesub.model import Canvas, Document, Polyline, Refined
 from circlesub.schemes import numerics
 
-# Curves sampled with --flatten-curves: chord error at most this fraction of the
-# element's size (the diagonal of its control points' bounding box).
 NOT_DRAWN = frozenset({"clipPath", "mask", "marker", "pattern", "text", "foreignObject"})
 SHAPES = frozenset({"path", "polyline", "polygon", "rect", "line", "circle", "ellipse"})
 _MARKER = re.compile(r"(?:^|;)\s*(marker-mid|marker)\s*:\s*([^;]*)", re.IGNORECASE)
@@ -307,7 +305,7 @@ class _Walk:
                 raise _Kept
             d = rounded_rect_path(x, y, w, h, rx, ry)
             tol = FLATTEN_TOLERANCE * float(numerics.hypot(w, h))
-            points = _sampled(segments(d)[0], tol)
+            points = sampled(segments(d)[0], tol)
             return [(Run(0, points[:-1], True, sampled=True), where)]
         if not self.flatten:
             raise _Kept
@@ -329,8 +327,7 @@ class _Walk:
             here = where + (f" (subpath {i + 1})" if i else "")
             segs = sub.segments
             if self.flatten and not all(s.straight for s in segs):
-                ends = [p for s in segs for p in flatten(s, _tolerance(sub))]
-                points = np.array([sub.start, *ends], dtype=np.float64).reshape(-1, 2)
+                points = sampled(sub)
                 if sub.closed or len(points) >= 3:
                     run = Run(0, points, sub.closed, i, 0, len(segs), True, sampled=True)
                     found.append((run, here))
@@ -441,22 +438,6 @@ def _radii(el: Element, where: str, w: float, h: float, auto: bool = True) -> tu
         ry = rx if ry is None else ry
     rx, ry = rx or 0.0, ry or 0.0
     return min(abs(rx), w / 2), min(abs(ry), h / 2)
-
-
-def _tolerance(sub: SubpathSegments) -> float:
-    pts = [sub.start]
-    for s in sub.segments:
-        pts.append(s.end)
-        if s.kind in "CQ":
-            pts.extend(zip(s.controls[::2], s.controls[1::2], strict=True))
-    xy = np.array(pts, dtype=np.float64)
-    size = float(numerics.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
-    return FLATTEN_TOLERANCE * size if size > 0 else 1.0
-
-
-def _sampled(sub: SubpathSegments, tol: float) -> NDArray[np.float64]:
-    ends = [p for s in sub.segments for p in flatten(s, tol)]
-    return np.array([sub.start, *ends], dtype=np.float64)
 
 
 # ----------------------------------------------------------------------------- write

@@ -1294,7 +1294,7 @@ def _long_elements(n: int) -> dict[str, tuple[str, bool, int | None]]:
         "one line-to": (f'<path d="M0 0 L{pairs}"/>', False, n + 2),
         "a line-to per point": (f'<path d="M0 0{lines}"/>', False, n + 3),  # one command
         "tight relative": (f'<path d="M0 0 l{"-1-2" * n}"/>', False, 1001),
-        "flattened cubics": (f'<path d="M0 0 C{cubics}"/>', True, n // 8 * 8 + 3),
+        "flattened cubics": (f'<path d="M0 0 C{cubics}"/>', True, n // 8 + 3),  # end points
         "flattened arcs": (f'<path d="M0 0{arcs}"/>', True, None),
     }
 
@@ -1306,7 +1306,8 @@ def test_svg_point_limit_stops_inside_one_attribute(
     """The limit was checked after a whole element was parsed: one 200,000-point ``d``
     or ``points`` was turned into arrays (flattened: Python tuples) first. Now reading
     stops when the count passes the limit: numbers are counted on the text before they
-    are converted (the count is then the element's), points as they are made."""
+    are converted (the count is then the element's), points as they are made; curves
+    are sampled only once their end points are within it."""
     import tracemalloc
 
     from circlesub.errors import DataError
@@ -1374,14 +1375,14 @@ def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass(
 
     monkeypatch.setattr(svg_path, "_FEW_COMMANDS", 0)  # merge short paths too
 
-    def outcome(parse, d: str, flatten: bool) -> object:
+    def outcome(parse, d: str) -> object:
         try:
-            return [(s.points.tobytes(), s.closed) for s in parse(d, flatten=flatten)]
+            return [(s.points.tobytes(), s.closed) for s in parse(d)]
         except PathError as e:
             return (e.message, e.position)
 
-    def strict(d: str, flatten: bool) -> object:
-        return _parse(d, flatten, strict=True)
+    def strict(d: str) -> object:
+        return _parse(d, strict=True)
 
     rng = np.random.default_rng(15)
     arity = {"L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7}
@@ -1399,8 +1400,7 @@ def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass(
                 d += f" {letter}{' '.join(values)}"
             if rng.random() < 0.2:
                 d += str(rng.choice([" Z", " z", " M1 1", " m-1 2"]))
-        flatten = bool(rng.random() < 0.3)
-        assert outcome(parse_path, d, flatten) == outcome(strict, d, flatten), d
+        assert outcome(parse_path, d) == outcome(strict, d), d
 
 
 def test_svg_line_runs_are_read_in_bulk_exactly() -> None:

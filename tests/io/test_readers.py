@@ -316,31 +316,82 @@ def test_svg_subpaths() -> None:
     ]
 
 
-def test_svg_flattened_arcs_lie_on_the_circle() -> None:
+def _two_sided(points: np.ndarray, curve: np.ndarray) -> float:
+    """The larger of the polylines' distances from each other (both densely sampled)."""
+    import shapely
+
+    a, b = shapely.linestrings(points), shapely.linestrings(curve)
+    return float(
+        max(shapely.distance(shapely.points(points), b).max(),
+            shapely.distance(shapely.points(curve), a).max())
+    )  # fmt: skip
+
+
+def test_svg_flattened_arcs_lie_on_the_circle_within_the_tolerance() -> None:
+    # Two half turns; the subpath's box (its end points) is 20 wide: chords within
+    # FLATTEN_TOLERANCE of that, 0.02, of the circle.
     d = "M0 0 A10 10 0 0 1 20 0 a10 10 0 0 1 -20 0 Z"
     (p,) = read("a.svg", svg(f'<path d="{d}"/>'), flatten_curves=True).document.polylines
-    assert len(p.points) == 1 + 8 + 8  # 22.5° chords over each half turn
     # The centre and radius come out exact here (a half turn: no square root left);
     # each point is off its circle by the cosine's and sine's 2 ulp of the radius and
     # the centre's half ulp of 20 (a rounded angle only moves it along the circle),
     # and circle_error adds 2.5 EPS: 8 EPS relative, 16 allowed.
     assert circle_error(p.points, [10, 0], 10) <= 16 * EPS
-    assert p.points[4, 1] == pytest.approx(-10, rel=4 * EPS, abs=0)  # sweep 1 runs through y < 0
+    chord = np.linalg.norm(np.diff(np.vstack([p.points, p.points[:1]]), axis=0), axis=1)
+    sagitta = 10 - np.sqrt(100 - chord * chord / 4)
+    assert sagitta.max() <= 1e-3 * 20 and len(p.points) < 2 * 40  # not far finer either
+    half = int(np.flatnonzero(p.points[:, 0] == 20)[0])
+    assert (p.points[1:half, 1] < 0).all()  # sweep 1 runs through y < 0
     # A radius too small is scaled up to reach the end point (a half circle again).
     small = read("a.svg", svg('<path d="M0 0 A1 1 0 0 0 20 0"/>'), flatten_curves=True)
     assert circle_error(small.document.polylines[0].points, [10, 0], 10) <= 16 * EPS
 
 
-def test_svg_flattened_beziers() -> None:
+def test_svg_flattened_beziers_within_the_tolerance() -> None:
+    # S reflects the cubic's last control point, T the quadratic's; the box of the
+    # points and control points is 6 x 2: chords within 1e-3 of its diagonal.
     d = "M0 0 C0 1 1 1 1 0 S2 -1 2 0 Q3 1 4 0 T6 0"
     (p,) = read("a.svg", svg(f'<path d="{d}"/>'), flatten_curves=True).document.polylines
-    assert len(p.points) == 1 + 4 * 8
-    # Exact: t = 4/8, the Bernstein weights and the whole-number control points are
-    # short dyadic numbers, so every product and sum is exact, in any order.
-    assert_array_equal(p.points[4], [0.5, 0.75])  # cubic at t = 1/2
-    assert_array_equal(p.points[8 + 4], [1.5, -0.75])  # S reflects the last control point
-    assert_array_equal(p.points[24 + 4], [5, -0.5])  # T reflects Q's control point
-    assert_array_equal(p.points[[8, 16, 24, 32]], [[1, 0], [2, 0], [4, 0], [6, 0]])
+    t = np.linspace(0, 1, 2001)[:, None]
+    u = 1 - t
+
+    def cubic(a, b, c, e):
+        return u**3 * a + 3 * u * u * t * np.array(b) + 3 * u * t * t * np.array(c) + t**3 * e
+
+    def quad(a, b, e):
+        return u * u * np.array(a) + 2 * u * t * np.array(b) + t * t * np.array(e)
+
+    curve = np.vstack([
+        cubic([0, 0], [0, 1], [1, 1], [1, 0]), cubic([1, 0], [1, -1], [2, -1], [2, 0]),
+        quad([2, 0], [3, 1], [4, 0]), quad([4, 0], [5, -1], [6, 0]),
+    ])  # fmt: skip
+    assert _two_sided(p.points, curve) <= 1e-3 * np.hypot(6, 2)
+    ends = [[0, 0], [1, 0], [2, 0], [4, 0], [6, 0]]
+    at = [int(np.flatnonzero((p.points == e).all(axis=1))[0]) for e in ends]
+    assert at == sorted(at) and at[0] == 0 and at[-1] == len(p.points) - 1  # exactly
+
+
+def test_flattened_paths_are_sampled_as_the_document_preserving_reader_samples_them(
+    tmp_path,
+) -> None:
+    """One sampler for --flatten-curves: SVG to CSV (the plain reader) gives the points
+    that SVG to SVG (the document kept) refines, at depth 0."""
+    from click.testing import CliRunner
+
+    from circlesub.main import cli
+
+    d = "M3 12a9 9 0 1 0 18 0a9 9 0 1 0 -18 0 M0 0 C0 1 1 1 1 0 S2 -1 2 0 Q3 1 4 0 T6 0z"
+    src = tmp_path / "a.svg"
+    src.write_text(svg(f'<path id="p" d="{d}"/>'))
+    (plain,) = read("a.svg", src.read_text(), flatten_curves=True).document.polylines[:1]
+    out = tmp_path / "out.svg"
+    got = CliRunner().invoke(
+        cli, ["refine", str(src), "--flatten-curves", "--depth", "0", "-o", str(out)]
+    )
+    assert got.exit_code == 0, got.output
+    (kept,) = read("out.svg", out.read_text()).document.polylines[:1]
+    assert len(kept.points) == len(plain.points) > 16  # not 22.5 degrees a chord
+    assert np.abs(kept.points - plain.points).max() <= 1e-6  # the writer's 6 decimals
 
 
 def test_svg_rect_polygon_line_units() -> None:

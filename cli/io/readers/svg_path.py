@@ -7,14 +7,11 @@ written tightly (``1e-3``, ``.5.5`` = 0.5 0.5, ``-1-2``, arc flags ``0 1110`` =
 :class:`Subpath`; ``Z`` closes it; a subpath that is only a moveto draws nothing and is
 dropped.
 
-Curves:
-
-- by default a curve segment (``C S Q T A``) contributes its end point only: the
-  on-curve vertices, left for the subdivision to smooth;
-- with ``flatten=True`` it is sampled: a Bézier segment (cubic or quadratic) gives
-  ``BEZIER_CHORDS`` = 8 chords (7 points inside it and its end point), an arc one chord
-  per ``ARC_CHORD_DEGREES`` = 22.5° of its sweep (at least 2), per SVG's endpoint to
-  centre conversion (SVG 1.1 F.6.5, out-of-range radii scaled up, zero radius = line).
+A curve segment (``C S Q T A``) contributes its end point only: the on-curve vertices,
+left for the subdivision to smooth. Curves sampled within a tolerance
+(``--flatten-curves``) come from :mod:`circlesub.io.readers.svg_segments`, which reads
+checked path data as segments; :func:`arc_centre` is SVG's endpoint to centre
+conversion of an arc for it (SVG 1.1 F.6.5, out-of-range radii scaled up).
 
 Errors raise :class:`PathError` with the 1-based character position in ``d``. Given
 ``most``, reading stops as soon as the count passes it (:class:`TooMany`): numbers are
@@ -35,9 +32,6 @@ from numpy.typing import NDArray
 
 from circlesub.schemes import numerics
 
-BEZIER_CHORDS = 8
-ARC_CHORD_DEGREES = 22.5
-
 # Atomic groups (Python 3.11) keep the regexes linear: a number is the longest match,
 # never re-split on backtracking ("1111x" fails fast).
 # ASCII digits only: Python's \d and float() also take Arabic-Indic and full-width ones.
@@ -56,12 +50,6 @@ _SKIP = re.compile(r"[ \t\r\n\f,]*")
 _PATH_CHARS = re.compile(rf"{_SEP}(?:(?:[MmLlHhVvCcSsQqTtAaZz]|{NUMBER}){_SEP})*+")
 _END = {"L": 0, "T": 0, "C": 4, "S": 2, "Q": 2, "A": 5}  # where a segment's end point is
 _ARITY = {"M": 2, "L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7, "Z": 0}
-
-# Bernstein weights at t = k/8, k = 1..8: (8, 4) for cubics and (8, 3) for quadratics.
-_T = np.arange(1, BEZIER_CHORDS + 1) / BEZIER_CHORDS
-_S = 1 - _T
-_CUBIC = np.column_stack([_S * _S * _S, 3 * _T * _S * _S, 3 * _T * _T * _S, _T * _T * _T])
-_QUAD = np.column_stack([_S * _S, 2 * _T * _S, _T * _T])
 
 
 class PathError(ValueError):
@@ -208,18 +196,16 @@ def bad_path_data(where: str, error: PathError) -> str:
     )
 
 
-def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> list[Subpath]:
+def parse_path(d: str, *, most: int | None = None) -> list[Subpath]:
     """Subpaths of path data ``d`` (see the module docstring).
 
     Parameters
     ----------
     d : str
-    flatten : bool
-        Sample curves instead of keeping their end points.
     most : int, optional
         The most points to make: past them, :class:`TooMany` with the points counted
         (a command's numbers are counted before they are converted, at one point per
-        segment; flattened curves point by point).
+        segment).
 
     Returns
     -------
@@ -248,16 +234,16 @@ def parse_path(d: str, *, flatten: bool = False, most: int | None = None) -> lis
         try:
             merged = _merge_repeats(d, data)
             del data
-            out = _parse(merged, flatten, strict=False, bulk=True, most=most)
+            out = _parse(merged, strict=False, bulk=True, most=most)
         except (_NotBulk, PathError):
             out = None
         if out is not None and all(np.isfinite(s.points).all() for s in out):
             return out
     if _PATH_CHARS.fullmatch(d):
-        out = _parse(d, flatten, strict=False, most=most)
+        out = _parse(d, strict=False, most=most)
         if all(np.isfinite(s.points).all() for s in out):
             return out
-    return _parse(d, flatten, strict=True, most=most)
+    return _parse(d, strict=True, most=most)
 
 
 _LETTER_BYTES = b"MmLlHhVvCcSsQqTtAaZz"
@@ -301,9 +287,7 @@ class _NotBulk(Exception):
     """A number list the bulk pass cannot read alone."""
 
 
-def _parse(
-    d: str, flatten: bool, strict: bool, bulk: bool = False, most: int | None = None
-) -> list[Subpath]:
+def _parse(d: str, strict: bool, bulk: bool = False, most: int | None = None) -> list[Subpath]:
     """:func:`parse_path`; ``strict`` checks each command's numbers (slower); ``bulk``
     reads each number list in one C pass or raises :class:`_NotBulk`; ``most`` points."""
     first = _COMMAND.search(d)
@@ -319,8 +303,6 @@ def _parse(
     pts: _Points | None = None  # the open subpath
     drawn = False  # the open subpath has more than its moveto
     cx = cy = sx = sy = 0.0  # current point, subpath start
-    last_ctrl: tuple[float, float] | None = None  # for S/T reflection (flatten only)
-    last_kind = ""
     offset = len(lead)
     done = 0  # points in ``out``
 
@@ -340,15 +322,12 @@ def _parse(
                 out.append(Subpath(pts.array(), True))
                 pts, drawn = None, False
             cx, cy = sx, sy
-            last_kind = ""
             continue
         n = _ARITY[up]
-        # The points so far, with the subpath's start that this command draws from, and
-        # each segment's points (flattened arcs: at least 1, the rest counted as made).
+        # The points so far, with the subpath's start that this command draws from.
         base = made() if up == "M" else done + (len(pts) if pts is not None else 1)
-        each = BEZIER_CHORDS if flatten and up in "CSQT" else 1
         # Numbers past which this command alone passes ``most``.
-        room = None if most is None else ((most - base) // each + 1) * n - 1
+        room = None if most is None else (most - base + 1) * n - 1
         try:
             if up == "A":
                 arc = _arc_numbers(cmd, args, pos, strict, room)
@@ -360,7 +339,7 @@ def _parse(
             else:  # one C pass for plain lists (_PATH_CHARS has vetted the characters)
                 numbers = number_array(args, checked=False, most=room)
         except TooMany as e:
-            raise TooMany(base + e.count // n * each) from None
+            raise TooMany(base + e.count // n) from None
         if not len(numbers) or len(numbers) % n:
             raise PathError(
                 f"{cmd} takes {n} {'number' if n == 1 else 'numbers'} per segment, "
@@ -378,67 +357,25 @@ def _parse(
             cx, cy = sx, sy = x, y
             pts, drawn = _Points((x, y)), False
             up, numbers = "L", numbers[2:]  # further pairs are line-tos
-            last_kind = ""
             if not len(numbers):
                 continue
         if pts is None:  # drawing after Z: a new subpath from the start point
             pts = _Points((sx, sy))
         drawn = True
-        vals = [] if up == "L" or (not flatten and up in "CSQTA") else numbers.tolist()
-
-        if up == "L" or (up in "CSQT" and not flatten) or (up == "A" and not flatten):
+        if up == "H":
+            for x in numbers.tolist():
+                cx = x + cx if rel else x
+                pts.append((cx, cy))
+        elif up == "V":
+            for y in numbers.tolist():
+                cy = y + cy if rel else y
+                pts.append((cx, cy))
+        else:
             ends = numbers.reshape(-1, n)[:, _END[up] : _END[up] + 2]
             if rel:  # each from the one before: summed in the order a loop would
                 ends = np.cumsum(np.vstack(([cx, cy], ends)), axis=0)[1:]
             pts.block(ends)
             cx, cy = float(ends[-1, 0]), float(ends[-1, 1])
-            last_kind = ""
-        elif up == "H":
-            for x in vals:
-                cx = x + cx if rel else x
-                pts.append((cx, cy))
-            last_kind = ""
-        elif up == "V":
-            for y in vals:
-                cy = y + cy if rel else y
-                pts.append((cx, cy))
-            last_kind = ""
-        elif up == "A":
-            for j in range(0, len(vals), n):
-                rx, ry, phi, fa, fs, x, y = vals[j : j + 7]
-                if rel:
-                    x, y = x + cx, y + cy
-                pts.extend(_arc(cx, cy, rx, ry, phi, fa != 0, fs != 0, x, y))
-                cx, cy = x, y
-                if most is not None and made() > most:
-                    raise TooMany(made())
-            last_kind = ""
-        else:  # flattened Béziers
-            for j in range(0, len(vals), n):
-                v = vals[j : j + n]
-                if rel:
-                    v = [c + (cy if k % 2 else cx) for k, c in enumerate(v)]
-                p0 = (cx, cy)
-                if up in "ST":  # first control point: the previous one reflected
-                    same = "C" if up == "S" else "Q"
-                    if last_kind == same and last_ctrl is not None:
-                        c1 = (2 * cx - last_ctrl[0], 2 * cy - last_ctrl[1])
-                    else:
-                        c1 = p0
-                    v = [*c1, *v]
-                if up in "CS":
-                    ctrl = np.array([p0, v[0:2], v[2:4], v[4:6]])
-                    samples = numerics.matmul(_CUBIC, ctrl)
-                    last_ctrl, last_kind = (v[2], v[3]), "C"
-                else:
-                    ctrl = np.array([p0, v[0:2], v[2:4]])
-                    samples = numerics.matmul(_QUAD, ctrl)
-                    last_ctrl, last_kind = (v[0], v[1]), "Q"
-                cx, cy = v[-2], v[-1]
-                pts.extend(map(tuple, samples[:-1].tolist()))
-                pts.append((cx, cy))  # the end point exactly
-                if most is not None and made() > most:
-                    raise TooMany(made())
         if most is not None and made() > most:
             raise TooMany(made())
 
@@ -589,24 +526,3 @@ def arc_centre(
     if not math.isfinite(dt):
         return None
     return ArcCentre(ccx, ccy, rx, ry, cos, sin, t1, dt)
-
-
-def _arc(
-    x1: float,
-    y1: float,
-    rx: float,
-    ry: float,
-    phi_deg: float,
-    large: bool,
-    sweep: bool,
-    x2: float,
-    y2: float,
-) -> list[tuple[float, float]]:
-    """Points of an elliptical arc after its start, ending exactly on ``(x2, y2)``."""
-    arc = arc_centre(x1, y1, rx, ry, phi_deg, large, sweep, x2, y2)
-    if arc is None:
-        return [(x2, y2)]
-    dt = arc.dt
-    chords = max(2, math.ceil(abs(dt) * 360 / ARC_CHORD_DEGREES - 1e-9))
-    xs, ys = arc.points(arc.t1 + dt * np.arange(1, chords) / chords)
-    return [*zip(xs.tolist(), ys.tolist(), strict=True), (x2, y2)]

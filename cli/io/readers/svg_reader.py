@@ -54,9 +54,9 @@ from circlesub.io.readers.svg_segments import (
     FLATTEN_TOLERANCE,
     ellipse_points,
     rounded_rect_path,
+    sampled,
     segments,
 )
-from circlesub.io.readers.svg_segments import flatten as flatten_segment
 from circlesub.io.readers.svg_transform import (
     TransformError,
     TransformLimit,
@@ -264,10 +264,13 @@ def _shape(
     if kind == "path":
         d = el.get("d", "")
         try:
-            subpaths = parse_path(d, flatten=flatten, most=most)
+            subpaths = parse_path(d, most=most)
         except PathError as e:  # drawn up to the command at fault, as browsers draw it
             warnings.append(bad_path_data(where, e))
-            subpaths = parse_path(drawn_part(d, e), flatten=flatten, most=most)
+            d = drawn_part(d, e)
+            subpaths = parse_path(d, most=most)
+        if flatten and _CURVES.search(d):
+            return _flattened(d, most)
         return [(s.points, s.closed) for s in subpaths]
     if kind in ("polyline", "polygon"):
         try:
@@ -296,6 +299,25 @@ def _shape(
     return [(np.array(ends, dtype=np.float64), False)]
 
 
+_CURVES = re.compile("[CcSsQqTtAa]")
+
+
+def _flattened(d: str, most: int) -> list[Shape]:
+    """The subpaths of checked path data ``d``, curves sampled within
+    ``FLATTEN_TOLERANCE`` of each subpath's size, as the document-preserving reader
+    samples them; :class:`TooMany` past ``most`` points."""
+    out: list[Shape] = []
+    made = 0
+    for sub in segments(d):
+        if sub.segments:
+            try:
+                out.append((sampled(sub, most=most - made), sub.closed))
+            except TooMany as e:
+                raise TooMany(made + e.count) from None
+            made += len(out[-1][0])
+    return out
+
+
 def _outline(el: Element, kind: str, where: str) -> NDArray[np.float64] | None:
     """A circle's, an ellipse's or a rounded rect's outline, sampled within
     ``FLATTEN_TOLERANCE`` of its size as the document-preserving reader samples it (a
@@ -312,9 +334,7 @@ def _outline(el: Element, kind: str, where: str) -> NDArray[np.float64] | None:
         if w <= 0 or h <= 0 or rx == 0 or ry == 0:
             return None
         (sub,) = segments(rounded_rect_path(x, y, w, h, rx, ry))
-        tol = FLATTEN_TOLERANCE * math.sqrt(w * w + h * h)
-        points = np.vstack([sub.start, *(flatten_segment(seg, tol) for seg in sub.segments)])
-        return points[:-1]  # without the closing repeat
+        return sampled(sub, FLATTEN_TOLERANCE * math.sqrt(w * w + h * h))[:-1]  # no repeat
     cx, cy = _length(el, "cx", where), _length(el, "cy", where)
     if kind == "circle":
         rx = ry = _length(el, "r", where)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.io.readers.svg_path import NUMBER, arc_centre
+from circlesub.io.readers.svg_path import NUMBER, TooMany, arc_centre
 from circlesub.schemes import numerics
 
 _NUMBER = re.compile(NUMBER)
@@ -213,6 +213,32 @@ def flatten(seg: Segment, tolerance: float) -> NDArray[np.float64]:
             w = np.hstack([u * u, 2 * t * u, t * t])
         return np.vstack([numerics.matmul(w, ctrl), end])
     return _arc_points(seg, tolerance)
+
+
+def sampled(
+    sub: SubpathSegments, tolerance: float | None = None, most: int | None = None
+) -> NDArray[np.float64]:
+    """The points of a subpath, its start first, its curves flattened within
+    ``tolerance`` (default :data:`FLATTEN_TOLERANCE` of the size of its box, control
+    points included); a closed subpath without a repeat of its start for ``Z``.
+    :class:`TooMany` as soon as they pass ``most``."""
+    if tolerance is None:
+        pts = [sub.start]
+        for seg in sub.segments:
+            pts.append(seg.end)
+            if seg.kind in "CQ":
+                pts.extend(zip(seg.controls[::2], seg.controls[1::2], strict=True))
+        xy = np.array(pts, dtype=np.float64)
+        size = float(numerics.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
+        tolerance = FLATTEN_TOLERANCE * size if size > 0 else 1.0
+    ends = [np.array([sub.start], dtype=np.float64)]
+    made = 1
+    for seg in sub.segments:
+        ends.append(flatten(seg, tolerance))
+        made += len(ends[-1])
+        if most is not None and made > most:
+            raise TooMany(made)
+    return np.vstack(ends)
 
 
 def _chords(n: float) -> int:
