@@ -6,10 +6,11 @@ A cutter, laser or CAD program reads lines and arcs, not splines; so:
   (positive counter-clockwise), 0 a straight line (:class:`DxfCurve`, the shape of
   :class:`circlesub.schemes.arcs.Arcs`);
 - ``path_style: polyline`` writes the refined points, every bulge 0;
-- ``path_style: cubic`` and ``smooth``'s cubic Béziers are flattened into points, each
-  cubic cut into as few equal parameter steps as keep the chords within
-  ``FLATTEN_FRACTION`` of the tolerance of it (:func:`circlesub.schemes.flatten_path`);
-  no SPLINE entity.
+- ``path_style: cubic`` and ``smooth``'s cubic Béziers are fitted within
+  ``1 - FLATTEN_FRACTION`` of the tolerance and flattened into points, each cubic cut
+  into as few equal parameter steps as keep the chords within ``FLATTEN_FRACTION`` of
+  the tolerance of it (:func:`circlesub.schemes.flatten_path`): the points written keep
+  the promise at the tolerance. No SPLINE entity.
 
 Coordinates: y points up in DXF, down in SVG: SVG input is written with y negated (the
 drawing as seen, not mirrored; a bulge's sign flips with it). Other inputs are written
@@ -70,8 +71,10 @@ PX_PER = {"in": 96.0, "mm": 96.0 / 25.4, "cm": 96.0 / 2.54}
 #: Decimals of a bulge (dimensionless: its rounding moves an arc's middle by at most
 #: 2.5e-13 of its chord, whatever --precision is).
 BULGE_PRECISION = 12
-#: Flattened cubics: every chord within this fraction of the tolerance of its cubic.
+#: Flattened cubics: every chord within this fraction of the tolerance of its cubic,
+#: fitted within the rest of it.
 FLATTEN_FRACTION = 0.1
+FIT_FRACTION = 1.0 - FLATTEN_FRACTION
 #: Characters a DXF layer name may not hold (AutoCAD's symbol-table rules).
 _BAD_LAYER = re.compile(r'[<>/\\":;?*|=`\x00-\x1f]')
 _LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-z%]*)\s*")
@@ -321,8 +324,8 @@ def refined_dxf(
     if path_style == "cubic":
         from circlesub.io.writers import path_tolerances, refined_cubics
 
-        cubics = refined_cubics(refined, tolerance)
         tol = path_tolerances(refined, tolerance, "cubic")
+        cubics = refined_cubics(refined, FIT_FRACTION * tol)
         segs = cubics.offsets.tolist()
         for k in range(len(refined.ids)):
             controls = cubics.controls[segs[k] : segs[k + 1]]
@@ -346,8 +349,9 @@ def refined_dxf(
 def smoothed_dxf(
     paths: Sequence[Path], tolerances: Sequence[float], where: Placement, precision: int
 ) -> bytes:
-    """``circlesub smooth``'s fitted paths as DXF, each flattened within
-    ``FLATTEN_FRACTION`` of its tolerance (:func:`circlesub.schemes.flatten_path`)."""
+    """``circlesub smooth``'s fitted paths as DXF (fitted within :data:`FIT_FRACTION` of
+    their ``tolerances``), each flattened within ``FLATTEN_FRACTION`` of its tolerance
+    (:func:`circlesub.schemes.flatten_path`)."""
     curves = []
     for k, (path, tol) in enumerate(zip(paths, tolerances, strict=True)):
         xy = flatten_path(path.start, path.controls, path.straight, FLATTEN_FRACTION * tol)

@@ -114,9 +114,12 @@ def smooth_input(
     document = read(source, job, config, reporter, svg_reader=svg_reader)
     points = sum(len(p.points) for p in document.polylines)
     memory.check(points, memory.SMOOTH, document.source, "input points", "split the input")
-    fitted = fit_document(document, config, corner_angle, path_style)
-    refined = _refined(document, fitted)
     fmt = output_format(path, job)
+    share = 1.0
+    if fmt == "dxf" and path_style != "arcs":  # the DXF's flattening takes the rest
+        from circlesub.io.dxf import FIT_FRACTION as share
+    fitted = fit_document(document, config, corner_angle, path_style, share)
+    refined = _refined(document, fitted)
     text: bytes | Pieces
     try:
         if fmt == "svg" and document.origin is not None:
@@ -178,9 +181,12 @@ def _tolerance(config, polyline_id: str) -> float:
     return float(tolerance)
 
 
-def fit_document(document, config, corner_angle: float, path_style: str = "cubic") -> _Fitted:
+def fit_document(
+    document, config, corner_angle: float, path_style: str = "cubic", share: float = 1.0
+) -> _Fitted:
     """Fit every polyline of ``document`` with its effective settings, all in one
-    :func:`~circlesub.schemes.smooth_strokes` call (each result as if alone).
+    :func:`~circlesub.schemes.smooth_strokes` call (each result as if alone), within
+    ``share`` of each tolerance (an output that adds an error of its own takes the rest).
 
     With ``path_style`` arcs, the strokes are fitted at their tolerance and at
     :data:`ARC_SHARE` of it, and the fitted paths then written as arcs and lines
@@ -208,7 +214,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
             break
         polys.append(poly)
         inputs.append(pts)
-        tolerances.append(tolerance)
+        tolerances.append(share * tolerance)
         flags.append(resolve_closed(poly, settings.closed))
     try:
         results = smooth_strokes(
@@ -273,8 +279,11 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
             f"{_count(len(path.straight), 'segment')} "
             f"({int(path.straight.sum())} straight, {int(path.corner.sum())} at corners), "
             f"largest distance of an input point from the curve {result.deviation:.3g}, "
-            f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
-        )
+            f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g}"
+            + ("" if share == 1.0 else f", {share:g} of {tolerance / share:g}: the rest is "
+               "the DXF's flattening")
+            + ")"
+        )  # fmt: skip
     return _Fitted(paths, fits, points, closed, reports, distances)
 
 
