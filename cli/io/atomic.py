@@ -783,6 +783,13 @@ def refuse_streams(plans: Sequence[tuple[str, str | None]]) -> None:
             refuse_stream(curvature, classify(curvature, folders), "--curvature")
 
 
+def check_new_folder(folder: str) -> None:
+    """Refuse a folder still to be made (``-o DIR/``) whose existing part goes through a
+    link that :func:`classify` would refuse on the way to a file: made as ``mkdir -p``
+    makes it, it would follow that link."""
+    _refuse_protected_links(os.path.join(folder, ""), False, None)
+
+
 def check_targets(paths: list[str], in_folder: Collection[str] = ()) -> None:
     """:func:`classify` for each path (those in ``in_folder`` named inside an output
     directory); refuses a file (or stdout) given twice."""

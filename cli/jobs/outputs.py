@@ -135,12 +135,16 @@ def make_folders(job: Job) -> None:
 def _checked(plans: list[tuple[str, str | None]], job: Job) -> list[tuple[str, str | None]]:
     """``plans``, once every target can be written, or with ``--check`` compared (only
     files can be), before any input is read."""
-    from circlesub.io.atomic import check_targets
+    from circlesub.io.atomic import check_new_folder, check_targets
 
     _refuse_empty(plans)
     # A target in a folder still to be made is a new file: there is nothing to check
-    # (check_targets refuses a missing folder) and nothing that --check could compare.
-    pending = tuple(str(Path(folder)) for folder in new_folders(job))
+    # (check_targets refuses a missing folder) and nothing that --check could compare;
+    # the folder's own path is checked.
+    folders = new_folders(job)
+    for folder in folders:
+        check_new_folder(folder)
+    pending = tuple(str(Path(folder)) for folder in folders)
     paths = [
         path
         for pair in plans

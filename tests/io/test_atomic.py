@@ -657,6 +657,41 @@ def test_another_users_link_on_the_way_in_a_sticky_folder_is_not_followed(
     assert victim.read_text() == "mine"
 
 
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to plant another user's link")
+def test_a_folder_to_be_made_through_another_users_link_is_refused(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``-o st/evil/new/``: ``mkdir -p`` would follow ``st/evil`` (another user's link in
+    a sticky folder) and make ``new`` where it points. Refused before anything is read,
+    as a file on that path is; nothing made."""
+    from click.testing import CliRunner
+
+    from circlesub.main import cli
+
+    (tmp_path / "etc").mkdir()
+    sticky = tmp_path / "st"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    evil = sticky / "evil"
+    evil.symlink_to(tmp_path / "etc")
+    os.lchown(evil, 65534, 65534)
+    (tmp_path / "in.csv").write_text("x,y\n0,0\n1,1\n2,0\n")
+    monkeypatch.chdir(tmp_path)
+    got = CliRunner().invoke(cli, ["refine", "in.csv", "-o", "st/evil/new/"])
+    assert got.exit_code == 2
+    assert got.stderr.splitlines() == [
+        f"circlesub: error: st/evil/new/: the output's path goes through a symbolic link, "
+        f"{evil}, in a world-writable sticky directory, owned by user 65534, neither you "
+        "nor the directory's owner; not followed (as the kernel's fs.protected_symlinks "
+        "would not)"
+    ]
+    assert os.listdir(tmp_path / "etc") == []
+    os.lchown(evil, 0, 0)  # the caller's own link on the way: followed
+    got = CliRunner().invoke(cli, ["refine", "in.csv", "-o", "st/evil/new/"])
+    assert got.exit_code == 0, got.output
+    assert os.listdir(tmp_path / "etc" / "new") == ["in.svg"]
+
+
 def test_a_fifo_replaced_by_a_link_is_not_written_through(tmp_path: Path) -> None:
     """A FIFO (or device) is opened in place with O_NOFOLLOW when the path was not
     given as a link: one swapped for a link after the check does not get the bytes
