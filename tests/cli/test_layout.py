@@ -60,7 +60,8 @@ def imports(name: str, path: Path, known: dict[str, Path]) -> set[str]:
     return out
 
 
-GRAPH = {name: imports(name, path, modules()) for name, path in modules().items()}
+MODULES = modules()
+GRAPH = {name: imports(name, path, MODULES) for name, path in MODULES.items()}
 
 
 def layer(name: str) -> int:
