@@ -913,3 +913,34 @@ def test_records_of_arrays_compare_by_identity() -> None:
         one, other = make(), make()
         assert one == one and one != other
         assert len({one, other}) == 2
+
+
+def test_flattened_subpaths_keep_the_end_points_the_plain_parse_reads() -> None:
+    """--flatten-curves reads path data with a second parser (svg_segments): on random
+    paths of every command, relative and absolute, after Z and with extra movetos, it
+    gives the plain parse's subpaths, closed as they are, each with its end points (to
+    the bit, in order) among the samples."""
+    from circlesub.io.readers.svg_path import parse_path
+    from circlesub.io.readers.svg_reader import _flattened
+
+    rng = np.random.default_rng(26)
+    arity = {"L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7}
+    numbers = ["1", "-2.5", "0.3", "1e2", "7", "-0.125", ".5", "3"]
+    for _ in range(500):
+        d = "M0 0"
+        for _ in range(int(rng.integers(1, 7))):
+            letter = str(rng.choice(list(arity)))
+            letter = letter.lower() if rng.random() < 0.5 else letter
+            values = [str(rng.choice(numbers)) for _ in range(arity[letter.upper()])]
+            if letter in "Aa":
+                values[3:5] = [str(rng.choice(["0", "1"])) for _ in values[3:5]]
+            d += f" {letter}{' '.join(values)}"
+            if rng.random() < 0.2:
+                d += str(rng.choice([" Z", " z", " M1 1", " m-1 2"]))
+        plain = parse_path(d)
+        flat = _flattened(d, 10**6)
+        assert [c for _, c in flat] == [s.closed for s in plain], d
+        for (points, _), sub in zip(flat, plain, strict=True):
+            rows = iter(points.tolist())  # each end point found after the one before
+            assert all(any(row == p for row in rows) for p in sub.points.tolist()), d
+            assert points[0].tolist() == sub.points[0].tolist(), d
