@@ -37,7 +37,7 @@ from circlesub.schemes import numerics
 from circlesub.schemes.batch import Topology
 from circlesub.schemes.fit import cubic
 from circlesub.schemes.fit.parameters import Parameters
-from circlesub.schemes.fit.ragged import runs
+from circlesub.schemes.fit.ragged import restarted_cumsum, runs
 from circlesub.schemes.stencil import pow2_exponents, scale_pow2
 
 FloatArray = NDArray[np.float64]
@@ -168,9 +168,11 @@ def _fit(
     # ones (always both ends), which keeps long pieces cheap.
     stride = np.maximum((counts - 1) // (FIT_SAMPLES - 1), 1)[owner]
     pick = np.flatnonzero((local % stride == 0) | (local == counts[owner] - 1))
-    # Arc length along the pieces end to end: within a segment, its chord lengths.
-    s = np.zeros(len(piece))
-    s[1:] = np.cumsum(numerics.norm(np.diff(piece, axis=0)))
+    # Arc length along each segment's refined points (from 0 at its first).
+    step = np.zeros(len(piece))
+    step[1:] = numerics.norm(np.diff(piece, axis=0))
+    step[local == 0] = 0.0
+    s = restarted_cumsum(step, np.flatnonzero(local == 0))
     last = np.cumsum(np.bincount(owner[pick], minlength=len(counts))) - 1
     first = last - np.bincount(owner[pick], minlength=len(counts)) + 1
     q, s = piece[pick], s[pick]
