@@ -113,6 +113,10 @@ def _normals(batch: Batch, scheme: Scheme) -> np.ndarray | None:
     out = np.full_like(normals, np.nan)
     rows = normals[given]
     length = numerics.hypot(rows[:, 0], rows[:, 1])
+    huge = ~np.isfinite(length)  # longer than the largest float: scaled down first
+    if huge.any():
+        rows[huge] /= np.abs(rows[huge]).max(axis=1)[:, None]
+        length[huge] = numerics.hypot(rows[huge, 0], rows[huge, 1])
     out[given] = rows / length[:, None]
     return out
 

@@ -5,6 +5,7 @@ import pytest
 
 from circlesub.schemes import Batch, EndCondition, SchemeError, get_scheme, refine, refine_polyline
 from circlesub.schemes.gate import validate
+from circlesub.schemes.testing import EPS
 
 
 def message(excinfo) -> str:
@@ -124,3 +125,16 @@ def test_max_points_guard_is_exact_at_absurd_depths():
         refine(batch, "four-point", 100, max_points=1000)
     assert message(exc).startswith(f"depth 100 would make {2 * 2**100 + 1:,} points")
     assert message(exc).endswith("depth 8 fits")
+
+
+def test_normals_are_unit_vectors_at_any_magnitude():
+    """Given normals are scaled to unit length exactly as far as rounding goes, from
+    the subnormals to components whose length is past the largest float."""
+    normals = np.array([[3.0, 4.0], [1.5e308, 1.5e308], [-1e308, 1e-308], [5e-324, 0.0]])
+    t = np.linspace(0, 2 * np.pi, 4, endpoint=False)
+    batch = Batch.from_polylines([np.c_[np.cos(t), np.sin(t)]], closed=True, normals=[normals])
+    got = validate(batch, get_scheme("circle-fit")).normals
+    # numerics.hypot within 2 EPS, the divisions and this test's own hypot 1 EPS more.
+    assert np.abs(np.hypot(got[:, 0], got[:, 1]) - 1).max() <= 4 * EPS
+    assert got[0].tolist() == [0.6, 0.8]
+    assert got[1, 0] == got[1, 1] > 0 and got[3].tolist() == [1.0, 0.0]
