@@ -54,6 +54,20 @@ class Join:
     lines: tuple[bool, ...] = ()
 
 
+def turn_degrees(
+    incoming: NDArray[np.float64], outgoing: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Degrees from each edge ``incoming`` to the edge ``outgoing`` after it (rows, 2-d
+    or 3-d): 0 straight on, 180 back; from their cross and dot products, accurate
+    for small and large turns alike."""
+    dot = (incoming * outgoing).sum(axis=1)
+    if incoming.shape[1] == 2:
+        cross = np.abs(incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0])
+    else:
+        cross = numerics.norm(np.cross(incoming, outgoing))
+    return 360.0 * numerics.atan2_turns(cross, dot)
+
+
 def corner_indices(points: NDArray[np.float64], closed: bool, degrees: float) -> NDArray[np.intp]:
     """Indices of the vertices turning more than ``degrees`` (no repeated points).
 
@@ -66,13 +80,7 @@ def corner_indices(points: NDArray[np.float64], closed: bool, degrees: float) ->
     edges = np.diff(points, axis=0, append=points[:1]) if closed else np.diff(points, axis=0)
     incoming = np.roll(edges, 1, axis=0) if closed else edges[:-1]
     outgoing = edges if closed else edges[1:]
-    dot = (incoming * outgoing).sum(axis=1)
-    if points.shape[1] == 2:
-        cross = np.abs(incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0])
-    else:
-        cross = numerics.norm(np.cross(incoming, outgoing))
-    turn = 360.0 * numerics.atan2_turns(cross, dot)
-    found = np.flatnonzero(turn > degrees)
+    found = np.flatnonzero(turn_degrees(incoming, outgoing) > degrees)
     return found if closed else found + 1
 
 

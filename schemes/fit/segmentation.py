@@ -10,6 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from circlesub.schemes.corners import turn_degrees
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, restarted_cumsum, runs
 from circlesub.schemes.numerics import acos_turns
@@ -470,8 +471,7 @@ def _turn(before: FloatArray, after: FloatArray, longer_than: FloatArray) -> Flo
     lb = np.sqrt(dot2(before, before))
     la = np.sqrt(dot2(after, after))
     long_ = (lb > longer_than) & (la > longer_than)
-    cos = np.divide(dot2(before, after), lb * la, out=np.ones(len(lb)), where=long_)
-    return np.where(long_, 360.0 * acos_turns(cos), 0.0)
+    return np.where(long_, turn_degrees(before, after), 0.0)
 
 
 def _unit(v: FloatArray) -> FloatArray:
