@@ -620,6 +620,19 @@ def test_another_users_link_in_a_sticky_folder_is_not_followed(tmp_path: Path) -
     assert victim.read_text() == "mine" and link.is_symlink()
 
 
+def _planted_link(tmp_path: Path) -> Path:
+    """``st/evil``: a link to the root-owned folder ``etc``, planted by "nobody" in the
+    world-writable sticky folder ``st``."""
+    (tmp_path / "etc").mkdir()
+    sticky = tmp_path / "st"
+    sticky.mkdir()
+    sticky.chmod(0o1777)
+    evil = sticky / "evil"
+    evil.symlink_to(tmp_path / "etc")
+    os.lchown(evil, 65534, 65534)
+    return evil
+
+
 @pytest.mark.skipif(os.geteuid() != 0, reason="needs root to plant another user's link")
 def test_another_users_link_on_the_way_in_a_sticky_folder_is_not_followed(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
@@ -627,15 +640,9 @@ def test_another_users_link_on_the_way_in_a_sticky_folder_is_not_followed(
     """The kernel's rule holds for every link the path follows, not only its last name:
     ``st/evil/out.svg`` where ``st/evil`` is another user's link to a root-owned folder,
     and a given link whose target goes through such a link."""
-    (tmp_path / "etc").mkdir()
+    evil = _planted_link(tmp_path)
     victim = tmp_path / "etc" / "out.svg"
     victim.write_text("root's")
-    sticky = tmp_path / "st"
-    sticky.mkdir()
-    sticky.chmod(0o1777)
-    evil = sticky / "evil"
-    evil.symlink_to(tmp_path / "etc")
-    os.lchown(evil, 65534, 65534)
     monkeypatch.chdir(tmp_path)
     for given in ["st/evil/out.svg", tmp_path / "st" / "evil" / "new.svg"]:
         with pytest.raises(ConfigError) as caught, atomic_outputs() as outputs:
@@ -668,13 +675,7 @@ def test_a_folder_to_be_made_through_another_users_link_is_refused(
 
     from circlesub.main import cli
 
-    (tmp_path / "etc").mkdir()
-    sticky = tmp_path / "st"
-    sticky.mkdir()
-    sticky.chmod(0o1777)
-    evil = sticky / "evil"
-    evil.symlink_to(tmp_path / "etc")
-    os.lchown(evil, 65534, 65534)
+    evil = _planted_link(tmp_path)
     (tmp_path / "in.csv").write_text("x,y\n0,0\n1,1\n2,0\n")
     monkeypatch.chdir(tmp_path)
     got = CliRunner().invoke(cli, ["refine", "in.csv", "-o", "st/evil/new/"])
