@@ -183,4 +183,4 @@ def test_samples_within_a_spacing_lie_on_the_arcs_with_their_step_bound(spacing)
     assert piece.max() <= rounding  # on a piece
     gap = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     assert gap.max() <= step + rounding
-    assert step <= spacing or len(pts) == 5  # at most the spacing, but one step a piece
+    assert step <= spacing  # (no piece here needs the cap of 4,096 steps)

@@ -110,8 +110,9 @@ def test_hypot_within_bound_from_the_subnormals_to_the_largest_floats():
         for a, b in zip(x, y, strict=True)
     ]
     assert ulps(got, exact).max() <= 2.0
-    assert got[300] == 5.0 and got[301] == 1e308 * math.sqrt(2) and got[302] == 5e-324
-    assert got[303] == 0.0
+    # Exact where every step is: 3-4-5, and a subnormal alone (scaled to 1/2 and back).
+    assert got[300] == 5.0 and got[302] == 5e-324 and got[303] == 0.0
+    assert np.isfinite(got[301])  # the squares of 1e308 would overflow unscaled
 
 
 def test_affine_helpers():
