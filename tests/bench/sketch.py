@@ -17,6 +17,9 @@ Columns: segments, the largest distance from the TRUE curve (symmetric Hausdorff
 shapely; of an open stroke, the true curve between the places of its first and last
 samples: what lies beyond them was never drawn, and no method can know it), the
 largest distance of an input point (the promise).
+
+Then :func:`speed` (issue 22's CPU times beside Paper.js's) and :func:`inflections`
+(curvature sign changes beside Paper.js's).
 """
 
 from __future__ import annotations
@@ -332,6 +335,50 @@ def main() -> None:
           f"{wins} of {len(strokes)} strokes")  # fmt: skip
 
 
+def sign_changes(curve: np.ndarray) -> int:
+    """How often the curvature of a densely sampled curve changes sign: the turns between
+    its chords (zero-length chords dropped), those below 1e-9 radians (a line's
+    rounding) counted as no turn."""
+    d = np.diff(curve, axis=0)
+    d = d[np.hypot(d[:, 0], d[:, 1]) > 0]
+    turn = np.arctan2(d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0], (d[:-1] * d[1:]).sum(axis=1))
+    signs = np.sign(turn[np.abs(turn) > 1e-9])
+    return int((signs[1:] != signs[:-1]).sum())
+
+
+def inflections() -> None:
+    """Issue 22, point 2: curvature sign changes per stroke, smooth against Paper.js at the
+    largest grid tolerance whose largest input distance is at most smooth's (as
+    :func:`speed`), on the speed strokes, the real strokes and the issue strokes."""
+    if shutil.which("node") is None or not (NODE_DIR / "node_modules" / "paper").exists():
+        print("inflections: Paper.js is not installed (make bench-sketch installs it)")
+        return
+    rows = speed_strokes() + real_strokes_of_test()
+    rows += [(s.name, s.points, s.closed, T) for s in issue_strokes() + issue_strokes(uneven=True)]
+    ours_ = []
+    for _, pts, closed, tol in rows:
+        path = smooth_stroke(pts, tol, closed=closed).path
+        curve = path.sample(64)
+        dev = _far(pts, curve, closed, tol / 200)
+        ours_.append((len(path.straight), sign_changes(curve), dev))
+    grids = [(np.geomspace(0.02, 4.0, 30) * t * t).tolist() for _, _, _, t in rows]
+    fitted = paper_simplify([Stroke(r[0], r[1], r[1], r[2], 0) for r in rows], grids)
+    print("\n| stroke | smooth: segments / sign changes | Paper.js: segments / sign changes |")
+    print("|---|---|---|")
+    more = 0
+    for (name, pts, closed, tol), (n, changes, dev), fits in zip(rows, ours_, fitted, strict=True):
+        best = None
+        for segments in fits:  # grid ascending: the last that keeps smooth's deviation
+            pn, curve = _paper_curve(segments, closed)
+            if _far(pts, curve, closed, tol / 200) <= dev:
+                best = (pn, sign_changes(curve))
+        cell = "-" if best is None else f"{best[0]} / {best[1]}"
+        more += best is not None and changes > best[1]
+        print(f"| {name} | {n} / {changes} | {cell} |", flush=True)
+    print(f"\nstrokes with more sign changes than Paper.js: {more} of {len(rows)}")
+
+
 if __name__ == "__main__":
     main()
     speed()
+    inflections()
