@@ -32,7 +32,7 @@ nothing of any area; no inverse) is kept as it is, with a warning.
 **Curves are sampled** (``C S Q T A``), not read as the polyline of their end points:
 smooth fits the drawn shape. Each segment is flattened with a chord error of at most
 :data:`SAMPLING` x the stroke's tolerance in document units (the error bound of
-:func:`circlesub.io.readers.svg_segments.flatten`, with the tolerance divided by the CTM's
+:func:`circlesub.io.readers.svg_segments.flattened`, with the tolerance divided by the CTM's
 largest stretch), far below T and no denser: the fit's cost grows with the points.
 Straight segments give their end points.
 
@@ -53,7 +53,7 @@ from numpy.typing import NDArray
 
 from circlesub.errors import DataError
 from circlesub.io.readers.base import IdAllocator, Limits, ReadResult
-from circlesub.io.readers.svg_segments import flatten
+from circlesub.io.readers.svg_segments import flattened
 from circlesub.io.readers.svg_transform import TransformError, apply, parse_transform
 from circlesub.io.svgdoc import (
     Shaped,
@@ -212,15 +212,9 @@ def _points(
     first = np.array([start], dtype=np.float64)
     if isinstance(segs, np.ndarray):
         return np.vstack([first, segs]), np.ones(len(segs), dtype=bool)
-    pieces, lines = [first], []
-    for s in segs:
-        if s.straight:
-            pieces.append(np.array([s.end], dtype=np.float64))
-            lines.append(np.array([s.straight]))
-        else:
-            pieces.append(flatten(s, SAMPLING * tolerance))
-            lines.append(np.zeros(len(pieces[-1]), dtype=bool))
-    return np.vstack(pieces), np.concatenate(lines)
+    pieces = flattened(segs, SAMPLING * tolerance)
+    lines = [np.full(len(p), s.straight) for s, p in zip(segs, pieces, strict=True)]
+    return np.vstack([first, *pieces]), np.concatenate(lines)
 
 
 def _along_lines(

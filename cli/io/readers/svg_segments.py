@@ -4,7 +4,7 @@
 so it assumes valid data) into :class:`SubpathSegments`: per subpath its start, its segments
 in order and whether ``Z`` closed it. Each :class:`Segment` keeps its command letter and
 number text as written, so that a segment that is not refined is written back exactly,
-and its absolute geometry, for :func:`flatten` (curves sampled to a tolerance) and for the
+and its absolute geometry, for :func:`flattened` (curves sampled to a tolerance) and for the
 straight runs (``L H V`` and the closing line of ``Z``) that the preserve mode refines.
 """
 
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -187,32 +188,73 @@ def segments(d: str) -> list[SubpathSegments]:
     return out
 
 
-def flatten(seg: Segment, tolerance: float) -> NDArray[np.float64]:
-    """Points of ``seg`` after its start, its end point exactly last, within ``tolerance``.
+def flattened(
+    segs: Sequence[Segment], tolerance: float, most: int | None = None
+) -> list[NDArray[np.float64]]:
+    """Each segment's points after its start, its end point exactly last, within
+    ``tolerance``; the Béziers all at once. :class:`TooMany` (with the count) before
+    they are made when there would be more than ``most``.
 
     Béziers: ``n`` equal steps in the parameter with ``n^2 >= max|B''| / (8 tol)`` (the
-    chord error bound of a C2 curve, e.g. Lane & Riesenfeld 1980); arcs: equal angles
-    with sagitta ``r (1 - cos(step / 2)) <= tol`` (angles in turns).
+    chord error bound of a C2 curve, e.g. Lane & Riesenfeld 1980; ``|B''|`` at most
+    ``d (d - 1)`` times the largest second difference of the control points of a
+    degree ``d`` curve); arcs: equal angles with sagitta ``r (1 - cos(step / 2)) <= tol``
+    (angles in turns); lines: their end points.
     """
-    end = np.array([seg.end], dtype=np.float64)
-    if seg.kind == "L" or seg.straight:
-        return end
-    p0 = np.array(seg.start)
-    if seg.kind in "CQ":
-        c = np.array(seg.controls, dtype=np.float64).reshape(-1, 2)
-        ctrl = np.vstack([p0, c, end])
-        second = np.diff(ctrl, 2, axis=0)  # control polygon second differences
-        degree = len(ctrl) - 1
-        bound = degree * (degree - 1) * float(numerics.hypot(*second.T).max())
-        n = _chords(math.sqrt(bound / (8 * tolerance)) if tolerance > 0 else MAX_CHORDS)
-        t = np.arange(1, n)[:, None] / n
+    out: list[NDArray[np.float64]] = [
+        np.array([seg.end], dtype=np.float64) if seg.kind == "L" or seg.straight else _NONE
+        for seg in segs
+    ]
+    for k, seg in enumerate(segs):
+        if seg.kind == "A" and not seg.straight:
+            out[k] = _arc_points(seg, tolerance)
+    curves = []
+    for degree, kind in ((3, "C"), (2, "Q")):
+        at = [k for k, seg in enumerate(segs) if seg.kind == kind]
+        if at:
+            ctrl = np.array(
+                [[segs[k].start, *zip(segs[k].controls[::2], segs[k].controls[1::2],
+                                      strict=True), segs[k].end] for k in at],
+                dtype=np.float64,
+            )  # fmt: skip
+            second = np.diff(ctrl, 2, axis=1)  # control polygon second differences
+            bound = degree * (degree - 1) * numerics.hypot(second[..., 0], second[..., 1])
+            curves.append((at, ctrl, _chord_counts(bound.max(axis=1), tolerance)))
+    if most is not None:
+        made = sum(len(p) for p in out) + sum(int(n.sum()) for _, _, n in curves)
+        if made > most:
+            raise TooMany(made)
+    for at, ctrl, n in curves:
+        inner = n - 1
+        owner = np.repeat(np.arange(len(at)), inner)
+        step = np.arange(len(owner)) - np.repeat(np.cumsum(inner) - inner, inner) + 1
+        t = (step / n[owner])[:, None]
         u = 1 - t
-        if degree == 3:
+        if ctrl.shape[1] == 4:
             w = np.hstack([u * u * u, 3 * t * u * u, 3 * t * t * u, t * t * t])
         else:
             w = np.hstack([u * u, 2 * t * u, t * t])
-        return np.vstack([numerics.matmul(w, ctrl), end])
-    return _arc_points(seg, tolerance)
+        pts = w[:, :1] * ctrl[owner, 0]
+        for c in range(1, ctrl.shape[1]):  # summed in index order
+            pts = pts + w[:, c : c + 1] * ctrl[owner, c]
+        starts = np.cumsum(inner) - inner
+        for m, (k, first, count) in enumerate(
+            zip(at, starts.tolist(), inner.tolist(), strict=True)
+        ):
+            out[k] = np.vstack([pts[first : first + count], ctrl[m, -1:]])  # the end exactly
+    return out
+
+
+_NONE = np.zeros((0, 2))
+
+
+def _chord_counts(bound: NDArray[np.float64], tolerance: float) -> NDArray[np.intp]:
+    """:func:`_chords` of ``sqrt(bound / (8 tolerance))`` for many Béziers."""
+    if not tolerance > 0:
+        return np.full(len(bound), MAX_CHORDS, dtype=np.intp)
+    n = np.sqrt(bound / (8 * tolerance))
+    counts = np.clip(np.ceil(n - 1e-9), 2, MAX_CHORDS)
+    return np.where(np.isfinite(n), counts, MAX_CHORDS).astype(np.intp)
 
 
 def sampled(
@@ -231,14 +273,11 @@ def sampled(
         xy = np.array(pts, dtype=np.float64)
         size = float(numerics.hypot(*(xy.max(axis=0) - xy.min(axis=0))))
         tolerance = FLATTEN_TOLERANCE * size if size > 0 else 1.0
-    ends = [np.array([sub.start], dtype=np.float64)]
-    made = 1
-    for seg in sub.segments:
-        ends.append(flatten(seg, tolerance))
-        made += len(ends[-1])
-        if most is not None and made > most:
-            raise TooMany(made)
-    return np.vstack(ends)
+    try:
+        ends = flattened(sub.segments, tolerance, None if most is None else most - 1)
+    except TooMany as e:
+        raise TooMany(e.count + 1) from None
+    return np.vstack([np.array([sub.start], dtype=np.float64), *ends])
 
 
 def _chords(n: float) -> int:
