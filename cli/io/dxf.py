@@ -6,11 +6,11 @@ A cutter, laser or CAD program reads lines and arcs, not splines; so:
   (positive counter-clockwise), 0 a straight line (:class:`DxfCurve`, the shape of
   :class:`circlesub.schemes.arcs.Arcs`);
 - ``path_style: polyline`` writes the refined points, every bulge 0;
-- ``path_style: cubic`` and ``smooth``'s cubic Béziers are fitted within
-  ``1 - FLATTEN_FRACTION`` of the tolerance and flattened into points, each cubic cut
-  into as few equal parameter steps as keep the chords within ``FLATTEN_FRACTION`` of
-  the tolerance of it (:func:`circlesub.schemes.flatten_path`): the points written keep
-  the promise at the tolerance. No SPLINE entity.
+- ``path_style: cubic`` and ``smooth``'s cubic Béziers are flattened into points, each
+  cubic cut into as few equal parameter steps as keep the chords within what the fit
+  left of the tolerance (:func:`chord_tolerance`), so that the points written keep
+  the tolerance as the curve does (:func:`circlesub.schemes.flatten_path`); no SPLINE
+  entity.
 
 Coordinates: y points up in DXF, down in SVG: SVG input is written with y negated (the
 drawing as seen, not mirrored; a bulge's sign flips with it). Other inputs are written
@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from circlesub.errors import ConfigError, DataError
 from circlesub.io.numfmt import check_precision, format_fixed_list
@@ -71,10 +71,12 @@ PX_PER = {"in": 96.0, "mm": 96.0 / 25.4, "cm": 96.0 / 2.54}
 #: Decimals of a bulge (dimensionless: its rounding moves an arc's middle by at most
 #: 2.5e-13 of its chord, whatever --precision is).
 BULGE_PRECISION = 12
-#: Flattened cubics: every chord within this fraction of the tolerance of its cubic,
-#: fitted within the rest of it.
+#: Flattened cubics: every chord within this fraction of the tolerance of its cubic at
+#: most, and within what the fit left of the tolerance; but never finer than
+#: FLATTEN_FLOOR of it (a fit that used more than all but that of the tolerance keeps
+#: it, written, to within that).
 FLATTEN_FRACTION = 0.1
-FIT_FRACTION = 1.0 - FLATTEN_FRACTION
+FLATTEN_FLOOR = 1e-3
 #: Characters a DXF layer name may not hold (AutoCAD's symbol-table rules).
 _BAD_LAYER = re.compile(r'[<>/\\":;?*|=`\x00-\x1f]')
 _LENGTH = re.compile(r"\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-z%]*)\s*")
@@ -324,15 +326,14 @@ def refined_dxf(
     if path_style == "cubic":
         from circlesub.io.writers import path_tolerances, refined_cubics
 
+        cubics = refined_cubics(refined, tolerance)
         tol = path_tolerances(refined, tolerance, "cubic")
-        cubics = refined_cubics(refined, FIT_FRACTION * tol)
+        chords = chord_tolerance(tol, cubics.deviation)
         segs = cubics.offsets.tolist()
         for k in range(len(refined.ids)):
             controls = cubics.controls[segs[k] : segs[k + 1]]
             straight = np.zeros(len(controls), dtype=bool)
-            xy = flatten_path(
-                cubics.start[k], controls, straight, FLATTEN_FRACTION * float(tol[k])
-            )
+            xy = flatten_path(cubics.start[k], controls, straight, float(chords[k]))
             curves.append(where.curve(k, xy, None, closed[k]))
     elif path_style == "polyline":
         for k in range(len(refined.ids)):
@@ -346,14 +347,28 @@ def refined_dxf(
     return dxf_document(curves, precision, where.units)
 
 
+def chord_tolerance(tolerance: ArrayLike, used: ArrayLike) -> NDArray[np.float64]:
+    """How far the chords of a flattened fit may stray from it: what the fit ``used`` of
+    its ``tolerance`` (its largest distance, either way) leaves, at most
+    ``FLATTEN_FRACTION`` and at least ``FLATTEN_FLOOR`` of the tolerance. A point is then
+    at most ``used`` plus that from the chords, and the chords from the stroke."""
+    tol = np.asarray(tolerance, dtype=np.float64)
+    left = tol - np.asarray(used, dtype=np.float64)
+    return np.clip(left, FLATTEN_FLOOR * tol, FLATTEN_FRACTION * tol)
+
+
 def smoothed_dxf(
-    paths: Sequence[Path], tolerances: Sequence[float], where: Placement, precision: int
+    paths: Sequence[Path],
+    tolerances: Sequence[float],
+    used: Sequence[float],
+    where: Placement,
+    precision: int,
 ) -> bytes:
-    """``circlesub smooth``'s fitted paths as DXF (fitted within :data:`FIT_FRACTION` of
-    their ``tolerances``), each flattened within ``FLATTEN_FRACTION`` of its tolerance
-    (:func:`circlesub.schemes.flatten_path`)."""
+    """``circlesub smooth``'s fitted paths as DXF, each flattened within what its fit
+    left of its tolerance (:func:`chord_tolerance`; :func:`circlesub.schemes.flatten_path`)."""
     curves = []
-    for k, (path, tol) in enumerate(zip(paths, tolerances, strict=True)):
-        xy = flatten_path(path.start, path.controls, path.straight, FLATTEN_FRACTION * tol)
+    chords = chord_tolerance(tolerances, used).tolist()
+    for k, (path, tol) in enumerate(zip(paths, chords, strict=True)):
+        xy = flatten_path(path.start, path.controls, path.straight, tol)
         curves.append(where.curve(k, xy, None, path.closed))
     return dxf_document(curves, precision, where.units)

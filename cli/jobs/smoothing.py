@@ -114,12 +114,9 @@ def smooth_input(
     document = read(source, job, config, reporter, svg_reader=svg_reader)
     points = sum(len(p.points) for p in document.polylines)
     memory.check(points, memory.SMOOTH, document.source, "input points", "split the input")
-    fmt = output_format(path, job)
-    share = 1.0
-    if fmt == "dxf" and path_style != "arcs":  # the DXF's flattening takes the rest
-        from circlesub.io.dxf import FIT_FRACTION as share
-    fitted = fit_document(document, config, corner_angle, path_style, share)
+    fitted = fit_document(document, config, corner_angle, path_style)
     refined = _refined(document, fitted)
+    fmt = output_format(path, job)
     text: bytes | Pieces
     try:
         if fmt == "svg" and document.origin is not None:
@@ -141,7 +138,9 @@ def smooth_input(
             if path_style == "arcs":  # the fits are Arcs: LWPOLYLINEs with their bulges
                 text = dxf.arcs_dxf(fitted.segments, where, config.precision)
             else:
-                text = dxf.smoothed_dxf(fitted.segments, tolerances, where, config.precision)
+                text = dxf.smoothed_dxf(
+                    fitted.segments, tolerances, fitted.distances, where, config.precision
+                )
         elif fmt == "geojson":
             from circlesub.io.geojson import geojson_document
 
@@ -181,12 +180,9 @@ def _tolerance(config, polyline_id: str) -> float:
     return float(tolerance)
 
 
-def fit_document(
-    document, config, corner_angle: float, path_style: str = "cubic", share: float = 1.0
-) -> _Fitted:
+def fit_document(document, config, corner_angle: float, path_style: str = "cubic") -> _Fitted:
     """Fit every polyline of ``document`` with its effective settings, all in one
-    :func:`~circlesub.schemes.smooth_strokes` call (each result as if alone), within
-    ``share`` of each tolerance (an output that adds an error of its own takes the rest).
+    :func:`~circlesub.schemes.smooth_strokes` call (each result as if alone).
 
     With ``path_style`` arcs, the strokes are fitted at their tolerance and at
     :data:`ARC_SHARE` of it, and the fitted paths then written as arcs and lines
@@ -214,7 +210,7 @@ def fit_document(
             break
         polys.append(poly)
         inputs.append(pts)
-        tolerances.append(share * tolerance)
+        tolerances.append(tolerance)
         flags.append(resolve_closed(poly, settings.closed))
     try:
         results = smooth_strokes(
@@ -279,11 +275,8 @@ def fit_document(
             f"{_count(len(path.straight), 'segment')} "
             f"({int(path.straight.sum())} straight, {int(path.corner.sum())} at corners), "
             f"largest distance of an input point from the curve {result.deviation:.3g}, "
-            f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g}"
-            + ("" if share == 1.0 else f", {share:g} of {tolerance / share:g}: the rest is "
-               "the DXF's flattening")
-            + ")"
-        )  # fmt: skip
+            f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
+        )
     return _Fitted(paths, fits, points, closed, reports, distances)
 
 

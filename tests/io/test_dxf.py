@@ -300,27 +300,28 @@ def test_refine_cubic_path_style_writes_flattened_lwpolylines(tmp_path: Path) ->
     assert {e.dxftype() for e in doc.modelspace()} == {ENTITY}  # no SPLINE
     assert len(doc.modelspace()) == 4
     assert not any(xyb(e)[:, 2].any() for e in doc.modelspace())
-    # The cubics within 0.9 of the tolerance (0.1) of the refined polylines, flattened
-    # within 0.1 of it: the points written within it of them, both ways (precision 3).
+    # The cubics within the tolerance (0.1) of the refined polylines, their chords within
+    # what that left of it: the points written within it of them, both ways (both
+    # rounded to 3 decimals).
     csv = tmp_path / "refined.csv"
     result = run("refine", str(SKETCH), "-c", str(config), "--path-style", "polyline",
                  "-o", str(csv))  # fmt: skip
     assert result.exit_code == 0, result.output
     refined = read_document(csv.name, csv.read_bytes(), None, limits=Limits()).document
     for poly, entity in zip(refined.polylines, doc.modelspace(), strict=True):
-        ends = [poly.points[:1]] if entity.closed else []
-        ring = np.vstack([poly.points, *ends]) * [1, -1]
-        written = np.vstack(
-            [xyb(entity)[:, :2], *([xyb(entity)[:1, :2]] if entity.closed else [])]
-        )
+        again = [poly.points[:1]] if entity.closed else []
+        ring = np.vstack([poly.points, *again]) * [1, -1]
+        xy = xyb(entity)[:, :2]
+        written = np.vstack([xy, *([xy[:1]] if entity.closed else [])])
         d = shapely.hausdorff_distance(shapely.LineString(ring), shapely.LineString(written))
-        assert d <= 0.1 + 2 * 0.5e-3 * np.sqrt(2), poly.id  # both roundings to 3 decimals
+        assert d <= 0.1 + 2 * 0.5e-3 * np.sqrt(2), poly.id
 
 
 def test_smooth_dxf_keeps_its_tolerance(tmp_path: Path, request: pytest.FixtureRequest) -> None:
-    """smooth's promise kept by the points written: the fit within 0.9 T both ways, the
-    flattening within T / 10 of it, so every input point of the sketch within T of the
-    LWPOLYLINE and every point of it within T of the stroke (plus rounding)."""
+    """smooth's promise kept by the points written: the curve drawn is the SVG's, within
+    T both ways, and its chords within what that left of T, so every input point of the
+    sketch is within T of the LWPOLYLINE and every point of it within T of the stroke
+    (plus rounding)."""
     out = tmp_path / "smooth.dxf"
     result = run("smooth", str(SKETCH), "--tolerance", "3", "-o", str(out))
     assert result.exit_code == 0, result.output
