@@ -77,17 +77,6 @@ class Adaptive:
     rounding: NDArray[np.bool_]
 
 
-def _segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance of each point ``p`` (..., d) from the segment ``a``-``b`` (..., d)."""
-    ab = b - a
-    length2 = numerics.dot(ab, ab)
-    along = numerics.dot(p - a, ab)
-    # Degenerate segments (a == b): the distance to a.
-    t = np.clip(np.divide(along, length2, out=np.zeros_like(along), where=length2 > 0), 0, 1)
-    d = p - (a + t[..., None] * ab)
-    return numerics.norm(d)
-
-
 def _per_polyline_max(values: FloatArray, offsets: IntArray) -> FloatArray:
     """Largest value of each polyline (every polyline has at least one point)."""
     if len(offsets) == 1:
@@ -118,7 +107,7 @@ def _windowed_distance(points: Batch, to: Batch) -> FloatArray:
     # The segment's far end wraps round on closed polylines; an open polyline of one
     # point (never after validation) would give a == b, a point distance.
     b = start + np.where(closed[:, None], (j + 1) % size_to[:, None], np.minimum(j + 1, last + 1))
-    distance = _segment_distance(points.points[:, None, :], to.points[a], to.points[b])
+    distance = numerics.segment_distance(points.points[:, None, :], to.points[a], to.points[b])
     return distance.min(axis=1)
 
 
@@ -147,7 +136,7 @@ def step_deviation(before: Batch, after: Batch, interpolating: bool) -> FloatArr
         # New points sit at odd local indices and always have both neighbours.
         new = np.flatnonzero(local % 2 == 1)
         distance = np.zeros(len(after.points))
-        distance[new] = _segment_distance(
+        distance[new] = numerics.segment_distance(
             after.points[new], after.points[topo.prev[new]], after.points[topo.nxt[new]]
         )
         return _per_polyline_max(distance, after.offsets)

@@ -238,16 +238,6 @@ def arc_distance(p: FloatArray, a: FloatArray, b: FloatArray, bulge: FloatArray)
     return np.where(inside, np.minimum(circle, ends), ends)
 
 
-def _segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance of points ``p`` from segments ``a b`` (broadcast; a point where a = b)."""
-    ab = b - a
-    den = numerics.dot(ab, ab)
-    t = np.divide(numerics.dot(p - a, ab), den, out=np.zeros(np.broadcast(p[..., 0], den).shape),
-                  where=den > 0)  # fmt: skip
-    foot = a + np.clip(t, 0.0, 1.0)[..., None] * ab
-    return numerics.norm(p - foot)
-
-
 # ------------------------------------------------------------------ tangents
 
 
@@ -412,7 +402,8 @@ def _fits(pieces: list[_Piece], points: FloatArray, tol: float) -> bool:
         return False
     t = np.arange(1, STRAY_SAMPLES + 1, dtype=np.float64) / (STRAY_SAMPLES + 1)
     samples = _arc_points(a[:, None], b[:, None], bulge[:, None], t[None, :])  # (K, S, 2)
-    off = _segment_distance(samples[..., None, :], points[None, None, :-1], points[None, None, 1:])
+    edges = points[None, None, :-1], points[None, None, 1:]
+    off = numerics.segment_distance(samples[..., None, :], *edges)
     # Each edge is allowed the sagitta of the piece's circle over it: an arc through two
     # points bulges from their chord by that much (a circle's points keep to the circle).
     edge = numerics.norm(np.diff(points, axis=0))

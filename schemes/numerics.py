@@ -188,6 +188,18 @@ def hypot(x: ArrayLike, y: ArrayLike) -> FloatArray:
         return np.ldexp(np.sqrt(sx * sx + sy * sy), e)
 
 
+def segment_distance(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """Distance of each point ``p`` from the segment ``a b`` (broadcast along the leading
+    axes; from ``a`` where ``a = b``): to the foot of the perpendicular, clamped to the
+    segment."""
+    p, a, b = _floats(p), _floats(a), _floats(b)
+    ab = b - a
+    den = dot(ab, ab)
+    along = dot(p - a, ab)
+    t = np.divide(along, den, out=np.zeros_like(along), where=den > 0)
+    return norm(p - (a + np.clip(t, 0.0, 1.0)[..., None] * ab))
+
+
 def unit(v: ArrayLike) -> FloatArray:
     """``v`` scaled to unit length along the last axis (zero vectors stay zero)."""
     v = _floats(v)

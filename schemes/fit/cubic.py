@@ -20,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, restarted_max, runs
+from circlesub.schemes.numerics import segment_distance
 
 #: Least-squares and Newton rounds of a fit.
 ITERATIONS = 4
@@ -376,7 +377,7 @@ def _stray(
             slide line (or inf)."""
             off = p - through[k[i]]
             across = np.abs(off[:, 0] * along[k[i], 1] - off[:, 1] * along[k[i], 0])
-            return [*(edge_distance(p, e0[i], e1[i]) for e0, e1 in sets),
+            return [*(segment_distance(p, e0[i], e1[i]) for e0, e1 in sets),
                     np.where(slide[i], across, np.inf)]  # fmt: skip
 
         every = np.arange(len(k))
@@ -428,13 +429,3 @@ def _stray(
 
 def _length(v: FloatArray) -> FloatArray:
     return np.sqrt(dot2(v, v))
-
-
-def edge_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance of each point ``p`` from the segment ``a b`` (a point where ``a = b``)."""
-    ab = b - a
-    den = dot2(ab, ab)
-    t = np.divide(dot2((p - a), ab), den, out=np.zeros_like(den), where=den > 0)
-    foot = a + np.clip(t, 0.0, 1.0)[:, None] * ab
-    d = p - foot
-    return np.sqrt(dot2(d, d))

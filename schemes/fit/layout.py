@@ -13,11 +13,11 @@ from itertools import pairwise
 import numpy as np
 from numpy.typing import NDArray
 
-from circlesub.schemes.fit import cubic, segmentation
+from circlesub.schemes.fit import segmentation
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
 from circlesub.schemes.fit.ragged import FloatArray, dot2
-from circlesub.schemes.numerics import cos_sin_degrees
+from circlesub.schemes.numerics import cos_sin_degrees, segment_distance
 
 LINE, CURVE, CORNER = "line", "curve", "corner"
 
@@ -192,7 +192,7 @@ def _meet_at_corners(
         # the stroke (a sparse chord across the corner may pass far inside it).
         q = np.vstack([l1.points[-1:], *(it.points for it in between), l2.points[:1]])
         near = np.minimum(_to_segment(q, l1.end, x), _to_segment(q, x, l2.start))
-        edges = cubic.edge_distance(np.broadcast_to(x, (len(q) - 1, 2)), q[:-1], q[1:])
+        edges = segment_distance(np.broadcast_to(x, (len(q) - 1, 2)), q[:-1], q[1:])
         if near.max() > limit or (len(edges) and float(edges.min()) > limit):
             continue
         l1.end, l2.start = x.copy(), x.copy()

@@ -18,11 +18,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from circlesub.schemes.errors import SchemeError
-from circlesub.schemes.fit import circle, cubic, driver
+from circlesub.schemes.fit import circle, driver
 from circlesub.schemes.fit.layout import CORNER, CURVE, LINE, Item, layout
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
 from circlesub.schemes.fit.ragged import FloatArray, dot2
+from circlesub.schemes.numerics import segment_distance
 
 
 @dataclass(frozen=True)
@@ -544,7 +545,7 @@ def _tidy(
         controls, straight, corner = controls[keep], straight[keep], corner[keep]
         p0 = np.vstack([start, controls[:-1, 2]])
     c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
-    off = np.maximum(cubic.edge_distance(c1, p0, p3), cubic.edge_distance(c2, p0, p3))
+    off = np.maximum(segment_distance(c1, p0, p3), segment_distance(c2, p0, p3))
     flattened = ~straight & (off <= flat)
     controls = np.where((straight | flattened)[:, None, None], p3[:, None], controls)
     moved = max(float(off[flattened].max()) if flattened.any() else 0.0,
@@ -577,7 +578,7 @@ def _line_deviation(
                 break
     dist = np.minimum.reduce(
         [
-            cubic.edge_distance(
+            segment_distance(
                 mine, np.broadcast_to(ln.start, mine.shape), np.broadcast_to(ln.end, mine.shape)
             )
             for ln in lines
@@ -610,7 +611,7 @@ def _curve_distance(q: FloatArray, curves: Sequence[list[FloatArray]]) -> FloatA
         slack = np.repeat(0.75 * d2 / (SAMPLES * SAMPLES), SAMPLES)
         a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
         m, e = len(q), len(a)
-        d = cubic.edge_distance(
+        d = segment_distance(
             np.repeat(q, e, axis=0), np.tile(a, (m, 1)), np.tile(b, (m, 1))
         ).reshape(m, e)
         best = np.minimum(best, (d + slack).min(axis=1))

@@ -124,3 +124,14 @@ def test_affine_helpers():
     assert np.array_equal(numerics.apply_affine(r, pts), pts @ r[:2, :2].T + r[:2, 2])
     big, small = numerics.singular_values_2x2([[3.0, 1.0], [-2.0, 4.0]])
     assert np.allclose([big, small], np.linalg.svd([[3.0, 1.0], [-2.0, 4.0]])[1], rtol=1e-15)
+
+
+def test_segment_distance_to_the_foot_the_ends_and_a_point_segment():
+    a, b = np.array([0.0, 0.0]), np.array([4.0, 0.0])
+    p = np.array([[1.0, 3.0], [-3.0, 4.0], [7.0, -4.0], [2.0, 0.0]])
+    assert numerics.segment_distance(p, a, b).tolist() == [3.0, 5.0, 5.0, 0.0]
+    assert numerics.segment_distance(p, a, a).tolist() == [np.sqrt(10.0), 5.0, np.sqrt(65.0), 2.0]
+    # broadcast: 2 points against 3 segments in 3-d
+    q = np.array([[0.0, 0.0, 1.0], [1.0, 1.0, 1.0]])[:, None]
+    ends = np.zeros((3, 3)), np.eye(3)
+    assert numerics.segment_distance(q, *ends).shape == (2, 3)
