@@ -20,7 +20,7 @@ from typing import NamedTuple
 import numpy as np
 
 from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, restarted_max, runs
-from circlesub.schemes.numerics import segment_distance
+from circlesub.schemes.numerics import norm, segment_distance, unit
 
 #: Least-squares and Newton rounds of a fit.
 ITERATIONS = 4
@@ -259,13 +259,9 @@ def split(
     r1 = m + t * (r2 - m)
     cut = l2 + t * (r1 - l2)
 
-    def length(v: FloatArray) -> FloatArray:
-        return np.sqrt(dot2(v, v))
-
     direction = r1 - l2
-    size = length(direction)[:, None]
-    tangent = np.divide(direction, size, out=np.zeros_like(direction), where=size > 0)
-    return cut, tangent, length(l1 - p0), length(cut - l2), length(r1 - cut), length(p3 - r2)
+    tangent = unit(direction)
+    return cut, tangent, norm(l1 - p0), norm(cut - l2), norm(r1 - cut), norm(p3 - r2)
 
 
 def arms(
@@ -343,9 +339,9 @@ def _stray(
     )
     owner = np.concatenate([full, r.owner[inner], full])
     p0, p1, p2, p3 = controls
-    legs = np.maximum(np.maximum(_length(p1 - p0), _length(p2 - p1)), _length(p3 - p2))
+    legs = np.maximum(np.maximum(norm(p1 - p0), norm(p2 - p1)), norm(p3 - p2))
     speed = 3.0 * legs[owner]
-    jerk = 6.0 * _length(p3 - 3.0 * p2 + 3.0 * p1 - p0)[owner]
+    jerk = 6.0 * norm(p3 - 3.0 * p2 + 3.0 * p1 - p0)[owner]
 
     # The line beside each end interval: through its join, along its slide.
     nan = np.full((len(owner), 2), np.nan)
@@ -384,7 +380,7 @@ def _stray(
         mid = each(evaluate(c0, c1, c2, c3, at), every)
         d = np.minimum(np.minimum(mid[0], mid[1]), np.minimum(mid[2], mid[3]))
         d1, d2 = derivatives(c0, c1, c2, c3, at)
-        taylor = h * (_length(d1) + h * (0.5 * _length(d2) + h * jerk[k] / 6.0))
+        taylor = h * (norm(d1) + h * (0.5 * norm(d2) + h * jerk[k] / 6.0))
         move = np.minimum(taylor, speed[k] * h)
         bound = d + move
         i = np.flatnonzero(bound > lim[k])  # the hull only where the movement is not enough
@@ -425,7 +421,3 @@ def _stray(
     np.maximum.at(stray, owner, bound)
     backward[owner[back]] = True
     return stray, backward
-
-
-def _length(v: FloatArray) -> FloatArray:
-    return np.sqrt(dot2(v, v))

@@ -40,7 +40,7 @@ from circlesub.schemes.fit.ragged import (
     runs,
     search,
 )
-from circlesub.schemes.numerics import atan2_turns
+from circlesub.schemes.numerics import atan2_turns, norm
 
 #: How a piece's end is held: an open stroke's end (FREE: held only along its tangent at
 #: the end point), a corner (its place), a line (its direction; its place slides along
@@ -314,7 +314,7 @@ class Fitter:
             limit = rough * params.aim * self.tol[state.chain]
             ok = (f.worst <= limit) & (f.stray <= limit) & (~f.backward | (rough > 1.0))
             ok |= state.last - state.first + 1 < 2 * least
-            state = state._replace(a=_length(f.p1 - state.p0), b=_length(state.p3 - f.p2))
+            state = state._replace(a=norm(f.p1 - state.p0), b=norm(state.p3 - f.p2))
             done.append(state.take(ok))
             bad = np.flatnonzero(~ok)
             if not len(bad):
@@ -481,8 +481,8 @@ class Fitter:
             last=seg.last,
             p3=seg.p3,
             t1=seg.t1,
-            a=_length(f.p1 - seg.p0),
-            b=_length(seg.p3 - f.p2),
+            a=norm(f.p1 - seg.p0),
+            b=norm(seg.p3 - f.p2),
             fix1=state.fix1[cand + 1],
             slide1=state.slide1[cand + 1],
         )
@@ -632,7 +632,7 @@ class Fitter:
         # becomes that edge, straight (and its joins corners).
         _, valid = self.measure(state, u)
         chord = state.p3 - state.p0
-        length = _length(chord)
+        length = norm(chord)
         direction = np.divide(
             chord, length[:, None], out=state.t0.copy(), where=length[:, None] > 0
         )
@@ -647,7 +647,3 @@ class Fitter:
 
 #: Gauss-Newton steps of each holding round.
 HOLD_STEPS = 2
-
-
-def _length(v: FloatArray) -> FloatArray:
-    return np.sqrt(dot2(v, v))

@@ -17,7 +17,7 @@ from circlesub.schemes.fit import segmentation
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
 from circlesub.schemes.fit.ragged import FloatArray, dot2
-from circlesub.schemes.numerics import cos_sin_degrees, segment_distance
+from circlesub.schemes.numerics import cos_sin_degrees, segment_distance, unit
 
 LINE, CURVE, CORNER = "line", "curve", "corner"
 
@@ -182,7 +182,7 @@ def _meet_at_corners(
         between = [seq[j % len(seq)] for j in range(i1 + 1, i2)]
         if l1 is l2 or any(it.kind == LINE for it in between):
             continue
-        d1, d2 = _unit(l1.end - l1.start), _unit(l2.end - l2.start)
+        d1, d2 = unit(l1.end - l1.start), unit(l2.end - l2.start)
         if _dot(d1, d2) > cos_limit and not any(it.kind == CORNER for it in between):
             continue
         x = _intersection(l1.start, d1, l2.start, d2)
@@ -206,11 +206,6 @@ def _meet_at_corners(
 
 def _dot(a: FloatArray, b: FloatArray) -> float:
     return float(a[0] * b[0] + a[1] * b[1])
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    length = np.sqrt(_dot(v, v))
-    return v / length if length > 0 else v
 
 
 def _intersection(

@@ -18,7 +18,7 @@ from circlesub.schemes.fit.ragged import (
     runs,
     search,
 )
-from circlesub.schemes.numerics import solve_batched
+from circlesub.schemes.numerics import solve_batched, unit
 
 
 class Strokes:
@@ -147,7 +147,7 @@ class Strokes:
         round closed strokes)."""
         stroke, s = self.owner, self.s
         half = 0.5 * window[stroke]
-        t = _unit(
+        t = unit(
             self.mean_around(stroke, s + half, half) - self.mean_around(stroke, s - half, half)
         )
         # Where the means ahead and behind coincide (a stroke retraced over itself): the
@@ -157,7 +157,7 @@ class Strokes:
             k = np.flatnonzero(flat)
             ahead = np.minimum(k + 1, self.last[stroke[k]])
             behind = np.maximum(k - 1, self.first[stroke[k]])
-            chord = _unit(self.points[ahead] - self.points[behind])
+            chord = unit(self.points[ahead] - self.points[behind])
             chord[dot2(chord, chord) == 0] = (1.0, 0.0)
             t[k] = chord
         return t
@@ -175,7 +175,7 @@ class Strokes:
         mid = np.arange(1, n - 1)
         inner = (self.owner[mid - 1] == self.owner[mid]) & (self.owner[mid + 1] == self.owner[mid])
         mid = mid[inner]
-        chord = _unit(p[mid + 1] - p[mid - 1])
+        chord = unit(p[mid + 1] - p[mid - 1])
         d = p[mid] - 0.5 * (p[mid - 1] + p[mid + 1])
         across = np.abs(d[:, 0] * chord[:, 1] - d[:, 1] * chord[:, 0])
         owner = self.owner[mid]
@@ -236,7 +236,7 @@ class Strokes:
         c0 = np.where(ok, c0, 0.0)
         c1 = np.where(ok, c1, 0.0)
         point = origin + c0[:, None] * n
-        tangent = _unit(t + c1[:, None] * n)
+        tangent = unit(t + c1[:, None] * n)
         return point, tangent
 
 
@@ -300,8 +300,3 @@ def _steadied_edges(
         best = np.where(mine, e, best)
         total = np.where(trying, shorter, total)
     return best
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    n = np.sqrt(dot2(v, v))[:, None]
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)

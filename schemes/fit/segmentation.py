@@ -13,7 +13,7 @@ import numpy as np
 from circlesub.schemes.corners import turn_degrees
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.ragged import FloatArray, IntArray, Runs, dot2, restarted_cumsum, runs
-from circlesub.schemes.numerics import acos_turns
+from circlesub.schemes.numerics import acos_turns, unit
 
 
 class Lines(NamedTuple):
@@ -51,7 +51,7 @@ def corners(
     for reach in (1.0, 2.0):
         before = st.mean_around(owner, s - reach * w, w / 6)
         after = st.mean_around(owner, s + reach * w, w / 6)
-        a, b = _unit(here - before), _unit(after - here)
+        a, b = unit(here - before), unit(after - here)
         turn = np.minimum(turn, 360.0 * acos_turns(dot2(a, b)))
     open_ = ~st.closed[owner]
     turn[open_ & ((s < w) | (s > st.length[owner] - w))] = 0.0  # the window must fit
@@ -134,7 +134,7 @@ def lines(
     quarter = (i1 - i0) // 4
     m1 = mom.mean(i0, i0 + quarter)
     m4 = mom.mean(i1 - quarter, i1)
-    chord = _unit(m4 - m1)
+    chord = unit(m4 - m1)
     bend = np.zeros(len(s))
     for lo, hi in ((i0 + quarter, i0 + 2 * quarter), (i0 + 2 * quarter, i1 - quarter)):
         off = mom.mean(lo, hi) - m1
@@ -346,7 +346,7 @@ def _weighted_line(q: FloatArray, w: FloatArray, r: Runs) -> tuple[FloatArray, F
     v = np.where(
         (sxx >= syy)[:, None], np.stack([big - syy, sxy], 1), np.stack([sxy, big - sxx], 1)
     )
-    return c, _unit(v)
+    return c, unit(v)
 
 
 class _Moments:
@@ -400,7 +400,7 @@ class _Moments:
         d = np.where(
             (sxx >= syy)[:, None], np.stack([big - syy, sxy], 1), np.stack([sxy, big - sxx], 1)
         )
-        d = _unit(d)
+        d = unit(d)
         d[~(np.abs(d) > 0).any(axis=1)] = (1.0, 0.0)
         pts = self.st.points
         along = dot2((pts[np.maximum(i1 - 1, i0)] - pts[i0]), d)
@@ -472,11 +472,6 @@ def _turn(before: FloatArray, after: FloatArray, longer_than: FloatArray) -> Flo
     la = np.sqrt(dot2(after, after))
     long_ = (lb > longer_than) & (la > longer_than)
     return np.where(long_, turn_degrees(before, after), 0.0)
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    n = np.sqrt(dot2(v, v))[:, None]
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
 
 
 __all__ = ["Lines", "corners", "lines", "restarted_cumsum"]

@@ -23,7 +23,7 @@ from circlesub.schemes.fit.layout import CORNER, CURVE, LINE, Item, layout
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
 from circlesub.schemes.fit.ragged import FloatArray, dot2
-from circlesub.schemes.numerics import segment_distance
+from circlesub.schemes.numerics import norm, segment_distance, unit
 
 
 @dataclass(frozen=True)
@@ -337,7 +337,7 @@ def _curves(
             (driver.FREE, it.points[-1], np.zeros(2)),
         )
         if before is not None and before.kind == LINE:
-            d = _unit(before.end - before.start)
+            d = unit(before.end - before.start)
             claim = dot2(before.points - before.end, d) > -reach
             before.claimed = claim | (False if before.claimed is None else before.claimed)
             tail = before.points[claim]
@@ -348,7 +348,7 @@ def _curves(
             parts.insert(0, before.points)
             start = (driver.CORNER, before.start, np.zeros(2))
         if after is not None and after.kind == LINE:
-            d = _unit(after.end - after.start)
+            d = unit(after.end - after.start)
             claim = dot2(after.points - after.start, d) < reach
             after.claimed = claim | (False if after.claimed is None else after.claimed)
             head = after.points[claim]
@@ -607,7 +607,7 @@ def _curve_distance(q: FloatArray, curves: Sequence[list[FloatArray]]) -> FloatA
     for p0, p1, p2, p3 in curves:
         pts = (s * s * s * p0[:, None] + 3 * s * s * t * p1[:, None]
                + 3 * s * t * t * p2[:, None] + t * t * t * p3[:, None])  # fmt: skip
-        d2 = np.maximum(_norm(p0 - 2 * p1 + p2), _norm(p1 - 2 * p2 + p3))
+        d2 = np.maximum(norm(p0 - 2 * p1 + p2), norm(p1 - 2 * p2 + p3))
         slack = np.repeat(0.75 * d2 / (SAMPLES * SAMPLES), SAMPLES)
         a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
         m, e = len(q), len(a)
@@ -616,12 +616,3 @@ def _curve_distance(q: FloatArray, curves: Sequence[list[FloatArray]]) -> FloatA
         ).reshape(m, e)
         best = np.minimum(best, (d + slack).min(axis=1))
     return best
-
-
-def _norm(v: FloatArray) -> FloatArray:
-    return np.sqrt(dot2(v, v))
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    length = float(np.sqrt(v[0] * v[0] + v[1] * v[1]))
-    return v / length if length > 0 else v
