@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -562,27 +562,10 @@ def cubic_path_data(cubics: Cubics, precision: int) -> list[str]:
     return out
 
 
-def svg_document(
-    refined: Refined,
-    precision: int,
-    *,
-    path_style: str = "polyline",
-    tolerance: ArrayLike | None = None,
-    path_data: Sequence[bytes] | None = None,
-    units: str | None = None,
-    page: Page | None = None,
-) -> bytes:
-    """:func:`svg_document_pieces`, joined: the whole document as bytes."""
-    pieces = svg_document_pieces(
-        refined,
-        precision,
-        path_style=path_style,
-        tolerance=tolerance,
-        path_data=path_data,
-        units=units,
-        page=page,
-    )
-    return b"".join(pieces)
+def svg_document(refined: Refined, precision: int, **options: Any) -> bytes:
+    """:func:`svg_document_pieces` (the same keyword options), joined: the whole document
+    as bytes."""
+    return b"".join(svg_document_pieces(refined, precision, **options))
 
 
 def svg_document_pieces(
