@@ -390,8 +390,9 @@ def _fit(curves: list[_Curve], params: Parameters) -> dict[tuple[int, int], _Res
     mine = owner[state.chain]  # the state is sorted by chain: chunks in order
     out = {}
     turn = np.concatenate([[False], (state.t0[1:] != state.t1[:-1]).any(axis=1)])
+    bounds = np.searchsorted(mine, np.arange(len(curves) + 1))
     for j, c in enumerate(curves):
-        rows = mine == j
+        rows = np.arange(bounds[j], bounds[j + 1])
         sharp = turn[rows]
         sharp[0] = False  # the piece's start: as its layout says
         out[c.stroke, c.item] = (
