@@ -277,79 +277,92 @@ def _solve_chains(
     the join part of the block of its end join, and couples the two. The system is
     solved with block 0 as a border (it couples to block 1 and, on a ring, to the last
     block): block elimination along blocks ``1 ..`` for the border's columns and the
-    right-hand side together, then the border's Schur complement. Returns per join
-    (chains' joins in order, a ring's last join a copy of its first) ``(Ex, Ey, d, a, b)``.
+    right-hand side together, then the border's Schur complement. The blocks are stored
+    block-major over the chains sorted longest first, so that step ``b`` of the
+    elimination is one slice of the chains that have a block ``b`` (no padding: the
+    work is linear in the blocks). Returns per join (chains' joins in order, a ring's
+    last join a copy of its first) ``(Ex, Ey, d, a, b)``.
     """
     count = np.diff(segments)
     nchains = len(count)
     size = np.where(ring, count, count + 1)  # blocks per chain
     blocks = int(size.max()) if nchains else 1
-    diag = np.zeros((nchains, blocks, 5, 5))
-    upper = np.zeros((nchains, blocks, 5, 5))  # block k with block k + 1 (k >= 1)
-    border = np.zeros((nchains, blocks, 5, 5))  # block j (rows) with block 0 (columns)
-    vec = np.zeros((nchains, blocks, 5))
+    rank = np.empty(nchains, dtype=np.intp)
+    rank[np.argsort(-size, kind="stable")] = np.arange(nchains)
+    # ``active[b]`` chains have a block b: ranks 0 .. active[b] - 1, stored from at[b].
+    active = nchains - np.cumsum(np.bincount(size, minlength=blocks + 1))[:blocks]
+    at = np.concatenate([[0], np.cumsum(active)[:-1]]).astype(np.intp)
+    total = int(active.sum())
+
+    def gid(c: IntArray, b: IntArray) -> IntArray:
+        return at[b] + rank[c]
+
+    diag = np.zeros((total, 5, 5))
+    upper = np.zeros((total, 5, 5))  # block k with block k + 1 (k >= 1)
+    border = np.zeros((total, 5, 5))  # block j (rows) with block 0 (columns)
+    vec = np.zeros((total, 5))
     chain = np.repeat(np.arange(nchains), count)
     k = np.arange(len(chain)) - segments[chain]
     end = np.where(ring[chain] & (k == count[chain] - 1), 0, k + 1)
-    diag[chain, k] += normal[:, :5, :5]
-    diag[chain, end, :3, :3] += normal[:, 5:, 5:]
-    vec[chain, k] += rhs[:, :5]
-    vec[chain, end, :3] += rhs[:, 5:]
+    here, there = gid(chain, k), gid(chain, end)
+    diag[here] += normal[:, :5, :5]
+    diag[there, :3, :3] += normal[:, 5:, 5:]
+    vec[here] += rhs[:, :5]
+    vec[there, :3] += rhs[:, 5:]
     coupling = np.zeros((len(chain), 5, 5))
     coupling[:, :, :3] = normal[:, :5, 5:]  # rows: block k; columns: block ``end``
     first = k == 0
     inner = ~first & (end > 0)
-    upper[chain[inner], k[inner]] = coupling[inner]
+    upper[here[inner]] = coupling[inner]
     # Block 0 with block 1 (segment 0), and a ring's last block with block 0.
-    np.add.at(border, (chain[first], end[first]), np.swapaxes(coupling[first], 1, 2))
+    np.add.at(border, there[first], np.swapaxes(coupling[first], 1, 2))
     wrap = end == 0
-    np.add.at(border, (chain[wrap], k[wrap]), coupling[wrap])
+    np.add.at(border, here[wrap], coupling[wrap])
     eye = np.eye(5)
     last_join = np.flatnonzero(~ring)
-    diag[last_join, count[last_join], 3, 3] += 1.0  # an open chain's last join: no arms
-    diag[last_join, count[last_join], 4, 4] += 1.0
-    beyond = np.arange(blocks)[None, :] >= size[:, None]
-    diag[beyond] = eye
-    d = np.diagonal(diag, axis1=2, axis2=3)
+    tail = gid(last_join, count[last_join])
+    diag[tail, 3, 3] += 1.0  # an open chain's last join: no arms
+    diag[tail, 4, 4] += 1.0
+    d = np.diagonal(diag, axis1=1, axis2=2)
     diag += (DAMPING * d + (d == 0))[..., None] * eye  # an unknown no point sees: no step
     # Blocks 1 .. : elimination with six right-hand sides (the border's five columns and
-    # the right-hand side).
-    right = np.concatenate([border, vec[..., None]], axis=3)  # (chains, blocks, 5, 6)
-    # One elimination per block: D^-1 [U | right], kept for the way back.
-    solved = np.zeros((nchains, blocks, 5, 11))
+    # the right-hand side); one per block: D^-1 [U | right], kept for the way back.
+    right = np.concatenate([border, vec[..., None]], axis=2)  # (total, 5, 6)
+    solved = np.zeros((total, 5, 11))
+
+    def rows(b: int, n: int) -> slice:
+        return slice(at[b], at[b] + n)
+
     for b in range(1, blocks):
+        cur, prev = rows(b, active[b]), rows(b - 1, active[b])
         if b >= 2:
-            ut = np.swapaxes(upper[:, b - 1], 1, 2)
-            diag[:, b] -= matmul(ut, solved[:, b - 1, :, :5])
-            right[:, b] -= matmul(ut, solved[:, b - 1, :, 5:])
-        solved[:, b] = solve_batched(
-            diag[:, b], np.concatenate([upper[:, b], right[:, b]], axis=2)
-        )
-    y = np.zeros((nchains, blocks, 5, 6))
-    if blocks > 1:
-        y[:, -1] = solved[:, -1, :, 5:]
-        for b in range(blocks - 2, 0, -1):
-            # z_b = D'^-1 (r'_b - U_b z_{b+1}) = (D'^-1 r'_b) - (D'^-1 U_b) z_{b+1}
-            y[:, b] = solved[:, b, :, 5:] - matmul(solved[:, b, :, :5], y[:, b + 1])
+            ut = np.swapaxes(upper[prev], 1, 2)
+            diag[cur] -= matmul(ut, solved[prev, :, :5])
+            right[cur] -= matmul(ut, solved[prev, :, 5:])
+        solved[cur] = solve_batched(diag[cur], np.concatenate([upper[cur], right[cur]], axis=2))
+    # z_b = D'^-1 (r'_b - U_b z_{b+1}) = (D'^-1 r'_b) - (D'^-1 U_b) z_{b+1}
+    y = solved[..., 5:].copy()
+    for b in range(blocks - 2, 0, -1):
+        cur, nxt = rows(b, active[b + 1]), rows(b + 1, active[b + 1])
+        y[cur] = solved[cur, :, 5:] - matmul(solved[cur, :, :5], y[nxt])
     # The border: D0 - B Y (B = the border's rows: the transposes of ``border``), summed
-    # block by block (a chain's padding blocks add exact zeros after its own).
-    schur, rhs0 = diag[:, 0].copy(), vec[:, 0].copy()
+    # block by block.
+    schur, rhs0 = diag[rows(0, nchains)].copy(), vec[rows(0, nchains)].copy()
     for b in range(1, blocks):
-        by = matmul(np.swapaxes(border[:, b], 1, 2), y[:, b])
-        schur -= by[..., :5]
-        rhs0 -= by[..., 5]
+        cur, n = rows(b, active[b]), active[b]
+        by = matmul(np.swapaxes(border[cur], 1, 2), y[cur])
+        schur[:n] -= by[..., :5]
+        rhs0[:n] -= by[..., 5]
     z0 = solve_batched(schur, rhs0)
-    out = y[..., 5] - matmul(y[..., :5], z0[:, None, :, None])[..., 0]
-    out[:, 0] = z0
-    steps = out[~beyond]
-    # A ring's last join (not a block of its own) moves as its first.
-    # Chains' joins in order: open chains have ``size`` joins, rings ``size + 1``.
+    block_rank = np.repeat(np.arange(blocks), active)
+    block_rank = np.arange(total) - at[block_rank]  # each stored block's chain's rank
+    out = y[..., 5] - matmul(y[..., :5], z0[block_rank][:, :, None])[..., 0]
+    out[rows(0, nchains)] = z0
+    # Per chain, its blocks in order, then a ring's last join (not a block of its own)
+    # as its first: chains' joins in order, open chains ``size`` of them, rings
+    # ``size + 1``.
     joins_per = count + 1
-    at = np.concatenate([[0], np.cumsum(size)[:-1]]).astype(np.intp)
-    index = np.repeat(at, joins_per) + (
-        np.arange(joins_per.sum()) - np.repeat(np.cumsum(joins_per) - joins_per, joins_per)
-    )
-    last_of_ring = np.zeros(joins_per.sum(), dtype=bool)
-    last_of_ring[(np.cumsum(joins_per) - 1)[ring]] = True
-    index[last_of_ring] = at[ring]
-    return steps[index]
+    join_chain = np.repeat(np.arange(nchains), joins_per)
+    local = np.arange(joins_per.sum()) - np.repeat(np.cumsum(joins_per) - joins_per, joins_per)
+    local = np.where(local >= size[join_chain], 0, local)
+    return out[gid(join_chain, local)]
