@@ -199,6 +199,34 @@ def newton(
     return np.clip(u - step, 0.0, 1.0)
 
 
+class Residuals(NamedTuple):
+    """Each point's residual on its segment (:func:`residuals`): the cheap part of a
+    :class:`Fit`, for the tests that need no stray (the misfit, the holds)."""
+
+    runs: Runs
+    u: FloatArray
+    dist: FloatArray
+    signed: FloatArray
+
+
+def residuals(
+    line: Polyline,
+    r: Runs,
+    u: FloatArray,
+    controls: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+) -> Residuals:
+    """Each point's distance from its place ``B(u)``, and its offset across the curve
+    there (positive to the left of the direction of travel)."""
+    c0, c1, c2, c3 = (x[r.owner] for x in controls)
+    place = _offsets(line, r, u, controls)
+    dist = np.sqrt(dot2(place, place))
+    d1, _ = derivatives(c0, c1, c2, c3, u)
+    normal = np.stack([-d1[:, 1], d1[:, 0]], axis=1)
+    length = np.sqrt(dot2(normal, normal))
+    signed = np.divide(-dot2(place, normal), length, out=np.zeros_like(length), where=length > 0)
+    return Residuals(r, u, dist, signed)
+
+
 def measure(
     line: Polyline,
     r: Runs,
@@ -212,15 +240,9 @@ def measure(
     ``slides``: per segment, the direction of the line its start (end) join slides
     along (NaN: none), the stroke beyond the segment's points there."""
     _, p1, p2, _ = controls
-    c0, c1, c2, c3 = (x[r.owner] for x in controls)
-    place = _offsets(line, r, u, controls)
-    dist = np.sqrt(dot2(place, place))
+    res = residuals(line, r, u, controls)
     stray, backward = _stray(line, r, u, controls, limit, slides)
-    d1, _ = derivatives(c0, c1, c2, c3, u)
-    normal = np.stack([-d1[:, 1], d1[:, 0]], axis=1)
-    length = np.sqrt(dot2(normal, normal))
-    signed = np.divide(-dot2(place, normal), length, out=np.zeros_like(length), where=length > 0)
-    return Fit(p1, p2, r, u, dist, r.max(dist), stray, backward, signed)
+    return Fit(p1, p2, r, u, res.dist, r.max(res.dist), stray, backward, res.signed)
 
 
 def distances(

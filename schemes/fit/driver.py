@@ -220,7 +220,11 @@ class Fitter:
         aim = self.params.aim * self.tol[state.chain]
         return f, (f.worst <= aim) & (f.stray <= aim) & ~f.backward
 
-    def misfit(self, f: cubic.Fit, state: State) -> BoolArray:
+    def residuals(self, state: State, u: FloatArray) -> cubic.Residuals:
+        """Every point's residual (no stray: :meth:`measure` for the promise)."""
+        return cubic.residuals(self.line, state.runs(), u, state.controls())
+
+    def misfit(self, f: cubic.Fit | cubic.Residuals, state: State) -> BoolArray:
         chain = state.chain
         return misfit(f.signed, f.runs, self.sigma[chain], self.tol[chain], self.params)
 
@@ -377,7 +381,7 @@ class Fitter:
         beyond the aim but the held ones (an active set: the curve bends only as far
         as the promise asks)."""
         params = self.params
-        f, _ = self.measure(state, u)
+        f = self.residuals(state, u)
         limit = 0.98 * params.aim * self.tol
         over = f.dist > limit[state.chain][f.runs.owner]
         chains = self._chains_of(state.chain[f.runs.owner[over]])
@@ -581,7 +585,7 @@ class Fitter:
         self, state: State, u: FloatArray, held: tuple[State, FloatArray]
     ) -> tuple[BoolArray, BoolArray]:
         """Per segment: a misfit of its free fit, and its held fit missing the promise."""
-        return self.misfit(self.measure(state, u)[0], state), ~self.measure(*held)[1]
+        return self.misfit(self.residuals(state, u), state), ~self.measure(*held)[1]
 
     def _aim(self, state: State) -> FloatArray:
         return self.params.aim * self.tol[state.chain]
