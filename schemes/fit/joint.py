@@ -142,15 +142,24 @@ def refine(
             ],
             axis=1,
         )  # (S, 8): the columns that do not move
-        keep = ~mask[r.owner]
-        cols = [c * keep[:, i, None] for i, c in enumerate(cols)]
-        normal = np.zeros((len(j0), 8, 8))
-        rhs = np.zeros((len(j0), 8))
+        keep = ~mask[r.owner].T
+        cx = np.stack([c[:, 0] for c in cols]) * keep  # (8, K)
+        cy = np.stack([c[:, 1] for c in cols]) * keep
+        wx, wy = cx * w, cy * w
+        # Row i of the normal equations from column i on, and its right-hand side,
+        # summed per segment in one pass (each row's sums as r.sum would give them).
+        m = len(j0)
+        normal = np.zeros((m, 8, 8))
+        rhs = np.zeros((m, 8))
         for i in range(8):
-            wc = cols[i] * w[:, None]
-            rhs[:, i] = r.sum(dot2(wc, err))
-            for i2 in range(i, 8):
-                normal[:, i, i2] = normal[:, i2, i] = r.sum(dot2(wc, cols[i2]))
+            prod = np.concatenate(
+                [wx[i] * cx[i:] + wy[i] * cy[i:], (wx[i] * err[:, 0] + wy[i] * err[:, 1])[None]]
+            )
+            bins = (r.owner + m * np.arange(9 - i)[:, None]).ravel()
+            sums = np.bincount(bins, prod.ravel(), minlength=(9 - i) * m).reshape(9 - i, m)
+            normal[:, i, i:] = sums[:-1].T
+            normal[:, i:, i] = sums[:-1].T
+            rhs[:, i] = sums[-1]
         normal[:, np.arange(8), np.arange(8)] += mask  # fixed: a zero step
         for anchor, seg, col, join in (
             (anchor0, chains.segments[:-1], 0, j0),
