@@ -67,7 +67,8 @@ def layout(
     found, _ = segmentation.corners(
         st, tol, params.corner_angle, params.corner_window, params.corner_spacings
     )
-    cut = [found[st.owner[found] == k] - st.first[k] for k in range(n)]
+    bounds = np.searchsorted(st.owner[found], np.arange(n + 1))  # found is sorted
+    cut = [found[bounds[k] : bounds[k + 1]] - st.first[k] for k in range(n)]
     pieces, owner, ring = [], [], []
     for k in range(n):
         p, c = strokes[k], cut[k]
