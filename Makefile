@@ -14,7 +14,7 @@ DEMO_OUT := out/demo
 FIGURES := docs/figures
 TYPECHECK := $(VENV)/typecheck
 
-.PHONY: help install demo figures figures-smooth test check golden lint typecheck format bench bench-sketch fuzz readme corpus hostile clean
+.PHONY: help install demo figures figures-smooth test check golden lint typecheck format bench bench-sketch bench-families fuzz readme corpus hostile clean
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-10s %s\n", $$1, $$2}'
@@ -112,6 +112,11 @@ bench-sketch: $(BENCH_STAMP) ## smooth vs scipy splprep and Paper.js simplify on
 	@if command -v node >/dev/null && [ ! -d tests/bench/node/node_modules/paper ]; then \
 		mkdir -p tests/bench/node && cd tests/bench/node && npm install --no-audit --no-fund --silent paper; fi
 	$(BIN)/python tests/bench/sketch.py
+
+bench-families: $(BENCH_STAMP) ## smooth vs scipy and Paper.js on 260 strokes of 13 unseen shape families (docs/smooth.md)
+	@if command -v node >/dev/null && [ ! -d tests/bench/node/node_modules/paper ]; then \
+		mkdir -p tests/bench/node && cd tests/bench/node && npm install --no-audit --no-fund --silent paper; fi
+	$(BIN)/python tests/bench/families.py
 
 SMOOTH_TOLERANCE := 3
 

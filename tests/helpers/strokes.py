@@ -88,6 +88,48 @@ def square(side: float = 100.0) -> np.ndarray:
     return np.vstack([c[k] + t * (c[k + 1] - c[k]) for k in range(4)])
 
 
+def _closed_polar(r: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return np.c_[r * np.cos(t), r * np.sin(t)]
+
+
+def _resampled(points: np.ndarray) -> np.ndarray:
+    """``points`` (a fine open polyline) at DENSE even arc-length places."""
+    s = np.r_[0.0, np.cumsum(np.hypot(*np.diff(points, axis=0).T))]
+    at = np.linspace(0.0, s[-1], DENSE)
+    return np.c_[np.interp(at, s, points[:, 0]), np.interp(at, s, points[:, 1])]
+
+
+def families() -> list[tuple[str, np.ndarray, bool, int]]:
+    """Issue 22's hidden families, as tests/bench/families.py samples them: (name,
+    dense true curve, closed, number of samples)."""
+    t = np.linspace(0, 2 * np.pi, DENSE, endpoint=False)
+    x = np.linspace(0, 1, 4 * DENSE)
+    tri = np.array([[0.0, 0.0], [120.0, 0.0], [60.0, 104.0], [0.0, 0.0]])
+    q = DENSE // 3
+    step = np.linspace(0, 1, q, endpoint=False)[:, None]
+    triangle = np.vstack([tri[k] + step * (tri[k + 1] - tri[k]) for k in range(3)])
+    turns = 3 * 2 * np.pi * x
+    spiral = _resampled(np.c_[(8 + 30 * x) * np.cos(turns), (8 + 30 * x) * np.sin(turns)])
+    line = np.c_[np.zeros(DENSE), np.linspace(80, 0, DENSE)]
+    arc = np.linspace(np.pi, 2 * np.pi, DENSE)
+    hook = np.vstack([line, np.c_[20 + 20 * np.cos(arc), 20 * np.sin(arc)][1:]])
+    return [
+        ("circle r 50", _closed_polar(np.full(DENSE, 50.0), t), True, 320),
+        ("circle r 8", _closed_polar(np.full(DENSE, 8.0), t), True, 120),
+        ("ellipse 3:1", np.c_[60 * np.cos(t), 20 * np.sin(t)], True, 280),
+        ("bean", _closed_polar(40 + 25 * np.cos(t), t), True, 300),
+        ("s-curve", s_curve(), False, 400),
+        ("rounded rectangle", rounded_rectangle(), True, 380),
+        ("square", square(), True, 360),
+        ("triangle", triangle, True, 300),
+        ("sine, 2 waves", _resampled(np.c_[100 * x, 10 * np.sin(4 * np.pi * x)]), False, 150),
+        ("sine, 8 waves", _resampled(np.c_[480 * x, 10 * np.sin(16 * np.pi * x)]), False, 700),
+        ("spiral, 3 turns", spiral, False, 500),
+        ("J", _resampled(hook), False, 200),
+        ("parabola", _resampled(np.c_[160 * x - 80, (160 * x - 80) ** 2 / 80]), False, 250),
+    ]
+
+
 def sample(
     true: np.ndarray,
     closed: bool,
