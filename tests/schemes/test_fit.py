@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from circlesub.schemes import SchemeError
 from circlesub.schemes.fit import Parameters, Path, Smoothed, smooth_stroke, smooth_strokes
 from circlesub.schemes.fit.circle import QUARTER_ERROR
-from tests.helpers.strokes import circle, issue_strokes, sample, square
+from tests.helpers.strokes import circle, families, issue_strokes, sample, square
 
 #: De Casteljau samples per segment of the independent measure.
 SAMPLES = 200
@@ -422,3 +423,21 @@ def test_strokes_at_the_largest_float_give_finite_paths(shape: str) -> None:
     result = smooth_stroke(pts, 1e306)
     assert np.isfinite(result.path.controls).all()
     assert max(result.deviation, result.stray) <= 1e306
+
+
+@pytest.mark.parametrize("seed", [104, 105])
+def test_a_long_wave_cut_in_chunks_lies_within_one_and_a_half_sigma_of_its_truth(
+    seed: int,
+) -> None:
+    """Issue 22, point 4, on the hidden family whose chunk cuts were held on a data point
+    (its jitter then stayed in the curve: 1.86 and 1.61 sigma before): at T = 4 sigma
+    the curve lies within 1.5 sigma of the true wave, both ways."""
+    _, true, _, n = next(f for f in families() if f[0] == "sine, 8 waves")
+    sigma = 0.3
+    pts = sample(true, False, n, sigma, seed)
+    path = smooth_stroke(pts, 4 * sigma).path
+    curve = path.sample(64)
+    truth = shapely.LineString(true)
+    there = shapely.distance(truth, shapely.points(curve)).max()
+    back = shapely.distance(shapely.LineString(curve), shapely.points(true[::10])).max()
+    assert max(there, back) <= 1.5 * sigma
