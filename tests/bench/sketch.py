@@ -280,12 +280,12 @@ def speed() -> None:
 
 
 def paper_fits_at(
-    strokes: list[Stroke], tols: list[float]
+    strokes: list[Stroke], tols: list[float], grid: int = 30
 ) -> list[list[tuple[float, int, float]]]:
-    """Per stroke, Paper.js simplify at a grid of tolerances about its own T (squared
-    distances: Paper.js compares them to its tolerance): (tolerance, segments, largest
-    input distance)."""
-    grids = [(np.geomspace(0.02, 4.0, 30) * t * t).tolist() for t in tols]
+    """Per stroke, Paper.js simplify at a grid of ``grid`` tolerances about its own T
+    (squared distances: Paper.js compares them to its tolerance): (tolerance, segments,
+    largest input distance)."""
+    grids = [(np.geomspace(0.02, 4.0, grid) * t * t).tolist() for t in tols]
     fitted = paper_simplify(strokes, grids)
     out = []
     for stroke, t, grid, fits in zip(strokes, tols, grids, fitted, strict=True):
@@ -378,7 +378,52 @@ def inflections() -> None:
     print(f"\nstrokes with more sign changes than Paper.js: {more} of {len(rows)}")
 
 
+def drawings() -> None:
+    """Issue 22's per-drawing ratio: many strokes fitted in one ``smooth_strokes`` call
+    (one batch, as ``circlesub smooth`` fits a file), beside the sum of Paper.js's CPU
+    times on the same strokes, each at the largest grid tolerance whose largest input
+    distance is at most smooth's on that stroke. The drawings: the vendored real
+    strokes (4 points or more), and copies of them jittered by N(0, 0.2) (seeded), at
+    T = 1% of each stroke's diagonal."""
+    from circlesub.schemes.fit import smooth_strokes
+    from tests.helpers.strokes import real_strokes
+
+    if shutil.which("node") is None or not (NODE_DIR / "node_modules" / "paper").exists():
+        print("drawings: Paper.js is not installed (make bench-sketch installs it)")
+        return
+    base = [s.points for s in real_strokes(min_points=4)]
+    rng = np.random.default_rng(22)
+    print("\n| drawing | smooth: segments / CPU | Paper.js: segments / CPU | time ratio |")
+    print("|---|---|---|---|")
+    for count in (len(base), 300, 1000):
+        strokes = base if count == len(base) else [
+            base[k % len(base)] + rng.normal(0, 0.2, base[k % len(base)].shape)
+            for k in range(count)
+        ]  # fmt: skip
+        tols = [0.01 * float(np.hypot(*(p.max(axis=0) - p.min(axis=0)))) for p in strokes]
+        t0 = time.process_time()
+        fitted = smooth_strokes(strokes, tols)
+        seconds = time.process_time() - t0
+        segments = sum(len(r.path.straight) for r in fitted)
+        devs = [_far(p, r.path.sample(64), False, t / 200)
+                for p, r, t in zip(strokes, fitted, tols, strict=True)]  # fmt: skip
+        grids = paper_fits_at([Stroke("", p, p, False, 0) for p in strokes], tols, 12)
+        chosen = [max([f for f in fits if f[2] <= d] or [min(fits)])
+                  for fits, d in zip(grids, devs, strict=True)]  # fmt: skip
+        todo = [{"points": p.tolist(), "closed": False, "tol": c[0]}
+                for p, c in zip(strokes, chosen, strict=True)]  # fmt: skip
+        job = {"repeats": 1, "strokes": todo}
+        run = subprocess.run(["node", "-e", PAPER_TIMED], input=json.dumps(job),
+                             capture_output=True, text=True, cwd=NODE_DIR, check=True)  # fmt: skip
+        paper = float(sum(json.loads(run.stdout)))
+        points = sum(len(p) for p in strokes)
+        print(f"| {count:,} strokes, {points:,} points | {segments:,} / {seconds:.2f} s | "
+              f"{sum(c[1] for c in chosen):,} / {paper:.2f} s | {seconds / paper:.1f}x |",
+              flush=True)  # fmt: skip
+
+
 if __name__ == "__main__":
     main()
     speed()
+    drawings()
     inflections()
