@@ -456,8 +456,9 @@ def _chunks(curves: list[_Curve], params: Parameters) -> list[list[_Curve]]:
             cut.append((lo + int(np.argmin(dot2(d, d))) - st.first[i]) % n)
         order = np.argsort(cut, kind="stable")  # a ring's first cut may have wrapped
         cut, rows = [cut[k] for k in order], rows[order]
+        reach = params.cut_reach * c.tol
         held = [
-            (driver.FIXED, _cut_place(c.points[k], place[r], c.tol), direction[r])
+            (driver.FIXED, _cut_place(c.points[k], place[r], reach), direction[r])
             for k, r in zip(cut, rows, strict=True)
         ]
         if c.ring:  # round from the first cut back to it
@@ -475,14 +476,15 @@ def _chunks(curves: list[_Curve], params: Parameters) -> list[list[_Curve]]:
     return out
 
 
-def _cut_place(point: FloatArray, regression: FloatArray, tol: float) -> FloatArray:
+def _cut_place(point: FloatArray, regression: FloatArray, reach: float) -> FloatArray:
     """Where a chunk's cut is held: on the regression (the jitter averaged out), if it
-    lies within half the tolerance of the cut's data point, else on that point (which
-    is then on the curve: the promise can always be kept there). Held on the data
-    point, a cut kept that point's jitter in the curve: 1.86 sigma from the true curve
-    on one of the hidden families' long waves at T = 4 sigma, 1.06 on the regression."""
+    lies within ``reach`` of the cut's data point (which the curve then passes within
+    that much), else on that point (which is then on the curve: the promise can always
+    be kept there). Held on the data point, a cut kept that point's jitter in the curve:
+    1.86 sigma from the true curve on one of the hidden families' long waves at T = 4
+    sigma, 1.06 on the regression."""
     d = regression - point
-    return regression.copy() if float(dot2(d, d)) <= 0.25 * tol * tol else point.copy()
+    return regression.copy() if float(dot2(d, d)) <= reach * reach else point.copy()
 
 
 def _assemble(
