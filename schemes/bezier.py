@@ -154,9 +154,10 @@ def _fit(
 ) -> tuple[FloatArray, FloatArray]:
     """Control points ``(S, 4, 2)`` of each segment and its Hausdorff deviation ``(S,)``.
 
-    The least squares and Newton steps of :func:`circlesub.schemes.fit.cubic.fit`, on
-    at most FIT_SAMPLES of the segment's refined points, with the arms within the
-    smooth fitter's bounds; every refined point is used for the check.
+    The least squares and Newton steps of smooth's fit
+    (:func:`circlesub.schemes.fit.cubic.inner_controls`) on at most FIT_SAMPLES of the
+    segment's refined points, its arms within the smooth fitter's bounds; every refined
+    point is used for the check.
     """
     sizes = np.diff(offsets)
     base = offsets[:-1][segs.poly]
@@ -180,17 +181,8 @@ def _fit(
     seg = cubic.Segments(first, last, points[ia], points[ib], tangent[ia], tangent[ib])
     r = runs(first, last)
     u = cubic.chord_parameters(s, seg, r)
-    chord = numerics.norm(seg.p3 - seg.p0)
-    lo, hi = ARMS[0] * chord, ARMS[1] * chord
-    for _ in range(cubic.ITERATIONS):
-        a, b = cubic.arms(q, u, r, seg, lo, hi)
-        u = cubic.newton(
-            q, u, r, (seg.p0, seg.p0 + a[:, None] * seg.t0, seg.p3 - b[:, None] * seg.t1, seg.p3)
-        )
-    a, b = cubic.arms(q, u, r, seg, lo, hi)
-    control = np.stack(
-        [seg.p0, seg.p0 + a[:, None] * seg.t0, seg.p3 - b[:, None] * seg.t1, seg.p3], axis=1
-    )
+    p1, p2, _ = cubic.inner_controls(q, u, r, seg, *ARMS)
+    control = np.stack([seg.p0, p1, p2, seg.p3], axis=1)
     return control, _deviation(control, piece, counts)
 
 

@@ -169,8 +169,18 @@ def fit(
         The lines the segments' start and end joins slide along (:func:`measure`).
     """
     r = runs(seg.first, seg.last)
-    q = line.points[r.index]
     u = chord_parameters(line.s, seg, r, start)
+    p1, p2, u = inner_controls(line.points[r.index], u, r, seg, arm_min, arm_max)
+    return measure(line, r, u, (seg.p0, p1, p2, seg.p3), limit, slides)
+
+
+def inner_controls(
+    q: FloatArray, u: FloatArray, r: Runs, seg: Segments, arm_min: float, arm_max: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The inner control points of each segment fitted to its points ``q`` (runs ``r``)
+    from their parameters ``u``: ``ITERATIONS`` least-squares fits of the arms, within
+    ``[arm_min, arm_max]`` chords, each followed by a Newton step on the parameters,
+    then a last fit (module docstring). Returns ``p1, p2`` and the parameters."""
     p0, p3, t0, t1 = seg.p0, seg.p3, seg.t0, seg.t1
     chord = np.sqrt(dot2((p3 - p0), (p3 - p0)))
     lo, hi = arm_min * chord, arm_max * chord
@@ -178,8 +188,7 @@ def fit(
         a, b = arms(q, u, r, seg, lo, hi)
         u = newton(q, u, r, (p0, p0 + a[:, None] * t0, p3 - b[:, None] * t1, p3))
     a, b = arms(q, u, r, seg, lo, hi)
-    p1, p2 = p0 + a[:, None] * t0, p3 - b[:, None] * t1
-    return measure(line, r, u, (p0, p1, p2, p3), limit, slides)
+    return p0 + a[:, None] * t0, p3 - b[:, None] * t1, u
 
 
 def newton(
