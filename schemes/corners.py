@@ -60,7 +60,7 @@ def turn_degrees(
     """Degrees from each edge ``incoming`` to the edge ``outgoing`` after it (rows, 2-d
     or 3-d): 0 straight on, 180 back; from their cross and dot products, accurate
     for small and large turns alike."""
-    dot = (incoming * outgoing).sum(axis=1)
+    dot = numerics.dot(incoming, outgoing)
     if incoming.shape[1] == 2:
         cross = np.abs(incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0])
     else:
