@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 from circlesub.schemes.fit import smooth_strokes  # noqa: E402
-from tests.bench.sketch import _paper_curve, paper_simplify  # noqa: E402
+from tests.bench.sketch import NODE_DIR, _paper_curve, paper_simplify  # noqa: E402
 from tests.helpers.strokes import Stroke, families, sample  # noqa: E402
 
 SEEDS = (101, 102, 103, 104, 105)
@@ -144,8 +144,6 @@ def scipy_fit(case: Case) -> Measure:
 
 
 def paper(batch: list[Case]) -> list[Measure | None]:
-    from tests.bench.sketch import NODE_DIR
-
     if not (NODE_DIR / "node_modules" / "paper").exists():
         return [None] * len(batch)
     grids = [(np.geomspace(0.02, 4.0, 30) * c.tolerance**2).tolist() for c in batch]
