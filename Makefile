@@ -62,8 +62,10 @@ figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of RE
 		$(FIGURES)/sketch-before.svg $(FIGURES)/sketch-after.svg
 
 # make test leaves out the tests marked slow (the golden runs under other CPU settings,
-# pre-commit's installs): about 40 % of the suite's CPU time. make check runs them all.
+# pre-commit's installs, the later cases of a sweep: tests/helpers/profiles.py) and runs
+# a third of hypothesis's examples (its quick profile). make check runs them all.
 test: PYTEST_MARK := -m "not slow"
+test: export CIRCLESUB_QUICK := 1
 check: PYTEST_MARK :=
 test: $(STAMP) ## lint, type check and the tests but the slow ones (about a minute)
 check: $(STAMP) ## lint, type check and every test, the slow ones too: what CI runs

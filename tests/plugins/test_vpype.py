@@ -22,6 +22,7 @@ from click.testing import CliRunner  # noqa: E402
 
 from tests.golden.test_cross_cpu import NO_FMA, WIDEST  # noqa: E402
 from tests.helpers.golden import FIXTURES, golden_problem  # noqa: E402
+from tests.helpers.profiles import sweep  # noqa: E402
 
 SKETCH = FIXTURES / "sketch-demo" / "input.svg"
 CIRCLE = FIXTURES / "real-tabler-circle" / "input.svg"
@@ -86,8 +87,8 @@ def test_each_command_has_its_help() -> None:
 
 @pytest.mark.parametrize(
     ("drawing", "tolerance"),
-    [(SKETCH, "0.2mm"), (SKETCH, "1mm"), (HOME, "0.05mm"), (HORSE, "0.5mm")],
-    ids=["sketch-0.2mm", "sketch-1mm", "mdi-home-0.05mm", "horse-0.5mm"],
+    sweep([(SKETCH, "0.2mm"), (HOME, "0.05mm"), (SKETCH, "1mm"), (HORSE, "0.5mm")], keep=2),
+    ids=["sketch-0.2mm", "mdi-home-0.05mm", "sketch-1mm", "horse-0.5mm"],
 )
 def test_smooth_keeps_its_promise_both_ways(drawing: Path, tolerance: str) -> None:
     """Every point vpype read lies within --tolerance of the polyline written, and every

@@ -15,6 +15,7 @@ from circlesub.schemes.arcs import (
     arcs_deviation,
     fit_arcs,
 )
+from tests.helpers.profiles import examples
 
 EPS = np.finfo(float).eps
 #: Rounding of a fit on points of size ~1 (scaled to [-1, 1] by a power of two):
@@ -46,7 +47,7 @@ def on_circle(arcs: Arcs, r: float, centre, atol: float) -> None:
 gaps = st.lists(st.floats(0.05, 1.5), min_size=5, max_size=40)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(1))
 @given(gaps, st.floats(0, 6.28))
 def test_points_of_a_circle_at_any_spacing_are_two_arcs_of_it(steps, phase) -> None:
     gap = np.array(steps) / sum(steps) * 2 * np.pi  # once round, the last gap back home
@@ -69,7 +70,7 @@ def test_a_circle_refined_with_circle_four_point_is_two_arcs(depth: int) -> None
     on_circle(arcs, 40.0, (50, 50), 90 * ROUNDING * 40)
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=examples(1))
 @given(st.lists(st.floats(0.02, 0.5), min_size=2, max_size=40), st.floats(0, 6.28),
        st.booleans())  # fmt: skip
 def test_the_points_of_an_arc_are_one_arc(steps, phase, clockwise) -> None:
@@ -125,7 +126,7 @@ def wavy(n: int, seed: int) -> np.ndarray:
     return np.column_stack([s, y])
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(2 / 3))
 @given(st.integers(3, 300), st.integers(0, 10**6), st.floats(1e-4, 0.5), st.booleans())
 def test_every_point_within_the_tolerance_and_g1_joins(n, seed, tol, closed) -> None:
     pts = wavy(n, seed)

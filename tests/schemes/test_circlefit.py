@@ -19,6 +19,7 @@ from circlesub.schemes.testing import (
     refinement_rtol,
     spacing_ratio,
 )
+from tests.helpers.profiles import sweep
 
 SCHEME = "circle-fit"
 CENTER = np.array([3.0, -1.0])
@@ -537,7 +538,7 @@ def fuzz_batch(rng):
     return batch, fuzz_ends(rng, batch.count)
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", sweep(range(8), keep=2))
 def test_major_arcs_decides_as_the_whole_array_test(seed):
     """On fuzzed and adversarial polylines, three steps each (the later ones on
     carried normals): the same major-arc decisions and the same bits as the test as

@@ -15,6 +15,7 @@ from circlesub.schemes.errors import SchemeError
 from circlesub.schemes.refine import refine, refine_polyline
 from circlesub.schemes.registry import get_scheme, scheme_class
 from circlesub.schemes.testing import assert_on_circle, circle_points, random_angles
+from tests.helpers.profiles import examples
 
 SCHEME = "conic-fit"
 CENTER = np.array([3.0, -1.0])
@@ -443,7 +444,7 @@ def test_hostile_input_one_raw_step(case):
     np.testing.assert_array_equal(out.points[::2], pts)
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=examples(2 / 3))
 @given(
     seed=st.integers(0, 2**32 - 1),
     n=st.integers(4, 24),

@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from circlesub.schemes import SchemeError
 from circlesub.schemes.fit import Parameters, Path, Smoothed, smooth_stroke, smooth_strokes
 from circlesub.schemes.fit.circle import QUARTER_ERROR
+from tests.helpers.profiles import examples, sweep
 from tests.helpers.strokes import circle, families, issue_strokes, sample, square
 
 #: De Casteljau samples per segment of the independent measure.
@@ -121,7 +122,7 @@ def noisy_strokes(draw):
     return pts, closed, draw(st.floats(0.2, 5.0))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(0.4))
 @given(noisy_strokes())
 def test_the_promise_holds_both_ways(case) -> None:
     pts, closed, tol = case
@@ -129,7 +130,7 @@ def test_the_promise_holds_both_ways(case) -> None:
 
 
 @pytest.mark.parametrize("uneven", [False, True])
-@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("seed", sweep([0, 1, 2]))
 def test_the_issue_strokes_keep_the_promise(uneven: bool, seed: int) -> None:
     for stroke in issue_strokes(uneven=uneven, seed=seed):
         result = smooth_stroke(stroke.points, 1.0, stroke.closed)
@@ -373,7 +374,7 @@ def test_a_stroke_that_crosses_itself() -> None:
     assert len(result.path.straight) <= 12
 
 
-@pytest.mark.parametrize("seed", [1, 2, 5])
+@pytest.mark.parametrize("seed", sweep([1, 2, 5]))
 def test_dense_jitter_is_averaged_not_traced(seed: int) -> None:
     # 3,000 points round a circle of perimeter 314 with jitter 0.3 in x and y: points
     # three times closer than their jitter (the window means average it).
@@ -395,7 +396,9 @@ def _retraced() -> np.ndarray:
     [
         (_retraced(), 1.0),  # back and forth along a line: no tangent at the turns
         (np.c_[0.1 * np.arange(10000), np.tile([0.0, 1.0], 5000)], 1.0),  # zigzag
-        (np.c_[0.1 * np.arange(10000), np.tile([0.0, 1.0], 5000)], 1e-3),
+        pytest.param(
+            np.c_[0.1 * np.arange(10000), np.tile([0.0, 1.0], 5000)], 1e-3, marks=pytest.mark.slow
+        ),
         (50 * np.c_[np.cos(np.arange(200) / 30), np.sin(np.arange(200) / 30)] * 1e-312, 1e-312),
         # subnormal points at a tolerance of 0.1 or 1e300: scaled, the tolerance overflowed
         (np.array([[0, 0], [1, 2], [2, 1], [3, 3], [4, 0]]) * 1.5e-323, 0.1),

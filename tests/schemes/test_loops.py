@@ -173,10 +173,15 @@ def vector(draw, dim: int) -> np.ndarray:
     return v
 
 
-PAIRS = [(n, e) for n in scheme_names() for e in get_scheme(n).end_conditions]
+#: Every scheme with each of its end conditions; make test takes each scheme's first.
+PAIRS = [
+    pytest.param(n, e, id=f"{n}-{e.value}", marks=() if k == 0 else pytest.mark.slow)
+    for n in scheme_names()
+    for k, e in enumerate(get_scheme(n).end_conditions)
+]
 
 
-@pytest.mark.parametrize(("name", "end"), PAIRS, ids=[f"{n}-{e.value}" for n, e in PAIRS])
+@pytest.mark.parametrize(("name", "end"), PAIRS)
 @given(data=st.data())
 def test_refined_points_stay_near_the_input(name, end, data):
     scheme = get_scheme(name)

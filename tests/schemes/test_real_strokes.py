@@ -8,6 +8,7 @@ import pytest
 
 from circlesub.io.readers import Limits, read_document
 from circlesub.schemes import smooth_strokes
+from tests.helpers.profiles import sweep
 from tests.helpers.strokes import REAL, real_strokes
 from tests.schemes.test_fit import check_promise, joins
 from tests.tools import mypaint_strokes
@@ -61,7 +62,7 @@ def test_smooth_keeps_its_promise_on_real_strokes() -> None:
         assert (np.abs(cross) <= 1e-6 * size).all() and ((inc * out).sum(axis=1) >= 0).all()
 
 
-@pytest.mark.parametrize("tolerance", [0.5, 1.2, 1.5, 3.0, 8.0])
+@pytest.mark.parametrize("tolerance", sweep([1.5, 0.5, 1.2, 3.0, 8.0]))
 def test_smooth_keeps_its_promise_on_real_strokes_at_any_tolerance(tolerance: float) -> None:
     # At 1.2-3 px stroke s27 (9 points, nearly straight) was refused: its arc, of radius
     # about 10,000, was charged a quarter circle's cubic error, 2.8e-4 radii = 2.8 px,
