@@ -67,7 +67,7 @@ figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of RE
 test: PYTEST_MARK := -m "not slow"
 test: export CIRCLESUB_QUICK := 1
 check: PYTEST_MARK :=
-test: $(STAMP) ## lint, type check and the tests but the slow ones (about a minute)
+test: $(STAMP) ## lint, type check and the tests but the slow ones (under a minute)
 check: $(STAMP) ## lint, type check and every test, the slow ones too: what CI runs
 test check:
 	$(BIN)/ruff check cli schemes tests
