@@ -69,7 +69,7 @@ def layout(
     )
     bounds = np.searchsorted(st.owner[found], np.arange(n + 1))  # found is sorted
     cut = [found[bounds[k] : bounds[k + 1]] - st.first[k] for k in range(n)]
-    pieces, owner, ring = [], [], []
+    pieces, owner, ring, at_corner = [], [], [], []
     for k in range(n):
         p, c = strokes[k], cut[k]
         if closed[k]:
@@ -83,6 +83,10 @@ def layout(
             pieces.append(p[a : b + 1])
             owner.append(k)
             ring.append(bool(closed[k]) and not len(cut[k]))
+            if closed[k]:  # every end a corner, or a ring's seam
+                at_corner.append((len(cut[k]) > 0, len(cut[k]) > 0))
+            else:
+                at_corner.append((a > 0, b < len(p) - 1))
     owner_a = np.array(owner, dtype=np.intp)
     lines = segmentation.lines(
         Strokes(pieces, [False] * len(pieces), tol[owner_a]),
@@ -93,6 +97,8 @@ def layout(
         params.line_spread,
         params.line_share,
         params.line_trim,
+        params.line_bow,
+        np.array(at_corner, dtype=bool).reshape(-1, 2),
         np.array(ring, dtype=bool),
     )
     lines = _turn_rings_to_lines(pieces, ring, lines)

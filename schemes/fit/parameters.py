@@ -18,7 +18,11 @@ class Parameters:
     ``line_spacings`` spacings) spreading about their line by at most ``line_spread``
     times the stroke's jitter, with no bend; every point within ``line_share`` T of
     the run's line; shortened by ``line_trim`` T where they meet a curve (a curve's end
-    then slides along the line by up to that much).
+    then slides along the line by up to that much); a whole run (less ``line_trim`` T
+    at a corner) whose quarters bend beyond the jitter and by more than ``line_bow`` T
+    is no line (on make bench-families, parabolas' arms at sigma 0.3 had been lines 2.5
+    sigma off the truth; without the ``line_bow`` floor, 2 of 192 corpus icons lost a
+    line along a straight edge to cubics, for bends of a few hundredths of T).
 
     Curves (:mod:`.driver`): at first a segment per ``turn`` turns of the stroke (at
     most one per ``min_points`` points); arms within ``[arm_min, arm_max]`` chords; a
@@ -41,6 +45,7 @@ class Parameters:
     line_spread: float = 1.3
     line_share: float = 0.985
     line_trim: float = 3.0
+    line_bow: float = 0.1
     turn: float = 0.25
     min_points: int = 4
     arm_min: float = 0.05

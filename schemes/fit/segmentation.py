@@ -108,17 +108,22 @@ def lines(
     spread: float,
     share: float,
     trim: float,
+    bow: float,
+    corner: np.ndarray,
     seam: np.ndarray | None = None,
 ) -> Lines:
     """Straight runs of open strokes (pieces between corners): windows ``window``
     tolerances long (at least ``spacings`` point spacings) whose points spread about
     their total-least-squares line by at most ``spread`` times the stroke's jitter and
-    show no bend, merged where they overlap; cut where a point lies
+    show no bend (:func:`_bend`), merged where they overlap; cut where a point lies
     farther than ``share`` tolerances from the run's line; shortened by ``trim``
     tolerances where they meet a curve (the test stops only once the bend shows above
-    the jitter, past the tangent point). A piece's ends are corners or a stroke's ends,
-    where nothing is trimmed, unless ``seam`` (per piece) says they are the seam of a
-    closed stroke cut open, within a curve."""
+    the jitter, past the tangent point); a final run that bends as a whole beyond the
+    jitter and by more than ``bow`` tolerances (but for ``trim`` at an end that
+    ``corner`` (per piece: start, end) says is a corner) is no line.
+    A piece's ends are corners or a stroke's ends, where nothing is trimmed, unless
+    ``seam`` (per piece) says they are the seam of a closed stroke cut open, within a
+    curve."""
     s, owner, p = st.s, st.owner, st.points
     sig = np.maximum(sigma, 0.02 * tolerance)[owner]
     length = np.maximum(window * tolerance, spacings * _median_spacing(st))[owner]
@@ -128,18 +133,7 @@ def lines(
     i0 = np.minimum(st.index_at(owner, lo_s, side="left"), st.last[owner])
     i1 = np.maximum(st.index_at(owner, hi_s, side="right"), i0 + 1)
     count, spread_rms, _, _ = mom.line(i0, i1)
-    # No bend: the means of the window's quarters, the inner two off the line of the
-    # outer two by no more than the jitter explains (an arc bends both one way, an S
-    # through its inflection one each way).
-    quarter = (i1 - i0) // 4
-    m1 = mom.mean(i0, i0 + quarter)
-    m4 = mom.mean(i1 - quarter, i1)
-    chord = unit(m4 - m1)
-    bend = np.zeros(len(s))
-    for lo, hi in ((i0 + quarter, i0 + 2 * quarter), (i0 + 2 * quarter, i1 - quarter)):
-        off = mom.mean(lo, hi) - m1
-        bend = np.maximum(bend, np.abs(off[:, 0] * chord[:, 1] - off[:, 1] * chord[:, 0]))
-    limit = 4.0 * sig / np.sqrt(np.maximum(quarter, 1))
+    bend, limit = _bend(mom, i0, i1, sig)
     # The window's two ends, as drawn (means by arc length: sparse samples past a
     # corner weigh what they cover), near its line.
     _, _, centre, direction = mom.line(i0, i1)
@@ -251,10 +245,41 @@ def lines(
     if len(a):
         bad = np.maximum.reduceat(far[runs(a, b).index].astype(np.int8), runs(a, b).start) > 0
         a, b = a[~bad], b[~bad]
+    # And a whole run shows no bend either (the windows' test, on the run less ``trim`` T
+    # at an end at a corner, which it may reach round): runs merged from straight
+    # windows along a gentle arc stay within the limit but bow by up to it.
+    by = trim * tolerance[owner[a]]
+    turn_a = (a == st.first[owner[a]]) & corner[owner[a], 0]
+    turn_b = (b == st.last[owner[a]]) & corner[owner[a], 1]
+    inner_a = np.where(turn_a, st.index_at(owner[a], s[a] + by, side="left"), a)
+    inner_b = np.where(turn_b, st.index_at(owner[a], s[b] - by, side="right"), b + 1)
+    whole = inner_b - inner_a < (b - a) // 2
+    inner_a, inner_b = np.where(whole, a, inner_a), np.where(whole, b + 1, inner_b)
+    bend, allowed = _bend(mom, inner_a, inner_b, sig[a])
+    flat = (bend <= allowed) | (bend <= bow * tolerance[owner[a]])
+    a, b = a[flat], b[flat]
     c, d = _held_lines(p, a, b, limit)
     start = c + (dot2((p[a] - c), d))[:, None] * d
     end = c + (dot2((p[b] - c), d))[:, None] * d
     return Lines(owner[a], a, b, start, end)
+
+
+def _bend(
+    mom: _Moments, i0: IntArray, i1: IntArray, sig: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """For point ranges ``i0 .. i1 - 1``: how far the means of their inner two quarters
+    lie off the line through the means of their outer two, and how far the jitter
+    ``sig`` explains (four standard errors of a quarter's mean). A straight range
+    bends no more than that; an arc bends both inner quarters one way, an S through
+    its inflection one each way."""
+    quarter = (i1 - i0) // 4
+    m1 = mom.mean(i0, i0 + quarter)
+    chord = unit(mom.mean(i1 - quarter, i1) - m1)
+    bend = np.zeros(len(i0))
+    for lo, hi in ((i0 + quarter, i0 + 2 * quarter), (i0 + 2 * quarter, i1 - quarter)):
+        off = mom.mean(lo, hi) - m1
+        bend = np.maximum(bend, np.abs(off[:, 0] * chord[:, 1] - off[:, 1] * chord[:, 0]))
+    return bend, 4.0 * sig / np.sqrt(np.maximum(quarter, 1))
 
 
 def _held_lines(

@@ -444,3 +444,19 @@ def test_a_long_wave_cut_in_chunks_lies_within_one_and_a_half_sigma_of_its_truth
     there = shapely.distance(truth, shapely.points(curve)).max()
     back = shapely.distance(shapely.LineString(curve), shapely.points(true[::10])).max()
     assert max(there, back) <= 1.5 * sigma
+
+
+@pytest.mark.parametrize("seed", sweep(range(6)))
+def test_a_gentle_arc_is_no_chain_of_lines_bowing_from_it(seed: int) -> None:
+    """Issue 22, point 4: an arc of radius 300 over 300 units (sigma 0.3, T = 4 sigma)
+    bows too little over one line window (36 units: 0.5 across) for the windows' bend
+    test, but runs merged from such windows bowed by up to T (2.6 sigma from the arc
+    on these seeds before each whole run was tested for a bend too): the curve lies
+    within 1.5 sigma of the arc."""
+    sigma, radius = 0.3, 300.0
+    t = np.linspace(0, 300 / radius, 400)
+    pts = radius * np.c_[np.sin(t), 1 - np.cos(t)]
+    pts += np.random.default_rng(seed).normal(0, sigma, pts.shape)
+    curve = smooth_stroke(pts, 4 * sigma).path.sample(64)
+    off = np.abs(np.hypot(curve[:, 0], curve[:, 1] - radius) - radius)
+    assert off.max() <= 1.5 * sigma
