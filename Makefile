@@ -67,6 +67,11 @@ figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of RE
 test: PYTEST_MARK := -m "not slow"
 test: export CIRCLESUB_QUICK := 1
 check: PYTEST_MARK :=
+# Python's bytecode cache on where the environment turns it off (these machines set
+# PYTHONDONTWRITEBYTECODE=1): the tests start circlesub in a few hundred subprocesses,
+# each compiling the package afresh without it. A fresh clone's make test, twice each:
+# 83 and 81 s wall without the cache, 73 (writing it) and 64 s with it.
+test check: export PYTHONDONTWRITEBYTECODE :=
 test: $(STAMP) ## lint, type check and the tests but the slow ones (under a minute)
 check: $(STAMP) ## lint, type check and every test, the slow ones too: what CI runs
 test check:
