@@ -197,18 +197,11 @@ def lines(
     st_first, st_last = st.first[owner[first]], st.last[owner[first]]
     cut_open = np.zeros(len(st.length), dtype=bool) if seam is None else np.asarray(seam)
     at_seam = cut_open[owner[first]]
-    a = np.where(
-        ((first - st_first <= 2) | (s[first] < 3 * by)) & ~at_seam,
-        first,
-        st.index_at(owner[first], s[first] + by, side="left"),
-    )
-    b = np.where(
-        ((st_last - last <= 2) | (st.length[owner[first]] - s[last] < 3 * by)) & ~at_seam,
-        last,
-        st.index_at(owner[first], s[last] - by, side="right") - 1,
-    )
-    shrink = s[b] - s[a] < 0.5 * (s[last] - s[first])
-    a, b = np.where(shrink, first, a), np.where(shrink, last, b)
+    a, b = _inset(
+        st, owner[first], first, last, by,
+        ~(((first - st_first <= 2) | (s[first] < 3 * by)) & ~at_seam),
+        ~(((st_last - last <= 2) | (st.length[owner[first]] - s[last] < 3 * by)) & ~at_seam),
+    )  # fmt: skip
     keep = b - a >= 2
     a, b = a[keep], b[keep]
     # A run that stops a few points short of its piece's end reaches it (the windows
@@ -248,20 +241,32 @@ def lines(
     # And a whole run shows no bend either (the windows' test, on the run less ``trim`` T
     # at an end at a corner, which it may reach round): runs merged from straight
     # windows along a gentle arc stay within the limit but bow by up to it.
-    by = trim * tolerance[owner[a]]
-    turn_a = (a == st.first[owner[a]]) & corner[owner[a], 0]
-    turn_b = (b == st.last[owner[a]]) & corner[owner[a], 1]
-    inner_a = np.where(turn_a, st.index_at(owner[a], s[a] + by, side="left"), a)
-    inner_b = np.where(turn_b, st.index_at(owner[a], s[b] - by, side="right"), b + 1)
-    whole = inner_b - inner_a < (b - a) // 2
-    inner_a, inner_b = np.where(whole, a, inner_a), np.where(whole, b + 1, inner_b)
-    bend, allowed = _bend(mom, inner_a, inner_b, sig[a])
+    inner_a, inner_b = _inset(
+        st, owner[a], a, b, trim * tolerance[owner[a]],
+        (a == st.first[owner[a]]) & corner[owner[a], 0],
+        (b == st.last[owner[a]]) & corner[owner[a], 1],
+    )  # fmt: skip
+    bend, allowed = _bend(mom, inner_a, inner_b + 1, sig[a])
     flat = (bend <= allowed) | (bend <= bow * tolerance[owner[a]])
     a, b = a[flat], b[flat]
     c, d = _held_lines(p, a, b, limit)
     start = c + (dot2((p[a] - c), d))[:, None] * d
     end = c + (dot2((p[b] - c), d))[:, None] * d
     return Lines(owner[a], a, b, start, end)
+
+
+def _inset(
+    st: Strokes, stroke: IntArray, a: IntArray, b: IntArray, by: FloatArray,
+    at_a: np.ndarray, at_b: np.ndarray,
+) -> tuple[IntArray, IntArray]:  # fmt: skip
+    """Runs of points ``a..b`` (of strokes ``stroke``) with their starts where ``at_a``
+    and their ends where ``at_b`` moved ``by`` inwards along the stroke; a run that this
+    would leave less than half its length stays as it was."""
+    s = st.s
+    ia = np.where(at_a, st.index_at(stroke, s[a] + by, side="left"), a)
+    ib = np.where(at_b, st.index_at(stroke, s[b] - by, side="right") - 1, b)
+    shrink = s[ib] - s[ia] < 0.5 * (s[b] - s[a])
+    return np.where(shrink, a, ia), np.where(shrink, b, ib)
 
 
 def _bend(
