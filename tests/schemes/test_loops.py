@@ -48,6 +48,7 @@ from hypothesis import strategies as st
 
 from circlesub.schemes import EndKind, get_scheme, refine_polyline, scheme_names
 from circlesub.schemes.testing import EPS
+from tests.helpers.profiles import sweep
 
 DEPTH = 4
 GHOST = {  # |ZA| <= GHOST * l for the four-point end rules (None: the dummy point)
@@ -174,14 +175,11 @@ def vector(draw, dim: int) -> np.ndarray:
 
 
 #: Every scheme with each of its end conditions; make test takes each scheme's first.
-PAIRS = [
-    pytest.param(n, e, id=f"{n}-{e.value}", marks=() if k == 0 else pytest.mark.slow)
-    for n in scheme_names()
-    for k, e in enumerate(get_scheme(n).end_conditions)
-]
+PAIRS = [(n, e) for n in scheme_names() for e in get_scheme(n).end_conditions]
+CASES = [case for n in scheme_names() for case in sweep([p for p in PAIRS if p[0] == n])]
 
 
-@pytest.mark.parametrize(("name", "end"), PAIRS)
+@pytest.mark.parametrize(("name", "end"), CASES, ids=[f"{n}-{e.value}" for n, e in PAIRS])
 @given(data=st.data())
 def test_refined_points_stay_near_the_input(name, end, data):
     scheme = get_scheme(name)
