@@ -68,7 +68,14 @@ if TYPE_CHECKING:
         split_at_corners,
     )
     from circlesub.schemes.crossings import self_intersecting
-    from circlesub.schemes.fit import Parameters, Path, Smoothed, smooth_stroke, smooth_strokes
+    from circlesub.schemes.fit import (
+        Parameters,
+        Path,
+        Smoothed,
+        sample_paths,
+        smooth_stroke,
+        smooth_strokes,
+    )
     from circlesub.schemes.simplification import Simplified, simplify
 
 #: Names imported from their module on first use (start-up: a job loads what it uses).
@@ -99,6 +106,7 @@ _LAZY = {
     "Parameters": "fit",
     "Path": "fit",
     "Smoothed": "fit",
+    "sample_paths": "fit",
     "smooth_stroke": "fit",
     "smooth_strokes": "fit",
 }
@@ -158,6 +166,7 @@ __all__ = [
     "refine",
     "refine_polyline",
     "refine_to_tolerance",
+    "sample_paths",
     "scale_pow2",
     "scheme_class",
     "scheme_names",

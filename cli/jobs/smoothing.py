@@ -43,8 +43,7 @@ if TYPE_CHECKING:
 class _Fitted:
     """One document's fits, in document order."""
 
-    paths: list[str]
-    segments: list[Any]  # circlesub.schemes.fit.Path
+    segments: list[Any]  # circlesub.schemes.fit.Path or circlesub.schemes.Arcs
     points: list[np.ndarray]
     closed: list[bool]
     reports: list[str]
@@ -189,7 +188,6 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
     (:func:`_arcs_of`); the promise is measured on the arcs themselves."""
     import numpy as np
 
-    from circlesub.io.smoothdoc import arc_path, path_data
     from circlesub.jobs.refining import resolve_closed
     from circlesub.schemes import Parameters, SchemeError, smooth_strokes
 
@@ -236,7 +234,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
         ) from None
     if refused is not None:
         raise refused
-    paths, fits, points, closed, reports, distances = [], [], [], [], [], []
+    fits, points, closed, reports, distances = [], [], [], [], []
     for poly, pts, tolerance, result, half, shut in zip(
         polys, inputs, tolerances, results, halves, flags, strict=True
     ):
@@ -252,7 +250,6 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
             arcs, deviation, stray = _arcs_of(
                 poly, pts, shut, tolerance, (result, half), document.source
             )
-            paths.append(arc_path(arcs, config.precision))
             fits.append(arcs)
             points.append(_arc_points(arcs))
             closed.append(arcs.closed)
@@ -264,10 +261,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
                 f"of the curve from the stroke {stray:.3g} (tolerance {tolerance:g})"
             )
             continue
-        paths.append(path_data(path.start, path.controls, path.straight, path.closed,
-                               config.precision))  # fmt: skip
         fits.append(path)
-        points.append(_curve_points(path))
         closed.append(path.closed)
         distances.append(float(max(result.deviation, result.stray)))
         reports.append(
@@ -277,23 +271,21 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
             f"largest distance of an input point from the curve {result.deviation:.3g}, "
             f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
         )
-    return _Fitted(paths, fits, points, closed, reports, distances)
+    if path_style != "arcs":
+        points = _curve_points(fits)
+    return _Fitted(fits, points, closed, reports, distances)
 
 
 def _in_px(fitted: _Fitted, config: Config) -> list[str]:
     """The paths' data, in px when ``--units``/``--page`` ask for real units (the same
-    multiplication of every point as :func:`circlesub.io.units.layout` gives the page)."""
-    if config.units is None and config.page is None:
-        return fitted.paths
-    from circlesub.io.smoothdoc import path_data
+    multiplication of every point as :func:`circlesub.io.units.layout` gives the page;
+    by 1, exact, otherwise)."""
+    from circlesub.io.smoothdoc import arc_path, path_data
     from circlesub.io.units import PX_PER_UNIT
-
-    scale = PX_PER_UNIT[config.units or "px"]
-    if scale == 1.0:
-        return fitted.paths
-    from circlesub.io.smoothdoc import arc_path
     from circlesub.schemes import Arcs
 
+    no_units = config.units is None and config.page is None
+    scale = 1.0 if no_units else PX_PER_UNIT[config.units or "px"]
     return [
         arc_path(Arcs(p.vertices * scale, p.bulges, p.closed), config.precision)
         if isinstance(p, Arcs)
@@ -379,17 +371,19 @@ def _count(n: int, what: str) -> str:
     return f"{n:,} {what}" + ("" if n == 1 else "s")
 
 
-def _curve_points(path) -> np.ndarray:
-    """The fitted curve as points for CSV/JSON output and the curvature table:
+def _curve_points(paths) -> list[np.ndarray]:
+    """The fitted curves as points for CSV/JSON output and the curvature table:
     :data:`SAMPLES` per segment (a closed path without the repeat of its start), so that
     a line reads as curvature 0 along it and a corner as a sharp turn, not as the
     circle through a polygon's corners."""
     import numpy as np
 
-    pts = path.sample(SAMPLES)
-    if path.closed and len(pts) > 1 and np.array_equal(pts[0], pts[-1]):
-        pts = pts[:-1]
-    return pts
+    from circlesub.schemes import sample_paths
+
+    return [
+        pts[:-1] if path.closed and len(pts) > 1 and np.array_equal(pts[0], pts[-1]) else pts
+        for path, pts in zip(paths, sample_paths(paths, SAMPLES), strict=True)
+    ]
 
 
 def _refined(document, fitted: _Fitted):

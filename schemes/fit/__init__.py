@@ -4,6 +4,12 @@
 """
 
 from circlesub.schemes.fit.parameters import Parameters
-from circlesub.schemes.fit.stroke import Path, Smoothed, smooth_stroke, smooth_strokes
+from circlesub.schemes.fit.stroke import (
+    Path,
+    Smoothed,
+    sample_paths,
+    smooth_stroke,
+    smooth_strokes,
+)
 
-__all__ = ["Parameters", "Path", "Smoothed", "smooth_stroke", "smooth_strokes"]
+__all__ = ["Parameters", "Path", "Smoothed", "sample_paths", "smooth_stroke", "smooth_strokes"]

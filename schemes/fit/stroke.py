@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,7 +23,7 @@ from circlesub.schemes.fit import circle, driver
 from circlesub.schemes.fit.layout import CORNER, CURVE, LINE, Item, layout
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
-from circlesub.schemes.fit.ragged import FloatArray, dot2
+from circlesub.schemes.fit.ragged import FloatArray, IntArray, dot2
 from circlesub.schemes.numerics import norm, segment_distance, unit
 
 
@@ -51,16 +52,7 @@ class Path:
     def sample(self, count: int = 32) -> FloatArray:
         """Points along the path, ``count`` per segment after the start (a cubic at equal
         parameter steps, a line at equal steps along it)."""
-        if not len(self.controls):
-            return self.start[None].copy()
-        p0 = np.vstack([self.start, self.controls[:-1, 2]])
-        t = np.linspace(0.0, 1.0, count + 1)[1:][None, :, None]
-        s = 1.0 - t
-        c1, c2, p3 = (self.controls[:, i, None] for i in range(3))
-        pts = s * s * s * p0[:, None] + 3 * s * s * t * c1 + 3 * s * t * t * c2 + t * t * t * p3
-        line = s * p0[:, None] + t * p3  # exactly p3 at t = 1
-        pts = np.where(self.straight[:, None, None], line, pts)
-        return np.vstack([self.start, pts.reshape(-1, 2)])
+        return sample_paths([self], count)[0]
 
     def scaled(self, factor: float, shift: FloatArray) -> Path:
         """The path scaled by ``factor`` about the origin, then moved by ``shift``."""
@@ -89,6 +81,31 @@ class Smoothed:
     path: Path
     deviation: float
     stray: float
+
+
+def sample_paths(paths: Sequence[Path], count: int = 32) -> list[FloatArray]:
+    """:meth:`Path.sample` of every path, in one pass over all their segments."""
+    if not paths:
+        return []
+    sizes = np.array([len(p.controls) for p in paths])
+    controls = np.concatenate([p.controls for p in paths]).reshape(-1, 3, 2)
+    straight = np.concatenate([p.straight for p in paths]).astype(bool)
+    starts = np.array([p.start for p in paths], dtype=np.float64).reshape(-1, 2)
+    p0 = np.empty((len(controls), 2))
+    if len(controls):
+        p0[1:] = controls[:-1, 2]
+    first = np.cumsum(sizes) - sizes
+    p0[first[sizes > 0]] = starts[sizes > 0]
+    t = np.linspace(0.0, 1.0, count + 1)[1:][None, :, None]
+    s = 1.0 - t
+    c1, c2, p3 = (controls[:, i, None] for i in range(3))
+    pts = s * s * s * p0[:, None] + 3 * s * s * t * c1 + 3 * s * t * t * c2 + t * t * t * p3
+    line = s * p0[:, None] + t * p3  # exactly p3 at t = 1
+    pts = np.where(straight[:, None, None], line, pts).reshape(-1, 2)
+    cut = np.cumsum(sizes * count)[:-1]
+    return [
+        np.vstack([start, part]) for start, part in zip(starts, np.split(pts, cut), strict=True)
+    ]
 
 
 #: The tuning that :func:`smooth_strokes` uses unless told otherwise.
@@ -172,27 +189,32 @@ def smooth_strokes(
         # (a line between its ends keeps it), and a larger one may not be finite.
         with np.errstate(over="ignore"):
             t = np.minimum(np.ldexp(tol[work], -np.array(power)), 4.0)
-        fitted = _smooth(scaled, [shut[k] for k in work], t, params)
-        for k, res, centre, e in zip(work, fitted, shift, power, strict=True):
-            path = res.path
-            with np.errstate(over="ignore"):  # checked below
-                moved = Path(
-                    np.ldexp(path.start, e) + centre,
-                    np.ldexp(path.controls, e) + centre,
-                    path.straight,
-                    path.closed,
-                    path.corner,
-                )
-                result = Smoothed(
-                    moved, float(np.ldexp(res.deviation, e)), float(np.ldexp(res.stray, e))
-                )
-            if not (np.isfinite(moved.controls).all() and np.isfinite(moved.start).all()):
-                raise SchemeError(
-                    "coordinates too large: the fitted curve's control points pass the "
-                    "largest float",
-                    polyline=k,
-                )
-            out[k] = result
+        b = _smooth(scaled, [shut[k] for k in work], t, params)
+        e, centre = np.array(power), np.array(shift)
+        owner = np.repeat(np.arange(len(work)), b.sizes)
+        with np.errstate(over="ignore"):  # checked below
+            start = np.ldexp(b.start, e[:, None]) + centre
+            controls = np.ldexp(b.controls, e[owner, None, None]) + centre[owner, None]
+            deviation, stray = np.ldexp(b.deviation, e), np.ldexp(b.stray, e)
+        bad = ~np.isfinite(start).all(axis=1)
+        bad[owner[~np.isfinite(controls).all(axis=(1, 2))]] = True
+        if bad.any():
+            raise SchemeError(
+                "coordinates too large: the fitted curve's control points pass the largest float",
+                polyline=work[int(np.argmax(bad))],
+            )
+        cut = np.cumsum(b.sizes)[:-1]
+        parts = zip(
+            start,
+            np.split(controls, cut),
+            np.split(b.straight, cut),
+            np.split(b.corner, cut),
+            deviation.tolist(),
+            stray.tolist(),
+            strict=True,
+        )
+        for k, (p0, ctl, line, sharp, d, s) in zip(work, parts, strict=True):
+            out[k] = Smoothed(Path(p0, ctl, line, shut[k], sharp), d, s)
     return out  # type: ignore[return-value]
 
 
@@ -270,7 +292,7 @@ _Result = tuple[list[FloatArray], float, float, NDArray[np.bool_]]
 
 def _smooth(
     strokes: list[FloatArray], closed: list[bool], tol: FloatArray, params: Parameters
-) -> list[Smoothed]:
+) -> _Batch:
     sigma = Strokes(strokes, closed).jitter()
     sequences = layout(strokes, closed, tol, sigma, params)
     curves = [
@@ -313,7 +335,8 @@ def _smooth(
             seq[(c.item - 1) % len(seq)].end = ctl[0][0].copy()
         if c.end[0] == driver.LINE:
             seq[(c.item + 1) % len(seq)].start = ctl[3][-1].copy()
-    return [_assemble(seq, k, closed[k], tol[k], fitted) for k, seq in enumerate(sequences)]
+    parts = [_assemble(seq, k, closed[k], fitted) for k, seq in enumerate(sequences)]
+    return _tidy(parts, FLAT * tol)
 
 
 def _curves(
@@ -487,10 +510,37 @@ def _cut_place(point: FloatArray, regression: FloatArray, reach: float) -> Float
     return regression.copy() if float(dot2(d, d)) <= reach * reach else point.copy()
 
 
+class _Parts(NamedTuple):
+    """One stroke's segments as its items give them, before :func:`_tidy`: the start,
+    per segment its inner controls and end (K, 3, 2), lines and corners, and the
+    stroke's deviation and stray."""
+
+    start: FloatArray
+    controls: FloatArray
+    straight: NDArray[np.bool_]
+    corner: NDArray[np.bool_]
+    deviation: float
+    stray: float
+
+
+class _Batch(NamedTuple):
+    """Every stroke's path, concatenated: each stroke's start (m, 2), the segments'
+    controls (N, 3, 2), lines and corners, how many segments each stroke has (``sizes``), and each
+    stroke's deviation and stray."""
+
+    start: FloatArray
+    controls: FloatArray
+    straight: NDArray[np.bool_]
+    corner: NDArray[np.bool_]
+    sizes: IntArray
+    deviation: FloatArray
+    stray: FloatArray
+
+
 def _assemble(
-    seq: list[Item], k: int, closed: bool, tol: float, fitted: dict[tuple[int, int], _Result]
-) -> Smoothed:
-    """Stroke ``k``'s path from its items, and how close it keeps to the stroke."""
+    seq: list[Item], k: int, closed: bool, fitted: dict[tuple[int, int], _Result]
+) -> _Parts:
+    """Stroke ``k``'s segments from its items, and how close they keep to the stroke."""
     ends: list[FloatArray] = []  # per segment: c1, c2, end
     straight: list[bool] = []
     corner: list[bool] = []
@@ -524,49 +574,65 @@ def _assemble(
             deviation, stray = max(deviation, worst), max(stray, off)
         at_corner = False
     assert start is not None  # a stroke has an item
-    begin = np.asarray(start, dtype=np.float64)
-    controls, line, sharp, moved = _tidy(
-        begin,
+    return _Parts(
+        np.asarray(start, dtype=np.float64),
         np.array(ends, dtype=np.float64).reshape(-1, 3, 2),
         np.array(straight, dtype=bool),
         np.array(corner, dtype=bool),
-        FLAT * float(tol),
+        deviation,
+        stray,
     )
-    return Smoothed(Path(begin, controls, line, closed, sharp), deviation + moved, stray)
 
 
-def _tidy(
-    start: FloatArray,
-    controls: FloatArray,
-    straight: NDArray[np.bool_],
-    corner: NDArray[np.bool_],
-    flat: float,
-) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_], float]:
-    """Segments of no length dropped (a corner at one moves to the next), and cubics
-    whose inner control points lie within ``flat`` of their chord written as lines
-    (the line is within as much of the cubic: returned too)."""
-    p0 = np.vstack([start, controls[:-1, 2]])
-    gap = controls - p0[:, None]
+def _tidy(parts: list[_Parts], flat: FloatArray) -> _Batch:
+    """Every stroke's segments of no length dropped (a corner at one moves to the next
+    of its stroke; a stroke keeps its last), and cubics whose inner control points lie
+    within ``flat`` (per stroke) of their chord written as lines (the line is within as
+    much of the cubic: added to the deviation). All strokes at once: per stroke, this
+    was a third of the fit of many small paths."""
+    m = len(parts)
+    start = np.array([p.start for p in parts], dtype=np.float64).reshape(m, 2)
+    controls = np.concatenate([p.controls for p in parts])
+    straight = np.concatenate([p.straight for p in parts])
+    corner = np.concatenate([p.corner for p in parts])
+    owner = np.repeat(np.arange(m), [len(p.controls) for p in parts])
+    n = len(owner)
+
+    def begins(controls: FloatArray, owner: IntArray) -> FloatArray:
+        """Where each segment starts: its stroke's start, or the end before it."""
+        p0 = np.empty((len(owner), 2))
+        p0[1:] = controls[:-1, 2]
+        first = np.flatnonzero(np.append(True, owner[1:] != owner[:-1]))
+        p0[first] = start[owner[first]]
+        return p0
+
+    gap = controls - begins(controls, owner)[:, None]
     reach = np.sqrt((gap * gap).sum(axis=2)).max(axis=1)
-    empty = reach <= flat
-    if empty.all():
-        empty[-1] = False
-    if empty.any():
-        corner = corner.copy()
-        for k in np.flatnonzero(empty & corner):  # few
-            later = np.flatnonzero(~empty[k:])
-            if len(later):
-                corner[k + later[0]] = True
-        keep = ~empty
-        controls, straight, corner = controls[keep], straight[keep], corner[keep]
-        p0 = np.vstack([start, controls[:-1, 2]])
+    empty = reach <= flat[owner]
+    last = np.flatnonzero(np.append(owner[1:] != owner[:-1], True))
+    empty[last[np.bincount(owner, weights=~empty, minlength=m) == 0]] = False
+    index = np.arange(n)
+    later = np.minimum.accumulate(np.where(empty, n, index)[::-1])[::-1]
+    moving = np.flatnonzero(empty & corner)
+    to = later[moving]
+    inside = to < n
+    to, moving = to[inside], moving[inside]
+    corner = corner.copy()
+    corner[to[owner[to] == owner[moving]]] = True
+    moved = np.zeros(m)
+    np.maximum.at(moved, owner[empty], reach[empty])
+    keep = ~empty
+    controls, straight, corner, owner = controls[keep], straight[keep], corner[keep], owner[keep]
+    p0 = begins(controls, owner)
     c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
     off = np.maximum(segment_distance(c1, p0, p3), segment_distance(c2, p0, p3))
-    flattened = ~straight & (off <= flat)
+    flattened = ~straight & (off <= flat[owner])
     controls = np.where((straight | flattened)[:, None, None], p3[:, None], controls)
-    moved = max(float(off[flattened].max()) if flattened.any() else 0.0,
-                float(reach[empty].max()) if empty.any() else 0.0)  # fmt: skip
-    return controls, straight | flattened, corner, moved
+    np.maximum.at(moved, owner[flattened], off[flattened])
+    deviation = np.array([p.deviation for p in parts], dtype=np.float64)
+    stray = np.array([p.stray for p in parts], dtype=np.float64)
+    sizes = np.bincount(owner, minlength=m)
+    return _Batch(start, controls, straight | flattened, corner, sizes, deviation + moved, stray)
 
 
 def _line_deviation(
