@@ -319,7 +319,7 @@ class Fitter:
             ok = (f.worst <= limit) & (f.stray <= limit) & (~f.backward | (rough > 1.0))
             ok |= state.last - state.first + 1 < 2 * least
             state = state._replace(a=norm(f.p1 - state.p0), b=norm(state.p3 - f.p2))
-            done.append(state.take(ok))
+            done.append((state.take(ok), f.u[ok[f.runs.owner]]))
             bad = np.flatnonzero(~ok)
             if not len(bad):
                 break
@@ -332,18 +332,9 @@ class Fitter:
             left = sb._replace(last=k, p3=pts[k], t1=tan[k], fix1=no, slide1=nan)
             right = sb._replace(first=k + 1, p0=pts[k], t0=tan[k], fix0=no, slide0=nan, s0=s[k])
             state = State.cat([left, right])
-        state = State.cat(done).sorted()
-        seg = cubic.Segments(state.first, state.last, state.p0, state.p3, state.t0, state.t1)
-        fit = cubic.fit(
-            self.line,
-            seg,
-            params.arm_min,
-            params.arm_max,
-            self._aim(state),
-            state.s0,
-            state.slides(),
-        )
-        return state, fit.u
+        # A segment's fit depends on its own points only: its parameters are the ones
+        # of the round that kept it.
+        return self._gather(done)
 
     # ------------------------------------------------------------ least squares
 
@@ -624,29 +615,31 @@ class Fitter:
         )  # fmt: skip
         fixed, fu = self.schneider(spans)
         state, u = self._gather([(state.take(~redo), u[~redo[state.runs().owner]]), (fixed, fu)])
-        _, valid = self.measure(state, u)
+        # The segments kept were valid, and a segment's measure is its own: only the new
+        # ones are measured again.
+        _, valid = self.measure(fixed, fu)
         if valid.all():
             return state, u
-        bad = self._chains_of(state.chain[~valid])
+        bad = self._chains_of(fixed.chain[~valid])
         start = self.initial()
         again, au = self.schneider(start.take(bad[start.chain]))
-        state, u = self._replace_chains(state, u, again, au, bad)
         # A segment that still strays (jitter wider than the tolerance, tangents across
         # the edge it spans) has one point, at its end, both ends on the stroke: it
         # becomes that edge, straight (and its joins corners).
-        _, valid = self.measure(state, u)
-        chord = state.p3 - state.p0
+        _, valid = self.measure(again, au)
+        chord = again.p3 - again.p0
         length = norm(chord)
         direction = np.divide(
-            chord, length[:, None], out=state.t0.copy(), where=length[:, None] > 0
+            chord, length[:, None], out=again.t0.copy(), where=length[:, None] > 0
         )
         straight = ~valid
-        return state._replace(
-            t0=np.where(straight[:, None], direction, state.t0),
-            t1=np.where(straight[:, None], direction, state.t1),
-            a=np.where(straight, length / 3, state.a),
-            b=np.where(straight, length / 3, state.b),
-        ), u
+        again = again._replace(
+            t0=np.where(straight[:, None], direction, again.t0),
+            t1=np.where(straight[:, None], direction, again.t1),
+            a=np.where(straight, length / 3, again.a),
+            b=np.where(straight, length / 3, again.b),
+        )
+        return self._replace_chains(state, u, again, au, bad)
 
 
 #: Gauss-Newton steps of each holding round.
