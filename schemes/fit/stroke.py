@@ -159,44 +159,37 @@ def smooth_strokes(
     if len(shut) != m or tol.ndim > 1 or tol.size not in (1, m):
         raise SchemeError(f"{m} strokes need one tolerance and closed flag, or one each")
     tol = np.broadcast_to(tol, (m,))
-    # Each stroke moved and scaled (by a power of two: exactly) to within [-1, 1].
+    points, moved, centre, exponent = _prepared(strokes, tol, shut)
     out: list[Smoothed | None] = [None] * m
-    work, scaled, shift, power = [], [], [], []
-    for k in range(m):
-        p = _gated(strokes[k], float(tol[k]), shut[k], k)
-        if len(p) <= 2:
-            end = p[-1]
-            out[k] = Smoothed(
-                Path(
-                    p[0].copy(),
-                    np.array([[end, end, end]]),
-                    np.array([True]),
-                    shut[k] and len(p) == 2,
-                    np.array([False]),
-                ),
-                0.0,
-                0.0,
-            )
-            continue
-        centre = p.min(axis=0) / 2 + p.max(axis=0) / 2  # no overflow at the float range's end
-        exponent = int(np.frexp(float(np.abs(p - centre).max()))[1])
-        work.append(k)
-        scaled.append(np.ldexp(p - centre, -exponent))
-        shift.append(centre)
-        power.append(exponent)
+    for k in np.flatnonzero(np.array([len(p) for p in points]) <= 2).tolist():
+        p = points[k]
+        end = p[-1]
+        out[k] = Smoothed(
+            Path(
+                p[0].copy(),
+                np.array([[end, end, end]]),
+                np.array([True]),
+                shut[k] and len(p) == 2,
+                np.array([False]),
+            ),
+            0.0,
+            0.0,
+        )
+    work = [k for k in range(m) if out[k] is None]
+    scaled = [moved[k] for k in work]
+    shift, power = centre[work], exponent[work]
     if work:
         # Scaled, a stroke lies in [-1, 1]^2: a tolerance beyond 4 promises nothing more
         # (a line between its ends keeps it), and a larger one may not be finite.
         with np.errstate(over="ignore"):
-            t = np.minimum(np.ldexp(tol[work], -np.array(power)), 4.0)
+            t = np.minimum(np.ldexp(tol[work], -power), 4.0)
         b = _smooth(scaled, [shut[k] for k in work], t, params)
-        e, centre = np.array(power), np.array(shift)
         owner = np.repeat(np.arange(len(work)), b.sizes)
         with np.errstate(over="ignore"):  # checked below
-            start = np.ldexp(b.start, e[:, None]) + centre
-            controls = np.ldexp(b.controls, e[owner, None, None]) + centre[owner, None]
-            deviation, stray = np.ldexp(b.deviation, e), np.ldexp(b.stray, e)
-        bad = ~np.isfinite(start).all(axis=1)
+            start = np.ldexp(b.start, power[:, None]) + shift
+            controls = np.ldexp(b.controls, power[owner, None, None]) + shift[owner, None]
+            deviation, stray = np.ldexp(b.deviation, power), np.ldexp(b.stray, power)
+        bad = np.array(~np.isfinite(start).all(axis=1), dtype=bool)
         bad[owner[~np.isfinite(controls).all(axis=(1, 2))]] = True
         if bad.any():
             raise SchemeError(
@@ -238,33 +231,84 @@ def smooth_stroke(
     return smooth_strokes([points], tolerance, [closed], params)[0]
 
 
-def _gated(raw: ArrayLike, tol: float, closed: bool, k: int) -> FloatArray:
-    """Stroke ``k`` as float points, repeats dropped (and a closed one's closing point),
-    or a SchemeError naming it."""
+def _prepared(
+    strokes: Sequence[ArrayLike], tol: FloatArray, closed: list[bool]
+) -> tuple[list[FloatArray], list[FloatArray], FloatArray, IntArray]:
+    """Every stroke as float points, repeats dropped (and a closed one's closing point);
+    the same moved by the centre of its box and scaled by a power of two (exactly) to
+    within [-1, 1]; and per stroke that centre and power. All strokes at once: one
+    stroke at a time, this was a sixth of the fit of many small ones.
+
+    Raises a SchemeError naming the first stroke that is not an (n, 2) array, has no
+    points or a coordinate that is not finite, or whose tolerance is not a positive
+    number or lies below the rounding of its coordinates."""
+    arrays: list[FloatArray] = []
+    for raw in strokes:
+        p = np.asarray(raw, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 2 or not len(p):
+            break  # refused below, after the strokes before it
+        arrays.append(p)
+    m = len(arrays)
+    if not m:
+        if strokes:
+            raise _refusal(0, strokes[0], 0.0, [], 0.0)
+        return [], [], np.zeros((0, 2)), np.zeros(0, dtype=np.intp)
+    sizes = np.array([len(p) for p in arrays], dtype=np.intp)
+    pts = np.concatenate(arrays)
+    owner = np.repeat(np.arange(m), sizes)
+    first = np.cumsum(sizes) - sizes
+    keep = np.ones(len(pts), dtype=bool)
+    keep[1:] = (pts[1:] != pts[:-1]).any(axis=1)
+    keep[first] = True
+    kept = np.bincount(owner[keep], minlength=m)
+    at = np.flatnonzero(keep)
+    head, tail = at[np.cumsum(kept) - kept], at[np.cumsum(kept) - 1]
+    shut = np.array(closed[:m], dtype=bool) & (kept > 1)
+    shut &= (pts[tail] == pts[head]).all(axis=1)
+    keep[tail[shut]] = False
+    q, owner = pts[keep], owner[keep]
+    start = np.cumsum(kept - shut) - (kept - shut)
+    with np.errstate(invalid="ignore", over="ignore"):
+        low, high = np.minimum.reduceat(q, start), np.maximum.reduceat(q, start)
+        centre = low / 2 + high / 2  # no overflow at the float range's end
+        extent = np.maximum.reduceat(np.abs(q - centre[owner]).max(axis=1), start)
+        t = tol[:m]
+        refused = [
+            np.bincount(owner, ~np.isfinite(q).all(axis=1), minlength=m) > 0,
+            ~(np.isfinite(t) & (t > 0)),
+            t < TOLERANCE_FLOOR * extent,
+        ]
+    bad = np.logical_or.reduce(refused)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise _refusal(k, strokes[k], float(tol[k]), [r[k] for r in refused], float(extent[k]))
+    if m < len(strokes):
+        raise _refusal(m, strokes[m], 0.0, [], 0.0)
+    exponent = np.frexp(extent)[1].astype(np.intp)
+    scaled = np.ldexp(q - centre[owner], -exponent[owner, None])
+    return np.split(q, start[1:]), np.split(scaled, start[1:]), centre, exponent
+
+
+def _refusal(
+    k: int, raw: ArrayLike, tol: float, refused: list[bool], extent: float
+) -> SchemeError:
+    """Why :func:`_prepared` refuses stroke ``k`` (``refused``: its three later checks)."""
     p = np.asarray(raw, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2:
-        raise SchemeError("a stroke is an (n, 2) array of points", k)
+        return SchemeError("a stroke is an (n, 2) array of points", k)
     if not len(p):
-        raise SchemeError("has no points", k, predicate=True)
-    if not np.isfinite(p).all():
-        raise SchemeError(
+        return SchemeError("has no points", k, predicate=True)
+    if refused[0]:
+        return SchemeError(
             "has a coordinate that is not finite", k, rule=SchemeError.NOT_FINITE, predicate=True
         )
-    if not (np.isfinite(tol) and tol > 0):
-        raise SchemeError(f"tolerance must be a number > 0, not {tol:g}", k)
-    keep = np.ones(len(p), dtype=bool)
-    keep[1:] = (p[1:] != p[:-1]).any(axis=1)
-    p = p[keep]
-    if closed and len(p) > 1 and (p[-1] == p[0]).all():
-        p = p[:-1]
-    extent = float(np.abs(p - (p.min(axis=0) / 2 + p.max(axis=0) / 2)).max())
-    if tol < TOLERANCE_FLOOR * extent:
-        raise SchemeError(
-            f"tolerance {tol:g} is below the rounding of its coordinates "
-            f"(at least {TOLERANCE_FLOOR * extent:.3g} for this stroke)",
-            k,
-        )
-    return p
+    if refused[1]:
+        return SchemeError(f"tolerance must be a number > 0, not {tol:g}", k)
+    return SchemeError(
+        f"tolerance {tol:g} is below the rounding of its coordinates "
+        f"(at least {TOLERANCE_FLOOR * extent:.3g} for this stroke)",
+        k,
+    )
 
 
 # ---------------------------------------------------------------- the fit, scaled
