@@ -231,6 +231,10 @@ def _along_lines(
     ring = np.vstack([points, points[:1]]) if closed else points
     flags = np.append(lines, True) if closed else lines
     edges = np.diff(ring, axis=0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        squared = edges[:, 0] * edges[:, 0] + edges[:, 1] * edges[:, 1]
+    if squared.max(initial=0.0) < longer_than * longer_than * (1.0 - 1e-9):
+        return None  # no edge as long (a margin far beyond hypot's rounding): most strokes
     length = numerics.hypot(*edges.T)
     count = np.where(flags & (length >= longer_than), np.ceil(length / spacing), 1)
     count = np.maximum(count, 1).astype(np.intp)
