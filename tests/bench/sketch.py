@@ -18,8 +18,10 @@ shapely; of an open stroke, the true curve between the places of its first and l
 samples: what lies beyond them was never drawn, and no method can know it), the
 largest distance of an input point (the promise).
 
-Then :func:`speed` (issue 22's CPU times beside Paper.js's) and :func:`inflections`
-(curvature sign changes beside Paper.js's).
+Then :func:`speed` (issue 22's CPU times beside Paper.js's), :func:`drawings` (many
+strokes in one call), :func:`inflections` (curvature sign changes beside Paper.js's) and
+:func:`many` (the command on files of thousands of small strokes; ``BENCH_BASELINE`` sets
+an older build beside it).
 """
 
 from __future__ import annotations
@@ -422,8 +424,69 @@ def drawings() -> None:
               flush=True)  # fmt: skip
 
 
+def _many_svg(path: Path, kind: str, count: int, rng: np.random.Generator) -> int:
+    """An SVG of ``count`` polylines of issue 22's many-strokes cases; its points."""
+    points = 0
+    with open(path, "w") as f:
+        f.write('<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 2000 2000">\n')
+        for _ in range(count):
+            cx, cy = rng.uniform(0, 2000, 2)
+            if kind == "arc":  # a small noisy arc: 12 points, radius 3-20, 0.5-2 radians
+                t, r = np.linspace(0, rng.uniform(0.5, 2), 12), rng.uniform(3, 20)
+                pts = np.c_[cx + r * np.cos(t), cy + r * np.sin(t)] + rng.normal(0, 0.1, (12, 2))
+            elif kind == "wave":  # 40 points along 30 units of a sine
+                x = np.linspace(0, 30, 40)
+                pts = np.c_[cx + x, cy + 3 * np.sin(x / 5)] + rng.normal(0, 0.1, (40, 2))
+            else:  # 3 points of a random walk
+                pts = np.c_[cx, cy] + np.cumsum(rng.normal(0, 2, (3, 2)), axis=0)
+            text = " ".join(f"{x:.2f},{y:.2f}" for x, y in pts)
+            f.write(f'<polyline fill="none" stroke="black" points="{text}"/>\n')
+            points += len(pts)
+        f.write("</svg>\n")
+    return points
+
+
+def _cpu_of(argv: list[str], cwd: Path) -> float:
+    """User + system CPU seconds of one command (its exit code must be 0)."""
+    proc = subprocess.Popen(argv, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(proc.pid, 0)
+    if os.waitstatus_to_exitcode(status) != 0:
+        raise RuntimeError(f"{' '.join(argv)} exited {os.waitstatus_to_exitcode(status)}")
+    return usage.ru_utime + usage.ru_stime
+
+
+def many() -> None:
+    """Issue 22's many-strokes cases, ``circlesub smooth file.svg --tolerance 0.5`` as a
+    user runs it (read, fit, write), CPU of the whole command; its target is 10 s each.
+    With ``BENCH_BASELINE=/path/to/old/circlesub``, that build runs each case in the same
+    turn (old, then new, twice) and the ratio of the medians is printed."""
+    import tempfile
+
+    new = str(Path(sys.executable).parent / "circlesub")
+    old = os.environ.get("BENCH_BASELINE")
+    rng = np.random.default_rng(25)
+    print("\n| many strokes, T 0.5 | CPU | " + ("baseline CPU | ratio |" if old else ""))
+    print("|---|---|" + ("---|---|" if old else ""))
+    with tempfile.TemporaryDirectory() as tmp:
+        cwd = Path(tmp)
+        for kind, count in (("arc", 50_000), ("walk", 20_000), ("wave", 5_000)):
+            points = _many_svg(cwd / "in.svg", kind, count, rng)
+            argv = ["smooth", "in.svg", "--tolerance", "0.5", "-o", "out.svg"]
+            ours, theirs = [], []
+            for _ in range(2):
+                if old:
+                    theirs.append(_cpu_of([old, *argv], cwd))
+                ours.append(_cpu_of([new, *argv], cwd))
+            what = {"arc": "small arcs", "walk": "3-point strokes", "wave": "40-point waves"}[kind]
+            row = f"| {count:,} {what} ({points:,} points) | {np.median(ours):.1f} s |"
+            if old:
+                row += f" {np.median(theirs):.1f} s | {np.median(ours) / np.median(theirs):.2f} |"
+            print(row, flush=True)
+
+
 if __name__ == "__main__":
     main()
     speed()
     drawings()
     inflections()
+    many()
