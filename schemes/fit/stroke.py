@@ -554,23 +554,10 @@ def _cut_place(point: FloatArray, regression: FloatArray, reach: float) -> Float
     return regression.copy() if float(dot2(d, d)) <= reach * reach else point.copy()
 
 
-class _Parts(NamedTuple):
-    """One stroke's segments as its items give them, before :func:`_tidy`: the start,
-    per segment its inner controls and end (K, 3, 2), lines and corners, and the
-    stroke's deviation and stray."""
-
-    start: FloatArray
-    controls: FloatArray
-    straight: NDArray[np.bool_]
-    corner: NDArray[np.bool_]
-    deviation: float
-    stray: float
-
-
 class _Batch(NamedTuple):
-    """Every stroke's path, concatenated: each stroke's start (m, 2), the segments'
-    controls (N, 3, 2), lines and corners, how many segments each stroke has (``sizes``), and each
-    stroke's deviation and stray."""
+    """Strokes' paths, concatenated: each stroke's start (m, 2), the segments' inner
+    controls and ends (N, 3, 2), lines and corners, how many segments each stroke has,
+    and each stroke's deviation and stray."""
 
     start: FloatArray
     controls: FloatArray
@@ -583,8 +570,9 @@ class _Batch(NamedTuple):
 
 def _assemble(
     seq: list[Item], k: int, closed: bool, fitted: dict[tuple[int, int], _Result]
-) -> _Parts:
-    """Stroke ``k``'s segments from its items, and how close they keep to the stroke."""
+) -> _Batch:
+    """Stroke ``k``'s segments from its items, and how close they keep to the stroke
+    (before :func:`_tidy`)."""
     ends: list[FloatArray] = []  # per segment: c1, c2, end
     straight: list[bool] = []
     corner: list[bool] = []
@@ -618,28 +606,28 @@ def _assemble(
             deviation, stray = max(deviation, worst), max(stray, off)
         at_corner = False
     assert start is not None  # a stroke has an item
-    return _Parts(
-        np.asarray(start, dtype=np.float64),
+    return _Batch(
+        np.asarray(start, dtype=np.float64).reshape(1, 2),
         np.array(ends, dtype=np.float64).reshape(-1, 3, 2),
         np.array(straight, dtype=bool),
         np.array(corner, dtype=bool),
-        deviation,
-        stray,
+        np.array([len(ends)]),
+        np.array([deviation]),
+        np.array([stray]),
     )
 
 
-def _tidy(parts: list[_Parts], flat: FloatArray) -> _Batch:
+def _tidy(parts: list[_Batch], flat: FloatArray) -> _Batch:
     """Every stroke's segments of no length dropped (a corner at one moves to the next
-    of its stroke; a stroke keeps its last), and cubics whose inner control points lie
+    of its stroke; a stroke keeps its last one), and cubics whose inner control points lie
     within ``flat`` (per stroke) of their chord written as lines (the line is within as
     much of the cubic: added to the deviation). All strokes at once: per stroke, this
     was a third of the fit of many small paths."""
     m = len(parts)
-    start = np.array([p.start for p in parts], dtype=np.float64).reshape(m, 2)
-    controls = np.concatenate([p.controls for p in parts])
-    straight = np.concatenate([p.straight for p in parts])
-    corner = np.concatenate([p.corner for p in parts])
-    owner = np.repeat(np.arange(m), [len(p.controls) for p in parts])
+    start, controls, straight, corner, sizes, deviation, stray = (
+        np.concatenate(x) for x in zip(*parts, strict=True)
+    )
+    owner = np.repeat(np.arange(m), sizes)
     n = len(owner)
 
     def begins(controls: FloatArray, owner: IntArray) -> FloatArray:
@@ -661,8 +649,7 @@ def _tidy(parts: list[_Parts], flat: FloatArray) -> _Batch:
     to = later[moving]
     inside = to < n
     to, moving = to[inside], moving[inside]
-    corner = corner.copy()
-    corner[to[owner[to] == owner[moving]]] = True
+    corner[to[owner[to] == owner[moving]]] = True  # a fresh array: concatenated
     moved = np.zeros(m)
     np.maximum.at(moved, owner[empty], reach[empty])
     keep = ~empty
@@ -673,8 +660,6 @@ def _tidy(parts: list[_Parts], flat: FloatArray) -> _Batch:
     flattened = ~straight & (off <= flat[owner])
     controls = np.where((straight | flattened)[:, None, None], p3[:, None], controls)
     np.maximum.at(moved, owner[flattened], off[flattened])
-    deviation = np.array([p.deviation for p in parts], dtype=np.float64)
-    stray = np.array([p.stray for p in parts], dtype=np.float64)
     sizes = np.bincount(owner, minlength=m)
     return _Batch(start, controls, straight | flattened, corner, sizes, deviation + moved, stray)
 
