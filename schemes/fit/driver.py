@@ -639,6 +639,18 @@ class Fitter:
             a=np.where(straight, length / 3, again.a),
             b=np.where(straight, length / 3, again.b),
         )
+        # Its points' parameters are their feet on it (arms of a third of the chord
+        # make the cubic the chord at uniform speed), not the curved fit's: measured at
+        # those, a point on the edge read as far as the edge is long.
+        r = again.runs()
+        on = straight[r.owner]
+        o = r.owner[on]
+        offset = self.st.points[r.index[on]] - again.p0[o]
+        square = dot2(chord[o], chord[o])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            foot = np.clip(np.where(square > 0, dot2(offset, chord[o]) / square, 0.0), 0.0, 1.0)
+        au = au.copy()
+        au[on] = foot
         return self._replace_chains(state, u, again, au, bad)
 
 

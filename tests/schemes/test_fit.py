@@ -129,6 +129,27 @@ def test_the_promise_holds_both_ways(case) -> None:
     check_promise(pts, closed, smooth_stroke(pts, tol, closed), tol)
 
 
+# Walks on a pixel grid that double back along their own edges, as traced pixel art
+# does (an Inkscape tutorial's trace was refused: input point 0.56 from the curve at
+# T 0.3). The last resort makes such an edge straight; its points were still measured
+# at their parameters on the curved fit it replaced, so a point on the edge read as
+# far from it as the edge is long (0.53 and 0.374 here before the fix).
+DOUBLING_BACK = [
+    [[0.187, 0.187], [0.374, 0.374], [0.464, 0.374], [0.464, -0.186], [0.277, -0.186],
+     [0.367, -0.096], [0.367, -0.283], [0.18, -0.47], [0.554, -0.47], [0.18, -0.47],
+     [0.18, -0.283], [0.18, -0.47], [-0.194, -0.47], [0.18, -0.844], [0.18, -0.47]],
+    [[0.0, 0.56], [0.374, 0.56], [0.284, 0.65], [0.284, 0.74], [0.844, 0.74],
+     [0.844, 1.114], [0.47, 0.74], [0.47, 0.927], [0.47, 0.553], [0.47, 0.927],
+     [-0.09, 0.367], [0.097, 0.18], [0.097, 0.09]],
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("walk", range(len(DOUBLING_BACK)))
+def test_an_edge_made_straight_measures_its_points_on_it(walk: int) -> None:
+    pts = np.array(DOUBLING_BACK[walk])
+    check_promise(pts, False, smooth_stroke(pts, 0.3), 0.3)
+
+
 @pytest.mark.parametrize("uneven", [False, True])
 @pytest.mark.parametrize("seed", sweep([0, 1, 2]))
 def test_the_issue_strokes_keep_the_promise(uneven: bool, seed: int) -> None:
