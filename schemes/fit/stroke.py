@@ -91,11 +91,7 @@ def sample_paths(paths: Sequence[Path], count: int = 32) -> list[FloatArray]:
     controls = np.concatenate([p.controls for p in paths]).reshape(-1, 3, 2)
     straight = np.concatenate([p.straight for p in paths]).astype(bool)
     starts = np.array([p.start for p in paths], dtype=np.float64).reshape(-1, 2)
-    p0 = np.empty((len(controls), 2))
-    if len(controls):
-        p0[1:] = controls[:-1, 2]
-    first = np.cumsum(sizes) - sizes
-    p0[first[sizes > 0]] = starts[sizes > 0]
+    p0 = _segment_starts(starts, controls, np.repeat(np.arange(len(paths)), sizes))
     t = np.linspace(0.0, 1.0, count + 1)[1:][None, :, None]
     s = 1.0 - t
     c1, c2, p3 = (controls[:, i, None] for i in range(3))
@@ -106,6 +102,17 @@ def sample_paths(paths: Sequence[Path], count: int = 32) -> list[FloatArray]:
     return [
         np.vstack([start, part]) for start, part in zip(starts, np.split(pts, cut), strict=True)
     ]
+
+
+def _segment_starts(start: FloatArray, controls: FloatArray, owner: IntArray) -> FloatArray:
+    """Where each segment of concatenated paths (``owner``: its path, in order) begins:
+    its path's ``start``, or the end of the segment before it."""
+    p0 = np.empty((len(owner), 2))
+    if len(owner):
+        p0[1:] = controls[:-1, 2]
+        first = np.flatnonzero(np.append(True, owner[1:] != owner[:-1]))
+        p0[first] = start[owner[first]]
+    return p0
 
 
 #: The tuning that :func:`smooth_strokes` uses unless told otherwise.
@@ -629,16 +636,7 @@ def _tidy(parts: list[_Batch], flat: FloatArray) -> _Batch:
     )
     owner = np.repeat(np.arange(m), sizes)
     n = len(owner)
-
-    def begins(controls: FloatArray, owner: IntArray) -> FloatArray:
-        """Where each segment starts: its stroke's start, or the end before it."""
-        p0 = np.empty((len(owner), 2))
-        p0[1:] = controls[:-1, 2]
-        first = np.flatnonzero(np.append(True, owner[1:] != owner[:-1]))
-        p0[first] = start[owner[first]]
-        return p0
-
-    gap = controls - begins(controls, owner)[:, None]
+    gap = controls - _segment_starts(start, controls, owner)[:, None]
     reach = np.sqrt((gap * gap).sum(axis=2)).max(axis=1)
     empty = reach <= flat[owner]
     last = np.flatnonzero(np.append(owner[1:] != owner[:-1], True))
@@ -654,7 +652,7 @@ def _tidy(parts: list[_Batch], flat: FloatArray) -> _Batch:
     np.maximum.at(moved, owner[empty], reach[empty])
     keep = ~empty
     controls, straight, corner, owner = controls[keep], straight[keep], corner[keep], owner[keep]
-    p0 = begins(controls, owner)
+    p0 = _segment_starts(start, controls, owner)
     c1, c2, p3 = controls[:, 0], controls[:, 1], controls[:, 2]
     off = np.maximum(segment_distance(c1, p0, p3), segment_distance(c2, p0, p3))
     flattened = ~straight & (off <= flat[owner])
