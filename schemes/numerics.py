@@ -188,16 +188,27 @@ def hypot(x: ArrayLike, y: ArrayLike) -> FloatArray:
         return np.ldexp(np.sqrt(sx * sx + sy * sy), e)
 
 
+def segment_foot(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """Where the perpendicular from each point ``p`` meets the segment ``a b``, as its
+    parameter along it (0 at ``a``, 1 at ``b``), clamped to the segment (0 where
+    ``a = b``); broadcast along the leading axes."""
+    p, a, b = _floats(p), _floats(a), _floats(b)
+    return _foot(p - a, b - a)
+
+
+def _foot(pa: FloatArray, ab: FloatArray) -> FloatArray:
+    den = dot(ab, ab)
+    along = dot(pa, ab)
+    t = np.divide(along, den, out=np.zeros_like(along), where=den > 0)
+    return np.clip(t, 0.0, 1.0)
+
+
 def segment_distance(p: ArrayLike, a: ArrayLike, b: ArrayLike) -> FloatArray:
     """Distance of each point ``p`` from the segment ``a b`` (broadcast along the leading
-    axes; from ``a`` where ``a = b``): to the foot of the perpendicular, clamped to the
-    segment."""
+    axes; from ``a`` where ``a = b``): to its foot on the segment (:func:`segment_foot`)."""
     p, a, b = _floats(p), _floats(a), _floats(b)
     ab = b - a
-    den = dot(ab, ab)
-    along = dot(p - a, ab)
-    t = np.divide(along, den, out=np.zeros_like(along), where=den > 0)
-    return norm(p - (a + np.clip(t, 0.0, 1.0)[..., None] * ab))
+    return norm(p - (a + _foot(p - a, ab)[..., None] * ab))
 
 
 def unit(v: ArrayLike) -> FloatArray:

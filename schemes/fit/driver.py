@@ -40,7 +40,7 @@ from circlesub.schemes.fit.ragged import (
     runs,
     search,
 )
-from circlesub.schemes.numerics import atan2_turns, norm
+from circlesub.schemes.numerics import atan2_turns, norm, segment_foot
 
 #: How a piece's end is held: an open stroke's end (FREE: held only along its tangent at
 #: the end point), a corner (its place), a line (its direction; its place slides along
@@ -645,12 +645,8 @@ class Fitter:
         r = again.runs()
         on = straight[r.owner]
         o = r.owner[on]
-        offset = self.st.points[r.index[on]] - again.p0[o]
-        square = dot2(chord[o], chord[o])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            foot = np.clip(np.where(square > 0, dot2(offset, chord[o]) / square, 0.0), 0.0, 1.0)
         au = au.copy()
-        au[on] = foot
+        au[on] = segment_foot(self.st.points[r.index[on]], again.p0[o], again.p3[o])
         return self._replace_chains(state, u, again, au, bad)
 
 

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from circlesub.schemes.fit import segmentation
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
-from circlesub.schemes.fit.ragged import FloatArray, dot2
+from circlesub.schemes.fit.ragged import FloatArray
 from circlesub.schemes.numerics import cos_sin_degrees, segment_distance, unit
 
 LINE, CURVE, CORNER = "line", "curve", "corner"
@@ -198,7 +198,7 @@ def _meet_at_corners(
         # The points between within the tolerance of the lines to x, and x within it of
         # the stroke (a sparse chord across the corner may pass far inside it).
         q = np.vstack([l1.points[-1:], *(it.points for it in between), l2.points[:1]])
-        near = np.minimum(_to_segment(q, l1.end, x), _to_segment(q, x, l2.start))
+        near = np.minimum(segment_distance(q, l1.end, x), segment_distance(q, x, l2.start))
         edges = segment_distance(np.broadcast_to(x, (len(q) - 1, 2)), q[:-1], q[1:])
         if near.max() > limit or (len(edges) and float(edges.min()) > limit):
             continue
@@ -224,12 +224,3 @@ def _intersection(
     if abs(den) < 1e-12:
         return None
     return a + ((b - a)[0] * d2[1] - (b - a)[1] * d2[0]) / den * d1
-
-
-def _to_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distances of points ``p`` from the segment ``a b``."""
-    ab = b - a
-    den = _dot(ab, ab)
-    t = np.clip(dot2(p - a, ab) / den, 0.0, 1.0) if den > 0 else np.zeros(len(p))
-    d = p - (a + t[:, None] * ab)
-    return np.sqrt(dot2(d, d))
