@@ -36,15 +36,16 @@ def _cap() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (CAP, CAP))
 
 
-def run(argv: list[str], cwd: Path) -> dict[str, object]:
-    """One command under the caps: wall, cpu, peak RSS (MB), exit code, stderr's first line."""
+def run(argv: list[str], cwd: Path, timeout: float = TIMEOUT) -> dict[str, object]:
+    """One command under the caps (the address space, ``timeout`` seconds of wall time):
+    wall, cpu, peak RSS (MB), exit code, stderr's first line."""
     err = cwd / "stderr.txt"
     t0 = time.perf_counter()
     with open(err, "wb") as f:
         proc = subprocess.Popen(
             argv, cwd=cwd, stdout=subprocess.DEVNULL, stderr=f, preexec_fn=_cap
         )
-        deadline = t0 + TIMEOUT
+        deadline = t0 + timeout
         status = None
         while status is None:
             pid, st, usage = os.wait4(proc.pid, os.WNOHANG)

@@ -446,21 +446,20 @@ def _many_svg(path: Path, kind: str, count: int, rng: np.random.Generator) -> in
     return points
 
 
-def _cpu_of(argv: list[str], cwd: Path) -> float:
-    """User + system CPU seconds of one command (its exit code must be 0)."""
-    proc = subprocess.Popen(argv, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    _, status, usage = os.wait4(proc.pid, 0)
-    if os.waitstatus_to_exitcode(status) != 0:
-        raise RuntimeError(f"{' '.join(argv)} exited {os.waitstatus_to_exitcode(status)}")
-    return usage.ru_utime + usage.ru_stime
-
-
 def many() -> None:
     """Issue 22's many-strokes cases, ``circlesub smooth file.svg --tolerance 0.5`` as a
     user runs it (read, fit, write), CPU of the whole command; its target is 10 s each.
     With ``BENCH_BASELINE=/path/to/old/circlesub``, that build runs each case in the same
     turn (old, then new, twice) and the ratio of the medians is printed."""
     import tempfile
+
+    from tests.bench.limits import run
+
+    def cpu(argv: list[str], cwd: Path) -> float:
+        done = run(argv, cwd, timeout=900)
+        if done["rc"] != 0:
+            raise RuntimeError(f"{' '.join(argv)}: exit {done['rc']}: {done['stderr']}")
+        return float(done["cpu"])
 
     new = str(Path(sys.executable).parent / "circlesub")
     old = os.environ.get("BENCH_BASELINE")
@@ -475,8 +474,8 @@ def many() -> None:
             ours, theirs = [], []
             for _ in range(2):
                 if old:
-                    theirs.append(_cpu_of([old, *argv], cwd))
-                ours.append(_cpu_of([new, *argv], cwd))
+                    theirs.append(cpu([old, *argv], cwd))
+                ours.append(cpu([new, *argv], cwd))
             what = {"arc": "small arcs", "walk": "3-point strokes", "wave": "40-point waves"}[kind]
             row = f"| {count:,} {what} ({points:,} points) | {np.median(ours):.1f} s |"
             if old:
