@@ -62,7 +62,8 @@ figures: $(STAMP) figures-smooth ## regenerate docs/figures/, the pictures of RE
 		$(FIGURES)/sketch-before.svg $(FIGURES)/sketch-after.svg
 
 # make test leaves out the tests marked slow (the golden runs under other CPU settings,
-# pre-commit's installs, the later cases of a sweep: tests/helpers/profiles.py) and runs
+# pre-commit's installs, the later cases of a sweep: tests/helpers/profiles.py, the
+# docs' tables fitted again: tests/cli/test_smooth_page.py) and runs
 # a third of hypothesis's examples (its quick profile). make check runs them all.
 test: PYTEST_MARK := -m "not slow"
 test: export CIRCLESUB_QUICK := 1

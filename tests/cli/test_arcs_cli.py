@@ -97,7 +97,8 @@ def test_smooth_default_is_cubic_and_the_config_key_is_read(tmp_path: Path) -> N
 def test_smooth_arcs_under_transforms_are_drawn_where_the_strokes_are(tmp_path: Path) -> None:
     """A sheared and a rotated, mirrored, scaled circle: written in the elements' own
     coordinates (ellipses under the shear, a flipped sweep under the mirror), they draw
-    the fitted arcs, within the tolerance both ways in document units."""
+    the fitted arcs, within the tolerance both ways in document units. (At T 0.5 the
+    40-gon's edges are no long straight lines to keep: smoothdoc.LONG_LINE.)"""
     import shapely
 
     from circlesub.io.readers import Limits
@@ -113,20 +114,20 @@ def test_smooth_arcs_under_transforms_are_drawn_where_the_strokes_are(tmp_path: 
         "</svg>\n"
     )
     out = tmp_path / "out.svg"
-    got = run("smooth", str(src), "--tolerance", "0.2", "--path-style", "arcs", "-o", str(out))
+    got = run("smooth", str(src), "--tolerance", "0.5", "--path-style", "arcs", "-o", str(out))
     assert got.exit_code == 0, got.output
     assert out.read_text().count(" A ") > 2
 
     def strokes(path: Path):
-        return read_strokes(path.name, path.read_bytes(), tolerance_for=lambda _: 0.2,
+        return read_strokes(path.name, path.read_bytes(), tolerance_for=lambda _: 0.5,
                             limits=Limits()).document.polylines  # fmt: skip
 
     for before, after in zip(strokes(src), strokes(out), strict=True):
-        # After: the arcs sampled to 0.2 / 20 (smoothdoc.SAMPLING), the margin below.
+        # After: the arcs sampled to 0.5 / 20 (smoothdoc.SAMPLING), the margin below.
         ring = shapely.linestrings(np.vstack([after.points, after.points[:1]]))
         stroke = shapely.linestrings(np.vstack([before.points, before.points[:1]]))
-        assert float(shapely.distance(shapely.points(before.points), ring).max()) <= 0.21
-        assert float(shapely.distance(shapely.points(after.points), stroke).max()) <= 0.21
+        assert float(shapely.distance(shapely.points(before.points), ring).max()) <= 0.525
+        assert float(shapely.distance(shapely.points(after.points), stroke).max()) <= 0.525
 
 
 def test_arcs_as_dxf_are_lwpolylines_with_their_bulges(tmp_path: Path) -> None:

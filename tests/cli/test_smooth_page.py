@@ -1,7 +1,9 @@
 """The numbers of docs/smooth.md that the tool gives, computed (issue 26, point 6): the
 figure's segment counts, the drawings' strokes, points and segments, the shape table's
 smooth column and the real strokes' sizes. The benchmark's times and the other tools'
-columns are measurements (``make bench-sketch``), not checked here."""
+columns are measurements (``make bench-sketch``), not checked here. The tests that fit
+whole drawings or tables again are ``slow``: ``make check`` (CI) runs them, and a change
+that moves a fit shows first in the golden files of ``make test``."""
 
 from __future__ import annotations
 
@@ -58,6 +60,7 @@ def test_the_sketch_figure_counts_are_the_tools() -> None:
     )
 
 
+@pytest.mark.slow
 def test_the_drawings_rows_are_the_tools() -> None:
     page = text()
     _, tango = smooth(ROOT / "fixtures/real-tango-forward/input.svg", 0.25)
@@ -97,6 +100,7 @@ def shape_rows() -> dict[str, str]:
     return dict(rows)
 
 
+@pytest.mark.slow
 def test_the_shape_table_smooth_column_is_the_tools() -> None:
     sketch = pytest.importorskip("tests.bench.sketch")  # shapely, as the benchmark
     from tests.helpers.strokes import issue_strokes
@@ -117,6 +121,7 @@ def test_the_real_strokes_are_as_the_page_says() -> None:
     assert f"{len(sizes)} pen strokes of {min(sizes)} to {max(sizes)} samples" in text()
 
 
+@pytest.mark.slow
 def test_the_tolerance_paragraph_is_the_tools() -> None:
     sketch = ROOT / "fixtures/sketch-demo/input.svg"
     svg, _ = smooth(sketch, 1, "--precision", "3")
@@ -136,6 +141,7 @@ def test_the_tolerance_paragraph_is_the_tools() -> None:
     assert f"lets the curve stray {stray} from the stroke" in page
 
 
+@pytest.mark.slow
 def test_the_speed_table_segments_are_the_tools() -> None:
     # The segment counts of the speed table's smooth column, for its rows under 5,000
     # points (the 10,000-point fits take seconds; their counts are make bench-sketch's).

@@ -57,12 +57,9 @@ SETTINGS = {
 ROOT = FIXTURES.parent
 
 
-#: This machine's own setting runs in ``make test``; the others, a whole golden run each,
-#: are ``slow`` (``make check``, as CI runs it).
-PARAMS = [
-    pytest.param(name, marks=() if name == "plain" else pytest.mark.slow, id=name)
-    for name in SETTINGS
-]
+#: A whole golden run each: ``slow`` (``make check``, as CI runs it). In ``make test``,
+#: tests/golden/test_golden.py makes every golden case under this machine's own setting.
+PARAMS = [pytest.param(name, marks=pytest.mark.slow, id=name) for name in SETTINGS]
 
 
 @pytest.mark.parametrize("setting", PARAMS)

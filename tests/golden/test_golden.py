@@ -137,6 +137,7 @@ def check_preserved(given: Document, output: Document, config: Config) -> None:
             at += int(found[0]) + 1
 
 
+@pytest.mark.slow  # test_golden holds every case to its committed bytes on every run
 @pytest.mark.parametrize("case", CASES[:3] + CASES[-3:], ids=lambda c: c.name)
 def test_output_is_byte_stable(case: Path, tmp_path: Path) -> None:
     first = run_case(case, tmp_path / "a" if (tmp_path / "a").mkdir() is None else tmp_path)
