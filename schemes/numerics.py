@@ -246,9 +246,21 @@ def affine(a: ArrayLike, b: ArrayLike) -> FloatArray:
     return out
 
 
+_IDENTITY = np.eye(3)[:2].tobytes()
+
+
 def apply_affine(m: ArrayLike, points: ArrayLike) -> FloatArray:
-    """``points`` (n, 2) mapped by the 3x3 affine matrix ``m``."""
+    """``points`` (n, 2) mapped by the 3x3 affine matrix ``m``.
+
+    Under the identity (its zeros all ``+0.0``) finite points map to ``p + 0.0``, the same
+    bits as ``1 x + 0 y + 0`` (a ``-0.0`` becomes ``+0.0`` either way); most drawings have
+    no transform, and this skips the products (a tenth of reading 50,000 small paths).
+    """
     m, p = _floats(m), _floats(points)
+    if m[:2].tobytes() == _IDENTITY:
+        out = p + 0.0
+        if np.isfinite(out).all():
+            return out
     x, y = p[:, 0], p[:, 1]
     return np.column_stack(
         [m[0, 0] * x + m[0, 1] * y + m[0, 2], m[1, 0] * x + m[1, 1] * y + m[1, 2]]

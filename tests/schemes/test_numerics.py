@@ -126,6 +126,25 @@ def test_affine_helpers():
     assert np.allclose([big, small], np.linalg.svd([[3.0, 1.0], [-2.0, 4.0]])[1], rtol=1e-15)
 
 
+def test_the_identity_maps_points_to_the_bits_of_its_products():
+    """apply_affine's identity shortcut (``p + 0.0``) gives the bits of ``1 x + 0 y + 0``
+    on every pair of special values: signed zeros, subnormals, the largest floats, and
+    the infinities and NaN, where the products' ``0 * inf`` makes a NaN of the other."""
+    special = [0.0, -0.0, 5e-324, -1e-310, 1.0, -3.5, 1e308, -1e308, np.inf, -np.inf, np.nan]
+    pts = np.array([[x, y] for x in special for y in special])
+    for m in (np.eye(3), np.array([[1.0, -0.0, 0.0], [0.0, 1.0, -0.0], [0.0, 0.0, 1.0]])):
+        with np.errstate(invalid="ignore"):
+            products = np.column_stack(
+                [m[0, 0] * pts[:, 0] + m[0, 1] * pts[:, 1] + m[0, 2],
+                 m[1, 0] * pts[:, 0] + m[1, 1] * pts[:, 1] + m[1, 2]]
+            )  # fmt: skip
+            for row, want in zip(pts, products, strict=True):
+                got = numerics.apply_affine(m, row[None])[0]
+                assert np.array_equal(np.isnan(got), np.isnan(want)), row
+                keep = ~np.isnan(want)
+                assert got[keep].tobytes() == want[keep].tobytes(), row
+
+
 def test_segment_distance_to_the_foot_the_ends_and_a_point_segment():
     a, b = np.array([0.0, 0.0]), np.array([4.0, 0.0])
     p = np.array([[1.0, 3.0], [-3.0, 4.0], [7.0, -4.0], [2.0, 0.0]])
