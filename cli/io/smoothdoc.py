@@ -79,6 +79,7 @@ LINE_SPACING = 2.0
 # gets points along it (a fit through its two ends alone could bend it, within the
 # tolerance but visibly: feather's link icon).
 LONG_LINE = 30.0
+_EYE = np.eye(3)
 # A CTM whose smallest stretch is below this fraction of its largest counts as singular.
 SINGULAR = 1e-12
 
@@ -133,6 +134,8 @@ def read_strokes(
     alloc = IdAllocator()
     total = 0
     as_used = _as_used(parsed.root)
+    # Per CTM (most elements share a few): its stretch and inverse, None where singular.
+    mapped: dict[bytes, tuple[tuple[float, float], NDArray[np.float64] | None]] = {}
     with np.errstate(all="ignore"):
         shapes = drawn_shapes(source, parsed.root, parsed.starts, warnings, notes)
         for el, kind, el_id, where, shaped in shapes:
@@ -152,11 +155,14 @@ def read_strokes(
                 continue  # circle, ellipse, rect, line: exact already
             if all(_drawn_points(s) < 3 for s in subpaths):
                 continue  # nothing, or one straight segment each
-            stretch = numerics.singular_values_2x2(shaped.ctm[:2, :2])
-            if not stretch[1] > SINGULAR * stretch[0]:
+            key = shaped.ctm.tobytes()
+            if key not in mapped:
+                mapped[key] = _stretch_and_inverse(shaped.ctm)
+            stretch, inverse = mapped[key]
+            if inverse is None:
                 warnings.append(f"{where}: its transform is singular (draws no area); kept")
                 continue
-            item = Fittable(shaped, numerics.invert_affine(shaped.ctm), _digits(stretch[0]))
+            item = Fittable(shaped, inverse, _digits(stretch[0]))
             for n, (start, segs, closed) in enumerate(subpaths, start=1):
                 if not len(segs):
                     item.parts.append((None, start, closed))
@@ -193,6 +199,16 @@ def read_strokes(
     document = Document(source=source, polylines=polylines, canvas=canvas)
     document.origin = SmoothSource(data, elements)
     return ReadResult(document, warnings, notes)
+
+
+def _stretch_and_inverse(
+    ctm: NDArray[np.float64],
+) -> tuple[tuple[float, float], NDArray[np.float64] | None]:
+    """A CTM's singular values, and its inverse (None: singular, it draws no area)."""
+    stretch = numerics.singular_values_2x2(ctm[:2, :2])
+    if not stretch[1] > SINGULAR * stretch[0]:
+        return stretch, None
+    return stretch, numerics.invert_affine(ctm)
 
 
 def _drawn_points(subpath: tuple[Any, Any, bool]) -> int:
@@ -271,7 +287,11 @@ def write(origin: object, fits: list[Any], precision: int) -> bytes:
             if isinstance(segs, Arcs):
                 parts.append(arc_path(segs, digits, item.inverse))
                 continue
-            ends = apply(item.inverse, np.vstack([segs.start, segs.controls.reshape(-1, 2)]))
+            ends = np.vstack([segs.start, segs.controls.reshape(-1, 2)])
+            # Mapped back unless by the identity, whose products change only a zero's sign,
+            # which the writer drops (a tenth of writing 50,000 small paths).
+            if not (np.array_equal(item.inverse, _EYE) and np.isfinite(ends).all()):
+                ends = apply(item.inverse, ends)
             parts.append(path_data(ends[0], ends[1:], segs.straight, segs.closed, digits))
         edits.extend(tag_edits(origin.data, item.shaped, {"d": " ".join(parts)}))
     return splice(origin.data, edits)
@@ -313,7 +333,7 @@ def arc_path(arcs: Any, precision: int, inverse: NDArray[np.float64] | None = No
     from circlesub.io.writers import arc_path_data
     from circlesub.schemes import Arcs
 
-    if inverse is None or np.array_equal(inverse, np.eye(3)):
+    if inverse is None or np.array_equal(inverse, _EYE):
         return arc_path_data([arcs], precision)[0]
     linear = inverse[:2, :2]
     vertices = apply(inverse, arcs.vertices)
