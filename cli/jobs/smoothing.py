@@ -326,9 +326,10 @@ def _arcs_of(poly, pts, closed: bool, tolerance: float, fits, source: str):
         tries = sorted({*(share * tolerance for share in ARC_TRIES), left}, reverse=True)
         for tol in (t for t in tries if t > 0):
             arcs = arcs_from_path(result.path, tol)
+            if best is not None and len(arcs.bulges) >= len(best[0].bulges):
+                continue  # no fewer pieces: it could not be chosen, nothing to measure
             deviation, stray = _promise(arcs, pts, closed, tolerance)
-            kept = max(deviation, stray) <= tolerance
-            if kept and (best is None or len(arcs.bulges) < len(best[0].bulges)):
+            if max(deviation, stray) <= tolerance:
                 best = (arcs, deviation, stray)
     if best is not None:
         return best
