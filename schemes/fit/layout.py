@@ -149,11 +149,13 @@ def _sequences(
     (and, for a closed stroke with corners, a corner at its start)."""
     base = np.concatenate([[0], np.cumsum([len(p) for p in pieces])])
     out: list[list[Item]] = [[] for _ in range(n)]
+    by_piece = np.argsort(lines.stroke, kind="stable")  # each piece's lines, in index order
+    bounds = np.searchsorted(lines.stroke[by_piece], np.arange(len(pieces) + 1))
     for i, p in enumerate(pieces):
         seq = out[owner[i]]
         if seq or (closed[owner[i]] and not ring[i]):
             seq.append(Item.corner(p[0]))
-        mine = np.flatnonzero(lines.stroke == i)
+        mine = by_piece[bounds[i] : bounds[i + 1]]
         mine = mine[np.argsort(lines.first[mine])]
         at = 0
         for j in mine:
