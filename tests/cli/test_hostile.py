@@ -20,6 +20,7 @@ import pytest
 from click.testing import CliRunner, Result
 
 from circlesub.main import cli
+from tests.helpers.profiles import examples
 from tests.helpers.runs import count_elements, one_error_line
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -466,8 +467,8 @@ def test_signal_mid_run_keeps_the_old_outputs(
 #: What an error line may reach whatever the user typed: the message, the lists of
 #: valid keys or names it gives, and every echoed key or value cut to about 60.
 LINE_BOUND = 400
-HUGE = "k" * 1_000_000
-HALF = HUGE[:400_000]  # twice in a config of at most 1 MiB
+HUGE = "k" * 100_000  # as the options' values below: far past any bound of a line
+HALF = HUGE[:40_000]
 
 
 @pytest.mark.parametrize(
@@ -489,8 +490,8 @@ HALF = HUGE[:400_000]  # twice in a config of at most 1 MiB
 def test_a_huge_config_key_or_value_is_cut_in_the_message(
     tmp_path: Path, arc: Path, yaml: str, place: str
 ) -> None:
-    """A megabyte key is cut in the message's place as values are (it used to be echoed
-    whole: a 1,000,267-byte line), and so is a megabyte value in the core's messages."""
+    """A huge key is cut in the message's place as values are (a megabyte key used to be
+    echoed whole: a 1,000,267-byte line), and so is a huge value in the core's messages."""
     config = tmp_path / "cfg.yaml"
     config.write_text(yaml)
     line = one_error_line(refine(arc, "-c", config, "-o", tmp_path / "out.svg"))
@@ -1078,7 +1079,7 @@ def test_csv_bulk_path_agrees_with_the_checking_path(monkeypatch: pytest.MonkeyP
     heads = ["x,y", "polyline,x,y", "x,y,polyline", "x,polyline,y", " x , y ,z", '"x","y"']
     cells = ["1", "2.5", "-3e2", "+.5e-3", "5.", " 4 ", "\t1", "", " ", "a", "1e999", "nan",
              "-", "1.2.3", "1 2", "é", "1\r"]  # fmt: skip
-    for _ in range(1500):
+    for _ in range(examples(25)):
         head = str(rng.choice(heads))
         newline = str(rng.choice(["\n", "\r\n"]))
         width = head.count(",") + 1
@@ -1157,7 +1158,7 @@ def test_json_early_count_is_exact_on_random_text() -> None:
 
     rng = np.random.default_rng(15)
     pieces = ["[", "[[", " ", "\n", "1", "-", ".", "a", '"', ",", " " * 70, "\t" * 65]
-    for _ in range(3000):
+    for _ in range(examples(50)):
         text = "".join(rng.choice(pieces, size=int(rng.integers(0, 40)))).encode()
         assert _count_positions(text) == len(_POSITION_START.findall(text)), text
 
@@ -1270,13 +1271,14 @@ def test_json_packed_path_agrees_with_the_plain_parse(monkeypatch: pytest.Monkey
 
     rng = np.random.default_rng(15)
     packed_reads = 0
-    for _ in range(1500):
+    tries = examples(25)
+    for _ in range(tries):
         data = _random_json(rng)
         before = len(plain_parses)
         outcome = read(data, packed=True)
         packed_reads += len(plain_parses) == before and not isinstance(outcome, str)
         assert outcome == read(data, packed=False), data
-    assert packed_reads > 300  # the packed path did the reading, not only its fallback
+    assert packed_reads > tries // 5  # the packed path did the reading, not only its fallback
 
 
 def _long_elements(n: int) -> dict[str, tuple[str, bool, int | None]]:
@@ -1357,7 +1359,7 @@ def test_svg_number_array_agrees_with_number_list() -> None:
     rng = np.random.default_rng(15)
     good = ["1", "2.5", "-3", "1e2", ".5", "+4", "0.5,1", "1.e5", "7,,8"]
     odd = ["1-2", ".5.5", "1e999", "e", "-", " ", ",", "\t", "\f", "é", "x", "\r\n"]
-    for _ in range(2000):
+    for _ in range(examples(100 / 3)):
         words = [str(rng.choice(good)) for _ in range(int(rng.integers(10, 40)))]
         if rng.random() < 0.5:
             words.insert(int(rng.integers(0, len(words))), str(rng.choice(odd)))
@@ -1387,7 +1389,7 @@ def test_svg_repeated_commands_read_as_one_agree_with_the_checking_pass(
     rng = np.random.default_rng(15)
     arity = {"L": 2, "H": 1, "V": 1, "C": 6, "S": 4, "Q": 4, "T": 2, "A": 7}
     numbers = ["1", "-2.5", "0.3", "1e2", "7", "-0.125"]
-    for _ in range(1500):
+    for _ in range(examples(25)):
         d = "M0 0"
         for _ in range(int(rng.integers(1, 8))):
             letter = str(rng.choice(list(arity)))
