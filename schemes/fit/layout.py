@@ -69,11 +69,15 @@ def layout(
     )
     bounds = np.searchsorted(st.owner[found], np.arange(n + 1))  # found is sorted
     cut = [found[bounds[k] : bounds[k + 1]] - st.first[k] for k in range(n)]
+    round_ = [k for k in range(n) if closed[k] and not len(cut[k])]
+    sharpest = dict(
+        zip(round_, _sharpest(strokes, round_, tol, params.corner_window), strict=True)
+    )
     pieces, owner, ring, at_corner = [], [], [], []
     for k in range(n):
         p, c = strokes[k], cut[k]
         if closed[k]:
-            start = int(c[0]) if len(c) else _sharpest(p, tol[k], params.corner_window)
+            start = int(c[0]) if len(c) else sharpest[k]
             p = np.roll(p, -start, axis=0)
             p = np.vstack([p, p[:1]])
             c = np.unique(np.concatenate([[0], (c - start) % (len(p) - 1), [len(p) - 1]]))
@@ -130,11 +134,30 @@ def _turn_rings_to_lines(
     return lines._replace(first=first, last=last)
 
 
-def _sharpest(p: FloatArray, tol: float, window: float) -> int:
-    """The point of a closed stroke where it turns most over ``window`` tolerances."""
-    tan = Strokes([p], [True], np.array([tol])).tangents(np.array([window * tol]))[: len(p)]
-    nxt = np.roll(tan, -1, axis=0)
-    return int(np.argmax(np.abs(tan[:, 0] * nxt[:, 1] - tan[:, 1] * nxt[:, 0])))
+def _sharpest(
+    strokes: list[FloatArray], which: list[int], tol: FloatArray, window: float
+) -> list[int]:
+    """Per closed stroke of ``which`` (3 points or more), the point where it turns most
+    over ``window`` tolerances (the first such): the largest cross product of the unit
+    tangents at a point and at the next, round the ring. All the strokes at once, each
+    as if alone (one at a time, this was half the fit of 5,000 closed ellipses)."""
+    if not which:
+        return []
+    scale = tol[which]
+    st = Strokes([strokes[k] for k in which], [True] * len(which), scale)
+    tan = st.tangents(window * scale)
+    # A ring's rows: its points, then its start again; the next of its last is its start.
+    repeat = np.zeros(len(st.points) + 1, dtype=bool)
+    repeat[st.last] = True
+    row = np.flatnonzero(~repeat[:-1])
+    owner = st.owner[row]
+    nxt = np.where(repeat[row + 1], st.first[owner], row + 1)
+    cross = np.abs(tan[row, 0] * tan[nxt, 1] - tan[row, 1] * tan[nxt, 0])
+    cross = np.where(np.isnan(cross), np.inf, cross)  # np.argmax's choice: the first NaN
+    best = np.maximum.reduceat(cross, np.searchsorted(owner, np.arange(len(which))))
+    at = np.flatnonzero(cross == best[owner])
+    first = at[np.searchsorted(owner[at], np.arange(len(which)))]
+    return (row[first] - st.first).tolist()
 
 
 def _sequences(

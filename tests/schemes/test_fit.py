@@ -309,6 +309,31 @@ def test_the_result_does_not_depend_on_the_other_strokes() -> None:
         assert alone.deviation == res.deviation
 
 
+def test_a_ring_starts_at_its_sharpest_turn_each_as_if_alone() -> None:
+    """layout._sharpest of many closed strokes at once: at a drop's tip (point 7 of 40:
+    the turn from 6 into it or from it to 8), and per ring the index it gives the ring
+    alone, on rings of repeated points, a segment there and back, and one point many
+    times (tangents from the chord fallback)."""
+    from circlesub.schemes.fit.layout import _sharpest
+
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    drop = np.c_[np.cos(t), np.sin(t) * np.abs(np.sin(t / 2)) ** 1.5] * 20
+    drop = np.roll(drop, 7, axis=0)
+    rng = np.random.default_rng(4)
+    rings = [
+        drop,
+        np.repeat(rng.normal(0, 5, (6, 2)), 3, axis=0),
+        np.c_[np.r_[np.linspace(0, 9, 10), np.linspace(9, 0, 10)], np.zeros(20)],
+        np.full((5, 2), 3.0),
+        np.round(rng.normal(0, 3, (30, 2))),
+    ]
+    tol = np.array([0.5, 1.0, 0.1, 1.0, 2.0])
+    together = _sharpest(rings, list(range(len(rings))), tol, 3.0)
+    assert together[0] in (6, 7)
+    assert together == [_sharpest(rings, [k], tol, 3.0)[0] for k in range(len(rings))]
+    assert _sharpest(rings, [4, 0], tol, 3.0) == [together[4], together[0]]
+
+
 def test_the_fit_moves_with_the_stroke() -> None:
     # Scaled by a power of two, with its tolerance, every coordinate is exact: the path
     # is the same path, exactly, scaled (a shift would round the points: another stroke).
