@@ -425,7 +425,8 @@ def drawings() -> None:
 
 
 def _many_svg(path: Path, kind: str, count: int, rng: np.random.Generator) -> int:
-    """An SVG of ``count`` polylines of issue 22's many-strokes cases; its points."""
+    """An SVG of ``count`` polylines of issue 22's many-strokes cases (and polygons: closed
+    rings without corners, as icons' blobs and dots); its points."""
     points = 0
     with open(path, "w") as f:
         f.write('<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 2000 2000">\n')
@@ -437,10 +438,15 @@ def _many_svg(path: Path, kind: str, count: int, rng: np.random.Generator) -> in
             elif kind == "wave":  # 40 points along 30 units of a sine
                 x = np.linspace(0, 30, 40)
                 pts = np.c_[cx + x, cy + 3 * np.sin(x / 5)] + rng.normal(0, 0.1, (40, 2))
+            elif kind == "ring":  # a closed noisy ellipse of 30 points, radius 5-20, 5:3
+                t, r = np.linspace(0, 2 * np.pi, 30, endpoint=False), rng.uniform(5, 20)
+                pts = np.c_[cx + r * np.cos(t), cy + 0.6 * r * np.sin(t)]
+                pts += rng.normal(0, 0.1, (30, 2))
             else:  # 3 points of a random walk
                 pts = np.c_[cx, cy] + np.cumsum(rng.normal(0, 2, (3, 2)), axis=0)
             text = " ".join(f"{x:.2f},{y:.2f}" for x, y in pts)
-            f.write(f'<polyline fill="none" stroke="black" points="{text}"/>\n')
+            tag = "polygon" if kind == "ring" else "polyline"
+            f.write(f'<{tag} fill="none" stroke="black" points="{text}"/>\n')
             points += len(pts)
         f.write("</svg>\n")
     return points
@@ -468,7 +474,7 @@ def many() -> None:
     print("|---|---|" + ("---|---|" if old else ""))
     with tempfile.TemporaryDirectory() as tmp:
         cwd = Path(tmp)
-        for kind, count in (("arc", 50_000), ("walk", 20_000), ("wave", 5_000)):
+        for kind, count in (("arc", 50_000), ("walk", 20_000), ("wave", 5_000), ("ring", 5_000)):
             points = _many_svg(cwd / "in.svg", kind, count, rng)
             argv = ["smooth", "in.svg", "--tolerance", "0.5", "-o", "out.svg"]
             ours, theirs = [], []
@@ -476,7 +482,8 @@ def many() -> None:
                 if old:
                     theirs.append(cpu([old, *argv], cwd))
                 ours.append(cpu([new, *argv], cwd))
-            what = {"arc": "small arcs", "walk": "3-point strokes", "wave": "40-point waves"}[kind]
+            what = {"arc": "small arcs", "walk": "3-point strokes", "wave": "40-point waves",
+                    "ring": "closed 30-point ellipses"}[kind]  # fmt: skip
             row = f"| {count:,} {what} ({points:,} points) | {np.median(ours):.1f} s |"
             if old:
                 row += f" {np.median(theirs):.1f} s | {np.median(ours) / np.median(theirs):.2f} |"
