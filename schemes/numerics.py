@@ -258,7 +258,7 @@ def apply_affine(m: ArrayLike, points: ArrayLike) -> FloatArray:
     """
     m, p = _floats(m), _floats(points)
     if m[:2].tobytes() == _IDENTITY:
-        out = p + 0.0
+        out = p[:, :2] + 0.0
         if np.isfinite(out).all():
             return out
     x, y = p[:, 0], p[:, 1]
