@@ -69,10 +69,8 @@ def layout(
     )
     bounds = np.searchsorted(st.owner[found], np.arange(n + 1))  # found is sorted
     cut = [found[bounds[k] : bounds[k + 1]] - st.first[k] for k in range(n)]
-    round_ = [k for k in range(n) if closed[k] and not len(cut[k])]
-    sharpest = dict(
-        zip(round_, _sharpest(strokes, round_, tol, params.corner_window), strict=True)
-    )
+    uncut = [k for k in range(n) if closed[k] and not len(cut[k])]  # rings, no corner
+    sharpest = dict(zip(uncut, _sharpest(strokes, uncut, tol, params.corner_window), strict=True))
     pieces, owner, ring, at_corner = [], [], [], []
     for k in range(n):
         p, c = strokes[k], cut[k]

@@ -2,8 +2,8 @@
 figure's segment counts, the drawings' strokes, points and segments, the shape table's
 smooth column and the real strokes' sizes. The benchmark's times and the other tools'
 columns are measurements (``make bench-sketch``), not checked here. The tests that fit
-whole drawings or tables again are ``slow``: ``make check`` (CI) runs them, and a change
-that moves a fit shows first in the golden files of ``make test``."""
+whole drawings or tables again are ``slow``: ``make check`` (CI) runs them; a change that
+moves a fit mostly shows in ``make test``'s golden files too."""
 
 from __future__ import annotations
 
