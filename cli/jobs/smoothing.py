@@ -331,6 +331,10 @@ def _arcs_of(poly, pts, closed: bool, tolerance: float, fits, source: str):
             deviation, stray = _promise(arcs, pts, closed, tolerance)
             if max(deviation, stray) <= tolerance:
                 best = (arcs, deviation, stray)
+                # Fewer than one piece is none, which only a path of one point gives, at
+                # every tolerance: no later try can be chosen.
+                if len(arcs.bulges) <= 1:
+                    return best
     if best is not None:
         return best
     raise DataError(
