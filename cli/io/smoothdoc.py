@@ -204,10 +204,15 @@ def read_strokes(
 def _stretch_and_inverse(
     ctm: NDArray[np.float64],
 ) -> tuple[tuple[float, float], NDArray[np.float64] | None]:
-    """A CTM's singular values, and its inverse (None: singular, it draws no area)."""
+    """A CTM's singular values, and its inverse (None: singular, it draws no area). The
+    identity's is the identity, with the zeros ``+0.0`` that :func:`numerics.apply_affine`
+    passes points through by (the adjugate's are ``-0.0``: the same points but for a
+    zero's sign, which the writer drops)."""
     stretch = numerics.singular_values_2x2(ctm[:2, :2])
     if not stretch[1] > SINGULAR * stretch[0]:
         return stretch, None
+    if np.array_equal(ctm, _EYE):
+        return stretch, np.eye(3)
     return stretch, numerics.invert_affine(ctm)
 
 
@@ -287,11 +292,7 @@ def write(origin: object, fits: list[Any], precision: int) -> bytes:
             if isinstance(segs, Arcs):
                 parts.append(arc_path(segs, digits, item.inverse))
                 continue
-            ends = np.vstack([segs.start, segs.controls.reshape(-1, 2)])
-            # Mapped back unless by the identity, whose products change only a zero's sign,
-            # which the writer drops (a tenth of writing 50,000 small paths).
-            if not (np.array_equal(item.inverse, _EYE) and np.isfinite(ends).all()):
-                ends = apply(item.inverse, ends)
+            ends = apply(item.inverse, np.vstack([segs.start, segs.controls.reshape(-1, 2)]))
             parts.append(path_data(ends[0], ends[1:], segs.straight, segs.closed, digits))
         edits.extend(tag_edits(origin.data, item.shaped, {"d": " ".join(parts)}))
     return splice(origin.data, edits)
