@@ -44,7 +44,6 @@ class _Fitted:
     """One document's fits, in document order."""
 
     segments: list[Any]  # circlesub.schemes.fit.Path or circlesub.schemes.Arcs
-    points: list[np.ndarray]
     closed: list[bool]
     reports: list[str]
     distances: list[float]  # per stroke, the larger of its two distances (input <-> curve)
@@ -114,7 +113,8 @@ def smooth_input(
     points = sum(len(p.points) for p in document.polylines)
     memory.check(points, memory.SMOOTH, document.source, "input points", "split the input")
     fitted = fit_document(document, config, corner_angle, path_style)
-    refined = _refined(document, fitted)
+    # The curves as points, only for the outputs that write them (not the document's SVG).
+    refined = functools.cache(functools.partial(_refined, document, fitted))
     fmt = output_format(path, job)
     text: bytes | Pieces
     try:
@@ -125,9 +125,9 @@ def smooth_input(
             from circlesub.io.writers import svg_document
 
             paths = [d.encode("ascii") for d in _in_px(fitted, config)]
-            off_page_warning(document, refined, config, reporter)
+            off_page_warning(document, refined(), config, reporter)
             text = svg_document(
-                refined, config.precision, path_data=paths, units=config.units, page=config.page
+                refined(), config.precision, path_data=paths, units=config.units, page=config.page
             )
         elif fmt == "dxf":
             from circlesub.io import dxf
@@ -143,12 +143,12 @@ def smooth_input(
         elif fmt == "geojson":
             from circlesub.io.geojson import geojson_document
 
-            text = geojson_document(document, refined, config.precision)
+            text = geojson_document(document, refined(), config.precision)
         else:
-            text = render(refined, fmt, config.precision)
+            text = render(refined(), fmt, config.precision)
         outputs: list[tuple[str, Content]] = [(path, text)]
         if curv_path is not None:
-            outputs.append((curv_path, _curvature(refined, config.precision)))
+            outputs.append((curv_path, _curvature(refined(), config.precision)))
     except DataError as e:  # e.g. "coordinates span more than the float range allows"
         if e.where is None:
             e.where = document.source
@@ -234,7 +234,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
         ) from None
     if refused is not None:
         raise refused
-    fits, points, closed, reports, distances = [], [], [], [], []
+    fits, closed, reports, distances = [], [], [], []
     for poly, pts, tolerance, result, half, shut in zip(
         polys, inputs, tolerances, results, halves, flags, strict=True
     ):
@@ -251,7 +251,6 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
                 poly, pts, shut, tolerance, (result, half), document.source
             )
             fits.append(arcs)
-            points.append(_arc_points(arcs))
             closed.append(arcs.closed)
             distances.append(float(max(deviation, stray)))
             reports.append(
@@ -271,9 +270,7 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
             f"largest distance of an input point from the curve {result.deviation:.3g}, "
             f"of the curve from the stroke {result.stray:.3g} (tolerance {tolerance:g})"
         )
-    if path_style != "arcs":
-        points = _curve_points(fits)
-    return _Fitted(fits, points, closed, reports, distances)
+    return _Fitted(fits, closed, reports, distances)
 
 
 def _in_px(fitted: _Fitted, config: Config) -> list[str]:
@@ -392,14 +389,19 @@ def _curve_points(paths) -> list[np.ndarray]:
 
 
 def _refined(document, fitted: _Fitted):
+    """The fitted curves as points (:func:`_arc_points`, :func:`_curve_points`), as the
+    writers of CSV, JSON, GeoJSON and a new SVG and the curvature table take them."""
     import numpy as np
 
     from circlesub.model import Refined
-    from circlesub.schemes import Batch
+    from circlesub.schemes import Arcs, Batch
 
+    segs = fitted.segments
+    arcs = bool(segs) and isinstance(segs[0], Arcs)  # one path style per document
+    points = [_arc_points(a) for a in segs] if arcs else _curve_points(segs)
     batch = (
-        Batch.from_polylines(fitted.points, fitted.closed)
-        if fitted.points
+        Batch.from_polylines(points, fitted.closed)
+        if points
         else Batch(np.zeros((0, 2)), np.zeros(1, dtype=np.intp), np.zeros(0, dtype=bool))
     )
     return Refined(
