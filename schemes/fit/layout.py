@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from circlesub.schemes.fit import segmentation
 from circlesub.schemes.fit.local import Strokes
 from circlesub.schemes.fit.parameters import Parameters
-from circlesub.schemes.fit.ragged import FloatArray
+from circlesub.schemes.fit.ragged import FloatArray, IntArray
 from circlesub.schemes.numerics import cos_sin_degrees, segment_distance, unit
 
 LINE, CURVE, CORNER = "line", "curve", "corner"
@@ -103,8 +103,11 @@ def layout(
         np.array(at_corner, dtype=bool).reshape(-1, 2),
         np.array(ring, dtype=bool),
     )
-    lines = _turn_rings_to_lines(pieces, ring, lines)
-    sequences = _sequences(pieces, owner_a, ring, lines, n, closed)
+    # Each piece's lines, in index order: piece i's are by_piece[within[i] : within[i + 1]].
+    by_piece = np.argsort(lines.stroke, kind="stable")
+    within = np.searchsorted(lines.stroke[by_piece], np.arange(len(pieces) + 1))
+    lines = _turn_rings_to_lines(pieces, ring, lines, by_piece, within)
+    sequences = _sequences(pieces, owner_a, ring, lines, by_piece, within, n, closed)
     cos_limit = float(cos_sin_degrees(params.corner_angle)[0])
     for k in range(n):
         _meet_at_corners(sequences[k], bool(closed[k]), tol[k], params, cos_limit)
@@ -112,17 +115,21 @@ def layout(
 
 
 def _turn_rings_to_lines(
-    pieces: list[FloatArray], ring: list[bool], lines: segmentation.Lines
+    pieces: list[FloatArray],
+    ring: list[bool],
+    lines: segmentation.Lines,
+    by_piece: IntArray,
+    bounds: IntArray,
 ) -> segmentation.Lines:
     """A closed stroke with lines but no corner turned to start at its first line; the
     lines keep their points at the new indices (found from the old seam, which lay in a
-    curve, none runs across it)."""
+    curve, none runs across it). ``by_piece[bounds[i] : bounds[i + 1]]``: piece i's lines."""
     first, last = lines.first.copy(), lines.last.copy()
     base = np.concatenate([[0], np.cumsum([len(p) for p in pieces])])
     for i in np.unique(lines.stroke):
         if not ring[i]:
             continue
-        mine = lines.stroke == i
+        mine = by_piece[bounds[i] : bounds[i + 1]]
         offset = int(lines.first[mine].min() - base[i])
         size = len(pieces[i]) - 1  # without the closing repeat
         body = np.roll(pieces[i][:-1], -offset, axis=0)
@@ -163,6 +170,8 @@ def _sequences(
     owner: np.ndarray,
     ring: list[bool],
     lines: segmentation.Lines,
+    by_piece: IntArray,
+    bounds: IntArray,
     n: int,
     closed: list[bool],
 ) -> list[list[Item]]:
@@ -170,8 +179,6 @@ def _sequences(
     (and, for a closed stroke with corners, a corner at its start)."""
     base = np.concatenate([[0], np.cumsum([len(p) for p in pieces])])
     out: list[list[Item]] = [[] for _ in range(n)]
-    by_piece = np.argsort(lines.stroke, kind="stable")  # each piece's lines, in index order
-    bounds = np.searchsorted(lines.stroke[by_piece], np.arange(len(pieces) + 1))
     for i, p in enumerate(pieces):
         seq = out[owner[i]]
         if seq or (closed[owner[i]] and not ring[i]):
