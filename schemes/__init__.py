@@ -59,7 +59,14 @@ if TYPE_CHECKING:
         curvature,
         fit_power_law,
     )
-    from circlesub.schemes.arcs import Arcs, arcs_deviation, arcs_from_path, fit_arcs
+    from circlesub.schemes.arcs import (
+        Arcs,
+        arcs_deviation,
+        arcs_from_path,
+        arcs_from_paths,
+        fit_arcs,
+        fit_arcs_each,
+    )
     from circlesub.schemes.bezier import Cubics, fit_cubics, flatten_path
     from circlesub.schemes.corners import (
         Join,
@@ -92,7 +99,9 @@ _LAZY = {
     "Arcs": "arcs",
     "arcs_deviation": "arcs",
     "arcs_from_path": "arcs",
+    "arcs_from_paths": "arcs",
     "fit_arcs": "arcs",
+    "fit_arcs_each": "arcs",
     "Cubics": "bezier",
     "fit_cubics": "bezier",
     "flatten_path": "bezier",
@@ -149,6 +158,7 @@ __all__ = [
     "arc_length_and_curvature",
     "arcs_deviation",
     "arcs_from_path",
+    "arcs_from_paths",
     "artifact",
     "artifact_table",
     "check_size",
@@ -156,6 +166,7 @@ __all__ = [
     "curvature",
     "depth_that_fits",
     "fit_arcs",
+    "fit_arcs_each",
     "fit_cubics",
     "fit_power_law",
     "flatten_path",

@@ -33,6 +33,14 @@ circle through both points the pair is that circle (one arc).
    where its end tangent agrees with the point's to ``tol / chord`` (else the tangents
    drift along a chain of single arcs); a biarc whose two arcs lie on one circle is
    written as one arc.
+
+   Each chain's search is a generator that asks one question at a time (do these
+   pieces, to that end point, fit?); the chains of all the curves given at once
+   (:func:`fit_arcs_each`, :func:`arcs_from_paths`) run side by side, and one round
+   answers every unfinished chain's question in shared arrays (:func:`_answer`). The
+   decisions are each chain's own, so each curve comes out as it would alone, bit for
+   bit; many curves cost a few hundred rounds, not a few hundred small numpy calls per
+   piece of each.
 3. **Corners.** With ``corner_angle``, a point where the polyline turns by more than
    that is a corner: the chain is cut there into pieces fitted on their own (no G1 at
    a corner).
@@ -47,7 +55,7 @@ lose no precision and a line is an arc of bulge 0.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -328,39 +336,327 @@ class _Piece:
     bulge: float
 
 
-def _biarc(a: FloatArray, t0: FloatArray, b: FloatArray, t1: FloatArray) -> list[_Piece] | None:
-    """The equal-tangent-length biarc from ``a`` (tangent ``t0``) to ``b`` (``t1``):
-    one arc where the two lie on one circle; None where there is none (or an arc would
-    turn more than 270 degrees).
+@dataclass(frozen=True, eq=False)
+class _Chain:
+    """Points ``p`` with unit tangents, fitted within ``tol``; ``ring``: ``p[-1] == p[0]``
+    closes a ring, where the chain must end with its first tangent exactly."""
+
+    p: FloatArray
+    tangent: FloatArray
+    tol: float
+    ring: bool
+
+
+LINE, SINGLE, BIARC = 0, 1, 2
+
+
+@dataclass(frozen=True, eq=False)
+class _Ask:
+    """Whether the piece(s) of ``kind`` from ``here`` along unit ``towards`` (point ``s``
+    of ``chain``) to its point ``e`` keep the tolerance."""
+
+    kind: int
+    here: FloatArray
+    towards: FloatArray
+    chain: _Chain
+    s: int
+    e: int
+
+
+#: Where the pieces of an ask are: the arrays of its group (:func:`_make`) and its row.
+Made = tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray, int]
+#: The answer to an :class:`_Ask`: whether the pieces fit, and where they are.
+Answer = tuple[bool, Made]
+#: A search that asks its questions and returns its result.
+Search = Generator[_Ask, Answer, int]
+#: Whether the pieces of one kind to an end index fit, asked.
+Test = Callable[[int], Generator[_Ask, Answer, bool]]
+
+
+def _reach(ok: Test, s: int, last: int) -> Search:
+    """The farthest ``e`` in ``s + 1 .. last`` with ``ok(e)``, by doubling the step and
+    then bisecting (``s``: none)."""
+    good, step, bad = s, 1, last + 1
+    while True:
+        e = good + step
+        if e > last:
+            if good < last:
+                if (yield from ok(last)):
+                    return last
+                bad = last
+            break
+        if not (yield from ok(e)):
+            bad = e
+            break
+        good, step = e, step * 2
+    while bad - good > 1:
+        mid = (good + bad) // 2
+        if (yield from ok(mid)):
+            good = mid
+        else:
+            bad = mid
+    return good
+
+
+#: Tries back from the farthest fitting end for one whose tangent agrees.
+AGREE_TRIES = 4
+
+
+def _agreeing(e: int, s: int, agrees: NDArray[np.bool_], ok: Test) -> Search:
+    """The last index in ``s + 1 .. e`` where ``agrees`` (indexed from ``s + 1``) and the
+    piece fits (the last :data:`AGREE_TRIES` such), else ``s``."""
+    for k in (s + 1 + np.flatnonzero(agrees[: e - s])[::-1][:AGREE_TRIES]).tolist():
+        if (yield from ok(k)):
+            return k
+    return s
+
+
+def _agree(a: FloatArray, b: FloatArray, tol: FloatArray | float) -> NDArray[np.bool_]:
+    """Where unit tangents ``a`` and ``b`` agree (sine of the angle) to ``tol``."""
+    return (np.abs(_cross(a, b)) <= tol) & (numerics.dot(a, b) > 0)
+
+
+def _consider(
+    options: list[tuple[float, int, list[_Piece], int]],
+    s: int,
+    agrees: NDArray[np.bool_],
+    ok: Test,
+    made: dict[int, Made],
+    kind: int,
+) -> Generator[_Ask, Answer, None]:
+    """The farthest end (beyond ``s``) whose tangent agrees and whose piece keeps the
+    tolerance, searched only as far as the last end that agrees, added to ``options``."""
+    if not agrees.any():
+        return
+    cap = s + 1 + int(np.flatnonzero(agrees)[-1])
+    e = yield from _agreeing((yield from _reach(ok, s, cap)), s, agrees, ok)
+    got = _pieces(made[e]) if e > s else None
+    if got is not None:
+        options.append((float(e - s), kind, got, e))
+
+
+def _asker(
+    kind: int, here: FloatArray, towards: FloatArray, chain: _Chain, s: int
+) -> tuple[Test, dict[int, Made]]:
+    """The test of one kind of piece from ``here``, and where the pieces it was
+    answered with are (by end index)."""
+    made: dict[int, Made] = {}
+
+    def ok(e: int) -> Generator[_Ask, Answer, bool]:
+        fits, made[e] = yield _Ask(kind, here, towards, chain, s, e)
+        return fits
+
+    return ok, made
+
+
+def _fit_chain(chain: _Chain) -> Generator[_Ask, Answer, list[_Piece]]:
+    """Greedy G1 pieces along the chain, asking (:func:`_answer`) which fit."""
+    p, tangent, tol = chain.p, chain.tangent, chain.tol
+    last = len(p) - 1
+    pieces: list[_Piece] = []
+    at, direction, s = p[0].copy(), tangent[0].copy(), 0
+    while s < last:
+        here, towards = at, direction
+        ahead = p[s + 1 :]
+        chord = np.maximum(numerics.norm(ahead - here), tol)
+        slack = np.minimum(tol / chord, SINGLE_SLACK)
+        # (points covered per arc, preference, pieces, end index)
+        options: list[tuple[float, int, list[_Piece], int]] = []
+        on_line = _agree(towards, tangent[s + 1 :], slack)
+        ok, made = _asker(LINE, here, towards, chain, s)
+        yield from _consider(options, s, on_line, ok, made, LINE)
+        bulge = bulge_of(here, towards, ahead)
+        ends = _end_tangent(here, ahead, np.clip(np.nan_to_num(bulge), -1e3, 1e3))
+        agrees = _agree(ends, tangent[s + 1 :], slack)
+        if chain.ring:
+            agrees[-1] = False  # the seam: a biarc, exactly G1
+        ok, made = _asker(SINGLE, here, towards, chain, s)
+        yield from _consider(options, s, agrees, ok, made, SINGLE)
+        ok, made = _asker(BIARC, here, towards, chain, s)
+        e = yield from _reach(ok, s, last)
+        got = _pieces(made[e]) if e > s else None
+        if got is not None:
+            options.append(((e - s) / len(got), BIARC, got, e))
+        if not options:  # one span that nothing keeps within tol: the best there is
+            got = _pieces(made[s + 1]) or [_Piece(here, p[s + 1].copy(), 0.0)]
+            options.append((1.0, 3, got, s + 1))
+        # Most points per arc; ties: a line, then one arc, then a biarc.
+        _, kind, chosen, s = max(options, key=lambda o: (o[0], -o[1]))
+        pieces.extend(chosen)
+        end = chosen[-1]
+        at = end.end.copy()
+        if kind != LINE:
+            direction = _end_tangent(end.start, end.end, np.array(end.bulge))
+    return pieces
+
+
+def _solve(chains: Sequence[_Chain]) -> list[list[_Piece]]:
+    """The greedy pieces of every chain, the chains run side by side: each round
+    answers the question every unfinished chain has asked, all in one
+    :func:`_answer`."""
+    runs = [_fit_chain(c) for c in chains]
+    out: list[list[_Piece]] = [[] for _ in runs]
+    pending: list[tuple[int, _Ask]] = []
+
+    def advance(i: int, answer: Answer | None) -> None:
+        try:
+            pending.append((i, runs[i].send(answer)))  # type: ignore[arg-type]
+        except StopIteration as done:
+            out[i] = done.value
+
+    for i in range(len(runs)):
+        advance(i, None)
+    while pending:
+        asked, pending = pending, []
+        for (i, _), answer in zip(asked, _answer([a for _, a in asked]), strict=True):
+            advance(i, answer)
+    return out
+
+
+#: Edges of the chains' polylines measured in one go by :func:`_answer` (bounded memory:
+#: some 40 floats an edge).
+ANSWER_EDGES = 1 << 16
+
+
+def _answer(asks: Sequence[_Ask]) -> list[Answer]:
+    """Whether each ask's pieces fit: every point of its span within the tolerance of
+    them, and their sampled inner points within it of the span's polyline (of an edge,
+    plus the sagitta of the piece's circle over it: a circle's points keep to the
+    circle), in groups of at most about :data:`ANSWER_EDGES` edges."""
+    sizes = np.cumsum([a.e - a.s for a in asks])
+    cuts = np.flatnonzero(np.diff(sizes // ANSWER_EDGES)) + 1
+    out: list[Answer] = []
+    for lo, hi in itertools.pairwise([0, *cuts.tolist(), len(asks)]):
+        out.extend(_answer_group(asks[lo:hi]))
+    return out
+
+
+def _make(asks: Sequence[_Ask]) -> tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray]:
+    """The pieces of each ask: their number (0: none, 1, 2), and their starts, ends and
+    bulges, (q, 2, 2), (q, 2, 2) and (q, 2), a single piece written twice.
+
+    A line runs along the tangent to the foot of the end point (to the end point itself
+    only at a chain's last point, where it must be the tangent); one arc runs from the
+    tangent through the end point; a biarc is :func:`_biarcs`.
+    """
+    kind = np.array([a.kind for a in asks])
+    here = np.array([a.here for a in asks])
+    towards = np.array([a.towards for a in asks])
+    end = np.array([a.chain.p[a.e] for a in asks])
+    count = np.ones(len(asks), dtype=np.intp)
+    a, b = np.stack([here, here], axis=1), np.stack([end, end], axis=1)
+    bulge = np.zeros((len(asks), 2))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        line = kind == LINE
+        if line.any():
+            last = np.array([a.e == len(a.chain.p) - 1 for a in asks])[line]
+            ring = np.array([a.chain.ring for a in asks])[line]
+            tol = np.array([a.chain.tol for a in asks])[line]
+            final = np.array([a.chain.tangent[-1] for a in asks])[line]
+            h, t, q = here[line], towards[line], end[line]
+            along = numerics.dot(q - h, t)
+            c = numerics.unit(q - h)
+            slack = np.where(ring, COCIRCULAR, np.minimum(tol / along, SINGLE_SLACK))
+            tangential = _agree(c, t, slack) & (~ring | _agree(c, final, COCIRCULAR))
+            count[line] = (along > 0) & (~last | tangential)
+            foot = np.where(last[:, None], q, h + along[:, None] * t)
+            b[line] = foot[:, None]
+        single = kind == SINGLE
+        if single.any():
+            g = bulge_of(here[single], towards[single], end[single])
+            count[single] = np.abs(g) <= MAX_BULGE
+            bulge[single] = g[:, None]
+        two = kind == BIARC
+        if two.any():
+            tangent = np.array([a.chain.tangent[a.e] for a in asks])[two]
+            count[two], a[two], b[two], bulge[two] = _biarcs(
+                here[two], towards[two], end[two], tangent
+            )
+    return count, a, b, bulge
+
+
+def _biarcs(
+    a: FloatArray, t0: FloatArray, b: FloatArray, t1: FloatArray
+) -> tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray]:
+    """The equal-tangent-length biarcs from ``a`` (tangent ``t0``) to ``b`` (``t1``), as
+    :func:`_make` gives pieces: one arc where the two lie on one circle; none where
+    there is none (or an arc would turn more than 270 degrees).
 
     ``d`` solves ``|v - d (t0 + t1)| = 2 d`` (``v = b - a``), the positive root written
     ``v.v / (v.t + sqrt((v.t)^2 + 2 (1 - t0.t1) v.v))`` without cancellation.
     """
     v = b - a
-    t = t0 + t1
-    vv = float(numerics.dot(v, v))
-    vt = float(numerics.dot(v, t))
-    if vv <= 0:
-        return None
-    cos = float(numerics.dot(t0, t1))
-    den = vt + np.sqrt(max(vt * vt + 2.0 * (1.0 - cos) * vv, 0.0))
-    if not den > 0:
-        return None
-    single = float(bulge_of(a, t0, b))
-    if abs(single) <= MAX_BULGE:
-        end = _end_tangent(a, b, np.array(single))
-        if abs(float(_cross(end, t1))) <= COCIRCULAR and float(numerics.dot(end, t1)) > 0:
-            return [_Piece(a, b, single)]
-    d = vv / den
+    vv = numerics.dot(v, v)
+    vt = numerics.dot(v, t0 + t1)
+    cos = numerics.dot(t0, t1)
+    den = vt + np.sqrt(np.maximum(vt * vt + 2.0 * (1.0 - cos) * vv, 0.0))
+    single = bulge_of(a, t0, b)
+    end = _end_tangent(a, b, np.where(np.abs(single) <= MAX_BULGE, single, 0.0))
+    one = (np.abs(single) <= MAX_BULGE) & _agree(end, t1, COCIRCULAR)
+    d = (vv / den)[:, None]
     p1, p2 = a + d * t0, b - d * t1
     joint = 0.5 * (p1 + p2)
     tm = numerics.unit(p2 - p1)
-    if not float(numerics.norm(tm)) > 0:
-        tm = t0
-    b1, b2 = float(bulge_of(a, t0, joint)), float(bulge_of(joint, tm, b))
-    if not (abs(b1) <= MAX_BULGE and abs(b2) <= MAX_BULGE):
-        return None
-    return [_Piece(a, joint, b1), _Piece(joint, b, b2)]
+    tm = np.where((numerics.norm(tm) > 0)[:, None], tm, t0)
+    b1, b2 = bulge_of(a, t0, joint), bulge_of(joint, tm, b)
+    pair = (np.abs(b1) <= MAX_BULGE) & (np.abs(b2) <= MAX_BULGE)
+    count = np.where((vv > 0) & (den > 0), np.where(one, 1, 2 * pair), 0)
+    starts = np.where(one[:, None, None], a[:, None], np.stack([a, joint], axis=1))
+    ends = np.where(one[:, None, None], b[:, None], np.stack([joint, b], axis=1))
+    bulges = np.where(one[:, None], single[:, None], np.stack([b1, b2], axis=1))
+    return count, starts, ends, bulges
+
+
+def _sagitta(bulge: FloatArray, chord: FloatArray, edge: FloatArray) -> FloatArray:
+    """How far arcs (``bulge``, ``chord``) bulge from chords ``edge`` long of their own
+    circles: ``k (L^2 / 4) / (1 + sqrt(1 - k^2 L^2 / 4))``, ``k`` the curvature (an edge
+    longer than the diameter: the radius)."""
+    k = 4.0 * bulge / np.where(chord > 0, chord * (1.0 + bulge * bulge), 1.0)
+    q = 0.25 * edge * edge
+    return k * q / (1.0 + np.sqrt(np.maximum(1.0 - k * k * q, 0.0)))
+
+
+def _answer_group(asks: Sequence[_Ask]) -> list[Answer]:
+    """:func:`_answer` for one group."""
+    count, a, b, bulge = _make(asks)
+    made = np.flatnonzero(count)
+    fits = np.zeros(len(asks), dtype=bool)
+    if len(made):
+        span = [asks[i] for i in made.tolist()]
+        inner = np.concatenate([q.chain.p[q.s + 1 : q.e + 1] for q in span])
+        tol = np.array([q.chain.tol for q in span])
+        edges = np.array([q.e - q.s for q in span])
+        first = np.r_[0, np.cumsum(edges)[:-1]]
+        owner = np.repeat(np.arange(len(span)), edges)
+        am, bm, gm = a[made], b[made], bulge[made]
+        pa, pb, pg = am[owner], bm[owner], gm[owner]  # each edge's pieces
+        with np.errstate(divide="ignore", invalid="ignore"):
+            near = np.minimum(
+                arc_distance(inner, pa[:, 0], pb[:, 0], pg[:, 0]),
+                arc_distance(inner, pa[:, 1], pb[:, 1], pg[:, 1]),
+            )
+        points_in = np.bincount(owner[~(near <= tol[owner])], minlength=len(span)) == 0
+        # The polyline of each span: from ``here``, then its points.
+        tail = np.empty_like(inner)
+        tail[1:] = inner[:-1]
+        tail[first] = np.array([q.here for q in span])
+        t = np.arange(1, STRAY_SAMPLES + 1, dtype=np.float64) / (STRAY_SAMPLES + 1)
+        samples = _arc_points(am[..., None, :], bm[..., None, :], gm[..., None], t)
+        off = numerics.segment_distance(samples[owner], tail[:, None, None], inner[:, None, None])
+        edge = numerics.norm(inner - tail)
+        sag = _sagitta(np.abs(pg), numerics.norm(pb - pa), edge[:, None])
+        stray = np.minimum.reduceat(off - sag[..., None], first, axis=0)
+        fits[made] = points_in & (stray <= tol[:, None, None]).all(axis=(1, 2))
+    return [(f, (count, a, b, bulge, i)) for i, f in enumerate(fits.tolist())]
+
+
+def _pieces(made: Made) -> list[_Piece] | None:
+    """The pieces of one ask (None: there are none)."""
+    count, a, b, bulge, i = made
+    return [_Piece(a[i, k], b[i, k], float(bulge[i, k])) for k in range(count[i])] or None
+
+
+# ------------------------------------------------------------------ entry points
 
 
 def _merge_seam(pieces: list[_Piece]) -> list[_Piece]:
@@ -390,217 +686,46 @@ def _merge_seam(pieces: list[_Piece]) -> list[_Piece]:
     return [_Piece(last.start, first.end, merged), *pieces[1:-1]]
 
 
-def _fits(pieces: list[_Piece], points: FloatArray, tol: float) -> bool:
-    """Whether every point lies within ``tol`` of the pieces, and the pieces' sampled
-    inner points within ``tol`` of the polyline of the points."""
-    a = np.array([q.start for q in pieces])
-    b = np.array([q.end for q in pieces])
-    bulge = np.array([q.bulge for q in pieces])
-    inner = points[1:]
-    dist = arc_distance(inner[:, None], a[None], b[None], bulge[None]).min(axis=1)
-    if not (dist <= tol).all():
-        return False
-    t = np.arange(1, STRAY_SAMPLES + 1, dtype=np.float64) / (STRAY_SAMPLES + 1)
-    samples = _arc_points(a[:, None], b[:, None], bulge[:, None], t[None, :])  # (K, S, 2)
-    edges = points[None, None, :-1], points[None, None, 1:]
-    off = numerics.segment_distance(samples[..., None, :], *edges)
-    # Each edge is allowed the sagitta of the piece's circle over it: an arc through two
-    # points bulges from their chord by that much (a circle's points keep to the circle).
-    edge = numerics.norm(np.diff(points, axis=0))
-    sag = _sagitta(np.abs(bulge)[:, None], numerics.norm(b - a)[:, None], edge[None, :])
-    return bool(((off - sag[:, None, :]).min(axis=2) <= tol).all())
+@dataclass(frozen=True, eq=False)
+class _Curve:
+    """One curve's corner-free chains to fit, in coordinates scaled by ``2**-exponent``,
+    and what it is when none of them has two points."""
+
+    chains: list[_Chain]
+    exponent: int
+    closed: bool
+    empty: Arcs
 
 
-def _sagitta(bulge: FloatArray, chord: FloatArray, edge: FloatArray) -> FloatArray:
-    """How far arcs (``bulge``, ``chord``) bulge from chords ``edge`` long of their own
-    circles: ``k (L^2 / 4) / (1 + sqrt(1 - k^2 L^2 / 4))``, ``k`` the curvature (an edge
-    longer than the diameter: the radius)."""
-    k = 4.0 * bulge / np.where(chord > 0, chord * (1.0 + bulge * bulge), 1.0)
-    q = 0.25 * edge * edge
-    return k * q / (1.0 + np.sqrt(np.maximum(1.0 - k * k * q, 0.0)))
-
-
-def _reach(ok: Callable[[int], bool], s: int, last: int) -> int:
-    """The farthest ``e`` in ``s + 1 .. last`` with ``ok(e)``, by doubling the step and
-    then bisecting (``s``: none)."""
-    good, step, bad = s, 1, last + 1
-    while True:
-        e = good + step
-        if e > last:
-            if good < last:
-                if ok(last):
-                    return last
-                bad = last
-            break
-        if not ok(e):
-            bad = e
-            break
-        good, step = e, step * 2
-    while bad - good > 1:
-        mid = (good + bad) // 2
-        if ok(mid):
-            good = mid
-        else:
-            bad = mid
-    return good
-
-
-#: Tries back from the farthest fitting end for one whose tangent agrees.
-AGREE_TRIES = 4
-
-
-def _agreeing(e: int, s: int, agrees: NDArray[np.bool_], ok: Callable[[int], bool]) -> int:
-    """The last index in ``s + 1 .. e`` where ``agrees`` (indexed from ``s + 1``) and the
-    piece fits (the last :data:`AGREE_TRIES` such), else ``s``."""
-    for k in (s + 1 + np.flatnonzero(agrees[: e - s])[::-1][:AGREE_TRIES]).tolist():
-        if ok(k):
-            return k
-    return s
-
-
-def _agree(a: FloatArray, b: FloatArray, tol: float) -> NDArray[np.bool_]:
-    """Where unit tangents ``a`` and ``b`` agree (sine of the angle) to ``tol``."""
-    return (np.abs(_cross(a, b)) <= tol) & (numerics.dot(a, b) > 0)
-
-
-#: The pieces from the current start to an end index (None: there are none).
-Maker = Callable[[int], "list[_Piece] | None"]
-#: Whether they fit.
-Test = Callable[[int], bool]
-
-
-def _consider(
-    options: list[tuple[float, int, list[_Piece], int]],
-    s: int,
-    agrees: NDArray[np.bool_],
-    fit: Callable[[int], bool],
-    make: Callable[[int], list[_Piece] | None],
-    kind: int,
-) -> None:
-    """The farthest end (beyond ``s``) whose tangent agrees and whose piece keeps the
-    tolerance, searched only as far as the last end that agrees, added to ``options``."""
-    if not agrees.any():
-        return
-    cap = s + 1 + int(np.flatnonzero(agrees)[-1])
-    e = _agreeing(_reach(fit, s, cap), s, agrees, fit)
-    if e > s:
-        got = make(e)
-        if got is not None:
-            options.append((float(e - s), kind, got, e))
-
-
-def _fit_chain(p: FloatArray, tangent: FloatArray, tol: float, ring: bool) -> list[_Piece]:
-    """Greedy G1 pieces along points ``p`` with unit tangents ``tangent``. ``ring``:
-    ``p[-1] == p[0]`` closes a ring, where the chain must end with its first tangent
-    exactly (lines and single arcs end there only when they do)."""
-    last = len(p) - 1
-    pieces: list[_Piece] = []
-    at, direction, s = p[0].copy(), tangent[0].copy(), 0
-
-    def makers(
-        here: FloatArray, towards: FloatArray, s: int
-    ) -> tuple[Maker, Maker, Maker, Test, Test, Test]:
-        """The three kinds of piece from ``here`` along ``towards`` (point ``s``)."""
-
-        def line(e: int) -> list[_Piece] | None:
-            along = float(numerics.dot(p[e] - here, towards))
-            if not along > 0:
-                return None
-            if e == last:  # the end point itself: only where the line is the tangent
-                c = numerics.unit(p[e] - here)
-                slack = COCIRCULAR if ring else min(tol / along, SINGLE_SLACK)
-                if not _agree(c, towards, slack):
-                    return None
-                if ring and not _agree(c, tangent[last], COCIRCULAR):
-                    return None
-                return [_Piece(here, p[e].copy(), 0.0)]
-            return [_Piece(here, here + along * towards, 0.0)]
-
-        def single(e: int) -> list[_Piece] | None:
-            bulge = float(bulge_of(here, towards, p[e]))
-            if not abs(bulge) <= MAX_BULGE:
-                return None
-            return [_Piece(here, p[e].copy(), bulge)]
-
-        def biarc(e: int) -> list[_Piece] | None:
-            return _biarc(here, towards, p[e].copy(), tangent[e])
-
-        def fits(make: Callable[[int], list[_Piece] | None]) -> Callable[[int], bool]:
-            def ok(e: int) -> bool:
-                got = make(e)
-                return got is not None and _fits(
-                    got, np.vstack([here[None], p[s + 1 : e + 1]]), tol
-                )
-
-            return ok
-
-        return line, single, biarc, fits(line), fits(single), fits(biarc)
-
-    while s < last:
-        here, towards = at, direction
-        make_line, make_single, make_biarc, fit_line, fit_single, fit_biarc = makers(
-            here, towards, s
-        )
-        ahead = p[s + 1 :]
-        chord = np.maximum(numerics.norm(ahead - here), tol)
-        slack = np.minimum(tol / chord, SINGLE_SLACK)
-        # (points covered per arc, preference, pieces, end index)
-        options: list[tuple[float, int, list[_Piece], int]] = []
-        on_line = (np.abs(_cross(towards, tangent[s + 1 :])) <= slack) & (
-            numerics.dot(towards, tangent[s + 1 :]) > 0
-        )
-        _consider(options, s, on_line, fit_line, make_line, 0)
-        bulge = bulge_of(
-            np.broadcast_to(here, ahead.shape), np.broadcast_to(towards, ahead.shape), ahead
-        )
-        ends = _end_tangent(
-            np.broadcast_to(here, ahead.shape), ahead, np.clip(np.nan_to_num(bulge), -1e3, 1e3)
-        )
-        agrees = (np.abs(_cross(ends, tangent[s + 1 :])) <= slack) & (
-            numerics.dot(ends, tangent[s + 1 :]) > 0
-        )
-        if ring:
-            agrees[-1] = False  # the seam: a biarc, exactly G1
-        _consider(options, s, agrees, fit_single, make_single, 1)
-        e = _reach(fit_biarc, s, last)
-        if e > s:
-            got = make_biarc(e)
-            if got is not None:
-                options.append(((e - s) / len(got), 2, got, e))
-        if not options:  # one span that nothing keeps within tol: the best there is
-            got = make_biarc(s + 1) or [_Piece(here, p[s + 1].copy(), 0.0)]
-            options.append((1.0, 3, got, s + 1))
-        # Most points per arc; ties: a line, then one arc, then a biarc.
-        _, kind, chosen, s = max(options, key=lambda o: (o[0], -o[1]))
-        pieces.extend(chosen)
-        end = chosen[-1]
-        at = end.end.copy()
-        if kind != 0:
-            direction = _end_tangent(end.start, end.end, np.array(end.bulge))
-    return pieces
-
-
-# ------------------------------------------------------------------ entry points
-
-
-def _append_chain(
-    vertices: list[FloatArray],
-    bulges: list[float],
-    p: FloatArray,
-    tangent: FloatArray,
-    tol: float,
-    ring: bool,
-) -> None:
-    """The pieces of one chain (:func:`_fit_chain`), a ring's seam merged, appended to the
-    curve's ``vertices`` and ``bulges`` (its start only when the curve has none yet)."""
-    pieces = _fit_chain(p, tangent, tol, ring)
-    if ring:
-        pieces = _merge_seam(pieces)
+def _assemble(curve: _Curve, solved: list[list[_Piece]]) -> Arcs:
+    """The curve of its chains' pieces (:func:`_solve`), a ring's seam merged."""
+    vertices: list[FloatArray] = []
+    bulges: list[float] = []
+    for chain, pieces in zip(curve.chains, solved, strict=True):
+        if chain.ring:
+            pieces = _merge_seam(pieces)
+        if not vertices:
+            vertices.append(pieces[0].start)
+        for piece in pieces:
+            vertices.append(piece.end)
+            bulges.append(piece.bulge)
     if not vertices:
-        vertices.append(pieces[0].start)
-    for piece in pieces:
-        vertices.append(piece.end)
-        bulges.append(piece.bulge)
+        return curve.empty
+    v = np.ldexp(np.array(vertices), curve.exponent) + 0.0  # (-0.0 written as 0.0)
+    if curve.closed:
+        v[-1] = v[0]
+    return Arcs(v, np.array(bulges, dtype=np.float64), curve.closed)
+
+
+def _fit_curves(curves: Sequence[_Curve | Arcs]) -> list[Arcs]:
+    """Every curve fitted (those that are already :class:`Arcs` as they are), the
+    chains of all of them side by side (:func:`_solve`)."""
+    todo = [c for c in curves if isinstance(c, _Curve)]
+    solved = iter(_solve([chain for c in todo for chain in c.chains]))
+    return [
+        c if isinstance(c, Arcs) else _assemble(c, [next(solved) for _ in c.chains])
+        for c in curves
+    ]
 
 
 def fit_arcs(
@@ -632,6 +757,35 @@ def fit_arcs(
     -------
     Arcs
     """
+    return _fit_curves([_arcs_curve(points, tolerance, closed, corner_angle, tangents)])[0]
+
+
+def fit_arcs_each(
+    polylines: Sequence[ArrayLike],
+    tolerances: Sequence[float],
+    closed: Sequence[bool],
+    *,
+    corner_angle: float | None = None,
+) -> list[Arcs]:
+    """:func:`fit_arcs` of each polyline (with its tolerance and ``closed``), all fitted
+    side by side: the same curves, in a fraction of the time for many polylines."""
+    return _fit_curves(
+        [
+            _arcs_curve(p, t, c, corner_angle, None)
+            for p, t, c in zip(polylines, tolerances, closed, strict=True)
+        ]
+    )
+
+
+def _arcs_curve(
+    points: ArrayLike,
+    tolerance: float,
+    closed: bool,
+    corner_angle: float | None,
+    tangents: ArrayLike | None,
+) -> _Curve | Arcs:
+    """:func:`fit_arcs`'s checks and chains (a polyline of fewer than two distinct
+    points: its arcs)."""
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 2:
         raise SchemeError("arcs are fitted to 2-d points, an (n, 2) array")
@@ -655,7 +809,6 @@ def fit_arcs(
         closed = False
     # Work in coordinates scaled by a power of two into [-1, 1]: exact both ways, so
     # the vertices that are input points come out as they went in.
-    centre = np.zeros(2)
     exponent = int(np.frexp(float(np.abs(p).max()) or 1.0)[1])
     q = np.ldexp(p, -exponent)
     t_scaled = min(float(np.ldexp(tol, -exponent)), 4.0)
@@ -664,15 +817,10 @@ def fit_arcs(
         if corner_angle is not None
         else np.zeros(len(q), dtype=bool)
     )
-    chains = _chains(q, closed, corner, given)
-    vertices: list[FloatArray] = []
-    bulges: list[float] = []
-    for pts, tan, ring in chains:
-        _append_chain(vertices, bulges, pts, tan, t_scaled, ring)
-    v = np.ldexp(np.array(vertices), exponent) + centre
-    if closed:
-        v[-1] = v[0]
-    return Arcs(v, np.array(bulges, dtype=np.float64), closed)
+    chains = [
+        _Chain(pts, tan, t_scaled, ring) for pts, tan, ring in _chains(q, closed, corner, given)
+    ]
+    return _Curve(chains, exponent, closed, Arcs(p[:1].copy(), np.zeros(0), False))
 
 
 def _chains(
@@ -717,17 +865,26 @@ def fit_chains(
     start): its points need not repeat the first at the end, and the chain is G1 at its
     start too.
     """
+    return _fit_curves([_chains_curve(chains, tolerance, closed, ring)])[0]
+
+
+def _chains_curve(
+    chains: Sequence[tuple[ArrayLike, ArrayLike]],
+    tolerance: float,
+    closed: bool,
+    ring: bool | None,
+) -> _Curve:
+    """:func:`fit_chains`'s chains, scaled."""
     runs = [(np.asarray(p, dtype=np.float64), numerics.unit(np.asarray(t, dtype=np.float64)))
             for p, t in chains]  # fmt: skip
     every = np.vstack([p for p, _ in runs])
-    centre = np.zeros(2)  # scaled by a power of two alone: exact (as in fit_arcs)
+    # Scaled by a power of two alone: exact (as in fit_arcs).
     exponent = int(np.frexp(float(np.abs(every).max()) or 1.0)[1])
     t_scaled = min(float(np.ldexp(float(tolerance), -exponent)), 4.0)
-    vertices: list[FloatArray] = []
-    bulges: list[float] = []
+    out: list[_Chain] = []
     ring = closed and len(runs) == 1 if ring is None else ring
     for pts, tan in runs:
-        q = np.ldexp(pts - centre, -exponent)
+        q = np.ldexp(pts, -exponent)
         keep = np.ones(len(q), dtype=bool)
         keep[1:] = (q[1:] != q[:-1]).any(axis=1)
         q, tan = q[keep], tan[keep]
@@ -735,16 +892,10 @@ def fit_chains(
             if len(q) > 1 and (q[-1] == q[0]).all():
                 q, tan = q[:-1], tan[:-1]
             q, tan = np.vstack([q, q[:1]]), np.vstack([tan, tan[:1]])
-        if len(q) < 2:
-            continue
-        _append_chain(vertices, bulges, q, tan, t_scaled, ring)
-    if not vertices:
-        v = np.ldexp(np.ldexp(every[:1] - centre, -exponent), exponent) + centre
-        return Arcs(v, np.zeros(0), False)
-    v = np.ldexp(np.array(vertices), exponent) + centre
-    if closed:
-        v[-1] = v[0]
-    return Arcs(v, np.array(bulges, dtype=np.float64), closed)
+        if len(q) >= 2:
+            out.append(_Chain(q, tan, t_scaled, ring))
+    empty = Arcs(np.ldexp(np.ldexp(every[:1], -exponent), exponent) + 0.0, np.zeros(0), False)
+    return _Curve(out, exponent, closed, empty)
 
 
 def arcs_deviation(arcs: Arcs, points: ArrayLike) -> float:
@@ -773,6 +924,17 @@ def arcs_from_path(path: object, tolerance: float) -> Arcs:
     tangents there; a line gives its two ends with its direction. The runs between
     corners are fitted by :func:`fit_chains`.
     """
+    return arcs_from_paths([path], [tolerance])[0]
+
+
+def arcs_from_paths(paths: Sequence[object], tolerances: Sequence[float]) -> list[Arcs]:
+    """:func:`arcs_from_path` of each path with its tolerance, all fitted side by side:
+    the same arcs, in a fraction of the time for many paths."""
+    return _fit_curves([_path_curve(p, t) for p, t in zip(paths, tolerances, strict=True)])
+
+
+def _path_curve(path: object, tolerance: float) -> _Curve | Arcs:
+    """:func:`arcs_from_path`'s runs of points and tangents, to fit."""
     from circlesub.schemes.fit import Path
 
     assert isinstance(path, Path)
@@ -819,9 +981,8 @@ def arcs_from_path(path: object, tolerance: float) -> Arcs:
         first, last = runs[0], runs[-1]
         runs = [(np.vstack([last[0], first[0][1:]]), np.vstack([last[1], first[1][1:]])),
                 *runs[1:-1]]  # fmt: skip
-    if closed and len(runs) == 1 and bool(path.corner[0]):
-        return fit_chains(runs, tolerance, closed=True, ring=False)
-    return fit_chains(runs, tolerance, closed)
+    ring = False if closed and len(runs) == 1 and bool(path.corner[0]) else None
+    return _chains_curve(runs, tolerance, closed, ring)
 
 
 #: The most points a cubic is sampled at for :func:`arcs_from_path`.

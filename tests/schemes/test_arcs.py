@@ -14,6 +14,7 @@ from circlesub.schemes.arcs import (
     arc_distance,
     arcs_deviation,
     fit_arcs,
+    fit_arcs_each,
 )
 from tests.helpers.profiles import examples
 
@@ -185,3 +186,32 @@ def test_samples_within_a_spacing_lie_on_the_arcs_with_their_step_bound(spacing)
     gap = np.linalg.norm(np.diff(pts, axis=0), axis=1)
     assert gap.max() <= step + rounding
     assert step <= spacing  # (no piece here needs the cap of 4,096 steps)
+
+
+@pytest.mark.parametrize("corner_angle", [None, 40.0])
+def test_curves_fitted_side_by_side_are_each_as_if_alone(corner_angle) -> None:
+    """fit_arcs_each runs the greedy fits of all its curves in lockstep, their questions
+    answered in shared arrays: each curve's arcs are the bits fit_arcs gives it alone,
+    whatever its neighbours (rings, open wavy curves, polygons, a lone segment, a point;
+    loose and tight tolerances; a curve of some thousand points beside tiny ones)."""
+    rng = np.random.default_rng(5)
+    curves, tols, closed = [], [], []
+    for k in range(24):
+        pts = wavy(int(rng.integers(3, 60)), k)
+        if k % 3 == 0:
+            t = pts[:, 0] / 10 * 2 * np.pi * 0.97
+            pts = np.column_stack([np.cos(t), np.sin(t)]) * (5 + pts[:, 1:2] / 3)
+        elif k % 3 == 1:
+            pts = np.repeat(pts[::4], 3, axis=0) + rng.normal(0, 0.05, (3 * len(pts[::4]), 2))
+        curves.append(pts * 10.0 ** rng.integers(-3, 4))
+        tols.append(float(10.0 ** rng.uniform(-4, -0.5)) * float(np.ptp(curves[-1])))
+        closed.append(k % 2 == 0)
+    curves += [wavy(2000, 99), np.array([[0.0, 0.0], [1.0, 2.0]]), np.array([[3.0, 3.0]])]
+    tols += [0.01, 0.1, 0.1]
+    closed += [False, True, False]
+    together = fit_arcs_each(curves, tols, closed, corner_angle=corner_angle)
+    for pts, tol, c, got in zip(curves, tols, closed, together, strict=True):
+        alone = fit_arcs(pts, tol, c, corner_angle=corner_angle)
+        assert got.closed == alone.closed
+        assert got.vertices.tobytes() == alone.vertices.tobytes()
+        assert got.bulges.tobytes() == alone.bulges.tobytes()
