@@ -23,6 +23,7 @@ Conventions
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -451,7 +452,7 @@ def refined_arcs(refined: Refined, tolerance: ArrayLike | None) -> list[Arcs]:
     """Each refined polyline as arcs and lines within its ``tolerance``
     (:func:`circlesub.schemes.fit_arcs`, corners where it turns more than
     :data:`ARC_CORNER` degrees); SVG and DXF output write these."""
-    from circlesub.schemes import fit_arcs
+    from circlesub.schemes import fit_arcs_each
 
     tol = path_tolerances(refined, tolerance, "arcs")
     points = np.asarray(refined.points, dtype=np.float64)
@@ -462,10 +463,8 @@ def refined_arcs(refined: Refined, tolerance: ArrayLike | None) -> list[Arcs]:
         )
     offsets = np.asarray(refined.offsets).tolist()
     closed = np.asarray(refined.closed, dtype=bool).tolist()
-    return [
-        fit_arcs(points[a:b], float(t), c, corner_angle=ARC_CORNER)
-        for a, b, c, t in zip(offsets[:-1], offsets[1:], closed, tol.tolist(), strict=True)
-    ]
+    polylines = [points[a:b] for a, b in itertools.pairwise(offsets)]
+    return fit_arcs_each(polylines, tol.tolist(), closed, corner_angle=ARC_CORNER)
 
 
 #: A refined vertex turning more than this (degrees) is a corner of the arcs written

@@ -234,9 +234,14 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
         ) from None
     if refused is not None:
         raise refused
+    if path_style == "arcs":
+        tries = [
+            _arc_tries(t, (r, h)) for t, r, h in zip(tolerances, results, halves, strict=True)
+        ]
+        chosen = _choose_arcs(tries, inputs, flags, tolerances)
     fits, closed, reports, distances = [], [], [], []
-    for poly, pts, tolerance, result, half, shut in zip(
-        polys, inputs, tolerances, results, halves, flags, strict=True
+    for k, (poly, pts, tolerance, result) in enumerate(
+        zip(polys, inputs, tolerances, results, strict=True)
     ):
         path = result.path
         if max(result.deviation, result.stray) > tolerance:  # the fitter's own guarantee
@@ -247,9 +252,14 @@ def fit_document(document, config, corner_angle: float, path_style: str = "cubic
                 poly.where or document.source,
             )
         if path_style == "arcs":
-            arcs, deviation, stray = _arcs_of(
-                poly, pts, shut, tolerance, (result, half), document.source
-            )
+            arcs, deviation, stray = chosen[k]
+            if arcs is None:
+                raise DataError(
+                    f"polyline {poly.id!r}: the arcs break the tolerance {tolerance:g} (input "
+                    f"point {deviation:.3g} from the arcs, arcs {stray:.3g} from the stroke); "
+                    "nothing written",
+                    poly.where or document.source,
+                )
             fits.append(arcs)
             closed.append(arcs.closed)
             distances.append(float(max(deviation, stray)))
@@ -303,42 +313,55 @@ ARC_TRIES = (0.5, 0.25, 0.125)
 STRAY_DENSITY = 20
 
 
-def _arcs_of(poly, pts, closed: bool, tolerance: float, fits, source: str):
-    """The fitted path as arcs and lines within ``tolerance`` of the stroke both ways,
-    and the two distances measured on them: every input point's distance from the arcs
-    (exact), and the arcs' distance from the stroke (sampled every twentieth of the
-    tolerance, plus the most a point between samples can be farther).
+def _arc_tries(tolerance: float, fits) -> list[tuple[object, float]]:
+    """The paths and arc tolerances tried for one stroke, in the order of choice.
 
     ``fits`` are the stroke's fits at all of the tolerance and at :data:`ARC_SHARE` of
     it. For each, arcs within :data:`ARC_TRIES` shares of the tolerance of its curve, and
-    within what the fit left of it (which keeps the promise but for rounding), are
-    tried; of those whose promise, measured, holds, the one with the fewest pieces (ties:
-    the fit at all of the tolerance, the smoother, and the looser arcs)."""
-    from circlesub.schemes import arcs_from_path
-
-    best = None
-    deviation = stray = float("inf")
+    within what the fit left of it (which keeps the promise but for rounding), loosest
+    first."""
+    out: list[tuple[object, float]] = []
     for result in fits:
         left = tolerance - max(result.deviation, result.stray)
         tries = sorted({*(share * tolerance for share in ARC_TRIES), left}, reverse=True)
-        for tol in (t for t in tries if t > 0):
-            arcs = arcs_from_path(result.path, tol)
-            if best is not None and len(arcs.bulges) >= len(best[0].bulges):
-                continue  # no fewer pieces: it could not be chosen, nothing to measure
-            deviation, stray = _promise(arcs, pts, closed, tolerance)
-            if max(deviation, stray) <= tolerance:
-                best = (arcs, deviation, stray)
-                # Fewer than one piece is none, which only a path of one point gives, at
-                # every tolerance: no later try can be chosen.
-                if len(arcs.bulges) <= 1:
-                    return best
-    if best is not None:
-        return best
-    raise DataError(
-        f"polyline {poly.id!r}: the arcs break the tolerance {tolerance:g} (input point "
-        f"{deviation:.3g} from the arcs, arcs {stray:.3g} from the stroke); nothing written",
-        poly.where or source,
-    )
+        out.extend((result.path, t) for t in tries if t > 0)
+    return out
+
+
+def _choose_arcs(tries, inputs, closed, tolerances) -> list[tuple[Any, float, float]]:
+    """Of each stroke's arcs tried (:func:`_arc_tries`, in turn), the one with the fewest
+    pieces whose promise, measured, holds (ties: the first), with its two distances:
+    every input point's distance from the arcs (exact), and the arcs' distance from the
+    stroke (sampled every twentieth of the tolerance, plus the most a point between
+    samples can be farther). None where no try keeps it, with the last try's distances.
+
+    The strokes' tries are fitted side by side, a try of each stroke still searching in
+    one :func:`~circlesub.schemes.arcs_from_paths` call: a stroke's search ends at the
+    first kept try of one piece (fewer is none, which only a path of one point gives, at
+    every tolerance: no later try can be chosen)."""
+    from circlesub.schemes import arcs_from_paths
+
+    best: list[tuple[Any, float, float] | None] = [None] * len(tries)
+    measured = [(float("inf"), float("inf"))] * len(tries)
+    searching = [k for k, each in enumerate(tries) if each]
+    turn = 0
+    while searching:
+        fitted = arcs_from_paths([tries[k][turn][0] for k in searching],
+                                 [tries[k][turn][1] for k in searching])  # fmt: skip
+        still = []
+        for k, arcs in zip(searching, fitted, strict=True):
+            kept = best[k]
+            # Arcs of no fewer pieces than those kept could not be chosen: not measured.
+            if kept is None or len(arcs.bulges) < len(kept[0].bulges):
+                measured[k] = _promise(arcs, inputs[k], closed[k], tolerances[k])
+                if max(measured[k]) <= tolerances[k]:
+                    best[k] = (arcs, *measured[k])
+                    if len(arcs.bulges) <= 1:
+                        continue
+            if turn + 1 < len(tries[k]):
+                still.append(k)
+        searching, turn = still, turn + 1
+    return [b if b is not None else (None, *m) for b, m in zip(best, measured, strict=True)]
 
 
 def _promise(arcs, pts, closed: bool, tolerance: float) -> tuple[float, float]:
