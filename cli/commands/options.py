@@ -305,7 +305,7 @@ def refine_options(
             "--tolerance",
             type=float,
             metavar="TOL",
-            help="Distance in input units for --depth auto and --path-style cubic.",
+            help="Distance in input units for --depth auto and --path-style cubic or arcs.",
         ),
         click.option(
             "--simplify",
