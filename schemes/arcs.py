@@ -37,7 +37,7 @@ circle through both points the pair is that circle (one arc).
    Each chain's search is a generator that asks one question at a time (do these
    pieces, to that end point, fit?); the chains of all the curves given at once
    (:func:`fit_arcs_each`, :func:`arcs_from_paths`) run side by side, and one round
-   answers every unfinished chain's question in shared arrays (:func:`_answer`). The
+   answers every unfinished chain's question in shared arrays (:func:`_reply`). The
    decisions are each chain's own, so each curve comes out as it would alone, bit for
    bit; many curves cost a few hundred rounds, not a few hundred small numpy calls per
    piece of each.
@@ -57,6 +57,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Generator, Sequence
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -363,17 +364,34 @@ class _Ask:
     e: int
 
 
+@dataclass(frozen=True, eq=False)
+class _Look:
+    """Which points after point ``s`` of ``chain`` a line from ``here`` along unit
+    ``towards``, and one arc from there, would end at with their tangent (to the
+    point's tangent within ``tol / chord``, at most :data:`SINGLE_SLACK`)."""
+
+    here: FloatArray
+    towards: FloatArray
+    chain: _Chain
+    s: int
+
+
 #: Where the pieces of an ask are: the arrays of its group (:func:`_make`) and its row.
 Made = tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray, int]
 #: The answer to an :class:`_Ask`: whether the pieces fit, and where they are.
 Answer = tuple[bool, Made]
-#: A search that asks its questions and returns its result.
-Search = Generator[_Ask, Answer, int]
+#: What a :class:`_Look` sees: where a line, and where one arc, ends with the tangent
+#: (indexed from ``s + 1``).
+Sight = tuple[NDArray[np.bool_], NDArray[np.bool_]]
+_T = TypeVar("_T")
+#: A chain's search: it yields its questions and is sent their replies (an
+#: :data:`Answer` to an :class:`_Ask`, a :data:`Sight` to a :class:`_Look`).
+Talk = Generator["_Ask | _Look", Any, _T]
 #: Whether the pieces of one kind to an end index fit, asked.
-Test = Callable[[int], Generator[_Ask, Answer, bool]]
+Test = Callable[[int], Talk[bool]]
 
 
-def _reach(ok: Test, s: int, last: int) -> Search:
+def _reach(ok: Test, s: int, last: int) -> Talk[int]:
     """The farthest ``e`` in ``s + 1 .. last`` with ``ok(e)``, by doubling the step and
     then bisecting (``s``: none)."""
     good, step, bad = s, 1, last + 1
@@ -402,7 +420,7 @@ def _reach(ok: Test, s: int, last: int) -> Search:
 AGREE_TRIES = 4
 
 
-def _agreeing(e: int, s: int, agrees: NDArray[np.bool_], ok: Test) -> Search:
+def _agreeing(e: int, s: int, agrees: NDArray[np.bool_], ok: Test) -> Talk[int]:
     """The last index in ``s + 1 .. e`` where ``agrees`` (indexed from ``s + 1``) and the
     piece fits (the last :data:`AGREE_TRIES` such), else ``s``."""
     for k in (s + 1 + np.flatnonzero(agrees[: e - s])[::-1][:AGREE_TRIES]).tolist():
@@ -423,7 +441,7 @@ def _consider(
     ok: Test,
     made: dict[int, Made],
     kind: int,
-) -> Generator[_Ask, Answer, None]:
+) -> Talk[None]:
     """The farthest end (beyond ``s``) whose tangent agrees and whose piece keeps the
     tolerance, searched only as far as the last end that agrees, added to ``options``."""
     if not agrees.any():
@@ -442,34 +460,27 @@ def _asker(
     answered with are (by end index)."""
     made: dict[int, Made] = {}
 
-    def ok(e: int) -> Generator[_Ask, Answer, bool]:
+    def ok(e: int) -> Talk[bool]:
         fits, made[e] = yield _Ask(kind, here, towards, chain, s, e)
         return fits
 
     return ok, made
 
 
-def _fit_chain(chain: _Chain) -> Generator[_Ask, Answer, list[_Piece]]:
-    """Greedy G1 pieces along the chain, asking (:func:`_answer`) which fit."""
-    p, tangent, tol = chain.p, chain.tangent, chain.tol
+def _fit_chain(chain: _Chain) -> Talk[list[_Piece]]:
+    """Greedy G1 pieces along the chain, asking (:func:`_reply`) where they may end and
+    which fit."""
+    p, tangent = chain.p, chain.tangent
     last = len(p) - 1
     pieces: list[_Piece] = []
     at, direction, s = p[0].copy(), tangent[0].copy(), 0
     while s < last:
         here, towards = at, direction
-        ahead = p[s + 1 :]
-        chord = np.maximum(numerics.norm(ahead - here), tol)
-        slack = np.minimum(tol / chord, SINGLE_SLACK)
+        on_line, agrees = yield _Look(here, towards, chain, s)
         # (points covered per arc, preference, pieces, end index)
         options: list[tuple[float, int, list[_Piece], int]] = []
-        on_line = _agree(towards, tangent[s + 1 :], slack)
         ok, made = _asker(LINE, here, towards, chain, s)
         yield from _consider(options, s, on_line, ok, made, LINE)
-        bulge = bulge_of(here, towards, ahead)
-        ends = _end_tangent(here, ahead, np.clip(np.nan_to_num(bulge), -1e3, 1e3))
-        agrees = _agree(ends, tangent[s + 1 :], slack)
-        if chain.ring:
-            agrees[-1] = False  # the seam: a biarc, exactly G1
         ok, made = _asker(SINGLE, here, towards, chain, s)
         yield from _consider(options, s, agrees, ok, made, SINGLE)
         ok, made = _asker(BIARC, here, towards, chain, s)
@@ -492,15 +503,15 @@ def _fit_chain(chain: _Chain) -> Generator[_Ask, Answer, list[_Piece]]:
 
 def _solve(chains: Sequence[_Chain]) -> list[list[_Piece]]:
     """The greedy pieces of every chain, the chains run side by side: each round
-    answers the question every unfinished chain has asked, all in one
-    :func:`_answer`."""
+    replies to the question every unfinished chain has asked, all in one
+    :func:`_reply`."""
     runs = [_fit_chain(c) for c in chains]
     out: list[list[_Piece]] = [[] for _ in runs]
-    pending: list[tuple[int, _Ask]] = []
+    pending: list[tuple[int, _Ask | _Look]] = []
 
-    def advance(i: int, answer: Answer | None) -> None:
+    def advance(i: int, reply: Any) -> None:
         try:
-            pending.append((i, runs[i].send(answer)))  # type: ignore[arg-type]
+            pending.append((i, runs[i].send(reply)))
         except StopIteration as done:
             out[i] = done.value
 
@@ -508,27 +519,70 @@ def _solve(chains: Sequence[_Chain]) -> list[list[_Piece]]:
         advance(i, None)
     while pending:
         asked, pending = pending, []
-        for (i, _), answer in zip(asked, _answer([a for _, a in asked]), strict=True):
-            advance(i, answer)
+        for (i, _), reply in zip(asked, _reply([a for _, a in asked]), strict=True):
+            advance(i, reply)
     return out
 
 
-#: Edges of the chains' polylines measured in one go by :func:`_answer` (bounded memory:
-#: some 40 floats an edge).
-ANSWER_EDGES = 1 << 16
+#: Points of the chains taken in by one group of questions (:func:`_reply`; bounded
+#: memory: some 40 floats a point).
+GROUP_POINTS = 1 << 16
 
 
-def _answer(asks: Sequence[_Ask]) -> list[Answer]:
-    """Whether each ask's pieces fit: every point of its span within the tolerance of
-    them, and their sampled inner points within it of the span's polyline (of an edge,
-    plus the sagitta of the piece's circle over it: a circle's points keep to the
-    circle), in groups of at most about :data:`ANSWER_EDGES` edges."""
-    sizes = np.cumsum([a.e - a.s for a in asks])
-    cuts = np.flatnonzero(np.diff(sizes // ANSWER_EDGES)) + 1
-    out: list[Answer] = []
-    for lo, hi in itertools.pairwise([0, *cuts.tolist(), len(asks)]):
-        out.extend(_answer_group(asks[lo:hi]))
+def _reply(questions: Sequence[_Ask | _Look]) -> list[Any]:
+    """The reply to each question (:func:`_answer_group`, :func:`_sight`)."""
+    out: list[Any] = [None] * len(questions)
+    asks = [(i, q) for i, q in enumerate(questions) if isinstance(q, _Ask)]
+    looks = [(i, q) for i, q in enumerate(questions) if isinstance(q, _Look)]
+    replies = [*_grouped(_answer_group, [q for _, q in asks]),
+               *_grouped(_sight, [q for _, q in looks])]  # fmt: skip
+    for (i, _), reply in zip([*asks, *looks], replies, strict=True):
+        out[i] = reply
     return out
+
+
+_Q = TypeVar("_Q", _Ask, _Look)
+
+
+def _grouped(reply: Callable[[list[_Q]], list[_T]], questions: list[_Q]) -> list[_T]:
+    """``reply`` to the questions in groups of at most about :data:`GROUP_POINTS` points
+    of the chains."""
+    sizes = np.cumsum([_points_of(q) for q in questions], dtype=np.intp)
+    cuts: list[int] = (np.flatnonzero(np.diff(sizes // GROUP_POINTS)) + 1).tolist()
+    out: list[_T] = []
+    for lo, hi in itertools.pairwise([0, *cuts, len(questions)]):
+        out.extend(reply(questions[lo:hi]))
+    return out
+
+
+def _points_of(q: _Ask | _Look) -> int:
+    """How many of its chain's points a question takes in."""
+    return q.e - q.s if isinstance(q, _Ask) else len(q.chain.p) - 1 - q.s
+
+
+def _sight(looks: list[_Look]) -> list[Sight]:
+    """What each look sees (:class:`_Look`), all in one go: one arc's end tangent is
+    the chord turned on by half the arc's turn (:func:`bulge_of`); a ring's last point,
+    its seam, is left to a biarc (exactly G1)."""
+    if not looks:
+        return []
+    ahead = np.concatenate([q.chain.p[q.s + 1 :] for q in looks])
+    tangent = np.concatenate([q.chain.tangent[q.s + 1 :] for q in looks])
+    counts = np.array([len(q.chain.p) - 1 - q.s for q in looks])
+    owner = np.repeat(np.arange(len(looks)), counts)
+    here = np.array([q.here for q in looks])[owner]
+    towards = np.array([q.towards for q in looks])[owner]
+    tol = np.array([q.chain.tol for q in looks])[owner]
+    chord = np.maximum(numerics.norm(ahead - here), tol)
+    slack = np.minimum(tol / chord, SINGLE_SLACK)
+    on_line = _agree(towards, tangent, slack)
+    bulge = bulge_of(here, towards, ahead)
+    ends = _end_tangent(here, ahead, np.clip(np.nan_to_num(bulge), -1e3, 1e3))
+    agrees = _agree(ends, tangent, slack)
+    ring = np.array([q.chain.ring for q in looks])
+    agrees[(np.cumsum(counts) - 1)[ring]] = False
+    cuts = np.cumsum(counts)[:-1]
+    return list(zip(np.split(on_line, cuts), np.split(agrees, cuts), strict=True))
 
 
 def _make(asks: Sequence[_Ask]) -> tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray]:
@@ -616,8 +670,11 @@ def _sagitta(bulge: FloatArray, chord: FloatArray, edge: FloatArray) -> FloatArr
     return k * q / (1.0 + np.sqrt(np.maximum(1.0 - k * k * q, 0.0)))
 
 
-def _answer_group(asks: Sequence[_Ask]) -> list[Answer]:
-    """:func:`_answer` for one group."""
+def _answer_group(asks: list[_Ask]) -> list[Answer]:
+    """Whether each ask's pieces fit: every point of its span within the tolerance of
+    them, and their sampled inner points within it of the span's polyline (of an edge,
+    plus the sagitta of the piece's circle over it: a circle's points keep to the
+    circle)."""
     count, a, b, bulge = _make(asks)
     made = np.flatnonzero(count)
     fits = np.zeros(len(asks), dtype=bool)
