@@ -672,39 +672,74 @@ def _sagitta(bulge: FloatArray, chord: FloatArray, edge: FloatArray) -> FloatArr
 
 def _answer_group(asks: list[_Ask]) -> list[Answer]:
     """Whether each ask's pieces fit: every point of its span within the tolerance of
-    them, and their sampled inner points within it of the span's polyline (of an edge,
-    plus the sagitta of the piece's circle over it: a circle's points keep to the
-    circle)."""
+    them (:func:`_points_within`), and then the pieces within it of the span's polyline
+    (:func:`_stray_within`, each piece in turn)."""
     count, a, b, bulge = _make(asks)
-    made = np.flatnonzero(count)
-    fits = np.zeros(len(asks), dtype=bool)
-    if len(made):
-        span = [asks[i] for i in made.tolist()]
-        inner = np.concatenate([q.chain.p[q.s + 1 : q.e + 1] for q in span])
-        tol = np.array([q.chain.tol for q in span])
-        edges = np.array([q.e - q.s for q in span])
-        first = np.r_[0, np.cumsum(edges)[:-1]]
-        owner = np.repeat(np.arange(len(span)), edges)
-        am, bm, gm = a[made], b[made], bulge[made]
-        pa, pb, pg = am[owner], bm[owner], gm[owner]  # each edge's pieces
-        with np.errstate(divide="ignore", invalid="ignore"):
-            near = np.minimum(
-                arc_distance(inner, pa[:, 0], pb[:, 0], pg[:, 0]),
-                arc_distance(inner, pa[:, 1], pb[:, 1], pg[:, 1]),
+    fits = count > 0
+    which = np.flatnonzero(fits)
+    if len(which):
+        fits[which] = _points_within(
+            _spans(asks, which), count[which], a[which], b[which], bulge[which]
+        )
+    for k in (0, 1):
+        which = np.flatnonzero(fits & (count > k))
+        if len(which):
+            fits[which] = _stray_within(
+                _spans(asks, which), a[which, k], b[which, k], bulge[which, k]
             )
-        points_in = np.bincount(owner[~(near <= tol[owner])], minlength=len(span)) == 0
-        # The polyline of each span: from ``here``, then its points.
-        tail = np.empty_like(inner)
-        tail[1:] = inner[:-1]
-        tail[first] = np.array([q.here for q in span])
-        t = np.arange(1, STRAY_SAMPLES + 1, dtype=np.float64) / (STRAY_SAMPLES + 1)
-        samples = _arc_points(am[..., None, :], bm[..., None, :], gm[..., None], t)
-        off = numerics.segment_distance(samples[owner], tail[:, None, None], inner[:, None, None])
-        edge = numerics.norm(inner - tail)
-        sag = _sagitta(np.abs(pg), numerics.norm(pb - pa), edge[:, None])
-        stray = np.minimum.reduceat(off - sag[..., None], first, axis=0)
-        fits[made] = points_in & (stray <= tol[:, None, None]).all(axis=(1, 2))
     return [(f, (count, a, b, bulge, i)) for i, f in enumerate(fits.tolist())]
+
+
+Spans = tuple[FloatArray, FloatArray, NDArray[np.intp], NDArray[np.intp], FloatArray]
+
+
+def _spans(asks: list[_Ask], which: NDArray[np.intp]) -> Spans:
+    """The spans of the asks ``which``, flattened: each edge's end (the span's points)
+    and start (the span's polyline runs from ``here`` through them), the ask it is of,
+    and each ask's first edge and tolerance."""
+    span = [asks[i] for i in which.tolist()]
+    inner = np.concatenate([q.chain.p[q.s + 1 : q.e + 1] for q in span])
+    edges = np.array([q.e - q.s for q in span])
+    first = np.r_[0, np.cumsum(edges)[:-1]]
+    tail = np.empty_like(inner)
+    tail[1:] = inner[:-1]
+    tail[first] = np.array([q.here for q in span])
+    tol = np.array([q.chain.tol for q in span])
+    return inner, tail, np.repeat(np.arange(len(span)), edges), first, tol
+
+
+def _points_within(
+    spans: Spans, count: NDArray[np.intp], a: FloatArray, b: FloatArray, bulge: FloatArray
+) -> NDArray[np.bool_]:
+    """Whether every point of each span lies within the tolerance of the ask's pieces
+    (``count`` of them: (q, 2, 2), (q, 2, 2), (q, 2))."""
+    inner, _, owner, first, tol = spans
+    with np.errstate(divide="ignore", invalid="ignore"):
+        near = arc_distance(inner, a[owner, 0], b[owner, 0], bulge[owner, 0])
+        two = np.flatnonzero(count[owner] == 2)
+        if len(two):
+            o = owner[two]
+            near[two] = np.minimum(
+                near[two], arc_distance(inner[two], a[o, 1], b[o, 1], bulge[o, 1])
+            )
+    return np.bincount(owner[~(near <= tol[owner])], minlength=len(first)) == 0
+
+
+def _stray_within(
+    spans: Spans, a: FloatArray, b: FloatArray, bulge: FloatArray
+) -> NDArray[np.bool_]:
+    """Whether :data:`STRAY_SAMPLES` inner points of each ask's piece (one each: (q, 2),
+    (q, 2), (q,)) lie within the tolerance of its span's polyline, an edge allowed the
+    sagitta of the piece's circle over it (an arc through two points bulges from their
+    chord by that much: a circle's points keep to the circle)."""
+    inner, tail, owner, first, tol = spans
+    t = np.arange(1, STRAY_SAMPLES + 1, dtype=np.float64) / (STRAY_SAMPLES + 1)
+    samples = _arc_points(a[:, None], b[:, None], bulge[:, None], t)  # (q, S, 2)
+    off = numerics.segment_distance(samples[owner], tail[:, None], inner[:, None])
+    chord = numerics.norm(b - a)
+    sag = _sagitta(np.abs(bulge)[owner], chord[owner], numerics.norm(inner - tail))
+    stray = np.minimum.reduceat(off - sag[:, None], first, axis=0)
+    return np.asarray((stray <= tol[:, None]).all(axis=1))
 
 
 def _pieces(made: Made) -> list[_Piece] | None:
