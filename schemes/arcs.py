@@ -155,9 +155,13 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
 
 
+#: Turns a vector a quarter counter-clockwise, its coordinates swapped (:func:`_perp`).
+_QUARTER = np.array([-1.0, 1.0])
+
+
 def _perp(v: FloatArray) -> FloatArray:
-    """``v`` turned a quarter counter-clockwise."""
-    return np.stack([-v[..., 1], v[..., 0]], axis=-1)
+    """``v`` turned a quarter counter-clockwise: ``(-y, x)`` (times -1 is exact)."""
+    return v[..., ::-1] * _QUARTER
 
 
 def bulge_of(a: FloatArray, tangent: FloatArray, b: FloatArray) -> FloatArray:
@@ -227,7 +231,7 @@ def arc_distance(p: FloatArray, a: FloatArray, b: FloatArray, bulge: FloatArray)
     m = 0.5 * (a + b)
     chord = b - a
     L = numerics.norm(chord)
-    u = numerics.unit(chord)
+    u = np.divide(chord, L[..., None], out=np.zeros_like(chord), where=L[..., None] > 0)
     n = _perp(u)
     w = p - m
     bb = bulge * bulge
@@ -467,24 +471,56 @@ def _asker(
     return ok, made
 
 
-def _fit_chain(chain: _Chain) -> Talk[list[_Piece]]:
+#: A chain's fit: it yields the questions of a round (its searches' at once) and is
+#: sent their replies, in order.
+Rounds = Generator[list["_Ask | _Look"], list[Any], _T]
+
+
+def _together(searches: Sequence[Talk[Any]]) -> Rounds[list[Any]]:
+    """Independent searches run side by side, each round asking the question each
+    unfinished one asks; their results, in order."""
+    results: list[Any] = [None] * len(searches)
+    asked: dict[int, _Ask | _Look] = {}
+
+    def advance(i: int, reply: Any) -> None:
+        try:
+            asked[i] = searches[i].send(reply)
+        except StopIteration as done:
+            results[i] = done.value
+
+    for i in range(len(searches)):
+        advance(i, None)
+    while asked:
+        now = list(asked.items())
+        asked.clear()
+        replies = yield [q for _, q in now]
+        for (i, _), reply in zip(now, replies, strict=True):
+            advance(i, reply)
+    return results
+
+
+def _fit_chain(chain: _Chain) -> Rounds[list[_Piece]]:
     """Greedy G1 pieces along the chain, asking (:func:`_reply`) where they may end and
-    which fit."""
+    which fit: at each step, the searches of a line, one arc and a biarc side by side."""
     p, tangent = chain.p, chain.tangent
     last = len(p) - 1
     pieces: list[_Piece] = []
     at, direction, s = p[0].copy(), tangent[0].copy(), 0
     while s < last:
         here, towards = at, direction
-        on_line, agrees = yield _Look(here, towards, chain, s)
+        [(on_line, agrees)] = yield [_Look(here, towards, chain, s)]
         # (points covered per arc, preference, pieces, end index)
         options: list[tuple[float, int, list[_Piece], int]] = []
-        ok, made = _asker(LINE, here, towards, chain, s)
-        yield from _consider(options, s, on_line, ok, made, LINE)
-        ok, made = _asker(SINGLE, here, towards, chain, s)
-        yield from _consider(options, s, agrees, ok, made, SINGLE)
+        line_ok, line_made = _asker(LINE, here, towards, chain, s)
+        single_ok, single_made = _asker(SINGLE, here, towards, chain, s)
         ok, made = _asker(BIARC, here, towards, chain, s)
-        e = yield from _reach(ok, s, last)
+        *_, e = yield from _together(
+            [
+                _consider(options, s, on_line, line_ok, line_made, LINE),
+                _consider(options, s, agrees, single_ok, single_made, SINGLE),
+                _reach(ok, s, last),
+            ]
+        )
         got = _pieces(made[e]) if e > s else None
         if got is not None:
             options.append(((e - s) / len(got), BIARC, got, e))
@@ -503,15 +539,15 @@ def _fit_chain(chain: _Chain) -> Talk[list[_Piece]]:
 
 def _solve(chains: Sequence[_Chain]) -> list[list[_Piece]]:
     """The greedy pieces of every chain, the chains run side by side: each round
-    replies to the question every unfinished chain has asked, all in one
+    replies to the questions every unfinished chain has asked, all in one
     :func:`_reply`."""
     runs = [_fit_chain(c) for c in chains]
     out: list[list[_Piece]] = [[] for _ in runs]
-    pending: list[tuple[int, _Ask | _Look]] = []
+    pending: list[tuple[int, list[_Ask | _Look]]] = []
 
-    def advance(i: int, reply: Any) -> None:
+    def advance(i: int, replies: list[Any] | None) -> None:
         try:
-            pending.append((i, runs[i].send(reply)))
+            pending.append((i, runs[i].send(replies)))  # type: ignore[arg-type]
         except StopIteration as done:
             out[i] = done.value
 
@@ -519,8 +555,11 @@ def _solve(chains: Sequence[_Chain]) -> list[list[_Piece]]:
         advance(i, None)
     while pending:
         asked, pending = pending, []
-        for (i, _), reply in zip(asked, _reply([a for _, a in asked]), strict=True):
-            advance(i, reply)
+        replies = _reply([q for _, questions in asked for q in questions])
+        at = 0
+        for i, questions in asked:
+            advance(i, replies[at : at + len(questions)])
+            at += len(questions)
     return out
 
 
@@ -547,8 +586,11 @@ _Q = TypeVar("_Q", _Ask, _Look)
 def _grouped(reply: Callable[[list[_Q]], list[_T]], questions: list[_Q]) -> list[_T]:
     """``reply`` to the questions in groups of at most about :data:`GROUP_POINTS` points
     of the chains."""
-    sizes = np.cumsum([_points_of(q) for q in questions], dtype=np.intp)
-    cuts: list[int] = (np.flatnonzero(np.diff(sizes // GROUP_POINTS)) + 1).tolist()
+    sizes = [_points_of(q) for q in questions]
+    if sum(sizes) <= GROUP_POINTS:
+        return reply(questions) if questions else []
+    ends = np.cumsum(sizes, dtype=np.intp)
+    cuts: list[int] = (np.flatnonzero(np.diff(ends // GROUP_POINTS)) + 1).tolist()
     out: list[_T] = []
     for lo, hi in itertools.pairwise([0, *cuts, len(questions)]):
         out.extend(reply(questions[lo:hi]))
@@ -598,7 +640,7 @@ def _make(asks: Sequence[_Ask]) -> tuple[NDArray[np.intp], FloatArray, FloatArra
     towards = np.array([a.towards for a in asks])
     end = np.array([a.chain.p[a.e] for a in asks])
     count = np.ones(len(asks), dtype=np.intp)
-    a, b = np.stack([here, here], axis=1), np.stack([end, end], axis=1)
+    a, b = np.repeat(here[:, None], 2, axis=1), np.repeat(end[:, None], 2, axis=1)
     bulge = np.zeros((len(asks), 2))
     with np.errstate(divide="ignore", invalid="ignore"):
         line = kind == LINE
@@ -678,15 +720,14 @@ def _answer_group(asks: list[_Ask]) -> list[Answer]:
     fits = count > 0
     which = np.flatnonzero(fits)
     if len(which):
-        fits[which] = _points_within(
-            _spans(asks, which), count[which], a[which], b[which], bulge[which]
-        )
-    for k in (0, 1):
-        which = np.flatnonzero(fits & (count > k))
-        if len(which):
-            fits[which] = _stray_within(
-                _spans(asks, which), a[which, k], b[which, k], bulge[which, k]
-            )
+        spans = _spans(asks, which)
+        fits[which] = _points_within(spans, count[which], a[which], b[which], bulge[which])
+        for k in (0, 1):
+            keep = fits[which] & (count[which] > k)
+            if keep.any():
+                fits[which[keep]] = _stray_within(
+                    _subset(spans, keep), *(x[which[keep], k] for x in (a, b, bulge))
+                )
     return [(f, (count, a, b, bulge, i)) for i, f in enumerate(fits.tolist())]
 
 
@@ -706,6 +747,17 @@ def _spans(asks: list[_Ask], which: NDArray[np.intp]) -> Spans:
     tail[first] = np.array([q.here for q in span])
     tol = np.array([q.chain.tol for q in span])
     return inner, tail, np.repeat(np.arange(len(span)), edges), first, tol
+
+
+def _subset(spans: Spans, keep: NDArray[np.bool_]) -> Spans:
+    """The spans of the asks ``keep`` (a mask over the asks of ``spans``)."""
+    inner, tail, owner, first, tol = spans
+    if keep.all():
+        return spans
+    on = keep[owner]
+    edges = np.bincount(owner[on], minlength=len(keep))[keep]
+    first = np.r_[0, np.cumsum(edges)[:-1]]
+    return inner[on], tail[on], np.repeat(np.arange(len(edges)), edges), first, tol[keep]
 
 
 def _points_within(
