@@ -547,7 +547,7 @@ def _solve(chains: Sequence[_Chain]) -> list[list[_Piece]]:
 
     def advance(i: int, replies: list[Any] | None) -> None:
         try:
-            pending.append((i, runs[i].send(replies)))  # type: ignore[arg-type]
+            pending.append((i, next(runs[i]) if replies is None else runs[i].send(replies)))
         except StopIteration as done:
             out[i] = done.value
 
@@ -797,7 +797,10 @@ def _stray_within(
 def _pieces(made: Made) -> list[_Piece] | None:
     """The pieces of one ask (None: there are none)."""
     count, a, b, bulge, i = made
-    return [_Piece(a[i, k], b[i, k], float(bulge[i, k])) for k in range(count[i])] or None
+    # Copies: a view would keep the whole round's arrays alive as long as the piece.
+    return [
+        _Piece(a[i, k].copy(), b[i, k].copy(), float(bulge[i, k])) for k in range(count[i])
+    ] or None
 
 
 # ------------------------------------------------------------------ entry points
