@@ -455,6 +455,7 @@ def _many_svg(path: Path, kind: str, count: int, rng: np.random.Generator) -> in
 def many() -> None:
     """Issue 22's many-strokes cases, ``circlesub smooth file.svg --tolerance 0.5`` as a
     user runs it (read, fit, write), CPU of the whole command; its target is 10 s each.
+    Then fewer small arcs and rings under ``--path-style arcs``.
     With ``BENCH_BASELINE=/path/to/old/circlesub``, that build runs each case in the same
     turn (old, then new, twice) and the ratio of the medians is printed."""
     import tempfile
@@ -474,9 +475,13 @@ def many() -> None:
     print("|---|---|" + ("---|---|" if old else ""))
     with tempfile.TemporaryDirectory() as tmp:
         cwd = Path(tmp)
-        for kind, count in (("arc", 50_000), ("walk", 20_000), ("wave", 5_000), ("ring", 5_000)):
+        cases = [("arc", 50_000, "cubic"), ("walk", 20_000, "cubic"), ("wave", 5_000, "cubic"),
+                 ("ring", 5_000, "cubic"), ("arc", 5_000, "arcs"),
+                 ("ring", 500, "arcs")]  # fmt: skip
+        for kind, count, style in cases:
             points = _many_svg(cwd / "in.svg", kind, count, rng)
             argv = ["smooth", "in.svg", "--tolerance", "0.5", "-o", "out.svg"]
+            argv += ["--path-style", style]
             ours, theirs = [], []
             for _ in range(2):
                 if old:
@@ -484,6 +489,7 @@ def many() -> None:
                 ours.append(cpu([new, *argv], cwd))
             what = {"arc": "small arcs", "walk": "3-point strokes", "wave": "40-point waves",
                     "ring": "closed 30-point ellipses"}[kind]  # fmt: skip
+            what += " as arcs" if style == "arcs" else ""
             row = f"| {count:,} {what} ({points:,} points) | {np.median(ours):.1f} s |"
             if old:
                 row += f" {np.median(theirs):.1f} s | {np.median(ours) / np.median(theirs):.2f} |"
