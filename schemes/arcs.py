@@ -34,13 +34,14 @@ circle through both points the pair is that circle (one arc).
    drift along a chain of single arcs); a biarc whose two arcs lie on one circle is
    written as one arc.
 
-   Each chain's search is a generator that asks one question at a time (do these
-   pieces, to that end point, fit?); the chains of all the curves given at once
-   (:func:`fit_arcs_each`, :func:`arcs_from_paths`) run side by side, and one round
-   answers every unfinished chain's question in shared arrays (:func:`_reply`). The
-   decisions are each chain's own, so each curve comes out as it would alone, bit for
-   bit; many curves cost a few hundred rounds, not a few hundred small numpy calls per
-   piece of each.
+   Each chain's fit is a generator that asks its questions (where would a line or one
+   arc end with the tangent? do these pieces, to that end point, fit?) instead of
+   computing the answers; a step's three searches (line, one arc, biarc) run side by
+   side, and so do the chains of all the curves given at once (:func:`fit_arcs_each`,
+   :func:`arcs_from_paths`): one round answers every question asked in shared arrays
+   (:func:`_reply`). The decisions are each chain's own, so each curve comes out as it
+   would alone, bit for bit; many curves cost a few hundred rounds, not a few hundred
+   small numpy calls per piece of each.
 3. **Corners.** With ``corner_angle``, a point where the polyline turns by more than
    that is a corner: the chain is cut there into pieces fitted on their own (no G1 at
    a corner).
@@ -513,19 +514,19 @@ def _fit_chain(chain: _Chain) -> Rounds[list[_Piece]]:
         options: list[tuple[float, int, list[_Piece], int]] = []
         line_ok, line_made = _asker(LINE, here, towards, chain, s)
         single_ok, single_made = _asker(SINGLE, here, towards, chain, s)
-        ok, made = _asker(BIARC, here, towards, chain, s)
+        biarc_ok, biarc_made = _asker(BIARC, here, towards, chain, s)
         *_, e = yield from _together(
             [
                 _consider(options, s, on_line, line_ok, line_made, LINE),
                 _consider(options, s, agrees, single_ok, single_made, SINGLE),
-                _reach(ok, s, last),
+                _reach(biarc_ok, s, last),
             ]
         )
-        got = _pieces(made[e]) if e > s else None
+        got = _pieces(biarc_made[e]) if e > s else None
         if got is not None:
             options.append(((e - s) / len(got), BIARC, got, e))
         if not options:  # one span that nothing keeps within tol: the best there is
-            got = _pieces(made[s + 1]) or [_Piece(here, p[s + 1].copy(), 0.0)]
+            got = _pieces(biarc_made[s + 1]) or [_Piece(here, p[s + 1].copy(), 0.0)]
             options.append((1.0, 3, got, s + 1))
         # Most points per arc; ties: a line, then one arc, then a biarc.
         _, kind, chosen, s = max(options, key=lambda o: (o[0], -o[1]))
@@ -731,6 +732,7 @@ def _answer_group(asks: list[_Ask]) -> list[Answer]:
     return [(f, (count, a, b, bulge, i)) for i, f in enumerate(fits.tolist())]
 
 
+#: The spans of some asks, flattened (:func:`_spans`).
 Spans = tuple[FloatArray, FloatArray, NDArray[np.intp], NDArray[np.intp], FloatArray]
 
 
