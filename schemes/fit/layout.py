@@ -119,17 +119,17 @@ def _turn_rings_to_lines(
     ring: list[bool],
     lines: segmentation.Lines,
     by_piece: IntArray,
-    bounds: IntArray,
+    within: IntArray,
 ) -> segmentation.Lines:
     """A closed stroke with lines but no corner turned to start at its first line; the
     lines keep their points at the new indices (found from the old seam, which lay in a
-    curve, none runs across it). ``by_piece[bounds[i] : bounds[i + 1]]``: piece i's lines."""
+    curve, none runs across it). ``by_piece[within[i] : within[i + 1]]``: piece i's lines."""
     first, last = lines.first.copy(), lines.last.copy()
     base = np.concatenate([[0], np.cumsum([len(p) for p in pieces])])
     for i in np.unique(lines.stroke):
         if not ring[i]:
             continue
-        mine = by_piece[bounds[i] : bounds[i + 1]]
+        mine = by_piece[within[i] : within[i + 1]]
         offset = int(lines.first[mine].min() - base[i])
         size = len(pieces[i]) - 1  # without the closing repeat
         body = np.roll(pieces[i][:-1], -offset, axis=0)
@@ -171,7 +171,7 @@ def _sequences(
     ring: list[bool],
     lines: segmentation.Lines,
     by_piece: IntArray,
-    bounds: IntArray,
+    within: IntArray,
     n: int,
     closed: list[bool],
 ) -> list[list[Item]]:
@@ -183,7 +183,7 @@ def _sequences(
         seq = out[owner[i]]
         if seq or (closed[owner[i]] and not ring[i]):
             seq.append(Item.corner(p[0]))
-        mine = by_piece[bounds[i] : bounds[i + 1]]
+        mine = by_piece[within[i] : within[i + 1]]
         mine = mine[np.argsort(lines.first[mine])]
         at = 0
         for j in mine:
